@@ -1,0 +1,21 @@
+"""neckopt: SRSM / D-optimal / response-surface optimisation for calibrating human-body models.
+
+``run_study``, ``load_study``, ``open_results`` (DESIGN.md §6) are imported on first use so that
+``import neckopt`` and ``neckopt --help`` stay fast.
+"""
+__version__ = "0.1.0"
+
+_API = {"run_study", "load_study", "open_results", "rebuild_report", "StudyResult"}
+
+
+def __getattr__(name):
+    if name in _API:
+        from . import api
+        return getattr(api, name)
+    if name == "metrics":
+        import importlib
+        return importlib.import_module(".metrics", __name__)
+    raise AttributeError(f"module 'neckopt' has no attribute {name!r}")
+
+
+__all__ = sorted(_API | {"metrics", "__version__"})

@@ -1,0 +1,87 @@
+"""Analysis of a study's runs: correlation matrices, ANOVA of the final linear surfaces, and
+confidence intervals of identified parameters.  ``analyze(study, store, folder)`` writes
+``correlation*.csv``, ``anova.csv`` and ``confidence.csv`` and returns the tables."""
+from __future__ import annotations
+
+import numpy as np
+
+from ..results import best_run, runs_frame, scalar_responses
+from ..space import Region
+from ..store import write_atomic
+from .anova import anova_table
+from .confidence import confidence_intervals
+from .correlation import correlation
+
+
+def final_fit(ctx):
+    """Records and region of the last completed iteration's fit (``None`` if there is none)."""
+    its = [it for it in ctx.store.iterations() if it.get("predicted_objective") is not None]
+    if not its:
+        return None, None
+    last = its[-1]
+    names = ctx.space.names
+    region = Region(np.array([last[f"lower_{n}"] for n in names]), np.array([last[f"upper_{n}"] for n in names]))
+    ids = {m["run"] for m in ctx.store.members(last["iteration"]) if m["role"] != "verify"}
+    recs = [ctx.record(row) for row in ctx.store.runs() if row["id"] in ids]
+    return [r for r in recs if r.ok], region
+
+
+def analyze(ctx, folder) -> dict:
+    study, store = ctx.study, ctx.store
+    spec = study.spec
+    names = list(spec.parameters)
+    terms = study.term_names()
+    runs = runs_frame(store, names, scalar_responses(spec), terms)
+    ok = runs[runs["status"] == "ok"]
+    cols = names + scalar_responses(spec) + terms + ["objective"]
+    out = {}
+    for method in spec.analysis.correlation:
+        R, P = correlation(ok, names, cols, method)
+        suffix = "" if method == "pearson" else f"_{method}"
+        write_atomic(folder / f"correlation{suffix}.csv", R.to_csv(index_label="parameter"))
+        write_atomic(folder / f"correlation{suffix}_pvalues.csv", P.to_csv(index_label="parameter"))
+        out[method] = (R, P)
+    recs, region = final_fit(ctx)
+    level = spec.analysis.confidence
+    if recs:
+        X = np.array([r.x for r in recs])
+        ys = {n: [r.scalars[n] for r in recs] for n in scalar_responses(spec)}
+        ys.update({t: [r.terms[t] for r in recs] for t in terms})
+        ys["objective"] = [r.objective for r in recs]
+        an = anova_table(X, ys, region, names, level)
+        write_atomic(folder / "anova.csv", an.to_csv(index=False))
+        out["anova"] = an
+        ci = _confidence(ctx, recs, region, runs, level)
+        if ci is not None:
+            write_atomic(folder / "confidence.csv", ci.to_csv(index=False))
+            out["confidence"] = ci
+    return out
+
+
+def _confidence(ctx, recs, region, runs, level):
+    """CIs at the best run from the final iteration's history surfaces (curve terms only)."""
+    from ..strategy.srsm import fit_surfaces
+    comp = ctx.composite
+    if not comp.curve_terms:
+        return None
+    best = best_run(runs)
+    if best is None:
+        return None
+    row = ctx.store.find_id(int(best["run"]))
+    rec = ctx.record(row)
+    if not rec.ok:
+        return None
+    try:
+        curves, _ = fit_surfaces(ctx, recs, region, ctx.spec.strategy.surface)
+    except ValueError:
+        return None
+    samples = comp.curve_samples(rec.histories)
+    r_all, J_all = [], []
+    for t in comp.curve_terms:
+        w = np.sqrt(t.weight / len(t.t))
+        r_all.append(w * t.residuals(samples[t.name]))
+        J_all.append(w * curves[t.name].gradient(rec.x) / t.scale)
+    return confidence_intervals(rec.x, np.concatenate(r_all), np.vstack(J_all), list(ctx.space.names), level)
+
+
+__all__ = ["analyze", "correlation", "anova_table", "confidence_intervals", "final_fit"]

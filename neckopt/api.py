@@ -1,0 +1,126 @@
+"""The Python API (DESIGN.md §6): ``run_study``, ``load_study``, ``open_results``, ``rebuild_report``."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+import yaml
+
+from . import evaluators, execution, strategy
+from .analysis import analyze
+from .errors import NeckoptError
+from .report import write_report
+from .results import Best, Results, open_results, runs_frame, iterations_frame, scalar_responses, write_views
+from .store import Store, write_atomic
+from .strategy import Context
+from .study import Study, load_study
+
+
+@dataclass
+class StudyResult:
+    output: Path
+    best: Best | None
+    runs: pd.DataFrame
+    iterations: pd.DataFrame
+    summary: dict
+    failed: bool = False
+
+    @property
+    def stop_reason(self) -> str:
+        return self.summary.get("stop_reason", "")
+
+
+def default_output(study: Study) -> Path:
+    return Path("results") / study.spec.name
+
+
+def run_study(path, output=None, resume: bool = False, jobs: int | None = None, progress=None) -> StudyResult:
+    """Run (or with ``resume`` continue) the study in ``path``; results go to ``output``
+    (default ``results/<name>/``)."""
+    study = load_study(path)
+    out = Path(output) if output is not None else default_output(study)
+    store = Store(out)
+    state = "interrupted"
+    try:
+        _claim(store, study, out, resume)
+        write_atomic(out / "study.yaml", study_as_run(study))
+        ctx = Context(study, store, evaluators.create(study), execution.create(study.spec.execution, jobs),
+                      progress=_with_views(progress, out, store, study))
+        outcome = strategy.run(ctx)
+        state = "failed" if outcome.failed else "finished"
+        store.set_meta(state=state, stop_reason=outcome.stop_reason)
+        summary = write_views(out, store, study)
+        _analysis_and_report(ctx, out, summary)
+    finally:
+        if state == "interrupted":
+            store.set_meta(state="interrupted", stop_reason="interrupted")
+            write_views(out, store, study)
+        store.close()
+    res = open_results(out)
+    try:
+        return StudyResult(out, res.best, res.runs, res.iterations, res.summary, failed=state == "failed")
+    finally:
+        res.close()
+
+
+def rebuild_report(folder) -> Path:
+    """Rewrite the views, the analysis and ``report.html`` of an output folder (finished or not)."""
+    folder = Path(folder)
+    if not (folder / "study.yaml").exists():
+        raise NeckoptError(f"{folder}: no study.yaml here; is this a neckopt output folder?")
+    study = load_study(folder / "study.yaml", check_evaluator=False)
+    store = Store(folder)
+    try:
+        ctx = Context(study, store, None, None)
+        summary = write_views(folder, store, study)
+        _analysis_and_report(ctx, folder, summary)
+    finally:
+        store.close()
+    return folder / "report.html"
+
+
+def _analysis_and_report(ctx, out, summary):
+    tables = analyze(ctx, out)
+    spec = ctx.spec
+    runs = runs_frame(ctx.store, list(spec.parameters), scalar_responses(spec), ctx.study.term_names())
+    write_report(out, ctx.study, tables, summary, iterations_frame(ctx.store), runs)
+
+
+def _claim(store: Store, study: Study, out: Path, resume: bool):
+    existing = store.get_meta("study_hash")
+    if existing is not None and not resume:
+        raise NeckoptError(f"{out}: this folder already holds a study's results; add --resume to continue it, "
+                           "or give another --output")
+    if existing is not None and existing != study.evaluation_hash():
+        raise NeckoptError(f"{out}: the study's parameters, constants, evaluator or responses differ from the "
+                           "runs stored here, so they cannot be reused; give another --output")
+    if existing is not None and store.get_meta("seed") != study.spec.seed:
+        raise NeckoptError(f"{out}: the stored runs were made with seed {store.get_meta('seed')}, "
+                           f"not {study.spec.seed}; give another --output")
+    store.set_meta(study_hash=study.evaluation_hash(), seed=study.spec.seed, name=study.spec.name,
+                   state="running", stop_reason="running")
+
+
+def _with_views(progress, out, store, study):
+    def handler(event):
+        if event.get("event") == "iteration_done":
+            event = {**event, "summary": write_views(out, store, study)}
+        if progress is not None:
+            progress(event)
+    return handler
+
+
+def study_as_run(study: Study) -> str:
+    """The study with resolved file paths and its seed, as YAML."""
+    data = study.spec.model_dump(mode="json", by_alias=True, exclude_none=True)
+    for t in data.get("targets", {}).values():
+        t["file"] = str((study.base_dir / t["file"]).resolve())
+    st = data.get("strategy", {})
+    if "points_file" in st:
+        st["points_file"] = str((study.base_dir / st["points_file"]).resolve())
+    head = f"# the study as run by neckopt; source: {study.path}\n"
+    return head + yaml.safe_dump(data, sort_keys=False)
+
+
+__all__ = ["run_study", "load_study", "open_results", "rebuild_report", "StudyResult", "Results"]

@@ -1,0 +1,130 @@
+"""The ``neckopt`` command line: parses arguments and calls the API; nothing else."""
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+
+from . import __version__
+
+EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+
+def _parser():
+    p = argparse.ArgumentParser(prog="neckopt", description="Optimisation and design of experiments for "
+                                "calibrating human-body models (SRSM, D-optimal, response surfaces).")
+    p.add_argument("--version", action="version", version=f"neckopt {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="run a study")
+    r.add_argument("study", help="the study file (YAML)")
+    r.add_argument("--output", "-o", help="output folder (default results/<name>/)")
+    r.add_argument("--resume", action="store_true", help="continue a study in its output folder, reusing finished runs")
+    r.add_argument("--jobs", "-j", type=int, help="concurrent runs (overrides execution.jobs)")
+    r.add_argument("--quiet", "-q", action="store_true", help="print only the result")
+    c = sub.add_parser("check", help="validate a study file without running it")
+    c.add_argument("study")
+    rep = sub.add_parser("report", help="rebuild the report of an output folder")
+    rep.add_argument("folder")
+    sub.add_parser("schema", help="print the JSON Schema of study files")
+    return p
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s: %(message)s")
+    from .errors import NeckoptError
+    try:
+        return _COMMANDS[args.command](args)
+    except NeckoptError as exc:
+        print(f"neckopt: {exc}" if "\n" not in str(exc) else str(exc), file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("neckopt: interrupted; finished runs are stored, continue with --resume", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+def _run(args) -> int:
+    from .api import run_study
+    if args.jobs is not None and args.jobs < 1:
+        print("neckopt: --jobs must be at least 1", file=sys.stderr)
+        return EXIT_INPUT
+    show = _Progress(enabled=not args.quiet)
+    try:
+        res = run_study(args.study, output=args.output, resume=args.resume, jobs=args.jobs, progress=show)
+    finally:
+        show.close()
+    s = res.summary
+    print(f"{res.stop_reason}")
+    print(f"evaluations: {s['evaluations']} ({s['failed']} failed), iterations: {s['iterations']}")
+    if res.best is not None:
+        params = ", ".join(f"{k} = {v:.6g}" for k, v in res.best.parameters.items())
+        print(f"best: run {res.best.run}, objective {res.best.objective:.6g}: {params}")
+    print(f"results: {res.output}")
+    return EXIT_FAILED if res.failed or res.best is None else EXIT_OK
+
+
+def _check(args) -> int:
+    from .study import load_study
+    study = load_study(args.study)
+    s = study.spec
+    print(f"{args.study}: ok — {len(s.parameters)} parameters, {len(s.responses)} responses, "
+          f"{len(s.objective.terms)} objective terms, {len(s.constraints)} constraints, "
+          f"evaluator {s.evaluator.type}, strategy {s.strategy.type}")
+    return EXIT_OK
+
+
+def _report(args) -> int:
+    from .api import rebuild_report
+    print(rebuild_report(args.folder))
+    return EXIT_OK
+
+
+def _schema(args) -> int:
+    from .study import json_schema
+    print(json.dumps(json_schema(), indent=2))
+    return EXIT_OK
+
+
+_COMMANDS = {"run": _run, "check": _check, "report": _report, "schema": _schema}
+
+
+class _Progress:
+    """A tqdm bar on a terminal; plain lines (one per iteration) otherwise."""
+
+    def __init__(self, enabled=True):
+        self.enabled = enabled
+        self.tty = sys.stderr.isatty()
+        self.bar = None
+        self.runs = self.failed = 0
+        self.best = float("inf")
+
+    def __call__(self, ev):
+        if not self.enabled:
+            return
+        kind = ev.get("event")
+        if kind == "run":
+            self.runs += 1
+            self.failed += ev["status"] != "ok"
+            if ev["status"] == "ok" and ev["objective"] == ev["objective"]:
+                self.best = min(self.best, ev["objective"])
+            if self.bar is not None:
+                self.bar.update(1)
+                self.bar.set_postfix_str(f"failed {self.failed}, best {self.best:.4g}")
+        elif kind == "iteration" and self.tty:
+            from tqdm import tqdm
+            if self.bar is None:
+                self.bar = tqdm(desc="runs", unit="run", file=sys.stderr, dynamic_ncols=True)
+            self.bar.set_description(f"iteration {ev['iteration']}/{ev['of']}")
+        elif kind == "iteration_done" and not self.tty:
+            print(f"iteration {ev['iteration']}: runs {self.runs} ({self.failed} failed), predicted "
+                  f"{ev['predicted']:.4g}, computed {ev['computed']:.4g}, best {self.best:.4g}, "
+                  f"design change {ev['design_change']:.3g}", file=sys.stderr, flush=True)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,37 @@
+"""Classical designs in normalised coordinates ``[-1, 1]ⁿ``: Latin hypercube, space filling,
+full factorial (pyDOE3), Koshal."""
+from __future__ import annotations
+
+import numpy as np
+
+
+def lhs(n: int, n_points: int, rng) -> np.ndarray:
+    """Plain Latin hypercube (scipy.stats.qmc)."""
+    from scipy.stats import qmc
+    return qmc.LatinHypercube(n, rng=np.random.default_rng(rng)).random(n_points) * 2 - 1
+
+
+def space_filling(n: int, n_points: int, rng) -> np.ndarray:
+    """Latin hypercube optimised for low centred discrepancy (scipy ``random-cd``;
+    python-ecosystem.md §3.3: min distance 0.38 vs 0.12 for plain LHS, 5-D/30 points)."""
+    from scipy.stats import qmc
+    return qmc.LatinHypercube(n, optimization="random-cd", rng=np.random.default_rng(rng)).random(n_points) * 2 - 1
+
+
+def full_factorial(n: int, levels: int = 3) -> np.ndarray:
+    """All ``levelsⁿ`` grid points (pyDOE3 ``fullfact`` gives level indices 0..L-1)."""
+    import pyDOE3
+    idx = pyDOE3.fullfact([levels] * n)
+    return -1.0 + 2.0 * idx / (levels - 1)
+
+
+def koshal(n: int, order: str = "linear") -> np.ndarray:
+    """Koshal designs: the centre and one point per variable at +1 (linear, n+1 points); for a
+    quadratic model also -1 per variable and +1/+1 per pair ((n+1)(n+2)/2 points)."""
+    eye = np.eye(n)
+    pts = [np.zeros(n)] + list(eye)
+    if order in ("elliptic", "quadratic"):
+        pts += list(-eye)
+    if order in ("interaction", "quadratic"):
+        pts += [eye[i] + eye[j] for i in range(n) for j in range(i + 1, n)]
+    return np.array(pts)

@@ -1,0 +1,70 @@
+"""The evaluator protocol (DESIGN.md §5): a batch of parameter dicts in, one RunResult per design out."""
+from __future__ import annotations
+
+import re
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+
+import numpy as np
+
+STATUSES = ("ok", "failed", "timeout")
+_PLACEHOLDER = re.compile(r"^\{([A-Za-z_][A-Za-z0-9_]*)\}$")
+
+
+@dataclass
+class RunResult:
+    """What one run returns: status, a reason, scalars, histories ``{name: (t, y)}`` (SI), wall time."""
+
+    status: str
+    message: str = ""
+    scalars: dict = field(default_factory=dict)
+    histories: dict = field(default_factory=dict)
+    wall_time: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+
+class Evaluator(ABC):
+    """One backend.  ``vectorised`` backends get the whole batch in one ``evaluate`` call; others
+    get one design per call, so the executor can run them concurrently."""
+
+    vectorised: bool = False
+
+    def __init__(self, settings, base_dir):
+        self.settings = settings
+        self.base_dir = base_dir
+
+    @classmethod
+    def check(cls, settings, base_dir) -> list[tuple[tuple, str]]:
+        """Problems with the settings found before any run: ``[(key path, message)]``."""
+        return []
+
+    @abstractmethod
+    def evaluate(self, designs: list[dict]) -> list[RunResult]:
+        """Evaluate every design; never raise for a failing design (return ``failed``)."""
+
+
+def substitute(obj, values: dict):
+    """Replace string values ``"{NAME}"`` (anywhere inside ``obj``) by ``values[NAME]``."""
+    if isinstance(obj, str):
+        m = _PLACEHOLDER.match(obj)
+        return values[m.group(1)] if m else obj
+    if isinstance(obj, dict):
+        return {k: substitute(v, values) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return type(obj)(substitute(v, values) for v in obj)
+    return obj
+
+
+def as_history(value):
+    """``(t, y)`` as two 1-D float arrays of equal length, or raise ValueError."""
+    if isinstance(value, dict) and {"t", "y"} <= set(value):
+        t, y = value["t"], value["y"]
+    else:
+        t, y = value
+    t, y = np.asarray(t, float).ravel(), np.asarray(y, float).ravel()
+    if len(t) != len(y) or len(t) < 2:
+        raise ValueError(f"a history needs matching t and y of at least 2 samples (got {len(t)} and {len(y)})")
+    return t, y

@@ -1,0 +1,67 @@
+"""A twin-experiment ODE: a base-excited oscillator with cubic stiffening,
+``x'' + c x' + k x + k3 x³ = -a_base(t)``, under a half-sine base pulse.
+
+Parameters (mass-normalised): ``k`` in 1/s², ``c`` in 1/s, ``k3`` in 1/(m² s²).  Histories:
+``disp`` (relative displacement, m) and ``acc`` (absolute acceleration x'' + a_base, m/s²),
+sampled every 1 ms; scalars ``disp_max`` (m) and ``acc_max`` (m/s²).  Fixed-step RK4, 0.1 ms.
+The shipped target ``studies/data/oscillator_target.csv`` is ``simulate(TRUTH)`` (no noise):
+``python -m neckopt.examples.oscillator studies/data/oscillator_target.csv`` writes it again.
+"""
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from . import instrument
+
+TRUTH = {"k": 1500.0, "c": 20.0, "k3": 8.0e5}
+DURATION, DT, OUT_DT = 0.3, 1e-4, 1e-3
+PULSE_PEAK, PULSE_LENGTH = 50.0, 0.1      # m/s², s
+
+
+def base_acceleration(t):
+    return np.where(t < PULSE_LENGTH, PULSE_PEAK * np.sin(np.pi * t / PULSE_LENGTH), 0.0)
+
+
+def integrate(k, c, k3, duration=DURATION, dt=DT, out_dt=OUT_DT):
+    """RK4 of the oscillator; returns t, disp, acc at ``out_dt``."""
+    n = int(round(duration / dt))
+    every = int(round(out_dt / dt))
+
+    def rhs(t, x, v):
+        return v, -base_acceleration(t) - c * v - k * x - k3 * x ** 3
+
+    x = v = 0.0
+    ts, xs, accs = [0.0], [0.0], [0.0]
+    for i in range(n):
+        t = i * dt
+        k1x, k1v = rhs(t, x, v)
+        k2x, k2v = rhs(t + dt / 2, x + dt / 2 * k1x, v + dt / 2 * k1v)
+        k3x, k3v = rhs(t + dt / 2, x + dt / 2 * k2x, v + dt / 2 * k2v)
+        k4x, k4v = rhs(t + dt, x + dt * k3x, v + dt * k3v)
+        x += dt / 6 * (k1x + 2 * k2x + 2 * k3x + k4x)
+        v += dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        if (i + 1) % every == 0:
+            tt = (i + 1) * dt
+            ts.append(tt)
+            xs.append(x)
+            accs.append(-c * v - k * x - k3 * x ** 3)   # x'' + a_base
+    return np.array(ts), np.array(xs), np.array(accs)
+
+
+def simulate(params, **options):
+    """The ``python`` evaluator entry: ``params`` has k, c, k3."""
+    instrument(params, **options)
+    t, d, a = integrate(float(params["k"]), float(params["c"]), float(params["k3"]))
+    return {"histories": {"disp": (t, d), "acc": (t, a)},
+            "scalars": {"disp_max": float(np.max(d)), "acc_max": float(np.max(np.abs(a)))}}
+
+
+def write_target(path):
+    t, d, a = integrate(**TRUTH)
+    np.savetxt(path, np.column_stack([t, d, a]), delimiter=",", header="time,disp,acc", comments="", fmt="%.10g")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    write_target(sys.argv[1])

@@ -1,0 +1,149 @@
+"""The study's composite objective and constraints, from simulated runs and from surfaces.
+
+The objective is ``Σ weight · term``; terms (DESIGN.md §3):
+  * ``curve_mse`` — LS-OPT MSE of a history against a target curve (:func:`metrics.curve_mse`);
+    on the metamodel it is computed from the *predicted curve* (one surface per target time),
+    never from a surface fitted to the MSE itself (LS-OPT's behaviour, lsopt-methods.md §0);
+  * ``response`` — a scalar response, minimised, or maximised (its negative is minimised).
+Rating terms (``cora``, ``iso18571``: 1 - rating) register here with the metrics issue.
+Constraints ``lower <= response <= upper`` are written ``g <= 0`` with ``g`` scaled by |bound|.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .metrics import curve_mse, resample
+from .study import term_name
+
+
+@dataclass
+class CurveTerm:
+    name: str
+    weight: float
+    response: str
+    t: np.ndarray
+    y: np.ndarray
+    scale: float
+
+    def from_run(self, histories, scalars) -> float:
+        t, y = histories[self.response]
+        return curve_mse(self.t, self.y, t, y, self.scale)
+
+    def residuals(self, model_at_t: np.ndarray) -> np.ndarray:
+        return (model_at_t - self.y) / self.scale
+
+    def from_surfaces(self, x, curves, scalars):
+        S = curves[self.name]
+        r = self.residuals(S.predict(x))
+        J = S.gradient(x) / self.scale
+        P = len(r)
+        return float(np.mean(r ** 2)), (2.0 / P) * (r @ J)
+
+
+@dataclass
+class ScalarTerm:
+    name: str
+    weight: float
+    response: str
+    sign: float   # +1 minimise, -1 maximise
+
+    def from_run(self, histories, scalars) -> float:
+        return self.sign * scalars[self.response]
+
+    def from_surfaces(self, x, curves, scalars):
+        S = scalars[self.response]
+        return self.sign * float(S.predict(x)), self.sign * S.gradient(x)
+
+
+@dataclass
+class ConstraintBound:
+    name: str
+    response: str
+    bound: float
+    side: str      # "upper" or "lower"
+
+    @property
+    def scale(self) -> float:
+        return abs(self.bound) if self.bound != 0 else 1.0
+
+    def g(self, value: float) -> float:
+        v = (value - self.bound) if self.side == "upper" else (self.bound - value)
+        return v / self.scale
+
+    def dg(self, grad: np.ndarray) -> np.ndarray:
+        return (grad if self.side == "upper" else -grad) / self.scale
+
+
+class Composite:
+    """Objective terms and constraints of a study."""
+
+    def __init__(self, study):
+        s = study.spec
+        self.terms = []
+        for i, t in enumerate(s.objective.terms):
+            name = term_name(t, i)
+            if t.type == "curve_mse":
+                tt, yy = study.target_curve(t.target)
+                scale = t.scale if t.scale is not None else (float(np.max(np.abs(yy))) or 1.0)
+                self.terms.append(CurveTerm(name, t.weight, t.response, tt, yy, scale))
+            elif t.type == "response":
+                self.terms.append(ScalarTerm(name, t.weight, t.response, 1.0 if t.goal == "min" else -1.0))
+            else:  # pragma: no cover - the schema admits only the types above
+                raise ValueError(f"objective term type {t.type!r} is not available")
+        self.constraints = []
+        for i, c in enumerate(s.constraints):
+            base = c.name or f"{c.response}"
+            if c.upper is not None:
+                self.constraints.append(ConstraintBound(f"{base}_upper", c.response, c.upper, "upper"))
+            if c.lower is not None:
+                self.constraints.append(ConstraintBound(f"{base}_lower", c.response, c.lower, "lower"))
+
+    @property
+    def curve_terms(self) -> list[CurveTerm]:
+        return [t for t in self.terms if isinstance(t, CurveTerm)]
+
+    @property
+    def term_names(self) -> list[str]:
+        return [t.name for t in self.terms]
+
+    # -------------------------------------------------------------- from simulated runs
+    def evaluate_run(self, scalars: dict, histories: dict) -> tuple[dict, float, float]:
+        """``(term values, objective, max constraint violation)`` of one simulated run."""
+        values = {t.name: t.from_run(histories, scalars) for t in self.terms}
+        obj = float(sum(t.weight * values[t.name] for t in self.terms))
+        viol = max([0.0] + [c.g(scalars[c.response]) for c in self.constraints])
+        return values, obj, viol
+
+    def curve_samples(self, histories: dict) -> dict:
+        """Each curve term's response sampled at its target times (what history surfaces fit)."""
+        out = {}
+        for t in self.curve_terms:
+            tt, yy = histories[t.response]
+            out[t.name] = resample(tt, yy, t.t)
+        return out
+
+    # -------------------------------------------------------------- on surfaces
+    def surrogate(self, curves: dict, scalars: dict):
+        """``(fun, grad, constraints, constraints_jac)`` on fitted surfaces."""
+        terms, cons = self.terms, self.constraints
+
+        def fun_grad(x):
+            f, g = 0.0, 0.0
+            for t in terms:
+                v, dv = t.from_surfaces(x, curves, scalars)
+                f += t.weight * v
+                g = g + t.weight * dv
+            return f, np.asarray(g, float) * np.ones(len(x))
+
+        def constraints(x):
+            return np.array([c.g(float(scalars[c.response].predict(x))) for c in cons])
+
+        def constraints_jac(x):
+            return np.array([c.dg(scalars[c.response].gradient(x)) for c in cons]).reshape(len(cons), len(x))
+
+        def predict_terms(x):
+            return {t.name: t.from_surfaces(x, curves, scalars)[0] for t in terms}
+
+        return fun_grad, (constraints if cons else None), (constraints_jac if cons else None), predict_terms

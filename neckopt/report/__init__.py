@@ -1,0 +1,69 @@
+"""The HTML report: a single self-contained ``report.html`` (images embedded) and ``plots/``."""
+from __future__ import annotations
+
+import base64
+import html
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from .. import __version__
+from ..store import write_atomic
+from . import plots
+
+
+def write_report(folder, study, tables: dict, summary: dict, iterations: pd.DataFrame, runs: pd.DataFrame) -> Path:
+    folder = Path(folder)
+    pdir = folder / "plots"
+    pdir.mkdir(exist_ok=True)
+    names = list(study.spec.parameters)
+    sections = [("Summary", _summary_html(summary))]
+    if not iterations.empty and "predicted_objective" in iterations:
+        done = iterations.dropna(subset=["predicted_objective"])
+        if not done.empty:
+            sections.append(("Optimisation history", _img(plots.optimisation_history(done, pdir / "history"))))
+            sections.append(("Parameters and region of interest",
+                             _img(plots.parameter_trajectories(done, names, pdir / "parameters"))))
+        sections.append(("Iterations", _table(iterations)))
+    for method in ("pearson", "spearman"):
+        if method in tables:
+            R, P = tables[method]
+            png = plots.correlation_heatmap(R, P, pdir / f"correlation_{method}", f"{method.title()} correlation")
+            sections.append((f"{method.title()} correlation", _img(png)))
+    if "anova" in tables:
+        sections.append(("ANOVA of the final linear surfaces", _table(tables["anova"])))
+    if "confidence" in tables:
+        sections.append(("Confidence intervals of the identified parameters", _table(tables["confidence"])))
+    bad = runs[runs["status"] != "ok"] if not runs.empty else runs
+    sections.append(("Failed runs", _table(bad[["run", "iteration", "role", "status", "message"]]) if len(bad) else "<p>none</p>"))
+    sections.append(("Study as run", f"<pre>{html.escape(study.text)}</pre><p>neckopt {__version__}</p>"))
+    partial = summary.get("state") != "finished"
+    body = "".join(f"<h2>{html.escape(t)}</h2>{c}" for t, c in sections)
+    banner = "<p class='partial'>This study is not finished: the report is partial.</p>" if partial else ""
+    doc = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(study.spec.name)} — neckopt</title>"
+           f"<style>{_CSS}</style></head><body><h1>{html.escape(study.spec.name)}</h1>{banner}{body}</body></html>")
+    path = folder / "report.html"
+    write_atomic(path, doc)
+    return path
+
+
+_CSS = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}table{border-collapse:collapse;"
+        "font-size:12px}td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}img{max-width:100%}"
+        ".partial{background:#fee;padding:.5em;border:1px solid #c00}pre{background:#f6f6f6;padding:1em}")
+
+
+def _img(png) -> str:
+    data = base64.b64encode(Path(png).read_bytes()).decode()
+    return f"<img alt='{html.escape(Path(png).stem)}' src='data:image/png;base64,{data}'>"
+
+
+def _table(df: pd.DataFrame) -> str:
+    return df.to_html(index=False, float_format=lambda v: f"{v:.5g}", na_rep="", border=0)
+
+
+def _summary_html(summary: dict) -> str:
+    return f"<pre>{html.escape(json.dumps(summary, indent=2))}</pre>"
+
+
+__all__ = ["write_report"]

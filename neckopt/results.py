@@ -1,0 +1,145 @@
+"""The output folder (DESIGN.md §4): CSV views, ``summary.json``, and reading a folder back."""
+from __future__ import annotations
+
+import io
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from . import __version__
+from .store import Store, write_atomic
+
+FEASIBLE_TOL = 1e-6
+
+
+def runs_frame(store: Store, parameter_names, response_names, term_names) -> pd.DataFrame:
+    rows = []
+    for r in store.runs():
+        params = json.loads(r["params"])
+        resp = json.loads(r["responses"])
+        terms = json.loads(r["terms"])
+        row = {"run": r["id"], "iteration": r["iteration"], "role": r["role"], "status": r["status"]}
+        row.update({n: params.get(n) for n in parameter_names})
+        row.update({n: resp.get(n) for n in response_names})
+        row.update({n: terms.get(n) for n in term_names})
+        row.update({"objective": r["objective"], "violation": r["violation"], "wall_time": r["wall_time"],
+                    "attempts": r["attempts"], "message": r["message"]})
+        rows.append(row)
+    cols = (["run", "iteration", "role", "status"] + list(parameter_names) + list(response_names) + list(term_names)
+            + ["objective", "violation", "wall_time", "attempts", "message"])
+    return pd.DataFrame(rows, columns=cols)
+
+
+def iterations_frame(store: Store) -> pd.DataFrame:
+    rows = []
+    for it in store.iterations():
+        flat = {k: v for k, v in it.items() if not isinstance(v, dict)}
+        flat.update({f"predicted_{k}": v for k, v in it.get("predicted_terms", {}).items()})
+        flat.update({f"computed_{k}": v for k, v in it.get("computed_terms", {}).items()})
+        rows.append(flat)
+    return pd.DataFrame(rows)
+
+
+def best_run(runs: pd.DataFrame):
+    """The successful run with the lowest objective among the feasible ones (else the least
+    infeasible); ``None`` when no run succeeded."""
+    ok = runs[runs["status"] == "ok"]
+    if ok.empty:
+        return None
+    feasible = ok[ok["violation"].fillna(0) <= FEASIBLE_TOL]
+    pool = feasible if not feasible.empty else ok.sort_values(["violation", "objective"]).head(1)
+    return pool.sort_values(["objective", "run"]).iloc[0]
+
+
+def summary(store: Store, runs: pd.DataFrame, iterations: pd.DataFrame, parameter_names, seed) -> dict:
+    best = best_run(runs)
+    failed = runs[runs["status"].isin(["failed", "timeout"])]
+    per_it = {str(int(k)): int(v) for k, v in failed.groupby("iteration").size().items()}
+    out = {
+        "best": None if best is None else {
+            "parameters": {n: float(best[n]) for n in parameter_names},
+            "objective": float(best["objective"]),
+            "run": int(best["run"]),
+            "feasible": bool((best["violation"] or 0) <= FEASIBLE_TOL),
+        },
+        "evaluations": int(runs["status"].isin(["ok", "failed", "timeout"]).sum()),
+        "failed": int(len(failed)),
+        "failed_per_iteration": per_it,
+        "iterations": int(len(iterations)),
+        "stop_reason": store.get_meta("stop_reason", "running"),
+        "state": store.get_meta("state", "running"),
+        "seed": int(seed),
+        "neckopt_version": __version__,
+    }
+    if not iterations.empty:
+        last = iterations.iloc[-1]
+        out["final_optimum"] = {n: float(last[n]) for n in parameter_names if n in last and pd.notna(last[n])}
+    return out
+
+
+def write_views(folder, store: Store, study) -> dict:
+    """Rewrite ``runs.csv``, ``iterations.csv`` and ``summary.json`` atomically; return the summary."""
+    folder = Path(folder)
+    spec = study.spec
+    names = list(spec.parameters)
+    runs = runs_frame(store, names, scalar_responses(spec), study.term_names())
+    its = iterations_frame(store)
+    write_atomic(folder / "runs.csv", runs.to_csv(index=False))
+    write_atomic(folder / "iterations.csv", its.to_csv(index=False))
+    summ = summary(store, runs, its, names, spec.seed)
+    write_atomic(folder / "summary.json", json.dumps(summ, indent=2) + "\n")
+    return summ
+
+
+def scalar_responses(spec) -> list[str]:
+    return [n for n, r in spec.responses.items() if r.kind == "scalar"]
+
+
+@dataclass
+class Best:
+    parameters: dict
+    objective: float
+    run: int
+    feasible: bool = True
+
+
+class Results:
+    """A finished or partial output folder: ``runs``, ``iterations``, ``summary``, ``history()``."""
+
+    def __init__(self, folder):
+        self.folder = Path(folder)
+        self._store = Store(self.folder, readonly=True)
+        self.runs = _read_csv(self.folder / "runs.csv")
+        self.iterations = _read_csv(self.folder / "iterations.csv")
+        p = self.folder / "summary.json"
+        self.summary = json.loads(p.read_text()) if p.exists() else {}
+
+    @property
+    def best(self) -> Best | None:
+        b = self.summary.get("best")
+        return Best(**b) if b else None
+
+    def history(self, run: int, name: str):
+        h = self._store.histories(int(run))
+        if name not in h:
+            raise KeyError(f"run {run} has no history {name!r}; it has: {', '.join(sorted(h)) or 'none'}")
+        return h[name]
+
+    def close(self):
+        self._store.db.close()
+
+
+def _read_csv(path):
+    if not path.exists() or path.stat().st_size == 0:
+        return pd.DataFrame()
+    text = path.read_text()
+    return pd.read_csv(io.StringIO(text)) if text.strip() else pd.DataFrame()
+
+
+def open_results(folder) -> Results:
+    return Results(folder)
+
+
+__all__ = ["write_views", "open_results", "Results", "Best", "best_run", "runs_frame", "iterations_frame"]

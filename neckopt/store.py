@@ -1,0 +1,178 @@
+"""The run store: one SQLite file per output folder, every write in a transaction.
+
+Tables: ``runs`` (one row per distinct parameter point: status, message, parameters, responses,
+objective terms, wall time), ``histories`` (float64 arrays per run and channel), ``members``
+(which runs belong to which iteration in which role), ``iterations`` (region, optimum, predicted
+and computed objective, changes), ``meta``.  A run is keyed by its exact parameter values, so
+``--resume`` replays the seeded strategy and finds every finished run instead of running it
+again; rows left ``running`` by a killed study are evaluated again.  CSV views and
+``summary.json`` are written to a temporary file and renamed.
+"""
+from __future__ import annotations
+
+import fcntl
+import hashlib
+import json
+import os
+import sqlite3
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .errors import NeckoptError, OutputInUseError
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS runs (
+    id INTEGER PRIMARY KEY, key TEXT UNIQUE NOT NULL, iteration INTEGER NOT NULL, role TEXT NOT NULL,
+    status TEXT NOT NULL, message TEXT NOT NULL DEFAULT '', params TEXT NOT NULL,
+    raw_scalars TEXT NOT NULL DEFAULT '{}', responses TEXT NOT NULL DEFAULT '{}',
+    terms TEXT NOT NULL DEFAULT '{}', objective REAL, violation REAL,
+    wall_time REAL, attempts INTEGER NOT NULL DEFAULT 0, created REAL, finished REAL);
+CREATE TABLE IF NOT EXISTS histories (run INTEGER NOT NULL, name TEXT NOT NULL, t BLOB NOT NULL,
+    y BLOB NOT NULL, PRIMARY KEY (run, name));
+CREATE TABLE IF NOT EXISTS members (iteration INTEGER NOT NULL, run INTEGER NOT NULL, role TEXT NOT NULL,
+    PRIMARY KEY (iteration, run, role));
+CREATE TABLE IF NOT EXISTS iterations (k INTEGER PRIMARY KEY, data TEXT NOT NULL);
+"""
+
+
+def point_key(names, x) -> str:
+    """Exact identity of a parameter point (float bits, not a rounded text)."""
+    payload = json.dumps([[n, float(v).hex()] for n, v in zip(names, x)])
+    return hashlib.sha1(payload.encode()).hexdigest()
+
+
+def _json(obj) -> str:
+    return json.dumps(obj, sort_keys=True, allow_nan=True)
+
+
+class Store:
+    FILE = "neckopt.db"
+
+    def __init__(self, folder, *, readonly: bool = False):
+        self.folder = Path(folder)
+        self.path = self.folder / self.FILE
+        self._lock_file = None
+        if readonly:
+            if not self.path.exists():
+                raise NeckoptError(f"{self.folder}: no {self.FILE} here; is this a neckopt output folder?")
+            self.db = sqlite3.connect(f"file:{self.path}?mode=ro", uri=True)
+        else:
+            self.folder.mkdir(parents=True, exist_ok=True)
+            self._lock()
+            self.db = sqlite3.connect(self.path)
+            self.db.execute("PRAGMA journal_mode=WAL")
+            self.db.execute("PRAGMA synchronous=NORMAL")
+            with self.db:
+                self.db.executescript(_SCHEMA)
+        self.db.row_factory = sqlite3.Row
+
+    # ------------------------------------------------------------------ lock
+    def _lock(self):
+        f = open(self.folder / ".neckopt.lock", "a+")
+        try:
+            fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            f.seek(0)
+            who = f.read().strip()
+            f.close()
+            raise OutputInUseError(
+                f"{self.folder}: the output folder is in use by another neckopt run{f' ({who})' if who else ''}; "
+                "wait for it to finish or choose another --output") from None
+        f.seek(0)
+        f.truncate()
+        f.write(f"pid {os.getpid()}")
+        f.flush()
+        self._lock_file = f
+
+    def close(self):
+        self.db.close()
+        if self._lock_file is not None:
+            fcntl.flock(self._lock_file.fileno(), fcntl.LOCK_UN)
+            self._lock_file.close()
+            self._lock_file = None
+
+    # ------------------------------------------------------------------ meta
+    def get_meta(self, key, default=None):
+        row = self.db.execute("SELECT value FROM meta WHERE key=?", (key,)).fetchone()
+        return json.loads(row["value"]) if row else default
+
+    def set_meta(self, **items):
+        with self.db:
+            self.db.executemany("INSERT OR REPLACE INTO meta (key, value) VALUES (?, ?)",
+                                [(k, _json(v)) for k, v in items.items()])
+
+    def is_empty(self) -> bool:
+        return self.db.execute("SELECT COUNT(*) FROM runs").fetchone()[0] == 0 and self.get_meta("study_hash") is None
+
+    # ------------------------------------------------------------------ runs
+    def find(self, key):
+        return self.db.execute("SELECT * FROM runs WHERE key=?", (key,)).fetchone()
+
+    def start_run(self, key, iteration, role, params: dict) -> int:
+        """Insert (or reset) a run as ``running``; returns its id."""
+        with self.db:
+            row = self.find(key)
+            if row is None:
+                cur = self.db.execute(
+                    "INSERT INTO runs (key, iteration, role, status, params, created) VALUES (?, ?, ?, 'running', ?, ?)",
+                    (key, iteration, role, _json(params), time.time()))
+                return int(cur.lastrowid)
+            self.db.execute("UPDATE runs SET status='running', message='' WHERE id=?", (row["id"],))
+            self.db.execute("DELETE FROM histories WHERE run=?", (row["id"],))
+            return int(row["id"])
+
+    def finish_run(self, run_id, *, status, message, raw_scalars, responses, terms, objective, violation,
+                   wall_time, attempts, histories: dict):
+        with self.db:
+            self.db.execute(
+                "UPDATE runs SET status=?, message=?, raw_scalars=?, responses=?, terms=?, objective=?, violation=?,"
+                " wall_time=?, attempts=?, finished=? WHERE id=?",
+                (status, message, _json(raw_scalars), _json(responses), _json(terms), objective, violation,
+                 wall_time, attempts, time.time(), run_id))
+            self.db.execute("DELETE FROM histories WHERE run=?", (run_id,))
+            self.db.executemany(
+                "INSERT INTO histories (run, name, t, y) VALUES (?, ?, ?, ?)",
+                [(run_id, name, np.asarray(t, "<f8").tobytes(), np.asarray(y, "<f8").tobytes())
+                 for name, (t, y) in histories.items()])
+
+    def add_member(self, iteration, run_id, role):
+        with self.db:
+            self.db.execute("INSERT OR IGNORE INTO members (iteration, run, role) VALUES (?, ?, ?)",
+                            (iteration, run_id, role))
+
+    def find_id(self, run_id):
+        return self.db.execute("SELECT * FROM runs WHERE id=?", (run_id,)).fetchone()
+
+    def runs(self) -> list:
+        return self.db.execute("SELECT * FROM runs ORDER BY id").fetchall()
+
+    def members(self, iteration=None) -> list:
+        if iteration is None:
+            return self.db.execute("SELECT * FROM members ORDER BY iteration, run").fetchall()
+        return self.db.execute("SELECT * FROM members WHERE iteration=? ORDER BY run", (iteration,)).fetchall()
+
+    def histories(self, run_id) -> dict:
+        rows = self.db.execute("SELECT name, t, y FROM histories WHERE run=?", (run_id,)).fetchall()
+        return {r["name"]: (np.frombuffer(r["t"], "<f8"), np.frombuffer(r["y"], "<f8")) for r in rows}
+
+    # ------------------------------------------------------------------ iterations
+    def save_iteration(self, k, data: dict):
+        with self.db:
+            self.db.execute("INSERT OR REPLACE INTO iterations (k, data) VALUES (?, ?)", (k, _json(data)))
+
+    def iterations(self) -> list[dict]:
+        return [json.loads(r["data"]) for r in self.db.execute("SELECT data FROM iterations ORDER BY k")]
+
+
+def write_atomic(path, text: str):
+    """Write ``text`` to ``path`` through a temporary file and a rename (never half-written)."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    with open(tmp, "w", encoding="utf-8") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)

@@ -1,0 +1,13 @@
+"""Strategies: ``srsm`` (domain reduction) and ``single_stage``; ``run(ctx)`` returns an Outcome."""
+from . import srsm
+from .context import Context, Record
+from .domain_reduction import contraction, next_region
+
+STRATEGIES = {"srsm": srsm.run, "single_stage": srsm.run}
+
+
+def run(ctx):
+    return STRATEGIES[ctx.spec.strategy.type](ctx)
+
+
+__all__ = ["Context", "Record", "run", "contraction", "next_region", "srsm"]

@@ -1,0 +1,143 @@
+"""What every strategy uses: the study, the store, the evaluator and executor, and ``evaluate``."""
+from __future__ import annotations
+
+import json
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..evaluators import RunResult
+from ..objectives import Composite
+from ..responses import extract
+from ..space import Space
+from ..store import point_key
+
+
+@dataclass
+class Record:
+    """A finished run as the strategy sees it (responses derived from the stored raw results)."""
+
+    id: int
+    iteration: int
+    role: str
+    x: np.ndarray
+    status: str
+    message: str = ""
+    scalars: dict = field(default_factory=dict)       # scalar responses
+    histories: dict = field(default_factory=dict)     # history responses
+    terms: dict = field(default_factory=dict)
+    objective: float = float("nan")
+    violation: float = float("nan")
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+
+class Context:
+    def __init__(self, study, store, evaluator, executor, progress=None):
+        self.study = study
+        self.spec = study.spec
+        self.space = Space.from_study(study.spec)
+        self.composite = Composite(study)
+        self.store = store
+        self.evaluator = evaluator
+        self.executor = executor
+        self.progress = progress or (lambda event: None)
+        self.new_evaluations = 0
+        self.reused = 0
+
+    def rng(self, *stream):
+        """A generator derived from the study seed and a stream id (iteration, purpose, round)."""
+        return np.random.default_rng([self.spec.seed, *stream])
+
+    # ------------------------------------------------------------------ evaluation
+    def evaluate(self, X, iteration: int, role: str) -> list[Record]:
+        """Evaluate the points ``X`` (physical units); finished runs in the store are reused."""
+        X = np.atleast_2d(np.asarray(X, float))
+        names = self.space.names
+        keys = [point_key(names, x) for x in X]
+        records: dict[str, Record] = {}
+        todo: list[tuple[str, np.ndarray, int]] = []
+        for key, x in zip(keys, X):
+            if key in records or any(k == key for k, _, _ in todo):
+                continue
+            row = self.store.find(key)
+            if row is not None and row["status"] != "running":
+                records[key] = self.record(row)
+                self.reused += 1
+                continue
+            run_id = self.store.start_run(key, iteration, role, self.space.as_dict(x))
+            todo.append((key, x, run_id))
+        if todo:
+            self._run(todo, records, iteration, role)
+        out = [records[k] for k in keys]
+        for r in out:
+            self.store.add_member(iteration, r.id, role)
+        return out
+
+    def _run(self, todo, records, iteration, role):
+        ev = self.evaluator
+        designs = [self.space.as_dict(x) for _, x, _ in todo]
+        retries = self.spec.execution.retries
+        timeout = self.spec.execution.timeout
+        attempts = [0] * len(todo)
+        queue = list(range(len(todo)))
+        while queue:
+            batch = queue
+            queue = []
+            if ev.vectorised:
+                done = enumerate(ev.evaluate([designs[i] for i in batch]))
+            else:
+                done = self.executor.map(lambda d: ev.evaluate([d])[0], [designs[i] for i in batch])
+            for j, res in done:
+                i = batch[j]
+                attempts[i] += 1
+                if timeout is not None and res.ok and res.wall_time > timeout:
+                    res = RunResult("timeout", f"took {res.wall_time:.3g} s, over the timeout of {timeout:g} s",
+                                    wall_time=res.wall_time)
+                if not res.ok and attempts[i] <= retries:
+                    queue.append(i)
+                    continue
+                key, x, run_id = todo[i]
+                rec = self._finish(run_id, iteration, role, x, res, attempts[i])
+                records[key] = rec
+                self.new_evaluations += 1
+                self.progress({"event": "run", "iteration": iteration, "role": role, "run": run_id,
+                               "status": rec.status, "objective": rec.objective, "message": rec.message})
+
+    def _process(self, run_id, iteration, role, x, res: RunResult) -> Record:
+        rec = Record(run_id, iteration, role, np.asarray(x, float), res.status, res.message)
+        if not res.ok:
+            return rec
+        scalars, histories, problem = extract(self.spec.responses, res)
+        if problem is None:
+            try:
+                terms, obj, viol = self.composite.evaluate_run(scalars, histories)
+                if not np.isfinite(obj):
+                    problem = f"the objective is not finite ({obj})"
+            except Exception as exc:  # a term that cannot be computed from this run's data
+                problem = f"objective: {type(exc).__name__}: {exc}"
+        if problem is not None:
+            rec.status, rec.message = "failed", problem
+            return rec
+        rec.scalars, rec.histories, rec.terms, rec.objective, rec.violation = scalars, histories, terms, obj, viol
+        return rec
+
+    def _finish(self, run_id, iteration, role, x, res: RunResult, attempts: int) -> Record:
+        rec = self._process(run_id, iteration, role, x, res)
+        self.store.finish_run(
+            run_id, status=rec.status, message=rec.message, raw_scalars=res.scalars, responses=rec.scalars,
+            terms=rec.terms, objective=rec.objective if rec.ok else None,
+            violation=rec.violation if rec.ok else None, wall_time=res.wall_time, attempts=attempts,
+            histories=res.histories)
+        return rec
+
+    def record(self, row) -> Record:
+        """The Record of a finished store row (responses re-derived from the raw results)."""
+        params = json.loads(row["params"])
+        x = np.array([params[n] for n in self.space.names], float)
+        res = RunResult(row["status"], row["message"], json.loads(row["raw_scalars"]),
+                        self.store.histories(row["id"]) if row["status"] == "ok" else {}, row["wall_time"] or 0.0)
+        return self._process(row["id"], row["iteration"], row["role"], x, res)

@@ -1,0 +1,221 @@
+"""SRSM — the Successive Response Surface Method with domain reduction (Stander & Craig 2002),
+and ``single_stage`` (one design, one fit, one optimisation, one verification run).
+
+Per iteration k (lsopt-methods.md §1): a design in region k that keeps the previous optimum as a
+point, surfaces for every scalar response and a history surface for every curve term, the
+composite objective and the constraints minimised on the surfaces inside the region, the
+predicted optimum simulated, then the Stander–Craig update gives region k+1.  Stops when the
+design change and the objective change are under their tolerances (``and``/``or``), when every
+range is at its minimum, or at the iteration limit.  Every random choice comes from
+``default_rng([seed, k, ...])``, so a resumed study replays the same points.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from ..doe import DesignError, make_design
+from ..optimize import Problem, minimize
+from ..surrogate import PolynomialSurface
+from ..terms import n_terms
+from .domain_reduction import next_region
+
+
+@dataclass
+class Outcome:
+    stop_reason: str
+    iterations: int
+    failed: bool = False
+    final_fit: list = field(default_factory=list)      # records the last surfaces were fitted to
+    final_region: object = None
+
+
+def points_per_iteration(points, surface: str, n: int) -> int:
+    """``auto`` = ceil(1.5 p) + 1 for p surface terms (50 % over-sampling, Stander & Craig)."""
+    p = n_terms(surface, n)
+    return math.ceil(1.5 * p) + 1 if points == "auto" else int(points)
+
+
+def fit_surfaces(ctx, records, region, surface: str):
+    """``(curves, scalars)``: a history surface per curve term and a surface per scalar response."""
+    ok = [r for r in records if r.ok]
+    X = np.array([r.x for r in ok])
+    scalars = {name: PolynomialSurface(surface).fit(X, np.array([r.scalars[name] for r in ok]), region)
+               for name, resp in ctx.spec.responses.items() if resp.kind == "scalar"}
+    samples = [ctx.composite.curve_samples(r.histories) for r in ok]
+    curves = {t.name: PolynomialSurface(surface).fit(X, np.array([s[t.name] for s in samples]), region)
+              for t in ctx.composite.curve_terms}
+    return curves, scalars
+
+
+def run(ctx) -> Outcome:
+    st = ctx.spec.strategy
+    space = ctx.space
+    single = st.type == "single_stage"
+    p = n_terms(st.surface, space.n)
+    N = points_per_iteration(st.points, st.surface, space.n)
+    dr = st.domain_reduction
+    x_prev = np.array([ctx.spec.parameters[n].start_value for n in space.names])
+    r_prev = np.array([ctx.spec.parameters[n].range_value for n in space.names])
+    region = space.region_around(x_prev, r_prev, dr.boundary)
+    d_prev = np.zeros(space.n)
+    anchor = None
+    f_prev = float("nan")
+    if not single:
+        anchor = ctx.evaluate(x_prev[None, :], 1, "start")[0]
+        f_prev = anchor.objective if anchor.ok else float("nan")
+    iterations_done = 0
+    K = 1 if single else st.iterations
+    fit_records: list = []
+    for k in range(1, K + 1):
+        ctx.progress({"event": "iteration", "iteration": k, "of": K})
+        fixed = _fixed_points(ctx, st, anchor, region, k)
+        for r in fixed:
+            ctx.store.add_member(k, r.id, "reused")
+        n_new = max(N - len(fixed), 1)
+        try:
+            if st.design == "user" and k == 1:
+                X = _user_points(ctx)
+            else:
+                X = make_design(st.design, region, n_new, st.surface, ctx.rng(k, 0),
+                                fixed=np.array([r.x for r in fixed]) if fixed else None,
+                                levels=st.d_optimal.levels, max_candidates=st.d_optimal.max_candidates,
+                                restarts=st.d_optimal.restarts)
+        except DesignError as exc:
+            return Outcome(f"iteration {k}: no design: {exc}", iterations_done, failed=True)
+        new = ctx.evaluate(X, k, "doe")
+        fit_records = fixed + new
+        n_extra = 0
+        surfaces = _try_fit(ctx, fit_records, region, st.surface)
+        for extra_round in range(1, st.max_extra_rounds + 1):
+            if surfaces is not None:
+                break
+            ok = [r for r in fit_records if r.ok]
+            bad = [r.x for r in fit_records if not r.ok]
+            want = max(N - len(ok), p - len(ok) + 1, 1)
+            try:
+                X = make_design(st.design if st.design != "user" else "d_optimal", region, want, st.surface,
+                                ctx.rng(k, extra_round), fixed=np.array([r.x for r in ok]) if ok else None,
+                                exclude=np.array(bad) if bad else None, levels=st.d_optimal.levels,
+                                max_candidates=st.d_optimal.max_candidates, restarts=st.d_optimal.restarts)
+            except DesignError:
+                break
+            more = ctx.evaluate(X, k, "extra")
+            n_extra += len(more)
+            new += more
+            fit_records = fit_records + more
+            surfaces = _try_fit(ctx, fit_records, region, st.surface)
+        n_failed = sum(not r.ok for r in new) + (k == 1 and anchor is not None and not anchor.ok)
+        if surfaces is None:
+            n_ok = sum(r.ok for r in fit_records)
+            ctx.store.save_iteration(k, _iteration_row(ctx, k, region, None, None, None, float("nan"), float("nan"),
+                                                       n_points=len(fit_records), n_failed=n_failed, n_extra=n_extra,
+                                                       fit=None, note="gave up"))
+            return Outcome(f"iteration {k}: only {n_ok} successful runs for a {st.surface} surface of {p} terms "
+                           f"after {st.max_extra_rounds} rounds of extra points", iterations_done, failed=True)
+        curves, scalars = surfaces
+        fun_grad, cons, cons_jac, predict_terms = ctx.composite.surrogate(curves, scalars)
+        problem = Problem(lambda x: fun_grad(x)[0], region.lower, region.upper, grad=lambda x: fun_grad(x)[1],
+                          constraints=cons, constraints_jac=cons_jac)
+        opt = minimize(problem, st.optimizer, x0=np.clip(x_prev, region.lower, region.upper), rng=ctx.rng(k, 1000),
+                       asa_options=st.asa.model_dump(), lfopc_options=st.lfopc.model_dump())
+        x_opt = np.clip(opt.x, region.lower, region.upper)
+        verify = ctx.evaluate(x_opt[None, :], k, "verify")[0]
+        n_failed += int(not verify.ok)
+        f_cur = verify.objective if verify.ok else float("nan")
+        full = space.upper - space.lower
+        design_change = float(np.linalg.norm(x_opt - x_prev) / np.linalg.norm(full))
+        tol = st.tolerance
+        objective_change = abs(f_cur - f_prev) / max(abs(f_prev), tol.objective_floor) if np.isfinite(f_cur) and np.isfinite(f_prev) else float("nan")
+        fit_info = {name: _diag(s) for name, s in {**scalars, **curves}.items()}
+        ctx.store.save_iteration(k, _iteration_row(
+            ctx, k, region, x_opt, opt.fun, verify, design_change, objective_change, n_points=len(fit_records),
+            n_failed=n_failed, n_extra=n_extra, fit=fit_info, note=opt.message,
+            predicted_terms=predict_terms(x_opt)))
+        iterations_done = k
+        ctx.progress({"event": "iteration_done", "iteration": k, "predicted": opt.fun, "computed": f_cur,
+                      "design_change": design_change, "objective_change": objective_change, "failed": n_failed})
+        final_region = region
+        if single:
+            return Outcome("single stage completed", k, final_fit=fit_records, final_region=final_region)
+        d_ok = design_change < tol.design
+        o_ok = np.isfinite(objective_change) and objective_change < tol.objective
+        if (d_ok and o_ok) if tol.combine == "and" else (d_ok or o_ok):
+            return Outcome(f"converged: design change {design_change:.3g} and objective change "
+                           f"{objective_change:.3g} under the tolerances ({tol.combine})", k,
+                           final_fit=fit_records, final_region=final_region)
+        region, mv = next_region(space, x_prev, x_opt, r_prev, d_prev, gamma_pan=dr.gamma_pan,
+                                 gamma_osc=dr.gamma_osc, eta=dr.eta, min_range=dr.min_range, boundary=dr.boundary)
+        if k < K and np.all(mv.range <= dr.min_range * full * (1 + 1e-9)) and design_change < tol.design:
+            return Outcome("every range is at its minimum and the design no longer moves", k,
+                           final_fit=fit_records, final_region=final_region)
+        x_prev, r_prev, d_prev, f_prev = x_opt, mv.range, mv.d, f_cur
+        anchor = verify
+    return Outcome(f"reached the iteration limit ({K})", iterations_done, final_fit=fit_records,
+                   final_region=final_region)
+
+
+def _fixed_points(ctx, st, anchor, region, k):
+    if st.reuse_points == "none" or anchor is None:
+        return []
+    if st.reuse_points == "optimum":
+        return [anchor] if anchor.ok and region.contains(anchor.x)[0] else []
+    # every earlier successful point inside the region
+    earlier = {m["run"] for m in ctx.store.members() if m["iteration"] < k or m["role"] == "start"}
+    recs = [ctx.record(row) for row in ctx.store.runs() if row["id"] in earlier and row["status"] == "ok"]
+    return [r for r in recs if r.ok and region.contains(r.x)[0]]
+
+
+def _user_points(ctx):
+    df = pd.read_csv(ctx.study.base_dir / ctx.spec.strategy.points_file)
+    missing = [n for n in ctx.space.names if n not in df.columns]
+    if missing:
+        raise DesignError(f"points file lacks columns {missing}")
+    X = df[list(ctx.space.names)].to_numpy(float)
+    if np.any(X < ctx.space.lower) or np.any(X > ctx.space.upper):
+        raise DesignError("points file has points outside the parameter bounds")
+    return X
+
+
+def _try_fit(ctx, records, region, surface):
+    try:
+        return fit_surfaces(ctx, records, region, surface)
+    except ValueError:
+        return None
+
+
+def _diag(s: PolynomialSurface) -> dict:
+    d = s.diagnostics
+
+    def agg(a):
+        a = np.asarray(a, float)
+        return float(a[0]) if a.size == 1 else float(np.nanmean(a))
+    return {"r2": agg(d.r2), "r2_adj": agg(d.r2_adj), "rmse": agg(d.rmse), "press_rmse": agg(d.press_rmse),
+            "n_points": d.n_points, "n_terms": d.n_terms}
+
+
+def _iteration_row(ctx, k, region, x_opt, predicted, verify, design_change, objective_change, *, n_points,
+                   n_failed, n_extra, fit, note, predicted_terms=None):
+    names = ctx.space.names
+    row = {"iteration": k}
+    row.update({f"lower_{n}": float(v) for n, v in zip(names, region.lower)})
+    row.update({f"upper_{n}": float(v) for n, v in zip(names, region.upper)})
+    if x_opt is not None:
+        row.update({n: float(v) for n, v in zip(names, x_opt)})
+    row["predicted_objective"] = float(predicted) if predicted is not None else None
+    row["computed_objective"] = (float(verify.objective) if verify is not None and verify.ok else None)
+    row["design_change"] = design_change
+    row["objective_change"] = objective_change
+    row["verify_run"] = verify.id if verify is not None else None
+    row["verify_status"] = verify.status if verify is not None else None
+    row["n_points"] = n_points
+    row["n_failed"] = n_failed
+    row["n_extra"] = n_extra
+    row["predicted_terms"] = predicted_terms or {}
+    row["computed_terms"] = verify.terms if verify is not None and verify.ok else {}
+    row["fit"] = fit or {}
+    row["note"] = note
+    return row

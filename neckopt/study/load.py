@@ -1,0 +1,293 @@
+"""Load a study file: strict YAML, schema validation, cross-references, target data.
+
+Every problem becomes ``FILE:LINE: dotted.key: message`` (a :class:`StudyError`).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pydantic
+
+from ..errors import StudyError
+from .spec import CurveMSETerm, StudySpec
+from .yamlload import dotted, load_yaml
+
+_PLACEHOLDER = re.compile(r"^\{([A-Za-z_][A-Za-z0-9_]*)\}$")
+
+
+@dataclass
+class Study:
+    """A validated study: the spec, where it came from and the target curves it refers to."""
+
+    spec: StudySpec
+    path: Path
+    text: str
+    lines: dict = field(repr=False, default_factory=dict)
+    targets: dict = field(repr=False, default_factory=dict)   # name -> pandas.DataFrame
+
+    @property
+    def base_dir(self) -> Path:
+        return self.path.parent
+
+    @property
+    def parameter_names(self) -> list[str]:
+        return list(self.spec.parameters)
+
+    def term_names(self) -> list[str]:
+        return [term_name(t, i) for i, t in enumerate(self.spec.objective.terms)]
+
+    def target_curve(self, ref: str):
+        """``'name.column'`` -> (t, y) arrays of the reference curve (NaN rows dropped)."""
+        tname, col = ref.split(".", 1)
+        df = self.targets[tname]
+        tcol = self.spec.targets[tname].time
+        sub = df[[tcol, col]].dropna()
+        return sub[tcol].to_numpy(float), sub[col].to_numpy(float)
+
+    def evaluation_hash(self) -> str:
+        """Hash of what determines a run's result (parameters, constants, evaluator, responses)."""
+        s = self.spec
+        payload = {
+            "parameters": sorted(s.parameters),
+            "constants": s.constants,
+            "evaluator": s.evaluator.model_dump(mode="json"),
+            "responses": {k: v.model_dump(mode="json", by_alias=True) for k, v in s.responses.items()},
+        }
+        return hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def term_name(term, index: int) -> str:
+    return term.name or f"{term.type}_{term.response}"
+
+
+def load_study(path, *, check_evaluator: bool = True) -> Study:
+    """Read and validate a study file; ``check_evaluator`` also asks the backend to check its
+    settings (for ``python``: import the function)."""
+    path = Path(path)
+    fname = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise StudyError([(fname, None, "", "no such study file")]) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise StudyError([(fname, None, "", f"cannot read the study file: {exc}")]) from None
+    data, lines = load_yaml(text, fname)
+    if not isinstance(data, dict):
+        raise StudyError([(fname, 1, "", "a study file is a mapping of keys (name, parameters, evaluator, ...)")])
+    try:
+        spec = StudySpec.model_validate(data)
+    except pydantic.ValidationError as exc:
+        raise StudyError([_problem(fname, lines, data, err) for err in exc.errors()]) from None
+    study = Study(spec=spec, path=path.resolve(), text=text, lines=lines)
+    problems = _cross_check(study, fname, check_evaluator)
+    if problems:
+        raise StudyError(problems)
+    return study
+
+
+# ---------------------------------------------------------------- pydantic errors -> lines
+def _problem(fname, lines, data, err):
+    loc = list(err["loc"])
+    path, node = [], data
+    for i, el in enumerate(loc):
+        if isinstance(node, dict) and el in node:
+            path.append(el)
+            node = node[el]
+        elif isinstance(node, list) and isinstance(el, int) and el < len(node):
+            path.append(el)
+            node = node[el]
+        elif i == len(loc) - 1 and err["type"] in ("missing", "extra_forbidden"):
+            path.append(el)
+        # otherwise a union tag (e.g. 'python', 'int') that is not a key: skip it
+    line = _line_of(lines, tuple(path))
+    return (fname, line, dotted(path), _message(err, path))
+
+
+def _line_of(lines, path):
+    while path not in lines and path:
+        path = path[:-1]
+    return lines.get(path)
+
+
+def _message(err, path):
+    t, msg = err["type"], err["msg"]
+    if t == "missing":
+        return "required key is missing"
+    if t == "extra_forbidden":
+        allowed = _allowed_keys(path[:-1])
+        return "unknown key" + (f"; allowed here: {', '.join(allowed)}" if allowed else "")
+    if t == "union_tag_invalid":
+        ctx = err.get("ctx", {})
+        return f"unknown type {ctx.get('tag')!r}; allowed: {ctx.get('expected_tags')}"
+    if t == "union_tag_not_found":
+        return "needs a 'type' key"
+    if msg.startswith("Value error, "):
+        msg = msg[len("Value error, "):]
+    if t in ("float_parsing", "float_type", "int_parsing", "int_type", "string_type", "bool_type", "dict_type", "list_type"):
+        msg += f" (got {err.get('input')!r})"
+    return msg
+
+
+def _allowed_keys(path) -> list[str]:
+    """Walk the spec models along a data path and list the keys allowed there."""
+    ann: object = StudySpec
+    for el in path:
+        ann = _descend(ann, el)
+        if ann is None:
+            return []
+    models = [m for m in _members(ann) if isinstance(m, type) and issubclass(m, pydantic.BaseModel)]
+    keys: list[str] = []
+    for m in models:
+        for name, f in m.model_fields.items():
+            k = f.alias or name
+            if k not in keys:
+                keys.append(k)
+    return keys
+
+
+def _members(ann):
+    origin = typing.get_origin(ann)
+    if origin is typing.Annotated:
+        return _members(typing.get_args(ann)[0])
+    if origin in (typing.Union, getattr(__import__("types"), "UnionType", None)):
+        out = []
+        for a in typing.get_args(ann):
+            out += _members(a)
+        return out
+    return [ann]
+
+
+def _descend(ann, el):
+    for m in _members(ann):
+        if isinstance(m, type) and issubclass(m, pydantic.BaseModel):
+            for name, f in m.model_fields.items():
+                if el in (name, f.alias):
+                    return f.annotation
+        origin = typing.get_origin(m)
+        if origin is dict and isinstance(el, str):
+            return typing.get_args(m)[1]
+        if origin is list and isinstance(el, int):
+            return typing.get_args(m)[0]
+    return None
+
+
+# ---------------------------------------------------------------- cross-references
+def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list:
+    s, lines = study.spec, study.lines
+    problems: list = []
+
+    def add(path, message):
+        problems.append((fname, _line_of(lines, tuple(path)), dotted(path), message))
+
+    clash = set(s.parameters) & set(s.constants)
+    for name in sorted(clash):
+        add(("constants", name), f"{name!r} is both a parameter and a constant")
+
+    # placeholders in evaluator settings
+    known = set(s.parameters) | set(s.constants)
+    raw_eval = s.evaluator.model_dump(mode="python")
+    for path, value in _walk_strings(raw_eval, ("evaluator",)):
+        if "{" in value or "}" in value:
+            m = _PLACEHOLDER.match(value)
+            if not m:
+                add(path, f"bad placeholder {value!r}: a placeholder is the whole value, written \"{{NAME}}\"")
+            elif m.group(1) not in known:
+                add(path, f"placeholder {value!r} names no parameter or constant; known: {', '.join(sorted(known))}")
+
+    # responses
+    for rname, r in s.responses.items():
+        if r.from_ is not None:
+            src = s.responses.get(r.from_)
+            if src is None or src.kind != "history":
+                hist = [k for k, v in s.responses.items() if v.kind == "history"]
+                add(("responses", rname, "from"), f"'from' must name a history response; histories: {', '.join(hist) or 'none'}")
+
+    # targets: file exists, time column, numeric
+    import pandas as pd
+    for tname, t in s.targets.items():
+        tpath = study.base_dir / t.file
+        try:
+            df = pd.read_csv(tpath)
+        except FileNotFoundError:
+            add(("targets", tname, "file"), f"target file not found: {t.file} (relative to the study file's folder)")
+            continue
+        except Exception as exc:  # malformed CSV
+            add(("targets", tname, "file"), f"cannot read target CSV {t.file}: {exc}")
+            continue
+        if t.time not in df.columns:
+            add(("targets", tname, "time"), f"time column {t.time!r} not in {t.file}; columns: {', '.join(map(str, df.columns))}")
+            continue
+        bad = [c for c in df.columns if not pd.api.types.is_numeric_dtype(df[c])]
+        if bad:
+            add(("targets", tname, "file"), f"non-numeric columns in {t.file}: {', '.join(map(str, bad))}")
+            continue
+        tt = df[t.time].to_numpy(float)
+        if len(tt) < 2 or not (tt[1:] > tt[:-1]).all():
+            add(("targets", tname, "time"), f"time column {t.time!r} of {t.file} must be strictly increasing with at least 2 rows")
+            continue
+        study.targets[tname] = df
+
+    # objective terms
+    names_seen: dict = {}
+    for i, term in enumerate(s.objective.terms):
+        base = ("objective", "terms", i)
+        r = s.responses.get(term.response)
+        if r is None:
+            add(base + ("response",), f"unknown response {term.response!r}; responses: {', '.join(s.responses)}")
+        elif isinstance(term, CurveMSETerm):
+            if r.kind != "history":
+                add(base + ("response",), f"curve_mse needs a history response; {term.response!r} is a scalar")
+            if "." not in term.target:
+                add(base + ("target",), f"target must be 'target_name.column', got {term.target!r}")
+            else:
+                tname, col = term.target.split(".", 1)
+                if tname not in s.targets:
+                    add(base + ("target",), f"unknown target {tname!r}; targets: {', '.join(s.targets) or 'none'}")
+                elif tname in study.targets and col not in study.targets[tname].columns:
+                    cols = [c for c in study.targets[tname].columns if c != s.targets[tname].time]
+                    add(base + ("target",), f"column {col!r} not in target {tname!r}; columns: {', '.join(map(str, cols))}")
+        elif r.kind != "scalar":
+            add(base + ("response",), f"a 'response' term needs a scalar response; {term.response!r} is a history")
+        n = term_name(term, i)
+        if n in names_seen:
+            add(base, f"two objective terms are called {n!r}; give them distinct 'name's")
+        names_seen[n] = i
+
+    for i, c in enumerate(s.constraints):
+        r = s.responses.get(c.response)
+        if r is None:
+            add(("constraints", i, "response"), f"unknown response {c.response!r}; responses: {', '.join(s.responses)}")
+        elif r.kind != "scalar":
+            add(("constraints", i, "response"), f"constraints apply to scalar responses; {c.response!r} is a history")
+
+    if s.strategy.points_file is not None and not (study.base_dir / s.strategy.points_file).is_file():
+        add(("strategy", "points_file"), f"points file not found: {s.strategy.points_file}")
+
+    if not problems and check_evaluator:
+        problems += _check_evaluator(study, fname)
+    return problems
+
+
+def _walk_strings(obj, path):
+    if isinstance(obj, str):
+        yield path, obj
+    elif isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from _walk_strings(v, path + (k,))
+    elif isinstance(obj, (list, tuple)):
+        for i, v in enumerate(obj):
+            yield from _walk_strings(v, path + (i,))
+
+
+def _check_evaluator(study: Study, fname: str) -> list:
+    from ..evaluators import check_settings
+    problems = []
+    for key, message in check_settings(study):
+        path = ("evaluator",) + tuple(key)
+        problems.append((fname, _line_of(study.lines, path), dotted(path), message))
+    return problems

@@ -1,0 +1,241 @@
+"""The study-file contract (DESIGN.md §3) as pydantic v2 models.
+
+Unknown keys are errors everywhere (``extra="forbid"``).  Cross-references between sections
+(responses named by terms, target columns, placeholders) are checked in :mod:`neckopt.study.load`
+so that each problem can point at its own line.
+"""
+from __future__ import annotations
+
+from typing import Annotated, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+NAME = r"^[A-Za-z_][A-Za-z0-9_]*$"
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Parameter(_Strict):
+    """A continuous design variable."""
+
+    lower: float
+    upper: float
+    start: float | None = Field(None, description="start point; defaults to the centre of the bounds")
+    range: float | None = Field(None, gt=0, description="initial subregion width; defaults to upper - lower")
+
+    @model_validator(mode="after")
+    def _check(self):
+        if not self.upper > self.lower:
+            raise ValueError(f"upper ({self.upper}) must be greater than lower ({self.lower})")
+        if self.start is not None and not self.lower <= self.start <= self.upper:
+            raise ValueError(f"start ({self.start}) must lie within [lower, upper] = [{self.lower}, {self.upper}]")
+        if self.range is not None and self.range > self.upper - self.lower:
+            raise ValueError(f"range ({self.range}) must not exceed upper - lower ({self.upper - self.lower})")
+        return self
+
+    @property
+    def start_value(self) -> float:
+        return 0.5 * (self.lower + self.upper) if self.start is None else self.start
+
+    @property
+    def range_value(self) -> float:
+        return self.upper - self.lower if self.range is None else self.range
+
+
+class PythonEvaluator(_Strict):
+    """``module:function(params, **options) -> {"scalars": {...}, "histories": {name: (t, y)}}``."""
+
+    type: Literal["python"]
+    function: str = Field(pattern=r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$",
+                          description="'package.module:function'; the study file's folder is searched first")
+    batch: bool = Field(False, description="the function takes a list of parameter dicts and returns a list")
+    options: dict[str, object] = Field(default_factory=dict, description="keyword arguments passed to the function")
+
+
+# One member today; the head-neck and command backends join this union (discriminated on `type`).
+EvaluatorSpec = Annotated[Union[PythonEvaluator], Field(discriminator="type")]
+
+
+class Response(_Strict):
+    """What is read from each run: a history channel, a scalar, or a scalar derived from a history."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+    history: str | None = None
+    scalar: str | None = None
+    from_: str | None = Field(None, alias="from")
+    op: Literal["max", "min", "at", "integral", "final"] | None = None
+    at: float | None = Field(None, description="time in s for op: at")
+
+    @model_validator(mode="after")
+    def _check(self):
+        given = [k for k in ("history", "scalar", "from_") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError("give exactly one of 'history', 'scalar' or 'from'")
+        if self.from_ is not None:
+            if self.op is None:
+                raise ValueError("'from' needs 'op' (max, min, at, integral, final)")
+            if self.op == "at" and self.at is None:
+                raise ValueError("op 'at' needs 'at' (time in s)")
+        elif self.op is not None or self.at is not None:
+            raise ValueError("'op' and 'at' go only with 'from'")
+        return self
+
+    @property
+    def kind(self) -> str:
+        return "history" if self.history is not None else "scalar"
+
+
+class Target(_Strict):
+    """Reference curves: a CSV file with a time column and one column per curve."""
+
+    file: str
+    time: str = "time"
+
+
+class CurveMSETerm(_Strict):
+    """LS-OPT's MSE: mean over target points of ((model - target)/scale)²."""
+
+    type: Literal["curve_mse"]
+    response: str
+    target: str = Field(description="'target_name.column'")
+    weight: float = Field(1.0, ge=0)
+    scale: float | None = Field(None, gt=0, description="defaults to max |target|")
+    name: str | None = Field(None, pattern=NAME)
+
+
+class ResponseTerm(_Strict):
+    """A scalar response, minimised (goal: min) or maximised (goal: max)."""
+
+    type: Literal["response"]
+    response: str
+    goal: Literal["min", "max"] = "min"
+    weight: float = Field(1.0, ge=0)
+    name: str | None = Field(None, pattern=NAME)
+
+
+# `cora` and `iso18571` terms (rating maximised) join this union with the metrics issue.
+TermSpec = Annotated[Union[CurveMSETerm, ResponseTerm], Field(discriminator="type")]
+
+
+class Objective(_Strict):
+    terms: list[TermSpec] = Field(min_length=1)
+
+
+class Constraint(_Strict):
+    response: str
+    lower: float | None = None
+    upper: float | None = None
+    name: str | None = Field(None, pattern=NAME)
+
+    @model_validator(mode="after")
+    def _check(self):
+        if self.lower is None and self.upper is None:
+            raise ValueError("a constraint needs 'lower', 'upper' or both")
+        if self.lower is not None and self.upper is not None and not self.upper > self.lower:
+            raise ValueError(f"upper ({self.upper}) must be greater than lower ({self.lower})")
+        return self
+
+
+class DomainReduction(_Strict):
+    """Stander & Craig (2002) pan/zoom/oscillation parameters (LS-OPT defaults as recalled, [R])."""
+
+    gamma_pan: float = Field(1.0, gt=0, le=1)
+    gamma_osc: float = Field(0.6, gt=0, le=1)
+    eta: float = Field(0.6, gt=0, le=1)
+    min_range: float = Field(0.01, gt=0, le=1, description="fraction of each parameter's full width")
+    boundary: Literal["shift", "trim"] = "shift"
+
+
+class Tolerance(_Strict):
+    design: float = Field(0.01, gt=0)
+    objective: float = Field(0.01, gt=0)
+    combine: Literal["and", "or"] = "and"
+    objective_floor: float = Field(
+        1e-6, ge=0, description="absolute floor of the objective-change denominator (MSE tends to 0)")
+
+
+class DOptimalOptions(_Strict):
+    levels: int = Field(3, ge=2, le=11, description="levels per variable of the candidate grid")
+    max_candidates: int = Field(5000, ge=10, description="above this, a space-filling candidate set is used")
+    restarts: int = Field(5, ge=1)
+
+
+class ASAOptions(_Strict):
+    """Ingber's ASA options (defaults of asa_usr.c except the limits, which suit metamodels)."""
+
+    limit_acceptances: int = Field(1000, ge=10)
+    limit_generated: int = Field(20000, ge=100)
+    temperature_ratio_scale: float = Field(1e-5, gt=0, lt=1)
+    temperature_anneal_scale: float = Field(100.0, gt=1)
+    cost_parameter_scale_ratio: float = Field(1.0, gt=0)
+    number_cost_samples: int = Field(5, ge=1)
+    acceptance_frequency_modulus: int = Field(100, ge=1)
+    delta_x: float = Field(1e-3, gt=0)
+    penalty: float = Field(1e3, gt=0)
+
+
+class LFOPCOptions(_Strict):
+    """Snyman's LFOPC options (LS-OPT names; defaults as recalled, [R])."""
+
+    mu: float = Field(1e2, gt=0)
+    mumax: float = Field(1e4, gt=0)
+    xtol: float = Field(1e-8, gt=0)
+    eg: float = Field(1e-5, gt=0)
+    delt: float | None = Field(None, gt=0, description="maximum step in normalised units")
+    steps: int = Field(10000, ge=10)
+
+
+class Strategy(_Strict):
+    type: Literal["srsm", "single_stage"] = "srsm"
+    iterations: int = Field(10, ge=1, le=1000)
+    points: Literal["auto"] | Annotated[int, Field(ge=2)] = "auto"
+    design: Literal["d_optimal", "lhs", "space_filling", "full_factorial", "koshal", "user"] = "d_optimal"
+    points_file: str | None = Field(None, description="CSV of parameter columns, for design: user")
+    surface: Literal["linear", "elliptic", "interaction", "quadratic"] = "linear"
+    optimizer: Literal["hybrid_sa", "asa", "lfopc"] = "hybrid_sa"
+    reuse_points: Literal["optimum", "region", "none"] = Field(
+        "optimum", description="earlier points kept in an iteration's design: the last optimum, all inside the region, or none")
+    max_extra_rounds: int = Field(3, ge=0, description="rounds of extra points drawn when too many runs fail")
+    domain_reduction: DomainReduction = DomainReduction()
+    tolerance: Tolerance = Tolerance()
+    d_optimal: DOptimalOptions = DOptimalOptions()
+    asa: ASAOptions = ASAOptions()
+    lfopc: LFOPCOptions = LFOPCOptions()
+
+    @model_validator(mode="after")
+    def _check(self):
+        if self.design == "user" and self.points_file is None:
+            raise ValueError("design 'user' needs 'points_file'")
+        return self
+
+
+class Execution(_Strict):
+    backend: Literal["local"] = "local"
+    jobs: int = Field(1, ge=1, le=1024)
+    retries: int = Field(0, ge=0, le=10, description="re-runs of a failed run before it counts as failed")
+    timeout: float | None = Field(None, gt=0, description="s per run")
+
+
+class Analysis(_Strict):
+    correlation: list[Literal["pearson", "spearman"]] = ["pearson", "spearman"]
+    confidence: float = Field(0.95, gt=0, lt=1)
+
+
+class StudySpec(_Strict):
+    """A whole study file."""
+
+    name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
+    description: str | None = None
+    seed: int = Field(0, ge=0)
+    parameters: dict[Annotated[str, Field(pattern=NAME)], Parameter] = Field(min_length=1)
+    constants: dict[Annotated[str, Field(pattern=NAME)], float | int | str | bool] = Field(default_factory=dict)
+    evaluator: EvaluatorSpec
+    responses: dict[Annotated[str, Field(pattern=NAME)], Response] = Field(min_length=1)
+    targets: dict[Annotated[str, Field(pattern=NAME)], Target] = Field(default_factory=dict)
+    objective: Objective
+    constraints: list[Constraint] = Field(default_factory=list)
+    strategy: Strategy = Strategy()
+    execution: Execution = Execution()
+    analysis: Analysis = Analysis()

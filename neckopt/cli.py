@@ -33,11 +33,14 @@ def _parser():
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s: %(message)s")
-    from .errors import NeckoptError
+    from .errors import NeckoptError, StudyError
     try:
         return _COMMANDS[args.command](args)
+    except StudyError as exc:          # each line already reads FILE:LINE: key: message
+        print(exc, file=sys.stderr)
+        return exc.exit_code
     except NeckoptError as exc:
-        print(f"neckopt: {exc}" if "\n" not in str(exc) else str(exc), file=sys.stderr)
+        print(f"neckopt: {exc}", file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
         print("neckopt: interrupted; finished runs are stored, continue with --resume", file=sys.stderr)
@@ -106,7 +109,7 @@ class _Progress:
         if kind == "run":
             self.runs += 1
             self.failed += ev["status"] != "ok"
-            if ev["status"] == "ok" and ev["objective"] == ev["objective"]:
+            if ev["status"] == "ok" and ev["violation"] <= 1e-6:     # best feasible so far
                 self.best = min(self.best, ev["objective"])
             if self.bar is not None:
                 self.bar.update(1)

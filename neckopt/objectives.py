@@ -34,12 +34,13 @@ class CurveTerm:
     def residuals(self, model_at_t: np.ndarray) -> np.ndarray:
         return (model_at_t - self.y) / self.scale
 
-    def from_surfaces(self, x, curves, scalars):
-        S = curves[self.name]
-        r = self.residuals(S.predict(x))
-        J = S.gradient(x) / self.scale
-        P = len(r)
-        return float(np.mean(r ** 2)), (2.0 / P) * (r @ J)
+    def from_prediction(self, pred: dict, jac: dict | None = None):
+        """Value (and gradient when ``jac`` is given) from the predicted curve."""
+        r = self.residuals(pred[self.name])
+        v = float(np.mean(r ** 2))
+        if jac is None:
+            return v, None
+        return v, (2.0 / len(r)) * (r @ jac[self.name]) / self.scale
 
 
 @dataclass
@@ -52,9 +53,9 @@ class ScalarTerm:
     def from_run(self, histories, scalars) -> float:
         return self.sign * scalars[self.response]
 
-    def from_surfaces(self, x, curves, scalars):
-        S = scalars[self.response]
-        return self.sign * float(S.predict(x)), self.sign * S.gradient(x)
+    def from_prediction(self, pred: dict, jac: dict | None = None):
+        v = self.sign * float(pred[self.response][0])
+        return v, None if jac is None else self.sign * jac[self.response][0]
 
 
 @dataclass
@@ -125,25 +126,68 @@ class Composite:
         return out
 
     # -------------------------------------------------------------- on surfaces
-    def surrogate(self, curves: dict, scalars: dict):
-        """``(fun, grad, constraints, constraints_jac)`` on fitted surfaces."""
-        terms, cons = self.terms, self.constraints
+    def surrogate(self, curves: dict, scalars: dict) -> "SurrogateObjective":
+        return SurrogateObjective(self, curves, scalars)
 
-        def fun_grad(x):
-            f, g = 0.0, 0.0
-            for t in terms:
-                v, dv = t.from_surfaces(x, curves, scalars)
-                f += t.weight * v
-                g = g + t.weight * dv
-            return f, np.asarray(g, float) * np.ones(len(x))
 
-        def constraints(x):
-            return np.array([c.g(float(scalars[c.response].predict(x))) for c in cons])
+class SurrogateObjective:
+    """The composite objective and constraints on fitted surfaces.
 
-        def constraints_jac(x):
-            return np.array([c.dg(scalars[c.response].gradient(x)) for c in cons]).reshape(len(cons), len(x))
+    All surfaces of an iteration share the region and term set, so their coefficients are
+    stacked and one model row gives every predicted curve sample and scalar (one product per
+    evaluation: the metamodel optimiser calls this thousands of times)."""
 
-        def predict_terms(x):
-            return {t.name: t.from_surfaces(x, curves, scalars)[0] for t in terms}
+    def __init__(self, composite: Composite, curves: dict, scalars: dict):
+        self.terms, self.cons = composite.terms, composite.constraints
+        surfaces = {**curves, **scalars}
+        first = next(iter(surfaces.values()))
+        self.region, self.E = first.region, first.E
+        self._slices, cols, start = {}, [], 0
+        for name, srf in surfaces.items():
+            m = srf.coef.shape[1]
+            self._slices[name] = slice(start, start + m)
+            cols.append(srf.coef)
+            start += m
+        self._C = np.hstack(cols)
 
-        return fun_grad, (constraints if cons else None), (constraints_jac if cons else None), predict_terms
+    def predict(self, x) -> dict:
+        from .terms import model_matrix
+        row = model_matrix(self.region.to_unit(x)[None, :], self.E)[0] @ self._C
+        return {k: row[s] for k, s in self._slices.items()}
+
+    def jacobian(self, x) -> dict:
+        from .terms import model_gradient
+        G = model_gradient(self.region.to_unit(x), self.E) * (2.0 / self.region.width)[None, :]
+        J = self._C.T @ G
+        return {k: J[s] for k, s in self._slices.items()}
+
+    def fun(self, x) -> float:
+        pred = self.predict(x)
+        return float(sum(t.weight * t.from_prediction(pred)[0] for t in self.terms))
+
+    def grad(self, x) -> np.ndarray:
+        pred, jac = self.predict(x), self.jacobian(x)
+        g = np.zeros(len(x))
+        for t in self.terms:
+            g += t.weight * t.from_prediction(pred, jac)[1]
+        return g
+
+    def term_values(self, x) -> dict:
+        pred = self.predict(x)
+        return {t.name: t.from_prediction(pred)[0] for t in self.terms}
+
+    def constraints(self, x) -> np.ndarray:
+        pred = self.predict(x)
+        return np.array([c.g(float(pred[c.response][0])) for c in self.cons])
+
+    def constraints_jac(self, x) -> np.ndarray:
+        jac = self.jacobian(x)
+        return np.array([c.dg(jac[c.response][0]) for c in self.cons]).reshape(len(self.cons), len(x))
+
+    def problem(self):
+        """The :class:`~neckopt.optimize.Problem` of minimising this inside the region."""
+        from .optimize import Problem
+        cons = bool(self.cons)
+        return Problem(self.fun, self.region.lower, self.region.upper, grad=self.grad,
+                       constraints=self.constraints if cons else None,
+                       constraints_jac=self.constraints_jac if cons else None)

@@ -45,7 +45,7 @@ def point_key(names, x) -> str:
 
 
 def _json(obj) -> str:
-    return json.dumps(obj, sort_keys=True, allow_nan=True)
+    return json.dumps(obj, allow_nan=True)
 
 
 class Store:

@@ -25,6 +25,10 @@ def make_design(kind: str, region, n_points: int, term_set: str, rng, *, fixed=N
     exclude_z = None if exclude is None or len(exclude) == 0 else region.to_unit(np.atleast_2d(exclude))
     if kind == "d_optimal":
         E = exponents(term_set, n)
+        n_fixed = 0 if fixed_z is None else len(fixed_z)
+        # a grid with room to choose: at least twice as many candidates as points
+        while levels < 11 and levels ** n < 2 * (n_points + n_fixed) and (levels + 2) ** n <= max_candidates:
+            levels += 2
         cand = candidate_grid(n, levels, max_candidates, rng)
         res = select(cand, n_points, E, fixed=fixed_z, exclude=exclude_z, restarts=restarts, rng=rng)
         z = cand[res.indices]

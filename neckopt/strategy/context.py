@@ -105,7 +105,8 @@ class Context:
                 records[key] = rec
                 self.new_evaluations += 1
                 self.progress({"event": "run", "iteration": iteration, "role": role, "run": run_id,
-                               "status": rec.status, "objective": rec.objective, "message": rec.message})
+                               "status": rec.status, "objective": rec.objective, "violation": rec.violation,
+                               "message": rec.message})
 
     def _process(self, run_id, iteration, role, x, res: RunResult) -> Record:
         rec = Record(run_id, iteration, role, np.asarray(x, float), res.status, res.message)

@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 
 from ..doe import DesignError, make_design
-from ..optimize import Problem, minimize
+from ..optimize import minimize
 from ..surrogate import PolynomialSurface
 from ..terms import n_terms
 from .domain_reduction import next_region
@@ -117,10 +117,8 @@ def run(ctx) -> Outcome:
             return Outcome(f"iteration {k}: only {n_ok} successful runs for a {st.surface} surface of {p} terms "
                            f"after {st.max_extra_rounds} rounds of extra points", iterations_done, failed=True)
         curves, scalars = surfaces
-        fun_grad, cons, cons_jac, predict_terms = ctx.composite.surrogate(curves, scalars)
-        problem = Problem(lambda x: fun_grad(x)[0], region.lower, region.upper, grad=lambda x: fun_grad(x)[1],
-                          constraints=cons, constraints_jac=cons_jac)
-        opt = minimize(problem, st.optimizer, x0=np.clip(x_prev, region.lower, region.upper), rng=ctx.rng(k, 1000),
+        model = ctx.composite.surrogate(curves, scalars)
+        opt = minimize(model.problem(), st.optimizer, x0=np.clip(x_prev, region.lower, region.upper), rng=ctx.rng(k, 1000),
                        asa_options=st.asa.model_dump(), lfopc_options=st.lfopc.model_dump())
         x_opt = np.clip(opt.x, region.lower, region.upper)
         verify = ctx.evaluate(x_opt[None, :], k, "verify")[0]
@@ -134,7 +132,7 @@ def run(ctx) -> Outcome:
         ctx.store.save_iteration(k, _iteration_row(
             ctx, k, region, x_opt, opt.fun, verify, design_change, objective_change, n_points=len(fit_records),
             n_failed=n_failed, n_extra=n_extra, fit=fit_info, note=opt.message,
-            predicted_terms=predict_terms(x_opt)))
+            predicted_terms=model.term_values(x_opt)))
         iterations_done = k
         ctx.progress({"event": "iteration_done", "iteration": k, "predicted": opt.fun, "computed": f_cur,
                       "design_change": design_change, "objective_change": objective_change, "failed": n_failed})
@@ -190,9 +188,10 @@ def _try_fit(ctx, records, region, surface):
 def _diag(s: PolynomialSurface) -> dict:
     d = s.diagnostics
 
-    def agg(a):
+    def agg(a):   # one value for a scalar surface, the mean over the samples of a history surface
         a = np.asarray(a, float)
-        return float(a[0]) if a.size == 1 else float(np.nanmean(a))
+        a = a[np.isfinite(a)]
+        return float(a.mean()) if a.size else float("nan")
     return {"r2": agg(d.r2), "r2_adj": agg(d.r2_adj), "rmse": agg(d.rmse), "press_rmse": agg(d.press_rmse),
             "n_points": d.n_points, "n_terms": d.n_terms}
 

@@ -104,6 +104,8 @@ def _problem(fname, lines, data, err):
         elif i == len(loc) - 1 and err["type"] in ("missing", "extra_forbidden"):
             path.append(el)
         # otherwise a union tag (e.g. 'python', 'int') that is not a key: skip it
+    if err["type"] == "union_tag_invalid" and isinstance(node, dict) and "type" in node:
+        path.append("type")
     line = _line_of(lines, tuple(path))
     return (fname, line, dotted(path), _message(err, path))
 

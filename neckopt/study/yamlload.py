@@ -13,7 +13,8 @@ import yaml
 
 from ..errors import StudyError
 
-_YAML11_BOOL = re.compile(r"^(y|Y|yes|Yes|YES|n|N|no|No|NO|on|On|ON|off|Off|OFF)$")
+# the words PyYAML (YAML 1.1) turns into booleans besides true/false
+_YAML11_BOOL = re.compile(r"^(yes|Yes|YES|no|No|NO|on|On|ON|off|Off|OFF)$")
 _BOOL = re.compile(r"^(true|True|TRUE|false|False|FALSE)$")
 
 

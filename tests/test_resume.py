@@ -1,0 +1,62 @@
+"""A study killed with SIGKILL at several moments resumes to the uninterrupted result, and no
+parameter point is ever evaluated twice."""
+import json
+import signal
+import subprocess
+import sys
+import time
+from collections import Counter
+
+import pandas as pd
+from conftest import STUDIES, variant
+
+import neckopt
+
+
+def _start(study, out):
+    return subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), "--resume"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _check_files_whole(out):
+    if (out / "summary.json").exists():
+        json.loads((out / "summary.json").read_text())
+    for f in ("runs.csv", "iterations.csv"):
+        if (out / f).exists() and (out / f).stat().st_size:
+            pd.read_csv(out / f)
+
+
+def test_sigkill_at_several_moments_then_resume_matches_the_uninterrupted_run(tmp_path):
+    ref_log, log = tmp_path / "ref.log", tmp_path / "killed.log"
+    ref_study = variant(STUDIES / "hartmann3.yaml", tmp_path / "..", name="h3-ref",
+                        evaluator__options={"delay": 0.02, "log": str(ref_log)})
+    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h3-killed",
+                    evaluator__options={"delay": 0.02, "log": str(log)})
+    neckopt.run_study(ref_study, output=tmp_path / "ref")
+    reference = json.loads((tmp_path / "ref" / "summary.json").read_text())
+
+    out = tmp_path / "killed"
+    kills, progress = 0, []
+    for wait in (1.2, 2.0, 2.5, 1.5, 3.0):
+        p = _start(study, out)
+        time.sleep(wait)
+        if p.poll() is None:
+            p.send_signal(signal.SIGKILL)
+            kills += 1
+        p.wait()
+        _check_files_whole(out)
+        progress.append(len(log.read_text().splitlines()) if log.exists() else 0)
+    p = _start(study, out)
+    stdout, stderr = p.communicate(timeout=300)
+    assert p.returncode == 0, stderr
+    assert kills >= 3
+    # the kills fell at different moments in the middle of the evaluations
+    middle = {n for n in progress if 0 < n < reference["evaluations"]}
+    assert len(middle) >= 2, progress
+
+    assert json.loads((out / "summary.json").read_text()) == reference
+    evaluated = Counter(log.read_text().splitlines())
+    assert evaluated and max(evaluated.values()) == 1, [k for k, v in evaluated.items() if v > 1]
+    assert sum(evaluated.values()) == reference["evaluations"]
+    runs = pd.read_csv(out / "runs.csv")
+    assert (runs["status"] == "ok").all() and len(runs) == reference["evaluations"]

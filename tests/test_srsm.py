@@ -1,0 +1,162 @@
+"""SRSM and single-stage studies end to end, against known answers."""
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+from conftest import STUDIES, run_cli, variant
+
+import neckopt
+from neckopt.errors import NeckoptError, OutputInUseError
+from neckopt.examples.oscillator import TRUTH
+from neckopt.store import Store
+
+RANGES = {"k": 2500.0, "c": 45.0, "k3": 2.0e6}
+
+
+def _errors(best):
+    return {n: abs(best.parameters[n] - TRUTH[n]) / RANGES[n] for n in TRUTH}
+
+
+def test_twin_identification_within_2_percent_of_ranges_in_10_iterations(tmp_path):
+    res = neckopt.run_study(STUDIES / "twin-oscillator.yaml", output=tmp_path / "out")
+    assert res.summary["iterations"] <= 10
+    errs = _errors(res.best)
+    assert max(errs.values()) < 0.02, errs
+    its = pd.read_csv(tmp_path / "out" / "iterations.csv")
+    assert {"lower_k", "upper_k", "k", "predicted_objective", "computed_objective", "design_change",
+            "objective_change"} <= set(its.columns)
+    # the region shrinks around the truth
+    assert its["upper_k"].iloc[-1] - its["lower_k"].iloc[-1] < 0.2 * RANGES["k"]
+    runs = pd.read_csv(tmp_path / "out" / "runs.csv")
+    assert list(runs.columns[:7]) == ["run", "iteration", "role", "status", "k", "c", "k3"]
+    assert set(runs["role"]) == {"start", "doe", "verify"}
+    for f in ("correlation.csv", "correlation_spearman.csv", "anova.csv", "confidence.csv", "report.html",
+              "plots/correlation_pearson.png", "study.yaml", "neckopt.db"):
+        assert (tmp_path / "out" / f).exists(), f
+    ci = pd.read_csv(tmp_path / "out" / "confidence.csv")
+    assert list(ci["parameter"]) == ["k", "c", "k3"] and np.all(ci["lower"] < ci["upper"])
+
+
+def test_hartmann3_within_1_percent_of_the_known_minimum(tmp_path):
+    res = neckopt.run_study(STUDIES / "hartmann3.yaml", output=tmp_path / "out")
+    assert res.best.objective == pytest.approx(-3.86278, rel=0.01)
+
+
+def test_twin_converges_with_20_percent_of_runs_raising(tmp_path):
+    study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="twin-failing",
+                    evaluator__options={"fail_rate": 0.2})
+    res = neckopt.run_study(study, output=tmp_path / "out")
+    runs = pd.read_csv(tmp_path / "out" / "runs.csv")
+    n_failed = int((runs["status"] == "failed").sum())
+    assert n_failed > 0 and res.summary["failed"] == n_failed
+    assert sum(res.summary["failed_per_iteration"].values()) == n_failed
+    assert runs.loc[runs["status"] == "failed", "message"].str.contains("injected failure").all()
+    assert max(_errors(res.best).values()) < 0.02
+
+
+def test_single_stage_quadratic_surface_finds_the_exact_optimum_of_a_quadratic(tmp_path):
+    study = tmp_path / "booth.yaml"
+    study.write_text("""
+name: booth
+parameters:
+  x1: {lower: -10, upper: 10}
+  x2: {lower: -10, upper: 10}
+evaluator: {type: python, function: "neckopt.examples.analytic:booth"}
+responses: {f: {scalar: f}}
+objective: {terms: [{type: response, response: f}]}
+strategy: {type: single_stage, surface: quadratic, design: full_factorial}
+""")
+    res = neckopt.run_study(study, output=tmp_path / "out")
+    assert res.summary["iterations"] == 1 and res.summary["stop_reason"] == "single stage completed"
+    assert [res.summary["final_optimum"]["x1"], res.summary["final_optimum"]["x2"]] == pytest.approx([1, 3], abs=1e-4)
+    assert res.best.objective == pytest.approx(0.0, abs=1e-7)
+    assert len(res.runs) == 10   # 3x3 grid + verification
+
+
+def test_constrained_srsm_two_bar_truss_meets_constraints_near_the_slsqp_optimum(tmp_path):
+    from scipy.optimize import minimize
+    from neckopt.examples.analytic import two_bar_truss_f, two_bar_truss_g
+    ref = minimize(two_bar_truss_f, [2, 1], method="SLSQP", bounds=[(0.2, 4), (0.1, 1.6)],
+                   constraints={"type": "ineq", "fun": lambda x: 1 - two_bar_truss_g(x)})
+    study = tmp_path / "truss.yaml"
+    study.write_text("""
+name: truss
+parameters:
+  x1: {lower: 0.2, upper: 4.0, start: 2.0}
+  x2: {lower: 0.1, upper: 1.6, start: 1.0}
+evaluator: {type: python, function: "neckopt.examples.analytic:two_bar_truss"}
+responses: {weight: {scalar: weight}, stress1: {scalar: stress1}, stress2: {scalar: stress2}}
+objective: {terms: [{type: response, response: weight}]}
+constraints: [{response: stress1, upper: 1.0}, {response: stress2, upper: 1.0}]
+strategy: {type: srsm, iterations: 15, surface: quadratic}
+""")
+    res = neckopt.run_study(study, output=tmp_path / "out")
+    assert res.best.feasible
+    runs = res.runs.set_index("run")
+    assert runs.loc[res.best.run, "stress1"] <= 1.0 + 1e-6
+    assert res.best.objective == pytest.approx(ref.fun, rel=0.01)
+
+
+def test_same_seed_same_result_with_one_or_two_jobs(tmp_path):
+    a = neckopt.run_study(STUDIES / "hartmann3.yaml", output=tmp_path / "a", jobs=1)
+    b = neckopt.run_study(STUDIES / "hartmann3.yaml", output=tmp_path / "b", jobs=2)
+    sa = json.loads((tmp_path / "a" / "summary.json").read_text())
+    sb = json.loads((tmp_path / "b" / "summary.json").read_text())
+    assert sa == sb
+    pd.testing.assert_frame_equal(a.runs.drop(columns=["wall_time"]), b.runs.drop(columns=["wall_time"]))
+
+
+def test_an_output_folder_with_results_needs_resume_and_a_busy_one_is_refused(tmp_path):
+    out = tmp_path / "out"
+    neckopt.run_study(STUDIES / "hartmann3.yaml", output=out)
+    with pytest.raises(NeckoptError, match="--resume"):
+        neckopt.run_study(STUDIES / "hartmann3.yaml", output=out)
+    busy = Store(tmp_path / "busy")            # holds the lock as a running study would
+    try:
+        with pytest.raises(OutputInUseError, match="in use"):
+            neckopt.run_study(STUDIES / "hartmann3.yaml", output=tmp_path / "busy")
+        r = run_cli("run", STUDIES / "hartmann3.yaml", "--output", tmp_path / "busy")
+        assert r.returncode == 2 and "in use by another neckopt run" in r.stderr and "Traceback" not in r.stderr
+    finally:
+        busy.close()
+
+
+def test_resume_of_a_finished_study_evaluates_nothing_and_gives_the_same_summary(tmp_path):
+    out = tmp_path / "out"
+    neckopt.run_study(STUDIES / "hartmann3.yaml", output=out)
+    first = json.loads((out / "summary.json").read_text())
+    n = len(pd.read_csv(out / "runs.csv"))
+    neckopt.run_study(STUDIES / "hartmann3.yaml", output=out, resume=True)
+    assert json.loads((out / "summary.json").read_text()) == first
+    assert len(pd.read_csv(out / "runs.csv")) == n
+
+
+def test_a_changed_evaluator_cannot_reuse_stored_runs(tmp_path):
+    out = tmp_path / "out"
+    neckopt.run_study(STUDIES / "hartmann3.yaml", output=out)
+    changed = variant(STUDIES / "hartmann3.yaml", tmp_path, evaluator__options={"shift": 0.1})
+    with pytest.raises(NeckoptError, match="differ"):
+        neckopt.run_study(changed, output=out, resume=True)
+
+
+def test_cli_run_prints_the_result_and_report_rebuilds(tmp_path):
+    r = run_cli("run", STUDIES / "hartmann3.yaml", "--output", tmp_path / "out")
+    assert r.returncode == 0, r.stderr
+    assert "best: run" in r.stdout and "iteration 1:" in r.stderr
+    (tmp_path / "out" / "report.html").unlink()
+    r = run_cli("report", tmp_path / "out")
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "out" / "report.html").exists()
+    res = neckopt.open_results(tmp_path / "out")
+    assert res.best.objective == pytest.approx(-3.86278, rel=0.01)
+    res.close()
+
+
+def test_a_study_whose_runs_all_fail_exits_1(tmp_path):
+    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="all-fail", evaluator__options={"fail_rate": 1.0})
+    r = run_cli("run", study, "--output", tmp_path / "out")
+    assert r.returncode == 1, r.stderr
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["best"] is None and s["failed"] == s["evaluations"] > 0
+    assert "successful runs" in s["stop_reason"]

@@ -1,0 +1,125 @@
+"""Table-driven: malformed study files give exit 2 and ``FILE:LINE: key: message``, never a traceback."""
+import re
+import textwrap
+
+import pytest
+
+from neckopt.cli import main
+
+BASE = textwrap.dedent("""\
+    name: base
+    seed: 3
+    parameters:
+      k:  {lower: 500.0, upper: 3000.0}
+      c:  {lower: 5.0, upper: 50.0, start: 20.0}
+      k3: {lower: 0.0, upper: 2.0e6}
+    constants: {gain: 2.0}
+    evaluator:
+      type: python
+      function: "neckopt.examples.oscillator:simulate"
+      options: {}
+    responses:
+      disp: {history: disp}
+      disp_max: {scalar: disp_max}
+    targets:
+      truth: {file: target.csv, time: time}
+    objective:
+      terms:
+        - {type: curve_mse, response: disp, target: truth.disp}
+    constraints:
+      - {response: disp_max, upper: 1.0}
+    strategy:
+      type: srsm
+      iterations: 3
+    execution: {jobs: 1}
+    """)
+
+# (id, old text, new text, expected dotted key in the message, expected line or None, message fragment)
+CASES = [
+    ("unknown top-level key", "seed: 3", "seed: 3\nsed: 4", "sed", 3, "unknown key"),
+    ("unknown parameter key", "{lower: 5.0, upper: 50.0, start: 20.0}", "{lower: 5.0, uper: 50.0}", "parameters.c.uper", 5, "unknown key"),
+    ("wrong type", "lower: 500.0", "lower: abc", "parameters.k.lower", 4, "number"),
+    ("inverted bounds", "{lower: 500.0, upper: 3000.0}", "{lower: 3000.0, upper: 500.0}", "parameters.k", 4, "greater than lower"),
+    ("start outside bounds", "start: 20.0", "start: 90.0", "parameters.c", 5, "within"),
+    ("range too wide", "start: 20.0", "range: 100.0", "parameters.c", 5, "must not exceed"),
+    ("missing evaluator", "evaluator:\n  type: python\n  function: \"neckopt.examples.oscillator:simulate\"\n  options: {}\n", "", "evaluator", None, "required"),
+    ("unknown evaluator type", "type: python", "type: lsdyna", "evaluator.type", 9, "unknown type 'lsdyna'"),
+    ("duplicate key", "seed: 3", "seed: 3\nseed: 4", "seed", 3, "duplicate key 'seed' (first at line 2)"),
+    ("YAML 1.1 boolean", "options: {}", "batch: yes\n  options: {}", "evaluator.batch", 11, "YAML 1.1"),
+    ("bad placeholder", "options: {}", "options: {gain: \"{k\"}", "evaluator.options.gain", 11, "bad placeholder"),
+    ("unknown placeholder", "options: {}", "options: {gain: \"{nope}\"}", "evaluator.options.gain", 11, "names no parameter"),
+    ("missing target file", "file: target.csv", "file: missing.csv", "targets.truth.file", 16, "not found"),
+    ("missing target column", "target: truth.disp", "target: truth.velocity", "objective.terms[0].target", 19, "column 'velocity'"),
+    ("missing time column", "time: time}", "time: t}", "targets.truth.time", 16, "time column 't'"),
+    ("term on unknown response", "response: disp, target", "response: dsip, target", "objective.terms[0].response", 19, "unknown response"),
+    ("curve_mse on a scalar", "response: disp, target", "response: disp_max, target", "objective.terms[0].response", 19, "history response"),
+    ("constraint on a history", "{response: disp_max, upper: 1.0}", "{response: disp, upper: 1.0}", "constraints[0].response", 21, "scalar"),
+    ("constraint without bound", "{response: disp_max, upper: 1.0}", "{response: disp_max}", "constraints[0]", 21, "needs 'lower'"),
+    ("unknown design", "iterations: 3", "iterations: 3\n  design: optimal", "strategy.design", 25, "d_optimal"),
+    ("points below minimum", "iterations: 3", "iterations: 3\n  points: 1", "strategy.points", 25, ""),
+    ("function not importable", "oscillator:simulate", "oscillator:nothing", "evaluator.function", 10, "cannot import"),
+    ("function without module", "\"neckopt.examples.oscillator:simulate\"", "simulate", "evaluator.function", 10, "pattern"),
+    ("history and scalar together", "disp: {history: disp}", "disp: {history: disp, scalar: x}", "responses.disp", 13, "exactly one"),
+    ("from a scalar", "disp_max: {scalar: disp_max}", "disp_max: {scalar: disp_max}\n  peak: {from: disp_max, op: max}", "responses.peak.from", 15, "history"),
+    ("jobs zero", "execution: {jobs: 1}", "execution: {jobs: 0}", "execution.jobs", 25, "greater than or equal to 1"),
+    ("negative seed", "seed: 3", "seed: -1", "seed", 2, "greater than or equal to 0"),
+    ("bad parameter name", "  k3: {", "  3k: {", "parameters.3k", 6, "pattern"),
+    ("name escaping the output folder", "name: base", "name: ../evil", "name", 1, "pattern"),
+    ("two terms with one name", "    - {type: curve_mse, response: disp, target: truth.disp}",
+     "    - {type: curve_mse, response: disp, target: truth.disp}\n    - {type: curve_mse, response: disp, target: truth.disp}",
+     "objective.terms[1]", 20, "distinct"),
+    ("YAML syntax error", "  disp: {history: disp}", "  disp: {history: disp\n", "", None, "YAML syntax error"),
+    ("cora not yet available", "type: curve_mse", "type: cora", "objective.terms[0].type", 19, "unknown type 'cora'"),
+]
+
+
+def _write(tmp_path, text):
+    (tmp_path / "target.csv").write_text("time,disp\n0,0\n0.1,0.01\n0.2,0.0\n")
+    p = tmp_path / "study.yaml"
+    p.write_text(text)
+    return p
+
+
+def test_base_study_is_valid(tmp_path, capsys):
+    assert main(["check", str(_write(tmp_path, BASE))]) == 0
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
+def test_malformed_study_gives_exit_2_and_a_located_message(case, tmp_path, capsys):
+    _, old, new, key, line, fragment = case
+    assert old in BASE, old
+    p = _write(tmp_path, BASE.replace(old, new, 1))
+    rc = main(["check", str(p)])
+    err = capsys.readouterr().err
+    assert rc == 2, err
+    assert "Traceback" not in err
+    located = [ln for ln in err.splitlines() if re.match(re.escape(str(p)) + r":\d+: ", ln)]
+    assert located, err
+    if line is not None:
+        assert any(ln.startswith(f"{p}:{line}: {key}") for ln in located), err
+    else:
+        assert any(key in ln for ln in located), err
+    assert fragment in err, err
+
+
+def test_missing_study_file(tmp_path, capsys):
+    rc = main(["check", str(tmp_path / "nope.yaml")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "no such study file" in err and "Traceback" not in err
+
+
+def test_empty_and_non_mapping_files(tmp_path, capsys):
+    for text in ("", "- a\n- b\n"):
+        p = _write(tmp_path, text)
+        assert main(["check", str(p)]) == 2
+        err = capsys.readouterr().err
+        assert f"{p}:1:" in err and "Traceback" not in err
+
+
+def test_bad_input_through_the_installed_command(tmp_path):
+    from conftest import run_cli
+    p = _write(tmp_path, BASE.replace("lower: 500.0", "lower: abc"))
+    r = run_cli("run", p, "--output", tmp_path / "out")
+    assert r.returncode == 2
+    assert f"{p}:4: parameters.k.lower:" in r.stderr and "Traceback" not in r.stderr
+    assert not (tmp_path / "out").exists()

@@ -160,3 +160,21 @@ def test_a_study_whose_runs_all_fail_exits_1(tmp_path):
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert s["best"] is None and s["failed"] == s["evaluations"] > 0
     assert "successful runs" in s["stop_reason"]
+
+
+def test_user_points_and_reuse_of_all_points_in_the_region(tmp_path):
+    pd.DataFrame({"x1": [0.1, 0.9, 0.5, 0.2, 0.8, 0.3, 0.7, 0.5, 0.1, 0.9],
+                  "x2": [0.1, 0.9, 0.5, 0.8, 0.2, 0.3, 0.7, 0.1, 0.9, 0.5],
+                  "x3": [0.5, 0.5, 0.1, 0.9, 0.3, 0.7, 0.2, 0.8, 0.4, 0.6]}).to_csv(tmp_path / "pts.csv", index=False)
+    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h3-user",
+                    strategy__design="user", strategy__points_file=str(tmp_path / "pts.csv"),
+                    strategy__surface="linear", strategy__iterations=3, strategy__reuse_points="region")
+    res = neckopt.run_study(study, output=tmp_path / "out")
+    runs = res.runs
+    first = runs[(runs["iteration"] == 1) & (runs["role"] == "doe")]
+    assert len(first) == 10 and first["x1"].tolist()[:2] == [0.1, 0.9]
+    from neckopt.store import Store
+    s = Store(tmp_path / "out", readonly=True)
+    reused = [m for m in s.members() if m["role"] == "reused"]
+    s.db.close()
+    assert reused, "earlier points inside the region are part of later designs"

@@ -80,7 +80,8 @@ def run(ctx) -> Outcome:
             if st.design == "user" and k == 1:
                 X = _user_points(ctx)
             else:
-                X = make_design(st.design, region, n_new, st.surface, ctx.rng(k, 0),
+                kind = "d_optimal" if st.design == "user" else st.design   # user points: iteration 1 only
+                X = make_design(kind, region, n_new, st.surface, ctx.rng(k, 0),
                                 fixed=np.array([r.x for r in fixed]) if fixed else None,
                                 levels=st.d_optimal.levels, max_candidates=st.d_optimal.max_candidates,
                                 restarts=st.d_optimal.restarts)
@@ -97,7 +98,7 @@ def run(ctx) -> Outcome:
             bad = [r.x for r in fit_records if not r.ok]
             want = max(N - len(ok), p - len(ok) + 1, 1)
             try:
-                X = make_design(st.design if st.design != "user" else "d_optimal", region, want, st.surface,
+                X = make_design("d_optimal" if st.design == "user" else st.design, region, want, st.surface,
                                 ctx.rng(k, extra_round), fixed=np.array([r.x for r in ok]) if ok else None,
                                 exclude=np.array(bad) if bad else None, levels=st.d_optimal.levels,
                                 max_candidates=st.d_optimal.max_candidates, restarts=st.d_optimal.restarts)

@@ -11,7 +11,7 @@ from . import evaluators, execution, strategy
 from .analysis import analyze
 from .errors import NeckoptError
 from .report import write_report
-from .results import Best, Results, open_results, runs_frame, iterations_frame, scalar_responses, write_views
+from .results import Best, Results, iterations_frame, open_results, study_runs, write_views
 from .store import Store, write_atomic
 from .strategy import Context
 from .study import Study, load_study
@@ -80,10 +80,24 @@ def rebuild_report(folder) -> Path:
     return folder / "report.html"
 
 
+def rate(folders, all_runs: bool = False, output=None):
+    """The rating table of output folders; written to ``output`` (default ``FOLDER/ratings.csv``
+    for one folder, ``ratings.csv`` for several).  Returns ``(table, path)``."""
+    from .analysis.ratings import rating_table
+    folders = [Path(f) for f in folders]
+    for f in folders:
+        if not (f / Store.FILE).exists():
+            raise NeckoptError(f"{f}: no {Store.FILE} here; is this a neckopt output folder?")
+    table = rating_table(folders, all_runs=all_runs)
+    path = Path(output) if output else (folders[0] / "ratings.csv" if len(folders) == 1 else Path("ratings.csv"))
+    if not table.empty:
+        write_atomic(path, table.to_csv(index=False))
+    return table, path
+
+
 def _analysis_and_report(ctx, out, summary):
     tables = analyze(ctx, out)
-    spec = ctx.spec
-    runs = runs_frame(ctx.store, list(spec.parameters), scalar_responses(spec), ctx.study.term_names())
+    runs = study_runs(ctx.store, ctx.study)
     write_report(out, ctx.study, tables, summary, iterations_frame(ctx.store), runs)
 
 
@@ -123,4 +137,4 @@ def study_as_run(study: Study) -> str:
     return head + yaml.safe_dump(data, sort_keys=False)
 
 
-__all__ = ["run_study", "load_study", "open_results", "rebuild_report", "StudyResult", "Results"]
+__all__ = ["run_study", "load_study", "open_results", "rebuild_report", "rate", "StudyResult", "Results"]

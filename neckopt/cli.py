@@ -26,6 +26,10 @@ def _parser():
     c.add_argument("study")
     rep = sub.add_parser("report", help="rebuild the report of an output folder")
     rep.add_argument("folder")
+    rt = sub.add_parser("rate", help="CORA and ISO/TS 18571 ratings of output folders (one row per configuration)")
+    rt.add_argument("folders", nargs="+")
+    rt.add_argument("--all-runs", action="store_true", help="every successful run, not only each folder's best")
+    rt.add_argument("--output", "-o", help="CSV to write (default FOLDER/ratings.csv, or ./ratings.csv for several)")
     sub.add_parser("schema", help="print the JSON Schema of study files")
     return p
 
@@ -83,13 +87,26 @@ def _report(args) -> int:
     return EXIT_OK
 
 
+def _rate(args) -> int:
+    from .api import rate
+    table, path = rate(args.folders, all_runs=args.all_runs, output=args.output)
+    if table.empty:
+        print("neckopt: no rated histories in these folders (a study rates the histories of its curve terms "
+              "or its 'ratings:')", file=sys.stderr)
+        return EXIT_INPUT
+    with __import__("pandas").option_context("display.width", 200, "display.max_columns", 50):
+        print(table.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    print(f"written: {path}")
+    return EXIT_OK
+
+
 def _schema(args) -> int:
     from .study import json_schema
     print(json.dumps(json_schema(), indent=2))
     return EXIT_OK
 
 
-_COMMANDS = {"run": _run, "check": _check, "report": _report, "schema": _schema}
+_COMMANDS = {"run": _run, "check": _check, "report": _report, "rate": _rate, "schema": _schema}
 
 
 class _Progress:

@@ -5,42 +5,68 @@ The objective is ``Σ weight · term``; terms (DESIGN.md §3):
     on the metamodel it is computed from the *predicted curve* (one surface per target time),
     never from a surface fitted to the MSE itself (LS-OPT's behaviour, lsopt-methods.md §0);
   * ``response`` — a scalar response, minimised, or maximised (its negative is minimised).
-Rating terms (``cora``, ``iso18571``: 1 - rating) register here with the metrics issue.
+  * ``cora`` / ``iso18571`` — 1 - the rating of a history against a target (metrics.cora,
+    metrics.iso18571), also from the predicted curve; their gradients are finite differences.
 Constraints ``lower <= response <= upper`` are written ``g <= 0`` with ``g`` scaled by |bound|.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from .metrics import curve_mse, resample
+from .metrics import cora, iso18571, resample
 from .study import term_name
 
 
 @dataclass
 class CurveTerm:
+    """A history against a target curve, on the target's times: ``curve_mse`` (LS-OPT MSE), or
+    ``cora`` / ``iso18571`` (1 - rating).  Runs and surfaces go through the same path: the model
+    curve is sampled at the target times (that is what the history surfaces predict)."""
+
     name: str
     weight: float
     response: str
     t: np.ndarray
     y: np.ndarray
     scale: float
+    kind: str = "curve_mse"
+    options: dict = field(default_factory=dict)
+
+    @property
+    def smooth(self) -> bool:
+        return self.kind == "curve_mse"
 
     def from_run(self, histories, scalars) -> float:
         t, y = histories[self.response]
-        return curve_mse(self.t, self.y, t, y, self.scale)
+        return self.value(resample(t, y, self.t))
+
+    def value(self, model_at_t: np.ndarray) -> float:
+        if self.kind == "curve_mse":
+            return float(np.mean(self.residuals(model_at_t) ** 2))
+        return 1.0 - rate_curve(self.kind, self.t, self.y, model_at_t, self.options)
 
     def residuals(self, model_at_t: np.ndarray) -> np.ndarray:
         return (model_at_t - self.y) / self.scale
 
     def from_prediction(self, pred: dict, jac: dict | None = None):
-        """Value (and gradient when ``jac`` is given) from the predicted curve."""
-        r = self.residuals(pred[self.name])
-        v = float(np.mean(r ** 2))
-        if jac is None:
-            return v, None
-        return v, (2.0 / len(r)) * (r @ jac[self.name]) / self.scale
+        """Value (and, for the MSE, the gradient when ``jac`` is given) from the predicted curve."""
+        m = pred[self.name]
+        if jac is None or not self.smooth:
+            return self.value(m), None
+        r = self.residuals(m)
+        return float(np.mean(r ** 2)), (2.0 / len(r)) * (r @ jac[self.name]) / self.scale
+
+
+def rate_curve(kind: str, t, reference, comparison, options: dict) -> float:
+    """CORA or ISO/TS 18571 total rating of ``comparison`` against ``reference`` on times ``t``."""
+    opts = dict(options)
+    t_min, t_max = opts.pop("t_min", None), opts.pop("t_max", None)
+    if kind == "cora":
+        return cora(t, reference, comparison, t_min=t_min, t_max=t_max, **opts)["total"]
+    rate = opts.pop("rate", 10_000.0)
+    return iso18571((t, reference), (t, comparison), rate=rate, t_min=t_min, t_max=t_max, **opts)["total"]
 
 
 @dataclass
@@ -85,10 +111,10 @@ class Composite:
         self.terms = []
         for i, t in enumerate(s.objective.terms):
             name = term_name(t, i)
-            if t.type == "curve_mse":
+            if t.type in ("curve_mse", "cora", "iso18571"):
                 tt, yy = study.target_curve(t.target)
-                scale = t.scale if t.scale is not None else (float(np.max(np.abs(yy))) or 1.0)
-                self.terms.append(CurveTerm(name, t.weight, t.response, tt, yy, scale))
+                scale = getattr(t, "scale", None) or (float(np.max(np.abs(yy))) or 1.0)
+                self.terms.append(CurveTerm(name, t.weight, t.response, tt, yy, scale, t.type, _rating_options(t)))
             elif t.type == "response":
                 self.terms.append(ScalarTerm(name, t.weight, t.response, 1.0 if t.goal == "min" else -1.0))
             else:  # pragma: no cover - the schema admits only the types above
@@ -100,6 +126,35 @@ class Composite:
                 self.constraints.append(ConstraintBound(f"{base}_upper", c.response, c.upper, "upper"))
             if c.lower is not None:
                 self.constraints.append(ConstraintBound(f"{base}_lower", c.response, c.lower, "lower"))
+
+        # histories rated (CORA and ISO/TS 18571) for every run
+        pairs = s.ratings if s.ratings is not None else [
+            t for t in s.objective.terms if hasattr(t, "target")]
+        self.ratings, seen = [], set()
+        for r in pairs:
+            key = (r.response, r.target)
+            if key in seen:
+                continue
+            seen.add(key)
+            tt, yy = study.target_curve(r.target)
+            self.ratings.append((r.response, tt, yy, {"t_min": getattr(r, "t_min", None), "t_max": getattr(r, "t_max", None)}))
+
+    def rate_run(self, histories: dict) -> dict:
+        """``{"cora:<response>": .., "iso18571:<response>": .., "cora:mean": .., "iso18571:mean": ..}``."""
+        out = {}
+        for kind in ("cora", "iso18571"):
+            vals = []
+            for resp, tt, yy, opts in self.ratings:
+                t, y = histories[resp]
+                try:
+                    v = rate_curve(kind, tt, yy, resample(t, y, tt), opts)
+                except ValueError:
+                    v = float("nan")
+                out[f"{kind}:{resp}"] = v
+                vals.append(v)
+            if vals:
+                out[f"{kind}:mean"] = float(np.nanmean(vals)) if np.isfinite(vals).any() else float("nan")
+        return out
 
     @property
     def curve_terms(self) -> list[CurveTerm]:
@@ -128,6 +183,16 @@ class Composite:
     # -------------------------------------------------------------- on surfaces
     def surrogate(self, curves: dict, scalars: dict) -> "SurrogateObjective":
         return SurrogateObjective(self, curves, scalars)
+
+
+def _rating_options(term) -> dict:
+    if term.type == "curve_mse":
+        return {}
+    opts = term.options.model_dump()
+    opts.update(t_min=term.t_min, t_max=term.t_max)
+    if term.type == "cora" and term.interval == "auto":
+        opts["interval"] = "auto"
+    return opts
 
 
 class SurrogateObjective:
@@ -165,6 +230,11 @@ class SurrogateObjective:
         pred = self.predict(x)
         return float(sum(t.weight * t.from_prediction(pred)[0] for t in self.terms))
 
+    @property
+    def smooth(self) -> bool:
+        """All terms have analytic gradients (rating terms do not: the optimiser differences them)."""
+        return all(getattr(t, "smooth", True) for t in self.terms)
+
     def grad(self, x) -> np.ndarray:
         pred, jac = self.predict(x), self.jacobian(x)
         g = np.zeros(len(x))
@@ -188,6 +258,6 @@ class SurrogateObjective:
         """The :class:`~neckopt.optimize.Problem` of minimising this inside the region."""
         from .optimize import Problem
         cons = bool(self.cons)
-        return Problem(self.fun, self.region.lower, self.region.upper, grad=self.grad,
+        return Problem(self.fun, self.region.lower, self.region.upper, grad=self.grad if self.smooth else None,
                        constraints=self.constraints if cons else None,
-                       constraints_jac=self.constraints_jac if cons else None)
+                       constraints_jac=self.constraints_jac if cons else None, smooth=self.smooth)

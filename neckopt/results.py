@@ -14,22 +14,40 @@ from .store import Store, write_atomic
 FEASIBLE_TOL = 1e-6
 
 
-def runs_frame(store: Store, parameter_names, response_names, term_names) -> pd.DataFrame:
+def runs_frame(store: Store, parameter_names, response_names, term_names, rating_names=()) -> pd.DataFrame:
     rows = []
     for r in store.runs():
         params = json.loads(r["params"])
         resp = json.loads(r["responses"])
         terms = json.loads(r["terms"])
+        ratings = json.loads(r["ratings"])
         row = {"run": r["id"], "iteration": r["iteration"], "role": r["role"], "status": r["status"]}
         row.update({n: params.get(n) for n in parameter_names})
         row.update({n: resp.get(n) for n in response_names})
         row.update({n: terms.get(n) for n in term_names})
+        row.update({n: ratings.get(n) for n in rating_names})
         row.update({"objective": r["objective"], "violation": r["violation"], "wall_time": r["wall_time"],
                     "attempts": r["attempts"], "message": r["message"]})
         rows.append(row)
     cols = (["run", "iteration", "role", "status"] + list(parameter_names) + list(response_names) + list(term_names)
-            + ["objective", "violation", "wall_time", "attempts", "message"])
+            + list(rating_names) + ["objective", "violation", "wall_time", "attempts", "message"])
     return pd.DataFrame(rows, columns=cols)
+
+
+def rating_names(spec) -> list[str]:
+    """Columns of the per-run ratings: ``cora:<response>``, ``iso18571:<response>`` of each rated
+    history, and ``cora:mean``, ``iso18571:mean`` (the colon keeps them apart from term names)."""
+    pairs = spec.ratings if spec.ratings is not None else [t for t in spec.objective.terms if hasattr(t, "target")]
+    resp = list(dict.fromkeys(p.response for p in pairs))
+    if not resp:
+        return []
+    return [f"{k}:{r}" for k in ("cora", "iso18571") for r in resp] + ["cora:mean", "iso18571:mean"]
+
+
+def study_runs(store: Store, study) -> pd.DataFrame:
+    """The runs table of a study (DESIGN.md §4 ``runs.csv``)."""
+    spec = study.spec
+    return runs_frame(store, list(spec.parameters), scalar_responses(spec), study.term_names(), rating_names(spec))
 
 
 def iterations_frame(store: Store) -> pd.DataFrame:
@@ -71,6 +89,7 @@ def summary(store: Store, runs: pd.DataFrame, iterations: pd.DataFrame, paramete
         "stop_reason": store.get_meta("stop_reason", "running"),
         "state": store.get_meta("state", "running"),
         "seed": int(seed),
+        "name": store.get_meta("name"),
         "neckopt_version": __version__,
     }
     if not iterations.empty:
@@ -84,7 +103,7 @@ def write_views(folder, store: Store, study) -> dict:
     folder = Path(folder)
     spec = study.spec
     names = list(spec.parameters)
-    runs = runs_frame(store, names, scalar_responses(spec), study.term_names())
+    runs = study_runs(store, study)
     its = iterations_frame(store)
     write_atomic(folder / "runs.csv", runs.to_csv(index=False))
     write_atomic(folder / "iterations.csv", its.to_csv(index=False))
@@ -142,4 +161,5 @@ def open_results(folder) -> Results:
     return Results(folder)
 
 
-__all__ = ["write_views", "open_results", "Results", "Best", "best_run", "runs_frame", "iterations_frame"]
+__all__ = ["write_views", "open_results", "Results", "Best", "best_run", "runs_frame", "study_runs", "iterations_frame",
+           "rating_names"]

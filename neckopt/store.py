@@ -28,7 +28,7 @@ CREATE TABLE IF NOT EXISTS runs (
     id INTEGER PRIMARY KEY, key TEXT UNIQUE NOT NULL, iteration INTEGER NOT NULL, role TEXT NOT NULL,
     status TEXT NOT NULL, message TEXT NOT NULL DEFAULT '', params TEXT NOT NULL,
     raw_scalars TEXT NOT NULL DEFAULT '{}', responses TEXT NOT NULL DEFAULT '{}',
-    terms TEXT NOT NULL DEFAULT '{}', objective REAL, violation REAL,
+    terms TEXT NOT NULL DEFAULT '{}', ratings TEXT NOT NULL DEFAULT '{}', objective REAL, violation REAL,
     wall_time REAL, attempts INTEGER NOT NULL DEFAULT 0, created REAL, finished REAL);
 CREATE TABLE IF NOT EXISTS histories (run INTEGER NOT NULL, name TEXT NOT NULL, t BLOB NOT NULL,
     y BLOB NOT NULL, PRIMARY KEY (run, name));
@@ -125,13 +125,13 @@ class Store:
             return int(row["id"])
 
     def finish_run(self, run_id, *, status, message, raw_scalars, responses, terms, objective, violation,
-                   wall_time, attempts, histories: dict):
+                   wall_time, attempts, histories: dict, ratings=None):
         with self.db:
             self.db.execute(
-                "UPDATE runs SET status=?, message=?, raw_scalars=?, responses=?, terms=?, objective=?, violation=?,"
-                " wall_time=?, attempts=?, finished=? WHERE id=?",
-                (status, message, _json(raw_scalars), _json(responses), _json(terms), objective, violation,
-                 wall_time, attempts, time.time(), run_id))
+                "UPDATE runs SET status=?, message=?, raw_scalars=?, responses=?, terms=?, ratings=?, objective=?,"
+                " violation=?, wall_time=?, attempts=?, finished=? WHERE id=?",
+                (status, message, _json(raw_scalars), _json(responses), _json(terms), _json(ratings or {}),
+                 objective, violation, wall_time, attempts, time.time(), run_id))
             self.db.execute("DELETE FROM histories WHERE run=?", (run_id,))
             self.db.executemany(
                 "INSERT INTO histories (run, name, t, y) VALUES (?, ?, ?, ?)",

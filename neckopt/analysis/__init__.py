@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..results import best_run, runs_frame, scalar_responses
+from ..results import best_run, scalar_responses, study_runs
 from ..space import Region
 from ..store import write_atomic
 from .anova import anova_table
@@ -31,7 +31,7 @@ def analyze(ctx, folder) -> dict:
     spec = study.spec
     names = list(spec.parameters)
     terms = study.term_names()
-    runs = runs_frame(store, names, scalar_responses(spec), terms)
+    runs = study_runs(store, study)
     ok = runs[runs["status"] == "ok"]
     cols = names + scalar_responses(spec) + terms + ["objective"]
     out = {}
@@ -62,7 +62,8 @@ def _confidence(ctx, recs, region, runs, level):
     """CIs at the best run from the final iteration's history surfaces (curve terms only)."""
     from ..strategy.srsm import fit_surfaces
     comp = ctx.composite
-    if not comp.curve_terms:
+    mse_terms = [t for t in comp.curve_terms if t.kind == "curve_mse"]
+    if not mse_terms:
         return None
     best = best_run(runs)
     if best is None:
@@ -77,7 +78,7 @@ def _confidence(ctx, recs, region, runs, level):
         return None
     samples = comp.curve_samples(rec.histories)
     r_all, J_all = [], []
-    for t in comp.curve_terms:
+    for t in mse_terms:
         w = np.sqrt(t.weight / len(t.t))
         r_all.append(w * t.residuals(samples[t.name]))
         J_all.append(w * curves[t.name].gradient(rec.x) / t.scale)

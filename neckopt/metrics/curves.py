@@ -1,12 +1,15 @@
-"""Curve-matching metrics (pure functions of arrays)."""
+"""Curve-matching metrics (pure functions of arrays).
+
+``curve_mse`` is LS-OPT's MSE.  For hysteretic or non-monotonic curves (force–deflection loops,
+cross-plots) the discrete Fréchet distance, partial curve mapping (PCM; Witowski et al.) and the
+area between curves come from ``similaritymeasures`` (Jekel, Venter, Venter & Stander 2019), a
+maintained implementation checked here against a brute-force Fréchet recursion.
+"""
 from __future__ import annotations
 
 import numpy as np
 
-
-def resample(t, y, t_new) -> np.ndarray:
-    """Linear interpolation of ``(t, y)`` at ``t_new`` (held constant outside ``t``)."""
-    return np.interp(np.asarray(t_new, float), np.asarray(t, float), np.asarray(y, float))
+from .signals import resample
 
 
 def curve_mse(t_ref, y_ref, t, y, scale=None) -> float:
@@ -19,3 +22,28 @@ def curve_mse(t_ref, y_ref, t, y, scale=None) -> float:
         s = 1.0
     m = resample(t, y, t_ref)
     return float(np.mean(((m - y_ref) / s) ** 2))
+
+
+def _xy(curve):
+    a = np.asarray(curve, float)
+    if a.ndim != 2 or a.shape[1] != 2:
+        raise ValueError("a curve is an (n, 2) array of (x, y) points")
+    return a
+
+
+def frechet(reference, comparison) -> float:
+    """Discrete Fréchet distance between two (n, 2) point sequences (Eiter & Mannila 1994)."""
+    import similaritymeasures
+    return float(similaritymeasures.frechet_dist(_xy(reference), _xy(comparison)))
+
+
+def partial_curve_mapping(reference, comparison) -> float:
+    """Partial curve mapping value between two (n, 2) curves (similaritymeasures.pcm)."""
+    import similaritymeasures
+    return float(similaritymeasures.pcm(_xy(reference), _xy(comparison)))
+
+
+def area_between(reference, comparison) -> float:
+    """Area between two (n, 2) curves (similaritymeasures.area_between_two_curves)."""
+    import similaritymeasures
+    return float(similaritymeasures.area_between_two_curves(_xy(reference), _xy(comparison)))

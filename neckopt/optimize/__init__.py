@@ -22,6 +22,12 @@ def minimize(problem: Problem, method: str = "hybrid_sa", *, x0=None, rng=None,
     if method != "hybrid_sa":
         raise ValueError(f"unknown optimizer {method!r}; choose from {METHODS}")
     glob = asa(problem, x0, rng=rng, **asa_options)
+    if not problem.smooth:
+        # LFOPC follows gradients; on a rating (piecewise, with jumps where the best time shift
+        # changes) finite differences mislead it and cost thousands of evaluations.
+        glob.method = "hybrid_sa"
+        glob.message += "; lfopc skipped: non-smooth objective"
+        return glob
     loc = lfopc(problem, glob.x, **lfopc_options)
     loc.nfev += glob.nfev
     loc.method = "hybrid_sa"

@@ -11,7 +11,9 @@ import numpy as np
 class Problem:
     """Minimise ``fun(x)`` subject to ``constraints(x) <= 0`` and ``lower <= x <= upper``.
 
-    ``grad`` and ``constraints_jac`` are optional (central differences otherwise).
+    ``grad`` and ``constraints_jac`` are optional (central differences otherwise).  ``smooth``
+    False marks an objective with kinks and jumps (curve ratings): gradient-based polishing is
+    then skipped by ``hybrid_sa``.
     """
 
     fun: Callable
@@ -20,6 +22,7 @@ class Problem:
     grad: Callable | None = None
     constraints: Callable | None = None
     constraints_jac: Callable | None = None
+    smooth: bool = True
 
     def __post_init__(self):
         self.lower = np.asarray(self.lower, float)

@@ -35,6 +35,11 @@ def write_report(folder, study, tables: dict, summary: dict, iterations: pd.Data
         sections.append(("ANOVA of the final linear surfaces", _table(tables["anova"])))
     if "confidence" in tables:
         sections.append(("Confidence intervals of the identified parameters", _table(tables["confidence"])))
+    rating_cols = [c for c in runs.columns if c.startswith(("cora:", "iso18571:"))]
+    best = summary.get("best")
+    if rating_cols and best:
+        row = runs[runs["run"] == best["run"]][rating_cols]
+        sections.append(("Ratings of the best run (CORA, ISO/TS 18571)", _table(_rating_rows(row))))
     bad = runs[runs["status"] != "ok"] if not runs.empty else runs
     sections.append(("Failed runs", _table(bad[["run", "iteration", "role", "status", "message"]]) if len(bad) else "<p>none</p>"))
     sections.append(("Study as run", f"<pre>{html.escape(study.text)}</pre><p>neckopt {__version__}</p>"))
@@ -51,6 +56,14 @@ def write_report(folder, study, tables: dict, summary: dict, iterations: pd.Data
 _CSS = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}table{border-collapse:collapse;"
         "font-size:12px}td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}img{max-width:100%}"
         ".partial{background:#fee;padding:.5em;border:1px solid #c00}pre{background:#f6f6f6;padding:1em}")
+
+
+def _rating_rows(row: pd.DataFrame) -> pd.DataFrame:
+    """One line per rated history: its CORA and ISO/TS 18571 rating; the means last."""
+    vals = row.iloc[0].to_dict()
+    names = list(dict.fromkeys(c.split(":", 1)[1] for c in vals))
+    return pd.DataFrame([{"response": n, "CORA": vals.get(f"cora:{n}"), "ISO/TS 18571": vals.get(f"iso18571:{n}")}
+                         for n in names])
 
 
 def _img(png) -> str:

@@ -27,6 +27,7 @@ class Record:
     scalars: dict = field(default_factory=dict)       # scalar responses
     histories: dict = field(default_factory=dict)     # history responses
     terms: dict = field(default_factory=dict)
+    ratings: dict = field(default_factory=dict)       # CORA / ISO 18571 per rated history
     objective: float = float("nan")
     violation: float = float("nan")
 
@@ -124,6 +125,7 @@ class Context:
             rec.status, rec.message = "failed", problem
             return rec
         rec.scalars, rec.histories, rec.terms, rec.objective, rec.violation = scalars, histories, terms, obj, viol
+        rec.ratings = self.composite.rate_run(histories)
         return rec
 
     def _finish(self, run_id, iteration, role, x, res: RunResult, attempts: int) -> Record:
@@ -132,7 +134,7 @@ class Context:
             run_id, status=rec.status, message=rec.message, raw_scalars=res.scalars, responses=rec.scalars,
             terms=rec.terms, objective=rec.objective if rec.ok else None,
             violation=rec.violation if rec.ok else None, wall_time=res.wall_time, attempts=attempts,
-            histories=res.histories)
+            histories=res.histories, ratings=rec.ratings)
         return rec
 
     def record(self, row) -> Record:

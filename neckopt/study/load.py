@@ -14,7 +14,7 @@ from pathlib import Path
 import pydantic
 
 from ..errors import StudyError
-from .spec import CurveMSETerm, StudySpec
+from .spec import StudySpec
 from .yamlload import dotted, load_yaml
 
 _PLACEHOLDER = re.compile(r"^\{([A-Za-z_][A-Za-z0-9_]*)\}$")
@@ -241,24 +241,23 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
         r = s.responses.get(term.response)
         if r is None:
             add(base + ("response",), f"unknown response {term.response!r}; responses: {', '.join(s.responses)}")
-        elif isinstance(term, CurveMSETerm):
+        elif hasattr(term, "target"):
             if r.kind != "history":
-                add(base + ("response",), f"curve_mse needs a history response; {term.response!r} is a scalar")
-            if "." not in term.target:
-                add(base + ("target",), f"target must be 'target_name.column', got {term.target!r}")
-            else:
-                tname, col = term.target.split(".", 1)
-                if tname not in s.targets:
-                    add(base + ("target",), f"unknown target {tname!r}; targets: {', '.join(s.targets) or 'none'}")
-                elif tname in study.targets and col not in study.targets[tname].columns:
-                    cols = [c for c in study.targets[tname].columns if c != s.targets[tname].time]
-                    add(base + ("target",), f"column {col!r} not in target {tname!r}; columns: {', '.join(map(str, cols))}")
+                add(base + ("response",), f"{term.type} needs a history response; {term.response!r} is a scalar")
+            _check_target(study, term.target, base + ("target",), add)
         elif r.kind != "scalar":
             add(base + ("response",), f"a 'response' term needs a scalar response; {term.response!r} is a history")
         n = term_name(term, i)
         if n in names_seen:
             add(base, f"two objective terms are called {n!r}; give them distinct 'name's")
         names_seen[n] = i
+
+    for i, rt in enumerate(s.ratings or []):
+        r = s.responses.get(rt.response)
+        if r is None or r.kind != "history":
+            add(("ratings", i, "response"), f"ratings need a history response; histories: "
+                f"{', '.join(k for k, v in s.responses.items() if v.kind == 'history') or 'none'}")
+        _check_target(study, rt.target, ("ratings", i, "target"), add)
 
     for i, c in enumerate(s.constraints):
         r = s.responses.get(c.response)
@@ -273,6 +272,19 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
     if not problems and check_evaluator:
         problems += _check_evaluator(study, fname)
     return problems
+
+
+def _check_target(study, ref, path, add):
+    s = study.spec
+    if "." not in ref:
+        add(path, f"target must be 'target_name.column', got {ref!r}")
+        return
+    tname, col = ref.split(".", 1)
+    if tname not in s.targets:
+        add(path, f"unknown target {tname!r}; targets: {', '.join(s.targets) or 'none'}")
+    elif tname in study.targets and col not in study.targets[tname].columns:
+        cols = [c for c in study.targets[tname].columns if c != s.targets[tname].time]
+        add(path, f"column {col!r} not in target {tname!r}; columns: {', '.join(map(str, cols))}")
 
 
 def _walk_strings(obj, path):

@@ -115,8 +115,78 @@ class ResponseTerm(_Strict):
     name: str | None = Field(None, pattern=NAME)
 
 
-# `cora` and `iso18571` terms (rating maximised) join this union with the metrics issue.
-TermSpec = Annotated[Union[CurveMSETerm, ResponseTerm], Field(discriminator="type")]
+class CORAOptions(_Strict):
+    """CORAplus 4.0.5 defaults (rating-and-injury-metrics.md §2.2)."""
+
+    a_0: float = Field(0.05, gt=0)
+    b_0: float = Field(0.5, gt=0)
+    k: float = Field(2, gt=0)
+    d_min: float = Field(0.01, ge=0)
+    d_max: float = Field(0.12, gt=0)
+    int_min: float = Field(0.8, gt=0, le=1)
+    k_v: float = Field(10, gt=0)
+    k_g: float = Field(1, gt=0)
+    k_p: float = Field(1, gt=0)
+    g_v: float = Field(0.5, ge=0)
+    g_g: float = Field(0.25, ge=0)
+    g_p: float = Field(0.25, ge=0)
+    g_1: float = Field(0.5, ge=0)
+    g_2: float = Field(0.5, ge=0)
+    a_thres: float = Field(0.03, ge=0)
+    b_thres: float = Field(0.075, ge=0)
+    a_eval: float = Field(0.01, ge=0)
+    b_delta_end: float = Field(0.2, ge=0)
+
+
+class ISO18571Options(_Strict):
+    """ISO/TS 18571 parameters (rating-and-injury-metrics.md §3.2)."""
+
+    k_z: Literal[1, 2, 3] = 2
+    k_p: Literal[1, 2, 3] = 1
+    k_m: Literal[1, 2, 3] = 1
+    eps_m: float = Field(0.5, gt=0)
+    e_s: float = Field(2.0, gt=0)
+    init_min: float = Field(0.8, gt=0, lt=1)
+    a_0: float = Field(0.05, gt=0)
+    b_0: float = Field(0.5, gt=0)
+    rate: float = Field(10_000.0, gt=0, description="resampling rate in Hz (the standard asks for 10 kHz)")
+
+
+class _RatingTerm(_Strict):
+    response: str
+    target: str = Field(description="'target_name.column'")
+    weight: float = Field(1.0, ge=0)
+    name: str | None = Field(None, pattern=NAME)
+    t_min: float | None = Field(None, description="start of the interval of evaluation, s")
+    t_max: float | None = Field(None, description="end of the interval of evaluation, s")
+
+
+class CORATerm(_RatingTerm):
+    """1 - CORA rating of a history against a target curve (minimised)."""
+
+    type: Literal["cora"]
+    interval: Literal["explicit", "auto"] = Field(
+        "explicit", description="auto: the reconstructed automatic interval of CORA [L]")
+    options: CORAOptions = CORAOptions()
+
+
+class ISO18571Term(_RatingTerm):
+    """1 - ISO/TS 18571 rating of a history against a target curve (minimised)."""
+
+    type: Literal["iso18571"]
+    options: ISO18571Options = ISO18571Options()
+
+
+TermSpec = Annotated[Union[CurveMSETerm, ResponseTerm, CORATerm, ISO18571Term], Field(discriminator="type")]
+
+
+class Rating(_Strict):
+    """A history rated against a target for every run (CORA and ISO/TS 18571)."""
+
+    response: str
+    target: str
+    t_min: float | None = None
+    t_max: float | None = None
 
 
 class Objective(_Strict):
@@ -236,6 +306,8 @@ class StudySpec(_Strict):
     targets: dict[Annotated[str, Field(pattern=NAME)], Target] = Field(default_factory=dict)
     objective: Objective
     constraints: list[Constraint] = Field(default_factory=list)
+    ratings: list[Rating] | None = Field(
+        None, description="histories rated for every run; default: every (response, target) pair of the objective")
     strategy: Strategy = Strategy()
     execution: Execution = Execution()
     analysis: Analysis = Analysis()

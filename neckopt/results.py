@@ -154,7 +154,10 @@ def _read_csv(path):
     if not path.exists() or path.stat().st_size == 0:
         return pd.DataFrame()
     text = path.read_text()
-    return pd.read_csv(io.StringIO(text)) if text.strip() else pd.DataFrame()
+    df = pd.read_csv(io.StringIO(text)) if text.strip() else pd.DataFrame()
+    if "message" in df:
+        df["message"] = [m if isinstance(m, str) else "" for m in df["message"]]
+    return df
 
 
 def open_results(folder) -> Results:

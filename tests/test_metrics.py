@@ -194,8 +194,7 @@ def _pairs(n_pairs=50):
 
 
 def test_iso18571_equals_the_tu_graz_reference_on_50_signal_pairs():
-    pytest.importorskip("objective_rating_metrics", reason="test-only dependency (pip install -e .[test])")
-    from objective_rating_metrics.rating import ISO18571
+    from objective_rating_metrics.rating import ISO18571    # test-only dependency (the [test] extra)
     for i, (t, ref, comp) in enumerate(_pairs()):
         ours = metrics.iso18571(ref, comp)
         theirs = ISO18571(np.column_stack([t, ref]), np.column_stack([t, comp]))

@@ -28,7 +28,8 @@ def _check_files_whole(out):
 
 def test_sigkill_at_several_moments_then_resume_matches_the_uninterrupted_run(tmp_path):
     ref_log, log = tmp_path / "ref.log", tmp_path / "killed.log"
-    ref_study = variant(STUDIES / "hartmann3.yaml", tmp_path / "..", name="h3-ref",
+    (tmp_path / "ref-study").mkdir()
+    ref_study = variant(STUDIES / "hartmann3.yaml", tmp_path / "ref-study", name="h3-killed",
                         evaluator__options={"delay": 0.02, "log": str(ref_log)})
     study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h3-killed",
                     evaluator__options={"delay": 0.02, "log": str(log)})

@@ -69,7 +69,8 @@ CASES = [
      "    - {type: curve_mse, response: disp, target: truth.disp}\n    - {type: curve_mse, response: disp, target: truth.disp}",
      "objective.terms[1]", 20, "distinct"),
     ("YAML syntax error", "  disp: {history: disp}", "  disp: {history: disp\n", "", None, "YAML syntax error"),
-    ("cora not yet available", "type: curve_mse", "type: cora", "objective.terms[0].type", 19, "unknown type 'cora'"),
+    ("unknown term type", "type: curve_mse", "type: rating", "objective.terms[0].type", 19, "unknown type 'rating'"),
+    ("bad cora option", "target: truth.disp}", "target: truth.disp, options: {k_z: 2}}".replace("k_z", "kz"), "objective.terms[0]", 19, ""),
 ]
 
 

@@ -4,7 +4,17 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
+# CalculiX: the real external solver of the command-evaluator tests (Debian package)
+if ! command -v ccx >/dev/null 2>&1; then
+  SUDO=""; [ "$(id -u)" = 0 ] || SUDO=sudo
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq calculix-ccx >/dev/null
+fi
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
 .venv/bin/python -m pip install --quiet --upgrade pip
 .venv/bin/python -m pip install --quiet -e '.[test]'
+# binout reader: lasso-python pins pandas 2 / rich 13; it works with the newer ones, so install it
+# without its pins and add the pieces it imports
+.venv/bin/python -m pip install --quiet --no-deps 'lasso-python>=2.0,<3'
+.venv/bin/python -m pip install --quiet h5py rich psutil
 .venv/bin/python -m pytest -q -p no:cacheprovider "$@"

@@ -8,6 +8,7 @@ from .base import Evaluator, RunResult, substitute
 #: ``evaluator.type`` -> "module:Class"
 BACKENDS = {
     "python": "neckopt.evaluators.python:PythonEvaluator",
+    "command": "neckopt.evaluators.command:CommandEvaluator",
 }
 
 
@@ -18,12 +19,13 @@ def _backend(type_: str):
 
 def check_settings(study) -> list[tuple[tuple, str]]:
     settings = study.spec.evaluator
-    return _backend(settings.type).check(settings, study.base_dir)
+    names = set(study.spec.parameters) | set(study.spec.constants)
+    return _backend(settings.type).check(settings, study.base_dir, names=names)
 
 
 def create(study) -> Evaluator:
-    settings = study.spec.evaluator
-    return _backend(settings.type)(settings, study.base_dir, constants=study.spec.constants)
+    s = study.spec
+    return _backend(s.evaluator.type)(s.evaluator, study.base_dir, constants=s.constants, timeout=s.execution.timeout)
 
 
 __all__ = ["Evaluator", "RunResult", "BACKENDS", "create", "check_settings", "substitute"]

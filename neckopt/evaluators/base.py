@@ -31,19 +31,24 @@ class Evaluator(ABC):
     get one design per call, so the executor can run them concurrently."""
 
     vectorised: bool = False
+    uses_run_dirs: bool = False      # True: evaluate() gets a run folder per design
 
-    def __init__(self, settings, base_dir):
+    def __init__(self, settings, base_dir, constants=None, timeout=None):
         self.settings = settings
         self.base_dir = base_dir
+        self.constants = dict(constants or {})
+        self.timeout = timeout
 
     @classmethod
-    def check(cls, settings, base_dir) -> list[tuple[tuple, str]]:
-        """Problems with the settings found before any run: ``[(key path, message)]``."""
+    def check(cls, settings, base_dir, names=()) -> list[tuple[tuple, str]]:
+        """Problems with the settings found before any run: ``[(key path, message)]``;
+        ``names`` are the parameters and constants a placeholder may use."""
         return []
 
     @abstractmethod
-    def evaluate(self, designs: list[dict]) -> list[RunResult]:
-        """Evaluate every design; never raise for a failing design (return ``failed``)."""
+    def evaluate(self, designs: list[dict], run_dirs=None) -> list[RunResult]:
+        """Evaluate every design (in its run folder when ``uses_run_dirs``); never raise for a
+        failing design (return ``failed``)."""
 
 
 def substitute(obj, values: dict):

@@ -32,21 +32,20 @@ def _import(spec: str, base_dir):
 
 
 class PythonEvaluator(Evaluator):
-    def __init__(self, settings, base_dir, constants=None):
-        super().__init__(settings, base_dir)
+    def __init__(self, settings, base_dir, constants=None, timeout=None):
+        super().__init__(settings, base_dir, constants, timeout)
         self.func = _import(settings.function, base_dir)
-        self.constants = dict(constants or {})
         self.vectorised = bool(settings.batch)
 
     @classmethod
-    def check(cls, settings, base_dir):
+    def check(cls, settings, base_dir, names=()):
         try:
             _import(settings.function, base_dir)
         except Exception as exc:  # the user's module failing to import is a study error
             return [(("function",), f"cannot import {settings.function!r}: {type(exc).__name__}: {exc}")]
         return []
 
-    def evaluate(self, designs):
+    def evaluate(self, designs, run_dirs=None):
         values = [{**self.constants, **d} for d in designs]
         if self.vectorised:
             t0 = time.perf_counter()

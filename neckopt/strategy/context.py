@@ -49,6 +49,10 @@ class Context:
         self.new_evaluations = 0
         self.reused = 0
 
+    def run_dir(self, run_id: int):
+        """``<output>/runs/<run>/``: an integer id under the output folder, so it cannot escape it."""
+        return self.store.folder / "runs" / str(int(run_id))
+
     def rng(self, *stream):
         """A generator derived from the study seed and a stream id (iteration, purpose, round)."""
         return np.random.default_rng([self.spec.seed, *stream])
@@ -90,6 +94,8 @@ class Context:
             queue = []
             if ev.vectorised:
                 done = enumerate(ev.evaluate([designs[i] for i in batch]))
+            elif ev.uses_run_dirs:
+                done = self.executor.map(lambda i: ev.evaluate([designs[i]], [self.run_dir(todo[i][2])])[0], batch)
             else:
                 done = self.executor.map(lambda d: ev.evaluate([d])[0], [designs[i] for i in batch])
             for j, res in done:

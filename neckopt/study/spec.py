@@ -54,8 +54,111 @@ class PythonEvaluator(_Strict):
     options: dict[str, object] = Field(default_factory=dict, description="keyword arguments passed to the function")
 
 
-# One member today; the head-neck and command backends join this union (discriminated on `type`).
-EvaluatorSpec = Annotated[Union[PythonEvaluator], Field(discriminator="type")]
+class Success(_Strict):
+    """How a run of an external solver is judged (all must hold)."""
+
+    preset: Literal["none", "calculix", "lsdyna"] = Field(
+        "none", description="calculix: forbid '*ERROR'; lsdyna: require 'N o r m a l    t e r m i n a t i o n', "
+                            "forbid 'E r r o r    t e r m i n a t i o n'")
+    exit_codes: list[int] = [0]
+    files: list[str] = Field(default_factory=list, description="files that must exist (and not be empty) afterwards")
+    require: list[str] = Field(default_factory=list, description="texts that must appear in the searched files")
+    forbid: list[str] = Field(default_factory=list, description="texts that must not appear")
+    search: list[str] = Field(["stdout.txt", "stderr.txt"], description="files searched for require/forbid")
+
+
+class _Extract(_Strict):
+    file: str
+    value: Literal["history", "final", "max", "min", "absmax"] = Field(
+        "history", description="the history itself, or a scalar taken from it")
+
+
+class CSVExtract(_Extract):
+    reader: Literal["csv"]
+    time: str = "time"
+    column: str
+
+
+class LSOPTHistoryExtract(_Extract):
+    reader: Literal["lsopt_history"]
+
+
+class StdoutFloatExtract(_Strict):
+    reader: Literal["stdout_float"]
+    file: str = Field("stdout.txt", description="the last number printed in this file")
+
+
+class NodoutExtract(_Extract):
+    reader: Literal["lsdyna_nodout"]
+    file: str = "nodout"
+    node: int
+    component: str = Field(description="a column of nodout, e.g. x_disp, z_vel, y_rot, x_accl")
+
+
+class RcforcExtract(_Extract):
+    reader: Literal["lsdyna_rcforc"]
+    file: str = "rcforc"
+    id: int
+    side: Literal["master", "slave"] = "master"
+    component: Literal["x", "y", "z", "mass", "resultant"] = "resultant"
+
+
+class GlstatExtract(_Extract):
+    reader: Literal["lsdyna_glstat"]
+    file: str = "glstat"
+    quantity: str = Field(description="e.g. 'kinetic energy', 'internal energy', 'total energy'")
+
+
+class BinoutExtract(_Extract):
+    reader: Literal["binout"]
+    file: str = "binout*"
+    category: str = Field(description="e.g. nodout, rcforc, glstat")
+    variable: str = Field(description="e.g. x_displacement, x_force, kinetic_energy")
+    id: int | None = None
+
+
+class CalculixDatExtract(_Extract):
+    reader: Literal["calculix_dat"]
+    set: str = Field(description="the node or element set of the *NODE PRINT / *EL PRINT block")
+    quantity: str = Field("displacements", description="block name: displacements, forces, total force, stresses, ...")
+    node: int | None = Field(None, description="node or element id (default: the first row)")
+    component: int = Field(1, ge=1, description="1-based column after the id")
+
+
+class CalculixFrdExtract(_Extract):
+    reader: Literal["calculix_frd"]
+    block: str = Field("DISP", description="nodal result block name, e.g. DISP, STRESS")
+    node: int
+    component: int = Field(1, ge=1)
+
+
+ExtractSpec = Annotated[Union[CSVExtract, LSOPTHistoryExtract, StdoutFloatExtract, NodoutExtract, RcforcExtract,
+                              GlstatExtract, BinoutExtract, CalculixDatExtract, CalculixFrdExtract],
+                        Field(discriminator="reader")]
+
+
+class CommandEvaluator(_Strict):
+    """An external solver: templates copied into ``runs/<run>/`` with ``<<NAME>>`` /
+    ``<<NAME:FORMAT>>`` replaced, ``command`` run there as an argument list (never a shell)."""
+
+    type: Literal["command"]
+    files: list[str] = Field(default_factory=list, description="templates (relative to the study file)")
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+    copy_: list[str] = Field(default_factory=list, alias="copy", description="files copied unchanged")
+    command: list[str] = Field(min_length=1, description="argument list; placeholders allowed")
+    pre: list[list[str]] = Field(default_factory=list, description="argument lists run before the command")
+    post: list[list[str]] = Field(default_factory=list, description="argument lists run after it")
+    env: dict[str, str] = Field(default_factory=dict, description="added to the environment (OMP_NUM_THREADS=1 unless set)")
+    timeout: float | None = Field(None, gt=0, description="s per run (default execution.timeout)")
+    success: Success = Success()
+    extract: dict[Annotated[str, Field(pattern=NAME)], ExtractSpec] = Field(min_length=1)
+    bounds: dict[str, tuple[float, float]] = Field(
+        default_factory=dict, description="sanity bounds per extract: a value outside fails the run")
+    parameter_cards: bool = Field(True, description="rewrite LS-DYNA *PARAMETER values whose names match")
+    allow_outside: bool = Field(False, description="allow templates outside the study file's folder")
+
+
+EvaluatorSpec = Annotated[Union[PythonEvaluator, CommandEvaluator], Field(discriminator="type")]
 
 
 class Response(_Strict):

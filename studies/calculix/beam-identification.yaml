@@ -1,0 +1,26 @@
+# Parameter identification on a real CalculiX model: Young's modulus E and the mass-proportional
+# damping alpha of a cantilever (C3D8I, implicit dynamics, 5 ms of a ramped tip load) from the tip
+# displacement history made at E = 200 000 MPa, alpha = 800 1/s (make_target.py).
+name: calculix-beam-identification
+seed: 3
+parameters:
+  E:     {lower: 150000.0, upper: 250000.0}   # MPa
+  alpha: {lower: 0.0,      upper: 2000.0}     # 1/s
+evaluator:
+  type: command
+  files: [beam_dynamic.inp]
+  command: [ccx, -i, beam_dynamic]
+  success: {preset: calculix, files: [beam_dynamic.dat]}
+  extract:
+    tip_uy: {reader: calculix_dat, file: beam_dynamic.dat, set: TIPNODE, quantity: displacements, component: 2}
+  bounds: {tip_uy: [-100.0, 100.0]}          # mm: a singular model gives 1e9
+responses:
+  tip_uy: {history: tip_uy}
+  tip_min: {from: tip_uy, op: min}
+targets:
+  truth: {file: target.csv, time: time}
+objective:
+  terms:
+    - {type: curve_mse, response: tip_uy, target: truth.tip_uy}
+strategy: {type: srsm, iterations: 10, surface: linear}
+execution: {jobs: 2, timeout: 120}

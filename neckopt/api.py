@@ -35,17 +35,20 @@ def default_output(study: Study) -> Path:
     return Path("results") / study.spec.name
 
 
-def run_study(path, output=None, resume: bool = False, jobs: int | None = None, progress=None) -> StudyResult:
+def run_study(path, output=None, resume: bool = False, jobs: int | None = None, progress=None,
+              backend: str | None = None) -> StudyResult:
     """Run (or with ``resume`` continue) the study in ``path``; results go to ``output``
-    (default ``results/<name>/``)."""
+    (default ``results/<name>/``); ``jobs`` and ``backend`` override the study's execution."""
     study = load_study(path)
     out = Path(output) if output is not None else default_output(study)
     store = Store(out)
     state = "interrupted"
+    executor = None
     try:
         _claim(store, study, out, resume)
         write_atomic(out / "study.yaml", study_as_run(study))
-        ctx = Context(study, store, evaluators.create(study), execution.create(study.spec.execution, jobs),
+        executor = execution.create(study.spec.execution, jobs, backend, folder=out)
+        ctx = Context(study, store, evaluators.create(study), executor,
                       progress=_with_views(progress, out, store, study))
         outcome = strategy.run(ctx)
         state = "failed" if outcome.failed else "finished"
@@ -53,6 +56,8 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
         summary = write_views(out, store, study)
         _analysis_and_report(ctx, out, summary)
     finally:
+        if executor is not None:
+            executor.close()
         if state == "interrupted":
             store.set_meta(state="interrupted", stop_reason="interrupted")
             write_views(out, store, study)
@@ -62,6 +67,34 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
         return StudyResult(out, res.best, res.runs, res.iterations, res.summary, failed=state == "failed")
     finally:
         res.close()
+
+
+def dry_run(path, jobs: int | None = None, backend: str | None = None) -> str:
+    """What ``run`` would do first, without running: the first design and, for Slurm, the job
+    script of its array."""
+    from .doe import make_design
+    from .space import Space
+    from .strategy.srsm import points_per_iteration
+    study = load_study(path)
+    s = study.spec
+    space = Space.from_study(s)
+    st = s.strategy
+    x0 = [s.parameters[n].start_value for n in space.names]
+    region = space.region_around(x0, [s.parameters[n].range_value for n in space.names], st.domain_reduction.boundary)
+    n = points_per_iteration(st.points, st.surface, space.n)
+    import numpy as np
+    design = make_design("d_optimal" if st.design == "user" else st.design, region, max(n - 1, 1), st.surface,
+                         np.random.default_rng([s.seed, 1, 0]), levels=st.d_optimal.levels,
+                         max_candidates=st.d_optimal.max_candidates, restarts=st.d_optimal.restarts)
+    lines = [f"study {s.name}: {st.type}, {n} points per iteration, backend {backend or s.execution.backend}",
+             "first design (" + ", ".join(space.names) + "):"]
+    lines += ["  " + ", ".join(f"{v:.6g}" for v in row) for row in design]
+    if (backend or s.execution.backend) == "slurm":
+        from .execution.slurm import job_script
+        folder = default_output(study).resolve() / "slurm"
+        lines += ["", f"# job script of the first array ({len(design)} runs), submitted from {folder}:",
+                  job_script(s.execution.slurm, folder, len(design))]
+    return "\n".join(lines)
 
 
 def rebuild_report(folder) -> Path:
@@ -137,4 +170,4 @@ def study_as_run(study: Study) -> str:
     return head + yaml.safe_dump(data, sort_keys=False)
 
 
-__all__ = ["run_study", "load_study", "open_results", "rebuild_report", "rate", "StudyResult", "Results"]
+__all__ = ["run_study", "load_study", "open_results", "rebuild_report", "rate", "dry_run", "StudyResult", "Results"]

@@ -21,6 +21,8 @@ def _parser():
     r.add_argument("--output", "-o", help="output folder (default results/<name>/)")
     r.add_argument("--resume", action="store_true", help="continue a study in its output folder, reusing finished runs")
     r.add_argument("--jobs", "-j", type=int, help="concurrent runs (overrides execution.jobs)")
+    r.add_argument("--backend", choices=["local", "dask", "slurm"], help="where runs execute (overrides execution.backend)")
+    r.add_argument("--dry-run", action="store_true", help="show the first design (and the Slurm job script); run nothing")
     r.add_argument("--quiet", "-q", action="store_true", help="print only the result")
     c = sub.add_parser("check", help="validate a study file without running it")
     c.add_argument("study")
@@ -56,9 +58,14 @@ def _run(args) -> int:
     if args.jobs is not None and args.jobs < 1:
         print("neckopt: --jobs must be at least 1", file=sys.stderr)
         return EXIT_INPUT
+    if args.dry_run:
+        from .api import dry_run
+        print(dry_run(args.study, jobs=args.jobs, backend=args.backend))
+        return EXIT_OK
     show = _Progress(enabled=not args.quiet)
     try:
-        res = run_study(args.study, output=args.output, resume=args.resume, jobs=args.jobs, progress=show)
+        res = run_study(args.study, output=args.output, resume=args.resume, jobs=args.jobs, progress=show,
+                        backend=args.backend)
     finally:
         show.close()
     s = res.summary

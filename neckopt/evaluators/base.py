@@ -20,6 +20,7 @@ class RunResult:
     scalars: dict = field(default_factory=dict)
     histories: dict = field(default_factory=dict)
     wall_time: float = 0.0
+    worker_lost: bool = False     # the run never finished because its worker died (re-submitted)
 
     @property
     def ok(self) -> bool:

@@ -1,8 +1,9 @@
 """Example evaluators for the shipped studies: analytic benchmark functions with known optima and
 a small ODE for twin parameter-identification experiments.  Each takes ``(params, **options)``
 as the ``python`` evaluator calls it.  Common options: ``fail_rate`` (a deterministic share of
-points raise, to test failure handling), ``delay`` (seconds of sleep per run) and ``log`` (a file
-to which every finished evaluation appends its parameters)."""
+points raise, to test failure handling), ``delay`` (seconds of sleep per run), ``log`` (a file
+to which every finished evaluation appends its parameters) and ``kill_once`` (the first
+evaluation of each point kills its worker process)."""
 from __future__ import annotations
 
 import hashlib
@@ -15,17 +16,32 @@ class InjectedFailure(RuntimeError):
     """Raised on purpose by ``fail_rate`` (not a bug)."""
 
 
-def instrument(params: dict, fail_rate: float = 0.0, delay: float = 0.0, log: str | None = None):
-    """Apply the common test options to one evaluation (call before returning a result)."""
+def instrument(params: dict, fail_rate: float = 0.0, delay: float = 0.0, log: str | None = None,
+               kill_once: str | None = None):
+    """Apply the common test options before one evaluation; returns the function to call once
+    the result is computed (it appends the point to ``log``, the record of finished evaluations).
+    ``kill_once``: a folder; the first evaluation of each point there kills its own process
+    (SIGKILL), as a crashed worker would."""
+    payload = json.dumps({k: float(v).hex() for k, v in sorted(params.items()) if isinstance(v, (int, float))})
+    if kill_once:
+        import signal
+        marker = os.path.join(kill_once, hashlib.sha256(payload.encode()).hexdigest()[:16])
+        if not os.path.exists(marker):
+            with open(marker, "w"):
+                pass
+            os.kill(os.getpid(), signal.SIGKILL)
     if delay:
         time.sleep(delay)
-    payload = json.dumps({k: float(v).hex() for k, v in sorted(params.items()) if isinstance(v, (int, float))})
     if fail_rate > 0:
         u = int(hashlib.sha256(payload.encode()).hexdigest()[:12], 16) / 16 ** 12
         if u < fail_rate:
             raise InjectedFailure(f"injected failure (fail_rate {fail_rate})")
-    if log:
-        with open(log, "a") as f:
-            f.write(payload + "\n")
-            f.flush()
-            os.fsync(f.fileno())
+
+    def finished(result):
+        if log:
+            with open(log, "a") as f:
+                f.write(payload + "\n")
+                f.flush()
+                os.fsync(f.fileno())
+        return result
+    return finished

@@ -81,8 +81,8 @@ def _vector(params, n=None):
 
 def _study(f):
     def evaluate(params, shift=0.0, **options):
-        instrument(params, **options)
-        return {"scalars": {"f": f(_vector(params) - shift)}}
+        done = instrument(params, **options)
+        return done({"scalars": {"f": f(_vector(params) - shift)}})
     evaluate.__name__ = f.__name__[:-2]
     evaluate.__doc__ = f"Study form of :func:`{f.__name__}` (optional ``shift`` of the arguments)."
     return evaluate
@@ -98,7 +98,7 @@ goldstein_price = _study(goldstein_price_f)
 
 
 def two_bar_truss(params, **options):
-    instrument(params, **options)
+    done = instrument(params, **options)
     x = _vector(params)
     s1, s2 = two_bar_truss_g(x)
-    return {"scalars": {"weight": two_bar_truss_f(x), "stress1": float(s1), "stress2": float(s2)}}
+    return done({"scalars": {"weight": two_bar_truss_f(x), "stress1": float(s1), "stress2": float(s2)}})

@@ -52,10 +52,10 @@ def integrate(k, c, k3, duration=DURATION, dt=DT, out_dt=OUT_DT):
 
 def simulate(params, **options):
     """The ``python`` evaluator entry: ``params`` has k, c, k3."""
-    instrument(params, **options)
+    done = instrument(params, **options)
     t, d, a = integrate(float(params["k"]), float(params["c"]), float(params["k3"]))
-    return {"histories": {"disp": (t, d), "acc": (t, a)},
-            "scalars": {"disp_max": float(np.max(d)), "acc_max": float(np.max(np.abs(a)))}}
+    return done({"histories": {"disp": (t, d), "acc": (t, a)},
+                 "scalars": {"disp_max": float(np.max(d)), "acc_max": float(np.max(np.abs(a)))}})
 
 
 def write_target(path):

@@ -1,39 +1,31 @@
-"""Executors: where evaluations run.  ``local`` runs them in threads of this process (the work of
-external solvers is in subprocesses; Python functions that release the GIL, such as NumPy code,
-also overlap).  Dask and Slurm backends plug in behind the same ``map`` with the scale-out issue."""
+"""Executors — where evaluations run: ``local`` (threads or processes), ``dask`` (any
+distributed scheduler or a LocalCluster), ``slurm`` (submitit job arrays)."""
 from __future__ import annotations
 
-from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+from .base import Executor, read_result, run_task, write_result
+from .local import LocalExecutor
+
+BACKENDS = ("local", "dask", "slurm")
 
 
-class LocalExecutor:
-    """``map(fn, items)`` yields ``(index, result)`` as runs complete, at most ``jobs`` at once."""
+def create(execution, jobs: int | None = None, backend: str | None = None, folder=None, vectorised=False) -> Executor:
+    """The executor of a study's ``execution`` block (``jobs``/``backend`` override it)."""
+    backend = backend or execution.backend
+    jobs = jobs or execution.jobs
+    if backend == "local":
+        workers = execution.workers
+        if workers == "auto":
+            workers = "threads"
+        return LocalExecutor(jobs, execution.licences, workers)
+    if backend == "dask":
+        from .dask import DaskExecutor
+        return DaskExecutor(jobs, execution.licences, execution.address)
+    if backend == "slurm":
+        from pathlib import Path
 
-    def __init__(self, jobs: int = 1):
-        self.jobs = max(1, int(jobs))
-
-    def map(self, fn, items):
-        items = list(items)
-        if self.jobs == 1 or len(items) <= 1:
-            for i, item in enumerate(items):
-                yield i, fn(item)
-            return
-        with ThreadPoolExecutor(max_workers=self.jobs, thread_name_prefix="neckopt-run") as pool:
-            pending = {pool.submit(fn, item): i for i, item in enumerate(items)}
-            try:
-                while pending:
-                    done, _ = wait(pending, return_when=FIRST_COMPLETED)
-                    for fut in done:
-                        yield pending.pop(fut), fut.result()
-            finally:
-                for fut in pending:
-                    fut.cancel()
+        from .slurm import SlurmExecutor
+        return SlurmExecutor(jobs, execution.licences, execution.slurm, Path(folder) / "slurm")
+    raise ValueError(f"unknown execution backend {backend!r}; choose from {BACKENDS}")
 
 
-def create(execution, jobs: int | None = None):
-    if execution.backend != "local":  # pragma: no cover - the schema admits only 'local' today
-        raise ValueError(f"unknown execution backend {execution.backend!r}")
-    return LocalExecutor(jobs or execution.jobs)
-
-
-__all__ = ["LocalExecutor", "create"]
+__all__ = ["Executor", "LocalExecutor", "create", "run_task", "read_result", "write_result", "BACKENDS"]

@@ -14,6 +14,9 @@ from ..space import Space
 from ..store import point_key
 
 
+LOST_WORKER_RETRIES = 3   # re-submissions of a run whose worker died, on top of execution.retries
+
+
 @dataclass
 class Record:
     """A finished run as the strategy sees it (responses derived from the stored raw results)."""
@@ -83,37 +86,58 @@ class Context:
         return out
 
     def _run(self, todo, records, iteration, role):
-        ev = self.evaluator
+        from functools import partial
+
+        from ..execution import read_result
+        from ..execution.base import remote_task
+        ev, ex = self.evaluator, self.executor
         designs = [self.space.as_dict(x) for _, x, _ in todo]
-        retries = self.spec.execution.retries
+        run_dirs = [self.run_dir(run_id) for _, _, run_id in todo]
+        retries, retry_on = self.spec.execution.retries, set(self.spec.execution.retry_on)
         timeout = self.spec.execution.timeout
         attempts = [0] * len(todo)
-        queue = list(range(len(todo)))
+        lost = [0] * len(todo)
+        queue = []
+        for i in range(len(todo)):
+            found = read_result(run_dirs[i])      # written by a worker before the driver died
+            if found is not None:
+                self._accept(todo[i], found, max(attempts[i], 1), records, iteration, role)
+            else:
+                queue.append(i)
         while queue:
-            batch = queue
-            queue = []
+            batch, queue = queue, []
             if ev.vectorised:
                 done = enumerate(ev.evaluate([designs[i] for i in batch]))
+            elif ex.remote:
+                task = partial(remote_task, str(self.study.path))
+                done = ex.map(task, [(designs[i], str(run_dirs[i])) for i in batch])
             elif ev.uses_run_dirs:
-                done = self.executor.map(lambda i: ev.evaluate([designs[i]], [self.run_dir(todo[i][2])])[0], batch)
+                done = ex.map(lambda i: ev.evaluate([designs[i]], [run_dirs[i]])[0], batch)
             else:
-                done = self.executor.map(lambda d: ev.evaluate([d])[0], [designs[i] for i in batch])
+                done = ex.map(lambda d: ev.evaluate([d])[0], [designs[i] for i in batch])
             for j, res in done:
                 i = batch[j]
+                if res.worker_lost and lost[i] < LOST_WORKER_RETRIES:   # like Dask's allowed failures
+                    lost[i] += 1
+                    queue.append(i)
+                    continue
                 attempts[i] += 1
                 if timeout is not None and res.ok and res.wall_time > timeout:
                     res = RunResult("timeout", f"took {res.wall_time:.3g} s, over the timeout of {timeout:g} s",
                                     wall_time=res.wall_time)
-                if not res.ok and attempts[i] <= retries:
+                if res.status in retry_on and attempts[i] <= retries:
                     queue.append(i)
                     continue
-                key, x, run_id = todo[i]
-                rec = self._finish(run_id, iteration, role, x, res, attempts[i])
-                records[key] = rec
-                self.new_evaluations += 1
-                self.progress({"event": "run", "iteration": iteration, "role": role, "run": run_id,
-                               "status": rec.status, "objective": rec.objective, "violation": rec.violation,
-                               "message": rec.message})
+                self._accept(todo[i], res, attempts[i], records, iteration, role)
+
+    def _accept(self, item, res, attempts, records, iteration, role):
+        key, x, run_id = item
+        rec = self._finish(run_id, iteration, role, x, res, attempts)
+        records[key] = rec
+        self.new_evaluations += 1
+        self.progress({"event": "run", "iteration": iteration, "role": role, "run": run_id,
+                       "status": rec.status, "objective": rec.objective, "violation": rec.violation,
+                       "message": rec.message})
 
     def _process(self, run_id, iteration, role, x, res: RunResult) -> Record:
         rec = Record(run_id, iteration, role, np.asarray(x, float), res.status, res.message)

@@ -384,11 +384,30 @@ class Strategy(_Strict):
         return self
 
 
+class SlurmSettings(_Strict):
+    """Slurm job arrays through submitit; ``cluster: local`` runs them without Slurm (tests)."""
+
+    cluster: Literal["auto", "slurm", "local", "debug"] = "auto"
+    partition: str | None = None
+    time_min: int = Field(60, ge=1, description="wall time per job, minutes")
+    mem_gb: float | None = Field(None, gt=0)
+    account: str | None = None
+    cpus_per_task: int = Field(1, ge=1)
+    array_parallelism: int = Field(256, ge=1)
+    extra: dict[str, str] = Field(default_factory=dict, description="further #SBATCH options, e.g. {licenses: 'dyna:1'}")
+
+
 class Execution(_Strict):
-    backend: Literal["local"] = "local"
-    jobs: int = Field(1, ge=1, le=1024)
-    retries: int = Field(0, ge=0, le=10, description="re-runs of a failed run before it counts as failed")
+    backend: Literal["local", "dask", "slurm"] = "local"
+    jobs: int = Field(1, ge=1, le=4096, description="concurrent runs (local), workers (dask)")
+    workers: Literal["auto", "threads", "processes"] = Field(
+        "auto", description="local backend: threads (external solvers) or processes (Python evaluators)")
+    licences: int | None = Field(None, ge=1, description="at most this many runs at once, whatever the backend")
+    retries: int = Field(0, ge=0, le=10, description="re-runs of a run before it counts as failed")
+    retry_on: list[Literal["failed", "timeout"]] = Field(["failed", "timeout"], description="statuses that are retried")
     timeout: float | None = Field(None, gt=0, description="s per run")
+    address: str | None = Field(None, description="dask: a scheduler address; default a LocalCluster on 127.0.0.1")
+    slurm: SlurmSettings = SlurmSettings()
 
 
 class Analysis(_Strict):

@@ -1,0 +1,40 @@
+"""Dask execution: any ``distributed`` scheduler (``address``), or a LocalCluster on 127.0.0.1
+started for the study with ``jobs`` worker processes.  Dask re-runs the task of a worker that
+dies on another worker; ``client.get_executor()`` is a concurrent.futures executor, so the same
+windowed submission serves it."""
+from __future__ import annotations
+
+from .base import Executor
+from .local import submit_windowed
+
+
+class DaskExecutor(Executor):
+    remote = True
+
+    def __init__(self, jobs: int = 1, limit: int | None = None, address: str | None = None):
+        super().__init__(jobs, limit)
+        self.address = address
+        self._client = self._cluster = None
+
+    def _executor(self):
+        if self._client is None:
+            from distributed import Client, LocalCluster
+            if self.address:
+                self._client = Client(self.address)
+            else:
+                self._cluster = LocalCluster(n_workers=self.jobs, threads_per_worker=1, processes=True,
+                                             host="127.0.0.1", dashboard_address=None, silence_logs=40)
+                self._client = Client(self._cluster)
+        return self._client.get_executor(pure=False)
+
+    def map(self, task, items):
+        items = list(items)
+        yield from submit_windowed(self._executor().submit, task, items,
+                                   self.limit or max(len(items), 1))
+
+    def close(self):
+        if self._client is not None:
+            self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+        self._client = self._cluster = None

@@ -1,0 +1,61 @@
+"""Local execution: threads (external solvers work in subprocesses; NumPy releases the GIL) or
+processes (joblib's loky executor, for Python evaluators that hold the GIL)."""
+from __future__ import annotations
+
+from concurrent.futures import FIRST_COMPLETED, wait
+
+from ..evaluators.base import RunResult
+from .base import Executor
+
+
+class LocalExecutor(Executor):
+    def __init__(self, jobs: int = 1, limit: int | None = None, workers: str = "threads"):
+        super().__init__(jobs, limit)
+        self.workers = workers
+        self.remote = workers == "processes"
+        self._pool = None
+
+    def _submit(self, task, item):
+        if self.workers == "processes":
+            # loky hands out a fresh pool when a worker of the last one died (that pool is broken)
+            from joblib.externals.loky import get_reusable_executor
+            return get_reusable_executor(max_workers=self.window).submit(task, item)
+        if self._pool is None:
+            from concurrent.futures import ThreadPoolExecutor
+            self._pool = ThreadPoolExecutor(max_workers=self.window, thread_name_prefix="neckopt-run")
+        return self._pool.submit(task, item)
+
+    def map(self, task, items):
+        items = list(items)
+        if self.window == 1 and not self.remote:
+            for i, item in enumerate(items):
+                yield i, task(item)
+            return
+        yield from submit_windowed(self._submit, task, items, self.window)
+
+    def close(self):
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+        self._pool = None
+
+
+def submit_windowed(submit, task, items, window):
+    """Keep at most ``window`` futures in flight; yield ``(index, result)`` as they finish; on
+    exit (normal, error or Ctrl-C) cancel what has not started."""
+    pending, nxt = {}, 0
+    try:
+        while nxt < len(items) or pending:
+            while nxt < len(items) and len(pending) < window:
+                pending[submit(task, items[nxt])] = nxt
+                nxt += 1
+            done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
+            for fut in done:
+                i = pending.pop(fut)
+                try:
+                    res = fut.result()
+                except Exception as exc:          # a worker that died or could not run the task
+                    res = RunResult("failed", f"worker lost: {type(exc).__name__}: {exc}", worker_lost=True)
+                yield i, res
+    finally:
+        for fut in pending:
+            fut.cancel()

@@ -1,0 +1,73 @@
+"""Slurm execution through submitit: one job array per batch (an SRSM iteration), with the
+partition, time, memory and account of the study; ``cluster: local`` (or ``debug``) runs the
+same jobs without Slurm, which is how it is tested.  submitit rather than dask-jobqueue: an
+array maps one-to-one onto an iteration's runs and onto the site's job accounting, and a
+finished job leaves its result on the shared filesystem even when the driver is gone."""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from ..evaluators.base import RunResult
+from .base import Executor
+
+
+class SlurmExecutor(Executor):
+    remote = True
+
+    def __init__(self, jobs: int, limit: int | None, settings, folder: Path):
+        super().__init__(jobs, limit)
+        self.settings = settings
+        self.folder = Path(folder)
+
+    def _executor(self):
+        import submitit
+        s = self.settings
+        ex = submitit.AutoExecutor(folder=str(self.folder), cluster=None if s.cluster == "auto" else s.cluster)
+        params = dict(timeout_min=s.time_min, slurm_array_parallelism=self.limit or s.array_parallelism,
+                      cpus_per_task=s.cpus_per_task, name="neckopt")
+        if ex.cluster == "slurm":
+            params.update({k: v for k, v in dict(slurm_partition=s.partition, slurm_mem=f"{s.mem_gb}GB" if s.mem_gb else None,
+                                                 slurm_account=s.account,
+                                                 slurm_additional_parameters=dict(s.extra) or None).items() if v})
+        ex.update_parameters(**params)
+        return ex
+
+    def map(self, task, items):
+        items = list(items)
+        if not items:
+            return
+        ex = self._executor()
+        jobs = ex.map_array(task, items)
+        todo = dict(enumerate(jobs))
+        try:
+            while todo:
+                for i, job in list(todo.items()):
+                    if job.done():
+                        try:
+                            res = job.result()
+                        except Exception as exc:
+                            res = RunResult("failed", f"slurm job {job.job_id} failed: {type(exc).__name__}: {exc}")
+                        del todo[i]
+                        yield i, res
+                if todo:
+                    time.sleep(0.05)
+        finally:
+            for job in todo.values():
+                try:
+                    job.cancel(check=False)
+                except Exception:   # already gone
+                    pass
+
+
+def job_script(settings, folder: Path, n_tasks: int) -> str:
+    """The sbatch script submitit would submit for an array of ``n_tasks`` runs."""
+    from submitit.slurm import slurm
+    extra = dict(settings.extra)
+    if settings.account:
+        extra.setdefault("account", settings.account)
+    return slurm._make_sbatch_string(
+        command="python -u -m submitit.core._submit '" + str(folder) + "'", folder=str(folder), job_name="neckopt",
+        partition=settings.partition, time=settings.time_min, cpus_per_task=settings.cpus_per_task,
+        mem=f"{settings.mem_gb}GB" if settings.mem_gb else None, array_parallelism=settings.array_parallelism,
+        map_count=n_tasks, additional_parameters=extra or None)

@@ -1,0 +1,87 @@
+"""Executors: the same result on every backend, worker and driver crashes, Slurm job scripts."""
+import json
+import signal
+import subprocess
+import sys
+import time
+from collections import Counter
+
+import pytest
+from conftest import STUDIES, run_cli, variant
+
+import neckopt
+
+
+def _twin(tmp_path, name="twin-exec", **changes):
+    changes.setdefault("strategy__iterations", 3)
+    return variant(STUDIES / "twin-oscillator.yaml", tmp_path, name=name, **changes)
+
+
+def test_identical_summary_on_local_1_and_2_jobs_local_processes_dask_and_slurm_local_mode(tmp_path):
+    study = _twin(tmp_path)
+    summaries = {}
+    for label, kw in {"local-1": dict(backend="local", jobs=1), "local-2": dict(backend="local", jobs=2),
+                      "dask-2": dict(backend="dask", jobs=2), "slurm-local": dict(backend="slurm", jobs=2)}.items():
+        neckopt.run_study(study, output=tmp_path / label, **kw)
+        summaries[label] = json.loads((tmp_path / label / "summary.json").read_text())
+    procs = _twin(tmp_path, name="twin-exec", execution={"workers": "processes", "jobs": 2})
+    neckopt.run_study(procs, output=tmp_path / "processes")
+    summaries["processes"] = json.loads((tmp_path / "processes" / "summary.json").read_text())
+    first = summaries["local-1"]
+    assert first["evaluations"] > 10
+    for label, s in summaries.items():
+        assert s == first, label
+    assert list((tmp_path / "slurm-local" / "slurm").glob("*_submitted.pkl")), "submitit job files"
+
+
+@pytest.mark.parametrize("backend,extra", [("dask", {}), ("local", {"workers": "processes"})])
+def test_a_worker_killed_during_a_run_is_retried_and_the_study_completes(tmp_path, backend, extra):
+    marks = tmp_path / "marks"
+    marks.mkdir()
+    log = tmp_path / "evals.log"
+    study = _twin(tmp_path, name=f"kill-{backend}", evaluator__options={"kill_once": str(marks), "log": str(log)},
+                  strategy__iterations=2, execution={"backend": backend, "jobs": 2, **extra})
+    res = neckopt.run_study(study, output=tmp_path / "out")
+    assert res.summary["failed"] == 0 and res.summary["state"] == "finished"
+    assert len(list(marks.iterdir())) == res.summary["evaluations"]          # every point killed a worker once
+    counts = Counter(log.read_text().splitlines())
+    assert max(counts.values()) == 1 and sum(counts.values()) == res.summary["evaluations"]
+
+
+def test_driver_killed_with_runs_in_flight_on_dask_resumes_without_rerunning(tmp_path):
+    log, ref_log = tmp_path / "evals.log", tmp_path / "ref.log"
+    (tmp_path / "ref").mkdir()
+    ref = _twin(tmp_path / "ref", name="drv", evaluator__options={"delay": 0.1, "log": str(ref_log)})
+    neckopt.run_study(ref, output=tmp_path / "ref-out", backend="local")
+    reference = json.loads((tmp_path / "ref-out" / "summary.json").read_text())
+    study = _twin(tmp_path, name="drv", evaluator__options={"delay": 0.1, "log": str(log)},
+                  execution={"backend": "dask", "jobs": 2})
+    out = tmp_path / "out"
+    p = subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out)],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and (not log.exists() or len(log.read_text().splitlines()) < 6):
+        time.sleep(0.05)
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    time.sleep(1.0)                     # orphaned workers finish what they were running
+    r = run_cli("run", study, "--output", out, "--resume")
+    assert r.returncode == 0, r.stderr
+    assert json.loads((out / "summary.json").read_text()) == reference
+    counts = Counter(log.read_text().splitlines())
+    assert max(counts.values()) == 1, [k for k, v in counts.items() if v > 1]
+    assert sum(counts.values()) == reference["evaluations"]
+
+
+def test_slurm_dry_run_prints_the_job_array_script(tmp_path):
+    study = _twin(tmp_path, name="slurm-dry", execution={
+        "backend": "slurm", "slurm": {"partition": "batch", "time_min": 120, "mem_gb": 4, "account": "crash",
+                                      "array_parallelism": 8, "extra": {"licenses": "dyna:1"}}})
+    r = run_cli("run", study, "--dry-run")
+    assert r.returncode == 0, r.stderr
+    out = r.stdout
+    for line in ("#SBATCH --partition=batch", "#SBATCH --time=120", "#SBATCH --mem=4GB", "#SBATCH --account=crash",
+                 "#SBATCH --licenses=dyna:1", "#SBATCH --job-name=neckopt"):
+        assert line in out, line
+    assert "#SBATCH --array=0-6%8" in out                      # 7 new points of the first iteration, 8 at a time
+    assert not (tmp_path / "results").exists()

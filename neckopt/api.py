@@ -128,6 +128,24 @@ def rate(folders, all_runs: bool = False, output=None):
     return table, path
 
 
+def sensitivity(folder):
+    """Sobol indices on the final metamodels of an output folder; writes ``sensitivity.csv``."""
+    from .analysis import sobol_sensitivity as sobol
+    folder = Path(folder)
+    if not (folder / "study.yaml").exists():
+        raise NeckoptError(f"{folder}: no study.yaml here; is this a neckopt output folder?")
+    study = load_study(folder / "study.yaml", check_evaluator=False)
+    store = Store(folder, readonly=True)
+    try:
+        table = sobol(Context(study, store, None, None))
+    finally:
+        store.db.close()
+    if table is None:
+        raise NeckoptError(f"{folder}: no finished iteration to fit surfaces to")
+    write_atomic(folder / "sensitivity.csv", table.to_csv(index=False))
+    return table, folder / "sensitivity.csv"
+
+
 def _analysis_and_report(ctx, out, summary):
     tables = analyze(ctx, out)
     runs = study_runs(ctx.store, ctx.study)
@@ -170,4 +188,4 @@ def study_as_run(study: Study) -> str:
     return head + yaml.safe_dump(data, sort_keys=False)
 
 
-__all__ = ["run_study", "load_study", "open_results", "rebuild_report", "rate", "dry_run", "StudyResult", "Results"]
+__all__ = ["run_study", "load_study", "open_results", "rebuild_report", "rate", "dry_run", "sensitivity", "StudyResult", "Results"]

@@ -32,6 +32,8 @@ def _parser():
     rt.add_argument("folders", nargs="+")
     rt.add_argument("--all-runs", action="store_true", help="every successful run, not only each folder's best")
     rt.add_argument("--output", "-o", help="CSV to write (default FOLDER/ratings.csv, or ./ratings.csv for several)")
+    se = sub.add_parser("sensitivity", help="Sobol indices on the final metamodels of an output folder")
+    se.add_argument("folder")
     sub.add_parser("schema", help="print the JSON Schema of study files")
     return p
 
@@ -107,13 +109,23 @@ def _rate(args) -> int:
     return EXIT_OK
 
 
+def _sensitivity(args) -> int:
+    from .api import sensitivity
+    table, path = sensitivity(args.folder)
+    with __import__("pandas").option_context("display.width", 200):
+        print(table.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    print(f"written: {path}")
+    return EXIT_OK
+
+
 def _schema(args) -> int:
     from .study import json_schema
     print(json.dumps(json_schema(), indent=2))
     return EXIT_OK
 
 
-_COMMANDS = {"run": _run, "check": _check, "report": _report, "rate": _rate, "schema": _schema}
+_COMMANDS = {"run": _run, "check": _check, "report": _report, "rate": _rate, "sensitivity": _sensitivity,
+             "schema": _schema}
 
 
 class _Progress:

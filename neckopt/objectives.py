@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .metrics import cora, iso18571, resample
+from .surrogate import PolynomialSurface
 from .study import term_name
 
 
@@ -204,23 +205,55 @@ class SurrogateObjective:
 
     def __init__(self, composite: Composite, curves: dict, scalars: dict):
         self.terms, self.cons = composite.terms, composite.constraints
-        surfaces = {**curves, **scalars}
-        first = next(iter(surfaces.values()))
-        self.region, self.E = first.region, first.E
-        self._slices, cols, start = {}, [], 0
-        for name, srf in surfaces.items():
-            m = srf.coef.shape[1]
-            self._slices[name] = slice(start, start + m)
-            cols.append(srf.coef)
-            start += m
-        self._C = np.hstack(cols)
+        self.surfaces = {**curves, **scalars}
+        self.scalar_names, self.term_names = list(scalars), [t.name for t in self.terms]
+        first = next(iter(self.surfaces.values()))
+        self.region = first.region
+        polynomials = [s for s in self.surfaces.values() if isinstance(s, PolynomialSurface)]
+        self._stacked = len(polynomials) == len(self.surfaces) and all(
+            np.array_equal(s.E, first.E) for s in polynomials)
+        if self._stacked:            # polynomials of one term set: one model row for everything
+            self.E = first.E
+            self._slices, cols, start = {}, [], 0
+            for name, srf in self.surfaces.items():
+                m = srf.coef.shape[1]
+                self._slices[name] = slice(start, start + m)
+                cols.append(srf.coef)
+                start += m
+            self._C = np.hstack(cols)
 
     def predict(self, x) -> dict:
+        if not self._stacked:
+            return {k: np.atleast_1d(s.predict(np.asarray(x, float))) for k, s in self.surfaces.items()}
         from .terms import model_matrix
         row = model_matrix(self.region.to_unit(x)[None, :], self.E)[0] @ self._C
         return {k: row[s] for k, s in self._slices.items()}
 
+    def predict_many(self, X) -> dict:
+        """Predictions at many points at once: ``{name: (M x m)}``."""
+        X = np.atleast_2d(np.asarray(X, float))
+        if not self._stacked:
+            return {k: np.asarray(s.predict(X)).reshape(len(X), -1) for k, s in self.surfaces.items()}
+        from .terms import model_matrix
+        P = model_matrix(self.region.to_unit(X), self.E) @ self._C
+        return {k: P[:, s] for k, s in self._slices.items()}
+
+    def term_values_many(self, X) -> dict:
+        """Objective-term values at many points (the MSE vectorised, ratings one by one)."""
+        pred = self.predict_many(X)
+        out = {}
+        for t in self.terms:
+            if isinstance(t, CurveTerm) and t.kind == "curve_mse":
+                out[t.name] = np.mean(((pred[t.name] - t.y) / t.scale) ** 2, axis=1)
+            elif isinstance(t, CurveTerm):
+                out[t.name] = np.array([t.value(row) for row in pred[t.name]])
+            else:
+                out[t.name] = t.sign * pred[t.response][:, 0]
+        return out
+
     def jacobian(self, x) -> dict:
+        if not self._stacked:
+            return {k: np.atleast_2d(s.gradient(np.asarray(x, float))) for k, s in self.surfaces.items()}
         from .terms import model_gradient
         G = model_gradient(self.region.to_unit(x), self.E) * (2.0 / self.region.width)[None, :]
         J = self._C.T @ G

@@ -1,6 +1,7 @@
-"""Analysis of a study's runs: correlation matrices, ANOVA of the final linear surfaces, and
-confidence intervals of identified parameters.  ``analyze(study, store, folder)`` writes
-``correlation*.csv``, ``anova.csv`` and ``confidence.csv`` and returns the tables."""
+"""Analysis of a study's runs: correlation matrices, ANOVA of the final linear surfaces,
+confidence intervals of identified parameters and Sobol indices on the final metamodels.
+``analyze(ctx, folder)`` writes ``correlation*.csv``, ``anova.csv``, ``confidence.csv`` and
+``sensitivity.csv`` and returns the tables."""
 from __future__ import annotations
 
 import numpy as np
@@ -55,7 +56,29 @@ def analyze(ctx, folder) -> dict:
         if ci is not None:
             write_atomic(folder / "confidence.csv", ci.to_csv(index=False))
             out["confidence"] = ci
+        sens = sobol_sensitivity(ctx, recs, region)
+        if sens is not None:
+            write_atomic(folder / "sensitivity.csv", sens.to_csv(index=False))
+            out["sensitivity"] = sens
     return out
+
+
+def sobol_sensitivity(ctx, recs=None, region=None, n_base: int = 2048):
+    """Sobol indices of the responses and objective terms on the final iteration's surfaces
+    (over that iteration's region: the whole space for single-stage and sequential studies)."""
+    from ..strategy.srsm import fit_surfaces
+    from .sensitivity import sensitivity_table
+    if recs is None:
+        recs, region = final_fit(ctx)
+    if not recs:
+        return None
+    try:
+        curves, scalars = fit_surfaces(ctx, recs, region, ctx.spec.strategy.surface, ctx.spec.seed)
+    except ValueError:
+        return None
+    model = ctx.composite.surrogate(curves, scalars)
+    return sensitivity_table(model, region, list(ctx.space.names), seed=ctx.spec.seed,
+                             confidence=ctx.spec.analysis.confidence, n_base=n_base)
 
 
 def _confidence(ctx, recs, region, runs, level):
@@ -85,4 +108,4 @@ def _confidence(ctx, recs, region, runs, level):
     return confidence_intervals(rec.x, np.concatenate(r_all), np.vstack(J_all), list(ctx.space.names), level)
 
 
-__all__ = ["analyze", "correlation", "anova_table", "confidence_intervals", "final_fit"]
+__all__ = ["analyze", "correlation", "anova_table", "confidence_intervals", "final_fit", "sobol_sensitivity"]

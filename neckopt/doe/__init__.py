@@ -35,7 +35,8 @@ def make_design(kind: str, region, n_points: int, term_set: str, rng, *, fixed=N
     elif kind == "lhs":
         z = classic.lhs(n, n_points, rng)
     elif kind == "space_filling":
-        z = classic.space_filling(n, n_points, rng)
+        z = classic.space_filling(n, n_points, rng) if fixed_z is None else \
+            classic.maximin_augment(n, n_points, fixed_z, rng)
     elif kind == "full_factorial":
         z = classic.full_factorial(n, levels)
     elif kind == "koshal":

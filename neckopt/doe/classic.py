@@ -18,6 +18,21 @@ def space_filling(n: int, n_points: int, rng) -> np.ndarray:
     return qmc.LatinHypercube(n, optimization="random-cd", rng=np.random.default_rng(rng)).random(n_points) * 2 - 1
 
 
+def maximin_augment(n: int, n_points: int, fixed, rng, oversample: int = 20) -> np.ndarray:
+    """``n_points`` new points that keep away from ``fixed`` and from each other: greedy maximin
+    selection from a space-filling candidate set (``oversample`` candidates per point)."""
+    cand = space_filling(n, max(oversample * n_points, 2 * n_points), rng)
+    chosen = []
+    pts = np.atleast_2d(fixed)
+    dmin = np.min(np.linalg.norm(cand[:, None, :] - pts[None, :, :], axis=2), axis=1)
+    for _ in range(n_points):
+        j = int(np.argmax(dmin))
+        chosen.append(cand[j])
+        dmin = np.minimum(dmin, np.linalg.norm(cand - cand[j], axis=1))
+        dmin[j] = -np.inf
+    return np.array(chosen)
+
+
 def full_factorial(n: int, levels: int = 3) -> np.ndarray:
     """All ``levelsⁿ`` grid points (pyDOE3 ``fullfact`` gives level indices 0..L-1)."""
     import pyDOE3

@@ -33,6 +33,10 @@ def write_report(folder, study, tables: dict, summary: dict, iterations: pd.Data
             sections.append((f"{method.title()} correlation", _img(png)))
     if "anova" in tables:
         sections.append(("ANOVA of the final linear surfaces", _table(tables["anova"])))
+    if "sensitivity" in tables and not tables["sensitivity"].empty:
+        sections.append(("Global sensitivity (Sobol indices on the final metamodels)",
+                         _img(plots.sensitivity_bars(tables["sensitivity"], pdir / "sensitivity"))
+                         + _table(tables["sensitivity"])))
     if "confidence" in tables:
         sections.append(("Confidence intervals of the identified parameters", _table(tables["confidence"])))
     rating_cols = [c for c in runs.columns if c.startswith(("cora:", "iso18571:"))]

@@ -68,3 +68,21 @@ def _save(fig, path_stem):
     fig.savefig(f"{path_stem}.pdf")
     _plt().close(fig)
     return png
+
+
+def sensitivity_bars(table, path_stem):
+    """Total (and first-order) Sobol index per parameter, one panel per response."""
+    plt = _plt()
+    responses = list(dict.fromkeys(table["response"]))
+    fig, axes = plt.subplots(1, len(responses), figsize=(3.2 * len(responses) + 0.5, 3.2), squeeze=False)
+    for ax, r in zip(axes[0], responses):
+        t = table[table["response"] == r]
+        x = np.arange(len(t))
+        ax.bar(x - 0.2, t["ST"], 0.4, yerr=t["ST_conf"], label="total")
+        ax.bar(x + 0.2, t["S1"], 0.4, yerr=t["S1_conf"], label="first order")
+        ax.set_xticks(x, t["parameter"], rotation=45, ha="right")
+        ax.set_title(r, fontsize=9)
+        ax.set_ylim(0, 1.05)
+    axes[0, 0].set_ylabel("Sobol index (-)")
+    axes[0, 0].legend(fontsize=8)
+    return _save(fig, path_stem)

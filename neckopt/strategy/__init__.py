@@ -1,9 +1,9 @@
-"""Strategies: ``srsm`` (domain reduction) and ``single_stage``; ``run(ctx)`` returns an Outcome."""
+"""Strategies: ``srsm`` (domain reduction), ``single_stage`` and ``sequential``; ``run(ctx)`` returns an Outcome."""
 from . import srsm
 from .context import Context, Record
 from .domain_reduction import contraction, next_region
 
-STRATEGIES = {"srsm": srsm.run, "single_stage": srsm.run}
+STRATEGIES = {"srsm": srsm.run, "single_stage": srsm.run, "sequential": srsm.run}
 
 
 def run(ctx):

@@ -1,5 +1,7 @@
-"""SRSM — the Successive Response Surface Method with domain reduction (Stander & Craig 2002),
-and ``single_stage`` (one design, one fit, one optimisation, one verification run).
+"""SRSM — the Successive Response Surface Method with domain reduction (Stander & Craig 2002);
+``single_stage`` (one design, one fit, one optimisation, one verification run); and
+``sequential`` (LS-OPT's sequential strategy: each iteration adds space-filling points over the
+whole design space, the surfaces are fitted to every point so far, no domain reduction).
 
 Per iteration k (lsopt-methods.md §1): a design in region k that keeps the previous optimum as a
 point, surfaces for every scalar response and a history surface for every curve term, the
@@ -19,8 +21,8 @@ import pandas as pd
 
 from ..doe import DesignError, make_design
 from ..optimize import minimize
-from ..surrogate import PolynomialSurface
-from ..terms import n_terms
+from ..surrogate import make_surface
+from ..terms import TERM_SETS, n_terms
 from .domain_reduction import next_region
 
 
@@ -33,20 +35,33 @@ class Outcome:
     final_region: object = None
 
 
+def design_terms(surface: str) -> str:
+    """The polynomial term set designs are made for (linear for Kriging, RBF and neural nets)."""
+    return surface if surface in TERM_SETS else "linear"
+
+
+def min_points(surface: str, n: int) -> int:
+    """Points a surface needs: its terms for a polynomial, n + 2 otherwise."""
+    return n_terms(surface, n) if surface in TERM_SETS else n + 2
+
+
 def points_per_iteration(points, surface: str, n: int) -> int:
-    """``auto`` = ceil(1.5 p) + 1 for p surface terms (50 % over-sampling, Stander & Craig)."""
-    p = n_terms(surface, n)
+    """``auto`` = ceil(1.5 p) + 1 for p surface terms (50 % over-sampling, Stander & Craig);
+    for the other surfaces p is the linear term count."""
+    p = n_terms(design_terms(surface), n)
     return math.ceil(1.5 * p) + 1 if points == "auto" else int(points)
 
 
-def fit_surfaces(ctx, records, region, surface: str):
+def fit_surfaces(ctx, records, region, surface: str, seed=0):
     """``(curves, scalars)``: a history surface per curve term and a surface per scalar response."""
     ok = [r for r in records if r.ok]
+    if len(ok) < min_points(surface, ctx.space.n):
+        raise ValueError(f"{len(ok)} successful runs are too few for a {surface} surface")
     X = np.array([r.x for r in ok])
-    scalars = {name: PolynomialSurface(surface).fit(X, np.array([r.scalars[name] for r in ok]), region)
+    scalars = {name: make_surface(surface, seed).fit(X, np.array([r.scalars[name] for r in ok]), region)
                for name, resp in ctx.spec.responses.items() if resp.kind == "scalar"}
     samples = [ctx.composite.curve_samples(r.histories) for r in ok]
-    curves = {t.name: PolynomialSurface(surface).fit(X, np.array([s[t.name] for s in samples]), region)
+    curves = {t.name: make_surface(surface, seed).fit(X, np.array([s[t.name] for s in samples]), region)
               for t in ctx.composite.curve_terms}
     return curves, scalars
 
@@ -55,12 +70,16 @@ def run(ctx) -> Outcome:
     st = ctx.spec.strategy
     space = ctx.space
     single = st.type == "single_stage"
-    p = n_terms(st.surface, space.n)
+    sequential = st.type == "sequential"        # space-filling points over the whole space, no reduction
+    p = min_points(st.surface, space.n)
+    terms = design_terms(st.surface)
     N = points_per_iteration(st.points, st.surface, space.n)
     dr = st.domain_reduction
     x_prev = np.array([ctx.spec.parameters[n].start_value for n in space.names])
     r_prev = np.array([ctx.spec.parameters[n].range_value for n in space.names])
-    region = space.region_around(x_prev, r_prev, dr.boundary)
+    region = space.full if sequential else space.region_around(x_prev, r_prev, dr.boundary)
+    reuse = "region" if sequential else st.reuse_points
+    base_design = "space_filling" if sequential and st.design == "d_optimal" else st.design
     d_prev = np.zeros(space.n)
     anchor = None
     f_prev = float("nan")
@@ -72,16 +91,16 @@ def run(ctx) -> Outcome:
     fit_records: list = []
     for k in range(1, K + 1):
         ctx.progress({"event": "iteration", "iteration": k, "of": K})
-        fixed = _fixed_points(ctx, st, anchor, region, k)
+        fixed = _fixed_points(ctx, reuse, anchor, region, k)
         for r in fixed:
             ctx.store.add_member(k, r.id, "reused")
-        n_new = max(N - len(fixed), 1)
+        n_new = N if sequential else max(N - len(fixed), 1)
         try:
             if st.design == "user" and k == 1:
                 X = _user_points(ctx)
             else:
-                kind = "d_optimal" if st.design == "user" else st.design   # user points: iteration 1 only
-                X = make_design(kind, region, n_new, st.surface, ctx.rng(k, 0),
+                kind = "d_optimal" if base_design == "user" else base_design   # user points: iteration 1 only
+                X = make_design(kind, region, n_new, terms, ctx.rng(k, 0),
                                 fixed=np.array([r.x for r in fixed]) if fixed else None,
                                 levels=st.d_optimal.levels, max_candidates=st.d_optimal.max_candidates,
                                 restarts=st.d_optimal.restarts)
@@ -90,7 +109,8 @@ def run(ctx) -> Outcome:
         new = ctx.evaluate(X, k, "doe")
         fit_records = fixed + new
         n_extra = 0
-        surfaces = _try_fit(ctx, fit_records, region, st.surface)
+        seed = ctx.spec.seed * 1000 + k           # Kriging restarts and network starts
+        surfaces = _try_fit(ctx, fit_records, region, st.surface, seed)
         for extra_round in range(1, st.max_extra_rounds + 1):
             if surfaces is not None:
                 break
@@ -98,7 +118,7 @@ def run(ctx) -> Outcome:
             bad = [r.x for r in fit_records if not r.ok]
             want = max(N - len(ok), p - len(ok) + 1, 1)
             try:
-                X = make_design("d_optimal" if st.design == "user" else st.design, region, want, st.surface,
+                X = make_design("d_optimal" if base_design == "user" else base_design, region, want, terms,
                                 ctx.rng(k, extra_round), fixed=np.array([r.x for r in ok]) if ok else None,
                                 exclude=np.array(bad) if bad else None, levels=st.d_optimal.levels,
                                 max_candidates=st.d_optimal.max_candidates, restarts=st.d_optimal.restarts)
@@ -108,14 +128,14 @@ def run(ctx) -> Outcome:
             n_extra += len(more)
             new += more
             fit_records = fit_records + more
-            surfaces = _try_fit(ctx, fit_records, region, st.surface)
+            surfaces = _try_fit(ctx, fit_records, region, st.surface, seed)
         n_failed = sum(not r.ok for r in new) + (k == 1 and anchor is not None and not anchor.ok)
         if surfaces is None:
             n_ok = sum(r.ok for r in fit_records)
             ctx.store.save_iteration(k, _iteration_row(ctx, k, region, None, None, None, float("nan"), float("nan"),
                                                        n_points=len(fit_records), n_failed=n_failed, n_extra=n_extra,
                                                        fit=None, note="gave up"))
-            return Outcome(f"iteration {k}: only {n_ok} successful runs for a {st.surface} surface of {p} terms "
+            return Outcome(f"iteration {k}: only {n_ok} successful runs for a {st.surface} surface needing {p} "
                            f"after {st.max_extra_rounds} rounds of extra points", iterations_done, failed=True)
         curves, scalars = surfaces
         model = ctx.composite.surrogate(curves, scalars)
@@ -146,6 +166,9 @@ def run(ctx) -> Outcome:
             return Outcome(f"converged: design change {design_change:.3g} and objective change "
                            f"{objective_change:.3g} under the tolerances ({tol.combine})", k,
                            final_fit=fit_records, final_region=final_region)
+        if sequential:
+            x_prev, f_prev, anchor = x_opt, f_cur, verify
+            continue
         region, mv = next_region(space, x_prev, x_opt, r_prev, d_prev, gamma_pan=dr.gamma_pan,
                                  gamma_osc=dr.gamma_osc, eta=dr.eta, min_range=dr.min_range, boundary=dr.boundary)
         if k < K and np.all(mv.range <= dr.min_range * full * (1 + 1e-9)) and design_change < tol.design:
@@ -157,10 +180,10 @@ def run(ctx) -> Outcome:
                    final_region=final_region)
 
 
-def _fixed_points(ctx, st, anchor, region, k):
-    if st.reuse_points == "none" or anchor is None:
+def _fixed_points(ctx, reuse, anchor, region, k):
+    if reuse == "none" or anchor is None:
         return []
-    if st.reuse_points == "optimum":
+    if reuse == "optimum":
         return [anchor] if anchor.ok and region.contains(anchor.x)[0] else []
     # every earlier successful point inside the region
     earlier = {m["run"] for m in ctx.store.members() if m["iteration"] < k or m["role"] == "start"}
@@ -179,14 +202,14 @@ def _user_points(ctx):
     return X
 
 
-def _try_fit(ctx, records, region, surface):
+def _try_fit(ctx, records, region, surface, seed=0):
     try:
-        return fit_surfaces(ctx, records, region, surface)
+        return fit_surfaces(ctx, records, region, surface, seed)
     except ValueError:
         return None
 
 
-def _diag(s: PolynomialSurface) -> dict:
+def _diag(s) -> dict:
     d = s.diagnostics
 
     def agg(a):   # one value for a scalar surface, the mean over the samples of a history surface

@@ -361,12 +361,12 @@ class LFOPCOptions(_Strict):
 
 
 class Strategy(_Strict):
-    type: Literal["srsm", "single_stage"] = "srsm"
+    type: Literal["srsm", "single_stage", "sequential"] = "srsm"
     iterations: int = Field(10, ge=1, le=1000)
     points: Literal["auto"] | Annotated[int, Field(ge=2)] = "auto"
     design: Literal["d_optimal", "lhs", "space_filling", "full_factorial", "koshal", "user"] = "d_optimal"
     points_file: str | None = Field(None, description="CSV of parameter columns, for design: user")
-    surface: Literal["linear", "elliptic", "interaction", "quadratic"] = "linear"
+    surface: Literal["linear", "elliptic", "interaction", "quadratic", "kriging", "rbf", "neural"] = "linear"
     optimizer: Literal["hybrid_sa", "asa", "lfopc"] = "hybrid_sa"
     reuse_points: Literal["optimum", "region", "none"] = Field(
         "optimum", description="earlier points kept in an iteration's design: the last optimum, all inside the region, or none")

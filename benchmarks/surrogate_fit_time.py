@@ -1,0 +1,51 @@
+"""Fit time of each surface for one iteration's worth of data: 6 parameters, 60 points, 10
+histories of 3000 samples each (plus the prediction of all of them at one point).
+
+    python benchmarks/surrogate_fit_time.py
+
+Polynomials fit every sample (one QR for all); Kriging and neural networks fit the scores of a
+reduced basis (PCA of each history); RBF solves for every sample at once.
+"""
+from __future__ import annotations
+
+import time
+import warnings
+
+import numpy as np
+from scipy.stats import qmc
+
+from neckopt.space import Region
+from neckopt.surrogate import make_surface
+
+warnings.filterwarnings("ignore")
+
+
+def main(n=6, N=60, histories=10, samples=3000):
+    rng = np.random.default_rng(0)
+    X = qmc.LatinHypercube(n, rng=0).random(N)
+    t = np.linspace(0, 0.3, samples)
+    region = Region(np.zeros(n), np.ones(n))
+    curves = []
+    for h in range(histories):
+        w = rng.uniform(0.5, 2, n)
+        shift = X @ w / w.sum() * 0.05
+        amp = 1 + X @ rng.uniform(-0.5, 0.5, n)
+        curves.append(amp[:, None] * np.sin(2 * np.pi * (t[None, :] - shift[:, None]) / 0.2)
+                      * np.exp(-t[None, :] / 0.15))
+    print(f"{n} parameters, {N} points, {histories} histories x {samples} samples")
+    for kind in ("linear", "quadratic", "kriging", "rbf", "neural"):
+        t0 = time.perf_counter()
+        fitted = [make_surface(kind, seed=1).fit(X, Y, region) for Y in curves]
+        fit = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        for s in fitted:
+            s.predict(X[0])
+        pred = time.perf_counter() - t0
+        extra = ""
+        if kind in ("kriging", "neural"):
+            extra = f"  ({np.mean([s.basis.components.shape[0] for s in fitted]):.1f} basis components per history)"
+        print(f"  {kind:10s} fit {fit:7.3f} s   predict all at one point {pred * 1e3:7.2f} ms{extra}")
+
+
+if __name__ == "__main__":
+    main()

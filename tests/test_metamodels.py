@@ -1,0 +1,165 @@
+"""Kriging, RBF and neural-network surfaces, the sequential strategy and Sobol indices."""
+import json
+import signal
+import subprocess
+import sys
+import time
+import warnings
+from collections import Counter
+
+import numpy as np
+import pytest
+from conftest import STUDIES, variant
+from scipy.stats import qmc
+
+import neckopt
+from neckopt.analysis.sensitivity import sobol_indices
+from neckopt.space import Region
+from neckopt.surrogate import make_surface
+
+warnings.filterwarnings("ignore", module="sklearn")
+
+
+def f2(X):
+    return np.sin(2 * X[:, 0]) * np.cos(X[:, 1]) + 0.3 * X[:, 0] * X[:, 1]
+
+
+def f6(X):
+    return np.sum(np.sin(X) * np.arange(1, 7) / 6, axis=1) + 0.2 * X[:, 0] * X[:, 5]
+
+
+# (surface, function, dimension, points, relative RMSE bound on 1000 random points)
+ACCURACY = [("kriging", f2, 2, 30, 0.005), ("rbf", f2, 2, 30, 0.06), ("neural", f2, 2, 30, 0.05),
+            ("kriging", f6, 6, 60, 0.05), ("rbf", f6, 6, 60, 0.07), ("neural", f6, 6, 60, 0.07)]
+
+
+@pytest.mark.parametrize("kind,f,n,N,bound", ACCURACY, ids=[f"{a[0]}-{a[2]}d-{a[3]}" for a in ACCURACY])
+def test_surface_reproduces_a_smooth_function(kind, f, n, N, bound):
+    region = Region(-np.ones(n), np.ones(n))
+    X = qmc.LatinHypercube(n, optimization="random-cd", rng=0).random(N) * 2 - 1
+    Xt = np.random.default_rng(1).uniform(-1, 1, (1000, n))
+    s = make_surface(kind, seed=0).fit(X, f(X), region)
+    err = np.sqrt(np.mean((s.predict(Xt) - f(Xt)) ** 2)) / np.std(f(Xt))
+    assert err < bound, err
+    x0 = Xt[0]
+    h = 1e-5
+    fd = [(s.predict(x0 + h * np.eye(n)[k]) - s.predict(x0 - h * np.eye(n)[k])) / (2 * h) for k in range(n)]
+    assert s.gradient(x0) == pytest.approx(fd, rel=1e-3, abs=1e-4)
+
+
+def _data(n=3, N=25, seed=2):
+    X = qmc.LatinHypercube(n, rng=seed).random(N) * 4 - 2
+    return X, f6(np.hstack([X, X])[:, :6]), Region(-2 * np.ones(n), 2 * np.ones(n))
+
+
+def test_kriging_leave_one_out_equals_refits_with_its_hyper_parameters():
+    from sklearn.gaussian_process import GaussianProcessRegressor
+    X, y, region = _data()
+    s = make_surface("kriging", seed=0).fit(X, y, region)
+    gp = s.gp
+    mu, sd = y.mean(), y.std()
+    Z = region.to_unit(X)
+    ref = []
+    for i in range(len(y)):
+        m = np.arange(len(y)) != i
+        g = GaussianProcessRegressor(gp.kernel_, optimizer=None, normalize_y=False).fit(Z[m], (y[m] - mu) / sd)
+        ref.append(y[i] - (g.predict(Z[i:i + 1])[0] * sd + mu))
+    assert s.loo_residuals.ravel() == pytest.approx(ref, rel=1e-5, abs=1e-7)   # numerical tolerance of the inversions
+
+
+def test_rbf_leave_one_out_by_rippa_equals_scipy_refits():
+    from scipy.interpolate import RBFInterpolator
+    X, y, region = _data()
+    s = make_surface("rbf").fit(X, y, region)
+    Z = region.to_unit(X)
+    ref = [y[i] - RBFInterpolator(np.delete(Z, i, 0), np.delete(y, i), kernel="thin_plate_spline", degree=1,
+                                  smoothing=s.smoothing_)(Z[i:i + 1])[0] for i in range(len(y))]
+    assert s.loo_residuals == pytest.approx(ref, rel=1e-8, abs=1e-10)
+
+
+def test_neural_leave_one_out_is_the_refit_of_each_left_out_point():
+    from neckopt.surrogate.neural import NeuralSurface
+    X, y, region = _data(N=14)
+    s = NeuralSurface(seed=3, members=2, loo=True).fit(X, y, region)
+    for i in (0, 7):
+        m = np.arange(len(y)) != i
+        other = NeuralSurface(seed=3, members=2, loo=False).fit(X[m], y[m], region)
+        assert s.loo_residuals[i] == pytest.approx(y[i] - other.predict(X[i]), rel=1e-9)
+
+
+def test_history_surfaces_through_a_reduced_basis():
+    t = np.linspace(0, 1, 400)
+    rng = np.random.default_rng(0)
+    X = rng.uniform(0, 1, (30, 2))
+    Y = np.array([np.sin(2 * np.pi * (t - 0.2 * a)) * (1 + b) for a, b in X])
+    region = Region(np.zeros(2), np.ones(2))
+    for kind in ("kriging", "neural", "rbf"):
+        s = make_surface(kind, seed=0).fit(X, Y, region)
+        x = np.array([0.4, 0.6])
+        truth = np.sin(2 * np.pi * (t - 0.08)) * 1.6
+        assert np.sqrt(np.mean((s.predict(x) - truth) ** 2)) < 0.05, kind
+        assert s.gradient(x).shape == (400, 2)
+        assert s.diagnostics.press.shape == (400,)
+
+
+def ishigami(X, a=7.0, b=0.1):
+    return np.sin(X[:, 0]) + a * np.sin(X[:, 1]) ** 2 + b * X[:, 2] ** 4 * np.sin(X[:, 0])
+
+
+def test_sobol_indices_of_ishigami_on_a_kriging_surface():
+    """Analytic: S1 = 0.314, 0.442, 0; ST = 0.558, 0.442, 0.244.  With 200 points the Kriging
+    surface gives them within 0.02 (with 100 points, ST of x2 comes out 0.50: see the notes)."""
+    lo, hi = -np.pi * np.ones(3), np.pi * np.ones(3)
+    X = qmc.LatinHypercube(3, optimization="random-cd", rng=0).random(200) * 2 * np.pi - np.pi
+    s = make_surface("kriging", seed=0).fit(X, ishigami(X), Region(lo, hi))
+    r = sobol_indices(lambda P: {"y": s.predict(P)}, ["x1", "x2", "x3"], lo, hi, n_base=8192, seed=1)["y"]
+    assert list(r["S1"]) == pytest.approx([0.314, 0.442, 0.0], abs=0.02)
+    assert list(r["ST"]) == pytest.approx([0.558, 0.442, 0.244], abs=0.02)
+
+
+def test_sobol_indices_of_a_linear_function_are_the_squared_standardised_coefficients():
+    lo, hi = np.array([0.0, -1.0, 10.0]), np.array([1.0, 3.0, 11.0])
+    b = np.array([2.0, 1.0, -3.0])
+    X = np.random.default_rng(0).uniform(lo, hi, (20, 3))
+    s = make_surface("linear").fit(X, X @ b, Region(lo, hi))
+    r = sobol_indices(lambda P: {"y": s.predict(P)}, ["a", "b", "c"], lo, hi, n_base=16384, seed=2)["y"]
+    var = b ** 2 * (hi - lo) ** 2 / 12
+    assert list(r["S1"]) == pytest.approx(list(var / var.sum()), abs=0.01)
+    assert list(r["ST"]) == pytest.approx(list(var / var.sum()), abs=0.01)
+
+
+def test_kriging_sequential_study_finds_hartmann3_and_writes_sensitivity(tmp_path):
+    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h3-kriging", strategy__type="sequential",
+                    strategy__surface="kriging", strategy__points=10, strategy__iterations=5)
+    res = neckopt.run_study(study, output=tmp_path / "out")
+    assert res.best.objective < -3.8
+    import pandas as pd
+    sens = pd.read_csv(tmp_path / "out" / "sensitivity.csv")
+    assert set(sens["parameter"]) == {"x1", "x2", "x3"} and set(sens["response"]) >= {"f"}
+    assert "Global sensitivity" in (tmp_path / "out" / "report.html").read_text()
+
+
+def test_kriging_sequential_resumes_after_sigkill_without_running_a_point_twice(tmp_path):
+    log, ref_log = tmp_path / "killed.log", tmp_path / "ref.log"
+    (tmp_path / "ref").mkdir()
+    common = dict(strategy__type="sequential", strategy__surface="kriging", strategy__points=8,
+                  strategy__iterations=4)
+    ref = variant(STUDIES / "hartmann3.yaml", tmp_path / "ref", name="h3-ks",
+                  evaluator__options={"delay": 0.05, "log": str(ref_log)}, **common)
+    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h3-ks",
+                    evaluator__options={"delay": 0.05, "log": str(log)}, **common)
+    neckopt.run_study(ref, output=tmp_path / "ref-out")
+    reference = json.loads((tmp_path / "ref-out" / "summary.json").read_text())
+    out = tmp_path / "out"
+    for wait in (3.0, 5.0):
+        p = subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), "--resume"],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        time.sleep(wait)
+        p.send_signal(signal.SIGKILL)
+        p.wait()
+    r = subprocess.run([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), "--resume"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert json.loads((out / "summary.json").read_text()) == reference
+    counts = Counter(log.read_text().splitlines())
+    assert max(counts.values()) == 1 and sum(counts.values()) == reference["evaluations"]

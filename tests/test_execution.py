@@ -83,5 +83,5 @@ def test_slurm_dry_run_prints_the_job_array_script(tmp_path):
     for line in ("#SBATCH --partition=batch", "#SBATCH --time=120", "#SBATCH --mem=4GB", "#SBATCH --account=crash",
                  "#SBATCH --licenses=dyna:1", "#SBATCH --job-name=neckopt"):
         assert line in out, line
-    assert "#SBATCH --array=0-6%8" in out                      # 7 new points of the first iteration, 8 at a time
+    assert "#SBATCH --array=0-5%6" in out          # the 6 new points of the first iteration (at most 8 at a time)
     assert not (tmp_path / "results").exists()

@@ -27,7 +27,7 @@ class SlurmExecutor(Executor):
         params = dict(timeout_min=s.time_min, slurm_array_parallelism=self.limit or s.array_parallelism,
                       cpus_per_task=s.cpus_per_task, name="neckopt")
         if ex.cluster == "slurm":
-            params.update({k: v for k, v in dict(slurm_partition=s.partition, slurm_mem=f"{s.mem_gb}GB" if s.mem_gb else None,
+            params.update({k: v for k, v in dict(slurm_partition=s.partition, slurm_mem=f"{s.mem_gb:g}GB" if s.mem_gb else None,
                                                  slurm_account=s.account,
                                                  slurm_additional_parameters=dict(s.extra) or None).items() if v})
         ex.update_parameters(**params)
@@ -69,5 +69,5 @@ def job_script(settings, folder: Path, n_tasks: int) -> str:
     return slurm._make_sbatch_string(
         command="python -u -m submitit.core._submit '" + str(folder) + "'", folder=str(folder), job_name="neckopt",
         partition=settings.partition, time=settings.time_min, cpus_per_task=settings.cpus_per_task,
-        mem=f"{settings.mem_gb}GB" if settings.mem_gb else None, array_parallelism=settings.array_parallelism,
+        mem=f"{settings.mem_gb:g}GB" if settings.mem_gb else None, array_parallelism=settings.array_parallelism,
         map_count=n_tasks, additional_parameters=extra or None)

@@ -50,7 +50,7 @@ def main():
     t, ref, comp = _pair()
     metrics.iso18571(ref, comp)
     ours = _timeit(lambda: metrics.iso18571(ref, comp))
-    print(f"ISO/TS 18571, 3000-sample pair (0.3 s at 10 kHz), best of 5, warm")
+    print("ISO/TS 18571, 3000-sample pair (0.3 s at 10 kHz), best of 5, warm")
     print(f"  neckopt               {ours * 1e3:8.2f} ms")
     try:
         from objective_rating_metrics.rating import ISO18571

@@ -261,13 +261,13 @@ def calculix_frd(path, node: int, block: str = "DISP", component: int = 1):
     ``-1`` rows of an I10 node id and E12.5 values (touching), ``-3`` ends a block."""
     lines = _text(path).splitlines()
     t, y = [], []
-    time, in_block, value, closed = None, False, None, False
+    time, in_block, value = None, False, None
     for line in lines:
         if line.startswith("  100C"):
             time = _to_float(line[12:24])
         elif line.startswith(" -4"):
             in_block = line[3:].split()[0].upper() == block.upper() if line[3:].split() else False
-            value, closed = None, False
+            value = None
         elif in_block and line.startswith(" -1"):
             if int(line[3:13]) == node:
                 vals = _fixed_floats(line[13:], 12)

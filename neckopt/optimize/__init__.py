@@ -1,8 +1,6 @@
 """Metamodel optimisers: ``asa``, ``lfopc`` and ``hybrid_sa`` (ASA then LFOPC, LS-OPT's Hybrid SA)."""
 from __future__ import annotations
 
-import numpy as np
-
 from .asa import asa
 from .lfopc import lfop, lfopc
 from .problem import OptimizeResult, Problem

@@ -49,8 +49,6 @@ class Context:
         self.evaluator = evaluator
         self.executor = executor
         self.progress = progress or (lambda event: None)
-        self.new_evaluations = 0
-        self.reused = 0
 
     def run_dir(self, run_id: int):
         """``<output>/runs/<run>/``: an integer id under the output folder, so it cannot escape it."""
@@ -74,7 +72,6 @@ class Context:
             row = self.store.find(key)
             if row is not None and row["status"] != "running":
                 records[key] = self.record(row)
-                self.reused += 1
                 continue
             run_id = self.store.start_run(key, iteration, role, self.space.as_dict(x))
             todo.append((key, x, run_id))
@@ -134,7 +131,6 @@ class Context:
         key, x, run_id = item
         rec = self._finish(run_id, iteration, role, x, res, attempts)
         records[key] = rec
-        self.new_evaluations += 1
         self.progress({"event": "run", "iteration": iteration, "role": role, "run": run_id,
                        "status": rec.status, "objective": rec.objective, "violation": rec.violation,
                        "message": rec.message})

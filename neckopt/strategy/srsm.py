@@ -14,7 +14,7 @@ range is at its minimum, or at the iteration limit.  Every random choice comes f
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -31,8 +31,6 @@ class Outcome:
     stop_reason: str
     iterations: int
     failed: bool = False
-    final_fit: list = field(default_factory=list)      # records the last surfaces were fitted to
-    final_region: object = None
 
 
 def design_terms(surface: str) -> str:
@@ -88,7 +86,6 @@ def run(ctx) -> Outcome:
         f_prev = anchor.objective if anchor.ok else float("nan")
     iterations_done = 0
     K = 1 if single else st.iterations
-    fit_records: list = []
     for k in range(1, K + 1):
         ctx.progress({"event": "iteration", "iteration": k, "of": K})
         fixed = _fixed_points(ctx, reuse, anchor, region, k)
@@ -157,27 +154,23 @@ def run(ctx) -> Outcome:
         iterations_done = k
         ctx.progress({"event": "iteration_done", "iteration": k, "predicted": opt.fun, "computed": f_cur,
                       "design_change": design_change, "objective_change": objective_change, "failed": n_failed})
-        final_region = region
         if single:
-            return Outcome("single stage completed", k, final_fit=fit_records, final_region=final_region)
+            return Outcome("single stage completed", k)
         d_ok = design_change < tol.design
         o_ok = np.isfinite(objective_change) and objective_change < tol.objective
         if (d_ok and o_ok) if tol.combine == "and" else (d_ok or o_ok):
             return Outcome(f"converged: design change {design_change:.3g} and objective change "
-                           f"{objective_change:.3g} under the tolerances ({tol.combine})", k,
-                           final_fit=fit_records, final_region=final_region)
+                           f"{objective_change:.3g} under the tolerances ({tol.combine})", k)
         if sequential:
             x_prev, f_prev, anchor = x_opt, f_cur, verify
             continue
         region, mv = next_region(space, x_prev, x_opt, r_prev, d_prev, gamma_pan=dr.gamma_pan,
                                  gamma_osc=dr.gamma_osc, eta=dr.eta, min_range=dr.min_range, boundary=dr.boundary)
         if k < K and np.all(mv.range <= dr.min_range * full * (1 + 1e-9)) and design_change < tol.design:
-            return Outcome("every range is at its minimum and the design no longer moves", k,
-                           final_fit=fit_records, final_region=final_region)
+            return Outcome("every range is at its minimum and the design no longer moves", k)
         x_prev, r_prev, d_prev, f_prev = x_opt, mv.range, mv.d, f_cur
         anchor = verify
-    return Outcome(f"reached the iteration limit ({K})", iterations_done, final_fit=fit_records,
-                   final_region=final_region)
+    return Outcome(f"reached the iteration limit ({K})", iterations_done)
 
 
 def _fixed_points(ctx, reuse, anchor, region, k):

@@ -7,6 +7,7 @@ from __future__ import annotations
 import hashlib
 import json
 import re
+import types
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -156,7 +157,7 @@ def _members(ann):
     origin = typing.get_origin(ann)
     if origin is typing.Annotated:
         return _members(typing.get_args(ann)[0])
-    if origin in (typing.Union, getattr(__import__("types"), "UnionType", None)):
+    if origin in (typing.Union, types.UnionType):
         out = []
         for a in typing.get_args(ann):
             out += _members(a)

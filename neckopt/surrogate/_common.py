@@ -45,3 +45,38 @@ class ReducedBasis:
 
     def expand(self, scores):
         return self.mean + np.asarray(scores) @ self.components
+
+
+class ScoreSurface:
+    """Base of the surfaces that model a scalar, or the basis scores of a history: subclasses
+    give ``_fit_scores(Z, T) -> (fitted, loo)`` and ``_predict_scores(Z)`` on normalised inputs."""
+
+    energy = 0.9999
+
+    def fit(self, X, Y, region):
+        X = np.atleast_2d(np.asarray(X, float))
+        Y = np.asarray(Y, float)
+        self._single = Y.ndim == 1
+        self.region = region
+        self.basis = None if self._single else ReducedBasis(Y, self.energy)
+        T = Y[:, None] if self._single else self.basis.scores
+        fitted_t, loo_t = self._fit_scores(region.to_unit(X), T)
+        if self._single:
+            self.loo_residuals = loo_t[:, 0]
+            self.diagnostics = diagnostics(Y, fitted_t[:, 0], self.loo_residuals)
+        else:
+            self.loo_residuals = loo_t @ self.basis.components
+            self.diagnostics = diagnostics(Y, self.basis.expand(fitted_t), self.loo_residuals)
+        return self
+
+    def predict(self, X):
+        X = np.asarray(X, float)
+        one = X.ndim == 1
+        Z = self.region.to_unit(np.atleast_2d(X))
+        T = np.asarray(self._predict_scores(Z)).reshape(len(Z), -1)
+        out = T[:, 0] if self._single else self.basis.expand(T)
+        return out[0] if one else out
+
+    def _to_outputs(self, G_scores):
+        """A gradient of the scores (k x n, physical units) as one of the outputs."""
+        return G_scores[0] if self._single else self.basis.components.T @ G_scores

@@ -7,53 +7,34 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._common import ReducedBasis, diagnostics
+from ._common import ScoreSurface
 
 
-class KrigingSurface:
+class KrigingSurface(ScoreSurface):
     """One GP per scalar; for a history one GP with a shared kernel over all its basis scores."""
 
     def __init__(self, seed=0, restarts: int = 3, history_restarts: int = 1, energy: float = 0.9999):
         self.seed, self.restarts, self.history_restarts, self.energy = seed, restarts, history_restarts, energy
 
-    def fit(self, X, Y, region):
+    def _fit_scores(self, Z, T):
         import warnings
 
         from sklearn.exceptions import ConvergenceWarning
         from sklearn.gaussian_process import GaussianProcessRegressor
         from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
-        X = np.atleast_2d(np.asarray(X, float))
-        Y = np.asarray(Y, float)
-        self._single = Y.ndim == 1
-        self.region = region
-        Z = region.to_unit(X)
-        self.basis = None if self._single else ReducedBasis(Y, self.energy)
-        T = Y if self._single else self.basis.scores
-        n = X.shape[1]
+        n = Z.shape[1]
         kernel = ConstantKernel(1.0, (1e-3, 1e3)) * RBF(np.ones(n), (1e-2, 1e2)) + WhiteKernel(1e-6, (1e-12, 1e-1))
         restarts = self.restarts if self._single else self.history_restarts
         gp = GaussianProcessRegressor(kernel, normalize_y=True, n_restarts_optimizer=restarts,
                                       random_state=int(np.random.default_rng(self.seed).integers(2 ** 31)))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
-            self.gp = gp.fit(Z, T)
-        loo_t = _loo(self.gp).reshape(len(Z), -1)
-        fitted_t = np.asarray(self.gp.predict(Z)).reshape(len(Z), -1)
-        if self._single:
-            self.loo_residuals = loo_t[:, 0]
-            self.diagnostics = diagnostics(Y, fitted_t[:, 0], self.loo_residuals)
-        else:
-            self.loo_residuals = loo_t @ self.basis.components
-            self.diagnostics = diagnostics(Y, self.basis.expand(fitted_t), self.loo_residuals)
-        return self
+            self.gp = gp.fit(Z, T[:, 0] if self._single else T)
+        fitted = np.asarray(self.gp.predict(Z)).reshape(len(Z), -1)
+        return fitted, _loo(self.gp).reshape(len(Z), -1)
 
-    def predict(self, X):
-        X = np.asarray(X, float)
-        one = X.ndim == 1
-        Z = self.region.to_unit(np.atleast_2d(X))
-        T = np.asarray(self.gp.predict(Z)).reshape(len(Z), -1)
-        out = T[:, 0] if self._single else self.basis.expand(T)
-        return out[0] if one else out
+    def _predict_scores(self, Z):
+        return self.gp.predict(Z)
 
     def gradient(self, x):
         """Analytic: d/dz Σ α_i c exp(-½ Σ_k ((z_k - z_ik)/ℓ_k)²), times the output scale."""
@@ -65,8 +46,7 @@ class KrigingSurface:
         dk = -k[:, None] * d / ell                                    # (N x n)
         alpha = gp.alpha_.reshape(len(dk), -1)                         # (N x outputs)
         std = np.atleast_1d(gp._y_train_std).astype(float)
-        G = (alpha.T @ dk) * std[:, None] * (2.0 / self.region.width)[None, :]
-        return G[0] if self._single else self.basis.components.T @ G
+        return self._to_outputs((alpha.T @ dk) * std[:, None] * (2.0 / self.region.width)[None, :])
 
 
 def _loo(gp) -> np.ndarray:

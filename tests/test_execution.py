@@ -85,3 +85,15 @@ def test_slurm_dry_run_prints_the_job_array_script(tmp_path):
         assert line in out, line
     assert "#SBATCH --array=0-5%6" in out          # the 6 new points of the first iteration (at most 8 at a time)
     assert not (tmp_path / "results").exists()
+
+
+def test_a_python_function_exceeding_its_timeout_in_worker_processes_is_killed(tmp_path):
+    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="slow", evaluator__options={"delay": 5.0},
+                    strategy__type="single_stage", strategy__surface="linear", strategy__design="lhs",
+                    strategy__points=3, execution={"workers": "processes", "jobs": 2, "timeout": 0.5})
+    t0 = time.time()
+    res = neckopt.run_study(study, output=tmp_path / "out")
+    assert time.time() - t0 < 30
+    assert set(res.runs["status"]) == {"timeout"}
+    assert res.runs["message"].str.contains("exceeded the timeout of 0.5 s and was killed").all()
+    assert (res.runs["wall_time"] < 2.0).all()

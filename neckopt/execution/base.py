@@ -64,10 +64,54 @@ def run_task(study_path: str, design: dict, run_dir: str | None) -> RunResult:
         if found is not None and found.ok:
             return found
     ev = _worker_evaluator(study_path)
-    res = ev.evaluate([design], [run_dir])[0] if ev.uses_run_dirs else ev.evaluate([design])[0]
+    if ev.uses_run_dirs:                      # external commands enforce their own timeout
+        res = ev.evaluate([design], [run_dir])[0]
+    elif ev.timeout is not None:
+        res = call_with_timeout(lambda: ev.evaluate([design])[0], ev.timeout)
+    else:
+        res = ev.evaluate([design])[0]
     if run_dir is not None:
         write_result(Path(run_dir), res)
     return res
+
+
+def call_with_timeout(fn, timeout: float) -> RunResult:
+    """Run ``fn()`` in a forked child and kill it at ``timeout`` s: how a Python evaluator's
+    timeout is enforced in worker processes (a thread cannot be killed)."""
+    import pickle
+    import signal
+    import tempfile
+    import time
+    fd, path = tempfile.mkstemp(prefix="neckopt-run-", suffix=".pkl")
+    os.close(fd)
+    t0 = time.perf_counter()
+    pid = os.fork()
+    if pid == 0:                                           # the child: evaluate, leave the result, exit
+        code = 0
+        try:
+            with open(path, "wb") as f:
+                pickle.dump(fn(), f)
+        except BaseException:
+            code = 1
+        os._exit(code)
+    try:
+        while True:
+            done, status = os.waitpid(pid, os.WNOHANG)
+            if done:
+                break
+            if time.perf_counter() - t0 > timeout:
+                os.kill(pid, signal.SIGKILL)
+                os.waitpid(pid, 0)
+                return RunResult("timeout", f"exceeded the timeout of {timeout:g} s and was killed",
+                                 wall_time=time.perf_counter() - t0)
+            time.sleep(0.005)
+        if os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0:
+            with open(path, "rb") as f:
+                return pickle.load(f)
+        return RunResult("failed", f"the evaluation process ended with status {status}",
+                         wall_time=time.perf_counter() - t0)
+    finally:
+        os.unlink(path)
 
 
 def remote_task(study_path: str, item) -> RunResult:

@@ -405,7 +405,7 @@ class Execution(_Strict):
     licences: int | None = Field(None, ge=1, description="at most this many runs at once, whatever the backend")
     retries: int = Field(0, ge=0, le=10, description="re-runs of a run before it counts as failed")
     retry_on: list[Literal["failed", "timeout"]] = Field(["failed", "timeout"], description="statuses that are retried")
-    timeout: float | None = Field(None, gt=0, description="s per run")
+    timeout: float | None = Field(None, gt=0, description="s per run; killed in worker processes, recorded in threads")
     address: str | None = Field(None, description="dask: a scheduler address; default a LocalCluster on 127.0.0.1")
     slurm: SlurmSettings = SlurmSettings()
 

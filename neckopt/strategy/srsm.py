@@ -78,6 +78,14 @@ def run(ctx) -> Outcome:
     region = space.full if sequential else space.region_around(x_prev, r_prev, dr.boundary)
     reuse = "region" if sequential else st.reuse_points
     base_design = "space_filling" if sequential and st.design == "d_optimal" else st.design
+    kind = "d_optimal" if base_design == "user" else base_design      # user points: iteration 1 only
+
+    def design(region, n_points, rng, fixed_records, exclude=()):
+        return make_design(kind, region, n_points, terms, rng,
+                           fixed=np.array([r.x for r in fixed_records]) if fixed_records else None,
+                           exclude=np.array(exclude) if len(exclude) else None, levels=st.d_optimal.levels,
+                           max_candidates=st.d_optimal.max_candidates, restarts=st.d_optimal.restarts)
+
     d_prev = np.zeros(space.n)
     anchor = None
     f_prev = float("nan")
@@ -96,11 +104,7 @@ def run(ctx) -> Outcome:
             if st.design == "user" and k == 1:
                 X = _user_points(ctx)
             else:
-                kind = "d_optimal" if base_design == "user" else base_design   # user points: iteration 1 only
-                X = make_design(kind, region, n_new, terms, ctx.rng(k, 0),
-                                fixed=np.array([r.x for r in fixed]) if fixed else None,
-                                levels=st.d_optimal.levels, max_candidates=st.d_optimal.max_candidates,
-                                restarts=st.d_optimal.restarts)
+                X = design(region, n_new, ctx.rng(k, 0), fixed)
         except DesignError as exc:
             return Outcome(f"iteration {k}: no design: {exc}", iterations_done, failed=True)
         new = ctx.evaluate(X, k, "doe")
@@ -115,10 +119,7 @@ def run(ctx) -> Outcome:
             bad = [r.x for r in fit_records if not r.ok]
             want = max(N - len(ok), p - len(ok) + 1, 1)
             try:
-                X = make_design("d_optimal" if base_design == "user" else base_design, region, want, terms,
-                                ctx.rng(k, extra_round), fixed=np.array([r.x for r in ok]) if ok else None,
-                                exclude=np.array(bad) if bad else None, levels=st.d_optimal.levels,
-                                max_candidates=st.d_optimal.max_candidates, restarts=st.d_optimal.restarts)
+                X = design(region, want, ctx.rng(k, extra_round), ok, bad)
             except DesignError:
                 break
             more = ctx.evaluate(X, k, "extra")

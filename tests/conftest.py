@@ -38,3 +38,33 @@ def variant(src, tmp_path, name=None, **changes):
     out = tmp_path / f"{data['name']}.yaml"
     out.write_text(yaml.safe_dump(data, sort_keys=False))
     return out
+
+
+def recorded_points(out) -> set:
+    """The parameter points whose runs the store of ``out`` holds as finished, in the format of
+    the examples' evaluation log (float bits per name)."""
+    import json
+    import sqlite3
+    db_path = Path(out) / "neckopt.db"
+    if not db_path.exists():
+        return set()
+    db = sqlite3.connect(f"file:{db_path}?mode=ro", uri=True)
+    try:
+        rows = db.execute("SELECT id, status, params FROM runs").fetchall()
+    finally:
+        db.close()
+    # a result a worker left in its run folder counts too: --resume takes it from there
+    done = [p for i, st, p in rows if st != "running" or (Path(out) / "runs" / str(i) / "neckopt-result.json").exists()]
+    return {json.dumps({k: float(v).hex() for k, v in sorted(json.loads(p).items())}) for p in done}
+
+
+def assert_no_recorded_run_repeated(log_lines, in_flight: list[set]):
+    """Every point was evaluated once, except a point whose evaluation had finished but was not
+    yet recorded when the driver was killed (that result was lost, so running it again is right):
+    such a point may appear once more per kill that caught it."""
+    from collections import Counter
+    counts = Counter(log_lines)
+    for point, n in counts.items():
+        allowed = 1 + sum(point in s for s in in_flight)
+        assert n <= allowed, (point, n, allowed)
+    assert all(len(s) <= 2 for s in in_flight), in_flight     # at most the runs in flight

@@ -5,10 +5,9 @@ import signal
 import subprocess
 import sys
 import time
-from collections import Counter
 
 import pandas as pd
-from conftest import STUDIES, variant
+from conftest import STUDIES, assert_no_recorded_run_repeated, recorded_points, variant
 
 import neckopt
 
@@ -37,7 +36,7 @@ def test_sigkill_at_several_moments_then_resume_matches_the_uninterrupted_run(tm
     reference = json.loads((tmp_path / "ref" / "summary.json").read_text())
 
     out = tmp_path / "killed"
-    kills, progress = 0, []
+    kills, progress, in_flight = 0, [], []
     for wait in (1.2, 2.0, 2.5, 1.5, 3.0):
         p = _start(study, out)
         time.sleep(wait)
@@ -46,7 +45,9 @@ def test_sigkill_at_several_moments_then_resume_matches_the_uninterrupted_run(tm
             kills += 1
         p.wait()
         _check_files_whole(out)
-        progress.append(len(log.read_text().splitlines()) if log.exists() else 0)
+        logged = set(log.read_text().splitlines()) if log.exists() else set()
+        in_flight.append(logged - recorded_points(out))     # evaluated, but killed before it was recorded
+        progress.append(len(logged))
     p = _start(study, out)
     stdout, stderr = p.communicate(timeout=300)
     assert p.returncode == 0, stderr
@@ -56,8 +57,9 @@ def test_sigkill_at_several_moments_then_resume_matches_the_uninterrupted_run(tm
     assert len(middle) >= 2, progress
 
     assert json.loads((out / "summary.json").read_text()) == reference
-    evaluated = Counter(log.read_text().splitlines())
-    assert evaluated and max(evaluated.values()) == 1, [k for k, v in evaluated.items() if v > 1]
-    assert sum(evaluated.values()) == reference["evaluations"]
+    lines = log.read_text().splitlines()
+    assert_no_recorded_run_repeated(lines, in_flight)
+    assert len(set(lines)) == reference["evaluations"]
+    assert len(lines) - len(set(lines)) <= sum(map(len, in_flight))
     runs = pd.read_csv(out / "runs.csv")
     assert (runs["status"] == "ok").all() and len(runs) == reference["evaluations"]

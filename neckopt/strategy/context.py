@@ -135,7 +135,7 @@ class Context:
                        "status": rec.status, "objective": rec.objective, "violation": rec.violation,
                        "message": rec.message})
 
-    def _process(self, run_id, iteration, role, x, res: RunResult) -> Record:
+    def _process(self, run_id, iteration, role, x, res: RunResult, ratings=None) -> Record:
         rec = Record(run_id, iteration, role, np.asarray(x, float), res.status, res.message)
         if not res.ok:
             return rec
@@ -151,7 +151,7 @@ class Context:
             rec.status, rec.message = "failed", problem
             return rec
         rec.scalars, rec.histories, rec.terms, rec.objective, rec.violation = scalars, histories, terms, obj, viol
-        rec.ratings = self.composite.rate_run(histories)
+        rec.ratings = self.composite.rate_run(histories) if ratings is None else ratings
         return rec
 
     def _finish(self, run_id, iteration, role, x, res: RunResult, attempts: int) -> Record:
@@ -169,4 +169,5 @@ class Context:
         x = np.array([params[n] for n in self.space.names], float)
         res = RunResult(row["status"], row["message"], json.loads(row["raw_scalars"]),
                         self.store.histories(row["id"]) if row["status"] == "ok" else {}, row["wall_time"] or 0.0)
-        return self._process(row["id"], row["iteration"], row["role"], x, res)
+        # the stored ratings, not recomputed (ISO 18571 at 10 kHz is the costly part of a record)
+        return self._process(row["id"], row["iteration"], row["role"], x, res, ratings=json.loads(row["ratings"]))

@@ -147,8 +147,8 @@ def sensitivity(folder):
 
 
 def _analysis_and_report(ctx, out, summary):
-    tables = analyze(ctx, out)
     runs = study_runs(ctx.store, ctx.study)
+    tables = analyze(ctx, out, runs)
     write_report(out, ctx.study, tables, summary, iterations_frame(ctx.store), runs)
 
 

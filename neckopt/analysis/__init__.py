@@ -27,12 +27,13 @@ def final_fit(ctx):
     return [r for r in recs if r.ok], region
 
 
-def analyze(ctx, folder) -> dict:
+def analyze(ctx, folder, runs=None) -> dict:
+    """``runs``: the study's runs table when the caller has it already."""
     study, store = ctx.study, ctx.store
     spec = study.spec
     names = list(spec.parameters)
     terms = study.term_names()
-    runs = study_runs(store, study)
+    runs = study_runs(store, study) if runs is None else runs
     ok = runs[runs["status"] == "ok"]
     cols = names + scalar_responses(spec) + terms + ["objective"]
     out = {}
@@ -52,53 +53,57 @@ def analyze(ctx, folder) -> dict:
         an = anova_table(X, ys, region, names, level)
         write_atomic(folder / "anova.csv", an.to_csv(index=False))
         out["anova"] = an
-        ci = _confidence(ctx, recs, region, runs, level)
+        surfaces = _final_surfaces(ctx, recs, region)          # fitted once for both uses below
+        ci = _confidence(ctx, surfaces, runs, level)
         if ci is not None:
             write_atomic(folder / "confidence.csv", ci.to_csv(index=False))
             out["confidence"] = ci
-        sens = sobol_sensitivity(ctx, recs, region)
+        sens = sobol_sensitivity(ctx, recs, region, surfaces)
         if sens is not None:
             write_atomic(folder / "sensitivity.csv", sens.to_csv(index=False))
             out["sensitivity"] = sens
     return out
 
 
-def sobol_sensitivity(ctx, recs=None, region=None, n_base: int = 2048):
+def _final_surfaces(ctx, recs, region):
+    """The study's surfaces fitted to the final iteration's runs, ``None`` if they cannot be."""
+    from ..strategy.srsm import fit_surfaces
+    try:
+        return fit_surfaces(ctx, recs, region, ctx.spec.strategy.surface, ctx.spec.seed)
+    except ValueError:
+        return None
+
+
+def sobol_sensitivity(ctx, recs=None, region=None, surfaces=None, n_base: int = 2048):
     """Sobol indices of the responses and objective terms on the final iteration's surfaces
     (over that iteration's region: the whole space for single-stage and sequential studies)."""
-    from ..strategy.srsm import fit_surfaces
     from .sensitivity import sensitivity_table
     if recs is None:
         recs, region = final_fit(ctx)
     if not recs:
         return None
-    try:
-        curves, scalars = fit_surfaces(ctx, recs, region, ctx.spec.strategy.surface, ctx.spec.seed)
-    except ValueError:
+    if surfaces is None:
+        surfaces = _final_surfaces(ctx, recs, region)
+    if surfaces is None:
         return None
-    model = ctx.composite.surrogate(curves, scalars)
+    model = ctx.composite.surrogate(*surfaces)
     return sensitivity_table(model, region, list(ctx.space.names), seed=ctx.spec.seed,
                              confidence=ctx.spec.analysis.confidence, n_base=n_base)
 
 
-def _confidence(ctx, recs, region, runs, level):
+def _confidence(ctx, surfaces, runs, level):
     """CIs at the best run from the final iteration's history surfaces (curve terms only)."""
-    from ..strategy.srsm import fit_surfaces
     comp = ctx.composite
     mse_terms = [t for t in comp.curve_terms if t.kind == "curve_mse"]
-    if not mse_terms:
+    if not mse_terms or surfaces is None:
         return None
     best = best_run(runs)
     if best is None:
         return None
-    row = ctx.store.find_id(int(best["run"]))
-    rec = ctx.record(row)
+    rec = ctx.record(ctx.store.find_id(int(best["run"])))
     if not rec.ok:
         return None
-    try:
-        curves, _ = fit_surfaces(ctx, recs, region, ctx.spec.strategy.surface)
-    except ValueError:
-        return None
+    curves = surfaces[0]
     samples = comp.curve_samples(rec.histories)
     r_all, J_all = [], []
     for t in mse_terms:

@@ -35,6 +35,9 @@ def _parser():
     se = sub.add_parser("sensitivity", help="Sobol indices on the final metamodels of an output folder")
     se.add_argument("folder")
     sub.add_parser("schema", help="print the JSON Schema of study files")
+    ch = sub.add_parser("channels", help="list an evaluator's channels and scalars with units")
+    ch.add_argument("evaluator", choices=["headneck"])
+    ch.add_argument("--model", default="female50", choices=["female50", "male50"])
     return p
 
 
@@ -124,7 +127,16 @@ def _schema(args) -> int:
     return EXIT_OK
 
 
-_COMMANDS = {"run": _run, "check": _check, "report": _report, "rate": _rate, "sensitivity": _sensitivity,
+def _channels(args) -> int:
+    from .headneck.channels import table
+    rows = table(args.model)
+    width = max(len(r[1]) for r in rows)
+    for kind, name, unit, desc in rows:
+        print(f"{kind:8s} {name:{width}s}  [{unit}]  {desc}")
+    return EXIT_OK
+
+
+_COMMANDS = {"channels": _channels, "run": _run, "check": _check, "report": _report, "rate": _rate, "sensitivity": _sensitivity,
              "schema": _schema}
 
 

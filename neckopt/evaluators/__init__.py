@@ -9,6 +9,7 @@ from .base import Evaluator, RunResult, substitute
 BACKENDS = {
     "python": "neckopt.evaluators.python:PythonEvaluator",
     "command": "neckopt.evaluators.command:CommandEvaluator",
+    "headneck": "neckopt.headneck.evaluator:HeadneckEvaluator",
 }
 
 

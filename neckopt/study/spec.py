@@ -158,7 +158,15 @@ class CommandEvaluator(_Strict):
     allow_outside: bool = Field(False, description="allow templates outside the study file's folder")
 
 
-EvaluatorSpec = Annotated[Union[PythonEvaluator, CommandEvaluator], Field(discriminator="type")]
+class HeadneckEvaluator(BaseModel):
+    """The built-in head-neck simulator; its settings (reference/headneck-simulator.md) are
+    validated by the backend (``neckopt.headneck.settings``), which the core does not import."""
+
+    model_config = ConfigDict(extra="allow", frozen=True)
+    type: Literal["headneck"]
+
+
+EvaluatorSpec = Annotated[Union[PythonEvaluator, CommandEvaluator, HeadneckEvaluator], Field(discriminator="type")]
 
 
 class Response(_Strict):

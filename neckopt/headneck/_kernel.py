@@ -1,0 +1,517 @@
+"""The integrator of the reduced head-neck model: one compiled loop over the designs of a batch.
+
+State: absolute sagittal angles ``phi[0..8]`` (body 0 carries T1: the torso in the sled set-up,
+T1 itself when T1's motion is imposed; bodies 1..8 are C7 … C1 and the head) and their rates, in
+the sled frame (which accelerates with the sled: its acceleration enters as an inertial force).
+Equations of motion by Kane's method / d'Alembert (the derivation is in ``docs/headneck.md``):
+
+    M(phi) phi'' = Q(phi, phi', t) + c(phi, phi')
+
+with ``M_kl = sum_i m_i J_ik . J_il + I_k delta_kl`` over the CG Jacobians ``J_ik = d p_i / d phi_k``
+of the planar chain, ``c`` the centripetal terms and ``Q`` the generalised forces of gravity and
+the base acceleration, the joints, the muscles, the seat-back and the head restraint.
+
+Time stepping: semi-implicit (symplectic) Euler, ``w += h a; phi += h w``, with the damping and
+(optionally) the joint stiffness taken linearly implicit, ``(M + h D + h² K) a = f - h K w``.  With
+no damping and ``implicit_joints`` off it is the plain symplectic Euler, whose energy error is
+bounded (check 1 of the spec).  Every design is integrated on its own, so a batch of one gives
+the same numbers as a batch of many, bit for bit.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+NB = 9          # bodies: 0 (T1 carrier) + C7 … C1 + head
+NJ = 8          # joints C7–T1 … C0–C1
+
+# joint-law parameter layout (per level): k, then per branch (flexion, extension):
+# s, theta_s, d_t (end of the data range), theta_L (large-angle scale), then damping c
+JK, JSF, JTF, JDF, JLF, JSE, JTE, JDE, JLE, JC = range(10)
+N_JOINT_PARAMS = 10
+
+# raw output layout (per sample)
+#   0..8 phi, 9..17 omega, 18..26 alpha, 27 hr_force, 28 apf_angle, 29 apf_u, 30 seat-back moment,
+#   31.. act (n_el), then force (n_el)
+RAW_FIXED = 31
+
+
+@njit(cache=True)
+def branch_moment(d, k, s, ts, dt, tl):
+    """Magnitude of the passive moment (N m) of one branch at a deflection ``d >= 0`` (rad):
+    linear + exponential up to ``dt``, then a tangent-continuous exponential of scale ``tl``."""
+    if d <= dt:
+        return k * d + s * (math.exp(d / ts) - 1.0)
+    mt = k * dt + s * (math.exp(dt / ts) - 1.0)
+    kt = k + s / ts * math.exp(dt / ts)
+    return mt + kt * tl * (math.exp((d - dt) / tl) - 1.0)
+
+
+@njit(cache=True)
+def branch_stiffness(d, k, s, ts, dt, tl):
+    if d <= dt:
+        return k + s / ts * math.exp(d / ts)
+    kt = k + s / ts * math.exp(dt / ts)
+    return kt * math.exp((d - dt) / tl)
+
+
+@njit(cache=True)
+def branch_energy(d, k, s, ts, dt, tl):
+    if d <= dt:
+        return 0.5 * k * d * d + s * (ts * (math.exp(d / ts) - 1.0) - d)
+    et = 0.5 * k * dt * dt + s * (ts * (math.exp(dt / ts) - 1.0) - dt)
+    mt = k * dt + s * (math.exp(dt / ts) - 1.0)
+    kt = k + s / ts * math.exp(dt / ts)
+    x = d - dt
+    return et + mt * x + kt * tl * (tl * (math.exp(x / tl) - 1.0) - x)
+
+
+@njit(cache=True)
+def joint_moment(d, p):
+    """Passive moment on the upper body of a joint (N m, + = extension) at a deflection ``d`` from
+    the neutral angle (rad, + = extension), and the tangent stiffness ``-dM/dd`` (N m/rad)."""
+    if d >= 0.0:
+        return (-branch_moment(d, p[JK], p[JSE], p[JTE], p[JDE], p[JLE]),
+                branch_stiffness(d, p[JK], p[JSE], p[JTE], p[JDE], p[JLE]))
+    return (branch_moment(-d, p[JK], p[JSF], p[JTF], p[JDF], p[JLF]),
+            branch_stiffness(-d, p[JK], p[JSF], p[JTF], p[JDF], p[JLF]))
+
+
+@njit(cache=True)
+def joint_energy(d, p):
+    if d >= 0.0:
+        return branch_energy(d, p[JK], p[JSE], p[JTE], p[JDE], p[JLE])
+    return branch_energy(-d, p[JK], p[JSF], p[JTF], p[JDF], p[JLF])
+
+
+@njit(cache=True)
+def force_length(lam):
+    """Active force–length, VIVA+ curve 2008001: ``exp(-((lam - 1)/0.25)²)`` (§5.2, V)."""
+    x = (lam - 1.0) / 0.25
+    return math.exp(-x * x)
+
+
+@njit(cache=True)
+def force_velocity(x):
+    """Force–velocity, VIVA+ curve 2008002 (§5.2, V); ``x`` = lengthening rate / vmax (negative =
+    shortening).  Returns the factor and its slope."""
+    if x < -1.0:
+        return 0.0, 0.0
+    if x <= 0.0:
+        den = 1.0 - x / 0.25
+        return (1.0 + x) / den, (1.0 + 1.0 / 0.25) / (den * den)
+    return 1.0 + 0.5 * x / (x + 0.1), 0.5 * 0.1 / ((x + 0.1) * (x + 0.1))
+
+
+@njit(cache=True)
+def passive_elastic(lam, cer, ssm):
+    """Passive parallel element of ``*MAT_MUSCLE`` (§5.1, V): 0 below lam = 1, else
+    ``(exp(CER (lam-1)/SSM) - 1)/(exp(CER) - 1)`` (``(lam-1)/SSM`` when CER = 0)."""
+    if lam <= 1.0:
+        return 0.0
+    if cer == 0.0:
+        return (lam - 1.0) / ssm
+    return (math.exp(cer * (lam - 1.0) / ssm) - 1.0) / (math.exp(cer) - 1.0)
+
+
+@njit(cache=True)
+def activation_step(u, n, a, h, tne, tna_a, tna_d):
+    """Exact update over ``h`` of the two first-order filters u -> N (TNE) -> A (TNA_a when N > A,
+    TNA_d otherwise) for ``u`` constant over the step (§5.4, Winters 1995-type)."""
+    en = math.exp(-h / tne) if tne > 0.0 else 0.0
+    n1 = u + (n - u) * en
+    tna = tna_a if n1 > a else tna_d          # rising while N (at the step's end) exceeds A
+    ea = math.exp(-h / tna) if tna > 0.0 else 0.0
+    if tne <= 0.0:
+        a1 = u + (a - u) * ea
+    elif tna <= 0.0:
+        a1 = n1
+    elif abs(tne - tna) < 1e-12 * tne:
+        a1 = u + (a - u) * ea + (n - u) * (h / tne) * ea
+    else:
+        kk = (n - u) * tne / (tne - tna)
+        a1 = u + kk * en + (a - u - kk) * ea
+    return n1, a1
+
+
+@njit(cache=True)
+def delayed(buf, n, shift):
+    """Value of a signal sampled every step (``buf[0..n]``) ``shift`` steps ago (not necessarily an
+    integer), by linear interpolation; the initial value before t = 0 (a true transport delay)."""
+    x = n - shift
+    if x <= 0.0:
+        return buf[0]
+    i = int(math.floor(x))
+    f = x - i
+    if i >= n:
+        return buf[n]
+    return buf[i] * (1.0 - f) + buf[i + 1] * f
+
+
+@njit(cache=True)
+def _cholesky_solve(A, b, n0, n):
+    """Solve A[n0:n, n0:n] x = b[n0:n] in place (A symmetric positive definite); x in b."""
+    for j in range(n0, n):
+        s = A[j, j]
+        for k in range(n0, j):
+            s -= A[j, k] * A[j, k]
+        if s <= 0.0:
+            return False
+        A[j, j] = math.sqrt(s)
+        for i in range(j + 1, n):
+            s = A[i, j]
+            for k in range(n0, j):
+                s -= A[i, k] * A[j, k]
+            A[i, j] = s / A[j, j]
+    for i in range(n0, n):
+        s = b[i]
+        for k in range(n0, i):
+            s -= A[i, k] * b[k]
+        b[i] = s / A[i, i]
+    for i in range(n - 1, n0 - 1, -1):
+        s = b[i]
+        for k in range(i + 1, n):
+            s -= A[k, i] * b[k]
+        b[i] = s / A[i, i]
+    return True
+
+
+@njit(cache=True)
+def _rot(c, s, v0, v1):
+    return c * v0 - s * v1, s * v0 + c * v1
+
+
+@njit(cache=True)
+def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0,
+             fmax, dmp_area, vmax, cer, ssm, hr_on, hr, free0, implicit_joints, h,
+             A, f, out_force):
+    """Mass matrix + implicit terms into ``A`` and the right-hand side into ``f`` at one state;
+    muscle tensions into ``out_force``; returns (head-restraint force, seat-back moment)."""
+    cs = np.empty(NB)
+    sn = np.empty(NB)
+    for k in range(NB):
+        cs[k] = math.cos(phi[k])
+        sn[k] = math.sin(phi[k])
+    RL = np.zeros((NB, 2))            # R(phi_k) L_k (body k's proximal pivot -> distal joint)
+    Rc = np.zeros((NB, 2))            # R(phi_i) c_i (proximal pivot -> CG)
+    for k in range(NB - 1):
+        RL[k, 0], RL[k, 1] = _rot(cs[k], sn[k], L[k, 0], L[k, 1])
+    for i in range(NB):
+        Rc[i, 0], Rc[i, 1] = _rot(cs[i], sn[i], cg[i, 0], cg[i, 1])
+    above = np.zeros(NB)              # mass of the bodies above body k
+    for k in range(NB - 2, -1, -1):
+        above[k] = above[k + 1] + m[k + 1]
+    # mass matrix: J_ik = perp(RL_k) for i > k, perp(Rc_k) for i = k (perp keeps dot products)
+    for k in range(NB):
+        A[k, k] = above[k] * (RL[k, 0] ** 2 + RL[k, 1] ** 2) + m[k] * (Rc[k, 0] ** 2 + Rc[k, 1] ** 2) + I[k]
+        for l in range(k + 1, NB):
+            vx = above[l] * RL[l, 0] + m[l] * Rc[l, 0]
+            vz = above[l] * RL[l, 1] + m[l] * Rc[l, 1]
+            A[k, l] = RL[k, 0] * vx + RL[k, 1] * vz
+            A[l, k] = A[k, l]
+    # centripetal terms: C_i = sum_{j<i} RL_j w_j² + Rc_i w_i²; f_k += m_k perp(Rc_k).C_k + perp(RL_k).sum_{i>k} m_i C_i
+    Cx = 0.0
+    Cz = 0.0
+    Ci = np.zeros((NB, 2))
+    for i in range(NB):
+        Ci[i, 0] = Cx + Rc[i, 0] * w[i] ** 2
+        Ci[i, 1] = Cz + Rc[i, 1] * w[i] ** 2
+        if i < NB - 1:
+            Cx += RL[i, 0] * w[i] ** 2
+            Cz += RL[i, 1] * w[i] ** 2
+    Sx = 0.0
+    Sz = 0.0
+    gx = -ab_x
+    gz = -g - ab_z
+    for k in range(NB - 1, -1, -1):
+        # perp(v) = (-v_z, v_x)
+        f[k] = m[k] * (-Rc[k, 1] * Ci[k, 0] + Rc[k, 0] * Ci[k, 1]) + (-RL[k, 1] * Sx + RL[k, 0] * Sz)
+        # gravity and the sled's inertial force: sum_{i>=k} m_i J_ik . (g - a_base)
+        f[k] += (m[k] * -Rc[k, 1] + above[k] * -RL[k, 1]) * gx + (m[k] * Rc[k, 0] + above[k] * RL[k, 0]) * gz
+        Sx += m[k] * Ci[k, 0]
+        Sz += m[k] * Ci[k, 1]
+    # joints: moment M on body i, -M on body i - 1; damping and stiffness implicit
+    for j in range(NJ):
+        i = j + 1
+        d = phi[i] - phi[i - 1] - neutral[j]
+        mom, kt = joint_moment(d, jp[j])
+        wr = w[i] - w[i - 1]
+        c = jp[j, JC]
+        mom -= c * wr
+        f[i] += mom
+        f[i - 1] -= mom
+        kk = h * c + (h * h * kt if implicit_joints else 0.0)
+        A[i, i] += kk
+        A[i - 1, i - 1] += kk
+        A[i, i - 1] -= kk
+        A[i - 1, i] -= kk
+        if implicit_joints:
+            f[i] -= h * kt * wr
+            f[i - 1] += h * kt * wr
+    # seat-back: unilateral rotational spring-damper on the torso, preloaded by sb[2]; damping
+    # sb[1] while the torso presses in, sb[3] while it comes back (the foam's hysteresis)
+    msb = 0.0
+    if free0:
+        csb = sb[1] if w[0] > 0.0 else sb[3]
+        push = sb[0] * (phi[0] + sb[2]) + csb * w[0]
+        if phi[0] + sb[2] > 0.0 and push > 0.0:
+            msb = -push
+            f[0] += msb
+            A[0, 0] += h * csb + (h * h * sb[0] if implicit_joints else 0.0)
+            if implicit_joints:
+                f[0] -= h * sb[0] * w[0]
+    # muscles: G_k = dl/dphi_k, tension F pulls: f_k -= F G_k; damping and f_V slope implicit
+    S = np.zeros((NB, 2))             # prefix sums of RL: position of body k's proximal pivot
+    for k in range(1, NB):
+        S[k, 0] = S[k - 1, 0] + RL[k - 1, 0]
+        S[k, 1] = S[k - 1, 1] + RL[k - 1, 1]
+    G = np.zeros(NB)
+    for e in range(body_a.shape[0]):
+        a_ = body_a[e]
+        b_ = body_b[e]
+        rax, raz = _rot(cs[a_], sn[a_], da[e, 0], da[e, 1])
+        rbx, rbz = _rot(cs[b_], sn[b_], db[e, 0], db[e, 1])
+        dx = S[b_, 0] + rbx - S[a_, 0] - rax
+        dz = S[b_, 1] + rbz - S[a_, 1] - raz
+        ln = math.sqrt(dx * dx + dz * dz)
+        ex = dx / ln
+        ez = dz / ln
+        for k in range(NB):
+            G[k] = 0.0
+        # k = a: RL_a - R d_a ; a < k < b: RL_k ; k = b: R d_b   (dot with e of the perp vector)
+        vx = RL[a_, 0] - rax
+        vz = RL[a_, 1] - raz
+        G[a_] = ex * -vz + ez * vx
+        for k in range(a_ + 1, b_):
+            G[k] = ex * -RL[k, 1] + ez * RL[k, 0]
+        G[b_] = ex * -rbz + ez * rbx
+        ldot = 0.0
+        for k in range(a_, b_ + 1):
+            ldot += G[k] * w[k]
+        lam = ln / l0[e]
+        rate = ldot / l0[e]                         # strain rate, 1/s
+        fv, dfv = force_velocity(lam * rate / vmax)
+        fl = force_length(lam)
+        fa = fmax[e] * act[e] * fl * fv
+        fp = fmax[e] * passive_elastic(lam, cer, ssm)
+        fd = dmp_area[e] * lam * rate                # LS-DYNA's DMP * lam * strain rate
+        tension = fa + fp + fd
+        out_force[e] = tension
+        # d tension / d ldot
+        cdamp = dmp_area[e] * lam / l0[e] + fmax[e] * act[e] * fl * dfv * lam / (vmax * l0[e])
+        for k in range(a_, b_ + 1):
+            f[k] -= tension * G[k]
+            for l in range(a_, b_ + 1):
+                A[k, l] += h * cdamp * G[k] * G[l]
+    # head restraint: a plane x = hr[0] in the sled frame, point hr[3:5] on the head (from its
+    # proximal pivot, C0–C1), unilateral penalty hr[1] N/m, damping hr[2] N s/m
+    fhr = 0.0
+    if hr_on:
+        k8 = NB - 1
+        rx, rz = _rot(cs[k8], sn[k8], hr[3], hr[4])
+        px = S[k8, 0] + rx
+        pen = hr[0] - px
+        if pen > 0.0:
+            # J_k,x of the point: -RL_k,z for k < 8, -r_z for k = 8
+            vxp = 0.0
+            for k in range(k8):
+                vxp += -RL[k, 1] * w[k]
+            vxp += -rz * w[k8]
+            fhr = hr[1] * pen - hr[2] * vxp
+            if fhr < 0.0:
+                fhr = 0.0
+            for k in range(k8):
+                f[k] += fhr * -RL[k, 1]
+            f[k8] += fhr * -rz
+    return fhr, msb
+
+
+@njit(cache=True, parallel=True)
+def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dmp_area, vmax,
+              cer, ssm, cc, apf_w, apf_on, mlf_on, ctrl, actp, g, hr_on, hr,
+              ab_x, ab_z, phi0_t, w0_t, al0_t, apf_pts, free0, implicit_joints, h, nsteps, every,
+              phi_init, raw, status):
+    """Integrate every design of the batch; ``raw[b, sample, :]`` gets the recorded state and
+    ``status[b] = (code, time)`` with code 0 ok, 1 not finite, 2 runaway angle, 3 singular."""
+    B = L.shape[0]
+    ne = body_a.shape[0]
+    for b in prange(B):
+        phi = phi_init[b].copy()
+        w = np.zeros(NB)
+        phi[0] = phi0_t[b, 0]
+        w[0] = w0_t[b, 0]
+        act = cc[b].copy()
+        neu = cc[b].copy()
+        force = np.zeros(ne)
+        A = np.zeros((NB, NB))
+        f = np.zeros(NB)
+        kp, kd, delay, kpm, kdm = ctrl[b, 0], ctrl[b, 1], ctrl[b, 2], ctrl[b, 3], ctrl[b, 4]
+        shift = delay / h
+        use_apf = False
+        use_mlf = False
+        for e in range(ne):
+            if apf_on[b, e]:
+                use_apf = True
+            if mlf_on[b, e]:
+                use_mlf = True
+        nbuf = nsteps + 1
+        ang_buf = np.zeros(nbuf if use_apf else 1)
+        angr_buf = np.zeros(nbuf if use_apf else 1)
+        len_buf = np.zeros((ne, nbuf) if use_mlf else (ne, 1))
+        lenr_buf = np.zeros((ne, nbuf) if use_mlf else (ne, 1))
+        ang_ref = 0.0
+        code = 0
+        tfail = 0.0
+        for n in range(nsteps + 1):
+            for i in range(NB):
+                for j in range(NB):
+                    A[i, j] = 0.0
+            fhr, msb = assemble(phi, w, act, ab_x[b, n], ab_z[b, n], g[b], L[b], cg[b], m[b], I[b],
+                                jp[b], neutral[b], sb[b], body_a, body_b, da[b], db[b], l0[b],
+                                fmax[b], dmp_area[b], vmax[b], cer[b], ssm[b], hr_on, hr[b], free0,
+                                implicit_joints, h, A, f, force)
+            if free0:
+                ok = _cholesky_solve(A, f, 0, NB)
+            else:
+                a0 = al0_t[b, n]
+                for k in range(1, NB):
+                    f[k] -= A[k, 0] * a0
+                ok = _cholesky_solve(A, f, 1, NB)
+                f[0] = a0
+            if not ok:
+                code = 3
+                tfail = n * h
+                break
+            # controller signals at this step (angle of T1 centre -> head CG in the sled frame,
+            # + = extension; per-element relative lengthening)
+            if use_apf or use_mlf:
+                c0 = math.cos(phi[0])
+                s0 = math.sin(phi[0])
+                # position of the head CG and T1 centre relative to body 0's pivot, and rates
+                hx = 0.0
+                hz = 0.0
+                hvx = 0.0
+                hvz = 0.0
+                for k in range(NB - 1):
+                    ck = math.cos(phi[k])
+                    sk = math.sin(phi[k])
+                    rx, rz = _rot(ck, sk, L[b, k, 0], L[b, k, 1])
+                    hx += rx
+                    hz += rz
+                    hvx += -rz * w[k]
+                    hvz += rx * w[k]
+                ck = math.cos(phi[NB - 1])
+                sk = math.sin(phi[NB - 1])
+                rx, rz = _rot(ck, sk, cg[b, NB - 1, 0], cg[b, NB - 1, 1])
+                hx += rx
+                hz += rz
+                hvx += -rz * w[NB - 1]
+                hvz += rx * w[NB - 1]
+                tx, tz = _rot(c0, s0, apf_pts[b, 0], apf_pts[b, 1])
+                dx = hx - tx
+                dz = hz - tz
+                dvx = hvx + tz * w[0]
+                dvz = hvz - tx * w[0]
+                ang = math.atan2(-dx, dz)
+                angr = (-dvx * dz + dx * dvz) / (dx * dx + dz * dz)
+                if n == 0:
+                    ang_ref = ang
+                if use_apf:
+                    ang_buf[n] = ang - ang_ref
+                    angr_buf[n] = angr
+            u_apf = 0.0
+            if use_apf:
+                u_apf = kp * delayed(ang_buf, n, shift) + kd * delayed(angr_buf, n, shift)
+            if use_mlf:
+                # lengths from the assembled geometry: recompute per element
+                for e in range(ne):
+                    len_buf[e, n], lenr_buf[e, n] = _element_length(phi, w, L[b], body_a[e], body_b[e],
+                                                                     da[b, e], db[b, e])
+                    len_buf[e, n] = len_buf[e, n] / l0[b, e] - 1.0
+                    lenr_buf[e, n] = lenr_buf[e, n] / l0[b, e]
+            if n % every == 0:
+                s = n // every
+                for k in range(NB):
+                    raw[b, s, k] = phi[k]
+                    raw[b, s, 9 + k] = w[k]
+                    raw[b, s, 18 + k] = f[k]
+                raw[b, s, 27] = fhr
+                raw[b, s, 28] = ang_buf[n] if use_apf else 0.0
+                raw[b, s, 29] = u_apf
+                raw[b, s, 30] = msb
+                for e in range(ne):
+                    raw[b, s, RAW_FIXED + e] = act[e]
+                    raw[b, s, RAW_FIXED + ne + e] = force[e]
+            if n == nsteps:
+                break
+            # excitations -> activation (exact filter update over the step)
+            for e in range(ne):
+                uc = 0.0
+                if apf_on[b, e]:
+                    ua = apf_w[b, e] * u_apf
+                    if ua > uc:
+                        uc = ua
+                if mlf_on[b, e]:
+                    um = kpm * delayed(len_buf[e], n, shift) + kdm * delayed(lenr_buf[e], n, shift)
+                    if um > uc:
+                        uc = um
+                u = cc[b, e] + uc
+                u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
+                neu[e], act[e] = activation_step(u, neu[e], act[e], h, actp[b, 0], actp[b, 1], actp[b, 2])
+            # symplectic Euler
+            for k in range(NB):
+                w[k] += h * f[k]
+                phi[k] += h * w[k]
+            if not free0:
+                phi[0] = phi0_t[b, n + 1]
+                w[0] = w0_t[b, n + 1]
+            bad = False
+            for k in range(NB):
+                if not (math.isfinite(phi[k]) and math.isfinite(w[k])):
+                    code = 1
+                    bad = True
+                elif k > 0 and abs(phi[k] - phi[k - 1]) > 1.5:
+                    code = 2
+                    bad = True
+            if bad:
+                tfail = (n + 1) * h
+                break
+        status[b, 0] = code
+        status[b, 1] = tfail
+
+
+@njit(cache=True)
+def _element_length(phi, w, L, a_, b_, da, db):
+    """Length and lengthening rate of one element from the joint angles (same geometry as
+    :func:`assemble`)."""
+    px = 0.0
+    pz = 0.0
+    vx = 0.0
+    vz = 0.0
+    # p_b - p_a = sum_{a<=k<b} R L_k + R_b d_b - R_a d_a
+    for k in range(a_, b_):
+        c = math.cos(phi[k])
+        s = math.sin(phi[k])
+        rx, rz = _rot(c, s, L[k, 0], L[k, 1])
+        px += rx
+        pz += rz
+        vx += -rz * w[k]
+        vz += rx * w[k]
+    c = math.cos(phi[b_])
+    s = math.sin(phi[b_])
+    rx, rz = _rot(c, s, db[0], db[1])
+    px += rx
+    pz += rz
+    vx += -rz * w[b_]
+    vz += rx * w[b_]
+    c = math.cos(phi[a_])
+    s = math.sin(phi[a_])
+    rx, rz = _rot(c, s, da[0], da[1])
+    px -= rx
+    pz -= rz
+    vx -= -rz * w[a_]
+    vz -= rx * w[a_]
+    ln = math.sqrt(px * px + pz * pz)
+    return ln, (px * vx + pz * vz) / ln

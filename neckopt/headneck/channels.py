@@ -1,0 +1,64 @@
+"""The channels (histories) and scalars of the head-neck model, with units (spec §6)."""
+from __future__ import annotations
+
+from .anatomy import BODIES, build
+from .joints import LEVELS
+
+_VERTEBRAE = [b for b in BODIES if b not in ("head",)]
+HISTORIES = {
+    "head_cg_x": ("m", "head CG x displacement from t = 0, sled frame (+ forward)"),
+    "head_cg_z": ("m", "head CG z displacement from t = 0, sled frame (+ up)"),
+    "head_cg_x_rel_t1": ("m", "head CG x minus T1 x, from t = 0 (retraction < 0)"),
+    "head_cg_z_rel_t1": ("m", "head CG z minus T1 z, from t = 0"),
+    "oc_x_rel_t1": ("m", "C0–C1 joint x minus T1 x, from t = 0"),
+    "oc_z_rel_t1": ("m", "C0–C1 joint z minus T1 z, from t = 0"),
+    "head_rot_y": ("rad", "head rotation from t = 0 (+ extension)"),
+    "head_rot_rel_t1": ("rad", "head rotation relative to T1 (+ extension)"),
+    "neck_link_rot_y": ("rad", "rotation of the neck link T1 centre -> C0–C1 from t = 0 (+ extension)"),
+    "head_rot_rel_link": ("rad", "head rotation relative to the neck link (Sato 2014's S-shape: < 0 flexed)"),
+    "link_rot_rel_t1": ("rad", "neck link rotation relative to T1 (Sato 2014's S-shape: > 0 extended)"),
+    **{f"{b}_rot_y": ("rad", f"{b.upper()} rotation from t = 0 (+ extension)") for b in _VERTEBRAE},
+    "head_rot_vel_y": ("rad/s", "head rotational velocity"),
+    **{f"{b}_rot_vel_y": ("rad/s", f"{b.upper()} rotational velocity") for b in _VERTEBRAE},
+    **{lv: ("rad", f"relative rotation of joint {lv.upper()} from t = 0 (+ extension)") for lv in LEVELS},
+    "t1_x": ("m", "T1 centre x displacement from t = 0, sled frame"),
+    "t1_z": ("m", "T1 centre z displacement from t = 0, sled frame"),
+    "head_cg_ax": ("m/s²", "head CG x acceleration, inertial, along the sled x axis, without gravity"),
+    "head_cg_ax_local": ("m/s²", "head CG acceleration along the head's own x axis, without gravity"),
+    "oc_ax": ("m/s²", "C0–C1 joint x acceleration, inertial"),
+    "t1_ax": ("m/s²", "T1 centre x acceleration, inertial"),
+    "sled_ax": ("m/s²", "the sled's acceleration (the input pulse)"),
+    "nic": ("m²/s²", "NIC(t) = 0.2 a_rel + v_rel², head CG and T1, CFC 60 (Boström 1996)"),
+    "hr_force": ("N", "head-restraint contact force"),
+    "seatback_moment": ("N m", "seat-back moment on the torso about the hip"),
+    "apf_angle": ("rad", "APF's measured angle T1 centre -> head CG, from t = 0 (undelayed)"),
+    "apf_u": ("1", "APF command kp e + kd de/dt of the delayed error (before the split and clipping)"),
+}
+SCALARS = {
+    "nic_max": ("m²/s²", "maximum NIC (to the end of head-restraint contact, if any)"),
+    "head_rot_max": ("rad", "maximum head extension relative to T1"),
+    "retraction_max": ("m", "maximum rearward head CG displacement relative to T1"),
+    "hr_contact_start": ("s", "first head-restraint contact (the duration when none; only with a restraint)"),
+    "hr_contact_end": ("s", "last head-restraint contact (the duration when none; only with a restraint)"),
+}
+
+
+def muscle_channels(model: str = "female50"):
+    out = {}
+    for e in build(model).elements:
+        out[f"act_{e.name}"] = ("1", f"activation of {e.name} ({e.group}, {'flexor' if e.flexor else 'extensor'}, "
+                                     f"{'superficial' if e.superficial else 'deep'})")
+        out[f"force_{e.name}"] = ("N", f"tension of {e.name} (out-of-plane factor applied)")
+    return out
+
+
+def channel_names(model: str = "female50"):
+    return list(HISTORIES) + list(muscle_channels(model))
+
+
+def table(model: str = "female50"):
+    """Rows (kind, name, unit, description) for ``neckopt channels headneck``."""
+    rows = [("history", k, u, d) for k, (u, d) in HISTORIES.items()]
+    rows += [("history", k, u, d) for k, (u, d) in muscle_channels(model).items()]
+    rows += [("scalar", k, u, d) for k, (u, d) in SCALARS.items()]
+    return rows

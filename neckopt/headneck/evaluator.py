@@ -1,0 +1,60 @@
+"""``type: headneck`` — the built-in simulator behind the evaluator protocol (DESIGN.md §5).
+
+The whole batch goes to :func:`neckopt.headneck.simulate` in one call (vectorised); a diverging
+design comes back ``failed`` with its reason and never stops the others.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from pydantic import ValidationError
+
+from ..evaluators.base import Evaluator
+from .settings import HeadneckSettings, placeholders
+
+
+def _as_dict(settings) -> dict:
+    if hasattr(settings, "model_dump"):
+        return settings.model_dump(mode="python", exclude_none=True)
+    return dict(settings)
+
+
+class HeadneckEvaluator(Evaluator):
+    vectorised = True
+
+    def __init__(self, settings, base_dir, constants=None, timeout=None):
+        super().__init__(settings, base_dir, constants, timeout)
+        self.raw = _as_dict(settings)
+
+    @classmethod
+    def check(cls, settings, base_dir, names=()):
+        raw = _as_dict(settings)
+        problems = []
+        try:
+            s = HeadneckSettings.model_validate(raw)
+        except ValidationError as exc:
+            return [(tuple(e["loc"]), e["msg"]) for e in exc.errors()]
+        for name in sorted(placeholders(raw) - set(names)):
+            problems.append(((), f"placeholder {{{name}}} names no parameter or constant"))
+        file = getattr(s.pulse, "file", None)
+        if file is not None:
+            p = Path(file) if Path(file).is_absolute() else Path(base_dir) / file
+            if not p.is_file():
+                problems.append((("pulse", "file"), f"pulse file not found: {p}"))
+            else:
+                from . import pulses
+                try:
+                    pulses.read_csv(p, ("sled_ax",), aliases={"sled_ax": ("t1_ax",)})
+                except ValueError as exc:
+                    problems.append((("pulse", "file"), str(exc)))
+        if s.channels is not None:
+            from .channels import channel_names
+            known = set(channel_names(s.model))
+            for i, c in enumerate(s.channels):
+                if c not in known:
+                    problems.append((("channels", i), f"unknown channel {c!r}; `neckopt channels headneck` lists them"))
+        return problems
+
+    def evaluate(self, designs, run_dirs=None):
+        from .model import simulate
+        return simulate(self.raw, designs, constants=self.constants, base_dir=self.base_dir)

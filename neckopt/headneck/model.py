@@ -1,0 +1,454 @@
+"""Assemble a batch of head-neck runs from settings, integrate it, and turn the states into channels.
+
+``simulate(settings, designs)`` is the public entry (DESIGN.md §6).  Designs whose settings give
+the same structure (model, pulse type, controller type, duration, step, …) are integrated together
+by the compiled kernel; the channels of §6 of the spec are computed afterwards from the recorded
+angles, rates and angular accelerations.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydantic import ValidationError
+
+from . import _kernel, anatomy, joints, pulses
+from .settings import GROUPS, HeadneckSettings
+
+G = 9.81
+# Seated torso (sled pulses), E: a rigid trunk + arms pinned at the hip, leaning on the seat-back
+# (20°, Sato 2014 rigid seat).  Hip 0.50 m below-front of T1 along the 20° line; mass of what
+# rotates about the hip ≈ 0.48 × body mass (Dempster trunk + arms, part carried by the pelvis);
+# CG at 45 % of hip–T1; inertia about the CG 1.0 / 1.3 kg m².  Seat-back stiffness and damping are
+# chosen so that T1 meets the spec's literature-typical response in the 5.8 km/h case (check in
+# tests/test_headneck.py): T1 x-acceleration peak 1.0–1.6× the sled's, 5–25 ms later; T1
+# extension 3–12° at 150 ms.
+TORSO = {
+    "female50": {"length": 0.50, "mass": 30.0, "inertia": 1.0},
+    "male50": {"length": 0.55, "mass": 37.0, "inertia": 1.3},
+}
+SEATBACK_ANGLE = math.radians(20.0)
+SEATBACK_STIFFNESS = 5000.0       # N m/rad about the hip (E, tuned as above)
+SEATBACK_DAMPING = 70.0           # N m s/rad while loading (E)
+SEATBACK_REBOUND_DAMPING = 15000.0 # N m s/rad while unloading (E: foam hysteresis)
+HEAD_BACK = 0.095                 # m behind the head CG: back of the head (E, 50F head length ≈ 0.19 m)
+
+
+class SettingsError(ValueError):
+    """Settings that cannot be run; ``errors`` lists (key path, message)."""
+
+    def __init__(self, errors):
+        self.errors = errors
+        super().__init__("; ".join(f"{'.'.join(map(str, loc))}: {msg}" for loc, msg in errors))
+
+
+def validate(settings: dict) -> HeadneckSettings:
+    try:
+        return HeadneckSettings.model_validate(settings)
+    except ValidationError as exc:
+        raise SettingsError([(tuple(e["loc"]), e["msg"]) for e in exc.errors()]) from None
+
+
+def _rot(phi):
+    c, s = math.cos(phi), math.sin(phi)
+    return np.array([[c, -s], [s, c]])
+
+
+@dataclass
+class _Design:
+    """One run's arrays, before stacking into the batch."""
+
+    s: HeadneckSettings
+    geo: dict
+    pulse: dict
+
+
+def _geometry(s: HeadneckSettings):
+    ana = anatomy.build(s.model)
+    sled = s.pulse.type == "sled"
+    if s.pulse.type == "t1" and s.pulse.t1_inclination is not None:
+        tilt = -(float(s.pulse.t1_inclination) - ana.t1_inclination)   # more forward lean = flexion
+    else:
+        tilt = 0.0
+    R = _rot(tilt)
+    joints_xz = ana.joints @ R.T
+    cg = ana.cg @ R.T
+    t1c = np.zeros(2)
+    if sled:
+        tor = TORSO[s.model]
+        up = np.array([-math.sin(SEATBACK_ANGLE), math.cos(SEATBACK_ANGLE)])   # hip -> T1, reclined
+        pivot = t1c - tor["length"] * up
+        torso_cg = pivot + 0.45 * tor["length"] * up
+        m0, i0 = tor["mass"], tor["inertia"]
+    else:
+        pivot = t1c.copy()
+        torso_cg = pivot.copy()
+        m0, i0 = 0.0, 1.0
+    P = np.vstack([pivot, joints_xz])                 # proximal pivots of bodies 0..8
+    L = np.diff(P, axis=0)                             # (8, 2)
+    cgs = np.vstack([torso_cg, cg[1:]]) - P            # (9, 2)
+    m = np.r_[m0, ana.mass]
+    I = np.r_[i0, ana.inertia]
+    els = ana.elements
+    pa = np.array([e.point_a for e in els]) @ R.T
+    pb = np.array([e.point_b for e in els]) @ R.T
+    ba = np.array([e.body_a for e in els])
+    bb = np.array([e.body_b for e in els])
+    da, db = pa - P[ba], pb - P[bb]
+    l0 = np.linalg.norm(pb - pa, axis=1)
+    return dict(anatomy=ana, L=L, cg=cgs, m=m, I=I, da=da, db=db, l0=l0, body_a=ba, body_b=bb,
+                t1c=t1c - pivot, pivot=pivot, P=P, tilt=tilt)
+
+
+def _pulse(s: HeadneckSettings, base_dir, t):
+    """Base motion on the step grid: sled acceleration (+ prescribed T1 motion relative to it)."""
+    n = len(t)
+    out = dict(ab_x=np.zeros(n), ab_z=np.zeros(n), phi0=np.zeros(n), w0=np.zeros(n), al0=np.zeros(n),
+               sled_ax=np.zeros(n))
+    p = s.pulse
+    if p.type == "sled":
+        if p.shape == "half_sine":
+            a = pulses.half_sine(t, float(p.delta_v), float(p.peak), float(p.onset))
+        elif p.shape == "trapezoid":
+            a = pulses.trapezoid(t, float(p.delta_v), float(p.peak), float(p.rise), float(p.onset))
+        elif p.shape == "matched":
+            a = pulses.matched(t, float(p.delta_v), float(p.mean), float(p.peak), float(p.onset))
+        else:
+            d = pulses.read_csv(_path(base_dir, p.file), ("sled_ax",))
+            a = np.interp(t, d["time"] + float(p.onset), d["sled_ax"], left=0.0, right=0.0)
+        out["ab_x"] = a
+        out["sled_ax"] = a
+    elif p.type == "t1":
+        from scipy.interpolate import CubicSpline
+        d = pulses.read_csv(_path(base_dir, p.file), ("sled_ax",), aliases={"sled_ax": ("t1_ax",)})
+        a = np.interp(t, d["time"], d["sled_ax"], left=0.0, right=0.0)
+        out["sled_ax"] = a
+        out["ab_x"] = a.copy()
+        for col, key in (("t1_x", "ab_x"), ("t1_z", "ab_z")):
+            if col in d:
+                out[key] = out[key] + CubicSpline(d["time"], d[col])(np.clip(t, d["time"][0], d["time"][-1]), 2)
+        if "t1_rot" in d:
+            sp = CubicSpline(d["time"], d["t1_rot"] - d["t1_rot"][0])
+            tc = np.clip(t, d["time"][0], d["time"][-1])
+            out["phi0"], out["w0"], out["al0"] = sp(tc), sp(tc, 1), sp(tc, 2)
+    return out
+
+
+def _path(base_dir, name):
+    p = Path(name)
+    return p if p.is_absolute() or base_dir is None else Path(base_dir) / p
+
+
+def _muscle_arrays(s: HeadneckSettings, geo):
+    els = geo["anatomy"].elements
+    mu, ctrl = s.muscles, s.controller
+    cc_groups = mu.cocontraction if isinstance(mu.cocontraction, dict) else {g: mu.cocontraction for g in GROUPS}
+    pcsa = np.array([e.pcsa * e.out_of_plane for e in els]) * (1.0 if mu.enabled else 0.0)
+    fmax = float(mu.pis) * pcsa
+    dmp = float(mu.damping) * pcsa
+    cc = np.array([float(cc_groups.get(e.group, 0.0)) for e in els])
+    w = np.array([float(ctrl.weights.get(e.group, 1.0)) * (1.0 if e.flexor else -1.0) for e in els])
+    sup = np.array([e.superficial for e in els])
+    t = ctrl.type
+    apf_on = np.full(len(els), t in ("apf", "combined")) | ((t == "distributed") & sup)
+    mlf_on = np.full(len(els), t in ("mlf", "combined")) | ((t == "distributed") & ~sup)
+    return dict(fmax=fmax, dmp=dmp, cc=cc, apf_w=w, apf_on=apf_on.astype(np.uint8),
+                mlf_on=mlf_on.astype(np.uint8))
+
+
+def _structure(s: HeadneckSettings):
+    p = s.pulse
+    return (s.model, p.type, getattr(p, "shape", None), s.controller.type, s.gravity,
+            float(s.duration), float(s.dt), float(s.output_interval), s.head_restraint is not None,
+            bool(s.implicit_joints), getattr(p, "t1_inclination", None) is not None)
+
+
+def _balance(batch, geo_list, jp, sb, free0, gravity, cc_list):
+    """Neutral joint angles and seat-back preload making the initial posture static (spec §2)."""
+    B = len(geo_list)
+    neutral = np.zeros((B, 8))
+    for b, geo in enumerate(geo_list):
+        zero = np.tile([0.0, 0, 1, 10, 1, 0, 1, 10, 1, 0], (8, 1)).astype(float)
+        A = np.zeros((9, 9))
+        f = np.zeros(9)
+        force = np.zeros(len(geo["l0"]))
+        _kernel.assemble(np.zeros(9), np.zeros(9), cc_list[b], 0.0, 0.0, batch["g"][b], geo["L"], geo["cg"],
+                         geo["m"], geo["I"], zero, np.zeros(8), np.zeros(4), geo["body_a"], geo["body_b"],
+                         geo["da"], geo["db"], geo["l0"], batch["fmax"][b], batch["dmp"][b],
+                         batch["vmax"][b], batch["cer"][b], batch["ssm"][b], False, np.zeros(5), free0,
+                         False, 1e-4, A, f, force)
+        need = -np.cumsum(f[1:][::-1])[::-1]          # joint moments M_i = -sum_{k>=i} Q_k
+        if gravity == "balanced":
+            for j in range(8):
+                neutral[b, j] = -_deflection_for(need[j], jp[b, j])
+            m1 = need[0]
+        else:
+            m1 = 0.0
+        if free0:
+            msb = m1 - f[0]                             # seat-back moment needed on the torso
+            sb[b, 2] = max(0.0, -msb / sb[b, 0])
+    return neutral
+
+
+def _deflection_for(moment, p):
+    """Deflection d with joint_moment(d) = moment (the law is strictly decreasing in d)."""
+    lo, hi = -1.5, 1.5
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if _kernel.joint_moment(mid, p)[0] > moment:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo < 1e-15:
+            break
+    return 0.5 * (lo + hi)
+
+
+def _or(value, default):
+    return float(default if value is None else value)
+
+
+def _run_group(items, base_dir):
+    """Integrate designs of one structure; returns per design (status, reason, channels, scalars)."""
+    s0 = items[0].s
+    h = float(s0.dt)
+    nsteps = int(round(float(s0.duration) / h))
+    every = max(1, int(round(float(s0.output_interval) / h)))
+    t_step = np.arange(nsteps + 1) * h
+    free0 = s0.pulse.type == "sled"
+    B = len(items)
+    geos = [it.geo for it in items]
+    ne = len(geos[0]["l0"])
+    mus = [_muscle_arrays(it.s, it.geo) for it in items]
+    batch = {
+        "g": np.array([0.0 if it.s.gravity == "off" else G for it in items]),
+        "fmax": np.array([m["fmax"] for m in mus]), "dmp": np.array([m["dmp"] for m in mus]),
+        "vmax": np.array([float(it.s.muscles.vmax) for it in items]),
+        "cer": np.array([float(it.s.muscles.cer) for it in items]),
+        "ssm": np.array([float(it.s.muscles.ssm) for it in items]),
+    }
+    jp = np.array([joints.parameters(it.s.model, float(it.s.joints.stiffness_scale),
+                                     float(it.s.joints.damping_scale),
+                                     None if it.s.joints.large_angle is None else
+                                     {"flexion": float(it.s.joints.large_angle.flexion),
+                                      "extension": float(it.s.joints.large_angle.extension)})
+                   for it in items])
+    sb = np.array([[_or(it.s.torso.seatback_stiffness, SEATBACK_STIFFNESS),
+                    _or(it.s.torso.seatback_damping, SEATBACK_DAMPING), 0.0,
+                    _or(it.s.torso.seatback_rebound_damping, SEATBACK_REBOUND_DAMPING)] for it in items])
+    cc = np.array([m["cc"] for m in mus])
+    neutral = _balance(batch, geos, jp, sb, free0, s0.gravity, cc)
+    hr = np.zeros((B, 5))
+    if s0.head_restraint is not None:
+        for b, it in enumerate(items):
+            r = it.s.head_restraint
+            geo = it.geo
+            d_head = geo["cg"][8] + np.array([-HEAD_BACK, float(r.height)])   # from C0–C1, head frame
+            x0 = geo["P"][8][0] + d_head[0] - geo["P"][0][0]
+            hr[b] = [x0 - float(r.distance), float(r.stiffness), float(r.damping), d_head[0], d_head[1]]
+    ctrl = np.array([[float(it.s.controller.kp), float(it.s.controller.kd), float(it.s.controller.delay),
+                      float(it.s.controller.kp_mlf), float(it.s.controller.kd_mlf)] for it in items])
+    actp = np.array([[float(it.s.activation.tne), float(it.s.activation.tna_a), float(it.s.activation.tna_d)]
+                     for it in items])
+    pl = [it.pulse for it in items]
+    nout = nsteps // every + 1
+    raw = np.zeros((B, nout, _kernel.RAW_FIXED + 2 * ne))
+    status = np.zeros((B, 2))
+    phi_init = np.zeros((B, 9))
+    phi_init[:, 8] = [float(it.s.initial_extension) for it in items]
+    _kernel.integrate(np.array([g["L"] for g in geos]), np.array([g["cg"] for g in geos]),
+                      np.array([g["m"] for g in geos]), np.array([g["I"] for g in geos]), jp, neutral, sb,
+                      geos[0]["body_a"], geos[0]["body_b"], np.array([g["da"] for g in geos]),
+                      np.array([g["db"] for g in geos]), np.array([g["l0"] for g in geos]),
+                      batch["fmax"], batch["dmp"], batch["vmax"], batch["cer"], batch["ssm"], cc,
+                      np.array([m["apf_w"] for m in mus]), np.array([m["apf_on"] for m in mus]),
+                      np.array([m["mlf_on"] for m in mus]), ctrl, actp, batch["g"],
+                      s0.head_restraint is not None, hr,
+                      np.array([p["ab_x"] for p in pl]), np.array([p["ab_z"] for p in pl]),
+                      np.array([p["phi0"] for p in pl]), np.array([p["w0"] for p in pl]),
+                      np.array([p["al0"] for p in pl]), np.array([g["t1c"] for g in geos]),
+                      free0, bool(s0.implicit_joints), h, nsteps, every, phi_init, raw, status)
+    t_out = t_step[::every][:nout]
+    out = []
+    for b, it in enumerate(items):
+        code, tfail = int(status[b, 0]), float(status[b, 1])
+        if code:
+            why = {1: "the state became non-finite (NaN or inf)",
+                   2: "a joint rotated beyond 1.5 rad (runaway angles)",
+                   3: "the mass matrix became singular"}[code]
+            out.append(("failed", f"diverged at t = {tfail:.4f} s: {why}", {}, {}))
+            continue
+        ch, sc = channels(it.s, it.geo, t_out, raw[b], {k: v[::every][:nout] for k, v in it.pulse.items()},
+                          jp[b], neutral[b])
+        out.append(("ok", "", ch, sc))
+    return out
+
+
+def channels(s: HeadneckSettings, geo, t, raw, pulse, jp=None, neutral=None):
+    """Histories (name -> y on ``t``) and scalars of one run from its recorded raw states."""
+    from ..metrics import nic as nic_fn
+    ne = len(geo["l0"])
+    phi, w, al = raw[:, 0:9], raw[:, 9:18], raw[:, 18:27]
+    c, sn = np.cos(phi), np.sin(phi)
+
+    def rot(v, k):      # R(phi_k) v for every sample; v (2,)
+        return np.stack([c[:, k] * v[0] - sn[:, k] * v[1], sn[:, k] * v[0] + c[:, k] * v[1]], axis=1)
+
+    def perp(v):
+        return np.stack([-v[:, 1], v[:, 0]], axis=1)
+
+    RL = [rot(geo["L"][k], k) for k in range(8)]
+    pos = np.zeros((len(t), 2))
+    vel = np.zeros((len(t), 2))
+    acc = np.stack([pulse["ab_x"], pulse["ab_z"]], axis=1).astype(float)
+    pivots_pos, pivots_acc = [], []
+    for k in range(9):
+        pivots_pos.append(pos.copy())
+        pivots_acc.append(acc.copy())
+        if k < 8:
+            pos = pos + RL[k]
+            vel = vel + perp(RL[k]) * w[:, [k]]
+            acc = acc + perp(RL[k]) * al[:, [k]] - RL[k] * w[:, [k]] ** 2
+
+    def point(k, d):    # position (pivot frame) and inertial acceleration of a point of body k
+        r = rot(d, k)
+        return pivots_pos[k] + r, pivots_acc[k] + perp(r) * al[:, [k]] - r * w[:, [k]] ** 2
+
+    head, a_head = point(8, geo["cg"][8])
+    oc, a_oc = pivots_pos[8], pivots_acc[8]
+    t1, a_t1 = point(0, geo["t1c"])
+    rel = lambda x: x - x[0]
+    link = oc - t1                                   # the neck link T1 centre -> C0–C1 (Sato 2014)
+    link_angle = np.unwrap(np.arctan2(-link[:, 0], link[:, 1]))
+    names = ("t1", "c7", "c6", "c5", "c4", "c3", "c2", "c1", "head")
+    ch = {
+        "head_cg_x": rel(head[:, 0]), "head_cg_z": rel(head[:, 1]),
+        "head_cg_x_rel_t1": rel(head[:, 0] - t1[:, 0]), "head_cg_z_rel_t1": rel(head[:, 1] - t1[:, 1]),
+        "oc_x_rel_t1": rel(oc[:, 0] - t1[:, 0]), "oc_z_rel_t1": rel(oc[:, 1] - t1[:, 1]),
+        "head_rot_rel_t1": rel(phi[:, 8] - phi[:, 0]),
+        "neck_link_rot_y": rel(link_angle),
+        "head_rot_rel_link": rel(phi[:, 8] - link_angle),
+        "link_rot_rel_t1": rel(link_angle - phi[:, 0]),
+        "t1_x": rel(t1[:, 0]), "t1_z": rel(t1[:, 1]),
+        "head_cg_ax": a_head[:, 0],
+        "head_cg_ax_local": a_head[:, 0] * c[:, 8] + a_head[:, 1] * sn[:, 8],
+        "oc_ax": a_oc[:, 0], "t1_ax": a_t1[:, 0], "sled_ax": pulse["sled_ax"],
+        "hr_force": raw[:, 27], "apf_angle": raw[:, 28], "apf_u": raw[:, 29], "seatback_moment": raw[:, 30],
+    }
+    for k, nm in enumerate(names):
+        ch[f"{nm}_rot_y"] = rel(phi[:, k])
+        ch[f"{nm}_rot_vel_y"] = w[:, k]
+    for j, nm in enumerate(joints.LEVELS):
+        ch[nm] = rel(phi[:, j + 1] - phi[:, j])
+    for e, el in enumerate(geo["anatomy"].elements):
+        ch[f"act_{el.name}"] = raw[:, _kernel.RAW_FIXED + e]
+        ch[f"force_{el.name}"] = raw[:, _kernel.RAW_FIXED + ne + e]
+    contact = np.flatnonzero(raw[:, 27] > 0)
+    duration = float(t[-1])
+    hr_start = float(t[contact[0]]) if len(contact) else duration
+    hr_end = float(t[contact[-1]]) if len(contact) else duration
+    nic_hist, nic_max = nic_fn(t, ch["head_cg_ax"], ch["t1_ax"],
+                               t_end=hr_end if len(contact) else None)
+    ch["nic"] = nic_hist
+    sc = {"nic_max": nic_max, "head_rot_max": float(np.max(ch["head_rot_rel_t1"])),
+          "retraction_max": float(-np.min(ch["head_cg_x_rel_t1"]))}
+    if s.head_restraint is not None:
+        sc["hr_contact_start"], sc["hr_contact_end"] = hr_start, hr_end
+    if s.channels is not None:
+        ch = {k: ch[k] for k in s.channels}
+    return ch, sc
+
+
+def energy(s: HeadneckSettings, geo, raw, jp, neutral, g=G):
+    """Kinetic + gravitational + joint-spring energy (J) of each recorded sample (no pulse)."""
+    phi, w = raw[:, 0:9], raw[:, 9:18]
+    c, sn = np.cos(phi), np.sin(phi)
+    n = len(phi)
+    pos = np.zeros((n, 2))
+    vel = np.zeros((n, 2))
+    E = np.zeros(n)
+    for k in range(9):
+        r = np.stack([c[:, k] * geo["cg"][k][0] - sn[:, k] * geo["cg"][k][1],
+                      sn[:, k] * geo["cg"][k][0] + c[:, k] * geo["cg"][k][1]], axis=1)
+        pc = pos + r
+        vc = vel + np.stack([-r[:, 1], r[:, 0]], axis=1) * w[:, [k]]
+        E += 0.5 * geo["m"][k] * (vc ** 2).sum(1) + 0.5 * geo["I"][k] * w[:, k] ** 2 + geo["m"][k] * g * pc[:, 1]
+        if k < 8:
+            L = geo["L"][k]
+            rl = np.stack([c[:, k] * L[0] - sn[:, k] * L[1], sn[:, k] * L[0] + c[:, k] * L[1]], axis=1)
+            pos = pos + rl
+            vel = vel + np.stack([-rl[:, 1], rl[:, 0]], axis=1) * w[:, [k]]
+    for j in range(8):
+        d = phi[:, j + 1] - phi[:, j] - neutral[j]
+        E += np.array([_kernel.joint_energy(float(x), jp[j]) for x in d])
+    return E
+
+
+def prepare(settings: dict, designs, constants=None, base_dir=None):
+    """Substitute placeholders and validate per design; returns a list of _Design or SettingsError."""
+    from ..evaluators.base import substitute
+    out = []
+    for d in designs:
+        values = {**(constants or {}), **d}
+        try:
+            s = validate(substitute(settings, values))
+            out.append(_Design(s, _geometry(s), None))
+        except (SettingsError, KeyError, ValueError) as exc:
+            out.append(exc)
+    return out
+
+
+def simulate(settings: dict, designs=None, constants=None, base_dir=None, return_raw=False):
+    """Run the model for each design (dicts of placeholder values); one RunResult per design.
+
+    ``settings`` is the study's ``evaluator`` block as a dict (``type`` optional)."""
+    from ..evaluators.base import RunResult
+    designs = [{}] if designs is None else list(designs)
+    settings = {k: v for k, v in dict(settings).items()}
+    settings.setdefault("type", "headneck")
+    items = prepare(settings, designs, constants, base_dir)
+    results: list = [None] * len(designs)
+    groups: dict = {}
+    for i, it in enumerate(items):
+        if isinstance(it, Exception):
+            results[i] = RunResult("failed", f"invalid settings: {it}")
+            continue
+        try:
+            h = float(it.s.dt)
+            t = np.arange(int(round(float(it.s.duration) / h)) + 1) * h
+            it.pulse = _pulse(it.s, base_dir, t)
+        except ValueError as exc:
+            results[i] = RunResult("failed", str(exc))
+            continue
+        groups.setdefault(_structure(it.s), []).append(i)
+    for idx in groups.values():
+        t0 = time.perf_counter()
+        outs = _run_group([items[i] for i in idx], base_dir)
+        wall = (time.perf_counter() - t0) / len(idx)
+        for i, (status, msg, ch, sc) in zip(idx, outs):
+            s = items[i].s
+            h = float(s.dt)
+            every = max(1, int(round(float(s.output_interval) / h)))
+            tt = np.arange(len(next(iter(ch.values())))) * every * h if ch else np.zeros(0)
+            results[i] = RunResult(status, msg, sc, {k: (tt, v) for k, v in ch.items()}, wall)
+    return results
+
+
+def isometric_moments(model: str = "female50", pis: float = 5e5):
+    """Moments (N m, + = extension) about each joint (C7–T1 … C0–C1) of all extensor and of all
+    flexor elements at full activation and optimal length, in the seated posture (check 9)."""
+    ana = anatomy.build(model)
+    P = ana.joints
+    ext, flex = np.zeros(8), np.zeros(8)
+    for e in ana.elements:
+        F = pis * e.pcsa * e.out_of_plane
+        u = (e.point_a - e.point_b) / np.linalg.norm(e.point_a - e.point_b)
+        for j in range(8):
+            if e.body_a <= j < e.body_b:       # joint j joins body j and j + 1
+                r = e.point_b - P[j]
+                mom = r[0] * F * u[1] - r[1] * F * u[0]
+                (flex if e.flexor else ext)[j] += mom
+    return ext, flex

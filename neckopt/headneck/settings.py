@@ -1,0 +1,159 @@
+"""The ``evaluator`` block of a ``type: headneck`` study (headneck-simulator.md §3–§5), validated.
+
+Any number may be a ``"{NAME}"`` placeholder for a parameter or constant of the study; it is
+checked as a name here and replaced per design before the run.  Defaults tagged E/L are
+estimates or recalled values (head-neck-model-data.md): they are settings so users can change them.
+"""
+from __future__ import annotations
+
+from typing import Annotated, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+Placeholder = Annotated[str, Field(pattern=r"^\{[A-Za-z_][A-Za-z0-9_]*\}$")]
+Num = Union[float, Placeholder]
+NonNeg = Union[Annotated[float, Field(ge=0)], Placeholder]
+Pos = Union[Annotated[float, Field(gt=0)], Placeholder]
+Fraction = Union[Annotated[float, Field(ge=0, le=1)], Placeholder]
+
+GROUPS = ("scm", "deep_anterior", "scalenes", "infrahyoid", "splenius", "semispinalis_capitis",
+          "deep_posterior", "trapezius", "levator_scapulae", "suboccipitals")
+Group = Literal["scm", "deep_anterior", "scalenes", "infrahyoid", "splenius", "semispinalis_capitis",
+                "deep_posterior", "trapezius", "levator_scapulae", "suboccipitals"]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class SledPulse(_Strict):
+    """A sled pulse on the seated torso.  ``shape``: half_sine (delta_v, peak), trapezoid
+    (delta_v, peak, rise), matched (delta_v, mean, peak: the real-world recorder pulses) or csv
+    (``file`` with ``time`` and ``sled_ax``)."""
+
+    type: Literal["sled"]
+    shape: Literal["half_sine", "trapezoid", "matched", "csv"] = "half_sine"
+    delta_v: Pos | None = Field(None, description="velocity change, m/s")
+    peak: Pos | None = Field(None, description="peak acceleration, m/s²")
+    mean: Pos | None = Field(None, description="mean acceleration, m/s² (shape: matched)")
+    rise: NonNeg = Field(0.015, description="rise and fall time of a trapezoid, s (E)")
+    onset: NonNeg = Field(0.0, description="time the pulse starts, s")
+    file: str | None = Field(None, description="CSV with time (s) and sled_ax (m/s²) (shape: csv)")
+
+    @model_validator(mode="after")
+    def _needs(self):
+        need = {"half_sine": ("delta_v", "peak"), "trapezoid": ("delta_v", "peak"),
+                "matched": ("delta_v", "mean", "peak"), "csv": ("file",)}[self.shape]
+        missing = [k for k in need if getattr(self, k) is None]
+        if missing:
+            raise ValueError(f"a {self.shape} pulse needs {', '.join(missing)}")
+        return self
+
+
+class T1Pulse(_Strict):
+    """T1 motion from a CSV (``time``, ``sled_ax`` or ``t1_ax``; optional ``t1_x``, ``t1_z`` in m
+    and ``t1_rot`` in rad relative to the sled): the isolated head-neck of PMHS tests."""
+
+    type: Literal["t1"]
+    file: str
+    t1_inclination: Num | None = Field(None, description="T1 anterior body to the vertical, rad "
+                                                         "(PMHS tests: 0.436); default the seated posture")
+
+
+class NoPulse(_Strict):
+    type: Literal["none"]
+
+
+class Controller(_Strict):
+    """Reflex control (spec §4): u = kp e + kd de/dt of the delayed error.  kp in 1/rad, kd in
+    s/rad (APF) or per unit strain and per unit strain rate (MLF); delay in s."""
+
+    type: Literal["none", "apf", "mlf", "combined", "distributed"] = "none"
+    kp: NonNeg = Field(2.0, description="1/rad (shipped default, E: §8.2 suggests 2–5)")
+    kd: NonNeg = Field(0.2, description="s/rad (shipped default, E: §8.2 suggests 0.1–0.3)")
+    delay: NonNeg = Field(0.025, description="neural transmission delay TND, s (Wochner 2022: 25 ms)")
+    kp_mlf: NonNeg = Field(3.5, description="per unit strain (MyoSuite calibration 3.5, EHTM 15.49)")
+    kd_mlf: NonNeg = Field(0.0, description="per unit strain rate, s")
+    weights: dict[Group, NonNeg] = Field(default_factory=dict,
+                                         description="APF spatial tuning per group (default 1)")
+
+
+class Muscles(_Strict):
+    enabled: bool = Field(True, description="false: no muscle forces at all (mechanics checks)")
+    damping: NonNeg = Field(0.0, description="parallel damping element DMP, Pa s (thesis optimum 3e4)")
+    cocontraction: Fraction | dict[Group, Fraction] = Field(0.0, description="baseline excitation")
+    pis: Pos = Field(5e5, description="peak isometric stress, Pa (VIVA+ 0.5 MPa)")
+    vmax: Pos = Field(10.0, description="maximum shortening velocity, optimal lengths/s (OpenSim 10)")
+    cer: NonNeg = Field(6.0, description="passive exponential shape (VIVA+)")
+    ssm: Pos = Field(0.375, description="strain at which the passive stress reaches PIS (VIVA+)")
+
+
+class Activation(_Strict):
+    tne: NonNeg = Field(0.025, description="neural excitation time constant, s (DSEM 27–34 ms)")
+    tna_a: NonNeg = Field(0.010, description="activation time constant, s (OpenSim 10 ms)")
+    tna_d: NonNeg = Field(0.040, description="deactivation time constant, s (OpenSim 40 ms)")
+
+
+class LargeAngle(_Strict):
+    flexion: Pos = 1.0
+    extension: Pos = 1.0
+
+
+class Joints(_Strict):
+    """Scales on the joint laws of joints.py: stiffness (× the fitted quasi-static moments),
+    damping (× HYOID's), and the large-angle branch beyond the data, per direction (× theta_s).
+    The defaults are the PMHS calibration (studies/validation/stemper2004-1.8ms.yaml)."""
+
+    stiffness_scale: Pos = Field(2.0, description="calibrated on Stemper 2004 (at the study's upper bound)")
+    damping_scale: NonNeg = Field(0.1, description="calibrated on Stemper 2004 (at the study's lower bound)")
+    large_angle: LargeAngle | None = None
+
+
+class Torso(_Strict):
+    """Seated torso (sled pulses): estimates (E) chosen so T1's response in the 5.8 km/h case is
+    literature-typical (see joints.py/model.py)."""
+
+    seatback_stiffness: Pos | None = None
+    seatback_damping: NonNeg | None = None
+    seatback_rebound_damping: NonNeg | None = None
+
+
+class HeadRestraint(_Strict):
+    distance: NonNeg = Field(description="horizontal gap behind the head at t = 0, m (thesis: 0.0563)")
+    stiffness: Pos = Field(5e4, description="penalty stiffness, N/m (E, foam)")
+    damping: NonNeg = Field(200.0, description="contact damping, N s/m (E)")
+    height: Num = Field(0.0, description="contact height above the head CG, m")
+
+
+class HeadneckSettings(_Strict):
+    type: Literal["headneck"] = "headneck"
+    model: Literal["female50", "male50"] = "female50"
+    duration: Pos = 0.3
+    dt: Pos = Field(1e-4, description="integration step, s (convergence study: docs/headneck.md)")
+    output_interval: Pos = Field(1e-3, description="sampling of the histories, s")
+    gravity: Literal["balanced", "on", "off"] = "balanced"
+    implicit_joints: bool = Field(True, description="joint stiffness linearly implicit (damps stiff stops)")
+    pulse: Annotated[Union[SledPulse, T1Pulse, NoPulse], Field(discriminator="type")] = NoPulse(type="none")
+    controller: Controller = Controller()
+    muscles: Muscles = Muscles()
+    activation: Activation = Activation()
+    joints: Joints = Joints()
+    torso: Torso = Torso()
+    head_restraint: HeadRestraint | None = None
+    channels: list[str] | None = Field(None, description="histories to return (default: all)")
+    initial_extension: Num = Field(0.0, description="start with the head rotated about C0–C1 by "
+                                                    "this angle, rad (free-vibration tests)")
+
+
+def placeholders(obj) -> set[str]:
+    """Names used by ``"{NAME}"`` strings inside a (nested) settings dict."""
+    import re
+    pat = re.compile(r"^\{([A-Za-z_][A-Za-z0-9_]*)\}$")
+    if isinstance(obj, str):
+        m = pat.match(obj)
+        return {m.group(1)} if m else set()
+    if isinstance(obj, dict):
+        return set().union(*(placeholders(v) for v in obj.values())) if obj else set()
+    if isinstance(obj, (list, tuple)):
+        return set().union(*(placeholders(v) for v in obj)) if obj else set()
+    return set()

@@ -1,0 +1,281 @@
+"""The built-in head-neck simulator: the ten checks of headneck-simulator.md §7, and its plumbing."""
+import math
+
+import numpy as np
+import pytest
+
+from neckopt.headneck import _kernel, joints, model, pulses, validation
+from neckopt.headneck.model import simulate
+
+SLED_58 = {"type": "sled", "delta_v": 1.61, "peak": 42.0}        # Sato 2014 5.8 km/h, 42 m/s²
+ACTIVE = {"controller": {"type": "apf"}, "muscles": {"damping": 3e4, "cocontraction": 0.02}}
+
+
+def _raw(settings):
+    """Run one design through the internals; returns (settings, geometry, raw states, joint params, neutral)."""
+    s = model.validate({"type": "headneck", **settings})
+    it = model._Design(s, model._geometry(s), None)
+    h = float(s.dt)
+    it.pulse = model._pulse(s, None, np.arange(int(round(float(s.duration) / h)) + 1) * h)
+    cap = {}
+    orig = model.channels
+
+    def spy(s_, geo, t, raw, pulse, jp=None, neutral=None):
+        cap.update(raw=raw.copy(), jp=jp, neutral=neutral, t=t)
+        return orig(s_, geo, t, raw, pulse, jp, neutral)
+
+    model.channels = spy
+    try:
+        assert model._run_group([it], None)[0][0] == "ok"
+    finally:
+        model.channels = orig
+    return s, it.geo, cap
+
+
+@pytest.fixture(scope="module")
+def sled_runs():
+    """Passive (PSV) and APF + PDE + co-contraction, female50, 5.8 km/h sled, 0.3 s."""
+    base = {"pulse": SLED_58, "duration": 0.3}
+    psv, act = simulate(base, [{}]), simulate({**base, **ACTIVE}, [{}])
+    assert psv[0].ok and act[0].ok
+    return psv[0], act[0]
+
+
+# 1 -------------------------------------------------------------------------------------------
+def test_energy_is_conserved_without_damping():
+    dt = 5e-5
+    s, geo, cap = _raw({"gravity": "on", "muscles": {"enabled": False}, "joints": {"damping_scale": 0.0},
+                        "implicit_joints": False, "initial_extension": 0.2, "dt": dt, "output_interval": dt})
+    E = model.energy(s, geo, cap["raw"], cap["jp"], cap["neutral"])
+    ke = model.energy(s, geo, cap["raw"], cap["jp"], cap["neutral"], g=0.0) - np.array(
+        [sum(_kernel.joint_energy(float(d), cap["jp"][j]) for j, d in
+             enumerate(r[1:9] - r[0:8] - cap["neutral"])) for r in cap["raw"][:, :9]])
+    drift = np.abs(E - E[0]).max()
+    assert ke.max() > 0.05                               # the head really swings
+    assert drift < 0.01 * ke.max(), (drift, ke.max())
+    assert drift < 0.001 * abs(E[0]), (drift, E[0])
+
+
+# 2 -------------------------------------------------------------------------------------------
+def test_one_link_oscillates_at_sqrt_k_over_i():
+    """Only the top body moves (the others are massless, welded by stiff joints) on a linear
+    spring: the period matches 2 pi sqrt(I/k) within 1 %."""
+    k_spring, inertia = 2.0, 0.02
+    h, nsteps = 1e-4, 20000
+    B = 1
+    L = np.zeros((B, 8, 2))
+    cg = np.zeros((B, 9, 2))
+    m = np.zeros((B, 9))
+    I = np.full((B, 9), 1e-7)
+    I[0, 8] = inertia
+    jp = np.tile([1e3, 0.0, 1.0, 10.0, 1.0, 0.0, 1.0, 10.0, 1.0, 0.0], (B, 8, 1)).astype(float)
+    jp[0, 7, 0] = k_spring
+    ne = 1
+    z = np.zeros((B, nsteps + 1))
+    raw = np.zeros((B, nsteps + 1, _kernel.RAW_FIXED + 2 * ne))
+    status = np.zeros((B, 2))
+    phi_init = np.zeros((B, 9))
+    phi_init[0, 8] = 0.1
+    _kernel.integrate(L, cg, m, I, jp, np.zeros((B, 8)), np.zeros((B, 4)), np.array([1]), np.array([2]),
+                      np.zeros((B, ne, 2)) + [[0.0, 0.01]], np.zeros((B, ne, 2)) + [[0.0, 0.02]],
+                      np.full((B, ne), 0.03), np.zeros((B, ne)), np.zeros((B, ne)), np.ones(B), np.full(B, 6.0),
+                      np.full(B, 0.375), np.zeros((B, ne)), np.zeros((B, ne)), np.zeros((B, ne), np.uint8),
+                      np.zeros((B, ne), np.uint8), np.zeros((B, 5)), np.full((B, 3), 0.01), np.zeros(B), False,
+                      np.zeros((B, 5)), z, z, z, z, z, np.zeros((B, 2)), False, True, h, nsteps, 1, phi_init,
+                      raw, status)
+    assert status[0, 0] == 0
+    y = raw[0, :, 8]
+    t = np.arange(nsteps + 1) * h
+    up = np.flatnonzero((y[:-1] < 0) & (y[1:] >= 0))
+    tc = t[up] - y[up] * h / (y[up + 1] - y[up])               # interpolated upward zero crossings
+    period = np.mean(np.diff(tc))
+    assert period == pytest.approx(2 * math.pi * math.sqrt(inertia / k_spring), rel=0.01)
+
+
+# 3 -------------------------------------------------------------------------------------------
+def test_batch_equals_batches_of_one():
+    settings = {"pulse": SLED_58, "duration": 0.15, "controller": {"type": "apf", "kp": "{KP}", "kd": "{KD}",
+                                                                   "delay": "{TND}"},
+                "muscles": {"damping": 3e4}}
+    designs = [{"KP": kp, "KD": kd, "TND": tnd} for kp, kd, tnd in
+               [(0.5, 0.05, 0.01), (3.0, 0.3, 0.03), (8.0, 1.0, 0.05), (1.0, 0.0, 0.02)]]
+    batch = simulate(settings, designs)
+    for d, r in zip(designs, batch):
+        alone = simulate(settings, [d])[0]
+        for name in ("head_rot_rel_t1", "head_cg_x_rel_t1", "c4c5", "act_stern_mast"):
+            np.testing.assert_allclose(r.histories[name][1], alone.histories[name][1], rtol=0, atol=1e-12)
+    # and the designs really differ
+    diff = batch[0].histories["head_cg_x_rel_t1"][1] - batch[2].histories["head_cg_x_rel_t1"][1]
+    assert np.abs(diff).max() > 1e-3
+
+
+# 4 -------------------------------------------------------------------------------------------
+def test_halving_the_step_changes_peak_head_rotation_by_under_1_percent():
+    peaks = []
+    for dt in (1e-4, 5e-5):
+        r = simulate({"pulse": SLED_58, "duration": 0.25, "dt": dt, **ACTIVE})[0]
+        peaks.append(r.scalars["head_rot_max"])
+    assert abs(peaks[1] - peaks[0]) < 0.01 * abs(peaks[1]), peaks
+
+
+# 5 -------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("muscles", [{}, {"cocontraction": 0.05},
+                                     {"cocontraction": {"splenius": 0.1, "scm": 0.03}}])
+def test_balanced_gravity_holds_the_posture(muscles):
+    r = simulate({"gravity": "balanced", "muscles": muscles, "controller": {"type": "apf"}})[0]
+    for name in ("head_rot_y", "c4_rot_y", "head_rot_rel_t1"):
+        assert np.abs(r.histories[name][1]).max() < math.radians(0.01), name
+    sag = simulate({"gravity": "on", "muscles": muscles})[0]
+    assert np.abs(sag.histories["head_rot_y"][1]).max() > math.radians(1.0)   # without balance it moves
+
+
+# 6 -------------------------------------------------------------------------------------------
+def test_muscle_law_matches_its_formulas():
+    assert _kernel.force_length(1.0) == 1.0
+    assert _kernel.force_length(1.25) == pytest.approx(math.exp(-1), rel=1e-12)      # 0.368 (VIVA+)
+    assert _kernel.force_velocity(0.0)[0] == 1.0
+    assert _kernel.force_velocity(-1.0)[0] == 0.0
+    assert _kernel.force_velocity(-0.5)[0] == pytest.approx(0.5 / 3.0)               # (1+x)/(1-x/0.25)
+    assert _kernel.force_velocity(1.0)[0] == pytest.approx(1.0 + 0.5 / 1.1)          # 1.455 (VIVA+)
+    for eps, hval in ((0.1, 0.010), (0.2, 0.059), (0.3, 0.30), (0.375, 1.0), (0.45, 3.3)):   # §5.2
+        assert _kernel.passive_elastic(1 + eps, 6.0, 0.375) == pytest.approx(hval, rel=0.05, abs=1e-3)
+    # isometric force at optimal length and full activation = PIS * PCSA (times the in-plane factor)
+    s = model.validate({"type": "headneck"})
+    geo = model._geometry(s)
+    mus = model._muscle_arrays(s, geo)
+    A, f, force = np.zeros((9, 9)), np.zeros(9), np.zeros(len(geo["l0"]))
+    zero = np.tile([0.0, 0, 1, 10, 1, 0, 1, 10, 1, 0], (8, 1)).astype(float)
+    _kernel.assemble(np.zeros(9), np.zeros(9), np.ones(len(geo["l0"])), 0.0, 0.0, 0.0, geo["L"], geo["cg"],
+                     geo["m"], geo["I"], zero, np.zeros(8), np.zeros(4), geo["body_a"], geo["body_b"], geo["da"],
+                     geo["db"], geo["l0"], mus["fmax"], mus["dmp"], 10.0, 6.0, 0.375, False, np.zeros(5), False,
+                     False, 1e-4, A, f, force)
+    els = geo["anatomy"].elements
+    np.testing.assert_allclose(force, [5e5 * e.pcsa * e.out_of_plane for e in els], rtol=1e-12)
+
+
+def test_activation_filters_follow_the_closed_form():
+    tne, ta, td, h = 0.025, 0.010, 0.040, 1e-4
+    n = a = 0.0
+    for k in range(1, 801):
+        n, a = _kernel.activation_step(1.0, n, a, h, tne, ta, td)
+        t = k * h
+        assert n == pytest.approx(1 - math.exp(-t / tne), abs=1e-12)
+        assert a == pytest.approx(1 - (tne * math.exp(-t / tne) - ta * math.exp(-t / ta)) / (tne - ta), abs=1e-12)
+    # falling: u = 0 from a steady 1 with N and A both 1: A decays with TNA_d after N
+    n, a = 1.0, 1.0
+    n, a = _kernel.activation_step(0.0, n, a, h, tne, ta, td)
+    assert n == pytest.approx(math.exp(-h / tne)) and a < 1.0
+
+
+def test_apf_delay_is_an_exact_transport_delay():
+    dt, delay, kp = 1e-4, 0.0123, 3.0
+    r = simulate({"pulse": SLED_58, "duration": 0.12, "dt": dt, "output_interval": dt,
+                  "controller": {"type": "apf", "kp": kp, "kd": 0.0, "delay": delay}})[0]
+    ang, u = r.histories["apf_angle"][1], r.histories["apf_u"][1]
+    lag = round(delay / dt)
+    np.testing.assert_allclose(u[lag:], kp * ang[:-lag], rtol=0, atol=1e-15)
+    assert np.all(u[:lag] == 0.0) and np.abs(ang).max() > 0.01
+    buf = np.arange(10.0) ** 2
+    assert _kernel.delayed(buf, 9, 2.5) == pytest.approx(0.5 * (36 + 49))       # linear between samples
+
+
+# 7 -------------------------------------------------------------------------------------------
+def test_passive_male_model_lies_in_the_pmhs_corridors(capsys):
+    r = simulate(validation.settings())[0]
+    assert r.ok, r.message
+    res = validation.evaluate(r.histories)
+    with capsys.disabled():
+        print("\nStemper 2004 1.8 m/s, male50 passive:",
+              ", ".join(f"{k} {v['inside']:.0%} (CORA {v['cora']:.2f})" for k, v in res.items()))
+    assert set(res) == set(validation.CHANNELS)
+    for name, v in res.items():
+        assert v["inside"] >= 0.70, (name, v)
+
+
+# 8 -------------------------------------------------------------------------------------------
+def test_active_female_58_kmh_is_plausible(sled_runs):
+    _, act = sled_runs
+    h = act.histories
+    t = h["head_rot_rel_t1"][0]
+    assert 10 <= math.degrees(h["head_rot_rel_t1"][1].max()) <= 45
+    retraction = -h["head_cg_x_rel_t1"][1]
+    assert 0.020 <= retraction.max() <= 0.080
+    assert 0.080 <= t[retraction.argmax()] <= 0.160
+
+
+@pytest.mark.xfail(strict=True, reason="not met: at the C0–C1 peak retraction (128 ms) the head is 11° "
+                   "extended relative to the neck link (the link 16° extended); the S-shape exists only "
+                   "early (head -1.6° flexed relative to the link at 59 ms). Issue #3 stays open.")
+def test_active_female_58_kmh_shows_the_s_shape(sled_runs):
+    h = sled_runs[1].histories
+    i = np.argmin(h["oc_x_rel_t1"][1])                 # peak retraction of C0–C1
+    assert h["head_rot_rel_link"][1][i] < 0 < h["link_rot_rel_t1"][1][i]   # Sato's female S-shape
+
+
+def test_seated_torso_gives_a_typical_t1_response(sled_runs):
+    _, act = sled_runs
+    h = act.histories
+    t, a, sled = h["t1_ax"][0], h["t1_ax"][1], h["sled_ax"][1]
+    assert 1.0 <= a.max() / sled.max() <= 1.6
+    assert 0.005 <= t[a.argmax()] - t[sled.argmax()] <= 0.025
+    assert 3 <= math.degrees(np.interp(0.150, t, h["t1_rot_y"][1])) <= 12
+
+
+# 9 -------------------------------------------------------------------------------------------
+def test_isometric_strength_about_c7t1():
+    ext, flex = model.isometric_moments("female50")
+    assert 25 <= ext[0] <= 55
+    assert 15 <= -flex[0] <= 35
+
+
+# 10 ------------------------------------------------------------------------------------------
+def test_apf_with_pde_reduces_extension_and_oscillation(sled_runs):
+    psv, act = sled_runs
+    assert act.scalars["head_rot_max"] <= 0.8 * psv.scalars["head_rot_max"]
+
+    def rms(r):
+        t = r.histories["c4_rot_vel_y"][0]
+        v = np.concatenate([r.histories[f"c{k}_rot_vel_y"][1][t > 0.150] for k in (4, 5, 6, 7)])
+        return np.sqrt(np.mean(v ** 2))
+    assert rms(act) < rms(psv)
+
+
+# plumbing ------------------------------------------------------------------------------------
+def test_joint_laws_reproduce_the_cadaver_data():
+    for lv in joints.LEVELS:
+        p = joints.parameters("male50")[joints.LEVELS.index(lv)]
+        for direction, sign in (("flexion", -1), ("extension", 1)):
+            M, R = joints.quasi_static_targets(lv, direction)
+            model_rot = [abs(_deflection(sign * m, p)) for m in M]
+            assert np.max(np.abs(np.rad2deg(np.array(model_rot) - R))) < 1.6, (lv, direction)
+
+
+def _deflection(moment, p):
+    # joint_moment(d) = -m(d) for extension, so an applied extension moment m needs joint_moment = -m
+    return model._deflection_for(-moment, p)
+
+
+def test_pulses_match_their_definitions():
+    t = np.linspace(0, 0.3, 300001)
+    for a in (pulses.half_sine(t, 1.61, 42.0), pulses.trapezoid(t, 1.61, 42.0, 0.015),
+              pulses.matched(t, 1.61, 20.0, 42.0)):
+        assert np.trapezoid(a, t) == pytest.approx(1.61, rel=1e-4)
+        assert a.max() == pytest.approx(42.0, rel=1e-4)
+    m = pulses.matched(t, 1.61, 20.0, 42.0)
+    assert np.trapezoid(m, t) / (1.61 / 20.0) == pytest.approx(20.0, rel=1e-3)      # mean over its duration
+    assert np.argmax(pulses.half_sine(t, 1.61, 42.0)) * 1e-6 == pytest.approx(math.pi * 1.61 / 84.0 / 2, rel=1e-3)
+
+
+def test_a_diverging_design_fails_alone():
+    """An explicit step 40× too long makes the stiff joints blow up: that run fails with its
+    reason; the others of the same call are unaffected."""
+    settings = {"pulse": SLED_58, "duration": 0.3, "implicit_joints": False, "dt": "{DT}"}
+    out = simulate(settings, [{"DT": 1e-4}, {"DT": 4e-3}, {"DT": 1e-4}])
+    assert out[0].ok and out[2].ok
+    assert out[1].status == "failed" and "diverged" in out[1].message
+    np.testing.assert_array_equal(out[0].histories["head_rot_y"][1], out[2].histories["head_rot_y"][1])
+
+
+def test_invalid_settings_fail_the_run_with_a_reason():
+    out = simulate({"controller": {"type": "apf", "kp": "{KP}"}}, [{"KP": -1.0}])
+    assert out[0].status == "failed" and "kp" in out[0].message

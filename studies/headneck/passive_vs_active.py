@@ -1,0 +1,54 @@
+"""(a) Passive (PSV) versus APF + PDE + co-contraction, female50, 5.8 km/h sled (Sato 2014 pulse).
+
+    python studies/headneck/passive_vs_active.py [OUT_DIR]     # default results/passive-vs-active
+
+Writes ``curves.csv`` (time and the main channels of both models, SI; plot-ready) and
+``passive_vs_active.png``, and prints peak head extension relative to T1, peak retraction and NIC.
+"""
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from neckopt.headneck import simulate
+
+BASE = {"model": "female50", "duration": 0.3, "pulse": {"type": "sled", "delta_v": 1.61, "peak": 42.0}}
+MODELS = {
+    "psv": {},
+    "apf_pde": {"controller": {"type": "apf", "kp": 2.0, "kd": 0.2, "delay": 0.025},
+                "muscles": {"damping": 30000.0, "cocontraction": 0.02}},
+}
+CHANNELS = ["head_rot_rel_t1", "head_cg_x_rel_t1", "head_cg_z_rel_t1", "c2_rot_y", "c4_rot_y", "c6_rot_y",
+            "t1_rot_y", "head_cg_ax", "t1_ax", "nic"]
+
+
+def main(out: Path):
+    out.mkdir(parents=True, exist_ok=True)
+    cols = {}
+    for name, extra in MODELS.items():
+        run = simulate({**BASE, **extra})[0]
+        cols["time"] = run.histories[CHANNELS[0]][0]
+        for ch in CHANNELS:
+            cols[f"{name}:{ch}"] = run.histories[ch][1]
+        print(f"{name:8s} head extension rel. T1 {np.degrees(run.scalars['head_rot_max']):6.1f}°  "
+              f"retraction {1000 * run.scalars['retraction_max']:6.1f} mm  NIC {run.scalars['nic_max']:5.2f} m²/s²")
+    df = pd.DataFrame(cols)
+    df.to_csv(out / "curves.csv", index=False, float_format="%.6g")
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    for name in MODELS:
+        ax[0].plot(1000 * df["time"], np.degrees(df[f"{name}:head_rot_rel_t1"]), label=name)
+        ax[1].plot(1000 * df["time"], 1000 * df[f"{name}:head_cg_x_rel_t1"], label=name)
+    ax[0].set(xlabel="time [ms]", ylabel="head rotation rel. T1 [deg] (+ extension)")
+    ax[1].set(xlabel="time [ms]", ylabel="head CG x rel. T1 [mm] (- rearward)")
+    ax[0].legend()
+    fig.tight_layout()
+    fig.savefig(out / "passive_vs_active.png", dpi=120)
+    print(f"written: {out / 'curves.csv'}, {out / 'passive_vs_active.png'}")
+
+
+if __name__ == "__main__":
+    main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path("results/passive-vs-active"))

@@ -1,0 +1,46 @@
+# (b) Twin identification of the APF controller (KP, KD, TND) of the female model in the 5.8 km/h
+# sled case (Sato 2014 pulse), against curves made with KP = 1 /rad, KD = 0.08 s/rad, TND = 25 ms
+# plus 2 % noise (make_target.py).  The bounds are wide because the thesis' Table 4.1 units do not
+# settle whether its gains are fractions or percentages (headneck-simulator.md §4).
+name: headneck-twin-apf-3
+seed: 3
+parameters:
+  KP:  {lower: 0.0,   upper: 10.0}     # 1/rad
+  KD:  {lower: 0.0,   upper: 1.0}      # s/rad
+  TND: {lower: 0.010, upper: 0.060}    # s
+constants: {pde: 30000.0}
+evaluator:
+  type: headneck
+  model: female50
+  duration: 0.25
+  pulse: {type: sled, delta_v: 1.61, peak: 42.0}
+  controller: {type: apf, kp: "{KP}", kd: "{KD}", delay: "{TND}"}
+  muscles: {damping: "{pde}", cocontraction: 0.02}
+  channels: [head_cg_x_rel_t1, head_rot_rel_t1, c2_rot_y, c4_rot_y, c6_rot_y, head_cg_ax, t1_ax]
+responses:
+  retraction: {history: head_cg_x_rel_t1}
+  head_rot:   {history: head_rot_rel_t1}
+  c2_rot:     {history: c2_rot_y}
+  c4_rot:     {history: c4_rot_y}
+  c6_rot:     {history: c6_rot_y}
+  head_ax:    {history: head_cg_ax}
+  nic_max:    {scalar: nic_max}
+targets:
+  twin: {file: data/twin3_target.csv, time: time}
+objective:
+  terms:
+    - {type: curve_mse, response: retraction, target: twin.head_cg_x_rel_t1}
+    - {type: curve_mse, response: head_rot,   target: twin.head_rot_rel_t1}
+    - {type: curve_mse, response: c2_rot,     target: twin.c2_rot_y}
+    - {type: curve_mse, response: c4_rot,     target: twin.c4_rot_y}
+    - {type: curve_mse, response: c6_rot,     target: twin.c6_rot_y}
+    - {type: curve_mse, response: head_ax,    target: twin.head_cg_ax}
+ratings:
+  - {response: retraction, target: twin.head_cg_x_rel_t1}
+  - {response: head_rot,   target: twin.head_rot_rel_t1}
+strategy:
+  type: srsm
+  iterations: 10
+  design: d_optimal
+  surface: linear
+  optimizer: hybrid_sa

@@ -1,0 +1,67 @@
+"""The head-neck studies of studies/ through `neckopt run` (issue #3, item 8)."""
+import sys
+
+import pandas as pd
+import pytest
+from conftest import STUDIES, run_cli, variant
+
+import neckopt
+
+TRUTH3 = {"KP": 1.0, "KD": 0.08, "TND": 0.025}
+RANGES3 = {"KP": 10.0, "KD": 1.0, "TND": 0.050}
+
+
+def test_apf_twin_identifies_kp_kd_tnd_within_5_percent_in_10_iterations(tmp_path):
+    res = neckopt.run_study(STUDIES / "headneck" / "twin-apf-3.yaml", output=tmp_path / "out")
+    assert res.summary["iterations"] <= 10 and res.summary["failed"] == 0
+    errors = {n: abs(res.best.parameters[n] - TRUTH3[n]) / RANGES3[n] for n in TRUTH3}
+    assert max(errors.values()) < 0.05, errors
+    ratings = pd.read_csv(tmp_path / "out" / "runs.csv")
+    assert "cora:retraction" in ratings.columns
+
+
+def test_six_parameter_twin_writes_the_correlation_matrix(tmp_path):
+    study = variant(STUDIES / "headneck" / "twin-apf-6.yaml", tmp_path, strategy__iterations=2)
+    res = neckopt.run_study(study, output=tmp_path / "out")
+    assert res.summary["iterations"] == 2
+    corr = pd.read_csv(tmp_path / "out" / "correlation.csv", index_col=0)
+    assert list(corr.index) == ["KP", "KD", "TND", "TNA_a", "TNA_d", "TNE"]
+    assert {"objective", "curve_mse_head_rot"} <= set(corr.columns)
+
+
+def test_pmhs_calibration_study_recovers_the_shipped_defaults(tmp_path):
+    from neckopt.headneck.settings import Joints
+    res = neckopt.run_study(STUDIES / "validation" / "stemper2004-1.8ms.yaml", output=tmp_path / "out")
+    best = res.best.parameters
+    assert best["damping_scale"] == pytest.approx(Joints().damping_scale, abs=0.02)
+    assert best["stiffness_scale"] == pytest.approx(Joints().stiffness_scale, abs=0.05)
+
+
+def test_passive_vs_active_script_writes_plot_ready_curves(tmp_path):
+    import subprocess
+    out = subprocess.run([sys.executable, str(STUDIES / "headneck" / "passive_vs_active.py"), str(tmp_path)],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    df = pd.read_csv(tmp_path / "curves.csv")
+    assert df["apf_pde:head_rot_rel_t1"].max() < 0.8 * df["psv:head_rot_rel_t1"].max()
+    assert (tmp_path / "passive_vs_active.png").stat().st_size > 1000
+
+
+def test_bad_headneck_settings_point_at_their_line(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    src = (STUDIES / "headneck" / "twin-apf-3.yaml").read_text()
+    bad.write_text(src.replace("  controller: {type: apf,", "  controller: {type: pid,")
+                   .replace("data/twin3_target.csv", str(STUDIES / "headneck" / "data" / "twin3_target.csv")))
+    out = run_cli("check", bad)
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    line = next(i for i, t in enumerate(bad.read_text().splitlines(), 1) if "type: pid" in t)
+    assert f"bad.yaml:{line}:" in out.stderr and "controller" in out.stderr, out.stderr
+    bad.write_text(bad.read_text().replace("type: pid", "type: apf").replace('kp: "{KP}"', 'kp: "{KPX}"'))
+    out = run_cli("check", bad)
+    assert out.returncode == 2 and "KPX" in out.stderr, out.stderr
+
+
+def test_channels_command_lists_units():
+    out = run_cli("channels", "headneck")
+    assert out.returncode == 0
+    assert "head_cg_x_rel_t1" in out.stdout and "[m]" in out.stdout and "nic_max" in out.stdout

@@ -1,0 +1,46 @@
+"""Throughput of the built-in head-neck simulator (issue #3): one 0.3 s event alone, a batch of 64,
+the per-design speed-up of the batch and simulated events per second.  Female50, APF + PDE +
+co-contraction, 5.8 km/h sled pulse, step 0.1 ms (3000 steps), designs differing in KP/KD/TND.
+
+    python benchmarks/headneck_speed.py
+"""
+import os
+import time
+
+import numpy as np
+
+from neckopt.headneck import simulate
+
+SETTINGS = {"duration": 0.3, "pulse": {"type": "sled", "delta_v": 1.61, "peak": 42.0},
+            "controller": {"type": "apf", "kp": "{KP}", "kd": "{KD}", "delay": "{TND}"},
+            "muscles": {"damping": 30000.0, "cocontraction": 0.02}}
+
+
+def designs(n, seed=0):
+    rng = np.random.default_rng(seed)
+    return [{"KP": rng.uniform(0, 10), "KD": rng.uniform(0, 1), "TND": rng.uniform(0.01, 0.06)} for _ in range(n)]
+
+
+def best_of(fn, repeat):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def main():
+    t0 = time.perf_counter()
+    simulate(SETTINGS, designs(1))
+    first = time.perf_counter() - t0
+    one = best_of(lambda: simulate(SETTINGS, designs(1)), 5)
+    batch = best_of(lambda: simulate(SETTINGS, designs(64)), 3)
+    print(f"machine: {os.cpu_count()} cores; first call (compile or load the cached kernel) {first:.2f} s")
+    print(f"one 0.3 s event alone      : {one * 1000:8.1f} ms")
+    print(f"batch of 64 events         : {batch:8.3f} s  ({64 / batch:.0f} events/s)")
+    print(f"per-design speed-up (64)   : {64 * one / batch:8.2f}x  (64 × single / batch)")
+
+
+if __name__ == "__main__":
+    main()

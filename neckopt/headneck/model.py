@@ -8,6 +8,7 @@ angles, rates and angular accelerations.
 from __future__ import annotations
 
 import math
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,6 +35,7 @@ SEATBACK_ANGLE = math.radians(20.0)
 SEATBACK_STIFFNESS = 5000.0       # N m/rad about the hip (E, tuned as above)
 SEATBACK_DAMPING = 70.0           # N m s/rad while loading (E)
 SEATBACK_REBOUND_DAMPING = 15000.0 # N m s/rad while unloading (E: foam hysteresis)
+_KERNEL_LOCK = threading.Lock()   # numba's workqueue threading layer is not re-entrant
 HEAD_BACK = 0.095                 # m behind the head CG: back of the head (E, 50F head length ≈ 0.19 m)
 
 
@@ -259,6 +261,15 @@ def _run_group(items, base_dir):
     status = np.zeros((B, 2))
     phi_init = np.zeros((B, 9))
     phi_init[:, 8] = [float(it.s.initial_extension) for it in items]
+    with _KERNEL_LOCK:
+        _integrate(geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, h, nsteps, every,
+                   phi_init, raw, status)
+    t_out = t_step[::every][:nout]
+    return _collect(items, t_out, raw, status, jp, neutral, every, nout)
+
+
+def _integrate(geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, h, nsteps, every,
+               phi_init, raw, status):
     _kernel.integrate(np.array([g["L"] for g in geos]), np.array([g["cg"] for g in geos]),
                       np.array([g["m"] for g in geos]), np.array([g["I"] for g in geos]), jp, neutral, sb,
                       geos[0]["body_a"], geos[0]["body_b"], np.array([g["da"] for g in geos]),
@@ -271,7 +282,9 @@ def _run_group(items, base_dir):
                       np.array([p["phi0"] for p in pl]), np.array([p["w0"] for p in pl]),
                       np.array([p["al0"] for p in pl]), np.array([g["t1c"] for g in geos]),
                       free0, bool(s0.implicit_joints), h, nsteps, every, phi_init, raw, status)
-    t_out = t_step[::every][:nout]
+
+
+def _collect(items, t_out, raw, status, jp, neutral, every, nout):
     out = []
     for b, it in enumerate(items):
         code, tfail = int(status[b, 0]), float(status[b, 1])

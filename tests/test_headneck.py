@@ -279,3 +279,33 @@ def test_a_diverging_design_fails_alone():
 def test_invalid_settings_fail_the_run_with_a_reason():
     out = simulate({"controller": {"type": "apf", "kp": "{KP}"}}, [{"KP": -1.0}])
     assert out[0].status == "failed" and "kp" in out[0].message
+
+
+def test_mlf_combined_and_distributed_controllers_feed_the_right_elements():
+    els = model.anatomy.build("female50").elements
+    sup = np.array([e.superficial for e in els])
+    for ctype, apf, mlf in (("none", 0 * sup, 0 * sup), ("apf", 1 + 0 * sup, 0 * sup), ("mlf", 0 * sup, 1 + 0 * sup),
+                            ("combined", 1 + 0 * sup, 1 + 0 * sup), ("distributed", sup, ~sup)):
+        s = model.validate({"type": "headneck", "controller": {"type": ctype}})
+        m = model._muscle_arrays(s, model._geometry(s))
+        np.testing.assert_array_equal(m["apf_on"], np.asarray(apf, np.uint8), err_msg=ctype)
+        np.testing.assert_array_equal(m["mlf_on"], np.asarray(mlf, np.uint8), err_msg=ctype)
+    base = {"pulse": SLED_58, "duration": 0.15}
+    runs = {c: simulate({**base, "controller": {"type": c, "kp": 3.0, "kd": 0.3, "kp_mlf": 5.0}})[0]
+            for c in ("none", "apf", "mlf")}
+    peak = {c: {e.name: r.histories[f"act_{e.name}"][1].max() for e in els} for c, r in runs.items()}
+    assert max(peak["none"].values()) == 0.0
+    assert max(peak["mlf"][e.name] for e in els if not e.flexor) > 0.05    # extensors stretch in extension
+    assert max(peak["apf"][e.name] for e in els if e.flexor) > 0.5         # APF drives the flexors
+    assert max(peak["apf"][e.name] for e in els if not e.flexor) < 0.05
+
+
+def test_head_restraint_contact_limits_extension_and_ends_the_nic_window():
+    base = {"pulse": {"type": "sled", "delta_v": 2.78, "peak": 42.0}, "duration": 0.3}
+    free = simulate(base)[0]
+    hr = simulate({**base, "head_restraint": {"distance": 0.0563}})[0]
+    assert hr.histories["hr_force"][1].max() > 10.0
+    s = hr.scalars
+    assert 0 < s["hr_contact_start"] < s["hr_contact_end"] <= 0.3
+    assert s["head_rot_max"] < 0.7 * free.scalars["head_rot_max"]
+    assert -free.histories["head_cg_x_rel_t1"][1].min() > 0.0563      # without it the head passes the plane

@@ -186,9 +186,10 @@ def _rot(c, s, v0, v1):
 @njit(cache=True)
 def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0,
              fmax, dmp_area, vmax, cer, ssm, hr_on, hr, free0, implicit_joints, h,
-             A, f, out_force):
+             A, f, out_force, out_stretch):
     """Mass matrix + implicit terms into ``A`` and the right-hand side into ``f`` at one state;
-    muscle tensions into ``out_force``; returns (head-restraint force, seat-back moment)."""
+    muscle tensions into ``out_force``, their strain ``lam - 1`` and strain rate (1/s) into
+    ``out_stretch``; returns (head-restraint force, seat-back moment)."""
     cs = np.empty(NB)
     sn = np.empty(NB)
     for k in range(NB):
@@ -299,6 +300,8 @@ def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, b
         fd = dmp_area[e] * lam * rate                # LS-DYNA's DMP * lam * strain rate
         tension = fa + fp + fd
         out_force[e] = tension
+        out_stretch[e, 0] = lam - 1.0
+        out_stretch[e, 1] = rate
         # d tension / d ldot
         cdamp = dmp_area[e] * lam / l0[e] + fmax[e] * act[e] * fl * dfv * lam / (vmax * l0[e])
         for k in range(a_, b_ + 1):
@@ -345,6 +348,7 @@ def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dm
         act = cc[b].copy()
         neu = cc[b].copy()
         force = np.zeros(ne)
+        stretch = np.zeros((ne, 2))
         A = np.zeros((NB, NB))
         f = np.zeros(NB)
         kp, kd, delay, kpm, kdm = ctrl[b, 0], ctrl[b, 1], ctrl[b, 2], ctrl[b, 3], ctrl[b, 4]
@@ -371,7 +375,7 @@ def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dm
             fhr, msb = assemble(phi, w, act, ab_x[b, n], ab_z[b, n], g[b], L[b], cg[b], m[b], I[b],
                                 jp[b], neutral[b], sb[b], body_a, body_b, da[b], db[b], l0[b],
                                 fmax[b], dmp_area[b], vmax[b], cer[b], ssm[b], hr_on, hr[b], free0,
-                                implicit_joints, h, A, f, force)
+                                implicit_joints, h, A, f, force, stretch)
             if free0:
                 ok = _cholesky_solve(A, f, 0, NB)
             else:
@@ -425,12 +429,9 @@ def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dm
             if use_apf:
                 u_apf = kp * delayed(ang_buf, n, shift) + kd * delayed(angr_buf, n, shift)
             if use_mlf:
-                # lengths from the assembled geometry: recompute per element
                 for e in range(ne):
-                    len_buf[e, n], lenr_buf[e, n] = _element_length(phi, w, L[b], body_a[e], body_b[e],
-                                                                     da[b, e], db[b, e])
-                    len_buf[e, n] = len_buf[e, n] / l0[b, e] - 1.0
-                    lenr_buf[e, n] = lenr_buf[e, n] / l0[b, e]
+                    len_buf[e, n] = stretch[e, 0]
+                    lenr_buf[e, n] = stretch[e, 1]
             if n % every == 0:
                 s = n // every
                 for k in range(NB):
@@ -480,38 +481,3 @@ def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dm
                 break
         status[b, 0] = code
         status[b, 1] = tfail
-
-
-@njit(cache=True)
-def _element_length(phi, w, L, a_, b_, da, db):
-    """Length and lengthening rate of one element from the joint angles (same geometry as
-    :func:`assemble`)."""
-    px = 0.0
-    pz = 0.0
-    vx = 0.0
-    vz = 0.0
-    # p_b - p_a = sum_{a<=k<b} R L_k + R_b d_b - R_a d_a
-    for k in range(a_, b_):
-        c = math.cos(phi[k])
-        s = math.sin(phi[k])
-        rx, rz = _rot(c, s, L[k, 0], L[k, 1])
-        px += rx
-        pz += rz
-        vx += -rz * w[k]
-        vz += rx * w[k]
-    c = math.cos(phi[b_])
-    s = math.sin(phi[b_])
-    rx, rz = _rot(c, s, db[0], db[1])
-    px += rx
-    pz += rz
-    vx += -rz * w[b_]
-    vz += rx * w[b_]
-    c = math.cos(phi[a_])
-    s = math.sin(phi[a_])
-    rx, rz = _rot(c, s, da[0], da[1])
-    px -= rx
-    pz -= rz
-    vx -= -rz * w[a_]
-    vz -= rx * w[a_]
-    ln = math.sqrt(px * px + pz * pz)
-    return ln, (px * vx + pz * vz) / ln

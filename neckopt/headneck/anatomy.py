@@ -11,6 +11,7 @@ body ``i - 1`` to body ``i``: C7–T1, C6–C7, …, C1–C2, C0–C1.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
@@ -203,9 +204,11 @@ def _place(model, body, xz, kind):
     return np.array(_CG[model][BODIES.index(body)], float) + np.array(xz, float)
 
 
+@lru_cache(maxsize=None)
 def build(model: str = "female50") -> Anatomy:
     """The model's bodies and its straight-line muscle elements (multi-point paths split into
-    one element per segment, each carrying its part's PCSA)."""
+    one element per segment, each carrying its part's PCSA); built once per model, shared: do
+    not modify it."""
     if model not in _JOINT_POS:
         raise ValueError(f"unknown model {model!r}; expected one of {sorted(_JOINT_POS)}")
     factor = MALE_PCSA_FACTOR if model == "male50" else 1.0

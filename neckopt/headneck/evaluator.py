@@ -10,7 +10,7 @@ from pathlib import Path
 from pydantic import ValidationError
 
 from ..evaluators.base import Evaluator
-from .settings import HeadneckSettings, placeholders
+from .settings import HeadneckSettings
 
 
 def _as_dict(settings) -> dict:
@@ -28,14 +28,13 @@ class HeadneckEvaluator(Evaluator):
 
     @classmethod
     def check(cls, settings, base_dir, names=()):
+        """Settings, pulse file and channel names (placeholder names are checked by the study loader)."""
         raw = _as_dict(settings)
         problems = []
         try:
             s = HeadneckSettings.model_validate(raw)
         except ValidationError as exc:
             return [(tuple(e["loc"]), e["msg"]) for e in exc.errors()]
-        for name in sorted(placeholders(raw) - set(names)):
-            problems.append(((), f"placeholder {{{name}}} names no parameter or constant"))
         file = getattr(s.pulse, "file", None)
         if file is not None:
             p = Path(file) if Path(file).is_absolute() else Path(base_dir) / file

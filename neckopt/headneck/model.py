@@ -172,8 +172,8 @@ def _balance(batch, geo_list, jp, sb, free0, gravity, cc_list):
     """Neutral joint angles and seat-back preload making the initial posture static (spec §2)."""
     B = len(geo_list)
     neutral = np.zeros((B, 8))
+    zero = np.tile([0.0, 0, 1, 10, 1, 0, 1, 10, 1, 0], (8, 1)).astype(float)   # joints without moment
     for b, geo in enumerate(geo_list):
-        zero = np.tile([0.0, 0, 1, 10, 1, 0, 1, 10, 1, 0], (8, 1)).astype(float)
         A = np.zeros((9, 9))
         f = np.zeros(9)
         force = np.zeros(len(geo["l0"]))
@@ -181,7 +181,7 @@ def _balance(batch, geo_list, jp, sb, free0, gravity, cc_list):
                          geo["m"], geo["I"], zero, np.zeros(8), np.zeros(4), geo["body_a"], geo["body_b"],
                          geo["da"], geo["db"], geo["l0"], batch["fmax"][b], batch["dmp"][b],
                          batch["vmax"][b], batch["cer"][b], batch["ssm"][b], False, np.zeros(5), free0,
-                         False, 1e-4, A, f, force)
+                         False, 1e-4, A, f, force, np.zeros((len(force), 2)))
         need = -np.cumsum(f[1:][::-1])[::-1]          # joint moments M_i = -sum_{k>=i} Q_k
         if gravity == "balanced":
             for j in range(8):
@@ -213,8 +213,9 @@ def _or(value, default):
     return float(default if value is None else value)
 
 
-def _run_group(items, base_dir):
-    """Integrate designs of one structure; returns per design (status, reason, channels, scalars)."""
+def _run_group(items):
+    """Integrate designs of one structure; returns the output times and per design (status, reason,
+    channels, scalars)."""
     s0 = items[0].s
     h = float(s0.dt)
     nsteps = int(round(float(s0.duration) / h))
@@ -265,7 +266,7 @@ def _run_group(items, base_dir):
         _integrate(geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, h, nsteps, every,
                    phi_init, raw, status)
     t_out = t_step[::every][:nout]
-    return _collect(items, t_out, raw, status, jp, neutral, every, nout)
+    return t_out, _collect(items, t_out, raw, status, jp, neutral, every, nout)
 
 
 def _integrate(geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, h, nsteps, every,
@@ -304,35 +305,12 @@ def channels(s: HeadneckSettings, geo, t, raw, pulse, jp=None, neutral=None):
     """Histories (name -> y on ``t``) and scalars of one run from its recorded raw states."""
     from ..metrics import nic as nic_fn
     ne = len(geo["l0"])
-    phi, w, al = raw[:, 0:9], raw[:, 9:18], raw[:, 18:27]
+    chain = _Chain(geo, raw, np.stack([pulse["ab_x"], pulse["ab_z"]], axis=1).astype(float))
+    phi, w = chain.phi, chain.w
     c, sn = np.cos(phi), np.sin(phi)
-
-    def rot(v, k):      # R(phi_k) v for every sample; v (2,)
-        return np.stack([c[:, k] * v[0] - sn[:, k] * v[1], sn[:, k] * v[0] + c[:, k] * v[1]], axis=1)
-
-    def perp(v):
-        return np.stack([-v[:, 1], v[:, 0]], axis=1)
-
-    RL = [rot(geo["L"][k], k) for k in range(8)]
-    pos = np.zeros((len(t), 2))
-    vel = np.zeros((len(t), 2))
-    acc = np.stack([pulse["ab_x"], pulse["ab_z"]], axis=1).astype(float)
-    pivots_pos, pivots_acc = [], []
-    for k in range(9):
-        pivots_pos.append(pos.copy())
-        pivots_acc.append(acc.copy())
-        if k < 8:
-            pos = pos + RL[k]
-            vel = vel + perp(RL[k]) * w[:, [k]]
-            acc = acc + perp(RL[k]) * al[:, [k]] - RL[k] * w[:, [k]] ** 2
-
-    def point(k, d):    # position (pivot frame) and inertial acceleration of a point of body k
-        r = rot(d, k)
-        return pivots_pos[k] + r, pivots_acc[k] + perp(r) * al[:, [k]] - r * w[:, [k]] ** 2
-
-    head, a_head = point(8, geo["cg"][8])
-    oc, a_oc = pivots_pos[8], pivots_acc[8]
-    t1, a_t1 = point(0, geo["t1c"])
+    head, _, a_head = chain.point(8, geo["cg"][8])
+    oc, a_oc = chain.pos[8], chain.acc[8]            # the C0–C1 joint is the head's pivot
+    t1, _, a_t1 = chain.point(0, geo["t1c"])
     rel = lambda x: x - x[0]
     link = oc - t1                                   # the neck link T1 centre -> C0–C1 (Sato 2014)
     link_angle = np.unwrap(np.arctan2(-link[:, 0], link[:, 1]))
@@ -375,32 +353,56 @@ def channels(s: HeadneckSettings, geo, t, raw, pulse, jp=None, neutral=None):
     return ch, sc
 
 
+class _Chain:
+    """Positions (from body 0's pivot, sled frame), velocities and inertial accelerations of the
+    chain's pivots for every recorded sample; ``point`` adds a point fixed on a body."""
+
+    def __init__(self, geo, raw, base_acc=None):
+        self.phi, self.w, self.al = raw[:, 0:9], raw[:, 9:18], raw[:, 18:27]
+        self._c, self._s = np.cos(self.phi), np.sin(self.phi)
+        n = len(raw)
+        pos, vel = np.zeros((n, 2)), np.zeros((n, 2))
+        acc = np.zeros((n, 2)) if base_acc is None else base_acc
+        self.pos, self.vel, self.acc = [], [], []
+        for k in range(9):
+            self.pos.append(pos)
+            self.vel.append(vel)
+            self.acc.append(acc)
+            if k < 8:
+                rl = self.rot(geo["L"][k], k)
+                v, a_t, a_n = self._moving(rl, k)
+                pos, vel, acc = pos + rl, vel + v, acc + a_t + a_n
+
+    def rot(self, v, k):
+        """R(phi_k) v for every sample."""
+        c, s = self._c[:, k], self._s[:, k]
+        return np.stack([c * v[0] - s * v[1], s * v[0] + c * v[1]], axis=1)
+
+    def _moving(self, r, k):
+        """Velocity and the two acceleration parts of a body-fixed vector r of body k."""
+        perp = np.stack([-r[:, 1], r[:, 0]], axis=1)
+        return perp * self.w[:, [k]], perp * self.al[:, [k]], -r * self.w[:, [k]] ** 2
+
+    def point(self, k, d):
+        r = self.rot(d, k)
+        v, a_t, a_n = self._moving(r, k)
+        return self.pos[k] + r, self.vel[k] + v, self.acc[k] + a_t + a_n
+
+
 def energy(s: HeadneckSettings, geo, raw, jp, neutral, g=G):
     """Kinetic + gravitational + joint-spring energy (J) of each recorded sample (no pulse)."""
-    phi, w = raw[:, 0:9], raw[:, 9:18]
-    c, sn = np.cos(phi), np.sin(phi)
-    n = len(phi)
-    pos = np.zeros((n, 2))
-    vel = np.zeros((n, 2))
-    E = np.zeros(n)
+    chain = _Chain(geo, raw)
+    E = np.zeros(len(raw))
     for k in range(9):
-        r = np.stack([c[:, k] * geo["cg"][k][0] - sn[:, k] * geo["cg"][k][1],
-                      sn[:, k] * geo["cg"][k][0] + c[:, k] * geo["cg"][k][1]], axis=1)
-        pc = pos + r
-        vc = vel + np.stack([-r[:, 1], r[:, 0]], axis=1) * w[:, [k]]
-        E += 0.5 * geo["m"][k] * (vc ** 2).sum(1) + 0.5 * geo["I"][k] * w[:, k] ** 2 + geo["m"][k] * g * pc[:, 1]
-        if k < 8:
-            L = geo["L"][k]
-            rl = np.stack([c[:, k] * L[0] - sn[:, k] * L[1], sn[:, k] * L[0] + c[:, k] * L[1]], axis=1)
-            pos = pos + rl
-            vel = vel + np.stack([-rl[:, 1], rl[:, 0]], axis=1) * w[:, [k]]
+        pc, vc, _ = chain.point(k, geo["cg"][k])
+        E += 0.5 * geo["m"][k] * (vc ** 2).sum(1) + 0.5 * geo["I"][k] * chain.w[:, k] ** 2 + geo["m"][k] * g * pc[:, 1]
     for j in range(8):
-        d = phi[:, j + 1] - phi[:, j] - neutral[j]
+        d = chain.phi[:, j + 1] - chain.phi[:, j] - neutral[j]
         E += np.array([_kernel.joint_energy(float(x), jp[j]) for x in d])
     return E
 
 
-def prepare(settings: dict, designs, constants=None, base_dir=None):
+def prepare(settings: dict, designs, constants=None):
     """Substitute placeholders and validate per design; returns a list of _Design or SettingsError."""
     from ..evaluators.base import substitute
     out = []
@@ -414,7 +416,7 @@ def prepare(settings: dict, designs, constants=None, base_dir=None):
     return out
 
 
-def simulate(settings: dict, designs=None, constants=None, base_dir=None, return_raw=False):
+def simulate(settings: dict, designs=None, constants=None, base_dir=None):
     """Run the model for each design (dicts of placeholder values); one RunResult per design.
 
     ``settings`` is the study's ``evaluator`` block as a dict (``type`` optional)."""
@@ -422,7 +424,7 @@ def simulate(settings: dict, designs=None, constants=None, base_dir=None, return
     designs = [{}] if designs is None else list(designs)
     settings = {k: v for k, v in dict(settings).items()}
     settings.setdefault("type", "headneck")
-    items = prepare(settings, designs, constants, base_dir)
+    items = prepare(settings, designs, constants)
     results: list = [None] * len(designs)
     groups: dict = {}
     for i, it in enumerate(items):
@@ -439,14 +441,10 @@ def simulate(settings: dict, designs=None, constants=None, base_dir=None, return
         groups.setdefault(_structure(it.s), []).append(i)
     for idx in groups.values():
         t0 = time.perf_counter()
-        outs = _run_group([items[i] for i in idx], base_dir)
+        t_out, outs = _run_group([items[i] for i in idx])
         wall = (time.perf_counter() - t0) / len(idx)
         for i, (status, msg, ch, sc) in zip(idx, outs):
-            s = items[i].s
-            h = float(s.dt)
-            every = max(1, int(round(float(s.output_interval) / h)))
-            tt = np.arange(len(next(iter(ch.values())))) * every * h if ch else np.zeros(0)
-            results[i] = RunResult(status, msg, sc, {k: (tt, v) for k, v in ch.items()}, wall)
+            results[i] = RunResult(status, msg, sc, {k: (t_out, v) for k, v in ch.items()}, wall)
     return results
 
 

@@ -144,16 +144,3 @@ class HeadneckSettings(_Strict):
     initial_extension: Num = Field(0.0, description="start with the head rotated about C0–C1 by "
                                                     "this angle, rad (free-vibration tests)")
 
-
-def placeholders(obj) -> set[str]:
-    """Names used by ``"{NAME}"`` strings inside a (nested) settings dict."""
-    import re
-    pat = re.compile(r"^\{([A-Za-z_][A-Za-z0-9_]*)\}$")
-    if isinstance(obj, str):
-        m = pat.match(obj)
-        return {m.group(1)} if m else set()
-    if isinstance(obj, dict):
-        return set().union(*(placeholders(v) for v in obj.values())) if obj else set()
-    if isinstance(obj, (list, tuple)):
-        return set().union(*(placeholders(v) for v in obj)) if obj else set()
-    return set()

@@ -51,10 +51,17 @@ def _data(n=3, N=25, seed=2):
     return X, f6(np.hstack([X, X])[:, :6]), Region(-2 * np.ones(n), 2 * np.ones(n))
 
 
-def test_kriging_leave_one_out_equals_refits_with_its_hyper_parameters():
+@pytest.mark.parametrize("kernel", ["gaussian", "additive"])
+def test_kriging_leave_one_out_equals_refits_with_its_hyper_parameters(kernel):
     from sklearn.gaussian_process import GaussianProcessRegressor
+
+    from neckopt.surrogate.kriging import KrigingSurface
     X, y, region = _data()
-    s = make_surface("kriging", seed=0).fit(X, y, region)
+    s = KrigingSurface(seed=0, kernel=kernel).fit(X, y, region)
+    x0, h = np.array([0.3, -0.5, 1.1]), 1e-5
+    fd = [(s.predict(x0 + h * np.eye(3)[k]) - s.predict(x0 - h * np.eye(3)[k])) / (2 * h) for k in range(3)]
+    assert s.gradient(x0) == pytest.approx(fd, rel=1e-4, abs=1e-6)
+    assert s.predict(X) == pytest.approx(s.gp.predict(region.to_unit(X)), abs=1e-8)   # our mean = sklearn's
     gp = s.gp
     mu, sd = y.mean(), y.std()
     Z = region.to_unit(X)
@@ -106,10 +113,10 @@ def ishigami(X, a=7.0, b=0.1):
 
 
 def test_sobol_indices_of_ishigami_on_a_kriging_surface():
-    """Analytic: S1 = 0.314, 0.442, 0; ST = 0.558, 0.442, 0.244.  With 200 points the Kriging
-    surface gives them within 0.02 (with 100 points, ST of x2 comes out 0.50: see the notes)."""
+    """Analytic: S1 = 0.314, 0.442, 0; ST = 0.558, 0.442, 0.244, from 100 points.  (A single
+    product kernel gives ST of x2 ≈ 0.50 here; the evidence picks the additive kernel.)"""
     lo, hi = -np.pi * np.ones(3), np.pi * np.ones(3)
-    X = qmc.LatinHypercube(3, optimization="random-cd", rng=0).random(200) * 2 * np.pi - np.pi
+    X = qmc.LatinHypercube(3, optimization="random-cd", rng=0).random(100) * 2 * np.pi - np.pi
     s = make_surface("kriging", seed=0).fit(X, ishigami(X), Region(lo, hi))
     r = sobol_indices(lambda P: {"y": s.predict(P)}, ["x1", "x2", "x3"], lo, hi, n_base=8192, seed=1)["y"]
     assert list(r["S1"]) == pytest.approx([0.314, 0.442, 0.0], abs=0.02)

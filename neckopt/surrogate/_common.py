@@ -32,15 +32,22 @@ class ReducedBasis:
     def __init__(self, Y, energy: float = 0.9999, max_components: int | None = None):
         Y = np.asarray(Y, float)
         self.mean = Y.mean(axis=0)
-        U, s, Vt = np.linalg.svd(Y - self.mean, full_matrices=False)
-        var = s ** 2
+        A = Y - self.mean
+        # principal axes from the small N x N Gram matrix (N runs << P samples): A Aᵀ = U S² Uᵀ,
+        # V = Aᵀ U / S; the same as the SVD of A for the kept components, many times faster
+        var, U = np.linalg.eigh(A @ A.T)
+        var, U = np.clip(var[::-1], 0.0, None), U[:, ::-1]
         total = var.sum()
         if total <= 0:
             k = 1
         else:
             k = int(np.searchsorted(np.cumsum(var) / total, energy) + 1)
         k = max(1, min(k, len(Y) - 1 if len(Y) > 1 else 1, max_components or k))
-        self.components = Vt[:k]                    # (k x P)
+        scale = np.sqrt(var[:k])
+        Vt = (U[:, :k] / np.where(scale > 0, scale, 1.0)).T @ A
+        if total <= 0:
+            Vt = np.zeros((1, Y.shape[1]))
+        self.components = Vt                        # (k x P), orthonormal rows
         self.scores = (Y - self.mean) @ self.components.T
 
     def expand(self, scores):

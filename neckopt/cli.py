@@ -34,6 +34,16 @@ def _parser():
     rt.add_argument("--output", "-o", help="CSV to write (default FOLDER/ratings.csv, or ./ratings.csv for several)")
     se = sub.add_parser("sensitivity", help="Sobol indices on the final metamodels of an output folder")
     se.add_argument("folder")
+    b = sub.add_parser("bench", help="the study's strategy against optuna, scipy and bayes_opt on the same budget")
+    b.add_argument("study")
+    b.add_argument("--budget", type=int, help="evaluations per method and seed (default: what the study's "
+                   "strategy would use at its iteration limit)")
+    b.add_argument("--seeds", type=int, default=10, help="seeds per method (default 10)")
+    b.add_argument("--against", help="comma-separated peers: optuna-tpe, optuna-cmaes, random, qmc, "
+                   "scipy-dual-annealing, bayes-opt-sdr (default: all but qmc)")
+    b.add_argument("--noise", type=float, default=0.0, help="SD of the noise added to the objective the methods see")
+    b.add_argument("--batch", type=int, help="trials per round of the optuna peers (default: SRSM's runs per iteration)")
+    b.add_argument("--output", "-o", help="output folder (default results/<name>-bench/)")
     sub.add_parser("schema", help="print the JSON Schema of study files")
     ch = sub.add_parser("channels", help="list an evaluator's channels and scalars with units")
     ch.add_argument("evaluator", choices=["headneck"])
@@ -121,6 +131,22 @@ def _sensitivity(args) -> int:
     return EXIT_OK
 
 
+def _bench(args) -> int:
+    from .bench import DEFAULT_AGAINST, bench
+    if (args.budget is not None and args.budget < 2) or args.seeds < 1 or args.noise < 0 or (args.batch or 1) < 1:
+        print("neckopt: --budget must be at least 2, --seeds and --batch at least 1, --noise not negative",
+              file=sys.stderr)
+        return EXIT_INPUT
+    against = [m.strip() for m in args.against.split(",") if m.strip()] if args.against else DEFAULT_AGAINST
+    res = bench(args.study, budget=args.budget, seeds=args.seeds, against=against, noise=args.noise,
+                batch=args.batch, output=args.output, progress=lambda msg: print(msg, file=sys.stderr, flush=True))
+    with __import__("pandas").option_context("display.width", 250, "display.max_columns", 30):
+        print(res.summary.to_string(index=False, float_format=lambda v: f"{v:.5g}"))
+    ref = "unknown" if res.reference is None else f"{res.reference:.6g}"
+    print(f"reference optimum: {ref}; results: {res.output}")
+    return EXIT_OK
+
+
 def _schema(args) -> int:
     from .study import json_schema
     print(json.dumps(json_schema(), indent=2))
@@ -137,7 +163,7 @@ def _channels(args) -> int:
 
 
 _COMMANDS = {"channels": _channels, "run": _run, "check": _check, "report": _report, "rate": _rate, "sensitivity": _sensitivity,
-             "schema": _schema}
+             "schema": _schema, "bench": _bench}
 
 
 class _Progress:

@@ -18,3 +18,4 @@ strategy:
   type: srsm
   iterations: 10
   surface: quadratic
+benchmark: {optimum: -3.86278}

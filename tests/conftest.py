@@ -68,3 +68,33 @@ def assert_no_recorded_run_repeated(log_lines, in_flight: list[set]):
         allowed = 1 + sum(point in s for s in in_flight)
         assert n <= allowed, (point, n, allowed)
     assert all(len(s) <= 2 for s in in_flight), in_flight     # at most the runs in flight
+
+
+def kill_repeatedly(study, out, log, waits) -> list[set]:
+    """Start ``neckopt run --resume`` on ``study`` and SIGKILL it after each of ``waits`` seconds;
+    returns, per kill, the points evaluated (in the log) but not recorded in the store."""
+    import signal
+    import subprocess
+    import time
+    in_flight = []
+    for wait in waits:
+        p = subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), "--resume"],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        time.sleep(wait)
+        p.send_signal(signal.SIGKILL)
+        p.wait()
+        logged = set(Path(log).read_text().splitlines()) if Path(log).exists() else set()
+        in_flight.append(logged - recorded_points(out))
+    return in_flight
+
+
+def resume_matches_reference(study, out, log, reference: dict, in_flight: list[set]):
+    """Resume to the end: the summary equals the uninterrupted ``reference`` and no recorded
+    point was evaluated twice."""
+    import json
+    r = run_cli("run", study, "--output", out, "--resume")
+    assert r.returncode == 0, r.stderr
+    assert json.loads((Path(out) / "summary.json").read_text()) == reference
+    lines = Path(log).read_text().splitlines()
+    assert_no_recorded_run_repeated(lines, in_flight)
+    assert len(set(lines)) == reference["evaluations"]

@@ -7,7 +7,7 @@ import time
 from collections import Counter
 
 import pytest
-from conftest import STUDIES, assert_no_recorded_run_repeated, recorded_points, run_cli, variant
+from conftest import STUDIES, recorded_points, resume_matches_reference, run_cli, variant
 
 import neckopt
 
@@ -66,12 +66,7 @@ def test_driver_killed_with_runs_in_flight_on_dask_resumes_without_rerunning(tmp
     p.wait()
     time.sleep(1.0)                     # orphaned workers finish what they were running
     in_flight = [set(log.read_text().splitlines()) - recorded_points(out)]
-    r = run_cli("run", study, "--output", out, "--resume")
-    assert r.returncode == 0, r.stderr
-    assert json.loads((out / "summary.json").read_text()) == reference
-    lines = log.read_text().splitlines()
-    assert_no_recorded_run_repeated(lines, in_flight)
-    assert len(set(lines)) == reference["evaluations"]
+    resume_matches_reference(study, out, log, reference, in_flight)
 
 
 def test_slurm_dry_run_prints_the_job_array_script(tmp_path):

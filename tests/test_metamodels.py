@@ -1,14 +1,10 @@
 """Kriging, RBF and neural-network surfaces, the sequential strategy and Sobol indices."""
 import json
-import signal
-import subprocess
-import sys
-import time
 import warnings
 
 import numpy as np
 import pytest
-from conftest import STUDIES, assert_no_recorded_run_repeated, recorded_points, variant
+from conftest import STUDIES, kill_repeatedly, resume_matches_reference, variant
 from scipy.stats import qmc
 
 import neckopt
@@ -157,19 +153,5 @@ def test_kriging_sequential_resumes_after_sigkill_without_running_a_point_twice(
     neckopt.run_study(ref, output=tmp_path / "ref-out")
     reference = json.loads((tmp_path / "ref-out" / "summary.json").read_text())
     out = tmp_path / "out"
-    in_flight = []
-    for wait in (3.0, 5.0):
-        p = subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), "--resume"],
-                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        time.sleep(wait)
-        p.send_signal(signal.SIGKILL)
-        p.wait()
-        logged = set(log.read_text().splitlines()) if log.exists() else set()
-        in_flight.append(logged - recorded_points(out))
-    r = subprocess.run([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), "--resume"],
-                       capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
-    assert json.loads((out / "summary.json").read_text()) == reference
-    lines = log.read_text().splitlines()
-    assert_no_recorded_run_repeated(lines, in_flight)
-    assert len(set(lines)) == reference["evaluations"]
+    in_flight = kill_repeatedly(study, out, log, (3.0, 5.0))
+    resume_matches_reference(study, out, log, reference, in_flight)

@@ -86,3 +86,28 @@ def sensitivity_bars(table, path_stem):
     axes[0, 0].set_ylabel("Sobol index (-)")
     axes[0, 0].legend(fontsize=8)
     return _save(fig, path_stem)
+
+
+def best_so_far(curves, x, reference, path_stem):
+    """Median (and quartile band) over seeds of the best noise-free objective so far, per method,
+    against evaluations or rounds (``x``: ``evaluation`` | ``round``); the gap to ``reference``
+    on a log axis when it is known."""
+    from pathlib import Path
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for method, g in curves.groupby("method", sort=False):
+        per = g.groupby([x, "seed"])["best"].min().unstack()          # rows: x, columns: seeds
+        per = per.ffill()
+        y = per - reference if reference is not None else per
+        if reference is not None:
+            y = y.clip(lower=1e-12 * max(abs(reference), 1.0))
+        med, q1, q3 = y.median(axis=1), y.quantile(0.25, axis=1), y.quantile(0.75, axis=1)
+        line, = ax.plot(per.index, med, label=method)
+        ax.fill_between(per.index, q1, q3, color=line.get_color(), alpha=0.15)
+    ax.set_xlabel("evaluations (-)" if x == "evaluation" else "rounds = sequential batches (-)")
+    ax.set_ylabel("best objective − reference (-)" if reference is not None else "best objective (-)")
+    if reference is not None:
+        ax.set_yscale("log")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return Path(_save(fig, path_stem))

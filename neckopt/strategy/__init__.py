@@ -1,9 +1,10 @@
-"""Strategies: ``srsm`` (domain reduction), ``single_stage`` and ``sequential``; ``run(ctx)`` returns an Outcome."""
-from . import srsm
+"""Strategies: ``srsm`` (domain reduction), ``single_stage``, ``sequential`` and ``direct`` (optuna's
+samplers); ``run(ctx)`` returns an Outcome."""
+from . import direct, srsm
 from .context import Context, Record
 from .domain_reduction import contraction, next_region
 
-STRATEGIES = {"srsm": srsm.run, "single_stage": srsm.run, "sequential": srsm.run}
+STRATEGIES = {"srsm": srsm.run, "single_stage": srsm.run, "sequential": srsm.run, "direct": direct.run}
 
 
 def run(ctx):

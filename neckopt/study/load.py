@@ -270,6 +270,15 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
     if s.strategy.points_file is not None and not (study.base_dir / s.strategy.points_file).is_file():
         add(("strategy", "points_file"), f"points file not found: {s.strategy.points_file}")
 
+    if s.strategy.type == "direct" and s.strategy.sampler == "cmaes":
+        import importlib.util
+        if importlib.util.find_spec("cmaes") is None:
+            add(("strategy", "sampler"), "the cmaes sampler needs the cmaes package: pip install 'neckopt[bench]'")
+
+    for name in (s.benchmark.truth if s.benchmark else {}):
+        if name not in s.parameters:
+            add(("benchmark", "truth", name), f"unknown parameter {name!r}; parameters: {', '.join(s.parameters)}")
+
     if not problems and check_evaluator:
         problems += _check_evaluator(study, fname)
     return problems

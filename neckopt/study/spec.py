@@ -369,8 +369,13 @@ class LFOPCOptions(_Strict):
 
 
 class Strategy(_Strict):
-    type: Literal["srsm", "single_stage", "sequential"] = "srsm"
+    type: Literal["srsm", "single_stage", "sequential", "direct"] = "srsm"
     iterations: int = Field(10, ge=1, le=1000)
+    sampler: Literal["tpe", "cmaes", "random", "qmc"] = Field(
+        "tpe", description="direct: the optuna sampler that proposes the points (no metamodel of ours)")
+    budget: int | None = Field(None, ge=1, description="direct: number of evaluations")
+    batch: int = Field(1, ge=1, description="direct: points asked per round (one batch of runs); "
+                                            "for cmaes also the population size when > 1")
     points: Literal["auto"] | Annotated[int, Field(ge=2)] = "auto"
     design: Literal["d_optimal", "lhs", "space_filling", "full_factorial", "koshal", "user"] = "d_optimal"
     points_file: str | None = Field(None, description="CSV of parameter columns, for design: user")
@@ -389,7 +394,16 @@ class Strategy(_Strict):
     def _check(self):
         if self.design == "user" and self.points_file is None:
             raise ValueError("design 'user' needs 'points_file'")
+        if self.type == "direct" and self.budget is None:
+            raise ValueError("strategy 'direct' needs 'budget' (the number of evaluations)")
         return self
+
+
+class Benchmark(_Strict):
+    """What is known about a study's answer, for ``neckopt bench`` (and the report)."""
+
+    optimum: float | None = Field(None, description="the known minimum of the objective")
+    truth: dict[str, float] = Field(default_factory=dict, description="twin studies: the parameter values the target was made with")
 
 
 class SlurmSettings(_Strict):
@@ -441,3 +455,4 @@ class StudySpec(_Strict):
     strategy: Strategy = Strategy()
     execution: Execution = Execution()
     analysis: Analysis = Analysis()
+    benchmark: Benchmark | None = None

@@ -44,3 +44,5 @@ strategy:
   design: d_optimal
   surface: linear
   optimizer: hybrid_sa
+benchmark:
+  truth: {KP: 1.0, KD: 0.08, TND: 0.025}    # what make_target.py made the target with

@@ -50,3 +50,5 @@ strategy:
   design: d_optimal
   surface: linear
   optimizer: hybrid_sa
+benchmark:
+  truth: {KP: 1.0, KD: 0.08, TND: 0.025, TNA_a: 0.010, TNA_d: 0.040, TNE: 0.025}    # make_target.py

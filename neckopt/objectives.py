@@ -221,6 +221,31 @@ class SurrogateObjective:
                 cols.append(srf.coef)
                 start += m
             self._C = np.hstack(cols)
+            self._mse = self._mse_form()
+
+    def _mse_form(self):
+        """The curve-MSE terms as least-squares residuals on the model row φ (stacked case).
+
+        A term's MSE is ‖Cᵀφ − y‖² / (P s²) with C the p x P coefficients of its history surface.
+        With Cᵀ = QR (reduced QR) it equals (‖Rφ − Qᵀy‖² + ‖y − QQᵀy‖²) / (P s²): exact, both
+        parts non-negative (no cancellation), and O(p²) per evaluation instead of O(pP) — the
+        optimiser calls it tens of thousands of times per iteration.  Returns per term
+        ``(R̃, q̃, ẽ)`` with the 1/(√P s) folded in, and the weighted stack of all of them."""
+        per = {}
+        for t in self.terms:
+            if not (isinstance(t, CurveTerm) and t.kind == "curve_mse"):
+                continue
+            Q, R = np.linalg.qr(self._C[:, self._slices[t.name]].T)
+            f = 1.0 / (np.sqrt(len(t.y)) * t.scale)
+            qy = Q.T @ t.y
+            per[t.name] = (f * R, f * qy, f * f * max(float(t.y @ t.y - qy @ qy), 0.0))
+        if not per:
+            return None
+        w = {t.name: np.sqrt(t.weight) for t in self.terms if t.name in per}
+        R = np.vstack([w[n] * per[n][0] for n in per])
+        q = np.concatenate([w[n] * per[n][1] for n in per])
+        const = sum(w[n] ** 2 * per[n][2] for n in per)
+        return R, q, const, per
 
     def predict(self, x) -> dict:
         if not self._stacked:
@@ -228,6 +253,14 @@ class SurrogateObjective:
         from .terms import model_matrix
         row = model_matrix(self.region.to_unit(x)[None, :], self.E)[0] @ self._C
         return {k: row[s] for k, s in self._slices.items()}
+
+    def predict_outputs(self, X, names) -> dict:
+        """Predictions of the named outputs only at many points (the history surfaces are the big ones)."""
+        if not self._stacked:
+            return {k: np.asarray(self.surfaces[k].predict(X)).reshape(len(X), -1) for k in names}
+        from .terms import model_matrix
+        Phi = model_matrix(self.region.to_unit(X), self.E)
+        return {k: Phi @ self._C[:, self._slices[k]] for k in names}
 
     def predict_many(self, X) -> dict:
         """Predictions at many points at once: ``{name: (M x m)}``."""
@@ -240,9 +273,18 @@ class SurrogateObjective:
 
     def term_values_many(self, X) -> dict:
         """Objective-term values at many points (the MSE vectorised, ratings one by one)."""
-        pred = self.predict_many(X)
-        out = {}
-        for t in self.terms:
+        X = np.atleast_2d(np.asarray(X, float))
+        out, shortcut = {}, self._mse[3] if self._stacked and self._mse is not None else {}
+        if shortcut:
+            from .terms import model_matrix
+            Phi = model_matrix(self.region.to_unit(X), self.E)
+            for name, (R, q, e) in shortcut.items():
+                r = Phi @ R.T - q
+                out[name] = np.einsum("ij,ij->i", r, r) + e
+        rest = [t for t in self.terms if t.name not in shortcut]
+        need = {t.name if isinstance(t, CurveTerm) else t.response for t in rest}
+        pred = self.predict_outputs(X, need) if need else {}
+        for t in rest:
             if isinstance(t, CurveTerm) and t.kind == "curve_mse":
                 out[t.name] = np.mean(((pred[t.name] - t.y) / t.scale) ** 2, axis=1)
             elif isinstance(t, CurveTerm):
@@ -260,6 +302,14 @@ class SurrogateObjective:
         return {k: J[s] for k, s in self._slices.items()}
 
     def fun(self, x) -> float:
+        if self._stacked and self._mse is not None:
+            from .terms import model_matrix
+            R, q, const, names = self._mse
+            phi = model_matrix(self.region.to_unit(x)[None, :], self.E)[0]
+            r = R @ phi - q
+            rest = [t for t in self.terms if t.name not in names]
+            pred = self.predict(x) if rest else {}
+            return float(r @ r + const + sum(t.weight * t.from_prediction(pred)[0] for t in rest))
         pred = self.predict(x)
         return float(sum(t.weight * t.from_prediction(pred)[0] for t in self.terms))
 
@@ -269,9 +319,20 @@ class SurrogateObjective:
         return all(getattr(t, "smooth", True) for t in self.terms)
 
     def grad(self, x) -> np.ndarray:
-        pred, jac = self.predict(x), self.jacobian(x)
         g = np.zeros(len(x))
-        for t in self.terms:
+        terms, names = self.terms, set()
+        if self._stacked and self._mse is not None:
+            from .terms import model_gradient, model_matrix
+            R, q, _, names = self._mse
+            z = self.region.to_unit(x)
+            phi = model_matrix(z[None, :], self.E)[0]
+            G = model_gradient(z, self.E) * (2.0 / self.region.width)[None, :]     # (p x n)
+            g += 2.0 * ((R @ phi - q) @ R) @ G
+            terms = [t for t in self.terms if t.name not in names]
+            if not terms:
+                return g
+        pred, jac = self.predict(x), self.jacobian(x)
+        for t in terms:
             g += t.weight * t.from_prediction(pred, jac)[1]
         return g
 

@@ -75,3 +75,33 @@ def test_too_few_or_degenerate_points_are_errors():
     Xd = np.tile(X[:1], (8, 1))
     with pytest.raises(ValueError):
         PolynomialSurface("linear").fit(Xd, y[:1].repeat(8), region)
+
+
+def test_metamodel_objective_shortcut_equals_the_mse_of_the_predicted_curves():
+    """The optimiser's MSE (QR form on the model row) against the mean squared residual of the
+    predicted curves, term by term, and its gradient against finite differences."""
+    from types import SimpleNamespace
+
+    from neckopt.objectives import CurveTerm, ScalarTerm, SurrogateObjective
+    rng = np.random.default_rng(4)
+    region = Region(np.array([0.0, 1.0, -2.0]), np.array([1.0, 3.0, 2.0]))
+    X = rng.uniform(region.lower, region.upper, (15, 3))
+    t = np.linspace(0, 1, 200)
+    curves, terms = {}, []
+    for j, (w, scale) in enumerate([(1.0, 2.0), (0.3, 0.5)]):
+        Y = np.sin(2 * np.pi * (t[None, :] - 0.1 * X[:, :1])) * (1 + X[:, 1:2] * X[:, 2:3] * (j + 1))
+        curves[f"c{j}"] = PolynomialSurface("quadratic").fit(X, Y, region)
+        terms.append(CurveTerm(f"c{j}", w, f"c{j}", t, np.cos(3 * t) * (j + 1), scale))
+    scalars = {"s": PolynomialSurface("quadratic").fit(X, X[:, 0] ** 2 - X[:, 2], region)}
+    terms.append(ScalarTerm("s", 0.7, "s", 1.0))
+    model = SurrogateObjective(SimpleNamespace(terms=terms, constraints=[]), curves, scalars)
+    for x in rng.uniform(region.lower, region.upper, (5, 3)):
+        pred = model.predict(x)
+        ref = sum(tt.weight * tt.from_prediction(pred)[0] for tt in terms)
+        assert model.fun(x) == pytest.approx(ref, rel=1e-12)
+        h = 1e-6
+        fd = [(model.fun(x + h * e) - model.fun(x - h * e)) / (2 * h) for e in np.eye(3)]
+        assert model.grad(x) == pytest.approx(fd, rel=1e-6, abs=1e-8)
+        values = model.term_values_many(x[None, :])
+        assert {k: v[0] for k, v in values.items()} == pytest.approx(
+            {tt.name: tt.from_prediction(pred)[0] for tt in terms}, rel=1e-12)

@@ -31,7 +31,7 @@ def sensitivity_table(model, region, names, seed=0, confidence=0.95, n_base=4096
     """Sobol indices of every scalar response and objective term of a fitted
     :class:`~neckopt.objectives.SurrogateObjective`, over ``region``."""
     def predict(X):
-        pred = model.predict_many(X)
+        pred = model.predict_outputs(X, model.scalar_names)
         out = {k: pred[k][:, 0] for k in model.scalar_names}
         out.update(model.term_values_many(X))
         return out

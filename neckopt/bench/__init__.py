@@ -3,7 +3,8 @@ study's evaluator and objective, with the same evaluation budget and seeds.
 
 Every method runs through a :class:`~neckopt.strategy.Context` in its own folder
 (``<output>/<method>/seed-<k>/``), so each evaluation is stored like a study run and timed:
-evaluator time is the time inside ``Context.evaluate``, overhead the rest.  Methods:
+evaluator time is the time inside the evaluator, overhead the rest (proposals, surface fits,
+store writes).  Methods:
 
 * ``neckopt`` — the study's strategy (SRSM, sequential, ...), its iterations cut to the budget;
 * ``optuna-tpe``, ``optuna-cmaes``, ``random``, ``qmc`` — neckopt's ``direct`` strategy (optuna's
@@ -148,11 +149,13 @@ def _run_method(study, method, k, budget, batch, noise, folder):
 
 
 class _Timed:
-    """Wraps ``ctx.evaluate`` to add up the time spent evaluating."""
+    """Wraps the evaluator's ``evaluate`` to add up the time spent simulating (summed over
+    workers when runs are concurrent); the store writes and response extraction around it are
+    the method's overhead, like its own proposals."""
 
     def __init__(self, ctx):
         self.seconds = 0.0
-        inner = ctx.evaluate
+        inner = ctx.evaluator.evaluate
 
         def evaluate(*args, **kwargs):
             t0 = time.perf_counter()
@@ -160,7 +163,7 @@ class _Timed:
                 return inner(*args, **kwargs)
             finally:
                 self.seconds += time.perf_counter() - t0
-        ctx.evaluate = evaluate
+        ctx.evaluator.evaluate = evaluate
 
 
 class NoisyEvaluator:
@@ -278,10 +281,12 @@ def _bayes_opt_sdr(ctx, budget, seed):
 
 # --------------------------------------------------------------------------- budget, reference, tables
 def _srsm_runs_per_iteration(study) -> int:
-    """Runs one SRSM iteration adds: its design less the reused optimum, plus the verification."""
+    """Runs one iteration adds: SRSM's design less the reused optimum plus the verification run
+    (= the design size); the full design plus the verification for the other strategies."""
     from ..strategy.srsm import points_per_iteration
     st = study.spec.strategy
-    return points_per_iteration(st.points, st.surface, len(study.spec.parameters))
+    n = points_per_iteration(st.points, st.surface, len(study.spec.parameters))
+    return n if st.type == "srsm" and st.reuse_points == "optimum" else n + 1
 
 
 def _reference(study, out):

@@ -1,0 +1,53 @@
+"""neckopt's SRSM against the peers a user would pick instead (optuna TPE and CMA-ES, random
+search, scipy's dual_annealing, bayes_opt with domain reduction), same budget and seeds, through
+``neckopt bench``: the 3- and 6-parameter head-neck twins at 10 SRSM iterations' worth of runs,
+Hartmann-6 at 240 evaluations, and Hartmann-6 again with noise on the objective.
+
+    python benchmarks/peers.py [--seeds 10] [--only twin3,twin6,hartmann6,hartmann6-noise]
+
+Each case is the command printed above its table (``neckopt bench ...``); results go to
+``results/bench/<case>/`` (bench.csv, bench_runs.csv, best_so_far.csv, report.html).
+"""
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import pandas as pd
+
+from neckopt.bench import bench
+
+ROOT = Path(__file__).resolve().parent.parent
+CASES = {   # name: (study, options)
+    "twin3": ("studies/headneck/twin-apf-3.yaml", {}),
+    "twin6": ("studies/headneck/twin-apf-6.yaml", {}),
+    "hartmann6": ("studies/hartmann6.yaml", {"budget": 240}),
+    "hartmann6-noise": ("studies/hartmann6.yaml", {"budget": 240, "noise": 0.05}),
+}
+COLUMNS = ["method", "best_median", "best_q1", "best_q3", "param_error_median", "evals_to_1pct", "evals_to_10pct",
+           "evaluations", "rounds", "wall_s", "evaluator_s", "overhead_s"]
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--only", default=",".join(CASES))
+    args = ap.parse_args()
+    for name in args.only.split(","):
+        study, opts = CASES[name]
+        out = ROOT / "results" / "bench" / name
+        flags = " ".join(f"--{k} {v}" for k, v in opts.items())
+        print(f"\n## {name}\n$ neckopt bench {study} --seeds {args.seeds} {flags} --output {out.relative_to(ROOT)}",
+              flush=True)
+        t0 = time.perf_counter()
+        res = bench(ROOT / study, seeds=args.seeds, output=out, **opts)
+        cols = [c for c in COLUMNS if c in res.summary]
+        with pd.option_context("display.width", 250, "display.max_columns", 30):
+            print(res.summary[cols].to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+        ref = "unknown" if res.reference is None else f"{res.reference:.6g}"
+        print(f"reference optimum {ref}; {time.perf_counter() - t0:.0f} s for the case", flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -19,11 +19,14 @@ import pandas as pd
 from neckopt.bench import bench
 
 ROOT = Path(__file__).resolve().parent.parent
+# bayes_opt's GP proposals cost ~1 s each by 70 evaluations (its acquisition optimisation), so
+# it runs on the 3-parameter twin only: 10 seeds of 121 or 240 evaluations would take hours
+FAST = "optuna-tpe,optuna-cmaes,random,scipy-dual-annealing"
 CASES = {   # name: (study, options)
-    "twin3": ("studies/headneck/twin-apf-3.yaml", {}),
-    "twin6": ("studies/headneck/twin-apf-6.yaml", {}),
-    "hartmann6": ("studies/hartmann6.yaml", {"budget": 240}),
-    "hartmann6-noise": ("studies/hartmann6.yaml", {"budget": 240, "noise": 0.05}),
+    "twin3": ("studies/headneck/twin-apf-3.yaml", {"against": FAST + ",bayes-opt-sdr"}),
+    "twin6": ("studies/headneck/twin-apf-6.yaml", {"against": FAST}),
+    "hartmann6": ("studies/hartmann6.yaml", {"budget": 240, "against": FAST}),
+    "hartmann6-noise": ("studies/hartmann6.yaml", {"budget": 240, "noise": 0.05, "against": FAST}),
 }
 COLUMNS = ["method", "best_median", "best_q1", "best_q3", "param_error_median", "evals_to_1pct", "evals_to_10pct",
            "evaluations", "rounds", "wall_s", "evaluator_s", "overhead_s"]
@@ -41,7 +44,8 @@ def main():
         print(f"\n## {name}\n$ neckopt bench {study} --seeds {args.seeds} {flags} --output {out.relative_to(ROOT)}",
               flush=True)
         t0 = time.perf_counter()
-        res = bench(ROOT / study, seeds=args.seeds, output=out, **opts)
+        kw = {**opts, "against": opts["against"].split(",")}
+        res = bench(ROOT / study, seeds=args.seeds, output=out, **kw)
         cols = [c for c in COLUMNS if c in res.summary]
         with pd.option_context("display.width", 250, "display.max_columns", 30):
             print(res.summary[cols].to_string(index=False, float_format=lambda v: f"{v:.4g}"))

@@ -149,7 +149,23 @@ def sensitivity(folder):
 def _analysis_and_report(ctx, out, summary):
     runs = study_runs(ctx.store, ctx.study)
     tables = analyze(ctx, out, runs)
+    tables.update(_report_tables(ctx, runs))
     write_report(out, ctx.study, tables, summary, iterations_frame(ctx.store), runs)
+
+
+def _report_tables(ctx, runs) -> dict:
+    """What the report shows besides the analysis: the surfaces' fit per iteration, the curves."""
+    from .analysis import curve_bundles
+    fits = {it["iteration"]: it["fit"] for it in ctx.store.iterations() if it.get("fit")}
+    return {"fit_history": fits, "curves": curve_bundles(ctx, runs)}
+
+
+def _light_report(out, store, study, summary):
+    """The report written after every iteration (no analysis, PNG only), so a study killed at any
+    moment still has one, marked partial."""
+    ctx = Context(study, store, None, None)
+    runs = study_runs(store, study)
+    write_report(out, study, _report_tables(ctx, runs), summary, iterations_frame(store), runs, light=True)
 
 
 def _claim(store: Store, study: Study, out: Path, resume: bool):
@@ -170,7 +186,9 @@ def _claim(store: Store, study: Study, out: Path, resume: bool):
 def _with_views(progress, out, store, study):
     def handler(event):
         if event.get("event") == "iteration_done":
-            event = {**event, "summary": write_views(out, store, study)}
+            summary = write_views(out, store, study)
+            _light_report(out, store, study, summary)
+            event = {**event, "summary": summary}
         if progress is not None:
             progress(event)
     return handler

@@ -28,6 +28,8 @@ def _parser():
     c.add_argument("study")
     rep = sub.add_parser("report", help="rebuild the report of an output folder")
     rep.add_argument("folder")
+    rep.add_argument("--screenshot", action="store_true",
+                     help="check it in headless Chromium (images, sections, no network) and write report.png")
     rt = sub.add_parser("rate", help="CORA and ISO/TS 18571 ratings of output folders (one row per configuration)")
     rt.add_argument("folders", nargs="+")
     rt.add_argument("--all-runs", action="store_true", help="every successful run, not only each folder's best")
@@ -105,7 +107,16 @@ def _check(args) -> int:
 
 def _report(args) -> int:
     from .api import rebuild_report
-    print(rebuild_report(args.folder))
+    path = rebuild_report(args.folder)
+    print(path)
+    if args.screenshot:
+        from .report.browser import inspect
+        shot = path.parent / "report.png"
+        r = inspect(path, screenshot=shot)
+        ok, total = r["images"]
+        print(f"rendered: {r['sections']} sections, {ok}/{total} images, {r['resources']} external requests; {shot}")
+        if ok != total or r["resources"]:
+            return EXIT_FAILED
     return EXIT_OK
 
 

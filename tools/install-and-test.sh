@@ -4,11 +4,15 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
-# CalculiX: the real external solver of the command-evaluator tests (Debian package)
-if ! command -v ccx >/dev/null 2>&1; then
+# Debian packages: CalculiX (the real external solver of the command-evaluator tests) and
+# Chromium (the headless browser the report tests open report.html in)
+DEB=()
+command -v ccx >/dev/null 2>&1 || DEB+=(calculix-ccx)
+command -v chromium >/dev/null 2>&1 || DEB+=(chromium)
+if [ ${#DEB[@]} -gt 0 ]; then
   SUDO=""; [ "$(id -u)" = 0 ] || SUDO=sudo
   $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq calculix-ccx >/dev/null
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${DEB[@]}" >/dev/null
 fi
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
 .venv/bin/python -m pip install --quiet --upgrade pip

@@ -53,7 +53,9 @@ def analyze(ctx, folder, runs=None) -> dict:
         an = anova_table(X, ys, region, names, level)
         write_atomic(folder / "anova.csv", an.to_csv(index=False))
         out["anova"] = an
-        surfaces = _final_surfaces(ctx, recs, region)          # fitted once for both uses below
+        surfaces = _final_surfaces(ctx, recs, region)          # fitted once for the uses below
+        if surfaces is not None:
+            out["accuracy"] = accuracy_table(ctx, surfaces, recs)
         ci = _confidence(ctx, surfaces, runs, level)
         if ci is not None:
             write_atomic(folder / "confidence.csv", ci.to_csv(index=False))
@@ -63,6 +65,58 @@ def analyze(ctx, folder, runs=None) -> dict:
             write_atomic(folder / "sensitivity.csv", sens.to_csv(index=False))
             out["sensitivity"] = sens
     return out
+
+
+def accuracy_table(ctx, surfaces, recs):
+    """Predicted (final surfaces) against computed values of every scalar response and objective
+    term at the final iteration's points, with the leave-one-out prediction where the surface has
+    one (the points a surface was fitted to flatter it; LOO does not)."""
+    import pandas as pd
+    curves, scalars = surfaces
+    model = ctx.composite.surrogate(curves, scalars)
+    X = np.array([r.x for r in recs])
+    pred = model.predict_outputs(X, list(scalars))
+    terms = model.term_values_many(X)
+    rows = []
+    for name, srf in scalars.items():
+        if hasattr(srf, "leverage"):                       # polynomial: e_i / (1 - h_ii)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                loo = srf.residuals[:, 0] / (1 - srf.leverage)
+        else:
+            loo = np.ravel(srf.loo_residuals)
+        for i, r in enumerate(recs):
+            y = r.scalars[name]
+            rows.append({"output": name, "kind": "response", "run": r.id, "computed": y, "predicted": pred[name][i, 0],
+                         "loo_predicted": y - float(loo[i])})
+    for name, v in terms.items():
+        for i, r in enumerate(recs):
+            rows.append({"output": name, "kind": "term", "run": r.id, "computed": r.terms[name], "predicted": v[i],
+                         "loo_predicted": np.nan})
+    return pd.DataFrame(rows)
+
+
+def curve_bundles(ctx, runs):
+    """Per curve term: the target, every successful run's history at the target times, the best
+    run's, and CORA's inner and outer corridor half-widths (a_0, b_0 times max |target|)."""
+    from ..metrics.cora import DEFAULTS
+    best = best_run(runs)
+    bundles = {}
+    rows = [row for row in ctx.store.runs() if row["status"] == "ok"]
+    if not rows:
+        return bundles
+    samples = {}
+    for row in rows:
+        rec = ctx.record(row)
+        if rec.ok:
+            samples[rec.id] = ctx.composite.curve_samples(rec.histories)
+    for t in ctx.composite.curve_terms:
+        opts = {**DEFAULTS, **{k: v for k, v in t.options.items() if k in DEFAULTS}}
+        ynorm = float(np.max(np.abs(t.y))) or 1.0
+        Y = np.array([s[t.name] for s in samples.values()])
+        bundles[t.name] = {"response": t.response, "t": t.t, "target": t.y, "runs": Y,
+                           "best": samples.get(int(best["run"]), {}).get(t.name) if best is not None else None,
+                           "inner": opts["a_0"] * ynorm, "outer": opts["b_0"] * ynorm}
+    return bundles
 
 
 def _final_surfaces(ctx, recs, region):
@@ -113,4 +167,5 @@ def _confidence(ctx, surfaces, runs, level):
     return confidence_intervals(rec.x, np.concatenate(r_all), np.vstack(J_all), list(ctx.space.names), level)
 
 
-__all__ = ["analyze", "correlation", "anova_table", "confidence_intervals", "final_fit", "sobol_sensitivity"]
+__all__ = ["analyze", "correlation", "anova_table", "confidence_intervals", "final_fit", "sobol_sensitivity",
+           "accuracy_table", "curve_bundles"]

@@ -13,6 +13,9 @@ store writes).  Methods:
 * ``bayes-opt-sdr`` — ``bayes_opt`` with its ``SequentialDomainReductionTransformer`` (the same
   Stander–Craig domain reduction SRSM uses, on a GP), one run at a time.
 
+"Within p of the optimum" means ``f <= f* + p |f*|`` (``f <= p`` where f* = 0); for a twin,
+f* is the objective at the truth (the target's noise floor).
+
 ``noise`` > 0 adds ``noise · z(x)`` to the objective every method sees (``z`` a standard normal
 fixed per point, from the seed: a scalar response the surfaces model like any other), and each
 method's answer — the run it saw as best — is scored on the noise-free objective.
@@ -326,7 +329,7 @@ def _summarise(runs, curves, reference):
             for p in (0.01, 0.10):
                 hit = []
                 for _, cs in c.groupby("seed"):
-                    ok = cs[cs["best"] <= reference + p * max(abs(reference), 1e-12)]
+                    ok = cs[cs["best"] <= reference + p * (abs(reference) if reference != 0 else 1.0)]
                     hit.append(ok["evaluation"].iloc[0] if len(ok) else np.inf)
                 row[f"evals_to_{int(p * 100)}pct"] = float(np.median(hit))
         row.update({"wall_s": float(g["wall_s"].median()), "evaluator_s": float(g["evaluator_s"].median()),

@@ -24,6 +24,7 @@ KNOWN_MINIMA = {
     "rosenbrock": (0.0, (1.0, 1.0)),
     "booth": (0.0, (1.0, 3.0)),
     "goldstein_price": (3.0, (0.0, -1.0)),
+    "shifted_sphere": (0.0, None),          # at sphere_centre(n)
 }
 
 
@@ -63,6 +64,17 @@ def goldstein_price_f(x):
     return float(a * b)
 
 
+def sphere_centre(n: int) -> np.ndarray:
+    """The shifted sphere's centre: n values evenly from -2.5 to 3.5 (inside the domain [-5, 5])."""
+    return np.linspace(-2.5, 3.5, n) if n > 1 else np.array([1.5])
+
+
+def shifted_sphere_f(x):
+    """Σ (x_i − c_i)², minimum 0 at c = :func:`sphere_centre` (lsopt-methods.md §7.2)."""
+    x = np.asarray(x, float)
+    return float(np.sum((x - sphere_centre(len(x))) ** 2))
+
+
 def two_bar_truss_f(x):
     """Weight of the two-bar truss (LS-OPT manual example; Haftka & Gürdal) [R]."""
     return float(x[0] * np.sqrt(1 + x[1] ** 2))
@@ -95,6 +107,7 @@ six_hump_camel = _study(six_hump_camel_f)
 rosenbrock = _study(rosenbrock_f)
 booth = _study(booth_f)
 goldstein_price = _study(goldstein_price_f)
+shifted_sphere = _study(shifted_sphere_f)
 
 
 def two_bar_truss(params, **options):

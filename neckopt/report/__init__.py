@@ -13,10 +13,21 @@ from ..store import write_atomic
 from . import plots
 
 
-def write_report(folder, study, tables: dict, summary: dict, iterations: pd.DataFrame, runs: pd.DataFrame) -> Path:
+def write_report(folder, study, tables: dict, summary: dict, iterations: pd.DataFrame, runs: pd.DataFrame,
+                 light: bool = False) -> Path:
+    """``report.html`` and ``plots/``; ``light``: the per-iteration version written while the
+    study runs (history, region, fits, failures; PNG only; the analysis comes at the end)."""
     folder = Path(folder)
     pdir = folder / "plots"
     pdir.mkdir(exist_ok=True)
+    plots.PDF = not light
+    try:
+        return _write(folder, pdir, study, tables, summary, iterations, runs)
+    finally:
+        plots.PDF = True
+
+
+def _write(folder, pdir, study, tables, summary, iterations, runs):
     names = list(study.spec.parameters)
     sections = [("Summary", _summary_html(summary))]
     if not iterations.empty and "predicted_objective" in iterations:
@@ -26,13 +37,27 @@ def write_report(folder, study, tables: dict, summary: dict, iterations: pd.Data
             sections.append(("Parameters and region of interest",
                              _img(plots.parameter_trajectories(done, names, pdir / "parameters"))))
         sections.append(("Iterations", _table(iterations)))
+    fits = tables.get("fit_history")
+    if fits or "accuracy" in tables:
+        html_ = ""
+        if "accuracy" in tables and not tables["accuracy"].empty:
+            html_ += ("<p>Final iteration's points: predicted by the final surfaces (o) and left out of the fit (x) "
+                      "against computed.</p>" + _img(plots.accuracy_scatter(tables["accuracy"], pdir / "accuracy")))
+        if fits:
+            html_ += "<p>R² and PRESS of every surface, per iteration.</p>" + _img(plots.fit_history(fits, pdir / "fit_history"))
+        sections.append(("Metamodel accuracy", html_))
+    if tables.get("curves"):
+        sections.append(("Curves against the targets", "<p>Every successful run (grey), the best run (red), the "
+                         "target (black), CORA's inner and outer corridors.</p>"
+                         + _img(plots.curve_bundles(tables["curves"], _axis_labels(study), pdir / "curves"))))
     for method in ("pearson", "spearman"):
         if method in tables:
             R, P = tables[method]
             png = plots.correlation_heatmap(R, P, pdir / f"correlation_{method}", f"{method.title()} correlation")
             sections.append((f"{method.title()} correlation", _img(png)))
-    if "anova" in tables:
-        sections.append(("ANOVA of the final linear surfaces", _table(tables["anova"])))
+    if "anova" in tables and not tables["anova"].empty:
+        sections.append(("ANOVA of the final linear surfaces",
+                         _img(plots.anova_bars(tables["anova"], pdir / "anova")) + _table(tables["anova"])))
     if "sensitivity" in tables and not tables["sensitivity"].empty:
         sections.append(("Global sensitivity (Sobol indices on the final metamodels)",
                          _img(plots.sensitivity_bars(tables["sensitivity"], pdir / "sensitivity"))
@@ -46,12 +71,15 @@ def write_report(folder, study, tables: dict, summary: dict, iterations: pd.Data
         sections.append(("Ratings of the best run (CORA, ISO/TS 18571)", _table(_rating_rows(row))))
     bad = runs[runs["status"] != "ok"] if not runs.empty else runs
     sections.append(("Failed runs", _table(bad[["run", "iteration", "role", "status", "message"]]) if len(bad) else "<p>none</p>"))
-    sections.append(("Study as run", f"<pre>{html.escape(study.text)}</pre><p>neckopt {__version__}</p>"))
+    sections.append(("Study as run", f"<pre>{html.escape(study.text)}</pre><p>{html.escape(_versions())}</p>"))
     partial = summary.get("state") != "finished"
-    body = "".join(f"<h2>{html.escape(t)}</h2>{c}" for t, c in sections)
-    banner = "<p class='partial'>This study is not finished: the report is partial.</p>" if partial else ""
+    body = "".join(f"<section><h2>{html.escape(t)}</h2>{c}</section>" for t, c in sections)
+    state = html.escape(str(summary.get("state", "unknown")))
+    banner = (f"<p class='partial'>This study is not finished (state: {state}): the report is partial.</p>"
+              if partial else "")
     doc = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(study.spec.name)} — neckopt</title>"
-           f"<style>{_CSS}</style></head><body><h1>{html.escape(study.spec.name)}</h1>{banner}{body}</body></html>")
+           f"<style>{_CSS}</style></head><body><h1>{html.escape(study.spec.name)}</h1>{banner}{body}"
+           f"<script>{_SELF_CHECK}</script></body></html>")
     path = folder / "report.html"
     write_atomic(path, doc)
     return path
@@ -60,6 +88,48 @@ def write_report(folder, study, tables: dict, summary: dict, iterations: pd.Data
 _CSS = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}table{border-collapse:collapse;"
         "font-size:12px}td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}img{max-width:100%}"
         ".partial{background:#fee;padding:.5em;border:1px solid #c00}pre{background:#f6f6f6;padding:1em}")
+
+
+# after load, the page records on <body> how many images decoded and how many resources it
+# fetched (0: everything is embedded); a headless browser reads them back (tests/test_report.py)
+_SELF_CHECK = ("window.addEventListener('load',function(){var im=document.images,ok=0;"
+               "for(var i=0;i<im.length;i++){if(im[i].complete&&im[i].naturalWidth>0)ok++;}"
+               "document.body.setAttribute('data-images',ok+'/'+im.length);"
+               "document.body.setAttribute('data-resources',performance.getEntriesByType('resource').length);"
+               "document.body.setAttribute('data-sections',document.querySelectorAll('section').length);});")
+
+
+def _versions() -> str:
+    import platform
+    from importlib.metadata import PackageNotFoundError, version
+    parts = [f"neckopt {__version__}", f"Python {platform.python_version()}"]
+    for pkg in ("numpy", "scipy", "pandas", "scikit-learn", "optuna", "pyDOE3", "SALib", "numba"):
+        try:
+            parts.append(f"{pkg} {version(pkg)}")
+        except PackageNotFoundError:
+            pass
+    return ", ".join(parts)
+
+
+def _axis_labels(study) -> dict:
+    """y-axis label per history response: the channel's unit and sign convention where the
+    evaluator documents them (head-neck channels), else the response name."""
+    labels = {}
+    known = {}
+    if study.spec.evaluator.type == "headneck":
+        from ..headneck.channels import HISTORIES
+        known = HISTORIES
+    for name, r in study.spec.responses.items():
+        if r.kind != "history":
+            continue
+        channel = getattr(r, "history", None) or name
+        if channel in known:
+            unit, desc = known[channel]
+            sign = desc.rsplit("(", 1)[-1].rstrip(")") if desc.endswith(")") else ""
+            labels[name] = f"{channel} ({unit})" + (f"; {sign}" if sign else "")
+        else:
+            labels[name] = f"{name} (response units)"
+    return labels
 
 
 def _rating_rows(row: pd.DataFrame) -> pd.DataFrame:

@@ -61,13 +61,104 @@ def parameter_trajectories(its, names, path_stem):
     return _save(fig, path_stem)
 
 
+PDF = True      # also write a PDF of every plot (off for the light per-iteration report)
+
+
 def _save(fig, path_stem):
     fig.tight_layout()
     png = f"{path_stem}.png"
     fig.savefig(png, dpi=110)
-    fig.savefig(f"{path_stem}.pdf")
+    if PDF:
+        fig.savefig(f"{path_stem}.pdf")
     _plt().close(fig)
     return png
+
+
+def _grid(n, width=3.4, height=2.8):
+    plt = _plt()
+    cols = min(n, 3)
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(width * cols + 0.4, height * rows + 0.4), squeeze=False)
+    for ax in axes.ravel()[n:]:
+        ax.set_visible(False)
+    return fig, axes.ravel()[:n]
+
+
+def accuracy_scatter(table, path_stem):
+    """Predicted (final surfaces, and leave-one-out where known) against computed, one panel per
+    response and objective term, with the 1:1 line and R² of the fitted values."""
+    outputs = list(dict.fromkeys(table["output"]))
+    fig, axes = _grid(len(outputs))
+    for ax, name in zip(axes, outputs):
+        t = table[table["output"] == name]
+        c, p = t["computed"].to_numpy(float), t["predicted"].to_numpy(float)
+        ax.plot(c, p, "o", ms=4, label="fitted")
+        if t["loo_predicted"].notna().any():
+            ax.plot(c, t["loo_predicted"], "x", ms=4, label="leave-one-out")
+        lo, hi = np.nanmin(np.r_[c, p]), np.nanmax(np.r_[c, p])
+        ax.plot([lo, hi], [lo, hi], "k-", lw=0.8)
+        ss = np.sum((c - c.mean()) ** 2)
+        r2 = 1 - np.sum((c - p) ** 2) / ss if ss > 0 else np.nan
+        ax.set_title(f"{name}  (R² {r2:.3f})", fontsize=9)
+        ax.set_xlabel("computed (-)" if t["kind"].iloc[0] == "term" else "computed (response units)")
+        ax.set_ylabel("predicted")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    return _save(fig, path_stem)
+
+
+def fit_history(fits, path_stem):
+    """R² and PRESS RMSE of every surface per iteration (``fits``: {iteration: {name: {r2, press_rmse}}})."""
+    plt = _plt()
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.4))
+    names = list(dict.fromkeys(n for f in fits.values() for n in f))
+    k = sorted(fits)
+    for n in names:
+        a1.plot(k, [fits[i].get(n, {}).get("r2", np.nan) for i in k], "o-", ms=3, label=n)
+        a2.plot(k, [fits[i].get(n, {}).get("press_rmse", np.nan) for i in k], "o-", ms=3, label=n)
+    a1.set_ylabel("R² of the fit (-)")
+    a2.set_ylabel("PRESS RMSE (response units)")
+    a2.set_yscale("log")
+    for a in (a1, a2):
+        a.set_xlabel("iteration (-)")
+        a.grid(alpha=0.3)
+    a1.legend(fontsize=7)
+    return _save(fig, path_stem)
+
+
+def curve_bundles(bundles, labels, path_stem):
+    """Every run's history (grey), the best run's (red) and the target (black) with CORA's inner
+    and outer corridors, one panel per curve term; ``labels``: {response: y-axis label}."""
+    fig, axes = _grid(len(bundles), 4.2, 3.0)
+    for ax, (name, b) in zip(axes, bundles.items()):
+        t, y = b["t"], b["target"]
+        ax.fill_between(t, y - b["outer"], y + b["outer"], color="tab:orange", alpha=0.15, label="CORA outer")
+        ax.fill_between(t, y - b["inner"], y + b["inner"], color="tab:green", alpha=0.25, label="CORA inner")
+        for row in b["runs"]:
+            ax.plot(t, row, color="0.6", lw=0.5, alpha=0.5)
+        ax.plot(t, y, "k-", lw=1.5, label="target")
+        if b["best"] is not None:
+            ax.plot(t, b["best"], "r-", lw=1.2, label="best run")
+        ax.set_title(name, fontsize=9)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel(labels.get(b["response"], b["response"]), fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    return _save(fig, path_stem)
+
+
+def anova_bars(table, path_stem):
+    """|t| of every linear coefficient, per response; significant ones dark (ANOVA, Fig. 4.4's companion)."""
+    responses = list(dict.fromkeys(table["response"]))
+    fig, axes = _grid(len(responses), 3.2, 2.8)
+    for ax, r in zip(axes, responses):
+        t = table[table["response"] == r]
+        colors = ["tab:blue" if s else "lightsteelblue" for s in t["significant"]]
+        ax.bar(range(len(t)), np.abs(t["t_value"].to_numpy(float)), color=colors)
+        ax.set_xticks(range(len(t)), t["parameter"], rotation=45, ha="right", fontsize=8)
+        ax.set_title(r, fontsize=9)
+        ax.set_ylabel("|t| of the linear coefficient (-)", fontsize=8)
+    return _save(fig, path_stem)
 
 
 def sensitivity_bars(table, path_stem):

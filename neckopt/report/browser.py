@@ -1,0 +1,51 @@
+"""Open a report in headless Chromium: did every section and image render, with no request
+leaving the page?  Optionally a full-page screenshot (``neckopt report DIR --screenshot``)."""
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+from ..errors import NeckoptError
+
+BROWSERS = ("chromium", "chromium-browser", "google-chrome", "chrome")
+
+
+def find_browser() -> str:
+    for name in BROWSERS:
+        path = shutil.which(name)
+        if path:
+            return path
+    raise NeckoptError("no Chromium found (Debian: apt-get install chromium)")
+
+
+def _chromium(*args, timeout=120):
+    # every host name resolves to nothing: a report that tried to fetch anything would show it
+    with tempfile.TemporaryDirectory() as profile:
+        cmd = [find_browser(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+               "--no-first-run", f"--user-data-dir={profile}", "--host-resolver-rules=MAP * ~NOTFOUND", *args]
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+
+
+def inspect(report, screenshot=None, width: int = 1280, height: int = 6000) -> dict:
+    """``{"images": (decoded, total), "resources": fetched, "sections": n, "titles": [...], "partial": bool}``
+    read back from the page after load (the report's own check script), and a screenshot."""
+    url = Path(report).resolve().as_uri()
+    r = _chromium("--virtual-time-budget=10000", "--dump-dom", url)
+    body = re.search(r"<body([^>]*)>", r.stdout)
+    if r.returncode != 0 or body is None:
+        raise NeckoptError(f"Chromium could not render {report}: {r.stderr.strip()[-500:]}")
+    attrs = dict(re.findall(r'data-(\w+)="([^"]*)"', body.group(1)))
+    if "images" not in attrs:
+        raise NeckoptError(f"{report}: the page's check script did not run")
+    ok, total = (int(v) for v in attrs["images"].split("/"))
+    out = {"images": (ok, total), "resources": int(attrs["resources"]), "sections": int(attrs["sections"]),
+           "titles": re.findall(r"<h2>(.*?)</h2>", r.stdout), "partial": "class=\"partial\"" in r.stdout}
+    if screenshot is not None:
+        s = _chromium(f"--window-size={width},{height}", "--virtual-time-budget=10000",
+                      f"--screenshot={Path(screenshot).resolve()}", url)
+        if s.returncode != 0 or not Path(screenshot).exists():
+            raise NeckoptError(f"Chromium could not take a screenshot of {report}: {s.stderr.strip()[-500:]}")
+    return out

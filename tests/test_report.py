@@ -1,0 +1,53 @@
+"""The HTML report in a real browser (headless Chromium, installed by the test command): every
+section and image renders, nothing is fetched from the network, and a study killed
+mid-iteration still has a report that says it is partial."""
+import subprocess
+import sys
+import time
+
+import pandas as pd
+from conftest import STUDIES, run_cli, variant
+
+from neckopt.report.browser import inspect
+
+SECTIONS = ["Summary", "Optimisation history", "Parameters and region of interest", "Iterations",
+            "Metamodel accuracy", "Curves against the targets", "Pearson correlation", "Spearman correlation",
+            "ANOVA of the final linear surfaces", "Global sensitivity (Sobol indices on the final metamodels)",
+            "Confidence intervals of the identified parameters", "Ratings of the best run (CORA, ISO/TS 18571)",
+            "Failed runs", "Study as run"]
+
+
+def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp_path):
+    study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-report", strategy__iterations=3)
+    out = tmp_path / "out"
+    assert run_cli("run", study, "--output", out).returncode == 0
+    r = run_cli("report", out, "--screenshot")          # the screenshot is the CI artifact: out/report.png
+    assert r.returncode == 0, r.stdout + r.stderr
+    page = inspect(out / "report.html")
+    assert page["titles"] == SECTIONS and page["sections"] == len(SECTIONS)
+    ok, total = page["images"]
+    assert ok == total >= 9 and page["resources"] == 0 and not page["partial"]
+    assert (out / "report.png").stat().st_size > 50_000
+    for stem in ("history", "parameters", "accuracy", "fit_history", "curves", "anova", "correlation_pearson"):
+        assert (out / "plots" / f"{stem}.png").exists() and (out / "plots" / f"{stem}.pdf").exists(), stem
+
+
+def test_report_of_a_study_killed_mid_iteration_renders_and_says_it_is_partial(tmp_path):
+    log = tmp_path / "eval.log"
+    study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-killed",
+                    evaluator__options={"delay": 0.1, "log": str(log)})
+    out = tmp_path / "out"
+    p = subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out)],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline and not (out / "report.html").exists():   # written after iteration 1
+        time.sleep(0.1)
+    time.sleep(0.3)                                     # into the second iteration's runs
+    p.kill()
+    p.wait()
+    assert len(pd.read_csv(out / "iterations.csv")) == 1
+    page = inspect(out / "report.html")
+    assert page["partial"]
+    assert {"Summary", "Optimisation history", "Curves against the targets", "Failed runs"} <= set(page["titles"])
+    ok, total = page["images"]
+    assert ok == total >= 3 and page["resources"] == 0

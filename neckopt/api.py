@@ -161,11 +161,11 @@ def _report_tables(ctx, runs) -> dict:
 
 
 def _light_report(out, store, study, summary):
-    """The report written after every iteration (no analysis, PNG only), so a study killed at any
-    moment still has one, marked partial."""
-    ctx = Context(study, store, None, None)
+    """The report written after every iteration, so a study killed at any moment still has one,
+    marked partial: history, region, iterations, failures (PNG only; about a second — the
+    curves, fits and analysis come with the final report)."""
     runs = study_runs(store, study)
-    write_report(out, study, _report_tables(ctx, runs), summary, iterations_frame(store), runs, light=True)
+    write_report(out, study, {}, summary, iterations_frame(store), runs, light=True)
 
 
 def _claim(store: Store, study: Study, out: Path, resume: bool):

@@ -23,7 +23,7 @@ def extract(responses: dict, run) -> tuple[dict, dict, str | None]:
             v = float(run.scalars[r.scalar])
         elif r.from_ is not None:
             t, y = histories[r.from_]
-            v = derive(t, y, r.op, r.at)
+            v = derive(t, y, r.op, r.at, r.t_min, r.t_max)
         else:
             continue
         if not np.isfinite(v):
@@ -32,9 +32,15 @@ def extract(responses: dict, run) -> tuple[dict, dict, str | None]:
     return scalars, histories, None
 
 
-def derive(t, y, op: str, at: float | None = None) -> float:
+def derive(t, y, op: str, at: float | None = None, t_min: float | None = None, t_max: float | None = None) -> float:
     """A scalar from a history: max, min, value at a time (linear interpolation), integral
-    (trapezoidal), final value."""
+    (trapezoidal), final value; max, min, integral and final over ``[t_min, t_max]`` when given
+    (NaN when the window holds no sample)."""
+    if op != "at" and (t_min is not None or t_max is not None):
+        keep = (t >= (t[0] if t_min is None else t_min)) & (t <= (t[-1] if t_max is None else t_max))
+        if not keep.any():
+            return float("nan")
+        t, y = t[keep], y[keep]
     if op == "max":
         return float(np.max(y))
     if op == "min":

@@ -61,6 +61,7 @@ CASES = [
     ("function without module", "\"neckopt.examples.oscillator:simulate\"", "simulate", "evaluator.function", 10, "pattern"),
     ("history and scalar together", "disp: {history: disp}", "disp: {history: disp, scalar: x}", "responses.disp", 13, "exactly one"),
     ("from a scalar", "disp_max: {scalar: disp_max}", "disp_max: {scalar: disp_max}\n  peak: {from: disp_max, op: max}", "responses.peak.from", 15, "history"),
+    ("window on a direct response", "disp_max: {scalar: disp_max}", "disp_max: {scalar: disp_max, t_max: 0.1}", "responses.disp_max", 14, "only with 'from'"),
     ("jobs zero", "execution: {jobs: 1}", "execution: {jobs: 0}", "execution.jobs", 25, "greater than or equal to 1"),
     ("negative seed", "seed: 3", "seed: -1", "seed", 2, "greater than or equal to 0"),
     ("bad parameter name", "  k3: {", "  3k: {", "parameters.3k", 6, "pattern"),

@@ -41,6 +41,11 @@ def test_derived_responses():
     assert derive(t, y, "at", 0.5) == pytest.approx(1.0)
     assert derive(t, y, "integral") == pytest.approx(2 / np.pi, rel=1e-4)
     assert np.isnan(derive(t, y, "at", 2.0))
+    # over a window: the max of sin(pi t) on [0, 0.25] is sin(pi/4); the integral on [0.5, 1] is 1/pi
+    assert derive(t, y, "max", t_max=0.25) == pytest.approx(np.sin(np.pi / 4))
+    assert derive(t, y, "integral", t_min=0.5) == pytest.approx(1 / np.pi, rel=1e-3)
+    assert derive(t, y, "final", t_max=0.5) == pytest.approx(1.0)
+    assert np.isnan(derive(t, y, "max", t_min=2.0))
 
 
 def test_missing_and_non_finite_responses_make_a_run_failed():

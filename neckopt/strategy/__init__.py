@@ -4,7 +4,7 @@ from . import direct, srsm
 from .context import Context, Record
 from .domain_reduction import contraction, next_region
 
-STRATEGIES = {"srsm": srsm.run, "single_stage": srsm.run, "sequential": srsm.run, "direct": direct.run}
+STRATEGIES = {"srsm": srsm.run, "single_stage": srsm.run, "sequential": srsm.run, "direct": direct.run, "doe": srsm.run}
 
 
 def run(ctx):

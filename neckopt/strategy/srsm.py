@@ -1,7 +1,8 @@
 """SRSM — the Successive Response Surface Method with domain reduction (Stander & Craig 2002);
 ``single_stage`` (one design, one fit, one optimisation, one verification run); and
 ``sequential`` (LS-OPT's sequential strategy: each iteration adds space-filling points over the
-whole design space, the surfaces are fitted to every point so far, no domain reduction).
+whole design space, the surfaces are fitted to every point so far, no domain reduction); and
+``doe`` (one design evaluated and fitted for the analysis, nothing optimised).
 
 Per iteration k (lsopt-methods.md §1): a design in region k that keeps the previous optimum as a
 point, surfaces for every scalar response and a history surface for every curve term, the
@@ -67,6 +68,8 @@ def fit_surfaces(ctx, records, region, surface: str, seed=0):
 def run(ctx) -> Outcome:
     st = ctx.spec.strategy
     space = ctx.space
+    if st.type == "doe":
+        return _doe(ctx)
     single = st.type == "single_stage"
     sequential = st.type == "sequential"        # space-filling points over the whole space, no reduction
     p = min_points(st.surface, space.n)
@@ -172,6 +175,36 @@ def run(ctx) -> Outcome:
         x_prev, r_prev, d_prev, f_prev = x_opt, mv.range, mv.d, f_cur
         anchor = verify
     return Outcome(f"reached the iteration limit ({K})", iterations_done)
+
+
+def _doe(ctx) -> Outcome:
+    """``doe``: evaluate one design over the whole space (or the user's points) and fit the
+    surfaces for the analysis (correlations, ANOVA, Sobol indices); nothing is optimised
+    (LS-OPT's DOE study)."""
+    st, space = ctx.spec.strategy, ctx.space
+    if st.design == "user":
+        X = _user_points(ctx)
+    else:
+        n = points_per_iteration(st.points, st.surface, space.n)
+        try:
+            X = make_design(st.design, space.full, n, design_terms(st.surface), ctx.rng(1, 0),
+                            levels=st.d_optimal.levels, max_candidates=st.d_optimal.max_candidates,
+                            restarts=st.d_optimal.restarts)
+        except DesignError as exc:
+            return Outcome(f"no design: {exc}", 0, failed=True)
+    ctx.progress({"event": "iteration", "iteration": 1, "of": 1})
+    recs = ctx.evaluate(X, 1, "doe")
+    surfaces = _try_fit(ctx, recs, space.full, st.surface, ctx.spec.seed * 1000 + 1)
+    fit = {name: _diag(s) for name, s in {**surfaces[1], **surfaces[0]}.items()} if surfaces else None
+    n_failed = sum(not r.ok for r in recs)
+    # predicted objective NaN (not None): the analysis takes this iteration's points and surfaces
+    ctx.store.save_iteration(1, _iteration_row(ctx, 1, space.full, None, float("nan"), None, float("nan"), float("nan"),
+                                               n_points=len(recs), n_failed=n_failed, n_extra=0, fit=fit,
+                                               note="design of experiments"))
+    ctx.progress({"event": "iteration_done", "iteration": 1, "predicted": float("nan"), "computed": float("nan"),
+                  "design_change": float("nan"), "objective_change": float("nan"), "failed": n_failed})
+    ok = len(recs) - n_failed
+    return Outcome(f"design of experiments: {ok} of {len(recs)} runs succeeded", 1, failed=ok == 0)
 
 
 def _fixed_points(ctx, reuse, anchor, region, k):

@@ -178,6 +178,8 @@ class Response(_Strict):
     from_: str | None = Field(None, alias="from")
     op: Literal["max", "min", "at", "integral", "final"] | None = None
     at: float | None = Field(None, description="time in s for op: at")
+    t_min: float | None = Field(None, description="op over the history from this time on, s")
+    t_max: float | None = Field(None, description="op over the history up to this time, s (e.g. NIC max in the first 0.1 s)")
 
     @model_validator(mode="after")
     def _check(self):
@@ -189,8 +191,10 @@ class Response(_Strict):
                 raise ValueError("'from' needs 'op' (max, min, at, integral, final)")
             if self.op == "at" and self.at is None:
                 raise ValueError("op 'at' needs 'at' (time in s)")
-        elif self.op is not None or self.at is not None:
-            raise ValueError("'op' and 'at' go only with 'from'")
+            if self.t_min is not None and self.t_max is not None and self.t_max <= self.t_min:
+                raise ValueError("'t_max' must be after 't_min'")
+        elif self.op is not None or self.at is not None or self.t_min is not None or self.t_max is not None:
+            raise ValueError("'op', 'at', 't_min' and 't_max' go only with 'from'")
         return self
 
     @property
@@ -369,7 +373,7 @@ class LFOPCOptions(_Strict):
 
 
 class Strategy(_Strict):
-    type: Literal["srsm", "single_stage", "sequential", "direct"] = "srsm"
+    type: Literal["srsm", "single_stage", "sequential", "direct", "doe"] = "srsm"
     iterations: int = Field(10, ge=1, le=1000)
     sampler: Literal["tpe", "cmaes", "random", "qmc"] = Field(
         "tpe", description="direct: the optuna sampler that proposes the points (no metamodel of ours)")

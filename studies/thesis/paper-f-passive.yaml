@@ -1,0 +1,33 @@
+# Paper F: the nine real-world rear-impact pulses of the thesis' Table 3.1 (Folksam recorder
+# data: delta-v, mean and peak acceleration; data/table-3-1.csv) as matched sled pulses, with a head
+# restraint 56.3 mm behind the head, on the passive female model.  A design of experiments
+# (strategy doe, the user's points): no optimisation; the runs table gives NIC max in the first
+# 100 ms and the head-restraint contact times per pulse.  paper_f.py runs this and the active
+# twin and compares passive vs active and injured vs uninjured with t-tests.
+name: thesis-paper-f-passive
+seed: 9
+parameters:
+  DV:   {lower: 2.0,  upper: 6.0}     # velocity change, m/s
+  MEAN: {lower: 15.0, upper: 60.0}    # mean acceleration, m/s²
+  PEAK: {lower: 35.0, upper: 130.0}   # peak acceleration, m/s²
+evaluator:
+  type: headneck
+  model: female50
+  duration: 0.3
+  pulse: {type: sled, shape: matched, delta_v: "{DV}", mean: "{MEAN}", peak: "{PEAK}"}
+  controller: {type: none}
+  muscles: {damping: 0.0, cocontraction: 0.0}
+  head_restraint: {distance: 0.0563}
+  channels: [nic, head_rot_rel_t1, head_cg_x_rel_t1, hr_force]
+responses:
+  nic: {history: nic}                            # m²/s²
+  nic_100: {from: nic, op: max, t_max: 0.1}      # m²/s², first 100 ms (the thesis' NIC max)
+  nic_max: {scalar: nic_max}                   # m²/s², up to the end of head-restraint contact
+  head_rot_max: {scalar: head_rot_max}         # rad, extension relative to T1
+  retraction_max: {scalar: retraction_max}     # m
+  hr_contact_start: {scalar: hr_contact_start} # s
+  hr_contact_end: {scalar: hr_contact_end}     # s
+objective:
+  terms:
+    - {type: response, response: nic_100, goal: min}
+strategy: {type: doe, design: user, points_file: data/table-3-1.csv, surface: linear}

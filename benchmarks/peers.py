@@ -1,9 +1,10 @@
 """neckopt's SRSM against the peers a user would pick instead (optuna TPE and CMA-ES, random
 search, scipy's dual_annealing, bayes_opt with domain reduction), same budget and seeds, through
 ``neckopt bench``: the 3- and 6-parameter head-neck twins at 10 SRSM iterations' worth of runs,
-Hartmann-6 at 240 evaluations, and Hartmann-6 again with noise on the objective.
+Hartmann-6 at 240 evaluations, Hartmann-6 again with noise on the objective, and the CalculiX
+beam twin (E and damping of a real FE model).
 
-    python benchmarks/peers.py [--seeds 10] [--only twin3,twin6,hartmann6,hartmann6-noise]
+    python benchmarks/peers.py [--seeds 10] [--only twin3,twin6,hartmann6,hartmann6-noise,calculix]
 
 Each case is the command printed above its table (``neckopt bench ...``); results go to
 ``results/bench/<case>/`` (bench.csv, bench_runs.csv, best_so_far.csv, report.html).
@@ -27,7 +28,10 @@ CASES = {   # name: (study, options)
     "twin6": ("studies/headneck/twin-apf-6.yaml", {"against": FAST}),
     "hartmann6": ("studies/hartmann6.yaml", {"budget": 240, "against": FAST}),
     "hartmann6-noise": ("studies/hartmann6.yaml", {"budget": 240, "noise": 0.05, "against": FAST}),
+    # CalculiX runs take ~1 s each: 3 seeds (python benchmarks/peers.py --only calculix --seeds 3)
+    "calculix": ("studies/calculix/beam-identification.yaml", {"against": "optuna-tpe,optuna-cmaes,scipy-dual-annealing"}),
 }
+DEFAULT = ["twin3", "twin6", "hartmann6", "hartmann6-noise"]
 COLUMNS = ["method", "best_median", "best_q1", "best_q3", "param_error_median", "evals_to_1pct", "evals_to_10pct",
            "evaluations", "rounds", "wall_s", "evaluator_s", "overhead_s"]
 
@@ -35,7 +39,7 @@ COLUMNS = ["method", "best_median", "best_q1", "best_q3", "param_error_median", 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=10)
-    ap.add_argument("--only", default=",".join(CASES))
+    ap.add_argument("--only", default=",".join(DEFAULT), help=f"cases among {', '.join(CASES)}")
     args = ap.parse_args()
     for name in args.only.split(","):
         study, opts = CASES[name]

@@ -24,3 +24,5 @@ objective:
     - {type: curve_mse, response: tip_uy, target: truth.tip_uy}
 strategy: {type: srsm, iterations: 10, surface: linear}
 execution: {jobs: 2, timeout: 120}
+benchmark:
+  truth: {E: 200000.0, alpha: 800.0}    # make_target.py (no noise)

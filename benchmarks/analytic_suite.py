@@ -6,7 +6,8 @@ scipy's dual_annealing at 10 SRSM iterations' worth of evaluations, 5 seeds each
 
 Per problem it prints the command-equivalent, the median best objective of each method and the
 median evaluations to get within 1 % / 10 % of the known optimum (of |f*|, or absolute 0.01 / 0.1
-where f* = 0).  The study files are written to results/bench/analytic/<problem>.yaml.
+where f* = 0).  The study files are written to results/bench/analytic/<problem>.yaml; a problem whose folder holds
+a finished benchmark is read back, not rerun (delete the folder to rerun it).
 """
 from __future__ import annotations
 
@@ -17,7 +18,8 @@ import pandas as pd
 from scipy.optimize import minimize
 
 from neckopt.bench import bench
-from neckopt.examples.analytic import KNOWN_MINIMA, sphere_centre, two_bar_truss_f, two_bar_truss_g
+from neckopt.study import load_study
+from neckopt.examples.analytic import KNOWN_MINIMA, two_bar_truss_f, two_bar_truss_g
 
 ROOT = Path(__file__).resolve().parent.parent
 PEERS = ["optuna-tpe", "optuna-cmaes", "random", "scipy-dual-annealing"]
@@ -79,10 +81,15 @@ def main():
             out = folder / f"{name}-{surface}"
             print(f"$ neckopt bench {path.relative_to(ROOT)} --seeds {args.seeds} "
                   f"--against {','.join(against) or chr(39) * 2} --output {out.relative_to(ROOT)}", flush=True)
-            res = bench(path, seeds=args.seeds, against=against, output=out)
-            for _, r in res.summary.iterrows():
+            if (out / "bench.csv").exists():              # done by an earlier (interrupted) call
+                summary = pd.read_csv(out / "bench.csv")
+                reference = load_study(path, check_evaluator=False).spec.benchmark.optimum
+            else:
+                res = bench(path, seeds=args.seeds, against=against, output=out)
+                summary, reference = res.summary, res.reference
+            for _, r in summary.iterrows():
                 method = f"neckopt-{surface}" if r["method"] == "neckopt" else r["method"]
-                rows.append({"problem": name, "f*": res.reference, "method": method, "best_median": r["best_median"],
+                rows.append({"problem": name, "f*": reference, "method": method, "best_median": r["best_median"],
                              "evals_to_1pct": r.get("evals_to_1pct"), "evals_to_10pct": r.get("evals_to_10pct"),
                              "evaluations": r["evaluations"], "rounds": r["rounds"], "overhead_s": r["overhead_s"]})
     df = pd.DataFrame(rows)

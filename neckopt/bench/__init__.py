@@ -38,6 +38,7 @@ PEERS = ("optuna-tpe", "optuna-cmaes", "random", "qmc", "scipy-dual-annealing", 
 METHODS = ("neckopt",) + PEERS
 DEFAULT_AGAINST = ("optuna-tpe", "optuna-cmaes", "random", "scipy-dual-annealing", "bayes-opt-sdr")
 _SAMPLERS = {"optuna-tpe": "tpe", "optuna-cmaes": "cmaes", "random": "random", "qmc": "qmc"}
+_SEQUENTIAL = ("scipy-dual-annealing", "bayes-opt-sdr")          # one run per round
 NOISE = "bench_noise"
 PENALTY = 1e3
 
@@ -63,7 +64,8 @@ def bench(study_path, budget: int | None = None, seeds: int = 10, against=DEFAUL
     if (out / "bench.csv").exists():
         raise NeckoptError(f"{out}: holds a benchmark already; give another --output")
     per_iteration = _srsm_runs_per_iteration(study)
-    budget = budget or 1 + study.spec.strategy.iterations * per_iteration
+    st = study.spec.strategy
+    budget = budget or (st.budget if st.type == "direct" else 1 + st.iterations * per_iteration)
     batch = batch or per_iteration
     say = progress or (lambda msg: None)
     reference, ref_note = _reference(study, out)
@@ -115,9 +117,11 @@ def _run_method(study, method, k, budget, batch, noise, folder):
     from ..strategy import Context
     seed = study.spec.seed + k
     st = study.spec.strategy
-    if method == "neckopt":
-        its = max(1, (budget - 1) // _srsm_runs_per_iteration(study)) if st.type != "direct" else st.iterations
-        new_st = st.model_copy(update={"iterations": min(its, 1000)} if st.type != "direct" else {"budget": budget})
+    if method == "neckopt" and st.type == "direct":
+        new_st = st.model_copy(update={"budget": budget})
+    elif method == "neckopt":                 # the iterations that fit in the budget
+        its = max(1, (budget - 1) // _srsm_runs_per_iteration(study))
+        new_st = st.model_copy(update={"iterations": min(its, 1000)})
     elif method in _SAMPLERS:
         new_st = st.model_validate({"type": "direct", "sampler": _SAMPLERS[method], "budget": budget, "batch": batch})
     else:
@@ -148,7 +152,7 @@ def _run_method(study, method, k, budget, batch, noise, folder):
     finally:
         executor.close()
         store.close()
-    return _score(study, method, k, records, wall, timer, noise)
+    return _score(study, method, k, records, wall, timer)
 
 
 class _Timed:
@@ -193,7 +197,7 @@ def _penalised(r) -> float:
     return float(r.objective) + PENALTY * v
 
 
-def _score(study, method, k, records, wall, timer, noise):
+def _score(study, method, k, records, wall, timer):
     """The run each method saw as best, scored noise-free; best-so-far curves by evaluation and round."""
     names = list(study.spec.parameters)
     records = sorted(records, key=lambda r: r.id)
@@ -201,7 +205,7 @@ def _score(study, method, k, records, wall, timer, noise):
     clean = [s - r.terms.get(NOISE, 0.0) if np.isfinite(s) else s for s, r in zip(seen, records)]
     rounds, last = [], None
     for r in records:                       # a new round where the batch (iteration, role) changes
-        batch_id = (r.iteration, r.role) if method in ("neckopt",) or method in _SAMPLERS else r.id
+        batch_id = r.id if method in _SEQUENTIAL else (r.iteration, r.role)
         if batch_id != last:
             rounds.append(1 + (rounds[-1] if rounds else 0))
             last = batch_id

@@ -37,14 +37,16 @@ def d_efficiency(F: np.ndarray) -> float:
 
 
 def candidate_grid(n: int, levels: int = 3, max_candidates: int = 5000, rng=None) -> np.ndarray:
-    """The ``levelsⁿ`` full-factorial grid on ``[-1, 1]ⁿ``, or for many variables a space-filling
-    Latin hypercube (scipy ``random-cd``) of ``max_candidates`` points plus the vertices when few."""
+    """The ``levelsⁿ`` full-factorial grid on ``[-1, 1]ⁿ``, or for many variables a Latin
+    hypercube of ``max_candidates`` points plus the vertices when few.  (Not discrepancy-optimised:
+    scipy's ``random-cd`` takes ~10 s on 5000 points in 10-D, and the exchange only needs the
+    candidates to cover the region.)"""
     if levels ** n <= max_candidates:
         axes = [np.linspace(-1.0, 1.0, levels)] * n
         return np.array(np.meshgrid(*axes, indexing="ij")).reshape(n, -1).T
     from scipy.stats import qmc
     rng = np.random.default_rng(rng)
-    lhs = qmc.LatinHypercube(n, optimization="random-cd", rng=rng).random(max_candidates) * 2 - 1
+    lhs = qmc.LatinHypercube(n, rng=rng).random(max_candidates) * 2 - 1
     if 2 ** n <= max_candidates // 4:
         vertices = np.array(np.meshgrid(*[[-1.0, 1.0]] * n, indexing="ij")).reshape(n, -1).T
         lhs = np.vstack([vertices, lhs])

@@ -162,7 +162,7 @@ def _report_tables(ctx, runs) -> dict:
 
 def _light_report(out, store, study, summary):
     """The report written after every iteration, so a study killed at any moment still has one,
-    marked partial: history, region, iterations, failures (PNG only; about a second — the
+    marked partial: summary, history, iterations, failures (one plot, PNG only — the region,
     curves, fits and analysis come with the final report)."""
     runs = study_runs(store, study)
     write_report(out, study, {}, summary, iterations_frame(store), runs, light=True)

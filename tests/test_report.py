@@ -48,6 +48,6 @@ def test_report_of_a_study_killed_mid_iteration_renders_and_says_it_is_partial(t
     assert len(pd.read_csv(out / "iterations.csv")) == 1
     page = inspect(out / "report.html")
     assert page["partial"]
-    assert {"Summary", "Optimisation history", "Parameters and region of interest", "Failed runs"} <= set(page["titles"])
+    assert {"Summary", "Optimisation history", "Iterations", "Failed runs"} <= set(page["titles"])
     ok, total = page["images"]
-    assert ok == total >= 2 and page["resources"] == 0
+    assert ok == total >= 1 and page["resources"] == 0

@@ -16,26 +16,27 @@ from . import plots
 def write_report(folder, study, tables: dict, summary: dict, iterations: pd.DataFrame, runs: pd.DataFrame,
                  light: bool = False) -> Path:
     """``report.html`` and ``plots/``; ``light``: the per-iteration version written while the
-    study runs (history, region, fits, failures; PNG only; the analysis comes at the end)."""
+    study runs (summary, history, iterations, failures; PNG only; the rest comes at the end)."""
     folder = Path(folder)
     pdir = folder / "plots"
     pdir.mkdir(exist_ok=True)
     plots.PDF = not light
     try:
-        return _write(folder, pdir, study, tables, summary, iterations, runs)
+        return _write(folder, pdir, study, tables, summary, iterations, runs, light)
     finally:
         plots.PDF = True
 
 
-def _write(folder, pdir, study, tables, summary, iterations, runs):
+def _write(folder, pdir, study, tables, summary, iterations, runs, light=False):
     names = list(study.spec.parameters)
     sections = [("Summary", _summary_html(summary))]
     if not iterations.empty and "predicted_objective" in iterations:
         done = iterations.dropna(subset=["predicted_objective"])
         if not done.empty:
             sections.append(("Optimisation history", _img(plots.optimisation_history(done, pdir / "history"))))
-            sections.append(("Parameters and region of interest",
-                             _img(plots.parameter_trajectories(done, names, pdir / "parameters"))))
+            if not light:                  # one panel per parameter: the costly one
+                sections.append(("Parameters and region of interest",
+                                 _img(plots.parameter_trajectories(done, names, pdir / "parameters"))))
         sections.append(("Iterations", _table(iterations)))
     fits = tables.get("fit_history")
     if fits or "accuracy" in tables:

@@ -5,9 +5,9 @@
 name: twin-oscillator-cora
 seed: 7
 parameters:
-  k:  {lower: 500.0, upper: 3000.0}     # 1/s²
-  c:  {lower: 5.0,   upper: 50.0}       # 1/s
-  k3: {lower: 0.0,   upper: 2.0e6}      # 1/(m² s²)
+  k:  {lower: 500.0, upper: 3000.0, unit: 1/s²}     # 1/s²
+  c:  {lower: 5.0,   upper: 50.0, unit: 1/s}       # 1/s
+  k3: {lower: 0.0,   upper: 2.0e6, unit: 1/(m² s²)}      # 1/(m² s²)
 evaluator:
   type: python
   function: "neckopt.examples.oscillator:simulate"

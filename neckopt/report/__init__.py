@@ -31,12 +31,15 @@ def _write(folder, pdir, study, tables, summary, iterations, runs, light=False):
     names = list(study.spec.parameters)
     sections = [("Summary", _summary_html(summary))]
     if not iterations.empty and "predicted_objective" in iterations:
-        done = iterations.dropna(subset=["predicted_objective"])
+        done = iterations.dropna(subset=["predicted_objective"]).copy()
         if not done.empty:
+            done["best_objective"] = [_best_until(runs, k) for k in done["iteration"]]
             sections.append(("Optimisation history", _img(plots.optimisation_history(done, pdir / "history"))))
             if not light:                  # one panel per parameter: the costly one
                 sections.append(("Parameters and region of interest",
-                                 _img(plots.parameter_trajectories(done, names, pdir / "parameters"))))
+                                 _img(plots.parameter_trajectories(
+                                     done, names, pdir / "parameters",
+                                     {n: p.unit for n, p in study.spec.parameters.items()}))))
         sections.append(("Iterations", _table(iterations)))
     fits = tables.get("fit_history")
     if fits or "accuracy" in tables:
@@ -98,6 +101,14 @@ _SELF_CHECK = ("window.addEventListener('load',function(){var im=document.images
                "document.body.setAttribute('data-images',ok+'/'+im.length);"
                "document.body.setAttribute('data-resources',performance.getEntriesByType('resource').length);"
                "document.body.setAttribute('data-sections',document.querySelectorAll('section').length);});")
+
+
+def _best_until(runs: pd.DataFrame, k: int) -> float:
+    """The lowest objective of the successful, feasible runs up to iteration ``k``."""
+    if runs.empty or "objective" not in runs:
+        return float("nan")
+    ok = runs[(runs["status"] == "ok") & (runs["iteration"] <= k) & (runs["violation"].fillna(0) <= 1e-6)]
+    return float(ok["objective"].min()) if len(ok) else float("nan")
 
 
 def _versions() -> str:

@@ -36,6 +36,8 @@ def optimisation_history(its, path_stem):
     k = its["iteration"].to_numpy()
     ax.plot(k, its["predicted_objective"], "o--", label="predicted (metamodel)")
     ax.plot(k, its["computed_objective"], "s-", label="computed (verification run)")
+    if "best_objective" in its:
+        ax.plot(k, its["best_objective"], "k:", label="best run so far")
     ax.set_xlabel("iteration (-)")
     ax.set_ylabel("objective (-)")
     if np.all(its["computed_objective"].dropna() > 0) and len(its["computed_objective"].dropna()):
@@ -45,8 +47,10 @@ def optimisation_history(its, path_stem):
     return _save(fig, path_stem)
 
 
-def parameter_trajectories(its, names, path_stem):
-    """Optimum per iteration with the region of interest as a band (the domain reduction)."""
+def parameter_trajectories(its, names, path_stem, units=None):
+    """Optimum per iteration with the region of interest as a band (the domain reduction);
+    ``units``: {parameter: unit} for the axis labels."""
+    units = units or {}
     plt = _plt()
     fig, axes = plt.subplots(len(names), 1, figsize=(6, 1.8 * len(names) + 0.5), sharex=True, squeeze=False)
     k = its["iteration"].to_numpy()
@@ -54,7 +58,7 @@ def parameter_trajectories(its, names, path_stem):
         ax.fill_between(k, its[f"lower_{n}"], its[f"upper_{n}"], alpha=0.25, step="mid", label="region")
         if n in its:
             ax.plot(k, its[n], "o-", label="optimum")
-        ax.set_ylabel(n)
+        ax.set_ylabel(f"{n} ({units[n]})" if units.get(n) else n)
         ax.grid(alpha=0.3)
     axes[0, 0].legend(loc="upper right", fontsize=8)
     axes[-1, 0].set_xlabel("iteration (-)")

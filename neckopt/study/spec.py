@@ -24,6 +24,7 @@ class Parameter(_Strict):
     upper: float
     start: float | None = Field(None, description="start point; defaults to the centre of the bounds")
     range: float | None = Field(None, gt=0, description="initial subregion width; defaults to upper - lower")
+    unit: str | None = Field(None, description="unit shown in the report's axis labels, e.g. 1/rad, s")
 
     @model_validator(mode="after")
     def _check(self):

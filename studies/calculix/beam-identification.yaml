@@ -4,8 +4,8 @@
 name: calculix-beam-identification
 seed: 3
 parameters:
-  E:     {lower: 150000.0, upper: 250000.0}   # MPa
-  alpha: {lower: 0.0,      upper: 2000.0}     # 1/s
+  E:     {lower: 150000.0, upper: 250000.0, unit: MPa}   # MPa
+  alpha: {lower: 0.0,      upper: 2000.0, unit: 1/s}     # 1/s
 evaluator:
   type: command
   files: [beam_dynamic.inp]

@@ -5,9 +5,9 @@
 name: headneck-twin-apf-3
 seed: 3
 parameters:
-  KP:  {lower: 0.0,   upper: 10.0}     # 1/rad
-  KD:  {lower: 0.0,   upper: 1.0}      # s/rad
-  TND: {lower: 0.010, upper: 0.060}    # s
+  KP:  {lower: 0.0,   upper: 10.0, unit: 1/rad}     # 1/rad
+  KD:  {lower: 0.0,   upper: 1.0, unit: s/rad}      # s/rad
+  TND: {lower: 0.010, upper: 0.060, unit: s}    # s
 constants: {pde: 30000.0}
 evaluator:
   type: headneck

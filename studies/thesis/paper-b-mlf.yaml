@@ -6,9 +6,9 @@
 name: thesis-paper-b-mlf
 seed: 2
 parameters:
-  KP:  {lower: 0.0,   upper: 10.0}     # 1/rad   (MLF: per unit of muscle strain)
-  KD:  {lower: 0.0,   upper: 1.0}      # s/rad   (MLF: s per unit strain)
-  TND: {lower: 0.010, upper: 0.060}    # s
+  KP:  {lower: 0.0,   upper: 10.0, unit: 1/rad}     # 1/rad   (MLF: per unit of muscle strain)
+  KD:  {lower: 0.0,   upper: 1.0, unit: s/rad}      # s/rad   (MLF: s per unit strain)
+  TND: {lower: 0.010, upper: 0.060, unit: s}    # s
 constants: {pde: 30000.0}
 evaluator:
   type: headneck

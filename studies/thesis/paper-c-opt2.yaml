@@ -5,12 +5,12 @@
 name: thesis-paper-c-opt2
 seed: 6
 parameters:
-  KP:  {lower: 0.0,   upper: 10.0}     # 1/rad
-  KD:  {lower: 0.0,   upper: 1.0}      # s/rad
-  TND: {lower: 0.010, upper: 0.060}    # s
-  TNA_a: {lower: 0.005, upper: 0.020}  # s
-  TNA_d: {lower: 0.020, upper: 0.060}  # s
-  TNE:   {lower: 0.010, upper: 0.040}  # s
+  KP:  {lower: 0.0,   upper: 10.0, unit: 1/rad}     # 1/rad
+  KD:  {lower: 0.0,   upper: 1.0, unit: s/rad}      # s/rad
+  TND: {lower: 0.010, upper: 0.060, unit: s}    # s
+  TNA_a: {lower: 0.005, upper: 0.020, unit: s}  # s
+  TNA_d: {lower: 0.020, upper: 0.060, unit: s}  # s
+  TNE:   {lower: 0.010, upper: 0.040, unit: s}  # s
 constants: {pde: 30000.0}
 evaluator:
   type: headneck

@@ -4,10 +4,10 @@
 name: thesis-paper-d-combined
 seed: 2
 parameters:
-  KP:  {lower: 0.0,   upper: 10.0}     # 1/rad   (MLF: per unit of muscle strain)
-  KD:  {lower: 0.0,   upper: 1.0}      # s/rad   (MLF: s per unit strain)
-  TND: {lower: 0.010, upper: 0.060}    # s
-  KP_MLF: {lower: 0.0, upper: 20.0}    # per unit muscle strain
+  KP:  {lower: 0.0,   upper: 10.0, unit: 1/rad}     # 1/rad   (MLF: per unit of muscle strain)
+  KD:  {lower: 0.0,   upper: 1.0, unit: s/rad}      # s/rad   (MLF: s per unit strain)
+  TND: {lower: 0.010, upper: 0.060, unit: s}    # s
+  KP_MLF: {lower: 0.0, upper: 20.0, unit: 1/strain}    # per unit muscle strain
 constants: {pde: 30000.0}
 evaluator:
   type: headneck

@@ -7,16 +7,16 @@
 name: thesis-paper-d-upright
 seed: 4
 parameters:
-  CCO_scm: {lower: 0.0, upper: 0.05}
-  CCO_trapezius: {lower: 0.0, upper: 0.05}
-  CCO_splenius: {lower: 0.0, upper: 0.05}
-  CCO_semispinalis_capitis: {lower: 0.0, upper: 0.05}
-  CCO_levator_scapulae: {lower: 0.0, upper: 0.05}
-  CCO_scalenes: {lower: 0.0, upper: 0.05}
-  CCO_infrahyoid: {lower: 0.0, upper: 0.05}
-  CCO_deep_anterior: {lower: 0.0, upper: 0.05}
-  CCO_deep_posterior: {lower: 0.0, upper: 0.05}
-  CCO_suboccipitals: {lower: 0.0, upper: 0.05}
+  CCO_scm: {lower: 0.0, upper: 0.05, unit: fraction}
+  CCO_trapezius: {lower: 0.0, upper: 0.05, unit: fraction}
+  CCO_splenius: {lower: 0.0, upper: 0.05, unit: fraction}
+  CCO_semispinalis_capitis: {lower: 0.0, upper: 0.05, unit: fraction}
+  CCO_levator_scapulae: {lower: 0.0, upper: 0.05, unit: fraction}
+  CCO_scalenes: {lower: 0.0, upper: 0.05, unit: fraction}
+  CCO_infrahyoid: {lower: 0.0, upper: 0.05, unit: fraction}
+  CCO_deep_anterior: {lower: 0.0, upper: 0.05, unit: fraction}
+  CCO_deep_posterior: {lower: 0.0, upper: 0.05, unit: fraction}
+  CCO_suboccipitals: {lower: 0.0, upper: 0.05, unit: fraction}
 evaluator:
   type: headneck
   model: female50

@@ -5,9 +5,9 @@
 name: thesis-paper-e-psv-apf
 seed: 5
 parameters:
-  KP:  {lower: 0.0,   upper: 10.0}      # 1/rad
-  KD:  {lower: 0.0,   upper: 1.0}       # s/rad
-  TND: {lower: 0.010, upper: 0.060}     # s
+  KP:  {lower: 0.0,   upper: 10.0, unit: 1/rad}      # 1/rad
+  KD:  {lower: 0.0,   upper: 1.0, unit: s/rad}       # s/rad
+  TND: {lower: 0.010, upper: 0.060, unit: s}     # s
 evaluator:
   type: headneck
   model: female50

@@ -5,10 +5,10 @@
 name: thesis-paper-e-psv-cco-apf
 seed: 5
 parameters:
-  CCO: {lower: 0.0, upper: 0.05}        # co-contraction, fraction of full activation (Paper D: up to 4.94 %)
-  KP:  {lower: 0.0,   upper: 10.0}      # 1/rad
-  KD:  {lower: 0.0,   upper: 1.0}       # s/rad
-  TND: {lower: 0.010, upper: 0.060}     # s
+  CCO: {lower: 0.0, upper: 0.05, unit: fraction}        # co-contraction, fraction of full activation (Paper D: up to 4.94 %)
+  KP:  {lower: 0.0,   upper: 10.0, unit: 1/rad}      # 1/rad
+  KD:  {lower: 0.0,   upper: 1.0, unit: s/rad}       # s/rad
+  TND: {lower: 0.010, upper: 0.060, unit: s}     # s
 evaluator:
   type: headneck
   model: female50

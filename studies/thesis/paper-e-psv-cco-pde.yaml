@@ -5,8 +5,8 @@
 name: thesis-paper-e-psv-cco-pde
 seed: 5
 parameters:
-  CCO: {lower: 0.0, upper: 0.05}        # co-contraction, fraction of full activation (Paper D: up to 4.94 %)
-  PDE: {lower: 0.0, upper: 1.0e5}       # parallel damping, Pa s
+  CCO: {lower: 0.0, upper: 0.05, unit: fraction}        # co-contraction, fraction of full activation (Paper D: up to 4.94 %)
+  PDE: {lower: 0.0, upper: 1.0e5, unit: Pa s}       # parallel damping, Pa s
 evaluator:
   type: headneck
   model: female50

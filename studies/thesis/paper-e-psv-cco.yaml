@@ -5,7 +5,7 @@
 name: thesis-paper-e-psv-cco
 seed: 5
 parameters:
-  CCO: {lower: 0.0, upper: 0.05}        # co-contraction, fraction of full activation (Paper D: up to 4.94 %)
+  CCO: {lower: 0.0, upper: 0.05, unit: fraction}        # co-contraction, fraction of full activation (Paper D: up to 4.94 %)
 evaluator:
   type: headneck
   model: female50

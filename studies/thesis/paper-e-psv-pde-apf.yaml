@@ -5,10 +5,10 @@
 name: thesis-paper-e-psv-pde-apf
 seed: 5
 parameters:
-  PDE: {lower: 0.0, upper: 1.0e5}       # parallel damping, Pa s
-  KP:  {lower: 0.0,   upper: 10.0}      # 1/rad
-  KD:  {lower: 0.0,   upper: 1.0}       # s/rad
-  TND: {lower: 0.010, upper: 0.060}     # s
+  PDE: {lower: 0.0, upper: 1.0e5, unit: Pa s}       # parallel damping, Pa s
+  KP:  {lower: 0.0,   upper: 10.0, unit: 1/rad}      # 1/rad
+  KD:  {lower: 0.0,   upper: 1.0, unit: s/rad}       # s/rad
+  TND: {lower: 0.010, upper: 0.060, unit: s}     # s
 evaluator:
   type: headneck
   model: female50

@@ -5,7 +5,7 @@
 name: thesis-paper-e-psv-pde
 seed: 5
 parameters:
-  PDE: {lower: 0.0, upper: 1.0e5}       # parallel damping, Pa s
+  PDE: {lower: 0.0, upper: 1.0e5, unit: Pa s}       # parallel damping, Pa s
 evaluator:
   type: headneck
   model: female50

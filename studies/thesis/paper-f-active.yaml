@@ -8,9 +8,9 @@
 name: thesis-paper-f-active
 seed: 9
 parameters:
-  DV:   {lower: 2.0,  upper: 6.0}     # velocity change, m/s
-  MEAN: {lower: 15.0, upper: 60.0}    # mean acceleration, m/s²
-  PEAK: {lower: 35.0, upper: 130.0}   # peak acceleration, m/s²
+  DV:   {lower: 2.0,  upper: 6.0, unit: m/s}     # velocity change, m/s
+  MEAN: {lower: 15.0, upper: 60.0, unit: m/s²}    # mean acceleration, m/s²
+  PEAK: {lower: 35.0, upper: 130.0, unit: m/s²}   # peak acceleration, m/s²
 evaluator:
   type: headneck
   model: female50

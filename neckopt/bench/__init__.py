@@ -156,20 +156,27 @@ def _run_method(study, method, k, budget, batch, noise, folder):
 
 
 class _Timed:
-    """Wraps the evaluator's ``evaluate`` to add up the time spent simulating (summed over
-    workers when runs are concurrent); the store writes and response extraction around it are
-    the method's overhead, like its own proposals."""
+    """Wraps the evaluator's ``evaluate`` to add up the wall time during which at least one run
+    is being simulated (concurrent runs count once); the store writes and response extraction
+    around it are the method's overhead, like its own proposals."""
 
     def __init__(self, ctx):
-        self.seconds = 0.0
+        import threading
+        self.seconds, self._active, self._since, lock = 0.0, 0, 0.0, threading.Lock()
         inner = ctx.evaluator.evaluate
 
         def evaluate(*args, **kwargs):
-            t0 = time.perf_counter()
+            with lock:
+                if self._active == 0:
+                    self._since = time.perf_counter()
+                self._active += 1
             try:
                 return inner(*args, **kwargs)
             finally:
-                self.seconds += time.perf_counter() - t0
+                with lock:
+                    self._active -= 1
+                    if self._active == 0:
+                        self.seconds += time.perf_counter() - self._since
         ctx.evaluator.evaluate = evaluate
 
 

@@ -21,4 +21,5 @@ fi
 # without its pins and add the pieces it imports
 .venv/bin/python -m pip install --quiet --no-deps 'lasso-python>=2.0,<3'
 .venv/bin/python -m pip install --quiet h5py rich psutil
-.venv/bin/python -m pytest -q -p no:cacheprovider "$@"
+# the tests on every core (pytest-xdist): many wait on subprocesses, kills and sleeps
+.venv/bin/python -m pytest -q -p no:cacheprovider -n auto "$@"

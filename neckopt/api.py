@@ -11,7 +11,7 @@ from . import evaluators, execution, strategy
 from .analysis import analyze
 from .errors import NeckoptError
 from .report import write_report
-from .results import Best, Results, iterations_frame, open_results, study_runs, write_views
+from .results import Best, Results, open_results, write_views
 from .store import Store, write_atomic
 from .strategy import Context
 from .study import Study, load_study
@@ -53,8 +53,7 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
         outcome = strategy.run(ctx)
         state = "failed" if outcome.failed else "finished"
         store.set_meta(state=state, stop_reason=outcome.stop_reason)
-        summary = write_views(out, store, study)
-        _analysis_and_report(ctx, out, summary)
+        _analysis_and_report(ctx, out, write_views(out, store, study))
     finally:
         if executor is not None:
             executor.close()
@@ -106,8 +105,7 @@ def rebuild_report(folder) -> Path:
     store = Store(folder)
     try:
         ctx = Context(study, store, None, None)
-        summary = write_views(folder, store, study)
-        _analysis_and_report(ctx, folder, summary)
+        _analysis_and_report(ctx, folder, write_views(folder, store, study))
     finally:
         store.close()
     return folder / "report.html"
@@ -146,11 +144,10 @@ def sensitivity(folder):
     return table, folder / "sensitivity.csv"
 
 
-def _analysis_and_report(ctx, out, summary):
-    runs = study_runs(ctx.store, ctx.study)
-    tables = analyze(ctx, out, runs)
-    tables.update(_report_tables(ctx, runs))
-    write_report(out, ctx.study, tables, summary, iterations_frame(ctx.store), runs)
+def _analysis_and_report(ctx, out, views):
+    tables = analyze(ctx, out, views.runs)
+    tables.update(_report_tables(ctx, views.runs))
+    write_report(out, ctx.study, tables, views.summary, views.iterations, views.runs)
 
 
 def _report_tables(ctx, runs) -> dict:
@@ -160,12 +157,11 @@ def _report_tables(ctx, runs) -> dict:
     return {"fit_history": fits, "curves": curve_bundles(ctx, runs)}
 
 
-def _light_report(out, store, study, summary):
+def _light_report(out, study, views):
     """The report written after every iteration, so a study killed at any moment still has one,
     marked partial: summary, history, iterations, failures (one plot, PNG only — the region,
     curves, fits and analysis come with the final report)."""
-    runs = study_runs(store, study)
-    write_report(out, study, {}, summary, iterations_frame(store), runs, light=True)
+    write_report(out, study, {}, views.summary, views.iterations, views.runs, light=True)
 
 
 def _claim(store: Store, study: Study, out: Path, resume: bool):
@@ -186,9 +182,9 @@ def _claim(store: Store, study: Study, out: Path, resume: bool):
 def _with_views(progress, out, store, study):
     def handler(event):
         if event.get("event") == "iteration_done":
-            summary = write_views(out, store, study)
-            _light_report(out, store, study, summary)
-            event = {**event, "summary": summary}
+            views = write_views(out, store, study)
+            _light_report(out, study, views)
+            event = {**event, "summary": views.summary}
         if progress is not None:
             progress(event)
     return handler

@@ -98,8 +98,17 @@ def summary(store: Store, runs: pd.DataFrame, iterations: pd.DataFrame, paramete
     return out
 
 
-def write_views(folder, store: Store, study) -> dict:
-    """Rewrite ``runs.csv``, ``iterations.csv`` and ``summary.json`` atomically; return the summary."""
+@dataclass
+class Views:
+    """What ``write_views`` wrote: the summary and the runs and iterations tables (for the report)."""
+
+    summary: dict
+    runs: pd.DataFrame
+    iterations: pd.DataFrame
+
+
+def write_views(folder, store: Store, study) -> Views:
+    """Rewrite ``runs.csv``, ``iterations.csv`` and ``summary.json`` atomically."""
     folder = Path(folder)
     spec = study.spec
     names = list(spec.parameters)
@@ -109,7 +118,7 @@ def write_views(folder, store: Store, study) -> dict:
     write_atomic(folder / "iterations.csv", its.to_csv(index=False))
     summ = summary(store, runs, its, names, spec.seed)
     write_atomic(folder / "summary.json", json.dumps(summ, indent=2) + "\n")
-    return summ
+    return Views(summ, runs, its)
 
 
 def scalar_responses(spec) -> list[str]:
@@ -164,5 +173,5 @@ def open_results(folder) -> Results:
     return Results(folder)
 
 
-__all__ = ["write_views", "open_results", "Results", "Best", "best_run", "runs_frame", "study_runs", "iterations_frame",
+__all__ = ["write_views", "Views", "open_results", "Results", "Best", "best_run", "runs_frame", "study_runs", "iterations_frame",
            "rating_names"]

@@ -22,6 +22,7 @@ method's answer — the run it saw as best — is scored on the noise-free objec
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import math
@@ -40,7 +41,6 @@ DEFAULT_AGAINST = ("optuna-tpe", "optuna-cmaes", "random", "scipy-dual-annealing
 _SAMPLERS = {"optuna-tpe": "tpe", "optuna-cmaes": "cmaes", "random": "random", "qmc": "qmc"}
 _SEQUENTIAL = ("scipy-dual-annealing", "bayes-opt-sdr")          # one run per round
 NOISE = "bench_noise"
-PENALTY = 1e3
 
 
 @dataclasses.dataclass
@@ -113,8 +113,7 @@ def _with_noise(study, noise):
 
 
 def _run_method(study, method, k, budget, batch, noise, folder):
-    from .. import evaluators, execution, strategy
-    from ..strategy import Context
+    from .. import strategy
     seed = study.spec.seed + k
     st = study.spec.strategy
     if method == "neckopt" and st.type == "direct":
@@ -129,17 +128,11 @@ def _run_method(study, method, k, budget, batch, noise, folder):
     variant = _variant(study, seed=seed, strategy=new_st)
     if noise > 0:
         variant = _with_noise(variant, noise)
-    folder.mkdir(parents=True, exist_ok=True)
-    store = Store(folder)
-    evaluator = evaluators.create(variant)
-    if noise > 0:
-        evaluator = NoisyEvaluator(evaluator, noise, seed, list(study.spec.parameters))
-    executor = execution.create(variant.spec.execution, folder=folder)
-    ctx = Context(variant, store, evaluator, executor)
-    timer = _Timed(ctx)
-    t0 = time.perf_counter()
-    try:
-        store.set_meta(study_hash=variant.evaluation_hash(), seed=seed, name=variant.spec.name, state="running")
+    wrap = (lambda ev: NoisyEvaluator(ev, noise, seed, list(study.spec.parameters))) if noise > 0 else None
+    with _context(variant, folder, wrap) as ctx:
+        timer = _Timed(ctx)
+        t0 = time.perf_counter()
+        ctx.store.set_meta(study_hash=variant.evaluation_hash(), seed=seed, name=variant.spec.name, state="running")
         if method == "neckopt" or method in _SAMPLERS:
             strategy.run(ctx)
         elif method == "scipy-dual-annealing":
@@ -147,12 +140,26 @@ def _run_method(study, method, k, budget, batch, noise, folder):
         else:
             _bayes_opt_sdr(ctx, budget, seed)
         wall = time.perf_counter() - t0
-        store.set_meta(state="finished")
-        records = [ctx.record(row) for row in store.runs()]
+        ctx.store.set_meta(state="finished")
+        records = [ctx.record(row) for row in ctx.store.runs()]
+    return _score(study, method, k, records, wall, timer)
+
+
+@contextlib.contextmanager
+def _context(study, folder, wrap_evaluator=None):
+    """A Context on a store in ``folder`` with the study's evaluator (optionally wrapped) and
+    executor, closed afterwards."""
+    from .. import evaluators, execution
+    from ..strategy import Context
+    folder.mkdir(parents=True, exist_ok=True)
+    store = Store(folder)
+    evaluator = evaluators.create(study)
+    executor = execution.create(study.spec.execution, folder=folder)
+    try:
+        yield Context(study, store, wrap_evaluator(evaluator) if wrap_evaluator else evaluator, executor)
     finally:
         executor.close()
         store.close()
-    return _score(study, method, k, records, wall, timer)
 
 
 class _Timed:
@@ -198,10 +205,9 @@ class NoisyEvaluator:
 
 
 def _penalised(r) -> float:
-    if not r.ok:
-        return math.inf
-    v = max(r.violation, 0.0) if np.isfinite(r.violation) else 0.0
-    return float(r.objective) + PENALTY * v
+    """What the methods are told (direct.penalised), +inf for a failed run."""
+    from ..strategy.direct import penalised
+    return penalised(r) if r.ok else math.inf
 
 
 def _score(study, method, k, records, wall, timer):
@@ -312,18 +318,8 @@ def _reference(study, out):
         return float(b.optimum), "known optimum (study file)"
     if not b.truth or set(b.truth) != set(study.spec.parameters):
         return None, "no known optimum"
-    from .. import evaluators, execution
-    from ..strategy import Context
-    folder = out / "truth"
-    folder.mkdir(parents=True, exist_ok=True)
-    store = Store(folder)
-    executor = execution.create(study.spec.execution, folder=folder)
-    try:
-        ctx = Context(study, store, evaluators.create(study), executor)
+    with _context(study, out / "truth") as ctx:
         r = ctx.evaluate(np.array([[b.truth[n] for n in ctx.space.names]]), 0, "truth")[0]
-    finally:
-        executor.close()
-        store.close()
     return (float(r.objective) if r.ok else None), "objective at the truth (the target's noise floor)"
 
 

@@ -17,6 +17,7 @@ import warnings
 
 import numpy as np
 
+from ..results import FEASIBLE_TOL
 from .srsm import Outcome, _iteration_row
 
 PENALTY = 1e3     # per unit of the scaled constraint violation (the ASA default penalty)
@@ -62,10 +63,9 @@ def run(ctx) -> Outcome:
         records = ctx.evaluate(X, k, "trial")
         for t, r in zip(trials, records):
             if r.ok:
-                viol = max(float(r.violation), 0.0) if np.isfinite(r.violation) else 0.0
                 if uses_constraints:
-                    t.set_constraint("violation", viol)
-                study.tell(t, float(r.objective) + PENALTY * viol)
+                    t.set_constraint("violation", violation(r))
+                study.tell(t, penalised(r))
             else:
                 study.tell(t, state=TrialState.FAIL)
         for r in records:
@@ -89,11 +89,21 @@ def run(ctx) -> Outcome:
     return Outcome(f"used the budget of {st.budget} evaluations ({rounds} rounds of up to {st.batch})", rounds)
 
 
+def violation(r) -> float:
+    """A successful record's constraint violation, 0 when feasible or unconstrained."""
+    return max(float(r.violation), 0.0) if np.isfinite(r.violation) else 0.0
+
+
+def penalised(r) -> float:
+    """What a black-box optimiser is told for a successful record."""
+    return float(r.objective) + PENALTY * violation(r)
+
+
 def _better(a, b) -> bool:
     """Feasible before infeasible, then the lower objective (the rule of results.best_run)."""
-    va, vb = max(a.violation, 0.0) if np.isfinite(a.violation) else 0.0, max(b.violation, 0.0) if np.isfinite(b.violation) else 0.0
-    if (va <= 1e-6) != (vb <= 1e-6):
-        return va <= 1e-6
-    if va > 1e-6:
+    va, vb = violation(a), violation(b)
+    if (va <= FEASIBLE_TOL) != (vb <= FEASIBLE_TOL):
+        return va <= FEASIBLE_TOL
+    if va > FEASIBLE_TOL:
         return (va, a.objective) < (vb, b.objective)
     return a.objective < b.objective

@@ -54,10 +54,7 @@ class KrigingSurface(ScoreSurface):
         k(z, X)) because the optimisers call it point by point and sklearn's ``predict`` spends
         ~10x longer validating its input than computing."""
         gp = self.gp
-        k = np.zeros((len(Z), len(gp.X_train_)))
-        for c, ell in _se_terms(gp.kernel_):
-            d = (Z[:, None, :] - gp.X_train_[None, :, :]) / ell
-            k += c * np.exp(-0.5 * np.sum(d * d, axis=2))
+        k = sum(kk for _, _, kk in _se_cross(gp, Z))
         alpha = gp.alpha_.reshape(len(gp.X_train_), -1)
         return (k @ alpha) * np.atleast_1d(gp._y_train_std) + np.atleast_1d(gp._y_train_mean)
 
@@ -66,10 +63,8 @@ class KrigingSurface(ScoreSurface):
         gp = self.gp
         z = self.region.to_unit(np.asarray(x, float))
         dk = np.zeros_like(gp.X_train_)
-        for c, ell in _se_terms(gp.kernel_):
-            d = (z[None, :] - gp.X_train_) / ell
-            k = c * np.exp(-0.5 * np.sum(d * d, axis=1))
-            dk -= k[:, None] * d / ell                                 # (N x n)
+        for ell, d, k in _se_cross(gp, z[None, :]):
+            dk -= k[0][:, None] * d[0] / ell                           # (N x n)
         alpha = gp.alpha_.reshape(len(dk), -1)                         # (N x outputs)
         std = np.atleast_1d(gp._y_train_std).astype(float)
         return self._to_outputs((alpha.T @ dk) * std[:, None] * (2.0 / self.region.width)[None, :])
@@ -101,6 +96,14 @@ def _se_terms(kernel):
     if isinstance(kernel, Product) and isinstance(kernel.k1, ConstantKernel) and isinstance(kernel.k2, RBF):
         return [(kernel.k1.constant_value, np.asarray(kernel.k2.length_scale, float))]
     return []                                                          # the noise term
+
+
+def _se_cross(gp, Z):
+    """Per squared-exponential term of the fitted kernel: its length scales, the scaled
+    differences d = (z - x_i)/ℓ (M x N x n) and k(z, x_i) = c exp(-½ |d|²) (M x N)."""
+    for c, ell in _se_terms(gp.kernel_):
+        d = (Z[:, None, :] - gp.X_train_[None, :, :]) / ell
+        yield ell, d, c * np.exp(-0.5 * np.sum(d * d, axis=2))
 
 
 def _loo(gp) -> np.ndarray:

@@ -79,11 +79,7 @@ def accuracy_table(ctx, surfaces, recs):
     terms = model.term_values_many(X)
     rows = []
     for name, srf in scalars.items():
-        if hasattr(srf, "leverage"):                       # polynomial: e_i / (1 - h_ii)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                loo = srf.residuals[:, 0] / (1 - srf.leverage)
-        else:
-            loo = np.ravel(srf.loo_residuals)
+        loo = np.ravel(srf.loo_residuals)                  # every surface has its leave-one-out residuals
         for i, r in enumerate(recs):
             y = r.scalars[name]
             rows.append({"output": name, "kind": "response", "run": r.id, "computed": y, "predicted": pred[name][i, 0],

@@ -67,6 +67,7 @@ class PolynomialSurface:
             sigma = np.sqrt(sse / dof) if dof > 0 else np.full_like(sse, np.nan)
         self.residuals = resid
         self.leverage = h
+        self.loo_residuals = loo[:, 0] if self._single else loo     # PRESS residuals e_i / (1 - h_ii)
         self.diagnostics = FitDiagnostics(N, p, r2, r2_adj, np.sqrt(sse / N), sigma, press,
                                           np.sqrt(press / N), r2_pred)
         return self

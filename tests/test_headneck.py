@@ -203,9 +203,9 @@ def test_active_female_58_kmh_is_plausible(sled_runs):
     assert 0.080 <= t[retraction.argmax()] <= 0.160
 
 
-@pytest.mark.xfail(strict=True, reason="not met: at the C0–C1 peak retraction (128 ms) the head is 11° "
-                   "extended relative to the neck link (the link 16° extended); the S-shape exists only "
-                   "early (head -1.6° flexed relative to the link at 59 ms). Issue #3 stays open.")
+@pytest.mark.xfail(strict=True, reason="not met: at the C0–C1 peak retraction (145 ms) the head is 2.7° "
+                   "extended relative to the neck link (the link 20° extended); the S-shape exists only "
+                   "early (head -1.7° flexed relative to the link at 65 ms). Issue #3 stays open.")
 def test_active_female_58_kmh_shows_the_s_shape(sled_runs):
     h = sled_runs[1].histories
     i = np.argmin(h["oc_x_rel_t1"][1])                 # peak retraction of C0–C1
@@ -226,6 +226,14 @@ def test_isometric_strength_about_c7t1():
     ext, flex = model.isometric_moments("female50")
     assert 25 <= ext[0] <= 55
     assert 15 <= -flex[0] <= 35
+
+
+def test_flexor_and_extensor_groups_act_as_such_at_every_joint():
+    """§4.5's 2-D functions summed: the flexor groups together flex, the extensor groups extend,
+    every level from C7–T1 to C0–C1 (SCM alone extends C0–C1; the infrahyoid and deep anterior
+    groups outweigh it)."""
+    ext, flex = model.isometric_moments("female50")
+    assert (ext > 5).all() and (flex < -5).all(), (ext, flex)
 
 
 # 10 ------------------------------------------------------------------------------------------

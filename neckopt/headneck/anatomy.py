@@ -115,10 +115,15 @@ GROUPS = (
         ("scalenus_med", 368.2 / 711, _h(("t1", (14, -18)), ("c3", (-2, 84))), False),
         ("scalenus_post", 178.4 / 711, _h(("t1", (11, -49)), ("c5", (-2, 54))), False),
     )),
+    # Infrahyoid, "head/neck flexor (via hyoid)" (§4.5): the hyoid and the thyroid cartilage hang
+    # from the skull and mandible by the suprahyoid group, which the lumped set leaves out, so
+    # the upper ends ride on the head (E).  HYOID fixes them to C3 because it models the
+    # suprahyoids separately (C1 -> skull); on C3 here, the flexor group's moment about C0–C1 was
+    # +0.4 N m (net extension, from SCM) instead of -6.7 N m.
     MuscleGroup("infrahyoid", 260.0, True, (   # sternohyoid 68.2, sternothyroid 102.8, omohyoid 88.8
-        ("sterno_hyoid", 68.2 / 260, _h(("c3", (65, 51)), ("t1", (33, -49))), True),
-        ("sterno_thyroid", 102.8 / 260, _h(("c3", (48, 31)), ("t1", (33, -56))), True),
-        ("omo_hyoid", 88.8 / 260, _h(("c3", (59, 61)), ("t1", (26, 10))), True),
+        ("sterno_hyoid", 68.2 / 260, _h(("head", (65, 51)), ("t1", (33, -49))), True),
+        ("sterno_thyroid", 102.8 / 260, _h(("head", (48, 31)), ("t1", (33, -56))), True),
+        ("omo_hyoid", 88.8 / 260, _h(("head", (59, 61)), ("t1", (26, 10))), True),
     )),
     MuscleGroup("splenius", 698.0, False, (   # capitis 500 (two HYOID parts), cervicis 198
         ("splen_cap_c6", 250.0 / 698, _h(("c6", (-52, 39)), ("head", (-47, 143))), True),

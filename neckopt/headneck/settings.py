@@ -104,7 +104,7 @@ class Joints(_Strict):
     damping (× HYOID's), and the large-angle branch beyond the data, per direction (× theta_s).
     The defaults are the PMHS calibration (studies/validation/stemper2004-1.8ms.yaml)."""
 
-    stiffness_scale: Pos = Field(2.0, description="calibrated on Stemper 2004 (at the study's upper bound)")
+    stiffness_scale: Pos = Field(1.55, description="calibrated on Stemper 2004 (1.550)")
     damping_scale: NonNeg = Field(0.1, description="calibrated on Stemper 2004 (at the study's lower bound)")
     large_angle: LargeAngle | None = None
 

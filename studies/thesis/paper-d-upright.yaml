@@ -3,7 +3,7 @@
 # pulse, 0.2 s; the objective is the head's rotation and vertical displacement against zero
 # (data/upright_target.csv), scaled so 0.01 rad and 1 mm count alike.  The thesis grouped the
 # VIVA muscles into eight groups (Olafsdottir 2019); the reduced model has ten.  Without
-# co-contraction the head flexes 16 degrees in 0.2 s; 2 % everywhere extends it 7 degrees.
+# co-contraction the head flexes 16 degrees in 0.2 s; 2 % everywhere extends it 3 degrees.
 name: thesis-paper-d-upright
 seed: 4
 parameters:

@@ -1,0 +1,97 @@
+"""Can the female model show Sato 2014's S-shape (spec §7 check 8) anywhere inside the cited
+parameter ranges?  Issue #3's open sub-check.  Female50, APF + PDE + co-contraction, 5.8 km/h
+sled pulse; a Latin hypercube over the controller, activation, damping and co-contraction ranges
+below, each design scored by the S-shape margin at the peak retraction of the C0–C1 joint:
+min(head flexion relative to the neck link, link extension relative to T1), in degrees
+(> 0: the S-shape is there).  Prints the distribution, the best designs with the other check-8
+figures, and the same search with the SCM's APF weight at 0.
+
+    python benchmarks/headneck_s_shape.py [--designs 2048] [--seed 1]
+"""
+import argparse
+
+import numpy as np
+from scipy.stats import qmc
+
+from neckopt.headneck import simulate
+
+# name: (lower, upper, source)
+RANGES = {
+    "KP": (0.0, 20.0, "1/rad; spec §4 study bounds"),
+    "KD": (0.0, 2.0, "s/rad; spec §4 study bounds"),
+    "TND": (0.004, 0.030, "s; thesis Table 4.1 4.23 ms to Wochner 2022 25 ms"),
+    "TNE": (0.010, 0.040, "s; Winters 1995, DSEM (data §5)"),
+    "TNA_a": (0.005, 0.020, "s; Winters 1995, OpenSim (data §5)"),
+    "TNA_d": (0.020, 0.060, "s; Winters 1995, OpenSim (data §5)"),
+    "CCO": (0.0, 0.05, "fraction; Paper D/E levels"),
+    "PDE": (2.0e4, 4.0e4, "Pa s; thesis §5: 5-10 x 0.004 kN ms/mm2"),
+}
+SLED = {"type": "sled", "delta_v": 1.61, "peak": 42.0}
+DEFAULTS = {"controller": {"type": "apf"}, "muscles": {"damping": 3.0e4, "cocontraction": 0.02}}
+
+
+def settings(scm_weight=1.0):
+    return {"pulse": SLED, "duration": 0.3,
+            "controller": {"type": "apf", "kp": "{KP}", "kd": "{KD}", "delay": "{TND}",
+                           "weights": {"scm": scm_weight}},
+            "activation": {"tne": "{TNE}", "tna_a": "{TNA_a}", "tna_d": "{TNA_d}"},
+            "muscles": {"damping": "{PDE}", "cocontraction": "{CCO}"}}
+
+
+def score(run):
+    """S-shape margin (deg) and the other check-8 figures of one run."""
+    h = run.histories
+    t, oc = h["oc_x_rel_t1"]
+    i = int(np.argmin(oc))
+    head_link = np.degrees(h["head_rot_rel_link"][1][i])
+    link = np.degrees(h["link_rot_rel_t1"][1][i])
+    x = h["head_cg_x_rel_t1"][1]
+    j = int(np.argmin(x))
+    head_max = np.degrees(h["head_rot_rel_t1"][1].max())
+    plausible = 10 <= head_max <= 45 and 0.020 <= -x[j] <= 0.080 and 0.080 <= t[j] <= 0.160
+    return dict(margin=min(-head_link, link), head_link=head_link, link=link, t_oc=t[i] * 1e3,
+                head_max=head_max, retraction=-x[j] * 1e3, t_retraction=t[j] * 1e3, plausible=plausible)
+
+
+def search(n, seed, scm_weight):
+    names = list(RANGES)
+    lo, hi = np.array([RANGES[k][0] for k in names]), np.array([RANGES[k][1] for k in names])
+    X = qmc.scale(qmc.LatinHypercube(d=len(names), seed=seed).random(n), lo, hi)
+    runs = simulate(settings(scm_weight), [dict(zip(names, map(float, x))) for x in X])
+    return [(score(r), dict(zip(names, x))) for r, x in zip(runs, X) if r.ok]
+
+
+def report(title, rows, top=5):
+    m = np.array([s["margin"] for s, _ in rows])
+    ok = [(s, x) for s, x in rows if s["plausible"]]
+    print(f"\n{title}: {len(rows)} designs ran; S-shape margin (deg) median {np.median(m):.2f}, "
+          f"90th percentile {np.percentile(m, 90):.2f}, max {m.max():.2f}; "
+          f"{int((m > 0).sum())} with margin > 0, {int((m > 1).sum())} > 1 deg; "
+          f"{len(ok)} meet the other check-8 ranges, of which {sum(s['margin'] > 0 for s, _ in ok)} > 0")
+    for s, x in sorted(ok, key=lambda r: -r[0]["margin"])[:top]:
+        print(f"  margin {s['margin']:+.2f}  head/link {s['head_link']:+.2f}  link {s['link']:.1f}  "
+              f"at {s['t_oc']:.0f} ms | head max {s['head_max']:.1f}  retraction {s['retraction']:.1f} mm "
+              f"at {s['t_retraction']:.0f} ms | " + " ".join(f"{k}={v:.3g}" for k, v in x.items()))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--designs", type=int, default=2048)
+    ap.add_argument("--seed", type=int, default=1)
+    a = ap.parse_args()
+    for k, (lo, hi, src) in RANGES.items():
+        print(f"{k:6s} {lo:g} – {hi:g}  ({src})")
+    run = simulate({"pulse": SLED, "duration": 0.3, **DEFAULTS})[0]
+    s = score(run)
+    hl = run.histories["head_rot_rel_link"]
+    k = int(np.argmin(hl[1]))
+    print(f"\nshipped defaults (APF, PDE 3e4 Pa s, CCo 2 %): at the C0–C1 peak retraction "
+          f"({s['t_oc']:.0f} ms) head/link {s['head_link']:+.2f} deg, link {s['link']:.1f} deg; "
+          f"the head is most flexed relative to the link at {hl[0][k] * 1e3:.0f} ms "
+          f"({np.degrees(hl[1][k]):+.2f} deg)")
+    report("APF weights 1 (the spec's default)", search(a.designs, a.seed, 1.0))
+    report("SCM's APF weight 0 (the other groups 1)", search(a.designs, a.seed, 0.0))
+
+
+if __name__ == "__main__":
+    main()

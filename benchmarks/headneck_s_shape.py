@@ -23,8 +23,8 @@ RANGES = {
     "TNE": (0.010, 0.040, "s; Winters 1995, DSEM (data §5)"),
     "TNA_a": (0.005, 0.020, "s; Winters 1995, OpenSim (data §5)"),
     "TNA_d": (0.020, 0.060, "s; Winters 1995, OpenSim (data §5)"),
-    "CCO": (0.0, 0.05, "fraction; Paper D/E levels"),
-    "PDE": (2.0e4, 4.0e4, "Pa s; thesis §5: 5-10 x 0.004 kN ms/mm2"),
+    "CCO": (0.0, 0.05, "fraction; the Paper D/E study bounds"),
+    "PDE": (2.0e4, 4.0e4, "Pa s; thesis, discussion of Paper E: 5-10 x 0.004 kN ms/mm2"),
 }
 SLED = {"type": "sled", "delta_v": 1.61, "peak": 42.0}
 DEFAULTS = {"controller": {"type": "apf"}, "muscles": {"damping": 3.0e4, "cocontraction": 0.02}}

@@ -13,11 +13,10 @@ from pathlib import Path
 import pandas as pd
 
 from neckopt.bench import bench
+from neckopt.study import load_study
 
 ROOT = Path(__file__).resolve().parent.parent
 STUDIES = {"linear SRSM": "studies/headneck/twin-apf-6.yaml", "kriging sequential": "studies/headneck/twin-apf-6-kriging.yaml"}
-TRUTH = {"KP": 1.0, "KD": 0.08, "TND": 0.025, "TNA_a": 0.010, "TNA_d": 0.040, "TNE": 0.025}
-RANGE = {"KP": 10.0, "KD": 1.0, "TND": 0.05, "TNA_a": 0.015, "TNA_d": 0.04, "TNE": 0.03}
 
 
 def main():
@@ -26,12 +25,15 @@ def main():
     args = ap.parse_args()
     rows = []
     for label, study in STUDIES.items():
+        spec = load_study(ROOT / study, check_evaluator=False).spec        # truth and bounds
+        truth = spec.benchmark.truth
+        width = {n: spec.parameters[n].upper - spec.parameters[n].lower for n in truth}
         out = ROOT / "results" / "bench" / ("twin6-" + label.split()[0])
         print(f"$ neckopt bench {study} --seeds {args.seeds} --against '' --output {out.relative_to(ROOT)}", flush=True)
         res = bench(ROOT / study, seeds=args.seeds, against=(), output=out)
         for _, r in res.runs.iterrows():
             row = {"strategy": label, "seed": r["seed"], "objective": r["best"], "worst_error": r["param_error"]}
-            row.update({f"err_{n}": abs(r[n] - TRUTH[n]) / RANGE[n] for n in TRUTH})
+            row.update({f"err_{n}": abs(r[n] - v) / width[n] for n, v in truth.items()})
             row.update({"evaluations": r["evaluations"], "wall_s": r["wall_s"]})
             rows.append(row)
     df = pd.DataFrame(rows)

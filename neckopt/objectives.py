@@ -12,6 +12,7 @@ Constraints ``lower <= response <= upper`` are written ``g <= 0`` with ``g`` sca
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -196,6 +197,16 @@ def _rating_options(term) -> dict:
     return opts
 
 
+class _MSEForm(NamedTuple):
+    """The curve-MSE terms in QR form (:meth:`SurrogateObjective._mse_form`)."""
+
+    R: np.ndarray            # weighted, stacked R̃ of every curve-MSE term
+    q: np.ndarray
+    const: float
+    per: dict                # term name -> (R̃, q̃, ẽ), unweighted
+    rest: list               # the other objective terms, evaluated from predictions
+
+
 class SurrogateObjective:
     """The composite objective and constraints on fitted surfaces.
 
@@ -229,8 +240,8 @@ class SurrogateObjective:
         A term's MSE is ‖Cᵀφ − y‖² / (P s²) with C the p x P coefficients of its history surface.
         With Cᵀ = QR (reduced QR) it equals (‖Rφ − Qᵀy‖² + ‖y − QQᵀy‖²) / (P s²): exact, both
         parts non-negative (no cancellation), and O(p²) per evaluation instead of O(pP) — the
-        optimiser calls it tens of thousands of times per iteration.  Returns per term
-        ``(R̃, q̃, ẽ)`` with the 1/(√P s) folded in, and the weighted stack of all of them."""
+        optimiser calls it tens of thousands of times per iteration.  Per term ``(R̃, q̃, ẽ)`` with
+        the 1/(√P s) folded in, the weighted stack of all of them, and the other terms."""
         per = {}
         for t in self.terms:
             if not (isinstance(t, CurveTerm) and t.kind == "curve_mse"):
@@ -245,7 +256,7 @@ class SurrogateObjective:
         R = np.vstack([w[n] * per[n][0] for n in per])
         q = np.concatenate([w[n] * per[n][1] for n in per])
         const = sum(w[n] ** 2 * per[n][2] for n in per)
-        return R, q, const, per
+        return _MSEForm(R, q, const, per, [t for t in self.terms if t.name not in per])
 
     def predict(self, x) -> dict:
         if not self._stacked:
@@ -274,7 +285,7 @@ class SurrogateObjective:
     def term_values_many(self, X) -> dict:
         """Objective-term values at many points (the MSE vectorised, ratings one by one)."""
         X = np.atleast_2d(np.asarray(X, float))
-        out, shortcut = {}, self._mse[3] if self._stacked and self._mse is not None else {}
+        out, shortcut = {}, self._mse.per if self._stacked and self._mse is not None else {}
         if shortcut:
             from .terms import model_matrix
             Phi = model_matrix(self.region.to_unit(X), self.E)
@@ -304,12 +315,11 @@ class SurrogateObjective:
     def fun(self, x) -> float:
         if self._stacked and self._mse is not None:
             from .terms import model_matrix
-            R, q, const, names = self._mse
+            m = self._mse
             phi = model_matrix(self.region.to_unit(x)[None, :], self.E)[0]
-            r = R @ phi - q
-            rest = [t for t in self.terms if t.name not in names]
-            pred = self.predict(x) if rest else {}
-            return float(r @ r + const + sum(t.weight * t.from_prediction(pred)[0] for t in rest))
+            r = m.R @ phi - m.q
+            pred = self.predict(x) if m.rest else {}
+            return float(r @ r + m.const + sum(t.weight * t.from_prediction(pred)[0] for t in m.rest))
         pred = self.predict(x)
         return float(sum(t.weight * t.from_prediction(pred)[0] for t in self.terms))
 
@@ -320,15 +330,15 @@ class SurrogateObjective:
 
     def grad(self, x) -> np.ndarray:
         g = np.zeros(len(x))
-        terms, names = self.terms, set()
+        terms = self.terms
         if self._stacked and self._mse is not None:
             from .terms import model_gradient, model_matrix
-            R, q, _, names = self._mse
+            m = self._mse
             z = self.region.to_unit(x)
             phi = model_matrix(z[None, :], self.E)[0]
             G = model_gradient(z, self.E) * (2.0 / self.region.width)[None, :]     # (p x n)
-            g += 2.0 * ((R @ phi - q) @ R) @ G
-            terms = [t for t in self.terms if t.name not in names]
+            g += 2.0 * ((m.R @ phi - m.q) @ m.R) @ G
+            terms = m.rest
             if not terms:
                 return g
         pred, jac = self.predict(x), self.jacobian(x)

@@ -346,15 +346,13 @@ def _summarise(runs, curves, reference):
 
 
 def _write_report(out, study, summary, curves, reference, ref_note, settings):
-    import base64
     import html
 
-    from ..report import plots
+    from ..report import embed_png, plots
     pdir = out / "plots"
     pdir.mkdir(parents=True, exist_ok=True)
-    pngs = [plots.best_so_far(curves, x, reference, pdir / f"best_so_far_{x}") for x in ("evaluation", "round")]
-    imgs = "".join(f"<img alt='{p.stem}' src='data:image/png;base64,{base64.b64encode(p.read_bytes()).decode()}'>"
-                   for p in pngs)
+    imgs = "".join(embed_png(plots.best_so_far(curves, x, reference, pdir / f"best_so_far_{x}"))
+                   for x in ("evaluation", "round"))
     ref = "unknown" if reference is None else f"{reference:.6g} ({ref_note})"
     doc = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(study.spec.name)} — neckopt bench</title>"
            "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto}table{border-collapse:collapse;font-size:12px}"

@@ -9,6 +9,7 @@ from pathlib import Path
 import pandas as pd
 
 from .. import __version__
+from ..results import FEASIBLE_TOL
 from ..store import write_atomic
 from . import plots
 
@@ -34,10 +35,10 @@ def _write(folder, pdir, study, tables, summary, iterations, runs, light=False):
         done = iterations.dropna(subset=["predicted_objective"]).copy()
         if not done.empty:
             done["best_objective"] = [_best_until(runs, k) for k in done["iteration"]]
-            sections.append(("Optimisation history", _img(plots.optimisation_history(done, pdir / "history"))))
+            sections.append(("Optimisation history", embed_png(plots.optimisation_history(done, pdir / "history"))))
             if not light:                  # one panel per parameter: the costly one
                 sections.append(("Parameters and region of interest",
-                                 _img(plots.parameter_trajectories(
+                                 embed_png(plots.parameter_trajectories(
                                      done, names, pdir / "parameters",
                                      {n: p.unit for n, p in study.spec.parameters.items()}))))
         sections.append(("Iterations", _table(iterations)))
@@ -46,25 +47,25 @@ def _write(folder, pdir, study, tables, summary, iterations, runs, light=False):
         html_ = ""
         if "accuracy" in tables and not tables["accuracy"].empty:
             html_ += ("<p>Final iteration's points: predicted by the final surfaces (o) and left out of the fit (x) "
-                      "against computed.</p>" + _img(plots.accuracy_scatter(tables["accuracy"], pdir / "accuracy")))
+                      "against computed.</p>" + embed_png(plots.accuracy_scatter(tables["accuracy"], pdir / "accuracy")))
         if fits:
-            html_ += "<p>R² and PRESS of every surface, per iteration.</p>" + _img(plots.fit_history(fits, pdir / "fit_history"))
+            html_ += "<p>R² and PRESS of every surface, per iteration.</p>" + embed_png(plots.fit_history(fits, pdir / "fit_history"))
         sections.append(("Metamodel accuracy", html_))
     if tables.get("curves"):
         sections.append(("Curves against the targets", "<p>Every successful run (grey), the best run (red), the "
                          "target (black), CORA's inner and outer corridors.</p>"
-                         + _img(plots.curve_bundles(tables["curves"], _axis_labels(study), pdir / "curves"))))
+                         + embed_png(plots.curve_bundles(tables["curves"], _axis_labels(study), pdir / "curves"))))
     for method in ("pearson", "spearman"):
         if method in tables:
             R, P = tables[method]
             png = plots.correlation_heatmap(R, P, pdir / f"correlation_{method}", f"{method.title()} correlation")
-            sections.append((f"{method.title()} correlation", _img(png)))
+            sections.append((f"{method.title()} correlation", embed_png(png)))
     if "anova" in tables and not tables["anova"].empty:
         sections.append(("ANOVA of the final linear surfaces",
-                         _img(plots.anova_bars(tables["anova"], pdir / "anova")) + _table(tables["anova"])))
+                         embed_png(plots.anova_bars(tables["anova"], pdir / "anova")) + _table(tables["anova"])))
     if "sensitivity" in tables and not tables["sensitivity"].empty:
         sections.append(("Global sensitivity (Sobol indices on the final metamodels)",
-                         _img(plots.sensitivity_bars(tables["sensitivity"], pdir / "sensitivity"))
+                         embed_png(plots.sensitivity_bars(tables["sensitivity"], pdir / "sensitivity"))
                          + _table(tables["sensitivity"])))
     if "confidence" in tables:
         sections.append(("Confidence intervals of the identified parameters", _table(tables["confidence"])))
@@ -107,7 +108,7 @@ def _best_until(runs: pd.DataFrame, k: int) -> float:
     """The lowest objective of the successful, feasible runs up to iteration ``k``."""
     if runs.empty or "objective" not in runs:
         return float("nan")
-    ok = runs[(runs["status"] == "ok") & (runs["iteration"] <= k) & (runs["violation"].fillna(0) <= 1e-6)]
+    ok = runs[(runs["status"] == "ok") & (runs["iteration"] <= k) & (runs["violation"].fillna(0) <= FEASIBLE_TOL)]
     return float(ok["objective"].min()) if len(ok) else float("nan")
 
 
@@ -152,7 +153,8 @@ def _rating_rows(row: pd.DataFrame) -> pd.DataFrame:
                          for n in names])
 
 
-def _img(png) -> str:
+def embed_png(png) -> str:
+    """An <img> with the PNG inlined (base64): the report needs no file beside it."""
     data = base64.b64encode(Path(png).read_bytes()).decode()
     return f"<img alt='{html.escape(Path(png).stem)}' src='data:image/png;base64,{data}'>"
 
@@ -165,4 +167,4 @@ def _summary_html(summary: dict) -> str:
     return f"<pre>{html.escape(json.dumps(summary, indent=2))}</pre>"
 
 
-__all__ = ["write_report"]
+__all__ = ["write_report", "embed_png"]

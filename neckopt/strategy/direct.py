@@ -18,7 +18,7 @@ import warnings
 import numpy as np
 
 from ..results import FEASIBLE_TOL
-from .srsm import Outcome, _iteration_row
+from .srsm import Outcome, _iteration_row, changes
 
 PENALTY = 1e3     # per unit of the scaled constraint violation (the ASA default penalty)
 
@@ -73,9 +73,7 @@ def run(ctx) -> Outcome:
                 best = r
         x_best = best.x if best is not None else x_prev
         f_cur = best.objective if best is not None else float("nan")
-        design_change = float(np.linalg.norm(x_best - x_prev) / np.linalg.norm(space.upper - space.lower))
-        objective_change = (abs(f_cur - f_prev) / max(abs(f_prev), st.tolerance.objective_floor)
-                            if np.isfinite(f_cur) and np.isfinite(f_prev) else float("nan"))
+        design_change, objective_change = changes(space, x_prev, x_best, f_prev, f_cur, st.tolerance.objective_floor)
         n_failed = sum(not r.ok for r in records)
         ctx.store.save_iteration(k, _iteration_row(
             ctx, k, space.full, x_best if best is not None else None, None, best, design_change, objective_change,

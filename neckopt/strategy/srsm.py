@@ -73,7 +73,6 @@ def run(ctx) -> Outcome:
     single = st.type == "single_stage"
     sequential = st.type == "sequential"        # space-filling points over the whole space, no reduction
     p = min_points(st.surface, space.n)
-    terms = design_terms(st.surface)
     N = points_per_iteration(st.points, st.surface, space.n)
     dr = st.domain_reduction
     x_prev = np.array([ctx.spec.parameters[n].start_value for n in space.names])
@@ -84,10 +83,7 @@ def run(ctx) -> Outcome:
     kind = "d_optimal" if base_design == "user" else base_design      # user points: iteration 1 only
 
     def design(region, n_points, rng, fixed_records, exclude=()):
-        return make_design(kind, region, n_points, terms, rng,
-                           fixed=np.array([r.x for r in fixed_records]) if fixed_records else None,
-                           exclude=np.array(exclude) if len(exclude) else None, levels=st.d_optimal.levels,
-                           max_candidates=st.d_optimal.max_candidates, restarts=st.d_optimal.restarts)
+        return _design(st, kind, region, n_points, rng, fixed_records, exclude)
 
     d_prev = np.zeros(space.n)
     anchor = None
@@ -147,9 +143,8 @@ def run(ctx) -> Outcome:
         n_failed += int(not verify.ok)
         f_cur = verify.objective if verify.ok else float("nan")
         full = space.upper - space.lower
-        design_change = float(np.linalg.norm(x_opt - x_prev) / np.linalg.norm(full))
         tol = st.tolerance
-        objective_change = abs(f_cur - f_prev) / max(abs(f_prev), tol.objective_floor) if np.isfinite(f_cur) and np.isfinite(f_prev) else float("nan")
+        design_change, objective_change = changes(space, x_prev, x_opt, f_prev, f_cur, tol.objective_floor)
         fit_info = {name: _diag(s) for name, s in {**scalars, **curves}.items()}
         ctx.store.save_iteration(k, _iteration_row(
             ctx, k, region, x_opt, opt.fun, verify, design_change, objective_change, n_points=len(fit_records),
@@ -187,9 +182,7 @@ def _doe(ctx) -> Outcome:
     else:
         n = points_per_iteration(st.points, st.surface, space.n)
         try:
-            X = make_design(st.design, space.full, n, design_terms(st.surface), ctx.rng(1, 0),
-                            levels=st.d_optimal.levels, max_candidates=st.d_optimal.max_candidates,
-                            restarts=st.d_optimal.restarts)
+            X = _design(st, st.design, space.full, n, ctx.rng(1, 0))
         except DesignError as exc:
             return Outcome(f"no design: {exc}", 0, failed=True)
     ctx.progress({"event": "iteration", "iteration": 1, "of": 1})
@@ -205,6 +198,25 @@ def _doe(ctx) -> Outcome:
                   "design_change": float("nan"), "objective_change": float("nan"), "failed": n_failed})
     ok = len(recs) - n_failed
     return Outcome(f"design of experiments: {ok} of {len(recs)} runs succeeded", 1, failed=ok == 0)
+
+
+def _design(st, kind, region, n_points, rng, fixed_records=(), exclude=()):
+    """A design of ``kind`` for the strategy's surface in ``region``, keeping ``fixed_records``'
+    points and avoiding ``exclude``."""
+    return make_design(kind, region, n_points, design_terms(st.surface), rng,
+                       fixed=np.array([r.x for r in fixed_records]) if len(fixed_records) else None,
+                       exclude=np.array(exclude) if len(exclude) else None, levels=st.d_optimal.levels,
+                       max_candidates=st.d_optimal.max_candidates, restarts=st.d_optimal.restarts)
+
+
+def changes(space, x_prev, x, f_prev, f, objective_floor) -> tuple[float, float]:
+    """The convergence measures of lsopt-methods.md §1: the design change ‖x − x_prev‖ over the
+    diagonal of the design space, and the objective change |f − f_prev| / max(|f_prev|, floor)
+    (NaN when either objective is unknown)."""
+    d = float(np.linalg.norm(x - x_prev) / np.linalg.norm(space.upper - space.lower))
+    o = (abs(f - f_prev) / max(abs(f_prev), objective_floor)
+         if np.isfinite(f) and np.isfinite(f_prev) else float("nan"))
+    return d, o
 
 
 def _fixed_points(ctx, reuse, anchor, region, k):

@@ -48,7 +48,7 @@ class ReducedBasis:
         if total <= 0:
             Vt = np.zeros((1, Y.shape[1]))
         self.components = Vt                        # (k x P), orthonormal rows
-        self.scores = (Y - self.mean) @ self.components.T
+        self.scores = A @ self.components.T
 
     def expand(self, scores):
         return self.mean + np.asarray(scores) @ self.components

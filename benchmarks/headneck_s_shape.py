@@ -4,7 +4,8 @@ sled pulse; a Latin hypercube over the controller, activation, damping and co-co
 below, each design scored by the S-shape margin at the peak retraction of the C0–C1 joint:
 min(head flexion relative to the neck link, link extension relative to T1), in degrees
 (> 0: the S-shape is there).  Prints the distribution, the best designs with the other check-8
-figures, and the same search with the SCM's APF weight at 0.
+figures, the same search with a co-contraction per muscle group (each 0–5 %), and with the
+SCM's APF weight at 0.
 
     python benchmarks/headneck_s_shape.py [--designs 2048] [--seed 1]
 """
@@ -14,6 +15,7 @@ import numpy as np
 from scipy.stats import qmc
 
 from neckopt.headneck import simulate
+from neckopt.headneck.anatomy import GROUP_NAMES
 
 # name: (lower, upper, source)
 RANGES = {
@@ -30,12 +32,21 @@ SLED = {"type": "sled", "delta_v": 1.61, "peak": 42.0}
 DEFAULTS = {"controller": {"type": "apf"}, "muscles": {"damping": 3.0e4, "cocontraction": 0.02}}
 
 
-def settings(scm_weight=1.0):
+def ranges(per_group=False):
+    """RANGES, with CCO split into one range per muscle group when ``per_group``."""
+    if not per_group:
+        return RANGES
+    out = {k: v for k, v in RANGES.items() if k != "CCO"}
+    return {**out, **{f"CCO_{g}": RANGES["CCO"] for g in GROUP_NAMES}}
+
+
+def settings(scm_weight=1.0, per_group=False):
+    cco = {g: f"{{CCO_{g}}}" for g in GROUP_NAMES} if per_group else "{CCO}"
     return {"pulse": SLED, "duration": 0.3,
             "controller": {"type": "apf", "kp": "{KP}", "kd": "{KD}", "delay": "{TND}",
                            "weights": {"scm": scm_weight}},
             "activation": {"tne": "{TNE}", "tna_a": "{TNA_a}", "tna_d": "{TNA_d}"},
-            "muscles": {"damping": "{PDE}", "cocontraction": "{CCO}"}}
+            "muscles": {"damping": "{PDE}", "cocontraction": cco}}
 
 
 def score(run):
@@ -53,11 +64,12 @@ def score(run):
                 head_max=head_max, retraction=-x[j] * 1e3, t_retraction=t[j] * 1e3, plausible=plausible)
 
 
-def search(n, seed, scm_weight):
-    names = list(RANGES)
-    lo, hi = np.array([RANGES[k][0] for k in names]), np.array([RANGES[k][1] for k in names])
+def search(n, seed, scm_weight, per_group=False):
+    r = ranges(per_group)
+    names = list(r)
+    lo, hi = np.array([r[k][0] for k in names]), np.array([r[k][1] for k in names])
     X = qmc.scale(qmc.LatinHypercube(d=len(names), seed=seed).random(n), lo, hi)
-    runs = simulate(settings(scm_weight), [dict(zip(names, map(float, x))) for x in X])
+    runs = simulate(settings(scm_weight, per_group), [dict(zip(names, map(float, x))) for x in X])
     return [(score(r), dict(zip(names, x))) for r, x in zip(runs, X) if r.ok]
 
 
@@ -90,6 +102,7 @@ def main():
           f"the head is most flexed relative to the link at {hl[0][k] * 1e3:.0f} ms "
           f"({np.degrees(hl[1][k]):+.2f} deg)")
     report("APF weights 1 (the spec's default)", search(a.designs, a.seed, 1.0))
+    report("APF weights 1, co-contraction per group (each 0–5 %)", search(a.designs, a.seed, 1.0, per_group=True))
     report("SCM's APF weight 0 (the other groups 1)", search(a.designs, a.seed, 0.0))
 
 

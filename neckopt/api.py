@@ -51,6 +51,7 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
         ctx = Context(study, store, evaluators.create(study), executor,
                       progress=_with_views(progress, out, store, study))
         outcome = strategy.run(ctx)
+        store.drop_iterations_after(store.last_iteration)
         state = "failed" if outcome.failed else "finished"
         store.set_meta(state=state, stop_reason=outcome.stop_reason)
         _analysis_and_report(ctx, out, write_views(out, store, study))
@@ -165,18 +166,26 @@ def _light_report(out, study, views):
 
 
 def _claim(store: Store, study: Study, out: Path, resume: bool):
+    """Take the output folder for ``study``: a new one, or with ``resume`` one holding the same
+    study (the same :meth:`Study.fingerprint` and evaluator inputs), named section by section
+    when it is not."""
     existing = store.get_meta("study_hash")
     if existing is not None and not resume:
         raise NeckoptError(f"{out}: this folder already holds a study's results; add --resume to continue it, "
                            "or give another --output")
-    if existing is not None and existing != study.evaluation_hash():
-        raise NeckoptError(f"{out}: the study's parameters, constants, evaluator or responses differ from the "
-                           "runs stored here, so they cannot be reused; give another --output")
-    if existing is not None and store.get_meta("seed") != study.spec.seed:
-        raise NeckoptError(f"{out}: the stored runs were made with seed {store.get_meta('seed')}, "
-                           f"not {study.spec.seed}; give another --output")
-    store.set_meta(study_hash=study.evaluation_hash(), seed=study.spec.seed, name=study.spec.name,
-                   state="running", stop_reason="running")
+    current = {**study.fingerprint(), **evaluators.input_digests(study)}
+    stored = store.get_meta("fingerprint")
+    if existing is not None:
+        if stored is None:    # a folder written before fingerprints were kept
+            changed = ["the parameters, constants, evaluator or responses"] * (existing != study.evaluation_hash()) \
+                + ["the seed"] * (store.get_meta("seed") != study.spec.seed)
+        else:
+            changed = [k for k in sorted(set(stored) | set(current)) if stored.get(k) != current.get(k)]
+        if changed:
+            raise NeckoptError(f"{out}: cannot resume, changed since the runs and iterations stored here were made: "
+                               + "; ".join(changed) + ". Restore them, or give another --output")
+    store.set_meta(study_hash=study.evaluation_hash(), fingerprint=current, seed=study.spec.seed,
+                   name=study.spec.name, state="running", stop_reason="running")
 
 
 def _with_views(progress, out, store, study):

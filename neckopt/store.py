@@ -55,6 +55,7 @@ class Store:
         self.folder = Path(folder)
         self.path = self.folder / self.FILE
         self._lock_file = None
+        self.last_iteration = 0      # the highest iteration written since this store was opened
         if readonly:
             if not self.path.exists():
                 raise NeckoptError(f"{self.folder}: no {self.FILE} here; is this a neckopt output folder?")
@@ -139,6 +140,7 @@ class Store:
                  for name, (t, y) in histories.items()])
 
     def add_member(self, iteration, run_id, role):
+        self.last_iteration = max(self.last_iteration, iteration)
         with self.db:
             self.db.execute("INSERT OR IGNORE INTO members (iteration, run, role) VALUES (?, ?, ?)",
                             (iteration, run_id, role))
@@ -160,8 +162,16 @@ class Store:
 
     # ------------------------------------------------------------------ iterations
     def save_iteration(self, k, data: dict):
+        self.last_iteration = max(self.last_iteration, k)
         with self.db:
             self.db.execute("INSERT OR REPLACE INTO iterations (k, data) VALUES (?, ?)", (k, _json(data)))
+
+    def drop_iterations_after(self, k: int):
+        """Forget iterations after ``k`` (a resume whose replay stopped earlier than the stored
+        study, e.g. with fewer iterations allowed); their runs stay, they were run."""
+        with self.db:
+            self.db.execute("DELETE FROM iterations WHERE k > ?", (k,))
+            self.db.execute("DELETE FROM members WHERE iteration > ?", (k,))
 
     def iterations(self) -> list[dict]:
         return [json.loads(r["data"]) for r in self.db.execute("SELECT data FROM iterations ORDER BY k")]

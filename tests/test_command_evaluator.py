@@ -13,6 +13,7 @@ import pytest
 from conftest import ROOT
 
 import neckopt
+from neckopt.errors import NeckoptError
 from neckopt.evaluators import readers
 from neckopt.evaluators.command import TemplateError, fill, rewrite_parameter_cards
 
@@ -230,6 +231,14 @@ def test_a_finished_run_folder_is_reused_and_a_half_written_one_is_cleaned(tmp_p
     assert not (out / "runs" / "3" / "junk.tmp").exists() and (out / "runs" / "3" / "neckopt-run.json").exists()
     assert (runs["status"] == "ok").all()
 
+
+
+def test_an_edited_template_stops_a_resume_that_would_reuse_runs_of_the_old_deck(tmp_path):
+    study = _command_study(tmp_path, ["run", "x"], name="edit")
+    neckopt.run_study(study, output=tmp_path / "out")
+    (tmp_path / "deck.txt").write_text("x=<<x:.10g>> label=<<label>> mesh=fine\n")
+    with pytest.raises(NeckoptError, match="the template deck.txt"):
+        neckopt.run_study(study, output=tmp_path / "out", resume=True)
 
 # ------------------------------------------------------------------ the real CalculiX solver
 CAL = ROOT / "studies" / "calculix"

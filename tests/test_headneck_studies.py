@@ -65,3 +65,17 @@ def test_channels_command_lists_units():
     out = run_cli("channels", "headneck")
     assert out.returncode == 0
     assert "head_cg_x_rel_t1" in out.stdout and "[m]" in out.stdout and "nic_max" in out.stdout
+
+
+def test_the_model_code_and_the_pulse_file_are_part_of_what_a_resume_checks(tmp_path):
+    from neckopt.headneck.evaluator import HeadneckEvaluator, model_digest
+    pulse = tmp_path / "t1.csv"
+    pulse.write_text("time,sled_ax\n0,0\n0.1,10\n")
+    settings = {"type": "headneck", "pulse": {"type": "t1", "file": "t1.csv"}}
+    before = HeadneckEvaluator.inputs(settings, tmp_path)
+    assert before["the head-neck model (neckopt/headneck)"] == model_digest()
+    pulse.write_text("time,sled_ax\n0,0\n0.1,11\n")
+    after = HeadneckEvaluator.inputs(settings, tmp_path)
+    assert after["the pulse file t1.csv"] != before["the pulse file t1.csv"]
+    assert HeadneckEvaluator.inputs({"type": "headneck"}, tmp_path) == {
+        "the head-neck model (neckopt/headneck)": model_digest()}

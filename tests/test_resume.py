@@ -37,9 +37,15 @@ def test_sigkill_at_several_moments_then_resume_matches_the_uninterrupted_run(tm
 
     out = tmp_path / "killed"
     kills, progress, in_flight = 0, [], []
-    for wait in (1.2, 2.0, 2.5, 1.5, 3.0):
+    # kill after a few new evaluations each time (not after fixed delays: on a loaded machine the
+    # start-up and the replay of the stored iterations can take longer than any fixed wait)
+    for n_new in (5, 20, 9, 30, 14):
+        before = len(log.read_text().splitlines()) if log.exists() else 0
         p = _start(study, out)
-        time.sleep(wait)
+        deadline = time.monotonic() + 120
+        while p.poll() is None and time.monotonic() < deadline and \
+                (len(log.read_text().splitlines()) if log.exists() else 0) < before + n_new:
+            time.sleep(0.005)
         if p.poll() is None:
             p.send_signal(signal.SIGKILL)
             kills += 1

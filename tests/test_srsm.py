@@ -134,10 +134,51 @@ def test_resume_of_a_finished_study_evaluates_nothing_and_gives_the_same_summary
 
 def test_a_changed_evaluator_cannot_reuse_stored_runs(tmp_path):
     out = tmp_path / "out"
-    neckopt.run_study(STUDIES / "hartmann3.yaml", output=out)
-    changed = variant(STUDIES / "hartmann3.yaml", tmp_path, evaluator__options={"shift": 0.1})
-    with pytest.raises(NeckoptError, match="differ"):
+    neckopt.run_study(variant(STUDIES / "hartmann3.yaml", tmp_path, strategy__iterations=2), output=out)
+    changed = variant(STUDIES / "hartmann3.yaml", tmp_path, strategy__iterations=2, evaluator__options={"shift": 0.1})
+    with pytest.raises(NeckoptError, match="changed since .*: the evaluator settings\\. Restore"):
         neckopt.run_study(changed, output=out, resume=True)
+
+
+def test_resume_refuses_a_study_whose_bounds_or_seed_changed_and_names_them(tmp_path):
+    """Without this, narrowed bounds resumed into a mix of old and new runs whose best lay
+    outside the new bounds."""
+    out = tmp_path / "out"
+    study = variant(STUDIES / "hartmann3.yaml", tmp_path, strategy__iterations=2)
+    neckopt.run_study(study, output=out)
+    changed = variant(STUDIES / "hartmann3.yaml", tmp_path, strategy__iterations=2, seed=2,
+                      parameters__x1={"lower": 0.2, "upper": 1.0})
+    r = run_cli("run", changed, "--output", out, "--resume")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "the parameters (names, bounds, starts, types); the seed" in r.stderr
+
+
+def test_resume_with_more_iterations_continues_to_the_result_of_one_longer_run(tmp_path):
+    short = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h", strategy__iterations=3)
+    neckopt.run_study(short, output=tmp_path / "a")
+    longer = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h", strategy__iterations=6,
+                     execution={"jobs": 2})       # execution may change too
+    neckopt.run_study(longer, output=tmp_path / "a", resume=True)
+    neckopt.run_study(longer, output=tmp_path / "b")
+    a, b = (json.loads((tmp_path / f / "summary.json").read_text()) for f in "ab")
+    assert a["best"] == b["best"] and a["iterations"] == b["iterations"] == 6
+    assert len(pd.read_csv(tmp_path / "a" / "runs.csv")) == len(pd.read_csv(tmp_path / "b" / "runs.csv"))
+    fewer = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h", strategy__iterations=2)
+    neckopt.run_study(fewer, output=tmp_path / "a", resume=True)     # replays 2, keeps the runs
+    assert len(pd.read_csv(tmp_path / "a" / "iterations.csv")) == 2
+    assert len(pd.read_csv(tmp_path / "a" / "runs.csv")) == len(pd.read_csv(tmp_path / "b" / "runs.csv"))
+
+
+def test_resume_refuses_runs_made_by_another_version_of_the_evaluator_function(tmp_path):
+    (tmp_path / "model_fn.py").write_text("def f(p):\n    return {'scalars': {'y': (p['x'] - 0.3) ** 2}}\n")
+    study = tmp_path / "s.yaml"
+    study.write_text("name: s\nparameters:\n  x: {lower: 0, upper: 1}\n"
+                     "evaluator: {type: python, function: 'model_fn:f'}\nresponses:\n  y: {scalar: y}\n"
+                     "objective:\n  terms: [{type: response, response: y}]\nstrategy: {type: doe, points: 4}\n")
+    neckopt.run_study(study, output=tmp_path / "out")
+    (tmp_path / "model_fn.py").write_text("def f(p):\n    return {'scalars': {'y': (p['x'] - 0.4) ** 2}}\n")
+    with pytest.raises(NeckoptError, match="the module model_fn"):
+        neckopt.run_study(study, output=tmp_path / "out", resume=True)
 
 
 def test_cli_run_prints_the_result_and_report_rebuilds(tmp_path):

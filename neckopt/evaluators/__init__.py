@@ -24,9 +24,14 @@ def check_settings(study) -> list[tuple[tuple, str]]:
     return _backend(settings.type).check(settings, study.base_dir, names=names)
 
 
+def input_digests(study) -> dict[str, str]:
+    """``{what: digest}`` of the files and code the study's evaluator reads besides its settings."""
+    return _backend(study.spec.evaluator.type).inputs(study.spec.evaluator, study.base_dir)
+
+
 def create(study) -> Evaluator:
     s = study.spec
     return _backend(s.evaluator.type)(s.evaluator, study.base_dir, constants=s.constants, timeout=s.execution.timeout)
 
 
-__all__ = ["Evaluator", "RunResult", "BACKENDS", "create", "check_settings", "substitute"]
+__all__ = ["Evaluator", "RunResult", "BACKENDS", "create", "check_settings", "input_digests", "substitute"]

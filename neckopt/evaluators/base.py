@@ -1,9 +1,11 @@
 """The evaluator protocol (DESIGN.md §5): a batch of parameter dicts in, one RunResult per design out."""
 from __future__ import annotations
 
+import hashlib
 import re
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -46,10 +48,30 @@ class Evaluator(ABC):
         ``names`` are the parameters and constants a placeholder may use."""
         return []
 
+    @classmethod
+    def inputs(cls, settings, base_dir) -> dict[str, str]:
+        """What besides the settings decides a run's result, as ``{what: digest}``: the files the
+        backend reads and the code it runs.  ``--resume`` refuses to reuse stored runs when one
+        of them changed."""
+        return {}
+
     @abstractmethod
     def evaluate(self, designs: list[dict], run_dirs=None) -> list[RunResult]:
         """Evaluate every design (in its run folder when ``uses_run_dirs``); never raise for a
         failing design (return ``failed``)."""
+
+
+def digest(*paths) -> str:
+    """SHA-256 (16 hex digits) of the contents of the files ``paths`` in order; "missing" for a
+    file that is not there."""
+    h = hashlib.sha256()
+    for p in paths:
+        try:
+            h.update(Path(p).read_bytes())
+        except OSError:
+            return "missing"
+        h.update(b"\0")
+    return h.hexdigest()[:16]
 
 
 def substitute(obj, values: dict):

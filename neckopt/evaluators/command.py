@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from . import readers
-from .base import Evaluator, RunResult
+from .base import Evaluator, RunResult, digest
 
 _TAG = re.compile(r"<<\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?::([^<\n]*?))?>>")
 _PRESETS = {"calculix": {"forbid": ["*ERROR"]},
@@ -176,6 +176,18 @@ class CommandEvaluator(Evaluator):
                 problems.append((("bounds", name), f"bounds for {name!r}, which is no extract; extracts: "
                                                    f"{', '.join(settings.extract)}"))
         return problems
+
+    @classmethod
+    def inputs(cls, settings, base_dir):
+        """The templates and the copied files (not the solver program)."""
+        out = {}
+        for kind, attr in (("template", "files"), ("file", "copy_")):
+            for f in getattr(settings, attr):
+                try:
+                    out[f"the {kind} {f}"] = digest(_template_path(Path(base_dir), f, settings.allow_outside))
+                except TemplateError:
+                    out[f"the {kind} {f}"] = "missing"
+        return out
 
     # ------------------------------------------------------------------ running
     def evaluate(self, designs, run_dirs=None):

@@ -8,12 +8,13 @@ list of such results.
 from __future__ import annotations
 
 import importlib
+import inspect
 import sys
 import threading
 import time
 import traceback
 
-from .base import Evaluator, RunResult, as_history, substitute
+from .base import Evaluator, RunResult, as_history, digest, substitute
 
 _IMPORT_LOCK = threading.Lock()
 
@@ -44,6 +45,16 @@ class PythonEvaluator(Evaluator):
         except Exception as exc:  # the user's module failing to import is a study error
             return [(("function",), f"cannot import {settings.function!r}: {type(exc).__name__}: {exc}")]
         return []
+
+    @classmethod
+    def inputs(cls, settings, base_dir):
+        """The source file of the function's module (not of what it imports)."""
+        try:
+            source = inspect.getsourcefile(_import(settings.function, base_dir))
+        except (TypeError, OSError, ImportError, AttributeError):
+            return {}
+        module = settings.function.split(":")[0]
+        return {f"the module {module}": digest(source)} if source else {}
 
     def evaluate(self, designs, run_dirs=None):
         values = [{**self.constants, **d} for d in designs]

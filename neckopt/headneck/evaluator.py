@@ -5,12 +5,23 @@ design comes back ``failed`` with its reason and never stops the others.
 """
 from __future__ import annotations
 
+from functools import lru_cache
 from pathlib import Path
 
 from pydantic import ValidationError
 
-from ..evaluators.base import Evaluator
+from ..evaluators.base import Evaluator, digest
 from .settings import HeadneckSettings
+
+_PACKAGE = Path(__file__).parent
+
+
+@lru_cache(maxsize=1)
+def model_digest() -> str:
+    """Digest of the simulator's code and data (every file of ``neckopt/headneck/`` but caches):
+    runs made by another version of the model are not reused."""
+    files = sorted(p for p in _PACKAGE.rglob("*") if p.is_file() and "__pycache__" not in p.parts)
+    return digest(*files)
 
 
 def _as_dict(settings) -> dict:
@@ -53,6 +64,15 @@ class HeadneckEvaluator(Evaluator):
                 if c not in known:
                     problems.append((("channels", i), f"unknown channel {c!r}; `neckopt channels headneck` lists them"))
         return problems
+
+    @classmethod
+    def inputs(cls, settings, base_dir):
+        out = {"the head-neck model (neckopt/headneck)": model_digest()}
+        file = _as_dict(settings).get("pulse", {}).get("file")
+        if file is not None:
+            p = Path(file) if Path(file).is_absolute() else Path(base_dir) / file
+            out[f"the pulse file {file}"] = digest(p)
+        return out
 
     def evaluate(self, designs, run_dirs=None):
         from .model import simulate

@@ -15,6 +15,7 @@ from pathlib import Path
 import pydantic
 
 from ..errors import StudyError
+from ..evaluators.base import digest
 from .spec import StudySpec
 from .yamlload import dotted, load_yaml
 
@@ -59,7 +60,42 @@ class Study:
             "evaluator": s.evaluator.model_dump(mode="json"),
             "responses": {k: v.model_dump(mode="json", by_alias=True) for k, v in s.responses.items()},
         }
-        return hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()[:16]
+        return _hash(payload)
+
+    def fingerprint(self) -> dict[str, str]:
+        """``{section: hash}`` of everything a resumed study must share with the stored one: what
+        decides a run's result and what decides which points the strategy evaluates and how it
+        judges them.  Free to change on resume: ``name``, ``description``, ``strategy.iterations``,
+        ``strategy.budget``, ``strategy.tolerance`` (the replay is the same up to the stop),
+        ``execution``, ``analysis``, ``benchmark``.  The evaluator's input files and code are added
+        by the backend (``evaluators.input_digests``)."""
+        s = self.spec
+        def dump(model):
+            return model.model_dump(mode="json", by_alias=True)
+        strategy = {k: v for k, v in dump(s.strategy).items() if k not in _FREE_STRATEGY_KEYS}
+        if s.strategy.points_file is not None:
+            strategy["points_file"] = digest(self.base_dir / s.strategy.points_file)
+        targets = {n: {**dump(t), "file": digest(self.base_dir / t.file)} for n, t in s.targets.items()}
+        sections = {
+            "the seed": s.seed,
+            "the parameters (names, bounds, starts, types)": {k: dump(v) for k, v in s.parameters.items()},
+            "the constants": s.constants,
+            "the evaluator settings": s.evaluator.model_dump(mode="json"),
+            "the responses": {k: dump(v) for k, v in s.responses.items()},
+            "the targets (settings or file contents)": targets,
+            "the objective": dump(s.objective),
+            "the constraints": [dump(c) for c in s.constraints],
+            "the ratings": None if s.ratings is None else [dump(r) for r in s.ratings],
+            "the strategy (other than iterations, budget, tolerance)": strategy,
+        }
+        return {k: _hash(v) for k, v in sections.items()}
+
+
+_FREE_STRATEGY_KEYS = ("iterations", "budget", "tolerance")
+
+
+def _hash(obj) -> str:
+    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
 def term_name(term, index: int) -> str:

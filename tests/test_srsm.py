@@ -154,18 +154,18 @@ def test_resume_refuses_a_study_whose_bounds_or_seed_changed_and_names_them(tmp_
 
 
 def test_resume_with_more_iterations_continues_to_the_result_of_one_longer_run(tmp_path):
-    short = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h", strategy__iterations=3)
+    short = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h", strategy__iterations=2)
     neckopt.run_study(short, output=tmp_path / "a")
-    longer = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h", strategy__iterations=6,
+    longer = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h", strategy__iterations=4,
                      execution={"jobs": 2})       # execution may change too
     neckopt.run_study(longer, output=tmp_path / "a", resume=True)
     neckopt.run_study(longer, output=tmp_path / "b")
     a, b = (json.loads((tmp_path / f / "summary.json").read_text()) for f in "ab")
-    assert a["best"] == b["best"] and a["iterations"] == b["iterations"] == 6
+    assert a["best"] == b["best"] and a["iterations"] == b["iterations"] == 4
     assert len(pd.read_csv(tmp_path / "a" / "runs.csv")) == len(pd.read_csv(tmp_path / "b" / "runs.csv"))
-    fewer = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h", strategy__iterations=2)
-    neckopt.run_study(fewer, output=tmp_path / "a", resume=True)     # replays 2, keeps the runs
-    assert len(pd.read_csv(tmp_path / "a" / "iterations.csv")) == 2
+    fewer = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h", strategy__iterations=1)
+    neckopt.run_study(fewer, output=tmp_path / "a", resume=True)     # replays 1, keeps the runs
+    assert len(pd.read_csv(tmp_path / "a" / "iterations.csv")) == 1
     assert len(pd.read_csv(tmp_path / "a" / "runs.csv")) == len(pd.read_csv(tmp_path / "b" / "runs.csv"))
 
 
@@ -219,3 +219,19 @@ def test_user_points_and_reuse_of_all_points_in_the_region(tmp_path):
     reused = [m for m in s.members() if m["role"] == "reused"]
     s.db.close()
     assert reused, "earlier points inside the region are part of later designs"
+
+
+def test_linear_srsm_does_not_stop_as_converged_at_a_point_worse_than_a_run_it_made(tmp_path):
+    """Booth from the centre (f(0, 0) = 74): the first two linear fits both extrapolate to the
+    corner (10, 10) (f = 1154), so design and objective change are 0 at iteration 2; that used to
+    end the study at 11 runs with the start as its best."""
+    study = tmp_path / "booth.yaml"
+    study.write_text("name: booth-linear\nseed: 0\nparameters:\n  x1: {lower: -10, upper: 10}\n"
+                     "  x2: {lower: -10, upper: 10}\n"
+                     "evaluator: {type: python, function: 'neckopt.examples.analytic:booth'}\n"
+                     "responses: {f: {scalar: f}}\nobjective: {terms: [{type: response, response: f}]}\n"
+                     "strategy: {type: srsm, iterations: 10, surface: linear}\n")
+    res = neckopt.run_study(study, output=tmp_path / "out")
+    it = pd.read_csv(tmp_path / "out" / "iterations.csv")
+    assert it.loc[1, "design_change"] == 0 and "not converged: the optimum (1154) is worse than run 1 (74)" in it.loc[1, "note"]
+    assert res.summary["iterations"] == 10 and res.best.objective < 2.0     # minimum 0 at (1, 3)

@@ -45,7 +45,7 @@ def test_paper_e_table_has_the_eight_configurations_and_the_table_4_4_rows(tmp_p
     assert list(t.index) == ["HCG-x", "HCG-z", "HCG-ry", "Average HCG"] + [f"C{i}-ry" for i in range(1, 8)] + \
         ["Average Cervical Spine", "Total Average"]
     assert ((t >= 0) & (t <= 1)).all().all()
-    # the passive model (head extension past 100 degrees) is the worst match to an active target
+    # the passive model (67 degrees of head extension at 5.8 km/h) is the worst match to an active target
     assert t.loc["Total Average"].idxmin() == "PSV"
     speeds = pd.read_csv(tmp_path / "e" / "speeds.csv")
     assert len(speeds) == 24 and set(speeds["pulse"]) == {"5.8 km/h", "8.1 km/h", "10 km/h"}

@@ -38,6 +38,30 @@ class Record:
     def ok(self) -> bool:
         return self.status == "ok"
 
+    @property
+    def penalty(self) -> float:
+        """The constraint violation, 0 when feasible or unconstrained."""
+        return max(float(self.violation), 0.0) if np.isfinite(self.violation) else 0.0
+
+    def better_than(self, other: "Record") -> bool:
+        """Both successful: feasible before infeasible, then the smaller violation, then the lower
+        objective (the rule of ``results.best_run``)."""
+        from ..results import FEASIBLE_TOL
+        va, vb = self.penalty, other.penalty
+        if (va <= FEASIBLE_TOL) != (vb <= FEASIBLE_TOL):
+            return va <= FEASIBLE_TOL
+        if va > FEASIBLE_TOL:
+            return (va, self.objective) < (vb, other.objective)
+        return self.objective < other.objective
+
+
+def best_record(records, best: Record | None = None) -> Record | None:
+    """The best successful record of ``records`` and ``best``."""
+    for r in records:
+        if r.ok and (best is None or r.better_than(best)):
+            best = r
+    return best
+
 
 class Context:
     def __init__(self, study, store, evaluator, executor, progress=None):

@@ -17,7 +17,7 @@ import warnings
 
 import numpy as np
 
-from ..results import FEASIBLE_TOL
+from .context import best_record
 from .srsm import Outcome, _iteration_row, changes
 
 PENALTY = 1e3     # per unit of the scaled constraint violation (the ASA default penalty)
@@ -64,13 +64,11 @@ def run(ctx) -> Outcome:
         for t, r in zip(trials, records):
             if r.ok:
                 if uses_constraints:
-                    t.set_constraint("violation", violation(r))
+                    t.set_constraint("violation", r.penalty)
                 study.tell(t, penalised(r))
             else:
                 study.tell(t, state=TrialState.FAIL)
-        for r in records:
-            if r.ok and (best is None or _better(r, best)):
-                best = r
+        best = best_record(records, best)
         x_best = best.x if best is not None else x_prev
         f_cur = best.objective if best is not None else float("nan")
         design_change, objective_change = changes(space, x_prev, x_best, f_prev, f_cur, st.tolerance.objective_floor)
@@ -87,21 +85,6 @@ def run(ctx) -> Outcome:
     return Outcome(f"used the budget of {st.budget} evaluations ({rounds} rounds of up to {st.batch})", rounds)
 
 
-def violation(r) -> float:
-    """A successful record's constraint violation, 0 when feasible or unconstrained."""
-    return max(float(r.violation), 0.0) if np.isfinite(r.violation) else 0.0
-
-
 def penalised(r) -> float:
     """What a black-box optimiser is told for a successful record."""
-    return float(r.objective) + PENALTY * violation(r)
-
-
-def _better(a, b) -> bool:
-    """Feasible before infeasible, then the lower objective (the rule of results.best_run)."""
-    va, vb = violation(a), violation(b)
-    if (va <= FEASIBLE_TOL) != (vb <= FEASIBLE_TOL):
-        return va <= FEASIBLE_TOL
-    if va > FEASIBLE_TOL:
-        return (va, a.objective) < (vb, b.objective)
-    return a.objective < b.objective
+    return float(r.objective) + PENALTY * r.penalty

@@ -8,8 +8,9 @@ Per iteration k (lsopt-methods.md §1): a design in region k that keeps the prev
 point, surfaces for every scalar response and a history surface for every curve term, the
 composite objective and the constraints minimised on the surfaces inside the region, the
 predicted optimum simulated, then the Stander–Craig update gives region k+1.  Stops when the
-design change and the objective change are under their tolerances (``and``/``or``), when every
-range is at its minimum, or at the iteration limit.  Every random choice comes from
+design change and the objective change are under their tolerances (``and``/``or``) and the
+simulated optimum is no worse than the best run so far (within the objective tolerance), when
+every range is at its minimum, or at the iteration limit.  Every random choice comes from
 ``default_rng([seed, k, ...])``, so a resumed study replays the same points.
 """
 from __future__ import annotations
@@ -24,6 +25,7 @@ from ..doe import DesignError, make_design
 from ..optimize import minimize
 from ..surrogate import make_surface
 from ..terms import TERM_SETS, n_terms
+from .context import best_record
 from .domain_reduction import next_region
 
 
@@ -91,6 +93,7 @@ def run(ctx) -> Outcome:
     if not single:
         anchor = ctx.evaluate(x_prev[None, :], 1, "start")[0]
         f_prev = anchor.objective if anchor.ok else float("nan")
+    best = best_record([anchor] if anchor is not None else [])
     iterations_done = 0
     K = 1 if single else st.iterations
     for k in range(1, K + 1):
@@ -145,10 +148,12 @@ def run(ctx) -> Outcome:
         full = space.upper - space.lower
         tol = st.tolerance
         design_change, objective_change = changes(space, x_prev, x_opt, f_prev, f_cur, tol.objective_floor)
+        best = best_record(new + [verify], best)
+        behind = _behind(verify, best, tol)
         fit_info = {name: _diag(s) for name, s in {**scalars, **curves}.items()}
         ctx.store.save_iteration(k, _iteration_row(
             ctx, k, region, x_opt, opt.fun, verify, design_change, objective_change, n_points=len(fit_records),
-            n_failed=n_failed, n_extra=n_extra, fit=fit_info, note=opt.message,
+            n_failed=n_failed, n_extra=n_extra, fit=fit_info, note=opt.message + (f"; {behind}" if behind else ""),
             predicted_terms=model.term_values(x_opt)))
         iterations_done = k
         ctx.progress({"event": "iteration_done", "iteration": k, "predicted": opt.fun, "computed": f_cur,
@@ -157,7 +162,7 @@ def run(ctx) -> Outcome:
             return Outcome("single stage completed", k)
         d_ok = design_change < tol.design
         o_ok = np.isfinite(objective_change) and objective_change < tol.objective
-        if (d_ok and o_ok) if tol.combine == "and" else (d_ok or o_ok):
+        if not behind and ((d_ok and o_ok) if tol.combine == "and" else (d_ok or o_ok)):
             return Outcome(f"converged: design change {design_change:.3g} and objective change "
                            f"{objective_change:.3g} under the tolerances ({tol.combine})", k)
         if sequential:
@@ -207,6 +212,20 @@ def _design(st, kind, region, n_points, rng, fixed_records=(), exclude=()):
                        fixed=np.array([r.x for r in fixed_records]) if len(fixed_records) else None,
                        exclude=np.array(exclude) if len(exclude) else None, levels=st.d_optimal.levels,
                        max_candidates=st.d_optimal.max_candidates, restarts=st.d_optimal.restarts)
+
+
+def _behind(verify, best, tol) -> str:
+    """Why the tolerances may not end the study: the simulated optimum is worse than a run already
+    made (infeasible where that run is feasible, or its objective higher by more than the objective
+    tolerance).  A surface that keeps predicting the same poor point — a linear fit over a bowl
+    extrapolating to a corner twice — has not converged; the region keeps shrinking instead."""
+    if not verify.ok or best is None or best is verify or not best.better_than(verify):
+        return ""
+    gap = (verify.objective - best.objective) / max(abs(best.objective), tol.objective_floor)
+    if verify.penalty == best.penalty and gap <= tol.objective:
+        return ""
+    return (f"not converged: the optimum ({verify.objective:.4g}) is worse than run {best.id} "
+            f"({best.objective:.4g})")
 
 
 def changes(space, x_prev, x, f_prev, f, objective_floor) -> tuple[float, float]:

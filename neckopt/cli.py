@@ -207,7 +207,8 @@ class _Progress:
         elif kind == "iteration_done" and not self.tty:
             print(f"iteration {ev['iteration']}: runs {self.runs} ({self.failed} failed), predicted "
                   f"{ev['predicted']:.4g}, computed {ev['computed']:.4g}, best {self.best:.4g}, "
-                  f"design change {ev['design_change']:.3g}", file=sys.stderr, flush=True)
+                  f"design change {ev['design_change']:.3g}" + (f"; {ev['note']}" if ev.get("note") else ""),
+                  file=sys.stderr, flush=True)
 
     def close(self):
         if self.bar is not None:

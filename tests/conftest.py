@@ -70,21 +70,37 @@ def assert_no_recorded_run_repeated(log_lines, in_flight: list[set]):
     assert all(len(s) <= 2 for s in in_flight), in_flight     # at most the runs in flight
 
 
-def kill_repeatedly(study, out, log, waits) -> list[set]:
-    """Start ``neckopt run --resume`` on ``study`` and SIGKILL it after each of ``waits`` seconds;
-    returns, per kill, the points evaluated (in the log) but not recorded in the store."""
+def logged_points(log) -> list[str]:
+    return Path(log).read_text().splitlines() if Path(log).exists() else []
+
+
+def run_and_kill_after(study, out, log, n_new: int, cap_s: float = 120.0) -> bool:
+    """Start ``neckopt run --resume`` on ``study`` and SIGKILL it once its evaluation log has
+    grown by ``n_new`` points (not after a fixed delay: on a loaded machine start-up and the
+    replay of stored iterations can take longer than any fixed wait); False if it finished first."""
     import signal
     import subprocess
     import time
-    in_flight = []
-    for wait in waits:
-        p = subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), "--resume"],
-                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        time.sleep(wait)
+    before = len(logged_points(log))
+    p = subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), "--resume"],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + cap_s
+    while p.poll() is None and time.monotonic() < deadline and len(logged_points(log)) < before + n_new:
+        time.sleep(0.005)
+    killed = p.poll() is None
+    if killed:
         p.send_signal(signal.SIGKILL)
-        p.wait()
-        logged = set(Path(log).read_text().splitlines()) if Path(log).exists() else set()
-        in_flight.append(logged - recorded_points(out))
+    p.wait()
+    return killed
+
+
+def kill_repeatedly(study, out, log, new_evaluations) -> list[set]:
+    """Kill ``neckopt run --resume`` on ``study`` after each of ``new_evaluations`` new points;
+    returns, per kill, the points evaluated (in the log) but not recorded in the store."""
+    in_flight = []
+    for n in new_evaluations:
+        run_and_kill_after(study, out, log, n)
+        in_flight.append(set(logged_points(log)) - recorded_points(out))
     return in_flight
 
 

@@ -63,7 +63,7 @@ def test_direct_strategy_resumes_after_sigkill_without_running_a_point_twice(tmp
     neckopt.run_study(ref, output=tmp_path / "ref-out")
     reference = json.loads((tmp_path / "ref-out" / "summary.json").read_text())
     out = tmp_path / "out"
-    in_flight = kill_repeatedly(study, out, log, (2.5, 1.5))
+    in_flight = kill_repeatedly(study, out, log, (7, 12))
     assert 0 < len(recorded_points(out)) < reference["evaluations"]
     resume_matches_reference(study, out, log, reference, in_flight)
 

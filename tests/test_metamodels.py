@@ -153,5 +153,5 @@ def test_kriging_sequential_resumes_after_sigkill_without_running_a_point_twice(
     neckopt.run_study(ref, output=tmp_path / "ref-out")
     reference = json.loads((tmp_path / "ref-out" / "summary.json").read_text())
     out = tmp_path / "out"
-    in_flight = kill_repeatedly(study, out, log, (3.0, 5.0))
+    in_flight = kill_repeatedly(study, out, log, (5, 11))
     resume_matches_reference(study, out, log, reference, in_flight)

@@ -1,13 +1,11 @@
 """A study killed with SIGKILL at several moments resumes to the uninterrupted result, and no
 parameter point is ever evaluated twice."""
 import json
-import signal
 import subprocess
 import sys
-import time
 
 import pandas as pd
-from conftest import STUDIES, assert_no_recorded_run_repeated, recorded_points, variant
+from conftest import STUDIES, assert_no_recorded_run_repeated, recorded_points, run_and_kill_after, variant
 
 import neckopt
 
@@ -37,19 +35,8 @@ def test_sigkill_at_several_moments_then_resume_matches_the_uninterrupted_run(tm
 
     out = tmp_path / "killed"
     kills, progress, in_flight = 0, [], []
-    # kill after a few new evaluations each time (not after fixed delays: on a loaded machine the
-    # start-up and the replay of the stored iterations can take longer than any fixed wait)
     for n_new in (5, 20, 9, 30, 14):
-        before = len(log.read_text().splitlines()) if log.exists() else 0
-        p = _start(study, out)
-        deadline = time.monotonic() + 120
-        while p.poll() is None and time.monotonic() < deadline and \
-                (len(log.read_text().splitlines()) if log.exists() else 0) < before + n_new:
-            time.sleep(0.005)
-        if p.poll() is None:
-            p.send_signal(signal.SIGKILL)
-            kills += 1
-        p.wait()
+        kills += run_and_kill_after(study, out, log, n_new)
         _check_files_whole(out)
         logged = set(log.read_text().splitlines()) if log.exists() else set()
         in_flight.append(logged - recorded_points(out))     # evaluated, but killed before it was recorded

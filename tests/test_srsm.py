@@ -233,5 +233,6 @@ def test_linear_srsm_does_not_stop_as_converged_at_a_point_worse_than_a_run_it_m
                      "strategy: {type: srsm, iterations: 10, surface: linear}\n")
     res = neckopt.run_study(study, output=tmp_path / "out")
     it = pd.read_csv(tmp_path / "out" / "iterations.csv")
-    assert it.loc[1, "design_change"] == 0 and "not converged: the optimum (1154) is worse than run 1 (74)" in it.loc[1, "note"]
+    assert it.loc[1, "design_change"] == 0 and "the optimum (1154) is worse than run 1 (74): not converged" in it.loc[1, "note"]
+    assert it["note"].str.contains("not converged").sum() < len(it)     # only where the tolerances were met
     assert res.summary["iterations"] == 10 and res.best.objective < 2.0     # minimum 0 at (1, 3)

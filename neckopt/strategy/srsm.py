@@ -149,7 +149,10 @@ def run(ctx) -> Outcome:
         tol = st.tolerance
         design_change, objective_change = changes(space, x_prev, x_opt, f_prev, f_cur, tol.objective_floor)
         best = best_record(new + [verify], best)
-        behind = _behind(verify, best, tol)
+        d_ok = design_change < tol.design
+        o_ok = np.isfinite(objective_change) and objective_change < tol.objective
+        within = (d_ok and o_ok) if tol.combine == "and" else (d_ok or o_ok)
+        behind = _behind(verify, best, tol) if within and not single else ""
         fit_info = {name: _diag(s) for name, s in {**scalars, **curves}.items()}
         ctx.store.save_iteration(k, _iteration_row(
             ctx, k, region, x_opt, opt.fun, verify, design_change, objective_change, n_points=len(fit_records),
@@ -157,12 +160,11 @@ def run(ctx) -> Outcome:
             predicted_terms=model.term_values(x_opt)))
         iterations_done = k
         ctx.progress({"event": "iteration_done", "iteration": k, "predicted": opt.fun, "computed": f_cur,
-                      "design_change": design_change, "objective_change": objective_change, "failed": n_failed})
+                      "design_change": design_change, "objective_change": objective_change, "failed": n_failed,
+                      "note": behind})
         if single:
             return Outcome("single stage completed", k)
-        d_ok = design_change < tol.design
-        o_ok = np.isfinite(objective_change) and objective_change < tol.objective
-        if not behind and ((d_ok and o_ok) if tol.combine == "and" else (d_ok or o_ok)):
+        if within and not behind:
             return Outcome(f"converged: design change {design_change:.3g} and objective change "
                            f"{objective_change:.3g} under the tolerances ({tol.combine})", k)
         if sequential:
@@ -224,8 +226,8 @@ def _behind(verify, best, tol) -> str:
     gap = (verify.objective - best.objective) / max(abs(best.objective), tol.objective_floor)
     if verify.penalty == best.penalty and gap <= tol.objective:
         return ""
-    return (f"not converged: the optimum ({verify.objective:.4g}) is worse than run {best.id} "
-            f"({best.objective:.4g})")
+    return (f"within the tolerances, but the optimum ({verify.objective:.4g}) is worse than run {best.id} "
+            f"({best.objective:.4g}): not converged")
 
 
 def changes(space, x_prev, x, f_prev, f, objective_floor) -> tuple[float, float]:

@@ -10,6 +10,7 @@ import numpy as np
 from ..evaluators import RunResult
 from ..objectives import Composite
 from ..responses import extract
+from ..results import FEASIBLE_TOL
 from ..space import Space
 from ..store import point_key
 
@@ -46,7 +47,6 @@ class Record:
     def better_than(self, other: "Record") -> bool:
         """Both successful: feasible before infeasible, then the smaller violation, then the lower
         objective (the rule of ``results.best_run``)."""
-        from ..results import FEASIBLE_TOL
         va, vb = self.penalty, other.penalty
         if (va <= FEASIBLE_TOL) != (vb <= FEASIBLE_TOL):
             return va <= FEASIBLE_TOL

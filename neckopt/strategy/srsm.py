@@ -23,6 +23,7 @@ import pandas as pd
 
 from ..doe import DesignError, make_design
 from ..optimize import minimize
+from ..results import FEASIBLE_TOL
 from ..surrogate import make_surface
 from ..terms import TERM_SETS, n_terms
 from .context import best_record
@@ -223,9 +224,10 @@ def _behind(verify, best, tol) -> str:
     extrapolating to a corner twice — has not converged; the region keeps shrinking instead."""
     if not verify.ok or best is None or best is verify or not best.better_than(verify):
         return ""
-    gap = (verify.objective - best.objective) / max(abs(best.objective), tol.objective_floor)
-    if verify.penalty == best.penalty and gap <= tol.objective:
-        return ""
+    if verify.penalty <= FEASIBLE_TOL:       # then so is ``best``: compare the objectives
+        gap = (verify.objective - best.objective) / max(abs(best.objective), tol.objective_floor)
+        if gap <= tol.objective:
+            return ""
     return (f"within the tolerances, but the optimum ({verify.objective:.4g}) is worse than run {best.id} "
             f"({best.objective:.4g}): not converged")
 

@@ -236,3 +236,18 @@ def test_linear_srsm_does_not_stop_as_converged_at_a_point_worse_than_a_run_it_m
     assert it.loc[1, "design_change"] == 0 and "the optimum (1154) is worse than run 1 (74): not converged" in it.loc[1, "note"]
     assert it["note"].str.contains("not converged").sum() < len(it)     # only where the tolerances were met
     assert res.summary["iterations"] == 10 and res.best.objective < 2.0     # minimum 0 at (1, 3)
+
+
+def test_the_tolerances_count_only_when_the_optimum_is_as_good_as_the_best_run():
+    from neckopt.strategy.context import Record
+    from neckopt.strategy.srsm import _behind
+    from neckopt.study.spec import Tolerance
+    tol = Tolerance()                                        # 1 % objective tolerance
+
+    def rec(i, f, violation=0.0):
+        return Record(i, 1, "doe", np.zeros(2), "ok", objective=f, violation=violation)
+    best = rec(1, 1.0)
+    assert _behind(rec(2, 1.005), best, tol) == ""           # within 1 % of the best run
+    assert "worse than run 1" in _behind(rec(2, 1.2), best, tol)
+    assert "worse than run 1" in _behind(rec(2, 0.9, violation=1e-4), best, tol)   # infeasible
+    assert _behind(best, best, tol) == "" and _behind(rec(2, 0.5), None, tol) == ""

@@ -232,13 +232,13 @@ def test_a_finished_run_folder_is_reused_and_a_half_written_one_is_cleaned(tmp_p
     assert (runs["status"] == "ok").all()
 
 
-
 def test_an_edited_template_stops_a_resume_that_would_reuse_runs_of_the_old_deck(tmp_path):
     study = _command_study(tmp_path, ["run", "x"], name="edit")
     neckopt.run_study(study, output=tmp_path / "out")
     (tmp_path / "deck.txt").write_text("x=<<x:.10g>> label=<<label>> mesh=fine\n")
     with pytest.raises(NeckoptError, match="the template deck.txt"):
         neckopt.run_study(study, output=tmp_path / "out", resume=True)
+
 
 # ------------------------------------------------------------------ the real CalculiX solver
 CAL = ROOT / "studies" / "calculix"

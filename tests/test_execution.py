@@ -1,13 +1,10 @@
 """Executors: the same result on every backend, worker and driver crashes, Slurm job scripts."""
 import json
-import signal
-import subprocess
-import sys
 import time
 from collections import Counter
 
 import pytest
-from conftest import STUDIES, recorded_points, resume_matches_reference, run_cli, variant
+from conftest import STUDIES, recorded_points, resume_matches_reference, run_and_kill_after, run_cli, variant
 
 import neckopt
 
@@ -57,13 +54,7 @@ def test_driver_killed_with_runs_in_flight_on_dask_resumes_without_rerunning(tmp
     study = _twin(tmp_path, name="drv", evaluator__options={"delay": 0.1, "log": str(log)},
                   execution={"backend": "dask", "jobs": 2})
     out = tmp_path / "out"
-    p = subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out)],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 120
-    while time.time() < deadline and (not log.exists() or len(log.read_text().splitlines()) < 6):
-        time.sleep(0.05)
-    p.send_signal(signal.SIGKILL)
-    p.wait()
+    run_and_kill_after(study, out, log, 6)
     time.sleep(1.0)                     # orphaned workers finish what they were running
     in_flight = [set(log.read_text().splitlines()) - recorded_points(out)]
     resume_matches_reference(study, out, log, reference, in_flight)

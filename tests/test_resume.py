@@ -5,7 +5,8 @@ import subprocess
 import sys
 
 import pandas as pd
-from conftest import STUDIES, assert_no_recorded_run_repeated, recorded_points, run_and_kill_after, variant
+from conftest import (STUDIES, assert_no_recorded_run_repeated, logged_points, recorded_points,
+                      run_and_kill_after, variant)
 
 import neckopt
 
@@ -38,7 +39,7 @@ def test_sigkill_at_several_moments_then_resume_matches_the_uninterrupted_run(tm
     for n_new in (5, 20, 9, 30, 14):
         kills += run_and_kill_after(study, out, log, n_new)
         _check_files_whole(out)
-        logged = set(log.read_text().splitlines()) if log.exists() else set()
+        logged = set(logged_points(log))
         in_flight.append(logged - recorded_points(out))     # evaluated, but killed before it was recorded
         progress.append(len(logged))
     p = _start(study, out)

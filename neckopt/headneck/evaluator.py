@@ -48,11 +48,11 @@ class HeadneckEvaluator(Evaluator):
             return [(tuple(e["loc"]), e["msg"]) for e in exc.errors()]
         file = getattr(s.pulse, "file", None)
         if file is not None:
-            p = Path(file) if Path(file).is_absolute() else Path(base_dir) / file
+            from . import pulses
+            p = pulses.file_path(base_dir, file)
             if not p.is_file():
                 problems.append((("pulse", "file"), f"pulse file not found: {p}"))
             else:
-                from . import pulses
                 try:
                     pulses.read_csv(p, ("sled_ax",), aliases={"sled_ax": ("t1_ax",)})
                 except ValueError as exc:
@@ -70,8 +70,8 @@ class HeadneckEvaluator(Evaluator):
         out = {"the head-neck model (neckopt/headneck)": model_digest()}
         file = _as_dict(settings).get("pulse", {}).get("file")
         if file is not None:
-            p = Path(file) if Path(file).is_absolute() else Path(base_dir) / file
-            out[f"the pulse file {file}"] = digest(p)
+            from .pulses import file_path
+            out[f"the pulse file {file}"] = digest(file_path(base_dir, file))
         return out
 
     def evaluate(self, designs, run_dirs=None):

@@ -11,7 +11,6 @@ import math
 import threading
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from pydantic import ValidationError
@@ -119,13 +118,13 @@ def _pulse(s: HeadneckSettings, base_dir, t):
         elif p.shape == "matched":
             a = pulses.matched(t, float(p.delta_v), float(p.mean), float(p.peak), float(p.onset))
         else:
-            d = pulses.read_csv(_path(base_dir, p.file), ("sled_ax",))
+            d = pulses.read_csv(pulses.file_path(base_dir, p.file), ("sled_ax",))
             a = np.interp(t, d["time"] + float(p.onset), d["sled_ax"], left=0.0, right=0.0)
         out["ab_x"] = a
         out["sled_ax"] = a
     elif p.type == "t1":
         from scipy.interpolate import CubicSpline
-        d = pulses.read_csv(_path(base_dir, p.file), ("sled_ax",), aliases={"sled_ax": ("t1_ax",)})
+        d = pulses.read_csv(pulses.file_path(base_dir, p.file), ("sled_ax",), aliases={"sled_ax": ("t1_ax",)})
         a = np.interp(t, d["time"], d["sled_ax"], left=0.0, right=0.0)
         out["sled_ax"] = a
         out["ab_x"] = a.copy()
@@ -137,11 +136,6 @@ def _pulse(s: HeadneckSettings, base_dir, t):
             tc = np.clip(t, d["time"][0], d["time"][-1])
             out["phi0"], out["w0"], out["al0"] = sp(tc), sp(tc, 1), sp(tc, 2)
     return out
-
-
-def _path(base_dir, name):
-    p = Path(name)
-    return p if p.is_absolute() or base_dir is None else Path(base_dir) / p
 
 
 def _muscle_arrays(s: HeadneckSettings, geo):

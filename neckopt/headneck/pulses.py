@@ -7,6 +7,7 @@ half-sine of peak A and velocity change dV lasts ``T = pi dV / (2 A)``; its mean
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 from scipy.optimize import brentq
@@ -49,6 +50,12 @@ def matched(t, delta_v: float, mean: float, peak: float, onset: float = 0.0):
     T = delta_v / mean
     x = (np.asarray(t, float) - onset) / T
     return np.where((x >= 0) & (x <= 1), peak * np.sin(np.pi * np.clip(x, 0, 1)) ** p, 0.0)
+
+
+def file_path(base_dir, name) -> Path:
+    """A pulse file named in the settings: relative to the study file's folder unless absolute."""
+    p = Path(name)
+    return p if p.is_absolute() or base_dir is None else Path(base_dir) / p
 
 
 def read_csv(path, columns=("sled_ax",), aliases=None):

@@ -225,8 +225,7 @@ def _behind(verify, best, tol) -> str:
     if not verify.ok or best is None or best is verify or not best.better_than(verify):
         return ""
     if verify.penalty <= FEASIBLE_TOL:       # then so is ``best``: compare the objectives
-        gap = (verify.objective - best.objective) / max(abs(best.objective), tol.objective_floor)
-        if gap <= tol.objective:
+        if _relative_change(verify.objective, best.objective, tol.objective_floor) <= tol.objective:
             return ""
     return (f"within the tolerances, but the optimum ({verify.objective:.4g}) is worse than run {best.id} "
             f"({best.objective:.4g}): not converged")
@@ -237,9 +236,12 @@ def changes(space, x_prev, x, f_prev, f, objective_floor) -> tuple[float, float]
     diagonal of the design space, and the objective change |f − f_prev| / max(|f_prev|, floor)
     (NaN when either objective is unknown)."""
     d = float(np.linalg.norm(x - x_prev) / np.linalg.norm(space.upper - space.lower))
-    o = (abs(f - f_prev) / max(abs(f_prev), objective_floor)
-         if np.isfinite(f) and np.isfinite(f_prev) else float("nan"))
+    o = _relative_change(f, f_prev, objective_floor) if np.isfinite(f) and np.isfinite(f_prev) else float("nan")
     return d, o
+
+
+def _relative_change(f, f_ref, floor) -> float:
+    return abs(f - f_ref) / max(abs(f_ref), floor)
 
 
 def _fixed_points(ctx, reuse, anchor, region, k):

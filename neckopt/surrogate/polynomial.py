@@ -65,8 +65,6 @@ class PolynomialSurface:
             press = np.where(np.all(h < 1 - 1e-10), np.sum(loo ** 2, axis=0), np.inf)
             r2_pred = np.where(sst > 0, 1.0 - press / sst, np.nan)
             sigma = np.sqrt(sse / dof) if dof > 0 else np.full_like(sse, np.nan)
-        self.residuals = resid
-        self.leverage = h
         self.loo_residuals = loo[:, 0] if self._single else loo     # PRESS residuals e_i / (1 - h_ii)
         self.diagnostics = FitDiagnostics(N, p, r2, r2_adj, np.sqrt(sse / N), sigma, press,
                                           np.sqrt(press / N), r2_pred)

@@ -212,6 +212,16 @@ def test_active_female_58_kmh_shows_the_s_shape(sled_runs):
     assert h["head_rot_rel_link"][1][i] < 0 < h["link_rot_rel_t1"][1][i]   # Sato's female S-shape
 
 
+def test_active_female_58_kmh_peak_head_flexion_comes_with_an_extended_neck_link(sled_runs):
+    """Sato 2014's female finding as its abstract states it (head-neck-model-data.md §6.1): at the
+    instant of peak head flexion relative to the neck link (T1–condyle line) that link is extended.
+    A weaker reading than the spec's (the passive model meets it too); the spec's is the xfail above."""
+    h = sled_runs[1].histories
+    i = np.argmin(h["head_rot_rel_link"][1])
+    assert h["head_rot_rel_link"][1][i] < 0 < h["link_rot_rel_t1"][1][i]
+    assert 0.040 <= h["head_rot_rel_link"][0][i] <= 0.100   # in the retraction phase, before 100 ms
+
+
 def test_seated_torso_gives_a_typical_t1_response(sled_runs):
     _, act = sled_runs
     h = act.histories

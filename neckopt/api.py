@@ -25,6 +25,7 @@ class StudyResult:
     iterations: pd.DataFrame
     summary: dict
     failed: bool = False
+    retried: tuple[int, ...] = ()     # stored failed runs run again (``retry_failed``)
 
     @property
     def stop_reason(self) -> str:
@@ -36,9 +37,14 @@ def default_output(study: Study) -> Path:
 
 
 def run_study(path, output=None, resume: bool = False, jobs: int | None = None, progress=None,
-              backend: str | None = None) -> StudyResult:
+              backend: str | None = None, retry_failed: bool = False) -> StudyResult:
     """Run (or with ``resume`` continue) the study in ``path``; results go to ``output``
-    (default ``results/<name>/``); ``jobs`` and ``backend`` override the study's execution."""
+    (default ``results/<name>/``); ``jobs`` and ``backend`` override the study's execution.
+    ``retry_failed`` (with ``resume``) runs the stored failed and timed-out runs again where the
+    replay meets them, e.g. after ``execution.timeout`` was raised; from the first that now
+    succeeds the study may take another path (the runs of the old one stay in ``runs.csv``)."""
+    if retry_failed and not resume:
+        raise NeckoptError("retrying failed runs continues a stored study; add --resume")
     study = load_study(path)
     out = Path(output) if output is not None else default_output(study)
     store = Store(out)
@@ -46,10 +52,12 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
     executor = None
     try:
         _claim(store, study, out, resume)
+        if retry_failed:
+            store.forget_iterations()       # the replay may leave the stored path; it writes them again
         write_atomic(out / "study.yaml", study_as_run(study))
         executor = execution.create(study.spec.execution, jobs, backend, folder=out)
         ctx = Context(study, store, evaluators.create(study), executor,
-                      progress=_with_views(progress, out, store, study))
+                      progress=_with_views(progress, out, store, study), retry_failed=retry_failed)
         outcome = strategy.run(ctx)
         store.drop_iterations_after(store.last_iteration)
         state = "failed" if outcome.failed else "finished"
@@ -64,7 +72,8 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
         store.close()
     res = open_results(out)
     try:
-        return StudyResult(out, res.best, res.runs, res.iterations, res.summary, failed=state == "failed")
+        return StudyResult(out, res.best, res.runs, res.iterations, res.summary, failed=state == "failed",
+                           retried=tuple(ctx.retried))
     finally:
         res.close()
 

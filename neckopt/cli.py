@@ -20,6 +20,9 @@ def _parser():
     r.add_argument("study", help="the study file (YAML)")
     r.add_argument("--output", "-o", help="output folder (default results/<name>/)")
     r.add_argument("--resume", action="store_true", help="continue a study in its output folder, reusing finished runs")
+    r.add_argument("--retry-failed", action="store_true",
+                   help="with --resume: run the stored failed and timed-out runs again (e.g. after raising "
+                   "execution.timeout); the study may take another path from the first that succeeds")
     r.add_argument("--jobs", "-j", type=int, help="concurrent runs (overrides execution.jobs)")
     r.add_argument("--backend", choices=["local", "dask", "slurm"], help="where runs execute (overrides execution.backend)")
     r.add_argument("--dry-run", action="store_true", help="show the first design (and the Slurm job script); run nothing")
@@ -82,11 +85,14 @@ def _run(args) -> int:
     show = _Progress(enabled=not args.quiet)
     try:
         res = run_study(args.study, output=args.output, resume=args.resume, jobs=args.jobs, progress=show,
-                        backend=args.backend)
+                        backend=args.backend, retry_failed=args.retry_failed)
     finally:
         show.close()
     s = res.summary
     print(f"{res.stop_reason}")
+    if args.retry_failed:
+        ok = int(res.runs["run"].isin(res.retried).mul(res.runs["status"] == "ok").sum())
+        print(f"retried {len(res.retried)} failed runs: {ok} ok now")
     print(f"evaluations: {s['evaluations']} ({s['failed']} failed), iterations: {s['iterations']}")
     if res.best is not None:
         params = ", ".join(f"{k} = {v:.6g}" for k, v in res.best.parameters.items())

@@ -173,6 +173,11 @@ class Store:
             self.db.execute("DELETE FROM iterations WHERE k > ?", (k,))
             self.db.execute("DELETE FROM members WHERE iteration > ?", (k,))
 
+    def forget_iterations(self):
+        """Forget every iteration (a resume that retries failed runs may take another path from
+        the first of them; its replay writes the iterations again).  The runs stay."""
+        self.drop_iterations_after(0)
+
     def iterations(self) -> list[dict]:
         return [json.loads(r["data"]) for r in self.db.execute("SELECT data FROM iterations ORDER BY k")]
 

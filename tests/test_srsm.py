@@ -251,3 +251,53 @@ def test_the_tolerances_count_only_when_the_optimum_is_as_good_as_the_best_run()
     assert "worse than run 1" in _behind(rec(2, 1.2), best, tol)
     assert "worse than run 1" in _behind(rec(2, 0.9, violation=1e-4), best, tol)   # infeasible
     assert _behind(best, best, tol) == "" and _behind(rec(2, 0.5), None, tol) == ""
+
+
+def test_resume_with_retry_failed_reruns_only_the_failed_runs_and_ends_where_a_run_without_failures_ends(tmp_path):
+    """Runs failed while a flag file existed (a solver licence gone, a full disk); with the flag
+    gone, --resume alone reuses the failures, --resume --retry-failed runs exactly them again and
+    the study then follows the path of a run in which nothing failed."""
+    log, flag = tmp_path / "calls.log", tmp_path / "licence-lost"
+    (tmp_path / "model_fn.py").write_text(
+        "import pathlib\n"
+        "def f(p):\n"
+        f"    with open({str(log)!r}, 'a') as fh:\n"
+        "        fh.write(f\"{p['x']!r} {p['y']!r}\\n\")\n"
+        f"    if pathlib.Path({str(flag)!r}).exists() and p['x'] > 0.5:\n"
+        "        raise RuntimeError('no licence')\n"
+        "    return {'scalars': {'f': (p['x'] - 0.7) ** 2 + (p['y'] - 0.4) ** 2}}\n")
+    study = tmp_path / "s.yaml"
+    study.write_text("name: s\nseed: 3\nparameters:\n  x: {lower: 0, upper: 1, start: 0.5}\n"
+                     "  y: {lower: 0, upper: 1, start: 0.5}\n"
+                     "evaluator: {type: python, function: 'model_fn:f'}\nresponses:\n  f: {scalar: f}\n"
+                     "objective:\n  terms: [{type: response, response: f}]\n"
+                     "strategy: {type: srsm, surface: quadratic, iterations: 4}\n")
+    reference = neckopt.run_study(study, output=tmp_path / "ref")
+    log.unlink()
+    flag.touch()
+    out = tmp_path / "out"
+    neckopt.run_study(study, output=out)
+    failed = pd.read_csv(out / "runs.csv").query("status == 'failed'")
+    assert len(failed) > 0
+    flag.unlink()
+    n_calls = len(log.read_text().splitlines())
+    neckopt.run_study(study, output=out, resume=True)                   # reuses the failures
+    assert len(log.read_text().splitlines()) == n_calls
+    r = run_cli("run", study, "--output", out, "--retry-failed")
+    assert r.returncode == 2 and "add --resume" in r.stderr and "Traceback" not in r.stderr
+    r = run_cli("run", study, "--output", out, "--resume", "--retry-failed")
+    assert r.returncode == 0, r.stderr
+    retried = int(r.stdout.split("retried ")[1].split()[0])
+    assert 0 < retried <= len(failed) and f"retried {retried} failed runs: {retried} ok now" in r.stdout
+    calls = log.read_text().splitlines()[n_calls:]
+    point = [f"{x!r} {y!r}" for x, y in failed[["x", "y"]].itertuples(index=False)]
+    assert calls[:retried] == point[:retried]          # the failures the replay meets first, each once
+    runs = pd.read_csv(out / "runs.csv")
+    ok_before = {f"{x!r} {y!r}" for x, y in runs.query("status == 'ok' and run < @failed.run.max()")[["x", "y"]]
+                 .itertuples(index=False)} - set(point)
+    assert not ok_before & set(calls) and len(set(calls)) == len(calls)     # no ok run again, none twice
+    summary, ref = (json.loads((d / "summary.json").read_text()) for d in (out, tmp_path / "ref"))
+    assert {**summary["best"], "run": 0} == {**ref["best"], "run": 0} and summary["iterations"] == ref["iterations"]
+    pd.testing.assert_frame_equal(*(pd.read_csv(d / "iterations.csv").drop(columns="verify_run")
+                                    for d in (out, tmp_path / "ref")))
+    assert reference.best.objective < 1e-12

@@ -125,3 +125,35 @@ def test_bad_input_through_the_installed_command(tmp_path):
     assert r.returncode == 2
     assert f"{p}:4: parameters.k.lower:" in r.stderr and "Traceback" not in r.stderr
     assert not (tmp_path / "out").exists()
+
+
+COMMAND = textwrap.dedent("""\
+    name: deck
+    parameters:
+      x: {lower: 0.0, upper: 1.0}
+    evaluator:
+      type: command
+      files: [deck.inp]
+      command: [solver, deck.inp]
+      extract:
+        f: {reader: stdout_float, file: stdout.txt}
+    responses:
+      f: {scalar: f}
+    objective:
+      terms: [{type: response, response: f}]
+    """)
+
+
+@pytest.mark.parametrize("old, new, where", [
+    ("reader: stdout_float", "reader: json", "9: evaluator.extract.f.reader: unknown type 'json'; allowed: 'csv'"),
+    ("command: [solver, deck.inp]", "command: 5", "7: evaluator.command: Input should be a valid list"),
+    ("  command: [solver, deck.inp]\n", "", "4: evaluator.command: required key is missing"),
+])
+def test_command_evaluator_errors_name_the_key_not_the_evaluator_type(tmp_path, capsys, old, new, where):
+    """The evaluator type 'command' is also a key of that evaluator; an error under it named
+    ``evaluator.command`` at the wrong line."""
+    (tmp_path / "deck.inp").write_text("<<x>>\n")
+    p = tmp_path / "study.yaml"
+    p.write_text(COMMAND.replace(old, new, 1))
+    assert main(["check", str(p)]) == 2
+    assert f"{p}:{where}" in capsys.readouterr().err

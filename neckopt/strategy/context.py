@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import json
-
+import shutil
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -64,7 +64,7 @@ def best_record(records, best: Record | None = None) -> Record | None:
 
 
 class Context:
-    def __init__(self, study, store, evaluator, executor, progress=None):
+    def __init__(self, study, store, evaluator, executor, progress=None, retry_failed: bool = False):
         self.study = study
         self.spec = study.spec
         self.space = Space.from_study(study.spec)
@@ -73,6 +73,8 @@ class Context:
         self.evaluator = evaluator
         self.executor = executor
         self.progress = progress or (lambda event: None)
+        self.retry_failed = retry_failed
+        self.retried: list[int] = []     # ids of the stored failed runs run again this session
 
     def run_dir(self, run_id: int):
         """``<output>/runs/<run>/``: an integer id under the output folder, so it cannot escape it."""
@@ -94,7 +96,7 @@ class Context:
             if key in records or any(k == key for k, _, _ in todo):
                 continue
             row = self.store.find(key)
-            if row is not None and row["status"] != "running":
+            if row is not None and row["status"] != "running" and not self._retry(row):
                 records[key] = self.record(row)
                 continue
             run_id = self.store.start_run(key, iteration, role, self.space.as_dict(x))
@@ -105,6 +107,20 @@ class Context:
         for r in out:
             self.store.add_member(iteration, r.id, role)
         return out
+
+    def _retry(self, row) -> bool:
+        """With ``retry_failed``, a stored failed or timed-out run is run again, once per session;
+        its old run folder is kept as ``runs/<id>.before-retry``."""
+        if not self.retry_failed or row["status"] not in ("failed", "timeout") or row["id"] in self.retried:
+            return False
+        self.retried.append(row["id"])
+        old = self.run_dir(row["id"])
+        if old.exists():
+            kept = old.with_name(f"{old.name}.before-retry")
+            if kept.exists():
+                shutil.rmtree(kept)
+            old.rename(kept)
+        return True
 
     def _run(self, todo, records, iteration, role):
         from functools import partial

@@ -132,6 +132,8 @@ def _problem(fname, lines, data, err):
     loc = list(err["loc"])
     path, node = [], data
     for i, el in enumerate(loc):
+        if isinstance(node, dict) and i + 1 < len(loc) and el in (node.get("type"), node.get("reader")):
+            continue          # the tag of a union (the evaluator type 'command' is a key there too)
         if isinstance(node, dict) and el in node:
             path.append(el)
             node = node[el]
@@ -141,8 +143,8 @@ def _problem(fname, lines, data, err):
         elif i == len(loc) - 1 and err["type"] in ("missing", "extra_forbidden"):
             path.append(el)
         # otherwise a union tag (e.g. 'python', 'int') that is not a key: skip it
-    if err["type"] == "union_tag_invalid" and isinstance(node, dict) and "type" in node:
-        path.append("type")
+    if err["type"] == "union_tag_invalid" and isinstance(node, dict):
+        path += [k for k in ("type", "reader") if k in node][:1]
     line = _line_of(lines, tuple(path))
     return (fname, line, dotted(path), _message(err, path))
 

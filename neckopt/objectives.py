@@ -17,6 +17,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .metrics import cora, iso18571, resample
+from .metrics.cora import CoraReference
 from .surrogate import PolynomialSurface
 from .study import term_name
 
@@ -35,6 +36,7 @@ class CurveTerm:
     scale: float
     kind: str = "curve_mse"
     options: dict = field(default_factory=dict)
+    _cora: CoraReference | None = field(default=None, init=False, repr=False)   # prepared on first use
 
     @property
     def smooth(self) -> bool:
@@ -47,6 +49,10 @@ class CurveTerm:
     def value(self, model_at_t: np.ndarray) -> float:
         if self.kind == "curve_mse":
             return float(np.mean(self.residuals(model_at_t) ** 2))
+        if self.kind == "cora":
+            if self._cora is None:
+                self._cora = CoraReference(self.t, self.y, **self.options)
+            return 1.0 - self._cora.rate(model_at_t)["total"]
         return 1.0 - rate_curve(self.kind, self.t, self.y, model_at_t, self.options)
 
     def residuals(self, model_at_t: np.ndarray) -> np.ndarray:

@@ -5,7 +5,7 @@ import pytest
 from scipy import signal
 
 from neckopt import metrics
-from neckopt.metrics.cora import auto_interval
+from neckopt.metrics.cora import CoraReference, auto_interval
 from neckopt.metrics.signals import ISO6487_CONSTANT, cfc_coefficients
 
 # ------------------------------------------------------------------ CFC filter
@@ -152,6 +152,18 @@ def test_cora_interval_and_options():
     assert wide["corridor"] > metrics.cora(t, y, 1.3 * y)["corridor"]
     with pytest.raises(TypeError):
         metrics.cora(t, y, y, bogus=1)
+
+
+def test_a_prepared_cora_reference_rates_many_curves_as_cora_does_and_a_zero_width_corridor_is_a_step():
+    t = np.arange(1500) * 1e-4
+    y = _half_sine(t, 1.0, delay=0.02)
+    ref = CoraReference(t, y, t_min=0.01, t_max=0.14)
+    for s, d in ((0.8, 0.0), (1.2, 0.004), (2.0, -0.003)):
+        x = s * _half_sine(t, 1.0, delay=0.02 + d)
+        assert ref.rate(x) == metrics.cora(t, y, x, t_min=0.01, t_max=0.14)
+    x = y + np.where(np.arange(len(t)) % 4 == 0, 0.2, 0.05)      # every 4th sample off by 0.2, the rest 0.05
+    step = metrics.cora(t, y, x, a_0=0.1, b_0=0.1)["corridor"]    # δ_i = δ_o = 0.1: in 1, out 0
+    assert step == pytest.approx(1 - np.mean(np.arange(len(t)) % 4 == 0))
 
 
 # ------------------------------------------------------------------ ISO/TS 18571

@@ -181,6 +181,23 @@ def test_resume_refuses_runs_made_by_another_version_of_the_evaluator_function(t
         neckopt.run_study(study, output=tmp_path / "out", resume=True)
 
 
+def test_resume_sees_an_edit_to_a_helper_module_the_function_imports_but_not_to_an_unrelated_file(tmp_path):
+    (tmp_path / "model_fn.py").write_text("from helpers import shift\n"
+                                          "def f(p):\n    return {'scalars': {'y': (p['x'] - shift()) ** 2}}\n")
+    (tmp_path / "helpers.py").write_text("def shift():\n    return 0.3\n")
+    (tmp_path / "notes.py").write_text("A = 1\n")
+    study = tmp_path / "s.yaml"
+    study.write_text("name: s\nparameters:\n  x: {lower: 0, upper: 1}\n"
+                     "evaluator: {type: python, function: 'model_fn:f'}\nresponses:\n  y: {scalar: y}\n"
+                     "objective:\n  terms: [{type: response, response: y}]\nstrategy: {type: doe, points: 4}\n")
+    neckopt.run_study(study, output=tmp_path / "out")
+    (tmp_path / "notes.py").write_text("A = 2\n")
+    neckopt.run_study(study, output=tmp_path / "out", resume=True)           # not imported: accepted
+    (tmp_path / "helpers.py").write_text("def shift():\n    return 0.4\n")
+    with pytest.raises(NeckoptError, match="the module model_fn"):
+        neckopt.run_study(study, output=tmp_path / "out", resume=True)
+
+
 def test_cli_run_prints_the_result_and_report_rebuilds(tmp_path):
     r = run_cli("run", STUDIES / "hartmann3.yaml", "--output", tmp_path / "out")
     assert r.returncode == 0, r.stderr
@@ -301,3 +318,22 @@ def test_resume_with_retry_failed_reruns_only_the_failed_runs_and_ends_where_a_r
     pd.testing.assert_frame_equal(*(pd.read_csv(d / "iterations.csv").drop(columns="verify_run")
                                     for d in (out, tmp_path / "ref")))
     assert reference.best.objective < 1e-12
+
+
+def test_one_process_running_studies_from_two_folders_uses_each_folders_module_and_sees_edits(tmp_path):
+    """A notebook: two studies whose function modules share a name, and an edit between runs."""
+    study_text = ("name: s\nparameters:\n  x: {lower: 0, upper: 1}\n"
+                  "evaluator: {type: python, function: 'model_fn:f'}\nresponses:\n  y: {scalar: y}\n"
+                  "objective:\n  terms: [{type: response, response: y}]\nstrategy: {type: doe, points: 3}\n")
+    bodies = {"a": "def f(p):\n    return {'scalars': {'y': 1.0}}\n",
+              "b": "def f(p):\n    return {'scalars': {'y': 2.0}}\n"}
+    for d, body in bodies.items():
+        (tmp_path / d).mkdir()
+        (tmp_path / d / "model_fn.py").write_text(body)
+        (tmp_path / d / "s.yaml").write_text(study_text)
+    got = {d: neckopt.run_study(tmp_path / d / "s.yaml", output=tmp_path / f"out-{d}").runs["y"].unique().tolist()
+           for d in "ab"}
+    assert got == {"a": [1.0], "b": [2.0]}
+    (tmp_path / "a" / "model_fn.py").write_text(bodies["a"].replace("1.0", "3.0"))   # same size, same second
+    res = neckopt.run_study(tmp_path / "a" / "s.yaml", output=tmp_path / "out-a2")
+    assert res.runs["y"].unique().tolist() == [3.0]

@@ -7,29 +7,122 @@ list of such results.
 """
 from __future__ import annotations
 
+import ast
+import functools
 import importlib
+import importlib.machinery
+import importlib.util
 import inspect
+import os
 import sys
 import threading
 import time
 import traceback
+from pathlib import Path
 
 from .base import Evaluator, RunResult, as_history, digest, substitute
 
 _IMPORT_LOCK = threading.Lock()
+_STAMPS: dict[str, tuple] = {}     # module name -> (file, mtime_ns, size) when imported from a study folder
 
 
 def _import(spec: str, base_dir):
+    """``module:function`` with the study's folder first on the import path.  Modules imported
+    from that folder are imported again when their files changed since, or when a module of the
+    same name came from another study's folder (one process running several studies: a notebook)."""
     module_name, func_name = spec.split(":")
+    folder = Path(base_dir).resolve()
     with _IMPORT_LOCK:
         path = str(base_dir)
-        if path not in sys.path:
-            sys.path.insert(0, path)
+        if path in sys.path:
+            sys.path.remove(path)
+        sys.path.insert(0, path)
+        _forget_stale(module_name, folder)
         module = importlib.import_module(module_name)
+        for name, m in _modules_under(folder).items():
+            _STAMPS[name] = _stamp(m)
     func = getattr(module, func_name, None)
     if func is None or not callable(func):
         raise AttributeError(f"module {module_name!r} has no function {func_name!r}")
     return func
+
+
+def _stamp(module) -> tuple:
+    try:
+        st = os.stat(module.__file__)
+    except (OSError, TypeError):
+        return ()
+    return module.__file__, st.st_mtime_ns, st.st_size
+
+
+def _modules_under(folder: Path) -> dict:
+    """The imported modules whose files lie under ``folder``: the user's, not neckopt's own nor
+    an environment's (a virtualenv may sit inside a study's folder)."""
+    inside = str(folder) + os.sep
+    keep_out = tuple(os.path.realpath(p) + os.sep for p in (sys.prefix, sys.base_prefix, Path(__file__).parents[1]))
+    out = {}
+    for name, m in list(sys.modules.items()):
+        f = getattr(m, "__file__", None)
+        if name != "__main__" and f:
+            real = _realpath(f)
+            if real.startswith(inside) and not real.startswith(keep_out):
+                out[name] = m
+    return out
+
+
+@functools.lru_cache(maxsize=None)
+def _realpath(f: str) -> str:
+    return os.path.realpath(f)
+
+
+def _forget_stale(module_name: str, folder: Path):
+    top = module_name.split(".")[0]
+    cached = sys.modules.get(module_name)
+    elsewhere = (cached is not None and importlib.machinery.PathFinder.find_spec(top, [str(folder)]) is not None
+                 and not _realpath(getattr(cached, "__file__", None) or "").startswith(str(folder) + os.sep))
+    local = _modules_under(folder)
+    if elsewhere or any(_STAMPS.get(n) != _stamp(m) for n, m in local.items()):
+        for name in list(sys.modules):
+            if name in local or (elsewhere and (name == top or name.startswith(top + "."))):
+                del sys.modules[name]
+        for m in local.values():       # a .pyc is trusted on the source's mtime in seconds and size
+            try:
+                os.remove(importlib.util.cache_from_source(m.__file__))
+            except (OSError, ValueError, NotImplementedError):
+                pass
+        importlib.invalidate_caches()
+
+
+def _local_sources(module: str, root: Path) -> list[Path]:
+    """The source files of ``module`` and of the modules it imports (statically, by its
+    ``import`` statements, transitively) that lie under ``root``; sorted."""
+    found, todo = {}, [module]
+    while todo:
+        name = todo.pop()
+        try:
+            spec = importlib.util.find_spec(name)
+        except (ImportError, ValueError):
+            continue
+        origin = Path(spec.origin).resolve() if spec is not None and spec.origin else None
+        if origin is None or origin.suffix != ".py" or root not in origin.parents or origin in found.values():
+            continue
+        found[name] = origin
+        package = name if origin.name == "__init__.py" else name.rpartition(".")[0]
+        try:
+            tree = ast.parse(origin.read_text())
+        except (OSError, SyntaxError, ValueError):
+            continue
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                todo += [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                try:
+                    base = importlib.util.resolve_name("." * node.level + (node.module or ""), package) \
+                        if node.level else node.module
+                except (ImportError, ValueError):
+                    continue
+                todo += [base] + [f"{base}.{a.name}" for a in node.names if a.name != "*"]
+    return sorted(found.values())
 
 
 class PythonEvaluator(Evaluator):
@@ -48,13 +141,18 @@ class PythonEvaluator(Evaluator):
 
     @classmethod
     def inputs(cls, settings, base_dir):
-        """The source file of the function's module (not of what it imports)."""
+        """The source of the function's module and of the modules it imports, transitively, from
+        its own folder tree (its top-level package, or the folder of a top-level module)."""
         try:
             source = inspect.getsourcefile(_import(settings.function, base_dir))
         except (TypeError, OSError, ImportError, AttributeError):
             return {}
         module = settings.function.split(":")[0]
-        return {f"the module {module}": digest(source)} if source else {}
+        if not source:
+            return {}
+        root = Path(source).resolve().parents[max(module.count(".") - 1, 0)]
+        # the key names the module only, as before local imports were hashed too
+        return {f"the module {module}": digest(*_local_sources(module, root))}
 
     def evaluate(self, designs, run_dirs=None):
         values = [{**self.constants, **d} for d in designs]

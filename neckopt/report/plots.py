@@ -117,12 +117,15 @@ def fit_history(fits, path_stem):
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.4))
     names = list(dict.fromkeys(n for f in fits.values() for n in f))
     k = sorted(fits)
+    press = []
     for n in names:
         a1.plot(k, [fits[i].get(n, {}).get("r2", np.nan) for i in k], "o-", ms=3, label=n)
-        a2.plot(k, [fits[i].get(n, {}).get("press_rmse", np.nan) for i in k], "o-", ms=3, label=n)
+        press += [fits[i].get(n, {}).get("press_rmse", np.nan) for i in k]
+        a2.plot(k, press[-len(k):], "o-", ms=3, label=n)
     a1.set_ylabel("R² of the fit (-)")
     a2.set_ylabel("PRESS RMSE (response units)")
-    a2.set_yscale("log")
+    if np.nanmax(np.r_[np.array(press, dtype=float), 0.0]) > 0:       # an exact fit (PRESS 0 everywhere) has nothing to log-scale
+        a2.set_yscale("log")
     for a in (a1, a2):
         a.set_xlabel("iteration (-)")
         a.grid(alpha=0.3)

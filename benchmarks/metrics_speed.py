@@ -72,9 +72,15 @@ def main():
         call = ("from objective_rating_metrics.rating import ISO18571\n"
                 "ISO18571(np.column_stack([t, y]), np.column_stack([t, x])).overall_rating()")
         print(f"  TU Graz reference     {_first_call(call):8.2f} s")
-    cora_t = _timeit(lambda: metrics.cora(t, ref, comp))
-    print(f"CORA, same pair: {cora_t * 1e3:.2f} ms;  on 301 samples (1 kHz): "
-          f"{_timeit(lambda: metrics.cora(t[::10], ref[::10], comp[::10]), 20) * 1e6:.0f} us")
+    from neckopt.metrics.cora import CoraReference
+    print("CORA, one call / against a prepared reference (what an objective term does per predicted curve)")
+    for step, label in ((1, "same pair, 3000 samples"), (10, "301 samples (1 kHz)")):
+        tt, rr, cc = t[::step], ref[::step], comp[::step]
+        prepared = CoraReference(tt, rr)
+        assert prepared.rate(cc) == metrics.cora(tt, rr, cc)
+        one = _timeit(lambda: [metrics.cora(tt, rr, cc) for _ in range(100)]) / 100
+        many = _timeit(lambda: [prepared.rate(cc) for _ in range(100)]) / 100
+        print(f"  {label:24s} {one * 1e6:7.0f} us / {many * 1e6:5.0f} us  ({one / many:.1f}x)")
 
 
 if __name__ == "__main__":

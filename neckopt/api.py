@@ -1,6 +1,7 @@
 """The Python API (DESIGN.md §6): ``run_study``, ``load_study``, ``open_results``, ``rebuild_report``."""
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -167,10 +168,15 @@ def _report_tables(ctx, runs) -> dict:
     return {"fit_history": fits, "curves": curve_bundles(ctx, runs)}
 
 
+LIGHT_REPORT_INTERVAL_S = 10.0   # at most one partial report per this much wall time, after the first
+
+
 def _light_report(out, study, views):
-    """The report written after every iteration, so a study killed at any moment still has one,
+    """The report written after iterations, so a study killed at any moment still has one,
     marked partial: summary, history, iterations, failures (one plot, PNG only — the region,
-    curves, fits and analysis come with the final report)."""
+    curves, fits and analysis come with the final report).  After the first iteration, then
+    after any iteration ending ``LIGHT_REPORT_INTERVAL_S`` or more after the last one written:
+    a study of quick runs does not spend a fifth of its time redrawing it."""
     write_report(out, study, {}, views.summary, views.iterations, views.runs, light=True)
 
 
@@ -198,10 +204,15 @@ def _claim(store: Store, study: Study, out: Path, resume: bool):
 
 
 def _with_views(progress, out, store, study):
+    last = [None]      # monotonic time of the last partial report
+
     def handler(event):
         if event.get("event") == "iteration_done":
             views = write_views(out, store, study)
-            _light_report(out, study, views)
+            now = time.monotonic()
+            if last[0] is None or now - last[0] >= LIGHT_REPORT_INTERVAL_S:
+                _light_report(out, study, views)
+                last[0] = time.monotonic()
             event = {**event, "summary": views.summary}
         if progress is not None:
             progress(event)

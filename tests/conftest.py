@@ -19,14 +19,22 @@ def run_cli(*args, cwd=None):
                           cwd=cwd, timeout=600)
 
 
+# For tests of the execution and resume machinery, not of the optimiser's effort: ASA stops after
+# 200 acceptances instead of 1000 (the metamodel optimum is then found less precisely, the same
+# way on every backend and after every kill).
+QUICK_ASA = {"strategy__asa": {"limit_acceptances": 200}}
+
+
 def variant(src, tmp_path, name=None, **changes):
     """A copy of study ``src`` in ``tmp_path`` with nested ``changes`` (dotted keys) applied and
-    its target files made absolute."""
+    its target files made absolute; no PDF/SVG beside the report's PNGs unless ``changes`` ask."""
     import yaml
     src = Path(src)
     data = yaml.safe_load(src.read_text())
     for t in data.get("targets", {}).values():
         t["file"] = str((src.parent / t["file"]).resolve())
+    # The PDFs beside the report's PNGs are half of a report's time; only the report test checks them.
+    data.setdefault("analysis", {}).setdefault("plot_files", [])
     for dotted, value in changes.items():
         node = data
         keys = dotted.split("__")

@@ -4,13 +4,14 @@ import time
 from collections import Counter
 
 import pytest
-from conftest import STUDIES, recorded_points, resume_matches_reference, run_and_kill_after, run_cli, variant
+from conftest import QUICK_ASA, STUDIES, recorded_points, resume_matches_reference, run_and_kill_after, run_cli, variant
 
 import neckopt
 
 
 def _twin(tmp_path, name="twin-exec", **changes):
     changes.setdefault("strategy__iterations", 3)
+    changes = {**QUICK_ASA, **changes}
     return variant(STUDIES / "twin-oscillator.yaml", tmp_path, name=name, **changes)
 
 

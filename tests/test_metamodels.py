@@ -4,7 +4,7 @@ import warnings
 
 import numpy as np
 import pytest
-from conftest import STUDIES, kill_repeatedly, resume_matches_reference, variant
+from conftest import QUICK_ASA, STUDIES, kill_repeatedly, resume_matches_reference, variant
 from scipy.stats import qmc
 
 import neckopt
@@ -145,7 +145,7 @@ def test_kriging_sequential_resumes_after_sigkill_without_running_a_point_twice(
     log, ref_log = tmp_path / "killed.log", tmp_path / "ref.log"
     (tmp_path / "ref").mkdir()
     common = dict(strategy__type="sequential", strategy__surface="kriging", strategy__points=8,
-                  strategy__iterations=4)
+                  strategy__iterations=4, **QUICK_ASA)
     ref = variant(STUDIES / "hartmann3.yaml", tmp_path / "ref", name="h3-ks",
                   evaluator__options={"delay": 0.05, "log": str(ref_log)}, **common)
     study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h3-ks",

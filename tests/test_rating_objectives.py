@@ -1,6 +1,6 @@
 """CORA and ISO/TS 18571 as study objectives, per-run ratings and the rating table."""
 import pandas as pd
-from conftest import STUDIES, run_cli, variant
+from conftest import QUICK_ASA, STUDIES, run_cli, variant
 
 import neckopt
 from neckopt.examples.oscillator import TRUTH
@@ -27,7 +27,7 @@ def test_cora_objective_on_the_twin_converges_to_the_truth_and_every_response_is
 
 
 def test_iso18571_objective_runs_and_improves(tmp_path):
-    study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="twin-iso", strategy__iterations=3,
+    study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="twin-iso", strategy__iterations=3, **QUICK_ASA,
                     objective={"terms": [{"type": "iso18571", "response": "disp", "target": "truth.disp",
                                           "options": {"rate": 1000.0}}]})
     res = neckopt.run_study(study, output=tmp_path / "out")

@@ -18,7 +18,8 @@ SECTIONS = ["Summary", "Optimisation history", "Parameters and region of interes
 
 
 def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp_path):
-    study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-report", strategy__iterations=3)
+    study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-report", strategy__iterations=3,
+                    analysis__plot_files=["pdf", "svg"])
     out = tmp_path / "out"
     assert run_cli("run", study, "--output", out).returncode == 0
     r = run_cli("report", out, "--screenshot")          # the screenshot is the CI artifact: out/report.png
@@ -29,7 +30,10 @@ def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp
     assert ok == total >= 9 and page["resources"] == 0 and not page["partial"]
     assert (out / "report.png").stat().st_size > 50_000
     for stem in ("history", "parameters", "accuracy", "fit_history", "curves", "anova", "correlation_pearson"):
-        assert (out / "plots" / f"{stem}.png").exists() and (out / "plots" / f"{stem}.pdf").exists(), stem
+        for ext in ("png", "pdf", "svg"):
+            assert (out / "plots" / f"{stem}.{ext}").stat().st_size > 1000, (stem, ext)
+    assert (out / "plots" / "history.pdf").read_bytes().startswith(b"%PDF")
+    assert b"<svg" in (out / "plots" / "history.svg").read_bytes()[:2000]
 
 
 def test_report_of_a_study_killed_mid_iteration_renders_and_says_it_is_partial(tmp_path):

@@ -5,7 +5,7 @@ import subprocess
 import sys
 
 import pandas as pd
-from conftest import (STUDIES, assert_no_recorded_run_repeated, logged_points, recorded_points,
+from conftest import (QUICK_ASA, STUDIES, assert_no_recorded_run_repeated, logged_points, recorded_points,
                       run_and_kill_after, variant)
 
 import neckopt
@@ -28,9 +28,9 @@ def test_sigkill_at_several_moments_then_resume_matches_the_uninterrupted_run(tm
     ref_log, log = tmp_path / "ref.log", tmp_path / "killed.log"
     (tmp_path / "ref-study").mkdir()
     ref_study = variant(STUDIES / "hartmann3.yaml", tmp_path / "ref-study", name="h3-killed",
-                        evaluator__options={"delay": 0.02, "log": str(ref_log)})
+                        evaluator__options={"delay": 0.02, "log": str(ref_log)}, **QUICK_ASA)
     study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h3-killed",
-                    evaluator__options={"delay": 0.02, "log": str(log)})
+                    evaluator__options={"delay": 0.02, "log": str(log)}, **QUICK_ASA)
     neckopt.run_study(ref_study, output=tmp_path / "ref")
     reference = json.loads((tmp_path / "ref" / "summary.json").read_text())
 

@@ -17,15 +17,16 @@ from . import plots
 def write_report(folder, study, tables: dict, summary: dict, iterations: pd.DataFrame, runs: pd.DataFrame,
                  light: bool = False) -> Path:
     """``report.html`` and ``plots/``; ``light``: the per-iteration version written while the
-    study runs (summary, history, iterations, failures; PNG only; the rest comes at the end)."""
+    study runs (summary, history, iterations, failures; PNG only; the rest comes at the end).
+    Beside each PNG, the vector files of ``analysis.plot_files``."""
     folder = Path(folder)
     pdir = folder / "plots"
     pdir.mkdir(exist_ok=True)
-    plots.PDF = not light
+    plots.VECTOR_FILES = () if light else tuple(study.spec.analysis.plot_files)
     try:
         return _write(folder, pdir, study, tables, summary, iterations, runs, light)
     finally:
-        plots.PDF = True
+        plots.VECTOR_FILES = ("pdf",)
 
 
 def _write(folder, pdir, study, tables, summary, iterations, runs, light=False):

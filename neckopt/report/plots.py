@@ -1,4 +1,4 @@
-"""Plots of a study (matplotlib, Agg backend), saved as PNG and PDF under ``plots/``."""
+"""Plots of a study (matplotlib, Agg backend), saved as PNG (and PDF / SVG) under ``plots/``."""
 from __future__ import annotations
 
 import numpy as np
@@ -65,15 +65,15 @@ def parameter_trajectories(its, names, path_stem, units=None):
     return _save(fig, path_stem)
 
 
-PDF = True      # also write a PDF of every plot (off for the light per-iteration report)
+VECTOR_FILES: tuple = ("pdf",)   # written beside every PNG (set per report: analysis.plot_files; none when light)
 
 
 def _save(fig, path_stem):
     fig.tight_layout()
     png = f"{path_stem}.png"
     fig.savefig(png, dpi=110)
-    if PDF:
-        fig.savefig(f"{path_stem}.pdf")
+    for ext in VECTOR_FILES:
+        fig.savefig(f"{path_stem}.{ext}")
     _plt().close(fig)
     return png
 

@@ -440,6 +440,8 @@ class Execution(_Strict):
 class Analysis(_Strict):
     correlation: list[Literal["pearson", "spearman"]] = ["pearson", "spearman"]
     confidence: float = Field(0.95, gt=0, lt=1)
+    plot_files: list[Literal["pdf", "svg"]] = Field(
+        ["pdf"], description="vector files of every plot of the final report, beside the PNG the report embeds")
 
 
 class StudySpec(_Strict):

@@ -99,8 +99,9 @@ strategy: {type: srsm, iterations: 15, surface: quadratic}
 
 
 def test_same_seed_same_result_with_one_or_two_jobs(tmp_path):
-    a = neckopt.run_study(STUDIES / "hartmann3.yaml", output=tmp_path / "a", jobs=1)
-    b = neckopt.run_study(STUDIES / "hartmann3.yaml", output=tmp_path / "b", jobs=2)
+    study = variant(STUDIES / "hartmann3.yaml", tmp_path)
+    a = neckopt.run_study(study, output=tmp_path / "a", jobs=1)
+    b = neckopt.run_study(study, output=tmp_path / "b", jobs=2)
     sa = json.loads((tmp_path / "a" / "summary.json").read_text())
     sb = json.loads((tmp_path / "b" / "summary.json").read_text())
     assert sa == sb
@@ -108,26 +109,26 @@ def test_same_seed_same_result_with_one_or_two_jobs(tmp_path):
 
 
 def test_an_output_folder_with_results_needs_resume_and_a_busy_one_is_refused(tmp_path):
-    out = tmp_path / "out"
-    neckopt.run_study(STUDIES / "hartmann3.yaml", output=out)
+    out, study = tmp_path / "out", variant(STUDIES / "hartmann3.yaml", tmp_path)
+    neckopt.run_study(study, output=out)
     with pytest.raises(NeckoptError, match="--resume"):
-        neckopt.run_study(STUDIES / "hartmann3.yaml", output=out)
+        neckopt.run_study(study, output=out)
     busy = Store(tmp_path / "busy")            # holds the lock as a running study would
     try:
         with pytest.raises(OutputInUseError, match="in use"):
-            neckopt.run_study(STUDIES / "hartmann3.yaml", output=tmp_path / "busy")
-        r = run_cli("run", STUDIES / "hartmann3.yaml", "--output", tmp_path / "busy")
+            neckopt.run_study(study, output=tmp_path / "busy")
+        r = run_cli("run", study, "--output", tmp_path / "busy")
         assert r.returncode == 2 and "in use by another neckopt run" in r.stderr and "Traceback" not in r.stderr
     finally:
         busy.close()
 
 
 def test_resume_of_a_finished_study_evaluates_nothing_and_gives_the_same_summary(tmp_path):
-    out = tmp_path / "out"
-    neckopt.run_study(STUDIES / "hartmann3.yaml", output=out)
+    out, study = tmp_path / "out", variant(STUDIES / "hartmann3.yaml", tmp_path)
+    neckopt.run_study(study, output=out)
     first = json.loads((out / "summary.json").read_text())
     n = len(pd.read_csv(out / "runs.csv"))
-    neckopt.run_study(STUDIES / "hartmann3.yaml", output=out, resume=True)
+    neckopt.run_study(study, output=out, resume=True)
     assert json.loads((out / "summary.json").read_text()) == first
     assert len(pd.read_csv(out / "runs.csv")) == n
 
@@ -174,7 +175,7 @@ def test_resume_refuses_runs_made_by_another_version_of_the_evaluator_function(t
     study = tmp_path / "s.yaml"
     study.write_text("name: s\nparameters:\n  x: {lower: 0, upper: 1}\n"
                      "evaluator: {type: python, function: 'model_fn:f'}\nresponses:\n  y: {scalar: y}\n"
-                     "objective:\n  terms: [{type: response, response: y}]\nstrategy: {type: doe, points: 4}\n")
+                     "objective:\n  terms: [{type: response, response: y}]\nstrategy: {type: doe, points: 4}\nanalysis: {plot_files: []}\n")
     neckopt.run_study(study, output=tmp_path / "out")
     (tmp_path / "model_fn.py").write_text("def f(p):\n    return {'scalars': {'y': (p['x'] - 0.4) ** 2}}\n")
     with pytest.raises(NeckoptError, match="the module model_fn"):
@@ -189,7 +190,7 @@ def test_resume_sees_an_edit_to_a_helper_module_the_function_imports_but_not_to_
     study = tmp_path / "s.yaml"
     study.write_text("name: s\nparameters:\n  x: {lower: 0, upper: 1}\n"
                      "evaluator: {type: python, function: 'model_fn:f'}\nresponses:\n  y: {scalar: y}\n"
-                     "objective:\n  terms: [{type: response, response: y}]\nstrategy: {type: doe, points: 4}\n")
+                     "objective:\n  terms: [{type: response, response: y}]\nstrategy: {type: doe, points: 4}\nanalysis: {plot_files: []}\n")
     neckopt.run_study(study, output=tmp_path / "out")
     (tmp_path / "notes.py").write_text("A = 2\n")
     neckopt.run_study(study, output=tmp_path / "out", resume=True)           # not imported: accepted
@@ -199,7 +200,7 @@ def test_resume_sees_an_edit_to_a_helper_module_the_function_imports_but_not_to_
 
 
 def test_cli_run_prints_the_result_and_report_rebuilds(tmp_path):
-    r = run_cli("run", STUDIES / "hartmann3.yaml", "--output", tmp_path / "out")
+    r = run_cli("run", variant(STUDIES / "hartmann3.yaml", tmp_path), "--output", tmp_path / "out")
     assert r.returncode == 0, r.stderr
     assert "best: run" in r.stdout and "iteration 1:" in r.stderr
     (tmp_path / "out" / "report.html").unlink()
@@ -288,7 +289,7 @@ def test_resume_with_retry_failed_reruns_only_the_failed_runs_and_ends_where_a_r
                      "  y: {lower: 0, upper: 1, start: 0.5}\n"
                      "evaluator: {type: python, function: 'model_fn:f'}\nresponses:\n  f: {scalar: f}\n"
                      "objective:\n  terms: [{type: response, response: f}]\n"
-                     "strategy: {type: srsm, surface: quadratic, iterations: 4}\n")
+                     "strategy: {type: srsm, surface: quadratic, iterations: 4}\nanalysis: {plot_files: []}\n")
     reference = neckopt.run_study(study, output=tmp_path / "ref")
     log.unlink()
     flag.touch()
@@ -324,7 +325,7 @@ def test_one_process_running_studies_from_two_folders_uses_each_folders_module_a
     """A notebook: two studies whose function modules share a name, and an edit between runs."""
     study_text = ("name: s\nparameters:\n  x: {lower: 0, upper: 1}\n"
                   "evaluator: {type: python, function: 'model_fn:f'}\nresponses:\n  y: {scalar: y}\n"
-                  "objective:\n  terms: [{type: response, response: y}]\nstrategy: {type: doe, points: 3}\n")
+                  "objective:\n  terms: [{type: response, response: y}]\nstrategy: {type: doe, points: 3}\nanalysis: {plot_files: []}\n")
     bodies = {"a": "def f(p):\n    return {'scalars': {'y': 1.0}}\n",
               "b": "def f(p):\n    return {'scalars': {'y': 2.0}}\n"}
     for d, body in bodies.items():

@@ -156,6 +156,14 @@ class Store:
             return self.db.execute("SELECT * FROM members ORDER BY iteration, run").fetchall()
         return self.db.execute("SELECT * FROM members WHERE iteration=? ORDER BY run", (iteration,)).fetchall()
 
+    def member_runs(self, before: int) -> list[int]:
+        """The runs of the iterations before ``before`` (and the start run), in the order they
+        first joined one: the order the strategy met them, the same in a fresh run, a resume and
+        a retry (run ids are not, after a retry)."""
+        rows = self.db.execute("SELECT run FROM members WHERE iteration < ? OR role = 'start' "
+                               "GROUP BY run ORDER BY MIN(rowid)", (before,)).fetchall()
+        return [r["run"] for r in rows]
+
     def histories(self, run_id) -> dict:
         rows = self.db.execute("SELECT name, t, y FROM histories WHERE run=?", (run_id,)).fetchall()
         return {r["name"]: (np.frombuffer(r["t"], "<f8"), np.frombuffer(r["y"], "<f8")) for r in rows}

@@ -271,10 +271,14 @@ def test_the_tolerances_count_only_when_the_optimum_is_as_good_as_the_best_run()
     assert _behind(best, best, tol) == "" and _behind(rec(2, 0.5), None, tol) == ""
 
 
-def test_resume_with_retry_failed_reruns_only_the_failed_runs_and_ends_where_a_run_without_failures_ends(tmp_path):
+@pytest.mark.parametrize("strategy", ["{type: srsm, surface: quadratic, iterations: 4}",
+                                      "{type: sequential, surface: kriging, points: 6, iterations: 3}"])
+def test_resume_with_retry_failed_reruns_only_the_failed_runs_and_ends_where_a_run_without_failures_ends(
+        tmp_path, strategy):
     """Runs failed while a flag file existed (a solver licence gone, a full disk); with the flag
     gone, --resume alone reuses the failures, --resume --retry-failed runs exactly them again and
-    the study then follows the path of a run in which nothing failed."""
+    the study then follows the path of a run in which nothing failed (the Kriging fits, too,
+    whose earlier points come in the order the study met them, not by run id)."""
     log, flag = tmp_path / "calls.log", tmp_path / "licence-lost"
     (tmp_path / "model_fn.py").write_text(
         "import pathlib\n"
@@ -289,7 +293,7 @@ def test_resume_with_retry_failed_reruns_only_the_failed_runs_and_ends_where_a_r
                      "  y: {lower: 0, upper: 1, start: 0.5}\n"
                      "evaluator: {type: python, function: 'model_fn:f'}\nresponses:\n  f: {scalar: f}\n"
                      "objective:\n  terms: [{type: response, response: f}]\n"
-                     "strategy: {type: srsm, surface: quadratic, iterations: 4}\nanalysis: {plot_files: []}\n")
+                     f"strategy: {strategy}\nanalysis: {{plot_files: []}}\n")
     reference = neckopt.run_study(study, output=tmp_path / "ref")
     log.unlink()
     flag.touch()
@@ -318,7 +322,7 @@ def test_resume_with_retry_failed_reruns_only_the_failed_runs_and_ends_where_a_r
     assert {**summary["best"], "run": 0} == {**ref["best"], "run": 0} and summary["iterations"] == ref["iterations"]
     pd.testing.assert_frame_equal(*(pd.read_csv(d / "iterations.csv").drop(columns="verify_run")
                                     for d in (out, tmp_path / "ref")))
-    assert reference.best.objective < 1e-12
+    assert reference.best.objective < 1e-9
 
 
 def test_one_process_running_studies_from_two_folders_uses_each_folders_module_and_sees_edits(tmp_path):

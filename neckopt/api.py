@@ -54,7 +54,7 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
     try:
         _claim(store, study, out, resume)
         if retry_failed:
-            store.forget_iterations()       # the replay may leave the stored path; it writes them again
+            store.drop_iterations_after(0)  # the replay may leave the stored path; it writes them again
         write_atomic(out / "study.yaml", study_as_run(study))
         executor = execution.create(study.spec.execution, jobs, backend, folder=out)
         ctx = Context(study, store, evaluators.create(study), executor,
@@ -204,15 +204,15 @@ def _claim(store: Store, study: Study, out: Path, resume: bool):
 
 
 def _with_views(progress, out, store, study):
-    last = [None]      # monotonic time of the last partial report
+    last = None        # monotonic time of the last partial report
 
     def handler(event):
+        nonlocal last
         if event.get("event") == "iteration_done":
             views = write_views(out, store, study)
-            now = time.monotonic()
-            if last[0] is None or now - last[0] >= LIGHT_REPORT_INTERVAL_S:
+            if last is None or time.monotonic() - last >= LIGHT_REPORT_INTERVAL_S:
                 _light_report(out, study, views)
-                last[0] = time.monotonic()
+                last = time.monotonic()
             event = {**event, "summary": views.summary}
         if progress is not None:
             progress(event)

@@ -91,7 +91,7 @@ def _run(args) -> int:
     s = res.summary
     print(f"{res.stop_reason}")
     if args.retry_failed:
-        ok = int(res.runs["run"].isin(res.retried).mul(res.runs["status"] == "ok").sum())
+        ok = int((res.runs["run"].isin(res.retried) & (res.runs["status"] == "ok")).sum())
         print(f"retried {len(res.retried)} failed runs: {ok} ok now")
     print(f"evaluations: {s['evaluations']} ({s['failed']} failed), iterations: {s['iterations']}")
     if res.best is not None:

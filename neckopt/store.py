@@ -156,13 +156,14 @@ class Store:
             return self.db.execute("SELECT * FROM members ORDER BY iteration, run").fetchall()
         return self.db.execute("SELECT * FROM members WHERE iteration=? ORDER BY run", (iteration,)).fetchall()
 
-    def member_runs(self, before: int) -> list[int]:
-        """The runs of the iterations before ``before`` (and the start run), in the order they
+    def member_runs(self, before: int) -> list:
+        """The run rows of the iterations before ``before`` (and the start run), in the order they
         first joined one: the order the strategy met them, the same in a fresh run, a resume and
         a retry (run ids are not, after a retry)."""
-        rows = self.db.execute("SELECT run FROM members WHERE iteration < ? OR role = 'start' "
-                               "GROUP BY run ORDER BY MIN(rowid)", (before,)).fetchall()
-        return [r["run"] for r in rows]
+        return self.db.execute(
+            "SELECT runs.* FROM runs JOIN (SELECT run, MIN(rowid) AS first FROM members "
+            "WHERE iteration < ? OR role = 'start' GROUP BY run) AS m ON runs.id = m.run ORDER BY m.first",
+            (before,)).fetchall()
 
     def histories(self, run_id) -> dict:
         rows = self.db.execute("SELECT name, t, y FROM histories WHERE run=?", (run_id,)).fetchall()
@@ -180,11 +181,6 @@ class Store:
         with self.db:
             self.db.execute("DELETE FROM iterations WHERE k > ?", (k,))
             self.db.execute("DELETE FROM members WHERE iteration > ?", (k,))
-
-    def forget_iterations(self):
-        """Forget every iteration (a resume that retries failed runs may take another path from
-        the first of them; its replay writes the iterations again).  The runs stay."""
-        self.drop_iterations_after(0)
 
     def iterations(self) -> list[dict]:
         return [json.loads(r["data"]) for r in self.db.execute("SELECT data FROM iterations ORDER BY k")]

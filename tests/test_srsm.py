@@ -170,12 +170,19 @@ def test_resume_with_more_iterations_continues_to_the_result_of_one_longer_run(t
     assert len(pd.read_csv(tmp_path / "a" / "runs.csv")) == len(pd.read_csv(tmp_path / "b" / "runs.csv"))
 
 
-def test_resume_refuses_runs_made_by_another_version_of_the_evaluator_function(tmp_path):
-    (tmp_path / "model_fn.py").write_text("def f(p):\n    return {'scalars': {'y': (p['x'] - 0.3) ** 2}}\n")
-    study = tmp_path / "s.yaml"
+def _python_study(folder, points=4):
+    """A one-parameter DOE study of ``model_fn:f`` (a module the test writes) in ``folder``."""
+    study = folder / "s.yaml"
     study.write_text("name: s\nparameters:\n  x: {lower: 0, upper: 1}\n"
                      "evaluator: {type: python, function: 'model_fn:f'}\nresponses:\n  y: {scalar: y}\n"
-                     "objective:\n  terms: [{type: response, response: y}]\nstrategy: {type: doe, points: 4}\nanalysis: {plot_files: []}\n")
+                     "objective:\n  terms: [{type: response, response: y}]\n"
+                     f"strategy: {{type: doe, points: {points}}}\nanalysis: {{plot_files: []}}\n")
+    return study
+
+
+def test_resume_refuses_runs_made_by_another_version_of_the_evaluator_function(tmp_path):
+    (tmp_path / "model_fn.py").write_text("def f(p):\n    return {'scalars': {'y': (p['x'] - 0.3) ** 2}}\n")
+    study = _python_study(tmp_path)
     neckopt.run_study(study, output=tmp_path / "out")
     (tmp_path / "model_fn.py").write_text("def f(p):\n    return {'scalars': {'y': (p['x'] - 0.4) ** 2}}\n")
     with pytest.raises(NeckoptError, match="the module model_fn"):
@@ -187,10 +194,7 @@ def test_resume_sees_an_edit_to_a_helper_module_the_function_imports_but_not_to_
                                           "def f(p):\n    return {'scalars': {'y': (p['x'] - shift()) ** 2}}\n")
     (tmp_path / "helpers.py").write_text("def shift():\n    return 0.3\n")
     (tmp_path / "notes.py").write_text("A = 1\n")
-    study = tmp_path / "s.yaml"
-    study.write_text("name: s\nparameters:\n  x: {lower: 0, upper: 1}\n"
-                     "evaluator: {type: python, function: 'model_fn:f'}\nresponses:\n  y: {scalar: y}\n"
-                     "objective:\n  terms: [{type: response, response: y}]\nstrategy: {type: doe, points: 4}\nanalysis: {plot_files: []}\n")
+    study = _python_study(tmp_path)
     neckopt.run_study(study, output=tmp_path / "out")
     (tmp_path / "notes.py").write_text("A = 2\n")
     neckopt.run_study(study, output=tmp_path / "out", resume=True)           # not imported: accepted
@@ -327,15 +331,12 @@ def test_resume_with_retry_failed_reruns_only_the_failed_runs_and_ends_where_a_r
 
 def test_one_process_running_studies_from_two_folders_uses_each_folders_module_and_sees_edits(tmp_path):
     """A notebook: two studies whose function modules share a name, and an edit between runs."""
-    study_text = ("name: s\nparameters:\n  x: {lower: 0, upper: 1}\n"
-                  "evaluator: {type: python, function: 'model_fn:f'}\nresponses:\n  y: {scalar: y}\n"
-                  "objective:\n  terms: [{type: response, response: y}]\nstrategy: {type: doe, points: 3}\nanalysis: {plot_files: []}\n")
     bodies = {"a": "def f(p):\n    return {'scalars': {'y': 1.0}}\n",
               "b": "def f(p):\n    return {'scalars': {'y': 2.0}}\n"}
     for d, body in bodies.items():
         (tmp_path / d).mkdir()
         (tmp_path / d / "model_fn.py").write_text(body)
-        (tmp_path / d / "s.yaml").write_text(study_text)
+        _python_study(tmp_path / d, points=3)
     got = {d: neckopt.run_study(tmp_path / d / "s.yaml", output=tmp_path / f"out-{d}").runs["y"].unique().tolist()
            for d in "ab"}
     assert got == {"a": [1.0], "b": [2.0]}

@@ -58,16 +58,15 @@ def _stamp(module) -> tuple:
 def _modules_under(folder: Path) -> dict:
     """The imported modules whose files lie under ``folder``: the user's, not neckopt's own nor
     an environment's (a virtualenv may sit inside a study's folder)."""
-    inside = str(folder) + os.sep
-    keep_out = tuple(os.path.realpath(p) + os.sep for p in (sys.prefix, sys.base_prefix, Path(__file__).parents[1]))
-    out = {}
-    for name, m in list(sys.modules.items()):
-        f = getattr(m, "__file__", None)
-        if name != "__main__" and f:
-            real = _realpath(f)
-            if real.startswith(inside) and not real.startswith(keep_out):
-                out[name] = m
-    return out
+    keep_out = (Path(sys.prefix), Path(sys.base_prefix), Path(__file__).parents[1])
+    return {name: m for name, m in list(sys.modules.items())
+            if name != "__main__" and _inside(m, folder) and not any(_inside(m, k) for k in keep_out)}
+
+
+def _inside(module, folder) -> bool:
+    """``module``'s file lies under ``folder`` (symbolic links resolved)."""
+    f = getattr(module, "__file__", None)
+    return bool(f) and _realpath(f).startswith(_realpath(str(folder)) + os.sep)
 
 
 @functools.lru_cache(maxsize=None)
@@ -79,7 +78,7 @@ def _forget_stale(module_name: str, folder: Path):
     top = module_name.split(".")[0]
     cached = sys.modules.get(module_name)
     elsewhere = (cached is not None and importlib.machinery.PathFinder.find_spec(top, [str(folder)]) is not None
-                 and not _realpath(getattr(cached, "__file__", None) or "").startswith(str(folder) + os.sep))
+                 and not _inside(cached, folder))
     local = _modules_under(folder)
     if elsewhere or any(_STAMPS.get(n) != _stamp(m) for n, m in local.items()):
         for name in list(sys.modules):
@@ -88,7 +87,7 @@ def _forget_stale(module_name: str, folder: Path):
         for m in local.values():       # a .pyc is trusted on the source's mtime in seconds and size
             try:
                 os.remove(importlib.util.cache_from_source(m.__file__))
-            except (OSError, ValueError, NotImplementedError):
+            except (OSError, NotImplementedError):    # no .pyc, or an interpreter without a cache tag
                 pass
         importlib.invalidate_caches()
 

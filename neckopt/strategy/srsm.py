@@ -250,8 +250,7 @@ def _fixed_points(ctx, reuse, anchor, region, k):
     if reuse == "optimum":
         return [anchor] if anchor.ok and region.contains(anchor.x)[0] else []
     # every earlier successful point inside the region
-    rows = (ctx.store.find_id(run) for run in ctx.store.member_runs(before=k))
-    recs = [ctx.record(row) for row in rows if row["status"] == "ok"]
+    recs = [ctx.record(row) for row in ctx.store.member_runs(before=k) if row["status"] == "ok"]
     return [r for r in recs if r.ok and region.contains(r.x)[0]]
 
 

@@ -1,5 +1,6 @@
 """Executors: the same result on every backend, worker and driver crashes, Slurm job scripts."""
 import json
+import os
 import time
 from collections import Counter
 
@@ -85,3 +86,31 @@ def test_a_python_function_exceeding_its_timeout_in_worker_processes_is_killed(t
     assert set(res.runs["status"]) == {"timeout"}
     assert res.runs["message"].str.contains("exceeded the timeout of 0.5 s and was killed").all()
     assert (res.runs["wall_time"] < 2.0).all()
+
+
+def test_a_result_written_to_its_run_folder_is_taken_when_the_scheduler_never_reports_it(tmp_path, monkeypatch):
+    """Seen once in CI: after a Dask worker died, a re-run task wrote its result but its future
+    never finished, and the study waited for ever.  A result older than the submission (an
+    earlier attempt's) is not taken."""
+    from concurrent.futures import Future
+
+    from neckopt.evaluators import RunResult
+    from neckopt.execution import local
+    from neckopt.execution.base import write_result, written_result
+    monkeypatch.setattr(local, "POLL_S", 0.05)
+    old, new = tmp_path / "old", tmp_path / "new"
+    write_result(old, RunResult("failed", "the first attempt"))
+    os.utime(old / "neckopt-result.json", (1.0, 1.0))
+    lost = []
+
+    def submit(task, item):
+        lost.append(Future())                     # never finishes
+        if item[1] == str(new):
+            write_result(new, RunResult("ok", "", {"y": 1.0}))
+        return lost[-1]
+
+    out = local.submit_windowed(submit, None, [({}, str(old)), ({}, str(new))], 2, written=written_result)
+    i, res = next(out)
+    assert (i, res.status, res.scalars) == (1, "ok", {"y": 1.0}) and lost[1].cancelled()
+    assert written_result(({}, str(old)), since=2.0) is None
+    out.close()

@@ -120,6 +120,21 @@ def remote_task(study_path: str, item) -> RunResult:
     return run_task(study_path, design, run_dir)
 
 
+def written_result(item, since: float) -> RunResult | None:
+    """The result a worker wrote for a :func:`remote_task` item at or after ``since`` (epoch s;
+    not an earlier attempt's), if any: what the driver takes when the scheduler never reports the
+    task done (seen with Dask after a worker died)."""
+    run_dir = item[1] if isinstance(item, tuple) and len(item) == 2 else None
+    if not run_dir:
+        return None
+    try:
+        if (Path(run_dir) / RESULT_FILE).stat().st_mtime < since:
+            return None
+    except OSError:
+        return None
+    return read_result(Path(run_dir))
+
+
 def write_result(run_dir: Path, res: RunResult):
     run_dir.mkdir(parents=True, exist_ok=True)
     payload = {"status": res.status, "message": res.message, "scalars": res.scalars, "wall_time": res.wall_time,

@@ -4,7 +4,7 @@ dies on another worker; ``client.get_executor()`` is a concurrent.futures execut
 windowed submission serves it."""
 from __future__ import annotations
 
-from .base import Executor
+from .base import Executor, written_result
 from .local import submit_windowed
 
 
@@ -30,7 +30,7 @@ class DaskExecutor(Executor):
     def map(self, task, items):
         items = list(items)
         yield from submit_windowed(self._executor().submit, task, items,
-                                   self.limit or max(len(items), 1))
+                                   self.limit or max(len(items), 1), written=written_result)
 
     def close(self):
         if self._client is not None:

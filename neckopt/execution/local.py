@@ -2,10 +2,11 @@
 processes (joblib's loky executor, for Python evaluators that hold the GIL)."""
 from __future__ import annotations
 
+import time
 from concurrent.futures import FIRST_COMPLETED, wait
 
 from ..evaluators.base import RunResult
-from .base import Executor
+from .base import Executor, written_result
 
 
 class LocalExecutor(Executor):
@@ -31,7 +32,8 @@ class LocalExecutor(Executor):
             for i, item in enumerate(items):
                 yield i, task(item)
             return
-        yield from submit_windowed(self._submit, task, items, self.window)
+        yield from submit_windowed(self._submit, task, items, self.window,
+                                   written=written_result if self.remote else None)
 
     def close(self):
         if self._pool is not None:
@@ -39,16 +41,22 @@ class LocalExecutor(Executor):
         self._pool = None
 
 
-def submit_windowed(submit, task, items, window):
+POLL_S = 5.0    # how often a remote batch with nothing finished looks for results written to run folders
+
+
+def submit_windowed(submit, task, items, window, written=None):
     """Keep at most ``window`` futures in flight; yield ``(index, result)`` as they finish; on
-    exit (normal, error or Ctrl-C) cancel what has not started."""
-    pending, nxt = {}, 0
+    exit (normal, error or Ctrl-C) cancel what has not started.  ``written(item, since)``: a
+    result written to disk for ``item`` since its submission, taken when its future has not
+    finished ``POLL_S`` s later."""
+    pending, submitted, nxt = {}, {}, 0
     try:
         while nxt < len(items) or pending:
             while nxt < len(items) and len(pending) < window:
+                submitted[nxt] = time.time()
                 pending[submit(task, items[nxt])] = nxt
                 nxt += 1
-            done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
+            done, _ = wait(list(pending), timeout=POLL_S if written else None, return_when=FIRST_COMPLETED)
             for fut in done:
                 i = pending.pop(fut)
                 try:
@@ -56,6 +64,13 @@ def submit_windowed(submit, task, items, window):
                 except Exception as exc:          # a worker that died or could not run the task
                     res = RunResult("failed", f"worker lost: {type(exc).__name__}: {exc}", worker_lost=True)
                 yield i, res
+            if not done and written:
+                for fut, i in list(pending.items()):
+                    res = written(items[i], submitted[i])
+                    if res is not None:
+                        del pending[fut]
+                        fut.cancel()
+                        yield i, res
     finally:
         for fut in pending:
             fut.cancel()

@@ -6,9 +6,10 @@ import pytest
 
 from neckopt.headneck import _kernel, joints, model, pulses, validation
 from neckopt.headneck.model import simulate
+from neckopt.headneck.settings import PRESETS
 
 SLED_58 = {"type": "sled", "delta_v": 1.61, "peak": 42.0}        # Sato 2014 5.8 km/h, 42 m/s²
-ACTIVE = {"controller": {"type": "apf"}, "muscles": {"damping": 3e4, "cocontraction": 0.02}}
+ACTIVE = {"preset": "apf_pde"}     # APF + PDE + co-contraction: the shipped active female model
 
 
 def _raw(settings):
@@ -120,7 +121,8 @@ def test_halving_the_step_changes_peak_head_rotation_by_under_1_percent():
 
 # 5 -------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("muscles", [{}, {"cocontraction": 0.05},
-                                     {"cocontraction": {"splenius": 0.1, "scm": 0.03}}])
+                                     {"cocontraction": {"splenius": 0.1, "scm": 0.03}},
+                                     PRESETS["apf_pde"]["muscles"]])
 def test_balanced_gravity_holds_the_posture(muscles):
     r = simulate({"gravity": "balanced", "muscles": muscles, "controller": {"type": "apf"}})[0]
     for name in ("head_rot_y", "c4_rot_y", "head_rot_rel_t1"):
@@ -203,23 +205,38 @@ def test_active_female_58_kmh_is_plausible(sled_runs):
     assert 0.080 <= t[retraction.argmax()] <= 0.160
 
 
-@pytest.mark.xfail(strict=True, reason="not met: at the C0–C1 peak retraction (145 ms) the head is 2.7° "
-                   "extended relative to the neck link (the link 20° extended); the S-shape exists only "
-                   "early (head -1.7° flexed relative to the link at 65 ms). Issue #3 stays open.")
 def test_active_female_58_kmh_shows_the_s_shape(sled_runs):
-    h = sled_runs[1].histories
+    """Sato 2014's female S-shape as the spec defines it (check 8).  The preset is calibrated on
+    it (studies/validation/sato2014-s-shape.yaml), so this checks that the shipped numbers still
+    give it, by a margin (1.6°) that step halving and 5 % parameter changes keep above 1°."""
+    r = sled_runs[1]
+    h = r.histories
     i = np.argmin(h["oc_x_rel_t1"][1])                 # peak retraction of C0–C1
-    assert h["head_rot_rel_link"][1][i] < 0 < h["link_rot_rel_t1"][1][i]   # Sato's female S-shape
+    head_link, link = h["head_rot_rel_link"][1][i], h["link_rot_rel_t1"][1][i]
+    assert head_link < 0 < link                        # head flexed rel. the link, link extended
+    assert r.scalars["s_shape_margin"] == pytest.approx(min(-head_link, link), abs=1e-12)
+    assert r.scalars["oc_retraction_time"] == pytest.approx(h["oc_x_rel_t1"][0][i], abs=1e-12)
+    assert math.degrees(r.scalars["s_shape_margin"]) > 1.0
 
 
-def test_active_female_58_kmh_peak_head_flexion_comes_with_an_extended_neck_link(sled_runs):
-    """Sato 2014's female finding as its abstract states it (head-neck-model-data.md §6.1): at the
-    instant of peak head flexion relative to the neck link (T1–condyle line) that link is extended.
-    A weaker reading than the spec's (the passive model meets it too); the spec's is the xfail above."""
-    h = sled_runs[1].histories
-    i = np.argmin(h["head_rot_rel_link"][1])
-    assert h["head_rot_rel_link"][1][i] < 0 < h["link_rot_rel_t1"][1][i]
-    assert 0.040 <= h["head_rot_rel_link"][0][i] <= 0.100   # in the retraction phase, before 100 ms
+def test_the_s_shape_needs_the_calibrated_controller(sled_runs):
+    """The same check at §8.2's suggested start (KP 2 /rad, KD 0.2 s/rad, TND 25 ms, PDE 3e4 Pa s,
+    2 % co-contraction) fails: there the head is extended relative to the link at the peak C0–C1
+    retraction.  So check 8 tells the calibration from a guess."""
+    start = {"controller": {"type": "apf", "kp": 2.0, "kd": 0.2, "delay": 0.025},
+             "muscles": {"damping": 3e4, "cocontraction": 0.02}}
+    r = simulate({"pulse": SLED_58, "duration": 0.3, **start})[0]
+    assert r.scalars["head_rot_rel_link_at_oc_retraction"] > 0 and r.scalars["s_shape_margin"] < 0
+    assert sled_runs[0].scalars["s_shape_margin"] < 0                       # passive: none either
+
+
+def test_a_preset_is_overridden_key_by_key():
+    s = model.validate({"preset": "apf_pde", "controller": {"kp": 3.0}, "muscles": {"cocontraction": 0.01}})
+    assert (s.controller.type, s.controller.kp, s.controller.kd) == ("apf", 3.0, PRESETS["apf_pde"]["controller"]["kd"])
+    assert s.muscles.cocontraction == 0.01 and s.muscles.damping == PRESETS["apf_pde"]["muscles"]["damping"]
+    assert model.validate(s.model_dump(exclude_none=True)) == s
+    with pytest.raises(model.SettingsError, match="preset"):
+        model.validate({"preset": "apf"})
 
 
 def test_seated_torso_gives_a_typical_t1_response(sled_runs):

@@ -37,6 +37,25 @@ def test_pmhs_calibration_study_recovers_the_shipped_defaults(tmp_path):
     assert best["stiffness_scale"] == pytest.approx(Joints().stiffness_scale, abs=0.05)
 
 
+def test_s_shape_calibration_study_recovers_the_shipped_preset(tmp_path):
+    """studies/validation/sato2014-s-shape.yaml (CMA-ES, seeded) finds the numbers of the
+    ``apf_pde`` preset, each within 1 % of its range (the preset is rounded to 2–3 digits)."""
+    from neckopt.headneck.settings import PRESETS
+    from neckopt.study import load_study
+    study = STUDIES / "validation" / "sato2014-s-shape.yaml"
+    res = neckopt.run_study(study, output=tmp_path / "out")
+    best, spec = res.best.parameters, load_study(study).spec
+    preset = PRESETS["apf_pde"]
+    shipped = {"KP": preset["controller"]["kp"], "KD": preset["controller"]["kd"],
+               "TND": preset["controller"]["delay"], "PDE": preset["muscles"]["damping"],
+               **{f"CCO_{g}": v for g, v in preset["muscles"]["cocontraction"].items()}}
+    assert set(shipped) == set(best)
+    for name, value in shipped.items():
+        p = spec.parameters[name]
+        assert abs(best[name] - value) <= 0.01 * (p.upper - p.lower), (name, best[name], value)
+    assert -res.best.objective > 0.026                  # S-shape margin, rad (1.5°)
+
+
 def test_passive_vs_active_script_writes_plot_ready_curves(tmp_path):
     import subprocess
     out = subprocess.run([sys.executable, str(STUDIES / "headneck" / "passive_vs_active.py"), str(tmp_path)],

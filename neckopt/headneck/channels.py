@@ -38,6 +38,13 @@ SCALARS = {
     "nic_max": ("m²/s²", "maximum NIC (to the end of head-restraint contact, if any)"),
     "head_rot_max": ("rad", "maximum head extension relative to T1"),
     "retraction_max": ("m", "maximum rearward head CG displacement relative to T1"),
+    "retraction_time": ("s", "time of retraction_max"),
+    "oc_retraction_time": ("s", "time of the peak retraction of the C0–C1 joint (minimum oc_x_rel_t1)"),
+    "head_rot_rel_link_at_oc_retraction": ("rad", "head_rot_rel_link at oc_retraction_time (< 0 flexed)"),
+    "link_rot_rel_t1_at_oc_retraction": ("rad", "link_rot_rel_t1 at oc_retraction_time (> 0 extended)"),
+    "s_shape_margin": ("rad", "Sato 2014's female S-shape at the peak C0–C1 retraction (spec §7 check 8): "
+                              "min(head flexion relative to the link, link extension relative to T1); "
+                              "> 0: the S-shape is there"),
     "hr_contact_start": ("s", "first head-restraint contact (the duration when none; only with a restraint)"),
     "hr_contact_end": ("s", "last head-restraint contact (the duration when none; only with a restraint)"),
 }

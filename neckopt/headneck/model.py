@@ -338,8 +338,12 @@ def channels(s: HeadneckSettings, geo, t, raw, pulse, jp=None, neutral=None):
     nic_hist, nic_max = nic_fn(t, ch["head_cg_ax"], ch["t1_ax"],
                                t_end=hr_end if len(contact) else None)
     ch["nic"] = nic_hist
+    i, k = int(np.argmin(ch["head_cg_x_rel_t1"])), int(np.argmin(ch["oc_x_rel_t1"]))
+    head_link, link_t1 = float(ch["head_rot_rel_link"][k]), float(ch["link_rot_rel_t1"][k])
     sc = {"nic_max": nic_max, "head_rot_max": float(np.max(ch["head_rot_rel_t1"])),
-          "retraction_max": float(-np.min(ch["head_cg_x_rel_t1"]))}
+          "retraction_max": float(-ch["head_cg_x_rel_t1"][i]), "retraction_time": float(t[i]),
+          "oc_retraction_time": float(t[k]), "head_rot_rel_link_at_oc_retraction": head_link,
+          "link_rot_rel_t1_at_oc_retraction": link_t1, "s_shape_margin": min(-head_link, link_t1)}
     if s.head_restraint is not None:
         sc["hr_contact_start"], sc["hr_contact_end"] = hr_start, hr_end
     if s.channels is not None:

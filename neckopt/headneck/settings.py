@@ -125,8 +125,29 @@ class HeadRestraint(_Strict):
     height: Num = Field(0.0, description="contact height above the head CG, m")
 
 
+#: Named starting settings (``preset: NAME``); a study's own sections override them key by key
+#: (``controller.kp`` replaces the preset's kp, the rest of its controller stays).
+#: ``apf_pde``: the active female model of spec §7 check 8 — APF + parallel damping +
+#: co-contraction per group, calibrated on female50 in the 5.8 km/h sled case by
+#: studies/validation/sato2014-s-shape.yaml (CMA-ES, 2048 runs: the S-shape margin maximised
+#: inside head-neck-model-data.md §8.2's bounds and check 8's other ranges), rounded to 2–3
+#: digits.  It is a calibration on a definition and literature ranges, not on volunteer curves
+#: (Sato's are not public); on male50 it is uncalibrated.  Activation and Vmax: the defaults.
+PRESETS = {
+    "apf_pde": {
+        "controller": {"type": "apf", "kp": 12.7, "kd": 1.8, "delay": 0.0109},
+        "muscles": {"damping": 2.0e4, "cocontraction": {
+            "scm": 0.095, "deep_anterior": 0.007, "scalenes": 0.093, "infrahyoid": 0.005,
+            "splenius": 0.051, "semispinalis_capitis": 0.001, "deep_posterior": 0.003,
+            "trapezius": 0.008, "levator_scapulae": 0.034, "suboccipitals": 0.0}},
+    },
+}
+
+
 class HeadneckSettings(_Strict):
     type: Literal["headneck"] = "headneck"
+    preset: Literal["apf_pde"] | None = Field(None, description="start from named settings (PRESETS); "
+                                                                "the study's own keys override them")
     model: Literal["female50", "male50"] = "female50"
     duration: Pos = 0.3
     dt: Pos = Field(1e-4, description="integration step, s (convergence study: docs/headneck.md)")
@@ -144,3 +165,15 @@ class HeadneckSettings(_Strict):
     initial_extension: Num = Field(0.0, description="start with the head rotated about C0–C1 by "
                                                     "this angle, rad (free-vibration tests)")
 
+
+    @model_validator(mode="before")
+    @classmethod
+    def _apply_preset(cls, data):
+        """The preset's sections under the study's own (an unknown name is the field's error)."""
+        if not isinstance(data, dict) or data.get("preset") not in PRESETS:
+            return data
+        out = dict(data)
+        for key, section in PRESETS[data["preset"]].items():
+            mine = data.get(key)
+            out[key] = {**section, **mine} if isinstance(mine, dict) else section if mine is None else mine
+        return out

@@ -1,4 +1,5 @@
-"""(a) Passive (PSV) versus APF + PDE + co-contraction, female50, 5.8 km/h sled (Sato 2014 pulse).
+"""(a) Passive (PSV) versus APF + PDE + co-contraction (the shipped ``apf_pde`` preset), female50,
+5.8 km/h sled (Sato 2014 pulse).
 
     python studies/headneck/passive_vs_active.py [OUT_DIR]     # default results/passive-vs-active
 
@@ -16,8 +17,7 @@ from neckopt.headneck import simulate
 BASE = {"model": "female50", "duration": 0.3, "pulse": {"type": "sled", "delta_v": 1.61, "peak": 42.0}}
 MODELS = {
     "psv": {},
-    "apf_pde": {"controller": {"type": "apf", "kp": 2.0, "kd": 0.2, "delay": 0.025},
-                "muscles": {"damping": 30000.0, "cocontraction": 0.02}},
+    "apf_pde": {"preset": "apf_pde"},
 }
 CHANNELS = ["head_rot_rel_t1", "head_cg_x_rel_t1", "head_cg_z_rel_t1", "c2_rot_y", "c4_rot_y", "c6_rot_y",
             "t1_rot_y", "head_cg_ax", "t1_ax", "nic"]

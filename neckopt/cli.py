@@ -4,11 +4,12 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
 
 from . import __version__
 
-EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_BROKEN_PIPE = 0, 1, 2, 130, 141
 
 
 def _parser():
@@ -61,7 +62,9 @@ def main(argv=None) -> int:
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s: %(message)s")
     from .errors import NeckoptError, StudyError
     try:
-        return _COMMANDS[args.command](args)
+        code = _COMMANDS[args.command](args)
+        sys.stdout.flush()             # a closed pipe shows here, not at interpreter exit
+        return code
     except StudyError as exc:          # each line already reads FILE:LINE: key: message
         print(exc, file=sys.stderr)
         return exc.exit_code
@@ -71,6 +74,15 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("neckopt: interrupted; finished runs are stored, continue with --resume", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:            # `neckopt run … | head`: the reader left; the results are written
+        _discard(sys.stdout)
+        return EXIT_BROKEN_PIPE
+
+
+def _discard(stream):
+    """Send what is still written to ``stream`` to the null device, so that closing it at exit
+    does not raise again (Python docs, signal module, "Note on SIGPIPE")."""
+    os.dup2(os.open(os.devnull, os.O_WRONLY), stream.fileno())
 
 
 def _run(args) -> int:
@@ -196,6 +208,13 @@ class _Progress:
     def __call__(self, ev):
         if not self.enabled:
             return
+        try:
+            self._show(ev)
+        except BrokenPipeError:        # `neckopt run … 2>&1 | head`: stop showing, keep running
+            self.enabled, self.bar = False, None
+            _discard(sys.stderr)
+
+    def _show(self, ev):
         kind = ev.get("event")
         if kind == "run":
             self.runs += 1

@@ -9,6 +9,7 @@ from pathlib import Path
 import pandas as pd
 
 from . import __version__
+from .evaluators.base import STATUSES, UNSUCCESSFUL
 from .store import Store, write_atomic
 
 FEASIBLE_TOL = 1e-6
@@ -73,7 +74,7 @@ def best_run(runs: pd.DataFrame):
 
 def summary(store: Store, runs: pd.DataFrame, iterations: pd.DataFrame, parameter_names, seed) -> dict:
     best = best_run(runs)
-    failed = runs[runs["status"].isin(["failed", "timeout"])]
+    failed = runs[runs["status"].isin(UNSUCCESSFUL)]
     per_it = {str(int(k)): int(v) for k, v in failed.groupby("iteration").size().items()}
     out = {
         "best": None if best is None else {
@@ -82,7 +83,7 @@ def summary(store: Store, runs: pd.DataFrame, iterations: pd.DataFrame, paramete
             "run": int(best["run"]),
             "feasible": bool((best["violation"] or 0) <= FEASIBLE_TOL),
         },
-        "evaluations": int(runs["status"].isin(["ok", "failed", "timeout"]).sum()),
+        "evaluations": int(runs["status"].isin(STATUSES).sum()),
         "failed": int(len(failed)),
         "failed_per_iteration": per_it,
         "iterations": int(len(iterations)),

@@ -1,5 +1,7 @@
 """SRSM and single-stage studies end to end, against known answers."""
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pandas as pd
@@ -214,6 +216,24 @@ def test_cli_run_prints_the_result_and_report_rebuilds(tmp_path):
     res = neckopt.open_results(tmp_path / "out")
     assert res.best.objective == pytest.approx(-3.86278, rel=0.01)
     res.close()
+
+
+def test_a_reader_that_leaves_early_ends_neither_the_study_nor_in_a_traceback(tmp_path):
+    """`neckopt run … 2>&1 | head -1`: the progress stops, the study runs to its end;
+    `neckopt channels … | head -1`: exit 141 (128 + SIGPIPE), no traceback."""
+    study = variant(STUDIES / "hartmann3.yaml", tmp_path, strategy__iterations=3)
+    p = subprocess.Popen([sys.executable, "-m", "neckopt.cli", "run", str(study), "--output", str(tmp_path / "out")],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert p.stderr.readline().startswith("iteration 1:")
+    p.stderr.close()
+    out = p.stdout.read()
+    assert p.wait(timeout=300) == 0 and "best: run" in out
+    assert json.loads((tmp_path / "out" / "summary.json").read_text())["iterations"] == 3
+    p = subprocess.Popen([sys.executable, "-m", "neckopt.cli", "channels", "headneck"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    p.stdout.close()
+    err = p.stderr.read()
+    assert p.wait(timeout=120) == 141 and "Traceback" not in err and "Exception" not in err, err
 
 
 def test_a_study_whose_runs_all_fail_exits_1(tmp_path):

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 STATUSES = ("ok", "failed", "timeout")
+UNSUCCESSFUL = STATUSES[1:]      # the statuses of a run without results (retried, counted as failed)
 _PLACEHOLDER = re.compile(r"^\{([A-Za-z_][A-Za-z0-9_]*)\}$")
 
 

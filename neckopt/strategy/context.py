@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..evaluators import RunResult
+from ..evaluators.base import UNSUCCESSFUL
 from ..objectives import Composite
 from ..responses import extract
 from ..results import FEASIBLE_TOL
@@ -111,7 +112,7 @@ class Context:
     def _retry(self, row) -> bool:
         """With ``retry_failed``, a stored failed or timed-out run is run again, once per session;
         its old run folder is kept as ``runs/<id>.before-retry``."""
-        if not self.retry_failed or row["status"] not in ("failed", "timeout") or row["id"] in self.retried:
+        if not self.retry_failed or row["status"] not in UNSUCCESSFUL or row["id"] in self.retried:
             return False
         self.retried.append(row["id"])
         old = self.run_dir(row["id"])

@@ -116,7 +116,7 @@ def rebuild_report(folder) -> Path:
     store = Store(folder)
     try:
         ctx = Context(study, store, None, None)
-        _analysis_and_report(ctx, folder, write_views(folder, store, study))
+        _analysis_and_report(ctx, folder, write_views(folder, store, study), report=True)
     finally:
         store.close()
     return folder / "report.html"
@@ -155,10 +155,13 @@ def sensitivity(folder):
     return table, folder / "sensitivity.csv"
 
 
-def _analysis_and_report(ctx, out, views):
+def _analysis_and_report(ctx, out, views, report=None):
+    """The analysis tables, and the report unless the study's ``analysis.report`` (or
+    ``report``, when given) is false."""
     tables = analyze(ctx, out, views.runs)
-    tables.update(_report_tables(ctx, views.runs))
-    write_report(out, ctx.study, tables, views.summary, views.iterations, views.runs)
+    if ctx.study.spec.analysis.report if report is None else report:
+        tables.update(_report_tables(ctx, views.runs))
+        write_report(out, ctx.study, tables, views.summary, views.iterations, views.runs)
 
 
 def _report_tables(ctx, runs) -> dict:
@@ -210,7 +213,8 @@ def _with_views(progress, out, store, study):
         nonlocal last
         if event.get("event") == "iteration_done":
             views = write_views(out, store, study)
-            if last is None or time.monotonic() - last >= LIGHT_REPORT_INTERVAL_S:
+            due = last is None or time.monotonic() - last >= LIGHT_REPORT_INTERVAL_S
+            if due and study.spec.analysis.report:
                 _light_report(out, study, views)
                 last = time.monotonic()
             event = {**event, "summary": views.summary}

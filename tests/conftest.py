@@ -27,14 +27,18 @@ QUICK_ASA = {"strategy__asa": {"limit_acceptances": 200}}
 
 def variant(src, tmp_path, name=None, **changes):
     """A copy of study ``src`` in ``tmp_path`` with nested ``changes`` (dotted keys) applied and
-    its target files made absolute; no PDF/SVG beside the report's PNGs unless ``changes`` ask."""
+    its target files made absolute; no report (``analysis.report: false``) unless ``changes`` ask,
+    and then no PDF/SVG beside its PNGs unless they ask for those too."""
     import yaml
     src = Path(src)
     data = yaml.safe_load(src.read_text())
     for t in data.get("targets", {}).values():
         t["file"] = str((src.parent / t["file"]).resolve())
-    # The PDFs beside the report's PNGs are half of a report's time; only the report test checks them.
+    # Drawing the report is half the time of a short study (4.0 s against 2.0 s without: the twin
+    # oscillator, 3 iterations, PNG only; PDFs add as much again).  The tests of the machinery do
+    # not look at it; the report tests ask for it.
     data.setdefault("analysis", {}).setdefault("plot_files", [])
+    data["analysis"].setdefault("report", False)
     for dotted, value in changes.items():
         node = data
         keys = dotted.split("__")

@@ -44,7 +44,17 @@ def test_a_worker_killed_during_a_run_is_retried_and_the_study_completes(tmp_pat
     assert res.summary["failed"] == 0 and res.summary["state"] == "finished"
     assert len(list(marks.iterdir())) == res.summary["evaluations"]          # every point killed a worker once
     counts = Counter(log.read_text().splitlines())
-    assert max(counts.values()) == 1 and sum(counts.values()) == res.summary["evaluations"]
+    assert len(counts) == res.summary["evaluations"]
+    if backend == "dask":      # the scheduler re-runs a lost task itself; one worker's death ends no other's task
+        assert max(counts.values()) == 1, counts
+        return
+    # loky ends a broken pool's other worker too, which may just have finished its point but not
+    # stored the result: that point is evaluated again, and only then.  Every start counts as an
+    # attempt and the first start of each point kills itself, so evaluations <= attempts - 1.
+    names = ("c", "k", "k3")
+    attempts = {json.dumps({n: float(row[n]).hex() for n in names}): int(row["attempts"])
+                for _, row in res.runs.iterrows()}
+    assert all(counts[p] <= attempts[p] - 1 for p in counts), (counts, attempts)
 
 
 def test_driver_killed_with_runs_in_flight_on_dask_resumes_without_rerunning(tmp_path):
@@ -86,6 +96,26 @@ def test_a_python_function_exceeding_its_timeout_in_worker_processes_is_killed(t
     assert set(res.runs["status"]) == {"timeout"}
     assert res.runs["message"].str.contains("exceeded the timeout of 0.5 s and was killed").all()
     assert (res.runs["wall_time"] < 2.0).all()
+
+
+def test_a_worker_task_returns_a_stored_result_instead_of_evaluating_again(tmp_path):
+    """What makes a re-submitted task harmless (loky fails every future of a broken pool, Dask
+    may run a task twice): a run folder holding an ok result is returned as it is; a failed one
+    is evaluated again."""
+    from neckopt.evaluators import RunResult
+    from neckopt.execution.base import read_result, remote_task, write_result
+    log = tmp_path / "evals.log"
+    study = _twin(tmp_path, evaluator__options={"log": str(log)})
+    design = {"k": 1500.0, "c": 20.0, "k3": 8e5}
+    stored = tmp_path / "runs" / "1"
+    write_result(stored, RunResult("ok", "stored", {"y": 1.0}))
+    res = remote_task(str(study), (design, str(stored)))
+    assert (res.status, res.message, res.scalars) == ("ok", "stored", {"y": 1.0}) and not log.exists()
+    failed = tmp_path / "runs" / "2"
+    write_result(failed, RunResult("failed", "lost licence"))
+    res = remote_task(str(study), (design, str(failed)))
+    assert res.ok and len(log.read_text().splitlines()) == 1
+    assert read_result(failed).ok                                   # and the new result is stored
 
 
 def test_a_result_written_to_its_run_folder_is_taken_when_the_scheduler_never_reports_it(tmp_path, monkeypatch):

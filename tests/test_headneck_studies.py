@@ -12,7 +12,7 @@ RANGES3 = {"KP": 10.0, "KD": 1.0, "TND": 0.050}
 
 
 def test_apf_twin_identifies_kp_kd_tnd_within_5_percent_in_10_iterations(tmp_path):
-    res = neckopt.run_study(STUDIES / "headneck" / "twin-apf-3.yaml", output=tmp_path / "out")
+    res = neckopt.run_study(variant(STUDIES / "headneck" / "twin-apf-3.yaml", tmp_path), output=tmp_path / "out")
     assert res.summary["iterations"] <= 10 and res.summary["failed"] == 0
     errors = {n: abs(res.best.parameters[n] - TRUTH3[n]) / RANGES3[n] for n in TRUTH3}
     assert max(errors.values()) < 0.05, errors
@@ -43,7 +43,7 @@ def test_s_shape_calibration_study_recovers_the_shipped_preset(tmp_path):
     from neckopt.headneck.settings import PRESETS
     from neckopt.study import load_study
     study = STUDIES / "validation" / "sato2014-s-shape.yaml"
-    res = neckopt.run_study(study, output=tmp_path / "out")
+    res = neckopt.run_study(variant(study, tmp_path), output=tmp_path / "out")       # no report
     best, spec = res.best.parameters, load_study(study).spec
     preset = PRESETS["apf_pde"]
     shipped = {"KP": preset["controller"]["kp"], "KD": preset["controller"]["kd"],

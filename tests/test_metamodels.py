@@ -131,7 +131,7 @@ def test_sobol_indices_of_a_linear_function_are_the_squared_standardised_coeffic
 
 
 def test_kriging_sequential_study_finds_hartmann3_and_writes_sensitivity(tmp_path):
-    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h3-kriging", strategy__type="sequential",
+    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h3-kriging", analysis__report=True, strategy__type="sequential",
                     strategy__surface="kriging", strategy__points=10, strategy__iterations=5)
     res = neckopt.run_study(study, output=tmp_path / "out")
     assert res.best.objective < -3.8

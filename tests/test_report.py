@@ -19,7 +19,7 @@ SECTIONS = ["Summary", "Optimisation history", "Parameters and region of interes
 
 def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp_path):
     study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-report", strategy__iterations=3,
-                    analysis__plot_files=["pdf", "svg"])
+                    analysis__report=True, analysis__plot_files=["pdf", "svg"])
     out = tmp_path / "out"
     assert run_cli("run", study, "--output", out).returncode == 0
     r = run_cli("report", out, "--screenshot")          # the screenshot is the CI artifact: out/report.png
@@ -38,7 +38,7 @@ def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp
 
 def test_report_of_a_study_killed_mid_iteration_renders_and_says_it_is_partial(tmp_path):
     log = tmp_path / "eval.log"
-    study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-killed",
+    study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-killed", analysis__report=True,
                     evaluator__options={"delay": 0.1, "log": str(log)})
     out = tmp_path / "out"
     p = subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out)],

@@ -209,7 +209,8 @@ def test_cli_run_prints_the_result_and_report_rebuilds(tmp_path):
     r = run_cli("run", variant(STUDIES / "hartmann3.yaml", tmp_path), "--output", tmp_path / "out")
     assert r.returncode == 0, r.stderr
     assert "best: run" in r.stdout and "iteration 1:" in r.stderr
-    (tmp_path / "out" / "report.html").unlink()
+    assert (tmp_path / "out" / "correlation.csv").exists()
+    assert not (tmp_path / "out" / "report.html").exists()          # analysis.report: false
     r = run_cli("report", tmp_path / "out")
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "out" / "report.html").exists()

@@ -165,7 +165,6 @@ class HeadneckSettings(_Strict):
     initial_extension: Num = Field(0.0, description="start with the head rotated about C0–C1 by "
                                                     "this angle, rad (free-vibration tests)")
 
-
     @model_validator(mode="before")
     @classmethod
     def _apply_preset(cls, data):

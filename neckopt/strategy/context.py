@@ -166,7 +166,7 @@ class Context:
                 if res.status in retry_on and attempts[i] <= retries:
                     queue.append(i)
                     continue
-                self._accept(todo[i], res, attempts[i], records, iteration, role)
+                self._accept(todo[i], res, attempts[i] + lost[i], records, iteration, role)   # every start
 
     def _accept(self, item, res, attempts, records, iteration, role):
         key, x, run_id = item

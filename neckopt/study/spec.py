@@ -442,6 +442,8 @@ class Analysis(_Strict):
     confidence: float = Field(0.95, gt=0, lt=1)
     plot_files: list[Literal["pdf", "svg"]] = Field(
         ["pdf"], description="vector files of every plot of the final report, beside the PNG the report embeds")
+    report: bool = Field(True, description="false: no report.html and plots (the CSV tables are still written); "
+                                           "`neckopt report DIR` writes them later")
 
 
 class StudySpec(_Strict):

@@ -56,6 +56,8 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
         if retry_failed:
             store.drop_iterations_after(0)  # the replay may leave the stored path; it writes them again
         write_atomic(out / "study.yaml", study_as_run(study))
+        if not study.spec.analysis.report:      # an earlier session's report would not match these runs
+            (out / "report.html").unlink(missing_ok=True)
         executor = execution.create(study.spec.execution, jobs, backend, folder=out)
         ctx = Context(study, store, evaluators.create(study), executor,
                       progress=_with_views(progress, out, store, study), retry_failed=retry_failed)

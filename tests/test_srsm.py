@@ -217,6 +217,9 @@ def test_cli_run_prints_the_result_and_report_rebuilds(tmp_path):
     res = neckopt.open_results(tmp_path / "out")
     assert res.best.objective == pytest.approx(-3.86278, rel=0.01)
     res.close()
+    r = run_cli("run", variant(STUDIES / "hartmann3.yaml", tmp_path), "--output", tmp_path / "out", "--resume")
+    assert r.returncode == 0, r.stderr
+    assert not (tmp_path / "out" / "report.html").exists()          # no stale report beside new runs
 
 
 def test_a_reader_that_leaves_early_ends_neither_the_study_nor_in_a_traceback(tmp_path):

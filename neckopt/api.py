@@ -65,7 +65,7 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
         store.drop_iterations_after(store.last_iteration)
         state = "failed" if outcome.failed else "finished"
         store.set_meta(state=state, stop_reason=outcome.stop_reason)
-        _analysis_and_report(ctx, out, write_views(out, store, study))
+        _analysis_and_report(ctx, out, write_views(out, store, study), report=study.spec.analysis.report)
     finally:
         if executor is not None:
             executor.close()
@@ -157,11 +157,10 @@ def sensitivity(folder):
     return table, folder / "sensitivity.csv"
 
 
-def _analysis_and_report(ctx, out, views, report=None):
-    """The analysis tables, and the report unless the study's ``analysis.report`` (or
-    ``report``, when given) is false."""
+def _analysis_and_report(ctx, out, views, report: bool):
+    """The analysis tables, and with ``report`` the report."""
     tables = analyze(ctx, out, views.runs)
-    if ctx.study.spec.analysis.report if report is None else report:
+    if report:
         tables.update(_report_tables(ctx, views.runs))
         write_report(out, ctx.study, tables, views.summary, views.iterations, views.runs)
 
@@ -215,8 +214,7 @@ def _with_views(progress, out, store, study):
         nonlocal last
         if event.get("event") == "iteration_done":
             views = write_views(out, store, study)
-            due = last is None or time.monotonic() - last >= LIGHT_REPORT_INTERVAL_S
-            if due and study.spec.analysis.report:
+            if study.spec.analysis.report and (last is None or time.monotonic() - last >= LIGHT_REPORT_INTERVAL_S):
                 _light_report(out, study, views)
                 last = time.monotonic()
             event = {**event, "summary": views.summary}

@@ -67,7 +67,13 @@ def recorded_points(out) -> set:
         db.close()
     # a result a worker left in its run folder counts too: --resume takes it from there
     done = [p for i, st, p in rows if st != "running" or (Path(out) / "runs" / str(i) / "neckopt-result.json").exists()]
-    return {json.dumps({k: float(v).hex() for k, v in sorted(json.loads(p).items())}) for p in done}
+    return {logged_form(json.loads(p)) for p in done}
+
+
+def logged_form(params: dict) -> str:
+    """A point as the examples' evaluation log writes it (float bits per name, sorted)."""
+    import json
+    return json.dumps({k: float(v).hex() for k, v in sorted(params.items())})
 
 
 def assert_no_recorded_run_repeated(log_lines, in_flight: list[set]):

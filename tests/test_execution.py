@@ -5,7 +5,8 @@ import time
 from collections import Counter
 
 import pytest
-from conftest import QUICK_ASA, STUDIES, recorded_points, resume_matches_reference, run_and_kill_after, run_cli, variant
+from conftest import (QUICK_ASA, STUDIES, logged_form, recorded_points, resume_matches_reference, run_and_kill_after,
+                      run_cli, variant)
 
 import neckopt
 
@@ -51,9 +52,8 @@ def test_a_worker_killed_during_a_run_is_retried_and_the_study_completes(tmp_pat
     # loky ends a broken pool's other worker too, which may just have finished its point but not
     # stored the result: that point is evaluated again, and only then.  Every start counts as an
     # attempt and the first start of each point kills itself, so evaluations <= attempts - 1.
-    names = ("c", "k", "k3")
-    attempts = {json.dumps({n: float(row[n]).hex() for n in names}): int(row["attempts"])
-                for _, row in res.runs.iterrows()}
+    names = list(neckopt.load_study(study).spec.parameters)
+    attempts = {logged_form(row[names].to_dict()): int(row["attempts"]) for _, row in res.runs.iterrows()}
     assert all(counts[p] <= attempts[p] - 1 for p in counts), (counts, attempts)
 
 

@@ -8,6 +8,7 @@ list of such results.
 from __future__ import annotations
 
 import ast
+import contextlib
 import functools
 import importlib
 import importlib.machinery
@@ -85,10 +86,8 @@ def _forget_stale(module_name: str, folder: Path):
             if name in local or (elsewhere and (name == top or name.startswith(top + "."))):
                 del sys.modules[name]
         for m in local.values():       # a .pyc is trusted on the source's mtime in seconds and size
-            try:
+            with contextlib.suppress(OSError, NotImplementedError):   # no .pyc; no cache tag
                 os.remove(importlib.util.cache_from_source(m.__file__))
-            except (OSError, NotImplementedError):    # no .pyc, or an interpreter without a cache tag
-                pass
         importlib.invalidate_caches()
 
 

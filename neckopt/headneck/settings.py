@@ -174,5 +174,8 @@ class HeadneckSettings(_Strict):
         out = dict(data)
         for key, section in PRESETS[data["preset"]].items():
             mine = data.get(key)
-            out[key] = {**section, **mine} if isinstance(mine, dict) else section if mine is None else mine
+            if mine is None:
+                out[key] = section
+            elif isinstance(mine, dict):
+                out[key] = {**section, **mine}
         return out

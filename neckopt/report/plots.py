@@ -120,8 +120,9 @@ def fit_history(fits, path_stem):
     press = []
     for n in names:
         a1.plot(k, [fits[i].get(n, {}).get("r2", np.nan) for i in k], "o-", ms=3, label=n)
-        press += [fits[i].get(n, {}).get("press_rmse", np.nan) for i in k]
-        a2.plot(k, press[-len(k):], "o-", ms=3, label=n)
+        p = [fits[i].get(n, {}).get("press_rmse", np.nan) for i in k]
+        a2.plot(k, p, "o-", ms=3, label=n)
+        press += p
     a1.set_ylabel("R² of the fit (-)")
     a2.set_ylabel("PRESS RMSE (response units)")
     if np.nanmax(np.r_[np.array(press, dtype=float), 0.0]) > 0:       # an exact fit (PRESS 0 everywhere) has nothing to log-scale

@@ -37,24 +37,17 @@ def study(folder: Path, runs: int, seconds: float) -> Path:
 def _time_map(study_path: Path, backend: str, jobs: int, runs: int, out: Path):
     """Wall time of running ``runs`` designs through an executor, as the strategy does (cluster
     start-up excluded: it is paid once per study)."""
-    from functools import partial
-
     from neckopt import evaluators, execution
-    from neckopt.execution.base import remote_task
-    st = neckopt.load_study(study_path)
-    ex = execution.create(st.spec.execution, jobs, backend, folder=out)
+    from neckopt.execution import Job
+    st = neckopt.load_study(study_path).with_execution(jobs=jobs, backend=backend)
+    ex = execution.create(st.spec.execution, out)
     ev = evaluators.create(st)
-    designs = [{"x": (i + 0.5) / runs} for i in range(runs)]
-    dirs = [out / "runs" / str(i) for i in range(runs)]
+    jobs_ = [Job({"x": (i + 0.5) / runs}, out / "runs" / str(i)) for i in range(runs)]
     try:
-        if ex.remote:
-            task, items = partial(remote_task, str(st.path)), [(d, str(r)) for d, r in zip(designs, dirs)]
-            list(ex.map(task, items[:jobs]))                       # start the cluster, warm the workers
-            items = [(d, str(r) + "b") for d, r in items]
-        else:
-            task, items = (lambda i: ev.evaluate([designs[i]], [dirs[i]])[0]), list(range(runs))
+        if ex.remote:                                             # start the cluster, warm the workers
+            list(ex.run(ev, [Job(j.design, j.run_dir.with_name(j.run_dir.name + "w")) for j in jobs_[:jobs]]))
         t0 = time.perf_counter()
-        results = list(ex.map(task, items))
+        results = [(i, r) for i, r, _ in ex.run(ev, jobs_)]
         wall = time.perf_counter() - t0
     finally:
         ex.close()

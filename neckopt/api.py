@@ -13,7 +13,8 @@ from .analysis import analyze
 from .errors import NeckoptError
 from .report import write_report
 from .results import Best, Results, open_results, write_views
-from .store import Store, write_atomic
+from .fileio import write_atomic
+from .store import Store
 from .strategy import Context
 from .study import Study, load_study
 
@@ -46,7 +47,7 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
     succeeds the study may take another path (the runs of the old one stay in ``runs.csv``)."""
     if retry_failed and not resume:
         raise NeckoptError("retrying failed runs continues a stored study; add --resume")
-    study = load_study(path)
+    study = load_study(path).with_execution(jobs=jobs, backend=backend)
     out = Path(output) if output is not None else default_output(study)
     store = Store(out)
     state = "interrupted"
@@ -58,7 +59,7 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
         write_atomic(out / "study.yaml", study_as_run(study))
         if not study.spec.analysis.report:      # an earlier session's report would not match these runs
             (out / "report.html").unlink(missing_ok=True)
-        executor = execution.create(study.spec.execution, jobs, backend, folder=out)
+        executor = execution.create(study.spec.execution, out)
         ctx = Context(study, store, evaluators.create(study), executor,
                       progress=_with_views(progress, out, store, study), retry_failed=retry_failed)
         outcome = strategy.run(ctx)
@@ -82,30 +83,21 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
 
 
 def dry_run(path, jobs: int | None = None, backend: str | None = None) -> str:
-    """What ``run`` would do first, without running: the first design and, for Slurm, the job
-    script of its array."""
-    from .doe import make_design
-    from .space import Space
-    from .strategy.srsm import points_per_iteration
-    study = load_study(path)
+    """What ``run`` would do first, without running: the first batch of points the strategy
+    evaluates (made as the study makes it) and, for Slurm, the job script of its array."""
+    from .strategy import STRATEGIES
+    study = load_study(path).with_execution(jobs=jobs, backend=backend)
     s = study.spec
-    space = Space.from_study(s)
-    st = s.strategy
-    x0 = [s.parameters[n].start_value for n in space.names]
-    region = space.region_around(x0, [s.parameters[n].range_value for n in space.names], st.domain_reduction.boundary)
-    n = points_per_iteration(st.points, st.surface, space.n)
-    import numpy as np
-    design = make_design("d_optimal" if st.design == "user" else st.design, region, max(n - 1, 1), st.surface,
-                         np.random.default_rng([s.seed, 1, 0]), levels=st.d_optimal.levels,
-                         max_candidates=st.d_optimal.max_candidates, restarts=st.d_optimal.restarts)
-    lines = [f"study {s.name}: {st.type}, {n} points per iteration, backend {backend or s.execution.backend}",
-             "first design (" + ", ".join(space.names) + "):"]
-    lines += ["  " + ", ".join(f"{v:.6g}" for v in row) for row in design]
-    if (backend or s.execution.backend) == "slurm":
+    ctx = Context(study, None, None, None)
+    lines = [f"study {s.name}: {s.strategy.type}, backend {s.execution.backend}; points as "
+             f"({', '.join(ctx.space.names)})"]
+    for what, X in STRATEGIES.get(s.strategy.type)(ctx).first_design():
+        lines += [f"{what}:"] + ["  " + ", ".join(f"{v:.6g}" for v in row) for row in X]
+    if s.execution.backend == "slurm":
         from .execution.slurm import job_script
         folder = default_output(study).resolve() / "slurm"
-        lines += ["", f"# job script of the first array ({len(design)} runs), submitted from {folder}:",
-                  job_script(s.execution.slurm, folder, len(design))]
+        lines += ["", f"# job script of the first array ({len(X)} runs), submitted from {folder}:",
+                  job_script(s.execution, folder, len(X))]
     return "\n".join(lines)
 
 

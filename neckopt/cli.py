@@ -87,9 +87,6 @@ def _discard(stream):
 
 def _run(args) -> int:
     from .api import run_study
-    if args.jobs is not None and args.jobs < 1:
-        print("neckopt: --jobs must be at least 1", file=sys.stderr)
-        return EXIT_INPUT
     if args.dry_run:
         from .api import dry_run
         print(dry_run(args.study, jobs=args.jobs, backend=args.backend))

@@ -10,9 +10,9 @@ import pandas as pd
 
 from . import __version__
 from .evaluators.base import STATUSES, UNSUCCESSFUL
-from .store import Store, write_atomic
-
-FEASIBLE_TOL = 1e-6
+from .fileio import write_atomic
+from .objectives import feasible, rank, rating_columns
+from .store import Store
 
 
 def runs_frame(store: Store, parameter_names, response_names, term_names, rating_names=()) -> pd.DataFrame:
@@ -35,20 +35,10 @@ def runs_frame(store: Store, parameter_names, response_names, term_names, rating
     return pd.DataFrame(rows, columns=cols)
 
 
-def rating_names(spec) -> list[str]:
-    """Columns of the per-run ratings: ``cora:<response>``, ``iso18571:<response>`` of each rated
-    history, and ``cora:mean``, ``iso18571:mean`` (the colon keeps them apart from term names)."""
-    pairs = spec.ratings if spec.ratings is not None else [t for t in spec.objective.terms if hasattr(t, "target")]
-    resp = list(dict.fromkeys(p.response for p in pairs))
-    if not resp:
-        return []
-    return [f"{k}:{r}" for k in ("cora", "iso18571") for r in resp] + ["cora:mean", "iso18571:mean"]
-
-
 def study_runs(store: Store, study) -> pd.DataFrame:
     """The runs table of a study (DESIGN.md §4 ``runs.csv``)."""
     spec = study.spec
-    return runs_frame(store, list(spec.parameters), scalar_responses(spec), study.term_names(), rating_names(spec))
+    return runs_frame(store, list(spec.parameters), scalar_responses(spec), study.term_names(), rating_columns(spec))
 
 
 def iterations_frame(store: Store) -> pd.DataFrame:
@@ -62,14 +52,13 @@ def iterations_frame(store: Store) -> pd.DataFrame:
 
 
 def best_run(runs: pd.DataFrame):
-    """The successful run with the lowest objective among the feasible ones (else the least
-    infeasible); ``None`` when no run succeeded."""
+    """The best successful run by :func:`neckopt.objectives.rank` (the lowest objective among the
+    feasible ones, else the least infeasible; ties: the first run); ``None`` when none succeeded."""
     ok = runs[runs["status"] == "ok"]
     if ok.empty:
         return None
-    feasible = ok[ok["violation"].fillna(0) <= FEASIBLE_TOL]
-    pool = feasible if not feasible.empty else ok.sort_values(["violation", "objective"]).head(1)
-    return pool.sort_values(["objective", "run"]).iloc[0]
+    keys = [(rank(v, o), r) for v, o, r in zip(ok["violation"], ok["objective"], ok["run"])]
+    return ok.iloc[min(range(len(keys)), key=keys.__getitem__)]
 
 
 def summary(store: Store, runs: pd.DataFrame, iterations: pd.DataFrame, parameter_names, seed) -> dict:
@@ -81,7 +70,7 @@ def summary(store: Store, runs: pd.DataFrame, iterations: pd.DataFrame, paramete
             "parameters": {n: float(best[n]) for n in parameter_names},
             "objective": float(best["objective"]),
             "run": int(best["run"]),
-            "feasible": bool((best["violation"] or 0) <= FEASIBLE_TOL),
+            "feasible": feasible(best["violation"]),
         },
         "evaluations": int(runs["status"].isin(STATUSES).sum()),
         "failed": int(len(failed)),
@@ -175,4 +164,4 @@ def open_results(folder) -> Results:
 
 
 __all__ = ["write_views", "Views", "open_results", "Results", "Best", "best_run", "runs_frame", "study_runs", "iterations_frame",
-           "rating_names"]
+]

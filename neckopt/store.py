@@ -11,7 +11,6 @@ again; rows left ``running`` by a killed study are evaluated again.  CSV views a
 from __future__ import annotations
 
 import fcntl
-import hashlib
 import json
 import os
 import sqlite3
@@ -37,11 +36,6 @@ CREATE TABLE IF NOT EXISTS members (iteration INTEGER NOT NULL, run INTEGER NOT 
 CREATE TABLE IF NOT EXISTS iterations (k INTEGER PRIMARY KEY, data TEXT NOT NULL);
 """
 
-
-def point_key(names, x) -> str:
-    """Exact identity of a parameter point (float bits, not a rounded text)."""
-    payload = json.dumps([[n, float(v).hex()] for n, v in zip(names, x)])
-    return hashlib.sha1(payload.encode()).hexdigest()
 
 
 def _json(obj) -> str:
@@ -184,14 +178,3 @@ class Store:
 
     def iterations(self) -> list[dict]:
         return [json.loads(r["data"]) for r in self.db.execute("SELECT data FROM iterations ORDER BY k")]
-
-
-def write_atomic(path, text: str):
-    """Write ``text`` to ``path`` through a temporary file and a rename (never half-written)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    with open(tmp, "w", encoding="utf-8") as f:
-        f.write(text)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)

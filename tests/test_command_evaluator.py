@@ -15,7 +15,7 @@ from conftest import ROOT
 import neckopt
 from neckopt.errors import NeckoptError
 from neckopt.evaluators import readers
-from neckopt.evaluators.command import TemplateError, fill, rewrite_parameter_cards
+from neckopt.evaluators.templates import TemplateError, fill, rewrite_parameter_cards
 
 FIX = ROOT / "tests" / "fixtures"
 CCX = shutil.which("ccx")

@@ -95,7 +95,7 @@ def test_make_design_in_physical_units_inside_region():
         X = make_design(kind, region, 6, "linear", 0)
         assert X.shape[1] == 2 and len(X) >= 3
         assert np.all(X >= region.lower - 1e-12) and np.all(X <= region.upper + 1e-12)
-    assert len(make_design("full_factorial", region, 0, "linear", 0, levels=3)) == 9
+    assert len(make_design("full_factorial", region, 0, "linear", 0)) == 9
     assert len(make_design("koshal", region, 0, "quadratic", 0)) == 6
 
 

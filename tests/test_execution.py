@@ -102,18 +102,22 @@ def test_a_worker_task_returns_a_stored_result_instead_of_evaluating_again(tmp_p
     """What makes a re-submitted task harmless (loky fails every future of a broken pool, Dask
     may run a task twice): a run folder holding an ok result is returned as it is; a failed one
     is evaluated again."""
+    import pickle
+
+    from neckopt import evaluators
     from neckopt.evaluators import RunResult
-    from neckopt.execution.base import read_result, remote_task, write_result
+    from neckopt.execution.base import Job, RunTask, read_result, write_result
     log = tmp_path / "evals.log"
-    study = _twin(tmp_path, evaluator__options={"log": str(log)})
+    study = neckopt.load_study(_twin(tmp_path, evaluator__options={"log": str(log)}))
+    task = pickle.loads(pickle.dumps(RunTask(evaluators.create(study))))     # as a worker receives it
     design = {"k": 1500.0, "c": 20.0, "k3": 8e5}
-    stored = tmp_path / "runs" / "1"
+    stored = Job(design, tmp_path / "runs" / "1", {"study": "s", "run": 1, "point": "p1"})
     write_result(stored, RunResult("ok", "stored", {"y": 1.0}))
-    res = remote_task(str(study), (design, str(stored)))
+    res = task(stored)
     assert (res.status, res.message, res.scalars) == ("ok", "stored", {"y": 1.0}) and not log.exists()
-    failed = tmp_path / "runs" / "2"
+    failed = Job(design, tmp_path / "runs" / "2", {"study": "s", "run": 2, "point": "p2"})
     write_result(failed, RunResult("failed", "lost licence"))
-    res = remote_task(str(study), (design, str(failed)))
+    res = task(failed)
     assert res.ok and len(log.read_text().splitlines()) == 1
     assert read_result(failed).ok                                   # and the new result is stored
 
@@ -126,21 +130,21 @@ def test_a_result_written_to_its_run_folder_is_taken_when_the_scheduler_never_re
 
     from neckopt.evaluators import RunResult
     from neckopt.execution import local
-    from neckopt.execution.base import write_result, written_result
+    from neckopt.execution.base import Job, write_result, written_result
     monkeypatch.setattr(local, "POLL_S", 0.05)
-    old, new = tmp_path / "old", tmp_path / "new"
+    old, new = Job({}, tmp_path / "old", {"run": 1}), Job({}, tmp_path / "new", {"run": 2})
     write_result(old, RunResult("failed", "the first attempt"))
-    os.utime(old / "neckopt-result.json", (1.0, 1.0))
+    os.utime(old.run_dir / "neckopt-result.json", (1.0, 1.0))
     lost = []
 
-    def submit(task, item):
+    def submit(task, job):
         lost.append(Future())                     # never finishes
-        if item[1] == str(new):
+        if job is new:
             write_result(new, RunResult("ok", "", {"y": 1.0}))
         return lost[-1]
 
-    out = local.submit_windowed(submit, None, [({}, str(old)), ({}, str(new))], 2, written=written_result)
+    out = local.submit_windowed(submit, None, [old, new], 2, written=written_result)
     i, res = next(out)
     assert (i, res.status, res.scalars) == (1, "ok", {"y": 1.0}) and lost[1].cancelled()
-    assert written_result(({}, str(old)), since=2.0) is None
+    assert written_result(old, since=2.0) is None
     out.close()

@@ -286,7 +286,7 @@ def test_linear_srsm_does_not_stop_as_converged_at_a_point_worse_than_a_run_it_m
 
 def test_the_tolerances_count_only_when_the_optimum_is_as_good_as_the_best_run():
     from neckopt.strategy.context import Record
-    from neckopt.strategy.srsm import _behind
+    from neckopt.strategy.surface import _behind
     from neckopt.study.spec import Tolerance
     tol = Tolerance()                                        # 1 % objective tolerance
 

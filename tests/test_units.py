@@ -11,7 +11,8 @@ from neckopt.evaluators.base import RunResult
 from neckopt.evaluators.python import PythonEvaluator, _convert
 from neckopt.metrics import curve_mse
 from neckopt.responses import derive, extract
-from neckopt.store import Store, point_key, write_atomic
+from neckopt.fileio import point_key, write_atomic
+from neckopt.store import Store
 from neckopt.study.spec import PythonEvaluator as PythonSpec, Response
 from neckopt.study.yamlload import load_yaml
 

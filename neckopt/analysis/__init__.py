@@ -8,7 +8,7 @@ import numpy as np
 
 from ..results import best_run, scalar_responses, study_runs
 from ..space import Region
-from ..store import write_atomic
+from ..fileio import write_atomic
 from .anova import anova_table
 from .confidence import confidence_intervals
 from .correlation import correlation
@@ -16,7 +16,7 @@ from .correlation import correlation
 
 def final_fit(ctx):
     """Records and region of the last completed iteration's fit (``None`` if there is none)."""
-    its = [it for it in ctx.store.iterations() if it.get("predicted_objective") is not None]
+    its = [it for it in ctx.store.iterations() if it.get("analysed", it.get("predicted_objective") is not None)]
     if not its:
         return None, None
     last = its[-1]
@@ -117,9 +117,10 @@ def curve_bundles(ctx, runs):
 
 def _final_surfaces(ctx, recs, region):
     """The study's surfaces fitted to the final iteration's runs, ``None`` if they cannot be."""
-    from ..strategy.srsm import fit_surfaces
+    from ..surrogate import fit_surfaces
     try:
-        return fit_surfaces(ctx, recs, region, ctx.spec.strategy.surface, ctx.spec.seed)
+        X, scalars, curves = ctx.composite.surface_data(recs, ctx.space.n)
+        return fit_surfaces(ctx.spec.strategy.surface, X, scalars, curves, region, ctx.spec.seed)
     except ValueError:
         return None
 

@@ -3,6 +3,11 @@ full factorial (pyDOE3), Koshal."""
 from __future__ import annotations
 
 import numpy as np
+from pydantic import Field
+
+from ..registry import Options
+from ..terms import n_terms
+from .base import Design
 
 
 def lhs(n: int, n_points: int, rng) -> np.ndarray:
@@ -50,3 +55,44 @@ def koshal(n: int, order: str = "linear") -> np.ndarray:
     if order in ("interaction", "quadratic"):
         pts += [eye[i] + eye[j] for i in range(n) for j in range(i + 1, n)]
     return np.array(pts)
+
+
+class LatinHypercube(Design):
+    @classmethod
+    def make(cls, n, n_points, term_set, rng, *, fixed=None, exclude=None, options=None):
+        return lhs(n, n_points, rng)
+
+
+class SpaceFilling(Design):
+    """A discrepancy-optimised Latin hypercube; with fixed points, a maximin augmentation."""
+
+    @classmethod
+    def make(cls, n, n_points, term_set, rng, *, fixed=None, exclude=None, options=None):
+        return space_filling(n, n_points, rng) if fixed is None else maximin_augment(n, n_points, fixed, rng)
+
+
+class FullFactorialOptions(Options):
+    levels: int = Field(3, ge=2, le=11, description="levels per variable")
+
+
+class FullFactorial(Design):
+    Options = FullFactorialOptions
+    options_key = "full_factorial"
+
+    @classmethod
+    def fixed_count(cls, n, term_set, options):
+        return options.levels ** n
+
+    @classmethod
+    def make(cls, n, n_points, term_set, rng, *, fixed=None, exclude=None, options=None):
+        return full_factorial(n, options.levels)
+
+
+class Koshal(Design):
+    @classmethod
+    def fixed_count(cls, n, term_set, options):
+        return n_terms(term_set, n)
+
+    @classmethod
+    def make(cls, n, n_points, term_set, rng, *, fixed=None, exclude=None, options=None):
+        return koshal(n, term_set)

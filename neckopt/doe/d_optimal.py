@@ -13,11 +13,37 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..terms import model_matrix
+from pydantic import Field
+
+from ..registry import Options
+from ..terms import exponents, model_matrix
+from .base import Design, DesignError
 
 
-class DesignError(ValueError):
-    """No non-singular design exists for the requested model (too few candidates or points)."""
+class DOptimalOptions(Options):
+    levels: int = Field(3, ge=2, le=11, description="levels per variable of the candidate grid")
+    max_candidates: int = Field(5000, ge=10, le=1_000_000, description="above this, a space-filling candidate set is used")
+    restarts: int = Field(5, ge=1, le=1000)
+
+
+class DOptimal(Design):
+    """D-optimal points chosen from a candidate grid (or a Latin hypercube for many variables)
+    by modified Fedorov exchange, complementing the fixed points."""
+
+    Options = DOptimalOptions
+    options_key = "d_optimal"
+
+    @classmethod
+    def make(cls, n, n_points, term_set, rng, *, fixed=None, exclude=None, options=None):
+        E = exponents(term_set, n)
+        n_fixed = 0 if fixed is None else len(fixed)
+        levels = options.levels
+        # a grid with room to choose: at least twice as many candidates as points
+        while levels < 11 and levels ** n < 2 * (n_points + n_fixed) and (levels + 2) ** n <= options.max_candidates:
+            levels += 2
+        cand = candidate_grid(n, levels, options.max_candidates, rng)
+        res = select(cand, n_points, E, fixed=fixed, exclude=exclude, restarts=options.restarts, rng=rng)
+        return cand[res.indices]
 
 
 @dataclass

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import importlib
 
-from .base import Evaluator, RunResult, substitute
+from .base import Evaluator, RunResult
 
 #: ``evaluator.type`` -> "module:Class"
 BACKENDS = {
@@ -34,4 +34,4 @@ def create(study) -> Evaluator:
     return _backend(s.evaluator.type)(s.evaluator, study.base_dir, constants=s.constants, timeout=s.execution.timeout)
 
 
-__all__ = ["Evaluator", "RunResult", "BACKENDS", "create", "check_settings", "input_digests", "substitute"]
+__all__ = ["Evaluator", "RunResult", "BACKENDS", "create", "check_settings", "input_digests"]

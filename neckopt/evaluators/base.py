@@ -1,17 +1,14 @@
 """The evaluator protocol (DESIGN.md §5): a batch of parameter dicts in, one RunResult per design out."""
 from __future__ import annotations
 
-import hashlib
-import re
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
+
 STATUSES = ("ok", "failed", "timeout")
 UNSUCCESSFUL = STATUSES[1:]      # the statuses of a run without results (retried, counted as failed)
-_PLACEHOLDER = re.compile(r"^\{([A-Za-z_][A-Za-z0-9_]*)\}$")
 
 
 @dataclass
@@ -24,6 +21,7 @@ class RunResult:
     histories: dict = field(default_factory=dict)
     wall_time: float = 0.0
     worker_lost: bool = False     # the run never finished because its worker died (re-submitted)
+    interval: tuple | None = None  # (start, end) epoch s of the evaluator call (not stored)
 
     @property
     def ok(self) -> bool:
@@ -62,29 +60,6 @@ class Evaluator(ABC):
         failing design (return ``failed``)."""
 
 
-def digest(*paths) -> str:
-    """SHA-256 (16 hex digits) of the contents of the files ``paths`` in order; "missing" for a
-    file that is not there."""
-    h = hashlib.sha256()
-    for p in paths:
-        try:
-            h.update(Path(p).read_bytes())
-        except OSError:
-            return "missing"
-        h.update(b"\0")
-    return h.hexdigest()[:16]
-
-
-def substitute(obj, values: dict):
-    """Replace string values ``"{NAME}"`` (anywhere inside ``obj``) by ``values[NAME]``."""
-    if isinstance(obj, str):
-        m = _PLACEHOLDER.match(obj)
-        return values[m.group(1)] if m else obj
-    if isinstance(obj, dict):
-        return {k: substitute(v, values) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return type(obj)(substitute(v, values) for v in obj)
-    return obj
 
 
 def as_history(value):

@@ -12,10 +12,8 @@ matches the inputs is read again instead of re-run, any other leftover folder is
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import os
-import re
 import shutil
 import signal
 import subprocess
@@ -25,106 +23,14 @@ from pathlib import Path
 import numpy as np
 
 from . import readers
-from .base import Evaluator, RunResult, digest
+from .templates import TAG, TemplateError, fill, rewrite_parameter_cards
+from ..fileio import digest, hash_text, write_json_atomic
+from .base import Evaluator, RunResult
 
-_TAG = re.compile(r"<<\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?::([^<\n]*?))?>>")
 _PRESETS = {"calculix": {"forbid": ["*ERROR"]},
             "lsdyna": {"require": ["N o r m a l    t e r m i n a t i o n"],
                        "forbid": ["E r r o r    t e r m i n a t i o n"]}}
 RECORD = "neckopt-run.json"
-
-
-class TemplateError(ValueError):
-    """A placeholder that cannot be filled (unknown name, value wider than its field)."""
-
-
-def fill(text: str, values: dict) -> str:
-    """Replace ``<<NAME>>`` and ``<<NAME:FORMAT>>`` in ``text``."""
-    def sub(m):
-        name, spec = m.group(1), m.group(2)
-        if name not in values:
-            raise TemplateError(f"<<{name}>> names no parameter or constant")
-        return format_value(values[name], spec, name)
-    return _TAG.sub(sub, text)
-
-
-def format_value(value, spec: str | None, name: str = "") -> str:
-    if spec is None or spec == "":
-        return repr(float(value)) if isinstance(value, float) else str(value)
-    try:
-        out = format(value, spec)
-    except (ValueError, TypeError) as exc:
-        raise TemplateError(f"<<{name}:{spec}>>: {exc}") from None
-    width = re.match(r"^(?:.?[<>=^])?[-+ ]?[#0]?(\d+)", spec)
-    if width and len(out) > int(width.group(1)):
-        raise TemplateError(f"<<{name}:{spec}>>: {value!r} takes {len(out)} characters, more than its field of "
-                            f"{width.group(1)}")
-    return out
-
-
-def rewrite_parameter_cards(text: str, values: dict) -> str:
-    """Rewrite the values of LS-DYNA ``*PARAMETER`` cards whose names match (case-insensitive),
-    keeping fixed 10-column fields (type letter R/I/C and name in one field, value in the next,
-    up to four pairs a line) or free-format comma cards."""
-    lower = {k.lower(): v for k, v in values.items()}
-    out, in_block = [], False
-    for line in text.splitlines(keepends=True):
-        stripped = line.strip()
-        if stripped.startswith("*"):
-            in_block = stripped.upper().split()[0].rstrip(",") in ("*PARAMETER", "*PARAMETER_LOCAL")
-            out.append(line)
-            continue
-        if not in_block or stripped.startswith("$") or not stripped:
-            out.append(line)
-            continue
-        out.append(_rewrite_card(line, lower))
-    return "".join(out)
-
-
-def _rewrite_card(line: str, values: dict) -> str:
-    body, nl = (line[:-1], "\n") if line.endswith("\n") else (line, "")
-    if "," in body:                                    # free format: R name, value, R name, value
-        parts = body.split(",")
-        for k in range(0, len(parts) - 1, 2):
-            typ, name = _type_and_name(parts[k])
-            if name.lower() in values:
-                parts[k + 1] = " " + _fit(values[name.lower()], typ, 20, name)
-        return ",".join(parts) + nl
-    fields = [body[k:k + 10] for k in range(0, max(len(body), 10), 10)]
-    for k in range(0, len(fields) - 1, 2):
-        typ, name = _type_and_name(fields[k])
-        if name.lower() in values:
-            fields[k + 1] = _fit(values[name.lower()], typ, 10, name).rjust(10)
-    return "".join(fields).rstrip() + nl
-
-
-def _type_and_name(field: str):
-    f = field.strip()
-    if len(f) > 1 and f[0].upper() in "RIC" and (f[1] == " " or len(f.split()) == 2):
-        return f[0].upper(), f[1:].strip()
-    if f[:1].upper() in "RIC" and len(f) > 1:
-        return f[0].upper(), f[1:].strip()
-    return "R", f
-
-
-def _fit(value, typ: str, width: int, name: str) -> str:
-    if typ == "I":
-        if float(value) != int(float(value)):
-            raise TemplateError(f"*PARAMETER I {name}: {value} is not an integer")
-        s = str(int(float(value)))
-    else:
-        v = float(value)
-        s = repr(v) if len(repr(v)) <= width else None     # exact when it fits, else the most digits that do
-        for digits in range(width, 0, -1) if s is None else ():
-            cand = f"{v:.{digits}g}"
-            if len(cand) <= width:
-                s = cand
-                break
-        if s is None:
-            raise TemplateError(f"*PARAMETER {name}: {value} does not fit {width} characters")
-    if len(s) > width:
-        raise TemplateError(f"*PARAMETER {name}: {value} does not fit {width} characters")
-    return s
 
 
 class CommandEvaluator(Evaluator):
@@ -154,7 +60,7 @@ class CommandEvaluator(Evaluator):
                 if not p.is_file():
                     problems.append(((key, i), f"no such file: {f} (relative to the study file's folder)"))
                 elif key == "files":
-                    for name in sorted({m.group(1) for m in _TAG.finditer(p.read_text(errors="replace"))} - set(names)):
+                    for name in sorted({m.group(1) for m in TAG.finditer(p.read_text(errors="replace"))} - set(names)):
                         problems.append(((key, i), f"{f}: <<{name}>> names no parameter or constant; "
                                                    f"known: {', '.join(sorted(names))}"))
         for key, argv in [("command", settings.command)] + [(("pre", i), a) for i, a in enumerate(settings.pre)] + \
@@ -164,7 +70,7 @@ class CommandEvaluator(Evaluator):
                 problems.append((path, "an empty argument list"))
                 continue
             for a in argv:
-                for name in {m.group(1) for m in _TAG.finditer(a)} - set(names):
+                for name in {m.group(1) for m in TAG.finditer(a)} - set(names):
                     problems.append((path, f"<<{name}>> names no parameter or constant"))
             exe = argv[0]
             if "<<" not in exe and shutil.which(exe, path=os.environ.get("PATH")) is None and \
@@ -229,7 +135,7 @@ class CommandEvaluator(Evaluator):
             res = self._read_results(run_dir)
         res.wall_time = time.perf_counter() - t0
         if res.ok:
-            _write_json(record, {"inputs": key, "status": "ok", "wall_time": res.wall_time})
+            write_json_atomic(record, {"inputs": key, "status": "ok", "wall_time": res.wall_time})
         return res
 
     def _prepare(self, run_dir: Path, values: dict):
@@ -314,27 +220,7 @@ class CommandEvaluator(Evaluator):
 
 
 def _read(ex, run_dir: Path):
-    f = run_dir / ex.file
-    r = ex.reader
-    if r == "csv":
-        return readers.csv_history(f, ex.time, ex.column)
-    if r == "lsopt_history":
-        return readers.lsopt_history(f)
-    if r == "stdout_float":
-        return readers.stdout_float(f)
-    if r == "lsdyna_nodout":
-        return readers.lsdyna_nodout(f, ex.node, ex.component)
-    if r == "lsdyna_rcforc":
-        return readers.lsdyna_rcforc(f, ex.id, ex.side, ex.component)
-    if r == "lsdyna_glstat":
-        return readers.lsdyna_glstat(f, ex.quantity)
-    if r == "binout":
-        return readers.binout(f, ex.category, ex.variable, ex.id)
-    if r == "calculix_dat":
-        return readers.calculix_dat(f, ex.set, ex.quantity, ex.node, ex.component)
-    if r == "calculix_frd":
-        return readers.calculix_frd(f, ex.node, ex.block, ex.component)
-    raise readers.ReaderError(f"unknown reader {r!r}")  # pragma: no cover - the schema admits the above
+    return readers.READERS.get(ex.reader).read(ex, run_dir)
 
 
 def _reduce(y, op):
@@ -356,13 +242,8 @@ def _dest_name(rel: Path) -> str:
 def _inputs_key(values: dict, settings) -> str:
     payload = json.dumps({"values": {k: (float(v).hex() if isinstance(v, float) else v) for k, v in sorted(values.items())},
                           "settings": settings.model_dump(mode="json")}, sort_keys=True, default=str)
-    return hashlib.sha256(payload.encode()).hexdigest()
+    return hash_text(payload)
 
-
-def _write_json(path: Path, obj):
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(obj))
-    os.replace(tmp, path)
 
 
 def _kill(proc):

@@ -21,7 +21,9 @@ import time
 import traceback
 from pathlib import Path
 
-from .base import Evaluator, RunResult, as_history, digest, substitute
+from ..fileio import digest
+from ..placeholders import substitute
+from .base import Evaluator, RunResult, as_history
 
 _IMPORT_LOCK = threading.Lock()
 _STAMPS: dict[str, tuple] = {}     # module name -> (file, mtime_ns, size) when imported from a study folder
@@ -128,6 +130,14 @@ class PythonEvaluator(Evaluator):
         super().__init__(settings, base_dir, constants, timeout)
         self.func = _import(settings.function, base_dir)
         self.vectorised = bool(settings.batch)
+
+    def __getstate__(self):
+        """Pickled without the function: a worker imports it again from the study's folder."""
+        return {k: v for k, v in self.__dict__.items() if k != "func"}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self.func = _import(self.settings.function, self.base_dir)
 
     @classmethod
     def check(cls, settings, base_dir, names=()):

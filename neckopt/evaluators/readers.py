@@ -8,9 +8,14 @@ from __future__ import annotations
 
 import glob
 import re
+from abc import ABC, abstractmethod
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
+from pydantic import Field
+
+from ..registry import Options, Registry
 
 _FLOAT = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _FLOAT_RE = re.compile(_FLOAT)
@@ -18,6 +23,31 @@ _FLOAT_RE = re.compile(_FLOAT)
 
 class ReaderError(ValueError):
     """The file does not hold what the extract asks for."""
+
+
+class ExtractOptions(Options):
+    """An ``extract`` entry of a command evaluator: a file of the run folder and what to take."""
+
+    file: str = Field(description="a file of the run folder (a glob pattern for binout)")
+    value: Literal["history", "final", "max", "min", "absmax"] = Field(
+        "history", description="the history itself, or a scalar taken from it")
+
+
+class Reader(ABC):
+    """A result reader: ``read(options, run_dir)`` returns a history ``(t, y)`` or a float and
+    raises :class:`ReaderError` (never another exception) for a file that does not hold what
+    ``options`` ask for.  ``Options`` is its ``extract`` entry, with ``reader: Literal[name]``."""
+
+    Options: type[ExtractOptions]
+
+    @classmethod
+    @abstractmethod
+    def read(cls, options, run_dir: Path):
+        """The history or scalar of ``options`` from the run folder ``run_dir``."""
+
+
+#: ``evaluator.extract.<name>.reader`` -> the Reader class (this module registers the built-ins)
+READERS = Registry("reader", {})
 
 
 def _text(path) -> str:
@@ -281,3 +311,144 @@ def calculix_frd(path, node: int, block: str = "DISP", component: int = 1):
     if not t:
         raise ReaderError(f"{Path(path).name}: no {block} block with node {node}")
     return np.array(t), np.array(y)
+
+
+# ---------------------------------------------------------------------------------- the registered readers
+class CSVExtract(ExtractOptions):
+    reader: Literal["csv"]
+    time: str = "time"
+    column: str
+
+
+@READERS.register("csv")
+class CSVReader(Reader):
+    Options = CSVExtract
+
+    @classmethod
+    def read(cls, ex, run_dir):
+        return csv_history(Path(run_dir) / ex.file, ex.time, ex.column)
+
+
+class LSOPTHistoryExtract(ExtractOptions):
+    reader: Literal["lsopt_history"]
+
+
+@READERS.register("lsopt_history")
+class LSOPTHistoryReader(Reader):
+    Options = LSOPTHistoryExtract
+
+    @classmethod
+    def read(cls, ex, run_dir):
+        return lsopt_history(Path(run_dir) / ex.file)
+
+
+class StdoutFloatExtract(Options):
+    reader: Literal["stdout_float"]
+    file: str = Field("stdout.txt", description="the last number printed in this file")
+
+
+@READERS.register("stdout_float")
+class StdoutFloatReader(Reader):
+    Options = StdoutFloatExtract
+
+    @classmethod
+    def read(cls, ex, run_dir):
+        return stdout_float(Path(run_dir) / ex.file)
+
+
+class NodoutExtract(ExtractOptions):
+    reader: Literal["lsdyna_nodout"]
+    file: str = "nodout"
+    node: int
+    component: str = Field(description="a column of nodout, e.g. x_disp, z_vel, y_rot, x_accl")
+
+
+@READERS.register("lsdyna_nodout")
+class NodoutReader(Reader):
+    Options = NodoutExtract
+
+    @classmethod
+    def read(cls, ex, run_dir):
+        return lsdyna_nodout(Path(run_dir) / ex.file, ex.node, ex.component)
+
+
+class RcforcExtract(ExtractOptions):
+    reader: Literal["lsdyna_rcforc"]
+    file: str = "rcforc"
+    id: int
+    side: Literal["master", "slave"] = "master"
+    component: Literal["x", "y", "z", "mass", "resultant"] = "resultant"
+
+
+@READERS.register("lsdyna_rcforc")
+class RcforcReader(Reader):
+    Options = RcforcExtract
+
+    @classmethod
+    def read(cls, ex, run_dir):
+        return lsdyna_rcforc(Path(run_dir) / ex.file, ex.id, ex.side, ex.component)
+
+
+class GlstatExtract(ExtractOptions):
+    reader: Literal["lsdyna_glstat"]
+    file: str = "glstat"
+    quantity: str = Field(description="e.g. 'kinetic energy', 'internal energy', 'total energy'")
+
+
+@READERS.register("lsdyna_glstat")
+class GlstatReader(Reader):
+    Options = GlstatExtract
+
+    @classmethod
+    def read(cls, ex, run_dir):
+        return lsdyna_glstat(Path(run_dir) / ex.file, ex.quantity)
+
+
+class BinoutExtract(ExtractOptions):
+    reader: Literal["binout"]
+    file: str = "binout*"
+    category: str = Field(description="e.g. nodout, rcforc, glstat")
+    variable: str = Field(description="e.g. x_displacement, x_force, kinetic_energy")
+    id: int | None = None
+
+
+@READERS.register("binout")
+class BinoutReader(Reader):
+    Options = BinoutExtract
+
+    @classmethod
+    def read(cls, ex, run_dir):
+        return binout(Path(run_dir) / ex.file, ex.category, ex.variable, ex.id)
+
+
+class CalculixDatExtract(ExtractOptions):
+    reader: Literal["calculix_dat"]
+    set: str = Field(description="the node or element set of the *NODE PRINT / *EL PRINT block")
+    quantity: str = Field("displacements", description="block name: displacements, forces, total force, stresses, ...")
+    node: int | None = Field(None, description="node or element id (default: the first row)")
+    component: int = Field(1, ge=1, description="1-based column after the id")
+
+
+@READERS.register("calculix_dat")
+class CalculixDatReader(Reader):
+    Options = CalculixDatExtract
+
+    @classmethod
+    def read(cls, ex, run_dir):
+        return calculix_dat(Path(run_dir) / ex.file, ex.set, ex.quantity, ex.node, ex.component)
+
+
+class CalculixFrdExtract(ExtractOptions):
+    reader: Literal["calculix_frd"]
+    block: str = Field("DISP", description="nodal result block name, e.g. DISP, STRESS")
+    node: int
+    component: int = Field(1, ge=1)
+
+
+@READERS.register("calculix_frd")
+class CalculixFrdReader(Reader):
+    Options = CalculixFrdExtract
+
+    @classmethod
+    def read(cls, ex, run_dir):
+        return calculix_frd(Path(run_dir) / ex.file, ex.node, ex.block, ex.component)

@@ -1,31 +1,14 @@
 """Executors — where evaluations run: ``local`` (threads or processes), ``dask`` (any
-distributed scheduler or a LocalCluster), ``slurm`` (submitit job arrays)."""
+distributed scheduler or a LocalCluster), ``slurm`` (submitit job arrays).  The seam is
+:mod:`neckopt.execution.base` (:class:`Executor`, the :data:`EXECUTORS` registry)."""
 from __future__ import annotations
 
-from .base import Executor, read_result, run_task, write_result
-from .local import LocalExecutor
-
-BACKENDS = ("local", "dask", "slurm")
+from .base import EXECUTORS, Executor, Job, read_result, write_result
 
 
-def create(execution, jobs: int | None = None, backend: str | None = None, folder=None, vectorised=False) -> Executor:
-    """The executor of a study's ``execution`` block (``jobs``/``backend`` override it)."""
-    backend = backend or execution.backend
-    jobs = jobs or execution.jobs
-    if backend == "local":
-        workers = execution.workers
-        if workers == "auto":
-            workers = "threads"
-        return LocalExecutor(jobs, execution.licences, workers)
-    if backend == "dask":
-        from .dask import DaskExecutor
-        return DaskExecutor(jobs, execution.licences, execution.address)
-    if backend == "slurm":
-        from pathlib import Path
-
-        from .slurm import SlurmExecutor
-        return SlurmExecutor(jobs, execution.licences, execution.slurm, Path(folder) / "slurm")
-    raise ValueError(f"unknown execution backend {backend!r}; choose from {BACKENDS}")
+def create(execution, folder) -> Executor:
+    """The executor of a study's ``execution`` block; ``folder`` is the study's output folder."""
+    return EXECUTORS.get(execution.backend)(execution, folder)
 
 
-__all__ = ["Executor", "LocalExecutor", "create", "run_task", "read_result", "write_result", "BACKENDS"]
+__all__ = ["Executor", "EXECUTORS", "Job", "create", "read_result", "write_result"]

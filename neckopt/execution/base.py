@@ -1,34 +1,60 @@
-"""The executor protocol: run a batch of evaluations, yield results as they complete, cancel the
-rest when the caller stops (Ctrl-C, an error).  Order of completion never matters: the
-strategy puts results back by index, so designs and results are the same for any backend."""
+"""The executor seam: where runs execute.  An :class:`Executor` owns the call of the evaluator:
+``run(evaluator, jobs)`` evaluates every :class:`Job` (a design and its run folder), retries
+what ``execution.retries`` asks, re-submits runs whose worker died, and yields
+``(index, RunResult, attempts)`` as runs finish.  Order of completion never matters: the strategy
+puts results back by index, so designs and results are the same for any backend.
+
+Remote executors (worker processes, Dask, Slurm) ship the evaluator itself to the workers (it is
+picklable; a Python evaluator imports its function again there) and every worker writes its
+result into the run folder, tagged with the run it belongs to, before returning it: a lost worker
+or a killed driver loses nothing finished, and ``--resume`` takes those results — only when the
+tag matches (an earlier study's folder is never adopted).
+"""
 from __future__ import annotations
 
 import json
 import os
+import time
 from abc import ABC, abstractmethod
-from functools import lru_cache
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ..evaluators.base import RunResult
+from ..fileio import write_json_atomic
+from ..registry import Options, Registry
 
 RESULT_FILE = "neckopt-result.json"
+LOST_WORKER_RETRIES = 3   # re-submissions of a run whose worker died, on top of execution.retries
+
+
+@dataclass
+class Job:
+    """One run to evaluate: its design, its run folder and what its result file must say it
+    belongs to (``{"study": fingerprint, "run": id, "point": key}``)."""
+
+    design: dict
+    run_dir: Path
+    identity: dict = field(default_factory=dict)
 
 
 class Executor(ABC):
-    """``map(task, items)`` yields ``(index, RunResult)`` as runs complete, at most ``limit`` at
-    once (the licence-style cap)."""
+    """``map(task, items)`` yields ``(index, result)`` as tasks complete, at most ``window`` at
+    once; :meth:`run` drives the evaluator through it."""
 
+    Options: type[Options] | None = None      # its keys in the study's ``execution`` block
     remote = False          # tasks run in other processes: results are also written to run folders
 
-    def __init__(self, jobs: int = 1, limit: int | None = None):
-        self.jobs = max(1, int(jobs))
-        self.limit = limit
+    def __init__(self, execution):
+        self.execution = execution
+        self.jobs = execution.jobs
+        self.limit = execution.licences
 
     @abstractmethod
     def map(self, task, items):
-        """Yield ``(index, result)``; a task that cannot run (a lost worker) yields a ``failed`` result."""
+        """Yield ``(index, result)``; a task that cannot run (a lost worker) yields a
+        ``failed`` result with ``worker_lost`` set."""
 
     def close(self):
         """Release workers and clusters."""
@@ -43,45 +69,120 @@ class Executor(ABC):
     def window(self) -> int:
         return min(self.jobs, self.limit) if self.limit else self.jobs
 
+    # ------------------------------------------------------------------ the evaluator's call
+    def run(self, evaluator, jobs: list[Job]):
+        """Evaluate ``jobs``; yield ``(index, RunResult, attempts)`` as each finishes for good
+        (``attempts`` counts every start, lost workers included)."""
+        ex = self.execution
+        retries, retry_on, timeout = ex.retries, set(ex.retry_on), ex.timeout
+        attempts, lost = [0] * len(jobs), [0] * len(jobs)
+        queue = []
+        for i, job in enumerate(jobs):
+            found = read_result(job)        # written by a worker before the driver died
+            if found is not None:
+                yield i, found, 1
+            else:
+                queue.append(i)
+        while queue:
+            batch, queue = queue, []
+            for j, res in self._dispatch(evaluator, [jobs[i] for i in batch]):
+                i = batch[j]
+                if res.worker_lost and lost[i] < LOST_WORKER_RETRIES:   # like Dask's allowed failures
+                    lost[i] += 1
+                    queue.append(i)
+                    continue
+                attempts[i] += 1
+                if timeout is not None and res.ok and res.wall_time > timeout:
+                    res = RunResult("timeout", f"took {res.wall_time:.3g} s, over the timeout of {timeout:g} s",
+                                    wall_time=res.wall_time)
+                if res.status in retry_on and attempts[i] <= retries:
+                    queue.append(i)
+                    continue
+                yield i, res, attempts[i] + lost[i]
 
-# ---------------------------------------------------------------------------- the remote task
-@lru_cache(maxsize=4)
-def _worker_evaluator(study_path: str):
-    from ..evaluators import create
-    from ..study import load_study
-    return create(load_study(study_path, check_evaluator=False))
+    def _dispatch(self, evaluator, jobs):
+        """``(index, RunResult)`` of one attempt at every job: a vectorised evaluator gets the
+        batch in one call here, or in one chunk per worker on a remote backend."""
+        if evaluator.vectorised and not self.remote:
+            yield from enumerate(_timed_batch(evaluator, jobs))
+        elif evaluator.vectorised:
+            k = max(1, min(self.window, len(jobs)))
+            chunks = [list(range(c, len(jobs), k)) for c in range(k)]
+            for c, results in self.map(BatchTask(evaluator), [[jobs[i] for i in ch] for ch in chunks]):
+                for i, res in zip(chunks[c], results if isinstance(results, list) else [results] * len(chunks[c])):
+                    yield i, res
+        elif self.remote:
+            yield from self.map(RunTask(evaluator), jobs)
+        else:
+            yield from self.map(lambda job: evaluate_one(evaluator, job), jobs)
 
 
-def run_task(study_path: str, design: dict, run_dir: str | None) -> RunResult:
-    """Evaluate one design in a worker process: the evaluator is built there from the study file,
-    and the result is written into the run folder before it is returned, so a driver or worker
-    that dies afterwards loses nothing finished.  A successful result already in the folder is
-    returned as it is: Dask re-runs the tasks whose results were in the memory of a worker that
-    died, and loky fails every future of a pool that lost a worker, and neither must evaluate a
-    finished point again."""
-    if run_dir is not None:
-        found = read_result(Path(run_dir))
+#: ``execution.backend`` -> the Executor class
+EXECUTORS = Registry("execution backend", {
+    "local": "neckopt.execution.local:LocalExecutor",
+    "dask": "neckopt.execution.dask:DaskExecutor",
+    "slurm": "neckopt.execution.slurm:SlurmExecutor",
+})
+
+
+# ---------------------------------------------------------------------------- one evaluation
+def evaluate_one(evaluator, job: Job) -> RunResult:
+    """One design through the evaluator, its start and end stamped on the result (bench's
+    evaluator time).  A Python function with a timeout runs in a forked child killed at it."""
+    t0 = time.time()
+    if evaluator.uses_run_dirs:                       # external commands enforce their own timeout
+        res = evaluator.evaluate([job.design], [job.run_dir])[0]
+    elif evaluator.timeout is not None:
+        res = call_with_timeout(lambda: evaluator.evaluate([job.design])[0], evaluator.timeout)
+    else:
+        res = evaluator.evaluate([job.design])[0]
+    res.interval = (t0, time.time())
+    return res
+
+
+def _timed_batch(evaluator, jobs) -> list[RunResult]:
+    t0 = time.time()
+    results = evaluator.evaluate([j.design for j in jobs])
+    for r in results:
+        r.interval = (t0, time.time())
+    return results
+
+
+class RunTask:
+    """What a worker runs for one job (picklable: the evaluator travels with it).  A result
+    already stored for this job is returned as it is: Dask re-runs the tasks whose results were
+    in the memory of a worker that died, and loky fails every future of a pool that lost a
+    worker, and neither must evaluate a finished point again."""
+
+    def __init__(self, evaluator):
+        self.evaluator = evaluator
+
+    def __call__(self, job: Job) -> RunResult:
+        found = read_result(job)
         if found is not None and found.ok:
             return found
-    ev = _worker_evaluator(study_path)
-    if ev.uses_run_dirs:                      # external commands enforce their own timeout
-        res = ev.evaluate([design], [run_dir])[0]
-    elif ev.timeout is not None:
-        res = call_with_timeout(lambda: ev.evaluate([design])[0], ev.timeout)
-    else:
-        res = ev.evaluate([design])[0]
-    if run_dir is not None:
-        write_result(Path(run_dir), res)
-    return res
+        res = evaluate_one(self.evaluator, job)
+        write_result(job, res)
+        return res
+
+
+class BatchTask(RunTask):
+    """A chunk of jobs through a vectorised evaluator on one worker; each result written to its
+    run folder."""
+
+    def __call__(self, jobs: list[Job]) -> list[RunResult]:
+        results = _timed_batch(self.evaluator, jobs)
+        for job, res in zip(jobs, results):
+            write_result(job, res)
+        return results
 
 
 def call_with_timeout(fn, timeout: float) -> RunResult:
     """Run ``fn()`` in a forked child and kill it at ``timeout`` s: how a Python evaluator's
-    timeout is enforced in worker processes (a thread cannot be killed)."""
+    timeout is enforced (a thread cannot be killed)."""
     import pickle
     import signal
     import tempfile
-    import time
     fd, path = tempfile.mkstemp(prefix="neckopt-run-", suffix=".pkl")
     os.close(fd)
     t0 = time.perf_counter()
@@ -108,50 +209,62 @@ def call_with_timeout(fn, timeout: float) -> RunResult:
         if os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0:
             with open(path, "rb") as f:
                 return pickle.load(f)
-        return RunResult("failed", f"the evaluation process ended with status {status}",
+        return RunResult("failed", f"the evaluation process {describe_status(status)}",
                          wall_time=time.perf_counter() - t0)
     finally:
         os.unlink(path)
 
 
-def remote_task(study_path: str, item) -> RunResult:
-    """``run_task`` over a ``(design, run_dir)`` pair (picklable with functools.partial)."""
-    design, run_dir = item
-    return run_task(study_path, design, run_dir)
+def describe_status(status: int) -> str:
+    """A ``waitpid`` status in words: ``exited with status 7``, ``was killed by signal 11 (SIGSEGV)``."""
+    import signal
+    if os.WIFSIGNALED(status):
+        sig = os.WTERMSIG(status)
+        try:
+            name = signal.Signals(sig).name
+        except ValueError:
+            name = "unknown"
+        return f"was killed by signal {sig} ({name})"
+    if os.WIFEXITED(status):
+        return f"exited with status {os.WEXITSTATUS(status)}"
+    return f"ended with wait status {status}"
 
 
-def written_result(item, since: float) -> RunResult | None:
-    """The result a worker wrote for a :func:`remote_task` item at or after ``since`` (epoch s;
-    not an earlier attempt's), if any: what the driver takes when the scheduler never reports the
-    task done (seen with Dask after a worker died)."""
-    run_dir = item[1] if isinstance(item, tuple) and len(item) == 2 else None
-    if not run_dir:
+# ---------------------------------------------------------------------------- result files
+def written_result(job: Job, since: float) -> RunResult | None:
+    """The result a worker wrote for ``job`` at or after ``since`` (epoch s; not an earlier
+    attempt's), if any: what the driver takes when the scheduler never reports the task done
+    (seen with Dask after a worker died)."""
+    if not isinstance(job, Job):
         return None
     try:
-        if (Path(run_dir) / RESULT_FILE).stat().st_mtime < since:
+        if (Path(job.run_dir) / RESULT_FILE).stat().st_mtime < since:
             return None
     except OSError:
         return None
-    return read_result(Path(run_dir))
+    return read_result(job)
 
 
-def write_result(run_dir: Path, res: RunResult):
+def write_result(job: Job, res: RunResult):
+    run_dir = Path(job.run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
-    payload = {"status": res.status, "message": res.message, "scalars": res.scalars, "wall_time": res.wall_time,
+    payload = {"identity": job.identity, "status": res.status, "message": res.message, "scalars": res.scalars,
+               "wall_time": res.wall_time,
                "histories": {k: [np.asarray(t).tolist(), np.asarray(y).tolist()] for k, (t, y) in res.histories.items()}}
-    tmp = run_dir / f".{RESULT_FILE}.{os.getpid()}.tmp"
-    tmp.write_text(json.dumps(payload))
-    os.replace(tmp, run_dir / RESULT_FILE)
+    write_json_atomic(run_dir / RESULT_FILE, payload)
 
 
-def read_result(run_dir: Path) -> RunResult | None:
-    p = Path(run_dir) / RESULT_FILE
-    if not p.is_file():
-        return None
+def read_result(job: Job) -> RunResult | None:
+    """The result stored in ``job``'s run folder, if it is one and belongs to ``job`` (the same
+    study, run and point); anything else there — an earlier study's file, a malformed one — is
+    ignored."""
+    p = Path(job.run_dir) / RESULT_FILE
     try:
         d = json.loads(p.read_text())
-    except (OSError, json.JSONDecodeError):
+        if not isinstance(d, dict) or d.get("identity") != job.identity:
+            return None
+        histories = {str(k): (np.asarray(t, float), np.asarray(y, float)) for k, (t, y) in d["histories"].items()}
+        return RunResult(str(d["status"]), str(d["message"]), {str(k): float(v) for k, v in d["scalars"].items()},
+                         histories, float(d["wall_time"]))
+    except (OSError, ValueError, TypeError, KeyError, AttributeError):
         return None
-    return RunResult(d["status"], d["message"], d["scalars"],
-                     {k: (np.asarray(t, float), np.asarray(y, float)) for k, (t, y) in d["histories"].items()},
-                     d["wall_time"])

@@ -4,16 +4,24 @@ dies on another worker; ``client.get_executor()`` is a concurrent.futures execut
 windowed submission serves it."""
 from __future__ import annotations
 
+from pydantic import Field
+
+from ..registry import Options
 from .base import Executor, written_result
 from .local import submit_windowed
 
 
+class DaskOptions(Options):
+    address: str | None = Field(None, description="dask: a scheduler address; default a LocalCluster on 127.0.0.1")
+
+
 class DaskExecutor(Executor):
+    Options = DaskOptions
     remote = True
 
-    def __init__(self, jobs: int = 1, limit: int | None = None, address: str | None = None):
-        super().__init__(jobs, limit)
-        self.address = address
+    def __init__(self, execution, folder=None):
+        super().__init__(execution)
+        self.address = execution.address
         self._client = self._cluster = None
 
     def _executor(self):

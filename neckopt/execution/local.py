@@ -4,16 +4,27 @@ from __future__ import annotations
 
 import time
 from concurrent.futures import FIRST_COMPLETED, wait
+from typing import Literal
+
+from pydantic import Field
 
 from ..evaluators.base import RunResult
+from ..registry import Options
 from .base import Executor, written_result
 
 
+class LocalOptions(Options):
+    workers: Literal["auto", "threads", "processes"] = Field(
+        "auto", description="local backend: threads (external solvers) or processes (Python evaluators)")
+
+
 class LocalExecutor(Executor):
-    def __init__(self, jobs: int = 1, limit: int | None = None, workers: str = "threads"):
-        super().__init__(jobs, limit)
-        self.workers = workers
-        self.remote = workers == "processes"
+    Options = LocalOptions
+
+    def __init__(self, execution, folder=None):
+        super().__init__(execution)
+        self.workers = "threads" if execution.workers == "auto" else execution.workers
+        self.remote = self.workers == "processes"
         self._pool = None
 
     def _submit(self, task, item):

@@ -7,24 +7,51 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import Literal
+
+from pydantic import Field
 
 from ..evaluators.base import RunResult
+from ..registry import Options
 from .base import Executor
 
 
+class SlurmSettings(Options):
+    """Slurm job arrays through submitit; ``cluster: local`` runs them without Slurm (tests)."""
+
+    cluster: Literal["auto", "slurm", "local", "debug"] = "auto"
+    partition: str | None = None
+    time_min: int = Field(60, ge=1, le=525_600, description="wall time per job, minutes")
+    mem_gb: float | None = Field(None, gt=0, le=1e6)
+    account: str | None = None
+    cpus_per_task: int = Field(1, ge=1, le=4096)
+    array_parallelism: int = Field(256, ge=1, le=1_000_000)
+    extra: dict[str, str] = Field(default_factory=dict, description="further #SBATCH options, e.g. {licenses: 'dyna:1'}")
+
+
+class SlurmOptions(Options):
+    slurm: SlurmSettings = SlurmSettings()
+
+
+def array_parallelism(execution) -> int:
+    """The array throttle (``%N``): ``licences`` when given, else ``slurm.array_parallelism``."""
+    return execution.licences or execution.slurm.array_parallelism
+
+
 class SlurmExecutor(Executor):
+    Options = SlurmOptions
     remote = True
 
-    def __init__(self, jobs: int, limit: int | None, settings, folder: Path):
-        super().__init__(jobs, limit)
-        self.settings = settings
-        self.folder = Path(folder)
+    def __init__(self, execution, folder):
+        super().__init__(execution)
+        self.settings = execution.slurm
+        self.folder = Path(folder) / "slurm"
 
     def _executor(self):
         import submitit
         s = self.settings
         ex = submitit.AutoExecutor(folder=str(self.folder), cluster=None if s.cluster == "auto" else s.cluster)
-        params = dict(timeout_min=s.time_min, slurm_array_parallelism=self.limit or s.array_parallelism,
+        params = dict(timeout_min=s.time_min, slurm_array_parallelism=array_parallelism(self.execution),
                       cpus_per_task=s.cpus_per_task, name="neckopt")
         if ex.cluster == "slurm":
             params.update({k: v for k, v in dict(slurm_partition=s.partition, slurm_mem=f"{s.mem_gb:g}GB" if s.mem_gb else None,
@@ -60,14 +87,15 @@ class SlurmExecutor(Executor):
                     pass
 
 
-def job_script(settings, folder: Path, n_tasks: int) -> str:
+def job_script(execution, folder: Path, n_tasks: int) -> str:
     """The sbatch script submitit would submit for an array of ``n_tasks`` runs."""
     from submitit.slurm import slurm
+    settings = execution.slurm
     extra = dict(settings.extra)
     if settings.account:
         extra.setdefault("account", settings.account)
     return slurm._make_sbatch_string(
         command="python -u -m submitit.core._submit '" + str(folder) + "'", folder=str(folder), job_name="neckopt",
         partition=settings.partition, time=settings.time_min, cpus_per_task=settings.cpus_per_task,
-        mem=f"{settings.mem_gb:g}GB" if settings.mem_gb else None, array_parallelism=settings.array_parallelism,
+        mem=f"{settings.mem_gb:g}GB" if settings.mem_gb else None, array_parallelism=array_parallelism(execution),
         map_count=n_tasks, additional_parameters=extra or None)

@@ -11,7 +11,8 @@ from __future__ import annotations
 def simulate(settings, designs=None, constants=None, base_dir=None):
     """Run the model for each design; ``settings`` is the study's evaluator block as a dict
     (``"{NAME}"`` placeholders allowed), ``designs`` a list of ``{NAME: value}``.  Returns one
-    :class:`neckopt.evaluators.RunResult` per design."""
+    :class:`neckopt.headneck.model.Simulation` per design (status, message, scalars, histories,
+    wall_time)."""
     from .model import simulate as _simulate
     return _simulate(settings, designs, constants=constants, base_dir=base_dir)
 

@@ -10,7 +10,8 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
-from ..evaluators.base import Evaluator, digest
+from ..evaluators.base import Evaluator, RunResult
+from ..fileio import digest
 from .settings import HeadneckSettings
 
 _PACKAGE = Path(__file__).parent
@@ -76,4 +77,5 @@ class HeadneckEvaluator(Evaluator):
 
     def evaluate(self, designs, run_dirs=None):
         from .model import simulate
-        return simulate(self.raw, designs, constants=self.constants, base_dir=self.base_dir)
+        return [RunResult(r.status, r.message, r.scalars, r.histories, r.wall_time)
+                for r in simulate(self.raw, designs, constants=self.constants, base_dir=self.base_dir)]

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydantic import ValidationError
@@ -402,7 +402,7 @@ def energy(s: HeadneckSettings, geo, raw, jp, neutral, g=G):
 
 def prepare(settings: dict, designs, constants=None):
     """Substitute placeholders and validate per design; returns a list of _Design or SettingsError."""
-    from ..evaluators.base import substitute
+    from ..placeholders import substitute
     out = []
     for d in designs:
         values = {**(constants or {}), **d}
@@ -414,11 +414,25 @@ def prepare(settings: dict, designs, constants=None):
     return out
 
 
-def simulate(settings: dict, designs=None, constants=None, base_dir=None):
-    """Run the model for each design (dicts of placeholder values); one RunResult per design.
+@dataclass
+class Simulation:
+    """One simulated event: status (``ok`` / ``failed``), why it failed, scalars, histories
+    ``{name: (t, y)}`` (SI) and the wall time (s); the evaluator turns it into a run result."""
 
-    ``settings`` is the study's ``evaluator`` block as a dict (``type`` optional)."""
-    from ..evaluators.base import RunResult
+    status: str
+    message: str = ""
+    scalars: dict = field(default_factory=dict)
+    histories: dict = field(default_factory=dict)
+    wall_time: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+
+def simulate(settings: dict, designs=None, constants=None, base_dir=None):
+    """Run the model for each design (dicts of placeholder values); one :class:`Simulation` per
+    design.  ``settings`` is the study's ``evaluator`` block as a dict (``type`` optional)."""
     designs = [{}] if designs is None else list(designs)
     settings = {k: v for k, v in dict(settings).items()}
     settings.setdefault("type", "headneck")
@@ -427,14 +441,14 @@ def simulate(settings: dict, designs=None, constants=None, base_dir=None):
     groups: dict = {}
     for i, it in enumerate(items):
         if isinstance(it, Exception):
-            results[i] = RunResult("failed", f"invalid settings: {it}")
+            results[i] = Simulation("failed", f"invalid settings: {it}")
             continue
         try:
             h = float(it.s.dt)
             t = np.arange(int(round(float(it.s.duration) / h)) + 1) * h
             it.pulse = _pulse(it.s, base_dir, t)
         except ValueError as exc:
-            results[i] = RunResult("failed", str(exc))
+            results[i] = Simulation("failed", str(exc))
             continue
         groups.setdefault(_structure(it.s), []).append(i)
     for idx in groups.values():
@@ -442,7 +456,7 @@ def simulate(settings: dict, designs=None, constants=None, base_dir=None):
         t_out, outs = _run_group([items[i] for i in idx])
         wall = (time.perf_counter() - t0) / len(idx)
         for i, (status, msg, ch, sc) in zip(idx, outs):
-            results[i] = RunResult(status, msg, sc, {k: (t_out, v) for k, v in ch.items()}, wall)
+            results[i] = Simulation(status, msg, sc, {k: (t_out, v) for k, v in ch.items()}, wall)
     return results
 
 

@@ -64,8 +64,3 @@ def warped_abs_sums(c, t, w):
         s2_prev, s2_cur = s2_cur, s2_prev
     b = (m - 1) - (n - 1) + w - 1
     return s1_prev[b], s2_prev[b]
-
-
-def warm_up():
-    """Compile (or load the cached compilation) once."""
-    warped_abs_sums(np.zeros(2), np.zeros(2), 1)

@@ -17,7 +17,34 @@ import math
 
 import numpy as np
 
+from pydantic import Field
+
+from ..registry import Options
+from .base import Optimizer
 from .problem import OptimizeResult, Problem
+
+
+class ASAOptions(Options):
+    """Ingber's ASA options (defaults of asa_usr.c except the limits, which suit metamodels)."""
+
+    limit_acceptances: int = Field(1000, ge=10, le=10_000_000)
+    limit_generated: int = Field(20000, ge=100, le=100_000_000)
+    temperature_ratio_scale: float = Field(1e-5, gt=0, lt=1)
+    temperature_anneal_scale: float = Field(100.0, gt=1, le=1e12)
+    cost_parameter_scale_ratio: float = Field(1.0, gt=0, le=1e12)
+    number_cost_samples: int = Field(5, ge=1, le=10_000)
+    acceptance_frequency_modulus: int = Field(100, ge=1, le=10_000_000)
+    delta_x: float = Field(1e-3, gt=0, lt=1)
+    penalty: float = Field(1e3, gt=0, le=1e15)
+
+
+class ASA(Optimizer):
+    Options = ASAOptions
+    options_key = "asa"
+
+    @classmethod
+    def minimize(cls, problem, x0, rng, options):
+        return asa(problem, x0, rng=rng, **cls.block(options, "asa", ASAOptions).model_dump())
 
 
 def asa(problem: Problem, x0=None, *, rng=None, limit_acceptances=1000, limit_generated=20000,

@@ -13,7 +13,31 @@ from __future__ import annotations
 
 import numpy as np
 
+from pydantic import Field
+
+from ..registry import Options
+from .base import Optimizer
 from .problem import OptimizeResult, Problem
+
+
+class LFOPCOptions(Options):
+    """Snyman's LFOPC options (LS-OPT names; defaults as recalled, [R])."""
+
+    mu: float = Field(1e2, gt=0, le=1e15)
+    mumax: float = Field(1e4, gt=0, le=1e15)
+    xtol: float = Field(1e-8, gt=0, lt=1)
+    eg: float = Field(1e-5, gt=0, lt=1)
+    delt: float | None = Field(None, gt=0, le=1e3, description="maximum step in normalised units")
+    steps: int = Field(10000, ge=10, le=10_000_000)
+
+
+class LFOPC(Optimizer):
+    Options = LFOPCOptions
+    options_key = "lfopc"
+
+    @classmethod
+    def minimize(cls, problem, x0, rng, options):
+        return lfopc(problem, x0, **cls.block(options, "lfopc", LFOPCOptions).model_dump())
 
 
 def lfop(grad, x0, *, dt=0.5, delta=None, m=3, delta1=1e-3, eg=1e-5, xtol=1e-8, steps=10000):

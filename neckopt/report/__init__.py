@@ -9,8 +9,8 @@ from pathlib import Path
 import pandas as pd
 
 from .. import __version__
-from ..results import FEASIBLE_TOL
-from ..store import write_atomic
+from ..objectives import feasible
+from ..fileio import write_atomic
 from . import plots
 
 
@@ -20,27 +20,26 @@ def write_report(folder, study, tables: dict, summary: dict, iterations: pd.Data
     study runs (summary, history, iterations, failures; PNG only; the rest comes at the end).
     Beside each PNG, the vector files of ``analysis.plot_files``."""
     folder = Path(folder)
-    pdir = folder / "plots"
-    pdir.mkdir(exist_ok=True)
-    plots.VECTOR_FILES = () if light else tuple(study.spec.analysis.plot_files)
-    try:
-        return _write(folder, pdir, study, tables, summary, iterations, runs, light)
-    finally:
-        plots.VECTOR_FILES = ("pdf",)
+    (folder / "plots").mkdir(exist_ok=True)
+    vector = () if light else tuple(study.spec.analysis.plot_files)
+
+    def plot_file(name):
+        return plots.PlotFile(folder / "plots" / name, vector)
+    return _write(folder, plot_file, study, tables, summary, iterations, runs, light)
 
 
-def _write(folder, pdir, study, tables, summary, iterations, runs, light=False):
+def _write(folder, plot_file, study, tables, summary, iterations, runs, light=False):
     names = list(study.spec.parameters)
     sections = [("Summary", _summary_html(summary))]
     if not iterations.empty and "predicted_objective" in iterations:
         done = iterations.dropna(subset=["predicted_objective"]).copy()
         if not done.empty:
             done["best_objective"] = [_best_until(runs, k) for k in done["iteration"]]
-            sections.append(("Optimisation history", embed_png(plots.optimisation_history(done, pdir / "history"))))
+            sections.append(("Optimisation history", embed_png(plots.optimisation_history(done, plot_file("history")))))
             if not light:                  # one panel per parameter: the costly one
                 sections.append(("Parameters and region of interest",
                                  embed_png(plots.parameter_trajectories(
-                                     done, names, pdir / "parameters",
+                                     done, names, plot_file("parameters"),
                                      {n: p.unit for n, p in study.spec.parameters.items()}))))
         sections.append(("Iterations", _table(iterations)))
     fits = tables.get("fit_history")
@@ -48,25 +47,25 @@ def _write(folder, pdir, study, tables, summary, iterations, runs, light=False):
         html_ = ""
         if "accuracy" in tables and not tables["accuracy"].empty:
             html_ += ("<p>Final iteration's points: predicted by the final surfaces (o) and left out of the fit (x) "
-                      "against computed.</p>" + embed_png(plots.accuracy_scatter(tables["accuracy"], pdir / "accuracy")))
+                      "against computed.</p>" + embed_png(plots.accuracy_scatter(tables["accuracy"], plot_file("accuracy"))))
         if fits:
-            html_ += "<p>R² and PRESS of every surface, per iteration.</p>" + embed_png(plots.fit_history(fits, pdir / "fit_history"))
+            html_ += "<p>R² and PRESS of every surface, per iteration.</p>" + embed_png(plots.fit_history(fits, plot_file("fit_history")))
         sections.append(("Metamodel accuracy", html_))
     if tables.get("curves"):
         sections.append(("Curves against the targets", "<p>Every successful run (grey), the best run (red), the "
                          "target (black), CORA's inner and outer corridors.</p>"
-                         + embed_png(plots.curve_bundles(tables["curves"], _axis_labels(study), pdir / "curves"))))
+                         + embed_png(plots.curve_bundles(tables["curves"], _axis_labels(study), plot_file("curves")))))
     for method in ("pearson", "spearman"):
         if method in tables:
             R, P = tables[method]
-            png = plots.correlation_heatmap(R, P, pdir / f"correlation_{method}", f"{method.title()} correlation")
+            png = plots.correlation_heatmap(R, P, plot_file(f"correlation_{method}"), f"{method.title()} correlation")
             sections.append((f"{method.title()} correlation", embed_png(png)))
     if "anova" in tables and not tables["anova"].empty:
         sections.append(("ANOVA of the final linear surfaces",
-                         embed_png(plots.anova_bars(tables["anova"], pdir / "anova")) + _table(tables["anova"])))
+                         embed_png(plots.anova_bars(tables["anova"], plot_file("anova"))) + _table(tables["anova"])))
     if "sensitivity" in tables and not tables["sensitivity"].empty:
         sections.append(("Global sensitivity (Sobol indices on the final metamodels)",
-                         embed_png(plots.sensitivity_bars(tables["sensitivity"], pdir / "sensitivity"))
+                         embed_png(plots.sensitivity_bars(tables["sensitivity"], plot_file("sensitivity")))
                          + _table(tables["sensitivity"])))
     if "confidence" in tables:
         sections.append(("Confidence intervals of the identified parameters", _table(tables["confidence"])))
@@ -109,7 +108,7 @@ def _best_until(runs: pd.DataFrame, k: int) -> float:
     """The lowest objective of the successful, feasible runs up to iteration ``k``."""
     if runs.empty or "objective" not in runs:
         return float("nan")
-    ok = runs[(runs["status"] == "ok") & (runs["iteration"] <= k) & (runs["violation"].fillna(0) <= FEASIBLE_TOL)]
+    ok = runs[(runs["status"] == "ok") & (runs["iteration"] <= k) & runs["violation"].map(feasible)]
     return float(ok["objective"].min()) if len(ok) else float("nan")
 
 

@@ -1,6 +1,9 @@
 """Plots of a study (matplotlib, Agg backend), saved as PNG (and PDF / SVG) under ``plots/``."""
 from __future__ import annotations
 
+from dataclasses import dataclass
+from pathlib import Path
+
 import numpy as np
 
 
@@ -65,15 +68,23 @@ def parameter_trajectories(its, names, path_stem, units=None):
     return _save(fig, path_stem)
 
 
-VECTOR_FILES: tuple = ("pdf",)   # written beside every PNG (set per report: analysis.plot_files; none when light)
+@dataclass(frozen=True)
+class PlotFile:
+    """Where a plot goes: ``<stem>.png`` and, beside it, a vector file per extension of
+    ``vector`` (``analysis.plot_files``: pdf, svg)."""
+
+    stem: Path
+    vector: tuple = ()
 
 
-def _save(fig, path_stem):
+def _save(fig, target):
+    """Save ``fig`` to a :class:`PlotFile` (or a bare path stem: PNG only); returns the PNG's path."""
+    target = target if isinstance(target, PlotFile) else PlotFile(Path(target))
     fig.tight_layout()
-    png = f"{path_stem}.png"
+    png = f"{target.stem}.png"
     fig.savefig(png, dpi=110)
-    for ext in VECTOR_FILES:
-        fig.savefig(f"{path_stem}.{ext}")
+    for ext in target.vector:
+        fig.savefig(f"{target.stem}.{ext}")
     _plt().close(fig)
     return png
 

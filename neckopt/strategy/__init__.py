@@ -1,14 +1,8 @@
-"""Strategies: ``srsm`` (domain reduction), ``single_stage``, ``sequential`` and ``direct`` (optuna's
-samplers); ``run(ctx)`` returns an Outcome."""
-from . import direct, srsm
+"""Strategies: ``srsm`` (domain reduction), ``single_stage``, ``sequential``, ``doe`` (the surface
+loop of :mod:`.surface`) and ``direct`` (optuna's samplers); ``run(ctx)`` returns an Outcome.
+The seam is :mod:`neckopt.strategy.base` (:class:`Strategy`, the :data:`STRATEGIES` registry)."""
+from .base import STRATEGIES, Outcome, Strategy, run
 from .context import Context, Record
 from .domain_reduction import contraction, next_region
 
-STRATEGIES = {"srsm": srsm.run, "single_stage": srsm.run, "sequential": srsm.run, "direct": direct.run, "doe": srsm.run}
-
-
-def run(ctx):
-    return STRATEGIES[ctx.spec.strategy.type](ctx)
-
-
-__all__ = ["Context", "Record", "run", "contraction", "next_region", "srsm"]
+__all__ = ["Context", "Record", "Strategy", "STRATEGIES", "Outcome", "run", "contraction", "next_region"]

@@ -9,14 +9,11 @@ import numpy as np
 
 from ..evaluators import RunResult
 from ..evaluators.base import UNSUCCESSFUL
-from ..objectives import Composite
+from ..execution import Job
+from ..fileio import hash_json, point_key
+from ..objectives import Composite, better, feasible, penalty
 from ..responses import extract
-from ..results import FEASIBLE_TOL
 from ..space import Space
-from ..store import point_key
-
-
-LOST_WORKER_RETRIES = 3   # re-submissions of a run whose worker died, on top of execution.retries
 
 
 @dataclass
@@ -43,25 +40,15 @@ class Record:
     @property
     def penalty(self) -> float:
         """The constraint violation, 0 when feasible or unconstrained."""
-        return max(float(self.violation), 0.0) if np.isfinite(self.violation) else 0.0
+        return penalty(self.violation)
+
+    @property
+    def feasible(self) -> bool:
+        return feasible(self.violation)
 
     def better_than(self, other: "Record") -> bool:
-        """Both successful: feasible before infeasible, then the smaller violation, then the lower
-        objective (the rule of ``results.best_run``)."""
-        va, vb = self.penalty, other.penalty
-        if (va <= FEASIBLE_TOL) != (vb <= FEASIBLE_TOL):
-            return va <= FEASIBLE_TOL
-        if va > FEASIBLE_TOL:
-            return (va, self.objective) < (vb, other.objective)
-        return self.objective < other.objective
-
-
-def best_record(records, best: Record | None = None) -> Record | None:
-    """The best successful record of ``records`` and ``best``."""
-    for r in records:
-        if r.ok and (best is None or r.better_than(best)):
-            best = r
-    return best
+        """Both successful: by :func:`neckopt.objectives.rank` (feasible first)."""
+        return better(self, other)
 
 
 class Context:
@@ -76,6 +63,7 @@ class Context:
         self.progress = progress or (lambda event: None)
         self.retry_failed = retry_failed
         self.retried: list[int] = []     # ids of the stored failed runs run again this session
+        self._study_id = None
 
     def run_dir(self, run_id: int):
         """``<output>/runs/<run>/``: an integer id under the output folder, so it cannot escape it."""
@@ -124,49 +112,15 @@ class Context:
         return True
 
     def _run(self, todo, records, iteration, role):
-        from functools import partial
+        jobs = [Job(self.space.as_dict(x), self.run_dir(run_id), self.identity(run_id, key)) for key, x, run_id in todo]
+        for i, res, attempts in self.executor.run(self.evaluator, jobs):
+            self._accept(todo[i], res, attempts, records, iteration, role)
 
-        from ..execution import read_result
-        from ..execution.base import remote_task
-        ev, ex = self.evaluator, self.executor
-        designs = [self.space.as_dict(x) for _, x, _ in todo]
-        run_dirs = [self.run_dir(run_id) for _, _, run_id in todo]
-        retries, retry_on = self.spec.execution.retries, set(self.spec.execution.retry_on)
-        timeout = self.spec.execution.timeout
-        attempts = [0] * len(todo)
-        lost = [0] * len(todo)
-        queue = []
-        for i in range(len(todo)):
-            found = read_result(run_dirs[i])      # written by a worker before the driver died
-            if found is not None:
-                self._accept(todo[i], found, max(attempts[i], 1), records, iteration, role)
-            else:
-                queue.append(i)
-        while queue:
-            batch, queue = queue, []
-            if ev.vectorised:
-                done = enumerate(ev.evaluate([designs[i] for i in batch]))
-            elif ex.remote:
-                task = partial(remote_task, str(self.study.path))
-                done = ex.map(task, [(designs[i], str(run_dirs[i])) for i in batch])
-            elif ev.uses_run_dirs:
-                done = ex.map(lambda i: ev.evaluate([designs[i]], [run_dirs[i]])[0], batch)
-            else:
-                done = ex.map(lambda d: ev.evaluate([d])[0], [designs[i] for i in batch])
-            for j, res in done:
-                i = batch[j]
-                if res.worker_lost and lost[i] < LOST_WORKER_RETRIES:   # like Dask's allowed failures
-                    lost[i] += 1
-                    queue.append(i)
-                    continue
-                attempts[i] += 1
-                if timeout is not None and res.ok and res.wall_time > timeout:
-                    res = RunResult("timeout", f"took {res.wall_time:.3g} s, over the timeout of {timeout:g} s",
-                                    wall_time=res.wall_time)
-                if res.status in retry_on and attempts[i] <= retries:
-                    queue.append(i)
-                    continue
-                self._accept(todo[i], res, attempts[i] + lost[i], records, iteration, role)   # every start
+    def identity(self, run_id: int, key: str) -> dict:
+        """What a run's result file must say it belongs to: this study, this run, this point."""
+        if self._study_id is None:
+            self._study_id = hash_json(self.store.get_meta("fingerprint") or self.study.fingerprint())
+        return {"study": self._study_id, "run": int(run_id), "point": key}
 
     def _accept(self, item, res, attempts, records, iteration, role):
         key, x, run_id = item
@@ -174,7 +128,7 @@ class Context:
         records[key] = rec
         self.progress({"event": "run", "iteration": iteration, "role": role, "run": run_id,
                        "status": rec.status, "objective": rec.objective, "violation": rec.violation,
-                       "message": rec.message})
+                       "message": rec.message, "wall_time": res.wall_time, "interval": res.interval})
 
     def _process(self, run_id, iteration, role, x, res: RunResult, ratings=None) -> Record:
         rec = Record(run_id, iteration, role, np.asarray(x, float), res.status, res.message)

@@ -14,13 +14,27 @@ from __future__ import annotations
 
 import math
 import warnings
+from typing import Literal
 
 import numpy as np
+from pydantic import Field
 
-from .context import best_record
-from .srsm import Outcome, _iteration_row, changes
+from ..objectives import best_record
+from ..registry import Options
+from .base import Outcome, Strategy
+from .surface import changes, iteration_row
 
 PENALTY = 1e3     # per unit of the scaled constraint violation (the ASA default penalty)
+
+
+class DirectOptions(Options):
+    """The ``strategy`` keys of ``direct``."""
+
+    sampler: Literal["tpe", "cmaes", "random", "qmc"] = Field(
+        "tpe", description="direct: the optuna sampler that proposes the points (no metamodel of ours)")
+    budget: int | None = Field(None, ge=1, le=10_000_000, description="direct: number of evaluations")
+    batch: int = Field(1, ge=1, le=100_000, description="direct: points asked per round (one batch of runs); "
+                                                        "for cmaes also the population size when > 1")
 
 
 def make_sampler(kind: str, seed: int, batch: int = 1):
@@ -41,48 +55,74 @@ def make_sampler(kind: str, seed: int, batch: int = 1):
     raise ValueError(f"unknown sampler {kind!r}")
 
 
-def run(ctx) -> Outcome:
-    import optuna
-    from optuna.distributions import FloatDistribution
-    from optuna.trial import TrialState
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    st, space = ctx.spec.strategy, ctx.space
-    x0 = {n: float(ctx.spec.parameters[n].start_value) for n in space.names}
-    sampler = make_sampler(st.sampler, int(ctx.rng(0, 2000).integers(2 ** 31)), st.batch)
-    study = optuna.create_study(sampler=sampler, direction="minimize")
-    dists = {n: FloatDistribution(float(lo), float(hi)) for n, lo, hi in zip(space.names, space.lower, space.upper)}
-    study.enqueue_trial(x0)
-    uses_constraints = bool(ctx.spec.constraints) and st.sampler == "tpe"
-    rounds = math.ceil(st.budget / st.batch)
-    best, x_prev, f_prev = None, np.array(list(x0.values())), float("nan")
-    for k in range(1, rounds + 1):
-        ctx.progress({"event": "iteration", "iteration": k, "of": rounds})
+class Direct(Strategy):
+    Options = DirectOptions
+    uses = ("type", "sampler", "budget", "batch", "tolerance")
+
+    @classmethod
+    def validate(cls, st):
+        if st.budget is None:
+            raise ValueError("strategy 'direct' needs 'budget' (the number of evaluations)")
+
+    @classmethod
+    def runs_per_iteration(cls, spec) -> int:
+        return spec.strategy.batch
+
+    def _study(self):
+        import optuna
+        from optuna.distributions import FloatDistribution
+        optuna.logging.set_verbosity(optuna.logging.WARNING)
+        st, space = self.st, self.space
+        sampler = make_sampler(st.sampler, int(self.ctx.rng(0, 2000).integers(2 ** 31)), st.batch)
+        study = optuna.create_study(sampler=sampler, direction="minimize")
+        dists = {n: FloatDistribution(float(lo), float(hi)) for n, lo, hi in zip(space.names, space.lower, space.upper)}
+        study.enqueue_trial(dict(zip(space.names, map(float, self.start_point()))))
+        return study, dists
+
+    def _ask(self, study, dists, k):
+        st = self.st
         m = min(st.batch, st.budget - (k - 1) * st.batch)
         trials = [study.ask(dists) for _ in range(m)]
-        X = np.array([[t.params[n] for n in space.names] for t in trials])
-        records = ctx.evaluate(X, k, "trial")
-        for t, r in zip(trials, records):
-            if r.ok:
-                if uses_constraints:
-                    t.set_constraint("violation", r.penalty)
-                study.tell(t, penalised(r))
-            else:
-                study.tell(t, state=TrialState.FAIL)
-        best = best_record(records, best)
-        x_best = best.x if best is not None else x_prev
-        f_cur = best.objective if best is not None else float("nan")
-        design_change, objective_change = changes(space, x_prev, x_best, f_prev, f_cur, st.tolerance.objective_floor)
-        n_failed = sum(not r.ok for r in records)
-        ctx.store.save_iteration(k, _iteration_row(
-            ctx, k, space.full, x_best if best is not None else None, None, best, design_change, objective_change,
-            n_points=len(records), n_failed=n_failed, n_extra=0, fit=None,
-            note=f"optuna {st.sampler}: best of {min(k * st.batch, st.budget)} evaluations"))
-        ctx.progress({"event": "iteration_done", "iteration": k, "predicted": float("nan"), "computed": f_cur,
-                      "design_change": design_change, "objective_change": objective_change, "failed": n_failed})
-        x_prev, f_prev = x_best, f_cur
-    if best is None:
-        return Outcome(f"no successful run in {st.budget} evaluations", rounds, failed=True)
-    return Outcome(f"used the budget of {st.budget} evaluations ({rounds} rounds of up to {st.batch})", rounds)
+        return trials, np.array([[t.params[n] for n in self.space.names] for t in trials])
+
+    def first_design(self):
+        study, dists = self._study()
+        _, X = self._ask(study, dists, 1)
+        return [(f"round 1: {len(X)} {self.st.sampler} trials (the start point first)", X)]
+
+    def run(self) -> Outcome:
+        from optuna.trial import TrialState
+        ctx, st, space = self.ctx, self.st, self.space
+        study, dists = self._study()
+        uses_constraints = bool(ctx.spec.constraints) and st.sampler == "tpe"
+        rounds = math.ceil(st.budget / st.batch)
+        best, x_prev, f_prev = None, self.start_point(), float("nan")
+        for k in range(1, rounds + 1):
+            ctx.progress({"event": "iteration", "iteration": k, "of": rounds})
+            trials, X = self._ask(study, dists, k)
+            records = ctx.evaluate(X, k, "trial")
+            for t, r in zip(trials, records):
+                if r.ok:
+                    if uses_constraints:
+                        t.set_constraint("violation", r.penalty)
+                    study.tell(t, penalised(r))
+                else:
+                    study.tell(t, state=TrialState.FAIL)
+            best = best_record(records, best)
+            x_best = best.x if best is not None else x_prev
+            f_cur = best.objective if best is not None else float("nan")
+            design_change, objective_change = changes(space, x_prev, x_best, f_prev, f_cur, st.tolerance.objective_floor)
+            n_failed = sum(not r.ok for r in records)
+            ctx.store.save_iteration(k, iteration_row(
+                ctx, k, space.full, x_best if best is not None else None, None, best, design_change, objective_change,
+                n_points=len(records), n_failed=n_failed, n_extra=0, fit=None,
+                note=f"optuna {st.sampler}: best of {min(k * st.batch, st.budget)} evaluations"))
+            ctx.progress({"event": "iteration_done", "iteration": k, "predicted": float("nan"), "computed": f_cur,
+                          "design_change": design_change, "objective_change": objective_change, "failed": n_failed})
+            x_prev, f_prev = x_best, f_cur
+        if best is None:
+            return Outcome(f"no successful run in {st.budget} evaluations", rounds, failed=True)
+        return Outcome(f"used the budget of {st.budget} evaluations ({rounds} rounds of up to {st.batch})", rounds)
 
 
 def penalised(r) -> float:

@@ -4,9 +4,7 @@ Every problem becomes ``FILE:LINE: dotted.key: message`` (a :class:`StudyError`)
 """
 from __future__ import annotations
 
-import hashlib
-import json
-import re
+import dataclasses
 import types
 import typing
 from dataclasses import dataclass, field
@@ -14,19 +12,20 @@ from pathlib import Path
 
 import pydantic
 
-from ..errors import StudyError
-from ..evaluators.base import digest
-from .spec import StudySpec
+from ..errors import NeckoptError, StudyError
+from ..fileio import digest, hash_json
+from ..objectives import TERMS, term_name
+from ..placeholders import PLACEHOLDER
+from .spec import study_spec_model
 from .yamlload import dotted, load_yaml
 
-_PLACEHOLDER = re.compile(r"^\{([A-Za-z_][A-Za-z0-9_]*)\}$")
 
 
 @dataclass
 class Study:
     """A validated study: the spec, where it came from and the target curves it refers to."""
 
-    spec: StudySpec
+    spec: object            # the StudySpec model (neckopt.study.spec.study_spec_model())
     path: Path
     text: str
     lines: dict = field(repr=False, default_factory=dict)
@@ -42,6 +41,21 @@ class Study:
 
     def term_names(self) -> list[str]:
         return [term_name(t, i) for i, t in enumerate(self.spec.objective.terms)]
+
+    def with_execution(self, **changes) -> "Study":
+        """The study with ``execution`` keys replaced (``--jobs``, ``--backend``; ``None`` keeps
+        the study's), validated like the study file: a bad value is a ``NeckoptError`` naming the
+        option."""
+        changes = {k: v for k, v in changes.items() if v is not None}
+        if not changes:
+            return self
+        from .spec import Execution
+        try:
+            execution = Execution.model_validate({**self.spec.execution.model_dump(), **changes})
+        except pydantic.ValidationError as exc:
+            raise NeckoptError("; ".join(f"--{'.'.join(map(str, e['loc'])) or 'execution'}: {e['msg']}"
+                                         for e in exc.errors())) from None
+        return dataclasses.replace(self, spec=self.spec.model_copy(update={"execution": execution}))
 
     def target_curve(self, ref: str):
         """``'name.column'`` -> (t, y) arrays of the reference curve (NaN rows dropped)."""
@@ -60,7 +74,7 @@ class Study:
             "evaluator": s.evaluator.model_dump(mode="json"),
             "responses": {k: v.model_dump(mode="json", by_alias=True) for k, v in s.responses.items()},
         }
-        return _hash(payload)
+        return hash_json(payload)
 
     def fingerprint(self) -> dict[str, str]:
         """``{section: hash}`` of everything a resumed study must share with the stored one: what
@@ -70,8 +84,8 @@ class Study:
         ``execution``, ``analysis``, ``benchmark``.  The evaluator's input files and code are added
         by the backend (``evaluators.input_digests``)."""
         s = self.spec
-        def dump(model):
-            return model.model_dump(mode="json", by_alias=True)
+        def dump(model):     # keys left at their defaults are left out: a new optional key changes no hash
+            return model.model_dump(mode="json", by_alias=True, exclude_defaults=True)
         strategy = {k: v for k, v in dump(s.strategy).items() if k not in _FREE_STRATEGY_KEYS}
         if s.strategy.points_file is not None:
             strategy["points_file"] = digest(self.base_dir / s.strategy.points_file)
@@ -80,7 +94,7 @@ class Study:
             "the seed": s.seed,
             "the parameters (names, bounds, starts, types)": {k: dump(v) for k, v in s.parameters.items()},
             "the constants": s.constants,
-            "the evaluator settings": s.evaluator.model_dump(mode="json"),
+            "the evaluator settings": dump(s.evaluator),
             "the responses": {k: dump(v) for k, v in s.responses.items()},
             "the targets (settings or file contents)": targets,
             "the objective": dump(s.objective),
@@ -88,18 +102,11 @@ class Study:
             "the ratings": None if s.ratings is None else [dump(r) for r in s.ratings],
             "the strategy (other than iterations, budget, tolerance)": strategy,
         }
-        return {k: _hash(v) for k, v in sections.items()}
+        return {k: hash_json(v) for k, v in sections.items()}
 
 
 _FREE_STRATEGY_KEYS = ("iterations", "budget", "tolerance")
 
-
-def _hash(obj) -> str:
-    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]
-
-
-def term_name(term, index: int) -> str:
-    return term.name or f"{term.type}_{term.response}"
 
 
 def load_study(path, *, check_evaluator: bool = True) -> Study:
@@ -117,7 +124,7 @@ def load_study(path, *, check_evaluator: bool = True) -> Study:
     if not isinstance(data, dict):
         raise StudyError([(fname, 1, "", "a study file is a mapping of keys (name, parameters, evaluator, ...)")])
     try:
-        spec = StudySpec.model_validate(data)
+        spec = study_spec_model().model_validate(data)
     except pydantic.ValidationError as exc:
         raise StudyError([_problem(fname, lines, data, err) for err in exc.errors()]) from None
     study = Study(spec=spec, path=path.resolve(), text=text, lines=lines)
@@ -176,7 +183,7 @@ def _message(err, path):
 
 def _allowed_keys(path) -> list[str]:
     """Walk the spec models along a data path and list the keys allowed there."""
-    ann: object = StudySpec
+    ann: object = study_spec_model()
     for el in path:
         ann = _descend(ann, el)
         if ann is None:
@@ -234,7 +241,7 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
     raw_eval = s.evaluator.model_dump(mode="python")
     for path, value in _walk_strings(raw_eval, ("evaluator",)):
         if "{" in value or "}" in value:
-            m = _PLACEHOLDER.match(value)
+            m = PLACEHOLDER.match(value)
             if not m:
                 add(path, f"bad placeholder {value!r}: a placeholder is the whole value, written \"{{NAME}}\"")
             elif m.group(1) not in known:
@@ -273,19 +280,18 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
             continue
         study.targets[tname] = df
 
-    # objective terms
+    # objective terms: the response exists and is of the kind the term reads; its target exists
     names_seen: dict = {}
     for i, term in enumerate(s.objective.terms):
         base = ("objective", "terms", i)
         r = s.responses.get(term.response)
+        needs = TERMS.get(term.type).needs
         if r is None:
             add(base + ("response",), f"unknown response {term.response!r}; responses: {', '.join(s.responses)}")
-        elif hasattr(term, "target"):
-            if r.kind != "history":
-                add(base + ("response",), f"{term.type} needs a history response; {term.response!r} is a scalar")
+        elif r.kind != needs:
+            add(base + ("response",), f"a {term.type!r} term needs a {needs} response; {term.response!r} is a {r.kind}")
+        if getattr(term, "target", None) is not None:
             _check_target(study, term.target, base + ("target",), add)
-        elif r.kind != "scalar":
-            add(base + ("response",), f"a 'response' term needs a scalar response; {term.response!r} is a history")
         n = term_name(term, i)
         if n in names_seen:
             add(base, f"two objective terms are called {n!r}; give them distinct 'name's")

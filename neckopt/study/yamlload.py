@@ -36,10 +36,6 @@ _StrictLoader.add_implicit_resolver(
 )
 
 
-def _path_key(path: tuple) -> tuple:
-    return tuple(path)
-
-
 def load_yaml(text: str, filename: str) -> tuple[object, dict[tuple, int]]:
     """Parse ``text``; return the data and ``{key path: 1-based line}``.
 
@@ -69,11 +65,11 @@ def _build(node, path, lines, problems, filename, is_key=False):
         for knode, vnode in node.value:
             key = _build(knode, path + ("<key>",), {}, problems, filename, is_key=True)
             if not isinstance(key, (str, int, float)):
-                problems.append((filename, knode.start_mark.line + 1, _dotted(path), "mapping keys must be plain names"))
+                problems.append((filename, knode.start_mark.line + 1, dotted(path), "mapping keys must be plain names"))
                 continue
             kline = knode.start_mark.line + 1
             if key in first:
-                problems.append((filename, kline, _dotted(path + (key,)),
+                problems.append((filename, kline, dotted(path + (key,)),
                                  f"duplicate key {key!r} (first at line {first[key]})"))
                 continue
             first[key] = kline
@@ -85,14 +81,14 @@ def _build(node, path, lines, problems, filename, is_key=False):
         return [_build(item, path + (i,), lines, problems, filename) for i, item in enumerate(node.value)]
     # scalar
     if (not is_key and node.tag == "tag:yaml.org,2002:str" and node.style is None) and _YAML11_BOOL.match(node.value):
-        problems.append((filename, node.start_mark.line + 1, _dotted(path),
+        problems.append((filename, node.start_mark.line + 1, dotted(path),
                          f"{node.value!r} is a boolean in YAML 1.1 but a string in YAML 1.2; "
                          "write true/false, or quote it to mean the text"))
         return node.value
     return _StrictLoader(" ").construct_object(node, deep=True)
 
 
-def _dotted(path) -> str:
+def dotted(path) -> str:
     out = ""
     for p in path:
         if isinstance(p, int):
@@ -101,5 +97,3 @@ def _dotted(path) -> str:
             out += ("." if out else "") + str(p)
     return out
 
-
-dotted = _dotted

@@ -1,26 +1,9 @@
-"""Shared pieces of the non-polynomial surfaces: diagnostics and a reduced basis for histories."""
+"""Shared pieces of the non-polynomial surfaces: a reduced basis for histories and the score surface."""
 from __future__ import annotations
 
 import numpy as np
 
-from .polynomial import FitDiagnostics
-
-
-def diagnostics(Y, fitted, loo_residuals, n_params=np.nan) -> FitDiagnostics:
-    """R², RMSE and PRESS-style errors (from leave-one-out residuals), per output."""
-    Y = np.asarray(Y, float)
-    Y = Y[:, None] if Y.ndim == 1 else Y
-    fitted = np.asarray(fitted, float).reshape(Y.shape)
-    loo = np.asarray(loo_residuals, float).reshape(Y.shape)
-    N = len(Y)
-    sse = np.sum((Y - fitted) ** 2, axis=0)
-    sst = np.sum((Y - Y.mean(axis=0)) ** 2, axis=0)
-    press = np.sum(loo ** 2, axis=0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r2 = np.where(sst > 0, 1 - sse / sst, 1.0)
-        r2_pred = np.where(sst > 0, 1 - press / sst, np.nan)
-    nan = np.full_like(r2, np.nan)
-    return FitDiagnostics(N, n_params, r2, nan, np.sqrt(sse / N), nan, press, np.sqrt(press / N), r2_pred)
+from .base import Surface, diagnostics
 
 
 class ReducedBasis:
@@ -54,7 +37,7 @@ class ReducedBasis:
         return self.mean + np.asarray(scores) @ self.components
 
 
-class ScoreSurface:
+class ScoreSurface(Surface):
     """Base of the surfaces that model a scalar, or the basis scores of a history: subclasses
     give ``_fit_scores(Z, T) -> (fitted, loo)`` and ``_predict_scores(Z)`` on normalised inputs."""
 

@@ -8,33 +8,28 @@ exactly the leave-one-out error without refits), and coefficient standard errors
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from scipy import stats
 
 from ..space import Region
-from ..terms import exponents, model_gradient, model_matrix, term_labels
+from ..terms import exponents, model_gradient, model_matrix, n_terms, term_labels
+from .base import FitDiagnostics, Surface
 
 
-@dataclass
-class FitDiagnostics:
-    n_points: int
-    n_terms: int
-    r2: np.ndarray
-    r2_adj: np.ndarray
-    rmse: np.ndarray          # sqrt(SSE / N)
-    sigma: np.ndarray         # sqrt(SSE / (N - p)), the residual standard error
-    press: np.ndarray
-    press_rmse: np.ndarray    # sqrt(PRESS / N)
-    r2_pred: np.ndarray       # 1 - PRESS / SST
 
-
-class PolynomialSurface:
+class PolynomialSurface(Surface):
     """``fit(X, Y, region)`` / ``predict(X)`` / ``gradient(x)`` for one or many outputs."""
 
-    def __init__(self, term_set: str = "linear"):
-        self.term_set = term_set
+    term_set = "linear"
+
+    def __init__(self, term_set: str | None = None, seed: int = 0):
+        super().__init__(seed)
+        self.term_set = term_set or type(self).term_set
+        self.design_terms = self.term_set
+
+    @classmethod
+    def min_points(cls, n: int) -> int:
+        return n_terms(cls.term_set, n)
 
     def fit(self, X, Y, region: Region) -> "PolynomialSurface":
         X = np.atleast_2d(np.asarray(X, float))
@@ -105,3 +100,19 @@ class PolynomialSurface:
                 se, t, pval = np.nan, np.nan, np.nan
             rows.append({"term": lab, "coefficient": c, "std_error": se, "t_value": t, "p_value": pval})
         return rows
+
+
+class LinearSurface(PolynomialSurface):
+    term_set = design_terms = "linear"
+
+
+class EllipticSurface(PolynomialSurface):
+    term_set = design_terms = "elliptic"
+
+
+class InteractionSurface(PolynomialSurface):
+    term_set = design_terms = "interaction"
+
+
+class QuadraticSurface(PolynomialSurface):
+    term_set = design_terms = "quadratic"

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._common import diagnostics
+from .base import Surface, diagnostics
 
 SMOOTHING = (0.0, 1e-8, 1e-6, 1e-4, 1e-3, 1e-2, 1e-1, 1.0)
 
@@ -29,8 +29,9 @@ def rippa_loo(Z, Y, smoothing: float) -> np.ndarray:
     return c / np.diag(Minv)[:N, None]
 
 
-class RBFSurface:
-    def __init__(self, smoothing=None):
+class RBFSurface(Surface):
+    def __init__(self, seed: int = 0, smoothing=None):
+        super().__init__(seed)
         self.smoothing = smoothing
 
     def fit(self, X, Y, region):

@@ -11,85 +11,16 @@ Constraints ``lower <= response <= upper`` are written ``g <= 0`` with ``g`` sca
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
-from .metrics import cora, iso18571, resample
-from .metrics.cora import CoraReference
-from .surrogate import PolynomialSurface
-from .study import term_name
-
-
-@dataclass
-class CurveTerm:
-    """A history against a target curve, on the target's times: ``curve_mse`` (LS-OPT MSE), or
-    ``cora`` / ``iso18571`` (1 - rating).  Runs and surfaces go through the same path: the model
-    curve is sampled at the target times (that is what the history surfaces predict)."""
-
-    name: str
-    weight: float
-    response: str
-    t: np.ndarray
-    y: np.ndarray
-    scale: float
-    kind: str = "curve_mse"
-    options: dict = field(default_factory=dict)
-    _cora: CoraReference | None = field(default=None, init=False, repr=False)   # prepared on first use
-
-    @property
-    def smooth(self) -> bool:
-        return self.kind == "curve_mse"
-
-    def from_run(self, histories, scalars) -> float:
-        t, y = histories[self.response]
-        return self.value(resample(t, y, self.t))
-
-    def value(self, model_at_t: np.ndarray) -> float:
-        if self.kind == "curve_mse":
-            return float(np.mean(self.residuals(model_at_t) ** 2))
-        if self.kind == "cora":
-            if self._cora is None:
-                self._cora = CoraReference(self.t, self.y, **self.options)
-            return 1.0 - self._cora.rate(model_at_t)["total"]
-        return 1.0 - rate_curve(self.kind, self.t, self.y, model_at_t, self.options)
-
-    def residuals(self, model_at_t: np.ndarray) -> np.ndarray:
-        return (model_at_t - self.y) / self.scale
-
-    def from_prediction(self, pred: dict, jac: dict | None = None):
-        """Value (and, for the MSE, the gradient when ``jac`` is given) from the predicted curve."""
-        m = pred[self.name]
-        if jac is None or not self.smooth:
-            return self.value(m), None
-        r = self.residuals(m)
-        return float(np.mean(r ** 2)), (2.0 / len(r)) * (r @ jac[self.name]) / self.scale
-
-
-def rate_curve(kind: str, t, reference, comparison, options: dict) -> float:
-    """CORA or ISO/TS 18571 total rating of ``comparison`` against ``reference`` on times ``t``."""
-    opts = dict(options)
-    t_min, t_max = opts.pop("t_min", None), opts.pop("t_max", None)
-    if kind == "cora":
-        return cora(t, reference, comparison, t_min=t_min, t_max=t_max, **opts)["total"]
-    rate = opts.pop("rate", 10_000.0)
-    return iso18571((t, reference), (t, comparison), rate=rate, t_min=t_min, t_max=t_max, **opts)["total"]
-
-
-@dataclass
-class ScalarTerm:
-    name: str
-    weight: float
-    response: str
-    sign: float   # +1 minimise, -1 maximise
-
-    def from_run(self, histories, scalars) -> float:
-        return self.sign * scalars[self.response]
-
-    def from_prediction(self, pred: dict, jac: dict | None = None):
-        v = self.sign * float(pred[self.response][0])
-        return v, None if jac is None else self.sign * jac[self.response][0]
+from ..metrics import resample
+from ..surrogate import PolynomialSurface
+from .base import TERMS, rating_pairs, term_name
+from .curve import CurveTerm, rate_curve
+from .scalar import ScalarTerm
 
 
 @dataclass
@@ -116,36 +47,19 @@ class Composite:
 
     def __init__(self, study):
         s = study.spec
-        self.terms = []
-        for i, t in enumerate(s.objective.terms):
-            name = term_name(t, i)
-            if t.type in ("curve_mse", "cora", "iso18571"):
-                tt, yy = study.target_curve(t.target)
-                scale = getattr(t, "scale", None) or (float(np.max(np.abs(yy))) or 1.0)
-                self.terms.append(CurveTerm(name, t.weight, t.response, tt, yy, scale, t.type, _rating_options(t)))
-            elif t.type == "response":
-                self.terms.append(ScalarTerm(name, t.weight, t.response, 1.0 if t.goal == "min" else -1.0))
-            else:  # pragma: no cover - the schema admits only the types above
-                raise ValueError(f"objective term type {t.type!r} is not available")
+        self.terms = [TERMS.get(t.type).build(t, study, term_name(t, i)) for i, t in enumerate(s.objective.terms)]
+        self.scalar_responses = [n for n, r in s.responses.items() if r.kind == "scalar"]
         self.constraints = []
-        for i, c in enumerate(s.constraints):
+        for c in s.constraints:
             base = c.name or f"{c.response}"
             if c.upper is not None:
                 self.constraints.append(ConstraintBound(f"{base}_upper", c.response, c.upper, "upper"))
             if c.lower is not None:
                 self.constraints.append(ConstraintBound(f"{base}_lower", c.response, c.lower, "lower"))
-
         # histories rated (CORA and ISO/TS 18571) for every run
-        pairs = s.ratings if s.ratings is not None else [
-            t for t in s.objective.terms if hasattr(t, "target")]
-        self.ratings, seen = [], set()
-        for r in pairs:
-            key = (r.response, r.target)
-            if key in seen:
-                continue
-            seen.add(key)
-            tt, yy = study.target_curve(r.target)
-            self.ratings.append((r.response, tt, yy, {"t_min": getattr(r, "t_min", None), "t_max": getattr(r, "t_max", None)}))
+        self.ratings = [(r.response, *study.target_curve(r.target),
+                         {"t_min": getattr(r, "t_min", None), "t_max": getattr(r, "t_max", None)})
+                        for r in rating_pairs(s)]
 
     def rate_run(self, histories: dict) -> dict:
         """``{"cora:<response>": .., "iso18571:<response>": .., "cora:mean": .., "iso18571:mean": ..}``."""
@@ -188,19 +102,20 @@ class Composite:
             out[t.name] = resample(tt, yy, t.t)
         return out
 
+    def surface_data(self, records, n: int):
+        """``(X, scalars, curves)`` of the successful ``records``: what the surfaces are fitted to
+        (:func:`neckopt.surrogate.fit_surfaces`) — every scalar response, and every curve term's
+        response at the target times."""
+        ok = [r for r in records if r.ok]
+        X = np.array([r.x for r in ok], float).reshape(len(ok), n)
+        scalars = {name: np.array([r.scalars[name] for r in ok]) for name in self.scalar_responses}
+        samples = [self.curve_samples(r.histories) for r in ok]
+        curves = {t.name: np.array([s[t.name] for s in samples]) for t in self.curve_terms}
+        return X, scalars, curves
+
     # -------------------------------------------------------------- on surfaces
     def surrogate(self, curves: dict, scalars: dict) -> "SurrogateObjective":
         return SurrogateObjective(self, curves, scalars)
-
-
-def _rating_options(term) -> dict:
-    if term.type == "curve_mse":
-        return {}
-    opts = term.options.model_dump()
-    opts.update(t_min=term.t_min, t_max=term.t_max)
-    if term.type == "cora" and term.interval == "auto":
-        opts["interval"] = "auto"
-    return opts
 
 
 class _MSEForm(NamedTuple):
@@ -267,7 +182,7 @@ class SurrogateObjective:
     def predict(self, x) -> dict:
         if not self._stacked:
             return {k: np.atleast_1d(s.predict(np.asarray(x, float))) for k, s in self.surfaces.items()}
-        from .terms import model_matrix
+        from ..terms import model_matrix
         row = model_matrix(self.region.to_unit(x)[None, :], self.E)[0] @ self._C
         return {k: row[s] for k, s in self._slices.items()}
 
@@ -275,7 +190,7 @@ class SurrogateObjective:
         """Predictions of the named outputs only at many points (the history surfaces are the big ones)."""
         if not self._stacked:
             return {k: np.asarray(self.surfaces[k].predict(X)).reshape(len(X), -1) for k in names}
-        from .terms import model_matrix
+        from ..terms import model_matrix
         Phi = model_matrix(self.region.to_unit(X), self.E)
         return {k: Phi @ self._C[:, self._slices[k]] for k in names}
 
@@ -284,7 +199,7 @@ class SurrogateObjective:
         X = np.atleast_2d(np.asarray(X, float))
         if not self._stacked:
             return {k: np.asarray(s.predict(X)).reshape(len(X), -1) for k, s in self.surfaces.items()}
-        from .terms import model_matrix
+        from ..terms import model_matrix
         P = model_matrix(self.region.to_unit(X), self.E) @ self._C
         return {k: P[:, s] for k, s in self._slices.items()}
 
@@ -293,34 +208,36 @@ class SurrogateObjective:
         X = np.atleast_2d(np.asarray(X, float))
         out, shortcut = {}, self._mse.per if self._stacked and self._mse is not None else {}
         if shortcut:
-            from .terms import model_matrix
+            from ..terms import model_matrix
             Phi = model_matrix(self.region.to_unit(X), self.E)
             for name, (R, q, e) in shortcut.items():
                 r = Phi @ R.T - q
                 out[name] = np.einsum("ij,ij->i", r, r) + e
         rest = [t for t in self.terms if t.name not in shortcut]
-        need = {t.name if isinstance(t, CurveTerm) else t.response for t in rest}
+        need = {t.output for t in rest}
         pred = self.predict_outputs(X, need) if need else {}
         for t in rest:
             if isinstance(t, CurveTerm) and t.kind == "curve_mse":
                 out[t.name] = np.mean(((pred[t.name] - t.y) / t.scale) ** 2, axis=1)
             elif isinstance(t, CurveTerm):
                 out[t.name] = np.array([t.value(row) for row in pred[t.name]])
-            else:
+            elif isinstance(t, ScalarTerm):
                 out[t.name] = t.sign * pred[t.response][:, 0]
+            else:                      # a plug-in term: one point at a time
+                out[t.name] = np.array([t.from_prediction({t.output: row})[0] for row in pred[t.output]])
         return out
 
     def jacobian(self, x) -> dict:
         if not self._stacked:
             return {k: np.atleast_2d(s.gradient(np.asarray(x, float))) for k, s in self.surfaces.items()}
-        from .terms import model_gradient
+        from ..terms import model_gradient
         G = model_gradient(self.region.to_unit(x), self.E) * (2.0 / self.region.width)[None, :]
         J = self._C.T @ G
         return {k: J[s] for k, s in self._slices.items()}
 
     def fun(self, x) -> float:
         if self._stacked and self._mse is not None:
-            from .terms import model_matrix
+            from ..terms import model_matrix
             m = self._mse
             phi = model_matrix(self.region.to_unit(x)[None, :], self.E)[0]
             r = m.R @ phi - m.q
@@ -338,7 +255,7 @@ class SurrogateObjective:
         g = np.zeros(len(x))
         terms = self.terms
         if self._stacked and self._mse is not None:
-            from .terms import model_gradient, model_matrix
+            from ..terms import model_gradient, model_matrix
             m = self._mse
             z = self.region.to_unit(x)
             phi = model_matrix(z[None, :], self.E)[0]
@@ -366,7 +283,7 @@ class SurrogateObjective:
 
     def problem(self):
         """The :class:`~neckopt.optimize.Problem` of minimising this inside the region."""
-        from .optimize import Problem
+        from ..optimize import Problem
         cons = bool(self.cons)
         return Problem(self.fun, self.region.lower, self.region.upper, grad=self.grad if self.smooth else None,
                        constraints=self.constraints if cons else None,

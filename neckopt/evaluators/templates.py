@@ -1,0 +1,101 @@
+"""Input-deck templates: LS-OPT's ``<<NAME>>`` / ``<<NAME:FORMAT>>`` tags and LS-DYNA ``*PARAMETER``
+cards.  FORMAT is a Python format spec whose width is a hard limit, so a value that does not fit
+LS-DYNA's 10-column field is an error, never a shifted card."""
+from __future__ import annotations
+
+import re
+
+TAG = re.compile(r"<<\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?::([^<\n]*?))?>>")
+
+
+class TemplateError(ValueError):
+    """A placeholder that cannot be filled (unknown name, value wider than its field)."""
+
+
+def fill(text: str, values: dict) -> str:
+    """Replace ``<<NAME>>`` and ``<<NAME:FORMAT>>`` in ``text``."""
+    def sub(m):
+        name, spec = m.group(1), m.group(2)
+        if name not in values:
+            raise TemplateError(f"<<{name}>> names no parameter or constant")
+        return format_value(values[name], spec, name)
+    return TAG.sub(sub, text)
+
+
+def format_value(value, spec: str | None, name: str = "") -> str:
+    if spec is None or spec == "":
+        return repr(float(value)) if isinstance(value, float) else str(value)
+    try:
+        out = format(value, spec)
+    except (ValueError, TypeError) as exc:
+        raise TemplateError(f"<<{name}:{spec}>>: {exc}") from None
+    width = re.match(r"^(?:.?[<>=^])?[-+ ]?[#0]?(\d+)", spec)
+    if width and len(out) > int(width.group(1)):
+        raise TemplateError(f"<<{name}:{spec}>>: {value!r} takes {len(out)} characters, more than its field of "
+                            f"{width.group(1)}")
+    return out
+
+
+def rewrite_parameter_cards(text: str, values: dict) -> str:
+    """Rewrite the values of LS-DYNA ``*PARAMETER`` cards whose names match (case-insensitive),
+    keeping fixed 10-column fields (type letter R/I/C and name in one field, value in the next,
+    up to four pairs a line) or free-format comma cards."""
+    lower = {k.lower(): v for k, v in values.items()}
+    out, in_block = [], False
+    for line in text.splitlines(keepends=True):
+        stripped = line.strip()
+        if stripped.startswith("*"):
+            in_block = stripped.upper().split()[0].rstrip(",") in ("*PARAMETER", "*PARAMETER_LOCAL")
+            out.append(line)
+            continue
+        if not in_block or stripped.startswith("$") or not stripped:
+            out.append(line)
+            continue
+        out.append(_rewrite_card(line, lower))
+    return "".join(out)
+
+
+def _rewrite_card(line: str, values: dict) -> str:
+    body, nl = (line[:-1], "\n") if line.endswith("\n") else (line, "")
+    if "," in body:                                    # free format: R name, value, R name, value
+        parts = body.split(",")
+        for k in range(0, len(parts) - 1, 2):
+            typ, name = _type_and_name(parts[k])
+            if name.lower() in values:
+                parts[k + 1] = " " + _fit(values[name.lower()], typ, 20, name)
+        return ",".join(parts) + nl
+    fields = [body[k:k + 10] for k in range(0, max(len(body), 10), 10)]
+    for k in range(0, len(fields) - 1, 2):
+        typ, name = _type_and_name(fields[k])
+        if name.lower() in values:
+            fields[k + 1] = _fit(values[name.lower()], typ, 10, name).rjust(10)
+    return "".join(fields).rstrip() + nl
+
+
+def _type_and_name(field: str):
+    f = field.strip()
+    if len(f) > 1 and f[0].upper() in "RIC" and (f[1] == " " or len(f.split()) == 2):
+        return f[0].upper(), f[1:].strip()
+    if f[:1].upper() in "RIC" and len(f) > 1:
+        return f[0].upper(), f[1:].strip()
+    return "R", f
+
+
+def _fit(value, typ: str, width: int, name: str) -> str:
+    if typ == "I":
+        if float(value) != int(float(value)):
+            raise TemplateError(f"*PARAMETER I {name}: {value} is not an integer")
+        s = str(int(float(value)))
+    else:
+        v = float(value)
+        s = repr(v) if len(repr(v)) <= width else None     # exact when it fits, else the most digits that do
+        for digits in range(width, 0, -1) if s is None else ():
+            cand = f"{v:.{digits}g}"
+            if len(cand) <= width:
+                s = cand
+                break
+        if s is None:
+            raise TemplateError(f"*PARAMETER {name}: {value} does not fit {width} characters")
+    if len(s) > width:
+        raise TemplateError(f"*PARAMETER {name}: {value} does not fit {width} characters")
+    return s

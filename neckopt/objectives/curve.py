@@ -1,0 +1,174 @@
+"""Curve terms: a history against a target curve on the target's times — ``curve_mse`` (LS-OPT's
+MSE, lsopt-methods.md §0), ``cora`` and ``iso18571`` (1 - rating; rating-and-injury-metrics.md
+§2-3).  On the metamodel they are computed from the *predicted curve* (one surface per target
+time), never from a surface fitted to the term itself (LS-OPT's behaviour)."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from pydantic import Field
+
+from ..metrics import cora, iso18571, resample
+from ..metrics.cora import CoraReference
+from ..registry import Options
+from .base import Term, TermOptions
+
+
+class _CurveOptions(TermOptions):
+    target: str = Field(description="'target_name.column'")
+
+
+class CurveMSEOptions(_CurveOptions):
+    """LS-OPT's MSE: mean over target points of ((model - target)/scale)²."""
+
+    type: Literal["curve_mse"]
+    scale: float | None = Field(None, gt=0, description="defaults to max |target|")
+
+
+class CORAOptions(Options):
+    """CORAplus 4.0.5 defaults (rating-and-injury-metrics.md §2.2)."""
+
+    a_0: float = Field(0.05, gt=0)
+    b_0: float = Field(0.5, gt=0)
+    k: float = Field(2, gt=0)
+    d_min: float = Field(0.01, ge=0)
+    d_max: float = Field(0.12, gt=0)
+    int_min: float = Field(0.8, gt=0, le=1)
+    k_v: float = Field(10, gt=0)
+    k_g: float = Field(1, gt=0)
+    k_p: float = Field(1, gt=0)
+    g_v: float = Field(0.5, ge=0)
+    g_g: float = Field(0.25, ge=0)
+    g_p: float = Field(0.25, ge=0)
+    g_1: float = Field(0.5, ge=0)
+    g_2: float = Field(0.5, ge=0)
+    a_thres: float = Field(0.03, ge=0)
+    b_thres: float = Field(0.075, ge=0)
+    a_eval: float = Field(0.01, ge=0)
+    b_delta_end: float = Field(0.2, ge=0)
+
+
+class ISO18571Options(Options):
+    """ISO/TS 18571 parameters (rating-and-injury-metrics.md §3.2)."""
+
+    k_z: Literal[1, 2, 3] = 2
+    k_p: Literal[1, 2, 3] = 1
+    k_m: Literal[1, 2, 3] = 1
+    eps_m: float = Field(0.5, gt=0)
+    e_s: float = Field(2.0, gt=0)
+    init_min: float = Field(0.8, gt=0, lt=1)
+    a_0: float = Field(0.05, gt=0)
+    b_0: float = Field(0.5, gt=0)
+    rate: float = Field(10_000.0, gt=0, le=1e7, description="resampling rate in Hz (the standard asks for 10 kHz)")
+
+
+class _RatingOptions(_CurveOptions):
+    t_min: float | None = Field(None, description="start of the interval of evaluation, s")
+    t_max: float | None = Field(None, description="end of the interval of evaluation, s")
+
+
+class CORATermOptions(_RatingOptions):
+    """1 - CORA rating of a history against a target curve (minimised)."""
+
+    type: Literal["cora"]
+    interval: Literal["explicit", "auto"] = Field(
+        "explicit", description="auto: the reconstructed automatic interval of CORA [L]")
+    options: CORAOptions = CORAOptions()
+
+
+class ISO18571TermOptions(_RatingOptions):
+    """1 - ISO/TS 18571 rating of a history against a target curve (minimised)."""
+
+    type: Literal["iso18571"]
+    options: ISO18571Options = ISO18571Options()
+
+
+@dataclass
+class CurveTerm(Term):
+    """A history against a target curve, on the target's times.  Runs and surfaces go through
+    the same path: the model curve is sampled at the target times (what the history surfaces
+    predict)."""
+
+    name: str
+    weight: float
+    response: str
+    t: np.ndarray
+    y: np.ndarray
+    scale: float
+    kind: str = "curve_mse"
+    options: dict = field(default_factory=dict)
+    _cora: CoraReference | None = field(default=None, init=False, repr=False)   # prepared on first use
+
+    needs = "history"
+
+    @classmethod
+    def build(cls, options, study, name):
+        t, y = study.target_curve(options.target)
+        scale = getattr(options, "scale", None) or (float(np.max(np.abs(y))) or 1.0)
+        return cls(name, options.weight, options.response, t, y, scale, options.type, _rating_options(options))
+
+    @property
+    def smooth(self) -> bool:
+        return self.kind == "curve_mse"
+
+    @property
+    def output(self) -> str:
+        return self.name
+
+    def from_run(self, histories, scalars) -> float:
+        t, y = histories[self.response]
+        return self.value(resample(t, y, self.t))
+
+    def value(self, model_at_t: np.ndarray) -> float:
+        if self.kind == "curve_mse":
+            return float(np.mean(self.residuals(model_at_t) ** 2))
+        if self.kind == "cora":
+            if self._cora is None:
+                self._cora = CoraReference(self.t, self.y, **self.options)
+            return 1.0 - self._cora.rate(model_at_t)["total"]
+        return 1.0 - rate_curve(self.kind, self.t, self.y, model_at_t, self.options)
+
+    def residuals(self, model_at_t: np.ndarray) -> np.ndarray:
+        return (model_at_t - self.y) / self.scale
+
+    def from_prediction(self, pred: dict, jac: dict | None = None):
+        """Value (and, for the MSE, the gradient when ``jac`` is given) from the predicted curve."""
+        m = pred[self.name]
+        if jac is None or not self.smooth:
+            return self.value(m), None
+        r = self.residuals(m)
+        return float(np.mean(r ** 2)), (2.0 / len(r)) * (r @ jac[self.name]) / self.scale
+
+
+class CurveMSETerm(CurveTerm):
+    Options = CurveMSEOptions
+
+
+class CORATerm(CurveTerm):
+    Options = CORATermOptions
+
+
+class ISO18571Term(CurveTerm):
+    Options = ISO18571TermOptions
+
+
+def rate_curve(kind: str, t, reference, comparison, options: dict) -> float:
+    """CORA or ISO/TS 18571 total rating of ``comparison`` against ``reference`` on times ``t``."""
+    opts = dict(options)
+    t_min, t_max = opts.pop("t_min", None), opts.pop("t_max", None)
+    if kind == "cora":
+        return cora(t, reference, comparison, t_min=t_min, t_max=t_max, **opts)["total"]
+    rate = opts.pop("rate", 10_000.0)
+    return iso18571((t, reference), (t, comparison), rate=rate, t_min=t_min, t_max=t_max, **opts)["total"]
+
+
+def _rating_options(term) -> dict:
+    if term.type == "curve_mse":
+        return {}
+    opts = term.options.model_dump()
+    opts.update(t_min=term.t_min, t_max=term.t_max)
+    if term.type == "cora" and term.interval == "auto":
+        opts["interval"] = "auto"
+    return opts

@@ -1,0 +1,47 @@
+"""``doe``: one design over the whole space (or the user's points) evaluated and fitted for the
+analysis (correlations, ANOVA, Sobol indices); nothing is optimised (LS-OPT's DOE study)."""
+from __future__ import annotations
+
+from .base import Outcome
+from .surface import IterationPlan, SurfaceStrategy, design_size, fit_diagnostics, iteration_row
+from ..doe import DesignError
+from ..surrogate import design_terms
+
+
+class DOE(SurfaceStrategy):
+    start_run = False
+    uses = tuple(k for k in SurfaceStrategy.uses
+                 if k not in ("iterations", "optimizer", "reuse_points", "max_extra_rounds", "domain_reduction",
+                              "tolerance", "asa", "lfopc"))
+
+    def plan(self, k, region, fixed):
+        st = self.st
+        return IterationPlan(1, self.space.full, st.design, self.N, design_terms(st.surface), [], user=st.design == "user")
+
+    def first_design(self):
+        plan = self.plan(1, None, [])
+        X = self.points(plan, self.ctx.rng(1, 0))
+        return [(f"{len(X)} points of a {'user' if plan.user else plan.design} design", X)]
+
+    @classmethod
+    def runs_per_iteration(cls, spec) -> int:
+        return design_size(spec.strategy, len(spec.parameters))
+
+    def run(self) -> Outcome:
+        ctx, full = self.ctx, self.space.full
+        try:
+            X = self.points(self.plan(1, full, []), ctx.rng(1, 0))
+        except DesignError as exc:
+            return Outcome(f"no design: {exc}", 0, failed=True)
+        ctx.progress({"event": "iteration", "iteration": 1, "of": 1})
+        recs = ctx.evaluate(X, 1, "doe")
+        surfaces = self._try_fit(recs, full, self.spec.seed * 1000 + 1)
+        fit = {name: fit_diagnostics(s) for name, s in {**surfaces[1], **surfaces[0]}.items()} if surfaces else None
+        n_failed = sum(not r.ok for r in recs)
+        ctx.store.save_iteration(1, iteration_row(ctx, 1, full, None, None, None, float("nan"), float("nan"),
+                                                  n_points=len(recs), n_failed=n_failed, n_extra=0, fit=fit,
+                                                  note="design of experiments", analysed=True))
+        ctx.progress({"event": "iteration_done", "iteration": 1, "predicted": float("nan"), "computed": float("nan"),
+                      "design_change": float("nan"), "objective_change": float("nan"), "failed": n_failed})
+        ok = len(recs) - n_failed
+        return Outcome(f"design of experiments: {ok} of {len(recs)} runs succeeded", 1, failed=ok == 0)

@@ -1,0 +1,352 @@
+"""The loop the surface strategies share (``srsm``, ``single_stage``, ``sequential``, ``doe``):
+per iteration k (lsopt-methods.md §1) a design in region k that keeps earlier points, a surface
+for every scalar response and a history surface for every curve term, the composite objective
+and the constraints minimised on the surfaces inside the region, the predicted optimum
+simulated, then the stop rules and the next region.  What differs between the strategies is a
+handful of hooks: whether the start point is run first, how many iterations, which points are
+kept, whether the region moves (:meth:`SurfaceStrategy.next_region`).  Every random choice comes
+from ``ctx.rng(k, ...)``, so a resumed study replays the same points.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Annotated, Literal
+
+import numpy as np
+import pandas as pd
+from pydantic import Field
+
+from ..doe import DESIGNS, DesignError, make_design
+from ..objectives import better, best_record
+from ..optimize import OPTIMIZERS, minimize
+from ..registry import NamesOf, Options
+from ..surrogate import SURFACES, design_terms, fit_surfaces, min_points
+from ..terms import n_terms
+from .base import Outcome, Strategy
+
+
+class DomainReduction(Options):
+    """Stander & Craig (2002) pan/zoom/oscillation parameters (LS-OPT defaults as recalled, [R])."""
+
+    gamma_pan: float = Field(1.0, gt=0, le=1)
+    gamma_osc: float = Field(0.6, gt=0, le=1)
+    eta: float = Field(0.6, gt=0, le=1)
+    min_range: float = Field(0.01, ge=1e-6, le=1, description="fraction of each parameter's full width")
+    boundary: Literal["shift", "trim"] = "shift"
+
+
+class SurfaceOptions(Options):
+    """The ``strategy`` keys of the surface strategies."""
+
+    points: Literal["auto"] | Annotated[int, Field(ge=2, le=100_000)] = "auto"
+    design: Annotated[str, NamesOf(DESIGNS, "user")] = "d_optimal"
+    points_file: str | None = Field(None, description="CSV of parameter columns, for design: user")
+    surface: Annotated[str, NamesOf(SURFACES)] = "linear"
+    optimizer: Annotated[str, NamesOf(OPTIMIZERS)] = "hybrid_sa"
+    reuse_points: Literal["optimum", "region", "none"] = Field(
+        "optimum", description="earlier points kept in an iteration's design: the last optimum, all inside the region, or none")
+    max_extra_rounds: int = Field(3, ge=0, le=100, description="rounds of extra points drawn when too many runs fail")
+    domain_reduction: DomainReduction = DomainReduction()
+
+
+@dataclass
+class IterationPlan:
+    """What an iteration evaluates: ``n_new`` points of ``design`` (for polynomial ``term_set``)
+    in ``region``, besides the ``fixed`` runs it keeps; ``user``: the points file instead."""
+
+    k: int
+    region: object
+    design: str
+    n_new: int
+    term_set: str
+    fixed: list = field(default_factory=list)
+    user: bool = False
+
+
+def points_per_iteration(points, surface: str, n: int) -> int:
+    """``auto`` = ceil(1.5 p) + 1 for p surface terms (50 % over-sampling, Stander & Craig);
+    for the other surfaces p is the linear term count."""
+    p = n_terms(design_terms(surface), n)
+    return math.ceil(1.5 * p) + 1 if points == "auto" else int(points)
+
+
+def design_size(st, n: int) -> int:
+    """The points of one iteration's design: what ``points`` asks, or what a design of fixed size
+    (full factorial, Koshal) makes."""
+    kind = "d_optimal" if st.design == "user" else st.design
+    fixed = DESIGNS.get(kind).fixed_count(n, design_terms(st.surface), design_options(st, kind))
+    return fixed if fixed is not None else points_per_iteration(st.points, st.surface, n)
+
+
+def design_options(st, kind: str):
+    key = DESIGNS.get(kind).options_key
+    return getattr(st, key) if key else None
+
+
+def optimizer_options(st) -> dict:
+    """Every optimiser options block of the strategy, by name (``{"asa": ..., "lfopc": ...}``)."""
+    return {p.options_key: getattr(st, p.options_key) for _, p in OPTIMIZERS.items() if p.options_key}
+
+
+class SurfaceStrategy(Strategy):
+    Options = SurfaceOptions
+    uses = ("type", "iterations", "points", "design", "points_file", "surface", "optimizer", "reuse_points",
+            "max_extra_rounds", "domain_reduction", "tolerance", "d_optimal", "full_factorial", "asa", "lfopc")
+
+    #: run the start point before the first design (role ``start``)
+    start_run = True
+
+    def __init__(self, ctx):
+        super().__init__(ctx)
+        self.N = design_size(self.st, self.space.n)
+
+    @classmethod
+    def validate(cls, st):
+        if st.design == "user" and st.points_file is None:
+            raise ValueError("design 'user' needs 'points_file'")
+
+    # ------------------------------------------------------------------ hooks
+    def n_iterations(self) -> int:
+        return self.st.iterations
+
+    def reuse(self) -> str:
+        return self.st.reuse_points
+
+    def design_kind(self) -> str:
+        return "d_optimal" if self.st.design == "user" else self.st.design   # user points: iteration 1 only
+
+    def first_region(self):
+        r0 = np.array([self.spec.parameters[n].range_value for n in self.space.names])
+        return self.space.region_around(self.start_point(), r0, self.st.domain_reduction.boundary)
+
+    def n_new(self, fixed) -> int:
+        return max(self.N - len(fixed), 1)
+
+    def next_region(self, k, region, x_prev, x_opt, design_change):
+        """``(region of k+1, None)``, or ``(.., Outcome)`` to stop; the region stays put here."""
+        return region, None
+
+    @classmethod
+    def runs_per_iteration(cls, spec) -> int:
+        """The design's new points plus the verification run: the design size when the optimum
+        is kept as a point, one more otherwise."""
+        n = design_size(spec.strategy, len(spec.parameters))
+        return n if cls.start_run and spec.strategy.reuse_points == "optimum" else n + 1
+
+    # ------------------------------------------------------------------ planning
+    def plan(self, k: int, region, fixed) -> IterationPlan:
+        return IterationPlan(k, region, self.design_kind(), self.n_new(fixed), design_terms(self.st.surface),
+                             list(fixed), user=self.st.design == "user" and k == 1)
+
+    def points(self, plan: IterationPlan, rng, exclude=()) -> np.ndarray:
+        """The new points of ``plan`` (physical units)."""
+        if plan.user:
+            return self._user_points()
+        st = self.st
+        fixed = np.array([_x(r) for r in plan.fixed]) if len(plan.fixed) else None
+        return make_design(plan.design, plan.region, plan.n_new, plan.term_set, rng, fixed=fixed,
+                           exclude=np.array(exclude) if len(exclude) else None,
+                           options=design_options(st, plan.design))
+
+    def first_design(self):
+        """The first design as the first iteration makes it, the start run assumed successful."""
+        x0 = self.start_point()
+        region = self.first_region()
+        fixed = [x0] if self.start_run and self.reuse() != "none" and region.contains(x0)[0] else []
+        plan = self.plan(1, region, fixed)
+        X = self.points(plan, self.ctx.rng(1, 0))
+        what = f"iteration 1: {len(X)} points of a {plan.design if not plan.user else 'user'} design"
+        if fixed:
+            what += " (the start point kept as one more)"
+        return ([("the start point", x0[None, :])] if self.start_run else []) + [(what, X)]
+
+    # ------------------------------------------------------------------ the loop
+    def run(self) -> Outcome:
+        ctx, st, space = self.ctx, self.st, self.space
+        p = min_points(st.surface, space.n)
+        x_prev = self.start_point()
+        region = self.first_region()
+        anchor, f_prev = None, float("nan")
+        if self.start_run:
+            anchor = ctx.evaluate(x_prev[None, :], 1, "start")[0]
+            f_prev = anchor.objective if anchor.ok else float("nan")
+        best = best_record([anchor] if anchor is not None else [])
+        iterations_done = 0
+        K = self.n_iterations()
+        for k in range(1, K + 1):
+            ctx.progress({"event": "iteration", "iteration": k, "of": K})
+            fixed = self._fixed_points(anchor, region, k)
+            for r in fixed:
+                ctx.store.add_member(k, r.id, "reused")
+            plan = self.plan(k, region, fixed)
+            try:
+                X = self.points(plan, ctx.rng(k, 0))
+            except DesignError as exc:
+                return Outcome(f"iteration {k}: no design: {exc}", iterations_done, failed=True)
+            new = ctx.evaluate(X, k, "doe")
+            fit_records = fixed + new
+            n_extra = 0
+            seed = self.spec.seed * 1000 + k           # Kriging restarts and network starts
+            surfaces = self._try_fit(fit_records, region, seed)
+            for extra_round in range(1, st.max_extra_rounds + 1):
+                if surfaces is not None:
+                    break
+                ok = [r for r in fit_records if r.ok]
+                bad = [r.x for r in fit_records if not r.ok]
+                want = max(self.N - len(ok), p - len(ok) + 1, 1)
+                extra = IterationPlan(k, region, plan.design, want, plan.term_set, ok)
+                try:
+                    X = self.points(extra, ctx.rng(k, extra_round), exclude=bad)
+                except DesignError:
+                    break
+                more = ctx.evaluate(X, k, "extra")
+                n_extra += len(more)
+                new += more
+                fit_records = fit_records + more
+                surfaces = self._try_fit(fit_records, region, seed)
+            n_failed = sum(not r.ok for r in new) + (k == 1 and anchor is not None and not anchor.ok)
+            if surfaces is None:
+                n_ok = sum(r.ok for r in fit_records)
+                ctx.store.save_iteration(k, iteration_row(ctx, k, region, None, None, None, float("nan"), float("nan"),
+                                                          n_points=len(fit_records), n_failed=n_failed, n_extra=n_extra,
+                                                          fit=None, note="gave up"))
+                return Outcome(f"iteration {k}: only {n_ok} successful runs for a {st.surface} surface needing {p} "
+                               f"after {st.max_extra_rounds} rounds of extra points", iterations_done, failed=True)
+            curves, scalars = surfaces
+            fit_info = {name: fit_diagnostics(s) for name, s in {**scalars, **curves}.items()}
+            model = ctx.composite.surrogate(curves, scalars)
+            opt = minimize(model.problem(), st.optimizer, x0=np.clip(x_prev, region.lower, region.upper),
+                           rng=ctx.rng(k, 1000), options=optimizer_options(st))
+            x_opt = np.clip(opt.x, region.lower, region.upper)
+            verify = ctx.evaluate(x_opt[None, :], k, "verify")[0]
+            n_failed += int(not verify.ok)
+            f_cur = verify.objective if verify.ok else float("nan")
+            tol = self.spec.strategy.tolerance
+            design_change, objective_change = changes(space, x_prev, x_opt, f_prev, f_cur, tol.objective_floor)
+            best = best_record(new + [verify], best)
+            d_ok = design_change < tol.design
+            o_ok = np.isfinite(objective_change) and objective_change < tol.objective
+            within = (d_ok and o_ok) if tol.combine == "and" else (d_ok or o_ok)
+            behind = _behind(verify, best, tol) if within and self.start_run else ""
+            ctx.store.save_iteration(k, iteration_row(
+                ctx, k, region, x_opt, opt.fun, verify, design_change, objective_change, n_points=len(fit_records),
+                n_failed=n_failed, n_extra=n_extra, fit=fit_info, note=opt.message + (f"; {behind}" if behind else ""),
+                predicted_terms=model.term_values(x_opt)))
+            iterations_done = k
+            ctx.progress({"event": "iteration_done", "iteration": k, "predicted": opt.fun, "computed": f_cur,
+                          "design_change": design_change, "objective_change": objective_change, "failed": n_failed,
+                          "note": behind})
+            stop = self.stop_after(k, within, behind, design_change, objective_change)
+            if stop is not None:
+                return stop
+            region, stop = self.next_region(k, region, x_prev, x_opt, design_change)
+            if stop is not None:
+                return stop
+            x_prev, f_prev, anchor = x_opt, f_cur, verify
+        return Outcome(f"reached the iteration limit ({K})", iterations_done)
+
+    def stop_after(self, k, within, behind, design_change, objective_change) -> Outcome | None:
+        if within and not behind:
+            tol = self.spec.strategy.tolerance
+            return Outcome(f"converged: design change {design_change:.3g} and objective change "
+                           f"{objective_change:.3g} under the tolerances ({tol.combine})", k)
+        return None
+
+    # ------------------------------------------------------------------ pieces
+    def _fixed_points(self, anchor, region, k):
+        reuse = self.reuse()
+        if reuse == "none" or anchor is None:
+            return []
+        if reuse == "optimum":
+            return [anchor] if anchor.ok and region.contains(anchor.x)[0] else []
+        # every earlier successful point inside the region
+        recs = [self.ctx.record(row) for row in self.ctx.store.member_runs(before=k) if row["status"] == "ok"]
+        return [r for r in recs if r.ok and region.contains(r.x)[0]]
+
+    def _user_points(self):
+        df = pd.read_csv(self.ctx.study.base_dir / self.st.points_file)
+        missing = [n for n in self.space.names if n not in df.columns]
+        if missing:
+            raise DesignError(f"points file lacks columns {missing}")
+        X = df[list(self.space.names)].to_numpy(float)
+        if np.any(X < self.space.lower) or np.any(X > self.space.upper):
+            raise DesignError("points file has points outside the parameter bounds")
+        return X
+
+    def _try_fit(self, records, region, seed):
+        try:
+            X, scalars, curves = self.ctx.composite.surface_data(records, self.space.n)
+            return fit_surfaces(self.st.surface, X, scalars, curves, region, seed)
+        except ValueError:
+            return None
+
+
+def _x(point):
+    """A fixed point's coordinates: a record's ``x`` or the point itself."""
+    return getattr(point, "x", point)
+
+
+def _behind(verify, best, tol) -> str:
+    """Why the tolerances may not end the study: the simulated optimum is worse than a run already
+    made (infeasible where that run is feasible, or its objective higher by more than the objective
+    tolerance).  A surface that keeps predicting the same poor point — a linear fit over a bowl
+    extrapolating to a corner twice — has not converged; the region keeps shrinking instead."""
+    if not verify.ok or best is None or best is verify or not better(best, verify):
+        return ""
+    if verify.feasible:       # then so is ``best``: compare the objectives
+        if _relative_change(verify.objective, best.objective, tol.objective_floor) <= tol.objective:
+            return ""
+    return (f"within the tolerances, but the optimum ({verify.objective:.4g}) is worse than run {best.id} "
+            f"({best.objective:.4g}): not converged")
+
+
+def changes(space, x_prev, x, f_prev, f, objective_floor) -> tuple[float, float]:
+    """The convergence measures of lsopt-methods.md §1: the design change ‖x − x_prev‖ over the
+    diagonal of the design space, and the objective change |f − f_prev| / max(|f_prev|, floor)
+    (NaN when either objective is unknown)."""
+    d = float(np.linalg.norm(x - x_prev) / np.linalg.norm(space.upper - space.lower))
+    o = _relative_change(f, f_prev, objective_floor) if np.isfinite(f) and np.isfinite(f_prev) else float("nan")
+    return d, o
+
+
+def _relative_change(f, f_ref, floor) -> float:
+    return abs(f - f_ref) / max(abs(f_ref), floor)
+
+
+def fit_diagnostics(s) -> dict:
+    d = s.diagnostics
+
+    def agg(a):   # one value for a scalar surface, the mean over the samples of a history surface
+        a = np.asarray(a, float)
+        a = a[np.isfinite(a)]
+        return float(a.mean()) if a.size else float("nan")
+    return {"r2": agg(d.r2), "r2_adj": agg(d.r2_adj), "rmse": agg(d.rmse), "press_rmse": agg(d.press_rmse),
+            "n_points": d.n_points, "n_terms": d.n_terms}
+
+
+def iteration_row(ctx, k, region, x_opt, predicted, verify, design_change, objective_change, *, n_points,
+                  n_failed, n_extra, fit, note, predicted_terms=None, analysed=None):
+    """An ``iterations`` row; ``analysed``: its points and region are the ones the final analysis
+    uses (default: the iteration fitted surfaces and found an optimum)."""
+    names = ctx.space.names
+    row = {"iteration": k}
+    row.update({f"lower_{n}": float(v) for n, v in zip(names, region.lower)})
+    row.update({f"upper_{n}": float(v) for n, v in zip(names, region.upper)})
+    if x_opt is not None:
+        row.update({n: float(v) for n, v in zip(names, x_opt)})
+    row["predicted_objective"] = float(predicted) if predicted is not None else None
+    row["computed_objective"] = (float(verify.objective) if verify is not None and verify.ok else None)
+    row["design_change"] = design_change
+    row["objective_change"] = objective_change
+    row["verify_run"] = verify.id if verify is not None else None
+    row["verify_status"] = verify.status if verify is not None else None
+    row["n_points"] = n_points
+    row["n_failed"] = n_failed
+    row["n_extra"] = n_extra
+    row["predicted_terms"] = predicted_terms or {}
+    row["computed_terms"] = verify.terms if verify is not None and verify.ok else {}
+    row["fit"] = fit or {}
+    row["note"] = note
+    row["analysed"] = bool(fit) and predicted is not None if analysed is None else analysed
+    return row

@@ -1,0 +1,115 @@
+"""The surface seam: :class:`Surface` (scikit-learn's fit/predict shape, plus the gradient and
+leave-one-out residuals the SRSM loop and the report use), the registry :data:`SURFACES`, and
+:func:`fit_surfaces`, which fits one surface per scalar response and one per history.
+
+A surface is fitted in the region's normalised coordinates; ``Y`` is one output (N,) or many
+(N x m, the samples of a history).  After ``fit`` it has ``region``, ``diagnostics``
+(:class:`FitDiagnostics`) and ``loo_residuals`` (leave-one-out residuals, NaN where the method
+has none).  To add one: subclass :class:`Surface`, register it, test it with
+``tests/test_plugins.py``'s conformance checks.
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..registry import Registry
+
+
+@dataclass
+class FitDiagnostics:
+    n_points: int
+    n_terms: int
+    r2: np.ndarray
+    r2_adj: np.ndarray
+    rmse: np.ndarray          # sqrt(SSE / N)
+    sigma: np.ndarray         # sqrt(SSE / (N - p)), the residual standard error
+    press: np.ndarray
+    press_rmse: np.ndarray    # sqrt(PRESS / N)
+    r2_pred: np.ndarray       # 1 - PRESS / SST
+
+
+def diagnostics(Y, fitted, loo_residuals, n_params=np.nan) -> FitDiagnostics:
+    """R², RMSE and PRESS-style errors (from leave-one-out residuals), per output."""
+    Y = np.asarray(Y, float)
+    Y = Y[:, None] if Y.ndim == 1 else Y
+    fitted = np.asarray(fitted, float).reshape(Y.shape)
+    loo = np.asarray(loo_residuals, float).reshape(Y.shape)
+    N = len(Y)
+    sse = np.sum((Y - fitted) ** 2, axis=0)
+    sst = np.sum((Y - Y.mean(axis=0)) ** 2, axis=0)
+    press = np.sum(loo ** 2, axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r2 = np.where(sst > 0, 1 - sse / sst, 1.0)
+        r2_pred = np.where(sst > 0, 1 - press / sst, np.nan)
+    nan = np.full_like(r2, np.nan)
+    return FitDiagnostics(N, n_params, r2, nan, np.sqrt(sse / N), nan, press, np.sqrt(press / N), r2_pred)
+
+
+class Surface(ABC):
+    """A response surface: ``fit(X, Y, region)`` / ``predict(X)`` / ``gradient(x)``."""
+
+    #: the polynomial term set the designs for this surface are made for (lsopt-methods.md §1.6)
+    design_terms: str = "linear"
+
+    def __init__(self, seed: int = 0):
+        self.seed = seed
+
+    @classmethod
+    def min_points(cls, n: int) -> int:
+        """The fewest points that determine the surface in ``n`` variables."""
+        return n + 2
+
+    @abstractmethod
+    def fit(self, X, Y, region) -> "Surface":
+        """Fit to points ``X`` (N x n, physical units) and outputs ``Y`` ((N,) or (N x m)) in
+        ``region``; raise ``ValueError`` when the points cannot determine the surface."""
+
+    @abstractmethod
+    def predict(self, X):
+        """(M,) or (M x m) at points ``X`` (M x n); one point (n,) gives a scalar or (m,)."""
+
+    @abstractmethod
+    def gradient(self, x):
+        """d prediction / dx in physical units at one point: (n,) or (m x n)."""
+
+
+#: ``strategy.surface`` -> the Surface class
+SURFACES = Registry("surface", {
+    "linear": "neckopt.surrogate.polynomial:LinearSurface",
+    "elliptic": "neckopt.surrogate.polynomial:EllipticSurface",
+    "interaction": "neckopt.surrogate.polynomial:InteractionSurface",
+    "quadratic": "neckopt.surrogate.polynomial:QuadraticSurface",
+    "kriging": "neckopt.surrogate.kriging:KrigingSurface",
+    "rbf": "neckopt.surrogate.rbf:RBFSurface",
+    "neural": "neckopt.surrogate.neural:NeuralSurface",
+})
+
+
+def make_surface(kind: str, seed: int = 0) -> Surface:
+    """A new, unfitted surface of a registered ``kind``."""
+    return SURFACES.get(kind)(seed=seed)
+
+
+def design_terms(kind: str) -> str:
+    """The polynomial term set designs are made for, for surfaces of ``kind``."""
+    return SURFACES.get(kind).design_terms
+
+
+def min_points(kind: str, n: int) -> int:
+    return SURFACES.get(kind).min_points(n)
+
+
+def fit_surfaces(kind: str, X, scalars: dict, curves: dict, region, seed: int = 0) -> tuple[dict, dict]:
+    """``(curve surfaces, scalar surfaces)``: one surface of ``kind`` per scalar output
+    ``scalars[name]`` (N,) and per history ``curves[name]`` (N x samples) at the points ``X``;
+    ``ValueError`` when there are too few points or they do not determine a surface."""
+    X = np.atleast_2d(np.asarray(X, float))
+    need = min_points(kind, X.shape[1])
+    if len(X) < need:
+        raise ValueError(f"{len(X)} successful runs are too few for a {kind} surface")
+    fitted_scalars = {n: make_surface(kind, seed).fit(X, np.asarray(y, float), region) for n, y in scalars.items()}
+    fitted_curves = {n: make_surface(kind, seed).fit(X, np.asarray(Y, float), region) for n, Y in curves.items()}
+    return fitted_curves, fitted_scalars

@@ -58,6 +58,7 @@ def test_confidence_interval_formula_on_a_linear_model():
     assert list(ci["upper"]) == pytest.approx(list(beta + q * se))
 
 
+@pytest.mark.slow
 def test_study_confidence_intervals_equal_ordinary_least_squares(tmp_path):
     """A model linear in its parameters: SRSM's optimum is the OLS fit and its intervals are the
     OLS intervals (the study's function lives beside the study file, imported from there)."""

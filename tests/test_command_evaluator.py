@@ -66,7 +66,7 @@ def test_nodout_fixed_width_touching_values_and_truncated_last_block():
     assert list(y) == pytest.approx([30.0] * 6)
     _, y = readers.lsdyna_nodout(FIX / "nodout", 101, "y_rot")
     assert list(y) == pytest.approx([0.01 * k for k in range(6)])
-    with pytest.raises(readers.ReaderError):
+    with pytest.raises(readers.ReaderError, match="nodout: no 'x_disp' for node 999"):
         readers.lsdyna_nodout(FIX / "nodout", 999, "x_disp")
 
 
@@ -198,6 +198,7 @@ def test_security_names_and_template_paths(tmp_path, capsys):
     assert main(["check", str(missing)]) == 2 and "not found on PATH" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_killed_and_timed_out_processes_and_success_rules(tmp_path):
     res = neckopt.run_study(_command_study(tmp_path, ["kill"], name="k"), output=tmp_path / "k")
     msgs = set(res.runs["message"])
@@ -212,6 +213,7 @@ def test_killed_and_timed_out_processes_and_success_rules(tmp_path):
     assert "outside its sanity bounds" in " ".join(res.runs["message"])
 
 
+@pytest.mark.slow
 def test_a_finished_run_folder_is_reused_and_a_half_written_one_is_cleaned(tmp_path):
     study = _command_study(tmp_path, ["run", "x"], name="reuse")
     out = tmp_path / "out"
@@ -232,6 +234,7 @@ def test_a_finished_run_folder_is_reused_and_a_half_written_one_is_cleaned(tmp_p
     assert (runs["status"] == "ok").all()
 
 
+@pytest.mark.slow
 def test_an_edited_template_stops_a_resume_that_would_reuse_runs_of_the_old_deck(tmp_path):
     study = _command_study(tmp_path, ["run", "x"], name="edit")
     neckopt.run_study(study, output=tmp_path / "out")
@@ -281,6 +284,7 @@ def _static_deck():
         return (Path(d) / "beam_static.inp").read_text().replace("210000., 0.3", "<<E:.8g>>, 0.3")
 
 
+@pytest.mark.slow
 @ccx
 def test_calculix_failures_are_failed_runs_with_their_reason(tmp_path):
     deck = _static_deck()
@@ -316,6 +320,7 @@ def mk(p):
     return p
 
 
+@pytest.mark.slow
 @ccx
 def test_calculix_identification_recovers_E_and_alpha_within_2_percent(tmp_path):
     res = neckopt.run_study(CAL / "beam-identification.yaml", output=tmp_path / "out")
@@ -323,6 +328,7 @@ def test_calculix_identification_recovers_E_and_alpha_within_2_percent(tmp_path)
     assert abs(res.best.parameters["alpha"] - 800.0) / 2000.0 < 0.02
 
 
+@pytest.mark.slow
 @ccx
 def test_calculix_design_meets_its_constraint_at_the_independent_optimum(tmp_path):
     """The optimum lies on h's lower bound with the deflection constraint active; the

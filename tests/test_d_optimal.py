@@ -33,6 +33,7 @@ def test_reaches_brute_force_maximum_3_factors_linear_7_points():
     assert best == pytest.approx(2048.0)
 
 
+@pytest.mark.slow
 def test_5_factor_quadratic_32_points_non_singular_and_at_least_pydoe3():
     from pyDOE3.doe_optimal import optimal_design
     C = candidate_grid(5, 3)
@@ -68,9 +69,9 @@ def test_excluded_points_are_not_proposed():
 
 
 def test_impossible_design_is_an_error_not_a_singular_design():
-    with pytest.raises(DesignError):
+    with pytest.raises(DesignError, match="5 points cannot fit a model of 10 terms"):
         select(candidate_grid(3, 3), 5, exponents("quadratic", 3), rng=0)   # 5 points < 10 terms
-    with pytest.raises(DesignError):
+    with pytest.raises(DesignError, match="6 points requested but only 4 distinct candidates"):
         select(candidate_grid(2, 2), 6, exponents("quadratic", 2), rng=0)   # 2-level grid: x² = 1
 
 
@@ -93,7 +94,8 @@ def test_make_design_in_physical_units_inside_region():
     region = Region(np.array([0.0, 10.0]), np.array([1.0, 30.0]))
     for kind in ("d_optimal", "lhs", "space_filling", "full_factorial", "koshal"):
         X = make_design(kind, region, 6, "linear", 0)
-        assert X.shape[1] == 2 and len(X) >= 3
+        # 6 points as asked, but where the design's size is fixed: 3² factorial, n + 1 Koshal
+        assert X.shape == ({"full_factorial": 9, "koshal": 3}.get(kind, 6), 2)
         assert np.all(X >= region.lower - 1e-12) and np.all(X <= region.upper + 1e-12)
     assert len(make_design("full_factorial", region, 0, "linear", 0)) == 9
     assert len(make_design("koshal", region, 0, "quadratic", 0)) == 6

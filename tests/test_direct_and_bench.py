@@ -55,6 +55,7 @@ def test_direct_strategy_gives_the_same_result_with_two_workers(tmp_path):
     assert one.runs[["x1", "x2", "x3", "objective"]].equals(two.runs[["x1", "x2", "x3", "objective"]])
 
 
+@pytest.mark.slow
 def test_direct_strategy_resumes_after_sigkill_without_running_a_point_twice(tmp_path):
     log, ref_log = tmp_path / "killed.log", tmp_path / "ref.log"
     (tmp_path / "ref").mkdir()
@@ -68,6 +69,7 @@ def test_direct_strategy_resumes_after_sigkill_without_running_a_point_twice(tmp
     resume_matches_reference(study, out, log, reference, in_flight)
 
 
+@pytest.mark.slow
 def test_bench_compares_methods_on_the_same_budget_and_scores_noise_free(tmp_path):
     r = run_cli("bench", STUDIES / "hartmann3.yaml", "--budget", 33, "--seeds", 2, "--noise", 0.05,
                 "--against", "optuna-tpe,scipy-dual-annealing,bayes-opt-sdr", "--output", tmp_path / "b")
@@ -100,3 +102,24 @@ def test_bench_compares_methods_on_the_same_budget_and_scores_noise_free(tmp_pat
 def test_bench_rejects_an_unknown_method(tmp_path):
     r = run_cli("bench", STUDIES / "hartmann3.yaml", "--against", "optuna-tpe,nevergrad", "--output", tmp_path / "b")
     assert r.returncode == 2 and "nevergrad" in r.stderr and "Traceback" not in r.stderr
+
+
+@pytest.mark.slow
+def test_bench_noise_and_evaluator_time_reach_worker_processes(tmp_path, caplog):
+    """The workers rebuilt the evaluator from the study file, so the noise and the evaluator
+    timer were lost on ``workers: processes``, Dask and Slurm; and a budget the strategy's
+    iterations cannot fill was cut without a word."""
+    import sqlite3
+
+    from neckopt.bench import bench
+    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h3-procs", execution={"workers": "processes", "jobs": 2},
+                    strategy__asa={"limit_acceptances": 200})
+    with caplog.at_level("WARNING", logger="neckopt"):
+        res = bench(study, budget=30, seeds=1, against=("random",), noise=0.05, output=tmp_path / "b")
+    assert "1 iterations use 17 of the budget of 30 evaluations" in caplog.text
+    assert (res.runs["evaluator_s"] > 0).all()
+    for method in ("neckopt", "random"):
+        db = sqlite3.connect(tmp_path / "b" / method / "seed-0" / "neckopt.db")
+        rows = db.execute("SELECT params, objective FROM runs WHERE status = 'ok'").fetchall()
+        diffs = [obj - hartmann3_f(np.array(list(json.loads(p).values()))) for p, obj in rows]
+        assert np.std(diffs) > 0.01, method                 # the noise was added in the workers

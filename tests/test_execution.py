@@ -17,6 +17,7 @@ def _twin(tmp_path, name="twin-exec", **changes):
     return variant(STUDIES / "twin-oscillator.yaml", tmp_path, name=name, **changes)
 
 
+@pytest.mark.slow
 def test_identical_summary_on_local_1_and_2_jobs_local_processes_dask_and_slurm_local_mode(tmp_path):
     study = _twin(tmp_path)
     summaries = {}
@@ -34,6 +35,7 @@ def test_identical_summary_on_local_1_and_2_jobs_local_processes_dask_and_slurm_
     assert list((tmp_path / "slurm-local" / "slurm").glob("*_submitted.pkl")), "submitit job files"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("backend,extra", [("dask", {}), ("local", {"workers": "processes"})])
 def test_a_worker_killed_during_a_run_is_retried_and_the_study_completes(tmp_path, backend, extra):
     marks = tmp_path / "marks"
@@ -57,6 +59,7 @@ def test_a_worker_killed_during_a_run_is_retried_and_the_study_completes(tmp_pat
     assert all(counts[p] <= attempts[p] - 1 for p in counts), (counts, attempts)
 
 
+@pytest.mark.slow
 def test_driver_killed_with_runs_in_flight_on_dask_resumes_without_rerunning(tmp_path):
     log, ref_log = tmp_path / "evals.log", tmp_path / "ref.log"
     (tmp_path / "ref").mkdir()
@@ -86,6 +89,29 @@ def test_slurm_dry_run_prints_the_job_array_script(tmp_path):
     assert not (tmp_path / "results").exists()
 
 
+def test_the_slurm_dry_run_throttles_the_array_to_the_licences_as_the_submission_does(tmp_path):
+    """It printed ``%5`` for ``licences: 4`` (the array_parallelism) while the submission used ``%4``."""
+    from neckopt.execution.slurm import array_parallelism      # what the submission throttles by
+    study = _twin(tmp_path, name="slurm-lic", execution={"backend": "slurm", "licences": 4,
+                                                         "slurm": {"array_parallelism": 5}})
+    r = run_cli("run", study, "--dry-run")
+    assert r.returncode == 0, r.stderr
+    assert "#SBATCH --array=0-5%4" in r.stdout
+    execution = neckopt.load_study(study).spec.execution
+    assert array_parallelism(execution) == 4
+
+
+def test_jobs_from_the_command_line_are_bounded_like_the_study_files(tmp_path):
+    """``--jobs`` bypassed the schema's bound of 4096."""
+    study = _twin(tmp_path, name="many-jobs")
+    r = run_cli("run", study, "--jobs", 5000, "--output", tmp_path / "out")
+    assert r.returncode == 2 and "--jobs: Input should be less than or equal to 4096" in r.stderr, r.stderr
+    assert "Traceback" not in r.stderr
+    r = run_cli("run", study, "--jobs", 0, "--dry-run")
+    assert r.returncode == 2 and "--jobs: Input should be greater than or equal to 1" in r.stderr, r.stderr
+
+
+@pytest.mark.slow
 def test_a_python_function_exceeding_its_timeout_in_worker_processes_is_killed(tmp_path):
     study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="slow", evaluator__options={"delay": 5.0},
                     strategy__type="single_stage", strategy__surface="linear", strategy__design="lhs",

@@ -11,6 +11,7 @@ TRUTH3 = {"KP": 1.0, "KD": 0.08, "TND": 0.025}
 RANGES3 = {"KP": 10.0, "KD": 1.0, "TND": 0.050}
 
 
+@pytest.mark.slow
 def test_apf_twin_identifies_kp_kd_tnd_within_5_percent_in_10_iterations(tmp_path):
     res = neckopt.run_study(variant(STUDIES / "headneck" / "twin-apf-3.yaml", tmp_path), output=tmp_path / "out")
     assert res.summary["iterations"] <= 10 and res.summary["failed"] == 0
@@ -20,6 +21,7 @@ def test_apf_twin_identifies_kp_kd_tnd_within_5_percent_in_10_iterations(tmp_pat
     assert "cora:retraction" in ratings.columns
 
 
+@pytest.mark.slow
 def test_six_parameter_twin_writes_the_correlation_matrix(tmp_path):
     study = variant(STUDIES / "headneck" / "twin-apf-6.yaml", tmp_path, strategy__iterations=2)
     res = neckopt.run_study(study, output=tmp_path / "out")
@@ -29,6 +31,7 @@ def test_six_parameter_twin_writes_the_correlation_matrix(tmp_path):
     assert {"objective", "curve_mse_head_rot"} <= set(corr.columns)
 
 
+@pytest.mark.slow
 def test_pmhs_calibration_study_recovers_the_shipped_defaults(tmp_path):
     from neckopt.headneck.settings import Joints
     res = neckopt.run_study(STUDIES / "validation" / "stemper2004-1.8ms.yaml", output=tmp_path / "out")
@@ -37,6 +40,7 @@ def test_pmhs_calibration_study_recovers_the_shipped_defaults(tmp_path):
     assert best["stiffness_scale"] == pytest.approx(Joints().stiffness_scale, abs=0.05)
 
 
+@pytest.mark.slow
 def test_s_shape_calibration_study_recovers_the_shipped_preset(tmp_path):
     """studies/validation/sato2014-s-shape.yaml (CMA-ES, seeded) finds the numbers of the
     ``apf_pde`` preset, each within 1 % of its range (the preset is rounded to 2–3 digits)."""
@@ -56,6 +60,7 @@ def test_s_shape_calibration_study_recovers_the_shipped_preset(tmp_path):
     assert -res.best.objective > 0.026                  # S-shape margin, rad (1.5°)
 
 
+@pytest.mark.slow
 def test_passive_vs_active_script_writes_plot_ready_curves(tmp_path):
     import subprocess
     out = subprocess.run([sys.executable, str(STUDIES / "headneck" / "passive_vs_active.py"), str(tmp_path)],
@@ -66,6 +71,7 @@ def test_passive_vs_active_script_writes_plot_ready_curves(tmp_path):
     assert (tmp_path / "passive_vs_active.png").stat().st_size > 1000
 
 
+@pytest.mark.slow
 def test_bad_headneck_settings_point_at_their_line(tmp_path):
     bad = tmp_path / "bad.yaml"
     src = (STUDIES / "headneck" / "twin-apf-3.yaml").read_text()

@@ -28,6 +28,7 @@ ACCURACY = [("kriging", f2, 2, 30, 0.005), ("rbf", f2, 2, 30, 0.06), ("neural", 
             ("kriging", f6, 6, 60, 0.05), ("rbf", f6, 6, 60, 0.07), ("neural", f6, 6, 60, 0.07)]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind,f,n,N,bound", ACCURACY, ids=[f"{a[0]}-{a[2]}d-{a[3]}" for a in ACCURACY])
 def test_surface_reproduces_a_smooth_function(kind, f, n, N, bound):
     region = Region(-np.ones(n), np.ones(n))
@@ -108,6 +109,7 @@ def ishigami(X, a=7.0, b=0.1):
     return np.sin(X[:, 0]) + a * np.sin(X[:, 1]) ** 2 + b * X[:, 2] ** 4 * np.sin(X[:, 0])
 
 
+@pytest.mark.slow
 def test_sobol_indices_of_ishigami_on_a_kriging_surface():
     """Analytic: S1 = 0.314, 0.442, 0; ST = 0.558, 0.442, 0.244, from 100 points.  (A single
     product kernel gives ST of x2 ≈ 0.50 here; the evidence picks the additive kernel.)"""
@@ -130,6 +132,7 @@ def test_sobol_indices_of_a_linear_function_are_the_squared_standardised_coeffic
     assert list(r["ST"]) == pytest.approx(list(var / var.sum()), abs=0.01)
 
 
+@pytest.mark.slow
 def test_kriging_sequential_study_finds_hartmann3_and_writes_sensitivity(tmp_path):
     study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h3-kriging", analysis__report=True, strategy__type="sequential",
                     strategy__surface="kriging", strategy__points=10, strategy__iterations=5)
@@ -141,6 +144,7 @@ def test_kriging_sequential_study_finds_hartmann3_and_writes_sensitivity(tmp_pat
     assert "Global sensitivity" in (tmp_path / "out" / "report.html").read_text()
 
 
+@pytest.mark.slow
 def test_kriging_sequential_resumes_after_sigkill_without_running_a_point_twice(tmp_path):
     log, ref_log = tmp_path / "killed.log", tmp_path / "ref.log"
     (tmp_path / "ref").mkdir()

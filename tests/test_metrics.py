@@ -52,7 +52,7 @@ def test_cfc_filter_keeps_constants_and_the_ends_of_a_record():
     ramp = 3.0 + 20.0 * t                     # a signal that does not start at zero
     y = metrics.cfc_filter(ramp, dt, 60)
     assert y[0] == pytest.approx(3.0, abs=1e-3) and y[-1] == pytest.approx(ramp[-1], abs=1e-2)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="CFC 600 needs a sampling rate above 2493 Hz"):
         metrics.cfc_filter(ramp, 1e-2, 600)   # far below the Nyquist requirement
 
 
@@ -150,7 +150,7 @@ def test_cora_interval_and_options():
     assert r["t_min"] == pytest.approx(lo, abs=1e-4) and r["t_max"] == pytest.approx(hi, abs=1e-4)
     wide = metrics.cora(t, y, 1.3 * y, b_0=1.0)
     assert wide["corridor"] > metrics.cora(t, y, 1.3 * y)["corridor"]
-    with pytest.raises(TypeError):
+    with pytest.raises(TypeError, match="unknown CORA options: bogus"):
         metrics.cora(t, y, y, bogus=1)
 
 
@@ -205,6 +205,7 @@ def _pairs(n_pairs=50):
     return out
 
 
+@pytest.mark.slow
 def test_iso18571_equals_the_tu_graz_reference_on_50_signal_pairs():
     from objective_rating_metrics.rating import ISO18571    # test-only dependency (the [test] extra)
     for i, (t, ref, comp) in enumerate(_pairs()):
@@ -222,7 +223,7 @@ def test_iso18571_resamples_time_value_pairs_to_10_khz():
     t2 = np.linspace(0, 0.2, 801)
     r = metrics.iso18571((t1, np.sin(20 * t1)), (t2, np.sin(20 * t2)))
     assert r["total"] == pytest.approx(1.0, abs=1e-3)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=r"reference and comparison differ in length \(100 and 90\)"):
         metrics.iso18571(np.ones(100), np.ones(90))
 
 

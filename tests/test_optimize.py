@@ -83,7 +83,7 @@ def test_asa_generating_distribution_matches_ingbers_formula():
 
 
 def test_unknown_method_is_an_error():
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="unknown optimizer 'newton'; choose from hybrid_sa, asa, lfopc"):
         minimize(Problem(branin_f, [-5, 0], [10, 15]), "newton")
 
 

@@ -1,5 +1,6 @@
 """CORA and ISO/TS 18571 as study objectives, per-run ratings and the rating table."""
 import pandas as pd
+import pytest
 from conftest import QUICK_ASA, STUDIES, run_cli, variant
 
 import neckopt
@@ -8,6 +9,7 @@ from neckopt.examples.oscillator import TRUTH
 RANGES = {"k": 2500.0, "c": 45.0, "k3": 2.0e6}
 
 
+@pytest.mark.slow
 def test_cora_objective_on_the_twin_converges_to_the_truth_and_every_response_is_rated(tmp_path):
     res = neckopt.run_study(STUDIES / "twin-oscillator-cora.yaml", output=tmp_path / "out")
     errs = {n: abs(res.best.parameters[n] - TRUTH[n]) / RANGES[n] for n in TRUTH}
@@ -26,6 +28,7 @@ def test_cora_objective_on_the_twin_converges_to_the_truth_and_every_response_is
     assert {"cora:disp", "cora:acc", "iso18571:disp", "iso18571:acc"} <= set(table.columns)
 
 
+@pytest.mark.slow
 def test_iso18571_objective_runs_and_improves(tmp_path):
     study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="twin-iso", strategy__iterations=3, **QUICK_ASA,
                     objective={"terms": [{"type": "iso18571", "response": "disp", "target": "truth.disp",

@@ -6,6 +6,7 @@ import sys
 import time
 
 import pandas as pd
+import pytest
 from conftest import STUDIES, run_cli, variant
 
 from neckopt.report.browser import inspect
@@ -17,6 +18,7 @@ SECTIONS = ["Summary", "Optimisation history", "Parameters and region of interes
             "Failed runs", "Study as run"]
 
 
+@pytest.mark.slow
 def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp_path):
     study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-report", strategy__iterations=3,
                     analysis__report=True, analysis__plot_files=["pdf", "svg"])
@@ -36,6 +38,7 @@ def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp
     assert b"<svg" in (out / "plots" / "history.svg").read_bytes()[:2000]
 
 
+@pytest.mark.slow
 def test_report_of_a_study_killed_mid_iteration_renders_and_says_it_is_partial(tmp_path):
     log = tmp_path / "eval.log"
     study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-killed", analysis__report=True,

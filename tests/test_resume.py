@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import pandas as pd
+import pytest
 from conftest import (QUICK_ASA, STUDIES, assert_no_recorded_run_repeated, logged_points, recorded_points,
                       run_and_kill_after, variant)
 
@@ -24,6 +25,7 @@ def _check_files_whole(out):
             pd.read_csv(out / f)
 
 
+@pytest.mark.slow
 def test_sigkill_at_several_moments_then_resume_matches_the_uninterrupted_run(tmp_path):
     ref_log, log = tmp_path / "ref.log", tmp_path / "killed.log"
     (tmp_path / "ref-study").mkdir()

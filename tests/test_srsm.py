@@ -20,6 +20,7 @@ def _errors(best):
     return {n: abs(best.parameters[n] - TRUTH[n]) / RANGES[n] for n in TRUTH}
 
 
+@pytest.mark.slow
 def test_twin_identification_within_2_percent_of_ranges_in_10_iterations(tmp_path):
     res = neckopt.run_study(STUDIES / "twin-oscillator.yaml", output=tmp_path / "out")
     assert res.summary["iterations"] <= 10
@@ -40,11 +41,13 @@ def test_twin_identification_within_2_percent_of_ranges_in_10_iterations(tmp_pat
     assert list(ci["parameter"]) == ["k", "c", "k3"] and np.all(ci["lower"] < ci["upper"])
 
 
+@pytest.mark.slow
 def test_hartmann3_within_1_percent_of_the_known_minimum(tmp_path):
     res = neckopt.run_study(STUDIES / "hartmann3.yaml", output=tmp_path / "out")
     assert res.best.objective == pytest.approx(-3.86278, rel=0.01)
 
 
+@pytest.mark.slow
 def test_twin_converges_with_20_percent_of_runs_raising(tmp_path):
     study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="twin-failing",
                     evaluator__options={"fail_rate": 0.2})
@@ -76,6 +79,7 @@ strategy: {type: single_stage, surface: quadratic, design: full_factorial}
     assert len(res.runs) == 10   # 3x3 grid + verification
 
 
+@pytest.mark.slow
 def test_constrained_srsm_two_bar_truss_meets_constraints_near_the_slsqp_optimum(tmp_path):
     from scipy.optimize import minimize
     from neckopt.examples.analytic import two_bar_truss_f, two_bar_truss_g
@@ -100,6 +104,7 @@ strategy: {type: srsm, iterations: 15, surface: quadratic}
     assert res.best.objective == pytest.approx(ref.fun, rel=0.01)
 
 
+@pytest.mark.slow
 def test_same_seed_same_result_with_one_or_two_jobs(tmp_path):
     study = variant(STUDIES / "hartmann3.yaml", tmp_path)
     a = neckopt.run_study(study, output=tmp_path / "a", jobs=1)
@@ -110,6 +115,7 @@ def test_same_seed_same_result_with_one_or_two_jobs(tmp_path):
     pd.testing.assert_frame_equal(a.runs.drop(columns=["wall_time"]), b.runs.drop(columns=["wall_time"]))
 
 
+@pytest.mark.slow
 def test_an_output_folder_with_results_needs_resume_and_a_busy_one_is_refused(tmp_path):
     out, study = tmp_path / "out", variant(STUDIES / "hartmann3.yaml", tmp_path)
     neckopt.run_study(study, output=out)
@@ -125,6 +131,7 @@ def test_an_output_folder_with_results_needs_resume_and_a_busy_one_is_refused(tm
         busy.close()
 
 
+@pytest.mark.slow
 def test_resume_of_a_finished_study_evaluates_nothing_and_gives_the_same_summary(tmp_path):
     out, study = tmp_path / "out", variant(STUDIES / "hartmann3.yaml", tmp_path)
     neckopt.run_study(study, output=out)
@@ -156,6 +163,7 @@ def test_resume_refuses_a_study_whose_bounds_or_seed_changed_and_names_them(tmp_
     assert "the parameters (names, bounds, starts, types); the seed" in r.stderr
 
 
+@pytest.mark.slow
 def test_resume_with_more_iterations_continues_to_the_result_of_one_longer_run(tmp_path):
     short = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h", strategy__iterations=2)
     neckopt.run_study(short, output=tmp_path / "a")
@@ -205,6 +213,7 @@ def test_resume_sees_an_edit_to_a_helper_module_the_function_imports_but_not_to_
         neckopt.run_study(study, output=tmp_path / "out", resume=True)
 
 
+@pytest.mark.slow
 def test_cli_run_prints_the_result_and_report_rebuilds(tmp_path):
     r = run_cli("run", variant(STUDIES / "hartmann3.yaml", tmp_path), "--output", tmp_path / "out")
     assert r.returncode == 0, r.stderr
@@ -222,6 +231,7 @@ def test_cli_run_prints_the_result_and_report_rebuilds(tmp_path):
     assert not (tmp_path / "out" / "report.html").exists()          # no stale report beside new runs
 
 
+@pytest.mark.slow
 def test_a_reader_that_leaves_early_ends_neither_the_study_nor_in_a_traceback(tmp_path):
     """`neckopt run … 2>&1 | head -1`: the progress stops, the study runs to its end;
     `neckopt channels … | head -1`: exit 141 (128 + SIGPIPE), no traceback."""
@@ -267,6 +277,7 @@ def test_user_points_and_reuse_of_all_points_in_the_region(tmp_path):
     assert reused, "earlier points inside the region are part of later designs"
 
 
+@pytest.mark.slow
 def test_linear_srsm_does_not_stop_as_converged_at_a_point_worse_than_a_run_it_made(tmp_path):
     """Booth from the centre (f(0, 0) = 74): the first two linear fits both extrapolate to the
     corner (10, 10) (f = 1154), so design and objective change are 0 at iteration 2; that used to
@@ -301,6 +312,7 @@ def test_the_tolerances_count_only_when_the_optimum_is_as_good_as_the_best_run()
 
 @pytest.mark.parametrize("strategy", ["{type: srsm, surface: quadratic, iterations: 4}",
                                       "{type: sequential, surface: kriging, points: 6, iterations: 3}"])
+@pytest.mark.slow
 def test_resume_with_retry_failed_reruns_only_the_failed_runs_and_ends_where_a_run_without_failures_ends(
         tmp_path, strategy):
     """Runs failed while a flag file existed (a solver licence gone, a full disk); with the flag

@@ -70,10 +70,10 @@ def test_history_surface_equals_one_surface_per_sample():
 
 def test_too_few_or_degenerate_points_are_errors():
     X, y, region = _data(5)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="5 points cannot fit a quadratic surface of 10 terms"):
         PolynomialSurface("quadratic").fit(X, y, region)
     Xd = np.tile(X[:1], (8, 1))
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=r"the points do not determine a linear surface \(rank 1 of 4\)"):
         PolynomialSurface("linear").fit(Xd, y[:1].repeat(8), region)
 
 

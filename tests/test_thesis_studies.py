@@ -10,6 +10,7 @@ from conftest import STUDIES, run_cli, variant
 THESIS = STUDIES / "thesis"
 
 
+@pytest.mark.slow
 def test_paper_b_apf_and_mlf_each_optimised_then_rated_side_by_side(tmp_path):
     outs = []
     for ctrl in ("apf", "mlf"):
@@ -25,6 +26,7 @@ def test_paper_b_apf_and_mlf_each_optimised_then_rated_side_by_side(tmp_path):
     assert table[["cora:retraction", "cora:head_rot"]].notna().all().all()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scheme,terms", [(1, 2), (2, 3), (3, 5), (4, 5)])
 def test_paper_c_schemes_write_the_parameter_objective_correlation_matrix(tmp_path, scheme, terms):
     study = variant(THESIS / f"paper-c-opt{scheme}.yaml", tmp_path, strategy__iterations=1)
@@ -35,6 +37,7 @@ def test_paper_c_schemes_write_the_parameter_objective_correlation_matrix(tmp_pa
     assert sum(c.startswith("curve_mse_") for c in corr.columns) == terms and "objective" in corr.columns
 
 
+@pytest.mark.slow
 def test_paper_e_table_has_the_eight_configurations_and_the_table_4_4_rows(tmp_path):
     r = subprocess.run([sys.executable, str(THESIS / "paper_e_table.py"), "--iterations", "1", "--plot-files", "",
                         "--output", str(tmp_path / "e")], capture_output=True, text=True, timeout=900)
@@ -51,6 +54,7 @@ def test_paper_e_table_has_the_eight_configurations_and_the_table_4_4_rows(tmp_p
     assert len(speeds) == 24 and set(speeds["pulse"]) == {"5.8 km/h", "8.1 km/h", "10 km/h"}
 
 
+@pytest.mark.slow
 def test_paper_d_upright_cocontraction_and_the_combined_and_distributed_controllers(tmp_path):
     study = variant(THESIS / "paper-d-upright.yaml", tmp_path, strategy__iterations=1)
     r = run_cli("run", study, "--output", tmp_path / "upright", "--quiet")
@@ -66,6 +70,7 @@ def test_paper_d_upright_cocontraction_and_the_combined_and_distributed_controll
         assert "KP_MLF" in pd.read_csv(tmp_path / ctrl / "runs.csv").columns
 
 
+@pytest.mark.slow
 def test_paper_f_nine_pulses_passive_vs_active_with_t_tests(tmp_path):
     r = subprocess.run([sys.executable, str(THESIS / "paper_f.py"), "--output", str(tmp_path / "f")],
                        capture_output=True, text=True, timeout=900)

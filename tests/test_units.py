@@ -21,8 +21,9 @@ def test_yaml_1_2_scalars_and_line_index():
     data, lines = load_yaml("a: 1e-3\nb: true\nc: y\nd:\n  - {e: 2}\n", "f.yaml")
     assert data == {"a": 0.001, "b": True, "c": "y", "d": [{"e": 2}]}
     assert lines[("d", 0, "e")] == 5
-    for bad in ("a: NO\n", "a: on\n", "a: 1\na: 2\n"):
-        with pytest.raises(StudyError):
+    for bad, why in (("a: NO\n", "'NO' is a boolean in YAML 1.1"), ("a: on\n", "'on' is a boolean in YAML 1.1"),
+                     ("a: 1\na: 2\n", r"f.yaml:2: a: duplicate key 'a' \(first at line 1\)")):
+        with pytest.raises(StudyError, match=why):
             load_yaml(bad, "f.yaml")
     assert load_yaml("a: 'NO'\n", "f.yaml")[0] == {"a": "NO"}
 

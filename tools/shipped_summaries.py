@@ -25,7 +25,7 @@ RECORD = ROOT / "tools" / "shipped_summaries.json"
 
 
 def study_files() -> list[Path]:
-    return sorted((ROOT / "studies").rglob("*.yaml"))
+    return sorted(p for p in (ROOT / "studies").rglob("*.yaml") if not p.name.startswith("."))
 
 
 def summarise(path: Path, scratch: Path) -> dict:

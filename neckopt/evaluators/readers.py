@@ -86,10 +86,15 @@ def csv_history(path, time: str, column: str):
         df = pd.read_csv(path)
     except FileNotFoundError:
         raise ReaderError(f"{Path(path).name}: no such file") from None
+    except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:   # not text, not CSV
+        raise ReaderError(f"{Path(path).name}: not a CSV file ({type(exc).__name__}: {exc})") from None
     for c in (time, column):
         if c not in df.columns:
             raise ReaderError(f"{Path(path).name}: no column {c!r} (columns: {', '.join(map(str, df.columns))})")
-    return df[time].to_numpy(float), df[column].to_numpy(float)
+    try:
+        return df[time].to_numpy(float), df[column].to_numpy(float)
+    except ValueError as exc:
+        raise ReaderError(f"{Path(path).name}: non-numeric values in {time!r} or {column!r} ({exc})") from None
 
 
 def lsopt_history(path):
@@ -223,7 +228,10 @@ def binout(pattern, category: str, variable: str, id: int | None = None):
     files = glob.glob(str(pattern))
     if not files:
         raise ReaderError(f"{Path(pattern).name}: no such file")
-    b = Binout(str(pattern))
+    try:
+        b = Binout(str(pattern))
+    except Exception as exc:            # lasso raises whatever a damaged file makes it meet
+        raise ReaderError(f"{Path(pattern).name}: not a readable binout file ({type(exc).__name__}: {exc})") from None
     try:
         time = np.asarray(b.read(category, "time"), float)
         data = np.asarray(b.read(category, variable), float)

@@ -39,6 +39,12 @@ class Strategy(ABC):
     def validate(cls, st) -> None:
         """Raise ``ValueError`` for options that do not go together (the message names them)."""
 
+    @classmethod
+    def check(cls, spec) -> list[tuple[tuple, str]]:
+        """Problems of the strategy block against the rest of the study, found before any run:
+        ``[(key path under strategy, message)]``."""
+        return []
+
     @abstractmethod
     def run(self) -> Outcome:
         """Run the study to its end."""

@@ -106,6 +106,18 @@ class SurfaceStrategy(Strategy):
         if st.design == "user" and st.points_file is None:
             raise ValueError("design 'user' needs 'points_file'")
 
+    @classmethod
+    def check(cls, spec):
+        """A design that makes a fixed number of points cannot meet another ``points``."""
+        st, n = spec.strategy, len(spec.parameters)
+        kind = "d_optimal" if st.design == "user" else st.design
+        fixed = DESIGNS.get(kind).fixed_count(n, design_terms(st.surface), design_options(st, kind))
+        if fixed is not None and st.points != "auto" and int(st.points) != fixed:
+            return [(("points",), f"a {kind} design of {n} parameters for a {st.surface} surface makes {fixed} "
+                                  f"points; 'points: {st.points}' cannot be met (leave points out, or choose "
+                                  "another design)")]
+        return []
+
     # ------------------------------------------------------------------ hooks
     def n_iterations(self) -> int:
         return self.st.iterations

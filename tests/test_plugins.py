@@ -10,7 +10,7 @@ from conftest import STUDIES, variant
 import neckopt
 from neckopt.doe import DESIGNS, make_design
 from neckopt.evaluators.readers import READERS, ReaderError
-from neckopt.execution import EXECUTORS, Job
+from neckopt.execution import Job
 from neckopt.objectives import TERMS
 from neckopt.optimize import OPTIMIZERS, Problem, minimize
 from neckopt.space import Region

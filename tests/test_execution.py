@@ -174,3 +174,33 @@ def test_a_result_written_to_its_run_folder_is_taken_when_the_scheduler_never_re
     assert (i, res.status, res.scalars) == (1, "ok", {"y": 1.0}) and lost[1].cancelled()
     assert written_result(old, since=2.0) is None
     out.close()
+
+
+@pytest.mark.slow
+def test_a_vectorised_evaluator_on_a_remote_backend_runs_in_chunks_on_the_workers(tmp_path):
+    """A ``batch: true`` function gets one chunk of the batch per worker on worker processes and
+    Dask (it ran whole in the driver before), and the study finds what it finds locally."""
+    (tmp_path / "batchfun.py").write_text(
+        "import os\nfrom neckopt.examples.analytic import hartmann3_f\n"
+        "def f(designs, log):\n"
+        "    with open(log, 'a') as fh:\n"
+        "        fh.write(f'{os.getpid()} {len(designs)}\\n')\n"
+        "    return [{'scalars': {'f': hartmann3_f([d['x1'], d['x2'], d['x3']])}} for d in designs]\n")
+    summaries = {}
+    for label, execution in {"local": {}, "processes": {"workers": "processes", "jobs": 2},
+                             "dask": {"backend": "dask", "jobs": 2}}.items():
+        log = tmp_path / f"{label}.log"
+        study = variant(STUDIES / "hartmann3.yaml", tmp_path, name=f"batch-{label}", execution=execution,
+                        evaluator={"type": "python", "function": "batchfun:f", "batch": True, "options": {"log": str(log)}},
+                        strategy={"type": "srsm", "surface": "linear", "iterations": 2},
+                        strategy__asa={"limit_acceptances": 200})
+        res = neckopt.run_study(study, output=tmp_path / label)
+        summaries[label] = {k: res.summary[k] for k in ("best", "evaluations", "iterations")}
+        calls = [line.split() for line in log.read_text().splitlines()]
+        pids = {pid for pid, _ in calls}
+        if label == "local":
+            assert pids == {str(os.getpid())}
+        else:
+            assert str(os.getpid()) not in pids
+            assert max(int(n) for _, n in calls) == 3           # the first design of 6 in 2 chunks of 3
+    assert summaries["processes"] == summaries["local"] == summaries["dask"]

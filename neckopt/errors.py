@@ -2,6 +2,17 @@
 from __future__ import annotations
 
 
+def dotted(path) -> str:
+    """A key path as a study file's error messages write it: ``objective.terms[0].target``."""
+    out = ""
+    for p in path:
+        if isinstance(p, int):
+            out += f"[{p}]"
+        else:
+            out += ("." if out else "") + str(p)
+    return out
+
+
 class NeckoptError(Exception):
     """Base class of errors caused by the user's input or environment (exit status 2)."""
 

@@ -61,7 +61,10 @@ CASES = [
      "strategy.points", 26, "makes 27 points; 'points: 10' cannot be met"),
     ("points a Koshal design cannot meet", "iterations: 3", "iterations: 3\n  design: koshal\n  points: 10",
      "strategy.points", 26, "koshal design of 3 parameters for a linear surface makes 4 points"),
-    ("function not importable", "oscillator:simulate", "oscillator:nothing", "evaluator.function", 10, "cannot import"),
+    ("function not in its module", "oscillator:simulate", "oscillator:nothing", "evaluator.function", 10,
+     "defines no function 'nothing'"),
+    ("module not found", "neckopt.examples.oscillator:simulate", "nowhere.oscillator:simulate", "evaluator.function", 10,
+     "cannot find the module 'nowhere'"),
     ("function without module", "\"neckopt.examples.oscillator:simulate\"", "simulate", "evaluator.function", 10, "pattern"),
     ("history and scalar together", "disp: {history: disp}", "disp: {history: disp, scalar: x}", "responses.disp", 13, "exactly one"),
     ("from a scalar", "disp_max: {scalar: disp_max}", "disp_max: {scalar: disp_max}\n  peak: {from: disp_max, op: max}", "responses.peak.from", 15, "history"),
@@ -75,6 +78,23 @@ CASES = [
      "objective.terms[1]", 20, "distinct"),
     ("YAML syntax error", "  disp: {history: disp}", "  disp: {history: disp\n", "", None, "YAML syntax error"),
     ("unknown term type", "type: curve_mse", "type: rating", "objective.terms[0].type", 19, "unknown type 'rating'"),
+    ("NaN bound of a constraint", "{response: disp_max, upper: 1.0}", "{response: disp_max, upper: .nan}",
+     "constraints[0].upper", 21, "not a finite number"),
+    ("infinite parameter bound", "{lower: 500.0, upper: 3000.0}", "{lower: -.inf, upper: 3000.0}", "parameters.k.lower", 4,
+     "not a finite number"),
+    ("infinite weight", "target: truth.disp}", "target: truth.disp, weight: .inf}", "objective.terms[0].weight", 19,
+     "not a finite number"),
+    ("NaN in the function's options", "options: {}", "options: {gain: .nan}", "evaluator.options.gain", 11,
+     "not a finite number"),
+    ("vanishing range", "start: 20.0", "range: 1.0e-300", "parameters.c", 5, "must be at least 1e-06 of upper - lower"),
+    ("huge bounds", "{lower: 0.0, upper: 2.0e6}", "{lower: 0.0, upper: 1.0e300}", "parameters.k3", 6, "rescale"),
+    ("huge weight", "target: truth.disp}", "target: truth.disp, weight: 1.0e20}", "objective.terms[0].weight", 19,
+     "less than or equal to 1000000000000"),
+    ("unknown YAML tag", "seed: 3", "seed: !foo 3", "seed", 2, "the tag !foo is not allowed"),
+    ("python tag", "seed: 3", "seed: !!python/name:os.system 3", "seed", 2, "the tag !!python/name:os.system"),
+    ("float tag on text", "seed: 3", "seed: !!float abc", "seed", 2, "cannot read 'abc' as float"),
+    ("self-referencing anchor", "seed: 3", "seed: 3\nloop: &a [*a]", "loop[0]", 3, "contains it"),
+    ("NUL character", "seed: 3", "seed: 3\x00", "", 2, "control character '\\x00'"),
     ("bad cora option", "target: truth.disp}", "target: truth.disp, options: {k_z: 2}}".replace("k_z", "kz"), "objective.terms[0]", 19, ""),
 ]
 
@@ -161,3 +181,43 @@ def test_command_evaluator_errors_name_the_key_not_the_evaluator_type(tmp_path, 
     p.write_text(COMMAND.replace(old, new, 1))
     assert main(["check", str(p)]) == 2
     assert f"{p}:{where}" in capsys.readouterr().err
+
+
+def test_alias_bombs_deep_nesting_and_non_utf8_files_are_located_errors(tmp_path, capsys):
+    """A 377-byte "billion laughs" file took 770 MB and 35 s; 5000-deep nesting and a byte that is
+    not UTF-8 ended in tracebacks."""
+    import time
+    laughs = "a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
+        f"{b}: &{b} [{', '.join(['*' + a] * 9)}]\n" for a, b in zip("abcdefgh", "bcdefghi"))
+    for text, where, fragment in ((laughs.encode(), ":", "expands to more than 100000 values"),
+                                  (("a: " + "[" * 5000 + "]" * 5000 + "\n").encode(), "", "nests deeper than 64"),
+                                  (b"name: caf\xe9\nseed: 1\n", ":1:", "not UTF-8 text: byte 0xe9")):
+        p = tmp_path / "bomb.yaml"
+        p.write_bytes(text)
+        t0 = time.perf_counter()
+        assert main(["check", str(p)]) == 2
+        err = capsys.readouterr().err
+        assert time.perf_counter() - t0 < 5 and "Traceback" not in err
+        assert err.startswith(f"{p}{where}") and fragment in err, err
+
+
+def test_merge_keys_merge_with_the_mappings_own_keys_first(tmp_path, capsys):
+    text = BASE.replace("parameters:\n", "x-bounds: &wide {lower: 5.0, upper: 50.0}\nparameters:\n", 1)
+    text = text.replace("c:  {lower: 5.0, upper: 50.0, start: 20.0}", "c: {<<: *wide, start: 20.0}")
+    assert main(["check", str(_write(tmp_path, text))]) == 2          # x-bounds is no study key...
+    assert "x-bounds: unknown key" in capsys.readouterr().err
+    from neckopt.study.yamlload import load_yaml
+    data, lines = load_yaml("d: &d {x: 1, y: 2}\ne:\n  <<: *d\n  y: 3\n", "f.yaml")
+    assert data["e"] == {"y": 3, "x": 1} and lines[("e", "x")] == 1 and lines[("e", "y")] == 4
+
+
+def test_an_impossible_simulation_length_is_an_error_of_its_line(tmp_path, capsys):
+    """``duration: 1e12`` asked for a 71 PiB allocation and ended in a traceback."""
+    from conftest import STUDIES
+    text = (STUDIES / "headneck" / "twin-apf-3.yaml").read_text()
+    assert "duration: 0.25" in text
+    p = tmp_path / "long.yaml"
+    p.write_text(text.replace("duration: 0.25", "duration: 1.0e12").replace("file: ", f"file: {STUDIES / 'headneck'}/"))
+    assert main(["check", str(p)]) == 2
+    err = capsys.readouterr().err
+    assert "evaluator.duration" in err and "less than or equal to 60" in err and "Traceback" not in err, err

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import importlib
 
-from .base import Evaluator, RunResult
+from .base import Evaluator, RunResult, SettingsError
 
 #: ``evaluator.type`` -> "module:Class"
 BACKENDS = {
@@ -30,8 +30,14 @@ def input_digests(study) -> dict[str, str]:
 
 
 def create(study) -> Evaluator:
+    """The study's evaluator; settings it cannot be made from are a located study error."""
     s = study.spec
-    return _backend(s.evaluator.type)(s.evaluator, study.base_dir, constants=s.constants, timeout=s.execution.timeout)
+    try:
+        return _backend(s.evaluator.type)(s.evaluator, study.base_dir, constants=s.constants, timeout=s.execution.timeout)
+    except SettingsError as exc:
+        from ..errors import StudyError, dotted
+        path = ("evaluator",) + tuple(exc.key)
+        raise StudyError([(str(study.path), study.line_of(path), dotted(path), str(exc))]) from None
 
 
 __all__ = ["Evaluator", "RunResult", "BACKENDS", "create", "check_settings", "input_digests"]

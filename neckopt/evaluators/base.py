@@ -6,9 +6,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import NeckoptError
+
 
 STATUSES = ("ok", "failed", "timeout")
 UNSUCCESSFUL = STATUSES[1:]      # the statuses of a run without results (retried, counted as failed)
+
+
+class SettingsError(NeckoptError):
+    """An evaluator cannot be made from its settings (``key``: the path under ``evaluator``)."""
+
+    def __init__(self, key: tuple, message: str):
+        super().__init__(message)
+        self.key = key
 
 
 @dataclass

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from ..fileio import digest
 from ..placeholders import substitute
-from .base import Evaluator, RunResult, as_history
+from .base import Evaluator, RunResult, SettingsError, as_history
 
 _IMPORT_LOCK = threading.Lock()
 _STAMPS: dict[str, tuple] = {}     # module name -> (file, mtime_ns, size) when imported from a study folder
@@ -128,7 +128,10 @@ def _local_sources(module: str, root: Path) -> list[Path]:
 class PythonEvaluator(Evaluator):
     def __init__(self, settings, base_dir, constants=None, timeout=None):
         super().__init__(settings, base_dir, constants, timeout)
-        self.func = _import(settings.function, base_dir)
+        try:
+            self.func = _import(settings.function, base_dir)
+        except Exception as exc:      # the user's module failing to import is a study error
+            raise SettingsError(("function",), f"cannot import {settings.function!r}: {type(exc).__name__}: {exc}") from None
         self.vectorised = bool(settings.batch)
 
     def __getstate__(self):
@@ -141,11 +144,11 @@ class PythonEvaluator(Evaluator):
 
     @classmethod
     def check(cls, settings, base_dir, names=()):
-        try:
-            _import(settings.function, base_dir)
-        except Exception as exc:  # the user's module failing to import is a study error
-            return [(("function",), f"cannot import {settings.function!r}: {type(exc).__name__}: {exc}")]
-        return []
+        """The function is found without running any of the module's code (``neckopt check``
+        executes nothing): its module's source file on the import path, the study's folder
+        first, and a top-level definition of the name in it."""
+        problem = find_function(settings.function, base_dir)
+        return [(("function",), problem)] if problem else []
 
     @classmethod
     def inputs(cls, settings, base_dir):
@@ -170,7 +173,9 @@ class PythonEvaluator(Evaluator):
                 outs = self.func(values, **self.settings.options)   # per-design placeholders are in `values`
                 if len(outs) != len(designs):
                     raise ValueError(f"batch function returned {len(outs)} results for {len(designs)} designs")
-            except Exception as exc:
+            except KeyboardInterrupt:
+                raise
+            except BaseException as exc:      # sys.exit() in the function is its failure, not the study's end
                 msg = _reason(exc)
                 return [RunResult("failed", msg, wall_time=time.perf_counter() - t0) for _ in designs]
             wall = (time.perf_counter() - t0) / max(len(designs), 1)
@@ -180,16 +185,59 @@ class PythonEvaluator(Evaluator):
             t0 = time.perf_counter()
             try:
                 out = self.func(v, **substitute(self.settings.options, v))
-            except Exception as exc:
+            except KeyboardInterrupt:
+                raise
+            except BaseException as exc:      # sys.exit() in the function is its failure, not the study's end
                 results.append(RunResult("failed", _reason(exc), wall_time=time.perf_counter() - t0))
                 continue
             results.append(_convert(out, time.perf_counter() - t0))
         return results
 
 
-def _reason(exc: Exception) -> str:
+def find_function(spec: str, base_dir) -> str | None:
+    """Why ``module:function`` cannot be found by reading the source (``None`` if it can):
+    the module's file is located as the import system would (the study folder first), without
+    importing it or its packages, and parsed for a top-level name ``function``."""
+    module, func = spec.split(":")
+    path = [str(base_dir)] + sys.path
+    source = None
+    for i, part in enumerate(module.split(".")):
+        try:
+            found = importlib.machinery.PathFinder.find_spec(part, path)
+        except (ImportError, ValueError):
+            found = None
+        if found is None:
+            where = "the study file's folder and the Python path" if i == 0 else "its package"
+            return f"cannot find the module {'.'.join(module.split('.')[:i + 1])!r} (searched {where})"
+        path = list(found.submodule_search_locations or [])
+        source = found.origin
+    if not source or not source.endswith(".py"):
+        return None                       # a compiled module: its names cannot be read without importing it
+    try:
+        tree = ast.parse(Path(source).read_text(encoding="utf-8"), source)
+    except (OSError, SyntaxError, ValueError, UnicodeDecodeError) as exc:
+        return f"cannot read {source}: {type(exc).__name__}: {exc}"
+    defined = set()
+    for node in tree.body:
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            defined.add(node.name)
+        elif isinstance(node, (ast.Import, ast.ImportFrom)):
+            if any(a.name == "*" for a in node.names):
+                return None               # a star import may bring it
+            defined |= {(a.asname or a.name).split(".")[0] for a in node.names}
+        elif isinstance(node, (ast.Assign, ast.AnnAssign)):
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            defined |= {t.id for t in targets if isinstance(t, ast.Name)}
+    if func in defined or "__getattr__" in defined:
+        return None
+    return f"the module {module!r} ({source}) defines no function {func!r}"
+
+
+def _reason(exc: BaseException) -> str:
     tb = traceback.extract_tb(exc.__traceback__)
     where = f" (at {tb[-1].filename.rsplit('/', 1)[-1]}:{tb[-1].lineno})" if tb else ""
+    if isinstance(exc, SystemExit):
+        return f"the function called sys.exit({exc.code!r}){where}"
     return f"{type(exc).__name__}: {exc}{where}"
 
 

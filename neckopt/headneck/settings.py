@@ -23,7 +23,10 @@ Group = Literal["scm", "deep_anterior", "scalenes", "infrahyoid", "splenius", "s
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+MAX_STEPS = 5_000_000           # integration steps of one event (0.3 s at 1e-4 s is 3000)
 
 
 class SledPulse(_Strict):
@@ -149,9 +152,12 @@ class HeadneckSettings(_Strict):
     preset: Literal["apf_pde"] | None = Field(None, description="start from named settings (PRESETS); "
                                                                 "the study's own keys override them")
     model: Literal["female50", "male50"] = "female50"
-    duration: Pos = 0.3
-    dt: Pos = Field(1e-4, description="integration step, s (convergence study: docs/headneck.md)")
-    output_interval: Pos = Field(1e-3, description="sampling of the histories, s")
+    duration: Union[Annotated[float, Field(gt=0, le=60.0)], Placeholder] = Field(
+        0.3, description="simulated time, s (at most 60)")
+    dt: Union[Annotated[float, Field(ge=1e-7, le=1e-2)], Placeholder] = Field(
+        1e-4, description="integration step, s (convergence study: docs/headneck.md)")
+    output_interval: Union[Annotated[float, Field(ge=1e-7, le=60.0)], Placeholder] = Field(
+        1e-3, description="sampling of the histories, s")
     gravity: Literal["balanced", "on", "off"] = "balanced"
     implicit_joints: bool = Field(True, description="joint stiffness linearly implicit (damps stiff stops)")
     pulse: Annotated[Union[SledPulse, T1Pulse, NoPulse], Field(discriminator="type")] = NoPulse(type="none")
@@ -164,6 +170,13 @@ class HeadneckSettings(_Strict):
     channels: list[str] | None = Field(None, description="histories to return (default: all)")
     initial_extension: Num = Field(0.0, description="start with the head rotated about C0–C1 by "
                                                     "this angle, rad (free-vibration tests)")
+
+    @model_validator(mode="after")
+    def _steps(self):
+        if isinstance(self.duration, float) and isinstance(self.dt, float) and self.duration / self.dt > MAX_STEPS:
+            raise ValueError(f"duration / dt = {self.duration / self.dt:.3g} steps, more than {MAX_STEPS:g}: "
+                             "shorten the duration or lengthen dt")
+        return self
 
     @model_validator(mode="before")
     @classmethod

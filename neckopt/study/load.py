@@ -5,6 +5,7 @@ Every problem becomes ``FILE:LINE: dotted.key: message`` (a :class:`StudyError`)
 from __future__ import annotations
 
 import dataclasses
+import math
 import types
 import typing
 from dataclasses import dataclass, field
@@ -41,6 +42,10 @@ class Study:
 
     def term_names(self) -> list[str]:
         return [term_name(t, i) for i, t in enumerate(self.spec.objective.terms)]
+
+    def line_of(self, path: tuple) -> int | None:
+        """The line of ``path`` (or of its nearest parent) in the study file."""
+        return _line_of(self.lines, tuple(path))
 
     def with_execution(self, **changes) -> "Study":
         """The study with ``execution`` keys replaced (``--jobs``, ``--backend``; ``None`` keeps
@@ -115,14 +120,24 @@ def load_study(path, *, check_evaluator: bool = True) -> Study:
     path = Path(path)
     fname = str(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        raw = path.read_bytes()
     except FileNotFoundError:
         raise StudyError([(fname, None, "", "no such study file")]) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise StudyError([(fname, None, "", f"cannot read the study file: {exc}")]) from None
+    except OSError as exc:
+        raise StudyError([(fname, None, "", f"cannot read the study file: {exc.strerror or exc}")]) from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise StudyError([(fname, line, "", f"not UTF-8 text: byte 0x{raw[exc.start]:02x} cannot be read; "
+                                            "save the file as UTF-8")]) from None
     data, lines = load_yaml(text, fname)
     if not isinstance(data, dict):
         raise StudyError([(fname, 1, "", "a study file is a mapping of keys (name, parameters, evaluator, ...)")])
+    infinite = [(fname, _line_of(lines, p), dotted(p), f"{v!r} is not a finite number; every number in a study "
+                 "file is finite") for p, v in _walk_numbers(data, ()) if not math.isfinite(v)]
+    if infinite:
+        raise StudyError(infinite)
     try:
         spec = study_spec_model().model_validate(data)
     except pydantic.ValidationError as exc:
@@ -343,6 +358,17 @@ def _check_target(study, ref, path, add):
     elif tname in study.targets and col not in study.targets[tname].columns:
         cols = [c for c in study.targets[tname].columns if c != s.targets[tname].time]
         add(path, f"column {col!r} not in target {tname!r}; columns: {', '.join(map(str, cols))}")
+
+
+def _walk_numbers(obj, path):
+    if isinstance(obj, float):
+        yield path, obj
+    elif isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from _walk_numbers(v, path + (k,))
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            yield from _walk_numbers(v, path + (i,))
 
 
 def _walk_strings(obj, path):

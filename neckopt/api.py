@@ -10,7 +10,7 @@ import yaml
 
 from . import evaluators, execution, strategy
 from .analysis import analyze
-from .errors import NeckoptError
+from .errors import NeckoptError, StudyFailed
 from .report import write_report
 from .results import Best, Results, open_results, write_views
 from .fileio import write_atomic
@@ -51,7 +51,7 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
     out = Path(output) if output is not None else default_output(study)
     store = Store(out)
     state = "interrupted"
-    executor = None
+    executor = evaluator = None
     try:
         _claim(store, study, out, resume)
         if retry_failed:
@@ -60,17 +60,26 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
         if not study.spec.analysis.report:      # an earlier session's report would not match these runs
             (out / "report.html").unlink(missing_ok=True)
         executor = execution.create(study.spec.execution, out)
-        ctx = Context(study, store, evaluators.create(study), executor,
+        evaluator = evaluators.create(study)
+        ctx = Context(study, store, evaluator, executor,
                       progress=_with_views(progress, out, store, study), retry_failed=retry_failed)
-        outcome = strategy.run(ctx)
+        try:
+            outcome = strategy.run(ctx)
+        except StudyFailed as exc:           # recorded: the runs so far, the reason; then the message
+            store.set_meta(state="failed", stop_reason=str(exc))
+            write_views(out, store, study)
+            state = "failed"
+            raise
         store.drop_iterations_after(store.last_iteration)
         state = "failed" if outcome.failed else "finished"
         store.set_meta(state=state, stop_reason=outcome.stop_reason)
         _analysis_and_report(ctx, out, write_views(out, store, study), report=study.spec.analysis.report)
     finally:
+        if state == "interrupted" and evaluator is not None:
+            evaluator.abort()               # a solver still running in a thread would hold up the exit
         if executor is not None:
             executor.close()
-        if state == "interrupted":
+        if state == "interrupted" and not store.lost:
             store.set_meta(state="interrupted", stop_reason="interrupted")
             write_views(out, store, study)
         store.close()
@@ -181,6 +190,7 @@ def _claim(store: Store, study: Study, out: Path, resume: bool):
     study (the same :meth:`Study.fingerprint` and evaluator inputs), named section by section
     when it is not."""
     existing = store.get_meta("study_hash")
+    _check_run_folders(out, fresh=existing is None)
     if existing is not None and not resume:
         raise NeckoptError(f"{out}: this folder already holds a study's results; add --resume to continue it, "
                            "or give another --output")
@@ -197,6 +207,22 @@ def _claim(store: Store, study: Study, out: Path, resume: bool):
                                + "; ".join(changed) + ". Restore them, or give another --output")
     store.set_meta(study_hash=study.evaluation_hash(), fingerprint=current, seed=study.spec.seed,
                    name=study.spec.name, state="running", stop_reason="running")
+
+
+def _check_run_folders(out: Path, fresh: bool):
+    """``runs/`` is a real folder of this output folder (a planted link would send the run folders,
+    and their deletion, elsewhere), and a fresh store does not meet an earlier study's run folders
+    (their ids start again at 1, for other points)."""
+    runs = out / "runs"
+    if runs.is_symlink() or (runs.exists() and not runs.is_dir()):
+        raise NeckoptError(f"{runs} is a link or a file, not a folder of the output folder; run folders never leave "
+                           "it. Remove it, or give another --output")
+    if fresh and runs.is_dir():
+        held = [p.name for p in runs.iterdir()]
+        if held:
+            raise NeckoptError(f"{out} holds {len(held)} run folders in runs/ but no study in {Store.FILE}: they "
+                               f"belong to an earlier study (was {Store.FILE} deleted?). Remove {runs} to start over "
+                               "here, or give another --output")
 
 
 def _with_views(progress, out, store, study):

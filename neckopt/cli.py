@@ -5,11 +5,22 @@ import argparse
 import json
 import logging
 import os
+import signal
 import sys
 
 from . import __version__
 
-EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_BROKEN_PIPE = 0, 1, 2, 130, 141
+EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_BROKEN_PIPE, EXIT_TERMINATED = 0, 1, 2, 130, 141, 143
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (Slurm's scancel and wall-time limit): handled as Ctrl-C is — stop submitting,
+    record what finished, ``state: interrupted`` — and exit 143."""
+
+
+def _on_sigterm(signum, frame):
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)      # once: the shutdown itself is not interrupted
+    raise Terminated()
 
 
 def _parser():
@@ -61,6 +72,7 @@ def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s: %(message)s")
     from .errors import NeckoptError, StudyError
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         code = _COMMANDS[args.command](args)
         sys.stdout.flush()             # a closed pipe shows here, not at interpreter exit
@@ -71,12 +83,17 @@ def main(argv=None) -> int:
     except NeckoptError as exc:
         print(f"neckopt: {exc}", file=sys.stderr)
         return exc.exit_code
+    except Terminated:
+        print("neckopt: terminated (SIGTERM); finished runs are stored, continue with --resume", file=sys.stderr)
+        return EXIT_TERMINATED
     except KeyboardInterrupt:
         print("neckopt: interrupted; finished runs are stored, continue with --resume", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError:            # `neckopt run … | head`: the reader left; the results are written
         _discard(sys.stdout)
         return EXIT_BROKEN_PIPE
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _discard(stream):

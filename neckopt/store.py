@@ -10,6 +10,7 @@ again; rows left ``running`` by a killed study are evaluated again.  CSV views a
 """
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import json
 import os
@@ -42,52 +43,131 @@ def _json(obj) -> str:
     return json.dumps(obj, allow_nan=True)
 
 
+class StoreError(NeckoptError):
+    """The store cannot be used: damaged, emptied, deleted or replaced, or its disk refuses writes."""
+
+
 class Store:
+    """One study's SQLite store.  A writing store holds an exclusive lock on the database file
+    itself (``flock`` on its inode): a second driver is refused whatever else is deleted, and a
+    deleted or replaced file is noticed at the next write (:meth:`_write`), which stops the study
+    with what was recorded saved beside it."""
+
     FILE = "neckopt.db"
 
     def __init__(self, folder, *, readonly: bool = False):
         self.folder = Path(folder)
         self.path = self.folder / self.FILE
-        self._lock_file = None
+        self._fd = None
+        self.lost = ""               # why the file stopped being this store's (then nothing is written)
         self.last_iteration = 0      # the highest iteration written since this store was opened
         if readonly:
             if not self.path.exists():
                 raise NeckoptError(f"{self.folder}: no {self.FILE} here; is this a neckopt output folder?")
-            self.db = sqlite3.connect(f"file:{self.path}?mode=ro", uri=True)
+            self.db = self._connect(f"file:{self.path}?mode=ro", uri=True)
         else:
-            self.folder.mkdir(parents=True, exist_ok=True)
+            try:
+                self.folder.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise NeckoptError(f"{self.folder}: cannot create the output folder: {exc.strerror or exc}") from None
+            if self.path.is_file() and self.path.stat().st_size == 0:
+                raise StoreError(f"{self.path} is empty (0 bytes): it holds no study, and may have been truncated. "
+                                 f"Remove it to start over, or restore it from a copy")
             self._lock()
-            self.db = sqlite3.connect(self.path)
-            self.db.execute("PRAGMA journal_mode=WAL")
-            self.db.execute("PRAGMA synchronous=NORMAL")
-            with self.db:
-                self.db.executescript(_SCHEMA)
+            self.db = self._connect(str(self.path))
+            try:
+                self.db.execute("PRAGMA journal_mode=WAL")
+                self.db.execute("PRAGMA synchronous=NORMAL")
+                with self.db:
+                    self.db.executescript(_SCHEMA)
+            except sqlite3.DatabaseError as exc:
+                self.close()
+                raise self._problem(exc) from None
+            self._stamp = self._file_stamp()
         self.db.row_factory = sqlite3.Row
+
+    def _connect(self, target, uri=False):
+        try:
+            db = sqlite3.connect(target, uri=uri)
+            db.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()
+            return db
+        except sqlite3.DatabaseError as exc:
+            self._unlock()
+            raise self._problem(exc) from None
+
+    def _problem(self, exc) -> NeckoptError:
+        """A readable error for what SQLite said about this store."""
+        text = str(exc)
+        if "full" in text:
+            return StoreError(f"{self.folder}: the disk is full ({text}); what was recorded before is kept: "
+                              "free some space and continue with --resume")
+        if "readonly" in text or "read-only" in text or "unable to open" in text:
+            return StoreError(f"{self.folder}: cannot write the store ({text}): the output folder is read-only; "
+                              "give another --output")
+        return StoreError(f"{self.path} is not a neckopt store ({text}); move it away to start over, or give "
+                          "another --output")
 
     # ------------------------------------------------------------------ lock
     def _lock(self):
-        f = open(self.folder / ".neckopt.lock", "a+")
         try:
-            fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            self._fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise StoreError(f"{self.folder}: cannot write the store: {exc.strerror or exc}; the output folder "
+                             "is read-only or full; give another --output") from None
+        try:
+            fcntl.flock(self._fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            f.seek(0)
-            who = f.read().strip()
-            f.close()
+            os.close(self._fd)
+            self._fd = None
             raise OutputInUseError(
-                f"{self.folder}: the output folder is in use by another neckopt run{f' ({who})' if who else ''}; "
+                f"{self.folder}: the output folder is in use by another neckopt run (its store is locked); "
                 "wait for it to finish or choose another --output") from None
-        f.seek(0)
-        f.truncate()
-        f.write(f"pid {os.getpid()}")
-        f.flush()
-        self._lock_file = f
+
+    def _unlock(self):
+        if self._fd is not None:           # after SQLite's connection is closed: closing an fd of the
+            os.close(self._fd)             # file drops the process's POSIX locks on it
+            self._fd = None
 
     def close(self):
         self.db.close()
-        if self._lock_file is not None:
-            fcntl.flock(self._lock_file.fileno(), fcntl.LOCK_UN)
-            self._lock_file.close()
-            self._lock_file = None
+        self._unlock()
+
+    # ------------------------------------------------------------------ guarded writes
+    def _file_stamp(self):
+        try:
+            st = os.stat(self.path)
+        except OSError:
+            return None
+        return st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns
+
+    @contextlib.contextmanager
+    def _write(self):
+        """A write transaction, refused when the database file is not the one this store wrote
+        last (deleted, renamed over, or overwritten by another program): then what this
+        connection still holds is saved to ``neckopt.recovered-<time>.db`` and the study stops."""
+        if self.lost:
+            raise StoreError(self.lost)
+        if self._file_stamp() != self._stamp:
+            raise self._lost()
+        try:
+            with self.db:
+                yield
+        except sqlite3.DatabaseError as exc:
+            raise self._problem(exc) from None
+        self._stamp = self._file_stamp()
+
+    def _lost(self) -> StoreError:
+        what = "deleted" if not self.path.exists() else "replaced or changed by another program"
+        saved = self.folder / f"neckopt.recovered-{time.strftime('%Y%m%d-%H%M%S')}.db"
+        try:
+            self.db.execute("VACUUM INTO ?", (str(saved),))
+            kept = (f"the {self.db.execute('SELECT COUNT(*) FROM runs').fetchone()[0]} runs recorded are saved in "
+                    f"{saved.name}: move it to {self.FILE} and continue with --resume")
+        except sqlite3.DatabaseError as exc:
+            kept = f"what was recorded could not be saved ({exc}); runs.csv holds the runs up to the last iteration"
+        self.db.close()          # its write-ahead log belonged to the lost file: SQLite removes it now
+        self.lost = f"{self.path} was {what} while the study ran; the study stopped without writing to it; {kept}"
+        return StoreError(self.lost)
 
     # ------------------------------------------------------------------ meta
     def get_meta(self, key, default=None):
@@ -95,7 +175,7 @@ class Store:
         return json.loads(row["value"]) if row else default
 
     def set_meta(self, **items):
-        with self.db:
+        with self._write():
             self.db.executemany("INSERT OR REPLACE INTO meta (key, value) VALUES (?, ?)",
                                 [(k, _json(v)) for k, v in items.items()])
 
@@ -108,7 +188,7 @@ class Store:
 
     def start_run(self, key, iteration, role, params: dict) -> int:
         """Insert (or reset) a run as ``running``; returns its id."""
-        with self.db:
+        with self._write():
             row = self.find(key)
             if row is None:
                 cur = self.db.execute(
@@ -121,7 +201,7 @@ class Store:
 
     def finish_run(self, run_id, *, status, message, raw_scalars, responses, terms, objective, violation,
                    wall_time, attempts, histories: dict, ratings=None):
-        with self.db:
+        with self._write():
             self.db.execute(
                 "UPDATE runs SET status=?, message=?, raw_scalars=?, responses=?, terms=?, ratings=?, objective=?,"
                 " violation=?, wall_time=?, attempts=?, finished=? WHERE id=?",
@@ -135,7 +215,7 @@ class Store:
 
     def add_member(self, iteration, run_id, role):
         self.last_iteration = max(self.last_iteration, iteration)
-        with self.db:
+        with self._write():
             self.db.execute("INSERT OR IGNORE INTO members (iteration, run, role) VALUES (?, ?, ?)",
                             (iteration, run_id, role))
 
@@ -166,13 +246,13 @@ class Store:
     # ------------------------------------------------------------------ iterations
     def save_iteration(self, k, data: dict):
         self.last_iteration = max(self.last_iteration, k)
-        with self.db:
+        with self._write():
             self.db.execute("INSERT OR REPLACE INTO iterations (k, data) VALUES (?, ?)", (k, _json(data)))
 
     def drop_iterations_after(self, k: int):
         """Forget iterations after ``k`` (a resume whose replay stopped earlier than the stored
         study, e.g. with fewer iterations allowed); their runs stay, they were run."""
-        with self.db:
+        with self._write():
             self.db.execute("DELETE FROM iterations WHERE k > ?", (k,))
             self.db.execute("DELETE FROM members WHERE iteration > ?", (k,))
 

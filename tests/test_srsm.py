@@ -251,12 +251,27 @@ def test_a_reader_that_leaves_early_ends_neither_the_study_nor_in_a_traceback(tm
 
 
 def test_a_study_whose_runs_all_fail_exits_1(tmp_path):
-    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="all-fail", evaluator__options={"fail_rate": 1.0})
+    """Without fail-fast, the extra rounds of points are tried before the study gives up."""
+    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="all-fail", evaluator__options={"fail_rate": 1.0},
+                    execution={"fail_fast": 0})
     r = run_cli("run", study, "--output", tmp_path / "out")
     assert r.returncode == 1, r.stderr
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
-    assert s["best"] is None and s["failed"] == s["evaluations"] > 0
+    assert s["best"] is None and s["failed"] == s["evaluations"] > 16
     assert "successful runs" in s["stop_reason"]
+
+
+def test_the_first_runs_failing_alike_stop_the_study_with_their_message(tmp_path):
+    """Fail fast: the first iteration's runs (the start point and 15 design points) all fail with
+    one message, so the study stops there instead of spending the night on a typo."""
+    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="all-fail", evaluator__options={"fail_rate": 1.0})
+    r = run_cli("run", study, "--output", tmp_path / "out")
+    assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
+    assert "the first 16 runs all failed with the same message" in r.stderr
+    assert "InjectedFailure: injected failure (fail_rate 1.0)" in r.stderr
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["evaluations"] == s["failed"] == 16 and s["state"] == "failed"
+    assert "execution.fail_fast" in s["stop_reason"]
 
 
 def test_user_points_and_reuse_of_all_points_in_the_region(tmp_path):

@@ -64,6 +64,9 @@ class Evaluator(ABC):
         of them changed."""
         return {}
 
+    def abort(self):
+        """Stop what runs in this process now (an interrupted study); a no-op where nothing can."""
+
     @abstractmethod
     def evaluate(self, designs: list[dict], run_dirs=None) -> list[RunResult]:
         """Evaluate every design (in its run folder when ``uses_run_dirs``); never raise for a

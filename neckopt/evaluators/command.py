@@ -17,13 +17,14 @@ import os
 import shutil
 import signal
 import subprocess
+import threading
 import time
 from pathlib import Path
 
 import numpy as np
 
 from . import readers
-from .templates import TAG, TemplateError, fill, rewrite_parameter_cards
+from .templates import TAG, TemplateError, check_format, fill, rewrite_parameter_cards
 from ..fileio import digest, hash_text, write_json_atomic
 from .base import Evaluator, RunResult
 
@@ -31,6 +32,8 @@ _PRESETS = {"calculix": {"forbid": ["*ERROR"]},
             "lsdyna": {"require": ["N o r m a l    t e r m i n a t i o n"],
                        "forbid": ["E r r o r    t e r m i n a t i o n"]}}
 RECORD = "neckopt-run.json"
+_RUNNING: set = set()             # the solver processes this process has started and not yet reaped
+_RUNNING_LOCK = threading.Lock()
 
 
 class CommandEvaluator(Evaluator):
@@ -60,9 +63,15 @@ class CommandEvaluator(Evaluator):
                 if not p.is_file():
                     problems.append(((key, i), f"no such file: {f} (relative to the study file's folder)"))
                 elif key == "files":
-                    for name in sorted({m.group(1) for m in TAG.finditer(p.read_text(errors="replace"))} - set(names)):
+                    tags = list(TAG.finditer(p.read_text(errors="replace")))
+                    for name in sorted({m.group(1) for m in tags} - set(names)):
                         problems.append(((key, i), f"{f}: <<{name}>> names no parameter or constant; "
                                                    f"known: {', '.join(sorted(names))}"))
+                    for m in tags:
+                        try:
+                            check_format(m.group(2), m.group(1))
+                        except TemplateError as exc:
+                            problems.append(((key, i), f"{f}: {exc}"))
         for key, argv in [("command", settings.command)] + [(("pre", i), a) for i, a in enumerate(settings.pre)] + \
                          [(("post", i), a) for i, a in enumerate(settings.post)]:
             path = (key,) if isinstance(key, str) else key
@@ -77,6 +86,14 @@ class CommandEvaluator(Evaluator):
                     not (base / exe).is_file():
                 problems.append((path + (0,) if isinstance(path, tuple) else (path, 0),
                                  f"program {exe!r} not found on PATH"))
+        if not settings.allow_outside:           # what a run reads stays inside its run folder
+            paths = [(("extract", name, "file"), ex.file) for name, ex in settings.extract.items()]
+            paths += [(("success", key, i), f) for key in ("files", "search") for i, f in
+                      enumerate(getattr(settings.success, key))]
+            for path, f in paths:
+                if not _inside_run_folder(f):
+                    problems.append((path, f"{f!r} is not a file of the run folder (absolute, or through '..'); "
+                                           "set allow_outside: true to read it"))
         for name in settings.bounds:
             if name not in settings.extract:
                 problems.append((("bounds", name), f"bounds for {name!r}, which is no extract; extracts: "
@@ -96,6 +113,13 @@ class CommandEvaluator(Evaluator):
         return out
 
     # ------------------------------------------------------------------ running
+    def abort(self):
+        """Kill the solver processes still running in this process (the study is interrupted)."""
+        with _RUNNING_LOCK:
+            procs = list(_RUNNING)
+        for proc in procs:
+            _kill(proc)
+
     def evaluate(self, designs, run_dirs=None):
         if run_dirs is None:
             raise ValueError("the command evaluator needs run folders")
@@ -126,14 +150,17 @@ class CommandEvaluator(Evaluator):
         steps = [("pre%d" % (i + 1), a) for i, a in enumerate(self.settings.pre)] + [("", self.settings.command)] + \
                 [("post%d" % (i + 1), a) for i, a in enumerate(self.settings.post)]
         deadline = None if self.timeout is None else time.monotonic() + self.timeout
+        notes = []
         for label, argv in steps:
             status, message = self._run_step(label, argv, values, run_dir, deadline)
+            notes += _cap_outputs(run_dir, label, self.settings.max_output_mb)
             if status != "ok":
-                return RunResult(status, message, wall_time=time.perf_counter() - t0)
+                return RunResult(status, "; ".join([message] + notes), wall_time=time.perf_counter() - t0)
         res = self._judge(run_dir)
         if res.ok:
             res = self._read_results(run_dir)
         res.wall_time = time.perf_counter() - t0
+        res.message = "; ".join(m for m in [res.message] + notes if m)
         if res.ok:
             write_json_atomic(record, {"inputs": key, "status": "ok", "wall_time": res.wall_time})
         return res
@@ -164,11 +191,16 @@ class CommandEvaluator(Evaluator):
                                         start_new_session=True)
             except OSError as exc:
                 return "failed", f"{label or 'command'}: cannot start {exe!r}: {exc}"
+            with _RUNNING_LOCK:
+                _RUNNING.add(proc)
             try:
                 rc = proc.wait(timeout=remaining)
             except subprocess.TimeoutExpired:
                 _kill(proc)
                 return "timeout", f"{label or 'command'} {exe!r} exceeded the timeout of {self.timeout:g} s and was killed"
+            finally:
+                with _RUNNING_LOCK:
+                    _RUNNING.discard(proc)
         if rc < 0:
             return "failed", f"{label or 'command'} {exe!r} was killed by signal {-rc} ({_signame(-rc)})"
         if not label and rc not in self.settings.success.exit_codes:
@@ -184,14 +216,13 @@ class CommandEvaluator(Evaluator):
             p = run_dir / f
             if not p.is_file() or p.stat().st_size == 0:
                 return RunResult("failed", f"expected output {f} is missing or empty" + _first_error(run_dir, sc.search))
-        texts = {f: (run_dir / f).read_text(errors="replace") for f in sc.search if (run_dir / f).is_file()}
+        found = {f: search_file(run_dir / f, self.forbid + self.require) for f in sc.search}
         for bad in self.forbid:
-            for f, text in texts.items():
-                if bad in text:
-                    line = next(ln.strip() for ln in text.splitlines() if bad in ln)
-                    return RunResult("failed", f"{f}: {line[:200]}")
+            for f, hits in found.items():
+                if bad in hits:
+                    return RunResult("failed", f"{f}: {hits[bad]}")
         for good in self.require:
-            if not any(good in text for text in texts.values()):
+            if not any(good in hits for hits in found.values()):
                 return RunResult("failed", f"required text {good!r} not found in {', '.join(sc.search)}")
         return RunResult("ok")
 
@@ -263,9 +294,66 @@ def _signame(sig):
 
 def _first_error(run_dir: Path, files) -> str:
     for f in files:
-        p = run_dir / f
-        if p.is_file():
-            for line in p.read_text(errors="replace").splitlines():
-                if "error" in line.lower():
-                    return f"; {f}: {line.strip()[:200]}"
+        hit = search_file(run_dir / f, ["error"], case=False).get("error")
+        if hit:
+            return f"; {f}: {hit}"
     return ""
+
+
+CHUNK = 1 << 20
+
+
+def search_file(path: Path, needles, case: bool = True) -> dict:
+    """``{needle: the first line holding it (at most 200 characters)}`` for the ``needles`` found in
+    the file, read in chunks of 1 MiB: a solver's output of hundreds of MB is searched in bounded
+    memory.  A missing file holds nothing."""
+    needles = [n for n in needles if n]
+    if not needles:
+        return {}
+    keys = {n: (n if case else n.lower()).encode() for n in needles}
+    overlap = max(len(k) for k in keys.values()) + 400
+    found, tail = {}, b""
+    try:
+        with open(path, "rb") as fh:
+            while len(found) < len(keys):
+                chunk = fh.read(CHUNK)
+                if not chunk:
+                    break
+                buf = tail + chunk
+                hay = buf if case else buf.lower()
+                for n, k in keys.items():
+                    at = hay.find(k) if n not in found else -1
+                    if at >= 0:
+                        start = buf.rfind(b"\n", 0, at) + 1
+                        end = buf.find(b"\n", at)
+                        found[n] = buf[start:end if end >= 0 else len(buf)].decode(errors="replace").strip()[:200]
+                tail = buf[-overlap:]
+    except OSError:
+        return found
+    return found
+
+
+def _cap_outputs(run_dir: Path, label: str, max_mb: float) -> list[str]:
+    """Keep at most the last ``max_mb`` MB of a step's stdout and stderr (the end of a solver's
+    output says how it ended); returns a note per file cut."""
+    notes, cap = [], int(max_mb * 1e6)
+    for name in (f"{label}.stdout.txt", f"{label}.stderr.txt") if label else ("stdout.txt", "stderr.txt"):
+        p = run_dir / name
+        try:
+            size = p.stat().st_size
+        except OSError:
+            continue
+        if size <= cap:
+            continue
+        tmp = p.with_name(f".{name}.tail")
+        with open(p, "rb") as src, open(tmp, "wb") as dst:
+            src.seek(size - cap)
+            shutil.copyfileobj(src, dst, CHUNK)
+        os.replace(tmp, p)
+        notes.append(f"{name} held {size / 1e6:.0f} MB; its last {max_mb:g} MB are kept (max_output_mb)")
+    return notes
+
+
+def _inside_run_folder(f: str) -> bool:
+    p = Path(f)
+    return not p.is_absolute() and ".." not in p.parts

@@ -204,6 +204,8 @@ def find_function(spec: str, base_dir) -> str | None:
     for i, part in enumerate(module.split(".")):
         try:
             found = importlib.machinery.PathFinder.find_spec(part, path)
+            if found is None and i == 0:      # an installed package (an editable install has its own
+                found = importlib.util.find_spec(part)     # finder); a top-level lookup runs no code
         except (ImportError, ValueError):
             found = None
         if found is None:

@@ -115,8 +115,14 @@ def lsopt_history(path):
 
 
 def stdout_float(path) -> float:
-    """LS-OPT's user-defined response: the last number the extraction printed."""
-    nums = _FLOAT_RE.findall(_text(path))
+    """LS-OPT's user-defined response: the last number the extraction printed (read from the last
+    64 KiB: a long output is not read whole)."""
+    p = Path(path)
+    if not p.is_file():
+        raise ReaderError(f"{p.name}: no such file")
+    with open(p, "rb") as fh:
+        fh.seek(max(0, p.stat().st_size - 65536))
+        nums = _FLOAT_RE.findall(fh.read().decode(errors="replace"))
     if not nums:
         raise ReaderError(f"{Path(path).name}: no number printed")
     return float(nums[-1])

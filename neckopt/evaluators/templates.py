@@ -22,9 +22,22 @@ def fill(text: str, values: dict) -> str:
     return TAG.sub(sub, text)
 
 
+MAX_FIELD = 1000       # the widest field or precision a tag may ask for (a deck line is 80 or 256)
+
+
+def check_format(spec: str | None, name: str = "") -> None:
+    """A ``<<NAME:FORMAT>>`` spec that asks for a field or a precision beyond :data:`MAX_FIELD`
+    characters is an error before anything is formatted (``<<x:10000000000>>`` would take the
+    memory of the machine)."""
+    for digits in re.findall(r"\d+", spec or ""):
+        if int(digits) > MAX_FIELD:
+            raise TemplateError(f"<<{name}:{spec}>>: a field of {digits} characters; at most {MAX_FIELD}")
+
+
 def format_value(value, spec: str | None, name: str = "") -> str:
     if spec is None or spec == "":
         return repr(float(value)) if isinstance(value, float) else str(value)
+    check_format(spec, name)
     try:
         out = format(value, spec)
     except (ValueError, TypeError) as exc:

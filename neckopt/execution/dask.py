@@ -37,8 +37,17 @@ class DaskExecutor(Executor):
 
     def map(self, task, items):
         items = list(items)
-        yield from submit_windowed(self._executor().submit, task, items,
-                                   self.limit or max(len(items), 1), written=written_result)
+        ex = self._executor()
+        yield from submit_windowed(ex.submit, task, items, self.limit or max(len(items), 1), written=written_result,
+                                   health=self._alive, stall_timeout=self.execution.stall_timeout,
+                                   run_timeout=self.execution.timeout)
+
+    def _alive(self) -> bool:
+        """The scheduler knows at least one worker (a scheduler that does not answer: none)."""
+        try:
+            return bool(self._client.scheduler_info(n_workers=-1)["workers"])
+        except Exception:             # the scheduler is gone too
+            return False
 
     def close(self):
         if self._client is not None:

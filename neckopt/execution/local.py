@@ -8,6 +8,7 @@ from typing import Literal
 
 from pydantic import Field
 
+from ..errors import StudyFailed
 from ..evaluators.base import RunResult
 from ..registry import Options
 from .base import Executor, written_result
@@ -44,7 +45,9 @@ class LocalExecutor(Executor):
                 yield i, task(item)
             return
         yield from submit_windowed(self._submit, task, items, self.window,
-                                   written=written_result if self.remote else None)
+                                   written=written_result if self.remote else None,
+                                   stall_timeout=self.execution.stall_timeout,
+                                   run_timeout=self.execution.timeout if self.remote else None)
 
     def close(self):
         if self._pool is not None:
@@ -55,19 +58,30 @@ class LocalExecutor(Executor):
 POLL_S = 5.0    # how often a remote batch with nothing finished looks for results written to run folders
 
 
-def submit_windowed(submit, task, items, window, written=None):
+class ClusterLost(StudyFailed):
+    """A remote backend that cannot run the study's runs any more (no live worker)."""
+
+
+def submit_windowed(submit, task, items, window, written=None, health=None, stall_timeout=None, run_timeout=None):
     """Keep at most ``window`` futures in flight; yield ``(index, result)`` as they finish; on
     exit (normal, error or Ctrl-C) cancel what has not started.  ``written(item, since)``: a
     result written to disk for ``item`` since its submission, taken when its future has not
-    finished ``POLL_S`` s later."""
+    finished ``POLL_S`` s later.  The watchdog fails every unfinished run and raises
+    :class:`ClusterLost` when ``health()`` has been false (no live worker) for ``stall_timeout``
+    s, or, with a ``run_timeout`` the workers enforce, when no run has finished for
+    ``run_timeout + stall_timeout`` s (the workers hang)."""
     pending, submitted, nxt = {}, {}, 0
+    watch = written is not None or health is not None or run_timeout is not None
+    dead_since, progress = None, time.time()
     try:
         while nxt < len(items) or pending:
             while nxt < len(items) and len(pending) < window:
                 submitted[nxt] = time.time()
                 pending[submit(task, items[nxt])] = nxt
                 nxt += 1
-            done, _ = wait(list(pending), timeout=POLL_S if written else None, return_when=FIRST_COMPLETED)
+            done, _ = wait(list(pending), timeout=POLL_S if watch else None, return_when=FIRST_COMPLETED)
+            if done:
+                progress = time.time()
             for fut in done:
                 i = pending.pop(fut)
                 try:
@@ -82,6 +96,26 @@ def submit_windowed(submit, task, items, window, written=None):
                         del pending[fut]
                         fut.cancel()
                         yield i, res
+            now = time.time()
+            stalled = None
+            if health is not None and pending:
+                dead_since = None if health() else (dead_since or now)
+                if dead_since is not None and now - dead_since > stall_timeout:
+                    stalled = f"the cluster has had no live worker for {stall_timeout:g} s (execution.stall_timeout)"
+            if run_timeout is not None and stall_timeout is not None and pending \
+                    and now - progress > run_timeout + stall_timeout:
+                stalled = (f"no run has finished for {now - progress:.0f} s, past the timeout of {run_timeout:g} s "
+                           "and execution.stall_timeout: the workers hang")
+            if stalled:
+                lost = sorted(pending.values()) + list(range(nxt, len(items)))
+                for fut in pending:
+                    fut.cancel()
+                pending.clear()
+                nxt = len(items)
+                for i in lost:
+                    yield i, RunResult("failed", f"{stalled}; the run did not finish")
+                raise ClusterLost(f"{stalled}; its {len(lost)} unfinished runs are recorded as failed. When it "
+                                  "is back, continue with --resume --retry-failed")
     finally:
         for fut in pending:
             fut.cancel()

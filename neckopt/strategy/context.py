@@ -64,9 +64,11 @@ class Context:
         self.retry_failed = retry_failed
         self.retried: list[int] = []     # ids of the stored failed runs run again this session
         self._study_id = None
+        self._first: list[tuple[int, str, str]] = []     # (run, status, message) of this session's first runs
 
     def run_dir(self, run_id: int):
-        """``<output>/runs/<run>/``: an integer id under the output folder, so it cannot escape it."""
+        """``<output>/runs/<run>/``: an integer id under the output folder, so it cannot escape it
+        (``runs`` itself is checked to be a real folder when the study starts)."""
         return self.store.folder / "runs" / str(int(run_id))
 
     def rng(self, *stream):
@@ -126,9 +128,36 @@ class Context:
         key, x, run_id = item
         rec = self._finish(run_id, iteration, role, x, res, attempts)
         records[key] = rec
+        self._fail_fast(rec)
         self.progress({"event": "run", "iteration": iteration, "role": role, "run": run_id,
                        "status": rec.status, "objective": rec.objective, "violation": rec.violation,
                        "message": rec.message, "wall_time": res.wall_time, "interval": res.interval})
+
+    def fail_fast_count(self) -> int:
+        """How many first runs failing alike stop the study (``execution.fail_fast``; 0: never)."""
+        n = self.spec.execution.fail_fast
+        if n != "auto":
+            return int(n)
+        from .base import STRATEGIES
+        return max(3, STRATEGIES.get(self.spec.strategy.type).runs_per_iteration(self.spec))
+
+    def _fail_fast(self, rec):
+        """Stop the study when this session's first runs all failed with one message: a typo in a
+        deck, a missing licence — not a night of solver runs to find out."""
+        n = self.fail_fast_count()
+        if not n or len(self._first) >= n:
+            return
+        self._first.append((rec.id, rec.status, rec.message))
+        if len(self._first) == n and all(st != "ok" for _, st, _ in self._first) \
+                and len({m for _, _, m in self._first}) == 1:
+            from ..errors import StudyFailed
+            first = self._first[0][0]
+            where = self.run_dir(first)
+            raise StudyFailed(
+                f"the first {n} runs all failed with the same message, so the study stopped (execution.fail_fast): "
+                f"{rec.message}" + (f"; run {first}'s files are in {where}" if where.exists() else "")
+                + "; fix the cause and run again (a changed study in a new --output; a fixed solver or licence: "
+                "--resume --retry-failed)")
 
     def _process(self, run_id, iteration, role, x, res: RunResult, ratings=None) -> Record:
         rec = Record(run_id, iteration, role, np.asarray(x, float), res.status, res.message)

@@ -183,6 +183,12 @@ class ExecutionBase(_Strict):
     retry_on: list[Literal["failed", "timeout"]] = Field(["failed", "timeout"], description="statuses that are retried")
     timeout: float | None = Field(None, gt=0, le=MAX_SECONDS,
                                   description="s per run; external commands and Python functions are killed at it")
+    fail_fast: Literal["auto"] | Annotated[int, Field(ge=0, le=1_000_000)] = Field(
+        "auto", description="stop when this many first runs all fail with the same message (auto: the first "
+                            "iteration's runs, at least 3; 0: never)")
+    stall_timeout: float = Field(
+        300.0, gt=0, le=MAX_SECONDS, description="s a remote backend may have no live worker (or, with a timeout, "
+                                                 "a run may go past it) before its unfinished runs fail")
 
 
 class Analysis(_Strict):
@@ -266,7 +272,10 @@ def _build() -> dict:
         bounds: dict[str, tuple[float, float]] = Field(
             default_factory=dict, description="sanity bounds per extract: a value outside fails the run")
         parameter_cards: bool = Field(True, description="rewrite LS-DYNA *PARAMETER values whose names match")
-        allow_outside: bool = Field(False, description="allow templates outside the study file's folder")
+        allow_outside: bool = Field(False, description="allow templates outside the study file's folder, and "
+                                                       "extract and success files outside the run folder")
+        max_output_mb: float = Field(100.0, gt=0, le=1e6, description="a step's stdout and stderr are cut to "
+                                                                      "their last this many MB (the run says so)")
 
 
 

@@ -110,6 +110,28 @@ def dry_run(path, jobs: int | None = None, backend: str | None = None) -> str:
     return "\n".join(lines)
 
 
+def trial(path) -> tuple:
+    """``neckopt check --trial``: the start point run once in a scratch folder, through the
+    study's evaluator, responses and objective.  Returns ``(record, folder)``; the folder (its run
+    folder, the solver's files) is removed when the run succeeded and kept for a look when not."""
+    import shutil
+    import tempfile
+
+    import numpy as np
+    study = load_study(path).with_execution(backend="local", jobs=1)
+    folder = Path(tempfile.mkdtemp(prefix=f"neckopt-trial-{study.spec.name}-"))
+    store = Store(folder)
+    try:
+        ctx = Context(study, store, evaluators.create(study), execution.create(study.spec.execution, folder))
+        x0 = np.array([study.spec.parameters[n].start_value for n in ctx.space.names])
+        rec = ctx.evaluate(x0[None, :], 0, "trial")[0]
+    finally:
+        store.close()
+    if rec.ok:
+        shutil.rmtree(folder, ignore_errors=True)
+    return rec, folder
+
+
 def rebuild_report(folder) -> Path:
     """Rewrite the views, the analysis and ``report.html`` of an output folder (finished or not)."""
     folder = Path(folder)

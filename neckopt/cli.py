@@ -39,8 +39,10 @@ def _parser():
     r.add_argument("--backend", choices=["local", "dask", "slurm"], help="where runs execute (overrides execution.backend)")
     r.add_argument("--dry-run", action="store_true", help="show the first design (and the Slurm job script); run nothing")
     r.add_argument("--quiet", "-q", action="store_true", help="print only the result")
-    c = sub.add_parser("check", help="validate a study file without running it")
+    c = sub.add_parser("check", help="validate a study file without running it (no code of the study runs)")
     c.add_argument("study")
+    c.add_argument("--trial", action="store_true",
+                   help="then run the start point once in a scratch folder and show its responses or why it failed")
     rep = sub.add_parser("report", help="rebuild the report of an output folder")
     rep.add_argument("folder")
     rep.add_argument("--screenshot", action="store_true",
@@ -134,6 +136,21 @@ def _check(args) -> int:
     print(f"{args.study}: ok — {len(s.parameters)} parameters, {len(s.responses)} responses, "
           f"{len(s.objective.terms)} objective terms, {len(s.constraints)} constraints, "
           f"evaluator {s.evaluator.type}, strategy {s.strategy.type}")
+    if not args.trial:
+        return EXIT_OK
+    from .api import trial
+    rec, folder = trial(args.study)
+    point = ", ".join(f"{n} = {v:.6g}" for n, v in zip(s.parameters, rec.x))
+    if not rec.ok:
+        print(f"trial run at the start point ({point}): {rec.status}: {rec.message}\nits files: {folder}",
+              file=sys.stderr)
+        return EXIT_FAILED
+    print(f"trial run at the start point ({point}): ok")
+    for name, v in rec.scalars.items():
+        print(f"  {name} = {v:.6g}")
+    for name, (t, y) in rec.histories.items():
+        print(f"  {name}: history of {len(t)} samples, t {t[0]:.4g} to {t[-1]:.4g}, {y.min():.4g} to {y.max():.4g}")
+    print(f"  objective = {rec.objective:.6g}" + (f", violation = {rec.violation:.3g}" if rec.violation else ""))
     return EXIT_OK
 
 

@@ -128,6 +128,9 @@ if mode == "kill":
 if mode == "sleep":
     import time
     time.sleep(30)
+if mode == "flood":                       # megabytes of output before the result
+    line = "step 123456 residual 1.2345e-06 ERROR-free " + "." * 56 + "\\n"
+    sys.stdout.write(line * (int(args[1]) * 10000))
 deck = open("deck.txt").read()
 with open("argv.json", "w") as f:
     json.dump(args, f)
@@ -152,6 +155,7 @@ def _command_study(tmp_path, command_args, extra_constants=None, name="cmd", **e
         "responses": {"v": {"scalar": "v"}, "y": {"scalar": "y"}},
         "objective": {"terms": [{"type": "response", "response": "v"}]},
         "strategy": {"type": "single_stage", "points": 4, "design": "lhs"},
+        "execution": {"fail_fast": 0},          # the failure tests look at every failed run
     }
     import yaml
     p = tmp_path / f"{name}.yaml"
@@ -268,6 +272,7 @@ def _ccx_study(tmp_path, deck_text, name, extract=None, timeout=None, command=No
         "responses": {"tip": {"scalar": "tip"}},
         "objective": {"terms": [{"type": "response", "response": "tip", "goal": "max"}]},
         "strategy": {"type": "single_stage", "points": 3, "design": "lhs"},
+        "execution": {"fail_fast": 0},          # the failure tests look at every failed run
     }
     import yaml
     p = tmp_path / f"{name}.yaml"
@@ -353,3 +358,56 @@ def test_calculix_design_meets_its_constraint_at_the_independent_optimum(tmp_pat
     mass_star = 7.85e-9 * 100.0 * 5.0 * b_star * 1000.0
     assert res.best.objective == pytest.approx(mass_star, rel=0.01)
     assert res.best.parameters["h"] == pytest.approx(5.0, abs=0.15)
+
+
+def test_a_template_field_wider_than_1000_characters_is_refused_before_it_is_formatted(tmp_path, capsys):
+    """``<<x:10000000000>>`` asked Python for a 10 GB string (MemoryError)."""
+    from neckopt.cli import main
+    from neckopt.evaluators.templates import format_value
+    with pytest.raises(TemplateError, match="a field of 10000000000 characters; at most 1000"):
+        format_value(1.5, "10000000000", "x")
+    with pytest.raises(TemplateError, match="a field of 2000000 characters"):
+        format_value(1.5, ".2000000f", "x")
+    study = _command_study(tmp_path, ["run", "x"])
+    (tmp_path / "deck.txt").write_text("x=<<x:10000000000>>\n")
+    assert main(["check", str(study)]) == 2
+    err = capsys.readouterr().err
+    assert "evaluator.files[0]: deck.txt: <<x:10000000000>>: a field of 10000000000 characters" in err, err
+
+
+def test_megabytes_of_solver_output_are_searched_in_bounded_memory_and_cut_to_their_tail(tmp_path):
+    """A solver printing hundreds of MB was read whole (1.4 GB resident for 300 MB)."""
+    import tracemalloc
+
+    from neckopt.evaluators.command import search_file
+    big = tmp_path / "big.txt"
+    with open(big, "w") as f:
+        for _ in range(60):
+            f.write(("x" * 99 + "\n") * 10000)            # 60 MB
+        f.write("*ERROR in the last line\n")
+    tracemalloc.start()
+    hits = search_file(big, ["*ERROR", "never printed"])
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert hits == {"*ERROR": "*ERROR in the last line"} and peak < 8e6
+    study = _command_study(tmp_path, ["flood", "5"], name="flood", max_output_mb=1.0,
+                           success={"forbid": ["never printed"]})
+    res = neckopt.run_study(study, output=tmp_path / "out")
+    assert set(res.runs["status"]) == {"ok"}
+    assert res.runs["message"].str.contains("stdout.txt held 5 MB; its last 1 MB are kept").all()
+    out = tmp_path / "out" / "runs" / "1" / "stdout.txt"
+    assert out.stat().st_size == 1_000_000 and "value" in out.read_text()[-100:]
+
+
+def test_extract_and_success_files_stay_inside_the_run_folder(tmp_path, capsys):
+    from neckopt.cli import main
+    for key, value, where in (("extract", {"v": {"reader": "stdout_float", "file": "../../../etc/hostname"}},
+                               "evaluator.extract.v.file"),
+                              ("success", {"search": ["/etc/passwd"]}, "evaluator.success.search[0]")):
+        study = _command_study(tmp_path, ["run", "x"], name=f"out-{key}", **{key: value})
+        assert main(["check", str(study)]) == 2
+        err = capsys.readouterr().err
+        assert where in err and "is not a file of the run folder" in err, err
+        text = study.read_text().replace("type: command", "type: command\n  allow_outside: true")
+        study.write_text(text)
+        assert main(["check", str(study)]) == 0, capsys.readouterr().err

@@ -115,7 +115,7 @@ def test_jobs_from_the_command_line_are_bounded_like_the_study_files(tmp_path):
 def test_a_python_function_exceeding_its_timeout_in_worker_processes_is_killed(tmp_path):
     study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="slow", evaluator__options={"delay": 5.0},
                     strategy__type="single_stage", strategy__surface="linear", strategy__design="lhs",
-                    strategy__points=3, execution={"workers": "processes", "jobs": 2, "timeout": 0.5})
+                    strategy__points=3, execution={"workers": "processes", "jobs": 2, "timeout": 0.5, "fail_fast": 0})
     t0 = time.time()
     res = neckopt.run_study(study, output=tmp_path / "out")
     assert time.time() - t0 < 30

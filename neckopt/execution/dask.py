@@ -4,6 +4,8 @@ dies on another worker; ``client.get_executor()`` is a concurrent.futures execut
 windowed submission serves it."""
 from __future__ import annotations
 
+import logging
+
 from pydantic import Field
 
 from ..registry import Options
@@ -27,9 +29,13 @@ class DaskExecutor(Executor):
     def _executor(self):
         if self._client is None:
             from distributed import Client, LocalCluster
+            # futures cancelled when the watchdog gives up are logged by tornado with a traceback
+            logging.getLogger("tornado.application").setLevel(logging.CRITICAL)
             if self.address:
                 self._client = Client(self.address)
             else:
+                # the cluster is ours: its scheduler's and nannies' INFO lines are not the user's news
+                logging.getLogger("distributed").setLevel(logging.ERROR)
                 self._cluster = LocalCluster(n_workers=self.jobs, threads_per_worker=1, processes=True,
                                              host="127.0.0.1", dashboard_address=None, silence_logs=40)
                 self._client = Client(self._cluster)

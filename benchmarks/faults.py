@@ -81,7 +81,7 @@ def kills(tmp: Path, n: int) -> str:
 
 def faults(tmp: Path, backend: dict, label: str) -> str:
     study = _study(tmp, f"faults-{label}", evaluator={"options": {"fault_rate": 0.3, "hang_s": 3.0}},
-                   execution={"timeout": 1.0, **backend})
+                   execution={"timeout": 1.0, **backend}, strategy={"type": "doe", "design": "lhs", "points": 60})
     t0 = time.perf_counter()
     r = _run(study, tmp / f"faults-{label}", timeout=600)
     took = time.perf_counter() - t0

@@ -94,6 +94,11 @@ def main(argv=None) -> int:
     except BrokenPipeError:            # `neckopt run … | head`: the reader left; the results are written
         _discard(sys.stdout)
         return EXIT_BROKEN_PIPE
+    except OSError as exc:             # the environment: a full disk, a read-only folder, a vanished file
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"neckopt: {where}{exc.strerror or exc}; what was recorded before is kept (--resume continues)",
+              file=sys.stderr)
+        return EXIT_INPUT
     finally:
         signal.signal(signal.SIGTERM, previous)
 

@@ -30,7 +30,7 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
-from test_reliability import _mutate  # noqa: E402  (the test's mutator: the benchmark counts what the test asserts)
+from test_reliability import _mutate, take_every_worker  # noqa: E402  (the benchmark counts what the tests assert)
 
 STUDY = ROOT / "studies" / "hartmann3.yaml"
 
@@ -119,13 +119,7 @@ def dask_lost(tmp: Path) -> str:
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         while p.poll() is None and len(_lines(log)) < 3:
             time.sleep(0.01)
-        pids = [n.process.process.pid for n in cluster.workers.values()]
-        cluster.scale(0)
-        for pid in pids:
-            try:
-                os.kill(pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
+        take_every_worker(cluster)
         t0 = time.monotonic()
         _, err = p.communicate(timeout=300)
         took = time.monotonic() - t0

@@ -115,6 +115,17 @@ def test_a_second_driver_on_a_running_study_is_refused_by_the_store_itself(tmp_p
 
 
 # ---------------------------------------------------------------------------- 5. the store deleted or replaced
+def _spoil_while_running(tmp_path, study, log, spoil, *extra):
+    """Run ``study``, call ``spoil(out)`` once it has made 8 runs, return (exit status, stderr)."""
+    out = tmp_path / "out"
+    proc = _start(study, out, *extra)
+    _wait_for(log, 8, proc)
+    spoil(out)
+    _, err = proc.communicate(timeout=60)
+    assert "Traceback" not in err, err
+    return proc.returncode, err
+
+
 @pytest.mark.slow
 def test_a_store_deleted_while_the_study_runs_stops_it_and_keeps_what_was_recorded(tmp_path):
     """Deleting ``neckopt.db`` was noticed only at the end (exit 2 after all runs)."""
@@ -122,12 +133,8 @@ def test_a_store_deleted_while_the_study_runs_stops_it_and_keeps_what_was_record
     log = tmp_path / "evals.log"
     study = _h3(tmp_path, name="h3-del", evaluator__options={"delay": 0.05, "log": str(log)})
     out = tmp_path / "out"
-    proc = _start(study, out)
-    _wait_for(log, 8, proc)
-    (out / "neckopt.db").unlink()
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 2 and "Traceback" not in err, err
-    assert "neckopt.db was deleted while the study ran" in err and "move it to neckopt.db" in err
+    code, err = _spoil_while_running(tmp_path, study, log, lambda out: (out / "neckopt.db").unlink())
+    assert code == 2 and "neckopt.db was deleted while the study ran" in err and "move it to neckopt.db" in err
     saved = sorted(out.glob("neckopt.recovered-*.db"))
     assert len(saved) == 1 and len(logged_points(log)) < reference["evaluations"]
     for f in out.glob("neckopt.db*"):
@@ -143,14 +150,12 @@ def test_a_store_overwritten_in_place_during_a_resume_stops_it_with_a_message(tm
     """Overwriting it during a resume exited 0 and left it malformed."""
     log = tmp_path / "evals.log"
     study = _h3(tmp_path, evaluator__options={"delay": 0.05, "log": str(log)})
-    out = tmp_path / "out"
-    proc = _start(study, out, "--resume")
-    _wait_for(log, 8, proc)
-    with open(out / "neckopt.db", "r+b") as f:          # the same file, other contents
-        f.write(os.urandom(8192))
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 2 and "Traceback" not in err, err
-    assert "neckopt.db was replaced or changed by another program while the study ran" in err
+
+    def overwrite(out):                  # the same file, other contents
+        with open(out / "neckopt.db", "r+b") as f:
+            f.write(os.urandom(8192))
+    code, err = _spoil_while_running(tmp_path, study, log, overwrite, "--resume")
+    assert code == 2 and "neckopt.db was replaced or changed by another program while the study ran" in err
 
 
 # ---------------------------------------------------------------------------- 9. damaged stores, folders
@@ -226,6 +231,18 @@ def test_sigterm_stops_like_ctrl_c_with_exit_143_and_resume_continues(tmp_path):
 
 
 # ---------------------------------------------------------------------------- 6. a cluster without workers
+def take_every_worker(cluster):
+    """Every worker of a LocalCluster gone for good: scaled to none (no nanny brings one back), and
+    any still shutting down killed."""
+    pids = [n.process.process.pid for n in cluster.workers.values()]
+    cluster.scale(0)
+    for pid in pids:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+
+
 @pytest.mark.slow
 def test_a_dask_cluster_whose_workers_all_died_for_good_ends_the_study_within_the_stall_timeout(tmp_path):
     """The study waited for ever in ``submit_windowed`` on a cluster with no live workers (its
@@ -239,13 +256,7 @@ def test_a_dask_cluster_whose_workers_all_died_for_good_ends_the_study_within_th
                     execution={"backend": "dask", "address": cluster.scheduler_address, "stall_timeout": 5})
         proc = _start(study, tmp_path / "out")
         _wait_for(log, 3, proc)
-        pids = [n.process.process.pid for n in cluster.workers.values()]
-        cluster.scale(0)
-        for pid in pids:                  # and were any still shutting down: gone now
-            try:
-                os.kill(pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
+        take_every_worker(cluster)
         t0 = time.monotonic()
         _, err = proc.communicate(timeout=120)
         took = time.monotonic() - t0

@@ -135,7 +135,7 @@ def load_study(path, *, check_evaluator: bool = True) -> Study:
     if not isinstance(data, dict):
         raise StudyError([(fname, 1, "", "a study file is a mapping of keys (name, parameters, evaluator, ...)")])
     infinite = [(fname, _line_of(lines, p), dotted(p), f"{v!r} is not a finite number; every number in a study "
-                 "file is finite") for p, v in _walk_numbers(data, ()) if not math.isfinite(v)]
+                 "file is finite") for p, v in _leaves(data, (), float) if not math.isfinite(v)]
     if infinite:
         raise StudyError(infinite)
     try:
@@ -254,7 +254,7 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
     # placeholders in evaluator settings
     known = set(s.parameters) | set(s.constants)
     raw_eval = s.evaluator.model_dump(mode="python")
-    for path, value in _walk_strings(raw_eval, ("evaluator",)):
+    for path, value in _leaves(raw_eval, ("evaluator",), str):
         if "{" in value or "}" in value:
             m = PLACEHOLDER.match(value)
             if not m:
@@ -360,26 +360,16 @@ def _check_target(study, ref, path, add):
         add(path, f"column {col!r} not in target {tname!r}; columns: {', '.join(map(str, cols))}")
 
 
-def _walk_numbers(obj, path):
-    if isinstance(obj, float):
-        yield path, obj
-    elif isinstance(obj, dict):
+def _leaves(obj, path, kind):
+    """``(key path, value)`` of every value of type ``kind`` inside ``obj``."""
+    if isinstance(obj, dict):
         for k, v in obj.items():
-            yield from _walk_numbers(v, path + (k,))
-    elif isinstance(obj, list):
-        for i, v in enumerate(obj):
-            yield from _walk_numbers(v, path + (i,))
-
-
-def _walk_strings(obj, path):
-    if isinstance(obj, str):
-        yield path, obj
-    elif isinstance(obj, dict):
-        for k, v in obj.items():
-            yield from _walk_strings(v, path + (k,))
+            yield from _leaves(v, path + (k,), kind)
     elif isinstance(obj, (list, tuple)):
         for i, v in enumerate(obj):
-            yield from _walk_strings(v, path + (i,))
+            yield from _leaves(v, path + (i,), kind)
+    elif isinstance(obj, kind):
+        yield path, obj
 
 
 def _check_evaluator(study: Study, fname: str) -> list:

@@ -1,12 +1,46 @@
-"""Turn an evaluator's RunResult into the study's responses (DESIGN.md §3 ``responses``)."""
+"""Turn an evaluator's RunResult into the study's responses (DESIGN.md §3 ``responses``): history
+channels, scalars, scalars derived from a history (``from``/``op``), responses computed by an
+expression of other responses (``expression``), and the study's composites."""
 from __future__ import annotations
+
+import functools
 
 import numpy as np
 
+from .expressions import Expression, ExpressionError, History
 
-def extract(responses: dict, run) -> tuple[dict, dict, str | None]:
+
+@functools.lru_cache(maxsize=4096)
+def compiled(text: str) -> Expression:
+    return Expression(text)
+
+
+def expression_order(exprs: dict) -> list:
+    """The names of ``exprs`` (name -> Expression) so that each comes after those it reads;
+    ``ValueError`` naming a cycle."""
+    done, order, visiting = set(), [], set()
+
+    def visit(n, chain):
+        if n in done:
+            return
+        if n in visiting:
+            raise ValueError(f"{' -> '.join(chain + [n])}: expressions that read each other")
+        visiting.add(n)
+        for m in sorted(exprs[n].names & set(exprs)):
+            visit(m, chain + [n])
+        visiting.discard(n)
+        done.add(n)
+        order.append(n)
+    for n in exprs:
+        visit(n, [])
+    return order
+
+
+def extract(responses: dict, run, values: dict | None = None, composites: dict | None = None) -> tuple[dict, dict, str | None]:
     """``(scalars, histories, problem)``: scalar responses ``{name: float}``, history responses
-    ``{name: (t, y)}``; ``problem`` says why the run cannot be used (missing or non-finite)."""
+    ``{name: (t, y)}``; ``problem`` says why the run cannot be used (missing or non-finite).
+    ``values``: the run's parameters, constants and dependent variables, which expressions may
+    read; ``composites``: name -> expression text, computed last (scalars)."""
     scalars, histories = {}, {}
     for name, r in responses.items():
         if r.history is not None:
@@ -29,6 +63,24 @@ def extract(responses: dict, run) -> tuple[dict, dict, str | None]:
         if not np.isfinite(v):
             return {}, {}, f"response {name!r} is not finite ({v})"
         scalars[name] = v
+    derived = {n: compiled(r.expression) for n, r in responses.items() if r.expression is not None}
+    derived.update({n: compiled(text) for n, text in (composites or {}).items()})
+    if derived:
+        env = {**(values or {}), **scalars, **{n: History(t, y) for n, (t, y) in histories.items()}}
+        for name in expression_order(derived):
+            try:
+                v = derived[name].evaluate(env)
+            except ExpressionError as exc:
+                return {}, {}, f"response {name!r}: {exc}"
+            if isinstance(v, History):
+                if not (np.all(np.isfinite(v.t)) and np.all(np.isfinite(v.y))):
+                    return {}, {}, f"response {name!r}: its history has non-finite values"
+                histories[name] = (v.t, v.y)
+            elif not np.isfinite(v):
+                return {}, {}, f"response {name!r} is not finite ({v})"
+            else:
+                scalars[name] = v
+            env[name] = v
     return scalars, histories, None
 
 

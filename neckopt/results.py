@@ -112,7 +112,8 @@ def write_views(folder, store: Store, study) -> Views:
 
 
 def scalar_responses(spec) -> list[str]:
-    return [n for n, r in spec.responses.items() if r.kind == "scalar"]
+    """The scalar columns of a run: its scalar responses, then the composites."""
+    return [n for n, r in spec.responses.items() if r.kind == "scalar"] + list(spec.composites)
 
 
 @dataclass

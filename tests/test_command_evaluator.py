@@ -375,6 +375,7 @@ def test_a_template_field_wider_than_1000_characters_is_refused_before_it_is_for
     assert "evaluator.files[0]: deck.txt: <<x:10000000000>>: a field of 10000000000 characters" in err, err
 
 
+@pytest.mark.slow
 def test_megabytes_of_solver_output_are_searched_in_bounded_memory_and_cut_to_their_tail(tmp_path):
     """A solver printing hundreds of MB was read whole (1.4 GB resident for 300 MB)."""
     import tracemalloc

@@ -7,7 +7,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "neckopt"
 
 #: stage of a module (the first matching prefix); a module may import its own stage and below
 STAGES = [
-    (0, ("errors", "fileio", "registry", "placeholders", "space", "terms", "metrics", "examples", "__init__")),
+    (0, ("errors", "fileio", "registry", "placeholders", "space", "terms", "metrics", "expressions", "examples",
+         "__init__")),
     (1, ("surrogate", "doe", "optimize", "evaluators", "execution", "headneck", "responses")),
     (2, ("objectives",)),
     (3, ("study",)),

@@ -159,6 +159,7 @@ def test_a_store_overwritten_in_place_during_a_resume_stops_it_with_a_message(tm
 
 
 # ---------------------------------------------------------------------------- 9. damaged stores, folders
+@pytest.mark.slow
 def test_damaged_empty_and_unwritable_stores_and_folders_are_messages(tmp_path):
     study = _h3(tmp_path)
     cases = {}
@@ -195,6 +196,7 @@ def test_a_planted_runs_link_is_refused_and_nothing_behind_it_is_touched(tmp_pat
     assert (victim / "1" / "precious.txt").read_text() == "keep me"
 
 
+@pytest.mark.slow
 def test_a_full_disk_is_a_message_and_what_was_recorded_stays(tmp_path):
     """The output file system refuses writes beyond 200 kB (RLIMIT_FSIZE, as a full disk does)."""
     import resource
@@ -268,6 +270,7 @@ def test_a_dask_cluster_whose_workers_all_died_for_good_ends_the_study_within_th
 
 
 # ---------------------------------------------------------------------------- 13. check runs no code
+@pytest.mark.slow
 def test_check_does_not_run_the_study_module_and_run_says_it_does(tmp_path):
     marker = tmp_path / "imported"
     (tmp_path / "sideeffect.py").write_text(
@@ -279,6 +282,7 @@ def test_check_does_not_run_the_study_module_and_run_says_it_does(tmp_path):
     assert run_cli("run", study, "--output", tmp_path / "out").returncode == 0 and marker.exists()
 
 
+@pytest.mark.slow
 def test_check_trial_runs_the_start_point_once_and_shows_its_responses_or_why_it_failed(tmp_path):
     r = run_cli("check", "--trial", STUDIES / "twin-oscillator.yaml")
     assert r.returncode == 0 and "trial run at the start point (k = 1750, c = 27.5, k3 = 1e+06): ok" in r.stdout

@@ -20,7 +20,7 @@ def _backend(type_: str):
 
 def check_settings(study) -> list[tuple[tuple, str]]:
     settings = study.spec.evaluator
-    names = set(study.spec.parameters) | set(study.spec.constants)
+    names = set(study.spec.parameters) | set(study.spec.constants) | set(study.spec.dependent)
     return _backend(settings.type).check(settings, study.base_dir, names=names)
 
 

@@ -188,6 +188,8 @@ def call_with_timeout(fn, timeout: float) -> RunResult:
     t0 = time.perf_counter()
     pid = os.fork()
     if pid == 0:                                           # the child: evaluate, leave the result, exit
+        import faulthandler
+        faulthandler.disable()            # a crash here is the run's failure, reported by the parent
         code = 0
         try:
             with open(path, "wb") as f:

@@ -49,6 +49,13 @@ class Composite:
         s = study.spec
         self.terms = [TERMS.get(t.type).build(t, study, term_name(t, i)) for i, t in enumerate(s.objective.terms)]
         self.scalar_responses = [n for n, r in s.responses.items() if r.kind == "scalar"]
+        self.names = list(s.parameters)
+        self.inputs = study.inputs
+        self.composites = {}                  # name -> Expression, in the order they are computed
+        if s.composites:
+            from ..responses import compiled, expression_order
+            exprs = {n: compiled(t) for n, t in s.composites.items()}
+            self.composites = {n: exprs[n] for n in expression_order(exprs)}
         self.constraints = []
         for c in s.constraints:
             base = c.name or f"{c.response}"
@@ -137,6 +144,8 @@ class SurrogateObjective:
 
     def __init__(self, composite: Composite, curves: dict, scalars: dict):
         self.terms, self.cons = composite.terms, composite.constraints
+        self.composites = getattr(composite, "composites", {})
+        self._names, self._inputs = getattr(composite, "names", []), getattr(composite, "inputs", None)
         self.surfaces = {**curves, **scalars}
         self.scalar_names, self.term_names = list(scalars), [t.name for t in self.terms]
         first = next(iter(self.surfaces.values()))
@@ -181,13 +190,28 @@ class SurrogateObjective:
 
     def predict(self, x) -> dict:
         if not self._stacked:
-            return {k: np.atleast_1d(s.predict(np.asarray(x, float))) for k, s in self.surfaces.items()}
-        from ..terms import model_matrix
-        row = model_matrix(self.region.to_unit(x)[None, :], self.E)[0] @ self._C
-        return {k: row[s] for k, s in self._slices.items()}
+            pred = {k: np.atleast_1d(s.predict(np.asarray(x, float))) for k, s in self.surfaces.items()}
+        else:
+            from ..terms import model_matrix
+            row = model_matrix(self.region.to_unit(x)[None, :], self.E)[0] @ self._C
+            pred = {k: row[s] for k, s in self._slices.items()}
+        return self._with_composites(pred, x) if self.composites else pred
+
+    def _with_composites(self, pred: dict, x) -> dict:
+        """The composites computed from the predicted scalar responses at ``x`` (LS-OPT computes
+        composites from the response surfaces, never fits one to a composite)."""
+        env = {**self._inputs(dict(zip(self._names, map(float, x)))),
+               **{k: float(v[0]) for k, v in pred.items() if k in self.scalar_names}}
+        for name, expr in self.composites.items():
+            env[name] = expr.evaluate(env)
+            pred[name] = np.atleast_1d(env[name])
+        return pred
 
     def predict_outputs(self, X, names) -> dict:
         """Predictions of the named outputs only at many points (the history surfaces are the big ones)."""
+        if set(names) & set(self.composites):           # composites: point by point from the predictions
+            rows = [self.predict(x) for x in np.atleast_2d(X)]
+            return {k: np.array([r[k] for r in rows]).reshape(len(rows), -1) for k in names}
         if not self._stacked:
             return {k: np.asarray(self.surfaces[k].predict(X)).reshape(len(X), -1) for k in names}
         from ..terms import model_matrix
@@ -229,11 +253,21 @@ class SurrogateObjective:
 
     def jacobian(self, x) -> dict:
         if not self._stacked:
-            return {k: np.atleast_2d(s.gradient(np.asarray(x, float))) for k, s in self.surfaces.items()}
-        from ..terms import model_gradient
-        G = model_gradient(self.region.to_unit(x), self.E) * (2.0 / self.region.width)[None, :]
-        J = self._C.T @ G
-        return {k: J[s] for k, s in self._slices.items()}
+            jac = {k: np.atleast_2d(s.gradient(np.asarray(x, float))) for k, s in self.surfaces.items()}
+        else:
+            from ..terms import model_gradient
+            G = model_gradient(self.region.to_unit(x), self.E) * (2.0 / self.region.width)[None, :]
+            J = self._C.T @ G
+            jac = {k: J[s] for k, s in self._slices.items()}
+        for name in self.composites:                    # central differences of the composites
+            h = 1e-6 * self.region.width
+            cols = []
+            for k in range(len(x)):
+                e = np.zeros(len(x))
+                e[k] = h[k]
+                cols.append((self.predict(x + e)[name][0] - self.predict(x - e)[name][0]) / (2 * h[k]))
+            jac[name] = np.array(cols)[None, :]
+        return jac
 
     def fun(self, x) -> float:
         if self._stacked and self._mse is not None:

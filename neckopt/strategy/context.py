@@ -114,9 +114,17 @@ class Context:
         return True
 
     def _run(self, todo, records, iteration, role):
-        jobs = [Job(self.space.as_dict(x), self.run_dir(run_id), self.identity(run_id, key)) for key, x, run_id in todo]
+        jobs = [Job(self.design(x), self.run_dir(run_id), self.identity(run_id, key)) for key, x, run_id in todo]
         for i, res, attempts in self.executor.run(self.evaluator, jobs):
             self._accept(todo[i], res, attempts, records, iteration, role)
+
+    def design(self, x) -> dict:
+        """What the evaluator gets for the point ``x``: the parameters and the dependent variables."""
+        params = self.space.as_dict(x)
+        if not self.spec.dependent:
+            return params
+        values = self.study.inputs(params)
+        return {**params, **{n: values[n] for n in self.spec.dependent}}
 
     def identity(self, run_id: int, key: str) -> dict:
         """What a run's result file must say it belongs to: this study, this run, this point."""
@@ -163,7 +171,8 @@ class Context:
         rec = Record(run_id, iteration, role, np.asarray(x, float), res.status, res.message)
         if not res.ok:
             return rec
-        scalars, histories, problem = extract(self.spec.responses, res)
+        scalars, histories, problem = extract(self.spec.responses, res, self.study.inputs(self.space.as_dict(x)),
+                                              self.spec.composites)
         if problem is None:
             try:
                 terms, obj, viol = self.composite.evaluate_run(scalars, histories)

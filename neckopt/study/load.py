@@ -16,7 +16,9 @@ import pydantic
 from ..errors import NeckoptError, StudyError
 from ..fileio import digest, hash_json
 from ..objectives import TERMS, term_name
+from ..expressions import Expression, ExpressionError
 from ..placeholders import PLACEHOLDER
+from ..responses import expression_order
 from .spec import study_spec_model
 from .yamlload import dotted, load_yaml
 
@@ -42,6 +44,17 @@ class Study:
 
     def term_names(self) -> list[str]:
         return [term_name(t, i) for i, t in enumerate(self.spec.objective.terms)]
+
+    def inputs(self, params: dict) -> dict:
+        """What a run's expressions and evaluator see besides its responses: the constants, the
+        parameters and the dependent variables computed from them (in their order)."""
+        values = {**self.spec.constants, **params}
+        if self.spec.dependent:
+            from ..responses import compiled, expression_order
+            deps = {n: compiled(t) for n, t in self.spec.dependent.items()}
+            for n in expression_order(deps):
+                values[n] = deps[n].evaluate(values)
+        return values
 
     def line_of(self, path: tuple) -> int | None:
         """The line of ``path`` (or of its nearest parent) in the study file."""
@@ -107,6 +120,10 @@ class Study:
             "the ratings": None if s.ratings is None else [dump(r) for r in s.ratings],
             "the strategy (other than iterations, budget, tolerance)": strategy,
         }
+        if s.dependent:
+            sections["the dependent variables"] = s.dependent
+        if s.composites:
+            sections["the composites"] = s.composites
         return {k: hash_json(v) for k, v in sections.items()}
 
 
@@ -251,8 +268,18 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
     for name in sorted(clash):
         add(("constants", name), f"{name!r} is both a parameter and a constant")
 
+    # dependent variables: expressions of parameters, constants and each other (no cycle)
+    inputs = set(s.parameters) | set(s.constants) | set(s.dependent)
+    for name in sorted((set(s.dependent) & (set(s.parameters) | set(s.constants)))):
+        add(("dependent", name), f"{name!r} is both a dependent variable and a parameter or constant")
+    deps = _expressions(s.dependent, inputs, ("dependent",), add)
+    try:
+        expression_order(deps)
+    except ValueError as exc:
+        add(("dependent",), str(exc))
+
     # placeholders in evaluator settings
-    known = set(s.parameters) | set(s.constants)
+    known = inputs
     raw_eval = s.evaluator.model_dump(mode="python")
     for path, value in _leaves(raw_eval, ("evaluator",), str):
         if "{" in value or "}" in value:
@@ -262,7 +289,32 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
             elif m.group(1) not in known:
                 add(path, f"placeholder {value!r} names no parameter or constant; known: {', '.join(sorted(known))}")
 
-    # responses
+    # responses by expression: they read other responses and the inputs; their kind follows
+    derived = _expressions({n: r.expression for n, r in s.responses.items() if r.expression is not None},
+                           set(s.responses) | inputs, ("responses",), add, key="expression")
+    kinds = {n: r.kind for n, r in s.responses.items()}
+    try:
+        for n in expression_order(derived):
+            try:
+                kinds[n] = derived[n].kind(kinds)
+                s.responses[n]._kind = kinds[n]
+            except ExpressionError as exc:
+                add(("responses", n, "expression"), str(exc))
+    except ValueError as exc:
+        add(("responses",), str(exc))
+    # composites: scalars of the responses (of any case), the inputs and each other
+    for name in sorted(set(s.composites) & (set(s.responses) | inputs)):
+        add(("composites", name), f"{name!r} is both a composite and a response, parameter or constant")
+    scalar_names = {n for n, k in kinds.items() if k == "scalar"}
+    comps = _expressions(s.composites, scalar_names | set(kinds) | inputs | set(s.composites), ("composites",), add)
+    try:
+        for n in expression_order(comps):
+            if comps[n].kind(kinds) != "scalar":
+                add(("composites", n), f"a composite is a scalar; {s.composites[n]!r} gives a history")
+    except (ValueError, ExpressionError) as exc:
+        add(("composites",), str(exc))
+    kinds.update({n: "scalar" for n in s.composites})
+
     for rname, r in s.responses.items():
         if r.from_ is not None:
             src = s.responses.get(r.from_)
@@ -299,12 +351,12 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
     names_seen: dict = {}
     for i, term in enumerate(s.objective.terms):
         base = ("objective", "terms", i)
-        r = s.responses.get(term.response)
+        kind = kinds.get(term.response)
         needs = TERMS.get(term.type).needs
-        if r is None:
-            add(base + ("response",), f"unknown response {term.response!r}; responses: {', '.join(s.responses)}")
-        elif r.kind != needs:
-            add(base + ("response",), f"a {term.type!r} term needs a {needs} response; {term.response!r} is a {r.kind}")
+        if kind is None:
+            add(base + ("response",), f"unknown response {term.response!r}; responses: {', '.join(kinds)}")
+        elif kind != needs:
+            add(base + ("response",), f"a {term.type!r} term needs a {needs} response; {term.response!r} is a {kind}")
         if getattr(term, "target", None) is not None:
             _check_target(study, term.target, base + ("target",), add)
         n = term_name(term, i)
@@ -320,10 +372,10 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
         _check_target(study, rt.target, ("ratings", i, "target"), add)
 
     for i, c in enumerate(s.constraints):
-        r = s.responses.get(c.response)
-        if r is None:
-            add(("constraints", i, "response"), f"unknown response {c.response!r}; responses: {', '.join(s.responses)}")
-        elif r.kind != "scalar":
+        kind = kinds.get(c.response)
+        if kind is None:
+            add(("constraints", i, "response"), f"unknown response {c.response!r}; responses: {', '.join(kinds)}")
+        elif kind != "scalar":
             add(("constraints", i, "response"), f"constraints apply to scalar responses; {c.response!r} is a history")
 
     from ..strategy.base import STRATEGIES
@@ -345,6 +397,18 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
     if not problems and check_evaluator:
         problems += _check_evaluator(study, fname)
     return problems
+
+
+def _expressions(texts: dict, known: set, where: tuple, add, key=None) -> dict:
+    """``{name: Expression}`` of the texts that parse and name only ``known`` names (the rest are
+    problems at their lines)."""
+    out = {}
+    for name, text in texts.items():
+        try:
+            out[name] = Expression(text, known - {name})
+        except ExpressionError as exc:
+            add(where + (name,) + ((key,) if key else ()), str(exc))
+    return out
 
 
 def _check_target(study, ref, path, add):

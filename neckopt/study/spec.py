@@ -14,7 +14,7 @@ from __future__ import annotations
 import copy
 from typing import Annotated, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, create_model, model_validator
 
 from .. import registry
 from ..registry import NamesOf, Options as _Strict
@@ -93,7 +93,8 @@ class HeadneckEvaluator(BaseModel):
 
 
 class Response(_Strict):
-    """What is read from each run: a history channel, a scalar, or a scalar derived from a history."""
+    """What is read from each run: a history channel, a scalar, a scalar derived from a history,
+    or an expression of other responses (a scalar or a history: the loader works out which)."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True, allow_inf_nan=False)
     history: str | None = None
@@ -103,12 +104,15 @@ class Response(_Strict):
     at: float | None = Field(None, description="time in s for op: at")
     t_min: float | None = Field(None, description="op over the history from this time on, s")
     t_max: float | None = Field(None, description="op over the history up to this time, s (e.g. NIC max in the first 0.1 s)")
+    expression: str | None = Field(None, description="an expression of other responses, parameters and constants, "
+                                                     "e.g. 'max(head_rot) - min(head_rot)' or 'derivative(disp)'")
+    _kind: str = PrivateAttr("scalar")      # of an expression: set by the loader from what it reads
 
     @model_validator(mode="after")
     def _check(self):
-        given = [k for k in ("history", "scalar", "from_") if getattr(self, k) is not None]
+        given = [k for k in ("history", "scalar", "from_", "expression") if getattr(self, k) is not None]
         if len(given) != 1:
-            raise ValueError("give exactly one of 'history', 'scalar' or 'from'")
+            raise ValueError("give exactly one of 'history', 'scalar', 'from' or 'expression'")
         if self.from_ is not None:
             if self.op is None:
                 raise ValueError("'from' needs 'op' (max, min, at, integral, final)")
@@ -122,6 +126,8 @@ class Response(_Strict):
 
     @property
     def kind(self) -> str:
+        if self.expression is not None:
+            return self._kind
         return "history" if self.history is not None else "scalar"
 
 
@@ -322,8 +328,15 @@ def _build() -> dict:
         seed: int = Field(0, ge=0)
         parameters: dict[Annotated[str, Field(pattern=NAME)], Parameter] = Field(min_length=1)
         constants: dict[Annotated[str, Field(pattern=NAME)], float | int | str | bool] = Field(default_factory=dict)
+        dependent: dict[Annotated[str, Field(pattern=NAME)], str] = Field(
+            default_factory=dict, description="variables computed from parameters and constants by expression, "
+                                              "usable like parameters in templates and evaluator settings")
         evaluator: EvaluatorSpec
         responses: dict[Annotated[str, Field(pattern=NAME)], Response] = Field(min_length=1)
+        composites: dict[Annotated[str, Field(pattern=NAME)], str] = Field(
+            default_factory=dict, description="scalars computed by expression from the responses (of any case), "
+                                              "parameters and constants; on the metamodel from the predicted "
+                                              "responses; usable in objective terms and constraints")
         targets: dict[Annotated[str, Field(pattern=NAME)], Target] = Field(default_factory=dict)
         objective: Objective
         constraints: list[Constraint] = Field(default_factory=list)

@@ -1,0 +1,144 @@
+"""The expression language: its functions against closed forms, what it refuses, and derived
+responses, composites and dependent variables through a study."""
+import numpy as np
+import pytest
+import yaml
+from conftest import QUICK_ASA, STUDIES, variant
+
+import neckopt
+from neckopt.expressions import Expression, ExpressionError, History
+from neckopt.metrics import cfc_filter
+
+T = np.linspace(0.0, 1.0, 1001)
+SQ = History(T, T ** 2)
+
+
+@pytest.mark.parametrize("text,expected", [
+    ("integral(h)", 1 / 3), ("at(derivative(h), 0.5)", 1.0), ("max(h) - min(h)", 1.0), ("final(h) + initial(h)", 1.0),
+    ("mean(h)", 1 / 3), ("at(h * 2 + 1, 0.5)", 1.5), ("integral(crossplot(h, h * 3))", 1.5),
+    ("sqrt(16) + abs(-2) + max(1, 7, 3) + log(exp(2))", 15.0), ("2 if integral(h) > 0.3 else 5", 2.0),
+    ("(a > b) + (a < b)", 1.0), ("a ** 2 % 7", 2.0),
+], ids=lambda v: str(v))
+def test_expression_values_against_closed_forms(text, expected):
+    """∫t² = 1/3; d(t²)/dt = 2t; ∫y dx of y = 3x along x = t²: 3/2; and plain arithmetic."""
+    value = Expression(text).evaluate({"h": SQ, "a": 3.0, "b": 1.0})
+    assert value == pytest.approx(expected, rel=1e-5)
+
+
+def test_cfc_in_an_expression_is_the_j211_filter():
+    y = np.sin(2 * np.pi * 5 * T) + 0.2 * np.sin(2 * np.pi * 300 * T)
+    out = Expression("cfc(a, 60)").evaluate({"a": History(T, y)})
+    assert isinstance(out, History) and np.allclose(out.y, cfc_filter(y, T[1] - T[0], 60))
+
+
+@pytest.mark.parametrize("text,fragment", [
+    ("x.__class__", "not allowed"), ("x.y.z", "attribute access is not allowed"), ("x[0]", "Subscript"),
+    ("__import__('os')", "unknown function '__import__'"), ("open('f')", "unknown function 'open'"),
+    ("[x for x in y]", "ListComp"), ("lambda: 1", "Lambda"), ("'text'", "only numbers"), ("f(x=1)", "unknown function"),
+    ("1 +", "cannot read"), ("(x := 2)", "NamedExpr"),
+])
+def test_what_an_expression_may_not_do(text, fragment):
+    with pytest.raises(ExpressionError, match=fragment.replace("(", r"\(").replace("[", r"\[")):
+        Expression(text)
+
+
+def test_errors_at_evaluation_are_expression_errors():
+    with pytest.raises(ExpressionError, match="ZeroDivisionError"):
+        Expression("1 / x").evaluate({"x": 0.0})
+    with pytest.raises(ExpressionError, match=r"outside the history \(0 to 1 s\)"):
+        Expression("at(h, 2)").evaluate({"h": SQ})
+    with pytest.raises(ExpressionError, match="different time bases"):
+        Expression("h + g").evaluate({"h": SQ, "g": History(T[::2], T[::2])})
+
+
+def _oscillator(tmp_path, **changes):
+    return variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="expr", strategy__iterations=2, **QUICK_ASA, **changes)
+
+
+def test_derived_responses_composites_and_dependent_variables_in_a_study(tmp_path):
+    study = _oscillator(tmp_path, dependent={"k_sum": "k + 1e-3 * k3"},
+                        responses={"disp": {"history": "disp"}, "acc": {"history": "acc"},
+                                   "acc_peak": {"from": "acc", "op": "max"},
+                                   "swing": {"expression": "max(disp) - min(disp)"},
+                                   "vel": {"expression": "derivative(disp)"},
+                                   "vel_peak": {"expression": "max(vel)"},
+                                   "stiff": {"expression": "k_sum / c"}},
+                        composites={"score": "2 * swing + acc_peak / 100", "twice": "score * 2"},
+                        constraints=[{"response": "score", "upper": 10.0}])
+    s = neckopt.load_study(study).spec
+    assert s.responses["vel"].kind == "history" and s.responses["swing"].kind == "scalar"
+    res = neckopt.run_study(study, output=tmp_path / "out")
+    runs = res.runs[res.runs["status"] == "ok"]
+    fold = neckopt.open_results(tmp_path / "out")
+    for _, row in runs.head(4).iterrows():
+        t, d = fold.history(row["run"], "disp")
+        assert row["swing"] == pytest.approx(d.max() - d.min(), rel=1e-12)
+        assert row["vel_peak"] == pytest.approx(np.gradient(d, t).max())      # a history by expression, reduced
+        assert row["stiff"] == pytest.approx((row["k"] + 1e-3 * row["k3"]) / row["c"])
+        assert row["score"] == pytest.approx(2 * row["swing"] + row["acc_peak"] / 100)      # the composite, by hand
+        assert row["twice"] == pytest.approx(2 * row["score"])
+
+
+@pytest.mark.slow
+def test_a_composite_constraint_is_met_on_the_metamodel_as_on_the_runs(tmp_path):
+    """The two-bar truss with its two stress limits as one composite, max(stress1, stress2) <= 1:
+    the same optimum as SLSQP on the true functions (the surfaces model the stresses; the
+    composite is computed from their predictions)."""
+    from scipy.optimize import minimize
+
+    from neckopt.examples.analytic import two_bar_truss_f, two_bar_truss_g
+    ref = minimize(two_bar_truss_f, [2, 1], method="SLSQP", bounds=[(0.2, 4), (0.1, 1.6)],
+                   constraints={"type": "ineq", "fun": lambda x: 1 - two_bar_truss_g(x)})
+    spec = {"name": "truss-composite",
+            "parameters": {"x1": {"lower": 0.2, "upper": 4.0, "start": 2.0}, "x2": {"lower": 0.1, "upper": 1.6, "start": 1.0}},
+            "evaluator": {"type": "python", "function": "neckopt.examples.analytic:two_bar_truss"},
+            "responses": {"weight": {"scalar": "weight"}, "stress1": {"scalar": "stress1"}, "stress2": {"scalar": "stress2"}},
+            "composites": {"stress": "max(stress1, stress2)"},
+            "objective": {"terms": [{"type": "response", "response": "weight"}]},
+            "constraints": [{"response": "stress", "upper": 1.0}],
+            "strategy": {"type": "srsm", "iterations": 15, "surface": "quadratic"},
+            "analysis": {"report": False}}
+    p = tmp_path / "truss.yaml"
+    p.write_text(yaml.safe_dump(spec))
+    res = neckopt.run_study(p, output=tmp_path / "out")
+    best = res.runs.set_index("run").loc[res.best.run]
+    assert res.best.feasible and best["stress"] == pytest.approx(max(best["stress1"], best["stress2"]))
+    assert best["stress"] <= 1.0 + 1e-6 and res.best.objective == pytest.approx(ref.fun, rel=0.01)
+
+
+@pytest.mark.parametrize("change,where,fragment", [
+    ({"responses": {"disp": {"history": "disp"}, "acc": {"history": "acc"}, "acc_peak": {"expression": "max(ac)"}}},
+     "responses.acc_peak.expression", "unknown name ac"),
+    ({"composites": {"x": "1 +"}}, "composites.x", "cannot read"),
+    ({"composites": {"x": "derivative(disp)"}}, "composites.x", "a composite is a scalar"),
+    ({"composites": {"a": "b + 1", "b": "a * 2"}}, "composites", "expressions that read each other"),
+    ({"dependent": {"k": "2 * c"}}, "dependent.k", "both a dependent variable and a parameter"),
+    ({"dependent": {"t2": "open('x')"}}, "dependent.t2", "unknown function 'open'"),
+])
+def test_expression_mistakes_are_located_errors(tmp_path, capsys, change, where, fragment):
+    from neckopt.cli import main
+    study = _oscillator(tmp_path, **change)
+    assert main(["check", str(study)]) == 2
+    err = capsys.readouterr().err
+    assert f": {where}: " in err and fragment in err and "Traceback" not in err, err
+
+
+def test_a_dependent_variable_fills_a_template(tmp_path):
+    """``<<t2>>`` where ``t2 = 2*x`` (LS-OPT's dependent variables in an input deck)."""
+    import json
+    import sys
+    (tmp_path / "deck.txt").write_text("x=<<x:.10g>> t2=<<t2:.10g>>\n")
+    (tmp_path / "solver.py").write_text("import re\nd = open('deck.txt').read()\n"
+                                        "print(float(re.search('t2=(\\\\S+)', d).group(1)))\n")
+    spec = {"name": "dep", "parameters": {"x": {"lower": 0.0, "upper": 2.0}}, "dependent": {"t2": "2 * x"},
+            "evaluator": {"type": "command", "files": ["deck.txt"], "copy": ["solver.py"],
+                          "command": [sys.executable, "solver.py"], "extract": {"v": {"reader": "stdout_float"}}},
+            "responses": {"v": {"scalar": "v"}}, "objective": {"terms": [{"type": "response", "response": "v"}]},
+            "strategy": {"type": "doe", "design": "lhs", "points": 3}, "analysis": {"report": False}}
+    p = tmp_path / "dep.yaml"
+    p.write_text(json.dumps(spec))
+    res = neckopt.run_study(p, output=tmp_path / "out")
+    assert np.allclose(res.runs["v"], 2 * res.runs["x"])
+    deck = (tmp_path / "out" / "runs" / "1" / "deck.txt").read_text()
+    x = float(res.runs.set_index("run").loc[1, "x"])
+    assert deck == f"x={x:.10g} t2={2 * x:.10g}\n"

@@ -6,6 +6,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from . import __version__
@@ -67,7 +68,7 @@ def summary(store: Store, runs: pd.DataFrame, iterations: pd.DataFrame, paramete
     per_it = {str(int(k)): int(v) for k, v in failed.groupby("iteration").size().items()}
     out = {
         "best": None if best is None else {
-            "parameters": {n: float(best[n]) for n in parameter_names},
+            "parameters": {n: _value(best[n]) for n in parameter_names},
             "objective": float(best["objective"]),
             "run": int(best["run"]),
             "feasible": feasible(best["violation"]),
@@ -84,8 +85,17 @@ def summary(store: Store, runs: pd.DataFrame, iterations: pd.DataFrame, paramete
     }
     if not iterations.empty:
         last = iterations.iloc[-1]
-        out["final_optimum"] = {n: float(last[n]) for n in parameter_names if n in last and pd.notna(last[n])}
+        out["final_optimum"] = {n: _value(last[n]) for n in parameter_names if n in last and pd.notna(last[n])}
     return out
+
+
+def _value(v):
+    """A parameter value as JSON gives it back: a choice's name, an integer, or a float."""
+    if isinstance(v, str):
+        return v
+    if isinstance(v, (int, np.integer)) and not isinstance(v, bool):
+        return int(v)
+    return float(v)
 
 
 @dataclass

@@ -30,6 +30,15 @@ class Region:
     def from_unit(self, z) -> np.ndarray:
         return self.centre + 0.5 * np.asarray(z, float) * self.width
 
+    def to_unit_axis(self, k: int, values) -> np.ndarray:
+        """The allowed ``values`` of variable ``k`` inside the region, in normalised coordinates
+        (the nearest one when none lies inside)."""
+        v = np.asarray(values, float)
+        inside = v[(v >= self.lower[k] - 1e-12 * self.width[k]) & (v <= self.upper[k] + 1e-12 * self.width[k])]
+        if not len(inside):
+            inside = v[[np.argmin(np.abs(v - self.centre[k]))]]
+        return 2.0 * (inside - self.centre[k]) / self.width[k]
+
     def contains(self, x, tol: float = 1e-12) -> np.ndarray:
         x = np.atleast_2d(x)
         w = self.width * tol
@@ -38,18 +47,55 @@ class Region:
 
 @dataclass(frozen=True)
 class Space:
-    """The design space: parameter names and their bounds."""
+    """The design space: parameter names, their bounds and, for integer, discrete and categorical
+    parameters, the allowed values (``levels``; a categorical parameter's are the indices of its
+    ``choices``).  Points are arrays of numbers; :meth:`as_dict` gives the values the evaluator
+    sees (a choice by name, an integer as an int)."""
 
     names: tuple[str, ...]
     lower: np.ndarray
     upper: np.ndarray
+    levels: tuple = ()          # per parameter: None or a sorted array of allowed values
+    choices: tuple = ()         # per parameter: None or the list of named options
+    integer: tuple = ()         # per parameter: the values are ints
 
     @classmethod
     def from_study(cls, spec) -> "Space":
         names = tuple(spec.parameters)
-        lo = np.array([spec.parameters[n].lower for n in names], float)
-        hi = np.array([spec.parameters[n].upper for n in names], float)
-        return cls(names, lo, hi)
+        ps = [spec.parameters[n] for n in names]
+        lo = np.array([p.lower for p in ps], float)
+        hi = np.array([p.upper for p in ps], float)
+        levels = tuple(None if p.levels is None else np.array(p.levels, float) for p in ps)
+        return cls(names, lo, hi, levels, tuple(p.choices for p in ps), tuple(p.type == "integer" for p in ps))
+
+    @property
+    def discrete(self) -> list[int]:
+        """The indices of the parameters that take only listed values."""
+        return [i for i, lv in enumerate(self.levels) if lv is not None]
+
+    @property
+    def min_width(self) -> np.ndarray:
+        """The narrowest region per parameter: a discrete parameter's widest gap between allowed
+        values (so that a region holds two of them and a surface can tell them apart), else 0."""
+        return np.array([0.0 if lv is None else float(np.max(np.diff(lv))) for lv in self.levels]) \
+            if self.levels else np.zeros(len(self.names))
+
+    def snap(self, X) -> np.ndarray:
+        """Each discrete coordinate of the points ``X`` moved to its nearest allowed value (the lower
+        one on a tie)."""
+        X = np.array(X, float)
+        out = np.atleast_2d(X).copy()
+        for i in self.discrete:
+            lv = self.levels[i]
+            j = np.clip(np.searchsorted(lv, out[:, i]), 1, len(lv) - 1)
+            lower_is_nearer = out[:, i] - lv[j - 1] <= lv[j] - out[:, i]
+            out[:, i] = np.where(lower_is_nearer, lv[j - 1], lv[j])
+        return out.reshape(X.shape)
+
+    def from_dict(self, values: dict) -> np.ndarray:
+        """The point of stored parameter values (a choice's name becomes its index)."""
+        return np.array([self.choices[i].index(values[n]) if self.choices and self.choices[i] is not None
+                         else values[n] for i, n in enumerate(self.names)], float)
 
     @property
     def n(self) -> int:
@@ -66,7 +112,7 @@ class Space:
         ``trim`` cuts what sticks out (bayes_opt's SequentialDomainReductionTransformer).
         """
         centre = np.asarray(centre, float)
-        width = np.minimum(np.asarray(width, float), self.upper - self.lower)
+        width = np.minimum(np.maximum(np.asarray(width, float), self.min_width), self.upper - self.lower)
         lo, hi = centre - 0.5 * width, centre + 0.5 * width
         if boundary == "shift":
             shift = np.where(lo < self.lower, self.lower - lo, 0.0) + np.where(hi > self.upper, self.upper - hi, 0.0)
@@ -75,4 +121,12 @@ class Space:
         return Region(lo, hi)
 
     def as_dict(self, x) -> dict:
-        return {n: float(v) for n, v in zip(self.names, x)}
+        out = {}
+        for i, (n, v) in enumerate(zip(self.names, x)):
+            if self.choices and self.choices[i] is not None:
+                out[n] = self.choices[i][int(round(float(v)))]
+            elif self.integer and self.integer[i]:
+                out[n] = int(round(float(v)))
+            else:
+                out[n] = float(v)
+        return out

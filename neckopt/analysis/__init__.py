@@ -34,7 +34,10 @@ def analyze(ctx, folder, runs=None) -> dict:
     names = list(spec.parameters)
     terms = study.term_names()
     runs = study_runs(store, study) if runs is None else runs
-    ok = runs[runs["status"] == "ok"]
+    ok = runs[runs["status"] == "ok"].copy()
+    for n, p in spec.parameters.items():         # a choice counts by its index (its order in 'choices')
+        if p.type == "categorical":
+            ok[n] = [p.choices.index(v) for v in ok[n]]
     cols = names + scalar_responses(spec) + terms + ["objective"]
     out = {}
     for method in spec.analysis.correlation:

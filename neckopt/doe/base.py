@@ -24,6 +24,7 @@ class Design(ABC):
 
     Options: type[Options] | None = None      # its block in the study's strategy, if any
     options_key: str | None = None            # the name of that block
+    discrete_aware = False                    # ``make`` takes ``axes`` (allowed values per variable)
 
     @classmethod
     def fixed_count(cls, n: int, term_set: str, options) -> int | None:
@@ -50,11 +51,13 @@ DESIGNS = Registry("design", {
 
 
 def make_design(kind: str, region, n_points: int, term_set: str, rng, *, fixed=None, exclude=None,
-                options=None) -> np.ndarray:
+                options=None, levels=None) -> np.ndarray:
     """New design points (physical units) for the region; ``fixed`` (physical) are points that
     are already part of the design (a ``d_optimal`` design complements them) and ``exclude``
     points that must not be proposed again.  ``options``: the design's options block (default:
-    its defaults)."""
+    its defaults).  ``levels``: per variable ``None`` or its allowed values (discrete variables):
+    a design with ``axes`` in its signature chooses from them (D-optimal picks from the discrete
+    candidates), any other has its points moved to the nearest allowed value."""
     design = DESIGNS.get(kind)
     if options is None and design.Options is not None:
         options = design.Options()
@@ -62,5 +65,20 @@ def make_design(kind: str, region, n_points: int, term_set: str, rng, *, fixed=N
     rng = np.random.default_rng(rng)
     fixed_z = None if fixed is None or len(fixed) == 0 else region.to_unit(np.atleast_2d(fixed))
     exclude_z = None if exclude is None or len(exclude) == 0 else region.to_unit(np.atleast_2d(exclude))
-    z = design.make(n, n_points, term_set, rng, fixed=fixed_z, exclude=exclude_z, options=options)
+    axes = None
+    if levels is not None and any(lv is not None for lv in levels):
+        axes = [None if lv is None else region.to_unit_axis(k, lv) for k, lv in enumerate(levels)]
+    kw = {"axes": axes} if axes is not None and design.discrete_aware else {}
+    z = design.make(n, n_points, term_set, rng, fixed=fixed_z, exclude=exclude_z, options=options, **kw)
+    if axes is not None:
+        z = snap_to_axes(z, axes)
     return region.from_unit(z)
+
+
+def snap_to_axes(Z, axes) -> np.ndarray:
+    """Each coordinate with allowed values moved to the nearest of them."""
+    Z = np.array(Z, float)
+    for k, ax in enumerate(axes):
+        if ax is not None:
+            Z[:, k] = ax[np.argmin(np.abs(Z[:, k][:, None] - ax[None, :]), axis=1)]
+    return Z

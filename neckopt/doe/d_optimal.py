@@ -32,16 +32,25 @@ class DOptimal(Design):
 
     Options = DOptimalOptions
     options_key = "d_optimal"
+    discrete_aware = True
 
     @classmethod
-    def make(cls, n, n_points, term_set, rng, *, fixed=None, exclude=None, options=None):
+    def make(cls, n, n_points, term_set, rng, *, fixed=None, exclude=None, options=None, axes=None):
         E = exponents(term_set, n)
         n_fixed = 0 if fixed is None else len(fixed)
         levels = options.levels
         # a grid with room to choose: at least twice as many candidates as points
         while levels < 11 and levels ** n < 2 * (n_points + n_fixed) and (levels + 2) ** n <= options.max_candidates:
             levels += 2
-        cand = candidate_grid(n, levels, options.max_candidates, rng)
+        if axes is not None:             # discrete variables: their allowed values are the grid's axes
+            grid = [np.linspace(-1.0, 1.0, levels) if a is None else np.asarray(a, float) for a in axes]
+            if np.prod([len(g) for g in grid], dtype=float) <= options.max_candidates:
+                cand = np.array(np.meshgrid(*grid, indexing="ij")).reshape(n, -1).T
+            else:
+                from .base import snap_to_axes
+                cand = np.unique(snap_to_axes(candidate_grid(n, levels, options.max_candidates, rng), axes), axis=0)
+        else:
+            cand = candidate_grid(n, levels, options.max_candidates, rng)
         res = select(cand, n_points, E, fixed=fixed, exclude=exclude, restarts=options.restarts, rng=rng)
         return cand[res.indices]
 

@@ -41,8 +41,8 @@ class Strategy(ABC):
 
     @classmethod
     def check(cls, spec) -> list[tuple[tuple, str]]:
-        """Problems of the strategy block against the rest of the study, found before any run:
-        ``[(key path under strategy, message)]``."""
+        """Problems of the strategy against the rest of the study, found before any run:
+        ``[(key path, message)]``."""
         return []
 
     @abstractmethod

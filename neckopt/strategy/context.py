@@ -199,7 +199,7 @@ class Context:
     def record(self, row) -> Record:
         """The Record of a finished store row (responses re-derived from the raw results)."""
         params = json.loads(row["params"])
-        x = np.array([params[n] for n in self.space.names], float)
+        x = self.space.from_dict(params)
         res = RunResult(row["status"], row["message"], json.loads(row["raw_scalars"]),
                         self.store.histories(row["id"]) if row["status"] == "ok" else {}, row["wall_time"] or 0.0)
         # the stored ratings, not recomputed (ISO 18571 at 10 kHz is the costly part of a record)

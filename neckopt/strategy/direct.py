@@ -70,20 +70,19 @@ class Direct(Strategy):
 
     def _study(self):
         import optuna
-        from optuna.distributions import FloatDistribution
         optuna.logging.set_verbosity(optuna.logging.WARNING)
         st, space = self.st, self.space
         sampler = make_sampler(st.sampler, int(self.ctx.rng(0, 2000).integers(2 ** 31)), st.batch)
         study = optuna.create_study(sampler=sampler, direction="minimize")
-        dists = {n: FloatDistribution(float(lo), float(hi)) for n, lo, hi in zip(space.names, space.lower, space.upper)}
-        study.enqueue_trial(dict(zip(space.names, map(float, self.start_point()))))
+        dists = {n: distribution(self.spec.parameters[n]) for n in space.names}
+        study.enqueue_trial(space.as_dict(self.start_point()))
         return study, dists
 
     def _ask(self, study, dists, k):
         st = self.st
         m = min(st.batch, st.budget - (k - 1) * st.batch)
         trials = [study.ask(dists) for _ in range(m)]
-        return trials, np.array([[t.params[n] for n in self.space.names] for t in trials])
+        return trials, np.array([self.space.from_dict(t.params) for t in trials])
 
     def first_design(self):
         study, dists = self._study()
@@ -123,6 +122,19 @@ class Direct(Strategy):
         if best is None:
             return Outcome(f"no successful run in {st.budget} evaluations", rounds, failed=True)
         return Outcome(f"used the budget of {st.budget} evaluations ({rounds} rounds of up to {st.batch})", rounds)
+
+
+def distribution(p):
+    """The optuna distribution of a parameter: a float range, an int range, or the listed values
+    or choices."""
+    from optuna.distributions import CategoricalDistribution, FloatDistribution, IntDistribution
+    if p.type == "integer":
+        return IntDistribution(int(p.lower), int(p.upper))
+    if p.type == "discrete":
+        return CategoricalDistribution(list(p.values))
+    if p.type == "categorical":
+        return CategoricalDistribution(list(p.choices))
+    return FloatDistribution(float(p.lower), float(p.upper))
 
 
 def penalised(r) -> float:

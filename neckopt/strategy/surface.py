@@ -20,6 +20,7 @@ from pydantic import Field
 from ..doe import DESIGNS, DesignError, make_design
 from ..objectives import better, best_record
 from ..optimize import OPTIMIZERS, minimize
+from ..optimize.discrete import discrete_optimum
 from ..registry import NamesOf, Options
 from ..surrogate import SURFACES, design_terms, fit_surfaces, min_points
 from ..terms import n_terms
@@ -106,14 +107,23 @@ class SurfaceStrategy(Strategy):
         if st.design == "user" and st.points_file is None:
             raise ValueError("design 'user' needs 'points_file'")
 
+    #: the surfaces of this strategy need numbers; a categorical parameter is refused
+    categorical = False
+
     @classmethod
     def check(cls, spec):
-        """A design that makes a fixed number of points cannot meet another ``points``."""
+        """A design that makes a fixed number of points cannot meet another ``points``; a
+        categorical parameter has no order a surface could be fitted over."""
         st, n = spec.strategy, len(spec.parameters)
+        named = [p for p, v in spec.parameters.items() if v.type == "categorical"]
+        if named and not cls.categorical:
+            return [(("parameters", p), f"a categorical parameter cannot be used by strategy {st.type!r}: its "
+                                        "surfaces need numbers; use strategy direct or doe, or discrete values")
+                    for p in named]
         kind = "d_optimal" if st.design == "user" else st.design
         fixed = DESIGNS.get(kind).fixed_count(n, design_terms(st.surface), design_options(st, kind))
         if fixed is not None and st.points != "auto" and int(st.points) != fixed:
-            return [(("points",), f"a {kind} design of {n} parameters for a {st.surface} surface makes {fixed} "
+            return [(("strategy", "points"), f"a {kind} design of {n} parameters for a {st.surface} surface makes {fixed} "
                                   f"points; 'points: {st.points}' cannot be met (leave points out, or choose "
                                   "another design)")]
         return []
@@ -159,7 +169,8 @@ class SurfaceStrategy(Strategy):
         fixed = np.array([_x(r) for r in plan.fixed]) if len(plan.fixed) else None
         return make_design(plan.design, plan.region, plan.n_new, plan.term_set, rng, fixed=fixed,
                            exclude=np.array(exclude) if len(exclude) else None,
-                           options=design_options(st, plan.design))
+                           options=design_options(st, plan.design),
+                           levels=self.space.levels if self.space.discrete else None)
 
     def first_design(self):
         """The first design as the first iteration makes it, the start run assumed successful."""
@@ -231,6 +242,10 @@ class SurfaceStrategy(Strategy):
             opt = minimize(model.problem(), st.optimizer, x0=np.clip(x_prev, region.lower, region.upper),
                            rng=ctx.rng(k, 1000), options=optimizer_options(st))
             x_opt = np.clip(opt.x, region.lower, region.upper)
+            if space.discrete:                          # the continuous optimum, then a discrete search
+                x_opt, how = discrete_optimum(model.problem(), x_opt, space.levels, st.lfopc.model_dump())
+                opt.message += f"; {how}"
+                opt.fun = model.fun(x_opt)
             verify = ctx.evaluate(x_opt[None, :], k, "verify")[0]
             n_failed += int(not verify.ok)
             f_cur = verify.objective if verify.ok else float("nan")
@@ -346,7 +361,7 @@ def iteration_row(ctx, k, region, x_opt, predicted, verify, design_change, objec
     row.update({f"lower_{n}": float(v) for n, v in zip(names, region.lower)})
     row.update({f"upper_{n}": float(v) for n, v in zip(names, region.upper)})
     if x_opt is not None:
-        row.update({n: float(v) for n, v in zip(names, x_opt)})
+        row.update(ctx.space.as_dict(x_opt))
     row["predicted_objective"] = float(predicted) if predicted is not None else None
     row["computed_objective"] = (float(verify.objective) if verify is not None and verify.ok else None)
     row["design_change"] = design_change

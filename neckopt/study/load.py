@@ -380,7 +380,7 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
 
     from ..strategy.base import STRATEGIES
     for path, message in STRATEGIES.get(s.strategy.type).check(s):
-        add(("strategy",) + tuple(path), message)
+        add(tuple(path), message)
 
     if s.strategy.points_file is not None and not (study.base_dir / s.strategy.points_file).is_file():
         add(("strategy", "points_file"), f"points file not found: {s.strategy.points_file}")

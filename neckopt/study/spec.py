@@ -26,13 +26,48 @@ MAX_SECONDS = 1e7               # a timeout (115 days)
 
 
 class Parameter(_Strict):
-    """A continuous design variable."""
+    """A design variable: continuous (``lower``, ``upper``), ``type: integer`` (integer bounds),
+    discrete (``values``: the allowed numbers) or categorical (``choices``: named options, for
+    ``direct`` and ``doe`` strategies).  A discrete or categorical parameter's bounds are its
+    smallest and largest value (a categorical one's the indices of its choices)."""
 
     lower: float
     upper: float
-    start: float | None = Field(None, description="start point; defaults to the centre of the bounds")
+    type: Literal["continuous", "integer", "discrete", "categorical"] = "continuous"
+    values: list[float] | None = Field(None, description="discrete: the allowed values (at least 2)")
+    choices: list[str | float] | None = Field(None, description="categorical: the options (at least 2)")
+    start: float | str | None = Field(None, description="start point; defaults to the centre of the bounds "
+                                                        "(the nearest allowed value, the first choice)")
     range: float | None = Field(None, gt=0, description="initial subregion width; defaults to upper - lower")
     unit: str | None = Field(None, description="unit shown in the report's axis labels, e.g. 1/rad, s")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _bounds_of_a_set(cls, data):
+        """``values`` and ``choices`` give the bounds (and the type); they are not given as well."""
+        if not isinstance(data, dict):
+            return data
+        out = dict(data)
+        for key, kind in (("values", "discrete"), ("choices", "categorical")):
+            if data.get(key) is None:
+                continue
+            if "lower" in data or "upper" in data:
+                raise ValueError(f"give '{key}' or 'lower'/'upper', not both: the {key} are the bounds")
+            if data.get("type", kind) != kind:
+                raise ValueError(f"'{key}' makes a {kind} parameter, not {data['type']!r}")
+            items = data[key]
+            if not isinstance(items, list) or len(items) < 2 or len(set(map(str, items))) != len(items):
+                raise ValueError(f"'{key}' needs at least 2 distinct entries")
+            out["type"] = kind
+            if kind == "discrete":
+                try:
+                    nums = sorted(float(v) for v in items)
+                except (TypeError, ValueError):
+                    raise ValueError("'values' are numbers; named options are 'choices'") from None
+                out["values"], out["lower"], out["upper"] = nums, nums[0], nums[-1]
+            else:
+                out["lower"], out["upper"] = 0.0, float(len(items) - 1)
+        return out
 
     @model_validator(mode="after")
     def _check(self):
@@ -43,8 +78,23 @@ class Parameter(_Strict):
         if self.upper - self.lower < 1e-12 * max(1.0, abs(self.lower), abs(self.upper)):
             raise ValueError(f"upper - lower ({self.upper - self.lower:g}) is too narrow for the bounds' magnitude; "
                              "rescale the parameter or make it a constant")
-        if self.start is not None and not self.lower <= self.start <= self.upper:
-            raise ValueError(f"start ({self.start}) must lie within [lower, upper] = [{self.lower}, {self.upper}]")
+        if self.type == "integer" and (self.lower != int(self.lower) or self.upper != int(self.upper)):
+            raise ValueError(f"an integer parameter has integer bounds (got {self.lower:g}, {self.upper:g})")
+        if (self.values is not None) != (self.type == "discrete") or (self.choices is not None) != (self.type == "categorical"):
+            raise ValueError(f"a {self.type} parameter " + ("needs 'values'" if self.type == "discrete" else
+                             "needs 'choices'" if self.type == "categorical" else "takes neither 'values' nor 'choices'"))
+        if self.start is not None:
+            if self.type == "categorical":
+                if self.start not in self.choices:
+                    raise ValueError(f"start ({self.start!r}) must be one of the choices {self.choices}")
+            elif isinstance(self.start, str):
+                raise ValueError(f"start ({self.start!r}) must be a number")
+            elif not self.lower <= self.start <= self.upper:
+                raise ValueError(f"start ({self.start}) must lie within [lower, upper] = [{self.lower}, {self.upper}]")
+            elif self.type == "discrete" and self.start not in self.values:
+                raise ValueError(f"start ({self.start}) must be one of the values {self.values}")
+            elif self.type == "integer" and self.start != int(self.start):
+                raise ValueError(f"start ({self.start}) of an integer parameter must be an integer")
         if self.range is not None and self.range > self.upper - self.lower:
             raise ValueError(f"range ({self.range}) must not exceed upper - lower ({self.upper - self.lower})")
         if self.range is not None and self.range < MIN_RANGE_FRACTION * (self.upper - self.lower):
@@ -53,8 +103,24 @@ class Parameter(_Strict):
         return self
 
     @property
+    def levels(self):
+        """The allowed numeric values (indices for a categorical parameter), or ``None``."""
+        if self.type == "continuous":
+            return None
+        if self.type == "discrete":
+            return list(self.values)
+        return [float(v) for v in range(int(self.lower), int(self.upper) + 1)]
+
+    @property
     def start_value(self) -> float:
-        return 0.5 * (self.lower + self.upper) if self.start is None else self.start
+        """The start point as a number (a categorical parameter: its choice's index)."""
+        if self.type == "categorical":
+            return float(self.choices.index(self.start)) if self.start is not None else 0.0
+        if self.start is not None:
+            return float(self.start)
+        centre = 0.5 * (self.lower + self.upper)
+        levels = self.levels
+        return centre if levels is None else min(levels, key=lambda v: (abs(v - centre), v))
 
     @property
     def range_value(self) -> float:

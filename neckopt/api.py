@@ -8,7 +8,7 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
-from . import evaluators, execution, strategy
+from . import evaluators, strategy
 from .analysis import analyze
 from .errors import NeckoptError, StudyFailed
 from .report import write_report
@@ -16,6 +16,7 @@ from .results import Best, Results, open_results, write_views
 from .fileio import write_atomic
 from .store import Store
 from .strategy import Context
+from .strategy.context import close_workers, workers
 from .study import Study, load_study
 
 
@@ -51,7 +52,7 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
     out = Path(output) if output is not None else default_output(study)
     store = Store(out)
     state = "interrupted"
-    executor = evaluator = None
+    evs, exs = {}, {}
     try:
         _claim(store, study, out, resume)
         if retry_failed:
@@ -59,10 +60,9 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
         write_atomic(out / "study.yaml", study_as_run(study))
         if not study.spec.analysis.report:      # an earlier session's report would not match these runs
             (out / "report.html").unlink(missing_ok=True)
-        executor = execution.create(study.spec.execution, out)
-        evaluator = evaluators.create(study)
-        ctx = Context(study, store, evaluator, executor,
-                      progress=_with_views(progress, out, store, study), retry_failed=retry_failed)
+        evs, exs = workers(study, out)
+        ctx = Context(study, store, evs, exs, progress=_with_views(progress, out, store, study),
+                      retry_failed=retry_failed)
         try:
             outcome = strategy.run(ctx)
         except StudyFailed as exc:           # recorded: the runs so far, the reason; then the message
@@ -75,10 +75,7 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
         store.set_meta(state=state, stop_reason=outcome.stop_reason)
         _analysis_and_report(ctx, out, write_views(out, store, study), report=study.spec.analysis.report)
     finally:
-        if state == "interrupted" and evaluator is not None:
-            evaluator.abort()               # a solver still running in a thread would hold up the exit
-        if executor is not None:
-            executor.close()
+        close_workers(evs, exs, abort=state == "interrupted")   # a solver still running in a thread would hold up the exit
         if state == "interrupted" and not store.lost:
             store.set_meta(state="interrupted", stop_reason="interrupted")
             write_views(out, store, study)
@@ -121,11 +118,13 @@ def trial(path) -> tuple:
     study = load_study(path).with_execution(backend="local", jobs=1)
     folder = Path(tempfile.mkdtemp(prefix=f"neckopt-trial-{study.spec.name}-"))
     store = Store(folder)
+    evs, exs = workers(study, folder)
     try:
-        ctx = Context(study, store, evaluators.create(study), execution.create(study.spec.execution, folder))
+        ctx = Context(study, store, evs, exs)
         x0 = np.array([study.spec.parameters[n].start_value for n in ctx.space.names])
         rec = ctx.evaluate(x0[None, :], 0, "trial")[0]
     finally:
+        close_workers(evs, exs)
         store.close()
     if rec.ok:
         shutil.rmtree(folder, ignore_errors=True)

@@ -39,7 +39,7 @@ def runs_frame(store: Store, parameter_names, response_names, term_names, rating
 def study_runs(store: Store, study) -> pd.DataFrame:
     """The runs table of a study (DESIGN.md §4 ``runs.csv``)."""
     spec = study.spec
-    return runs_frame(store, list(spec.parameters), scalar_responses(spec), study.term_names(), rating_columns(spec))
+    return runs_frame(store, list(spec.parameters), scalar_responses(study), study.term_names(), rating_columns(spec))
 
 
 def iterations_frame(store: Store) -> pd.DataFrame:
@@ -121,9 +121,9 @@ def write_views(folder, store: Store, study) -> Views:
     return Views(summ, runs, its)
 
 
-def scalar_responses(spec) -> list[str]:
-    """The scalar columns of a run: its scalar responses, then the composites."""
-    return [n for n, r in spec.responses.items() if r.kind == "scalar"] + list(spec.composites)
+def scalar_responses(study) -> list[str]:
+    """The scalar columns of a run: its scalar responses (of every case), then the composites."""
+    return [n for n, r in study.responses.items() if r.kind == "scalar"] + list(study.spec.composites)
 
 
 @dataclass

@@ -35,6 +35,9 @@ CREATE TABLE IF NOT EXISTS histories (run INTEGER NOT NULL, name TEXT NOT NULL, 
 CREATE TABLE IF NOT EXISTS members (iteration INTEGER NOT NULL, run INTEGER NOT NULL, role TEXT NOT NULL,
     PRIMARY KEY (iteration, run, role));
 CREATE TABLE IF NOT EXISTS iterations (k INTEGER PRIMARY KEY, data TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS case_runs (run INTEGER NOT NULL, "case" TEXT NOT NULL, status TEXT NOT NULL,
+    message TEXT NOT NULL DEFAULT '', raw_scalars TEXT NOT NULL DEFAULT '{}', wall_time REAL,
+    attempts INTEGER NOT NULL DEFAULT 0, finished REAL, PRIMARY KEY (run, "case"));
 """
 
 
@@ -196,22 +199,42 @@ class Store:
                     (key, iteration, role, _json(params), time.time()))
                 return int(cur.lastrowid)
             self.db.execute("UPDATE runs SET status='running', message='' WHERE id=?", (row["id"],))
-            self.db.execute("DELETE FROM histories WHERE run=?", (row["id"],))
             return int(row["id"])
 
     def finish_run(self, run_id, *, status, message, raw_scalars, responses, terms, objective, violation,
-                   wall_time, attempts, histories: dict, ratings=None):
+                   wall_time, attempts, histories: dict | None, ratings=None):
         with self._write():
             self.db.execute(
                 "UPDATE runs SET status=?, message=?, raw_scalars=?, responses=?, terms=?, ratings=?, objective=?,"
                 " violation=?, wall_time=?, attempts=?, finished=? WHERE id=?",
                 (status, message, _json(raw_scalars), _json(responses), _json(terms), _json(ratings or {}),
                  objective, violation, wall_time, attempts, time.time(), run_id))
+            if histories is None:          # a study with load cases stores them case by case
+                return
             self.db.execute("DELETE FROM histories WHERE run=?", (run_id,))
             self.db.executemany(
                 "INSERT INTO histories (run, name, t, y) VALUES (?, ?, ?, ?)",
                 [(run_id, name, np.asarray(t, "<f8").tobytes(), np.asarray(y, "<f8").tobytes())
                  for name, (t, y) in histories.items()])
+
+    def finish_case(self, run_id, case: str, *, status, message, raw_scalars, histories: dict, wall_time, attempts):
+        """One case's result of a run (a study with load cases): its status and raw scalars, its
+        histories under ``case.channel`` beside the run's other cases'."""
+        with self._write():
+            self.db.execute(
+                'INSERT OR REPLACE INTO case_runs (run, "case", status, message, raw_scalars, wall_time, attempts, finished)'
+                " VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                (run_id, case, status, message, _json(raw_scalars), wall_time, attempts, time.time()))
+            self.db.execute("DELETE FROM histories WHERE run=? AND substr(name, 1, ?) = ?",
+                            (run_id, len(case) + 1, f"{case}."))
+            self.db.executemany(
+                "INSERT INTO histories (run, name, t, y) VALUES (?, ?, ?, ?)",
+                [(run_id, f"{case}.{name}", np.asarray(t, "<f8").tobytes(), np.asarray(y, "<f8").tobytes())
+                 for name, (t, y) in histories.items()])
+
+    def case_runs(self, run_id) -> dict:
+        """``{case: row}`` of the cases a run has results of."""
+        return {r["case"]: r for r in self.db.execute('SELECT * FROM case_runs WHERE run=?', (run_id,))}
 
     def add_member(self, iteration, run_id, role):
         self.last_iteration = max(self.last_iteration, iteration)

@@ -38,7 +38,7 @@ def analyze(ctx, folder, runs=None) -> dict:
     for n, p in spec.parameters.items():         # a choice counts by its index (its order in 'choices')
         if p.type == "categorical":
             ok[n] = [p.choices.index(v) for v in ok[n]]
-    cols = names + scalar_responses(spec) + terms + ["objective"]
+    cols = names + scalar_responses(study) + terms + ["objective"]
     out = {}
     for method in spec.analysis.correlation:
         R, P = correlation(ok, names, cols, method)
@@ -50,7 +50,7 @@ def analyze(ctx, folder, runs=None) -> dict:
     level = spec.analysis.confidence
     if recs:
         X = np.array([r.x for r in recs])
-        ys = {n: [r.scalars[n] for r in recs] for n in scalar_responses(spec)}
+        ys = {n: [r.scalars[n] for r in recs] for n in scalar_responses(study)}
         ys.update({t: [r.terms[t] for r in recs] for t in terms})
         ys["objective"] = [r.objective for r in recs]
         an = anova_table(X, ys, region, names, level)

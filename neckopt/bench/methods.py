@@ -4,7 +4,6 @@ reduction), each on a :class:`~neckopt.strategy.Context` in its own folder."""
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import hashlib
 import logging
 import math
@@ -54,8 +53,7 @@ def iterations_within(study, budget: int) -> int:
 
 # --------------------------------------------------------------------------- one method, one seed
 def _variant(study, **spec_updates):
-    spec = study.spec.model_copy(update=spec_updates)
-    return dataclasses.replace(study, spec=spec)
+    return study.with_spec(**spec_updates)
 
 
 def _with_noise(study, noise):
@@ -105,17 +103,16 @@ def run_method(study, method, k, budget, batch, noise, folder):
 def _context(study, folder, wrap_evaluator=None, progress=None):
     """A Context on a store in ``folder`` with the study's evaluator (optionally wrapped) and
     executor, closed afterwards."""
-    from .. import evaluators, execution
     from ..strategy import Context
+    from ..strategy.context import close_workers, workers
     folder.mkdir(parents=True, exist_ok=True)
     store = Store(folder)
-    evaluator = evaluators.create(study)
-    executor = execution.create(study.spec.execution, folder)
+    evs, exs = workers(study, folder)
     try:
-        yield Context(study, store, wrap_evaluator(evaluator) if wrap_evaluator else evaluator, executor,
-                      progress=progress)
+        shown = {c: wrap_evaluator(ev) for c, ev in evs.items()} if wrap_evaluator else evs
+        yield Context(study, store, shown, exs, progress=progress)
     finally:
-        executor.close()
+        close_workers(evs, exs)
         store.close()
 
 

@@ -18,25 +18,33 @@ def _backend(type_: str):
     return getattr(importlib.import_module(module), cls)
 
 
-def check_settings(study) -> list[tuple[tuple, str]]:
-    settings = study.spec.evaluator
+def check_settings(study, case=None) -> list[tuple[tuple, str]]:
+    """Problems of a case's evaluator settings (default: the study's one case)."""
+    case = case or study.cases[0]
     names = set(study.spec.parameters) | set(study.spec.constants) | set(study.spec.dependent)
-    return _backend(settings.type).check(settings, study.base_dir, names=names)
+    return _backend(case.evaluator.type).check(case.evaluator, study.base_dir, names=names)
 
 
 def input_digests(study) -> dict[str, str]:
-    """``{what: digest}`` of the files and code the study's evaluator reads besides its settings."""
-    return _backend(study.spec.evaluator.type).inputs(study.spec.evaluator, study.base_dir)
+    """``{what: digest}`` of the files and code the study's evaluators read besides their settings
+    (every case's; a file several cases read counts once)."""
+    out = {}
+    for case in study.cases:
+        digests = _backend(case.evaluator.type).inputs(case.evaluator, study.base_dir)
+        out.update({k if out.get(k, v) == v else f"{k} (case {case.name})": v for k, v in digests.items()})
+    return out
 
 
-def create(study) -> Evaluator:
-    """The study's evaluator; settings it cannot be made from are a located study error."""
-    s = study.spec
+def create(study, case=None) -> Evaluator:
+    """A case's evaluator (default: the study's one case); settings it cannot be made from are a
+    located study error."""
+    case = case or study.cases[0]
     try:
-        return _backend(s.evaluator.type)(s.evaluator, study.base_dir, constants=s.constants, timeout=s.execution.timeout)
+        return _backend(case.evaluator.type)(case.evaluator, study.base_dir, constants=study.spec.constants,
+                                             timeout=case.execution.timeout)
     except SettingsError as exc:
         from ..errors import StudyError, dotted
-        path = ("evaluator",) + tuple(exc.key)
+        path = case.where + tuple(exc.key)
         raise StudyError([(str(study.path), study.line_of(path), dotted(path), str(exc))]) from None
 
 

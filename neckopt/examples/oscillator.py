@@ -20,17 +20,17 @@ DURATION, DT, OUT_DT = 0.3, 1e-4, 1e-3
 PULSE_PEAK, PULSE_LENGTH = 50.0, 0.1      # m/s², s
 
 
-def base_acceleration(t):
-    return np.where(t < PULSE_LENGTH, PULSE_PEAK * np.sin(np.pi * t / PULSE_LENGTH), 0.0)
+def base_acceleration(t, peak=PULSE_PEAK):
+    return np.where(t < PULSE_LENGTH, peak * np.sin(np.pi * t / PULSE_LENGTH), 0.0)
 
 
-def integrate(k, c, k3, duration=DURATION, dt=DT, out_dt=OUT_DT):
-    """RK4 of the oscillator; returns t, disp, acc at ``out_dt``."""
+def integrate(k, c, k3, duration=DURATION, dt=DT, out_dt=OUT_DT, peak=PULSE_PEAK):
+    """RK4 of the oscillator under a base pulse of ``peak`` m/s²; returns t, disp, acc at ``out_dt``."""
     n = int(round(duration / dt))
     every = int(round(out_dt / dt))
 
     def rhs(t, x, v):
-        return v, -base_acceleration(t) - c * v - k * x - k3 * x ** 3
+        return v, -base_acceleration(t, peak) - c * v - k * x - k3 * x ** 3
 
     x = v = 0.0
     ts, xs, accs = [0.0], [0.0], [0.0]
@@ -50,10 +50,11 @@ def integrate(k, c, k3, duration=DURATION, dt=DT, out_dt=OUT_DT):
     return np.array(ts), np.array(xs), np.array(accs)
 
 
-def simulate(params, **options):
-    """The ``python`` evaluator entry: ``params`` has k, c, k3."""
+def simulate(params, peak: float = PULSE_PEAK, **options):
+    """The ``python`` evaluator entry: ``params`` has k, c, k3; ``peak``: the base pulse's, m/s²
+    (a load case)."""
     done = instrument(params, **options)
-    t, d, a = integrate(float(params["k"]), float(params["c"]), float(params["k3"]))
+    t, d, a = integrate(float(params["k"]), float(params["c"]), float(params["k3"]), peak=float(peak))
     return done({"histories": {"disp": (t, d), "acc": (t, a)},
                  "scalars": {"disp_max": float(np.max(d)), "acc_max": float(np.max(np.abs(a)))}})
 

@@ -48,7 +48,7 @@ class Composite:
     def __init__(self, study):
         s = study.spec
         self.terms = [TERMS.get(t.type).build(t, study, term_name(t, i)) for i, t in enumerate(s.objective.terms)]
-        self.scalar_responses = [n for n, r in s.responses.items() if r.kind == "scalar"]
+        self.scalar_responses = [n for n, r in study.responses.items() if r.kind == "scalar"]
         self.names = list(s.parameters)
         self.inputs = study.inputs
         self.composites = {}                  # name -> Expression, in the order they are computed

@@ -129,10 +129,10 @@ def _axis_labels(study) -> dict:
     evaluator documents them (head-neck channels), else the response name."""
     labels = {}
     known = {}
-    if study.spec.evaluator.type == "headneck":
+    if any(c.evaluator.type == "headneck" for c in study.cases):
         from ..headneck.channels import HISTORIES
         known = HISTORIES
-    for name, r in study.spec.responses.items():
+    for name, r in study.responses.items():
         if r.kind != "history":
             continue
         channel = getattr(r, "history", None) or name

@@ -52,14 +52,19 @@ class Record:
 
 
 class Context:
+    """The study, its store, and per load case its evaluator and executor (``evaluator`` and
+    ``executor`` are one each for a study without cases, or ``{case: ...}``)."""
+
     def __init__(self, study, store, evaluator, executor, progress=None, retry_failed: bool = False):
         self.study = study
         self.spec = study.spec
         self.space = Space.from_study(study.spec)
         self.composite = Composite(study)
         self.store = store
-        self.evaluator = evaluator
-        self.executor = executor
+        self.evaluators = evaluator if isinstance(evaluator, dict) else {c.name: evaluator for c in study.cases}
+        self.executors = executor if isinstance(executor, dict) else {c.name: executor for c in study.cases}
+        self.evaluator = self.evaluators[study.cases[0].name]
+        self.executor = self.executors[study.cases[0].name]
         self.progress = progress or (lambda event: None)
         self.retry_failed = retry_failed
         self.retried: list[int] = []     # ids of the stored failed runs run again this session
@@ -105,18 +110,45 @@ class Context:
         if not self.retry_failed or row["status"] not in UNSUCCESSFUL or row["id"] in self.retried:
             return False
         self.retried.append(row["id"])
-        old = self.run_dir(row["id"])
-        if old.exists():
-            kept = old.with_name(f"{old.name}.before-retry")
-            if kept.exists():
-                shutil.rmtree(kept)
-            old.rename(kept)
+        if not self.study.multi_case:          # a study with cases keeps the folders of its ok cases
+            _keep_aside(self.run_dir(row["id"]))
         return True
 
     def _run(self, todo, records, iteration, role):
+        if self.study.multi_case:
+            return self._run_cases(todo, records, iteration, role)
         jobs = [Job(self.design(x), self.run_dir(run_id), self.identity(run_id, key)) for key, x, run_id in todo]
         for i, res, attempts in self.executor.run(self.evaluator, jobs):
             self._accept(todo[i], res, attempts, records, iteration, role)
+
+    def _run_cases(self, todo, records, iteration, role):
+        """Each point in every case, case after case (each with its evaluator and executor); a
+        case's result is stored when it arrives (``--resume`` reuses it, ``--retry-failed`` runs
+        only the cases that failed), and the point's when all its cases have one."""
+        results = {run_id: {} for _, _, run_id in todo}
+        for run_id in results:
+            for case, row in self.store.case_runs(run_id).items():
+                if row["status"] == "ok" or run_id not in self.retried:
+                    hist = {n[len(case) + 1:]: v for n, v in self.store.histories(run_id).items()
+                            if n.startswith(case + ".")}
+                    results[run_id][case] = (RunResult(row["status"], row["message"], json.loads(row["raw_scalars"]),
+                                                       hist, row["wall_time"] or 0.0), row["attempts"])
+                elif run_id in self.retried:
+                    _keep_aside(self.run_dir(run_id) / case)
+        for case in self.study.cases:
+            need = [(key, x, run_id) for key, x, run_id in todo if case.name not in results[run_id]]
+            jobs = [Job(self.design(x), self.run_dir(run_id) / case.name, {**self.identity(run_id, key), "case": case.name})
+                    for key, x, run_id in need]
+            for i, res, attempts in self.executors[case.name].run(self.evaluators[case.name], jobs):
+                run_id = need[i][2]
+                self.store.finish_case(run_id, case.name, status=res.status, message=res.message,
+                                       raw_scalars=res.scalars, histories=res.histories if res.ok else {},
+                                       wall_time=res.wall_time, attempts=attempts)
+                results[run_id][case.name] = (res, attempts)
+        for item in todo:
+            per_case = results[item[2]]
+            merged = merge_cases([(c.name, per_case[c.name][0]) for c in self.study.cases])
+            self._accept(item, merged, max(a for _, a in per_case.values()), records, iteration, role)
 
     def design(self, x) -> dict:
         """What the evaluator gets for the point ``x``: the parameters and the dependent variables."""
@@ -171,8 +203,7 @@ class Context:
         rec = Record(run_id, iteration, role, np.asarray(x, float), res.status, res.message)
         if not res.ok:
             return rec
-        scalars, histories, problem = extract(self.spec.responses, res, self.study.inputs(self.space.as_dict(x)),
-                                              self.spec.composites)
+        scalars, histories, problem = extract_cases(self.study, res, self.study.inputs(self.space.as_dict(x)))
         if problem is None:
             try:
                 terms, obj, viol = self.composite.evaluate_run(scalars, histories)
@@ -193,7 +224,7 @@ class Context:
             run_id, status=rec.status, message=rec.message, raw_scalars=res.scalars, responses=rec.scalars,
             terms=rec.terms, objective=rec.objective if rec.ok else None,
             violation=rec.violation if rec.ok else None, wall_time=res.wall_time, attempts=attempts,
-            histories=res.histories, ratings=rec.ratings)
+            histories=None if self.study.multi_case else res.histories, ratings=rec.ratings)
         return rec
 
     def record(self, row) -> Record:
@@ -204,3 +235,73 @@ class Context:
                         self.store.histories(row["id"]) if row["status"] == "ok" else {}, row["wall_time"] or 0.0)
         # the stored ratings, not recomputed (ISO 18571 at 10 kHz is the costly part of a record)
         return self._process(row["id"], row["iteration"], row["role"], x, res, ratings=json.loads(row["ratings"]))
+
+
+def workers(study, folder) -> tuple[dict, dict]:
+    """``({case: evaluator}, {case: executor})`` of a study: an evaluator per load case, and an
+    executor per distinct ``execution`` (cases that run alike share one: one Dask cluster)."""
+    from .. import evaluators, execution
+    evs, exs, made = {}, {}, {}
+    for case in study.cases:
+        evs[case.name] = evaluators.create(study, case)
+        key = json.dumps(case.execution.model_dump(mode="json"), sort_keys=True)
+        if key not in made:
+            made[key] = execution.create(case.execution, folder)
+        exs[case.name] = made[key]
+    return evs, exs
+
+
+def close_workers(evs: dict, exs: dict, abort: bool = False):
+    """Stop the evaluators (``abort``: kill what still runs) and release the executors."""
+    if abort:
+        for ev in evs.values():
+            ev.abort()
+    for ex in {id(e): e for e in exs.values()}.values():
+        ex.close()
+
+
+def _keep_aside(folder):
+    """A run folder about to be run again kept as ``<folder>.before-retry``."""
+    if folder.exists():
+        kept = folder.with_name(f"{folder.name}.before-retry")
+        if kept.exists():
+            shutil.rmtree(kept)
+        folder.rename(kept)
+
+
+def merge_cases(results) -> RunResult:
+    """One point's result from its cases' ``[(case, RunResult)]``: ok when every case is, its
+    scalars and histories under ``case.name``."""
+    failed = [(c, r) for c, r in results if not r.ok]
+    wall = sum(r.wall_time for _, r in results)
+    if failed:
+        status = "timeout" if all(r.status == "timeout" for _, r in failed) else "failed"
+        return RunResult(status, "; ".join(f"case {c}: {r.message}" for c, r in failed), wall_time=wall)
+    return RunResult("ok", "; ".join(f"case {c}: {r.message}" for c, r in results if r.message),
+                     {f"{c}.{k}": v for c, r in results for k, v in r.scalars.items()},
+                     {f"{c}.{k}": v for c, r in results for k, v in r.histories.items()}, wall)
+
+
+def extract_cases(study, res: RunResult, inputs: dict):
+    """The responses of a run (of every case of a point, their raw results under ``case.name``),
+    then the composites: ``(scalars, histories, problem)``."""
+    if not study.multi_case:
+        return extract(study.cases[0].responses, res, inputs, study.spec.composites)
+    scalars, histories = {}, {}
+    for case in study.cases:
+        prefix = case.name + "."
+        sub = RunResult("ok", "", {k[len(prefix):]: v for k, v in res.scalars.items() if k.startswith(prefix)},
+                        {k[len(prefix):]: v for k, v in res.histories.items() if k.startswith(prefix)})
+        sc, hi, problem = extract(case.responses, sub, inputs)
+        if problem is not None:
+            return {}, {}, f"case {case.name}: {problem}"
+        scalars.update({prefix + k: v for k, v in sc.items()})
+        histories.update({prefix + k: v for k, v in hi.items()})
+    if study.spec.composites:
+        from ..expressions import History
+        values = {**inputs, **scalars, **{k: History(t, y) for k, (t, y) in histories.items()}}
+        sc, _, problem = extract({}, RunResult("ok"), values, study.spec.composites)
+        if problem is not None:
+            return {}, {}, problem
+        scalars.update(sc)
+    return scalars, histories, None

@@ -33,6 +33,17 @@ class Study:
     text: str
     lines: dict = field(repr=False, default_factory=dict)
     targets: dict = field(repr=False, default_factory=dict)   # name -> pandas.DataFrame
+    cases: list = field(repr=False, default_factory=list)     # the load cases (one, named "", without 'cases')
+
+    @property
+    def responses(self) -> dict:
+        """Every case's responses by their study names (``case.response``; plain names for a study
+        without cases)."""
+        return {c.qualify(n): r for c in self.cases for n, r in c.responses.items()}
+
+    @property
+    def multi_case(self) -> bool:
+        return bool(self.spec.cases)
 
     @property
     def base_dir(self) -> Path:
@@ -68,12 +79,25 @@ class Study:
         if not changes:
             return self
         from .spec import Execution
-        try:
-            execution = Execution.model_validate({**self.spec.execution.model_dump(), **changes})
-        except pydantic.ValidationError as exc:
-            raise NeckoptError("; ".join(f"--{'.'.join(map(str, e['loc'])) or 'execution'}: {e['msg']}"
-                                         for e in exc.errors())) from None
-        return dataclasses.replace(self, spec=self.spec.model_copy(update={"execution": execution}))
+
+        def changed(execution):
+            try:
+                return Execution.model_validate({**execution.model_dump(), **changes})
+            except pydantic.ValidationError as exc:
+                raise NeckoptError("; ".join(f"--{'.'.join(map(str, e['loc'])) or 'execution'}: {e['msg']}"
+                                             for e in exc.errors())) from None
+        out = dataclasses.replace(self, spec=self.spec.model_copy(update={"execution": changed(self.spec.execution)}))
+        out.cases = [dataclasses.replace(c, execution=changed(c.execution)) for c in self.cases]
+        return out
+
+    def with_spec(self, **updates) -> "Study":
+        """The study with top-level keys of its spec replaced (bench's variants: another seed,
+        strategy, responses or objective; the evaluators stay as they are)."""
+        spec = self.spec.model_copy(update=updates)
+        out = dataclasses.replace(self, spec=spec)
+        out.cases = [dataclasses.replace(c, responses={**spec.responses, **(spec.cases[c.name].responses if c.name else {})})
+                     for c in self.cases]
+        return out
 
     def target_curve(self, ref: str):
         """``'name.column'`` -> (t, y) arrays of the reference curve (NaN rows dropped)."""
@@ -112,14 +136,17 @@ class Study:
             "the seed": s.seed,
             "the parameters (names, bounds, starts, types)": {k: dump(v) for k, v in s.parameters.items()},
             "the constants": s.constants,
-            "the evaluator settings": dump(s.evaluator),
-            "the responses": {k: dump(v) for k, v in s.responses.items()},
+            "the evaluator settings": dump(s.evaluator) if not self.multi_case else
+            {c.name: dump(c.evaluator) for c in self.cases},
+            "the responses": {k: dump(v) for k, v in self.responses.items()},
             "the targets (settings or file contents)": targets,
             "the objective": dump(s.objective),
             "the constraints": [dump(c) for c in s.constraints],
             "the ratings": None if s.ratings is None else [dump(r) for r in s.ratings],
             "the strategy (other than iterations, budget, tolerance)": strategy,
         }
+        if self.multi_case:
+            sections["the cases"] = list(s.cases)
         if s.dependent:
             sections["the dependent variables"] = s.dependent
         if s.composites:
@@ -160,10 +187,72 @@ def load_study(path, *, check_evaluator: bool = True) -> Study:
     except pydantic.ValidationError as exc:
         raise StudyError([_problem(fname, lines, data, err) for err in exc.errors()]) from None
     study = Study(spec=spec, path=path.resolve(), text=text, lines=lines)
+    study.cases = _load_cases(spec, data, fname, lines)
     problems = _cross_check(study, fname, check_evaluator)
     if problems:
         raise StudyError(problems)
     return study
+
+
+@dataclass
+class LoadCase:
+    """One load case as the study runs it: its evaluator (the base one with the case's changes),
+    its responses (the base ones and its own) and its execution settings."""
+
+    name: str                       # "" for a study without cases
+    evaluator: object
+    responses: dict
+    execution: object
+    where: tuple = ("evaluator",)   # the key path of its evaluator settings in the file
+
+    def qualify(self, response: str) -> str:
+        return f"{self.name}.{response}" if self.name else response
+
+    def responses_where(self, response):
+        """The key path of one of its responses (``None``: of them all) in the file."""
+        base = ("responses",) if not self.name else ("cases", self.name, "responses")
+        return base if response is None else base + (response,)
+
+
+def _merged(base: dict, changes: dict) -> dict:
+    """``base`` with ``changes`` merged key by key (mappings into mappings)."""
+    out = dict(base)
+    for k, v in changes.items():
+        out[k] = _merged(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def _load_cases(spec, data, fname, lines) -> list:
+    if not spec.cases:
+        return [LoadCase("", spec.evaluator, dict(spec.responses), spec.execution)]
+    from .spec import EvaluatorSpec, Execution
+    adapter = pydantic.TypeAdapter(EvaluatorSpec)
+    base_eval, base_exec = data.get("evaluator", {}), data.get("execution", {})
+    cases, problems = [], []
+    for name, case in spec.cases.items():
+        changes = data["cases"][name].get("evaluator", {}) or {}
+        whole = "type" in changes and changes["type"] != base_eval.get("type")
+        raw = changes if whole else _merged(base_eval, changes)
+        prefix = ("cases", name, "evaluator")
+        made = []
+        for where, validate, value in ((prefix, adapter.validate_python, raw),
+                                       (("cases", name, "execution"), Execution.model_validate,
+                                        _merged(base_exec, data["cases"][name].get("execution", {}) or {}))):
+            try:
+                made.append(validate(value))
+            except pydantic.ValidationError as exc:
+                for err in exc.errors():
+                    loc = tuple(el for el in err["loc"] if el not in ("python", "command", "headneck"))
+                    path = where + loc
+                    problems.append((fname, _line_of(lines, path), dotted(path), _message(err, list(path))))
+        if len(made) < 2:
+            continue
+        evaluator, execution = made
+        cases.append(LoadCase(name, evaluator, {**spec.responses, **case.responses}, execution,
+                              where=prefix if changes else ("evaluator",)))
+    if problems:
+        raise StudyError(problems)
+    return cases
 
 
 # ---------------------------------------------------------------- pydantic errors -> lines
@@ -278,35 +367,42 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
     except ValueError as exc:
         add(("dependent",), str(exc))
 
-    # placeholders in evaluator settings
-    known = inputs
-    raw_eval = s.evaluator.model_dump(mode="python")
-    for path, value in _leaves(raw_eval, ("evaluator",), str):
-        if "{" in value or "}" in value:
-            m = PLACEHOLDER.match(value)
-            if not m:
-                add(path, f"bad placeholder {value!r}: a placeholder is the whole value, written \"{{NAME}}\"")
-            elif m.group(1) not in known:
-                add(path, f"placeholder {value!r} names no parameter or constant; known: {', '.join(sorted(known))}")
-
-    # responses by expression: they read other responses and the inputs; their kind follows
-    derived = _expressions({n: r.expression for n, r in s.responses.items() if r.expression is not None},
-                           set(s.responses) | inputs, ("responses",), add, key="expression")
-    kinds = {n: r.kind for n, r in s.responses.items()}
-    try:
-        for n in expression_order(derived):
-            try:
-                kinds[n] = derived[n].kind(kinds)
-                s.responses[n]._kind = kinds[n]
-            except ExpressionError as exc:
-                add(("responses", n, "expression"), str(exc))
-    except ValueError as exc:
-        add(("responses",), str(exc))
+    # per case: placeholders in its evaluator settings, responses by expression (they read the
+    # case's other responses and the inputs; their kind follows), 'from' of a history
+    if not study.responses:
+        add(("responses",), "the study reads no response: give 'responses' (or each case its own)")
+    kinds: dict = {}
+    for case in study.cases:
+        raw_eval = case.evaluator.model_dump(mode="python")
+        for path, value in _leaves(raw_eval, case.where, str):
+            if "{" in value or "}" in value:
+                m = PLACEHOLDER.match(value)
+                if not m:
+                    add(path, f"bad placeholder {value!r}: a placeholder is the whole value, written \"{{NAME}}\"")
+                elif m.group(1) not in inputs:
+                    add(path, f"placeholder {value!r} names no parameter or constant; known: {', '.join(sorted(inputs))}")
+        where = case.responses_where
+        derived = _expressions({n: r.expression for n, r in case.responses.items() if r.expression is not None},
+                               set(case.responses) | inputs, where(None), add, key="expression")
+        local = {n: r.kind for n, r in case.responses.items()}
+        try:
+            for n in expression_order(derived):
+                try:
+                    local[n] = derived[n].kind(local)
+                    case.responses[n]._kind = local[n]
+                except ExpressionError as exc:
+                    add(where(n) + ("expression",), str(exc))
+        except ValueError as exc:
+            add(where(None), str(exc))
+        for rname, r in case.responses.items():
+            if r.from_ is not None and local.get(r.from_) != "history":
+                hist = [k for k, v in local.items() if v == "history"]
+                add(where(rname) + ("from",), f"'from' must name a history response; histories: {', '.join(hist) or 'none'}")
+        kinds.update({case.qualify(n): k for n, k in local.items()})
     # composites: scalars of the responses (of any case), the inputs and each other
-    for name in sorted(set(s.composites) & (set(s.responses) | inputs)):
+    for name in sorted(set(s.composites) & (set(kinds) | inputs)):
         add(("composites", name), f"{name!r} is both a composite and a response, parameter or constant")
-    scalar_names = {n for n, k in kinds.items() if k == "scalar"}
-    comps = _expressions(s.composites, scalar_names | set(kinds) | inputs | set(s.composites), ("composites",), add)
+    comps = _expressions(s.composites, set(kinds) | inputs | set(s.composites), ("composites",), add)
     try:
         for n in expression_order(comps):
             if comps[n].kind(kinds) != "scalar":
@@ -314,13 +410,6 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
     except (ValueError, ExpressionError) as exc:
         add(("composites",), str(exc))
     kinds.update({n: "scalar" for n in s.composites})
-
-    for rname, r in s.responses.items():
-        if r.from_ is not None:
-            src = s.responses.get(r.from_)
-            if src is None or src.kind != "history":
-                hist = [k for k, v in s.responses.items() if v.kind == "history"]
-                add(("responses", rname, "from"), f"'from' must name a history response; histories: {', '.join(hist) or 'none'}")
 
     # targets: file exists, time column, numeric
     import pandas as pd
@@ -365,10 +454,9 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
         names_seen[n] = i
 
     for i, rt in enumerate(s.ratings or []):
-        r = s.responses.get(rt.response)
-        if r is None or r.kind != "history":
+        if kinds.get(rt.response) != "history":
             add(("ratings", i, "response"), f"ratings need a history response; histories: "
-                f"{', '.join(k for k, v in s.responses.items() if v.kind == 'history') or 'none'}")
+                f"{', '.join(k for k, v in kinds.items() if v == 'history') or 'none'}")
         _check_target(study, rt.target, ("ratings", i, "target"), add)
 
     for i, c in enumerate(s.constraints):
@@ -439,7 +527,8 @@ def _leaves(obj, path, kind):
 def _check_evaluator(study: Study, fname: str) -> list:
     from ..evaluators import check_settings
     problems = []
-    for key, message in check_settings(study):
-        path = ("evaluator",) + tuple(key)
-        problems.append((fname, _line_of(study.lines, path), dotted(path), message))
+    for case in study.cases:
+        for key, message in check_settings(study, case):
+            path = case.where + tuple(key)
+            problems.append((fname, _line_of(study.lines, path), dotted(path), message))
     return problems

@@ -197,6 +197,18 @@ class Response(_Strict):
         return "history" if self.history is not None else "scalar"
 
 
+class Case(_Strict):
+    """A load case: the base evaluator with this case's changes (a mapping merged key by key, or a
+    whole evaluator with its own ``type``), the base responses and its own, and optionally its own
+    execution settings (merged into the base ones).  Its responses are addressed ``case.name``."""
+
+    evaluator: dict[str, object] = Field(default_factory=dict, description="changes to the base evaluator, "
+                                                                            "or a whole evaluator with 'type'")
+    responses: dict[Annotated[str, Field(pattern=NAME)], Response] = Field(default_factory=dict)
+    execution: dict[str, object] = Field(default_factory=dict, description="changes to the base execution")
+    description: str | None = None
+
+
 class Target(_Strict):
     """Reference curves: a CSV file with a time column and one column per curve."""
 
@@ -398,7 +410,10 @@ def _build() -> dict:
             default_factory=dict, description="variables computed from parameters and constants by expression, "
                                               "usable like parameters in templates and evaluator settings")
         evaluator: EvaluatorSpec
-        responses: dict[Annotated[str, Field(pattern=NAME)], Response] = Field(min_length=1)
+        responses: dict[Annotated[str, Field(pattern=NAME)], Response] = Field(
+            default_factory=dict, description="read from every run (every case's run)")
+        cases: dict[Annotated[str, Field(pattern=NAME)], Case] = Field(
+            default_factory=dict, description="load cases: each design point is evaluated in every case")
         composites: dict[Annotated[str, Field(pattern=NAME)], str] = Field(
             default_factory=dict, description="scalars computed by expression from the responses (of any case), "
                                               "parameters and constants; on the metamodel from the predicted "

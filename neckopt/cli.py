@@ -138,7 +138,8 @@ def _check(args) -> int:
     from .study import load_study
     study = load_study(args.study)
     s = study.spec
-    print(f"{args.study}: ok — {len(s.parameters)} parameters, {len(s.responses)} responses, "
+    cases = f"{len(study.cases)} load cases, " if study.multi_case else ""
+    print(f"{args.study}: ok — {len(s.parameters)} parameters, {cases}{len(study.responses)} responses, "
           f"{len(s.objective.terms)} objective terms, {len(s.constraints)} constraints, "
           f"evaluator {s.evaluator.type}, strategy {s.strategy.type}")
     if not args.trial:

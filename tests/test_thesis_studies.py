@@ -81,3 +81,30 @@ def test_paper_f_nine_pulses_passive_vs_active_with_t_tests(tmp_path):
     assert (t["nic_100"] > 0).all() and (t["hr_contact_start"] < t["hr_contact_end"]).all()
     tests = pd.read_csv(tmp_path / "f" / "paper-f-ttests.csv")
     assert len(tests) == 15 and tests["p"].between(0, 1).all()
+
+
+@pytest.mark.slow
+def test_paper_e_in_one_multi_case_study_recovers_the_twin_and_reports_every_case(tmp_path):
+    """KP, KD and TND against the 5.8, 8.1 and 10 km/h targets at once: within 5 % of their
+    ranges of the truth the targets were made with, and the report draws all nine curves."""
+    import re
+
+    import neckopt
+    from neckopt.analysis import curve_bundles
+    from neckopt.store import Store
+    from neckopt.strategy import Context
+    study = variant(THESIS / "paper-e-multicase.yaml", tmp_path, analysis={"report": True, "plot_files": []})
+    res = neckopt.run_study(study, output=tmp_path / "out")
+    s = neckopt.load_study(study)
+    for name, value in s.spec.benchmark.truth.items():
+        p = s.spec.parameters[name]
+        assert abs(res.best.parameters[name] - value) / (p.upper - p.lower) < 0.05, (name, res.best.parameters)
+    store = Store(tmp_path / "out", readonly=True)
+    try:
+        bundles = curve_bundles(Context(s, store, None, None), res.runs)
+    finally:
+        store.db.close()
+    assert {b["response"] for b in bundles.values()} == {f"{c}.{r}" for c in ("v58", "v81", "v100")
+                                                         for r in ("retraction", "head_rot", "c4_rot")}
+    html = (tmp_path / "out" / "report.html").read_text()
+    assert "Curves against the targets" in html and re.search(r"rot_growth", (tmp_path / "out" / "runs.csv").read_text())

@@ -1,6 +1,6 @@
 """Paper F: the nine real-world pulses of Table 3.1 on the passive and the active female model
-with a head restraint at 56.3 mm (paper-f-passive.yaml, paper-f-active.yaml: designs of
-experiments over the pulses), then the thesis' comparisons with t-tests at the 0.05 level:
+with a head restraint at 56.3 mm (paper-f.yaml: one study, the nine pulses as load cases, a design
+of experiments over the two models), then the thesis' comparisons with t-tests at the 0.05 level:
 passive vs active over the nine crashes (paired), injured (3) vs uninjured (6) per model (Welch).
 
     python paper_f.py [--output results/thesis-paper-f]
@@ -26,16 +26,19 @@ MEASURES = {"nic_100": "NIC max 0-100 ms (m²/s²)", "head_rot_max": "head exten
 SCALE = {"head_rot_max": np.degrees(1.0), "retraction_max": 1e3, "hr_contact_start": 1e3, "hr_contact_end": 1e3}
 
 
-def run_model(model, out):
-    folder = out / model
-    neckopt.run_study(HERE / f"paper-f-{model}.yaml", output=folder, resume=True)
-    runs = pd.read_csv(folder / "runs.csv")
-    cases = pd.read_csv(HERE / "data" / "table-3-1.csv")
-    df = cases.merge(runs, on=["DV", "MEAN", "PEAK"], how="left")
-    df["model"] = model
-    for k, f in SCALE.items():
-        df[k] = df[k] * f
-    return df[["case", "outcome", "delta_v_kmh", "mean_g", "peak_g", "model", "status", *MEASURES]]
+def run_study(out):
+    """The study, then one row per crash and model from its runs (``<case>.<measure>`` columns)."""
+    neckopt.run_study(HERE / "paper-f.yaml", output=out / "study", resume=True)
+    runs = pd.read_csv(out / "study" / "runs.csv")
+    crashes = pd.read_csv(HERE / "data" / "table-3-1.csv")
+    rows = []
+    for _, run in runs.iterrows():
+        for _, crash in crashes.iterrows():
+            case = crash["case"].replace("-", "_").lower()
+            rows.append({**crash[["case", "outcome", "delta_v_kmh", "mean_g", "peak_g"]].to_dict(),
+                         "model": "active" if run["active"] == 1 else "passive", "status": run["status"],
+                         **{k: run[f"{case}.{k}"] * SCALE.get(k, 1.0) for k in MEASURES}})
+    return pd.DataFrame(rows)
 
 
 def main():
@@ -43,7 +46,7 @@ def main():
     ap.add_argument("--output", default="results/thesis-paper-f")
     args = ap.parse_args()
     out = Path(args.output)
-    table = pd.concat([run_model(m, out) for m in ("passive", "active")], ignore_index=True)
+    table = run_study(out)
     tests = []
     p, a = (table[table["model"] == m].set_index("case") for m in ("passive", "active"))
     for k, label in MEASURES.items():

@@ -140,7 +140,7 @@ def _check(args) -> int:
     s = study.spec
     cases = f"{len(study.cases)} load cases, " if study.multi_case else ""
     print(f"{args.study}: ok — {len(s.parameters)} parameters, {cases}{len(study.responses)} responses, "
-          f"{len(s.objective.terms)} objective terms, {len(s.constraints)} constraints, "
+          f"{len(s.terms)} objective terms, {len(s.constraints)} constraints, "
           f"evaluator {s.evaluator.type}, strategy {s.strategy.type}")
     if not args.trial:
         return EXIT_OK
@@ -266,6 +266,9 @@ class _Progress:
             if self.bar is None:
                 self.bar = tqdm(desc="runs", unit="run", file=sys.stderr, dynamic_ncols=True)
             self.bar.set_description(f"iteration {ev['iteration']}/{ev['of']}")
+        elif kind == "iteration_done" and not self.tty and "hypervolume" in ev:     # several objectives
+            print(f"iteration {ev['iteration']}: runs {self.runs} ({self.failed} failed); {ev['note']}",
+                  file=sys.stderr, flush=True)
         elif kind == "iteration_done" and not self.tty:
             print(f"iteration {ev['iteration']}: runs {self.runs} ({self.failed} failed), predicted "
                   f"{ev['predicted']:.4g}, computed {ev['computed']:.4g}, best {self.best:.4g}, "

@@ -62,6 +62,16 @@ def best_run(runs: pd.DataFrame):
     return ok.iloc[min(range(len(keys)), key=keys.__getitem__)]
 
 
+def pareto_runs(runs: pd.DataFrame, spec) -> pd.DataFrame:
+    """The successful, feasible runs no other such run dominates in the study's objectives."""
+    from .objectives.pareto import non_dominated
+    ok = runs[(runs["status"] == "ok") & runs["violation"].map(feasible)]
+    if ok.empty:
+        return ok
+    F = np.column_stack([ok[o.name].to_numpy(float) * (1.0 if o.goal == "min" else -1.0) for o in spec.objectives])
+    return ok[non_dominated(F)].sort_values(spec.objectives[0].name)
+
+
 def summary(store: Store, runs: pd.DataFrame, iterations: pd.DataFrame, parameter_names, seed) -> dict:
     best = best_run(runs)
     failed = runs[runs["status"].isin(UNSUCCESSFUL)]
@@ -117,6 +127,11 @@ def write_views(folder, store: Store, study) -> Views:
     write_atomic(folder / "runs.csv", runs.to_csv(index=False))
     write_atomic(folder / "iterations.csv", its.to_csv(index=False))
     summ = summary(store, runs, its, names, spec.seed)
+    if spec.multi_objective:
+        front = pareto_runs(runs, spec)
+        write_atomic(folder / "pareto.csv", front.to_csv(index=False))
+        summ["pareto"] = {"runs": [int(r) for r in front["run"]],
+                          "hypervolume": float(its["hypervolume"].iloc[-1]) if "hypervolume" in its and len(its) else None}
     write_atomic(folder / "summary.json", json.dumps(summ, indent=2) + "\n")
     return Views(summ, runs, its)
 

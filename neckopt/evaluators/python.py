@@ -229,7 +229,7 @@ def find_function(spec: str, base_dir) -> str | None:
             defined |= {(a.asname or a.name).split(".")[0] for a in node.names}
         elif isinstance(node, (ast.Assign, ast.AnnAssign)):
             targets = node.targets if isinstance(node, ast.Assign) else [node.target]
-            defined |= {t.id for t in targets if isinstance(t, ast.Name)}
+            defined |= {n.id for t in targets for n in ast.walk(t) if isinstance(n, ast.Name)}
     if func in defined or "__getattr__" in defined:
         return None
     return f"the module {module!r} ({source}) defines no function {func!r}"

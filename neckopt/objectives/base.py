@@ -109,7 +109,7 @@ def best_record(records, best=None):
 def rating_pairs(spec) -> list:
     """The (response, target) pairs rated with CORA and ISO/TS 18571 for every run: the study's
     ``ratings``, else the curve terms of its objective; the first of each pair kept."""
-    pairs = spec.ratings if spec.ratings is not None else [t for t in spec.objective.terms if hasattr(t, "target")]
+    pairs = spec.ratings if spec.ratings is not None else [t for t in spec.terms if hasattr(t, "target")]
     out, seen = [], set()
     for p in pairs:
         if (p.response, p.target) not in seen:

@@ -47,7 +47,15 @@ class Composite:
 
     def __init__(self, study):
         s = study.spec
-        self.terms = [TERMS.get(t.type).build(t, study, term_name(t, i)) for i, t in enumerate(s.objective.terms)]
+        self.terms = [TERMS.get(t.type).build(t, study, term_name(t, i)) for i, t in enumerate(s.terms)]
+        #: several objectives: (name, +1 minimised / -1 maximised, their terms' names); one: empty
+        self.groups = []
+        if s.multi_objective:
+            start = 0
+            for o in s.objectives:
+                names = [t.name for t in self.terms[start:start + len(o.terms)]]
+                self.groups.append((o.name, 1.0 if o.goal == "min" else -1.0, names))
+                start += len(o.terms)
         self.scalar_responses = [n for n, r in study.responses.items() if r.kind == "scalar"]
         self.names = list(s.parameters)
         self.inputs = study.inputs
@@ -93,12 +101,27 @@ class Composite:
     def term_names(self) -> list[str]:
         return [t.name for t in self.terms]
 
+    @property
+    def objective_names(self) -> list[str]:
+        return [g[0] for g in self.groups]
+
+    def objectives(self, values: dict) -> list[float]:
+        """Each objective's value, minimised (a maximised one negated), from term values."""
+        weight = {t.name: t.weight for t in self.terms}
+        return [sign * float(sum(weight[n] * values[n] for n in names)) for _, sign, names in self.groups]
+
     # -------------------------------------------------------------- from simulated runs
     def evaluate_run(self, scalars: dict, histories: dict) -> tuple[dict, float, float]:
-        """``(term values, objective, max constraint violation)`` of one simulated run."""
+        """``(term values, objective, max constraint violation)`` of one simulated run; with several
+        objectives the values hold each objective under its name (as it is: a maximised one not
+        negated), and the objective is the first one's minimised value."""
         values = {t.name: t.from_run(histories, scalars) for t in self.terms}
-        obj = float(sum(t.weight * values[t.name] for t in self.terms))
         viol = max([0.0] + [c.g(scalars[c.response]) for c in self.constraints])
+        if self.groups:
+            objs = self.objectives(values)
+            values.update({name: sign * v for (name, sign, _), v in zip(self.groups, objs)})
+            return values, objs[0], viol
+        obj = float(sum(t.weight * values[t.name] for t in self.terms))
         return values, obj, viol
 
     def curve_samples(self, histories: dict) -> dict:
@@ -250,6 +273,21 @@ class SurrogateObjective:
             else:                      # a plug-in term: one point at a time
                 out[t.name] = np.array([t.from_prediction({t.output: row})[0] for row in pred[t.output]])
         return out
+
+    def objectives_many(self, X, groups) -> np.ndarray:
+        """The minimised objectives ``groups`` (a composite's ``(name, sign, term names)``) at many
+        points: (points x objectives)."""
+        values = self.term_values_many(X)
+        weight = {t.name: t.weight for t in self.terms}
+        return np.column_stack([sign * sum(weight[n] * values[n] for n in names) for _, sign, names in groups])
+
+    def constraints_many(self, X) -> np.ndarray:
+        """The scaled constraints ``g <= 0`` at many points: (points x constraints)."""
+        X = np.atleast_2d(np.asarray(X, float))
+        if not self.cons:
+            return np.zeros((len(X), 0))
+        pred = self.predict_outputs(X, list(dict.fromkeys(c.response for c in self.cons)))
+        return np.column_stack([[c.g(float(v)) for v in pred[c.response][:, 0]] for c in self.cons])
 
     def jacobian(self, x) -> dict:
         if not self._stacked:

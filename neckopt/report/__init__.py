@@ -42,6 +42,14 @@ def _write(folder, plot_file, study, tables, summary, iterations, runs, light=Fa
                                      done, names, plot_file("parameters"),
                                      {n: p.unit for n, p in study.spec.parameters.items()}))))
         sections.append(("Iterations", _table(iterations)))
+    if study.spec.multi_objective and not runs.empty:
+        from ..results import pareto_runs
+        front = pareto_runs(runs, study.spec)
+        sections.append(("Trade-off: the Pareto front", "<p>Every successful run by its iteration, the computed "
+                         "Pareto front (red), the front's hypervolume per iteration; the front's runs:</p>"
+                         + embed_png(plots.tradeoff(runs, study.spec.objectives, front, iterations,
+                                                    plot_file("tradeoff")))
+                         + _table(front[["run", *study.parameter_names, *[o.name for o in study.spec.objectives]]])))
     fits = tables.get("fit_history")
     if fits or "accuracy" in tables:
         html_ = ""

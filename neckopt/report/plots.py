@@ -221,3 +221,47 @@ def best_so_far(curves, x, reference, path_stem):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     return Path(_save(fig, path_stem))
+
+
+def tradeoff(runs, objectives, front, its, path_stem):
+    """Several objectives: every successful run coloured by its iteration, the computed Pareto
+    front joined up, and the front's hypervolume per iteration (two objectives: one panel, more: a
+    scatter matrix of them)."""
+    plt = _plt()
+    names = [o.name for o in objectives]
+    ok = runs[runs["status"] == "ok"]
+    m = len(names)
+    if m == 2:
+        fig, (ax, axh) = plt.subplots(1, 2, figsize=(9.5, 4), gridspec_kw={"width_ratios": [2, 1]})
+        sc = ax.scatter(ok[names[0]], ok[names[1]], c=ok["iteration"], cmap="viridis", s=14, alpha=0.8)
+        f = front.sort_values(names[0])
+        ax.plot(f[names[0]], f[names[1]], "r.-", label=f"Pareto front ({len(f)} runs)")
+        for a, o in zip((ax.set_xlabel, ax.set_ylabel), objectives):
+            a(f"{o.name} ({o.goal})")
+        ax.legend(fontsize=8)
+        fig.colorbar(sc, ax=ax, label="iteration (-)")
+        ax.grid(alpha=0.3)
+    else:
+        fig, axes = plt.subplots(m, m + 1, figsize=(2.6 * (m + 1), 2.4 * m), squeeze=False,
+                                 gridspec_kw={"width_ratios": [1] * m + [1.2]})
+        for i in range(m):
+            for j in range(m):
+                ax = axes[i, j]
+                if i == j:
+                    ax.hist(ok[names[i]], bins=20, color="grey")
+                else:
+                    ax.scatter(ok[names[j]], ok[names[i]], c=ok["iteration"], cmap="viridis", s=6, alpha=0.7)
+                    ax.scatter(front[names[j]], front[names[i]], c="red", s=10)
+                if i == m - 1:
+                    ax.set_xlabel(names[j])
+                if j == 0:
+                    ax.set_ylabel(names[i])
+        for i in range(1, m):
+            axes[i, m].set_visible(False)
+        axh = axes[0, m]
+    if "hypervolume" in its:
+        axh.plot(its["iteration"], its["hypervolume"], "o-")
+    axh.set_xlabel("iteration (-)")
+    axh.set_ylabel("hypervolume (-)")
+    axh.grid(alpha=0.3)
+    return _save(fig, path_stem)

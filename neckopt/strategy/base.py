@@ -28,6 +28,8 @@ class Strategy(ABC):
     Options: type[Options] | None = None
     #: the keys of the ``strategy`` block that apply to this strategy
     uses: tuple[str, ...] = ("type", "iterations")
+    #: it can follow several objectives (a Pareto front)
+    multi_objective = False
 
     def __init__(self, ctx):
         self.ctx = ctx
@@ -70,6 +72,7 @@ STRATEGIES = Registry("strategy", {
     "sequential": "neckopt.strategy.sequential:Sequential",
     "direct": "neckopt.strategy.direct:Direct",
     "doe": "neckopt.strategy.doe:DOE",
+    "moo": "neckopt.strategy.moo:MOO",
 })
 
 

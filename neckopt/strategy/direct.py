@@ -30,8 +30,9 @@ PENALTY = 1e3     # per unit of the scaled constraint violation (the ASA default
 class DirectOptions(Options):
     """The ``strategy`` keys of ``direct``."""
 
-    sampler: Literal["tpe", "cmaes", "random", "qmc"] = Field(
-        "tpe", description="direct: the optuna sampler that proposes the points (no metamodel of ours)")
+    sampler: Literal["tpe", "cmaes", "random", "qmc", "nsga2"] = Field(
+        "tpe", description="direct: the optuna sampler that proposes the points (no metamodel of ours); "
+                           "with several objectives tpe (MOTPE), nsga2, random or qmc")
     budget: int | None = Field(None, ge=1, le=10_000_000, description="direct: number of evaluations")
     batch: int = Field(1, ge=1, le=100_000, description="direct: points asked per round (one batch of runs); "
                                                         "for cmaes also the population size when > 1")
@@ -52,17 +53,27 @@ def make_sampler(kind: str, seed: int, batch: int = 1):
             return s.RandomSampler(seed=seed)
         if kind == "qmc":
             return s.QMCSampler(qmc_type="sobol", scramble=True, seed=seed)
+        if kind == "nsga2":
+            return s.NSGAIISampler(seed=seed, population_size=batch if batch > 1 else 50)
     raise ValueError(f"unknown sampler {kind!r}")
 
 
 class Direct(Strategy):
     Options = DirectOptions
-    uses = ("type", "sampler", "budget", "batch", "tolerance")
+    uses = ("type", "sampler", "budget", "batch", "tolerance", "reference_point")
+    multi_objective = True
 
     @classmethod
     def validate(cls, st):
         if st.budget is None:
             raise ValueError("strategy 'direct' needs 'budget' (the number of evaluations)")
+
+    @classmethod
+    def check(cls, spec):
+        if spec.multi_objective and spec.strategy.sampler == "cmaes":
+            return [(("strategy", "sampler"), "cmaes follows one objective; with several use tpe (MOTPE), nsga2, "
+                                              "random or qmc")]
+        return []
 
     @classmethod
     def runs_per_iteration(cls, spec) -> int:
@@ -73,7 +84,8 @@ class Direct(Strategy):
         optuna.logging.set_verbosity(optuna.logging.WARNING)
         st, space = self.st, self.space
         sampler = make_sampler(st.sampler, int(self.ctx.rng(0, 2000).integers(2 ** 31)), st.batch)
-        study = optuna.create_study(sampler=sampler, direction="minimize")
+        n_obj = len(self.ctx.composite.groups) or 1
+        study = optuna.create_study(sampler=sampler, directions=["minimize"] * n_obj)
         dists = {n: distribution(self.spec.parameters[n]) for n in space.names}
         study.enqueue_trial(space.as_dict(self.start_point()))
         return study, dists
@@ -93,9 +105,9 @@ class Direct(Strategy):
         from optuna.trial import TrialState
         ctx, st, space = self.ctx, self.st, self.space
         study, dists = self._study()
-        uses_constraints = bool(ctx.spec.constraints) and st.sampler == "tpe"
+        uses_constraints = bool(ctx.spec.constraints) and st.sampler in ("tpe", "nsga2")
         rounds = math.ceil(st.budget / st.batch)
-        best, x_prev, f_prev = None, self.start_point(), float("nan")
+        best, x_prev, f_prev, seen = None, self.start_point(), float("nan"), []
         for k in range(1, rounds + 1):
             ctx.progress({"event": "iteration", "iteration": k, "of": rounds})
             trials, X = self._ask(study, dists, k)
@@ -104,7 +116,10 @@ class Direct(Strategy):
                 if r.ok:
                     if uses_constraints:
                         t.set_constraint("violation", r.penalty)
-                    study.tell(t, penalised(r))
+                    if self.ctx.composite.groups:      # each objective minimised, an infeasible run pushed back
+                        study.tell(t, [v + PENALTY * r.penalty for v in self.ctx.composite.objectives(r.terms)])
+                    else:
+                        study.tell(t, penalised(r))
                 else:
                     study.tell(t, state=TrialState.FAIL)
             best = best_record(records, best)
@@ -112,16 +127,36 @@ class Direct(Strategy):
             f_cur = best.objective if best is not None else float("nan")
             design_change, objective_change = changes(space, x_prev, x_best, f_prev, f_cur, st.tolerance.objective_floor)
             n_failed = sum(not r.ok for r in records)
-            ctx.store.save_iteration(k, iteration_row(
+            row = iteration_row(
                 ctx, k, space.full, x_best if best is not None else None, None, best, design_change, objective_change,
                 n_points=len(records), n_failed=n_failed, n_extra=0, fit=None,
-                note=f"optuna {st.sampler}: best of {min(k * st.batch, st.budget)} evaluations"))
+                note=f"optuna {st.sampler}: best of {min(k * st.batch, st.budget)} evaluations")
+            if ctx.composite.groups:
+                seen += [r for r in records if r.ok]
+                row.update(front_hypervolume(ctx, seen, st.reference_point))
+            ctx.store.save_iteration(k, row)
             ctx.progress({"event": "iteration_done", "iteration": k, "predicted": float("nan"), "computed": f_cur,
                           "design_change": design_change, "objective_change": objective_change, "failed": n_failed})
             x_prev, f_prev = x_best, f_cur
         if best is None:
             return Outcome(f"no successful run in {st.budget} evaluations", rounds, failed=True)
         return Outcome(f"used the budget of {st.budget} evaluations ({rounds} rounds of up to {st.batch})", rounds)
+
+
+def front_hypervolume(ctx, records, reference=None) -> dict:
+    """The hypervolume and size of the computed front of ``records`` (several objectives); the
+    reference: the study's, else from the first runs (the first call's, kept on the context)."""
+    from ..objectives.pareto import hypervolume, non_dominated, reference_point
+    F = np.array([ctx.composite.objectives(r.terms) for r in records if r.feasible])
+    if not len(F):
+        return {"hypervolume": 0.0, "front_size": 0}
+    if reference is None:
+        if getattr(ctx, "_hv_reference", None) is None:
+            ctx._hv_reference = reference_point(F)
+        reference = ctx._hv_reference
+    front = F[non_dominated(F)]
+    return {"hypervolume": hypervolume(front, reference), "front_size": int(len(front)),
+            "reference_point": [float(v) for v in reference]}
 
 
 def distribution(p):

@@ -11,6 +11,7 @@ from ..surrogate import design_terms
 class DOE(SurfaceStrategy):
     start_run = False
     categorical = True          # a choice's index is a number to its surfaces (the analysis says no more)
+    multi_objective = True      # nothing is optimised
     uses = tuple(k for k in SurfaceStrategy.uses
                  if k not in ("iterations", "optimizer", "reuse_points", "max_extra_rounds", "domain_reduction",
                               "tolerance", "asa", "lfopc"))

@@ -120,6 +120,9 @@ class SurfaceStrategy(Strategy):
             return [(("parameters", p), f"a categorical parameter cannot be used by strategy {st.type!r}: its "
                                         "surfaces need numbers; use strategy direct or doe, or discrete values")
                     for p in named]
+        if spec.multi_objective and not cls.multi_objective:
+            return [(("objectives",), f"several objectives need strategy moo or direct (a Pareto front); "
+                                      f"{st.type!r} minimises one")]
         kind = "d_optimal" if st.design == "user" else st.design
         fixed = DESIGNS.get(kind).fixed_count(n, design_terms(st.surface), design_options(st, kind))
         if fixed is not None and st.points != "auto" and int(st.points) != fixed:

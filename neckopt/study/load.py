@@ -54,7 +54,8 @@ class Study:
         return list(self.spec.parameters)
 
     def term_names(self) -> list[str]:
-        return [term_name(t, i) for i, t in enumerate(self.spec.objective.terms)]
+        names = [term_name(t, i) for i, t in enumerate(self.spec.terms)]
+        return names + [o.name for o in self.spec.objectives or []]
 
     def inputs(self, params: dict) -> dict:
         """What a run's expressions and evaluator see besides its responses: the constants, the
@@ -140,7 +141,7 @@ class Study:
             {c.name: dump(c.evaluator) for c in self.cases},
             "the responses": {k: dump(v) for k, v in self.responses.items()},
             "the targets (settings or file contents)": targets,
-            "the objective": dump(s.objective),
+            "the objective": dump(s.objective) if s.objective else [dump(o) for o in s.objectives],
             "the constraints": [dump(c) for c in s.constraints],
             "the ratings": None if s.ratings is None else [dump(r) for r in s.ratings],
             "the strategy (other than iterations, budget, tolerance)": strategy,
@@ -438,8 +439,8 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
 
     # objective terms: the response exists and is of the kind the term reads; its target exists
     names_seen: dict = {}
-    for i, term in enumerate(s.objective.terms):
-        base = ("objective", "terms", i)
+    for i, term in enumerate(s.terms):
+        base = _term_path(s, i)
         kind = kinds.get(term.response)
         needs = TERMS.get(term.type).needs
         if kind is None:
@@ -452,6 +453,10 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
         if n in names_seen:
             add(base, f"two objective terms are called {n!r}; give them distinct 'name's")
         names_seen[n] = i
+    for k, o in enumerate(s.objectives or []):
+        if o.name in names_seen or o.name in kinds or o.name in inputs:
+            add(("objectives", k, "name"), f"the objective {o.name!r} has the name of a term, response or parameter")
+        names_seen[o.name] = k
 
     for i, rt in enumerate(s.ratings or []):
         if kinds.get(rt.response) != "history":
@@ -485,6 +490,17 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
     if not problems and check_evaluator:
         problems += _check_evaluator(study, fname)
     return problems
+
+
+def _term_path(spec, i: int) -> tuple:
+    """The key path of the ``i``-th term of :attr:`StudySpec.terms` in the file."""
+    if spec.objective is not None:
+        return ("objective", "terms", i)
+    for k, o in enumerate(spec.objectives):
+        if i < len(o.terms):
+            return ("objectives", k, "terms", i)
+        i -= len(o.terms)
+    raise IndexError(i)
 
 
 def _expressions(texts: dict, known: set, where: tuple, add, key=None) -> dict:

@@ -317,7 +317,7 @@ def _choice(field):
 
 def _merge(into: dict, model, owner: str):
     for key, field in model.model_fields.items():
-        if key in into and into[key][2] is not field:
+        if key in into and repr(into[key][2]) != repr(field):
             raise TypeError(f"{owner} defines the option {key!r}, which another plug-in defines differently "
                             "(share one options model)")
         into[key] = (*_choice(field), field)
@@ -367,6 +367,13 @@ def _build() -> dict:
     TermSpec = _union((t.Options for _, t in TERMS.items()), "type")
 
     class Objective(_Strict):
+        terms: list[TermSpec] = Field(min_length=1)
+
+    class NamedObjective(_Strict):
+        """One of several objectives (a multi-objective study: a Pareto front, not one optimum)."""
+
+        name: str = Field(pattern=NAME)
+        goal: Literal["min", "max"] = "min"
         terms: list[TermSpec] = Field(min_length=1)
 
     strategies = dict(STRATEGIES.items())
@@ -419,7 +426,10 @@ def _build() -> dict:
                                               "parameters and constants; on the metamodel from the predicted "
                                               "responses; usable in objective terms and constraints")
         targets: dict[Annotated[str, Field(pattern=NAME)], Target] = Field(default_factory=dict)
-        objective: Objective
+        objective: Objective | None = Field(None, description="the objective minimised: a weighted sum of terms")
+        objectives: list[NamedObjective] | None = Field(
+            None, min_length=2, description="several objectives, each minimised or maximised: a Pareto front "
+                                            "(strategies moo and direct)")
         constraints: list[Constraint] = Field(default_factory=list)
         ratings: list[Rating] | None = Field(
             None, description="histories rated for every run; default: every (response, target) pair of the objective")
@@ -427,6 +437,21 @@ def _build() -> dict:
         execution: Execution = Execution()
         analysis: Analysis = Analysis()
         benchmark: Benchmark | None = None
+
+        @model_validator(mode="after")
+        def _one_objective(self):
+            if (self.objective is None) == (self.objectives is None):
+                raise ValueError("give 'objective' (one) or 'objectives' (several), not both and not neither")
+            return self
+
+        @property
+        def terms(self) -> list:
+            """Every objective term of the study, in order (all objectives' for several)."""
+            return list(self.objective.terms) if self.objective else [t for o in self.objectives for t in o.terms]
+
+        @property
+        def multi_objective(self) -> bool:
+            return self.objectives is not None
 
     return {"StudySpec": StudySpec, "Strategy": Strategy, "Execution": Execution, "Objective": Objective,
             "CommandEvaluator": CommandEvaluator, "EvaluatorSpec": EvaluatorSpec}

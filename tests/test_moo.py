@@ -1,0 +1,91 @@
+"""Several objectives: Pareto fronts and hypervolumes against hand-computed ones, the metamodel
+MOO and optuna's multi-objective samplers on ZDT1 against its analytic front."""
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+import neckopt
+from neckopt.examples.moo import true_front, zdt1_f
+from neckopt.objectives.pareto import hypervolume, non_dominated
+
+#: ZDT1's front dominates, up to (1.1, 1.1): ∫₀¹ (1.1 − (1 − √f)) df + 0.1 · 1.1
+ZDT1_HV = 0.1 + 2 / 3 + 0.11
+
+
+def test_non_dominated_points_and_hypervolume_by_hand():
+    rng = np.random.default_rng(0)
+    F = rng.random((60, 3))
+    mask = non_dominated(F)
+    brute = [not any(np.all(F[j] <= F[i]) and np.any(F[j] < F[i]) for j in range(len(F))) for i in range(len(F))]
+    assert list(mask) == brute
+    stair = np.array([[0.0, 1.0], [0.5, 0.5], [1.0, 0.0]])
+    assert hypervolume(stair, [2.0, 2.0]) == pytest.approx(2 * 1 + 1.5 * 0.5 + 1 * 0.5)   # 3.25
+    assert hypervolume(true_front("zdt1", 4001), [1.1, 1.1]) == pytest.approx(ZDT1_HV, rel=1e-3)
+
+
+def _zdt1(tmp_path, strategy, n=4):
+    spec = {"name": f"zdt1-{strategy['type']}", "seed": 1,
+            "parameters": {f"x{i}": {"lower": 0.0, "upper": 1.0} for i in range(1, n + 1)},
+            "evaluator": {"type": "python", "function": "neckopt.examples.moo:zdt1"},
+            "responses": {"f1": {"scalar": "f1"}, "f2": {"scalar": "f2"}},
+            "objectives": [{"name": "lean", "terms": [{"type": "response", "response": "f1"}]},
+                           {"name": "stiff", "terms": [{"type": "response", "response": "f2"}]}],
+            "strategy": {k: v for k, v in {"reference_point": [1.1, 1.1], **strategy}.items() if v is not None},
+            "analysis": {"report": False}}
+    p = tmp_path / "zdt1.yaml"
+    p.write_text(yaml.safe_dump(spec, sort_keys=False))
+    return p
+
+
+@pytest.mark.slow
+def test_metamodel_moo_approaches_the_analytic_front_of_zdt1(tmp_path):
+    study = _zdt1(tmp_path, {"type": "moo", "iterations": 5, "points": 8, "surface": "kriging",
+                             "population": 40, "generations": 40})
+    res = neckopt.run_study(study, output=tmp_path / "out")
+    its = res.iterations
+    assert list(its["hypervolume"]) == sorted(its["hypervolume"])              # the front only grows
+    assert its["hypervolume"].iloc[-1] > 0.85 * ZDT1_HV, its["hypervolume"].tolist()
+    front = pd.read_csv(tmp_path / "out" / "pareto.csv")
+    ok = res.runs[res.runs["status"] == "ok"]
+    F = ok[["lean", "stiff"]].to_numpy()
+    assert set(front["run"]) == set(ok["run"][non_dominated(F)])             # pareto.csv is the front
+    gap = np.array([zdt1_f(np.array([f1, 0, 0, 0]))[1] for f1 in front["lean"]])   # f2 on the true front
+    assert np.median(front["stiff"] - gap) < 0.1 and (front["stiff"] - gap >= -1e-9).all()
+    assert res.summary["pareto"]["runs"] == list(front["run"])
+
+
+@pytest.mark.parametrize("sampler", ["nsga2", "tpe"])
+def test_optuna_multi_objective_samplers_through_direct(tmp_path, sampler):
+    """The reference point from the first round's runs (none given): the later rounds only add."""
+    study = _zdt1(tmp_path, {"type": "direct", "sampler": sampler, "budget": 40, "batch": 8, "reference_point": None})
+    res = neckopt.run_study(study, output=tmp_path / "out")
+    hv = res.iterations["hypervolume"]
+    assert len(res.runs) <= 40 and list(hv) == sorted(hv) and hv.iloc[-1] > hv.iloc[0] > 0
+    assert len(pd.read_csv(tmp_path / "out" / "pareto.csv")) == res.iterations["front_size"].iloc[-1]
+
+
+@pytest.mark.parametrize("strategy,where,fragment", [
+    ({"type": "srsm"}, "objectives", "several objectives need strategy moo or direct"),
+    ({"type": "direct", "sampler": "cmaes", "budget": 10}, "strategy.sampler", "cmaes follows one objective"),
+    ({"type": "moo", "reference_point": [1.0]}, "strategy.reference_point", "1 values for 2 objectives"),
+])
+def test_multi_objective_mistakes_are_located_errors(tmp_path, capsys, strategy, where, fragment):
+    from neckopt.cli import main
+    assert main(["check", str(_zdt1(tmp_path, strategy))]) == 2
+    err = capsys.readouterr().err
+    assert f": {where}: " in err and fragment in err, err
+
+
+def test_a_maximised_objective_is_kept_as_it_is_and_minimised_inside(tmp_path):
+    """goal: max on f2: the stored objective is f2 itself, the front is the one of (f1, -f2)."""
+    study = _zdt1(tmp_path, {"type": "direct", "sampler": "random", "budget": 24, "batch": 8})
+    data = yaml.safe_load(study.read_text())
+    data["objectives"][1]["goal"] = "max"
+    study.write_text(yaml.safe_dump(data, sort_keys=False))
+    res = neckopt.run_study(study, output=tmp_path / "out")
+    ok = res.runs[res.runs["status"] == "ok"]
+    assert np.allclose(ok["stiff"], ok["f2"])
+    front = pd.read_csv(tmp_path / "out" / "pareto.csv")
+    expect = ok[non_dominated(np.column_stack([ok["f1"], -ok["f2"]]))]
+    assert set(front["run"]) == set(expect["run"])

@@ -64,7 +64,7 @@ def best_run(runs: pd.DataFrame):
 
 def pareto_runs(runs: pd.DataFrame, spec) -> pd.DataFrame:
     """The successful, feasible runs no other such run dominates in the study's objectives."""
-    from .objectives.pareto import non_dominated
+    from .metrics.pareto import non_dominated
     ok = runs[(runs["status"] == "ok") & runs["violation"].map(feasible)]
     if ok.empty:
         return ok

@@ -7,7 +7,7 @@ import yaml
 
 import neckopt
 from neckopt.examples.moo import true_front, zdt1_f
-from neckopt.objectives.pareto import hypervolume, non_dominated
+from neckopt.metrics.pareto import hypervolume, non_dominated
 
 #: ZDT1's front dominates, up to (1.1, 1.1): ∫₀¹ (1.1 − (1 − √f)) df + 0.1 · 1.1
 ZDT1_HV = 0.1 + 2 / 3 + 0.11

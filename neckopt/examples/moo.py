@@ -59,5 +59,5 @@ def true_front(name: str, n: int = 200) -> np.ndarray:
     x = np.zeros((n, 2))
     x[:, 0] = f1
     F = np.array([{"zdt1": zdt1_f, "zdt2": zdt2_f, "zdt3": zdt3_f}[name](xi) for xi in x])
-    from ..objectives.pareto import non_dominated
+    from ..metrics.pareto import non_dominated
     return F[non_dominated(F)]

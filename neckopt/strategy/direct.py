@@ -146,7 +146,7 @@ class Direct(Strategy):
 def front_hypervolume(ctx, records, reference=None) -> dict:
     """The hypervolume and size of the computed front of ``records`` (several objectives); the
     reference: the study's, else from the first runs (the first call's, kept on the context)."""
-    from ..objectives.pareto import hypervolume, non_dominated, reference_point
+    from ..metrics.pareto import hypervolume, non_dominated, reference_point
     F = np.array([ctx.composite.objectives(r.terms) for r in records if r.feasible])
     if not len(F):
         return {"hypervolume": 0.0, "front_size": 0}

@@ -14,7 +14,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field
 
-from ..objectives.pareto import hypervolume, non_dominated, reference_point
+from ..metrics.pareto import hypervolume, non_dominated, reference_point
 from .base import Outcome
 from .surface import IterationPlan, SurfaceOptions, SurfaceStrategy, fit_diagnostics, iteration_row
 

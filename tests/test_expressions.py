@@ -142,3 +142,39 @@ def test_a_dependent_variable_fills_a_template(tmp_path):
     deck = (tmp_path / "out" / "runs" / "1" / "deck.txt").read_text()
     x = float(res.runs.set_index("run").loc[1, "x"])
     assert deck == f"x={x:.10g} t2={2 * x:.10g}\n"
+
+
+def test_curve_distances_of_loops_against_hand_computed_values():
+    """A loop against itself sampled at other points is near 0; against itself moved up by a
+    tenth of its height exactly 0.1 by Fréchet (curves scaled by the target's extent)."""
+    from neckopt.objectives.curve import CurveDistanceTerm
+    s = np.linspace(0, 2 * np.pi, 401)
+    x, y = np.cos(s), np.sin(2 * s)                          # a figure-eight loop
+    fine = np.linspace(0, 2 * np.pi, 1001)
+    for kind, tol in (("frechet", 0.01), ("dtw", 5.0), ("curve_mapping", 0.05)):
+        term = CurveDistanceTerm("d", 1.0, "loop", x, y, 1.0, kind)
+        assert term.from_run({"loop": (np.cos(fine), np.sin(2 * fine))}, {}) < tol, kind
+    frechet = CurveDistanceTerm("d", 1.0, "loop", x, y, 1.0, "frechet")
+    assert frechet.from_run({"loop": (x, y + 0.1 * np.ptp(y))}, {}) == pytest.approx(0.1, abs=1e-9)
+
+
+@pytest.mark.slow
+def test_a_dtw_term_on_a_crossplot_loop_identifies_the_stiffness(tmp_path):
+    """The oscillator's acceleration against its displacement (a loop, crossplot by expression)
+    matched by DTW to the truth's loop: optuna finds k within 5 % of its range."""
+    from neckopt.examples.oscillator import TRUTH, integrate
+    t, d, a = integrate(**TRUTH)
+    np.savetxt(tmp_path / "loop.csv", np.column_stack([d, a]), delimiter=",", header="disp,acc", comments="")
+    spec = {"name": "loop", "seed": 4, "parameters": {"k": {"lower": 500.0, "upper": 3000.0}},
+            "constants": {"c": TRUTH["c"], "k3": TRUTH["k3"]},
+            "evaluator": {"type": "python", "function": "neckopt.examples.oscillator:simulate"},
+            "responses": {"disp": {"history": "disp"}, "acc": {"history": "acc"},
+                          "loop": {"expression": "crossplot(disp, acc)"}},
+            "targets": {"ref": {"file": "loop.csv", "time": "disp", "monotonic": False}},
+            "objective": {"terms": [{"type": "dtw", "response": "loop", "target": "ref.acc"}]},
+            "strategy": {"type": "direct", "sampler": "tpe", "budget": 40, "batch": 4},
+            "analysis": {"report": False}}
+    p = tmp_path / "loop.yaml"
+    p.write_text(yaml.safe_dump(spec))
+    res = neckopt.run_study(p, output=tmp_path / "out")
+    assert abs(res.best.parameters["k"] - TRUTH["k"]) / 2500 < 0.05, res.best

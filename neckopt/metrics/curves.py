@@ -47,3 +47,10 @@ def area_between(reference, comparison) -> float:
     """Area between two (n, 2) curves (similaritymeasures.area_between_two_curves)."""
     import similaritymeasures
     return float(similaritymeasures.area_between_two_curves(_xy(reference), _xy(comparison)))
+
+
+def dtw(reference, comparison) -> float:
+    """Dynamic time warping distance between two (n, 2) curves: the least sum of point-to-point
+    distances over monotone alignments (similaritymeasures.dtw; Sakoe & Chiba 1978)."""
+    import similaritymeasures
+    return float(similaritymeasures.dtw(_xy(reference), _xy(comparison))[0])

@@ -67,6 +67,9 @@ TERMS = Registry("objective term", {
     "response": "neckopt.objectives.scalar:ResponseTerm",
     "cora": "neckopt.objectives.curve:CORATerm",
     "iso18571": "neckopt.objectives.curve:ISO18571Term",
+    "curve_mapping": "neckopt.objectives.curve:CurveDistanceTerm",
+    "frechet": "neckopt.objectives.curve:CurveDistanceTerm",
+    "dtw": "neckopt.objectives.curve:CurveDistanceTerm",
 })
 
 

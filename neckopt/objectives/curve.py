@@ -154,6 +154,38 @@ class ISO18571Term(CurveTerm):
     Options = ISO18571TermOptions
 
 
+class CurveDistanceOptions(_CurveOptions):
+    """A distance between a response curve and a target curve as point sets (LS-OPT's curve
+    mapping): both curves scaled by the target's extent along each axis, so abscissa and ordinate
+    weigh alike; on a run the response's own points are used (a hysteresis loop, a crossplot, a
+    curve sampled elsewhere), on the metamodel its prediction at the target's abscissa."""
+
+    type: Literal["curve_mapping", "frechet", "dtw"]
+
+
+class CurveDistanceTerm(CurveTerm):
+    Options = CurveDistanceOptions
+
+    @property
+    def smooth(self) -> bool:
+        return False
+
+    def from_run(self, histories, scalars) -> float:
+        t, y = histories[self.response]
+        return self._distance(np.asarray(t, float), np.asarray(y, float))
+
+    def value(self, model_at_t: np.ndarray) -> float:
+        return self._distance(self.t, np.asarray(model_at_t, float))
+
+    def _distance(self, x, y) -> float:
+        from ..metrics import dtw, frechet, partial_curve_mapping
+        sx = float(np.ptp(self.t)) or 1.0
+        sy = float(np.ptp(self.y)) or 1.0
+        ref = np.column_stack([self.t / sx, self.y / sy])
+        cur = np.column_stack([x / sx, y / sy])
+        return {"curve_mapping": partial_curve_mapping, "frechet": frechet, "dtw": dtw}[self.kind](ref, cur)
+
+
 def rate_curve(kind: str, t, reference, comparison, options: dict) -> float:
     """CORA or ISO/TS 18571 total rating of ``comparison`` against ``reference`` on times ``t``."""
     opts = dict(options)
@@ -165,7 +197,7 @@ def rate_curve(kind: str, t, reference, comparison, options: dict) -> float:
 
 
 def _rating_options(term) -> dict:
-    if term.type == "curve_mse":
+    if term.type in ("curve_mse", "curve_mapping", "frechet", "dtw"):
         return {}
     opts = term.options.model_dump()
     opts.update(t_min=term.t_min, t_max=term.t_max)

@@ -432,7 +432,7 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
             add(("targets", tname, "file"), f"non-numeric columns in {t.file}: {', '.join(map(str, bad))}")
             continue
         tt = df[t.time].to_numpy(float)
-        if len(tt) < 2 or not (tt[1:] > tt[:-1]).all():
+        if len(tt) < 2 or (t.monotonic and not (tt[1:] > tt[:-1]).all()):
             add(("targets", tname, "time"), f"time column {t.time!r} of {t.file} must be strictly increasing with at least 2 rows")
             continue
         study.targets[tname] = df
@@ -449,6 +449,14 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
             add(base + ("response",), f"a {term.type!r} term needs a {needs} response; {term.response!r} is a {kind}")
         if getattr(term, "target", None) is not None:
             _check_target(study, term.target, base + ("target",), add)
+            tname = term.target.split(".", 1)[0]
+            if tname in s.targets and not s.targets[tname].monotonic:
+                if term.type not in ("curve_mapping", "frechet", "dtw"):
+                    add(base + ("target",), f"target {tname!r} is a loop (monotonic: false): only curve_mapping, "
+                                            f"frechet and dtw terms compare such curves, not {term.type}")
+                elif s.strategy.type not in ("direct",):
+                    add(base + ("target",), f"target {tname!r} is a loop (monotonic: false): surfaces cannot be "
+                                            "fitted along it; use strategy direct")
         n = term_name(term, i)
         if n in names_seen:
             add(base, f"two objective terms are called {n!r}; give them distinct 'name's")

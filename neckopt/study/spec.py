@@ -214,6 +214,8 @@ class Target(_Strict):
 
     file: str
     time: str = "time"
+    monotonic: bool = Field(True, description="false: the first column is any abscissa that may go back "
+                                              "(a force-displacement loop), for curve_mapping, frechet and dtw terms")
 
 
 class Rating(_Strict):

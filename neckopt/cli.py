@@ -59,7 +59,8 @@ def _parser():
                    "strategy would use at its iteration limit)")
     b.add_argument("--seeds", type=int, default=10, help="seeds per method (default 10)")
     b.add_argument("--against", help="comma-separated peers: optuna-tpe, optuna-cmaes, random, qmc, "
-                   "scipy-dual-annealing, bayes-opt-sdr (default: all but qmc)")
+                   "scipy-dual-annealing, bayes-opt-sdr (default: all but qmc); with several objectives "
+                   "optuna-nsga2, pymoo-nsga2, optuna-tpe (MOTPE), random, qmc (default: all but qmc)")
     b.add_argument("--noise", type=float, default=0.0, help="SD of the noise added to the objective the methods see")
     b.add_argument("--batch", type=int, help="trials per round of the optuna peers (default: SRSM's runs per iteration)")
     b.add_argument("--output", "-o", help="output folder (default results/<name>-bench/)")
@@ -198,12 +199,12 @@ def _sensitivity(args) -> int:
 
 
 def _bench(args) -> int:
-    from .bench import DEFAULT_AGAINST, bench
+    from .bench import bench
     if (args.budget is not None and args.budget < 2) or args.seeds < 1 or args.noise < 0 or (args.batch or 1) < 1:
         print("neckopt: --budget must be at least 2, --seeds and --batch at least 1, --noise not negative",
               file=sys.stderr)
         return EXIT_INPUT
-    against = [m.strip() for m in args.against.split(",") if m.strip()] if args.against else DEFAULT_AGAINST
+    against = [m.strip() for m in args.against.split(",") if m.strip()] if args.against else None
     res = bench(args.study, budget=args.budget, seeds=args.seeds, against=against, noise=args.noise,
                 batch=args.batch, output=args.output, progress=lambda msg: print(msg, file=sys.stderr, flush=True))
     with __import__("pandas").option_context("display.width", 250, "display.max_columns", 30):

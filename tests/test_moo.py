@@ -89,3 +89,19 @@ def test_a_maximised_objective_is_kept_as_it_is_and_minimised_inside(tmp_path):
     front = pd.read_csv(tmp_path / "out" / "pareto.csv")
     expect = ok[non_dominated(np.column_stack([ok["f1"], -ok["f2"]]))]
     assert set(front["run"]) == set(expect["run"])
+
+
+@pytest.mark.slow
+def test_bench_on_several_objectives_compares_hypervolumes_with_the_peers(tmp_path):
+    from neckopt.bench import bench
+    study = _zdt1(tmp_path, {"type": "moo", "iterations": 3, "points": 6, "surface": "rbf", "population": 24,
+                             "generations": 20}, n=3)
+    res = bench(study, budget=30, seeds=1, against=("optuna-nsga2", "pymoo-nsga2"), batch=6, output=tmp_path / "b")
+    s = res.summary.set_index("method")
+    assert list(s.index) == ["neckopt", "optuna-nsga2", "pymoo-nsga2"]
+    assert (s["evaluations"] <= 30).all() and s.loc["neckopt", "rounds"] < s.loc["pymoo-nsga2", "rounds"]
+    assert s["best_median"].between(0, ZDT1_HV).all()
+    runs = pd.read_csv(tmp_path / "b" / "bench_runs.csv")
+    assert set(runs["front_size"]) and (runs["best"] >= 0).all()
+    with pytest.raises(neckopt.errors.NeckoptError, match="follow one objective"):
+        bench(study, budget=30, seeds=1, against=("scipy-dual-annealing",), output=tmp_path / "c")

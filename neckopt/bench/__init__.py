@@ -29,7 +29,8 @@ import pandas as pd
 
 from ..errors import NeckoptError
 from ..fileio import write_atomic
-from .methods import DEFAULT_AGAINST, METHODS, PEERS, NoisyEvaluator, check_installed, run_method, runs_per_iteration
+from .methods import (DEFAULT_AGAINST, DEFAULT_AGAINST_MOO, METHODS, MULTI_OBJECTIVE, PEERS, NoisyEvaluator,
+                      check_installed, run_method, runs_per_iteration)
 from .report import write_report
 from .scoring import reference_optimum, summarise
 
@@ -43,13 +44,27 @@ class BenchResult:
     reference: float | None    # the known (or at-the-truth) optimum
 
 
-def bench(study_path, budget: int | None = None, seeds: int = 10, against=DEFAULT_AGAINST, noise: float = 0.0,
+def bench(study_path, budget: int | None = None, seeds: int = 10, against=None, noise: float = 0.0,
           batch: int | None = None, output=None, progress=None) -> BenchResult:
+    """``against``: the peers (default: those of a single or of a multi-objective study).  On a
+    study with several objectives every method is scored by the hypervolume of its front (the
+    ``best`` columns; higher is better) against the study's ``strategy.reference_point``."""
     from ..study import load_study
     study = load_study(study_path)
+    moo = study.spec.multi_objective
+    against = tuple(against) if against is not None else (DEFAULT_AGAINST_MOO if moo else DEFAULT_AGAINST)
     unknown = [m for m in against if m not in PEERS]
     if unknown:
         raise NeckoptError(f"unknown method(s) {', '.join(unknown)}; choose from {', '.join(PEERS)}")
+    if moo:
+        single = [m for m in against if m not in MULTI_OBJECTIVE]
+        if single:
+            raise NeckoptError(f"{', '.join(single)} follow one objective; with several: {', '.join(MULTI_OBJECTIVE)}")
+        if study.spec.strategy.reference_point is None:
+            raise NeckoptError("benchmarking several objectives compares hypervolumes: give the study a "
+                               "strategy.reference_point")
+        if noise:
+            raise NeckoptError("--noise perturbs one objective; a study with several is benchmarked without it")
     check_installed(("neckopt", *against))
     out = Path(output) if output is not None else Path("results") / f"{study.spec.name}-bench"
     if (out / "bench.csv").exists():

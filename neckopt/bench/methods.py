@@ -14,12 +14,16 @@ import numpy as np
 from ..errors import NeckoptError
 from ..fileio import point_key
 from ..store import Store
-from .scoring import EvaluatorTime, score
+from .scoring import EvaluatorTime, score, score_moo
 
-PEERS = ("optuna-tpe", "optuna-cmaes", "random", "qmc", "scipy-dual-annealing", "bayes-opt-sdr")
+PEERS = ("optuna-tpe", "optuna-cmaes", "random", "qmc", "scipy-dual-annealing", "bayes-opt-sdr",
+         "optuna-nsga2", "pymoo-nsga2")
 METHODS = ("neckopt",) + PEERS
 DEFAULT_AGAINST = ("optuna-tpe", "optuna-cmaes", "random", "scipy-dual-annealing", "bayes-opt-sdr")
-_SAMPLERS = {"optuna-tpe": "tpe", "optuna-cmaes": "cmaes", "random": "random", "qmc": "qmc"}
+#: the peers of a study with several objectives (optuna-tpe is MOTPE there)
+DEFAULT_AGAINST_MOO = ("optuna-nsga2", "pymoo-nsga2", "optuna-tpe", "random")
+MULTI_OBJECTIVE = ("optuna-nsga2", "pymoo-nsga2", "optuna-tpe", "random", "qmc")
+_SAMPLERS = {"optuna-tpe": "tpe", "optuna-cmaes": "cmaes", "random": "random", "qmc": "qmc", "optuna-nsga2": "nsga2"}
 SEQUENTIAL = ("scipy-dual-annealing", "bayes-opt-sdr")          # one run per round
 NOISE = "bench_noise"
 log = logging.getLogger("neckopt")
@@ -41,10 +45,17 @@ def runs_per_iteration(study) -> int:
 
 def iterations_within(study, budget: int) -> int:
     """The iterations of the study's strategy that fit in ``budget`` evaluations (the start run
-    first); says so when they use fewer than the budget."""
+    first; for ``moo``, the first iteration's design alone); says so when they use fewer than the
+    budget."""
     per = runs_per_iteration(study)
-    its = min(max(1, (budget - 1) // per), 1000)
-    used = 1 + its * per
+    if study.spec.strategy.type == "moo":
+        from ..strategy.surface import design_size
+        first = design_size(study.spec.strategy, len(study.spec.parameters))
+        its = min(max(1, 1 + (budget - first) // per), 1000)
+        used = first + (its - 1) * per
+    else:
+        its = min(max(1, (budget - 1) // per), 1000)
+        used = 1 + its * per
     if used != budget:
         log.warning("bench: the study's %s strategy runs %d points per iteration, so %d iterations use %d of "
                     "the budget of %d evaluations", study.spec.strategy.type, per, its, used, budget)
@@ -91,11 +102,15 @@ def run_method(study, method, k, budget, batch, noise, folder):
             strategy.run(ctx)
         elif method == "scipy-dual-annealing":
             _dual_annealing(ctx, budget, seed)
+        elif method == "pymoo-nsga2":
+            _pymoo_nsga2(ctx, budget, batch, seed)
         else:
             _bayes_opt_sdr(ctx, budget, seed)
         wall = time.perf_counter() - t0
         ctx.store.set_meta(state="finished")
         records = [ctx.record(row) for row in ctx.store.runs()]
+    if study.spec.multi_objective:
+        return score_moo(ctx, method, k, records, wall, timer.seconds)
     return score(study, method, k, records, wall, timer.seconds)
 
 
@@ -194,3 +209,33 @@ def _bayes_opt_sdr(ctx, budget, seed):
         pass
 
 
+
+
+def _pymoo_nsga2(ctx, budget, batch, seed):
+    """pymoo's NSGA-II on the evaluator itself (ask and tell, pymoo docs): a generation of
+    ``batch`` points is one round of runs; failed runs count as the worst seen."""
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.core.evaluator import Evaluator
+    from pymoo.core.problem import Problem
+    from pymoo.problems.static import StaticProblem
+    space, groups = ctx.space, ctx.composite.groups
+    problem = Problem(n_var=space.n, n_obj=len(groups), n_ieq_constr=1 if ctx.spec.constraints else 0,
+                      xl=space.lower, xu=space.upper)
+    algorithm = NSGA2(pop_size=max(batch, 4))
+    algorithm.setup(problem, termination=("n_eval", budget), seed=seed, verbose=False)
+    k, used = 0, 0
+    while algorithm.has_next() and used < budget:
+        k += 1
+        pop = algorithm.ask()
+        X = np.clip(pop.get("X"), space.lower, space.upper)[: budget - used]
+        pop = pop[: len(X)]
+        records = ctx.evaluate(space.snap(X) if space.discrete else X, k, "trial")
+        used += len(X)
+        F = np.array([ctx.composite.objectives(r.terms) if r.ok else [np.inf] * len(groups) for r in records])
+        worst = np.nanmax(np.where(np.isfinite(F), F, np.nan), axis=0) if np.isfinite(F).any() else np.zeros(len(groups))
+        F = np.where(np.isfinite(F), F, worst + np.abs(worst) + 1.0)
+        out = {"F": F}
+        if ctx.spec.constraints:
+            out["G"] = np.array([[r.penalty if r.ok else 1.0] for r in records])
+        Evaluator().eval(StaticProblem(problem, **out), pop)
+        algorithm.tell(infills=pop)

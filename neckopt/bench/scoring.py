@@ -67,6 +67,29 @@ def score(study, method, k, records, wall, evaluator_s):
     return row, pd.DataFrame(curve)
 
 
+def score_moo(ctx, method, k, records, wall, evaluator_s):
+    """A method on a study with several objectives: the hypervolume of its feasible front after
+    each evaluation and round, against the study's ``reference_point`` (one for every method)."""
+    from ..metrics.pareto import hypervolume, non_dominated
+    from .methods import SEQUENTIAL
+    ref = ctx.spec.strategy.reference_point
+    records = sorted(records, key=lambda r: r.id)
+    rounds, last, curve, F = [], None, [], []
+    for i, r in enumerate(records):
+        batch_id = r.id if method in SEQUENTIAL else (r.iteration, r.role)
+        rounds.append(rounds[-1] + (batch_id != last) if rounds else 1)
+        last = batch_id
+        if r.ok and r.feasible:
+            F.append(ctx.composite.objectives(r.terms))
+        hv = hypervolume(np.array(F)[non_dominated(np.array(F))], ref) if F else 0.0
+        curve.append({"evaluation": i + 1, "round": rounds[-1], "best": hv})
+    front = int(non_dominated(np.array(F)).sum()) if F else 0
+    row = {"method": method, "seed": k, "evaluations": len(records), "rounds": rounds[-1] if rounds else 0,
+           "failed": sum(not r.ok for r in records), "best": curve[-1]["best"] if curve else 0.0,
+           "front_size": front, "wall_s": wall, "evaluator_s": evaluator_s, "overhead_s": wall - evaluator_s}
+    return row, pd.DataFrame(curve)
+
+
 def reference_optimum(study, out):
     """The known optimum, else the objective at the twin's truth (one noise-free run), else None."""
     b = study.spec.benchmark

@@ -198,15 +198,17 @@ def sensitivity_bars(table, path_stem):
     return _save(fig, path_stem)
 
 
-def best_so_far(curves, x, reference, path_stem):
+def best_so_far(curves, x, reference, path_stem, label=None):
     """Median (and quartile band) over seeds of the best noise-free objective so far, per method,
     against evaluations or rounds (``x``: ``evaluation`` | ``round``); the gap to ``reference``
-    on a log axis when it is known."""
+    on a log axis when it is known.  ``label``: what ``best`` is when it is no objective
+    (``"hypervolume"``: higher is better)."""
     from pathlib import Path
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 4))
     for method, g in curves.groupby("method", sort=False):
-        per = g.groupby([x, "seed"])["best"].min().unstack()          # rows: x, columns: seeds
+        per = g.groupby([x, "seed"])["best"]
+        per = (per.max() if label else per.min()).unstack()            # rows: x, columns: seeds
         per = per.ffill()
         y = per - reference if reference is not None else per
         if reference is not None:
@@ -215,7 +217,8 @@ def best_so_far(curves, x, reference, path_stem):
         line, = ax.plot(per.index, med, label=method)
         ax.fill_between(per.index, q1, q3, color=line.get_color(), alpha=0.15)
     ax.set_xlabel("evaluations (-)" if x == "evaluation" else "rounds = sequential batches (-)")
-    ax.set_ylabel("best objective − reference (-)" if reference is not None else "best objective (-)")
+    ax.set_ylabel(f"{label} (-)" if label else "best objective − reference (-)" if reference is not None
+                  else "best objective (-)")
     if reference is not None:
         ax.set_yscale("log")
     ax.grid(alpha=0.3)

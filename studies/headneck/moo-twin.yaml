@@ -2,7 +2,7 @@
 # (KP, KD, TND) of the female model in the 5.8 km/h sled case, against the twin target of
 # twin-apf-3.yaml (made with KP 1 /rad, KD 0.08 s/rad, TND 25 ms plus 2 % noise), with the two
 # curve errors as two objectives instead of one weighted sum: the Pareto front shows what fitting
-# one curve better costs the other.  Strategy moo (Kriging, NSGA-II on the surfaces).
+# one curve better costs the other.  Strategy moo (RBF surfaces, NSGA-II on them).
 name: headneck-moo-twin
 seed: 3
 parameters:
@@ -25,4 +25,4 @@ targets:
 objectives:
   - {name: retraction_error, terms: [{type: curve_mse, response: retraction, target: twin.head_cg_x_rel_t1}]}
   - {name: rotation_error, terms: [{type: curve_mse, response: head_rot, target: twin.head_rot_rel_t1}]}
-strategy: {type: moo, iterations: 6, points: 8, surface: kriging}
+strategy: {type: moo, iterations: 6, points: 8, surface: rbf, reference_point: [0.1, 0.15]}

@@ -100,7 +100,8 @@ def test_bench_on_several_objectives_compares_hypervolumes_with_the_peers(tmp_pa
     s = res.summary.set_index("method")
     assert list(s.index) == ["neckopt", "optuna-nsga2", "pymoo-nsga2"]
     assert (s["evaluations"] <= 30).all() and s.loc["neckopt", "rounds"] < s.loc["pymoo-nsga2", "rounds"]
-    assert s["best_median"].between(0, ZDT1_HV).all()
+    assert s["best_median"].between(0, ZDT1_HV).all() and s.loc["optuna-nsga2", "best_median"] > 0   # all scored
+    assert s.loc["neckopt", "best_median"] > s.loc[["optuna-nsga2", "pymoo-nsga2"], "best_median"].max()
     runs = pd.read_csv(tmp_path / "b" / "bench_runs.csv")
     assert set(runs["front_size"]) and (runs["best"] >= 0).all()
     with pytest.raises(neckopt.errors.NeckoptError, match="follow one objective"):

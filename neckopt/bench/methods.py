@@ -110,7 +110,7 @@ def run_method(study, method, k, budget, batch, noise, folder):
         ctx.store.set_meta(state="finished")
         records = [ctx.record(row) for row in ctx.store.runs()]
     if study.spec.multi_objective:
-        return score_moo(ctx, method, k, records, wall, timer.seconds)
+        return score_moo(ctx, method, k, records, wall, timer.seconds, study.spec.strategy.reference_point)
     return score(study, method, k, records, wall, timer.seconds)
 
 

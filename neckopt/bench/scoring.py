@@ -67,12 +67,12 @@ def score(study, method, k, records, wall, evaluator_s):
     return row, pd.DataFrame(curve)
 
 
-def score_moo(ctx, method, k, records, wall, evaluator_s):
+def score_moo(ctx, method, k, records, wall, evaluator_s, reference):
     """A method on a study with several objectives: the hypervolume of its feasible front after
-    each evaluation and round, against the study's ``reference_point`` (one for every method)."""
+    each evaluation and round, against the study's ``reference`` point (one for every method)."""
     from ..metrics.pareto import hypervolume, non_dominated
     from .methods import SEQUENTIAL
-    ref = ctx.spec.strategy.reference_point
+    ref = reference
     records = sorted(records, key=lambda r: r.id)
     rounds, last, curve, F = [], None, [], []
     for i, r in enumerate(records):

@@ -27,6 +27,8 @@ def non_dominated(F) -> np.ndarray:
 def hypervolume(F, reference) -> float:
     """The volume the points ``F`` dominate up to ``reference`` (points beyond it count nothing)."""
     from pymoo.indicators.hv import HV
+    if reference is None:
+        raise ValueError("a hypervolume needs a reference point")
     F = np.atleast_2d(np.asarray(F, float))
     ref = np.asarray(reference, float)
     F = F[np.all(F < ref, axis=1)]

@@ -386,7 +386,7 @@ def _build() -> dict:
         if cls.Options is not None:
             _merge(fields, cls.Options, f"strategy {name!r}")
     for axis in (DESIGNS, OPTIMIZERS):
-        for name, plugin in axis.items():
+        for _, plugin in axis.items():
             if plugin.options_key and plugin.Options is not None:
                 fields.setdefault(plugin.options_key, (plugin.Options, Field(plugin.Options()), None))
 

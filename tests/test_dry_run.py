@@ -23,10 +23,10 @@ def _printed_batches(text):
 
 @pytest.mark.parametrize("strategy", [
     {"type": "srsm", "surface": "quadratic", "iterations": 1},
-    {"type": "sequential", "surface": "kriging", "points": 6, "iterations": 1},
+    {"type": "sequential", "surface": "rbf", "points": 6, "iterations": 1},
     {"type": "doe", "surface": "kriging", "design": "space_filling", "points": 9},
     {"type": "direct", "sampler": "tpe", "budget": 8, "batch": 4},
-], ids=["srsm", "sequential-kriging", "doe", "direct"])
+], ids=["srsm", "sequential-rbf", "doe", "direct"])
 @pytest.mark.slow
 def test_the_dry_run_shows_the_points_the_study_then_evaluates_first(tmp_path, strategy):
     study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="dry", strategy=strategy)

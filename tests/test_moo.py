@@ -40,7 +40,7 @@ def _zdt1(tmp_path, strategy, n=4):
 
 @pytest.mark.slow
 def test_metamodel_moo_approaches_the_analytic_front_of_zdt1(tmp_path):
-    study = _zdt1(tmp_path, {"type": "moo", "iterations": 5, "points": 8, "surface": "kriging",
+    study = _zdt1(tmp_path, {"type": "moo", "iterations": 5, "points": 8, "surface": "rbf",
                              "population": 40, "generations": 40})
     res = neckopt.run_study(study, output=tmp_path / "out")
     its = res.iterations

@@ -68,7 +68,7 @@ def test_a_fresh_store_refuses_the_run_folders_of_an_earlier_study(tmp_path):
         f.unlink()
     log = tmp_path / "b.log"
     b = _h3(tmp_path, name="b", parameters__x1={"lower": 0.0, "upper": 0.9}, evaluator__options={"log": str(log)},
-            execution={"workers": "processes", "jobs": 2})
+            execution={"workers": "processes", "jobs": 2}, strategy__iterations=1)
     r = run_cli("run", b, "--output", out)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "run folders in runs/ but no study in neckopt.db: they belong to an earlier study" in r.stderr

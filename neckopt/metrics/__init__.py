@@ -1,11 +1,25 @@
 """Metrics: pure functions of arrays — signal conditioning (CFC filter), injury criteria (NIC,
-NDC-style relative motion, IV-NIC), curve ratings (CORA, ISO/TS 18571) and curve matching (MSE,
-Fréchet, partial curve mapping)."""
-from .cora import cora
-from .curves import area_between, curve_mse, dtw, frechet, partial_curve_mapping
-from .injury import iv_nic, nic, relative_displacement
-from .iso18571 import iso18571
-from .signals import cfc_coefficients, cfc_filter, common_grid, resample
+NDC-style relative motion, IV-NIC), curve ratings (CORA, ISO/TS 18571), curve matching (MSE,
+Fréchet, partial curve mapping, DTW) and Pareto fronts.  Each function is imported from its module
+on first use (``neckopt check`` need not load numba or scipy.integrate)."""
+from __future__ import annotations
 
-__all__ = ["cfc_filter", "cfc_coefficients", "resample", "common_grid", "nic", "relative_displacement", "iv_nic",
-           "cora", "iso18571", "curve_mse", "frechet", "partial_curve_mapping", "area_between", "dtw"]
+import importlib
+
+_WHERE = {
+    "cora": "cora", "area_between": "curves", "curve_mse": "curves", "dtw": "curves", "frechet": "curves",
+    "partial_curve_mapping": "curves", "iv_nic": "injury", "nic": "injury", "relative_displacement": "injury",
+    "iso18571": "iso18571", "cfc_coefficients": "signals", "cfc_filter": "signals", "common_grid": "signals",
+    "resample": "signals",
+}
+
+
+def __getattr__(name):
+    if name in _WHERE:
+        value = getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+__all__ = sorted(_WHERE)

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.integrate import cumulative_trapezoid
 
 from .signals import cfc_filter
 
@@ -24,7 +23,7 @@ def nic(t, a_head, a_t1, t_end=None, *, cfc: float | None = 60, t0: float | None
     a_rel = at - ah
     start = 0 if t0 is None else int(np.searchsorted(t, t0))
     v_rel = np.zeros_like(t)
-    v_rel[start:] = cumulative_trapezoid(a_rel[start:], t[start:], initial=0.0)
+    v_rel[start:] = _cumulative_trapezoid(a_rel[start:], t[start:], initial=0.0)
     history = 0.2 * a_rel + v_rel ** 2
     history[:start] = 0.0
     window = t >= t[start]
@@ -57,3 +56,8 @@ def iv_nic(angles: dict, physiological_range: dict) -> dict:
         flex, ext = (-abs(rom), abs(rom)) if np.isscalar(rom) else rom
         out[level] = np.where(theta >= 0, theta / ext, theta / flex)
     return out
+
+
+def _cumulative_trapezoid(*args, **kwargs):
+    from scipy.integrate import cumulative_trapezoid
+    return cumulative_trapezoid(*args, **kwargs)

@@ -10,7 +10,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from ..metrics import cora, iso18571, resample
+from ..metrics import cora, resample
 from ..metrics.cora import CoraReference
 from ..registry import Options
 from .base import Term, TermOptions
@@ -192,6 +192,7 @@ def rate_curve(kind: str, t, reference, comparison, options: dict) -> float:
     t_min, t_max = opts.pop("t_min", None), opts.pop("t_max", None)
     if kind == "cora":
         return cora(t, reference, comparison, t_min=t_min, t_max=t_max, **opts)["total"]
+    from ..metrics import iso18571      # numba's kernel: loaded when a study rates with ISO/TS 18571
     rate = opts.pop("rate", 10_000.0)
     return iso18571((t, reference), (t, comparison), rate=rate, t_min=t_min, t_max=t_max, **opts)["total"]
 

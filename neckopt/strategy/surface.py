@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 from typing import Annotated, Literal
 
 import numpy as np
-import pandas as pd
 from pydantic import Field
 
 from ..doe import DESIGNS, DesignError, make_design
@@ -295,6 +294,7 @@ class SurfaceStrategy(Strategy):
         return [r for r in recs if r.ok and region.contains(r.x)[0]]
 
     def _user_points(self):
+        import pandas as pd
         df = pd.read_csv(self.ctx.study.base_dir / self.st.points_file)
         missing = [n for n in self.space.names if n not in df.columns]
         if missing:

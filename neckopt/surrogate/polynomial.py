@@ -9,7 +9,6 @@ exactly the leave-one-out error without refits), and coefficient standard errors
 from __future__ import annotations
 
 import numpy as np
-from scipy import stats
 
 from ..space import Region
 from ..terms import exponents, model_gradient, model_matrix, n_terms, term_labels
@@ -85,6 +84,7 @@ class PolynomialSurface(Surface):
     # ------------------------------------------------------------------ statistics
     def coefficient_table(self, names: list[str], output: int = 0) -> list[dict]:
         """Coefficients (normalised coordinates) with standard errors, t-values and p-values."""
+        from scipy import stats
         d = self.diagnostics
         dof = d.n_points - d.n_terms
         cov_unit = self._Rinv @ self._Rinv.T                 # (FᵀF)⁻¹

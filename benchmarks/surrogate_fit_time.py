@@ -4,7 +4,9 @@ histories of 3000 samples each (plus the prediction of all of them at one point)
     python benchmarks/surrogate_fit_time.py
 
 Polynomials fit every sample (one QR for all); Kriging and neural networks fit the scores of a
-reduced basis (PCA of each history); RBF solves for every sample at once.
+reduced basis (PCA of each history); RBF solves for every sample at once.  Then the fit of scalar Kriging surfaces (the ``auto``
+kernel: a plain and an additive kernel with their restarts, the one with the larger evidence
+kept) with neckopt's closed-form likelihood and with scikit-learn's own, side by side.
 """
 from __future__ import annotations
 
@@ -47,5 +49,34 @@ def main(n=6, N=60, histories=10, samples=3000):
         print(f"  {kind:10s} fit {fit:7.3f} s   predict all at one point {pred * 1e3:7.2f} ms{extra}")
 
 
+
+def scalar_kriging(n=6, N=60, responses=5):
+    """Fit time of ``responses`` scalar Kriging surfaces, the likelihood written out against
+    scikit-learn's kernel objects computing it (the same hyper-parameter search otherwise)."""
+    from sklearn.gaussian_process import GaussianProcessRegressor
+
+    from neckopt.surrogate import kriging
+    X = qmc.LatinHypercube(n, rng=1).random(N)
+    rng = np.random.default_rng(1)
+    ys = [np.sin(X @ rng.uniform(1, 4, n)) + (X[:, 0] - 0.5) ** 2 * rng.uniform(1, 3) for _ in range(responses)]
+    region = Region(np.zeros(n), np.ones(n))
+    times, lml = {}, {}
+    for label, cls in (("closed form", kriging._gp_class()), ("scikit-learn", GaussianProcessRegressor)):
+        kriging._GP_CLASS = cls
+        t0 = time.perf_counter()
+        fitted = [make_surface("kriging", seed=1).fit(X, y, region) for y in ys]
+        times[label] = time.perf_counter() - t0
+        lml[label] = [s.gp.log_marginal_likelihood_value_ for s in fitted]
+    kriging._GP_CLASS = None
+    print(f"{responses} scalar Kriging surfaces ({n} parameters, {N} points, kernel auto):")
+    for label, t in times.items():
+        print(f"  likelihood by {label:12s} fit {t:7.3f} s")
+    for label, vals in lml.items():
+        print(f"  fitted log evidence, {label:12s}", " ".join(f"{v:8.2f}" for v in vals))
+    print(f"  ratio {times['scikit-learn'] / times['closed form']:.1f}x; largest difference of the fitted log "
+          f"evidence {max(abs(a - b) for a, b in zip(*lml.values())):.2g}")
+
+
 if __name__ == "__main__":
     main()
+    scalar_kriging()

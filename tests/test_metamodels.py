@@ -70,6 +70,27 @@ def test_kriging_leave_one_out_equals_refits_with_its_hyper_parameters(kernel):
     assert s.loo_residuals.ravel() == pytest.approx(ref, rel=1e-5, abs=1e-7)   # numerical tolerance of the inversions
 
 
+@pytest.mark.parametrize("kernel,outputs", [("gaussian", 1), ("gaussian", 3), ("additive", 1), ("additive", 3)])
+def test_the_closed_form_likelihood_equals_scikit_learns_value_and_gradient(kernel, outputs):
+    """The Kriging hyper-parameter search evaluates the log marginal likelihood in closed form;
+    scikit-learn's kernel objects give the same value and gradient at random hyper-parameters
+    inside the bounds, for one output and for several (a history's basis scores)."""
+    from sklearn.gaussian_process import GaussianProcessRegressor
+
+    from neckopt.surrogate.kriging import _gp_class, _kernel
+    rng = np.random.default_rng(4)
+    Z = rng.uniform(-1, 1, (30, 3))
+    T = np.column_stack([f6(np.hstack([Z, Z])) + k * Z[:, 0] for k in range(outputs)]) if outputs > 1 else f6(np.hstack([Z, Z]))
+    ref = GaussianProcessRegressor(_kernel(kernel, 3), normalize_y=True, optimizer=None).fit(Z, T)
+    fast = _gp_class()(_kernel(kernel, 3), normalize_y=True, optimizer=None).fit(Z, T)
+    bounds = ref.kernel_.bounds
+    for theta in rng.uniform(bounds[:, 0], np.minimum(bounds[:, 1], 2.0), (5, len(bounds))):
+        value, grad = ref.log_marginal_likelihood(theta, eval_gradient=True)
+        assert fast.log_marginal_likelihood(theta, eval_gradient=True)[0] == pytest.approx(value, rel=1e-9)
+        assert fast.log_marginal_likelihood(theta, eval_gradient=True)[1] == pytest.approx(grad, rel=1e-6, abs=1e-6)
+        assert fast.log_marginal_likelihood(theta) == pytest.approx(value, rel=1e-9)
+
+
 def test_rbf_leave_one_out_by_rippa_equals_scipy_refits():
     from scipy.interpolate import RBFInterpolator
     X, y, region = _data()

@@ -81,11 +81,75 @@ def _kernel(kind, n):
 
 def _fit_gp(kernel, Z, T, restarts, seed):
     from sklearn.exceptions import ConvergenceWarning
-    from sklearn.gaussian_process import GaussianProcessRegressor
-    gp = GaussianProcessRegressor(kernel, normalize_y=True, n_restarts_optimizer=restarts, random_state=seed)
+    gp = _gp_class()(kernel, normalize_y=True, n_restarts_optimizer=restarts, random_state=seed)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
         return gp.fit(Z, T)
+
+
+_GP_CLASS = None
+
+
+def _gp_class():
+    """scikit-learn's GaussianProcessRegressor with the log marginal likelihood of this module's
+    kernels written out (:func:`se_log_marginal_likelihood`); built on first use, so importing
+    neckopt does not import scikit-learn."""
+    global _GP_CLASS
+    if _GP_CLASS is None:
+        from sklearn.gaussian_process import GaussianProcessRegressor
+
+        class SEGaussianProcess(GaussianProcessRegressor):
+            """The hyper-parameter search calls the likelihood some hundred times a fit; sklearn's
+            kernel objects spend most of each call on bookkeeping (cloning, theta packing), so
+            for a given ``theta`` the value and gradient come from the closed form instead —
+            the same numbers (tests/test_surrogate.py compares them), several times faster."""
+
+            def log_marginal_likelihood(self, theta=None, eval_gradient=False, clone_kernel=True):
+                if theta is None:
+                    return super().log_marginal_likelihood(theta, eval_gradient, clone_kernel)
+                X = self.X_train_
+                if getattr(self, "_d2_of", None) is not X:
+                    self._d2, self._d2_of = (X[:, None, :] - X[None, :, :]) ** 2, X
+                return se_log_marginal_likelihood(theta, self._d2, self.y_train_, self.alpha, eval_gradient)
+        _GP_CLASS = SEGaussianProcess
+    return _GP_CLASS
+
+
+def se_log_marginal_likelihood(theta, d2, y, jitter, eval_gradient=False):
+    """log p(y | θ) of a GP with covariance Σ_j c_j exp(-½ Σ_k d_k²/ℓ_jk²) + σ² δ (+ ``jitter``
+    on the diagonal), and its gradient in θ = [log c_1, log ℓ_1.., log c_2, log ℓ_2.., log σ²]
+    (scikit-learn's order for ``_kernel``'s sums); ``d2``: the squared differences of the
+    training inputs (N x N x n), ``y``: the standardised targets (N or N x m, outputs summed).
+    Rasmussen & Williams, *Gaussian Processes for Machine Learning*, eqs. 2.30 and 5.9:
+    ∂/∂θ = ½ tr((ααᵀ − K⁻¹) ∂K/∂θ)."""
+    from scipy.linalg import cho_solve, cholesky
+    theta = np.asarray(theta, float)
+    N, n = d2.shape[0], d2.shape[2]
+    per = n + 1
+    K = np.zeros((N, N))
+    dK = []
+    for j in range((len(theta) - 1) // per):
+        c, ell2 = np.exp(theta[j * per]), np.exp(2.0 * theta[j * per + 1:(j + 1) * per])
+        S = d2 / ell2
+        E = c * np.exp(-0.5 * S.sum(axis=2))
+        K += E
+        if eval_gradient:
+            dK.append(E)
+            dK.extend(E * S[:, :, k] for k in range(n))
+    noise = np.exp(theta[-1])
+    K[np.diag_indices(N)] += noise + jitter
+    try:
+        L = cholesky(K, lower=True, check_finite=False)
+    except np.linalg.LinAlgError:
+        return (-np.inf, np.zeros_like(theta)) if eval_gradient else -np.inf
+    Y = y.reshape(N, -1)
+    a = cho_solve((L, True), Y, check_finite=False)
+    lml = float(np.sum(-0.5 * np.einsum("ik,ik->k", Y, a) - np.log(np.diag(L)).sum() - 0.5 * N * np.log(2 * np.pi)))
+    if not eval_gradient:
+        return lml
+    W = a @ a.T - Y.shape[1] * cho_solve((L, True), np.eye(N), check_finite=False)
+    grad = [0.5 * float(np.sum(W * G)) for G in dK] + [0.5 * noise * float(np.trace(W))]
+    return lml, np.array(grad)
 
 
 def _se_terms(kernel):

@@ -325,10 +325,22 @@ def mk(p):
     return p
 
 
+def without_report(study: Path, tmp_path) -> Path:
+    """The shipped study in a copy of its folder, with ``analysis.report: false`` (these tests read
+    the results; the report costs a fifth of the CalculiX identification's time)."""
+    import yaml
+    folder = shutil.copytree(study.parent, tmp_path / study.parent.name)
+    data = yaml.safe_load(study.read_text())
+    data.setdefault("analysis", {})["report"] = False
+    copy = folder / study.name
+    copy.write_text(yaml.safe_dump(data, sort_keys=False))
+    return copy
+
+
 @pytest.mark.slow
 @ccx
 def test_calculix_identification_recovers_E_and_alpha_within_2_percent(tmp_path):
-    res = neckopt.run_study(CAL / "beam-identification.yaml", output=tmp_path / "out")
+    res = neckopt.run_study(without_report(CAL / "beam-identification.yaml", tmp_path), output=tmp_path / "out")
     assert abs(res.best.parameters["E"] - 200000.0) / 100000.0 < 0.02
     assert abs(res.best.parameters["alpha"] - 800.0) / 2000.0 < 0.02
 
@@ -342,7 +354,7 @@ def test_calculix_design_meets_its_constraint_at_the_independent_optimum(tmp_pat
     import tempfile
 
     from scipy.optimize import brentq
-    res = neckopt.run_study(CAL / "beam-design.yaml", output=tmp_path / "out")
+    res = neckopt.run_study(without_report(CAL / "beam-design.yaml", tmp_path), output=tmp_path / "out")
     best = res.runs.set_index("run").loc[res.best.run]
     assert best["deflection"] <= 0.5 + 1e-6
 

@@ -39,7 +39,7 @@ def test_paper_c_schemes_write_the_parameter_objective_correlation_matrix(tmp_pa
 
 @pytest.mark.slow
 def test_paper_e_table_has_the_eight_configurations_and_the_table_4_4_rows(tmp_path):
-    r = subprocess.run([sys.executable, str(THESIS / "paper_e_table.py"), "--iterations", "1", "--plot-files", "",
+    r = subprocess.run([sys.executable, str(THESIS / "paper_e_table.py"), "--iterations", "1", "--no-report",
                         "--output", str(tmp_path / "e")], capture_output=True, text=True, timeout=900)
     assert r.returncode == 0, r.stderr
     t = pd.read_csv(tmp_path / "e" / "table-4-4.csv", index_col=0)

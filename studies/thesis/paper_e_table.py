@@ -4,7 +4,7 @@ rated like Table 4.4 (CORA of each curve against the target, the head and cervic
 and the total), and each configuration's calibrated design evaluated at the 8.1 and 10 km/h
 pulses (Sato 2014's first series: delta-v 2.25 and 2.78 m/s, peaks 27 and 37 m/s²).
 
-    python paper_e_table.py [--iterations N] [--jobs 2] [--plot-files pdf] [--output results/thesis-paper-e]
+    python paper_e_table.py [--iterations N] [--jobs 2] [--plot-files pdf] [--no-report] [--output results/thesis-paper-e]
 
 Writes table-4-4.csv (rows: the Table 4.4 kinematics; columns: the eight configurations) and
 speeds.csv (NIC max, peak head extension relative to T1, peak retraction per configuration and
@@ -32,12 +32,13 @@ ROWS = {"HCG-x": "head_cg_x_rel_t1", "HCG-z": "head_cg_z_rel_t1", "HCG-ry": "hea
 PULSES = {"5.8 km/h": (1.61, 42.0), "8.1 km/h": (2.25, 27.0), "10 km/h": (2.78, 37.0)}
 
 
-def calibrate(name, out, iterations, plot_files=("pdf",)):
+def calibrate(name, out, iterations, plot_files=("pdf",), report=True):
     """Run (or resume) the calibration study of one configuration into ``out/name``;
-    ``plot_files``: the vector files beside each report's PNGs (analysis.plot_files)."""
+    ``plot_files``: the vector files beside each report's PNGs (analysis.plot_files);
+    ``report``: write each calibration's report (analysis.report)."""
     data = yaml.safe_load((HERE / f"paper-e-{name}.yaml").read_text())
     data["strategy"]["iterations"] = iterations
-    data.setdefault("analysis", {})["plot_files"] = list(plot_files)
+    data.setdefault("analysis", {}).update(plot_files=list(plot_files), report=report)
     data["targets"]["ref"]["file"] = str(HERE / data["targets"]["ref"]["file"])
     tmp = out / f"{name}.yaml"
     tmp.write_text(yaml.safe_dump(data, sort_keys=False))
@@ -61,13 +62,14 @@ def main():
     ap.add_argument("--jobs", type=int, default=2, help="calibrations run at once (processes)")
     ap.add_argument("--plot-files", default="pdf", help="vector files beside the reports' PNGs: "
                     "comma-separated pdf, svg; '' for PNG only")
+    ap.add_argument("--no-report", action="store_true", help="no report per calibration (the tables only)")
     args = ap.parse_args()
     plot_files = [f for f in args.plot_files.split(",") if f]
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     todo = [n for n in CONFIGS[1:] if not (out / n / "summary.json").exists()]
     with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        for f in [pool.submit(calibrate, n, out, args.iterations, plot_files) for n in todo]:
+        for f in [pool.submit(calibrate, n, out, args.iterations, plot_files, not args.no_report) for n in todo]:
             f.result()
     target = pd.read_csv(HERE / "data" / "paper_e_target.csv")
     t = target["time"].to_numpy()

@@ -18,12 +18,14 @@ from .store import Store
 
 def runs_frame(store: Store, parameter_names, response_names, term_names, rating_names=()) -> pd.DataFrame:
     rows = []
+    rounds = store.run_rounds()
     for r in store.runs():
         params = json.loads(r["params"])
         resp = json.loads(r["responses"])
         terms = json.loads(r["terms"])
         ratings = json.loads(r["ratings"])
-        row = {"run": r["id"], "iteration": r["iteration"], "role": r["role"], "status": r["status"]}
+        row = {"run": r["id"], "iteration": r["iteration"], "role": r["role"], "round": rounds.get(r["id"]),
+               "status": r["status"]}
         row.update({n: params.get(n) for n in parameter_names})
         row.update({n: resp.get(n) for n in response_names})
         row.update({n: terms.get(n) for n in term_names})
@@ -31,7 +33,7 @@ def runs_frame(store: Store, parameter_names, response_names, term_names, rating
         row.update({"objective": r["objective"], "violation": r["violation"], "wall_time": r["wall_time"],
                     "attempts": r["attempts"], "message": r["message"]})
         rows.append(row)
-    cols = (["run", "iteration", "role", "status"] + list(parameter_names) + list(response_names) + list(term_names)
+    cols = (["run", "iteration", "role", "round", "status"] + list(parameter_names) + list(response_names) + list(term_names)
             + list(rating_names) + ["objective", "violation", "wall_time", "attempts", "message"])
     return pd.DataFrame(rows, columns=cols)
 
@@ -87,6 +89,7 @@ def summary(store: Store, runs: pd.DataFrame, iterations: pd.DataFrame, paramete
         "failed": int(len(failed)),
         "failed_per_iteration": per_it,
         "iterations": int(len(iterations)),
+        "rounds": int(store.get_meta("rounds", 0)),
         "stop_reason": store.get_meta("stop_reason", "running"),
         "state": store.get_meta("state", "running"),
         "seed": int(seed),

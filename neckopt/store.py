@@ -35,6 +35,7 @@ CREATE TABLE IF NOT EXISTS histories (run INTEGER NOT NULL, name TEXT NOT NULL, 
 CREATE TABLE IF NOT EXISTS members (iteration INTEGER NOT NULL, run INTEGER NOT NULL, role TEXT NOT NULL,
     PRIMARY KEY (iteration, run, role));
 CREATE TABLE IF NOT EXISTS iterations (k INTEGER PRIMARY KEY, data TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS rounds (round INTEGER NOT NULL, run INTEGER NOT NULL, PRIMARY KEY (round, run));
 CREATE TABLE IF NOT EXISTS case_runs (run INTEGER NOT NULL, "case" TEXT NOT NULL, status TEXT NOT NULL,
     message TEXT NOT NULL DEFAULT '', raw_scalars TEXT NOT NULL DEFAULT '{}', wall_time REAL,
     attempts INTEGER NOT NULL DEFAULT 0, finished REAL, PRIMARY KEY (run, "case"));
@@ -241,6 +242,16 @@ class Store:
         with self._write():
             self.db.execute("INSERT OR IGNORE INTO members (iteration, run, role) VALUES (?, ?, ?)",
                             (iteration, run_id, role))
+
+    def add_round(self, round_no: int, run_ids):
+        """The runs of one batch handed to the executors together (a round of the study)."""
+        with self._write():
+            self.db.executemany("INSERT OR IGNORE INTO rounds (round, run) VALUES (?, ?)",
+                                [(round_no, int(r)) for r in run_ids])
+
+    def run_rounds(self) -> dict:
+        """``{run: the first round it was part of}``."""
+        return {r[0]: r[1] for r in self.db.execute("SELECT run, MIN(round) FROM rounds GROUP BY run")}
 
     def find_id(self, run_id):
         return self.db.execute("SELECT * FROM runs WHERE id=?", (run_id,)).fetchone()

@@ -79,10 +79,11 @@ def test_bench_compares_methods_on_the_same_budget_and_scores_noise_free(tmp_pat
     assert list(summary["method"]) == ["neckopt", "optuna-tpe", "scipy-dual-annealing", "bayes-opt-sdr"]
     assert {"evals_to_1pct", "evals_to_10pct", "rounds", "evaluator_s", "overhead_s"} <= set(summary.columns)
     assert (runs["evaluations"] <= 33).all()
-    # SRSM: 2 iterations of 16 runs + the start point, in 5 rounds (start, then design and verification
-    # per iteration); one fewer when a verification point is one already run
+    # SRSM: 2 iterations of 16 runs + the start point, in 3 rounds (the start point with the first
+    # design, the first verification with the second design, the last verification alone); one
+    # fewer when the last verification point is one already run
     srsm = runs[runs["method"] == "neckopt"]
-    assert srsm["evaluations"].between(31, 33).all() and srsm["rounds"].between(4, 5).all()
+    assert srsm["evaluations"].between(31, 33).all() and srsm["rounds"].between(2, 3).all()
     assert (runs.loc[runs["method"] == "optuna-tpe", "rounds"] == 3).all()          # batches of 16
     da = runs[runs["method"] == "scipy-dual-annealing"]
     assert (da["rounds"] == da["evaluations"]).all()                                    # one run at a time

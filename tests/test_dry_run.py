@@ -44,4 +44,4 @@ def test_the_dry_run_of_a_kriging_study_prints_its_first_design(tmp_path):
     r = run_cli("run", STUDIES / "headneck" / "twin-apf-6-kriging.yaml", "--dry-run")
     assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
     batches = _printed_batches(r.stdout)
-    assert [len(p) for _, p in batches] == [1, 11] and batches[1][1].shape[1] == 6
+    assert [len(p) for _, p in batches] == [1 + 11] and batches[0][1].shape[1] == 6     # one round: start and design

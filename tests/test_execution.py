@@ -85,7 +85,7 @@ def test_slurm_dry_run_prints_the_job_array_script(tmp_path):
     for line in ("#SBATCH --partition=batch", "#SBATCH --time=120", "#SBATCH --mem=4GB", "#SBATCH --account=crash",
                  "#SBATCH --licenses=dyna:1", "#SBATCH --job-name=neckopt"):
         assert line in out, line
-    assert "#SBATCH --array=0-5%6" in out          # the 6 new points of the first iteration (at most 8 at a time)
+    assert "#SBATCH --array=0-6%7" in out          # the start point and the first design's 6 new points (at most 8 at a time)
     assert not (tmp_path / "results").exists()
 
 
@@ -96,7 +96,7 @@ def test_the_slurm_dry_run_throttles_the_array_to_the_licences_as_the_submission
                                                          "slurm": {"array_parallelism": 5}})
     r = run_cli("run", study, "--dry-run")
     assert r.returncode == 0, r.stderr
-    assert "#SBATCH --array=0-5%4" in r.stdout
+    assert "#SBATCH --array=0-6%4" in r.stdout
     execution = neckopt.load_study(study).spec.execution
     assert array_parallelism(execution) == 4
 
@@ -202,5 +202,5 @@ def test_a_vectorised_evaluator_on_a_remote_backend_runs_in_chunks_on_the_worker
             assert pids == {str(os.getpid())}
         else:
             assert str(os.getpid()) not in pids
-            assert max(int(n) for _, n in calls) == 3           # the first design of 6 in 2 chunks of 3
+            assert max(int(n) for _, n in calls) == 4     # the first round of 7 (start, design of 6) in chunks of 4 and 3
     assert summaries["processes"] == summaries["local"] == summaries["dask"]

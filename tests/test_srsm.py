@@ -32,7 +32,7 @@ def test_twin_identification_within_2_percent_of_ranges_in_10_iterations(tmp_pat
     # the region shrinks around the truth
     assert its["upper_k"].iloc[-1] - its["lower_k"].iloc[-1] < 0.2 * RANGES["k"]
     runs = pd.read_csv(tmp_path / "out" / "runs.csv")
-    assert list(runs.columns[:7]) == ["run", "iteration", "role", "status", "k", "c", "k3"]
+    assert list(runs.columns[:8]) == ["run", "iteration", "role", "round", "status", "k", "c", "k3"]
     assert set(runs["role"]) == {"start", "doe", "verify"}
     for f in ("correlation.csv", "correlation_spearman.csv", "anova.csv", "confidence.csv", "report.html",
               "plots/correlation_pearson.png", "study.yaml", "neckopt.db"):
@@ -45,6 +45,70 @@ def test_twin_identification_within_2_percent_of_ranges_in_10_iterations(tmp_pat
 def test_hartmann3_within_1_percent_of_the_known_minimum(tmp_path):
     res = neckopt.run_study(STUDIES / "hartmann3.yaml", output=tmp_path / "out")
     assert res.best.objective == pytest.approx(-3.86278, rel=0.01)
+
+
+def _counting_rounds(monkeypatch):
+    """The batches handed to the executors, counted where they are handed over."""
+    from neckopt.execution.base import Executor
+    batches, real = [], Executor.run
+
+    def run(self, evaluator, jobs):
+        batches.append(len(jobs))
+        yield from real(self, evaluator, jobs)
+    monkeypatch.setattr(Executor, "run", run)
+    return batches
+
+
+@pytest.mark.slow
+def test_batched_verification_makes_10_iterations_11_rounds_of_the_same_points(tmp_path, monkeypatch):
+    """Each iteration's predicted optimum runs with the next design (and the start point with the
+    first): 10 iterations in 11 rounds, against 21 with ``verify: alone``.  A study that runs to
+    its iteration limit evaluates the same points either way (the next region needs only where
+    the optimum is), so the answer is the same."""
+    from conftest import QUICK_ASA
+    batches = _counting_rounds(monkeypatch)
+    res = {}
+    for mode in ("batched", "alone"):
+        study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name=f"twin-{mode}", strategy__verify=mode,
+                        **QUICK_ASA)
+        batches.clear()
+        res[mode] = neckopt.run_study(study, output=tmp_path / mode)
+        assert res[mode].summary["iterations"] == 10
+        assert res[mode].summary["rounds"] == len(batches) == {"batched": 11, "alone": 21}[mode]
+    runs = {m: pd.read_csv(tmp_path / m / "runs.csv") for m in res}
+    points = {m: sorted(map(tuple, r[["k", "c", "k3"]].to_numpy())) for m, r in runs.items()}
+    assert points["batched"] == points["alone"]
+    assert res["batched"].best.objective == res["alone"].best.objective
+    b = runs["batched"]
+    for k in range(1, 10):      # iteration k's verification in the round of iteration k+1's design
+        verify = b.query("role == 'verify' and iteration == @k")["round"].item()
+        assert set(b.query("role == 'doe' and iteration == @k + 1")["round"]) == {verify}
+    assert b.query("role == 'verify' and iteration == 10")["round"].item() == 11
+    assert b.query("role == 'start'")["round"].item() == 1 == b.query("iteration == 1 and role == 'doe'")["round"].min()
+
+
+@pytest.mark.slow
+def test_a_stop_decided_when_the_verification_arrives_completes_the_iteration_run_with_it(tmp_path, monkeypatch):
+    """Hartmann-3 converges after 9 iterations with ``verify: alone``; batched, iteration 10's
+    design already ran beside iteration 9's verification, so iteration 10 is fitted and verified
+    (alone, the only lone round) and the study stops there, no worse than the two-round loop."""
+    batches = _counting_rounds(monkeypatch)
+    res = {}
+    for mode in ("alone", "batched"):
+        study = variant(STUDIES / "hartmann3.yaml", tmp_path, name=f"h3-{mode}", strategy__verify=mode)
+        batches.clear()
+        res[mode] = neckopt.run_study(study, output=tmp_path / mode)
+        res[mode].batches = list(batches)
+    alone, batched = res["alone"].summary, res["batched"].summary
+    assert alone["stop_reason"].startswith("converged") and alone["iterations"] < 10
+    assert batched["iterations"] == alone["iterations"] + 1
+    assert batched["stop_reason"].startswith("converged") and f"at iteration {alone['iterations']}" in batched["stop_reason"]
+    assert batched["rounds"] == len(res["batched"].batches) == batched["iterations"] + 1
+    assert res["batched"].batches[-1] == 1                                  # the last verification alone
+    # two rounds an iteration (and the start), less where a verification point had been run already
+    assert alone["rounds"] == len(res["alone"].batches) >= 2 * alone["iterations"] - 1
+    assert res["batched"].best.objective <= res["alone"].best.objective
+    assert pd.read_csv(tmp_path / "batched" / "iterations.csv")["iteration"].tolist() == list(range(1, batched["iterations"] + 1))
 
 
 @pytest.mark.slow
@@ -186,7 +250,7 @@ def _python_study(folder, points=4):
     study.write_text("name: s\nparameters:\n  x: {lower: 0, upper: 1}\n"
                      "evaluator: {type: python, function: 'model_fn:f'}\nresponses:\n  y: {scalar: y}\n"
                      "objective:\n  terms: [{type: response, response: y}]\n"
-                     f"strategy: {{type: doe, points: {points}}}\nanalysis: {{plot_files: []}}\n")
+                     f"strategy: {{type: doe, points: {points}}}\nanalysis: {{plot_files: [], report: false}}\n")
     return study
 
 
@@ -305,7 +369,9 @@ def test_linear_srsm_does_not_stop_as_converged_at_a_point_worse_than_a_run_it_m
                      "strategy: {type: srsm, iterations: 10, surface: linear}\n")
     res = neckopt.run_study(study, output=tmp_path / "out")
     it = pd.read_csv(tmp_path / "out" / "iterations.csv")
-    assert it.loc[1, "design_change"] == 0 and "the optimum (1154) is worse than run 1 (74): not converged" in it.loc[1, "note"]
+    # "worse than run 1 (74)", the start point, or a run of iteration 3's design, run in the same round
+    assert it.loc[1, "design_change"] == 0 and "the optimum (1154) is worse than run" in it.loc[1, "note"]
+    assert it.loc[1, "note"].endswith("not converged")
     assert it["note"].str.contains("not converged").sum() < len(it)     # only where the tolerances were met
     assert res.summary["iterations"] == 10 and res.best.objective < 2.0     # minimum 0 at (1, 3)
 
@@ -348,7 +414,7 @@ def test_resume_with_retry_failed_reruns_only_the_failed_runs_and_ends_where_a_r
                      "  y: {lower: 0, upper: 1, start: 0.5}\n"
                      "evaluator: {type: python, function: 'model_fn:f'}\nresponses:\n  f: {scalar: f}\n"
                      "objective:\n  terms: [{type: response, response: f}]\n"
-                     f"strategy: {strategy}\nanalysis: {{plot_files: []}}\n")
+                     f"strategy: {strategy}\nanalysis: {{plot_files: [], report: false}}\n")
     reference = neckopt.run_study(study, output=tmp_path / "ref")
     log.unlink()
     flag.touch()
@@ -368,7 +434,10 @@ def test_resume_with_retry_failed_reruns_only_the_failed_runs_and_ends_where_a_r
     assert 0 < retried <= len(failed) and f"retried {retried} failed runs: {retried} ok now" in r.stdout
     calls = log.read_text().splitlines()[n_calls:]
     point = [f"{x!r} {y!r}" for x, y in failed[["x", "y"]].itertuples(index=False)]
-    assert calls[:retried] == point[:retried]          # the failures the replay meets first, each once
+    # the failures the replay meets, each once, in the order it met them first (run ids); new points
+    # of the path that leaves the old one from the first success may come between them
+    again = [c for c in calls if c in point]
+    assert len(again) == retried and again == [p for p in point if p in again]
     runs = pd.read_csv(out / "runs.csv")
     ok_before = {f"{x!r} {y!r}" for x, y in runs.query("status == 'ok' and run < @failed.run.max()")[["x", "y"]]
                  .itertuples(index=False)} - set(point)

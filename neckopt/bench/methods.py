@@ -24,7 +24,6 @@ DEFAULT_AGAINST = ("optuna-tpe", "optuna-cmaes", "random", "scipy-dual-annealing
 DEFAULT_AGAINST_MOO = ("optuna-nsga2", "pymoo-nsga2", "optuna-tpe", "random")
 MULTI_OBJECTIVE = ("optuna-nsga2", "pymoo-nsga2", "optuna-tpe", "random", "qmc")
 _SAMPLERS = {"optuna-tpe": "tpe", "optuna-cmaes": "cmaes", "random": "random", "qmc": "qmc", "optuna-nsga2": "nsga2"}
-SEQUENTIAL = ("scipy-dual-annealing", "bayes-opt-sdr")          # one run per round
 NOISE = "bench_noise"
 log = logging.getLogger("neckopt")
 
@@ -109,9 +108,10 @@ def run_method(study, method, k, budget, batch, noise, folder):
         wall = time.perf_counter() - t0
         ctx.store.set_meta(state="finished")
         records = [ctx.record(row) for row in ctx.store.runs()]
+        rounds = ctx.store.run_rounds()
     if study.spec.multi_objective:
-        return score_moo(ctx, method, k, records, wall, timer.seconds, study.spec.strategy.reference_point)
-    return score(study, method, k, records, wall, timer.seconds)
+        return score_moo(ctx, method, k, records, wall, timer.seconds, study.spec.strategy.reference_point, rounds)
+    return score(study, method, k, records, wall, timer.seconds, rounds)
 
 
 @contextlib.contextmanager

@@ -29,21 +29,25 @@ class EvaluatorTime:
         return total
 
 
-def score(study, method, k, records, wall, evaluator_s):
+def rounds_so_far(records, run_rounds: dict) -> list[int]:
+    """Per record (in run-id order) the rounds the method had used when it arrived: the highest
+    round number so far, from the store's record of which runs went to the executors together
+    (``Store.run_rounds``)."""
+    out, top = [], 0
+    for r in records:
+        top = max(top, run_rounds.get(r.id, top + 1))
+        out.append(top)
+    return out
+
+
+def score(study, method, k, records, wall, evaluator_s, run_rounds):
     """The run each method saw as best, scored noise-free; best-so-far curves by evaluation and round."""
     names = list(study.spec.parameters)
     records = sorted(records, key=lambda r: r.id)
-    from .methods import NOISE, SEQUENTIAL, penalised_or_inf
+    from .methods import NOISE, penalised_or_inf
     seen = [penalised_or_inf(r) for r in records]
     clean = [s - r.terms.get(NOISE, 0.0) if np.isfinite(s) else s for s, r in zip(seen, records)]
-    rounds, last = [], None
-    for r in records:                       # a new round where the batch (iteration, role) changes
-        batch_id = r.id if method in SEQUENTIAL else (r.iteration, r.role)
-        if batch_id != last:
-            rounds.append(1 + (rounds[-1] if rounds else 0))
-            last = batch_id
-        else:
-            rounds.append(rounds[-1])
+    rounds = rounds_so_far(records, run_rounds)
     best_i, curve = None, []
     for i, s in enumerate(seen):
         if np.isfinite(s) and (best_i is None or s < seen[best_i]):
@@ -67,22 +71,18 @@ def score(study, method, k, records, wall, evaluator_s):
     return row, pd.DataFrame(curve)
 
 
-def score_moo(ctx, method, k, records, wall, evaluator_s, reference):
+def score_moo(ctx, method, k, records, wall, evaluator_s, reference, run_rounds):
     """A method on a study with several objectives: the hypervolume of its feasible front after
     each evaluation and round, against the study's ``reference`` point (one for every method)."""
     from ..metrics.pareto import hypervolume, non_dominated
-    from .methods import SEQUENTIAL
     ref = reference
     records = sorted(records, key=lambda r: r.id)
-    rounds, last, curve, F = [], None, [], []
+    rounds, curve, F = rounds_so_far(records, run_rounds), [], []
     for i, r in enumerate(records):
-        batch_id = r.id if method in SEQUENTIAL else (r.iteration, r.role)
-        rounds.append(rounds[-1] + (batch_id != last) if rounds else 1)
-        last = batch_id
         if r.ok and r.feasible:
             F.append(ctx.composite.objectives(r.terms))
         hv = hypervolume(np.array(F)[non_dominated(np.array(F))], ref) if F else 0.0
-        curve.append({"evaluation": i + 1, "round": rounds[-1], "best": hv})
+        curve.append({"evaluation": i + 1, "round": rounds[i], "best": hv})
     front = int(non_dominated(np.array(F)).sum()) if F else 0
     row = {"method": method, "seed": k, "evaluations": len(records), "rounds": rounds[-1] if rounds else 0,
            "failed": sum(not r.ok for r in records), "best": curve[-1]["best"] if curve else 0.0,

@@ -70,6 +70,8 @@ class Context:
         self.retried: list[int] = []     # ids of the stored failed runs run again this session
         self._study_id = None
         self._first: list[tuple[int, str, str]] = []     # (run, status, message) of this session's first runs
+        self.rounds = 0                  # rounds so far, counted as the replay meets them
+        self._met: set[int] = set()      # the runs the strategy has met so far
 
     def run_dir(self, run_id: int):
         """``<output>/runs/<run>/``: an integer id under the output folder, so it cannot escape it
@@ -82,26 +84,44 @@ class Context:
 
     # ------------------------------------------------------------------ evaluation
     def evaluate(self, X, iteration: int, role: str) -> list[Record]:
-        """Evaluate the points ``X`` (physical units); finished runs in the store are reused."""
-        X = np.atleast_2d(np.asarray(X, float))
+        """Evaluate the points ``X`` (physical units) as one round; finished runs in the store are reused."""
+        return self.evaluate_together([(X, iteration, role)])[0]
+
+    def evaluate_together(self, groups) -> list[list[Record]]:
+        """Evaluate several groups ``(X, iteration, role)`` in one round (one batch for the
+        executors, e.g. an iteration's verification run with the next iteration's design); the
+        records per group.  Rounds are numbered in the order the strategy asks, counting those that
+        hold a run the study had not met before (so a resumed study, replaying, numbers its
+        rounds as the uninterrupted one, and a batch of repeats is no round)."""
         names = self.space.names
-        keys = [point_key(names, x) for x in X]
+        groups = [(np.atleast_2d(np.asarray(X, float)), it, role) for X, it, role in groups]
         records: dict[str, Record] = {}
-        todo: list[tuple[str, np.ndarray, int]] = []
-        for key, x in zip(keys, X):
-            if key in records or any(k == key for k, _, _ in todo):
-                continue
-            row = self.store.find(key)
-            if row is not None and row["status"] != "running" and not self._retry(row):
-                records[key] = self.record(row)
-                continue
-            run_id = self.store.start_run(key, iteration, role, self.space.as_dict(x))
-            todo.append((key, x, run_id))
+        todo: list[tuple[str, np.ndarray, int, int, str]] = []
+        for X, iteration, role in groups:
+            for x in X:
+                key = point_key(names, x)
+                if key in records or any(t[0] == key for t in todo):
+                    continue
+                row = self.store.find(key)
+                if row is not None and row["status"] != "running" and not self._retry(row):
+                    records[key] = self.record(row)
+                    continue
+                run_id = self.store.start_run(key, iteration, role, self.space.as_dict(x))
+                todo.append((key, x, run_id, iteration, role))
         if todo:
-            self._run(todo, records, iteration, role)
-        out = [records[k] for k in keys]
-        for r in out:
-            self.store.add_member(iteration, r.id, role)
+            self._run(todo, records)
+        out = []
+        for X, iteration, role in groups:
+            recs = [records[point_key(names, x)] for x in X]
+            for r in recs:
+                self.store.add_member(iteration, r.id, role)
+            out.append(recs)
+        met = {r.id for recs in out for r in recs}
+        if met - self._met:             # a round runs something the study had not met (a repeat alone is none)
+            self.rounds += 1
+            self.store.add_round(self.rounds, sorted(met - self._met))
+            self.store.set_meta(rounds=self.rounds)
+            self._met |= met
         return out
 
     def _retry(self, row) -> bool:
@@ -114,18 +134,19 @@ class Context:
             _keep_aside(self.run_dir(row["id"]))
         return True
 
-    def _run(self, todo, records, iteration, role):
+    def _run(self, todo, records):
+        """Run the ``todo`` items ``(key, x, run id, iteration, role)`` as one batch."""
         if self.study.multi_case:
-            return self._run_cases(todo, records, iteration, role)
-        jobs = [Job(self.design(x), self.run_dir(run_id), self.identity(run_id, key)) for key, x, run_id in todo]
+            return self._run_cases(todo, records)
+        jobs = [Job(self.design(x), self.run_dir(run_id), self.identity(run_id, key)) for key, x, run_id, _, _ in todo]
         for i, res, attempts in self.executor.run(self.evaluator, jobs):
-            self._accept(todo[i], res, attempts, records, iteration, role)
+            self._accept(todo[i], res, attempts, records)
 
-    def _run_cases(self, todo, records, iteration, role):
+    def _run_cases(self, todo, records):
         """Each point in every case, case after case (each with its evaluator and executor); a
         case's result is stored when it arrives (``--resume`` reuses it, ``--retry-failed`` runs
         only the cases that failed), and the point's when all its cases have one."""
-        results = {run_id: {} for _, _, run_id in todo}
+        results = {item[2]: {} for item in todo}
         for run_id in results:
             for case, row in self.store.case_runs(run_id).items():
                 if row["status"] == "ok" or run_id not in self.retried:
@@ -136,9 +157,9 @@ class Context:
                 elif run_id in self.retried:
                     _keep_aside(self.run_dir(run_id) / case)
         for case in self.study.cases:
-            need = [(key, x, run_id) for key, x, run_id in todo if case.name not in results[run_id]]
+            need = [item for item in todo if case.name not in results[item[2]]]
             jobs = [Job(self.design(x), self.run_dir(run_id) / case.name, {**self.identity(run_id, key), "case": case.name})
-                    for key, x, run_id in need]
+                    for key, x, run_id, _, _ in need]
             for i, res, attempts in self.executors[case.name].run(self.evaluators[case.name], jobs):
                 run_id = need[i][2]
                 self.store.finish_case(run_id, case.name, status=res.status, message=res.message,
@@ -148,7 +169,7 @@ class Context:
         for item in todo:
             per_case = results[item[2]]
             merged = merge_cases([(c.name, per_case[c.name][0]) for c in self.study.cases])
-            self._accept(item, merged, max(a for _, a in per_case.values()), records, iteration, role)
+            self._accept(item, merged, max(a for _, a in per_case.values()), records)
 
     def design(self, x) -> dict:
         """What the evaluator gets for the point ``x``: the parameters and the dependent variables."""
@@ -164,8 +185,8 @@ class Context:
             self._study_id = hash_json(self.store.get_meta("fingerprint") or self.study.fingerprint())
         return {"study": self._study_id, "run": int(run_id), "point": key}
 
-    def _accept(self, item, res, attempts, records, iteration, role):
-        key, x, run_id = item
+    def _accept(self, item, res, attempts, records):
+        key, x, run_id, iteration, role = item
         rec = self._finish(run_id, iteration, role, x, res, attempts)
         records[key] = rec
         self._fail_fast(rec)

@@ -13,7 +13,7 @@ class DOE(SurfaceStrategy):
     categorical = True          # a choice's index is a number to its surfaces (the analysis says no more)
     multi_objective = True      # nothing is optimised
     uses = tuple(k for k in SurfaceStrategy.uses
-                 if k not in ("iterations", "optimizer", "reuse_points", "max_extra_rounds", "domain_reduction",
+                 if k not in ("iterations", "optimizer", "reuse_points", "max_extra_rounds", "verify", "domain_reduction",
                               "tolerance", "asa", "lfopc"))
 
     def plan(self, k, region, fixed):

@@ -47,6 +47,10 @@ class SurfaceOptions(Options):
     reuse_points: Literal["optimum", "region", "none"] = Field(
         "optimum", description="earlier points kept in an iteration's design: the last optimum, all inside the region, or none")
     max_extra_rounds: int = Field(3, ge=0, le=100, description="rounds of extra points drawn when too many runs fail")
+    verify: Literal["batched", "alone"] = Field(
+        "batched", description="batched: each iteration's predicted optimum runs in the same round as the next "
+        "iteration's design (one round per iteration, the last verification alone; LS-OPT's way); alone: in a "
+        "round of its own after its design (two rounds per iteration)")
     domain_reduction: DomainReduction = DomainReduction()
 
 
@@ -92,7 +96,7 @@ def optimizer_options(st) -> dict:
 class SurfaceStrategy(Strategy):
     Options = SurfaceOptions
     uses = ("type", "iterations", "points", "design", "points_file", "surface", "optimizer", "reuse_points",
-            "max_extra_rounds", "domain_reduction", "tolerance", "d_optimal", "full_factorial", "asa", "lfopc")
+            "max_extra_rounds", "verify", "domain_reduction", "tolerance", "d_optimal", "full_factorial", "asa", "lfopc")
 
     #: run the start point before the first design (role ``start``)
     start_run = True
@@ -184,96 +188,157 @@ class SurfaceStrategy(Strategy):
         what = f"iteration 1: {len(X)} points of a {plan.design if not plan.user else 'user'} design"
         if fixed:
             what += " (the start point kept as one more)"
+        if self.start_run and self.st.verify == "batched":     # one round: the start point and the design
+            return [(f"round 1: the start point, then {what}", np.vstack([x0[None, :], X]))]
         return ([("the start point", x0[None, :])] if self.start_run else []) + [(what, X)]
 
     # ------------------------------------------------------------------ the loop
     def run(self) -> Outcome:
-        ctx, st, space = self.ctx, self.st, self.space
-        p = min_points(st.surface, space.n)
-        x_prev = self.start_point()
-        region = self.first_region()
-        anchor, f_prev = None, float("nan")
-        if self.start_run:
-            anchor = ctx.evaluate(x_prev[None, :], 1, "start")[0]
-            f_prev = anchor.objective if anchor.ok else float("nan")
-        best = best_record([anchor] if anchor is not None else [])
-        iterations_done = 0
-        K = self.n_iterations()
+        """Iterations 1..K.  ``verify: batched`` (the default): the point whose value the next
+        design does not need — the start point, then iteration k's predicted optimum — runs in
+        the same round as iteration k+1's design, and iteration k is concluded (objective
+        change, stop rules, its row) when that round returns; the last verification runs alone.
+        A stop decided on arrival still completes the iteration whose design already ran with
+        it.  ``verify: alone``: every verification is a round of its own (two per iteration)."""
+        ctx, st = self.ctx, self.st
+        batched = st.verify == "batched"
+        self._best, self._f_prev, self._start_failed = None, float("nan"), False
+        x_prev, region = self.start_point(), self.first_region()
+        lead = (x_prev, 1, "start") if self.start_run else None     # (point, iteration, role) to run next
+        opened = anchor = stop = None                  # the iteration ``lead`` verifies; the last verification
+        iterations_done, K = 0, self.n_iterations()
         for k in range(1, K + 1):
             ctx.progress({"event": "iteration", "iteration": k, "of": K})
-            fixed = self._fixed_points(anchor, region, k)
-            for r in fixed:
+            if lead is not None and not batched:        # the start point, a round of its own
+                anchor, _ = self._run_alone(lead, None)
+                lead = None
+            known, pending = self._fixed_points(anchor, region, k, lead[0] if lead is not None else None)
+            for r in known:
                 ctx.store.add_member(k, r.id, "reused")
-            plan = self.plan(k, region, fixed)
+            plan = self.plan(k, region, known + pending)
             try:
                 X = self.points(plan, ctx.rng(k, 0))
             except DesignError as exc:
+                if opened is not None:                  # the last iteration still gets its verification
+                    self._run_alone(lead, opened)
+                    iterations_done = opened.k
                 return Outcome(f"iteration {k}: no design: {exc}", iterations_done, failed=True)
-            new = ctx.evaluate(X, k, "doe")
-            fit_records = fixed + new
-            n_extra = 0
-            seed = self.spec.seed * 1000 + k           # Kriging restarts and network starts
-            surfaces = self._try_fit(fit_records, region, seed)
-            for extra_round in range(1, st.max_extra_rounds + 1):
-                if surfaces is not None:
-                    break
-                ok = [r for r in fit_records if r.ok]
-                bad = [r.x for r in fit_records if not r.ok]
-                want = max(self.N - len(ok), p - len(ok) + 1, 1)
-                extra = IterationPlan(k, region, plan.design, want, plan.term_set, ok)
-                try:
-                    X = self.points(extra, ctx.rng(k, extra_round), exclude=bad)
-                except DesignError:
-                    break
-                more = ctx.evaluate(X, k, "extra")
-                n_extra += len(more)
-                new += more
-                fit_records = fit_records + more
-                surfaces = self._try_fit(fit_records, region, seed)
-            n_failed = sum(not r.ok for r in new) + (k == 1 and anchor is not None and not anchor.ok)
-            if surfaces is None:
-                n_ok = sum(r.ok for r in fit_records)
-                ctx.store.save_iteration(k, iteration_row(ctx, k, region, None, None, None, float("nan"), float("nan"),
-                                                          n_points=len(fit_records), n_failed=n_failed, n_extra=n_extra,
-                                                          fit=None, note="gave up"))
-                return Outcome(f"iteration {k}: only {n_ok} successful runs for a {st.surface} surface needing {p} "
-                               f"after {st.max_extra_rounds} rounds of extra points", iterations_done, failed=True)
-            curves, scalars = surfaces
-            fit_info = {name: fit_diagnostics(s) for name, s in {**scalars, **curves}.items()}
-            model = ctx.composite.surrogate(curves, scalars)
-            opt = minimize(model.problem(), st.optimizer, x0=np.clip(x_prev, region.lower, region.upper),
-                           rng=ctx.rng(k, 1000), options=optimizer_options(st))
-            x_opt = np.clip(opt.x, region.lower, region.upper)
-            if space.discrete:                          # the continuous optimum, then a discrete search
-                x_opt, how = discrete_optimum(model.problem(), x_opt, space.levels, st.lfopc.model_dump())
-                opt.message += f"; {how}"
-                opt.fun = model.fun(x_opt)
-            verify = ctx.evaluate(x_opt[None, :], k, "verify")[0]
-            n_failed += int(not verify.ok)
-            f_cur = verify.objective if verify.ok else float("nan")
-            tol = self.spec.strategy.tolerance
-            design_change, objective_change = changes(space, x_prev, x_opt, f_prev, f_cur, tol.objective_floor)
-            best = best_record(new + [verify], best)
-            d_ok = design_change < tol.design
-            o_ok = np.isfinite(objective_change) and objective_change < tol.objective
-            within = (d_ok and o_ok) if tol.combine == "and" else (d_ok or o_ok)
-            behind = _behind(verify, best, tol) if within and self.start_run else ""
-            ctx.store.save_iteration(k, iteration_row(
-                ctx, k, region, x_opt, opt.fun, verify, design_change, objective_change, n_points=len(fit_records),
-                n_failed=n_failed, n_extra=n_extra, fit=fit_info, note=opt.message + (f"; {behind}" if behind else ""),
-                predicted_terms=model.term_values(x_opt)))
-            iterations_done = k
-            ctx.progress({"event": "iteration_done", "iteration": k, "predicted": opt.fun, "computed": f_cur,
-                          "design_change": design_change, "objective_change": objective_change, "failed": n_failed,
-                          "note": behind})
-            stop = self.stop_after(k, within, behind, design_change, objective_change)
-            if stop is not None:
-                return stop
-            region, stop = self.next_region(k, region, x_prev, x_opt, design_change)
-            if stop is not None:
-                return stop
-            x_prev, f_prev, anchor = x_opt, f_cur, verify
+            groups = ([(lead[0][None, :], lead[1], lead[2])] if lead is not None else []) + [(X, k, "doe")]
+            *led, new = ctx.evaluate_together(groups)
+            self._best = best_record(new, self._best)
+            fit_records = list(known)
+            if led:
+                anchor = self._arrived(led[0][0], opened)
+                if pending and anchor.ok:
+                    ctx.store.add_member(k, anchor.id, "reused")
+                    fit_records.append(anchor)
+                if opened is not None:
+                    iterations_done, stop = opened.k, self._conclude(opened, anchor)
+            lead = opened = None
+            it = self._fit_and_optimise(k, region, plan, fit_records, new, x_prev, first=k == 1)
+            if isinstance(it, Outcome):
+                if stop is not None:
+                    return Outcome(f"{stop.stop_reason} (at iteration {stop.iterations}; iteration {k}'s design, "
+                                   f"run in the same round, could not be fitted: {it.stop_reason})", stop.iterations)
+                it.iterations = iterations_done
+                return it
+            region_next, stop_region = self.next_region(k, region, x_prev, it.x_opt, it.design_change)
+            if not batched or stop is not None or stop_region is not None or k == K:
+                verify, stop_k = self._run_alone((it.x_opt, k, "verify"), it)
+                iterations_done = k
+                if stop is not None:        # decided on the last round's arrival; this iteration's design ran with it
+                    return Outcome(f"{stop.stop_reason} (at iteration {stop.iterations}; iteration {k}, whose "
+                                   "design ran in the same round, completed)", k)
+                if stop_k is not None or stop_region is not None:
+                    return stop_k or stop_region
+                anchor = verify
+            else:
+                lead, opened = (it.x_opt, k, "verify"), it
+            region, x_prev = region_next, it.x_opt
         return Outcome(f"reached the iteration limit ({K})", iterations_done)
+
+    def _run_alone(self, lead, opened):
+        """Run ``lead`` (point, iteration, role) in a round of its own and conclude the iteration
+        ``opened`` it verifies (``None`` for the start point): ``(record, Outcome or None)``."""
+        rec = self._arrived(self.ctx.evaluate(lead[0][None, :], lead[1], lead[2])[0], opened)
+        return rec, (self._conclude(opened, rec) if opened is not None else None)
+
+    def _arrived(self, rec, opened):
+        """A start or verification run has its value: it counts for the best run; a failed
+        verification counts as a failure of the iteration it verifies."""
+        self._best = best_record([rec], self._best)
+        if opened is None:                    # the start run
+            self._f_prev = rec.objective if rec.ok else float("nan")
+            self._start_failed = not rec.ok
+        return rec
+
+    def _fit_and_optimise(self, k, region, plan, fit_records, new, x_prev, first):
+        """Fit the surfaces of iteration k (with extra points while a fit is impossible) and
+        minimise the composite on them: an :class:`_Iteration`, or an ``Outcome`` to stop."""
+        ctx, st, space = self.ctx, self.st, self.space
+        p = min_points(st.surface, space.n)
+        fit_records = fit_records + new
+        n_extra = 0
+        seed = self.spec.seed * 1000 + k           # Kriging restarts and network starts
+        surfaces = self._try_fit(fit_records, region, seed)
+        for extra_round in range(1, st.max_extra_rounds + 1):
+            if surfaces is not None:
+                break
+            ok = [r for r in fit_records if r.ok]
+            bad = [r.x for r in fit_records if not r.ok]
+            want = max(self.N - len(ok), p - len(ok) + 1, 1)
+            extra = IterationPlan(k, region, plan.design, want, plan.term_set, ok)
+            try:
+                X = self.points(extra, ctx.rng(k, extra_round), exclude=bad)
+            except DesignError:
+                break
+            more = ctx.evaluate(X, k, "extra")
+            self._best = best_record(more, self._best)
+            n_extra += len(more)
+            new = new + more
+            fit_records = fit_records + more
+            surfaces = self._try_fit(fit_records, region, seed)
+        n_failed = sum(not r.ok for r in new) + (first and self._start_failed)
+        if surfaces is None:
+            n_ok = sum(r.ok for r in fit_records)
+            ctx.store.save_iteration(k, iteration_row(ctx, k, region, None, None, None, float("nan"), float("nan"),
+                                                      n_points=len(fit_records), n_failed=n_failed, n_extra=n_extra,
+                                                      fit=None, note="gave up"))
+            return Outcome(f"iteration {k}: only {n_ok} successful runs for a {st.surface} surface needing {p} "
+                           f"after {st.max_extra_rounds} rounds of extra points", 0, failed=True)
+        curves, scalars = surfaces
+        fit_info = {name: fit_diagnostics(s) for name, s in {**scalars, **curves}.items()}
+        model = ctx.composite.surrogate(curves, scalars)
+        opt = minimize(model.problem(), st.optimizer, x0=np.clip(x_prev, region.lower, region.upper),
+                       rng=ctx.rng(k, 1000), options=optimizer_options(st))
+        x_opt = np.clip(opt.x, region.lower, region.upper)
+        if space.discrete:                          # the continuous optimum, then a discrete search
+            x_opt, how = discrete_optimum(model.problem(), x_opt, space.levels, st.lfopc.model_dump())
+            opt.message += f"; {how}"
+            opt.fun = model.fun(x_opt)
+        design_change = changes(space, x_prev, x_opt, float("nan"), float("nan"), 1.0)[0]
+        return _Iteration(k, region, x_opt, float(opt.fun), opt.message, model.term_values(x_opt), design_change,
+                          len(fit_records), n_failed, n_extra, fit_info)
+
+    def _conclude(self, it: "_Iteration", verify) -> Outcome | None:
+        """Iteration ``it`` with its verification run: the objective change, the stop rules, its row."""
+        ctx, tol = self.ctx, self.spec.strategy.tolerance
+        n_failed = it.n_failed + int(not verify.ok)
+        f_cur = verify.objective if verify.ok else float("nan")
+        objective_change = changes(self.space, it.x_opt, it.x_opt, self._f_prev, f_cur, tol.objective_floor)[1]
+        d_ok = it.design_change < tol.design
+        o_ok = np.isfinite(objective_change) and objective_change < tol.objective
+        within = (d_ok and o_ok) if tol.combine == "and" else (d_ok or o_ok)
+        behind = _behind(verify, self._best, tol) if within and self.start_run else ""
+        ctx.store.save_iteration(it.k, iteration_row(
+            ctx, it.k, it.region, it.x_opt, it.predicted, verify, it.design_change, objective_change,
+            n_points=it.n_points, n_failed=n_failed, n_extra=it.n_extra, fit=it.fit,
+            note=it.message + (f"; {behind}" if behind else ""), predicted_terms=it.predicted_terms))
+        ctx.progress({"event": "iteration_done", "iteration": it.k, "predicted": it.predicted, "computed": f_cur,
+                      "design_change": it.design_change, "objective_change": objective_change, "failed": n_failed,
+                      "note": behind})
+        self._f_prev = f_cur
+        return self.stop_after(it.k, within, behind, it.design_change, objective_change)
 
     def stop_after(self, k, within, behind, design_change, objective_change) -> Outcome | None:
         if within and not behind:
@@ -283,15 +348,21 @@ class SurfaceStrategy(Strategy):
         return None
 
     # ------------------------------------------------------------------ pieces
-    def _fixed_points(self, anchor, region, k):
+    def _fixed_points(self, anchor, region, k, pending=None):
+        """The earlier points iteration k's design keeps: ``(records, points)`` — runs with a
+        value, and ``pending`` (a point run in the same round as the design) when it is kept."""
         reuse = self.reuse()
-        if reuse == "none" or anchor is None:
-            return []
+        if reuse == "none" or (anchor is None and pending is None):
+            return [], []
+        points = [pending] if pending is not None and region.contains(pending)[0] else []
         if reuse == "optimum":
-            return [anchor] if anchor.ok and region.contains(anchor.x)[0] else []
-        # every earlier successful point inside the region
+            return ([anchor] if pending is None and anchor.ok and region.contains(anchor.x)[0] else []), points
+        # every earlier successful point inside the region; not the pending one, which a resumed
+        # study's store may hold already (its round ran before the kill), or the replay would
+        # count it twice and draw another design than the uninterrupted study
         recs = [self.ctx.record(row) for row in self.ctx.store.member_runs(before=k) if row["status"] == "ok"]
-        return [r for r in recs if r.ok and region.contains(r.x)[0]]
+        return [r for r in recs if r.ok and region.contains(r.x)[0]
+                and (pending is None or not np.array_equal(r.x, pending))], points
 
     def _user_points(self):
         import pandas as pd
@@ -310,6 +381,23 @@ class SurfaceStrategy(Strategy):
             return fit_surfaces(self.st.surface, X, scalars, curves, region, seed)
         except ValueError:
             return None
+
+
+@dataclass
+class _Iteration:
+    """An iteration fitted and optimised, waiting for (or with) its verification run."""
+
+    k: int
+    region: object
+    x_opt: np.ndarray
+    predicted: float
+    message: str
+    predicted_terms: dict
+    design_change: float
+    n_points: int
+    n_failed: int
+    n_extra: int
+    fit: dict
 
 
 def _x(point):

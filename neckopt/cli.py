@@ -127,7 +127,8 @@ def _run(args) -> int:
     if args.retry_failed:
         ok = int((res.runs["run"].isin(res.retried) & (res.runs["status"] == "ok")).sum())
         print(f"retried {len(res.retried)} failed runs: {ok} ok now")
-    print(f"evaluations: {s['evaluations']} ({s['failed']} failed), iterations: {s['iterations']}")
+    print(f"evaluations: {s['evaluations']} ({s['failed']} failed), iterations: {s['iterations']}"
+          + (f", rounds: {s['rounds']}" if s.get('rounds') else ""))
     if res.best is not None:
         params = ", ".join(f"{k} = {v:.6g}" for k, v in res.best.parameters.items())
         print(f"best: run {res.best.run}, objective {res.best.objective:.6g}: {params}")

@@ -2,14 +2,22 @@
 the per-design speed-up of the batch and simulated events per second.  Female50, APF + PDE +
 co-contraction, 5.8 km/h sled pulse, step 0.1 ms (3000 steps), designs differing in KP/KD/TND.
 
-    python benchmarks/headneck_speed.py
+    python benchmarks/headneck_speed.py [--empty-cache]
+
+``--empty-cache``: numba's cache in a new temporary folder, so the first call is the compilation
+a fresh install (or an edited kernel) pays once.
 """
 import os
+import sys
+import tempfile
 import time
 
-import numpy as np
+if "--empty-cache" in sys.argv:        # before numba is imported
+    os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="neckopt-numba-")
 
-from neckopt.headneck import simulate
+import numpy as np  # noqa: E402
+
+from neckopt.headneck import simulate  # noqa: E402
 
 SETTINGS = {"duration": 0.3, "pulse": {"type": "sled", "delta_v": 1.61, "peak": 42.0},
             "controller": {"type": "apf", "kp": "{KP}", "kd": "{KD}", "delay": "{TND}"},
@@ -36,7 +44,8 @@ def main():
     first = time.perf_counter() - t0
     one = best_of(lambda: simulate(SETTINGS, designs(1)), 5)
     batch = best_of(lambda: simulate(SETTINGS, designs(64)), 3)
-    print(f"machine: {os.cpu_count()} cores; first call (compile or load the cached kernel) {first:.2f} s")
+    what = "compile, empty cache" if "--empty-cache" in sys.argv else "compile or load the cached kernel"
+    print(f"machine: {os.cpu_count()} cores; first call ({what}) {first:.2f} s")
     print(f"one 0.3 s event alone      : {one * 1000:8.1f} ms")
     print(f"batch of 64 events         : {batch:8.3f} s  ({64 / batch:.0f} events/s)")
     print(f"per-design speed-up (64)   : {64 * one / batch:8.2f}x  (64 × single / batch)")

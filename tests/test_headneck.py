@@ -83,7 +83,7 @@ def test_one_link_oscillates_at_sqrt_k_over_i():
                       np.full(B, 0.375), np.zeros((B, ne)), np.zeros((B, ne)), np.zeros((B, ne), np.uint8),
                       np.zeros((B, ne), np.uint8), np.zeros((B, 5)), np.full((B, 3), 0.01), np.zeros(B), False,
                       np.zeros((B, 5)), z, z, z, z, z, np.zeros((B, 2)), False, True, h, nsteps, 1, phi_init,
-                      raw, status)
+                      raw, status, 0, B)
     assert status[0, 0] == 0
     y = raw[0, :, 8]
     t = np.arange(nsteps + 1) * h

@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 NB = 9          # bodies: 0 (T1 carrier) + C7 … C1 + head
 NJ = 8          # joints C7–T1 … C0–C1
@@ -331,16 +331,17 @@ def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, b
     return fhr, msb
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True)
 def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dmp_area, vmax,
               cer, ssm, cc, apf_w, apf_on, mlf_on, ctrl, actp, g, hr_on, hr,
               ab_x, ab_z, phi0_t, w0_t, al0_t, apf_pts, free0, implicit_joints, h, nsteps, every,
-              phi_init, raw, status):
-    """Integrate every design of the batch; ``raw[b, sample, :]`` gets the recorded state and
-    ``status[b] = (code, time)`` with code 0 ok, 1 not finite, 2 runaway angle, 3 singular."""
-    B = L.shape[0]
+              phi_init, raw, status, b0, b1):
+    """Integrate the designs ``b0 <= b < b1`` of the batch; ``raw[b, sample, :]`` gets the
+    recorded state and ``status[b] = (code, time)`` with code 0 ok, 1 not finite, 2 runaway
+    angle, 3 singular.  Serial and without the GIL: the caller runs slices of a batch on threads
+    (a serial kernel compiles in about half the time of a ``prange`` one)."""
     ne = body_a.shape[0]
-    for b in prange(B):
+    for b in range(b0, b1):
         phi = phi_init[b].copy()
         w = np.zeros(NB)
         phi[0] = phi0_t[b, 0]

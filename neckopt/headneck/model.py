@@ -10,8 +10,10 @@ from __future__ import annotations
 import math
 import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 from pydantic import ValidationError
 
@@ -265,18 +267,34 @@ def _run_group(items):
 
 def _integrate(geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, h, nsteps, every,
                phi_init, raw, status):
-    _kernel.integrate(np.array([g["L"] for g in geos]), np.array([g["cg"] for g in geos]),
-                      np.array([g["m"] for g in geos]), np.array([g["I"] for g in geos]), jp, neutral, sb,
-                      geos[0]["body_a"], geos[0]["body_b"], np.array([g["da"] for g in geos]),
-                      np.array([g["db"] for g in geos]), np.array([g["l0"] for g in geos]),
-                      batch["fmax"], batch["dmp"], batch["vmax"], batch["cer"], batch["ssm"], cc,
-                      np.array([m["apf_w"] for m in mus]), np.array([m["apf_on"] for m in mus]),
-                      np.array([m["mlf_on"] for m in mus]), ctrl, actp, batch["g"],
-                      s0.head_restraint is not None, hr,
-                      np.array([p["ab_x"] for p in pl]), np.array([p["ab_z"] for p in pl]),
-                      np.array([p["phi0"] for p in pl]), np.array([p["w0"] for p in pl]),
-                      np.array([p["al0"] for p in pl]), np.array([g["t1c"] for g in geos]),
-                      free0, bool(s0.implicit_joints), h, nsteps, every, phi_init, raw, status)
+    """The kernel over the batch: contiguous slices of its designs on ``numba``'s thread count
+    of threads (the kernel releases the GIL), each design integrated as alone."""
+    args = _kernel_args(geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, h, nsteps, every,
+                        phi_init, raw, status)
+    B = len(geos)
+    n = max(1, min(B, int(numba.config.NUMBA_NUM_THREADS)))
+    if n == 1:
+        _kernel.integrate(*args, 0, B)
+        return
+    cuts = np.linspace(0, B, n + 1).astype(int)
+    with ThreadPoolExecutor(n) as pool:
+        list(pool.map(lambda ab: _kernel.integrate(*args, int(ab[0]), int(ab[1])), zip(cuts[:-1], cuts[1:])))
+
+
+def _kernel_args(geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, h, nsteps, every,
+                 phi_init, raw, status):
+    return (np.array([g["L"] for g in geos]), np.array([g["cg"] for g in geos]),
+            np.array([g["m"] for g in geos]), np.array([g["I"] for g in geos]), jp, neutral, sb,
+            geos[0]["body_a"], geos[0]["body_b"], np.array([g["da"] for g in geos]),
+            np.array([g["db"] for g in geos]), np.array([g["l0"] for g in geos]),
+            batch["fmax"], batch["dmp"], batch["vmax"], batch["cer"], batch["ssm"], cc,
+            np.array([m["apf_w"] for m in mus]), np.array([m["apf_on"] for m in mus]),
+            np.array([m["mlf_on"] for m in mus]), ctrl, actp, batch["g"],
+            s0.head_restraint is not None, hr,
+            np.array([p["ab_x"] for p in pl]), np.array([p["ab_z"] for p in pl]),
+            np.array([p["phi0"] for p in pl]), np.array([p["w0"] for p in pl]),
+            np.array([p["al0"] for p in pl]), np.array([g["t1c"] for g in geos]),
+            free0, bool(s0.implicit_joints), h, nsteps, every, phi_init, raw, status)
 
 
 def _collect(items, t_out, raw, status, jp, neutral, every, nout):

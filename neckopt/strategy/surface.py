@@ -2,7 +2,8 @@
 per iteration k (lsopt-methods.md §1) a design in region k that keeps earlier points, a surface
 for every scalar response and a history surface for every curve term, the composite objective
 and the constraints minimised on the surfaces inside the region, the predicted optimum
-simulated, then the stop rules and the next region.  What differs between the strategies is a
+simulated (by default in the same round as the next iteration's design: ``verify: batched``),
+then the stop rules and the next region.  What differs between the strategies is a
 handful of hooks: whether the start point is run first, how many iterations, which points are
 kept, whether the region moves (:meth:`SurfaceStrategy.next_region`).  Every random choice comes
 from ``ctx.rng(k, ...)``, so a resumed study replays the same points.

@@ -204,3 +204,35 @@ def test_a_vectorised_evaluator_on_a_remote_backend_runs_in_chunks_on_the_worker
             assert str(os.getpid()) not in pids
             assert max(int(n) for _, n in calls) == 4     # the first round of 7 (start, design of 6) in chunks of 4 and 3
     assert summaries["processes"] == summaries["local"] == summaries["dask"]
+
+
+def test_a_process_pool_that_breaks_during_a_submission_is_replaced_and_the_run_submitted(monkeypatch):
+    """A worker killed between loky's check of its pool and the submission broke the pool under
+    it: ``submit`` raised TerminatedWorkerError out of the study (seen once in CI)."""
+    from concurrent.futures import Future
+
+    from joblib.externals import loky
+    from joblib.externals.loky.process_executor import TerminatedWorkerError
+
+    from types import SimpleNamespace
+
+    from neckopt.execution.local import LocalExecutor
+    pools = []
+
+    class Pool:
+        def __init__(self, broken):
+            self.broken = broken
+
+        def submit(self, task, item):
+            if self.broken:
+                raise TerminatedWorkerError("a worker died")
+            fut = Future()
+            fut.set_result(task(item))
+            return fut
+
+    def get_reusable_executor(max_workers):
+        pools.append(Pool(broken=not pools))           # the first pool breaks, the next is fresh
+        return pools[-1]
+    monkeypatch.setattr(loky, "get_reusable_executor", get_reusable_executor)
+    ex = LocalExecutor(SimpleNamespace(workers="processes", jobs=2, licences=None))
+    assert ex._submit(lambda x: 2 * x, 21).result() == 42 and len(pools) == 2

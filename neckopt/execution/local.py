@@ -30,9 +30,17 @@ class LocalExecutor(Executor):
 
     def _submit(self, task, item):
         if self.workers == "processes":
-            # loky hands out a fresh pool when a worker of the last one died (that pool is broken)
+            # loky hands out a fresh pool when a worker of the last one died (that pool is broken);
+            # a worker dying between that check and the submission breaks the pool under it: ask again
+            from concurrent.futures.process import BrokenProcessPool
+
             from joblib.externals.loky import get_reusable_executor
-            return get_reusable_executor(max_workers=self.window).submit(task, item)
+            for attempt in range(SUBMIT_ATTEMPTS):
+                try:
+                    return get_reusable_executor(max_workers=self.window).submit(task, item)
+                except BrokenProcessPool:
+                    if attempt == SUBMIT_ATTEMPTS - 1:
+                        raise
         if self._pool is None:
             from concurrent.futures import ThreadPoolExecutor
             self._pool = ThreadPoolExecutor(max_workers=self.window, thread_name_prefix="neckopt-run")
@@ -55,6 +63,7 @@ class LocalExecutor(Executor):
         self._pool = None
 
 
+SUBMIT_ATTEMPTS = 3     # submissions to a fresh process pool when the last one broke meanwhile
 POLL_S = 5.0    # how often a remote batch with nothing finished looks for results written to run folders
 
 

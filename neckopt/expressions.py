@@ -19,6 +19,7 @@ subtract, multiply and divide sample by sample, and with numbers.
 from __future__ import annotations
 
 import ast
+import functools
 import math
 
 import numpy as np
@@ -149,6 +150,7 @@ class Expression:
             raise ExpressionError(f"cannot read {self.text!r}: {exc.msg}") from None
         self.names: set[str] = set()
         self.tree = _Dotted().visit(tree).body
+        called = {id(n.func) for n in ast.walk(tree) if isinstance(n, ast.Call)}    # function names
         for node in ast.walk(tree):
             if not isinstance(node, _ALLOWED):
                 raise ExpressionError(f"{self.text!r}: {type(node).__name__} is not allowed in an expression "
@@ -164,7 +166,7 @@ class Expression:
                     what = node.func.id if isinstance(node.func, ast.Name) else ast.unparse(node.func)
                     raise ExpressionError(f"{self.text!r}: unknown function {what!r}; functions: "
                                           f"{', '.join(SCALAR_FUNCTIONS + HISTORY_FUNCTIONS)}")
-            elif isinstance(node, ast.Name) and not _is_call_target(tree, node):
+            elif isinstance(node, ast.Name) and id(node) not in called:
                 if "__" in node.id:
                     raise ExpressionError(f"{self.text!r}: the name {node.id!r} is not allowed")
                 self.names.add(node.id)
@@ -235,5 +237,28 @@ class _Dotted(ast.NodeTransformer):
         return self.generic_visit(node)
 
 
-def _is_call_target(tree, name_node) -> bool:
-    return any(isinstance(n, ast.Call) and n.func is name_node for n in ast.walk(tree))
+@functools.lru_cache(maxsize=4096)
+def compiled(text: str) -> Expression:
+    """The expression of ``text``, parsed and checked once."""
+    return Expression(text)
+
+
+def expression_order(exprs: dict) -> list:
+    """The names of ``exprs`` (name -> Expression) so that each comes after those it reads;
+    ``ValueError`` naming a cycle."""
+    done, order, visiting = set(), [], set()
+
+    def visit(n, chain):
+        if n in done:
+            return
+        if n in visiting:
+            raise ValueError(f"{' -> '.join(chain + [n])}: expressions that read each other")
+        visiting.add(n)
+        for m in sorted(exprs[n].names & set(exprs)):
+            visit(m, chain + [n])
+        visiting.discard(n)
+        done.add(n)
+        order.append(n)
+    for n in exprs:
+        visit(n, [])
+    return order

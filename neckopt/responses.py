@@ -3,37 +3,9 @@ channels, scalars, scalars derived from a history (``from``/``op``), responses c
 expression of other responses (``expression``), and the study's composites."""
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 
-from .expressions import Expression, ExpressionError, History
-
-
-@functools.lru_cache(maxsize=4096)
-def compiled(text: str) -> Expression:
-    return Expression(text)
-
-
-def expression_order(exprs: dict) -> list:
-    """The names of ``exprs`` (name -> Expression) so that each comes after those it reads;
-    ``ValueError`` naming a cycle."""
-    done, order, visiting = set(), [], set()
-
-    def visit(n, chain):
-        if n in done:
-            return
-        if n in visiting:
-            raise ValueError(f"{' -> '.join(chain + [n])}: expressions that read each other")
-        visiting.add(n)
-        for m in sorted(exprs[n].names & set(exprs)):
-            visit(m, chain + [n])
-        visiting.discard(n)
-        done.add(n)
-        order.append(n)
-    for n in exprs:
-        visit(n, [])
-    return order
+from .expressions import ExpressionError, History, compiled, expression_order
 
 
 def extract(responses: dict, run, values: dict | None = None, composites: dict | None = None) -> tuple[dict, dict, str | None]:

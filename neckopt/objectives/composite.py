@@ -61,7 +61,7 @@ class Composite:
         self.inputs = study.inputs
         self.composites = {}                  # name -> Expression, in the order they are computed
         if s.composites:
-            from ..responses import compiled, expression_order
+            from ..expressions import compiled, expression_order
             exprs = {n: compiled(t) for n, t in s.composites.items()}
             self.composites = {n: exprs[n] for n in expression_order(exprs)}
         self.constraints = []

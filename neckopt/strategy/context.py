@@ -95,12 +95,13 @@ class Context:
         rounds as the uninterrupted one, and a batch of repeats is no round)."""
         names = self.space.names
         groups = [(np.atleast_2d(np.asarray(X, float)), it, role) for X, it, role in groups]
+        keys = [[point_key(names, x) for x in X] for X, _, _ in groups]
         records: dict[str, Record] = {}
         todo: list[tuple[str, np.ndarray, int, int, str]] = []
-        for X, iteration, role in groups:
-            for x in X:
-                key = point_key(names, x)
-                if key in records or any(t[0] == key for t in todo):
+        queued: set[str] = set()
+        for (X, iteration, role), group_keys in zip(groups, keys):
+            for x, key in zip(X, group_keys):
+                if key in records or key in queued:
                     continue
                 row = self.store.find(key)
                 if row is not None and row["status"] != "running" and not self._retry(row):
@@ -108,11 +109,12 @@ class Context:
                     continue
                 run_id = self.store.start_run(key, iteration, role, self.space.as_dict(x))
                 todo.append((key, x, run_id, iteration, role))
+                queued.add(key)
         if todo:
             self._run(todo, records)
         out = []
-        for X, iteration, role in groups:
-            recs = [records[point_key(names, x)] for x in X]
+        for (_, iteration, role), group_keys in zip(groups, keys):
+            recs = [records[key] for key in group_keys]
             for r in recs:
                 self.store.add_member(iteration, r.id, role)
             out.append(recs)
@@ -148,10 +150,11 @@ class Context:
         only the cases that failed), and the point's when all its cases have one."""
         results = {item[2]: {} for item in todo}
         for run_id in results:
-            for case, row in self.store.case_runs(run_id).items():
+            stored = self.store.case_runs(run_id)
+            histories = self.store.histories(run_id) if stored else {}
+            for case, row in stored.items():
                 if row["status"] == "ok" or run_id not in self.retried:
-                    hist = {n[len(case) + 1:]: v for n, v in self.store.histories(run_id).items()
-                            if n.startswith(case + ".")}
+                    hist = {n[len(case) + 1:]: v for n, v in histories.items() if n.startswith(case + ".")}
                     results[run_id][case] = (RunResult(row["status"], row["message"], json.loads(row["raw_scalars"]),
                                                        hist, row["wall_time"] or 0.0), row["attempts"])
                 elif run_id in self.retried:

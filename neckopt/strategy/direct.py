@@ -108,6 +108,7 @@ class Direct(Strategy):
         uses_constraints = bool(ctx.spec.constraints) and st.sampler in ("tpe", "nsga2")
         rounds = math.ceil(st.budget / st.batch)
         best, x_prev, f_prev, seen = None, self.start_point(), float("nan"), []
+        reference = st.reference_point
         for k in range(1, rounds + 1):
             ctx.progress({"event": "iteration", "iteration": k, "of": rounds})
             trials, X = self._ask(study, dists, k)
@@ -133,7 +134,8 @@ class Direct(Strategy):
                 note=f"optuna {st.sampler}: best of {min(k * st.batch, st.budget)} evaluations")
             if ctx.composite.groups:
                 seen += [r for r in records if r.ok]
-                row.update(front_hypervolume(ctx, seen, st.reference_point))
+                row.update(front_hypervolume(ctx, seen, reference))
+                reference = row.get("reference_point", reference)     # fixed once the first front is known
             ctx.store.save_iteration(k, row)
             ctx.progress({"event": "iteration_done", "iteration": k, "predicted": float("nan"), "computed": f_cur,
                           "design_change": design_change, "objective_change": objective_change, "failed": n_failed})
@@ -144,16 +146,14 @@ class Direct(Strategy):
 
 
 def front_hypervolume(ctx, records, reference=None) -> dict:
-    """The hypervolume and size of the computed front of ``records`` (several objectives); the
-    reference: the study's, else from the first runs (the first call's, kept on the context)."""
+    """The hypervolume and size of the computed front of ``records`` (several objectives), and the
+    reference point it was measured against: ``reference``, else one made from these runs."""
     from ..metrics.pareto import hypervolume, non_dominated, reference_point
     F = np.array([ctx.composite.objectives(r.terms) for r in records if r.feasible])
     if not len(F):
         return {"hypervolume": 0.0, "front_size": 0}
     if reference is None:
-        if getattr(ctx, "_hv_reference", None) is None:
-            ctx._hv_reference = reference_point(F)
-        reference = ctx._hv_reference
+        reference = reference_point(F)
     front = F[non_dominated(F)]
     return {"hypervolume": hypervolume(front, reference), "front_size": int(len(front)),
             "reference_point": [float(v) for v in reference]}

@@ -317,8 +317,8 @@ class SurfaceStrategy(Strategy):
             x_opt, how = discrete_optimum(model.problem(), x_opt, space.levels, st.lfopc.model_dump())
             opt.message += f"; {how}"
             opt.fun = model.fun(x_opt)
-        design_change = changes(space, x_prev, x_opt, float("nan"), float("nan"), 1.0)[0]
-        return _Iteration(k, region, x_opt, float(opt.fun), opt.message, model.term_values(x_opt), design_change,
+        return _Iteration(k, region, x_opt, float(opt.fun), opt.message, model.term_values(x_opt),
+                          design_change(space, x_prev, x_opt),
                           len(fit_records), n_failed, n_extra, fit_info)
 
     def _conclude(self, it: "_Iteration", verify) -> Outcome | None:
@@ -326,20 +326,20 @@ class SurfaceStrategy(Strategy):
         ctx, tol = self.ctx, self.spec.strategy.tolerance
         n_failed = it.n_failed + int(not verify.ok)
         f_cur = verify.objective if verify.ok else float("nan")
-        objective_change = changes(self.space, it.x_opt, it.x_opt, self._f_prev, f_cur, tol.objective_floor)[1]
+        o_change = objective_change(self._f_prev, f_cur, tol.objective_floor)
         d_ok = it.design_change < tol.design
-        o_ok = np.isfinite(objective_change) and objective_change < tol.objective
+        o_ok = np.isfinite(o_change) and o_change < tol.objective
         within = (d_ok and o_ok) if tol.combine == "and" else (d_ok or o_ok)
         behind = _behind(verify, self._best, tol) if within and self.start_run else ""
         ctx.store.save_iteration(it.k, iteration_row(
-            ctx, it.k, it.region, it.x_opt, it.predicted, verify, it.design_change, objective_change,
+            ctx, it.k, it.region, it.x_opt, it.predicted, verify, it.design_change, o_change,
             n_points=it.n_points, n_failed=n_failed, n_extra=it.n_extra, fit=it.fit,
             note=it.message + (f"; {behind}" if behind else ""), predicted_terms=it.predicted_terms))
         ctx.progress({"event": "iteration_done", "iteration": it.k, "predicted": it.predicted, "computed": f_cur,
-                      "design_change": it.design_change, "objective_change": objective_change, "failed": n_failed,
+                      "design_change": it.design_change, "objective_change": o_change, "failed": n_failed,
                       "note": behind})
         self._f_prev = f_cur
-        return self.stop_after(it.k, within, behind, it.design_change, objective_change)
+        return self.stop_after(it.k, within, behind, it.design_change, o_change)
 
     def stop_after(self, k, within, behind, design_change, objective_change) -> Outcome | None:
         if within and not behind:
@@ -421,12 +421,18 @@ def _behind(verify, best, tol) -> str:
 
 
 def changes(space, x_prev, x, f_prev, f, objective_floor) -> tuple[float, float]:
-    """The convergence measures of lsopt-methods.md §1: the design change ‖x − x_prev‖ over the
-    diagonal of the design space, and the objective change |f − f_prev| / max(|f_prev|, floor)
-    (NaN when either objective is unknown)."""
-    d = float(np.linalg.norm(x - x_prev) / np.linalg.norm(space.upper - space.lower))
-    o = _relative_change(f, f_prev, objective_floor) if np.isfinite(f) and np.isfinite(f_prev) else float("nan")
-    return d, o
+    """The convergence measures of lsopt-methods.md §1: :func:`design_change` and :func:`objective_change`."""
+    return design_change(space, x_prev, x), objective_change(f_prev, f, objective_floor)
+
+
+def design_change(space, x_prev, x) -> float:
+    """‖x − x_prev‖ over the diagonal of the design space (lsopt-methods.md §1)."""
+    return float(np.linalg.norm(x - x_prev) / np.linalg.norm(space.upper - space.lower))
+
+
+def objective_change(f_prev, f, objective_floor) -> float:
+    """|f − f_prev| / max(|f_prev|, floor), NaN when either objective is unknown (lsopt-methods.md §1)."""
+    return _relative_change(f, f_prev, objective_floor) if np.isfinite(f) and np.isfinite(f_prev) else float("nan")
 
 
 def _relative_change(f, f_ref, floor) -> float:

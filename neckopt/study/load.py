@@ -14,11 +14,10 @@ from pathlib import Path
 import pydantic
 
 from ..errors import NeckoptError, StudyError
+from ..expressions import Expression, ExpressionError, compiled, expression_order
 from ..fileio import digest, hash_json
 from ..objectives import TERMS, term_name
-from ..expressions import Expression, ExpressionError
 from ..placeholders import PLACEHOLDER
-from ..responses import expression_order
 from .spec import study_spec_model
 from .yamlload import dotted, load_yaml
 
@@ -62,7 +61,6 @@ class Study:
         parameters and the dependent variables computed from them (in their order)."""
         values = {**self.spec.constants, **params}
         if self.spec.dependent:
-            from ..responses import compiled, expression_order
             deps = {n: compiled(t) for n, t in self.spec.dependent.items()}
             for n in expression_order(deps):
                 values[n] = deps[n].evaluate(values)

@@ -150,7 +150,7 @@ def test_muscle_law_matches_its_formulas():
     _kernel.assemble(np.zeros(9), np.zeros(9), np.ones(len(geo["l0"])), 0.0, 0.0, 0.0, geo["L"], geo["cg"],
                      geo["m"], geo["I"], zero, np.zeros(8), np.zeros(4), geo["body_a"], geo["body_b"], geo["da"],
                      geo["db"], geo["l0"], mus["fmax"], mus["dmp"], 10.0, 6.0, 0.375, False, np.zeros(5), False,
-                     False, 1e-4, A, f, force, np.zeros((len(force), 2)))
+                     False, 1e-4, A, f, force, np.zeros((len(force), 2)), _kernel.work_array())
     els = geo["anatomy"].elements
     np.testing.assert_allclose(force, [5e5 * e.pcsa * e.out_of_plane for e in els], rtol=1e-12)
 

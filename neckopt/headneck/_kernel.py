@@ -69,14 +69,26 @@ def branch_energy(d, k, s, ts, dt, tl):
 
 
 @njit(cache=True)
+def branch_moment_stiffness(d, k, s, ts, dt, tl):
+    """:func:`branch_moment` and :func:`branch_stiffness` together, each exponential once."""
+    if d <= dt:
+        e = math.exp(d / ts)
+        return k * d + s * (e - 1.0), k + s / ts * e
+    et = math.exp(dt / ts)
+    mt = k * dt + s * (et - 1.0)
+    kt = k + s / ts * et
+    x = math.exp((d - dt) / tl)
+    return mt + kt * tl * (x - 1.0), kt * x
+
+
+@njit(cache=True)
 def joint_moment(d, p):
     """Passive moment on the upper body of a joint (N m, + = extension) at a deflection ``d`` from
     the neutral angle (rad, + = extension), and the tangent stiffness ``-dM/dd`` (N m/rad)."""
     if d >= 0.0:
-        return (-branch_moment(d, p[JK], p[JSE], p[JTE], p[JDE], p[JLE]),
-                branch_stiffness(d, p[JK], p[JSE], p[JTE], p[JDE], p[JLE]))
-    return (branch_moment(-d, p[JK], p[JSF], p[JTF], p[JDF], p[JLF]),
-            branch_stiffness(-d, p[JK], p[JSF], p[JTF], p[JDF], p[JLF]))
+        mom, kt = branch_moment_stiffness(d, p[JK], p[JSE], p[JTE], p[JDE], p[JLE])
+        return -mom, kt
+    return branch_moment_stiffness(-d, p[JK], p[JSF], p[JTF], p[JDF], p[JLF])
 
 
 @njit(cache=True)
@@ -117,13 +129,22 @@ def passive_elastic(lam, cer, ssm):
 
 
 @njit(cache=True)
-def activation_step(u, n, a, h, tne, tna_a, tna_d):
-    """Exact update over ``h`` of the two first-order filters u -> N (TNE) -> A (TNA_a when N > A,
-    TNA_d otherwise) for ``u`` constant over the step (§5.4, Winters 1995-type)."""
+def activation_decay(h, tne, tna_a, tna_d):
+    """The per-step decay factors ``exp(-h/T)`` of the activation filters (0 for T = 0); they are
+    constant over a run, so the integrator computes them once."""
     en = math.exp(-h / tne) if tne > 0.0 else 0.0
+    ea_a = math.exp(-h / tna_a) if tna_a > 0.0 else 0.0
+    ea_d = math.exp(-h / tna_d) if tna_d > 0.0 else 0.0
+    return en, ea_a, ea_d
+
+
+@njit(cache=True)
+def activation_update(u, n, a, h, tne, tna_a, tna_d, en, ea_a, ea_d):
+    """:func:`activation_step` with the decay factors of :func:`activation_decay` given."""
     n1 = u + (n - u) * en
-    tna = tna_a if n1 > a else tna_d          # rising while N (at the step's end) exceeds A
-    ea = math.exp(-h / tna) if tna > 0.0 else 0.0
+    rising = n1 > a                           # rising while N (at the step's end) exceeds A
+    tna = tna_a if rising else tna_d
+    ea = ea_a if rising else ea_d
     if tne <= 0.0:
         a1 = u + (a - u) * ea
     elif tna <= 0.0:
@@ -134,6 +155,14 @@ def activation_step(u, n, a, h, tne, tna_a, tna_d):
         kk = (n - u) * tne / (tne - tna)
         a1 = u + kk * en + (a - u - kk) * ea
     return n1, a1
+
+
+@njit(cache=True)
+def activation_step(u, n, a, h, tne, tna_a, tna_d):
+    """Exact update over ``h`` of the two first-order filters u -> N (TNE) -> A (TNA_a when N > A,
+    TNA_d otherwise) for ``u`` constant over the step (§5.4, Winters 1995-type)."""
+    en, ea_a, ea_d = activation_decay(h, tne, tna_a, tna_d)
+    return activation_update(u, n, a, h, tne, tna_a, tna_d, en, ea_a, ea_d)
 
 
 @njit(cache=True)
@@ -178,6 +207,13 @@ def _cholesky_solve(A, b, n0, n):
     return True
 
 
+def work_array():
+    """The scratch of :func:`assemble`: per body, columns 0–1 cos and sin of its angle, 2–3 its
+    rotated segment vector ``R L``, 4–5 its rotated CG offset ``R c``, 6 the mass above it, 7–8
+    the centripetal sums, 9–10 its proximal pivot, 11 a muscle's length gradient."""
+    return np.zeros((NB, 12))
+
+
 @njit(cache=True)
 def _rot(c, s, v0, v1):
     return c * v0 - s * v1, s * v0 + c * v1
@@ -186,22 +222,30 @@ def _rot(c, s, v0, v1):
 @njit(cache=True)
 def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0,
              fmax, dmp_area, vmax, cer, ssm, hr_on, hr, free0, implicit_joints, h,
-             A, f, out_force, out_stretch):
+             A, f, out_force, out_stretch, wk):
     """Mass matrix + implicit terms into ``A`` and the right-hand side into ``f`` at one state;
     muscle tensions into ``out_force``, their strain ``lam - 1`` and strain rate (1/s) into
-    ``out_stretch``; returns (head-restraint force, seat-back moment)."""
-    cs = np.empty(NB)
-    sn = np.empty(NB)
+    ``out_stretch``; returns (head-restraint force, seat-back moment).  ``wk`` is the scratch of
+    :func:`work_array`; on return it holds the cosines and sines of the angles and the rotated
+    segment vectors (see there), which the integrator reuses."""
+    cs = wk[:, 0]
+    sn = wk[:, 1]
+    RL = wk[:, 2:4]                   # R(phi_k) L_k (body k's proximal pivot -> distal joint)
+    Rc = wk[:, 4:6]                   # R(phi_i) c_i (proximal pivot -> CG)
+    above = wk[:, 6]                  # mass of the bodies above body k
+    Ci = wk[:, 7:9]
+    S = wk[:, 9:11]                   # prefix sums of RL: position of body k's proximal pivot
+    G = wk[:, 11]
     for k in range(NB):
         cs[k] = math.cos(phi[k])
         sn[k] = math.sin(phi[k])
-    RL = np.zeros((NB, 2))            # R(phi_k) L_k (body k's proximal pivot -> distal joint)
-    Rc = np.zeros((NB, 2))            # R(phi_i) c_i (proximal pivot -> CG)
+    RL[NB - 1, 0] = 0.0
+    RL[NB - 1, 1] = 0.0
     for k in range(NB - 1):
         RL[k, 0], RL[k, 1] = _rot(cs[k], sn[k], L[k, 0], L[k, 1])
     for i in range(NB):
         Rc[i, 0], Rc[i, 1] = _rot(cs[i], sn[i], cg[i, 0], cg[i, 1])
-    above = np.zeros(NB)              # mass of the bodies above body k
+    above[NB - 1] = 0.0
     for k in range(NB - 2, -1, -1):
         above[k] = above[k + 1] + m[k + 1]
     # mass matrix: J_ik = perp(RL_k) for i > k, perp(Rc_k) for i = k (perp keeps dot products)
@@ -215,7 +259,6 @@ def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, b
     # centripetal terms: C_i = sum_{j<i} RL_j w_j² + Rc_i w_i²; f_k += m_k perp(Rc_k).C_k + perp(RL_k).sum_{i>k} m_i C_i
     Cx = 0.0
     Cz = 0.0
-    Ci = np.zeros((NB, 2))
     for i in range(NB):
         Ci[i, 0] = Cx + Rc[i, 0] * w[i] ** 2
         Ci[i, 1] = Cz + Rc[i, 1] * w[i] ** 2
@@ -264,11 +307,11 @@ def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, b
             if implicit_joints:
                 f[0] -= h * sb[0] * w[0]
     # muscles: G_k = dl/dphi_k, tension F pulls: f_k -= F G_k; damping and f_V slope implicit
-    S = np.zeros((NB, 2))             # prefix sums of RL: position of body k's proximal pivot
+    S[0, 0] = 0.0
+    S[0, 1] = 0.0
     for k in range(1, NB):
         S[k, 0] = S[k - 1, 0] + RL[k - 1, 0]
         S[k, 1] = S[k - 1, 1] + RL[k - 1, 1]
-    G = np.zeros(NB)
     for e in range(body_a.shape[0]):
         a_ = body_a[e]
         b_ = body_b[e]
@@ -352,6 +395,8 @@ def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dm
         stretch = np.zeros((ne, 2))
         A = np.zeros((NB, NB))
         f = np.zeros(NB)
+        wk = np.zeros((NB, 12))           # work_array(), allocated here once per design
+        en, ea_a, ea_d = activation_decay(h, actp[b, 0], actp[b, 1], actp[b, 2])
         kp, kd, delay, kpm, kdm = ctrl[b, 0], ctrl[b, 1], ctrl[b, 2], ctrl[b, 3], ctrl[b, 4]
         shift = delay / h
         use_apf = False
@@ -376,7 +421,7 @@ def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dm
             fhr, msb = assemble(phi, w, act, ab_x[b, n], ab_z[b, n], g[b], L[b], cg[b], m[b], I[b],
                                 jp[b], neutral[b], sb[b], body_a, body_b, da[b], db[b], l0[b],
                                 fmax[b], dmp_area[b], vmax[b], cer[b], ssm[b], hr_on, hr[b], free0,
-                                implicit_joints, h, A, f, force, stretch)
+                                implicit_joints, h, A, f, force, stretch, wk)
             if free0:
                 ok = _cholesky_solve(A, f, 0, NB)
             else:
@@ -392,24 +437,23 @@ def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dm
             # controller signals at this step (angle of T1 centre -> head CG in the sled frame,
             # + = extension; per-element relative lengthening)
             if use_apf or use_mlf:
-                c0 = math.cos(phi[0])
-                s0 = math.sin(phi[0])
+                # the cosines, sines and rotated vectors of this state, from assemble's scratch
+                c0 = wk[0, 0]
+                s0 = wk[0, 1]
                 # position of the head CG and T1 centre relative to body 0's pivot, and rates
                 hx = 0.0
                 hz = 0.0
                 hvx = 0.0
                 hvz = 0.0
                 for k in range(NB - 1):
-                    ck = math.cos(phi[k])
-                    sk = math.sin(phi[k])
-                    rx, rz = _rot(ck, sk, L[b, k, 0], L[b, k, 1])
+                    rx = wk[k, 2]
+                    rz = wk[k, 3]
                     hx += rx
                     hz += rz
                     hvx += -rz * w[k]
                     hvz += rx * w[k]
-                ck = math.cos(phi[NB - 1])
-                sk = math.sin(phi[NB - 1])
-                rx, rz = _rot(ck, sk, cg[b, NB - 1, 0], cg[b, NB - 1, 1])
+                rx = wk[NB - 1, 4]
+                rz = wk[NB - 1, 5]
                 hx += rx
                 hz += rz
                 hvx += -rz * w[NB - 1]
@@ -461,7 +505,8 @@ def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dm
                         uc = um
                 u = cc[b, e] + uc
                 u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
-                neu[e], act[e] = activation_step(u, neu[e], act[e], h, actp[b, 0], actp[b, 1], actp[b, 2])
+                neu[e], act[e] = activation_update(u, neu[e], act[e], h, actp[b, 0], actp[b, 1], actp[b, 2],
+                                                   en, ea_a, ea_d)
             # symplectic Euler
             for k in range(NB):
                 w[k] += h * f[k]

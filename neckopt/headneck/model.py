@@ -177,7 +177,7 @@ def _balance(batch, geo_list, jp, sb, free0, gravity, cc_list):
                          geo["m"], geo["I"], zero, np.zeros(8), np.zeros(4), geo["body_a"], geo["body_b"],
                          geo["da"], geo["db"], geo["l0"], batch["fmax"][b], batch["dmp"][b],
                          batch["vmax"][b], batch["cer"][b], batch["ssm"][b], False, np.zeros(5), free0,
-                         False, 1e-4, A, f, force, np.zeros((len(force), 2)))
+                         False, 1e-4, A, f, force, np.zeros((len(force), 2)), _kernel.work_array())
         need = -np.cumsum(f[1:][::-1])[::-1]          # joint moments M_i = -sum_{k>=i} Q_k
         if gravity == "balanced":
             for j in range(8):

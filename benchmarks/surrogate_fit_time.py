@@ -6,7 +6,9 @@ histories of 3000 samples each (plus the prediction of all of them at one point)
 Polynomials fit every sample (one QR for all); Kriging and neural networks fit the scores of a
 reduced basis (PCA of each history); RBF solves for every sample at once.  Then the fit of scalar Kriging surfaces (the ``auto``
 kernel: a plain and an additive kernel with their restarts, the one with the larger evidence
-kept) with neckopt's closed-form likelihood and with scikit-learn's own, side by side.
+kept) with neckopt's closed-form likelihood and with scikit-learn's own, side by side.  Last,
+the same scalar fits with OpenBLAS on one thread (what ``fit_surfaces`` does) and on as many as
+it starts by default, side by side.
 """
 from __future__ import annotations
 
@@ -17,7 +19,7 @@ import numpy as np
 from scipy.stats import qmc
 
 from neckopt.space import Region
-from neckopt.surrogate import make_surface
+from neckopt.surrogate import make_surface, one_blas_thread
 
 warnings.filterwarnings("ignore")
 
@@ -37,7 +39,8 @@ def main(n=6, N=60, histories=10, samples=3000):
     print(f"{n} parameters, {N} points, {histories} histories x {samples} samples")
     for kind in ("linear", "quadratic", "kriging", "rbf", "neural"):
         t0 = time.perf_counter()
-        fitted = [make_surface(kind, seed=1).fit(X, Y, region) for Y in curves]
+        with one_blas_thread():                  # as fit_surfaces fits them
+            fitted = [make_surface(kind, seed=1).fit(X, Y, region) for Y in curves]
         fit = time.perf_counter() - t0
         t0 = time.perf_counter()
         for s in fitted:
@@ -64,7 +67,8 @@ def scalar_kriging(n=6, N=60, responses=5):
     for label, cls in (("closed form", kriging._gp_class()), ("scikit-learn", GaussianProcessRegressor)):
         kriging._GP_CLASS = cls
         t0 = time.perf_counter()
-        fitted = [make_surface("kriging", seed=1).fit(X, y, region) for y in ys]
+        with one_blas_thread():
+            fitted = [make_surface("kriging", seed=1).fit(X, y, region) for y in ys]
         times[label] = time.perf_counter() - t0
         lml[label] = [s.gp.log_marginal_likelihood_value_ for s in fitted]
     kriging._GP_CLASS = None
@@ -77,6 +81,36 @@ def scalar_kriging(n=6, N=60, responses=5):
           f"evidence {max(abs(a - b) for a, b in zip(*lml.values())):.2g}")
 
 
+def blas_threads(n=6, responses=5):
+    """Scalar Kriging fits (kernel auto) at 60 and 200 points with BLAS on one thread and on its
+    default thread count, alternated twice."""
+    import os
+
+    from threadpoolctl import threadpool_info
+    default = max((i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"), default=1)
+    print(f"{responses} scalar Kriging surfaces, BLAS threads: one against the default ({default}; "
+          f"{os.cpu_count()} cores):")
+    for N in (60, 200):
+        X = qmc.LatinHypercube(n, rng=2).random(N)
+        rng = np.random.default_rng(2)
+        ys = [np.sin(X @ rng.uniform(1, 4, n)) + (X[:, 0] - 0.5) ** 2 * rng.uniform(1, 3) for _ in range(responses)]
+        region = Region(np.zeros(n), np.ones(n))
+        times = {"one thread": [], "default": []}
+        for _ in range(2):
+            for label in times:
+                t0 = time.perf_counter()
+                if label == "one thread":
+                    with one_blas_thread():
+                        [make_surface("kriging", seed=1).fit(X, y, region) for y in ys]
+                else:
+                    [make_surface("kriging", seed=1).fit(X, y, region) for y in ys]
+                times[label].append(time.perf_counter() - t0)
+        one, dflt = min(times["one thread"]), min(times["default"])
+        print(f"  {N:4d} points: one thread {one:7.3f} s, default {dflt:7.3f} s, ratio {dflt / one:.1f}x")
+
+
 if __name__ == "__main__":
     main()
     scalar_kriging()
+    print()
+    blas_threads()

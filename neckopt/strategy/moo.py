@@ -49,7 +49,7 @@ class MOO(SurfaceStrategy):
                              f"{len(ref)} values for {len(spec.objectives)} objectives"))
         return problems
 
-    def design_kind(self) -> str:
+    def design_kind(self, k: int = 1) -> str:
         return "space_filling" if self.st.design == "d_optimal" else self.st.design
 
     def first_design(self):

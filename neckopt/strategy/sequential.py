@@ -10,14 +10,14 @@ class Sequential(SurfaceStrategy):
     def first_region(self):
         return self.space.full
 
-    def reuse(self) -> str:
+    def reuse(self, k: int) -> str:
         return "region"
 
-    def design_kind(self) -> str:
+    def design_kind(self, k: int = 1) -> str:
         kind = "space_filling" if self.st.design == "d_optimal" else self.st.design
         return "d_optimal" if kind == "user" else kind
 
-    def n_new(self, fixed) -> int:
+    def n_new(self, fixed, k: int) -> int:
         return self.N
 
     @classmethod

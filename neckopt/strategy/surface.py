@@ -22,7 +22,7 @@ from ..objectives import better, best_record
 from ..optimize import OPTIMIZERS, minimize
 from ..optimize.discrete import discrete_optimum
 from ..registry import NamesOf, Options
-from ..surrogate import SURFACES, design_terms, fit_surfaces, min_points
+from ..surrogate import SURFACES, design_terms, fit_surfaces, min_points, one_blas_thread
 from ..terms import n_terms
 from .base import Outcome, Strategy
 
@@ -139,17 +139,18 @@ class SurfaceStrategy(Strategy):
     def n_iterations(self) -> int:
         return self.st.iterations
 
-    def reuse(self) -> str:
+    def reuse(self, k: int) -> str:
+        """Which earlier points iteration k keeps (``strategy.reuse_points``)."""
         return self.st.reuse_points
 
-    def design_kind(self) -> str:
+    def design_kind(self, k: int = 1) -> str:
         return "d_optimal" if self.st.design == "user" else self.st.design   # user points: iteration 1 only
 
     def first_region(self):
         r0 = np.array([self.spec.parameters[n].range_value for n in self.space.names])
         return self.space.region_around(self.start_point(), r0, self.st.domain_reduction.boundary)
 
-    def n_new(self, fixed) -> int:
+    def n_new(self, fixed, k: int) -> int:
         return max(self.N - len(fixed), 1)
 
     def next_region(self, k, region, x_prev, x_opt, design_change):
@@ -165,7 +166,7 @@ class SurfaceStrategy(Strategy):
 
     # ------------------------------------------------------------------ planning
     def plan(self, k: int, region, fixed) -> IterationPlan:
-        return IterationPlan(k, region, self.design_kind(), self.n_new(fixed), design_terms(self.st.surface),
+        return IterationPlan(k, region, self.design_kind(k), self.n_new(fixed, k), design_terms(self.st.surface),
                              list(fixed), user=self.st.design == "user" and k == 1)
 
     def points(self, plan: IterationPlan, rng, exclude=()) -> np.ndarray:
@@ -183,7 +184,7 @@ class SurfaceStrategy(Strategy):
         """The first design as the first iteration makes it, the start run assumed successful."""
         x0 = self.start_point()
         region = self.first_region()
-        fixed = [x0] if self.start_run and self.reuse() != "none" and region.contains(x0)[0] else []
+        fixed = [x0] if self.start_run and self.reuse(1) != "none" and region.contains(x0)[0] else []
         plan = self.plan(1, region, fixed)
         X = self.points(plan, self.ctx.rng(1, 0))
         what = f"iteration 1: {len(X)} points of a {plan.design if not plan.user else 'user'} design"
@@ -310,13 +311,14 @@ class SurfaceStrategy(Strategy):
         curves, scalars = surfaces
         fit_info = {name: fit_diagnostics(s) for name, s in {**scalars, **curves}.items()}
         model = ctx.composite.surrogate(curves, scalars)
-        opt = minimize(model.problem(), st.optimizer, x0=np.clip(x_prev, region.lower, region.upper),
-                       rng=ctx.rng(k, 1000), options=optimizer_options(st))
-        x_opt = np.clip(opt.x, region.lower, region.upper)
-        if space.discrete:                          # the continuous optimum, then a discrete search
-            x_opt, how = discrete_optimum(model.problem(), x_opt, space.levels, st.lfopc.model_dump())
-            opt.message += f"; {how}"
-            opt.fun = model.fun(x_opt)
+        with one_blas_thread():
+            opt = minimize(model.problem(), st.optimizer, x0=np.clip(x_prev, region.lower, region.upper),
+                           rng=ctx.rng(k, 1000), options=optimizer_options(st))
+            x_opt = np.clip(opt.x, region.lower, region.upper)
+            if space.discrete:                          # the continuous optimum, then a discrete search
+                x_opt, how = discrete_optimum(model.problem(), x_opt, space.levels, st.lfopc.model_dump())
+                opt.message += f"; {how}"
+                opt.fun = model.fun(x_opt)
         return _Iteration(k, region, x_opt, float(opt.fun), opt.message, model.term_values(x_opt),
                           design_change(space, x_prev, x_opt),
                           len(fit_records), n_failed, n_extra, fit_info)
@@ -352,7 +354,7 @@ class SurfaceStrategy(Strategy):
     def _fixed_points(self, anchor, region, k, pending=None):
         """The earlier points iteration k's design keeps: ``(records, points)`` — runs with a
         value, and ``pending`` (a point run in the same round as the design) when it is kept."""
-        reuse = self.reuse()
+        reuse = self.reuse(k)
         if reuse == "none" or (anchor is None and pending is None):
             return [], []
         points = [pending] if pending is not None and region.contains(pending)[0] else []

@@ -88,6 +88,14 @@ SURFACES = Registry("surface", {
 })
 
 
+def one_blas_thread():
+    """A context in which BLAS and LAPACK run on one thread.  Surfaces work on matrices of a few
+    hundred rows, where OpenBLAS's threads cost more than they share: on a 2-core machine a
+    Kriging fit of 60 points took 2.5 s with them and 0.16 s without (benchmarks/surrogate_fit_time.py)."""
+    from threadpoolctl import threadpool_limits
+    return threadpool_limits(1, user_api="blas")
+
+
 def make_surface(kind: str, seed: int = 0) -> Surface:
     """A new, unfitted surface of a registered ``kind``."""
     return SURFACES.get(kind)(seed=seed)
@@ -110,6 +118,7 @@ def fit_surfaces(kind: str, X, scalars: dict, curves: dict, region, seed: int = 
     need = min_points(kind, X.shape[1])
     if len(X) < need:
         raise ValueError(f"{len(X)} successful runs are too few for a {kind} surface")
-    fitted_scalars = {n: make_surface(kind, seed).fit(X, np.asarray(y, float), region) for n, y in scalars.items()}
-    fitted_curves = {n: make_surface(kind, seed).fit(X, np.asarray(Y, float), region) for n, Y in curves.items()}
+    with one_blas_thread():
+        fitted_scalars = {n: make_surface(kind, seed).fit(X, np.asarray(y, float), region) for n, y in scalars.items()}
+        fitted_curves = {n: make_surface(kind, seed).fit(X, np.asarray(Y, float), region) for n, Y in curves.items()}
     return fitted_curves, fitted_scalars

@@ -14,7 +14,8 @@ from neckopt.report.browser import inspect
 SECTIONS = ["Summary", "Optimisation history", "Parameters and region of interest", "Iterations",
             "Metamodel accuracy", "Curves against the targets", "Pearson correlation", "Spearman correlation",
             "ANOVA of the final linear surfaces", "Global sensitivity (Sobol indices on the final metamodels)",
-            "Confidence intervals of the identified parameters", "Ratings of the best run (CORA, ISO/TS 18571)",
+            "Confidence intervals of the identified parameters", "Identifiability of the parameters",
+            "Ratings of the best run (CORA, ISO/TS 18571)",
             "Failed runs", "Study as run"]
 
 

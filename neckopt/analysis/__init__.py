@@ -1,7 +1,8 @@
 """Analysis of a study's runs: correlation matrices, ANOVA of the final linear surfaces,
-confidence intervals of identified parameters and Sobol indices on the final metamodels.
-``analyze(ctx, folder)`` writes ``correlation*.csv``, ``anova.csv``, ``confidence.csv`` and
-``sensitivity.csv`` and returns the tables."""
+confidence intervals and identifiability of identified parameters, the objective's profile
+along each parameter, and Sobol indices on the final metamodels.  ``analyze(ctx, folder)``
+writes ``correlation*.csv``, ``anova.csv``, ``confidence.csv``, ``identifiability.csv``,
+``profiles.csv`` and ``sensitivity.csv`` and returns the tables."""
 from __future__ import annotations
 
 import numpy as np
@@ -12,6 +13,7 @@ from ..fileio import write_atomic
 from .anova import anova_table
 from .confidence import confidence_intervals
 from .correlation import correlation
+from .identifiability import identifiability_table, objective_profiles
 
 
 def final_fit(ctx):
@@ -46,6 +48,10 @@ def analyze(ctx, folder, runs=None) -> dict:
         write_atomic(folder / f"correlation{suffix}.csv", R.to_csv(index_label="parameter"))
         write_atomic(folder / f"correlation{suffix}_pvalues.csv", P.to_csv(index_label="parameter"))
         out[method] = (R, P)
+    space = ctx.space
+    prof = objective_profiles(ok, names, space.lower, space.upper)
+    write_atomic(folder / "profiles.csv", prof.to_csv(index=False))
+    out["profiles"] = prof
     recs, region = final_fit(ctx)
     level = spec.analysis.confidence
     if recs:
@@ -59,10 +65,14 @@ def analyze(ctx, folder, runs=None) -> dict:
         surfaces = _final_surfaces(ctx, recs, region)          # fitted once for the uses below
         if surfaces is not None:
             out["accuracy"] = accuracy_table(ctx, surfaces, recs)
-        ci = _confidence(ctx, surfaces, runs, level)
+        ci, J = _confidence(ctx, surfaces, runs, level)
         if ci is not None:
             write_atomic(folder / "confidence.csv", ci.to_csv(index=False))
             out["confidence"] = ci
+            if len(ci):
+                ident = identifiability_table(ci, J, space.lower, space.upper)
+                write_atomic(folder / "identifiability.csv", ident.to_csv(index=False))
+                out["identifiability"] = ident
         sens = sobol_sensitivity(ctx, recs, region, surfaces)
         if sens is not None:
             write_atomic(folder / "sensitivity.csv", sens.to_csv(index=False))
@@ -146,17 +156,18 @@ def sobol_sensitivity(ctx, recs=None, region=None, surfaces=None, n_base: int = 
 
 
 def _confidence(ctx, surfaces, runs, level):
-    """CIs at the best run from the final iteration's history surfaces (curve terms only)."""
+    """CIs at the best run from the final iteration's history surfaces (curve terms only), and
+    the Jacobian of the residuals they come from: ``(table, J)`` or ``(None, None)``."""
     comp = ctx.composite
     mse_terms = [t for t in comp.curve_terms if t.kind == "curve_mse"]
     if not mse_terms or surfaces is None:
-        return None
+        return None, None
     best = best_run(runs)
     if best is None:
-        return None
+        return None, None
     rec = ctx.record(ctx.store.find_id(int(best["run"])))
     if not rec.ok:
-        return None
+        return None, None
     curves = surfaces[0]
     samples = comp.curve_samples(rec.histories)
     r_all, J_all = [], []
@@ -164,8 +175,10 @@ def _confidence(ctx, surfaces, runs, level):
         w = np.sqrt(t.weight / len(t.t))
         r_all.append(w * t.residuals(samples[t.name]))
         J_all.append(w * curves[t.name].gradient(rec.x) / t.scale)
-    return confidence_intervals(rec.x, np.concatenate(r_all), np.vstack(J_all), list(ctx.space.names), level)
+    J = np.vstack(J_all)
+    return confidence_intervals(rec.x, np.concatenate(r_all), J, list(ctx.space.names), level), J
 
 
-__all__ = ["analyze", "correlation", "anova_table", "confidence_intervals", "final_fit", "sobol_sensitivity",
+__all__ = ["analyze", "correlation", "anova_table", "confidence_intervals", "identifiability_table",
+           "objective_profiles", "final_fit", "sobol_sensitivity",
            "accuracy_table", "curve_bundles"]

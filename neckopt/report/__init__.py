@@ -77,6 +77,8 @@ def _write(folder, plot_file, study, tables, summary, iterations, runs, light=Fa
                          + _table(tables["sensitivity"])))
     if "confidence" in tables:
         sections.append(("Confidence intervals of the identified parameters", _table(tables["confidence"])))
+    if "profiles" in tables and not tables["profiles"].empty and not light:
+        sections.append(("Identifiability of the parameters", _identifiability_html(tables, summary, study, plot_file)))
     rating_cols = [c for c in runs.columns if c.startswith(("cora:", "iso18571:"))]
     best = summary.get("best")
     if rating_cols and best:
@@ -110,6 +112,31 @@ _SELF_CHECK = ("window.addEventListener('load',function(){var im=document.images
                "document.body.setAttribute('data-images',ok+'/'+im.length);"
                "document.body.setAttribute('data-resources',performance.getEntriesByType('resource').length);"
                "document.body.setAttribute('data-sections',document.querySelectorAll('section').length);});")
+
+
+def _identifiability_html(tables, summary, study, plot_file) -> str:
+    """The objective's profile along each parameter over every run, and, for curve calibration,
+    which parameters the data determine (interval under 10 % of the range) and the weakest
+    direction of the scaled Jacobian."""
+    ident = tables.get("identifiability")
+    intervals = None
+    if "confidence" in tables and len(tables["confidence"]):
+        ci = tables["confidence"]
+        intervals = {r["parameter"]: (r["lower"], r["upper"]) for _, r in ci.iterrows()
+                     if pd.notna(r["lower"]) and pd.notna(r["upper"])}
+    best = (summary.get("best") or {}).get("parameters")
+    units = {n: p.unit for n, p in study.spec.parameters.items()}
+    html_ = ("<p>The lowest objective of the runs in each twentieth of a parameter's range: a flat profile is a "
+             "parameter the objective does not pin down.</p>"
+             + embed_png(plots.objective_profiles(tables["profiles"], best, intervals, plot_file("profiles"), units)))
+    if ident is not None and len(ident):
+        weak = ", ".join(f"{r['parameter']} {r['weakest_direction']:+.2f}" for _, r in ident.iterrows())
+        undetermined = [r["parameter"] for _, r in ident.iterrows() if not r["determined"]]
+        html_ += (f"<p>Determined by the data (95 % interval narrower than 10 % of the range): "
+                  f"{'all' if not undetermined else 'all but ' + ', '.join(undetermined)}. Condition number of the "
+                  f"range-scaled Jacobian {ident['condition_number'].iloc[0]:.3g}; its weakest direction: {weak}.</p>"
+                  + _table(ident))
+    return html_
 
 
 def _best_until(runs: pd.DataFrame, k: int) -> float:

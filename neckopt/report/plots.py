@@ -166,6 +166,27 @@ def curve_bundles(bundles, labels, path_stem):
     return _save(fig, path_stem)
 
 
+def objective_profiles(profiles, best, intervals, path_stem, units=None):
+    """One panel per parameter: the lowest objective of the runs per bin of its range (the
+    profile), the best run's value of it (red) and its confidence interval (shaded) when known."""
+    names = list(dict.fromkeys(profiles["parameter"]))
+    units = units or {}
+    fig, axes = _grid(len(names))
+    for ax, n in zip(axes, names):
+        p = profiles[profiles["parameter"] == n]
+        mid = 0.5 * (p["bin_lower"].to_numpy(float) + p["bin_upper"].to_numpy(float))
+        ax.plot(mid, p["best_objective"], "o-", ms=3)
+        if intervals is not None and n in intervals:
+            ax.axvspan(*intervals[n], color="tab:green", alpha=0.2, label="95 % interval")
+        if best is not None and isinstance(best.get(n), (int, float)):
+            ax.axvline(best[n], color="tab:red", lw=1, label="best run")
+        ax.set_xlabel(f"{n} ({units[n]})" if units.get(n) else n)
+        ax.set_ylabel("lowest objective in the bin (-)")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    return _save(fig, path_stem)
+
+
 def anova_bars(table, path_stem):
     """|t| of every linear coefficient, per response; significant ones dark (ANOVA, Fig. 4.4's companion)."""
     responses = list(dict.fromkeys(table["response"]))

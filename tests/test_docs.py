@@ -27,7 +27,8 @@ def test_every_example_of_the_plugin_guide_runs_and_its_plugin_works_in_a_study(
         import neckopt
         res = neckopt.run_study({str(study)!r}, output={str(tmp_path / 'out')!r})
         assert res.summary["evaluations"] >= 5, res.summary
-        text = open({str(study)!r}).read().replace("type: srsm", "type: grid_line").replace("iterations: 2", "iterations: 4")
+        text = (open({str(study)!r}).read().replace("type: srsm", "type: grid_line").replace("iterations: 2", "iterations: 4")
+                .replace("surface: mean, design: corners, optimizer: slsqp, ", ""))   # keys grid_line does not use
         open("grid.yaml", "w").write(text)
         grid = neckopt.run_study("grid.yaml", output="grid-out")
         assert grid.summary["evaluations"] == 4 and grid.stop_reason == "4 of 4 runs succeeded", grid.summary

@@ -66,7 +66,7 @@ def test_optuna_multi_objective_samplers_through_direct(tmp_path, sampler):
 
 
 @pytest.mark.parametrize("strategy,where,fragment", [
-    ({"type": "srsm"}, "objectives", "several objectives need strategy moo or direct"),
+    ({"type": "srsm", "reference_point": None}, "objectives", "several objectives need strategy moo or direct"),
     ({"type": "direct", "sampler": "cmaes", "budget": 10}, "strategy.sampler", "cmaes follows one objective"),
     ({"type": "moo", "reference_point": [1.0]}, "strategy.reference_point", "1 values for 2 objectives"),
 ])

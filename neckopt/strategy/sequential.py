@@ -7,6 +7,8 @@ from .surface import SurfaceStrategy, design_size
 
 
 class Sequential(SurfaceStrategy):
+    uses = tuple(k for k in SurfaceStrategy.uses if k not in ("reuse_points", "domain_reduction"))
+
     def first_region(self):
         return self.space.full
 

@@ -7,6 +7,8 @@ from .surface import SurfaceStrategy
 
 
 class SingleStage(SurfaceStrategy):
+    uses = tuple(k for k in SurfaceStrategy.uses
+                 if k not in ("iterations", "reuse_points", "verify", "domain_reduction", "tolerance"))
     start_run = False
 
     def n_iterations(self) -> int:

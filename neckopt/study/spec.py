@@ -391,7 +391,12 @@ def _build() -> dict:
                 fields.setdefault(plugin.options_key, (plugin.Options, Field(plugin.Options()), None))
 
     def check_strategy(self):
-        strategies[self.type].validate(self)
+        cls = strategies[self.type]
+        unused = sorted(k for k in self.model_fields_set if k not in cls.uses)
+        if unused:           # a key of another strategy would be ignored without a word
+            raise ValueError(f"strategy {self.type!r} does not use {', '.join(unused)} (it uses: "
+                             f"{', '.join(k for k in cls.uses if k != 'type')})")
+        cls.validate(self)
         return self
 
     Strategy = create_model("Strategy", __base__=_Strict, __doc__="How points are chosen and when the study ends.",

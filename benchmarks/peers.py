@@ -1,10 +1,11 @@
 """neckopt's SRSM against the peers a user would pick instead (optuna TPE and CMA-ES, random
 search, scipy's dual_annealing, bayes_opt with domain reduction), same budget and seeds, through
 ``neckopt bench``: the 3- and 6-parameter head-neck twins at 10 SRSM iterations' worth of runs,
-Hartmann-6 at 240 evaluations, Hartmann-6 again with noise on the objective, and the CalculiX
+Hartmann-6 at 240 evaluations (quadratic SRSM, and SRSM with a global phase), Hartmann-6 again
+with noise on the objective, and the CalculiX
 beam twin (E and damping of a real FE model).
 
-    python benchmarks/peers.py [--seeds 10] [--only twin3,twin6,hartmann6,hartmann6-noise,calculix]
+    python benchmarks/peers.py [--seeds 10] [--only twin3,twin6,hartmann6,hartmann6-noise,hartmann6-global,hartmann6-global-noise,calculix]
 
 Each case is the command printed above its table (``neckopt bench ...``); results go to
 ``results/bench/<case>/`` (bench.csv, bench_runs.csv, best_so_far.csv, report.html).
@@ -28,10 +29,13 @@ CASES = {   # name: (study, options)
     "twin6": ("studies/headneck/twin-apf-6.yaml", {"against": FAST}),
     "hartmann6": ("studies/hartmann6.yaml", {"budget": 240, "against": FAST}),
     "hartmann6-noise": ("studies/hartmann6.yaml", {"budget": 240, "noise": 0.05, "against": FAST}),
+    # SRSM with a global phase (expected-improvement infill over the whole space, then domain reduction)
+    "hartmann6-global": ("studies/hartmann6-global.yaml", {"budget": 240, "against": FAST}),
+    "hartmann6-global-noise": ("studies/hartmann6-global.yaml", {"budget": 240, "noise": 0.05, "against": FAST}),
     # CalculiX runs take ~1 s each: 3 seeds (python benchmarks/peers.py --only calculix --seeds 3)
     "calculix": ("studies/calculix/beam-identification.yaml", {"against": "optuna-tpe,optuna-cmaes,scipy-dual-annealing"}),
 }
-DEFAULT = ["twin3", "twin6", "hartmann6", "hartmann6-noise"]
+DEFAULT = ["twin3", "twin6", "hartmann6", "hartmann6-noise", "hartmann6-global", "hartmann6-global-noise"]
 COLUMNS = ["method", "best_median", "best_q1", "best_q3", "param_error_median", "evals_to_1pct", "evals_to_10pct",
            "evaluations", "rounds", "wall_s", "evaluator_s", "overhead_s"]
 

@@ -87,6 +87,14 @@ def _fit_gp(kernel, Z, T, restarts, seed):
         return gp.fit(Z, T)
 
 
+def fit_objective_gp(Z, y, seed=0):
+    """A GP of one output ``y`` at normalised points ``Z`` with the plain kernel (anisotropic SE
+    plus noise), the way :class:`KrigingSurface` fits one: what the expected-improvement infill
+    models the objective values with (``predict(Z, return_std=True)`` gives mean and SD)."""
+    return _fit_gp(_kernel("gaussian", Z.shape[1]), np.asarray(Z, float), np.asarray(y, float),
+                   KrigingSurface.RESTARTS["gaussian"], int(np.random.default_rng(seed).integers(2 ** 31)))
+
+
 _GP_CLASS = None
 
 

@@ -1,0 +1,102 @@
+"""SRSM's global phase and expected-improvement infill (issue #21 item 3): EI against its
+closed form and a quadrature, the batch against its rules, and a study that must find a narrow
+global minimum which plain SRSM from the same start misses."""
+import json
+import math
+
+import numpy as np
+import pytest
+from conftest import variant
+from scipy import integrate
+from scipy.stats import norm
+
+import neckopt
+from neckopt.errors import NeckoptError
+from neckopt.optimize.infill import expected_improvement, expected_improvement_batch
+from neckopt.space import Region
+
+# a broad basin around the start (-0.7) and a narrow, deeper one in a corner (-1.06): the
+# global minimum at (0.15, 0.85), f = -1 - 0.7 exp(-2.42) = -1.0625
+DECEPTIVE = """import math
+def f(p):
+    x, y = p["x"], p["y"]
+    return {"scalars": {"f": -math.exp(-((x - 0.15) ** 2 + (y - 0.85) ** 2) / 0.012)
+                             - 0.7 * math.exp(-((x - 0.6) ** 2 + (y - 0.45) ** 2) / 0.15)}}
+"""
+GLOBAL_MIN = -1.0 - 0.7 * math.exp(-((0.15 - 0.6) ** 2 + (0.85 - 0.45) ** 2) / 0.15)
+
+
+def test_expected_improvement_equals_its_closed_form_and_the_integral_it_stands_for():
+    # at mu = best: s phi(0); far below best with no spread: the improvement itself
+    assert expected_improvement(1.0, 2.0, 1.0) == pytest.approx(2.0 / math.sqrt(2 * math.pi), rel=1e-12)
+    assert expected_improvement(-3.0, 1e-9, 1.0) == pytest.approx(4.0, rel=1e-9)
+    assert expected_improvement(3.0, 1e-9, 1.0) == 0.0
+    # E[max(best - Y, 0)] for Y ~ N(mu, s^2), by quadrature (Jones et al. 1998, eq. 15)
+    for mu, s, best in [(0.3, 0.5, 0.0), (-0.2, 0.1, 0.0), (2.0, 1.5, 1.0)]:
+        quad, _ = integrate.quad(lambda y: (best - y) * norm.pdf(y, mu, s), -np.inf, best)
+        assert expected_improvement(mu, s, best) == pytest.approx(quad, rel=1e-7)
+
+
+def test_a_batch_keeps_inside_its_region_away_from_the_pending_point_and_from_itself():
+    def f(x):
+        return np.sin(6 * x[:, 0]) + np.cos(4 * x[:, 1])
+    rng = np.random.default_rng(3)
+    X = rng.random((15, 2))
+    full = Region(np.zeros(2), np.ones(2))
+    within = Region(np.array([0.2, 0.1]), np.array([0.9, 0.6]))
+    pending = np.array([0.6, 0.35])
+    P = expected_improvement_batch(X, f(X), 4, full, np.random.default_rng(0), within=within, pending=[pending])
+    assert P.shape == (4, 2)
+    assert np.all(P >= within.lower) and np.all(P <= within.upper)
+    gaps = [np.linalg.norm(a - b) for i, a in enumerate(P) for b in list(P[i + 1:]) + [pending]]
+    assert min(gaps) >= 0.01, gaps       # no near-duplicates (1 % of a range)
+    again = expected_improvement_batch(X, f(X), 4, full, np.random.default_rng(0), within=within, pending=[pending])
+    np.testing.assert_array_equal(P, again)                          # seeded
+
+
+def _deceptive(tmp_path, **strategy):
+    (tmp_path / "deceptive.py").write_text(DECEPTIVE)
+    study = tmp_path / "s.yaml"
+    st = {"type": "srsm", **strategy}
+    study.write_text(
+        "name: deceptive\nseed: 2\nparameters:\n  x: {lower: 0, upper: 1}\n  y: {lower: 0, upper: 1}\n"
+        "evaluator: {type: python, function: 'deceptive:f'}\nresponses:\n  f: {scalar: f}\n"
+        "objective:\n  terms: [{type: response, response: f}]\n"
+        f"strategy: {json.dumps(st)}\nanalysis: {{plot_files: [], report: false}}\n")
+    return study
+
+
+@pytest.mark.slow
+def test_the_global_phase_finds_the_narrow_global_minimum_that_plain_srsm_misses(tmp_path):
+    (tmp_path / "a").mkdir()
+    plain = neckopt.run_study(_deceptive(tmp_path / "a", iterations=10, surface="quadratic"), output=tmp_path / "a" / "out")
+    assert plain.best.objective > -0.75              # the broad basin around the start
+    (tmp_path / "b").mkdir()
+    study = _deceptive(tmp_path / "b", iterations=10, global_iterations=7, infill="expected_improvement",
+                       surface="kriging", design="space_filling", points=6, asa={"limit_acceptances": 200})
+    res = neckopt.run_study(study, output=tmp_path / "b" / "out")
+    assert res.best.objective == pytest.approx(GLOBAL_MIN, abs=0.01)
+    assert res.summary["evaluations"] <= 1 + 10 * 7 and res.summary["rounds"] == 11
+    # the global phase keeps the whole space; the region shrinks after it
+    import pandas as pd
+    its = pd.read_csv(tmp_path / "b" / "out" / "iterations.csv")
+    assert (its["upper_x"].iloc[:7] - its["lower_x"].iloc[:7] == 1.0).all()
+    assert its["upper_x"].iloc[-1] - its["lower_x"].iloc[-1] < 0.5
+
+    # resumed with more iterations, it continues to the result of one longer run (the infill's
+    # replay sees the same runs, whatever the store held when it was killed)
+    longer = _deceptive(tmp_path / "b", iterations=11, global_iterations=7, infill="expected_improvement",
+                        surface="kriging", design="space_filling", points=6, asa={"limit_acceptances": 200})
+    neckopt.run_study(longer, output=tmp_path / "b" / "out", resume=True)
+    neckopt.run_study(longer, output=tmp_path / "b" / "one")
+    a, b = (json.loads((tmp_path / "b" / f / "summary.json").read_text()) for f in ("out", "one"))
+    assert a["best"] == b["best"] and a["evaluations"] == b["evaluations"]
+
+
+def test_a_global_phase_longer_than_the_study_or_infill_on_discrete_values_is_refused(tmp_path):
+    with pytest.raises(NeckoptError, match="global_iterations"):
+        neckopt.load_study(_deceptive(tmp_path, iterations=3, global_iterations=4))
+    study = variant(_deceptive(tmp_path, iterations=3, infill="expected_improvement"), tmp_path, name="d2",
+                    parameters__x={"type": "discrete", "values": [0.0, 0.5, 1.0]})
+    with pytest.raises(NeckoptError, match="continuous"):
+        neckopt.load_study(study)

@@ -8,10 +8,12 @@ reduced basis (PCA of each history); RBF solves for every sample at once.  Then 
 kernel: a plain and an additive kernel with their restarts, the one with the larger evidence
 kept) with neckopt's closed-form likelihood and with scikit-learn's own, side by side.  Last,
 the same scalar fits with OpenBLAS on one thread (what ``fit_surfaces`` does) and on as many as
-it starts by default, side by side.
+it starts by default, side by side, on the machine as it is and with every core kept busy by
+another process.
 """
 from __future__ import annotations
 
+import os
 import time
 import warnings
 
@@ -81,16 +83,26 @@ def scalar_kriging(n=6, N=60, responses=5):
           f"evidence {max(abs(a - b) for a, b in zip(*lml.values())):.2g}")
 
 
-def blas_threads(n=6, responses=5):
-    """Scalar Kriging fits (kernel auto) at 60 and 200 points with BLAS on one thread and on its
-    default thread count, alternated twice."""
-    import os
+def _spin(seconds):
+    end = time.perf_counter() + seconds
+    while time.perf_counter() < end:
+        pass
+
+
+def blas_threads(n=6, responses=5, busy=0, sizes=(60, 200)):
+    """Scalar Kriging fits (kernel auto) with BLAS on one thread and on its default thread count,
+    alternated twice; ``busy`` processes spinning beside them (a machine whose cores are taken by
+    simulations, other studies or other users)."""
+    import multiprocessing
 
     from threadpoolctl import threadpool_info
     default = max((i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"), default=1)
     print(f"{responses} scalar Kriging surfaces, BLAS threads: one against the default ({default}; "
-          f"{os.cpu_count()} cores):")
-    for N in (60, 200):
+          f"{os.cpu_count()} cores, {busy} other processes busy):")
+    hogs = [multiprocessing.Process(target=_spin, args=(3600,), daemon=True) for _ in range(busy)]
+    for h in hogs:
+        h.start()
+    for N in sizes:
         X = qmc.LatinHypercube(n, rng=2).random(N)
         rng = np.random.default_rng(2)
         ys = [np.sin(X @ rng.uniform(1, 4, n)) + (X[:, 0] - 0.5) ** 2 * rng.uniform(1, 3) for _ in range(responses)]
@@ -107,6 +119,8 @@ def blas_threads(n=6, responses=5):
                 times[label].append(time.perf_counter() - t0)
         one, dflt = min(times["one thread"]), min(times["default"])
         print(f"  {N:4d} points: one thread {one:7.3f} s, default {dflt:7.3f} s, ratio {dflt / one:.1f}x")
+    for h in hogs:
+        h.terminate()
 
 
 if __name__ == "__main__":
@@ -114,3 +128,4 @@ if __name__ == "__main__":
     scalar_kriging()
     print()
     blas_threads()
+    blas_threads(busy=os.cpu_count() or 1, sizes=(60,))

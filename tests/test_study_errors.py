@@ -92,7 +92,7 @@ CASES = [
      "less than or equal to 1000000000000"),
     ("unknown YAML tag", "seed: 3", "seed: !foo 3", "seed", 2, "the tag !foo is not allowed"),
     ("python tag", "seed: 3", "seed: !!python/name:os.system 3", "seed", 2, "the tag !!python/name:os.system"),
-    ("a key of another strategy", "  iterations: 3", "  iterations: 3\n  sampler: tpe", "strategy", 22,
+    ("a key of another strategy", "  iterations: 3", "  iterations: 3\n  sampler: cmaes", "strategy", 22,
      "strategy 'srsm' does not use sampler"),
     ("a global phase on sequential", "  type: srsm", "  type: sequential\n  global_iterations: 2", "strategy", 22,
      "does not use global_iterations"),

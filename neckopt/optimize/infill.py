@@ -17,9 +17,10 @@ parallelize optimization", §4.2): take the point of largest EI, pretend its val
 update the model with the hyper-parameters kept, repeat — the lie pushes the next points away
 from the chosen ones, so a batch explores more than with the "Kriging believer" (the
 prediction as the lie), which on Hartmann-6 in rounds of 12 settled in the −3.20 basin more
-often (E: chosen on trial runs; the shipped figures are in BENCHMARKS.md).  EI is maximised over seeded random candidates and refined by two
-rounds of sampling around the best one (vectorised; a gradient search of EI per point costs
-hundreds of model calls for the same point)."""
+often (E: chosen on trial runs; the shipped figures are in BENCHMARKS.md).  EI is maximised
+over seeded random candidates and refined by two rounds of sampling around the best one
+(vectorised; a gradient search of EI per point costs hundreds of model calls for the same
+point)."""
 from __future__ import annotations
 
 import warnings

@@ -6,6 +6,7 @@ import html
 import json
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from .. import __version__
@@ -123,7 +124,7 @@ def _identifiability_html(tables, summary, study, plot_file) -> str:
     if "confidence" in tables and len(tables["confidence"]):
         ci = tables["confidence"]
         intervals = {r["parameter"]: (r["lower"], r["upper"]) for _, r in ci.iterrows()
-                     if pd.notna(r["lower"]) and pd.notna(r["upper"])}
+                     if np.isfinite(float(r["lower"])) and np.isfinite(float(r["upper"]))}
     best = (summary.get("best") or {}).get("parameters")
     units = {n: p.unit for n, p in study.spec.parameters.items()}
     html_ = ("<p>The lowest objective of the runs in each twentieth of a parameter's range: a flat profile is a "

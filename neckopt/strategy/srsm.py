@@ -104,7 +104,7 @@ class SRSM(SurfaceStrategy):
                 if r["status"] == "ok" and r["objective"] is not None and np.isfinite(r["objective"])]
         X = np.array([self.space.from_dict(json.loads(r["params"])) for r in rows])
         keep = [not any(np.array_equal(x, p) for p in pending) for x in X]   # a resumed store may hold them
-        rows, X = [r for r, k in zip(rows, keep) if k], X[keep]
+        rows, X = [r for r, kept in zip(rows, keep) if kept], X[keep]
         y = np.array([r["objective"] for r in rows])
         violation = None
         if self.ctx.composite.constraints:

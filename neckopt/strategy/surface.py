@@ -289,7 +289,7 @@ class SurfaceStrategy(Strategy):
             ok = [r for r in fit_records if r.ok]
             bad = [r.x for r in fit_records if not r.ok]
             want = max(self.N - len(ok), p - len(ok) + 1, 1)
-            extra = IterationPlan(k, region, plan.design, want, plan.term_set, ok)
+            extra = IterationPlan(k, region, self.design_kind(k), want, plan.term_set, ok)   # a design, also after EI
             try:
                 X = self.points(extra, ctx.rng(k, extra_round), exclude=bad)
             except DesignError:

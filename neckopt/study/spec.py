@@ -392,8 +392,11 @@ def _build() -> dict:
 
     def check_strategy(self):
         cls = strategies[self.type]
-        unused = sorted(k for k in self.model_fields_set if k not in cls.uses)
-        if unused:           # a key of another strategy would be ignored without a word
+        # a key of another strategy, set to other than its default, would be ignored without a
+        # word (its default is accepted: a study file written out whole carries every key)
+        unused = sorted(k for k in self.model_fields_set if k not in cls.uses
+                        and getattr(self, k) != type(self).model_fields[k].get_default(call_default_factory=True))
+        if unused:
             raise ValueError(f"strategy {self.type!r} does not use {', '.join(unused)} (it uses: "
                              f"{', '.join(k for k in cls.uses if k != 'type')})")
         cls.validate(self)

@@ -39,25 +39,6 @@ RAW_FIXED = 31
 
 
 @njit(cache=True)
-def branch_moment(d, k, s, ts, dt, tl):
-    """Magnitude of the passive moment (N m) of one branch at a deflection ``d >= 0`` (rad):
-    linear + exponential up to ``dt``, then a tangent-continuous exponential of scale ``tl``."""
-    if d <= dt:
-        return k * d + s * (math.exp(d / ts) - 1.0)
-    mt = k * dt + s * (math.exp(dt / ts) - 1.0)
-    kt = k + s / ts * math.exp(dt / ts)
-    return mt + kt * tl * (math.exp((d - dt) / tl) - 1.0)
-
-
-@njit(cache=True)
-def branch_stiffness(d, k, s, ts, dt, tl):
-    if d <= dt:
-        return k + s / ts * math.exp(d / ts)
-    kt = k + s / ts * math.exp(dt / ts)
-    return kt * math.exp((d - dt) / tl)
-
-
-@njit(cache=True)
 def branch_energy(d, k, s, ts, dt, tl):
     if d <= dt:
         return 0.5 * k * d * d + s * (ts * (math.exp(d / ts) - 1.0) - d)
@@ -70,7 +51,9 @@ def branch_energy(d, k, s, ts, dt, tl):
 
 @njit(cache=True)
 def branch_moment_stiffness(d, k, s, ts, dt, tl):
-    """:func:`branch_moment` and :func:`branch_stiffness` together, each exponential once."""
+    """Magnitude of the passive moment (N m) of one branch at a deflection ``d >= 0`` (rad) —
+    linear + exponential up to ``dt``, then a tangent-continuous exponential of scale ``tl`` —
+    and its tangent stiffness (N m/rad), each exponential computed once."""
     if d <= dt:
         e = math.exp(d / ts)
         return k * d + s * (e - 1.0), k + s / ts * e

@@ -15,7 +15,6 @@ instead of a design: the points go where the objective is likely to be lower tha
 seen, which a design placed for fitting does not aim at."""
 from __future__ import annotations
 
-import json
 from typing import Literal
 
 import numpy as np
@@ -100,12 +99,11 @@ class SRSM(SurfaceStrategy):
         if plan.design != "expected_improvement":
             return super().points(plan, rng, exclude)
         pending = [p for p in plan.fixed if isinstance(p, np.ndarray)]   # run in this round, no value yet
-        rows = [r for r in self.ctx.store.member_runs(before=plan.k)
-                if r["status"] == "ok" and r["objective"] is not None and np.isfinite(r["objective"])]
-        X = np.array([self.space.from_dict(json.loads(r["params"])) for r in rows])
-        keep = [not any(np.array_equal(x, p) for p in pending) for x in X]   # a resumed store may hold them
-        rows, X = [r for r, kept in zip(rows, keep) if kept], X[keep]
-        y = np.array([r["objective"] for r in rows])
+        runs = [(row, x) for row, x in self.earlier_runs(plan.k, pending)
+                if row["objective"] is not None and np.isfinite(row["objective"])]
+        rows = [row for row, _ in runs]
+        X = np.array([x for _, x in runs])
+        y = np.array([row["objective"] for row in rows])
         violation = None
         if self.ctx.composite.constraints:
             violation = np.array([max(r["violation"] or 0.0, 0.0) for r in rows])

@@ -10,6 +10,7 @@ from ``ctx.rng(k, ...)``, so a resumed study replays the same points.
 """
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass, field
 from typing import Annotated, Literal
@@ -360,12 +361,24 @@ class SurfaceStrategy(Strategy):
         points = [pending] if pending is not None and region.contains(pending)[0] else []
         if reuse == "optimum":
             return ([anchor] if pending is None and anchor.ok and region.contains(anchor.x)[0] else []), points
-        # every earlier successful point inside the region; not the pending one, which a resumed
-        # study's store may hold already (its round ran before the kill), or the replay would
-        # count it twice and draw another design than the uninterrupted study
-        recs = [self.ctx.record(row) for row in self.ctx.store.member_runs(before=k) if row["status"] == "ok"]
-        return [r for r in recs if r.ok and region.contains(r.x)[0]
-                and (pending is None or not np.array_equal(r.x, pending))], points
+        # every earlier successful point inside the region
+        rows = [(row, x) for row, x in self.earlier_runs(k, [] if pending is None else [pending])
+                if region.contains(x)[0]]
+        return [r for r in (self.ctx.record(row) for row, _ in rows) if r.ok], points
+
+    def earlier_runs(self, k, pending=()) -> list:
+        """``(store row, point)`` of the successful runs of the iterations before k, in the order
+        the strategy met them; not the ``pending`` points (run in iteration k's round, no value
+        yet), which a resumed study's store may hold already (their round ran before the kill):
+        counted, the replay would draw another design than the uninterrupted study."""
+        out = []
+        for row in self.ctx.store.member_runs(before=k):
+            if row["status"] != "ok":
+                continue
+            x = self.space.from_dict(json.loads(row["params"]))
+            if not any(np.array_equal(x, p) for p in pending):
+                out.append((row, x))
+        return out
 
     def _user_points(self):
         import pandas as pd

@@ -268,6 +268,12 @@ class _Progress:
             if self.bar is None:
                 self.bar = tqdm(desc="runs", unit="run", file=sys.stderr, dynamic_ncols=True)
             self.bar.set_description(f"iteration {ev['iteration']}/{ev['of']}")
+        elif kind == "end_game":
+            line = f"iteration {ev['iteration']}: {ev['note']}"
+            if self.bar is not None:
+                self.bar.write(line, file=sys.stderr)
+            else:
+                print(line, file=sys.stderr, flush=True)
         elif kind == "iteration_done" and not self.tty and "hypervolume" in ev:     # several objectives
             print(f"iteration {ev['iteration']}: runs {self.runs} ({self.failed} failed); {ev['note']}",
                   file=sys.stderr, flush=True)

@@ -12,9 +12,16 @@ RANGES3 = {"KP": 10.0, "KD": 1.0, "TND": 0.050}
 
 
 @pytest.mark.slow
-def test_apf_twin_identifies_kp_kd_tnd_within_5_percent_in_10_iterations(tmp_path):
-    res = neckopt.run_study(variant(STUDIES / "headneck" / "twin-apf-3.yaml", tmp_path), output=tmp_path / "out")
-    assert res.summary["iterations"] <= 10 and res.summary["failed"] == 0
+def test_apf_twin_fits_the_target_as_well_as_the_truth_and_identifies_kp_kd_tnd_within_5_percent(tmp_path):
+    """The shipped study with its end-game (issue #21): the found objective at or below the
+    objective at the truth (the target's 2 % noise floor), each parameter within 5 % of its range."""
+    from neckopt.bench.scoring import reference_optimum
+    from neckopt.study import load_study
+    study = variant(STUDIES / "headneck" / "twin-apf-3.yaml", tmp_path)
+    res = neckopt.run_study(study, output=tmp_path / "out")
+    assert res.summary["failed"] == 0 and res.summary["iterations"] <= 20
+    at_truth, _ = reference_optimum(load_study(study), tmp_path)
+    assert res.best.objective <= at_truth
     errors = {n: abs(res.best.parameters[n] - TRUTH3[n]) / RANGES3[n] for n in TRUTH3}
     assert max(errors.values()) < 0.05, errors
     ratings = pd.read_csv(tmp_path / "out" / "runs.csv")
@@ -23,9 +30,12 @@ def test_apf_twin_identifies_kp_kd_tnd_within_5_percent_in_10_iterations(tmp_pat
 
 @pytest.mark.slow
 def test_six_parameter_twin_writes_the_correlation_matrix(tmp_path):
-    study = variant(STUDIES / "headneck" / "twin-apf-6.yaml", tmp_path, strategy__iterations=2)
+    study = variant(STUDIES / "headneck" / "twin-apf-6.yaml", tmp_path, strategy__iterations=2,
+                    strategy__end_game__iterations=1)
     res = neckopt.run_study(study, output=tmp_path / "out")
-    assert res.summary["iterations"] == 2
+    assert res.summary["iterations"] == 3            # two, and one of the end-game
+    notes = " ".join(pd.read_csv(tmp_path / "out" / "iterations.csv")["note"].astype(str))
+    assert "not determined" in notes                 # the activation constants (Fig. 4.4's weak ones)
     corr = pd.read_csv(tmp_path / "out" / "correlation.csv", index_col=0)
     assert list(corr.index) == ["KP", "KD", "TND", "TNA_a", "TNA_d", "TNE"]
     assert {"objective", "curve_mse_head_rot"} <= set(corr.columns)

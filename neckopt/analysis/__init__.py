@@ -11,9 +11,9 @@ from ..results import best_run, scalar_responses, study_runs
 from ..space import Region
 from ..fileio import write_atomic
 from .anova import anova_table
-from .confidence import confidence_intervals
 from .correlation import correlation
-from .identifiability import identifiability_table, objective_profiles
+from ..objectives.least_squares import confidence_intervals, curve_residuals, identifiability_table
+from .identifiability import objective_profiles
 
 
 def final_fit(ctx):
@@ -169,14 +169,9 @@ def _confidence(ctx, surfaces, runs, level):
     if not rec.ok:
         return None, None
     curves = surfaces[0]
-    samples = comp.curve_samples(rec.histories)
-    r_all, J_all = [], []
-    for t in mse_terms:
-        w = np.sqrt(t.weight / len(t.t))
-        r_all.append(w * t.residuals(samples[t.name]))
-        J_all.append(w * curves[t.name].gradient(rec.x) / t.scale)
-    J = np.vstack(J_all)
-    return confidence_intervals(rec.x, np.concatenate(r_all), J, list(ctx.space.names), level), J
+    r, J = curve_residuals(mse_terms, comp.curve_samples(rec.histories),
+                           {t.name: curves[t.name].gradient(rec.x) for t in mse_terms})
+    return confidence_intervals(rec.x, r, J, list(ctx.space.names), level), J
 
 
 __all__ = ["analyze", "correlation", "anova_table", "confidence_intervals", "identifiability_table",

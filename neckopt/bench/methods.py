@@ -42,11 +42,18 @@ def runs_per_iteration(study) -> int:
     return STRATEGIES.get(study.spec.strategy.type).runs_per_iteration(study.spec)
 
 
+def max_iterations(study) -> int:
+    """The most iterations the study's strategy can run (an SRSM end-game's included)."""
+    from ..strategy import STRATEGIES
+    return STRATEGIES.get(study.spec.strategy.type).max_iterations(study.spec)
+
+
 def iterations_within(study, budget: int) -> int:
     """The iterations of the study's strategy that fit in ``budget`` evaluations (the start run
-    first; for ``moo``, the first iteration's design alone); says so when they use fewer than the
-    budget."""
+    first; for ``moo``, the first iteration's design alone; an end-game's iterations kept out of
+    them); says so when they use fewer than the budget."""
     per = runs_per_iteration(study)
+    beyond = max_iterations(study) - study.spec.strategy.iterations
     if study.spec.strategy.type == "moo":
         from ..strategy.surface import design_size
         first = design_size(study.spec.strategy, len(study.spec.parameters))
@@ -55,6 +62,7 @@ def iterations_within(study, budget: int) -> int:
     else:
         its = min(max(1, (budget - 1) // per), 1000)
         used = 1 + its * per
+        its = max(1, its - beyond)
     if used != budget:
         log.warning("bench: the study's %s strategy runs %d points per iteration, so %d iterations use %d of "
                     "the budget of %d evaluations", study.spec.strategy.type, per, its, used, budget)

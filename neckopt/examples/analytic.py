@@ -110,6 +110,15 @@ goldstein_price = _study(goldstein_price_f)
 shifted_sphere = _study(shifted_sphere_f)
 
 
+def rosenbrock_residuals(params, **options):
+    """Rosenbrock's function as least squares (Moré, Garbow & Hillstrom 1981, problem 1): the
+    history ``residual`` at t = 0, 1 s is (10 (x2 − x1²), 1 − x1); against a zero target with
+    scale 1, its ``curve_mse`` is f/2, 0 at (1, 1) at the end of the curved valley x2 = x1²."""
+    done = instrument(params, **options)
+    x1, x2 = _vector(params)
+    return done({"histories": {"residual": (np.array([0.0, 1.0]), np.array([10.0 * (x2 - x1 ** 2), 1.0 - x1]))}})
+
+
 def two_bar_truss(params, **options):
     done = instrument(params, **options)
     x = _vector(params)

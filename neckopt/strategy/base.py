@@ -61,6 +61,11 @@ class Strategy(ABC):
         """Evaluations one iteration adds (bench's budget arithmetic)."""
         return 1
 
+    @classmethod
+    def max_iterations(cls, spec) -> int:
+        """The most iterations a study of ``spec`` can run (bench's budget arithmetic)."""
+        return getattr(spec.strategy, "iterations", 1)
+
     def start_point(self) -> np.ndarray:
         return np.array([self.spec.parameters[n].start_value for n in self.space.names])
 

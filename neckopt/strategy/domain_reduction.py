@@ -4,6 +4,10 @@
 ``γ = ½[γ_pan (1 + ĉ) + γ_osc (1 - ĉ)]``, ``λ = η + |d| (γ - η)``, ``r_k = λ r_{k-1}``; the new
 region is centred on ``x_k`` and kept inside the bounds (shifted, or trimmed), never narrower than
 the minimum range.
+
+:func:`end_game_range` is the end-game's variant (neckopt's, E): zoom by η, but grow by 1/η in
+a parameter whose optimum is on the region's edge (trust-region expansion after a step to the
+bound: Conn, Gould & Toint 2000, §6.1) and keep the range of one on the weak direction.
 """
 from __future__ import annotations
 
@@ -42,3 +46,18 @@ def next_region(space: Space, x_prev, x_cur, r_prev, d_prev, *, gamma_pan=1.0, g
     r = np.clip(mv.range, min_range * full, full)
     mv = Move(mv.d, mv.c_hat, mv.gamma, mv.contraction, r)
     return space.region_around(x_cur, r, boundary), mv
+
+
+def end_game_range(space: Space, region: Region, x_cur, r_prev, *, eta=0.6, min_range=0.01, keep=None) -> np.ndarray:
+    """The end-game's next range: ``η r_prev``, except ``r_prev / η`` where ``x_cur`` is on an
+    edge of ``region`` that is not a bound of the space, and at least ``r_prev`` where ``keep``
+    (a boolean mask: the parameters on the weakest direction of ill-conditioned surfaces)."""
+    full = space.upper - space.lower
+    x_cur, r_prev = np.asarray(x_cur, float), np.asarray(r_prev, float)
+    tiny = 1e-9 * full
+    edge = ((x_cur <= region.lower + tiny) & (region.lower > space.lower + tiny)) | \
+           ((x_cur >= region.upper - tiny) & (region.upper < space.upper - tiny))
+    r = np.where(edge, r_prev / eta, r_prev * eta)
+    if keep is not None:
+        r = np.where(keep, np.maximum(r, r_prev), r)
+    return np.clip(r, min_range * full, full)

@@ -12,7 +12,20 @@ study during it.  ``infill: expected_improvement`` chooses the new points of eve
 after the first by batch expected improvement on a Kriging model of the objective values run so
 far (:mod:`neckopt.optimize.infill`; EGO, Jones et al. 1998) inside the iteration's region,
 instead of a design: the points go where the objective is likely to be lower than anything
-seen, which a design placed for fitting does not aim at."""
+seen, which a design placed for fitting does not aim at.
+
+An **end-game** (``end_game: {iterations: E}``) keeps going where the tolerances would stop a
+study that has not finished: when the last iteration still improved the best objective beyond
+its threshold, or the surfaces are ill-conditioned (the range-scaled Jacobian of the curve
+residuals has a condition number over ``condition_number``, or a parameter's 95 % interval is
+wider than ``determined_width`` of its range: :mod:`neckopt.objectives.least_squares`).  The
+same holds at the iteration limit, for E more iterations.  In the end-game the region does not
+contract along the weakest direction of an ill-conditioned fit, and grows by 1/η in a parameter
+whose predicted optimum is on the region's edge (the trust-region rule of Conn, Gould & Toint
+2000, §6.1, for a step that reached the bound): a flat valley is followed instead of zoomed
+into.  It ends when ``patience`` iterations in a row improve the best objective by no more than
+``max(tolerance · |f|, 2 · noise)`` — the computed objective has stopped improving beyond its
+noise — or after E iterations."""
 from __future__ import annotations
 
 from typing import Literal
@@ -21,10 +34,35 @@ import numpy as np
 from pydantic import Field
 
 from ..objectives import FEASIBLE_TOL
+from ..objectives.least_squares import DETERMINED_WIDTH, surface_identifiability
+from ..registry import Options
 from ..optimize.infill import expected_improvement_batch
 from .base import Outcome
-from .domain_reduction import next_region
+from .domain_reduction import end_game_range, next_region
 from .surface import SurfaceOptions, SurfaceStrategy, design_size
+
+
+#: a parameter whose loading in the (unit) weakest direction is at least this keeps its range in
+#: the end-game (E): 0.3 takes the two or three parameters that trade off along a valley
+WEAK_LOADING = 0.3
+
+
+class EndGame(Options):
+    """SRSM's end-game (issue #21).  The defaults are this project's choices (E), not LS-OPT's."""
+
+    iterations: int = Field(0, ge=0, le=1000, description="at most this many iterations after the study would "
+                                                          "have stopped unfinished (0: no end-game)")
+    patience: int = Field(2, ge=1, le=100, description="end after this many iterations in a row that improve the "
+                                                       "best objective by no more than the threshold")
+    tolerance: float = Field(1e-3, gt=0, le=1, description="improvement of the best objective, relative to it, "
+                                                           "under which an iteration counts as no improvement")
+    noise: float = Field(0.0, ge=0, description="standard deviation of the computed objective's noise (objective "
+                                                "units; 0: a deterministic solver); improvements under twice it "
+                                                "do not count")
+    condition_number: float = Field(1e3, gt=1, description="surfaces whose range-scaled residual Jacobian has a "
+                                                           "larger condition number are ill-conditioned")
+    determined_width: float = Field(DETERMINED_WIDTH, gt=0, le=10, description="a parameter whose 95 % interval "
+                                    "is wider than this fraction of its range is not determined by the data")
 
 
 class SRSMOptions(SurfaceOptions):
@@ -34,11 +72,12 @@ class SRSMOptions(SurfaceOptions):
     infill: Literal["design", "expected_improvement"] = Field(
         "design", description="how the new points of an iteration after the first are chosen: by the design, or "
                               "by batch expected improvement on a Kriging model of the objective values")
+    end_game: EndGame = EndGame()
 
 
 class SRSM(SurfaceStrategy):
     Options = SRSMOptions
-    uses = SurfaceStrategy.uses + ("global_iterations", "infill")
+    uses = SurfaceStrategy.uses + ("global_iterations", "infill", "end_game")
 
     def __init__(self, ctx):
         super().__init__(ctx)
@@ -48,6 +87,13 @@ class SRSM(SurfaceStrategy):
         self.ei = self.st.infill == "expected_improvement"
         if self.G:
             self.r_prev = self.space.upper - self.space.lower
+        self.eg = self.st.end_game
+        self._eg_from = None            # the iteration whose conclusion started the end-game
+        self._eg_why = ""               # ... and why, for the stop reason
+        self._eg_stale = 0              # iterations in a row without an improvement beyond the threshold
+        self._eg_best = None            # the best run when the last iteration concluded
+        self._ident = None              # identifiability on the last fitted iteration's surfaces
+        self._ending = False            # a stop was decided without an end-game
 
     @classmethod
     def check(cls, spec):
@@ -65,6 +111,10 @@ class SRSM(SurfaceStrategy):
         return problems
 
     @classmethod
+    def max_iterations(cls, spec) -> int:
+        return spec.strategy.iterations + spec.strategy.end_game.iterations
+
+    @classmethod
     def runs_per_iteration(cls, spec) -> int:
         st = spec.strategy
         if st.global_iterations or st.infill == "expected_improvement":
@@ -74,6 +124,9 @@ class SRSM(SurfaceStrategy):
     # ------------------------------------------------------------------ hooks
     def _global(self, k) -> bool:
         return k <= self.G
+
+    def n_iterations(self) -> int:
+        return self.max_iterations(self.spec)
 
     def first_region(self):
         return self.space.full if self.G else super().first_region()
@@ -111,18 +164,101 @@ class SRSM(SurfaceStrategy):
                                           pending=pending, violation=violation, tolerance=FEASIBLE_TOL,
                                           seed=self.spec.seed * 1000 + plan.k)
 
+    def fitted(self, it):
+        if not self.eg.iterations or it.model is None:
+            return
+        space = self.space
+        self._ident = surface_identifiability(self.ctx.composite, it.model, it.x_opt, space.names, space.lower,
+                                              space.upper, determined_width=self.eg.determined_width)
+        why = self._ill_conditioned()
+        if why:
+            it.message += f"; {why}"
+
     def stop_after(self, k, within, behind, design_change, objective_change):
-        return None if self._global(k) else super().stop_after(k, within, behind, design_change, objective_change)
+        self._track_best()
+        if self._global(k):
+            return None
+        if self._eg_from is not None:
+            if self._eg_stale >= self.eg.patience:
+                return Outcome(f"{self._eg_why}; end-game over: {self.eg.patience} iterations in a "
+                               f"row improved the best objective by no more than {self._threshold():.3g}", k)
+            return None
+        stop = super().stop_after(k, within, behind, design_change, objective_change)
+        return stop if stop is None or not self._start_end_game(k, stop.stop_reason) else None
 
     def next_region(self, k, region, x_prev, x_opt, design_change):
         if k < self.G:                      # the global phase keeps the whole space
             return self.space.full, None
         dr, space = self.st.domain_reduction, self.space
+        full = space.upper - space.lower
+        if self._eg_from is not None:
+            region, self.r_prev = self._end_game_region(region, x_opt)
+            if k == self.n_iterations():
+                return region, Outcome(f"{self._eg_why}; the end-game reached its limit ({self.eg.iterations} "
+                                       "iterations)", k)
+            return region, None
         region, mv = next_region(space, x_prev, x_opt, self.r_prev, self.d_prev, gamma_pan=dr.gamma_pan,
                                  gamma_osc=dr.gamma_osc, eta=dr.eta, min_range=dr.min_range, boundary=dr.boundary)
-        full = space.upper - space.lower
-        if k < self.n_iterations() and np.all(mv.range <= dr.min_range * full * (1 + 1e-9)) \
+        K, reason = self.st.iterations, ""
+        if k == K < self.n_iterations():                # the iteration limit, with an end-game after it
+            reason = f"reached the iteration limit ({K})"
+        elif k < K and np.all(mv.range <= dr.min_range * full * (1 + 1e-9)) \
                 and design_change < self.spec.strategy.tolerance.design:
-            return region, Outcome("every range is at its minimum and the design no longer moves", k)
+            reason = "every range is at its minimum and the design no longer moves"
+        if reason and not self._start_end_game(k, reason):
+            return region, Outcome(reason, k)
         self.r_prev, self.d_prev = mv.range, mv.d
         return region, None
+
+    # ------------------------------------------------------------------ the end-game
+    def _threshold(self) -> float:
+        f = self._eg_best.objective if self._eg_best is not None and self._eg_best.ok else 0.0
+        return max(self.eg.tolerance * abs(f), 2.0 * self.eg.noise)
+
+    def _track_best(self):
+        """Count the iterations in a row that did not improve the best run beyond the threshold."""
+        best, before = self._best, self._eg_best
+        if best is None or best is before:
+            improved = False
+        elif before is None or (best.feasible and not before.feasible):
+            improved = True
+        else:
+            improved = before.objective - best.objective > self._threshold()
+        self._eg_best = best
+        self._eg_stale = 0 if improved else self._eg_stale + 1
+
+    def _ill_conditioned(self) -> str:
+        t = self._ident
+        if t is None:
+            return ""
+        loose = [n for n, d in zip(self.space.names, t["determined"]) if not d]
+        cond = float(t["condition_number"].iloc[0])
+        out = []
+        if cond > self.eg.condition_number:
+            out.append(f"condition number {cond:.3g}")
+        if loose:
+            out.append(f"not determined: {', '.join(loose)}")
+        return "ill-conditioned surfaces (" + "; ".join(out) + ")" if out else ""
+
+    def _start_end_game(self, k, reason) -> bool:
+        """At a stop for ``reason``: whether the study is unfinished, and so starts its end-game."""
+        if not self.eg.iterations or self._eg_from is not None or self._ending:
+            return False
+        why = self._ill_conditioned() or (f"the best objective improved within the last {self.eg.patience} "
+                                          "iterations" if self._eg_stale < self.eg.patience else "")
+        if not why:
+            self._ending = True          # the study stops here: its last verification starts nothing
+            return False
+        self._eg_from, self._eg_why = k, f"at iteration {k}: {reason}, but {why}"
+        self.ctx.progress({"event": "end_game", "iteration": k,
+                           "note": f"{reason}, but {why}: an end-game of at most {self.eg.iterations} iterations"})
+        return True
+
+    def _end_game_region(self, region, x_opt):
+        """The next region in the end-game (:func:`~.domain_reduction.end_game_range`)."""
+        dr, space = self.st.domain_reduction, self.space
+        keep = None
+        if self._ident is not None and self._ill_conditioned():
+            keep = np.abs(self._ident["weakest_direction"].to_numpy(float)) >= WEAK_LOADING
+        r = end_game_range(space, region, x_opt, self.r_prev, eta=dr.eta, min_range=dr.min_range, keep=keep)
+        return space.region_around(x_opt, r, dr.boundary), r

@@ -154,6 +154,10 @@ class SurfaceStrategy(Strategy):
     def n_new(self, fixed, k: int) -> int:
         return max(self.N - len(fixed), 1)
 
+    def fitted(self, it: "_Iteration") -> None:
+        """Iteration ``it`` has its surfaces (``it.model``) and predicted optimum; its
+        verification has not run yet.  A strategy may look at the surfaces here."""
+
     def next_region(self, k, region, x_prev, x_opt, design_change):
         """``(region of k+1, None)``, or ``(.., Outcome)`` to stop; the region stays put here."""
         return region, None
@@ -245,6 +249,7 @@ class SurfaceStrategy(Strategy):
                                    f"run in the same round, could not be fitted: {it.stop_reason})", stop.iterations)
                 it.iterations = iterations_done
                 return it
+            self.fitted(it)
             region_next, stop_region = self.next_region(k, region, x_prev, it.x_opt, it.design_change)
             if not batched or stop is not None or stop_region is not None or k == K:
                 verify, stop_k = self._run_alone((it.x_opt, k, "verify"), it)
@@ -322,7 +327,7 @@ class SurfaceStrategy(Strategy):
                 opt.fun = model.fun(x_opt)
         return _Iteration(k, region, x_opt, float(opt.fun), opt.message, model.term_values(x_opt),
                           design_change(space, x_prev, x_opt),
-                          len(fit_records), n_failed, n_extra, fit_info)
+                          len(fit_records), n_failed, n_extra, fit_info, model)
 
     def _conclude(self, it: "_Iteration", verify) -> Outcome | None:
         """Iteration ``it`` with its verification run: the objective change, the stop rules, its row."""
@@ -414,6 +419,7 @@ class _Iteration:
     n_failed: int
     n_extra: int
     fit: dict
+    model: object = None           # the composite on the surfaces (a SurrogateObjective)
 
 
 def _x(point):

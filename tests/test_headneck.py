@@ -155,6 +155,32 @@ def test_muscle_law_matches_its_formulas():
     np.testing.assert_allclose(force, [5e5 * e.pcsa * e.out_of_plane for e in els], rtol=1e-12)
 
 
+def test_a_moving_stretched_muscle_follows_mat_muscle_with_f_v_of_the_strain_rate_over_vmax():
+    """LS-DYNA ``*MAT_MUSCLE``: tension = PIS·PCSA·(a f_L(λ) f_V(ε̇/vmax) + h(λ)) + DMP·PCSA·λ·ε̇,
+    with ε̇ the strain rate (1/s) and vmax in lengths per second — f_V's argument is not λ ε̇.
+    At a bent, moving posture (λ ≠ 1, ε̇ ≠ 0 for every element) the kernel's tensions equal the
+    formula evaluated on its own λ and ε̇."""
+    s = model.validate({"type": "headneck"})
+    geo = model._geometry(s)
+    mus = model._muscle_arrays(s, geo)
+    ne = len(geo["l0"])
+    A, f, force, stretch = np.zeros((9, 9)), np.zeros(9), np.zeros(ne), np.zeros((ne, 2))
+    zero = np.tile([0.0, 0, 1, 10, 1, 0, 1, 10, 1, 0], (8, 1)).astype(float)
+    phi = np.linspace(0.0, 0.4, 9)                     # each level bent by 0.05 rad
+    w = np.linspace(-3.0, 5.0, 9)                      # rad/s, every body moving
+    act, vmax, cer, ssm = np.full(ne, 0.7), 10.0, 6.0, 0.375
+    _kernel.assemble(phi, w, act, 0.0, 0.0, 0.0, geo["L"], geo["cg"], geo["m"], geo["I"], zero, np.zeros(8),
+                     np.zeros(4), geo["body_a"], geo["body_b"], geo["da"], geo["db"], geo["l0"], mus["fmax"],
+                     mus["dmp"], vmax, cer, ssm, False, np.zeros(5), False, False, 1e-4, A, f, force, stretch,
+                     _kernel.work_array())
+    lam, rate = 1.0 + stretch[:, 0], stretch[:, 1]
+    assert np.abs(lam - 1).min() > 1e-4 and np.abs(rate).min() > 1e-3
+    want = [mus["fmax"][e] * (act[e] * _kernel.force_length(lam[e]) * _kernel.force_velocity(rate[e] / vmax)[0]
+                              + _kernel.passive_elastic(lam[e], cer, ssm)) + mus["dmp"][e] * lam[e] * rate[e]
+            for e in range(ne)]
+    np.testing.assert_allclose(force, want, rtol=1e-12)
+
+
 def test_activation_filters_follow_the_closed_form():
     tne, ta, td, h = 0.025, 0.010, 0.040, 1e-4
     n = a = 0.0
@@ -273,6 +299,24 @@ def test_apf_with_pde_reduces_extension_and_oscillation(sled_runs):
         v = np.concatenate([r.histories[f"c{k}_rot_vel_y"][1][t > 0.150] for k in (4, 5, 6, 7)])
         return np.sqrt(np.mean(v ** 2))
     assert rms(act) < rms(psv)
+
+
+def test_activation_levels_and_late_oscillation_are_read_from_the_histories(sled_runs):
+    """The scalars that say how hard the controller works (near bang-bang control shows as long
+    saturation) and how much the neck still oscillates late, recomputed from the histories."""
+    from neckopt.headneck.anatomy import build
+    act = sled_runs[1]
+    h, sc = act.histories, act.scalars
+    els = build("female50").elements
+    t = h["head_rot_rel_t1"][0]
+    dt = t[1] - t[0]
+    for side, flexor in (("flexor", True), ("extensor", False)):
+        a = np.column_stack([h[f"act_{e.name}"][1] for e in els if e.flexor == flexor])
+        assert sc[f"{side}_activation_max"] == a.max()
+        assert sc[f"{side}_saturated_time"] == pytest.approx(np.count_nonzero((a >= 0.99).any(axis=1)) * dt)
+    v = np.concatenate([h[f"c{k}_rot_vel_y"][1][t > 0.150] for k in (4, 5, 6, 7)])
+    assert sc["c4_c7_rot_vel_rms_late"] == pytest.approx(np.sqrt(np.mean(v ** 2)), rel=1e-12)
+    assert sled_runs[0].scalars["flexor_activation_max"] == 0.0         # the passive model: none
 
 
 # plumbing ------------------------------------------------------------------------------------

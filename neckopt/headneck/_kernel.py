@@ -319,7 +319,7 @@ def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, b
             ldot += G[k] * w[k]
         lam = ln / l0[e]
         rate = ldot / l0[e]                         # strain rate, 1/s
-        fv, dfv = force_velocity(lam * rate / vmax)
+        fv, dfv = force_velocity(rate / vmax)        # *MAT_MUSCLE: f_V of the strain rate over vmax
         fl = force_length(lam)
         fa = fmax[e] * act[e] * fl * fv
         fp = fmax[e] * passive_elastic(lam, cer, ssm)
@@ -329,7 +329,7 @@ def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, b
         out_stretch[e, 0] = lam - 1.0
         out_stretch[e, 1] = rate
         # d tension / d ldot
-        cdamp = dmp_area[e] * lam / l0[e] + fmax[e] * act[e] * fl * dfv * lam / (vmax * l0[e])
+        cdamp = dmp_area[e] * lam / l0[e] + fmax[e] * act[e] * fl * dfv / (vmax * l0[e])
         for k in range(a_, b_ + 1):
             f[k] -= tension * G[k]
             for l in range(a_, b_ + 1):

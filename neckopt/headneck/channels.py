@@ -45,6 +45,12 @@ SCALARS = {
     "s_shape_margin": ("rad", "Sato 2014's female S-shape at the peak C0–C1 retraction (spec §7 check 8): "
                               "min(head flexion relative to the link, link extension relative to T1); "
                               "> 0: the S-shape is there"),
+    "flexor_activation_max": ("1", "largest activation of any flexor element"),
+    "extensor_activation_max": ("1", "largest activation of any extensor element"),
+    "flexor_saturated_time": ("s", "time during which at least one flexor element's activation is >= 0.99"),
+    "extensor_saturated_time": ("s", "time during which at least one extensor element's activation is >= 0.99"),
+    "c4_c7_rot_vel_rms_late": ("rad/s", "RMS of the C4–C7 rotational velocities after 150 ms (late oscillation, "
+                                        "check 10; thesis Figs 4.13–4.14)"),
     "hr_contact_start": ("s", "first head-restraint contact (the duration when none; only with a restraint)"),
     "hr_contact_end": ("s", "last head-restraint contact (the duration when none; only with a restraint)"),
 }

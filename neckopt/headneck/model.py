@@ -313,6 +313,12 @@ def _collect(items, t_out, raw, status, jp, neutral, every, nout):
     return out
 
 
+#: "late" oscillation: after 150 ms, the window of the thesis' Figs 4.13–4.14 and check 10 (s)
+LATE_OSCILLATION_FROM = 0.150
+#: an activation at or above this counts as saturated (the controller's command clipped at 1)
+SATURATED = 0.99
+
+
 def channels(s: HeadneckSettings, geo, t, raw, pulse, jp=None, neutral=None):
     """Histories (name -> y on ``t``) and scalars of one run from its recorded raw states."""
     from ..metrics import nic as nic_fn
@@ -362,11 +368,28 @@ def channels(s: HeadneckSettings, geo, t, raw, pulse, jp=None, neutral=None):
           "retraction_max": float(-ch["head_cg_x_rel_t1"][i]), "retraction_time": float(t[i]),
           "oc_retraction_time": float(t[k]), "head_rot_rel_link_at_oc_retraction": head_link,
           "link_rot_rel_t1_at_oc_retraction": link_t1, "s_shape_margin": min(-head_link, link_t1)}
+    sc.update(_activation_levels(geo["anatomy"].elements, t, raw[:, _kernel.RAW_FIXED:_kernel.RAW_FIXED + ne]))
+    late = t > LATE_OSCILLATION_FROM
+    v = np.concatenate([w[late, names.index(b)] for b in ("c4", "c5", "c6", "c7")])
+    sc["c4_c7_rot_vel_rms_late"] = float(np.sqrt(np.mean(v ** 2))) if v.size else float("nan")
     if s.head_restraint is not None:
         sc["hr_contact_start"], sc["hr_contact_end"] = hr_start, hr_end
     if s.channels is not None:
         ch = {k: ch[k] for k in s.channels}
     return ch, sc
+
+
+def _activation_levels(elements, t, act):
+    """Per side (flexors, extensors): the largest activation of any element, and how long (s)
+    at least one element is saturated — near bang-bang control shows as long saturation."""
+    out = {}
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    for side, flexor in (("flexor", True), ("extensor", False)):
+        cols = [e for e, el in enumerate(elements) if el.flexor == flexor]
+        a = act[:, cols] if cols else np.zeros((len(t), 0))
+        out[f"{side}_activation_max"] = float(a.max()) if a.size else 0.0
+        out[f"{side}_saturated_time"] = float(np.count_nonzero((a >= SATURATED).any(axis=1)) * dt) if a.size else 0.0
+    return out
 
 
 class _Chain:

@@ -138,11 +138,11 @@ class HeadRestraint(_Strict):
 #: (Sato's are not public); on male50 it is uncalibrated.  Activation and Vmax: the defaults.
 PRESETS = {
     "apf_pde": {
-        "controller": {"type": "apf", "kp": 12.7, "kd": 1.8, "delay": 0.0109},
+        "controller": {"type": "apf", "kp": 17.9, "kd": 1.9, "delay": 0.0104},
         "muscles": {"damping": 2.0e4, "cocontraction": {
-            "scm": 0.095, "deep_anterior": 0.007, "scalenes": 0.093, "infrahyoid": 0.005,
-            "splenius": 0.051, "semispinalis_capitis": 0.001, "deep_posterior": 0.003,
-            "trapezius": 0.008, "levator_scapulae": 0.034, "suboccipitals": 0.0}},
+            "scm": 0.098, "deep_anterior": 0.008, "scalenes": 0.099, "infrahyoid": 0.002,
+            "splenius": 0.052, "semispinalis_capitis": 0.002, "deep_posterior": 0.0,
+            "trapezius": 0.006, "levator_scapulae": 0.035, "suboccipitals": 0.001}},
     },
 }
 

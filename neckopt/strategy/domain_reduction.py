@@ -48,15 +48,20 @@ def next_region(space: Space, x_prev, x_cur, r_prev, d_prev, *, gamma_pan=1.0, g
     return space.region_around(x_cur, r, boundary), mv
 
 
+#: within this fraction of the region's width of an edge, an optimum is on the edge (E)
+EDGE = 0.01
+
+
 def end_game_range(space: Space, region: Region, x_cur, r_prev, *, eta=0.6, min_range=0.01, keep=None) -> np.ndarray:
-    """The end-game's next range: ``η r_prev``, except ``r_prev / η`` where ``x_cur`` is on an
-    edge of ``region`` that is not a bound of the space, and at least ``r_prev`` where ``keep``
+    """The end-game's next range: ``η r_prev``, except ``r_prev / η`` where ``x_cur`` is on (within
+    :data:`EDGE` of its width) an edge of ``region`` that is not a bound of the space, and at least ``r_prev`` where ``keep``
     (a boolean mask: the parameters on the weakest direction of ill-conditioned surfaces)."""
     full = space.upper - space.lower
     x_cur, r_prev = np.asarray(x_cur, float), np.asarray(r_prev, float)
+    near = EDGE * (region.upper - region.lower)          # an optimiser stops a hair inside a bound
     tiny = 1e-9 * full
-    edge = ((x_cur <= region.lower + tiny) & (region.lower > space.lower + tiny)) | \
-           ((x_cur >= region.upper - tiny) & (region.upper < space.upper - tiny))
+    edge = ((x_cur <= region.lower + near) & (region.lower > space.lower + tiny)) | \
+           ((x_cur >= region.upper - near) & (region.upper < space.upper - tiny))
     r = np.where(edge, r_prev / eta, r_prev * eta)
     if keep is not None:
         r = np.where(keep, np.maximum(r, r_prev), r)

@@ -250,6 +250,7 @@ class SRSM(SurfaceStrategy):
             self._ending = True          # the study stops here: its last verification starts nothing
             return False
         self._eg_from, self._eg_why = k, f"at iteration {k}: {reason}, but {why}"
+        self._eg_stale = 0               # the end-game's own region rule gets its patience
         self.ctx.progress({"event": "end_game", "iteration": k,
                            "note": f"{reason}, but {why}: an end-game of at most {self.eg.iterations} iterations"})
         return True

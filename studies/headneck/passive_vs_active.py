@@ -1,10 +1,14 @@
-"""(a) Passive (PSV) versus APF + PDE + co-contraction (the shipped ``apf_pde`` preset), female50,
-5.8 km/h sled (Sato 2014 pulse).
+"""(a) Passive (PSV) versus the parallel damping and co-contraction of the shipped ``apf_pde``
+preset without its reflex (PDE) and the whole preset, APF + PDE + co-contraction (APF_PDE),
+female50, 5.8 km/h sled (Sato 2014 pulse).
 
     python studies/headneck/passive_vs_active.py [OUT_DIR]     # default results/passive-vs-active
 
-Writes ``curves.csv`` (time and the main channels of both models, SI; plot-ready) and
-``passive_vs_active.png``, and prints peak head extension relative to T1, peak retraction and NIC.
+Writes ``curves.csv`` (time and the main channels of the models, SI; plot-ready) and
+``passive_vs_active.png``, and prints per model: peak head extension relative to T1, peak
+retraction, NIC, the S-shape margin (check 8), the RMS of the C4–C7 rotational velocities after
+150 ms (the late oscillation of check 10 and the thesis' Figs 4.13–4.14), and the largest flexor
+and extensor activations with how long a flexor is saturated (≥ 0.99).
 """
 import sys
 from pathlib import Path
@@ -17,6 +21,7 @@ from neckopt.headneck import simulate
 BASE = {"model": "female50", "duration": 0.3, "pulse": {"type": "sled", "delta_v": 1.61, "peak": 42.0}}
 MODELS = {
     "psv": {},
+    "pde": {"preset": "apf_pde", "controller": {"type": "none"}},
     "apf_pde": {"preset": "apf_pde"},
 }
 CHANNELS = ["head_rot_rel_t1", "head_cg_x_rel_t1", "head_cg_z_rel_t1", "c2_rot_y", "c4_rot_y", "c6_rot_y",
@@ -31,8 +36,13 @@ def main(out: Path):
         cols["time"] = run.histories[CHANNELS[0]][0]
         for ch in CHANNELS:
             cols[f"{name}:{ch}"] = run.histories[ch][1]
-        print(f"{name:8s} head extension rel. T1 {np.degrees(run.scalars['head_rot_max']):6.1f}°  "
-              f"retraction {1000 * run.scalars['retraction_max']:6.1f} mm  NIC {run.scalars['nic_max']:5.2f} m²/s²")
+        sc = run.scalars
+        print(f"{name:8s} head extension rel. T1 {np.degrees(sc['head_rot_max']):6.1f}°  "
+              f"retraction {1000 * sc['retraction_max']:6.1f} mm  NIC {sc['nic_max']:5.2f} m²/s²  "
+              f"S-shape margin {np.degrees(sc['s_shape_margin']):+6.2f}°  "
+              f"C4–C7 RMS after 150 ms {np.degrees(sc['c4_c7_rot_vel_rms_late']):5.1f} deg/s  "
+              f"activation max flexor {sc['flexor_activation_max']:.2f} extensor {sc['extensor_activation_max']:.2f}  "
+              f"flexor saturated {1000 * sc['flexor_saturated_time']:.0f} ms")
     df = pd.DataFrame(cols)
     df.to_csv(out / "curves.csv", index=False, float_format="%.6g")
     import matplotlib

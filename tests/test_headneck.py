@@ -319,6 +319,12 @@ def test_activation_levels_and_late_oscillation_are_read_from_the_histories(sled
     assert sled_runs[0].scalars["flexor_activation_max"] == 0.0         # the passive model: none
 
 
+def test_vertebral_rotations_relative_to_t1_are_the_differences_of_the_absolute_ones(sled_runs):
+    h = sled_runs[1].histories
+    for k in range(1, 8):
+        np.testing.assert_allclose(h[f"c{k}_rot_rel_t1"][1], h[f"c{k}_rot_y"][1] - h["t1_rot_y"][1], atol=1e-12)
+
+
 # plumbing ------------------------------------------------------------------------------------
 def test_joint_laws_reproduce_the_cadaver_data():
     for lv in joints.LEVELS:

@@ -117,9 +117,12 @@ GROUPS = (
     )),
     # Infrahyoid, "head/neck flexor (via hyoid)" (§4.5): the hyoid and the thyroid cartilage hang
     # from the skull and mandible by the suprahyoid group, which the lumped set leaves out, so
-    # the upper ends ride on the head (E).  HYOID fixes them to C3 because it models the
-    # suprahyoids separately (C1 -> skull); on C3 here, the flexor group's moment about C0–C1 was
-    # +0.4 N m (net extension, from SCM) instead of -6.7 N m.
+    # the upper ends ride on the head — as in VIVA+ 50F, whose omohyoid, sternohyoid and
+    # sternothyroid parts name "Head" as their upper end (vivaplus_v0.2,
+    # model/common/vivaplus-22-Neck-Muscles.k, parts NE-Muscle-<muscle>-<origin>-<insertion>;
+    # §4.1, V).  HYOID fixes them to C3 because it models the suprahyoids separately (C1 -> skull);
+    # on C3 here, the flexor group's moment about C0–C1 was +0.4 N m (net extension, from SCM)
+    # instead of -6.7 N m (the apf_pde preset and its S-shape were calibrated with the head ends).
     MuscleGroup("infrahyoid", 260.0, True, (   # sternohyoid 68.2, sternothyroid 102.8, omohyoid 88.8
         ("sterno_hyoid", 68.2 / 260, _h(("head", (65, 51)), ("t1", (33, -49))), True),
         ("sterno_thyroid", 102.8 / 260, _h(("head", (48, 31)), ("t1", (33, -56))), True),

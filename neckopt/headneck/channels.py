@@ -18,6 +18,8 @@ HISTORIES = {
     "head_rot_rel_link": ("rad", "head rotation relative to the neck link (Sato 2014's S-shape: < 0 flexed)"),
     "link_rot_rel_t1": ("rad", "neck link rotation relative to T1 (Sato 2014's S-shape: > 0 extended)"),
     **{f"{b}_rot_y": ("rad", f"{b.upper()} rotation from t = 0 (+ extension)") for b in _VERTEBRAE},
+    **{f"{b}_rot_rel_t1": ("rad", f"{b.upper()} rotation relative to T1 (+ extension; thesis Fig. 4.14)")
+       for b in _VERTEBRAE if b != "t1"},
     "head_rot_vel_y": ("rad/s", "head rotational velocity"),
     **{f"{b}_rot_vel_y": ("rad/s", f"{b.upper()} rotational velocity") for b in _VERTEBRAE},
     **{lv: ("rad", f"relative rotation of joint {lv.upper()} from t = 0 (+ extension)") for lv in LEVELS},

@@ -350,6 +350,8 @@ def channels(s: HeadneckSettings, geo, t, raw, pulse, jp=None, neutral=None):
     for k, nm in enumerate(names):
         ch[f"{nm}_rot_y"] = rel(phi[:, k])
         ch[f"{nm}_rot_vel_y"] = w[:, k]
+        if 0 < k < 8:                                  # the vertebrae C7 … C1
+            ch[f"{nm}_rot_rel_t1"] = rel(phi[:, k] - phi[:, 0])
     for j, nm in enumerate(joints.LEVELS):
         ch[nm] = rel(phi[:, j + 1] - phi[:, j])
     for e, el in enumerate(geo["anatomy"].elements):

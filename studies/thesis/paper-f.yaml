@@ -22,7 +22,8 @@ evaluator:
   controller: {type: apf, kp: "{kp}", kd: "{kd}", delay: 0.025}
   muscles: {damping: "{pde}", cocontraction: "{cco}"}
   head_restraint: {distance: 0.0563}
-  channels: [nic, head_rot_rel_t1, head_cg_x_rel_t1, hr_force]
+  channels: [nic, head_rot_rel_t1, head_cg_x_rel_t1, hr_force, head_cg_ax, head_rot_y, t1_rot_y,
+             c1_rot_rel_t1, c2_rot_rel_t1, c3_rot_rel_t1, c4_rot_rel_t1, c5_rot_rel_t1, c6_rot_rel_t1, c7_rot_rel_t1]
 responses:
   nic: {history: nic}                            # m²/s²
   nic_100: {from: nic, op: max, t_max: 0.1}      # m²/s², first 100 ms (the thesis' NIC max)
@@ -30,6 +31,26 @@ responses:
   retraction_max: {scalar: retraction_max}     # m
   hr_contact_start: {scalar: hr_contact_start} # s
   hr_contact_end: {scalar: hr_contact_end}     # s
+  head_ax: {history: head_cg_ax}                # m/s², head CG x-acceleration
+  head_rot: {history: head_rot_y}               # rad
+  t1_rot: {history: t1_rot_y}                   # rad
+  head_ax_max: {from: head_ax, op: max}         # the peaks section 4.5 of the thesis reports
+  head_rot_y_max: {from: head_rot, op: max}
+  t1_rot_max: {from: t1_rot, op: max}
+  c1_t1: {history: c1_rot_rel_t1}              # rad, C1 relative to T1 (Fig. 4.14)
+  c1_t1_max: {from: c1_t1, op: max}
+  c2_t1: {history: c2_rot_rel_t1}              # rad, C2 relative to T1 (Fig. 4.14)
+  c2_t1_max: {from: c2_t1, op: max}
+  c3_t1: {history: c3_rot_rel_t1}              # rad, C3 relative to T1 (Fig. 4.14)
+  c3_t1_max: {from: c3_t1, op: max}
+  c4_t1: {history: c4_rot_rel_t1}              # rad, C4 relative to T1 (Fig. 4.14)
+  c4_t1_max: {from: c4_t1, op: max}
+  c5_t1: {history: c5_rot_rel_t1}              # rad, C5 relative to T1 (Fig. 4.14)
+  c5_t1_max: {from: c5_t1, op: max}
+  c6_t1: {history: c6_rot_rel_t1}              # rad, C6 relative to T1 (Fig. 4.14)
+  c6_t1_max: {from: c6_t1, op: max}
+  c7_t1: {history: c7_rot_rel_t1}              # rad, C7 relative to T1 (Fig. 4.14)
+  c7_t1_max: {from: c7_t1, op: max}
 cases:
   injured_1: {description: "Injured-1 (10.6 km/h, injured)", evaluator: {pulse: {delta_v: 2.9444, mean: 47.088, peak: 84.366}}}
   injured_2: {description: "Injured-2 (10.7 km/h, injured)", evaluator: {pulse: {delta_v: 2.9722, mean: 30.411, peak: 48.069}}}

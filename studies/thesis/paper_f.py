@@ -6,7 +6,11 @@ passive vs active over the nine crashes (paired), injured (3) vs uninjured (6) p
     python paper_f.py [--output results/thesis-paper-f]
 
 Writes paper-f.csv (one row per crash and model: NIC max in the first 100 ms, peak head extension
-relative to T1, peak retraction, head-restraint contact start and end) and paper-f-ttests.csv.
+relative to T1, peak retraction, head-restraint contact start and end, and the peaks the thesis
+reports besides: head x-acceleration, head and T1 rotation, C1…C7 rotation relative to T1),
+paper-f-ttests.csv, and paper-f-thesis.csv: every quantity section 4.5 of the thesis gives a
+number for, the thesis' value beside the model's, and whether the direction of the difference
+(passive → active, uninjured → injured) is the thesis'.
 """
 from __future__ import annotations
 
@@ -23,7 +27,26 @@ HERE = Path(__file__).resolve().parent
 MEASURES = {"nic_100": "NIC max 0-100 ms (m²/s²)", "head_rot_max": "head extension rel. T1 (deg)",
             "retraction_max": "retraction (mm)", "hr_contact_start": "head-restraint contact start (ms)",
             "hr_contact_end": "head-restraint contact end (ms)"}
-SCALE = {"head_rot_max": np.degrees(1.0), "retraction_max": 1e3, "hr_contact_start": 1e3, "hr_contact_end": 1e3}
+LEVELS = [f"c{k}_t1_max" for k in range(1, 8)]
+EXTRA = ["head_ax_max", "head_rot_y_max", "t1_rot_max", *LEVELS]
+SCALE = {"head_rot_max": np.degrees(1.0), "retraction_max": 1e3, "hr_contact_start": 1e3, "hr_contact_end": 1e3,
+         "head_rot_y_max": np.degrees(1.0), "t1_rot_max": np.degrees(1.0), **{k: np.degrees(1.0) for k in LEVELS}}
+
+#: Section 4.5 of the thesis (VIVA+ 50F, the same nine pulses, head restraint at 56.3 mm): means over
+#: the crashes as its text gives them — (quantity, column, comparison, thesis value 1, thesis value 2).
+#: "passive → active" over the nine crashes; "uninjured → injured" on the active model.
+THESIS = [
+    ("NIC max 0-100 ms (m²/s²)", "nic_100", "passive → active", 7.86, 7.24),
+    ("head rotation rel. T1 max (deg)", "head_rot_max", "passive → active", None, None),   # "reduced", no number
+    ("head CG x-acceleration max (m/s²)", "head_ax_max", "passive → active", 121.14, 116.67),
+    ("head-restraint contact start (ms)", "hr_contact_start", "passive → active", 71.0, 70.67),
+    ("NIC max 0-100 ms (m²/s²)", "nic_100", "uninjured → injured", 7.03, 7.66),
+    ("head rotation max (deg)", "head_rot_y_max", "uninjured → injured", 13.16, 11.56),
+    ("T1 rotation max (deg)", "t1_rot_max", "uninjured → injured", 9.24, 10.06),
+    ("head rotation rel. T1 max (deg)", "head_rot_max", "uninjured → injured", 3.64, 3.72),
+    ("head-restraint contact start (ms)", "hr_contact_start", "uninjured → injured", 70.0, 72.0),
+    ("head-restraint contact duration (ms)", "hr_contact_duration", "uninjured → injured", 80.0, 75.0),
+]
 
 
 def run_study(out):
@@ -37,8 +60,35 @@ def run_study(out):
             case = crash["case"].replace("-", "_").lower()
             rows.append({**crash[["case", "outcome", "delta_v_kmh", "mean_g", "peak_g"]].to_dict(),
                          "model": "active" if run["active"] == 1 else "passive", "status": run["status"],
-                         **{k: run[f"{case}.{k}"] * SCALE.get(k, 1.0) for k in MEASURES}})
-    return pd.DataFrame(rows)
+                         **{k: run[f"{case}.{k}"] * SCALE.get(k, 1.0) for k in [*MEASURES, *EXTRA]}})
+    table = pd.DataFrame(rows)
+    table["hr_contact_duration"] = table["hr_contact_end"] - table["hr_contact_start"]
+    return table
+
+
+def thesis_side_by_side(p, a):
+    """The thesis' numbers of section 4.5 beside the model's (``p``, ``a``: passive and active
+    rows per crash), and the per-level reductions of the peak rotation relative to T1, which the
+    thesis gives as least at C2–T1 (0.31°) and largest at C6–T1 (4.79°)."""
+    rows = []
+    for label, col, comparison, t1, t2 in THESIS:
+        if comparison == "passive → active":
+            m1, m2 = p[col].mean(), a[col].mean()
+        else:
+            m1, m2 = a[a["outcome"] == "uninjured"][col].mean(), a[a["outcome"] == "injured"][col].mean()
+        if t1 is None:          # the text says the relative rotations are smaller with the muscles
+            thesis, same = "lower (Figs 4.13–4.14; no number)", bool(m2 < m1)
+        else:
+            thesis, same = f"{t1:g} → {t2:g}", bool(np.sign(m2 - m1) == np.sign(t2 - t1))
+        rows.append({"quantity": label, "comparison": comparison, "thesis": thesis, "model": f"{m1:.3g} → {m2:.3g}",
+                     "same direction": same})
+    drop = {f"C{k}–T1": p[f"c{k}_t1_max"].mean() - a[f"c{k}_t1_max"].mean() for k in range(1, 8)}
+    least, most = min(drop, key=drop.get), max(drop, key=drop.get)
+    rows.append({"quantity": "peak rotation rel. T1: level reduced least / most by the muscles",
+                 "comparison": "passive → active", "thesis": "C2–T1 (0.31°) / C6–T1 (4.79°)",
+                 "model": f"{least} ({drop[least]:.2f}°) / {most} ({drop[most]:.2f}°)",
+                 "same direction": least == "C2–T1" and most == "C6–T1"})
+    return pd.DataFrame(rows), drop
 
 
 def main():
@@ -61,13 +111,20 @@ def main():
                           "mean_1": inj.mean(), "mean_2": uninj.mean(), "t": r.statistic, "p": r.pvalue,
                           "significant": bool(r.pvalue < 0.05)})
     tests = pd.DataFrame(tests)
+    side, drop = thesis_side_by_side(p, a)
     table.to_csv(out / "paper-f.csv", index=False, float_format="%.5g")
     tests.to_csv(out / "paper-f-ttests.csv", index=False, float_format="%.5g")
+    side.to_csv(out / "paper-f-thesis.csv", index=False)
     with pd.option_context("display.width", 250, "display.max_columns", 30):
         print(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
         print()
         print(tests.to_string(index=False, float_format=lambda v: f"{v:.3g}"))
-    print(f"written: {out / 'paper-f.csv'}, {out / 'paper-f-ttests.csv'}")
+        print()
+        print("the thesis (section 4.5) beside the model:")
+        print(side.to_string(index=False))
+        print("reduction of the peak rotation relative to T1 by the muscles, mean over the nine crashes (deg): "
+              + ", ".join(f"{k} {v:+.2f}" for k, v in drop.items()))
+    print(f"written: {out / 'paper-f.csv'}, {out / 'paper-f-ttests.csv'}, {out / 'paper-f-thesis.csv'}")
 
 
 if __name__ == "__main__":

@@ -1,8 +1,12 @@
-"""Target of the Paper E studies: the built-in female model with every feature on (passive +
-parallel damping + co-contraction + APF: PDE 3e4 Pa s, CCo 2 %, KP 1 /rad, KD 0.08 s/rad, TND
-25 ms) in the 5.8 km/h sled case, plus 2 % Gaussian noise (SD = 2 % of each channel's largest
-magnitude, seed 2020), on the channels of the thesis' Table 4.4: head CG x, z (relative to T1),
-head rotation, C1–C7 rotations.  The Sato volunteer curves are not public.
+"""Target of the Paper E studies: the built-in female model in a configuration *none* of the
+ranked ones has, so that the ranking is not decided by the target — the distributed controller
+of Paper D (APF on the superficial muscles: KP 1 /rad, KD 0.08 s/rad, TND 25 ms; muscle-length
+feedback on the deep ones: KP_MLF 3.5 per unit strain, the MyoSuite calibration) with parallel
+damping 3e4 Pa s and 2 % co-contraction — in the 5.8 km/h sled case, plus 2 % Gaussian noise
+(SD = 2 % of each channel's largest magnitude, seed 2020), on the channels of the thesis' Table
+4.4: head CG x, z (relative to T1), head rotation, C1–C7 rotations.  The Sato volunteer curves
+are not public.  (Until this target, it was made with PSV+PDE+CCo+APF, the configuration that
+then ranked first: a circular ranking.)
 
     python make_target_e.py          # writes data/paper_e_target.csv
 """
@@ -18,7 +22,7 @@ TRUTH = {"KP": 1.0, "KD": 0.08, "TND": 0.025, "PDE": 3.0e4, "CCO": 0.02}
 SETTINGS = {
     "type": "headneck", "model": "female50", "duration": 0.25,
     "pulse": {"type": "sled", "delta_v": 1.61, "peak": 42.0},
-    "controller": {"type": "apf", "kp": "{KP}", "kd": "{KD}", "delay": "{TND}"},
+    "controller": {"type": "distributed", "kp": "{KP}", "kd": "{KD}", "delay": "{TND}", "kp_mlf": 3.5},
     "muscles": {"damping": "{PDE}", "cocontraction": "{CCO}"},
     "channels": CHANNELS,
 }

@@ -1,6 +1,7 @@
 # Paper E, Table 4.3 configuration PSV+PDE: calibrate PDE of the female model in
 # the 5.8 km/h sled case against the head (x, z, rotation) and C1-C7 rotation curves of
-# data/paper_e_target.csv (made by make_target_e.py with every feature on).  paper_e_table.py runs
+# data/paper_e_target.csv (made by make_target_e.py with the distributed APF + MLF controller,
+# PDE and CCo: a configuration none of the ranked ones has).  paper_e_table.py runs
 # the seven calibrations, evaluates the passive model, and writes Table 4.4 (CORA per curve).
 name: thesis-paper-e-psv-pde
 seed: 5

@@ -12,7 +12,7 @@ from ..space import Region
 from ..fileio import write_atomic
 from .anova import anova_table
 from .correlation import correlation
-from ..objectives.least_squares import confidence_intervals, curve_residuals, identifiability_table
+from ..objectives.least_squares import confidence_intervals, curve_residuals, identifiability_table, mse_terms
 from .identifiability import objective_profiles
 
 
@@ -159,8 +159,8 @@ def _confidence(ctx, surfaces, runs, level):
     """CIs at the best run from the final iteration's history surfaces (curve terms only), and
     the Jacobian of the residuals they come from: ``(table, J)`` or ``(None, None)``."""
     comp = ctx.composite
-    mse_terms = [t for t in comp.curve_terms if t.kind == "curve_mse"]
-    if not mse_terms or surfaces is None:
+    terms = mse_terms(comp)
+    if not terms or surfaces is None:
         return None, None
     best = best_run(runs)
     if best is None:
@@ -169,8 +169,8 @@ def _confidence(ctx, surfaces, runs, level):
     if not rec.ok:
         return None, None
     curves = surfaces[0]
-    r, J = curve_residuals(mse_terms, comp.curve_samples(rec.histories),
-                           {t.name: curves[t.name].gradient(rec.x) for t in mse_terms})
+    r, J = curve_residuals(terms, comp.curve_samples(rec.histories),
+                           {t.name: curves[t.name].gradient(rec.x) for t in terms})
     return confidence_intervals(rec.x, r, J, list(ctx.space.names), level), J
 
 

@@ -11,9 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..objectives.least_squares import DETERMINED_WIDTH, identifiability_table
-
-__all__ = ["DETERMINED_WIDTH", "identifiability_table", "objective_profiles"]
+__all__ = ["objective_profiles"]
 
 
 def objective_profiles(runs: pd.DataFrame, names, lower, upper, bins: int = 20) -> pd.DataFrame:

@@ -62,11 +62,10 @@ def iterations_within(study, budget: int) -> int:
     else:
         its = min(max(1, (budget - 1) // per), 1000)
         used = 1 + its * per
-        its = max(1, its - beyond)
     if used != budget:
         log.warning("bench: the study's %s strategy runs %d points per iteration, so %d iterations use %d of "
                     "the budget of %d evaluations", study.spec.strategy.type, per, its, used, budget)
-    return its
+    return max(1, its - beyond)
 
 
 # --------------------------------------------------------------------------- one method, one seed

@@ -387,10 +387,9 @@ def _activation_levels(elements, t, act):
     out = {}
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
     for side, flexor in (("flexor", True), ("extensor", False)):
-        cols = [e for e, el in enumerate(elements) if el.flexor == flexor]
-        a = act[:, cols] if cols else np.zeros((len(t), 0))
+        a = act[:, [el.flexor == flexor for el in elements]]
         out[f"{side}_activation_max"] = float(a.max()) if a.size else 0.0
-        out[f"{side}_saturated_time"] = float(np.count_nonzero((a >= SATURATED).any(axis=1)) * dt) if a.size else 0.0
+        out[f"{side}_saturated_time"] = float(np.count_nonzero((a >= SATURATED).any(axis=1))) * dt
     return out
 
 

@@ -23,6 +23,11 @@ from scipy import stats
 DETERMINED_WIDTH = 0.10
 
 
+def mse_terms(composite) -> list:
+    """The composite's ``curve_mse`` terms: the ones these statistics are about."""
+    return [t for t in composite.curve_terms if t.kind == "curve_mse"]
+
+
 def curve_residuals(terms, values: dict, jacobians: dict):
     """The weighted, scaled residuals of the ``curve_mse`` ``terms`` and their Jacobian, stacked:
     ``(r, J)`` with ``Σ r²`` the terms' weighted sum, from the curves ``values[term]`` (a run's
@@ -100,7 +105,7 @@ def surface_identifiability(composite, model, x, names, lower, upper, level: flo
     """:func:`identifiability_table` at ``x`` from the surfaces alone — the residuals and
     Jacobian the composite on them (``model``) predicts — as an SRSM iteration sees its fit
     before its optimum is run; ``None`` without a ``curve_mse`` term."""
-    terms = [t for t in composite.curve_terms if t.kind == "curve_mse"]
+    terms = mse_terms(composite)
     if not terms:
         return None
     x = np.asarray(x, float)

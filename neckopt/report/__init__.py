@@ -11,6 +11,7 @@ import pandas as pd
 
 from .. import __version__
 from ..objectives import feasible
+from ..objectives.least_squares import DETERMINED_WIDTH
 from ..fileio import write_atomic
 from . import plots
 
@@ -133,7 +134,7 @@ def _identifiability_html(tables, summary, study, plot_file) -> str:
     if ident is not None and len(ident):
         weak = ", ".join(f"{r['parameter']} {r['weakest_direction']:+.2f}" for _, r in ident.iterrows())
         undetermined = [r["parameter"] for _, r in ident.iterrows() if not r["determined"]]
-        html_ += (f"<p>Determined by the data (95 % interval narrower than 10 % of the range): "
+        html_ += (f"<p>Determined by the data (95 % interval narrower than {DETERMINED_WIDTH * 100:g} % of the range): "
                   f"{'all' if not undetermined else 'all but ' + ', '.join(undetermined)}. Condition number of the "
                   f"range-scaled Jacobian {ident['condition_number'].iloc[0]:.3g}; its weakest direction: {weak}.</p>"
                   + _table(ident))

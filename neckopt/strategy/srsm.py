@@ -81,18 +81,18 @@ class SRSM(SurfaceStrategy):
 
     def __init__(self, ctx):
         super().__init__(ctx)
-        self.r_prev = np.array([self.spec.parameters[n].range_value for n in self.space.names])
-        self.d_prev = np.zeros(self.space.n)
         self.G = self.st.global_iterations
+        self.r_prev = (self.space.upper - self.space.lower if self.G else
+                       np.array([self.spec.parameters[n].range_value for n in self.space.names]))
+        self.d_prev = np.zeros(self.space.n)
         self.ei = self.st.infill == "expected_improvement"
-        if self.G:
-            self.r_prev = self.space.upper - self.space.lower
         self.eg = self.st.end_game
         self._eg_from = None            # the iteration whose conclusion started the end-game
         self._eg_why = ""               # ... and why, for the stop reason
         self._eg_stale = 0              # iterations in a row without an improvement beyond the threshold
         self._eg_best = None            # the best run when the last iteration concluded
-        self._ident = None              # identifiability on the last fitted iteration's surfaces
+        self._ill = ""                  # why the last fitted iteration's surfaces are ill-conditioned ("" if not)
+        self._weak = None               # ... and the parameters on their weakest direction (a mask)
         self._ending = False            # a stop was decided without an end-game
 
     @classmethod
@@ -168,11 +168,12 @@ class SRSM(SurfaceStrategy):
         if not self.eg.iterations or it.model is None:
             return
         space = self.space
-        self._ident = surface_identifiability(self.ctx.composite, it.model, it.x_opt, space.names, space.lower,
-                                              space.upper, determined_width=self.eg.determined_width)
-        why = self._ill_conditioned()
-        if why:
-            it.message += f"; {why}"
+        ident = surface_identifiability(self.ctx.composite, it.model, it.x_opt, space.names, space.lower,
+                                        space.upper, determined_width=self.eg.determined_width)
+        self._ill = self._ill_conditioned(ident)
+        self._weak = np.abs(ident["weakest_direction"].to_numpy(float)) >= WEAK_LOADING if self._ill else None
+        if self._ill:
+            it.message += f"; {self._ill}"
 
     def stop_after(self, k, within, behind, design_change, objective_change):
         self._track_best()
@@ -190,7 +191,6 @@ class SRSM(SurfaceStrategy):
         if k < self.G:                      # the global phase keeps the whole space
             return self.space.full, None
         dr, space = self.st.domain_reduction, self.space
-        full = space.upper - space.lower
         if self._eg_from is not None:
             region, self.r_prev = self._end_game_region(region, x_opt)
             if k == self.n_iterations():
@@ -199,7 +199,7 @@ class SRSM(SurfaceStrategy):
             return region, None
         region, mv = next_region(space, x_prev, x_opt, self.r_prev, self.d_prev, gamma_pan=dr.gamma_pan,
                                  gamma_osc=dr.gamma_osc, eta=dr.eta, min_range=dr.min_range, boundary=dr.boundary)
-        K, reason = self.st.iterations, ""
+        K, reason, full = self.st.iterations, "", space.upper - space.lower
         if k == K < self.n_iterations():                # the iteration limit, with an end-game after it
             reason = f"reached the iteration limit ({K})"
         elif k < K and np.all(mv.range <= dr.min_range * full * (1 + 1e-9)) \
@@ -227,8 +227,9 @@ class SRSM(SurfaceStrategy):
         self._eg_best = best
         self._eg_stale = 0 if improved else self._eg_stale + 1
 
-    def _ill_conditioned(self) -> str:
-        t = self._ident
+    def _ill_conditioned(self, t) -> str:
+        """Why the identifiability table ``t`` of an iteration's surfaces says they are
+        ill-conditioned, or "" (also without a table: no curve_mse term)."""
         if t is None:
             return ""
         loose = [n for n, d in zip(self.space.names, t["determined"]) if not d]
@@ -244,7 +245,7 @@ class SRSM(SurfaceStrategy):
         """At a stop for ``reason``: whether the study is unfinished, and so starts its end-game."""
         if not self.eg.iterations or self._eg_from is not None or self._ending:
             return False
-        why = self._ill_conditioned() or (f"the best objective improved within the last {self.eg.patience} "
+        why = self._ill or (f"the best objective improved within the last {self.eg.patience} "
                                           "iterations" if self._eg_stale < self.eg.patience else "")
         if not why:
             self._ending = True          # the study stops here: its last verification starts nothing
@@ -258,8 +259,5 @@ class SRSM(SurfaceStrategy):
     def _end_game_region(self, region, x_opt):
         """The next region in the end-game (:func:`~.domain_reduction.end_game_range`)."""
         dr, space = self.st.domain_reduction, self.space
-        keep = None
-        if self._ident is not None and self._ill_conditioned():
-            keep = np.abs(self._ident["weakest_direction"].to_numpy(float)) >= WEAK_LOADING
-        r = end_game_range(space, region, x_opt, self.r_prev, eta=dr.eta, min_range=dr.min_range, keep=keep)
+        r = end_game_range(space, region, x_opt, self.r_prev, eta=dr.eta, min_range=dr.min_range, keep=self._weak)
         return space.region_around(x_opt, r, dr.boundary), r

@@ -19,3 +19,7 @@ def __getattr__(name):
 
 
 __all__ = sorted(_API | {"metrics", "__version__"})
+
+
+def __dir__():
+    return __all__

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import pandas as pd
@@ -14,6 +14,7 @@ from .errors import NeckoptError, StudyFailed
 from .report import write_report
 from .results import Best, Results, open_results, write_views
 from .fileio import write_atomic
+from .progress import StudyLog
 from .store import Store
 from .strategy import Context
 from .strategy.context import close_workers, workers
@@ -29,10 +30,20 @@ class StudyResult:
     summary: dict
     failed: bool = False
     retried: tuple[int, ...] = ()     # stored failed runs run again (``retry_failed``)
+    study: Study | None = field(default=None, repr=False)
 
     @property
     def stop_reason(self) -> str:
         return self.summary.get("stop_reason", "")
+
+    def _repr_html_(self) -> str:
+        """The report's results card, for notebooks."""
+        from .report.card import results_card, study_card
+        ci = self.output / "confidence.csv"
+        confidence = pd.read_csv(ci) if ci.exists() else None
+        if self.study is not None:
+            return study_card(self.study, self.summary, confidence, self.runs)
+        return results_card(self.summary, confidence=confidence, runs=self.runs)
 
 
 def default_output(study: Study) -> Path:
@@ -41,37 +52,49 @@ def default_output(study: Study) -> Path:
 
 def run_study(path, output=None, resume: bool = False, jobs: int | None = None, progress=None,
               backend: str | None = None, retry_failed: bool = False) -> StudyResult:
-    """Run (or with ``resume`` continue) the study in ``path``; results go to ``output``
+    """Run (or with ``resume`` continue) the study ``path`` — a study file, a mapping with a
+    study file's keys (relative file names resolve against the working folder) or a
+    :class:`~neckopt.study.Study` from :func:`load_study`; results go to ``output``
     (default ``results/<name>/``); ``jobs`` and ``backend`` override the study's execution.
+    ``progress``: a callable receiving the progress events, or ``True`` for a ``tqdm.auto`` bar.
     ``retry_failed`` (with ``resume``) runs the stored failed and timed-out runs again where the
     replay meets them, e.g. after ``execution.timeout`` was raised; from the first that now
     succeeds the study may take another path (the runs of the old one stay in ``runs.csv``)."""
     if retry_failed and not resume:
         raise NeckoptError("retrying failed runs continues a stored study; add --resume")
+    if progress is True:                     # a tqdm.auto bar: a widget in a notebook
+        from .progress import AutoBar
+        bar = AutoBar()
+        try:
+            return run_study(path, output, resume, jobs, bar, backend, retry_failed)
+        finally:
+            bar.close()
     study = load_study(path).with_execution(jobs=jobs, backend=backend)
     out = Path(output) if output is not None else default_output(study)
     store = Store(out)
-    state = "interrupted"
+    state, reason, log = "interrupted", "interrupted", None
     evs, exs = {}, {}
     try:
         _claim(store, study, out, resume)
+        log = StudyLog(out, study, resume=resume)
         if retry_failed:
             store.drop_iterations_after(0)  # the replay may leave the stored path; it writes them again
         write_atomic(out / "study.yaml", study_as_run(study))
         if not study.spec.analysis.report:      # an earlier session's report would not match these runs
             (out / "report.html").unlink(missing_ok=True)
         evs, exs = workers(study, out)
-        ctx = Context(study, store, evs, exs, progress=_with_views(progress, out, store, study),
+        ctx = Context(study, store, evs, exs, progress=_with_views(_logged(log, progress), out, store, study),
                       retry_failed=retry_failed)
         try:
             outcome = strategy.run(ctx)
         except StudyFailed as exc:           # recorded: the runs so far, the reason; then the message
             store.set_meta(state="failed", stop_reason=str(exc))
             write_views(out, store, study)
-            state = "failed"
+            state, reason = "failed", str(exc)
             raise
         store.drop_iterations_after(store.last_iteration)
         state = "failed" if outcome.failed else "finished"
+        reason = outcome.stop_reason
         store.set_meta(state=state, stop_reason=outcome.stop_reason)
         _analysis_and_report(ctx, out, write_views(out, store, study), report=study.spec.analysis.report)
     finally:
@@ -80,10 +103,12 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
             store.set_meta(state="interrupted", stop_reason="interrupted")
             write_views(out, store, study)
         store.close()
+        if log is not None:
+            log.close(state, reason)
     res = open_results(out)
     try:
         return StudyResult(out, res.best, res.runs, res.iterations, res.summary, failed=state == "failed",
-                           retried=tuple(ctx.retried))
+                           retried=tuple(ctx.retried), study=study)
     finally:
         res.close()
 
@@ -246,6 +271,15 @@ def _check_run_folders(out: Path, fresh: bool):
                                "here, or give another --output")
 
 
+def _logged(log, progress):
+    """The progress handler that also writes ``neckopt.log``."""
+    def handler(event):
+        log(event)
+        if progress is not None:
+            progress(event)
+    return handler
+
+
 def _with_views(progress, out, store, study):
     last = None        # monotonic time of the last partial report
 
@@ -262,12 +296,31 @@ def _with_views(progress, out, store, study):
     return handler
 
 
+def _strategy_keys_read(strategy) -> set:
+    """The strategy keys the chosen strategy, design and metamodel optimiser read."""
+    from .doe import DESIGNS
+    from .optimize import OPTIMIZERS
+    from .strategy.base import STRATEGIES
+    keys = set(STRATEGIES.get(strategy.type).uses) | {"type", "iterations", "tolerance"}
+    blocks = {p.options_key for _, p in DESIGNS.items() if p.options_key} | \
+        {b for _, p in OPTIMIZERS.items() for b in p.option_blocks()}
+    chosen = set()
+    if getattr(strategy, "design", None) in DESIGNS.names():
+        chosen |= {DESIGNS.get(strategy.design).options_key}
+    if getattr(strategy, "optimizer", None) in OPTIMIZERS.names():
+        chosen |= set(OPTIMIZERS.get(strategy.optimizer).option_blocks())
+    return {k for k in keys if k not in blocks or k in chosen}
+
+
 def study_as_run(study: Study) -> str:
     """The study with resolved file paths and its seed, as YAML."""
     data = study.spec.model_dump(mode="json", by_alias=True, exclude_none=True)
     for t in data.get("targets", {}).values():
         t["file"] = str((study.base_dir / t["file"]).resolve())
     st = data.get("strategy", {})
+    read = _strategy_keys_read(study.spec.strategy)
+    default = type(study.spec.strategy)().model_dump(mode="json", by_alias=True, exclude_none=True)
+    data["strategy"] = st = {k: v for k, v in st.items() if k in read or v != default.get(k)}   # what applies
     if "points_file" in st:
         st["points_file"] = str((study.base_dir / st["points_file"]).resolve())
     head = f"# the study as run by neckopt; source: {study.path}\n"

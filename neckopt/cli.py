@@ -39,6 +39,7 @@ def _parser():
     r.add_argument("--backend", choices=["local", "dask", "slurm"], help="where runs execute (overrides execution.backend)")
     r.add_argument("--dry-run", action="store_true", help="show the first design (and the Slurm job script); run nothing")
     r.add_argument("--quiet", "-q", action="store_true", help="print only the result")
+    r.add_argument("--verbose", "-v", action="store_true", help="a line per finished run (id, status, seconds, objective)")
     c = sub.add_parser("check", help="validate a study file without running it (no code of the study runs)")
     c.add_argument("study")
     c.add_argument("--trial", action="store_true",
@@ -68,6 +69,17 @@ def _parser():
     ch = sub.add_parser("channels", help="list an evaluator's channels and scalars with units")
     ch.add_argument("evaluator", choices=["headneck"])
     ch.add_argument("--model", default="female50", choices=["female50", "male50"])
+    sv = sub.add_parser("serve", help="a live view of a study's output folder on 127.0.0.1 (while it runs, or after)")
+    sv.add_argument("folder")
+    sv.add_argument("--port", type=int, default=8765, help="port on 127.0.0.1 (default 8765; 0: any free one)")
+    ex = sub.add_parser("export", help="write an output folder's runs for other tools (optuna)")
+    ex.add_argument("folder")
+    ex.add_argument("--optuna", required=True, metavar="URL",
+                    help="an optuna storage URL, e.g. sqlite:///study.db (optuna-dashboard sqlite:///study.db shows it)")
+    ex.add_argument("--study-name", help="the optuna study's name (default: the study's)")
+    v = sub.add_parser("validate", help="the head-neck model's validation protocol: calibration and "
+                       "validation cases, scores per channel (docs/validation.md)")
+    v.add_argument("--output", "-o", help="also write the rows as CSV")
     return p
 
 
@@ -116,7 +128,7 @@ def _run(args) -> int:
         from .api import dry_run
         print(dry_run(args.study, jobs=args.jobs, backend=args.backend))
         return EXIT_OK
-    show = _Progress(enabled=not args.quiet)
+    show = _Progress(enabled=not args.quiet, verbose=args.verbose)
     try:
         res = run_study(args.study, output=args.output, resume=args.resume, jobs=args.jobs, progress=show,
                         backend=args.backend, retry_failed=args.retry_failed)
@@ -230,19 +242,62 @@ def _channels(args) -> int:
     return EXIT_OK
 
 
-_COMMANDS = {"channels": _channels, "run": _run, "check": _check, "report": _report, "rate": _rate, "sensitivity": _sensitivity,
+def _serve(args) -> int:
+    from .report.live import server
+    httpd = server(args.folder, args.port)
+    print(f"live view of {args.folder}: http://127.0.0.1:{httpd.server_address[1]}/ (Ctrl-C stops it)", flush=True)
+    try:
+        httpd.serve_forever()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        httpd.server_close()
+    return EXIT_OK
+
+
+def _export(args) -> int:
+    from .export import to_optuna
+    study = to_optuna(args.folder, args.optuna, args.study_name)
+    print(f"{len(study.trials)} runs written to {args.optuna} as optuna study {study.study_name!r}")
+    return EXIT_OK
+
+
+def _validate(args) -> int:
+    from .headneck import protocol
+    rows = protocol.run()
+    print(protocol.markdown(rows))
+    if args.output:
+        from .fileio import write_atomic
+        write_atomic(args.output, __import__("pandas").DataFrame(rows).to_csv(index=False))
+        print(f"written: {args.output}")
+    bad = protocol.failures(rows)
+    for r in bad:
+        print(f"neckopt: {r['case']}: {r['channel']}: {r['value']:.0%} inside, below {protocol.PASS_INSIDE:.0%}",
+              file=sys.stderr)
+    return EXIT_FAILED if bad else EXIT_OK
+
+
+_COMMANDS = {"serve": _serve, "export": _export, "validate": _validate, "channels": _channels, "run": _run, "check": _check, "report": _report, "rate": _rate, "sensitivity": _sensitivity,
              "schema": _schema, "bench": _bench}
 
 
 class _Progress:
-    """A tqdm bar on a terminal; plain lines (one per iteration) otherwise."""
+    """On a terminal, a tqdm bar over the iterations (with its total and a time estimate) and the
+    line of every finished iteration above it; elsewhere (a batch job) the iteration lines and a
+    heartbeat line every few minutes while runs are in flight.  ``verbose``: a line per run."""
 
-    def __init__(self, enabled=True):
-        self.enabled = enabled
+    HEARTBEAT_S = 300.0
+
+    def __init__(self, enabled=True, verbose=False):
+        from .progress import Tally
+        self.enabled, self.verbose = enabled, verbose
         self.tty = sys.stderr.isatty()
         self.bar = None
-        self.runs = self.failed = 0
-        self.best = float("inf")
+        self.tally = Tally()
+        self.heartbeat = None
+        if enabled and not self.tty:
+            from .progress import Heartbeat
+            self.heartbeat = Heartbeat(self.tally, self._print, self.HEARTBEAT_S)
 
     def __call__(self, ev):
         if not self.enabled:
@@ -251,41 +306,41 @@ class _Progress:
             self._show(ev)
         except BrokenPipeError:        # `neckopt run … 2>&1 | head`: stop showing, keep running
             self.enabled, self.bar = False, None
+            self.close()
             _discard(sys.stderr)
 
+    def _print(self, line):
+        if self.bar is not None:
+            self.bar.write(line, file=sys.stderr)
+        else:
+            print(line, file=sys.stderr, flush=True)
+        if self.heartbeat is not None:
+            self.heartbeat.touched()
+
     def _show(self, ev):
+        from .progress import lines_of
+        self.tally.update(ev)
         kind = ev.get("event")
-        if kind == "run":
-            self.runs += 1
-            self.failed += ev["status"] != "ok"
-            if ev["status"] == "ok" and ev["violation"] <= 1e-6:     # best feasible so far
-                self.best = min(self.best, ev["objective"])
-            if self.bar is not None:
-                self.bar.update(1)
-                self.bar.set_postfix_str(f"failed {self.failed}, best {self.best:.4g}")
-        elif kind == "iteration" and self.tty:
+        if kind == "iteration" and self.tty:
             from tqdm import tqdm
             if self.bar is None:
-                self.bar = tqdm(desc="runs", unit="run", file=sys.stderr, dynamic_ncols=True)
+                self.bar = tqdm(total=ev["of"], desc="iterations", unit="it", file=sys.stderr, dynamic_ncols=True)
+            self.bar.total = ev["of"]
             self.bar.set_description(f"iteration {ev['iteration']}/{ev['of']}")
-        elif kind == "end_game":
-            line = f"iteration {ev['iteration']}: {ev['note']}"
-            if self.bar is not None:
-                self.bar.write(line, file=sys.stderr)
-            else:
-                print(line, file=sys.stderr, flush=True)
-        elif kind == "iteration_done" and not self.tty and "hypervolume" in ev:     # several objectives
-            print(f"iteration {ev['iteration']}: runs {self.runs} ({self.failed} failed); {ev['note']}",
-                  file=sys.stderr, flush=True)
-        elif kind == "iteration_done" and not self.tty:
-            print(f"iteration {ev['iteration']}: runs {self.runs} ({self.failed} failed), predicted "
-                  f"{ev['predicted']:.4g}, computed {ev['computed']:.4g}, best {self.best:.4g}, "
-                  f"design change {ev['design_change']:.3g}" + (f"; {ev['note']}" if ev.get("note") else ""),
-                  file=sys.stderr, flush=True)
+        for line in lines_of(ev, self.tally, runs=self.verbose):
+            self._print(line)
+        if self.bar is not None:
+            if kind == "iteration_done":
+                self.bar.update(1)
+            if kind in ("run", "iteration_done"):
+                self.bar.set_postfix_str(f"runs {self.tally.runs}, failed {self.tally.failed}, "
+                                         f"best {self.tally.best:.4g}")
 
     def close(self):
         if self.bar is not None:
             self.bar.close()
+        if self.heartbeat is not None:
+            self.heartbeat.stop()
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,7 +1,7 @@
 """Polynomial term sets of LS-OPT's response surfaces, shared by the D-optimal design and the fits.
 
 A term set is an integer exponent matrix ``E`` (p terms x n variables); term ``j`` at ``z`` is
-``prod_i z_i ** E[j, i]``.  Term counts (lsopt-methods.md §1.6): linear ``n+1``; elliptic
+``prod_i z_i ** E[j, i]``.  Term counts (docs/reference/lsopt-methods.md §1.6): linear ``n+1``; elliptic
 (linear + pure squares) ``2n+1``; interaction (linear + cross terms) ``1+n+n(n-1)/2``;
 quadratic ``(n+1)(n+2)/2``.
 """

@@ -36,3 +36,28 @@ def test_every_example_of_the_plugin_guide_runs_and_its_plugin_works_in_a_study(
         """)
     r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert r.returncode == 0 and r.stdout.startswith("ok"), r.stderr
+
+
+def test_the_validation_page_shows_what_neckopt_validate_prints(capsys):
+    """docs/validation.md's score table is the output of ``neckopt validate``, to the digit."""
+    from neckopt.cli import main
+    assert main(["validate"]) == 0
+    printed = capsys.readouterr().out.strip()
+    page = (DOCS / "validation.md").read_text()
+    shown = page.split("    neckopt validate\n\n", 1)[1].split("\n\n", 1)[0].strip()
+    assert shown == printed
+    assert "| validation |" in printed and "| calibration |" in printed
+
+
+def test_the_keyword_reference_is_what_the_schema_says():
+    """docs/keywords.md is generated from the study schema; regenerate it with
+    ``python -m neckopt.study.keywords > docs/keywords.md`` after changing a key."""
+    from neckopt.study import keywords
+    assert (DOCS / "keywords.md").read_text() == keywords.markdown(), \
+        "docs/keywords.md is out of date: python -m neckopt.study.keywords > docs/keywords.md"
+
+
+def test_every_study_key_has_a_one_line_meaning():
+    from neckopt.study import json_schema, keywords
+    missing = [key for key, _, _, meaning in keywords.rows(json_schema()) if not meaning]
+    assert not missing, missing

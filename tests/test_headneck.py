@@ -234,7 +234,7 @@ def test_active_female_58_kmh_is_plausible(sled_runs):
 def test_active_female_58_kmh_shows_the_s_shape(sled_runs):
     """Sato 2014's female S-shape as the spec defines it (check 8).  The preset is calibrated on
     it (studies/validation/sato2014-s-shape.yaml), so this checks that the shipped numbers still
-    give it, by a margin (1.6°) that step halving and 5 % parameter changes keep above 1°."""
+    give it, by a margin (1.7°) that step halving and 5 % parameter changes keep above 1°."""
     r = sled_runs[1]
     h = r.histories
     i = np.argmin(h["oc_x_rel_t1"][1])                 # peak retraction of C0–C1
@@ -326,13 +326,74 @@ def test_vertebral_rotations_relative_to_t1_are_the_differences_of_the_absolute_
 
 
 # plumbing ------------------------------------------------------------------------------------
-def test_joint_laws_reproduce_the_cadaver_data():
-    for lv in joints.LEVELS:
-        p = joints.parameters("male50")[joints.LEVELS.index(lv)]
-        for direction, sign in (("flexion", -1), ("extension", 1)):
-            M, R = joints.quasi_static_targets(lv, direction)
-            model_rot = [abs(_deflection(sign * m, p)) for m in M]
-            assert np.max(np.abs(np.rad2deg(np.array(model_rot) - R))) < 1.6, (lv, direction)
+def _shipped_joints(model_name="male50"):
+    """The joint parameters a study gets when it says nothing about the joints."""
+    return model.joint_parameters(model.validate({"type": "headneck", "model": model_name}))
+
+
+def _rotations_deg(level, moments, direction, jp):
+    p = jp[joints.LEVELS.index(level)]
+    sign = -1 if direction == "flexion" else 1
+    return np.rad2deg([abs(_deflection(sign * m, p)) for m in moments])
+
+
+@pytest.mark.parametrize("direction", ["flexion", "extension"])
+def test_shipped_joints_match_panjabi_2001_per_level(direction):
+    """Panjabi's rotations (from the neutral-zone centre, to 1 N m) at every level C2–C3 … C6–C7
+    within 1°; C0–C1 and C1–C2 share their O–C2 rotation as Panjabi's levels do."""
+    jp = _shipped_joints()
+    for lv in ("c2c3", "c3c4", "c4c5", "c5c6", "c6c7"):
+        m, r = joints._panjabi(lv, direction)
+        assert np.abs(_rotations_deg(lv, m, direction, jp) - r).max() < 1.0, lv
+    share = [np.interp(1.0, *joints._panjabi(lv, direction)) for lv in joints.UPPER]
+    model_share = [_rotations_deg(lv, [1.0], direction, jp)[0] for lv in joints.UPPER]
+    assert model_share[0] / sum(model_share) == pytest.approx(share[0] / sum(share), abs=0.05)
+
+
+@pytest.mark.parametrize("direction", ["flexion", "extension"])
+def test_shipped_joints_lie_in_nightingale_2007_corridors(direction):
+    """At 0.5 … 3.5 N m, O–C2 (C0–C1 plus C1–C2 in series), C4–C5 and C6–C7 rotate inside the
+    published corridor of their segment."""
+    jp = _shipped_joints()
+    moments = np.arange(0.5, 3.51, 0.5)
+    for segment, levels in (("OC2", joints.UPPER), ("C45", ("c4c5",)), ("C67", ("c6c7",))):
+        rot = sum(_rotations_deg(lv, moments, direction, jp) for lv in levels)
+        lo = np.interp(moments, *joints.nightingale(segment, direction, "L"))
+        hi = np.interp(moments, *joints.nightingale(segment, direction, "U"))
+        lo, hi = np.minimum(lo, hi), np.maximum(lo, hi)
+        assert ((rot >= lo - 0.3) & (rot <= hi + 0.3)).all(), (segment, rot, lo, hi)
+
+
+def test_joint_moments_stay_below_the_failure_moments_beyond_the_data():
+    """Beyond 3.5 N m the law rises, tangent-continuous, towards the segment's failure moment, nears
+    it within half the level's range of motion and never passes it; its energy is the integral of
+    its moment; the female joints are 0.8 × male."""
+    male, female = _shipped_joints(), _shipped_joints("female50")
+    for i, lv in enumerate(joints.LEVELS):
+        p = male[i]
+        for sign, js, jd, jf in ((1, _kernel.JSE, _kernel.JDE, _kernel.JLE), (-1, _kernel.JSF, _kernel.JDF, _kernel.JLF)):
+            d = sign * np.linspace(0.0, 1.5, 301)
+            m = np.array([-sign * _kernel.joint_moment(x, p)[0] for x in d])
+            assert np.all(np.diff(m) >= 0) and m.max() <= p[jf]        # rising, bounded
+            assert np.all(np.diff(m[np.abs(d) < 2 * p[jd]]) > 0)
+            assert m[-1] > 0.95 * p[jf]                                  # and reaches it,
+            x90 = np.abs(d[np.argmax(m >= 0.9 * p[jf])])                 # within half the ROM
+            assert x90 <= p[jd] + 0.5 * np.deg2rad(joints.RANGE_OF_MOTION[lv]) + 1e-2
+            dt = p[jd]
+            k_in, k_out = (_kernel.joint_moment(sign * (dt + e), p)[1] for e in (-1e-7, 1e-7))
+            assert k_in == pytest.approx(k_out, rel=1e-4)               # no kink at the data's end
+            for x in (0.5 * dt, 1.5 * dt, 3 * dt):
+                e1, e0 = _kernel.joint_energy(sign * (x + 1e-6), p), _kernel.joint_energy(sign * (x - 1e-6), p)
+                assert (e1 - e0) / 2e-6 == pytest.approx(-sign * _kernel.joint_moment(sign * x, p)[0], rel=1e-5)
+            x = sign * 0.5
+            assert _kernel.joint_moment(x, female[i])[0] == pytest.approx(0.8 * _kernel.joint_moment(x, p)[0], rel=1e-9)
+
+
+def test_joint_damping_is_hyoids_ratio_to_the_stiffness_at_neutral():
+    p = _shipped_joints()
+    for i, lv in enumerate(joints.LEVELS):
+        k0 = 0.5 * (_kernel.joint_moment(1e-7, p[i])[1] + _kernel.joint_moment(-1e-7, p[i])[1])
+        assert p[i, _kernel.JC] == pytest.approx(0.1 * k0, rel=1e-4)
 
 
 def _deflection(moment, p):
@@ -394,3 +455,48 @@ def test_head_restraint_contact_limits_extension_and_ends_the_nic_window():
     assert 0 < s["hr_contact_start"] < s["hr_contact_end"] <= 0.3
     assert s["head_rot_max"] < 0.7 * free.scalars["head_rot_max"]
     assert -free.histories["head_cg_x_rel_t1"][1].min() > 0.0563      # without it the head passes the plane
+
+
+def test_joint_forces_carry_the_weight_above_at_rest():
+    """With no pulse and no muscles, the balanced posture is static: each joint's pin carries the
+    weight of the bodies above it, whatever its split into shear and axial force."""
+    settings = {"model": "male50", "pulse": {"type": "none"}, "duration": 0.01, "muscles": {"enabled": False}}
+    geo = model._geometry(model.validate({"type": "headneck", **settings}))
+    r = simulate(settings)[0]
+    for j, lv in enumerate(joints.LEVELS):
+        shear, axial = r.histories[f"{lv}_shear_force"][1], r.histories[f"{lv}_axial_force"][1]
+        weight = geo["m"][j + 1:].sum() * model.G
+        np.testing.assert_allclose(np.hypot(shear, axial), weight, rtol=1e-6)
+        assert axial.min() > 0.8 * weight                      # mostly compression
+
+
+def _pin_forces_numpy(geo, raw, pulse, g):
+    """The same Newton's law as _kernel.pin_forces, summed with the _Chain's kinematics."""
+    chain = model._Chain(geo, raw, np.stack([pulse["ab_x"], pulse["ab_z"]], axis=1).astype(float))
+    R = np.zeros((8, len(raw), 2))
+    for k in range(1, 9):
+        _, _, acc = chain.point(k, geo["cg"][k])
+        R[:k] += geo["m"][k] * (acc + np.array([0.0, g]))
+    R[7, :, 0] -= raw[:, 27]
+    ne = len(geo["l0"])
+    for e in range(ne):
+        pa, _, _ = chain.point(geo["body_a"][e], geo["da"][e])
+        pb, _, _ = chain.point(geo["body_b"][e], geo["db"][e])
+        u = (pa - pb) / np.linalg.norm(pa - pb, axis=1, keepdims=True)
+        R[geo["body_a"][e]:geo["body_b"][e]] -= raw[:, [_kernel.RAW_FIXED + ne + e]] * u
+    ax = np.stack([chain.rot(geo["L"][j], j) for j in range(8)])
+    ax /= np.linalg.norm(ax, axis=2, keepdims=True)
+    return (R[..., 0] * ax[..., 1] - R[..., 1] * ax[..., 0]).T, (R * ax).sum(2).T
+
+
+def test_pin_forces_match_newtons_law_summed_another_way():
+    """Muscles pulling, the head on its restraint: the compiled pin forces equal the same law
+    summed from the chain's kinematics in numpy."""
+    s, geo, cap = _raw({"preset": "apf_pde", "pulse": SLED_58, "duration": 0.2, "head_restraint": {"distance": 0.03}})
+    raw = cap["raw"]
+    assert raw[:, 27].max() > 10                                   # the restraint pushes
+    pulse = model._pulse(s, None, cap["t"])
+    shear, axial = model.joint_forces(geo, raw, pulse)
+    ref_shear, ref_axial = _pin_forces_numpy(geo, raw, pulse, model.G)
+    np.testing.assert_allclose(shear, ref_shear, atol=1e-9)
+    np.testing.assert_allclose(axial, ref_axial, atol=1e-9)

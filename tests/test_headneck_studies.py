@@ -42,12 +42,23 @@ def test_six_parameter_twin_writes_the_correlation_matrix(tmp_path):
 
 
 @pytest.mark.slow
-def test_pmhs_calibration_study_recovers_the_shipped_defaults(tmp_path):
-    from neckopt.headneck.settings import Joints
+def test_a_fit_to_the_pmhs_case_moves_the_joints_but_not_into_the_corridors(tmp_path):
+    """docs/validation.md: fitting the joint scales to the Stemper mid-lines gives stiffness
+    1.79 ×, damping 0.52 ×, the failure reach at its lower bound — and no more of the curves inside
+    the corridors than the shipped, unfitted joints (scales 1)."""
+    from neckopt.headneck import validation
+    from neckopt.headneck.model import simulate
     res = neckopt.run_study(STUDIES / "validation" / "stemper2004-1.8ms.yaml", output=tmp_path / "out")
     best = res.best.parameters
-    assert best["damping_scale"] == pytest.approx(Joints().damping_scale, abs=0.02)
-    assert best["stiffness_scale"] == pytest.approx(Joints().stiffness_scale, abs=0.05)
+    assert best["stiffness_scale"] == pytest.approx(1.79, abs=0.05)
+    assert best["damping_scale"] == pytest.approx(0.52, abs=0.05)
+    assert best["failure_reach"] == pytest.approx(0.25, abs=0.01)
+
+    def worst_inside(joints):
+        r = simulate(validation.settings(joints=joints))[0]
+        return min(v["inside"] for v in validation.evaluate(r.histories).values())
+    fitted = worst_inside({k: float(v) for k, v in best.items()})
+    assert 0.70 <= fitted <= worst_inside({}) + 0.01
 
 
 @pytest.mark.slow

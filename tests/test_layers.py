@@ -8,14 +8,14 @@ PACKAGE = Path(__file__).resolve().parents[1] / "neckopt"
 #: stage of a module (the first matching prefix); a module may import its own stage and below
 STAGES = [
     (0, ("errors", "fileio", "registry", "placeholders", "space", "terms", "metrics", "expressions", "examples",
-         "__init__")),
+         "progress", "__init__")),
     (1, ("surrogate", "doe", "optimize", "evaluators", "execution", "headneck", "responses")),
     (2, ("objectives",)),
     (3, ("study",)),
     (4, ("store",)),
     (5, ("strategy",)),
     (6, ("results", "analysis")),
-    (7, ("report",)),
+    (7, ("report", "export")),
     (8, ("api", "bench", "cli", "__main__")),
 ]
 TOP = {"__init__", "__main__"}    # the package's face imports the API; a module imports only its __version__

@@ -12,7 +12,8 @@ from conftest import STUDIES, run_cli, variant
 from neckopt.report.browser import inspect
 
 SECTIONS = ["Summary", "Optimisation history", "Parameters and region of interest", "Iterations",
-            "Metamodel accuracy", "Curves against the targets", "Pearson correlation", "Spearman correlation",
+            "Metamodel accuracy", "Scatter matrix of parameters and responses", "Response surface over two parameters",
+            "Curves against the targets", "Pearson correlation", "Spearman correlation",
             "ANOVA of the final linear surfaces", "Global sensitivity (Sobol indices on the final metamodels)",
             "Confidence intervals of the identified parameters", "Identifiability of the parameters",
             "Ratings of the best run (CORA, ISO/TS 18571)",
@@ -30,7 +31,8 @@ def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp
     page = inspect(out / "report.html")
     assert page["titles"] == SECTIONS and page["sections"] == len(SECTIONS)
     ok, total = page["images"]
-    assert ok == total >= 9 and page["resources"] == 0 and not page["partial"]
+    assert ok == total >= 7 and page["resources"] == 0 and not page["partial"]
+    assert page["hover"] >= 20                          # every point of the scatter plots names its run
     assert (out / "report.png").stat().st_size > 50_000
     for stem in ("history", "parameters", "accuracy", "fit_history", "curves", "anova", "correlation_pearson"):
         for ext in ("png", "pdf", "svg"):
@@ -59,3 +61,41 @@ def test_report_of_a_study_killed_mid_iteration_renders_and_says_it_is_partial(t
     assert {"Summary", "Optimisation history", "Iterations", "Failed runs"} <= set(page["titles"])
     ok, total = page["images"]
     assert ok == total >= 1 and page["resources"] == 0
+
+
+@pytest.mark.slow
+def test_the_live_view_shows_a_running_study_read_only_in_headless_chromium(tmp_path):
+    import threading
+    import urllib.error
+    import urllib.request
+
+    from neckopt.report.live import server
+    study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-live", analysis__report=True,
+                    evaluator__options={"delay": 0.3})
+    out = tmp_path / "out"
+    p = subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out)],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    httpd = None
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and not (out / "report.html").exists():   # after iteration 1
+            time.sleep(0.1)
+        httpd = server(out, 0)
+        threading.Thread(target=httpd.serve_forever, daemon=True).start()
+        url = f"http://127.0.0.1:{httpd.server_address[1]}/"
+        page = inspect(url, screenshot=tmp_path / "live.png", height=2500)
+        assert p.poll() is None                                    # still running while it was viewed
+        assert {"Summary", "Latest runs", "Optimisation history", "Iterations", "Failed runs"} <= set(page["titles"]), page["titles"]
+        ok, total = page["images"]
+        assert ok == total >= 1 and page["resources"] == 0 and (tmp_path / "live.png").stat().st_size > 20_000
+        text = urllib.request.urlopen(url).read().decode()
+        assert "Live view of" in text and "http-equiv='refresh'" in text
+        with pytest.raises(urllib.error.HTTPError) as refused:
+            urllib.request.urlopen(urllib.request.Request(url, data=b"x", method="POST"))
+        assert refused.value.code == 405
+    finally:
+        p.kill()
+        p.wait()
+        if httpd is not None:
+            httpd.shutdown()
+            httpd.server_close()

@@ -225,3 +225,21 @@ def test_an_impossible_simulation_length_is_an_error_of_its_line(tmp_path, capsy
     assert main(["check", str(p)]) == 2
     err = capsys.readouterr().err
     assert "evaluator.duration" in err and "less than or equal to 60" in err and "Traceback" not in err, err
+
+
+def test_check_reports_every_kind_of_mistake_in_one_pass(tmp_path, capsys):
+    """Six typos of four kinds — schema (an unknown key, a bad value), a cross-reference, a
+    missing file and an import — come out of one `check`, each at its line, in file order."""
+    text = (BASE.replace("c:  {lower: 5.0, upper: 50.0, start: 20.0}", "c:  {lower: 5.0, upper: 50.0, strat: 20.0}")
+            .replace("oscillator:simulate", "oscillator:simulat")
+            .replace("file: target.csv", "file: no-such-target.csv")
+            .replace("{type: curve_mse, response: disp,", "{type: curve_mse, response: dips,")
+            .replace("iterations: 3", "iterations: ten") + "analysis: {confidance: 0.9}\n")
+    p = _write(tmp_path, text)
+    assert main(["check", str(p)]) == 2
+    err = capsys.readouterr().err.splitlines()
+    keys = [ln.split(": ")[1] for ln in err]
+    assert keys == ["parameters.c.strat", "evaluator.function", "targets.truth.file",
+                    "objective.terms[0].response", "strategy.iterations", "analysis.confidance"], err
+    lines = [int(ln.split(":")[1]) for ln in err]
+    assert lines == sorted(lines)

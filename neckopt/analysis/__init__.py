@@ -73,6 +73,10 @@ def analyze(ctx, folder, runs=None) -> dict:
                 ident = identifiability_table(ci, J, space.lower, space.upper)
                 write_atomic(folder / "identifiability.csv", ident.to_csv(index=False))
                 out["identifiability"] = ident
+        if surfaces is not None and not spec.multi_objective and len(names) >= 2:
+            best = best_run(ok)                           # a choice as its index, as the surfaces see it
+            if best is not None:
+                out["surface_map"] = surface_map(ctx, surfaces, region, np.array([best[n] for n in names], float))
         sens = sobol_sensitivity(ctx, recs, region, surfaces)
         if sens is not None:
             write_atomic(folder / "sensitivity.csv", sens.to_csv(index=False))
@@ -136,6 +140,31 @@ def _final_surfaces(ctx, recs, region):
         return fit_surfaces(ctx.spec.strategy.surface, X, scalars, curves, region, ctx.spec.seed)
     except ValueError:
         return None
+
+
+def surface_map(ctx, surfaces, region, x_best, n: int = 41) -> dict:
+    """The objective of the final metamodel over the two parameters it varies most along (one at
+    a time through the best run, over the final region), the others at the best run's values:
+    ``{"names": (a, b), "x", "y", "z"}`` on an ``n`` × ``n`` grid (LS-OPT Viewer's surface plot)."""
+    model = ctx.composite.surrogate(*surfaces)
+    groups = [("objective", 1.0, [t.name for t in ctx.composite.terms])]
+    lo, hi = np.asarray(region.lower, float), np.asarray(region.upper, float)
+    centre = np.clip(x_best, lo, hi)
+    swings = []
+    for i in range(len(lo)):
+        X = np.tile(centre, (n, 1))
+        X[:, i] = np.linspace(lo[i], hi[i], n)
+        f = model.objectives_many(X, groups)[:, 0]
+        swings.append(float(np.ptp(f)))
+    a, b = np.argsort(swings)[::-1][:2]
+    xa, xb = np.linspace(lo[a], hi[a], n), np.linspace(lo[b], hi[b], n)
+    A, B = np.meshgrid(xa, xb)
+    X = np.tile(centre, (A.size, 1))
+    X[:, a], X[:, b] = A.ravel(), B.ravel()
+    z = model.objectives_many(X, groups)[:, 0].reshape(A.shape)
+    names = ctx.space.names
+    return {"names": (names[a], names[b]), "x": xa, "y": xb, "z": z,
+            "fixed": {names[i]: float(centre[i]) for i in range(len(names)) if i not in (a, b)}}
 
 
 def sobol_sensitivity(ctx, recs=None, region=None, surfaces=None, n_base: int = 2048):

@@ -72,6 +72,8 @@ class SpaceFilling(Design):
 
 
 class FullFactorialOptions(Options):
+    """Options of the full factorial design (design: full_factorial)."""
+
     levels: int = Field(3, ge=2, le=11, description="levels per variable")
 
 

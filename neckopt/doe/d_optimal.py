@@ -1,6 +1,6 @@
 """D-optimal point selection by modified Fedorov exchange.
 
-Maximises ``log det(XᵀX)`` over a candidate set (lsopt-methods.md §2).  Swapping design point
+Maximises ``log det(XᵀX)`` over a candidate set (docs/reference/lsopt-methods.md §2).  Swapping design point
 ``x_i`` for candidate ``x_j`` multiplies the determinant by the Fedorov ratio
 ``(1 + d(x_j))(1 - d(x_i)) + d(x_i, x_j)²`` with ``d(x, y) = f(x)ᵀ M⁻¹ f(y)`` (Fedorov 1972); the
 modified exchange makes the best swap for each design point in turn (Cook & Nachtsheim 1980), and
@@ -21,9 +21,11 @@ from .base import Design, DesignError
 
 
 class DOptimalOptions(Options):
+    """Options of the D-optimal design (design: d_optimal)."""
+
     levels: int = Field(3, ge=2, le=11, description="levels per variable of the candidate grid")
     max_candidates: int = Field(5000, ge=10, le=1_000_000, description="above this, a space-filling candidate set is used")
-    restarts: int = Field(5, ge=1, le=1000)
+    restarts: int = Field(5, ge=1, le=1000, description="exchange searches from random starts; the best is kept")
 
 
 class DOptimal(Design):

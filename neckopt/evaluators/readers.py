@@ -330,8 +330,8 @@ def calculix_frd(path, node: int, block: str = "DISP", component: int = 1):
 # ---------------------------------------------------------------------------------- the registered readers
 class CSVExtract(ExtractOptions):
     reader: Literal["csv"]
-    time: str = "time"
-    column: str
+    time: str = Field("time", description="the time column")
+    column: str = Field(description="the column read as the history")
 
 
 @READERS.register("csv")
@@ -372,8 +372,8 @@ class StdoutFloatReader(Reader):
 
 class NodoutExtract(ExtractOptions):
     reader: Literal["lsdyna_nodout"]
-    file: str = "nodout"
-    node: int
+    file: str = Field("nodout", description="the ASCII nodout file")
+    node: int = Field(description="node id")
     component: str = Field(description="a column of nodout, e.g. x_disp, z_vel, y_rot, x_accl")
 
 
@@ -388,10 +388,10 @@ class NodoutReader(Reader):
 
 class RcforcExtract(ExtractOptions):
     reader: Literal["lsdyna_rcforc"]
-    file: str = "rcforc"
-    id: int
-    side: Literal["master", "slave"] = "master"
-    component: Literal["x", "y", "z", "mass", "resultant"] = "resultant"
+    file: str = Field("rcforc", description="the ASCII rcforc file")
+    id: int = Field(description="contact interface id")
+    side: Literal["master", "slave"] = Field("master", description="which side's force")
+    component: Literal["x", "y", "z", "mass", "resultant"] = Field("resultant", description="force component")
 
 
 @READERS.register("lsdyna_rcforc")
@@ -405,7 +405,7 @@ class RcforcReader(Reader):
 
 class GlstatExtract(ExtractOptions):
     reader: Literal["lsdyna_glstat"]
-    file: str = "glstat"
+    file: str = Field("glstat", description="the ASCII glstat file")
     quantity: str = Field(description="e.g. 'kinetic energy', 'internal energy', 'total energy'")
 
 
@@ -420,10 +420,10 @@ class GlstatReader(Reader):
 
 class BinoutExtract(ExtractOptions):
     reader: Literal["binout"]
-    file: str = "binout*"
+    file: str = Field("binout*", description="the binout file(s), a glob")
     category: str = Field(description="e.g. nodout, rcforc, glstat")
     variable: str = Field(description="e.g. x_displacement, x_force, kinetic_energy")
-    id: int | None = None
+    id: int | None = Field(None, description="the entity id (node, interface, ...); default the first")
 
 
 @READERS.register("binout")
@@ -455,8 +455,8 @@ class CalculixDatReader(Reader):
 class CalculixFrdExtract(ExtractOptions):
     reader: Literal["calculix_frd"]
     block: str = Field("DISP", description="nodal result block name, e.g. DISP, STRESS")
-    node: int
-    component: int = Field(1, ge=1)
+    node: int = Field(description="node id")
+    component: int = Field(1, ge=1, description="1-based component of the block (1: x)")
 
 
 @READERS.register("calculix_frd")

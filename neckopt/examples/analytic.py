@@ -1,5 +1,5 @@
 """Analytic benchmark functions with known optima (Virtual Library of Simulation Experiments,
-https://www.sfu.ca/~ssurjano/; lsopt-methods.md §7.2).  Plain ``f(x)`` versions take arrays;
+https://www.sfu.ca/~ssurjano/; docs/reference/lsopt-methods.md §7.2).  Plain ``f(x)`` versions take arrays;
 the study versions take a parameter dict ``{x1, x2, ...}`` and return ``{"scalars": {"f": ...}}``."""
 from __future__ import annotations
 
@@ -70,7 +70,7 @@ def sphere_centre(n: int) -> np.ndarray:
 
 
 def shifted_sphere_f(x):
-    """Σ (x_i − c_i)², minimum 0 at c = :func:`sphere_centre` (lsopt-methods.md §7.2)."""
+    """Σ (x_i − c_i)², minimum 0 at c = :func:`sphere_centre` (docs/reference/lsopt-methods.md §7.2)."""
     x = np.asarray(x, float)
     return float(np.sum((x - sphere_centre(len(x))) ** 2))
 

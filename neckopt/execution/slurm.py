@@ -19,13 +19,14 @@ from .base import Executor
 class SlurmSettings(Options):
     """Slurm job arrays through submitit; ``cluster: local`` runs them without Slurm (tests)."""
 
-    cluster: Literal["auto", "slurm", "local", "debug"] = "auto"
-    partition: str | None = None
+    cluster: Literal["auto", "slurm", "local", "debug"] = Field(
+        "auto", description="submitit's cluster: slurm, or local/debug to run the arrays without Slurm")
+    partition: str | None = Field(None, description="Slurm partition")
     time_min: int = Field(60, ge=1, le=525_600, description="wall time per job, minutes")
-    mem_gb: float | None = Field(None, gt=0, le=1e6)
-    account: str | None = None
-    cpus_per_task: int = Field(1, ge=1, le=4096)
-    array_parallelism: int = Field(256, ge=1, le=1_000_000)
+    mem_gb: float | None = Field(None, gt=0, le=1e6, description="memory per job, GB")
+    account: str | None = Field(None, description="Slurm account charged")
+    cpus_per_task: int = Field(1, ge=1, le=4096, description="cores per job")
+    array_parallelism: int = Field(256, ge=1, le=1_000_000, description="at most this many array jobs at once")
     extra: dict[str, str] = Field(default_factory=dict, description="further #SBATCH options, e.g. {licenses: 'dyna:1'}")
 
 

@@ -28,9 +28,10 @@ NB = 9          # bodies: 0 (T1 carrier) + C7 … C1 + head
 NJ = 8          # joints C7–T1 … C0–C1
 
 # joint-law parameter layout (per level): k, then per branch (flexion, extension):
-# s, theta_s, d_t (end of the data range), theta_L (large-angle scale), then damping c
-JK, JSF, JTF, JDF, JLF, JSE, JTE, JDE, JLE, JC = range(10)
-N_JOINT_PARAMS = 10
+# s, theta_s, d_t (end of the data range), M_f (failure moment, N m), then damping c, then per
+# branch the quadratic coefficient b of the large-angle branch (1/rad²)
+JK, JSF, JTF, JDF, JLF, JSE, JTE, JDE, JLE, JC, JBF, JBE = range(12)
+N_JOINT_PARAMS = 12
 
 # raw output layout (per sample)
 #   0..8 phi, 9..17 omega, 18..26 alpha, 27 hr_force, 28 apf_angle, 29 apf_u, 30 seat-back moment,
@@ -38,30 +39,46 @@ N_JOINT_PARAMS = 10
 RAW_FIXED = 31
 
 
-@njit(cache=True)
-def branch_energy(d, k, s, ts, dt, tl):
-    if d <= dt:
-        return 0.5 * k * d * d + s * (ts * (math.exp(d / ts) - 1.0) - d)
-    et = 0.5 * k * dt * dt + s * (ts * (math.exp(dt / ts) - 1.0) - dt)
-    mt = k * dt + s * (math.exp(dt / ts) - 1.0)
-    kt = k + s / ts * math.exp(dt / ts)
-    x = d - dt
-    return et + mt * x + kt * tl * (tl * (math.exp(x / tl) - 1.0) - x)
+# 8-point Gauss–Legendre rule on [0, 1] for the energy of the large-angle branch
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
+_GL_X, _GL_W = 0.5 * (_GL_X + 1.0), 0.5 * _GL_W
 
 
 @njit(cache=True)
-def branch_moment_stiffness(d, k, s, ts, dt, tl):
-    """Magnitude of the passive moment (N m) of one branch at a deflection ``d >= 0`` (rad) —
-    linear + exponential up to ``dt``, then a tangent-continuous exponential of scale ``tl`` —
-    and its tangent stiffness (N m/rad), each exponential computed once."""
+def branch_moment_stiffness(d, k, s, ts, dt, mf, b):
+    """Magnitude of the passive moment (N m) of one branch at a deflection ``d >= 0`` (rad), and
+    its tangent stiffness (N m/rad), each exponential computed once.  Linear + exponential up to
+    ``dt`` (the end of the data); beyond, with ``x = d - dt``, a branch that keeps the slope it has
+    there and rises to the failure moment ``mf`` without passing it:
+    ``M(d_t) + (mf - M(d_t)) tanh(a x + b x²)``, ``a = M'(d_t) / (mf - M(d_t))``."""
     if d <= dt:
         e = math.exp(d / ts)
         return k * d + s * (e - 1.0), k + s / ts * e
     et = math.exp(dt / ts)
     mt = k * dt + s * (et - 1.0)
     kt = k + s / ts * et
-    x = math.exp((d - dt) / tl)
-    return mt + kt * tl * (x - 1.0), kt * x
+    dm = mf - mt
+    if dm <= 0.0:
+        return mt, 0.0
+    x = d - dt
+    a = kt / dm
+    th = math.tanh(x * (a + b * x))
+    return mt + dm * th, dm * (1.0 - th * th) * (a + 2.0 * b * x)
+
+
+@njit(cache=True)
+def branch_energy(d, k, s, ts, dt, mf, b):
+    """Work of the branch's moment from 0 to ``d`` (J): closed form up to ``dt``, composite
+    Gauss–Legendre beyond (8 points on each 0.02 rad or less; the integrand is smooth)."""
+    if d <= dt:
+        return 0.5 * k * d * d + s * (ts * (math.exp(d / ts) - 1.0) - d)
+    e = 0.5 * k * dt * dt + s * (ts * (math.exp(dt / ts) - 1.0) - dt)
+    n = 1 + int((d - dt) / 0.02)
+    h = (d - dt) / n
+    for j in range(n):
+        for i in range(8):
+            e += _GL_W[i] * h * branch_moment_stiffness(dt + (j + _GL_X[i]) * h, k, s, ts, dt, mf, b)[0]
+    return e
 
 
 @njit(cache=True)
@@ -69,16 +86,83 @@ def joint_moment(d, p):
     """Passive moment on the upper body of a joint (N m, + = extension) at a deflection ``d`` from
     the neutral angle (rad, + = extension), and the tangent stiffness ``-dM/dd`` (N m/rad)."""
     if d >= 0.0:
-        mom, kt = branch_moment_stiffness(d, p[JK], p[JSE], p[JTE], p[JDE], p[JLE])
+        mom, kt = branch_moment_stiffness(d, p[JK], p[JSE], p[JTE], p[JDE], p[JLE], p[JBE])
         return -mom, kt
-    return branch_moment_stiffness(-d, p[JK], p[JSF], p[JTF], p[JDF], p[JLF])
+    return branch_moment_stiffness(-d, p[JK], p[JSF], p[JTF], p[JDF], p[JLF], p[JBF])
+
+
+@njit(cache=True)
+def joint_moments(d, p):
+    """:func:`joint_moment`'s moment at every deflection of the array ``d`` (N m)."""
+    out = np.empty(d.shape[0])
+    for i in range(d.shape[0]):
+        out[i] = joint_moment(d[i], p)[0]
+    return out
+
+
+@njit(cache=True)
+def pin_forces(phi, w, al, base_acc, L, cg, m, body_a, body_b, da, db, force, hr_force, g):
+    """Force (N) each joint's pin carries, from the body below on the chain above it, per
+    recorded sample, in the lower body's axes: ``shear`` (+ = pushing the upper body anteriorly)
+    and ``axial`` (+ = compression).  Newton's second law on the bodies above joint j:
+    ``R_j = sum_k m_k (a_k + g z) - F_muscles crossing j - F_head restraint`` (the restraint
+    pushes the head along +x).  ``phi, w, al``: (n, NB) angles, rates, accelerations;
+    ``base_acc`` (n, 2): the sled frame's acceleration; ``force`` (n, ne) muscle tensions."""
+    n = phi.shape[0]
+    shear = np.zeros((n, NJ))
+    axial = np.zeros((n, NJ))
+    px = np.zeros(NB)
+    pz = np.zeros(NB)
+    R = np.zeros((NJ, 2))
+    for t in range(n):
+        ax, az = base_acc[t, 0], base_acc[t, 1]
+        x, z = 0.0, 0.0
+        for j in range(NJ):
+            R[j, 0] = 0.0
+            R[j, 1] = 0.0
+        for k in range(NB):
+            c, s = math.cos(phi[t, k]), math.sin(phi[t, k])
+            px[k], pz[k] = x, z
+            rcx, rcz = _rot(c, s, cg[k, 0], cg[k, 1])
+            if k > 0:                                  # CG acceleration (+ g z) times the mass
+                fx = m[k] * (ax - al[t, k] * rcz - w[t, k] ** 2 * rcx)
+                fz = m[k] * (az + al[t, k] * rcx - w[t, k] ** 2 * rcz + g)
+                for j in range(k):                     # on every joint below body k
+                    R[j, 0] += fx
+                    R[j, 1] += fz
+            if k < NB - 1:
+                rlx, rlz = _rot(c, s, L[k, 0], L[k, 1])
+                ax += -al[t, k] * rlz - w[t, k] ** 2 * rlx
+                az += al[t, k] * rlx - w[t, k] ** 2 * rlz
+                x += rlx
+                z += rlz
+        R[NJ - 1, 0] -= hr_force[t]
+        for e in range(body_a.shape[0]):
+            a_, b_ = body_a[e], body_b[e]
+            rax, raz = _rot(math.cos(phi[t, a_]), math.sin(phi[t, a_]), da[e, 0], da[e, 1])
+            rbx, rbz = _rot(math.cos(phi[t, b_]), math.sin(phi[t, b_]), db[e, 0], db[e, 1])
+            ux = px[a_] + rax - px[b_] - rbx
+            uz = pz[a_] + raz - pz[b_] - rbz
+            f = force[t, e] / math.sqrt(ux * ux + uz * uz)
+            for j in range(a_, b_):                    # the joints the element crosses
+                R[j, 0] -= f * ux
+                R[j, 1] -= f * uz
+        for j in range(NJ):
+            c, s = math.cos(phi[t, j]), math.sin(phi[t, j])
+            lx, lz = _rot(c, s, L[j, 0], L[j, 1])
+            ln = math.sqrt(lx * lx + lz * lz)
+            lx /= ln
+            lz /= ln
+            shear[t, j] = R[j, 0] * lz - R[j, 1] * lx
+            axial[t, j] = R[j, 0] * lx + R[j, 1] * lz
+    return shear, axial
 
 
 @njit(cache=True)
 def joint_energy(d, p):
     if d >= 0.0:
-        return branch_energy(d, p[JK], p[JSE], p[JTE], p[JDE], p[JLE])
-    return branch_energy(-d, p[JK], p[JSF], p[JTF], p[JDF], p[JLF])
+        return branch_energy(d, p[JK], p[JSE], p[JTE], p[JDE], p[JLE], p[JBE])
+    return branch_energy(-d, p[JK], p[JSF], p[JTF], p[JDF], p[JLF], p[JBF])
 
 
 @njit(cache=True)

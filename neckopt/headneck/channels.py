@@ -23,6 +23,12 @@ HISTORIES = {
     "head_rot_vel_y": ("rad/s", "head rotational velocity"),
     **{f"{b}_rot_vel_y": ("rad/s", f"{b.upper()} rotational velocity") for b in _VERTEBRAE},
     **{lv: ("rad", f"relative rotation of joint {lv.upper()} from t = 0 (+ extension)") for lv in LEVELS},
+    **{f"{lv}_moment": ("N m", f"passive moment of joint {lv.upper()} on the upper body, spring and damper "
+                               "(+ extension)") for lv in LEVELS},
+    **{f"{lv}_shear_force": ("N", f"force joint {lv.upper()}'s pin carries across the lower body's axis "
+                                  "(+ pushing the upper body anteriorly)") for lv in LEVELS},
+    **{f"{lv}_axial_force": ("N", f"force joint {lv.upper()}'s pin carries along the lower body's axis "
+                                  "(+ compression)") for lv in LEVELS},
     "t1_x": ("m", "T1 centre x displacement from t = 0, sled frame"),
     "t1_z": ("m", "T1 centre z displacement from t = 0, sled frame"),
     "head_cg_ax": ("m/s²", "head CG x acceleration, inertial, along the sled x axis, without gravity"),
@@ -47,6 +53,9 @@ SCALARS = {
     "s_shape_margin": ("rad", "Sato 2014's female S-shape at the peak C0–C1 retraction (spec §7 check 8): "
                               "min(head flexion relative to the link, link extension relative to T1); "
                               "> 0: the S-shape is there"),
+    "joint_moment_failure_ratio": ("1", "largest |joint spring moment| / the failure moment of its level and "
+                                        "direction (1: failure; the law cannot pass it)"),
+    "joint_shear_force_max": ("N", "largest |shear force| any joint's pin carries (what a shear spring would bear)"),
     "flexor_activation_max": ("1", "largest activation of any flexor element"),
     "extensor_activation_max": ("1", "largest activation of any extensor element"),
     "flexor_saturated_time": ("s", "time during which at least one flexor element's activation is >= 0.99"),

@@ -168,7 +168,7 @@ def _balance(batch, geo_list, jp, sb, free0, gravity, cc_list):
     """Neutral joint angles and seat-back preload making the initial posture static (spec §2)."""
     B = len(geo_list)
     neutral = np.zeros((B, 8))
-    zero = np.tile([0.0, 0, 1, 10, 1, 0, 1, 10, 1, 0], (8, 1)).astype(float)   # joints without moment
+    zero = np.tile([0.0, 0, 1, 10, 1, 0, 1, 10, 1, 0, 0, 0], (8, 1)).astype(float)   # joints without moment
     for b, geo in enumerate(geo_list):
         A = np.zeros((9, 9))
         f = np.zeros(9)
@@ -189,6 +189,13 @@ def _balance(batch, geo_list, jp, sb, free0, gravity, cc_list):
             msb = m1 - f[0]                             # seat-back moment needed on the torso
             sb[b, 2] = max(0.0, -msb / sb[b, 0])
     return neutral
+
+
+def joint_parameters(s: HeadneckSettings):
+    """The kernel's (8, N_JOINT_PARAMS) joint parameters of validated settings ``s``, C7–T1 … C0–C1."""
+    j = s.joints
+    return joints.parameters(s.model, float(j.stiffness_scale), float(j.damping_scale),
+                             j.failure_moment.as_dict(), float(j.failure_reach))
 
 
 def _deflection_for(moment, p):
@@ -229,12 +236,7 @@ def _run_group(items):
         "cer": np.array([float(it.s.muscles.cer) for it in items]),
         "ssm": np.array([float(it.s.muscles.ssm) for it in items]),
     }
-    jp = np.array([joints.parameters(it.s.model, float(it.s.joints.stiffness_scale),
-                                     float(it.s.joints.damping_scale),
-                                     None if it.s.joints.large_angle is None else
-                                     {"flexion": float(it.s.joints.large_angle.flexion),
-                                      "extension": float(it.s.joints.large_angle.extension)})
-                   for it in items])
+    jp = np.array([joint_parameters(it.s) for it in items])
     sb = np.array([[_or(it.s.torso.seatback_stiffness, SEATBACK_STIFFNESS),
                     _or(it.s.torso.seatback_damping, SEATBACK_DAMPING), 0.0,
                     _or(it.s.torso.seatback_rebound_damping, SEATBACK_REBOUND_DAMPING)] for it in items])
@@ -319,6 +321,18 @@ LATE_OSCILLATION_FROM = 0.150
 SATURATED = 0.99
 
 
+def joint_forces(geo, raw, pulse, g=G):
+    """(shear, axial) forces (N, (n, 8)) the joints' pins carry per recorded sample
+    (:func:`_kernel.pin_forces`; what translational joints would bear)."""
+    ne = len(geo["l0"])
+    base = np.ascontiguousarray(np.stack([pulse["ab_x"], pulse["ab_z"]], axis=1), dtype=float)
+    return _kernel.pin_forces(np.ascontiguousarray(raw[:, 0:9]), np.ascontiguousarray(raw[:, 9:18]),
+                              np.ascontiguousarray(raw[:, 18:27]), base, geo["L"], geo["cg"], geo["m"],
+                              geo["body_a"], geo["body_b"], geo["da"], geo["db"],
+                              np.ascontiguousarray(raw[:, _kernel.RAW_FIXED + ne:_kernel.RAW_FIXED + 2 * ne]),
+                              np.ascontiguousarray(raw[:, 27]), float(g))
+
+
 def channels(s: HeadneckSettings, geo, t, raw, pulse, jp=None, neutral=None):
     """Histories (name -> y on ``t``) and scalars of one run from its recorded raw states."""
     from ..metrics import nic as nic_fn
@@ -354,6 +368,17 @@ def channels(s: HeadneckSettings, geo, t, raw, pulse, jp=None, neutral=None):
             ch[f"{nm}_rot_rel_t1"] = rel(phi[:, k] - phi[:, 0])
     for j, nm in enumerate(joints.LEVELS):
         ch[nm] = rel(phi[:, j + 1] - phi[:, j])
+    failure_ratio = 0.0
+    if jp is not None:
+        for j, nm in enumerate(joints.LEVELS):
+            d = phi[:, j + 1] - phi[:, j] - neutral[j]
+            spring = _kernel.joint_moments(np.ascontiguousarray(d), jp[j])
+            ch[f"{nm}_moment"] = spring - jp[j, _kernel.JC] * (w[:, j + 1] - w[:, j])
+            limit = np.where(d >= 0.0, jp[j, _kernel.JLE], jp[j, _kernel.JLF])
+            failure_ratio = max(failure_ratio, float(np.max(np.abs(spring) / limit)))
+    shear, axial = joint_forces(geo, raw, pulse, G if s.gravity != "off" else 0.0)
+    for j, nm in enumerate(joints.LEVELS):
+        ch[f"{nm}_shear_force"], ch[f"{nm}_axial_force"] = shear[:, j], axial[:, j]
     for e, el in enumerate(geo["anatomy"].elements):
         ch[f"act_{el.name}"] = raw[:, _kernel.RAW_FIXED + e]
         ch[f"force_{el.name}"] = raw[:, _kernel.RAW_FIXED + ne + e]
@@ -370,6 +395,9 @@ def channels(s: HeadneckSettings, geo, t, raw, pulse, jp=None, neutral=None):
           "retraction_max": float(-ch["head_cg_x_rel_t1"][i]), "retraction_time": float(t[i]),
           "oc_retraction_time": float(t[k]), "head_rot_rel_link_at_oc_retraction": head_link,
           "link_rot_rel_t1_at_oc_retraction": link_t1, "s_shape_margin": min(-head_link, link_t1)}
+    sc["joint_shear_force_max"] = float(np.abs(shear).max())
+    if jp is not None:
+        sc["joint_moment_failure_ratio"] = failure_ratio
     sc.update(_activation_levels(geo["anatomy"].elements, t, raw[:, _kernel.RAW_FIXED:_kernel.RAW_FIXED + ne]))
     late = t > LATE_OSCILLATION_FROM
     v = np.concatenate([w[late, names.index(b)] for b in ("c4", "c5", "c6", "c7")])

@@ -35,7 +35,7 @@ class SledPulse(_Strict):
     (``file`` with ``time`` and ``sled_ax``)."""
 
     type: Literal["sled"]
-    shape: Literal["half_sine", "trapezoid", "matched", "csv"] = "half_sine"
+    shape: Literal["half_sine", "trapezoid", "matched", "csv"] = Field("half_sine", description="the pulse's shape")
     delta_v: Pos | None = Field(None, description="velocity change, m/s")
     peak: Pos | None = Field(None, description="peak acceleration, m/s²")
     mean: Pos | None = Field(None, description="mean acceleration, m/s² (shape: matched)")
@@ -58,7 +58,7 @@ class T1Pulse(_Strict):
     and ``t1_rot`` in rad relative to the sled): the isolated head-neck of PMHS tests."""
 
     type: Literal["t1"]
-    file: str
+    file: str = Field(description="the CSV of T1's motion, relative to the study file")
     t1_inclination: Num | None = Field(None, description="T1 anterior body to the vertical, rad "
                                                          "(PMHS tests: 0.436); default the seated posture")
 
@@ -71,7 +71,8 @@ class Controller(_Strict):
     """Reflex control (spec §4): u = kp e + kd de/dt of the delayed error.  kp in 1/rad, kd in
     s/rad (APF) or per unit strain and per unit strain rate (MLF); delay in s."""
 
-    type: Literal["none", "apf", "mlf", "combined", "distributed"] = "none"
+    type: Literal["none", "apf", "mlf", "combined", "distributed"] = Field(
+        "none", description="none, apf (head angle), mlf (muscle length), combined, distributed (APF superficial, MLF deep)")
     kp: NonNeg = Field(2.0, description="1/rad (shipped default, E: §8.2 suggests 2–5)")
     kd: NonNeg = Field(0.2, description="s/rad (shipped default, E: §8.2 suggests 0.1–0.3)")
     delay: NonNeg = Field(0.025, description="neural transmission delay TND, s (Wochner 2022: 25 ms)")
@@ -97,28 +98,39 @@ class Activation(_Strict):
     tna_d: NonNeg = Field(0.040, description="deactivation time constant, s (OpenSim 40 ms)")
 
 
-class LargeAngle(_Strict):
-    flexion: Pos = 1.0
-    extension: Pos = 1.0
+class FailureMoment(_Strict):
+    """Failure moments (N m, male; the female model takes 0.8 ×) that bound the joint laws beyond
+    the data: O–C2 (C0–C1, C1–C2) and the lower levels.  Recalled (L) from Nightingale 2007."""
+
+    upper_flexion: Pos = Field(39.0, description="O–C2 flexion, N m (L)")
+    upper_extension: Pos = Field(49.5, description="O–C2 extension, N m (L)")
+    lower_flexion: Pos = Field(15.0, description="C2–T1 levels, flexion, N m (L)")
+    lower_extension: Pos = Field(20.0, description="C2–T1 levels, extension, N m (L)")
+
+    def as_dict(self):
+        return {"upper": (float(self.upper_flexion), float(self.upper_extension)),
+                "lower": (float(self.lower_flexion), float(self.lower_extension))}
 
 
 class Joints(_Strict):
-    """Scales on the joint laws of joints.py: stiffness (× the fitted quasi-static moments),
-    damping (× HYOID's), and the large-angle branch beyond the data, per direction (× theta_s).
-    The defaults are the PMHS calibration (studies/validation/stemper2004-1.8ms.yaml)."""
+    """Scales on the joint laws of joints.py: stiffness (× the moments fitted to the segment
+    data), damping (× HYOID's 10 % of the stiffness at neutral), and the failure moments that
+    bound the laws beyond the data.  Nothing here is fitted to a dynamic test."""
 
-    stiffness_scale: Pos = Field(1.55, description="calibrated on Stemper 2004 (1.550)")
-    damping_scale: NonNeg = Field(0.1, description="calibrated on Stemper 2004 (at the study's lower bound)")
-    large_angle: LargeAngle | None = None
+    stiffness_scale: Pos = Field(1.0, description="× the moments fitted to Panjabi 2001 / Nightingale 2007")
+    damping_scale: NonNeg = Field(1.0, description="× 0.1 s times each law's stiffness at neutral (HYOID's ratio)")
+    failure_moment: FailureMoment = Field(default_factory=FailureMoment)
+    failure_reach: Pos = Field(0.5, description="past the data, 90 % of the failure moment within this "
+                                                "fraction of the level's range of motion (E)")
 
 
 class Torso(_Strict):
     """Seated torso (sled pulses): estimates (E) chosen so T1's response in the 5.8 km/h case is
     literature-typical (see joints.py/model.py)."""
 
-    seatback_stiffness: Pos | None = None
-    seatback_damping: NonNeg | None = None
-    seatback_rebound_damping: NonNeg | None = None
+    seatback_stiffness: Pos | None = Field(None, description="N m/rad about the hip (default 5000, E)")
+    seatback_damping: NonNeg | None = Field(None, description="N m s/rad while the torso presses in (default 70, E)")
+    seatback_rebound_damping: NonNeg | None = Field(None, description="N m s/rad while it comes back (default 15000, E)")
 
 
 class HeadRestraint(_Strict):
@@ -138,11 +150,11 @@ class HeadRestraint(_Strict):
 #: (Sato's are not public); on male50 it is uncalibrated.  Activation and Vmax: the defaults.
 PRESETS = {
     "apf_pde": {
-        "controller": {"type": "apf", "kp": 17.9, "kd": 1.9, "delay": 0.0104},
-        "muscles": {"damping": 2.0e4, "cocontraction": {
-            "scm": 0.098, "deep_anterior": 0.008, "scalenes": 0.099, "infrahyoid": 0.002,
-            "splenius": 0.052, "semispinalis_capitis": 0.002, "deep_posterior": 0.0,
-            "trapezius": 0.006, "levator_scapulae": 0.035, "suboccipitals": 0.001}},
+        "controller": {"type": "apf", "kp": 18.5, "kd": 1.74, "delay": 0.0107},
+        "muscles": {"damping": 2.01e4, "cocontraction": {
+            "scm": 0.096, "deep_anterior": 0.001, "scalenes": 0.1, "infrahyoid": 0.001,
+            "splenius": 0.064, "semispinalis_capitis": 0.001, "deep_posterior": 0.002,
+            "trapezius": 0.008, "levator_scapulae": 0.019, "suboccipitals": 0.0}},
     },
 }
 
@@ -151,22 +163,24 @@ class HeadneckSettings(_Strict):
     type: Literal["headneck"] = "headneck"
     preset: Literal["apf_pde"] | None = Field(None, description="start from named settings (PRESETS); "
                                                                 "the study's own keys override them")
-    model: Literal["female50", "male50"] = "female50"
+    model: Literal["female50", "male50"] = Field("female50", description="VIVA+ 50th-percentile female or male geometry")
     duration: Union[Annotated[float, Field(gt=0, le=60.0)], Placeholder] = Field(
         0.3, description="simulated time, s (at most 60)")
     dt: Union[Annotated[float, Field(ge=1e-7, le=1e-2)], Placeholder] = Field(
         1e-4, description="integration step, s (convergence study: docs/headneck.md)")
     output_interval: Union[Annotated[float, Field(ge=1e-7, le=60.0)], Placeholder] = Field(
         1e-3, description="sampling of the histories, s")
-    gravity: Literal["balanced", "on", "off"] = "balanced"
+    gravity: Literal["balanced", "on", "off"] = Field("balanced", description="balanced: the joints' neutral angles "
+                                                                               "hold the initial posture; on; off")
     implicit_joints: bool = Field(True, description="joint stiffness linearly implicit (damps stiff stops)")
-    pulse: Annotated[Union[SledPulse, T1Pulse, NoPulse], Field(discriminator="type")] = NoPulse(type="none")
-    controller: Controller = Controller()
-    muscles: Muscles = Muscles()
-    activation: Activation = Activation()
-    joints: Joints = Joints()
-    torso: Torso = Torso()
-    head_restraint: HeadRestraint | None = None
+    pulse: Annotated[Union[SledPulse, T1Pulse, NoPulse], Field(discriminator="type")] = Field(
+        NoPulse(type="none"), description="the loading: a sled pulse on the seated torso, T1's motion, or none")
+    controller: Controller = Field(Controller(), description="the reflex controller")
+    muscles: Muscles = Field(Muscles(), description="the muscle law's parameters, damping, co-contraction")
+    activation: Activation = Field(Activation(), description="neural excitation and activation time constants")
+    joints: Joints = Field(Joints(), description="scales of the passive joint laws")
+    torso: Torso = Field(Torso(), description="the seated torso's seat-back (sled pulses)")
+    head_restraint: HeadRestraint | None = Field(None, description="a plane behind the head (Paper F)")
     channels: list[str] | None = Field(None, description="histories to return (default: all)")
     initial_extension: Num = Field(0.0, description="start with the head rotated about C0–C1 by "
                                                     "this angle, rad (free-vibration tests)")

@@ -1,5 +1,5 @@
 """CORA (CORrelation and Analysis; Gehre, Gades & Wernicke, ESV 2009, paper 09-0407), clean-room
-from rating-and-injury-metrics.md §2 with the CORAplus 4.0.5 defaults (§2.2, verified).
+from docs/reference/rating-and-injury-metrics.md §2 with the CORAplus 4.0.5 defaults (§2.2, verified).
 
 ``R = g_1 Z + g_2 E``, ``E = g_v E_V + g_g E_G + g_p E_P``.
   * corridor Z: mean over the interval of 1 inside ``δ_i = a_0 Y_norm + a_sigma σ``, 0 outside

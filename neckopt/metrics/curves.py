@@ -15,7 +15,7 @@ from .signals import resample
 def curve_mse(t_ref, y_ref, t, y, scale=None) -> float:
     """LS-OPT's mean squared error: mean over the target points of ((model - target)/scale)²,
     the model interpolated at the target times, ``scale = max |target|`` unless given
-    (LS-OPT MSE composite with unit weights; lsopt-methods.md §4, "Curve matching")."""
+    (LS-OPT MSE composite with unit weights; docs/reference/lsopt-methods.md §4, "Curve matching")."""
     y_ref = np.asarray(y_ref, float)
     s = float(np.max(np.abs(y_ref))) if scale is None else float(scale)
     if s <= 0:

@@ -1,4 +1,4 @@
-"""Whiplash injury criteria from kinematic channels (rating-and-injury-metrics.md §4, §6)."""
+"""Whiplash injury criteria from kinematic channels (docs/reference/rating-and-injury-metrics.md §4, §6)."""
 from __future__ import annotations
 
 import numpy as np

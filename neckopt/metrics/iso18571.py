@@ -1,5 +1,5 @@
 """ISO/TS 18571 objective rating of non-ambiguous signals, as the TU Graz / VSI reference
-implementation computes it (rating-and-injury-metrics.md §3.2).
+implementation computes it (docs/reference/rating-and-injury-metrics.md §3.2).
 
 Corridor score Z (a_0 0.05, b_0 0.5, k_Z 2), phase score E_P (Pearson correlation over shifts up
 to ε_P = 1 - init_min = 20 % of N, left before right, the smallest shift on ties; k_P 1),

@@ -25,9 +25,10 @@ NAME = r"^[A-Za-z_][A-Za-z0-9_]*$"
 class TermOptions(Options):
     """What every objective term has: the response it reads, a weight and an optional name."""
 
-    response: str
-    weight: float = Field(1.0, ge=0, le=1e12)
-    name: str | None = Field(None, pattern=NAME)
+    response: str = Field(description="the response the term reads")
+    weight: float = Field(1.0, ge=0, le=1e12, description="its weight in the sum")
+    name: str | None = Field(None, pattern=NAME, description="its name in runs.csv and the report "
+                                                            "(default from its type and response)")
 
 
 class Term(ABC):

@@ -3,7 +3,7 @@
 The objective is ``Σ weight · term``; terms (DESIGN.md §3):
   * ``curve_mse`` — LS-OPT MSE of a history against a target curve (:func:`metrics.curve_mse`);
     on the metamodel it is computed from the *predicted curve* (one surface per target time),
-    never from a surface fitted to the MSE itself (LS-OPT's behaviour, lsopt-methods.md §0);
+    never from a surface fitted to the MSE itself (LS-OPT's behaviour, docs/reference/lsopt-methods.md §0);
   * ``response`` — a scalar response, minimised, or maximised (its negative is minimised).
   * ``cora`` / ``iso18571`` — 1 - the rating of a history against a target (metrics.cora,
     metrics.iso18571), also from the predicted curve; their gradients are finite differences.

@@ -1,5 +1,5 @@
 """Curve terms: a history against a target curve on the target's times — ``curve_mse`` (LS-OPT's
-MSE, lsopt-methods.md §0), ``cora`` and ``iso18571`` (1 - rating; rating-and-injury-metrics.md
+MSE, docs/reference/lsopt-methods.md §0), ``cora`` and ``iso18571`` (1 - rating; docs/reference/rating-and-injury-metrics.md
 §2-3).  On the metamodel they are computed from the *predicted curve* (one surface per target
 time), never from a surface fitted to the term itself (LS-OPT's behaviour)."""
 from __future__ import annotations
@@ -28,39 +28,39 @@ class CurveMSEOptions(_CurveOptions):
 
 
 class CORAOptions(Options):
-    """CORAplus 4.0.5 defaults (rating-and-injury-metrics.md §2.2)."""
+    """CORAplus 4.0.5 defaults (docs/reference/rating-and-injury-metrics.md §2.2)."""
 
-    a_0: float = Field(0.05, gt=0)
-    b_0: float = Field(0.5, gt=0)
-    k: float = Field(2, gt=0)
-    d_min: float = Field(0.01, ge=0)
-    d_max: float = Field(0.12, gt=0)
-    int_min: float = Field(0.8, gt=0, le=1)
-    k_v: float = Field(10, gt=0)
-    k_g: float = Field(1, gt=0)
-    k_p: float = Field(1, gt=0)
-    g_v: float = Field(0.5, ge=0)
-    g_g: float = Field(0.25, ge=0)
-    g_p: float = Field(0.25, ge=0)
-    g_1: float = Field(0.5, ge=0)
-    g_2: float = Field(0.5, ge=0)
-    a_thres: float = Field(0.03, ge=0)
-    b_thres: float = Field(0.075, ge=0)
-    a_eval: float = Field(0.01, ge=0)
-    b_delta_end: float = Field(0.2, ge=0)
+    a_0: float = Field(0.05, gt=0, description="relative half-width of the inner corridor")
+    b_0: float = Field(0.5, gt=0, description="relative half-width of the outer corridor")
+    k: float = Field(2, gt=0, description="transition of the corridor rating between 1 and 0 (1 linear, 2 quadratic)")
+    d_min: float = Field(0.01, ge=0, description="time shift rated 1 and under, as a share of the interval")
+    d_max: float = Field(0.12, gt=0, description="time shift rated 0 and over, as a share of the interval")
+    int_min: float = Field(0.8, gt=0, le=1, description="minimum overlap of the shifted curves (limits the shift search)")
+    k_v: float = Field(10, gt=0, description="transition exponent of the progression (shape) rating")
+    k_g: float = Field(1, gt=0, description="transition exponent of the size rating")
+    k_p: float = Field(1, gt=0, description="transition exponent of the phase-shift rating")
+    g_v: float = Field(0.5, ge=0, description="weight of the progression rating")
+    g_g: float = Field(0.25, ge=0, description="weight of the size rating")
+    g_p: float = Field(0.25, ge=0, description="weight of the phase-shift rating")
+    g_1: float = Field(0.5, ge=0, description="weight of the corridor method")
+    g_2: float = Field(0.5, ge=0, description="weight of the cross-correlation method")
+    a_thres: float = Field(0.03, ge=0, description="automatic interval: threshold of its start (fraction of Y_norm)")
+    b_thres: float = Field(0.075, ge=0, description="automatic interval: threshold of its end")
+    a_eval: float = Field(0.01, ge=0, description="automatic interval: its extension")
+    b_delta_end: float = Field(0.2, ge=0, description="automatic interval: band that shortens its end (0: off)")
 
 
 class ISO18571Options(Options):
-    """ISO/TS 18571 parameters (rating-and-injury-metrics.md §3.2)."""
+    """ISO/TS 18571 parameters (docs/reference/rating-and-injury-metrics.md §3.2)."""
 
-    k_z: Literal[1, 2, 3] = 2
-    k_p: Literal[1, 2, 3] = 1
-    k_m: Literal[1, 2, 3] = 1
-    eps_m: float = Field(0.5, gt=0)
-    e_s: float = Field(2.0, gt=0)
-    init_min: float = Field(0.8, gt=0, lt=1)
-    a_0: float = Field(0.05, gt=0)
-    b_0: float = Field(0.5, gt=0)
+    k_z: Literal[1, 2, 3] = Field(2, description="exponent of the corridor score")
+    k_p: Literal[1, 2, 3] = Field(1, description="exponent of the phase score")
+    k_m: Literal[1, 2, 3] = Field(1, description="exponent of the magnitude score")
+    eps_m: float = Field(0.5, gt=0, description="magnitude error scored 0 and over")
+    e_s: float = Field(2.0, gt=0, description="slope error scored 0 and over")
+    init_min: float = Field(0.8, gt=0, lt=1, description="1 - the largest phase shift searched, as a share of the interval")
+    a_0: float = Field(0.05, gt=0, description="relative half-width of the inner corridor")
+    b_0: float = Field(0.5, gt=0, description="relative half-width of the outer corridor")
     rate: float = Field(10_000.0, gt=0, le=1e7, description="resampling rate in Hz (the standard asks for 10 kHz)")
 
 
@@ -75,14 +75,14 @@ class CORATermOptions(_RatingOptions):
     type: Literal["cora"]
     interval: Literal["explicit", "auto"] = Field(
         "explicit", description="auto: the reconstructed automatic interval of CORA [L]")
-    options: CORAOptions = CORAOptions()
+    options: CORAOptions = Field(CORAOptions(), description="CORA's parameters (CORAplus 4.0.5 defaults)")
 
 
 class ISO18571TermOptions(_RatingOptions):
     """1 - ISO/TS 18571 rating of a history against a target curve (minimised)."""
 
     type: Literal["iso18571"]
-    options: ISO18571Options = ISO18571Options()
+    options: ISO18571Options = Field(ISO18571Options(), description="ISO/TS 18571's parameters")
 
 
 @dataclass
@@ -160,7 +160,9 @@ class CurveDistanceOptions(_CurveOptions):
     weigh alike; on a run the response's own points are used (a hysteresis loop, a crossplot, a
     curve sampled elsewhere), on the metamodel its prediction at the target's abscissa."""
 
-    type: Literal["curve_mapping", "frechet", "dtw"]
+    type: Literal["curve_mapping", "frechet", "dtw"] = Field(
+        description="curve_mapping: partial curve mapping (LS-OPT's); frechet: the discrete Fréchet distance; "
+                    "dtw: dynamic time warping")
 
 
 class CurveDistanceTerm(CurveTerm):

@@ -2,7 +2,7 @@
 their Jacobian, the parameters' confidence intervals, and which parameters the data determine.
 Used by the analysis (at the best run) and by SRSM's end-game (on an iteration's surfaces).
 
-- **Intervals** — nonlinear least squares at the optimum x* (lsopt-methods.md §4, "Parameter-ID
+- **Intervals** — nonlinear least squares at the optimum x* (docs/reference/lsopt-methods.md §4, "Parameter-ID
   statistics"; Seber & Wild, *Nonlinear Regression*, §5.1): residuals r_p (weighted, scaled),
   Jacobian J = ∂r/∂x, ``s² = Σ r² / (P - n)``, ``Σ = s² (JᵀJ)⁻¹``, interval
   ``x*_i ± t_{(1+c)/2, P-n} √Σ_ii``.

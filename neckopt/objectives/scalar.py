@@ -4,6 +4,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+from pydantic import Field
+
 from .base import Term, TermOptions
 
 
@@ -11,7 +13,7 @@ class ResponseOptions(TermOptions):
     """A scalar response, minimised (goal: min) or maximised (goal: max)."""
 
     type: Literal["response"]
-    goal: Literal["min", "max"] = "min"
+    goal: Literal["min", "max"] = Field("min", description="minimised or maximised")
 
 
 @dataclass

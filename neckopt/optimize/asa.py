@@ -1,5 +1,5 @@
 """Adaptive simulated annealing (Ingber 1989, "Very fast simulated re-annealing"; Ingber 1996,
-"ASA: lessons learned"), per lsopt-methods.md §3.3.
+"ASA: lessons learned"), per docs/reference/lsopt-methods.md §3.3.
 
 Works in the unit box.  Generating distribution per dimension:
 ``y = sign(u - ½) T_i [(1 + 1/T_i)^|2u-1| - 1]``, ``x_i' = x_i + y_i`` (resampled until inside);
@@ -27,15 +27,17 @@ from .problem import OptimizeResult, Problem
 class ASAOptions(Options):
     """Ingber's ASA options (defaults of asa_usr.c except the limits, which suit metamodels)."""
 
-    limit_acceptances: int = Field(1000, ge=10, le=10_000_000)
-    limit_generated: int = Field(20000, ge=100, le=100_000_000)
-    temperature_ratio_scale: float = Field(1e-5, gt=0, lt=1)
-    temperature_anneal_scale: float = Field(100.0, gt=1, le=1e12)
-    cost_parameter_scale_ratio: float = Field(1.0, gt=0, le=1e12)
-    number_cost_samples: int = Field(5, ge=1, le=10_000)
-    acceptance_frequency_modulus: int = Field(100, ge=1, le=10_000_000)
-    delta_x: float = Field(1e-3, gt=0, lt=1)
-    penalty: float = Field(1e3, gt=0, le=1e15)
+    limit_acceptances: int = Field(1000, ge=10, le=10_000_000, description="stop after this many accepted states")
+    limit_generated: int = Field(20000, ge=100, le=100_000_000, description="stop after this many generated states")
+    temperature_ratio_scale: float = Field(1e-5, gt=0, lt=1, description="ASA's Temperature_Ratio_Scale (the "
+                                                                          "final over the initial temperature)")
+    temperature_anneal_scale: float = Field(100.0, gt=1, le=1e12, description="ASA's Temperature_Anneal_Scale")
+    cost_parameter_scale_ratio: float = Field(1.0, gt=0, le=1e12, description="ASA's Cost_Parameter_Scale_Ratio")
+    number_cost_samples: int = Field(5, ge=1, le=10_000, description="samples of the initial cost temperature")
+    acceptance_frequency_modulus: int = Field(100, ge=1, le=10_000_000, description="reanneal every this many "
+                                                                                     "acceptances")
+    delta_x: float = Field(1e-3, gt=0, lt=1, description="relative step of the finite-difference tangents")
+    penalty: float = Field(1e3, gt=0, le=1e15, description="weight of a constraint violation in the cost")
 
 
 class ASA(Optimizer):

@@ -15,6 +15,11 @@ from ..registry import Options, Registry
 class Optimizer(ABC):
     Options: type[Options] | None = None
     options_key: str | None = None
+    reads: tuple[str, ...] = ()          # the option blocks it reads (its own, or its parts')
+
+    @classmethod
+    def option_blocks(cls) -> tuple[str, ...]:
+        return cls.reads or ((cls.options_key,) if cls.options_key else ())
 
     @classmethod
     @abstractmethod

@@ -1,5 +1,5 @@
 """``hybrid_sa``: LS-OPT's Hybrid SA — adaptive simulated annealing for the global search, then
-LFOPC from its best point (lsopt-methods.md §3); reads the ``asa`` and ``lfopc`` blocks.
+LFOPC from its best point (docs/reference/lsopt-methods.md §3); reads the ``asa`` and ``lfopc`` blocks.
 
 LFOPC is a penalty method: on an active constraint it ends a little outside, by about 1/μ_max
 (2e-5 of the bound on a plain projection).  That point is moved back onto the constraints by
@@ -18,6 +18,8 @@ from .problem import OptimizeResult
 
 
 class HybridSA(Optimizer):
+    reads = ("asa", "lfopc")
+
     @classmethod
     def minimize(cls, problem, x0, rng, options):
         glob = ASA.minimize(problem, x0, rng, options)

@@ -1,6 +1,6 @@
 """LFOPC: Snyman's leap-frog dynamic-trajectory method with the three-phase penalty.
 
-Sources (recalled, [R]; none of the texts was available — lsopt-methods.md §3.2): Snyman, Appl.
+Sources (recalled, [R]; none of the texts was available — docs/reference/lsopt-methods.md §3.2): Snyman, Appl.
 Math. Modelling 6 (1982) 449 and 7 (1983) 216 (LFOP1(b)); Snyman, Comput. Math. Appl. 40 (2000)
 1085 (LFOPC).  Minimisation as the motion of a unit mass in the potential ``P``: leap-frog steps
 ``v ← v + a Δt``, ``x ← x + v Δt`` with ``a = -∇P``; when the kinetic energy drops the particle is
@@ -23,12 +23,12 @@ from .problem import OptimizeResult, Problem
 class LFOPCOptions(Options):
     """Snyman's LFOPC options (LS-OPT names; defaults as recalled, [R])."""
 
-    mu: float = Field(1e2, gt=0, le=1e15)
-    mumax: float = Field(1e4, gt=0, le=1e15)
-    xtol: float = Field(1e-8, gt=0, lt=1)
-    eg: float = Field(1e-5, gt=0, lt=1)
+    mu: float = Field(1e2, gt=0, le=1e15, description="initial penalty on constraint violations")
+    mumax: float = Field(1e4, gt=0, le=1e15, description="final penalty")
+    xtol: float = Field(1e-8, gt=0, lt=1, description="stop when a step is shorter than this (normalised)")
+    eg: float = Field(1e-5, gt=0, lt=1, description="stop when the gradient norm is below this")
     delt: float | None = Field(None, gt=0, le=1e3, description="maximum step in normalised units")
-    steps: int = Field(10000, ge=10, le=10_000_000)
+    steps: int = Field(10000, ge=10, le=10_000_000, description="at most this many steps")
 
 
 class LFOPC(Optimizer):

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import base64
 import html
-import json
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +13,7 @@ from ..objectives import feasible
 from ..objectives.least_squares import DETERMINED_WIDTH
 from ..fileio import write_atomic
 from . import plots
+from .card import study_card
 
 
 def write_report(folder, study, tables: dict, summary: dict, iterations: pd.DataFrame, runs: pd.DataFrame,
@@ -31,8 +31,20 @@ def write_report(folder, study, tables: dict, summary: dict, iterations: pd.Data
 
 
 def _write(folder, plot_file, study, tables, summary, iterations, runs, light=False):
+    path = folder / "report.html"
+    write_atomic(path, render(plot_file, study, tables, summary, iterations, runs, light))
+    return path
+
+
+def render(plot_file, study, tables, summary, iterations, runs, light=False, live: dict | None = None) -> str:
+    """The report page as HTML text.  ``live``: the live view's page (``neckopt serve``):
+    ``{"refresh_s": s, "source": text}`` adds the latest runs and, while the study is not
+    finished, reloads itself every ``refresh_s`` seconds (no script, no request but the page)."""
     names = list(study.spec.parameters)
-    sections = [("Summary", _summary_html(summary))]
+    sections = [("Summary", study_card(study, summary, tables.get("confidence"), runs))]
+    if live is not None and not runs.empty:
+        cols = [c for c in ["run", "iteration", "role", "status", *names, "objective", "wall_time", "message"] if c in runs]
+        sections.append(("Latest runs", _table(runs[cols].tail(25).iloc[::-1], scroll=True)))
     if not iterations.empty and "predicted_objective" in iterations:
         done = iterations.dropna(subset=["predicted_objective"]).copy()
         if not done.empty:
@@ -43,7 +55,7 @@ def _write(folder, plot_file, study, tables, summary, iterations, runs, light=Fa
                                  embed_png(plots.parameter_trajectories(
                                      done, names, plot_file("parameters"),
                                      {n: p.unit for n, p in study.spec.parameters.items()}))))
-        sections.append(("Iterations", _table(iterations)))
+        sections.append(("Iterations", _iterations_table(iterations, names)))
     if study.spec.multi_objective and not runs.empty:
         from ..results import pareto_runs
         front = pareto_runs(runs, study.spec)
@@ -57,10 +69,27 @@ def _write(folder, plot_file, study, tables, summary, iterations, runs, light=Fa
         html_ = ""
         if "accuracy" in tables and not tables["accuracy"].empty:
             html_ += ("<p>Final iteration's points: predicted by the final surfaces (o) and left out of the fit (x) "
-                      "against computed.</p>" + embed_png(plots.accuracy_scatter(tables["accuracy"], plot_file("accuracy"))))
+                      "against computed; hover a point for its run.</p>"
+                      + embed_png(plots.accuracy_scatter(tables["accuracy"], plot_file("accuracy"),
+                                                         _response_units(study), _run_labels(runs, names))))
         if fits:
             html_ += "<p>R² and PRESS of every surface, per iteration.</p>" + embed_png(plots.fit_history(fits, plot_file("fit_history")))
         sections.append(("Metamodel accuracy", html_))
+    ok_runs = runs[runs["status"] == "ok"] if not runs.empty else runs
+    if not light and len(ok_runs) >= 3:
+        columns = [c for c in [*names, *_scalar_columns(study, ok_runs)] if c in ok_runs]
+        sections.append(("Scatter matrix of parameters and responses",
+                         "<p>Every successful run, coloured by its objective; hover a point for its run.</p>"
+                         + embed_png(plots.scatter_matrix(ok_runs, columns, plot_file("scatter_matrix"),
+                                                          _run_labels(runs, names)))))
+    if not light and tables.get("surface_map") is not None and len(ok_runs):
+        sm = tables["surface_map"]
+        sections.append(("Response surface over two parameters",
+                         f"<p>The final metamodel's objective over {html.escape(sm['names'][0])} and "
+                         f"{html.escape(sm['names'][1])}, the two it varies most along through the best run "
+                         "(the others at the best run's values); hover a run for its parameters.</p>"
+                         + embed_png(plots.surface_map(sm, ok_runs, plot_file("surface_map"), _run_labels(runs, names),
+                                                       {n: p.unit for n, p in study.spec.parameters.items()}))))
     if tables.get("curves"):
         sections.append(("Curves against the targets", "<p>Every successful run (grey), the best run (red), the "
                          "target (black), CORA's inner and outer corridors.</p>"
@@ -88,23 +117,31 @@ def _write(folder, plot_file, study, tables, summary, iterations, runs, light=Fa
         sections.append(("Ratings of the best run (CORA, ISO/TS 18571)", _table(_rating_rows(row))))
     bad = runs[runs["status"] != "ok"] if not runs.empty else runs
     sections.append(("Failed runs", _table(bad[["run", "iteration", "role", "status", "message"]]) if len(bad) else "<p>none</p>"))
-    sections.append(("Study as run", f"<pre>{html.escape(study.text)}</pre><p>{html.escape(_versions())}</p>"))
+    sections.append(("Study as run", f"<pre>{html.escape(study.text)}</pre><p>{html.escape(_versions())}; the "
+                     "log of every session, run and iteration: <a href='neckopt.log'>neckopt.log</a></p>"))
     partial = summary.get("state") != "finished"
     body = "".join(f"<section><h2>{html.escape(t)}</h2>{c}</section>" for t, c in sections)
     state = html.escape(str(summary.get("state", "unknown")))
     banner = (f"<p class='partial'>This study is not finished (state: {state}): the report is partial.</p>"
               if partial else "")
-    doc = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(study.spec.name)} — neckopt</title>"
-           f"<style>{_CSS}</style></head><body><h1>{html.escape(study.spec.name)}</h1>{banner}{body}"
-           f"<script>{_SELF_CHECK}</script></body></html>")
-    path = folder / "report.html"
-    write_atomic(path, doc)
-    return path
+    head = ""
+    if live is not None:
+        running = summary.get("state") in (None, "running")
+        head = f"<meta http-equiv='refresh' content='{int(live['refresh_s'])}'>" if running else ""
+        banner = (f"<p class='live'>Live view of {html.escape(live['source'])} — state: {state}"
+                  + (f", reloaded every {int(live['refresh_s'])} s" if running else "") + "; read-only.</p>")
+    return (f"<!DOCTYPE html><html><head><meta charset='utf-8'>{head}<title>{html.escape(study.spec.name)} — neckopt"
+            f"</title><style>{_CSS}</style></head><body><h1>{html.escape(study.spec.name)}</h1>{banner}{body}"
+            f"<script>{_SELF_CHECK}</script></body></html>")
 
 
 _CSS = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}table{border-collapse:collapse;"
         "font-size:12px}td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}img{max-width:100%}"
-        ".partial{background:#fee;padding:.5em;border:1px solid #c00}pre{background:#f6f6f6;padding:1em}")
+        ".partial{background:#fee;padding:.5em;border:1px solid #c00}.live{background:#eef6ff;padding:.5em;"
+        "border:1px solid #37c}pre{background:#f6f6f6;padding:1em}"
+        "div.card table{font-size:14px;margin:.4em 0}div.card th{text-align:left;background:#f3f3f3}"
+        "div.scroll{overflow:auto;max-height:420px;border:1px solid #ddd}div.scroll td{white-space:nowrap}"
+        "div.scroll td:last-child{white-space:normal;min-width:20em;text-align:left}")
 
 
 # after load, the page records on <body> how many images decoded and how many resources it
@@ -113,7 +150,8 @@ _SELF_CHECK = ("window.addEventListener('load',function(){var im=document.images
                "for(var i=0;i<im.length;i++){if(im[i].complete&&im[i].naturalWidth>0)ok++;}"
                "document.body.setAttribute('data-images',ok+'/'+im.length);"
                "document.body.setAttribute('data-resources',performance.getEntriesByType('resource').length);"
-               "document.body.setAttribute('data-sections',document.querySelectorAll('section').length);});")
+               "document.body.setAttribute('data-sections',document.querySelectorAll('section').length);"
+               "document.body.setAttribute('data-hover',document.querySelectorAll('svg title').length);});")
 
 
 def _identifiability_html(tables, summary, study, plot_file) -> str:
@@ -173,13 +211,36 @@ def _axis_labels(study) -> dict:
         if r.kind != "history":
             continue
         channel = getattr(r, "history", None) or name
-        if channel in known:
+        if r.unit:
+            labels[name] = f"{name} ({r.unit})"
+        elif channel in known:
             unit, desc = known[channel]
             sign = desc.rsplit("(", 1)[-1].rstrip(")") if desc.endswith(")") else ""
             labels[name] = f"{channel} ({unit})" + (f"; {sign}" if sign else "")
         else:
             labels[name] = f"{name} (response units)"
     return labels
+
+
+def _response_units(study) -> dict:
+    return {n: r.unit for n, r in study.responses.items() if getattr(r, "unit", None)}
+
+
+def _scalar_columns(study, runs) -> list:
+    """The scalar responses of the runs table (and the objective terms' values)."""
+    from ..results import scalar_responses
+    return [*scalar_responses(study), "objective"]
+
+
+def _run_labels(runs: pd.DataFrame, names) -> dict:
+    """Hover text per run id: ``run 12 (iteration 3): k = 1750, c = 27.5; objective 0.0126``."""
+    out = {}
+    for r in runs.to_dict("records"):
+        params = ", ".join(f"{n} = {r[n]:.4g}" if isinstance(r[n], float) else f"{n} = {r[n]}" for n in names)
+        obj = r.get("objective")
+        tail = f"; objective {obj:.4g}" if isinstance(obj, float) and np.isfinite(obj) else ""
+        out[int(r["run"])] = f"run {int(r['run'])} (iteration {int(r['iteration'])}): {params}{tail}"
+    return out
 
 
 def _rating_rows(row: pd.DataFrame) -> pd.DataFrame:
@@ -191,17 +252,42 @@ def _rating_rows(row: pd.DataFrame) -> pd.DataFrame:
 
 
 def embed_png(png) -> str:
-    """An <img> with the PNG inlined (base64): the report needs no file beside it."""
+    """An <img> with the PNG inlined (base64): the report needs no file beside it; a plot with
+    hover text (``png.svg``) goes in as inline SVG instead."""
+    if getattr(png, "svg", None):
+        return f"<div class='svg'>{png.svg}</div>"
     data = base64.b64encode(Path(png).read_bytes()).decode()
     return f"<img alt='{html.escape(Path(png).stem)}' src='data:image/png;base64,{data}'>"
 
 
-def _table(df: pd.DataFrame) -> str:
-    return df.to_html(index=False, float_format=lambda v: f"{v:.5g}", na_rep="", border=0)
+def _table(df: pd.DataFrame, scroll: bool = False) -> str:
+    out = df.to_html(index=False, float_format=lambda v: f"{v:.4g}", na_rep="", border=0)
+    return f"<div class='scroll'>{out}</div>" if scroll else out
 
 
-def _summary_html(summary: dict) -> str:
-    return f"<pre>{html.escape(json.dumps(summary, indent=2))}</pre>"
+def _iterations_table(its: pd.DataFrame, names) -> str:
+    """One row per iteration: each parameter's optimum with its region as [lower, upper], the
+    predicted and computed objectives, the changes, the runs and the note; 4 significant digits,
+    scrolling inside its own box."""
+    def g(v):
+        return "" if pd.isna(v) else f"{v:.4g}"
+    rows = []
+    for r in its.to_dict("records"):
+        row = {"iteration": r["iteration"]}
+        for n in names:
+            row[n] = g(r.get(n))
+            if f"lower_{n}" in r:
+                row[f"{n} region"] = f"[{g(r[f'lower_{n}'])}, {g(r[f'upper_{n}'])}]"
+        for key, label in (("predicted_objective", "predicted"), ("computed_objective", "computed"),
+                           ("design_change", "design change"), ("objective_change", "objective change")):
+            if key in r:
+                row[label] = g(r[key])
+        for key, label in (("verify_run", "verify run"), ("n_points", "points"), ("n_failed", "failed")):
+            if key in r and not pd.isna(r[key]):
+                row[label] = int(r[key])
+        row["note"] = r.get("note") if isinstance(r.get("note"), str) else ""
+        rows.append(row)
+    return _table(pd.DataFrame(rows), scroll=True)
 
 
 __all__ = ["write_report", "embed_png"]

@@ -21,19 +21,24 @@ def find_browser() -> str:
     raise NeckoptError("no Chromium found (Debian: apt-get install chromium)")
 
 
-def _chromium(*args, timeout=120):
+def _chromium(*args, timeout=120, local=False):
     # every host name resolves to nothing: a report that tried to fetch anything would show it
+    # (``local``: but 127.0.0.1, where the live view is served)
+    rules = "MAP * ~NOTFOUND" + (", EXCLUDE 127.0.0.1" if local else "")
     with tempfile.TemporaryDirectory() as profile:
         cmd = [find_browser(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-               "--no-first-run", f"--user-data-dir={profile}", "--host-resolver-rules=MAP * ~NOTFOUND", *args]
+               "--no-first-run", f"--user-data-dir={profile}", f"--host-resolver-rules={rules}", *args]
         return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
 
 
 def inspect(report, screenshot=None, width: int = 1280, height: int = 6000) -> dict:
-    """``{"images": (decoded, total), "resources": fetched, "sections": n, "titles": [...], "partial": bool}``
-    read back from the page after load (the report's own check script), and a screenshot."""
-    url = Path(report).resolve().as_uri()
-    r = _chromium("--virtual-time-budget=10000", "--dump-dom", url)
+    """``{"images": (decoded, total), "resources": fetched, "sections": n, "hover": points with hover
+    text, "titles": [...], "partial": bool}`` read back from the page after load (the report's own
+    check script), and a screenshot.  ``report``: a file or an http URL (the live view)."""
+    url = str(report) if str(report).startswith(("http://", "https://")) else Path(report).resolve().as_uri()
+    local = url.startswith("http://127.0.0.1:")
+    budget = "--virtual-time-budget=3000" if local else "--virtual-time-budget=10000"   # the live view reloads at 5 s
+    r = _chromium(budget, "--dump-dom", url, local=local)
     body = re.search(r"<body([^>]*)>", r.stdout)
     if r.returncode != 0 or body is None:
         raise NeckoptError(f"Chromium could not render {report}: {r.stderr.strip()[-500:]}")
@@ -42,10 +47,11 @@ def inspect(report, screenshot=None, width: int = 1280, height: int = 6000) -> d
         raise NeckoptError(f"{report}: the page's check script did not run")
     ok, total = (int(v) for v in attrs["images"].split("/"))
     out = {"images": (ok, total), "resources": int(attrs["resources"]), "sections": int(attrs["sections"]),
+           "hover": int(attrs.get("hover", 0)),
            "titles": re.findall(r"<h2>(.*?)</h2>", r.stdout), "partial": "class=\"partial\"" in r.stdout}
     if screenshot is not None:
-        s = _chromium(f"--window-size={width},{height}", "--virtual-time-budget=10000",
-                      f"--screenshot={Path(screenshot).resolve()}", url)
+        s = _chromium(f"--window-size={width},{height}", budget,
+                      f"--screenshot={Path(screenshot).resolve()}", url, local=local)
         if s.returncode != 0 or not Path(screenshot).exists():
             raise NeckoptError(f"Chromium could not take a screenshot of {report}: {s.stderr.strip()[-500:]}")
     return out

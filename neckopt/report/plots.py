@@ -77,16 +77,57 @@ class PlotFile:
     vector: tuple = ()
 
 
-def _save(fig, target):
-    """Save ``fig`` to a :class:`PlotFile` (or a bare path stem: PNG only); returns the PNG's path."""
+class Plot(str):
+    """The PNG's path of a saved plot; ``svg``: the same plot as inline SVG whose points carry
+    hover text (``<title>``), for the report, or ``None``."""
+
+    svg: str | None = None
+
+
+def _save(fig, target, hover: dict | None = None, tight: bool = True):
+    """Save ``fig`` to a :class:`PlotFile` (or a bare path stem: PNG only); returns the PNG's
+    path as a :class:`Plot`.  ``hover``: ``{gid: [text per point]}`` of scatter collections
+    (``set_gid``); the plot then also comes as SVG with that text on each point."""
     target = target if isinstance(target, PlotFile) else PlotFile(Path(target))
-    fig.tight_layout()
-    png = f"{target.stem}.png"
+    if tight:
+        fig.tight_layout()
+    png = Plot(f"{target.stem}.png")
     fig.savefig(png, dpi=110)
     for ext in target.vector:
         fig.savefig(f"{target.stem}.{ext}")
+    if hover:
+        png.svg = _svg_with_hover(fig, hover)
     _plt().close(fig)
     return png
+
+
+def _svg_with_hover(fig, hover: dict) -> str:
+    """``fig`` as SVG text in which the i-th marker of the collection with id ``gid`` has the
+    i-th text of ``hover[gid]`` as its ``<title>`` (the browser shows it on hover; no script)."""
+    import io
+    import xml.etree.ElementTree as ET
+    ns = "http://www.w3.org/2000/svg"
+    ET.register_namespace("", ns)
+    ET.register_namespace("xlink", "http://www.w3.org/1999/xlink")
+    buf = io.StringIO()
+    fig.savefig(buf, format="svg")
+    root = ET.fromstring(buf.getvalue().split("?>", 1)[-1])
+    parents = {c: p for p in root.iter() for c in p}
+    for gid, texts in hover.items():
+        group = next((e for e in root.iter() if e.get("id") == gid), None)
+        if group is None:
+            continue
+        defined = {e for d in group.iter(f"{{{ns}}}defs") for e in d.iter()}      # marker shapes, not points
+        marks = [e for e in group.iter() if e.tag in (f"{{{ns}}}use", f"{{{ns}}}path") and e not in defined]
+        for mark, text in zip(marks, texts):
+            wrapper = ET.Element(f"{{{ns}}}g", {"class": "point"})
+            ET.SubElement(wrapper, f"{{{ns}}}title").text = text
+            parent = parents[mark]
+            parent.insert(list(parent).index(mark), wrapper)
+            parent.remove(mark)
+            wrapper.append(mark)
+    root.set("style", "max-width:100%;height:auto")
+    return ET.tostring(root, encoding="unicode")
 
 
 def _grid(n, width=3.4, height=2.8):
@@ -99,15 +140,21 @@ def _grid(n, width=3.4, height=2.8):
     return fig, axes.ravel()[:n]
 
 
-def accuracy_scatter(table, path_stem):
+def accuracy_scatter(table, path_stem, units=None, labels=None):
     """Predicted (final surfaces, and leave-one-out where known) against computed, one panel per
-    response and objective term, with the 1:1 line and R² of the fitted values."""
+    response and objective term, with the 1:1 line and R² of the fitted values.  ``labels``:
+    hover text per run id (the run and its parameters)."""
+    units, labels = units or {}, labels or {}
     outputs = list(dict.fromkeys(table["output"]))
     fig, axes = _grid(len(outputs))
-    for ax, name in zip(axes, outputs):
+    hover = {}
+    for k, (ax, name) in enumerate(zip(axes, outputs)):
         t = table[table["output"] == name]
         c, p = t["computed"].to_numpy(float), t["predicted"].to_numpy(float)
-        ax.plot(c, p, "o", ms=4, label="fitted")
+        pts = ax.scatter(c, p, s=16, label="fitted")
+        pts.set_gid(f"accuracy-{k}")
+        hover[f"accuracy-{k}"] = [f"{labels.get(int(r), f'run {int(r)}')}; computed {cv:.4g}, predicted {pv:.4g}"
+                                  for r, cv, pv in zip(t["run"], c, p)]
         if t["loo_predicted"].notna().any():
             ax.plot(c, t["loo_predicted"], "x", ms=4, label="leave-one-out")
         lo, hi = np.nanmin(np.r_[c, p]), np.nanmax(np.r_[c, p])
@@ -115,11 +162,80 @@ def accuracy_scatter(table, path_stem):
         ss = np.sum((c - c.mean()) ** 2)
         r2 = 1 - np.sum((c - p) ** 2) / ss if ss > 0 else np.nan
         ax.set_title(f"{name}  (R² {r2:.3f})", fontsize=9)
-        ax.set_xlabel("computed (-)" if t["kind"].iloc[0] == "term" else "computed (response units)")
+        unit = "-" if t["kind"].iloc[0] == "term" else units.get(name) or "response units"
+        ax.set_xlabel(f"computed ({unit})")
         ax.set_ylabel("predicted")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)
-    return _save(fig, path_stem)
+    return _save(fig, path_stem, hover)
+
+
+def scatter_matrix(runs, columns, path_stem, labels=None, max_columns: int = 8):
+    """LS-OPT Viewer's scatter matrix: every pair of parameters and responses (lower triangle),
+    each run a point coloured by its objective (log scale when it spans decades), histograms on
+    the diagonal; at most ``max_columns`` columns.  Hover: the run and its parameters."""
+    plt = _plt()
+    from matplotlib.colors import LogNorm, Normalize
+    cols = list(columns)[:max_columns]
+    n = len(cols)
+    f = runs["objective"].to_numpy(float)
+    positive = np.isfinite(f) & (f > 0)
+    norm = LogNorm(f[positive].min(), f[positive].max()) if positive.all() and f.max() > 100 * f.min() \
+        else Normalize(np.nanmin(f), np.nanmax(f))
+    fig, axes = plt.subplots(n, n, figsize=(1.7 * n + 1.2, 1.7 * n), squeeze=False)
+    texts = [labels.get(int(r), f"run {int(r)}") if labels else f"run {int(r)}" for r in runs["run"]]
+    hover, sc = {}, None
+    for i, yi in enumerate(cols):
+        for j, xj in enumerate(cols):
+            ax = axes[i, j]
+            if j > i:
+                ax.set_visible(False)
+                continue
+            if i == j:
+                ax.hist(runs[xj].to_numpy(float), bins=15, color="#8aa")
+            else:
+                sc = ax.scatter(runs[xj], runs[yi], c=f, norm=norm, cmap="viridis_r", s=9)
+                sc.set_gid(f"matrix-{i}-{j}")
+                hover[f"matrix-{i}-{j}"] = texts
+            ax.tick_params(labelsize=6)
+            if i == n - 1:
+                ax.set_xlabel(xj, fontsize=8)
+            else:
+                ax.set_xticklabels([])
+            if j == 0:
+                ax.set_ylabel(yi, fontsize=8)
+            elif i != j:
+                ax.set_yticklabels([])
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.07, top=0.98, wspace=0.12, hspace=0.12)
+    if sc is not None:                     # in the empty upper right triangle
+        fig.colorbar(sc, cax=fig.add_axes([0.82, 0.58, 0.025, 0.34]), label="objective")
+    return _save(fig, path_stem, hover, tight=False)
+
+
+def surface_map(table, runs, path_stem, labels=None, units=None):
+    """The final metamodel's objective over two parameters (contours), the others fixed at the
+    best run's values, with every successful run at its place (coloured by its computed
+    objective) and the best run marked.  Hover: the run and its parameters."""
+    plt = _plt()
+    (a, b), units = table["names"], units or {}
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    z = np.asarray(table["z"], float)
+    cs = ax.contourf(table["x"], table["y"], z, levels=20, cmap="viridis_r")
+    ax.contour(table["x"], table["y"], z, levels=10, colors="k", linewidths=0.4)
+    fig.colorbar(cs, ax=ax, label="predicted objective")
+    pts = ax.scatter(runs[a], runs[b], c="w", edgecolors="k", s=18, label="runs")
+    pts.set_gid("surface-runs")
+    best = runs.loc[runs["objective"].idxmin()]
+    ax.plot(best[a], best[b], "r*", ms=14, label="best run")
+    ax.set_xlim(table["x"][0], table["x"][-1])
+    ax.set_ylim(table["y"][0], table["y"][-1])
+    ax.set_xlabel(f"{a} ({units[a]})" if units.get(a) else a)
+    ax.set_ylabel(f"{b} ({units[b]})" if units.get(b) else b)
+    fixed = ", ".join(f"{k} = {v:.4g}" for k, v in table["fixed"].items())
+    ax.set_title("final metamodel's objective" + (f" at {fixed}" if fixed else ""), fontsize=9)
+    ax.legend(fontsize=7, loc="upper right")
+    texts = [labels.get(int(r), f"run {int(r)}") if labels else f"run {int(r)}" for r in runs["run"]]
+    return _save(fig, path_stem, {"surface-runs": texts})
 
 
 def fit_history(fits, path_stem):
@@ -202,20 +318,26 @@ def anova_bars(table, path_stem):
 
 
 def sensitivity_bars(table, path_stem):
-    """Total (and first-order) Sobol index per parameter, one panel per response."""
+    """One chart of the Sobol indices: a cell per response (rows) and parameter (columns), its
+    colour and first number the total index ST, the first-order index S1 in parentheses."""
     plt = _plt()
     responses = list(dict.fromkeys(table["response"]))
-    fig, axes = plt.subplots(1, len(responses), figsize=(3.2 * len(responses) + 0.5, 3.2), squeeze=False)
-    for ax, r in zip(axes[0], responses):
-        t = table[table["response"] == r]
-        x = np.arange(len(t))
-        ax.bar(x - 0.2, t["ST"], 0.4, yerr=t["ST_conf"], label="total")
-        ax.bar(x + 0.2, t["S1"], 0.4, yerr=t["S1_conf"], label="first order")
-        ax.set_xticks(x, t["parameter"], rotation=45, ha="right")
-        ax.set_title(r, fontsize=9)
-        ax.set_ylim(0, 1.05)
-    axes[0, 0].set_ylabel("Sobol index (-)")
-    axes[0, 0].legend(fontsize=8)
+    params = list(dict.fromkeys(table["parameter"]))
+    st = table.pivot(index="response", columns="parameter", values="ST").reindex(index=responses, columns=params)
+    s1 = table.pivot(index="response", columns="parameter", values="S1").reindex(index=responses, columns=params)
+    fig, ax = plt.subplots(figsize=(2.0 + 1.1 * len(params), 1.2 + 0.45 * len(responses)))
+    im = ax.imshow(st.to_numpy(float), cmap="Blues", vmin=0, vmax=1, aspect="auto")
+    ax.set_xticks(range(len(params)), params, rotation=30, ha="right")
+    ax.set_yticks(range(len(responses)), responses)
+    for i in range(len(responses)):
+        for j in range(len(params)):
+            v, w = st.iat[i, j], s1.iat[i, j]
+            if np.isfinite(v):
+                ax.text(j, i, f"{v:.2f} ({w:.2f})", ha="center", va="center", fontsize=8,
+                        color="white" if v > 0.6 else "black")
+    fig.colorbar(im, ax=ax, label="total Sobol index ST (-)")
+    ax.set_title("Sobol indices on the final metamodels: ST (S1)", fontsize=10)
+    fig.tight_layout()
     return _save(fig, path_stem)
 
 

@@ -1,4 +1,4 @@
-"""SRSM domain reduction (Stander & Craig 2002), per variable (lsopt-methods.md §1.2).
+"""SRSM domain reduction (Stander & Craig 2002), per variable (docs/reference/lsopt-methods.md §1.2).
 
 ``d = 2 (x_k - x_{k-1}) / r_{k-1}``, ``c = d_k d_{k-1}``, ``ĉ = sign(c) sqrt|c|``,
 ``γ = ½[γ_pan (1 + ĉ) + γ_osc (1 - ĉ)]``, ``λ = η + |d| (γ - η)``, ``r_k = λ r_{k-1}``; the new

@@ -1,5 +1,5 @@
 """``srsm`` — the Successive Response Surface Method with domain reduction (Stander & Craig 2002,
-lsopt-methods.md §1): the loop of :mod:`neckopt.strategy.surface`, with the region of interest
+docs/reference/lsopt-methods.md §1): the loop of :mod:`neckopt.strategy.surface`, with the region of interest
 panned and zoomed around each iteration's optimum.  Stops when the design change and the
 objective change are under their tolerances (``and``/``or``) and the simulated optimum is no
 worse than the best run so far (within the objective tolerance), when every range is at its

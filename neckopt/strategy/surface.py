@@ -1,5 +1,5 @@
 """The loop the surface strategies share (``srsm``, ``single_stage``, ``sequential``, ``doe``):
-per iteration k (lsopt-methods.md §1) a design in region k that keeps earlier points, a surface
+per iteration k (docs/reference/lsopt-methods.md §1) a design in region k that keeps earlier points, a surface
 for every scalar response and a history surface for every curve term, the composite objective
 and the constraints minimised on the surfaces inside the region, the predicted optimum
 simulated (by default in the same round as the next iteration's design: ``verify: batched``),
@@ -31,21 +31,24 @@ from .base import Outcome, Strategy
 class DomainReduction(Options):
     """Stander & Craig (2002) pan/zoom/oscillation parameters (LS-OPT defaults as recalled, [R])."""
 
-    gamma_pan: float = Field(1.0, gt=0, le=1)
-    gamma_osc: float = Field(0.6, gt=0, le=1)
-    eta: float = Field(0.6, gt=0, le=1)
+    gamma_pan: float = Field(1.0, gt=0, le=1, description="range factor while the optimum moves on (panning)")
+    gamma_osc: float = Field(0.6, gt=0, le=1, description="range factor while it oscillates")
+    eta: float = Field(0.6, gt=0, le=1, description="zoom factor when the optimum stays put")
     min_range: float = Field(0.01, ge=1e-6, le=1, description="fraction of each parameter's full width")
-    boundary: Literal["shift", "trim"] = "shift"
+    boundary: Literal["shift", "trim"] = Field("shift", description="a region over a bound is shifted inside "
+                                                                     "(shift) or cut at it (trim)")
 
 
 class SurfaceOptions(Options):
     """The ``strategy`` keys of the surface strategies."""
 
-    points: Literal["auto"] | Annotated[int, Field(ge=2, le=100_000)] = "auto"
-    design: Annotated[str, NamesOf(DESIGNS, "user")] = "d_optimal"
+    points: Literal["auto"] | Annotated[int, Field(ge=2, le=100_000)] = Field(
+        "auto", description="new points per iteration (auto: 1.5 × the surface's coefficients + 1)")
+    design: Annotated[str, NamesOf(DESIGNS, "user")] = Field("d_optimal", description="how each iteration's points "
+                                                                                      "are chosen")
     points_file: str | None = Field(None, description="CSV of parameter columns, for design: user")
-    surface: Annotated[str, NamesOf(SURFACES)] = "linear"
-    optimizer: Annotated[str, NamesOf(OPTIMIZERS)] = "hybrid_sa"
+    surface: Annotated[str, NamesOf(SURFACES)] = Field("linear", description="the metamodel fitted to each response")
+    optimizer: Annotated[str, NamesOf(OPTIMIZERS)] = Field("hybrid_sa", description="how the metamodel optimum is found")
     reuse_points: Literal["optimum", "region", "none"] = Field(
         "optimum", description="earlier points kept in an iteration's design: the last optimum, all inside the region, or none")
     max_extra_rounds: int = Field(3, ge=0, le=100, description="rounds of extra points drawn when too many runs fail")
@@ -53,7 +56,7 @@ class SurfaceOptions(Options):
         "batched", description="batched: each iteration's predicted optimum runs in the same round as the next "
         "iteration's design (one round per iteration, the last verification alone; LS-OPT's way); alone: in a "
         "round of its own after its design (two rounds per iteration)")
-    domain_reduction: DomainReduction = DomainReduction()
+    domain_reduction: DomainReduction = Field(DomainReduction(), description="how the region of interest moves and shrinks")
 
 
 @dataclass
@@ -442,17 +445,17 @@ def _behind(verify, best, tol) -> str:
 
 
 def changes(space, x_prev, x, f_prev, f, objective_floor) -> tuple[float, float]:
-    """The convergence measures of lsopt-methods.md §1: :func:`design_change` and :func:`objective_change`."""
+    """The convergence measures of docs/reference/lsopt-methods.md §1: :func:`design_change` and :func:`objective_change`."""
     return design_change(space, x_prev, x), objective_change(f_prev, f, objective_floor)
 
 
 def design_change(space, x_prev, x) -> float:
-    """‖x − x_prev‖ over the diagonal of the design space (lsopt-methods.md §1)."""
+    """‖x − x_prev‖ over the diagonal of the design space (docs/reference/lsopt-methods.md §1)."""
     return float(np.linalg.norm(x - x_prev) / np.linalg.norm(space.upper - space.lower))
 
 
 def objective_change(f_prev, f, objective_floor) -> float:
-    """|f − f_prev| / max(|f_prev|, floor), NaN when either objective is unknown (lsopt-methods.md §1)."""
+    """|f − f_prev| / max(|f_prev|, floor), NaN when either objective is unknown (docs/reference/lsopt-methods.md §1)."""
     return _relative_change(f, f_prev, objective_floor) if np.isfinite(f) and np.isfinite(f_prev) else float("nan")
 
 

@@ -157,10 +157,29 @@ _FREE_STRATEGY_KEYS = ("iterations", "budget", "tolerance")
 
 
 
-def load_study(path, *, check_evaluator: bool = True) -> Study:
-    """Read and validate a study file; ``check_evaluator`` also asks the backend to check its
+#: the name a study given as a mapping has in error messages and in ``study.path``
+MAPPING_NAME = "<study mapping>"
+
+
+def load_study(source, *, check_evaluator: bool = True, base_dir=None) -> Study:
+    """Read and validate a study: a file's path, a mapping with the file's keys (as a notebook
+    builds it; relative file names resolve against ``base_dir``, default the working folder), or
+    a :class:`Study` (returned as it is).  ``check_evaluator`` also asks the backend to check its
     settings (for ``python``: import the function)."""
-    path = Path(path)
+    if isinstance(source, Study):
+        return source
+    if isinstance(source, dict):
+        import yaml
+        try:
+            text = yaml.safe_dump(source, sort_keys=False, allow_unicode=True)
+        except yaml.YAMLError as exc:
+            raise StudyError([(MAPPING_NAME, None, "", f"not a plain mapping of YAML values: {exc}")]) from None
+        path = Path(base_dir if base_dir is not None else Path.cwd()).resolve() / MAPPING_NAME
+        try:
+            return _from_text(text, MAPPING_NAME, path, check_evaluator)
+        except StudyError as exc:          # the lines are those of a dump the user never saw
+            raise StudyError([(f, None, key, msg) for f, _, key, msg in exc.problems]) from None
+    path = Path(source)
     fname = str(path)
     try:
         raw = path.read_bytes()
@@ -174,6 +193,10 @@ def load_study(path, *, check_evaluator: bool = True) -> Study:
         line = raw[:exc.start].count(b"\n") + 1
         raise StudyError([(fname, line, "", f"not UTF-8 text: byte 0x{raw[exc.start]:02x} cannot be read; "
                                             "save the file as UTF-8")]) from None
+    return _from_text(text, fname, path.resolve(), check_evaluator)
+
+
+def _from_text(text: str, fname: str, path: Path, check_evaluator: bool) -> Study:
     data, lines = load_yaml(text, fname)
     if not isinstance(data, dict):
         raise StudyError([(fname, 1, "", "a study file is a mapping of keys (name, parameters, evaluator, ...)")])
@@ -184,8 +207,11 @@ def load_study(path, *, check_evaluator: bool = True) -> Study:
     try:
         spec = study_spec_model().model_validate(data)
     except pydantic.ValidationError as exc:
-        raise StudyError([_problem(fname, lines, data, err) for err in exc.errors()]) from None
-    study = Study(spec=spec, path=path.resolve(), text=text, lines=lines)
+        errors = exc.errors()
+        problems = [_problem(fname, lines, data, err) for err in errors]
+        problems += _beyond_the_schema(data, errors, text, fname, path, lines, check_evaluator)
+        raise StudyError(sorted(problems, key=lambda p: math.inf if p[1] is None else p[1])) from None
+    study = Study(spec=spec, path=path, text=text, lines=lines)
     study.cases = _load_cases(spec, data, fname, lines)
     problems = _cross_check(study, fname, check_evaluator)
     if problems:
@@ -254,8 +280,53 @@ def _load_cases(spec, data, fname, lines) -> list:
     return cases
 
 
+def _beyond_the_schema(data, errors, text, fname, path, lines, check_evaluator) -> list:
+    """The problems the later checks (cross-references, files, the evaluator) find in a file that
+    fails the schema, so that ``check`` reports them in the same pass: the keys the schema
+    rejected are left out (unknown keys dropped, bad values back to their defaults) and the rest
+    is checked; nothing is reported under a key that was left out.  Empty when leaving them out
+    is not enough (a required key is missing or bad)."""
+    import copy
+    repaired, dropped = copy.deepcopy(data), []
+    for _ in range(3):
+        for err in errors:
+            keys = _data_path(repaired, err)
+            parent = _node(repaired, keys[:-1])
+            if err["type"] == "missing" or not keys or not isinstance(parent, dict) or keys[-1] not in parent:
+                return []
+            del parent[keys[-1]]
+            dropped.append(tuple(keys))
+        try:
+            spec = study_spec_model().model_validate(repaired)
+            break
+        except pydantic.ValidationError as exc:
+            errors = exc.errors()
+    else:
+        return []
+    study = Study(spec=spec, path=path, text=text, lines=lines)
+    try:
+        study.cases = _load_cases(spec, repaired, fname, lines)
+        more = _cross_check(study, fname, check_evaluator)
+    except StudyError as exc:
+        more = exc.problems
+    return [p for p in more if not any(p[2] == dotted(d) or p[2].startswith(dotted(d) + ".") for d in dropped)]
+
+
+def _node(data, keys):
+    for k in keys:
+        data = data[k]
+    return data
+
+
 # ---------------------------------------------------------------- pydantic errors -> lines
 def _problem(fname, lines, data, err):
+    path = _data_path(data, err)
+    line = _line_of(lines, tuple(path))
+    return (fname, line, dotted(path), _message(err, path))
+
+
+def _data_path(data, err) -> list:
+    """The keys in the file's data that a pydantic error's location points at."""
     loc = list(err["loc"])
     path, node = [], data
     for i, el in enumerate(loc):
@@ -272,8 +343,7 @@ def _problem(fname, lines, data, err):
         # otherwise a union tag (e.g. 'python', 'int') that is not a key: skip it
     if err["type"] == "union_tag_invalid" and isinstance(node, dict):
         path += [k for k in ("type", "reader") if k in node][:1]
-    line = _line_of(lines, tuple(path))
-    return (fname, line, dotted(path), _message(err, path))
+    return path
 
 
 def _line_of(lines, path):
@@ -493,7 +563,7 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
         if name not in s.parameters:
             add(("benchmark", "truth", name), f"unknown parameter {name!r}; parameters: {', '.join(s.parameters)}")
 
-    if not problems and check_evaluator:
+    if check_evaluator:
         problems += _check_evaluator(study, fname)
     return problems
 

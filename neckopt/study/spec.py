@@ -31,9 +31,10 @@ class Parameter(_Strict):
     ``direct`` and ``doe`` strategies).  A discrete or categorical parameter's bounds are its
     smallest and largest value (a categorical one's the indices of its choices)."""
 
-    lower: float
-    upper: float
-    type: Literal["continuous", "integer", "discrete", "categorical"] = "continuous"
+    lower: float = Field(description="smallest value the parameter takes")
+    upper: float = Field(description="largest value the parameter takes")
+    type: Literal["continuous", "integer", "discrete", "categorical"] = Field(
+        "continuous", description="continuous, integer, discrete (values) or categorical (choices)")
     values: list[float] | None = Field(None, description="discrete: the allowed values (at least 2)")
     choices: list[str | float] | None = Field(None, description="categorical: the options (at least 2)")
     start: float | str | None = Field(None, description="start point; defaults to the centre of the bounds "
@@ -143,7 +144,7 @@ class Success(_Strict):
     preset: Literal["none", "calculix", "lsdyna"] = Field(
         "none", description="calculix: forbid '*ERROR'; lsdyna: require 'N o r m a l    t e r m i n a t i o n', "
                             "forbid 'E r r o r    t e r m i n a t i o n'")
-    exit_codes: list[int] = [0]
+    exit_codes: list[int] = Field([0], description="exit statuses that count as success")
     files: list[str] = Field(default_factory=list, description="files that must exist (and not be empty) afterwards")
     require: list[str] = Field(default_factory=list, description="texts that must appear in the searched files")
     forbid: list[str] = Field(default_factory=list, description="texts that must not appear")
@@ -163,15 +164,17 @@ class Response(_Strict):
     or an expression of other responses (a scalar or a history: the loader works out which)."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True, allow_inf_nan=False)
-    history: str | None = None
-    scalar: str | None = None
-    from_: str | None = Field(None, alias="from")
-    op: Literal["max", "min", "at", "integral", "final"] | None = None
+    history: str | None = Field(None, description="a history channel of the evaluator, read as it is")
+    scalar: str | None = Field(None, description="a scalar of the evaluator")
+    from_: str | None = Field(None, alias="from", description="a history response a scalar is taken from (with op)")
+    op: Literal["max", "min", "at", "integral", "final"] | None = Field(
+        None, description="how 'from' becomes a scalar: its max, min, value at 'at', integral or final value")
     at: float | None = Field(None, description="time in s for op: at")
     t_min: float | None = Field(None, description="op over the history from this time on, s")
     t_max: float | None = Field(None, description="op over the history up to this time, s (e.g. NIC max in the first 0.1 s)")
     expression: str | None = Field(None, description="an expression of other responses, parameters and constants, "
                                                      "e.g. 'max(head_rot) - min(head_rot)' or 'derivative(disp)'")
+    unit: str | None = Field(None, description="its unit, shown on the report's axes, e.g. 'mm' or 'deg'")
     _kind: str = PrivateAttr("scalar")      # of an expression: set by the loader from what it reads
 
     @model_validator(mode="after")
@@ -204,16 +207,17 @@ class Case(_Strict):
 
     evaluator: dict[str, object] = Field(default_factory=dict, description="changes to the base evaluator, "
                                                                             "or a whole evaluator with 'type'")
-    responses: dict[Annotated[str, Field(pattern=NAME)], Response] = Field(default_factory=dict)
+    responses: dict[Annotated[str, Field(pattern=NAME)], Response] = Field(
+        default_factory=dict, description="this case's own responses, beside the base ones")
     execution: dict[str, object] = Field(default_factory=dict, description="changes to the base execution")
-    description: str | None = None
+    description: str | None = Field(None, description="free text shown in the report")
 
 
 class Target(_Strict):
     """Reference curves: a CSV file with a time column and one column per curve."""
 
-    file: str
-    time: str = "time"
+    file: str = Field(description="CSV file, relative to the study file")
+    time: str = Field("time", description="the column of the abscissa (time, s)")
     monotonic: bool = Field(True, description="false: the first column is any abscissa that may go back "
                                               "(a force-displacement loop), for curve_mapping, frechet and dtw terms")
 
@@ -221,19 +225,19 @@ class Target(_Strict):
 class Rating(_Strict):
     """A history rated against a target for every run (CORA and ISO/TS 18571)."""
 
-    response: str
-    target: str
-    t_min: float | None = None
-    t_max: float | None = None
+    response: str = Field(description="a history response")
+    target: str = Field(description="the curve it is rated against, 'target.column'")
+    t_min: float | None = Field(None, description="rate from this time on, s")
+    t_max: float | None = Field(None, description="rate up to this time, s")
 
 
 class Constraint(_Strict):
     """``lower <= response <= upper`` on a scalar response."""
 
-    response: str
-    lower: float | None = None
-    upper: float | None = None
-    name: str | None = Field(None, pattern=NAME)
+    response: str = Field(description="a scalar response")
+    lower: float | None = Field(None, description="the response must be at least this")
+    upper: float | None = Field(None, description="the response must be at most this")
+    name: str | None = Field(None, pattern=NAME, description="name in the report and runs.csv (default from the response)")
 
     @model_validator(mode="after")
     def _check(self):
@@ -245,9 +249,11 @@ class Constraint(_Strict):
 
 
 class Tolerance(_Strict):
-    design: float = Field(0.01, gt=0)
-    objective: float = Field(0.01, gt=0)
-    combine: Literal["and", "or"] = "and"
+    """When SRSM has converged: the design change and the objective change between iterations."""
+
+    design: float = Field(0.01, gt=0, description="design change, relative to the design space")
+    objective: float = Field(0.01, gt=0, description="objective change, relative to the objective")
+    combine: Literal["and", "or"] = Field("and", description="both tolerances must hold (and) or either (or)")
     objective_floor: float = Field(
         1e-6, ge=0, description="absolute floor of the objective-change denominator (MSE tends to 0)")
 
@@ -278,8 +284,11 @@ class ExecutionBase(_Strict):
 
 
 class Analysis(_Strict):
-    correlation: list[Literal["pearson", "spearman"]] = ["pearson", "spearman"]
-    confidence: float = Field(0.95, gt=0, lt=1)
+    """What is computed after the runs: correlation matrices, confidence intervals, the report."""
+
+    correlation: list[Literal["pearson", "spearman"]] = Field(["pearson", "spearman"],
+                                                                description="correlation matrices of parameters and responses")
+    confidence: float = Field(0.95, gt=0, lt=1, description="level of the parameters' confidence intervals")
     plot_files: list[Literal["pdf", "svg"]] = Field(
         ["pdf"], description="vector files of every plot of the final report, beside the PNG the report embeds")
     report: bool = Field(True, description="false: no report.html and plots (the CSV tables are still written); "
@@ -353,8 +362,9 @@ def _build() -> dict:
         post: list[list[str]] = Field(default_factory=list, description="argument lists run after it")
         env: dict[str, str] = Field(default_factory=dict, description="added to the environment (OMP_NUM_THREADS=1 unless set)")
         timeout: float | None = Field(None, gt=0, le=MAX_SECONDS, description="s per run (default execution.timeout)")
-        success: Success = Success()
-        extract: dict[Annotated[str, Field(pattern=NAME)], extract_spec] = Field(min_length=1)
+        success: Success = Field(Success(), description="how a run is judged a success")
+        extract: dict[Annotated[str, Field(pattern=NAME)], extract_spec] = Field(
+            min_length=1, description="what is read from each run's files, by name (a reader each)")
         bounds: dict[str, tuple[float, float]] = Field(
             default_factory=dict, description="sanity bounds per extract: a value outside fails the run")
         parameter_cards: bool = Field(True, description="rewrite LS-DYNA *PARAMETER values whose names match")
@@ -369,19 +379,22 @@ def _build() -> dict:
     TermSpec = _union((t.Options for _, t in TERMS.items()), "type")
 
     class Objective(_Strict):
-        terms: list[TermSpec] = Field(min_length=1)
+        """The objective minimised: the weighted sum of its terms."""
+
+        terms: list[TermSpec] = Field(min_length=1, description="the terms, each with a 'type' and a weight")
 
     class NamedObjective(_Strict):
         """One of several objectives (a multi-objective study: a Pareto front, not one optimum)."""
 
-        name: str = Field(pattern=NAME)
-        goal: Literal["min", "max"] = "min"
-        terms: list[TermSpec] = Field(min_length=1)
+        name: str = Field(pattern=NAME, description="the objective's name in the report and runs.csv")
+        goal: Literal["min", "max"] = Field("min", description="minimised or maximised")
+        terms: list[TermSpec] = Field(min_length=1, description="the terms summed into this objective")
 
     strategies = dict(STRATEGIES.items())
-    fields = {"type": (Literal[STRATEGIES.names()], Field("srsm"), None),
-              "iterations": (int, Field(10, ge=1, le=1000), None),
-              "tolerance": (Tolerance, Field(Tolerance()), None)}
+    fields = {"type": (Literal[STRATEGIES.names()], Field("srsm", description="the strategy: how points are "
+                                                                            "chosen and when the study ends"), None),
+              "iterations": (int, Field(10, ge=1, le=1000, description="at most this many iterations"), None),
+              "tolerance": (Tolerance, Field(Tolerance(), description="when the study has converged"), None)}
     for name, cls in strategies.items():
         if cls.Options is not None:
             _merge(fields, cls.Options, f"strategy {name!r}")
@@ -418,11 +431,14 @@ def _build() -> dict:
     class StudySpec(_Strict):
         """A whole study file."""
 
-        name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
-        description: str | None = None
-        seed: int = Field(0, ge=0)
-        parameters: dict[Annotated[str, Field(pattern=NAME)], Parameter] = Field(min_length=1)
-        constants: dict[Annotated[str, Field(pattern=NAME)], float | int | str | bool] = Field(default_factory=dict)
+        name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]*$",
+                          description="the study's name; its default output folder is results/NAME")
+        description: str | None = Field(None, description="free text shown in the report")
+        seed: int = Field(0, ge=0, description="every random choice of the study derives from it")
+        parameters: dict[Annotated[str, Field(pattern=NAME)], Parameter] = Field(
+            min_length=1, description="the design variables, by name")
+        constants: dict[Annotated[str, Field(pattern=NAME)], float | int | str | bool] = Field(
+            default_factory=dict, description="fixed values, usable like parameters in templates and expressions")
         dependent: dict[Annotated[str, Field(pattern=NAME)], str] = Field(
             default_factory=dict, description="variables computed from parameters and constants by expression, "
                                               "usable like parameters in templates and evaluator settings")
@@ -435,18 +451,19 @@ def _build() -> dict:
             default_factory=dict, description="scalars computed by expression from the responses (of any case), "
                                               "parameters and constants; on the metamodel from the predicted "
                                               "responses; usable in objective terms and constraints")
-        targets: dict[Annotated[str, Field(pattern=NAME)], Target] = Field(default_factory=dict)
+        targets: dict[Annotated[str, Field(pattern=NAME)], Target] = Field(
+            default_factory=dict, description="reference curves (CSV), addressed as 'target.column'")
         objective: Objective | None = Field(None, description="the objective minimised: a weighted sum of terms")
         objectives: list[NamedObjective] | None = Field(
             None, min_length=2, description="several objectives, each minimised or maximised: a Pareto front "
                                             "(strategies moo and direct)")
-        constraints: list[Constraint] = Field(default_factory=list)
+        constraints: list[Constraint] = Field(default_factory=list, description="bounds on scalar responses")
         ratings: list[Rating] | None = Field(
             None, description="histories rated for every run; default: every (response, target) pair of the objective")
-        strategy: Strategy = Strategy()
-        execution: Execution = Execution()
-        analysis: Analysis = Analysis()
-        benchmark: Benchmark | None = None
+        strategy: Strategy = Field(Strategy(), description="how points are chosen and when the study ends")
+        execution: Execution = Field(Execution(), description="where and how runs execute")
+        analysis: Analysis = Field(Analysis(), description="what is computed after the runs")
+        benchmark: Benchmark | None = Field(None, description="what is known about the answer (neckopt bench, the report)")
 
         @model_validator(mode="after")
         def _one_objective(self):

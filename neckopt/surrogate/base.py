@@ -51,7 +51,7 @@ def diagnostics(Y, fitted, loo_residuals, n_params=np.nan) -> FitDiagnostics:
 class Surface(ABC):
     """A response surface: ``fit(X, Y, region)`` / ``predict(X)`` / ``gradient(x)``."""
 
-    #: the polynomial term set the designs for this surface are made for (lsopt-methods.md §1.6)
+    #: the polynomial term set the designs for this surface are made for (docs/reference/lsopt-methods.md §1.6)
     design_terms: str = "linear"
 
     def __init__(self, seed: int = 0):

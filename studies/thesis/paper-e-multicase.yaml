@@ -44,6 +44,8 @@ objective:
     - {type: curve_mse, response: v100.retraction, target: t100.head_cg_x_rel_t1}
     - {type: curve_mse, response: v100.head_rot,   target: t100.head_rot_rel_t1}
     - {type: curve_mse, response: v100.c4_rot,     target: t100.c4_rot_y}
-strategy: {type: srsm, iterations: 10, design: d_optimal, surface: linear, optimizer: hybrid_sa}
+# Two global iterations first: from the centre, plain SRSM zooms into a second basin at KP = 0
+# (KD 0.24 s/rad, TND 48 ms: objective 0.00467 against the truth's 0.00329).
+strategy: {type: srsm, iterations: 10, design: d_optimal, surface: linear, optimizer: hybrid_sa, global_iterations: 2}
 benchmark:
   truth: {KP: 1.0, KD: 0.08, TND: 0.025}

@@ -2,14 +2,16 @@
 # Stemper et al. 2004, 1.8 m/s rear impact of isolated head-necks, T1 potted at 25° (no muscle
 # activity).  The objective is the MSE against the corridor mid-lines (data/stemper2004-midlines.csv,
 # made by `python -m neckopt.headneck.validation data/stemper2004-midlines.csv` from the shipped
-# corridors); CORA against the same mid-lines is reported for every run.  The result is the
-# shipped default of neckopt/headneck/joints.py (DAMPING scale, LARGE_ANGLE, stiffness).
+# corridors); CORA against the same mid-lines is reported for every run.  The shipped joints
+# are NOT this study's result: they come from the quasi-static segment data alone, and this
+# case validates them (docs/validation.md).  The study shows how far a fit to the one PMHS case
+# would move the scales (1 = the shipped joints), and how well they are determined.
 name: stemper2004-1.8ms
 seed: 2004
 parameters:
-  damping_scale:   {lower: 0.1, upper: 1.5}    # × HYOID joint damping (0.1: §3.3 lower bounds)
-  large_angle_ext: {lower: 0.3, upper: 3.0}    # theta_L / theta_s beyond the quasi-static data
-  stiffness_scale: {lower: 0.5, upper: 2.0}    # × the fitted quasi-static moments
+  damping_scale:   {lower: 0.2, upper: 3.0}    # × 10 % of each law's stiffness at neutral (HYOID's ratio)
+  failure_reach:   {lower: 0.25, upper: 1.0}   # past the data, 90 % of the failure moment within × ROM
+  stiffness_scale: {lower: 0.5, upper: 2.0}    # × the moments fitted to the segment data
 evaluator:
   type: headneck
   model: male50
@@ -20,7 +22,7 @@ evaluator:
   joints:
     damping_scale: "{damping_scale}"
     stiffness_scale: "{stiffness_scale}"
-    large_angle: {extension: "{large_angle_ext}", flexion: 1.0}
+    failure_reach: "{failure_reach}"
   channels: [head_rot_rel_t1, head_cg_x_rel_t1, c2c3, c3c4, c4c5, c5c6, c6c7]
 responses:
   ht1_angle:  {history: head_rot_rel_t1}

@@ -1,13 +1,14 @@
 """SRSM's end-game (issue #21 item 2) on the head-neck twins: the shipped studies
 (studies/headneck/twin-apf-3.yaml and twin-apf-6.yaml, ``end_game: {iterations: 10}``) against
-the same studies without it (``end_game: {iterations: 0}``, the SRSM of LS-OPT), 10 seeds each.
+the same studies without it (``end_game: {iterations: 0}``, the SRSM of LS-OPT), and with the
+global phase the shipped twin6 adds (``global_iterations: 2``), 10 seeds each.
 Per study and variant: on how many seeds the best objective is at or below the objective at the
 truth (the noise floor of the target), the median objective, evaluations and rounds; and, from
 each seed's final analysis (``identifiability.csv``), the worst error of a parameter the data
 determine (interval under 10 % of its range) and how many determined parameters are more than
 5 % of their range from the truth.
 
-    python benchmarks/end_game.py [--seeds 10] [--only twin3,twin6]
+    python benchmarks/end_game.py [--seeds 10] [--only twin3,twin6] [--variants without,end-game,global+end-game]
 """
 from __future__ import annotations
 
@@ -37,6 +38,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--only", default=",".join(STUDIES))
+    ap.add_argument("--variants", default="", help="comma-separated: without, end-game, global+end-game (default all)")
     args = ap.parse_args()
     rows = []
     for key in args.only.split(","):
@@ -44,8 +46,13 @@ def main():
         spec = shipped.spec
         truth = spec.benchmark.truth
         width = {n: spec.parameters[n].upper - spec.parameters[n].lower for n in truth}
-        for label, E in (("without", 0), ("end-game", spec.strategy.end_game.iterations)):
-            st = spec.strategy.model_copy(update={"end_game": spec.strategy.end_game.model_copy(update={"iterations": E})})
+        E, G = spec.strategy.end_game.iterations, spec.strategy.global_iterations
+        variants = [("without", 0, 0), ("end-game", E, 0)] + ([("global+end-game", E, G)] if G else [])
+        for label, e, g in variants:
+            if args.variants and label not in args.variants.split(","):
+                continue
+            st = spec.strategy.model_copy(update={"global_iterations": g, "end_game": spec.strategy.end_game.model_copy(
+                update={"iterations": e})})
             study = shipped.with_spec(strategy=st)
             src = ROOT / "results" / "bench" / "end_game" / f"{key}-{label}.yaml"
             src.parent.mkdir(parents=True, exist_ok=True)

@@ -31,7 +31,7 @@ def test_apf_twin_fits_the_target_as_well_as_the_truth_and_identifies_kp_kd_tnd_
 @pytest.mark.slow
 def test_six_parameter_twin_writes_the_correlation_matrix(tmp_path):
     study = variant(STUDIES / "headneck" / "twin-apf-6.yaml", tmp_path, strategy__iterations=2,
-                    strategy__end_game__iterations=1)
+                    strategy__global_iterations=0, strategy__end_game__iterations=1)
     res = neckopt.run_study(study, output=tmp_path / "out")
     assert res.summary["iterations"] == 3            # two, and one of the end-game
     notes = " ".join(pd.read_csv(tmp_path / "out" / "iterations.csv")["note"].astype(str))

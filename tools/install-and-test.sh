@@ -17,9 +17,10 @@ fi
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
 .venv/bin/python -m pip install --quiet --upgrade pip
 .venv/bin/python -m pip install --quiet -e '.[test]'
-# binout reader: lasso-python pins pandas 2 / rich 13; it works with the newer ones, so install it
-# without its pins and add the pieces it imports
-.venv/bin/python -m pip install --quiet --no-deps 'lasso-python>=2.0,<3'
+# binout reader: lasso-python pins pandas 2 / rich 13; it works with the newer ones, so the pieces
+# it imports go in first and it goes in without its pins (pip checks pins only when it resolves
+# dependencies, so this order prints no resolver ERROR about them)
 .venv/bin/python -m pip install --quiet h5py rich psutil
+.venv/bin/python -m pip install --quiet --no-deps 'lasso-python>=2.0,<3'
 # the tests on every core (pytest-xdist): many wait on subprocesses, kills and sleeps
 .venv/bin/python -m pytest -q -p no:cacheprovider -n auto "$@"

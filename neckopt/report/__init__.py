@@ -62,7 +62,7 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
         sections.append(("Trade-off: the Pareto front", "<p>Every successful run by its iteration, the computed "
                          "Pareto front (red), the front's hypervolume per iteration; the front's runs:</p>"
                          + embed_png(plots.tradeoff(runs, study.spec.objectives, front, iterations,
-                                                    plot_file("tradeoff")))
+                                                    plot_file("tradeoff"), _run_labels(runs, names)))
                          + _table(front[["run", *study.parameter_names, *[o.name for o in study.spec.objectives]]])))
     fits = tables.get("fit_history")
     if fits or "accuracy" in tables:

@@ -369,17 +369,21 @@ def best_so_far(curves, x, reference, path_stem, label=None):
     return Path(_save(fig, path_stem))
 
 
-def tradeoff(runs, objectives, front, its, path_stem):
+def tradeoff(runs, objectives, front, its, path_stem, labels=None):
     """Several objectives: every successful run coloured by its iteration, the computed Pareto
     front joined up, and the front's hypervolume per iteration (two objectives: one panel, more: a
-    scatter matrix of them)."""
+    scatter matrix of them).  Two objectives: hover a run for its parameters (``labels``)."""
     plt = _plt()
     names = [o.name for o in objectives]
     ok = runs[runs["status"] == "ok"]
     m = len(names)
+    hover = None
     if m == 2:
         fig, (ax, axh) = plt.subplots(1, 2, figsize=(9.5, 4), gridspec_kw={"width_ratios": [2, 1]})
         sc = ax.scatter(ok[names[0]], ok[names[1]], c=ok["iteration"], cmap="viridis", s=14, alpha=0.8)
+        sc.set_gid("tradeoff-runs")
+        hover = {"tradeoff-runs": [(labels or {}).get(int(r), f"run {int(r)}") + f"; {names[0]} {a:.4g}, {names[1]} {b:.4g}"
+                                   for r, a, b in zip(ok["run"], ok[names[0]], ok[names[1]])]}
         f = front.sort_values(names[0])
         ax.plot(f[names[0]], f[names[1]], "r.-", label=f"Pareto front ({len(f)} runs)")
         for a, o in zip((ax.set_xlabel, ax.set_ylabel), objectives):
@@ -410,4 +414,4 @@ def tradeoff(runs, objectives, front, its, path_stem):
     axh.set_xlabel("iteration (-)")
     axh.set_ylabel("hypervolume (-)")
     axh.grid(alpha=0.3)
-    return _save(fig, path_stem)
+    return _save(fig, path_stem, hover)

@@ -50,6 +50,7 @@ strategy:
   design: d_optimal
   surface: linear
   optimizer: hybrid_sa
+  global_iterations: 2           # the model has a second basin (BENCHMARKS.md, the end-game section)
   end_game: {iterations: 10}     # continue while the fit improves or is ill-conditioned (BENCHMARKS.md)
 benchmark:
   truth: {KP: 1.0, KD: 0.08, TND: 0.025, TNA_a: 0.010, TNA_d: 0.040, TNE: 0.025}    # make_target.py

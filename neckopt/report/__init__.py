@@ -132,7 +132,7 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
                   + (f", reloaded every {int(live['refresh_s'])} s" if running else "") + "; read-only.</p>")
     return (f"<!DOCTYPE html><html><head><meta charset='utf-8'>{head}<title>{html.escape(study.spec.name)} — neckopt"
             f"</title><style>{_CSS}</style></head><body><h1>{html.escape(study.spec.name)}</h1>{banner}{body}"
-            f"<script>{_SELF_CHECK}</script></body></html>")
+            f"<script>{_SELF_CHECK}{_ZOOM}</script></body></html>")
 
 
 _CSS = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}table{border-collapse:collapse;"
@@ -141,8 +141,14 @@ _CSS = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222
         "border:1px solid #37c}pre{background:#f6f6f6;padding:1em}"
         "div.card table{font-size:14px;margin:.4em 0}div.card th{text-align:left;background:#f3f3f3}"
         "div.scroll{overflow:auto;max-height:420px;border:1px solid #ddd}div.scroll td{white-space:nowrap}"
-        "div.scroll td:last-child{white-space:normal;min-width:20em;text-align:left}")
+        "div.scroll td:last-child{white-space:normal;min-width:20em;text-align:left}"
+        "img,div.svg svg{cursor:zoom-in}.zoomed{position:fixed;top:0;left:0;width:100vw!important;"
+        "height:100vh!important;max-width:none!important;object-fit:contain;background:#fff;z-index:9;cursor:zoom-out}")
 
+
+# a click on a plot shows it over the whole window (the curves' detail); another click returns
+_ZOOM = ("document.addEventListener('click',function(e){var t=e.target.closest&&e.target.closest('img,div.svg svg');"
+         "if(t)t.classList.toggle('zoomed');});")
 
 # after load, the page records on <body> how many images decoded and how many resources it
 # fetched (0: everything is embedded); a headless browser reads them back (tests/test_report.py)

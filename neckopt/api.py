@@ -324,7 +324,7 @@ def study_as_run(study: Study) -> str:
     if "points_file" in st:
         st["points_file"] = str((study.base_dir / st["points_file"]).resolve())
     head = f"# the study as run by neckopt; source: {study.path}\n"
-    return head + yaml.safe_dump(data, sort_keys=False)
+    return head + yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
 
 
 __all__ = ["run_study", "load_study", "open_results", "rebuild_report", "rate", "dry_run", "sensitivity", "StudyResult", "Results"]

@@ -72,6 +72,8 @@ def _parser():
     sv = sub.add_parser("serve", help="a live view of a study's output folder on 127.0.0.1 (while it runs, or after)")
     sv.add_argument("folder")
     sv.add_argument("--port", type=int, default=8765, help="port on 127.0.0.1 (default 8765; 0: any free one)")
+    sv.add_argument("--screenshot", metavar="PNG", help="open the live view once in headless Chromium, check it "
+                    "(sections, images, no external request) and write this screenshot, then stop")
     ex = sub.add_parser("export", help="write an output folder's runs for other tools (optuna)")
     ex.add_argument("folder")
     ex.add_argument("--optuna", required=True, metavar="URL",
@@ -244,8 +246,22 @@ def _channels(args) -> int:
 
 def _serve(args) -> int:
     from .report.live import server
-    httpd = server(args.folder, args.port)
-    print(f"live view of {args.folder}: http://127.0.0.1:{httpd.server_address[1]}/ (Ctrl-C stops it)", flush=True)
+    httpd = server(args.folder, 0 if args.screenshot else args.port)
+    url = f"http://127.0.0.1:{httpd.server_address[1]}/"
+    if args.screenshot:
+        import threading
+        from .report.browser import inspect
+        threading.Thread(target=httpd.serve_forever, daemon=True).start()
+        try:
+            r = inspect(url, screenshot=args.screenshot, height=3000)
+        finally:
+            httpd.shutdown()
+            httpd.server_close()
+        ok, total = r["images"]
+        print(f"rendered: {r['sections']} sections, {ok}/{total} images, {r['resources']} external requests; "
+              f"{args.screenshot}")
+        return EXIT_OK if ok == total and not r["resources"] else EXIT_FAILED
+    print(f"live view of {args.folder}: {url} (Ctrl-C stops it)", flush=True)
     try:
         httpd.serve_forever()
     except KeyboardInterrupt:

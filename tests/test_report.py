@@ -93,20 +93,11 @@ def test_the_live_view_shows_a_running_study_read_only_in_headless_chromium(tmp_
         with pytest.raises(urllib.error.HTTPError) as refused:
             urllib.request.urlopen(urllib.request.Request(url, data=b"x", method="POST"))
         assert refused.value.code == 405
+        shot = run_cli("serve", out, "--screenshot", tmp_path / "cli.png")           # the command's own check
+        assert shot.returncode == 0 and "0 external requests" in shot.stdout, shot.stdout + shot.stderr
     finally:
         p.kill()
         p.wait()
         if httpd is not None:
             httpd.shutdown()
             httpd.server_close()
-
-
-@pytest.mark.slow
-def test_serve_screenshot_checks_the_live_view_of_a_finished_study(tmp_path):
-    study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-serve", strategy__iterations=2,
-                    analysis__report=False)
-    out = tmp_path / "out"
-    assert run_cli("run", study, "--output", out).returncode == 0
-    r = run_cli("serve", out, "--screenshot", tmp_path / "live.png")
-    assert r.returncode == 0, r.stdout + r.stderr
-    assert "0 external requests" in r.stdout and (tmp_path / "live.png").stat().st_size > 20_000

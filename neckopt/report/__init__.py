@@ -79,7 +79,7 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
     if not light and len(ok_runs) >= 3:
         columns = [c for c in [*names, *_scalar_columns(study, ok_runs)] if c in ok_runs]
         sections.append(("Scatter matrix of parameters and responses",
-                         "<p>Every successful run, coloured by its objective; hover a point for its run.</p>"
+                         "<p>Every successful run, coloured by its objective.</p>"
                          + embed_png(plots.scatter_matrix(ok_runs, columns, plot_file("scatter_matrix"),
                                                           _run_labels(runs, names)))))
     if not light and tables.get("surface_map") is not None and len(ok_runs):

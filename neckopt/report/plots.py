@@ -170,10 +170,12 @@ def accuracy_scatter(table, path_stem, units=None, labels=None):
     return _save(fig, path_stem, hover)
 
 
-def scatter_matrix(runs, columns, path_stem, labels=None, max_columns: int = 8):
+def scatter_matrix(runs, columns, path_stem, labels=None, max_columns: int = 8, hover: bool = False):
     """LS-OPT Viewer's scatter matrix: every pair of parameters and responses (lower triangle),
     each run a point coloured by its objective (log scale when it spans decades), histograms on
-    the diagonal; at most ``max_columns`` columns.  Hover: the run and its parameters."""
+    the diagonal; at most ``max_columns`` columns.  ``hover``: as SVG with the run and its
+    parameters on every point (a second of drawing for a 6 × 6 matrix; the report's surface plot
+    carries them instead)."""
     plt = _plt()
     from matplotlib.colors import LogNorm, Normalize
     cols = list(columns)[:max_columns]
@@ -182,9 +184,9 @@ def scatter_matrix(runs, columns, path_stem, labels=None, max_columns: int = 8):
     positive = np.isfinite(f) & (f > 0)
     norm = LogNorm(f[positive].min(), f[positive].max()) if positive.all() and f.max() > 100 * f.min() \
         else Normalize(np.nanmin(f), np.nanmax(f))
-    fig, axes = plt.subplots(n, n, figsize=(1.7 * n + 1.2, 1.7 * n), squeeze=False)
+    fig, axes = plt.subplots(n, n, figsize=(1.45 * n + 1.0, 1.45 * n), squeeze=False)
     texts = [labels.get(int(r), f"run {int(r)}") if labels else f"run {int(r)}" for r in runs["run"]]
-    hover, sc = {}, None
+    hover_text, sc = {}, None
     for i, yi in enumerate(cols):
         for j, xj in enumerate(cols):
             ax = axes[i, j]
@@ -196,7 +198,7 @@ def scatter_matrix(runs, columns, path_stem, labels=None, max_columns: int = 8):
             else:
                 sc = ax.scatter(runs[xj], runs[yi], c=f, norm=norm, cmap="viridis_r", s=9)
                 sc.set_gid(f"matrix-{i}-{j}")
-                hover[f"matrix-{i}-{j}"] = texts
+                hover_text[f"matrix-{i}-{j}"] = texts
             ax.tick_params(labelsize=6)
             if i == n - 1:
                 ax.set_xlabel(xj, fontsize=8)
@@ -209,7 +211,7 @@ def scatter_matrix(runs, columns, path_stem, labels=None, max_columns: int = 8):
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.07, top=0.98, wspace=0.12, hspace=0.12)
     if sc is not None:                     # in the empty upper right triangle
         fig.colorbar(sc, cax=fig.add_axes([0.82, 0.58, 0.025, 0.34]), label="objective")
-    return _save(fig, path_stem, hover, tight=False)
+    return _save(fig, path_stem, hover_text if hover else None, tight=False)
 
 
 def surface_map(table, runs, path_stem, labels=None, units=None):

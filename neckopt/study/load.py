@@ -285,7 +285,7 @@ def _beyond_the_schema(data, errors, text, fname, path, lines, check_evaluator) 
     fails the schema, so that ``check`` reports them in the same pass: the keys the schema
     rejected are left out (unknown keys dropped, bad values back to their defaults) and the rest
     is checked; nothing is reported under a key that was left out.  Empty when leaving them out
-    is not enough (a required key is missing or bad)."""
+    is not enough or would mislead (a required key missing or bad, a whole block wrong)."""
     import copy
     repaired, dropped = copy.deepcopy(data), []
     for _ in range(3):
@@ -294,6 +294,8 @@ def _beyond_the_schema(data, errors, text, fname, path, lines, check_evaluator) 
             parent = _node(repaired, keys[:-1])
             if err["type"] == "missing" or not keys or not isinstance(parent, dict) or keys[-1] not in parent:
                 return []
+            if err["type"] != "extra_forbidden" and isinstance(parent[keys[-1]], (dict, list)):
+                return []           # a whole block is wrong (e.g. a parameter's bounds): its absence would mislead
             del parent[keys[-1]]
             dropped.append(tuple(keys))
         try:

@@ -26,6 +26,7 @@ segments less stiff; head-neck-model-data.md §3.3 suggests 10–30 % lower, E).
 """
 from __future__ import annotations
 
+import functools
 from importlib import resources
 
 import numpy as np
@@ -77,11 +78,17 @@ def _data_path(*parts):
     return resources.files("neckopt.headneck").joinpath("data", *parts)
 
 
+@functools.lru_cache(maxsize=None)
+def _segment_table(name: str):
+    """A shipped segment-data CSV (read once: the fits, tests and the protocol ask for it often)."""
+    import pandas as pd
+    with _data_path("cervical-segment-stiffness", name).open() as fh:
+        return pd.read_csv(fh, sep=";", header=None)
+
+
 def _panjabi(level: str, direction: str):
     """Panjabi 2001 per level: (|M| N m, rotation deg from the centre of the neutral zone)."""
-    import pandas as pd
-    with _data_path("cervical-segment-stiffness", "panjabi2001-flexion-extension.csv").open() as fh:
-        p = pd.read_csv(fh, sep=";", header=None)
+    p = _segment_table("panjabi2001-flexion-extension.csv")
     col = list(p.iloc[0]).index(_PANJABI[level])
     M = p.iloc[2:, col].astype(float).to_numpy()
     R = p.iloc[2:, col + 1].astype(float).to_numpy()
@@ -93,9 +100,7 @@ def _panjabi(level: str, direction: str):
 def nightingale(segment: str, direction: str, curve: str = "A"):
     """Nightingale 2007 (male): (|M| N m, |rotation| deg) of ``segment`` (OC2, C45, C67), the
     average curve ``A`` or the corridor's upper ``U`` / lower ``L`` edge."""
-    import pandas as pd
-    with _data_path("cervical-segment-stiffness", "nightingale2007-flexion-extension.csv").open() as fh:
-        n = pd.read_csv(fh, sep=";", header=None)
+    n = _segment_table("nightingale2007-flexion-extension.csv")
     branch = "FLEX" if direction == "flexion" else "EXT"
     j = next(j for j in range(0, n.shape[1], 2) if n.iloc[0, j] == branch and n.iloc[1, j] == segment + curve)
     return (np.abs(n.iloc[3:, j].astype(float).to_numpy()), np.abs(n.iloc[3:, j + 1].astype(float).to_numpy()))

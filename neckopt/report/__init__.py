@@ -13,7 +13,8 @@ from ..objectives import feasible
 from ..objectives.least_squares import DETERMINED_WIDTH
 from ..fileio import write_atomic
 from . import plots
-from .card import study_card
+from .card import significant, study_card
+from ..results import scalar_responses
 
 
 def write_report(folder, study, tables: dict, summary: dict, iterations: pd.DataFrame, runs: pd.DataFrame,
@@ -41,6 +42,7 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
     ``{"refresh_s": s, "source": text}`` adds the latest runs and, while the study is not
     finished, reloads itself every ``refresh_s`` seconds (no script, no request but the page)."""
     names = list(study.spec.parameters)
+    labels = _run_labels(runs, names) if not runs.empty else {}      # hover text, once for every plot
     sections = [("Summary", study_card(study, summary, tables.get("confidence"), runs))]
     if live is not None and not runs.empty:
         cols = [c for c in ["run", "iteration", "role", "status", *names, "objective", "wall_time", "message"] if c in runs]
@@ -62,7 +64,7 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
         sections.append(("Trade-off: the Pareto front", "<p>Every successful run by its iteration, the computed "
                          "Pareto front (red), the front's hypervolume per iteration; the front's runs:</p>"
                          + embed_png(plots.tradeoff(runs, study.spec.objectives, front, iterations,
-                                                    plot_file("tradeoff"), _run_labels(runs, names)))
+                                                    plot_file("tradeoff"), labels))
                          + _table(front[["run", *study.parameter_names, *[o.name for o in study.spec.objectives]]])))
     fits = tables.get("fit_history")
     if fits or "accuracy" in tables:
@@ -71,24 +73,24 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
             html_ += ("<p>Final iteration's points: predicted by the final surfaces (o) and left out of the fit (x) "
                       "against computed; hover a point for its run.</p>"
                       + embed_png(plots.accuracy_scatter(tables["accuracy"], plot_file("accuracy"),
-                                                         _response_units(study), _run_labels(runs, names))))
+                                                         _response_units(study), labels)))
         if fits:
             html_ += "<p>R² and PRESS of every surface, per iteration.</p>" + embed_png(plots.fit_history(fits, plot_file("fit_history")))
         sections.append(("Metamodel accuracy", html_))
     ok_runs = runs[runs["status"] == "ok"] if not runs.empty else runs
     if not light and len(ok_runs) >= 3:
-        columns = [c for c in [*names, *_scalar_columns(study, ok_runs)] if c in ok_runs]
+        columns = [c for c in [*names, *scalar_responses(study), "objective"] if c in ok_runs]
         sections.append(("Scatter matrix of parameters and responses",
                          "<p>Every successful run, coloured by its objective.</p>"
                          + embed_png(plots.scatter_matrix(ok_runs, columns, plot_file("scatter_matrix"),
-                                                          _run_labels(runs, names)))))
+                                                          labels))))
     if not light and tables.get("surface_map") is not None and len(ok_runs):
         sm = tables["surface_map"]
         sections.append(("Response surface over two parameters",
                          f"<p>The final metamodel's objective over {html.escape(sm['names'][0])} and "
                          f"{html.escape(sm['names'][1])}, the two it varies most along through the best run "
                          "(the others at the best run's values); hover a run for its parameters.</p>"
-                         + embed_png(plots.surface_map(sm, ok_runs, plot_file("surface_map"), _run_labels(runs, names),
+                         + embed_png(plots.surface_map(sm, ok_runs, plot_file("surface_map"), labels,
                                                        {n: p.unit for n, p in study.spec.parameters.items()}))))
     if tables.get("curves"):
         sections.append(("Curves against the targets", "<p>Every successful run (grey), the best run (red), the "
@@ -232,12 +234,6 @@ def _response_units(study) -> dict:
     return {n: r.unit for n, r in study.responses.items() if getattr(r, "unit", None)}
 
 
-def _scalar_columns(study, runs) -> list:
-    """The scalar responses of the runs table (and the objective terms' values)."""
-    from ..results import scalar_responses
-    return [*scalar_responses(study), "objective"]
-
-
 def _run_labels(runs: pd.DataFrame, names) -> dict:
     """Hover text per run id: ``run 12 (iteration 3): k = 1750, c = 27.5; objective 0.0126``."""
     out = {}
@@ -276,7 +272,7 @@ def _iterations_table(its: pd.DataFrame, names) -> str:
     predicted and computed objectives, the changes, the runs and the note; 4 significant digits,
     scrolling inside its own box."""
     def g(v):
-        return "" if pd.isna(v) else f"{v:.4g}"
+        return significant(v, missing="")
     rows = []
     for r in its.to_dict("records"):
         row = {"iteration": r["iteration"]}

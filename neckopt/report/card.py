@@ -11,10 +11,11 @@ _STATE = {"finished": "finished", "failed": "failed", "interrupted": "interrupte
           "running": "running"}
 
 
-def significant(value, digits: int = 4) -> str:
-    """``value`` rounded to ``digits`` significant digits, without a tail of zeros."""
+def significant(value, digits: int = 4, missing: str = "–") -> str:
+    """``value`` rounded to ``digits`` significant digits, without a tail of zeros; ``missing``
+    for none or a non-finite one."""
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
-        return "–"
+        return missing
     return f"{float(value):.{digits}g}"
 
 

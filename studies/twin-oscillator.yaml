@@ -1,6 +1,6 @@
 # Twin parameter identification: recover k, c, k3 of a base-excited cubic oscillator from
 # displacement and acceleration histories generated with k = 1500, c = 20, k3 = 8e5
-# (neckopt/examples/oscillator.py; target: studies/data/oscillator_target.csv).
+# (src/neckopt/examples/oscillator.py; target: studies/data/oscillator_target.csv).
 # LS-OPT's recipe: SRSM + D-optimal + linear surfaces + MSE on history surfaces.
 name: twin-oscillator
 seed: 7

@@ -424,3 +424,42 @@ def test_extract_and_success_files_stay_inside_the_run_folder(tmp_path, capsys):
         text = study.read_text().replace("type: command", "type: command\n  allow_outside: true")
         study.write_text(text)
         assert main(["check", str(study)]) == 0, capsys.readouterr().err
+
+
+@pytest.mark.slow
+@ccx
+def test_calculix_reliability_based_design_meets_its_probability_at_the_independent_optimum(tmp_path):
+    """The tip deflection is linear in load / E, so at h = 5 it is δ₀(b) · q with δ₀ the nominal
+    deflection (ccx itself) and q = (F/100 N)(210 GPa/E): the design keeping P(δ > 0.5 mm) ≤ 1e-3
+    to first order solves δ₀(b) q* = 0.5 with q* the largest q on the sphere ‖u‖ = Φ⁻¹(0.999) of
+    the standard normal space (SORA's target, found here by SLSQP); its exact probability comes
+    from 10⁶ samples of q and must lie in the study's importance-sampling interval."""
+    import subprocess
+    import tempfile
+
+    from scipy.optimize import brentq, minimize
+    from scipy.stats import norm
+    res = neckopt.run_study(without_report(CAL / "beam-rbdo.yaml", tmp_path), output=tmp_path / "out")
+
+    def deflection(b, h=5.0):
+        with tempfile.TemporaryDirectory() as d:
+            shutil.copy(CAL / "cantilever.py", d)
+            subprocess.run([sys.executable, "cantilever.py", "static", str(h), str(b)], cwd=d, check=True,
+                           capture_output=True)
+            subprocess.run(["ccx", "-i", "beam_static"], cwd=d, check=True, capture_output=True)
+            return abs(readers.calculix_dat(Path(d) / "beam_static.dat", "TIPNODE", "displacements", None, 2)[1][-1])
+
+    def q(u):
+        return (1 + 0.1 * u[0]) / (1 + 0.05 * u[1])
+    beta = norm.isf(1e-3)
+    q_star = -minimize(lambda u: -q(u), [beta / 2, -beta / 2], method="SLSQP",
+                       constraints={"type": "eq", "fun": lambda u: u @ u - beta ** 2}).fun
+    b_star = brentq(lambda b: deflection(b) * q_star - 0.5, 5.0, 20.0, xtol=1e-5)
+    design = res.summary["best"]["parameters"]
+    assert design["h"] == pytest.approx(5.0, abs=0.05) and design["b"] == pytest.approx(b_star, rel=0.01)
+    assert res.best.objective == pytest.approx(7.85e-9 * 100.0 * 5.0 * b_star * 1000.0, rel=0.01)
+    rng = np.random.default_rng(0)
+    u = rng.standard_normal((1_000_000, 2))
+    p_exact = float(np.mean(deflection(design["b"], design["h"]) * q(u.T) > 0.5))
+    check = pd.read_csv(res.output / "reliability_check.csv").iloc[0]
+    assert check["ci_low"] <= p_exact <= check["ci_high"], (check.to_dict(), p_exact)

@@ -1,15 +1,15 @@
 """Imports run one way, from the command line down to the leaves (DESIGN.md §2): a test that walks
-every import of ``neckopt/`` (lazy ones inside functions too) and fails on an edge back up."""
+every import of ``src/neckopt/`` (lazy ones inside functions too) and fails on an edge back up."""
 import ast
 from pathlib import Path
 
-PACKAGE = Path(__file__).resolve().parents[1] / "neckopt"
+PACKAGE = Path(__file__).resolve().parents[1] / "src" / "neckopt"
 
 #: stage of a module (the first matching prefix); a module may import its own stage and below
 STAGES = [
     (0, ("errors", "fileio", "registry", "placeholders", "space", "terms", "metrics", "expressions", "examples",
          "progress", "__init__")),
-    (1, ("surrogate", "doe", "optimize", "evaluators", "execution", "headneck", "responses")),
+    (1, ("surrogate", "doe", "optimize", "evaluators", "execution", "headneck", "responses", "probabilistic")),
     (2, ("objectives",)),
     (3, ("study",)),
     (4, ("store",)),
@@ -99,3 +99,15 @@ def test_the_walk_sees_lazy_and_relative_imports():
     found = set(_imports("api", PACKAGE / "api.py", False))
     assert {"strategy", "report", "store"} <= found
     assert "surrogate" in set(_imports("analysis", PACKAGE / "analysis" / "__init__.py", True))
+
+
+def test_a_script_run_from_the_clone_imports_the_installed_package_not_a_folder_beside_it():
+    """The package lives under ``src/`` (the src layout): Python's current folder at the clone's
+    root holds no ``neckopt/`` to shadow the install."""
+    import subprocess
+    import sys
+    root = PACKAGE.parents[1]
+    assert not (root / "neckopt").exists()
+    r = subprocess.run([sys.executable, "-c", "import neckopt; print(neckopt.__file__)"], cwd=root,
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and Path(r.stdout.strip()).resolve() == (PACKAGE / "__init__.py").resolve(), r.stderr

@@ -146,15 +146,19 @@ def test_every_executor_returns_each_jobs_result_by_its_index(backend, extra, tm
 def test_every_strategy_improves_on_the_start_point_and_resumes_to_the_same_summary(kind, tmp_path):
     extra = {"direct": {"budget": 24, "batch": 6}, "doe": {"points": 12},
              "moo": {"iterations": 2, "points": 6, "population": 16, "generations": 10},
-             "single_stage": {}}.get(kind, {"iterations": 3})
+             "single_stage": {}, "monte_carlo": {"samples": 2000, "surface": "quadratic"}}.get(kind, {"iterations": 3})
     if "asa" in STRATEGIES.get(kind).uses:      # a key the strategy does not read is refused
         extra["asa"] = {"limit_acceptances": 200}
+    if STRATEGIES.get(kind).stochastic:         # it samples distributions: every variable scatters
+        extra["parameters"] = {f"x{i}": {"noise": True, "distribution": {"type": "uniform", "lower": 0.0, "upper": 1.0}}
+                               for i in (1, 2, 3)}
     several = {"objectives": [{"name": "low", "terms": [{"type": "response", "response": "f", "name": "f_low"}]},
                               {"name": "high", "goal": "max", "terms": [{"type": "response", "response": "f",
                                                                          "name": "f_high"}]}],
                "objective": None} if kind == "moo" else {}        # a strategy that needs several objectives
+    params = {"parameters": extra.pop("parameters")} if "parameters" in extra else {}
     study = variant(STUDIES / "hartmann3.yaml", tmp_path, name=f"conf-{kind}", strategy={"type": kind, **extra},
-                    **several)
+                    **several, **params)
     from neckopt.examples.analytic import hartmann3_f
     res = neckopt.run_study(study, output=tmp_path / "out")
     assert res.best is not None and not res.failed

@@ -9,7 +9,9 @@ import pandas as pd
 import pytest
 from conftest import STUDIES, run_cli, variant
 
+from neckopt.api import rebuild_report
 from neckopt.report.browser import inspect
+from neckopt.report.plots import _plt, _save, overlapping_tick_labels
 
 SECTIONS = ["Summary", "Optimisation history", "Parameters and region of interest", "Iterations",
             "Metamodel accuracy", "Scatter matrix of parameters and responses", "Response surface over two parameters",
@@ -21,7 +23,7 @@ SECTIONS = ["Summary", "Optimisation history", "Parameters and region of interes
 
 
 @pytest.mark.slow
-def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp_path):
+def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp_path, monkeypatch):
     study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-report", strategy__iterations=3,
                     analysis__report=True, analysis__plot_files=["pdf", "svg"])
     out = tmp_path / "out"
@@ -39,6 +41,36 @@ def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp
             assert (out / "plots" / f"{stem}.{ext}").stat().st_size > 1000, (stem, ext)
     assert (out / "plots" / "history.pdf").read_bytes().startswith(b"%PDF")
     assert b"<svg" in (out / "plots" / "history.svg").read_bytes()[:2000]
+    # no plot of the report is saved with tick labels on top of each other
+    from matplotlib.figure import Figure
+    saved, overlaps, savefig = [], {}, Figure.savefig
+
+    def checked(fig, name, *a, **k):
+        saved.append(str(name))
+        overlaps[str(name)] = overlapping_tick_labels(fig)
+        return savefig(fig, name, *a, **k)
+    monkeypatch.setattr(Figure, "savefig", checked)
+    rebuild_report(out)
+    assert len(saved) >= 15 and not any(overlaps.values()), {k: v for k, v in overlaps.items() if v}
+
+
+def test_crowded_tick_labels_are_rotated_then_thinned_until_none_overlaps(tmp_path):
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(2.5, 2))
+    ax.bar(range(12), range(12))
+    ax.set_xticks(range(12), [f"parameter_{i}" for i in range(12)])
+    ax.set_yticks(range(12), [f"{v:.6f}" for v in range(12)])
+    fig.tight_layout()
+    assert len(overlapping_tick_labels(fig)) > 20
+    png = _save(fig, tmp_path / "crowded")
+    assert overlapping_tick_labels(fig) == [] and (tmp_path / "crowded.png").stat().st_size > 1000 and png
+    shown = [t.get_text() for t in ax.get_xticklabels() if t.get_visible()]
+    assert shown[0] == "parameter_0" and 1 <= len(shown) < 12          # every k-th label, from the first
+    assert all(t.get_rotation() == 45 for t in ax.get_xticklabels())
+    fig, ax = plt.subplots(figsize=(6, 3))                               # room for every label: untouched
+    ax.set_xticks(range(4), list("abcd"))
+    _save(fig, tmp_path / "roomy")
+    assert all(t.get_visible() and t.get_rotation() == 0 for t in ax.get_xticklabels())
 
 
 @pytest.mark.slow

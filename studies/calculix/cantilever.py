@@ -1,7 +1,8 @@
 """Writes the CalculiX input decks of the shipped cantilever studies (C3D8I bricks, steel, root
 clamped, tip load).  ``python cantilever.py dynamic`` writes the template ``beam_dynamic.inp``
 (E and the mass-proportional damping alpha as <<placeholders>>); ``python cantilever.py static
-H B`` writes ``beam_static.inp`` for a cross-section H x B (mm) and prints the beam's mass (kg) —
+H B [E LOAD]`` writes ``beam_static.inp`` for a cross-section H x B (mm), Young's modulus E (MPa,
+default 210000) and tip load LOAD (N, default 100), and prints the beam's mass (kg) —
 the pre-processor of the design study.  Units: mm, N, t, s, MPa."""
 import sys
 
@@ -45,11 +46,11 @@ def dynamic():
         f.write(text)
 
 
-def static(height, width):
+def static(height, width, modulus=210000.0, load=100.0):
     text, n_tip = mesh(LENGTH, width, height)
-    text += ("*MATERIAL, NAME=STEEL\n*ELASTIC\n210000., 0.3\n*SOLID SECTION, ELSET=EALL, MATERIAL=STEEL\n"
+    text += (f"*MATERIAL, NAME=STEEL\n*ELASTIC\n{modulus:.10g}, 0.3\n*SOLID SECTION, ELSET=EALL, MATERIAL=STEEL\n"
              "*BOUNDARY\nFIX, 1, 3\n*STEP\n*STATIC\n"
-             f"*CLOAD\nTIP, 2, {-100.0 / n_tip:.8g}\n*NODE PRINT, NSET=TIPNODE\nU\n*END STEP\n")
+             f"*CLOAD\nTIP, 2, {-load / n_tip:.8g}\n*NODE PRINT, NSET=TIPNODE\nU\n*END STEP\n")
     with open("beam_static.inp", "w") as f:
         f.write(text)
     print(f"mass {RHO * LENGTH * width * height * 1000.0:.10g}")    # kg
@@ -59,4 +60,4 @@ if __name__ == "__main__":
     if sys.argv[1] == "dynamic":
         dynamic()
     else:
-        static(float(sys.argv[2]), float(sys.argv[3]))
+        static(*map(float, sys.argv[2:6]))

@@ -6,7 +6,7 @@
 # to T1) at that instant, maximised; constraints: the other literature-typical ranges of check 8.
 # Bounds: head-neck-model-data.md §8.2 (KP, KD, TND, co-contraction) and the thesis' discussion
 # of Paper E (PDE 5–10 × 0.004 kN·ms/mm²); activation time constants and Vmax stay at their
-# defaults.  The result is the shipped preset `apf_pde` (neckopt/headneck/settings.py).  The
+# defaults.  The result is the shipped preset `apf_pde` (src/neckopt/headneck/settings.py).  The
 # Sato curves are not public, so this calibrates on a definition and ranges, not on data.
 name: sato2014-s-shape
 seed: 2014

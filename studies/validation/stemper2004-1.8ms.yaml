@@ -17,7 +17,7 @@ evaluator:
   model: male50
   duration: 0.13
   gravity: balanced
-  pulse: {type: t1, file: ../../neckopt/headneck/data/stemper2004-1.8ms/t1_pulse.csv, t1_inclination: 0.436332}
+  pulse: {type: t1, file: ../../src/neckopt/headneck/data/stemper2004-1.8ms/t1_pulse.csv, t1_inclination: 0.436332}
   controller: {type: none}
   joints:
     damping_scale: "{damping_scale}"

@@ -108,6 +108,14 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
         sections.append(("Global sensitivity (Sobol indices on the final metamodels)",
                          embed_png(plots.sensitivity_bars(tables["sensitivity"], plot_file("sensitivity")))
                          + _table(tables["sensitivity"])))
+    sections += _monte_carlo_sections(tables, study, plot_file)
+    check = tables.get("reliability_check")
+    if check is not None and not check.empty:
+        sections.append(("Reliability of the design", "<p>Each probabilistic constraint at the design (the last "
+                         "verified optimum): its probability through the evaluator — importance sampling around the "
+                         "final metamodel's FORM point, or plain Monte Carlo — with its interval, against the target; "
+                         "β on the metamodel against the target β = Φ⁻¹(1 − target).</p>"
+                         + _table(check.map(lambda v: significant(v) if isinstance(v, float) else v))))
     if "confidence" in tables:
         sections.append(("Confidence intervals of the identified parameters", _table(tables["confidence"])))
     if "profiles" in tables and not tables["profiles"].empty and not light:
@@ -265,6 +273,52 @@ def embed_png(png) -> str:
 def _table(df: pd.DataFrame, scroll: bool = False) -> str:
     out = df.to_html(index=False, float_format=lambda v: f"{v:.4g}", na_rep="", border=0)
     return f"<div class='scroll'>{out}</div>" if scroll else out
+
+
+def _monte_carlo_sections(tables, study, plot_file) -> list:
+    """The sections of a monte_carlo study: histograms and statistics, the probability of passing
+    each bound (Monte Carlo, FORM, importance sampling), the stochastic contribution."""
+    stats, hist = tables.get("monte_carlo_statistics"), tables.get("monte_carlo_histograms")
+    if stats is None or stats.empty:
+        return []
+    st = study.spec.strategy
+    where = ("the final metamodel" if st.mode == "metamodel" else "the runs") + f" ({int(stats['samples'].max())} samples)"
+    prob = tables.get("monte_carlo_probabilities")
+    bounds = [] if prob is None or prob.empty else list(zip(prob["response"], prob["threshold"], prob["side"]))
+    out = [("Distributions of the responses (Monte Carlo)",
+            f"<p>Samples of the declared distributions on {where}: mean (solid), 5 % and 95 % quantiles (dotted), "
+            "constraint bounds (red).</p>"
+            + embed_png(plots.response_histograms(hist, stats, bounds, plot_file("histograms"), _response_units(study)))
+            + _table(stats.map(lambda v: significant(v) if isinstance(v, float) else v)))]
+    if prob is not None and not prob.empty:
+        out.append(("Probability of passing the bounds", "<p>P(response beyond its bound): Monte Carlo with its exact "
+                    f"{study.spec.analysis.confidence:.0%} interval; FORM's reliability index β, Φ(−β) and design "
+                    "point; importance sampling around that point with its interval.</p>" + _probability_table(prob)))
+    contrib = tables.get("monte_carlo_contribution")
+    if contrib is not None and not contrib.empty:
+        out.append(("Stochastic contribution", "<p>Each variable's share of each response's variance under the "
+                    "declared distributions (first-order Sobol index S1; ST: with its interactions), on "
+                    + ("the final metamodel" if st.mode == "metamodel" else "a surface fitted to the runs") + ".</p>"
+                    + embed_png(plots.contribution_bars(contrib, plot_file("contribution")))
+                    + _table(contrib.map(lambda v: significant(v) if isinstance(v, float) else v))))
+    return out
+
+
+def _probability_table(prob: pd.DataFrame) -> str:
+    def p_ci(p, lo, hi):
+        return "" if pd.isna(p) else f"{significant(p, 3)} [{significant(lo, 3)}, {significant(hi, 3)}]"
+    rows = []
+    for r in prob.to_dict("records"):
+        point = {k[len("design_point_"):]: v for k, v in r.items() if k.startswith("design_point_")}
+        rows.append({"constraint": r["constraint"], "event": f"{r['response']} {'>' if r['side'] == 'upper' else '<'} "
+                     f"{significant(r['threshold'])}",
+                     "Monte Carlo": p_ci(r["mc_probability"], r["mc_ci_low"], r["mc_ci_high"]),
+                     "β (FORM)": significant(r.get("beta"), 4, missing=""),
+                     "Φ(−β)": significant(r.get("form_probability"), 3, missing=""),
+                     "importance sampling": p_ci(r.get("is_probability"), r.get("is_ci_low"), r.get("is_ci_high")),
+                     "design point": ", ".join(f"{k} {significant(v)}" for k, v in point.items() if not pd.isna(v)),
+                     "note": r.get("error", "") if isinstance(r.get("error"), str) else ""})
+    return _table(pd.DataFrame(rows))
 
 
 def _iterations_table(its: pd.DataFrame, names) -> str:

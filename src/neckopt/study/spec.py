@@ -18,6 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, create_model, mo
 
 from .. import registry
 from ..registry import NamesOf, Options as _Strict
+from ..probabilistic.distributions import FAMILIES, parameter_form
 
 NAME = r"^[A-Za-z_][A-Za-z0-9_]*$"
 MAX_MAGNITUDE = 1e15            # |bound| of a parameter (beyond, float spacing eats the region)
@@ -25,11 +26,39 @@ MIN_RANGE_FRACTION = 1e-6       # of upper - lower: the narrowest initial region
 MAX_SECONDS = 1e7               # a timeout (115 days)
 
 
+class Distribution(_Strict):
+    """How a stochastic variable scatters: a family and its parameters, by mean and standard
+    deviation or by the family's own (``neckopt.probabilistic.distributions`` lists the forms).  On
+    a design variable the mean is the variable's value and is not given."""
+
+    type: Literal[FAMILIES] = Field(description="the family: " + ", ".join(FAMILIES))
+    mean: float | None = Field(None, description="mean (normal, lognormal, uniform, weibull, gumbel)")
+    std: float | None = Field(None, gt=0, description="standard deviation")
+    mu_log: float | None = Field(None, description="lognormal: mean of log(x - location)")
+    sigma_log: float | None = Field(None, gt=0, description="lognormal: standard deviation of log(x - location)")
+    location: float | None = Field(None, description="lognormal, weibull: shift (default 0); gumbel: the mode")
+    lower: float | None = Field(None, description="uniform, truncated_normal: the smallest value")
+    upper: float | None = Field(None, description="uniform, truncated_normal: the largest value")
+    mu: float | None = Field(None, description="truncated_normal: mean of the parent normal")
+    sigma: float | None = Field(None, gt=0, description="truncated_normal: standard deviation of the parent normal")
+    scale: float | None = Field(None, gt=0, description="weibull, gumbel: the scale")
+    shape: float | None = Field(None, gt=0, description="weibull: the shape")
+
+
+#: a noise variable without bounds gets the interval holding all but this much of its probability
+#: (a metamodel over design and noise variables is fitted over it: ±3.3 standard deviations of a normal)
+NOISE_BOX_OUTSIDE = 1e-3
+
+
 class Parameter(_Strict):
     """A design variable: continuous (``lower``, ``upper``), ``type: integer`` (integer bounds),
     discrete (``values``: the allowed numbers) or categorical (``choices``: named options, for
     ``direct`` and ``doe`` strategies).  A discrete or categorical parameter's bounds are its
-    smallest and largest value (a categorical one's the indices of its choices)."""
+    smallest and largest value (a categorical one's the indices of its choices).
+
+    With a ``distribution`` it scatters around its value; with ``noise: true`` it is a noise
+    variable, which no optimiser chooses: it scatters by its distribution alone (its bounds,
+    unless given, hold all but 1e-3 of the probability; its start is the mean)."""
 
     lower: float = Field(description="smallest value the parameter takes")
     upper: float = Field(description="largest value the parameter takes")
@@ -41,14 +70,35 @@ class Parameter(_Strict):
                                                         "(the nearest allowed value, the first choice)")
     range: float | None = Field(None, gt=0, description="initial subregion width; defaults to upper - lower")
     unit: str | None = Field(None, description="unit shown in the report's axis labels, e.g. 1/rad, s")
+    distribution: Distribution | None = Field(None, description="how the variable scatters (strategy monte_carlo; "
+                                                                  "probabilistic constraints)")
+    noise: bool = Field(False, description="a noise variable: it scatters by its distribution, no optimiser "
+                                           "chooses it; lower and upper default to its distribution's range")
 
     @model_validator(mode="before")
     @classmethod
     def _bounds_of_a_set(cls, data):
-        """``values`` and ``choices`` give the bounds (and the type); they are not given as well."""
+        """``values`` and ``choices`` give the bounds (and the type); they are not given as well.
+        A noise variable's distribution gives its bounds and start where they are not given."""
         if not isinstance(data, dict):
             return data
         out = dict(data)
+        dist = data.get("distribution")
+        if isinstance(dist, dict) and isinstance(dist.get("type"), str) and dist["type"] in FAMILIES:
+            try:
+                parameter_form(dist, mean_given=not data.get("noise"))
+            except ValueError as exc:
+                raise ValueError(f"distribution: {exc}") from None
+            if data.get("noise") is True and ("lower" not in data or "upper" not in data or "start" not in data):
+                from ..probabilistic import box, marginal
+                try:
+                    d = marginal(dist)
+                    lo, hi = box([d], NOISE_BOX_OUTSIDE)
+                except Exception as exc:                                 # OpenTURNS refuses the parameters
+                    raise ValueError(f"distribution: {exc}") from None
+                out.setdefault("lower", float(lo[0]))
+                out.setdefault("upper", float(hi[0]))
+                out.setdefault("start", float(d.getMean()[0]))
         for key, kind in (("values", "discrete"), ("choices", "categorical")):
             if data.get(key) is None:
                 continue
@@ -96,6 +146,10 @@ class Parameter(_Strict):
                 raise ValueError(f"start ({self.start}) must be one of the values {self.values}")
             elif self.type == "integer" and self.start != int(self.start):
                 raise ValueError(f"start ({self.start}) of an integer parameter must be an integer")
+        if self.noise and self.distribution is None:
+            raise ValueError("a noise variable needs a 'distribution'")
+        if self.distribution is not None and self.type != "continuous":
+            raise ValueError(f"a {self.type} parameter takes no distribution (only continuous ones scatter)")
         if self.range is not None and self.range > self.upper - self.lower:
             raise ValueError(f"range ({self.range}) must not exceed upper - lower ({self.upper - self.lower})")
         if self.range is not None and self.range < MIN_RANGE_FRACTION * (self.upper - self.lower):
@@ -122,6 +176,15 @@ class Parameter(_Strict):
         centre = 0.5 * (self.lower + self.upper)
         levels = self.levels
         return centre if levels is None else min(levels, key=lambda v: (abs(v - centre), v))
+
+    @property
+    def scatter(self) -> float:
+        """The standard deviation of its distribution (0 without one)."""
+        if self.distribution is None:
+            return 0.0
+        from ..probabilistic import marginal
+        return float(marginal(self.distribution.model_dump(exclude_none=True),
+                              mean=None if self.noise else self.start_value).getStandardDeviation()[0])
 
     @property
     def range_value(self) -> float:
@@ -238,11 +301,17 @@ class Constraint(_Strict):
     lower: float | None = Field(None, description="the response must be at least this")
     upper: float | None = Field(None, description="the response must be at most this")
     name: str | None = Field(None, pattern=NAME, description="name in the report and runs.csv (default from the response)")
+    probability: float | None = Field(
+        None, gt=0, lt=0.5, description="a probabilistic constraint: the chance that the response is beyond the bound "
+                                        "is at most this (reliability-based design; needs variables with a distribution)")
 
     @model_validator(mode="after")
     def _check(self):
         if self.lower is None and self.upper is None:
             raise ValueError("a constraint needs 'lower', 'upper' or both")
+        if self.probability is not None and self.lower is not None and self.upper is not None:
+            raise ValueError("a probabilistic constraint bounds one side: give 'lower' or 'upper' with 'probability' "
+                             "(two constraints for both sides)")
         if self.lower is not None and self.upper is not None and not self.upper > self.lower:
             raise ValueError(f"upper ({self.upper}) must be greater than lower ({self.lower})")
         return self

@@ -9,6 +9,7 @@ from ..surrogate import design_terms
 
 
 class DOE(SurfaceStrategy):
+    reliability_based = False
     start_run = False
     categorical = True          # a choice's index is a number to its surfaces (the analysis says no more)
     multi_objective = True      # nothing is optimised

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import yaml
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 _SECTIONS = {
     "name": "the study", "description": "the study", "seed": "the study",
     "parameters": "design variables", "constants": "design variables", "dependent": "design variables",

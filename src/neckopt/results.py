@@ -74,8 +74,20 @@ def pareto_runs(runs: pd.DataFrame, spec) -> pd.DataFrame:
     return ok[non_dominated(F)].sort_values(spec.objectives[0].name)
 
 
+def design_run(runs: pd.DataFrame, iterations: pd.DataFrame):
+    """The run of a reliability-based study's design: the last iteration's verified optimum (its
+    computed constraints cannot tell a reliable run from one that only meets the bounds, so the
+    best run by objective is not the answer); ``None`` for other studies."""
+    if iterations.empty or "design_run" not in iterations:
+        return None
+    ids = iterations["design_run"].dropna()
+    row = runs[(runs["run"] == int(ids.iloc[-1])) & (runs["status"] == "ok")] if len(ids) else runs.iloc[:0]
+    return row.iloc[0] if len(row) else None
+
+
 def summary(store: Store, runs: pd.DataFrame, iterations: pd.DataFrame, parameter_names, seed) -> dict:
-    best = best_run(runs)
+    best = design_run(runs, iterations)
+    best = best_run(runs) if best is None else best
     failed = runs[runs["status"].isin(UNSUCCESSFUL)]
     per_it = {str(int(k)): int(v) for k, v in failed.groupby("iteration").size().items()}
     out = {

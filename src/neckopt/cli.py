@@ -143,11 +143,33 @@ def _run(args) -> int:
         print(f"retried {len(res.retried)} failed runs: {ok} ok now")
     print(f"evaluations: {s['evaluations']} ({s['failed']} failed), iterations: {s['iterations']}"
           + (f", rounds: {s['rounds']}" if s.get('rounds') else ""))
-    if res.best is not None:
+    probabilities = res.output / "monte_carlo_probabilities.csv"
+    if res.study is not None and res.study.spec.strategy.type == "monte_carlo":
+        for line in _probability_lines(probabilities):
+            print(line)
+    elif res.best is not None:
         params = ", ".join(f"{k} = {v:.6g}" for k, v in res.best.parameters.items())
         print(f"best: run {res.best.run}, objective {res.best.objective:.6g}: {params}")
     print(f"results: {res.output}")
     return EXIT_FAILED if res.failed or res.best is None else EXIT_OK
+
+
+def _probability_lines(path) -> list[str]:
+    """One line per constraint bound of a monte_carlo study: Monte Carlo, FORM, importance sampling."""
+    import pandas as pd
+    if not path.exists():
+        return []
+    out = []
+    for r in pd.read_csv(path).to_dict("records"):
+        line = (f"P({r['response']} {'>' if r['side'] == 'upper' else '<'} {r['threshold']:g}): Monte Carlo "
+                f"{r['mc_probability']:.3g} [{r['mc_ci_low']:.3g}, {r['mc_ci_high']:.3g}]")
+        if pd.notna(r.get("beta")):
+            line += (f"; FORM beta {r['beta']:.4g}, {r['form_probability']:.3g}; importance sampling "
+                     f"{r['is_probability']:.3g} [{r['is_ci_low']:.3g}, {r['is_ci_high']:.3g}]")
+        elif isinstance(r.get("error"), str):
+            line += f"; {r['error']}"
+        out.append(line)
+    return out
 
 
 def _check(args) -> int:

@@ -30,6 +30,10 @@ class Strategy(ABC):
     uses: tuple[str, ...] = ("type", "iterations")
     #: it can follow several objectives (a Pareto front)
     multi_objective = False
+    #: it samples the parameters' distributions (``distribution``, ``noise``)
+    stochastic = False
+    #: it keeps probabilistic constraints on its metamodels (reliability-based design)
+    reliability_based = False
 
     def __init__(self, ctx):
         self.ctx = ctx
@@ -78,6 +82,7 @@ STRATEGIES = Registry("strategy", {
     "direct": "neckopt.strategy.direct:Direct",
     "doe": "neckopt.strategy.doe:DOE",
     "moo": "neckopt.strategy.moo:MOO",
+    "monte_carlo": "neckopt.strategy.monte_carlo:MonteCarlo",
 })
 
 

@@ -8,13 +8,19 @@ import pandas as pd
 
 
 def sobol_indices(predict, names, lower, upper, *, n_base: int = 4096, seed: int = 0, confidence: float = 0.95,
-                  resamples: int = 200) -> dict:
+                  resamples: int = 200, transform=None) -> dict:
     """``predict(X) -> {output: values}`` for an (M x n) array; returns ``{output: DataFrame}`` with
-    columns parameter, S1, S1_conf, ST, ST_conf (SALib Sobol sampling and analysis)."""
+    columns parameter, S1, S1_conf, ST, ST_conf (SALib Sobol sampling and analysis).  The inputs
+    are uniform over ``[lower, upper]``; ``transform(U)``: the points of unit-cube samples ``U``
+    instead (independent inputs of any law, by their quantile functions)."""
     from SALib.analyze import sobol as sobol_analyze
     from SALib.sample import sobol as sobol_sample
+    if transform is not None:
+        lower, upper = np.zeros(len(names)), np.ones(len(names))
     problem = {"num_vars": len(names), "names": list(names), "bounds": [[float(a), float(b)] for a, b in zip(lower, upper)]}
     X = sobol_sample.sample(problem, n_base, calc_second_order=False, seed=seed)
+    if transform is not None:
+        X = transform(np.clip(X, 0.5 / n_base, 1 - 0.5 / n_base))      # a Sobol' point on a face: no infinite input
     out = {}
     for name, Y in predict(X).items():
         Y = np.asarray(Y, float)

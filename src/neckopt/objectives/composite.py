@@ -29,6 +29,7 @@ class ConstraintBound:
     response: str
     bound: float
     side: str      # "upper" or "lower"
+    probability: float | None = None     # a probabilistic constraint: P(beyond the bound) at most this
 
     @property
     def scale(self) -> float:
@@ -68,9 +69,9 @@ class Composite:
         for c in s.constraints:
             base = c.name or f"{c.response}"
             if c.upper is not None:
-                self.constraints.append(ConstraintBound(f"{base}_upper", c.response, c.upper, "upper"))
+                self.constraints.append(ConstraintBound(f"{base}_upper", c.response, c.upper, "upper", c.probability))
             if c.lower is not None:
-                self.constraints.append(ConstraintBound(f"{base}_lower", c.response, c.lower, "lower"))
+                self.constraints.append(ConstraintBound(f"{base}_lower", c.response, c.lower, "lower", c.probability))
         # histories rated (CORA and ISO/TS 18571) for every run
         self.ratings = [(r.response, *study.target_curve(r.target),
                          {"t_min": getattr(r, "t_min", None), "t_max": getattr(r, "t_max", None)})

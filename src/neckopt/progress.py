@@ -52,9 +52,10 @@ def run_line(ev) -> str:
 def iteration_line(ev, tally: Tally) -> str:
     """The line of a finished iteration (several objectives: its front's note instead)."""
     head = f"iteration {ev['iteration']}: runs {tally.runs} ({tally.failed} failed)"
-    if "hypervolume" in ev:
-        return f"{head}; {ev['note']}"
-    return (f"{head}, predicted {ev['predicted']:.4g}, computed {ev['computed']:.4g}, best {tally.best:.4g}, "
+    if "hypervolume" in ev or "samples_note" in ev:         # a front, or Monte Carlo samples: nothing predicted
+        return f"{head}; {ev.get('note') or ev.get('samples_note')}"
+    best = "" if ev.get("reliability") else f"best {tally.best:.4g}, "    # reliability-based: no run's value says
+    return (f"{head}, predicted {ev['predicted']:.4g}, computed {ev['computed']:.4g}, {best}"
             f"design change {ev['design_change']:.3g}" + (f"; {ev['note']}" if ev.get("note") else ""))
 
 

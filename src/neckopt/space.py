@@ -58,6 +58,8 @@ class Space:
     levels: tuple = ()          # per parameter: None or a sorted array of allowed values
     choices: tuple = ()         # per parameter: None or the list of named options
     integer: tuple = ()         # per parameter: the values are ints
+    noise: tuple = ()           # per parameter: a noise variable (its region is always its whole range)
+    scatter: tuple = ()         # per parameter: the standard deviation of its distribution, or 0
 
     @classmethod
     def from_study(cls, spec) -> "Space":
@@ -66,7 +68,8 @@ class Space:
         lo = np.array([p.lower for p in ps], float)
         hi = np.array([p.upper for p in ps], float)
         levels = tuple(None if p.levels is None else np.array(p.levels, float) for p in ps)
-        return cls(names, lo, hi, levels, tuple(p.choices for p in ps), tuple(p.type == "integer" for p in ps))
+        return cls(names, lo, hi, levels, tuple(p.choices for p in ps), tuple(p.type == "integer" for p in ps),
+                   tuple(p.noise for p in ps), tuple(p.scatter for p in ps))
 
     @property
     def discrete(self) -> list[int]:
@@ -76,9 +79,16 @@ class Space:
     @property
     def min_width(self) -> np.ndarray:
         """The narrowest region per parameter: a discrete parameter's widest gap between allowed
-        values (so that a region holds two of them and a surface can tell them apart), else 0."""
-        return np.array([0.0 if lv is None else float(np.max(np.diff(lv))) for lv in self.levels]) \
+        values (so that a region holds two of them and a surface can tell them apart); a
+        scattering one's ±3 standard deviations (its scatter stays on the surfaces); else 0."""
+        gaps = np.array([0.0 if lv is None else float(np.max(np.diff(lv))) for lv in self.levels]) \
             if self.levels else np.zeros(len(self.names))
+        return np.maximum(gaps, 6.0 * np.asarray(self.scatter, float)) if self.scatter else gaps
+
+    @property
+    def design(self) -> np.ndarray:
+        """The indices of the design variables (those an optimiser chooses: not noise)."""
+        return np.array([i for i in range(len(self.names)) if not (self.noise and self.noise[i])], int)
 
     def snap(self, X) -> np.ndarray:
         """Each discrete coordinate of the points ``X`` moved to its nearest allowed value (the lower
@@ -118,6 +128,9 @@ class Space:
             shift = np.where(lo < self.lower, self.lower - lo, 0.0) + np.where(hi > self.upper, self.upper - hi, 0.0)
             lo, hi = lo + shift, hi + shift
         lo, hi = np.maximum(lo, self.lower), np.minimum(hi, self.upper)
+        if any(self.noise):                               # no optimiser moves a noise variable
+            mask = np.asarray(self.noise, bool)
+            lo, hi = np.where(mask, self.lower, lo), np.where(mask, self.upper, hi)
         return Region(lo, hi)
 
     def as_dict(self, x) -> dict:

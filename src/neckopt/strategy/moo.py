@@ -32,6 +32,7 @@ class MOOOptions(SurfaceOptions):
 
 
 class MOO(SurfaceStrategy):
+    reliability_based = False
     Options = MOOOptions
     multi_objective = True
     start_run = False

@@ -25,6 +25,7 @@ from ..optimize.discrete import discrete_optimum
 from ..registry import NamesOf, Options
 from ..surrogate import SURFACES, design_terms, fit_surfaces, min_points, one_blas_thread
 from ..terms import n_terms
+from ..space import Region
 from .base import Outcome, Strategy
 
 
@@ -57,6 +58,9 @@ class SurfaceOptions(Options):
         "iteration's design (one round per iteration, the last verification alone; LS-OPT's way); alone: in a "
         "round of its own after its design (two rounds per iteration)")
     domain_reduction: DomainReduction = Field(DomainReduction(), description="how the region of interest moves and shrinks")
+    reliability_samples: int = Field(
+        200, ge=0, le=1_000_000, description="reliability-based design: Monte Carlo runs at the final design through "
+        "the evaluator, checking each probabilistic constraint (0: none)")
 
 
 @dataclass
@@ -101,14 +105,17 @@ def optimizer_options(st) -> dict:
 class SurfaceStrategy(Strategy):
     Options = SurfaceOptions
     uses = ("type", "iterations", "points", "design", "points_file", "surface", "optimizer", "reuse_points",
-            "max_extra_rounds", "verify", "domain_reduction", "tolerance", "d_optimal", "full_factorial", "asa", "lfopc")
+            "max_extra_rounds", "verify", "domain_reduction", "tolerance", "d_optimal", "full_factorial", "asa", "lfopc",
+            "reliability_samples")
 
     #: run the start point before the first design (role ``start``)
     start_run = True
+    reliability_based = True
 
     def __init__(self, ctx):
         super().__init__(ctx)
         self.N = design_size(self.st, self.space.n)
+        self._last_model = None          # the last iteration's composite on its surfaces
 
     @classmethod
     def validate(cls, st):
@@ -204,6 +211,82 @@ class SurfaceStrategy(Strategy):
 
     # ------------------------------------------------------------------ the loop
     def run(self) -> Outcome:
+        """The iterations, then, for a reliability-based design, Monte Carlo runs at its design."""
+        out = self.iterate()
+        n = getattr(self.st, "reliability_samples", 0)
+        if out.failed or not n or not any(c.probability is not None for c in self.spec.constraints):
+            return out
+        return self._reliability_check(out, n)
+
+    def _reliability_check(self, out: Outcome, n: int) -> Outcome:
+        """The design (the last verified optimum) checked through the evaluator, as one more
+        iteration: per probabilistic constraint, FORM on the final surfaces at the design, then
+        ``n`` importance-sampling runs around its design point (plain Monte Carlo runs, role
+        ``sample``, where FORM finds none): the probability with its interval, against the target."""
+        from scipy.stats import norm
+
+        from ..probabilistic import exceedance, form, importance_sampling
+        from ..probabilistic.problem import marginals, sample_at
+        ctx, level = self.ctx, self.spec.analysis.confidence
+        rows = [it for it in ctx.store.iterations() if it.get("design_run") is not None]
+        design = ctx.record(ctx.store.find_id(int(rows[-1]["design_run"]))) if rows else None
+        if design is None or not design.ok:
+            return out
+        k = out.iterations + 1
+        ctx.progress({"event": "iteration", "iteration": k, "of": k})
+        ms = marginals(self.spec, design.x)
+        S = [i for i, m in enumerate(ms) if m is not None]
+
+        def points(XS):
+            X = np.tile(design.x, (len(XS), 1))
+            X[:, S] = XS
+            return X
+        checks, words, n_runs, n_failed = [], [], 0, 0
+        for j, c in enumerate(ctx.composite.constraints):
+            if c.probability is None:
+                continue
+            row = {"constraint": c.name, "response": c.response, "side": c.side, "bound": c.bound,
+                   "target": c.probability, "target_beta": float(norm.isf(c.probability))}
+
+            def runs(XS, c=c):
+                nonlocal n_runs, n_failed
+                recs = ctx.evaluate(points(np.atleast_2d(XS)), k, "sample")
+                n_runs, n_failed = n_runs + len(recs), n_failed + sum(not r.ok for r in recs)
+                return np.array([r.scalars.get(c.response, np.nan) if r.ok else np.nan for r in recs], float)
+            seed = int(ctx.rng(k, 1, j).integers(2 ** 31))
+            try:
+                model = self._last_model
+                if model is None:
+                    raise ValueError("no surfaces")
+                r = form(lambda XS, c=c: model.predict_outputs(points(XS), [c.response])[c.response][:, 0],
+                         [ms[i] for i in S], c.bound, c.side, seed=seed)
+                s = importance_sampling(r, n, block=n, seed=seed, level=level, g=runs, marginals=[ms[i] for i in S],
+                                        threshold=c.bound, side=c.side)
+                row.update({"method": "importance sampling around the metamodel's FORM point",
+                            "metamodel_beta": r.beta, "probability": s["probability"], "ci_low": s["ci"][0],
+                            "ci_high": s["ci"][1], "samples": s["samples"]})
+            except Exception:            # no FORM point on the surfaces (or a failed run): plain samples
+                X = sample_at(self.spec, design.x, n, ctx.rng(k, 0))
+                e = exceedance(runs(X[:, S]), c.bound, c.side, level)
+                row.update({"method": "Monte Carlo", "probability": e["probability"], "ci_low": e["ci"][0],
+                            "ci_high": e["ci"][1], "samples": e["samples"]})
+            row["verdict"] = ("met" if row["ci_high"] <= c.probability else "violated" if row["ci_low"] > c.probability
+                              else "at the target (within the sampling interval)")
+            checks.append(row)
+            words.append(f"P({c.name}) {row['probability']:.3g} [{row['ci_low']:.3g}, {row['ci_high']:.3g}] against "
+                         f"{c.probability:.3g}: {row['verdict']}")
+        note = f"reliability of the design (run {design.id}) through the evaluator: " + "; ".join(words)
+        region = Region(self.space.lower, self.space.upper)
+        ctx.store.save_iteration(k, {**iteration_row(ctx, k, region, None, None, None, float("nan"), float("nan"),
+                                                     n_points=n_runs, n_failed=n_failed, n_extra=0, fit=None,
+                                                     note=note, analysed=False),
+                                     "reliability_check": checks})
+        ctx.progress({"event": "iteration_done", "iteration": k, "predicted": float("nan"), "computed": float("nan"),
+                      "design_change": float("nan"), "objective_change": float("nan"), "failed": n_failed,
+                      "samples_note": note})
+        return Outcome(f"{out.stop_reason}; {note}", k)
+
+    def iterate(self) -> Outcome:
         """Iterations 1..K.  ``verify: batched`` (the default): the point whose value the next
         design does not need — the start point, then iteration k's predicted optimum — runs in
         the same round as iteration k+1's design, and iteration k is concluded (objective
@@ -319,8 +402,15 @@ class SurfaceStrategy(Strategy):
                            f"after {st.max_extra_rounds} rounds of extra points", 0, failed=True)
         curves, scalars = surfaces
         fit_info = {name: fit_diagnostics(s) for name, s in {**scalars, **curves}.items()}
-        model = ctx.composite.surrogate(curves, scalars)
+        model = self._last_model = ctx.composite.surrogate(curves, scalars)
         with one_blas_thread():
+            if any(c.probability is not None for c in model.cons):     # reliability-based design
+                from .rbdo import sora
+                x_opt, fun, message = sora(model, self.spec, space, x_prev, region, st.optimizer, ctx.rng(k, 1000),
+                                           optimizer_options(st))
+                return _Iteration(k, region, x_opt, fun, message, model.term_values(x_opt),
+                                  design_change(space, x_prev, x_opt), len(fit_records), n_failed, n_extra, fit_info,
+                                  model)
             opt = minimize(model.problem(), st.optimizer, x0=np.clip(x_prev, region.lower, region.upper),
                            rng=ctx.rng(k, 1000), options=optimizer_options(st))
             x_opt = np.clip(opt.x, region.lower, region.upper)
@@ -341,14 +431,19 @@ class SurfaceStrategy(Strategy):
         d_ok = it.design_change < tol.design
         o_ok = np.isfinite(o_change) and o_change < tol.objective
         within = (d_ok and o_ok) if tol.combine == "and" else (d_ok or o_ok)
-        behind = _behind(verify, self._best, tol) if within and self.start_run else ""
-        ctx.store.save_iteration(it.k, iteration_row(
-            ctx, it.k, it.region, it.x_opt, it.predicted, verify, it.design_change, o_change,
-            n_points=it.n_points, n_failed=n_failed, n_extra=it.n_extra, fit=it.fit,
-            note=it.message + (f"; {behind}" if behind else ""), predicted_terms=it.predicted_terms))
+        # reliability-based: a run's computed constraints cannot tell whether it is reliable, so no
+        # run made so far can show that the optimum is behind (the designs are the verified optima)
+        reliability = it.model is not None and any(c.probability is not None for c in it.model.cons)
+        behind = _behind(verify, self._best, tol) if within and self.start_run and not reliability else ""
+        row = iteration_row(ctx, it.k, it.region, it.x_opt, it.predicted, verify, it.design_change, o_change,
+                            n_points=it.n_points, n_failed=n_failed, n_extra=it.n_extra, fit=it.fit,
+                            note=it.message + (f"; {behind}" if behind else ""), predicted_terms=it.predicted_terms)
+        if reliability:
+            row["design_run"] = verify.id
+        ctx.store.save_iteration(it.k, row)
         ctx.progress({"event": "iteration_done", "iteration": it.k, "predicted": it.predicted, "computed": f_cur,
                       "design_change": it.design_change, "objective_change": o_change, "failed": n_failed,
-                      "note": behind})
+                      "note": behind, "reliability": reliability})
         self._f_prev = f_cur
         return self.stop_after(it.k, within, behind, it.design_change, o_change)
 

@@ -91,6 +91,10 @@ def _save(fig, target, hover: dict | None = None, tight: bool = True):
     target = target if isinstance(target, PlotFile) else PlotFile(Path(target))
     if tight:
         fig.tight_layout()
+    for _ in range(3):                  # a new layout may crowd labels the last one spaced
+        if not (_declutter(fig) and tight):
+            break
+        fig.tight_layout()
     png = Plot(f"{target.stem}.png")
     fig.savefig(png, dpi=110)
     for ext in target.vector:
@@ -99,6 +103,60 @@ def _save(fig, target, hover: dict | None = None, tight: bool = True):
         png.svg = _svg_with_hover(fig, hover)
     _plt().close(fig)
     return png
+
+
+def overlapping_tick_labels(fig) -> list[tuple[str, str]]:
+    """The pairs of tick labels of one axis of ``fig`` whose boxes overlap as drawn (texts)."""
+    if not hasattr(fig.canvas, "get_renderer"):          # a closed figure: drawn again off screen
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        FigureCanvasAgg(fig)
+    renderer = fig.canvas.get_renderer()
+    pairs = []
+    for axis, labels in _drawn_tick_labels(fig, renderer):
+        boxes = [t.get_window_extent(renderer).expanded(0.98, 0.98) for t in labels]
+        pairs += [(labels[i].get_text(), labels[j].get_text())
+                  for i in range(len(boxes)) for j in range(i + 1, len(boxes)) if boxes[i].overlaps(boxes[j])]
+    return pairs
+
+
+def _drawn_tick_labels(fig, renderer):
+    """(axis, its visible non-empty major tick labels inside the view) for every axis of ``fig``."""
+    for ax in fig.axes:
+        if not ax.get_visible():
+            continue
+        ax.get_tightbbox(renderer)                   # places the ticks for the current limits
+        for axis in (ax.xaxis, ax.yaxis):
+            lo, hi = sorted(axis.get_view_interval())
+            ticks = [(t, loc) for t, loc in zip(axis.get_majorticklabels(), axis.get_majorticklocs())]
+            yield axis, [t for t, loc in ticks if t.get_visible() and t.get_text()
+                         and lo - 1e-9 * (hi - lo) <= loc <= hi + 1e-9 * (hi - lo)]
+
+
+def _declutter(fig) -> bool:
+    """Make the tick labels of every axis of ``fig`` stand apart: rotate crowded x labels by 45°,
+    then show every second (third, ...) label until none overlaps.  True when it changed a label."""
+    renderer = fig.canvas.get_renderer()
+    changed = False
+    for axis, labels in _drawn_tick_labels(fig, renderer):
+        def crowded(shown):
+            boxes = [t.get_window_extent(renderer) for t in shown]
+            return any(a.overlaps(b) for a, b in zip(boxes, boxes[1:]))
+        if len(labels) < 2 or not crowded(labels):
+            continue
+        changed = True
+        if axis.axis_name == "x" and all(t.get_rotation() == 0 for t in labels):
+            for t in labels:
+                t.set_rotation(45)
+                t.set_horizontalalignment("right")
+                t.set_rotation_mode("anchor")
+            if not crowded(labels):
+                continue
+        step = 2
+        while step < len(labels) and crowded(labels[::step]):
+            step += 1
+        for i, t in enumerate(labels):
+            t.set_visible(i % step == 0)
+    return changed
 
 
 def _svg_with_hover(fig, hover: dict) -> str:
@@ -417,3 +475,53 @@ def tradeoff(runs, objectives, front, its, path_stem, labels=None):
     axh.set_ylabel("hypervolume (-)")
     axh.grid(alpha=0.3)
     return _save(fig, path_stem, hover)
+
+
+def response_histograms(hist, stats, bounds, path_stem, units=None):
+    """Monte Carlo histograms, one panel per response: the samples' density, the mean (solid) and
+    the 5 % / 95 % quantiles (dotted), each constraint bound in red.  ``bounds``: [(response,
+    threshold, side)]."""
+    units = units or {}
+    names = list(dict.fromkeys(hist["response"]))
+    fig, axes = _grid(len(names), 3.4, 2.6)
+    for ax, name in zip(axes, names):
+        h = hist[hist["response"] == name]
+        width = (h["upper"] - h["lower"]).to_numpy(float)
+        ax.bar(h["lower"], h["count"] / max(h["count"].sum(), 1) / width, width=width, align="edge", color="#8aa")
+        s = stats[stats["response"] == name].iloc[0]
+        ax.axvline(s["mean"], color="k", lw=1)
+        for q in ("q05", "q95"):
+            ax.axvline(s[q], color="k", lw=0.8, ls=":")
+        for response, threshold, side in bounds:
+            if response == name:
+                ax.axvline(threshold, color="tab:red", lw=1.2)
+                ax.annotate("limit", (threshold, 0.95), xycoords=("data", "axes fraction"), color="tab:red",
+                            fontsize=7, ha="right" if side == "upper" else "left")
+        ax.set_xlabel(f"{name} ({units[name]})" if units.get(name) else name)
+        ax.set_ylabel("density")
+        ax.grid(alpha=0.3)
+    return _save(fig, path_stem)
+
+
+def contribution_bars(table, path_stem):
+    """LS-OPT's stochastic contribution: per response a bar split into each variable's share of
+    the variance (first-order Sobol index S1 under the declared distributions) and, grey, the
+    share of interactions (1 − Σ S1)."""
+    plt = _plt()
+    responses = list(dict.fromkeys(table["response"]))
+    params = list(dict.fromkeys(table["parameter"]))
+    s1 = table.pivot(index="response", columns="parameter", values="S1").reindex(index=responses, columns=params)
+    S = np.clip(s1.to_numpy(float), 0, 1)
+    fig, ax = plt.subplots(figsize=(7.5, 1.0 + 0.45 * len(responses)))
+    left = np.zeros(len(responses))
+    colours = plt.get_cmap("tab10")
+    for j, p in enumerate(params):
+        ax.barh(range(len(responses)), S[:, j], left=left, color=colours(j % 10), label=p)
+        left += S[:, j]
+    ax.barh(range(len(responses)), np.clip(1 - left, 0, 1), left=left, color="#ccc", label="interactions")
+    ax.set_yticks(range(len(responses)), responses)
+    ax.set_xlim(0, 1)
+    ax.set_xlabel("share of the response's variance (-)")
+    ax.invert_yaxis()
+    ax.legend(fontsize=7, ncol=min(len(params) + 1, 5), loc="lower center", bbox_to_anchor=(0.5, 1.0))
+    return _save(fig, path_stem)

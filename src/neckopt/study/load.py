@@ -550,8 +550,24 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
             add(("constraints", i, "response"), f"constraints apply to scalar responses; {c.response!r} is a history")
 
     from ..strategy.base import STRATEGIES
-    for path, message in STRATEGIES.get(s.strategy.type).check(s):
+    strategy = STRATEGIES.get(s.strategy.type)
+    for path, message in strategy.check(s):
         add(tuple(path), message)
+    probabilistic = [i for i, c in enumerate(s.constraints) if c.probability is not None]
+    if not strategy.stochastic and not (probabilistic and strategy.reliability_based):
+        for n, p in s.parameters.items():
+            if p.noise or p.distribution is not None:
+                add(("parameters", n, "noise" if p.noise else "distribution"),
+                    f"strategy {s.strategy.type!r} does not use distributions here: "
+                    + ("a noise variable" if p.noise else "a distribution") + " needs strategy monte_carlo, or a "
+                    "constraint with 'probability' and strategy srsm, single_stage or sequential (reliability-based design)")
+        for i in probabilistic:
+            add(("constraints", i, "probability"), f"strategy {s.strategy.type!r} cannot keep a probabilistic constraint"
+                + ("" if strategy.reliability_based else "; use srsm, single_stage or sequential (reliability-based "
+                   "design on the metamodels) or monte_carlo (the probability checked)"))
+    if probabilistic and not any(p.distribution is not None for p in s.parameters.values()):
+        for i in probabilistic:
+            add(("constraints", i, "probability"), "a probabilistic constraint needs variables with a 'distribution'")
 
     if s.strategy.points_file is not None and not (study.base_dir / s.strategy.points_file).is_file():
         add(("strategy", "points_file"), f"points file not found: {s.strategy.points_file}")

@@ -42,6 +42,11 @@ def analyze(ctx, folder, runs=None) -> dict:
             ok[n] = [p.choices.index(v) for v in ok[n]]
     cols = names + scalar_responses(study) + terms + ["objective"]
     out = {}
+    checks = [r for it in store.iterations() for r in it.get("reliability_check", [])]
+    if checks:                                   # a reliability-based design, checked through the evaluator
+        import pandas as pd
+        out["reliability_check"] = pd.DataFrame(checks)
+        write_atomic(folder / "reliability_check.csv", out["reliability_check"].to_csv(index=False))
     for method in spec.analysis.correlation:
         R, P = correlation(ok, names, cols, method)
         suffix = "" if method == "pearson" else f"_{method}"
@@ -77,11 +82,23 @@ def analyze(ctx, folder, runs=None) -> dict:
             best = best_run(ok)                           # a choice as its index, as the surfaces see it
             if best is not None:
                 out["surface_map"] = surface_map(ctx, surfaces, region, np.array([best[n] for n in names], float))
+        if spec.strategy.type == "monte_carlo":      # the declared distributions, not a uniform region
+            out.update(_probabilistic(ctx, folder, runs, surfaces, region))
+            return out
         sens = sobol_sensitivity(ctx, recs, region, surfaces)
         if sens is not None:
             write_atomic(folder / "sensitivity.csv", sens.to_csv(index=False))
             out["sensitivity"] = sens
     return out
+
+
+def _probabilistic(ctx, folder, runs, surfaces, region) -> dict:
+    """The tables of a monte_carlo study, written as ``monte_carlo_<table>.csv``."""
+    from .monte_carlo import probabilistic_tables
+    tables = probabilistic_tables(ctx, runs, surfaces, region)
+    for key, df in tables.items():
+        write_atomic(folder / f"monte_carlo_{key}.csv", df.to_csv(index=key == "correlation"))
+    return {f"monte_carlo_{k}": v for k, v in tables.items()}
 
 
 def accuracy_table(ctx, surfaces, recs):

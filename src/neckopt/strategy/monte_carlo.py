@@ -1,0 +1,150 @@
+"""``monte_carlo``: how the responses scatter when the variables scatter by their declared
+distributions (LS-OPT's Monte Carlo analysis; Dakota's sampling method).
+
+- ``mode: direct``: every sample is a run (resumable like any study), then, with ``reliability``,
+  FORM and importance sampling of every constraint bound through the evaluator (each FORM step
+  and each sampling block one round of runs).
+- ``mode: metamodel``: a design over the box holding all but ``box_probability`` of each
+  distribution, surfaces fitted to it, and the samples (10⁵ by default), FORM and importance
+  sampling drawn on the surfaces by the analysis (no run more).
+
+Every parameter carries a ``distribution`` (a design variable scatters around its start value,
+a ``noise`` variable around its own mean); samples come from ``ctx.rng`` so a seed gives the same
+samples whatever the number of workers."""
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import Field
+
+from ..doe import DesignError, make_design
+from ..probabilistic import box, form, form_failure, importance_sampling, sample
+from ..probabilistic.problem import (DEFAULT_IMPORTANCE_SAMPLES, DEFAULT_SAMPLES, limit_bounds, marginals,
+                                   reliability_row)
+from ..space import Region
+from ..surrogate import design_terms
+from .base import Outcome
+from .surface import SurfaceOptions, SurfaceStrategy, design_options, fit_diagnostics, iteration_row
+
+
+class MonteCarloOptions(SurfaceOptions):
+    samples: Annotated[int, Field(ge=10, le=100_000_000)] | None = Field(
+        None, description="monte_carlo: samples of the distributions (default 100000 on the metamodel, 1000 direct)")
+    mode: Literal["metamodel", "direct"] = Field(
+        "metamodel", description="monte_carlo: sample the final metamodel (a design and its surfaces first) or "
+                                 "run every sample through the evaluator")
+    sampling: Literal["random", "lhs"] = Field("random", description="monte_carlo: plain random samples or a Latin "
+                                                                      "hypercube in probability space")
+    reliability: bool = Field(True, description="monte_carlo: FORM and importance sampling for every constraint bound")
+    importance_samples: Annotated[int, Field(ge=10, le=100_000_000)] | None = Field(
+        None, description="monte_carlo: importance samples around each FORM design point (default 20000 on the "
+                          "metamodel, 200 direct)")
+    box_probability: float = Field(1e-3, gt=0, lt=0.5, description="monte_carlo on the metamodel: the probability "
+                                   "outside the box the design covers (half in each tail of each variable)")
+
+
+class MonteCarlo(SurfaceStrategy):
+    Options = MonteCarloOptions
+    start_run = False
+    multi_objective = True       # nothing is optimised
+    stochastic = True
+    uses = ("type", "samples", "mode", "sampling", "reliability", "importance_samples", "box_probability", "points",
+            "design", "surface", "d_optimal", "full_factorial")
+
+    @classmethod
+    def check(cls, spec):
+        problems = [(("parameters", n), "strategy monte_carlo samples every variable: give it a 'distribution' "
+                                        "(or make it a constant)")
+                    for n, p in spec.parameters.items() if p.distribution is None]
+        if spec.strategy.mode == "metamodel":
+            problems += super().check(spec)
+        return problems
+
+    @classmethod
+    def runs_per_iteration(cls, spec) -> int:
+        st = spec.strategy
+        return (st.samples or DEFAULT_SAMPLES["direct"]) if st.mode == "direct" else super().runs_per_iteration(spec)
+
+    @classmethod
+    def max_iterations(cls, spec) -> int:
+        return 2
+
+    def fitting_box(self) -> Region:
+        lo, hi = box(marginals(self.spec), self.st.box_probability)
+        return Region(lo, hi)
+
+    def _samples(self) -> np.ndarray:
+        st = self.st
+        return sample(marginals(self.spec), st.samples or DEFAULT_SAMPLES["direct"], self.ctx.rng(1, 0), st.sampling)
+
+    def _design(self) -> np.ndarray:
+        st = self.st
+        return make_design(st.design, self.fitting_box(), self.N, design_terms(st.surface), self.ctx.rng(1, 0),
+                           options=design_options(st, st.design))
+
+    def first_design(self):
+        if self.st.mode == "direct":
+            X = self._samples()
+            return [(f"{len(X)} samples of the distributions", X)]
+        X = self._design()
+        return [(f"{len(X)} points of a {self.st.design} design over the distributions' box", X)]
+
+    def run(self) -> Outcome:
+        ctx, st = self.ctx, self.st
+        direct = st.mode == "direct"
+        try:
+            X = self._samples() if direct else self._design()
+        except DesignError as exc:
+            return Outcome(f"no design: {exc}", 0, failed=True)
+        ctx.progress({"event": "iteration", "iteration": 1, "of": 2 if direct and st.reliability else 1})
+        recs = ctx.evaluate(X, 1, "sample" if direct else "doe")
+        n_failed = sum(not r.ok for r in recs)
+        fit = None
+        if not direct:
+            surfaces = self._try_fit(recs, self.fitting_box(), self.spec.seed * 1000 + 1)
+            fit = {name: fit_diagnostics(s) for name, s in {**surfaces[1], **surfaces[0]}.items()} if surfaces else None
+        region = Region(X.min(axis=0), X.max(axis=0)) if direct else self.fitting_box()
+        row = iteration_row(ctx, 1, region, None, None, None, float("nan"), float("nan"), n_points=len(recs),
+                            n_failed=n_failed, n_extra=0, fit=fit, analysed=True,
+                            note=f"monte carlo: {len(recs)} samples" if direct else "design for the metamodel")
+        ctx.store.save_iteration(1, row)
+        ctx.progress({"event": "iteration_done", "iteration": 1, "predicted": float("nan"), "computed": float("nan"),
+                      "design_change": float("nan"), "objective_change": float("nan"), "failed": n_failed,
+                      "samples_note": row["note"]})
+        ok = len(recs) - n_failed
+        what = f"{ok} of {len(recs)} samples succeeded" if direct else f"{ok} of {len(recs)} design runs succeeded"
+        if ok == 0:
+            return Outcome(f"monte carlo: {what}", 1, failed=True)
+        if direct and st.reliability and self.spec.constraints:
+            ctx.progress({"event": "iteration", "iteration": 2, "of": 2})
+            results = [self._reliability_direct(*b[:4]) for b in limit_bounds(self.spec)]
+            ctx.store.save_iteration(2, {**iteration_row(ctx, 2, region, None, None, None, float("nan"), float("nan"),
+                                                         n_points=sum(r.get("evaluations", 0) for r in results),
+                                                         n_failed=0, n_extra=0, fit=None, analysed=False,
+                                                         note="FORM and importance sampling through the evaluator"),
+                                         "reliability": results})
+            ctx.progress({"event": "iteration_done", "iteration": 2, "predicted": float("nan"),
+                          "computed": float("nan"), "design_change": float("nan"), "objective_change": float("nan"),
+                          "failed": 0, "samples_note": "FORM and importance sampling through the evaluator"})
+            return Outcome(f"monte carlo: {what}; FORM and importance sampling for {len(results)} bounds", 2)
+        return Outcome(f"monte carlo: {what}", 1)
+
+    def _reliability_direct(self, name, response, threshold, side) -> dict:
+        """FORM and importance sampling of one bound, every evaluation a run (role ``form`` / ``importance``)."""
+        ctx, st = self.ctx, self.st
+        role = ["form"]
+
+        def g(X):
+            recs = ctx.evaluate(X, 2, role[0])
+            return np.array([r.scalars.get(response, np.nan) if r.ok else np.nan for r in recs], float)
+        out = {"constraint": name, "response": response, "threshold": threshold, "side": side}
+        seed = int(ctx.rng(2, len(name), 0 if side == "upper" else 1).integers(2 ** 31))
+        try:
+            r = form(g, marginals(self.spec), threshold, side, seed=seed)
+            role[0] = "importance"
+            n_is = st.importance_samples or DEFAULT_IMPORTANCE_SAMPLES["direct"]
+            s = importance_sampling(r, n_is, block=n_is, seed=seed, level=self.spec.analysis.confidence)
+        except Exception as exc:              # a failed run in the search, or OpenTURNS gives up
+            return {**out, "error": form_failure(exc)}
+        return {**out, **reliability_row(r, s, self.space.names)}

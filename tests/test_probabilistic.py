@@ -252,3 +252,77 @@ def test_reliability_based_design_of_the_youn_choi_problem_matches_a_nested_doub
     assert best["objective"] == pytest.approx(ref.fun, rel=0.01)
     assert [best["parameters"]["x1"], best["parameters"]["x2"]] == pytest.approx(list(ref.x), rel=0.01)
     assert res.summary["iterations"] <= 13 and "reliability of the design" in res.stop_reason
+
+
+def test_robust_design_minimises_mean_plus_three_standard_deviations_at_the_closed_form_optimum(tmp_path):
+    """r = (x1 − 3)² + x1 x2, x2 ~ N(0, 1) noise: mean (x1 − 3)², standard deviation |x1| (exact
+    to first order: r is linear in x2), so mean + 3 std = (x1 − 3)² + 3 x1 is least at x1 = 1.5,
+    6.75; a run's objective is its value alone (2.25 there)."""
+    import neckopt
+    import yaml
+    data = {"name": "robust", "seed": 1,
+            "parameters": {"x1": {"lower": 0.0, "upper": 5.0, "start": 4.0},
+                           "x2": {"noise": True, "distribution": {"type": "normal", "mean": 0.0, "std": 1.0}}},
+            "evaluator": {"type": "python", "function": "neckopt.examples.reliability:robust_quadratic"},
+            "responses": {"r": {"scalar": "r"}},
+            "objective": {"terms": [{"type": "response", "response": "r", "statistic": "mean"},
+                                    {"type": "response", "response": "r", "statistic": "std", "weight": 3.0}]},
+            "strategy": {"type": "srsm", "iterations": 8, "surface": "quadratic"},
+            "analysis": {"report": False, "plot_files": []}}
+    path = tmp_path / "robust.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    res = neckopt.run_study(path, output=tmp_path / "out")
+    best = res.summary["best"]
+    assert best["parameters"]["x1"] == pytest.approx(1.5, rel=1e-3) and best["parameters"]["x2"] == 0.0
+    assert best["objective"] == pytest.approx(2.25, rel=1e-3)
+    last = res.iterations.dropna(subset=["predicted_objective"]).iloc[-1]
+    assert last["predicted_objective"] == pytest.approx(6.75, rel=1e-3)
+    assert {"response_r_mean", "response_r_std"} <= set(res.runs.columns) and res.runs["response_r_std"].isna().all()
+
+
+@pytest.mark.slow
+def test_a_monte_carlo_report_has_its_histograms_probabilities_and_contributions_in_headless_chromium(tmp_path):
+    import yaml
+
+    import neckopt
+    from neckopt.report.browser import inspect
+    path = _mc_study(tmp_path, surface="quadratic", samples=20_000)
+    data = yaml.safe_load(path.read_text())
+    data["analysis"]["report"] = True
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    res = neckopt.run_study(path, output=tmp_path / "out")
+    page = inspect(res.output / "report.html")
+    assert {"Distributions of the responses (Monte Carlo)", "Probability of passing the bounds",
+            "Stochastic contribution"} <= set(page["titles"])
+    assert "Identifiability of the parameters" not in page["titles"]          # nothing was optimised
+    ok, total = page["images"]
+    assert ok == total >= 5 and page["resources"] == 0
+    html = (res.output / "report.html").read_text()
+    assert "standard deviation" in html and "β (FORM)" in html and "2.372" in html      # β = 15/√40
+
+
+def test_check_names_every_mistake_of_the_probabilistic_keys_in_one_pass(tmp_path):
+    from conftest import run_cli
+    path = tmp_path / "bad.yaml"
+    path.write_text("""name: bad
+parameters:
+  x1: {noise: true, distribution: {type: normall, mean: 10.0, std: 2.0}}
+  x2: {lower: 0, upper: 10, start: 5.0, distribution: {type: normal, mean: 3, std: 1.0}}
+  x3: {noise: true, distribution: {type: lognormal, mean: 1.0}}
+  x4: {noise: true}
+evaluator: {type: python, function: "neckopt.examples.reliability:limit_states"}
+responses:
+  linear: {scalar: linear}
+objective: {terms: [{type: response, response: linear}]}
+constraints:
+  - {response: linear, upper: 35.0, lower: 1.0, probability: 0.01}
+strategy: {type: monte_carlo, mode: metamodell}
+""")
+    r = run_cli("check", path)
+    lines = [ln for ln in (r.stderr + r.stdout).splitlines() if ln.startswith(str(path))]
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    assert [ln.split(": ", 2)[0].rsplit(":", 1)[1] for ln in lines] == ["3", "4", "5", "6", "12", "13"], lines
+    text = "\n".join(lines)
+    for expected in ("parameters.x1.distribution.type", "takes no 'mean'", "(mean, std) or (mu_log, sigma_log)",
+                     "a noise variable needs a 'distribution'", "bounds one side", "strategy.mode"):
+        assert expected in text, expected

@@ -39,10 +39,10 @@ class StudyResult:
     def _repr_html_(self) -> str:
         """The report's results card, for notebooks."""
         from .report.card import results_card, study_card
-        ci = self.output / "confidence.csv"
+        ci, mc = self.output / "confidence.csv", self.output / "monte_carlo_statistics.csv"
         confidence = pd.read_csv(ci) if ci.exists() else None
         if self.study is not None:
-            return study_card(self.study, self.summary, confidence, self.runs)
+            return study_card(self.study, self.summary, confidence, self.runs, pd.read_csv(mc) if mc.exists() else None)
         return results_card(self.summary, confidence=confidence, runs=self.runs)
 
 

@@ -46,7 +46,7 @@ def probabilistic_tables(ctx, runs: pd.DataFrame, surfaces=None, region=None) ->
     stats = pd.DataFrame([{"response": k, **describe(v), "failed": failed, "outside_fitted_box": outside}
                           for k, v in Y.items()])
     hist = pd.concat([_histogram_rows(k, v) for k, v in Y.items()], ignore_index=True) if Y else pd.DataFrame()
-    prob = pd.DataFrame([_bound_row(ctx, model, ms, names, b, Y, level) for b in limit_bounds(spec)])
+    prob = pd.DataFrame([_bound_row(ctx, model, ms, names, j, b, Y, level) for j, b in enumerate(limit_bounds(spec))])
     out = {"statistics": stats, "histograms": hist, "probabilities": prob,
            "correlation": _sample_correlation(X, Y, names)}
     if model is not None:
@@ -87,7 +87,7 @@ def _sample_correlation(X, Y, names) -> pd.DataFrame:
     return df.corr() if len(df) > 2 else pd.DataFrame()
 
 
-def _bound_row(ctx, model, ms, names, bound, Y, level) -> dict:
+def _bound_row(ctx, model, ms, names, j, bound, Y, level) -> dict:
     """One constraint bound: Monte Carlo from the samples; FORM and importance sampling on the
     metamodel, or as the strategy ran them through the evaluator."""
     name, response, threshold, side, target = bound
@@ -104,7 +104,7 @@ def _bound_row(ctx, model, ms, names, bound, Y, level) -> dict:
                  if r["constraint"] == name and r["side"] == side]
         rel = found[0] if found else {}
     else:
-        seed = int(ctx.rng(0, 78, len(name), 0 if side == "upper" else 1).integers(2 ** 31))
+        seed = int(ctx.rng(0, 78, j).integers(2 ** 31))
         try:
             r = form(lambda X: _predict(model, X, [response])[response], ms, threshold, side, seed=seed)
             s = importance_sampling(r, st.importance_samples or DEFAULT_IMPORTANCE_SAMPLES["metamodel"],

@@ -34,3 +34,12 @@ def youn_choi(params, **options):
     return done({"scalars": {"cost": float(x1 + x2), "g1": float(x1 ** 2 * x2 / 20 - 1),
                              "g2": float((x1 + x2 - 5) ** 2 / 30 + (x1 - x2 - 12) ** 2 / 120 - 1),
                              "g3": float(80 / (x1 ** 2 + 8 * x2 + 5) - 1)}})
+
+
+def robust_quadratic(params, **options):
+    """A robust design with a closed-form answer: r = (x1 − 3)² + x1 x2 with x2 ~ N(0, 1) noise;
+    to first order mean (x1 − 3)² and standard deviation |x1|, so mean + 3 std is smallest at
+    x1 = 1.5 (value 6.75)."""
+    done = instrument(params, **options)
+    x1, x2 = _vector(params)[:2]
+    return done({"scalars": {"r": float((x1 - 3.0) ** 2 + x1 * x2)}})

@@ -75,8 +75,10 @@ TERMS = Registry("objective term", {
 
 
 def term_name(term, index: int = 0) -> str:
-    """The name of an ``objective.terms`` entry: its ``name``, else ``<type>_<response>``."""
-    return term.name or f"{term.type}_{term.response}"
+    """The name of an ``objective.terms`` entry: its ``name``, else ``<type>_<response>`` (and
+    ``_<statistic>`` for a robust term's mean or standard deviation)."""
+    statistic = getattr(term, "statistic", "value")
+    return term.name or f"{term.type}_{term.response}" + ("" if statistic == "value" else f"_{statistic}")
 
 
 def penalty(violation) -> float:

@@ -122,8 +122,16 @@ class Composite:
             objs = self.objectives(values)
             values.update({name: sign * v for (name, sign, _), v in zip(self.groups, objs)})
             return values, objs[0], viol
-        obj = float(sum(t.weight * values[t.name] for t in self.terms))
+        # a standard-deviation term is the metamodel's: one run has no spread
+        obj = float(sum(t.weight * values[t.name] for t in self.terms if not getattr(t, "scatter_term", False)))
         return values, obj, viol
+
+    @property
+    def needs_scatter(self) -> bool:
+        """A probabilistic constraint or a standard-deviation term: the optimum's quality is the
+        metamodel's to tell, not a run's (reliability-based or robust design)."""
+        return any(c.probability is not None for c in self.constraints) or \
+            any(getattr(t, "scatter_term", False) for t in self.terms)
 
     def curve_samples(self, histories: dict) -> dict:
         """Each curve term's response sampled at its target times (what history surfaces fit)."""
@@ -269,6 +277,8 @@ class SurrogateObjective:
                 out[t.name] = np.mean(((pred[t.name] - t.y) / t.scale) ** 2, axis=1)
             elif isinstance(t, CurveTerm):
                 out[t.name] = np.array([t.value(row) for row in pred[t.name]])
+            elif isinstance(t, ScalarTerm) and t.scatter_term:          # point by point, from the gradients
+                out[t.name] = np.array([t.from_prediction(None, self.jacobian(x))[0] for x in X])
             elif isinstance(t, ScalarTerm):
                 out[t.name] = t.sign * pred[t.response][:, 0]
             else:                      # a plug-in term: one point at a time
@@ -315,9 +325,15 @@ class SurrogateObjective:
             phi = model_matrix(self.region.to_unit(x)[None, :], self.E)[0]
             r = m.R @ phi - m.q
             pred = self.predict(x) if m.rest else {}
-            return float(r @ r + m.const + sum(t.weight * t.from_prediction(pred)[0] for t in m.rest))
+            return float(r @ r + m.const + sum(t.weight * self._value(t, x, pred) for t in m.rest))
         pred = self.predict(x)
-        return float(sum(t.weight * t.from_prediction(pred)[0] for t in self.terms))
+        return float(sum(t.weight * self._value(t, x, pred) for t in self.terms))
+
+    def _value(self, t, x, pred) -> float:
+        """A term's value at ``x`` (a standard-deviation term from the Jacobian there)."""
+        if getattr(t, "scatter_term", False):
+            return t.from_prediction(pred, self.jacobian(x))[0]
+        return t.from_prediction(pred)[0]
 
     @property
     def smooth(self) -> bool:
@@ -344,7 +360,7 @@ class SurrogateObjective:
 
     def term_values(self, x) -> dict:
         pred = self.predict(x)
-        return {t.name: t.from_prediction(pred)[0] for t in self.terms}
+        return {t.name: self._value(t, x, pred) for t in self.terms}
 
     def constraints(self, x) -> np.ndarray:
         pred = self.predict(x)

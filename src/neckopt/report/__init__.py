@@ -43,7 +43,8 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
     finished, reloads itself every ``refresh_s`` seconds (no script, no request but the page)."""
     names = list(study.spec.parameters)
     labels = _run_labels(runs, names) if not runs.empty else {}      # hover text, once for every plot
-    sections = [("Summary", study_card(study, summary, tables.get("confidence"), runs))]
+    sections = [("Summary", study_card(study, summary, tables.get("confidence"), runs,
+                                       tables.get("monte_carlo_statistics")))]
     if live is not None and not runs.empty:
         cols = [c for c in ["run", "iteration", "role", "status", *names, "objective", "wall_time", "message"] if c in runs]
         sections.append(("Latest runs", _table(runs[cols].tail(25).iloc[::-1], scroll=True)))
@@ -70,10 +71,13 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
     if fits or "accuracy" in tables:
         html_ = ""
         if "accuracy" in tables and not tables["accuracy"].empty:
+            shown, n_all = _accuracy_outputs(tables["accuracy"])
+            more = (f" The {len(shown)} of {n_all} outputs fitted worst (lowest R²); every one is in accuracy.csv."
+                    if len(shown) < n_all else "")
             html_ += ("<p>Final iteration's points: predicted by the final surfaces (o) and left out of the fit (x) "
-                      "against computed; hover a point for its run.</p>"
-                      + embed_png(plots.accuracy_scatter(tables["accuracy"], plot_file("accuracy"),
-                                                         _response_units(study), labels)))
+                      f"against computed; hover a point for its run.{more}</p>"
+                      + embed_png(plots.accuracy_scatter(tables["accuracy"][tables["accuracy"]["output"].isin(shown)],
+                                                         plot_file("accuracy"), _response_units(study), labels)))
         if fits:
             html_ += "<p>R² and PRESS of every surface, per iteration.</p>" + embed_png(plots.fit_history(fits, plot_file("fit_history")))
         sections.append(("Metamodel accuracy", html_))
@@ -99,8 +103,12 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
     for method in ("pearson", "spearman"):
         if method in tables:
             R, P = tables[method]
-            png = plots.correlation_heatmap(R, P, plot_file(f"correlation_{method}"), f"{method.title()} correlation")
-            sections.append((f"{method.title()} correlation", embed_png(png)))
+            keep = _strongest_columns(R, HEATMAP_COLUMNS)
+            more = (f"<p>The {len(keep)} of {R.shape[1]} columns with the largest |r|; every one is in "
+                    f"correlation{'' if method == 'pearson' else '_' + method}.csv.</p>" if len(keep) < R.shape[1] else "")
+            png = plots.correlation_heatmap(R[keep], P[keep], plot_file(f"correlation_{method}"),
+                                            f"{method.title()} correlation")
+            sections.append((f"{method.title()} correlation", more + embed_png(png)))
     if "anova" in tables and not tables["anova"].empty:
         sections.append(("ANOVA of the final linear surfaces",
                          embed_png(plots.anova_bars(tables["anova"], plot_file("anova"))) + _table(tables["anova"])))
@@ -118,7 +126,7 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
                          + _table(check.map(lambda v: significant(v) if isinstance(v, float) else v))))
     if "confidence" in tables:
         sections.append(("Confidence intervals of the identified parameters", _table(tables["confidence"])))
-    if "profiles" in tables and not tables["profiles"].empty and not light:
+    if "profiles" in tables and not tables["profiles"].empty and not light and study.spec.strategy.type != "monte_carlo":
         sections.append(("Identifiability of the parameters", _identifiability_html(tables, summary, study, plot_file)))
     rating_cols = [c for c in runs.columns if c.startswith(("cora:", "iso18571:"))]
     best = summary.get("best")
@@ -273,6 +281,37 @@ def embed_png(png) -> str:
 def _table(df: pd.DataFrame, scroll: bool = False) -> str:
     out = df.to_html(index=False, float_format=lambda v: f"{v:.4g}", na_rep="", border=0)
     return f"<div class='scroll'>{out}</div>" if scroll else out
+
+
+#: panels of the accuracy plot, and columns of a correlation heatmap, at most (a study of nine
+#: cases has hundreds of outputs; the CSVs keep them all)
+ACCURACY_PANELS = 12
+HEATMAP_COLUMNS = 30
+
+
+def _strongest_columns(R: pd.DataFrame, n: int) -> list:
+    """All columns of ``R`` when they are few, else the ``n`` with the largest |r| in any row, in order."""
+    if R.shape[1] <= n:
+        return list(R.columns)
+    strength = R.abs().max(axis=0).fillna(-1.0)
+    top = set(strength.sort_values(ascending=False).index[:n])
+    return [c for c in R.columns if c in top]
+
+
+def _accuracy_outputs(acc: pd.DataFrame) -> tuple[list, int]:
+    """The outputs the accuracy plot shows: all when they are few, else the
+    :data:`ACCURACY_PANELS` fitted worst (lowest R² of the fitted values), in table order."""
+    names = list(dict.fromkeys(acc["output"]))
+    if len(names) <= ACCURACY_PANELS:
+        return names, len(names)
+
+    def r2(g):
+        c, p = g["computed"].to_numpy(float), g["predicted"].to_numpy(float)
+        ss = float(np.sum((c - c.mean()) ** 2))
+        return 1 - float(np.sum((c - p) ** 2)) / ss if ss > 0 else np.inf
+    score = {name: r2(g) for name, g in acc.groupby("output", sort=False)}
+    worst = set(sorted(names, key=lambda n: score[n])[:ACCURACY_PANELS])
+    return [n for n in names if n in worst], len(names)
 
 
 def _monte_carlo_sections(tables, study, plot_file) -> list:

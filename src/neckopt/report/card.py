@@ -20,13 +20,26 @@ def significant(value, digits: int = 4, missing: str = "–") -> str:
 
 
 def results_card(summary: dict, units: dict | None = None, confidence: pd.DataFrame | None = None,
-                 truth: dict | None = None, runs: pd.DataFrame | None = None) -> str:
+                 truth: dict | None = None, runs: pd.DataFrame | None = None,
+                 statistics: pd.DataFrame | None = None) -> str:
     """HTML of the card: the state and stop reason, each identified parameter with its unit, its
     95 % interval (when the study computed one) and the truth (``benchmark.truth``), the objective,
-    evaluations, failures, iterations, rounds and the runs' compute time."""
+    evaluations, failures, iterations, rounds and the runs' compute time.  ``statistics``: a
+    Monte Carlo study's (``monte_carlo_statistics.csv``): each response's mean, standard deviation
+    and 5–95 % range instead of a best run (it optimises nothing)."""
     units, truth = units or {}, truth or {}
     best = summary.get("best") or {}
     params = best.get("parameters") or {}
+    if statistics is not None:
+        rows = "".join(f"<tr><td>{html.escape(str(r.response))}</td><td>{significant(r.mean)}</td><td>"
+                       f"{significant(r.std, 3)}</td><td>{significant(r.q05)} … {significant(r.q95)}</td>"
+                       f"<td>{int(r.samples)}</td></tr>" for r in statistics.itertuples())
+        state = _STATE.get(summary.get("state"), str(summary.get("state", "unknown")))
+        reason = html.escape(str(summary.get("stop_reason", "")))
+        return (f"<div class='card'><p><b>{html.escape(state)}</b>{': ' + reason if reason else ''}</p>"
+                "<table class='card'><tr><th>response</th><th>mean</th><th>standard deviation</th><th>5 % … 95 %</th>"
+                f"<th>samples</th></tr>{rows}</table><table class='card'><tr><th>evaluations</th><td>"
+                f"{summary.get('evaluations', 0)} ({summary.get('failed', 0)} failed)</td></tr></table></div>")
     ci = {}
     if confidence is not None and not confidence.empty and {"parameter", "lower", "upper"} <= set(confidence):
         ci = {r.parameter: (r.lower, r.upper) for r in confidence.itertuples()}
@@ -58,9 +71,10 @@ def results_card(summary: dict, units: dict | None = None, confidence: pd.DataFr
             f"<table class='card'>{fact_html}</table></div>")
 
 
-def study_card(study, summary: dict, confidence: pd.DataFrame | None = None, runs: pd.DataFrame | None = None) -> str:
+def study_card(study, summary: dict, confidence: pd.DataFrame | None = None, runs: pd.DataFrame | None = None,
+               statistics: pd.DataFrame | None = None) -> str:
     """:func:`results_card` with the units and the truth of a loaded study."""
     units = {n: p.unit for n, p in study.spec.parameters.items()}
     bench = getattr(study.spec, "benchmark", None)
     truth = dict(bench.truth) if bench is not None and getattr(bench, "truth", None) else None
-    return results_card(summary, units, confidence, truth, runs)
+    return results_card(summary, units, confidence, truth, runs, statistics)

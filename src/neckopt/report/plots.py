@@ -17,7 +17,8 @@ def _plt():
 def correlation_heatmap(R, P, path_stem, title, alpha=0.05):
     """Heatmap of a correlation matrix like Fig. 4.4 of the thesis; significant cells marked *."""
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(1.0 + 0.75 * R.shape[1], 1.2 + 0.6 * R.shape[0]))
+    longest = max((len(str(c)) for c in R.columns), default=0)        # the 45° column labels need room below
+    fig, ax = plt.subplots(figsize=(1.0 + 0.75 * R.shape[1], 1.2 + 0.6 * R.shape[0] + 0.07 * longest))
     im = ax.imshow(R.to_numpy(float), cmap="RdBu_r", vmin=-1, vmax=1, aspect="auto")
     ax.set_xticks(range(R.shape[1]), R.columns, rotation=45, ha="right")
     ax.set_yticks(range(R.shape[0]), R.index)
@@ -317,7 +318,10 @@ def fit_history(fits, path_stem):
     for a in (a1, a2):
         a.set_xlabel("iteration (-)")
         a.grid(alpha=0.3)
-    a1.legend(fontsize=7)
+    if len(names) <= 12:
+        a1.legend(fontsize=7)
+    else:                                  # a legend of hundreds of surfaces hides the plot
+        a1.set_title(f"{len(names)} surfaces", fontsize=9)
     return _save(fig, path_stem)
 
 

@@ -100,7 +100,7 @@ class MonteCarlo(SurfaceStrategy):
         ctx.progress({"event": "iteration", "iteration": 1, "of": 2 if direct and st.reliability else 1})
         recs = ctx.evaluate(X, 1, "sample" if direct else "doe")
         n_failed = sum(not r.ok for r in recs)
-        fit = None
+        fit = surfaces = None
         if not direct:
             surfaces = self._try_fit(recs, self.fitting_box(), self.spec.seed * 1000 + 1)
             fit = {name: fit_diagnostics(s) for name, s in {**surfaces[1], **surfaces[0]}.items()} if surfaces else None
@@ -116,9 +116,11 @@ class MonteCarlo(SurfaceStrategy):
         what = f"{ok} of {len(recs)} samples succeeded" if direct else f"{ok} of {len(recs)} design runs succeeded"
         if ok == 0:
             return Outcome(f"monte carlo: {what}", 1, failed=True)
+        if not direct and surfaces is None:
+            return Outcome(f"monte carlo: {what}, too few for {st.surface} surfaces: nothing to sample", 1, failed=True)
         if direct and st.reliability and self.spec.constraints:
             ctx.progress({"event": "iteration", "iteration": 2, "of": 2})
-            results = [self._reliability_direct(*b[:4]) for b in limit_bounds(self.spec)]
+            results = [self._reliability_direct(j, *b[:4]) for j, b in enumerate(limit_bounds(self.spec))]
             ctx.store.save_iteration(2, {**iteration_row(ctx, 2, region, None, None, None, float("nan"), float("nan"),
                                                          n_points=sum(r.get("evaluations", 0) for r in results),
                                                          n_failed=0, n_extra=0, fit=None, analysed=False,
@@ -130,8 +132,8 @@ class MonteCarlo(SurfaceStrategy):
             return Outcome(f"monte carlo: {what}; FORM and importance sampling for {len(results)} bounds", 2)
         return Outcome(f"monte carlo: {what}", 1)
 
-    def _reliability_direct(self, name, response, threshold, side) -> dict:
-        """FORM and importance sampling of one bound, every evaluation a run (role ``form`` / ``importance``)."""
+    def _reliability_direct(self, j, name, response, threshold, side) -> dict:
+        """FORM and importance sampling of bound ``j``, every evaluation a run (role ``form`` / ``importance``)."""
         ctx, st = self.ctx, self.st
         role = ["form"]
 
@@ -139,7 +141,7 @@ class MonteCarlo(SurfaceStrategy):
             recs = ctx.evaluate(X, 2, role[0])
             return np.array([r.scalars.get(response, np.nan) if r.ok else np.nan for r in recs], float)
         out = {"constraint": name, "response": response, "threshold": threshold, "side": side}
-        seed = int(ctx.rng(2, len(name), 0 if side == "upper" else 1).integers(2 ** 31))
+        seed = int(ctx.rng(2, j).integers(2 ** 31))
         try:
             r = form(g, marginals(self.spec), threshold, side, seed=seed)
             role[0] = "importance"

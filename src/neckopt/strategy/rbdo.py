@@ -1,6 +1,8 @@
-"""Reliability-based design on the metamodels: constraints ``P(response beyond its bound) ≤ p``
-kept by sequential optimisation and reliability assessment (SORA; Du & Chen 2004, J. Mech. Des.
-126:225).  Each SRSM iteration, on its surfaces (fitted over the design and the noise variables):
+"""Reliability-based and robust design on the metamodels: constraints ``P(response beyond its
+bound) ≤ p`` kept by sequential optimisation and reliability assessment (SORA; Du & Chen 2004,
+J. Mech. Des. 126:225), objectives with standard-deviation terms minimised over the design
+variables alone.  Each SRSM iteration, on its surfaces (fitted over the design and the noise
+variables):
 
 1. at the current design d, each probabilistic constraint's inverse most probable point x* —
    the response's β_t-percentile, β_t = Φ⁻¹(1 − p) — by inverse FORM

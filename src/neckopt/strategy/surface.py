@@ -404,7 +404,7 @@ class SurfaceStrategy(Strategy):
         fit_info = {name: fit_diagnostics(s) for name, s in {**scalars, **curves}.items()}
         model = self._last_model = ctx.composite.surrogate(curves, scalars)
         with one_blas_thread():
-            if any(c.probability is not None for c in model.cons):     # reliability-based design
+            if ctx.composite.needs_scatter:         # reliability-based or robust design: the noise stays put
                 from .rbdo import sora
                 x_opt, fun, message = sora(model, self.spec, space, x_prev, region, st.optimizer, ctx.rng(k, 1000),
                                            optimizer_options(st))
@@ -431,9 +431,10 @@ class SurfaceStrategy(Strategy):
         d_ok = it.design_change < tol.design
         o_ok = np.isfinite(o_change) and o_change < tol.objective
         within = (d_ok and o_ok) if tol.combine == "and" else (d_ok or o_ok)
-        # reliability-based: a run's computed constraints cannot tell whether it is reliable, so no
-        # run made so far can show that the optimum is behind (the designs are the verified optima)
-        reliability = it.model is not None and any(c.probability is not None for c in it.model.cons)
+        # reliability-based or robust: a run's computed constraints cannot tell whether it is reliable
+        # (nor its objective its spread), so no run made so far can show that the optimum is behind
+        # (the designs are the verified optima)
+        reliability = ctx.composite.needs_scatter
         behind = _behind(verify, self._best, tol) if within and self.start_run and not reliability else ""
         row = iteration_row(ctx, it.k, it.region, it.x_opt, it.predicted, verify, it.design_change, o_change,
                             n_points=it.n_points, n_failed=n_failed, n_extra=it.n_extra, fit=it.fit,

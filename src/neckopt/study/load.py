@@ -554,13 +554,22 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
     for path, message in strategy.check(s):
         add(tuple(path), message)
     probabilistic = [i for i, c in enumerate(s.constraints) if c.probability is not None]
-    if not strategy.stochastic and not (probabilistic and strategy.reliability_based):
+    spread = [i for i, t in enumerate(s.terms) if getattr(t, "statistic", "value") == "std"]
+    if spread and not strategy.reliability_based:
+        for i in spread:
+            add(("objective", "terms", i, "statistic"), f"strategy {s.strategy.type!r} cannot minimise a standard "
+                "deviation; use srsm, single_stage or sequential (robust design on the metamodels)")
+    if spread and not any(p.distribution is not None for p in s.parameters.values()):
+        for i in spread:
+            add(("objective", "terms", i, "statistic"), "a standard deviation needs variables with a 'distribution'")
+    if not strategy.stochastic and not ((probabilistic or spread) and strategy.reliability_based):
         for n, p in s.parameters.items():
             if p.noise or p.distribution is not None:
                 add(("parameters", n, "noise" if p.noise else "distribution"),
                     f"strategy {s.strategy.type!r} does not use distributions here: "
                     + ("a noise variable" if p.noise else "a distribution") + " needs strategy monte_carlo, or a "
-                    "constraint with 'probability' and strategy srsm, single_stage or sequential (reliability-based design)")
+                    "constraint with 'probability' or a term with 'statistic: std' and strategy srsm, single_stage "
+                    "or sequential (reliability-based or robust design)")
         for i in probabilistic:
             add(("constraints", i, "probability"), f"strategy {s.strategy.type!r} cannot keep a probabilistic constraint"
                 + ("" if strategy.reliability_based else "; use srsm, single_stage or sequential (reliability-based "

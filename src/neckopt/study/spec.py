@@ -84,6 +84,11 @@ class Parameter(_Strict):
             return data
         out = dict(data)
         dist = data.get("distribution")
+        if data.get("noise") is True and dist is None:
+            raise ValueError("a noise variable needs a 'distribution' (its bounds and start come from it)")
+        if data.get("noise") is True and not (isinstance(dist, dict) and dist.get("type") in FAMILIES):
+            out.setdefault("lower", 0.0)                  # the distribution's own error says what is wrong
+            out.setdefault("upper", 1.0)
         if isinstance(dist, dict) and isinstance(dist.get("type"), str) and dist["type"] in FAMILIES:
             try:
                 parameter_form(dist, mean_given=not data.get("noise"))

@@ -345,28 +345,29 @@ def test_calculix_identification_recovers_E_and_alpha_within_2_percent(tmp_path)
     assert abs(res.best.parameters["alpha"] - 800.0) / 2000.0 < 0.02
 
 
+def _tip_deflection(b, h=5.0):
+    """The cantilever's static tip deflection (mm) for the cross-section h x b, from ccx itself."""
+    import subprocess
+    import tempfile
+    with tempfile.TemporaryDirectory() as d:
+        shutil.copy(CAL / "cantilever.py", d)
+        subprocess.run([sys.executable, "cantilever.py", "static", str(h), str(b)], cwd=d, check=True,
+                       capture_output=True)
+        subprocess.run(["ccx", "-i", "beam_static"], cwd=d, check=True, capture_output=True)
+        return abs(readers.calculix_dat(Path(d) / "beam_static.dat", "TIPNODE", "displacements", None, 2)[1][-1])
+
+
 @pytest.mark.slow
 @ccx
 def test_calculix_design_meets_its_constraint_at_the_independent_optimum(tmp_path):
     """The optimum lies on h's lower bound with the deflection constraint active; the
     independent answer is the root of deflection(b) = 0.5 mm at h = 5 (brentq on ccx itself)."""
-    import subprocess
-    import tempfile
-
     from scipy.optimize import brentq
     res = neckopt.run_study(without_report(CAL / "beam-design.yaml", tmp_path), output=tmp_path / "out")
     best = res.runs.set_index("run").loc[res.best.run]
     assert best["deflection"] <= 0.5 + 1e-6
 
-    def deflection(b, h=5.0):
-        with tempfile.TemporaryDirectory() as d:
-            shutil.copy(CAL / "cantilever.py", d)
-            subprocess.run([sys.executable, "cantilever.py", "static", str(h), str(b)], cwd=d, check=True,
-                           capture_output=True)
-            subprocess.run(["ccx", "-i", "beam_static"], cwd=d, check=True, capture_output=True)
-            return abs(readers.calculix_dat(Path(d) / "beam_static.dat", "TIPNODE", "displacements", None, 2)[1][-1])
-
-    b_star = brentq(lambda b: deflection(b) - 0.5, 5.0, 20.0, xtol=1e-4)
+    b_star = brentq(lambda b: _tip_deflection(b) - 0.5, 5.0, 20.0, xtol=1e-4)
     mass_star = 7.85e-9 * 100.0 * 5.0 * b_star * 1000.0
     assert res.best.objective == pytest.approx(mass_star, rel=0.01)
     assert res.best.parameters["h"] == pytest.approx(5.0, abs=0.15)
@@ -434,32 +435,21 @@ def test_calculix_reliability_based_design_meets_its_probability_at_the_independ
     to first order solves δ₀(b) q* = 0.5 with q* the largest q on the sphere ‖u‖ = Φ⁻¹(0.999) of
     the standard normal space (SORA's target, found here by SLSQP); its exact probability comes
     from 10⁶ samples of q and must lie in the study's importance-sampling interval."""
-    import subprocess
-    import tempfile
-
     from scipy.optimize import brentq, minimize
     from scipy.stats import norm
     res = neckopt.run_study(without_report(CAL / "beam-rbdo.yaml", tmp_path), output=tmp_path / "out")
-
-    def deflection(b, h=5.0):
-        with tempfile.TemporaryDirectory() as d:
-            shutil.copy(CAL / "cantilever.py", d)
-            subprocess.run([sys.executable, "cantilever.py", "static", str(h), str(b)], cwd=d, check=True,
-                           capture_output=True)
-            subprocess.run(["ccx", "-i", "beam_static"], cwd=d, check=True, capture_output=True)
-            return abs(readers.calculix_dat(Path(d) / "beam_static.dat", "TIPNODE", "displacements", None, 2)[1][-1])
 
     def q(u):
         return (1 + 0.1 * u[0]) / (1 + 0.05 * u[1])
     beta = norm.isf(1e-3)
     q_star = -minimize(lambda u: -q(u), [beta / 2, -beta / 2], method="SLSQP",
                        constraints={"type": "eq", "fun": lambda u: u @ u - beta ** 2}).fun
-    b_star = brentq(lambda b: deflection(b) * q_star - 0.5, 5.0, 20.0, xtol=1e-5)
+    b_star = brentq(lambda b: _tip_deflection(b) * q_star - 0.5, 5.0, 20.0, xtol=1e-5)
     design = res.summary["best"]["parameters"]
     assert design["h"] == pytest.approx(5.0, abs=0.05) and design["b"] == pytest.approx(b_star, rel=0.01)
     assert res.best.objective == pytest.approx(7.85e-9 * 100.0 * 5.0 * b_star * 1000.0, rel=0.01)
     rng = np.random.default_rng(0)
     u = rng.standard_normal((1_000_000, 2))
-    p_exact = float(np.mean(deflection(design["b"], design["h"]) * q(u.T) > 0.5))
+    p_exact = float(np.mean(_tip_deflection(design["b"], design["h"]) * q(u.T) > 0.5))
     check = pd.read_csv(res.output / "reliability_check.csv").iloc[0]
     assert check["ci_low"] <= p_exact <= check["ci_high"], (check.to_dict(), p_exact)

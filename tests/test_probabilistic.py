@@ -105,7 +105,7 @@ def test_statistics_of_samples():
     assert e["failures"] == 10 and e["probability"] == 0.1 and e["ci"][0] < 0.1 < e["ci"][1]
 
 
-def _mc_study(tmp_path, on="metamodel", name="mc", **strategy):
+def _mc_study(tmp_path, mode="metamodel", name="mc", **strategy):
     import yaml
     data = {"name": name, "seed": 3,
             "parameters": {"x1": {"noise": True, "distribution": {"type": "normal", "mean": 10.0, "std": 2.0}},
@@ -116,7 +116,7 @@ def _mc_study(tmp_path, on="metamodel", name="mc", **strategy):
             "responses": {"linear": {"scalar": "linear"}, "cubic": {"scalar": "cubic"}},
             "objective": {"terms": [{"type": "response", "response": "linear"}]},
             "constraints": [{"response": "linear", "upper": 35.0}],
-            "strategy": {"type": "monte_carlo", "mode": on, **strategy},
+            "strategy": {"type": "monte_carlo", "mode": mode, **strategy},
             "analysis": {"report": False, "plot_files": []}}
     path = tmp_path / f"{name}.yaml"
     path.write_text(yaml.safe_dump(data, sort_keys=False))
@@ -170,12 +170,12 @@ def test_monte_carlo_direct_resumes_after_sigkill_without_running_a_sample_twice
     from conftest import kill_repeatedly, recorded_points, resume_matches_reference
     (tmp_path / "ref").mkdir()
     opts = {"delay": 0.03}
-    ref = _mc_study(tmp_path / "ref", on="direct", name="mc-kill", samples=60, importance_samples=40,
+    ref = _mc_study(tmp_path / "ref", mode="direct", name="mc-kill", samples=60, importance_samples=40,
                     options={**opts, "log": str(tmp_path / "ref.log")})
     neckopt.run_study(ref, output=tmp_path / "ref-out")
     reference = json.loads((tmp_path / "ref-out" / "summary.json").read_text())
     log = tmp_path / "killed.log"
-    study = _mc_study(tmp_path, on="direct", name="mc-kill", samples=60, importance_samples=40,
+    study = _mc_study(tmp_path, mode="direct", name="mc-kill", samples=60, importance_samples=40,
                       options={**opts, "log": str(log)})
     in_flight = kill_repeatedly(study, tmp_path / "out", log, (20, 50))          # in the samples, in FORM
     assert 0 < len(recorded_points(tmp_path / "out")) < reference["evaluations"]
@@ -292,8 +292,8 @@ def test_a_monte_carlo_report_has_its_histograms_probabilities_and_contributions
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     res = neckopt.run_study(path, output=tmp_path / "out")
     page = inspect(res.output / "report.html")
-    assert {"Distributions of the responses (Monte Carlo)", "Probability of passing the bounds",
-            "Stochastic contribution"} <= set(page["titles"])
+    assert {"Distributions of the responses (Monte Carlo)", "Correlation of the samples",
+            "Probability of passing the bounds", "Stochastic contribution"} <= set(page["titles"])
     assert "Identifiability of the parameters" not in page["titles"]          # nothing was optimised
     ok, total = page["images"]
     assert ok == total >= 5 and page["resources"] == 0
@@ -326,3 +326,15 @@ strategy: {type: monte_carlo, mode: metamodell}
     for expected in ("parameters.x1.distribution.type", "takes no 'mean'", "(mean, std) or (mu_log, sigma_log)",
                      "a noise variable needs a 'distribution'", "bounds one side", "strategy.mode"):
         assert expected in text, expected
+
+
+def test_monte_carlo_through_the_evaluator_gives_the_same_tables_with_one_or_two_workers(tmp_path):
+    import neckopt
+    one = neckopt.run_study(_mc_study(tmp_path, mode="direct", name="mc-one", samples=40, importance_samples=20),
+                            output=tmp_path / "one")
+    two = neckopt.run_study(_mc_study(tmp_path, mode="direct", name="mc-one", samples=40, importance_samples=20),
+                            output=tmp_path / "two", jobs=2)
+    for table in ("statistics", "probabilities"):
+        pd.testing.assert_frame_equal(pd.read_csv(one.output / f"monte_carlo_{table}.csv"),
+                                      pd.read_csv(two.output / f"monte_carlo_{table}.csv"))
+    assert one.runs[["x1", "x2", "linear"]].equals(two.runs[["x1", "x2", "linear"]])

@@ -25,8 +25,8 @@ SECTIONS = ["Summary", "Optimisation history", "Parameters and region of interes
 @pytest.mark.slow
 def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp_path, monkeypatch):
     study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-report", strategy__iterations=3,
-                    analysis__report=True, analysis__plot_files=["pdf", "svg"])
-    out = tmp_path / "out"
+                    analysis__plot_files=["pdf", "svg"])       # the report comes from `neckopt report` (a run's:
+    out = tmp_path / "out"                                     # test_srsm's CLI test)
     assert run_cli("run", study, "--output", out).returncode == 0
     r = run_cli("report", out, "--screenshot")          # the screenshot is the CI artifact: out/report.png
     assert r.returncode == 0, r.stdout + r.stderr

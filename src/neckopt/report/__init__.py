@@ -329,6 +329,15 @@ def _monte_carlo_sections(tables, study, plot_file) -> list:
             "constraint bounds (red).</p>"
             + embed_png(plots.response_histograms(hist, stats, bounds, plot_file("histograms"), _response_units(study)))
             + _table(stats.map(lambda v: significant(v) if isinstance(v, float) else v)))]
+    corr = tables.get("monte_carlo_correlation")
+    names = list(study.spec.parameters)
+    if corr is not None and not corr.empty and set(names) <= set(corr.index):
+        R = corr.loc[names, [c for c in corr.columns if c not in names]]
+        if R.shape[1]:
+            out.append(("Correlation of the samples", "<p>Pearson correlation of each variable with each response "
+                        f"over the samples ({where}).</p>"
+                        + embed_png(plots.correlation_heatmap(R, R * np.nan, plot_file("monte_carlo_correlation"),
+                                                              "Correlation of the samples"))))
     if prob is not None and not prob.empty:
         out.append(("Probability of passing the bounds", "<p>P(response beyond its bound): Monte Carlo with its exact "
                     f"{study.spec.analysis.confidence:.0%} interval; FORM's reliability index β, Φ(−β) and design "

@@ -18,7 +18,7 @@ def correlation_heatmap(R, P, path_stem, title, alpha=0.05):
     """Heatmap of a correlation matrix like Fig. 4.4 of the thesis; significant cells marked *."""
     plt = _plt()
     longest = max((len(str(c)) for c in R.columns), default=0)        # the 45° column labels need room below
-    fig, ax = plt.subplots(figsize=(1.0 + 0.75 * R.shape[1], 1.2 + 0.6 * R.shape[0] + 0.07 * longest))
+    fig, ax = plt.subplots(figsize=(max(1.0 + 0.75 * R.shape[1], 4.0), 1.2 + 0.6 * R.shape[0] + 0.07 * longest))
     im = ax.imshow(R.to_numpy(float), cmap="RdBu_r", vmin=-1, vmax=1, aspect="auto")
     ax.set_xticks(range(R.shape[1]), R.columns, rotation=45, ha="right")
     ax.set_yticks(range(R.shape[0]), R.index)
@@ -30,7 +30,8 @@ def correlation_heatmap(R, P, path_stem, title, alpha=0.05):
                 ax.text(j, i, f"{v:.2f}{star}", ha="center", va="center", fontsize=8,
                         color="white" if abs(v) > 0.6 else "black")
     fig.colorbar(im, ax=ax, label="correlation coefficient (-)")
-    ax.set_title(f"{title}  (* p < {alpha:g})")
+    tested = np.isfinite(P.to_numpy(float)).any()                        # no p-values: no stars to explain
+    ax.set_title(f"{title}  (* p < {alpha:g})" if tested else title, fontsize=10)
     return _save(fig, path_stem)
 
 

@@ -108,3 +108,21 @@ def test_paper_e_in_one_multi_case_study_recovers_the_twin_and_reports_every_cas
                                                          for r in ("retraction", "head_rot", "c4_rot")}
     html = (tmp_path / "out" / "report.html").read_text()
     assert "Curves against the targets" in html and re.search(r"rot_growth", (tmp_path / "out" / "runs.csv").read_text())
+
+
+@pytest.mark.slow
+def test_paper_f_phase_split_is_what_the_head_neck_page_quotes():
+    """docs/headneck.md's table of head extension relative to T1 before and after the rebound
+    comes from studies/thesis/paper_f_phases.py; a model change that moves it fails here."""
+    import importlib.util
+    import re
+    spec = importlib.util.spec_from_file_location("paper_f_phases", THESIS / "paper_f_phases.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    m = mod.peaks()
+    page = (THESIS.parents[1] / "docs" / "headneck.md").read_text()
+    for config in mod.CONFIGS:
+        row = re.search(rf"^\| {re.escape(config)} \| ([^|]+) \| ([^|]+) \| ([^|]+) \|$", page, re.M)
+        assert row, config
+        quoted = [float(v.strip().replace("−", "-")) for v in row.groups()]
+        assert quoted == pytest.approx(list(m.loc[config, ["head before", "head after", "head whole"]]), abs=0.006), config

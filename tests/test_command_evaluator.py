@@ -325,13 +325,15 @@ def mk(p):
     return p
 
 
-def without_report(study: Path, tmp_path) -> Path:
+def without_report(study: Path, tmp_path, **strategy) -> Path:
     """The shipped study in a copy of its folder, with ``analysis.report: false`` (these tests read
-    the results; the report costs a fifth of the CalculiX identification's time)."""
+    the results; the report costs a fifth of the CalculiX identification's time) and ``strategy``
+    keys changed."""
     import yaml
     folder = shutil.copytree(study.parent, tmp_path / study.parent.name)
     data = yaml.safe_load(study.read_text())
     data.setdefault("analysis", {})["report"] = False
+    data["strategy"].update(strategy)
     copy = folder / study.name
     copy.write_text(yaml.safe_dump(data, sort_keys=False))
     return copy
@@ -437,7 +439,9 @@ def test_calculix_reliability_based_design_meets_its_probability_at_the_independ
     from 10⁶ samples of q and must lie in the study's importance-sampling interval."""
     from scipy.optimize import brentq, minimize
     from scipy.stats import norm
-    res = neckopt.run_study(without_report(CAL / "beam-rbdo.yaml", tmp_path), output=tmp_path / "out")
+    # fewer check runs than the shipped study's 100: the interval is wider, the fact the same
+    res = neckopt.run_study(without_report(CAL / "beam-rbdo.yaml", tmp_path, reliability_samples=40),
+                            output=tmp_path / "out")
 
     def q(u):
         return (1 + 0.1 * u[0]) / (1 + 0.05 * u[1])

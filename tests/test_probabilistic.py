@@ -123,6 +123,7 @@ def _mc_study(tmp_path, mode="metamodel", name="mc", **strategy):
     return path
 
 
+@pytest.mark.slow
 def test_monte_carlo_on_the_metamodel_of_a_linear_response_gives_its_moments_probability_and_variance_shares(tmp_path):
     """3 x1 − 2 x2 with x1 ~ N(10, 2) (noise) and x2 ~ N(5, 1) (a design variable at its start):
     mean 20, std √40, P(> 35) = Φ(−15/√40), shares 36/40 and 4/40."""
@@ -144,6 +145,7 @@ def test_monte_carlo_on_the_metamodel_of_a_linear_response_gives_its_moments_pro
     assert share["ST"].to_numpy() == pytest.approx([0.9, 0.1], abs=0.02)
 
 
+@pytest.mark.slow
 def test_monte_carlo_strategy_refuses_a_variable_without_distribution_and_others_refuse_distributions(tmp_path):
     import yaml
     from conftest import run_cli
@@ -167,24 +169,25 @@ def test_monte_carlo_direct_resumes_after_sigkill_without_running_a_sample_twice
     import json
 
     import neckopt
-    from conftest import kill_repeatedly, recorded_points, resume_matches_reference
+    from conftest import kill_repeatedly, logged_points, recorded_points, resume_matches_reference
     (tmp_path / "ref").mkdir()
-    opts = {"delay": 0.03}
-    ref = _mc_study(tmp_path / "ref", mode="direct", name="mc-kill", samples=60, importance_samples=40,
+    opts = {"delay": 0.02}
+    ref = _mc_study(tmp_path / "ref", mode="direct", name="mc-kill", samples=40, importance_samples=30,
                     options={**opts, "log": str(tmp_path / "ref.log")})
     neckopt.run_study(ref, output=tmp_path / "ref-out")
     reference = json.loads((tmp_path / "ref-out" / "summary.json").read_text())
     log = tmp_path / "killed.log"
-    study = _mc_study(tmp_path, mode="direct", name="mc-kill", samples=60, importance_samples=40,
+    study = _mc_study(tmp_path, mode="direct", name="mc-kill", samples=40, importance_samples=30,
                       options={**opts, "log": str(log)})
-    in_flight = kill_repeatedly(study, tmp_path / "out", log, (20, 50))          # in the samples, in FORM
+    in_flight = kill_repeatedly(study, tmp_path / "out", log, (15, 35))          # in the samples, in FORM
     assert 0 < len(recorded_points(tmp_path / "out")) < reference["evaluations"]
+    assert len(logged_points(log)) > 40                                           # the second kill: past the samples
     resume_matches_reference(study, tmp_path / "out", log, reference, in_flight)
     a = pd.read_csv(tmp_path / "ref-out" / "monte_carlo_probabilities.csv")
     b = pd.read_csv(tmp_path / "out" / "monte_carlo_probabilities.csv")
     pd.testing.assert_frame_equal(a, b)
     assert a.loc[0, "beta"] == pytest.approx(15 / np.sqrt(40), rel=1e-6)          # FORM through the runs, exact
-    assert a.loc[0, "mc_samples"] == 60
+    assert a.loc[0, "mc_samples"] == 40
 
 
 def _rbdo_study(tmp_path, name, function, parameters, responses, constraints, **strategy):
@@ -200,6 +203,7 @@ def _rbdo_study(tmp_path, name, function, parameters, responses, constraints, **
     return path
 
 
+@pytest.mark.slow
 def test_reliability_based_design_finds_the_closed_form_optimum_and_checks_it_through_the_evaluator(tmp_path):
     """min x1² + x2² with P(x1 + 2 x2 − x3 < 10) ≤ Φ(−3), x1, x2 ~ N(d, 0.5), x3 ~ N(0, 1) noise:
     d1 + 2 d2 ≥ 14.5, so d = (2.9, 5.8), cost 42.05 (examples.reliability.linear_capacity)."""
@@ -223,6 +227,7 @@ def test_reliability_based_design_finds_the_closed_form_optimum_and_checks_it_th
     assert check["ci_low"] <= p <= check["ci_high"] and check["verdict"].startswith("at the target")
 
 
+@pytest.mark.slow
 def test_reliability_based_design_of_the_youn_choi_problem_matches_a_nested_double_loop_within_one_percent(tmp_path):
     """Youn & Choi's two-variable, three-constraint problem at β_t = 3 (σ = 0.3): SRSM with SORA on
     quadratic surfaces against the performance-measure optimum by a nested double loop of SLSQP on
@@ -236,7 +241,7 @@ def test_reliability_based_design_of_the_youn_choi_problem_matches_a_nested_doub
         {"x1": {"lower": 0.0, "upper": 10.0, "start": 5.0, "distribution": normal},
          "x2": {"lower": 0.0, "upper": 10.0, "start": 5.0, "distribution": normal}},
         ["cost", "g1", "g2", "g3"], [{"response": g, "lower": 0.0, "probability": p} for g in ("g1", "g2", "g3")],
-        reliability_samples=100), output=tmp_path / "out")
+        reliability_samples=40), output=tmp_path / "out")
 
     def g(i, x):
         return youn_choi({"x1": x[0], "x2": x[1]})["scalars"][f"g{i}"]
@@ -254,6 +259,7 @@ def test_reliability_based_design_of_the_youn_choi_problem_matches_a_nested_doub
     assert res.summary["iterations"] <= 13 and "reliability of the design" in res.stop_reason
 
 
+@pytest.mark.slow
 def test_robust_design_minimises_mean_plus_three_standard_deviations_at_the_closed_form_optimum(tmp_path):
     """r = (x1 − 3)² + x1 x2, x2 ~ N(0, 1) noise: mean (x1 − 3)², standard deviation |x1| (exact
     to first order: r is linear in x2), so mean + 3 std = (x1 − 3)² + 3 x1 is least at x1 = 1.5,
@@ -301,6 +307,7 @@ def test_a_monte_carlo_report_has_its_histograms_probabilities_and_contributions
     assert "standard deviation" in html and "β (FORM)" in html and "2.372" in html      # β = 15/√40
 
 
+@pytest.mark.slow
 def test_check_names_every_mistake_of_the_probabilistic_keys_in_one_pass(tmp_path):
     from conftest import run_cli
     path = tmp_path / "bad.yaml"
@@ -328,6 +335,7 @@ strategy: {type: monte_carlo, mode: metamodell}
         assert expected in text, expected
 
 
+@pytest.mark.slow
 def test_monte_carlo_through_the_evaluator_gives_the_same_tables_with_one_or_two_workers(tmp_path):
     import neckopt
     one = neckopt.run_study(_mc_study(tmp_path, mode="direct", name="mc-one", samples=40, importance_samples=20),

@@ -439,8 +439,8 @@ def test_calculix_reliability_based_design_meets_its_probability_at_the_independ
     from 10⁶ samples of q and must lie in the study's importance-sampling interval."""
     from scipy.optimize import brentq, minimize
     from scipy.stats import norm
-    # fewer check runs than the shipped study's 100: the interval is wider, the fact the same
-    res = neckopt.run_study(without_report(CAL / "beam-rbdo.yaml", tmp_path, reliability_samples=40),
+    # fewer runs than the shipped study (100 check runs, 24 per iteration): the same facts, a wider interval
+    res = neckopt.run_study(without_report(CAL / "beam-rbdo.yaml", tmp_path, reliability_samples=40, points=18),
                             output=tmp_path / "out")
 
     def q(u):

@@ -11,7 +11,8 @@ RANGES = {"k": 2500.0, "c": 45.0, "k3": 2.0e6}
 
 @pytest.mark.slow
 def test_cora_objective_on_the_twin_converges_to_the_truth_and_every_response_is_rated(tmp_path):
-    res = neckopt.run_study(STUDIES / "twin-oscillator-cora.yaml", output=tmp_path / "out")
+    study = variant(STUDIES / "twin-oscillator-cora.yaml", tmp_path, analysis__report=True)     # PNG plots only
+    res = neckopt.run_study(study, output=tmp_path / "out")
     errs = {n: abs(res.best.parameters[n] - TRUTH[n]) / RANGES[n] for n in TRUTH}
     assert max(errs.values()) < 0.02, errs
     runs = pd.read_csv(tmp_path / "out" / "runs.csv")

@@ -15,7 +15,7 @@ class DOE(SurfaceStrategy):
     multi_objective = True      # nothing is optimised
     uses = tuple(k for k in SurfaceStrategy.uses
                  if k not in ("iterations", "optimizer", "reuse_points", "max_extra_rounds", "verify", "domain_reduction",
-                              "tolerance", "asa", "lfopc"))
+                              "tolerance", "asa", "lfopc", "reliability_samples"))
 
     def plan(self, k, region, fixed):
         st = self.st

@@ -59,8 +59,8 @@ class SurfaceOptions(Options):
         "round of its own after its design (two rounds per iteration)")
     domain_reduction: DomainReduction = Field(DomainReduction(), description="how the region of interest moves and shrinks")
     reliability_samples: int = Field(
-        200, ge=0, le=1_000_000, description="reliability-based design: Monte Carlo runs at the final design through "
-        "the evaluator, checking each probabilistic constraint (0: none)")
+        200, ge=0, le=1_000_000, description="reliability-based design: runs at the final design through the evaluator "
+        "(importance sampling around the final metamodel's FORM point) checking each probabilistic constraint (0: none)")
 
 
 @dataclass

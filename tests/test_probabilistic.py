@@ -105,9 +105,17 @@ def test_statistics_of_samples():
     assert e["failures"] == 10 and e["probability"] == 0.1 and e["ci"][0] < 0.1 < e["ci"][1]
 
 
-def _mc_study(tmp_path, mode="metamodel", name="mc", **strategy):
+def _written(tmp_path, data: dict):
+    """``data`` as the study file ``<name>.yaml`` in ``tmp_path``, without a report."""
     import yaml
-    data = {"name": name, "seed": 3,
+    data = {**data, "analysis": {"report": False, "plot_files": []}}
+    path = tmp_path / f"{data['name']}.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def _mc_study(tmp_path, mode="metamodel", name="mc", **strategy):
+    return _written(tmp_path, {"name": name, "seed": 3,
             "parameters": {"x1": {"noise": True, "distribution": {"type": "normal", "mean": 10.0, "std": 2.0}},
                            "x2": {"lower": 0.0, "upper": 10.0, "start": 5.0,
                                   "distribution": {"type": "normal", "std": 1.0}}},
@@ -116,11 +124,7 @@ def _mc_study(tmp_path, mode="metamodel", name="mc", **strategy):
             "responses": {"linear": {"scalar": "linear"}, "cubic": {"scalar": "cubic"}},
             "objective": {"terms": [{"type": "response", "response": "linear"}]},
             "constraints": [{"response": "linear", "upper": 35.0}],
-            "strategy": {"type": "monte_carlo", "mode": mode, **strategy},
-            "analysis": {"report": False, "plot_files": []}}
-    path = tmp_path / f"{name}.yaml"
-    path.write_text(yaml.safe_dump(data, sort_keys=False))
-    return path
+            "strategy": {"type": "monte_carlo", "mode": mode, **strategy}})
 
 
 @pytest.mark.slow
@@ -191,16 +195,12 @@ def test_monte_carlo_direct_resumes_after_sigkill_without_running_a_sample_twice
 
 
 def _rbdo_study(tmp_path, name, function, parameters, responses, constraints, **strategy):
-    import yaml
-    data = {"name": name, "seed": 1, "parameters": parameters,
-            "evaluator": {"type": "python", "function": f"neckopt.examples.reliability:{function}"},
-            "responses": {r: {"scalar": r} for r in responses},
-            "objective": {"terms": [{"type": "response", "response": "cost"}]}, "constraints": constraints,
-            "strategy": {"type": "srsm", "iterations": 12, "surface": "quadratic", **strategy},
-            "analysis": {"report": False, "plot_files": []}}
-    path = tmp_path / f"{name}.yaml"
-    path.write_text(yaml.safe_dump(data, sort_keys=False))
-    return path
+    return _written(tmp_path, {
+        "name": name, "seed": 1, "parameters": parameters,
+        "evaluator": {"type": "python", "function": f"neckopt.examples.reliability:{function}"},
+        "responses": {r: {"scalar": r} for r in responses},
+        "objective": {"terms": [{"type": "response", "response": "cost"}]}, "constraints": constraints,
+        "strategy": {"type": "srsm", "iterations": 12, "surface": "quadratic", **strategy}})
 
 
 @pytest.mark.slow
@@ -265,7 +265,6 @@ def test_robust_design_minimises_mean_plus_three_standard_deviations_at_the_clos
     to first order: r is linear in x2), so mean + 3 std = (x1 − 3)² + 3 x1 is least at x1 = 1.5,
     6.75; a run's objective is its value alone (2.25 there)."""
     import neckopt
-    import yaml
     data = {"name": "robust", "seed": 1,
             "parameters": {"x1": {"lower": 0.0, "upper": 5.0, "start": 4.0},
                            "x2": {"noise": True, "distribution": {"type": "normal", "mean": 0.0, "std": 1.0}}},
@@ -273,11 +272,8 @@ def test_robust_design_minimises_mean_plus_three_standard_deviations_at_the_clos
             "responses": {"r": {"scalar": "r"}},
             "objective": {"terms": [{"type": "response", "response": "r", "statistic": "mean"},
                                     {"type": "response", "response": "r", "statistic": "std", "weight": 3.0}]},
-            "strategy": {"type": "srsm", "iterations": 8, "surface": "quadratic"},
-            "analysis": {"report": False, "plot_files": []}}
-    path = tmp_path / "robust.yaml"
-    path.write_text(yaml.safe_dump(data, sort_keys=False))
-    res = neckopt.run_study(path, output=tmp_path / "out")
+            "strategy": {"type": "srsm", "iterations": 8, "surface": "quadratic"}}
+    res = neckopt.run_study(_written(tmp_path, data), output=tmp_path / "out")
     best = res.summary["best"]
     assert best["parameters"]["x1"] == pytest.approx(1.5, rel=1e-3) and best["parameters"]["x2"] == 0.0
     assert best["objective"] == pytest.approx(2.25, rel=1e-3)

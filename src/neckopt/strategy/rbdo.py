@@ -20,23 +20,12 @@ import numpy as np
 from scipy.stats import norm
 
 from ..optimize import Problem, minimize
-from ..probabilistic import marginal
+from ..probabilistic.problem import marginals
 from ..probabilistic.inverse_form import inverse_mpp
 
 #: SORA cycles at most per iteration, and the design move (of the region's width) that ends them
 MAX_CYCLES = 10
 CYCLE_TOL = 1e-6
-
-
-def _marginals(spec, space, idx, d_full):
-    """The distributions of the scattering variables ``idx`` at the design point ``d_full``."""
-    ps = list(spec.parameters.values())
-    out = []
-    for i in idx:
-        p = ps[i]
-        dist = p.distribution.model_dump(exclude_none=True)
-        out.append(marginal(dist) if p.noise else marginal(dist, mean=float(d_full[i])))
-    return out
 
 
 def sora(model, spec, space, x_start, region, optimizer: str, rng, options) -> tuple[np.ndarray, float, str]:
@@ -67,7 +56,8 @@ def sora(model, spec, space, x_start, region, optimizer: str, rng, options) -> t
     lo, hi = region.lower[D], region.upper[D]
     for cycle in range(1, MAX_CYCLES + 1):
         x_d = full(d)
-        ms = _marginals(spec, space, S, x_d)
+        at_d = marginals(spec, x_d)                # the design variables' laws move with d
+        ms = [at_d[i] for i in S]
         for j in prob:
             c = cons[j]
 

@@ -12,6 +12,13 @@ def studies():
     return STUDIES
 
 
+def pytest_collection_modifyitems(items):
+    """The end-to-end (``slow``) tests first, in their order, then the rest: pytest-xdist hands tests
+    out as workers free up, so the long ones start early and the short ones fill the last minutes
+    on every core instead of one core finishing a long study alone."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
+
+
 def run_cli(*args, cwd=None):
     """Run ``python -m neckopt`` in a subprocess; returns CompletedProcess."""
     import subprocess

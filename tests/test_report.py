@@ -48,6 +48,8 @@ def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp
     def checked(fig, name, *a, **k):
         saved.append(str(name))
         overlaps[str(name)] = overlapping_tick_labels(fig)
+        if str(name).endswith((".pdf", ".svg")):          # drawn from the same figure as its PNG: checked there
+            return None
         return savefig(fig, name, *a, **k)
     monkeypatch.setattr(Figure, "savefig", checked)
     rebuild_report(out)

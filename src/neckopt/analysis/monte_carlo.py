@@ -32,9 +32,10 @@ def probabilistic_tables(ctx, runs: pd.DataFrame, surfaces=None, region=None) ->
     level = spec.analysis.confidence
     model = ctx.composite.surrogate(*surfaces) if surfaces is not None else None
     if st.mode == "direct":
-        ok = runs[(runs["status"] == "ok") & runs["run"].isin(_sample_runs(ctx))]
+        samples = _sample_runs(ctx)
+        ok = runs[(runs["status"] == "ok") & runs["run"].isin(samples)]
         X, Y = ok[names].to_numpy(float), {k: ok[k].to_numpy(float) for k in outputs}
-        failed = int(len(_sample_runs(ctx)) - len(ok))
+        failed = int(len(samples) - len(ok))
         outside = 0
     else:
         if model is None:

@@ -37,6 +37,7 @@ class Term(ABC):
     Options: type[TermOptions]
     needs: str = "scalar"           # the kind of response the term reads: "history" or "scalar"
     smooth: bool = True             # analytic gradient from the surfaces' gradients
+    scatter_term: bool = False      # a standard deviation: on the metamodel only (a run has no spread)
 
     name: str
     weight: float

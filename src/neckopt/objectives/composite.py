@@ -123,7 +123,7 @@ class Composite:
             values.update({name: sign * v for (name, sign, _), v in zip(self.groups, objs)})
             return values, objs[0], viol
         # a standard-deviation term is the metamodel's: one run has no spread
-        obj = float(sum(t.weight * values[t.name] for t in self.terms if not getattr(t, "scatter_term", False)))
+        obj = float(sum(t.weight * values[t.name] for t in self.terms if not t.scatter_term))
         return values, obj, viol
 
     @property
@@ -131,7 +131,7 @@ class Composite:
         """A probabilistic constraint or a standard-deviation term: the optimum's quality is the
         metamodel's to tell, not a run's (reliability-based or robust design)."""
         return any(c.probability is not None for c in self.constraints) or \
-            any(getattr(t, "scatter_term", False) for t in self.terms)
+            any(t.scatter_term for t in self.terms)
 
     def curve_samples(self, histories: dict) -> dict:
         """Each curve term's response sampled at its target times (what history surfaces fit)."""
@@ -331,7 +331,7 @@ class SurrogateObjective:
 
     def _value(self, t, x, pred) -> float:
         """A term's value at ``x`` (a standard-deviation term from the Jacobian there)."""
-        if getattr(t, "scatter_term", False):
+        if t.scatter_term:
             return t.from_prediction(pred, self.jacobian(x))[0]
         return t.from_prediction(pred)[0]
 

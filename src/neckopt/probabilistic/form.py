@@ -70,14 +70,14 @@ def form(g, marginals, threshold: float, side: str = "upper", *, seed: int = 0, 
     ``step``: the finite-difference step as a fraction of each input's standard deviation."""
     ot = _ot()
     ot.RandomGenerator.SetSeed(int(seed) % (2 ** 31))
-    dist = joint(marginals)
     counter = [0]
     event = _event(g, marginals, threshold, side, step, counter)
     solver = ot.AbdoRackwitz()
     solver.setMaximumIterationNumber(max_iterations)
     solver.setMaximumAbsoluteError(1e-8)
     solver.setMaximumConstraintError(1e-8)
-    solver.setStartingPoint(dist.getMean() if start is None else ot.Point(list(map(float, start))))   # physical space
+    mean = [m.getMean()[0] for m in marginals]
+    solver.setStartingPoint(ot.Point(list(map(float, mean if start is None else start))))   # physical space
     algo = ot.FORM(solver, event)
     algo.run()
     res = algo.getResult()

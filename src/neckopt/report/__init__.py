@@ -123,7 +123,7 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
                          "verified optimum): its probability through the evaluator — importance sampling around the "
                          "final metamodel's FORM point, or plain Monte Carlo — with its interval, against the target; "
                          "β on the metamodel against the target β = Φ⁻¹(1 − target).</p>"
-                         + _table(check.map(lambda v: significant(v) if isinstance(v, float) else v))))
+                         + _table(_rounded(check))))
     if "confidence" in tables:
         sections.append(("Confidence intervals of the identified parameters", _table(tables["confidence"])))
     if "profiles" in tables and not tables["profiles"].empty and not light and study.spec.strategy.type != "monte_carlo":
@@ -328,7 +328,7 @@ def _monte_carlo_sections(tables, study, plot_file) -> list:
             f"<p>Samples of the declared distributions on {where}: mean (solid), 5 % and 95 % quantiles (dotted), "
             "constraint bounds (red).</p>"
             + embed_png(plots.response_histograms(hist, stats, bounds, plot_file("histograms"), _response_units(study)))
-            + _table(stats.map(lambda v: significant(v) if isinstance(v, float) else v)))]
+            + _table(_rounded(stats)))]
     corr = tables.get("monte_carlo_correlation")
     names = list(study.spec.parameters)
     if corr is not None and not corr.empty and set(names) <= set(corr.index):
@@ -348,8 +348,13 @@ def _monte_carlo_sections(tables, study, plot_file) -> list:
                     "declared distributions (first-order Sobol index S1; ST: with its interactions), on "
                     + ("the final metamodel" if st.mode == "metamodel" else "a surface fitted to the runs") + ".</p>"
                     + embed_png(plots.contribution_bars(contrib, plot_file("contribution")))
-                    + _table(contrib.map(lambda v: significant(v) if isinstance(v, float) else v))))
+                    + _table(_rounded(contrib))))
     return out
+
+
+def _rounded(df: pd.DataFrame) -> pd.DataFrame:
+    """Every float of ``df`` to 4 significant digits (text), the rest as it is."""
+    return df.map(lambda v: significant(v) if isinstance(v, float) else v)
 
 
 def _probability_table(prob: pd.DataFrame) -> str:

@@ -114,24 +114,25 @@ def overlapping_tick_labels(fig) -> list[tuple[str, str]]:
         FigureCanvasAgg(fig)
     renderer = fig.canvas.get_renderer()
     pairs = []
-    for axis, labels in _drawn_tick_labels(fig, renderer):
+    for axis, labels in _drawn_tick_labels(fig):
         boxes = [t.get_window_extent(renderer).expanded(0.98, 0.98) for t in labels]
         pairs += [(labels[i].get_text(), labels[j].get_text())
                   for i in range(len(boxes)) for j in range(i + 1, len(boxes)) if boxes[i].overlaps(boxes[j])]
     return pairs
 
 
-def _drawn_tick_labels(fig, renderer):
+def _drawn_tick_labels(fig):
     """(axis, its visible non-empty major tick labels inside the view) for every axis of ``fig``."""
     for ax in fig.axes:
         if not ax.get_visible():
             continue
-        ax.get_tightbbox(renderer)                   # places the ticks for the current limits
         for axis in (ax.xaxis, ax.yaxis):
+            axis.get_majorticklabels()                   # places the ticks for the current limits
+            locs = axis.get_majorticklocs()
             lo, hi = sorted(axis.get_view_interval())
-            ticks = [(t, loc) for t, loc in zip(axis.get_majorticklabels(), axis.get_majorticklocs())]
-            yield axis, [t for t, loc in ticks if t.get_visible() and t.get_text()
-                         and lo - 1e-9 * (hi - lo) <= loc <= hi + 1e-9 * (hi - lo)]
+            tol = 1e-9 * (hi - lo)
+            labels = [tick.label1 for tick, loc in zip(axis.get_major_ticks(len(locs)), locs) if lo - tol <= loc <= hi + tol]
+            yield axis, [t for t in labels if t.get_visible() and t.get_text()]
 
 
 def _declutter(fig) -> bool:
@@ -139,7 +140,7 @@ def _declutter(fig) -> bool:
     then show every second (third, ...) label until none overlaps.  True when it changed a label."""
     renderer = fig.canvas.get_renderer()
     changed = False
-    for axis, labels in _drawn_tick_labels(fig, renderer):
+    for axis, labels in _drawn_tick_labels(fig):
         def crowded(shown):
             boxes = [t.get_window_extent(renderer) for t in shown]
             return any(a.overlaps(b) for a, b in zip(boxes, boxes[1:]))

@@ -51,6 +51,11 @@ class Record:
         return better(self, other)
 
 
+def response_values(records, response: str) -> np.ndarray:
+    """The scalar ``response`` of each record, NaN for a failed run (a limit state through runs)."""
+    return np.array([r.scalars.get(response, np.nan) if r.ok else np.nan for r in records], float)
+
+
 class Context:
     """The study, its store, and per load case its evaluator and executor (``evaluator`` and
     ``executor`` are one each for a study without cases, or ``{case: ...}``)."""

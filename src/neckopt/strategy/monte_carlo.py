@@ -13,6 +13,7 @@ a ``noise`` variable around its own mean); samples come from ``ctx.rng`` so a se
 samples whatever the number of workers."""
 from __future__ import annotations
 
+from functools import cached_property
 from typing import Annotated, Literal
 
 import numpy as np
@@ -25,6 +26,7 @@ from ..probabilistic.problem import (DEFAULT_IMPORTANCE_SAMPLES, DEFAULT_SAMPLES
 from ..space import Region
 from ..surrogate import design_terms
 from .base import Outcome
+from .context import response_values
 from .surface import SurfaceOptions, SurfaceStrategy, design_options, fit_diagnostics, iteration_row
 
 
@@ -70,7 +72,9 @@ class MonteCarlo(SurfaceStrategy):
     def max_iterations(cls, spec) -> int:
         return 2
 
+    @cached_property
     def fitting_box(self) -> Region:
+        """Where the metamodel is fitted: all but ``box_probability`` of each distribution."""
         lo, hi = box(marginals(self.spec), self.st.box_probability)
         return Region(lo, hi)
 
@@ -80,7 +84,7 @@ class MonteCarlo(SurfaceStrategy):
 
     def _design(self) -> np.ndarray:
         st = self.st
-        return make_design(st.design, self.fitting_box(), self.N, design_terms(st.surface), self.ctx.rng(1, 0),
+        return make_design(st.design, self.fitting_box, self.N, design_terms(st.surface), self.ctx.rng(1, 0),
                            options=design_options(st, st.design))
 
     def first_design(self):
@@ -102,9 +106,9 @@ class MonteCarlo(SurfaceStrategy):
         n_failed = sum(not r.ok for r in recs)
         fit = surfaces = None
         if not direct:
-            surfaces = self._try_fit(recs, self.fitting_box(), self.spec.seed * 1000 + 1)
+            surfaces = self._try_fit(recs, self.fitting_box, self.spec.seed * 1000 + 1)
             fit = {name: fit_diagnostics(s) for name, s in {**surfaces[1], **surfaces[0]}.items()} if surfaces else None
-        region = Region(X.min(axis=0), X.max(axis=0)) if direct else self.fitting_box()
+        region = Region(X.min(axis=0), X.max(axis=0)) if direct else self.fitting_box
         row = iteration_row(ctx, 1, region, None, None, None, float("nan"), float("nan"), n_points=len(recs),
                             n_failed=n_failed, n_extra=0, fit=fit, analysed=True,
                             note=f"monte carlo: {len(recs)} samples" if direct else "design for the metamodel")
@@ -138,8 +142,7 @@ class MonteCarlo(SurfaceStrategy):
         role = ["form"]
 
         def g(X):
-            recs = ctx.evaluate(X, 2, role[0])
-            return np.array([r.scalars.get(response, np.nan) if r.ok else np.nan for r in recs], float)
+            return response_values(ctx.evaluate(X, 2, role[0]), response)
         out = {"constraint": name, "response": response, "threshold": threshold, "side": side}
         seed = int(ctx.rng(2, j).integers(2 ** 31))
         try:

@@ -38,10 +38,19 @@ def sora(model, spec, space, x_start, region, optimizer: str, rng, options) -> t
     base = np.clip(np.asarray(x_start, float), region.lower, region.upper)
     noise = np.asarray(space.noise, bool) if space.noise else np.zeros(space.n, bool)
     base[noise] = np.asarray(x_start, float)[noise]            # the noise variables at their means
+    d = base[D].copy()
+    shifts = {j: np.zeros(len(S)) for j in prob}              # per probabilistic constraint, updated each cycle
 
     def full(d):
         x = base.copy()
         x[D] = d
+        return x
+
+    def point(j, dd):
+        """Where constraint ``j`` is evaluated for the design ``dd``: shifted by its percentile point."""
+        x = full(dd)
+        if j in shifts:
+            x[S] = x[S] - shifts[j]
         return x
 
     def response(j, x):
@@ -50,8 +59,12 @@ def sora(model, spec, space, x_start, region, optimizer: str, rng, options) -> t
     def response_grad(j, x):
         return np.asarray(model.jacobian(x)[cons[j].response][0], float)
 
-    d = base[D].copy()
-    shifts = {j: np.zeros(len(S)) for j in prob}
+    def at_points(dd, evaluate):
+        """``evaluate`` (the surfaces' predict or jacobian) once at the design and once at each
+        probabilistic constraint's shifted point; per constraint, the output at its point."""
+        plain = evaluate(full(dd))
+        return [evaluate(point(j, dd)) if j in shifts else plain for j in range(len(cons))]
+
     message = ""
     lo, hi = region.lower[D], region.upper[D]
     for cycle in range(1, MAX_CYCLES + 1):
@@ -73,17 +86,12 @@ def sora(model, spec, space, x_start, region, optimizer: str, rng, options) -> t
             mpp = inverse_mpp(value, gradient, ms, float(norm.isf(c.probability)), c.side)
             shifts[j] = x_d[S] - mpp.x
 
-        def point(j, dd):
-            x = full(dd)
-            if j in shifts:
-                x[S] = x[S] - shifts[j]
-            return x
-
         def constraints(dd):
-            return np.array([cons[j].g(response(j, point(j, dd))) for j in range(len(cons))])
+            return np.array([c.g(float(out[c.response][0])) for c, out in zip(cons, at_points(dd, model.predict))])
 
         def constraints_jac(dd):
-            return np.array([cons[j].dg(response_grad(j, point(j, dd)))[D] for j in range(len(cons))])
+            return np.array([c.dg(np.asarray(out[c.response][0], float))[D]
+                             for c, out in zip(cons, at_points(dd, model.jacobian))])
 
         problem = Problem(lambda dd: model.fun(full(dd)), lo, hi,
                           grad=(lambda dd: np.asarray(model.grad(full(dd)), float)[D]) if model.smooth else None,

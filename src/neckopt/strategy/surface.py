@@ -27,6 +27,7 @@ from ..surrogate import SURFACES, design_terms, fit_surfaces, min_points, one_bl
 from ..terms import n_terms
 from ..space import Region
 from .base import Outcome, Strategy
+from .context import response_values
 
 
 class DomainReduction(Options):
@@ -252,7 +253,7 @@ class SurfaceStrategy(Strategy):
                 nonlocal n_runs, n_failed
                 recs = ctx.evaluate(points(np.atleast_2d(XS)), k, "sample")
                 n_runs, n_failed = n_runs + len(recs), n_failed + sum(not r.ok for r in recs)
-                return np.array([r.scalars.get(c.response, np.nan) if r.ok else np.nan for r in recs], float)
+                return response_values(recs, c.response)
             seed = int(ctx.rng(k, 1, j).integers(2 ** 31))
             try:
                 model = self._last_model

@@ -1,6 +1,8 @@
 """Throughput of the built-in head-neck simulator (issue #3): one 0.3 s event alone, a batch of 64,
 the per-design speed-up of the batch and simulated events per second.  Female50, APF + PDE +
-co-contraction, 5.8 km/h sled pulse, step 0.1 ms (3000 steps), designs differing in KP/KD/TND.
+co-contraction, 5.8 km/h sled pulse, step 0.1 ms (3000 steps), designs differing in KP/KD/TND;
+then the same with translational joints (``joints.translation``, 16 more coordinates), side by
+side in the same run.
 
     python benchmarks/headneck_speed.py [--empty-cache]
 
@@ -49,6 +51,12 @@ def main():
     print(f"one 0.3 s event alone      : {one * 1000:8.1f} ms")
     print(f"batch of 64 events         : {batch:8.3f} s  ({64 / batch:.0f} events/s)")
     print(f"per-design speed-up (64)   : {64 * one / batch:8.2f}x  (64 × single / batch)")
+    discs = {**SETTINGS, "joints": {"translation": {"enabled": True}}}
+    simulate(discs, designs(1))
+    one_d = best_of(lambda: simulate(discs, designs(1)), 5)
+    batch_d = best_of(lambda: simulate(discs, designs(64)), 3)
+    print(f"with translational joints  : one event {one_d * 1000:.1f} ms ({one_d / one:.2f}x the pins'), "
+          f"batch of 64 {batch_d:.3f} s ({batch_d / batch:.2f}x)")
 
 
 if __name__ == "__main__":

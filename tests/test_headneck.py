@@ -21,9 +21,9 @@ def _raw(settings):
     cap = {}
     orig = model.channels
 
-    def spy(s_, geo, t, raw, pulse, jp=None, neutral=None):
-        cap.update(raw=raw.copy(), jp=jp, neutral=neutral, t=t)
-        return orig(s_, geo, t, raw, pulse, jp, neutral)
+    def spy(s_, geo, t, raw, pulse, jp=None, neutral=None, tp=None):
+        cap.update(raw=raw.copy(), jp=jp, neutral=neutral, t=t, tp=tp)
+        return orig(s_, geo, t, raw, pulse, jp, neutral, tp)
 
     model.channels = spy
     try:
@@ -43,18 +43,73 @@ def sled_runs():
 
 
 # 1 -------------------------------------------------------------------------------------------
-def test_energy_is_conserved_without_damping():
+DISCS = {"translation": {"enabled": True}}     # translational joints (shear and axial springs)
+
+
+@pytest.mark.parametrize("joint", ["pins", "discs"])
+def test_energy_is_conserved_without_damping(joint):
+    """Kinetic + gravitational + spring energy, summed in numpy from the recorded states, stays
+    constant when nothing dissipates: the equations of motion, with or without the sixteen
+    translational coordinates, are those of a conservative system."""
     dt = 5e-5
-    s, geo, cap = _raw({"gravity": "on", "muscles": {"enabled": False}, "joints": {"damping_scale": 0.0},
-                        "implicit_joints": False, "initial_extension": 0.2, "dt": dt, "output_interval": dt})
-    E = model.energy(s, geo, cap["raw"], cap["jp"], cap["neutral"])
-    ke = model.energy(s, geo, cap["raw"], cap["jp"], cap["neutral"], g=0.0) - np.array(
+    s, geo, cap = _raw({"gravity": "on", "muscles": {"enabled": False}, "implicit_joints": False,
+                        "joints": {"damping_scale": 0.0, **(DISCS if joint == "discs" else {})},
+                        "initial_extension": 0.2, "dt": dt, "output_interval": dt})
+    E = model.energy(s, geo, cap["raw"], cap["jp"], cap["neutral"], tp=cap["tp"])
+    ke = model.energy(s, geo, cap["raw"], cap["jp"], cap["neutral"], g=0.0, tp=cap["tp"]) - np.array(
         [sum(_kernel.joint_energy(float(d), cap["jp"][j]) for j, d in
              enumerate(r[1:9] - r[0:8] - cap["neutral"])) for r in cap["raw"][:, :9]])
+    if joint == "discs":
+        trans = model._translations(geo, cap["raw"])
+        ke -= model.translational_forces(trans, cap["tp"])[2]
+        assert np.abs(trans[0]).max() > 1e-5                 # the discs really deflect
     drift = np.abs(E - E[0]).max()
     assert ke.max() > 0.05                               # the head really swings
     assert drift < 0.01 * ke.max(), (drift, ke.max())
     assert drift < 0.001 * abs(E[0]), (drift, E[0])
+
+
+def test_discs_mass_matrix_and_velocity_terms_are_the_lagrangians():
+    """With the sixteen translational coordinates, the kernel's mass matrix equals
+    sum m J^T J + I over Jacobians of the CG positions by central differences, and its
+    generalised forces equal -sum m J^T (dJ/dt q' + a_base - g) (Kane's equations; the chain
+    written out here independently: pivot_k+1 = pivot_k + R(phi_k) (L_k + s n_k + a t_k))."""
+    s = model.validate({"type": "headneck", "muscles": {"enabled": False}, "joints": DISCS})
+    geo = model._geometry(s)
+    L, cg, m, I = geo["L"], geo["cg"], geo["m"], geo["I"]
+    nb, nq = 9, _kernel.NQ
+
+    def rot(a):
+        return np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+
+    def cg_positions(q):
+        out, pivot = [], np.zeros(2)
+        for k in range(nb):
+            out.append(pivot + rot(q[k]) @ cg[k])
+            if k < nb - 1:
+                t = L[k] / np.linalg.norm(L[k])
+                pivot = pivot + rot(q[k]) @ (L[k] + q[nb + 2 * k] * np.array([t[1], -t[0]]) + q[nb + 2 * k + 1] * t)
+        return np.array(out)
+
+    def jacobian(q, eps=1e-7):
+        return np.stack([(cg_positions(q + eps * e) - cg_positions(q - eps * e)) / (2 * eps)
+                         for e in np.eye(nq)], axis=2)
+
+    rng = np.random.default_rng(1)
+    q, w = np.r_[rng.normal(0, 0.3, nb), rng.normal(0, 0.003, nq - nb)], rng.normal(0, 2.0, nq)
+    ab, g = np.array([30.0, -5.0]), 9.81
+    J = jacobian(q)
+    bias = (np.einsum("ixa,a->ix", jacobian(q + 1e-6 * w), w) - np.einsum("ixa,a->ix", jacobian(q - 1e-6 * w), w)) / 2e-6
+    M = np.einsum("i,ixa,ixb->ab", m, J, J) + np.diag(np.r_[I, np.zeros(nq - nb)])
+    f_ref = -np.einsum("i,ixa,ix->a", m, J, bias + ab + [0.0, g])
+    A, f, ne = np.zeros((nq, nq)), np.zeros(nq), len(geo["l0"])
+    free = np.tile([0.0, 0, 1, 10, 1, 0, 1, 10, 1, 0, 0, 0], (8, 1)).astype(float)     # joints without moment
+    _kernel.assemble(q, w, np.zeros(ne), ab[0], ab[1], g, L, cg, m, I, free, np.zeros(8), np.zeros(4),
+                     geo["body_a"], geo["body_b"], geo["da"], geo["db"], geo["l0"], np.zeros(ne), np.zeros(ne), 10.0,
+                     6.0, 0.375, False, np.zeros(5), False, False, 1e-4, A, f, np.zeros(ne), np.zeros((ne, 2)),
+                     _kernel.work_array(), np.zeros((8, _kernel.N_TRANSLATION_PARAMS)))
+    np.testing.assert_allclose(A, M, atol=1e-7 * np.abs(M).max())
+    np.testing.assert_allclose(f, f_ref, atol=1e-5 * np.abs(f_ref).max())
 
 
 # 2 -------------------------------------------------------------------------------------------
@@ -83,7 +138,7 @@ def test_one_link_oscillates_at_sqrt_k_over_i():
                       np.full(B, 0.375), np.zeros((B, ne)), np.zeros((B, ne)), np.zeros((B, ne), np.uint8),
                       np.zeros((B, ne), np.uint8), np.zeros((B, 5)), np.full((B, 3), 0.01), np.zeros(B), False,
                       np.zeros((B, 5)), z, z, z, z, z, np.zeros((B, 2)), False, True, h, nsteps, 1, phi_init,
-                      raw, status, 0, B)
+                      raw, status, None, 0, B)
     assert status[0, 0] == 0
     y = raw[0, :, 8]
     t = np.arange(nsteps + 1) * h
@@ -94,10 +149,11 @@ def test_one_link_oscillates_at_sqrt_k_over_i():
 
 
 # 3 -------------------------------------------------------------------------------------------
-def test_batch_equals_batches_of_one():
+@pytest.mark.parametrize("joint", ["pins", "discs"])
+def test_batch_equals_batches_of_one(joint):
     settings = {"pulse": SLED_58, "duration": 0.15, "controller": {"type": "apf", "kp": "{KP}", "kd": "{KD}",
                                                                    "delay": "{TND}"},
-                "muscles": {"damping": 3e4}}
+                "muscles": {"damping": 3e4}, "joints": DISCS if joint == "discs" else {}}
     designs = [{"KP": kp, "KD": kd, "TND": tnd} for kp, kd, tnd in
                [(0.5, 0.05, 0.01), (3.0, 0.3, 0.03), (8.0, 1.0, 0.05), (1.0, 0.0, 0.02)]]
     batch = simulate(settings, designs)
@@ -150,7 +206,8 @@ def test_muscle_law_matches_its_formulas():
     _kernel.assemble(np.zeros(9), np.zeros(9), np.ones(len(geo["l0"])), 0.0, 0.0, 0.0, geo["L"], geo["cg"],
                      geo["m"], geo["I"], zero, np.zeros(8), np.zeros(4), geo["body_a"], geo["body_b"], geo["da"],
                      geo["db"], geo["l0"], mus["fmax"], mus["dmp"], 10.0, 6.0, 0.375, False, np.zeros(5), False,
-                     False, 1e-4, A, f, force, np.zeros((len(force), 2)), _kernel.work_array())
+                     False, 1e-4, A, f, force, np.zeros((len(force), 2)), _kernel.work_array(),
+                     None)
     els = geo["anatomy"].elements
     np.testing.assert_allclose(force, [5e5 * e.pcsa * e.out_of_plane for e in els], rtol=1e-12)
 
@@ -172,7 +229,7 @@ def test_a_moving_stretched_muscle_follows_mat_muscle_with_f_v_of_the_strain_rat
     _kernel.assemble(phi, w, act, 0.0, 0.0, 0.0, geo["L"], geo["cg"], geo["m"], geo["I"], zero, np.zeros(8),
                      np.zeros(4), geo["body_a"], geo["body_b"], geo["da"], geo["db"], geo["l0"], mus["fmax"],
                      mus["dmp"], vmax, cer, ssm, False, np.zeros(5), False, False, 1e-4, A, f, force, stretch,
-                     _kernel.work_array())
+                     _kernel.work_array(), None)
     lam, rate = 1.0 + stretch[:, 0], stretch[:, 1]
     assert np.abs(lam - 1).min() > 1e-4 and np.abs(rate).min() > 1e-3
     want = [mus["fmax"][e] * (act[e] * _kernel.force_length(lam[e]) * _kernel.force_velocity(rate[e] / vmax)[0]
@@ -218,6 +275,20 @@ def test_passive_male_model_lies_in_the_pmhs_corridors(capsys):
     assert set(res) == set(validation.CHANNELS)
     for name, v in res.items():
         assert v["inside"] >= 0.70, (name, v)
+
+
+def test_translational_joints_change_the_pmhs_case_little():
+    """docs/validation.md: with discs (Moroney 1988's stiffnesses, HYOID's damping ratio) the PMHS
+    case stays inside its corridors (every channel >= 70 % of 0–140 ms) and retracts within
+    1 mm of the pins up to 100 ms, though every level shears by tenths of a millimetre."""
+    pins = simulate(validation.settings())[0].histories
+    discs = simulate(validation.settings(joints=DISCS))[0].histories
+    for name, v in validation.evaluate(discs).items():
+        assert v["inside"] >= 0.7, name
+    t, x = discs["head_cg_x_rel_t1"]
+    early = t <= 0.1
+    assert np.abs(x - pins["head_cg_x_rel_t1"][1])[early].max() < 1e-3
+    assert min(np.abs(discs[f"{lv}_shear"][1]).max() for lv in joints.LEVELS) > 1e-4
 
 
 # 8 -------------------------------------------------------------------------------------------
@@ -453,14 +524,22 @@ def test_head_restraint_contact_limits_extension_and_ends_the_nic_window():
     assert hr.histories["hr_force"][1].max() > 10.0
     s = hr.scalars
     assert 0 < s["hr_contact_start"] < s["hr_contact_end"] <= 0.3
+    assert s["hr_contact_start"] < s["hr_first_contact_end"] <= s["hr_contact_end"]
+    t, f = hr.histories["hr_force"]
+    first = (t >= s["hr_contact_start"]) & (t <= s["hr_first_contact_end"])
+    after = np.searchsorted(t, s["hr_first_contact_end"]) + 1
+    assert (f[first] > 0).all() and (after == len(t) or f[after] == 0)      # one unbroken contact
     assert s["head_rot_max"] < 0.7 * free.scalars["head_rot_max"]
     assert -free.histories["head_cg_x_rel_t1"][1].min() > 0.0563      # without it the head passes the plane
 
 
-def test_joint_forces_carry_the_weight_above_at_rest():
-    """With no pulse and no muscles, the balanced posture is static: each joint's pin carries the
-    weight of the bodies above it, whatever its split into shear and axial force."""
-    settings = {"model": "male50", "pulse": {"type": "none"}, "duration": 0.01, "muscles": {"enabled": False}}
+@pytest.mark.parametrize("joint", ["pins", "discs"])
+def test_joint_forces_carry_the_weight_above_at_rest(joint):
+    """With no pulse and no muscles, the balanced posture is static: each joint's pin (or each
+    disc's springs, deflected by just that load) carries the weight of the bodies above it,
+    whatever its split into shear and axial force."""
+    settings = {"model": "male50", "pulse": {"type": "none"}, "duration": 0.01, "muscles": {"enabled": False},
+                "joints": DISCS if joint == "discs" else {}}
     geo = model._geometry(model.validate({"type": "headneck", **settings}))
     r = simulate(settings)[0]
     for j, lv in enumerate(joints.LEVELS):
@@ -468,6 +547,7 @@ def test_joint_forces_carry_the_weight_above_at_rest():
         weight = geo["m"][j + 1:].sum() * model.G
         np.testing.assert_allclose(np.hypot(shear, axial), weight, rtol=1e-6)
         assert axial.min() > 0.8 * weight                      # mostly compression
+        assert np.abs(r.histories[f"{lv}_shear"][1]).max() < 1e-9    # and nothing moves
 
 
 def _pin_forces_numpy(geo, raw, pulse, g):
@@ -477,7 +557,7 @@ def _pin_forces_numpy(geo, raw, pulse, g):
     for k in range(1, 9):
         _, _, acc = chain.point(k, geo["cg"][k])
         R[:k] += geo["m"][k] * (acc + np.array([0.0, g]))
-    R[7, :, 0] -= raw[:, 27]
+    R[:, :, 0] -= raw[:, 27]                                   # the restraint pushes the head
     ne = len(geo["l0"])
     for e in range(ne):
         pa, _, _ = chain.point(geo["body_a"][e], geo["da"][e])
@@ -500,3 +580,21 @@ def test_pin_forces_match_newtons_law_summed_another_way():
     ref_shear, ref_axial = _pin_forces_numpy(geo, raw, pulse, model.G)
     np.testing.assert_allclose(shear, ref_shear, atol=1e-9)
     np.testing.assert_allclose(axial, ref_axial, atol=1e-9)
+
+
+def test_disc_springs_carry_what_newtons_law_says_the_joints_carry():
+    """With translational joints the shear and axial forces are the springs' (k d + c d'); they
+    must equal the force Newton's law needs on the bodies above each joint, summed in numpy from
+    the recorded motion (translations included), with muscles stretched and the head on its
+    restraint.  Without damping and with explicit springs the kernel's equations carry no
+    step-size terms, so the two agree to rounding."""
+    s, geo, cap = _raw({"pulse": SLED_58, "duration": 0.2, "head_restraint": {"distance": 0.03},
+                        "implicit_joints": False, "joints": {"damping_scale": 0.0, **DISCS}})
+    raw = cap["raw"]
+    assert raw[:, 27].max() > 10                                   # the restraint pushes
+    assert raw[:, _kernel.RAW_FIXED + len(geo["l0"]):].max() > 1.0    # the muscles pull
+    shear, axial, _ = model.translational_forces(model._translations(geo, raw), cap["tp"])
+    assert np.abs(shear).max() > 50.0
+    ref_shear, ref_axial = _pin_forces_numpy(geo, raw, model._pulse(s, None, cap["t"]), model.G)
+    np.testing.assert_allclose(shear, ref_shear, atol=1e-6 * np.abs(ref_shear).max())
+    np.testing.assert_allclose(axial, ref_axial, atol=1e-6 * np.abs(ref_axial).max())

@@ -80,7 +80,10 @@ def test_paper_f_nine_pulses_passive_vs_active_with_t_tests(tmp_path):
     assert sorted(t["outcome"].value_counts()) == [6, 12]                    # 3 injured, 6 uninjured, twice
     assert (t["nic_100"] > 0).all() and (t["hr_contact_start"] < t["hr_contact_end"]).all()
     tests = pd.read_csv(tmp_path / "f" / "paper-f-ttests.csv")
-    assert len(tests) == 15 and tests["p"].between(0, 1).all()
+    assert len(tests) == 18 and tests["p"].between(0, 1).all()
+    assert (t["hr_contact_start"] < t["hr_first_contact_end"]).all() and (t["hr_first_contact_end"] <= t["hr_contact_end"]).all()
+    side = pd.read_csv(tmp_path / "f" / "paper-f-thesis.csv")
+    assert side["model p"].dropna().between(0, 1).all() and side["direction kept"].dropna().between(0, 1).all()
 
 
 @pytest.mark.slow

@@ -31,6 +31,7 @@ responses:
   retraction_max: {scalar: retraction_max}     # m
   hr_contact_start: {scalar: hr_contact_start} # s
   hr_contact_end: {scalar: hr_contact_end}     # s
+  hr_first_contact_end: {scalar: hr_first_contact_end}   # s, before any contact in the rebound
   head_ax: {history: head_cg_ax}                # m/s², head CG x-acceleration
   head_rot: {history: head_rot_y}               # rad
   t1_rot: {history: t1_rot_y}                   # rad

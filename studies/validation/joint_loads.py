@@ -8,6 +8,9 @@
    force / k.  With Moroney et al. 1988's lower-cervical shear stiffnesses (anterior 62 N/mm,
    posterior 50 N/mm; RECALLED, L) the sum over the eight levels estimates the retraction a
    shear-compliant chain would add (to first order: the forces are those of the rigid chain).
+   Then the model itself with translational joints (``joints.translation``: shear and axial
+   springs at every level, 16 more coordinates), at three damping times, against the pins: the
+   retraction and the validation scores of ``neckopt validate``.
 
     python studies/validation/joint_loads.py
 """
@@ -61,6 +64,47 @@ def shear_in_the_pmhs_case():
               f"           {lo[i]:6.1f} to {hi[i]:6.1f} mm")
 
 
+DISC_VARIANTS = {"pins": {}, **{f"discs, damping {tau:g} s": {"translation": {"enabled": True, "damping_time": tau}}
+                                for tau in (0.1, 0.01, 0.001)}}
+
+
+def discs_in_the_pmhs_case():
+    runs = {name: simulate(validation.settings(joints=j))[0] for name, j in DISC_VARIANTS.items()}
+    t = runs["pins"].histories["head_cg_x_rel_t1"][0]
+    print("\nthe model with translational joints (Moroney 1988's stiffnesses, L) against its pins:")
+    print("time   " + "   ".join(f"{name:>22s}" for name in runs) + "   (retraction, mm)")
+    for ms in (20, 40, 60, 80, 100, 120):
+        i = int(np.argmin(np.abs(t * 1000.0 - ms)))
+        print(f"{ms:3d} ms " + "   ".join(f"{1000 * r.histories['head_cg_x_rel_t1'][1][i]:22.1f}"
+                                          for r in runs.values()))
+    print("largest shear / axial translation of any level (mm): " + ", ".join(
+        f"{name} {1000 * max(np.abs(r.histories[f'{lv}_shear'][1]).max() for lv in joints.LEVELS):.2f} / "
+        f"{1000 * max(np.abs(r.histories[f'{lv}_axial'][1]).max() for lv in joints.LEVELS):.3f}"
+        for name, r in runs.items() if name != "pins"))
+    soft, i = runs["discs, damping 0.001 s"].histories, int(np.argmin(np.abs(t * 1000.0 - 80)))
+    pins = runs["pins"].histories
+    print("at 80 ms, damping 0.001 s, per level: shear (mm) / extension minus the pins' (deg): " + ", ".join(
+        f"{lv.upper()} {1000 * soft[f'{lv}_shear'][1][i]:.2f} / {math.degrees(soft[lv][1][i] - pins[lv][1][i]):.2f}"
+        for lv in joints.LEVELS) + "; head extension rel. T1 minus the pins' "
+          f"{math.degrees(soft['head_rot_rel_t1'][1][i] - pins['head_rot_rel_t1'][1][i]):.2f} deg")
+    print("inside the corridor 0-140 ms / CORA (neckopt validate's measures):")
+    for name, r in runs.items():
+        ev = validation.evaluate(r.histories)
+        print(f"  {name:22s} " + "  ".join(f"{k} {v['inside']:.2f}/{v['cora']:.2f}" for k, v in ev.items()))
+
+
+def discs_in_the_active_model():
+    print("\nthe apf_pde preset (calibrated with pins), female50, 5.8 km/h:")
+    for name in ("pins", "discs, damping 0.1 s"):
+        sc = simulate({"preset": "apf_pde", "pulse": {"type": "sled", "delta_v": 1.61, "peak": 42.0}, "duration": 0.3,
+                       "joints": DISC_VARIANTS[name]})[0].scalars
+        print(f"  {name:22s} S-shape margin {math.degrees(sc['s_shape_margin']):.2f} deg, head extension rel. T1 "
+              f"{math.degrees(sc['head_rot_max']):.1f} deg, retraction {1000 * sc['retraction_max']:.1f} mm, "
+              f"NIC {sc['nic_max']:.2f} m2/s2")
+
+
 if __name__ == "__main__":
     severities()
     shear_in_the_pmhs_case()
+    discs_in_the_pmhs_case()
+    discs_in_the_active_model()

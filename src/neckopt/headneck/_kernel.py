@@ -3,6 +3,10 @@
 State: absolute sagittal angles ``phi[0..8]`` (body 0 carries T1: the torso in the sled set-up,
 T1 itself when T1's motion is imposed; bodies 1..8 are C7 … C1 and the head) and their rates, in
 the sled frame (which accelerates with the sled: its acceleration enters as an inertial force).
+With translational joints (``nt = 2 NJ``) the state goes on with each joint's shear and axial
+translation ``q[NB + 2j]``, ``q[NB + 2j + 1]`` (m): the upper body's pivot moves by ``s n_j + a t_j``
+in the lower body's axes (``t_j`` along its segment, ``n_j`` anterior), so body j's segment
+vector becomes ``L_j + s n_j + a t_j`` and the columns of the translations join the Jacobians.
 Equations of motion by Kane's method / d'Alembert (the derivation is in ``docs/headneck.md``):
 
     M(phi) phi'' = Q(phi, phi', t) + c(phi, phi')
@@ -26,6 +30,7 @@ from numba import njit
 
 NB = 9          # bodies: 0 (T1 carrier) + C7 … C1 + head
 NJ = 8          # joints C7–T1 … C0–C1
+NQ = NB + 2 * NJ   # coordinates with translational joints: the angles, then per joint shear, axial
 
 # joint-law parameter layout (per level): k, then per branch (flexion, extension):
 # s, theta_s, d_t (end of the data range), M_f (failure moment, N m), then damping c, then per
@@ -33,10 +38,20 @@ NJ = 8          # joints C7–T1 … C0–C1
 JK, JSF, JTF, JDF, JLF, JSE, JTE, JDE, JLE, JC, JBF, JBE = range(12)
 N_JOINT_PARAMS = 12
 
+# translational-joint parameters (per level): shear stiffness when the upper body is anterior /
+# posterior of its rest offset (N/m), shear damping (N s/m), axial stiffness (N/m), axial damping,
+# the rest offsets of shear and axial translation that hold the initial posture (m)
+TKA, TKP, TCS, TKX, TCX, TS0, TX0 = range(7)
+N_TRANSLATION_PARAMS = 7
+
 # raw output layout (per sample)
 #   0..8 phi, 9..17 omega, 18..26 alpha, 27 hr_force, 28 apf_angle, 29 apf_u, 30 seat-back moment,
-#   31.. act (n_el), then force (n_el)
+#   31.. act (n_el), then force (n_el), then with translational joints their translations (nt),
+#   rates (nt) and accelerations (nt)
 RAW_FIXED = 31
+
+#: a joint translating farther than this (m) has run away (a disc is a few mm thick)
+RUNAWAY_TRANSLATION = 0.02
 
 
 # 8-point Gauss–Legendre rule on [0, 1] for the energy of the large-angle branch
@@ -136,7 +151,8 @@ def pin_forces(phi, w, al, base_acc, L, cg, m, body_a, body_b, da, db, force, hr
                 az += al[t, k] * rlx - w[t, k] ** 2 * rlz
                 x += rlx
                 z += rlz
-        R[NJ - 1, 0] -= hr_force[t]
+        for j in range(NJ):                            # the restraint pushes the head, above every joint
+            R[j, 0] -= hr_force[t]
         for e in range(body_a.shape[0]):
             a_, b_ = body_a[e], body_b[e]
             rax, raz = _rot(math.cos(phi[t, a_]), math.sin(phi[t, a_]), da[e, 0], da[e, 1])
@@ -277,8 +293,10 @@ def _cholesky_solve(A, b, n0, n):
 def work_array():
     """The scratch of :func:`assemble`: per body, columns 0–1 cos and sin of its angle, 2–3 its
     rotated segment vector ``R L``, 4–5 its rotated CG offset ``R c``, 6 the mass above it, 7–8
-    the centripetal sums, 9–10 its proximal pivot, 11 a muscle's length gradient."""
-    return np.zeros((NB, 12))
+    the centripetal sums, 9–10 its proximal pivot; per translation (rows NB..), columns 0–1 its
+    rotated unit vector ``R n`` or ``R t``, on the shear row 2–3 the joint's ``R (s' n + a' t)``;
+    column 11 a muscle's length gradient over all coordinates."""
+    return np.zeros((NQ, 12))
 
 
 @njit(cache=True)
@@ -289,12 +307,16 @@ def _rot(c, s, v0, v1):
 @njit(cache=True)
 def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0,
              fmax, dmp_area, vmax, cer, ssm, hr_on, hr, free0, implicit_joints, h,
-             A, f, out_force, out_stretch, wk):
+             A, f, out_force, out_stretch, wk, tp):
     """Mass matrix + implicit terms into ``A`` and the right-hand side into ``f`` at one state;
     muscle tensions into ``out_force``, their strain ``lam - 1`` and strain rate (1/s) into
     ``out_stretch``; returns (head-restraint force, seat-back moment).  ``wk`` is the scratch of
     :func:`work_array`; on return it holds the cosines and sines of the angles and the rotated
-    segment vectors (see there), which the integrator reuses."""
+    segment vectors (see there), which the integrator reuses.  ``tp``: None (pins), or the
+    translational joints' parameters (NJ, N_TRANSLATION_PARAMS), whose 2 NJ coordinates follow the
+    angles in ``phi`` and ``w``.  numba compiles the two cases apart (its dead-branch pruning of
+    ``tp is None``), so the pins pay neither compile time nor run time for the translations."""
+    nt = 0 if tp is None else 2 * NJ
     cs = wk[:, 0]
     sn = wk[:, 1]
     RL = wk[:, 2:4]                   # R(phi_k) L_k (body k's proximal pivot -> distal joint)
@@ -309,7 +331,16 @@ def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, b
     RL[NB - 1, 0] = 0.0
     RL[NB - 1, 1] = 0.0
     for k in range(NB - 1):
-        RL[k, 0], RL[k, 1] = _rot(cs[k], sn[k], L[k, 0], L[k, 1])
+        lx, lz = L[k, 0], L[k, 1]
+        if tp is not None:
+            ln = math.sqrt(lx * lx + lz * lz)
+            tx, tz = lx / ln, lz / ln               # t along the segment, n = (t_z, -t_x) anterior
+            p = NB + 2 * k
+            wk[p, 0], wk[p, 1] = _rot(cs[k], sn[k], tz, -tx)
+            wk[p + 1, 0], wk[p + 1, 1] = _rot(cs[k], sn[k], tx, tz)
+            lx += phi[p] * tz + phi[p + 1] * tx
+            lz += -phi[p] * tx + phi[p + 1] * tz
+        RL[k, 0], RL[k, 1] = _rot(cs[k], sn[k], lx, lz)
     for i in range(NB):
         Rc[i, 0], Rc[i, 1] = _rot(cs[i], sn[i], cg[i, 0], cg[i, 1])
     above[NB - 1] = 0.0
@@ -323,6 +354,23 @@ def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, b
             vz = above[l] * RL[l, 1] + m[l] * Rc[l, 1]
             A[k, l] = RL[k, 0] * vx + RL[k, 1] * vz
             A[l, k] = A[k, l]
+    # translation of joint j (column V, moving the bodies above j) against angle k (columns
+    # perp(RL_k), perp(Rc_k)) and against the translation of joint j2 >= j: the masses moved by both
+    if tp is not None:
+        for p in range(NB, NB + nt):
+            j = (p - NB) // 2
+            vx, vz = wk[p, 0], wk[p, 1]
+            for k in range(NB):
+                if k > j:
+                    val = above[k] * (vz * RL[k, 0] - vx * RL[k, 1]) + m[k] * (vz * Rc[k, 0] - vx * Rc[k, 1])
+                else:
+                    val = above[j] * (vz * RL[k, 0] - vx * RL[k, 1])
+                A[p, k] = val
+                A[k, p] = val
+            for p2 in range(p, NB + nt):
+                val = above[(p2 - NB) // 2] * (vx * wk[p2, 0] + vz * wk[p2, 1])
+                A[p, p2] = val
+                A[p2, p] = val
     # centripetal terms: C_i = sum_{j<i} RL_j w_j² + Rc_i w_i²; f_k += m_k perp(Rc_k).C_k + perp(RL_k).sum_{i>k} m_i C_i
     Cx = 0.0
     Cz = 0.0
@@ -332,6 +380,14 @@ def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, b
         if i < NB - 1:
             Cx += RL[i, 0] * w[i] ** 2
             Cz += RL[i, 1] * w[i] ** 2
+            if tp is not None:                      # Coriolis: -2 w perp(R (s' n + a' t))
+                p = NB + 2 * i
+                dvx = w[p] * wk[p, 0] + w[p + 1] * wk[p + 1, 0]
+                dvz = w[p] * wk[p, 1] + w[p + 1] * wk[p + 1, 1]
+                wk[p, 2] = dvx
+                wk[p, 3] = dvz
+                Cx += 2.0 * w[i] * dvz
+                Cz -= 2.0 * w[i] * dvx
     Sx = 0.0
     Sz = 0.0
     gx = -ab_x
@@ -341,6 +397,9 @@ def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, b
         f[k] = m[k] * (-Rc[k, 1] * Ci[k, 0] + Rc[k, 0] * Ci[k, 1]) + (-RL[k, 1] * Sx + RL[k, 0] * Sz)
         # gravity and the sled's inertial force: sum_{i>=k} m_i J_ik . (g - a_base)
         f[k] += (m[k] * -Rc[k, 1] + above[k] * -RL[k, 1]) * gx + (m[k] * Rc[k, 0] + above[k] * RL[k, 0]) * gz
+        if tp is not None and k < NB - 1:           # the translations of joint k: V . sum_{i>k} m_i (C_i + g - a)
+            for p in range(NB + 2 * k, NB + 2 * k + 2):
+                f[p] = wk[p, 0] * Sx + wk[p, 1] * Sz + above[k] * (wk[p, 0] * gx + wk[p, 1] * gz)
         Sx += m[k] * Ci[k, 0]
         Sz += m[k] * Ci[k, 1]
     # joints: moment M on body i, -M on body i - 1; damping and stiffness implicit
@@ -361,6 +420,23 @@ def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, b
         if implicit_joints:
             f[i] -= h * kt * wr
             f[i - 1] += h * kt * wr
+    # translational joints: linear springs (shear stiffer anteriorly) and dampers about the rest
+    # offsets, implicit like the rotations
+    if tp is not None:
+        for p in range(NB, NB + nt):
+            j = (p - NB) // 2
+            if (p - NB) % 2 == 0:                   # shear, then axial
+                d = phi[p] - tp[j, TS0]
+                kk = tp[j, TKA] if d > 0.0 else tp[j, TKP]
+                c = tp[j, TCS]
+            else:
+                d = phi[p] - tp[j, TX0]
+                kk = tp[j, TKX]
+                c = tp[j, TCX]
+            f[p] -= kk * d + c * w[p]
+            A[p, p] += h * c + (h * h * kk if implicit_joints else 0.0)
+            if implicit_joints:
+                f[p] -= h * kk * w[p]
     # seat-back: unilateral rotational spring-damper on the torso, preloaded by sb[2]; damping
     # sb[1] while the torso presses in, sb[3] while it comes back (the foam's hysteresis)
     msb = 0.0
@@ -401,6 +477,11 @@ def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, b
         ldot = 0.0
         for k in range(a_, b_ + 1):
             ldot += G[k] * w[k]
+        p0, p1 = NB + 2 * a_, NB + 2 * b_          # the translations of the joints it crosses
+        if tp is not None:
+            for p in range(p0, p1):
+                G[p] = ex * wk[p, 0] + ez * wk[p, 1]
+                ldot += G[p] * w[p]
         lam = ln / l0[e]
         rate = ldot / l0[e]                         # strain rate, 1/s
         fv, dfv = force_velocity(rate / vmax)        # *MAT_MUSCLE: f_V of the strain rate over vmax
@@ -418,6 +499,15 @@ def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, b
             f[k] -= tension * G[k]
             for l in range(a_, b_ + 1):
                 A[k, l] += h * cdamp * G[k] * G[l]
+        if tp is not None:
+            for p in range(p0, p1):
+                f[p] -= tension * G[p]
+                for k in range(a_, b_ + 1):
+                    v = h * cdamp * G[p] * G[k]
+                    A[p, k] += v
+                    A[k, p] += v
+                for p2 in range(p0, p1):
+                    A[p, p2] += h * cdamp * G[p] * G[p2]
     # head restraint: a plane x = hr[0] in the sled frame, point hr[3:5] on the head (from its
     # proximal pivot, C0–C1), unilateral penalty hr[1] N/m, damping hr[2] N s/m
     fhr = 0.0
@@ -432,12 +522,18 @@ def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, b
             for k in range(k8):
                 vxp += -RL[k, 1] * w[k]
             vxp += -rz * w[k8]
+            if tp is not None:
+                for p in range(NB, NB + nt, 2):
+                    vxp += wk[p, 2]
             fhr = hr[1] * pen - hr[2] * vxp
             if fhr < 0.0:
                 fhr = 0.0
             for k in range(k8):
                 f[k] += fhr * -RL[k, 1]
             f[k8] += fhr * -rz
+            if tp is not None:
+                for p in range(NB, NB + nt):
+                    f[p] += fhr * wk[p, 0]
     return fhr, msb
 
 
@@ -445,24 +541,30 @@ def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, b
 def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dmp_area, vmax,
               cer, ssm, cc, apf_w, apf_on, mlf_on, ctrl, actp, g, hr_on, hr,
               ab_x, ab_z, phi0_t, w0_t, al0_t, apf_pts, free0, implicit_joints, h, nsteps, every,
-              phi_init, raw, status, b0, b1):
+              phi_init, raw, status, tp, b0, b1):
     """Integrate the designs ``b0 <= b < b1`` of the batch; ``raw[b, sample, :]`` gets the
     recorded state and ``status[b] = (code, time)`` with code 0 ok, 1 not finite, 2 runaway
-    angle, 3 singular.  Serial and without the GIL: the caller runs slices of a batch on threads
+    angle, 3 singular, 4 runaway translation.  ``tp``: None (pins), or per design the translational
+    joints' parameters (B, NJ, N_TRANSLATION_PARAMS), whose 2 NJ coordinates start at 0 with the
+    springs at their rest offsets.  Serial and without the GIL: the caller runs slices of a batch on threads
     (a serial kernel compiles in about half the time of a ``prange`` one)."""
     ne = body_a.shape[0]
+    nt = 0 if tp is None else 2 * NJ
+    nq = NB + nt
     for b in range(b0, b1):
-        phi = phi_init[b].copy()
-        w = np.zeros(NB)
+        phi = np.zeros(nq)
+        for k in range(NB):                 # (a loop: a slice assignment compiles numba's string helpers)
+            phi[k] = phi_init[b, k]
+        w = np.zeros(nq)
         phi[0] = phi0_t[b, 0]
         w[0] = w0_t[b, 0]
         act = cc[b].copy()
         neu = cc[b].copy()
         force = np.zeros(ne)
         stretch = np.zeros((ne, 2))
-        A = np.zeros((NB, NB))
-        f = np.zeros(NB)
-        wk = np.zeros((NB, 12))           # work_array(), allocated here once per design
+        A = np.zeros((nq, nq))
+        f = np.zeros(nq)
+        wk = np.zeros((NQ, 12))           # work_array(), allocated here once per design
         en, ea_a, ea_d = activation_decay(h, actp[b, 0], actp[b, 1], actp[b, 2])
         kp, kd, delay, kpm, kdm = ctrl[b, 0], ctrl[b, 1], ctrl[b, 2], ctrl[b, 3], ctrl[b, 4]
         shift = delay / h
@@ -482,20 +584,26 @@ def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dm
         code = 0
         tfail = 0.0
         for n in range(nsteps + 1):
-            for i in range(NB):
-                for j in range(NB):
+            for i in range(nq):
+                for j in range(nq):
                     A[i, j] = 0.0
-            fhr, msb = assemble(phi, w, act, ab_x[b, n], ab_z[b, n], g[b], L[b], cg[b], m[b], I[b],
-                                jp[b], neutral[b], sb[b], body_a, body_b, da[b], db[b], l0[b],
-                                fmax[b], dmp_area[b], vmax[b], cer[b], ssm[b], hr_on, hr[b], free0,
-                                implicit_joints, h, A, f, force, stretch, wk)
+            if tp is None:
+                fhr, msb = assemble(phi, w, act, ab_x[b, n], ab_z[b, n], g[b], L[b], cg[b], m[b], I[b],
+                                    jp[b], neutral[b], sb[b], body_a, body_b, da[b], db[b], l0[b],
+                                    fmax[b], dmp_area[b], vmax[b], cer[b], ssm[b], hr_on, hr[b], free0,
+                                    implicit_joints, h, A, f, force, stretch, wk, None)
+            else:
+                fhr, msb = assemble(phi, w, act, ab_x[b, n], ab_z[b, n], g[b], L[b], cg[b], m[b], I[b],
+                                    jp[b], neutral[b], sb[b], body_a, body_b, da[b], db[b], l0[b],
+                                    fmax[b], dmp_area[b], vmax[b], cer[b], ssm[b], hr_on, hr[b], free0,
+                                    implicit_joints, h, A, f, force, stretch, wk, tp[b])
             if free0:
-                ok = _cholesky_solve(A, f, 0, NB)
+                ok = _cholesky_solve(A, f, 0, nq)
             else:
                 a0 = al0_t[b, n]
-                for k in range(1, NB):
+                for k in range(1, nq):
                     f[k] -= A[k, 0] * a0
-                ok = _cholesky_solve(A, f, 1, NB)
+                ok = _cholesky_solve(A, f, 1, nq)
                 f[0] = a0
             if not ok:
                 code = 3
@@ -525,6 +633,9 @@ def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dm
                 hz += rz
                 hvx += -rz * w[NB - 1]
                 hvz += rx * w[NB - 1]
+                for p in range(NB, nq, 2):          # the joints' translation rates
+                    hvx += wk[p, 2]
+                    hvz += wk[p, 3]
                 tx, tz = _rot(c0, s0, apf_pts[b, 0], apf_pts[b, 1])
                 dx = hx - tx
                 dz = hz - tz
@@ -557,6 +668,10 @@ def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dm
                 for e in range(ne):
                     raw[b, s, RAW_FIXED + e] = act[e]
                     raw[b, s, RAW_FIXED + ne + e] = force[e]
+                for c in range(nt):
+                    raw[b, s, RAW_FIXED + 2 * ne + c] = phi[NB + c]
+                    raw[b, s, RAW_FIXED + 2 * ne + nt + c] = w[NB + c]
+                    raw[b, s, RAW_FIXED + 2 * ne + 2 * nt + c] = f[NB + c]
             if n == nsteps:
                 break
             # excitations -> activation (exact filter update over the step)
@@ -575,7 +690,7 @@ def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dm
                 neu[e], act[e] = activation_update(u, neu[e], act[e], h, actp[b, 0], actp[b, 1], actp[b, 2],
                                                    en, ea_a, ea_d)
             # symplectic Euler
-            for k in range(NB):
+            for k in range(nq):
                 w[k] += h * f[k]
                 phi[k] += h * w[k]
             if not free0:
@@ -588,6 +703,13 @@ def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dm
                     bad = True
                 elif k > 0 and abs(phi[k] - phi[k - 1]) > 1.5:
                     code = 2
+                    bad = True
+            for k in range(NB, nq):
+                if not math.isfinite(phi[k]) or not math.isfinite(w[k]):
+                    code = 1
+                    bad = True
+                elif abs(phi[k]) > RUNAWAY_TRANSLATION:
+                    code = 4
                     bad = True
             if bad:
                 tfail = (n + 1) * h

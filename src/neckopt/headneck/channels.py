@@ -25,10 +25,14 @@ HISTORIES = {
     **{lv: ("rad", f"relative rotation of joint {lv.upper()} from t = 0 (+ extension)") for lv in LEVELS},
     **{f"{lv}_moment": ("N m", f"passive moment of joint {lv.upper()} on the upper body, spring and damper "
                                "(+ extension)") for lv in LEVELS},
-    **{f"{lv}_shear_force": ("N", f"force joint {lv.upper()}'s pin carries across the lower body's axis "
-                                  "(+ pushing the upper body anteriorly)") for lv in LEVELS},
-    **{f"{lv}_axial_force": ("N", f"force joint {lv.upper()}'s pin carries along the lower body's axis "
-                                  "(+ compression)") for lv in LEVELS},
+    **{f"{lv}_shear_force": ("N", f"force joint {lv.upper()} carries across the lower body's axis, its pin's "
+                                  "or its shear spring's (+ pushing the upper body anteriorly)") for lv in LEVELS},
+    **{f"{lv}_axial_force": ("N", f"force joint {lv.upper()} carries along the lower body's axis, its pin's "
+                                  "or its axial spring's (+ compression)") for lv in LEVELS},
+    **{f"{lv}_shear": ("m", f"shear translation of joint {lv.upper()} from t = 0, the upper body along the lower "
+                            "one's anterior axis (0 with pins: joints.translation off)") for lv in LEVELS},
+    **{f"{lv}_axial": ("m", f"axial translation of joint {lv.upper()} from t = 0 (+ elongation; 0 with pins)")
+       for lv in LEVELS},
     "t1_x": ("m", "T1 centre x displacement from t = 0, sled frame"),
     "t1_z": ("m", "T1 centre z displacement from t = 0, sled frame"),
     "head_cg_ax": ("m/s²", "head CG x acceleration, inertial, along the sled x axis, without gravity"),
@@ -55,7 +59,7 @@ SCALARS = {
                               "> 0: the S-shape is there"),
     "joint_moment_failure_ratio": ("1", "largest |joint spring moment| / the failure moment of its level and "
                                         "direction (1: failure; the law cannot pass it)"),
-    "joint_shear_force_max": ("N", "largest |shear force| any joint's pin carries (what a shear spring would bear)"),
+    "joint_shear_force_max": ("N", "largest |shear force| any joint carries (its pin's or its shear spring's)"),
     "flexor_activation_max": ("1", "largest activation of any flexor element"),
     "extensor_activation_max": ("1", "largest activation of any extensor element"),
     "flexor_saturated_time": ("s", "time during which at least one flexor element's activation is >= 0.99"),
@@ -64,6 +68,8 @@ SCALARS = {
                                         "check 10; thesis Figs 4.13–4.14)"),
     "hr_contact_start": ("s", "first head-restraint contact (the duration when none; only with a restraint)"),
     "hr_contact_end": ("s", "last head-restraint contact (the duration when none; only with a restraint)"),
+    "hr_first_contact_end": ("s", "end of the first head-restraint contact, before any later one (the duration "
+                                  "when none; only with a restraint)"),
 }
 
 

@@ -161,27 +161,36 @@ def _structure(s: HeadneckSettings):
     p = s.pulse
     return (s.model, p.type, getattr(p, "shape", None), s.controller.type, s.gravity,
             float(s.duration), float(s.dt), float(s.output_interval), s.head_restraint is not None,
-            bool(s.implicit_joints), getattr(p, "t1_inclination", None) is not None)
+            bool(s.implicit_joints), getattr(p, "t1_inclination", None) is not None,
+            bool(s.joints.translation.enabled))
 
 
-def _balance(batch, geo_list, jp, sb, free0, gravity, cc_list):
-    """Neutral joint angles and seat-back preload making the initial posture static (spec §2)."""
+def _balance(batch, geo_list, jp, sb, tp, nt, free0, gravity, cc_list):
+    """Neutral joint angles, rest offsets of the translational joints (``tp``, in place) and the
+    seat-back preload making the initial posture static (spec §2)."""
     B = len(geo_list)
     neutral = np.zeros((B, 8))
     zero = np.tile([0.0, 0, 1, 10, 1, 0, 1, 10, 1, 0, 0, 0], (8, 1)).astype(float)   # joints without moment
     for b, geo in enumerate(geo_list):
-        A = np.zeros((9, 9))
-        f = np.zeros(9)
+        nq = 9 + nt
+        A = np.zeros((nq, nq))
+        f = np.zeros(nq)
         force = np.zeros(len(geo["l0"]))
-        _kernel.assemble(np.zeros(9), np.zeros(9), cc_list[b], 0.0, 0.0, batch["g"][b], geo["L"], geo["cg"],
+        _kernel.assemble(np.zeros(nq), np.zeros(nq), cc_list[b], 0.0, 0.0, batch["g"][b], geo["L"], geo["cg"],
                          geo["m"], geo["I"], zero, np.zeros(8), np.zeros(4), geo["body_a"], geo["body_b"],
                          geo["da"], geo["db"], geo["l0"], batch["fmax"][b], batch["dmp"][b],
                          batch["vmax"][b], batch["cer"][b], batch["ssm"][b], False, np.zeros(5), free0,
-                         False, 1e-4, A, f, force, np.zeros((len(force), 2)), _kernel.work_array())
-        need = -np.cumsum(f[1:][::-1])[::-1]          # joint moments M_i = -sum_{k>=i} Q_k
+                         False, 1e-4, A, f, force, np.zeros((len(force), 2)), _kernel.work_array(),
+                         np.zeros((8, _kernel.N_TRANSLATION_PARAMS)) if nt else None)
+        need = -np.cumsum(f[1:9][::-1])[::-1]          # joint moments M_i = -sum_{k>=i} Q_k
         if gravity == "balanced":
             for j in range(8):
                 neutral[b, j] = -_deflection_for(need[j], jp[b, j])
+                if nt:                                  # springs at 0 carrying the load: k (0 - rest) = -Q
+                    q_s, q_a = f[9 + 2 * j], f[10 + 2 * j]
+                    k_s = tp[b, j, _kernel.TKA] if q_s > 0 else tp[b, j, _kernel.TKP]
+                    tp[b, j, _kernel.TS0] = -q_s / k_s
+                    tp[b, j, _kernel.TX0] = -q_a / tp[b, j, _kernel.TKX]
             m1 = need[0]
         else:
             m1 = 0.0
@@ -189,6 +198,22 @@ def _balance(batch, geo_list, jp, sb, free0, gravity, cc_list):
             msb = m1 - f[0]                             # seat-back moment needed on the torso
             sb[b, 2] = max(0.0, -msb / sb[b, 0])
     return neutral
+
+
+def translation_parameters(s: HeadneckSettings):
+    """The kernel's (8, N_TRANSLATION_PARAMS) translational-joint parameters (rest offsets 0;
+    :func:`_balance` sets them), or zeros when the joints are pins."""
+    t = s.joints.translation
+    out = np.zeros((8, _kernel.N_TRANSLATION_PARAMS))
+    if not t.enabled:
+        return out
+    scale = joints.FEMALE_MOMENT_SCALE if s.model == "female50" else 1.0
+    ka, kp, kx = (scale * float(v) for v in (t.shear_stiffness_anterior, t.shear_stiffness_posterior,
+                                              t.axial_stiffness))
+    tau = float(t.damping_time) * float(s.joints.damping_scale)
+    out[:, _kernel.TKA], out[:, _kernel.TKP], out[:, _kernel.TKX] = ka, kp, kx
+    out[:, _kernel.TCS], out[:, _kernel.TCX] = tau * 0.5 * (ka + kp), tau * kx
+    return out
 
 
 def joint_parameters(s: HeadneckSettings):
@@ -241,7 +266,9 @@ def _run_group(items):
                     _or(it.s.torso.seatback_damping, SEATBACK_DAMPING), 0.0,
                     _or(it.s.torso.seatback_rebound_damping, SEATBACK_REBOUND_DAMPING)] for it in items])
     cc = np.array([m["cc"] for m in mus])
-    neutral = _balance(batch, geos, jp, sb, free0, s0.gravity, cc)
+    tp = np.array([translation_parameters(it.s) for it in items])
+    nt = 2 * _kernel.NJ if s0.joints.translation.enabled else 0
+    neutral = _balance(batch, geos, jp, sb, tp, nt, free0, s0.gravity, cc)
     hr = np.zeros((B, 5))
     if s0.head_restraint is not None:
         for b, it in enumerate(items):
@@ -256,23 +283,23 @@ def _run_group(items):
                      for it in items])
     pl = [it.pulse for it in items]
     nout = nsteps // every + 1
-    raw = np.zeros((B, nout, _kernel.RAW_FIXED + 2 * ne))
+    raw = np.zeros((B, nout, _kernel.RAW_FIXED + 2 * ne + 3 * nt))
     status = np.zeros((B, 2))
     phi_init = np.zeros((B, 9))
     phi_init[:, 8] = [float(it.s.initial_extension) for it in items]
     with _KERNEL_LOCK:
         _integrate(geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, h, nsteps, every,
-                   phi_init, raw, status)
+                   phi_init, raw, status, tp, nt)
     t_out = t_step[::every][:nout]
-    return t_out, _collect(items, t_out, raw, status, jp, neutral, every, nout)
+    return t_out, _collect(items, t_out, raw, status, jp, neutral, tp, every, nout)
 
 
 def _integrate(geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, h, nsteps, every,
-               phi_init, raw, status):
+               phi_init, raw, status, tp, nt):
     """The kernel over the batch: contiguous slices of its designs on ``numba``'s thread count
     of threads (the kernel releases the GIL), each design integrated as alone."""
     args = _kernel_args(geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, h, nsteps, every,
-                        phi_init, raw, status)
+                        phi_init, raw, status) + (tp if nt else None,)
     B = len(geos)
     n = max(1, min(B, int(numba.config.NUMBA_NUM_THREADS)))
     if n == 1:
@@ -299,18 +326,19 @@ def _kernel_args(geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, 
             free0, bool(s0.implicit_joints), h, nsteps, every, phi_init, raw, status)
 
 
-def _collect(items, t_out, raw, status, jp, neutral, every, nout):
+def _collect(items, t_out, raw, status, jp, neutral, tp, every, nout):
     out = []
     for b, it in enumerate(items):
         code, tfail = int(status[b, 0]), float(status[b, 1])
         if code:
             why = {1: "the state became non-finite (NaN or inf)",
                    2: "a joint rotated beyond 1.5 rad (runaway angles)",
-                   3: "the mass matrix became singular"}[code]
+                   3: "the mass matrix became singular",
+                   4: f"a joint translated beyond {1000 * _kernel.RUNAWAY_TRANSLATION:.0f} mm (runaway)"}[code]
             out.append(("failed", f"diverged at t = {tfail:.4f} s: {why}", {}, {}))
             continue
         ch, sc = channels(it.s, it.geo, t_out, raw[b], {k: v[::every][:nout] for k, v in it.pulse.items()},
-                          jp[b], neutral[b])
+                          jp[b], neutral[b], tp[b])
         out.append(("ok", "", ch, sc))
     return out
 
@@ -333,7 +361,7 @@ def joint_forces(geo, raw, pulse, g=G):
                               np.ascontiguousarray(raw[:, 27]), float(g))
 
 
-def channels(s: HeadneckSettings, geo, t, raw, pulse, jp=None, neutral=None):
+def channels(s: HeadneckSettings, geo, t, raw, pulse, jp=None, neutral=None, tp=None):
     """Histories (name -> y on ``t``) and scalars of one run from its recorded raw states."""
     from ..metrics import nic as nic_fn
     ne = len(geo["l0"])
@@ -376,9 +404,16 @@ def channels(s: HeadneckSettings, geo, t, raw, pulse, jp=None, neutral=None):
             ch[f"{nm}_moment"] = spring - jp[j, _kernel.JC] * (w[:, j + 1] - w[:, j])
             limit = np.where(d >= 0.0, jp[j, _kernel.JLE], jp[j, _kernel.JLF])
             failure_ratio = max(failure_ratio, float(np.max(np.abs(spring) / limit)))
-    shear, axial = joint_forces(geo, raw, pulse, G if s.gravity != "off" else 0.0)
+    trans = _translations(geo, raw)
+    if trans is None:                                  # pins: the force from Newton's law
+        shear, axial = joint_forces(geo, raw, pulse, G if s.gravity != "off" else 0.0)
+        moved = np.zeros((len(t), 16))
+    else:                                              # discs: the springs' and dampers' force
+        shear, axial, _ = translational_forces(trans, translation_parameters(s) if tp is None else tp)
+        moved = trans[0]
     for j, nm in enumerate(joints.LEVELS):
         ch[f"{nm}_shear_force"], ch[f"{nm}_axial_force"] = shear[:, j], axial[:, j]
+        ch[f"{nm}_shear"], ch[f"{nm}_axial"] = rel(moved[:, 2 * j]), rel(moved[:, 2 * j + 1])
     for e, el in enumerate(geo["anatomy"].elements):
         ch[f"act_{el.name}"] = raw[:, _kernel.RAW_FIXED + e]
         ch[f"force_{el.name}"] = raw[:, _kernel.RAW_FIXED + ne + e]
@@ -386,6 +421,10 @@ def channels(s: HeadneckSettings, geo, t, raw, pulse, jp=None, neutral=None):
     duration = float(t[-1])
     hr_start = float(t[contact[0]]) if len(contact) else duration
     hr_end = float(t[contact[-1]]) if len(contact) else duration
+    first_end = hr_end
+    if len(contact):
+        gaps = np.flatnonzero(np.diff(contact) > 1)     # where the first contact's samples end
+        first_end = float(t[contact[gaps[0]]]) if len(gaps) else hr_end
     nic_hist, nic_max = nic_fn(t, ch["head_cg_ax"], ch["t1_ax"],
                                t_end=hr_end if len(contact) else None)
     ch["nic"] = nic_hist
@@ -404,6 +443,7 @@ def channels(s: HeadneckSettings, geo, t, raw, pulse, jp=None, neutral=None):
     sc["c4_c7_rot_vel_rms_late"] = float(np.sqrt(np.mean(v ** 2))) if v.size else float("nan")
     if s.head_restraint is not None:
         sc["hr_contact_start"], sc["hr_contact_end"] = hr_start, hr_end
+        sc["hr_first_contact_end"] = first_end
     if s.channels is not None:
         ch = {k: ch[k] for k in s.channels}
     return ch, sc
@@ -421,9 +461,26 @@ def _activation_levels(elements, t, act):
     return out
 
 
+def _translations(geo, raw):
+    """(translations, rates, accelerations), each (n, 16) with the shear and axial coordinate of
+    every joint, from a run's raw record; None when its joints are pins."""
+    start = _kernel.RAW_FIXED + 2 * len(geo["l0"])
+    nt = (raw.shape[1] - start) // 3
+    if nt == 0:
+        return None
+    return raw[:, start:start + nt], raw[:, start + nt:start + 2 * nt], raw[:, start + 2 * nt:start + 3 * nt]
+
+
+def _segment_axes(L):
+    """Unit vectors (t along the segment, n anterior) of a body-frame segment vector."""
+    t = L / np.linalg.norm(L)
+    return t, np.array([t[1], -t[0]])
+
+
 class _Chain:
     """Positions (from body 0's pivot, sled frame), velocities and inertial accelerations of the
-    chain's pivots for every recorded sample; ``point`` adds a point fixed on a body."""
+    chain's pivots for every recorded sample; ``point`` adds a point fixed on a body.  With
+    translational joints each segment vector is ``L_k + s n_k + a t_k`` and moves with them."""
 
     def __init__(self, geo, raw, base_acc=None):
         self.phi, self.w, self.al = raw[:, 0:9], raw[:, 9:18], raw[:, 18:27]
@@ -431,20 +488,30 @@ class _Chain:
         n = len(raw)
         pos, vel = np.zeros((n, 2)), np.zeros((n, 2))
         acc = np.zeros((n, 2)) if base_acc is None else base_acc
+        trans = _translations(geo, raw)
         self.pos, self.vel, self.acc = [], [], []
         for k in range(9):
             self.pos.append(pos)
             self.vel.append(vel)
             self.acc.append(acc)
             if k < 8:
-                rl = self.rot(geo["L"][k], k)
-                v, a_t, a_n = self._moving(rl, k)
+                if trans is None:
+                    rl = self.rot(geo["L"][k], k)
+                    v, a_t, a_n = self._moving(rl, k)
+                else:
+                    (q, qd, qdd), (t, nn) = trans, _segment_axes(geo["L"][k])
+                    along = lambda x: x[:, [2 * k]] * nn + x[:, [2 * k + 1]] * t
+                    rl = self.rot(geo["L"][k] + along(q), k)
+                    rd, rdd = self.rot(along(qd), k), self.rot(along(qdd), k)
+                    v, a_t, a_n = self._moving(rl, k)
+                    v = v + rd
+                    a_n = a_n + 2.0 * self.w[:, [k]] * np.stack([-rd[:, 1], rd[:, 0]], axis=1) + rdd
                 pos, vel, acc = pos + rl, vel + v, acc + a_t + a_n
 
     def rot(self, v, k):
-        """R(phi_k) v for every sample."""
+        """R(phi_k) v for every sample (v one vector, or one per sample)."""
         c, s = self._c[:, k], self._s[:, k]
-        return np.stack([c * v[0] - s * v[1], s * v[0] + c * v[1]], axis=1)
+        return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], axis=1)
 
     def _moving(self, r, k):
         """Velocity and the two acceleration parts of a body-fixed vector r of body k."""
@@ -457,7 +524,20 @@ class _Chain:
         return self.pos[k] + r, self.vel[k] + v, self.acc[k] + a_t + a_n
 
 
-def energy(s: HeadneckSettings, geo, raw, jp, neutral, g=G):
+def translational_forces(raw_trans, tp):
+    """(shear, axial) forces (N, (n, 8)) of the translational joints' springs and dampers at each
+    recorded state: shear + = pushing the upper body anteriorly, axial + = compression (the
+    signs of :func:`joint_forces`), and their energies (J, (n,))."""
+    q, qd, _ = raw_trans
+    ds, da = q[:, 0::2] - tp[:, _kernel.TS0], q[:, 1::2] - tp[:, _kernel.TX0]
+    ks = np.where(ds > 0, tp[:, _kernel.TKA], tp[:, _kernel.TKP])
+    shear = -(ks * ds + tp[:, _kernel.TCS] * qd[:, 0::2])
+    axial = -(tp[:, _kernel.TKX] * da + tp[:, _kernel.TCX] * qd[:, 1::2])
+    energy = 0.5 * (ks * ds ** 2 + tp[:, _kernel.TKX] * da ** 2).sum(axis=1)
+    return shear, axial, energy
+
+
+def energy(s: HeadneckSettings, geo, raw, jp, neutral, g=G, tp=None):
     """Kinetic + gravitational + joint-spring energy (J) of each recorded sample (no pulse)."""
     chain = _Chain(geo, raw)
     E = np.zeros(len(raw))
@@ -467,6 +547,9 @@ def energy(s: HeadneckSettings, geo, raw, jp, neutral, g=G):
     for j in range(8):
         d = chain.phi[:, j + 1] - chain.phi[:, j] - neutral[j]
         E += np.array([_kernel.joint_energy(float(x), jp[j]) for x in d])
+    trans = _translations(geo, raw)
+    if trans is not None:
+        E += translational_forces(trans, translation_parameters(s) if tp is None else tp)[2]
     return E
 
 

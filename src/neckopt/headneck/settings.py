@@ -112,6 +112,23 @@ class FailureMoment(_Strict):
                 "lower": (float(self.lower_flexion), float(self.lower_extension))}
 
 
+class Translation(_Strict):
+    """Shear and axial springs at every level, so each joint is a planar disc instead of a pin:
+    Moroney et al. 1988's lower-cervical motion-segment stiffnesses (RECALLED, L), applied to every
+    level (E), 0.8 × for the female model like the rotations (E), damped by HYOID's ratio
+    (damping = ``damping_time`` × stiffness, the rule of the rotational joints; E)."""
+
+    enabled: bool = Field(False, description="shear and axial translation at every level (16 more coordinates)")
+    shear_stiffness_anterior: Pos = Field(62e3, description="N/m, the upper vertebra moving anteriorly "
+                                                            "(Moroney 1988, L)")
+    shear_stiffness_posterior: Pos = Field(50e3, description="N/m, the upper vertebra moving posteriorly "
+                                                             "(Moroney 1988, L)")
+    axial_stiffness: Pos = Field(1.3e6, description="N/m, compression and tension (Moroney 1988's "
+                                                    "compression, L)")
+    damping_time: NonNeg = Field(0.1, description="s: damping = this × stiffness (HYOID's 10 % rule of "
+                                                  "the rotational joints, E)")
+
+
 class Joints(_Strict):
     """Scales on the joint laws of joints.py: stiffness (× the moments fitted to the segment
     data), damping (× HYOID's 10 % of the stiffness at neutral), and the failure moments that
@@ -122,6 +139,7 @@ class Joints(_Strict):
     failure_moment: FailureMoment = Field(default_factory=FailureMoment)
     failure_reach: Pos = Field(0.5, description="past the data, 90 % of the failure moment within this "
                                                 "fraction of the level's range of motion (E)")
+    translation: Translation = Field(default_factory=Translation)
 
 
 class Torso(_Strict):

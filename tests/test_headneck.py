@@ -107,7 +107,7 @@ def test_discs_mass_matrix_and_velocity_terms_are_the_lagrangians():
     _kernel.assemble(q, w, np.zeros(ne), ab[0], ab[1], g, L, cg, m, I, free, np.zeros(8), np.zeros(4),
                      geo["body_a"], geo["body_b"], geo["da"], geo["db"], geo["l0"], np.zeros(ne), np.zeros(ne), 10.0,
                      6.0, 0.375, False, np.zeros(5), False, False, 1e-4, A, f, np.zeros(ne), np.zeros((ne, 2)),
-                     _kernel.work_array(), np.zeros((8, _kernel.N_TRANSLATION_PARAMS)))
+                     _kernel.work_array(), np.zeros((1, 8, _kernel.N_TRANSLATION_PARAMS)), 0)
     np.testing.assert_allclose(A, M, atol=1e-7 * np.abs(M).max())
     np.testing.assert_allclose(f, f_ref, atol=1e-5 * np.abs(f_ref).max())
 
@@ -207,7 +207,7 @@ def test_muscle_law_matches_its_formulas():
                      geo["m"], geo["I"], zero, np.zeros(8), np.zeros(4), geo["body_a"], geo["body_b"], geo["da"],
                      geo["db"], geo["l0"], mus["fmax"], mus["dmp"], 10.0, 6.0, 0.375, False, np.zeros(5), False,
                      False, 1e-4, A, f, force, np.zeros((len(force), 2)), _kernel.work_array(),
-                     None)
+                     None, 0)
     els = geo["anatomy"].elements
     np.testing.assert_allclose(force, [5e5 * e.pcsa * e.out_of_plane for e in els], rtol=1e-12)
 
@@ -229,7 +229,7 @@ def test_a_moving_stretched_muscle_follows_mat_muscle_with_f_v_of_the_strain_rat
     _kernel.assemble(phi, w, act, 0.0, 0.0, 0.0, geo["L"], geo["cg"], geo["m"], geo["I"], zero, np.zeros(8),
                      np.zeros(4), geo["body_a"], geo["body_b"], geo["da"], geo["db"], geo["l0"], mus["fmax"],
                      mus["dmp"], vmax, cer, ssm, False, np.zeros(5), False, False, 1e-4, A, f, force, stretch,
-                     _kernel.work_array(), None)
+                     _kernel.work_array(), None, 0)
     lam, rate = 1.0 + stretch[:, 0], stretch[:, 1]
     assert np.abs(lam - 1).min() > 1e-4 and np.abs(rate).min() > 1e-3
     want = [mus["fmax"][e] * (act[e] * _kernel.force_length(lam[e]) * _kernel.force_velocity(rate[e] / vmax)[0]

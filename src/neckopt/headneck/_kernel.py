@@ -307,14 +307,14 @@ def _rot(c, s, v0, v1):
 @njit(cache=True)
 def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0,
              fmax, dmp_area, vmax, cer, ssm, hr_on, hr, free0, implicit_joints, h,
-             A, f, out_force, out_stretch, wk, tp):
+             A, f, out_force, out_stretch, wk, tp, b):
     """Mass matrix + implicit terms into ``A`` and the right-hand side into ``f`` at one state;
     muscle tensions into ``out_force``, their strain ``lam - 1`` and strain rate (1/s) into
     ``out_stretch``; returns (head-restraint force, seat-back moment).  ``wk`` is the scratch of
     :func:`work_array`; on return it holds the cosines and sines of the angles and the rotated
     segment vectors (see there), which the integrator reuses.  ``tp``: None (pins), or the
-    translational joints' parameters (NJ, N_TRANSLATION_PARAMS), whose 2 NJ coordinates follow the
-    angles in ``phi`` and ``w``.  numba compiles the two cases apart (its dead-branch pruning of
+    translational joints' parameters of the batch (B, NJ, N_TRANSLATION_PARAMS), of which design
+    ``b``'s; their 2 NJ coordinates follow the angles in ``phi`` and ``w``.  numba compiles the two cases apart (its dead-branch pruning of
     ``tp is None``), so the pins pay neither compile time nor run time for the translations."""
     nt = 0 if tp is None else 2 * NJ
     cs = wk[:, 0]
@@ -426,13 +426,13 @@ def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, b
         for p in range(NB, NB + nt):
             j = (p - NB) // 2
             if (p - NB) % 2 == 0:                   # shear, then axial
-                d = phi[p] - tp[j, TS0]
-                kk = tp[j, TKA] if d > 0.0 else tp[j, TKP]
-                c = tp[j, TCS]
+                d = phi[p] - tp[b, j, TS0]
+                kk = tp[b, j, TKA] if d > 0.0 else tp[b, j, TKP]
+                c = tp[b, j, TCS]
             else:
-                d = phi[p] - tp[j, TX0]
-                kk = tp[j, TKX]
-                c = tp[j, TCX]
+                d = phi[p] - tp[b, j, TX0]
+                kk = tp[b, j, TKX]
+                c = tp[b, j, TCX]
             f[p] -= kk * d + c * w[p]
             A[p, p] += h * c + (h * h * kk if implicit_joints else 0.0)
             if implicit_joints:
@@ -587,16 +587,10 @@ def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dm
             for i in range(nq):
                 for j in range(nq):
                     A[i, j] = 0.0
-            if tp is None:
-                fhr, msb = assemble(phi, w, act, ab_x[b, n], ab_z[b, n], g[b], L[b], cg[b], m[b], I[b],
-                                    jp[b], neutral[b], sb[b], body_a, body_b, da[b], db[b], l0[b],
-                                    fmax[b], dmp_area[b], vmax[b], cer[b], ssm[b], hr_on, hr[b], free0,
-                                    implicit_joints, h, A, f, force, stretch, wk, None)
-            else:
-                fhr, msb = assemble(phi, w, act, ab_x[b, n], ab_z[b, n], g[b], L[b], cg[b], m[b], I[b],
-                                    jp[b], neutral[b], sb[b], body_a, body_b, da[b], db[b], l0[b],
-                                    fmax[b], dmp_area[b], vmax[b], cer[b], ssm[b], hr_on, hr[b], free0,
-                                    implicit_joints, h, A, f, force, stretch, wk, tp[b])
+            fhr, msb = assemble(phi, w, act, ab_x[b, n], ab_z[b, n], g[b], L[b], cg[b], m[b], I[b],
+                                jp[b], neutral[b], sb[b], body_a, body_b, da[b], db[b], l0[b],
+                                fmax[b], dmp_area[b], vmax[b], cer[b], ssm[b], hr_on, hr[b], free0,
+                                implicit_joints, h, A, f, force, stretch, wk, tp, b)
             if free0:
                 ok = _cholesky_solve(A, f, 0, nq)
             else:

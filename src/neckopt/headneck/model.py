@@ -181,7 +181,7 @@ def _balance(batch, geo_list, jp, sb, tp, nt, free0, gravity, cc_list):
                          geo["da"], geo["db"], geo["l0"], batch["fmax"][b], batch["dmp"][b],
                          batch["vmax"][b], batch["cer"][b], batch["ssm"][b], False, np.zeros(5), free0,
                          False, 1e-4, A, f, force, np.zeros((len(force), 2)), _kernel.work_array(),
-                         np.zeros((8, _kernel.N_TRANSLATION_PARAMS)) if nt else None)
+                         np.zeros((1, 8, _kernel.N_TRANSLATION_PARAMS)) if nt else None, 0)
         need = -np.cumsum(f[1:9][::-1])[::-1]          # joint moments M_i = -sum_{k>=i} Q_k
         if gravity == "balanced":
             for j in range(8):

@@ -99,7 +99,9 @@ def test_discs_mass_matrix_and_velocity_terms_are_the_lagrangians():
     q, w = np.r_[rng.normal(0, 0.3, nb), rng.normal(0, 0.003, nq - nb)], rng.normal(0, 2.0, nq)
     ab, g = np.array([30.0, -5.0]), 9.81
     J = jacobian(q)
-    bias = (np.einsum("ixa,a->ix", jacobian(q + 1e-6 * w), w) - np.einsum("ixa,a->ix", jacobian(q - 1e-6 * w), w)) / 2e-6
+    velocity = lambda qq: np.einsum("ixa,a->ix", jacobian(qq), w)              # J(q) q'
+    bias = (velocity(q + 1e-6 * w) - velocity(q - 1e-6 * w)) / 2e-6              # dJ/dt q'
+
     M = np.einsum("i,ixa,ixb->ab", m, J, J) + np.diag(np.r_[I, np.zeros(nq - nb)])
     f_ref = -np.einsum("i,ixa,ix->a", m, J, bias + ab + [0.0, g])
     A, f, ne = np.zeros((nq, nq)), np.zeros(nq), len(geo["l0"])

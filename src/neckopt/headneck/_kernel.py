@@ -314,8 +314,9 @@ def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, b
     :func:`work_array`; on return it holds the cosines and sines of the angles and the rotated
     segment vectors (see there), which the integrator reuses.  ``tp``: None (pins), or the
     translational joints' parameters of the batch (B, NJ, N_TRANSLATION_PARAMS), of which design
-    ``b``'s; their 2 NJ coordinates follow the angles in ``phi`` and ``w``.  numba compiles the two cases apart (its dead-branch pruning of
-    ``tp is None``), so the pins pay neither compile time nor run time for the translations."""
+    ``b``'s; their 2 NJ coordinates follow the angles in ``phi`` and ``w``.  numba compiles the
+    two cases apart (its dead-branch pruning of ``tp is None``), so the pins pay neither compile
+    time nor run time for the translations."""
     nt = 0 if tp is None else 2 * NJ
     cs = wk[:, 0]
     sn = wk[:, 1]
@@ -397,7 +398,7 @@ def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, b
         f[k] = m[k] * (-Rc[k, 1] * Ci[k, 0] + Rc[k, 0] * Ci[k, 1]) + (-RL[k, 1] * Sx + RL[k, 0] * Sz)
         # gravity and the sled's inertial force: sum_{i>=k} m_i J_ik . (g - a_base)
         f[k] += (m[k] * -Rc[k, 1] + above[k] * -RL[k, 1]) * gx + (m[k] * Rc[k, 0] + above[k] * RL[k, 0]) * gz
-        if tp is not None and k < NB - 1:           # the translations of joint k: V . sum_{i>k} m_i (C_i + g - a)
+        if tp is not None and k < NB - 1:           # joint k's translations: V . sum_{i>k} m_i (C_i + g - a)
             for p in range(NB + 2 * k, NB + 2 * k + 2):
                 f[p] = wk[p, 0] * Sx + wk[p, 1] * Sz + above[k] * (wk[p, 0] * gx + wk[p, 1] * gz)
         Sx += m[k] * Ci[k, 0]
@@ -544,10 +545,11 @@ def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dm
               phi_init, raw, status, tp, b0, b1):
     """Integrate the designs ``b0 <= b < b1`` of the batch; ``raw[b, sample, :]`` gets the
     recorded state and ``status[b] = (code, time)`` with code 0 ok, 1 not finite, 2 runaway
-    angle, 3 singular, 4 runaway translation.  ``tp``: None (pins), or per design the translational
-    joints' parameters (B, NJ, N_TRANSLATION_PARAMS), whose 2 NJ coordinates start at 0 with the
-    springs at their rest offsets.  Serial and without the GIL: the caller runs slices of a batch on threads
-    (a serial kernel compiles in about half the time of a ``prange`` one)."""
+    angle, 3 singular, 4 runaway translation.  ``tp``: None (pins), or per design the
+    translational joints' parameters (B, NJ, N_TRANSLATION_PARAMS), whose 2 NJ coordinates start
+    at 0 with the springs at their rest offsets.  Serial and without the GIL: the caller runs
+    slices of a batch on threads (a serial kernel compiles in about half the time of a ``prange``
+    one)."""
     ne = body_a.shape[0]
     nt = 0 if tp is None else 2 * NJ
     nq = NB + nt

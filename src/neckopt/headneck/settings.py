@@ -125,8 +125,8 @@ class Translation(_Strict):
                                                              "(Moroney 1988, L)")
     axial_stiffness: Pos = Field(1.3e6, description="N/m, compression and tension (Moroney 1988's "
                                                     "compression, L)")
-    damping_time: NonNeg = Field(0.1, description="s: damping = this × stiffness (HYOID's 10 % rule of "
-                                                  "the rotational joints, E)")
+    damping_time: NonNeg = Field(0.1, description="s: damping = this × stiffness × joints.damping_scale "
+                                                  "(HYOID's 10 % rule of the rotational joints, E)")
 
 
 class Joints(_Strict):

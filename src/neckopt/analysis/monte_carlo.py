@@ -47,7 +47,9 @@ def probabilistic_tables(ctx, runs: pd.DataFrame, surfaces=None, region=None) ->
     stats = pd.DataFrame([{"response": k, **describe(v), "failed": failed, "outside_fitted_box": outside}
                           for k, v in Y.items()])
     hist = pd.concat([_histogram_rows(k, v) for k, v in Y.items()], ignore_index=True) if Y else pd.DataFrame()
-    prob = pd.DataFrame([_bound_row(ctx, model, ms, names, j, b, Y, level) for j, b in enumerate(limit_bounds(spec))])
+    ran = _direct_reliability(ctx) if st.mode == "direct" else []
+    prob = pd.DataFrame([_bound_row(ctx, model, ms, names, j, b, Y, level, ran)
+                         for j, b in enumerate(limit_bounds(spec))])
     out = {"statistics": stats, "histograms": hist, "probabilities": prob,
            "correlation": _sample_correlation(X, Y, names)}
     if model is not None:
@@ -88,9 +90,15 @@ def _sample_correlation(X, Y, names) -> pd.DataFrame:
     return df.corr() if len(df) > 2 else pd.DataFrame()
 
 
-def _bound_row(ctx, model, ms, names, j, bound, Y, level) -> dict:
+def _direct_reliability(ctx) -> list:
+    """The FORM and importance-sampling records the direct strategy stored with its iteration 2."""
+    done = [it for it in ctx.store.iterations() if it["iteration"] == 2]
+    return done[0].get("reliability", []) if done else []
+
+
+def _bound_row(ctx, model, ms, names, j, bound, Y, level, ran) -> dict:
     """One constraint bound: Monte Carlo from the samples; FORM and importance sampling on the
-    metamodel, or as the strategy ran them through the evaluator."""
+    metamodel, or as the strategy ran them through the evaluator (``ran``)."""
     name, response, threshold, side, target = bound
     mc = exceedance(Y.get(response, []), threshold, side, level)
     row = {"constraint": name, "response": response, "side": side, "threshold": threshold,
@@ -100,9 +108,7 @@ def _bound_row(ctx, model, ms, names, j, bound, Y, level) -> dict:
     if not st.reliability:
         return row
     if st.mode == "direct":
-        done = [it for it in ctx.store.iterations() if it["iteration"] == 2]
-        found = [r for r in (done[0].get("reliability", []) if done else [])
-                 if r["constraint"] == name and r["side"] == side]
+        found = [r for r in ran if r["constraint"] == name and r["side"] == side]
         rel = found[0] if found else {}
     else:
         seed = int(ctx.rng(0, 78, j).integers(2 ** 31))

@@ -113,8 +113,9 @@ def joint(marginals):
 
 
 def quantiles(marginals, U) -> np.ndarray:
-    """The points whose column ``j`` is marginal ``j``'s quantile function at ``U[:, j]``."""
-    U = np.atleast_2d(np.asarray(U, float))
+    """The points whose column ``j`` is marginal ``j``'s quantile function at ``U[:, j]`` (kept
+    off 0 and 1, where an unbounded marginal's quantile is infinite)."""
+    U = np.clip(np.atleast_2d(np.asarray(U, float)), 1e-300, 1.0 - 1e-16)
     return np.column_stack([np.asarray(m.computeQuantile(U[:, j].tolist()), float).ravel()
                             for j, m in enumerate(marginals)])
 
@@ -128,7 +129,7 @@ def sample(marginals, n: int, rng, method: str = "random") -> np.ndarray:
         U = qmc.LatinHypercube(d, seed=rng).random(n)
     else:
         U = rng.random((n, d))
-    return quantiles(marginals, np.clip(U, 1e-300, 1.0 - 1e-16))
+    return quantiles(marginals, U)
 
 
 def box(marginals, outside: float) -> tuple[np.ndarray, np.ndarray]:

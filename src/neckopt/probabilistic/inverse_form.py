@@ -11,6 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import norm
 
+from .distributions import quantiles
+
 
 @dataclass
 class InverseMPP:
@@ -23,8 +25,7 @@ class InverseMPP:
 
 def to_physical(marginals, u) -> np.ndarray:
     """x_i = F_i⁻¹(Φ(u_i)) (independent marginals: the Rosenblatt transform)."""
-    p = norm.cdf(np.asarray(u, float))
-    return np.array([m.computeQuantile(float(np.clip(pi, 1e-300, 1 - 1e-16)))[0] for m, pi in zip(marginals, p)])
+    return quantiles(marginals, norm.cdf(np.asarray(u, float))[None, :])[0]
 
 
 def _dx_du(marginals, u, x) -> np.ndarray:

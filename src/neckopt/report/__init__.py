@@ -57,7 +57,7 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
                 sections.append(("Parameters and region of interest",
                                  embed_png(plots.parameter_trajectories(
                                      done, names, plot_file("parameters"),
-                                     {n: p.unit for n, p in study.spec.parameters.items()}))))
+                                     _parameter_units(study)))))
         sections.append(("Iterations", _iterations_table(iterations, names)))
     if study.spec.multi_objective and not runs.empty:
         from ..results import pareto_runs
@@ -95,7 +95,7 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
                          f"{html.escape(sm['names'][1])}, the two it varies most along through the best run "
                          "(the others at the best run's values); hover a run for its parameters.</p>"
                          + embed_png(plots.surface_map(sm, ok_runs, plot_file("surface_map"), labels,
-                                                       {n: p.unit for n, p in study.spec.parameters.items()}))))
+                                                       _parameter_units(study)))))
     if tables.get("curves"):
         sections.append(("Curves against the targets", "<p>Every successful run (grey), the best run (red), the "
                          "target (black), CORA's inner and outer corridors.</p>"
@@ -189,7 +189,7 @@ def _identifiability_html(tables, summary, study, plot_file) -> str:
         intervals = {r["parameter"]: (r["lower"], r["upper"]) for _, r in ci.iterrows()
                      if np.isfinite(float(r["lower"])) and np.isfinite(float(r["upper"]))}
     best = (summary.get("best") or {}).get("parameters")
-    units = {n: p.unit for n, p in study.spec.parameters.items()}
+    units = _parameter_units(study)
     html_ = ("<p>The lowest objective of the runs in each twentieth of a parameter's range: a flat profile is a "
              "parameter the objective does not pin down.</p>"
              + embed_png(plots.objective_profiles(tables["profiles"], best, intervals, plot_file("profiles"), units)))
@@ -244,6 +244,10 @@ def _axis_labels(study) -> dict:
         else:
             labels[name] = f"{name} (response units)"
     return labels
+
+
+def _parameter_units(study) -> dict:
+    return {n: p.unit for n, p in study.spec.parameters.items()}
 
 
 def _response_units(study) -> dict:

@@ -109,13 +109,8 @@ class MonteCarlo(SurfaceStrategy):
             surfaces = self._try_fit(recs, self.fitting_box, self.spec.seed * 1000 + 1)
             fit = {name: fit_diagnostics(s) for name, s in {**surfaces[1], **surfaces[0]}.items()} if surfaces else None
         region = Region(X.min(axis=0), X.max(axis=0)) if direct else self.fitting_box
-        row = iteration_row(ctx, 1, region, None, None, None, float("nan"), float("nan"), n_points=len(recs),
-                            n_failed=n_failed, n_extra=0, fit=fit, analysed=True,
-                            note=f"monte carlo: {len(recs)} samples" if direct else "design for the metamodel")
-        ctx.store.save_iteration(1, row)
-        ctx.progress({"event": "iteration_done", "iteration": 1, "predicted": float("nan"), "computed": float("nan"),
-                      "design_change": float("nan"), "objective_change": float("nan"), "failed": n_failed,
-                      "samples_note": row["note"]})
+        self._record(1, region, f"monte carlo: {len(recs)} samples" if direct else "design for the metamodel",
+                     len(recs), n_failed, fit=fit, analysed=True)
         ok = len(recs) - n_failed
         what = f"{ok} of {len(recs)} samples succeeded" if direct else f"{ok} of {len(recs)} design runs succeeded"
         if ok == 0:
@@ -125,16 +120,19 @@ class MonteCarlo(SurfaceStrategy):
         if direct and st.reliability and self.spec.constraints:
             ctx.progress({"event": "iteration", "iteration": 2, "of": 2})
             results = [self._reliability_direct(j, *b[:4]) for j, b in enumerate(limit_bounds(self.spec))]
-            ctx.store.save_iteration(2, {**iteration_row(ctx, 2, region, None, None, None, float("nan"), float("nan"),
-                                                         n_points=sum(r.get("evaluations", 0) for r in results),
-                                                         n_failed=0, n_extra=0, fit=None, analysed=False,
-                                                         note="FORM and importance sampling through the evaluator"),
-                                         "reliability": results})
-            ctx.progress({"event": "iteration_done", "iteration": 2, "predicted": float("nan"),
-                          "computed": float("nan"), "design_change": float("nan"), "objective_change": float("nan"),
-                          "failed": 0, "samples_note": "FORM and importance sampling through the evaluator"})
+            self._record(2, region, "FORM and importance sampling through the evaluator",
+                         sum(r.get("evaluations", 0) for r in results), 0, reliability=results)
             return Outcome(f"monte carlo: {what}; FORM and importance sampling for {len(results)} bounds", 2)
         return Outcome(f"monte carlo: {what}", 1)
+
+    def _record(self, k, region, note, n_points, n_failed, fit=None, analysed=False, **extra):
+        """Iteration ``k``'s row (nothing optimised: no optimum, no objective) and its progress event."""
+        nan = float("nan")
+        row = iteration_row(self.ctx, k, region, None, None, None, nan, nan, n_points=n_points, n_failed=n_failed,
+                            n_extra=0, fit=fit, analysed=analysed, note=note)
+        self.ctx.store.save_iteration(k, {**row, **extra})
+        self.ctx.progress({"event": "iteration_done", "iteration": k, "predicted": nan, "computed": nan,
+                           "design_change": nan, "objective_change": nan, "failed": n_failed, "samples_note": note})
 
     def _reliability_direct(self, j, name, response, threshold, side) -> dict:
         """FORM and importance sampling of bound ``j``, every evaluation a run (role ``form`` / ``importance``)."""

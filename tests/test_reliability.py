@@ -129,9 +129,9 @@ def _spoil_while_running(tmp_path, study, log, spoil, *extra):
 @pytest.mark.slow
 def test_a_store_deleted_while_the_study_runs_stops_it_and_keeps_what_was_recorded(tmp_path):
     """Deleting ``neckopt.db`` was noticed only at the end (exit 2 after all runs)."""
-    reference = _reference(tmp_path, "h3-del", evaluator__options={"delay": 0.05})
-    log = tmp_path / "evals.log"
-    study = _h3(tmp_path, name="h3-del", evaluator__options={"delay": 0.05, "log": str(log)})
+    reference = _reference(tmp_path, "h3-del")
+    log = tmp_path / "evals.log"     # 0.1 s a run: the deletion after 8 of ~40 runs lands mid-study on a loaded CI
+    study = _h3(tmp_path, name="h3-del", evaluator__options={"delay": 0.1, "log": str(log)})
     out = tmp_path / "out"
     code, err = _spoil_while_running(tmp_path, study, log, lambda out: (out / "neckopt.db").unlink())
     assert code == 2 and "neckopt.db was deleted while the study ran" in err and "move it to neckopt.db" in err
@@ -143,6 +143,24 @@ def test_a_store_deleted_while_the_study_runs_stops_it_and_keeps_what_was_record
     r = run_cli("run", study, "--output", out, "--resume")
     assert r.returncode == 0, r.stderr
     assert json.loads((out / "summary.json").read_text()) == reference
+
+
+def test_a_store_deleted_after_its_last_write_is_noticed_when_it_closes(tmp_path):
+    """Deleted after the study's last write, the store was not noticed: ``run`` then failed to
+    reopen it with "no neckopt.db here" and what it held was lost."""
+    from neckopt.store import Store
+    store = Store(tmp_path)
+    store.set_meta(study_hash="h")
+    (tmp_path / "neckopt.db").unlink()
+    store.close()
+    assert "neckopt.db was deleted while the study ran" in store.lost
+    saved = sorted(tmp_path.glob("neckopt.recovered-*.db"))
+    assert len(saved) == 1
+    saved[0].rename(tmp_path / "neckopt.db")
+    again = Store(tmp_path)
+    assert again.get_meta("study_hash") == "h"
+    again.close()
+    assert again.lost == ""
 
 
 @pytest.mark.slow

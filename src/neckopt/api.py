@@ -15,7 +15,7 @@ from .report import write_report
 from .results import Best, Results, open_results, write_views
 from .fileio import write_atomic
 from .progress import StudyLog
-from .store import Store
+from .store import Store, StoreError
 from .strategy import Context
 from .strategy.context import close_workers, workers
 from .study import Study, load_study
@@ -105,6 +105,8 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
         store.close()
         if log is not None:
             log.close(state, reason)
+    if store.lost:                           # deleted or replaced after the study's last write
+        raise StoreError(store.lost)
     res = open_results(out)
     try:
         return StudyResult(out, res.best, res.runs, res.iterations, res.summary, failed=state == "failed",

@@ -133,6 +133,11 @@ class Store:
             self._fd = None
 
     def close(self):
+        """Close the connection; a writing store whose file was deleted or replaced since its last
+        write (after the study's last write, say) saves what it holds first, as :meth:`_write`
+        does, and keeps the reason in :attr:`lost`."""
+        if self._fd is not None and not self.lost and self._file_stamp() != self._stamp:
+            self._lost()
         self.db.close()
         self._unlock()
 

@@ -1,13 +1,14 @@
-"""Throughput of the built-in head-neck simulator (issue #3): one 0.3 s event alone, a batch of 64,
-the per-design speed-up of the batch and simulated events per second.  Female50, APF + PDE +
-co-contraction, 5.8 km/h sled pulse, step 0.1 ms (3000 steps), designs differing in KP/KD/TND;
-then the same with translational joints (``joints.translation``, 16 more coordinates), side by
-side in the same run.
+"""Throughput of the built-in head-neck simulator (issues #3, #21 item 4): one 0.3 s event alone;
+a batch of 64 on one thread (the kernel's SIMD lanes alone: item 4's per-design speed-up, 64 single
+calls against one batch) and on every core (events per second); then the same with translational
+joints (``joints.translation``, 16 more coordinates), side by side in the same run.  Female50, APF +
+PDE + co-contraction, 5.8 km/h sled pulse, step 0.1 ms (3000 steps), designs differing in KP/KD/TND.
 
     python benchmarks/headneck_speed.py [--empty-cache]
 
-``--empty-cache``: numba's cache in a new temporary folder, so the first call is the compilation
-a fresh install (or an edited kernel) pays once.
+``--empty-cache``: numba's cache in a new temporary folder, so the first calls are the
+compilation a fresh install (or an edited kernel) pays once: the one-design kernel on the first
+call, the batch kernel on the first batch.
 """
 import os
 import sys
@@ -17,6 +18,7 @@ import time
 if "--empty-cache" in sys.argv:        # before numba is imported
     os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="neckopt-numba-")
 
+import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
 from neckopt.headneck import simulate  # noqa: E402
@@ -40,23 +42,47 @@ def best_of(fn, repeat):
     return min(times)
 
 
+def one_thread(fn):
+    """``fn()`` with the batch on one thread (the model splits a batch over numba's thread count)."""
+    cores = numba.config.NUMBA_NUM_THREADS
+    numba.config.NUMBA_NUM_THREADS = 1
+    try:
+        return fn()
+    finally:
+        numba.config.NUMBA_NUM_THREADS = cores
+
+
+def figures(settings, repeat_one=5, repeat_batch=3):
+    """(one event alone, batch of 64 on one thread, batch of 64 on every core), seconds."""
+    one = best_of(lambda: simulate(settings, designs(1)), repeat_one)
+    serial = one_thread(lambda: best_of(lambda: simulate(settings, designs(64)), repeat_batch))
+    batch = best_of(lambda: simulate(settings, designs(64)), repeat_batch)
+    return one, serial, batch
+
+
 def main():
     t0 = time.perf_counter()
     simulate(SETTINGS, designs(1))
     first = time.perf_counter() - t0
-    one = best_of(lambda: simulate(SETTINGS, designs(1)), 5)
-    batch = best_of(lambda: simulate(SETTINGS, designs(64)), 3)
+    t0 = time.perf_counter()
+    simulate(SETTINGS, designs(4))
+    first_batch = time.perf_counter() - t0
     what = "compile, empty cache" if "--empty-cache" in sys.argv else "compile or load the cached kernel"
-    print(f"machine: {os.cpu_count()} cores; first call ({what}) {first:.2f} s")
-    print(f"one 0.3 s event alone      : {one * 1000:8.1f} ms")
-    print(f"batch of 64 events         : {batch:8.3f} s  ({64 / batch:.0f} events/s)")
-    print(f"per-design speed-up (64)   : {64 * one / batch:8.2f}x  (64 × single / batch)")
+    cores = numba.config.NUMBA_NUM_THREADS
+    print(f"machine: {os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}; first call ({what}) {first:.2f} s, "
+          f"first batch {first_batch:.2f} s")
+    one, serial, batch = figures(SETTINGS)
+    print(f"one 0.3 s event alone          : {one * 1000:8.1f} ms")
+    print(f"batch of 64, one thread        : {serial:8.3f} s  ({64 / serial:.0f} events/s)")
+    print(f"per-design speed-up, one thread: {64 * one / serial:8.2f}x  (64 × single / batch)")
+    print(f"batch of 64, {cores} threads         : {batch:8.3f} s  ({64 / batch:.0f} events/s)")
     discs = {**SETTINGS, "joints": {"translation": {"enabled": True}}}
     simulate(discs, designs(1))
-    one_d = best_of(lambda: simulate(discs, designs(1)), 5)
-    batch_d = best_of(lambda: simulate(discs, designs(64)), 3)
-    print(f"with translational joints  : one event {one_d * 1000:.1f} ms ({one_d / one:.2f}x the pins'), "
-          f"batch of 64 {batch_d:.3f} s ({batch_d / batch:.2f}x)")
+    simulate(discs, designs(4))
+    one_d, serial_d, batch_d = figures(discs, 3, 2)
+    print(f"with translational joints      : one event {one_d * 1000:.1f} ms ({one_d / one:.2f}x the pins'), "
+          f"batch of 64 on one thread {serial_d:.3f} s ({64 * one_d / serial_d:.2f}x per design), "
+          f"on {cores} threads {batch_d:.3f} s ({64 / batch_d:.0f} events/s)")
 
 
 if __name__ == "__main__":

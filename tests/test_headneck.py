@@ -140,7 +140,7 @@ def test_one_link_oscillates_at_sqrt_k_over_i():
                       np.full(B, 0.375), np.zeros((B, ne)), np.zeros((B, ne)), np.zeros((B, ne), np.uint8),
                       np.zeros((B, ne), np.uint8), np.zeros((B, 5)), np.full((B, 3), 0.01), np.zeros(B), False,
                       np.zeros((B, 5)), z, z, z, z, z, np.zeros((B, 2)), False, True, h, nsteps, 1, phi_init,
-                      raw, status, None, 0, B)
+                      raw, status, None, 0, B, None)
     assert status[0, 0] == 0
     y = raw[0, :, 8]
     t = np.arange(nsteps + 1) * h
@@ -151,6 +151,43 @@ def test_one_link_oscillates_at_sqrt_k_over_i():
 
 
 # 3 -------------------------------------------------------------------------------------------
+def _assert_same_run(r, alone):
+    """Two results of one design: the same status and message, every history and scalar equal
+    bit for bit."""
+    assert (r.status, r.message) == (alone.status, alone.message)
+    assert r.histories.keys() == alone.histories.keys() and r.scalars.keys() == alone.scalars.keys()
+    for name, (t, y) in r.histories.items():
+        np.testing.assert_array_equal(y, alone.histories[name][1], err_msg=name)
+    np.testing.assert_array_equal([r.scalars[k] for k in r.scalars], [alone.scalars[k] for k in r.scalars])
+
+
+def test_a_batch_wider_than_a_chunk_with_failing_designs_gives_each_design_alone(monkeypatch):
+    """The kernel advances up to ``_kernel.CHUNK`` designs together as SIMD lanes; a lane that
+    diverges stops recording while the others go on.  A batch of CHUNK + 3 designs, two in three
+    diverging at different times, on one thread (chunks of 32 and 3) and on two (17 and 18),
+    gives every design what it gives alone (the one-lane kernel), bit for bit."""
+    import numba
+    settings = {"duration": 0.12, "pulse": {"type": "sled", "delta_v": "{DV}", "peak": 400.0},
+                "joints": {"stiffness_scale": 0.05}, "controller": {"type": "apf", "kp": "{KP}", "kd": 0.2,
+                                                                    "delay": 0.02}}
+    n = _kernel.CHUNK + 3
+    order = np.random.default_rng(3).permutation(n)
+    designs = [{"DV": dv, "KP": kp} for dv, kp in zip(np.linspace(1, 12, n)[order], np.linspace(10, 0, n)[order])]
+    alone = [simulate(settings, [d])[0] for d in designs]
+    assert 8 < sum(r.status == "failed" for r in alone) < n - 8
+    for threads in (1, 2):
+        monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", threads)
+        for r, a in zip(simulate(settings, designs), alone):
+            _assert_same_run(r, a)
+
+
+def test_the_kernels_compile_ahead_with_a_command():
+    """``python -m neckopt.headneck.compile`` (run by the install script) fills numba's cache."""
+    from neckopt.headneck import compile as ahead
+    assert ahead.main([]) == 0
+    assert ahead.main(["--what"]) == 2
+
+
 @pytest.mark.parametrize("joint", ["pins", "discs"])
 def test_batch_equals_batches_of_one(joint):
     settings = {"pulse": SLED_58, "duration": 0.15, "controller": {"type": "apf", "kp": "{KP}", "kd": "{KD}",
@@ -160,9 +197,7 @@ def test_batch_equals_batches_of_one(joint):
                [(0.5, 0.05, 0.01), (3.0, 0.3, 0.03), (8.0, 1.0, 0.05), (1.0, 0.0, 0.02)]]
     batch = simulate(settings, designs)
     for d, r in zip(designs, batch):
-        alone = simulate(settings, [d])[0]
-        for name in ("head_rot_rel_t1", "head_cg_x_rel_t1", "c4c5", "act_stern_mast"):
-            np.testing.assert_allclose(r.histories[name][1], alone.histories[name][1], rtol=0, atol=1e-12)
+        _assert_same_run(r, simulate(settings, [d])[0])
     # and the designs really differ
     diff = batch[0].histories["head_cg_x_rel_t1"][1] - batch[2].histories["head_cg_x_rel_t1"][1]
     assert np.abs(diff).max() > 1e-3

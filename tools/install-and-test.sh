@@ -22,5 +22,8 @@ fi
 # dependencies, so this order prints no resolver ERROR about them)
 .venv/bin/python -m pip install --quiet h5py rich psutil
 .venv/bin/python -m pip install --quiet --no-deps 'lasso-python>=2.0,<3'
+# the head-neck simulator's kernels into numba's cache (about 45 s once per install or kernel edit;
+# otherwise each test worker would compile them again)
+.venv/bin/python -m neckopt.headneck.compile
 # the tests on every core (pytest-xdist): many wait on subprocesses, kills and sleeps
 .venv/bin/python -m pytest -q -p no:cacheprovider -n auto "$@"

@@ -182,10 +182,16 @@ def joint_energy(d, p):
 
 
 @njit(cache=True)
+def force_length_exponent(lam):
+    """The exponent ``-((lam - 1)/0.25)²`` of :func:`force_length`."""
+    x = (lam - 1.0) / 0.25
+    return -x * x
+
+
+@njit(cache=True)
 def force_length(lam):
     """Active force–length, VIVA+ curve 2008001: ``exp(-((lam - 1)/0.25)²)`` (§5.2, V)."""
-    x = (lam - 1.0) / 0.25
-    return math.exp(-x * x)
+    return math.exp(force_length_exponent(lam))
 
 
 @njit(cache=True)
@@ -201,14 +207,34 @@ def force_velocity(x):
 
 
 @njit(cache=True)
-def passive_elastic(lam, cer, ssm):
-    """Passive parallel element of ``*MAT_MUSCLE`` (§5.1, V): 0 below lam = 1, else
-    ``(exp(CER (lam-1)/SSM) - 1)/(exp(CER) - 1)`` (``(lam-1)/SSM`` when CER = 0)."""
+def passive_exponent(lam, cer, ssm):
+    """The exponent ``CER (lam-1)/SSM`` of :func:`passive_elastic`."""
+    return cer * (lam - 1.0) / ssm
+
+
+@njit(cache=True)
+def passive_uses_exp(lam, cer):
+    """Whether :func:`passive_elastic` at ``lam`` takes the exponential."""
+    return lam > 1.0 and cer != 0.0
+
+
+@njit(cache=True)
+def passive_elastic_of(lam, cer, ssm, e, ecer1):
+    """:func:`passive_elastic` given ``e = exp(passive_exponent)`` (read only where
+    :func:`passive_uses_exp`) and ``ecer1 = exp(CER) - 1``."""
     if lam <= 1.0:
         return 0.0
     if cer == 0.0:
         return (lam - 1.0) / ssm
-    return (math.exp(cer * (lam - 1.0) / ssm) - 1.0) / (math.exp(cer) - 1.0)
+    return (e - 1.0) / ecer1
+
+
+@njit(cache=True)
+def passive_elastic(lam, cer, ssm):
+    """Passive parallel element of ``*MAT_MUSCLE`` (§5.1, V): 0 below lam = 1, else
+    ``(exp(CER (lam-1)/SSM) - 1)/(exp(CER) - 1)`` (``(lam-1)/SSM`` when CER = 0)."""
+    e = math.exp(passive_exponent(lam, cer, ssm)) if passive_uses_exp(lam, cer) else 0.0
+    return passive_elastic_of(lam, cer, ssm, e, math.exp(cer) - 1.0)
 
 
 @njit(cache=True)
@@ -262,41 +288,66 @@ def delayed(buf, n, shift):
     return buf[i] * (1.0 - f) + buf[i + 1] * f
 
 
-@njit(cache=True)
-def _cholesky_solve(A, b, n0, n):
-    """Solve A[n0:n, n0:n] x = b[n0:n] in place (A symmetric positive definite); x in b."""
+@njit(cache=True, error_model="numpy")
+def _cholesky_solve(A, b, n0, n, ok, wide, acc):
+    """Solve A[n0:n, n0:n, l] x = b[n0:n, l] in place for every lane ``l`` (A symmetric positive
+    definite); x in b.  ``ok[l]`` turns False where the factorisation meets a pivot <= 0 (that
+    lane's solution is then meaningless; the others are unaffected).  Each lane sees the
+    operations of the scalar algorithm in the same order, so the lanes' results do not depend
+    on how many there are; ``acc`` (W,) is the running sum (an array of its own, so the lane
+    loops compile to SIMD).  ``wide``: None for one lane (numba then compiles the lane loops
+    away, as scalar code), True for ``b.shape[1]``."""
+    W = b.shape[1] if wide is not None else 1
     for j in range(n0, n):
-        s = A[j, j]
+        for l in range(W):
+            acc[l] = A[j, j, l]
         for k in range(n0, j):
-            s -= A[j, k] * A[j, k]
-        if s <= 0.0:
-            return False
-        A[j, j] = math.sqrt(s)
+            for l in range(W):
+                acc[l] -= A[j, k, l] * A[j, k, l]
+        for l in range(W):
+            if acc[l] <= 0.0:
+                ok[l] = False
+                acc[l] = 1.0
+            A[j, j, l] = math.sqrt(acc[l])
         for i in range(j + 1, n):
-            s = A[i, j]
+            for l in range(W):
+                acc[l] = A[i, j, l]
             for k in range(n0, j):
-                s -= A[i, k] * A[j, k]
-            A[i, j] = s / A[j, j]
+                for l in range(W):
+                    acc[l] -= A[i, k, l] * A[j, k, l]
+            for l in range(W):
+                A[i, j, l] = acc[l] / A[j, j, l]
     for i in range(n0, n):
-        s = b[i]
+        for l in range(W):
+            acc[l] = b[i, l]
         for k in range(n0, i):
-            s -= A[i, k] * b[k]
-        b[i] = s / A[i, i]
+            for l in range(W):
+                acc[l] -= A[i, k, l] * b[k, l]
+        for l in range(W):
+            b[i, l] = acc[l] / A[i, i, l]
     for i in range(n - 1, n0 - 1, -1):
-        s = b[i]
+        for l in range(W):
+            acc[l] = b[i, l]
         for k in range(i + 1, n):
-            s -= A[k, i] * b[k]
-        b[i] = s / A[i, i]
-    return True
+            for l in range(W):
+                acc[l] -= A[k, i, l] * b[k, l]
+        for l in range(W):
+            b[i, l] = acc[l] / A[i, i, l]
 
 
-def work_array():
-    """The scratch of :func:`assemble`: per body, columns 0–1 cos and sin of its angle, 2–3 its
-    rotated segment vector ``R L``, 4–5 its rotated CG offset ``R c``, 6 the mass above it, 7–8
-    the centripetal sums, 9–10 its proximal pivot; per translation (rows NB..), columns 0–1 its
-    rotated unit vector ``R n`` or ``R t``, on the shear row 2–3 the joint's ``R (s' n + a' t)``;
-    column 11 a muscle's length gradient over all coordinates."""
-    return np.zeros((NQ, 12))
+def work_array(lanes=None):
+    """The scratch of :func:`assemble` (NQ, 12), or of :func:`assemble_lanes` (NQ, 12, lanes): per body, columns 0–1 cos and sin of
+    its angle, 2–3 its rotated segment vector ``R L``, 4–5 its rotated CG offset ``R c``, 6 the
+    mass above it, 7–8 the centripetal sums, 9–10 its proximal pivot; per translation (rows
+    NB..), columns 0–1 its rotated unit vector ``R n`` or ``R t``, on the shear row 2–3 the joint's
+    ``R (s' n + a' t)``; column 11 a muscle's length gradient over all coordinates."""
+    return np.zeros((NQ, 12) if lanes is None else (NQ, 12, lanes))
+
+
+# rows of assemble_lanes' per-lane temporaries
+(_CX, _CZ, _SX, _SZ, _EX, _EZ, _RBX, _RBZ, _LN, _LDOT, _TENSION, _HCDAMP, _LAM, _RATE, _FL, _PE,
+ _ECER1) = range(17)
+N_TEMP = 17
 
 
 @njit(cache=True)
@@ -304,372 +355,523 @@ def _rot(c, s, v0, v1):
     return c * v0 - s * v1, s * v0 + c * v1
 
 
-@njit(cache=True)
-def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0,
-             fmax, dmp_area, vmax, cer, ssm, hr_on, hr, free0, implicit_joints, h,
-             A, f, out_force, out_stretch, wk, tp, b):
-    """Mass matrix + implicit terms into ``A`` and the right-hand side into ``f`` at one state;
-    muscle tensions into ``out_force``, their strain ``lam - 1`` and strain rate (1/s) into
-    ``out_stretch``; returns (head-restraint force, seat-back moment).  ``wk`` is the scratch of
-    :func:`work_array`; on return it holds the cosines and sines of the angles and the rotated
-    segment vectors (see there), which the integrator reuses.  ``tp``: None (pins), or the
-    translational joints' parameters of the batch (B, NJ, N_TRANSLATION_PARAMS), of which design
-    ``b``'s; their 2 NJ coordinates follow the angles in ``phi`` and ``w``.  numba compiles the
-    two cases apart (its dead-branch pruning of ``tp is None``), so the pins pay neither compile
-    time nor run time for the translations."""
+@njit(cache=True, error_model="numpy")
+def assemble_lanes(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0,
+                   fmax, dmp_area, vmax, cer, ssm, hr_on, hr, free0, implicit_joints, h,
+                   A, f, out_force, out_stretch, wk, tp, b0, fhr, msb, tmp, wide):
+    """Mass matrix + implicit terms into ``A`` and the right-hand side into ``f`` at one state of
+    every lane (design) ``l`` of a chunk; muscle tensions into ``out_force``, their strain
+    ``lam - 1`` and strain rate (1/s) into ``out_stretch``; the head-restraint force into ``fhr``
+    and the seat-back moment into ``msb``.
+
+    Layout: the lane (design) is the last axis of the state (``phi``, ``w``: (nq, W)), of the
+    outputs and of the per-body and per-muscle arrays (``L`` (NB-1, 2, W), ``m`` (NB, W), ``da``
+    (ne, 2, W), ``l0`` (ne, W), ``vmax`` (W), …), so the inner loops run over lanes and compile
+    to SIMD.  The per-design tables ``jp``, ``sb``, ``hr`` and ``tp`` keep the batch's layout and
+    are read at design ``b0 + l``.  ``wk`` is the scratch of :func:`work_array`; on return it holds
+    the cosines and sines of the angles and the rotated segment vectors (see there), which the
+    integrator reuses; ``tmp`` (N_TEMP, W) holds per-lane temporaries.  ``tp``: None (pins), or
+    the translational joints' parameters (B, NJ, N_TRANSLATION_PARAMS); their 2 NJ coordinates
+    follow the angles in ``phi`` and ``w``.  numba compiles the two cases apart (its dead-branch
+    pruning of ``tp is None``), so the pins pay neither compile time nor run time for the
+    translations.  Every lane sees the operations of one design in the same order whatever the
+    number of lanes: a chunk of one gives the numbers of a chunk of many, bit for bit.  ``wide``:
+    None for one lane (numba then compiles the lane loops away), True for ``phi.shape[1]``."""
+    W = phi.shape[1] if wide is not None else 1
     nt = 0 if tp is None else 2 * NJ
-    cs = wk[:, 0]
-    sn = wk[:, 1]
-    RL = wk[:, 2:4]                   # R(phi_k) L_k (body k's proximal pivot -> distal joint)
-    Rc = wk[:, 4:6]                   # R(phi_i) c_i (proximal pivot -> CG)
-    above = wk[:, 6]                  # mass of the bodies above body k
-    Ci = wk[:, 7:9]
-    S = wk[:, 9:11]                   # prefix sums of RL: position of body k's proximal pivot
-    G = wk[:, 11]
     for k in range(NB):
-        cs[k] = math.cos(phi[k])
-        sn[k] = math.sin(phi[k])
-    RL[NB - 1, 0] = 0.0
-    RL[NB - 1, 1] = 0.0
-    for k in range(NB - 1):
-        lx, lz = L[k, 0], L[k, 1]
-        if tp is not None:
-            ln = math.sqrt(lx * lx + lz * lz)
-            tx, tz = lx / ln, lz / ln               # t along the segment, n = (t_z, -t_x) anterior
-            p = NB + 2 * k
-            wk[p, 0], wk[p, 1] = _rot(cs[k], sn[k], tz, -tx)
-            wk[p + 1, 0], wk[p + 1, 1] = _rot(cs[k], sn[k], tx, tz)
-            lx += phi[p] * tz + phi[p + 1] * tx
-            lz += -phi[p] * tx + phi[p + 1] * tz
-        RL[k, 0], RL[k, 1] = _rot(cs[k], sn[k], lx, lz)
-    for i in range(NB):
-        Rc[i, 0], Rc[i, 1] = _rot(cs[i], sn[i], cg[i, 0], cg[i, 1])
-    above[NB - 1] = 0.0
+        for l in range(W):
+            wk[k, 0, l] = math.cos(phi[k, l])
+            wk[k, 1, l] = math.sin(phi[k, l])
+    for l in range(W):
+        wk[NB - 1, 2, l] = 0.0
+        wk[NB - 1, 3, l] = 0.0
+    for k in range(NB - 1):                    # RL_k = R(phi_k) L_k: body k's proximal pivot -> distal joint
+        p = NB + 2 * k
+        for l in range(W):
+            lx, lz = L[k, 0, l], L[k, 1, l]
+            if tp is not None:
+                ln = math.sqrt(lx * lx + lz * lz)
+                tx, tz = lx / ln, lz / ln           # t along the segment, n = (t_z, -t_x) anterior
+                wk[p, 0, l], wk[p, 1, l] = _rot(wk[k, 0, l], wk[k, 1, l], tz, -tx)
+                wk[p + 1, 0, l], wk[p + 1, 1, l] = _rot(wk[k, 0, l], wk[k, 1, l], tx, tz)
+                lx += phi[p, l] * tz + phi[p + 1, l] * tx
+                lz += -phi[p, l] * tx + phi[p + 1, l] * tz
+            wk[k, 2, l], wk[k, 3, l] = _rot(wk[k, 0, l], wk[k, 1, l], lx, lz)
+    for i in range(NB):                        # Rc_i = R(phi_i) c_i: proximal pivot -> CG
+        for l in range(W):
+            wk[i, 4, l], wk[i, 5, l] = _rot(wk[i, 0, l], wk[i, 1, l], cg[i, 0, l], cg[i, 1, l])
+    for l in range(W):                         # the mass above body k
+        wk[NB - 1, 6, l] = 0.0
     for k in range(NB - 2, -1, -1):
-        above[k] = above[k + 1] + m[k + 1]
+        for l in range(W):
+            wk[k, 6, l] = wk[k + 1, 6, l] + m[k + 1, l]
     # mass matrix: J_ik = perp(RL_k) for i > k, perp(Rc_k) for i = k (perp keeps dot products)
     for k in range(NB):
-        A[k, k] = above[k] * (RL[k, 0] ** 2 + RL[k, 1] ** 2) + m[k] * (Rc[k, 0] ** 2 + Rc[k, 1] ** 2) + I[k]
-        for l in range(k + 1, NB):
-            vx = above[l] * RL[l, 0] + m[l] * Rc[l, 0]
-            vz = above[l] * RL[l, 1] + m[l] * Rc[l, 1]
-            A[k, l] = RL[k, 0] * vx + RL[k, 1] * vz
-            A[l, k] = A[k, l]
+        for l in range(W):
+            A[k, k, l] = (wk[k, 6, l] * (wk[k, 2, l] ** 2 + wk[k, 3, l] ** 2)
+                          + m[k, l] * (wk[k, 4, l] ** 2 + wk[k, 5, l] ** 2) + I[k, l])
+        for q in range(k + 1, NB):
+            for l in range(W):
+                vx = wk[q, 6, l] * wk[q, 2, l] + m[q, l] * wk[q, 4, l]
+                vz = wk[q, 6, l] * wk[q, 3, l] + m[q, l] * wk[q, 5, l]
+                a = wk[k, 2, l] * vx + wk[k, 3, l] * vz
+                A[k, q, l] = a
+                A[q, k, l] = a
     # translation of joint j (column V, moving the bodies above j) against angle k (columns
     # perp(RL_k), perp(Rc_k)) and against the translation of joint j2 >= j: the masses moved by both
     if tp is not None:
         for p in range(NB, NB + nt):
             j = (p - NB) // 2
-            vx, vz = wk[p, 0], wk[p, 1]
             for k in range(NB):
-                if k > j:
-                    val = above[k] * (vz * RL[k, 0] - vx * RL[k, 1]) + m[k] * (vz * Rc[k, 0] - vx * Rc[k, 1])
-                else:
-                    val = above[j] * (vz * RL[k, 0] - vx * RL[k, 1])
-                A[p, k] = val
-                A[k, p] = val
+                for l in range(W):
+                    vx, vz = wk[p, 0, l], wk[p, 1, l]
+                    if k > j:
+                        val = (wk[k, 6, l] * (vz * wk[k, 2, l] - vx * wk[k, 3, l])
+                               + m[k, l] * (vz * wk[k, 4, l] - vx * wk[k, 5, l]))
+                    else:
+                        val = wk[j, 6, l] * (vz * wk[k, 2, l] - vx * wk[k, 3, l])
+                    A[p, k, l] = val
+                    A[k, p, l] = val
             for p2 in range(p, NB + nt):
-                val = above[(p2 - NB) // 2] * (vx * wk[p2, 0] + vz * wk[p2, 1])
-                A[p, p2] = val
-                A[p2, p] = val
+                j2 = (p2 - NB) // 2
+                for l in range(W):
+                    val = wk[j2, 6, l] * (wk[p, 0, l] * wk[p2, 0, l] + wk[p, 1, l] * wk[p2, 1, l])
+                    A[p, p2, l] = val
+                    A[p2, p, l] = val
     # centripetal terms: C_i = sum_{j<i} RL_j w_j² + Rc_i w_i²; f_k += m_k perp(Rc_k).C_k + perp(RL_k).sum_{i>k} m_i C_i
-    Cx = 0.0
-    Cz = 0.0
+    for l in range(W):
+        tmp[_CX, l] = 0.0
+        tmp[_CZ, l] = 0.0
     for i in range(NB):
-        Ci[i, 0] = Cx + Rc[i, 0] * w[i] ** 2
-        Ci[i, 1] = Cz + Rc[i, 1] * w[i] ** 2
+        for l in range(W):
+            wk[i, 7, l] = tmp[_CX, l] + wk[i, 4, l] * w[i, l] ** 2
+            wk[i, 8, l] = tmp[_CZ, l] + wk[i, 5, l] * w[i, l] ** 2
         if i < NB - 1:
-            Cx += RL[i, 0] * w[i] ** 2
-            Cz += RL[i, 1] * w[i] ** 2
-            if tp is not None:                      # Coriolis: -2 w perp(R (s' n + a' t))
-                p = NB + 2 * i
-                dvx = w[p] * wk[p, 0] + w[p + 1] * wk[p + 1, 0]
-                dvz = w[p] * wk[p, 1] + w[p + 1] * wk[p + 1, 1]
-                wk[p, 2] = dvx
-                wk[p, 3] = dvz
-                Cx += 2.0 * w[i] * dvz
-                Cz -= 2.0 * w[i] * dvx
-    Sx = 0.0
-    Sz = 0.0
-    gx = -ab_x
-    gz = -g - ab_z
+            p = NB + 2 * i
+            for l in range(W):
+                tmp[_CX, l] += wk[i, 2, l] * w[i, l] ** 2
+                tmp[_CZ, l] += wk[i, 3, l] * w[i, l] ** 2
+                if tp is not None:                  # Coriolis: -2 w perp(R (s' n + a' t))
+                    dvx = w[p, l] * wk[p, 0, l] + w[p + 1, l] * wk[p + 1, 0, l]
+                    dvz = w[p, l] * wk[p, 1, l] + w[p + 1, l] * wk[p + 1, 1, l]
+                    wk[p, 2, l] = dvx
+                    wk[p, 3, l] = dvz
+                    tmp[_CX, l] += 2.0 * w[i, l] * dvz
+                    tmp[_CZ, l] -= 2.0 * w[i, l] * dvx
+    for l in range(W):
+        tmp[_SX, l] = 0.0
+        tmp[_SZ, l] = 0.0
     for k in range(NB - 1, -1, -1):
-        # perp(v) = (-v_z, v_x)
-        f[k] = m[k] * (-Rc[k, 1] * Ci[k, 0] + Rc[k, 0] * Ci[k, 1]) + (-RL[k, 1] * Sx + RL[k, 0] * Sz)
-        # gravity and the sled's inertial force: sum_{i>=k} m_i J_ik . (g - a_base)
-        f[k] += (m[k] * -Rc[k, 1] + above[k] * -RL[k, 1]) * gx + (m[k] * Rc[k, 0] + above[k] * RL[k, 0]) * gz
+        for l in range(W):
+            gx = -ab_x[l]
+            gz = -g[l] - ab_z[l]
+            # perp(v) = (-v_z, v_x)
+            fk = (m[k, l] * (-wk[k, 5, l] * wk[k, 7, l] + wk[k, 4, l] * wk[k, 8, l])
+                  + (-wk[k, 3, l] * tmp[_SX, l] + wk[k, 2, l] * tmp[_SZ, l]))
+            # gravity and the sled's inertial force: sum_{i>=k} m_i J_ik . (g - a_base)
+            f[k, l] = fk + ((m[k, l] * -wk[k, 5, l] + wk[k, 6, l] * -wk[k, 3, l]) * gx
+                            + (m[k, l] * wk[k, 4, l] + wk[k, 6, l] * wk[k, 2, l]) * gz)
         if tp is not None and k < NB - 1:           # joint k's translations: V . sum_{i>k} m_i (C_i + g - a)
             for p in range(NB + 2 * k, NB + 2 * k + 2):
-                f[p] = wk[p, 0] * Sx + wk[p, 1] * Sz + above[k] * (wk[p, 0] * gx + wk[p, 1] * gz)
-        Sx += m[k] * Ci[k, 0]
-        Sz += m[k] * Ci[k, 1]
+                for l in range(W):
+                    gx = -ab_x[l]
+                    gz = -g[l] - ab_z[l]
+                    f[p, l] = (wk[p, 0, l] * tmp[_SX, l] + wk[p, 1, l] * tmp[_SZ, l]
+                               + wk[k, 6, l] * (wk[p, 0, l] * gx + wk[p, 1, l] * gz))
+        for l in range(W):
+            tmp[_SX, l] += m[k, l] * wk[k, 7, l]
+            tmp[_SZ, l] += m[k, l] * wk[k, 8, l]
     # joints: moment M on body i, -M on body i - 1; damping and stiffness implicit
     for j in range(NJ):
         i = j + 1
-        d = phi[i] - phi[i - 1] - neutral[j]
-        mom, kt = joint_moment(d, jp[j])
-        wr = w[i] - w[i - 1]
-        c = jp[j, JC]
-        mom -= c * wr
-        f[i] += mom
-        f[i - 1] -= mom
-        kk = h * c + (h * h * kt if implicit_joints else 0.0)
-        A[i, i] += kk
-        A[i - 1, i - 1] += kk
-        A[i, i - 1] -= kk
-        A[i - 1, i] -= kk
-        if implicit_joints:
-            f[i] -= h * kt * wr
-            f[i - 1] += h * kt * wr
+        for l in range(W):
+            d = phi[i, l] - phi[i - 1, l] - neutral[j, l]
+            mom, kt = joint_moment(d, jp[b0 + l, j])
+            wr = w[i, l] - w[i - 1, l]
+            c = jp[b0 + l, j, JC]
+            mom -= c * wr
+            f[i, l] += mom
+            f[i - 1, l] -= mom
+            kk = h * c + (h * h * kt if implicit_joints else 0.0)
+            A[i, i, l] += kk
+            A[i - 1, i - 1, l] += kk
+            A[i, i - 1, l] -= kk
+            A[i - 1, i, l] -= kk
+            if implicit_joints:
+                f[i, l] -= h * kt * wr
+                f[i - 1, l] += h * kt * wr
     # translational joints: linear springs (shear stiffer anteriorly) and dampers about the rest
     # offsets, implicit like the rotations
     if tp is not None:
         for p in range(NB, NB + nt):
             j = (p - NB) // 2
-            if (p - NB) % 2 == 0:                   # shear, then axial
-                d = phi[p] - tp[b, j, TS0]
-                kk = tp[b, j, TKA] if d > 0.0 else tp[b, j, TKP]
-                c = tp[b, j, TCS]
-            else:
-                d = phi[p] - tp[b, j, TX0]
-                kk = tp[b, j, TKX]
-                c = tp[b, j, TCX]
-            f[p] -= kk * d + c * w[p]
-            A[p, p] += h * c + (h * h * kk if implicit_joints else 0.0)
-            if implicit_joints:
-                f[p] -= h * kk * w[p]
+            shear = (p - NB) % 2 == 0               # shear, then axial
+            for l in range(W):
+                b = b0 + l
+                if shear:
+                    d = phi[p, l] - tp[b, j, TS0]
+                    kk = tp[b, j, TKA] if d > 0.0 else tp[b, j, TKP]
+                    c = tp[b, j, TCS]
+                else:
+                    d = phi[p, l] - tp[b, j, TX0]
+                    kk = tp[b, j, TKX]
+                    c = tp[b, j, TCX]
+                f[p, l] -= kk * d + c * w[p, l]
+                A[p, p, l] += h * c + (h * h * kk if implicit_joints else 0.0)
+                if implicit_joints:
+                    f[p, l] -= h * kk * w[p, l]
     # seat-back: unilateral rotational spring-damper on the torso, preloaded by sb[2]; damping
     # sb[1] while the torso presses in, sb[3] while it comes back (the foam's hysteresis)
-    msb = 0.0
-    if free0:
-        csb = sb[1] if w[0] > 0.0 else sb[3]
-        push = sb[0] * (phi[0] + sb[2]) + csb * w[0]
-        if phi[0] + sb[2] > 0.0 and push > 0.0:
-            msb = -push
-            f[0] += msb
-            A[0, 0] += h * csb + (h * h * sb[0] if implicit_joints else 0.0)
-            if implicit_joints:
-                f[0] -= h * sb[0] * w[0]
+    for l in range(W):
+        msb[l] = 0.0
+        if free0:
+            b = b0 + l
+            csb = sb[b, 1] if w[0, l] > 0.0 else sb[b, 3]
+            push = sb[b, 0] * (phi[0, l] + sb[b, 2]) + csb * w[0, l]
+            if phi[0, l] + sb[b, 2] > 0.0 and push > 0.0:
+                msb[l] = -push
+                f[0, l] += msb[l]
+                A[0, 0, l] += h * csb + (h * h * sb[b, 0] if implicit_joints else 0.0)
+                if implicit_joints:
+                    f[0, l] -= h * sb[b, 0] * w[0, l]
     # muscles: G_k = dl/dphi_k, tension F pulls: f_k -= F G_k; damping and f_V slope implicit
-    S[0, 0] = 0.0
-    S[0, 1] = 0.0
-    for k in range(1, NB):
-        S[k, 0] = S[k - 1, 0] + RL[k - 1, 0]
-        S[k, 1] = S[k - 1, 1] + RL[k - 1, 1]
+    for l in range(W):
+        wk[0, 9, l] = 0.0
+        wk[0, 10, l] = 0.0
+        tmp[_ECER1, l] = math.exp(cer[l]) - 1.0
+    for k in range(1, NB):                     # S_k: position of body k's proximal pivot
+        for l in range(W):
+            wk[k, 9, l] = wk[k - 1, 9, l] + wk[k - 1, 2, l]
+            wk[k, 10, l] = wk[k - 1, 10, l] + wk[k - 1, 3, l]
     for e in range(body_a.shape[0]):
         a_ = body_a[e]
         b_ = body_b[e]
-        rax, raz = _rot(cs[a_], sn[a_], da[e, 0], da[e, 1])
-        rbx, rbz = _rot(cs[b_], sn[b_], db[e, 0], db[e, 1])
-        dx = S[b_, 0] + rbx - S[a_, 0] - rax
-        dz = S[b_, 1] + rbz - S[a_, 1] - raz
-        ln = math.sqrt(dx * dx + dz * dz)
-        ex = dx / ln
-        ez = dz / ln
-        for k in range(NB):
-            G[k] = 0.0
-        # k = a: RL_a - R d_a ; a < k < b: RL_k ; k = b: R d_b   (dot with e of the perp vector)
-        vx = RL[a_, 0] - rax
-        vz = RL[a_, 1] - raz
-        G[a_] = ex * -vz + ez * vx
-        for k in range(a_ + 1, b_):
-            G[k] = ex * -RL[k, 1] + ez * RL[k, 0]
-        G[b_] = ex * -rbz + ez * rbx
-        ldot = 0.0
-        for k in range(a_, b_ + 1):
-            ldot += G[k] * w[k]
         p0, p1 = NB + 2 * a_, NB + 2 * b_          # the translations of the joints it crosses
-        if tp is not None:
-            for p in range(p0, p1):
-                G[p] = ex * wk[p, 0] + ez * wk[p, 1]
-                ldot += G[p] * w[p]
-        lam = ln / l0[e]
-        rate = ldot / l0[e]                         # strain rate, 1/s
-        fv, dfv = force_velocity(rate / vmax)        # *MAT_MUSCLE: f_V of the strain rate over vmax
-        fl = force_length(lam)
-        fa = fmax[e] * act[e] * fl * fv
-        fp = fmax[e] * passive_elastic(lam, cer, ssm)
-        fd = dmp_area[e] * lam * rate                # LS-DYNA's DMP * lam * strain rate
-        tension = fa + fp + fd
-        out_force[e] = tension
-        out_stretch[e, 0] = lam - 1.0
-        out_stretch[e, 1] = rate
-        # d tension / d ldot
-        cdamp = dmp_area[e] * lam / l0[e] + fmax[e] * act[e] * fl * dfv / (vmax * l0[e])
+        for l in range(W):
+            rax, raz = _rot(wk[a_, 0, l], wk[a_, 1, l], da[e, 0, l], da[e, 1, l])
+            rbx, rbz = _rot(wk[b_, 0, l], wk[b_, 1, l], db[e, 0, l], db[e, 1, l])
+            dx = wk[b_, 9, l] + rbx - wk[a_, 9, l] - rax
+            dz = wk[b_, 10, l] + rbz - wk[a_, 10, l] - raz
+            ln = math.sqrt(dx * dx + dz * dz)
+            ex = dx / ln
+            ez = dz / ln
+            # k = a: RL_a - R d_a ; a < k < b: RL_k ; k = b: R d_b   (dot with e of the perp vector)
+            vx = wk[a_, 2, l] - rax
+            vz = wk[a_, 3, l] - raz
+            wk[a_, 11, l] = ex * -vz + ez * vx
+            tmp[_EX, l] = ex
+            tmp[_EZ, l] = ez
+            tmp[_RBX, l] = rbx
+            tmp[_RBZ, l] = rbz
+            tmp[_LN, l] = ln
+        for k in range(a_ + 1, b_):
+            for l in range(W):
+                wk[k, 11, l] = tmp[_EX, l] * -wk[k, 3, l] + tmp[_EZ, l] * wk[k, 2, l]
+        for l in range(W):
+            wk[b_, 11, l] = tmp[_EX, l] * -tmp[_RBZ, l] + tmp[_EZ, l] * tmp[_RBX, l]
+            tmp[_LDOT, l] = 0.0
         for k in range(a_, b_ + 1):
-            f[k] -= tension * G[k]
-            for l in range(a_, b_ + 1):
-                A[k, l] += h * cdamp * G[k] * G[l]
+            for l in range(W):
+                tmp[_LDOT, l] += wk[k, 11, l] * w[k, l]
         if tp is not None:
             for p in range(p0, p1):
-                f[p] -= tension * G[p]
+                for l in range(W):
+                    wk[p, 11, l] = tmp[_EX, l] * wk[p, 0, l] + tmp[_EZ, l] * wk[p, 1, l]
+                    tmp[_LDOT, l] += wk[p, 11, l] * w[p, l]
+        for l in range(W):                         # (the curves' exponentials in a loop of their own:
+            lam = tmp[_LN, l] / l0[e, l]               # libm's exp is scalar, the rest is SIMD)
+            tmp[_LAM, l] = lam
+            tmp[_RATE, l] = tmp[_LDOT, l] / l0[e, l]     # strain rate, 1/s
+            tmp[_FL, l] = force_length_exponent(lam)
+            tmp[_PE, l] = passive_exponent(lam, cer[l], ssm[l])
+        for l in range(W):
+            tmp[_FL, l] = math.exp(tmp[_FL, l])
+            if passive_uses_exp(tmp[_LAM, l], cer[l]):
+                tmp[_PE, l] = math.exp(tmp[_PE, l])
+        for l in range(W):
+            lam = tmp[_LAM, l]
+            rate = tmp[_RATE, l]
+            fv, dfv = force_velocity(rate / vmax[l])     # *MAT_MUSCLE: f_V of the strain rate over vmax
+            fl = tmp[_FL, l]                             # force_length(lam)
+            fa = fmax[e, l] * act[e, l] * fl * fv
+            fp = fmax[e, l] * passive_elastic_of(lam, cer[l], ssm[l], tmp[_PE, l], tmp[_ECER1, l])
+            fd = dmp_area[e, l] * lam * rate             # LS-DYNA's DMP * lam * strain rate
+            tension = fa + fp + fd
+            out_force[e, l] = tension
+            out_stretch[e, 0, l] = lam - 1.0
+            out_stretch[e, 1, l] = rate
+            # d tension / d ldot
+            cdamp = dmp_area[e, l] * lam / l0[e, l] + fmax[e, l] * act[e, l] * fl * dfv / (vmax[l] * l0[e, l])
+            tmp[_TENSION, l] = tension
+            tmp[_HCDAMP, l] = h * cdamp
+        for k in range(a_, b_ + 1):
+            for l in range(W):
+                f[k, l] -= tmp[_TENSION, l] * wk[k, 11, l]
+            for q in range(a_, b_ + 1):
+                for l in range(W):
+                    A[k, q, l] += tmp[_HCDAMP, l] * wk[k, 11, l] * wk[q, 11, l]
+        if tp is not None:
+            for p in range(p0, p1):
+                for l in range(W):
+                    f[p, l] -= tmp[_TENSION, l] * wk[p, 11, l]
                 for k in range(a_, b_ + 1):
-                    v = h * cdamp * G[p] * G[k]
-                    A[p, k] += v
-                    A[k, p] += v
+                    for l in range(W):
+                        v = tmp[_HCDAMP, l] * wk[p, 11, l] * wk[k, 11, l]
+                        A[p, k, l] += v
+                        A[k, p, l] += v
                 for p2 in range(p0, p1):
-                    A[p, p2] += h * cdamp * G[p] * G[p2]
+                    for l in range(W):
+                        A[p, p2, l] += tmp[_HCDAMP, l] * wk[p, 11, l] * wk[p2, 11, l]
     # head restraint: a plane x = hr[0] in the sled frame, point hr[3:5] on the head (from its
     # proximal pivot, C0–C1), unilateral penalty hr[1] N/m, damping hr[2] N s/m
-    fhr = 0.0
-    if hr_on:
-        k8 = NB - 1
-        rx, rz = _rot(cs[k8], sn[k8], hr[3], hr[4])
-        px = S[k8, 0] + rx
-        pen = hr[0] - px
+    k8 = NB - 1
+    for l in range(W):
+        fhr[l] = 0.0
+        if not hr_on:
+            continue
+        b = b0 + l
+        rx, rz = _rot(wk[k8, 0, l], wk[k8, 1, l], hr[b, 3], hr[b, 4])
+        pen = hr[b, 0] - (wk[k8, 9, l] + rx)
         if pen > 0.0:
             # J_k,x of the point: -RL_k,z for k < 8, -r_z for k = 8
             vxp = 0.0
             for k in range(k8):
-                vxp += -RL[k, 1] * w[k]
-            vxp += -rz * w[k8]
+                vxp += -wk[k, 3, l] * w[k, l]
+            vxp += -rz * w[k8, l]
             if tp is not None:
                 for p in range(NB, NB + nt, 2):
-                    vxp += wk[p, 2]
-            fhr = hr[1] * pen - hr[2] * vxp
-            if fhr < 0.0:
-                fhr = 0.0
+                    vxp += wk[p, 2, l]
+            fh = hr[b, 1] * pen - hr[b, 2] * vxp
+            if fh < 0.0:
+                fh = 0.0
             for k in range(k8):
-                f[k] += fhr * -RL[k, 1]
-            f[k8] += fhr * -rz
+                f[k, l] += fh * -wk[k, 3, l]
+            f[k8, l] += fh * -rz
             if tp is not None:
                 for p in range(NB, NB + nt):
-                    f[p] += fhr * wk[p, 0]
-    return fhr, msb
+                    f[p, l] += fh * wk[p, 0, l]
+            fhr[l] = fh
 
 
-@njit(cache=True, nogil=True)
+def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0,
+             fmax, dmp_area, vmax, cer, ssm, hr_on, hr, free0, implicit_joints, h,
+             A, f, out_force, out_stretch, wk, tp, b):
+    """:func:`assemble_lanes` for one design in the layout of one design (``phi`` (nq,), ``A``
+    (nq, nq), ``L`` (NB-1, 2), ``jp`` (NJ, N_JOINT_PARAMS), ``wk`` (NQ, 12) …; ``tp`` the batch's
+    translational parameters of which design ``b``'s, or None).  ``A``, ``f``, ``out_force``,
+    ``out_stretch`` and ``wk`` are written in place; returns (head-restraint force, seat-back
+    moment).  For checks and the initial balance, not the integrator."""
+    col = lambda x: np.ascontiguousarray(np.asarray(x, dtype=float)[..., None])
+    one = lambda v: np.array([float(v)])
+    nq = len(phi)
+    A3, f2 = np.zeros((nq, nq, 1)), np.zeros((nq, 1))
+    force, stretch, wk3 = np.zeros((len(out_force), 1)), np.zeros((len(out_force), 2, 1)), work_array(1)
+    fhr, msb = np.zeros(1), np.zeros(1)
+    assemble_lanes(col(phi), col(w), col(act), one(ab_x), one(ab_z), one(g), col(L), col(cg), col(m), col(I),
+                   np.asarray(jp, dtype=float)[None], col(neutral), np.asarray(sb, dtype=float)[None],
+                   body_a, body_b, col(da), col(db), col(l0), col(fmax), col(dmp_area), one(vmax), one(cer),
+                   one(ssm), hr_on, np.asarray(hr, dtype=float)[None], free0, implicit_joints, h, A3, f2, force,
+                   stretch, wk3, None if tp is None else np.ascontiguousarray(tp[b:b + 1]), 0, fhr, msb,
+                   np.zeros((N_TEMP, 1)), None)
+    A[...] = A3[..., 0]
+    f[...] = f2[..., 0]
+    out_force[...] = force[..., 0]
+    out_stretch[...] = stretch[..., 0]
+    wk[...] = wk3[..., 0]
+    return fhr[0], msb[0]
+
+
+#: designs integrated together as the lanes of one chunk (SIMD over the design axis)
+CHUNK = 32
+
+
 def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dmp_area, vmax,
               cer, ssm, cc, apf_w, apf_on, mlf_on, ctrl, actp, g, hr_on, hr,
               ab_x, ab_z, phi0_t, w0_t, al0_t, apf_pts, free0, implicit_joints, h, nsteps, every,
-              phi_init, raw, status, tp, b0, b1):
-    """Integrate the designs ``b0 <= b < b1`` of the batch; ``raw[b, sample, :]`` gets the
-    recorded state and ``status[b] = (code, time)`` with code 0 ok, 1 not finite, 2 runaway
-    angle, 3 singular, 4 runaway translation.  ``tp``: None (pins), or per design the
+              phi_init, raw, status, tp, b0, b1, wide):
+    """Integrate the designs ``b0 <= b < b1`` of the batch: with ``wide`` True in chunks of up to
+    :data:`CHUNK` designs advanced together (:func:`integrate_chunk`), with ``wide`` None one by
+    one (the kernel numba compiles for one lane, as fast as scalar code); ``raw[b, sample, :]``
+    gets the recorded state and ``status[b] = (code, time)`` with code 0 ok, 1 not finite, 2
+    runaway angle, 3 singular, 4 runaway translation.  ``tp``: None (pins), or per design the
     translational joints' parameters (B, NJ, N_TRANSLATION_PARAMS), whose 2 NJ coordinates start
-    at 0 with the springs at their rest offsets.  Serial and without the GIL: the caller runs
-    slices of a batch on threads (a serial kernel compiles in about half the time of a ``prange``
-    one)."""
+    at 0 with the springs at their rest offsets.  The compiled chunks run without the GIL: the
+    caller runs slices of a batch on threads.  (A plain function: a compiled one around the
+    chunks would have numba optimise the whole kernel once more, 4 s of the first call.)"""
+    step = CHUNK if wide is not None else 1
+    for c0 in range(b0, b1, step):
+        c1 = min(c0 + step, b1)
+        lanes = lambda x: np.ascontiguousarray(np.moveaxis(x[c0:c1], 0, -1))   # the design axis last
+        integrate_chunk(lanes(L), lanes(cg), lanes(m), lanes(I), jp, lanes(neutral), sb, body_a, body_b, lanes(da),
+                        lanes(db), lanes(l0), lanes(fmax), lanes(dmp_area), lanes(vmax), lanes(cer), lanes(ssm),
+                        lanes(g), cc, apf_w, apf_on, mlf_on, ctrl, actp, hr_on, hr, ab_x, ab_z, phi0_t, w0_t,
+                        al0_t, apf_pts, free0, implicit_joints, h, nsteps, every, phi_init, raw, status, tp,
+                        c0, c1, wide)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def integrate_chunk(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dmp_area, vmax,
+                    cer, ssm, g, cc, apf_w, apf_on, mlf_on, ctrl, actp, hr_on, hr,
+                    ab_x, ab_z, phi0_t, w0_t, al0_t, apf_pts, free0, implicit_joints, h, nsteps, every,
+                    phi_init, raw, status, tp, c0, c1, wide):
+    """The designs ``c0 <= b < c1`` as the lanes of one state.  The body and muscle arrays
+    ``L`` … ``g`` come in :func:`assemble_lanes`' layout (the design axis last, W = c1 - c0
+    lanes); the others are the batch's, read at design ``b``.  A lane that fails keeps being
+    computed (its numbers are not used) and records nothing after its failure, as a design alone
+    would stop; the chunk stops when every lane has."""
+    W = c1 - c0 if wide is not None else 1
     ne = body_a.shape[0]
     nt = 0 if tp is None else 2 * NJ
     nq = NB + nt
-    for b in range(b0, b1):
-        phi = np.zeros(nq)
-        for k in range(NB):                 # (a loop: a slice assignment compiles numba's string helpers)
-            phi[k] = phi_init[b, k]
-        w = np.zeros(nq)
-        phi[0] = phi0_t[b, 0]
-        w[0] = w0_t[b, 0]
-        act = cc[b].copy()
-        neu = cc[b].copy()
-        force = np.zeros(ne)
-        stretch = np.zeros((ne, 2))
-        A = np.zeros((nq, nq))
-        f = np.zeros(nq)
-        wk = np.zeros((NQ, 12))           # work_array(), allocated here once per design
-        en, ea_a, ea_d = activation_decay(h, actp[b, 0], actp[b, 1], actp[b, 2])
-        kp, kd, delay, kpm, kdm = ctrl[b, 0], ctrl[b, 1], ctrl[b, 2], ctrl[b, 3], ctrl[b, 4]
-        shift = delay / h
-        use_apf = False
-        use_mlf = False
+    phi = np.zeros((nq, W))
+    w = np.zeros((nq, W))
+    for l in range(W):
+        for k in range(NB):
+            phi[k, l] = phi_init[c0 + l, k]
+        phi[0, l] = phi0_t[c0 + l, 0]
+        w[0, l] = w0_t[c0 + l, 0]
+    act = np.zeros((ne, W))
+    for e in range(ne):
+        for l in range(W):
+            act[e, l] = cc[c0 + l, e]
+    neu = act.copy()
+    force = np.zeros((ne, W))
+    stretch = np.zeros((ne, 2, W))
+    A = np.zeros((nq, nq, W))
+    f = np.zeros((nq, W))
+    wk = np.zeros((nq, 12, W))           # work_array(W), the rows of the coordinates
+    tmp = np.zeros((N_TEMP, W))
+    abx = np.zeros(W)
+    abz = np.zeros(W)
+    fhr = np.zeros(W)
+    msb = np.zeros(W)
+    a0 = np.zeros(W)
+    acc = np.zeros(W)
+    ok = np.ones(W, dtype=np.bool_)
+    en = np.zeros(W)
+    ea_a = np.zeros(W)
+    ea_d = np.zeros(W)
+    shift = np.zeros(W)
+    use_apf = np.zeros(W, dtype=np.bool_)
+    any_apf = False
+    any_mlf = False
+    for l in range(W):
+        b = c0 + l
+        en[l], ea_a[l], ea_d[l] = activation_decay(h, actp[b, 0], actp[b, 1], actp[b, 2])
+        shift[l] = ctrl[b, 2] / h
         for e in range(ne):
             if apf_on[b, e]:
-                use_apf = True
+                use_apf[l] = True
+                any_apf = True
             if mlf_on[b, e]:
-                use_mlf = True
-        nbuf = nsteps + 1
-        ang_buf = np.zeros(nbuf if use_apf else 1)
-        angr_buf = np.zeros(nbuf if use_apf else 1)
-        len_buf = np.zeros((ne, nbuf) if use_mlf else (ne, 1))
-        lenr_buf = np.zeros((ne, nbuf) if use_mlf else (ne, 1))
-        ang_ref = 0.0
-        code = 0
-        tfail = 0.0
-        for n in range(nsteps + 1):
-            for i in range(nq):
-                for j in range(nq):
-                    A[i, j] = 0.0
-            fhr, msb = assemble(phi, w, act, ab_x[b, n], ab_z[b, n], g[b], L[b], cg[b], m[b], I[b],
-                                jp[b], neutral[b], sb[b], body_a, body_b, da[b], db[b], l0[b],
-                                fmax[b], dmp_area[b], vmax[b], cer[b], ssm[b], hr_on, hr[b], free0,
-                                implicit_joints, h, A, f, force, stretch, wk, tp, b)
-            if free0:
-                ok = _cholesky_solve(A, f, 0, nq)
-            else:
-                a0 = al0_t[b, n]
-                for k in range(1, nq):
-                    f[k] -= A[k, 0] * a0
-                ok = _cholesky_solve(A, f, 1, nq)
-                f[0] = a0
-            if not ok:
-                code = 3
-                tfail = n * h
-                break
+                any_mlf = True
+    nbuf = nsteps + 1
+    first = 0 if free0 else 1                # the first coordinate solved for
+    ang_buf = np.zeros((W, nbuf if any_apf else 1))       # the delayed signals, design by design
+    angr_buf = np.zeros((W, nbuf if any_apf else 1))
+    len_buf = np.zeros((W, ne, nbuf if any_mlf else 1))
+    lenr_buf = np.zeros((W, ne, nbuf if any_mlf else 1))
+    ang_ref = np.zeros(W)
+    code = np.zeros(W, dtype=np.int64)
+    tfail = np.zeros(W)
+    alive = np.ones(W, dtype=np.bool_)
+    n_alive = W
+    for n in range(nsteps + 1):
+        for l in range(W):
+            abx[l] = ab_x[c0 + l, n]
+            abz[l] = ab_z[c0 + l, n]
+        assemble_lanes(phi, w, act, abx, abz, g, L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0,
+                       fmax, dmp_area, vmax, cer, ssm, hr_on, hr, free0, implicit_joints, h, A, f, force, stretch,
+                       wk, tp, c0, fhr, msb, tmp, wide)
+        if not free0:                           # T1 imposed: its acceleration known, the rest solved
+            for l in range(W):
+                a0[l] = al0_t[c0 + l, n]
+            for k in range(1, nq):
+                for l in range(W):
+                    f[k, l] -= A[k, 0, l] * a0[l]
+        _cholesky_solve(A, f, first, nq, ok, wide, acc)
+        if not free0:
+            for l in range(W):
+                f[0, l] = a0[l]
+        # the rest of the step design by design (scalar code: the controller, the activation
+        # filters and the update are cheap beside assemble_lanes, and compile faster this way)
+        last = n == nsteps
+        for l in range(W):
+            if not alive[l]:
+                continue
+            b = c0 + l
+            if not ok[l]:
+                code[l] = 3
+                tfail[l] = n * h
+                alive[l] = False
+                n_alive -= 1
+                continue
             # controller signals at this step (angle of T1 centre -> head CG in the sled frame,
             # + = extension; per-element relative lengthening)
-            if use_apf or use_mlf:
+            if any_apf or any_mlf:
                 # the cosines, sines and rotated vectors of this state, from assemble's scratch
-                c0 = wk[0, 0]
-                s0 = wk[0, 1]
+                c0_ = wk[0, 0, l]
+                s0 = wk[0, 1, l]
                 # position of the head CG and T1 centre relative to body 0's pivot, and rates
                 hx = 0.0
                 hz = 0.0
                 hvx = 0.0
                 hvz = 0.0
                 for k in range(NB - 1):
-                    rx = wk[k, 2]
-                    rz = wk[k, 3]
+                    rx = wk[k, 2, l]
+                    rz = wk[k, 3, l]
                     hx += rx
                     hz += rz
-                    hvx += -rz * w[k]
-                    hvz += rx * w[k]
-                rx = wk[NB - 1, 4]
-                rz = wk[NB - 1, 5]
+                    hvx += -rz * w[k, l]
+                    hvz += rx * w[k, l]
+                rx = wk[NB - 1, 4, l]
+                rz = wk[NB - 1, 5, l]
                 hx += rx
                 hz += rz
-                hvx += -rz * w[NB - 1]
-                hvz += rx * w[NB - 1]
+                hvx += -rz * w[NB - 1, l]
+                hvz += rx * w[NB - 1, l]
                 for p in range(NB, nq, 2):          # the joints' translation rates
-                    hvx += wk[p, 2]
-                    hvz += wk[p, 3]
-                tx, tz = _rot(c0, s0, apf_pts[b, 0], apf_pts[b, 1])
+                    hvx += wk[p, 2, l]
+                    hvz += wk[p, 3, l]
+                tx, tz = _rot(c0_, s0, apf_pts[b, 0], apf_pts[b, 1])
                 dx = hx - tx
                 dz = hz - tz
-                dvx = hvx + tz * w[0]
-                dvz = hvz - tx * w[0]
+                dvx = hvx + tz * w[0, l]
+                dvz = hvz - tx * w[0, l]
                 ang = math.atan2(-dx, dz)
                 angr = (-dvx * dz + dx * dvz) / (dx * dx + dz * dz)
                 if n == 0:
-                    ang_ref = ang
-                if use_apf:
-                    ang_buf[n] = ang - ang_ref
-                    angr_buf[n] = angr
+                    ang_ref[l] = ang
+                if use_apf[l]:
+                    ang_buf[l, n] = ang - ang_ref[l]
+                    angr_buf[l, n] = angr
             u_apf = 0.0
-            if use_apf:
-                u_apf = kp * delayed(ang_buf, n, shift) + kd * delayed(angr_buf, n, shift)
-            if use_mlf:
+            if use_apf[l]:
+                u_apf = ctrl[b, 0] * delayed(ang_buf[l], n, shift[l]) + ctrl[b, 1] * delayed(angr_buf[l], n, shift[l])
+            if any_mlf:
                 for e in range(ne):
-                    len_buf[e, n] = stretch[e, 0]
-                    lenr_buf[e, n] = stretch[e, 1]
+                    len_buf[l, e, n] = stretch[e, 0, l]
+                    lenr_buf[l, e, n] = stretch[e, 1, l]
             if n % every == 0:
                 s = n // every
                 for k in range(NB):
-                    raw[b, s, k] = phi[k]
-                    raw[b, s, 9 + k] = w[k]
-                    raw[b, s, 18 + k] = f[k]
-                raw[b, s, 27] = fhr
-                raw[b, s, 28] = ang_buf[n] if use_apf else 0.0
+                    raw[b, s, k] = phi[k, l]
+                    raw[b, s, 9 + k] = w[k, l]
+                    raw[b, s, 18 + k] = f[k, l]
+                raw[b, s, 27] = fhr[l]
+                raw[b, s, 28] = ang_buf[l, n] if use_apf[l] else 0.0
                 raw[b, s, 29] = u_apf
-                raw[b, s, 30] = msb
+                raw[b, s, 30] = msb[l]
                 for e in range(ne):
-                    raw[b, s, RAW_FIXED + e] = act[e]
-                    raw[b, s, RAW_FIXED + ne + e] = force[e]
+                    raw[b, s, RAW_FIXED + e] = act[e, l]
+                    raw[b, s, RAW_FIXED + ne + e] = force[e, l]
                 for c in range(nt):
-                    raw[b, s, RAW_FIXED + 2 * ne + c] = phi[NB + c]
-                    raw[b, s, RAW_FIXED + 2 * ne + nt + c] = w[NB + c]
-                    raw[b, s, RAW_FIXED + 2 * ne + 2 * nt + c] = f[NB + c]
-            if n == nsteps:
-                break
+                    raw[b, s, RAW_FIXED + 2 * ne + c] = phi[NB + c, l]
+                    raw[b, s, RAW_FIXED + 2 * ne + nt + c] = w[NB + c, l]
+                    raw[b, s, RAW_FIXED + 2 * ne + 2 * nt + c] = f[NB + c, l]
+            if last:
+                continue
             # excitations -> activation (exact filter update over the step)
             for e in range(ne):
                 uc = 0.0
@@ -678,37 +880,41 @@ def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dm
                     if ua > uc:
                         uc = ua
                 if mlf_on[b, e]:
-                    um = kpm * delayed(len_buf[e], n, shift) + kdm * delayed(lenr_buf[e], n, shift)
+                    um = ctrl[b, 3] * delayed(len_buf[l, e], n, shift[l]) + ctrl[b, 4] * delayed(lenr_buf[l, e], n, shift[l])
                     if um > uc:
                         uc = um
                 u = cc[b, e] + uc
                 u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
-                neu[e], act[e] = activation_update(u, neu[e], act[e], h, actp[b, 0], actp[b, 1], actp[b, 2],
-                                                   en, ea_a, ea_d)
+                neu[e, l], act[e, l] = activation_update(u, neu[e, l], act[e, l], h, actp[b, 0], actp[b, 1],
+                                                         actp[b, 2], en[l], ea_a[l], ea_d[l])
             # symplectic Euler
             for k in range(nq):
-                w[k] += h * f[k]
-                phi[k] += h * w[k]
+                w[k, l] += h * f[k, l]
+                phi[k, l] += h * w[k, l]
             if not free0:
-                phi[0] = phi0_t[b, n + 1]
-                w[0] = w0_t[b, n + 1]
+                phi[0, l] = phi0_t[b, n + 1]
+                w[0, l] = w0_t[b, n + 1]
             bad = False
             for k in range(NB):
-                if not (math.isfinite(phi[k]) and math.isfinite(w[k])):
-                    code = 1
+                if not (math.isfinite(phi[k, l]) and math.isfinite(w[k, l])):
+                    code[l] = 1
                     bad = True
-                elif k > 0 and abs(phi[k] - phi[k - 1]) > 1.5:
-                    code = 2
+                elif k > 0 and abs(phi[k, l] - phi[k - 1, l]) > 1.5:
+                    code[l] = 2
                     bad = True
             for k in range(NB, nq):
-                if not math.isfinite(phi[k]) or not math.isfinite(w[k]):
-                    code = 1
+                if not math.isfinite(phi[k, l]) or not math.isfinite(w[k, l]):
+                    code[l] = 1
                     bad = True
-                elif abs(phi[k]) > RUNAWAY_TRANSLATION:
-                    code = 4
+                elif abs(phi[k, l]) > RUNAWAY_TRANSLATION:
+                    code[l] = 4
                     bad = True
             if bad:
-                tfail = (n + 1) * h
-                break
-        status[b, 0] = code
-        status[b, 1] = tfail
+                tfail[l] = (n + 1) * h
+                alive[l] = False
+                n_alive -= 1
+        if last or n_alive == 0:
+            break
+    for l in range(W):
+        status[c0 + l, 0] = code[l]
+        status[c0 + l, 1] = tfail[l]

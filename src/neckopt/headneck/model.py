@@ -297,17 +297,19 @@ def _run_group(items):
 def _integrate(geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, h, nsteps, every,
                phi_init, raw, status, tp, nt):
     """The kernel over the batch: contiguous slices of its designs on ``numba``'s thread count
-    of threads (the kernel releases the GIL), each design integrated as alone."""
+    of threads (the kernel releases the GIL), the designs of a slice advanced together as the
+    lanes of one state (a slice of one design by the one-lane kernel)."""
     args = _kernel_args(geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, h, nsteps, every,
                         phi_init, raw, status) + (tp if nt else None,)
     B = len(geos)
     n = max(1, min(B, int(numba.config.NUMBA_NUM_THREADS)))
+    run = lambda b0, b1: _kernel.integrate(*args, b0, b1, True if b1 - b0 > 1 else None)
     if n == 1:
-        _kernel.integrate(*args, 0, B)
+        run(0, B)
         return
     cuts = np.linspace(0, B, n + 1).astype(int)
     with ThreadPoolExecutor(n) as pool:
-        list(pool.map(lambda ab: _kernel.integrate(*args, int(ab[0]), int(ab[1])), zip(cuts[:-1], cuts[1:])))
+        list(pool.map(lambda ab: run(int(ab[0]), int(ab[1])), zip(cuts[:-1], cuts[1:])))
 
 
 def _kernel_args(geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, h, nsteps, every,

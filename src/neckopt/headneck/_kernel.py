@@ -1,4 +1,4 @@
-"""The integrator of the reduced head-neck model: one compiled loop over the designs of a batch.
+"""The integrator of the reduced head-neck model: the designs of a batch advance together.
 
 State: absolute sagittal angles ``phi[0..8]`` (body 0 carries T1: the torso in the sled set-up,
 T1 itself when T1's motion is imposed; bodies 1..8 are C7 … C1 and the head) and their rates, in
@@ -18,8 +18,14 @@ the base acceleration, the joints, the muscles, the seat-back and the head restr
 Time stepping: semi-implicit (symplectic) Euler, ``w += h a; phi += h w``, with the damping and
 (optionally) the joint stiffness taken linearly implicit, ``(M + h D + h² K) a = f - h K w``.  With
 no damping and ``implicit_joints`` off it is the plain symplectic Euler, whose energy error is
-bounded (check 1 of the spec).  Every design is integrated on its own, so a batch of one gives
-the same numbers as a batch of many, bit for bit.
+bounded (check 1 of the spec).
+
+Batches: up to :data:`CHUNK` designs are the lanes of one state, every array with the design axis
+last, so the loops over lanes compile to SIMD (:func:`assemble_lanes`, :func:`integrate_chunk`).
+Each lane sees one design's operations in the order a design alone sees them, and a design alone
+runs the same code compiled for one lane (``wide`` None), so a batch gives each design its
+numbers alone, bit for bit.  numba leaves calls to libm (``exp``, ``sin``, ``cos``) scalar inside
+the vector loops: PyPI's llvmlite has no vector maths library.
 """
 from __future__ import annotations
 
@@ -335,13 +341,14 @@ def _cholesky_solve(A, b, n0, n, ok, wide, acc):
             b[i, l] = acc[l] / A[i, i, l]
 
 
-def work_array(lanes=None):
-    """The scratch of :func:`assemble` (NQ, 12), or of :func:`assemble_lanes` (NQ, 12, lanes): per body, columns 0–1 cos and sin of
-    its angle, 2–3 its rotated segment vector ``R L``, 4–5 its rotated CG offset ``R c``, 6 the
-    mass above it, 7–8 the centripetal sums, 9–10 its proximal pivot; per translation (rows
-    NB..), columns 0–1 its rotated unit vector ``R n`` or ``R t``, on the shear row 2–3 the joint's
-    ``R (s' n + a' t)``; column 11 a muscle's length gradient over all coordinates."""
-    return np.zeros((NQ, 12) if lanes is None else (NQ, 12, lanes))
+def work_array():
+    """The scratch of :func:`assemble` (NQ, 12; :func:`assemble_lanes` takes it with a lane axis
+    last): per body, columns 0–1 cos and sin of its angle, 2–3 its rotated segment vector ``R L``,
+    4–5 its rotated CG offset ``R c``, 6 the mass above it, 7–8 the centripetal sums, 9–10 its
+    proximal pivot; per translation (rows NB..), columns 0–1 its rotated unit vector ``R n`` or
+    ``R t``, on the shear row 2–3 the joint's ``R (s' n + a' t)``; column 11 a muscle's length
+    gradient over all coordinates."""
+    return np.zeros((NQ, 12))
 
 
 # rows of assemble_lanes' per-lane temporaries
@@ -368,9 +375,9 @@ def assemble_lanes(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, bod
     outputs and of the per-body and per-muscle arrays (``L`` (NB-1, 2, W), ``m`` (NB, W), ``da``
     (ne, 2, W), ``l0`` (ne, W), ``vmax`` (W), …), so the inner loops run over lanes and compile
     to SIMD.  The per-design tables ``jp``, ``sb``, ``hr`` and ``tp`` keep the batch's layout and
-    are read at design ``b0 + l``.  ``wk`` is the scratch of :func:`work_array`; on return it holds
-    the cosines and sines of the angles and the rotated segment vectors (see there), which the
-    integrator reuses; ``tmp`` (N_TEMP, W) holds per-lane temporaries.  ``tp``: None (pins), or
+    are read at design ``b0 + l``.  ``wk`` is the scratch of :func:`work_array` with a lane axis;
+    on return it holds the cosines and sines of the angles and the rotated segment vectors (see
+    there), which the integrator reuses; ``tmp`` (N_TEMP, W) holds per-lane temporaries.  ``tp``: None (pins), or
     the translational joints' parameters (B, NJ, N_TRANSLATION_PARAMS); their 2 NJ coordinates
     follow the angles in ``phi`` and ``w``.  numba compiles the two cases apart (its dead-branch
     pruning of ``tp is None``), so the pins pay neither compile time nor run time for the
@@ -666,7 +673,7 @@ def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, b
     one = lambda v: np.array([float(v)])
     nq = len(phi)
     A3, f2 = np.zeros((nq, nq, 1)), np.zeros((nq, 1))
-    force, stretch, wk3 = np.zeros((len(out_force), 1)), np.zeros((len(out_force), 2, 1)), work_array(1)
+    force, stretch, wk3 = np.zeros((len(out_force), 1)), np.zeros((len(out_force), 2, 1)), np.zeros((NQ, 12, 1))
     fhr, msb = np.zeros(1), np.zeros(1)
     assemble_lanes(col(phi), col(w), col(act), one(ab_x), one(ab_z), one(g), col(L), col(cg), col(m), col(I),
                    np.asarray(jp, dtype=float)[None], col(neutral), np.asarray(sb, dtype=float)[None],
@@ -682,7 +689,9 @@ def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, b
     return fhr[0], msb[0]
 
 
-#: designs integrated together as the lanes of one chunk (SIMD over the design axis)
+#: designs integrated together as the lanes of one chunk (SIMD over the design axis).  A batch of
+#: 64 on one thread took 0.73, 0.64, 0.56 and 0.58 s with chunks of 8, 16, 32 and 64: wider
+#: chunks spread each loop's set-up over more lanes, until the scratch outgrows the caches
 CHUNK = 32
 
 
@@ -740,7 +749,7 @@ def integrate_chunk(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fm
     stretch = np.zeros((ne, 2, W))
     A = np.zeros((nq, nq, W))
     f = np.zeros((nq, W))
-    wk = np.zeros((nq, 12, W))           # work_array(W), the rows of the coordinates
+    wk = np.zeros((nq, 12, W))           # work_array() with a lane axis, rows of the coordinates
     tmp = np.zeros((N_TEMP, W))
     abx = np.zeros(W)
     abz = np.zeros(W)

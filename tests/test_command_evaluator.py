@@ -342,7 +342,10 @@ def without_report(study: Path, tmp_path, **strategy) -> Path:
 @pytest.mark.slow
 @ccx
 def test_calculix_identification_recovers_E_and_alpha_within_2_percent(tmp_path):
-    res = neckopt.run_study(without_report(CAL / "beam-identification.yaml", tmp_path), output=tmp_path / "out")
+    """Five of the shipped study's ten iterations: both within 0.13 % (the whole study, which
+    tools/shipped_summaries.py runs, ends within 0.01 %)."""
+    res = neckopt.run_study(without_report(CAL / "beam-identification.yaml", tmp_path, iterations=5),
+                            output=tmp_path / "out")
     assert abs(res.best.parameters["E"] - 200000.0) / 100000.0 < 0.02
     assert abs(res.best.parameters["alpha"] - 800.0) / 2000.0 < 0.02
 

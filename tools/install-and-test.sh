@@ -25,5 +25,6 @@ fi
 # the head-neck simulator's kernels into numba's cache (about 45 s once per install or kernel edit;
 # otherwise each test worker would compile them again)
 .venv/bin/python -m neckopt.headneck.compile
-# the tests on every core (pytest-xdist): many wait on subprocesses, kills and sleeps
-.venv/bin/python -m pytest -q -p no:cacheprovider -n auto "$@"
+# the tests on every core (pytest-xdist): many wait on subprocesses, kills and sleeps; the 15
+# slowest are listed at the end
+.venv/bin/python -m pytest -q -p no:cacheprovider -n auto --durations=15 "$@"

@@ -181,6 +181,18 @@ def test_a_batch_wider_than_a_chunk_with_failing_designs_gives_each_design_alone
             _assert_same_run(r, a)
 
 
+def test_long_runs_with_muscle_length_feedback_take_narrower_chunks():
+    """MLF's delay buffers hold every muscle's length and rate of every step per lane: a 60 s run
+    at 0.1 ms would take 16 GB in a chunk of 32; chunks narrow to keep them under 256 MB."""
+    ne, steps = 51, lambda seconds: int(round(seconds / 1e-4))
+    assert _kernel.chunk_width(steps(0.3), ne, mlf=True) == _kernel.CHUNK == _kernel.chunk_width(steps(10), ne, False)
+    for seconds in (3.0, 10.0, 60.0):
+        w = _kernel.chunk_width(steps(seconds), ne, mlf=True)
+        assert 1 <= w < _kernel.CHUNK
+        assert w == 1 or w * 8 * (steps(seconds) + 1) * (2 + 2 * ne) <= _kernel.CHUNK_BUFFER_BYTES
+    assert _kernel.chunk_width(steps(60), ne, mlf=True) == 1
+
+
 def test_the_kernels_compile_ahead_with_a_command():
     """``python -m neckopt.headneck.compile`` (run by the install script) fills numba's cache."""
     from neckopt.headneck import compile as ahead

@@ -695,6 +695,19 @@ def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, b
 CHUNK = 32
 
 
+#: bytes a chunk's delay buffers may take: MLF keeps every muscle's length and rate of every step
+#: for each lane (a 60 s run at 0.1 ms: 0.5 GB a design), so long runs take narrower chunks
+CHUNK_BUFFER_BYTES = 2 ** 28
+
+
+def chunk_width(nsteps, n_muscles, mlf):
+    """The designs advanced together: :data:`CHUNK`, fewer when the delay buffers of that many
+    (``nsteps + 1`` samples of the head angle and its rate, and with MLF of every muscle's length
+    and rate) would pass :data:`CHUNK_BUFFER_BYTES`; at least one."""
+    per_lane = 8 * (nsteps + 1) * (2 + (2 * n_muscles if mlf else 0))
+    return int(max(1, min(CHUNK, CHUNK_BUFFER_BYTES // per_lane)))
+
+
 def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dmp_area, vmax,
               cer, ssm, cc, apf_w, apf_on, mlf_on, ctrl, actp, g, hr_on, hr,
               ab_x, ab_z, phi0_t, w0_t, al0_t, apf_pts, free0, implicit_joints, h, nsteps, every,
@@ -708,7 +721,9 @@ def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dm
     at 0 with the springs at their rest offsets.  The compiled chunks run without the GIL: the
     caller runs slices of a batch on threads.  (A plain function: a compiled one around the
     chunks would have numba optimise the whole kernel once more, 4 s of the first call.)"""
-    step = CHUNK if wide is not None else 1
+    step = chunk_width(nsteps, body_a.shape[0], bool(np.any(mlf_on[b0:b1]))) if wide is not None else 1
+    if step == 1:
+        wide = None
     for c0 in range(b0, b1, step):
         c1 = min(c0 + step, b1)
         lanes = lambda x: np.ascontiguousarray(np.moveaxis(x[c0:c1], 0, -1))   # the design axis last

@@ -351,10 +351,20 @@ def work_array():
     return np.zeros((NQ, 12))
 
 
-# rows of assemble_lanes' per-lane temporaries
+# rows of assemble_lanes' per-lane temporaries (the last, exp(CER) - 1, is constant over a run)
 (_CX, _CZ, _SX, _SZ, _EX, _EZ, _RBX, _RBZ, _LN, _LDOT, _TENSION, _HCDAMP, _LAM, _RATE, _FL, _PE,
  _ECER1) = range(17)
 N_TEMP = 17
+
+
+@njit(cache=True)
+def temporaries(cer):
+    """The ``tmp`` of :func:`assemble_lanes` for lanes of passive-curve exponents ``cer``, with
+    the row of the run's constants filled."""
+    tmp = np.zeros((N_TEMP, cer.shape[0]))
+    for l in range(cer.shape[0]):
+        tmp[_ECER1, l] = math.exp(cer[l]) - 1.0
+    return tmp
 
 
 @njit(cache=True)
@@ -377,13 +387,14 @@ def assemble_lanes(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, bod
     to SIMD.  The per-design tables ``jp``, ``sb``, ``hr`` and ``tp`` keep the batch's layout and
     are read at design ``b0 + l``.  ``wk`` is the scratch of :func:`work_array` with a lane axis;
     on return it holds the cosines and sines of the angles and the rotated segment vectors (see
-    there), which the integrator reuses; ``tmp`` (N_TEMP, W) holds per-lane temporaries.  ``tp``: None (pins), or
-    the translational joints' parameters (B, NJ, N_TRANSLATION_PARAMS); their 2 NJ coordinates
-    follow the angles in ``phi`` and ``w``.  numba compiles the two cases apart (its dead-branch
-    pruning of ``tp is None``), so the pins pay neither compile time nor run time for the
-    translations.  Every lane sees the operations of one design in the same order whatever the
-    number of lanes: a chunk of one gives the numbers of a chunk of many, bit for bit.  ``wide``:
-    None for one lane (numba then compiles the lane loops away), True for ``phi.shape[1]``."""
+    there), which the integrator reuses; ``tmp`` (N_TEMP, W) holds per-lane temporaries (made by
+    :func:`temporaries`).  ``tp``: None (pins), or the translational joints' parameters (B, NJ,
+    N_TRANSLATION_PARAMS); their 2 NJ coordinates follow the angles in ``phi`` and ``w``.  numba
+    compiles the two cases apart (its dead-branch pruning of ``tp is None``), so the pins pay
+    neither compile time nor run time for the translations.  Every lane sees the operations of
+    one design in the same order whatever the number of lanes: a chunk of one gives the numbers
+    of a chunk of many, bit for bit.  ``wide``: None for one lane (numba then compiles the lane
+    loops away), True for ``phi.shape[1]``."""
     W = phi.shape[1] if wide is not None else 1
     nt = 0 if tp is None else 2 * NJ
     for k in range(NB):
@@ -546,7 +557,6 @@ def assemble_lanes(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, bod
     for l in range(W):
         wk[0, 9, l] = 0.0
         wk[0, 10, l] = 0.0
-        tmp[_ECER1, l] = math.exp(cer[l]) - 1.0
     for k in range(1, NB):                     # S_k: position of body k's proximal pivot
         for l in range(W):
             wk[k, 9, l] = wk[k - 1, 9, l] + wk[k - 1, 2, l]
@@ -680,7 +690,7 @@ def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, b
                    body_a, body_b, col(da), col(db), col(l0), col(fmax), col(dmp_area), one(vmax), one(cer),
                    one(ssm), hr_on, np.asarray(hr, dtype=float)[None], free0, implicit_joints, h, A3, f2, force,
                    stretch, wk3, None if tp is None else np.ascontiguousarray(tp[b:b + 1]), 0, fhr, msb,
-                   np.zeros((N_TEMP, 1)), None)
+                   temporaries(one(cer)), None)
     A[...] = A3[..., 0]
     f[...] = f2[..., 0]
     out_force[...] = force[..., 0]
@@ -765,7 +775,7 @@ def integrate_chunk(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fm
     A = np.zeros((nq, nq, W))
     f = np.zeros((nq, W))
     wk = np.zeros((nq, 12, W))           # work_array() with a lane axis, rows of the coordinates
-    tmp = np.zeros((N_TEMP, W))
+    tmp = temporaries(cer)
     abx = np.zeros(W)
     abz = np.zeros(W)
     fhr = np.zeros(W)
@@ -904,7 +914,8 @@ def integrate_chunk(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fm
                     if ua > uc:
                         uc = ua
                 if mlf_on[b, e]:
-                    um = ctrl[b, 3] * delayed(len_buf[l, e], n, shift[l]) + ctrl[b, 4] * delayed(lenr_buf[l, e], n, shift[l])
+                    um = (ctrl[b, 3] * delayed(len_buf[l, e], n, shift[l])
+                          + ctrl[b, 4] * delayed(lenr_buf[l, e], n, shift[l]))
                     if um > uc:
                         uc = um
                 u = cc[b, e] + uc

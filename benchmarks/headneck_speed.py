@@ -4,11 +4,13 @@ calls against one batch) and on every core (events per second); then the same wi
 joints (``joints.translation``, 16 more coordinates), side by side in the same run.  Female50, APF +
 PDE + co-contraction, 5.8 km/h sled pulse, step 0.1 ms (3000 steps), designs differing in KP/KD/TND.
 
-    python benchmarks/headneck_speed.py [--empty-cache]
+    python benchmarks/headneck_speed.py [--empty-cache] [--outside-kernel]
 
 ``--empty-cache``: numba's cache in a new temporary folder, so the first calls are the
 compilation a fresh install (or an edited kernel) pays once: the one-design kernel on the first
-call, the batch kernel on the first batch.
+call, the batch kernel on the first batch.  ``--outside-kernel``: also what a design costs
+outside the kernel (settings, pulse, balance, channels, NIC) on one thread, in a batch of 64 and
+alone, with a timer around the kernel's chunks (best of three).
 """
 import os
 import sys
@@ -85,5 +87,37 @@ def main():
           f"on {cores} threads {batch_d:.3f} s ({64 / batch_d:.0f} events/s)")
 
 
+def outside_kernel():
+    """Per design on one thread, (total, in the kernel) in seconds: a batch of 64, one design alone."""
+    from neckopt.headneck import _kernel
+    chunk, inside = _kernel.integrate_chunk, [0.0]
+
+    def timed(*args):
+        t0 = time.perf_counter()
+        chunk(*args)
+        inside[0] += time.perf_counter() - t0
+
+    _kernel.integrate_chunk = timed
+    try:
+        out = []
+        for n, calls in ((64, 1), (1, 64)):
+            best = None
+            for _ in range(3):
+                inside[0] = 0.0
+                t0 = time.perf_counter()
+                for _ in range(calls):
+                    one_thread(lambda: simulate(SETTINGS, designs(n)))
+                total = time.perf_counter() - t0
+                best = (total, inside[0]) if best is None or total < best[0] else best
+            out.append((best[0] / 64, best[1] / 64))
+        return out
+    finally:
+        _kernel.integrate_chunk = chunk
+
+
 if __name__ == "__main__":
     main()
+    if "--outside-kernel" in sys.argv:
+        for label, (total, inside) in zip(("batch of 64", "one alone  "), outside_kernel()):
+            print(f"{label}, one thread, per design: {total * 1000:6.2f} ms, outside the kernel "
+                  f"{(total - inside) * 1000:5.2f} ms")

@@ -21,9 +21,9 @@ def _raw(settings):
     cap = {}
     orig = model.channels
 
-    def spy(s_, geo, t, raw, pulse, jp=None, neutral=None, tp=None):
-        cap.update(raw=raw.copy(), jp=jp, neutral=neutral, t=t, tp=tp)
-        return orig(s_, geo, t, raw, pulse, jp, neutral, tp)
+    def spy(ss, geos, t, raw, pulses, jp=None, neutral=None, tp=None):
+        cap.update(raw=raw[0].copy(), jp=jp[0], neutral=neutral[0], t=t, tp=tp[0])
+        return orig(ss, geos, t, raw, pulses, jp, neutral, tp)
 
     model.channels = spy
     try:
@@ -518,7 +518,7 @@ def test_joint_damping_is_hyoids_ratio_to_the_stiffness_at_neutral():
 
 def _deflection(moment, p):
     # joint_moment(d) = -m(d) for extension, so an applied extension moment m needs joint_moment = -m
-    return model._deflection_for(-moment, p)
+    return _kernel.deflection_for(-moment, p)
 
 
 def test_pulses_match_their_definitions():

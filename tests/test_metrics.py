@@ -56,6 +56,25 @@ def test_cfc_filter_keeps_constants_and_the_ends_of_a_record():
         metrics.cfc_filter(ramp, 1e-2, 600)   # far below the Nyquist requirement
 
 
+def test_cfc_filter_of_several_records_filters_each_as_it_would_alone():
+    """The head-neck model filters every run's accelerations in one call (time the last axis)."""
+    y = np.random.default_rng(0).normal(size=(5, 700)).cumsum(axis=1)
+    out = metrics.cfc_filter(y, 1e-4, 60)
+    assert out.shape == y.shape and all(np.array_equal(r, metrics.cfc_filter(x, 1e-4, 60)) for r, x in zip(out, y))
+
+
+def test_metrics_cora_is_the_function_after_its_module_was_imported_by_name():
+    """Importing ``neckopt.metrics.cora`` binds the submodule to the package's attribute of the
+    same name; ``metrics.cora`` and ``metrics.iso18571`` stay the functions (in a fresh process:
+    here the order of earlier imports decides)."""
+    import subprocess
+    import sys
+    code = ("from neckopt.metrics.cora import CoraReference\nimport neckopt.metrics.iso18571\n"
+            "from neckopt import metrics\nfrom neckopt.metrics import cora\n"
+            "assert callable(metrics.cora) and callable(metrics.iso18571) and callable(cora), metrics.cora")
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
+
+
 # ------------------------------------------------------------------ NIC
 
 

@@ -122,6 +122,22 @@ def joint_moments(d, p):
 
 
 @njit(cache=True)
+def deflection_for(moment, p):
+    """Deflection d (rad) with ``joint_moment(d, p) = moment`` (N m), by bisection on [-1.5, 1.5]
+    (the law is strictly decreasing in d) to an interval under 1e-15 rad."""
+    lo, hi = -1.5, 1.5
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if joint_moment(mid, p)[0] > moment:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo < 1e-15:
+            break
+    return 0.5 * (lo + hi)
+
+
+@njit(cache=True)
 def pin_forces(phi, w, al, base_acc, L, cg, m, body_a, body_b, da, db, force, hr_force, g):
     """Force (N) each joint's pin carries, from the body below on the chain above it, per
     recorded sample, in the lower body's axes: ``shear`` (+ = pushing the upper body anteriorly)
@@ -134,6 +150,8 @@ def pin_forces(phi, w, al, base_acc, L, cg, m, body_a, body_b, da, db, force, hr
     axial = np.zeros((n, NJ))
     px = np.zeros(NB)
     pz = np.zeros(NB)
+    cs = np.zeros(NB)
+    sn = np.zeros(NB)
     R = np.zeros((NJ, 2))
     for t in range(n):
         ax, az = base_acc[t, 0], base_acc[t, 1]
@@ -141,8 +159,10 @@ def pin_forces(phi, w, al, base_acc, L, cg, m, body_a, body_b, da, db, force, hr
         for j in range(NJ):
             R[j, 0] = 0.0
             R[j, 1] = 0.0
+        for k in range(NB):                            # each body's cosine and sine once a sample
+            cs[k], sn[k] = math.cos(phi[t, k]), math.sin(phi[t, k])
         for k in range(NB):
-            c, s = math.cos(phi[t, k]), math.sin(phi[t, k])
+            c, s = cs[k], sn[k]
             px[k], pz[k] = x, z
             rcx, rcz = _rot(c, s, cg[k, 0], cg[k, 1])
             if k > 0:                                  # CG acceleration (+ g z) times the mass
@@ -161,8 +181,8 @@ def pin_forces(phi, w, al, base_acc, L, cg, m, body_a, body_b, da, db, force, hr
             R[j, 0] -= hr_force[t]
         for e in range(body_a.shape[0]):
             a_, b_ = body_a[e], body_b[e]
-            rax, raz = _rot(math.cos(phi[t, a_]), math.sin(phi[t, a_]), da[e, 0], da[e, 1])
-            rbx, rbz = _rot(math.cos(phi[t, b_]), math.sin(phi[t, b_]), db[e, 0], db[e, 1])
+            rax, raz = _rot(cs[a_], sn[a_], da[e, 0], da[e, 1])
+            rbx, rbz = _rot(cs[b_], sn[b_], db[e, 0], db[e, 1])
             ux = px[a_] + rax - px[b_] - rbx
             uz = pz[a_] + raz - pz[b_] - rbz
             f = force[t, e] / math.sqrt(ux * ux + uz * uz)
@@ -170,8 +190,7 @@ def pin_forces(phi, w, al, base_acc, L, cg, m, body_a, body_b, da, db, force, hr
                 R[j, 0] -= f * ux
                 R[j, 1] -= f * uz
         for j in range(NJ):
-            c, s = math.cos(phi[t, j]), math.sin(phi[t, j])
-            lx, lz = _rot(c, s, L[j, 0], L[j, 1])
+            lx, lz = _rot(cs[j], sn[j], L[j, 0], L[j, 1])
             ln = math.sqrt(lx * lx + lz * lz)
             lx /= ln
             lz /= ln

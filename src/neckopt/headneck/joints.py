@@ -208,10 +208,11 @@ if __name__ == "__main__":     # regenerate FITTED
             cols.append(f"{np.interp(np.deg2rad(10.0), d, m):5.1f} N m at 10°, 90 % of {male[i, jf]:4.1f} N m "
                         f"at {np.rad2deg(d[np.argmax(m >= 0.9 * male[i, jf])]):4.1f}°")
         print(f"  {lv}: " + " / ".join(cols) + f"; damping {male[i, _kernel.JC]:.3f} N m s/rad")
-    from .model import _deflection_for, simulate
+    from ._kernel import deflection_for
+    from .model import simulate
     for model_name in ("female50", "male50"):          # what holding the posture against gravity takes
         r = simulate({"model": model_name, "duration": 0.002, "controller": {"type": "none"}})[0]
         jp = parameters(model_name)
-        pre = [np.rad2deg(_deflection_for(r.histories[f"{lv}_moment"][1][0], jp[i])) for i, lv in enumerate(LEVELS)]
+        pre = [np.rad2deg(deflection_for(r.histories[f"{lv}_moment"][1][0], jp[i])) for i, lv in enumerate(LEVELS)]
         print(f"passive {model_name} under gravity, deflection from neutral (deg, + extension): "
               + ", ".join(f"{lv} {d:+.1f}" for lv, d in zip(LEVELS, pre)))

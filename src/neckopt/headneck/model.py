@@ -185,7 +185,7 @@ def _balance(batch, geo_list, jp, sb, tp, nt, free0, gravity, cc_list):
         need = -np.cumsum(f[1:9][::-1])[::-1]          # joint moments M_i = -sum_{k>=i} Q_k
         if gravity == "balanced":
             for j in range(8):
-                neutral[b, j] = -_deflection_for(need[j], jp[b, j])
+                neutral[b, j] = -_kernel.deflection_for(need[j], jp[b, j])
                 if nt:                                  # springs at 0 carrying the load: k (0 - rest) = -Q
                     q_s, q_a = f[9 + 2 * j], f[10 + 2 * j]
                     k_s = tp[b, j, _kernel.TKA] if q_s > 0 else tp[b, j, _kernel.TKP]
@@ -221,20 +221,6 @@ def joint_parameters(s: HeadneckSettings):
     j = s.joints
     return joints.parameters(s.model, float(j.stiffness_scale), float(j.damping_scale),
                              j.failure_moment.as_dict(), float(j.failure_reach))
-
-
-def _deflection_for(moment, p):
-    """Deflection d with joint_moment(d) = moment (the law is strictly decreasing in d)."""
-    lo, hi = -1.5, 1.5
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if _kernel.joint_moment(mid, p)[0] > moment:
-            lo = mid
-        else:
-            hi = mid
-        if hi - lo < 1e-15:
-            break
-    return 0.5 * (lo + hi)
 
 
 def _or(value, default):
@@ -329,7 +315,8 @@ def _kernel_args(geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, 
 
 
 def _collect(items, t_out, raw, status, jp, neutral, tp, every, nout):
-    out = []
+    out = [None] * len(items)
+    done = []
     for b, it in enumerate(items):
         code, tfail = int(status[b, 0]), float(status[b, 1])
         if code:
@@ -337,11 +324,16 @@ def _collect(items, t_out, raw, status, jp, neutral, tp, every, nout):
                    2: "a joint rotated beyond 1.5 rad (runaway angles)",
                    3: "the mass matrix became singular",
                    4: f"a joint translated beyond {1000 * _kernel.RUNAWAY_TRANSLATION:.0f} mm (runaway)"}[code]
-            out.append(("failed", f"diverged at t = {tfail:.4f} s: {why}", {}, {}))
-            continue
-        ch, sc = channels(it.s, it.geo, t_out, raw[b], {k: v[::every][:nout] for k, v in it.pulse.items()},
-                          jp[b], neutral[b], tp[b])
-        out.append(("ok", "", ch, sc))
+            out[b] = ("failed", f"diverged at t = {tfail:.4f} s: {why}", {}, {})
+        else:
+            done.append(b)
+    if done:
+        pick = (lambda x: x) if len(done) == len(items) else (lambda x: x[done])
+        found = channels([items[b].s for b in done], [items[b].geo for b in done], t_out, pick(raw),
+                         [{k: v[::every][:nout] for k, v in items[b].pulse.items()} for b in done],
+                         pick(jp), pick(neutral), pick(tp))
+        for b, (ch, sc) in zip(done, found):
+            out[b] = ("ok", "", ch, sc)
     return out
 
 
@@ -363,62 +355,92 @@ def joint_forces(geo, raw, pulse, g=G):
                               np.ascontiguousarray(raw[:, 27]), float(g))
 
 
-def channels(s: HeadneckSettings, geo, t, raw, pulse, jp=None, neutral=None, tp=None):
-    """Histories (name -> y on ``t``) and scalars of one run from its recorded raw states."""
+def channels(ss, geos, t, raw, pulses, jp=None, neutral=None, tp=None):
+    """Histories (name -> y on ``t``) and scalars of B runs from their recorded raw states, a
+    (histories, scalars) per run: ``ss``, ``geos``, ``pulses`` a list each, ``raw`` (B, n, columns),
+    ``jp`` (B, 8, N_JOINT_PARAMS), ``neutral`` (B, 8), ``tp`` (B, 8, N_TRANSLATION_PARAMS).  The
+    histories are computed for every run in one array operation each (a run's channels cost about
+    as much as its kernel when computed one by one), with each operation's inner layout as it is
+    for one run, so a run's numbers do not depend on the runs beside it."""
     from ..metrics import nic as nic_fn
-    ne = len(geo["l0"])
-    chain = _Chain(geo, raw, np.stack([pulse["ab_x"], pulse["ab_z"]], axis=1).astype(float))
+    from ..metrics.signals import cfc_filter
+    B, n = raw.shape[0], raw.shape[1]
+    ne = len(geos[0]["l0"])
+    stacked = lambda key: np.array([g[key] for g in geos])
+    base = np.array([np.stack([p["ab_x"], p["ab_z"]], axis=1).astype(float) for p in pulses])
+    chain = _Chain({"L": stacked("L"), "l0": geos[0]["l0"]}, raw, base)
     phi, w = chain.phi, chain.w
     c, sn = np.cos(phi), np.sin(phi)
-    head, _, a_head = chain.point(8, geo["cg"][8])
+    cg = stacked("cg")
+    head, _, a_head = chain.point(8, cg[:, 8])
     oc, a_oc = chain.pos[8], chain.acc[8]            # the C0–C1 joint is the head's pivot
-    t1, _, a_t1 = chain.point(0, geo["t1c"])
-    rel = lambda x: x - x[0]
+    t1, _, a_t1 = chain.point(0, stacked("t1c"))
+    rel = lambda x: x - x[..., :1]
     link = oc - t1                                   # the neck link T1 centre -> C0–C1 (Sato 2014)
-    link_angle = np.unwrap(np.arctan2(-link[:, 0], link[:, 1]))
+    link_angle = np.unwrap(np.arctan2(-link[..., 0], link[..., 1]))
     names = ("t1", "c7", "c6", "c5", "c4", "c3", "c2", "c1", "head")
     ch = {
-        "head_cg_x": rel(head[:, 0]), "head_cg_z": rel(head[:, 1]),
-        "head_cg_x_rel_t1": rel(head[:, 0] - t1[:, 0]), "head_cg_z_rel_t1": rel(head[:, 1] - t1[:, 1]),
-        "oc_x_rel_t1": rel(oc[:, 0] - t1[:, 0]), "oc_z_rel_t1": rel(oc[:, 1] - t1[:, 1]),
-        "head_rot_rel_t1": rel(phi[:, 8] - phi[:, 0]),
+        "head_cg_x": rel(head[..., 0]), "head_cg_z": rel(head[..., 1]),
+        "head_cg_x_rel_t1": rel(head[..., 0] - t1[..., 0]), "head_cg_z_rel_t1": rel(head[..., 1] - t1[..., 1]),
+        "oc_x_rel_t1": rel(oc[..., 0] - t1[..., 0]), "oc_z_rel_t1": rel(oc[..., 1] - t1[..., 1]),
+        "head_rot_rel_t1": rel(phi[..., 8] - phi[..., 0]),
         "neck_link_rot_y": rel(link_angle),
-        "head_rot_rel_link": rel(phi[:, 8] - link_angle),
-        "link_rot_rel_t1": rel(link_angle - phi[:, 0]),
-        "t1_x": rel(t1[:, 0]), "t1_z": rel(t1[:, 1]),
-        "head_cg_ax": a_head[:, 0],
-        "head_cg_ax_local": a_head[:, 0] * c[:, 8] + a_head[:, 1] * sn[:, 8],
-        "oc_ax": a_oc[:, 0], "t1_ax": a_t1[:, 0], "sled_ax": pulse["sled_ax"],
-        "hr_force": raw[:, 27], "apf_angle": raw[:, 28], "apf_u": raw[:, 29], "seatback_moment": raw[:, 30],
+        "head_rot_rel_link": rel(phi[..., 8] - link_angle),
+        "link_rot_rel_t1": rel(link_angle - phi[..., 0]),
+        "t1_x": rel(t1[..., 0]), "t1_z": rel(t1[..., 1]),
+        "head_cg_ax": a_head[..., 0],
+        "head_cg_ax_local": a_head[..., 0] * c[..., 8] + a_head[..., 1] * sn[..., 8],
+        "oc_ax": a_oc[..., 0], "t1_ax": a_t1[..., 0], "sled_ax": np.array([p["sled_ax"] for p in pulses]),
+        "hr_force": raw[..., 27], "apf_angle": raw[..., 28], "apf_u": raw[..., 29], "seatback_moment": raw[..., 30],
     }
     for k, nm in enumerate(names):
-        ch[f"{nm}_rot_y"] = rel(phi[:, k])
-        ch[f"{nm}_rot_vel_y"] = w[:, k]
+        ch[f"{nm}_rot_y"] = rel(phi[..., k])
+        ch[f"{nm}_rot_vel_y"] = w[..., k]
         if 0 < k < 8:                                  # the vertebrae C7 … C1
-            ch[f"{nm}_rot_rel_t1"] = rel(phi[:, k] - phi[:, 0])
+            ch[f"{nm}_rot_rel_t1"] = rel(phi[..., k] - phi[..., 0])
     for j, nm in enumerate(joints.LEVELS):
-        ch[nm] = rel(phi[:, j + 1] - phi[:, j])
-    failure_ratio = 0.0
+        ch[nm] = rel(phi[..., j + 1] - phi[..., j])
+    failure_ratio = [0.0] * B
     if jp is not None:
         for j, nm in enumerate(joints.LEVELS):
-            d = phi[:, j + 1] - phi[:, j] - neutral[j]
-            spring = _kernel.joint_moments(np.ascontiguousarray(d), jp[j])
-            ch[f"{nm}_moment"] = spring - jp[j, _kernel.JC] * (w[:, j + 1] - w[:, j])
-            limit = np.where(d >= 0.0, jp[j, _kernel.JLE], jp[j, _kernel.JLF])
-            failure_ratio = max(failure_ratio, float(np.max(np.abs(spring) / limit)))
-    trans = _translations(geo, raw)
+            d = phi[..., j + 1] - phi[..., j] - neutral[:, j, None]
+            spring = np.array([_kernel.joint_moments(np.ascontiguousarray(d[b]), jp[b, j]) for b in range(B)])
+            ch[f"{nm}_moment"] = spring - jp[:, j, _kernel.JC, None] * (w[..., j + 1] - w[..., j])
+            limit = np.where(d >= 0.0, jp[:, j, _kernel.JLE, None], jp[:, j, _kernel.JLF, None])
+            ratio = np.max(np.abs(spring) / limit, axis=-1)
+            failure_ratio = [max(r, float(x)) for r, x in zip(failure_ratio, ratio)]
+    trans = _translations(geos[0], raw)
     if trans is None:                                  # pins: the force from Newton's law
-        shear, axial = joint_forces(geo, raw, pulse, G if s.gravity != "off" else 0.0)
-        moved = np.zeros((len(t), 16))
+        forces = [joint_forces(geos[b], raw[b], pulses[b], G if ss[b].gravity != "off" else 0.0) for b in range(B)]
+        moved = np.zeros((B, n, 16))
     else:                                              # discs: the springs' and dampers' force
-        shear, axial, _ = translational_forces(trans, translation_parameters(s) if tp is None else tp)
+        forces = [translational_forces([x[b] for x in trans], translation_parameters(ss[b]) if tp is None else tp[b])
+                  for b in range(B)]
         moved = trans[0]
+    shear, axial = np.array([f[0] for f in forces]), np.array([f[1] for f in forces])
     for j, nm in enumerate(joints.LEVELS):
-        ch[f"{nm}_shear_force"], ch[f"{nm}_axial_force"] = shear[:, j], axial[:, j]
-        ch[f"{nm}_shear"], ch[f"{nm}_axial"] = rel(moved[:, 2 * j]), rel(moved[:, 2 * j + 1])
-    for e, el in enumerate(geo["anatomy"].elements):
-        ch[f"act_{el.name}"] = raw[:, _kernel.RAW_FIXED + e]
-        ch[f"force_{el.name}"] = raw[:, _kernel.RAW_FIXED + ne + e]
+        ch[f"{nm}_shear_force"], ch[f"{nm}_axial_force"] = shear[..., j], axial[..., j]
+        ch[f"{nm}_shear"], ch[f"{nm}_axial"] = rel(moved[..., 2 * j]), rel(moved[..., 2 * j + 1])
+    for e, el in enumerate(geos[0]["anatomy"].elements):
+        ch[f"act_{el.name}"] = raw[..., _kernel.RAW_FIXED + e]
+        ch[f"force_{el.name}"] = raw[..., _kernel.RAW_FIXED + ne + e]
+    filtered = None
+    if n > 1:                                          # NIC's CFC 60 of both accelerations, every run at once
+        dt = float(np.median(np.diff(t)))
+        filtered = cfc_filter(ch["head_cg_ax"], dt, 60), cfc_filter(ch["t1_ax"], dt, 60)
+    out = []
+    for b in range(B):
+        chb = {k: v[b] for k, v in ch.items()}
+        out.append(_scalars(ss[b], geos[b], t, raw[b], chb, w[b], shear[b], failure_ratio[b] if jp is not None else None,
+                            None if filtered is None else (filtered[0][b], filtered[1][b]), nic_fn))
+    return out
+
+
+def _scalars(s, geo, t, raw, ch, w, shear, failure_ratio, filtered, nic_fn):
+    """One run's NIC history and scalars from its channels (``filtered``: its CFC 60 head and T1
+    accelerations, or None to filter here); returns (histories, scalars)."""
+    ne = len(geo["l0"])
+    names = ("t1", "c7", "c6", "c5", "c4", "c3", "c2", "c1", "head")
     contact = np.flatnonzero(raw[:, 27] > 0)
     duration = float(t[-1])
     hr_start = float(t[contact[0]]) if len(contact) else duration
@@ -427,8 +449,8 @@ def channels(s: HeadneckSettings, geo, t, raw, pulse, jp=None, neutral=None, tp=
     if len(contact):
         gaps = np.flatnonzero(np.diff(contact) > 1)     # where the first contact's samples end
         first_end = float(t[contact[gaps[0]]]) if len(gaps) else hr_end
-    nic_hist, nic_max = nic_fn(t, ch["head_cg_ax"], ch["t1_ax"],
-                               t_end=hr_end if len(contact) else None)
+    a_head, a_t1, cfc = (ch["head_cg_ax"], ch["t1_ax"], 60) if filtered is None else (*filtered, None)
+    nic_hist, nic_max = nic_fn(t, a_head, a_t1, t_end=hr_end if len(contact) else None, cfc=cfc)
     ch["nic"] = nic_hist
     i, k = int(np.argmin(ch["head_cg_x_rel_t1"])), int(np.argmin(ch["oc_x_rel_t1"]))
     head_link, link_t1 = float(ch["head_rot_rel_link"][k]), float(ch["link_rot_rel_t1"][k])
@@ -437,7 +459,7 @@ def channels(s: HeadneckSettings, geo, t, raw, pulse, jp=None, neutral=None, tp=
           "oc_retraction_time": float(t[k]), "head_rot_rel_link_at_oc_retraction": head_link,
           "link_rot_rel_t1_at_oc_retraction": link_t1, "s_shape_margin": min(-head_link, link_t1)}
     sc["joint_shear_force_max"] = float(np.abs(shear).max())
-    if jp is not None:
+    if failure_ratio is not None:
         sc["joint_moment_failure_ratio"] = failure_ratio
     sc.update(_activation_levels(geo["anatomy"].elements, t, raw[:, _kernel.RAW_FIXED:_kernel.RAW_FIXED + ne]))
     late = t > LATE_OSCILLATION_FROM
@@ -464,17 +486,21 @@ def _activation_levels(elements, t, act):
 
 
 def _translations(geo, raw):
-    """(translations, rates, accelerations), each (n, 16) with the shear and axial coordinate of
-    every joint, from a run's raw record; None when its joints are pins."""
+    """(translations, rates, accelerations), each (..., n, 16) with the shear and axial coordinate
+    of every joint, from a run's raw record (..., n, columns); None when its joints are pins."""
     start = _kernel.RAW_FIXED + 2 * len(geo["l0"])
-    nt = (raw.shape[1] - start) // 3
+    nt = (raw.shape[-1] - start) // 3
     if nt == 0:
         return None
-    return raw[:, start:start + nt], raw[:, start + nt:start + 2 * nt], raw[:, start + 2 * nt:start + 3 * nt]
+    return raw[..., start:start + nt], raw[..., start + nt:start + 2 * nt], raw[..., start + 2 * nt:start + 3 * nt]
 
 
 def _segment_axes(L):
-    """Unit vectors (t along the segment, n anterior) of a body-frame segment vector."""
+    """Unit vectors (t along the segment, n anterior) of a body-frame segment vector, or of each
+    of a stack of them (B, 2)."""
+    if L.ndim > 1:
+        axes = [_segment_axes(v) for v in L]
+        return np.array([a for a, _ in axes]), np.array([b for _, b in axes])
     t = L / np.linalg.norm(L)
     return t, np.array([t[1], -t[0]])
 
@@ -482,15 +508,19 @@ def _segment_axes(L):
 class _Chain:
     """Positions (from body 0's pivot, sled frame), velocities and inertial accelerations of the
     chain's pivots for every recorded sample; ``point`` adds a point fixed on a body.  With
-    translational joints each segment vector is ``L_k + s n_k + a t_k`` and moves with them."""
+    translational joints each segment vector is ``L_k + s n_k + a t_k`` and moves with them.
+    ``raw`` is one run's record (n, columns), or B runs' (B, n, columns) with ``geo["L"]``
+    (B, 9, 2) and ``base_acc`` (B, n, 2)."""
 
     def __init__(self, geo, raw, base_acc=None):
-        self.phi, self.w, self.al = raw[:, 0:9], raw[:, 9:18], raw[:, 18:27]
+        self.phi, self.w, self.al = raw[..., 0:9], raw[..., 9:18], raw[..., 18:27]
         self._c, self._s = np.cos(self.phi), np.sin(self.phi)
-        n = len(raw)
-        pos, vel = np.zeros((n, 2)), np.zeros((n, 2))
-        acc = np.zeros((n, 2)) if base_acc is None else base_acc
+        self._runs = raw.ndim - 2                      # 0 for one run, 1 for a stack of runs
+        shape = raw.shape[:-1] + (2,)
+        pos, vel = np.zeros(shape), np.zeros(shape)
+        acc = np.zeros(shape) if base_acc is None else base_acc
         trans = _translations(geo, raw)
+        L = np.asarray(geo["L"])
         self.pos, self.vel, self.acc = [], [], []
         for k in range(9):
             self.pos.append(pos)
@@ -498,27 +528,30 @@ class _Chain:
             self.acc.append(acc)
             if k < 8:
                 if trans is None:
-                    rl = self.rot(geo["L"][k], k)
+                    rl = self.rot(L[..., k, :], k)
                     v, a_t, a_n = self._moving(rl, k)
                 else:
-                    (q, qd, qdd), (t, nn) = trans, _segment_axes(geo["L"][k])
-                    along = lambda x: x[:, [2 * k]] * nn + x[:, [2 * k + 1]] * t
-                    rl = self.rot(geo["L"][k] + along(q), k)
+                    (q, qd, qdd), (t, nn) = trans, _segment_axes(L[..., k, :])
+                    t, nn = t[..., None, :], nn[..., None, :]          # against every sample
+                    along = lambda x: x[..., [2 * k]] * nn + x[..., [2 * k + 1]] * t
+                    rl = self.rot(L[..., k, None, :] + along(q), k)
                     rd, rdd = self.rot(along(qd), k), self.rot(along(qdd), k)
                     v, a_t, a_n = self._moving(rl, k)
                     v = v + rd
-                    a_n = a_n + 2.0 * self.w[:, [k]] * np.stack([-rd[:, 1], rd[:, 0]], axis=1) + rdd
+                    a_n = a_n + 2.0 * self.w[..., [k]] * np.stack([-rd[..., 1], rd[..., 0]], axis=-1) + rdd
                 pos, vel, acc = pos + rl, vel + v, acc + a_t + a_n
 
     def rot(self, v, k):
-        """R(phi_k) v for every sample (v one vector, or one per sample)."""
-        c, s = self._c[:, k], self._s[:, k]
-        return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], axis=1)
+        """R(phi_k) v for every sample (v one vector per run, or one per sample)."""
+        c, s = self._c[..., k], self._s[..., k]
+        if v.ndim == self._runs + 1 and self._runs:    # one vector per run: against every sample
+            v = v[:, None, :]
+        return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], axis=-1)
 
     def _moving(self, r, k):
         """Velocity and the two acceleration parts of a body-fixed vector r of body k."""
-        perp = np.stack([-r[:, 1], r[:, 0]], axis=1)
-        return perp * self.w[:, [k]], perp * self.al[:, [k]], -r * self.w[:, [k]] ** 2
+        perp = np.stack([-r[..., 1], r[..., 0]], axis=-1)
+        return perp * self.w[..., [k]], perp * self.al[..., [k]], -r * self.w[..., [k]] ** 2
 
     def point(self, k, d):
         r = self.rot(d, k)

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from . import joints, model, validation
+from . import _kernel, joints, model, validation
 
 PASS_INSIDE = 0.70          # the spec's check 7: at least 70 % of 0–140 ms inside each corridor
 
@@ -22,7 +22,7 @@ PASS_INSIDE = 0.70          # the spec's check 7: at least 70 % of 0–140 ms in
 def _rotation_deg(level, moment, direction, jp):
     p = jp[joints.LEVELS.index(level)]
     applied = moment if direction == "flexion" else -moment      # joint_moment: + = extension on the upper body
-    return abs(math.degrees(model._deflection_for(applied, p)))
+    return abs(math.degrees(_kernel.deflection_for(applied, p)))
 
 
 def segment_rows():

@@ -5,6 +5,8 @@ on first use (``neckopt check`` need not load numba or scipy.integrate)."""
 from __future__ import annotations
 
 import importlib
+import sys
+import types
 
 _WHERE = {
     "cora": "cora", "area_between": "curves", "curve_mse": "curves", "dtw": "curves", "frechet": "curves",
@@ -21,5 +23,17 @@ def __getattr__(name):
         return value
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
+
+class _Package(types.ModuleType):
+    def __setattr__(self, name, value):
+        """The import system binds a submodule to this package's attribute of its name when it
+        loads it; ``cora`` and ``iso18571`` are also their functions' names, which keep it (else
+        ``metrics.cora`` would be the module after ``from neckopt.metrics.cora import ...``)."""
+        if isinstance(value, types.ModuleType) and _WHERE.get(name) == name:
+            value = getattr(value, name)
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
 
 __all__ = sorted(_WHERE)

@@ -41,7 +41,8 @@ def cfc_filter(y, dt: float, cfc: float = 60, *, constant: float | str = J211_CO
     backward.  ``constant`` is 2.0775 (J211) or ``"iso"`` (ISO 6487, 25/12).  The record is
     extended at both ends (``odd``: point-reflected about the end value, as scipy's filtfilt;
     ``constant``: the end value held) and the filter starts in its steady state, so a constant
-    stays constant and the ends are not pulled towards zero."""
+    stays constant and the ends are not pulled towards zero.  ``y`` may hold several records
+    (the last axis is time), each filtered as it would be alone."""
     from scipy.signal import filtfilt
     if constant == "iso":
         constant = ISO6487_CONSTANT
@@ -49,7 +50,7 @@ def cfc_filter(y, dt: float, cfc: float = 60, *, constant: float | str = J211_CO
         raise ValueError(f"CFC {cfc} needs a sampling rate above {2 * cfc * constant:.0f} Hz (got {1 / dt:.0f} Hz)")
     a0, a1, a2, b1, b2 = cfc_coefficients(dt, cfc, float(constant))
     y = np.asarray(y, float)
-    padlen = min(len(y) - 1, max(3 * 3, int(round(0.01 / dt))))    # 10 ms of extension (pyavia's advice)
+    padlen = min(y.shape[-1] - 1, max(3 * 3, int(round(0.01 / dt))))    # 10 ms of extension (pyavia's advice)
     return filtfilt([a0, a1, a2], [1.0, -b1, -b2], y, padtype=padding, padlen=padlen)
 
 

@@ -362,7 +362,6 @@ def channels(ss, geos, t, raw, pulses, jp=None, neutral=None, tp=None):
     histories are computed for every run in one array operation each (a run's channels cost about
     as much as its kernel when computed one by one), with each operation's inner layout as it is
     for one run, so a run's numbers do not depend on the runs beside it."""
-    from ..metrics import nic as nic_fn
     from ..metrics.signals import cfc_filter
     B, n = raw.shape[0], raw.shape[1]
     ne = len(geos[0]["l0"])
@@ -378,7 +377,6 @@ def channels(ss, geos, t, raw, pulses, jp=None, neutral=None, tp=None):
     rel = lambda x: x - x[..., :1]
     link = oc - t1                                   # the neck link T1 centre -> C0–C1 (Sato 2014)
     link_angle = np.unwrap(np.arctan2(-link[..., 0], link[..., 1]))
-    names = ("t1", "c7", "c6", "c5", "c4", "c3", "c2", "c1", "head")
     ch = {
         "head_cg_x": rel(head[..., 0]), "head_cg_z": rel(head[..., 1]),
         "head_cg_x_rel_t1": rel(head[..., 0] - t1[..., 0]), "head_cg_z_rel_t1": rel(head[..., 1] - t1[..., 1]),
@@ -393,7 +391,7 @@ def channels(ss, geos, t, raw, pulses, jp=None, neutral=None, tp=None):
         "oc_ax": a_oc[..., 0], "t1_ax": a_t1[..., 0], "sled_ax": np.array([p["sled_ax"] for p in pulses]),
         "hr_force": raw[..., 27], "apf_angle": raw[..., 28], "apf_u": raw[..., 29], "seatback_moment": raw[..., 30],
     }
-    for k, nm in enumerate(names):
+    for k, nm in enumerate(anatomy.BODIES):
         ch[f"{nm}_rot_y"] = rel(phi[..., k])
         ch[f"{nm}_rot_vel_y"] = w[..., k]
         if 0 < k < 8:                                  # the vertebrae C7 … C1
@@ -432,15 +430,15 @@ def channels(ss, geos, t, raw, pulses, jp=None, neutral=None, tp=None):
     for b in range(B):
         chb = {k: v[b] for k, v in ch.items()}
         out.append(_scalars(ss[b], geos[b], t, raw[b], chb, w[b], shear[b], failure_ratio[b] if jp is not None else None,
-                            None if filtered is None else (filtered[0][b], filtered[1][b]), nic_fn))
+                            None if filtered is None else (filtered[0][b], filtered[1][b])))
     return out
 
 
-def _scalars(s, geo, t, raw, ch, w, shear, failure_ratio, filtered, nic_fn):
+def _scalars(s, geo, t, raw, ch, w, shear, failure_ratio, filtered):
     """One run's NIC history and scalars from its channels (``filtered``: its CFC 60 head and T1
     accelerations, or None to filter here); returns (histories, scalars)."""
+    from ..metrics import nic as nic_fn
     ne = len(geo["l0"])
-    names = ("t1", "c7", "c6", "c5", "c4", "c3", "c2", "c1", "head")
     contact = np.flatnonzero(raw[:, 27] > 0)
     duration = float(t[-1])
     hr_start = float(t[contact[0]]) if len(contact) else duration
@@ -463,7 +461,7 @@ def _scalars(s, geo, t, raw, ch, w, shear, failure_ratio, filtered, nic_fn):
         sc["joint_moment_failure_ratio"] = failure_ratio
     sc.update(_activation_levels(geo["anatomy"].elements, t, raw[:, _kernel.RAW_FIXED:_kernel.RAW_FIXED + ne]))
     late = t > LATE_OSCILLATION_FROM
-    v = np.concatenate([w[late, names.index(b)] for b in ("c4", "c5", "c6", "c7")])
+    v = np.concatenate([w[late, anatomy.BODIES.index(b)] for b in ("c4", "c5", "c6", "c7")])
     sc["c4_c7_rot_vel_rms_late"] = float(np.sqrt(np.mean(v ** 2))) if v.size else float("nan")
     if s.head_restraint is not None:
         sc["hr_contact_start"], sc["hr_contact_end"] = hr_start, hr_end

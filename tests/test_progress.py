@@ -36,3 +36,35 @@ def test_a_batch_job_shows_life_while_runs_are_in_flight():
     finally:
         beat.stop()
     assert 2 <= len(lines) <= 4 and lines[0].startswith("still running: 0 runs (0 failed)")
+
+
+def test_views_are_rewritten_as_iterations_end_at_most_a_tenth_of_the_time(monkeypatch):
+    """Rewriting runs.csv, iterations.csv and summary.json reads every run: after the first
+    iteration, then once ``VIEWS_COST_RATIO`` times their last writing time has passed.  With a
+    write of 0.1 s and iterations 0.2 s apart, about one iteration in six writes them; with
+    iterations 2 s apart (runs of an FE solver), every one; each event carries the summary."""
+    from types import SimpleNamespace
+
+    from neckopt import api
+    from neckopt.results import Views
+    clock, written = [0.0], []
+
+    def write_views(out, store, study):
+        written.append(clock[0])
+        clock[0] += 0.1
+        return Views({"written": len(written)}, None, None)
+
+    monkeypatch.setattr(api, "write_views", write_views)
+    study = SimpleNamespace(spec=SimpleNamespace(analysis=SimpleNamespace(report=False)))
+    for gap, expected in ((0.2, range(5, 8)), (2.0, range(30, 31))):
+        written.clear()
+        events = []
+        handler = api._with_views(events.append, None, None, study, clock=lambda: clock[0])
+        for _ in range(30):
+            clock[0] += gap
+            handler({"event": "iteration_done"})
+        assert len(written) in expected, (gap, len(written))
+        summaries = [e["summary"]["written"] for e in events]
+        assert summaries == sorted(summaries) and summaries[0] == 1 and summaries[-1] == len(written)
+        assert summaries[:2] == ([1, 1] if gap < 1 else [1, 2])
+        assert all(b - a >= api.VIEWS_COST_RATIO * 0.1 for a, b in zip(written, written[1:]))

@@ -222,6 +222,7 @@ def _report_tables(ctx, runs) -> dict:
 
 
 LIGHT_REPORT_INTERVAL_S = 10.0   # at most one partial report per this much wall time, after the first
+VIEWS_COST_RATIO = 10.0          # the views rewritten during a study at most a tenth of its wall time
 
 
 def _light_report(out, study, views):
@@ -282,16 +283,26 @@ def _logged(log, progress):
     return handler
 
 
-def _with_views(progress, out, store, study):
+def _with_views(progress, out, store, study, clock=time.monotonic):
+    """The progress handler that rewrites the views (and the partial report) as iterations end:
+    after the first, then after any ending ``VIEWS_COST_RATIO`` times their last writing time or
+    more after it ended.  Rewriting every view reads every run, so in a study of many quick
+    rounds (2048 runs in 64 rounds) writing them after each round took a fifth of its time; with
+    runs of minutes they are written after every iteration.  The store holds every run as it
+    ends, and the views are written at the end (or failure, or interruption) of the study."""
     last = None        # monotonic time of the last partial report
+    views, due = None, 0.0
 
     def handler(event):
-        nonlocal last
+        nonlocal last, views, due
         if event.get("event") == "iteration_done":
-            views = write_views(out, store, study)
-            if study.spec.analysis.report and (last is None or time.monotonic() - last >= LIGHT_REPORT_INTERVAL_S):
-                _light_report(out, study, views)
-                last = time.monotonic()
+            if views is None or clock() >= due:
+                t0 = clock()
+                views = write_views(out, store, study)
+                due = clock() + VIEWS_COST_RATIO * (clock() - t0)
+                if study.spec.analysis.report and (last is None or clock() - last >= LIGHT_REPORT_INTERVAL_S):
+                    _light_report(out, study, views)
+                    last = clock()
             event = {**event, "summary": views.summary}
         if progress is not None:
             progress(event)

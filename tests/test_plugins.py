@@ -111,14 +111,22 @@ def _dummy(model, **given):
 
 
 @pytest.mark.parametrize("kind", READERS.names())
-def test_every_reader_reports_a_missing_or_garbage_file_as_a_reader_error(kind, tmp_path):
+def test_every_reader_reports_a_missing_or_garbage_file_as_a_reader_error(kind, tmp_path, monkeypatch):
+    """... and nothing else: no traceback on stderr when what a reader half-built is collected
+    (lasso's binout reader printed one for a damaged file)."""
+    import gc
+    import sys
     reader = READERS.get(kind)
     opts = _dummy(reader.Options, reader=kind, file="out.dat")
     with pytest.raises(ReaderError, match="."):
         reader.read(opts, tmp_path)
     (tmp_path / "out.dat").write_bytes(b"\x00\xffnot a result file\n" * 5)
+    unraisable = []
+    monkeypatch.setattr(sys, "unraisablehook", unraisable.append)
     with pytest.raises(ReaderError, match="."):
         reader.read(opts, tmp_path)
+    gc.collect()
+    assert not unraisable, [(u.exc_type, u.object) for u in unraisable]
 
 
 # ---------------------------------------------------------------------------- executors

@@ -228,9 +228,13 @@ def binout(pattern, category: str, variable: str, id: int | None = None):
     """LS-DYNA binout through lasso-python (optional: ``pip install --no-deps lasso-python``
     plus h5py, rich, psutil; see the README)."""
     try:
-        from lasso.dyna import Binout
+        from lasso.dyna import Binout, lsda_py3
     except ImportError as exc:
         raise ReaderError(f"the binout reader needs lasso-python ({exc})") from None
+    if not hasattr(lsda_py3.Lsda, "fw"):
+        # a damaged file stops Lsda.__init__ before it sets ``fw``; its __del__ then printed a
+        # traceback ("Exception ignored in ...") when collected.  With None it closes the files quietly.
+        lsda_py3.Lsda.fw = None
     files = glob.glob(str(pattern))
     if not files:
         raise ReaderError(f"{Path(pattern).name}: no such file")

@@ -4,6 +4,7 @@ mid-iteration still has a report that says it is partial."""
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -54,6 +55,19 @@ def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp
     monkeypatch.setattr(Figure, "savefig", checked)
     rebuild_report(out)
     assert len(saved) >= 15 and not any(overlaps.values()), {k: v for k, v in overlaps.items() if v}
+
+
+def test_objective_profiles_without_a_best_run_draw_no_empty_legend(tmp_path):
+    """A study whose runs all failed has no best run and no interval: its profile plot is drawn
+    without matplotlib's "No artists with labels found" warning."""
+    import warnings
+
+    from neckopt.report.plots import objective_profiles
+    profiles = pd.DataFrame({"parameter": ["k", "k", "c"], "bin_lower": [0.0, 0.5, 0.0],
+                             "bin_upper": [0.5, 1.0, 1.0], "best_objective": [2.0, 1.0, 1.5]})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert Path(objective_profiles(profiles, None, None, tmp_path / "profiles")).stat().st_size > 1000
 
 
 def test_crowded_tick_labels_are_rotated_then_thinned_until_none_overlaps(tmp_path):

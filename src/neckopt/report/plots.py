@@ -365,7 +365,8 @@ def objective_profiles(profiles, best, intervals, path_stem, units=None):
         ax.set_xlabel(f"{n} ({units[n]})" if units.get(n) else n)
         ax.set_ylabel("lowest objective in the bin (-)")
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=7)
+    if axes[0].get_legend_handles_labels()[0]:         # no best run and no interval: nothing to name
+        axes[0].legend(fontsize=7)
     return _save(fig, path_stem)
 
 

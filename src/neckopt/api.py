@@ -299,7 +299,8 @@ def _with_views(progress, out, store, study, clock=time.monotonic):
             if views is None or clock() >= due:
                 t0 = clock()
                 views = write_views(out, store, study)
-                due = clock() + VIEWS_COST_RATIO * (clock() - t0)
+                t1 = clock()
+                due = t1 + VIEWS_COST_RATIO * (t1 - t0)
                 if study.spec.analysis.report and (last is None or clock() - last >= LIGHT_REPORT_INTERVAL_S):
                     _light_report(out, study, views)
                     last = clock()

@@ -369,7 +369,7 @@ def channels(ss, geos, t, raw, pulses, jp=None, neutral=None, tp=None):
     base = np.array([np.stack([p["ab_x"], p["ab_z"]], axis=1).astype(float) for p in pulses])
     chain = _Chain({"L": stacked("L"), "l0": geos[0]["l0"]}, raw, base)
     phi, w = chain.phi, chain.w
-    c, sn = np.cos(phi), np.sin(phi)
+    c, sn = chain.cos, chain.sin
     cg = stacked("cg")
     head, _, a_head = chain.point(8, cg[:, 8])
     oc, a_oc = chain.pos[8], chain.acc[8]            # the C0–C1 joint is the head's pivot
@@ -512,7 +512,7 @@ class _Chain:
 
     def __init__(self, geo, raw, base_acc=None):
         self.phi, self.w, self.al = raw[..., 0:9], raw[..., 9:18], raw[..., 18:27]
-        self._c, self._s = np.cos(self.phi), np.sin(self.phi)
+        self.cos, self.sin = np.cos(self.phi), np.sin(self.phi)
         self._runs = raw.ndim - 2                      # 0 for one run, 1 for a stack of runs
         shape = raw.shape[:-1] + (2,)
         pos, vel = np.zeros(shape), np.zeros(shape)
@@ -541,7 +541,7 @@ class _Chain:
 
     def rot(self, v, k):
         """R(phi_k) v for every sample (v one vector per run, or one per sample)."""
-        c, s = self._c[..., k], self._s[..., k]
+        c, s = self.cos[..., k], self.sin[..., k]
         if v.ndim == self._runs + 1 and self._runs:    # one vector per run: against every sample
             v = v[:, None, :]
         return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], axis=-1)

@@ -4,14 +4,16 @@ calls against one batch) and on every core (events per second); then the same wi
 joints (``joints.translation``, 16 more coordinates), side by side in the same run.  Female50, APF +
 PDE + co-contraction, 5.8 km/h sled pulse, step 0.1 ms (3000 steps), designs differing in KP/KD/TND.
 
-    python benchmarks/headneck_speed.py [--empty-cache] [--outside-kernel]
+    python benchmarks/headneck_speed.py [--empty-cache] [--outside-kernel] [--per-design-json]
 
 ``--empty-cache``: numba's cache in a new temporary folder, so the first calls are the
 compilation a fresh install (or an edited kernel) pays once: the one-design kernel on the first
 call, the batch kernel on the first batch.  ``--outside-kernel``: also what a design costs
 outside the kernel (settings, pulse, balance, channels, NIC) on one thread, in a batch of 64 and
-alone, with a timer around the kernel's chunks (best of three).
+alone, with a timer around the kernel's chunks (best of three).  ``--per-design-json``: only
+those figures, after a warm-up, as one line of JSON (for ``headneck_ablations.py``).
 """
+import json
 import os
 import sys
 import tempfile
@@ -116,6 +118,12 @@ def outside_kernel():
 
 
 if __name__ == "__main__":
+    if "--per-design-json" in sys.argv:
+        simulate(SETTINGS, designs(1))
+        one_thread(lambda: simulate(SETTINGS, designs(4)))
+        (batch, batch_in), (alone, alone_in) = outside_kernel()
+        print(json.dumps({"batch": batch, "batch_kernel": batch_in, "alone": alone, "alone_kernel": alone_in}))
+        sys.exit(0)
     main()
     if "--outside-kernel" in sys.argv:
         for label, (total, inside) in zip(("batch of 64", "one alone  "), outside_kernel()):

@@ -220,7 +220,7 @@ class Success(_Strict):
 
 
 class HeadneckEvaluator(BaseModel):
-    """The built-in head-neck simulator; its settings (reference/headneck-simulator.md) are
+    """The built-in head-neck simulator; its settings (docs/reference/headneck-simulator.md) are
     validated by the backend (``neckopt.headneck.settings``), which the core does not import."""
 
     model_config = ConfigDict(extra="allow", frozen=True, allow_inf_nan=False)

@@ -1,9 +1,10 @@
 """Strict YAML loading with a line index.
 
 PyYAML follows YAML 1.1, where ``NO``/``on``/``y`` silently become booleans and duplicate keys
-silently keep the last value.  Both are errors here (reference/python-ecosystem.md §6).  The
-loader also records the line of every mapping key and sequence item so that validation errors
-can say ``FILE:LINE: dotted.key: message``.
+silently keep the last value.  Both are errors here: YAML 1.2 requires a mapping's keys to be
+unique (§3.2.1.1), and its core schema's booleans are only true and false (§10.3.2).  The loader
+also records the line of every mapping key and sequence item so that validation errors can say
+``FILE:LINE: dotted.key: message``.
 """
 from __future__ import annotations
 

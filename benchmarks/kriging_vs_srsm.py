@@ -1,7 +1,8 @@
 """The six-parameter head-neck twin (studies/headneck/twin-apf-6.yaml, linear SRSM) against the
 same study with Kriging surfaces and the sequential strategy (twin-apf-6-kriging.yaml), at the
-same budget of 121 runs, over a few seeds: objective, worst parameter error (fraction of its
-range), per-parameter error, evaluations and wall time.
+same budget (the SRSM study's: its global phase, 10 iterations and end-game, 261 runs), over a
+few seeds: objective, worst parameter error (fraction of its range), per-parameter error,
+evaluations and wall time.  Outputs in ``results/bench/twin6-linear``, ``…-kriging`` (new folders).
 
     python benchmarks/kriging_vs_srsm.py [--seeds 3]
 """
@@ -13,6 +14,7 @@ from pathlib import Path
 import pandas as pd
 
 from neckopt.bench import bench
+from neckopt.bench.methods import max_iterations, runs_per_iteration
 from neckopt.study import load_study
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -24,13 +26,16 @@ def main():
     ap.add_argument("--seeds", type=int, default=3)
     args = ap.parse_args()
     rows = []
+    srsm = load_study(ROOT / STUDIES["linear SRSM"])
+    budget = 1 + max_iterations(srsm) * runs_per_iteration(srsm)     # what bench gives the SRSM study
     for label, study in STUDIES.items():
         spec = load_study(ROOT / study, check_evaluator=False).spec        # truth and bounds
         truth = spec.benchmark.truth
         width = {n: spec.parameters[n].upper - spec.parameters[n].lower for n in truth}
         out = ROOT / "results" / "bench" / ("twin6-" + label.split()[0])
-        print(f"$ neckopt bench {study} --seeds {args.seeds} --against '' --output {out.relative_to(ROOT)}", flush=True)
-        res = bench(ROOT / study, seeds=args.seeds, against=(), output=out)
+        print(f"$ neckopt bench {study} --seeds {args.seeds} --budget {budget} --against '' "
+              f"--output {out.relative_to(ROOT)}", flush=True)
+        res = bench(ROOT / study, budget=budget, seeds=args.seeds, against=(), output=out)
         for _, r in res.runs.iterrows():
             row = {"strategy": label, "seed": r["seed"], "objective": r["best"], "worst_error": r["param_error"]}
             row.update({f"err_{n}": abs(r[n] - v) / width[n] for n, v in truth.items()})

@@ -1,7 +1,8 @@
 # twin-apf-6.yaml with LS-OPT's recipe for nonlinear responses: Kriging surfaces and the
 # sequential strategy (11 space-filling points per iteration over the whole space, no domain
-# reduction), on the same budget as the linear SRSM study: 1 + 10 x (11 + 1) = 121 runs.
-# BENCHMARKS.md compares the two (benchmarks/kriging_vs_srsm.py).
+# reduction): 1 + 10 x (11 + 1) = 121 runs, the linear SRSM study's 10 iterations without its
+# global phase and end-game. BENCHMARKS.md compares the two at the SRSM study's budget
+# (benchmarks/kriging_vs_srsm.py gives both 261 runs).
 name: headneck-twin-apf-6-kriging
 seed: 6
 parameters:

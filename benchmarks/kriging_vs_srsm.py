@@ -14,7 +14,7 @@ from pathlib import Path
 import pandas as pd
 
 from neckopt.bench import bench
-from neckopt.bench.methods import max_iterations, runs_per_iteration
+from neckopt.bench.methods import default_budget
 from neckopt.study import load_study
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -26,8 +26,7 @@ def main():
     ap.add_argument("--seeds", type=int, default=3)
     args = ap.parse_args()
     rows = []
-    srsm = load_study(ROOT / STUDIES["linear SRSM"])
-    budget = 1 + max_iterations(srsm) * runs_per_iteration(srsm)     # what bench gives the SRSM study
+    budget = default_budget(load_study(ROOT / STUDIES["linear SRSM"]))     # what bench gives the SRSM study
     for label, study in STUDIES.items():
         spec = load_study(ROOT / study, check_evaluator=False).spec        # truth and bounds
         truth = spec.benchmark.truth

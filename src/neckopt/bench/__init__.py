@@ -30,7 +30,7 @@ import pandas as pd
 from ..errors import NeckoptError
 from ..fileio import write_atomic
 from .methods import (DEFAULT_AGAINST, DEFAULT_AGAINST_MOO, METHODS, MULTI_OBJECTIVE, PEERS, NoisyEvaluator,
-                      check_installed, max_iterations, run_method, runs_per_iteration)
+                      check_installed, default_budget, run_method, runs_per_iteration)
 from .report import write_report
 from .scoring import reference_optimum, summarise
 
@@ -70,8 +70,7 @@ def bench(study_path, budget: int | None = None, seeds: int = 10, against=None, 
     if (out / "bench.csv").exists():
         raise NeckoptError(f"{out}: holds a benchmark already; give another --output")
     per_iteration = runs_per_iteration(study)
-    st = study.spec.strategy
-    budget = budget or (st.budget if st.type == "direct" else 1 + max_iterations(study) * per_iteration)
+    budget = budget or default_budget(study)
     batch = batch or per_iteration
     say = progress or (lambda msg: None)
     reference, ref_note = reference_optimum(study, out)

@@ -48,6 +48,13 @@ def max_iterations(study) -> int:
     return STRATEGIES.get(study.spec.strategy.type).max_iterations(study.spec)
 
 
+def default_budget(study) -> int:
+    """The evaluations ``neckopt bench`` gives every method when no budget is named: a direct
+    study's own budget, else the start run and the most iterations the strategy can run."""
+    st = study.spec.strategy
+    return st.budget if st.type == "direct" else 1 + max_iterations(study) * runs_per_iteration(study)
+
+
 def iterations_within(study, budget: int) -> int:
     """The iterations of the study's strategy that fit in ``budget`` evaluations (the start run
     first; for ``moo``, the first iteration's design alone; an end-game's iterations kept out of

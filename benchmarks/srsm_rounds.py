@@ -4,8 +4,9 @@ median best, on the twins and the analytic problems of lsopt-methods.md §7.2, s
 
     python benchmarks/srsm_rounds.py [--seeds 5] [--only twin-oscillator,headneck-twin-apf-3,booth,...]
 
-Every study runs 10 SRSM iterations through ``neckopt bench`` (no peers), once per mode and
-seed; the study files go to results/bench/rounds/.  A study that runs to its iteration limit
+Every study runs 10 SRSM iterations through ``neckopt bench`` (no peers), without an end-game,
+once per mode and seed; the study files go to results/bench/rounds/ (a study whose folder holds
+a finished bench is read, not run again: move the folder away for new figures).  A study that runs to its iteration limit
 evaluates the same points in both modes (the next region needs only where the optimum is), so
 its best is the same and only the rounds differ; one that converges earlier completes, batched,
 the iteration whose design ran beside the converged verification (one more iteration's runs).
@@ -58,6 +59,7 @@ def main():
             for mode in ("batched", "alone"):
                 data = study_data(name, surface)
                 data["strategy"].update(verify=mode, iterations=10)
+                data["strategy"].pop("end_game", None)     # the 10 iterations alone (the twin ships one)
                 data["name"] = f"{name}-{surface}-{mode}"
                 data.setdefault("analysis", {})["report"] = False
                 path = folder / f"{data['name']}.yaml"

@@ -296,12 +296,12 @@ def _with_views(progress, out, store, study, clock=time.monotonic):
     def handler(event):
         nonlocal last, views, due
         if event.get("event") == "iteration_done":
-            if views is None or clock() >= due:
-                t0 = clock()
+            now = clock()
+            if views is None or now >= due:
                 views = write_views(out, store, study)
-                t1 = clock()
-                due = t1 + VIEWS_COST_RATIO * (t1 - t0)
-                if study.spec.analysis.report and (last is None or clock() - last >= LIGHT_REPORT_INTERVAL_S):
+                end = clock()
+                due = end + VIEWS_COST_RATIO * (end - now)
+                if study.spec.analysis.report and (last is None or end - last >= LIGHT_REPORT_INTERVAL_S):
                     _light_report(out, study, views)
                     last = clock()
             event = {**event, "summary": views.summary}

@@ -64,13 +64,19 @@ def figures(settings, repeat_one=5, repeat_batch=3):
     return one, serial, batch
 
 
-def main():
+def first_calls():
+    """Seconds of the first call (one design) and of the first batch (4): the kernels compiled
+    or loaded from numba's cache."""
     t0 = time.perf_counter()
     simulate(SETTINGS, designs(1))
     first = time.perf_counter() - t0
     t0 = time.perf_counter()
     simulate(SETTINGS, designs(4))
-    first_batch = time.perf_counter() - t0
+    return first, time.perf_counter() - t0
+
+
+def main():
+    first, first_batch = first_calls()
     what = "compile, empty cache" if "--empty-cache" in sys.argv else "compile or load the cached kernel"
     cores = numba.config.NUMBA_NUM_THREADS
     print(f"machine: {os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}; first call ({what}) {first:.2f} s, "
@@ -119,8 +125,7 @@ def outside_kernel():
 
 if __name__ == "__main__":
     if "--per-design-json" in sys.argv:
-        simulate(SETTINGS, designs(1))
-        one_thread(lambda: simulate(SETTINGS, designs(4)))
+        first_calls()
         (batch, batch_in), (alone, alone_in) = outside_kernel()
         print(json.dumps({"batch": batch, "batch_kernel": batch_in, "alone": alone, "alone_kernel": alone_in}))
         sys.exit(0)

@@ -3,17 +3,23 @@
 Each request reads the output folder's store read-only (SQLite, as a second reader beside the
 running study) and renders the partial report in memory: the results card, the latest runs, the
 optimisation history, the iterations, the failures with their reasons.  While the study runs the
-page reloads itself; once it is finished, the folder's full ``report.html`` is served.  GET only;
-nothing is written into the folder.
+page reloads itself; once it is finished, the folder's full ``report.html`` is served.  GET and
+HEAD only; nothing is written into the folder.  Only requests addressed to the server itself
+(``Host`` 127.0.0.1, localhost or [::1] with its port) are answered: a web page that rebinds its
+own name to 127.0.0.1 (DNS rebinding) cannot read the live view or the log through the user's
+browser.  Files are served only when they are regular files in the folder, never through a link.
 """
 from __future__ import annotations
 
 import html
+import os
+import stat
 import tempfile
 import threading
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
+from urllib.parse import unquote
 
 from ..errors import NeckoptError
 
@@ -34,9 +40,9 @@ def page(folder) -> str:
         summ = summary(store, runs, its, list(study.spec.parameters), study.spec.seed)
     finally:
         store.db.close()
-    report = folder / "report.html"
-    if summ.get("state") == "finished" and report.exists():
-        text = report.read_text(encoding="utf-8")
+    report = regular_file(folder, "report.html")
+    if summ.get("state") == "finished" and report is not None:
+        text = report.decode("utf-8", errors="replace")
         if "class='partial'" not in text:    # the final report (not the partial one before it)
             return text
     if study.spec.multi_objective and len(runs):
@@ -48,12 +54,47 @@ def page(folder) -> str:
                       live={"refresh_s": REFRESH_S, "source": str(folder)})
 
 
+def regular_file(folder, name: str) -> bytes | None:
+    """The bytes of ``folder/name`` if it is a regular file there (not a symbolic link, which
+    could point anywhere, nor a device or a folder); ``None`` otherwise."""
+    try:
+        fd = os.open(Path(folder) / name, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+    except OSError:                   # missing, unreadable, or a link (ELOOP)
+        return None
+    with os.fdopen(fd, "rb") as f:
+        return f.read() if stat.S_ISREG(os.fstat(fd).st_mode) else None
+
+
+def _addressed_to(host_header: str | None, port: int, bound: str) -> bool:
+    """Whether a request's ``Host`` names this server: 127.0.0.1, localhost, [::1] or the bound
+    address, with the server's port (RFC 9110 §7.2; a browser sends the name it resolved)."""
+    if not host_header:
+        return False
+    name, _, given = host_header.strip().lower().rpartition(":")
+    if not name or "]" in given:      # no port given ("localhost", "[::1]")
+        name, given = host_header.strip().lower(), ""
+    names = {"127.0.0.1", "localhost", "[::1]", bound.lower(), f"[{bound.lower()}]"}
+    return name in names and given == str(port)
+
+
 class _Handler(BaseHTTPRequestHandler):
     folder: Path = Path(".")
     lock = threading.Lock()           # one render at a time (matplotlib is not thread-safe)
 
+    def _misaddressed(self) -> bool:
+        """Refuse (403) a request whose ``Host`` is not this server's address."""
+        host, port = self.server.server_address[:2]
+        if _addressed_to(self.headers.get("Host"), port, host):
+            return False
+        self._send(HTTPStatus.FORBIDDEN, "text/plain; charset=utf-8",
+                   f"this live view answers only to http://127.0.0.1:{port}/ and http://localhost:{port}/\n"
+                   .encode("utf-8"))
+        return True
+
     def do_GET(self):                 # noqa: N802 (http.server's name)
-        path = self.path.split("?", 1)[0]
+        if self._misaddressed():
+            return None
+        path = unquote(self.path.split("?", 1)[0].split("#", 1)[0])
         if path in ("/", "/index.html"):
             try:
                 with self.lock:
@@ -63,12 +104,16 @@ class _Handler(BaseHTTPRequestHandler):
                         f"'{REFRESH_S}'></head><body><p>{html.escape(type(exc).__name__)}: {html.escape(str(exc))}"
                         "</p></body></html>").encode("utf-8")
             return self._send(HTTPStatus.OK, "text/html; charset=utf-8", body)
-        if path == "/neckopt.log" and (self.folder / "neckopt.log").exists():
-            return self._send(HTTPStatus.OK, "text/plain; charset=utf-8", (self.folder / "neckopt.log").read_bytes())
+        log = regular_file(self.folder, "neckopt.log") if path == "/neckopt.log" else None
+        if log is not None:
+            return self._send(HTTPStatus.OK, "text/plain; charset=utf-8", log)
         return self._send(HTTPStatus.NOT_FOUND, "text/plain; charset=utf-8", b"not found\n")
 
+    do_HEAD = do_GET                  # noqa: N815 (the same answer; _send leaves out the body)
+
     def _refuse(self):
-        self._send(HTTPStatus.METHOD_NOT_ALLOWED, "text/plain; charset=utf-8", b"read-only\n")
+        if not self._misaddressed():
+            self._send(HTTPStatus.METHOD_NOT_ALLOWED, "text/plain; charset=utf-8", b"read-only\n")
 
     do_POST = do_PUT = do_DELETE = do_PATCH = _refuse  # noqa: N815
 
@@ -90,7 +135,9 @@ def server(folder, port: int = 0, host: str = "127.0.0.1") -> ThreadingHTTPServe
     folder = Path(folder)
     if not (folder / "study.yaml").exists():
         raise NeckoptError(f"{folder}: no study.yaml here; is this a neckopt output folder (a study that has started)?")
-    handler = type("LiveHandler", (_Handler,), {"folder": folder})
+    if not 0 <= port <= 65535:
+        raise NeckoptError(f"--port {port}: a port is a number from 0 to 65535 (0: any free one)")
+    handler = type("LiveHandler", (_Handler,), {"folder": folder.resolve()})
     try:
         return ThreadingHTTPServer((host, port), handler)
     except OSError as exc:

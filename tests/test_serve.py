@@ -1,0 +1,103 @@
+"""neckopt serve: the live view answers only to its own address, only GET and HEAD, and sends only
+regular files of the output folder.  Each test starts the server on a free port in a thread and
+talks to it on 127.0.0.1."""
+import contextlib
+import http.client
+import threading
+
+import pytest
+from conftest import STUDIES
+from test_export import stored_study
+
+from neckopt.cli import main
+from neckopt.report.live import server
+from neckopt.store import Store
+
+
+@pytest.fixture
+def out(tmp_path):
+    stored_study(STUDIES / "twin-oscillator.yaml", tmp_path / "out")
+    (tmp_path / "out" / "neckopt.log").write_text("2026-01-01T00:00:00Z run 1 ok\n")
+    return tmp_path / "out"
+
+
+@contextlib.contextmanager
+def serving(folder):
+    """The live view of ``folder`` on a free port (the port), stopped on leaving."""
+    httpd = server(folder, 0)
+    thread = threading.Thread(target=httpd.serve_forever, kwargs={"poll_interval": 0.05}, daemon=True)
+    thread.start()
+    try:
+        yield httpd.server_address[1]
+    finally:
+        httpd.shutdown()
+        httpd.server_close()
+        thread.join(timeout=10)
+
+
+def ask(port, path, method="GET", host=None):
+    """``(status, headers, body)`` of one request; ``host``: the Host header (default the server's
+    own address; ``""``: none)."""
+    con = http.client.HTTPConnection("127.0.0.1", port, timeout=30)
+    try:
+        con.putrequest(method, path, skip_host=True, skip_accept_encoding=True)
+        host = f"127.0.0.1:{port}" if host is None else host
+        if host:
+            con.putheader("Host", host)
+        con.endheaders()
+        r = con.getresponse()
+        return r.status, dict(r.getheaders()), r.read()
+    finally:
+        con.close()
+
+
+@pytest.mark.parametrize("port", ["99999", "65536", "-1"])
+def test_serve_refuses_a_port_outside_0_to_65535_with_a_message(out, port, capsys):
+    assert main(["serve", str(out), "--port", port]) == 2
+    err = capsys.readouterr().err
+    assert "0 to 65535" in err and "Traceback" not in err
+
+
+def test_serve_answers_head_with_the_headers_of_get_and_no_body(out):
+    with serving(out) as port:
+        for path in ("/neckopt.log", "/"):
+            got = ask(port, path)
+            head = ask(port, path, "HEAD")
+            assert head[0] == got[0] == 200 and head[2] == b"" and got[2], path
+            assert head[1]["Content-Type"] == got[1]["Content-Type"]
+        assert int(head[1]["Content-Length"]) > 1000          # the page's length, as GET sends it
+        assert ask(port, "/nothing", "HEAD")[0] == 404
+
+
+def test_serve_refuses_requests_addressed_to_another_host_against_dns_rebinding(out):
+    with serving(out) as port:
+        for host in (f"127.0.0.1:{port}", f"localhost:{port}", f"LOCALHOST:{port}", f"[::1]:{port}"):
+            status, _, body = ask(port, "/neckopt.log", host=host)
+            assert status == 200 and b"run 1 ok" in body, host
+        for host in (f"attacker.example:{port}", f"127.0.0.1.attacker.example:{port}",
+                     f"localhost:{port + 1}", "localhost", "127.0.0.1", ""):
+            for path in ("/neckopt.log", "/"):
+                status, _, body = ask(port, path, host=host)
+                assert status == 403 and b"run 1 ok" not in body and b"<html" not in body, (host, path)
+        assert ask(port, "/", "POST", host=f"attacker.example:{port}")[0] == 403
+
+
+def test_serve_sends_no_file_through_a_link_or_outside_the_folder(out, tmp_path):
+    secret = tmp_path / "secret.txt"
+    secret.write_text("the secret outside the folder\n")
+    (out / "neckopt.log").unlink()
+    (out / "neckopt.log").symlink_to(secret)
+    (out / "report.html").symlink_to(secret)
+    store = Store(out)
+    store.set_meta(state="finished")                   # a finished study: its report.html would be sent
+    store.close()
+    with serving(out) as port:
+        assert ask(port, "/neckopt.log")[0] == 404
+        status, _, body = ask(port, "/")
+        assert status == 200 and b"Live view of" in body                # the live page, not the link's target
+        for path in ("/../secret.txt", "/%2e%2e/secret.txt", "/%2E%2E%2Fsecret.txt", "/..%2fsecret.txt",
+                     "/neckopt.log/../../secret.txt", "//" + str(secret).lstrip("/")):
+            status, _, body = ask(port, path)
+            assert status == 404, path
+        for path in ("/", "/neckopt.log") + ("/../secret.txt", "/%2e%2e/secret.txt"):
+            assert b"the secret" not in ask(port, path)[2], path

@@ -146,3 +146,125 @@ def test_a_case_with_its_own_execution_runs_there_and_finds_the_same(tmp_path):
     mixed = neckopt.run_study(study, output=tmp_path / "b" / "out")
     assert mixed.summary["best"] == local.summary["best"]
     assert mixed.summary["evaluations"] == local.summary["evaluations"]
+
+
+SIDE_CASES = ("a", "b", "c")
+
+
+def _side_by_side_study(folder, delays: dict, name="side", executions=None):
+    """A one-parameter DOE of 4 points in the three cases of ``delays`` (the seconds a run of
+    each case sleeps), 12 jobs (or ``executions`` per case); every run leaves a file
+    ``<case>_<x>_<uid>`` in ``folder/starts`` when it starts, holding its own clock's start and,
+    once done, its end."""
+    starts = folder / "starts"
+    starts.mkdir(parents=True)
+    (folder / "sleeper.py").write_text(
+        "import os, time, uuid\n"
+        "def f(params, case, delay, starts):\n"
+        "    t0 = time.time()\n"
+        "    path = os.path.join(starts, f\"{case}_{params['x'].hex()}_{uuid.uuid4().hex}\")\n"
+        "    with open(path, 'w') as fh:\n"
+        "        fh.write(f'{t0!r}\\n')\n"
+        "    time.sleep(delay)\n"
+        "    with open(path, 'a') as fh:\n"
+        "        fh.write(f'{time.time()!r}\\n')\n"
+        "    return {'scalars': {'f': (params['x'] - 0.3) ** 2 + ord(case)}}\n")
+    spec = {
+        "name": name, "seed": 5,
+        "parameters": {"x": {"lower": 0.0, "upper": 1.0}},
+        "evaluator": {"type": "python", "function": "sleeper:f"},
+        "responses": {"f": {"scalar": "f"}},
+        "cases": {c: {"evaluator": {"options": {"case": c, "delay": d, "starts": str(starts)}},
+                      **({"execution": executions[c]} if c in (executions or {}) else {})}
+                  for c, d in delays.items()},
+        "objective": {"terms": [{"type": "response", "response": f"{c}.f"} for c in delays]},
+        "strategy": {"type": "doe", "points": 4},
+        "execution": {"jobs": 12},
+        "analysis": {"report": False, "plot_files": []},
+    }
+    p = folder / f"{name}.yaml"
+    p.write_text(yaml.safe_dump(spec, sort_keys=False))
+    return p
+
+
+def _starts(folder) -> dict:
+    """``{(case, x): [[start, end?] per start]}`` from the files the runs left."""
+    out = {}
+    for f in (folder / "starts").iterdir():
+        case, x, _ = f.name.split("_")
+        out.setdefault((case, x), []).append([float(t) for t in f.read_text().split()])
+    return out
+
+
+@pytest.mark.parametrize("executions", [None, {"a": {"jobs": 8}, "b": {"jobs": 8}, "c": {"jobs": 4}}],
+                         ids=["one-execution", "c-on-its-own"])
+def test_the_cases_of_a_round_run_in_one_wave(tmp_path, executions):
+    """4 points in 3 cases with 12 jobs (or case c on an executor of its own with 4): the 12
+    runs overlap (measured by the evaluator's own clock), so the round takes one evaluation's
+    time, not three (the cases ran one after another before: a span of 3.0 s for a 1 s
+    evaluation)."""
+    study = _side_by_side_study(tmp_path, dict.fromkeys(SIDE_CASES, 1.0), executions=executions)
+    if executions:
+        s = neckopt.load_study(study)
+        assert [c.execution.jobs for c in s.cases] == [8, 8, 4]
+    res = neckopt.run_study(study, output=tmp_path / "out")
+    assert len(res.runs) == 4 and (res.runs["status"] == "ok").all()
+    starts = _starts(tmp_path)
+    points = {float(x).hex() for x in res.runs["x"]}
+    assert set(starts) == {(c, x) for c in SIDE_CASES for x in points}          # each (point, case) once
+    assert all(len(v) == 1 for v in starts.values())
+    times = np.array([v[0] for v in starts.values()])
+    one = np.median(times[:, 1] - times[:, 0])
+    span = times[:, 1].max() - times[:, 0].min()
+    assert one >= 1.0 and span < 1.6 * one, (span, one)
+
+
+@pytest.mark.slow
+def test_a_driver_killed_mid_round_resumes_running_only_the_cases_in_flight(tmp_path):
+    """Case ``a`` takes 2.5 s, ``b`` and ``c`` 0.3 s.  The driver is killed (SIGKILL) once the store
+    holds every result of ``b`` and ``c``: ``a``'s runs, started with them, are then in flight
+    (case after case, ``a`` would have finished first); ``--resume`` runs those again and nothing
+    else, and ends where an uninterrupted study does (whose results do not depend on the delays)."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    delays = {"a": 2.5, "b": 0.3, "c": 0.3}
+    (tmp_path / "ref").mkdir()
+    (tmp_path / "killed").mkdir()
+    reference = neckopt.run_study(_side_by_side_study(tmp_path / "ref", dict.fromkeys(delays, 0.01)),
+                                  output=tmp_path / "ref" / "out")
+    study = _side_by_side_study(tmp_path / "killed", delays)
+    out = tmp_path / "killed" / "out"
+    p = subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out)],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+    def stored() -> set:
+        """``{(case, x)}`` of the case results in the store."""
+        try:
+            db = sqlite3.connect(f"file:{out / 'neckopt.db'}?mode=ro", uri=True)
+            try:
+                rows = db.execute('SELECT c."case", r.params FROM case_runs c JOIN runs r ON r.id = c.run')\
+                    .fetchall()
+            finally:
+                db.close()
+        except sqlite3.Error:              # not made yet, or being written
+            return set()
+        return {(c, float(json.loads(params)["x"]).hex()) for c, params in rows}
+
+    deadline = time.monotonic() + 60
+    while p.poll() is None and time.monotonic() < deadline and len({k for k in stored() if k[0] != "a"}) < 8:
+        time.sleep(0.01)
+    killed = p.poll() is None
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    assert killed, "the study ended before the quick cases were all stored"
+    started, done = set(_starts(tmp_path / "killed")), stored()
+    in_flight = started - done
+    points = {float(x).hex() for x in reference.runs["x"]}
+    assert in_flight == {("a", x) for x in points}, (sorted(in_flight), sorted(done))
+
+    again = neckopt.run_study(study, output=out, resume=True)
+    counts = {k: len(v) for k, v in _starts(tmp_path / "killed").items()}
+    assert counts == {(c, x): 1 + ((c, x) in in_flight) for c in delays for x in points}
+    assert again.summary == reference.summary

@@ -2,7 +2,9 @@
 ``run(evaluator, jobs)`` evaluates every :class:`Job` (a design and its run folder), retries
 what ``execution.retries`` asks, re-submits runs whose worker died, and yields
 ``(index, RunResult, attempts)`` as runs finish.  Order of completion never matters: the strategy
-puts results back by index, so designs and results are the same for any backend.
+puts results back by index, so designs and results are the same for any backend.  The runs of
+several load cases sharing an executor go out as one batch (:class:`CaseEvaluators`), and
+executors of their own run side by side (:func:`side_by_side`).
 
 Remote executors (worker processes, Dask, Slurm) ship the evaluator itself to the workers (it is
 picklable; a Python evaluator imports its function again there) and every worker writes its
@@ -14,6 +16,8 @@ from __future__ import annotations
 
 import json
 import os
+import queue
+import threading
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
@@ -101,20 +105,79 @@ class Executor(ABC):
                 yield i, res, attempts[i] + lost[i]
 
     def _dispatch(self, evaluator, jobs):
-        """``(index, RunResult)`` of one attempt at every job: a vectorised evaluator gets the
-        batch in one call here, or in one chunk per worker on a remote backend."""
-        if evaluator.vectorised and not self.remote:
-            yield from enumerate(_timed_batch(evaluator, jobs))
-        elif evaluator.vectorised:
-            k = max(1, min(self.window, len(jobs)))
-            chunks = [list(range(c, len(jobs), k)) for c in range(k)]
-            for c, results in self.map(BatchTask(evaluator), [[jobs[i] for i in ch] for ch in chunks]):
-                for i, res in zip(chunks[c], results if isinstance(results, list) else [results] * len(chunks[c])):
-                    yield i, res
-        elif self.remote:
-            yield from self.map(RunTask(evaluator), jobs)
-        else:
-            yield from self.map(lambda job: evaluate_one(evaluator, job), jobs)
+        """``(index, RunResult)`` of one attempt at every job: a vectorised evaluator gets its
+        jobs in one call here, or in one chunk per worker on a remote backend.  The jobs of
+        several load cases (a :class:`CaseEvaluators`) go out together, each through its case's
+        evaluator; only a vectorised case run here waits for its call before the others start."""
+        groups = _by_evaluator(evaluator, jobs)
+        if not self.remote:
+            for ev, idx in groups:
+                if ev.vectorised:
+                    yield from zip(idx, _timed_batch(ev, [jobs[i] for i in idx]))
+            single = [i for ev, idx in groups if not ev.vectorised for i in idx]
+            if single:
+                for j, res in self.map(lambda job: evaluate_one(evaluator, job), [jobs[i] for i in single]):
+                    yield single[j], res
+            return
+        units = []      # a job's index, or a chunk of indices for a vectorised evaluator
+        for ev, idx in groups:
+            if ev.vectorised:
+                k = max(1, min(self.window, len(idx)))
+                units += [idx[c::k] for c in range(k)]
+            else:
+                units += idx
+        items = [[jobs[i] for i in u] if isinstance(u, list) else jobs[u] for u in units]
+        for n, res in self.map(RunTask(evaluator), items):
+            unit = units[n]
+            if not isinstance(unit, list):
+                yield unit, res
+                continue
+            for i, r in zip(unit, res if isinstance(res, list) else [res] * len(unit)):   # a lost worker
+                yield i, r
+
+
+def side_by_side(runs):
+    """Several executors at once: for ``runs`` ``[(executor, evaluator, jobs)]`` yield
+    ``(n, index, RunResult, attempts)`` as runs finish, ``n`` the position in ``runs``.  Each
+    executor's :meth:`Executor.run` is consumed in a thread of its own (a single one in the
+    caller's), and every result is handed over in the caller's thread (where the store is
+    written).  An error in a thread is raised here; when the caller stops early (an error,
+    Ctrl-C), the threads stop at their next result and close their runs."""
+    runs = [(n, *r) for n, r in enumerate(runs) if r[2]]
+    if len(runs) == 1:
+        n, executor, evaluator, jobs = runs[0]
+        for i, res, attempts in executor.run(evaluator, jobs):
+            yield n, i, res, attempts
+        return
+    results, stop = queue.Queue(), threading.Event()
+
+    def consume(n, executor, evaluator, jobs):
+        out = executor.run(evaluator, jobs)
+        try:
+            for item in out:
+                results.put((n, item))
+                if stop.is_set():
+                    break
+        except BaseException as exc:      # raised in the caller's thread
+            results.put((n, exc))
+        finally:
+            out.close()
+            results.put((n, None))
+
+    for run in runs:
+        threading.Thread(target=consume, args=run, name=f"neckopt-executor-{run[0]}", daemon=True).start()
+    running = len(runs)
+    try:
+        while running:
+            n, item = results.get()
+            if item is None:
+                running -= 1
+            elif isinstance(item, BaseException):
+                raise item
+            else:
+                yield (n, *item)
+    finally:
+        stop.set()
 
 
 #: ``execution.backend`` -> the Executor class
@@ -125,10 +188,44 @@ EXECUTORS = Registry("execution backend", {
 })
 
 
+class CaseEvaluators:
+    """The evaluators of the load cases that share an executor, as what :meth:`Executor.run`
+    takes: each job runs through its case's (``job.identity["case"]``), so every case's runs of
+    a round go out as one batch.  Picklable when its evaluators are (remote workers get it)."""
+
+    def __init__(self, evaluators: dict):
+        self.evaluators = dict(evaluators)
+
+    def of(self, job: Job):
+        return self.evaluators[job.identity["case"]]
+
+    def abort(self):
+        for ev in self.evaluators.values():
+            ev.abort()
+
+
+def _of(evaluator, job: Job):
+    """The evaluator that runs ``job``: its case's, under :class:`CaseEvaluators`."""
+    return evaluator.of(job) if isinstance(evaluator, CaseEvaluators) else evaluator
+
+
+def _by_evaluator(evaluator, jobs) -> list[tuple[object, list[int]]]:
+    """``[(evaluator, indices of its jobs)]``, in the order of the jobs."""
+    if not isinstance(evaluator, CaseEvaluators):
+        return [(evaluator, list(range(len(jobs))))]
+    groups = {}
+    for i, job in enumerate(jobs):
+        ev = evaluator.of(job)
+        groups.setdefault(id(ev), (ev, []))[1].append(i)
+    return list(groups.values())
+
+
 # ---------------------------------------------------------------------------- one evaluation
 def evaluate_one(evaluator, job: Job) -> RunResult:
-    """One design through the evaluator, its start and end stamped on the result (bench's
-    evaluator time).  A Python function with a timeout runs in a forked child killed at it."""
+    """One design through the evaluator (its case's, under :class:`CaseEvaluators`), its start
+    and end stamped on the result (bench's evaluator time).  A Python function with a timeout
+    runs in a forked child killed at it."""
+    evaluator = _of(evaluator, job)
     t0 = time.time()
     if evaluator.uses_run_dirs:                       # external commands enforce their own timeout
         res = evaluator.evaluate([job.design], [job.run_dir])[0]
@@ -141,6 +238,9 @@ def evaluate_one(evaluator, job: Job) -> RunResult:
 
 
 def _timed_batch(evaluator, jobs) -> list[RunResult]:
+    """The jobs (of one evaluator, one case) through a vectorised evaluator in one call."""
+    if jobs:
+        evaluator = _of(evaluator, jobs[0])
     t0 = time.time()
     results = evaluator.evaluate([j.design for j in jobs])
     for r in results:
@@ -149,32 +249,27 @@ def _timed_batch(evaluator, jobs) -> list[RunResult]:
 
 
 class RunTask:
-    """What a worker runs for one job (picklable: the evaluator travels with it).  A result
-    already stored for this job is returned as it is: Dask re-runs the tasks whose results were
-    in the memory of a worker that died, and loky fails every future of a pool that lost a
-    worker, and neither must evaluate a finished point again."""
+    """What a worker runs for one job, or for a chunk of jobs (a list) through a vectorised
+    evaluator (picklable: the evaluator travels with it).  A result already stored for a job is
+    returned as it is: Dask re-runs the tasks whose results were in the memory of a worker that
+    died, and loky fails every future of a pool that lost a worker, and neither must evaluate a
+    finished point again.  Each result is written to its run folder."""
 
     def __init__(self, evaluator):
         self.evaluator = evaluator
 
-    def __call__(self, job: Job) -> RunResult:
+    def __call__(self, job):
+        if isinstance(job, list):
+            results = _timed_batch(self.evaluator, job)
+            for one, res in zip(job, results):
+                write_result(one, res)
+            return results
         found = read_result(job)
         if found is not None and found.ok:
             return found
         res = evaluate_one(self.evaluator, job)
         write_result(job, res)
         return res
-
-
-class BatchTask(RunTask):
-    """A chunk of jobs through a vectorised evaluator on one worker; each result written to its
-    run folder."""
-
-    def __call__(self, jobs: list[Job]) -> list[RunResult]:
-        results = _timed_batch(self.evaluator, jobs)
-        for job, res in zip(jobs, results):
-            write_result(job, res)
-        return results
 
 
 def call_with_timeout(fn, timeout: float) -> RunResult:

@@ -10,6 +10,7 @@ import numpy as np
 from ..evaluators import RunResult
 from ..evaluators.base import UNSUCCESSFUL
 from ..execution import Job
+from ..execution.base import CaseEvaluators, side_by_side
 from ..fileio import hash_json, point_key
 from ..objectives import Composite, better, feasible, penalty
 from ..responses import extract
@@ -150,9 +151,10 @@ class Context:
             self._accept(todo[i], res, attempts, records)
 
     def _run_cases(self, todo, records):
-        """Each point in every case, case after case (each with its evaluator and executor); a
-        case's result is stored when it arrives (``--resume`` reuses it, ``--retry-failed`` runs
-        only the cases that failed), and the point's when all its cases have one."""
+        """Each point in every case, all as one batch per executor (the cases sharing an
+        ``execution`` through one :class:`CaseEvaluators`, executors of their own side by side);
+        a case's result is stored when it arrives (``--resume`` reuses it, ``--retry-failed``
+        runs only the cases that failed), and the point's when all its cases have one."""
         results = {item[2]: {} for item in todo}
         for run_id in results:
             stored = self.store.case_runs(run_id)
@@ -164,20 +166,35 @@ class Context:
                                                        hist, row["wall_time"] or 0.0), row["attempts"])
                 elif run_id in self.retried:
                     _keep_aside(self.run_dir(run_id) / case)
-        for case in self.study.cases:
-            need = [item for item in todo if case.name not in results[item[2]]]
-            jobs = [Job(self.design(x), self.run_dir(run_id) / case.name, {**self.identity(run_id, key), "case": case.name})
-                    for key, x, run_id, _, _ in need]
-            for i, res, attempts in self.executors[case.name].run(self.evaluators[case.name], jobs):
-                run_id = need[i][2]
-                self.store.finish_case(run_id, case.name, status=res.status, message=res.message,
-                                       raw_scalars=res.scalars, histories=res.histories if res.ok else {},
-                                       wall_time=res.wall_time, attempts=attempts)
-                results[run_id][case.name] = (res, attempts)
+        batches = {}        # id(executor) -> (executor, {case: evaluator}, [(item, case)])
         for item in todo:
-            per_case = results[item[2]]
-            merged = merge_cases([(c.name, per_case[c.name][0]) for c in self.study.cases])
-            self._accept(item, merged, max(a for _, a in per_case.values()), records)
+            for case in self.study.cases:
+                if case.name not in results[item[2]]:
+                    ex = self.executors[case.name]
+                    batch = batches.setdefault(id(ex), (ex, {}, []))
+                    batch[1][case.name] = self.evaluators[case.name]
+                    batch[2].append((item, case.name))
+            if len(results[item[2]]) == len(self.study.cases):     # every case stored before
+                self._accept_cases(item, results[item[2]], records)
+        batches = list(batches.values())
+        runs = [(ex, CaseEvaluators(evs), [Job(self.design(x), self.run_dir(run_id) / case,
+                                               {**self.identity(run_id, key), "case": case})
+                                           for (key, x, run_id, _, _), case in need])
+                for ex, evs, need in batches]
+        for n, i, res, attempts in side_by_side(runs):
+            item, case = batches[n][2][i]
+            run_id = item[2]
+            self.store.finish_case(run_id, case, status=res.status, message=res.message,
+                                   raw_scalars=res.scalars, histories=res.histories if res.ok else {},
+                                   wall_time=res.wall_time, attempts=attempts)
+            results[run_id][case] = (res, attempts)
+            if len(results[run_id]) == len(self.study.cases):
+                self._accept_cases(item, results[run_id], records)
+
+    def _accept_cases(self, item, per_case: dict, records):
+        """A point whose every case has its result: merged and accepted."""
+        merged = merge_cases([(c.name, per_case[c.name][0]) for c in self.study.cases])
+        self._accept(item, merged, max(a for _, a in per_case.values()), records)
 
     def design(self, x) -> dict:
         """What the evaluator gets for the point ``x``: the parameters and the dependent variables."""

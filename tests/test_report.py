@@ -149,3 +149,29 @@ def test_the_live_view_shows_a_running_study_read_only_in_headless_chromium(tmp_
         if httpd is not None:
             httpd.shutdown()
             httpd.server_close()
+
+
+@pytest.mark.slow
+def test_a_30_column_correlation_heatmap_draws_every_label_and_none_overlaps_in_chromium(tmp_path):
+    """Laid out by the browser from the report's inline SVG (its labels are <text>): every row
+    and column name is drawn, and no two texts of the figure — labels, cell values, title,
+    colour bar — overlap."""
+    import numpy as np
+
+    from neckopt.report import embed_png
+    from neckopt.report.browser import overlapping_boxes, text_boxes
+    from neckopt.report.plots import correlation_heatmap
+    rng = np.random.default_rng(3)
+    columns = [f"head_rotation_{i}" if i % 3 == 0 else f"c{i}_rot" for i in range(30)]
+    rows = ["k", "c", "k3", "damping_ratio"]
+    R = pd.DataFrame(rng.uniform(-1, 1, (4, 30)), index=rows, columns=columns)
+    png = correlation_heatmap(R, R.abs() * 0.1, tmp_path / "heatmap", "Pearson correlation")
+    page = tmp_path / "page.html"
+    page.write_text(f"<!DOCTYPE html><html><body style='max-width:1100px'>{embed_png(png)}</body></html>")
+    boxes = text_boxes(page)
+    drawn = [b[0] for b in boxes]
+    assert all(drawn.count(c) == 1 for c in columns), sorted(set(columns) - set(drawn))
+    assert all(drawn.count(r) == 3 for r in rows)                        # on each of the 3 panels
+    assert sum(t.startswith(("-", "0.")) for t in drawn) >= 120          # a value in every cell
+    assert overlapping_boxes(boxes) == []
+    assert all(b[3] - b[1] > 3 and b[4] - b[2] > 3 for b in boxes)       # drawn at a readable size

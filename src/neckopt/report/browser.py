@@ -55,3 +55,39 @@ def inspect(report, screenshot=None, width: int = 1280, height: int = 6000) -> d
         if s.returncode != 0 or not Path(screenshot).exists():
             raise NeckoptError(f"Chromium could not take a screenshot of {report}: {s.stderr.strip()[-500:]}")
     return out
+
+
+_BOXES = ("<script>window.addEventListener('load',function(){var out=[];"
+          "document.querySelectorAll('svg text').forEach(function(t){var b=t.getBoundingClientRect();"
+          "out.push([t.textContent,b.left,b.top,b.right,b.bottom]);});"
+          "var p=document.createElement('pre');p.id='neckopt-boxes';p.textContent=JSON.stringify(out);"
+          "document.body.appendChild(p);});</script>")
+
+
+def text_boxes(page, width: int = 1280) -> list[tuple[str, float, float, float, float]]:
+    """``(text, left, top, right, bottom)`` in CSS pixels of every SVG ``<text>`` of ``page`` (an
+    HTML file or an SVG file) as headless Chromium lays it out at ``width``."""
+    import html as html_
+    import json
+    text = Path(page).read_text(encoding="utf-8")
+    if not text.lstrip().startswith("<!DOCTYPE html"):
+        text = f"<!DOCTYPE html><html><head><meta charset='utf-8'></head><body>{text}</body></html>"
+    text = text.replace("</body>", _BOXES + "</body>", 1) if "</body>" in text else text + _BOXES
+    with tempfile.TemporaryDirectory() as tmp:
+        probe = Path(tmp) / "probe.html"
+        probe.write_text(text, encoding="utf-8")
+        r = _chromium(f"--window-size={width},2000", "--virtual-time-budget=5000", "--dump-dom", probe.as_uri())
+    found = re.search(r"<pre id=\"neckopt-boxes\">(.*?)</pre>", r.stdout, re.S)
+    if r.returncode != 0 or found is None:
+        raise NeckoptError(f"Chromium could not lay out {page}: {r.stderr.strip()[-500:]}")
+    return [tuple(b) for b in json.loads(html_.unescape(found.group(1)))]
+
+
+def overlapping_boxes(boxes, tolerance: float = 0.5) -> list[tuple[str, str]]:
+    """The pairs of :func:`text_boxes` that overlap by more than ``tolerance`` pixels both ways."""
+    out = []
+    for i, (a, l1, t1, r1, b1) in enumerate(boxes):
+        for b, l2, t2, r2, b2 in boxes[i + 1:]:
+            if min(r1, r2) - max(l1, l2) > tolerance and min(b1, b2) - max(t1, t2) > tolerance:
+                out.append((a, b))
+    return out

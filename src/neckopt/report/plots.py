@@ -14,25 +14,49 @@ def _plt():
     return plt
 
 
+#: columns of one panel of a correlation heatmap; more columns go on further panels below
+HEATMAP_PANEL_COLUMNS = 12
+
+
 def correlation_heatmap(R, P, path_stem, title, alpha=0.05):
-    """Heatmap of a correlation matrix like Fig. 4.4 of the thesis; significant cells marked *."""
+    """Heatmap of a correlation matrix like Fig. 4.4 of the thesis; significant cells marked *.
+    Every row and column label is drawn: column labels upright (90°) in cells wide enough for
+    their font, at most :data:`HEATMAP_PANEL_COLUMNS` columns a panel, further panels below."""
     plt = _plt()
-    longest = max((len(str(c)) for c in R.columns), default=0)        # the 45° column labels need room below
-    fig, ax = plt.subplots(figsize=(max(1.0 + 0.75 * R.shape[1], 4.0), 1.2 + 0.6 * R.shape[0] + 0.07 * longest))
-    im = ax.imshow(R.to_numpy(float), cmap="RdBu_r", vmin=-1, vmax=1, aspect="auto")
-    ax.set_xticks(range(R.shape[1]), R.columns, rotation=45, ha="right")
-    ax.set_yticks(range(R.shape[0]), R.index)
-    for i in range(R.shape[0]):
-        for j in range(R.shape[1]):
-            v = R.iat[i, j]
-            if np.isfinite(v):
-                star = "*" if np.isfinite(P.iat[i, j]) and P.iat[i, j] < alpha else ""
-                ax.text(j, i, f"{v:.2f}{star}", ha="center", va="center", fontsize=8,
-                        color="white" if abs(v) > 0.6 else "black")
-    fig.colorbar(im, ax=ax, label="correlation coefficient (-)")
+    n_rows, n_cols = R.shape
+    panels = [list(range(s, min(s + HEATMAP_PANEL_COLUMNS, n_cols))) for s in range(0, n_cols, HEATMAP_PANEL_COLUMNS)] \
+        or [[]]
+    longest = max((len(str(c)) for c in R.columns), default=0)        # the upright labels need room below
+    label_h = 0.5 + 0.09 * longest
+    width = max(1.0 + 0.7 * min(n_cols, HEATMAP_PANEL_COLUMNS), 4.0) + 0.1 * max((len(str(i)) for i in R.index),
+                                                                               default=0)
+    panel_h = 0.6 + 0.45 * n_rows + label_h
+    fig, axes = plt.subplots(len(panels), 1, figsize=(width + 1.2, panel_h * len(panels) + 0.4), squeeze=False,
+                             layout="constrained")
     tested = np.isfinite(P.to_numpy(float)).any()                        # no p-values: no stars to explain
-    ax.set_title(f"{title}  (* p < {alpha:g})" if tested else title, fontsize=10)
-    return _save(fig, path_stem)
+    im = None
+    for ax, cols in zip(axes[:, 0], panels):
+        sub = R.iloc[:, cols].to_numpy(float)
+        # every panel as wide as a full one: the same cell size on every panel
+        im = ax.imshow(sub, cmap="RdBu_r", vmin=-1, vmax=1, aspect="auto",
+                       extent=(-0.5, len(cols) - 0.5, n_rows - 0.5, -0.5))
+        ax.set_xlim(-0.5, max(len(cols), HEATMAP_PANEL_COLUMNS if len(panels) > 1 else len(cols)) - 0.5)
+        ax.set_xticks(range(len(cols)), [str(R.columns[j]) for j in cols], rotation=90, fontsize=9)
+        ax.set_yticks(range(n_rows), [str(i) for i in R.index], fontsize=9)
+        for spine in ("top", "right"):
+            ax.spines[spine].set_visible(False)
+        for i in range(n_rows):
+            for jj, j in enumerate(cols):
+                v = R.iat[i, j]
+                if np.isfinite(v):
+                    star = "*" if np.isfinite(P.iat[i, j]) and P.iat[i, j] < alpha else ""
+                    ax.text(jj, i, f"{v:.2f}{star}", ha="center", va="center", fontsize=7.5,
+                            color="white" if abs(v) > 0.6 else "black")
+    fig.colorbar(im, ax=list(axes[:, 0]), label="correlation coefficient (-)", fraction=0.04, pad=0.02,
+                 shrink=min(1.0, 4.0 / (panel_h * len(panels))))
+    more = f", columns in {len(panels)} panels" if len(panels) > 1 else ""
+    axes[0, 0].set_title((f"{title}  (* p < {alpha:g})" if tested else title) + more, fontsize=10)
+    return _save(fig, path_stem, tight=False, declutter=False, svg_text=True)
 
 
 def optimisation_history(its, path_stem):
@@ -86,14 +110,18 @@ class Plot(str):
     svg: str | None = None
 
 
-def _save(fig, target, hover: dict | None = None, tight: bool = True):
+def _save(fig, target, hover: dict | None = None, tight: bool = True, declutter: bool = True,
+          svg_text: bool = False):
     """Save ``fig`` to a :class:`PlotFile` (or a bare path stem: PNG only); returns the PNG's
     path as a :class:`Plot`.  ``hover``: ``{gid: [text per point]}`` of scatter collections
-    (``set_gid``); the plot then also comes as SVG with that text on each point."""
+    (``set_gid``); the plot then also comes as SVG with that text on each point.  ``declutter``:
+    thin out crowded tick labels (no: a plot whose every label counts sizes itself to them).
+    ``svg_text``: the plot also as SVG whose labels are text (``<text>``: found, selected and
+    measured in the page) rather than glyph outlines."""
     target = target if isinstance(target, PlotFile) else PlotFile(Path(target))
     if tight:
         fig.tight_layout()
-    for _ in range(3):                  # a new layout may crowd labels the last one spaced
+    for _ in range(3 if declutter else 0):   # a new layout may crowd labels the last one spaced
         if not (_declutter(fig) and tight):
             break
         fig.tight_layout()
@@ -101,8 +129,8 @@ def _save(fig, target, hover: dict | None = None, tight: bool = True):
     fig.savefig(png, dpi=110)
     for ext in target.vector:
         fig.savefig(f"{target.stem}.{ext}")
-    if hover:
-        png.svg = _svg_with_hover(fig, hover)
+    if hover or svg_text:
+        png.svg = _svg_with_hover(fig, hover or {}, svg_text)
     _plt().close(fig)
     return png
 
@@ -162,16 +190,20 @@ def _declutter(fig) -> bool:
     return changed
 
 
-def _svg_with_hover(fig, hover: dict) -> str:
+def _svg_with_hover(fig, hover: dict, text: bool = False) -> str:
     """``fig`` as SVG text in which the i-th marker of the collection with id ``gid`` has the
-    i-th text of ``hover[gid]`` as its ``<title>`` (the browser shows it on hover; no script)."""
+    i-th text of ``hover[gid]`` as its ``<title>`` (the browser shows it on hover; no script);
+    ``text``: labels as ``<text>`` elements."""
     import io
     import xml.etree.ElementTree as ET
+
+    import matplotlib
     ns = "http://www.w3.org/2000/svg"
     ET.register_namespace("", ns)
     ET.register_namespace("xlink", "http://www.w3.org/1999/xlink")
     buf = io.StringIO()
-    fig.savefig(buf, format="svg")
+    with matplotlib.rc_context({"svg.fonttype": "none" if text else "path"}):
+        fig.savefig(buf, format="svg")
     root = ET.fromstring(buf.getvalue().split("?>", 1)[-1])
     parents = {c: p for p in root.iter() for c in p}
     for gid, texts in hover.items():

@@ -37,6 +37,13 @@ def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp
     assert ok == total >= 7 and page["resources"] == 0 and not page["partial"]
     assert page["hover"] >= 20                          # every point of the scatter plots names its run
     assert (out / "report.png").stat().st_size > 50_000
+    from PIL import Image
+    with Image.open(out / "report.png") as shot:        # the whole page, not its first 6000 px
+        assert shot.size == (1280, page["height"]) and page["height"] > 6000
+    drawn = (out / "report.html").stat().st_mtime_ns
+    again = run_cli("report", out, "--screenshot")      # current: shot again, not rebuilt
+    assert again.returncode == 0 and "not rebuilt" in again.stdout, again.stdout + again.stderr
+    assert (out / "report.html").stat().st_mtime_ns == drawn
     for stem in ("history", "parameters", "accuracy", "fit_history", "curves", "anova", "correlation_pearson"):
         for ext in ("png", "pdf", "svg"):
             assert (out / "plots" / f"{stem}.{ext}").stat().st_size > 1000, (stem, ext)
@@ -175,3 +182,52 @@ def test_a_30_column_correlation_heatmap_draws_every_label_and_none_overlaps_in_
     assert sum(t.startswith(("-", "0.")) for t in drawn) >= 120          # a value in every cell
     assert overlapping_boxes(boxes) == []
     assert all(b[3] - b[1] > 3 and b[4] - b[2] > 3 for b in boxes)       # drawn at a readable size
+
+
+@pytest.mark.parametrize("lower, upper", [(1499.6, 1500.4), (0.999991, 0.999999), (-2.5e-7, -2.4e-7),
+                                          (709522.0, 748533.6), (0.1, 0.9)])
+def test_an_interval_is_printed_with_the_digits_that_show_its_width(lower, upper):
+    from neckopt.report.card import interval
+    lo, hi = (float(v) for v in interval(lower, upper).split(" … "))
+    assert lo < hi and abs((hi - lo) - (upper - lower)) <= 0.2 * (upper - lower)
+    assert interval(lower, upper).count("e") in (0, 2)
+
+
+def test_plot_axes_show_their_values_without_offset_notation(tmp_path):
+    """R² of 0.99999…1 per iteration: matplotlib would label the axis "1e-6 + 9.9999e-1"."""
+    from matplotlib.figure import Figure
+    from neckopt.report import plots
+    seen = {}
+    savefig = Figure.savefig
+
+    def keep(fig, name, *a, **k):
+        fig.canvas.draw()
+        seen["offsets"] = [ax.yaxis.get_offset_text().get_text() for ax in fig.axes]
+        seen["ticks"] = [t.get_text() for t in fig.axes[0].get_yticklabels() if t.get_text()]
+        return savefig(fig, name, *a, **k)
+    fits = {k: {"f1": {"r2": 1 - 1e-7 * k, "press_rmse": 1e-3}} for k in range(1, 4)}
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(Figure, "savefig", keep)
+        plots.fit_history(fits, tmp_path / "fits")
+    assert seen["offsets"] == ["", ""]
+    values = [float(t.replace("\u2212", "-")) for t in seen["ticks"]]
+    assert all(0.9999996 <= v <= 1.0000001 for v in values) and len(values) >= 2
+
+
+def test_response_units_come_from_unit_then_the_evaluator_then_the_history_taken_from(tmp_path):
+    import yaml
+
+    from neckopt.report import response_units
+    from neckopt.study import load_study
+    spec = yaml.safe_load((STUDIES / "headneck" / "nic-scatter.yaml").read_text())
+    spec["responses"].update({"nic_peak": {"from": "nic", "op": "max"},
+                         "rot": {"history": "head_rot_rel_t1", "unit": "deg"}, "rot_max": {"from": "rot", "op": "max"},
+                              "retraction": {"scalar": "retraction_max"}})
+    for t in spec.get("targets", {}).values():
+        t["file"] = str((STUDIES / "headneck" / t["file"]).resolve())
+    path = tmp_path / "units.yaml"
+    path.write_text(yaml.safe_dump(spec, sort_keys=False))
+    units = response_units(load_study(path, check_evaluator=False))
+    assert units["passive.nic"] == units["active.nic_peak"] == "m²/s²"    # the channel's (channels.py)
+    assert units["passive.rot"] == units["passive.rot_max"] == "deg"      # unit: wins
+    assert units["active.retraction"] == "m"

@@ -47,7 +47,8 @@ def _parser():
     rep = sub.add_parser("report", help="rebuild the report of an output folder")
     rep.add_argument("folder")
     rep.add_argument("--screenshot", action="store_true",
-                     help="check it in headless Chromium (images, sections, no network) and write report.png")
+                     help="check it in headless Chromium (images, sections, no network) and write report.png, "
+                     "the whole page (a report that is current is not rebuilt first)")
     rt = sub.add_parser("rate", help="CORA and ISO/TS 18571 ratings of output folders (one row per configuration)")
     rt.add_argument("folders", nargs="+")
     rt.add_argument("--all-runs", action="store_true", help="every successful run, not only each folder's best")
@@ -199,15 +200,23 @@ def _check(args) -> int:
 
 
 def _report(args) -> int:
+    from pathlib import Path
+
     from .api import rebuild_report
-    path = rebuild_report(args.folder)
-    print(path)
+    from .report import is_current
+    if args.screenshot and (Path(args.folder) / "study.yaml").exists() and is_current(args.folder):
+        path = Path(args.folder) / "report.html"
+        print(f"{path} (current: not rebuilt)")
+    else:
+        path = rebuild_report(args.folder)
+        print(path)
     if args.screenshot:
         from .report.browser import inspect
         shot = path.parent / "report.png"
         r = inspect(path, screenshot=shot)
         ok, total = r["images"]
-        print(f"rendered: {r['sections']} sections, {ok}/{total} images, {r['resources']} external requests; {shot}")
+        print(f"rendered: {r['sections']} sections, {ok}/{total} images, {r['resources']} external requests; "
+              f"{shot} ({r['height']} px high)")
         if ok != total or r["resources"]:
             return EXIT_FAILED
     return EXIT_OK

@@ -13,7 +13,7 @@ from ..objectives import feasible
 from ..objectives.least_squares import DETERMINED_WIDTH
 from ..fileio import write_atomic
 from . import plots
-from .card import significant, study_card
+from .card import interval_digits, significant, study_card
 from ..results import scalar_responses
 
 
@@ -125,7 +125,7 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
                          "β on the metamodel against the target β = Φ⁻¹(1 − target).</p>"
                          + _table(_rounded(check))))
     if "confidence" in tables:
-        sections.append(("Confidence intervals of the identified parameters", _table(tables["confidence"])))
+        sections.append(("Confidence intervals of the identified parameters", _confidence_table(tables["confidence"])))
     if "profiles" in tables and not tables["profiles"].empty and not light and study.spec.strategy.type != "monte_carlo":
         sections.append(("Identifiability of the parameters", _identifiability_html(tables, summary, study, plot_file)))
     rating_cols = [c for c in runs.columns if c.startswith(("cora:", "iso18571:"))]
@@ -148,9 +148,48 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
         head = f"<meta http-equiv='refresh' content='{int(live['refresh_s'])}'>" if running else ""
         banner = (f"<p class='live'>Live view of {html.escape(live['source'])} — state: {state}"
                   + (f", reloaded every {int(live['refresh_s'])} s" if running else "") + "; read-only.</p>")
+    if live is None:
+        head += f"<meta name='neckopt-fingerprint' content='{fingerprint(study, summary, iterations, runs)}'>"
     return (f"<!DOCTYPE html><html><head><meta charset='utf-8'>{head}<title>{html.escape(study.spec.name)} — neckopt"
             f"</title><style>{_CSS}</style></head><body><h1>{html.escape(study.spec.name)}</h1>{banner}{body}"
             f"<script>{_SELF_CHECK}{_ZOOM}</script></body></html>")
+
+
+def fingerprint(study, summary: dict, iterations: pd.DataFrame, runs: pd.DataFrame) -> str:
+    """What a report was drawn from, as a hash: the study text, its runs and iterations, its
+    state and neckopt's version (the same → the report is current)."""
+    import hashlib
+    h = hashlib.sha256()
+    for part in (__version__, study.text, str(summary.get("state")), runs.to_csv(index=False),
+                 iterations.to_csv(index=False)):
+        h.update(part.encode("utf-8") + b"\0")
+    return h.hexdigest()[:32]
+
+
+def is_current(folder) -> bool:
+    """Whether ``folder/report.html`` is the full report of what the folder's store holds now
+    (drawn from the same runs, iterations and state by this version of neckopt)."""
+    import re
+
+    from ..results import iterations_frame, study_runs, summary as summary_of
+    from ..store import Store
+    from ..study import load_study
+    folder = Path(folder)
+    try:
+        text = (folder / "report.html").read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return False
+    stamp = re.search(r"<meta name='neckopt-fingerprint' content='(\w+)'>", text)
+    if stamp is None or "class='partial'" in text:
+        return False
+    study = load_study(folder / "study.yaml", check_evaluator=False)
+    store = Store(folder, readonly=True)
+    try:
+        runs, its = study_runs(store, study), iterations_frame(store)
+        summ = summary_of(store, runs, its, list(study.spec.parameters), study.spec.seed)
+    finally:
+        store.db.close()
+    return stamp.group(1) == fingerprint(study, summ, its, runs)
 
 
 _CSS = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}table{border-collapse:collapse;"
@@ -175,7 +214,8 @@ _SELF_CHECK = ("window.addEventListener('load',function(){var im=document.images
                "document.body.setAttribute('data-images',ok+'/'+im.length);"
                "document.body.setAttribute('data-resources',performance.getEntriesByType('resource').length);"
                "document.body.setAttribute('data-sections',document.querySelectorAll('section').length);"
-               "document.body.setAttribute('data-hover',document.querySelectorAll('svg title').length);});")
+               "document.body.setAttribute('data-hover',document.querySelectorAll('svg title').length);"
+               "document.body.setAttribute('data-height',document.documentElement.scrollHeight);});")
 
 
 def _identifiability_html(tables, summary, study, plot_file) -> str:
@@ -223,14 +263,40 @@ def _versions() -> str:
     return ", ".join(parts)
 
 
+def response_units(study) -> dict:
+    """The unit of every response that has one: its ``unit:``, else the evaluator's for the
+    channel or scalar it reads (head-neck), else — for a max, min, value at a time or final
+    value of a history — that history's."""
+    from_evaluator = {}
+    if any(c.evaluator.type == "headneck" for c in study.cases):
+        from ..headneck.channels import HISTORIES, SCALARS
+        from_evaluator = {k: u for k, (u, _) in {**HISTORIES, **SCALARS}.items()}
+    out = {}
+    for case in study.cases:
+        for name, r in case.responses.items():
+            read = r.history or r.scalar
+            unit = r.unit or (from_evaluator.get(read) if case.evaluator.type == "headneck" else None)
+            if unit:
+                out[case.qualify(name)] = unit
+    for case in study.cases:                 # derived ones, once their sources are known
+        for name, r in case.responses.items():
+            q = case.qualify(name)
+            if q not in out and r.from_ is not None and r.op in ("max", "min", "at", "final"):
+                source = out.get(case.qualify(r.from_))
+                if source:
+                    out[q] = source
+    return out
+
+
 def _axis_labels(study) -> dict:
     """y-axis label per history response: the channel's unit and sign convention where the
-    evaluator documents them (head-neck channels), else the response name."""
+    evaluator documents them (head-neck channels), else the response name with its unit."""
     labels = {}
     known = {}
     if any(c.evaluator.type == "headneck" for c in study.cases):
         from ..headneck.channels import HISTORIES
         known = HISTORIES
+    units = response_units(study)
     for name, r in study.responses.items():
         if r.kind != "history":
             continue
@@ -242,7 +308,7 @@ def _axis_labels(study) -> dict:
             sign = desc.rsplit("(", 1)[-1].rstrip(")") if desc.endswith(")") else ""
             labels[name] = f"{channel} ({unit})" + (f"; {sign}" if sign else "")
         else:
-            labels[name] = f"{name} (response units)"
+            labels[name] = f"{name} ({units[name]})" if units.get(name) else name
     return labels
 
 
@@ -251,7 +317,7 @@ def _parameter_units(study) -> dict:
 
 
 def _response_units(study) -> dict:
-    return {n: r.unit for n, r in study.responses.items() if getattr(r, "unit", None)}
+    return response_units(study)
 
 
 def _run_labels(runs: pd.DataFrame, names) -> dict:
@@ -354,6 +420,16 @@ def _monte_carlo_sections(tables, study, plot_file) -> list:
                     + embed_png(plots.contribution_bars(contrib, plot_file("contribution")))
                     + _table(_rounded(contrib))))
     return out
+
+
+def _confidence_table(ci: pd.DataFrame) -> str:
+    """The confidence table, each row's value and bounds with the digits that show its width."""
+    rows = []
+    for r in ci.to_dict("records"):
+        d = interval_digits(r.get("lower"), r.get("upper"))
+        rows.append({k: significant(v, d) if k in ("value", "lower", "upper") else
+                     significant(v, 4) if isinstance(v, float) else v for k, v in r.items()})
+    return _table(pd.DataFrame(rows))
 
 
 def _rounded(df: pd.DataFrame) -> pd.DataFrame:

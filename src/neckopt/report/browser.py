@@ -31,14 +31,15 @@ def _chromium(*args, timeout=120, local=False):
         return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
 
 
-def inspect(report, screenshot=None, width: int = 1280, height: int = 6000) -> dict:
+def inspect(report, screenshot=None, width: int = 1280, height: int | None = None) -> dict:
     """``{"images": (decoded, total), "resources": fetched, "sections": n, "hover": points with hover
-    text, "titles": [...], "partial": bool}`` read back from the page after load (the report's own
-    check script), and a screenshot.  ``report``: a file or an http URL (the live view)."""
+    text, "titles": [...], "partial": bool, "height": the page's scrollHeight in px}`` read back
+    from the page after load (the report's own check script), and a screenshot of the whole page
+    (``height``: of its first ``height`` px only).  ``report``: a file or an http URL (the live view)."""
     url = str(report) if str(report).startswith(("http://", "https://")) else Path(report).resolve().as_uri()
     local = url.startswith("http://127.0.0.1:")
     budget = "--virtual-time-budget=3000" if local else "--virtual-time-budget=10000"   # the live view reloads at 5 s
-    r = _chromium(budget, "--dump-dom", url, local=local)
+    r = _chromium(f"--window-size={width},1000", budget, "--dump-dom", url, local=local)
     body = re.search(r"<body([^>]*)>", r.stdout)
     if r.returncode != 0 or body is None:
         raise NeckoptError(f"Chromium could not render {report}: {r.stderr.strip()[-500:]}")
@@ -47,9 +48,10 @@ def inspect(report, screenshot=None, width: int = 1280, height: int = 6000) -> d
         raise NeckoptError(f"{report}: the page's check script did not run")
     ok, total = (int(v) for v in attrs["images"].split("/"))
     out = {"images": (ok, total), "resources": int(attrs["resources"]), "sections": int(attrs["sections"]),
-           "hover": int(attrs.get("hover", 0)),
+           "hover": int(attrs.get("hover", 0)), "height": int(attrs.get("height", 0)) or None,
            "titles": re.findall(r"<h2>(.*?)</h2>", r.stdout), "partial": "class=\"partial\"" in r.stdout}
     if screenshot is not None:
+        height = height or out["height"] or 6000
         s = _chromium(f"--window-size={width},{height}", budget,
                       f"--screenshot={Path(screenshot).resolve()}", url, local=local)
         if s.returncode != 0 or not Path(screenshot).exists():

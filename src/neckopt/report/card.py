@@ -19,6 +19,27 @@ def significant(value, digits: int = 4, missing: str = "–") -> str:
     return f"{float(value):.{digits}g}"
 
 
+def interval_digits(lower, upper, digits: int = 4) -> int:
+    """Significant digits that show an interval's width: at least ``digits``, and two more than
+    the decades between its size and its width (1499.6 … 1500.4, not 1500 … 1500)."""
+    try:
+        lo, hi = float(lower), float(upper)
+    except (TypeError, ValueError):
+        return digits
+    size, width = max(abs(lo), abs(hi)), abs(hi - lo)
+    if not (math.isfinite(size) and math.isfinite(width)) or size == 0:
+        return digits
+    if width == 0:
+        return 15
+    return int(min(15, max(digits, math.ceil(math.log10(size / width)) + 2)))
+
+
+def interval(lower, upper, digits: int = 4) -> str:
+    """``lower … upper`` with the digits of :func:`interval_digits`."""
+    d = interval_digits(lower, upper, digits)
+    return f"{significant(lower, d)} … {significant(upper, d)}"
+
+
 def results_card(summary: dict, units: dict | None = None, confidence: pd.DataFrame | None = None,
                  truth: dict | None = None, runs: pd.DataFrame | None = None,
                  statistics: pd.DataFrame | None = None) -> str:
@@ -46,8 +67,9 @@ def results_card(summary: dict, units: dict | None = None, confidence: pd.DataFr
     rows = []
     for name, value in params.items():
         lo, hi = ci.get(name, (None, None))
-        interval = f"{significant(lo)} … {significant(hi)}" if lo is not None else ""
-        cells = [html.escape(name), significant(value), html.escape(units.get(name) or ""), interval]
+        shown = interval(lo, hi) if lo is not None else ""
+        d = interval_digits(lo, hi) if lo is not None else 4
+        cells = [html.escape(name), significant(value, d), html.escape(units.get(name) or ""), shown]
         if truth:
             cells.append(significant(truth[name]) if name in truth else "")
         rows.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")

@@ -11,6 +11,8 @@ def _plt():
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    # an axis reads its values as they are: no offset ("1e-6 + 9.9999e-1"), which hides them
+    matplotlib.rcParams["axes.formatter.useoffset"] = False
     return plt
 
 
@@ -255,9 +257,9 @@ def accuracy_scatter(table, path_stem, units=None, labels=None):
         ss = np.sum((c - c.mean()) ** 2)
         r2 = 1 - np.sum((c - p) ** 2) / ss if ss > 0 else np.nan
         ax.set_title(f"{name}  (R² {r2:.3f})", fontsize=9)
-        unit = "-" if t["kind"].iloc[0] == "term" else units.get(name) or "response units"
-        ax.set_xlabel(f"computed ({unit})")
-        ax.set_ylabel("predicted")
+        unit = "-" if t["kind"].iloc[0] == "term" else units.get(name)
+        ax.set_xlabel(f"computed ({unit})" if unit else "computed")
+        ax.set_ylabel(f"predicted ({unit})" if unit else "predicted")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)
     return _save(fig, path_stem, hover)
@@ -346,7 +348,7 @@ def fit_history(fits, path_stem):
         a2.plot(k, p, "o-", ms=3, label=n)
         press += p
     a1.set_ylabel("R² of the fit (-)")
-    a2.set_ylabel("PRESS RMSE (response units)")
+    a2.set_ylabel("PRESS RMSE (in the output's unit)")
     if np.nanmax(np.r_[np.array(press, dtype=float), 0.0]) > 0:       # an exact fit (PRESS 0 everywhere) has nothing to log-scale
         a2.set_yscale("log")
     for a in (a1, a2):

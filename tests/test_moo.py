@@ -106,3 +106,39 @@ def test_bench_on_several_objectives_compares_hypervolumes_with_the_peers(tmp_pa
     assert set(runs["front_size"]) and (runs["best"] >= 0).all()
     with pytest.raises(neckopt.errors.NeckoptError, match="follow one objective"):
         bench(study, budget=30, seeds=1, against=("scipy-dual-annealing",), output=tmp_path / "c")
+
+
+def test_the_knee_of_zdt1s_front_is_where_its_slope_is_minus_one():
+    """Front f2 = 1 − √f1 on [0, 1] (both ranges 1): the least f1 + f2 is at f1 = 1/4."""
+    from neckopt.metrics.pareto import knee_point
+    f1 = np.linspace(0.0, 1.0, 4001)
+    F = np.column_stack([f1, 1 - np.sqrt(f1)])
+    assert F[knee_point(F), 0] == pytest.approx(0.25, abs=1e-3)
+    assert knee_point(F * [3.0, 0.01]) == knee_point(F)          # scaled to the front: units do not move it
+
+
+@pytest.mark.slow
+def test_a_study_of_two_objectives_is_shown_as_its_front_in_card_csv_plots_and_terminal(tmp_path):
+    from conftest import STUDIES, run_cli, variant
+    study = variant(STUDIES / "zdt1-moo.yaml", tmp_path, strategy__iterations=2, analysis__report=True)
+    out = tmp_path / "out"
+    r = run_cli("run", study, "--output", out)
+    assert r.returncode == 0, r.stderr
+    runs = pd.read_csv(out / "runs.csv")
+    ok = runs[runs["status"] == "ok"]
+    F = ok[["f1_obj", "f2_obj"]].to_numpy()
+    on_front = ok[non_dominated(F)]
+    front = pd.read_csv(out / "pareto.csv")                       # one column per objective
+    assert set(front["run"]) == set(on_front["run"])
+    assert {"f1_obj", "f2_obj"} <= set(front) and not {"f1", "f2", "response_f1", "objective"} & set(front)
+    lines = r.stdout.splitlines()                                 # the terminal: the front, no single best
+    assert lines[-5] == f"Pareto front: {len(on_front)} non-dominated runs, hypervolume " \
+        f"{yaml.safe_load((out / 'summary.json').read_text())['pareto']['hypervolume']:.6g} (every one in pareto.csv)"
+    best_f1 = ok.loc[ok["f1_obj"].idxmin()]
+    assert lines[-4].startswith(f"  best f1_obj: run {int(best_f1['run'])}: f1_obj {best_f1['f1_obj']:.6g}")
+    assert lines[-2].startswith("  knee: run ") and not any(line.startswith("best:") for line in lines)
+    page = (out / "report.html").read_text()
+    card = page[page.index("<h2>Summary</h2>"):page.index("<h2>Iterations</h2>")]
+    assert "Pareto front" in card and ">knee<" in card and "best run" not in card
+    assert f"{len(on_front)} non-dominated runs" in card
+    assert "the Pareto front's red" in page                      # the scatter matrix by non-dominance

@@ -148,11 +148,29 @@ def _run(args) -> int:
     if res.study is not None and res.study.spec.strategy.type == "monte_carlo":
         for line in _probability_lines(probabilities):
             print(line)
+    elif (s.get("pareto") or {}).get("extremes"):
+        for line in _front_lines(s["pareto"]):
+            print(line)
     elif res.best is not None:
         params = ", ".join(f"{k} = {v:.6g}" for k, v in res.best.parameters.items())
         print(f"best: run {res.best.run}, objective {res.best.objective:.6g}: {params}")
     print(f"results: {res.output}")
     return EXIT_FAILED if res.failed or res.best is None else EXIT_OK
+
+
+def _front_lines(front: dict) -> list[str]:
+    """Several objectives: the Pareto front, its extremes and its knee (not one best run)."""
+    hv = front.get("hypervolume")
+    out = [f"Pareto front: {front['count']} non-dominated runs" + (f", hypervolume {hv:.6g}" if hv is not None else "")
+           + " (every one in pareto.csv)"]
+
+    def point(p):
+        objectives = ", ".join(f"{k} {v:.6g}" for k, v in p["objectives"].items())
+        params = ", ".join(f"{k} = {v:.6g}" if isinstance(v, float) else f"{k} = {v}" for k, v in p["parameters"].items())
+        return f"run {p['run']}: {objectives}; {params}"
+    out += [f"  best {name}: {point(p)}" for name, p in front["extremes"].items()]
+    out.append(f"  knee: {point(front['knee'])}")
+    return out
 
 
 def _probability_lines(path) -> list[str]:

@@ -74,6 +74,53 @@ def pareto_runs(runs: pd.DataFrame, spec) -> pd.DataFrame:
     return ok[non_dominated(F)].sort_values(spec.objectives[0].name)
 
 
+def without_copies_of_objectives(frame: pd.DataFrame, spec, columns) -> list:
+    """``columns`` but those that repeat an objective of a study of several (a response or term
+    an objective is made of alone, the ``objective`` column): one column per objective."""
+    if not spec.multi_objective:
+        return list(columns)
+    names = [o.name for o in spec.objectives]
+    objectives = [frame[n].to_numpy(float) for n in names if n in frame]
+
+    def copy(c):
+        try:
+            v = frame[c].to_numpy(float)
+        except (TypeError, ValueError):
+            return False
+        return any(np.array_equal(v, o, equal_nan=True) for o in objectives)
+    return [c for c in columns if c in names or c not in frame or not copy(c)]
+
+
+def pareto_table(front: pd.DataFrame, study) -> pd.DataFrame:
+    """``pareto.csv``: the front's runs, their parameters, one column per objective, the other
+    responses and terms, the run's bookkeeping."""
+    spec = study.spec
+    head = ["run", "iteration", "role", "round", "status", *spec.parameters, *[o.name for o in spec.objectives]]
+    rest = [c for c in front.columns if c not in head]
+    return front[[c for c in head if c in front] + without_copies_of_objectives(front, spec, rest)]
+
+
+def front_summary(runs: pd.DataFrame, spec, hypervolume: float | None = None) -> dict:
+    """The Pareto front in a few facts: its runs, their count, the hypervolume, the run at each
+    objective's extreme (its best value) and the knee run (:func:`metrics.pareto.knee_point`),
+    each with its objectives and parameters."""
+    from .metrics.pareto import knee_point
+    front = pareto_runs(runs, spec)
+    names = [o.name for o in spec.objectives]
+    out = {"runs": [int(r) for r in front["run"]], "count": int(len(front)), "hypervolume": hypervolume}
+    if front.empty:
+        return out
+
+    def point(row):
+        return {"run": int(row["run"]), "objectives": {n: float(row[n]) for n in names},
+                "parameters": {n: _value(row[n]) for n in spec.parameters}}
+    signs = np.array([1.0 if o.goal == "min" else -1.0 for o in spec.objectives])
+    F = front[names].to_numpy(float) * signs
+    out["extremes"] = {n: point(front.iloc[int(np.argmin(F[:, j]))]) for j, n in enumerate(names)}
+    out["knee"] = point(front.iloc[knee_point(F)])
+    return out
+
+
 def design_run(runs: pd.DataFrame, iterations: pd.DataFrame):
     """The run of a reliability-based study's design: the last iteration's verified optimum (its
     computed constraints cannot tell a reliable run from one that only meets the bounds, so the
@@ -144,9 +191,9 @@ def write_views(folder, store: Store, study) -> Views:
     summ = summary(store, runs, its, names, spec.seed)
     if spec.multi_objective:
         front = pareto_runs(runs, spec)
-        write_atomic(folder / "pareto.csv", front.to_csv(index=False))
-        summ["pareto"] = {"runs": [int(r) for r in front["run"]],
-                          "hypervolume": float(its["hypervolume"].iloc[-1]) if "hypervolume" in its and len(its) else None}
+        write_atomic(folder / "pareto.csv", pareto_table(front, study).to_csv(index=False))
+        hv = float(its["hypervolume"].iloc[-1]) if "hypervolume" in its and len(its) else None
+        summ["pareto"] = front_summary(runs, spec, hv)
     write_atomic(folder / "summary.json", json.dumps(summ, indent=2) + "\n")
     return Views(summ, runs, its)
 

@@ -43,3 +43,14 @@ def reference_point(F, margin: float = 0.1) -> np.ndarray:
     F = np.atleast_2d(np.asarray(F, float))
     worst, best = F.max(axis=0), F.min(axis=0)
     return worst + margin * np.where(worst > best, worst - best, np.maximum(np.abs(worst), 1.0))
+
+
+def knee_point(F) -> int:
+    """Index of the knee of a front ``F`` (points x objectives, minimised): with each objective
+    scaled to [0, 1] over the front, the point farthest below the hyperplane through the extremes
+    (Σ f = 1), i.e. the least sum of scaled objectives (Das 1999, Struct. Optim. 18: 107–115;
+    Deb & Gupta 2011, Eng. Optim. 43: 1175–1204).  Ties: the first."""
+    F = np.atleast_2d(np.asarray(F, float))
+    lo, hi = F.min(axis=0), F.max(axis=0)
+    scaled = (F - lo) / np.where(hi > lo, hi - lo, 1.0)
+    return int(np.argmin(scaled.sum(axis=1)))

@@ -14,7 +14,7 @@ from ..objectives.least_squares import DETERMINED_WIDTH
 from ..fileio import write_atomic
 from . import plots
 from .card import interval_digits, significant, study_card
-from ..results import scalar_responses
+from ..results import scalar_responses, without_copies_of_objectives
 
 
 def write_report(folder, study, tables: dict, summary: dict, iterations: pd.DataFrame, runs: pd.DataFrame,
@@ -65,29 +65,40 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
         sections.append(("Trade-off: the Pareto front", "<p>Every successful run by its iteration, the computed "
                          "Pareto front (red), the front's hypervolume per iteration; the front's runs:</p>"
                          + embed_png(plots.tradeoff(runs, study.spec.objectives, front, iterations,
-                                                    plot_file("tradeoff"), labels))
+                                                    plot_file("tradeoff"), labels,
+                                                    ((summary.get("pareto") or {}).get("knee") or {}).get("run")))
                          + _table(front[["run", *study.parameter_names, *[o.name for o in study.spec.objectives]]])))
     fits = tables.get("fit_history")
     if fits or "accuracy" in tables:
         html_ = ""
         if "accuracy" in tables and not tables["accuracy"].empty:
-            shown, n_all = _accuracy_outputs(tables["accuracy"])
+            acc = tables["accuracy"]
+            if study.spec.multi_objective:          # a term that is one response alone: its panel once
+                acc = _without_repeated_outputs(acc)
+            shown, n_all = _accuracy_outputs(acc)
             more = (f" The {len(shown)} of {n_all} outputs fitted worst (lowest R²); every one is in accuracy.csv."
                     if len(shown) < n_all else "")
             html_ += ("<p>Final iteration's points: predicted by the final surfaces (o) and left out of the fit (x) "
                       f"against computed; hover a point for its run.{more}</p>"
-                      + embed_png(plots.accuracy_scatter(tables["accuracy"][tables["accuracy"]["output"].isin(shown)],
+                      + embed_png(plots.accuracy_scatter(acc[acc["output"].isin(shown)],
                                                          plot_file("accuracy"), _response_units(study), labels)))
         if fits:
             html_ += "<p>R² and PRESS of every surface, per iteration.</p>" + embed_png(plots.fit_history(fits, plot_file("fit_history")))
         sections.append(("Metamodel accuracy", html_))
     ok_runs = runs[runs["status"] == "ok"] if not runs.empty else runs
     if not light and len(ok_runs) >= 3:
-        columns = [c for c in [*names, *scalar_responses(study), "objective"] if c in ok_runs]
-        sections.append(("Scatter matrix of parameters and responses",
-                         "<p>Every successful run, coloured by its objective.</p>"
+        if study.spec.multi_objective:
+            responses = [c for c in scalar_responses(study) if c in ok_runs]
+            columns = [*names, *[o.name for o in study.spec.objectives],
+                       *without_copies_of_objectives(ok_runs, study.spec, responses)]
+            front = set((summary.get("pareto") or {}).get("runs") or [])
+            words = "<p>Every successful run: the Pareto front's red, the runs it dominates grey.</p>"
+        else:
+            columns = [c for c in [*names, *scalar_responses(study), "objective"] if c in ok_runs]
+            front, words = None, "<p>Every successful run, coloured by its objective.</p>"
+        sections.append(("Scatter matrix of parameters and responses", words
                          + embed_png(plots.scatter_matrix(ok_runs, columns, plot_file("scatter_matrix"),
-                                                          labels))))
+                                                          labels, front=front))))
     if not light and tables.get("surface_map") is not None and len(ok_runs):
         sm = tables["surface_map"]
         sections.append(("Response surface over two parameters",
@@ -366,6 +377,17 @@ def _strongest_columns(R: pd.DataFrame, n: int) -> list:
     strength = R.abs().max(axis=0).fillna(-1.0)
     top = set(strength.sort_values(ascending=False).index[:n])
     return [c for c in R.columns if c in top]
+
+
+def _without_repeated_outputs(acc: pd.DataFrame) -> pd.DataFrame:
+    """The accuracy table without an output whose computed values repeat an earlier one's."""
+    seen, keep = [], []
+    for name, g in acc.groupby("output", sort=False):
+        c = g.sort_values("run")[["run", "computed"]].to_numpy(float)
+        if not any(c.shape == s.shape and np.array_equal(c, s, equal_nan=True) for s in seen):
+            keep.append(name)
+            seen.append(c)
+    return acc[acc["output"].isin(keep)]
 
 
 def _accuracy_outputs(acc: pd.DataFrame) -> tuple[list, int]:

@@ -61,6 +61,8 @@ def results_card(summary: dict, units: dict | None = None, confidence: pd.DataFr
                 "<table class='card'><tr><th>response</th><th>mean</th><th>standard deviation</th><th>5 % … 95 %</th>"
                 f"<th>samples</th></tr>{rows}</table><table class='card'><tr><th>evaluations</th><td>"
                 f"{summary.get('evaluations', 0)} ({summary.get('failed', 0)} failed)</td></tr></table></div>")
+    if (summary.get("pareto") or {}).get("extremes"):
+        return _front_card(summary, units)
     ci = {}
     if confidence is not None and not confidence.empty and {"parameter", "lower", "upper"} <= set(confidence):
         ci = {r.parameter: (r.lower, r.upper) for r in confidence.itertuples()}
@@ -91,6 +93,37 @@ def results_card(summary: dict, units: dict | None = None, confidence: pd.DataFr
     reason = html.escape(str(summary.get("stop_reason", "")))
     return (f"<div class='card'><p><b>{html.escape(state)}</b>{': ' + reason if reason else ''}</p>{table}"
             f"<table class='card'>{fact_html}</table></div>")
+
+
+def _front_card(summary: dict, units: dict) -> str:
+    """The card of a study of several objectives: the Pareto front — how many runs, the
+    hypervolume they dominate, the run at each objective's best and the knee run — not one best."""
+    front = summary["pareto"]
+    knee, extremes = front["knee"], front["extremes"]
+    objectives = list(knee["objectives"])
+    params = list(knee["parameters"])
+    head = (["", "run"] + [html.escape(o) for o in objectives]
+            + [html.escape(p) + (f" ({html.escape(units[p])})" if units.get(p) else "") for p in params])
+    rows = [(f"best {o}", extremes[o]) for o in objectives] + [("knee", knee)]
+
+    def cell(v):
+        return significant(v) if isinstance(v, (int, float)) else html.escape(str(v))
+    body = "".join(f"<tr><th>{html.escape(what)}</th><td>{p['run']}</td>"
+                   + "".join(f"<td>{significant(p['objectives'][o])}</td>" for o in objectives)
+                   + "".join(f"<td>{cell(p['parameters'][n])}</td>" for n in params) + "</tr>"
+                   for what, p in rows)
+    table = ("<table class='card'><tr>" + "".join(f"<th>{h}</th>" for h in head) + f"</tr>{body}</table>")
+    state = _STATE.get(summary.get("state"), str(summary.get("state", "unknown")))
+    reason = html.escape(str(summary.get("stop_reason", "")))
+    facts = [("Pareto front", f"{front['count']} non-dominated runs"),
+             ("hypervolume", significant(front.get("hypervolume"), 6)),
+             ("evaluations", f"{summary.get('evaluations', 0)} ({summary.get('failed', 0)} failed)"),
+             ("iterations", str(summary.get("iterations", 0)))]
+    fact_html = "".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>" for k, v in facts)
+    return (f"<div class='card front'><p><b>{html.escape(state)}</b>{': ' + reason if reason else ''}</p>"
+            f"<table class='card'>{fact_html}</table><p>The front's extremes (each objective at its best) and its "
+            "knee (the run farthest below the line through the extremes, objectives scaled to the front; "
+            f"Das 1999): every run of the front is in pareto.csv.</p>{table}</div>")
 
 
 def study_card(study, summary: dict, confidence: pd.DataFrame | None = None, runs: pd.DataFrame | None = None,

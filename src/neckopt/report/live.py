@@ -28,7 +28,7 @@ REFRESH_S = 5
 
 def page(folder) -> str:
     """The live view's HTML for the output folder ``folder``, as it is now."""
-    from ..results import iterations_frame, pareto_runs, study_runs, summary
+    from ..results import front_summary, iterations_frame, study_runs, summary
     from ..store import Store
     from ..study import load_study
     from . import plots, render
@@ -46,7 +46,9 @@ def page(folder) -> str:
         if "class='partial'" not in text:    # the final report (not the partial one before it)
             return text
     if study.spec.multi_objective and len(runs):
-        summ["pareto"] = {"runs": [int(r) for r in pareto_runs(runs, study.spec)["run"]]}
+        hv = float(its["hypervolume"].dropna().iloc[-1]) if "hypervolume" in its and its["hypervolume"].notna().any() \
+            else None
+        summ["pareto"] = front_summary(runs, study.spec, hv)
     with tempfile.TemporaryDirectory(prefix="neckopt-live-") as tmp:
         def plot_file(name):
             return plots.PlotFile(Path(tmp) / name, ())

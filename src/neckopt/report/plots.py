@@ -265,20 +265,28 @@ def accuracy_scatter(table, path_stem, units=None, labels=None):
     return _save(fig, path_stem, hover)
 
 
-def scatter_matrix(runs, columns, path_stem, labels=None, max_columns: int = 8, hover: bool = False):
+def scatter_matrix(runs, columns, path_stem, labels=None, max_columns: int = 8, hover: bool = False,
+                   front=None):
     """LS-OPT Viewer's scatter matrix: every pair of parameters and responses (lower triangle),
     each run a point coloured by its objective (log scale when it spans decades), histograms on
     the diagonal; at most ``max_columns`` columns.  ``hover``: as SVG with the run and its
     parameters on every point (a second of drawing for a 6 × 6 matrix; the report's surface plot
-    carries them instead)."""
+    carries them instead).  ``front``: the run ids of a Pareto front — the points are then
+    coloured by non-dominance (the front red, the rest grey) instead of by one objective."""
     plt = _plt()
     from matplotlib.colors import LogNorm, Normalize
     cols = list(columns)[:max_columns]
     n = len(cols)
-    f = runs["objective"].to_numpy(float)
-    positive = np.isfinite(f) & (f > 0)
-    norm = LogNorm(f[positive].min(), f[positive].max()) if positive.all() and f.max() > 100 * f.min() \
-        else Normalize(np.nanmin(f), np.nanmax(f))
+    if front is not None:
+        on_front = runs["run"].isin(list(front)).to_numpy()
+        order = np.argsort(on_front, kind="stable")             # the front drawn last, on top
+        runs, on_front = runs.iloc[order], on_front[order]
+        colour = np.where(on_front, "tab:red", "0.65")
+    else:
+        f = runs["objective"].to_numpy(float)
+        positive = np.isfinite(f) & (f > 0)
+        norm = LogNorm(f[positive].min(), f[positive].max()) if positive.all() and f.max() > 100 * f.min() \
+            else Normalize(np.nanmin(f), np.nanmax(f))
     fig, axes = plt.subplots(n, n, figsize=(1.45 * n + 1.0, 1.45 * n), squeeze=False)
     texts = [labels.get(int(r), f"run {int(r)}") if labels else f"run {int(r)}" for r in runs["run"]]
     hover_text, sc = {}, None
@@ -291,7 +299,8 @@ def scatter_matrix(runs, columns, path_stem, labels=None, max_columns: int = 8, 
             if i == j:
                 ax.hist(runs[xj].to_numpy(float), bins=15, color="#8aa")
             else:
-                sc = ax.scatter(runs[xj], runs[yi], c=f, norm=norm, cmap="viridis_r", s=9)
+                sc = ax.scatter(runs[xj], runs[yi], c=colour, s=9) if front is not None else \
+                    ax.scatter(runs[xj], runs[yi], c=f, norm=norm, cmap="viridis_r", s=9)
                 sc.set_gid(f"matrix-{i}-{j}")
                 hover_text[f"matrix-{i}-{j}"] = texts
             ax.tick_params(labelsize=6)
@@ -304,7 +313,12 @@ def scatter_matrix(runs, columns, path_stem, labels=None, max_columns: int = 8, 
             elif i != j:
                 ax.set_yticklabels([])
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.07, top=0.98, wspace=0.12, hspace=0.12)
-    if sc is not None:                     # in the empty upper right triangle
+    if sc is not None and front is not None:
+        from matplotlib.lines import Line2D
+        fig.legend([Line2D([], [], ls="", marker="o", color=c) for c in ("tab:red", "0.65")],
+                   [f"Pareto front ({int(on_front.sum())} runs)", f"dominated ({int((~on_front).sum())} runs)"],
+                   loc="upper right", bbox_to_anchor=(0.98, 0.95), fontsize=9)
+    elif sc is not None:                   # in the empty upper right triangle
         fig.colorbar(sc, cax=fig.add_axes([0.82, 0.58, 0.025, 0.34]), label="objective")
     return _save(fig, path_stem, hover_text if hover else None, tight=False)
 
@@ -470,10 +484,11 @@ def best_so_far(curves, x, reference, path_stem, label=None):
     return Path(_save(fig, path_stem))
 
 
-def tradeoff(runs, objectives, front, its, path_stem, labels=None):
+def tradeoff(runs, objectives, front, its, path_stem, labels=None, knee=None):
     """Several objectives: every successful run coloured by its iteration, the computed Pareto
     front joined up, and the front's hypervolume per iteration (two objectives: one panel, more: a
-    scatter matrix of them).  Two objectives: hover a run for its parameters (``labels``)."""
+    scatter matrix of them).  Two objectives: hover a run for its parameters (``labels``);
+    ``knee``: the knee run's id, marked."""
     plt = _plt()
     names = [o.name for o in objectives]
     ok = runs[runs["status"] == "ok"]
@@ -487,6 +502,9 @@ def tradeoff(runs, objectives, front, its, path_stem, labels=None):
                                    for r, a, b in zip(ok["run"], ok[names[0]], ok[names[1]])]}
         f = front.sort_values(names[0])
         ax.plot(f[names[0]], f[names[1]], "r.-", label=f"Pareto front ({len(f)} runs)")
+        k = f[f["run"] == knee]
+        if len(k):
+            ax.plot(k[names[0]], k[names[1]], "k*", ms=12, mfc="gold", label=f"knee (run {int(knee)})")
         for a, o in zip((ax.set_xlabel, ax.set_ylabel), objectives):
             a(f"{o.name} ({o.goal})")
         ax.legend(fontsize=8)

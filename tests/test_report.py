@@ -231,3 +231,58 @@ def test_response_units_come_from_unit_then_the_evaluator_then_the_history_taken
     assert units["passive.nic"] == units["active.nic_peak"] == "m²/s²"    # the channel's (channels.py)
     assert units["passive.rot"] == units["passive.rot_max"] == "deg"      # unit: wins
     assert units["active.retraction"] == "m"
+
+
+@pytest.mark.slow
+def test_run_serve_follows_the_study_by_its_own_reloads_to_the_full_report(tmp_path):
+    """``run --serve`` on a folder that does not exist yet; a client that does only what the page
+    tells a browser (reload after the refresh interval) ends on the full report, untouched."""
+    import re
+    import threading
+    import urllib.request
+    study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-follow", strategy__iterations=2,
+                    analysis__report=True, evaluator__options={"delay": 0.2})
+    out = tmp_path / "out"
+    p = subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), "--serve", "0"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        url = None
+        for line in p.stderr:
+            found = re.search(r"live view of .*: (http://127\.0\.0\.1:\d+/)", line)
+            if found:
+                url = found.group(1)
+                break
+        assert url is not None
+        threading.Thread(target=p.stderr.read, daemon=True).start()          # drained, never blocking
+        pages, deadline = [], time.time() + 400
+        while time.time() < deadline:
+            pages.append(urllib.request.urlopen(url, timeout=60).read().decode())
+            refresh = re.search(r"http-equiv='refresh' content='(\d+)'", pages[-1])
+            if refresh is None:
+                break
+            time.sleep(int(refresh.group(1)))
+        final = pages[-1]
+        assert "http-equiv='refresh'" not in final and "Live view of" not in final
+        assert final == (out / "report.html").read_text(encoding="utf-8")   # the full report itself
+        assert "<h2>Pearson correlation</h2>" in final and "neckopt-fingerprint" in final
+        assert any("iteration 1 of 2" in page or "iteration 2 of 2" in page for page in pages[:-1])
+        assert p.wait(timeout=120) == 0
+    finally:
+        p.kill()
+        p.wait()
+
+
+def test_the_iterations_table_shows_every_iteration_in_words_and_hides_optimiser_counters_in_a_toggle():
+    from neckopt.report import _iterations_table
+    its = pd.DataFrame({"iteration": range(1, 13), "k": 1500.0, "lower_k": 500.0, "upper_k": 3000.0,
+                        "predicted_objective": 0.02, "computed_objective": 0.03, "verify_run": range(8, 20),
+                        "n_points": 7, "n_failed": [0] * 11 + [2],
+                        "note": ["asa: 1000 accepted of 3794 generated; lfopc: steps per phase 53/0/0, 0 active"] * 11
+                        + ["reached the iteration limit; asa: 900 accepted of 3000 generated"]})
+    text = _iterations_table(its, ["k"])
+    table, toggle = text.split("<details>")
+    assert table.count("<tr") == 13 and "class='scroll'" not in table     # all 12 rows, no clipping box
+    assert "<th>what happened</th>" in table and "asa:" not in table and "lfopc" not in table
+    assert "7 runs, 2 failed; run 19 at the metamodel's optimum: objective 0.03 (predicted 0.02); " \
+           "reached the iteration limit" in table
+    assert toggle.startswith("<summary>") and toggle.count("asa: ") == 12 and toggle.count("<tr") == 13

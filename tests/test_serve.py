@@ -101,3 +101,28 @@ def test_serve_sends_no_file_through_a_link_or_outside_the_folder(out, tmp_path)
             assert status == 404, path
         for path in ("/", "/neckopt.log") + ("/../secret.txt", "/%2e%2e/secret.txt"):
             assert b"the secret" not in ask(port, path)[2], path
+
+
+def test_serve_on_a_folder_not_there_yet_waits_for_the_study_and_then_shows_it(tmp_path):
+    later = tmp_path / "later"
+    with serving(later) as port:
+        status, _, body = ask(port, "/")
+        assert status == 200 and b"waiting for the study to start" in body and b"http-equiv='refresh'" in body
+        stored_study(STUDIES / "twin-oscillator.yaml", later)
+        status, _, body = ask(port, "/")
+        assert status == 200 and b"Live view of" in body and b"<h2>Summary</h2>" in body
+        assert b"http-equiv='refresh'" in body        # no full report yet: it keeps reloading
+
+
+def test_the_live_progress_line_counts_iterations_estimates_the_time_left_and_lists_runs_in_flight(tmp_path):
+    from neckopt.report.live import progress_text
+    from neckopt.study import load_study
+    study = load_study(STUDIES / "twin-oscillator.yaml", check_evaluator=False)       # iterations: 10
+    # two iterations of 20 s each from t = 0; runs 7 and 8 of the third in flight since 35 s and 37 s
+    times = [(1, 1, "ok", 0.0, 10.0), (2, 1, "ok", 0.0, 20.0), (3, 2, "ok", 20.0, 40.0),
+             (7, 3, "running", 35.0, None), (8, 3, "running", 37.0, None)]
+    line = progress_text(study, {"state": "running"}, 2, times, now=40.0)
+    # left: 8 iterations of 20 s after the last one ended at 40 s: 160 s
+    assert line == ("iteration 3 of 10; about 3 min left at 20 s an iteration (at most; the study may stop "
+                    "earlier); 2 runs in flight: run 7 (5 s), run 8 (3 s)")
+    assert progress_text(study, {"state": "finished"}, 10, times).startswith("finished after 10 iterations")

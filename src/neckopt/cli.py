@@ -40,6 +40,9 @@ def _parser():
     r.add_argument("--dry-run", action="store_true", help="show the first design (and the Slurm job script); run nothing")
     r.add_argument("--quiet", "-q", action="store_true", help="print only the result")
     r.add_argument("--verbose", "-v", action="store_true", help="a line per finished run (id, status, seconds, objective)")
+    r.add_argument("--serve", nargs="?", type=int, const=8765, metavar="PORT",
+                   help="a live view of the study on http://127.0.0.1:PORT/ while it runs, up to its full "
+                   "report (default port 8765; 0: any free one)")
     c = sub.add_parser("check", help="validate a study file without running it (no code of the study runs)")
     c.add_argument("study")
     c.add_argument("--trial", action="store_true",
@@ -47,8 +50,8 @@ def _parser():
     rep = sub.add_parser("report", help="rebuild the report of an output folder")
     rep.add_argument("folder")
     rep.add_argument("--screenshot", action="store_true",
-                     help="check it in headless Chromium (images, sections, no network) and write report.png, "
-                     "the whole page (a report that is current is not rebuilt first)")
+                     help="check it in headless Chromium (images, sections, no network) and write "
+                     "report.png, the whole page (a report that is current is not rebuilt first)")
     rt = sub.add_parser("rate", help="CORA and ISO/TS 18571 ratings of output folders (one row per configuration)")
     rt.add_argument("folders", nargs="+")
     rt.add_argument("--all-runs", action="store_true", help="every successful run, not only each folder's best")
@@ -132,11 +135,14 @@ def _run(args) -> int:
         print(dry_run(args.study, jobs=args.jobs, backend=args.backend))
         return EXIT_OK
     show = _Progress(enabled=not args.quiet, verbose=args.verbose)
+    live = _serve_while_running(args) if args.serve is not None else None
     try:
         res = run_study(args.study, output=args.output, resume=args.resume, jobs=args.jobs, progress=show,
                         backend=args.backend, retry_failed=args.retry_failed)
     finally:
         show.close()
+        if live is not None:
+            live()
     s = res.summary
     print(f"{res.stop_reason}")
     if args.retry_failed:
@@ -161,16 +167,42 @@ def _run(args) -> int:
 def _front_lines(front: dict) -> list[str]:
     """Several objectives: the Pareto front, its extremes and its knee (not one best run)."""
     hv = front.get("hypervolume")
-    out = [f"Pareto front: {front['count']} non-dominated runs" + (f", hypervolume {hv:.6g}" if hv is not None else "")
-           + " (every one in pareto.csv)"]
+    out = [f"Pareto front: {front['count']} non-dominated runs"
+           + (f", hypervolume {hv:.6g}" if hv is not None else "") + " (every one in pareto.csv)"]
 
     def point(p):
         objectives = ", ".join(f"{k} {v:.6g}" for k, v in p["objectives"].items())
-        params = ", ".join(f"{k} = {v:.6g}" if isinstance(v, float) else f"{k} = {v}" for k, v in p["parameters"].items())
+        params = ", ".join(f"{k} = {v:.6g}" if isinstance(v, float) else f"{k} = {v}"
+                           for k, v in p["parameters"].items())
         return f"run {p['run']}: {objectives}; {params}"
     out += [f"  best {name}: {point(p)}" for name, p in front["extremes"].items()]
     out.append(f"  knee: {point(front['knee'])}")
     return out
+
+
+def _serve_while_running(args):
+    """``run --serve``: the live view of the study's output folder in a thread, started before the
+    folder exists; returns the function that stops it — after a last look of two reloads when a
+    browser was watching, so that it gets the full report."""
+    import threading
+    import time
+    from pathlib import Path
+
+    from .api import default_output
+    from .report.live import REFRESH_S, server
+    from .study import load_study
+    folder = Path(args.output) if args.output else \
+        default_output(load_study(args.study, check_evaluator=False))
+    httpd = server(folder, args.serve)
+    threading.Thread(target=httpd.serve_forever, kwargs={"poll_interval": 0.2}, daemon=True).start()
+    print(f"live view of {folder}: http://127.0.0.1:{httpd.server_address[1]}/", file=sys.stderr, flush=True)
+
+    def stop():
+        if httpd.RequestHandlerClass.pages:
+            time.sleep(2 * REFRESH_S + 1)
+        httpd.shutdown()
+        httpd.server_close()
+    return stop
 
 
 def _probability_lines(path) -> list[str]:
@@ -310,7 +342,9 @@ def _serve(args) -> int:
         print(f"rendered: {r['sections']} sections, {ok}/{total} images, {r['resources']} external requests; "
               f"{args.screenshot}")
         return EXIT_OK if ok == total and not r["resources"] else EXIT_FAILED
-    print(f"live view of {args.folder}: {url} (Ctrl-C stops it)", flush=True)
+    from pathlib import Path
+    waiting = "" if (Path(args.folder) / "study.yaml").exists() else "; waiting for the study to start there"
+    print(f"live view of {args.folder}: {url} (Ctrl-C stops it){waiting}", flush=True)
     try:
         httpd.serve_forever()
     except KeyboardInterrupt:

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import base64
 import html
+import re
 from pathlib import Path
 
 import numpy as np
@@ -39,8 +40,8 @@ def _write(folder, plot_file, study, tables, summary, iterations, runs, light=Fa
 
 def render(plot_file, study, tables, summary, iterations, runs, light=False, live: dict | None = None) -> str:
     """The report page as HTML text.  ``live``: the live view's page (``neckopt serve``):
-    ``{"refresh_s": s, "source": text}`` adds the latest runs and, while the study is not
-    finished, reloads itself every ``refresh_s`` seconds (no script, no request but the page)."""
+    ``{"refresh_s": s, "source": text, "progress": text}`` adds the latest runs and the progress
+    line and reloads itself every ``refresh_s`` seconds (no script, no request but the page)."""
     names = list(study.spec.parameters)
     labels = _run_labels(runs, names) if not runs.empty else {}      # hover text, once for every plot
     sections = [("Summary", study_card(study, summary, tables.get("confidence"), runs,
@@ -66,7 +67,7 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
                          "Pareto front (red), the front's hypervolume per iteration; the front's runs:</p>"
                          + embed_png(plots.tradeoff(runs, study.spec.objectives, front, iterations,
                                                     plot_file("tradeoff"), labels,
-                                                    ((summary.get("pareto") or {}).get("knee") or {}).get("run")))
+                                                    _knee_run(summary)))
                          + _table(front[["run", *study.parameter_names, *[o.name for o in study.spec.objectives]]])))
     fits = tables.get("fit_history")
     if fits or "accuracy" in tables:
@@ -136,7 +137,8 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
                          "β on the metamodel against the target β = Φ⁻¹(1 − target).</p>"
                          + _table(_rounded(check))))
     if "confidence" in tables:
-        sections.append(("Confidence intervals of the identified parameters", _confidence_table(tables["confidence"])))
+        sections.append(("Confidence intervals of the identified parameters",
+                         _confidence_table(tables["confidence"])))
     if "profiles" in tables and not tables["profiles"].empty and not light and study.spec.strategy.type != "monte_carlo":
         sections.append(("Identifiability of the parameters", _identifiability_html(tables, summary, study, plot_file)))
     rating_cols = [c for c in runs.columns if c.startswith(("cora:", "iso18571:"))]
@@ -155,15 +157,22 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
               if partial else "")
     head = ""
     if live is not None:
-        running = summary.get("state") in (None, "running")
-        head = f"<meta http-equiv='refresh' content='{int(live['refresh_s'])}'>" if running else ""
-        banner = (f"<p class='live'>Live view of {html.escape(live['source'])} — state: {state}"
-                  + (f", reloaded every {int(live['refresh_s'])} s" if running else "") + "; read-only.</p>")
+        # reloaded until the full report is there, which the live view then serves instead
+        head = f"<meta http-equiv='refresh' content='{int(live['refresh_s'])}'>"
+        progress = live.get("progress")
+        progress = f"<br><b class='progress'>{html.escape(progress)}</b>" if progress else ""
+        banner = (f"<p class='live'>Live view of {html.escape(live['source'])} — state: {state}, reloaded "
+                  f"every {int(live['refresh_s'])} s until the full report is drawn; read-only."
+                  f"{progress}</p>")
     if live is None:
         head += f"<meta name='neckopt-fingerprint' content='{fingerprint(study, summary, iterations, runs)}'>"
     return (f"<!DOCTYPE html><html><head><meta charset='utf-8'>{head}<title>{html.escape(study.spec.name)} — neckopt"
             f"</title><style>{_CSS}</style></head><body><h1>{html.escape(study.spec.name)}</h1>{banner}{body}"
             f"<script>{_SELF_CHECK}{_ZOOM}</script></body></html>")
+
+
+def _knee_run(summary: dict):
+    return ((summary.get("pareto") or {}).get("knee") or {}).get("run")
 
 
 def fingerprint(study, summary: dict, iterations: pd.DataFrame, runs: pd.DataFrame) -> str:
@@ -180,8 +189,6 @@ def fingerprint(study, summary: dict, iterations: pd.DataFrame, runs: pd.DataFra
 def is_current(folder) -> bool:
     """Whether ``folder/report.html`` is the full report of what the folder's store holds now
     (drawn from the same runs, iterations and state by this version of neckopt)."""
-    import re
-
     from ..results import iterations_frame, study_runs, summary as summary_of
     from ..store import Store
     from ..study import load_study
@@ -210,6 +217,9 @@ _CSS = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222
         "div.card table{font-size:14px;margin:.4em 0}div.card th{text-align:left;background:#f3f3f3}"
         "div.scroll{overflow:auto;max-height:420px;border:1px solid #ddd}div.scroll td{white-space:nowrap}"
         "div.scroll td:last-child{white-space:normal;min-width:20em;text-align:left}"
+        "div.wide{overflow-x:auto;border:1px solid #ddd}div.wide td{white-space:nowrap}"
+        "div.wide td:last-child,details td:last-child{white-space:normal;min-width:22em;text-align:left}"
+        "details{margin:.5em 0}summary{cursor:pointer;color:#246}"
         "img,div.svg svg{cursor:zoom-in}.zoomed{position:fixed;top:0;left:0;width:100vw!important;"
         "height:100vh!important;max-width:none!important;object-fit:contain;background:#fff;z-index:9;cursor:zoom-out}")
 
@@ -476,13 +486,42 @@ def _probability_table(prob: pd.DataFrame) -> str:
     return _table(pd.DataFrame(rows))
 
 
-def _iterations_table(its: pd.DataFrame, names) -> str:
-    """One row per iteration: each parameter's optimum with its region as [lower, upper], the
-    predicted and computed objectives, the changes, the runs and the note; 4 significant digits,
-    scrolling inside its own box."""
+#: a part of an iteration's note that reports an optimiser's own counters ("asa: 1000 accepted of
+#: 3794 generated", "lfopc: steps per phase 53/0/0"): shown behind a toggle, not in the table
+_INTERNAL = re.compile(r"^\s*(asa|lfopc|sqp|lbfgs|l-bfgs-b|nsga2|nsga-ii|de|ga|pso|cmaes|slsqp"
+                       r"|optuna [\w-]+)\s*:", re.IGNORECASE)
+
+
+def _iteration_words(r: dict) -> tuple[str, str]:
+    """An iteration in plain words (its runs, the verification run against the metamodel's
+    prediction, what the strategy noted) and its optimiser internals, apart."""
     def g(v):
         return significant(v, missing="")
-    rows = []
+    words = []
+    if not pd.isna(r.get("n_points", float("nan"))):
+        failed = int(r["n_failed"]) if not pd.isna(r.get("n_failed", float("nan"))) else 0
+        words.append(f"{int(r['n_points'])} runs" + (f", {failed} failed" if failed else ""))
+    nan = float("nan")
+    if not pd.isna(r.get("verify_run", nan)) and not pd.isna(r.get("computed_objective", nan)):
+        words.append(f"run {int(r['verify_run'])} at the metamodel's optimum: "
+                     f"objective {g(r['computed_objective'])}"
+                     + (f" (predicted {g(r['predicted_objective'])})"
+                        if not pd.isna(r.get("predicted_objective", float("nan"))) else ""))
+    note = r.get("note") if isinstance(r.get("note"), str) else ""
+    parts = [x.strip() for x in note.split(";") if x.strip()]
+    internal = [x for x in parts if _INTERNAL.match(x)]
+    words += [x for x in parts if not _INTERNAL.match(x)]
+    return "; ".join(words), "; ".join(internal)
+
+
+def _iterations_table(its: pd.DataFrame, names) -> str:
+    """One row per iteration: each parameter's optimum with its region as [lower, upper], the
+    predicted and computed objectives, the changes, the runs and what happened in plain words;
+    every iteration shown (the table scrolls sideways only); the optimisers' own counters
+    behind a toggle below."""
+    def g(v):
+        return significant(v, missing="")
+    rows, internals = [], []
     for r in its.to_dict("records"):
         row = {"iteration": r["iteration"]}
         for n in names:
@@ -496,9 +535,16 @@ def _iterations_table(its: pd.DataFrame, names) -> str:
         for key, label in (("verify_run", "verify run"), ("n_points", "points"), ("n_failed", "failed")):
             if key in r and not pd.isna(r[key]):
                 row[label] = int(r[key])
-        row["note"] = r.get("note") if isinstance(r.get("note"), str) else ""
+        words, internal = _iteration_words(r)
+        row["what happened"] = words
         rows.append(row)
-    return _table(pd.DataFrame(rows), scroll=True)
+        if internal:
+            internals.append({"iteration": r["iteration"], "optimiser internals": internal})
+    out = "<div class='wide'>" + _table(pd.DataFrame(rows)) + "</div>"
+    if internals:
+        out += ("<details><summary>Optimiser internals per iteration (the metamodel optimisers' own "
+                "counters)</summary>" + _table(pd.DataFrame(internals)) + "</details>")
+    return out
 
 
 __all__ = ["write_report", "embed_png"]

@@ -78,7 +78,8 @@ def text_boxes(page, width: int = 1280) -> list[tuple[str, float, float, float, 
     with tempfile.TemporaryDirectory() as tmp:
         probe = Path(tmp) / "probe.html"
         probe.write_text(text, encoding="utf-8")
-        r = _chromium(f"--window-size={width},2000", "--virtual-time-budget=5000", "--dump-dom", probe.as_uri())
+        r = _chromium(f"--window-size={width},2000", "--virtual-time-budget=5000", "--dump-dom",
+                      probe.as_uri())
     found = re.search(r"<pre id=\"neckopt-boxes\">(.*?)</pre>", r.stdout, re.S)
     if r.returncode != 0 or found is None:
         raise NeckoptError(f"Chromium could not lay out {page}: {r.stderr.strip()[-500:]}")

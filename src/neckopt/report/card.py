@@ -121,8 +121,8 @@ def _front_card(summary: dict, units: dict) -> str:
              ("iterations", str(summary.get("iterations", 0)))]
     fact_html = "".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>" for k, v in facts)
     return (f"<div class='card front'><p><b>{html.escape(state)}</b>{': ' + reason if reason else ''}</p>"
-            f"<table class='card'>{fact_html}</table><p>The front's extremes (each objective at its best) and its "
-            "knee (the run farthest below the line through the extremes, objectives scaled to the front; "
+            f"<table class='card'>{fact_html}</table><p>The front's extremes (each objective at its best) "
+            "and its knee (the run farthest below the line through the extremes, objectives scaled to the front; "
             f"Das 1999): every run of the front is in pareto.csv.</p>{table}</div>")
 
 

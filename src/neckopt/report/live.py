@@ -2,8 +2,10 @@
 
 Each request reads the output folder's store read-only (SQLite, as a second reader beside the
 running study) and renders the partial report in memory: the results card, the latest runs, the
-optimisation history, the iterations, the failures with their reasons.  While the study runs the
-page reloads itself; once it is finished, the folder's full ``report.html`` is served.  GET and
+optimisation history, the iterations, the failures with their reasons, "iteration k of n" with an
+estimate of the time left, and the runs in flight.  The page reloads itself until the folder's
+full ``report.html`` exists, which is then served (a folder that does not exist yet: a page that
+waits for it).  GET and
 HEAD only; nothing is written into the folder.  Only requests addressed to the server itself
 (``Host`` 127.0.0.1, localhost or [::1] with its port) are answered: a web page that rebinds its
 own name to 127.0.0.1 (DNS rebinding) cannot read the live view or the log through the user's
@@ -33,11 +35,14 @@ def page(folder) -> str:
     from ..study import load_study
     from . import plots, render
     folder = Path(folder)
+    if not (folder / "study.yaml").is_file() or not (folder / Store.FILE).is_file():
+        return _waiting(folder)
     study = load_study(folder / "study.yaml", check_evaluator=False)
     store = Store(folder, readonly=True)
     try:
         runs, its = study_runs(store, study), iterations_frame(store)
         summ = summary(store, runs, its, list(study.spec.parameters), study.spec.seed)
+        times = store.db.execute("SELECT id, iteration, status, created, finished FROM runs").fetchall()
     finally:
         store.db.close()
     report = regular_file(folder, "report.html")
@@ -46,14 +51,63 @@ def page(folder) -> str:
         if "class='partial'" not in text:    # the final report (not the partial one before it)
             return text
     if study.spec.multi_objective and len(runs):
-        hv = float(its["hypervolume"].dropna().iloc[-1]) if "hypervolume" in its and its["hypervolume"].notna().any() \
-            else None
+        hvs = its["hypervolume"].dropna() if "hypervolume" in its else []
+        hv = float(hvs.iloc[-1]) if len(hvs) else None
         summ["pareto"] = front_summary(runs, study.spec, hv)
     with tempfile.TemporaryDirectory(prefix="neckopt-live-") as tmp:
         def plot_file(name):
             return plots.PlotFile(Path(tmp) / name, ())
         return render(plot_file, study, {}, summ, its, runs, light=True,
-                      live={"refresh_s": REFRESH_S, "source": str(folder)})
+                      live={"refresh_s": REFRESH_S, "source": str(folder),
+                            "progress": progress_text(study, summ, len(its), times)})
+
+
+def progress_text(study, summ: dict, done: int, times, now: float | None = None) -> str:
+    """"iteration k of n, about … left; runs in flight: …" of a study from its finished iterations
+    (``done``) and its runs' ``(id, iteration, status, created, finished)`` (epoch seconds).  The
+    time left: the mean time of an iteration so far times the iterations left, less the time
+    since the last one ended."""
+    import time
+    now = time.time() if now is None else now
+    of = getattr(study.spec.strategy, "iterations", None)
+    state = summ.get("state")
+    parts = []
+    if state in (None, "running"):
+        k = done + 1 if of is None or done < of else done
+        parts.append(f"iteration {k}" + (f" of {of}" if of else ""))
+        started = [c for _, _, _, c, _ in times if c is not None]
+        ended = [f for _, it, st, _, f in times if f is not None and it <= done]
+        if of and done and started and ended and done < of:
+            per = (max(ended) - min(started)) / done
+            left = max(0.0, max(ended) + per * (of - done) - now)
+            parts.append(f"about {_duration(left)} left at {_duration(per)} an iteration (at most; the "
+                         "study may stop earlier)")
+        flying = [(i, c) for i, _, st, c, _ in times if st == "running"]
+        if flying:
+            shown = ", ".join(f"run {i} ({_duration(now - c)})" if c else f"run {i}" for i, c in flying[:12])
+            parts.append(f"{len(flying)} runs in flight: {shown}" + (", …" if len(flying) > 12 else ""))
+        else:
+            parts.append("no run in flight")
+    elif state == "finished":
+        parts.append(f"finished after {done} iterations; the full report is being drawn")
+    return "; ".join(parts)
+
+
+def _duration(s: float) -> str:
+    s = max(0.0, float(s))
+    if s < 90:
+        return f"{s:.0f} s"
+    if s < 5400:
+        return f"{s / 60:.0f} min"
+    return f"{s / 3600:.1f} h"
+
+
+def _waiting(folder) -> str:
+    """The page of a folder the study has not written yet: it reloads until it has."""
+    return ("<!DOCTYPE html><html><head><meta charset='utf-8'>"
+            f"<meta http-equiv='refresh' content='{REFRESH_S}'><title>waiting — neckopt</title></head>"
+            "<body style='font-family:sans-serif;max-width:1100px;margin:2em auto'><p class='live'>Live view of {html.escape(str(folder))}: waiting for the "
+            f"study to start (reloaded every {REFRESH_S} s).</p></body></html>")
 
 
 def regular_file(folder, name: str) -> bytes | None:
@@ -82,6 +136,7 @@ def _addressed_to(host_header: str | None, port: int, bound: str) -> bool:
 class _Handler(BaseHTTPRequestHandler):
     folder: Path = Path(".")
     lock = threading.Lock()           # one render at a time (matplotlib is not thread-safe)
+    pages = 0                         # pages sent (a study run with --serve lingers after its end if any)
 
     def _misaddressed(self) -> bool:
         """Refuse (403) a request whose ``Host`` is not this server's address."""
@@ -101,6 +156,7 @@ class _Handler(BaseHTTPRequestHandler):
             try:
                 with self.lock:
                     body = page(self.folder).encode("utf-8")
+                    type(self).pages += 1
             except Exception as exc:  # a folder being written: say so on the page, keep serving
                 body = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><meta http-equiv='refresh' content="
                         f"'{REFRESH_S}'></head><body><p>{html.escape(type(exc).__name__)}: {html.escape(str(exc))}"
@@ -135,11 +191,14 @@ class _Handler(BaseHTTPRequestHandler):
 def server(folder, port: int = 0, host: str = "127.0.0.1") -> ThreadingHTTPServer:
     """An HTTP server for the live view of ``folder`` (not yet serving; ``port`` 0: any free one)."""
     folder = Path(folder)
-    if not (folder / "study.yaml").exists():
+    if folder.exists() and not folder.is_dir():
+        raise NeckoptError(f"{folder}: not a folder; the live view shows a study's output folder")
+    names = [p.name for p in folder.iterdir()] if folder.is_dir() else []
+    if names and "study.yaml" not in names and not any(n.startswith("neckopt") for n in names):
         raise NeckoptError(f"{folder}: no study.yaml here; is this a neckopt output folder (a study that has started)?")
     if not 0 <= port <= 65535:
         raise NeckoptError(f"--port {port}: a port is a number from 0 to 65535 (0: any free one)")
-    handler = type("LiveHandler", (_Handler,), {"folder": folder.resolve()})
+    handler = type("LiveHandler", (_Handler,), {"folder": folder.resolve(), "pages": 0})
     try:
         return ThreadingHTTPServer((host, port), handler)
     except OSError as exc:

@@ -26,12 +26,11 @@ def correlation_heatmap(R, P, path_stem, title, alpha=0.05):
     their font, at most :data:`HEATMAP_PANEL_COLUMNS` columns a panel, further panels below."""
     plt = _plt()
     n_rows, n_cols = R.shape
-    panels = [list(range(s, min(s + HEATMAP_PANEL_COLUMNS, n_cols))) for s in range(0, n_cols, HEATMAP_PANEL_COLUMNS)] \
-        or [[]]
+    per = HEATMAP_PANEL_COLUMNS
+    panels = [list(range(s, min(s + per, n_cols))) for s in range(0, n_cols, per)] or [[]]
     longest = max((len(str(c)) for c in R.columns), default=0)        # the upright labels need room below
     label_h = 0.5 + 0.09 * longest
-    width = max(1.0 + 0.7 * min(n_cols, HEATMAP_PANEL_COLUMNS), 4.0) + 0.1 * max((len(str(i)) for i in R.index),
-                                                                               default=0)
+    width = max(1.0 + 0.7 * min(n_cols, per), 4.0) + 0.1 * max((len(str(i)) for i in R.index), default=0)
     panel_h = 0.6 + 0.45 * n_rows + label_h
     fig, axes = plt.subplots(len(panels), 1, figsize=(width + 1.2, panel_h * len(panels) + 0.4), squeeze=False,
                              layout="constrained")

@@ -218,7 +218,7 @@ _CSS = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222
         "div.scroll{overflow:auto;max-height:420px;border:1px solid #ddd}div.scroll td{white-space:nowrap}"
         "div.scroll td:last-child{white-space:normal;min-width:20em;text-align:left}"
         "div.wide{overflow-x:auto;border:1px solid #ddd}div.wide td{white-space:nowrap}"
-        "div.wide td:last-child,details td:last-child{white-space:normal;min-width:22em;text-align:left}"
+        "div.wide td:nth-child(2),details td:last-child{white-space:normal;min-width:22em;text-align:left}"
         "details{margin:.5em 0}summary{cursor:pointer;color:#246}"
         "img,div.svg svg{cursor:zoom-in}.zoomed{position:fixed;top:0;left:0;width:100vw!important;"
         "height:100vh!important;max-width:none!important;object-fit:contain;background:#fff;z-index:9;cursor:zoom-out}")
@@ -523,7 +523,8 @@ def _iterations_table(its: pd.DataFrame, names) -> str:
         return significant(v, missing="")
     rows, internals = [], []
     for r in its.to_dict("records"):
-        row = {"iteration": r["iteration"]}
+        words, internal = _iteration_words(r)
+        row = {"iteration": r["iteration"], "what happened": words}      # first: read without scrolling
         for n in names:
             row[n] = g(r.get(n))
             if f"lower_{n}" in r:
@@ -535,8 +536,6 @@ def _iterations_table(its: pd.DataFrame, names) -> str:
         for key, label in (("verify_run", "verify run"), ("n_points", "points"), ("n_failed", "failed")):
             if key in r and not pd.isna(r[key]):
                 row[label] = int(r[key])
-        words, internal = _iteration_words(r)
-        row["what happened"] = words
         rows.append(row)
         if internal:
             internals.append({"iteration": r["iteration"], "optimiser internals": internal})

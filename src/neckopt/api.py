@@ -71,11 +71,18 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
             bar.close()
     study = load_study(path).with_execution(jobs=jobs, backend=backend)
     out = Path(output) if output is not None else default_output(study)
+    if resume and not (out / Store.FILE).is_file():
+        raise NeckoptError(f"{out}: no study to resume here (no {Store.FILE}); check the folder's name, or leave "
+                           "out --resume to start the study")
     store = Store(out)
+    try:
+        _claim(store, study, out, resume)
+    except BaseException:              # refused: the folder's study (finished or not) is left as it was
+        store.close()
+        raise
     state, reason, log = "interrupted", "interrupted", None
     evs, exs = {}, {}
     try:
-        _claim(store, study, out, resume)
         log = StudyLog(out, study, resume=resume)
         if retry_failed:
             store.drop_iterations_after(0)  # the replay may leave the stored path; it writes them again
@@ -135,9 +142,12 @@ def dry_run(path, jobs: int | None = None, backend: str | None = None) -> str:
 
 
 def trial(path) -> tuple:
-    """``neckopt check --trial``: the start point run once in a scratch folder, through the
-    study's evaluator, responses and objective.  Returns ``(record, folder)``; the folder (its run
-    folder, the solver's files) is removed when the run succeeded and kept for a look when not."""
+    """``neckopt check --trial``: the start point and a second point with every variable moved
+    (:func:`moved_point`) run in one round in a scratch folder, through the study's evaluator,
+    responses and objective.  Returns ``(start record, moved record, warnings, folder)``; the
+    warnings name the variables that changed no result (when nothing moved between the two
+    points, every one).  The folder (the run folders, the solver's files) is removed when both
+    runs succeeded and kept for a look when not."""
     import shutil
     import tempfile
 
@@ -149,13 +159,34 @@ def trial(path) -> tuple:
     try:
         ctx = Context(study, store, evs, exs)
         x0 = np.array([study.spec.parameters[n].start_value for n in ctx.space.names])
-        rec = ctx.evaluate(x0[None, :], 0, "trial")[0]
+        rec, moved = ctx.evaluate(np.vstack([x0, moved_point(ctx.space, x0)]), 0, "trial")
+        warnings = ctx.unread_warnings() if rec.ok and moved.ok else []
     finally:
         close_workers(evs, exs)
         store.close()
-    if rec.ok:
+    if rec.ok and moved.ok:
         shutil.rmtree(folder, ignore_errors=True)
-    return rec, folder
+    return rec, moved, warnings, folder
+
+
+#: how far :func:`moved_point` moves a continuous variable, as a share of its range
+TRIAL_STEP = 0.1
+
+
+def moved_point(space, x0):
+    """``x0`` with every variable moved: a continuous one by ``TRIAL_STEP`` of its range towards
+    the farther bound, one with listed values (integer, discrete, categorical) to the next."""
+    import numpy as np
+    x = np.array(x0, float)
+    for k in range(space.n):
+        lv = space.levels[k] if space.levels else None
+        if lv is not None:
+            i = int(np.argmin(np.abs(lv - x[k])))
+            x[k] = lv[i + 1] if i + 1 < len(lv) else lv[i - 1]
+        else:
+            step = TRIAL_STEP * (space.upper[k] - space.lower[k])
+            x[k] = x[k] + step if space.upper[k] - x[k] >= x[k] - space.lower[k] else x[k] - step
+    return x
 
 
 def rebuild_report(folder) -> Path:
@@ -239,6 +270,9 @@ def _claim(store: Store, study: Study, out: Path, resume: bool):
     study (the same :meth:`Study.fingerprint` and evaluator inputs), named section by section
     when it is not."""
     existing = store.get_meta("study_hash")
+    if resume and existing is None:
+        raise NeckoptError(f"{out}: no study to resume here ({Store.FILE} holds none); leave out --resume to start "
+                           "the study")
     _check_run_folders(out, fresh=existing is None)
     if existing is not None and not resume:
         raise NeckoptError(f"{out}: this folder already holds a study's results; add --resume to continue it, "

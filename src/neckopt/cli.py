@@ -43,7 +43,8 @@ def _parser():
     c = sub.add_parser("check", help="validate a study file without running it (no code of the study runs)")
     c.add_argument("study")
     c.add_argument("--trial", action="store_true",
-                   help="then run the start point once in a scratch folder and show its responses or why it failed")
+                   help="then run the start point and a point with every variable moved in a scratch folder, show "
+                   "the responses or why a run failed, and name the variables that changed no response")
     rep = sub.add_parser("report", help="rebuild the report of an output folder")
     rep.add_argument("folder")
     rep.add_argument("--screenshot", action="store_true",
@@ -151,6 +152,14 @@ def _run(args) -> int:
         params = ", ".join(f"{k} = {v:.6g}" for k, v in res.best.parameters.items())
         print(f"best: run {res.best.run}, objective {res.best.objective:.6g}: {params}")
     print(f"results: {res.output}")
+    if args.quiet:                     # said as the first iteration ended, unless quiet
+        for w in s.get("warnings", []):
+            print(f"neckopt: warning: {w}", file=sys.stderr)
+    if res.best is not None and not res.best.feasible and s.get("state") == "finished" and \
+            res.study is not None and res.study.spec.strategy.type not in ("monte_carlo", "doe"):
+        print(f"neckopt: the best design is not feasible: {res.best.infeasible or 'it violates a constraint'}",
+              file=sys.stderr)
+        return EXIT_FAILED
     return EXIT_FAILED if res.failed or res.best is None else EXIT_OK
 
 
@@ -183,7 +192,7 @@ def _check(args) -> int:
     if not args.trial:
         return EXIT_OK
     from .api import trial
-    rec, folder = trial(args.study)
+    rec, moved, warnings, folder = trial(args.study)
     point = ", ".join(f"{n} = {v:.6g}" for n, v in zip(s.parameters, rec.x))
     if not rec.ok:
         print(f"trial run at the start point ({point}): {rec.status}: {rec.message}\nits files: {folder}",
@@ -195,7 +204,15 @@ def _check(args) -> int:
     for name, (t, y) in rec.histories.items():
         print(f"  {name}: history of {len(t)} samples, t {t[0]:.4g} to {t[-1]:.4g}, {y.min():.4g} to {y.max():.4g}")
     print(f"  objective = {rec.objective:.6g}" + (f", violation = {rec.violation:.3g}" if rec.violation else ""))
-    return EXIT_OK
+    other = ", ".join(f"{n} = {v:.6g}" for n, v in zip(s.parameters, moved.x))
+    if not moved.ok:
+        print(f"trial run with every variable moved ({other}): {moved.status}: {moved.message}\nits files: "
+              f"{folder}", file=sys.stderr)
+        return EXIT_FAILED
+    print(f"trial run with every variable moved ({other}): ok, objective = {moved.objective:.6g}")
+    for w in warnings:
+        print(f"neckopt: {w}", file=sys.stderr)
+    return EXIT_FAILED if warnings else EXIT_OK
 
 
 def _report(args) -> int:

@@ -3,7 +3,7 @@
 
 The strategies send events (``ctx.progress``): ``iteration`` (starts; ``of`` iterations at most),
 ``run`` (finished; status, objective, wall time), ``iteration_done`` (predicted, computed, design
-change) and ``end_game``.
+change), ``end_game`` and ``warning`` (a ``message``: a variable that changed no response).
 """
 from __future__ import annotations
 
@@ -68,6 +68,8 @@ def lines_of(ev, tally: Tally, runs: bool = True) -> list[str]:
         return [iteration_line(ev, tally)]
     if kind == "end_game":
         return [f"iteration {ev['iteration']}: {ev['note']}"]
+    if kind == "warning":
+        return [f"warning: {ev['message']}"]
     return []
 
 

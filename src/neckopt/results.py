@@ -85,9 +85,23 @@ def design_run(runs: pd.DataFrame, iterations: pd.DataFrame):
     return row.iloc[0] if len(row) else None
 
 
+def infeasible(best, iterations: pd.DataFrame, designed: bool) -> str:
+    """Why the best run is not a feasible design ("" when it is): it violates a constraint, or a
+    reliability-based design's check through the evaluator (the last ``reliability_check``)
+    found a probability above its target.  ``designed``: ``best`` is that study's design run."""
+    if not feasible(best["violation"]):
+        return "the design violates a constraint" if designed else "every run violates a constraint"
+    checks = iterations["reliability_check"].dropna() if designed and "reliability_check" in iterations else ()
+    violated = [c for c in (checks.iloc[-1] if len(checks) else []) if c.get("verdict") == "violated"]
+    return "; ".join(f"P({c['constraint']}) {c['probability']:.3g} [{c['ci_low']:.3g}, {c['ci_high']:.3g}] is above "
+                     f"its target {c['target']:.3g} (the reliability check through the evaluator)" for c in violated)
+
+
 def summary(store: Store, runs: pd.DataFrame, iterations: pd.DataFrame, parameter_names, seed) -> dict:
     best = design_run(runs, iterations)
+    designed = best is not None
     best = best_run(runs) if best is None else best
+    why = "" if best is None else infeasible(best, iterations, designed)
     failed = runs[runs["status"].isin(UNSUCCESSFUL)]
     per_it = {str(int(k)): int(v) for k, v in failed.groupby("iteration").size().items()}
     out = {
@@ -95,7 +109,8 @@ def summary(store: Store, runs: pd.DataFrame, iterations: pd.DataFrame, paramete
             "parameters": {n: _value(best[n]) for n in parameter_names},
             "objective": float(best["objective"]),
             "run": int(best["run"]),
-            "feasible": feasible(best["violation"]),
+            "feasible": not why,
+            **({"infeasible": why} if why else {}),
         },
         "evaluations": int(runs["status"].isin(STATUSES).sum()),
         "failed": int(len(failed)),
@@ -108,6 +123,8 @@ def summary(store: Store, runs: pd.DataFrame, iterations: pd.DataFrame, paramete
         "name": store.get_meta("name"),
         "neckopt_version": __version__,
     }
+    if store.get_meta("warnings"):
+        out["warnings"] = store.get_meta("warnings")
     if not iterations.empty:
         last = iterations.iloc[-1]
         out["final_optimum"] = {n: _value(last[n]) for n in parameter_names if n in last and pd.notna(last[n])}
@@ -162,6 +179,7 @@ class Best:
     objective: float
     run: int
     feasible: bool = True
+    infeasible: str = ""      # why it is not feasible
 
 
 class Results:

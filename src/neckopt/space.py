@@ -102,6 +102,11 @@ class Space:
             out[:, i] = np.where(lower_is_nearer, lv[j - 1], lv[j])
         return out.reshape(X.shape)
 
+    def clip(self, X) -> np.ndarray:
+        """The points ``X`` with every coordinate inside its bounds (a point a rounding put 1 ulp
+        outside, at ``lower - 2e-18``, back on its bound)."""
+        return np.clip(np.asarray(X, float), self.lower, self.upper)
+
     def from_dict(self, values: dict) -> np.ndarray:
         """The point of stored parameter values (a choice's name becomes its index)."""
         return np.array([self.choices[i].index(values[n]) if self.choices and self.choices[i] is not None

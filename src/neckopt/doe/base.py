@@ -72,7 +72,7 @@ def make_design(kind: str, region, n_points: int, term_set: str, rng, *, fixed=N
     z = design.make(n, n_points, term_set, rng, fixed=fixed_z, exclude=exclude_z, options=options, **kw)
     if axes is not None:
         z = snap_to_axes(z, axes)
-    return region.from_unit(z)
+    return np.clip(region.from_unit(z), region.lower, region.upper)     # z = ±1 may round 1 ulp outside
 
 
 def snap_to_axes(Z, axes) -> np.ndarray:

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from . import readers
-from .templates import TAG, TemplateError, check_format, fill, rewrite_parameter_cards
+from .templates import TAG, TemplateError, check_format, fill, parameter_card_names, rewrite_parameter_cards
 from ..fileio import digest, hash_text, write_json_atomic
 from .base import Evaluator, RunResult
 
@@ -70,6 +70,11 @@ class CommandEvaluator(Evaluator):
                     for m in tags:
                         try:
                             check_format(m.group(2), m.group(1))
+                        except TemplateError as exc:
+                            problems.append(((key, i), f"{f}: {exc}"))
+                    if settings.parameter_cards:
+                        try:
+                            parameter_card_names(p.read_text(errors="replace"), names)
                         except TemplateError as exc:
                             problems.append(((key, i), f"{f}: {exc}"))
         for key, argv in [("command", settings.command)] + [(("pre", i), a) for i, a in enumerate(settings.pre)] + \
@@ -167,9 +172,12 @@ class CommandEvaluator(Evaluator):
 
     def _prepare(self, run_dir: Path, values: dict):
         for rel, src in self.templates.items():
-            text = fill(src.read_text(errors="replace"), values)
-            if self.settings.parameter_cards:
-                text = rewrite_parameter_cards(text, values)
+            try:
+                text = fill(src.read_text(errors="replace"), values)
+                if self.settings.parameter_cards:
+                    text = rewrite_parameter_cards(text, values)
+            except TemplateError as exc:
+                raise TemplateError(f"{rel}: {exc}") from None
             (run_dir / _dest_name(rel)).write_text(text)
         for rel, src in self.copies.items():
             shutil.copyfile(src, run_dir / _dest_name(rel))
@@ -248,6 +256,66 @@ class CommandEvaluator(Evaluator):
             else:
                 scalars[name] = float(value)
         return RunResult("ok", "", scalars, histories)
+
+
+def unread_parameters(study) -> list[tuple[tuple, str]]:
+    """``[(key path, message)]`` for each parameter that no case's solver is given: in no
+    template's ``<<NAME>>`` or ``*PARAMETER`` card, no argument of ``command``, ``pre`` or
+    ``post``, no dependent variable given there, and no expression of the study (responses,
+    composites).  Judged only when every case runs a ``command`` evaluator whose templates
+    can be read (what cannot be read is the evaluator check's to report)."""
+    s = study.spec
+    if not study.cases or any(c.evaluator.type != "command" for c in study.cases):
+        return []
+    from ..expressions import ExpressionError, compiled
+    names = set(s.parameters) | set(s.constants) | set(s.dependent)
+    reached, unfilled = set(), set()
+    try:
+        for case in study.cases:
+            settings = case.evaluator
+            for f in settings.files:
+                text = _template_path(Path(study.base_dir), f, settings.allow_outside).read_text(errors="replace")
+                reached |= {m.group(1) for m in TAG.finditer(text)}
+                if settings.parameter_cards:
+                    reached |= parameter_card_names(text, names)
+            for argv in [settings.command, *settings.pre, *settings.post]:
+                reached |= {m.group(1) for a in argv for m in TAG.finditer(a)}
+            unfilled |= {v[1:-1] for v in _strings(settings.model_dump(mode="python"))
+                         if v.startswith("{") and v.endswith("}")}
+        read_by = {n: compiled(t).names for n, t in s.dependent.items()}
+        expressions = [r.expression for c in study.cases for r in c.responses.values() if r.expression is not None]
+        for text in [*expressions, *s.composites.values()]:
+            reached |= compiled(text).names
+    except (OSError, TemplateError, ExpressionError):
+        return []
+    while True:                      # a dependent variable the solver is given carries what it reads
+        more = set().union(*(read_by[d] for d in reached & set(read_by))) - reached
+        if not more:
+            break
+        reached |= more
+    out = []
+    for name in s.parameters:
+        if name in reached:
+            continue
+        hint = (f"; a placeholder \"{{{name}}}\" is not filled in a command evaluator's settings: write "
+                f"<<{name}>> in a template or in command, pre or post") if name in unfilled else ""
+        out.append((("parameters", name), f"{name} reaches no solver input: no template holds <<{name}>> or a "
+                    f"*PARAMETER card of it, no argument of command, pre or post names it, and no dependent "
+                    f"variable given to the solver reads it; every run would compute the same model whatever "
+                    f"{name} is"
+                    + hint))
+    return out
+
+
+def _strings(obj):
+    if isinstance(obj, str):
+        yield obj
+    elif isinstance(obj, dict):
+        for v in obj.values():
+            yield from _strings(v)
+    elif isinstance(obj, (list, tuple)):
+        for v in obj:
+            yield from _strings(v)
 
 
 def _read(ex, run_dir: Path):

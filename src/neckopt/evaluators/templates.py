@@ -52,37 +52,100 @@ def format_value(value, spec: str | None, name: str = "") -> str:
 def rewrite_parameter_cards(text: str, values: dict) -> str:
     """Rewrite the values of LS-DYNA ``*PARAMETER`` cards whose names match (case-insensitive),
     keeping fixed 10-column fields (type letter R/I/C and name in one field, value in the next,
-    up to four pairs a line) or free-format comma cards."""
+    up to four pairs a line) or free-format comma cards.  A card that names one of ``values``
+    where neither reading finds it (spaces instead of columns, a name without its value, a
+    long-format block, a ``*PARAMETER_EXPRESSION`` defining it) is a :class:`TemplateError`."""
+    return _parameter_cards(text, values)[0]
+
+
+def parameter_card_names(text: str, names) -> set:
+    """The ``names`` whose ``*PARAMETER`` cards in ``text`` a run rewrites (a card naming one of
+    them that cannot be rewritten is a :class:`TemplateError`, as in a run)."""
+    return _parameter_cards(text, {n: 1 for n in names})[1]
+
+
+def _parameter_cards(text: str, values: dict) -> tuple[str, set]:
     lower = {k.lower(): v for k, v in values.items()}
-    out, in_block = [], False
-    for line in text.splitlines(keepends=True):
+    original = {k.lower(): k for k in values}
+    out, block, long_format, done = [], None, False, set()
+    for no, line in enumerate(text.splitlines(keepends=True), 1):
         stripped = line.strip()
         if stripped.startswith("*"):
-            in_block = stripped.upper().split()[0].rstrip(",") in ("*PARAMETER", "*PARAMETER_LOCAL")
+            words = stripped.upper().replace(",", " ").split()
+            keyword = words[0].rstrip("+")
+            if keyword == "*KEYWORD":
+                long_format = any(w.startswith("LONG=") and w[5:6] in ("Y", "S") for w in words)
+            block = ("value" if keyword in ("*PARAMETER", "*PARAMETER_LOCAL") else "expression"
+                     if keyword in ("*PARAMETER_EXPRESSION", "*PARAMETER_EXPRESSION_LOCAL") else None)
+            if block and (words[0].endswith("+") or "+" in words[1:2] or long_format):
+                block += " long"
             out.append(line)
             continue
-        if not in_block or stripped.startswith("$") or not stripped:
+        if block is None or stripped.startswith("$") or not stripped:
             out.append(line)
             continue
-        out.append(_rewrite_card(line, lower))
-    return "".join(out)
+        named = _named(stripped, lower)
+        where = f"line {no}: {stripped[:80]!r}"
+        if block.endswith("long") and named:
+            raise TemplateError(f"{where}: a long-format (20-column) *PARAMETER card names "
+                                f"{_names(named, original)}; its value is not rewritten: write the card in "
+                                "10-column fields or with commas, or use <<NAME>>")
+        if block.startswith("expression"):
+            defined = _type_and_name(stripped.split(",")[0] if "," in stripped else line[:10])[1].lower()
+            if defined in lower:
+                raise TemplateError(f"{where}: *PARAMETER_EXPRESSION defines {original[defined]} by an expression, "
+                                    "which a run does not replace: define it by *PARAMETER, or use <<NAME>>")
+            out.append(line)
+            continue
+        new, rewritten = _rewrite_card(line, lower)
+        missed = named - rewritten
+        if missed:
+            raise TemplateError(f"{where}: the *PARAMETER card names {_names(missed, original)} but not in "
+                                "LS-DYNA's format, so its value cannot be rewritten: 10-column fields (type letter "
+                                "and name in columns 1-10, the value in 11-20, ...) or comma-separated "
+                                "('R name, value')")
+        done |= {original[n] for n in rewritten}
+        out.append(new)
+    return "".join(out), done
 
 
-def _rewrite_card(line: str, values: dict) -> str:
+def _named(card: str, lower: dict) -> set:
+    """The names of ``lower`` a card mentions, read leniently (words between spaces and commas,
+    with or without their type letter)."""
+    out = set()
+    for word in re.split(r"[\s,]+", card.lower()):
+        if len(word) <= 1 and word in "ric":
+            continue
+        for cand in (word, word[1:] if word[:1] in "ric" else None):
+            if cand in lower:
+                out.add(cand)
+    return out
+
+
+def _names(lowered, original) -> str:
+    return ", ".join(original[n] for n in sorted(lowered))
+
+
+def _rewrite_card(line: str, values: dict) -> tuple[str, set]:
     body, nl = (line[:-1], "\n") if line.endswith("\n") else (line, "")
+    if body.endswith("\r"):
+        body, nl = body[:-1], "\r" + nl
+    done = set()
     if "," in body:                                    # free format: R name, value, R name, value
         parts = body.split(",")
         for k in range(0, len(parts) - 1, 2):
             typ, name = _type_and_name(parts[k])
             if name.lower() in values:
                 parts[k + 1] = " " + _fit(values[name.lower()], typ, 20, name)
-        return ",".join(parts) + nl
+                done.add(name.lower())
+        return ",".join(parts) + nl, done
     fields = [body[k:k + 10] for k in range(0, max(len(body), 10), 10)]
     for k in range(0, len(fields) - 1, 2):
         typ, name = _type_and_name(fields[k])
         if name.lower() in values:
             fields[k + 1] = _fit(values[name.lower()], typ, 10, name).rjust(10)
-    return "".join(fields).rstrip() + nl
+            done.add(name.lower())
+    return "".join(fields).rstrip() + nl, done
 
 
 def _type_and_name(field: str):
@@ -95,7 +158,11 @@ def _type_and_name(field: str):
 
 
 def _fit(value, typ: str, width: int, name: str) -> str:
-    if typ == "I":
+    if typ == "C":
+        s = str(value)
+    elif isinstance(value, str):
+        raise TemplateError(f"*PARAMETER {typ} {name}: {value!r} is not a number (a C card takes text)")
+    elif typ == "I":
         if float(value) != int(float(value)):
             raise TemplateError(f"*PARAMETER I {name}: {value} is not an integer")
         s = str(int(float(value)))

@@ -22,13 +22,15 @@ def significant(value, digits: int = 4, missing: str = "–") -> str:
 def results_card(summary: dict, units: dict | None = None, confidence: pd.DataFrame | None = None,
                  truth: dict | None = None, runs: pd.DataFrame | None = None,
                  statistics: pd.DataFrame | None = None) -> str:
-    """HTML of the card: the state and stop reason, each identified parameter with its unit, its
+    """HTML of the card: the state and stop reason, the study's warnings (a variable that changed
+    no response), each identified parameter with its unit, its
     95 % interval (when the study computed one) and the truth (``benchmark.truth``), the objective,
     evaluations, failures, iterations, rounds and the runs' compute time.  ``statistics``: a
     Monte Carlo study's (``monte_carlo_statistics.csv``): each response's mean, standard deviation
     and 5–95 % range instead of a best run (it optimises nothing)."""
     units, truth = units or {}, truth or {}
     best = summary.get("best") or {}
+    warnings = "".join(f"<p class='warning'>{html.escape(w)}</p>" for w in summary.get("warnings", []))
     params = best.get("parameters") or {}
     if statistics is not None:
         rows = "".join(f"<tr><td>{html.escape(str(r.response))}</td><td>{significant(r.mean)}</td><td>"
@@ -36,7 +38,7 @@ def results_card(summary: dict, units: dict | None = None, confidence: pd.DataFr
                        f"<td>{int(r.samples)}</td></tr>" for r in statistics.itertuples())
         state = _STATE.get(summary.get("state"), str(summary.get("state", "unknown")))
         reason = html.escape(str(summary.get("stop_reason", "")))
-        return (f"<div class='card'><p><b>{html.escape(state)}</b>{': ' + reason if reason else ''}</p>"
+        return (f"<div class='card'><p><b>{html.escape(state)}</b>{': ' + reason if reason else ''}</p>{warnings}"
                 "<table class='card'><tr><th>response</th><th>mean</th><th>standard deviation</th><th>5 % … 95 %</th>"
                 f"<th>samples</th></tr>{rows}</table><table class='card'><tr><th>evaluations</th><td>"
                 f"{summary.get('evaluations', 0)} ({summary.get('failed', 0)} failed)</td></tr></table></div>")
@@ -64,11 +66,11 @@ def results_card(summary: dict, units: dict | None = None, confidence: pd.DataFr
     if runs is not None and "wall_time" in runs and len(runs):
         facts.append(("compute time of the runs", f"{runs['wall_time'].sum():.3g} s"))
     if best and best.get("feasible") is False:
-        facts.append(("feasible", "no: every run violates a constraint"))
+        facts.append(("feasible", "no: " + best.get("infeasible", "every run violates a constraint")))
     fact_html = "".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>" for k, v in facts)
     reason = html.escape(str(summary.get("stop_reason", "")))
-    return (f"<div class='card'><p><b>{html.escape(state)}</b>{': ' + reason if reason else ''}</p>{table}"
-            f"<table class='card'>{fact_html}</table></div>")
+    return (f"<div class='card'><p><b>{html.escape(state)}</b>{': ' + reason if reason else ''}</p>{warnings}"
+            f"{table}<table class='card'>{fact_html}</table></div>")
 
 
 def study_card(study, summary: dict, confidence: pd.DataFrame | None = None, runs: pd.DataFrame | None = None,

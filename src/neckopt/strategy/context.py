@@ -51,6 +51,10 @@ class Record:
         return better(self, other)
 
 
+#: the roles of runs at points drawn from the variables' distributions (not clipped to the bounds)
+DRAWN = ("sample", "form", "importance")
+
+
 def response_values(records, response: str) -> np.ndarray:
     """The scalar ``response`` of each record, NaN for a failed run (a limit state through runs)."""
     return np.array([r.scalars.get(response, np.nan) if r.ok else np.nan for r in records], float)
@@ -70,13 +74,40 @@ class Context:
         self.executors = executor if isinstance(executor, dict) else {c.name: executor for c in study.cases}
         self.evaluator = self.evaluators[study.cases[0].name]
         self.executor = self.executors[study.cases[0].name]
-        self.progress = progress or (lambda event: None)
+        self._progress = progress or (lambda event: None)
         self.retry_failed = retry_failed
         self.retried: list[int] = []     # ids of the stored failed runs run again this session
         self._study_id = None
         self._first: list[tuple[int, str, str]] = []     # (run, status, message) of this session's first runs
         self.rounds = 0                  # rounds so far, counted as the replay meets them
         self._met: set[int] = set()      # the runs the strategy has met so far
+        from .base import STRATEGIES
+        self._draws = STRATEGIES.get(study.spec.strategy.type).stochastic
+        self._results: dict | None = {}  # run -> (point, evaluator results) until the first iteration is judged
+
+    def progress(self, event: dict):
+        """Pass a progress event on; after the first iteration (its first ``iteration_done``),
+        the variables that changed no result are recorded (``warnings`` in the summary) and
+        announced as ``warning`` events, once per study."""
+        if event.get("event") == "iteration_done" and self._results is not None and len(self._results) >= 2:
+            warnings = self.unread_warnings()
+            if self.store is not None and (warnings or self.store.get_meta("warnings")):
+                self.store.set_meta(warnings=warnings)
+            self._progress(event)
+            for w in warnings:
+                self._progress({"event": "warning", "iteration": event.get("iteration"), "message": w})
+            return
+        self._progress(event)
+
+    def unread_warnings(self) -> list[str]:
+        """The :func:`neckopt.unread.message` of each variable that changed no result in the
+        successful runs met so far (then no more runs are collected)."""
+        from .. import unread
+        items = [self._results[k] for k in sorted(self._results)]
+        self._results = None
+        X = np.array([x for x, _ in items])
+        return [unread.message(self.space.names[k])
+                for k in unread.unmoved(X, [r for _, r in items], self.space.upper - self.space.lower)]
 
     def run_dir(self, run_id: int):
         """``<output>/runs/<run>/``: an integer id under the output folder, so it cannot escape it
@@ -99,7 +130,7 @@ class Context:
         hold a run the study had not met before (so a resumed study, replaying, numbers its
         rounds as the uninterrupted one, and a batch of repeats is no round)."""
         names = self.space.names
-        groups = [(np.atleast_2d(np.asarray(X, float)), it, role) for X, it, role in groups]
+        groups = [(self._inside(np.atleast_2d(np.asarray(X, float)), role), it, role) for X, it, role in groups]
         keys = [[point_key(names, x) for x in X] for X, _, _ in groups]
         records: dict[str, Record] = {}
         todo: list[tuple[str, np.ndarray, int, int, str]] = []
@@ -130,6 +161,15 @@ class Context:
             self.store.set_meta(rounds=self.rounds)
             self._met |= met
         return out
+
+    def _inside(self, X, role: str) -> np.ndarray:
+        """The points as the evaluator gets them: clipped to the bounds (an optimiser's or a
+        design's rounding puts a point 1 ulp outside), except the draws of the distributions
+        (roles :data:`DRAWN`, and every point of a strategy that samples them), whose tails may
+        lie beyond the bounds."""
+        if role in DRAWN or self._draws:
+            return X
+        return self.space.clip(X)
 
     def _retry(self, row) -> bool:
         """With ``retry_failed``, a stored failed or timed-out run is run again, once per session;
@@ -232,6 +272,9 @@ class Context:
         rec = Record(run_id, iteration, role, np.asarray(x, float), res.status, res.message)
         if not res.ok:
             return rec
+        if self._results is not None:
+            from ..unread import results_of
+            self._results[run_id] = (rec.x, results_of(res))
         scalars, histories, problem = extract_cases(self.study, res, self.study.inputs(self.space.as_dict(x)))
         if problem is None:
             try:

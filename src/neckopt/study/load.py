@@ -592,6 +592,9 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
 
     if check_evaluator:
         problems += _check_evaluator(study, fname)
+        from ..evaluators.command import unread_parameters
+        for path, message in unread_parameters(study):
+            add(path, message)
     return problems
 
 

@@ -287,7 +287,8 @@ def _static_deck():
     with tempfile.TemporaryDirectory() as d:
         shutil.copy(CAL / "cantilever.py", d)
         subprocess.run([sys.executable, "cantilever.py", "static", "10", "10"], cwd=d, check=True, capture_output=True)
-        deck = re.sub(r"^210000\.?, 0\.3$", "<<E:.8g>>, 0.3", (Path(d) / "beam_static.inp").read_text(), flags=re.M)
+        text = (Path(d) / "beam_static.inp").read_text()
+    deck = re.sub(r"^210000\.?, 0\.3$", "<<E:.8g>>, 0.3", text, flags=re.M)
     assert "<<E:.8g>>" in deck            # E reaches the solver (check refuses a study whose deck lacks it)
     return deck
 

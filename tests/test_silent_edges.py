@@ -24,7 +24,8 @@ def _command_study(tmp_path, deck: str, extra=None, **evaluator):
     spec = {"name": "reach", "seed": 1,
             "parameters": {"x": {"lower": 0.0, "upper": 2.0}, "K": {"lower": 500.0, "upper": 3000.0}},
             "evaluator": {"type": "command", "files": ["deck.k"], "copy": ["solver.py"],
-                          "command": [sys.executable, "solver.py"], "extract": {"v": {"reader": "stdout_float"}},
+                          "command": [sys.executable, "solver.py"],
+                          "extract": {"v": {"reader": "stdout_float"}},
                           **evaluator},
             "responses": {"v": {"scalar": "v"}},
             "objective": {"terms": [{"type": "response", "response": "v"}]},
@@ -34,13 +35,14 @@ def _command_study(tmp_path, deck: str, extra=None, **evaluator):
     return p
 
 
-# ---------------------------------------------------------------------------- every variable reaches the solver
+# ------------------------------------------------------------------ every variable reaches the solver
 def test_a_command_study_whose_template_lacks_one_parameter_is_refused_by_check(tmp_path, capsys):
     study = _command_study(tmp_path, "x=<<x>>\n")
     assert main(["check", str(study)]) == 2
     err = capsys.readouterr().err
     line = next(i for i, t in enumerate(study.read_text().splitlines(), 1) if t.strip().startswith("K:"))
-    assert f"reach.yaml:{line}: parameters.K: K reaches no solver input" in err and "parameters.x" not in err, err
+    assert f"reach.yaml:{line}: parameters.K: K reaches no solver input" in err, err
+    assert "parameters.x" not in err
     # K given to the solver in any of the forms a run fills: a tag, a *PARAMETER card in either
     # format, an argument, a dependent variable read there
     for deck, extra, evaluator in [
@@ -49,7 +51,8 @@ def test_a_command_study_whose_template_lacks_one_parameter_is_refused_by_check(
             ("x=<<x>>\n*PARAMETER\nR x0, 1.0, R k, 1000.0\n", None, {}),
             ("x=<<x>>\n", None, {"command": [sys.executable, "solver.py", "<<K>>"]}),
             ("x=<<x>> s=<<stiff>>\n", {"dependent": {"stiff": "2 * K"}}, {})]:
-        assert main(["check", str(_command_study(tmp_path, deck, extra, **evaluator))]) == 0, capsys.readouterr().err
+        study = _command_study(tmp_path, deck, extra, **evaluator)
+        assert main(["check", str(study)]) == 0, capsys.readouterr().err
     # a placeholder "{K}" is not filled in a command evaluator's settings: K still reaches nothing
     assert main(["check", str(_command_study(tmp_path, "x=<<x>>\n", env={"K": "{K}"}))]) == 2
     assert "write <<K>> in a template" in capsys.readouterr().err
@@ -83,7 +86,8 @@ def _h3(tmp_path, name, parameters=None, constants=None, **strategy):
             "parameters": parameters or {f"x{i}": {"lower": 0.0, "upper": 1.0} for i in (1, 2, 3)},
             "constants": constants or {},
             "evaluator": {"type": "python", "function": "neckopt.examples.analytic:hartmann3"},
-            "responses": {"f": {"scalar": "f"}}, "objective": {"terms": [{"type": "response", "response": "f"}]},
+            "responses": {"f": {"scalar": "f"}},
+            "objective": {"terms": [{"type": "response", "response": "f"}]},
             "strategy": {"type": "srsm", "iterations": 1, **strategy}, "analysis": {"report": False}}
     p = tmp_path / f"{name}.yaml"
     p.write_text(yaml.safe_dump(spec, sort_keys=False))
@@ -91,11 +95,13 @@ def _h3(tmp_path, name, parameters=None, constants=None, **strategy):
 
 
 @pytest.mark.slow
-def test_a_python_study_whose_evaluator_ignores_one_parameter_is_told_after_its_first_iteration(tmp_path, capsys):
+def test_a_python_study_whose_evaluator_ignores_one_parameter_is_told_after_its_first_iteration(tmp_path,
+                                                                                                capsys):
     """hartmann3 reads x1, x2, x3 and not K: the D-optimal design holds runs that differ in K
     alone, and their results are equal."""
     from neckopt.report.card import results_card
-    params = {**{f"x{i}": {"lower": 0.0, "upper": 1.0} for i in (1, 2, 3)}, "K": {"lower": 500.0, "upper": 3000.0}}
+    params = {**{f"x{i}": {"lower": 0.0, "upper": 1.0} for i in (1, 2, 3)},
+              "K": {"lower": 500.0, "upper": 3000.0}}
     warning = "K changed no response: is it read by the solver?"
     assert main(["run", str(_h3(tmp_path, "h3k", params)), "--output", str(tmp_path / "k")]) == 0
     err = capsys.readouterr().err.splitlines()
@@ -136,12 +142,14 @@ def test_an_unmet_reliability_target_makes_the_design_infeasible_and_the_run_exi
     spec = {"name": "rbdo-unmet", "seed": 1,
             "parameters": {"x1": {"lower": 0.0, "upper": 4.0, "start": 2.0, "distribution": normal},
                            "x2": {"lower": 0.0, "upper": 4.0, "start": 2.0, "distribution": normal},
-                           "x3": {"noise": True, "distribution": {"type": "normal", "mean": 0.0, "std": 1.0}}},
+                           "x3": {"noise": True,
+                                  "distribution": {"type": "normal", "mean": 0.0, "std": 1.0}}},
             "evaluator": {"type": "python", "function": "neckopt.examples.reliability:linear_capacity"},
             "responses": {"cost": {"scalar": "cost"}, "capacity": {"scalar": "capacity"}},
             "objective": {"terms": [{"type": "response", "response": "cost"}]},
             "constraints": [{"response": "capacity", "lower": 10.0, "probability": 1e-4}],
-            "strategy": {"type": "srsm", "iterations": 3, "reliability_samples": 50}, "analysis": {"report": False}}
+            "strategy": {"type": "srsm", "iterations": 3, "reliability_samples": 50},
+            "analysis": {"report": False}}
     study = tmp_path / "rbdo.yaml"
     study.write_text(yaml.safe_dump(spec, sort_keys=False))
     r = run_cli("run", study, "--output", tmp_path / "out")
@@ -152,8 +160,10 @@ def test_an_unmet_reliability_target_makes_the_design_infeasible_and_the_run_exi
     exact = norm.cdf(-2.0 / 1.5)
     assert check["ci_low"] <= exact <= check["ci_high"] and check["verdict"] == "violated"
     assert summary["state"] == "finished" and best["feasible"] is False
-    assert best["infeasible"].startswith("P(capacity_lower) ") and "above its target 0.0001" in best["infeasible"]
-    assert r.returncode == 1 and "neckopt: the best design is not feasible: P(capacity_lower)" in r.stderr, r.stderr
+    assert best["infeasible"].startswith("P(capacity_lower) ")
+    assert "above its target 0.0001" in best["infeasible"]
+    assert r.returncode == 1, r.stderr
+    assert "neckopt: the best design is not feasible: P(capacity_lower)" in r.stderr
     assert "<td>no: P(capacity_lower)" in results_card(summary)
     res = neckopt.open_results(tmp_path / "out")
     assert res.best.feasible is False and res.best.infeasible == best["infeasible"]
@@ -222,8 +232,8 @@ def test_points_1_ulp_outside_their_bounds_reach_the_evaluator_inside_and_draws_
     assert got[0] == {"x1": LOW, "x2": 1.0, "x3": 0.5} and got[1] == {"x1": HIGH, "x2": 0.0, "x3": 0.5}
     assert [list(r.x) for r in recs] == [[LOW, 1.0, 0.5], [HIGH, 0.0, 0.5]]
     assert got[2]["x1"] == LOW - 0.01 and draw.x[0] == LOW - 0.01
-    assert [json.loads(r["params"])["x1"] for r in store.db.execute("SELECT params FROM runs ORDER BY id")] == \
-        [LOW, HIGH, LOW - 0.01]
+    stored = store.db.execute("SELECT params FROM runs ORDER BY id")
+    assert [json.loads(r["params"])["x1"] for r in stored] == [LOW, HIGH, LOW - 0.01]
     store.close()
 
 

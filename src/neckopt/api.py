@@ -72,8 +72,8 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
     study = load_study(path).with_execution(jobs=jobs, backend=backend)
     out = Path(output) if output is not None else default_output(study)
     if resume and not (out / Store.FILE).is_file():
-        raise NeckoptError(f"{out}: no study to resume here (no {Store.FILE}); check the folder's name, or leave "
-                           "out --resume to start the study")
+        raise NeckoptError(f"{out}: no study to resume here (no {Store.FILE}); check the folder's name, "
+                           "or leave out --resume to start the study")
     store = Store(out)
     try:
         _claim(store, study, out, resume)
@@ -271,8 +271,8 @@ def _claim(store: Store, study: Study, out: Path, resume: bool):
     when it is not."""
     existing = store.get_meta("study_hash")
     if resume and existing is None:
-        raise NeckoptError(f"{out}: no study to resume here ({Store.FILE} holds none); leave out --resume to start "
-                           "the study")
+        raise NeckoptError(f"{out}: no study to resume here ({Store.FILE} holds none); leave out --resume "
+                           "to start the study")
     _check_run_folders(out, fresh=existing is None)
     if existing is not None and not resume:
         raise NeckoptError(f"{out}: this folder already holds a study's results; add --resume to continue it, "

@@ -43,8 +43,9 @@ def _parser():
     c = sub.add_parser("check", help="validate a study file without running it (no code of the study runs)")
     c.add_argument("study")
     c.add_argument("--trial", action="store_true",
-                   help="then run the start point and a point with every variable moved in a scratch folder, show "
-                   "the responses or why a run failed, and name the variables that changed no response")
+                   help="then run the start point and a point with every variable moved in a scratch "
+                   "folder, show the responses or why a run failed, and name the variables that changed no "
+                   "response")
     rep = sub.add_parser("report", help="rebuild the report of an output folder")
     rep.add_argument("folder")
     rep.add_argument("--screenshot", action="store_true",
@@ -157,8 +158,8 @@ def _run(args) -> int:
             print(f"neckopt: warning: {w}", file=sys.stderr)
     if res.best is not None and not res.best.feasible and s.get("state") == "finished" and \
             res.study is not None and res.study.spec.strategy.type not in ("monte_carlo", "doe"):
-        print(f"neckopt: the best design is not feasible: {res.best.infeasible or 'it violates a constraint'}",
-              file=sys.stderr)
+        why = res.best.infeasible or "it violates a constraint"
+        print(f"neckopt: the best design is not feasible: {why}", file=sys.stderr)
         return EXIT_FAILED
     return EXIT_FAILED if res.failed or res.best is None else EXIT_OK
 

@@ -91,10 +91,12 @@ def infeasible(best, iterations: pd.DataFrame, designed: bool) -> str:
     found a probability above its target.  ``designed``: ``best`` is that study's design run."""
     if not feasible(best["violation"]):
         return "the design violates a constraint" if designed else "every run violates a constraint"
-    checks = iterations["reliability_check"].dropna() if designed and "reliability_check" in iterations else ()
+    checked = designed and "reliability_check" in iterations
+    checks = iterations["reliability_check"].dropna() if checked else []
     violated = [c for c in (checks.iloc[-1] if len(checks) else []) if c.get("verdict") == "violated"]
-    return "; ".join(f"P({c['constraint']}) {c['probability']:.3g} [{c['ci_low']:.3g}, {c['ci_high']:.3g}] is above "
-                     f"its target {c['target']:.3g} (the reliability check through the evaluator)" for c in violated)
+    return "; ".join(f"P({c['constraint']}) {c['probability']:.3g} [{c['ci_low']:.3g}, {c['ci_high']:.3g}] "
+                     f"is above its target {c['target']:.3g} (the reliability check through the evaluator)"
+                     for c in violated)
 
 
 def summary(store: Store, runs: pd.DataFrame, iterations: pd.DataFrame, parameter_names, seed) -> dict:

@@ -13,6 +13,8 @@ import numpy as np
 
 #: a result moved when it changed by more than this, relative to its magnitude
 TOLERANCE = 1e-12
+#: the successful runs judged at most (the first ones: a sample of thousands says no more)
+MAX_RUNS = 200
 
 
 def results_of(res) -> dict:

@@ -274,7 +274,8 @@ def unread_parameters(study) -> list[tuple[tuple, str]]:
         for case in study.cases:
             settings = case.evaluator
             for f in settings.files:
-                text = _template_path(Path(study.base_dir), f, settings.allow_outside).read_text(errors="replace")
+                path = _template_path(Path(study.base_dir), f, settings.allow_outside)
+                text = path.read_text(errors="replace")
                 reached |= {m.group(1) for m in TAG.finditer(text)}
                 if settings.parameter_cards:
                     reached |= parameter_card_names(text, names)
@@ -283,7 +284,8 @@ def unread_parameters(study) -> list[tuple[tuple, str]]:
             unfilled |= {v[1:-1] for v in _strings(settings.model_dump(mode="python"))
                          if v.startswith("{") and v.endswith("}")}
         read_by = {n: compiled(t).names for n, t in s.dependent.items()}
-        expressions = [r.expression for c in study.cases for r in c.responses.values() if r.expression is not None]
+        expressions = [r.expression for c in study.cases for r in c.responses.values()
+                       if r.expression is not None]
         for text in [*expressions, *s.composites.values()]:
             reached |= compiled(text).names
     except (OSError, TemplateError, ExpressionError):
@@ -299,11 +301,10 @@ def unread_parameters(study) -> list[tuple[tuple, str]]:
             continue
         hint = (f"; a placeholder \"{{{name}}}\" is not filled in a command evaluator's settings: write "
                 f"<<{name}>> in a template or in command, pre or post") if name in unfilled else ""
-        out.append((("parameters", name), f"{name} reaches no solver input: no template holds <<{name}>> or a "
-                    f"*PARAMETER card of it, no argument of command, pre or post names it, and no dependent "
-                    f"variable given to the solver reads it; every run would compute the same model whatever "
-                    f"{name} is"
-                    + hint))
+        out.append((("parameters", name), f"{name} reaches no solver input: no template holds <<{name}>> "
+                    f"or a *PARAMETER card of it, no argument of command, pre or post names it, and no "
+                    f"dependent variable given to the solver reads it; every run would compute the same "
+                    f"model whatever {name} is" + hint))
     return out
 
 

@@ -93,17 +93,18 @@ def _parameter_cards(text: str, values: dict) -> tuple[str, set]:
         if block.startswith("expression"):
             defined = _type_and_name(stripped.split(",")[0] if "," in stripped else line[:10])[1].lower()
             if defined in lower:
-                raise TemplateError(f"{where}: *PARAMETER_EXPRESSION defines {original[defined]} by an expression, "
-                                    "which a run does not replace: define it by *PARAMETER, or use <<NAME>>")
+                raise TemplateError(f"{where}: *PARAMETER_EXPRESSION defines {original[defined]} by an "
+                                    "expression, which a run does not replace: define it by *PARAMETER, or "
+                                    "use <<NAME>>")
             out.append(line)
             continue
         new, rewritten = _rewrite_card(line, lower)
         missed = named - rewritten
         if missed:
             raise TemplateError(f"{where}: the *PARAMETER card names {_names(missed, original)} but not in "
-                                "LS-DYNA's format, so its value cannot be rewritten: 10-column fields (type letter "
-                                "and name in columns 1-10, the value in 11-20, ...) or comma-separated "
-                                "('R name, value')")
+                                "LS-DYNA's format, so its value cannot be rewritten: 10-column fields (type "
+                                "letter and name in columns 1-10, the value in 11-20, ...) or "
+                                "comma-separated ('R name, value')")
         done |= {original[n] for n in rewritten}
         out.append(new)
     return "".join(out), done

@@ -155,7 +155,8 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
 
 _CSS = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}table{border-collapse:collapse;"
         "font-size:12px}td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}img{max-width:100%}"
-        ".partial,.warning{background:#fee;padding:.5em;border:1px solid #c00}.live{background:#eef6ff;padding:.5em;"
+        ".partial,.warning{background:#fee;padding:.5em;border:1px solid #c00}"
+        ".live{background:#eef6ff;padding:.5em;"
         "border:1px solid #37c}pre{background:#f6f6f6;padding:1em}"
         "div.card table{font-size:14px;margin:.4em 0}div.card th{text-align:left;background:#f3f3f3}"
         "div.scroll{overflow:auto;max-height:420px;border:1px solid #ddd}div.scroll td{white-space:nowrap}"

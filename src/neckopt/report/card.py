@@ -38,8 +38,9 @@ def results_card(summary: dict, units: dict | None = None, confidence: pd.DataFr
                        f"<td>{int(r.samples)}</td></tr>" for r in statistics.itertuples())
         state = _STATE.get(summary.get("state"), str(summary.get("state", "unknown")))
         reason = html.escape(str(summary.get("stop_reason", "")))
-        return (f"<div class='card'><p><b>{html.escape(state)}</b>{': ' + reason if reason else ''}</p>{warnings}"
-                "<table class='card'><tr><th>response</th><th>mean</th><th>standard deviation</th><th>5 % … 95 %</th>"
+        return (f"<div class='card'><p><b>{html.escape(state)}</b>{': ' + reason if reason else ''}</p>"
+                f"{warnings}<table class='card'><tr><th>response</th><th>mean</th><th>standard deviation</th>"
+                "<th>5 % … 95 %</th>"
                 f"<th>samples</th></tr>{rows}</table><table class='card'><tr><th>evaluations</th><td>"
                 f"{summary.get('evaluations', 0)} ({summary.get('failed', 0)} failed)</td></tr></table></div>")
     ci = {}

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import unread
 from ..evaluators import RunResult
 from ..evaluators.base import UNSUCCESSFUL
 from ..execution import Job
@@ -83,7 +84,7 @@ class Context:
         self._met: set[int] = set()      # the runs the strategy has met so far
         from .base import STRATEGIES
         self._draws = STRATEGIES.get(study.spec.strategy.type).stochastic
-        self._results: dict | None = {}  # run -> (point, evaluator results) until the first iteration is judged
+        self._results: dict | None = {}  # run -> (point, its results) until the first iteration is judged
 
     def progress(self, event: dict):
         """Pass a progress event on; after the first iteration (its first ``iteration_done``),
@@ -102,7 +103,6 @@ class Context:
     def unread_warnings(self) -> list[str]:
         """The :func:`neckopt.unread.message` of each variable that changed no result in the
         successful runs met so far (then no more runs are collected)."""
-        from .. import unread
         items = [self._results[k] for k in sorted(self._results)]
         self._results = None
         X = np.array([x for x, _ in items])
@@ -130,7 +130,8 @@ class Context:
         hold a run the study had not met before (so a resumed study, replaying, numbers its
         rounds as the uninterrupted one, and a batch of repeats is no round)."""
         names = self.space.names
-        groups = [(self._inside(np.atleast_2d(np.asarray(X, float)), role), it, role) for X, it, role in groups]
+        groups = [(self._inside(np.atleast_2d(np.asarray(X, float)), role), it, role)
+                  for X, it, role in groups]
         keys = [[point_key(names, x) for x in X] for X, _, _ in groups]
         records: dict[str, Record] = {}
         todo: list[tuple[str, np.ndarray, int, int, str]] = []
@@ -273,8 +274,9 @@ class Context:
         if not res.ok:
             return rec
         if self._results is not None:
-            from ..unread import results_of
-            self._results[run_id] = (rec.x, results_of(res))
+            self._results[run_id] = (rec.x, unread.results_of(res))
+            if len(self._results) > unread.MAX_RUNS:        # the lowest ids kept, in whatever order they end
+                del self._results[max(self._results)]
         scalars, histories, problem = extract_cases(self.study, res, self.study.inputs(self.space.as_dict(x)))
         if problem is None:
             try:

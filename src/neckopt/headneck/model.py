@@ -1,6 +1,6 @@
 """Assemble a batch of head-neck runs from settings, integrate it, and turn the states into channels.
 
-``simulate(settings, designs)`` is the public entry (DESIGN.md §6).  Designs whose settings give
+``simulate(settings, designs)`` is the public entry (docs/headneck.md).  Designs whose settings give
 the same structure (model, pulse type, controller type, duration, step, …) are integrated together
 by the compiled kernel; the channels of §6 of the spec are computed afterwards from the recorded
 angles, rates and angular accelerations.
@@ -40,8 +40,9 @@ _KERNEL_LOCK = threading.Lock()   # numba's workqueue threading layer is not re-
 HEAD_BACK = 0.095                 # m behind the head CG: back of the head (E, 50F head length ≈ 0.19 m)
 
 
-class SettingsError(ValueError):
-    """Settings that cannot be run; ``errors`` lists (key path, message)."""
+class HeadneckSettingsError(ValueError):
+    """Head-neck settings that cannot be run; ``errors`` lists (key path, message).  Not
+    :class:`neckopt.evaluators.base.SettingsError` (an evaluator not made): these fail one run."""
 
     def __init__(self, errors):
         self.errors = errors
@@ -52,7 +53,7 @@ def validate(settings: dict) -> HeadneckSettings:
     try:
         return HeadneckSettings.model_validate(settings)
     except ValidationError as exc:
-        raise SettingsError([(tuple(e["loc"]), e["msg"]) for e in exc.errors()]) from None
+        raise HeadneckSettingsError([(tuple(e["loc"]), e["msg"]) for e in exc.errors()]) from None
 
 
 def _rot(phi):
@@ -317,7 +318,7 @@ def _kernel_args(geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, 
 def _collect(items, t_out, raw, status, jp, neutral, tp, every, nout):
     out = [None] * len(items)
     done = []
-    for b, it in enumerate(items):
+    for b in range(len(items)):
         code, tfail = int(status[b, 0]), float(status[b, 1])
         if code:
             why = {1: "the state became non-finite (NaN or inf)",
@@ -587,7 +588,7 @@ def energy(s: HeadneckSettings, geo, raw, jp, neutral, g=G, tp=None):
 
 
 def prepare(settings: dict, designs, constants=None):
-    """Substitute placeholders and validate per design; returns a list of _Design or SettingsError."""
+    """Substitute placeholders and validate per design; one _Design or the error per design."""
     from ..placeholders import substitute
     out = []
     for d in designs:
@@ -595,7 +596,7 @@ def prepare(settings: dict, designs, constants=None):
         try:
             s = validate(substitute(settings, values))
             out.append(_Design(s, _geometry(s), None))
-        except (SettingsError, KeyError, ValueError) as exc:
+        except (HeadneckSettingsError, KeyError, ValueError) as exc:
             out.append(exc)
     return out
 

@@ -1,6 +1,6 @@
 """The study's composite objective and constraints, from simulated runs and from surfaces.
 
-The objective is ``Σ weight · term``; terms (DESIGN.md §3):
+The objective is ``Σ weight · term``; terms (docs/keywords.md, Objective and constraints):
   * ``curve_mse`` — LS-OPT MSE of a history against a target curve (:func:`metrics.curve_mse`);
     on the metamodel it is computed from the *predicted curve* (one surface per target time),
     never from a surface fitted to the MSE itself (LS-OPT's behaviour, docs/reference/lsopt-methods.md §0);
@@ -153,8 +153,9 @@ class Composite:
         return X, scalars, curves
 
     # -------------------------------------------------------------- on surfaces
-    def surrogate(self, curves: dict, scalars: dict) -> "SurrogateObjective":
-        return SurrogateObjective(self, curves, scalars)
+    def surrogate(self, scalars: dict, curves: dict) -> "SurrogateObjective":
+        """The composite on fitted surfaces (:class:`~neckopt.surrogate.Surfaces`' order)."""
+        return SurrogateObjective(self, scalars, curves)
 
 
 class _MSEForm(NamedTuple):
@@ -174,7 +175,7 @@ class SurrogateObjective:
     stacked and one model row gives every predicted curve sample and scalar (one product per
     evaluation: the metamodel optimiser calls this thousands of times)."""
 
-    def __init__(self, composite: Composite, curves: dict, scalars: dict):
+    def __init__(self, composite: Composite, scalars: dict, curves: dict):
         self.terms, self.cons = composite.terms, composite.constraints
         self.composites = getattr(composite, "composites", {})
         self._names, self._inputs = getattr(composite, "names", []), getattr(composite, "inputs", None)

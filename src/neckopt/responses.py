@@ -1,4 +1,4 @@
-"""Turn an evaluator's RunResult into the study's responses (DESIGN.md §3 ``responses``): history
+"""Turn an evaluator's RunResult into the study's responses (docs/keywords.md, Responses): history
 channels, scalars, scalars derived from a history (``from``/``op``), responses computed by an
 expression of other responses (``expression``), and the study's composites."""
 from __future__ import annotations

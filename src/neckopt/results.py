@@ -1,4 +1,4 @@
-"""The output folder (DESIGN.md §4): CSV views, ``summary.json``, and reading a folder back."""
+"""The output folder (docs/architecture.md): CSV views, ``summary.json``, and reading a folder back."""
 from __future__ import annotations
 
 import io
@@ -39,7 +39,7 @@ def runs_frame(store: Store, parameter_names, response_names, term_names, rating
 
 
 def study_runs(store: Store, study) -> pd.DataFrame:
-    """The runs table of a study (DESIGN.md §4 ``runs.csv``)."""
+    """The runs table of a study (``runs.csv``, docs/architecture.md)."""
     spec = study.spec
     return runs_frame(store, list(spec.parameters), scalar_responses(study), study.term_names(), rating_columns(spec))
 

@@ -1,4 +1,5 @@
-"""The evaluator protocol (DESIGN.md §5): a batch of parameter dicts in, one RunResult per design out."""
+"""The evaluator protocol: a batch of parameter dicts in, one RunResult per design out
+(docs/architecture.md)."""
 from __future__ import annotations
 
 from abc import ABC, abstractmethod

@@ -1,4 +1,4 @@
-"""The ``command`` evaluator: an external solver driven by input-deck templates (DESIGN.md §5).
+"""The ``command`` evaluator: an external solver driven by input-deck templates (docs/keywords.md).
 
 Per run, in ``<output>/runs/<run>/``: templates are copied with ``<<NAME>>`` / ``<<NAME:FORMAT>>``
 replaced (LS-OPT's tags; FORMAT is a Python format spec whose width is a hard limit, so a value

@@ -1,4 +1,4 @@
-"""``type: headneck`` — the built-in simulator behind the evaluator protocol (DESIGN.md §5).
+"""``type: headneck`` — the built-in simulator behind the evaluator protocol (docs/architecture.md).
 
 The whole batch goes to :func:`neckopt.headneck.simulate` in one call (vectorised); a diverging
 design comes back ``failed`` with its reason and never stops the others.

@@ -1,4 +1,4 @@
-"""The study-file contract (DESIGN.md §3) as pydantic v2 models, assembled from the plug-in
+"""The study-file contract (docs/keywords.md) as pydantic v2 models, assembled from the plug-in
 registries.
 
 Unknown keys are errors everywhere (``extra="forbid"``) and no number is NaN or infinite.  The

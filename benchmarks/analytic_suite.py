@@ -18,8 +18,8 @@ import pandas as pd
 from scipy.optimize import minimize
 
 from neckopt.bench import bench
-from neckopt.study import load_study
 from neckopt.examples.analytic import KNOWN_MINIMA, two_bar_truss_f, two_bar_truss_g
+from neckopt.study import load_study
 
 ROOT = Path(__file__).resolve().parent.parent
 PEERS = ["optuna-tpe", "optuna-cmaes", "random", "scipy-dual-annealing"]

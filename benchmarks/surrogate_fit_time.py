@@ -32,7 +32,7 @@ def main(n=6, N=60, histories=10, samples=3000):
     t = np.linspace(0, 0.3, samples)
     region = Region(np.zeros(n), np.ones(n))
     curves = []
-    for h in range(histories):
+    for _ in range(histories):
         w = rng.uniform(0.5, 2, n)
         shift = X @ w / w.sum() * 0.05
         amp = 1 + X @ rng.uniform(-0.5, 0.5, n)

@@ -12,9 +12,14 @@ import numpy as np
 import pandas as pd
 
 from ..probabilistic import describe, exceedance, form, form_failure, histogram, importance_sampling, quantiles, sample
+from ..probabilistic.problem import (
+    DEFAULT_IMPORTANCE_SAMPLES,
+    DEFAULT_SAMPLES,
+    limit_bounds,
+    marginals,
+    reliability_row,
+)
 from ..results import scalar_responses
-from ..probabilistic.problem import (DEFAULT_IMPORTANCE_SAMPLES, DEFAULT_SAMPLES, limit_bounds, marginals,
-                                   reliability_row)
 from .sensitivity import sobol_indices
 
 #: Sobol base samples for the stochastic contribution (N (n + 2) metamodel evaluations)

@@ -12,10 +12,29 @@ def studies():
     return STUDIES
 
 
+# The test files whose tests assert numbers a computation found — an optimum, a fit, a
+# probability, a simulated curve — and so could depend on the CPU's last bits: the foreign-CPU
+# pass (tools/foreign-cpu-test.sh, ``-m numeric``) runs them again for an older instruction set.
+# Left out: the machinery (execution, resume, cases, CLI, errors, report, docs), whose facts are
+# counts, files and messages.  A test elsewhere can ask for the pass with @pytest.mark.numeric.
+NUMERIC_FILES = {
+    "test_analysis.py", "test_command_evaluator.py", "test_d_optimal.py", "test_direct_and_bench.py",
+    "test_discrete.py", "test_domain_reduction.py", "test_end_game.py", "test_global_phase.py",
+    "test_headneck.py", "test_headneck_studies.py", "test_identifiability.py", "test_metamodels.py",
+    "test_metrics.py", "test_moo.py", "test_optimize.py", "test_probabilistic.py",
+    "test_probabilistic_headneck.py", "test_rating_objectives.py", "test_reliability.py", "test_srsm.py",
+    "test_surrogate.py", "test_thesis_studies.py",
+}
+
+
 def pytest_collection_modifyitems(items):
-    """The end-to-end (``slow``) tests first, in their order, then the rest: pytest-xdist hands tests
-    out as workers free up, so the long ones start early and the short ones fill the last minutes
-    on every core instead of one core finishing a long study alone."""
+    """Marks the tests of :data:`NUMERIC_FILES` ``numeric``; then the end-to-end (``slow``) tests
+    first, in their order, then the rest: pytest-xdist hands tests out as workers free up, so the
+    long ones start early and the short ones fill the last minutes on every core instead of one
+    core finishing a long study alone."""
+    for item in items:
+        if item.path.name in NUMERIC_FILES:
+            item.add_marker(pytest.mark.numeric)
     items.sort(key=lambda item: item.get_closest_marker("slow") is None)
 
 

@@ -1,6 +1,7 @@
 """The head-neck studies of studies/ through `neckopt run` (issue #3, item 8)."""
 import sys
 
+import numpy as np
 import pandas as pd
 import pytest
 from conftest import STUDIES, run_cli, variant
@@ -62,23 +63,32 @@ def test_a_fit_to_the_pmhs_case_moves_the_joints_but_not_into_the_corridors(tmp_
 
 
 @pytest.mark.slow
-def test_s_shape_calibration_study_recovers_the_shipped_preset(tmp_path):
-    """studies/validation/sato2014-s-shape.yaml (CMA-ES, seeded) finds the numbers of the
-    ``apf_pde`` preset, each within 1 % of its range (the preset is rounded to 2–3 digits)."""
+def test_s_shape_calibration_study_does_at_least_as_well_as_the_shipped_preset(tmp_path):
+    """studies/validation/sato2014-s-shape.yaml (CMA-ES, seeded) ends feasible with an S-shape
+    margin at least the ``apf_pde`` preset's — the study's own result on the machine that made it,
+    rounded to 2–3 digits: 0.02930 rad — less 5 %, and above 1.5°.  Not the preset's numbers:
+    CMA-ES's path through 14 parameters depends on the last bits of the simulator's results and
+    so on the CPU: on an AVX-512 machine it found 0.02928 rad at KP 18.5, on an AMD EPYC (AVX2)
+    0.02841 rad at KP 16.2, 3.0 % less (docs/reproducibility.md); the margin is what the study is
+    for, and its plateau is flat in KP."""
+    from neckopt.bench.methods import _context
     from neckopt.headneck.settings import PRESETS
     from neckopt.study import load_study
-    study = STUDIES / "validation" / "sato2014-s-shape.yaml"
-    res = neckopt.run_study(variant(study, tmp_path), output=tmp_path / "out")       # no report
-    best, spec = res.best.parameters, load_study(study).spec
+    study = variant(STUDIES / "validation" / "sato2014-s-shape.yaml", tmp_path)
+    res = neckopt.run_study(study, output=tmp_path / "out")       # no report
     preset = PRESETS["apf_pde"]
     shipped = {"KP": preset["controller"]["kp"], "KD": preset["controller"]["kd"],
                "TND": preset["controller"]["delay"], "PDE": preset["muscles"]["damping"],
                **{f"CCO_{g}": v for g, v in preset["muscles"]["cocontraction"].items()}}
-    assert set(shipped) == set(best)
-    for name, value in shipped.items():
-        p = spec.parameters[name]
-        assert abs(best[name] - value) <= 0.01 * (p.upper - p.lower), (name, best[name], value)
-    assert -res.best.objective > 0.026                  # S-shape margin, rad (1.5°)
+    loaded = load_study(study)
+    assert set(shipped) == set(res.best.parameters)
+    with _context(loaded, tmp_path / "preset") as ctx:
+        at_preset = ctx.evaluate(np.array([[shipped[n] for n in ctx.space.names]]), 0, "preset")[0]
+    assert at_preset.ok and at_preset.feasible
+    assert res.summary["best"]["feasible"]
+    margin, preset_margin = -res.best.objective, -at_preset.objective
+    assert margin >= 0.95 * preset_margin, (margin, preset_margin)
+    assert margin > 0.026                                          # S-shape margin, rad (1.5°)
 
 
 @pytest.mark.slow

@@ -17,8 +17,9 @@ Used by the analysis (at the best run) and by SRSM's end-game (on an iteration's
 from __future__ import annotations
 
 import numpy as np
-import pandas as pd
-from scipy import stats
+
+# pandas and scipy.stats are imported where they are used: `neckopt check` imports this module
+# (through SRSM's options) and should not pay a second for them
 
 DETERMINED_WIDTH = 0.10
 
@@ -40,11 +41,13 @@ def curve_residuals(terms, values: dict, jacobians: dict):
     return np.concatenate(r), np.vstack(J)
 
 
-def confidence_intervals(x_star, residuals: np.ndarray, jacobian: np.ndarray, names, level: float = 0.95) -> pd.DataFrame:
+def confidence_intervals(x_star, residuals: np.ndarray, jacobian: np.ndarray, names, level: float = 0.95) -> "pd.DataFrame":
     r = np.asarray(residuals, float)
     J = np.asarray(jacobian, float)
     P, n = J.shape
     dof = P - n
+    import pandas as pd
+    from scipy import stats
     cols = ["parameter", "value", "std_error", "lower", "upper", "confidence", "dof"]
     if dof <= 0:
         return pd.DataFrame(columns=cols)
@@ -73,11 +76,12 @@ def _inverse_diagonal(J):
     return np.where(on_null, np.inf, out)
 
 
-def identifiability_table(ci: pd.DataFrame, jacobian, lower, upper, determined_width: float = DETERMINED_WIDTH
-                          ) -> pd.DataFrame:
+def identifiability_table(ci: "pd.DataFrame", jacobian, lower, upper, determined_width: float = DETERMINED_WIDTH
+                          ) -> "pd.DataFrame":
     """Per parameter of ``ci``: the interval's width over the range, whether it is determined,
     its loading in the weakest direction, and (on every row) the scaled singular values' extremes
     and condition number.  ``jacobian``: d residuals / d parameters (P x n, physical units)."""
+    import pandas as pd
     ranges = np.asarray(upper, float) - np.asarray(lower, float)
     J = np.asarray(jacobian, float) * ranges[None, :]
     s, Vt = _svd(J)
@@ -101,7 +105,7 @@ def _svd(J):
 
 
 def surface_identifiability(composite, model, x, names, lower, upper, level: float = 0.95,
-                            determined_width: float = DETERMINED_WIDTH) -> pd.DataFrame | None:
+                            determined_width: float = DETERMINED_WIDTH) -> "pd.DataFrame | None":
     """:func:`identifiability_table` at ``x`` from the surfaces alone — the residuals and
     Jacobian the composite on them (``model``) predicts — as an SRSM iteration sees its fit
     before its optimum is run; ``None`` without a ``curve_mse`` term."""

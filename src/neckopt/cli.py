@@ -40,14 +40,20 @@ def _parser():
     r.add_argument("--dry-run", action="store_true", help="show the first design (and the Slurm job script); run nothing")
     r.add_argument("--quiet", "-q", action="store_true", help="print only the result")
     r.add_argument("--verbose", "-v", action="store_true", help="a line per finished run (id, status, seconds, objective)")
+    r.add_argument("--serve", nargs="?", type=int, const=8765, metavar="PORT",
+                   help="a live view of the study on http://127.0.0.1:PORT/ while it runs, up to its full "
+                   "report (default port 8765; 0: any free one)")
     c = sub.add_parser("check", help="validate a study file without running it (no code of the study runs)")
     c.add_argument("study")
     c.add_argument("--trial", action="store_true",
-                   help="then run the start point once in a scratch folder and show its responses or why it failed")
+                   help="then run the start point and a point with every variable moved in a scratch "
+                   "folder, show the responses or why a run failed, and name the variables that changed no "
+                   "response")
     rep = sub.add_parser("report", help="rebuild the report of an output folder")
     rep.add_argument("folder")
     rep.add_argument("--screenshot", action="store_true",
-                     help="check it in headless Chromium (images, sections, no network) and write report.png")
+                     help="check it in headless Chromium (images, sections, no network) and write "
+                     "report.png, the whole page (a report that is current is not rebuilt first)")
     rt = sub.add_parser("rate", help="CORA and ISO/TS 18571 ratings of output folders (one row per configuration)")
     rt.add_argument("folders", nargs="+")
     rt.add_argument("--all-runs", action="store_true", help="every successful run, not only each folder's best")
@@ -131,11 +137,14 @@ def _run(args) -> int:
         print(dry_run(args.study, jobs=args.jobs, backend=args.backend))
         return EXIT_OK
     show = _Progress(enabled=not args.quiet, verbose=args.verbose)
+    live = _serve_while_running(args) if args.serve is not None else None
     try:
         res = run_study(args.study, output=args.output, resume=args.resume, jobs=args.jobs, progress=show,
                         backend=args.backend, retry_failed=args.retry_failed)
     finally:
         show.close()
+        if live is not None:
+            live()
     s = res.summary
     print(f"{res.stop_reason}")
     if args.retry_failed:
@@ -147,11 +156,63 @@ def _run(args) -> int:
     if res.study is not None and res.study.spec.strategy.type == "monte_carlo":
         for line in _probability_lines(probabilities):
             print(line)
+    elif (s.get("pareto") or {}).get("extremes"):
+        for line in _front_lines(s["pareto"]):
+            print(line)
     elif res.best is not None:
         params = ", ".join(f"{k} = {v:.6g}" for k, v in res.best.parameters.items())
         print(f"best: run {res.best.run}, objective {res.best.objective:.6g}: {params}")
     print(f"results: {res.output}")
+    if args.quiet:                     # said as the first iteration ended, unless quiet
+        for w in s.get("warnings", []):
+            print(f"neckopt: warning: {w}", file=sys.stderr)
+    if res.best is not None and not res.best.feasible and s.get("state") == "finished" and \
+            res.study is not None and res.study.spec.strategy.type not in ("monte_carlo", "doe"):
+        why = res.best.infeasible or "it violates a constraint"
+        print(f"neckopt: the best design is not feasible: {why}", file=sys.stderr)
+        return EXIT_FAILED
     return EXIT_FAILED if res.failed or res.best is None else EXIT_OK
+
+
+def _front_lines(front: dict) -> list[str]:
+    """Several objectives: the Pareto front, its extremes and its knee (not one best run)."""
+    hv = front.get("hypervolume")
+    out = [f"Pareto front: {front['count']} non-dominated runs"
+           + (f", hypervolume {hv:.6g}" if hv is not None else "") + " (every one in pareto.csv)"]
+
+    def point(p):
+        objectives = ", ".join(f"{k} {v:.6g}" for k, v in p["objectives"].items())
+        params = ", ".join(f"{k} = {v:.6g}" if isinstance(v, float) else f"{k} = {v}"
+                           for k, v in p["parameters"].items())
+        return f"run {p['run']}: {objectives}; {params}"
+    out += [f"  best {name}: {point(p)}" for name, p in front["extremes"].items()]
+    out.append(f"  knee: {point(front['knee'])}")
+    return out
+
+
+def _serve_while_running(args):
+    """``run --serve``: the live view of the study's output folder in a thread, started before the
+    folder exists; returns the function that stops it — after a last look of two reloads when a
+    browser was watching, so that it gets the full report."""
+    import threading
+    import time
+    from pathlib import Path
+
+    from .api import default_output
+    from .report.live import REFRESH_S, server
+    from .study import load_study
+    folder = Path(args.output) if args.output else \
+        default_output(load_study(args.study, check_evaluator=False))
+    httpd = server(folder, args.serve)
+    threading.Thread(target=httpd.serve_forever, kwargs={"poll_interval": 0.2}, daemon=True).start()
+    print(f"live view of {folder}: http://127.0.0.1:{httpd.server_address[1]}/", file=sys.stderr, flush=True)
+
+    def stop():
+        if httpd.RequestHandlerClass.pages:
+            time.sleep(2 * REFRESH_S + 1)
+        httpd.shutdown()
+        httpd.server_close()
+    return stop
 
 
 def _probability_lines(path) -> list[str]:
@@ -183,7 +244,7 @@ def _check(args) -> int:
     if not args.trial:
         return EXIT_OK
     from .api import trial
-    rec, folder = trial(args.study)
+    rec, moved, warnings, folder = trial(args.study)
     point = ", ".join(f"{n} = {v:.6g}" for n, v in zip(s.parameters, rec.x))
     if not rec.ok:
         print(f"trial run at the start point ({point}): {rec.status}: {rec.message}\nits files: {folder}",
@@ -195,19 +256,35 @@ def _check(args) -> int:
     for name, (t, y) in rec.histories.items():
         print(f"  {name}: history of {len(t)} samples, t {t[0]:.4g} to {t[-1]:.4g}, {y.min():.4g} to {y.max():.4g}")
     print(f"  objective = {rec.objective:.6g}" + (f", violation = {rec.violation:.3g}" if rec.violation else ""))
-    return EXIT_OK
+    other = ", ".join(f"{n} = {v:.6g}" for n, v in zip(s.parameters, moved.x))
+    if not moved.ok:
+        print(f"trial run with every variable moved ({other}): {moved.status}: {moved.message}\nits files: "
+              f"{folder}", file=sys.stderr)
+        return EXIT_FAILED
+    print(f"trial run with every variable moved ({other}): ok, objective = {moved.objective:.6g}")
+    for w in warnings:
+        print(f"neckopt: {w}", file=sys.stderr)
+    return EXIT_FAILED if warnings else EXIT_OK
 
 
 def _report(args) -> int:
+    from pathlib import Path
+
     from .api import rebuild_report
-    path = rebuild_report(args.folder)
-    print(path)
+    from .report import is_current
+    if args.screenshot and (Path(args.folder) / "study.yaml").exists() and is_current(args.folder):
+        path = Path(args.folder) / "report.html"
+        print(f"{path} (current: not rebuilt)")
+    else:
+        path = rebuild_report(args.folder)
+        print(path)
     if args.screenshot:
         from .report.browser import inspect
         shot = path.parent / "report.png"
         r = inspect(path, screenshot=shot)
         ok, total = r["images"]
-        print(f"rendered: {r['sections']} sections, {ok}/{total} images, {r['resources']} external requests; {shot}")
+        print(f"rendered: {r['sections']} sections, {ok}/{total} images, {r['resources']} external requests; "
+              f"{shot} ({r['height']} px high)")
         if ok != total or r["resources"]:
             return EXIT_FAILED
     return EXIT_OK
@@ -283,7 +360,9 @@ def _serve(args) -> int:
         print(f"rendered: {r['sections']} sections, {ok}/{total} images, {r['resources']} external requests; "
               f"{args.screenshot}")
         return EXIT_OK if ok == total and not r["resources"] else EXIT_FAILED
-    print(f"live view of {args.folder}: {url} (Ctrl-C stops it)", flush=True)
+    from pathlib import Path
+    waiting = "" if (Path(args.folder) / "study.yaml").exists() else "; waiting for the study to start there"
+    print(f"live view of {args.folder}: {url} (Ctrl-C stops it){waiting}", flush=True)
     try:
         httpd.serve_forever()
     except KeyboardInterrupt:

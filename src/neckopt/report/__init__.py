@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import base64
 import html
+import re
 from pathlib import Path
 
 import numpy as np
@@ -13,8 +14,8 @@ from ..objectives import feasible
 from ..objectives.least_squares import DETERMINED_WIDTH
 from ..fileio import write_atomic
 from . import plots
-from .card import significant, study_card
-from ..results import scalar_responses
+from .card import interval_digits, significant, study_card
+from ..results import scalar_responses, without_copies_of_objectives
 
 
 def write_report(folder, study, tables: dict, summary: dict, iterations: pd.DataFrame, runs: pd.DataFrame,
@@ -39,8 +40,8 @@ def _write(folder, plot_file, study, tables, summary, iterations, runs, light=Fa
 
 def render(plot_file, study, tables, summary, iterations, runs, light=False, live: dict | None = None) -> str:
     """The report page as HTML text.  ``live``: the live view's page (``neckopt serve``):
-    ``{"refresh_s": s, "source": text}`` adds the latest runs and, while the study is not
-    finished, reloads itself every ``refresh_s`` seconds (no script, no request but the page)."""
+    ``{"refresh_s": s, "source": text, "progress": text}`` adds the latest runs and the progress
+    line and reloads itself every ``refresh_s`` seconds (no script, no request but the page)."""
     names = list(study.spec.parameters)
     labels = _run_labels(runs, names) if not runs.empty else {}      # hover text, once for every plot
     sections = [("Summary", study_card(study, summary, tables.get("confidence"), runs,
@@ -65,29 +66,40 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
         sections.append(("Trade-off: the Pareto front", "<p>Every successful run by its iteration, the computed "
                          "Pareto front (red), the front's hypervolume per iteration; the front's runs:</p>"
                          + embed_png(plots.tradeoff(runs, study.spec.objectives, front, iterations,
-                                                    plot_file("tradeoff"), labels))
+                                                    plot_file("tradeoff"), labels,
+                                                    _knee_run(summary)))
                          + _table(front[["run", *study.parameter_names, *[o.name for o in study.spec.objectives]]])))
     fits = tables.get("fit_history")
     if fits or "accuracy" in tables:
         html_ = ""
         if "accuracy" in tables and not tables["accuracy"].empty:
-            shown, n_all = _accuracy_outputs(tables["accuracy"])
+            acc = tables["accuracy"]
+            if study.spec.multi_objective:          # a term that is one response alone: its panel once
+                acc = _without_repeated_outputs(acc)
+            shown, n_all = _accuracy_outputs(acc)
             more = (f" The {len(shown)} of {n_all} outputs fitted worst (lowest R²); every one is in accuracy.csv."
                     if len(shown) < n_all else "")
             html_ += ("<p>Final iteration's points: predicted by the final surfaces (o) and left out of the fit (x) "
                       f"against computed; hover a point for its run.{more}</p>"
-                      + embed_png(plots.accuracy_scatter(tables["accuracy"][tables["accuracy"]["output"].isin(shown)],
+                      + embed_png(plots.accuracy_scatter(acc[acc["output"].isin(shown)],
                                                          plot_file("accuracy"), _response_units(study), labels)))
         if fits:
             html_ += "<p>R² and PRESS of every surface, per iteration.</p>" + embed_png(plots.fit_history(fits, plot_file("fit_history")))
         sections.append(("Metamodel accuracy", html_))
     ok_runs = runs[runs["status"] == "ok"] if not runs.empty else runs
     if not light and len(ok_runs) >= 3:
-        columns = [c for c in [*names, *scalar_responses(study), "objective"] if c in ok_runs]
-        sections.append(("Scatter matrix of parameters and responses",
-                         "<p>Every successful run, coloured by its objective.</p>"
+        if study.spec.multi_objective:
+            responses = [c for c in scalar_responses(study) if c in ok_runs]
+            columns = [*names, *[o.name for o in study.spec.objectives],
+                       *without_copies_of_objectives(ok_runs, study.spec, responses)]
+            front = set((summary.get("pareto") or {}).get("runs") or [])
+            words = "<p>Every successful run: the Pareto front's red, the runs it dominates grey.</p>"
+        else:
+            columns = [c for c in [*names, *scalar_responses(study), "objective"] if c in ok_runs]
+            front, words = None, "<p>Every successful run, coloured by its objective.</p>"
+        sections.append(("Scatter matrix of parameters and responses", words
                          + embed_png(plots.scatter_matrix(ok_runs, columns, plot_file("scatter_matrix"),
-                                                          labels))))
+                                                          labels, front=front))))
     if not light and tables.get("surface_map") is not None and len(ok_runs):
         sm = tables["surface_map"]
         sections.append(("Response surface over two parameters",
@@ -125,7 +137,8 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
                          "β on the metamodel against the target β = Φ⁻¹(1 − target).</p>"
                          + _table(_rounded(check))))
     if "confidence" in tables:
-        sections.append(("Confidence intervals of the identified parameters", _table(tables["confidence"])))
+        sections.append(("Confidence intervals of the identified parameters",
+                         _confidence_table(tables["confidence"])))
     if "profiles" in tables and not tables["profiles"].empty and not light and study.spec.strategy.type != "monte_carlo":
         sections.append(("Identifiability of the parameters", _identifiability_html(tables, summary, study, plot_file)))
     rating_cols = [c for c in runs.columns if c.startswith(("cora:", "iso18571:"))]
@@ -144,22 +157,70 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
               if partial else "")
     head = ""
     if live is not None:
-        running = summary.get("state") in (None, "running")
-        head = f"<meta http-equiv='refresh' content='{int(live['refresh_s'])}'>" if running else ""
-        banner = (f"<p class='live'>Live view of {html.escape(live['source'])} — state: {state}"
-                  + (f", reloaded every {int(live['refresh_s'])} s" if running else "") + "; read-only.</p>")
+        # reloaded until the full report is there, which the live view then serves instead
+        head = f"<meta http-equiv='refresh' content='{int(live['refresh_s'])}'>"
+        progress = live.get("progress")
+        progress = f"<br><b class='progress'>{html.escape(progress)}</b>" if progress else ""
+        banner = (f"<p class='live'>Live view of {html.escape(live['source'])} — state: {state}, reloaded "
+                  f"every {int(live['refresh_s'])} s until the full report is drawn; read-only."
+                  f"{progress}</p>")
+    if live is None:
+        head += f"<meta name='neckopt-fingerprint' content='{fingerprint(study, summary, iterations, runs)}'>"
     return (f"<!DOCTYPE html><html><head><meta charset='utf-8'>{head}<title>{html.escape(study.spec.name)} — neckopt"
             f"</title><style>{_CSS}</style></head><body><h1>{html.escape(study.spec.name)}</h1>{banner}{body}"
             f"<script>{_SELF_CHECK}{_ZOOM}</script></body></html>")
 
 
+def _knee_run(summary: dict):
+    return ((summary.get("pareto") or {}).get("knee") or {}).get("run")
+
+
+def fingerprint(study, summary: dict, iterations: pd.DataFrame, runs: pd.DataFrame) -> str:
+    """What a report was drawn from, as a hash: the study text, its runs and iterations, its
+    state and neckopt's version (the same → the report is current)."""
+    import hashlib
+    h = hashlib.sha256()
+    for part in (__version__, study.text, str(summary.get("state")), runs.to_csv(index=False),
+                 iterations.to_csv(index=False)):
+        h.update(part.encode("utf-8") + b"\0")
+    return h.hexdigest()[:32]
+
+
+def is_current(folder) -> bool:
+    """Whether ``folder/report.html`` is the full report of what the folder's store holds now
+    (drawn from the same runs, iterations and state by this version of neckopt)."""
+    from ..results import iterations_frame, study_runs, summary as summary_of
+    from ..store import Store
+    from ..study import load_study
+    folder = Path(folder)
+    try:
+        text = (folder / "report.html").read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return False
+    stamp = re.search(r"<meta name='neckopt-fingerprint' content='(\w+)'>", text)
+    if stamp is None or "class='partial'" in text:
+        return False
+    study = load_study(folder / "study.yaml", check_evaluator=False)
+    store = Store(folder, readonly=True)
+    try:
+        runs, its = study_runs(store, study), iterations_frame(store)
+        summ = summary_of(store, runs, its, list(study.spec.parameters), study.spec.seed)
+    finally:
+        store.db.close()
+    return stamp.group(1) == fingerprint(study, summ, its, runs)
+
+
 _CSS = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}table{border-collapse:collapse;"
         "font-size:12px}td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}img{max-width:100%}"
-        ".partial{background:#fee;padding:.5em;border:1px solid #c00}.live{background:#eef6ff;padding:.5em;"
+        ".partial,.warning{background:#fee;padding:.5em;border:1px solid #c00}"
+        ".live{background:#eef6ff;padding:.5em;"
         "border:1px solid #37c}pre{background:#f6f6f6;padding:1em}"
         "div.card table{font-size:14px;margin:.4em 0}div.card th{text-align:left;background:#f3f3f3}"
         "div.scroll{overflow:auto;max-height:420px;border:1px solid #ddd}div.scroll td{white-space:nowrap}"
         "div.scroll td:last-child{white-space:normal;min-width:20em;text-align:left}"
+        "div.wide{overflow-x:auto;border:1px solid #ddd}div.wide td{white-space:nowrap}"
+        "div.wide td:nth-child(2),details td:last-child{white-space:normal;min-width:22em;text-align:left}"
+        "details{margin:.5em 0}summary{cursor:pointer;color:#246}"
         "img,div.svg svg{cursor:zoom-in}.zoomed{position:fixed;top:0;left:0;width:100vw!important;"
         "height:100vh!important;max-width:none!important;object-fit:contain;background:#fff;z-index:9;cursor:zoom-out}")
 
@@ -175,7 +236,8 @@ _SELF_CHECK = ("window.addEventListener('load',function(){var im=document.images
                "document.body.setAttribute('data-images',ok+'/'+im.length);"
                "document.body.setAttribute('data-resources',performance.getEntriesByType('resource').length);"
                "document.body.setAttribute('data-sections',document.querySelectorAll('section').length);"
-               "document.body.setAttribute('data-hover',document.querySelectorAll('svg title').length);});")
+               "document.body.setAttribute('data-hover',document.querySelectorAll('svg title').length);"
+               "document.body.setAttribute('data-height',document.documentElement.scrollHeight);});")
 
 
 def _identifiability_html(tables, summary, study, plot_file) -> str:
@@ -223,14 +285,40 @@ def _versions() -> str:
     return ", ".join(parts)
 
 
+def response_units(study) -> dict:
+    """The unit of every response that has one: its ``unit:``, else the evaluator's for the
+    channel or scalar it reads (head-neck), else — for a max, min, value at a time or final
+    value of a history — that history's."""
+    from_evaluator = {}
+    if any(c.evaluator.type == "headneck" for c in study.cases):
+        from ..headneck.channels import HISTORIES, SCALARS
+        from_evaluator = {k: u for k, (u, _) in {**HISTORIES, **SCALARS}.items()}
+    out = {}
+    for case in study.cases:
+        for name, r in case.responses.items():
+            read = r.history or r.scalar
+            unit = r.unit or (from_evaluator.get(read) if case.evaluator.type == "headneck" else None)
+            if unit:
+                out[case.qualify(name)] = unit
+    for case in study.cases:                 # derived ones, once their sources are known
+        for name, r in case.responses.items():
+            q = case.qualify(name)
+            if q not in out and r.from_ is not None and r.op in ("max", "min", "at", "final"):
+                source = out.get(case.qualify(r.from_))
+                if source:
+                    out[q] = source
+    return out
+
+
 def _axis_labels(study) -> dict:
     """y-axis label per history response: the channel's unit and sign convention where the
-    evaluator documents them (head-neck channels), else the response name."""
+    evaluator documents them (head-neck channels), else the response name with its unit."""
     labels = {}
     known = {}
     if any(c.evaluator.type == "headneck" for c in study.cases):
         from ..headneck.channels import HISTORIES
         known = HISTORIES
+    units = response_units(study)
     for name, r in study.responses.items():
         if r.kind != "history":
             continue
@@ -242,7 +330,7 @@ def _axis_labels(study) -> dict:
             sign = desc.rsplit("(", 1)[-1].rstrip(")") if desc.endswith(")") else ""
             labels[name] = f"{channel} ({unit})" + (f"; {sign}" if sign else "")
         else:
-            labels[name] = f"{name} (response units)"
+            labels[name] = f"{name} ({units[name]})" if units.get(name) else name
     return labels
 
 
@@ -251,7 +339,7 @@ def _parameter_units(study) -> dict:
 
 
 def _response_units(study) -> dict:
-    return {n: r.unit for n, r in study.responses.items() if getattr(r, "unit", None)}
+    return response_units(study)
 
 
 def _run_labels(runs: pd.DataFrame, names) -> dict:
@@ -300,6 +388,17 @@ def _strongest_columns(R: pd.DataFrame, n: int) -> list:
     strength = R.abs().max(axis=0).fillna(-1.0)
     top = set(strength.sort_values(ascending=False).index[:n])
     return [c for c in R.columns if c in top]
+
+
+def _without_repeated_outputs(acc: pd.DataFrame) -> pd.DataFrame:
+    """The accuracy table without an output whose computed values repeat an earlier one's."""
+    seen, keep = [], []
+    for name, g in acc.groupby("output", sort=False):
+        c = g.sort_values("run")[["run", "computed"]].to_numpy(float)
+        if not any(c.shape == s.shape and np.array_equal(c, s, equal_nan=True) for s in seen):
+            keep.append(name)
+            seen.append(c)
+    return acc[acc["output"].isin(keep)]
 
 
 def _accuracy_outputs(acc: pd.DataFrame) -> tuple[list, int]:
@@ -356,6 +455,16 @@ def _monte_carlo_sections(tables, study, plot_file) -> list:
     return out
 
 
+def _confidence_table(ci: pd.DataFrame) -> str:
+    """The confidence table, each row's value and bounds with the digits that show its width."""
+    rows = []
+    for r in ci.to_dict("records"):
+        d = interval_digits(r.get("lower"), r.get("upper"))
+        rows.append({k: significant(v, d) if k in ("value", "lower", "upper") else
+                     significant(v, 4) if isinstance(v, float) else v for k, v in r.items()})
+    return _table(pd.DataFrame(rows))
+
+
 def _rounded(df: pd.DataFrame) -> pd.DataFrame:
     """Every float of ``df`` to 4 significant digits (text), the rest as it is."""
     return df.map(lambda v: significant(v) if isinstance(v, float) else v)
@@ -378,15 +487,45 @@ def _probability_table(prob: pd.DataFrame) -> str:
     return _table(pd.DataFrame(rows))
 
 
-def _iterations_table(its: pd.DataFrame, names) -> str:
-    """One row per iteration: each parameter's optimum with its region as [lower, upper], the
-    predicted and computed objectives, the changes, the runs and the note; 4 significant digits,
-    scrolling inside its own box."""
+#: a part of an iteration's note that reports an optimiser's own counters ("asa: 1000 accepted of
+#: 3794 generated", "lfopc: steps per phase 53/0/0"): shown behind a toggle, not in the table
+_INTERNAL = re.compile(r"^\s*(asa|lfopc|sqp|lbfgs|l-bfgs-b|nsga2|nsga-ii|de|ga|pso|cmaes|slsqp"
+                       r"|optuna [\w-]+)\s*:", re.IGNORECASE)
+
+
+def _iteration_words(r: dict) -> tuple[str, str]:
+    """An iteration in plain words (its runs, the verification run against the metamodel's
+    prediction, what the strategy noted) and its optimiser internals, apart."""
     def g(v):
         return significant(v, missing="")
-    rows = []
+    words = []
+    if not pd.isna(r.get("n_points", float("nan"))):
+        failed = int(r["n_failed"]) if not pd.isna(r.get("n_failed", float("nan"))) else 0
+        words.append(f"{int(r['n_points'])} runs" + (f", {failed} failed" if failed else ""))
+    nan = float("nan")
+    if not pd.isna(r.get("verify_run", nan)) and not pd.isna(r.get("computed_objective", nan)):
+        words.append(f"run {int(r['verify_run'])} at the metamodel's optimum: "
+                     f"objective {g(r['computed_objective'])}"
+                     + (f" (predicted {g(r['predicted_objective'])})"
+                        if not pd.isna(r.get("predicted_objective", float("nan"))) else ""))
+    note = r.get("note") if isinstance(r.get("note"), str) else ""
+    parts = [x.strip() for x in note.split(";") if x.strip()]
+    internal = [x for x in parts if _INTERNAL.match(x)]
+    words += [x for x in parts if not _INTERNAL.match(x)]
+    return "; ".join(words), "; ".join(internal)
+
+
+def _iterations_table(its: pd.DataFrame, names) -> str:
+    """One row per iteration: each parameter's optimum with its region as [lower, upper], the
+    predicted and computed objectives, the changes, the runs and what happened in plain words;
+    every iteration shown (the table scrolls sideways only); the optimisers' own counters
+    behind a toggle below."""
+    def g(v):
+        return significant(v, missing="")
+    rows, internals = [], []
     for r in its.to_dict("records"):
-        row = {"iteration": r["iteration"]}
+        words, internal = _iteration_words(r)
+        row = {"iteration": r["iteration"], "what happened": words}      # first: read without scrolling
         for n in names:
             row[n] = g(r.get(n))
             if f"lower_{n}" in r:
@@ -398,9 +537,14 @@ def _iterations_table(its: pd.DataFrame, names) -> str:
         for key, label in (("verify_run", "verify run"), ("n_points", "points"), ("n_failed", "failed")):
             if key in r and not pd.isna(r[key]):
                 row[label] = int(r[key])
-        row["note"] = r.get("note") if isinstance(r.get("note"), str) else ""
         rows.append(row)
-    return _table(pd.DataFrame(rows), scroll=True)
+        if internal:
+            internals.append({"iteration": r["iteration"], "optimiser internals": internal})
+    out = "<div class='wide'>" + _table(pd.DataFrame(rows)) + "</div>"
+    if internals:
+        out += ("<details><summary>Optimiser internals per iteration (the metamodel optimisers' own "
+                "counters)</summary>" + _table(pd.DataFrame(internals)) + "</details>")
+    return out
 
 
 __all__ = ["write_report", "embed_png"]

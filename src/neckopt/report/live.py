@@ -2,18 +2,26 @@
 
 Each request reads the output folder's store read-only (SQLite, as a second reader beside the
 running study) and renders the partial report in memory: the results card, the latest runs, the
-optimisation history, the iterations, the failures with their reasons.  While the study runs the
-page reloads itself; once it is finished, the folder's full ``report.html`` is served.  GET only;
-nothing is written into the folder.
+optimisation history, the iterations, the failures with their reasons, "iteration k of n" with an
+estimate of the time left, and the runs in flight.  The page reloads itself until the folder's
+full ``report.html`` exists, which is then served (a folder that does not exist yet: a page that
+waits for it).  GET and
+HEAD only; nothing is written into the folder.  Only requests addressed to the server itself
+(``Host`` 127.0.0.1, localhost or [::1] with its port) are answered: a web page that rebinds its
+own name to 127.0.0.1 (DNS rebinding) cannot read the live view or the log through the user's
+browser.  Files are served only when they are regular files in the folder, never through a link.
 """
 from __future__ import annotations
 
 import html
+import os
+import stat
 import tempfile
 import threading
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
+from urllib.parse import unquote
 
 from ..errors import NeckoptError
 
@@ -22,53 +30,148 @@ REFRESH_S = 5
 
 def page(folder) -> str:
     """The live view's HTML for the output folder ``folder``, as it is now."""
-    from ..results import iterations_frame, pareto_runs, study_runs, summary
+    from ..results import front_summary, iterations_frame, study_runs, summary
     from ..store import Store
     from ..study import load_study
     from . import plots, render
     folder = Path(folder)
+    if not (folder / "study.yaml").is_file() or not (folder / Store.FILE).is_file():
+        return _waiting(folder)
     study = load_study(folder / "study.yaml", check_evaluator=False)
     store = Store(folder, readonly=True)
     try:
         runs, its = study_runs(store, study), iterations_frame(store)
         summ = summary(store, runs, its, list(study.spec.parameters), study.spec.seed)
+        times = store.db.execute("SELECT id, iteration, status, created, finished FROM runs").fetchall()
     finally:
         store.db.close()
-    report = folder / "report.html"
-    if summ.get("state") == "finished" and report.exists():
-        text = report.read_text(encoding="utf-8")
+    report = regular_file(folder, "report.html")
+    if summ.get("state") == "finished" and report is not None:
+        text = report.decode("utf-8", errors="replace")
         if "class='partial'" not in text:    # the final report (not the partial one before it)
             return text
     if study.spec.multi_objective and len(runs):
-        summ["pareto"] = {"runs": [int(r) for r in pareto_runs(runs, study.spec)["run"]]}
+        hvs = its["hypervolume"].dropna() if "hypervolume" in its else []
+        hv = float(hvs.iloc[-1]) if len(hvs) else None
+        summ["pareto"] = front_summary(runs, study.spec, hv)
     with tempfile.TemporaryDirectory(prefix="neckopt-live-") as tmp:
         def plot_file(name):
             return plots.PlotFile(Path(tmp) / name, ())
         return render(plot_file, study, {}, summ, its, runs, light=True,
-                      live={"refresh_s": REFRESH_S, "source": str(folder)})
+                      live={"refresh_s": REFRESH_S, "source": str(folder),
+                            "progress": progress_text(study, summ, len(its), times)})
+
+
+def progress_text(study, summ: dict, done: int, times, now: float | None = None) -> str:
+    """"iteration k of n, about … left; runs in flight: …" of a study from its finished iterations
+    (``done``) and its runs' ``(id, iteration, status, created, finished)`` (epoch seconds).  The
+    time left: the mean time of an iteration so far times the iterations left, less the time
+    since the last one ended."""
+    import time
+    now = time.time() if now is None else now
+    of = getattr(study.spec.strategy, "iterations", None)
+    state = summ.get("state")
+    parts = []
+    if state in (None, "running"):
+        k = done + 1 if of is None or done < of else done
+        parts.append(f"iteration {k}" + (f" of {of}" if of else ""))
+        started = [c for _, _, _, c, _ in times if c is not None]
+        ended = [f for _, it, st, _, f in times if f is not None and it <= done]
+        if of and done and started and ended and done < of:
+            per = (max(ended) - min(started)) / done
+            left = max(0.0, max(ended) + per * (of - done) - now)
+            parts.append(f"about {_duration(left)} left at {_duration(per)} an iteration (at most; the "
+                         "study may stop earlier)")
+        flying = [(i, c) for i, _, st, c, _ in times if st == "running"]
+        if flying:
+            shown = ", ".join(f"run {i} ({_duration(now - c)})" if c else f"run {i}" for i, c in flying[:12])
+            parts.append(f"{len(flying)} runs in flight: {shown}" + (", …" if len(flying) > 12 else ""))
+        else:
+            parts.append("no run in flight")
+    elif state == "finished":
+        parts.append(f"finished after {done} iterations; the full report is being drawn")
+    return "; ".join(parts)
+
+
+def _duration(s: float) -> str:
+    s = max(0.0, float(s))
+    if s < 90:
+        return f"{s:.0f} s"
+    if s < 5400:
+        return f"{s / 60:.0f} min"
+    return f"{s / 3600:.1f} h"
+
+
+def _waiting(folder) -> str:
+    """The page of a folder the study has not written yet: it reloads until it has."""
+    return ("<!DOCTYPE html><html><head><meta charset='utf-8'>"
+            f"<meta http-equiv='refresh' content='{REFRESH_S}'><title>waiting — neckopt</title></head>"
+            "<body style='font-family:sans-serif;max-width:1100px;margin:2em auto'><p class='live'>Live view of {html.escape(str(folder))}: waiting for the "
+            f"study to start (reloaded every {REFRESH_S} s).</p></body></html>")
+
+
+def regular_file(folder, name: str) -> bytes | None:
+    """The bytes of ``folder/name`` if it is a regular file there (not a symbolic link, which
+    could point anywhere, nor a device or a folder); ``None`` otherwise."""
+    try:
+        fd = os.open(Path(folder) / name, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+    except OSError:                   # missing, unreadable, or a link (ELOOP)
+        return None
+    with os.fdopen(fd, "rb") as f:
+        return f.read() if stat.S_ISREG(os.fstat(fd).st_mode) else None
+
+
+def _addressed_to(host_header: str | None, port: int, bound: str) -> bool:
+    """Whether a request's ``Host`` names this server: 127.0.0.1, localhost, [::1] or the bound
+    address, with the server's port (RFC 9110 §7.2; a browser sends the name it resolved)."""
+    if not host_header:
+        return False
+    name, _, given = host_header.strip().lower().rpartition(":")
+    if not name or "]" in given:      # no port given ("localhost", "[::1]")
+        name, given = host_header.strip().lower(), ""
+    names = {"127.0.0.1", "localhost", "[::1]", bound.lower(), f"[{bound.lower()}]"}
+    return name in names and given == str(port)
 
 
 class _Handler(BaseHTTPRequestHandler):
     folder: Path = Path(".")
     lock = threading.Lock()           # one render at a time (matplotlib is not thread-safe)
+    pages = 0                         # pages sent (a study run with --serve lingers after its end if any)
+
+    def _misaddressed(self) -> bool:
+        """Refuse (403) a request whose ``Host`` is not this server's address."""
+        host, port = self.server.server_address[:2]
+        if _addressed_to(self.headers.get("Host"), port, host):
+            return False
+        self._send(HTTPStatus.FORBIDDEN, "text/plain; charset=utf-8",
+                   f"this live view answers only to http://127.0.0.1:{port}/ and http://localhost:{port}/\n"
+                   .encode("utf-8"))
+        return True
 
     def do_GET(self):                 # noqa: N802 (http.server's name)
-        path = self.path.split("?", 1)[0]
+        if self._misaddressed():
+            return None
+        path = unquote(self.path.split("?", 1)[0].split("#", 1)[0])
         if path in ("/", "/index.html"):
             try:
                 with self.lock:
                     body = page(self.folder).encode("utf-8")
+                    type(self).pages += 1
             except Exception as exc:  # a folder being written: say so on the page, keep serving
                 body = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><meta http-equiv='refresh' content="
                         f"'{REFRESH_S}'></head><body><p>{html.escape(type(exc).__name__)}: {html.escape(str(exc))}"
                         "</p></body></html>").encode("utf-8")
             return self._send(HTTPStatus.OK, "text/html; charset=utf-8", body)
-        if path == "/neckopt.log" and (self.folder / "neckopt.log").exists():
-            return self._send(HTTPStatus.OK, "text/plain; charset=utf-8", (self.folder / "neckopt.log").read_bytes())
+        log = regular_file(self.folder, "neckopt.log") if path == "/neckopt.log" else None
+        if log is not None:
+            return self._send(HTTPStatus.OK, "text/plain; charset=utf-8", log)
         return self._send(HTTPStatus.NOT_FOUND, "text/plain; charset=utf-8", b"not found\n")
 
+    do_HEAD = do_GET                  # noqa: N815 (the same answer; _send leaves out the body)
+
     def _refuse(self):
-        self._send(HTTPStatus.METHOD_NOT_ALLOWED, "text/plain; charset=utf-8", b"read-only\n")
+        if not self._misaddressed():
+            self._send(HTTPStatus.METHOD_NOT_ALLOWED, "text/plain; charset=utf-8", b"read-only\n")
 
     do_POST = do_PUT = do_DELETE = do_PATCH = _refuse  # noqa: N815
 
@@ -88,9 +191,14 @@ class _Handler(BaseHTTPRequestHandler):
 def server(folder, port: int = 0, host: str = "127.0.0.1") -> ThreadingHTTPServer:
     """An HTTP server for the live view of ``folder`` (not yet serving; ``port`` 0: any free one)."""
     folder = Path(folder)
-    if not (folder / "study.yaml").exists():
+    if folder.exists() and not folder.is_dir():
+        raise NeckoptError(f"{folder}: not a folder; the live view shows a study's output folder")
+    names = [p.name for p in folder.iterdir()] if folder.is_dir() else []
+    if names and "study.yaml" not in names and not any(n.startswith("neckopt") for n in names):
         raise NeckoptError(f"{folder}: no study.yaml here; is this a neckopt output folder (a study that has started)?")
-    handler = type("LiveHandler", (_Handler,), {"folder": folder})
+    if not 0 <= port <= 65535:
+        raise NeckoptError(f"--port {port}: a port is a number from 0 to 65535 (0: any free one)")
+    handler = type("LiveHandler", (_Handler,), {"folder": folder.resolve(), "pages": 0})
     try:
         return ThreadingHTTPServer((host, port), handler)
     except OSError as exc:

@@ -7,9 +7,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import unread
 from ..evaluators import RunResult
 from ..evaluators.base import UNSUCCESSFUL
 from ..execution import Job
+from ..execution.base import CaseEvaluators, side_by_side
 from ..fileio import hash_json, point_key
 from ..objectives import Composite, better, feasible, penalty
 from ..responses import extract
@@ -51,6 +53,10 @@ class Record:
         return better(self, other)
 
 
+#: the roles of runs at points drawn from the variables' distributions (not clipped to the bounds)
+DRAWN = ("sample", "form", "importance")
+
+
 def response_values(records, response: str) -> np.ndarray:
     """The scalar ``response`` of each record, NaN for a failed run (a limit state through runs)."""
     return np.array([r.scalars.get(response, np.nan) if r.ok else np.nan for r in records], float)
@@ -70,13 +76,39 @@ class Context:
         self.executors = executor if isinstance(executor, dict) else {c.name: executor for c in study.cases}
         self.evaluator = self.evaluators[study.cases[0].name]
         self.executor = self.executors[study.cases[0].name]
-        self.progress = progress or (lambda event: None)
+        self._progress = progress or (lambda event: None)
         self.retry_failed = retry_failed
         self.retried: list[int] = []     # ids of the stored failed runs run again this session
         self._study_id = None
         self._first: list[tuple[int, str, str]] = []     # (run, status, message) of this session's first runs
         self.rounds = 0                  # rounds so far, counted as the replay meets them
         self._met: set[int] = set()      # the runs the strategy has met so far
+        from .base import STRATEGIES
+        self._draws = STRATEGIES.get(study.spec.strategy.type).stochastic
+        self._results: dict | None = {}  # run -> (point, its results) until the first iteration is judged
+
+    def progress(self, event: dict):
+        """Pass a progress event on; after the first iteration (its first ``iteration_done``),
+        the variables that changed no result are recorded (``warnings`` in the summary) and
+        announced as ``warning`` events, once per study."""
+        if event.get("event") == "iteration_done" and self._results is not None and len(self._results) >= 2:
+            warnings = self.unread_warnings()
+            if self.store is not None and (warnings or self.store.get_meta("warnings")):
+                self.store.set_meta(warnings=warnings)
+            self._progress(event)
+            for w in warnings:
+                self._progress({"event": "warning", "iteration": event.get("iteration"), "message": w})
+            return
+        self._progress(event)
+
+    def unread_warnings(self) -> list[str]:
+        """The :func:`neckopt.unread.message` of each variable that changed no result in the
+        successful runs met so far (then no more runs are collected)."""
+        items = [self._results[k] for k in sorted(self._results)]
+        self._results = None
+        X = np.array([x for x, _ in items])
+        return [unread.message(self.space.names[k])
+                for k in unread.unmoved(X, [r for _, r in items], self.space.upper - self.space.lower)]
 
     def run_dir(self, run_id: int):
         """``<output>/runs/<run>/``: an integer id under the output folder, so it cannot escape it
@@ -99,7 +131,8 @@ class Context:
         hold a run the study had not met before (so a resumed study, replaying, numbers its
         rounds as the uninterrupted one, and a batch of repeats is no round)."""
         names = self.space.names
-        groups = [(np.atleast_2d(np.asarray(X, float)), it, role) for X, it, role in groups]
+        groups = [(self._inside(np.atleast_2d(np.asarray(X, float)), role), it, role)
+                  for X, it, role in groups]
         keys = [[point_key(names, x) for x in X] for X, _, _ in groups]
         records: dict[str, Record] = {}
         todo: list[tuple[str, np.ndarray, int, int, str]] = []
@@ -131,6 +164,15 @@ class Context:
             self._met |= met
         return out
 
+    def _inside(self, X, role: str) -> np.ndarray:
+        """The points as the evaluator gets them: clipped to the bounds (an optimiser's or a
+        design's rounding puts a point 1 ulp outside), except the draws of the distributions
+        (roles :data:`DRAWN`, and every point of a strategy that samples them), whose tails may
+        lie beyond the bounds."""
+        if role in DRAWN or self._draws:
+            return X
+        return self.space.clip(X)
+
     def _retry(self, row) -> bool:
         """With ``retry_failed``, a stored failed or timed-out run is run again, once per session;
         its old run folder is kept as ``runs/<id>.before-retry``."""
@@ -150,9 +192,10 @@ class Context:
             self._accept(todo[i], res, attempts, records)
 
     def _run_cases(self, todo, records):
-        """Each point in every case, case after case (each with its evaluator and executor); a
-        case's result is stored when it arrives (``--resume`` reuses it, ``--retry-failed`` runs
-        only the cases that failed), and the point's when all its cases have one."""
+        """Each point in every case, all as one batch per executor (the cases sharing an
+        ``execution`` through one :class:`CaseEvaluators`, executors of their own side by side);
+        a case's result is stored when it arrives (``--resume`` reuses it, ``--retry-failed``
+        runs only the cases that failed), and the point's when all its cases have one."""
         results = {item[2]: {} for item in todo}
         for run_id in results:
             stored = self.store.case_runs(run_id)
@@ -164,20 +207,35 @@ class Context:
                                                        hist, row["wall_time"] or 0.0), row["attempts"])
                 elif run_id in self.retried:
                     _keep_aside(self.run_dir(run_id) / case)
-        for case in self.study.cases:
-            need = [item for item in todo if case.name not in results[item[2]]]
-            jobs = [Job(self.design(x), self.run_dir(run_id) / case.name, {**self.identity(run_id, key), "case": case.name})
-                    for key, x, run_id, _, _ in need]
-            for i, res, attempts in self.executors[case.name].run(self.evaluators[case.name], jobs):
-                run_id = need[i][2]
-                self.store.finish_case(run_id, case.name, status=res.status, message=res.message,
-                                       raw_scalars=res.scalars, histories=res.histories if res.ok else {},
-                                       wall_time=res.wall_time, attempts=attempts)
-                results[run_id][case.name] = (res, attempts)
+        batches = {}        # id(executor) -> (executor, {case: evaluator}, [(item, case)])
         for item in todo:
-            per_case = results[item[2]]
-            merged = merge_cases([(c.name, per_case[c.name][0]) for c in self.study.cases])
-            self._accept(item, merged, max(a for _, a in per_case.values()), records)
+            for case in self.study.cases:
+                if case.name not in results[item[2]]:
+                    ex = self.executors[case.name]
+                    batch = batches.setdefault(id(ex), (ex, {}, []))
+                    batch[1][case.name] = self.evaluators[case.name]
+                    batch[2].append((item, case.name))
+            if len(results[item[2]]) == len(self.study.cases):     # every case stored before
+                self._accept_cases(item, results[item[2]], records)
+        batches = list(batches.values())
+        runs = [(ex, CaseEvaluators(evs), [Job(self.design(x), self.run_dir(run_id) / case,
+                                               {**self.identity(run_id, key), "case": case})
+                                           for (key, x, run_id, _, _), case in need])
+                for ex, evs, need in batches]
+        for n, i, res, attempts in side_by_side(runs):
+            item, case = batches[n][2][i]
+            run_id = item[2]
+            self.store.finish_case(run_id, case, status=res.status, message=res.message,
+                                   raw_scalars=res.scalars, histories=res.histories if res.ok else {},
+                                   wall_time=res.wall_time, attempts=attempts)
+            results[run_id][case] = (res, attempts)
+            if len(results[run_id]) == len(self.study.cases):
+                self._accept_cases(item, results[run_id], records)
+
+    def _accept_cases(self, item, per_case: dict, records):
+        """A point whose every case has its result: merged and accepted."""
+        merged = merge_cases([(c.name, per_case[c.name][0]) for c in self.study.cases])
+        self._accept(item, merged, max(a for _, a in per_case.values()), records)
 
     def design(self, x) -> dict:
         """What the evaluator gets for the point ``x``: the parameters and the dependent variables."""
@@ -232,6 +290,10 @@ class Context:
         rec = Record(run_id, iteration, role, np.asarray(x, float), res.status, res.message)
         if not res.ok:
             return rec
+        if self._results is not None:
+            self._results[run_id] = (rec.x, unread.results_of(res))
+            if len(self._results) > unread.MAX_RUNS:        # the lowest ids kept, in whatever order they end
+                del self._results[max(self._results)]
         scalars, histories, problem = extract_cases(self.study, res, self.study.inputs(self.space.as_dict(x)))
         if problem is None:
             try:

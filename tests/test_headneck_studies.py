@@ -46,14 +46,22 @@ def test_six_parameter_twin_writes_the_correlation_matrix(tmp_path):
 def test_a_fit_to_the_pmhs_case_moves_the_joints_but_not_into_the_corridors(tmp_path):
     """docs/validation.md: fitting the joint scales to the Stemper mid-lines gives stiffness
     1.79 ×, damping 0.52 ×, the failure reach at its lower bound — and no more of the curves inside
-    the corridors than the shipped, unfitted joints (scales 1)."""
+    the corridors than the shipped, unfitted joints (scales 1).  The failure reach barely moves
+    the curves (the joints stay short of failure): the fit ends at 0.25 on one CPU and at 0.35
+    with the foreign-CPU pass's kernels, so it is held to an objective no worse than at 0.25."""
+    from neckopt.bench.methods import _context
     from neckopt.headneck import validation
     from neckopt.headneck.model import simulate
-    res = neckopt.run_study(STUDIES / "validation" / "stemper2004-1.8ms.yaml", output=tmp_path / "out")
+    from neckopt.study import load_study
+    study = STUDIES / "validation" / "stemper2004-1.8ms.yaml"
+    res = neckopt.run_study(study, output=tmp_path / "out")
     best = res.best.parameters
     assert best["stiffness_scale"] == pytest.approx(1.79, abs=0.05)
     assert best["damping_scale"] == pytest.approx(0.52, abs=0.05)
-    assert best["failure_reach"] == pytest.approx(0.25, abs=0.01)
+    with _context(load_study(study), tmp_path / "documented") as ctx:
+        at = {"stiffness_scale": best["stiffness_scale"], "damping_scale": best["damping_scale"], "failure_reach": 0.25}
+        documented = ctx.evaluate(np.array([[at[n] for n in ctx.space.names]]), 0, "documented")[0]
+    assert res.best.objective <= documented.objective * 1.01 + 1e-12, (res.best.objective, documented.objective)
 
     def worst_inside(joints):
         r = simulate(validation.settings(joints=joints))[0]

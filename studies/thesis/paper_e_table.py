@@ -42,7 +42,7 @@ def calibrate(name, out, iterations, plot_files=("pdf",), report=True):
     data["targets"]["ref"]["file"] = str(HERE / data["targets"]["ref"]["file"])
     tmp = out / f"{name}.yaml"
     tmp.write_text(yaml.safe_dump(data, sort_keys=False))
-    neckopt.run_study(tmp, output=out / name, resume=True)
+    neckopt.run_study(tmp, output=out / name, resume=(out / name / "neckopt.db").exists())   # a rerun continues
 
 
 def settings_and_design(name, out):

@@ -55,7 +55,8 @@ THESIS = [
 
 def run_study(out):
     """The study, then one row per crash and model from its runs (``<case>.<measure>`` columns)."""
-    neckopt.run_study(HERE / "paper-f.yaml", output=out / "study", resume=True)
+    neckopt.run_study(HERE / "paper-f.yaml", output=out / "study",
+                      resume=(out / "study" / "neckopt.db").exists())       # a rerun continues
     runs = pd.read_csv(out / "study" / "runs.csv")
     crashes = pd.read_csv(HERE / "data" / "table-3-1.csv")
     rows = []

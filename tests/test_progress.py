@@ -68,3 +68,43 @@ def test_views_are_rewritten_as_iterations_end_at_most_a_tenth_of_the_time(monke
         assert summaries == sorted(summaries) and summaries[0] == 1 and summaries[-1] == len(written)
         assert summaries[:2] == ([1, 1] if gap < 1 else [1, 2])
         assert all(b - a >= api.VIEWS_COST_RATIO * 0.1 for a, b in zip(written, written[1:]))
+
+
+def test_a_resume_says_how_many_runs_it_reused_and_prints_the_uninterrupted_lines(tmp_path):
+    """A study of 2 iterations continued to 3 with ``--resume`` reuses every run of the first
+    session and runs only the third iteration's; its iteration lines are those of a study run to 3
+    at once (with the reused count beside the runs), never ``runs 0 … best inf``."""
+    import re
+
+    import yaml
+    from conftest import run_cli
+
+    def study(iterations):
+        path = tmp_path / f"s{iterations}.yaml"
+        path.write_text(yaml.safe_dump({**STUDY, "strategy": {"type": "srsm", "iterations": iterations}}))
+        return path
+
+    first = run_cli("run", study(2), "--output", tmp_path / "out")
+    whole = run_cli("run", study(3), "--output", tmp_path / "whole")
+    again = run_cli("run", study(3), "--output", tmp_path / "out", "--resume")
+    assert first.returncode == whole.returncode == again.returncode == 0, again.stderr
+    n_first = int(re.search(r"evaluations: (\d+)", first.stdout).group(1))
+    n_whole = int(re.search(r"evaluations: (\d+)", whole.stdout).group(1))
+    assert 0 < n_first < n_whole
+    assert f"resumed: {n_first} runs reused from the store, {n_whole - n_first} new runs" in again.stdout
+    lines = [line for line in again.stderr.splitlines() if line.startswith("iteration ")]
+    assert [re.sub(r", \d+ reused", "", line) for line in lines] == \
+        [line for line in whole.stderr.splitlines() if line.startswith("iteration ")]
+    assert "best inf" not in again.stderr and "runs 0 " not in again.stderr
+    assert lines[0].split(":")[1].strip().startswith("runs ") and "reused)" in lines[0]
+
+
+def test_no_best_is_shown_before_a_feasible_run_has_finished():
+    from neckopt.progress import iteration_line, postfix
+    tally = Tally()
+    tally.update({"event": "run", "status": "failed", "objective": float("nan"), "violation": float("nan")})
+    line = iteration_line({"iteration": 1, "predicted": 1.0, "computed": 2.0, "design_change": 0.5}, tally)
+    assert line == "iteration 1: runs 1 (1 failed), predicted 1, computed 2, design change 0.5"
+    assert postfix(tally) == "runs 1, failed 1"
+    tally.update({"event": "reused", "status": "ok", "objective": 0.25, "violation": 0.0})
+    assert postfix(tally) == "runs 2, failed 1, best 0.25" and tally.reused == 1

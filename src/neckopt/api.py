@@ -14,7 +14,7 @@ from .errors import NeckoptError, StudyFailed
 from .report import write_report
 from .results import Best, Results, open_results, write_views
 from .fileio import write_atomic
-from .progress import StudyLog
+from .progress import StudyLog, resumed_line
 from .store import Store, StoreError
 from .strategy import Context
 from .strategy.context import close_workers, workers
@@ -30,6 +30,8 @@ class StudyResult:
     summary: dict
     failed: bool = False
     retried: tuple[int, ...] = ()     # stored failed runs run again (``retry_failed``)
+    reused: int = 0                   # stored runs this session took from the store (``resume``)
+    new_runs: int = 0                 # runs this session evaluated
     study: Study | None = field(default=None, repr=False)
 
     @property
@@ -72,7 +74,7 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
     study = load_study(path).with_execution(jobs=jobs, backend=backend)
     out = Path(output) if output is not None else default_output(study)
     store = Store(out)
-    state, reason, log = "interrupted", "interrupted", None
+    state, reason, log, ctx = "interrupted", "interrupted", None, None
     evs, exs = {}, {}
     try:
         _claim(store, study, out, resume)
@@ -104,13 +106,15 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
             write_views(out, store, study)
         store.close()
         if log is not None:
+            if resume and ctx is not None:
+                log.write(resumed_line(len(ctx.reused), ctx.ran))
             log.close(state, reason)
     if store.lost:                           # deleted or replaced after the study's last write
         raise StoreError(store.lost)
     res = open_results(out)
     try:
         return StudyResult(out, res.best, res.runs, res.iterations, res.summary, failed=state == "failed",
-                           retried=tuple(ctx.retried), study=study)
+                           retried=tuple(ctx.retried), reused=len(ctx.reused), new_runs=ctx.ran, study=study)
     finally:
         res.close()
 

@@ -138,6 +138,9 @@ def _run(args) -> int:
         show.close()
     s = res.summary
     print(f"{res.stop_reason}")
+    if args.resume:
+        from .progress import resumed_line
+        print(resumed_line(res.reused, res.new_runs))
     if args.retry_failed:
         ok = int((res.runs["run"].isin(res.retried) & (res.runs["status"] == "ok")).sum())
         print(f"retried {len(res.retried)} failed runs: {ok} ok now")
@@ -370,9 +373,9 @@ class _Progress:
         if self.bar is not None:
             if kind == "iteration_done":
                 self.bar.update(1)
-            if kind in ("run", "iteration_done"):
-                self.bar.set_postfix_str(f"runs {self.tally.runs}, failed {self.tally.failed}, "
-                                         f"best {self.tally.best:.4g}")
+            if kind in ("run", "reused", "iteration_done"):
+                from .progress import postfix
+                self.bar.set_postfix_str(postfix(self.tally))
 
     def close(self):
         if self.bar is not None:

@@ -2,8 +2,8 @@
 ``neckopt.log`` in its output folder — one wording for all three.
 
 The strategies send events (``ctx.progress``): ``iteration`` (starts; ``of`` iterations at most),
-``run`` (finished; status, objective, wall time), ``iteration_done`` (predicted, computed, design
-change) and ``end_game``.
+``run`` (finished; status, objective, wall time), ``reused`` (a stored run a resumed study takes
+from its store, once), ``iteration_done`` (predicted, computed, design change) and ``end_game``.
 """
 from __future__ import annotations
 
@@ -19,19 +19,43 @@ LOG_NAME = "neckopt.log"
 
 
 class Tally:
-    """Runs, failures and the best feasible objective seen so far."""
+    """Runs, failures and the best feasible objective seen so far; ``reused``: how many of the
+    runs a resumed study took from its store."""
 
     def __init__(self):
-        self.runs = self.failed = 0
+        self.runs = self.failed = self.reused = 0
         self.best = math.inf
 
     def update(self, ev):
-        if ev.get("event") != "run":
+        if ev.get("event") not in ("run", "reused"):
             return
         self.runs += 1
+        self.reused += ev["event"] == "reused"
         self.failed += ev["status"] != "ok"
         if ev["status"] == "ok" and ev["violation"] <= 1e-6:
             self.best = min(self.best, ev["objective"])
+
+
+def runs_text(tally: Tally) -> str:
+    """``runs 24 (1 failed)``, ``runs 24 (1 failed, 20 reused)`` after a resume."""
+    reused = f", {tally.reused} reused" if tally.reused else ""
+    return f"runs {tally.runs} ({tally.failed} failed{reused})"
+
+
+def best_text(tally: Tally, sep: str = ", ") -> str:
+    """``best 0.0123`` and ``sep``, or nothing before a feasible run has finished."""
+    return f"best {tally.best:.4g}{sep}" if math.isfinite(tally.best) else ""
+
+
+def postfix(tally: Tally) -> str:
+    """What a progress bar shows beside it: ``runs 24, failed 1, best 0.0123``."""
+    return f"runs {tally.runs}, failed {tally.failed}" + (f", {best_text(tally, '')}" if best_text(tally) else "")
+
+
+def resumed_line(reused: int, new: int) -> str:
+    """What a resumed study did with its store: ``resumed: 71 runs reused from the store, 0 new runs``."""
+    return (f"resumed: {reused} run{'s' * (reused != 1)} reused from the store, "
+            f"{new} new run{'s' * (new != 1)}")
 
 
 def first_line(message) -> str:
@@ -51,10 +75,10 @@ def run_line(ev) -> str:
 
 def iteration_line(ev, tally: Tally) -> str:
     """The line of a finished iteration (several objectives: its front's note instead)."""
-    head = f"iteration {ev['iteration']}: runs {tally.runs} ({tally.failed} failed)"
+    head = f"iteration {ev['iteration']}: {runs_text(tally)}"
     if "hypervolume" in ev or "samples_note" in ev:         # a front, or Monte Carlo samples: nothing predicted
         return f"{head}; {ev.get('note') or ev.get('samples_note')}"
-    best = "" if ev.get("reliability") else f"best {tally.best:.4g}, "    # reliability-based: no run's value says
+    best = "" if ev.get("reliability") else best_text(tally)    # reliability-based: no run's value says
     return (f"{head}, predicted {ev['predicted']:.4g}, computed {ev['computed']:.4g}, {best}"
             f"design change {ev['design_change']:.3g}" + (f"; {ev['note']}" if ev.get("note") else ""))
 
@@ -124,8 +148,8 @@ class Heartbeat:
         while not self._stop.wait(min(30.0, self.every_s / 4)):
             if time.monotonic() - self.last >= self.every_s:
                 try:
-                    self.write(f"still running: {self.tally.runs} runs ({self.tally.failed} failed), best "
-                               f"{self.tally.best:.4g}, {time.monotonic() - self._t0:.0f} s since the start")
+                    self.write(f"still running: {self.tally.runs} runs ({self.tally.failed} failed), "
+                               f"{best_text(self.tally)}{time.monotonic() - self._t0:.0f} s since the start")
                 except (OSError, ValueError):     # the reader left (a closed pipe): stop beating
                     return
                 self.touched()
@@ -149,10 +173,10 @@ class AutoBar:
             if self.bar is None:
                 self.bar = tqdm(total=ev["of"], desc="iterations", unit="it")
             self.bar.total = ev["of"]
-        elif self.bar is not None and kind in ("run", "iteration_done"):
+        elif self.bar is not None and kind in ("run", "reused", "iteration_done"):
             if kind == "iteration_done":
                 self.bar.update(1)
-            self.bar.set_postfix_str(f"runs {self.tally.runs}, failed {self.tally.failed}, best {self.tally.best:.4g}")
+            self.bar.set_postfix_str(postfix(self.tally))
 
     def close(self):
         if self.bar is not None:

@@ -77,6 +77,8 @@ class Context:
         self._first: list[tuple[int, str, str]] = []     # (run, status, message) of this session's first runs
         self.rounds = 0                  # rounds so far, counted as the replay meets them
         self._met: set[int] = set()      # the runs the strategy has met so far
+        self.reused: set[int] = set()    # stored runs taken from the store this session (--resume)
+        self.ran = 0                     # runs evaluated this session
 
     def run_dir(self, run_id: int):
         """``<output>/runs/<run>/``: an integer id under the output folder, so it cannot escape it
@@ -110,7 +112,8 @@ class Context:
                     continue
                 row = self.store.find(key)
                 if row is not None and row["status"] != "running" and not self._retry(row):
-                    records[key] = self.record(row)
+                    records[key] = rec = self.record(row)
+                    self._reuse(rec)
                     continue
                 run_id = self.store.start_run(key, iteration, role, self.space.as_dict(x))
                 todo.append((key, x, run_id, iteration, role))
@@ -130,6 +133,15 @@ class Context:
             self.store.set_meta(rounds=self.rounds)
             self._met |= met
         return out
+
+    def _reuse(self, rec):
+        """A stored run met the first time this session: a ``reused`` event, so that the lines a
+        resumed study prints count it (and its objective) as the uninterrupted study did."""
+        if rec.id in self.reused or rec.id in self._met:
+            return
+        self.reused.add(rec.id)
+        self.progress({"event": "reused", "iteration": rec.iteration, "role": rec.role, "run": rec.id,
+                       "status": rec.status, "objective": rec.objective, "violation": rec.violation})
 
     def _retry(self, row) -> bool:
         """With ``retry_failed``, a stored failed or timed-out run is run again, once per session;
@@ -197,6 +209,7 @@ class Context:
         key, x, run_id, iteration, role = item
         rec = self._finish(run_id, iteration, role, x, res, attempts)
         records[key] = rec
+        self.ran += 1
         self._fail_fast(rec)
         self.progress({"event": "run", "iteration": iteration, "role": role, "run": run_id,
                        "status": rec.status, "objective": rec.objective, "violation": rec.violation,

@@ -101,6 +101,48 @@ def test_the_slurm_dry_run_throttles_the_array_to_the_licences_as_the_submission
     assert array_parallelism(execution) == 4
 
 
+def test_the_shipped_slurm_study_dry_runs_to_its_array_script_in_the_output_folder(tmp_path):
+    """``--dry-run`` checks the study as ``run`` does and prints the array submitit would submit:
+    the start point and the first design (6 runs), 4 at a time (the licences), each asking Slurm
+    for a licence token, submitted from the ``--output`` folder, running this Python."""
+    import sys
+    study = STUDIES / "command" / "lsdyna-like-slurm.yaml"
+    r = run_cli("run", study, "--dry-run", "--output", tmp_path / "out")
+    assert r.returncode == 0, r.stderr
+    for line in ("#SBATCH --array=0-5%4", "#SBATCH --licenses=dyna:1", "#SBATCH --partition=batch",
+                 "#SBATCH --time=60", "#SBATCH --mem=2GB", "#SBATCH --cpus-per-task=1"):
+        assert line in r.stdout, line
+    assert f"submitted from {(tmp_path / 'out' / 'slurm').resolve()}:" in r.stdout
+    assert f"{sys.executable} -u -m submitit.core._submit" in r.stdout
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_driver_job_script_is_bash_and_continues_the_shipped_slurm_study():
+    import subprocess
+    script = STUDIES / "command" / "driver.sbatch"
+    assert subprocess.run(["bash", "-n", script], capture_output=True, timeout=30).returncode == 0
+    text = script.read_text()
+    run = [ln for ln in text.splitlines() if ln.startswith("exec ")][0].split()
+    assert run[1:4] == [".venv/bin/neckopt", "run", "studies/command/lsdyna-like-slurm.yaml"] and "--resume" in run
+    assert (STUDIES.parent / run[3]).is_file() and "#SBATCH --signal=B:TERM@" in text
+
+
+@pytest.mark.slow
+def test_the_shipped_slurm_study_finds_what_the_local_one_finds(tmp_path):
+    """Through submitit's local cluster (the same job arrays, run on this machine) the Slurm study
+    evaluates the points the local study does and ends at the same best run."""
+    import shutil
+    here = shutil.copytree(STUDIES / "command", tmp_path / "command")
+    common = dict(strategy__iterations=1, **QUICK_ASA)
+    local = variant(here / "lsdyna-like.yaml", here, name="local", **common)
+    slurm = variant(here / "lsdyna-like-slurm.yaml", here, name="slurm", execution__slurm__cluster="local", **common)
+    a = neckopt.run_study(local, output=tmp_path / "local")
+    b = neckopt.run_study(slurm, output=tmp_path / "slurm")
+    assert list((tmp_path / "slurm" / "slurm").glob("*_submitted.pkl")), "submitit job files"
+    assert a.summary["evaluations"] == b.summary["evaluations"] == 7
+    assert a.summary["best"] == b.summary["best"]
+
+
 def test_jobs_from_the_command_line_are_bounded_like_the_study_files(tmp_path):
     """``--jobs`` bypassed the schema's bound of 4096."""
     study = _twin(tmp_path, name="many-jobs")

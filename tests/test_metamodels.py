@@ -48,13 +48,14 @@ def _data(n=3, N=25, seed=2):
     return X, f6(np.hstack([X, X])[:, :6]), Region(-2 * np.ones(n), 2 * np.ones(n))
 
 
-@pytest.mark.parametrize("kernel", ["gaussian", "additive"])
-def test_kriging_leave_one_out_equals_refits_with_its_hyper_parameters(kernel):
+@pytest.mark.parametrize("structure,kernel", [("single", "gaussian"), ("additive", "gaussian"),
+                                              ("single", "matern32"), ("additive", "matern52")])
+def test_kriging_leave_one_out_equals_refits_with_its_hyper_parameters(structure, kernel):
     from sklearn.gaussian_process import GaussianProcessRegressor
 
     from neckopt.surrogate.kriging import KrigingSurface
     X, y, region = _data()
-    s = KrigingSurface(seed=0, kernel=kernel).fit(X, y, region)
+    s = KrigingSurface(seed=0, kernel=kernel, structure=structure).fit(X, y, region)
     x0, h = np.array([0.3, -0.5, 1.1]), 1e-5
     fd = [(s.predict(x0 + h * np.eye(3)[k]) - s.predict(x0 - h * np.eye(3)[k])) / (2 * h) for k in range(3)]
     assert s.gradient(x0) == pytest.approx(fd, rel=1e-4, abs=1e-6)
@@ -70,8 +71,10 @@ def test_kriging_leave_one_out_equals_refits_with_its_hyper_parameters(kernel):
     assert s.loo_residuals.ravel() == pytest.approx(ref, rel=1e-5, abs=1e-7)   # numerical tolerance of the inversions
 
 
-@pytest.mark.parametrize("kernel,outputs", [("gaussian", 1), ("gaussian", 3), ("additive", 1), ("additive", 3)])
-def test_the_closed_form_likelihood_equals_scikit_learns_value_and_gradient(kernel, outputs):
+@pytest.mark.parametrize("kernel,outputs,nugget", [("single", 1, "fitted"), ("single", 3, "fitted"),
+                                                   ("additive", 1, "fitted"), ("additive", 3, "fitted"),
+                                                   ("single", 1, 1e-4), ("additive", 3, 0.0)])
+def test_the_closed_form_likelihood_equals_scikit_learns_value_and_gradient(kernel, outputs, nugget):
     """The Kriging hyper-parameter search evaluates the log marginal likelihood in closed form;
     scikit-learn's kernel objects give the same value and gradient at random hyper-parameters
     inside the bounds, for one output and for several (a history's basis scores)."""
@@ -81,14 +84,93 @@ def test_the_closed_form_likelihood_equals_scikit_learns_value_and_gradient(kern
     rng = np.random.default_rng(4)
     Z = rng.uniform(-1, 1, (30, 3))
     T = np.column_stack([f6(np.hstack([Z, Z])) + k * Z[:, 0] for k in range(outputs)]) if outputs > 1 else f6(np.hstack([Z, Z]))
-    ref = GaussianProcessRegressor(_kernel(kernel, 3), normalize_y=True, optimizer=None).fit(Z, T)
-    fast = _gp_class()(_kernel(kernel, 3), normalize_y=True, optimizer=None).fit(Z, T)
+    ref = GaussianProcessRegressor(_kernel(kernel, 3, nugget=nugget), normalize_y=True, optimizer=None).fit(Z, T)
+    fast = _gp_class()(_kernel(kernel, 3, nugget=nugget), normalize_y=True, optimizer=None).fit(Z, T)
+    assert fast._closed is not None                           # the closed form, not sklearn's own
     bounds = ref.kernel_.bounds
     for theta in rng.uniform(bounds[:, 0], np.minimum(bounds[:, 1], 2.0), (5, len(bounds))):
         value, grad = ref.log_marginal_likelihood(theta, eval_gradient=True)
         assert fast.log_marginal_likelihood(theta, eval_gradient=True)[0] == pytest.approx(value, rel=1e-9)
         assert fast.log_marginal_likelihood(theta, eval_gradient=True)[1] == pytest.approx(grad, rel=1e-6, abs=1e-6)
         assert fast.log_marginal_likelihood(theta) == pytest.approx(value, rel=1e-9)
+
+
+def test_a_linear_trend_kriging_reproduces_a_linear_function_away_from_its_points():
+    """Regression-kriging with a linear trend is exact for a linear function everywhere in the
+    region, its slope is the gradient and every leave-one-out residual vanishes; with the constant
+    trend the GP only approximates it away from the points (the runs cover a corner of the region)."""
+    from neckopt.surrogate.kriging import KrigingSurface
+    rng = np.random.default_rng(5)
+    lo, hi = np.array([0.0, 10.0, -1.0]), np.array([2.0, 20.0, 1.0])
+    b = np.array([3.0, -0.5, 2.0])
+    X = lo + (hi - lo) * rng.uniform(0.0, 0.4, (15, 3))              # a corner of the region
+    Xt = lo + (hi - lo) * rng.uniform(0.6, 1.0, (50, 3))             # the opposite corner
+    f = lambda P: 4.0 + P @ b                                        # noqa: E731
+    region = Region(lo, hi)
+    lin = KrigingSurface(seed=0, trend="linear").fit(X, f(X), region)
+    assert lin.predict(Xt) == pytest.approx(f(Xt), rel=1e-9, abs=1e-9)
+    assert lin.gradient(Xt[0]) == pytest.approx(b, rel=1e-8)
+    assert np.abs(lin.loo_residuals).max() < 1e-9
+    const = KrigingSurface(seed=0).fit(X, f(X), region)
+    assert np.abs(const.predict(Xt) - f(Xt)).max() > 1e-4
+
+
+def test_linear_trend_leave_one_out_equals_refits_of_trend_and_gp():
+    """Each leave-one-out residual of regression-kriging is that of the trend refitted without the
+    point and the GP (its hyper-parameters fixed) refitted to the other points' residuals."""
+    from sklearn.gaussian_process import GaussianProcessRegressor
+
+    from neckopt.surrogate.kriging import KrigingSurface
+    X, y, region = _data()
+    s = KrigingSurface(seed=0, trend="linear", kernel="matern52").fit(X, y, region)
+    Z = region.to_unit(X)
+    F = np.column_stack([np.ones(len(Z)), Z])
+    mu, sd = s.gp._y_train_mean, s.gp._y_train_std
+    ref = []
+    for i in range(len(y)):
+        m = np.arange(len(y)) != i
+        beta = np.linalg.lstsq(F[m], y[m], rcond=None)[0]
+        r = y - F @ beta
+        g = GaussianProcessRegressor(s.gp.kernel_, optimizer=None, normalize_y=False).fit(Z[m], (r[m] - mu) / sd)
+        ref.append(y[i] - F[i] @ beta - (g.predict(Z[i:i + 1])[0] * sd + mu))
+    assert s.loo_residuals == pytest.approx(ref, rel=1e-5, abs=1e-7)
+
+
+@pytest.mark.parametrize("kernel,nu", [("gaussian", None), ("matern32", 1.5), ("matern52", 2.5)])
+def test_the_kriging_mean_and_gradient_are_scikit_learns_for_each_kernel(kernel, nu):
+    """With the hyper-parameters the fit found, scikit-learn's GaussianProcessRegressor on its own
+    RBF or Matern kernel (not neckopt's) predicts what the surface predicts, and the surface's
+    analytic gradient is the central difference of scikit-learn's mean."""
+    from sklearn.gaussian_process import GaussianProcessRegressor
+    from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Matern, WhiteKernel
+
+    from neckopt.surrogate.kriging import KrigingSurface
+    X, y, region = _data()
+    s = KrigingSurface(seed=0, kernel=kernel, structure="single").fit(X, y, region)
+    p = s.gp.kernel_.get_params()
+    c, ell, noise = p["k1__k1__constant_value"], p["k1__k2__length_scale"], p["k2__noise_level"]
+    rho = RBF(ell, "fixed") if nu is None else Matern(ell, "fixed", nu=nu)
+    assert type(s.gp.kernel_.k1.k2) is type(rho) and (nu is None or s.gp.kernel_.k1.k2.nu == nu)
+    ref = GaussianProcessRegressor(ConstantKernel(c, "fixed") * rho + WhiteKernel(noise, "fixed"),
+                                   optimizer=None, normalize_y=True).fit(region.to_unit(X), y)
+    Xt = np.random.default_rng(3).uniform(-2, 2, (40, 3))
+    assert s.predict(Xt) == pytest.approx(ref.predict(region.to_unit(Xt)), rel=1e-9, abs=1e-9)
+    h = 1e-6
+    for x in Xt[:3]:
+        fd = [(ref.predict(region.to_unit(x + h * e)[None])[0] - ref.predict(region.to_unit(x - h * e)[None])[0])
+              / (2 * h) for e in np.eye(3)]
+        assert s.gradient(x) == pytest.approx(fd, rel=1e-5, abs=1e-7)
+
+
+def test_a_fixed_nugget_is_kept_and_a_zero_nugget_interpolates_the_runs():
+    from neckopt.surrogate.kriging import KrigingSurface
+    X, y, region = _data()
+    y = y + 0.05 * np.random.default_rng(8).standard_normal(len(y))          # noisy runs
+    fixed = KrigingSurface(seed=0, nugget=0.01, structure="single").fit(X, y, region)
+    assert fixed.gp.kernel_.k2.noise_level == 0.01
+    exact = KrigingSurface(seed=0, nugget=0.0, structure="single").fit(X, y, region)
+    assert exact.predict(X) == pytest.approx(y, abs=1e-6 * np.ptp(y))
+    assert np.abs(fixed.predict(X) - y).max() > 1e-3 * np.ptp(y)             # smooths, does not interpolate
 
 
 def test_rbf_leave_one_out_by_rippa_equals_scipy_refits():

@@ -99,6 +99,12 @@ CASES = [
     ("float tag on text", "seed: 3", "seed: !!float abc", "seed", 2, "cannot read 'abc' as float"),
     ("self-referencing anchor", "seed: 3", "seed: 3\nloop: &a [*a]", "loop[0]", 3, "contains it"),
     ("NUL character", "seed: 3", "seed: 3\x00", "", 2, "control character '\\x00'"),
+    ("Kriging options on a linear surface", "  iterations: 3", "  iterations: 3\n  kriging: {kernel: matern52}",
+     "strategy", 22, "'kriging' sets the options of surface 'kriging'; this strategy fits surface 'linear'"),
+    ("unknown Kriging kernel", "  iterations: 3", "  iterations: 3\n  surface: kriging\n  kriging: {kernel: matern12}",
+     "strategy.kriging.kernel", 26, "'gaussian', 'matern32' or 'matern52'"),
+    ("negative nugget", "  iterations: 3", "  iterations: 3\n  surface: kriging\n  kriging: {nugget: -1.0}",
+     "strategy.kriging.nugget", 26, "greater than or equal to 0"),
     ("bad cora option", "target: truth.disp}", "target: truth.disp, options: {k_z: 2}}".replace("k_z", "kz"), "objective.terms[0]", 19, ""),
 ]
 

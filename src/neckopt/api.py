@@ -119,9 +119,10 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
         res.close()
 
 
-def dry_run(path, jobs: int | None = None, backend: str | None = None) -> str:
+def dry_run(path, jobs: int | None = None, backend: str | None = None, output=None) -> str:
     """What ``run`` would do first, without running: the first batch of points the strategy
-    evaluates (made as the study makes it) and, for Slurm, the job script of its array."""
+    evaluates (made as the study makes it) and, for Slurm, the job script of its array as it
+    would be submitted from ``output`` (default ``results/<name>/``)."""
     from .strategy import STRATEGIES
     study = load_study(path).with_execution(jobs=jobs, backend=backend)
     s = study.spec
@@ -132,7 +133,7 @@ def dry_run(path, jobs: int | None = None, backend: str | None = None) -> str:
         lines += [f"{what}:"] + ["  " + ", ".join(f"{v:.6g}" for v in row) for row in X]
     if s.execution.backend == "slurm":
         from .execution.slurm import job_script
-        folder = default_output(study).resolve() / "slurm"
+        folder = (Path(output) if output is not None else default_output(study)).resolve() / "slurm"
         lines += ["", f"# job script of the first array ({len(X)} runs), submitted from {folder}:",
                   job_script(s.execution, folder, len(X))]
     return "\n".join(lines)
@@ -319,12 +320,15 @@ def _strategy_keys_read(strategy) -> set:
     from .doe import DESIGNS
     from .optimize import OPTIMIZERS
     from .strategy.base import STRATEGIES
+    from .surrogate import SURFACES
     keys = set(STRATEGIES.get(strategy.type).uses) | {"type", "iterations", "tolerance"}
-    blocks = {p.options_key for _, p in DESIGNS.items() if p.options_key} | \
+    blocks = {p.options_key for axis in (DESIGNS, SURFACES) for _, p in axis.items() if p.options_key} | \
         {b for _, p in OPTIMIZERS.items() for b in p.option_blocks()}
     chosen = set()
     if getattr(strategy, "design", None) in DESIGNS.names():
         chosen |= {DESIGNS.get(strategy.design).options_key}
+    if getattr(strategy, "surface", None) in SURFACES.names():
+        chosen |= {SURFACES.get(strategy.surface).options_key}
     if getattr(strategy, "optimizer", None) in OPTIMIZERS.names():
         chosen |= set(OPTIMIZERS.get(strategy.optimizer).option_blocks())
     return {k for k in keys if k not in blocks or k in chosen}

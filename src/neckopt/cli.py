@@ -65,6 +65,12 @@ def _parser():
     b.add_argument("--noise", type=float, default=0.0, help="SD of the noise added to the objective the methods see")
     b.add_argument("--batch", type=int, help="trials per round of the optuna peers (default: SRSM's runs per iteration)")
     b.add_argument("--output", "-o", help="output folder (default results/<name>-bench/)")
+    ini = sub.add_parser("init", help="write a commented starter study (and the files it reads) to begin from")
+    ini.add_argument("--evaluator", "-e", required=True, choices=["command", "python", "headneck"],
+                     help="command: an external solver (an LS-DYNA-style deck and a stand-in solver); python: "
+                     "your function; headneck: the built-in head-neck simulator")
+    ini.add_argument("file", nargs="?", default="study.yaml", help="the study file to write (default study.yaml); "
+                     "its files go beside it")
     sub.add_parser("schema", help="print the JSON Schema of study files")
     ch = sub.add_parser("channels", help="list an evaluator's channels and scalars with units")
     ch.add_argument("evaluator", choices=["headneck"])
@@ -128,7 +134,7 @@ def _run(args) -> int:
     from .api import run_study
     if args.dry_run:
         from .api import dry_run
-        print(dry_run(args.study, jobs=args.jobs, backend=args.backend))
+        print(dry_run(args.study, jobs=args.jobs, backend=args.backend, output=args.output))
         return EXIT_OK
     show = _Progress(enabled=not args.quiet, verbose=args.verbose)
     try:
@@ -254,6 +260,16 @@ def _bench(args) -> int:
     return EXIT_OK
 
 
+def _init(args) -> int:
+    from shlex import quote
+
+    from .starters import write
+    written = write(args.evaluator, args.file)
+    print(f"wrote {', '.join(str(p) for p in written)}")
+    print(f"next: neckopt check {quote(str(written[0]))}, then neckopt run {quote(str(written[0]))}")
+    return EXIT_OK
+
+
 def _schema(args) -> int:
     from .study import json_schema
     print(json.dumps(json_schema(), indent=2))
@@ -319,7 +335,7 @@ def _validate(args) -> int:
 
 
 _COMMANDS = {"serve": _serve, "export": _export, "validate": _validate, "channels": _channels, "run": _run, "check": _check, "report": _report, "rate": _rate, "sensitivity": _sensitivity,
-             "schema": _schema, "bench": _bench}
+             "schema": _schema, "bench": _bench, "init": _init}
 
 
 class _Progress:

@@ -48,6 +48,7 @@ strategy:
   iterations: 10
   points: 11
   surface: kriging
+  kriging: {kernel: gaussian, trend: constant, nugget: fitted}   # the defaults, written out
   optimizer: hybrid_sa
 benchmark:
   truth: {KP: 1.0, KD: 0.08, TND: 0.025, TNA_a: 0.010, TNA_d: 0.040, TNE: 0.025}    # make_target.py

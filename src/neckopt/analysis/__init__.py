@@ -151,10 +151,11 @@ def curve_bundles(ctx, runs):
 
 def _final_surfaces(ctx, recs, region):
     """The study's surfaces fitted to the final iteration's runs, ``None`` if they cannot be."""
-    from ..surrogate import fit_surfaces
+    from ..surrogate import fit_surfaces, surface_options
     try:
         X, scalars, curves = ctx.composite.surface_data(recs, ctx.space.n)
-        return fit_surfaces(ctx.spec.strategy.surface, X, scalars, curves, region, ctx.spec.seed)
+        st = ctx.spec.strategy
+        return fit_surfaces(st.surface, X, scalars, curves, region, ctx.spec.seed, surface_options(st))
     except ValueError:
         return None
 

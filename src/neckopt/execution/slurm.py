@@ -89,14 +89,19 @@ class SlurmExecutor(Executor):
 
 
 def job_script(execution, folder: Path, n_tasks: int) -> str:
-    """The sbatch script submitit would submit for an array of ``n_tasks`` runs."""
+    """The sbatch script submitit would submit for an array of ``n_tasks`` runs (its command
+    runs this Python, as submitit's does)."""
+    import shlex
+    import sys
+
     from submitit.slurm import slurm
     settings = execution.slurm
     extra = dict(settings.extra)
     if settings.account:
         extra.setdefault("account", settings.account)
     return slurm._make_sbatch_string(
-        command="python -u -m submitit.core._submit '" + str(folder) + "'", folder=str(folder), job_name="neckopt",
+        command=f"{shlex.quote(sys.executable)} -u -m submitit.core._submit {shlex.quote(str(folder))}",
+        folder=str(folder), job_name="neckopt",
         partition=settings.partition, time=settings.time_min, cpus_per_task=settings.cpus_per_task,
         mem=f"{settings.mem_gb:g}GB" if settings.mem_gb else None, array_parallelism=array_parallelism(execution),
         map_count=n_tasks, additional_parameters=extra or None)

@@ -52,7 +52,7 @@ class MonteCarlo(SurfaceStrategy):
     multi_objective = True       # nothing is optimised
     stochastic = True
     uses = ("type", "samples", "mode", "sampling", "reliability", "importance_samples", "box_probability", "points",
-            "design", "surface", "d_optimal", "full_factorial")
+            "design", "surface", "d_optimal", "full_factorial", "kriging")
 
     @classmethod
     def check(cls, spec):

@@ -37,7 +37,7 @@ class MOO(SurfaceStrategy):
     multi_objective = True
     start_run = False
     uses = ("type", "iterations", "points", "design", "surface", "front_points", "population", "generations",
-            "reference_point", "d_optimal")
+            "reference_point", "d_optimal", "kriging")
 
     @classmethod
     def check(cls, spec):

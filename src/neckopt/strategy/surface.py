@@ -23,7 +23,7 @@ from ..objectives import better, best_record
 from ..optimize import OPTIMIZERS, minimize
 from ..optimize.discrete import discrete_optimum
 from ..registry import NamesOf, Options
-from ..surrogate import SURFACES, design_terms, fit_surfaces, min_points, one_blas_thread
+from ..surrogate import SURFACES, design_terms, fit_surfaces, min_points, one_blas_thread, surface_options
 from ..terms import n_terms
 from ..space import Region
 from .base import Outcome, Strategy
@@ -107,7 +107,7 @@ class SurfaceStrategy(Strategy):
     Options = SurfaceOptions
     uses = ("type", "iterations", "points", "design", "points_file", "surface", "optimizer", "reuse_points",
             "max_extra_rounds", "verify", "domain_reduction", "tolerance", "d_optimal", "full_factorial", "asa", "lfopc",
-            "reliability_samples")
+            "reliability_samples", "kriging")
 
     #: run the start point before the first design (role ``start``)
     start_run = True
@@ -122,6 +122,11 @@ class SurfaceStrategy(Strategy):
     def validate(cls, st):
         if st.design == "user" and st.points_file is None:
             raise ValueError("design 'user' needs 'points_file'")
+        for name, surface in SURFACES.items():          # a surface's options, set for another surface
+            key = surface.options_key
+            if key and name != st.surface and key in st.model_fields_set and getattr(st, key) != surface.Options():
+                raise ValueError(f"'{key}' sets the options of surface {name!r}; this strategy fits "
+                                 f"surface {st.surface!r}")
 
     #: the surfaces of this strategy need numbers; a categorical parameter is refused
     categorical = False
@@ -499,7 +504,7 @@ class SurfaceStrategy(Strategy):
     def _try_fit(self, records, region, seed):
         try:
             X, scalars, curves = self.ctx.composite.surface_data(records, self.space.n)
-            return fit_surfaces(self.st.surface, X, scalars, curves, region, seed)
+            return fit_surfaces(self.st.surface, X, scalars, curves, region, seed, surface_options(self.st))
         except ValueError:
             return None
 

@@ -420,6 +420,7 @@ def _build() -> dict:
     from ..objectives import TERMS
     from ..optimize import OPTIMIZERS
     from ..strategy.base import STRATEGIES
+    from ..surrogate.base import SURFACES
 
     extract_spec = _union((r.Options for _, r in READERS.items()), "reader")
 
@@ -472,7 +473,7 @@ def _build() -> dict:
     for name, cls in strategies.items():
         if cls.Options is not None:
             _merge(fields, cls.Options, f"strategy {name!r}")
-    for axis in (DESIGNS, OPTIMIZERS):
+    for axis in (DESIGNS, OPTIMIZERS, SURFACES):
         for _, plugin in axis.items():
             if plugin.options_key and plugin.Options is not None:
                 fields.setdefault(plugin.options_key, (plugin.Options, Field(plugin.Options()), None))

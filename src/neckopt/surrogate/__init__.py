@@ -5,8 +5,8 @@ is :mod:`neckopt.surrogate.base`."""
 from __future__ import annotations
 
 from .base import (SURFACES, FitDiagnostics, Surface, design_terms, diagnostics, fit_surfaces, make_surface, min_points,
-                   one_blas_thread)
+                   one_blas_thread, surface_options)
 from .polynomial import PolynomialSurface
 
 __all__ = ["Surface", "SURFACES", "PolynomialSurface", "FitDiagnostics", "make_surface", "fit_surfaces",
-           "design_terms", "min_points", "diagnostics", "one_blas_thread"]
+           "design_terms", "min_points", "diagnostics", "one_blas_thread", "surface_options"]

@@ -49,10 +49,14 @@ def diagnostics(Y, fitted, loo_residuals, n_params=np.nan) -> FitDiagnostics:
 
 
 class Surface(ABC):
-    """A response surface: ``fit(X, Y, region)`` / ``predict(X)`` / ``gradient(x)``."""
+    """A response surface: ``fit(X, Y, region)`` / ``predict(X)`` / ``gradient(x)``.  Its options
+    (if any) are a block of the study's ``strategy`` named by ``options_key`` (``kriging:
+    {kernel: matern52}``), passed to the constructor as keyword arguments."""
 
     #: the polynomial term set the designs for this surface are made for (docs/reference/lsopt-methods.md §1.6)
     design_terms: str = "linear"
+    Options = None                # its block in the study's strategy, if any (a registry.Options model)
+    options_key: str | None = None
 
     def __init__(self, seed: int = 0):
         self.seed = seed
@@ -96,9 +100,17 @@ def one_blas_thread():
     return threadpool_limits(1, user_api="blas")
 
 
-def make_surface(kind: str, seed: int = 0) -> Surface:
-    """A new, unfitted surface of a registered ``kind``."""
-    return SURFACES.get(kind)(seed=seed)
+def make_surface(kind: str, seed: int = 0, options=None) -> Surface:
+    """A new, unfitted surface of a registered ``kind``; ``options``: its options block (default:
+    its defaults)."""
+    cls = SURFACES.get(kind)
+    return cls(seed=seed, **dict(options)) if options is not None and cls.Options is not None else cls(seed=seed)
+
+
+def surface_options(strategy):
+    """The options block of the strategy's surface (``strategy.kriging``), or ``None``."""
+    key = SURFACES.get(strategy.surface).options_key
+    return getattr(strategy, key, None) if key else None
 
 
 def design_terms(kind: str) -> str:
@@ -110,15 +122,18 @@ def min_points(kind: str, n: int) -> int:
     return SURFACES.get(kind).min_points(n)
 
 
-def fit_surfaces(kind: str, X, scalars: dict, curves: dict, region, seed: int = 0) -> tuple[dict, dict]:
-    """``(curve surfaces, scalar surfaces)``: one surface of ``kind`` per scalar output
-    ``scalars[name]`` (N,) and per history ``curves[name]`` (N x samples) at the points ``X``;
-    ``ValueError`` when there are too few points or they do not determine a surface."""
+def fit_surfaces(kind: str, X, scalars: dict, curves: dict, region, seed: int = 0,
+                 options=None) -> tuple[dict, dict]:
+    """``(curve surfaces, scalar surfaces)``: one surface of ``kind`` (with its ``options``) per
+    scalar output ``scalars[name]`` (N,) and per history ``curves[name]`` (N x samples) at the
+    points ``X``; ``ValueError`` when there are too few points or they do not determine a surface."""
     X = np.atleast_2d(np.asarray(X, float))
     need = min_points(kind, X.shape[1])
     if len(X) < need:
         raise ValueError(f"{len(X)} successful runs are too few for a {kind} surface")
     with one_blas_thread():
-        fitted_scalars = {n: make_surface(kind, seed).fit(X, np.asarray(y, float), region) for n, y in scalars.items()}
-        fitted_curves = {n: make_surface(kind, seed).fit(X, np.asarray(Y, float), region) for n, Y in curves.items()}
+        fitted_scalars = {n: make_surface(kind, seed, options).fit(X, np.asarray(y, float), region)
+                          for n, y in scalars.items()}
+        fitted_curves = {n: make_surface(kind, seed, options).fit(X, np.asarray(Y, float), region)
+                         for n, Y in curves.items()}
     return fitted_curves, fitted_scalars

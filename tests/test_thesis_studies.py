@@ -1,5 +1,5 @@
 """The thesis studies of studies/thesis/ end to end, with reduced iteration counts (the full
-settings are the files' own; README "Thesis studies")."""
+settings are the files' own; docs/thesis.md)."""
 import subprocess
 import sys
 

@@ -8,7 +8,8 @@ as it is, bit for bit.
     python tools/shipped_summaries.py --only hartmann3 twin-oscillator
 
 Each study runs into a fresh temporary folder without its report (the report does not change
-what is found); on 2 cores the whole set takes about 10 minutes.
+what is found), a Slurm study through submitit's local cluster (the same job arrays on this
+machine, submitting nothing); how long the whole set takes: BENCHMARKS.md.
 """
 from __future__ import annotations
 
@@ -34,6 +35,8 @@ def summarise(path: Path, scratch: Path) -> dict:
     from neckopt.study.yamlload import load_yaml
     data, _ = load_yaml(path.read_text(), str(path))      # YAML 1.2 numbers, as neckopt reads them
     data.setdefault("analysis", {})["report"] = False
+    if data.get("execution", {}).get("backend") == "slurm":   # on this machine: the backend changes no number
+        data["execution"].setdefault("slurm", {})["cluster"] = "local"
     for t in data.get("targets", {}).values():
         t["file"] = str((path.parent / t["file"]).resolve())
     copy = path.parent / f".shipped-{path.stem}.yaml"      # beside the original: relative files resolve

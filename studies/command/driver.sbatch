@@ -3,9 +3,9 @@
 # the clone's folder.  It is light (one core: it fits the surfaces and submits one job array per
 # iteration) but lives as long as the study, so it asks for the study's whole wall time; the
 # cluster must let jobs submit jobs.  Ten minutes before its wall time Slurm sends SIGTERM:
-# neckopt stops submitting, cancels nothing that finished, records where it was and exits 143;
-# the same sbatch command again continues it (--resume takes every run already finished,
-# including those the arrays wrote after the driver stopped).
+# neckopt stops submitting, cancels the unfinished runs of its array, records every finished run
+# and exits 143; the same sbatch command again continues it (--resume reuses the finished runs
+# and runs the cancelled ones again).
 #SBATCH --job-name=neckopt-driver
 #SBATCH --time=2-00:00:00
 #SBATCH --cpus-per-task=1

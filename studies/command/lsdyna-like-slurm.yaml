@@ -35,8 +35,8 @@ strategy: {type: srsm, iterations: 10, design: d_optimal, surface: linear, optim
 execution:
   backend: slurm
   licences: 4                              # at most 4 runs at once: the array's throttle (%4)
-  timeout: 3600                            # s per run; a run past it is killed (scancel) and timed out
-  retries: 1                               # a run lost with its node is run once more
+  timeout: 3600                            # s per run; a run past it is killed and counted as timed out
+  retries: 1                               # a failed or timed-out run (a lost node) is run once more
   slurm:
     partition: batch                       # your site's names from here on
     time_min: 60                           # wall time of each run's job, minutes

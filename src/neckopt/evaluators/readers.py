@@ -226,7 +226,7 @@ def lsdyna_glstat(path, quantity: str):
 
 def binout(pattern, category: str, variable: str, id: int | None = None):
     """LS-DYNA binout through lasso-python (optional: ``pip install --no-deps lasso-python``
-    plus h5py, rich, psutil; see the README)."""
+    plus h5py, rich, psutil; see docs/solver.md)."""
     try:
         from lasso.dyna import Binout, lsda_py3
     except ImportError as exc:

@@ -15,7 +15,7 @@ from .errors import NeckoptError, StudyFailed
 from .report import write_report
 from .results import Best, Results, open_results, write_views
 from .fileio import write_atomic
-from .progress import StudyLog
+from .progress import StudyLog, resumed_line
 from .store import Store, StoreError
 from .strategy import Context
 from .strategy.context import close_workers, workers
@@ -31,6 +31,8 @@ class StudyResult:
     summary: dict
     failed: bool = False
     retried: tuple[int, ...] = ()     # stored failed runs run again (``retry_failed``)
+    reused: int = 0                   # stored runs this session took from the store (``resume``)
+    new_runs: int = 0                 # runs this session evaluated
     study: Study | None = field(default=None, repr=False)
 
     @property
@@ -81,7 +83,7 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
     except BaseException:              # refused: the folder's study (finished or not) is left as it was
         store.close()
         raise
-    state, reason, log = "interrupted", "interrupted", None
+    state, reason, log, ctx = "interrupted", "interrupted", None, None
     evs, exs = {}, {}
     try:
         log = StudyLog(out, study, resume=resume)
@@ -112,20 +114,23 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
             write_views(out, store, study)
         store.close()
         if log is not None:
+            if resume and ctx is not None:
+                log.write(resumed_line(len(ctx.reused), ctx.ran))
             log.close(state, reason)
     if store.lost:                           # deleted or replaced after the study's last write
         raise StoreError(store.lost)
     res = open_results(out)
     try:
         return StudyResult(out, res.best, res.runs, res.iterations, res.summary, failed=state == "failed",
-                           retried=tuple(ctx.retried), study=study)
+                           retried=tuple(ctx.retried), reused=len(ctx.reused), new_runs=ctx.ran, study=study)
     finally:
         res.close()
 
 
-def dry_run(path, jobs: int | None = None, backend: str | None = None) -> str:
+def dry_run(path, jobs: int | None = None, backend: str | None = None, output=None) -> str:
     """What ``run`` would do first, without running: the first batch of points the strategy
-    evaluates (made as the study makes it) and, for Slurm, the job script of its array."""
+    evaluates (made as the study makes it) and, for Slurm, the job script of its array as it
+    would be submitted from ``output`` (default ``results/<name>/``)."""
     from .strategy import STRATEGIES
     study = load_study(path).with_execution(jobs=jobs, backend=backend)
     s = study.spec
@@ -136,7 +141,7 @@ def dry_run(path, jobs: int | None = None, backend: str | None = None) -> str:
         lines += [f"{what}:"] + ["  " + ", ".join(f"{v:.6g}" for v in row) for row in X]
     if s.execution.backend == "slurm":
         from .execution.slurm import job_script
-        folder = default_output(study).resolve() / "slurm"
+        folder = (Path(output) if output is not None else default_output(study)).resolve() / "slurm"
         lines += ["", f"# job script of the first array ({len(X)} runs), submitted from {folder}:",
                   job_script(s.execution, folder, len(X))]
     return "\n".join(lines)
@@ -350,12 +355,15 @@ def _strategy_keys_read(strategy) -> set:
     from .doe import DESIGNS
     from .optimize import OPTIMIZERS
     from .strategy.base import STRATEGIES
+    from .surrogate import SURFACES
     keys = set(STRATEGIES.get(strategy.type).uses) | {"type", "iterations", "tolerance"}
-    blocks = {p.options_key for _, p in DESIGNS.items() if p.options_key} | \
+    blocks = {p.options_key for axis in (DESIGNS, SURFACES) for _, p in axis.items() if p.options_key} | \
         {b for _, p in OPTIMIZERS.items() for b in p.option_blocks()}
     chosen = set()
     if getattr(strategy, "design", None) in DESIGNS.names():
         chosen |= {DESIGNS.get(strategy.design).options_key}
+    if getattr(strategy, "surface", None) in SURFACES.names():
+        chosen |= {SURFACES.get(strategy.surface).options_key}
     if getattr(strategy, "optimizer", None) in OPTIMIZERS.names():
         chosen |= set(OPTIMIZERS.get(strategy.optimizer).option_blocks())
     return {k for k in keys if k not in blocks or k in chosen}

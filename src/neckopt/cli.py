@@ -71,6 +71,12 @@ def _parser():
     b.add_argument("--noise", type=float, default=0.0, help="SD of the noise added to the objective the methods see")
     b.add_argument("--batch", type=int, help="trials per round of the optuna peers (default: SRSM's runs per iteration)")
     b.add_argument("--output", "-o", help="output folder (default results/<name>-bench/)")
+    ini = sub.add_parser("init", help="write a commented starter study (and the files it reads) to begin from")
+    ini.add_argument("--evaluator", "-e", required=True, choices=["command", "python", "headneck"],
+                     help="command: an external solver (an LS-DYNA-style deck and a stand-in solver); python: "
+                     "your function; headneck: the built-in head-neck simulator")
+    ini.add_argument("file", nargs="?", default="study.yaml", help="the study file to write (default study.yaml); "
+                     "its files go beside it")
     sub.add_parser("schema", help="print the JSON Schema of study files")
     ch = sub.add_parser("channels", help="list an evaluator's channels and scalars with units")
     ch.add_argument("evaluator", choices=["headneck"])
@@ -134,7 +140,7 @@ def _run(args) -> int:
     from .api import run_study
     if args.dry_run:
         from .api import dry_run
-        print(dry_run(args.study, jobs=args.jobs, backend=args.backend))
+        print(dry_run(args.study, jobs=args.jobs, backend=args.backend, output=args.output))
         return EXIT_OK
     show = _Progress(enabled=not args.quiet, verbose=args.verbose)
     live = _serve_while_running(args) if args.serve is not None else None
@@ -147,6 +153,9 @@ def _run(args) -> int:
             live()
     s = res.summary
     print(f"{res.stop_reason}")
+    if args.resume:
+        from .progress import resumed_line
+        print(resumed_line(res.reused, res.new_runs))
     if args.retry_failed:
         ok = int((res.runs["run"].isin(res.retried) & (res.runs["status"] == "ok")).sum())
         print(f"retried {len(res.retried)} failed runs: {ok} ok now")
@@ -328,6 +337,16 @@ def _bench(args) -> int:
     return EXIT_OK
 
 
+def _init(args) -> int:
+    from shlex import quote
+
+    from .starters import write
+    written = write(args.evaluator, args.file)
+    print(f"wrote {', '.join(str(p) for p in written)}")
+    print(f"next: neckopt check {quote(str(written[0]))}, then neckopt run {quote(str(written[0]))}")
+    return EXIT_OK
+
+
 def _schema(args) -> int:
     from .study import json_schema
     print(json.dumps(json_schema(), indent=2))
@@ -395,7 +414,7 @@ def _validate(args) -> int:
 
 
 _COMMANDS = {"serve": _serve, "export": _export, "validate": _validate, "channels": _channels, "run": _run, "check": _check, "report": _report, "rate": _rate, "sensitivity": _sensitivity,
-             "schema": _schema, "bench": _bench}
+             "schema": _schema, "bench": _bench, "init": _init}
 
 
 class _Progress:
@@ -449,9 +468,9 @@ class _Progress:
         if self.bar is not None:
             if kind == "iteration_done":
                 self.bar.update(1)
-            if kind in ("run", "iteration_done"):
-                self.bar.set_postfix_str(f"runs {self.tally.runs}, failed {self.tally.failed}, "
-                                         f"best {self.tally.best:.4g}")
+            if kind in ("run", "reused", "iteration_done"):
+                from .progress import postfix
+                self.bar.set_postfix_str(postfix(self.tally))
 
     def close(self):
         if self.bar is not None:

@@ -86,6 +86,8 @@ class Context:
         from .base import STRATEGIES
         self._draws = STRATEGIES.get(study.spec.strategy.type).stochastic
         self._results: dict | None = {}  # run -> (point, its results) until the first iteration is judged
+        self.reused: set[int] = set()    # stored runs taken from the store this session (--resume)
+        self.ran = 0                     # runs evaluated this session
 
     def progress(self, event: dict):
         """Pass a progress event on; after the first iteration (its first ``iteration_done``),
@@ -143,7 +145,8 @@ class Context:
                     continue
                 row = self.store.find(key)
                 if row is not None and row["status"] != "running" and not self._retry(row):
-                    records[key] = self.record(row)
+                    records[key] = rec = self.record(row)
+                    self._reuse(rec)
                     continue
                 run_id = self.store.start_run(key, iteration, role, self.space.as_dict(x))
                 todo.append((key, x, run_id, iteration, role))
@@ -172,6 +175,15 @@ class Context:
         if role in DRAWN or self._draws:
             return X
         return self.space.clip(X)
+
+    def _reuse(self, rec):
+        """A stored run met the first time this session: a ``reused`` event, so that the lines a
+        resumed study prints count it (and its objective) as the uninterrupted study did."""
+        if rec.id in self.reused or rec.id in self._met:
+            return
+        self.reused.add(rec.id)
+        self.progress({"event": "reused", "iteration": rec.iteration, "role": rec.role, "run": rec.id,
+                       "status": rec.status, "objective": rec.objective, "violation": rec.violation})
 
     def _retry(self, row) -> bool:
         """With ``retry_failed``, a stored failed or timed-out run is run again, once per session;
@@ -255,6 +267,7 @@ class Context:
         key, x, run_id, iteration, role = item
         rec = self._finish(run_id, iteration, role, x, res, attempts)
         records[key] = rec
+        self.ran += 1
         self._fail_fast(rec)
         self.progress({"event": "run", "iteration": iteration, "role": role, "run": run_id,
                        "status": rec.status, "objective": rec.objective, "violation": rec.violation,
@@ -267,7 +280,6 @@ class Context:
             return int(n)
         from .base import STRATEGIES
         return max(3, STRATEGIES.get(self.spec.strategy.type).runs_per_iteration(self.spec))
-
     def _fail_fast(self, rec):
         """Stop the study when this session's first runs all failed with one message: a typo in a
         deck, a missing licence — not a night of solver runs to find out."""
@@ -285,7 +297,6 @@ class Context:
                 f"{rec.message}" + (f"; run {first}'s files are in {where}" if where.exists() else "")
                 + "; fix the cause and run again (a changed study in a new --output; a fixed solver or licence: "
                 "--resume --retry-failed)")
-
     def _process(self, run_id, iteration, role, x, res: RunResult, ratings=None) -> Record:
         rec = Record(run_id, iteration, role, np.asarray(x, float), res.status, res.message)
         if not res.ok:
@@ -308,7 +319,6 @@ class Context:
         rec.scalars, rec.histories, rec.terms, rec.objective, rec.violation = scalars, histories, terms, obj, viol
         rec.ratings = self.composite.rate_run(histories) if ratings is None else ratings
         return rec
-
     def _finish(self, run_id, iteration, role, x, res: RunResult, attempts: int) -> Record:
         rec = self._process(run_id, iteration, role, x, res)
         self.store.finish_run(
@@ -317,7 +327,6 @@ class Context:
             violation=rec.violation if rec.ok else None, wall_time=res.wall_time, attempts=attempts,
             histories=None if self.study.multi_case else res.histories, ratings=rec.ratings)
         return rec
-
     def record(self, row) -> Record:
         """The Record of a finished store row (responses re-derived from the raw results)."""
         params = json.loads(row["params"])
@@ -326,8 +335,6 @@ class Context:
                         self.store.histories(row["id"]) if row["status"] == "ok" else {}, row["wall_time"] or 0.0)
         # the stored ratings, not recomputed (ISO 18571 at 10 kHz is the costly part of a record)
         return self._process(row["id"], row["iteration"], row["role"], x, res, ratings=json.loads(row["ratings"]))
-
-
 def workers(study, folder) -> tuple[dict, dict]:
     """``({case: evaluator}, {case: executor})`` of a study: an evaluator per load case, and an
     executor per distinct ``execution`` (cases that run alike share one: one Dask cluster)."""
@@ -340,8 +347,6 @@ def workers(study, folder) -> tuple[dict, dict]:
             made[key] = execution.create(case.execution, folder)
         exs[case.name] = made[key]
     return evs, exs
-
-
 def close_workers(evs: dict, exs: dict, abort: bool = False):
     """Stop the evaluators (``abort``: kill what still runs) and release the executors."""
     if abort:
@@ -349,8 +354,6 @@ def close_workers(evs: dict, exs: dict, abort: bool = False):
             ev.abort()
     for ex in {id(e): e for e in exs.values()}.values():
         ex.close()
-
-
 def _keep_aside(folder):
     """A run folder about to be run again kept as ``<folder>.before-retry``."""
     if folder.exists():
@@ -358,8 +361,6 @@ def _keep_aside(folder):
         if kept.exists():
             shutil.rmtree(kept)
         folder.rename(kept)
-
-
 def merge_cases(results) -> RunResult:
     """One point's result from its cases' ``[(case, RunResult)]``: ok when every case is, its
     scalars and histories under ``case.name``."""
@@ -371,8 +372,6 @@ def merge_cases(results) -> RunResult:
     return RunResult("ok", "; ".join(f"case {c}: {r.message}" for c, r in results if r.message),
                      {f"{c}.{k}": v for c, r in results for k, v in r.scalars.items()},
                      {f"{c}.{k}": v for c, r in results for k, v in r.histories.items()}, wall)
-
-
 def extract_cases(study, res: RunResult, inputs: dict):
     """The responses of a run (of every case of a point, their raw results under ``case.name``),
     then the composites: ``(scalars, histories, problem)``."""

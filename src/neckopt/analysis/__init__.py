@@ -126,8 +126,8 @@ def accuracy_table(ctx, surfaces, recs):
 
 
 def curve_bundles(ctx, runs):
-    """Per curve term: the target, every successful run's history at the target times, the best
-    run's, and CORA's inner and outer corridor half-widths (a_0, b_0 times max |target|)."""
+    """Per curve term: the target, every successful run's history at the target times (``runs``,
+    one row per id of ``run_ids``), the best run's, and CORA's inner and outer corridor half-widths (a_0, b_0 times max |target|)."""
     from ..metrics.cora import DEFAULTS
     best = best_run(runs)
     bundles = {}
@@ -143,7 +143,7 @@ def curve_bundles(ctx, runs):
         opts = {**DEFAULTS, **{k: v for k, v in t.options.items() if k in DEFAULTS}}
         ynorm = float(np.max(np.abs(t.y))) or 1.0
         Y = np.array([s[t.name] for s in samples.values()])
-        bundles[t.name] = {"response": t.response, "t": t.t, "target": t.y, "runs": Y,
+        bundles[t.name] = {"response": t.response, "t": t.t, "target": t.y, "runs": Y, "run_ids": list(samples),
                            "best": samples.get(int(best["run"]), {}).get(t.name) if best is not None else None,
                            "inner": opts["a_0"] * ynorm, "outer": opts["b_0"] * ynorm}
     return bundles

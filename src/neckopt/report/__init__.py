@@ -1,9 +1,11 @@
-"""The HTML report: a single self-contained ``report.html`` (images embedded) and ``plots/``."""
+"""The HTML report: a single self-contained ``report.html`` (plotly.js and the images embedded,
+nothing fetched) and ``plots/`` (PNG, and PDF/SVG, for papers)."""
 from __future__ import annotations
 
 import base64
 import html
 import re
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +15,7 @@ from .. import __version__
 from ..objectives import feasible
 from ..objectives.least_squares import DETERMINED_WIDTH
 from ..fileio import write_atomic
-from . import plots
+from . import interactive, plots
 from .card import interval_digits, significant, study_card
 from ..results import scalar_responses, without_copies_of_objectives
 
@@ -38,120 +40,66 @@ def _write(folder, plot_file, study, tables, summary, iterations, runs, light=Fa
     return path
 
 
+@dataclass
+class Page:
+    """What the section functions draw from: the study, its tables and runs, where a plot's
+    files go, and whether the page is the interactive full report (plotly) or the light one."""
+
+    plot_file: object
+    study: object
+    tables: dict
+    summary: dict
+    iterations: pd.DataFrame
+    runs: pd.DataFrame
+    light: bool = False
+    live: dict | None = None
+    labels: dict = field(default_factory=dict)
+    plotted: list = field(default_factory=list)          # the interactive plots' names, in order
+
+    @property
+    def interactive(self) -> bool:
+        """The full report (not the light one, not the live view): its plots are plotly's."""
+        return not self.light and self.live is None
+
+    @property
+    def names(self) -> list:
+        return list(self.study.spec.parameters)
+
+    @property
+    def ok_runs(self) -> pd.DataFrame:
+        return self.runs[self.runs["status"] == "ok"] if not self.runs.empty else self.runs
+
+    def plot(self, png, name: str, figure) -> str:
+        """The plot in the page: ``figure()`` (a plotly figure) in the full report, else the PNG
+        (``png``, saved to ``plots/`` either way)."""
+        if not self.interactive:
+            return embed_png(png)
+        self.plotted.append(name)
+        return interactive.div(figure(), name)
+
+    def done_iterations(self) -> pd.DataFrame:
+        its = self.iterations
+        if its.empty or "predicted_objective" not in its:
+            return its.iloc[0:0]
+        done = its.dropna(subset=["predicted_objective"]).copy()
+        done["best_objective"] = [_best_until(self.runs, k) for k in done["iteration"]]
+        return done
+
+
 def render(plot_file, study, tables, summary, iterations, runs, light=False, live: dict | None = None) -> str:
-    """The report page as HTML text.  ``live``: the live view's page (``neckopt serve``):
+    """The report page as HTML text: the sections of :data:`SECTIONS`, in order, under a table
+    of contents.  ``live``: the live view's page (``neckopt serve``):
     ``{"refresh_s": s, "source": text, "progress": text}`` adds the latest runs and the progress
     line and reloads itself every ``refresh_s`` seconds (no script, no request but the page)."""
-    names = list(study.spec.parameters)
-    labels = _run_labels(runs, names) if not runs.empty else {}      # hover text, once for every plot
-    sections = [("Summary", study_card(study, summary, tables.get("confidence"), runs,
-                                       tables.get("monte_carlo_statistics")))]
-    if live is not None and not runs.empty:
-        cols = [c for c in ["run", "iteration", "role", "status", *names, "objective", "wall_time", "message"] if c in runs]
-        sections.append(("Latest runs", _table(runs[cols].tail(25).iloc[::-1], scroll=True)))
-    if not iterations.empty and "predicted_objective" in iterations:
-        done = iterations.dropna(subset=["predicted_objective"]).copy()
-        if not done.empty:
-            done["best_objective"] = [_best_until(runs, k) for k in done["iteration"]]
-            sections.append(("Optimisation history", embed_png(plots.optimisation_history(done, plot_file("history")))))
-            if not light:                  # one panel per parameter: the costly one
-                sections.append(("Parameters and region of interest",
-                                 embed_png(plots.parameter_trajectories(
-                                     done, names, plot_file("parameters"),
-                                     _parameter_units(study)))))
-        sections.append(("Iterations", _iterations_table(iterations, names)))
-    if study.spec.multi_objective and not runs.empty:
-        from ..results import pareto_runs
-        front = pareto_runs(runs, study.spec)
-        sections.append(("Trade-off: the Pareto front", "<p>Every successful run by its iteration, the computed "
-                         "Pareto front (red), the front's hypervolume per iteration; the front's runs:</p>"
-                         + embed_png(plots.tradeoff(runs, study.spec.objectives, front, iterations,
-                                                    plot_file("tradeoff"), labels,
-                                                    _knee_run(summary)))
-                         + _table(front[["run", *study.parameter_names, *[o.name for o in study.spec.objectives]]])))
-    fits = tables.get("fit_history")
-    if fits or "accuracy" in tables:
-        html_ = ""
-        if "accuracy" in tables and not tables["accuracy"].empty:
-            acc = tables["accuracy"]
-            if study.spec.multi_objective:          # a term that is one response alone: its panel once
-                acc = _without_repeated_outputs(acc)
-            shown, n_all = _accuracy_outputs(acc)
-            more = (f" The {len(shown)} of {n_all} outputs fitted worst (lowest R²); every one is in accuracy.csv."
-                    if len(shown) < n_all else "")
-            html_ += ("<p>Final iteration's points: predicted by the final surfaces (o) and left out of the fit (x) "
-                      f"against computed; hover a point for its run.{more}</p>"
-                      + embed_png(plots.accuracy_scatter(acc[acc["output"].isin(shown)],
-                                                         plot_file("accuracy"), _response_units(study), labels)))
-        if fits:
-            html_ += "<p>R² and PRESS of every surface, per iteration.</p>" + embed_png(plots.fit_history(fits, plot_file("fit_history")))
-        sections.append(("Metamodel accuracy", html_))
-    ok_runs = runs[runs["status"] == "ok"] if not runs.empty else runs
-    if not light and len(ok_runs) >= 3:
-        if study.spec.multi_objective:
-            responses = [c for c in scalar_responses(study) if c in ok_runs]
-            columns = [*names, *[o.name for o in study.spec.objectives],
-                       *without_copies_of_objectives(ok_runs, study.spec, responses)]
-            front = set((summary.get("pareto") or {}).get("runs") or [])
-            words = "<p>Every successful run: the Pareto front's red, the runs it dominates grey.</p>"
-        else:
-            columns = [c for c in [*names, *scalar_responses(study), "objective"] if c in ok_runs]
-            front, words = None, "<p>Every successful run, coloured by its objective.</p>"
-        sections.append(("Scatter matrix of parameters and responses", words
-                         + embed_png(plots.scatter_matrix(ok_runs, columns, plot_file("scatter_matrix"),
-                                                          labels, front=front))))
-    if not light and tables.get("surface_map") is not None and len(ok_runs):
-        sm = tables["surface_map"]
-        sections.append(("Response surface over two parameters",
-                         f"<p>The final metamodel's objective over {html.escape(sm['names'][0])} and "
-                         f"{html.escape(sm['names'][1])}, the two it varies most along through the best run "
-                         "(the others at the best run's values); hover a run for its parameters.</p>"
-                         + embed_png(plots.surface_map(sm, ok_runs, plot_file("surface_map"), labels,
-                                                       _parameter_units(study)))))
-    if tables.get("curves"):
-        sections.append(("Curves against the targets", "<p>Every successful run (grey), the best run (red), the "
-                         "target (black), CORA's inner and outer corridors.</p>"
-                         + embed_png(plots.curve_bundles(tables["curves"], _axis_labels(study), plot_file("curves")))))
-    for method in ("pearson", "spearman"):
-        if method in tables:
-            R, P = tables[method]
-            keep = _strongest_columns(R, HEATMAP_COLUMNS)
-            more = (f"<p>The {len(keep)} of {R.shape[1]} columns with the largest |r|; every one is in "
-                    f"correlation{'' if method == 'pearson' else '_' + method}.csv.</p>" if len(keep) < R.shape[1] else "")
-            png = plots.correlation_heatmap(R[keep], P[keep], plot_file(f"correlation_{method}"),
-                                            f"{method.title()} correlation")
-            sections.append((f"{method.title()} correlation", more + embed_png(png)))
-    if "anova" in tables and not tables["anova"].empty:
-        sections.append(("ANOVA of the final linear surfaces",
-                         embed_png(plots.anova_bars(tables["anova"], plot_file("anova"))) + _table(tables["anova"])))
-    if "sensitivity" in tables and not tables["sensitivity"].empty:
-        sections.append(("Global sensitivity (Sobol indices on the final metamodels)",
-                         embed_png(plots.sensitivity_bars(tables["sensitivity"], plot_file("sensitivity")))
-                         + _table(tables["sensitivity"])))
-    sections += _monte_carlo_sections(tables, study, plot_file)
-    check = tables.get("reliability_check")
-    if check is not None and not check.empty:
-        sections.append(("Reliability of the design", "<p>Each probabilistic constraint at the design (the last "
-                         "verified optimum): its probability through the evaluator — importance sampling around the "
-                         "final metamodel's FORM point, or plain Monte Carlo — with its interval, against the target; "
-                         "β on the metamodel against the target β = Φ⁻¹(1 − target).</p>"
-                         + _table(_rounded(check))))
-    if "confidence" in tables:
-        sections.append(("Confidence intervals of the identified parameters",
-                         _confidence_table(tables["confidence"])))
-    if "profiles" in tables and not tables["profiles"].empty and not light and study.spec.strategy.type != "monte_carlo":
-        sections.append(("Identifiability of the parameters", _identifiability_html(tables, summary, study, plot_file)))
-    rating_cols = [c for c in runs.columns if c.startswith(("cora:", "iso18571:"))]
-    best = summary.get("best")
-    if rating_cols and best:
-        row = runs[runs["run"] == best["run"]][rating_cols]
-        sections.append(("Ratings of the best run (CORA, ISO/TS 18571)", _table(_rating_rows(row))))
-    bad = runs[runs["status"] != "ok"] if not runs.empty else runs
-    sections.append(("Failed runs", _table(bad[["run", "iteration", "role", "status", "message"]]) if len(bad) else "<p>none</p>"))
-    sections.append(("Study as run", f"<pre>{html.escape(study.text)}</pre><p>{html.escape(_versions())}; the "
-                     "log of every session, run and iteration: <a href='neckopt.log'>neckopt.log</a></p>"))
+    page = Page(plot_file, study, tables, summary, iterations, runs, light, live)
+    page.labels = _run_labels(runs, page.names, study) if not runs.empty else {}
+    sections = [s for section in SECTIONS for s in section(page)]
     partial = summary.get("state") != "finished"
-    body = "".join(f"<section><h2>{html.escape(t)}</h2>{c}</section>" for t, c in sections)
+    anchors = [_anchor(t) for t, _ in sections]
+    toc = ("<nav class='toc'><b>Contents</b><ol>" + "".join(f"<li><a href='#{a}'>{html.escape(t)}</a></li>"
+                                                              for a, (t, _) in zip(anchors, sections)) + "</ol></nav>")
+    body = toc + "".join(f"<section id='{a}'><h2>{html.escape(t)}</h2>{c}</section>"
+                         for a, (t, c) in zip(anchors, sections))
     state = html.escape(str(summary.get("state", "unknown")))
     banner = (f"<p class='partial'>This study is not finished (state: {state}): the report is partial.</p>"
               if partial else "")
@@ -166,9 +114,310 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
                   f"{progress}</p>")
     if live is None:
         head += f"<meta name='neckopt-fingerprint' content='{fingerprint(study, summary, iterations, runs)}'>"
+    if page.interactive:       # plotly.js once, then what draws the plots and shows a clicked run
+        head += f"<script>{interactive.plotly_js()}</script><script>{interactive.SCRIPT}</script>"
+        body += "<div id='selected-run'></div>"
     return (f"<!DOCTYPE html><html><head><meta charset='utf-8'>{head}<title>{html.escape(study.spec.name)} — neckopt"
             f"</title><style>{_CSS}</style></head><body><h1>{html.escape(study.spec.name)}</h1>{banner}{body}"
             f"<script>{_SELF_CHECK}{_ZOOM}</script></body></html>")
+
+
+def _anchor(title: str) -> str:
+    """A section's id from its title: ``Curves against the targets`` → ``curves-against-the-targets``."""
+    return re.sub(r"[^a-z0-9]+", "-", title.lower()).strip("-") or "section"
+
+
+def _summary(page):
+    t = page.tables
+    return [("Summary", study_card(page.study, page.summary, t.get("confidence"), page.runs,
+                                   t.get("monte_carlo_statistics")))]
+
+
+def _latest_runs(page):
+    if page.live is None or page.runs.empty:
+        return []
+    cols = [c for c in ["run", "iteration", "role", "status", *page.names, "objective", "wall_time", "message"]
+            if c in page.runs]
+    return [("Latest runs", _table(page.runs[cols].tail(25).iloc[::-1], scroll=True))]
+
+
+def _history(page):
+    done = page.done_iterations()
+    if done.empty:
+        return []
+    out = [("Optimisation history", page.plot(plots.optimisation_history(done, page.plot_file("history")),
+                                              "history", lambda: interactive.history(done)))]
+    if not page.light:                  # one panel per parameter: the costly one
+        units = _parameter_units(page.study)
+        png = plots.parameter_trajectories(done, page.names, page.plot_file("parameters"), units)
+        out.append(("Parameters and region of interest",
+                    page.plot(png, "parameters", lambda: interactive.parameters(done, page.names, units))))
+    return out
+
+
+def _iterations(page):
+    if page.iterations.empty or "predicted_objective" not in page.iterations:
+        return []
+    return [("Iterations", _iterations_table(page.iterations, page.names))]
+
+
+def _tradeoff(page):
+    study, runs = page.study, page.runs
+    if not study.spec.multi_objective or runs.empty:
+        return []
+    from ..results import pareto_runs
+    front = pareto_runs(runs, study.spec)
+    objectives = study.spec.objectives
+    png = plots.tradeoff(runs, objectives, front, page.iterations, page.plot_file("tradeoff"), page.labels,
+                         _knee_run(page.summary))
+    if page.interactive:
+        figs = interactive.tradeoff(runs, objectives, front, page.iterations, page.labels, _knee_run(page.summary))
+        drawn = "".join(page.plot(png, f"tradeoff{'' if i == 0 else i + 1}", lambda f=f: f)
+                        for i, f in enumerate(figs))
+    else:
+        drawn = embed_png(png)
+    return [("Trade-off: the Pareto front", "<p>Every successful run by its iteration, the computed "
+             "Pareto front (red), the front's hypervolume per iteration; the front's runs:</p>" + drawn
+             + _table(front[["run", *study.parameter_names, *[o.name for o in objectives]]]))]
+
+
+def _accuracy(page):
+    tables, study = page.tables, page.study
+    fits = tables.get("fit_history")
+    if not fits and "accuracy" not in tables:
+        return []
+    html_ = ""
+    if "accuracy" in tables and not tables["accuracy"].empty:
+        acc = tables["accuracy"]
+        if study.spec.multi_objective:          # a term that is one response alone: its panel once
+            acc = _without_repeated_outputs(acc)
+        shown, n_all = _accuracy_outputs(acc)
+        more = (f" The {len(shown)} of {n_all} outputs fitted worst (lowest R²); every one is in accuracy.csv."
+                if len(shown) < n_all else "")
+        acc = acc[acc["output"].isin(shown)]
+        units = _response_units(study)
+        html_ += ("<p>Final iteration's points: predicted by the final surfaces (o) and left out of the fit (x) "
+                  f"against computed; hover a point for its run.{more}</p>"
+                  + page.plot(plots.accuracy_scatter(acc, page.plot_file("accuracy"), units, page.labels),
+                              "accuracy", lambda: interactive.accuracy(acc, shown, units, page.labels)))
+    if fits:
+        html_ += ("<p>R² and PRESS of every surface, per iteration.</p>"
+                  + page.plot(plots.fit_history(fits, page.plot_file("fit_history")), "fit_history",
+                              lambda: interactive.fit_history(fits)))
+    return [("Metamodel accuracy", html_)]
+
+
+def _objective_columns(page) -> list:
+    spec = page.study.spec
+    return [o.name for o in spec.objectives] if spec.multi_objective else ["objective"]
+
+
+def _front(page):
+    """The Pareto front's run ids (several objectives), else ``None``."""
+    if not page.study.spec.multi_objective:
+        return None
+    return set((page.summary.get("pareto") or {}).get("runs") or [])
+
+
+def _scatter_matrix(page):
+    ok = page.ok_runs
+    if page.light or len(ok) < 3:
+        return []
+    study, names = page.study, page.names
+    if study.spec.multi_objective:
+        responses = [c for c in scalar_responses(study) if c in ok]
+        columns = [*names, *_objective_columns(page), *without_copies_of_objectives(ok, study.spec, responses)]
+        words = "<p>Every successful run: the Pareto front's red, the runs it dominates grey.</p>"
+    else:
+        columns = [c for c in [*names, *scalar_responses(study), "objective"] if c in ok]
+        words = "<p>Every successful run, coloured by its objective.</p>"
+    front = _front(page)
+    units = {**_parameter_units(study), **_response_units(study)}
+    png = plots.scatter_matrix(ok, columns, page.plot_file("scatter_matrix"), page.labels, front=front)
+    shown = columns[:8]
+    return [("Scatter matrix of parameters and responses", words + page.plot(
+        png, "scatter_matrix", lambda: interactive.scatter_matrix(ok, shown, page.labels, units, front)))]
+
+
+def _parallel_coordinates(page):
+    ok = page.ok_runs
+    if not page.interactive or len(ok) < 3:
+        return []
+    objectives = [c for c in _objective_columns(page) if c in ok]
+    if not objectives:
+        return []
+    fig = interactive.parallel_coordinates(ok, page.names, objectives, _parameter_units(page.study), _front(page))
+    colour = ("the Pareto front red" if page.study.spec.multi_objective else "coloured by the objective")
+    page.plotted.append("parallel_coordinates")
+    return [("Parallel coordinates", f"<p>Every successful run a line through its parameters and "
+             f"objective{'s' if len(objectives) > 1 else ''}, {colour}; drag along an axis to keep the runs in "
+             "a range, drag an axis' title to reorder.</p>" + interactive.div(fig, "parallel_coordinates"))]
+
+
+def _slices(page):
+    ok = page.ok_runs
+    if not page.interactive or len(ok) < 3:
+        return []
+    objectives = [c for c in _objective_columns(page) if c in ok]
+    if not objectives:
+        return []
+    page.plotted.append("slices")
+    fig = interactive.slices(ok, page.names, objectives, page.labels, _parameter_units(page.study))
+    return [("Objective against each parameter", "<p>Every successful run, coloured by its iteration (the "
+             "slice plot); click a run to see its curves.</p>" + interactive.div(fig, "slices"))]
+
+
+def _surface(page):
+    sm, ok = page.tables.get("surface_map"), page.ok_runs
+    if page.light or sm is None or not len(ok):
+        return []
+    units = _parameter_units(page.study)
+    png = plots.surface_map(sm, ok, page.plot_file("surface_map"), page.labels, units)
+    return [("Response surface over two parameters",
+             f"<p>The final metamodel's objective over {html.escape(sm['names'][0])} and "
+             f"{html.escape(sm['names'][1])}, the two it varies most along through the best run "
+             "(the others at the best run's values); hover a run for its parameters.</p>"
+             + page.plot(png, "surface_map", lambda: interactive.surface(sm, ok, page.labels, units)))]
+
+
+def _curves(page):
+    bundles = page.tables.get("curves")
+    if not bundles:
+        return []
+    labels = _axis_labels(page.study)
+    png = plots.curve_bundles(bundles, labels, page.plot_file("curves"))
+    if not page.interactive:
+        return [("Curves against the targets", "<p>Every successful run (grey), the best run (red), the "
+                 "target (black), CORA's inner and outer corridors.</p>" + embed_png(png))]
+    ok = page.ok_runs
+    order = [int(r) for r in ok.sort_values("objective")["run"]] if "objective" in ok else _ids(ok)
+    text, kept, total = interactive.curves_json(bundles, order)
+    best = (page.summary.get("best") or {}).get("run")
+    cap = (f"the curves of the best {kept} of the {total} successful runs are embedded in this page (at most "
+           f"{interactive.CURVE_RUNS}, for its size)" if kept < total else
+           f"the curves of all {total} successful runs are embedded in this page")
+    return [("Curves against the targets", "<p>The target (black), CORA's inner and outer corridors, the best "
+             "run (red) and the embedded runs (grey). Click a run — here, in any plot or in the runs table — to "
+             f"draw its curves in blue; {cap}.</p>"
+             + f"<script type='application/json' id='neckopt-curves'>{text}</script>"   # before the plot: read by it
+             + page.plot(png, "curves", lambda: interactive.curves(bundles, labels, best)))]
+
+
+def _runs_table(page):
+    if not page.interactive or page.runs.empty:
+        return []
+    study, runs = page.study, page.runs
+    units = {**_parameter_units(study), **_response_units(study)}
+    objectives = _objective_columns(page)
+    responses = [c for c in scalar_responses(study) if c in runs and c not in objectives]
+    cols = [c for c in ["run", "iteration", "role", "status", *page.names, *objectives, *responses,
+                        "wall_time", "message"] if c in runs]
+    head = "".join(f"<th title='click to sort'>{html.escape(_unit_label(c, units))}</th>" for c in cols)
+    rows = []
+    for r in runs[cols].to_dict("records"):
+        cells = []
+        for c in cols:
+            v = r[c]
+            if isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool):
+                num = float(v)
+                shown = "" if not np.isfinite(num) else (str(int(num)) if c in ("run", "iteration")
+                                                         else significant(num, 4))
+                cells.append(f"<td data-v='{num!r}'>{shown}</td>" if np.isfinite(num) else "<td data-v=''></td>")
+            else:
+                cells.append(f"<td>{html.escape('' if v is None or (isinstance(v, float) and pd.isna(v)) else str(v))}"
+                             "</td>")
+        rows.append(f"<tr data-run='{int(r['run'])}'>{''.join(cells)}</tr>")
+    box = ("<input type='search' class='filter' placeholder='filter: any text of a row (a run, a status, …)' "
+           "data-table='runs-table' oninput='neckoptFilter(this)'> "
+           f"<span id='runs-table-count'>{len(rows)} shown</span>")
+    return [("Runs", f"<p>Every run of the study ({len(rows)}): click a column's header to sort by it, type in "
+             "the box to keep the rows that contain the text, click a row to draw that run's curves against the "
+             "targets.</p>" + box + "<div class='scroll runs'><table class='runs' id='runs-table'><thead><tr>"
+             + head + "</tr></thead><tbody>" + "".join(rows) + "</tbody></table></div>")]
+
+
+def _unit_label(name, units):
+    if name == "wall_time":
+        return "wall_time (s)"
+    return f"{name} ({units[name]})" if units.get(name) else name
+
+
+def _correlations(page):
+    out = []
+    for method in ("pearson", "spearman"):
+        if method in page.tables:
+            R, P = page.tables[method]
+            keep = _strongest_columns(R, HEATMAP_COLUMNS)
+            more = (f"<p>The {len(keep)} of {R.shape[1]} columns with the largest |r|; every one is in "
+                    f"correlation{'' if method == 'pearson' else '_' + method}.csv.</p>" if len(keep) < R.shape[1]
+                    else "")
+            png = plots.correlation_heatmap(R[keep], P[keep], page.plot_file(f"correlation_{method}"),
+                                            f"{method.title()} correlation")
+            out.append((f"{method.title()} correlation", more + embed_png(png)))     # the thesis' figure
+    return out
+
+
+def _anova(page):
+    t = page.tables.get("anova")
+    if t is None or t.empty:
+        return []
+    return [("ANOVA of the final linear surfaces",
+             page.plot(plots.anova_bars(t, page.plot_file("anova")), "anova", lambda: interactive.anova(t))
+             + _table(t))]
+
+
+def _sensitivity(page):
+    t = page.tables.get("sensitivity")
+    if t is None or t.empty:
+        return []
+    return [("Global sensitivity (Sobol indices on the final metamodels)",
+             page.plot(plots.sensitivity_bars(t, page.plot_file("sensitivity")), "sensitivity",
+                       lambda: interactive.sensitivity(t)) + _table(t))]
+
+
+def _reliability(page):
+    check = page.tables.get("reliability_check")
+    if check is None or check.empty:
+        return []
+    return [("Reliability of the design", "<p>Each probabilistic constraint at the design (the last "
+             "verified optimum): its probability through the evaluator — importance sampling around the "
+             "final metamodel's FORM point, or plain Monte Carlo — with its interval, against the target; "
+             "β on the metamodel against the target β = Φ⁻¹(1 − target).</p>" + _table(_rounded(check)))]
+
+
+def _confidence(page):
+    if "confidence" not in page.tables:
+        return []
+    return [("Confidence intervals of the identified parameters", _confidence_table(page.tables["confidence"]))]
+
+
+def _identifiability(page):
+    t = page.tables
+    if ("profiles" not in t or t["profiles"].empty or page.light
+            or page.study.spec.strategy.type == "monte_carlo"):
+        return []
+    return [("Identifiability of the parameters", _identifiability_html(page))]
+
+
+def _ratings(page):
+    runs, best = page.runs, page.summary.get("best")
+    rating_cols = [c for c in runs.columns if c.startswith(("cora:", "iso18571:"))]
+    if not rating_cols or not best:
+        return []
+    row = runs[runs["run"] == best["run"]][rating_cols]
+    return [("Ratings of the best run (CORA, ISO/TS 18571)", _table(_rating_rows(row)))]
+
+
+def _failed(page):
+    runs = page.runs
+    bad = runs[runs["status"] != "ok"] if not runs.empty else runs
+    return [("Failed runs", _table(bad[["run", "iteration", "role", "status", "message"]]) if len(bad)
+             else "<p>none</p>")]
+
+
+def _study_as_run(page):
+    return [("Study as run", f"<pre>{html.escape(page.study.text)}</pre><p>{html.escape(_versions())}; the "
+             "log of every session, run and iteration: <a href='neckopt.log'>neckopt.log</a></p>")]
 
 
 def _knee_run(summary: dict):
@@ -221,7 +470,15 @@ _CSS = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222
         "div.wide td:nth-child(2),details td:last-child{white-space:normal;min-width:22em;text-align:left}"
         "details{margin:.5em 0}summary{cursor:pointer;color:#246}"
         "img,div.svg svg{cursor:zoom-in}.zoomed{position:fixed;top:0;left:0;width:100vw!important;"
-        "height:100vh!important;max-width:none!important;object-fit:contain;background:#fff;z-index:9;cursor:zoom-out}")
+        "height:100vh!important;max-width:none!important;object-fit:contain;background:#fff;z-index:9;cursor:zoom-out}"
+        "nav.toc{background:#f6f8fa;border:1px solid #ddd;padding:.4em 1em;font-size:14px;columns:2}"
+        "nav.toc ol{margin:.3em 0}div.plotly{width:100%}input.filter{width:28em;margin:.3em 0}"
+        "table.runs th{cursor:pointer;position:sticky;top:0;background:#f3f3f3}table.runs tr[data-run]{cursor:pointer}"
+        "table.runs tr:hover{background:#eef}table.runs tr.selected{background:#cde}"
+        "table.runs th[data-order=asc]:after{content:' ▲'}table.runs th[data-order=desc]:after{content:' ▼'}"
+        "div.scroll.runs td:last-child{min-width:10em}"
+        "#selected-run{display:none;position:fixed;bottom:1em;right:1em;background:#fff;border:2px solid #1f5fd6;"
+        "padding:.4em .8em;font-size:13px;max-width:30em;z-index:5}")
 
 
 # a click on a plot shows it over the whole window (the curves' detail); another click returns
@@ -232,17 +489,25 @@ _ZOOM = ("document.addEventListener('click',function(e){var t=e.target.closest&&
 # fetched (0: everything is embedded); a headless browser reads them back (tests/test_report.py)
 _SELF_CHECK = ("window.addEventListener('load',function(){var im=document.images,ok=0;"
                "for(var i=0;i<im.length;i++){if(im[i].complete&&im[i].naturalWidth>0)ok++;}"
-               "document.body.setAttribute('data-images',ok+'/'+im.length);"
-               "document.body.setAttribute('data-resources',performance.getEntriesByType('resource').length);"
-               "document.body.setAttribute('data-sections',document.querySelectorAll('section').length);"
-               "document.body.setAttribute('data-hover',document.querySelectorAll('svg title').length);"
-               "document.body.setAttribute('data-height',document.documentElement.scrollHeight);});")
+               "var b=document.body;b.setAttribute('data-images',ok+'/'+im.length);"
+               "b.setAttribute('data-sections',document.querySelectorAll('section').length);"
+               "b.setAttribute('data-hover',document.querySelectorAll('svg title').length);"
+               "Promise.all(window.neckoptPlots||[]).then(function(gds){var bare=[],bad=[];"
+               "gds.forEach(function(gd){if(!gd||!gd.data){bad.push(gd&&gd.error||'?');return;}"
+               "gd.data.forEach(function(t,k){if(t.type==='parcoords'||t.hoverinfo==='skip')return;"
+               "if(!t.hovertemplate&&!t.text)bare.push(gd.id+':'+k);});});"
+               "b.setAttribute('data-plots',document.querySelectorAll('.js-plotly-plot').length);"
+               "b.setAttribute('data-unhovered',bare.join(' '));b.setAttribute('data-ploterrors',bad.join(' | '));"
+               "b.setAttribute('data-resources',performance.getEntriesByType('resource').length);"
+               "b.setAttribute('data-height',document.documentElement.scrollHeight);"
+               "b.setAttribute('data-done','1');});});")
 
 
-def _identifiability_html(tables, summary, study, plot_file) -> str:
+def _identifiability_html(page) -> str:
     """The objective's profile along each parameter over every run, and, for curve calibration,
     which parameters the data determine (interval under 10 % of the range) and the weakest
     direction of the scaled Jacobian."""
+    tables, summary, study = page.tables, page.summary, page.study
     ident = tables.get("identifiability")
     intervals = None
     if "confidence" in tables and len(tables["confidence"]):
@@ -253,7 +518,9 @@ def _identifiability_html(tables, summary, study, plot_file) -> str:
     units = _parameter_units(study)
     html_ = ("<p>The lowest objective of the runs in each twentieth of a parameter's range: a flat profile is a "
              "parameter the objective does not pin down.</p>"
-             + embed_png(plots.objective_profiles(tables["profiles"], best, intervals, plot_file("profiles"), units)))
+             + page.plot(plots.objective_profiles(tables["profiles"], best, intervals, page.plot_file("profiles"),
+                                                  units),
+                         "profiles", lambda: interactive.profiles(tables["profiles"], best, intervals, units)))
     if ident is not None and len(ident):
         weak = ", ".join(f"{r['parameter']} {r['weakest_direction']:+.2f}" for _, r in ident.iterrows())
         undetermined = [r["parameter"] for _, r in ident.iterrows() if not r["determined"]]
@@ -276,7 +543,7 @@ def _versions() -> str:
     import platform
     from importlib.metadata import PackageNotFoundError, version
     parts = [f"neckopt {__version__}", f"Python {platform.python_version()}"]
-    for pkg in ("numpy", "scipy", "pandas", "scikit-learn", "optuna", "pyDOE3", "SALib", "numba"):
+    for pkg in ("numpy", "scipy", "pandas", "scikit-learn", "optuna", "pyDOE3", "SALib", "numba", "plotly"):
         try:
             parts.append(f"{pkg} {version(pkg)}")
         except PackageNotFoundError:
@@ -341,11 +608,13 @@ def _response_units(study) -> dict:
     return response_units(study)
 
 
-def _run_labels(runs: pd.DataFrame, names) -> dict:
-    """Hover text per run id: ``run 12 (iteration 3): k = 1750, c = 27.5; objective 0.0126``."""
+def _run_labels(runs: pd.DataFrame, names, study=None) -> dict:
+    """Hover text per run id: ``run 12 (iteration 3): k = 1750 1/s², c = 27.5 1/s; objective 0.0126``."""
+    units = _parameter_units(study) if study is not None else {}
     out = {}
     for r in runs.to_dict("records"):
-        params = ", ".join(f"{n} = {r[n]:.4g}" if isinstance(r[n], float) else f"{n} = {r[n]}" for n in names)
+        params = ", ".join((f"{n} = {r[n]:.4g}" if isinstance(r[n], float) else f"{n} = {r[n]}")
+                           + (f" {units[n]}" if units.get(n) else "") for n in names)
         obj = r.get("objective")
         tail = f"; objective {obj:.4g}" if isinstance(obj, float) and np.isfinite(obj) else ""
         out[int(r["run"])] = f"run {int(r['run'])} (iteration {int(r['iteration'])}): {params}{tail}"
@@ -367,6 +636,10 @@ def embed_png(png) -> str:
         return f"<div class='svg'>{png.svg}</div>"
     data = base64.b64encode(Path(png).read_bytes()).decode()
     return f"<img alt='{html.escape(Path(png).stem)}' src='data:image/png;base64,{data}'>"
+
+
+def _ids(runs: pd.DataFrame) -> list:
+    return [int(r) for r in runs["run"]]
 
 
 def _table(df: pd.DataFrame, scroll: bool = False) -> str:
@@ -416,9 +689,10 @@ def _accuracy_outputs(acc: pd.DataFrame) -> tuple[list, int]:
     return [n for n in names if n in worst], len(names)
 
 
-def _monte_carlo_sections(tables, study, plot_file) -> list:
+def _monte_carlo_sections(page) -> list:
     """The sections of a monte_carlo study: histograms and statistics, the probability of passing
     each bound (Monte Carlo, FORM, importance sampling), the stochastic contribution."""
+    tables, study, plot_file = page.tables, page.study, page.plot_file
     stats, hist = tables.get("monte_carlo_statistics"), tables.get("monte_carlo_histograms")
     if stats is None or stats.empty:
         return []
@@ -429,7 +703,8 @@ def _monte_carlo_sections(tables, study, plot_file) -> list:
     out = [("Distributions of the responses (Monte Carlo)",
             f"<p>Samples of the declared distributions on {where}: mean (solid), 5 % and 95 % quantiles (dotted), "
             "constraint bounds (red).</p>"
-            + embed_png(plots.response_histograms(hist, stats, bounds, plot_file("histograms"), _response_units(study)))
+            + page.plot(plots.response_histograms(hist, stats, bounds, plot_file("histograms"), _response_units(study)),
+                        "histograms", lambda: interactive.histograms(hist, stats, bounds, _response_units(study)))
             + _table(_rounded(stats)))]
     corr = tables.get("monte_carlo_correlation")
     names = list(study.spec.parameters)
@@ -449,7 +724,8 @@ def _monte_carlo_sections(tables, study, plot_file) -> list:
         out.append(("Stochastic contribution", "<p>Each variable's share of each response's variance under the "
                     "declared distributions (first-order Sobol index S1; ST: with its interactions), on "
                     + ("the final metamodel" if st.mode == "metamodel" else "a surface fitted to the runs") + ".</p>"
-                    + embed_png(plots.contribution_bars(contrib, plot_file("contribution")))
+                    + page.plot(plots.contribution_bars(contrib, plot_file("contribution")), "contribution",
+                                lambda: interactive.contribution(contrib))
                     + _table(_rounded(contrib))))
     return out
 
@@ -546,4 +822,12 @@ def _iterations_table(its: pd.DataFrame, names) -> str:
     return out
 
 
-__all__ = ["write_report", "embed_png"]
+#: the report's sections, in order: each a function of the :class:`Page` giving its
+#: ``(title, html)`` sections (none when it has nothing to show)
+SECTIONS = [_summary, _latest_runs, _history, _iterations, _tradeoff, _accuracy, _scatter_matrix,
+            _parallel_coordinates, _slices, _surface, _curves, _runs_table, _correlations, _anova,
+            _sensitivity, _monte_carlo_sections, _reliability, _confidence,
+            _identifiability, _ratings, _failed, _study_as_run]
+
+
+__all__ = ["write_report", "embed_png", "SECTIONS", "Page"]

@@ -33,7 +33,9 @@ def _chromium(*args, timeout=120, local=False):
 
 def inspect(report, screenshot=None, width: int = 1280, height: int | None = None) -> dict:
     """``{"images": (decoded, total), "resources": fetched, "sections": n, "hover": points with hover
-    text, "titles": [...], "partial": bool, "height": the page's scrollHeight in px}`` read back
+    text (inline SVG), "plots": interactive (plotly) plots drawn, "unhovered": their traces without
+    hover text, "plot_errors": [...], "titles": [...], "partial": bool, "height": the page's
+    scrollHeight in px}`` read back
     from the page after load (the report's own check script), and a screenshot of the whole page
     (``height``: of its first ``height`` px only).  ``report``: a file or an http URL (the live view)."""
     url = str(report) if str(report).startswith(("http://", "https://")) else Path(report).resolve().as_uri()
@@ -47,8 +49,10 @@ def inspect(report, screenshot=None, width: int = 1280, height: int | None = Non
     if "images" not in attrs:
         raise NeckoptError(f"{report}: the page's check script did not run")
     ok, total = (int(v) for v in attrs["images"].split("/"))
-    out = {"images": (ok, total), "resources": int(attrs["resources"]), "sections": int(attrs["sections"]),
+    out = {"images": (ok, total), "resources": int(attrs.get("resources", -1)), "sections": int(attrs["sections"]),
            "hover": int(attrs.get("hover", 0)), "height": int(attrs.get("height", 0)) or None,
+           "plots": int(attrs.get("plots", 0)), "unhovered": attrs.get("unhovered", "").split(),
+           "plot_errors": [e for e in attrs.get("ploterrors", "").split(" | ") if e],
            "titles": re.findall(r"<h2>(.*?)</h2>", r.stdout), "partial": "class=\"partial\"" in r.stdout}
     if screenshot is not None:
         height = height or out["height"] or 6000
@@ -57,6 +61,29 @@ def inspect(report, screenshot=None, width: int = 1280, height: int | None = Non
         if s.returncode != 0 or not Path(screenshot).exists():
             raise NeckoptError(f"Chromium could not take a screenshot of {report}: {s.stderr.strip()[-500:]}")
     return out
+
+
+def probe(page, script: str, width: int = 1280, budget_ms: int = 10000):
+    """What the JavaScript ``script`` returns (JSON; a value or a promise of one) on ``page`` (an HTML
+    file) once it has loaded and drawn its interactive plots, in headless Chromium with every
+    host name unresolvable."""
+    import html as html_
+    import json
+    text = Path(page).read_text(encoding="utf-8")
+    hook = ("<script>window.addEventListener('load',function(){Promise.all(window.neckoptPlots||[])"
+            ".then(function(){return (function(){" + script + "})();}).then(function(v){"
+            "var p=document.createElement('pre');p.id='neckopt-probe';p.textContent=JSON.stringify(v);"
+            "document.body.appendChild(p);});});</script>")
+    text = text.replace("</body>", hook + "</body>", 1)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "probe.html"
+        path.write_text(text, encoding="utf-8")
+        r = _chromium(f"--window-size={width},2000", f"--virtual-time-budget={budget_ms}", "--dump-dom",
+                      path.as_uri())
+    found = re.search(r"<pre id=\"neckopt-probe\">(.*?)</pre>", r.stdout, re.S)
+    if r.returncode != 0 or found is None:
+        raise NeckoptError(f"Chromium could not run the probe on {page}: {r.stderr.strip()[-500:]}")
+    return json.loads(html_.unescape(found.group(1)))
 
 
 _BOXES = ("<script>window.addEventListener('load',function(){var out=[];"

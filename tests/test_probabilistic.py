@@ -298,7 +298,8 @@ def test_a_monte_carlo_report_has_its_histograms_probabilities_and_contributions
             "Probability of passing the bounds", "Stochastic contribution"} <= set(page["titles"])
     assert "Identifiability of the parameters" not in page["titles"]          # nothing was optimised
     ok, total = page["images"]
-    assert ok == total >= 5 and page["resources"] == 0
+    assert ok == total and page["resources"] == 0
+    assert page["plots"] >= 2 and page["plot_errors"] == [] and page["unhovered"] == []   # histograms, shares
     html = (res.output / "report.html").read_text()
     assert "standard deviation" in html and "β (FORM)" in html and "2.372" in html      # β = 15/√40
 

@@ -1,6 +1,6 @@
 """The HTML report in a real browser (headless Chromium, installed by the test command): every
-section and image renders, nothing is fetched from the network, and a study killed
-mid-iteration still has a report that says it is partial."""
+section, image and interactive plot renders, nothing is fetched from the network, a click on a
+run draws its curves, and a study killed mid-iteration still has a report that says it is partial."""
 import subprocess
 import sys
 import time
@@ -11,16 +11,20 @@ import pytest
 from conftest import STUDIES, run_cli, variant
 
 from neckopt.api import rebuild_report
-from neckopt.report.browser import inspect
+from neckopt.report.browser import inspect, probe
 from neckopt.report.plots import _plt, _save, overlapping_tick_labels
 
 SECTIONS = ["Summary", "Optimisation history", "Parameters and region of interest", "Iterations",
-            "Metamodel accuracy", "Scatter matrix of parameters and responses", "Response surface over two parameters",
-            "Curves against the targets", "Pearson correlation", "Spearman correlation",
+            "Metamodel accuracy", "Scatter matrix of parameters and responses", "Parallel coordinates",
+            "Objective against each parameter", "Response surface over two parameters",
+            "Curves against the targets", "Runs", "Pearson correlation", "Spearman correlation",
             "ANOVA of the final linear surfaces", "Global sensitivity (Sobol indices on the final metamodels)",
             "Confidence intervals of the identified parameters", "Identifiability of the parameters",
             "Ratings of the best run (CORA, ISO/TS 18571)",
             "Failed runs", "Study as run"]
+#: the interactive (plotly) plots of the twin oscillator's report, in page order
+PLOTS = ["history", "parameters", "accuracy", "fit_history", "scatter_matrix", "parallel_coordinates", "slices",
+         "surface_map", "curves", "anova", "sensitivity", "profiles"]
 
 
 @pytest.mark.slow
@@ -33,17 +37,23 @@ def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp
     assert r.returncode == 0, r.stdout + r.stderr
     page = inspect(out / "report.html")
     assert page["titles"] == SECTIONS and page["sections"] == len(SECTIONS)
-    ok, total = page["images"]
-    assert ok == total >= 7 and page["resources"] == 0 and not page["partial"]
-    assert page["hover"] >= 20                          # every point of the scatter plots names its run
+    assert page["resources"] == 0 and not page["partial"]
+    assert page["plots"] == len(PLOTS) and page["plot_errors"] == []
+    assert page["unhovered"] == []                      # every trace of every plot has hover text
+    text = (out / "report.html").read_text(encoding="utf-8")
+    assert text.count("* plotly.js v") == 1 and "<script src" not in text and "<link" not in text
+    drawn = probe(out / "report.html", "return Array.prototype.map.call(document.querySelectorAll("
+                  "'.js-plotly-plot'),function(gd){return [gd.id,gd.data.length,gd.querySelectorAll("
+                  "'.hoverlayer,.parcoords').length>0];});")
+    assert [d[0] for d in drawn] == [f"plot-{p}" for p in PLOTS] and all(n > 0 and layer for _, n, layer in drawn)
     assert (out / "report.png").stat().st_size > 50_000
     from PIL import Image
     with Image.open(out / "report.png") as shot:        # the whole page, not its first 6000 px
         assert shot.size == (1280, page["height"]) and page["height"] > 6000
-    drawn = (out / "report.html").stat().st_mtime_ns
+    drawn_ns = (out / "report.html").stat().st_mtime_ns
     again = run_cli("report", out, "--screenshot")      # current: shot again, not rebuilt
     assert again.returncode == 0 and "not rebuilt" in again.stdout, again.stdout + again.stderr
-    assert (out / "report.html").stat().st_mtime_ns == drawn
+    assert (out / "report.html").stat().st_mtime_ns == drawn_ns
     for stem in ("history", "parameters", "accuracy", "fit_history", "curves", "anova", "correlation_pearson"):
         for ext in ("png", "pdf", "svg"):
             assert (out / "plots" / f"{stem}.{ext}").stat().st_size > 1000, (stem, ext)
@@ -286,3 +296,50 @@ def test_the_iterations_table_shows_every_iteration_in_words_and_hides_optimiser
     assert "7 runs, 2 failed; run 19 at the metamodel's optimum: objective 0.03 (predicted 0.02); " \
            "reached the iteration limit" in table
     assert toggle.startswith("<summary>") and toggle.count("asa: ") == 12 and toggle.count("<tr") == 13
+
+
+#: after a click on the runs-table row of ``RUN``: the selected-run traces of the curves plot,
+#: the row's class and the note; then the rows after sorting by objective and after filtering
+_CLICK = """var row=document.querySelector("#runs-table tr[data-run='RUN']");
+row.dispatchEvent(new MouseEvent('click',{bubbles:true}));
+var gd=document.getElementById('plot-curves');
+var sel=gd.data.filter(function(t){return t.meta&&t.meta.selected;}).map(function(t){
+ return {term:t.meta.selected,name:t.name,x:t.x,y:t.y};});
+var out={selected:sel,row:row.className,note:document.getElementById('selected-run').textContent};
+var th=Array.prototype.filter.call(document.querySelectorAll('#runs-table th'),function(h){
+ return h.textContent==='objective';})[0];
+th.dispatchEvent(new MouseEvent('click',{bubbles:true}));
+out.sorted=Array.prototype.map.call(document.querySelectorAll('#runs-table tbody tr'),function(r){
+ return +r.getAttribute('data-run');});
+var box=document.querySelector('input.filter');box.value='verify';box.dispatchEvent(new Event('input'));
+out.shown=Array.prototype.filter.call(document.querySelectorAll('#runs-table tbody tr'),function(r){
+ return r.style.display!=='none';}).map(function(r){return +r.getAttribute('data-run');});
+return out;"""
+
+
+@pytest.mark.slow
+def test_a_click_on_a_run_in_the_runs_table_draws_its_curves_over_the_targets_in_chromium(tmp_path):
+    """The curves drawn are the oscillator's own histories at the run's parameters (integrated
+    again here, sampled at the target's times); sorting by objective puts the runs in the order
+    of runs.csv's objective; the filter keeps the verification runs."""
+    import numpy as np
+
+    from neckopt.examples.oscillator import integrate
+    study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-click", strategy__iterations=2,
+                    analysis__report=True)
+    out = tmp_path / "out"
+    assert run_cli("run", study, "--output", out).returncode == 0
+    runs = pd.read_csv(out / "runs.csv")
+    worst = runs.loc[runs["objective"].idxmax()]              # far from the target: unlike the best run's
+    got = probe(out / "report.html", _CLICK.replace("RUN", str(int(worst["run"]))))
+    assert got["row"] == "selected" and f"run {int(worst['run'])} selected" in got["note"]
+    target = pd.read_csv(STUDIES / "data" / "oscillator_target.csv")
+    t, disp, acc = integrate(worst["k"], worst["c"], worst["k3"])
+    assert {s["term"] for s in got["selected"]} == {"curve_mse_disp", "curve_mse_acc"}
+    for s in got["selected"]:
+        y = np.interp(target["time"], t, disp if s["term"].endswith("disp") else acc)
+        assert s["name"] == f"selected run ({int(worst['run'])})"
+        np.testing.assert_allclose(s["x"], target["time"], rtol=1e-3)
+        np.testing.assert_allclose(s["y"], y, rtol=2e-3, atol=2e-3 * np.abs(y).max())
+    assert got["sorted"] == [int(r) for r in runs.sort_values("objective", kind="stable")["run"]]
+    assert got["shown"] == sorted(int(r) for r in runs[runs["role"] == "verify"]["run"]) and got["shown"]

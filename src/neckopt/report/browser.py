@@ -21,7 +21,7 @@ def find_browser() -> str:
     raise NeckoptError("no Chromium found (Debian: apt-get install chromium)")
 
 
-def _chromium(*args, timeout=120, local=False):
+def _chromium(*args, timeout=240, local=False):
     # every host name resolves to nothing: a report that tried to fetch anything would show it
     # (``local``: but 127.0.0.1, where the live view is served)
     rules = "MAP * ~NOTFOUND" + (", EXCLUDE 127.0.0.1" if local else "")

@@ -192,6 +192,8 @@ def fit_history(fits) -> dict:
     for xr, _ in refs:
         _axis(layout, xr, "iteration (-)")
         layout["xaxis" + xr[1:]]["dtick"] = 1
+    for key in ("yaxis", "yaxis2"):
+        layout[key]["exponentformat"] = "e"
     if press and min(press) > 0:
         layout["yaxis2"].update({"type": "log", "dtick": 1})
     layout["showlegend"] = len(names) <= 40

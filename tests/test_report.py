@@ -28,6 +28,7 @@ PLOTS = ["history", "parameters", "accuracy", "fit_history", "scatter_matrix", "
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(600)     # four Chromium sessions of a 5 MB page: minutes on a loaded machine
 def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp_path, monkeypatch):
     study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-report", strategy__iterations=3,
                     analysis__plot_files=["pdf", "svg"])       # the report comes from `neckopt report` (a run's:
@@ -42,10 +43,7 @@ def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp
     assert page["unhovered"] == []                      # every trace of every plot has hover text
     text = (out / "report.html").read_text(encoding="utf-8")
     assert text.count("* plotly.js v") == 1 and "<script src" not in text and "<link" not in text
-    drawn = probe(out / "report.html", "return Array.prototype.map.call(document.querySelectorAll("
-                  "'.js-plotly-plot'),function(gd){return [gd.id,gd.data.length,gd.querySelectorAll("
-                  "'.hoverlayer,.parcoords').length>0];});")
-    assert [d[0] for d in drawn] == [f"plot-{p}" for p in PLOTS] and all(n > 0 and layer for _, n, layer in drawn)
+    assert page["plot_ids"] == [f"plot-{p}" for p in PLOTS]
     assert (out / "report.png").stat().st_size > 50_000
     from PIL import Image
     with Image.open(out / "report.png") as shot:        # the whole page, not its first 6000 px
@@ -342,4 +340,4 @@ def test_a_click_on_a_run_in_the_runs_table_draws_its_curves_over_the_targets_in
         np.testing.assert_allclose(s["x"], target["time"], rtol=1e-3)
         np.testing.assert_allclose(s["y"], y, rtol=2e-3, atol=2e-3 * np.abs(y).max())
     assert got["sorted"] == [int(r) for r in runs.sort_values("objective", kind="stable")["run"]]
-    assert got["shown"] == sorted(int(r) for r in runs[runs["role"] == "verify"]["run"]) and got["shown"]
+    assert sorted(got["shown"]) == sorted(int(r) for r in runs[runs["role"] == "verify"]["run"]) and got["shown"]

@@ -310,6 +310,8 @@ def _runs_table(page):
     units = {**_parameter_units(study), **_response_units(study)}
     objectives = _objective_columns(page)
     responses = [c for c in scalar_responses(study) if c in runs and c not in objectives]
+    if study.spec.multi_objective:              # a response that is one objective alone: once
+        responses = without_copies_of_objectives(runs, study.spec, responses)
     cols = [c for c in ["run", "iteration", "role", "status", *page.names, *objectives, *responses,
                         "wall_time", "message"] if c in runs]
     head = "".join(f"<th title='click to sort'>{html.escape(_unit_label(c, units))}</th>" for c in cols)
@@ -496,7 +498,8 @@ _SELF_CHECK = ("window.addEventListener('load',function(){var im=document.images
                "gds.forEach(function(gd){if(!gd||!gd.data){bad.push(gd&&gd.error||'?');return;}"
                "gd.data.forEach(function(t,k){if(t.type==='parcoords'||t.hoverinfo==='skip')return;"
                "if(!t.hovertemplate&&!t.text)bare.push(gd.id+':'+k);});});"
-               "b.setAttribute('data-plots',document.querySelectorAll('.js-plotly-plot').length);"
+               "var ids=Array.prototype.map.call(document.querySelectorAll('.js-plotly-plot'),function(g){return g.id;});"
+               "b.setAttribute('data-plots',ids.length);b.setAttribute('data-plotids',ids.join(' '));"
                "b.setAttribute('data-unhovered',bare.join(' '));b.setAttribute('data-ploterrors',bad.join(' | '));"
                "b.setAttribute('data-resources',performance.getEntriesByType('resource').length);"
                "b.setAttribute('data-height',document.documentElement.scrollHeight);"

@@ -81,11 +81,21 @@ def grid(n: int, cols: int, panel_px: float = 260, titles=None, xgap: float = 0.
     return layout, refs, height
 
 
-def _axis(layout, ref, title, log=False):
+def _log(values) -> dict:
+    """A log axis labelled at each decade (plotly's own: 2 and 5 between them too), or at
+    plotly's choice when the values span more than six decades."""
+    v = np.asarray([x for x in values if x is not None], float)
+    v = v[np.isfinite(v) & (v > 0)]
+    few = len(v) and float(v.max()) <= 1e6 * float(v.min())
+    return {"type": "log", **({"dtick": 1} if few else {})}
+
+
+def _axis(layout, ref, title, log=None):
+    """Title an axis; ``log``: the values of a log axis."""
     key = ("xaxis" if ref.startswith("x") else "yaxis") + ref[1:]
     layout[key].update({"title": {"text": title, "font": {"size": 10}}, "exponentformat": "e"})
-    if log:                       # a label at each decade only (plotly's own: 2 and 5 between them too)
-        layout[key].update({"type": "log", "dtick": 1})
+    if log is not None:
+        layout[key].update(_log(log))
 
 
 def history(done) -> dict:
@@ -105,7 +115,7 @@ def history(done) -> dict:
     log = _log_axis(done["computed_objective"].dropna())
     return {"data": data, "layout": {"height": 360, "xaxis": {"title": {"text": "iteration (-)"}, "dtick": 1},
                                      "yaxis": {"title": {"text": "objective (-)"}, "exponentformat": "e",
-                                               **({"type": "log", "dtick": 1} if log else {})}}}
+                                               **(_log(done["computed_objective"]) if log else {})}}}
 
 
 def parameters(done, names, units) -> dict:
@@ -195,7 +205,7 @@ def fit_history(fits) -> dict:
     for key in ("yaxis", "yaxis2"):
         layout[key]["exponentformat"] = "e"
     if press and min(press) > 0:
-        layout["yaxis2"].update({"type": "log", "dtick": 1})
+        layout["yaxis2"].update(_log(press))
     layout["showlegend"] = len(names) <= 40
     return {"data": data, "layout": layout}
 
@@ -274,7 +284,7 @@ def slices(runs, names, objectives, labels, units) -> dict:
                      "hovertemplate": f"%{{text}}<br>{_fmt(n, units.get(n), 'x')}<br>{o} = %{{y:.4g}}"
                                       "<extra></extra>"})
         _axis(layout, xr, _label(n, units.get(n)))
-        _axis(layout, yr, f"{o} (-)", log=_log_axis(runs[o]))
+        _axis(layout, yr, f"{o} (-)", log=runs[o].tolist() if _log_axis(runs[o]) else None)
     return {"data": data, "layout": layout}
 
 
@@ -301,7 +311,7 @@ def surface(sm, runs, labels, units) -> dict:
                                                                "font": {"size": 11}},
                                      "xaxis": {"title": {"text": _label(a, ua)}, "range": [sm["x"][0], sm["x"][-1]]},
                                      "yaxis": {"title": {"text": _label(b, ub)}, "range": [sm["y"][0], sm["y"][-1]]},
-                                     "legend": {"x": 1.15}}}
+                                     "legend": {"orientation": "h", "y": -0.15}}}
 
 
 def curves(bundles, axis_labels, best_run) -> dict:
@@ -401,7 +411,7 @@ def tradeoff(runs, objectives, front, its, labels, knee=None) -> list[dict]:
                          "marker": {"symbol": "star", "size": 16, "color": "gold", "line": {"color": "black",
                                                                                            "width": 1}},
                          "hovertemplate": "knee: %{text}<extra></extra>"})
-        figs.append({"data": data, "layout": {"height": 460, "legend": {"x": 1.15},
+        figs.append({"data": data, "layout": {"height": 480, "legend": {"orientation": "h", "y": -0.2},
                                               "xaxis": {"title": {"text": f"{a} ({objectives[0].goal})"}},
                                               "yaxis": {"title": {"text": f"{b} ({objectives[1].goal})"}}}})
     else:

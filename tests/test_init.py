@@ -38,13 +38,13 @@ def test_each_starter_passes_check_and_its_truth_fits_its_target_better_than_its
     path = _init(tmp_path, kind)
     assert main(["check", str(path)]) == 0
     assert main(["check", "--trial", str(path)]) == 0
-    start = float(capsys.readouterr().out.rsplit("objective = ", 1)[1].split()[0].rstrip(","))
+    start = float(capsys.readouterr().out.split("objective = ", 1)[1].split()[0].rstrip(","))   # the start point
     truth = neckopt.load_study(path).spec.benchmark
     if truth is None:                          # python: the start, b = 0.03 m, h = 0.06 m, deflects 2.9 mm
         assert start == pytest.approx(7850 * 0.03 * 0.06, rel=1e-9)
         return
     assert main(["check", "--trial", str(_at(path, truth.truth, "at-truth"))]) == 0
-    at_truth = float(capsys.readouterr().out.rsplit("objective = ", 1)[1].split()[0].rstrip(","))
+    at_truth = float(capsys.readouterr().out.split("objective = ", 1)[1].split()[0].rstrip(","))   # its start: the truth
     assert at_truth < 0.1 * start
     if kind == "command":                      # noise-free: only the 5 digits nodout writes
         assert at_truth < 1e-8

@@ -1,5 +1,7 @@
 """The expression language: its functions against closed forms, what it refuses, and derived
 responses, composites and dependent variables through a study."""
+import re
+
 import numpy as np
 import pytest
 import yaml
@@ -178,3 +180,137 @@ def test_a_dtw_term_on_a_crossplot_loop_identifies_the_stiffness(tmp_path):
     p.write_text(yaml.safe_dump(spec))
     res = neckopt.run_study(p, output=tmp_path / "out")
     assert abs(res.best.parameters["k"] - TRUTH["k"]) / 2500 < 0.05, res.best
+
+
+# ------------------------------------------------------------------ expressions are total functions
+@pytest.mark.parametrize("text,fragment", [
+    ("sqrt(x - 2)", "sqrt(-1.5): math domain error"), ("exp(2000 * x)", "exp(1000): OverflowError"),
+    ("log(x - x)", "log(0): math domain error"), ("1 / (x - x)", "1 / 0: ZeroDivisionError"),
+    ("(x - 1) ** 0.5", "(-0.5) ** 0.5 is not a real number"), ("1e308 * (x + 10)", "is not finite (inf)"),
+    ("h / (x - 0.5)", "gives non-finite values at 1001 of 1001 samples"), ("s * 3 + x", "s is text ('abc'), not a number"),
+    ("1 if h else x", "a history is neither true nor false"), ("h > x", "a history cannot be compared"),
+])
+def test_an_expression_that_cannot_be_computed_says_so_with_its_values(text, fragment):
+    """No NaN, infinity, complex number or text comes out of an expression: √-1.5, e¹⁰⁰⁰ (beyond a
+    float), log 0, 1/0, (-0.5)^½ (complex in Python), 1e308·10.5 are each an error that names the
+    expression, what failed and the values it read."""
+    with pytest.raises(ExpressionError) as err:
+        Expression(text).evaluate({"x": 0.5, "h": SQ, "s": "abc"})
+    said = str(err.value)
+    assert said.startswith(repr(text)) and fragment in said and "x = 0.5" in said, said
+
+
+@pytest.mark.parametrize("text,fragment", [
+    (" + ".join(["x"] * 600), "nests deeper than 100 levels"), ("-" * 600 + "x", "nests deeper than 100 levels"),
+    ("-" * 5000 + "x", "nests too deep"), ("x + " * 3000 + "x", "characters; an expression is at most 10000"),
+    ("2 << 10000", "the operator << is not allowed"), ("x & 1", "the operator & is not allowed"),
+    ("x + 10 ** 400", "10 ** 400: OverflowError"), ("x + 1e400", "is not a finite float"),
+    ("x + 0 * (4000000 ** 100000 % 7)", "4e+06 ** 100000: OverflowError"), ("x * sqrt(-1)", "sqrt(-1): math domain"),
+    ("x + " + "9" * 5000, "cannot read"),
+])
+def test_an_expression_too_big_or_wrong_everywhere_is_refused_when_read(text, fragment):
+    """Refused at ``check`` (the parse), not at run time: ~500 chained terms or signs ended in a
+    RecursionError, a part that reads no name and cannot be computed (10⁴⁰⁰, √-1) would fail at
+    every point, bit shifts built integers of thousands of digits, and 4000000**100000 took
+    seconds a call (numbers are floats: it overflows at once)."""
+    import time
+    t0 = time.perf_counter()
+    with pytest.raises(ExpressionError, match=re.escape(fragment)):
+        Expression(text)
+    assert time.perf_counter() - t0 < 1.0
+
+
+def test_a_long_chain_of_composites_is_ordered_without_recursion():
+    """3000 composites each reading the one before (a RecursionError in the recursive sort)."""
+    from neckopt.expressions import expression_order
+    chain = {f"c{i}": Expression(f"c{i - 1} + 1" if i else "1") for i in reversed(range(3000))}
+    order = expression_order(chain)
+    assert order == [f"c{i}" for i in range(3000)]
+
+
+def _hartmann(tmp_path, **changes):
+    changes.setdefault("strategy", {"type": "doe", "design": "lhs", "points": 4})
+    return variant(STUDIES / "hartmann3.yaml", tmp_path, name="edges", **changes)
+
+
+@pytest.mark.parametrize("dependent,fragment", [("sqrt(x1 - 2)", "math domain error"),
+                                                ("1 / (x1 - x1)", "ZeroDivisionError")])
+def test_a_dependent_variable_that_cannot_be_computed_fails_the_run_before_the_evaluator(tmp_path, dependent, fragment):
+    """The evaluator never sees NaN (sqrt(x - 2) on 0..1) and the driver does not crash (1/0): each
+    run fails with the expression and the point's values, and the first runs failing alike stop
+    the study (their messages differ only in their numbers)."""
+    from neckopt.errors import StudyFailed
+    log = tmp_path / "evaluations.log"
+    study = _hartmann(tmp_path, dependent={"d": dependent}, evaluator__options={"log": str(log)})
+    with pytest.raises(StudyFailed, match="the first 4 runs all failed with the same message"):
+        neckopt.run_study(study, output=tmp_path / "out")
+    runs = neckopt.open_results(tmp_path / "out").runs
+    assert len(runs) == 4 and (runs["status"] == "failed").all()
+    for _, row in runs.iterrows():
+        assert row["message"].startswith(f"dependent variable 'd': {dependent!r}") and fragment in row["message"]
+        assert f"x1 = {row['x1']:.6g}" in row["message"]
+    assert not log.exists()                      # no run reached the evaluator
+
+
+def test_a_composite_undefined_on_the_metamodel_stops_the_study_with_a_message(tmp_path):
+    """f/(x1 - 0.5) at the start point x1 = 0.5: the start run fails, and the metamodel optimiser,
+    starting there, meets the division by zero: the study ends ``failed`` with the expression and
+    the point (it crashed the driver, leaving the study ``interrupted``)."""
+    from neckopt.errors import StudyFailed
+    study = _hartmann(tmp_path, composites={"c": "f / (x1 - 0.5)"}, objective={"terms": [{"type": "response",
+                      "response": "c"}]}, strategy={"type": "srsm", "iterations": 2, "surface": "linear"})
+    with pytest.raises(StudyFailed, match=r"composite 'c': 'f / \(x1 - 0.5\)': .* / 0: ZeroDivisionError.* on the "
+                                          r"metamodel at x1 = 0.5, x2 = 0.5, x3 = 0.5"):
+        neckopt.run_study(study, output=tmp_path / "out")
+    res = neckopt.open_results(tmp_path / "out")
+    assert res.summary["state"] == "failed"
+    start = res.runs.set_index("run").loc[1]
+    assert start["status"] == "failed" and "ZeroDivisionError" in start["message"]
+
+
+def test_the_metamodel_optimiser_past_its_time_limit_stops_the_study(tmp_path, monkeypatch):
+    """With no time left, the first call on the metamodel ends the study with a message (an
+    optimiser that never ends held the study for good)."""
+    from neckopt.errors import StudyFailed
+    monkeypatch.setattr("neckopt.strategy.surface.OPTIMIZER_SECONDS", 0.0)
+    study = _hartmann(tmp_path, strategy={"type": "srsm", "iterations": 2, "surface": "linear"})
+    with pytest.raises(StudyFailed, match=r"the metamodel optimiser of iteration 1 ran past its time limit \(0 s\)"):
+        neckopt.run_study(study, output=tmp_path / "out")
+    assert neckopt.open_results(tmp_path / "out").summary["state"] == "failed"
+
+
+@pytest.mark.parametrize("change,where,fragment", [
+    ({"constants": {"label": "abc"}, "composites": {"c": "f + label * 3"}}, "composites.c",
+     "reads 'label', but the constant 'label' is text ('abc')"),
+    ({"parameters": {"x1": {"lower": 0.0, "upper": 1.0}, "x2": {"lower": 0.0, "upper": 1.0},
+                     "x3": {"choices": ["steel", "wood"]}}, "dependent": {"d": "2 * x3"}}, "dependent.d",
+     "'x3' is a categorical parameter"),
+    ({"evaluator__function": "neckopt.examples.analytic:rosenbrock_residuals",
+      "parameters": {"x1": {"lower": -1.0, "upper": 1.0}, "x2": {"lower": -1.0, "upper": 1.0}},
+      "responses": {"residual": {"history": "residual"}}, "composites": {"c": "max(residual) + 0.1 * integral(residual)"},
+      "objective": {"terms": [{"type": "response", "response": "c"}]}, "strategy": {"type": "srsm"}},
+     "composites.c", "reads the history residual, which strategy 'srsm' cannot predict on its metamodels"),
+])
+def test_expressions_that_would_fail_at_every_run_are_refused_by_check(tmp_path, capsys, change, where, fragment):
+    """Text times 3 is text, a categorical parameter's value is a name, and the metamodel has no
+    history to give a composite ("no value for residual" there): each passed check before."""
+    from neckopt.cli import main
+    study = _hartmann(tmp_path, **change)
+    assert main(["check", str(study)]) == 2
+    err = capsys.readouterr().err
+    assert f": {where}: " in err and fragment in err and "Traceback" not in err, err
+
+
+def test_a_composite_reading_a_history_is_computed_run_by_run_without_metamodels(tmp_path):
+    """The same composite is fine where no metamodel predicts it (strategy doe computes it from
+    each run): max + 0.1·integral of Rosenbrock's residual history (10 (x2 − x1²), 1 − x1 at t = 0, 1)."""
+    study = _hartmann(tmp_path, evaluator__function="neckopt.examples.analytic:rosenbrock_residuals",
+                      parameters={"x1": {"lower": -1.0, "upper": 1.0}, "x2": {"lower": -1.0, "upper": 1.0}},
+                      responses={"residual": {"history": "residual"}},
+                      composites={"c": "max(residual) + 0.1 * integral(residual)"},
+                      objective={"terms": [{"type": "response", "response": "c"}]}, strategy={"type": "direct",
+                      "sampler": "random", "budget": 3, "batch": 3})
+    res = neckopt.run_study(study, output=tmp_path / "out")
+    for _, row in res.runs.iterrows():
+        r = np.array([10 * (row["x2"] - row["x1"] ** 2), 1 - row["x1"]])
+        assert row["c"] == pytest.approx(r.max() + 0.1 * 0.5 * (r[0] + r[1]), rel=1e-12)

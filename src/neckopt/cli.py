@@ -160,7 +160,11 @@ def _probability_lines(path) -> list[str]:
     if not path.exists():
         return []
     out = []
-    for r in pd.read_csv(path).to_dict("records"):
+    try:
+        rows = pd.read_csv(path).to_dict("records")
+    except pd.errors.EmptyDataError:           # a study without constraint bounds: no row, no column
+        return []
+    for r in rows:
         line = (f"P({r['response']} {'>' if r['side'] == 'upper' else '<'} {r['threshold']:g}): Monte Carlo "
                 f"{r['mc_probability']:.3g} [{r['mc_ci_low']:.3g}, {r['mc_ci_high']:.3g}]")
         if pd.notna(r.get("beta")):

@@ -76,9 +76,14 @@ def make_design(kind: str, region, n_points: int, term_set: str, rng, *, fixed=N
 
 
 def snap_to_axes(Z, axes) -> np.ndarray:
-    """Each coordinate with allowed values moved to the nearest of them."""
+    """Each coordinate with allowed values (sorted) moved to the nearest of them (the lower one on
+    a tie), by bisection: an integer variable may have a million values."""
     Z = np.array(Z, float)
     for k, ax in enumerate(axes):
         if ax is not None:
-            Z[:, k] = ax[np.argmin(np.abs(Z[:, k][:, None] - ax[None, :]), axis=1)]
+            ax = np.asarray(ax, float)
+            j = np.clip(np.searchsorted(ax, Z[:, k]), 1, max(len(ax) - 1, 1))
+            lower = ax[j - 1] if len(ax) > 1 else ax[np.zeros(len(j), int)]
+            upper = ax[np.minimum(j, len(ax) - 1)]
+            Z[:, k] = np.where(Z[:, k] - lower <= upper - Z[:, k], lower, upper)
     return Z

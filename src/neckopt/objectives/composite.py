@@ -8,19 +8,30 @@ The objective is ``Σ weight · term``; terms (DESIGN.md §3):
   * ``cora`` / ``iso18571`` — 1 - the rating of a history against a target (metrics.cora,
     metrics.iso18571), also from the predicted curve; their gradients are finite differences.
 Constraints ``lower <= response <= upper`` are written ``g <= 0`` with ``g`` scaled by |bound|.
+
+On the metamodel a composite that cannot be computed where the optimiser looks, and an optimiser
+that runs past :data:`OPTIMIZER_SECONDS`, stop the study with a message (:class:`StudyFailed`).
 """
 from __future__ import annotations
 
+import contextlib
+import time
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
+from ..errors import StudyFailed
 from ..metrics import resample
 from ..surrogate import PolynomialSurface
 from .base import TERMS, rating_pairs, term_name
 from .curve import CurveTerm, rate_curve
 from .scalar import ScalarTerm
+
+
+#: s one metamodel optimisation (an iteration's) may take; the heaviest shipped study needs
+#: about 3 s an iteration (BENCHMARKS.md), so past this it is not searching, it is stuck
+OPTIMIZER_SECONDS = 900.0
 
 
 @dataclass
@@ -180,6 +191,8 @@ class SurrogateObjective:
         self._names, self._inputs = getattr(composite, "names", []), getattr(composite, "inputs", None)
         self.surfaces = {**curves, **scalars}
         self.scalar_names, self.term_names = list(scalars), [t.name for t in self.terms]
+        self._deadline, self._limited = None, ("", 0.0)
+        self._last_jacobian = None
         first = next(iter(self.surfaces.values()))
         self.region = first.region
         polynomials = [s for s in self.surfaces.values() if isinstance(s, PolynomialSurface)]
@@ -220,7 +233,24 @@ class SurrogateObjective:
         const = sum(w[n] ** 2 * per[n][2] for n in per)
         return _MSEForm(R, q, const, per, [t for t in self.terms if t.name not in per])
 
+    @contextlib.contextmanager
+    def time_limit(self, seconds: float, what: str):
+        """Within the block, a call past ``seconds`` raises :class:`StudyFailed` naming ``what``."""
+        self._deadline, self._limited = time.monotonic() + seconds, (what, seconds)
+        try:
+            yield self
+        finally:
+            self._deadline = None
+
+    def _tick(self):
+        if self._deadline is not None and time.monotonic() > self._deadline:
+            what, seconds = self._limited
+            self._deadline = None
+            raise StudyFailed(f"{what} ran past its time limit ({seconds:g} s) and the study stopped; a composite "
+                              "that is slow to compute, or optimiser limits too large (strategy.asa.limit_generated)?")
+
     def predict(self, x) -> dict:
+        self._tick()
         if not self._stacked:
             pred = {k: np.atleast_1d(s.predict(np.asarray(x, float))) for k, s in self.surfaces.items()}
         else:
@@ -232,15 +262,25 @@ class SurrogateObjective:
     def _with_composites(self, pred: dict, x) -> dict:
         """The composites computed from the predicted scalar responses at ``x`` (LS-OPT computes
         composites from the response surfaces, never fits one to a composite)."""
-        env = {**self._inputs(dict(zip(self._names, map(float, x)))),
-               **{k: float(v[0]) for k, v in pred.items() if k in self.scalar_names}}
-        for name, expr in self.composites.items():
-            env[name] = expr.evaluate(env)
-            pred[name] = np.atleast_1d(env[name])
+        from ..expressions import ExpressionError
+        name = None
+        try:
+            env = {**self._inputs(dict(zip(self._names, map(float, x)))),
+                   **{k: float(v[0]) for k, v in pred.items() if k in self.scalar_names}}
+            for name, expr in self.composites.items():
+                env[name] = expr.evaluate(env)
+                pred[name] = np.atleast_1d(env[name])
+        except ExpressionError as exc:
+            point = ", ".join(f"{n} = {float(v):.6g}" for n, v in zip(self._names, x))
+            raise StudyFailed(f"{'' if name is None else f'composite {name!r}: '}{exc}, on the metamodel at "
+                              f"{point}: a composite is computed from the predicted responses wherever the "
+                              "optimiser looks, so it must be defined over the whole region; the study "
+                              "stopped") from None
         return pred
 
     def predict_outputs(self, X, names) -> dict:
         """Predictions of the named outputs only at many points (the history surfaces are the big ones)."""
+        self._tick()
         if set(names) & set(self.composites):           # composites: point by point from the predictions
             rows = [self.predict(x) for x in np.atleast_2d(X)]
             return {k: np.array([r[k] for r in rows]).reshape(len(rows), -1) for k in names}
@@ -252,6 +292,7 @@ class SurrogateObjective:
 
     def predict_many(self, X) -> dict:
         """Predictions at many points at once: ``{name: (M x m)}``."""
+        self._tick()
         X = np.atleast_2d(np.asarray(X, float))
         if not self._stacked:
             return {k: np.asarray(s.predict(X)).reshape(len(X), -1) for k, s in self.surfaces.items()}
@@ -261,6 +302,7 @@ class SurrogateObjective:
 
     def term_values_many(self, X) -> dict:
         """Objective-term values at many points (the MSE vectorised, ratings one by one)."""
+        self._tick()
         X = np.atleast_2d(np.asarray(X, float))
         out, shortcut = {}, self._mse.per if self._stacked and self._mse is not None else {}
         if shortcut:
@@ -301,6 +343,11 @@ class SurrogateObjective:
         return np.column_stack([[c.g(float(v)) for v in pred[c.response][:, 0]] for c in self.cons])
 
     def jacobian(self, x) -> dict:
+        """The predictions' derivatives at ``x`` (the last point's kept: an optimiser asks for the
+        objective's and the constraints' at one point, and a composite's are 2n predictions)."""
+        key = np.asarray(x, float).tobytes()
+        if self._last_jacobian is not None and self._last_jacobian[0] == key:
+            return self._last_jacobian[1]
         if not self._stacked:
             jac = {k: np.atleast_2d(s.gradient(np.asarray(x, float))) for k, s in self.surfaces.items()}
         else:
@@ -308,17 +355,21 @@ class SurrogateObjective:
             G = model_gradient(self.region.to_unit(x), self.E) * (2.0 / self.region.width)[None, :]
             J = self._C.T @ G
             jac = {k: J[s] for k, s in self._slices.items()}
-        for name in self.composites:                    # central differences of the composites
+        if self.composites:                              # central differences of the composites
             h = 1e-6 * self.region.width
-            cols = []
+            cols = {name: [] for name in self.composites}
             for k in range(len(x)):
                 e = np.zeros(len(x))
                 e[k] = h[k]
-                cols.append((self.predict(x + e)[name][0] - self.predict(x - e)[name][0]) / (2 * h[k]))
-            jac[name] = np.array(cols)[None, :]
+                up, down = self.predict(x + e), self.predict(x - e)
+                for name in self.composites:
+                    cols[name].append((up[name][0] - down[name][0]) / (2 * h[k]))
+            jac.update({name: np.array(c)[None, :] for name, c in cols.items()})
+        self._last_jacobian = (key, jac)
         return jac
 
     def fun(self, x) -> float:
+        self._tick()
         if self._stacked and self._mse is not None:
             from ..terms import model_matrix
             m = self._mse
@@ -341,6 +392,7 @@ class SurrogateObjective:
         return all(getattr(t, "smooth", True) for t in self.terms)
 
     def grad(self, x) -> np.ndarray:
+        self._tick()
         g = np.zeros(len(x))
         terms = self.terms
         if self._stacked and self._mse is not None:
@@ -363,10 +415,12 @@ class SurrogateObjective:
         return {t.name: self._value(t, x, pred) for t in self.terms}
 
     def constraints(self, x) -> np.ndarray:
+        self._tick()
         pred = self.predict(x)
         return np.array([c.g(float(pred[c.response][0])) for c in self.cons])
 
     def constraints_jac(self, x) -> np.ndarray:
+        self._tick()
         jac = self.jacobian(x)
         return np.array([c.dg(jac[c.response][0]) for c in self.cons]).reshape(len(self.cons), len(x))
 

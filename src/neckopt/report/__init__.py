@@ -243,15 +243,16 @@ def _axis_labels(study) -> dict:
             labels[name] = f"{channel} ({unit})" + (f"; {sign}" if sign else "")
         else:
             labels[name] = f"{name} (response units)"
-    return labels
+    return {n: plots.drawable(label) for n, label in labels.items()}
 
 
 def _parameter_units(study) -> dict:
-    return {n: p.unit for n, p in study.spec.parameters.items()}
+    """Per parameter its unit as a label can show it (bad mathtext as plain text)."""
+    return {n: p.unit and plots.drawable(p.unit) for n, p in study.spec.parameters.items()}
 
 
 def _response_units(study) -> dict:
-    return {n: r.unit for n, r in study.responses.items() if getattr(r, "unit", None)}
+    return {n: plots.drawable(r.unit) for n, r in study.responses.items() if getattr(r, "unit", None)}
 
 
 def _run_labels(runs: pd.DataFrame, names) -> dict:

@@ -74,6 +74,16 @@ class Strategy(ABC):
         return np.array([self.spec.parameters[n].start_value for n in self.space.names])
 
 
+def physical_memory() -> int:
+    """Bytes of memory of this machine (16 GB where the system does not say): what a study's
+    arrays are checked against before they are allocated."""
+    import os
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, OSError, ValueError):
+        return 16 * 2 ** 30
+
+
 #: ``strategy.type`` -> the Strategy class
 STRATEGIES = Registry("strategy", {
     "srsm": "neckopt.strategy.srsm:SRSM",

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import re
 import shutil
 from dataclasses import dataclass, field
 
@@ -10,10 +11,15 @@ import numpy as np
 from ..evaluators import RunResult
 from ..evaluators.base import UNSUCCESSFUL
 from ..execution import Job
+from ..expressions import ExpressionError
 from ..fileio import hash_json, point_key
 from ..objectives import Composite, better, feasible, penalty
 from ..responses import extract
 from ..space import Space
+
+
+#: a number in a run's message (an expression's message shows the values it read)
+_NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 
 
 @dataclass
@@ -143,6 +149,9 @@ class Context:
 
     def _run(self, todo, records):
         """Run the ``todo`` items ``(key, x, run id, iteration, role)`` as one batch."""
+        todo = self._computable(todo, records)
+        if not todo:
+            return
         if self.study.multi_case:
             return self._run_cases(todo, records)
         jobs = [Job(self.design(x), self.run_dir(run_id), self.identity(run_id, key)) for key, x, run_id, _, _ in todo]
@@ -179,6 +188,22 @@ class Context:
             merged = merge_cases([(c.name, per_case[c.name][0]) for c in self.study.cases])
             self._accept(item, merged, max(a for _, a in per_case.values()), records)
 
+    def _computable(self, todo, records) -> list:
+        """The items of ``todo`` whose dependent variables can be computed; every other one is a
+        failed run at once (its message names the expression and the values), and no evaluator
+        sees it (NaN or a crash in a deck)."""
+        if not self.spec.dependent:
+            return todo
+        out = []
+        for item in todo:
+            try:
+                self.design(item[1])
+            except ExpressionError as exc:
+                self._accept(item, RunResult("failed", str(exc)), 0, records)
+            else:
+                out.append(item)
+        return out
+
     def design(self, x) -> dict:
         """What the evaluator gets for the point ``x``: the parameters and the dependent variables."""
         params = self.space.as_dict(x)
@@ -211,19 +236,22 @@ class Context:
         return max(3, STRATEGIES.get(self.spec.strategy.type).runs_per_iteration(self.spec))
 
     def _fail_fast(self, rec):
-        """Stop the study when this session's first runs all failed with one message: a typo in a
-        deck, a missing licence — not a night of solver runs to find out."""
+        """Stop the study when this session's first runs all failed with one message (its numbers
+        aside: an expression's message shows the point's values): a typo in a deck, a missing
+        licence, a dependent variable defined nowhere in the space — not a night of solver runs
+        to find out."""
         n = self.fail_fast_count()
         if not n or len(self._first) >= n:
             return
         self._first.append((rec.id, rec.status, rec.message))
         if len(self._first) == n and all(st != "ok" for _, st, _ in self._first) \
-                and len({m for _, _, m in self._first}) == 1:
+                and len({_NUMBER.sub("#", m) for _, _, m in self._first}) == 1:
             from ..errors import StudyFailed
             first = self._first[0][0]
             where = self.run_dir(first)
+            alike = "" if len({m for _, _, m in self._first}) == 1 else " (but for its numbers: the values of the points)"
             raise StudyFailed(
-                f"the first {n} runs all failed with the same message, so the study stopped (execution.fail_fast): "
+                f"the first {n} runs all failed with the same message{alike}, so the study stopped (execution.fail_fast): "
                 f"{rec.message}" + (f"; run {first}'s files are in {where}" if where.exists() else "")
                 + "; fix the cause and run again (a changed study in a new --output; a fixed solver or licence: "
                 "--resume --retry-failed)")
@@ -232,7 +260,10 @@ class Context:
         rec = Record(run_id, iteration, role, np.asarray(x, float), res.status, res.message)
         if not res.ok:
             return rec
-        scalars, histories, problem = extract_cases(self.study, res, self.study.inputs(self.space.as_dict(x)))
+        try:
+            scalars, histories, problem = extract_cases(self.study, res, self.study.inputs(self.space.as_dict(x)))
+        except ExpressionError as exc:                     # a dependent variable (the evaluator ran without it)
+            scalars, histories, problem = {}, {}, str(exc)
         if problem is None:
             try:
                 terms, obj, viol = self.composite.evaluate_run(scalars, histories)

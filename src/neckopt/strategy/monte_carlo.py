@@ -61,7 +61,37 @@ class MonteCarlo(SurfaceStrategy):
                     for n, p in spec.parameters.items() if p.distribution is None]
         if spec.strategy.mode == "metamodel":
             problems += super().check(spec)
-        return problems
+        return problems + cls._memory_check(spec)
+
+    @classmethod
+    def _memory_check(cls, spec) -> list:
+        """The samples are refused before they are drawn when they would not fit in memory: per
+        sample on the metamodel its coordinates (twice: drawn and as OpenTURNS returns them), the
+        surfaces' model row (a Kriging or RBF surface: one value per design point) and the
+        predictions, each 8 bytes, three times over for numpy's temporaries (measured: 380 bytes a
+        sample of 3 variables on quadratic surfaces); through the evaluator about 4 kB a run (its
+        records and store rows, measured)."""
+        from ..surrogate import SURFACES
+        from ..surrogate.polynomial import PolynomialSurface
+        from ..terms import n_terms
+        from .base import physical_memory
+        st, n = spec.strategy, len(spec.parameters)
+        direct = st.mode == "direct"
+        samples = max(st.samples or DEFAULT_SAMPLES[st.mode], st.importance_samples or 0)
+        if direct:
+            per = 4096
+        else:
+            row = n_terms(design_terms(st.surface), n)
+            if not issubclass(SURFACES.get(st.surface), PolynomialSurface):
+                row = max(row, cls.runs_per_iteration(spec))
+            per = 24 * (2 * n + row + len(spec.responses) + len(spec.composites))
+        need, have = samples * per, physical_memory()
+        if need <= have:
+            return []
+        key = "samples" if samples == (st.samples or 0) else "importance_samples"
+        return [(("strategy", key), f"{samples:,} samples {'through the evaluator' if direct else 'on the metamodel'} "
+                                    f"would take about {need / 1e9:.3g} GB ({per:,} bytes each), more than this "
+                                    f"machine's {have / 1e9:.3g} GB of memory; at most about {have // per:,} fit")]
 
     @classmethod
     def runs_per_iteration(cls, spec) -> int:

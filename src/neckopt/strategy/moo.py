@@ -15,6 +15,7 @@ import numpy as np
 from pydantic import Field
 
 from ..metrics.pareto import hypervolume, non_dominated, reference_point
+from ..objectives.composite import OPTIMIZER_SECONDS
 from .base import Outcome
 from .surface import IterationPlan, SurfaceOptions, SurfaceStrategy, fit_diagnostics, iteration_row
 
@@ -95,7 +96,8 @@ class MOO(SurfaceStrategy):
             proposed = np.zeros((0, space.n))
             if surfaces is not None and k < K:
                 model = ctx.composite.surrogate(*surfaces)
-                PX, PF = predicted_front(model, groups, space, st, ctx.rng(k, 1000))
+                with model.time_limit(OPTIMIZER_SECONDS, f"NSGA-II on the metamodels of iteration {k}"):
+                    PX, PF = predicted_front(model, groups, space, st, ctx.rng(k, 1000))
                 proposed = spread(PX, PF, F[front] if front.any() else np.zeros((0, len(groups))),
                                   np.array([r.x for r in records]), n_front, space)
                 note += f"; {len(proposed)} of {len(PX)} points of the predicted front proposed"

@@ -20,6 +20,7 @@ from pydantic import Field
 
 from ..doe import DESIGNS, DesignError, make_design
 from ..objectives import better, best_record
+from ..objectives.composite import OPTIMIZER_SECONDS
 from ..optimize import OPTIMIZERS, minimize
 from ..optimize.discrete import discrete_optimum
 from ..registry import NamesOf, Options
@@ -41,10 +42,14 @@ class DomainReduction(Options):
                                                                      "(shift) or cut at it (trim)")
 
 
+#: the most points one iteration's design may have
+MAX_POINTS = 100_000
+
+
 class SurfaceOptions(Options):
     """The ``strategy`` keys of the surface strategies."""
 
-    points: Literal["auto"] | Annotated[int, Field(ge=2, le=100_000)] = Field(
+    points: Literal["auto"] | Annotated[int, Field(ge=2, le=MAX_POINTS)] = Field(
         "auto", description="new points per iteration (auto: 1.5 × the surface's coefficients + 1)")
     design: Annotated[str, NamesOf(DESIGNS, "user")] = Field("d_optimal", description="how each iteration's points "
                                                                                       "are chosen")
@@ -141,6 +146,10 @@ class SurfaceStrategy(Strategy):
                                       f"{st.type!r} minimises one")]
         kind = "d_optimal" if st.design == "user" else st.design
         fixed = DESIGNS.get(kind).fixed_count(n, design_terms(st.surface), design_options(st, kind))
+        if fixed is not None and fixed > MAX_POINTS:
+            return [(("strategy", "design"), f"a {kind} design of {n} parameters makes {fixed:,} points, more than the "
+                                             f"{MAX_POINTS:,} a design may have; choose another design (or fewer "
+                                             "levels)")]
         if fixed is not None and st.points != "auto" and int(st.points) != fixed:
             return [(("strategy", "points"), f"a {kind} design of {n} parameters for a {st.surface} surface makes {fixed} "
                                   f"points; 'points: {st.points}' cannot be met (leave points out, or choose "
@@ -404,7 +413,7 @@ class SurfaceStrategy(Strategy):
         curves, scalars = surfaces
         fit_info = {name: fit_diagnostics(s) for name, s in {**scalars, **curves}.items()}
         model = self._last_model = ctx.composite.surrogate(curves, scalars)
-        with one_blas_thread():
+        with one_blas_thread(), model.time_limit(OPTIMIZER_SECONDS, f"the metamodel optimiser of iteration {k}"):
             if ctx.composite.needs_scatter:         # reliability-based or robust design: the noise stays put
                 from .rbdo import sora
                 x_opt, fun, message = sora(model, self.spec, space, x_prev, region, st.optimizer, ctx.rng(k, 1000),

@@ -58,12 +58,16 @@ class Study:
 
     def inputs(self, params: dict) -> dict:
         """What a run's expressions and evaluator see besides its responses: the constants, the
-        parameters and the dependent variables computed from them (in their order)."""
+        parameters and the dependent variables computed from them (in their order);
+        ``ExpressionError`` naming the dependent variable that cannot be computed."""
         values = {**self.spec.constants, **params}
         if self.spec.dependent:
             deps = {n: compiled(t) for n, t in self.spec.dependent.items()}
             for n in expression_order(deps):
-                values[n] = deps[n].evaluate(values)
+                try:
+                    values[n] = deps[n].evaluate(values)
+                except ExpressionError as exc:
+                    raise ExpressionError(f"dependent variable {n!r}: {exc}") from None
         return values
 
     def line_of(self, path: tuple) -> int | None:
@@ -424,14 +428,10 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
     def add(path, message):
         problems.append((fname, _line_of(lines, tuple(path)), dotted(path), message))
 
-    clash = set(s.parameters) & set(s.constants)
-    for name in sorted(clash):
-        add(("constants", name), f"{name!r} is both a parameter and a constant")
+    _names_unique(study, add)
 
     # dependent variables: expressions of parameters, constants and each other (no cycle)
     inputs = set(s.parameters) | set(s.constants) | set(s.dependent)
-    for name in sorted((set(s.dependent) & (set(s.parameters) | set(s.constants)))):
-        add(("dependent", name), f"{name!r} is both a dependent variable and a parameter or constant")
     deps = _expressions(s.dependent, inputs, ("dependent",), add)
     try:
         expression_order(deps)
@@ -471,8 +471,6 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
                 add(where(rname) + ("from",), f"'from' must name a history response; histories: {', '.join(hist) or 'none'}")
         kinds.update({case.qualify(n): k for n, k in local.items()})
     # composites: scalars of the responses (of any case), the inputs and each other
-    for name in sorted(set(s.composites) & (set(kinds) | inputs)):
-        add(("composites", name), f"{name!r} is both a composite and a response, parameter or constant")
     comps = _expressions(s.composites, set(kinds) | inputs | set(s.composites), ("composites",), add)
     try:
         for n in expression_order(comps):
@@ -553,6 +551,10 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
     strategy = STRATEGIES.get(s.strategy.type)
     for path, message in strategy.check(s):
         add(tuple(path), message)
+    _expressions_read_numbers(study, add)
+    _history_composites_on_metamodels(study, strategy, add)
+    _distributions_meet_bounds(study, add)
+    _units_can_be_drawn(study, add)
     probabilistic = [i for i, c in enumerate(s.constraints) if c.probability is not None]
     spread = [i for i, t in enumerate(s.terms) if getattr(t, "statistic", "value") == "std"]
     if spread and not strategy.reliability_based:
@@ -616,6 +618,150 @@ def _expressions(texts: dict, known: set, where: tuple, add, key=None) -> dict:
         except ExpressionError as exc:
             add(where + (name,) + ((key,) if key else ()), str(exc))
     return out
+
+
+#: the columns of runs.csv besides the study's own names
+RUN_COLUMNS = ("run", "iteration", "role", "round", "status", "objective", "violation", "wall_time", "attempts",
+               "message")
+
+
+def _names_unique(study, add):
+    """One name, one thing: parameters, constants, dependent variables, responses (a case's own
+    beside the base ones), composites and objective terms share the names of expressions and of
+    runs.csv's columns (a response named like a parameter took its column and its place in the
+    expressions)."""
+    s = study.spec
+    places = [(n, ("parameters", n), "parameter") for n in s.parameters]
+    places += [(n, ("constants", n), "constant") for n in s.constants]
+    places += [(n, ("dependent", n), "dependent variable") for n in s.dependent]
+    places += [(n, ("responses", n), "response") for n in s.responses]
+    places += [(n, ("cases", c, "responses", n), "response") for c, case in s.cases.items() for n in case.responses]
+    places += [(n, ("composites", n), "composite") for n in s.composites]
+    places += [(t.name, _term_path(s, i) + ("name",), "objective term") for i, t in enumerate(s.terms) if t.name]
+    first: dict = {}
+    for name, path, kind in places:
+        if name in RUN_COLUMNS and kind not in ("constant", "dependent variable"):
+            add(path, f"{name!r} is a column of runs.csv already ({', '.join(RUN_COLUMNS)}); give the {kind} "
+                      "another name")
+        if name not in first:
+            first[name] = (path, kind)
+            continue
+        path0, kind0 = first[name]
+        if kind == kind0 == "response":          # a case's response beside (or instead of) a base one
+            continue
+        line0 = _line_of(study.lines, path0)
+        add(path, f"{name!r} is both {_a(kind)} and {_a(kind0)} ({dotted(path0)}"
+                  + (f", line {line0}" if line0 is not None else "") + "): parameters, constants, dependent "
+                  "variables, responses, composites and objective terms share one set of names")
+
+
+def _a(noun: str) -> str:
+    return ("an " if noun[0] in "aeiou" else "a ") + noun
+
+
+def _expression_sites(study):
+    """``(key path, Expression)`` of every expression of the study that can be read (the others
+    are problems already)."""
+    s = study.spec
+    texts = [(("dependent", n), t) for n, t in s.dependent.items()]
+    texts += [(("responses", n, "expression"), r.expression) for n, r in s.responses.items() if r.expression]
+    texts += [(("cases", c, "responses", n, "expression"), r.expression) for c, case in s.cases.items()
+              for n, r in case.responses.items() if r.expression]
+    texts += [(("composites", n), t) for n, t in s.composites.items()]
+    for path, text in texts:
+        try:
+            yield path, compiled(text)
+        except ExpressionError:
+            continue
+
+
+def _expressions_read_numbers(study, add):
+    """An expression computes with numbers: one that reads a text constant or a categorical
+    parameter (whose values are names) would fail at every run."""
+    s = study.spec
+    text = {n: f"the constant {n!r} is text ({v!r})" for n, v in s.constants.items() if isinstance(v, str)}
+    text.update({n: f"{n!r} is a categorical parameter (its values are the names {p.choices})"
+                 for n, p in s.parameters.items() if p.type == "categorical"})
+    for path, expr in _expression_sites(study):
+        for name in sorted(expr.names & set(text)):
+            add(path, f"{expr.text!r} reads {name!r}, but {text[name]}: expressions compute with numbers")
+
+
+def _history_composites_on_metamodels(study, strategy, add):
+    """A composite is computed on the metamodels from the predicted scalar responses; no
+    history is predicted there (a history response has surfaces only through the objective's
+    curve terms), so a composite that reads one is refused for the strategies that fit
+    metamodels.  A scalar response by expression (``responses: NAME: {expression: ...}``) reads
+    histories in every run and gets its own surface."""
+    from ..strategy.surface import SurfaceStrategy
+    if not (isinstance(strategy, type) and issubclass(strategy, SurfaceStrategy)):
+        return
+    histories = {n for n, r in study.responses.items() if r.kind == "history"}
+    for n, text in study.spec.composites.items():
+        try:
+            read = sorted(compiled(text).names & histories)
+        except ExpressionError:
+            continue
+        if read:
+            add(("composites", n), f"{text!r} reads the histor{'ies' if len(read) > 1 else 'y'} {', '.join(read)}, "
+                f"which strategy {study.spec.strategy.type!r} cannot predict on its metamodels (composites are "
+                f"computed there from the predicted scalar responses); make {n!r} a response "
+                f"(responses: {n}: {{expression: {text!r}}}), which has a surface of its own")
+
+
+def _distributions_meet_bounds(study, add):
+    """A design variable's distribution exists wherever the variable may be (its mean anywhere
+    from lower to upper: a lognormal or Weibull of given mean and std needs means above its
+    location); a noise variable's bounds hold some of its probability."""
+    from ..probabilistic import marginal
+    for n, p in study.spec.parameters.items():
+        if p.distribution is None:
+            continue
+        d = p.distribution.model_dump(exclude_none=True)
+        path = ("parameters", n, "distribution")
+        if p.noise:
+            try:
+                m = marginal(d)
+            except Exception as exc:           # OpenTURNS refuses the parameters
+                add(path, f"a {d['type']} distribution with these parameters cannot be made: {_ot_message(exc)}")
+                continue
+            held = float(m.computeCDF(p.upper)) - float(m.computeCDF(p.lower))
+            if not held > 0:
+                rng = m.getRange()
+                add(path, f"the bounds {p.lower:g} to {p.upper:g} hold none of its probability (the {d['type']} "
+                          f"distribution lies from {rng.getLowerBound()[0]:g} to {rng.getUpperBound()[0]:g})")
+            continue
+        for where, value in (("lower", p.lower), ("start", p.start_value), ("upper", p.upper)):
+            try:
+                marginal(d, mean=value)
+            except Exception as exc:
+                add(path, f"a {d['type']} distribution cannot have its mean at the {where} value {value:g} "
+                          f"(a design variable's distribution is centred on its value, anywhere from {p.lower:g} to "
+                          f"{p.upper:g}): {_ot_message(exc)}")
+                break
+
+
+def _ot_message(exc) -> str:
+    """The gist of an OpenTURNS error (its text without the C++ class names)."""
+    text = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
+    return text.split(" : ", 1)[-1].strip()[:200]
+
+
+def _units_can_be_drawn(study, add):
+    """A unit with ``$...$`` is matplotlib mathtext: it parses (the report draws it), or the
+    study is refused here rather than the report failing after the runs."""
+    units = [(("parameters", n, "unit"), p.unit) for n, p in study.spec.parameters.items() if p.unit]
+    units += [(("responses", n, "unit"), r.unit) for n, r in study.spec.responses.items() if r.unit]
+    units += [(("cases", c, "responses", n, "unit"), r.unit) for c, case in study.spec.cases.items()
+              for n, r in case.responses.items() if r.unit]
+    for path, unit in units:
+        if "$" not in unit:
+            continue
+        from ..report.plots import mathtext_problem
+        problem = mathtext_problem(unit)
+        if problem:
+            add(path, f"the unit {unit!r} is not valid mathtext ({problem}); write it as plain text, or fix "
+                      r"the TeX between the $ signs (a literal $ is \$)")
 
 
 def _check_target(study, ref, path, add):

@@ -24,6 +24,7 @@ NAME = r"^[A-Za-z_][A-Za-z0-9_]*$"
 MAX_MAGNITUDE = 1e15            # |bound| of a parameter (beyond, float spacing eats the region)
 MIN_RANGE_FRACTION = 1e-6       # of upper - lower: the narrowest initial region
 MAX_SECONDS = 1e7               # a timeout (115 days)
+MAX_LEVELS = 1_000_000          # values of an integer parameter (each a float of every copy of its levels)
 
 
 class Distribution(_Strict):
@@ -136,6 +137,11 @@ class Parameter(_Strict):
                              "rescale the parameter or make it a constant")
         if self.type == "integer" and (self.lower != int(self.lower) or self.upper != int(self.upper)):
             raise ValueError(f"an integer parameter has integer bounds (got {self.lower:g}, {self.upper:g})")
+        if self.type == "integer" and self.upper - self.lower + 1 > MAX_LEVELS:
+            n = int(self.upper - self.lower) + 1
+            raise ValueError(f"an integer parameter from {self.lower:.0f} to {self.upper:.0f} takes {n:,} values, "
+                             f"and building them would take about {40 * n / 1e9:.3g} GB; at most {MAX_LEVELS:,} values: "
+                             "make it continuous (and round it in the evaluator) or rescale it")
         if (self.values is not None) != (self.type == "discrete") or (self.choices is not None) != (self.type == "categorical"):
             raise ValueError(f"a {self.type} parameter " + ("needs 'values'" if self.type == "discrete" else
                              "needs 'choices'" if self.type == "categorical" else "takes neither 'values' nor 'choices'"))

@@ -19,8 +19,26 @@ _YAML11_BOOL = re.compile(r"^(yes|Yes|YES|no|No|NO|on|On|ON|off|Off|OFF)$")
 _BOOL = re.compile(r"^(true|True|TRUE|false|False|FALSE)$")
 
 
+class _TooDeep(Exception):
+    def __init__(self, line):
+        super().__init__(line)
+        self.line = line
+
+
 class _StrictLoader(yaml.SafeLoader):
-    pass
+    """Composes at most :data:`MAX_DEPTH` levels: deeper, the line where it goes deeper (composing
+    recurses once per level, and 5000 levels ended in a RecursionError without a line)."""
+
+    _depth = 0
+
+    def compose_node(self, parent, index):
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise _TooDeep(self.peek_event().start_mark.line + 1)
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
 
 
 # Replace YAML 1.1's boolean resolver by YAML 1.2's (true/false only); a date is text.
@@ -61,8 +79,9 @@ def load_yaml(text: str, filename: str) -> tuple[object, dict[tuple, int]]:
     (``<<: *defaults``) are merged, the mapping's own keys first.
     """
     if len(text) > MAX_BYTES:
-        raise StudyError([(filename, None, "", f"the file is {len(text)} characters long; a study file is at most "
-                                               f"{MAX_BYTES}")])
+        line = text.count("\n", 0, MAX_BYTES) + 1
+        raise StudyError([(filename, line, "", f"the file is {len(text)} characters long and passes the limit in "
+                                               f"this line; a study file is at most {MAX_BYTES}")])
     bad = _CONTROL.search(text)
     if bad:
         line = text.count("\n", 0, bad.start()) + 1
@@ -76,6 +95,8 @@ def load_yaml(text: str, filename: str) -> tuple[object, dict[tuple, int]]:
         raise StudyError([(filename, line, "", f"YAML syntax error: {exc.problem}")]) from None
     except yaml.YAMLError as exc:
         raise StudyError([(filename, None, "", f"YAML error: {exc}")]) from None
+    except _TooDeep as exc:
+        raise StudyError([(filename, exc.line, "", f"the file nests deeper than {MAX_DEPTH} levels (here)")]) from None
     except RecursionError:
         raise StudyError([(filename, None, "", f"the file nests deeper than {MAX_DEPTH} levels")]) from None
     if root is None:

@@ -162,13 +162,15 @@ def fuzz(n: int) -> str:
 
 
 # ------------------------------------------------------------------ the edges of the language
-_TRAPS = ["sqrt(x1 - 2)", "exp(1000 * x1)", "1 / (x1 - x1)", "log(x1 - x1)", "(x1 - 1) ** 0.5", "f / (x1 - 0.5)",
-          " + ".join(["f"] * 600), "-" * 600 + "f", "-" * 5000 + "f", "f + (2 << 10000)", "10 ** 400", "f + 10 ** 400",
-          "f + label * 3", "f + 0 * (4000000 ** 100000 % 7)", "1e308 * (f + 10)", "f if x1 else 1", "x1.__class__",
-          "__import__('os')", "f[0]", "'text'", "max()", "at(f, 1)", "f ** f ** f ** f", "x1 + 1e400", "f % 0",
-          "x1 // (x1 - x1)", "(" * 300 + "f" + ")" * 300, "f + " + "9" * 5000, "f @ f", "not f", "f < x1 < 2",
+_TRAPS = ["sqrt(x1 - 2)", "exp(1000 * x1)", "1 / (x1 - x1)", "log(x1 - x1)", "(x1 - 1) ** 0.5",
+          "f / (x1 - 0.5)", " + ".join(["f"] * 600), "-" * 600 + "f", "-" * 5000 + "f", "f + (2 << 10000)",
+          "10 ** 400", "f + 10 ** 400", "f + label * 3", "f + 0 * (4000000 ** 100000 % 7)",
+          "1e308 * (f + 10)", "f if x1 else 1", "x1.__class__", "__import__('os')", "f[0]", "'text'", "max()",
+          "at(f, 1)", "f ** f ** f ** f", "x1 + 1e400", "f % 0", "x1 // (x1 - x1)",
+          "(" * 300 + "f" + ")" * 300, "f + " + "9" * 5000, "f @ f", "not f", "f < x1 < 2",
           "sqrt(f) + log(x1)", "f ** -2", "max(f, x1) / min(f, x1)"]
-_ATOMS = ["x1", "x2", "f", "d", "0", "1", "-1", "0.5", "1e308", "1e-308", "4000000", "100000", "2", "label", "c"]
+_ATOMS = ["x1", "x2", "f", "d", "0", "1", "-1", "0.5", "1e308", "1e-308", "4000000", "100000", "2", "label",
+          "c"]
 _OPS = ["+", "-", "*", "/", "**", "%", "//", "<<", "<", "and", "if"]
 _FUNCTIONS = ["sqrt", "exp", "log", "abs", "max", "min", "atan2", "integral", "at", "tan"]
 
@@ -188,12 +190,16 @@ def _random_expression(rng: random.Random, depth: int = 0) -> str:
     return f"{fn}({args})"
 
 
+def _box(**extra) -> dict:
+    """Parameters x1, x2, x3 on 0..1 with ``extra`` keys each."""
+    return {n: {"lower": 0.0, "upper": 1.0, **extra} for n in ("x1", "x2", "x3")}
+
+
 def _edge_study(folder: Path, k: int, **changes) -> Path:
-    data = {"name": f"edge{k}", "seed": 1,
-            "parameters": {n: {"lower": 0.0, "upper": 1.0} for n in ("x1", "x2", "x3")},
-            "constants": {"label": "abc"},
+    data = {"name": f"edge{k}", "seed": 1, "parameters": _box(), "constants": {"label": "abc"},
             "evaluator": {"type": "python", "function": "neckopt.examples.analytic:hartmann3"},
-            "responses": {"f": {"scalar": "f"}}, "objective": {"terms": [{"type": "response", "response": "f"}]},
+            "responses": {"f": {"scalar": "f"}},
+            "objective": {"terms": [{"type": "response", "response": "f"}]},
             "strategy": {"type": "doe", "design": "lhs", "points": 4}, "analysis": {"report": False}}
     for key, value in changes.items():
         if isinstance(value, dict) and isinstance(data.get(key), dict):
@@ -207,7 +213,9 @@ def _edge_study(folder: Path, k: int, **changes) -> Path:
 
 def _edge_cases(rng: random.Random, n_random: int) -> list:
     """``(what, changes, run it when check accepts it)``."""
-    metamodel = {"strategy": {"type": "srsm", "iterations": 2, "surface": "linear", "asa": {"limit_acceptances": 100}}}
+    srsm = {"strategy": {"type": "srsm", "iterations": 2, "surface": "linear",
+                         "asa": {"limit_acceptances": 100}}}
+    on_c = {"objective": {"terms": [{"type": "response", "response": "c"}]}}
     cases = []
     for text in _TRAPS + [_random_expression(rng) for _ in range(n_random)]:
         site = rng.randrange(4)
@@ -216,13 +224,13 @@ def _edge_cases(rng: random.Random, n_random: int) -> list:
         elif site == 1:
             cases.append(("composite", {"composites": {"c": text}}, True))
         elif site == 2:
-            cases.append(("objective on the metamodel", {"composites": {"c": text}, **metamodel,
-                          "objective": {"terms": [{"type": "response", "response": "c"}]}}, True))
+            cases.append(("objective on the metamodel", {"composites": {"c": text}, **srsm, **on_c}, True))
         else:
-            cases.append(("constraint on the metamodel", {"composites": {"c": text}, **metamodel,
-                          "constraints": [{"response": "c", "upper": 0.0}]}, True))
+            below = {"constraints": [{"response": "c", "upper": 0.0}]}
+            cases.append(("constraint on the metamodel", {"composites": {"c": text}, **srsm, **below}, True))
     places = {"parameter": lambda n: {"parameters": {n: {"lower": 0.0, "upper": 1.0}}},
-              "constant": lambda n: {"constants": {n: 1.0}}, "dependent": lambda n: {"dependent": {n: "2 * x1"}},
+              "constant": lambda n: {"constants": {n: 1.0}},
+              "dependent": lambda n: {"dependent": {n: "2 * x1"}},
               "response": lambda n: {"responses": {n: {"scalar": "f"}}},
               "composite": lambda n: {"composites": {n: "2 * f"}},
               "term": lambda n: {"objective": {"terms": [{"type": "response", "response": "f", "name": n}]}}}
@@ -233,23 +241,29 @@ def _edge_cases(rng: random.Random, n_random: int) -> list:
         cases.append((f"a {a} and a {b} of one name", changes, False))
     for column in ("status", "objective", "message"):
         cases.append((f"a response named {column}", {"responses": {column: {"scalar": "f"}}}, False))
-    scatter = {n: {"lower": 0.0, "upper": 1.0, "distribution": {"type": "normal", "std": 0.1}} for n in ("x1", "x2", "x3")}
+    scatter = _box(distribution={"type": "normal", "std": 0.1})
+    lognormal = {"lower": -1.0, "upper": 1.0, "distribution": {"type": "lognormal", "std": 0.1}}
+    wide = {"parameters": {f"p{i}": {"lower": 0.0, "upper": 1.0} for i in range(12)},
+            "strategy": {"type": "srsm", "design": "full_factorial", "full_factorial": {"levels": 11}}}
     cases += [
-        ("an integer parameter of 10⁹ levels", {"parameters": {"n": {"lower": 0, "upper": 10 ** 9, "type": "integer"}}}, False),
-        ("an integer parameter of 10⁶ levels", {"parameters": {"n": {"lower": 0, "upper": 10 ** 6 - 1, "type": "integer"}},
-                                                 "strategy": {"type": "doe", "design": "d_optimal", "points": 6}}, True),
-        ("10⁸ samples on the metamodel", {"parameters": scatter, "strategy": {"type": "monte_carlo", "samples": 10 ** 8}},
+        ("an integer parameter of 10⁹ levels",
+         {"parameters": {"n": {"lower": 0, "upper": 10 ** 9, "type": "integer"}}}, False),
+        ("an integer parameter of 10⁶ levels",
+         {"parameters": {"n": {"lower": 0, "upper": 10 ** 6 - 1, "type": "integer"}},
+          "strategy": {"type": "doe", "design": "d_optimal", "points": 6}}, True),
+        ("10⁸ samples on the metamodel",
+         {"parameters": scatter, "strategy": {"type": "monte_carlo", "samples": 10 ** 8}}, False),
+        ("10⁸ importance samples",
+         {"parameters": scatter, "strategy": {"type": "monte_carlo", "importance_samples": 10 ** 8}}, False),
+        ("10⁸ samples through the evaluator",
+         {"parameters": scatter, "strategy": {"type": "monte_carlo", "mode": "direct", "samples": 10 ** 8}},
          False),
-        ("10⁸ importance samples", {"parameters": scatter, "strategy": {"type": "monte_carlo",
-                                    "importance_samples": 10 ** 8}}, False),
-        ("10⁸ samples through the evaluator", {"parameters": scatter, "strategy": {"type": "monte_carlo",
-                                               "mode": "direct", "samples": 10 ** 8}}, False),
-        ("a full factorial of 11¹² points", {"parameters": {f"p{i}": {"lower": 0.0, "upper": 1.0} for i in range(12)},
-                                              "strategy": {"type": "srsm", "design": "full_factorial",
-                                                           "full_factorial": {"levels": 11}}}, False),
-        ("a lognormal on -1..1", {"parameters": {**scatter, "x1": {"lower": -1.0, "upper": 1.0, "distribution": {
-            "type": "lognormal", "std": 0.1}}}, "strategy": {"type": "monte_carlo", "samples": 100}}, True),
-        ("a unit of bad mathtext", {"parameters": {"x1": {"lower": 0.0, "upper": 1.0, "unit": "$\\frac{1}{$"}}}, True),
+        ("a full factorial of 11¹² points", wide, False),
+        ("a lognormal on -1..1",
+         {"parameters": {**scatter, "x1": lognormal}, "strategy": {"type": "monte_carlo", "samples": 100}},
+         True),
+        ("a unit of bad mathtext",
+         {"parameters": {"x1": {"lower": 0.0, "upper": 1.0, "unit": "$\\frac{1}{$"}}}, True),
     ]
     return cases
 
@@ -290,12 +304,13 @@ def edges(tmp: Path, n_random: int) -> str:
         for row in (_csv(out / "runs.csv") if (out / "runs.csv").exists() else []):
             if row["status"] == "ok" and any(v in ("nan", "inf", "-inf") for v in row.values()):
                 not_finite.append(f"run {row['run']} of {what}")
-    return (f"{len(cases)} edge cases ({len(_TRAPS)} known expression traps, {n_random} random expressions, name "
-            f"clashes, sizes): check exit statuses {dict(checked)} (slowest {slowest_check:.2f} s); "
-            f"{sum(ran.values())} run: exit statuses {dict(ran)}; {len(tracebacks)} tracebacks, {len(hangs)} hangs, "
-            f"{len(not_finite)} successful runs with a value that is not finite"
-            + "".join(f"\n  traceback: {t}" for t in tracebacks[:5]) + "".join(f"\n  hang: {h}" for h in hangs[:5])
-            + "".join(f"\n  not finite: {t}" for t in not_finite[:5]))
+    listed = "".join(f"\n  traceback: {t}" for t in tracebacks[:5])
+    listed += "".join(f"\n  hang: {h}" for h in hangs[:5])
+    listed += "".join(f"\n  not finite: {t}" for t in not_finite[:5])
+    return (f"{len(cases)} edge cases ({len(_TRAPS)} known expression traps, {n_random} random expressions, "
+            f"name clashes, sizes): check exit statuses {dict(checked)} (slowest {slowest_check:.2f} s); "
+            f"{sum(ran.values())} run: exit statuses {dict(ran)}; {len(tracebacks)} tracebacks, "
+            f"{len(hangs)} hangs, {len(not_finite)} successful runs with a value that is not finite" + listed)
 
 
 def main():

@@ -187,7 +187,8 @@ def test_a_dtw_term_on_a_crossplot_loop_identifies_the_stiffness(tmp_path):
     ("sqrt(x - 2)", "sqrt(-1.5): math domain error"), ("exp(2000 * x)", "exp(1000): OverflowError"),
     ("log(x - x)", "log(0): math domain error"), ("1 / (x - x)", "1 / 0: ZeroDivisionError"),
     ("(x - 1) ** 0.5", "(-0.5) ** 0.5 is not a real number"), ("1e308 * (x + 10)", "is not finite (inf)"),
-    ("h / (x - 0.5)", "gives non-finite values at 1001 of 1001 samples"), ("s * 3 + x", "s is text ('abc'), not a number"),
+    ("h / (x - 0.5)", "gives non-finite values at 1001 of 1001 samples"),
+    ("s * 3 + x", "s is text ('abc'), not a number"),
     ("1 if h else x", "a history is neither true nor false"), ("h > x", "a history cannot be compared"),
 ])
 def test_an_expression_that_cannot_be_computed_says_so_with_its_values(text, fragment):
@@ -201,11 +202,13 @@ def test_an_expression_that_cannot_be_computed_says_so_with_its_values(text, fra
 
 
 @pytest.mark.parametrize("text,fragment", [
-    (" + ".join(["x"] * 600), "nests deeper than 100 levels"), ("-" * 600 + "x", "nests deeper than 100 levels"),
+    (" + ".join(["x"] * 600), "nests deeper than 100 levels"),
+    ("-" * 600 + "x", "nests deeper than 100 levels"),
     ("-" * 5000 + "x", "nests too deep"), ("x + " * 3000 + "x", "characters; an expression is at most 10000"),
     ("2 << 10000", "the operator << is not allowed"), ("x & 1", "the operator & is not allowed"),
     ("x + 10 ** 400", "10 ** 400: OverflowError"), ("x + 1e400", "is not a finite float"),
-    ("x + 0 * (4000000 ** 100000 % 7)", "4e+06 ** 100000: OverflowError"), ("x * sqrt(-1)", "sqrt(-1): math domain"),
+    ("x + 0 * (4000000 ** 100000 % 7)", "4e+06 ** 100000: OverflowError"),
+    ("x * sqrt(-1)", "sqrt(-1): math domain"),
     ("x + " + "9" * 5000, "cannot read"),
 ])
 def test_an_expression_too_big_or_wrong_everywhere_is_refused_when_read(text, fragment):
@@ -235,7 +238,8 @@ def _hartmann(tmp_path, **changes):
 
 @pytest.mark.parametrize("dependent,fragment", [("sqrt(x1 - 2)", "math domain error"),
                                                 ("1 / (x1 - x1)", "ZeroDivisionError")])
-def test_a_dependent_variable_that_cannot_be_computed_fails_the_run_before_the_evaluator(tmp_path, dependent, fragment):
+def test_a_dependent_variable_that_cannot_be_computed_fails_the_run_before_the_evaluator(tmp_path, dependent,
+                                                                                        fragment):
     """The evaluator never sees NaN (sqrt(x - 2) on 0..1) and the driver does not crash (1/0): each
     run fails with the expression and the point's values, and the first runs failing alike stop
     the study (their messages differ only in their numbers)."""
@@ -247,7 +251,8 @@ def test_a_dependent_variable_that_cannot_be_computed_fails_the_run_before_the_e
     runs = neckopt.open_results(tmp_path / "out").runs
     assert len(runs) == 4 and (runs["status"] == "failed").all()
     for _, row in runs.iterrows():
-        assert row["message"].startswith(f"dependent variable 'd': {dependent!r}") and fragment in row["message"]
+        assert row["message"].startswith(f"dependent variable 'd': {dependent!r}")
+        assert fragment in row["message"]
         assert f"x1 = {row['x1']:.6g}" in row["message"]
     assert not log.exists()                      # no run reached the evaluator
 
@@ -259,8 +264,8 @@ def test_a_composite_undefined_on_the_metamodel_stops_the_study_with_a_message(t
     from neckopt.errors import StudyFailed
     study = _hartmann(tmp_path, composites={"c": "f / (x1 - 0.5)"}, objective={"terms": [{"type": "response",
                       "response": "c"}]}, strategy={"type": "srsm", "iterations": 2, "surface": "linear"})
-    with pytest.raises(StudyFailed, match=r"composite 'c': 'f / \(x1 - 0.5\)': .* / 0: ZeroDivisionError.* on the "
-                                          r"metamodel at x1 = 0.5, x2 = 0.5, x3 = 0.5"):
+    with pytest.raises(StudyFailed, match=r"composite 'c': 'f / \(x1 - 0.5\)': .* / 0: ZeroDivisionError.* "
+                                          r"on the metamodel at x1 = 0.5, x2 = 0.5, x3 = 0.5"):
         neckopt.run_study(study, output=tmp_path / "out")
     res = neckopt.open_results(tmp_path / "out")
     assert res.summary["state"] == "failed"
@@ -274,7 +279,8 @@ def test_the_metamodel_optimiser_past_its_time_limit_stops_the_study(tmp_path, m
     from neckopt.errors import StudyFailed
     monkeypatch.setattr("neckopt.strategy.surface.OPTIMIZER_SECONDS", 0.0)
     study = _hartmann(tmp_path, strategy={"type": "srsm", "iterations": 2, "surface": "linear"})
-    with pytest.raises(StudyFailed, match=r"the metamodel optimiser of iteration 1 ran past its time limit \(0 s\)"):
+    with pytest.raises(StudyFailed, match=r"the metamodel optimiser of iteration 1 ran past its time limit "
+                                          r"\(0 s\)"):
         neckopt.run_study(study, output=tmp_path / "out")
     assert neckopt.open_results(tmp_path / "out").summary["state"] == "failed"
 
@@ -287,11 +293,13 @@ def test_the_metamodel_optimiser_past_its_time_limit_stops_the_study(tmp_path, m
      "'x3' is a categorical parameter"),
     ({"evaluator__function": "neckopt.examples.analytic:rosenbrock_residuals",
       "parameters": {"x1": {"lower": -1.0, "upper": 1.0}, "x2": {"lower": -1.0, "upper": 1.0}},
-      "responses": {"residual": {"history": "residual"}}, "composites": {"c": "max(residual) + 0.1 * integral(residual)"},
+      "responses": {"residual": {"history": "residual"}},
+      "composites": {"c": "max(residual) + 0.1 * integral(residual)"},
       "objective": {"terms": [{"type": "response", "response": "c"}]}, "strategy": {"type": "srsm"}},
      "composites.c", "reads the history residual, which strategy 'srsm' cannot predict on its metamodels"),
 ])
-def test_expressions_that_would_fail_at_every_run_are_refused_by_check(tmp_path, capsys, change, where, fragment):
+def test_expressions_that_would_fail_at_every_run_are_refused_by_check(tmp_path, capsys, change, where,
+                                                                        fragment):
     """Text times 3 is text, a categorical parameter's value is a name, and the metamodel has no
     history to give a composite ("no value for residual" there): each passed check before."""
     from neckopt.cli import main
@@ -302,14 +310,15 @@ def test_expressions_that_would_fail_at_every_run_are_refused_by_check(tmp_path,
 
 
 def test_a_composite_reading_a_history_is_computed_run_by_run_without_metamodels(tmp_path):
-    """The same composite is fine where no metamodel predicts it (strategy doe computes it from
-    each run): max + 0.1·integral of Rosenbrock's residual history (10 (x2 − x1²), 1 − x1 at t = 0, 1)."""
+    """The same composite is fine where no metamodel predicts it (strategy direct computes it
+    from each run): max + 0.1·integral of Rosenbrock's residual history (10 (x2 − x1²), 1 − x1 at
+    t = 0, 1)."""
     study = _hartmann(tmp_path, evaluator__function="neckopt.examples.analytic:rosenbrock_residuals",
                       parameters={"x1": {"lower": -1.0, "upper": 1.0}, "x2": {"lower": -1.0, "upper": 1.0}},
                       responses={"residual": {"history": "residual"}},
                       composites={"c": "max(residual) + 0.1 * integral(residual)"},
-                      objective={"terms": [{"type": "response", "response": "c"}]}, strategy={"type": "direct",
-                      "sampler": "random", "budget": 3, "batch": 3})
+                      objective={"terms": [{"type": "response", "response": "c"}]},
+                      strategy={"type": "direct", "sampler": "random", "budget": 3, "batch": 3})
     res = neckopt.run_study(study, output=tmp_path / "out")
     for _, row in res.runs.iterrows():
         r = np.array([10 * (row["x2"] - row["x1"] ** 2), 1 - row["x1"]])

@@ -101,14 +101,17 @@ CASES = [
     ("NUL character", "seed: 3", "seed: 3\x00", "", 2, "control character '\\x00'"),
     ("bad cora option", "target: truth.disp}", "target: truth.disp, options: {k_z: 2}}".replace("k_z", "kz"), "objective.terms[0]", 19, ""),
     # one name, one thing: each of these passed check and corrupted runs.csv or the expressions
-    ("a response named like a parameter", "disp_max: {scalar: disp_max}", "disp_max: {scalar: disp_max}\n  k: {scalar: x}",
-     "responses.k", 15, "'k' is both a response and a parameter (parameters.k, line 4)"),
-    ("a response named like a constant", "disp_max: {scalar: disp_max}", "disp_max: {scalar: disp_max}\n  gain: {scalar: x}",
-     "responses.gain", 15, "'gain' is both a response and a constant (constants.gain, line 7)"),
-    ("a composite named like a parameter", "constraints:", "composites: {c: 2 * disp_max}\nconstraints:", "composites.c", 20,
-     "'c' is both a composite and a parameter (parameters.c, line 5)"),
-    ("a term named like a response", "target: truth.disp}", "target: truth.disp, name: disp_max}", "objective.terms[0].name",
-     19, "'disp_max' is both an objective term and a response (responses.disp_max, line 14)"),
+    ("a response named like a parameter", "disp_max: {scalar: disp_max}",
+     "disp_max: {scalar: disp_max}\n  k: {scalar: x}", "responses.k", 15,
+     "'k' is both a response and a parameter (parameters.k, line 4)"),
+    ("a response named like a constant", "disp_max: {scalar: disp_max}",
+     "disp_max: {scalar: disp_max}\n  gain: {scalar: x}", "responses.gain", 15,
+     "'gain' is both a response and a constant (constants.gain, line 7)"),
+    ("a composite named like a parameter", "constraints:", "composites: {c: 2 * disp_max}\nconstraints:",
+     "composites.c", 20, "'c' is both a composite and a parameter (parameters.c, line 5)"),
+    ("a term named like a response", "target: truth.disp}", "target: truth.disp, name: disp_max}",
+     "objective.terms[0].name", 19,
+     "'disp_max' is both an objective term and a response (responses.disp_max, line 14)"),
     ("a parameter named like a column of runs.csv", "  k3: {", "  status: {", "parameters.status", 6,
      "'status' is a column of runs.csv already"),
     # sizes checked before they are allocated
@@ -116,8 +119,8 @@ CASES = [
      "k3: {lower: 0, upper: 1000000000, type: integer}", "parameters.k3", 6,
      "takes 1,000,000,001 values, and building them would take about 40 GB"),
     # units the report draws
-    ("a unit that is not mathtext", "start: 20.0}", "start: 20.0, unit: '$\\frac{1}{$'}", "parameters.c.unit", 5,
-     "the unit '$\\\\frac{1}{$' is not valid mathtext"),
+    ("a unit that is not mathtext", "start: 20.0}", "start: 20.0, unit: '$\\frac{1}{$'}",
+     "parameters.c.unit", 5, "the unit '$\\\\frac{1}{$' is not valid mathtext"),
 ]
 
 
@@ -212,7 +215,8 @@ def test_alias_bombs_deep_nesting_and_non_utf8_files_are_located_errors(tmp_path
     laughs = "a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
         f"{b}: &{b} [{', '.join(['*' + a] * 9)}]\n" for a, b in zip("abcdefgh", "bcdefghi"))
     for text, where, fragment in ((laughs.encode(), ":", "expands to more than 100000 values"),
-                                  (("a: " + "[" * 5000 + "]" * 5000 + "\n").encode(), ":1:", "nests deeper than 64"),
+                                  (("a: " + "[" * 5000 + "]" * 5000 + "\n").encode(), ":1:",
+                                   "nests deeper than 64"),
                                   (b"name: caf\xe9\nseed: 1\n", ":1:", "not UTF-8 text: byte 0xe9")):
         p = tmp_path / "bomb.yaml"
         p.write_bytes(text)
@@ -275,7 +279,8 @@ def test_a_file_beyond_the_size_limit_is_refused_at_the_line_that_passes_it(tmp_
 def _probabilistic(tmp_path, k3, strategy="    type: srsm\n    iterations: 3\n"):
     """BASE with k3 scattering (``k3``: its parameter line) and the constraint probabilistic."""
     text = (BASE.replace("k3: {lower: 0.0, upper: 2.0e6}", k3)
-            .replace("{response: disp_max, upper: 1.0}", "{response: disp_max, upper: 1.0, probability: 0.01}")
+            .replace("{response: disp_max, upper: 1.0}",
+                     "{response: disp_max, upper: 1.0, probability: 0.01}")
             .replace("  type: srsm\n  iterations: 3\n", strategy))
     return _write(tmp_path, text)
 
@@ -285,7 +290,8 @@ def _probabilistic(tmp_path, k3, strategy="    type: srsm\n    iterations: 3\n")
      "a lognormal distribution cannot have its mean at the lower value -1"),
     ("k3: {lower: 0.0, upper: 2.0e6, distribution: {type: weibull, std: 100.0}}",
      "a weibull distribution cannot have its mean at the lower value 0"),
-    ("k3: {lower: -3.0, upper: -1.0, start: -2.0, noise: true, distribution: {type: lognormal, mu_log: 0.0, sigma_log: 0.1}}",
+    ("k3: {lower: -3.0, upper: -1.0, start: -2.0, noise: true, "
+     "distribution: {type: lognormal, mu_log: 0.0, sigma_log: 0.1}}",
      "the bounds -3 to -1 hold none of its probability (the lognormal distribution lies from 0 to"),
 ])
 def test_a_distribution_that_does_not_meet_its_bounds_is_an_error_of_its_line(tmp_path, capsys, k3, fragment):
@@ -308,15 +314,17 @@ def test_monte_carlo_samples_beyond_memory_are_refused_with_the_estimate(tmp_pat
     refused with the estimate, and 10⁶ pass."""
     monkeypatch.setattr("neckopt.strategy.base.physical_memory", lambda: 8 * 10 ** 9)
     scatter = "distribution: {type: normal, std: 1.0}"
-    text = (BASE.replace("k:  {lower: 500.0, upper: 3000.0}", f"k:  {{lower: 500.0, upper: 3000.0, {scatter}}}")
+    text = (BASE.replace("k:  {lower: 500.0, upper: 3000.0}",
+                         f"k:  {{lower: 500.0, upper: 3000.0, {scatter}}}")
             .replace("start: 20.0}", f"start: 20.0, {scatter}}}")
             .replace("k3: {lower: 0.0, upper: 2.0e6}", f"k3: {{lower: 0.0, upper: 2.0e6, {scatter}}}")
             .replace("  type: srsm\n  iterations: 3\n", "  type: monte_carlo\n  samples: 100000000\n"))
     p = _write(tmp_path, text)
     assert main(["check", str(p)]) == 2
     err = capsys.readouterr().err
-    assert re.search(r":24: strategy.samples: 100,000,000 samples on the metamodel would take about [\d.]+ GB "
-                     r"\(\d+ bytes each\), more than this machine's 8 GB of memory; at most about [\d,]+ fit", err), err
+    assert re.search(r":24: strategy.samples: 100,000,000 samples on the metamodel would take about "
+                     r"[\d.]+ GB \(\d+ bytes each\), more than this machine's 8 GB of memory; at most about "
+                     r"[\d,]+ fit", err), err
     assert main(["check", str(_write(tmp_path, text.replace("100000000", "1000000")))]) == 0
 
 
@@ -324,11 +332,12 @@ def test_a_full_factorial_design_beyond_any_memory_is_refused(tmp_path, capsys):
     """11 levels of 12 parameters make 3·10¹² points (pyDOE3 would try to build them)."""
     params = "".join(f"  p{i}: {{lower: 0.0, upper: 1.0}}\n" for i in range(12))
     text = BASE.replace("  k3: {lower: 0.0, upper: 2.0e6}\n", "  k3: {lower: 0.0, upper: 2.0e6}\n" + params)
-    text = text.replace("iterations: 3", "iterations: 3\n  design: full_factorial\n  full_factorial: {levels: 11}")
+    text = text.replace("iterations: 3",
+                        "iterations: 3\n  design: full_factorial\n  full_factorial: {levels: 11}")
     p = _write(tmp_path, text)
     assert main(["check", str(p)]) == 2
-    assert "strategy.design: a full_factorial design of 15 parameters makes 4,177,248,169,415,651 points, more than " \
-           "the 100,000 a design may have" in capsys.readouterr().err
+    assert "strategy.design: a full_factorial design of 15 parameters makes 4,177,248,169,415,651 points, " \
+           "more than the 100,000 a design may have" in capsys.readouterr().err
 
 
 def test_a_unit_matplotlib_cannot_parse_is_drawn_as_plain_text(tmp_path):

@@ -38,7 +38,8 @@ SCALAR_FUNCTIONS = ("abs", "sqrt", "exp", "log", "log10", "sin", "cos", "tan", "
 HISTORY_FUNCTIONS = ("integral", "derivative", "at", "initial", "final", "mean", "crossplot", "cfc")
 _ALLOWED = (ast.Expression, ast.BinOp, ast.UnaryOp, ast.BoolOp, ast.Compare, ast.IfExp, ast.Call, ast.Name,
             ast.Constant, ast.Load, ast.boolop, ast.Attribute)
-_BINARY = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/", ast.FloorDiv: "//", ast.Mod: "%", ast.Pow: "**"}
+_BINARY = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/", ast.FloorDiv: "//", ast.Mod: "%",
+           ast.Pow: "**"}
 _UNARY = {ast.USub: "-", ast.UAdd: "+", ast.Not: "not"}
 _COMPARE = {ast.Eq: "==", ast.NotEq: "!=", ast.Lt: "<", ast.LtE: "<=", ast.Gt: ">", ast.GtE: ">="}
 MAX_LENGTH = 10_000     # characters of one expression
@@ -82,7 +83,8 @@ class History:
     def __abs__(self): return self._new(np.abs(self.y))
 
     def __bool__(self):
-        raise ExpressionError("a history is neither true nor false; test a number taken from it, e.g. max(h) > 1")
+        raise ExpressionError("a history is neither true nor false; test a number taken from it, "
+                              "e.g. max(h) > 1")
 
 
 def _elementwise(fn, scalar):
@@ -165,17 +167,20 @@ class Expression:
 
     def __init__(self, text: str, known=None):
         self.text = str(text)
-        self._quoted = _short(self.text, 200)
+        self._quoted = q = _short(self.text, 200)
+
+        def refused(message):
+            return ExpressionError(f"{q}: {message}")
         if len(self.text) > MAX_LENGTH:
-            raise ExpressionError(f"{_short(self.text)}: {len(self.text)} characters; an expression is at most "
-                                  f"{MAX_LENGTH} (split it into composites or dependent variables)")
+            raise ExpressionError(f"{_short(self.text)}: {len(self.text)} characters; an expression is at "
+                                  f"most {MAX_LENGTH} (split it into composites or dependent variables)")
         try:
             tree = ast.parse(self.text.strip(), mode="eval")
         except SyntaxError as exc:
             raise ExpressionError(f"cannot read {_short(self.text)}: {exc.msg}") from None
         except (RecursionError, MemoryError):
-            raise ExpressionError(f"cannot read {_short(self.text)}: it nests too deep (at most {MAX_DEPTH} levels)") \
-                from None
+            raise ExpressionError(f"cannot read {_short(self.text)}: it nests too deep (at most {MAX_DEPTH} "
+                                  "levels)") from None
         except ValueError as exc:          # a NUL character
             raise ExpressionError(f"cannot read {_short(self.text)}: {exc}") from None
         _check_depth(tree, self.text)
@@ -183,41 +188,39 @@ class Expression:
         for node in ast.walk(tree):
             if isinstance(node, (ast.operator, ast.unaryop, ast.cmpop)):
                 if type(node) not in {**_BINARY, **_UNARY, **_COMPARE}:
-                    raise ExpressionError(f"{self._quoted}: the operator {_symbol(node)} is not allowed (arithmetic "
-                                          "+ - * / // % **, comparisons, and, or, not)")
+                    raise refused(f"the operator {_symbol(node)} is not allowed (arithmetic + - * / // % **, "
+                                  "comparisons, and, or, not)")
                 continue
             if not isinstance(node, _ALLOWED):
-                raise ExpressionError(f"{self._quoted}: {type(node).__name__} is not allowed in an expression "
-                                      "(numbers, names, arithmetic, comparisons, 'a if c else b' and functions)")
-            if isinstance(node, ast.Attribute):
-                if not isinstance(node.value, ast.Name):
-                    raise ExpressionError(f"{self._quoted}: attribute access is not allowed (a dotted name is "
-                                          "'case.response')")
+                raise refused(f"{type(node).__name__} is not allowed in an expression (numbers, names, "
+                              "arithmetic, comparisons, 'a if c else b' and functions)")
+            if isinstance(node, ast.Attribute) and not isinstance(node.value, ast.Name):
+                raise refused("attribute access is not allowed (a dotted name is 'case.response')")
             if isinstance(node, ast.Constant) and not isinstance(node.value, (int, float)) or \
                     isinstance(node, ast.Constant) and isinstance(node.value, bool):
-                raise ExpressionError(f"{self._quoted}: only numbers are constants here, not {node.value!r}")
+                raise refused(f"only numbers are constants here, not {node.value!r}")
             if isinstance(node, ast.Constant) and not _finite_number(node.value):
-                raise ExpressionError(f"{self._quoted}: the number {_short(str(node.value), 40)} is not a finite "
-                                      "float (at most about 1.8e308)")
+                raise refused(f"the number {_short(str(node.value), 40)} is not a finite float (at most "
+                              "about 1.8e308)")
             if isinstance(node, ast.Call):
                 if not isinstance(node.func, ast.Name) or node.func.id not in FUNCTIONS or node.keywords:
                     what = node.func.id if isinstance(node.func, ast.Name) else ast.unparse(node.func)
-                    raise ExpressionError(f"{self._quoted}: unknown function {what!r}; functions: "
-                                          f"{', '.join(SCALAR_FUNCTIONS + HISTORY_FUNCTIONS)}")
-            elif isinstance(node, ast.Name) and id(node) not in called:
-                if "__" in node.id:
-                    raise ExpressionError(f"{self._quoted}: the name {node.id!r} is not allowed")
+                    raise refused(f"unknown function {what!r}; functions: "
+                                  f"{', '.join(SCALAR_FUNCTIONS + HISTORY_FUNCTIONS)}")
+            elif isinstance(node, ast.Name) and id(node) not in called and "__" in node.id:
+                raise refused(f"the name {node.id!r} is not allowed")
         self.tree = _Prepared().visit(tree).body          # dotted names joined, integers made floats
         called = {id(n.func) for n in ast.walk(self.tree) if isinstance(n, ast.Call)}
-        self.names: set[str] = {n.id for n in ast.walk(self.tree) if isinstance(n, ast.Name) and id(n) not in called}
+        self.names: set[str] = {n.id for n in ast.walk(self.tree)
+                                if isinstance(n, ast.Name) and id(n) not in called}
         if any("__" in n for n in self.names):
-            raise ExpressionError(f"{self._quoted}: the name {min(n for n in self.names if '__' in n)!r} is not allowed")
-        _check_constant_parts(self.tree, self._quoted)
+            raise refused(f"the name {min(n for n in self.names if '__' in n)!r} is not allowed")
+        _check_constant_parts(self.tree, q)
         if known is not None:
             unknown = sorted(self.names - set(known))
             if unknown:
-                raise ExpressionError(f"{self._quoted}: unknown name{'s' * (len(unknown) > 1)} {', '.join(unknown)}; "
-                                      f"known: {', '.join(sorted(known)) or 'none'}")
+                raise refused(f"unknown name{'s' * (len(unknown) > 1)} {', '.join(unknown)}; "
+                              f"known: {', '.join(sorted(known)) or 'none'}")
 
     def kind(self, kinds: dict) -> str:
         """``"history"`` or ``"scalar"``: what the expression gives, from the kinds of its names."""
@@ -264,8 +267,9 @@ def _check_depth(tree, text):
         node, depth = stack.pop()
         depth += isinstance(node, ast.expr)
         if depth > MAX_DEPTH:
-            raise ExpressionError(f"{_short(text)}: nests deeper than {MAX_DEPTH} levels (a chain of more than "
-                                  f"{MAX_DEPTH} terms or signs); split it into composites or dependent variables")
+            raise ExpressionError(f"{_short(text)}: nests deeper than {MAX_DEPTH} levels (a chain of more "
+                                  f"than {MAX_DEPTH} terms or signs); split it into composites or dependent "
+                                  "variables")
         stack.extend((child, depth) for child in ast.iter_child_nodes(node))
 
 
@@ -318,11 +322,13 @@ def _operand(v, name=None):
         except OverflowError:
             out = math.inf
         if not math.isfinite(out):
-            raise ExpressionError(f"{name + ' = ' if name else ''}{_short(str(v), 40)} is not a finite number")
+            shown = f"{name} = " if name else ""
+            raise ExpressionError(f"{shown}{_short(str(v), 40)} is not a finite number")
         return out
     what = f"{name} is " if name else ""
     kind = "text" if isinstance(v, str) else type(v).__name__
-    raise ExpressionError(f"{what}{kind} ({_short(str(v), 40)}), not a number: expressions compute with numbers")
+    raise ExpressionError(f"{what}{kind} ({_short(str(v), 40)}), not a number: expressions compute with "
+                          "numbers")
 
 
 def _show(v) -> str:
@@ -345,8 +351,8 @@ def _checked(out, what):
     if isinstance(out, History):
         bad = ~np.isfinite(out.y)
         if bad.any():
-            raise ExpressionError(f"{what()} gives non-finite values at {int(bad.sum())} of {len(bad)} samples "
-                                  f"(the first at t = {out.t[np.argmax(bad)]:g})")
+            raise ExpressionError(f"{what()} gives non-finite values at {int(bad.sum())} of {len(bad)} "
+                                  f"samples (the first at t = {out.t[np.argmax(bad)]:g})")
         return out
     if isinstance(out, (bool, np.bool_)):
         return float(out)
@@ -386,7 +392,8 @@ def _compare(fn):
     def apply(a, b):
         a, b = _operand(a), _operand(b)
         if isinstance(a, History) or isinstance(b, History):
-            raise ExpressionError("a history cannot be compared; compare a number taken from it, e.g. max(h) > 1")
+            raise ExpressionError("a history cannot be compared; compare a number taken from it, "
+                                  "e.g. max(h) > 1")
         return fn(a, b)
     return apply
 
@@ -505,7 +512,8 @@ def expression_order(exprs: dict) -> list:
                 done.add(name)
                 order.append(name)
             elif m in on_chain:
-                raise ValueError(f"{' -> '.join([n for n, _ in chain] + [m])}: expressions that read each other")
+                cycle = " -> ".join([n for n, _ in chain] + [m])
+                raise ValueError(f"{cycle}: expressions that read each other")
             elif m not in done:
                 chain.append((m, iter(sorted(exprs[m].names & set(exprs)))))
                 on_chain.add(m)

@@ -246,8 +246,9 @@ class SurrogateObjective:
         if self._deadline is not None and time.monotonic() > self._deadline:
             what, seconds = self._limited
             self._deadline = None
-            raise StudyFailed(f"{what} ran past its time limit ({seconds:g} s) and the study stopped; a composite "
-                              "that is slow to compute, or optimiser limits too large (strategy.asa.limit_generated)?")
+            raise StudyFailed(f"{what} ran past its time limit ({seconds:g} s) and the study stopped; a "
+                              "composite that is slow to compute, or optimiser limits too large "
+                              "(strategy.asa.limit_generated)?")
 
     def predict(self, x) -> dict:
         self._tick()

@@ -249,9 +249,11 @@ class Context:
             from ..errors import StudyFailed
             first = self._first[0][0]
             where = self.run_dir(first)
-            alike = "" if len({m for _, _, m in self._first}) == 1 else " (but for its numbers: the values of the points)"
+            alike = "" if len({m for _, _, m in self._first}) == 1 else \
+                " (but for its numbers: the values of the points)"
             raise StudyFailed(
-                f"the first {n} runs all failed with the same message{alike}, so the study stopped (execution.fail_fast): "
+                f"the first {n} runs all failed with the same message{alike}, so the study stopped "
+                "(execution.fail_fast): "
                 f"{rec.message}" + (f"; run {first}'s files are in {where}" if where.exists() else "")
                 + "; fix the cause and run again (a changed study in a new --output; a fixed solver or licence: "
                 "--resume --retry-failed)")
@@ -261,9 +263,11 @@ class Context:
         if not res.ok:
             return rec
         try:
-            scalars, histories, problem = extract_cases(self.study, res, self.study.inputs(self.space.as_dict(x)))
-        except ExpressionError as exc:                     # a dependent variable (the evaluator ran without it)
+            inputs = self.study.inputs(self.space.as_dict(x))
+        except ExpressionError as exc:               # a dependent variable (the evaluator ran without it)
             scalars, histories, problem = {}, {}, str(exc)
+        else:
+            scalars, histories, problem = extract_cases(self.study, res, inputs)
         if problem is None:
             try:
                 terms, obj, viol = self.composite.evaluate_run(scalars, histories)

@@ -89,9 +89,10 @@ class MonteCarlo(SurfaceStrategy):
         if need <= have:
             return []
         key = "samples" if samples == (st.samples or 0) else "importance_samples"
-        return [(("strategy", key), f"{samples:,} samples {'through the evaluator' if direct else 'on the metamodel'} "
-                                    f"would take about {need / 1e9:.3g} GB ({per:,} bytes each), more than this "
-                                    f"machine's {have / 1e9:.3g} GB of memory; at most about {have // per:,} fit")]
+        how = "through the evaluator" if direct else "on the metamodel"
+        return [(("strategy", key), f"{samples:,} samples {how} would take about {need / 1e9:.3g} GB "
+                                    f"({per:,} bytes each), more than this machine's {have / 1e9:.3g} GB of "
+                                    f"memory; at most about {have // per:,} fit")]
 
     @classmethod
     def runs_per_iteration(cls, spec) -> int:

@@ -147,9 +147,9 @@ class SurfaceStrategy(Strategy):
         kind = "d_optimal" if st.design == "user" else st.design
         fixed = DESIGNS.get(kind).fixed_count(n, design_terms(st.surface), design_options(st, kind))
         if fixed is not None and fixed > MAX_POINTS:
-            return [(("strategy", "design"), f"a {kind} design of {n} parameters makes {fixed:,} points, more than the "
-                                             f"{MAX_POINTS:,} a design may have; choose another design (or fewer "
-                                             "levels)")]
+            return [(("strategy", "design"), f"a {kind} design of {n} parameters makes {fixed:,} points, "
+                                             f"more than the {MAX_POINTS:,} a design may have; choose "
+                                             "another design (or fewer levels)")]
         if fixed is not None and st.points != "auto" and int(st.points) != fixed:
             return [(("strategy", "points"), f"a {kind} design of {n} parameters for a {st.surface} surface makes {fixed} "
                                   f"points; 'points: {st.points}' cannot be met (leave points out, or choose "
@@ -413,7 +413,8 @@ class SurfaceStrategy(Strategy):
         curves, scalars = surfaces
         fit_info = {name: fit_diagnostics(s) for name, s in {**scalars, **curves}.items()}
         model = self._last_model = ctx.composite.surrogate(curves, scalars)
-        with one_blas_thread(), model.time_limit(OPTIMIZER_SECONDS, f"the metamodel optimiser of iteration {k}"):
+        limit = model.time_limit(OPTIMIZER_SECONDS, f"the metamodel optimiser of iteration {k}")
+        with one_blas_thread(), limit:
             if ctx.composite.needs_scatter:         # reliability-based or robust design: the noise stays put
                 from .rbdo import sora
                 x_opt, fun, message = sora(model, self.spec, space, x_prev, region, st.optimizer, ctx.rng(k, 1000),

@@ -621,8 +621,8 @@ def _expressions(texts: dict, known: set, where: tuple, add, key=None) -> dict:
 
 
 #: the columns of runs.csv besides the study's own names
-RUN_COLUMNS = ("run", "iteration", "role", "round", "status", "objective", "violation", "wall_time", "attempts",
-               "message")
+RUN_COLUMNS = ("run", "iteration", "role", "round", "status", "objective", "violation", "wall_time",
+               "attempts", "message")
 
 
 def _names_unique(study, add):
@@ -635,9 +635,11 @@ def _names_unique(study, add):
     places += [(n, ("constants", n), "constant") for n in s.constants]
     places += [(n, ("dependent", n), "dependent variable") for n in s.dependent]
     places += [(n, ("responses", n), "response") for n in s.responses]
-    places += [(n, ("cases", c, "responses", n), "response") for c, case in s.cases.items() for n in case.responses]
+    places += [(n, ("cases", c, "responses", n), "response")
+               for c, case in s.cases.items() for n in case.responses]
     places += [(n, ("composites", n), "composite") for n in s.composites]
-    places += [(t.name, _term_path(s, i) + ("name",), "objective term") for i, t in enumerate(s.terms) if t.name]
+    places += [(t.name, _term_path(s, i) + ("name",), "objective term")
+               for i, t in enumerate(s.terms) if t.name]
     first: dict = {}
     for name, path, kind in places:
         if name in RUN_COLUMNS and kind not in ("constant", "dependent variable"):
@@ -703,10 +705,11 @@ def _history_composites_on_metamodels(study, strategy, add):
         except ExpressionError:
             continue
         if read:
-            add(("composites", n), f"{text!r} reads the histor{'ies' if len(read) > 1 else 'y'} {', '.join(read)}, "
-                f"which strategy {study.spec.strategy.type!r} cannot predict on its metamodels (composites are "
-                f"computed there from the predicted scalar responses); make {n!r} a response "
-                f"(responses: {n}: {{expression: {text!r}}}), which has a surface of its own")
+            which = f"histor{'ies' if len(read) > 1 else 'y'} {', '.join(read)}"
+            add(("composites", n), f"{text!r} reads the {which}, which strategy {study.spec.strategy.type!r} "
+                "cannot predict on its metamodels (composites are computed there from the predicted scalar "
+                f"responses); make {n!r} a response (responses: {n}: {{expression: {text!r}}}), which has a "
+                "surface of its own")
 
 
 def _distributions_meet_bounds(study, add):
@@ -723,21 +726,23 @@ def _distributions_meet_bounds(study, add):
             try:
                 m = marginal(d)
             except Exception as exc:           # OpenTURNS refuses the parameters
-                add(path, f"a {d['type']} distribution with these parameters cannot be made: {_ot_message(exc)}")
+                add(path, f"a {d['type']} distribution with these parameters cannot be made: "
+                          f"{_ot_message(exc)}")
                 continue
             held = float(m.computeCDF(p.upper)) - float(m.computeCDF(p.lower))
             if not held > 0:
                 rng = m.getRange()
-                add(path, f"the bounds {p.lower:g} to {p.upper:g} hold none of its probability (the {d['type']} "
-                          f"distribution lies from {rng.getLowerBound()[0]:g} to {rng.getUpperBound()[0]:g})")
+                add(path, f"the bounds {p.lower:g} to {p.upper:g} hold none of its probability (the "
+                          f"{d['type']} distribution lies from {rng.getLowerBound()[0]:g} to "
+                          f"{rng.getUpperBound()[0]:g})")
             continue
         for where, value in (("lower", p.lower), ("start", p.start_value), ("upper", p.upper)):
             try:
                 marginal(d, mean=value)
             except Exception as exc:
                 add(path, f"a {d['type']} distribution cannot have its mean at the {where} value {value:g} "
-                          f"(a design variable's distribution is centred on its value, anywhere from {p.lower:g} to "
-                          f"{p.upper:g}): {_ot_message(exc)}")
+                          f"(a design variable's distribution is centred on its value, anywhere from "
+                          f"{p.lower:g} to {p.upper:g}): {_ot_message(exc)}")
                 break
 
 

@@ -139,9 +139,10 @@ class Parameter(_Strict):
             raise ValueError(f"an integer parameter has integer bounds (got {self.lower:g}, {self.upper:g})")
         if self.type == "integer" and self.upper - self.lower + 1 > MAX_LEVELS:
             n = int(self.upper - self.lower) + 1
-            raise ValueError(f"an integer parameter from {self.lower:.0f} to {self.upper:.0f} takes {n:,} values, "
-                             f"and building them would take about {40 * n / 1e9:.3g} GB; at most {MAX_LEVELS:,} values: "
-                             "make it continuous (and round it in the evaluator) or rescale it")
+            raise ValueError(f"an integer parameter from {self.lower:.0f} to {self.upper:.0f} takes {n:,} "
+                             f"values, and building them would take about {40 * n / 1e9:.3g} GB; at most "
+                             f"{MAX_LEVELS:,} values: make it continuous (and round it in the evaluator) or "
+                             "rescale it")
         if (self.values is not None) != (self.type == "discrete") or (self.choices is not None) != (self.type == "categorical"):
             raise ValueError(f"a {self.type} parameter " + ("needs 'values'" if self.type == "discrete" else
                              "needs 'choices'" if self.type == "categorical" else "takes neither 'values' nor 'choices'"))

@@ -80,8 +80,8 @@ def load_yaml(text: str, filename: str) -> tuple[object, dict[tuple, int]]:
     """
     if len(text) > MAX_BYTES:
         line = text.count("\n", 0, MAX_BYTES) + 1
-        raise StudyError([(filename, line, "", f"the file is {len(text)} characters long and passes the limit in "
-                                               f"this line; a study file is at most {MAX_BYTES}")])
+        raise StudyError([(filename, line, "", f"the file is {len(text)} characters long and passes the "
+                                               f"limit in this line; a study file is at most {MAX_BYTES}")])
     bad = _CONTROL.search(text)
     if bad:
         line = text.count("\n", 0, bad.start()) + 1
@@ -96,7 +96,8 @@ def load_yaml(text: str, filename: str) -> tuple[object, dict[tuple, int]]:
     except yaml.YAMLError as exc:
         raise StudyError([(filename, None, "", f"YAML error: {exc}")]) from None
     except _TooDeep as exc:
-        raise StudyError([(filename, exc.line, "", f"the file nests deeper than {MAX_DEPTH} levels (here)")]) from None
+        message = f"the file nests deeper than {MAX_DEPTH} levels (here)"
+        raise StudyError([(filename, exc.line, "", message)]) from None
     except RecursionError:
         raise StudyError([(filename, None, "", f"the file nests deeper than {MAX_DEPTH} levels")]) from None
     if root is None:

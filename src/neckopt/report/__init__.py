@@ -601,15 +601,16 @@ def _axis_labels(study) -> dict:
             labels[name] = f"{channel} ({unit})" + (f"; {sign}" if sign else "")
         else:
             labels[name] = f"{name} ({units[name]})" if units.get(name) else name
-    return labels
+    return {n: plots.drawable(label) for n, label in labels.items()}
 
 
 def _parameter_units(study) -> dict:
-    return {n: p.unit for n, p in study.spec.parameters.items()}
+    """Per parameter its unit as a label can show it (bad mathtext as plain text)."""
+    return {n: p.unit and plots.drawable(p.unit) for n, p in study.spec.parameters.items()}
 
 
 def _response_units(study) -> dict:
-    return response_units(study)
+    return {n: plots.drawable(u) for n, u in response_units(study).items() if u}
 
 
 def _run_labels(runs: pd.DataFrame, names, study=None) -> dict:

@@ -83,6 +83,7 @@ STRATEGIES = Registry("strategy", {
     "doe": "neckopt.strategy.doe:DOE",
     "moo": "neckopt.strategy.moo:MOO",
     "monte_carlo": "neckopt.strategy.monte_carlo:MonteCarlo",
+    "bayes": "neckopt.strategy.bayes:Bayes",
 })
 
 

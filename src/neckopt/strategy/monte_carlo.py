@@ -21,6 +21,7 @@ from pydantic import Field
 
 from ..doe import DesignError, make_design
 from ..probabilistic import box, form, form_failure, importance_sampling, sample
+from ..registry import Options
 from ..probabilistic.problem import (DEFAULT_IMPORTANCE_SAMPLES, DEFAULT_SAMPLES, limit_bounds, marginals,
                                    reliability_row)
 from ..space import Region
@@ -30,12 +31,19 @@ from .context import response_values
 from .surface import SurfaceOptions, SurfaceStrategy, design_options, fit_diagnostics, iteration_row
 
 
-class MonteCarloOptions(SurfaceOptions):
+class SamplingMode(Options):
+    """The ``mode`` key the sampling strategies share (``monte_carlo``, ``bayes``): one key, one
+    meaning — the samples drawn on surfaces fitted to runs, or every sample a run."""
+
+    mode: Literal["metamodel", "direct"] = Field(
+        "metamodel", description="monte_carlo, bayes: sample metamodels fitted to runs (monte_carlo: one design; "
+                                 "bayes: history surfaces over a design refined where the posterior lives) or run "
+                                 "every sample through the evaluator")
+
+
+class MonteCarloOptions(SurfaceOptions, SamplingMode):
     samples: Annotated[int, Field(ge=10, le=100_000_000)] | None = Field(
         None, description="monte_carlo: samples of the distributions (default 100000 on the metamodel, 1000 direct)")
-    mode: Literal["metamodel", "direct"] = Field(
-        "metamodel", description="monte_carlo: sample the final metamodel (a design and its surfaces first) or "
-                                 "run every sample through the evaluator")
     sampling: Literal["random", "lhs"] = Field("random", description="monte_carlo: plain random samples or a Latin "
                                                                       "hypercube in probability space")
     reliability: bool = Field(True, description="monte_carlo: FORM and importance sampling for every constraint bound")

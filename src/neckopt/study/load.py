@@ -505,6 +505,10 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
         if len(tt) < 2 or (t.monotonic and not (tt[1:] > tt[:-1]).all()):
             add(("targets", tname, "time"), f"time column {t.time!r} of {t.file} must be strictly increasing with at least 2 rows")
             continue
+        for col in (t.noise if isinstance(t.noise, dict) else {}):
+            if col not in df.columns or col == t.time:
+                add(("targets", tname, "noise", col), f"column {col!r} not in {t.file}; columns: "
+                    f"{', '.join(str(c) for c in df.columns if c != t.time)}")
         study.targets[tname] = df
 
     # objective terms: the response exists and is of the kind the term reads; its target exists

@@ -288,6 +288,16 @@ class Target(_Strict):
     time: str = Field("time", description="the column of the abscissa (time, s)")
     monotonic: bool = Field(True, description="false: the first column is any abscissa that may go back "
                                               "(a force-displacement loop), for curve_mapping, frechet and dtw terms")
+    noise: float | dict[str, Annotated[float, Field(gt=0)]] | None = Field(
+        None, description="strategy bayes: the standard deviation of the measurement noise of its curves, in their "
+                          "units — one for every column, or per column; left out: unknown, marginalised (log-uniform "
+                          "prior on each curve's noise)")
+
+    @model_validator(mode="after")
+    def _positive_noise(self):
+        if isinstance(self.noise, float) and not self.noise > 0:
+            raise ValueError(f"noise must be greater than 0 (got {self.noise})")
+        return self
 
 
 class Rating(_Strict):

@@ -58,6 +58,36 @@ class KrigingSurface(ScoreSurface):
         alpha = gp.alpha_.reshape(len(gp.X_train_), -1)
         return (k @ alpha) * np.atleast_1d(gp._y_train_std) + np.atleast_1d(gp._y_train_mean)
 
+    def predictive_covariance(self, X):
+        """``(C, f)``: the GP's posterior covariance between the points ``X`` (M x n) in its
+        standardised units, C = k(Z, Z) − k(Z, X_t) K⁻¹ k(X_t, Z) (Rasmussen & Williams eq. 2.24,
+        the fitted nugget included), and per output sample the factor f_j that makes the variance
+        of sample j at point a equal to C_aa f_j: the scores share the kernel and are modelled
+        independently, so f_j = Σ_k s_k² V_kj² (s_k the score's standard deviation, V the basis)."""
+        from scipy.linalg import solve_triangular
+        gp = self.gp
+        Z = self.region.to_unit(np.atleast_2d(np.asarray(X, float)))
+        v = solve_triangular(gp.L_, gp.kernel_(gp.X_train_, Z), lower=True, check_finite=False)
+        C = gp.kernel_(Z) - v.T @ v
+        s2 = np.atleast_1d(gp._y_train_std).astype(float) ** 2
+        f = s2 if self._single else s2 @ self.basis.components ** 2
+        return C, f
+
+    def predict_with_variance(self, X):
+        """``(mean, variance)`` at the points ``X`` (M x n): (M,) each for a scalar, (M x P) for a
+        history (the variance of each sample, from :meth:`predictive_covariance`'s diagonal)."""
+        from scipy.linalg import solve_triangular
+        gp = self.gp
+        X = np.atleast_2d(np.asarray(X, float))
+        Z = self.region.to_unit(X)
+        v = solve_triangular(gp.L_, gp.kernel_(gp.X_train_, Z), lower=True, check_finite=False)
+        c = np.clip(gp.kernel_.diag(Z) - np.einsum("ij,ij->j", v, v), 0.0, None)
+        s2 = np.atleast_1d(gp._y_train_std).astype(float) ** 2
+        mean = self.predict(X)
+        if self._single:
+            return mean, c * s2[0]
+        return mean, c[:, None] * (s2 @ self.basis.components ** 2)[None, :]
+
     def gradient(self, x):
         """Analytic: d/dz Σ_j Σ_i α_i c_j exp(-½ Σ_k ((z_k - z_ik)/ℓ_jk)²), times the output scale."""
         gp = self.gp

@@ -1,0 +1,417 @@
+"""``bayes``: the posterior of the parameters given the target curves, sampled with emcee's
+ensemble sampler, and posterior predictive bands of every curve (also of load cases left out of
+the likelihood, ``predict``).  The numbers are :mod:`neckopt.probabilistic.posterior`'s.
+
+A strategy, not an ``analysis:`` block after a surface study: the posterior decides which runs
+are made (``direct``: every proposal of the sampler is a run; ``metamodel``: the design is
+refined where the posterior lives) and when the study ends (R-hat, ESS, the posterior's moments),
+which an analysis of finished runs cannot do.
+
+* ``mode: direct`` — MCMC through the evaluator, for cheap models.  Iteration k is a block of
+  ``steps`` ensemble steps; each half-step of the walkers is one round of runs.  A failed run or
+  a point outside the bounds has zero posterior (the proposal is refused; nothing is run outside).
+* ``mode: metamodel`` — Kriging history surfaces (the emulator) over a space-filling design of
+  ``initial_points``; each iteration samples the posterior on them, with the emulator's
+  predictive variance added to the noise variance, then runs ``refine_points`` new points where
+  posterior mass × emulator variance is largest (greedy over posterior draws, each pick lowering
+  the variance of the others by the GP's conditional covariance), until the posterior's mean and
+  sd of every parameter move by less than ``moments`` sd between iterations.
+
+The likelihood is built from the objective's curve terms (their response against their target at
+the target's times; a rating term's residuals, not its rating), per curve with the target's
+``noise`` or the noise marginalised.  Residual correlation (``correlation: auto``): each curve's
+effective sample count from the lag-1 autocorrelation of its residuals at the best run so far
+(highest likelihood), fixed after the first block (direct) or per iteration (metamodel); the
+first block is burn-in in any case.  Every random choice derives from the study seed, so a resumed
+study replays the same chain and its stored runs are reused.
+"""
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import Field
+
+from ..fileio import write_atomic
+from ..probabilistic.posterior import (CurveLikelihood, EnsembleChain, Prior, converged, diagnostics,
+                                       effective_count, summary)
+from .base import Outcome, Strategy
+from .monte_carlo import SamplingMode
+from .surface import iteration_row
+
+#: at most this many blocks of ``steps`` per posterior sampling on the metamodel
+MAX_BLOCKS = 10
+# R-hat's default is 1.05, not the 1.01 Vehtari et al. (2021) advise for 4 long chains: an ensemble's W
+# walkers are W short chains, and with ~30 effective draws each R-hat itself scatters by a few
+# hundredths (measured: 1.03 on an exact 2-D Gaussian after 2000 steps of 16 walkers, bulk ESS 470).
+#: posterior draws the refinement's acquisition is evaluated at
+CANDIDATES = 300
+
+
+class BayesOptions(SamplingMode):
+    """The ``strategy`` keys of ``bayes``."""
+
+    walkers: Annotated[int, Field(ge=4, le=10_000)] | None = Field(
+        None, description="bayes: walkers of the ensemble sampler (default max(16, 4 × parameters), even)")
+    steps: int = Field(500, ge=10, le=10_000_000, description="bayes: ensemble steps per block (direct: an "
+                                                              "iteration; metamodel: a block of a sampling)")
+    rhat: float = Field(1.05, gt=1, le=2, description="bayes: the largest rank-normalised split R-hat accepted, "
+                                                      "each walker a chain")
+    ess: int = Field(400, ge=10, le=10_000_000, description="bayes: the smallest bulk and tail effective sample "
+                                                            "size accepted")
+    initial_points: Annotated[int, Field(ge=3, le=100_000)] | None = Field(
+        None, description="bayes, metamodel: runs of the first (space-filling) design (default 10 × parameters)")
+    refine_points: int = Field(4, ge=1, le=10_000, description="bayes, metamodel: new runs per iteration, where "
+                                                               "posterior mass × emulator variance is largest")
+    moments: float = Field(0.1, gt=0, le=10, description="bayes, metamodel: the study ends when every mean and sd "
+                                                         "moves by less than this many posterior sd")
+    correlation: Literal["auto", "none"] = Field(
+        "auto", description="bayes: auto — each curve counts n(1-ρ)/(1+ρ) independent samples, ρ its residuals' "
+                            "lag-1 autocorrelation at the best run (AR(1)); none — every sample independent")
+    predict: list[str] = Field(default_factory=list, description="bayes: load cases left out of the likelihood, "
+                                                                 "only predicted (with bands)")
+    predictive_runs: int = Field(50, ge=0, le=100_000, description="bayes: posterior draws run through the "
+                                                                   "evaluator for the predictive bands (0: none)")
+
+
+class Bayes(Strategy):
+    Options = BayesOptions
+    uses = ("type", "iterations", "mode", "walkers", "steps", "rhat", "ess", "initial_points", "refine_points",
+            "moments", "correlation", "predict", "predictive_runs")
+    multi_objective = False
+    stochastic = True           # a parameter's distribution is its prior
+
+    @classmethod
+    def check(cls, spec):
+        st, out = spec.strategy, []
+        if spec.multi_objective:
+            return [(("objectives",), "strategy bayes builds its likelihood from one objective's curve terms")]
+        for n, p in spec.parameters.items():
+            if p.type != "continuous" or p.noise:
+                out.append((("parameters", n), f"strategy bayes samples continuous parameters; {n!r} is "
+                                               f"{'a noise variable' if p.noise else p.type}"))
+        for i, c in enumerate(st.predict):
+            if c not in spec.cases:
+                out.append((("strategy", "predict", i), f"unknown load case {c!r}; cases: "
+                                                        f"{', '.join(spec.cases) or 'none'}"))
+        curves = 0
+        for i, t in enumerate(spec.objective.terms):
+            if not hasattr(t, "target"):
+                out.append((("objective", "terms", i), f"strategy bayes builds its likelihood from curve terms (a "
+                                                       f"response against a target); a {t.type} term has none"))
+            elif t.response.split(".", 1)[0] not in st.predict or "." not in t.response:
+                curves += 1
+        if not curves and not out:
+            out.append((("strategy", "predict"), "every curve term is in a predicted case: nothing is left for the "
+                                                 "likelihood"))
+        return out
+
+    @classmethod
+    def runs_per_iteration(cls, spec) -> int:
+        st = spec.strategy
+        if st.mode == "direct":
+            return walkers(st, len(spec.parameters)) * st.steps
+        return st.refine_points
+
+    # ------------------------------------------------------------------ pieces
+    def __init__(self, ctx):
+        super().__init__(ctx)
+        spec = self.spec
+        self.W = walkers(self.st, self.space.n)
+        self.prior = Prior(self.space.lower, self.space.upper, _prior_marginals(spec))
+        self.terms = [t for t in ctx.composite.curve_terms if not self._predicted(t.response)]
+        self.curves = [CurveLikelihood(t.name, t.y, _noise(spec, t)) for t in self.terms]
+        self.best = (-np.inf, None)        # (log likelihood, record) of the best run so far
+
+    def _predicted(self, response: str) -> bool:
+        return "." in response and response.split(".", 1)[0] in self.st.predict
+
+    def _seed(self, *stream) -> int:
+        return int(self.ctx.rng(*stream).integers(2 ** 31))
+
+    def first_design(self):
+        if self.st.mode == "direct":
+            return [(f"the {self.W} walkers' start points, drawn from the prior", self.prior.draw(self.W, self.ctx.rng(1, 0)))]
+        return [(f"iteration 1: {self._n0()} points of a space-filling design over the bounds", self._design())]
+
+    def _n0(self) -> int:
+        return self.st.initial_points or 10 * self.space.n
+
+    def _design(self):
+        from ..doe import make_design
+        return make_design("space_filling", self.space.full, self._n0(), "linear", self.ctx.rng(1, 0))
+
+    def log_likelihood_runs(self, records) -> np.ndarray:
+        """log L of simulated runs (−inf for a failed one); the best run is remembered."""
+        out = np.full(len(records), -np.inf)
+        for i, r in enumerate(records):
+            if not r.ok:
+                continue
+            samples = self.ctx.composite.curve_samples(r.histories)
+            ll = sum(float(c.log_likelihood(samples[c.name][None, :])[0]) for c in self.curves)
+            out[i] = ll if np.isfinite(ll) else -np.inf
+            if out[i] > self.best[0]:
+                self.best = (out[i], r)
+        return out
+
+    def _fix_effective_counts(self) -> str:
+        """With ``correlation: auto``, each curve's n_eff from its residuals at the best run."""
+        if self.st.correlation != "auto" or self.best[1] is None:
+            return ""
+        samples = self.ctx.composite.curve_samples(self.best[1].histories)
+        for c in self.curves:
+            c.n_eff = effective_count(samples[c.name] - c.y)
+        return "effective samples " + ", ".join(f"{c.name} {c.n_eff:.0f}/{len(c.y)}" for c in self.curves) + \
+            f" (residuals of run {self.best[1].id})"
+
+    # ------------------------------------------------------------------ the study
+    def run(self) -> Outcome:
+        out = self._run_direct() if self.st.mode == "direct" else self._run_metamodel()
+        if out.failed or self._chain is None:
+            return out
+        k = out.iterations + 1
+        samples, logp = self._draws
+        self._write(samples, logp, self._diag)
+        if self.st.predictive_runs:
+            self._predictive(samples, k)
+        return out
+
+    _chain = None
+
+    def _run_direct(self) -> Outcome:
+        ctx, st, space = self.ctx, self.st, self.space
+        block = [1]
+
+        def log_post(X):
+            X = np.atleast_2d(X)
+            lp = self.prior.log_pdf(X)
+            inside = np.isfinite(lp)
+            if inside.any():
+                lp[inside] += self.log_likelihood_runs(ctx.evaluate(X[inside], block[0], "sample"))
+            return lp
+        chain = self._chain = EnsembleChain(log_post, self.prior.draw(self.W, ctx.rng(1, 0)), self._seed(1, 1))
+        K, note, diag, ok, why = st.iterations, "", None, False, ""
+        for k in range(1, K + 1):
+            block[0] = k
+            ctx.progress({"event": "iteration", "iteration": k, "of": K})
+            chain.advance(st.steps, restart=k == 2 and bool(note))
+            if k == 1:
+                note = self._fix_effective_counts()
+            if k >= 2:
+                diag, ok, why = self._check(chain)
+            self._save(k, chain, diag, note=(f"{st.steps} ensemble steps of {self.W} walkers through the evaluator"
+                                             + (f"; {note}" if k == 1 and note else "")))
+            if ok:
+                return Outcome(f"converged: {self._passed()} after {chain.steps} steps of {self.W} walkers", k)
+        if diag is None:
+            diag, ok, why = self._check(chain)
+        return Outcome(f"reached the iteration limit ({K}) before the chain converged: {why}", K)
+
+    def _burn(self, chain) -> int:
+        """The steps discarded: the first block (the effective counts were fixed after it) and at
+        least the first half of the chain."""
+        return max(self.st.steps, chain.steps // 2) if chain.steps > self.st.steps else chain.steps // 2
+
+    def _check(self, chain):
+        samples, logp = chain.draws(self._burn(chain))
+        diag = diagnostics(samples)
+        self._draws, self._diag = (samples, logp), diag
+        ok, why = converged(diag, self.st.rhat, self.st.ess)
+        return diag, ok, why
+
+    def _passed(self) -> str:
+        return f"R-hat ≤ {self.st.rhat:g} and ESS ≥ {self.st.ess} for every parameter"
+
+    def _save(self, k, chain, diag, note, n_points=None, n_failed=0, extra=None):
+        ctx, names = self.ctx, self.space.names
+        samples, logp = chain.draws(self._burn(chain))
+        flat = samples.reshape(-1, self.space.n)
+        x_map = flat[int(np.argmax(logp.ravel()))] if len(flat) else None
+        row = iteration_row(ctx, k, self.space.full, x_map, None, None, float("nan"), float("nan"),
+                            n_points=n_points if n_points is not None else self.W * self.st.steps, n_failed=n_failed,
+                            n_extra=0, fit=None, note=note, analysed=False)
+        row["posterior"] = {n: {"mean": float(m), "sd": float(s)} for n, m, s in
+                            zip(names, flat.mean(axis=0), flat.std(axis=0, ddof=1))} if len(flat) > 1 else {}
+        if diag is not None:
+            row["diagnostics"] = {n: {"rhat": float(r), "ess_bulk": float(b), "ess_tail": float(t)} for n, r, b, t in
+                                  zip(names, diag["rhat"], diag["ess_bulk"], diag["ess_tail"])}
+        row["acceptance"] = chain.acceptance
+        row.update(extra or {})
+        ctx.store.save_iteration(k, row)
+        ctx.progress({"event": "iteration_done", "iteration": k, "predicted": float("nan"), "computed": float("nan"),
+                      "design_change": float("nan"), "objective_change": float("nan"), "failed": n_failed,
+                      "samples_note": note})
+
+    # ------------------------------------------------------------------ metamodel
+    def _run_metamodel(self) -> Outcome:
+        from ..surrogate import fit_surfaces
+        ctx, st, space = self.ctx, self.st, self.space
+        K = st.iterations
+        ctx.progress({"event": "iteration", "iteration": 1, "of": K})
+        records = list(ctx.evaluate(self._design(), 1, "doe"))
+        self.log_likelihood_runs(records)
+        previous, x0 = None, self.prior.draw(self.W, ctx.rng(1, 0))
+        for k in range(1, K + 1):
+            if k > 1:
+                ctx.progress({"event": "iteration", "iteration": k, "of": K})
+                new = ctx.evaluate(self._refine(k), k, "refine")
+                self.log_likelihood_runs(new)
+                records += new
+            ok = [r for r in records if r.ok]
+            note = self._fix_effective_counts()
+            try:
+                X, _, curves = ctx.composite.surface_data(ok, space.n)
+                surfaces, _ = fit_surfaces("kriging", X, {}, {t.name: curves[t.name] for t in self.terms},
+                                           space.full, self.spec.seed * 1000 + k)
+            except ValueError as exc:
+                return Outcome(f"iteration {k}: the emulator cannot be fitted to {len(ok)} successful runs: {exc}",
+                               k - 1, failed=True)
+            self._surfaces = surfaces
+            chain = self._chain = EnsembleChain(self.log_posterior_emulator, x0, self._seed(k, 1))
+            ok_chain, why = False, ""
+            for _ in range(MAX_BLOCKS):
+                chain.advance(st.steps)
+                diag, ok_chain, why = self._check(chain)
+                if ok_chain:
+                    break
+            x0 = chain.state.coords
+            samples, _ = self._draws
+            flat = samples.reshape(-1, space.n)
+            moments = np.concatenate([flat.mean(axis=0), flat.std(axis=0, ddof=1)])
+            moved = (np.max(np.abs(moments - previous) / np.tile(moments[space.n:], 2))
+                     if previous is not None else float("inf"))
+            self._save(k, chain, diag, n_points=len(records), n_failed=sum(not r.ok for r in records),
+                       note=(f"emulator of {len(ok)} runs; {chain.steps} steps of {self.W} walkers"
+                             + (f"; moments moved {moved:.3g} sd" if previous is not None else "")
+                             + (f"; {note}" if note else "") + ("" if ok_chain else f"; not converged: {why}")),
+                       extra={"moments_moved": moved if np.isfinite(moved) else None})
+            if ok_chain and moved < st.moments:
+                return Outcome(f"converged: {self._passed()}, and the posterior's means and sds moved less than "
+                               f"{st.moments:g} sd ({moved:.3g}) with {len(records)} runs", k)
+            previous = moments
+        reason = why if not ok_chain else f"the posterior's moments still moved {moved:.3g} sd (> {st.moments:g})"
+        return Outcome(f"reached the iteration limit ({K}) with {len(records)} runs: {reason}", K)
+
+    def log_posterior_emulator(self, X) -> np.ndarray:
+        X = np.atleast_2d(X)
+        lp = self.prior.log_pdf(X)
+        inside = np.isfinite(lp)
+        if inside.any():
+            ll = np.zeros(int(inside.sum()))
+            for c in self.curves:
+                mean, var = self._surfaces[c.name].predict_with_variance(X[inside])
+                ll += c.log_likelihood(np.atleast_2d(mean), np.atleast_2d(var))
+            lp[inside] += ll
+        return lp
+
+    def _refine(self, k) -> np.ndarray:
+        """``refine_points`` new points among posterior draws where posterior density × emulator
+        variance is largest: the variance is Σ_curves Σ_t var_t / (σ_t² ) (σ unknown: its estimate
+        at the best run), and after each pick the others' variance is conditioned on it."""
+        samples, logp = self._draws
+        flat, lp = samples.reshape(-1, self.space.n), logp.ravel()
+        rng = self.ctx.rng(k, 2)
+        idx = rng.choice(len(flat), size=min(CANDIDATES, len(flat)), replace=False)
+        Xc, lpc = flat[idx], lp[idx]
+        weight = np.exp(lpc - lpc.max())
+        parts = []
+        for c in self.curves:
+            C, f = self._surfaces[c.name].predictive_covariance(Xc)
+            s2 = c.sigma ** 2 if c.sigma is not None else self._noise_estimate(c)
+            parts.append([C, float(np.sum(f) / s2)])
+        picks = []
+        for _ in range(min(self.st.refine_points, len(Xc))):
+            score = weight * sum(w * np.clip(np.diag(C), 0, None) for C, w in parts)
+            score[picks] = -np.inf
+            j = int(np.argmax(score))
+            picks.append(j)
+            for part in parts:
+                C = part[0]
+                if C[j, j] > 0:
+                    part[0] = C - np.outer(C[:, j], C[j, :]) / C[j, j]
+        return Xc[picks]
+
+    def _noise_estimate(self, c) -> float:
+        """σ² of a curve with unknown noise: its residuals' mean square at the best run."""
+        if self.best[1] is None:
+            return float(np.mean(c.y ** 2)) or 1.0
+        r = self.ctx.composite.curve_samples(self.best[1].histories)[c.name] - c.y
+        return max(float(np.mean(r * r)), 1e-300)
+
+    # ------------------------------------------------------------------ outputs
+    def _write(self, samples, logp, diag):
+        import pandas as pd
+        folder, names = self.ctx.store.folder, self.space.names
+        steps, W, n = samples.shape
+        table = pd.DataFrame(samples.reshape(-1, n), columns=names)
+        table.insert(0, "walker", np.tile(np.arange(W), steps))
+        table.insert(0, "step", np.repeat(np.arange(steps), W))
+        table["log_posterior"] = logp.ravel()
+        write_atomic(folder / "posterior.csv", table.to_csv(index=False))
+        s = summary(samples, logp, names, diag)
+        write_atomic(folder / "posterior_summary.csv", s.to_csv(index=False))
+        corr = pd.DataFrame(np.corrcoef(samples.reshape(-1, n).T).reshape(n, n), index=names, columns=names)
+        write_atomic(folder / "posterior_correlation.csv", corr.to_csv(index_label="parameter"))
+
+    def _predictive(self, samples, k):
+        """``predictive_runs`` posterior draws run through the evaluator (every case), and per curve
+        term the 2.5/50/97.5 % band of the model curve and of a new measurement (model plus the
+        noise: given, or at each draw its estimate from that run's residuals)."""
+        import pandas as pd
+        ctx, st = self.ctx, self.st
+        ctx.progress({"event": "iteration", "iteration": k, "of": k})
+        flat = samples.reshape(-1, self.space.n)
+        rng = ctx.rng(k, 3)
+        X = flat[rng.choice(len(flat), size=min(st.predictive_runs, len(flat)), replace=False)]
+        recs = [r for r in ctx.evaluate(X, k, "predictive") if r.ok]
+        rows = []
+        for t in ctx.composite.curve_terms:
+            if not recs:
+                break
+            F = np.array([ctx.composite.curve_samples(r.histories)[t.name] for r in recs])
+            sigma = _noise(self.spec, t)
+            if sigma is None:
+                sigma = np.sqrt(np.mean((F - t.y) ** 2, axis=1))[:, None]
+            Y = F + rng.standard_normal(F.shape) * sigma
+            qf = np.quantile(F, [0.025, 0.5, 0.975], axis=0)
+            qy = np.quantile(Y, [0.025, 0.975], axis=0)
+            rows.append(pd.DataFrame({"term": t.name, "response": t.response, "in_likelihood":
+                                      not self._predicted(t.response), "time": t.t, "target": t.y,
+                                      "model_q2.5": qf[0], "model_q50": qf[1], "model_q97.5": qf[2],
+                                      "predictive_q2.5": qy[0], "predictive_q97.5": qy[1]}))
+        if rows:
+            write_atomic(ctx.store.folder / "posterior_bands.csv", pd.concat(rows).to_csv(index=False))
+        cover = {df["term"].iloc[0]: float(np.mean((df["target"] >= df["predictive_q2.5"])
+                                                   & (df["target"] <= df["predictive_q97.5"]))) for df in rows}
+        nan = float("nan")
+        row = iteration_row(ctx, k, self.space.full, None, None, None, nan, nan, n_points=len(X),
+                            n_failed=len(X) - len(recs), n_extra=0, fit=None, analysed=False,
+                            note=f"posterior predictive: {len(recs)} of {len(X)} posterior draws run")
+        row["band_coverage"] = cover
+        ctx.store.save_iteration(k, row)
+        ctx.progress({"event": "iteration_done", "iteration": k, "predicted": nan, "computed": nan,
+                      "design_change": nan, "objective_change": nan, "failed": len(X) - len(recs)})
+
+
+def walkers(st, n: int) -> int:
+    """The ensemble's size: ``walkers``, else max(16, 4n) made even."""
+    w = st.walkers or max(16, 4 * n)
+    return int(w + (w % 2))
+
+
+def _noise(spec, term):
+    """The noise sd of a curve term's target column (``targets.NAME.noise``), or ``None``."""
+    from ..objectives import term_name
+    ref = next((t.target for i, t in enumerate(spec.terms) if term_name(t, i) == term.name), None)
+    if ref is None:
+        return None
+    tname, col = ref.split(".", 1)
+    noise = spec.targets[tname].noise
+    return noise.get(col) if isinstance(noise, dict) else noise
+
+
+def _prior_marginals(spec):
+    """Per parameter its distribution around its start value, or ``None`` (uniform on the bounds)."""
+    from ..probabilistic.problem import marginals
+    return marginals(spec)

@@ -1,0 +1,203 @@
+"""Bayesian calibration (strategy ``bayes``): the likelihood against closed forms, the sampler's
+posterior against a closed-form and a grid-integrated posterior, and a killed study resumed to
+the same posterior."""
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+from conftest import logged_points, run_and_kill_after, run_cli
+
+from neckopt.probabilistic.posterior import (CurveLikelihood, EnsembleChain, Prior, diagnostics, effective_count,
+                                             marginal_log_likelihood)
+
+
+def test_unknown_noise_quadrature_equals_the_student_t_closed_form_and_a_dense_integral():
+    """Without emulator variance the marginal over a log-uniform σ is ∝ SSR^(−n/2) (Gelman et al.,
+    BDA3 §3.2): the quadrature's differences between residual vectors equal the closed form's;
+    with variance it equals a 20 001-node trapezoid over the prior's whole range."""
+    rng = np.random.default_rng(1)
+    r = rng.normal(0.0, 0.3, (3, 200)) * np.array([[1.0], [2.0], [0.5]])
+    span = (1e-4, 10.0)
+    tiny = marginal_log_likelihood(r, np.full_like(r, 1e-14), None, span)
+    closed = -100.0 * np.log(np.sum(r * r, axis=1))
+    assert np.allclose(tiny - tiny[0], closed - closed[0], atol=1e-6)
+    v = rng.uniform(0.0, 0.2, r.shape)
+    got = marginal_log_likelihood(r, v, None, span)
+    u = np.linspace(np.log(span[0]), np.log(span[1]), 20_001)
+    for i in range(3):
+        f = np.concatenate([-0.5 * np.sum(r[i] ** 2 / (np.exp(2 * uu)[:, None] + v[i]) +
+                                          np.log(2 * np.pi * (np.exp(2 * uu)[:, None] + v[i])), axis=1)
+                            for uu in np.array_split(u, 20)])
+        ref = f.max() + np.log(np.trapezoid(np.exp(f - f.max()), u))
+        assert got[i] == pytest.approx(ref, abs=3e-3)
+
+
+def test_effective_count_of_ar1_residuals_gives_the_variance_of_their_mean():
+    """For AR(1) residuals (ρ = 0.8) a constant offset's posterior sd with the thinned likelihood
+    equals the sd of the mean of an AR(1) series, σ √((1+ρ)/((1−ρ) n)) (Wilks eq. 5.12), measured
+    over 400 series, within 10 %; with every sample independent it is √9 = 3 times too small."""
+    rng = np.random.default_rng(5)
+    n, rho, sigma = 2000, 0.8, 1.0
+    means, sds = [], []
+    for _ in range(400):
+        e = np.empty(n)
+        e[0] = rng.normal()
+        for i in range(1, n):
+            e[i] = rho * e[i - 1] + np.sqrt(1 - rho ** 2) * rng.normal()
+        e *= sigma
+        n_eff = effective_count(e - e.mean())
+        curve = CurveLikelihood("c", e, sigma=sigma, n_eff=n_eff)
+        # log L is quadratic in the offset c (model = c): its curvature gives the posterior sd
+        ll = curve.log_likelihood(np.array([[-0.1] * n, [0.0] * n, [0.1] * n]))
+        sds.append(1.0 / np.sqrt(-(ll[0] - 2 * ll[1] + ll[2]) / 0.01))
+        means.append(e.mean())
+    expected = sigma * np.sqrt((1 + rho) / ((1 - rho) * n))
+    assert np.std(means) == pytest.approx(expected, rel=0.1)          # the formula holds for these series
+    assert np.mean(sds) == pytest.approx(expected, rel=0.1)
+
+
+def _normal(mean, sd):
+    import openturns as ot
+    return ot.Normal(mean, sd)
+
+
+def test_linear_gaussian_posterior_mean_and_covariance_equal_the_closed_form():
+    """y = a + b t, known noise σ = 0.2 at 15 times, Gaussian prior N(0.5, 1) × N(1, 2) truncated
+    far out (±8 sd): the posterior is N(μ, Σ) with Σ = (AᵀA/σ² + Σ₀⁻¹)⁻¹, μ = Σ(Aᵀy/σ² + Σ₀⁻¹μ₀)
+    (Bishop, PRML eq. 3.50-3.51).  Tolerances from the ESS ArviZ reports: each mean within 4
+    Monte Carlo standard errors sd/√ESS, each variance within 4 √(2/ESS) relatively, the
+    correlation within 4 (1 − ρ²)/√ESS."""
+    rng = np.random.default_rng(2)
+    t = np.linspace(0.0, 1.0, 15)
+    A = np.column_stack([np.ones_like(t), t])
+    sigma, mu0, sd0 = 0.2, np.array([0.5, 1.0]), np.array([1.0, 2.0])
+    y = A @ np.array([0.8, 1.7]) + rng.normal(0.0, sigma, len(t))
+    S = np.linalg.inv(A.T @ A / sigma ** 2 + np.diag(1 / sd0 ** 2))
+    mu = S @ (A.T @ y / sigma ** 2 + mu0 / sd0 ** 2)
+
+    curve = CurveLikelihood("y", y, sigma=sigma)
+    prior = Prior(mu0 - 8 * sd0, mu0 + 8 * sd0, [_normal(m, s) for m, s in zip(mu0, sd0)])
+    chain = EnsembleChain(lambda X: prior.log_pdf(X) + curve.log_likelihood(X @ A.T), prior.draw(128, 3), seed=4)
+    chain.advance(800)
+    samples, _ = chain.draws(300)
+    diag = diagnostics(samples)
+    flat = samples.reshape(-1, 2)
+    ess = np.minimum(diag["ess_bulk"], diag["ess_tail"])
+    assert ess.min() > 1000
+    sd = np.sqrt(np.diag(S))
+    assert np.all(np.abs(flat.mean(axis=0) - mu) < 4 * sd / np.sqrt(ess))
+    assert np.all(np.abs(flat.var(axis=0) / sd ** 2 - 1) < 4 * np.sqrt(2 / ess))
+    rho = S[0, 1] / (sd[0] * sd[1])
+    assert abs(np.corrcoef(flat.T)[0, 1] - rho) < 4 * (1 - rho ** 2) / np.sqrt(ess.min())
+
+
+def test_banana_posterior_quantiles_equal_a_dense_grid_integration():
+    """Observations θ₁ + θ₂² = 1 (σ 0.3) and θ₂ = 0 (σ 1), uniform prior on [−4, 2] × [−3, 3]: a
+    curved (banana) posterior.  Each marginal's 5, 25, 50, 75 and 95 % quantiles from the sampler
+    (256 walkers: the ensemble's size buys the effective samples a 2 % quantile needs, ~10³)
+    equal those of a 1201 × 1201 grid of the exact posterior within 2 % of its 90 % interval."""
+    c1 = CurveLikelihood("sum", np.array([1.0]), sigma=0.3)
+    c2 = CurveLikelihood("second", np.array([0.0]), sigma=1.0)
+    lower, upper = np.array([-4.0, -3.0]), np.array([2.0, 3.0])
+    prior = Prior(lower, upper)
+
+    def log_post(X):
+        X = np.atleast_2d(X)
+        return prior.log_pdf(X) + c1.log_likelihood((X[:, 0] + X[:, 1] ** 2)[:, None]) \
+            + c2.log_likelihood(X[:, 1:2])
+    chain = EnsembleChain(log_post, prior.draw(256, 1), seed=2)
+    chain.advance(1500)
+    samples, _ = chain.draws(375)
+    assert diagnostics(samples)["ess_bulk"].min() > 1000
+    flat = samples.reshape(-1, 2)
+    g1, g2 = np.linspace(lower[0], upper[0], 1201), np.linspace(lower[1], upper[1], 1201)
+    T1, T2 = np.meshgrid(g1, g2, indexing="ij")
+    lp = log_post(np.column_stack([T1.ravel(), T2.ravel()])).reshape(T1.shape)
+    p = np.exp(lp - lp.max())
+    levels = [0.05, 0.25, 0.5, 0.75, 0.95]
+    for axis, grid in ((1, g1), (0, g2)):
+        cdf = np.cumsum(p.sum(axis=axis))
+        cdf /= cdf[-1]
+        exact = np.interp(levels, cdf, grid)
+        got = np.quantile(flat[:, 0 if axis == 1 else 1], levels)
+        width = exact[-1] - exact[0]
+        assert np.all(np.abs(got - exact) < 0.02 * width), (got, exact)
+
+
+LINE_MODEL = '''
+import numpy as np
+from neckopt.examples import instrument
+T = np.linspace(0.0, 1.0, 21)
+def line(params, **options):
+    done = instrument(params, **options)
+    a, b = float(params["a"]), float(params["b"])
+    return done({"histories": {"y": (T, a + b * T)}})
+'''
+
+
+def _line_study(tmp_path, name, log, **strategy):
+    rng = np.random.default_rng(3)
+    t = np.linspace(0.0, 1.0, 21)
+    pd.DataFrame({"time": t, "y": 1.0 + 2.0 * t + rng.normal(0, 0.1, len(t))}).to_csv(tmp_path / "obs.csv",
+                                                                                    index=False)
+    (tmp_path / "bayes_line.py").write_text(LINE_MODEL)
+    study = {"name": name, "seed": 1,
+             "parameters": {"a": {"lower": -2.0, "upper": 4.0}, "b": {"lower": -1.0, "upper": 5.0}},
+             "evaluator": {"type": "python", "function": "bayes_line:line", "options": {"log": str(log)}},
+             "responses": {"y": {"history": "y"}},
+             "targets": {"obs": {"file": "obs.csv", "noise": 0.1}},
+             "objective": {"terms": [{"type": "curve_mse", "response": "y", "target": "obs.y"}]},
+             "ratings": [],          # no CORA / ISO 18571 of every run: ISO's 0.3 s a run would be most of the time
+             "strategy": {"type": "bayes", **strategy}, "analysis": {"report": False}}
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(study, sort_keys=False))
+    return path
+
+
+DIRECT = {"mode": "direct", "walkers": 6, "steps": 25, "iterations": 3, "ess": 10, "predictive_runs": 5,
+          "correlation": "none"}
+
+
+@pytest.mark.slow
+def test_direct_study_killed_twice_resumes_to_the_same_posterior(tmp_path):
+    """The same seed replays the same chain: a study killed with SIGKILL twice and resumed writes
+    the posterior.csv of the uninterrupted study, and its stored runs are reused."""
+    ref = _line_study(tmp_path, "line-ref", tmp_path / "ref.log", **DIRECT)
+    res = run_cli("run", ref, "--output", tmp_path / "ref")
+    assert res.returncode == 0, res.stderr
+    reference = pd.read_csv(tmp_path / "ref" / "posterior.csv")
+    n_runs = len(set(logged_points(tmp_path / "ref.log")))
+    assert len(reference) == 6 * (75 - 75 // 2) and n_runs > 300     # the burn-in: the first half
+
+    log = tmp_path / "killed.log"
+    study = _line_study(tmp_path, "line-killed", log, **DIRECT)
+    out = tmp_path / "killed"
+    kills = sum(run_and_kill_after(study, out, log, n) for n in (60, 150))
+    res = run_cli("run", study, "--output", out, "--resume")
+    assert res.returncode == 0, res.stderr
+    assert kills == 2
+    pd.testing.assert_frame_equal(pd.read_csv(out / "posterior.csv"), reference)
+    assert len(set(logged_points(log))) == n_runs                       # the same points, none added
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["evaluations"] == n_runs
+
+
+@pytest.mark.slow
+def test_metamodel_study_posterior_of_a_line_matches_least_squares(tmp_path):
+    """On the emulator of y = a + b t (21 times, σ = 0.1 given, uniform prior far wider than the
+    posterior) the posterior is the least-squares one, N(β̂, σ²(AᵀA)⁻¹): means within 0.25 sd and
+    sds within 15 % (the emulator's own variance may only widen it), with under 40 runs."""
+    path = _line_study(tmp_path, "line-mm", tmp_path / "mm.log", mode="metamodel", steps=300, iterations=4,
+                       ess=200, predictive_runs=0, correlation="none", initial_points=12, refine_points=3)
+    res = run_cli("run", path, "--output", tmp_path / "mm")
+    assert res.returncode == 0, res.stderr
+    obs = pd.read_csv(tmp_path / "obs.csv")
+    A = np.column_stack([np.ones(len(obs)), obs["time"]])
+    beta = np.linalg.lstsq(A, obs["y"], rcond=None)[0]
+    sd = 0.1 * np.sqrt(np.diag(np.linalg.inv(A.T @ A)))
+    s = pd.read_csv(tmp_path / "mm" / "posterior_summary.csv").set_index("parameter")
+    assert np.all(np.abs(s["mean"].to_numpy() - beta) < 0.25 * sd)
+    assert np.all(np.abs(s["sd"].to_numpy() / sd - 1) < 0.15)
+    assert len(set(logged_points(tmp_path / "mm.log"))) < 40

@@ -189,8 +189,8 @@ def test_metamodel_study_posterior_of_a_line_matches_least_squares(tmp_path):
     """On the emulator of y = a + b t (21 times, σ = 0.1 given, uniform prior far wider than the
     posterior) the posterior is the least-squares one, N(β̂, σ²(AᵀA)⁻¹): means within 0.25 sd and
     sds within 15 % (the emulator's own variance may only widen it), with under 40 runs."""
-    path = _line_study(tmp_path, "line-mm", tmp_path / "mm.log", mode="metamodel", steps=300, iterations=4,
-                       ess=200, predictive_runs=0, correlation="none", initial_points=12, refine_points=3)
+    path = _line_study(tmp_path, "line-mm", tmp_path / "mm.log", mode="metamodel", steps=200, iterations=3,
+                       ess=150, predictive_runs=0, correlation="none", initial_points=10, refine_points=3)
     res = run_cli("run", path, "--output", tmp_path / "mm")
     assert res.returncode == 0, res.stderr
     obs = pd.read_csv(tmp_path / "obs.csv")

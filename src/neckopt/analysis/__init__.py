@@ -47,6 +47,11 @@ def analyze(ctx, folder, runs=None) -> dict:
         import pandas as pd
         out["reliability_check"] = pd.DataFrame(checks)
         write_atomic(folder / "reliability_check.csv", out["reliability_check"].to_csv(index=False))
+    if spec.strategy.type == "bayes":            # the posterior the strategy wrote: shown by the report
+        import pandas as pd
+        for name in ("posterior", "posterior_summary", "posterior_bands"):
+            if (folder / f"{name}.csv").exists():
+                out[name] = pd.read_csv(folder / f"{name}.csv")
     for method in spec.analysis.correlation:
         R, P = correlation(ok, names, cols, method)
         suffix = "" if method == "pearson" else f"_{method}"

@@ -115,7 +115,12 @@ def best_record(records, best=None):
 
 def rating_pairs(spec) -> list:
     """The (response, target) pairs rated with CORA and ISO/TS 18571 for every run: the study's
-    ``ratings``, else the curve terms of its objective; the first of each pair kept."""
+    ``ratings``, else the curve terms of its objective (none when its strategy rates no run by
+    default: ``bayes`` through the evaluator); the first of each pair kept."""
+    if spec.ratings is None:
+        from ..strategy.base import STRATEGIES
+        if not STRATEGIES.get(spec.strategy.type).rates_runs(spec):
+            return []
     pairs = spec.ratings if spec.ratings is not None else [t for t in spec.terms if hasattr(t, "target")]
     out, seen = [], set()
     for p in pairs:

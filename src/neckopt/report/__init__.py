@@ -117,6 +117,9 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
                          embed_png(plots.sensitivity_bars(tables["sensitivity"], plot_file("sensitivity")))
                          + _table(tables["sensitivity"])))
     sections += _monte_carlo_sections(tables, study, plot_file)
+    if study.spec.strategy.type == "bayes":
+        from .posterior import posterior_sections
+        sections += posterior_sections(tables, study, plot_file, embed_png, lambda df: _table(df))
     check = tables.get("reliability_check")
     if check is not None and not check.empty:
         sections.append(("Reliability of the design", "<p>Each probabilistic constraint at the design (the last "

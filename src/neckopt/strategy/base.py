@@ -66,6 +66,12 @@ class Strategy(ABC):
         return 1
 
     @classmethod
+    def rates_runs(cls, spec) -> bool:
+        """Every run is rated (CORA, ISO/TS 18571) against the objective's targets when the study
+        names no ``ratings``; a strategy of thousands of runs may say no."""
+        return True
+
+    @classmethod
     def max_iterations(cls, spec) -> int:
         """The most iterations a study of ``spec`` can run (bench's budget arithmetic)."""
         return getattr(spec.strategy, "iterations", 1)

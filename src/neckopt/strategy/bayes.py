@@ -108,6 +108,12 @@ class Bayes(Strategy):
         return out
 
     @classmethod
+    def rates_runs(cls, spec) -> bool:
+        """Through the evaluator every proposal is a run: ISO/TS 18571 (~0.3 s) would cost more than
+        a cheap model; a study's ``ratings`` still ask for it."""
+        return spec.strategy.mode != "direct"
+
+    @classmethod
     def runs_per_iteration(cls, spec) -> int:
         st = spec.strategy
         if st.mode == "direct":

@@ -201,3 +201,37 @@ def test_metamodel_study_posterior_of_a_line_matches_least_squares(tmp_path):
     assert np.all(np.abs(s["mean"].to_numpy() - beta) < 0.25 * sd)
     assert np.all(np.abs(s["sd"].to_numpy() / sd - 1) < 0.15)
     assert len(set(logged_points(tmp_path / "mm.log"))) < 40
+
+
+@pytest.mark.slow
+def test_credible_intervals_under_ar1_noise_cover_the_truth_at_their_level():
+    """Coverage: y = a + b t + AR(1) noise (ρ 0.7, σ 0.1 unknown, 200 samples) with 20 noise seeds.
+    With the effective count from the residuals at the least-squares fit (``correlation: auto``)
+    the 90 % credible intervals of a and b each contain the truth in 15–20 of the 20 (the
+    binomial(20, 0.9) range holding 99 %); with every sample counted as independent they are
+    about √((1+ρ)/(1−ρ)) = 2.4 times too narrow, and the 40 intervals cover it fewer than 31 times
+    (the binomial(40, 0.9) 1 % quantile)."""
+    t = np.linspace(0.0, 1.0, 200)
+    A = np.column_stack([np.ones_like(t), t])
+    truth, rho = np.array([1.0, 2.0]), 0.7
+    prior = Prior(np.array([-5.0, -5.0]), np.array([5.0, 5.0]))
+    hits = {"auto": np.zeros(2, int), "none": np.zeros(2, int)}
+    for seed in range(20):
+        rng = np.random.default_rng(100 + seed)
+        e = np.empty(len(t))
+        e[0] = rng.normal()
+        for i in range(1, len(t)):
+            e[i] = rho * e[i - 1] + np.sqrt(1 - rho ** 2) * rng.normal()
+        y = A @ truth + 0.1 * e
+        fit = np.linalg.lstsq(A, y, rcond=None)[0]
+        for mode in hits:
+            n_eff = effective_count(y - A @ fit) if mode == "auto" else None
+            curve = CurveLikelihood("y", y, sigma=None, n_eff=n_eff)
+            chain = EnsembleChain(lambda X: prior.log_pdf(X) + curve.log_likelihood(X @ A.T),
+                                  fit + 0.01 * rng.standard_normal((32, 2)), seed=seed)
+            chain.advance(500)
+            flat = chain.draws(150)[0].reshape(-1, 2)
+            lo, hi = np.quantile(flat, [0.05, 0.95], axis=0)
+            hits[mode] += (lo <= truth) & (truth <= hi)
+    assert np.all((15 <= hits["auto"]) & (hits["auto"] <= 20)), hits
+    assert hits["none"].sum() < 31, hits

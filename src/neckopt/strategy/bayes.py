@@ -36,6 +36,7 @@ from pydantic import Field
 from ..fileio import write_atomic
 from ..probabilistic.posterior import (CurveLikelihood, EnsembleChain, Prior, converged, diagnostics,
                                        effective_count, summary)
+from ..surrogate import one_blas_thread
 from .base import Outcome, Strategy
 from .monte_carlo import SamplingMode
 from .surface import iteration_row
@@ -276,11 +277,12 @@ class Bayes(Strategy):
             self._surfaces = surfaces
             chain = self._chain = EnsembleChain(self.log_posterior_emulator, x0, self._seed(k, 1))
             ok_chain, why = False, ""
-            for _ in range(MAX_BLOCKS):
-                chain.advance(st.steps)
-                diag, ok_chain, why = self._check(chain)
-                if ok_chain:
-                    break
+            with one_blas_thread():             # small matrices: BLAS threads cost more than they share
+                for _ in range(MAX_BLOCKS):
+                    chain.advance(st.steps)
+                    diag, ok_chain, why = self._check(chain)
+                    if ok_chain:
+                        break
             x0 = chain.state.coords
             samples, _ = self._draws
             flat = samples.reshape(-1, space.n)

@@ -76,17 +76,20 @@ class KrigingSurface(ScoreSurface):
     def predict_with_variance(self, X):
         """``(mean, variance)`` at the points ``X`` (M x n): (M,) each for a scalar, (M x P) for a
         history (the variance of each sample, from :meth:`predictive_covariance`'s diagonal)."""
-        from scipy.linalg import solve_triangular
         gp = self.gp
-        X = np.atleast_2d(np.asarray(X, float))
-        Z = self.region.to_unit(X)
-        v = solve_triangular(gp.L_, gp.kernel_(gp.X_train_, Z), lower=True, check_finite=False)
+        if getattr(self, "_L_inv_of", None) is not gp.L_:     # L⁻¹ once: a sampler asks thousands of times
+            from scipy.linalg import solve_triangular
+            self._L_inv = solve_triangular(gp.L_, np.eye(len(gp.L_)), lower=True, check_finite=False)
+            self._L_inv_of = gp.L_
+        Z = self.region.to_unit(np.atleast_2d(np.asarray(X, float)))
+        k = sum(kk for _, _, kk in _se_cross(gp, Z))                    # k(Z, X_t): the nugget is not in it
+        std = np.atleast_1d(gp._y_train_std).astype(float)
+        T = (k @ gp.alpha_.reshape(len(gp.X_train_), -1)) * std + np.atleast_1d(gp._y_train_mean)
+        v = self._L_inv @ k.T
         c = np.clip(gp.kernel_.diag(Z) - np.einsum("ij,ij->j", v, v), 0.0, None)
-        s2 = np.atleast_1d(gp._y_train_std).astype(float) ** 2
-        mean = self.predict(X)
         if self._single:
-            return mean, c * s2[0]
-        return mean, c[:, None] * (s2 @ self.basis.components ** 2)[None, :]
+            return T[:, 0], c * std[0] ** 2
+        return self.basis.expand(T), c[:, None] * (std ** 2 @ self.basis.components ** 2)[None, :]
 
     def gradient(self, x):
         """Analytic: d/dz Σ_j Σ_i α_i c_j exp(-½ Σ_k ((z_k - z_ik)/ℓ_jk)²), times the output scale."""

@@ -358,6 +358,8 @@ class Bayes(Strategy):
         table["log_posterior"] = logp.ravel()
         write_atomic(folder / "posterior.csv", table.to_csv(index=False))
         s = summary(samples, logp, names, diag)
+        if self.best[1] is not None:          # the run of the highest likelihood: what a least-squares fit finds
+            s.insert(list(s.columns).index("map") + 1, "best_run", self.best[1].x)
         write_atomic(folder / "posterior_summary.csv", s.to_csv(index=False))
         corr = pd.DataFrame(np.corrcoef(samples.reshape(-1, n).T).reshape(n, n), index=names, columns=names)
         write_atomic(folder / "posterior_correlation.csv", corr.to_csv(index_label="parameter"))

@@ -235,3 +235,22 @@ def test_credible_intervals_under_ar1_noise_cover_the_truth_at_their_level():
             hits[mode] += (lo <= truth) & (truth <= hi)
     assert np.all((15 <= hits["auto"]) & (hits["auto"] <= 20)), hits
     assert hits["none"].sum() < 31, hits
+
+
+def test_bad_bayes_settings_are_named_at_their_lines(tmp_path):
+    """A noise for a column the target lacks, an unknown predicted case and a scalar term are
+    refused before any run, each at its key."""
+    from neckopt.errors import StudyError
+    from neckopt.study import load_study
+    path = _line_study(tmp_path, "line-bad", tmp_path / "bad.log", predict=["v1"])
+    data = yaml.safe_load(path.read_text())
+    data["targets"]["obs"]["noise"] = {"yy": 0.1}
+    data["responses"]["y_max"] = {"from": "y", "op": "max"}
+    data["objective"]["terms"].append({"type": "response", "response": "y_max"})
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    with pytest.raises(StudyError) as err:
+        load_study(path)
+    text = str(err.value)
+    assert "targets.obs.noise.yy: column 'yy' not in obs.csv" in text
+    assert "strategy.predict[0]: unknown load case 'v1'" in text
+    assert "objective.terms[1]: strategy bayes builds its likelihood from curve terms" in text

@@ -46,6 +46,8 @@ MAX_BLOCKS = 10
 # R-hat's default is 1.05, not the 1.01 Vehtari et al. (2021) advise for 4 long chains: an ensemble's W
 # walkers are W short chains, and with ~30 effective draws each R-hat itself scatters by a few
 # hundredths (measured: 1.03 on an exact 2-D Gaussian after 2000 steps of 16 walkers, bulk ESS 470).
+#: a walker this far (log posterior) below the median one is moved between iterations (metamodel)
+STUCK_NATS = 10.0
 #: posterior draws the refinement's acquisition is evaluated at
 CANDIDATES = 300
 
@@ -66,7 +68,8 @@ class BayesOptions(SamplingMode):
     refine_points: int = Field(4, ge=1, le=10_000, description="bayes, metamodel: new runs per iteration, where "
                                                                "posterior mass × emulator variance is largest")
     moments: float = Field(0.1, gt=0, le=10, description="bayes, metamodel: the study ends when every mean and sd "
-                                                         "moves by less than this many posterior sd")
+                                                         "moves by less than this many posterior sd (beyond the "
+                                                         "Monte Carlo error of the change)")
     correlation: Literal["auto", "none"] = Field(
         "auto", description="bayes: auto — each curve counts n(1-ρ)/(1+ρ) independent samples, ρ its residuals' "
                             "lag-1 autocorrelation at the best run (AR(1)); none — every sample independent")
@@ -276,19 +279,19 @@ class Bayes(Strategy):
                                k - 1, failed=True)
             self._surfaces = surfaces
             chain = self._chain = EnsembleChain(self.log_posterior_emulator, x0, self._seed(k, 1))
-            ok_chain, why = False, ""
             with one_blas_thread():             # small matrices: BLAS threads cost more than they share
-                for _ in range(MAX_BLOCKS):
+                # one block while the posterior still moves (its draws only choose the next runs); once it
+                # has settled, or in the last iteration, the chain runs on until R-hat and ESS pass
+                chain.advance(st.steps)
+                diag, ok_chain, why = self._check(chain)
+                moments, moved = self._moments(previous)
+                blocks = 1
+                while not ok_chain and blocks < MAX_BLOCKS and (moved < st.moments or k == K):
                     chain.advance(st.steps)
+                    blocks += 1
                     diag, ok_chain, why = self._check(chain)
-                    if ok_chain:
-                        break
-            x0 = chain.state.coords
-            samples, _ = self._draws
-            flat = samples.reshape(-1, space.n)
-            moments = np.concatenate([flat.mean(axis=0), flat.std(axis=0, ddof=1)])
-            moved = (np.max(np.abs(moments - previous) / np.tile(moments[space.n:], 2))
-                     if previous is not None else float("inf"))
+                    moments, moved = self._moments(previous)
+            x0 = self._restart(chain, k)
             self._save(k, chain, diag, n_points=len(records), n_failed=sum(not r.ok for r in records),
                        note=(f"emulator of {len(ok)} runs; {chain.steps} steps of {self.W} walkers"
                              + (f"; moments moved {moved:.3g} sd" if previous is not None else "")
@@ -300,6 +303,34 @@ class Bayes(Strategy):
             previous = moments
         reason = why if not ok_chain else f"the posterior's moments still moved {moved:.3g} sd (> {st.moments:g})"
         return Outcome(f"reached the iteration limit ({K}) with {len(records)} runs: {reason}", K)
+
+    def _moments(self, previous):
+        """The posterior's means and sds now (and their smallest ESS), and how far they moved from
+        ``previous`` in sds, less the Monte Carlo error of that difference (2 √(1/ESS + 1/ESS')
+        sds: two samplings of one posterior differ by that much)."""
+        flat = self._draws[0].reshape(-1, self.space.n)
+        ess = float(np.min(np.minimum(self._diag["ess_bulk"], self._diag["ess_tail"])))
+        moments = (np.concatenate([flat.mean(axis=0), flat.std(axis=0, ddof=1)]), max(ess, 1.0))
+        if previous is None:
+            return moments, float("inf")
+        (m, e), (m0, e0) = moments, previous
+        change = float(np.max(np.abs(m - m0) / np.tile(m[self.space.n:], 2)))
+        return moments, max(0.0, change - 2.0 * np.sqrt(1.0 / e + 1.0 / e0))
+
+    def _restart(self, chain, k):
+        """The next iteration's walkers: this chain's last positions, a walker stuck more than
+        ``STUCK_NATS`` below the median log posterior (a spurious mode of an early emulator) moved
+        next to a random other walker (the next chain's first half is burn-in, so where it starts
+        is free)."""
+        x, lp = chain.state.coords.copy(), np.asarray(chain.state.log_prob, float)
+        good = np.flatnonzero(lp >= np.median(lp) - STUCK_NATS)
+        bad = np.setdiff1d(np.arange(len(x)), good)
+        if len(bad) and len(good):
+            rng = self.ctx.rng(k, 4)
+            width = self.space.upper - self.space.lower
+            x[bad] = x[rng.choice(good, size=len(bad))] + 1e-3 * width * rng.standard_normal((len(bad), len(width)))
+            x[bad] = np.clip(x[bad], self.space.lower, self.space.upper)
+        return x
 
     def log_posterior_emulator(self, X) -> np.ndarray:
         X = np.atleast_2d(X)

@@ -297,10 +297,11 @@ class Bayes(Strategy):
                              + (f"; moments moved {moved:.3g} sd" if previous is not None else "")
                              + (f"; {note}" if note else "") + ("" if ok_chain else f"; not converged: {why}")),
                        extra={"moments_moved": moved if np.isfinite(moved) else None})
-            if ok_chain and moved < st.moments:
+            # a stop compares two converged samplings (an unconverged one's allowance is too wide)
+            if ok_chain and previous is not None and previous[2] and moved < st.moments:
                 return Outcome(f"converged: {self._passed()}, and the posterior's means and sds moved less than "
                                f"{st.moments:g} sd ({moved:.3g}) with {len(records)} runs", k)
-            previous = moments
+            previous = (*moments, ok_chain)
         reason = why if not ok_chain else f"the posterior's moments still moved {moved:.3g} sd (> {st.moments:g})"
         return Outcome(f"reached the iteration limit ({K}) with {len(records)} runs: {reason}", K)
 
@@ -313,7 +314,7 @@ class Bayes(Strategy):
         moments = (np.concatenate([flat.mean(axis=0), flat.std(axis=0, ddof=1)]), max(ess, 1.0))
         if previous is None:
             return moments, float("inf")
-        (m, e), (m0, e0) = moments, previous
+        (m, e), (m0, e0) = moments, previous[:2]
         change = float(np.max(np.abs(m - m0) / np.tile(m[self.space.n:], 2)))
         return moments, max(0.0, change - 2.0 * np.sqrt(1.0 / e + 1.0 / e0))
 

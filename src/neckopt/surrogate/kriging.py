@@ -59,16 +59,18 @@ class KrigingSurface(ScoreSurface):
         return (k @ alpha) * np.atleast_1d(gp._y_train_std) + np.atleast_1d(gp._y_train_mean)
 
     def predictive_covariance(self, X):
-        """``(C, f)``: the GP's posterior covariance between the points ``X`` (M x n) in its
-        standardised units, C = k(Z, Z) − k(Z, X_t) K⁻¹ k(X_t, Z) (Rasmussen & Williams eq. 2.24,
-        the fitted nugget included), and per output sample the factor f_j that makes the variance
+        """``(C, f)``: the GP's posterior covariance of the latent function between the points ``X``
+        (M x n) in its standardised units, C = k(Z, Z) − k(Z, X_t) K⁻¹ k(X_t, Z) (Rasmussen &
+        Williams eq. 2.24; k without the fitted nugget), and per output sample the factor f_j that makes the variance
         of sample j at point a equal to C_aa f_j: the scores share the kernel and are modelled
         independently, so f_j = Σ_k s_k² V_kj² (s_k the score's standard deviation, V the basis)."""
         from scipy.linalg import solve_triangular
         gp = self.gp
         Z = self.region.to_unit(np.atleast_2d(np.asarray(X, float)))
         v = solve_triangular(gp.L_, gp.kernel_(gp.X_train_, Z), lower=True, check_finite=False)
-        C = gp.kernel_(Z) - v.T @ v
+        prior = sum(c * np.exp(-0.5 * np.sum(((Z[:, None, :] - Z[None, :, :]) / ell) ** 2, axis=2))
+                    for c, ell in _se_terms(gp.kernel_))            # the nugget left out: no run removes it
+        C = prior - v.T @ v
         s2 = np.atleast_1d(gp._y_train_std).astype(float) ** 2
         f = s2 if self._single else s2 @ self.basis.components ** 2
         return C, f

@@ -13,8 +13,8 @@ which an analysis of finished runs cannot do.
 * ``mode: metamodel`` — Kriging history surfaces (the emulator) over a space-filling design of
   ``initial_points``; each iteration samples the posterior on them, with the emulator's
   predictive variance added to the noise variance, then runs ``refine_points`` new points where
-  posterior mass × emulator variance is largest (greedy over posterior draws, each pick lowering
-  the variance of the others by the GP's conditional covariance), until the posterior's mean and
+  posterior mass × emulator variance is largest (the posterior draws with the largest variance,
+  greedily, each pick lowering the variance of the others by the GP's conditional covariance), until the posterior's mean and
   sd of every parameter move by less than ``moments`` sd between iterations.
 
 The likelihood is built from the objective's curve terms (their response against their target at
@@ -346,15 +346,16 @@ class Bayes(Strategy):
         return lp
 
     def _refine(self, k) -> np.ndarray:
-        """``refine_points`` new points among posterior draws where posterior density × emulator
-        variance is largest: the variance is Σ_curves Σ_t var_t / (σ_t² ) (σ unknown: its estimate
-        at the best run), and after each pick the others' variance is conditioned on it."""
-        samples, logp = self._draws
-        flat, lp = samples.reshape(-1, self.space.n), logp.ravel()
+        """``refine_points`` new points among posterior draws where the emulator's variance is
+        largest — the draws carry the posterior's mass (weighting them by the density as well
+        would count it twice and pile every pick onto the mode) — the variance being
+        Σ_curves Σ_t var_t / σ_t² (σ unknown: its estimate at the best run); after each pick the
+        others' variance is conditioned on it."""
+        samples, _ = self._draws
+        flat = samples.reshape(-1, self.space.n)
         rng = self.ctx.rng(k, 2)
         idx = rng.choice(len(flat), size=min(CANDIDATES, len(flat)), replace=False)
-        Xc, lpc = flat[idx], lp[idx]
-        weight = np.exp(lpc - lpc.max())
+        Xc = flat[idx]
         parts = []
         for c in self.curves:
             C, f = self._surfaces[c.name].predictive_covariance(Xc)
@@ -362,7 +363,7 @@ class Bayes(Strategy):
             parts.append([C, float(np.sum(f) / s2)])
         picks = []
         for _ in range(min(self.st.refine_points, len(Xc))):
-            score = weight * sum(w * np.clip(np.diag(C), 0, None) for C, w in parts)
+            score = sum(w * np.clip(np.diag(C), 0, None) for C, w in parts)
             score[picks] = -np.inf
             j = int(np.argmax(score))
             picks.append(j)

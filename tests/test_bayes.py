@@ -156,7 +156,7 @@ def _line_study(tmp_path, name, log, **strategy):
     return path
 
 
-DIRECT = {"mode": "direct", "walkers": 6, "steps": 25, "iterations": 3, "ess": 10, "predictive_runs": 5,
+DIRECT = {"mode": "direct", "walkers": 6, "steps": 20, "iterations": 3, "ess": 10, "predictive_runs": 5,
           "correlation": "none"}
 
 
@@ -169,7 +169,7 @@ def test_direct_study_killed_twice_resumes_to_the_same_posterior(tmp_path):
     assert res.returncode == 0, res.stderr
     reference = pd.read_csv(tmp_path / "ref" / "posterior.csv")
     n_runs = len(set(logged_points(tmp_path / "ref.log")))
-    assert len(reference) == 6 * (75 - 75 // 2) and n_runs > 300     # the burn-in: the first half
+    assert len(reference) == 6 * (60 - 60 // 2) and n_runs > 300     # the burn-in: the first half
 
     log = tmp_path / "killed.log"
     study = _line_study(tmp_path, "line-killed", log, **DIRECT)

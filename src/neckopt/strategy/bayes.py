@@ -284,20 +284,19 @@ class Bayes(Strategy):
                 # has settled, or in the last iteration, the chain runs on until R-hat and ESS pass
                 chain.advance(st.steps)
                 diag, ok_chain, why = self._check(chain)
-                moments, moved = self._moments(previous)
+                moments, moved = self._moments(previous, ok_chain)
                 blocks = 1
                 while not ok_chain and blocks < MAX_BLOCKS and (moved < st.moments or k == K):
                     chain.advance(st.steps)
                     blocks += 1
                     diag, ok_chain, why = self._check(chain)
-                    moments, moved = self._moments(previous)
+                    moments, moved = self._moments(previous, ok_chain)
             x0 = self._restart(chain, k)
             self._save(k, chain, diag, n_points=len(records), n_failed=sum(not r.ok for r in records),
                        note=(f"emulator of {len(ok)} runs; {chain.steps} steps of {self.W} walkers"
                              + (f"; moments moved {moved:.3g} sd" if previous is not None else "")
                              + (f"; {note}" if note else "") + ("" if ok_chain else f"; not converged: {why}")),
                        extra={"moments_moved": moved if np.isfinite(moved) else None})
-            # a stop compares two converged samplings (an unconverged one's allowance is too wide)
             if ok_chain and previous is not None and previous[2] and moved < st.moments:
                 return Outcome(f"converged: {self._passed()}, and the posterior's means and sds moved less than "
                                f"{st.moments:g} sd ({moved:.3g}) with {len(records)} runs", k)
@@ -305,17 +304,20 @@ class Bayes(Strategy):
         reason = why if not ok_chain else f"the posterior's moments still moved {moved:.3g} sd (> {st.moments:g})"
         return Outcome(f"reached the iteration limit ({K}) with {len(records)} runs: {reason}", K)
 
-    def _moments(self, previous):
+    def _moments(self, previous, converged_now):
         """The posterior's means and sds now (and their smallest ESS), and how far they moved from
-        ``previous`` in sds, less the Monte Carlo error of that difference (2 √(1/ESS + 1/ESS')
-        sds: two samplings of one posterior differ by that much)."""
+        ``previous`` in sds; between two converged samplings less the Monte Carlo error of that
+        difference (2 √(1/ESS + 1/ESS') sds: two samplings of one posterior differ by that much),
+        with an unconverged one as it is (its error is no allowance)."""
         flat = self._draws[0].reshape(-1, self.space.n)
         ess = float(np.min(np.minimum(self._diag["ess_bulk"], self._diag["ess_tail"])))
         moments = (np.concatenate([flat.mean(axis=0), flat.std(axis=0, ddof=1)]), max(ess, 1.0))
         if previous is None:
             return moments, float("inf")
-        (m, e), (m0, e0) = moments, previous[:2]
+        (m, e), (m0, e0, converged_before) = moments, previous
         change = float(np.max(np.abs(m - m0) / np.tile(m[self.space.n:], 2)))
+        if not (converged_now and converged_before):
+            return moments, change
         return moments, max(0.0, change - 2.0 * np.sqrt(1.0 / e + 1.0 / e0))
 
     def _restart(self, chain, k):

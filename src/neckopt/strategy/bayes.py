@@ -153,16 +153,20 @@ class Bayes(Strategy):
         return make_design("space_filling", self.space.full, self._n0(), "linear", self.ctx.rng(1, 0))
 
     def log_likelihood_runs(self, records) -> np.ndarray:
-        """log L of simulated runs (−inf for a failed one); the best run is remembered."""
+        """log L of simulated runs (−inf for a failed one).  The best run is remembered by the
+        likelihood with every sample counted (a run's log L is linear in each curve's n_eff, so
+        this ranking does not change when the effective counts are fixed)."""
         out = np.full(len(records), -np.inf)
         for i, r in enumerate(records):
             if not r.ok:
                 continue
             samples = self.ctx.composite.curve_samples(r.histories)
-            ll = sum(float(c.log_likelihood(samples[c.name][None, :])[0]) for c in self.curves)
+            per = [float(c.log_likelihood(samples[c.name][None, :])[0]) for c in self.curves]
+            ll = sum(per)
             out[i] = ll if np.isfinite(ll) else -np.inf
-            if out[i] > self.best[0]:
-                self.best = (out[i], r)
+            full = sum(v * len(c.y) / c.n_eff for v, c in zip(per, self.curves))
+            if np.isfinite(full) and full > self.best[0]:
+                self.best = (full, r)
         return out
 
     def _fix_effective_counts(self) -> str:

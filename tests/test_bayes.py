@@ -1,6 +1,7 @@
 """Bayesian calibration (strategy ``bayes``): the likelihood against closed forms, the sampler's
 posterior against a closed-form and a grid-integrated posterior, and a killed study resumed to
 the same posterior."""
+
 import json
 
 import numpy as np
@@ -9,8 +10,14 @@ import pytest
 import yaml
 from conftest import logged_points, run_and_kill_after, run_cli
 
-from neckopt.probabilistic.posterior import (CurveLikelihood, EnsembleChain, Prior, diagnostics, effective_count,
-                                             marginal_log_likelihood)
+from neckopt.probabilistic.posterior import (
+    CurveLikelihood,
+    EnsembleChain,
+    Prior,
+    diagnostics,
+    effective_count,
+    marginal_log_likelihood,
+)
 
 
 def test_unknown_noise_quadrature_equals_the_student_t_closed_form_and_a_dense_integral():
@@ -27,9 +34,17 @@ def test_unknown_noise_quadrature_equals_the_student_t_closed_form_and_a_dense_i
     got = marginal_log_likelihood(r, v, None, span)
     u = np.linspace(np.log(span[0]), np.log(span[1]), 20_001)
     for i in range(3):
-        f = np.concatenate([-0.5 * np.sum(r[i] ** 2 / (np.exp(2 * uu)[:, None] + v[i]) +
-                                          np.log(2 * np.pi * (np.exp(2 * uu)[:, None] + v[i])), axis=1)
-                            for uu in np.array_split(u, 20)])
+        f = np.concatenate(
+            [
+                -0.5
+                * np.sum(
+                    r[i] ** 2 / (np.exp(2 * uu)[:, None] + v[i])
+                    + np.log(2 * np.pi * (np.exp(2 * uu)[:, None] + v[i])),
+                    axis=1,
+                )
+                for uu in np.array_split(u, 20)
+            ]
+        )
         ref = f.max() + np.log(np.trapezoid(np.exp(f - f.max()), u))
         assert got[i] == pytest.approx(ref, abs=3e-3)
 
@@ -45,7 +60,7 @@ def test_effective_count_of_ar1_residuals_gives_the_variance_of_their_mean():
         e = np.empty(n)
         e[0] = rng.normal()
         for i in range(1, n):
-            e[i] = rho * e[i - 1] + np.sqrt(1 - rho ** 2) * rng.normal()
+            e[i] = rho * e[i - 1] + np.sqrt(1 - rho**2) * rng.normal()
         e *= sigma
         n_eff = effective_count(e - e.mean())
         curve = CurveLikelihood("c", e, sigma=sigma, n_eff=n_eff)
@@ -54,12 +69,13 @@ def test_effective_count_of_ar1_residuals_gives_the_variance_of_their_mean():
         sds.append(1.0 / np.sqrt(-(ll[0] - 2 * ll[1] + ll[2]) / 0.01))
         means.append(e.mean())
     expected = sigma * np.sqrt((1 + rho) / ((1 - rho) * n))
-    assert np.std(means) == pytest.approx(expected, rel=0.1)          # the formula holds for these series
+    assert np.std(means) == pytest.approx(expected, rel=0.1)  # the formula holds for these series
     assert np.mean(sds) == pytest.approx(expected, rel=0.1)
 
 
 def _normal(mean, sd):
     import openturns as ot
+
     return ot.Normal(mean, sd)
 
 
@@ -74,12 +90,14 @@ def test_linear_gaussian_posterior_mean_and_covariance_equal_the_closed_form():
     A = np.column_stack([np.ones_like(t), t])
     sigma, mu0, sd0 = 0.2, np.array([0.5, 1.0]), np.array([1.0, 2.0])
     y = A @ np.array([0.8, 1.7]) + rng.normal(0.0, sigma, len(t))
-    S = np.linalg.inv(A.T @ A / sigma ** 2 + np.diag(1 / sd0 ** 2))
-    mu = S @ (A.T @ y / sigma ** 2 + mu0 / sd0 ** 2)
+    S = np.linalg.inv(A.T @ A / sigma**2 + np.diag(1 / sd0**2))
+    mu = S @ (A.T @ y / sigma**2 + mu0 / sd0**2)
 
     curve = CurveLikelihood("y", y, sigma=sigma)
     prior = Prior(mu0 - 8 * sd0, mu0 + 8 * sd0, [_normal(m, s) for m, s in zip(mu0, sd0)])
-    chain = EnsembleChain(lambda X: prior.log_pdf(X) + curve.log_likelihood(X @ A.T), prior.draw(128, 3), seed=4)
+    chain = EnsembleChain(
+        lambda X: prior.log_pdf(X) + curve.log_likelihood(X @ A.T), prior.draw(128, 3), seed=4
+    )
     chain.advance(800)
     samples, _ = chain.draws(300)
     diag = diagnostics(samples)
@@ -88,9 +106,9 @@ def test_linear_gaussian_posterior_mean_and_covariance_equal_the_closed_form():
     assert ess.min() > 1000
     sd = np.sqrt(np.diag(S))
     assert np.all(np.abs(flat.mean(axis=0) - mu) < 4 * sd / np.sqrt(ess))
-    assert np.all(np.abs(flat.var(axis=0) / sd ** 2 - 1) < 4 * np.sqrt(2 / ess))
+    assert np.all(np.abs(flat.var(axis=0) / sd**2 - 1) < 4 * np.sqrt(2 / ess))
     rho = S[0, 1] / (sd[0] * sd[1])
-    assert abs(np.corrcoef(flat.T)[0, 1] - rho) < 4 * (1 - rho ** 2) / np.sqrt(ess.min())
+    assert abs(np.corrcoef(flat.T)[0, 1] - rho) < 4 * (1 - rho**2) / np.sqrt(ess.min())
 
 
 def test_banana_posterior_quantiles_equal_a_dense_grid_integration():
@@ -105,8 +123,12 @@ def test_banana_posterior_quantiles_equal_a_dense_grid_integration():
 
     def log_post(X):
         X = np.atleast_2d(X)
-        return prior.log_pdf(X) + c1.log_likelihood((X[:, 0] + X[:, 1] ** 2)[:, None]) \
+        return (
+            prior.log_pdf(X)
+            + c1.log_likelihood((X[:, 0] + X[:, 1] ** 2)[:, None])
             + c2.log_likelihood(X[:, 1:2])
+        )
+
     chain = EnsembleChain(log_post, prior.draw(256, 1), seed=2)
     chain.advance(1500)
     samples, _ = chain.draws(375)
@@ -126,7 +148,7 @@ def test_banana_posterior_quantiles_equal_a_dense_grid_integration():
         assert np.all(np.abs(got - exact) < 0.02 * width), (got, exact)
 
 
-LINE_MODEL = '''
+LINE_MODEL = """
 import numpy as np
 from neckopt.examples import instrument
 T = np.linspace(0.0, 1.0, 21)
@@ -134,30 +156,42 @@ def line(params, **options):
     done = instrument(params, **options)
     a, b = float(params["a"]), float(params["b"])
     return done({"histories": {"y": (T, a + b * T)}})
-'''
+"""
 
 
 def _line_study(tmp_path, name, log, **strategy):
     rng = np.random.default_rng(3)
     t = np.linspace(0.0, 1.0, 21)
-    pd.DataFrame({"time": t, "y": 1.0 + 2.0 * t + rng.normal(0, 0.1, len(t))}).to_csv(tmp_path / "obs.csv",
-                                                                                    index=False)
+    pd.DataFrame({"time": t, "y": 1.0 + 2.0 * t + rng.normal(0, 0.1, len(t))}).to_csv(
+        tmp_path / "obs.csv", index=False
+    )
     (tmp_path / "bayes_line.py").write_text(LINE_MODEL)
-    study = {"name": name, "seed": 1,
-             "parameters": {"a": {"lower": -2.0, "upper": 4.0}, "b": {"lower": -1.0, "upper": 5.0}},
-             "evaluator": {"type": "python", "function": "bayes_line:line", "options": {"log": str(log)}},
-             "responses": {"y": {"history": "y"}},
-             "targets": {"obs": {"file": "obs.csv", "noise": 0.1}},
-             "objective": {"terms": [{"type": "curve_mse", "response": "y", "target": "obs.y"}]},
-             "ratings": [],          # no CORA / ISO 18571 of every run: ISO's 0.3 s a run would be most of the time
-             "strategy": {"type": "bayes", **strategy}, "analysis": {"report": False}}
+    study = {
+        "name": name,
+        "seed": 1,
+        "parameters": {"a": {"lower": -2.0, "upper": 4.0}, "b": {"lower": -1.0, "upper": 5.0}},
+        "evaluator": {"type": "python", "function": "bayes_line:line", "options": {"log": str(log)}},
+        "responses": {"y": {"history": "y"}},
+        "targets": {"obs": {"file": "obs.csv", "noise": 0.1}},
+        "objective": {"terms": [{"type": "curve_mse", "response": "y", "target": "obs.y"}]},
+        "ratings": [],  # no CORA / ISO 18571 of every run: ISO's 0.3 s a run would be most of the time
+        "strategy": {"type": "bayes", **strategy},
+        "analysis": {"report": False},
+    }
     path = tmp_path / f"{name}.yaml"
     path.write_text(yaml.safe_dump(study, sort_keys=False))
     return path
 
 
-DIRECT = {"mode": "direct", "walkers": 6, "steps": 20, "iterations": 3, "ess": 10, "predictive_runs": 5,
-          "correlation": "none"}
+DIRECT = {
+    "mode": "direct",
+    "walkers": 6,
+    "steps": 20,
+    "iterations": 3,
+    "ess": 10,
+    "predictive_runs": 5,
+    "correlation": "none",
+}
 
 
 @pytest.mark.slow
@@ -169,7 +203,7 @@ def test_direct_study_killed_twice_resumes_to_the_same_posterior(tmp_path):
     assert res.returncode == 0, res.stderr
     reference = pd.read_csv(tmp_path / "ref" / "posterior.csv")
     n_runs = len(set(logged_points(tmp_path / "ref.log")))
-    assert len(reference) == 6 * (60 - 60 // 2) and n_runs > 300     # the burn-in: the first half
+    assert len(reference) == 6 * (60 - 60 // 2) and n_runs > 300  # the burn-in: the first half
 
     log = tmp_path / "killed.log"
     study = _line_study(tmp_path, "line-killed", log, **DIRECT)
@@ -179,7 +213,7 @@ def test_direct_study_killed_twice_resumes_to_the_same_posterior(tmp_path):
     assert res.returncode == 0, res.stderr
     assert kills == 2
     pd.testing.assert_frame_equal(pd.read_csv(out / "posterior.csv"), reference)
-    assert len(set(logged_points(log))) == n_runs                       # the same points, none added
+    assert len(set(logged_points(log))) == n_runs  # the same points, none added
     summary = json.loads((out / "summary.json").read_text())
     assert summary["evaluations"] == n_runs
 
@@ -189,8 +223,19 @@ def test_metamodel_study_posterior_of_a_line_matches_least_squares(tmp_path):
     """On the emulator of y = a + b t (21 times, σ = 0.1 given, uniform prior far wider than the
     posterior) the posterior is the least-squares one, N(β̂, σ²(AᵀA)⁻¹): means within 0.25 sd and
     sds within 15 % (the emulator's own variance may only widen it), with under 40 runs."""
-    path = _line_study(tmp_path, "line-mm", tmp_path / "mm.log", mode="metamodel", steps=200, iterations=3,
-                       ess=150, predictive_runs=0, correlation="none", initial_points=10, refine_points=3)
+    path = _line_study(
+        tmp_path,
+        "line-mm",
+        tmp_path / "mm.log",
+        mode="metamodel",
+        steps=200,
+        iterations=3,
+        ess=150,
+        predictive_runs=0,
+        correlation="none",
+        initial_points=10,
+        refine_points=3,
+    )
     res = run_cli("run", path, "--output", tmp_path / "mm")
     assert res.returncode == 0, res.stderr
     obs = pd.read_csv(tmp_path / "obs.csv")
@@ -221,14 +266,17 @@ def test_credible_intervals_under_ar1_noise_cover_the_truth_at_their_level():
         e = np.empty(len(t))
         e[0] = rng.normal()
         for i in range(1, len(t)):
-            e[i] = rho * e[i - 1] + np.sqrt(1 - rho ** 2) * rng.normal()
+            e[i] = rho * e[i - 1] + np.sqrt(1 - rho**2) * rng.normal()
         y = A @ truth + 0.1 * e
         fit = np.linalg.lstsq(A, y, rcond=None)[0]
         for mode in hits:
             n_eff = effective_count(y - A @ fit) if mode == "auto" else None
             curve = CurveLikelihood("y", y, sigma=None, n_eff=n_eff)
-            chain = EnsembleChain(lambda X: prior.log_pdf(X) + curve.log_likelihood(X @ A.T),
-                                  fit + 0.01 * rng.standard_normal((32, 2)), seed=seed)
+            chain = EnsembleChain(
+                lambda X: prior.log_pdf(X) + curve.log_likelihood(X @ A.T),
+                fit + 0.01 * rng.standard_normal((32, 2)),
+                seed=seed,
+            )
             chain.advance(500)
             flat = chain.draws(150)[0].reshape(-1, 2)
             lo, hi = np.quantile(flat, [0.05, 0.95], axis=0)
@@ -242,6 +290,7 @@ def test_bad_bayes_settings_are_named_at_their_lines(tmp_path):
     refused before any run, each at its key."""
     from neckopt.errors import StudyError
     from neckopt.study import load_study
+
     path = _line_study(tmp_path, "line-bad", tmp_path / "bad.log", predict=["v1"])
     data = yaml.safe_load(path.read_text())
     data["targets"]["obs"]["noise"] = {"yy": 0.1}

@@ -19,6 +19,7 @@ emulator, its predictive variance v_i at each time:
   log-likelihood is scaled by n_eff / n (a power likelihood; with unknown noise the marginal
   becomes ∝ SSR^(−n_eff/2)).  ρ is the residuals' lag-1 autocorrelation, clipped to [0, 1).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -28,8 +29,8 @@ import numpy as np
 #: an unknown noise's log-uniform prior spans these fractions of the curve's largest |value|
 NOISE_PRIOR_RANGE = (1e-4, 10.0)
 #: nodes of the quadrature over log σ (unknown noise with an emulator's variance)
-QUADRATURE_NODES = (48, 128)        # coarse over the prior's range, fine around the peak
-PEAK_SPAN = 4                       # the fine nodes span this many coarse intervals each side of the peak
+QUADRATURE_NODES = (48, 128)  # coarse over the prior's range, fine around the peak
+PEAK_SPAN = 4  # the fine nodes span this many coarse intervals each side of the peak
 
 
 @dataclass
@@ -40,7 +41,7 @@ class CurveLikelihood:
     name: str
     y: np.ndarray
     sigma: float | None = None
-    n_eff: float | None = None       # None: every sample independent
+    n_eff: float | None = None  # None: every sample independent
 
     def __post_init__(self):
         self.y = np.asarray(self.y, float)
@@ -63,7 +64,7 @@ def gaussian_log_likelihood(r, sigma, v=None, n_eff=None) -> np.ndarray:
     """Σ log N(r_i; 0, σ² + v_i) per row of ``r``, scaled by n_eff / n."""
     r = np.atleast_2d(r)
     n = r.shape[1]
-    var = sigma ** 2 + (0.0 if v is None else v)
+    var = sigma**2 + (0.0 if v is None else v)
     ll = -0.5 * np.sum(r * r / var + np.log(2 * np.pi * var), axis=1)
     return ll * ((n_eff if n_eff is not None else n) / n)
 
@@ -81,9 +82,10 @@ def marginal_log_likelihood(r, v=None, n_eff=None, sigma_range=(1e-12, 1e12)) ->
     v = np.broadcast_to(np.atleast_2d(v), r.shape)
     lo, hi = np.log(sigma_range[0]), np.log(sigma_range[1])
 
-    def log_integrand(u):                     # u: (M x G) nodes in log σ
+    def log_integrand(u):  # u: (M x G) nodes in log σ
         var = np.exp(2 * u)[:, :, None] + v[:, None, :]
         return -0.5 * w * np.sum(r[:, None, :] ** 2 / var + np.log(2 * np.pi * var), axis=2)
+
     # coarse nodes over the prior's range, then fine ones over PEAK_SPAN coarse intervals each
     # side of the coarse maximum (the peak, ~1/√(2 n_eff) wide in log σ, lies there); the coarse
     # nodes inside moved onto the fine interval's start, so the spacing is even where the mass is
@@ -104,7 +106,7 @@ def marginal_log_likelihood(r, v=None, n_eff=None, sigma_range=(1e-12, 1e12)) ->
     pair = np.logaddexp(f[:, 1:], f[:, :-1]) + np.log(np.maximum(du, 1e-300)) - np.log(2.0)
     pair = np.where(du > 0, pair, -np.inf)
     top = pair.max(axis=1, keepdims=True)
-    return (top[:, 0] + np.log(np.sum(np.exp(pair - top), axis=1)))
+    return top[:, 0] + np.log(np.sum(np.exp(pair - top), axis=1))
 
 
 def effective_count(residuals) -> float:
@@ -136,7 +138,8 @@ class Prior:
         for i, m in enumerate(self.marginals):
             if m is not None and inside.any():
                 import openturns as ot
-                lp = np.asarray(m.computeLogPDF(ot.Sample(X[inside, i:i + 1]))).ravel()
+
+                lp = np.asarray(m.computeLogPDF(ot.Sample(X[inside, i : i + 1]))).ravel()
                 out[inside] += lp
         return out
 
@@ -149,6 +152,7 @@ class Prior:
             if m is None:
                 continue
             from .distributions import quantiles
+
             lo, hi = (float(m.computeCDF(b)) for b in (self.lower[i], self.upper[i]))
             X[:, i] = quantiles([m], (lo + (hi - lo) * rng.uniform(size=n))[:, None])[:, 0]
         return X
@@ -162,6 +166,7 @@ class EnsembleChain:
 
     def __init__(self, log_prob, x0, seed: int):
         import emcee
+
         x0 = np.asarray(x0, float)
         self.sampler = emcee.EnsembleSampler(x0.shape[0], x0.shape[1], log_prob, vectorize=True)
         self.sampler.random_state = np.random.RandomState(seed).get_state()
@@ -171,6 +176,7 @@ class EnsembleChain:
         """``steps`` more steps; ``restart``: the log-probabilities of the walkers are computed again
         first (the likelihood changed)."""
         import emcee
+
         if restart and isinstance(self.state, emcee.State):
             self.state = emcee.State(self.state.coords, random_state=self.state.random_state)
         self.state = self.sampler.run_mcmc(self.state, steps, skip_initial_state_check=True)
@@ -194,13 +200,14 @@ def diagnostics(samples) -> dict:
     (Vehtari et al. 2021, through ArviZ) of ``samples`` (steps x walkers x n), each walker taken
     as a chain: ``{"rhat": (n,), "ess_bulk": (n,), "ess_tail": (n,)}``."""
     import warnings
+
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")             # ArviZ 0.x announces its 1.0 on import
+        warnings.simplefilter("ignore")  # ArviZ 0.x announces its 1.0 on import
         import arviz as az
     s = np.asarray(samples, float)
     out = {"rhat": [], "ess_bulk": [], "ess_tail": []}
     for i in range(s.shape[2]):
-        x = np.ascontiguousarray(s[:, :, i].T)      # (chain, draw)
+        x = np.ascontiguousarray(s[:, :, i].T)  # (chain, draw)
         out["rhat"].append(float(az.rhat(x)))
         out["ess_bulk"].append(float(az.ess(x, method="bulk")))
         out["ess_tail"].append(float(az.ess(x, method="tail")))
@@ -223,12 +230,22 @@ def summary(samples, log_post, names, diag=None):
     """The posterior summary (pandas): per parameter mean, sd, 2.5/50/97.5 % quantiles, the MAP
     (the highest-posterior draw), R-hat and ESS; ``samples`` (steps x walkers x n)."""
     import pandas as pd
+
     flat = np.asarray(samples, float).reshape(-1, len(names))
     lp = np.asarray(log_post, float).ravel()
     x_map = flat[int(np.argmax(lp))]
     q = np.quantile(flat, [0.025, 0.5, 0.975], axis=0)
-    table = pd.DataFrame({"parameter": list(names), "mean": flat.mean(axis=0), "sd": flat.std(axis=0, ddof=1),
-                          "q2.5": q[0], "q50": q[1], "q97.5": q[2], "map": x_map})
+    table = pd.DataFrame(
+        {
+            "parameter": list(names),
+            "mean": flat.mean(axis=0),
+            "sd": flat.std(axis=0, ddof=1),
+            "q2.5": q[0],
+            "q50": q[1],
+            "q97.5": q[2],
+            "map": x_map,
+        }
+    )
     if diag is not None:
         table["rhat"], table["ess_bulk"], table["ess_tail"] = diag["rhat"], diag["ess_bulk"], diag["ess_tail"]
     return table

@@ -2,6 +2,7 @@
 marginal's 95 % credible interval, the summary with its diagnostics (R-hat, ESS), and the
 posterior predictive bands of every curve against its target (the curves of a ``predict`` case
 marked: they were not in the likelihood)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -19,19 +20,30 @@ def posterior_sections(tables, study, plot_file, embed, table) -> list:
         return []
     names = list(s["parameter"])
     truth = (study.spec.benchmark.truth if study.spec.benchmark is not None else {}) or {}
-    out = [("Posterior of the parameters",
-            "<p>Samples of the posterior (after burn-in): each parameter's marginal with its 95 % credible interval "
-            "(dashed) and median, pairs below" + (", the truth in red" if truth else "") + ". R-hat (each walker a "
-            "chain) and the bulk and tail effective sample sizes are ArviZ's; MAP: the highest-posterior draw.</p>"
+    out = [
+        (
+            "Posterior of the parameters",
+            "<p>Samples of the posterior (after burn-in): each parameter's marginal with its 95 % credible "
+            "interval (dashed) and median, pairs below"
+            + (", the truth in red" if truth else "")
+            + ". R-hat (each walker a chain) and the bulk and tail effective sample sizes are ArviZ's; "
+            "MAP: the highest-posterior draw.</p>"
             + embed(corner(draws[names].to_numpy(float), names, s, truth, plot_file("posterior_corner")))
-            + table(s.round(6)))]
+            + table(s.round(6)),
+        )
+    ]
     bands = tables.get("posterior_bands")
     if bands is not None and not bands.empty:
-        out.append(("Posterior predictive bands",
-                    "<p>Posterior draws run through the model: the model curve's 95 % band (dark), a new measurement's "
-                    "(light: the model plus the noise), the median (blue), the target (black).  Curves marked "
-                    "<em>predicted</em> belong to load cases left out of the likelihood.</p>"
-                    + embed(band_plot(bands, plot_file("posterior_bands")))))
+        out.append(
+            (
+                "Posterior predictive bands",
+                "<p>Posterior draws run through the model: the model curve's 95 % band (dark), a new "
+                "measurement's (light: the model plus the noise), the median (blue), the target (black).  "
+                "Curves marked "
+                "<em>predicted</em> belong to load cases left out of the likelihood.</p>"
+                + embed(band_plot(bands, plot_file("posterior_bands"))),
+            )
+        )
     return out
 
 
@@ -82,6 +94,6 @@ def band_plot(bands, target):
         predicted = not bool(b["in_likelihood"].iloc[0])
         ax.set_title(f"{b['response'].iloc[0]}" + (" (predicted)" if predicted else ""), fontsize=9)
         ax.set_xlabel("time (s)")
-    for ax in axes.ravel()[len(terms):]:
+    for ax in axes.ravel()[len(terms) :]:
         ax.axis("off")
     return plots._save(fig, target)

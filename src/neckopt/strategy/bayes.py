@@ -14,8 +14,9 @@ which an analysis of finished runs cannot do.
   ``initial_points``; each iteration samples the posterior on them, with the emulator's
   predictive variance added to the noise variance, then runs ``refine_points`` new points where
   posterior mass × emulator variance is largest (the posterior draws with the largest variance,
-  greedily, each pick lowering the variance of the others by the GP's conditional covariance), until the posterior's mean and
-  sd of every parameter move by less than ``moments`` sd between iterations.
+  greedily, each pick lowering the variance of the others by the GP's conditional covariance),
+  until the posterior's mean and sd of every parameter move by less than ``moments`` sd between
+  iterations.
 
 The likelihood is built from the objective's curve terms (their response against their target at
 the target's times; a rating term's residuals, not its rating), per curve with the target's
@@ -25,6 +26,7 @@ effective sample count from the lag-1 autocorrelation of its residuals at the be
 first block is burn-in in any case.  Every random choice derives from the study seed, so a resumed
 study replays the same chain and its stored runs are reused.
 """
+
 from __future__ import annotations
 
 import math
@@ -34,8 +36,15 @@ import numpy as np
 from pydantic import Field
 
 from ..fileio import write_atomic
-from ..probabilistic.posterior import (CurveLikelihood, EnsembleChain, Prior, converged, diagnostics,
-                                       effective_count, summary)
+from ..probabilistic.posterior import (
+    CurveLikelihood,
+    EnsembleChain,
+    Prior,
+    converged,
+    diagnostics,
+    effective_count,
+    summary,
+)
 from ..surrogate import one_blas_thread
 from .base import Outcome, Strategy
 from .monte_carlo import SamplingMode
@@ -56,59 +65,126 @@ class BayesOptions(SamplingMode):
     """The ``strategy`` keys of ``bayes``."""
 
     walkers: Annotated[int, Field(ge=4, le=10_000)] | None = Field(
-        None, description="bayes: walkers of the ensemble sampler (default max(16, 4 × parameters), even)")
-    steps: int = Field(500, ge=10, le=10_000_000, description="bayes: ensemble steps per block (direct: an "
-                                                              "iteration; metamodel: a block of a sampling)")
-    rhat: float = Field(1.05, gt=1, le=2, description="bayes: the largest rank-normalised split R-hat accepted, "
-                                                      "each walker a chain")
-    ess: int = Field(400, ge=10, le=10_000_000, description="bayes: the smallest bulk and tail effective sample "
-                                                            "size accepted")
+        None, description="bayes: walkers of the ensemble sampler (default max(16, 4 × parameters), even)"
+    )
+    steps: int = Field(
+        500,
+        ge=10,
+        le=10_000_000,
+        description="bayes: ensemble steps per block (direct: an "
+        "iteration; metamodel: a block of a sampling)",
+    )
+    rhat: float = Field(
+        1.05,
+        gt=1,
+        le=2,
+        description="bayes: the largest rank-normalised split R-hat accepted, each walker a chain",
+    )
+    ess: int = Field(
+        400,
+        ge=10,
+        le=10_000_000,
+        description="bayes: the smallest bulk and tail effective sample size accepted",
+    )
     initial_points: Annotated[int, Field(ge=3, le=100_000)] | None = Field(
-        None, description="bayes, metamodel: runs of the first (space-filling) design (default 10 × parameters)")
-    refine_points: int = Field(4, ge=1, le=10_000, description="bayes, metamodel: new runs per iteration, where "
-                                                               "posterior mass × emulator variance is largest")
-    moments: float = Field(0.1, gt=0, le=10, description="bayes, metamodel: the study ends when every mean and sd "
-                                                         "moves by less than this many posterior sd (beyond the "
-                                                         "Monte Carlo error of the change)")
+        None,
+        description="bayes, metamodel: runs of the first (space-filling) design (default 10 × parameters)",
+    )
+    refine_points: int = Field(
+        4,
+        ge=1,
+        le=10_000,
+        description="bayes, metamodel: new runs per iteration, where "
+        "posterior mass × emulator variance is largest",
+    )
+    moments: float = Field(
+        0.1,
+        gt=0,
+        le=10,
+        description="bayes, metamodel: the study ends when every mean and sd "
+        "moves by less than this many posterior sd (beyond the "
+        "Monte Carlo error of the change)",
+    )
     correlation: Literal["auto", "none"] = Field(
-        "auto", description="bayes: auto — each curve counts n(1-ρ)/(1+ρ) independent samples, ρ its residuals' "
-                            "lag-1 autocorrelation at the best run (AR(1)); none — every sample independent")
-    predict: list[str] = Field(default_factory=list, description="bayes: load cases left out of the likelihood, "
-                                                                 "only predicted (with bands)")
-    predictive_runs: int = Field(50, ge=0, le=100_000, description="bayes: posterior draws run through the "
-                                                                   "evaluator for the predictive bands (0: none)")
+        "auto",
+        description="bayes: auto — each curve counts n(1-ρ)/(1+ρ) independent samples, ρ its residuals' "
+        "lag-1 autocorrelation at the best run (AR(1)); none — every sample independent",
+    )
+    predict: list[str] = Field(
+        default_factory=list,
+        description="bayes: load cases left out of the likelihood, only predicted (with bands)",
+    )
+    predictive_runs: int = Field(
+        50,
+        ge=0,
+        le=100_000,
+        description="bayes: posterior draws run through the evaluator for the predictive bands (0: none)",
+    )
 
 
 class Bayes(Strategy):
     Options = BayesOptions
-    uses = ("type", "iterations", "mode", "walkers", "steps", "rhat", "ess", "initial_points", "refine_points",
-            "moments", "correlation", "predict", "predictive_runs")
+    uses = (
+        "type",
+        "iterations",
+        "mode",
+        "walkers",
+        "steps",
+        "rhat",
+        "ess",
+        "initial_points",
+        "refine_points",
+        "moments",
+        "correlation",
+        "predict",
+        "predictive_runs",
+    )
     multi_objective = False
-    stochastic = True           # a parameter's distribution is its prior
+    stochastic = True  # a parameter's distribution is its prior
 
     @classmethod
     def check(cls, spec):
         st, out = spec.strategy, []
         if spec.multi_objective:
-            return [(("objectives",), "strategy bayes builds its likelihood from one objective's curve terms")]
+            return [
+                (("objectives",), "strategy bayes builds its likelihood from one objective's curve terms")
+            ]
         for n, p in spec.parameters.items():
             if p.type != "continuous" or p.noise:
-                out.append((("parameters", n), f"strategy bayes samples continuous parameters; {n!r} is "
-                                               f"{'a noise variable' if p.noise else p.type}"))
+                out.append(
+                    (
+                        ("parameters", n),
+                        f"strategy bayes samples continuous parameters; {n!r} is "
+                        f"{'a noise variable' if p.noise else p.type}",
+                    )
+                )
         for i, c in enumerate(st.predict):
             if c not in spec.cases:
-                out.append((("strategy", "predict", i), f"unknown load case {c!r}; cases: "
-                                                        f"{', '.join(spec.cases) or 'none'}"))
+                out.append(
+                    (
+                        ("strategy", "predict", i),
+                        f"unknown load case {c!r}; cases: {', '.join(spec.cases) or 'none'}",
+                    )
+                )
         curves = 0
         for i, t in enumerate(spec.objective.terms):
             if not hasattr(t, "target"):
-                out.append((("objective", "terms", i), f"strategy bayes builds its likelihood from curve terms (a "
-                                                       f"response against a target); a {t.type} term has none"))
+                out.append(
+                    (
+                        ("objective", "terms", i),
+                        f"strategy bayes builds its likelihood from curve terms (a "
+                        f"response against a target); a {t.type} term has none",
+                    )
+                )
             elif t.response.split(".", 1)[0] not in st.predict or "." not in t.response:
                 curves += 1
         if not curves and not out:
-            out.append((("strategy", "predict"), "every curve term is in a predicted case: nothing is left for the "
-                                                 "likelihood"))
+            out.append(
+                (
+                    ("strategy", "predict"),
+                    "every curve term is in a predicted case: nothing is left for the likelihood",
+                )
+            )
         return out
 
     @classmethod
@@ -132,24 +208,32 @@ class Bayes(Strategy):
         self.prior = Prior(self.space.lower, self.space.upper, _prior_marginals(spec))
         self.terms = [t for t in ctx.composite.curve_terms if not self._predicted(t.response)]
         self.curves = [CurveLikelihood(t.name, t.y, _noise(spec, t)) for t in self.terms]
-        self.best = (-np.inf, None)        # (log likelihood, record) of the best run so far
+        self.best = (-np.inf, None)  # (log likelihood, record) of the best run so far
 
     def _predicted(self, response: str) -> bool:
         return "." in response and response.split(".", 1)[0] in self.st.predict
 
     def _seed(self, *stream) -> int:
-        return int(self.ctx.rng(*stream).integers(2 ** 31))
+        return int(self.ctx.rng(*stream).integers(2**31))
 
     def first_design(self):
         if self.st.mode == "direct":
-            return [(f"the {self.W} walkers' start points, drawn from the prior", self.prior.draw(self.W, self.ctx.rng(1, 0)))]
-        return [(f"iteration 1: {self._n0()} points of a space-filling design over the bounds", self._design())]
+            return [
+                (
+                    f"the {self.W} walkers' start points, drawn from the prior",
+                    self.prior.draw(self.W, self.ctx.rng(1, 0)),
+                )
+            ]
+        return [
+            (f"iteration 1: {self._n0()} points of a space-filling design over the bounds", self._design())
+        ]
 
     def _n0(self) -> int:
         return self.st.initial_points or 10 * self.space.n
 
     def _design(self):
         from ..doe import make_design
+
         return make_design("space_filling", self.space.full, self._n0(), "linear", self.ctx.rng(1, 0))
 
     def log_likelihood_runs(self, records) -> np.ndarray:
@@ -176,8 +260,11 @@ class Bayes(Strategy):
         samples = self.ctx.composite.curve_samples(self.best[1].histories)
         for c in self.curves:
             c.n_eff = effective_count(samples[c.name] - c.y)
-        return "effective samples " + ", ".join(f"{c.name} {c.n_eff:.0f}/{len(c.y)}" for c in self.curves) + \
-            f" (residuals of run {self.best[1].id})"
+        return (
+            "effective samples "
+            + ", ".join(f"{c.name} {c.n_eff:.0f}/{len(c.y)}" for c in self.curves)
+            + f" (residuals of run {self.best[1].id})"
+        )
 
     # ------------------------------------------------------------------ the study
     def run(self) -> Outcome:
@@ -204,7 +291,10 @@ class Bayes(Strategy):
             if inside.any():
                 lp[inside] += self.log_likelihood_runs(ctx.evaluate(X[inside], block[0], "sample"))
             return lp
-        chain = self._chain = EnsembleChain(log_post, self.prior.draw(self.W, ctx.rng(1, 0)), self._seed(1, 1))
+
+        chain = self._chain = EnsembleChain(
+            log_post, self.prior.draw(self.W, ctx.rng(1, 0)), self._seed(1, 1)
+        )
         K, note, diag, ok, why = st.iterations, "", None, False, ""
         for k in range(1, K + 1):
             block[0] = k
@@ -214,10 +304,19 @@ class Bayes(Strategy):
                 note = self._fix_effective_counts()
             if k >= 2:
                 diag, ok, why = self._check(chain)
-            self._save(k, chain, diag, note=(f"{st.steps} ensemble steps of {self.W} walkers through the evaluator"
-                                             + (f"; {note}" if k == 1 and note else "")))
+            self._save(
+                k,
+                chain,
+                diag,
+                note=(
+                    f"{st.steps} ensemble steps of {self.W} walkers through the evaluator"
+                    + (f"; {note}" if k == 1 and note else "")
+                ),
+            )
             if ok:
-                return Outcome(f"converged: {self._passed()} after {chain.steps} steps of {self.W} walkers", k)
+                return Outcome(
+                    f"converged: {self._passed()} after {chain.steps} steps of {self.W} walkers", k
+                )
         if diag is None:
             diag, ok, why = self._check(chain)
         return Outcome(f"reached the iteration limit ({K}) before the chain converged: {why}", K)
@@ -242,24 +341,55 @@ class Bayes(Strategy):
         samples, logp = chain.draws(self._burn(chain))
         flat = samples.reshape(-1, self.space.n)
         x_map = flat[int(np.argmax(logp.ravel()))] if len(flat) else None
-        row = iteration_row(ctx, k, self.space.full, x_map, None, None, float("nan"), float("nan"),
-                            n_points=n_points if n_points is not None else self.W * self.st.steps, n_failed=n_failed,
-                            n_extra=0, fit=None, note=note, analysed=False)
-        row["posterior"] = {n: {"mean": float(m), "sd": float(s)} for n, m, s in
-                            zip(names, flat.mean(axis=0), flat.std(axis=0, ddof=1))} if len(flat) > 1 else {}
+        row = iteration_row(
+            ctx,
+            k,
+            self.space.full,
+            x_map,
+            None,
+            None,
+            float("nan"),
+            float("nan"),
+            n_points=n_points if n_points is not None else self.W * self.st.steps,
+            n_failed=n_failed,
+            n_extra=0,
+            fit=None,
+            note=note,
+            analysed=False,
+        )
+        row["posterior"] = (
+            {
+                n: {"mean": float(m), "sd": float(s)}
+                for n, m, s in zip(names, flat.mean(axis=0), flat.std(axis=0, ddof=1))
+            }
+            if len(flat) > 1
+            else {}
+        )
         if diag is not None:
-            row["diagnostics"] = {n: {"rhat": float(r), "ess_bulk": float(b), "ess_tail": float(t)} for n, r, b, t in
-                                  zip(names, diag["rhat"], diag["ess_bulk"], diag["ess_tail"])}
+            row["diagnostics"] = {
+                n: {"rhat": float(r), "ess_bulk": float(b), "ess_tail": float(t)}
+                for n, r, b, t in zip(names, diag["rhat"], diag["ess_bulk"], diag["ess_tail"])
+            }
         row["acceptance"] = chain.acceptance
         row.update(extra or {})
         ctx.store.save_iteration(k, row)
-        ctx.progress({"event": "iteration_done", "iteration": k, "predicted": float("nan"), "computed": float("nan"),
-                      "design_change": float("nan"), "objective_change": float("nan"), "failed": n_failed,
-                      "samples_note": note})
+        ctx.progress(
+            {
+                "event": "iteration_done",
+                "iteration": k,
+                "predicted": float("nan"),
+                "computed": float("nan"),
+                "design_change": float("nan"),
+                "objective_change": float("nan"),
+                "failed": n_failed,
+                "samples_note": note,
+            }
+        )
 
     # ------------------------------------------------------------------ metamodel
     def _run_metamodel(self) -> Outcome:
         from ..surrogate import fit_surfaces
+
         ctx, st, space = self.ctx, self.st, self.space
         K = st.iterations
         ctx.progress({"event": "iteration", "iteration": 1, "of": K})
@@ -276,14 +406,23 @@ class Bayes(Strategy):
             note = self._fix_effective_counts()
             try:
                 X, _, curves = ctx.composite.surface_data(ok, space.n)
-                surfaces, _ = fit_surfaces("kriging", X, {}, {t.name: curves[t.name] for t in self.terms},
-                                           space.full, self.spec.seed * 1000 + k)
+                surfaces, _ = fit_surfaces(
+                    "kriging",
+                    X,
+                    {},
+                    {t.name: curves[t.name] for t in self.terms},
+                    space.full,
+                    self.spec.seed * 1000 + k,
+                )
             except ValueError as exc:
-                return Outcome(f"iteration {k}: the emulator cannot be fitted to {len(ok)} successful runs: {exc}",
-                               k - 1, failed=True)
+                return Outcome(
+                    f"iteration {k}: the emulator cannot be fitted to {len(ok)} successful runs: {exc}",
+                    k - 1,
+                    failed=True,
+                )
             self._surfaces = surfaces
             chain = self._chain = EnsembleChain(self.log_posterior_emulator, x0, self._seed(k, 1))
-            with one_blas_thread():             # small matrices: BLAS threads cost more than they share
+            with one_blas_thread():  # small matrices: BLAS threads cost more than they share
                 # one block while the posterior still moves (its draws only choose the next runs); once it
                 # has settled, or in the last iteration, the chain runs on until R-hat and ESS pass
                 chain.advance(st.steps)
@@ -296,16 +435,30 @@ class Bayes(Strategy):
                     diag, ok_chain, why = self._check(chain)
                     moments, moved = self._moments(previous, ok_chain)
             x0 = self._restart(chain, k)
-            self._save(k, chain, diag, n_points=len(records), n_failed=sum(not r.ok for r in records),
-                       note=(f"emulator of {len(ok)} runs; {chain.steps} steps of {self.W} walkers"
-                             + (f"; moments moved {moved:.3g} sd" if previous is not None else "")
-                             + (f"; {note}" if note else "") + ("" if ok_chain else f"; not converged: {why}")),
-                       extra={"moments_moved": moved if np.isfinite(moved) else None})
+            self._save(
+                k,
+                chain,
+                diag,
+                n_points=len(records),
+                n_failed=sum(not r.ok for r in records),
+                note=(
+                    f"emulator of {len(ok)} runs; {chain.steps} steps of {self.W} walkers"
+                    + (f"; moments moved {moved:.3g} sd" if previous is not None else "")
+                    + (f"; {note}" if note else "")
+                    + ("" if ok_chain else f"; not converged: {why}")
+                ),
+                extra={"moments_moved": moved if np.isfinite(moved) else None},
+            )
             if ok_chain and previous is not None and previous[2] and moved < st.moments:
-                return Outcome(f"converged: {self._passed()}, and the posterior's means and sds moved less than "
-                               f"{st.moments:g} sd ({moved:.3g}) with {len(records)} runs", k)
+                return Outcome(
+                    f"converged: {self._passed()}, and the posterior's means and sds moved less than "
+                    f"{st.moments:g} sd ({moved:.3g}) with {len(records)} runs",
+                    k,
+                )
             previous = (*moments, ok_chain)
-        reason = why if not ok_chain else f"the posterior's moments still moved {moved:.3g} sd (> {st.moments:g})"
+        reason = (
+            why if not ok_chain else f"the posterior's moments still moved {moved:.3g} sd (> {st.moments:g})"
+        )
         return Outcome(f"reached the iteration limit ({K}) with {len(records)} runs: {reason}", K)
 
     def _moments(self, previous, converged_now):
@@ -319,7 +472,7 @@ class Bayes(Strategy):
         if previous is None:
             return moments, float("inf")
         (m, e), (m0, e0, converged_before) = moments, previous
-        change = float(np.max(np.abs(m - m0) / np.tile(m[self.space.n:], 2)))
+        change = float(np.max(np.abs(m - m0) / np.tile(m[self.space.n :], 2)))
         if not (converged_now and converged_before):
             return moments, change
         return moments, max(0.0, change - 2.0 * np.sqrt(1.0 / e + 1.0 / e0))
@@ -335,7 +488,9 @@ class Bayes(Strategy):
         if len(bad) and len(good):
             rng = self.ctx.rng(k, 4)
             width = self.space.upper - self.space.lower
-            x[bad] = x[rng.choice(good, size=len(bad))] + 1e-3 * width * rng.standard_normal((len(bad), len(width)))
+            x[bad] = x[rng.choice(good, size=len(bad))] + 1e-3 * width * rng.standard_normal(
+                (len(bad), len(width))
+            )
             x[bad] = np.clip(x[bad], self.space.lower, self.space.upper)
         return x
 
@@ -365,7 +520,7 @@ class Bayes(Strategy):
         parts = []
         for c in self.curves:
             C, f = self._surfaces[c.name].predictive_covariance(Xc)
-            s2 = c.sigma ** 2 if c.sigma is not None else self._noise_estimate(c)
+            s2 = c.sigma**2 if c.sigma is not None else self._noise_estimate(c)
             parts.append([C, float(np.sum(f) / s2)])
         picks = []
         for _ in range(min(self.st.refine_points, len(Xc))):
@@ -382,13 +537,14 @@ class Bayes(Strategy):
     def _noise_estimate(self, c) -> float:
         """σ² of a curve with unknown noise: its residuals' mean square at the best run."""
         if self.best[1] is None:
-            return float(np.mean(c.y ** 2)) or 1.0
+            return float(np.mean(c.y**2)) or 1.0
         r = self.ctx.composite.curve_samples(self.best[1].histories)[c.name] - c.y
         return max(float(np.mean(r * r)), 1e-300)
 
     # ------------------------------------------------------------------ outputs
     def _write(self, samples, logp, diag):
         import pandas as pd
+
         folder, names = self.ctx.store.folder, self.space.names
         steps, W, n = samples.shape
         table = pd.DataFrame(samples.reshape(-1, n), columns=names)
@@ -397,7 +553,7 @@ class Bayes(Strategy):
         table["log_posterior"] = logp.ravel()
         write_atomic(folder / "posterior.csv", table.to_csv(index=False))
         s = summary(samples, logp, names, diag)
-        if self.best[1] is not None:          # the run of the highest likelihood: what a least-squares fit finds
+        if self.best[1] is not None:  # the run of the highest likelihood: what a least-squares fit finds
             s.insert(list(s.columns).index("map") + 1, "best_run", self.best[1].x)
         write_atomic(folder / "posterior_summary.csv", s.to_csv(index=False))
         corr = pd.DataFrame(np.corrcoef(samples.reshape(-1, n).T).reshape(n, n), index=names, columns=names)
@@ -408,6 +564,7 @@ class Bayes(Strategy):
         term the 2.5/50/97.5 % band of the model curve and of a new measurement (model plus the
         noise: given, or at each draw its estimate from that run's residuals)."""
         import pandas as pd
+
         ctx, st = self.ctx, self.st
         ctx.progress({"event": "iteration", "iteration": k, "of": k})
         flat = samples.reshape(-1, self.space.n)
@@ -425,22 +582,60 @@ class Bayes(Strategy):
             Y = F + rng.standard_normal(F.shape) * sigma
             qf = np.quantile(F, [0.025, 0.5, 0.975], axis=0)
             qy = np.quantile(Y, [0.025, 0.975], axis=0)
-            rows.append(pd.DataFrame({"term": t.name, "response": t.response, "in_likelihood":
-                                      not self._predicted(t.response), "time": t.t, "target": t.y,
-                                      "model_q2.5": qf[0], "model_q50": qf[1], "model_q97.5": qf[2],
-                                      "predictive_q2.5": qy[0], "predictive_q97.5": qy[1]}))
+            rows.append(
+                pd.DataFrame(
+                    {
+                        "term": t.name,
+                        "response": t.response,
+                        "in_likelihood": not self._predicted(t.response),
+                        "time": t.t,
+                        "target": t.y,
+                        "model_q2.5": qf[0],
+                        "model_q50": qf[1],
+                        "model_q97.5": qf[2],
+                        "predictive_q2.5": qy[0],
+                        "predictive_q97.5": qy[1],
+                    }
+                )
+            )
         if rows:
             write_atomic(ctx.store.folder / "posterior_bands.csv", pd.concat(rows).to_csv(index=False))
-        cover = {df["term"].iloc[0]: float(np.mean((df["target"] >= df["predictive_q2.5"])
-                                                   & (df["target"] <= df["predictive_q97.5"]))) for df in rows}
+        cover = {
+            df["term"].iloc[0]: float(
+                np.mean((df["target"] >= df["predictive_q2.5"]) & (df["target"] <= df["predictive_q97.5"]))
+            )
+            for df in rows
+        }
         nan = float("nan")
-        row = iteration_row(ctx, k, self.space.full, None, None, None, nan, nan, n_points=len(X),
-                            n_failed=len(X) - len(recs), n_extra=0, fit=None, analysed=False,
-                            note=f"posterior predictive: {len(recs)} of {len(X)} posterior draws run")
+        row = iteration_row(
+            ctx,
+            k,
+            self.space.full,
+            None,
+            None,
+            None,
+            nan,
+            nan,
+            n_points=len(X),
+            n_failed=len(X) - len(recs),
+            n_extra=0,
+            fit=None,
+            analysed=False,
+            note=f"posterior predictive: {len(recs)} of {len(X)} posterior draws run",
+        )
         row["band_coverage"] = cover
         ctx.store.save_iteration(k, row)
-        ctx.progress({"event": "iteration_done", "iteration": k, "predicted": nan, "computed": nan,
-                      "design_change": nan, "objective_change": nan, "failed": len(X) - len(recs)})
+        ctx.progress(
+            {
+                "event": "iteration_done",
+                "iteration": k,
+                "predicted": nan,
+                "computed": nan,
+                "design_change": nan,
+                "objective_change": nan,
+                "failed": len(X) - len(recs),
+            }
+        )
 
 
 def walkers(st, n: int) -> int:
@@ -452,6 +647,7 @@ def walkers(st, n: int) -> int:
 def _noise(spec, term):
     """The noise sd of a curve term's target column (``targets.NAME.noise``), or ``None``."""
     from ..objectives import term_name
+
     ref = next((t.target for i, t in enumerate(spec.terms) if term_name(t, i) == term.name), None)
     if ref is None:
         return None
@@ -463,4 +659,5 @@ def _noise(spec, term):
 def _prior_marginals(spec):
     """Per parameter its distribution around its start value, or ``None`` (uniform on the bounds)."""
     from ..probabilistic.problem import marginals
+
     return marginals(spec)

@@ -61,9 +61,10 @@ class KrigingSurface(ScoreSurface):
     def predictive_covariance(self, X):
         """``(C, f)``: the GP's posterior covariance of the latent function between the points ``X``
         (M x n) in its standardised units, C = k(Z, Z) − k(Z, X_t) K⁻¹ k(X_t, Z) (Rasmussen &
-        Williams eq. 2.24; k without the fitted nugget), and per output sample the factor f_j that makes the variance
-        of sample j at point a equal to C_aa f_j: the scores share the kernel and are modelled
-        independently, so f_j = Σ_k s_k² V_kj² (s_k the score's standard deviation, V the basis)."""
+        Williams eq. 2.24; k without the fitted nugget), and per output sample the factor f_j that
+        makes the variance of sample j at point a equal to C_aa f_j: the scores share the kernel
+        and are modelled independently, so f_j = Σ_k s_k² V_kj² (s_k the score's standard
+        deviation, V the basis)."""
         from scipy.linalg import solve_triangular
         gp = self.gp
         Z = self.region.to_unit(np.atleast_2d(np.asarray(X, float)))

@@ -387,6 +387,14 @@ def _reliability(page):
              "β on the metamodel against the target β = Φ⁻¹(1 − target).</p>" + _table(_rounded(check)))]
 
 
+def _posterior(page):
+    """The Bayesian calibration's posterior (strategy ``bayes``): pair plot, summary, bands."""
+    if page.study.spec.strategy.type != "bayes":
+        return []
+    from .posterior import posterior_sections
+    return posterior_sections(page.tables, page.study, page.plot_file, embed_png, _table)
+
+
 def _confidence(page):
     if "confidence" not in page.tables:
         return []
@@ -831,7 +839,7 @@ def _iterations_table(its: pd.DataFrame, names) -> str:
 #: ``(title, html)`` sections (none when it has nothing to show)
 SECTIONS = [_summary, _latest_runs, _history, _iterations, _tradeoff, _accuracy, _scatter_matrix,
             _parallel_coordinates, _slices, _surface, _curves, _runs_table, _correlations, _anova,
-            _sensitivity, _monte_carlo_sections, _reliability, _confidence,
+            _sensitivity, _monte_carlo_sections, _posterior, _reliability, _confidence,
             _identifiability, _ratings, _failed, _study_as_run]
 
 

@@ -66,6 +66,12 @@ class Strategy(ABC):
         return 1
 
     @classmethod
+    def rates_runs(cls, spec) -> bool:
+        """Every run is rated (CORA, ISO/TS 18571) against the objective's targets when the study
+        names no ``ratings``; a strategy of thousands of runs may say no."""
+        return True
+
+    @classmethod
     def max_iterations(cls, spec) -> int:
         """The most iterations a study of ``spec`` can run (bench's budget arithmetic)."""
         return getattr(spec.strategy, "iterations", 1)
@@ -93,6 +99,7 @@ STRATEGIES = Registry("strategy", {
     "doe": "neckopt.strategy.doe:DOE",
     "moo": "neckopt.strategy.moo:MOO",
     "monte_carlo": "neckopt.strategy.monte_carlo:MonteCarlo",
+    "bayes": "neckopt.strategy.bayes:Bayes",
 })
 
 

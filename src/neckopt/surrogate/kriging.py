@@ -94,6 +94,42 @@ class KrigingSurface(ScoreSurface):
         out = (k @ alpha) * np.atleast_1d(gp._y_train_std) + np.atleast_1d(gp._y_train_mean)
         return out if self.beta is None else out + _trend_basis(Z) @ self.beta
 
+    def predictive_covariance(self, X):
+        """``(C, f)``: the GP's posterior covariance of the latent function between the points ``X``
+        (M x n) in its standardised units, C = k(Z, Z) − k(Z, X_t) K⁻¹ k(X_t, Z) (Rasmussen &
+        Williams eq. 2.24; k without the fitted nugget), and per output sample the factor f_j that
+        makes the variance of sample j at point a equal to C_aa f_j: the scores share the kernel
+        and are modelled independently, so f_j = Σ_k s_k² V_kj² (s_k the score's standard
+        deviation, V the basis)."""
+        from scipy.linalg import solve_triangular
+        gp = self.gp
+        Z = self.region.to_unit(np.atleast_2d(np.asarray(X, float)))
+        v = solve_triangular(gp.L_, gp.kernel_(gp.X_train_, Z), lower=True, check_finite=False)
+        prior = sum(c * np.exp(-0.5 * np.sum(((Z[:, None, :] - Z[None, :, :]) / ell) ** 2, axis=2))
+                    for c, ell in _se_terms(gp.kernel_))            # the nugget left out: no run removes it
+        C = prior - v.T @ v
+        s2 = np.atleast_1d(gp._y_train_std).astype(float) ** 2
+        f = s2 if self._single else s2 @ self.basis.components ** 2
+        return C, f
+
+    def predict_with_variance(self, X):
+        """``(mean, variance)`` at the points ``X`` (M x n): (M,) each for a scalar, (M x P) for a
+        history (the variance of each sample, from :meth:`predictive_covariance`'s diagonal)."""
+        gp = self.gp
+        if getattr(self, "_L_inv_of", None) is not gp.L_:     # L⁻¹ once: a sampler asks thousands of times
+            from scipy.linalg import solve_triangular
+            self._L_inv = solve_triangular(gp.L_, np.eye(len(gp.L_)), lower=True, check_finite=False)
+            self._L_inv_of = gp.L_
+        Z = self.region.to_unit(np.atleast_2d(np.asarray(X, float)))
+        k = sum(kk for _, _, kk in _se_cross(gp, Z))                    # k(Z, X_t): the nugget is not in it
+        std = np.atleast_1d(gp._y_train_std).astype(float)
+        T = (k @ gp.alpha_.reshape(len(gp.X_train_), -1)) * std + np.atleast_1d(gp._y_train_mean)
+        v = self._L_inv @ k.T
+        c = np.clip(gp.kernel_.diag(Z) - np.einsum("ij,ij->j", v, v), 0.0, None)
+        if self._single:
+            return T[:, 0], c * std[0] ** 2
+        return self.basis.expand(T), c[:, None] * (std ** 2 @ self.basis.components ** 2)[None, :]
+
     def gradient(self, x):
         """Analytic: d/dz Σ_j Σ_i α_i k_j(z, z_i), times the output scale, plus the trend's slope;
         dk/dz_k = -g(r) d_k/ℓ_k with g = k for the Gaussian, c·3 e^{-√3 r} for Matérn 3/2 and

@@ -349,7 +349,8 @@ def test_a_full_factorial_design_beyond_any_memory_is_refused(tmp_path, capsys):
 def test_a_unit_matplotlib_cannot_parse_is_drawn_as_plain_text(tmp_path):
     """The report's fallback for a unit that reaches it unchecked: matplotlib refuses the label
     as it is, and draws the plain text."""
-    from neckopt.report.plots import _plt, drawable
+    from neckopt.labels import drawable
+    from neckopt.report.plots import _plt
     bad = "$\\frac{1}{$"
     plt = _plt()
     fig, ax = plt.subplots()

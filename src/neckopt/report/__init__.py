@@ -15,6 +15,7 @@ from .. import __version__
 from ..objectives import feasible
 from ..objectives.least_squares import DETERMINED_WIDTH
 from ..fileio import write_atomic
+from ..labels import drawable
 from . import interactive, plots
 from .card import interval_digits, significant, study_card
 from ..results import scalar_responses, without_copies_of_objectives
@@ -609,16 +610,16 @@ def _axis_labels(study) -> dict:
             labels[name] = f"{channel} ({unit})" + (f"; {sign}" if sign else "")
         else:
             labels[name] = f"{name} ({units[name]})" if units.get(name) else name
-    return {n: plots.drawable(label) for n, label in labels.items()}
+    return {n: drawable(label) for n, label in labels.items()}
 
 
 def _parameter_units(study) -> dict:
     """Per parameter its unit as a label can show it (bad mathtext as plain text)."""
-    return {n: p.unit and plots.drawable(p.unit) for n, p in study.spec.parameters.items()}
+    return {n: p.unit and drawable(p.unit) for n, p in study.spec.parameters.items()}
 
 
 def _response_units(study) -> dict:
-    return {n: plots.drawable(u) for n, u in response_units(study).items() if u}
+    return {n: drawable(u) for n, u in response_units(study).items() if u}
 
 
 def _run_labels(runs: pd.DataFrame, names, study=None) -> dict:

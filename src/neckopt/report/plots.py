@@ -20,28 +20,6 @@ def _plt():
 HEATMAP_PANEL_COLUMNS = 12
 
 
-def mathtext_problem(text: str) -> str | None:
-    """Why matplotlib cannot draw ``text`` as a label (its mathtext between ``$`` signs does not
-    parse), or ``None``."""
-    from matplotlib import cbook, mathtext
-    if not cbook.is_math_text(text):
-        return None
-    try:
-        mathtext.MathTextParser("path").parse(text)
-    except ValueError as exc:
-        said = " ".join(str(exc).split())
-        return said.split("Exception: ", 1)[-1][:200] or "it does not parse"
-    return None
-
-
-def drawable(text: str) -> str:
-    """``text`` as a label matplotlib can draw: itself, or, when its mathtext does not parse, the
-    plain text (every ``$`` escaped)."""
-    if not text or "$" not in text or mathtext_problem(text) is None:
-        return text
-    return text.replace("\\$", "$").replace("$", "\\$")
-
-
 def correlation_heatmap(R, P, path_stem, title, alpha=0.05):
     """Heatmap of a correlation matrix like Fig. 4.4 of the thesis; significant cells marked *.
     Every row and column label is drawn: column labels upright (90°) in cells wide enough for

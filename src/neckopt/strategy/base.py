@@ -34,6 +34,9 @@ class Strategy(ABC):
     stochastic = False
     #: it keeps probabilistic constraints on its metamodels (reliability-based design)
     reliability_based = False
+    #: it optimises on metamodels fitted to the runs' scalar responses and curves (composites
+    #: are then computed from predicted scalars: one that reads a history is refused at check)
+    fits_metamodels = False
 
     def __init__(self, ctx):
         self.ctx = ctx

@@ -117,6 +117,7 @@ class SurfaceStrategy(Strategy):
     #: run the start point before the first design (role ``start``)
     start_run = True
     reliability_based = True
+    fits_metamodels = True
 
     def __init__(self, ctx):
         super().__init__(ctx)

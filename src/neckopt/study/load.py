@@ -702,8 +702,7 @@ def _history_composites_on_metamodels(study, strategy, add):
     curve terms), so a composite that reads one is refused for the strategies that fit
     metamodels.  A scalar response by expression (``responses: NAME: {expression: ...}``) reads
     histories in every run and gets its own surface."""
-    from ..strategy.surface import SurfaceStrategy
-    if not (isinstance(strategy, type) and issubclass(strategy, SurfaceStrategy)):
+    if not strategy.fits_metamodels:
         return
     histories = {n for n, r in study.responses.items() if r.kind == "history"}
     for n, text in study.spec.composites.items():
@@ -769,7 +768,7 @@ def _units_can_be_drawn(study, add):
     for path, unit in units:
         if "$" not in unit:
             continue
-        from ..report.plots import mathtext_problem
+        from ..labels import mathtext_problem
         problem = mathtext_problem(unit)
         if problem:
             add(path, f"the unit {unit!r} is not valid mathtext ({problem}); write it as plain text, or fix "

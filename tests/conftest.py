@@ -118,15 +118,22 @@ def logged_points(log) -> list[str]:
     return Path(log).read_text().splitlines() if Path(log).exists() else []
 
 
+def resume_flag(out) -> list:
+    """``["--resume"]`` when ``out`` holds a store to resume, else nothing: ``--resume`` on a
+    folder without one is refused (a mistyped folder must not start a new study), and a driver
+    killed before it made its store left nothing to resume."""
+    return ["--resume"] if (Path(out) / "neckopt.db").exists() else []
+
+
 def run_and_kill_after(study, out, log, n_new: int, cap_s: float = 120.0) -> bool:
-    """Start ``neckopt run --resume`` on ``study`` and SIGKILL it once its evaluation log has
+    """Start ``neckopt run [--resume]`` on ``study`` and SIGKILL it once its evaluation log has
     grown by ``n_new`` points (not after a fixed delay: on a loaded machine start-up and the
     replay of stored iterations can take longer than any fixed wait); False if it finished first."""
     import signal
     import subprocess
     import time
     before = len(logged_points(log))
-    p = subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), "--resume"],
+    p = subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), *resume_flag(out)],
                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + cap_s
     while p.poll() is None and time.monotonic() < deadline and len(logged_points(log)) < before + n_new:
@@ -152,7 +159,7 @@ def resume_matches_reference(study, out, log, reference: dict, in_flight: list[s
     """Resume to the end: the summary equals the uninterrupted ``reference`` and no recorded
     point was evaluated twice."""
     import json
-    r = run_cli("run", study, "--output", out, "--resume")
+    r = run_cli("run", study, "--output", out, *resume_flag(out))
     assert r.returncode == 0, r.stderr
     assert json.loads((Path(out) / "summary.json").read_text()) == reference
     lines = Path(log).read_text().splitlines()

@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
-from conftest import logged_points, run_and_kill_after, run_cli
+from conftest import logged_points, resume_flag, run_and_kill_after, run_cli
 
 from neckopt.probabilistic.posterior import (
     CurveLikelihood,
@@ -209,7 +209,7 @@ def test_direct_study_killed_twice_resumes_to_the_same_posterior(tmp_path):
     study = _line_study(tmp_path, "line-killed", log, **DIRECT)
     out = tmp_path / "killed"
     kills = sum(run_and_kill_after(study, out, log, n) for n in (60, 150))
-    res = run_cli("run", study, "--output", out, "--resume")
+    res = run_cli("run", study, "--output", out, *resume_flag(out))
     assert res.returncode == 0, res.stderr
     assert kills == 2
     pd.testing.assert_frame_equal(pd.read_csv(out / "posterior.csv"), reference)

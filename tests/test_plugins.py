@@ -150,7 +150,8 @@ def test_every_executor_returns_each_jobs_result_by_its_index(backend, extra, tm
 
 # ---------------------------------------------------------------------------- strategies
 @pytest.mark.slow
-@pytest.mark.parametrize("kind", STRATEGIES.names())
+# bayes samples a posterior from target curves (no start point to improve on): tests/test_bayes.py
+@pytest.mark.parametrize("kind", [k for k in STRATEGIES.names() if k != "bayes"])
 def test_every_strategy_improves_on_the_start_point_and_resumes_to_the_same_summary(kind, tmp_path):
     extra = {"direct": {"budget": 24, "batch": 6}, "doe": {"points": 12},
              "moo": {"iterations": 2, "points": 6, "population": 16, "generations": 10},

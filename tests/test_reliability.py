@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import QUICK_ASA, STUDIES, logged_points, run_cli, variant
+from conftest import QUICK_ASA, STUDIES, logged_points, run_and_kill_after, run_cli, variant
 
 import neckopt
 from neckopt.evaluators import RunResult
@@ -172,6 +172,7 @@ def test_a_store_overwritten_in_place_during_a_resume_stops_it_with_a_message(tm
     def overwrite(out):                  # the same file, other contents
         with open(out / "neckopt.db", "r+b") as f:
             f.write(os.urandom(8192))
+    assert run_and_kill_after(study, tmp_path / "out", log, 4)      # a study to resume
     code, err = _spoil_while_running(tmp_path, study, log, overwrite, "--resume")
     assert code == 2 and "neckopt.db was replaced or changed by another program while the study ran" in err
 

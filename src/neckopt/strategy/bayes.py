@@ -406,14 +406,14 @@ class Bayes(Strategy):
             note = self._fix_effective_counts()
             try:
                 X, _, curves = ctx.composite.surface_data(ok, space.n)
-                surfaces, _ = fit_surfaces(
+                surfaces = fit_surfaces(
                     "kriging",
                     X,
                     {},
                     {t.name: curves[t.name] for t in self.terms},
                     space.full,
                     self.spec.seed * 1000 + k,
-                )
+                ).curves
             except ValueError as exc:
                 return Outcome(
                     f"iteration {k}: the emulator cannot be fitted to {len(ok)} successful runs: {exc}",

@@ -16,6 +16,8 @@ curve).  Leave-one-out residuals are analytic for the fitted hyper-parameters (R
 Williams eq. 5.12: r_i = [K⁻¹y]_i / [K⁻¹]_ii), with a linear trend refitted without the point."""
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import warnings
 from typing import Annotated, Literal
 
@@ -105,8 +107,8 @@ class KrigingSurface(ScoreSurface):
         gp = self.gp
         Z = self.region.to_unit(np.atleast_2d(np.asarray(X, float)))
         v = solve_triangular(gp.L_, gp.kernel_(gp.X_train_, Z), lower=True, check_finite=False)
-        prior = sum(c * np.exp(-0.5 * np.sum(((Z[:, None, :] - Z[None, :, :]) / ell) ** 2, axis=2))
-                    for c, ell in _se_terms(gp.kernel_))            # the nugget left out: no run removes it
+        at_z = SimpleNamespace(kernel_=gp.kernel_, X_train_=Z)        # k(Z, Z), of any kernel
+        prior = sum(kk for _, _, kk, _ in _cross(at_z, Z))               # the nugget left out: no run removes it
         C = prior - v.T @ v
         s2 = np.atleast_1d(gp._y_train_std).astype(float) ** 2
         f = s2 if self._single else s2 @ self.basis.components ** 2
@@ -121,9 +123,11 @@ class KrigingSurface(ScoreSurface):
             self._L_inv = solve_triangular(gp.L_, np.eye(len(gp.L_)), lower=True, check_finite=False)
             self._L_inv_of = gp.L_
         Z = self.region.to_unit(np.atleast_2d(np.asarray(X, float)))
-        k = sum(kk for _, _, kk in _se_cross(gp, Z))                    # k(Z, X_t): the nugget is not in it
+        k = sum(kk for _, _, kk, _ in _cross(gp, Z))                    # k(Z, X_t): the nugget is not in it
         std = np.atleast_1d(gp._y_train_std).astype(float)
         T = (k @ gp.alpha_.reshape(len(gp.X_train_), -1)) * std + np.atleast_1d(gp._y_train_mean)
+        if self.beta is not None:                                        # the linear trend
+            T = T + _trend_basis(Z) @ self.beta
         v = self._L_inv @ k.T
         c = np.clip(gp.kernel_.diag(Z) - np.einsum("ij,ij->j", v, v), 0.0, None)
         if self._single:

@@ -2,8 +2,8 @@
 processes (joblib's loky executor, for Python evaluators that hold the GIL)."""
 from __future__ import annotations
 
+import queue
 import time
-from concurrent.futures import FIRST_COMPLETED, wait
 from typing import Literal
 
 from pydantic import Field
@@ -76,19 +76,24 @@ def submit_windowed(submit, task, items, window, written=None, health=None, stal
     exit (normal, error or Ctrl-C) cancel what has not started.  ``written(item, since)``: a
     result written to disk for ``item`` since its submission, taken when its future has not
     finished ``POLL_S`` s later.  The watchdog fails every unfinished run and raises
-    :class:`ClusterLost` when ``health()`` has been false (no live worker) for ``stall_timeout``
-    s, or, with a ``run_timeout`` the workers enforce, when no run has finished for
-    ``run_timeout + stall_timeout`` s (the workers hang)."""
+    :class:`ClusterLost` when ``health()`` (asked at most every ``POLL_S`` s: a round trip to a
+    scheduler) has been false (no live worker) for ``stall_timeout`` s, or, with a
+    ``run_timeout`` the workers enforce, when no run has finished for ``run_timeout +
+    stall_timeout`` s (the workers hang).  Finished futures arrive through a queue their
+    callbacks fill, so a batch of 10 000 in flight costs O(1) per result, not a scan of all."""
+    finished = queue.SimpleQueue()
     pending, submitted, nxt = {}, {}, 0
     watch = written is not None or health is not None or run_timeout is not None
-    dead_since, progress = None, time.time()
+    dead_since, progress, asked = None, time.time(), None
     try:
         while nxt < len(items) or pending:
             while nxt < len(items) and len(pending) < window:
                 submitted[nxt] = time.time()
-                pending[submit(task, items[nxt])] = nxt
+                fut = submit(task, items[nxt])
+                pending[fut] = nxt
                 nxt += 1
-            done, _ = wait(list(pending), timeout=POLL_S if watch else None, return_when=FIRST_COMPLETED)
+                fut.add_done_callback(finished.put)
+            done = _take_finished(finished, pending, POLL_S if watch else None)
             if done:
                 progress = time.time()
             for fut in done:
@@ -107,7 +112,8 @@ def submit_windowed(submit, task, items, window, written=None, health=None, stal
                         yield i, res
             now = time.time()
             stalled = None
-            if health is not None and pending:
+            if health is not None and pending and (asked is None or now - asked >= POLL_S):
+                asked = now
                 dead_since = None if health() else (dead_since or now)
                 if dead_since is not None and now - dead_since > stall_timeout:
                     stalled = f"the cluster has had no live worker for {stall_timeout:g} s (execution.stall_timeout)"
@@ -128,3 +134,19 @@ def submit_windowed(submit, task, items, window, written=None, health=None, stal
     finally:
         for fut in pending:
             fut.cancel()
+
+
+def _take_finished(finished, pending, timeout) -> list:
+    """The futures of ``pending`` that finished: the first waited for up to ``timeout`` s (None:
+    for ever), then every other already in the queue (a future taken from ``pending`` after the
+    watchdog cancelled it, or on the disk, is no longer news)."""
+    try:
+        done = [finished.get(timeout=timeout)]
+    except queue.Empty:
+        return []
+    while True:
+        try:
+            done.append(finished.get_nowait())
+        except queue.Empty:
+            break
+    return [f for f in dict.fromkeys(done) if f in pending]

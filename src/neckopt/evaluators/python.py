@@ -19,6 +19,7 @@ import sys
 import threading
 import time
 import traceback
+import uuid
 from pathlib import Path
 
 from ..fileio import digest
@@ -26,6 +27,8 @@ from ..placeholders import substitute
 from .base import Evaluator, RunResult, SettingsError, as_history
 
 _IMPORT_LOCK = threading.Lock()
+_SESSIONS: dict[str, object] = {}  # a driver's evaluator (its token) -> its function, in a worker process
+_SESSIONS_KEPT = 16                # the latest evaluators' functions a long-lived worker keeps
 _STAMPS: dict[str, tuple] = {}     # module name -> (file, mtime_ns, size) when imported from a study folder
 
 
@@ -133,14 +136,23 @@ class PythonEvaluator(Evaluator):
         except Exception as exc:      # the user's module failing to import is a study error
             raise SettingsError(("function",), f"cannot import {settings.function!r}: {type(exc).__name__}: {exc}") from None
         self.vectorised = bool(settings.batch)
+        self.session = uuid.uuid4().hex       # this evaluator, as the workers it is sent to know it
 
     def __getstate__(self):
-        """Pickled without the function: a worker imports it again from the study's folder."""
+        """Pickled without the function: a worker imports it again from the study's folder, once
+        per evaluator (Dask unpickles it with each task; the import's check of the study's
+        modules for edits took 10-25 ms, most of a worker's time on short runs)."""
         return {k: v for k, v in self.__dict__.items() if k != "func"}
 
     def __setstate__(self, state):
         self.__dict__.update(state)
-        self.func = _import(self.settings.function, self.base_dir)
+        func = _SESSIONS.get(self.session)
+        if func is None:
+            func = _import(self.settings.function, self.base_dir)
+            _SESSIONS[self.session] = func
+            for old in list(_SESSIONS)[:-_SESSIONS_KEPT]:
+                _SESSIONS.pop(old, None)
+        self.func = func
 
     @classmethod
     def check(cls, settings, base_dir, names=()):

@@ -197,15 +197,26 @@ class Store:
 
     def start_run(self, key, iteration, role, params: dict) -> int:
         """Insert (or reset) a run as ``running``; returns its id."""
+        return self.start_runs([(key, iteration, role, params)])[0]
+
+    def start_runs(self, items) -> list[int]:
+        """Insert (or reset) the runs ``(key, iteration, role, params)`` of a batch as ``running``,
+        in one transaction (one per run cost a round's start 1.5 s at 10 000 runs); their ids."""
+        ids, items = [], list(items)
+        if not items:
+            return ids
         with self._write():
-            row = self.find(key)
-            if row is None:
-                cur = self.db.execute(
-                    "INSERT INTO runs (key, iteration, role, status, params, created) VALUES (?, ?, ?, 'running', ?, ?)",
-                    (key, iteration, role, _json(params), time.time()))
-                return int(cur.lastrowid)
-            self.db.execute("UPDATE runs SET status='running', message='' WHERE id=?", (row["id"],))
-            return int(row["id"])
+            for key, iteration, role, params in items:
+                row = self.find(key)
+                if row is None:
+                    cur = self.db.execute(
+                        "INSERT INTO runs (key, iteration, role, status, params, created) "
+                        "VALUES (?, ?, ?, 'running', ?, ?)", (key, iteration, role, _json(params), time.time()))
+                    ids.append(int(cur.lastrowid))
+                else:
+                    self.db.execute("UPDATE runs SET status='running', message='' WHERE id=?", (row["id"],))
+                    ids.append(int(row["id"]))
+        return ids
 
     def finish_run(self, run_id, *, status, message, raw_scalars, responses, terms, objective, violation,
                    wall_time, attempts, histories: dict | None, ratings=None):
@@ -243,10 +254,17 @@ class Store:
         return {r["case"]: r for r in self.db.execute('SELECT * FROM case_runs WHERE run=?', (run_id,))}
 
     def add_member(self, iteration, run_id, role):
-        self.last_iteration = max(self.last_iteration, iteration)
+        self.add_members([(iteration, run_id, role)])
+
+    def add_members(self, rows):
+        """``(iteration, run, role)`` rows in one transaction, in their order (the order the
+        strategy met the runs, :meth:`member_runs`)."""
+        rows = [(int(k), int(r), role) for k, r, role in rows]
+        if not rows:
+            return
+        self.last_iteration = max(self.last_iteration, *(k for k, _, _ in rows))
         with self._write():
-            self.db.execute("INSERT OR IGNORE INTO members (iteration, run, role) VALUES (?, ?, ?)",
-                            (iteration, run_id, role))
+            self.db.executemany("INSERT OR IGNORE INTO members (iteration, run, role) VALUES (?, ?, ?)", rows)
 
     def add_round(self, round_no: int, run_ids):
         """The runs of one batch handed to the executors together (a round of the study)."""

@@ -102,27 +102,22 @@ class Context:
         groups = [(np.atleast_2d(np.asarray(X, float)), it, role) for X, it, role in groups]
         keys = [[point_key(names, x) for x in X] for X, _, _ in groups]
         records: dict[str, Record] = {}
-        todo: list[tuple[str, np.ndarray, int, int, str]] = []
-        queued: set[str] = set()
+        new: dict[str, tuple[np.ndarray, int, str]] = {}     # the points to run: key -> (x, iteration, role)
         for (X, iteration, role), group_keys in zip(groups, keys):
             for x, key in zip(X, group_keys):
-                if key in records or key in queued:
+                if key in records or key in new:
                     continue
                 row = self.store.find(key)
                 if row is not None and row["status"] != "running" and not self._retry(row):
                     records[key] = self.record(row)
                     continue
-                run_id = self.store.start_run(key, iteration, role, self.space.as_dict(x))
-                todo.append((key, x, run_id, iteration, role))
-                queued.add(key)
+                new[key] = (x, iteration, role)
+        ids = self.store.start_runs([(key, it, role, self.space.as_dict(x)) for key, (x, it, role) in new.items()])
+        todo = [(key, x, run_id, it, role) for (key, (x, it, role)), run_id in zip(new.items(), ids)]
         if todo:
             self._run(todo, records)
-        out = []
-        for (_, iteration, role), group_keys in zip(groups, keys):
-            recs = [records[key] for key in group_keys]
-            for r in recs:
-                self.store.add_member(iteration, r.id, role)
-            out.append(recs)
+        out = [[records[key] for key in group_keys] for group_keys in keys]
+        self.store.add_members([(iteration, r.id, role) for (_, iteration, role), recs in zip(groups, out) for r in recs])
         met = {r.id for recs in out for r in recs}
         if met - self._met:             # a round runs something the study had not met (a repeat alone is none)
             self.rounds += 1

@@ -75,6 +75,7 @@ class Context:
         self.retried: list[int] = []     # ids of the stored failed runs run again this session
         self._study_id = None
         self._first: list[tuple[int, str, str]] = []     # (run, status, message) of this session's first runs
+        self._fail_fast_n = None         # fail_fast_count(), once known
         self.rounds = 0                  # rounds so far, counted as the replay meets them
         self._met: set[int] = set()      # the runs the strategy has met so far
 
@@ -208,7 +209,9 @@ class Context:
     def _fail_fast(self, rec):
         """Stop the study when this session's first runs all failed with one message: a typo in a
         deck, a missing licence — not a night of solver runs to find out."""
-        n = self.fail_fast_count()
+        if self._fail_fast_n is None:        # asked once, not for each of a study's 10 000 runs (0.2 ms each)
+            self._fail_fast_n = self.fail_fast_count()
+        n = self._fail_fast_n
         if not n or len(self._first) >= n:
             return
         self._first.append((rec.id, rec.status, rec.message))

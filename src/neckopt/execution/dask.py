@@ -44,9 +44,16 @@ class DaskExecutor(Executor):
     def map(self, task, items):
         items = list(items)
         ex = self._executor()
+
+        def submit_many(task, chunk):
+            """One graph for the chunk (``client.map``), each task's future as ``ex.submit`` wraps
+            it: a graph per run cost the scheduler 7 ms of CPU a run, 146 s for 2000 runs of 0.1 s
+            on 256 threads where one graph took 20 s (2 shared cores)."""
+            return [ex._wrap_future(f) for f in self._client.map(task, chunk, pure=False)]
+
         yield from submit_windowed(ex.submit, task, items, self.limit or max(len(items), 1), written=written_result,
                                    health=self._alive, stall_timeout=self.execution.stall_timeout,
-                                   run_timeout=self.execution.timeout)
+                                   run_timeout=self.execution.timeout, submit_many=submit_many)
 
     def _alive(self) -> bool:
         """The scheduler knows at least one worker (a scheduler that does not answer: none)."""

@@ -71,9 +71,12 @@ class ClusterLost(StudyFailed):
     """A remote backend that cannot run the study's runs any more (no live worker)."""
 
 
-def submit_windowed(submit, task, items, window, written=None, health=None, stall_timeout=None, run_timeout=None):
+def submit_windowed(submit, task, items, window, written=None, health=None, stall_timeout=None, run_timeout=None,
+                    submit_many=None):
     """Keep at most ``window`` futures in flight; yield ``(index, result)`` as they finish; on
-    exit (normal, error or Ctrl-C) cancel what has not started.  ``written(item, since)``: a
+    exit (normal, error or Ctrl-C) cancel what has not started.  ``submit_many(task, items)``:
+    the futures of several items submitted at once (a Dask graph for all), used for each refill
+    of the window instead of ``submit`` per item.  ``written(item, since)``: a
     result written to disk for ``item`` since its submission, taken when its future has not
     finished ``POLL_S`` s later.  The watchdog fails every unfinished run and raises
     :class:`ClusterLost` when ``health()`` (asked at most every ``POLL_S`` s: a round trip to a
@@ -87,12 +90,14 @@ def submit_windowed(submit, task, items, window, written=None, health=None, stal
     dead_since, progress, asked = None, time.time(), None
     try:
         while nxt < len(items) or pending:
-            while nxt < len(items) and len(pending) < window:
-                submitted[nxt] = time.time()
-                fut = submit(task, items[nxt])
-                pending[fut] = nxt
-                nxt += 1
-                fut.add_done_callback(finished.put)
+            if nxt < len(items) and len(pending) < window:
+                chunk = items[nxt:nxt + window - len(pending)]
+                now = time.time()
+                for fut in submit_many(task, chunk) if submit_many else (submit(task, item) for item in chunk):
+                    submitted[nxt] = now
+                    pending[fut] = nxt
+                    nxt += 1
+                    fut.add_done_callback(finished.put)
             done = _take_finished(finished, pending, POLL_S if watch else None)
             if done:
                 progress = time.time()

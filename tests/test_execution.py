@@ -236,3 +236,28 @@ def test_a_process_pool_that_breaks_during_a_submission_is_replaced_and_the_run_
     monkeypatch.setattr(loky, "get_reusable_executor", get_reusable_executor)
     ex = LocalExecutor(SimpleNamespace(workers="processes", jobs=2, licences=None))
     assert ex._submit(lambda x: 2 * x, 21).result() == 42 and len(pools) == 2
+
+
+@pytest.mark.slow
+def test_a_slurm_array_job_that_ends_without_a_result_is_found_by_asking_it_and_the_others_by_their_files(
+        tmp_path, monkeypatch):
+    """The driver finds an array's finished jobs by listing the folder they write results to (it
+    asked every job, a stat and a chmod each, 3 s a sweep for 10 000 jobs); a job that dies
+    without a result (here ``os._exit``) is found by asking the jobs, every ``ASK_S`` s."""
+    from neckopt import evaluators, execution
+    from neckopt.execution import Job
+    from neckopt.execution import slurm
+    monkeypatch.setattr(slurm, "ASK_S", 0.5)
+    (tmp_path / "crashy.py").write_text("import os\ndef f(params):\n    if params['x1'] > 0.9:\n        os._exit(7)\n"
+                                        "    return {'scalars': {'f': 2.0 * params['x1']}}\n")
+    study = neckopt.load_study(variant(STUDIES / "hartmann3.yaml", tmp_path, name="crashy",
+                                       evaluator={"type": "python", "function": "crashy:f"},
+                                       execution={"backend": "slurm", "slurm": {"cluster": "local"}}))
+    xs = [0.1, 0.95, 0.3, 0.5]
+    jobs = [Job({"x1": x, "x2": 0.0, "x3": 0.0}, tmp_path / "runs" / str(i), {"run": i}) for i, x in enumerate(xs)]
+    t0 = time.monotonic()
+    with execution.create(study.spec.execution, tmp_path) as ex:
+        out = {i: r for i, r, _ in ex.run(evaluators.create(study), jobs)}
+    assert time.monotonic() - t0 < 60
+    assert {i: r.scalars.get("f") for i, r in out.items() if r.ok} == {0: 0.2, 2: 0.6, 3: 1.0}
+    assert out[1].status == "failed" and out[1].message.startswith("slurm job "), out[1].message

@@ -5,6 +5,7 @@ array maps one-to-one onto an iteration's runs and onto the site's job accountin
 finished job leaves its result on the shared filesystem even when the driver is gone."""
 from __future__ import annotations
 
+import os
 import time
 from pathlib import Path
 from typing import Literal
@@ -68,24 +69,55 @@ class SlurmExecutor(Executor):
         ex = self._executor()
         jobs = ex.map_array(task, items)
         todo = dict(enumerate(jobs))
+        results = {i: (str(job.paths.result_pickle.parent), job.paths.result_pickle.name) for i, job in todo.items()}
+        asked, asking, looking = time.monotonic(), 0.0, 0.0     # when all were asked; what asking, looking took
         try:
             while todo:
-                for i, job in list(todo.items()):
-                    if job.done():
-                        try:
-                            res = job.result()
-                        except Exception as exc:
-                            res = RunResult("failed", f"slurm job {job.job_id} failed: {type(exc).__name__}: {exc}")
-                        del todo[i]
-                        yield i, res
+                t0 = time.monotonic()
+                ask = t0 - asked >= max(ASK_S, 10 * asking)
+                written = _listings({results[i][0] for i in todo})
+                done = [i for i, job in todo.items() if results[i][1] in written[results[i][0]] or (ask and job.done())]
+                if ask:
+                    asked = time.monotonic()
+                    asking = asked - t0
+                else:
+                    looking = time.monotonic() - t0
+                for i in done:
+                    job = todo.pop(i)
+                    try:
+                        res = job.result()
+                    except Exception as exc:
+                        res = RunResult("failed", f"slurm job {job.job_id} failed: {type(exc).__name__}: {exc}")
+                    yield i, res
                 if todo:
-                    time.sleep(0.05)
+                    time.sleep(max(POLL_S, 4 * looking))
         finally:
             for job in todo.values():
                 try:
                     job.cancel(check=False)
                 except Exception:   # already gone
                     pass
+
+
+POLL_S = 0.05    # between looks at the folders the array jobs write their results to
+ASK_S = 5.0      # at least this long, and ten times what it took, between asking every unfinished job
+
+
+def _listings(folders) -> dict:
+    """``{folder: names}`` of the folders array jobs write their results to: one listing per
+    folder finds the finished jobs of an array.  Asking each job (submitit's ``done()``: a stat, a
+    chmod and a look for its result file) took 3 s for 10 000 unfinished jobs on a local disk: a
+    core kept busy, and the file server with it.  The folder's mode is set again first, as
+    submitit does, so an NFS client reads the listing afresh.  Jobs that end without a result
+    (killed, out of memory) are found by asking them, every ``ASK_S`` s."""
+    found = {}
+    for folder in folders:
+        try:
+            os.chmod(folder, os.stat(folder).st_mode)
+            found[folder] = set(os.listdir(folder))
+        except OSError:          # not made yet
+            found[folder] = set()
+    return found
 
 
 def job_script(execution, folder: Path, n_tasks: int) -> str:

@@ -211,7 +211,8 @@ class Store:
                 if row is None:
                     cur = self.db.execute(
                         "INSERT INTO runs (key, iteration, role, status, params, created) "
-                        "VALUES (?, ?, ?, 'running', ?, ?)", (key, iteration, role, _json(params), time.time()))
+                        "VALUES (?, ?, ?, 'running', ?, ?)",
+                        (key, iteration, role, _json(params), time.time()))
                     ids.append(int(cur.lastrowid))
                 else:
                     self.db.execute("UPDATE runs SET status='running', message='' WHERE id=?", (row["id"],))

@@ -71,8 +71,8 @@ class ClusterLost(StudyFailed):
     """A remote backend that cannot run the study's runs any more (no live worker)."""
 
 
-def submit_windowed(submit, task, items, window, written=None, health=None, stall_timeout=None, run_timeout=None,
-                    submit_many=None):
+def submit_windowed(submit, task, items, window, written=None, health=None, stall_timeout=None,
+                    run_timeout=None, submit_many=None):
     """Keep at most ``window`` futures in flight; yield ``(index, result)`` as they finish; on
     exit (normal, error or Ctrl-C) cancel what has not started.  ``submit_many(task, items)``:
     the futures of several items submitted at once (a Dask graph for all), used for each refill
@@ -93,7 +93,8 @@ def submit_windowed(submit, task, items, window, written=None, health=None, stal
             if nxt < len(items) and len(pending) < window:
                 chunk = items[nxt:nxt + window - len(pending)]
                 now = time.time()
-                for fut in submit_many(task, chunk) if submit_many else (submit(task, item) for item in chunk):
+                futures = submit_many(task, chunk) if submit_many else (submit(task, item) for item in chunk)
+                for fut in futures:
                     submitted[nxt] = now
                     pending[fut] = nxt
                     nxt += 1

@@ -69,14 +69,16 @@ class SlurmExecutor(Executor):
         ex = self._executor()
         jobs = ex.map_array(task, items)
         todo = dict(enumerate(jobs))
-        results = {i: (str(job.paths.result_pickle.parent), job.paths.result_pickle.name) for i, job in todo.items()}
-        asked, asking, looking = time.monotonic(), 0.0, 0.0     # when all were asked; what asking, looking took
+        results = {i: (str(job.paths.result_pickle.parent), job.paths.result_pickle.name)
+                   for i, job in todo.items()}
+        asked, asking, looking = time.monotonic(), 0.0, 0.0   # when all were asked; what asking, looking took
         try:
             while todo:
                 t0 = time.monotonic()
                 ask = t0 - asked >= max(ASK_S, 10 * asking)
                 written = _listings({results[i][0] for i in todo})
-                done = [i for i, job in todo.items() if results[i][1] in written[results[i][0]] or (ask and job.done())]
+                done = [i for i, job in todo.items()
+                        if results[i][1] in written[results[i][0]] or (ask and job.done())]
                 if ask:
                     asked = time.monotonic()
                     asking = asked - t0

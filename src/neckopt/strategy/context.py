@@ -113,12 +113,14 @@ class Context:
                     records[key] = self.record(row)
                     continue
                 new[key] = (x, iteration, role)
-        ids = self.store.start_runs([(key, it, role, self.space.as_dict(x)) for key, (x, it, role) in new.items()])
+        ids = self.store.start_runs([(key, it, role, self.space.as_dict(x))
+                                     for key, (x, it, role) in new.items()])
         todo = [(key, x, run_id, it, role) for (key, (x, it, role)), run_id in zip(new.items(), ids)]
         if todo:
             self._run(todo, records)
         out = [[records[key] for key in group_keys] for group_keys in keys]
-        self.store.add_members([(iteration, r.id, role) for (_, iteration, role), recs in zip(groups, out) for r in recs])
+        self.store.add_members([(iteration, r.id, role)
+                                for (_, iteration, role), recs in zip(groups, out) for r in recs])
         met = {r.id for recs in out for r in recs}
         if met - self._met:             # a round runs something the study had not met (a repeat alone is none)
             self.rounds += 1

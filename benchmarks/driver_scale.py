@@ -158,9 +158,9 @@ def dask_alone(address: str, runs: int, sleep: float) -> float:
 
 def table(rows, runs: int, sleep: float) -> str:
     head = [f"{runs} runs sleeping {sleep:g} s (doe, 3 variables), one fresh driver process per row",
-            "| backend | jobs | wall s | to the first result, after the last s | ideal s | Dask alone s "
-            "| overhead ms/run | driver CPU ms/run | store MB | store writes s | peak RSS MB "
-            "| --resume s (CPU s, RSS MB) |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+            ("| backend | jobs | wall s | to the first result, after the last s | ideal s | Dask alone s "
+             "| overhead ms/run | driver CPU ms/run | store MB | store writes s | peak RSS MB "
+             "| --resume s (CPU s, RSS MB) |"), "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     alone = ["-" if r.get("alone") is None else f"{r['alone']:.1f}" for r in rows]
     lines = [f"| {r['label'].rsplit('-', 1)[0]} | {r['jobs']} | {r['wall']:.1f} | {r['before']:.1f}, "
              f"{r['after']:.1f} | {r['ideal']:.1f} | {a} | "

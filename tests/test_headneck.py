@@ -381,7 +381,7 @@ def test_a_preset_is_overridden_key_by_key():
     assert (s.controller.type, s.controller.kp, s.controller.kd) == ("apf", 3.0, PRESETS["apf_pde"]["controller"]["kd"])
     assert s.muscles.cocontraction == 0.01 and s.muscles.damping == PRESETS["apf_pde"]["muscles"]["damping"]
     assert model.validate(s.model_dump(exclude_none=True)) == s
-    with pytest.raises(model.SettingsError, match="preset"):
+    with pytest.raises(model.HeadneckSettingsError, match="preset"):
         model.validate({"preset": "apf"})
 
 

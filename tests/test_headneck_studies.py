@@ -15,7 +15,7 @@ RANGES3 = {"KP": 10.0, "KD": 1.0, "TND": 0.050}
 def test_apf_twin_fits_the_target_as_well_as_the_truth_and_identifies_kp_kd_tnd_within_5_percent(tmp_path):
     """The shipped study with its end-game (issue #21): the found objective at or below the
     objective at the truth (the target's 2 % noise floor), each parameter within 5 % of its range."""
-    from neckopt.bench.scoring import reference_optimum
+    from neckopt.bench.methods import reference_optimum
     from neckopt.study import load_study
     study = variant(STUDIES / "headneck" / "twin-apf-3.yaml", tmp_path)
     res = neckopt.run_study(study, output=tmp_path / "out")

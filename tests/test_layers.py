@@ -1,5 +1,6 @@
-"""Imports run one way, from the command line down to the leaves (DESIGN.md §2): a test that walks
-every import of ``src/neckopt/`` (lazy ones inside functions too) and fails on an edge back up."""
+"""Imports run one way, from the command line down to the leaves (docs/architecture.md, the data
+flow): a test that walks every import of ``src/neckopt/`` (lazy ones inside functions too) and fails
+on an edge back up, or on two modules that import each other through any chain."""
 import ast
 from pathlib import Path
 
@@ -99,6 +100,66 @@ def test_the_walk_sees_lazy_and_relative_imports():
     found = set(_imports("api", PACKAGE / "api.py", False))
     assert {"strategy", "report", "store"} <= found
     assert "surrogate" in set(_imports("analysis", PACKAGE / "analysis" / "__init__.py", True))
+
+
+def _graph():
+    """``{module: modules it imports}``, every edge resolved to a module of the package (``from .x
+    import name`` to ``x``, ``from . import sub`` to ``sub``).  A function-level import is an edge
+    like a module-level one: it hides a circle from Python's loader, not from the reader, and both
+    circles the house issue found went through lazy imports.  An import of the package root (its
+    ``__version__``) is no edge: the root holds only that and names it loads from ``api`` on use."""
+    known = {name: (path, is_package) for name, path, is_package in _modules()}
+    graph = {}
+    for name, (path, is_package) in known.items():
+        graph[name] = set()
+        for target in _imports(name, path, is_package):
+            while target and target not in known:         # an attribute of a module: the module
+                target = target.rpartition(".")[0]
+            if target and target != name:
+                graph[name].add(target)
+    return graph
+
+
+def _circles(graph):
+    """The strongly connected components of more than one module (Tarjan 1972), each sorted."""
+    index, low, stack, on_stack, found = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while not component or component[-1] != v:
+                component.append(stack.pop())
+                on_stack.discard(component[-1])
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return sorted(found)
+
+
+def test_no_two_modules_import_each_other_through_any_chain():
+    graph = _graph()
+    circles = _circles(graph)
+    assert not circles, "\n".join(" <-> ".join(c) + ": " + "; ".join(
+        f"{a} -> {b}" for a in c for b in sorted(graph[a]) if b in c) for c in circles)
+
+
+def test_the_circle_search_finds_a_circle_through_a_chain_and_ignores_a_tree():
+    """The test above can fail: a three-module circle is found beside modules outside it."""
+    assert _circles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}, "e": set()}) == [["a", "b", "c"]]
+    assert _circles({"a": {"b", "c"}, "b": {"c"}, "c": set()}) == []
+    assert "headneck.joints" in _graph()["headneck.model"]      # ``from . import joints`` resolves
 
 
 def test_a_script_run_from_the_clone_imports_the_installed_package_not_a_folder_beside_it():

@@ -43,6 +43,15 @@ def test_dir_lists_the_public_api():
     assert all(hasattr(neckopt, n) for n in names)
 
 
+def test_the_package_offers_exactly_the_api_modules_public_names():
+    """``neckopt``'s lazy face and ``neckopt.api.__all__`` list the same names, each the same object."""
+    from neckopt import api
+    assert set(neckopt.__all__) - {"metrics", "__version__"} == set(api.__all__)
+    assert all(getattr(neckopt, n) is getattr(api, n) for n in api.__all__)
+    with pytest.raises(AttributeError):
+        neckopt.trial        # in neckopt.api for the CLI, not offered by the package
+
+
 def test_a_result_shows_the_results_card_in_a_notebook(tmp_path):
     res = neckopt.run_study(STUDY, output=tmp_path / "out")
     card = res._repr_html_()

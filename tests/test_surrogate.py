@@ -68,6 +68,18 @@ def test_history_surface_equals_one_surface_per_sample():
     assert H.gradient(X[0]).shape == (40, 3)
 
 
+def test_fit_surfaces_returns_scalars_then_curves_as_it_takes_them():
+    """The scalar surface predicts a number, the history surface the history (40 samples)."""
+    from neckopt.surrogate import fit_surfaces
+    X, y, region = _data(15)
+    Y = np.outer(y, np.ones(40))
+    scalars, curves = fit_surfaces("linear", X, {"s": y}, {"h": Y}, region)
+    assert list(scalars) == ["s"] and list(curves) == ["h"]
+    assert np.shape(scalars["s"].predict(X[0])) == () and np.shape(curves["h"].predict(X[0])) == (40,)
+    assert fit_surfaces("linear", X, {"s": y}, {"h": Y}, region).curves["h"].predict(X[2]) == pytest.approx(
+        PolynomialSurface("linear").fit(X, Y, region).predict(X[2]))
+
+
 def test_too_few_or_degenerate_points_are_errors():
     X, y, region = _data(5)
     with pytest.raises(ValueError, match="5 points cannot fit a quadratic surface of 10 terms"):
@@ -94,7 +106,7 @@ def test_metamodel_objective_shortcut_equals_the_mse_of_the_predicted_curves():
         terms.append(CurveTerm(f"c{j}", w, f"c{j}", t, np.cos(3 * t) * (j + 1), scale))
     scalars = {"s": PolynomialSurface("quadratic").fit(X, X[:, 0] ** 2 - X[:, 2], region)}
     terms.append(ScalarTerm("s", 0.7, "s", 1.0))
-    model = SurrogateObjective(SimpleNamespace(terms=terms, constraints=[]), curves, scalars)
+    model = SurrogateObjective(SimpleNamespace(terms=terms, constraints=[]), scalars, curves)
     for x in rng.uniform(region.lower, region.upper, (5, 3)):
         pred = model.predict(x)
         ref = sum(tt.weight * tt.from_prediction(pred)[0] for tt in terms)

@@ -1,11 +1,13 @@
 """neckopt: SRSM / D-optimal / response-surface optimisation for calibrating human-body models.
 
-``run_study``, ``load_study``, ``open_results`` (DESIGN.md §6) are imported on first use so that
-``import neckopt`` and ``neckopt --help`` stay fast.
+The names of the Python API (:mod:`neckopt.api`, whose ``__all__`` lists the same names:
+``tests/test_python_api.py`` checks) are imported on first use so that ``import neckopt`` and
+``neckopt --help`` stay fast; docs/architecture.md places them in the data flow.
 """
 __version__ = "0.1.0"
 
-_API = {"run_study", "load_study", "open_results", "rebuild_report", "StudyResult"}
+_API = {"run_study", "load_study", "open_results", "rebuild_report", "rate", "dry_run", "sensitivity",
+        "StudyResult", "Results"}
 
 
 def __getattr__(name):

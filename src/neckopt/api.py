@@ -1,4 +1,5 @@
-"""The Python API (DESIGN.md §6): ``run_study``, ``load_study``, ``open_results``, ``rebuild_report``."""
+"""The Python API (docs/architecture.md): ``run_study``, ``load_study``, ``open_results``, ``rebuild_report``;
+the names in ``__all__`` are those ``import neckopt`` offers."""
 from __future__ import annotations
 
 import time

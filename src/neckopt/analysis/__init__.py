@@ -106,8 +106,8 @@ def accuracy_table(ctx, surfaces, recs):
     term at the final iteration's points, with the leave-one-out prediction where the surface has
     one (the points a surface was fitted to flatter it; LOO does not)."""
     import pandas as pd
-    curves, scalars = surfaces
-    model = ctx.composite.surrogate(curves, scalars)
+    scalars, curves = surfaces
+    model = ctx.composite.surrogate(scalars, curves)
     X = np.array([r.x for r in recs])
     pred = model.predict_outputs(X, list(scalars))
     terms = model.term_values_many(X)
@@ -214,7 +214,7 @@ def _confidence(ctx, surfaces, runs, level):
     rec = ctx.record(ctx.store.find_id(int(best["run"])))
     if not rec.ok:
         return None, None
-    curves = surfaces[0]
+    curves = surfaces.curves
     r, J = curve_residuals(terms, comp.curve_samples(rec.histories),
                            {t.name: curves[t.name].gradient(rec.x) for t in terms})
     return confidence_intervals(rec.x, r, J, list(ctx.space.names), level), J

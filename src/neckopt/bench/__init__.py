@@ -30,9 +30,9 @@ import pandas as pd
 from ..errors import NeckoptError
 from ..fileio import write_atomic
 from .methods import (DEFAULT_AGAINST, DEFAULT_AGAINST_MOO, METHODS, MULTI_OBJECTIVE, PEERS, NoisyEvaluator,
-                      check_installed, default_budget, run_method, runs_per_iteration)
+                      check_installed, default_budget, reference_optimum, run_method, runs_per_iteration)
 from .report import write_report
-from .scoring import reference_optimum, summarise
+from .scoring import summarise
 
 
 @dataclasses.dataclass

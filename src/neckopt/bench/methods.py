@@ -1,12 +1,12 @@
 """The methods ``neckopt bench`` runs: the study's own strategy, optuna's samplers through the
 ``direct`` strategy, and the sequential peers (scipy's dual annealing, bayes_opt with domain
-reduction), each on a :class:`~neckopt.strategy.Context` in its own folder."""
+reduction), each on a :class:`~neckopt.strategy.Context` in its own folder; and the reference
+optimum (a noise-free run at a twin's truth)."""
 from __future__ import annotations
 
 import contextlib
 import hashlib
 import logging
-import math
 import time
 
 import numpy as np
@@ -14,7 +14,7 @@ import numpy as np
 from ..errors import NeckoptError
 from ..fileio import point_key
 from ..store import Store
-from .scoring import EvaluatorTime, score, score_moo
+from .scoring import NOISE, EvaluatorTime, penalised_or_inf, score, score_moo
 
 PEERS = ("optuna-tpe", "optuna-cmaes", "random", "qmc", "scipy-dual-annealing", "bayes-opt-sdr",
          "optuna-nsga2", "pymoo-nsga2")
@@ -24,7 +24,6 @@ DEFAULT_AGAINST = ("optuna-tpe", "optuna-cmaes", "random", "scipy-dual-annealing
 DEFAULT_AGAINST_MOO = ("optuna-nsga2", "pymoo-nsga2", "optuna-tpe", "random")
 MULTI_OBJECTIVE = ("optuna-nsga2", "pymoo-nsga2", "optuna-tpe", "random", "qmc")
 _SAMPLERS = {"optuna-tpe": "tpe", "optuna-cmaes": "cmaes", "random": "random", "qmc": "qmc", "optuna-nsga2": "nsga2"}
-NOISE = "bench_noise"
 log = logging.getLogger("neckopt")
 
 
@@ -145,6 +144,20 @@ def _context(study, folder, wrap_evaluator=None, progress=None):
         store.close()
 
 
+def reference_optimum(study, out):
+    """The known optimum, else the objective at the twin's truth (one noise-free run), else None."""
+    b = study.spec.benchmark
+    if b is None:
+        return None, "no known optimum"
+    if b.optimum is not None:
+        return float(b.optimum), "known optimum (study file)"
+    if not b.truth or set(b.truth) != set(study.spec.parameters):
+        return None, "no known optimum"
+    with _context(study, out / "truth") as ctx:
+        r = ctx.evaluate(np.array([[b.truth[n] for n in ctx.space.names]]), 0, "truth")[0]
+    return (float(r.objective) if r.ok else None), "objective at the truth (the target's noise floor)"
+
+
 class NoisyEvaluator:
     """An evaluator whose runs carry the scalar ``bench_noise`` = sd · z(point), z ~ N(0, 1)
     drawn from (seed, hash of the point): the same point always gets the same noise.  Picklable
@@ -161,14 +174,6 @@ class NoisyEvaluator:
             h = int(hashlib.sha256(key.encode()).hexdigest()[:15], 16)
             r.scalars[NOISE] = self.sd * float(np.random.default_rng([self.seed, h]).standard_normal())
         return results
-
-
-def penalised_or_inf(r) -> float:
-    """What the methods are told (direct.penalised), +inf for a failed run."""
-    from ..strategy.direct import penalised
-    return penalised(r) if r.ok else math.inf
-
-
 
 
 # --------------------------------------------------------------------------- sequential peers

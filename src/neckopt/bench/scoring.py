@@ -1,9 +1,15 @@
 """Scoring a bench: each method's answer noise-free, best-so-far by evaluation and round, the
-reference optimum, the per-method summary, and the evaluator time of a method."""
+per-method summary, and the evaluator time of a method (the reference optimum is run in
+:mod:`.methods`, which imports this module and not the other way round)."""
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pandas as pd
+
+#: the scalar response ``--noise`` adds to the objective every method sees
+NOISE = "bench_noise"
 
 
 class EvaluatorTime:
@@ -29,6 +35,12 @@ class EvaluatorTime:
         return total
 
 
+def penalised_or_inf(r) -> float:
+    """What the methods are told (direct.penalised), +inf for a failed run."""
+    from ..strategy.direct import penalised
+    return penalised(r) if r.ok else math.inf
+
+
 def rounds_so_far(records, run_rounds: dict) -> list[int]:
     """Per record (in run-id order) the rounds the method had used when it arrived: the highest
     round number so far, from the store's record of which runs went to the executors together
@@ -44,7 +56,6 @@ def score(study, method, k, records, wall, evaluator_s, run_rounds):
     """The run each method saw as best, scored noise-free; best-so-far curves by evaluation and round."""
     names = list(study.spec.parameters)
     records = sorted(records, key=lambda r: r.id)
-    from .methods import NOISE, penalised_or_inf
     seen = [penalised_or_inf(r) for r in records]
     clean = [s - r.terms.get(NOISE, 0.0) if np.isfinite(s) else s for s, r in zip(seen, records)]
     rounds = rounds_so_far(records, run_rounds)
@@ -88,21 +99,6 @@ def score_moo(ctx, method, k, records, wall, evaluator_s, reference, run_rounds)
            "failed": sum(not r.ok for r in records), "best": curve[-1]["best"] if curve else 0.0,
            "front_size": front, "wall_s": wall, "evaluator_s": evaluator_s, "overhead_s": wall - evaluator_s}
     return row, pd.DataFrame(curve)
-
-
-def reference_optimum(study, out):
-    """The known optimum, else the objective at the twin's truth (one noise-free run), else None."""
-    b = study.spec.benchmark
-    if b is None:
-        return None, "no known optimum"
-    if b.optimum is not None:
-        return float(b.optimum), "known optimum (study file)"
-    if not b.truth or set(b.truth) != set(study.spec.parameters):
-        return None, "no known optimum"
-    from .methods import _context
-    with _context(study, out / "truth") as ctx:
-        r = ctx.evaluate(np.array([[b.truth[n] for n in ctx.space.names]]), 0, "truth")[0]
-    return (float(r.objective) if r.ok else None), "objective at the truth (the target's noise floor)"
 
 
 def summarise(runs, curves, reference):

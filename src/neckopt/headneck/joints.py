@@ -45,7 +45,7 @@ FEMALE_MOMENT_SCALE = 0.8                                      # E (Nightingale 
 NIGHTINGALE_MOMENTS = (1.5, 2.0, 2.5, 3.0, 3.5)               # N m
 UPPER = ("c0c1", "c1c2")
 
-# Fitted by fit() from the shipped data (regenerate: python -m neckopt.headneck.joints):
+# Fitted by fit() from the shipped data (regenerate: python tools/refit_joint_laws.py):
 # level: (k N m/rad, flexion (s N m, theta_s rad, d_t rad), extension (s, theta_s, d_t))
 FITTED = {
     "c7t1": (0.05, (0.159421, 0.035095, 0.109918), (0.241396, 0.039992, 0.109550)),   # max error 0.49° / 0.67°
@@ -190,29 +190,3 @@ def damping(level: str) -> float:
 def moment(d, params):
     """Passive moment (N m, + = extension) at deflections ``d`` (rad) for one level's parameters."""
     return np.array([_kernel.joint_moment(float(x), params)[0] for x in np.ravel(d)])
-
-
-if __name__ == "__main__":     # regenerate FITTED
-    for lv in LEVELS:
-        f = fit(lv, "flexion")
-        e = fit(lv, "extension")
-        print(f'    "{lv}": (0.05, ({f[0]:.6f}, {f[1]:.6f}, {f[2]:.6f}), ({e[0]:.6f}, {e[1]:.6f}, {e[2]:.6f})),'
-              f"   # max error {f[3]:.2f}° / {e[3]:.2f}°")
-    print("\nthe shipped male laws beyond the data (flexion / extension):")
-    male = parameters("male50")
-    for i, lv in enumerate(LEVELS):
-        cols = []
-        for sign, jf in ((-1, _kernel.JLF), (1, _kernel.JLE)):
-            d = np.linspace(0.0, 1.5, 15001)
-            m = np.array([-sign * _kernel.joint_moment(sign * x, male[i])[0] for x in d])
-            cols.append(f"{np.interp(np.deg2rad(10.0), d, m):5.1f} N m at 10°, 90 % of {male[i, jf]:4.1f} N m "
-                        f"at {np.rad2deg(d[np.argmax(m >= 0.9 * male[i, jf])]):4.1f}°")
-        print(f"  {lv}: " + " / ".join(cols) + f"; damping {male[i, _kernel.JC]:.3f} N m s/rad")
-    from ._kernel import deflection_for
-    from .model import simulate
-    for model_name in ("female50", "male50"):          # what holding the posture against gravity takes
-        r = simulate({"model": model_name, "duration": 0.002, "controller": {"type": "none"}})[0]
-        jp = parameters(model_name)
-        pre = [np.rad2deg(deflection_for(r.histories[f"{lv}_moment"][1][0], jp[i])) for i, lv in enumerate(LEVELS)]
-        print(f"passive {model_name} under gravity, deflection from neutral (deg, + extension): "
-              + ", ".join(f"{lv} {d:+.1f}" for lv, d in zip(LEVELS, pre)))

@@ -40,8 +40,9 @@ _KERNEL_LOCK = threading.Lock()   # numba's workqueue threading layer is not re-
 HEAD_BACK = 0.095                 # m behind the head CG: back of the head (E, 50F head length ≈ 0.19 m)
 
 
-class SettingsError(ValueError):
-    """Settings that cannot be run; ``errors`` lists (key path, message)."""
+class HeadneckSettingsError(ValueError):
+    """Head-neck settings that cannot be run; ``errors`` lists (key path, message).  Not
+    :class:`neckopt.evaluators.base.SettingsError` (an evaluator not made): these fail one run."""
 
     def __init__(self, errors):
         self.errors = errors
@@ -52,7 +53,7 @@ def validate(settings: dict) -> HeadneckSettings:
     try:
         return HeadneckSettings.model_validate(settings)
     except ValidationError as exc:
-        raise SettingsError([(tuple(e["loc"]), e["msg"]) for e in exc.errors()]) from None
+        raise HeadneckSettingsError([(tuple(e["loc"]), e["msg"]) for e in exc.errors()]) from None
 
 
 def _rot(phi):
@@ -587,7 +588,7 @@ def energy(s: HeadneckSettings, geo, raw, jp, neutral, g=G, tp=None):
 
 
 def prepare(settings: dict, designs, constants=None):
-    """Substitute placeholders and validate per design; returns a list of _Design or SettingsError."""
+    """Substitute placeholders and validate per design; one _Design or the error per design."""
     from ..placeholders import substitute
     out = []
     for d in designs:
@@ -595,7 +596,7 @@ def prepare(settings: dict, designs, constants=None):
         try:
             s = validate(substitute(settings, values))
             out.append(_Design(s, _geometry(s), None))
-        except (SettingsError, KeyError, ValueError) as exc:
+        except (HeadneckSettingsError, KeyError, ValueError) as exc:
             out.append(exc)
     return out
 

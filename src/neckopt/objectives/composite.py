@@ -153,8 +153,9 @@ class Composite:
         return X, scalars, curves
 
     # -------------------------------------------------------------- on surfaces
-    def surrogate(self, curves: dict, scalars: dict) -> "SurrogateObjective":
-        return SurrogateObjective(self, curves, scalars)
+    def surrogate(self, scalars: dict, curves: dict) -> "SurrogateObjective":
+        """The composite on fitted surfaces (:class:`~neckopt.surrogate.Surfaces`' order)."""
+        return SurrogateObjective(self, scalars, curves)
 
 
 class _MSEForm(NamedTuple):
@@ -174,7 +175,7 @@ class SurrogateObjective:
     stacked and one model row gives every predicted curve sample and scalar (one product per
     evaluation: the metamodel optimiser calls this thousands of times)."""
 
-    def __init__(self, composite: Composite, curves: dict, scalars: dict):
+    def __init__(self, composite: Composite, scalars: dict, curves: dict):
         self.terms, self.cons = composite.terms, composite.constraints
         self.composites = getattr(composite, "composites", {})
         self._names, self._inputs = getattr(composite, "names", []), getattr(composite, "inputs", None)

@@ -39,7 +39,7 @@ class DOE(SurfaceStrategy):
         ctx.progress({"event": "iteration", "iteration": 1, "of": 1})
         recs = ctx.evaluate(X, 1, "doe")
         surfaces = self._try_fit(recs, full, self.spec.seed * 1000 + 1)
-        fit = {name: fit_diagnostics(s) for name, s in {**surfaces[1], **surfaces[0]}.items()} if surfaces else None
+        fit = {name: fit_diagnostics(s) for name, s in {**surfaces.scalars, **surfaces.curves}.items()} if surfaces else None
         n_failed = sum(not r.ok for r in recs)
         ctx.store.save_iteration(1, iteration_row(ctx, 1, full, None, None, None, float("nan"), float("nan"),
                                                   n_points=len(recs), n_failed=n_failed, n_extra=0, fit=fit,

@@ -107,7 +107,7 @@ class MonteCarlo(SurfaceStrategy):
         fit = surfaces = None
         if not direct:
             surfaces = self._try_fit(recs, self.fitting_box, self.spec.seed * 1000 + 1)
-            fit = {name: fit_diagnostics(s) for name, s in {**surfaces[1], **surfaces[0]}.items()} if surfaces else None
+            fit = {name: fit_diagnostics(s) for name, s in {**surfaces.scalars, **surfaces.curves}.items()} if surfaces else None
         region = Region(X.min(axis=0), X.max(axis=0)) if direct else self.fitting_box
         self._record(1, region, f"monte carlo: {len(recs)} samples" if direct else "design for the metamodel",
                      len(recs), n_failed, fit=fit, analysed=True)

@@ -90,7 +90,7 @@ class MOO(SurfaceStrategy):
             front[feasible] = non_dominated(F[feasible]) if feasible.any() else []
             hv = hypervolume(F[front], ref) if ref is not None and front.any() else 0.0
             surfaces = self._try_fit(records, space.full, self.spec.seed * 1000 + k)
-            fit = {n: fit_diagnostics(s) for n, s in {**surfaces[1], **surfaces[0]}.items()} if surfaces else None
+            fit = {n: fit_diagnostics(s) for n, s in {**surfaces.scalars, **surfaces.curves}.items()} if surfaces else None
             note = f"{int(front.sum())} non-dominated runs of {len(ok)}, hypervolume {hv:.6g}"
             proposed = np.zeros((0, space.n))
             if surfaces is not None and k < K:

@@ -401,9 +401,9 @@ class SurfaceStrategy(Strategy):
                                                       fit=None, note="gave up"))
             return Outcome(f"iteration {k}: only {n_ok} successful runs for a {st.surface} surface needing {p} "
                            f"after {st.max_extra_rounds} rounds of extra points", 0, failed=True)
-        curves, scalars = surfaces
+        scalars, curves = surfaces
         fit_info = {name: fit_diagnostics(s) for name, s in {**scalars, **curves}.items()}
-        model = self._last_model = ctx.composite.surrogate(curves, scalars)
+        model = self._last_model = ctx.composite.surrogate(scalars, curves)
         with one_blas_thread():
             if ctx.composite.needs_scatter:         # reliability-based or robust design: the noise stays put
                 from .rbdo import sora

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -110,10 +111,17 @@ def min_points(kind: str, n: int) -> int:
     return SURFACES.get(kind).min_points(n)
 
 
-def fit_surfaces(kind: str, X, scalars: dict, curves: dict, region, seed: int = 0) -> tuple[dict, dict]:
-    """``(curve surfaces, scalar surfaces)``: one surface of ``kind`` per scalar output
-    ``scalars[name]`` (N,) and per history ``curves[name]`` (N x samples) at the points ``X``;
-    ``ValueError`` when there are too few points or they do not determine a surface."""
+class Surfaces(NamedTuple):
+    """The surfaces of one fit by output name, in the order :func:`fit_surfaces` takes the data."""
+
+    scalars: dict
+    curves: dict
+
+
+def fit_surfaces(kind: str, X, scalars: dict, curves: dict, region, seed: int = 0) -> Surfaces:
+    """:class:`Surfaces`: one surface of ``kind`` per scalar output ``scalars[name]`` (N,) and per
+    history ``curves[name]`` (N x samples) at the points ``X``; ``ValueError`` when there are too
+    few points or they do not determine a surface."""
     X = np.atleast_2d(np.asarray(X, float))
     need = min_points(kind, X.shape[1])
     if len(X) < need:
@@ -121,4 +129,4 @@ def fit_surfaces(kind: str, X, scalars: dict, curves: dict, region, seed: int = 
     with one_blas_thread():
         fitted_scalars = {n: make_surface(kind, seed).fit(X, np.asarray(y, float), region) for n, y in scalars.items()}
         fitted_curves = {n: make_surface(kind, seed).fit(X, np.asarray(Y, float), region) for n, Y in curves.items()}
-    return fitted_curves, fitted_scalars
+    return Surfaces(fitted_scalars, fitted_curves)

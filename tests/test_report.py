@@ -1,6 +1,6 @@
 """The HTML report in a real browser (headless Chromium, installed by the test command): every
-section and image renders, nothing is fetched from the network, and a study killed
-mid-iteration still has a report that says it is partial."""
+section, image and interactive plot renders, nothing is fetched from the network, a click on a
+run draws its curves, and a study killed mid-iteration still has a report that says it is partial."""
 import subprocess
 import sys
 import time
@@ -11,19 +11,24 @@ import pytest
 from conftest import STUDIES, run_cli, variant
 
 from neckopt.api import rebuild_report
-from neckopt.report.browser import inspect
+from neckopt.report.browser import inspect, probe
 from neckopt.report.plots import _plt, _save, overlapping_tick_labels
 
 SECTIONS = ["Summary", "Optimisation history", "Parameters and region of interest", "Iterations",
-            "Metamodel accuracy", "Scatter matrix of parameters and responses", "Response surface over two parameters",
-            "Curves against the targets", "Pearson correlation", "Spearman correlation",
+            "Metamodel accuracy", "Scatter matrix of parameters and responses", "Parallel coordinates",
+            "Objective against each parameter", "Response surface over two parameters",
+            "Curves against the targets", "Runs", "Pearson correlation", "Spearman correlation",
             "ANOVA of the final linear surfaces", "Global sensitivity (Sobol indices on the final metamodels)",
             "Confidence intervals of the identified parameters", "Identifiability of the parameters",
             "Ratings of the best run (CORA, ISO/TS 18571)",
             "Failed runs", "Study as run"]
+#: the interactive (plotly) plots of the twin oscillator's report, in page order
+PLOTS = ["history", "parameters", "accuracy", "fit_history", "scatter_matrix", "parallel_coordinates", "slices",
+         "surface_map", "curves", "anova", "sensitivity", "profiles"]
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(600)     # four Chromium sessions of a 5 MB page: minutes on a loaded machine
 def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp_path, monkeypatch):
     study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-report", strategy__iterations=3,
                     analysis__plot_files=["pdf", "svg"])       # the report comes from `neckopt report` (a run's:
@@ -33,10 +38,20 @@ def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp
     assert r.returncode == 0, r.stdout + r.stderr
     page = inspect(out / "report.html")
     assert page["titles"] == SECTIONS and page["sections"] == len(SECTIONS)
-    ok, total = page["images"]
-    assert ok == total >= 7 and page["resources"] == 0 and not page["partial"]
-    assert page["hover"] >= 20                          # every point of the scatter plots names its run
+    assert page["resources"] == 0 and not page["partial"]
+    assert page["plots"] == len(PLOTS) and page["plot_errors"] == []
+    assert page["unhovered"] == []                      # every trace of every plot has hover text
+    text = (out / "report.html").read_text(encoding="utf-8")
+    assert text.count("* plotly.js v") == 1 and "<script src" not in text and "<link" not in text
+    assert page["plot_ids"] == [f"plot-{p}" for p in PLOTS]
     assert (out / "report.png").stat().st_size > 50_000
+    from PIL import Image
+    with Image.open(out / "report.png") as shot:        # the whole page, not its first 6000 px
+        assert shot.size == (1280, page["height"]) and page["height"] > 6000
+    drawn_ns = (out / "report.html").stat().st_mtime_ns
+    again = run_cli("report", out, "--screenshot")      # current: shot again, not rebuilt
+    assert again.returncode == 0 and "not rebuilt" in again.stdout, again.stdout + again.stderr
+    assert (out / "report.html").stat().st_mtime_ns == drawn_ns
     for stem in ("history", "parameters", "accuracy", "fit_history", "curves", "anova", "correlation_pearson"):
         for ext in ("png", "pdf", "svg"):
             assert (out / "plots" / f"{stem}.{ext}").stat().st_size > 1000, (stem, ext)
@@ -149,3 +164,180 @@ def test_the_live_view_shows_a_running_study_read_only_in_headless_chromium(tmp_
         if httpd is not None:
             httpd.shutdown()
             httpd.server_close()
+
+
+@pytest.mark.slow
+def test_a_30_column_correlation_heatmap_draws_every_label_and_none_overlaps_in_chromium(tmp_path):
+    """Laid out by the browser from the report's inline SVG (its labels are <text>): every row
+    and column name is drawn, and no two texts of the figure — labels, cell values, title,
+    colour bar — overlap."""
+    import numpy as np
+
+    from neckopt.report import embed_png
+    from neckopt.report.browser import overlapping_boxes, text_boxes
+    from neckopt.report.plots import correlation_heatmap
+    rng = np.random.default_rng(3)
+    columns = [f"head_rotation_{i}" if i % 3 == 0 else f"c{i}_rot" for i in range(30)]
+    rows = ["k", "c", "k3", "damping_ratio"]
+    R = pd.DataFrame(rng.uniform(-1, 1, (4, 30)), index=rows, columns=columns)
+    png = correlation_heatmap(R, R.abs() * 0.1, tmp_path / "heatmap", "Pearson correlation")
+    page = tmp_path / "page.html"
+    page.write_text(f"<!DOCTYPE html><html><body style='max-width:1100px'>{embed_png(png)}</body></html>")
+    boxes = text_boxes(page)
+    drawn = [b[0] for b in boxes]
+    assert all(drawn.count(c) == 1 for c in columns), sorted(set(columns) - set(drawn))
+    assert all(drawn.count(r) == 3 for r in rows)                        # on each of the 3 panels
+    assert sum(t.startswith(("-", "0.")) for t in drawn) >= 120          # a value in every cell
+    assert overlapping_boxes(boxes) == []
+    assert all(b[3] - b[1] > 3 and b[4] - b[2] > 3 for b in boxes)       # drawn at a readable size
+
+
+@pytest.mark.parametrize("lower, upper", [(1499.6, 1500.4), (0.999991, 0.999999), (-2.5e-7, -2.4e-7),
+                                          (709522.0, 748533.6), (0.1, 0.9)])
+def test_an_interval_is_printed_with_the_digits_that_show_its_width(lower, upper):
+    from neckopt.report.card import interval
+    lo, hi = (float(v) for v in interval(lower, upper).split(" … "))
+    assert lo < hi and abs((hi - lo) - (upper - lower)) <= 0.2 * (upper - lower)
+    assert interval(lower, upper).count("e") in (0, 2)
+
+
+def test_plot_axes_show_their_values_without_offset_notation(tmp_path):
+    """R² of 0.99999…1 per iteration: matplotlib would label the axis "1e-6 + 9.9999e-1"."""
+    from matplotlib.figure import Figure
+    from neckopt.report import plots
+    seen = {}
+    savefig = Figure.savefig
+
+    def keep(fig, name, *a, **k):
+        fig.canvas.draw()
+        seen["offsets"] = [ax.yaxis.get_offset_text().get_text() for ax in fig.axes]
+        seen["ticks"] = [t.get_text() for t in fig.axes[0].get_yticklabels() if t.get_text()]
+        return savefig(fig, name, *a, **k)
+    fits = {k: {"f1": {"r2": 1 - 1e-7 * k, "press_rmse": 1e-3}} for k in range(1, 4)}
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(Figure, "savefig", keep)
+        plots.fit_history(fits, tmp_path / "fits")
+    assert seen["offsets"] == ["", ""]
+    values = [float(t.replace("\u2212", "-")) for t in seen["ticks"]]
+    assert all(0.9999996 <= v <= 1.0000001 for v in values) and len(values) >= 2
+
+
+def test_response_units_come_from_unit_then_the_evaluator_then_the_history_taken_from(tmp_path):
+    import yaml
+
+    from neckopt.report import response_units
+    from neckopt.study import load_study
+    spec = yaml.safe_load((STUDIES / "headneck" / "nic-scatter.yaml").read_text())
+    spec["responses"].update({"nic_peak": {"from": "nic", "op": "max"},
+                         "rot": {"history": "head_rot_rel_t1", "unit": "deg"}, "rot_max": {"from": "rot", "op": "max"},
+                              "retraction": {"scalar": "retraction_max"}})
+    for t in spec.get("targets", {}).values():
+        t["file"] = str((STUDIES / "headneck" / t["file"]).resolve())
+    path = tmp_path / "units.yaml"
+    path.write_text(yaml.safe_dump(spec, sort_keys=False))
+    units = response_units(load_study(path, check_evaluator=False))
+    assert units["passive.nic"] == units["active.nic_peak"] == "m²/s²"    # the channel's (channels.py)
+    assert units["passive.rot"] == units["passive.rot_max"] == "deg"      # unit: wins
+    assert units["active.retraction"] == "m"
+
+
+@pytest.mark.slow
+def test_run_serve_follows_the_study_by_its_own_reloads_to_the_full_report(tmp_path):
+    """``run --serve`` on a folder that does not exist yet; a client that does only what the page
+    tells a browser (reload after the refresh interval) ends on the full report, untouched."""
+    import re
+    import threading
+    import urllib.request
+    study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-follow", strategy__iterations=2,
+                    analysis__report=True, evaluator__options={"delay": 0.2})
+    out = tmp_path / "out"
+    p = subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), "--serve", "0"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        url = None
+        for line in p.stderr:
+            found = re.search(r"live view of .*: (http://127\.0\.0\.1:\d+/)", line)
+            if found:
+                url = found.group(1)
+                break
+        assert url is not None
+        threading.Thread(target=p.stderr.read, daemon=True).start()          # drained, never blocking
+        pages, deadline = [], time.time() + 400
+        while time.time() < deadline:
+            pages.append(urllib.request.urlopen(url, timeout=60).read().decode())
+            refresh = re.search(r"http-equiv='refresh' content='(\d+)'", pages[-1])
+            if refresh is None:
+                break
+            time.sleep(int(refresh.group(1)))
+        final = pages[-1]
+        assert "http-equiv='refresh'" not in final and "Live view of" not in final
+        assert final == (out / "report.html").read_text(encoding="utf-8")   # the full report itself
+        assert "<h2>Pearson correlation</h2>" in final and "neckopt-fingerprint" in final
+        assert any("iteration 1 of 2" in page or "iteration 2 of 2" in page for page in pages[:-1])
+        assert p.wait(timeout=120) == 0
+    finally:
+        p.kill()
+        p.wait()
+
+
+def test_the_iterations_table_shows_every_iteration_in_words_and_hides_optimiser_counters_in_a_toggle():
+    from neckopt.report import _iterations_table
+    its = pd.DataFrame({"iteration": range(1, 13), "k": 1500.0, "lower_k": 500.0, "upper_k": 3000.0,
+                        "predicted_objective": 0.02, "computed_objective": 0.03, "verify_run": range(8, 20),
+                        "n_points": 7, "n_failed": [0] * 11 + [2],
+                        "note": ["asa: 1000 accepted of 3794 generated; lfopc: steps per phase 53/0/0, 0 active"] * 11
+                        + ["reached the iteration limit; asa: 900 accepted of 3000 generated"]})
+    text = _iterations_table(its, ["k"])
+    table, toggle = text.split("<details>")
+    assert table.count("<tr") == 13 and "class='scroll'" not in table     # all 12 rows, no clipping box
+    assert "<th>what happened</th>" in table and "asa:" not in table and "lfopc" not in table
+    assert "7 runs, 2 failed; run 19 at the metamodel's optimum: objective 0.03 (predicted 0.02); " \
+           "reached the iteration limit" in table
+    assert toggle.startswith("<summary>") and toggle.count("asa: ") == 12 and toggle.count("<tr") == 13
+
+
+#: after a click on the runs-table row of ``RUN``: the selected-run traces of the curves plot,
+#: the row's class and the note; then the rows after sorting by objective and after filtering
+_CLICK = """var row=document.querySelector("#runs-table tr[data-run='RUN']");
+row.dispatchEvent(new MouseEvent('click',{bubbles:true}));
+var gd=document.getElementById('plot-curves');
+var sel=gd.data.filter(function(t){return t.meta&&t.meta.selected;}).map(function(t){
+ return {term:t.meta.selected,name:t.name,x:t.x,y:t.y};});
+var out={selected:sel,row:row.className,note:document.getElementById('selected-run').textContent};
+var th=Array.prototype.filter.call(document.querySelectorAll('#runs-table th'),function(h){
+ return h.textContent==='objective';})[0];
+th.dispatchEvent(new MouseEvent('click',{bubbles:true}));
+out.sorted=Array.prototype.map.call(document.querySelectorAll('#runs-table tbody tr'),function(r){
+ return +r.getAttribute('data-run');});
+var box=document.querySelector('input.filter');box.value='verify';box.dispatchEvent(new Event('input'));
+out.shown=Array.prototype.filter.call(document.querySelectorAll('#runs-table tbody tr'),function(r){
+ return r.style.display!=='none';}).map(function(r){return +r.getAttribute('data-run');});
+return out;"""
+
+
+@pytest.mark.slow
+def test_a_click_on_a_run_in_the_runs_table_draws_its_curves_over_the_targets_in_chromium(tmp_path):
+    """The curves drawn are the oscillator's own histories at the run's parameters (integrated
+    again here, sampled at the target's times); sorting by objective puts the runs in the order
+    of runs.csv's objective; the filter keeps the verification runs."""
+    import numpy as np
+
+    from neckopt.examples.oscillator import integrate
+    study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-click", strategy__iterations=2,
+                    analysis__report=True)
+    out = tmp_path / "out"
+    assert run_cli("run", study, "--output", out).returncode == 0
+    runs = pd.read_csv(out / "runs.csv")
+    worst = runs.loc[runs["objective"].idxmax()]              # far from the target: unlike the best run's
+    got = probe(out / "report.html", _CLICK.replace("RUN", str(int(worst["run"]))))
+    assert got["row"] == "selected" and f"run {int(worst['run'])} selected" in got["note"]
+    target = pd.read_csv(STUDIES / "data" / "oscillator_target.csv")
+    t, disp, acc = integrate(worst["k"], worst["c"], worst["k3"])
+    assert {s["term"] for s in got["selected"]} == {"curve_mse_disp", "curve_mse_acc"}
+    for s in got["selected"]:
+        y = np.interp(target["time"], t, disp if s["term"].endswith("disp") else acc)
+        assert s["name"] == f"selected run ({int(worst['run'])})"
+        np.testing.assert_allclose(s["x"], target["time"], rtol=1e-3)
+        np.testing.assert_allclose(s["y"], y, rtol=2e-3, atol=2e-3 * np.abs(y).max())
+    assert got["sorted"] == [int(r) for r in runs.sort_values("objective", kind="stable")["run"]]
+    assert sorted(got["shown"]) == sorted(int(r) for r in runs[runs["role"] == "verify"]["run"]) and got["shown"]

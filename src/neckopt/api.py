@@ -15,7 +15,7 @@ from .errors import NeckoptError, StudyFailed
 from .report import write_report
 from .results import Best, Results, open_results, write_views
 from .fileio import write_atomic
-from .progress import StudyLog
+from .progress import StudyLog, resumed_line
 from .store import Store, StoreError
 from .strategy import Context
 from .strategy.context import close_workers, workers
@@ -31,6 +31,8 @@ class StudyResult:
     summary: dict
     failed: bool = False
     retried: tuple[int, ...] = ()     # stored failed runs run again (``retry_failed``)
+    reused: int = 0                   # stored runs this session took from the store (``resume``)
+    new_runs: int = 0                 # runs this session evaluated
     study: Study | None = field(default=None, repr=False)
 
     @property
@@ -72,11 +74,18 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
             bar.close()
     study = load_study(path).with_execution(jobs=jobs, backend=backend)
     out = Path(output) if output is not None else default_output(study)
+    if resume and not (out / Store.FILE).is_file():
+        raise NeckoptError(f"{out}: no study to resume here (no {Store.FILE}); check the folder's name, "
+                           "or leave out --resume to start the study")
     store = Store(out)
-    state, reason, log = "interrupted", "interrupted", None
-    evs, exs = {}, {}
     try:
         _claim(store, study, out, resume)
+    except BaseException:              # refused: the folder's study (finished or not) is left as it was
+        store.close()
+        raise
+    state, reason, log, ctx = "interrupted", "interrupted", None, None
+    evs, exs = {}, {}
+    try:
         log = StudyLog(out, study, resume=resume)
         if retry_failed:
             store.drop_iterations_after(0)  # the replay may leave the stored path; it writes them again
@@ -105,20 +114,23 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
             write_views(out, store, study)
         store.close()
         if log is not None:
+            if resume and ctx is not None:
+                log.write(resumed_line(len(ctx.reused), ctx.ran))
             log.close(state, reason)
     if store.lost:                           # deleted or replaced after the study's last write
         raise StoreError(store.lost)
     res = open_results(out)
     try:
         return StudyResult(out, res.best, res.runs, res.iterations, res.summary, failed=state == "failed",
-                           retried=tuple(ctx.retried), study=study)
+                           retried=tuple(ctx.retried), reused=len(ctx.reused), new_runs=ctx.ran, study=study)
     finally:
         res.close()
 
 
-def dry_run(path, jobs: int | None = None, backend: str | None = None) -> str:
+def dry_run(path, jobs: int | None = None, backend: str | None = None, output=None) -> str:
     """What ``run`` would do first, without running: the first batch of points the strategy
-    evaluates (made as the study makes it) and, for Slurm, the job script of its array."""
+    evaluates (made as the study makes it) and, for Slurm, the job script of its array as it
+    would be submitted from ``output`` (default ``results/<name>/``)."""
     from .strategy import STRATEGIES
     study = load_study(path).with_execution(jobs=jobs, backend=backend)
     s = study.spec
@@ -129,16 +141,19 @@ def dry_run(path, jobs: int | None = None, backend: str | None = None) -> str:
         lines += [f"{what}:"] + ["  " + ", ".join(f"{v:.6g}" for v in row) for row in X]
     if s.execution.backend == "slurm":
         from .execution.slurm import job_script
-        folder = default_output(study).resolve() / "slurm"
+        folder = (Path(output) if output is not None else default_output(study)).resolve() / "slurm"
         lines += ["", f"# job script of the first array ({len(X)} runs), submitted from {folder}:",
                   job_script(s.execution, folder, len(X))]
     return "\n".join(lines)
 
 
 def trial(path) -> tuple:
-    """``neckopt check --trial``: the start point run once in a scratch folder, through the
-    study's evaluator, responses and objective.  Returns ``(record, folder)``; the folder (its run
-    folder, the solver's files) is removed when the run succeeded and kept for a look when not."""
+    """``neckopt check --trial``: the start point and a second point with every variable moved
+    (:func:`moved_point`) run in one round in a scratch folder, through the study's evaluator,
+    responses and objective.  Returns ``(start record, moved record, warnings, folder)``; the
+    warnings name the variables that changed no result (when nothing moved between the two
+    points, every one).  The folder (the run folders, the solver's files) is removed when both
+    runs succeeded and kept for a look when not."""
     import shutil
     import tempfile
 
@@ -150,13 +165,34 @@ def trial(path) -> tuple:
     try:
         ctx = Context(study, store, evs, exs)
         x0 = np.array([study.spec.parameters[n].start_value for n in ctx.space.names])
-        rec = ctx.evaluate(x0[None, :], 0, "trial")[0]
+        rec, moved = ctx.evaluate(np.vstack([x0, moved_point(ctx.space, x0)]), 0, "trial")
+        warnings = ctx.unread_warnings() if rec.ok and moved.ok else []
     finally:
         close_workers(evs, exs)
         store.close()
-    if rec.ok:
+    if rec.ok and moved.ok:
         shutil.rmtree(folder, ignore_errors=True)
-    return rec, folder
+    return rec, moved, warnings, folder
+
+
+#: how far :func:`moved_point` moves a continuous variable, as a share of its range
+TRIAL_STEP = 0.1
+
+
+def moved_point(space, x0):
+    """``x0`` with every variable moved: a continuous one by ``TRIAL_STEP`` of its range towards
+    the farther bound, one with listed values (integer, discrete, categorical) to the next."""
+    import numpy as np
+    x = np.array(x0, float)
+    for k in range(space.n):
+        lv = space.levels[k] if space.levels else None
+        if lv is not None:
+            i = int(np.argmin(np.abs(lv - x[k])))
+            x[k] = lv[i + 1] if i + 1 < len(lv) else lv[i - 1]
+        else:
+            step = TRIAL_STEP * (space.upper[k] - space.lower[k])
+            x[k] = x[k] + step if space.upper[k] - x[k] >= x[k] - space.lower[k] else x[k] - step
+    return x
 
 
 def rebuild_report(folder) -> Path:
@@ -240,6 +276,9 @@ def _claim(store: Store, study: Study, out: Path, resume: bool):
     study (the same :meth:`Study.fingerprint` and evaluator inputs), named section by section
     when it is not."""
     existing = store.get_meta("study_hash")
+    if resume and existing is None:
+        raise NeckoptError(f"{out}: no study to resume here ({Store.FILE} holds none); leave out --resume "
+                           "to start the study")
     _check_run_folders(out, fresh=existing is None)
     if existing is not None and not resume:
         raise NeckoptError(f"{out}: this folder already holds a study's results; add --resume to continue it, "
@@ -316,12 +355,15 @@ def _strategy_keys_read(strategy) -> set:
     from .doe import DESIGNS
     from .optimize import OPTIMIZERS
     from .strategy.base import STRATEGIES
+    from .surrogate import SURFACES
     keys = set(STRATEGIES.get(strategy.type).uses) | {"type", "iterations", "tolerance"}
-    blocks = {p.options_key for _, p in DESIGNS.items() if p.options_key} | \
+    blocks = {p.options_key for axis in (DESIGNS, SURFACES) for _, p in axis.items() if p.options_key} | \
         {b for _, p in OPTIMIZERS.items() for b in p.option_blocks()}
     chosen = set()
     if getattr(strategy, "design", None) in DESIGNS.names():
         chosen |= {DESIGNS.get(strategy.design).options_key}
+    if getattr(strategy, "surface", None) in SURFACES.names():
+        chosen |= {SURFACES.get(strategy.surface).options_key}
     if getattr(strategy, "optimizer", None) in OPTIMIZERS.names():
         chosen |= set(OPTIMIZERS.get(strategy.optimizer).option_blocks())
     return {k for k in keys if k not in blocks or k in chosen}

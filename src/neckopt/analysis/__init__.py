@@ -7,12 +7,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..fileio import write_atomic
+from ..objectives.least_squares import confidence_intervals, curve_residuals, identifiability_table, mse_terms
 from ..results import best_run, scalar_responses, study_runs
 from ..space import Region
-from ..fileio import write_atomic
 from .anova import anova_table
 from .correlation import correlation
-from ..objectives.least_squares import confidence_intervals, curve_residuals, identifiability_table, mse_terms
 from .identifiability import objective_profiles
 
 
@@ -47,6 +47,11 @@ def analyze(ctx, folder, runs=None) -> dict:
         import pandas as pd
         out["reliability_check"] = pd.DataFrame(checks)
         write_atomic(folder / "reliability_check.csv", out["reliability_check"].to_csv(index=False))
+    if spec.strategy.type == "bayes":            # the posterior the strategy wrote: shown by the report
+        import pandas as pd
+        for name in ("posterior", "posterior_summary", "posterior_bands"):
+            if (folder / f"{name}.csv").exists():
+                out[name] = pd.read_csv(folder / f"{name}.csv")
     for method in spec.analysis.correlation:
         R, P = correlation(ok, names, cols, method)
         suffix = "" if method == "pearson" else f"_{method}"
@@ -126,8 +131,8 @@ def accuracy_table(ctx, surfaces, recs):
 
 
 def curve_bundles(ctx, runs):
-    """Per curve term: the target, every successful run's history at the target times, the best
-    run's, and CORA's inner and outer corridor half-widths (a_0, b_0 times max |target|)."""
+    """Per curve term: the target, every successful run's history at the target times (``runs``,
+    one row per id of ``run_ids``), the best run's, and CORA's inner and outer corridor half-widths (a_0, b_0 times max |target|)."""
     from ..metrics.cora import DEFAULTS
     best = best_run(runs)
     bundles = {}
@@ -143,7 +148,7 @@ def curve_bundles(ctx, runs):
         opts = {**DEFAULTS, **{k: v for k, v in t.options.items() if k in DEFAULTS}}
         ynorm = float(np.max(np.abs(t.y))) or 1.0
         Y = np.array([s[t.name] for s in samples.values()])
-        bundles[t.name] = {"response": t.response, "t": t.t, "target": t.y, "runs": Y,
+        bundles[t.name] = {"response": t.response, "t": t.t, "target": t.y, "runs": Y, "run_ids": list(samples),
                            "best": samples.get(int(best["run"]), {}).get(t.name) if best is not None else None,
                            "inner": opts["a_0"] * ynorm, "outer": opts["b_0"] * ynorm}
     return bundles
@@ -151,10 +156,11 @@ def curve_bundles(ctx, runs):
 
 def _final_surfaces(ctx, recs, region):
     """The study's surfaces fitted to the final iteration's runs, ``None`` if they cannot be."""
-    from ..surrogate import fit_surfaces
+    from ..surrogate import fit_surfaces, surface_options
     try:
         X, scalars, curves = ctx.composite.surface_data(recs, ctx.space.n)
-        return fit_surfaces(ctx.spec.strategy.surface, X, scalars, curves, region, ctx.spec.seed)
+        st = ctx.spec.strategy
+        return fit_surfaces(st.surface, X, scalars, curves, region, ctx.spec.seed, surface_options(st))
     except ValueError:
         return None
 

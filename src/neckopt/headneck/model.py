@@ -1,6 +1,6 @@
 """Assemble a batch of head-neck runs from settings, integrate it, and turn the states into channels.
 
-``simulate(settings, designs)`` is the public entry (DESIGN.md §6).  Designs whose settings give
+``simulate(settings, designs)`` is the public entry (docs/headneck.md).  Designs whose settings give
 the same structure (model, pulse type, controller type, duration, step, …) are integrated together
 by the compiled kernel; the channels of §6 of the spec are computed afterwards from the recorded
 angles, rates and angular accelerations.
@@ -318,7 +318,7 @@ def _kernel_args(geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, 
 def _collect(items, t_out, raw, status, jp, neutral, tp, every, nout):
     out = [None] * len(items)
     done = []
-    for b, it in enumerate(items):
+    for b in range(len(items)):
         code, tfail = int(status[b, 0]), float(status[b, 1])
         if code:
             why = {1: "the state became non-finite (NaN or inf)",

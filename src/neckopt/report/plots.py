@@ -11,28 +11,53 @@ def _plt():
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    # an axis reads its values as they are: no offset ("1e-6 + 9.9999e-1"), which hides them
+    matplotlib.rcParams["axes.formatter.useoffset"] = False
     return plt
 
 
+#: columns of one panel of a correlation heatmap; more columns go on further panels below
+HEATMAP_PANEL_COLUMNS = 12
+
+
 def correlation_heatmap(R, P, path_stem, title, alpha=0.05):
-    """Heatmap of a correlation matrix like Fig. 4.4 of the thesis; significant cells marked *."""
+    """Heatmap of a correlation matrix like Fig. 4.4 of the thesis; significant cells marked *.
+    Every row and column label is drawn: column labels upright (90°) in cells wide enough for
+    their font, at most :data:`HEATMAP_PANEL_COLUMNS` columns a panel, further panels below."""
     plt = _plt()
-    longest = max((len(str(c)) for c in R.columns), default=0)        # the 45° column labels need room below
-    fig, ax = plt.subplots(figsize=(max(1.0 + 0.75 * R.shape[1], 4.0), 1.2 + 0.6 * R.shape[0] + 0.07 * longest))
-    im = ax.imshow(R.to_numpy(float), cmap="RdBu_r", vmin=-1, vmax=1, aspect="auto")
-    ax.set_xticks(range(R.shape[1]), R.columns, rotation=45, ha="right")
-    ax.set_yticks(range(R.shape[0]), R.index)
-    for i in range(R.shape[0]):
-        for j in range(R.shape[1]):
-            v = R.iat[i, j]
-            if np.isfinite(v):
-                star = "*" if np.isfinite(P.iat[i, j]) and P.iat[i, j] < alpha else ""
-                ax.text(j, i, f"{v:.2f}{star}", ha="center", va="center", fontsize=8,
-                        color="white" if abs(v) > 0.6 else "black")
-    fig.colorbar(im, ax=ax, label="correlation coefficient (-)")
+    n_rows, n_cols = R.shape
+    per = HEATMAP_PANEL_COLUMNS
+    panels = [list(range(s, min(s + per, n_cols))) for s in range(0, n_cols, per)] or [[]]
+    longest = max((len(str(c)) for c in R.columns), default=0)        # the upright labels need room below
+    label_h = 0.5 + 0.09 * longest
+    width = max(1.0 + 0.7 * min(n_cols, per), 4.0) + 0.1 * max((len(str(i)) for i in R.index), default=0)
+    panel_h = 0.6 + 0.45 * n_rows + label_h
+    fig, axes = plt.subplots(len(panels), 1, figsize=(width + 1.2, panel_h * len(panels) + 0.4), squeeze=False,
+                             layout="constrained")
     tested = np.isfinite(P.to_numpy(float)).any()                        # no p-values: no stars to explain
-    ax.set_title(f"{title}  (* p < {alpha:g})" if tested else title, fontsize=10)
-    return _save(fig, path_stem)
+    im = None
+    for ax, cols in zip(axes[:, 0], panels):
+        sub = R.iloc[:, cols].to_numpy(float)
+        # every panel as wide as a full one: the same cell size on every panel
+        im = ax.imshow(sub, cmap="RdBu_r", vmin=-1, vmax=1, aspect="auto",
+                       extent=(-0.5, len(cols) - 0.5, n_rows - 0.5, -0.5))
+        ax.set_xlim(-0.5, max(len(cols), HEATMAP_PANEL_COLUMNS if len(panels) > 1 else len(cols)) - 0.5)
+        ax.set_xticks(range(len(cols)), [str(R.columns[j]) for j in cols], rotation=90, fontsize=9)
+        ax.set_yticks(range(n_rows), [str(i) for i in R.index], fontsize=9)
+        for spine in ("top", "right"):
+            ax.spines[spine].set_visible(False)
+        for i in range(n_rows):
+            for jj, j in enumerate(cols):
+                v = R.iat[i, j]
+                if np.isfinite(v):
+                    star = "*" if np.isfinite(P.iat[i, j]) and P.iat[i, j] < alpha else ""
+                    ax.text(jj, i, f"{v:.2f}{star}", ha="center", va="center", fontsize=7.5,
+                            color="white" if abs(v) > 0.6 else "black")
+    fig.colorbar(im, ax=list(axes[:, 0]), label="correlation coefficient (-)", fraction=0.04, pad=0.02,
+                 shrink=min(1.0, 4.0 / (panel_h * len(panels))))
+    more = f", columns in {len(panels)} panels" if len(panels) > 1 else ""
+    axes[0, 0].set_title((f"{title}  (* p < {alpha:g})" if tested else title) + more, fontsize=10)
+    return _save(fig, path_stem, tight=False, declutter=False, svg_text=True)
 
 
 def optimisation_history(its, path_stem):
@@ -86,14 +111,18 @@ class Plot(str):
     svg: str | None = None
 
 
-def _save(fig, target, hover: dict | None = None, tight: bool = True):
+def _save(fig, target, hover: dict | None = None, tight: bool = True, declutter: bool = True,
+          svg_text: bool = False):
     """Save ``fig`` to a :class:`PlotFile` (or a bare path stem: PNG only); returns the PNG's
     path as a :class:`Plot`.  ``hover``: ``{gid: [text per point]}`` of scatter collections
-    (``set_gid``); the plot then also comes as SVG with that text on each point."""
+    (``set_gid``); the plot then also comes as SVG with that text on each point.  ``declutter``:
+    thin out crowded tick labels (no: a plot whose every label counts sizes itself to them).
+    ``svg_text``: the plot also as SVG whose labels are text (``<text>``: found, selected and
+    measured in the page) rather than glyph outlines."""
     target = target if isinstance(target, PlotFile) else PlotFile(Path(target))
     if tight:
         fig.tight_layout()
-    for _ in range(3):                  # a new layout may crowd labels the last one spaced
+    for _ in range(3 if declutter else 0):   # a new layout may crowd labels the last one spaced
         if not (_declutter(fig) and tight):
             break
         fig.tight_layout()
@@ -101,8 +130,8 @@ def _save(fig, target, hover: dict | None = None, tight: bool = True):
     fig.savefig(png, dpi=110)
     for ext in target.vector:
         fig.savefig(f"{target.stem}.{ext}")
-    if hover:
-        png.svg = _svg_with_hover(fig, hover)
+    if hover or svg_text:
+        png.svg = _svg_with_hover(fig, hover or {}, svg_text)
     _plt().close(fig)
     return png
 
@@ -162,16 +191,20 @@ def _declutter(fig) -> bool:
     return changed
 
 
-def _svg_with_hover(fig, hover: dict) -> str:
+def _svg_with_hover(fig, hover: dict, text: bool = False) -> str:
     """``fig`` as SVG text in which the i-th marker of the collection with id ``gid`` has the
-    i-th text of ``hover[gid]`` as its ``<title>`` (the browser shows it on hover; no script)."""
+    i-th text of ``hover[gid]`` as its ``<title>`` (the browser shows it on hover; no script);
+    ``text``: labels as ``<text>`` elements."""
     import io
     import xml.etree.ElementTree as ET
+
+    import matplotlib
     ns = "http://www.w3.org/2000/svg"
     ET.register_namespace("", ns)
     ET.register_namespace("xlink", "http://www.w3.org/1999/xlink")
     buf = io.StringIO()
-    fig.savefig(buf, format="svg")
+    with matplotlib.rc_context({"svg.fonttype": "none" if text else "path"}):
+        fig.savefig(buf, format="svg")
     root = ET.fromstring(buf.getvalue().split("?>", 1)[-1])
     parents = {c: p for p in root.iter() for c in p}
     for gid, texts in hover.items():
@@ -223,28 +256,36 @@ def accuracy_scatter(table, path_stem, units=None, labels=None):
         ss = np.sum((c - c.mean()) ** 2)
         r2 = 1 - np.sum((c - p) ** 2) / ss if ss > 0 else np.nan
         ax.set_title(f"{name}  (R² {r2:.3f})", fontsize=9)
-        unit = "-" if t["kind"].iloc[0] == "term" else units.get(name) or "response units"
-        ax.set_xlabel(f"computed ({unit})")
-        ax.set_ylabel("predicted")
+        unit = "-" if t["kind"].iloc[0] == "term" else units.get(name)
+        ax.set_xlabel(f"computed ({unit})" if unit else "computed")
+        ax.set_ylabel(f"predicted ({unit})" if unit else "predicted")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)
     return _save(fig, path_stem, hover)
 
 
-def scatter_matrix(runs, columns, path_stem, labels=None, max_columns: int = 8, hover: bool = False):
+def scatter_matrix(runs, columns, path_stem, labels=None, max_columns: int = 8, hover: bool = False,
+                   front=None):
     """LS-OPT Viewer's scatter matrix: every pair of parameters and responses (lower triangle),
     each run a point coloured by its objective (log scale when it spans decades), histograms on
     the diagonal; at most ``max_columns`` columns.  ``hover``: as SVG with the run and its
     parameters on every point (a second of drawing for a 6 × 6 matrix; the report's surface plot
-    carries them instead)."""
+    carries them instead).  ``front``: the run ids of a Pareto front — the points are then
+    coloured by non-dominance (the front red, the rest grey) instead of by one objective."""
     plt = _plt()
     from matplotlib.colors import LogNorm, Normalize
     cols = list(columns)[:max_columns]
     n = len(cols)
-    f = runs["objective"].to_numpy(float)
-    positive = np.isfinite(f) & (f > 0)
-    norm = LogNorm(f[positive].min(), f[positive].max()) if positive.all() and f.max() > 100 * f.min() \
-        else Normalize(np.nanmin(f), np.nanmax(f))
+    if front is not None:
+        on_front = runs["run"].isin(list(front)).to_numpy()
+        order = np.argsort(on_front, kind="stable")             # the front drawn last, on top
+        runs, on_front = runs.iloc[order], on_front[order]
+        colour = np.where(on_front, "tab:red", "0.65")
+    else:
+        f = runs["objective"].to_numpy(float)
+        positive = np.isfinite(f) & (f > 0)
+        norm = LogNorm(f[positive].min(), f[positive].max()) if positive.all() and f.max() > 100 * f.min() \
+            else Normalize(np.nanmin(f), np.nanmax(f))
     fig, axes = plt.subplots(n, n, figsize=(1.45 * n + 1.0, 1.45 * n), squeeze=False)
     texts = [labels.get(int(r), f"run {int(r)}") if labels else f"run {int(r)}" for r in runs["run"]]
     hover_text, sc = {}, None
@@ -257,7 +298,8 @@ def scatter_matrix(runs, columns, path_stem, labels=None, max_columns: int = 8, 
             if i == j:
                 ax.hist(runs[xj].to_numpy(float), bins=15, color="#8aa")
             else:
-                sc = ax.scatter(runs[xj], runs[yi], c=f, norm=norm, cmap="viridis_r", s=9)
+                sc = ax.scatter(runs[xj], runs[yi], c=colour, s=9) if front is not None else \
+                    ax.scatter(runs[xj], runs[yi], c=f, norm=norm, cmap="viridis_r", s=9)
                 sc.set_gid(f"matrix-{i}-{j}")
                 hover_text[f"matrix-{i}-{j}"] = texts
             ax.tick_params(labelsize=6)
@@ -270,7 +312,12 @@ def scatter_matrix(runs, columns, path_stem, labels=None, max_columns: int = 8, 
             elif i != j:
                 ax.set_yticklabels([])
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.07, top=0.98, wspace=0.12, hspace=0.12)
-    if sc is not None:                     # in the empty upper right triangle
+    if sc is not None and front is not None:
+        from matplotlib.lines import Line2D
+        fig.legend([Line2D([], [], ls="", marker="o", color=c) for c in ("tab:red", "0.65")],
+                   [f"Pareto front ({int(on_front.sum())} runs)", f"dominated ({int((~on_front).sum())} runs)"],
+                   loc="upper right", bbox_to_anchor=(0.98, 0.95), fontsize=9)
+    elif sc is not None:                   # in the empty upper right triangle
         fig.colorbar(sc, cax=fig.add_axes([0.82, 0.58, 0.025, 0.34]), label="objective")
     return _save(fig, path_stem, hover_text if hover else None, tight=False)
 
@@ -314,7 +361,7 @@ def fit_history(fits, path_stem):
         a2.plot(k, p, "o-", ms=3, label=n)
         press += p
     a1.set_ylabel("R² of the fit (-)")
-    a2.set_ylabel("PRESS RMSE (response units)")
+    a2.set_ylabel("PRESS RMSE (in the output's unit)")
     if np.nanmax(np.r_[np.array(press, dtype=float), 0.0]) > 0:       # an exact fit (PRESS 0 everywhere) has nothing to log-scale
         a2.set_yscale("log")
     for a in (a1, a2):
@@ -436,10 +483,11 @@ def best_so_far(curves, x, reference, path_stem, label=None):
     return Path(_save(fig, path_stem))
 
 
-def tradeoff(runs, objectives, front, its, path_stem, labels=None):
+def tradeoff(runs, objectives, front, its, path_stem, labels=None, knee=None):
     """Several objectives: every successful run coloured by its iteration, the computed Pareto
     front joined up, and the front's hypervolume per iteration (two objectives: one panel, more: a
-    scatter matrix of them).  Two objectives: hover a run for its parameters (``labels``)."""
+    scatter matrix of them).  Two objectives: hover a run for its parameters (``labels``);
+    ``knee``: the knee run's id, marked."""
     plt = _plt()
     names = [o.name for o in objectives]
     ok = runs[runs["status"] == "ok"]
@@ -453,6 +501,9 @@ def tradeoff(runs, objectives, front, its, path_stem, labels=None):
                                    for r, a, b in zip(ok["run"], ok[names[0]], ok[names[1]])]}
         f = front.sort_values(names[0])
         ax.plot(f[names[0]], f[names[1]], "r.-", label=f"Pareto front ({len(f)} runs)")
+        k = f[f["run"] == knee]
+        if len(k):
+            ax.plot(k[names[0]], k[names[1]], "k*", ms=12, mfc="gold", label=f"knee (run {int(knee)})")
         for a, o in zip((ax.set_xlabel, ax.set_ylabel), objectives):
             a(f"{o.name} ({o.goal})")
         ax.legend(fontsize=8)

@@ -34,6 +34,9 @@ class Strategy(ABC):
     stochastic = False
     #: it keeps probabilistic constraints on its metamodels (reliability-based design)
     reliability_based = False
+    #: it optimises on metamodels fitted to the runs' scalar responses and curves (composites
+    #: are then computed from predicted scalars: one that reads a history is refused at check)
+    fits_metamodels = False
 
     def __init__(self, ctx):
         self.ctx = ctx
@@ -66,12 +69,28 @@ class Strategy(ABC):
         return 1
 
     @classmethod
+    def rates_runs(cls, spec) -> bool:
+        """Every run is rated (CORA, ISO/TS 18571) against the objective's targets when the study
+        names no ``ratings``; a strategy of thousands of runs may say no."""
+        return True
+
+    @classmethod
     def max_iterations(cls, spec) -> int:
         """The most iterations a study of ``spec`` can run (bench's budget arithmetic)."""
         return getattr(spec.strategy, "iterations", 1)
 
     def start_point(self) -> np.ndarray:
         return np.array([self.spec.parameters[n].start_value for n in self.space.names])
+
+
+def physical_memory() -> int:
+    """Bytes of memory of this machine (16 GB where the system does not say): what a study's
+    arrays are checked against before they are allocated."""
+    import os
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, OSError, ValueError):
+        return 16 * 2 ** 30
 
 
 #: ``strategy.type`` -> the Strategy class
@@ -83,6 +102,7 @@ STRATEGIES = Registry("strategy", {
     "doe": "neckopt.strategy.doe:DOE",
     "moo": "neckopt.strategy.moo:MOO",
     "monte_carlo": "neckopt.strategy.monte_carlo:MonteCarlo",
+    "bayes": "neckopt.strategy.bayes:Bayes",
 })
 
 

@@ -2,18 +2,26 @@
 from __future__ import annotations
 
 import json
+import re
 import shutil
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import unread
 from ..evaluators import RunResult
 from ..evaluators.base import UNSUCCESSFUL
 from ..execution import Job
+from ..execution.base import CaseEvaluators, side_by_side
+from ..expressions import ExpressionError
 from ..fileio import hash_json, point_key
 from ..objectives import Composite, better, feasible, penalty
 from ..responses import extract
 from ..space import Space
+
+
+#: a number in a run's message (an expression's message shows the values it read)
+_NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 
 
 @dataclass
@@ -51,6 +59,10 @@ class Record:
         return better(self, other)
 
 
+#: the roles of runs at points drawn from the variables' distributions (not clipped to the bounds)
+DRAWN = ("sample", "form", "importance")
+
+
 def response_values(records, response: str) -> np.ndarray:
     """The scalar ``response`` of each record, NaN for a failed run (a limit state through runs)."""
     return np.array([r.scalars.get(response, np.nan) if r.ok else np.nan for r in records], float)
@@ -70,7 +82,7 @@ class Context:
         self.executors = executor if isinstance(executor, dict) else {c.name: executor for c in study.cases}
         self.evaluator = self.evaluators[study.cases[0].name]
         self.executor = self.executors[study.cases[0].name]
-        self.progress = progress or (lambda event: None)
+        self._progress = progress or (lambda event: None)
         self.retry_failed = retry_failed
         self.retried: list[int] = []     # ids of the stored failed runs run again this session
         self._study_id = None
@@ -78,6 +90,34 @@ class Context:
         self._fail_fast_n = None         # fail_fast_count(), once known
         self.rounds = 0                  # rounds so far, counted as the replay meets them
         self._met: set[int] = set()      # the runs the strategy has met so far
+        from .base import STRATEGIES
+        self._draws = STRATEGIES.get(study.spec.strategy.type).stochastic
+        self._results: dict | None = {}  # run -> (point, its results) until the first iteration is judged
+        self.reused: set[int] = set()    # stored runs taken from the store this session (--resume)
+        self.ran = 0                     # runs evaluated this session
+
+    def progress(self, event: dict):
+        """Pass a progress event on; after the first iteration (its first ``iteration_done``),
+        the variables that changed no result are recorded (``warnings`` in the summary) and
+        announced as ``warning`` events, once per study."""
+        if event.get("event") == "iteration_done" and self._results is not None and len(self._results) >= 2:
+            warnings = self.unread_warnings()
+            if self.store is not None and (warnings or self.store.get_meta("warnings")):
+                self.store.set_meta(warnings=warnings)
+            self._progress(event)
+            for w in warnings:
+                self._progress({"event": "warning", "iteration": event.get("iteration"), "message": w})
+            return
+        self._progress(event)
+
+    def unread_warnings(self) -> list[str]:
+        """The :func:`neckopt.unread.message` of each variable that changed no result in the
+        successful runs met so far (then no more runs are collected)."""
+        items = [self._results[k] for k in sorted(self._results)]
+        self._results = None
+        X = np.array([x for x, _ in items])
+        return [unread.message(self.space.names[k])
+                for k in unread.unmoved(X, [r for _, r in items], self.space.upper - self.space.lower)]
 
     def run_dir(self, run_id: int):
         """``<output>/runs/<run>/``: an integer id under the output folder, so it cannot escape it
@@ -100,7 +140,8 @@ class Context:
         hold a run the study had not met before (so a resumed study, replaying, numbers its
         rounds as the uninterrupted one, and a batch of repeats is no round)."""
         names = self.space.names
-        groups = [(np.atleast_2d(np.asarray(X, float)), it, role) for X, it, role in groups]
+        groups = [(self._inside(np.atleast_2d(np.asarray(X, float)), role), it, role)
+                  for X, it, role in groups]
         keys = [[point_key(names, x) for x in X] for X, _, _ in groups]
         records: dict[str, Record] = {}
         new: dict[str, tuple[np.ndarray, int, str]] = {}     # the points to run: key -> (x, iteration, role)
@@ -110,7 +151,8 @@ class Context:
                     continue
                 row = self.store.find(key)
                 if row is not None and row["status"] != "running" and not self._retry(row):
-                    records[key] = self.record(row)
+                    records[key] = rec = self.record(row)
+                    self._reuse(rec)
                     continue
                 new[key] = (x, iteration, role)
         ids = self.store.start_runs([(key, it, role, self.space.as_dict(x))
@@ -129,6 +171,24 @@ class Context:
             self._met |= met
         return out
 
+    def _inside(self, X, role: str) -> np.ndarray:
+        """The points as the evaluator gets them: clipped to the bounds (an optimiser's or a
+        design's rounding puts a point 1 ulp outside), except the draws of the distributions
+        (roles :data:`DRAWN`, and every point of a strategy that samples them), whose tails may
+        lie beyond the bounds."""
+        if role in DRAWN or self._draws:
+            return X
+        return self.space.clip(X)
+
+    def _reuse(self, rec):
+        """A stored run met the first time this session: a ``reused`` event, so that the lines a
+        resumed study prints count it (and its objective) as the uninterrupted study did."""
+        if rec.id in self.reused or rec.id in self._met:
+            return
+        self.reused.add(rec.id)
+        self.progress({"event": "reused", "iteration": rec.iteration, "role": rec.role, "run": rec.id,
+                       "status": rec.status, "objective": rec.objective, "violation": rec.violation})
+
     def _retry(self, row) -> bool:
         """With ``retry_failed``, a stored failed or timed-out run is run again, once per session;
         its old run folder is kept as ``runs/<id>.before-retry``."""
@@ -141,6 +201,9 @@ class Context:
 
     def _run(self, todo, records):
         """Run the ``todo`` items ``(key, x, run id, iteration, role)`` as one batch."""
+        todo = self._computable(todo, records)
+        if not todo:
+            return
         if self.study.multi_case:
             return self._run_cases(todo, records)
         jobs = [Job(self.design(x), self.run_dir(run_id), self.identity(run_id, key)) for key, x, run_id, _, _ in todo]
@@ -148,9 +211,10 @@ class Context:
             self._accept(todo[i], res, attempts, records)
 
     def _run_cases(self, todo, records):
-        """Each point in every case, case after case (each with its evaluator and executor); a
-        case's result is stored when it arrives (``--resume`` reuses it, ``--retry-failed`` runs
-        only the cases that failed), and the point's when all its cases have one."""
+        """Each point in every case, all as one batch per executor (the cases sharing an
+        ``execution`` through one :class:`CaseEvaluators`, executors of their own side by side);
+        a case's result is stored when it arrives (``--resume`` reuses it, ``--retry-failed``
+        runs only the cases that failed), and the point's when all its cases have one."""
         results = {item[2]: {} for item in todo}
         for run_id in results:
             stored = self.store.case_runs(run_id)
@@ -162,20 +226,51 @@ class Context:
                                                        hist, row["wall_time"] or 0.0), row["attempts"])
                 elif run_id in self.retried:
                     _keep_aside(self.run_dir(run_id) / case)
-        for case in self.study.cases:
-            need = [item for item in todo if case.name not in results[item[2]]]
-            jobs = [Job(self.design(x), self.run_dir(run_id) / case.name, {**self.identity(run_id, key), "case": case.name})
-                    for key, x, run_id, _, _ in need]
-            for i, res, attempts in self.executors[case.name].run(self.evaluators[case.name], jobs):
-                run_id = need[i][2]
-                self.store.finish_case(run_id, case.name, status=res.status, message=res.message,
-                                       raw_scalars=res.scalars, histories=res.histories if res.ok else {},
-                                       wall_time=res.wall_time, attempts=attempts)
-                results[run_id][case.name] = (res, attempts)
+        batches = {}        # id(executor) -> (executor, {case: evaluator}, [(item, case)])
         for item in todo:
-            per_case = results[item[2]]
-            merged = merge_cases([(c.name, per_case[c.name][0]) for c in self.study.cases])
-            self._accept(item, merged, max(a for _, a in per_case.values()), records)
+            for case in self.study.cases:
+                if case.name not in results[item[2]]:
+                    ex = self.executors[case.name]
+                    batch = batches.setdefault(id(ex), (ex, {}, []))
+                    batch[1][case.name] = self.evaluators[case.name]
+                    batch[2].append((item, case.name))
+            if len(results[item[2]]) == len(self.study.cases):     # every case stored before
+                self._accept_cases(item, results[item[2]], records)
+        batches = list(batches.values())
+        runs = [(ex, CaseEvaluators(evs), [Job(self.design(x), self.run_dir(run_id) / case,
+                                               {**self.identity(run_id, key), "case": case})
+                                           for (key, x, run_id, _, _), case in need])
+                for ex, evs, need in batches]
+        for n, i, res, attempts in side_by_side(runs):
+            item, case = batches[n][2][i]
+            run_id = item[2]
+            self.store.finish_case(run_id, case, status=res.status, message=res.message,
+                                   raw_scalars=res.scalars, histories=res.histories if res.ok else {},
+                                   wall_time=res.wall_time, attempts=attempts)
+            results[run_id][case] = (res, attempts)
+            if len(results[run_id]) == len(self.study.cases):
+                self._accept_cases(item, results[run_id], records)
+
+    def _accept_cases(self, item, per_case: dict, records):
+        """A point whose every case has its result: merged and accepted."""
+        merged = merge_cases([(c.name, per_case[c.name][0]) for c in self.study.cases])
+        self._accept(item, merged, max(a for _, a in per_case.values()), records)
+
+    def _computable(self, todo, records) -> list:
+        """The items of ``todo`` whose dependent variables can be computed; every other one is a
+        failed run at once (its message names the expression and the values), and no evaluator
+        sees it (NaN or a crash in a deck)."""
+        if not self.spec.dependent:
+            return todo
+        out = []
+        for item in todo:
+            try:
+                self.design(item[1])
+            except ExpressionError as exc:
+                self._accept(item, RunResult("failed", str(exc)), 0, records)
+            else:
+                out.append(item)
+        return out
 
     def design(self, x) -> dict:
         """What the evaluator gets for the point ``x``: the parameters and the dependent variables."""
@@ -195,6 +290,7 @@ class Context:
         key, x, run_id, iteration, role = item
         rec = self._finish(run_id, iteration, role, x, res, attempts)
         records[key] = rec
+        self.ran += 1
         self._fail_fast(rec)
         self.progress({"event": "run", "iteration": iteration, "role": role, "run": run_id,
                        "status": rec.status, "objective": rec.objective, "violation": rec.violation,
@@ -207,10 +303,11 @@ class Context:
             return int(n)
         from .base import STRATEGIES
         return max(3, STRATEGIES.get(self.spec.strategy.type).runs_per_iteration(self.spec))
-
     def _fail_fast(self, rec):
-        """Stop the study when this session's first runs all failed with one message: a typo in a
-        deck, a missing licence — not a night of solver runs to find out."""
+        """Stop the study when this session's first runs all failed with one message (its numbers
+        aside: an expression's message shows the point's values): a typo in a deck, a missing
+        licence, a dependent variable defined nowhere in the space — not a night of solver runs
+        to find out."""
         if self._fail_fast_n is None:        # asked once, not for each of a study's 10 000 runs (0.2 ms each)
             self._fail_fast_n = self.fail_fast_count()
         n = self._fail_fast_n
@@ -218,21 +315,32 @@ class Context:
             return
         self._first.append((rec.id, rec.status, rec.message))
         if len(self._first) == n and all(st != "ok" for _, st, _ in self._first) \
-                and len({m for _, _, m in self._first}) == 1:
+                and len({_NUMBER.sub("#", m) for _, _, m in self._first}) == 1:
             from ..errors import StudyFailed
             first = self._first[0][0]
             where = self.run_dir(first)
+            alike = "" if len({m for _, _, m in self._first}) == 1 else \
+                " (but for its numbers: the values of the points)"
             raise StudyFailed(
-                f"the first {n} runs all failed with the same message, so the study stopped (execution.fail_fast): "
+                f"the first {n} runs all failed with the same message{alike}, so the study stopped "
+                "(execution.fail_fast): "
                 f"{rec.message}" + (f"; run {first}'s files are in {where}" if where.exists() else "")
                 + "; fix the cause and run again (a changed study in a new --output; a fixed solver or licence: "
                 "--resume --retry-failed)")
-
     def _process(self, run_id, iteration, role, x, res: RunResult, ratings=None) -> Record:
         rec = Record(run_id, iteration, role, np.asarray(x, float), res.status, res.message)
         if not res.ok:
             return rec
-        scalars, histories, problem = extract_cases(self.study, res, self.study.inputs(self.space.as_dict(x)))
+        if self._results is not None:
+            self._results[run_id] = (rec.x, unread.results_of(res))
+            if len(self._results) > unread.MAX_RUNS:        # the lowest ids kept, in whatever order they end
+                del self._results[max(self._results)]
+        try:
+            inputs = self.study.inputs(self.space.as_dict(x))
+        except ExpressionError as exc:               # a dependent variable (the evaluator ran without it)
+            scalars, histories, problem = {}, {}, str(exc)
+        else:
+            scalars, histories, problem = extract_cases(self.study, res, inputs)
         if problem is None:
             try:
                 terms, obj, viol = self.composite.evaluate_run(scalars, histories)
@@ -246,7 +354,6 @@ class Context:
         rec.scalars, rec.histories, rec.terms, rec.objective, rec.violation = scalars, histories, terms, obj, viol
         rec.ratings = self.composite.rate_run(histories) if ratings is None else ratings
         return rec
-
     def _finish(self, run_id, iteration, role, x, res: RunResult, attempts: int) -> Record:
         rec = self._process(run_id, iteration, role, x, res)
         self.store.finish_run(
@@ -255,7 +362,6 @@ class Context:
             violation=rec.violation if rec.ok else None, wall_time=res.wall_time, attempts=attempts,
             histories=None if self.study.multi_case else res.histories, ratings=rec.ratings)
         return rec
-
     def record(self, row) -> Record:
         """The Record of a finished store row (responses re-derived from the raw results)."""
         params = json.loads(row["params"])
@@ -264,8 +370,6 @@ class Context:
                         self.store.histories(row["id"]) if row["status"] == "ok" else {}, row["wall_time"] or 0.0)
         # the stored ratings, not recomputed (ISO 18571 at 10 kHz is the costly part of a record)
         return self._process(row["id"], row["iteration"], row["role"], x, res, ratings=json.loads(row["ratings"]))
-
-
 def workers(study, folder) -> tuple[dict, dict]:
     """``({case: evaluator}, {case: executor})`` of a study: an evaluator per load case, and an
     executor per distinct ``execution`` (cases that run alike share one: one Dask cluster)."""
@@ -278,8 +382,6 @@ def workers(study, folder) -> tuple[dict, dict]:
             made[key] = execution.create(case.execution, folder)
         exs[case.name] = made[key]
     return evs, exs
-
-
 def close_workers(evs: dict, exs: dict, abort: bool = False):
     """Stop the evaluators (``abort``: kill what still runs) and release the executors."""
     if abort:
@@ -287,8 +389,6 @@ def close_workers(evs: dict, exs: dict, abort: bool = False):
             ev.abort()
     for ex in {id(e): e for e in exs.values()}.values():
         ex.close()
-
-
 def _keep_aside(folder):
     """A run folder about to be run again kept as ``<folder>.before-retry``."""
     if folder.exists():
@@ -296,8 +396,6 @@ def _keep_aside(folder):
         if kept.exists():
             shutil.rmtree(kept)
         folder.rename(kept)
-
-
 def merge_cases(results) -> RunResult:
     """One point's result from its cases' ``[(case, RunResult)]``: ok when every case is, its
     scalars and histories under ``case.name``."""
@@ -309,8 +407,6 @@ def merge_cases(results) -> RunResult:
     return RunResult("ok", "; ".join(f"case {c}: {r.message}" for c, r in results if r.message),
                      {f"{c}.{k}": v for c, r in results for k, v in r.scalars.items()},
                      {f"{c}.{k}": v for c, r in results for k, v in r.histories.items()}, wall)
-
-
 def extract_cases(study, res: RunResult, inputs: dict):
     """The responses of a run (of every case of a point, their raw results under ``case.name``),
     then the composites: ``(scalars, histories, problem)``."""

@@ -21,6 +21,7 @@ from pydantic import Field
 
 from ..doe import DesignError, make_design
 from ..probabilistic import box, form, form_failure, importance_sampling, sample
+from ..registry import Options
 from ..probabilistic.problem import (DEFAULT_IMPORTANCE_SAMPLES, DEFAULT_SAMPLES, limit_bounds, marginals,
                                    reliability_row)
 from ..space import Region
@@ -30,12 +31,19 @@ from .context import response_values
 from .surface import SurfaceOptions, SurfaceStrategy, design_options, fit_diagnostics, iteration_row
 
 
-class MonteCarloOptions(SurfaceOptions):
+class SamplingMode(Options):
+    """The ``mode`` key the sampling strategies share (``monte_carlo``, ``bayes``): one key, one
+    meaning — the samples drawn on surfaces fitted to runs, or every sample a run."""
+
+    mode: Literal["metamodel", "direct"] = Field(
+        "metamodel", description="monte_carlo, bayes: sample metamodels fitted to runs (monte_carlo: one design; "
+                                 "bayes: history surfaces over a design refined where the posterior lives) or run "
+                                 "every sample through the evaluator")
+
+
+class MonteCarloOptions(SurfaceOptions, SamplingMode):
     samples: Annotated[int, Field(ge=10, le=100_000_000)] | None = Field(
         None, description="monte_carlo: samples of the distributions (default 100000 on the metamodel, 1000 direct)")
-    mode: Literal["metamodel", "direct"] = Field(
-        "metamodel", description="monte_carlo: sample the final metamodel (a design and its surfaces first) or "
-                                 "run every sample through the evaluator")
     sampling: Literal["random", "lhs"] = Field("random", description="monte_carlo: plain random samples or a Latin "
                                                                       "hypercube in probability space")
     reliability: bool = Field(True, description="monte_carlo: FORM and importance sampling for every constraint bound")
@@ -52,7 +60,7 @@ class MonteCarlo(SurfaceStrategy):
     multi_objective = True       # nothing is optimised
     stochastic = True
     uses = ("type", "samples", "mode", "sampling", "reliability", "importance_samples", "box_probability", "points",
-            "design", "surface", "d_optimal", "full_factorial")
+            "design", "surface", "d_optimal", "full_factorial", "kriging")
 
     @classmethod
     def check(cls, spec):
@@ -61,7 +69,38 @@ class MonteCarlo(SurfaceStrategy):
                     for n, p in spec.parameters.items() if p.distribution is None]
         if spec.strategy.mode == "metamodel":
             problems += super().check(spec)
-        return problems
+        return problems + cls._memory_check(spec)
+
+    @classmethod
+    def _memory_check(cls, spec) -> list:
+        """The samples are refused before they are drawn when they would not fit in memory: per
+        sample on the metamodel its coordinates (twice: drawn and as OpenTURNS returns them), the
+        surfaces' model row (a Kriging or RBF surface: one value per design point) and the
+        predictions, each 8 bytes, three times over for numpy's temporaries (measured: 380 bytes a
+        sample of 3 variables on quadratic surfaces); through the evaluator about 4 kB a run (its
+        records and store rows, measured)."""
+        from ..surrogate import SURFACES
+        from ..surrogate.polynomial import PolynomialSurface
+        from ..terms import n_terms
+        from .base import physical_memory
+        st, n = spec.strategy, len(spec.parameters)
+        direct = st.mode == "direct"
+        samples = max(st.samples or DEFAULT_SAMPLES[st.mode], st.importance_samples or 0)
+        if direct:
+            per = 4096
+        else:
+            row = n_terms(design_terms(st.surface), n)
+            if not issubclass(SURFACES.get(st.surface), PolynomialSurface):
+                row = max(row, cls.runs_per_iteration(spec))
+            per = 24 * (2 * n + row + len(spec.responses) + len(spec.composites))
+        need, have = samples * per, physical_memory()
+        if need <= have:
+            return []
+        key = "samples" if samples == (st.samples or 0) else "importance_samples"
+        how = "through the evaluator" if direct else "on the metamodel"
+        return [(("strategy", key), f"{samples:,} samples {how} would take about {need / 1e9:.3g} GB "
+                                    f"({per:,} bytes each), more than this machine's {have / 1e9:.3g} GB of "
+                                    f"memory; at most about {have // per:,} fit")]
 
     @classmethod
     def runs_per_iteration(cls, spec) -> int:

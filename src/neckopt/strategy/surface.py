@@ -20,10 +20,11 @@ from pydantic import Field
 
 from ..doe import DESIGNS, DesignError, make_design
 from ..objectives import better, best_record
+from ..objectives.composite import OPTIMIZER_SECONDS
 from ..optimize import OPTIMIZERS, minimize
 from ..optimize.discrete import discrete_optimum
 from ..registry import NamesOf, Options
-from ..surrogate import SURFACES, design_terms, fit_surfaces, min_points, one_blas_thread
+from ..surrogate import SURFACES, design_terms, fit_surfaces, min_points, one_blas_thread, surface_options
 from ..terms import n_terms
 from ..space import Region
 from .base import Outcome, Strategy
@@ -41,10 +42,14 @@ class DomainReduction(Options):
                                                                      "(shift) or cut at it (trim)")
 
 
+#: the most points one iteration's design may have
+MAX_POINTS = 100_000
+
+
 class SurfaceOptions(Options):
     """The ``strategy`` keys of the surface strategies."""
 
-    points: Literal["auto"] | Annotated[int, Field(ge=2, le=100_000)] = Field(
+    points: Literal["auto"] | Annotated[int, Field(ge=2, le=MAX_POINTS)] = Field(
         "auto", description="new points per iteration (auto: 1.5 × the surface's coefficients + 1)")
     design: Annotated[str, NamesOf(DESIGNS, "user")] = Field("d_optimal", description="how each iteration's points "
                                                                                       "are chosen")
@@ -107,11 +112,12 @@ class SurfaceStrategy(Strategy):
     Options = SurfaceOptions
     uses = ("type", "iterations", "points", "design", "points_file", "surface", "optimizer", "reuse_points",
             "max_extra_rounds", "verify", "domain_reduction", "tolerance", "d_optimal", "full_factorial", "asa", "lfopc",
-            "reliability_samples")
+            "reliability_samples", "kriging")
 
     #: run the start point before the first design (role ``start``)
     start_run = True
     reliability_based = True
+    fits_metamodels = True
 
     def __init__(self, ctx):
         super().__init__(ctx)
@@ -122,6 +128,11 @@ class SurfaceStrategy(Strategy):
     def validate(cls, st):
         if st.design == "user" and st.points_file is None:
             raise ValueError("design 'user' needs 'points_file'")
+        for name, surface in SURFACES.items():          # a surface's options, set for another surface
+            key = surface.options_key
+            if key and name != st.surface and key in st.model_fields_set and getattr(st, key) != surface.Options():
+                raise ValueError(f"'{key}' sets the options of surface {name!r}; this strategy fits "
+                                 f"surface {st.surface!r}")
 
     #: the surfaces of this strategy need numbers; a categorical parameter is refused
     categorical = False
@@ -141,6 +152,10 @@ class SurfaceStrategy(Strategy):
                                       f"{st.type!r} minimises one")]
         kind = "d_optimal" if st.design == "user" else st.design
         fixed = DESIGNS.get(kind).fixed_count(n, design_terms(st.surface), design_options(st, kind))
+        if fixed is not None and fixed > MAX_POINTS:
+            return [(("strategy", "design"), f"a {kind} design of {n} parameters makes {fixed:,} points, "
+                                             f"more than the {MAX_POINTS:,} a design may have; choose "
+                                             "another design (or fewer levels)")]
         if fixed is not None and st.points != "auto" and int(st.points) != fixed:
             return [(("strategy", "points"), f"a {kind} design of {n} parameters for a {st.surface} surface makes {fixed} "
                                   f"points; 'points: {st.points}' cannot be met (leave points out, or choose "
@@ -404,7 +419,8 @@ class SurfaceStrategy(Strategy):
         scalars, curves = surfaces
         fit_info = {name: fit_diagnostics(s) for name, s in {**scalars, **curves}.items()}
         model = self._last_model = ctx.composite.surrogate(scalars, curves)
-        with one_blas_thread():
+        limit = model.time_limit(OPTIMIZER_SECONDS, f"the metamodel optimiser of iteration {k}")
+        with one_blas_thread(), limit:
             if ctx.composite.needs_scatter:         # reliability-based or robust design: the noise stays put
                 from .rbdo import sora
                 x_opt, fun, message = sora(model, self.spec, space, x_prev, region, st.optimizer, ctx.rng(k, 1000),
@@ -499,7 +515,7 @@ class SurfaceStrategy(Strategy):
     def _try_fit(self, records, region, seed):
         try:
             X, scalars, curves = self.ctx.composite.surface_data(records, self.space.n)
-            return fit_surfaces(self.st.surface, X, scalars, curves, region, seed)
+            return fit_surfaces(self.st.surface, X, scalars, curves, region, seed, surface_options(self.st))
         except ValueError:
             return None
 

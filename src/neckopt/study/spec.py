@@ -1,4 +1,4 @@
-"""The study-file contract (DESIGN.md §3) as pydantic v2 models, assembled from the plug-in
+"""The study-file contract (docs/keywords.md) as pydantic v2 models, assembled from the plug-in
 registries.
 
 Unknown keys are errors everywhere (``extra="forbid"``) and no number is NaN or infinite.  The
@@ -24,6 +24,7 @@ NAME = r"^[A-Za-z_][A-Za-z0-9_]*$"
 MAX_MAGNITUDE = 1e15            # |bound| of a parameter (beyond, float spacing eats the region)
 MIN_RANGE_FRACTION = 1e-6       # of upper - lower: the narrowest initial region
 MAX_SECONDS = 1e7               # a timeout (115 days)
+MAX_LEVELS = 1_000_000          # values of an integer parameter (each a float of every copy of its levels)
 
 
 class Distribution(_Strict):
@@ -136,6 +137,12 @@ class Parameter(_Strict):
                              "rescale the parameter or make it a constant")
         if self.type == "integer" and (self.lower != int(self.lower) or self.upper != int(self.upper)):
             raise ValueError(f"an integer parameter has integer bounds (got {self.lower:g}, {self.upper:g})")
+        if self.type == "integer" and self.upper - self.lower + 1 > MAX_LEVELS:
+            n = int(self.upper - self.lower) + 1
+            raise ValueError(f"an integer parameter from {self.lower:.0f} to {self.upper:.0f} takes {n:,} "
+                             f"values, and building them would take about {40 * n / 1e9:.3g} GB; at most "
+                             f"{MAX_LEVELS:,} values: make it continuous (and round it in the evaluator) or "
+                             "rescale it")
         if (self.values is not None) != (self.type == "discrete") or (self.choices is not None) != (self.type == "categorical"):
             raise ValueError(f"a {self.type} parameter " + ("needs 'values'" if self.type == "discrete" else
                              "needs 'choices'" if self.type == "categorical" else "takes neither 'values' nor 'choices'"))
@@ -288,6 +295,16 @@ class Target(_Strict):
     time: str = Field("time", description="the column of the abscissa (time, s)")
     monotonic: bool = Field(True, description="false: the first column is any abscissa that may go back "
                                               "(a force-displacement loop), for curve_mapping, frechet and dtw terms")
+    noise: float | dict[str, Annotated[float, Field(gt=0)]] | None = Field(
+        None, description="strategy bayes: the standard deviation of the measurement noise of its curves, in their "
+                          "units — one for every column, or per column; left out: unknown, marginalised (log-uniform "
+                          "prior on each curve's noise)")
+
+    @model_validator(mode="after")
+    def _positive_noise(self):
+        if isinstance(self.noise, float) and not self.noise > 0:
+            raise ValueError(f"noise must be greater than 0 (got {self.noise})")
+        return self
 
 
 class Rating(_Strict):
@@ -420,6 +437,7 @@ def _build() -> dict:
     from ..objectives import TERMS
     from ..optimize import OPTIMIZERS
     from ..strategy.base import STRATEGIES
+    from ..surrogate.base import SURFACES
 
     extract_spec = _union((r.Options for _, r in READERS.items()), "reader")
 
@@ -472,7 +490,7 @@ def _build() -> dict:
     for name, cls in strategies.items():
         if cls.Options is not None:
             _merge(fields, cls.Options, f"strategy {name!r}")
-    for axis in (DESIGNS, OPTIMIZERS):
+    for axis in (DESIGNS, OPTIMIZERS, SURFACES):
         for _, plugin in axis.items():
             if plugin.options_key and plugin.Options is not None:
                 fields.setdefault(plugin.options_key, (plugin.Options, Field(plugin.Options()), None))

@@ -240,13 +240,21 @@ def _scatter_matrix(page):
         png, "scatter_matrix", lambda: interactive.scatter_matrix(ok, shown, page.labels, units, front)))]
 
 
-def _parallel_coordinates(page):
+def _runs_and_objectives(page):
+    """``(successful runs, objective columns)`` for the interactive run plots, or ``None``
+    (the light page, fewer than 3 runs, no objective column)."""
     ok = page.ok_runs
     if not page.interactive or len(ok) < 3:
-        return []
+        return None
     objectives = [c for c in _objective_columns(page) if c in ok]
-    if not objectives:
+    return (ok, objectives) if objectives else None
+
+
+def _parallel_coordinates(page):
+    found = _runs_and_objectives(page)
+    if found is None:
         return []
+    ok, objectives = found
     fig = interactive.parallel_coordinates(ok, page.names, objectives, _parameter_units(page.study), _front(page))
     colour = ("the Pareto front red" if page.study.spec.multi_objective else "coloured by the objective")
     page.plotted.append("parallel_coordinates")
@@ -256,12 +264,10 @@ def _parallel_coordinates(page):
 
 
 def _slices(page):
-    ok = page.ok_runs
-    if not page.interactive or len(ok) < 3:
+    found = _runs_and_objectives(page)
+    if found is None:
         return []
-    objectives = [c for c in _objective_columns(page) if c in ok]
-    if not objectives:
-        return []
+    ok, objectives = found
     page.plotted.append("slices")
     fig = interactive.slices(ok, page.names, objectives, page.labels, _parameter_units(page.study))
     return [("Objective against each parameter", "<p>Every successful run, coloured by its iteration (the "

@@ -126,3 +126,34 @@ def test_the_live_progress_line_counts_iterations_estimates_the_time_left_and_li
     assert line == ("iteration 3 of 10; about 3 min left at 20 s an iteration (at most; the study may stop "
                     "earlier); 2 runs in flight: run 7 (5 s), run 8 (3 s)")
     assert progress_text(study, {"state": "finished"}, 10, times).startswith("finished after 10 iterations")
+
+
+def test_after_the_end_the_server_lingers_until_a_watching_browser_has_the_report_however_slow_its_page(tmp_path):
+    """``run --serve`` stops serving once a browser has had the full report, not after a fixed
+    time: a render that takes longer than a reload interval (a busy machine) is waited for."""
+    import time
+
+    from neckopt.report.live import linger
+    httpd = server(tmp_path / "later", 0)
+    handler = httpd.RequestHandlerClass
+    try:
+        start = time.monotonic()
+        linger(httpd, patience_s=0.3)                   # nobody watched: no wait
+        assert time.monotonic() - start < 0.2
+        handler.pages, handler.asked_at = 1, time.monotonic()
+
+        def the_slow_render_then_the_report():
+            with handler.lock:
+                time.sleep(1.0)
+            handler.final_sent = True
+        threading.Thread(target=the_slow_render_then_the_report).start()
+        time.sleep(0.05)
+        start = time.monotonic()
+        linger(httpd, patience_s=0.3)                   # the render outlasts the patience: waited for
+        assert 0.8 < time.monotonic() - start < 3.0 and handler.final_sent
+        handler.final_sent, handler.asked_at = False, time.monotonic()
+        start = time.monotonic()
+        linger(httpd, patience_s=0.3)                   # the browser left: it stops after the patience
+        assert 0.25 < time.monotonic() - start < 2.0
+    finally:
+        httpd.server_close()

@@ -201,14 +201,13 @@ def _front_lines(front: dict) -> list[str]:
 
 def _serve_while_running(args):
     """``run --serve``: the live view of the study's output folder in a thread, started before the
-    folder exists; returns the function that stops it — after a last look of two reloads when a
-    browser was watching, so that it gets the full report."""
+    folder exists; returns the function that stops it — once a watching browser has had the full
+    report (``linger``)."""
     import threading
-    import time
     from pathlib import Path
 
     from .api import default_output
-    from .report.live import REFRESH_S, server
+    from .report.live import linger, server
     from .study import load_study
     folder = Path(args.output) if args.output else \
         default_output(load_study(args.study, check_evaluator=False))
@@ -217,8 +216,7 @@ def _serve_while_running(args):
     print(f"live view of {folder}: http://127.0.0.1:{httpd.server_address[1]}/", file=sys.stderr, flush=True)
 
     def stop():
-        if httpd.RequestHandlerClass.pages:
-            time.sleep(2 * REFRESH_S + 1)
+        linger(httpd)
         httpd.shutdown()
         httpd.server_close()
     return stop

@@ -18,6 +18,7 @@ import os
 import stat
 import tempfile
 import threading
+import time
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
@@ -137,6 +138,8 @@ class _Handler(BaseHTTPRequestHandler):
     folder: Path = Path(".")
     lock = threading.Lock()           # one render at a time (matplotlib is not thread-safe)
     pages = 0                         # pages sent (a study run with --serve lingers after its end if any)
+    asked_at = None                   # time.monotonic() of the last request for the page
+    final_sent = False                # the full report (a page without a reload) has been sent
 
     def _misaddressed(self) -> bool:
         """Refuse (403) a request whose ``Host`` is not this server's address."""
@@ -153,10 +156,12 @@ class _Handler(BaseHTTPRequestHandler):
             return None
         path = unquote(self.path.split("?", 1)[0].split("#", 1)[0])
         if path in ("/", "/index.html"):
+            type(self).asked_at = time.monotonic()
             try:
                 with self.lock:
                     body = page(self.folder).encode("utf-8")
                     type(self).pages += 1
+                    type(self).final_sent |= b"http-equiv='refresh'" not in body
             except Exception as exc:  # a folder being written: say so on the page, keep serving
                 body = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><meta http-equiv='refresh' content="
                         f"'{REFRESH_S}'></head><body><p>{html.escape(type(exc).__name__)}: {html.escape(str(exc))}"
@@ -188,6 +193,20 @@ class _Handler(BaseHTTPRequestHandler):
         pass
 
 
+def linger(httpd: ThreadingHTTPServer, longest_s: float = 120.0, patience_s: float = 2 * REFRESH_S + 1) -> None:
+    """After the study's end, keep serving while a browser watches and has not yet been sent the
+    full report: until it has, or until no reload came for ``patience_s`` (two refresh intervals:
+    it left), or ``longest_s``. A page slow to render on a busy machine is waited for, not cut off."""
+    handler, end = httpd.RequestHandlerClass, time.monotonic()
+    if not handler.pages:
+        return
+    while not handler.final_sent and time.monotonic() - end < longest_s:
+        quiet = time.monotonic() - max(end, handler.asked_at or end)
+        if quiet > patience_s and not handler.lock.locked():
+            return
+        time.sleep(0.1)
+
+
 def server(folder, port: int = 0, host: str = "127.0.0.1") -> ThreadingHTTPServer:
     """An HTTP server for the live view of ``folder`` (not yet serving; ``port`` 0: any free one)."""
     folder = Path(folder)
@@ -198,7 +217,8 @@ def server(folder, port: int = 0, host: str = "127.0.0.1") -> ThreadingHTTPServe
         raise NeckoptError(f"{folder}: no study.yaml here; is this a neckopt output folder (a study that has started)?")
     if not 0 <= port <= 65535:
         raise NeckoptError(f"--port {port}: a port is a number from 0 to 65535 (0: any free one)")
-    handler = type("LiveHandler", (_Handler,), {"folder": folder.resolve(), "pages": 0})
+    handler = type("LiveHandler", (_Handler,), {"folder": folder.resolve(), "pages": 0, "asked_at": None,
+                                                "final_sent": False})
     try:
         return ThreadingHTTPServer((host, port), handler)
     except OSError as exc:

@@ -114,6 +114,16 @@ def test_serve_on_a_folder_not_there_yet_waits_for_the_study_and_then_shows_it(t
         assert b"http-equiv='refresh'" in body        # no full report yet: it keeps reloading
 
 
+def test_the_waiting_page_names_the_folder_it_waits_for_with_its_text_escaped(tmp_path):
+    import html
+
+    from neckopt.report.live import page
+    folder = tmp_path / "study <b>&'s"
+    text = page(folder)
+    assert f"Live view of {html.escape(str(folder))}: waiting for the study to start" in text
+    assert "{" not in text and "<b>" not in text                 # no template text, no markup from the name
+
+
 def test_the_live_progress_line_counts_iterations_estimates_the_time_left_and_lists_runs_in_flight(tmp_path):
     from neckopt.report.live import progress_text
     from neckopt.study import load_study

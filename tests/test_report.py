@@ -280,6 +280,95 @@ def test_run_serve_follows_the_study_by_its_own_reloads_to_the_full_report(tmp_p
         p.wait()
 
 
+def _running_study(path, out, X):
+    """An output folder of the study file ``path`` part-way through its first iteration: the
+    points ``X`` run through the study's own evaluator into the store (histories and all), no
+    iteration finished, the views written, as a running study leaves it.  Returns the records."""
+    import numpy as np
+
+    from neckopt.api import study_as_run
+    from neckopt.fileio import write_atomic
+    from neckopt.results import write_views
+    from neckopt.store import Store
+    from neckopt.strategy import Context
+    from neckopt.strategy.context import close_workers, workers
+    from neckopt.study import load_study
+    study = load_study(path)
+    out.mkdir()
+    write_atomic(out / "study.yaml", study_as_run(study))
+    store = Store(out)
+    store.set_meta(name=study.spec.name, state="running", stop_reason="running")
+    evs, exs = workers(study, out)
+    try:
+        recs = Context(study, store, evs, exs).evaluate(np.asarray(X, float), 1, "design")
+    finally:
+        close_workers(evs, exs)
+    write_views(out, store, study)
+    store.close()
+    return recs
+
+
+#: on the live page: the curves plot's traces, the best run's per panel, and the hover label of
+#: one of its points
+_BEST_CURVES = """var gd=document.getElementById('plot-curves');
+var best=[];gd.data.forEach(function(t,k){
+ if(t.legendgroup==='best')best.push({k:k,x:t.x,y:t.y,name:t.name});});
+Plotly.Fx.hover(gd,[{curveNumber:best[0].k,pointNumber:40}],'xy');
+var hover=Array.prototype.map.call(gd.querySelectorAll('.hoverlayer .hovertext'),function(h){
+ return h.textContent;});
+return {names:gd.data.map(function(t){return t.name||'';}),best:best,hover:hover,
+ titles:(gd.layout.annotations||[]).map(function(a){return a.text;})};"""
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(240)
+def test_the_live_view_of_a_running_study_draws_the_best_runs_curves_on_the_targets_offline_in_chromium(
+        tmp_path, monkeypatch):
+    """Four runs of the twin oscillator's first iteration in the store, none verified: the live page
+    draws the best run's histories — the oscillator's own at its parameters, integrated again here
+    and sampled at the target's times — over the targets and CORA's corridors, with hover text,
+    fetching nothing; the other runs' curves are not read."""
+    import re
+
+    import numpy as np
+    from test_serve import ask, serving
+
+    from neckopt.examples.oscillator import integrate
+    from neckopt.store import Store
+    out = tmp_path / "out"
+    points = [[500.0, 5.0, 0.0], [1300.0, 25.0, 6e5], [3000.0, 50.0, 2e6], [2200.0, 10.0, 1.5e6]]
+    recs = _running_study(STUDIES / "twin-oscillator.yaml", out, points)
+    best = min(recs, key=lambda r: r.objective)
+    assert best.id == recs[1].id                       # the point nearest the truth (1500, 20, 8e5)
+    read, histories = [], Store.histories
+    monkeypatch.setattr(Store, "histories", lambda self, run: read.append(run) or histories(self, run))
+    stored = (out / Store.FILE).read_bytes()
+    with serving(out) as port:
+        page = inspect(f"http://127.0.0.1:{port}/")
+        status, _, body = ask(port, "/")
+    assert set(read) == {best.id} and (out / Store.FILE).read_bytes() == stored   # one run's, read-only
+    assert status == 200 and b"http-equiv='refresh'" in body       # the live page, not a report
+    assert "Curves against the targets" in page["titles"] and page["resources"] == 0
+    assert page["plot_ids"] == ["plot-curves"] and page["plot_errors"] == [] and page["unhovered"] == []
+    (tmp_path / "live.html").write_bytes(body)
+    got = probe(tmp_path / "live.html", _BEST_CURVES, budget_ms=4000)   # before the page's 5 s reload
+    assert got["names"].count("target") == 2 and got["names"].count("CORA inner") == 2
+    assert "embedded runs" not in got["names"] and "selected run" not in got["names"]
+    assert [b["name"] for b in got["best"]] == [f"best run ({best.id})"] * 2
+    assert got["titles"] == ["<b>curve_mse_disp</b>", "<b>curve_mse_acc</b>"]
+    target = pd.read_csv(STUDIES / "data" / "oscillator_target.csv")
+    t, disp, acc = integrate(*(best.x))
+    for b, y in zip(got["best"], (disp, acc)):
+        y = np.interp(target["time"], t, y)
+        np.testing.assert_allclose(b["x"], target["time"], rtol=1e-3)
+        np.testing.assert_allclose(b["y"], y, rtol=2e-3, atol=2e-3 * np.abs(y).max())
+    assert len(got["hover"]) == 1, got["hover"]                  # the label of point 40 of its first panel
+    hover = re.fullmatch(rf"best run {best.id}t = (\S+) s(\S+)", got["hover"][0].replace("\u2212", "-"))
+    assert hover, got["hover"]
+    assert float(hover.group(1)) == pytest.approx(target["time"][40], rel=1e-3)
+    assert float(hover.group(2)) == pytest.approx(got["best"][0]["y"][40], rel=1e-3)
+
+
 def test_the_iterations_table_shows_every_iteration_in_words_and_hides_optimiser_counters_in_a_toggle():
     from neckopt.report import _iterations_table
     its = pd.DataFrame({"iteration": range(1, 13), "k": 1500.0, "lower_k": 500.0, "upper_k": 3000.0,

@@ -130,13 +130,19 @@ def accuracy_table(ctx, surfaces, recs):
     return pd.DataFrame(rows)
 
 
-def curve_bundles(ctx, runs):
+def curve_bundles(ctx, runs, best_only: bool = False):
     """Per curve term: the target, every successful run's history at the target times (``runs``,
-    one row per id of ``run_ids``), the best run's, and CORA's inner and outer corridor half-widths (a_0, b_0 times max |target|)."""
+    one row per id of ``run_ids``), the best run's, and CORA's inner and outer corridor half-widths
+    (a_0, b_0 times max |target|).  ``best_only``: the best run's histories alone are read (the
+    live view: one run's, however many the study has)."""
     from ..metrics.cora import DEFAULTS
     best = best_run(runs)
     bundles = {}
-    rows = [row for row in ctx.store.runs() if row["status"] == "ok"]
+    if best_only:
+        rows = [] if best is None else [ctx.store.find_id(int(best["run"]))]
+    else:
+        rows = ctx.store.runs()
+    rows = [row for row in rows if row is not None and row["status"] == "ok"]
     if not rows:
         return bundles
     samples = {}

@@ -91,7 +91,8 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
     """The report page as HTML text: the sections of :data:`SECTIONS`, in order, under a table
     of contents.  ``live``: the live view's page (``neckopt serve``):
     ``{"refresh_s": s, "source": text, "progress": text}`` adds the latest runs and the progress
-    line and reloads itself every ``refresh_s`` seconds (no script, no request but the page)."""
+    line and reloads itself every ``refresh_s`` seconds (no request but the page; with
+    ``tables["curves"]``, the best run's, plotly.js embedded to draw them)."""
     page = Page(plot_file, study, tables, summary, iterations, runs, light, live)
     page.labels = _run_labels(runs, page.names, study) if not runs.empty else {}
     sections = [s for section in SECTIONS for s in section(page)]
@@ -115,8 +116,9 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
                   f"{progress}</p>")
     if live is None:
         head += f"<meta name='neckopt-fingerprint' content='{fingerprint(study, summary, iterations, runs)}'>"
-    if page.interactive:       # plotly.js once, then what draws the plots and shows a clicked run
+    if page.interactive or page.plotted:   # plotly.js once, then what draws the plots (live: the curves)
         head += f"<script>{interactive.plotly_js()}</script><script>{interactive.SCRIPT}</script>"
+    if page.interactive:       # where a clicked run is named
         body += "<div id='selected-run'></div>"
     return (f"<!DOCTYPE html><html><head><meta charset='utf-8'>{head}<title>{html.escape(study.spec.name)} — neckopt"
             f"</title><style>{_CSS}</style></head><body><h1>{html.escape(study.spec.name)}</h1>{banner}{body}"
@@ -292,6 +294,13 @@ def _curves(page):
     if not bundles:
         return []
     labels = _axis_labels(page.study)
+    best = (page.summary.get("best") or {}).get("run")
+    if page.live is not None:           # the best run's curves alone (read for it), drawn by plotly, no PNG
+        page.plotted.append("curves")
+        return [("Curves against the targets", "<p>The best run so far (red) against the target (black) "
+                 "and CORA's inner and outer corridors; hover a curve for its values. The other runs' curves "
+                 "come with the full report.</p>"
+                 + interactive.div(interactive.curves(bundles, labels, best, others=False), "curves"))]
     png = plots.curve_bundles(bundles, labels, page.plot_file("curves"))
     if not page.interactive:
         return [("Curves against the targets", "<p>Every successful run (grey), the best run (red), the "
@@ -299,7 +308,6 @@ def _curves(page):
     ok = page.ok_runs
     order = [int(r) for r in ok.sort_values("objective")["run"]] if "objective" in ok else _ids(ok)
     text, kept, total = interactive.curves_json(bundles, order)
-    best = (page.summary.get("best") or {}).get("run")
     cap = (f"the curves of the best {kept} of the {total} successful runs are embedded in this page (at most "
            f"{interactive.CURVE_RUNS}, for its size)" if kept < total else
            f"the curves of all {total} successful runs are embedded in this page")

@@ -314,9 +314,10 @@ def surface(sm, runs, labels, units) -> dict:
                                      "legend": {"orientation": "h", "y": -0.15}}}
 
 
-def curves(bundles, axis_labels, best_run) -> dict:
-    """Per curve term: CORA's corridors, the target, the best run, the embedded runs (grey,
-    filled in by the page from its JSON) and the run a click selects (blue, empty until then)."""
+def curves(bundles, axis_labels, best_run, others: bool = True) -> dict:
+    """Per curve term: CORA's corridors, the target, the best run, and with ``others`` (the full
+    report) the embedded runs (grey, filled in by the page from its JSON) and the run a click
+    selects (blue, empty until then)."""
     layout, refs, _ = grid(len(bundles), 2, 290, list(bundles))
     data = []
     for i, ((name, b), (xr, yr)) in enumerate(zip(bundles.items(), refs)):
@@ -333,10 +334,12 @@ def curves(bundles, axis_labels, best_run) -> dict:
                          "yaxis": yr, "line": {"width": 0}, "fill": "tonexty", "fillcolor": colour, "name": label,
                          "legendgroup": label, "showlegend": first,
                          "hovertemplate": f"{label} corridor ± {half:.3g}<extra></extra>"})
-        data.append({"type": "scatter", "mode": "lines", "x": [], "y": [], "xaxis": xr, "yaxis": yr,
-                     "line": {"color": "rgba(120,120,120,0.35)", "width": 0.7}, "name": "embedded runs",
-                     "legendgroup": "bundle", "showlegend": first, "meta": {"bundle": name},
-                     "hovertemplate": "run %{customdata}<br>t = %{x:.4g} s, %{y:.4g}<extra>click: show it</extra>"})
+        if others:
+            data.append({"type": "scatter", "mode": "lines", "x": [], "y": [], "xaxis": xr, "yaxis": yr,
+                         "line": {"color": "rgba(120,120,120,0.35)", "width": 0.7}, "name": "embedded runs",
+                         "legendgroup": "bundle", "showlegend": first, "meta": {"bundle": name},
+                         "hovertemplate": "run %{customdata}<br>t = %{x:.4g} s, %{y:.4g}"
+                                          "<extra>click: show it</extra>"})
         data.append({"type": "scatter", "mode": "lines", "x": tt, "y": _compact(y), "xaxis": xr, "yaxis": yr,
                      "line": {"color": "black", "width": 2}, "name": "target", "legendgroup": "target",
                      "showlegend": first, "hovertemplate": "target<br>t = %{x:.4g} s<br>%{y:.4g}<extra></extra>"})
@@ -345,10 +348,12 @@ def curves(bundles, axis_labels, best_run) -> dict:
                          "yaxis": yr, "line": {"color": "#d62728", "width": 1.5}, "name": f"best run ({best_run})",
                          "legendgroup": "best", "showlegend": first, "customdata": [best_run] * len(tt),
                          "hovertemplate": "best run %{customdata}<br>t = %{x:.4g} s<br>%{y:.4g}<extra></extra>"})
-        data.append({"type": "scatter", "mode": "lines", "x": [], "y": [], "xaxis": xr, "yaxis": yr,
-                     "line": {"color": SELECTED, "width": 2}, "name": "selected run", "legendgroup": "selected",
-                     "showlegend": first, "meta": {"selected": name},
-                     "hovertemplate": "selected run %{customdata}<br>t = %{x:.4g} s<br>%{y:.4g}<extra></extra>"})
+        if others:
+            data.append({"type": "scatter", "mode": "lines", "x": [], "y": [], "xaxis": xr, "yaxis": yr,
+                         "line": {"color": SELECTED, "width": 2}, "name": "selected run",
+                         "legendgroup": "selected", "showlegend": first, "meta": {"selected": name},
+                         "hovertemplate": "selected run %{customdata}<br>t = %{x:.4g} s<br>%{y:.4g}"
+                                          "<extra></extra>"})
         _axis(layout, xr, "time (s)")
         _axis(layout, yr, ylabel)
     return {"data": data, "layout": layout}

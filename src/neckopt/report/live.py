@@ -2,14 +2,15 @@
 
 Each request reads the output folder's store read-only (SQLite, as a second reader beside the
 running study) and renders the partial report in memory: the results card, the latest runs, the
-optimisation history, the iterations, the failures with their reasons, "iteration k of n" with an
-estimate of the time left, and the runs in flight.  The page reloads itself until the folder's
-full ``report.html`` exists, which is then served (a folder that does not exist yet: a page that
-waits for it).  GET and
-HEAD only; nothing is written into the folder.  Only requests addressed to the server itself
-(``Host`` 127.0.0.1, localhost or [::1] with its port) are answered: a web page that rebinds its
-own name to 127.0.0.1 (DNS rebinding) cannot read the live view or the log through the user's
-browser.  Files are served only when they are regular files in the folder, never through a link.
+optimisation history, the iterations, the failures with their reasons, the best run's curves
+against the targets (its histories alone are read, drawn by the embedded plotly.js), "iteration k
+of n" with an estimate of the time left, and the runs in flight.  The page reloads itself until
+the folder's full ``report.html`` exists, which is then served (a folder that does not exist yet:
+a page that waits for it).  GET and HEAD only; nothing is written into the folder.  Only requests
+addressed to the server itself (``Host`` 127.0.0.1, localhost or [::1] with its port) are answered:
+a web page that rebinds its own name to 127.0.0.1 (DNS rebinding) cannot read the live view or the
+log through the user's browser.  Files are served only when they are regular files in the folder,
+never through a link.
 """
 from __future__ import annotations
 
@@ -44,13 +45,14 @@ def page(folder) -> str:
         runs, its = study_runs(store, study), iterations_frame(store)
         summ = summary(store, runs, its, list(study.spec.parameters), study.spec.seed)
         times = store.db.execute("SELECT id, iteration, status, created, finished FROM runs").fetchall()
+        report = regular_file(folder, "report.html")
+        if summ.get("state") == "finished" and report is not None:
+            text = report.decode("utf-8", errors="replace")
+            if "class='partial'" not in text:    # the final report (not the partial one before it)
+                return text
+        tables = {"curves": best_curves(study, store, runs)}
     finally:
         store.db.close()
-    report = regular_file(folder, "report.html")
-    if summ.get("state") == "finished" and report is not None:
-        text = report.decode("utf-8", errors="replace")
-        if "class='partial'" not in text:    # the final report (not the partial one before it)
-            return text
     if study.spec.multi_objective and len(runs):
         hvs = its["hypervolume"].dropna() if "hypervolume" in its else []
         hv = float(hvs.iloc[-1]) if len(hvs) else None
@@ -58,9 +60,21 @@ def page(folder) -> str:
     with tempfile.TemporaryDirectory(prefix="neckopt-live-") as tmp:
         def plot_file(name):
             return plots.PlotFile(Path(tmp) / name, ())
-        return render(plot_file, study, {}, summ, its, runs, light=True,
+        return render(plot_file, study, tables, summ, its, runs, light=True,
                       live={"refresh_s": REFRESH_S, "source": str(folder),
                             "progress": progress_text(study, summ, len(its), times)})
+
+
+def best_curves(study, store, runs) -> dict:
+    """The curve terms' bundles of the best run so far (its histories at the target times, the
+    targets, CORA's corridors) as the full report draws them, read from ``store`` for that one
+    run alone; ``{}`` for a study without curve terms or before a run succeeded."""
+    from ..analysis import curve_bundles
+    from ..strategy import Context
+    if runs.empty or not (runs["status"] == "ok").any():
+        return {}
+    ctx = Context(study, store, None, None)
+    return curve_bundles(ctx, runs, best_only=True) if ctx.composite.curve_terms else {}
 
 
 def progress_text(study, summ: dict, done: int, times, now: float | None = None) -> str:

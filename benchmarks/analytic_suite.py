@@ -96,7 +96,8 @@ def main():
     with pd.option_context("display.width", 250, "display.max_columns", 30, "display.max_rows", 500):
         print(df.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     print("\nmedian evaluations to within 1 % (inf: not reached), problems x methods:")
-    print(df.pivot(index="problem", columns="method", values="evals_to_1pct").to_string(float_format=lambda v: f"{v:.0f}"))
+    table = df.pivot(index="problem", columns="method", values="evals_to_1pct")
+    print(table.to_string(float_format=lambda v: f"{v:.0f}"))
 
 
 if __name__ == "__main__":

@@ -83,7 +83,8 @@ def kills(tmp: Path, n: int) -> str:
         equal += summary == reference
         lines = _lines(log)
         repeated += len(lines) - len(set(lines)) > 1        # one run in flight at the kill may run again
-    return f"{n} kill -9 points: {equal} resumes equal to the uninterrupted study, {repeated} with a recorded run repeated"
+    return (f"{n} kill -9 points: {equal} resumes equal to the uninterrupted study, "
+            f"{repeated} with a recorded run repeated")
 
 
 def faults(tmp: Path, backend: dict, label: str) -> str:

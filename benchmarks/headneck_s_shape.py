@@ -89,7 +89,8 @@ def report(title, rows, top=5):
     print(f"\n{title}: {len(rows)} designs ran; S-shape margin (deg) median {np.median(m):.2f}, "
           f"90th percentile {np.percentile(m, 90):.2f}, max {m.max():.2f}; "
           f"{int((m > 0).sum())} with margin > 0, {int((m > 1).sum())} > 1 deg; "
-          f"{len(ok)} meet the other check-8 ranges and T1's response, of which {sum(s['margin'] > 0 for s, _ in ok)} > 0")
+          f"{len(ok)} meet the other check-8 ranges and T1's response, "
+          f"of which {sum(s['margin'] > 0 for s, _ in ok)} > 0")
     for s, x in sorted(ok, key=lambda r: -r[0]["margin"])[:top]:
         print(f"  margin {s['margin']:+.2f}  head/link {s['head_link']:+.2f}  link {s['link']:.1f}  "
               f"at {s['t_oc']:.0f} ms | head max {s['head_max']:.1f}  retraction {s['retraction']:.1f} mm "

@@ -18,7 +18,8 @@ from neckopt.bench.methods import default_budget
 from neckopt.study import load_study
 
 ROOT = Path(__file__).resolve().parent.parent
-STUDIES = {"linear SRSM": "studies/headneck/twin-apf-6.yaml", "kriging sequential": "studies/headneck/twin-apf-6-kriging.yaml"}
+STUDIES = {"linear SRSM": "studies/headneck/twin-apf-6.yaml",
+           "kriging sequential": "studies/headneck/twin-apf-6-kriging.yaml"}
 
 
 def main():

@@ -62,7 +62,8 @@ def main(argv=None):
                              r["rounds"], r["wall_s"]))
             print(f"{name}: done", file=sys.stderr, flush=True)
     print(f"{args.seeds} seeds, {args.budget} evaluations; hypervolume median [quartiles], higher is better")
-    print(f"{'problem':9s} {'method':13s} {'hypervolume':>12s} {'q1':>8s} {'q3':>8s} {'evals':>6s} {'rounds':>6s} {'wall s':>7s}")
+    print(f"{'problem':9s} {'method':13s} {'hypervolume':>12s} {'q1':>8s} {'q3':>8s} "
+          f"{'evals':>6s} {'rounds':>6s} {'wall s':>7s}")
     for name, method, med, q1, q3, ev, rounds, wall in rows:
         print(f"{name:9s} {method:13s} {med:12.4f} {q1:8.4f} {q3:8.4f} {ev:6.0f} {rounds:6.0f} {wall:7.1f}")
 

@@ -20,7 +20,8 @@ import neckopt
 
 
 def study(folder: Path, runs: int, seconds: float) -> Path:
-    (folder / "sleep.py").write_text("import sys, time\ntime.sleep(float(sys.argv[1]))\nprint(float(sys.argv[2]) ** 2)\n")
+    (folder / "sleep.py").write_text("import sys, time\ntime.sleep(float(sys.argv[1]))\n"
+                                     "print(float(sys.argv[2]) ** 2)\n")
     spec = {"name": "sleep", "parameters": {"x": {"lower": 0.0, "upper": 1.0}},
             "constants": {"sleep": seconds},
             "evaluator": {"type": "command", "copy": ["sleep.py"],

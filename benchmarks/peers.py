@@ -5,7 +5,8 @@ Hartmann-6 at 240 evaluations (quadratic SRSM, and SRSM with a global phase), Ha
 with noise on the objective, and the CalculiX
 beam twin (E and damping of a real FE model).
 
-    python benchmarks/peers.py [--seeds 10] [--only twin3,twin6,hartmann6,hartmann6-noise,hartmann6-global,hartmann6-global-noise,calculix]
+    python benchmarks/peers.py [--seeds 10]
+        [--only twin3,twin6,hartmann6,hartmann6-noise,hartmann6-global,hartmann6-global-noise,calculix]
 
 Each case is the command printed above its table (``neckopt bench ...``); results go to
 ``results/bench/<case>/`` (bench.csv, bench_runs.csv, best_so_far.csv, report.html).
@@ -33,7 +34,8 @@ CASES = {   # name: (study, options)
     "hartmann6-global": ("studies/hartmann6-global.yaml", {"budget": 240, "against": FAST}),
     "hartmann6-global-noise": ("studies/hartmann6-global.yaml", {"budget": 240, "noise": 0.05, "against": FAST}),
     # CalculiX runs take ~1 s each: 3 seeds (python benchmarks/peers.py --only calculix --seeds 3)
-    "calculix": ("studies/calculix/beam-identification.yaml", {"against": "optuna-tpe,optuna-cmaes,scipy-dual-annealing"}),
+    "calculix": ("studies/calculix/beam-identification.yaml",
+                 {"against": "optuna-tpe,optuna-cmaes,scipy-dual-annealing"}),
 }
 DEFAULT = ["twin3", "twin6", "hartmann6", "hartmann6-noise", "hartmann6-global", "hartmann6-global-noise"]
 COLUMNS = ["method", "best_median", "best_q1", "best_q3", "param_error_median", "evals_to_1pct", "evals_to_10pct",

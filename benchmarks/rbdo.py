@@ -55,14 +55,16 @@ def nested_double_loop():
 def true_probabilities(d, n=1_000_000, seed=0):
     X = np.asarray(d, float) + SIGMA * np.random.default_rng(seed).standard_normal((n, 2))
     x1, x2 = X[:, 0], X[:, 1]
-    G = [x1 ** 2 * x2 / 20 - 1, (x1 + x2 - 5) ** 2 / 30 + (x1 - x2 - 12) ** 2 / 120 - 1, 80 / (x1 ** 2 + 8 * x2 + 5) - 1]
+    G = [x1 ** 2 * x2 / 20 - 1, (x1 + x2 - 5) ** 2 / 30 + (x1 - x2 - 12) ** 2 / 120 - 1,
+         80 / (x1 ** 2 + 8 * x2 + 5) - 1]
     return [float(np.mean(gi < 0)) for gi in G]
 
 
 def srsm(seed, folder):
     normal = {"type": "normal", "std": SIGMA}
     data = {"name": f"rbdo-yc-{seed}", "seed": seed,
-            "parameters": {n: {"lower": 0.0, "upper": 10.0, "start": 5.0, "distribution": normal} for n in ("x1", "x2")},
+            "parameters": {n: {"lower": 0.0, "upper": 10.0, "start": 5.0, "distribution": normal}
+                           for n in ("x1", "x2")},
             "evaluator": {"type": "python", "function": "neckopt.examples.reliability:youn_choi"},
             "responses": {r: {"scalar": r} for r in ("cost", "g1", "g2", "g3")},
             "objective": {"terms": [{"type": "response", "response": "cost"}]},
@@ -96,7 +98,8 @@ def main(argv=None) -> int:
     print(df.to_string(index=False, float_format=lambda v: f"{v:.5g}"))
     ref = rows[0]["cost"]
     s = df[df["method"].str.startswith("neckopt")]
-    print(f"\nneckopt: cost {s['cost'].median():.5g} median ({100 * (s['cost'].median() / ref - 1):+.3f} % of the double "
+    print(f"\nneckopt: cost {s['cost'].median():.5g} median "
+          f"({100 * (s['cost'].median() / ref - 1):+.3f} % of the double "
           f"loop's {ref:.5g}), {s['evaluations'].median():.0f} evaluations in {s['rounds'].median():.0f} rounds "
           f"against {rows[0]['evaluations']} sequential ones; target P {P:.3g}")
     return 0

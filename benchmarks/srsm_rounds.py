@@ -6,8 +6,9 @@ median best, on the twins and the analytic problems of lsopt-methods.md §7.2, s
 
 Every study runs 10 SRSM iterations through ``neckopt bench`` (no peers), without an end-game,
 once per mode and seed; the study files go to results/bench/rounds/ (a study whose folder holds
-a finished bench is read, not run again: move the folder away for new figures).  A study that runs to its iteration limit
-evaluates the same points in both modes (the next region needs only where the optimum is), so
+a finished bench is read, not run again: move the folder away for new figures).  A study that
+runs to its iteration limit evaluates the same points in both modes (the next region needs only
+where the optimum is), so
 its best is the same and only the rounds differ; one that converges earlier completes, batched,
 the iteration whose design ran beside the converged verification (one more iteration's runs).
 """

@@ -4,8 +4,9 @@ histories of 3000 samples each (plus the prediction of all of them at one point)
     python benchmarks/surrogate_fit_time.py
 
 Polynomials fit every sample (one QR for all); Kriging and neural networks fit the scores of a
-reduced basis (PCA of each history); RBF solves for every sample at once.  Then the fit of scalar Kriging surfaces (the ``auto``
-kernel: a plain and an additive kernel with their restarts, the one with the larger evidence
+reduced basis (PCA of each history); RBF solves for every sample at once.  Then the fit of
+scalar Kriging surfaces (the ``auto`` kernel: a plain and an additive kernel with their
+restarts, the one with the larger evidence
 kept) with neckopt's closed-form likelihood and with scikit-learn's own, side by side.  Last,
 the same scalar fits with OpenBLAS on one thread (what ``fit_surfaces`` does) and on as many as
 it starts by default, side by side, on the machine as it is and with every core kept busy by

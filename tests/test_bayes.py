@@ -8,8 +8,8 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
-from conftest import logged_points, resume_flag, run_and_kill_after, run_cli
 
+from conftest import logged_points, resume_flag, run_and_kill_after, run_cli
 from neckopt.probabilistic.posterior import (
     CurveLikelihood,
     EnsembleChain,

@@ -33,7 +33,8 @@ def _study(tmp_path, name="cases", iterations=10, logs=None, **extra):
                   for case, peak in PEAKS.items()},
         "targets": targets,
         "composites": {"spread": "severe.disp_max - mild.disp_max"},
-        "objective": {"terms": [{"type": "curve_mse", "response": f"{c}.disp", "target": f"t_{c}.disp"} for c in PEAKS]},
+        "objective": {"terms": [{"type": "curve_mse", "response": f"{c}.disp", "target": f"t_{c}.disp"}
+                                for c in PEAKS]},
         "strategy": {"type": "srsm", "iterations": iterations, "asa": {"limit_acceptances": 200}},
         "analysis": {"report": False},
         **extra,
@@ -126,7 +127,8 @@ def test_case_mistakes_are_located_errors(tmp_path, capsys, change, where, fragm
 def test_a_study_without_cases_is_one_case_and_its_summary_is_unchanged(tmp_path):
     """The record of tools/shipped_summaries.json for the oscillator twin, from the same file."""
     from conftest import STUDIES
-    record = json.loads((STUDIES.parent / "tools" / "shipped_summaries.json").read_text())["studies/twin-oscillator.yaml"]
+    records = json.loads((STUDIES.parent / "tools" / "shipped_summaries.json").read_text())
+    record = records["studies/twin-oscillator.yaml"]
     study = neckopt.load_study(STUDIES / "twin-oscillator.yaml")
     assert [c.name for c in study.cases] == [""] and not study.multi_case
     assert record["evaluations"] == 71

@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import ROOT
 
 import neckopt
+from conftest import ROOT
 from neckopt.errors import NeckoptError
 from neckopt.evaluators import readers
 from neckopt.evaluators.templates import TemplateError, fill, rewrite_parameter_cards
@@ -113,7 +113,8 @@ def test_binout_synthetic_file_written_with_lasso_lsda(tmp_path):
         w.write("x_displacement", Lsda.R8, [-0.01 * k, 0.5 * k])
     w.close()
     t, y = readers.binout(tmp_path / "binout", "nodout", "x_displacement", 102)
-    assert list(t) == pytest.approx([0, 1e-3, 2e-3, 3e-3, 4e-3]) and list(y) == pytest.approx([0.5 * k for k in range(5)])
+    assert list(t) == pytest.approx([0, 1e-3, 2e-3, 3e-3, 4e-3])
+    assert list(y) == pytest.approx([0.5 * k for k in range(5)])
     with pytest.raises(readers.ReaderError, match="no id"):
         readers.binout(tmp_path / "binout", "nodout", "x_displacement", 7)
 
@@ -175,7 +176,7 @@ def test_security_values_never_reach_a_shell_and_nothing_is_written_outside(tmp_
     assert "label=; touch" in (tmp_path / "out" / "runs" / "1" / "deck.txt").read_text()
     created = set(os.listdir(tmp_path)) - before
     assert created == {"out"}
-    for root, dirs, files in os.walk(tmp_path):
+    for _root, dirs, files in os.walk(tmp_path):
         assert not any(f.startswith("PWNED") for f in files + dirs)
     assert not list(Path("/").glob("PWNED*"))
 
@@ -192,7 +193,8 @@ def test_security_names_and_template_paths(tmp_path, capsys):
     outside.write_text(text.replace("- deck.txt", "- ../outside.txt"))
     assert main(["check", str(outside)]) == 2
     assert "outside the study file's folder" in capsys.readouterr().err
-    outside.write_text(text.replace("- deck.txt", "- ../outside.txt").replace("type: command", "type: command\n  allow_outside: true"))
+    outside.write_text(text.replace("- deck.txt", "- ../outside.txt")
+                       .replace("type: command", "type: command\n  allow_outside: true"))
     assert main(["check", str(outside)]) == 0
     unknown = tmp_path / "unknown.yaml"
     (tmp_path / "deck2.txt").write_text("y=<<nope>>\n")
@@ -319,7 +321,8 @@ def test_calculix_failures_are_failed_runs_with_their_reason(tmp_path):
     assert set(r.runs["status"]) == {"timeout"}
     # killed: a solver killed from outside (SIGKILL to itself through a wrapper)
     r = neckopt.run_study(_ccx_study(mk(tmp_path / "f"), deck, "killed",
-                                     command=[sys.executable, "-c", "import os, signal; os.kill(os.getpid(), signal.SIGKILL)"]),
+                                     command=[sys.executable, "-c",
+                                              "import os, signal; os.kill(os.getpid(), signal.SIGKILL)"]),
                           output=tmp_path / "f" / "out")
     assert set(r.runs["status"]) == {"failed"} and "SIGKILL" in r.runs["message"].iloc[0]
 

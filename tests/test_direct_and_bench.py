@@ -1,12 +1,13 @@
 """The ``direct`` strategy (optuna samplers through ask/tell) and ``neckopt bench``."""
 import json
+
 import numpy as np
 import optuna
 import pandas as pd
 import pytest
-from conftest import STUDIES, kill_repeatedly, recorded_points, resume_matches_reference, run_cli, variant
 
 import neckopt
+from conftest import STUDIES, kill_repeatedly, recorded_points, resume_matches_reference, run_cli, variant
 from neckopt.examples.analytic import hartmann3_f
 from neckopt.strategy.direct import make_sampler
 
@@ -113,8 +114,8 @@ def test_bench_noise_and_evaluator_time_reach_worker_processes(tmp_path, caplog)
     import sqlite3
 
     from neckopt.bench import bench
-    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h3-procs", execution={"workers": "processes", "jobs": 2},
-                    strategy__asa={"limit_acceptances": 200})
+    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h3-procs",
+                    execution={"workers": "processes", "jobs": 2}, strategy__asa={"limit_acceptances": 200})
     with caplog.at_level("WARNING", logger="neckopt"):
         res = bench(study, budget=30, seeds=1, against=("random",), noise=0.05, output=tmp_path / "b")
     assert "1 iterations use 17 of the budget of 30 evaluations" in caplog.text

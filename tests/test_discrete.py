@@ -143,7 +143,6 @@ def test_discrete_and_categorical_mistakes_are_located_errors(tmp_path, capsys, 
 @pytest.mark.slow
 def test_the_shipped_discrete_truss_ends_at_the_catalogue_optimum(tmp_path):
     from conftest import STUDIES, variant
-
     from neckopt.examples.analytic import two_bar_truss_f, two_bar_truss_g
     catalogue = [0.5, 0.8, 1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0]
     brute = min(((two_bar_truss_f([a, 0.1 * s]), a, s) for a in catalogue for s in range(1, 17)

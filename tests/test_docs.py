@@ -44,7 +44,8 @@ def test_a_yaml_example_agrees_with_the_shipped_study_it_names(page, block, monk
     from neckopt.study.yamlload import load_yaml
     head = block.splitlines()[0]
     m = re.fullmatch(r"# (studies/\S+\.yaml)(, with .+)?", head)
-    assert m, f"{page.name}: a YAML example starts with '# studies/X.yaml' (an excerpt) or '# studies/X.yaml, with …': {head}"
+    assert m, (f"{page.name}: a YAML example starts with '# studies/X.yaml' (an excerpt) "
+               f"or '# studies/X.yaml, with …': {head}")
     path = ROOT / m.group(1)
     shipped, _ = load_yaml(path.read_text(), str(path))
     example, _ = load_yaml(block, f"{page.name} example")
@@ -147,7 +148,8 @@ def test_every_example_of_the_plugin_guide_runs_and_its_plugin_works_in_a_study(
         import neckopt
         res = neckopt.run_study({str(study)!r}, output={str(tmp_path / 'out')!r})
         assert res.summary["evaluations"] >= 5, res.summary
-        text = (open({str(study)!r}).read().replace("type: srsm", "type: grid_line").replace("iterations: 2", "iterations: 4")
+        text = (open({str(study)!r}).read().replace("type: srsm", "type: grid_line")
+                .replace("iterations: 2", "iterations: 4")
                 .replace("surface: mean, design: corners, optimizer: slsqp, ", ""))   # keys grid_line does not use
         open("grid.yaml", "w").write(text)
         grid = neckopt.run_study("grid.yaml", output="grid-out")

@@ -2,9 +2,9 @@
 them, for every strategy and surface."""
 import numpy as np
 import pytest
-from conftest import STUDIES, run_cli, variant
 
 import neckopt
+from conftest import STUDIES, run_cli, variant
 from neckopt.api import dry_run
 
 

@@ -62,6 +62,7 @@ def test_an_end_game_whose_improvements_stay_under_the_noise_changes_nothing(tmp
 @pytest.mark.slow
 def test_a_study_killed_in_its_end_game_resumes_to_the_same_answer_without_running_a_point_twice(tmp_path):
     import json
+
     from conftest import kill_repeatedly, resume_matches_reference
     (tmp_path / "ref").mkdir()
     ref = _rosenbrock_study(tmp_path / "ref", log=tmp_path / "ref.log", end_game={"iterations": 15})
@@ -113,9 +114,9 @@ def test_the_surfaces_identifiability_is_the_closed_form_of_a_linear_residual():
 
 
 def test_bench_budgets_the_end_game_and_gives_neckopt_only_the_main_iterations():
+    from conftest import STUDIES
     from neckopt.bench.methods import iterations_within, max_iterations
     from neckopt.study import load_study
-    from conftest import STUDIES
     study = load_study(STUDIES / "headneck" / "twin-apf-3.yaml", check_evaluator=False)
     st = study.spec.strategy
     assert max_iterations(study) == st.iterations + st.end_game.iterations

@@ -5,10 +5,18 @@ import time
 from collections import Counter
 
 import pytest
-from conftest import (QUICK_ASA, STUDIES, logged_form, recorded_points, resume_matches_reference, run_and_kill_after,
-                      run_cli, variant)
 
 import neckopt
+from conftest import (
+    QUICK_ASA,
+    STUDIES,
+    logged_form,
+    recorded_points,
+    resume_matches_reference,
+    run_and_kill_after,
+    run_cli,
+    variant,
+)
 
 
 def _twin(tmp_path, name="twin-exec", **changes):
@@ -85,13 +93,14 @@ def test_slurm_dry_run_prints_the_job_array_script(tmp_path):
     for line in ("#SBATCH --partition=batch", "#SBATCH --time=120", "#SBATCH --mem=4GB", "#SBATCH --account=crash",
                  "#SBATCH --licenses=dyna:1", "#SBATCH --job-name=neckopt"):
         assert line in out, line
-    assert "#SBATCH --array=0-6%7" in out          # the start point and the first design's 6 new points (at most 8 at a time)
+    # the start point and the first design's 6 new points (at most 8 at a time)
+    assert "#SBATCH --array=0-6%7" in out
     assert not (tmp_path / "results").exists()
 
 
 def test_the_slurm_dry_run_throttles_the_array_to_the_licences_as_the_submission_does(tmp_path):
     """It printed ``%5`` for ``licences: 4`` (the array_parallelism) while the submission used ``%4``."""
-    from neckopt.execution.slurm import array_parallelism      # what the submission throttles by
+    from neckopt.execution.slurm import array_parallelism  # what the submission throttles by
     study = _twin(tmp_path, name="slurm-lic", execution={"backend": "slurm", "licences": 4,
                                                          "slurm": {"array_parallelism": 5}})
     r = run_cli("run", study, "--dry-run")
@@ -233,7 +242,8 @@ def test_a_vectorised_evaluator_on_a_remote_backend_runs_in_chunks_on_the_worker
                              "dask": {"backend": "dask", "jobs": 2}}.items():
         log = tmp_path / f"{label}.log"
         study = variant(STUDIES / "hartmann3.yaml", tmp_path, name=f"batch-{label}", execution=execution,
-                        evaluator={"type": "python", "function": "batchfun:f", "batch": True, "options": {"log": str(log)}},
+                        evaluator={"type": "python", "function": "batchfun:f", "batch": True,
+                                   "options": {"log": str(log)}},
                         strategy={"type": "srsm", "surface": "linear", "iterations": 2},
                         strategy__asa={"limit_acceptances": 200})
         res = neckopt.run_study(study, output=tmp_path / label)
@@ -244,7 +254,8 @@ def test_a_vectorised_evaluator_on_a_remote_backend_runs_in_chunks_on_the_worker
             assert pids == {str(os.getpid())}
         else:
             assert str(os.getpid()) not in pids
-            assert max(int(n) for _, n in calls) == 4     # the first round of 7 (start, design of 6) in chunks of 4 and 3
+            # the first round of 7 (start, design of 6) in chunks of 4 and 3
+            assert max(int(n) for _, n in calls) == 4
     assert summaries["processes"] == summaries["local"] == summaries["dask"]
 
 
@@ -252,11 +263,10 @@ def test_a_process_pool_that_breaks_during_a_submission_is_replaced_and_the_run_
     """A worker killed between loky's check of its pool and the submission broke the pool under
     it: ``submit`` raised TerminatedWorkerError out of the study (seen once in CI)."""
     from concurrent.futures import Future
+    from types import SimpleNamespace
 
     from joblib.externals import loky
     from joblib.externals.loky.process_executor import TerminatedWorkerError
-
-    from types import SimpleNamespace
 
     from neckopt.execution.local import LocalExecutor
     pools = []
@@ -287,8 +297,7 @@ def test_a_slurm_array_job_that_ends_without_a_result_is_found_by_asking_it_and_
     asked every job, a stat and a chmod each, 3 s a sweep for 10 000 jobs); a job that dies
     without a result (here ``os._exit``) is found by asking the jobs, every ``ASK_S`` s."""
     from neckopt import evaluators, execution
-    from neckopt.execution import Job
-    from neckopt.execution import slurm
+    from neckopt.execution import Job, slurm
     monkeypatch.setattr(slurm, "ASK_S", 0.5)
     (tmp_path / "crashy.py").write_text("import os\ndef f(params):\n    if params['x1'] > 0.9:\n        os._exit(7)\n"
                                         "    return {'scalars': {'f': 2.0 * params['x1']}}\n")

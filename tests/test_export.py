@@ -4,10 +4,9 @@ import optuna
 import pytest
 
 import neckopt
+from conftest import STUDIES
 from neckopt.cli import main
 from neckopt.export import to_optuna
-
-from conftest import STUDIES
 from test_python_api import STUDY
 
 

@@ -5,9 +5,9 @@ import re
 import numpy as np
 import pytest
 import yaml
-from conftest import QUICK_ASA, STUDIES, variant
 
 import neckopt
+from conftest import QUICK_ASA, STUDIES, variant
 from neckopt.expressions import Expression, ExpressionError, History
 from neckopt.metrics import cfc_filter
 
@@ -54,7 +54,8 @@ def test_errors_at_evaluation_are_expression_errors():
 
 
 def _oscillator(tmp_path, **changes):
-    return variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="expr", strategy__iterations=2, **QUICK_ASA, **changes)
+    return variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="expr", strategy__iterations=2, **QUICK_ASA,
+                   **changes)
 
 
 def test_derived_responses_composites_and_dependent_variables_in_a_study(tmp_path):
@@ -92,9 +93,11 @@ def test_a_composite_constraint_is_met_on_the_metamodel_as_on_the_runs(tmp_path)
     ref = minimize(two_bar_truss_f, [2, 1], method="SLSQP", bounds=[(0.2, 4), (0.1, 1.6)],
                    constraints={"type": "ineq", "fun": lambda x: 1 - two_bar_truss_g(x)})
     spec = {"name": "truss-composite",
-            "parameters": {"x1": {"lower": 0.2, "upper": 4.0, "start": 2.0}, "x2": {"lower": 0.1, "upper": 1.6, "start": 1.0}},
+            "parameters": {"x1": {"lower": 0.2, "upper": 4.0, "start": 2.0},
+                           "x2": {"lower": 0.1, "upper": 1.6, "start": 1.0}},
             "evaluator": {"type": "python", "function": "neckopt.examples.analytic:two_bar_truss"},
-            "responses": {"weight": {"scalar": "weight"}, "stress1": {"scalar": "stress1"}, "stress2": {"scalar": "stress2"}},
+            "responses": {"weight": {"scalar": "weight"}, "stress1": {"scalar": "stress1"},
+                          "stress2": {"scalar": "stress2"}},
             "composites": {"stress": "max(stress1, stress2)"},
             "objective": {"terms": [{"type": "response", "response": "weight"}]},
             "constraints": [{"response": "stress", "upper": 1.0}],

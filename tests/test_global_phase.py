@@ -6,11 +6,11 @@ import math
 
 import numpy as np
 import pytest
-from conftest import variant
 from scipy import integrate
 from scipy.stats import norm
 
 import neckopt
+from conftest import variant
 from neckopt.errors import NeckoptError
 from neckopt.optimize.infill import expected_improvement, expected_improvement_batch
 from neckopt.space import Region
@@ -75,7 +75,8 @@ def test_the_global_phase_searches_the_whole_space_then_shrinks_and_ends_no_wors
     did in 1 of these 3 seeds on an AMD EPYC and in none with the foreign-CPU pass's kernels,
     where 42 random points would land in it 4 times in 5 — issue #41's open question."""
     (tmp_path / "a").mkdir()
-    plain = neckopt.run_study(_deceptive(tmp_path / "a", iterations=10, surface="quadratic"), output=tmp_path / "a" / "out")
+    plain = neckopt.run_study(_deceptive(tmp_path / "a", iterations=10, surface="quadratic"),
+                              output=tmp_path / "a" / "out")
     assert plain.best.objective > -0.75              # the broad basin around the start
     import pandas as pd
     for seed in (2, 3, 4):

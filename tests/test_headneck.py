@@ -156,7 +156,7 @@ def _assert_same_run(r, alone):
     bit for bit."""
     assert (r.status, r.message) == (alone.status, alone.message)
     assert r.histories.keys() == alone.histories.keys() and r.scalars.keys() == alone.scalars.keys()
-    for name, (t, y) in r.histories.items():
+    for name, (_t, y) in r.histories.items():
         np.testing.assert_array_equal(y, alone.histories[name][1], err_msg=name)
     np.testing.assert_array_equal([r.scalars[k] for k in r.scalars], [alone.scalars[k] for k in r.scalars])
 
@@ -491,7 +491,7 @@ def test_joint_moments_stay_below_the_failure_moments_beyond_the_data():
     male, female = _shipped_joints(), _shipped_joints("female50")
     for i, lv in enumerate(joints.LEVELS):
         p = male[i]
-        for sign, js, jd, jf in ((1, _kernel.JSE, _kernel.JDE, _kernel.JLE), (-1, _kernel.JSF, _kernel.JDF, _kernel.JLF)):
+        for sign, jd, jf in ((1, _kernel.JDE, _kernel.JLE), (-1, _kernel.JDF, _kernel.JLF)):
             d = sign * np.linspace(0.0, 1.5, 301)
             m = np.array([-sign * _kernel.joint_moment(x, p)[0] for x in d])
             assert np.all(np.diff(m) >= 0) and m.max() <= p[jf]        # rising, bounded
@@ -511,7 +511,7 @@ def test_joint_moments_stay_below_the_failure_moments_beyond_the_data():
 
 def test_joint_damping_is_hyoids_ratio_to_the_stiffness_at_neutral():
     p = _shipped_joints()
-    for i, lv in enumerate(joints.LEVELS):
+    for i in range(len(joints.LEVELS)):
         k0 = 0.5 * (_kernel.joint_moment(1e-7, p[i])[1] + _kernel.joint_moment(-1e-7, p[i])[1])
         assert p[i, _kernel.JC] == pytest.approx(0.1 * k0, rel=1e-4)
 

@@ -4,9 +4,9 @@ import sys
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import STUDIES, run_cli, variant
 
 import neckopt
+from conftest import STUDIES, run_cli, variant
 
 TRUTH3 = {"KP": 1.0, "KD": 0.08, "TND": 0.025}
 RANGES3 = {"KP": 10.0, "KD": 1.0, "TND": 0.050}

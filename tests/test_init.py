@@ -5,9 +5,9 @@ import stat
 
 import pytest
 import yaml
-from conftest import STUDIES, run_cli, variant
 
 import neckopt
+from conftest import STUDIES, run_cli, variant
 from neckopt.cli import main
 
 KINDS = ["command", "python", "headneck"]
@@ -44,7 +44,8 @@ def test_each_starter_passes_check_and_its_truth_fits_its_target_better_than_its
         assert start == pytest.approx(7850 * 0.03 * 0.06, rel=1e-9)
         return
     assert main(["check", "--trial", str(_at(path, truth.truth, "at-truth"))]) == 0
-    at_truth = float(capsys.readouterr().out.split("objective = ", 1)[1].split()[0].rstrip(","))   # its start: the truth
+    # its start: the truth
+    at_truth = float(capsys.readouterr().out.split("objective = ", 1)[1].split()[0].rstrip(","))
     assert at_truth < 0.1 * start
     if kind == "command":                      # noise-free: only the 5 digits nodout writes
         assert at_truth < 1e-8

@@ -8,8 +8,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "neckopt"
 
 #: stage of a module (the first matching prefix); a module may import its own stage and below
 STAGES = [
-    (0, ("errors", "fileio", "registry", "placeholders", "space", "terms", "metrics", "expressions", "examples", "labels",
-         "progress", "starters", "unread", "__init__")),
+    (0, ("errors", "fileio", "registry", "placeholders", "space", "terms", "metrics", "expressions", "examples",
+         "labels", "progress", "starters", "unread", "__init__")),
     (1, ("surrogate", "doe", "optimize", "evaluators", "execution", "headneck", "responses", "probabilistic")),
     (2, ("objectives",)),
     (3, ("study",)),

@@ -4,10 +4,10 @@ import warnings
 
 import numpy as np
 import pytest
-from conftest import QUICK_ASA, STUDIES, kill_repeatedly, resume_matches_reference, variant
 from scipy.stats import qmc
 
 import neckopt
+from conftest import QUICK_ASA, STUDIES, kill_repeatedly, resume_matches_reference, variant
 from neckopt.analysis.sensitivity import sobol_indices
 from neckopt.space import Region
 from neckopt.surrogate import make_surface
@@ -83,7 +83,8 @@ def test_the_closed_form_likelihood_equals_scikit_learns_value_and_gradient(kern
     from neckopt.surrogate.kriging import _gp_class, _kernel
     rng = np.random.default_rng(4)
     Z = rng.uniform(-1, 1, (30, 3))
-    T = np.column_stack([f6(np.hstack([Z, Z])) + k * Z[:, 0] for k in range(outputs)]) if outputs > 1 else f6(np.hstack([Z, Z]))
+    T = (np.column_stack([f6(np.hstack([Z, Z])) + k * Z[:, 0] for k in range(outputs)]) if outputs > 1
+         else f6(np.hstack([Z, Z])))
     ref = GaussianProcessRegressor(_kernel(kernel, 3, nugget=nugget), normalize_y=True, optimizer=None).fit(Z, T)
     fast = _gp_class()(_kernel(kernel, 3, nugget=nugget), normalize_y=True, optimizer=None).fit(Z, T)
     assert fast._closed is not None                           # the closed form, not sklearn's own
@@ -237,8 +238,9 @@ def test_sobol_indices_of_a_linear_function_are_the_squared_standardised_coeffic
 
 @pytest.mark.slow
 def test_kriging_sequential_study_finds_hartmann3_and_writes_sensitivity(tmp_path):
-    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h3-kriging", analysis__report=True, strategy__type="sequential",
-                    strategy__surface="kriging", strategy__points=10, strategy__iterations=5)
+    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h3-kriging", analysis__report=True,
+                    strategy__type="sequential", strategy__surface="kriging", strategy__points=10,
+                    strategy__iterations=5)
     res = neckopt.run_study(study, output=tmp_path / "out")
     assert res.best.objective < -3.8
     import pandas as pd

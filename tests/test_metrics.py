@@ -192,7 +192,8 @@ def test_iso18571_readme_examples_of_the_tu_graz_implementation():
     t = np.arange(0, 0.15, 1e-4)
     r = metrics.iso18571(np.sin(20 * t), 1.3 * np.sin(20 * t))
     assert round(r["total"], 3) == 0.713
-    assert (round(r["corridor"], 3), r["phase"], round(r["magnitude"], 3), round(r["slope"], 3)) == (0.478, 1.0, 0.76, 0.85)
+    parts = (round(r["corridor"], 3), r["phase"], round(r["magnitude"], 3), round(r["slope"], 3))
+    assert parts == (0.478, 1.0, 0.76, 0.85)
     t = 0.01 + np.arange(1400) * 1e-4           # the comparison 10 ms late, both on the common interval
     r = metrics.iso18571(np.sin(20 * t), np.sin(20 * (t - 0.01)))
     assert round(r["total"], 3) == 0.815 and r["shift"] == 100 and r["phase"] == pytest.approx(0.6429, abs=1e-4)
@@ -226,7 +227,7 @@ def _pairs(n_pairs=50):
 
 @pytest.mark.slow
 def test_iso18571_equals_the_tu_graz_reference_on_50_signal_pairs():
-    from objective_rating_metrics.rating import ISO18571    # test-only dependency (the [test] extra)
+    from objective_rating_metrics.rating import ISO18571  # test-only dependency (the [test] extra)
     for i, (t, ref, comp) in enumerate(_pairs()):
         ours = metrics.iso18571(ref, comp)
         theirs = ISO18571(np.column_stack([t, ref]), np.column_stack([t, comp]))

@@ -2,8 +2,14 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize as scipy_minimize
 
-from neckopt.examples.analytic import (KNOWN_MINIMA, branin_f, rosenbrock_f, six_hump_camel_f, two_bar_truss_f,
-                                       two_bar_truss_g)
+from neckopt.examples.analytic import (
+    KNOWN_MINIMA,
+    branin_f,
+    rosenbrock_f,
+    six_hump_camel_f,
+    two_bar_truss_f,
+    two_bar_truss_g,
+)
 from neckopt.optimize import Problem, asa, lfop, lfopc, minimize
 
 SEEDS = range(10)

@@ -5,9 +5,9 @@ import typing
 
 import numpy as np
 import pytest
-from conftest import STUDIES, variant
 
 import neckopt
+from conftest import STUDIES, variant
 from neckopt.doe import DESIGNS, make_design
 from neckopt.evaluators.readers import READERS, ReaderError
 from neckopt.execution import Job

@@ -60,9 +60,11 @@ def test_on_the_cubic_limit_state_importance_sampling_matches_ten_million_plain_
     {"type": "gumbel", "mean": 3.0, "std": 0.5}])
 def test_a_distribution_given_by_mean_and_std_has_them_and_a_design_variable_moves_its_mean(spec):
     d = marginal(spec)
-    assert d.getMean()[0] == pytest.approx(3.0, rel=1e-9) and d.getStandardDeviation()[0] == pytest.approx(0.5, rel=1e-9)
+    assert d.getMean()[0] == pytest.approx(3.0, rel=1e-9)
+    assert d.getStandardDeviation()[0] == pytest.approx(0.5, rel=1e-9)
     moved = marginal({k: v for k, v in spec.items() if k != "mean"}, mean=7.5)
-    assert moved.getMean()[0] == pytest.approx(7.5, rel=1e-9) and moved.getStandardDeviation()[0] == pytest.approx(0.5, rel=1e-9)
+    assert moved.getMean()[0] == pytest.approx(7.5, rel=1e-9)
+    assert moved.getStandardDeviation()[0] == pytest.approx(0.5, rel=1e-9)
     x = sample([d], 100_000, np.random.default_rng(0))[:, 0]
     assert np.mean(x) == pytest.approx(3.0, abs=0.01) and np.std(x) == pytest.approx(0.5, rel=0.02)
 
@@ -75,7 +77,8 @@ def test_native_parameters_are_the_families_own_and_a_design_variable_translates
     phi, Phi = norm.pdf, norm.cdf
     assert t.getMean()[0] == pytest.approx((phi(-1) - phi(2)) / (Phi(2) - Phi(-1)), rel=1e-9)
     moved = marginal({"type": "truncated_normal", "mu": 0.0, "sigma": 1.0, "lower": -1.0, "upper": 2.0}, mean=5.0)
-    assert moved.getMean()[0] == pytest.approx(5.0) and moved.getStandardDeviation()[0] == pytest.approx(t.getStandardDeviation()[0])
+    assert moved.getMean()[0] == pytest.approx(5.0)
+    assert moved.getStandardDeviation()[0] == pytest.approx(t.getStandardDeviation()[0])
     g = marginal({"type": "gumbel", "scale": 2.0, "location": 1.0})
     assert g.getMean()[0] == pytest.approx(1.0 + 2.0 * np.euler_gamma, rel=1e-9)
 
@@ -100,7 +103,8 @@ def test_samples_come_from_the_generator_and_a_latin_hypercube_has_one_point_per
 def test_statistics_of_samples():
     y = np.r_[np.arange(1.0, 101.0), np.nan]
     d = describe(y)
-    assert d["samples"] == 100 and d["mean"] == 50.5 and d["q50"] == 50.5 and d["std"] == pytest.approx(np.std(y[:-1], ddof=1))
+    assert d["samples"] == 100 and d["mean"] == 50.5 and d["q50"] == 50.5
+    assert d["std"] == pytest.approx(np.std(y[:-1], ddof=1))
     e = exceedance(y, 90.0)
     assert e["failures"] == 10 and e["probability"] == 0.1 and e["ci"][0] < 0.1 < e["ci"][1]
 
@@ -141,9 +145,11 @@ def test_monte_carlo_on_the_metamodel_of_a_linear_response_gives_its_moments_pro
     assert stats.loc["linear", "std"] == pytest.approx(np.sqrt(40.0), rel=0.01)
     prob = pd.read_csv(out / "monte_carlo_probabilities.csv").iloc[0]
     exact = norm.sf(15 / np.sqrt(40))
-    assert prob["beta"] == pytest.approx(15 / np.sqrt(40), rel=1e-6) and prob["form_probability"] == pytest.approx(exact, rel=1e-5)
+    assert prob["beta"] == pytest.approx(15 / np.sqrt(40), rel=1e-6)
+    assert prob["form_probability"] == pytest.approx(exact, rel=1e-5)
     assert prob["mc_ci_low"] <= exact <= prob["mc_ci_high"] and prob["is_ci_low"] <= exact <= prob["is_ci_high"]
-    assert prob["design_point_x1"] == pytest.approx(14.5, rel=1e-5) and prob["design_point_x2"] == pytest.approx(4.25, rel=1e-5)
+    assert prob["design_point_x1"] == pytest.approx(14.5, rel=1e-5)
+    assert prob["design_point_x2"] == pytest.approx(4.25, rel=1e-5)
     share = pd.read_csv(out / "monte_carlo_contribution.csv").query("response == 'linear'").set_index("parameter")
     assert share["S1"].to_numpy() == pytest.approx([0.9, 0.1], abs=0.02)
     assert share["ST"].to_numpy() == pytest.approx([0.9, 0.1], abs=0.02)
@@ -152,13 +158,15 @@ def test_monte_carlo_on_the_metamodel_of_a_linear_response_gives_its_moments_pro
 @pytest.mark.slow
 def test_monte_carlo_strategy_refuses_a_variable_without_distribution_and_others_refuse_distributions(tmp_path):
     import yaml
+
     from conftest import run_cli
     path = _mc_study(tmp_path)
     data = yaml.safe_load(path.read_text())
     del data["parameters"]["x2"]["distribution"]
     path.write_text(yaml.safe_dump(data))
     r = run_cli("check", path)
-    assert r.returncode != 0 and "parameters.x2" in r.stderr + r.stdout and "give it a 'distribution'" in r.stderr + r.stdout
+    assert r.returncode != 0 and "parameters.x2" in r.stderr + r.stdout
+    assert "give it a 'distribution'" in r.stderr + r.stdout
     data = yaml.safe_load(_mc_study(tmp_path, name="srsm").read_text())
     data["strategy"] = {"type": "srsm", "iterations": 2}
     path.write_text(yaml.safe_dump(data))
@@ -218,7 +226,8 @@ def test_reliability_based_design_finds_the_closed_form_optimum_and_checks_it_th
         ["cost", "capacity"], [{"response": "capacity", "lower": 10.0, "probability": p}],
         reliability_samples=400), output=tmp_path / "out")
     best = res.summary["best"]
-    assert best["parameters"]["x1"] == pytest.approx(2.9, rel=1e-3) and best["parameters"]["x2"] == pytest.approx(5.8, rel=1e-3)
+    assert best["parameters"]["x1"] == pytest.approx(2.9, rel=1e-3)
+    assert best["parameters"]["x2"] == pytest.approx(5.8, rel=1e-3)
     assert best["parameters"]["x3"] == 0.0                                 # a noise variable stays at its mean
     assert best["objective"] == pytest.approx(42.05, rel=1e-3)
     check = pd.read_csv(res.output / "reliability_check.csv").iloc[0]

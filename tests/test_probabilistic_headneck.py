@@ -3,9 +3,9 @@ statistics against Monte Carlo straight through the simulator."""
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import STUDIES, variant
 
 import neckopt
+from conftest import STUDIES, variant
 
 
 @pytest.mark.slow

@@ -3,7 +3,6 @@ import time
 
 import neckopt
 from neckopt.progress import Heartbeat, Tally
-
 from test_python_api import STUDY
 
 
@@ -77,6 +76,7 @@ def test_a_resume_says_how_many_runs_it_reused_and_prints_the_uninterrupted_line
     import re
 
     import yaml
+
     from conftest import run_cli
 
     def study(iterations):

@@ -1,9 +1,9 @@
 """CORA and ISO/TS 18571 as study objectives, per-run ratings and the rating table."""
 import pandas as pd
 import pytest
-from conftest import QUICK_ASA, STUDIES, run_cli, variant
 
 import neckopt
+from conftest import QUICK_ASA, STUDIES, run_cli, variant
 from neckopt.examples.oscillator import TRUTH
 
 RANGES = {"k": 2500.0, "c": 45.0, "k3": 2.0e6}

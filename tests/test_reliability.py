@@ -12,9 +12,9 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import QUICK_ASA, STUDIES, logged_points, run_and_kill_after, run_cli, variant
 
 import neckopt
+from conftest import QUICK_ASA, STUDIES, logged_points, run_and_kill_after, run_cli, variant
 from neckopt.evaluators import RunResult
 from neckopt.execution.base import Job, read_result, write_result
 

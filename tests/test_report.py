@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from conftest import STUDIES, run_cli, variant
 
+from conftest import STUDIES, run_cli, variant
 from neckopt.api import rebuild_report
 from neckopt.report.browser import inspect, probe
 from neckopt.report.plots import _plt, _save, overlapping_tick_labels
@@ -148,7 +148,8 @@ def test_the_live_view_shows_a_running_study_read_only_in_headless_chromium(tmp_
         url = f"http://127.0.0.1:{httpd.server_address[1]}/"
         page = inspect(url, screenshot=tmp_path / "live.png", height=2500)
         assert p.poll() is None                                    # still running while it was viewed
-        assert {"Summary", "Latest runs", "Optimisation history", "Iterations", "Failed runs"} <= set(page["titles"]), page["titles"]
+        expected = {"Summary", "Latest runs", "Optimisation history", "Iterations", "Failed runs"}
+        assert expected <= set(page["titles"]), page["titles"]
         ok, total = page["images"]
         assert ok == total >= 1 and page["resources"] == 0 and (tmp_path / "live.png").stat().st_size > 20_000
         text = urllib.request.urlopen(url).read().decode()
@@ -204,6 +205,7 @@ def test_an_interval_is_printed_with_the_digits_that_show_its_width(lower, upper
 def test_plot_axes_show_their_values_without_offset_notation(tmp_path):
     """R² of 0.99999…1 per iteration: matplotlib would label the axis "1e-6 + 9.9999e-1"."""
     from matplotlib.figure import Figure
+
     from neckopt.report import plots
     seen = {}
     savefig = Figure.savefig

@@ -6,14 +6,23 @@ import sys
 
 import pandas as pd
 import pytest
-from conftest import (QUICK_ASA, STUDIES, assert_no_recorded_run_repeated, logged_points, recorded_points, resume_flag,
-                      run_and_kill_after, variant)
 
 import neckopt
+from conftest import (
+    QUICK_ASA,
+    STUDIES,
+    assert_no_recorded_run_repeated,
+    logged_points,
+    recorded_points,
+    resume_flag,
+    run_and_kill_after,
+    variant,
+)
 
 
 def _start(study, out):
-    return subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), *resume_flag(out)],
+    return subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out),
+                             *resume_flag(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 

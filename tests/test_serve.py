@@ -6,12 +6,12 @@ import http.client
 import threading
 
 import pytest
-from conftest import STUDIES
-from test_export import stored_study
 
+from conftest import STUDIES
 from neckopt.cli import main
 from neckopt.report.live import server
 from neckopt.store import Store
+from test_export import stored_study
 
 
 @pytest.fixture
@@ -108,6 +108,7 @@ def test_serve_on_a_folder_not_there_yet_waits_for_the_study_and_then_shows_it(t
     with serving(later) as port:
         status, _, body = ask(port, "/")
         assert status == 200 and b"waiting for the study to start" in body and b"http-equiv='refresh'" in body
+        assert f"Live view of {later}:".encode() in body        # the folder it waits for, by name
         stored_study(STUDIES / "twin-oscillator.yaml", later)
         status, _, body = ask(port, "/")
         assert status == 200 and b"Live view of" in body and b"<h2>Summary</h2>" in body

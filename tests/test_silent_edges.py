@@ -136,7 +136,6 @@ def test_an_unmet_reliability_target_makes_the_design_infeasible_and_the_run_exi
     """P(x1 + 2 x2 − x3 < 10) ≤ 1e-4 with x1, x2 ~ N(d, 0.5) in [0, 4], x3 ~ N(0, 1): the best
     design (4, 4) reaches Φ(−(12 − 10) / 1.5) = 0.091 (examples.reliability.linear_capacity)."""
     from conftest import run_cli
-
     from neckopt.report.card import results_card
     normal = {"type": "normal", "std": 0.5}
     spec = {"name": "rbdo-unmet", "seed": 1,

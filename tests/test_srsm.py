@@ -6,9 +6,9 @@ import sys
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import STUDIES, run_cli, variant
 
 import neckopt
+from conftest import STUDIES, run_cli, variant
 from neckopt.errors import NeckoptError, OutputInUseError
 from neckopt.examples.oscillator import TRUTH
 from neckopt.store import Store
@@ -90,8 +90,8 @@ def test_batched_verification_makes_10_iterations_11_rounds_of_the_same_points(t
     assert res["batched"].best.objective == res["alone"].best.objective
     b = runs["batched"]
     for k in range(1, 10):      # iteration k's verification in the round of iteration k+1's design
-        verify = b.query("role == 'verify' and iteration == @k")["round"].item()
-        assert set(b.query("role == 'doe' and iteration == @k + 1")["round"]) == {verify}
+        verify = b.query(f"role == 'verify' and iteration == {k}")["round"].item()
+        assert set(b.query(f"role == 'doe' and iteration == {k + 1}")["round"]) == {verify}
     assert b.query("role == 'verify' and iteration == 10")["round"].item() == 11
     assert b.query("role == 'start'")["round"].item() == 1 == b.query("iteration == 1 and role == 'doe'")["round"].min()
 
@@ -111,13 +111,15 @@ def test_a_stop_decided_when_the_verification_arrives_completes_the_iteration_ru
     alone, batched = res["alone"].summary, res["batched"].summary
     assert alone["stop_reason"].startswith("converged") and alone["iterations"] < 10
     assert batched["iterations"] == alone["iterations"] + 1
-    assert batched["stop_reason"].startswith("converged") and f"at iteration {alone['iterations']}" in batched["stop_reason"]
+    assert batched["stop_reason"].startswith("converged")
+    assert f"at iteration {alone['iterations']}" in batched["stop_reason"]
     assert batched["rounds"] == len(res["batched"].batches) == batched["iterations"] + 1
     assert res["batched"].batches[-1] == 1                                  # the last verification alone
     # two rounds an iteration (and the start), less where a verification point had been run already
     assert alone["rounds"] == len(res["alone"].batches) >= 2 * alone["iterations"] - 1
     assert res["batched"].best.objective <= res["alone"].best.objective
-    assert pd.read_csv(tmp_path / "batched" / "iterations.csv")["iteration"].tolist() == list(range(1, batched["iterations"] + 1))
+    iterations = pd.read_csv(tmp_path / "batched" / "iterations.csv")["iteration"]
+    assert iterations.tolist() == list(range(1, batched["iterations"] + 1))
 
 
 @pytest.mark.slow
@@ -155,6 +157,7 @@ strategy: {type: single_stage, surface: quadratic, design: full_factorial}
 @pytest.mark.slow
 def test_constrained_srsm_two_bar_truss_meets_constraints_near_the_slsqp_optimum(tmp_path):
     from scipy.optimize import minimize
+
     from neckopt.examples.analytic import two_bar_truss_f, two_bar_truss_g
     ref = minimize(two_bar_truss_f, [2, 1], method="SLSQP", bounds=[(0.2, 4), (0.1, 1.6)],
                    constraints={"type": "ineq", "fun": lambda x: 1 - two_bar_truss_g(x)})

@@ -5,6 +5,7 @@ import sys
 
 import pandas as pd
 import pytest
+
 from conftest import STUDIES, run_cli, variant
 
 THESIS = STUDIES / "thesis"
@@ -81,7 +82,8 @@ def test_paper_f_nine_pulses_passive_vs_active_with_t_tests(tmp_path):
     assert (t["nic_100"] > 0).all() and (t["hr_contact_start"] < t["hr_contact_end"]).all()
     tests = pd.read_csv(tmp_path / "f" / "paper-f-ttests.csv")
     assert len(tests) == 18 and tests["p"].between(0, 1).all()
-    assert (t["hr_contact_start"] < t["hr_first_contact_end"]).all() and (t["hr_first_contact_end"] <= t["hr_contact_end"]).all()
+    assert (t["hr_contact_start"] < t["hr_first_contact_end"]).all()
+    assert (t["hr_first_contact_end"] <= t["hr_contact_end"]).all()
     side = pd.read_csv(tmp_path / "f" / "paper-f-thesis.csv")
     assert side["model p"].dropna().between(0, 1).all() and side["direction kept"].dropna().between(0, 1).all()
 
@@ -110,7 +112,8 @@ def test_paper_e_in_one_multi_case_study_recovers_the_twin_and_reports_every_cas
     assert {b["response"] for b in bundles.values()} == {f"{c}.{r}" for c in ("v58", "v81", "v100")
                                                          for r in ("retraction", "head_rot", "c4_rot")}
     html = (tmp_path / "out" / "report.html").read_text()
-    assert "Curves against the targets" in html and re.search(r"rot_growth", (tmp_path / "out" / "runs.csv").read_text())
+    assert "Curves against the targets" in html
+    assert re.search(r"rot_growth", (tmp_path / "out" / "runs.csv").read_text())
 
 
 @pytest.mark.slow
@@ -128,4 +131,5 @@ def test_paper_f_phase_split_is_what_the_head_neck_page_quotes():
         row = re.search(rf"^\| {re.escape(config)} \| ([^|]+) \| ([^|]+) \| ([^|]+) \|$", page, re.M)
         assert row, config
         quoted = [float(v.strip().replace("−", "-")) for v in row.groups()]
-        assert quoted == pytest.approx(list(m.loc[config, ["head before", "head after", "head whole"]]), abs=0.006), config
+        quoted_by_table = list(m.loc[config, ["head before", "head after", "head whole"]])
+        assert quoted == pytest.approx(quoted_by_table, abs=0.006), config

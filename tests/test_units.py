@@ -9,9 +9,9 @@ import pytest
 from neckopt.errors import StudyError
 from neckopt.evaluators.base import RunResult
 from neckopt.evaluators.python import PythonEvaluator, _convert
+from neckopt.fileio import point_key, write_atomic
 from neckopt.metrics import curve_mse
 from neckopt.responses import derive, extract
-from neckopt.fileio import point_key, write_atomic
 from neckopt.store import Store
 from neckopt.study.spec import PythonEvaluator as PythonSpec, Response
 from neckopt.study.yamlload import load_yaml
@@ -96,6 +96,7 @@ def test_cli_version_schema_and_light_imports():
     schema = json.loads(r.stdout)
     assert schema["title"] == "neckopt study" and "parameters" in schema["properties"]
     r = subprocess.run([sys.executable, "-c", "import sys, neckopt.cli; neckopt.cli._parser();"
-                        "print(sorted(m for m in ('numpy', 'scipy', 'pandas', 'sklearn', 'matplotlib') if m in sys.modules))"],
+                        "print(sorted(m for m in ('numpy', 'scipy', 'pandas', 'sklearn', 'matplotlib') "
+                        "if m in sys.modules))"],
                        capture_output=True, text=True)
     assert r.stdout.strip() == "[]", r.stdout

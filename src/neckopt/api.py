@@ -12,10 +12,10 @@ import yaml
 from . import evaluators, strategy
 from .analysis import analyze
 from .errors import NeckoptError, StudyFailed
-from .report import write_report
-from .results import Best, Results, open_results, write_views
 from .fileio import write_atomic
 from .progress import StudyLog, resumed_line
+from .report import write_report
+from .results import Best, Results, open_results, write_views
 from .store import Store, StoreError
 from .strategy import Context
 from .strategy.context import close_workers, workers
@@ -108,7 +108,8 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
         store.set_meta(state=state, stop_reason=outcome.stop_reason)
         _analysis_and_report(ctx, out, write_views(out, store, study), report=study.spec.analysis.report)
     finally:
-        close_workers(evs, exs, abort=state == "interrupted")   # a solver still running in a thread would hold up the exit
+        # a solver still running in a thread would hold up the exit
+        close_workers(evs, exs, abort=state == "interrupted")
         if state == "interrupted" and not store.lost:
             store.set_meta(state="interrupted", stop_reason="interrupted")
             write_views(out, store, study)
@@ -384,4 +385,5 @@ def study_as_run(study: Study) -> str:
     return head + yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
 
 
-__all__ = ["run_study", "load_study", "open_results", "rebuild_report", "rate", "dry_run", "sensitivity", "StudyResult", "Results"]
+__all__ = ["run_study", "load_study", "open_results", "rebuild_report", "rate", "dry_run", "sensitivity",
+           "StudyResult", "Results"]

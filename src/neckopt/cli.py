@@ -36,10 +36,13 @@ def _parser():
                    help="with --resume: run the stored failed and timed-out runs again (e.g. after raising "
                    "execution.timeout); the study may take another path from the first that succeeds")
     r.add_argument("--jobs", "-j", type=int, help="concurrent runs (overrides execution.jobs)")
-    r.add_argument("--backend", choices=["local", "dask", "slurm"], help="where runs execute (overrides execution.backend)")
-    r.add_argument("--dry-run", action="store_true", help="show the first design (and the Slurm job script); run nothing")
+    r.add_argument("--backend", choices=["local", "dask", "slurm"],
+                   help="where runs execute (overrides execution.backend)")
+    r.add_argument("--dry-run", action="store_true",
+                   help="show the first design (and the Slurm job script); run nothing")
     r.add_argument("--quiet", "-q", action="store_true", help="print only the result")
-    r.add_argument("--verbose", "-v", action="store_true", help="a line per finished run (id, status, seconds, objective)")
+    r.add_argument("--verbose", "-v", action="store_true",
+                   help="a line per finished run (id, status, seconds, objective)")
     r.add_argument("--serve", nargs="?", type=int, const=8765, metavar="PORT",
                    help="a live view of the study on http://127.0.0.1:PORT/ while it runs, up to its full "
                    "report (default port 8765; 0: any free one)")
@@ -69,7 +72,8 @@ def _parser():
                    "scipy-dual-annealing, bayes-opt-sdr (default: all but qmc); with several objectives "
                    "optuna-nsga2, pymoo-nsga2, optuna-tpe (MOTPE), random, qmc (default: all but qmc)")
     b.add_argument("--noise", type=float, default=0.0, help="SD of the noise added to the objective the methods see")
-    b.add_argument("--batch", type=int, help="trials per round of the optuna peers (default: SRSM's runs per iteration)")
+    b.add_argument("--batch", type=int,
+                   help="trials per round of the optuna peers (default: SRSM's runs per iteration)")
     b.add_argument("--output", "-o", help="output folder (default results/<name>-bench/)")
     ini = sub.add_parser("init", help="write a commented starter study (and the files it reads) to begin from")
     ini.add_argument("--evaluator", "-e", required=True, choices=["command", "python", "headneck"],
@@ -89,7 +93,8 @@ def _parser():
     ex = sub.add_parser("export", help="write an output folder's runs for other tools (optuna)")
     ex.add_argument("folder")
     ex.add_argument("--optuna", required=True, metavar="URL",
-                    help="an optuna storage URL, e.g. sqlite:///study.db (optuna-dashboard sqlite:///study.db shows it)")
+                    help="an optuna storage URL, e.g. sqlite:///study.db "
+                    "(optuna-dashboard sqlite:///study.db shows it)")
     ex.add_argument("--study-name", help="the optuna study's name (default: the study's)")
     v = sub.add_parser("validate", help="the head-neck model's validation protocol: calibration and "
                        "validation cases, scores per channel (docs/validation.md)")
@@ -370,6 +375,7 @@ def _serve(args) -> int:
     url = f"http://127.0.0.1:{httpd.server_address[1]}/"
     if args.screenshot:
         import threading
+
         from .report.browser import inspect
         threading.Thread(target=httpd.serve_forever, daemon=True).start()
         try:
@@ -415,7 +421,8 @@ def _validate(args) -> int:
     return EXIT_FAILED if bad else EXIT_OK
 
 
-_COMMANDS = {"serve": _serve, "export": _export, "validate": _validate, "channels": _channels, "run": _run, "check": _check, "report": _report, "rate": _rate, "sensitivity": _sensitivity,
+_COMMANDS = {"serve": _serve, "export": _export, "validate": _validate, "channels": _channels, "run": _run,
+             "check": _check, "report": _report, "rate": _rate, "sensitivity": _sensitivity,
              "schema": _schema, "bench": _bench, "init": _init}
 
 

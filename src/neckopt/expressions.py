@@ -61,7 +61,9 @@ class History:
 
     def _other(self, other):
         if isinstance(other, History):
-            if len(other.t) != len(self.t) or not np.allclose(other.t, self.t, rtol=0, atol=1e-12 * max(1.0, abs(self.t[-1]))):
+            same = len(other.t) == len(self.t) and np.allclose(other.t, self.t, rtol=0,
+                                                                 atol=1e-12 * max(1.0, abs(self.t[-1])))
+            if not same:
                 raise ExpressionError("histories of different time bases cannot be combined sample by sample")
             return other.y
         return float(other)

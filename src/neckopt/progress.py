@@ -108,9 +108,10 @@ class StudyLog:
         self.tally = Tally()
         self._lock = threading.Lock()
         self._fh = open(self.path, "a", encoding="utf-8")
-        from . import __version__
         import numpy
         import scipy
+
+        from . import __version__
         self.write(f"{'resumed' if resume else 'started'}: {' '.join(sys.argv) or 'python'}")
         self.write(f"study {study.spec.name} (seed {study.spec.seed}) from {study.path}; neckopt {__version__}, "
                    f"Python {platform.python_version()}, numpy {numpy.__version__}, scipy {scipy.__version__}, "

@@ -8,7 +8,8 @@ import numpy as np
 from .expressions import ExpressionError, History, compiled, expression_order
 
 
-def extract(responses: dict, run, values: dict | None = None, composites: dict | None = None) -> tuple[dict, dict, str | None]:
+def extract(responses: dict, run, values: dict | None = None,
+            composites: dict | None = None) -> tuple[dict, dict, str | None]:
     """``(scalars, histories, problem)``: scalar responses ``{name: float}``, history responses
     ``{name: (t, y)}``; ``problem`` says why the run cannot be used (missing or non-finite).
     ``values``: the run's parameters, constants and dependent variables, which expressions may

@@ -33,8 +33,8 @@ def runs_frame(store: Store, parameter_names, response_names, term_names, rating
         row.update({"objective": r["objective"], "violation": r["violation"], "wall_time": r["wall_time"],
                     "attempts": r["attempts"], "message": r["message"]})
         rows.append(row)
-    cols = (["run", "iteration", "role", "round", "status"] + list(parameter_names) + list(response_names) + list(term_names)
-            + list(rating_names) + ["objective", "violation", "wall_time", "attempts", "message"])
+    cols = (["run", "iteration", "role", "round", "status"] + list(parameter_names) + list(response_names)
+            + list(term_names) + list(rating_names) + ["objective", "violation", "wall_time", "attempts", "message"])
     return pd.DataFrame(rows, columns=cols)
 
 
@@ -271,5 +271,5 @@ def open_results(folder) -> Results:
     return Results(folder)
 
 
-__all__ = ["write_views", "Views", "open_results", "Results", "Best", "best_run", "runs_frame", "study_runs", "iterations_frame",
-]
+__all__ = ["write_views", "Views", "open_results", "Results", "Best", "best_run", "runs_frame", "study_runs",
+           "iterations_frame"]

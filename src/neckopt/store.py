@@ -240,8 +240,8 @@ class Store:
         histories under ``case.channel`` beside the run's other cases'."""
         with self._write():
             self.db.execute(
-                'INSERT OR REPLACE INTO case_runs (run, "case", status, message, raw_scalars, wall_time, attempts, finished)'
-                " VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                'INSERT OR REPLACE INTO case_runs (run, "case", status, message, raw_scalars, wall_time, attempts,'
+                " finished) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
                 (run_id, case, status, message, _json(raw_scalars), wall_time, attempts, time.time()))
             self.db.execute("DELETE FROM histories WHERE run=? AND substr(name, 1, ?) = ?",
                             (run_id, len(case) + 1, f"{case}."))

@@ -132,7 +132,8 @@ def accuracy_table(ctx, surfaces, recs):
 
 def curve_bundles(ctx, runs):
     """Per curve term: the target, every successful run's history at the target times (``runs``,
-    one row per id of ``run_ids``), the best run's, and CORA's inner and outer corridor half-widths (a_0, b_0 times max |target|)."""
+    one row per id of ``run_ids``), the best run's, and CORA's inner and outer corridor
+    half-widths (a_0, b_0 times max |target|)."""
     from ..metrics.cora import DEFAULTS
     best = best_run(runs)
     bundles = {}

@@ -17,7 +17,8 @@ def sobol_indices(predict, names, lower, upper, *, n_base: int = 4096, seed: int
     from SALib.sample import sobol as sobol_sample
     if transform is not None:
         lower, upper = np.zeros(len(names)), np.ones(len(names))
-    problem = {"num_vars": len(names), "names": list(names), "bounds": [[float(a), float(b)] for a, b in zip(lower, upper)]}
+    problem = {"num_vars": len(names), "names": list(names),
+               "bounds": [[float(a), float(b)] for a, b in zip(lower, upper)]}
     X = sobol_sample.sample(problem, n_base, calc_second_order=False, seed=seed)
     if transform is not None:
         X = transform(np.clip(X, 0.5 / n_base, 1 - 0.5 / n_base))      # a Sobol' point on a face: no infinite input

@@ -217,7 +217,8 @@ def _bayes_opt_sdr(ctx, budget, seed):
     names = ctx.space.names
     f = _objective(ctx, budget)
     opt = BayesianOptimization(f=lambda **p: -f([p[n] for n in names]),
-                               pbounds={n: (float(a), float(b)) for n, a, b in zip(names, ctx.space.lower, ctx.space.upper)},
+                               pbounds={n: (float(a), float(b))
+                                        for n, a, b in zip(names, ctx.space.lower, ctx.space.upper)},
                                random_state=seed, verbose=0, allow_duplicate_points=True,
                                bounds_transformer=SequentialDomainReductionTransformer())
     opt.probe(dict(zip(names, _start(ctx))), lazy=True)
@@ -251,7 +252,8 @@ def _pymoo_nsga2(ctx, budget, batch, seed):
         records = ctx.evaluate(space.snap(X) if space.discrete else X, k, "trial")
         used += len(X)
         F = np.array([ctx.composite.objectives(r.terms) if r.ok else [np.inf] * len(groups) for r in records])
-        worst = np.nanmax(np.where(np.isfinite(F), F, np.nan), axis=0) if np.isfinite(F).any() else np.zeros(len(groups))
+        worst = (np.nanmax(np.where(np.isfinite(F), F, np.nan), axis=0) if np.isfinite(F).any()
+                 else np.zeros(len(groups)))
         F = np.where(np.isfinite(F), F, worst + np.abs(worst) + 1.0)
         out = {"F": F}
         if ctx.spec.constraints:

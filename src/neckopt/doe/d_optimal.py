@@ -23,7 +23,8 @@ class DOptimalOptions(Options):
     """Options of the D-optimal design (design: d_optimal)."""
 
     levels: int = Field(3, ge=2, le=11, description="levels per variable of the candidate grid")
-    max_candidates: int = Field(5000, ge=10, le=1_000_000, description="above this, a space-filling candidate set is used")
+    max_candidates: int = Field(5000, ge=10, le=1_000_000,
+                                description="above this, a space-filling candidate set is used")
     restarts: int = Field(5, ge=1, le=1000, description="exchange searches from random starts; the best is kept")
 
 

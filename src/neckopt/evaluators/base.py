@@ -9,7 +9,6 @@ import numpy as np
 
 from ..errors import NeckoptError
 
-
 STATUSES = ("ok", "failed", "timeout")
 UNSUCCESSFUL = STATUSES[1:]      # the statuses of a run without results (retried, counted as failed)
 

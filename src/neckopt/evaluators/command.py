@@ -23,10 +23,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import readers
-from .templates import TAG, TemplateError, check_format, fill, parameter_card_names, rewrite_parameter_cards
 from ..fileio import digest, hash_text, write_json_atomic
+from . import readers
 from .base import Evaluator, RunResult
+from .templates import TAG, TemplateError, check_format, fill, parameter_card_names, rewrite_parameter_cards
 
 _PRESETS = {"calculix": {"forbid": ["*ERROR"]},
             "lsdyna": {"require": ["N o r m a l    t e r m i n a t i o n"],
@@ -205,7 +205,8 @@ class CommandEvaluator(Evaluator):
                 rc = proc.wait(timeout=remaining)
             except subprocess.TimeoutExpired:
                 _kill(proc)
-                return "timeout", f"{label or 'command'} {exe!r} exceeded the timeout of {self.timeout:g} s and was killed"
+                return "timeout", (f"{label or 'command'} {exe!r} exceeded the timeout of {self.timeout:g} s "
+                                   "and was killed")
             finally:
                 with _RUNNING_LOCK:
                     _RUNNING.discard(proc)
@@ -223,7 +224,8 @@ class CommandEvaluator(Evaluator):
         for f in sc.files:
             p = run_dir / f
             if not p.is_file() or p.stat().st_size == 0:
-                return RunResult("failed", f"expected output {f} is missing or empty" + _first_error(run_dir, sc.search))
+                return RunResult("failed",
+                                 f"expected output {f} is missing or empty" + _first_error(run_dir, sc.search))
         found = {f: search_file(run_dir / f, self.forbid + self.require) for f in sc.search}
         for bad in self.forbid:
             for f, hits in found.items():
@@ -340,7 +342,8 @@ def _dest_name(rel: Path) -> str:
 
 
 def _inputs_key(values: dict, settings) -> str:
-    payload = json.dumps({"values": {k: (float(v).hex() if isinstance(v, float) else v) for k, v in sorted(values.items())},
+    payload = json.dumps({"values": {k: (float(v).hex() if isinstance(v, float) else v)
+                                     for k, v in sorted(values.items())},
                           "settings": settings.model_dump(mode="json")}, sort_keys=True, default=str)
     return hash_text(payload)
 

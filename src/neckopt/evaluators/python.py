@@ -134,7 +134,8 @@ class PythonEvaluator(Evaluator):
         try:
             self.func = _import(settings.function, base_dir)
         except Exception as exc:      # the user's module failing to import is a study error
-            raise SettingsError(("function",), f"cannot import {settings.function!r}: {type(exc).__name__}: {exc}") from None
+            raise SettingsError(("function",),
+                                f"cannot import {settings.function!r}: {type(exc).__name__}: {exc}") from None
         self.vectorised = bool(settings.batch)
         self.session = uuid.uuid4().hex       # this evaluator, as the workers it is sent to know it
 

@@ -347,7 +347,8 @@ def write_result(job: Job, res: RunResult):
     run_dir.mkdir(parents=True, exist_ok=True)
     payload = {"identity": job.identity, "status": res.status, "message": res.message, "scalars": res.scalars,
                "wall_time": res.wall_time,
-               "histories": {k: [np.asarray(t).tolist(), np.asarray(y).tolist()] for k, (t, y) in res.histories.items()}}
+               "histories": {k: [np.asarray(t).tolist(), np.asarray(y).tolist()]
+                             for k, (t, y) in res.histories.items()}}
     write_json_atomic(run_dir / RESULT_FILE, payload)
 
 

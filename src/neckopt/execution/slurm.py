@@ -28,7 +28,8 @@ class SlurmSettings(Options):
     account: str | None = Field(None, description="Slurm account charged")
     cpus_per_task: int = Field(1, ge=1, le=4096, description="cores per job")
     array_parallelism: int = Field(256, ge=1, le=1_000_000, description="at most this many array jobs at once")
-    extra: dict[str, str] = Field(default_factory=dict, description="further #SBATCH options, e.g. {licenses: 'dyna:1'}")
+    extra: dict[str, str] = Field(default_factory=dict,
+                                  description="further #SBATCH options, e.g. {licenses: 'dyna:1'}")
 
 
 class SlurmOptions(Options):
@@ -56,9 +57,9 @@ class SlurmExecutor(Executor):
         params = dict(timeout_min=s.time_min, slurm_array_parallelism=array_parallelism(self.execution),
                       cpus_per_task=s.cpus_per_task, name="neckopt")
         if ex.cluster == "slurm":
-            params.update({k: v for k, v in dict(slurm_partition=s.partition, slurm_mem=f"{s.mem_gb:g}GB" if s.mem_gb else None,
-                                                 slurm_account=s.account,
-                                                 slurm_additional_parameters=dict(s.extra) or None).items() if v})
+            slurm = dict(slurm_partition=s.partition, slurm_mem=f"{s.mem_gb:g}GB" if s.mem_gb else None,
+                         slurm_account=s.account, slurm_additional_parameters=dict(s.extra) or None)
+            params.update({k: v for k, v in slurm.items() if v})
         ex.update_parameters(**params)
         return ex
 

@@ -430,7 +430,8 @@ def channels(ss, geos, t, raw, pulses, jp=None, neutral=None, tp=None):
     out = []
     for b in range(B):
         chb = {k: v[b] for k, v in ch.items()}
-        out.append(_scalars(ss[b], geos[b], t, raw[b], chb, w[b], shear[b], failure_ratio[b] if jp is not None else None,
+        out.append(_scalars(ss[b], geos[b], t, raw[b], chb, w[b], shear[b],
+                            failure_ratio[b] if jp is not None else None,
                             None if filtered is None else (filtered[0][b], filtered[1][b])))
     return out
 

@@ -55,7 +55,8 @@ def s_shape_rows():
                         "duration": 0.3})[0]
     sc = r.scalars
     base = dict(case="Sato 2014 S-shape, female50, 5.8 km/h", role="calibration", fitted="the apf_pde preset")
-    return [dict(base, channel="S-shape margin", measure="deg (> 0: S-shape)", value=math.degrees(sc["s_shape_margin"])),
+    return [dict(base, channel="S-shape margin", measure="deg (> 0: S-shape)",
+                 value=math.degrees(sc["s_shape_margin"])),
             dict(base, channel="head extension rel. T1", measure="max, deg (check 8: 10–45)",
                  value=math.degrees(sc["head_rot_max"])),
             dict(base, channel="retraction", measure="max, mm (check 8: 20–80)", value=1000 * sc["retraction_max"])]

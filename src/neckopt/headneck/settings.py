@@ -72,7 +72,8 @@ class Controller(_Strict):
     s/rad (APF) or per unit strain and per unit strain rate (MLF); delay in s."""
 
     type: Literal["none", "apf", "mlf", "combined", "distributed"] = Field(
-        "none", description="none, apf (head angle), mlf (muscle length), combined, distributed (APF superficial, MLF deep)")
+        "none", description="none, apf (head angle), mlf (muscle length), combined, "
+        "distributed (APF superficial, MLF deep)")
     kp: NonNeg = Field(2.0, description="1/rad (shipped default, E: §8.2 suggests 2–5)")
     kd: NonNeg = Field(0.2, description="s/rad (shipped default, E: §8.2 suggests 0.1–0.3)")
     delay: NonNeg = Field(0.025, description="neural transmission delay TND, s (Wochner 2022: 25 ms)")
@@ -148,7 +149,8 @@ class Torso(_Strict):
 
     seatback_stiffness: Pos | None = Field(None, description="N m/rad about the hip (default 5000, E)")
     seatback_damping: NonNeg | None = Field(None, description="N m s/rad while the torso presses in (default 70, E)")
-    seatback_rebound_damping: NonNeg | None = Field(None, description="N m s/rad while it comes back (default 15000, E)")
+    seatback_rebound_damping: NonNeg | None = Field(None,
+                                                    description="N m s/rad while it comes back (default 15000, E)")
 
 
 class HeadRestraint(_Strict):
@@ -181,7 +183,8 @@ class HeadneckSettings(_Strict):
     type: Literal["headneck"] = "headneck"
     preset: Literal["apf_pde"] | None = Field(None, description="start from named settings (PRESETS); "
                                                                 "the study's own keys override them")
-    model: Literal["female50", "male50"] = Field("female50", description="VIVA+ 50th-percentile female or male geometry")
+    model: Literal["female50", "male50"] = Field("female50",
+                                                 description="VIVA+ 50th-percentile female or male geometry")
     duration: Union[Annotated[float, Field(gt=0, le=60.0)], Placeholder] = Field(
         0.3, description="simulated time, s (at most 60)")
     dt: Union[Annotated[float, Field(ge=1e-7, le=1e-2)], Placeholder] = Field(

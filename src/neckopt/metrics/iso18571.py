@@ -57,7 +57,8 @@ def _on_grid(reference, comparison, rate, t_min, t_max):
         return resample(tr, yr, grid), resample(tc, yc, grid)
     T, C = np.asarray(reference, float).ravel(), np.asarray(comparison, float).ravel()
     if T.shape != C.shape:
-        raise ValueError(f"reference and comparison differ in length ({len(T)} and {len(C)}); pass (t, y) pairs to resample")
+        raise ValueError(f"reference and comparison differ in length ({len(T)} and {len(C)}); "
+                         "pass (t, y) pairs to resample")
     return T, C
 
 

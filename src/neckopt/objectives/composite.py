@@ -28,7 +28,6 @@ from .base import TERMS, rating_pairs, term_name
 from .curve import CurveTerm, rate_curve
 from .scalar import ScalarTerm
 
-
 #: s one metamodel optimisation (an iteration's) may take; the heaviest shipped study needs
 #: about 3 s an iteration (BENCHMARKS.md), so past this it is not searching, it is stuck
 OPTIMIZER_SECONDS = 900.0

@@ -1,6 +1,7 @@
 """Curve terms: a history against a target curve on the target's times — ``curve_mse`` (LS-OPT's
-MSE, docs/reference/lsopt-methods.md §0), ``cora`` and ``iso18571`` (1 - rating; docs/reference/rating-and-injury-metrics.md
-§2-3).  On the metamodel they are computed from the *predicted curve* (one surface per target
+MSE, docs/reference/lsopt-methods.md §0), ``cora`` and ``iso18571`` (1 - rating;
+docs/reference/rating-and-injury-metrics.md §2-3).  On the metamodel they are computed from the
+*predicted curve* (one surface per target
 time), never from a surface fitted to the term itself (LS-OPT's behaviour)."""
 from __future__ import annotations
 
@@ -35,7 +36,8 @@ class CORAOptions(Options):
     k: float = Field(2, gt=0, description="transition of the corridor rating between 1 and 0 (1 linear, 2 quadratic)")
     d_min: float = Field(0.01, ge=0, description="time shift rated 1 and under, as a share of the interval")
     d_max: float = Field(0.12, gt=0, description="time shift rated 0 and over, as a share of the interval")
-    int_min: float = Field(0.8, gt=0, le=1, description="minimum overlap of the shifted curves (limits the shift search)")
+    int_min: float = Field(0.8, gt=0, le=1,
+                           description="minimum overlap of the shifted curves (limits the shift search)")
     k_v: float = Field(10, gt=0, description="transition exponent of the progression (shape) rating")
     k_g: float = Field(1, gt=0, description="transition exponent of the size rating")
     k_p: float = Field(1, gt=0, description="transition exponent of the phase-shift rating")
@@ -58,7 +60,8 @@ class ISO18571Options(Options):
     k_m: Literal[1, 2, 3] = Field(1, description="exponent of the magnitude score")
     eps_m: float = Field(0.5, gt=0, description="magnitude error scored 0 and over")
     e_s: float = Field(2.0, gt=0, description="slope error scored 0 and over")
-    init_min: float = Field(0.8, gt=0, lt=1, description="1 - the largest phase shift searched, as a share of the interval")
+    init_min: float = Field(0.8, gt=0, lt=1,
+                            description="1 - the largest phase shift searched, as a share of the interval")
     a_0: float = Field(0.05, gt=0, description="relative half-width of the inner corridor")
     b_0: float = Field(0.5, gt=0, description="relative half-width of the outer corridor")
     rate: float = Field(10_000.0, gt=0, le=1e7, description="resampling rate in Hz (the standard asks for 10 kHz)")
@@ -194,7 +197,7 @@ def rate_curve(kind: str, t, reference, comparison, options: dict) -> float:
     t_min, t_max = opts.pop("t_min", None), opts.pop("t_max", None)
     if kind == "cora":
         return cora(t, reference, comparison, t_min=t_min, t_max=t_max, **opts)["total"]
-    from ..metrics import iso18571      # numba's kernel: loaded when a study rates with ISO/TS 18571
+    from ..metrics import iso18571  # numba's kernel: loaded when a study rates with ISO/TS 18571
     rate = opts.pop("rate", 10_000.0)
     return iso18571((t, reference), (t, comparison), rate=rate, t_min=t_min, t_max=t_max, **opts)["total"]
 

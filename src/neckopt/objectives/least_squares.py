@@ -16,10 +16,14 @@ Used by the analysis (at the best run) and by SRSM's end-game (on an iteration's
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 # pandas and scipy.stats are imported where they are used: `neckopt check` imports this module
 # (through SRSM's options) and should not pay a second for them
+if TYPE_CHECKING:
+    import pandas as pd
 
 DETERMINED_WIDTH = 0.10
 
@@ -41,7 +45,8 @@ def curve_residuals(terms, values: dict, jacobians: dict):
     return np.concatenate(r), np.vstack(J)
 
 
-def confidence_intervals(x_star, residuals: np.ndarray, jacobian: np.ndarray, names, level: float = 0.95) -> "pd.DataFrame":
+def confidence_intervals(x_star, residuals: np.ndarray, jacobian: np.ndarray, names,
+                         level: float = 0.95) -> pd.DataFrame:
     r = np.asarray(residuals, float)
     J = np.asarray(jacobian, float)
     P, n = J.shape

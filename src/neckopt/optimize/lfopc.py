@@ -12,7 +12,6 @@ step grows while successive accelerations agree.  Penalty
 from __future__ import annotations
 
 import numpy as np
-
 from pydantic import Field
 
 from ..registry import Options

@@ -6,5 +6,5 @@ from .distributions import FAMILIES, box, joint, marginal, parameter_form, quant
 from .form import Reliability, form, form_failure, importance_sampling
 from .monte_carlo import describe, exceedance, histogram
 
-__all__ = ["FAMILIES", "box", "joint", "marginal", "parameter_form", "quantiles", "sample", "Reliability", "form", "form_failure",
-           "importance_sampling", "describe", "exceedance", "histogram"]
+__all__ = ["FAMILIES", "box", "joint", "marginal", "parameter_form", "quantiles", "sample", "Reliability", "form",
+           "form_failure", "importance_sampling", "describe", "exceedance", "histogram"]

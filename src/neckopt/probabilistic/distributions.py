@@ -76,14 +76,16 @@ def marginal(spec: dict, mean: float | None = None):
         d = ot.LogNormalMuSigma(p["mean"], p["std"], loc).getDistribution() if "std" in form \
             else ot.LogNormal(p["mu_log"], p["sigma_log"], loc)
     elif family == "uniform":
-        d = ot.UniformMuSigma(p["mean"], p["std"]).getDistribution() if "std" in form else ot.Uniform(p["lower"], p["upper"])
+        d = (ot.UniformMuSigma(p["mean"], p["std"]).getDistribution() if "std" in form
+             else ot.Uniform(p["lower"], p["upper"]))
     elif family == "truncated_normal":
         d = ot.TruncatedNormal(p["mu"], p["sigma"], p["lower"], p["upper"])
     elif family == "weibull":
         d = ot.WeibullMinMuSigma(p["mean"], p["std"], loc).getDistribution() if "std" in form \
             else ot.WeibullMin(p["scale"], p["shape"], loc)
     else:
-        d = ot.GumbelMuSigma(p["mean"], p["std"]).getDistribution() if "std" in form else ot.Gumbel(p["scale"], p["location"])
+        d = (ot.GumbelMuSigma(p["mean"], p["std"]).getDistribution() if "std" in form
+             else ot.Gumbel(p["scale"], p["location"]))
     if mean is not None and "mean" not in form:
         d = _translated(d, float(mean) - float(d.getMean()[0]))
     return d

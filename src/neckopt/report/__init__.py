@@ -12,13 +12,13 @@ import numpy as np
 import pandas as pd
 
 from .. import __version__
-from ..objectives import feasible
-from ..objectives.least_squares import DETERMINED_WIDTH
 from ..fileio import write_atomic
 from ..labels import drawable
+from ..objectives import feasible
+from ..objectives.least_squares import DETERMINED_WIDTH
+from ..results import scalar_responses, without_copies_of_objectives
 from . import interactive, plots
 from .card import interval_digits, significant, study_card
-from ..results import scalar_responses, without_copies_of_objectives
 
 
 def write_report(folder, study, tables: dict, summary: dict, iterations: pd.DataFrame, runs: pd.DataFrame,
@@ -514,7 +514,8 @@ _SELF_CHECK = ("window.addEventListener('load',function(){var im=document.images
                "gds.forEach(function(gd){if(!gd||!gd.data){bad.push(gd&&gd.error||'?');return;}"
                "gd.data.forEach(function(t,k){if(t.type==='parcoords'||t.hoverinfo==='skip')return;"
                "if(!t.hovertemplate&&!t.text)bare.push(gd.id+':'+k);});});"
-               "var ids=Array.prototype.map.call(document.querySelectorAll('.js-plotly-plot'),function(g){return g.id;});"
+               "var ids=Array.prototype.map.call(document.querySelectorAll('.js-plotly-plot'),"
+               "function(g){return g.id;});"
                "b.setAttribute('data-plots',ids.length);b.setAttribute('data-plotids',ids.join(' '));"
                "b.setAttribute('data-unhovered',bare.join(' '));b.setAttribute('data-ploterrors',bad.join(' | '));"
                "b.setAttribute('data-resources',performance.getEntriesByType('resource').length);"
@@ -717,7 +718,8 @@ def _monte_carlo_sections(page) -> list:
     if stats is None or stats.empty:
         return []
     st = study.spec.strategy
-    where = ("the final metamodel" if st.mode == "metamodel" else "the runs") + f" ({int(stats['samples'].max())} samples)"
+    where = (("the final metamodel" if st.mode == "metamodel" else "the runs")
+             + f" ({int(stats['samples'].max())} samples)")
     prob = tables.get("monte_carlo_probabilities")
     bounds = [] if prob is None or prob.empty else list(zip(prob["response"], prob["threshold"], prob["side"]))
     out = [("Distributions of the responses (Monte Carlo)",

@@ -33,9 +33,9 @@ def _chromium(*args, timeout=240, local=False):
 
 def inspect(report, screenshot=None, width: int = 1280, height: int | None = None) -> dict:
     """``{"images": (decoded, total), "resources": fetched, "sections": n, "hover": points with hover
-    text (inline SVG), "plots": interactive (plotly) plots drawn, "plot_ids": their ids, "unhovered": their traces without
-    hover text, "plot_errors": [...], "titles": [...], "partial": bool, "height": the page's
-    scrollHeight in px}`` read back
+    text (inline SVG), "plots": interactive (plotly) plots drawn, "plot_ids": their ids, "unhovered":
+    their traces without hover text, "plot_errors": [...], "titles": [...], "partial": bool,
+    "height": the page's scrollHeight in px}`` read back
     from the page after load (the report's own check script), and a screenshot of the whole page
     (``height``: of its first ``height`` px only).  ``report``: a file or an http URL (the live view)."""
     url = str(report) if str(report).startswith(("http://", "https://")) else Path(report).resolve().as_uri()
@@ -51,7 +51,8 @@ def inspect(report, screenshot=None, width: int = 1280, height: int | None = Non
     ok, total = (int(v) for v in attrs["images"].split("/"))
     out = {"images": (ok, total), "resources": int(attrs.get("resources", -1)), "sections": int(attrs["sections"]),
            "hover": int(attrs.get("hover", 0)), "height": int(attrs.get("height", 0)) or None,
-           "plots": int(attrs.get("plots", 0)), "plot_ids": attrs.get("plotids", "").split(), "unhovered": attrs.get("unhovered", "").split(),
+           "plots": int(attrs.get("plots", 0)), "plot_ids": attrs.get("plotids", "").split(),
+           "unhovered": attrs.get("unhovered", "").split(),
            "plot_errors": [e for e in attrs.get("ploterrors", "").split(" | ") if e],
            "titles": re.findall(r"<h2>(.*?)</h2>", r.stdout), "partial": "class=\"partial\"" in r.stdout}
     if screenshot is not None:

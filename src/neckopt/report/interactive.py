@@ -440,7 +440,7 @@ def profiles(table, best, intervals, units) -> dict:
     names = list(dict.fromkeys(table["parameter"]))
     layout, refs, _ = grid(len(names), 3, 250)
     data, shapes = [], []
-    for i, (n, (xr, yr)) in enumerate(zip(names, refs)):
+    for n, (xr, yr) in zip(names, refs):
         p = table[table["parameter"] == n]
         mid = 0.5 * (p["bin_lower"].to_numpy(float) + p["bin_upper"].to_numpy(float))
         data.append({"type": "scatter", "mode": "lines+markers", "x": mid.tolist(),
@@ -578,7 +578,8 @@ function neckoptSort(th){var table=th.closest('table'),body=table.tBodies[0],col
   var d=(typeof x==='number'&&typeof y==='number')?(isNaN(x)?1:isNaN(y)?-1:x-y):String(x).localeCompare(String(y));
   return asc?d:-d;});
  rows.forEach(function(r){body.appendChild(r);});}
-function neckoptFilter(box){var q=box.value.toLowerCase(),n=0,table=document.getElementById(box.getAttribute('data-table'));
+function neckoptFilter(box){var q=box.value.toLowerCase(),n=0,
+ table=document.getElementById(box.getAttribute('data-table'));
  Array.prototype.forEach.call(table.tBodies[0].rows,function(r){
   var show=!q||r.textContent.toLowerCase().indexOf(q)>=0;r.style.display=show?'':'none';if(show)n++;});
  var c=document.getElementById(box.getAttribute('data-table')+'-count');if(c)c.textContent=n+' shown';}

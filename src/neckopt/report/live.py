@@ -107,7 +107,8 @@ def _waiting(folder) -> str:
     """The page of a folder the study has not written yet: it reloads until it has."""
     return ("<!DOCTYPE html><html><head><meta charset='utf-8'>"
             f"<meta http-equiv='refresh' content='{REFRESH_S}'><title>waiting — neckopt</title></head>"
-            "<body style='font-family:sans-serif;max-width:1100px;margin:2em auto'><p class='live'>Live view of {html.escape(str(folder))}: waiting for the "
+            "<body style='font-family:sans-serif;max-width:1100px;margin:2em auto'>"
+            f"<p class='live'>Live view of {html.escape(str(folder))}: waiting for the "
             f"study to start (reloaded every {REFRESH_S} s).</p></body></html>")
 
 

@@ -143,7 +143,7 @@ def overlapping_tick_labels(fig) -> list[tuple[str, str]]:
         FigureCanvasAgg(fig)
     renderer = fig.canvas.get_renderer()
     pairs = []
-    for axis, labels in _drawn_tick_labels(fig):
+    for _axis, labels in _drawn_tick_labels(fig):
         boxes = [t.get_window_extent(renderer).expanded(0.98, 0.98) for t in labels]
         pairs += [(labels[i].get_text(), labels[j].get_text())
                   for i in range(len(boxes)) for j in range(i + 1, len(boxes)) if boxes[i].overlaps(boxes[j])]
@@ -160,7 +160,8 @@ def _drawn_tick_labels(fig):
             locs = axis.get_majorticklocs()
             lo, hi = sorted(axis.get_view_interval())
             tol = 1e-9 * (hi - lo)
-            labels = [tick.label1 for tick, loc in zip(axis.get_major_ticks(len(locs)), locs) if lo - tol <= loc <= hi + tol]
+            labels = [tick.label1 for tick, loc in zip(axis.get_major_ticks(len(locs)), locs)
+                      if lo - tol <= loc <= hi + tol]
             yield axis, [t for t in labels if t.get_visible() and t.get_text()]
 
 
@@ -362,7 +363,8 @@ def fit_history(fits, path_stem):
         press += p
     a1.set_ylabel("R² of the fit (-)")
     a2.set_ylabel("PRESS RMSE (in the output's unit)")
-    if np.nanmax(np.r_[np.array(press, dtype=float), 0.0]) > 0:       # an exact fit (PRESS 0 everywhere) has nothing to log-scale
+    # an exact fit (PRESS 0 everywhere) has nothing to log-scale
+    if np.nanmax(np.r_[np.array(press, dtype=float), 0.0]) > 0:
         a2.set_yscale("log")
     for a in (a1, a2):
         a.set_xlabel("iteration (-)")
@@ -497,7 +499,8 @@ def tradeoff(runs, objectives, front, its, path_stem, labels=None, knee=None):
         fig, (ax, axh) = plt.subplots(1, 2, figsize=(9.5, 4), gridspec_kw={"width_ratios": [2, 1]})
         sc = ax.scatter(ok[names[0]], ok[names[1]], c=ok["iteration"], cmap="viridis", s=14, alpha=0.8)
         sc.set_gid("tradeoff-runs")
-        hover = {"tradeoff-runs": [(labels or {}).get(int(r), f"run {int(r)}") + f"; {names[0]} {a:.4g}, {names[1]} {b:.4g}"
+        hover = {"tradeoff-runs": [(labels or {}).get(int(r), f"run {int(r)}")
+                                   + f"; {names[0]} {a:.4g}, {names[1]} {b:.4g}"
                                    for r, a, b in zip(ok["run"], ok[names[0]], ok[names[1]])]}
         f = front.sort_values(names[0])
         ax.plot(f[names[0]], f[names[1]], "r.-", label=f"Pareto front ({len(f)} runs)")

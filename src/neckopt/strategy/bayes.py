@@ -29,7 +29,6 @@ study replays the same chain and its stored runs are reused.
 
 from __future__ import annotations
 
-import math
 from typing import Annotated, Literal
 
 import numpy as np
@@ -281,7 +280,7 @@ class Bayes(Strategy):
     _chain = None
 
     def _run_direct(self) -> Outcome:
-        ctx, st, space = self.ctx, self.st, self.space
+        ctx, st = self.ctx, self.st
         block = [1]
 
         def log_post(X):

@@ -19,7 +19,6 @@ from ..objectives import Composite, better, feasible, penalty
 from ..responses import extract
 from ..space import Space
 
-
 #: a number in a run's message (an expression's message shows the values it read)
 _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 

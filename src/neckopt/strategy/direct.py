@@ -126,7 +126,8 @@ class Direct(Strategy):
             best = best_record(records, best)
             x_best = best.x if best is not None else x_prev
             f_cur = best.objective if best is not None else float("nan")
-            design_change, objective_change = changes(space, x_prev, x_best, f_prev, f_cur, st.tolerance.objective_floor)
+            design_change, objective_change = changes(space, x_prev, x_best, f_prev, f_cur,
+                                                      st.tolerance.objective_floor)
             n_failed = sum(not r.ok for r in records)
             row = iteration_row(
                 ctx, k, space.full, x_best if best is not None else None, None, best, design_change, objective_change,

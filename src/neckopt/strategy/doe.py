@@ -2,10 +2,10 @@
 analysis (correlations, ANOVA, Sobol indices); nothing is optimised (LS-OPT's DOE study)."""
 from __future__ import annotations
 
-from .base import Outcome
-from .surface import IterationPlan, SurfaceStrategy, design_size, fit_diagnostics, iteration_row
 from ..doe import DesignError
 from ..surrogate import design_terms
+from .base import Outcome
+from .surface import IterationPlan, SurfaceStrategy, design_size, fit_diagnostics, iteration_row
 
 
 class DOE(SurfaceStrategy):
@@ -14,12 +14,13 @@ class DOE(SurfaceStrategy):
     categorical = True          # a choice's index is a number to its surfaces (the analysis says no more)
     multi_objective = True      # nothing is optimised
     uses = tuple(k for k in SurfaceStrategy.uses
-                 if k not in ("iterations", "optimizer", "reuse_points", "max_extra_rounds", "verify", "domain_reduction",
-                              "tolerance", "asa", "lfopc", "reliability_samples"))
+                 if k not in ("iterations", "optimizer", "reuse_points", "max_extra_rounds", "verify",
+                              "domain_reduction", "tolerance", "asa", "lfopc", "reliability_samples"))
 
     def plan(self, k, region, fixed):
         st = self.st
-        return IterationPlan(1, self.space.full, st.design, self.N, design_terms(st.surface), [], user=st.design == "user")
+        return IterationPlan(1, self.space.full, st.design, self.N, design_terms(st.surface), [],
+                             user=st.design == "user")
 
     def first_design(self):
         plan = self.plan(1, None, [])
@@ -39,7 +40,8 @@ class DOE(SurfaceStrategy):
         ctx.progress({"event": "iteration", "iteration": 1, "of": 1})
         recs = ctx.evaluate(X, 1, "doe")
         surfaces = self._try_fit(recs, full, self.spec.seed * 1000 + 1)
-        fit = {name: fit_diagnostics(s) for name, s in {**surfaces.scalars, **surfaces.curves}.items()} if surfaces else None
+        fit = ({name: fit_diagnostics(s) for name, s in {**surfaces.scalars, **surfaces.curves}.items()}
+               if surfaces else None)
         n_failed = sum(not r.ok for r in recs)
         ctx.store.save_iteration(1, iteration_row(ctx, 1, full, None, None, None, float("nan"), float("nan"),
                                                   n_points=len(recs), n_failed=n_failed, n_extra=0, fit=fit,

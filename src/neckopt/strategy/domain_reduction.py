@@ -54,8 +54,9 @@ EDGE = 0.01
 
 def end_game_range(space: Space, region: Region, x_cur, r_prev, *, eta=0.6, min_range=0.01, keep=None) -> np.ndarray:
     """The end-game's next range: ``η r_prev``, except ``r_prev / η`` where ``x_cur`` is on (within
-    :data:`EDGE` of its width) an edge of ``region`` that is not a bound of the space, and at least ``r_prev`` where ``keep``
-    (a boolean mask: the parameters on the weakest direction of ill-conditioned surfaces)."""
+    :data:`EDGE` of its width) an edge of ``region`` that is not a bound of the space, and at least
+    ``r_prev`` where ``keep`` (a boolean mask: the parameters on the weakest direction of
+    ill-conditioned surfaces)."""
     full = space.upper - space.lower
     x_cur, r_prev = np.asarray(x_cur, float), np.asarray(r_prev, float)
     near = EDGE * (region.upper - region.lower)          # an optimiser stops a hair inside a bound

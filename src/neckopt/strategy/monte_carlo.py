@@ -21,9 +21,14 @@ from pydantic import Field
 
 from ..doe import DesignError, make_design
 from ..probabilistic import box, form, form_failure, importance_sampling, sample
+from ..probabilistic.problem import (
+    DEFAULT_IMPORTANCE_SAMPLES,
+    DEFAULT_SAMPLES,
+    limit_bounds,
+    marginals,
+    reliability_row,
+)
 from ..registry import Options
-from ..probabilistic.problem import (DEFAULT_IMPORTANCE_SAMPLES, DEFAULT_SAMPLES, limit_bounds, marginals,
-                                   reliability_row)
 from ..space import Region
 from ..surrogate import design_terms
 from .base import Outcome
@@ -146,7 +151,8 @@ class MonteCarlo(SurfaceStrategy):
         fit = surfaces = None
         if not direct:
             surfaces = self._try_fit(recs, self.fitting_box, self.spec.seed * 1000 + 1)
-            fit = {name: fit_diagnostics(s) for name, s in {**surfaces.scalars, **surfaces.curves}.items()} if surfaces else None
+            fit = ({name: fit_diagnostics(s) for name, s in {**surfaces.scalars, **surfaces.curves}.items()}
+                   if surfaces else None)
         region = Region(X.min(axis=0), X.max(axis=0)) if direct else self.fitting_box
         self._record(1, region, f"monte carlo: {len(recs)} samples" if direct else "design for the metamodel",
                      len(recs), n_failed, fit=fit, analysed=True)

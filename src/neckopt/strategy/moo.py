@@ -91,7 +91,8 @@ class MOO(SurfaceStrategy):
             front[feasible] = non_dominated(F[feasible]) if feasible.any() else []
             hv = hypervolume(F[front], ref) if ref is not None and front.any() else 0.0
             surfaces = self._try_fit(records, space.full, self.spec.seed * 1000 + k)
-            fit = {n: fit_diagnostics(s) for n, s in {**surfaces.scalars, **surfaces.curves}.items()} if surfaces else None
+            fit = ({n: fit_diagnostics(s) for n, s in {**surfaces.scalars, **surfaces.curves}.items()}
+                   if surfaces else None)
             note = f"{int(front.sum())} non-dominated runs of {len(ok)}, hypervolume {hv:.6g}"
             proposed = np.zeros((0, space.n))
             if surfaces is not None and k < K:
@@ -107,8 +108,8 @@ class MOO(SurfaceStrategy):
             row.update(hypervolume=hv, front_size=int(front.sum()),
                        reference_point=None if ref is None else [float(v) for v in ref])
             ctx.store.save_iteration(k, row)
-            ctx.progress({"event": "iteration_done", "iteration": k, "predicted": float("nan"), "computed": float("nan"),
-                          "design_change": float("nan"), "objective_change": float("nan"),
+            ctx.progress({"event": "iteration_done", "iteration": k, "predicted": float("nan"),
+                          "computed": float("nan"), "design_change": float("nan"), "objective_change": float("nan"),
                           "failed": row["n_failed"], "note": note, "hypervolume": hv})
         if not ok:
             return Outcome(f"no successful run in {K} iterations", K, failed=True)

@@ -20,8 +20,8 @@ import numpy as np
 from scipy.stats import norm
 
 from ..optimize import Problem, minimize
-from ..probabilistic.problem import marginals
 from ..probabilistic.inverse_form import inverse_mpp
+from ..probabilistic.problem import marginals
 
 #: SORA cycles at most per iteration, and the design move (of the region's width) that ends them
 MAX_CYCLES = 10

@@ -35,12 +35,11 @@ from pydantic import Field
 
 from ..objectives import FEASIBLE_TOL
 from ..objectives.least_squares import DETERMINED_WIDTH, surface_identifiability
-from ..registry import Options
 from ..optimize.infill import expected_improvement_batch
+from ..registry import Options
 from .base import Outcome
 from .domain_reduction import end_game_range, next_region
 from .surface import SurfaceOptions, SurfaceStrategy, design_size
-
 
 #: a parameter whose loading in the (unit) weakest direction is at least this keeps its range in
 #: the end-game (E): 0.3 takes the two or three parameters that trade off along a valley

@@ -19,14 +19,14 @@ import numpy as np
 from pydantic import Field
 
 from ..doe import DESIGNS, DesignError, make_design
-from ..objectives import better, best_record
+from ..objectives import best_record, better
 from ..objectives.composite import OPTIMIZER_SECONDS
 from ..optimize import OPTIMIZERS, minimize
 from ..optimize.discrete import discrete_optimum
 from ..registry import NamesOf, Options
+from ..space import Region
 from ..surrogate import SURFACES, design_terms, fit_surfaces, min_points, one_blas_thread, surface_options
 from ..terms import n_terms
-from ..space import Region
 from .base import Outcome, Strategy
 from .context import response_values
 
@@ -55,18 +55,22 @@ class SurfaceOptions(Options):
                                                                                       "are chosen")
     points_file: str | None = Field(None, description="CSV of parameter columns, for design: user")
     surface: Annotated[str, NamesOf(SURFACES)] = Field("linear", description="the metamodel fitted to each response")
-    optimizer: Annotated[str, NamesOf(OPTIMIZERS)] = Field("hybrid_sa", description="how the metamodel optimum is found")
+    optimizer: Annotated[str, NamesOf(OPTIMIZERS)] = Field("hybrid_sa",
+                                                           description="how the metamodel optimum is found")
     reuse_points: Literal["optimum", "region", "none"] = Field(
-        "optimum", description="earlier points kept in an iteration's design: the last optimum, all inside the region, or none")
+        "optimum", description="earlier points kept in an iteration's design: the last optimum, all inside the "
+        "region, or none")
     max_extra_rounds: int = Field(3, ge=0, le=100, description="rounds of extra points drawn when too many runs fail")
     verify: Literal["batched", "alone"] = Field(
         "batched", description="batched: each iteration's predicted optimum runs in the same round as the next "
         "iteration's design (one round per iteration, the last verification alone; LS-OPT's way); alone: in a "
         "round of its own after its design (two rounds per iteration)")
-    domain_reduction: DomainReduction = Field(DomainReduction(), description="how the region of interest moves and shrinks")
+    domain_reduction: DomainReduction = Field(DomainReduction(),
+                                              description="how the region of interest moves and shrinks")
     reliability_samples: int = Field(
-        200, ge=0, le=1_000_000, description="reliability-based design: runs at the final design through the evaluator "
-        "(importance sampling around the final metamodel's FORM point) checking each probabilistic constraint (0: none)")
+        200, ge=0, le=1_000_000, description="reliability-based design: runs at the final design through the "
+        "evaluator (importance sampling around the final metamodel's FORM point) checking each probabilistic "
+        "constraint (0: none)")
 
 
 @dataclass
@@ -111,8 +115,8 @@ def optimizer_options(st) -> dict:
 class SurfaceStrategy(Strategy):
     Options = SurfaceOptions
     uses = ("type", "iterations", "points", "design", "points_file", "surface", "optimizer", "reuse_points",
-            "max_extra_rounds", "verify", "domain_reduction", "tolerance", "d_optimal", "full_factorial", "asa", "lfopc",
-            "reliability_samples", "kriging")
+            "max_extra_rounds", "verify", "domain_reduction", "tolerance", "d_optimal", "full_factorial", "asa",
+            "lfopc", "reliability_samples", "kriging")
 
     #: run the start point before the first design (role ``start``)
     start_run = True
@@ -157,9 +161,9 @@ class SurfaceStrategy(Strategy):
                                              f"more than the {MAX_POINTS:,} a design may have; choose "
                                              "another design (or fewer levels)")]
         if fixed is not None and st.points != "auto" and int(st.points) != fixed:
-            return [(("strategy", "points"), f"a {kind} design of {n} parameters for a {st.surface} surface makes {fixed} "
-                                  f"points; 'points: {st.points}' cannot be met (leave points out, or choose "
-                                  "another design)")]
+            return [(("strategy", "points"), f"a {kind} design of {n} parameters for a {st.surface} surface makes "
+                                             f"{fixed} points; 'points: {st.points}' cannot be met (leave points "
+                                             "out, or choose another design)")]
         return []
 
     # ------------------------------------------------------------------ hooks
@@ -558,7 +562,8 @@ def _behind(verify, best, tol) -> str:
 
 
 def changes(space, x_prev, x, f_prev, f, objective_floor) -> tuple[float, float]:
-    """The convergence measures of docs/reference/lsopt-methods.md §1: :func:`design_change` and :func:`objective_change`."""
+    """The convergence measures of docs/reference/lsopt-methods.md §1: :func:`design_change` and
+    :func:`objective_change`."""
     return design_change(space, x_prev, x), objective_change(f_prev, f, objective_floor)
 
 
@@ -568,7 +573,8 @@ def design_change(space, x_prev, x) -> float:
 
 
 def objective_change(f_prev, f, objective_floor) -> float:
-    """|f − f_prev| / max(|f_prev|, floor), NaN when either objective is unknown (docs/reference/lsopt-methods.md §1)."""
+    """|f − f_prev| / max(|f_prev|, floor), NaN when either objective is unknown
+    (docs/reference/lsopt-methods.md §1)."""
     return _relative_change(f, f_prev, objective_floor) if np.isfinite(f) and np.isfinite(f_prev) else float("nan")
 
 

@@ -151,8 +151,8 @@ def _examples() -> dict:
 
 
 def markdown() -> str:
-    from . import json_schema
     from ..headneck.settings import HeadneckSettings
+    from . import json_schema
     schema = json_schema()
     table = rows(schema)
     hn = HeadneckSettings.model_json_schema()

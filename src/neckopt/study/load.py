@@ -22,7 +22,6 @@ from .spec import study_spec_model
 from .yamlload import dotted, load_yaml
 
 
-
 @dataclass
 class Study:
     """A validated study: the spec, where it came from and the target curves it refers to."""
@@ -98,7 +97,8 @@ class Study:
         strategy, responses or objective; the evaluators stay as they are)."""
         spec = self.spec.model_copy(update=updates)
         out = dataclasses.replace(self, spec=spec)
-        out.cases = [dataclasses.replace(c, responses={**spec.responses, **(spec.cases[c.name].responses if c.name else {})})
+        out.cases = [dataclasses.replace(c, responses={**spec.responses,
+                                                       **(spec.cases[c.name].responses if c.name else {})})
                      for c in self.cases]
         return out
 
@@ -372,7 +372,8 @@ def _message(err, path):
         return "needs a 'type' key"
     if msg.startswith("Value error, "):
         msg = msg[len("Value error, "):]
-    if t in ("float_parsing", "float_type", "int_parsing", "int_type", "string_type", "bool_type", "dict_type", "list_type"):
+    if t in ("float_parsing", "float_type", "int_parsing", "int_type", "string_type", "bool_type", "dict_type",
+             "list_type"):
         msg += f" (got {err.get('input')!r})"
     return msg
 
@@ -451,7 +452,8 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
                 if not m:
                     add(path, f"bad placeholder {value!r}: a placeholder is the whole value, written \"{{NAME}}\"")
                 elif m.group(1) not in inputs:
-                    add(path, f"placeholder {value!r} names no parameter or constant; known: {', '.join(sorted(inputs))}")
+                    add(path, f"placeholder {value!r} names no parameter or constant; "
+                              f"known: {', '.join(sorted(inputs))}")
         where = case.responses_where
         derived = _expressions({n: r.expression for n, r in case.responses.items() if r.expression is not None},
                                set(case.responses) | inputs, where(None), add, key="expression")
@@ -468,7 +470,8 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
         for rname, r in case.responses.items():
             if r.from_ is not None and local.get(r.from_) != "history":
                 hist = [k for k, v in local.items() if v == "history"]
-                add(where(rname) + ("from",), f"'from' must name a history response; histories: {', '.join(hist) or 'none'}")
+                add(where(rname) + ("from",),
+                    f"'from' must name a history response; histories: {', '.join(hist) or 'none'}")
         kinds.update({case.qualify(n): k for n, k in local.items()})
     # composites: scalars of the responses (of any case), the inputs and each other
     comps = _expressions(s.composites, set(kinds) | inputs | set(s.composites), ("composites",), add)
@@ -493,7 +496,8 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
             add(("targets", tname, "file"), f"cannot read target CSV {t.file}: {exc}")
             continue
         if t.time not in df.columns:
-            add(("targets", tname, "time"), f"time column {t.time!r} not in {t.file}; columns: {', '.join(map(str, df.columns))}")
+            add(("targets", tname, "time"),
+                f"time column {t.time!r} not in {t.file}; columns: {', '.join(map(str, df.columns))}")
             continue
         bad = [c for c in df.columns if not pd.api.types.is_numeric_dtype(df[c])]
         if bad:
@@ -501,7 +505,8 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
             continue
         tt = df[t.time].to_numpy(float)
         if len(tt) < 2 or (t.monotonic and not (tt[1:] > tt[:-1]).all()):
-            add(("targets", tname, "time"), f"time column {t.time!r} of {t.file} must be strictly increasing with at least 2 rows")
+            add(("targets", tname, "time"),
+                f"time column {t.time!r} of {t.file} must be strictly increasing with at least 2 rows")
             continue
         for col in (t.noise if isinstance(t.noise, dict) else {}):
             if col not in df.columns or col == t.time:
@@ -577,7 +582,8 @@ def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list
                     "constraint with 'probability' or a term with 'statistic: std' and strategy srsm, single_stage "
                     "or sequential (reliability-based or robust design)")
         for i in probabilistic:
-            add(("constraints", i, "probability"), f"strategy {s.strategy.type!r} cannot keep a probabilistic constraint"
+            add(("constraints", i, "probability"),
+                f"strategy {s.strategy.type!r} cannot keep a probabilistic constraint"
                 + ("" if strategy.reliability_based else "; use srsm, single_stage or sequential (reliability-based "
                    "design on the metamodels) or monte_carlo (the probability checked)"))
     if probabilistic and not any(p.distribution is not None for p in s.parameters.values()):

@@ -17,8 +17,8 @@ from typing import Annotated, Literal, Union
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, create_model, model_validator
 
 from .. import registry
-from ..registry import NamesOf, Options as _Strict
 from ..probabilistic.distributions import FAMILIES, parameter_form
+from ..registry import NamesOf, Options as _Strict
 
 NAME = r"^[A-Za-z_][A-Za-z0-9_]*$"
 MAX_MAGNITUDE = 1e15            # |bound| of a parameter (beyond, float spacing eats the region)
@@ -143,9 +143,11 @@ class Parameter(_Strict):
                              f"values, and building them would take about {40 * n / 1e9:.3g} GB; at most "
                              f"{MAX_LEVELS:,} values: make it continuous (and round it in the evaluator) or "
                              "rescale it")
-        if (self.values is not None) != (self.type == "discrete") or (self.choices is not None) != (self.type == "categorical"):
+        if ((self.values is not None) != (self.type == "discrete")
+                or (self.choices is not None) != (self.type == "categorical")):
             raise ValueError(f"a {self.type} parameter " + ("needs 'values'" if self.type == "discrete" else
-                             "needs 'choices'" if self.type == "categorical" else "takes neither 'values' nor 'choices'"))
+                             "needs 'choices'" if self.type == "categorical" else
+                             "takes neither 'values' nor 'choices'"))
         if self.start is not None:
             if self.type == "categorical":
                 if self.start not in self.choices:
@@ -246,7 +248,8 @@ class Response(_Strict):
         None, description="how 'from' becomes a scalar: its max, min, value at 'at', integral or final value")
     at: float | None = Field(None, description="time in s for op: at")
     t_min: float | None = Field(None, description="op over the history from this time on, s")
-    t_max: float | None = Field(None, description="op over the history up to this time, s (e.g. NIC max in the first 0.1 s)")
+    t_max: float | None = Field(None,
+                                description="op over the history up to this time, s (e.g. NIC max in the first 0.1 s)")
     expression: str | None = Field(None, description="an expression of other responses, parameters and constants, "
                                                      "e.g. 'max(head_rot) - min(head_rot)' or 'derivative(disp)'")
     unit: str | None = Field(None, description="its unit, shown on the report's axes, e.g. 'mm' or 'deg'")
@@ -322,10 +325,12 @@ class Constraint(_Strict):
     response: str = Field(description="a scalar response")
     lower: float | None = Field(None, description="the response must be at least this")
     upper: float | None = Field(None, description="the response must be at most this")
-    name: str | None = Field(None, pattern=NAME, description="name in the report and runs.csv (default from the response)")
+    name: str | None = Field(None, pattern=NAME,
+                             description="name in the report and runs.csv (default from the response)")
     probability: float | None = Field(
-        None, gt=0, lt=0.5, description="a probabilistic constraint: the chance that the response is beyond the bound "
-                                        "is at most this (reliability-based design; needs variables with a distribution)")
+        None, gt=0, lt=0.5, description="a probabilistic constraint: the chance that the response is beyond the "
+                                        "bound is at most this (reliability-based design; needs variables with a "
+                                        "distribution)")
 
     @model_validator(mode="after")
     def _check(self):
@@ -353,7 +358,8 @@ class Benchmark(_Strict):
     """What is known about a study's answer, for ``neckopt bench`` (and the report)."""
 
     optimum: float | None = Field(None, description="the known minimum of the objective")
-    truth: dict[str, float] = Field(default_factory=dict, description="twin studies: the parameter values the target was made with")
+    truth: dict[str, float] = Field(default_factory=dict,
+                                    description="twin studies: the parameter values the target was made with")
 
 
 class ExecutionBase(_Strict):
@@ -361,7 +367,8 @@ class ExecutionBase(_Strict):
 
     backend: str = Field("local", description="where runs execute: a registered backend (local, dask, slurm)")
     jobs: int = Field(1, ge=1, le=4096, description="concurrent runs (local), workers (dask)")
-    licences: int | None = Field(None, ge=1, le=100_000, description="at most this many runs at once, whatever the backend")
+    licences: int | None = Field(None, ge=1, le=100_000,
+                                 description="at most this many runs at once, whatever the backend")
     retries: int = Field(0, ge=0, le=10, description="re-runs of a run before it counts as failed")
     retry_on: list[Literal["failed", "timeout"]] = Field(["failed", "timeout"], description="statuses that are retried")
     timeout: float | None = Field(None, gt=0, le=MAX_SECONDS,
@@ -377,8 +384,8 @@ class ExecutionBase(_Strict):
 class Analysis(_Strict):
     """What is computed after the runs: correlation matrices, confidence intervals, the report."""
 
-    correlation: list[Literal["pearson", "spearman"]] = Field(["pearson", "spearman"],
-                                                                description="correlation matrices of parameters and responses")
+    correlation: list[Literal["pearson", "spearman"]] = Field(
+        ["pearson", "spearman"], description="correlation matrices of parameters and responses")
     confidence: float = Field(0.95, gt=0, lt=1, description="level of the parameters' confidence intervals")
     plot_files: list[Literal["pdf", "svg"]] = Field(
         ["pdf"], description="vector files of every plot of the final report, beside the PNG the report embeds")
@@ -452,7 +459,8 @@ def _build() -> dict:
         command: list[str] = Field(min_length=1, description="argument list; placeholders allowed")
         pre: list[list[str]] = Field(default_factory=list, description="argument lists run before the command")
         post: list[list[str]] = Field(default_factory=list, description="argument lists run after it")
-        env: dict[str, str] = Field(default_factory=dict, description="added to the environment (OMP_NUM_THREADS=1 unless set)")
+        env: dict[str, str] = Field(default_factory=dict,
+                                    description="added to the environment (OMP_NUM_THREADS=1 unless set)")
         timeout: float | None = Field(None, gt=0, le=MAX_SECONDS, description="s per run (default execution.timeout)")
         success: Success = Field(Success(), description="how a run is judged a success")
         extract: dict[Annotated[str, Field(pattern=NAME)], extract_spec] = Field(
@@ -555,7 +563,8 @@ def _build() -> dict:
         strategy: Strategy = Field(Strategy(), description="how points are chosen and when the study ends")
         execution: Execution = Field(Execution(), description="where and how runs execute")
         analysis: Analysis = Field(Analysis(), description="what is computed after the runs")
-        benchmark: Benchmark | None = Field(None, description="what is known about the answer (neckopt bench, the report)")
+        benchmark: Benchmark | None = Field(None,
+                                            description="what is known about the answer (neckopt bench, the report)")
 
         @model_validator(mode="after")
         def _one_objective(self):

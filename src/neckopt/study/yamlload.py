@@ -203,4 +203,5 @@ def _build_mapping(node, path, lines, problems, filename, limits):
 
 def _tag_message(tag) -> str:
     shown = tag.replace("tag:yaml.org,2002:", "!!")
-    return f"the tag {shown} is not allowed: a study file holds plain values (text, numbers, true/false, lists, mappings)"
+    return (f"the tag {shown} is not allowed: a study file holds plain values (text, numbers, true/false, lists, "
+            "mappings)")

@@ -4,8 +4,19 @@ leave-one-out diagnostics; ``Y`` may hold many outputs (the samples of a history
 is :mod:`neckopt.surrogate.base`."""
 from __future__ import annotations
 
-from .base import (SURFACES, FitDiagnostics, Surface, Surfaces, design_terms, diagnostics, fit_surfaces, make_surface,
-                   min_points, one_blas_thread, surface_options)
+from .base import (
+    SURFACES,
+    FitDiagnostics,
+    Surface,
+    Surfaces,
+    design_terms,
+    diagnostics,
+    fit_surfaces,
+    make_surface,
+    min_points,
+    one_blas_thread,
+    surface_options,
+)
 from .polynomial import PolynomialSurface
 
 __all__ = ["Surface", "SURFACES", "PolynomialSurface", "FitDiagnostics", "make_surface", "fit_surfaces", "Surfaces",

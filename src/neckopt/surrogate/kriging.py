@@ -16,9 +16,8 @@ curve).  Leave-one-out residuals are analytic for the fitted hyper-parameters (R
 Williams eq. 5.12: r_i = [K⁻¹y]_i / [K⁻¹]_ii), with a linear trend refitted without the point."""
 from __future__ import annotations
 
-from types import SimpleNamespace
-
 import warnings
+from types import SimpleNamespace
 from typing import Annotated, Literal
 
 import numpy as np

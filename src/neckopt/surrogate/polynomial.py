@@ -15,7 +15,6 @@ from ..terms import exponents, model_gradient, model_matrix, n_terms, term_label
 from .base import FitDiagnostics, Surface
 
 
-
 class PolynomialSurface(Surface):
     """``fit(X, Y, region)`` / ``predict(X)`` / ``gradient(x)`` for one or many outputs."""
 

@@ -68,8 +68,8 @@ def test_derived_responses_composites_and_dependent_variables_in_a_study(tmp_pat
                                    "stiff": {"expression": "k_sum / c"}},
                         composites={"score": "2 * swing + acc_peak / 100", "twice": "score * 2"},
                         constraints=[{"response": "score", "upper": 10.0}])
-    s = neckopt.load_study(study).spec
-    assert s.responses["vel"].kind == "history" and s.responses["swing"].kind == "scalar"
+    kinds = neckopt.load_study(study).response_kinds
+    assert kinds["vel"] == "history" and kinds["swing"] == "scalar" and kinds["vel_peak"] == "scalar"
     res = neckopt.run_study(study, output=tmp_path / "out")
     runs = res.runs[res.runs["status"] == "ok"]
     fold = neckopt.open_results(tmp_path / "out")

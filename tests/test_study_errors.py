@@ -378,3 +378,34 @@ def test_a_unit_matplotlib_cannot_parse_is_drawn_as_plain_text(tmp_path):
     plt.close(fig)
     assert (tmp_path / "plain.png").stat().st_size > 0
     assert drawable("$\\frac{1}{2}$ N/m") == "$\\frac{1}{2}$ N/m"        # good mathtext is kept
+
+
+def test_a_loop_target_is_refused_where_surfaces_are_fitted_and_the_strategies_that_can_are_named(tmp_path, capsys):
+    """The loader asks the plug-ins what they can do: a target that goes back (``monotonic:
+    false``) is compared by a term that follows loops (``Term.follows_loops``) in a strategy that
+    rates curves on the runs (``Strategy.rates_loops``); a plug-in strategy that says it can is
+    accepted, and named in the message to a strategy that cannot."""
+    from neckopt.strategy import STRATEGIES, Outcome, Strategy
+
+    class LoopRater(Strategy):
+        rates_loops = True
+
+        def run(self):
+            return Outcome("nothing run", 0)
+
+    loop = (BASE.replace("truth: {file: target.csv, time: time}", "truth: {file: target.csv, time: time, "
+                                                                  "monotonic: false}")
+            .replace("type: curve_mse", "type: frechet"))
+    STRATEGIES.register("loop_rater", LoopRater)
+    try:
+        assert main(["check", str(_write(tmp_path, loop))]) == 2
+        err = capsys.readouterr().err
+        assert ("objective.terms[0].target: target 'truth' is a loop (monotonic: false): surfaces cannot be "
+                "fitted along it; use strategy direct or loop_rater") in err, err
+        assert main(["check", str(_write(tmp_path, loop.replace("type: srsm", "type: loop_rater")))]) == 0
+        curve_mse = loop.replace("type: srsm", "type: loop_rater").replace("type: frechet", "type: curve_mse")
+        assert main(["check", str(_write(tmp_path, curve_mse))]) == 2
+        assert ("only curve_mapping, frechet and dtw terms compare such curves, not curve_mse"
+                in capsys.readouterr().err)
+    finally:
+        STRATEGIES.unregister("loop_rater")

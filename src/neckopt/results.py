@@ -219,7 +219,7 @@ def write_views(folder, store: Store, study) -> Views:
 
 def scalar_responses(study) -> list[str]:
     """The scalar columns of a run: its scalar responses (of every case), then the composites."""
-    return [n for n, r in study.responses.items() if r.kind == "scalar"] + list(study.spec.composites)
+    return [n for n, k in study.response_kinds.items() if k == "scalar"] + list(study.spec.composites)
 
 
 @dataclass

@@ -38,6 +38,7 @@ class Term(ABC):
     needs: str = "scalar"           # the kind of response the term reads: "history" or "scalar"
     smooth: bool = True             # analytic gradient from the surfaces' gradients
     scatter_term: bool = False      # a standard deviation: on the metamodel only (a run has no spread)
+    follows_loops: bool = False     # compares curves along their path: its target may go back (monotonic: false)
 
     name: str
     weight: float

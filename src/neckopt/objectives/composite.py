@@ -67,7 +67,7 @@ class Composite:
                 names = [t.name for t in self.terms[start:start + len(o.terms)]]
                 self.groups.append((o.name, 1.0 if o.goal == "min" else -1.0, names))
                 start += len(o.terms)
-        self.scalar_responses = [n for n, r in study.responses.items() if r.kind == "scalar"]
+        self.scalar_responses = [n for n, k in study.response_kinds.items() if k == "scalar"]
         self.names = list(s.parameters)
         self.inputs = study.inputs
         self.composites = {}                  # name -> Expression, in the order they are computed

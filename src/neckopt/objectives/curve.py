@@ -170,6 +170,7 @@ class CurveDistanceOptions(_CurveOptions):
 
 class CurveDistanceTerm(CurveTerm):
     Options = CurveDistanceOptions
+    follows_loops = True
 
     @property
     def smooth(self) -> bool:

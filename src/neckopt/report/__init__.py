@@ -605,8 +605,9 @@ def _axis_labels(study) -> dict:
         from ..headneck.channels import HISTORIES
         known = HISTORIES
     units = response_units(study)
+    kinds = study.response_kinds
     for name, r in study.responses.items():
-        if r.kind != "history":
+        if kinds[name] != "history":
             continue
         channel = getattr(r, "history", None) or name
         if r.unit:

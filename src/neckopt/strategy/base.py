@@ -37,6 +37,9 @@ class Strategy(ABC):
     #: it optimises on metamodels fitted to the runs' scalar responses and curves (composites
     #: are then computed from predicted scalars: one that reads a history is refused at check)
     fits_metamodels = False
+    #: it rates each run's curves against a target that goes back (``monotonic: false``, a loop)
+    #: on the runs themselves, fitting no surface along the target's abscissa
+    rates_loops = False
 
     def __init__(self, ctx):
         self.ctx = ctx

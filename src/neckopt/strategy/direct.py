@@ -62,6 +62,7 @@ class Direct(Strategy):
     Options = DirectOptions
     uses = ("type", "sampler", "budget", "batch", "tolerance", "reference_point")
     multi_objective = True
+    rates_loops = True
 
     @classmethod
     def validate(cls, st):
@@ -70,10 +71,17 @@ class Direct(Strategy):
 
     @classmethod
     def check(cls, spec):
-        if spec.multi_objective and spec.strategy.sampler == "cmaes":
-            return [(("strategy", "sampler"), "cmaes follows one objective; with several use tpe (MOTPE), nsga2, "
-                                              "random or qmc")]
-        return []
+        if spec.strategy.sampler != "cmaes":
+            return []
+        import importlib.util
+        problems = []
+        if spec.multi_objective:
+            problems.append((("strategy", "sampler"), "cmaes follows one objective; with several use tpe (MOTPE), "
+                                                      "nsga2, random or qmc"))
+        if importlib.util.find_spec("cmaes") is None:
+            problems.append((("strategy", "sampler"), "the cmaes sampler needs the cmaes package: "
+                                                      "pip install 'neckopt[bench]'"))
+        return problems
 
     @classmethod
     def runs_per_iteration(cls, spec) -> int:

@@ -40,6 +40,12 @@ class Study:
         return {c.qualify(n): r for c in self.cases for n, r in c.responses.items()}
 
     @property
+    def response_kinds(self) -> dict:
+        """``{study name: "scalar" or "history"}`` of every case's responses (an expression's kind
+        follows from what it reads)."""
+        return {c.qualify(n): k for c in self.cases for n, k in c.kinds.items()}
+
+    @property
     def multi_case(self) -> bool:
         return bool(self.spec.cases)
 
@@ -97,9 +103,11 @@ class Study:
         strategy, responses or objective; the evaluators stay as they are)."""
         spec = self.spec.model_copy(update=updates)
         out = dataclasses.replace(self, spec=spec)
-        out.cases = [dataclasses.replace(c, responses={**spec.responses,
-                                                       **(spec.cases[c.name].responses if c.name else {})})
-                     for c in self.cases]
+        out.cases = []
+        for c in self.cases:
+            responses = {**spec.responses, **(spec.cases[c.name].responses if c.name else {})}
+            kinds = {n: r.kind or c.kinds.get(n, "scalar") for n, r in responses.items()}
+            out.cases.append(dataclasses.replace(c, responses=responses, kinds=kinds))
         return out
 
     def target_curve(self, ref: str):
@@ -217,7 +225,8 @@ def _from_text(text: str, fname: str, path: Path, check_evaluator: bool) -> Stud
         raise StudyError(sorted(problems, key=lambda p: math.inf if p[1] is None else p[1])) from None
     study = Study(spec=spec, path=path, text=text, lines=lines)
     study.cases = _load_cases(spec, data, fname, lines)
-    problems = _cross_check(study, fname, check_evaluator)
+    study.targets, unread = read_targets(study)
+    problems = _cross_check(study, fname, check_evaluator, unread)
     if problems:
         raise StudyError(problems)
     return study
@@ -233,6 +242,8 @@ class LoadCase:
     responses: dict
     execution: object
     where: tuple = ("evaluator",)   # the key path of its evaluator settings in the file
+    #: each response's kind, "scalar" or "history" (an expression's as the checks work it out)
+    kinds: dict = field(default_factory=dict)
 
     def qualify(self, response: str) -> str:
         return f"{self.name}.{response}" if self.name else response
@@ -312,7 +323,8 @@ def _beyond_the_schema(data, errors, text, fname, path, lines, check_evaluator) 
     study = Study(spec=spec, path=path, text=text, lines=lines)
     try:
         study.cases = _load_cases(spec, repaired, fname, lines)
-        more = _cross_check(study, fname, check_evaluator)
+        study.targets, unread = read_targets(study)
+        more = _cross_check(study, fname, check_evaluator, unread)
     except StudyError as exc:
         more = exc.problems
     return [p for p in more if not any(p[2] == dotted(d) or p[2].startswith(dotted(d) + ".") for d in dropped)]
@@ -421,193 +433,378 @@ def _descend(ann, el):
     return None
 
 
-# ---------------------------------------------------------------- cross-references
-def _cross_check(study: Study, fname: str, check_evaluator: bool = True) -> list:
-    s, lines = study.spec, study.lines
-    problems: list = []
-
-    def add(path, message):
-        problems.append((fname, _line_of(lines, tuple(path)), dotted(path), message))
-
-    _names_unique(study, add)
-
-    # dependent variables: expressions of parameters, constants and each other (no cycle)
-    inputs = set(s.parameters) | set(s.constants) | set(s.dependent)
-    deps = _expressions(s.dependent, inputs, ("dependent",), add)
-    try:
-        expression_order(deps)
-    except ValueError as exc:
-        add(("dependent",), str(exc))
-
-    # per case: placeholders in its evaluator settings, responses by expression (they read the
-    # case's other responses and the inputs; their kind follows), 'from' of a history
-    if not study.responses:
-        add(("responses",), "the study reads no response: give 'responses' (or each case its own)")
-    kinds: dict = {}
-    for case in study.cases:
-        raw_eval = case.evaluator.model_dump(mode="python")
-        for path, value in _leaves(raw_eval, case.where, str):
-            if "{" in value or "}" in value:
-                m = PLACEHOLDER.match(value)
-                if not m:
-                    add(path, f"bad placeholder {value!r}: a placeholder is the whole value, written \"{{NAME}}\"")
-                elif m.group(1) not in inputs:
-                    add(path, f"placeholder {value!r} names no parameter or constant; "
-                              f"known: {', '.join(sorted(inputs))}")
-        where = case.responses_where
-        derived = _expressions({n: r.expression for n, r in case.responses.items() if r.expression is not None},
-                               set(case.responses) | inputs, where(None), add, key="expression")
-        local = {n: r.kind for n, r in case.responses.items()}
-        try:
-            for n in expression_order(derived):
-                try:
-                    local[n] = derived[n].kind(local)
-                    case.responses[n]._kind = local[n]
-                except ExpressionError as exc:
-                    add(where(n) + ("expression",), str(exc))
-        except ValueError as exc:
-            add(where(None), str(exc))
-        for rname, r in case.responses.items():
-            if r.from_ is not None and local.get(r.from_) != "history":
-                hist = [k for k, v in local.items() if v == "history"]
-                add(where(rname) + ("from",),
-                    f"'from' must name a history response; histories: {', '.join(hist) or 'none'}")
-        kinds.update({case.qualify(n): k for n, k in local.items()})
-    # composites: scalars of the responses (of any case), the inputs and each other
-    comps = _expressions(s.composites, set(kinds) | inputs | set(s.composites), ("composites",), add)
-    try:
-        for n in expression_order(comps):
-            if comps[n].kind(kinds) != "scalar":
-                add(("composites", n), f"a composite is a scalar; {s.composites[n]!r} gives a history")
-    except (ValueError, ExpressionError) as exc:
-        add(("composites",), str(exc))
-    kinds.update({n: "scalar" for n in s.composites})
-
-    # targets: file exists, time column, numeric
+# ---------------------------------------------------------------- the target files
+def read_targets(study: Study) -> tuple[dict, list]:
+    """``({target: DataFrame}, [(key path, message)])``: each target file of the study read, or
+    why it cannot be (not found, not a CSV, no such time column, text columns, a time column that
+    does not increase, a noise column not in it)."""
     import pandas as pd
-    for tname, t in s.targets.items():
-        tpath = study.base_dir / t.file
+    frames, problems = {}, []
+    for tname, t in study.spec.targets.items():
+        def add(key, message):
+            problems.append((("targets", tname) + key, message))
         try:
-            df = pd.read_csv(tpath)
+            df = pd.read_csv(study.base_dir / t.file)
         except FileNotFoundError:
-            add(("targets", tname, "file"), f"target file not found: {t.file} (relative to the study file's folder)")
+            add(("file",), f"target file not found: {t.file} (relative to the study file's folder)")
             continue
         except Exception as exc:  # malformed CSV
-            add(("targets", tname, "file"), f"cannot read target CSV {t.file}: {exc}")
+            add(("file",), f"cannot read target CSV {t.file}: {exc}")
             continue
         if t.time not in df.columns:
-            add(("targets", tname, "time"),
-                f"time column {t.time!r} not in {t.file}; columns: {', '.join(map(str, df.columns))}")
+            add(("time",), f"time column {t.time!r} not in {t.file}; "
+                           f"columns: {', '.join(map(str, df.columns))}")
             continue
         bad = [c for c in df.columns if not pd.api.types.is_numeric_dtype(df[c])]
         if bad:
-            add(("targets", tname, "file"), f"non-numeric columns in {t.file}: {', '.join(map(str, bad))}")
+            add(("file",), f"non-numeric columns in {t.file}: {', '.join(map(str, bad))}")
             continue
         tt = df[t.time].to_numpy(float)
         if len(tt) < 2 or (t.monotonic and not (tt[1:] > tt[:-1]).all()):
-            add(("targets", tname, "time"),
-                f"time column {t.time!r} of {t.file} must be strictly increasing with at least 2 rows")
+            add(("time",), f"time column {t.time!r} of {t.file} must be strictly increasing "
+                           "with at least 2 rows")
             continue
         for col in (t.noise if isinstance(t.noise, dict) else {}):
             if col not in df.columns or col == t.time:
-                add(("targets", tname, "noise", col), f"column {col!r} not in {t.file}; columns: "
-                    f"{', '.join(str(c) for c in df.columns if c != t.time)}")
-        study.targets[tname] = df
+                add(("noise", col), f"column {col!r} not in {t.file}; columns: "
+                                    f"{', '.join(str(c) for c in df.columns if c != t.time)}")
+        frames[tname] = df
+    return frames, problems
 
-    # objective terms: the response exists and is of the kind the term reads; its target exists
-    names_seen: dict = {}
-    for i, term in enumerate(s.terms):
-        base = _term_path(s, i)
-        kind = kinds.get(term.response)
-        needs = TERMS.get(term.type).needs
+
+# ---------------------------------------------------------------- cross-references
+@dataclass
+class _Pass:
+    """One pass of the checks over a study: where its problems go, and what the earlier checks
+    worked out for the later ones (the kinds of the responses and composites, the terms' names)."""
+
+    study: Study
+    fname: str
+    check_evaluator: bool
+    unread_targets: list                                  # (key path, message) from read_targets
+    problems: list = field(default_factory=list)
+    kinds: dict = field(default_factory=dict)             # response (study name) or composite -> its kind
+    term_names: dict = field(default_factory=dict)        # term or objective name -> its index
+
+    @property
+    def spec(self):
+        return self.study.spec
+
+    @property
+    def inputs(self) -> set:
+        """What an expression may read besides responses: parameters, constants, dependent variables."""
+        s = self.spec
+        return set(s.parameters) | set(s.constants) | set(s.dependent)
+
+    @property
+    def strategy(self):
+        """The strategy plug-in (its class): what it can do is asked of it."""
+        return _strategies().get(self.spec.strategy.type)
+
+    def add(self, path, message):
+        self.problems.append((self.fname, _line_of(self.study.lines, tuple(path)), dotted(path), message))
+
+
+def _cross_check(study: Study, fname: str, check_evaluator: bool = True, unread_targets=()) -> list:
+    """The problems between the blocks of a study that passed the schema, in the order of
+    :data:`CHECKS`: ``[(file, line, dotted key, message)]``."""
+    c = _Pass(study, fname, check_evaluator, list(unread_targets))
+    for check in CHECKS:
+        check(c)
+    return c.problems
+
+
+def _dependent_variables(c):
+    """Dependent variables are expressions of parameters, constants and each other, without a cycle."""
+    deps = _expressions(c.spec.dependent, c.inputs, ("dependent",), c.add)
+    try:
+        expression_order(deps)
+    except ValueError as exc:
+        c.add(("dependent",), str(exc))
+
+
+def _some_response(c):
+    """The study reads at least one response."""
+    if not c.study.responses:
+        c.add(("responses",), "the study reads no response: give 'responses' (or each case its own)")
+
+
+def _each_case(c):
+    """The checks of :data:`CASE_CHECKS`, case by case."""
+    for case in c.study.cases:
+        for check in CASE_CHECKS:
+            check(c, case)
+
+
+def _placeholders_name_inputs(c, case):
+    """A placeholder in the case's evaluator settings is a whole value ``"{NAME}"`` naming a
+    parameter or constant."""
+    inputs = c.inputs
+    for path, value in _leaves(case.evaluator.model_dump(mode="python"), case.where, str):
+        if "{" in value or "}" in value:
+            m = PLACEHOLDER.match(value)
+            if not m:
+                c.add(path, f"bad placeholder {value!r}: a placeholder is the whole value, "
+                            "written \"{NAME}\"")
+            elif m.group(1) not in inputs:
+                c.add(path, f"placeholder {value!r} names no parameter or constant; "
+                            f"known: {', '.join(sorted(inputs))}")
+
+
+def _response_expressions(c, case):
+    """A response by expression reads the case's other responses and the inputs, without a cycle;
+    its kind (scalar or history) follows from what it reads and becomes ``case.kinds``."""
+    where = case.responses_where
+    derived = _expressions({n: r.expression for n, r in case.responses.items() if r.expression is not None},
+                           set(case.responses) | c.inputs, where(None), c.add, key="expression")
+    kinds = {n: r.kind or "scalar" for n, r in case.responses.items()}
+    try:
+        for n in expression_order(derived):
+            try:
+                kinds[n] = derived[n].kind(kinds)
+            except ExpressionError as exc:
+                c.add(where(n) + ("expression",), str(exc))
+    except ValueError as exc:
+        c.add(where(None), str(exc))
+    case.kinds = kinds
+    c.kinds.update({case.qualify(n): k for n, k in kinds.items()})
+
+
+def _from_names_a_history(c, case):
+    """``from`` of a derived scalar names a history response of the case."""
+    for rname, r in case.responses.items():
+        if r.from_ is not None and case.kinds.get(r.from_) != "history":
+            hist = [k for k, v in case.kinds.items() if v == "history"]
+            c.add(case.responses_where(rname) + ("from",),
+                  f"'from' must name a history response; histories: {', '.join(hist) or 'none'}")
+
+
+def _composites_are_scalars(c):
+    """Composites are scalar expressions of the responses (of any case), the inputs and each other."""
+    s = c.spec
+    comps = _expressions(s.composites, set(c.kinds) | c.inputs | set(s.composites), ("composites",), c.add)
+    try:
+        for n in expression_order(comps):
+            if comps[n].kind(c.kinds) != "scalar":
+                c.add(("composites", n), f"a composite is a scalar; {s.composites[n]!r} gives a history")
+    except (ValueError, ExpressionError) as exc:
+        c.add(("composites",), str(exc))
+    c.kinds.update({n: "scalar" for n in s.composites})
+
+
+def _targets_read(c):
+    """Every target file could be read (:func:`read_targets`, before the checks)."""
+    for path, message in c.unread_targets:
+        c.add(path, message)
+
+
+def _each_term(c):
+    """The checks of :data:`TERM_CHECKS`, term by term."""
+    for i, term in enumerate(c.spec.terms):
+        for check in TERM_CHECKS:
+            check(c, i, term)
+
+
+def _term_reads_its_kind(c, i, term):
+    """A term reads a known response of the kind it needs (a history or a scalar)."""
+    path = _term_path(c.spec, i) + ("response",)
+    kind, needs = c.kinds.get(term.response), TERMS.get(term.type).needs
+    if kind is None:
+        c.add(path, f"unknown response {term.response!r}; responses: {', '.join(c.kinds)}")
+    elif kind != needs:
+        c.add(path, f"a {term.type!r} term needs a {needs} response; {term.response!r} is a {kind}")
+
+
+def _term_target(c, i, term):
+    """A term's target names a column of a target; a target that goes back (``monotonic:
+    false``) is compared only by a term that follows loops, in a strategy that rates them on the runs."""
+    if getattr(term, "target", None) is None:
+        return
+    s, path = c.spec, _term_path(c.spec, i) + ("target",)
+    _check_target(c.study, term.target, path, c.add)
+    tname = term.target.split(".", 1)[0]
+    if tname not in s.targets or s.targets[tname].monotonic:
+        return
+    if not TERMS.get(term.type).follows_loops:
+        terms = _listed(_names_of(TERMS, lambda t: t.follows_loops), "and")
+        c.add(path, f"target {tname!r} is a loop (monotonic: false): only {terms} terms compare such curves, "
+                    f"not {term.type}")
+    elif not c.strategy.rates_loops:
+        strategies = _listed(_names_of(_strategies(), lambda st: st.rates_loops), "or")
+        c.add(path, f"target {tname!r} is a loop (monotonic: false): surfaces cannot be fitted along it; use "
+                    f"strategy {strategies}")
+
+
+def _term_name_distinct(c, i, term):
+    """Two terms have two names."""
+    n = term_name(term, i)
+    if n in c.term_names:
+        c.add(_term_path(c.spec, i), f"two objective terms are called {n!r}; give them distinct 'name's")
+    c.term_names[n] = i
+
+
+def _objective_names_distinct(c):
+    """An objective (of several) is named like no term, response or parameter."""
+    for k, o in enumerate(c.spec.objectives or []):
+        if o.name in c.term_names or o.name in c.kinds or o.name in c.inputs:
+            c.add(("objectives", k, "name"),
+                  f"the objective {o.name!r} has the name of a term, response or parameter")
+        c.term_names[o.name] = k
+
+
+def _ratings_rate_histories(c):
+    """A rating compares a history response with a target column."""
+    for i, rt in enumerate(c.spec.ratings or []):
+        if c.kinds.get(rt.response) != "history":
+            c.add(("ratings", i, "response"), f"ratings need a history response; histories: "
+                  f"{', '.join(k for k, v in c.kinds.items() if v == 'history') or 'none'}")
+        _check_target(c.study, rt.target, ("ratings", i, "target"), c.add)
+
+
+def _constraints_on_scalars(c):
+    """A constraint bounds a known scalar response (or composite)."""
+    for i, con in enumerate(c.spec.constraints):
+        kind = c.kinds.get(con.response)
         if kind is None:
-            add(base + ("response",), f"unknown response {term.response!r}; responses: {', '.join(kinds)}")
-        elif kind != needs:
-            add(base + ("response",), f"a {term.type!r} term needs a {needs} response; {term.response!r} is a {kind}")
-        if getattr(term, "target", None) is not None:
-            _check_target(study, term.target, base + ("target",), add)
-            tname = term.target.split(".", 1)[0]
-            if tname in s.targets and not s.targets[tname].monotonic:
-                if term.type not in ("curve_mapping", "frechet", "dtw"):
-                    add(base + ("target",), f"target {tname!r} is a loop (monotonic: false): only curve_mapping, "
-                                            f"frechet and dtw terms compare such curves, not {term.type}")
-                elif s.strategy.type not in ("direct",):
-                    add(base + ("target",), f"target {tname!r} is a loop (monotonic: false): surfaces cannot be "
-                                            "fitted along it; use strategy direct")
-        n = term_name(term, i)
-        if n in names_seen:
-            add(base, f"two objective terms are called {n!r}; give them distinct 'name's")
-        names_seen[n] = i
-    for k, o in enumerate(s.objectives or []):
-        if o.name in names_seen or o.name in kinds or o.name in inputs:
-            add(("objectives", k, "name"), f"the objective {o.name!r} has the name of a term, response or parameter")
-        names_seen[o.name] = k
-
-    for i, rt in enumerate(s.ratings or []):
-        if kinds.get(rt.response) != "history":
-            add(("ratings", i, "response"), f"ratings need a history response; histories: "
-                f"{', '.join(k for k, v in kinds.items() if v == 'history') or 'none'}")
-        _check_target(study, rt.target, ("ratings", i, "target"), add)
-
-    for i, c in enumerate(s.constraints):
-        kind = kinds.get(c.response)
-        if kind is None:
-            add(("constraints", i, "response"), f"unknown response {c.response!r}; responses: {', '.join(kinds)}")
+            c.add(("constraints", i, "response"),
+                  f"unknown response {con.response!r}; responses: {', '.join(c.kinds)}")
         elif kind != "scalar":
-            add(("constraints", i, "response"), f"constraints apply to scalar responses; {c.response!r} is a history")
+            c.add(("constraints", i, "response"),
+                  f"constraints apply to scalar responses; {con.response!r} is a history")
 
-    from ..strategy.base import STRATEGIES
-    strategy = STRATEGIES.get(s.strategy.type)
-    for path, message in strategy.check(s):
-        add(tuple(path), message)
-    _expressions_read_numbers(study, add)
-    _history_composites_on_metamodels(study, strategy, add)
-    _distributions_meet_bounds(study, add)
-    _units_can_be_drawn(study, add)
-    probabilistic = [i for i, c in enumerate(s.constraints) if c.probability is not None]
-    spread = [i for i, t in enumerate(s.terms) if getattr(t, "statistic", "value") == "std"]
-    if spread and not strategy.reliability_based:
-        for i in spread:
-            add(("objective", "terms", i, "statistic"), f"strategy {s.strategy.type!r} cannot minimise a standard "
-                "deviation; use srsm, single_stage or sequential (robust design on the metamodels)")
-    if spread and not any(p.distribution is not None for p in s.parameters.values()):
-        for i in spread:
-            add(("objective", "terms", i, "statistic"), "a standard deviation needs variables with a 'distribution'")
-    if not strategy.stochastic and not ((probabilistic or spread) and strategy.reliability_based):
-        for n, p in s.parameters.items():
-            if p.noise or p.distribution is not None:
-                add(("parameters", n, "noise" if p.noise else "distribution"),
-                    f"strategy {s.strategy.type!r} does not use distributions here: "
-                    + ("a noise variable" if p.noise else "a distribution") + " needs strategy monte_carlo, or a "
-                    "constraint with 'probability' or a term with 'statistic: std' and strategy srsm, single_stage "
-                    "or sequential (reliability-based or robust design)")
-        for i in probabilistic:
-            add(("constraints", i, "probability"),
-                f"strategy {s.strategy.type!r} cannot keep a probabilistic constraint"
-                + ("" if strategy.reliability_based else "; use srsm, single_stage or sequential (reliability-based "
-                   "design on the metamodels) or monte_carlo (the probability checked)"))
-    if probabilistic and not any(p.distribution is not None for p in s.parameters.values()):
-        for i in probabilistic:
-            add(("constraints", i, "probability"), "a probabilistic constraint needs variables with a 'distribution'")
 
-    if s.strategy.points_file is not None and not (study.base_dir / s.strategy.points_file).is_file():
-        add(("strategy", "points_file"), f"points file not found: {s.strategy.points_file}")
+def _the_strategys_own_checks(c):
+    """What the strategy plug-in finds against the rest of the study (``Strategy.check``)."""
+    for path, message in c.strategy.check(c.spec):
+        c.add(tuple(path), message)
 
-    if s.strategy.type == "direct" and s.strategy.sampler == "cmaes":
-        import importlib.util
-        if importlib.util.find_spec("cmaes") is None:
-            add(("strategy", "sampler"), "the cmaes sampler needs the cmaes package: pip install 'neckopt[bench]'")
 
+def _spread_terms(c) -> list:
+    return [i for i, t in enumerate(c.spec.terms) if getattr(t, "statistic", "value") == "std"]
+
+
+def _probabilistic_constraints(c) -> list:
+    return [i for i, con in enumerate(c.spec.constraints) if con.probability is not None]
+
+
+def _has_distributions(c) -> bool:
+    return any(p.distribution is not None for p in c.spec.parameters.values())
+
+
+def _spread_needs_robust_design(c):
+    """A standard deviation is minimised only by a strategy that designs for scatter on its metamodels."""
+    if c.strategy.reliability_based:
+        return
+    for i in _spread_terms(c):
+        c.add(("objective", "terms", i, "statistic"),
+              f"strategy {c.spec.strategy.type!r} cannot minimise a standard deviation; "
+              f"use {_listed(_designs_for_scatter(), 'or')} (robust design on the metamodels)")
+
+
+def _spread_needs_distributions(c):
+    """A standard deviation needs variables with a distribution."""
+    if not _has_distributions(c):
+        for i in _spread_terms(c):
+            c.add(("objective", "terms", i, "statistic"),
+                  "a standard deviation needs variables with a 'distribution'")
+
+
+def _scatter_unused(c) -> bool:
+    """The strategy neither samples the variables' scatter nor designs for it here (no term's
+    spread or probabilistic constraint for a reliability-based strategy)."""
+    designs = (_probabilistic_constraints(c) or _spread_terms(c)) and c.strategy.reliability_based
+    return not c.strategy.stochastic and not designs
+
+
+def _distributions_are_used(c):
+    """A noise variable or a distribution is used: by a strategy that samples them, or by a
+    reliability-based one with a probabilistic constraint or a term's spread."""
+    if not _scatter_unused(c):
+        return
+    for n, p in c.spec.parameters.items():
+        if p.noise or p.distribution is not None:
+            what = "a noise variable" if p.noise else "a distribution"
+            c.add(("parameters", n, "noise" if p.noise else "distribution"),
+                  f"strategy {c.spec.strategy.type!r} does not use distributions here: {what} needs strategy "
+                  f"{_listed(_samples_scatter(), 'or')}, or a constraint with 'probability' or a term with "
+                  f"'statistic: std' and strategy {_listed(_designs_for_scatter(), 'or')} "
+                  "(reliability-based or robust design)")
+
+
+def _probabilistic_constraints_are_kept(c):
+    """A probabilistic constraint is kept by a strategy that samples the scatter or designs for it."""
+    if not _scatter_unused(c):
+        return
+    for i in _probabilistic_constraints(c):
+        c.add(("constraints", i, "probability"),
+              f"strategy {c.spec.strategy.type!r} cannot keep a probabilistic constraint"
+              + ("" if c.strategy.reliability_based else
+                 f"; use {_listed(_designs_for_scatter(), 'or')} (reliability-based design on the "
+                 f"metamodels) or {_listed(_samples_scatter(), 'or')} (the probability checked)"))
+
+
+def _probabilistic_constraints_need_distributions(c):
+    """A probabilistic constraint needs variables with a distribution."""
+    if not _has_distributions(c):
+        for i in _probabilistic_constraints(c):
+            c.add(("constraints", i, "probability"),
+                  "a probabilistic constraint needs variables with a 'distribution'")
+
+
+def _points_file_exists(c):
+    """The file of a user design exists."""
+    st = c.spec.strategy
+    if st.points_file is not None and not (c.study.base_dir / st.points_file).is_file():
+        c.add(("strategy", "points_file"), f"points file not found: {st.points_file}")
+
+
+def _benchmark_truth_names_parameters(c):
+    """The benchmark's truth gives values of the study's parameters."""
+    s = c.spec
     for name in (s.benchmark.truth if s.benchmark else {}):
         if name not in s.parameters:
-            add(("benchmark", "truth", name), f"unknown parameter {name!r}; parameters: {', '.join(s.parameters)}")
+            c.add(("benchmark", "truth", name),
+                  f"unknown parameter {name!r}; parameters: {', '.join(s.parameters)}")
 
-    if check_evaluator:
-        problems += _check_evaluator(study, fname)
+
+def _evaluator_accepts_its_settings(c):
+    """Each case's evaluator backend accepts its settings (``check_evaluator``: for ``python``,
+    the function imports)."""
+    if c.check_evaluator:
+        c.problems += _check_evaluator(c.study, c.fname)
+
+
+def _every_parameter_reaches_the_evaluator(c):
+    """A command evaluator's input files read every parameter (``check_evaluator``)."""
+    if c.check_evaluator:
         from ..evaluators.command import unread_parameters
-        for path, message in unread_parameters(study):
-            add(path, message)
-    return problems
+        for path, message in unread_parameters(c.study):
+            c.add(path, message)
+
+
+def _strategies():
+    from ..strategy.base import STRATEGIES
+    return STRATEGIES
+
+
+def _names_of(registry, test) -> list[str]:
+    """The names of ``registry``'s plug-ins that pass ``test`` (a question asked of the plug-in)."""
+    return [name for name, plugin in registry.items() if test(plugin)]
+
+
+def _samples_scatter() -> list[str]:
+    """The strategies that sample the variables' scatter and check probabilities on it."""
+    return _names_of(_strategies(), lambda st: st.stochastic and st.reliability_based)
+
+
+def _designs_for_scatter() -> list[str]:
+    """The strategies that design for scatter on their metamodels (robust and reliability-based design)."""
+    return _names_of(_strategies(), lambda st: st.reliability_based and not st.stochastic)
+
+
+def _listed(names, last: str) -> str:
+    """``a, b or c`` (``last="or"``) or ``a, b and c``."""
+    return names[0] if len(names) == 1 else f"{', '.join(names[:-1])} {last} {names[-1]}"
 
 
 def _term_path(spec, i: int) -> tuple:
@@ -638,12 +835,12 @@ RUN_COLUMNS = ("run", "iteration", "role", "round", "status", "objective", "viol
                "attempts", "message")
 
 
-def _names_unique(study, add):
+def _names_unique(c):
     """One name, one thing: parameters, constants, dependent variables, responses (a case's own
     beside the base ones), composites and objective terms share the names of expressions and of
     runs.csv's columns (a response named like a parameter took its column and its place in the
     expressions)."""
-    s = study.spec
+    study, add, s = c.study, c.add, c.spec
     places = [(n, ("parameters", n), "parameter") for n in s.parameters]
     places += [(n, ("constants", n), "constant") for n in s.constants]
     places += [(n, ("dependent", n), "dependent variable") for n in s.dependent]
@@ -690,10 +887,10 @@ def _expression_sites(study):
             continue
 
 
-def _expressions_read_numbers(study, add):
+def _expressions_read_numbers(c):
     """An expression computes with numbers: one that reads a text constant or a categorical
     parameter (whose values are names) would fail at every run."""
-    s = study.spec
+    study, add, s = c.study, c.add, c.spec
     text = {n: f"the constant {n!r} is text ({v!r})" for n, v in s.constants.items() if isinstance(v, str)}
     text.update({n: f"{n!r} is a categorical parameter (its values are the names {p.choices})"
                  for n, p in s.parameters.items() if p.type == "categorical"})
@@ -702,15 +899,16 @@ def _expressions_read_numbers(study, add):
             add(path, f"{expr.text!r} reads {name!r}, but {text[name]}: expressions compute with numbers")
 
 
-def _history_composites_on_metamodels(study, strategy, add):
+def _history_composites_on_metamodels(c):
     """A composite is computed on the metamodels from the predicted scalar responses; no
     history is predicted there (a history response has surfaces only through the objective's
     curve terms), so a composite that reads one is refused for the strategies that fit
     metamodels.  A scalar response by expression (``responses: NAME: {expression: ...}``) reads
     histories in every run and gets its own surface."""
-    if not strategy.fits_metamodels:
+    if not c.strategy.fits_metamodels:
         return
-    histories = {n for n, r in study.responses.items() if r.kind == "history"}
+    study, add = c.study, c.add
+    histories = {n for n, k in c.kinds.items() if k == "history"}
     for n, text in study.spec.composites.items():
         try:
             read = sorted(compiled(text).names & histories)
@@ -724,10 +922,11 @@ def _history_composites_on_metamodels(study, strategy, add):
                 "surface of its own")
 
 
-def _distributions_meet_bounds(study, add):
+def _distributions_meet_bounds(c):
     """A design variable's distribution exists wherever the variable may be (its mean anywhere
     from lower to upper: a lognormal or Weibull of given mean and std needs means above its
     location); a noise variable's bounds hold some of its probability."""
+    study, add = c.study, c.add
     from ..probabilistic import marginal
     for n, p in study.spec.parameters.items():
         if p.distribution is None:
@@ -764,9 +963,10 @@ def _ot_message(exc) -> str:
     return text.split(" : ", 1)[-1].strip()[:200]
 
 
-def _units_can_be_drawn(study, add):
+def _units_can_be_drawn(c):
     """A unit with ``$...$`` is matplotlib mathtext: it parses (the report draws it), or the
     study is refused here rather than the report failing after the runs."""
+    study, add = c.study, c.add
     units = [(("parameters", n, "unit"), p.unit) for n, p in study.spec.parameters.items() if p.unit]
     units += [(("responses", n, "unit"), r.unit) for n, r in study.spec.responses.items() if r.unit]
     units += [(("cases", c, "responses", n, "unit"), r.unit) for c, case in study.spec.cases.items()
@@ -814,3 +1014,20 @@ def _check_evaluator(study: Study, fname: str) -> list:
             path = case.where + tuple(key)
             problems.append((fname, _line_of(study.lines, path), dotted(path), message))
     return problems
+
+
+#: the checks of a study, in the order its problems are listed
+CHECKS = [
+    _names_unique, _dependent_variables, _some_response, _each_case, _composites_are_scalars, _targets_read,
+    _each_term, _objective_names_distinct, _ratings_rate_histories, _constraints_on_scalars,
+    _the_strategys_own_checks, _expressions_read_numbers, _history_composites_on_metamodels,
+    _distributions_meet_bounds, _units_can_be_drawn, _spread_needs_robust_design, _spread_needs_distributions,
+    _distributions_are_used, _probabilistic_constraints_are_kept,
+    _probabilistic_constraints_need_distributions, _points_file_exists, _benchmark_truth_names_parameters,
+    _evaluator_accepts_its_settings,
+    _every_parameter_reaches_the_evaluator,
+]
+#: the checks of each load case (``check(pass, case)``), case by case
+CASE_CHECKS = [_placeholders_name_inputs, _response_expressions, _from_names_a_history]
+#: the checks of each objective term (``check(pass, index, term)``), term by term
+TERM_CHECKS = [_term_reads_its_kind, _term_target, _term_name_distinct]

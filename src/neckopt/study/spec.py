@@ -14,7 +14,7 @@ from __future__ import annotations
 import copy
 from typing import Annotated, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, create_model, model_validator
+from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
 
 from .. import registry
 from ..probabilistic.distributions import FAMILIES, parameter_form
@@ -253,7 +253,6 @@ class Response(_Strict):
     expression: str | None = Field(None, description="an expression of other responses, parameters and constants, "
                                                      "e.g. 'max(head_rot) - min(head_rot)' or 'derivative(disp)'")
     unit: str | None = Field(None, description="its unit, shown on the report's axes, e.g. 'mm' or 'deg'")
-    _kind: str = PrivateAttr("scalar")      # of an expression: set by the loader from what it reads
 
     @model_validator(mode="after")
     def _check(self):
@@ -272,9 +271,11 @@ class Response(_Strict):
         return self
 
     @property
-    def kind(self) -> str:
+    def kind(self) -> str | None:
+        """``"history"`` or ``"scalar"``; ``None`` for an expression, whose kind follows from what it
+        reads (the loader works it out: ``Study.response_kinds``)."""
         if self.expression is not None:
-            return self._kind
+            return None
         return "history" if self.history is not None else "scalar"
 
 

@@ -9,8 +9,9 @@ those; ``first_design`` is what ``neckopt run --dry-run`` prints.  Every random 
 """
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -22,6 +23,73 @@ class Outcome:
     stop_reason: str
     iterations: int
     failed: bool = False
+
+
+@dataclass
+class IterationRecord:
+    """One iteration as the store keeps it (its row of ``iterations.csv``) and as its
+    ``iteration_done`` event tells it: its region and runs, the optimum it found and the run that
+    verified it (if any), the convergence measures (docs/reference/lsopt-methods.md §1)."""
+
+    k: int
+    region: object                      # its region of interest (a Region)
+    n_points: int                       # the runs its surfaces were fitted to (or it made)
+    n_failed: int = 0
+    note: str = ""
+    x_opt: np.ndarray | None = None     # its optimum (or its best point)
+    predicted: float | None = None      # the objective there on the metamodels
+    verify: object = None               # the run at ``x_opt`` (a Record): the computed objective
+    design_change: float = math.nan
+    objective_change: float = math.nan
+    n_extra: int = 0                    # points drawn after too many runs failed
+    fit: dict | None = None             # the fit diagnostics of each surface
+    predicted_terms: dict | None = None
+    analysed: bool | None = None        # the final analysis uses its points and region (default: it
+    #                                     fitted surfaces and found an optimum on them)
+    columns: dict = field(default_factory=dict)   # the strategy's own further columns of the row
+    event: dict = field(default_factory=dict)     # further keys of its event
+
+    @property
+    def computed(self) -> float:
+        """The verification run's objective (NaN without a successful one)."""
+        return self.verify.objective if self.verify is not None and self.verify.ok else math.nan
+
+    def row(self, space) -> dict:
+        """Its row of ``iterations.csv`` (``space``: the study's, for the parameters' names)."""
+        v, ok = self.verify, self.verify is not None and self.verify.ok
+        row = {"iteration": self.k}
+        row.update({f"lower_{n}": float(x) for n, x in zip(space.names, self.region.lower)})
+        row.update({f"upper_{n}": float(x) for n, x in zip(space.names, self.region.upper)})
+        if self.x_opt is not None:
+            row.update(space.as_dict(self.x_opt))
+        row.update({
+            "predicted_objective": float(self.predicted) if self.predicted is not None else None,
+            "computed_objective": float(v.objective) if ok else None,
+            "design_change": self.design_change, "objective_change": self.objective_change,
+            "verify_run": v.id if v is not None else None, "verify_status": v.status if v is not None else None,
+            "n_points": self.n_points, "n_failed": self.n_failed, "n_extra": self.n_extra,
+            "predicted_terms": self.predicted_terms or {}, "computed_terms": v.terms if ok else {},
+            "fit": self.fit or {}, "note": self.note,
+            "analysed": bool(self.fit) and self.predicted is not None if self.analysed is None else self.analysed,
+        })
+        return {**row, **self.columns}
+
+    def announcement(self) -> dict:
+        """Its ``iteration_done`` progress event."""
+        return {"event": "iteration_done", "iteration": self.k,
+                "predicted": self.predicted if self.predicted is not None else math.nan,
+                "computed": self.computed, "design_change": self.design_change,
+                "objective_change": self.objective_change, "failed": self.n_failed, **self.event}
+
+
+def conclude_iteration(ctx, record: IterationRecord, *, announce: bool = True) -> dict:
+    """Store the iteration ``record`` (``ctx.store``) and, with ``announce``, send its
+    ``iteration_done`` event (``ctx.progress``); its row."""
+    row = record.row(ctx.space)
+    ctx.store.save_iteration(record.k, row)
+    if announce:
+        ctx.progress(record.announcement())
+    return row
 
 
 class Strategy(ABC):

@@ -45,9 +45,8 @@ from ..probabilistic.posterior import (
     summary,
 )
 from ..surrogate import one_blas_thread
-from .base import Outcome, Strategy
+from .base import IterationRecord, Outcome, Strategy, conclude_iteration
 from .monte_carlo import SamplingMode
-from .surface import iteration_row
 
 #: at most this many blocks of ``steps`` per posterior sampling on the metamodel
 MAX_BLOCKS = 10
@@ -340,22 +339,7 @@ class Bayes(Strategy):
         samples, logp = chain.draws(self._burn(chain))
         flat = samples.reshape(-1, self.space.n)
         x_map = flat[int(np.argmax(logp.ravel()))] if len(flat) else None
-        row = iteration_row(
-            ctx,
-            k,
-            self.space.full,
-            x_map,
-            None,
-            None,
-            float("nan"),
-            float("nan"),
-            n_points=n_points if n_points is not None else self.W * self.st.steps,
-            n_failed=n_failed,
-            n_extra=0,
-            fit=None,
-            note=note,
-            analysed=False,
-        )
+        row = {}
         row["posterior"] = (
             {
                 n: {"mean": float(m), "sd": float(s)}
@@ -371,19 +355,12 @@ class Bayes(Strategy):
             }
         row["acceptance"] = chain.acceptance
         row.update(extra or {})
-        ctx.store.save_iteration(k, row)
-        ctx.progress(
-            {
-                "event": "iteration_done",
-                "iteration": k,
-                "predicted": float("nan"),
-                "computed": float("nan"),
-                "design_change": float("nan"),
-                "objective_change": float("nan"),
-                "failed": n_failed,
-                "samples_note": note,
-            }
+        n_points = n_points if n_points is not None else self.W * self.st.steps
+        record = IterationRecord(
+            k, self.space.full, n_points, n_failed, note, x_opt=x_map, analysed=False, columns=row,
+            event={"samples_note": note},
         )
+        conclude_iteration(ctx, record)
 
     # ------------------------------------------------------------------ metamodel
     def _run_metamodel(self) -> Outcome:
@@ -605,36 +582,11 @@ class Bayes(Strategy):
             )
             for df in rows
         }
-        nan = float("nan")
-        row = iteration_row(
-            ctx,
-            k,
-            self.space.full,
-            None,
-            None,
-            None,
-            nan,
-            nan,
-            n_points=len(X),
-            n_failed=len(X) - len(recs),
-            n_extra=0,
-            fit=None,
-            analysed=False,
-            note=f"posterior predictive: {len(recs)} of {len(X)} posterior draws run",
+        note = f"posterior predictive: {len(recs)} of {len(X)} posterior draws run"
+        record = IterationRecord(
+            k, self.space.full, len(X), len(X) - len(recs), note, analysed=False, columns={"band_coverage": cover}
         )
-        row["band_coverage"] = cover
-        ctx.store.save_iteration(k, row)
-        ctx.progress(
-            {
-                "event": "iteration_done",
-                "iteration": k,
-                "predicted": nan,
-                "computed": nan,
-                "design_change": nan,
-                "objective_change": nan,
-                "failed": len(X) - len(recs),
-            }
-        )
+        conclude_iteration(ctx, record)
 
 
 def walkers(st, n: int) -> int:

@@ -21,8 +21,8 @@ from pydantic import Field
 
 from ..objectives import best_record
 from ..registry import Options
-from .base import Outcome, Strategy
-from .surface import changes, iteration_row
+from .base import IterationRecord, Outcome, Strategy, conclude_iteration
+from .surface import changes
 
 PENALTY = 1e3     # per unit of the scaled constraint violation (the ASA default penalty)
 
@@ -136,18 +136,16 @@ class Direct(Strategy):
             f_cur = best.objective if best is not None else float("nan")
             design_change, objective_change = changes(space, x_prev, x_best, f_prev, f_cur,
                                                       st.tolerance.objective_floor)
-            n_failed = sum(not r.ok for r in records)
-            row = iteration_row(
-                ctx, k, space.full, x_best if best is not None else None, None, best, design_change, objective_change,
-                n_points=len(records), n_failed=n_failed, n_extra=0, fit=None,
-                note=f"optuna {st.sampler}: best of {min(k * st.batch, st.budget)} evaluations")
+            front = {}
             if ctx.composite.groups:
                 seen += [r for r in records if r.ok]
-                row.update(front_hypervolume(ctx, seen, reference))
-                reference = row.get("reference_point", reference)     # fixed once the first front is known
-            ctx.store.save_iteration(k, row)
-            ctx.progress({"event": "iteration_done", "iteration": k, "predicted": float("nan"), "computed": f_cur,
-                          "design_change": design_change, "objective_change": objective_change, "failed": n_failed})
+                front = front_hypervolume(ctx, seen, reference)
+                reference = front.get("reference_point", reference)     # fixed once the first front is known
+            conclude_iteration(ctx, IterationRecord(
+                k, space.full, len(records), sum(not r.ok for r in records),
+                f"optuna {st.sampler}: best of {min(k * st.batch, st.budget)} evaluations",
+                x_opt=x_best if best is not None else None, verify=best, design_change=design_change,
+                objective_change=objective_change, columns=front))
             x_prev, f_prev = x_best, f_cur
         if best is None:
             return Outcome(f"no successful run in {st.budget} evaluations", rounds, failed=True)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from ..doe import DesignError
 from ..surrogate import design_terms
-from .base import Outcome
-from .surface import IterationPlan, SurfaceStrategy, design_size, fit_diagnostics, iteration_row
+from .base import IterationRecord, Outcome, conclude_iteration
+from .surface import IterationPlan, SurfaceStrategy, design_size, fit_diagnostics
 
 
 class DOE(SurfaceStrategy):
@@ -43,10 +43,7 @@ class DOE(SurfaceStrategy):
         fit = ({name: fit_diagnostics(s) for name, s in {**surfaces.scalars, **surfaces.curves}.items()}
                if surfaces else None)
         n_failed = sum(not r.ok for r in recs)
-        ctx.store.save_iteration(1, iteration_row(ctx, 1, full, None, None, None, float("nan"), float("nan"),
-                                                  n_points=len(recs), n_failed=n_failed, n_extra=0, fit=fit,
-                                                  note="design of experiments", analysed=True))
-        ctx.progress({"event": "iteration_done", "iteration": 1, "predicted": float("nan"), "computed": float("nan"),
-                      "design_change": float("nan"), "objective_change": float("nan"), "failed": n_failed})
+        conclude_iteration(ctx, IterationRecord(1, full, len(recs), n_failed, "design of experiments", fit=fit,
+                                                analysed=True))
         ok = len(recs) - n_failed
         return Outcome(f"design of experiments: {ok} of {len(recs)} runs succeeded", 1, failed=ok == 0)

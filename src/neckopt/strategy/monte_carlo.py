@@ -31,9 +31,9 @@ from ..probabilistic.problem import (
 from ..registry import Options
 from ..space import Region
 from ..surrogate import design_terms
-from .base import Outcome
+from .base import IterationRecord, Outcome, conclude_iteration
 from .context import response_values
-from .surface import SurfaceOptions, SurfaceStrategy, design_options, fit_diagnostics, iteration_row
+from .surface import SurfaceOptions, SurfaceStrategy, design_options, fit_diagnostics
 
 
 class SamplingMode(Options):
@@ -172,12 +172,8 @@ class MonteCarlo(SurfaceStrategy):
 
     def _record(self, k, region, note, n_points, n_failed, fit=None, analysed=False, **extra):
         """Iteration ``k``'s row (nothing optimised: no optimum, no objective) and its progress event."""
-        nan = float("nan")
-        row = iteration_row(self.ctx, k, region, None, None, None, nan, nan, n_points=n_points, n_failed=n_failed,
-                            n_extra=0, fit=fit, analysed=analysed, note=note)
-        self.ctx.store.save_iteration(k, {**row, **extra})
-        self.ctx.progress({"event": "iteration_done", "iteration": k, "predicted": nan, "computed": nan,
-                           "design_change": nan, "objective_change": nan, "failed": n_failed, "samples_note": note})
+        conclude_iteration(self.ctx, IterationRecord(k, region, n_points, n_failed, note, fit=fit, analysed=analysed,
+                                                     columns=extra, event={"samples_note": note}))
 
     def _reliability_direct(self, j, name, response, threshold, side) -> dict:
         """FORM and importance sampling of bound ``j``, every evaluation a run (role ``form`` / ``importance``)."""

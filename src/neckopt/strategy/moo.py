@@ -16,8 +16,8 @@ from pydantic import Field
 
 from ..metrics.pareto import hypervolume, non_dominated, reference_point
 from ..objectives.composite import OPTIMIZER_SECONDS
-from .base import Outcome
-from .surface import IterationPlan, SurfaceOptions, SurfaceStrategy, fit_diagnostics, iteration_row
+from .base import IterationRecord, Outcome, conclude_iteration
+from .surface import IterationPlan, SurfaceOptions, SurfaceStrategy, fit_diagnostics
 
 
 class MOOOptions(SurfaceOptions):
@@ -102,15 +102,11 @@ class MOO(SurfaceStrategy):
                 proposed = spread(PX, PF, F[front] if front.any() else np.zeros((0, len(groups))),
                                   np.array([r.x for r in records]), n_front, space)
                 note += f"; {len(proposed)} of {len(PX)} points of the predicted front proposed"
-            row = iteration_row(ctx, k, space.full, None, None, None, float("nan"), float("nan"),
-                                n_points=len(records), n_failed=sum(not r.ok for r in new), n_extra=0, fit=fit,
-                                note=note, analysed=surfaces is not None)
-            row.update(hypervolume=hv, front_size=int(front.sum()),
-                       reference_point=None if ref is None else [float(v) for v in ref])
-            ctx.store.save_iteration(k, row)
-            ctx.progress({"event": "iteration_done", "iteration": k, "predicted": float("nan"),
-                          "computed": float("nan"), "design_change": float("nan"), "objective_change": float("nan"),
-                          "failed": row["n_failed"], "note": note, "hypervolume": hv})
+            conclude_iteration(ctx, IterationRecord(
+                k, space.full, len(records), sum(not r.ok for r in new), note, fit=fit,
+                analysed=surfaces is not None, event={"note": note, "hypervolume": hv},
+                columns={"hypervolume": hv, "front_size": int(front.sum()),
+                         "reference_point": None if ref is None else [float(v) for v in ref]}))
         if not ok:
             return Outcome(f"no successful run in {K} iterations", K, failed=True)
         return Outcome(f"reached the iteration limit ({K}): {int(front.sum())} non-dominated runs, "

@@ -27,7 +27,7 @@ from ..registry import NamesOf, Options
 from ..space import Region
 from ..surrogate import SURFACES, design_terms, fit_surfaces, min_points, one_blas_thread, surface_options
 from ..terms import n_terms
-from .base import Outcome, Strategy
+from .base import IterationRecord, Outcome, Strategy, conclude_iteration
 from .context import response_values
 
 
@@ -296,14 +296,9 @@ class SurfaceStrategy(Strategy):
             words.append(f"P({c.name}) {row['probability']:.3g} [{row['ci_low']:.3g}, {row['ci_high']:.3g}] against "
                          f"{c.probability:.3g}: {row['verdict']}")
         note = f"reliability of the design (run {design.id}) through the evaluator: " + "; ".join(words)
-        region = Region(self.space.lower, self.space.upper)
-        ctx.store.save_iteration(k, {**iteration_row(ctx, k, region, None, None, None, float("nan"), float("nan"),
-                                                     n_points=n_runs, n_failed=n_failed, n_extra=0, fit=None,
-                                                     note=note, analysed=False),
-                                     "reliability_check": checks})
-        ctx.progress({"event": "iteration_done", "iteration": k, "predicted": float("nan"), "computed": float("nan"),
-                      "design_change": float("nan"), "objective_change": float("nan"), "failed": n_failed,
-                      "samples_note": note})
+        conclude_iteration(ctx, IterationRecord(k, Region(self.space.lower, self.space.upper), n_runs, n_failed,
+                                                note, analysed=False, columns={"reliability_check": checks},
+                                                event={"samples_note": note}))
         return Outcome(f"{out.stop_reason}; {note}", k)
 
     def iterate(self) -> Outcome:
@@ -415,9 +410,8 @@ class SurfaceStrategy(Strategy):
         n_failed = sum(not r.ok for r in new) + (first and self._start_failed)
         if surfaces is None:
             n_ok = sum(r.ok for r in fit_records)
-            ctx.store.save_iteration(k, iteration_row(ctx, k, region, None, None, None, float("nan"), float("nan"),
-                                                      n_points=len(fit_records), n_failed=n_failed, n_extra=n_extra,
-                                                      fit=None, note="gave up"))
+            conclude_iteration(ctx, IterationRecord(k, region, len(fit_records), n_failed, "gave up",
+                                                    n_extra=n_extra), announce=False)
             return Outcome(f"iteration {k}: only {n_ok} successful runs for a {st.surface} surface needing {p} "
                            f"after {st.max_extra_rounds} rounds of extra points", 0, failed=True)
         scalars, curves = surfaces
@@ -457,15 +451,12 @@ class SurfaceStrategy(Strategy):
         # (the designs are the verified optima)
         reliability = ctx.composite.needs_scatter
         behind = _behind(verify, self._best, tol) if within and self.start_run and not reliability else ""
-        row = iteration_row(ctx, it.k, it.region, it.x_opt, it.predicted, verify, it.design_change, o_change,
-                            n_points=it.n_points, n_failed=n_failed, n_extra=it.n_extra, fit=it.fit,
-                            note=it.message + (f"; {behind}" if behind else ""), predicted_terms=it.predicted_terms)
-        if reliability:
-            row["design_run"] = verify.id
-        ctx.store.save_iteration(it.k, row)
-        ctx.progress({"event": "iteration_done", "iteration": it.k, "predicted": it.predicted, "computed": f_cur,
-                      "design_change": it.design_change, "objective_change": o_change, "failed": n_failed,
-                      "note": behind, "reliability": reliability})
+        conclude_iteration(ctx, IterationRecord(
+            it.k, it.region, it.n_points, n_failed, it.message + (f"; {behind}" if behind else ""),
+            x_opt=it.x_opt, predicted=it.predicted, verify=verify, design_change=it.design_change,
+            objective_change=o_change, n_extra=it.n_extra, fit=it.fit, predicted_terms=it.predicted_terms,
+            columns={"design_run": verify.id} if reliability else {},
+            event={"note": behind, "reliability": reliability}))
         self._f_prev = f_cur
         return self.stop_after(it.k, within, behind, it.design_change, o_change)
 
@@ -591,30 +582,3 @@ def fit_diagnostics(s) -> dict:
         return float(a.mean()) if a.size else float("nan")
     return {"r2": agg(d.r2), "r2_adj": agg(d.r2_adj), "rmse": agg(d.rmse), "press_rmse": agg(d.press_rmse),
             "n_points": d.n_points, "n_terms": d.n_terms}
-
-
-def iteration_row(ctx, k, region, x_opt, predicted, verify, design_change, objective_change, *, n_points,
-                  n_failed, n_extra, fit, note, predicted_terms=None, analysed=None):
-    """An ``iterations`` row; ``analysed``: its points and region are the ones the final analysis
-    uses (default: the iteration fitted surfaces and found an optimum)."""
-    names = ctx.space.names
-    row = {"iteration": k}
-    row.update({f"lower_{n}": float(v) for n, v in zip(names, region.lower)})
-    row.update({f"upper_{n}": float(v) for n, v in zip(names, region.upper)})
-    if x_opt is not None:
-        row.update(ctx.space.as_dict(x_opt))
-    row["predicted_objective"] = float(predicted) if predicted is not None else None
-    row["computed_objective"] = (float(verify.objective) if verify is not None and verify.ok else None)
-    row["design_change"] = design_change
-    row["objective_change"] = objective_change
-    row["verify_run"] = verify.id if verify is not None else None
-    row["verify_status"] = verify.status if verify is not None else None
-    row["n_points"] = n_points
-    row["n_failed"] = n_failed
-    row["n_extra"] = n_extra
-    row["predicted_terms"] = predicted_terms or {}
-    row["computed_terms"] = verify.terms if verify is not None and verify.ok else {}
-    row["fit"] = fit or {}
-    row["note"] = note
-    row["analysed"] = bool(fit) and predicted is not None if analysed is None else analysed
-    return row

@@ -213,3 +213,34 @@ def test_a_surface_registered_from_outside_is_a_study_value_in_the_schema_and_ru
         SURFACES.unregister("mean")
     with pytest.raises(neckopt.errors.StudyError, match="Input should be 'linear'"):
         neckopt.load_study(study)
+
+
+def test_an_iteration_record_is_stored_as_its_row_and_told_as_its_event():
+    """``conclude_iteration``: the row holds the region, the optimum and its verification run's
+    objective, then the strategy's own columns; the event tells the same numbers (NaN where the
+    iteration has none); ``announce=False`` stores without telling."""
+    import math
+    from types import SimpleNamespace
+
+    from neckopt.strategy.base import IterationRecord, conclude_iteration
+    names = ["a", "b"]
+    stored, told = {}, []
+    ctx = SimpleNamespace(space=SimpleNamespace(names=names, as_dict=lambda x: dict(zip(names, map(float, x)))),
+                          store=SimpleNamespace(save_iteration=stored.__setitem__), progress=told.append)
+    run = SimpleNamespace(id=7, status="ok", ok=True, objective=0.25, terms={"t": 0.25})
+    region = Region(np.array([0.0, 1.0]), np.array([2.0, 3.0]))
+    row = conclude_iteration(ctx, IterationRecord(3, region, 12, 1, "a note", x_opt=np.array([0.5, 1.5]),
+                                                  predicted=0.2, verify=run, design_change=0.1, fit={"f": {}},
+                                                  columns={"own": 1}, event={"own": 2}))
+    assert stored == {3: row}
+    assert list(row)[:7] == ["iteration", "lower_a", "lower_b", "upper_a", "upper_b", "a", "b"]
+    assert (row["lower_b"], row["upper_a"], row["b"]) == (1.0, 2.0, 1.5) and list(row)[-1] == "own"
+    assert (row["predicted_objective"], row["computed_objective"], row["verify_run"]) == (0.2, 0.25, 7)
+    assert row["analysed"] is True and math.isnan(row["objective_change"])
+    assert row["computed_terms"] == {"t": 0.25}
+    (event,) = told
+    assert event["event"] == "iteration_done"
+    assert (event["iteration"], event["computed"], event["failed"]) == (3, 0.25, 1)
+    assert event["design_change"] == 0.1 and math.isnan(event["objective_change"]) and event["own"] == 2
+    bare = conclude_iteration(ctx, IterationRecord(4, region, 5, note="gave up"), announce=False)
+    assert len(told) == 1 and bare["computed_objective"] is None and bare["analysed"] is False

@@ -438,16 +438,9 @@ def _union(models, tag: str):
     return Annotated[Union[models], Field(discriminator=tag)] if len(models) > 1 else models[0]
 
 
-def _build() -> dict:
-    from ..doe import DESIGNS
-    from ..evaluators.readers import READERS
-    from ..execution.base import EXECUTORS
-    from ..objectives import TERMS
-    from ..optimize import OPTIMIZERS
-    from ..strategy.base import STRATEGIES
-    from ..surrogate.base import SURFACES
-
-    extract_spec = _union((r.Options for _, r in READERS.items()), "reader")
+def _command_evaluator(readers):
+    """The ``command`` evaluator's model, its ``extract`` entries one per registered reader."""
+    extract_spec = _union((r.Options for _, r in readers.items()), "reader")
 
     class CommandEvaluator(_Strict):
         """An external solver: templates copied into ``runs/<run>/`` with ``<<NAME>>`` /
@@ -474,32 +467,21 @@ def _build() -> dict:
         max_output_mb: float = Field(100.0, gt=0, le=1e6, description="a step's stdout and stderr are cut to "
                                                                       "their last this many MB (the run says so)")
 
+    return CommandEvaluator
 
 
-    EvaluatorSpec = Annotated[Union[PythonEvaluator, CommandEvaluator, HeadneckEvaluator], Field(discriminator="type")]
-    TermSpec = _union((t.Options for _, t in TERMS.items()), "type")
-
-    class Objective(_Strict):
-        """The objective minimised: the weighted sum of its terms."""
-
-        terms: list[TermSpec] = Field(min_length=1, description="the terms, each with a 'type' and a weight")
-
-    class NamedObjective(_Strict):
-        """One of several objectives (a multi-objective study: a Pareto front, not one optimum)."""
-
-        name: str = Field(pattern=NAME, description="the objective's name in the report and runs.csv")
-        goal: Literal["min", "max"] = Field("min", description="minimised or maximised")
-        terms: list[TermSpec] = Field(min_length=1, description="the terms summed into this objective")
-
-    strategies = dict(STRATEGIES.items())
-    fields = {"type": (Literal[STRATEGIES.names()], Field("srsm", description="the strategy: how points are "
-                                                                            "chosen and when the study ends"), None),
+def _strategy_model(plugins, option_axes):
+    """The ``strategy`` block: every strategy's options (``plugins``: the registry) merged into one
+    model that refuses a key of another strategy, and the options blocks of ``option_axes``' plug-ins."""
+    strategies = dict(plugins.items())
+    fields = {"type": (Literal[plugins.names()],
+                       Field("srsm", description="the strategy: how points are chosen and when the study ends"), None),
               "iterations": (int, Field(10, ge=1, le=1000, description="at most this many iterations"), None),
               "tolerance": (Tolerance, Field(Tolerance(), description="when the study has converged"), None)}
     for name, cls in strategies.items():
         if cls.Options is not None:
             _merge(fields, cls.Options, f"strategy {name!r}")
-    for axis in (DESIGNS, OPTIMIZERS, SURFACES):
+    for axis in option_axes:
         for _, plugin in axis.items():
             if plugin.options_key and plugin.Options is not None:
                 fields.setdefault(plugin.options_key, (plugin.Options, Field(plugin.Options()), None))
@@ -519,15 +501,49 @@ def _build() -> dict:
     Strategy = create_model("Strategy", __base__=_Strict, __doc__="How points are chosen and when the study ends.",
                             __validators__={"_check": model_validator(mode="after")(check_strategy)},
                             **{k: (a, f) for k, (a, f, _) in fields.items()})
+    return Strategy
 
+
+def _execution_model(executors):
+    """The ``execution`` block: the shared keys and every backend's options."""
     fields = {}
     for key, field in ExecutionBase.model_fields.items():
-        fields[key] = (Literal[EXECUTORS.names()] if key == "backend" else field.annotation, copy.copy(field), field)
-    for name, cls in EXECUTORS.items():
+        fields[key] = (Literal[executors.names()] if key == "backend" else field.annotation, copy.copy(field), field)
+    for name, cls in executors.items():
         if cls.Options is not None:
             _merge(fields, cls.Options, f"execution backend {name!r}")
     Execution = create_model("Execution", __base__=_Strict, __doc__="Where runs execute.",
                              **{k: (a, f) for k, (a, f, _) in fields.items()})
+    return Execution
+
+
+def _build() -> dict:
+    from ..doe import DESIGNS
+    from ..evaluators.readers import READERS
+    from ..execution.base import EXECUTORS
+    from ..objectives import TERMS
+    from ..optimize import OPTIMIZERS
+    from ..strategy.base import STRATEGIES
+    from ..surrogate.base import SURFACES
+
+    CommandEvaluator = _command_evaluator(READERS)
+    EvaluatorSpec = Annotated[Union[PythonEvaluator, CommandEvaluator, HeadneckEvaluator], Field(discriminator="type")]
+    TermSpec = _union((t.Options for _, t in TERMS.items()), "type")
+
+    class Objective(_Strict):
+        """The objective minimised: the weighted sum of its terms."""
+
+        terms: list[TermSpec] = Field(min_length=1, description="the terms, each with a 'type' and a weight")
+
+    class NamedObjective(_Strict):
+        """One of several objectives (a multi-objective study: a Pareto front, not one optimum)."""
+
+        name: str = Field(pattern=NAME, description="the objective's name in the report and runs.csv")
+        goal: Literal["min", "max"] = Field("min", description="minimised or maximised")
+        terms: list[TermSpec] = Field(min_length=1, description="the terms summed into this objective")
+
+    Strategy = _strategy_model(STRATEGIES, (DESIGNS, OPTIMIZERS, SURFACES))
+    Execution = _execution_model(EXECUTORS)
 
     class StudySpec(_Strict):
         """A whole study file."""

@@ -37,24 +37,34 @@ BASE = textwrap.dedent("""\
 # (id, old text, new text, expected dotted key in the message, expected line or None, message fragment)
 CASES = [
     ("unknown top-level key", "seed: 3", "seed: 3\nsed: 4", "sed", 3, "unknown key"),
-    ("unknown parameter key", "{lower: 5.0, upper: 50.0, start: 20.0}", "{lower: 5.0, uper: 50.0}", "parameters.c.uper", 5, "unknown key"),
+    ("unknown parameter key", "{lower: 5.0, upper: 50.0, start: 20.0}", "{lower: 5.0, uper: 50.0}",
+     "parameters.c.uper", 5, "unknown key"),
     ("wrong type", "lower: 500.0", "lower: abc", "parameters.k.lower", 4, "number"),
-    ("inverted bounds", "{lower: 500.0, upper: 3000.0}", "{lower: 3000.0, upper: 500.0}", "parameters.k", 4, "greater than lower"),
+    ("inverted bounds", "{lower: 500.0, upper: 3000.0}", "{lower: 3000.0, upper: 500.0}", "parameters.k", 4,
+     "greater than lower"),
     ("start outside bounds", "start: 20.0", "start: 90.0", "parameters.c", 5, "within"),
     ("range too wide", "start: 20.0", "range: 100.0", "parameters.c", 5, "must not exceed"),
-    ("missing evaluator", "evaluator:\n  type: python\n  function: \"neckopt.examples.oscillator:simulate\"\n  options: {}\n", "", "evaluator", None, "required"),
+    ("missing evaluator",
+     "evaluator:\n  type: python\n  function: \"neckopt.examples.oscillator:simulate\"\n  options: {}\n", "",
+     "evaluator", None, "required"),
     ("unknown evaluator type", "type: python", "type: lsdyna", "evaluator.type", 9, "unknown type 'lsdyna'"),
     ("duplicate key", "seed: 3", "seed: 3\nseed: 4", "seed", 3, "duplicate key 'seed' (first at line 2)"),
     ("YAML 1.1 boolean", "options: {}", "batch: yes\n  options: {}", "evaluator.batch", 11, "YAML 1.1"),
     ("bad placeholder", "options: {}", "options: {gain: \"{k\"}", "evaluator.options.gain", 11, "bad placeholder"),
-    ("unknown placeholder", "options: {}", "options: {gain: \"{nope}\"}", "evaluator.options.gain", 11, "names no parameter"),
+    ("unknown placeholder", "options: {}", "options: {gain: \"{nope}\"}", "evaluator.options.gain", 11,
+     "names no parameter"),
     ("missing target file", "file: target.csv", "file: missing.csv", "targets.truth.file", 16, "not found"),
-    ("missing target column", "target: truth.disp", "target: truth.velocity", "objective.terms[0].target", 19, "column 'velocity'"),
+    ("missing target column", "target: truth.disp", "target: truth.velocity", "objective.terms[0].target", 19,
+     "column 'velocity'"),
     ("missing time column", "time: time}", "time: t}", "targets.truth.time", 16, "time column 't'"),
-    ("term on unknown response", "response: disp, target", "response: dsip, target", "objective.terms[0].response", 19, "unknown response"),
-    ("curve_mse on a scalar", "response: disp, target", "response: disp_max, target", "objective.terms[0].response", 19, "history response"),
-    ("constraint on a history", "{response: disp_max, upper: 1.0}", "{response: disp, upper: 1.0}", "constraints[0].response", 21, "scalar"),
-    ("constraint without bound", "{response: disp_max, upper: 1.0}", "{response: disp_max}", "constraints[0]", 21, "needs 'lower'"),
+    ("term on unknown response", "response: disp, target", "response: dsip, target",
+     "objective.terms[0].response", 19, "unknown response"),
+    ("curve_mse on a scalar", "response: disp, target", "response: disp_max, target",
+     "objective.terms[0].response", 19, "history response"),
+    ("constraint on a history", "{response: disp_max, upper: 1.0}", "{response: disp, upper: 1.0}",
+     "constraints[0].response", 21, "scalar"),
+    ("constraint without bound", "{response: disp_max, upper: 1.0}", "{response: disp_max}", "constraints[0]",
+     21, "needs 'lower'"),
     ("unknown design", "iterations: 3", "iterations: 3\n  design: optimal", "strategy.design", 25, "d_optimal"),
     ("points below minimum", "iterations: 3", "iterations: 3\n  points: 1", "strategy.points", 25, ""),
     ("points a full factorial cannot meet", "iterations: 3", "iterations: 3\n  design: full_factorial\n  points: 10",
@@ -63,25 +73,30 @@ CASES = [
      "strategy.points", 26, "koshal design of 3 parameters for a linear surface makes 4 points"),
     ("function not in its module", "oscillator:simulate", "oscillator:nothing", "evaluator.function", 10,
      "defines no function 'nothing'"),
-    ("module not found", "neckopt.examples.oscillator:simulate", "nowhere.oscillator:simulate", "evaluator.function", 10,
-     "cannot find the module 'nowhere'"),
-    ("function without module", "\"neckopt.examples.oscillator:simulate\"", "simulate", "evaluator.function", 10, "pattern"),
-    ("history and scalar together", "disp: {history: disp}", "disp: {history: disp, scalar: x}", "responses.disp", 13, "exactly one"),
-    ("from a scalar", "disp_max: {scalar: disp_max}", "disp_max: {scalar: disp_max}\n  peak: {from: disp_max, op: max}", "responses.peak.from", 15, "history"),
-    ("window on a direct response", "disp_max: {scalar: disp_max}", "disp_max: {scalar: disp_max, t_max: 0.1}", "responses.disp_max", 14, "only with 'from'"),
+    ("module not found", "neckopt.examples.oscillator:simulate", "nowhere.oscillator:simulate",
+     "evaluator.function", 10, "cannot find the module 'nowhere'"),
+    ("function without module", "\"neckopt.examples.oscillator:simulate\"", "simulate", "evaluator.function",
+     10, "pattern"),
+    ("history and scalar together", "disp: {history: disp}", "disp: {history: disp, scalar: x}",
+     "responses.disp", 13, "exactly one"),
+    ("from a scalar", "disp_max: {scalar: disp_max}",
+     "disp_max: {scalar: disp_max}\n  peak: {from: disp_max, op: max}", "responses.peak.from", 15, "history"),
+    ("window on a direct response", "disp_max: {scalar: disp_max}",
+     "disp_max: {scalar: disp_max, t_max: 0.1}", "responses.disp_max", 14, "only with 'from'"),
     ("jobs zero", "execution: {jobs: 1}", "execution: {jobs: 0}", "execution.jobs", 25, "greater than or equal to 1"),
     ("negative seed", "seed: 3", "seed: -1", "seed", 2, "greater than or equal to 0"),
     ("bad parameter name", "  k3: {", "  3k: {", "parameters.3k", 6, "pattern"),
     ("name escaping the output folder", "name: base", "name: ../evil", "name", 1, "pattern"),
     ("two terms with one name", "    - {type: curve_mse, response: disp, target: truth.disp}",
-     "    - {type: curve_mse, response: disp, target: truth.disp}\n    - {type: curve_mse, response: disp, target: truth.disp}",
+     "    - {type: curve_mse, response: disp, target: truth.disp}\n"
+     "    - {type: curve_mse, response: disp, target: truth.disp}",
      "objective.terms[1]", 20, "distinct"),
     ("YAML syntax error", "  disp: {history: disp}", "  disp: {history: disp\n", "", None, "YAML syntax error"),
     ("unknown term type", "type: curve_mse", "type: rating", "objective.terms[0].type", 19, "unknown type 'rating'"),
     ("NaN bound of a constraint", "{response: disp_max, upper: 1.0}", "{response: disp_max, upper: .nan}",
      "constraints[0].upper", 21, "not a finite number"),
-    ("infinite parameter bound", "{lower: 500.0, upper: 3000.0}", "{lower: -.inf, upper: 3000.0}", "parameters.k.lower", 4,
-     "not a finite number"),
+    ("infinite parameter bound", "{lower: 500.0, upper: 3000.0}", "{lower: -.inf, upper: 3000.0}",
+     "parameters.k.lower", 4, "not a finite number"),
     ("infinite weight", "target: truth.disp}", "target: truth.disp, weight: .inf}", "objective.terms[0].weight", 19,
      "not a finite number"),
     ("NaN in the function's options", "options: {}", "options: {gain: .nan}", "evaluator.options.gain", 11,
@@ -105,7 +120,8 @@ CASES = [
      "strategy.kriging.kernel", 26, "'gaussian', 'matern32' or 'matern52'"),
     ("negative nugget", "  iterations: 3", "  iterations: 3\n  surface: kriging\n  kriging: {nugget: -1.0}",
      "strategy.kriging.nugget", 26, "greater than or equal to 0"),
-    ("bad cora option", "target: truth.disp}", "target: truth.disp, options: {k_z: 2}}".replace("k_z", "kz"), "objective.terms[0]", 19, ""),
+    ("bad cora option", "target: truth.disp}", "target: truth.disp, options: {k_z: 2}}".replace("k_z", "kz"),
+     "objective.terms[0]", 19, ""),
     # one name, one thing: each of these passed check and corrupted runs.csv or the expressions
     ("a response named like a parameter", "disp_max: {scalar: disp_max}",
      "disp_max: {scalar: disp_max}\n  k: {scalar: x}", "responses.k", 15,
@@ -362,3 +378,34 @@ def test_a_unit_matplotlib_cannot_parse_is_drawn_as_plain_text(tmp_path):
     plt.close(fig)
     assert (tmp_path / "plain.png").stat().st_size > 0
     assert drawable("$\\frac{1}{2}$ N/m") == "$\\frac{1}{2}$ N/m"        # good mathtext is kept
+
+
+def test_a_loop_target_is_refused_where_surfaces_are_fitted_and_the_strategies_that_can_are_named(tmp_path, capsys):
+    """The loader asks the plug-ins what they can do: a target that goes back (``monotonic:
+    false``) is compared by a term that follows loops (``Term.follows_loops``) in a strategy that
+    rates curves on the runs (``Strategy.rates_loops``); a plug-in strategy that says it can is
+    accepted, and named in the message to a strategy that cannot."""
+    from neckopt.strategy import STRATEGIES, Outcome, Strategy
+
+    class LoopRater(Strategy):
+        rates_loops = True
+
+        def run(self):
+            return Outcome("nothing run", 0)
+
+    loop = (BASE.replace("truth: {file: target.csv, time: time}", "truth: {file: target.csv, time: time, "
+                                                                  "monotonic: false}")
+            .replace("type: curve_mse", "type: frechet"))
+    STRATEGIES.register("loop_rater", LoopRater)
+    try:
+        assert main(["check", str(_write(tmp_path, loop))]) == 2
+        err = capsys.readouterr().err
+        assert ("objective.terms[0].target: target 'truth' is a loop (monotonic: false): surfaces cannot be "
+                "fitted along it; use strategy direct or loop_rater") in err, err
+        assert main(["check", str(_write(tmp_path, loop.replace("type: srsm", "type: loop_rater")))]) == 0
+        curve_mse = loop.replace("type: srsm", "type: loop_rater").replace("type: frechet", "type: curve_mse")
+        assert main(["check", str(_write(tmp_path, curve_mse))]) == 2
+        assert ("only curve_mapping, frechet and dtw terms compare such curves, not curve_mse"
+                in capsys.readouterr().err)
+    finally:
+        STRATEGIES.unregister("loop_rater")

@@ -28,7 +28,6 @@ from .base import TERMS, rating_pairs, term_name
 from .curve import CurveTerm, rate_curve
 from .scalar import ScalarTerm
 
-
 #: s one metamodel optimisation (an iteration's) may take; the heaviest shipped study needs
 #: about 3 s an iteration (BENCHMARKS.md), so past this it is not searching, it is stuck
 OPTIMIZER_SECONDS = 900.0
@@ -68,7 +67,7 @@ class Composite:
                 names = [t.name for t in self.terms[start:start + len(o.terms)]]
                 self.groups.append((o.name, 1.0 if o.goal == "min" else -1.0, names))
                 start += len(o.terms)
-        self.scalar_responses = [n for n, r in study.responses.items() if r.kind == "scalar"]
+        self.scalar_responses = [n for n, k in study.response_kinds.items() if k == "scalar"]
         self.names = list(s.parameters)
         self.inputs = study.inputs
         self.composites = {}                  # name -> Expression, in the order they are computed

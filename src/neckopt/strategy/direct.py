@@ -21,8 +21,8 @@ from pydantic import Field
 
 from ..objectives import best_record
 from ..registry import Options
-from .base import Outcome, Strategy
-from .surface import changes, iteration_row
+from .base import IterationRecord, Outcome, Strategy, conclude_iteration
+from .surface import changes
 
 PENALTY = 1e3     # per unit of the scaled constraint violation (the ASA default penalty)
 
@@ -62,6 +62,7 @@ class Direct(Strategy):
     Options = DirectOptions
     uses = ("type", "sampler", "budget", "batch", "tolerance", "reference_point")
     multi_objective = True
+    rates_loops = True
 
     @classmethod
     def validate(cls, st):
@@ -70,10 +71,17 @@ class Direct(Strategy):
 
     @classmethod
     def check(cls, spec):
-        if spec.multi_objective and spec.strategy.sampler == "cmaes":
-            return [(("strategy", "sampler"), "cmaes follows one objective; with several use tpe (MOTPE), nsga2, "
-                                              "random or qmc")]
-        return []
+        if spec.strategy.sampler != "cmaes":
+            return []
+        import importlib.util
+        problems = []
+        if spec.multi_objective:
+            problems.append((("strategy", "sampler"), "cmaes follows one objective; with several use tpe (MOTPE), "
+                                                      "nsga2, random or qmc"))
+        if importlib.util.find_spec("cmaes") is None:
+            problems.append((("strategy", "sampler"), "the cmaes sampler needs the cmaes package: "
+                                                      "pip install 'neckopt[bench]'"))
+        return problems
 
     @classmethod
     def runs_per_iteration(cls, spec) -> int:
@@ -126,19 +134,18 @@ class Direct(Strategy):
             best = best_record(records, best)
             x_best = best.x if best is not None else x_prev
             f_cur = best.objective if best is not None else float("nan")
-            design_change, objective_change = changes(space, x_prev, x_best, f_prev, f_cur, st.tolerance.objective_floor)
-            n_failed = sum(not r.ok for r in records)
-            row = iteration_row(
-                ctx, k, space.full, x_best if best is not None else None, None, best, design_change, objective_change,
-                n_points=len(records), n_failed=n_failed, n_extra=0, fit=None,
-                note=f"optuna {st.sampler}: best of {min(k * st.batch, st.budget)} evaluations")
+            design_change, objective_change = changes(space, x_prev, x_best, f_prev, f_cur,
+                                                      st.tolerance.objective_floor)
+            front = {}
             if ctx.composite.groups:
                 seen += [r for r in records if r.ok]
-                row.update(front_hypervolume(ctx, seen, reference))
-                reference = row.get("reference_point", reference)     # fixed once the first front is known
-            ctx.store.save_iteration(k, row)
-            ctx.progress({"event": "iteration_done", "iteration": k, "predicted": float("nan"), "computed": f_cur,
-                          "design_change": design_change, "objective_change": objective_change, "failed": n_failed})
+                front = front_hypervolume(ctx, seen, reference)
+                reference = front.get("reference_point", reference)     # fixed once the first front is known
+            conclude_iteration(ctx, IterationRecord(
+                k, space.full, len(records), sum(not r.ok for r in records),
+                f"optuna {st.sampler}: best of {min(k * st.batch, st.budget)} evaluations",
+                x_opt=x_best if best is not None else None, verify=best, design_change=design_change,
+                objective_change=objective_change, columns=front))
             x_prev, f_prev = x_best, f_cur
         if best is None:
             return Outcome(f"no successful run in {st.budget} evaluations", rounds, failed=True)

@@ -19,15 +19,15 @@ import numpy as np
 from pydantic import Field
 
 from ..doe import DESIGNS, DesignError, make_design
-from ..objectives import better, best_record
+from ..objectives import best_record, better
 from ..objectives.composite import OPTIMIZER_SECONDS
 from ..optimize import OPTIMIZERS, minimize
 from ..optimize.discrete import discrete_optimum
 from ..registry import NamesOf, Options
+from ..space import Region
 from ..surrogate import SURFACES, design_terms, fit_surfaces, min_points, one_blas_thread, surface_options
 from ..terms import n_terms
-from ..space import Region
-from .base import Outcome, Strategy
+from .base import IterationRecord, Outcome, Strategy, conclude_iteration
 from .context import response_values
 
 
@@ -55,18 +55,22 @@ class SurfaceOptions(Options):
                                                                                       "are chosen")
     points_file: str | None = Field(None, description="CSV of parameter columns, for design: user")
     surface: Annotated[str, NamesOf(SURFACES)] = Field("linear", description="the metamodel fitted to each response")
-    optimizer: Annotated[str, NamesOf(OPTIMIZERS)] = Field("hybrid_sa", description="how the metamodel optimum is found")
+    optimizer: Annotated[str, NamesOf(OPTIMIZERS)] = Field("hybrid_sa",
+                                                           description="how the metamodel optimum is found")
     reuse_points: Literal["optimum", "region", "none"] = Field(
-        "optimum", description="earlier points kept in an iteration's design: the last optimum, all inside the region, or none")
+        "optimum", description="earlier points kept in an iteration's design: the last optimum, all inside the "
+        "region, or none")
     max_extra_rounds: int = Field(3, ge=0, le=100, description="rounds of extra points drawn when too many runs fail")
     verify: Literal["batched", "alone"] = Field(
         "batched", description="batched: each iteration's predicted optimum runs in the same round as the next "
         "iteration's design (one round per iteration, the last verification alone; LS-OPT's way); alone: in a "
         "round of its own after its design (two rounds per iteration)")
-    domain_reduction: DomainReduction = Field(DomainReduction(), description="how the region of interest moves and shrinks")
+    domain_reduction: DomainReduction = Field(DomainReduction(),
+                                              description="how the region of interest moves and shrinks")
     reliability_samples: int = Field(
-        200, ge=0, le=1_000_000, description="reliability-based design: runs at the final design through the evaluator "
-        "(importance sampling around the final metamodel's FORM point) checking each probabilistic constraint (0: none)")
+        200, ge=0, le=1_000_000, description="reliability-based design: runs at the final design through the "
+        "evaluator (importance sampling around the final metamodel's FORM point) checking each probabilistic "
+        "constraint (0: none)")
 
 
 @dataclass
@@ -111,8 +115,8 @@ def optimizer_options(st) -> dict:
 class SurfaceStrategy(Strategy):
     Options = SurfaceOptions
     uses = ("type", "iterations", "points", "design", "points_file", "surface", "optimizer", "reuse_points",
-            "max_extra_rounds", "verify", "domain_reduction", "tolerance", "d_optimal", "full_factorial", "asa", "lfopc",
-            "reliability_samples", "kriging")
+            "max_extra_rounds", "verify", "domain_reduction", "tolerance", "d_optimal", "full_factorial", "asa",
+            "lfopc", "reliability_samples", "kriging")
 
     #: run the start point before the first design (role ``start``)
     start_run = True
@@ -157,9 +161,9 @@ class SurfaceStrategy(Strategy):
                                              f"more than the {MAX_POINTS:,} a design may have; choose "
                                              "another design (or fewer levels)")]
         if fixed is not None and st.points != "auto" and int(st.points) != fixed:
-            return [(("strategy", "points"), f"a {kind} design of {n} parameters for a {st.surface} surface makes {fixed} "
-                                  f"points; 'points: {st.points}' cannot be met (leave points out, or choose "
-                                  "another design)")]
+            return [(("strategy", "points"), f"a {kind} design of {n} parameters for a {st.surface} surface makes "
+                                             f"{fixed} points; 'points: {st.points}' cannot be met (leave points "
+                                             "out, or choose another design)")]
         return []
 
     # ------------------------------------------------------------------ hooks
@@ -292,14 +296,9 @@ class SurfaceStrategy(Strategy):
             words.append(f"P({c.name}) {row['probability']:.3g} [{row['ci_low']:.3g}, {row['ci_high']:.3g}] against "
                          f"{c.probability:.3g}: {row['verdict']}")
         note = f"reliability of the design (run {design.id}) through the evaluator: " + "; ".join(words)
-        region = Region(self.space.lower, self.space.upper)
-        ctx.store.save_iteration(k, {**iteration_row(ctx, k, region, None, None, None, float("nan"), float("nan"),
-                                                     n_points=n_runs, n_failed=n_failed, n_extra=0, fit=None,
-                                                     note=note, analysed=False),
-                                     "reliability_check": checks})
-        ctx.progress({"event": "iteration_done", "iteration": k, "predicted": float("nan"), "computed": float("nan"),
-                      "design_change": float("nan"), "objective_change": float("nan"), "failed": n_failed,
-                      "samples_note": note})
+        conclude_iteration(ctx, IterationRecord(k, Region(self.space.lower, self.space.upper), n_runs, n_failed,
+                                                note, analysed=False, columns={"reliability_check": checks},
+                                                event={"samples_note": note}))
         return Outcome(f"{out.stop_reason}; {note}", k)
 
     def iterate(self) -> Outcome:
@@ -411,9 +410,8 @@ class SurfaceStrategy(Strategy):
         n_failed = sum(not r.ok for r in new) + (first and self._start_failed)
         if surfaces is None:
             n_ok = sum(r.ok for r in fit_records)
-            ctx.store.save_iteration(k, iteration_row(ctx, k, region, None, None, None, float("nan"), float("nan"),
-                                                      n_points=len(fit_records), n_failed=n_failed, n_extra=n_extra,
-                                                      fit=None, note="gave up"))
+            conclude_iteration(ctx, IterationRecord(k, region, len(fit_records), n_failed, "gave up",
+                                                    n_extra=n_extra), announce=False)
             return Outcome(f"iteration {k}: only {n_ok} successful runs for a {st.surface} surface needing {p} "
                            f"after {st.max_extra_rounds} rounds of extra points", 0, failed=True)
         scalars, curves = surfaces
@@ -453,15 +451,12 @@ class SurfaceStrategy(Strategy):
         # (the designs are the verified optima)
         reliability = ctx.composite.needs_scatter
         behind = _behind(verify, self._best, tol) if within and self.start_run and not reliability else ""
-        row = iteration_row(ctx, it.k, it.region, it.x_opt, it.predicted, verify, it.design_change, o_change,
-                            n_points=it.n_points, n_failed=n_failed, n_extra=it.n_extra, fit=it.fit,
-                            note=it.message + (f"; {behind}" if behind else ""), predicted_terms=it.predicted_terms)
-        if reliability:
-            row["design_run"] = verify.id
-        ctx.store.save_iteration(it.k, row)
-        ctx.progress({"event": "iteration_done", "iteration": it.k, "predicted": it.predicted, "computed": f_cur,
-                      "design_change": it.design_change, "objective_change": o_change, "failed": n_failed,
-                      "note": behind, "reliability": reliability})
+        conclude_iteration(ctx, IterationRecord(
+            it.k, it.region, it.n_points, n_failed, it.message + (f"; {behind}" if behind else ""),
+            x_opt=it.x_opt, predicted=it.predicted, verify=verify, design_change=it.design_change,
+            objective_change=o_change, n_extra=it.n_extra, fit=it.fit, predicted_terms=it.predicted_terms,
+            columns={"design_run": verify.id} if reliability else {},
+            event={"note": behind, "reliability": reliability}))
         self._f_prev = f_cur
         return self.stop_after(it.k, within, behind, it.design_change, o_change)
 
@@ -558,7 +553,8 @@ def _behind(verify, best, tol) -> str:
 
 
 def changes(space, x_prev, x, f_prev, f, objective_floor) -> tuple[float, float]:
-    """The convergence measures of docs/reference/lsopt-methods.md §1: :func:`design_change` and :func:`objective_change`."""
+    """The convergence measures of docs/reference/lsopt-methods.md §1: :func:`design_change` and
+    :func:`objective_change`."""
     return design_change(space, x_prev, x), objective_change(f_prev, f, objective_floor)
 
 
@@ -568,7 +564,8 @@ def design_change(space, x_prev, x) -> float:
 
 
 def objective_change(f_prev, f, objective_floor) -> float:
-    """|f − f_prev| / max(|f_prev|, floor), NaN when either objective is unknown (docs/reference/lsopt-methods.md §1)."""
+    """|f − f_prev| / max(|f_prev|, floor), NaN when either objective is unknown
+    (docs/reference/lsopt-methods.md §1)."""
     return _relative_change(f, f_prev, objective_floor) if np.isfinite(f) and np.isfinite(f_prev) else float("nan")
 
 
@@ -585,30 +582,3 @@ def fit_diagnostics(s) -> dict:
         return float(a.mean()) if a.size else float("nan")
     return {"r2": agg(d.r2), "r2_adj": agg(d.r2_adj), "rmse": agg(d.rmse), "press_rmse": agg(d.press_rmse),
             "n_points": d.n_points, "n_terms": d.n_terms}
-
-
-def iteration_row(ctx, k, region, x_opt, predicted, verify, design_change, objective_change, *, n_points,
-                  n_failed, n_extra, fit, note, predicted_terms=None, analysed=None):
-    """An ``iterations`` row; ``analysed``: its points and region are the ones the final analysis
-    uses (default: the iteration fitted surfaces and found an optimum)."""
-    names = ctx.space.names
-    row = {"iteration": k}
-    row.update({f"lower_{n}": float(v) for n, v in zip(names, region.lower)})
-    row.update({f"upper_{n}": float(v) for n, v in zip(names, region.upper)})
-    if x_opt is not None:
-        row.update(ctx.space.as_dict(x_opt))
-    row["predicted_objective"] = float(predicted) if predicted is not None else None
-    row["computed_objective"] = (float(verify.objective) if verify is not None and verify.ok else None)
-    row["design_change"] = design_change
-    row["objective_change"] = objective_change
-    row["verify_run"] = verify.id if verify is not None else None
-    row["verify_status"] = verify.status if verify is not None else None
-    row["n_points"] = n_points
-    row["n_failed"] = n_failed
-    row["n_extra"] = n_extra
-    row["predicted_terms"] = predicted_terms or {}
-    row["computed_terms"] = verify.terms if verify is not None and verify.ok else {}
-    row["fit"] = fit or {}
-    row["note"] = note
-    row["analysed"] = bool(fit) and predicted is not None if analysed is None else analysed
-    return row

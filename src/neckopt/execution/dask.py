@@ -56,8 +56,13 @@ class DaskExecutor(Executor):
                                    run_timeout=self.execution.timeout, submit_many=submit_many)
 
     def _alive(self) -> bool:
-        """The scheduler knows at least one worker (a scheduler that does not answer: none)."""
+        """The scheduler knows at least one worker (a scheduler that does not answer: none).  The
+        study's own LocalCluster is brought back to ``jobs`` workers first: a nanny whose worker
+        was killed while it was restarting another closes for good, and with every worker gone
+        the queued runs would wait until ``stall_timeout`` (seen with a worker killed per run)."""
         try:
+            if self._cluster is not None and len(self._cluster.workers) < self.jobs:
+                self._cluster.scale(self.jobs)
             return bool(self._client.scheduler_info(n_workers=-1)["workers"])
         except Exception:             # the scheduler is gone too
             return False

@@ -63,6 +63,7 @@ def test_two_load_cases_identify_the_twin_and_keep_a_result_per_point_and_case(t
     assert (tmp_path / "out" / "runs").exists() is False or not any((tmp_path / "out" / "runs").iterdir())
 
 
+@pytest.mark.slow
 def test_a_resumed_point_runs_only_the_case_it_lacks(tmp_path):
     logs = {c: tmp_path / f"{c}.log" for c in PEAKS}
     study = _study(tmp_path, iterations=1, logs=logs)
@@ -80,6 +81,7 @@ def test_a_resumed_point_runs_only_the_case_it_lacks(tmp_path):
     assert again.summary["best"] == first.summary["best"]
 
 
+@pytest.mark.slow
 def test_a_failed_case_fails_its_point_and_retry_runs_only_that_case(tmp_path):
     logs = {c: tmp_path / f"{c}.log" for c in PEAKS}
     flag = tmp_path / "broken"
@@ -134,6 +136,7 @@ def test_a_study_without_cases_is_one_case_and_its_summary_is_unchanged(tmp_path
     assert record["evaluations"] == 71
 
 
+@pytest.mark.slow
 def test_a_case_with_its_own_execution_runs_there_and_finds_the_same(tmp_path):
     """One case in worker processes (its own executor), the other in the driver's threads."""
     (tmp_path / "a").mkdir()
@@ -200,6 +203,7 @@ def _starts(folder) -> dict:
 
 @pytest.mark.parametrize("executions", [None, {"a": {"jobs": 8}, "b": {"jobs": 8}, "c": {"jobs": 4}}],
                          ids=["one-execution", "c-on-its-own"])
+@pytest.mark.slow
 def test_the_cases_of_a_round_run_in_one_wave(tmp_path, executions):
     """4 points in 3 cases with 12 jobs (or case c on an executor of its own with 4): the 12
     runs overlap (measured by the evaluator's own clock), so the round takes one evaluation's

@@ -165,6 +165,7 @@ def _command_study(tmp_path, command_args, extra_constants=None, name="cmd", **e
     return p
 
 
+@pytest.mark.slow
 def test_security_values_never_reach_a_shell_and_nothing_is_written_outside(tmp_path):
     evil = "; touch PWNED_1 $(touch PWNED_2) `touch PWNED_3` '\" ../../PWNED_4 && rm -rf /"
     study = _command_study(tmp_path, ["run", "<<label>>", "<<x:.6g>>"], extra_constants={"label": evil})

@@ -44,6 +44,7 @@ def test_direct_cmaes_reaches_the_hartmann3_minimum(tmp_path):
     assert res.best.objective < -3.86278 * 0.99
 
 
+@pytest.mark.slow
 def test_direct_strategy_needs_a_budget(tmp_path):
     study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="nb", strategy={"type": "direct", "sampler": "tpe"})
     r = run_cli("run", study, "--output", tmp_path / "out")

@@ -130,6 +130,7 @@ def test_the_python_examples_of_the_pages_run(tmp_path):
         assert r.returncode == 0, f"{page.name}:\n{block}\n{r.stderr}"
 
 
+@pytest.mark.slow
 def test_every_example_of_the_plugin_guide_runs_and_its_plugin_works_in_a_study(tmp_path):
     blocks = re.findall(r"```python\n(.*?)```", (DOCS / "plugins.md").read_text(), re.S)
     assert len(blocks) == 7                     # one per axis

@@ -24,6 +24,7 @@ def _table_rows(text: str) -> list[list[str]]:
             if re.match(r"\| (threads|dask) \|", line)]
 
 
+@pytest.mark.slow
 def test_the_quick_driver_benchmark_runs_every_run_once_and_prints_its_table(capsys):
     rows = _bench().main(["--quick", "--runs", "150", "--jobs", "64", "--backends", "threads", "--no-report"])
     text = capsys.readouterr().out

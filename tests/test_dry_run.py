@@ -39,6 +39,7 @@ def test_the_dry_run_shows_the_points_the_study_then_evaluates_first(tmp_path, s
     assert len(shown) == {"srsm": 1 + 15, "sequential": 1 + 6, "doe": 9, "direct": 4}[strategy["type"]]
 
 
+@pytest.mark.slow
 def test_the_dry_run_of_a_kriging_study_prints_its_first_design(tmp_path):
     """It raised ``ValueError: unknown term set 'kriging'`` with a traceback."""
     r = run_cli("run", STUDIES / "headneck" / "twin-apf-6-kriging.yaml", "--dry-run")

@@ -40,6 +40,7 @@ def _rosenbrock(tmp_path, **strategy):
     return neckopt.run_study(path, output=path.with_suffix(""))
 
 
+@pytest.mark.slow
 def test_the_end_game_finishes_a_valley_the_tolerances_left_and_stops_when_the_improvement_is_gone(tmp_path):
     plain = _rosenbrock(tmp_path)
     assert plain.stop_reason.startswith("converged") and plain.best.objective > 1e-4
@@ -51,6 +52,7 @@ def test_the_end_game_finishes_a_valley_the_tolerances_left_and_stops_when_the_i
     assert plain.summary["iterations"] < eg.summary["iterations"] < 10 + 15
 
 
+@pytest.mark.slow
 def test_an_end_game_whose_improvements_stay_under_the_noise_changes_nothing(tmp_path):
     plain = _rosenbrock(tmp_path)
     quiet = _rosenbrock(tmp_path, end_game={"iterations": 15, "noise": 1e6})

@@ -83,6 +83,7 @@ def test_driver_killed_with_runs_in_flight_on_dask_resumes_without_rerunning(tmp
     resume_matches_reference(study, out, log, reference, in_flight)
 
 
+@pytest.mark.slow
 def test_slurm_dry_run_prints_the_job_array_script(tmp_path):
     study = _twin(tmp_path, name="slurm-dry", execution={
         "backend": "slurm", "slurm": {"partition": "batch", "time_min": 120, "mem_gb": 4, "account": "crash",
@@ -98,6 +99,7 @@ def test_slurm_dry_run_prints_the_job_array_script(tmp_path):
     assert not (tmp_path / "results").exists()
 
 
+@pytest.mark.slow
 def test_the_slurm_dry_run_throttles_the_array_to_the_licences_as_the_submission_does(tmp_path):
     """It printed ``%5`` for ``licences: 4`` (the array_parallelism) while the submission used ``%4``."""
     from neckopt.execution.slurm import array_parallelism  # what the submission throttles by
@@ -110,6 +112,7 @@ def test_the_slurm_dry_run_throttles_the_array_to_the_licences_as_the_submission
     assert array_parallelism(execution) == 4
 
 
+@pytest.mark.slow
 def test_the_shipped_slurm_study_dry_runs_to_its_array_script_in_the_output_folder(tmp_path):
     """``--dry-run`` checks the study as ``run`` does and prints the array submitit would submit:
     the start point and the first design (6 runs), 4 at a time (the licences), each asking Slurm
@@ -152,6 +155,7 @@ def test_the_shipped_slurm_study_finds_what_the_local_one_finds(tmp_path):
     assert a.summary["best"] == b.summary["best"]
 
 
+@pytest.mark.slow
 def test_jobs_from_the_command_line_are_bounded_like_the_study_files(tmp_path):
     """``--jobs`` bypassed the schema's bound of 4096."""
     study = _twin(tmp_path, name="many-jobs")

@@ -10,6 +10,7 @@ from neckopt.export import to_optuna
 from test_python_api import STUDY
 
 
+@pytest.mark.slow
 def test_export_writes_every_run_as_an_optuna_trial(tmp_path, capsys):
     study = {**STUDY, "parameters": {**STUDY["parameters"], "x2": {"type": "integer", "lower": 0, "upper": 15}},
              "evaluator": {**STUDY["evaluator"], "options": {"fail_rate": 0.2}}}
@@ -80,6 +81,7 @@ def in_memory():
     return optuna.storages.RDBStorage("sqlite://")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", SHIPPED, ids=[str(p.relative_to(STUDIES)) for p in SHIPPED])
 def test_every_shipped_study_exports_with_roundings_put_on_the_bounds(path, tmp_path, in_memory):
     study, stored = stored_study(path, tmp_path / "out")

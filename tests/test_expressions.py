@@ -58,6 +58,7 @@ def _oscillator(tmp_path, **changes):
                    **changes)
 
 
+@pytest.mark.slow
 def test_derived_responses_composites_and_dependent_variables_in_a_study(tmp_path):
     study = _oscillator(tmp_path, dependent={"k_sum": "k + 1e-3 * k3"},
                         responses={"disp": {"history": "disp"}, "acc": {"history": "acc"},

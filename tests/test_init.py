@@ -51,6 +51,7 @@ def test_each_starter_passes_check_and_its_truth_fits_its_target_better_than_its
         assert at_truth < 1e-8
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", KINDS)
 def test_each_starter_runs_two_iterations(tmp_path, kind):
     path = _init(tmp_path, kind)

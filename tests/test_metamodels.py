@@ -50,6 +50,7 @@ def _data(n=3, N=25, seed=2):
 
 @pytest.mark.parametrize("structure,kernel", [("single", "gaussian"), ("additive", "gaussian"),
                                               ("single", "matern32"), ("additive", "matern52")])
+@pytest.mark.slow
 def test_kriging_leave_one_out_equals_refits_with_its_hyper_parameters(structure, kernel):
     from sklearn.gaussian_process import GaussianProcessRegressor
 
@@ -96,6 +97,7 @@ def test_the_closed_form_likelihood_equals_scikit_learns_value_and_gradient(kern
         assert fast.log_marginal_likelihood(theta) == pytest.approx(value, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_a_linear_trend_kriging_reproduces_a_linear_function_away_from_its_points():
     """Regression-kriging with a linear trend is exact for a linear function everywhere in the
     region, its slope is the gradient and every leave-one-out residual vanishes; with the constant
@@ -184,6 +186,7 @@ def test_rbf_leave_one_out_by_rippa_equals_scipy_refits():
     assert s.loo_residuals == pytest.approx(ref, rel=1e-8, abs=1e-10)
 
 
+@pytest.mark.slow
 def test_neural_leave_one_out_is_the_refit_of_each_left_out_point():
     from neckopt.surrogate.neural import NeuralSurface
     X, y, region = _data(N=14)
@@ -194,6 +197,7 @@ def test_neural_leave_one_out_is_the_refit_of_each_left_out_point():
         assert s.loo_residuals[i] == pytest.approx(y[i] - other.predict(X[i]), rel=1e-9)
 
 
+@pytest.mark.slow
 def test_history_surfaces_through_a_reduced_basis():
     t = np.linspace(0, 1, 400)
     rng = np.random.default_rng(0)

@@ -19,6 +19,7 @@ SEEDS = range(10)
     ("branin", branin_f, [-5, 0], [10, 15]),
     ("six_hump_camel", six_hump_camel_f, [-3, -2], [3, 2]),
 ])
+@pytest.mark.slow
 def test_hybrid_sa_finds_known_global_minimum_from_10_seeds(name, f, lo, hi):
     fstar = KNOWN_MINIMA[name][0]
     for seed in SEEDS:
@@ -33,6 +34,7 @@ def _truss_slsqp():
     return r
 
 
+@pytest.mark.slow
 def test_hybrid_sa_constrained_two_bar_truss_matches_slsqp_from_10_seeds():
     ref = _truss_slsqp()
     problem = Problem(two_bar_truss_f, [0.2, 0.1], [4.0, 1.6], constraints=lambda x: two_bar_truss_g(x) - 1.0)

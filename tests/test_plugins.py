@@ -26,6 +26,7 @@ def _smooth(X):
 
 
 # ---------------------------------------------------------------------------- surfaces
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", SURFACES.names())
 def test_every_surface_fits_predicts_and_differentiates_consistently(kind):
     rng = np.random.default_rng(0)
@@ -110,6 +111,7 @@ def _dummy(model, **given):
     return model.model_validate(values)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", READERS.names())
 def test_every_reader_reports_a_missing_or_garbage_file_as_a_reader_error(kind, tmp_path, monkeypatch):
     """... and nothing else: no traceback on stderr when what a reader half-built is collected

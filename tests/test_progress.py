@@ -1,11 +1,14 @@
 """What a running study says: neckopt.log in its output folder, the heartbeat of batch jobs."""
 import time
 
+import pytest
+
 import neckopt
 from neckopt.progress import Heartbeat, Tally
 from test_python_api import STUDY
 
 
+@pytest.mark.slow
 def test_the_study_log_has_the_command_every_iteration_and_every_failure(tmp_path):
     study = {**STUDY, "evaluator": {**STUDY["evaluator"], "options": {"fail_rate": 0.25}}}
     res = neckopt.run_study(study, output=tmp_path / "out")
@@ -69,6 +72,7 @@ def test_views_are_rewritten_as_iterations_end_at_most_a_tenth_of_the_time(monke
         assert all(b - a >= api.VIEWS_COST_RATIO * 0.1 for a, b in zip(written, written[1:]))
 
 
+@pytest.mark.slow
 def test_a_resume_says_how_many_runs_it_reused_and_prints_the_uninterrupted_lines(tmp_path):
     """A study of 2 iterations continued to 3 with ``--resume`` reuses every run of the first
     session and runs only the third iteration's; its iteration lines are those of a study run to 3

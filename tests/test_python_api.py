@@ -19,6 +19,7 @@ STUDY = {
 }
 
 
+@pytest.mark.slow
 def test_a_study_mapping_runs_as_its_file_does(tmp_path):
     path = tmp_path / "s.yaml"
     path.write_text(yaml.safe_dump(STUDY, sort_keys=False))
@@ -52,6 +53,7 @@ def test_the_package_offers_exactly_the_api_modules_public_names():
         neckopt.trial        # in neckopt.api for the CLI, not offered by the package
 
 
+@pytest.mark.slow
 def test_a_result_shows_the_results_card_in_a_notebook(tmp_path):
     res = neckopt.run_study(STUDY, output=tmp_path / "out")
     card = res._repr_html_()
@@ -61,6 +63,7 @@ def test_a_result_shows_the_results_card_in_a_notebook(tmp_path):
     assert f"{res.summary['evaluations']} (0 failed)" in card and res.stop_reason.split(":")[0] in card
 
 
+@pytest.mark.slow
 def test_progress_true_shows_a_bar_over_the_iterations(tmp_path, capsys):
     res = neckopt.run_study(STUDY, output=tmp_path / "out", progress=True)
     err = capsys.readouterr().err

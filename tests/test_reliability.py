@@ -202,6 +202,7 @@ def test_damaged_empty_and_unwritable_stores_and_folders_are_messages(tmp_path):
         assert fragment in r.stderr, (label, r.stderr)
 
 
+@pytest.mark.slow
 def test_a_planted_runs_link_is_refused_and_nothing_behind_it_is_touched(tmp_path):
     """One study deleted files through a ``runs`` symlink."""
     victim = tmp_path / "victim"
@@ -312,6 +313,7 @@ def test_check_trial_runs_the_start_point_once_and_shows_its_responses_or_why_it
 
 
 # ---------------------------------------------------------------------------- 14. readable reasons
+@pytest.mark.slow
 def test_a_function_that_crashes_its_process_is_a_failed_run_with_a_readable_reason(tmp_path):
     for fault, reason in (("segv", "the evaluation process was killed by signal 11 (SIGSEGV)"),
                           ("os_exit", "the evaluation process exited with status 7")):
@@ -353,6 +355,7 @@ def _mutate(text: str, rng: random.Random) -> str:
     return "\n".join(lines) + "\n"
 
 
+@pytest.mark.slow
 def test_200_mutated_study_files_give_messages_never_tracebacks_or_hangs(tmp_path, capsys):
     from neckopt.cli import main
     sources = [STUDIES / "twin-oscillator.yaml", STUDIES / "hartmann3.yaml", STUDIES / "headneck" / "twin-apf-3.yaml",

@@ -1,7 +1,10 @@
 """SRSM and single-stage studies end to end, against known answers."""
+import importlib.util
 import json
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -135,6 +138,7 @@ def test_twin_converges_with_20_percent_of_runs_raising(tmp_path):
     assert max(_errors(res.best).values()) < 0.02
 
 
+@pytest.mark.slow
 def test_single_stage_quadratic_surface_finds_the_exact_optimum_of_a_quadratic(tmp_path):
     study = tmp_path / "booth.yaml"
     study.write_text("""
@@ -226,6 +230,7 @@ def test_a_changed_evaluator_cannot_reuse_stored_runs(tmp_path):
         neckopt.run_study(changed, output=out, resume=True)
 
 
+@pytest.mark.slow
 def test_resume_refuses_a_study_whose_bounds_or_seed_changed_and_names_them(tmp_path):
     """Without this, narrowed bounds resumed into a mix of old and new runs whose best lay
     outside the new bounds."""
@@ -350,6 +355,7 @@ def test_the_first_runs_failing_alike_stop_the_study_with_their_message(tmp_path
     assert "execution.fail_fast" in s["stop_reason"]
 
 
+@pytest.mark.slow
 def test_user_points_and_reuse_of_all_points_in_the_region(tmp_path):
     pd.DataFrame({"x1": [0.1, 0.9, 0.5, 0.2, 0.8, 0.3, 0.7, 0.5, 0.1, 0.9],
                   "x2": [0.1, 0.9, 0.5, 0.8, 0.2, 0.3, 0.7, 0.1, 0.9, 0.5],
@@ -461,8 +467,11 @@ def test_resume_with_retry_failed_reruns_only_the_failed_runs_and_ends_where_a_r
     assert reference.best.objective < 1e-9
 
 
-def test_one_process_running_studies_from_two_folders_uses_each_folders_module_and_sees_edits(tmp_path):
-    """A notebook: two studies whose function modules share a name, and an edit between runs."""
+def test_one_process_running_studies_from_two_folders_uses_each_folders_module_and_sees_edits(tmp_path, monkeypatch):
+    """A notebook: two studies whose function modules share a name, and an edit between runs of
+    the same size within the same second as the first version (a ``.pyc`` written for that
+    version passes Python's own check: mtime in seconds and size)."""
+    monkeypatch.setattr(sys, "dont_write_bytecode", False)      # the .pyc as a user's Python writes it
     bodies = {"a": "def f(p):\n    return {'scalars': {'y': 1.0}}\n",
               "b": "def f(p):\n    return {'scalars': {'y': 2.0}}\n"}
     for d, body in bodies.items():
@@ -472,6 +481,10 @@ def test_one_process_running_studies_from_two_folders_uses_each_folders_module_a
     got = {d: neckopt.run_study(tmp_path / d / "s.yaml", output=tmp_path / f"out-{d}").runs["y"].unique().tolist()
            for d in "ab"}
     assert got == {"a": [1.0], "b": [2.0]}
+    first = (tmp_path / "a" / "model_fn.py").stat()
+    assert Path(importlib.util.cache_from_source(str(tmp_path / "a" / "model_fn.py"))).exists()
     (tmp_path / "a" / "model_fn.py").write_text(bodies["a"].replace("1.0", "3.0"))   # same size, same second
+    second = first.st_mtime_ns // 10**9 * 10**9 + (first.st_mtime_ns % 10**9 + 1) % 10**9
+    os.utime(tmp_path / "a" / "model_fn.py", ns=(second, second))
     res = neckopt.run_study(tmp_path / "a" / "s.yaml", output=tmp_path / "out-a2")
     assert res.runs["y"].unique().tolist() == [3.0]

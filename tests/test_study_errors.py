@@ -189,6 +189,7 @@ def test_empty_and_non_mapping_files(tmp_path, capsys):
         assert f"{p}:1:" in err and "Traceback" not in err
 
 
+@pytest.mark.slow
 def test_bad_input_through_the_installed_command(tmp_path):
     from conftest import run_cli
     p = _write(tmp_path, BASE.replace("lower: 500.0", "lower: abc"))

@@ -22,6 +22,9 @@ fi
 # dependencies, so this order prints no resolver ERROR about them)
 .venv/bin/python -m pip install --quiet h5py rich psutil
 .venv/bin/python -m pip install --quiet --no-deps 'lasso-python>=2.0,<3'
+# neckopt's own modules byte-compiled (pip leaves an editable install's source uncompiled, and where
+# PYTHONDONTWRITEBYTECODE is set every `python -m neckopt` a test starts would compile them again)
+.venv/bin/python -m compileall -q src
 # the head-neck simulator's kernels into numba's cache (about 45 s once per install or kernel edit;
 # otherwise each test worker would compile them again)
 .venv/bin/python -m neckopt.headneck.compile

@@ -29,7 +29,7 @@ from .base import Evaluator, RunResult, SettingsError, as_history
 _IMPORT_LOCK = threading.Lock()
 _SESSIONS: dict[str, object] = {}  # a driver's evaluator (its token) -> its function, in a worker process
 _SESSIONS_KEPT = 16                # the latest evaluators' functions a long-lived worker keeps
-_STAMPS: dict[str, tuple] = {}     # module name -> (file, mtime_ns, size) when imported from a study folder
+_STAMPS: dict[str, tuple] = {}     # a module's file -> (file, mtime_ns, size) when imported from a study folder
 
 
 def _import(spec: str, base_dir):
@@ -45,8 +45,8 @@ def _import(spec: str, base_dir):
         sys.path.insert(0, path)
         _forget_stale(module_name, folder)
         module = importlib.import_module(module_name)
-        for name, m in _modules_under(folder).items():
-            _STAMPS[name] = _stamp(m)
+        for m in _modules_under(folder).values():
+            _STAMPS[m.__file__] = _stamp(m)
     func = getattr(module, func_name, None)
     if func is None or not callable(func):
         raise AttributeError(f"module {module_name!r} has no function {func_name!r}")
@@ -54,11 +54,15 @@ def _import(spec: str, base_dir):
 
 
 def _stamp(module) -> tuple:
+    return _stamp_file(getattr(module, "__file__", None))
+
+
+def _stamp_file(f) -> tuple:
     try:
-        st = os.stat(module.__file__)
+        st = os.stat(f)
     except (OSError, TypeError):
         return ()
-    return module.__file__, st.st_mtime_ns, st.st_size
+    return f, st.st_mtime_ns, st.st_size
 
 
 def _modules_under(folder: Path) -> dict:
@@ -71,7 +75,10 @@ def _modules_under(folder: Path) -> dict:
 
 def _inside(module, folder) -> bool:
     """``module``'s file lies under ``folder`` (symbolic links resolved)."""
-    f = getattr(module, "__file__", None)
+    return _inside_file(getattr(module, "__file__", None), folder)
+
+
+def _inside_file(f, folder) -> bool:
     return bool(f) and _realpath(f).startswith(_realpath(str(folder)) + os.sep)
 
 
@@ -81,18 +88,25 @@ def _realpath(f: str) -> str:
 
 
 def _forget_stale(module_name: str, folder: Path):
+    """Drop from ``sys.modules`` what must be imported again from ``folder``, and the ``.pyc`` of
+    every file there that changed since it was imported: a ``.pyc`` is trusted on its source's
+    mtime in whole seconds and its size, so an edit of the same size within the second would
+    otherwise bring the old code back — also for a module that another folder's module of the
+    same name has since pushed out of ``sys.modules`` (one notebook, two studies)."""
     top = module_name.split(".")[0]
     cached = sys.modules.get(module_name)
     elsewhere = (cached is not None and importlib.machinery.PathFinder.find_spec(top, [str(folder)]) is not None
                  and not _inside(cached, folder))
     local = _modules_under(folder)
-    if elsewhere or any(_STAMPS.get(n) != _stamp(m) for n, m in local.items()):
+    changed = {f for f, stamp in _STAMPS.items() if _inside_file(f, folder) and _stamp_file(f) != stamp}
+    if elsewhere or changed or any(_STAMPS.get(m.__file__) != _stamp(m) for m in local.values()):
         for name in list(sys.modules):
             if name in local or (elsewhere and (name == top or name.startswith(top + "."))):
                 del sys.modules[name]
-        for m in local.values():       # a .pyc is trusted on the source's mtime in seconds and size
+        for f in changed | {m.__file__ for m in local.values()}:
             with contextlib.suppress(OSError, NotImplementedError):   # no .pyc; no cache tag
-                os.remove(importlib.util.cache_from_source(m.__file__))
+                os.remove(importlib.util.cache_from_source(f))
+            _STAMPS.pop(f, None)          # stamped again when imported again
         importlib.invalidate_caches()
 
 

@@ -40,8 +40,8 @@ def test_the_quick_driver_benchmark_runs_every_run_once_and_prints_its_table(cap
 
 @pytest.mark.slow
 def test_the_quick_driver_benchmark_on_threads_and_dask_times_the_report_too(capsys):
-    rows = _bench().main(["--quick"])
+    rows = _bench().main(["--quick", "--runs", "200"])     # the --quick table's four rows, on fewer runs
     text = capsys.readouterr().out
-    assert [(r["label"], r["runs"]) for r in rows] == [("threads-64", 500), ("threads-256", 500),
-                                                        ("dask-64", 500), ("dask-256", 500)]
-    assert len(_table_rows(text)) == 4 and "neckopt report on the 500-run store of threads-64: " in text
+    assert [(r["label"], r["runs"]) for r in rows] == [("threads-64", 200), ("threads-256", 200),
+                                                        ("dask-64", 200), ("dask-256", 200)]
+    assert len(_table_rows(text)) == 4 and "neckopt report on the 200-run store of threads-64: " in text

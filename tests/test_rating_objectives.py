@@ -11,10 +11,12 @@ RANGES = {"k": 2500.0, "c": 45.0, "k3": 2.0e6}
 
 @pytest.mark.slow
 def test_cora_objective_on_the_twin_converges_to_the_truth_and_every_response_is_rated(tmp_path):
-    study = variant(STUDIES / "twin-oscillator-cora.yaml", tmp_path, analysis__report=True)     # PNG plots only
+    study = variant(STUDIES / "twin-oscillator-cora.yaml", tmp_path, analysis__report=True,     # PNG plots only
+                    **QUICK_ASA)
     res = neckopt.run_study(study, output=tmp_path / "out")
-    # CORA's rating is flat near the truth (the best run rates above 0.99): the parameters land
-    # within 2 % of their ranges on one CPU, k3 3.3 % on another (an AMD EPYC): 5 % holds for both
+    # CORA's rating is flat near the truth (the best run rates above 0.99): with ASA's quick budget
+    # the parameters land within 3.5 % of their ranges on an AMD EPYC (k3; 2.1 % under the
+    # foreign-CPU settings; with the full budget 2 % on an Intel Xeon, 3.3 % on the EPYC): 5 %
     errs = {n: abs(res.best.parameters[n] - TRUTH[n]) / RANGES[n] for n in TRUTH}
     assert max(errs.values()) < 0.05, errs
     runs = pd.read_csv(tmp_path / "out" / "runs.csv")

@@ -31,12 +31,24 @@ PLOTS = ["history", "parameters", "accuracy", "fit_history", "scatter_matrix", "
 @pytest.mark.timeout(600)     # four Chromium sessions of a 5 MB page: minutes on a loaded machine
 def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp_path, monkeypatch):
     study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-report", strategy__iterations=3,
-                    analysis__plot_files=["pdf", "svg"])       # the report comes from `neckopt report` (a run's:
-    out = tmp_path / "out"                                     # test_srsm's CLI test)
+                    analysis__plot_files=["pdf", "svg"])
+    out = tmp_path / "out"
     assert run_cli("run", study, "--output", out).returncode == 0
-    r = run_cli("report", out, "--screenshot")          # the screenshot is the CI artifact: out/report.png
-    assert r.returncode == 0, r.stdout + r.stderr
-    page = inspect(out / "report.html")
+    # the report drawn again (as `neckopt report` does: test_srsm's CLI test), and no plot of it
+    # saved with tick labels on top of each other
+    from matplotlib.figure import Figure
+    saved, overlaps, savefig = [], {}, Figure.savefig
+
+    def checked(fig, name, *a, **k):
+        saved.append(str(name))
+        if not str(name).endswith((".pdf", ".svg")):      # drawn from the same figure as its PNG: checked there
+            overlaps[str(name)] = overlapping_tick_labels(fig)
+        return savefig(fig, name, *a, **k)
+    with monkeypatch.context() as m:
+        m.setattr(Figure, "savefig", checked)
+        rebuild_report(out)
+    assert len(saved) >= 15 and not any(overlaps.values()), {k: v for k, v in overlaps.items() if v}
+    page = inspect(out / "report.html", screenshot=out / "report.png")    # what `report --screenshot` does
     assert page["titles"] == SECTIONS and page["sections"] == len(SECTIONS)
     assert page["resources"] == 0 and not page["partial"]
     assert page["plots"] == len(PLOTS) and page["plot_errors"] == []
@@ -44,32 +56,20 @@ def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp
     text = (out / "report.html").read_text(encoding="utf-8")
     assert text.count("* plotly.js v") == 1 and "<script src" not in text and "<link" not in text
     assert page["plot_ids"] == [f"plot-{p}" for p in PLOTS]
-    assert (out / "report.png").stat().st_size > 50_000
     from PIL import Image
     with Image.open(out / "report.png") as shot:        # the whole page, not its first 6000 px
         assert shot.size == (1280, page["height"]) and page["height"] > 6000
     drawn_ns = (out / "report.html").stat().st_mtime_ns
-    again = run_cli("report", out, "--screenshot")      # current: shot again, not rebuilt
+    (out / "report.png").unlink()
+    again = run_cli("report", out, "--screenshot")      # current: shot again, not rebuilt (the CI artifact)
     assert again.returncode == 0 and "not rebuilt" in again.stdout, again.stdout + again.stderr
     assert (out / "report.html").stat().st_mtime_ns == drawn_ns
+    assert (out / "report.png").stat().st_size > 50_000
     for stem in ("history", "parameters", "accuracy", "fit_history", "curves", "anova", "correlation_pearson"):
         for ext in ("png", "pdf", "svg"):
             assert (out / "plots" / f"{stem}.{ext}").stat().st_size > 1000, (stem, ext)
     assert (out / "plots" / "history.pdf").read_bytes().startswith(b"%PDF")
     assert b"<svg" in (out / "plots" / "history.svg").read_bytes()[:2000]
-    # no plot of the report is saved with tick labels on top of each other
-    from matplotlib.figure import Figure
-    saved, overlaps, savefig = [], {}, Figure.savefig
-
-    def checked(fig, name, *a, **k):
-        saved.append(str(name))
-        overlaps[str(name)] = overlapping_tick_labels(fig)
-        if str(name).endswith((".pdf", ".svg")):          # drawn from the same figure as its PNG: checked there
-            return None
-        return savefig(fig, name, *a, **k)
-    monkeypatch.setattr(Figure, "savefig", checked)
-    rebuild_report(out)
-    assert len(saved) >= 15 and not any(overlaps.values()), {k: v for k, v in overlaps.items() if v}
 
 
 def test_objective_profiles_without_a_best_run_draw_no_empty_legend(tmp_path):

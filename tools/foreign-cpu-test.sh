@@ -25,4 +25,4 @@ print("foreign CPU:", numba.config.CPU_NAME, "(numba);",
       ", ".join(sorted({i.get("architecture") or "?" for i in threadpoolctl.threadpool_info()
                         if i["internal_api"] == "openblas"})), "(OpenBLAS)")'
 .venv/bin/python -m neckopt.headneck.compile
-.venv/bin/python -m pytest -q -p no:cacheprovider -n auto -m numeric --durations=10 "$@"
+.venv/bin/python -m pytest -q -p no:cacheprovider -n "$(( $(nproc) + 1 ))" --dist worksteal -m numeric --durations=10 "$@"

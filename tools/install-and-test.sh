@@ -28,6 +28,7 @@ fi
 # the head-neck simulator's kernels into numba's cache (about 45 s once per install or kernel edit;
 # otherwise each test worker would compile them again)
 .venv/bin/python -m neckopt.headneck.compile
-# the tests on every core (pytest-xdist): many wait on subprocesses, kills and sleeps; the 15
-# slowest are listed at the end
-.venv/bin/python -m pytest -q -p no:cacheprovider -n auto --durations=15 "$@"
+# the tests on every core and one more (pytest-xdist): many wait on subprocesses, kills, sleeps and
+# Chromium (3 workers on 2 cores kept 1.64 cores busy: CPU time over wall time); work stealing
+# evens out the last minutes; the 15 slowest are listed at the end
+.venv/bin/python -m pytest -q -p no:cacheprovider -n "$(( $(nproc) + 1 ))" --dist worksteal --durations=15 "$@"

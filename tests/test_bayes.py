@@ -49,6 +49,34 @@ def test_unknown_noise_quadrature_equals_the_student_t_closed_form_and_a_dense_i
         assert got[i] == pytest.approx(ref, abs=3e-3)
 
 
+def test_emulator_error_along_a_basis_gives_the_dense_gaussian_and_its_sigma_marginal():
+    """An emulator's error Vᵀz along k orthonormal basis curves (z ~ N(0, diag d)): the
+    likelihood through Woodbury's identity equals scipy's dense N(r; 0, σ²I + Vᵀ diag(d) V), and
+    with σ unknown the marginal equals a 1201-node trapezoid of that dense density over log σ."""
+    from scipy.stats import multivariate_normal
+
+    from neckopt.probabilistic.posterior import gaussian_log_likelihood
+
+    rng = np.random.default_rng(4)
+    n, k = 40, 4
+    V = np.linalg.qr(rng.normal(size=(n, k)))[0].T  # k x n, orthonormal rows
+    d = rng.uniform(0.01, 2.0, (3, k))
+    r = rng.normal(0.0, 0.3, (3, n)) + rng.normal(0.0, 1.0, (3, k)) @ V
+    sigma = 0.3
+    got = gaussian_log_likelihood(r, sigma, d, None, V)
+    dense = [multivariate_normal(np.zeros(n), sigma**2 * np.eye(n) + V.T @ np.diag(di) @ V).logpdf(ri)
+             for ri, di in zip(r, d)]
+    assert np.allclose(got, dense, rtol=0, atol=1e-8)
+    span = (1e-3, 10.0)
+    marginal = marginal_log_likelihood(r, d, None, span, V)
+    u = np.linspace(np.log(span[0]), np.log(span[1]), 1201)
+    for i in range(3):
+        f = np.array([multivariate_normal(np.zeros(n), np.exp(2 * uu) * np.eye(n) + V.T @ np.diag(d[i]) @ V)
+                      .logpdf(r[i]) for uu in u])
+        ref = f.max() + np.log(np.trapezoid(np.exp(f - f.max()), u))
+        assert marginal[i] == pytest.approx(ref, abs=3e-3)
+
+
 def test_effective_count_of_ar1_residuals_gives_the_variance_of_their_mean():
     """For AR(1) residuals (ρ = 0.8) a constant offset's posterior sd with the thinned likelihood
     equals the sd of the mean of an AR(1) series, σ √((1+ρ)/((1−ρ) n)) (Wilks eq. 5.12), measured

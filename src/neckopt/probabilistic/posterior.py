@@ -4,9 +4,16 @@ posterior's summary.  Nothing here knows a study; :mod:`neckopt.strategy.bayes` 
 from one.
 
 Likelihood of one curve with residuals r (model − target at the target's n times) and, on an
-emulator, its predictive variance v_i at each time:
+emulator, its error's covariance E: diagonal (a variance v_i at each time), or — the history
+emulator's, whose error is a combination Vᵀz of its k basis curves (orthonormal rows V, z ~ N(0,
+diag d)) — of rank k, strongly correlated along the curve.  Taken as independent per sample the
+latter would be counted n times over (a coherent error of one basis curve costs n·z²/(n·v) per
+sample summed, not z²/d once), faking the certainty the emulator lacks; so the Gaussian is
+written in the eigenbasis of σ²I + E (Woodbury): the k coordinates a = V r of variance σ² + d
+and the rest, |r|² − |a|², of variance σ² (``_spectrum``):
 
-* noise known (σ): Gaussian, log L = −½ Σ [r_i² / (σ² + v_i) + log 2π(σ² + v_i)];
+* noise known (σ): Gaussian, log L = −½ [Σ_k a_k²/(σ² + d_k) + log 2π(σ² + d_k)
+  + (|r|² − |a|²)/σ² + (n − k) log 2πσ²] (a per-sample E: a = r, d = v, k = n);
 * noise unknown: σ marginalised under a log-uniform prior on [σ_lo, σ_hi] (Jeffreys' 1/σ,
   truncated so that it is proper when v > 0).  Without v the marginal is the Student-t form
   ∝ SSR^(−n/2) (Gelman et al., *Bayesian Data Analysis*, 3rd ed., §3.2), used as it is; with v
@@ -50,41 +57,72 @@ class CurveLikelihood:
         peak = float(np.max(np.abs(self.y))) or 1.0
         self.sigma_range = (NOISE_PRIOR_RANGE[0] * peak, NOISE_PRIOR_RANGE[1] * peak)
 
-    def log_likelihood(self, model, variance=None) -> np.ndarray:
-        """log L of the model curves ``model`` (M x n, at the target's times) with the emulator's
-        predictive ``variance`` (M x n, or None for simulated curves): (M,)."""
+    def log_likelihood(self, model, variance=None, components=None) -> np.ndarray:
+        """log L of the model curves ``model`` (M x n, at the target's times) with an emulator's
+        predictive ``variance``: (M x n) per sample, or with ``components`` (k x n, orthonormal
+        rows) (M x k) along them (an error Vᵀz correlated along the curve, z ~ N(0, diag));
+        None for simulated curves.  Returns (M,)."""
         r = np.atleast_2d(model) - self.y
-        v = None if variance is None else np.atleast_2d(variance)
         if self.sigma is not None:
-            return gaussian_log_likelihood(r, self.sigma, v, self.n_eff)
-        return marginal_log_likelihood(r, v, self.n_eff, self.sigma_range)
+            return gaussian_log_likelihood(r, self.sigma, variance, self.n_eff, components)
+        return marginal_log_likelihood(r, variance, self.n_eff, self.sigma_range, components)
 
 
-def gaussian_log_likelihood(r, sigma, v=None, n_eff=None) -> np.ndarray:
-    """Σ log N(r_i; 0, σ² + v_i) per row of ``r``, scaled by n_eff / n."""
+def _spectrum(r, v=None, components=None):
+    """The residuals ``r`` (M x n) in the eigenbasis of their covariance σ²I + E (E the
+    emulator's): ``(a2, d, q, rest)`` with a2 (M x m) the squared coordinates whose variance is
+    σ² + d (d: M x m), and q (M,) the sum of squares of the ``rest`` coordinates, of variance σ².
+    E diagonal (``v`` per sample): every sample its own coordinate.  E = Vᵀ diag(v) V with V =
+    ``components`` orthonormal: the coordinates V r and the rest |r|² − |V r|² (by Woodbury's
+    identity, rᵀ(σ²I + E)⁻¹r = q/σ² + Σ a²/(σ² + d) and log det = rest log σ² + Σ log(σ² + d))."""
+    r = np.atleast_2d(r)
+    M, n = r.shape
+    if v is None:
+        return np.zeros((M, 0)), np.zeros((M, 0)), np.sum(r * r, axis=1), n
+    v = np.atleast_2d(np.asarray(v, float))
+    if components is None:
+        return r * r, np.broadcast_to(v, r.shape), np.zeros(M), 0
+    V = np.atleast_2d(np.asarray(components, float))
+    p = r @ V.T
+    a2 = p * p
+    q = np.maximum(np.sum(r * r, axis=1) - np.sum(a2, axis=1), 0.0)
+    return a2, np.broadcast_to(v, a2.shape), q, n - V.shape[0]
+
+
+def _log_gaussian(a2, d, q, rest, s2):
+    """Σ log N of :func:`_spectrum`'s parts at noise variances ``s2`` (broadcast against the
+    trailing axes of a2 and d, and against q)."""
+    var = s2[..., None] + d
+    out = -0.5 * np.sum(a2 / var + np.log(2 * np.pi * var), axis=-1)
+    return out - 0.5 * (q / s2 + rest * np.log(2 * np.pi * s2))
+
+
+def gaussian_log_likelihood(r, sigma, v=None, n_eff=None, components=None) -> np.ndarray:
+    """Σ log N(r; 0, σ²I + E) per row of ``r``, scaled by n_eff / n; E the emulator's covariance
+    (:func:`_spectrum`: ``v`` per sample, or along ``components``)."""
     r = np.atleast_2d(r)
     n = r.shape[1]
-    var = sigma**2 + (0.0 if v is None else v)
-    ll = -0.5 * np.sum(r * r / var + np.log(2 * np.pi * var), axis=1)
+    a2, d, q, rest = _spectrum(r, v, components)
+    ll = _log_gaussian(a2, d, q, rest, np.full(len(r), float(sigma) ** 2))
     return ll * ((n_eff if n_eff is not None else n) / n)
 
 
-def marginal_log_likelihood(r, v=None, n_eff=None, sigma_range=(1e-12, 1e12)) -> np.ndarray:
+def marginal_log_likelihood(r, v=None, n_eff=None, sigma_range=(1e-12, 1e12), components=None) -> np.ndarray:
     """log ∫ L(σ)^(n_eff/n) p(σ) dσ with p log-uniform on ``sigma_range`` (its normalising
-    constant left out: it is the same for every θ); L(σ) = Π N(r_i; 0, σ² + v_i).  Without ``v``:
-    −(n_eff/2) log SSR (the range taken as wide enough to hold the peak)."""
+    constant left out: it is the same for every θ); L(σ) = N(r; 0, σ²I + E) (:func:`_spectrum`).
+    Without an emulator's variance: −(n_eff/2) log SSR (the range taken as wide enough to hold the
+    peak)."""
     r = np.atleast_2d(r)
     M, n = r.shape
     w = (n_eff if n_eff is not None else n) / n
-    ssr = np.sum(r * r, axis=1)
     if v is None or not np.any(v):
+        ssr = np.sum(r * r, axis=1)
         return -0.5 * w * n * np.log(np.maximum(ssr, 1e-300))
-    v = np.broadcast_to(np.atleast_2d(v), r.shape)
+    a2, d, q, rest = _spectrum(r, v, components)
     lo, hi = np.log(sigma_range[0]), np.log(sigma_range[1])
 
     def log_integrand(u):  # u: (M x G) nodes in log σ
-        var = np.exp(2 * u)[:, :, None] + v[:, None, :]
-        return -0.5 * w * np.sum(r[:, None, :] ** 2 / var + np.log(2 * np.pi * var), axis=2)
+        return w * _log_gaussian(a2[:, None, :], d[:, None, :], q[:, None], rest, np.exp(2 * u))
 
     # coarse nodes over the prior's range, then fine ones over PEAK_SPAN coarse intervals each
     # side of the coarse maximum (the peak, ~1/√(2 n_eff) wide in log σ, lies there); the coarse

@@ -12,11 +12,14 @@ which an analysis of finished runs cannot do.
   a point outside the bounds has zero posterior (the proposal is refused; nothing is run outside).
 * ``mode: metamodel`` — Kriging history surfaces (the emulator) over a space-filling design of
   ``initial_points``; each iteration samples the posterior on them, with the emulator's
-  predictive variance added to the noise variance, then runs ``refine_points`` new points where
-  posterior mass × emulator variance is largest (the posterior draws with the largest variance,
-  greedily, each pick lowering the variance of the others by the GP's conditional covariance),
-  until the posterior's mean and sd of every parameter move by less than ``moments`` sd between
-  iterations.
+  predictive covariance (along its basis curves) added to the noise's, then runs
+  ``refine_points`` new points: the emulator's best fit (its mean curves' highest posterior, or
+  with their variance when a run is there), and where posterior mass × emulator variance is
+  largest (the posterior draws with the largest variance, greedily, each pick lowering the
+  variance of the others by the GP's conditional covariance).  The study ends when two
+  successive samplings have converged, the emulator's error at the posterior is small against
+  the noise (its χ², ``_emulator_share``, ≤ 1) and the posterior's mean and sd of every
+  parameter moved by less than ``moments`` sd between them.
 
 The likelihood is built from the objective's curve terms (their response against their target at
 the target's times; a rating term's residuals, not its rating), per curve with the target's
@@ -29,7 +32,6 @@ study replays the same chain and its stored runs are reused.
 
 from __future__ import annotations
 
-import math
 from typing import Annotated, Literal
 
 import numpy as np
@@ -57,8 +59,14 @@ MAX_BLOCKS = 10
 # hundredths (measured: 1.03 on an exact 2-D Gaussian after 2000 steps of 16 walkers, bulk ESS 470).
 #: a walker this far (log posterior) below the median one is moved between iterations (metamodel)
 STUCK_NATS = 10.0
+#: the emulator's χ² at the posterior below which its error no longer shapes it (``_emulator_share``)
+EMULATOR_SHARE = 1.0
 #: posterior draws the refinement's acquisition is evaluated at
 CANDIDATES = 300
+#: starts of the search for the emulator's best fit (the best posterior draws, and the best run)
+OPTIMUM_STARTS = 3
+#: a new point closer than this fraction of every range to a run is that run
+SAME_POINT = 1e-3
 
 
 class BayesOptions(SamplingMode):
@@ -206,12 +214,12 @@ class Bayes(Strategy):
         spec = self.spec
         self.W = walkers(self.st, self.space.n)
         self.prior = Prior(self.space.lower, self.space.upper, _prior_marginals(spec))
-        self.terms = [t for t in ctx.composite.curve_terms if not self._predicted(t.response)]
+        self.terms = likelihood_terms(ctx.composite, self.st.predict)
         self.curves = [CurveLikelihood(t.name, t.y, _noise(spec, t)) for t in self.terms]
         self.best = (-np.inf, None)  # (log likelihood, record) of the best run so far
 
     def _predicted(self, response: str) -> bool:
-        return "." in response and response.split(".", 1)[0] in self.st.predict
+        return predicted(response, self.st.predict)
 
     def _seed(self, *stream) -> int:
         return int(self.ctx.rng(*stream).integers(2**31))
@@ -281,7 +289,7 @@ class Bayes(Strategy):
     _chain = None
 
     def _run_direct(self) -> Outcome:
-        ctx, st, space = self.ctx, self.st, self.space
+        ctx, st = self.ctx, self.st
         block = [1]
 
         def log_post(X):
@@ -399,7 +407,7 @@ class Bayes(Strategy):
         for k in range(1, K + 1):
             if k > 1:
                 ctx.progress({"event": "iteration", "iteration": k, "of": K})
-                new = ctx.evaluate(self._refine(k), k, "refine")
+                new = ctx.evaluate(self._refine(k, records), k, "refine")
                 self.log_likelihood_runs(new)
                 records += new
             ok = [r for r in records if r.ok]
@@ -423,17 +431,21 @@ class Bayes(Strategy):
             self._surfaces = surfaces
             chain = self._chain = EnsembleChain(self.log_posterior_emulator, x0, self._seed(k, 1))
             with one_blas_thread():  # small matrices: BLAS threads cost more than they share
-                # one block while the posterior still moves (its draws only choose the next runs); once it
-                # has settled, or in the last iteration, the chain runs on until R-hat and ESS pass
+                # one block while the emulator's error still dominates or the posterior still moves
+                # (its draws only choose the next runs); once the emulator is accurate where the
+                # posterior is and the moments have settled, or in the last iteration, the chain runs
+                # on until R-hat and ESS pass
                 chain.advance(st.steps)
                 diag, ok_chain, why = self._check(chain)
-                moments, moved = self._moments(previous, ok_chain)
+                moments, moved = self._moments(previous)
+                share = self._emulator_share(k)
+                accurate = share <= EMULATOR_SHARE
                 blocks = 1
-                while not ok_chain and blocks < MAX_BLOCKS and (moved < st.moments or k == K):
+                while not ok_chain and blocks < MAX_BLOCKS and ((accurate and moved < st.moments) or k == K):
                     chain.advance(st.steps)
                     blocks += 1
                     diag, ok_chain, why = self._check(chain)
-                    moments, moved = self._moments(previous, ok_chain)
+                    moments, moved = self._moments(previous)
             x0 = self._restart(chain, k)
             self._save(
                 k,
@@ -444,37 +456,57 @@ class Bayes(Strategy):
                 note=(
                     f"emulator of {len(ok)} runs; {chain.steps} steps of {self.W} walkers"
                     + (f"; moments moved {moved:.3g} sd" if previous is not None else "")
+                    + f"; emulator χ² {share:.3g}"
                     + (f"; {note}" if note else "")
                     + ("" if ok_chain else f"; not converged: {why}")
                 ),
-                extra={"moments_moved": moved if np.isfinite(moved) else None},
+                extra={"moments_moved": moved if np.isfinite(moved) else None, "emulator_chi2": share},
             )
-            if ok_chain and previous is not None and previous[2] and moved < st.moments:
+            if ok_chain and accurate and previous is not None and previous[2] and moved < st.moments:
                 return Outcome(
-                    f"converged: {self._passed()}, and the posterior's means and sds moved less than "
+                    f"converged: {self._passed()}, the emulator's χ² at the posterior {share:.3g} "
+                    f"(≤ {EMULATOR_SHARE:g}), and the posterior's means and sds moved less than "
                     f"{st.moments:g} sd ({moved:.3g}) with {len(records)} runs",
                     k,
                 )
             previous = (*moments, ok_chain)
-        reason = (
-            why if not ok_chain else f"the posterior's moments still moved {moved:.3g} sd (> {st.moments:g})"
-        )
+        if not ok_chain:
+            reason = why
+        elif not accurate:
+            reason = f"the emulator's χ² at the posterior is {share:.3g} (> {EMULATOR_SHARE:g})"
+        elif moved < st.moments:
+            reason = "the sampling before the last had not converged, so the moments' change is not judged"
+        else:
+            reason = f"the posterior's moments still moved {moved:.3g} sd (> {st.moments:g})"
         return Outcome(f"reached the iteration limit ({K}) with {len(records)} runs: {reason}", K)
 
-    def _moments(self, previous, converged_now):
+    def _emulator_share(self, k) -> float:
+        """The emulator's χ² at the posterior: over (up to ``CANDIDATES``) posterior draws the mean
+        of Σ_curves (n_eff/n) Σ_k d_k / σ², d_k its variance along the curve's basis — the expected
+        share of its error in −2 log L.  Well below 1, the posterior is the simulator's."""
+        flat = self._draws[0].reshape(-1, self.space.n)
+        rng = self.ctx.rng(k, 5)
+        X = flat[rng.choice(len(flat), size=min(CANDIDATES, len(flat)), replace=False)]
+        total = np.zeros(len(X))
+        for c in self.curves:
+            _, var = self._surfaces[c.name].predict_with_score_variance(X)
+            s2 = c.sigma**2 if c.sigma is not None else self._noise_estimate(c)
+            total += c.n_eff / len(c.y) * np.sum(var, axis=1) / s2
+        return float(np.mean(total))
+
+    def _moments(self, previous):
         """The posterior's means and sds now (and their smallest ESS), and how far they moved from
-        ``previous`` in sds; between two converged samplings less the Monte Carlo error of that
-        difference (2 √(1/ESS + 1/ESS') sds: two samplings of one posterior differ by that much),
-        with an unconverged one as it is (its error is no allowance)."""
+        ``previous`` in sds, less the Monte Carlo error of that difference (2 √(1/ESS + 1/ESS')
+        sds: two samplings of one posterior differ by that much).  For an unconverged sampling
+        the ESS is small and the allowance wide: the chain is then run on (``_run_metamodel``),
+        and the study stops only between two converged ones."""
         flat = self._draws[0].reshape(-1, self.space.n)
         ess = float(np.min(np.minimum(self._diag["ess_bulk"], self._diag["ess_tail"])))
         moments = (np.concatenate([flat.mean(axis=0), flat.std(axis=0, ddof=1)]), max(ess, 1.0))
         if previous is None:
             return moments, float("inf")
-        (m, e), (m0, e0, converged_before) = moments, previous
+        (m, e), (m0, e0, _) = moments, previous
         change = float(np.max(np.abs(m - m0) / np.tile(m[self.space.n :], 2)))
-        if not (converged_now and converged_before):
-            return moments, change
         return moments, max(0.0, change - 2.0 * np.sqrt(1.0 / e + 1.0 / e0))
 
     def _restart(self, chain, k):
@@ -494,29 +526,37 @@ class Bayes(Strategy):
             x[bad] = np.clip(x[bad], self.space.lower, self.space.upper)
         return x
 
-    def log_posterior_emulator(self, X) -> np.ndarray:
+    def log_posterior_emulator(self, X, variance: bool = True) -> np.ndarray:
+        """log prior + log likelihood of the emulator's curves at ``X`` (M x n), the emulator's
+        variance in the covariance (``variance=False``: its mean curves taken as exact)."""
         X = np.atleast_2d(X)
         lp = self.prior.log_pdf(X)
         inside = np.isfinite(lp)
         if inside.any():
             ll = np.zeros(int(inside.sum()))
             for c in self.curves:
-                mean, var = self._surfaces[c.name].predict_with_variance(X[inside])
-                ll += c.log_likelihood(np.atleast_2d(mean), np.atleast_2d(var))
+                surface = self._surfaces[c.name]
+                if variance:
+                    mean, var = surface.predict_with_score_variance(X[inside])
+                    ll += c.log_likelihood(np.atleast_2d(mean), var, surface.basis.components)
+                else:
+                    ll += c.log_likelihood(np.atleast_2d(surface.predict(X[inside])))
             lp[inside] += ll
         return lp
 
-    def _refine(self, k) -> np.ndarray:
-        """``refine_points`` new points among posterior draws where the emulator's variance is
-        largest — the draws carry the posterior's mass (weighting them by the density as well
-        would count it twice and pile every pick onto the mode) — the variance being
-        Σ_curves Σ_t var_t / σ_t² (σ unknown: its estimate at the best run); after each pick the
-        others' variance is conditioned on it."""
+    def _refine(self, k, records) -> np.ndarray:
+        """``refine_points`` new points: first the emulator's best fit (:meth:`_best_fit`), then
+        among posterior draws the ones where the emulator's variance is largest — the draws carry
+        the posterior's mass (weighting them by the density as well would count it twice and pile
+        every pick onto the mode) — the variance being Σ_curves Σ_t var_t / σ_t² (σ unknown: its
+        estimate at the best run); after each pick the others' variance is conditioned on it."""
         samples, _ = self._draws
         flat = samples.reshape(-1, self.space.n)
         rng = self.ctx.rng(k, 2)
-        idx = rng.choice(len(flat), size=min(CANDIDATES, len(flat)), replace=False)
-        Xc = flat[idx]
+        Xc = flat[rng.choice(len(flat), size=min(CANDIDATES, len(flat)), replace=False)]
+        best = self._best_fit(Xc, np.array([r.x for r in records], float))
+        if best is not None:
+            Xc = np.vstack([best, Xc])
         parts = []
         for c in self.curves:
             C, f = self._surfaces[c.name].predictive_covariance(Xc)
@@ -526,13 +566,51 @@ class Bayes(Strategy):
         for _ in range(min(self.st.refine_points, len(Xc))):
             score = sum(w * np.clip(np.diag(C), 0, None) for C, w in parts)
             score[picks] = -np.inf
-            j = int(np.argmax(score))
+            j = 0 if best is not None and not picks else int(np.argmax(score))
             picks.append(j)
             for part in parts:
                 C = part[0]
                 if C[j, j] > 0:
                     part[0] = C - np.outer(C[:, j], C[j, :]) / C[j, j]
         return Xc[picks]
+
+    def _best_fit(self, draws, ran) -> np.ndarray | None:
+        """Where a run teaches the emulator most about the posterior's mode: the highest
+        posterior with the emulator's mean curves taken as exact (what an SRSM iteration would
+        run), or, when a run is there already (the mean interpolates the runs, so its best fit is
+        often the best run: a basin narrower than the runs' spacing is invisible to it), the
+        highest posterior with the emulator's variance — a point near the good runs where the
+        emulator is unsure; ``None`` when that too is a run (points ``ran``).  A point closer
+        than ``SAME_POINT`` of every range to a run is that run."""
+        width = self.space.upper - self.space.lower
+        for variance in (False, True):
+            x = self._emulator_optimum(draws, variance)
+            if np.min(np.max(np.abs(ran - x) / width, axis=1)) > SAME_POINT:
+                return x
+        return None
+
+    def _emulator_optimum(self, draws, variance: bool) -> np.ndarray:
+        """The highest posterior on the emulator (:meth:`log_posterior_emulator` with or without
+        its ``variance``), by L-BFGS-B in the bounds from the best run and the
+        ``OPTIMUM_STARTS`` best of ``draws``."""
+        from scipy.optimize import minimize
+
+        lo, width = self.space.lower, self.space.upper - self.space.lower
+        starts = np.asarray(draws, float)
+        starts = starts[np.argsort(-self.log_posterior_emulator(starts, variance))[:OPTIMUM_STARTS]]
+        if self.best[1] is not None:
+            starts = np.vstack([np.asarray(self.best[1].x, float), starts])
+
+        def f(z):
+            value = self.log_posterior_emulator(lo + z * width, variance)[0]
+            return -value if np.isfinite(value) else 1e300
+
+        best = None
+        for z0 in (starts - lo) / width:
+            res = minimize(f, np.clip(z0, 0, 1), method="L-BFGS-B", bounds=[(0.0, 1.0)] * len(lo))
+            if best is None or res.fun < best.fun:
+                best = res
+        return lo + np.clip(best.x, 0, 1) * width
 
     def _noise_estimate(self, c) -> float:
         """σ² of a curve with unknown noise: its residuals' mean square at the best run."""
@@ -636,6 +714,16 @@ class Bayes(Strategy):
                 "failed": len(X) - len(recs),
             }
         )
+
+
+def predicted(response: str, predict) -> bool:
+    """Whether ``response`` (``case.name``) belongs to a load case of ``predict``."""
+    return "." in response and response.split(".", 1)[0] in predict
+
+
+def likelihood_terms(composite, predict) -> list:
+    """The composite's curve terms the likelihood is built from: those of no ``predict`` case."""
+    return [t for t in composite.curve_terms if not predicted(t.response, predict)]
 
 
 def walkers(st, n: int) -> int:

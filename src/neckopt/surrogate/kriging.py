@@ -117,22 +117,38 @@ class KrigingSurface(ScoreSurface):
     def predict_with_variance(self, X):
         """``(mean, variance)`` at the points ``X`` (M x n): (M,) each for a scalar, (M x P) for a
         history (the variance of each sample, from :meth:`predictive_covariance`'s diagonal)."""
+        mean, c, s2 = self._mean_and_latent_variance(X)
+        if self._single:
+            return mean, c * s2[0]
+        return mean, c[:, None] * (s2 @ self.basis.components ** 2)[None, :]
+
+    def predict_with_score_variance(self, X):
+        """A history's ``(mean (M x P), variance (M x k))``: the emulator's error of the curve at
+        a point is Vᵀz, V = ``basis.components`` (k x P, orthonormal rows), z ~ N(0, diag(variance))
+        — the scores' GPs share one kernel and are independent, so the error is correlated along
+        the curve (of rank k), which :meth:`predict_with_variance`'s per-sample variances omit."""
+        mean, c, s2 = self._mean_and_latent_variance(X)
+        return mean, c[:, None] * s2[None, :]
+
+    def _mean_and_latent_variance(self, X):
+        """The prediction at ``X`` (M x n), the GP's latent variance there in standardised units
+        (M,; Rasmussen & Williams eq. 2.26, the nugget left out) and the outputs' variances s²."""
         gp = self.gp
-        if getattr(self, "_L_inv_of", None) is not gp.L_:     # L⁻¹ once: a sampler asks thousands of times
+        if getattr(self, "_L_inv_of", None) is not gp.L_:     # once per fit: a sampler asks thousands of times
             from scipy.linalg import solve_triangular
             self._L_inv = solve_triangular(gp.L_, np.eye(len(gp.L_)), lower=True, check_finite=False)
             self._L_inv_of = gp.L_
+            self._prior_variance = float(gp.kernel_.diag(gp.X_train_[:1])[0])   # stationary: one value
+            self._alpha = gp.alpha_.reshape(len(gp.X_train_), -1)
         Z = self.region.to_unit(np.atleast_2d(np.asarray(X, float)))
         k = sum(kk for _, _, kk, _ in _cross(gp, Z))                    # k(Z, X_t): the nugget is not in it
         std = np.atleast_1d(gp._y_train_std).astype(float)
-        T = (k @ gp.alpha_.reshape(len(gp.X_train_), -1)) * std + np.atleast_1d(gp._y_train_mean)
+        T = (k @ self._alpha) * std + np.atleast_1d(gp._y_train_mean)
         if self.beta is not None:                                        # the linear trend
             T = T + _trend_basis(Z) @ self.beta
         v = self._L_inv @ k.T
-        c = np.clip(gp.kernel_.diag(Z) - np.einsum("ij,ij->j", v, v), 0.0, None)
-        if self._single:
-            return T[:, 0], c * std[0] ** 2
-        return self.basis.expand(T), c[:, None] * (std ** 2 @ self.basis.components ** 2)[None, :]
+        c = np.clip(self._prior_variance - np.einsum("ij,ij->j", v, v), 0.0, None)
+        return (T[:, 0] if self._single else self.basis.expand(T)), c, std ** 2
 
     def gradient(self, x):
         """Analytic: d/dz Σ_j Σ_i α_i k_j(z, z_i), times the output scale, plus the trend's slope;
@@ -293,7 +309,11 @@ def _terms(kernel):
 def _cross(gp, Z):
     """Per correlation term of the fitted kernel: its length scales, the scaled differences
     d = (z - x_i)/ℓ (M x N x n), k(z, x_i) (M x N) and g with dk/dz_k = -g d_k/ℓ_k (M x N)."""
-    for c, ell, nu in _terms(gp.kernel_):
+    cached = getattr(gp, "_neckopt_terms", None)                       # parsed once per fitted kernel
+    if cached is None or cached[0] is not gp.kernel_:
+        cached = (gp.kernel_, _terms(gp.kernel_))
+        gp._neckopt_terms = cached
+    for c, ell, nu in cached[1]:
         d = (Z[:, None, :] - gp.X_train_[None, :, :]) / ell
         if nu == np.inf:
             k = c * np.exp(-0.5 * np.sum(d * d, axis=2))

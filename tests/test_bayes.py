@@ -313,6 +313,56 @@ def test_credible_intervals_under_ar1_noise_cover_the_truth_at_their_level():
     assert hits["none"].sum() < 31, hits
 
 
+@pytest.mark.slow
+@pytest.mark.timeout(600)
+def test_report_sets_credible_beside_linearised_intervals_and_renders_in_headless_chromium(tmp_path):
+    """The report of a line's calibration (y = a + b t, σ = 0.1 given) in headless Chromium: the
+    posterior's sections are drawn with every image decoded and nothing fetched, and the table of
+    credible against linearised intervals holds both for a and b.  For a line both are exact:
+    their widths' ratio is 1.96 σ / (t₀.₉₇₅,₁₉ s) (s² = SSR / 19, the linearised interval's noise
+    estimate), which the table shows within 10 % (the Monte Carlo error of a 95 % interval)."""
+    from scipy import stats
+
+    from neckopt.report.browser import inspect
+
+    path = _line_study(tmp_path, "line-report", tmp_path / "report.log", mode="metamodel", steps=200,
+                       iterations=3, ess=150, predictive_runs=5, correlation="none", initial_points=10,
+                       refine_points=3)
+    data = yaml.safe_load(path.read_text())
+    data["analysis"] = {"report": True}
+    data["benchmark"] = {"truth": {"a": 1.0, "b": 2.0}}
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    out = tmp_path / "out"
+    res = run_cli("run", path, "--output", out)
+    assert res.returncode == 0, res.stderr
+    page = inspect(out / "report.html", screenshot=out / "report.png")
+    for title in ("Posterior of the parameters", "Credible against linearised intervals",
+                  "Posterior predictive bands"):
+        assert title in page["titles"], page["titles"]
+    assert page["images"][0] == page["images"][1] and page["resources"] == 0
+    assert (out / "plots" / "posterior_intervals.png").stat().st_size > 5000
+    table = _html_table(out / "report.html", "width credible / linearised").set_index("parameter")
+    obs = pd.read_csv(tmp_path / "obs.csv")
+    A = np.column_stack([np.ones(len(obs)), obs["time"]])
+    ssr = float(np.sum((obs["y"] - A @ np.linalg.lstsq(A, obs["y"], rcond=None)[0]) ** 2))
+    expected = 1.96 * 0.1 / (stats.t.ppf(0.975, 19) * np.sqrt(ssr / 19))
+    ratios = table.loc[["a", "b"], "width credible / linearised"].astype(float)
+    assert np.all(np.abs(ratios / expected - 1) < 0.10), (ratios, expected)
+
+
+def _html_table(page, header: str) -> pd.DataFrame:
+    """The first table of the HTML file ``page`` with a column ``header``, its cells as text."""
+    import html
+    import re
+
+    for t in re.findall(r"<table.*?</table>", page.read_text(encoding="utf-8"), flags=re.S):
+        rows = [[html.unescape(c).strip() for c in re.findall(r"<t[hd][^>]*>(.*?)</t[hd]>", r, flags=re.S)]
+                for r in re.findall(r"<tr[^>]*>(.*?)</tr>", t, flags=re.S)]
+        if rows and header in rows[0]:
+            return pd.DataFrame(rows[1:], columns=rows[0])
+    raise AssertionError(f"no table with a column {header!r} in {page}")
+
+
 def test_bad_bayes_settings_are_named_at_their_lines(tmp_path):
     """A noise for a column the target lacks, an unknown predicted case and a scalar term are
     refused before any run, each at its key."""

@@ -58,6 +58,8 @@ def analyze(ctx, folder, runs=None) -> dict:
         write_atomic(folder / f"correlation{suffix}.csv", R.to_csv(index_label="parameter"))
         write_atomic(folder / f"correlation{suffix}_pvalues.csv", P.to_csv(index_label="parameter"))
         out[method] = (R, P)
+    if spec.strategy.type == "bayes":            # the linearised intervals beside the posterior's
+        out.update(_bayes_intervals(ctx, folder, runs, spec.analysis.confidence))
     space = ctx.space
     prof = objective_profiles(ok, names, space.lower, space.upper)
     write_atomic(folder / "profiles.csv", prof.to_csv(index=False))
@@ -205,6 +207,52 @@ def sobol_sensitivity(ctx, recs=None, region=None, surfaces=None, n_base: int = 
     model = ctx.composite.surrogate(*surfaces)
     return sensitivity_table(model, region, list(ctx.space.names), seed=ctx.spec.seed,
                              confidence=ctx.spec.analysis.confidence, n_base=n_base)
+
+
+#: runs nearest the best one that the linearised intervals of a direct ``bayes`` study are taken from
+LOCAL_RUNS = 40
+
+
+def _bayes_intervals(ctx, folder, runs, level) -> dict:
+    """A ``bayes`` study's least-squares (linearised) intervals and identifiability, as SRSM's
+    analysis gives them, for the report to set beside the credible intervals: at the calibration
+    run of the smallest weighted MSE of the likelihood's ``curve_mse`` terms, with the Jacobian of
+    Kriging history surfaces of the calibration runs (the emulator's design; in ``direct`` mode the
+    :data:`LOCAL_RUNS` nearest the best in range-scaled distance).  ``{}`` when there are none."""
+    from ..strategy.bayes import likelihood_terms
+    from ..surrogate import fit_surfaces
+
+    comp, space = ctx.composite, ctx.space
+    terms = [t for t in likelihood_terms(comp, ctx.spec.strategy.predict) if t.kind == "curve_mse"]
+    cal = runs[(runs["status"] == "ok") & (runs["role"] != "predictive")]
+    if not terms or len(cal) <= space.n:
+        return {}
+    fit = sum(t.weight * cal[t.name].to_numpy(float) for t in terms)
+    if not np.isfinite(fit).any():
+        return {}
+    best = cal.iloc[int(np.nanargmin(fit))]
+    names = list(space.names)
+    if ctx.spec.strategy.mode == "direct":
+        X, width = cal[names].to_numpy(float), space.upper - space.lower
+        near = np.argsort(np.max(np.abs(X - best[names].to_numpy(float)) / width, axis=1))
+        cal = cal.iloc[np.sort(near[:LOCAL_RUNS])]
+    recs = [ctx.record(ctx.store.find_id(int(i))) for i in cal["run"]]
+    rec = ctx.record(ctx.store.find_id(int(best["run"])))
+    try:
+        Xs, _, curves = comp.surface_data(recs, space.n)
+        surfaces = fit_surfaces("kriging", Xs, {}, {t.name: curves[t.name] for t in terms}, space.full,
+                                ctx.spec.seed).curves
+    except ValueError:
+        return {}
+    r, J = curve_residuals(terms, comp.curve_samples(rec.histories),
+                           {t.name: surfaces[t.name].gradient(rec.x) for t in terms})
+    ci = confidence_intervals(rec.x, r, J, list(space.names), level)
+    if not len(ci):
+        return {}
+    ident = identifiability_table(ci, J, space.lower, space.upper)
+    write_atomic(folder / "confidence.csv", ci.to_csv(index=False))
+    write_atomic(folder / "identifiability.csv", ident.to_csv(index=False))
+    return {"confidence": ci, "identifiability": ident}
 
 
 def _confidence(ctx, surfaces, runs, level):

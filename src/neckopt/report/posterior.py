@@ -1,7 +1,8 @@
 """The report's sections of a ``bayes`` study: the posterior's pair (corner) plot with each
-marginal's 95 % credible interval, the summary with its diagnostics (R-hat, ESS), and the
-posterior predictive bands of every curve against its target (the curves of a ``predict`` case
-marked: they were not in the likelihood)."""
+marginal's 95 % credible interval, the summary with its diagnostics (R-hat, ESS), each marginal
+with its credible interval beside the linearised (least-squares) interval of the analysis
+(``confidence.csv``), and the posterior predictive bands of every curve against its target (the
+curves of a ``predict`` case marked: they were not in the likelihood)."""
 
 from __future__ import annotations
 
@@ -32,6 +33,24 @@ def posterior_sections(tables, study, plot_file, embed, table) -> list:
             + table(s.round(6)),
         )
     ]
+    ci = tables.get("confidence")
+    if ci is not None and len(ci):
+        level = float(ci["confidence"].iloc[0])
+        out.append(
+            (
+                "Credible against linearised intervals",
+                "<p>Each parameter's posterior marginal with its 95 % credible interval (blue band) and, "
+                f"below it, the linearised {level * 100:g} % interval of least squares at the best fit "
+                "(black: the analysis' confidence interval, from the Jacobian of history surfaces of the "
+                "calibration runs)"
+                + (", the truth in red" if truth else "")
+                + ".  A linearised interval assumes the model linear in the parameters across it and "
+                "knows nothing of the bounds; where they disagree, the posterior is the one to believe "
+                "(it samples the nonlinear model, bounds and prior included).</p>"
+                + embed(marginal_intervals(draws, s, ci, truth, plot_file("posterior_intervals")))
+                + table(interval_table(s, ci, tables.get("identifiability"), level)),
+            )
+        )
     bands = tables.get("posterior_bands")
     if bands is not None and not bands.empty:
         out.append(
@@ -45,6 +64,80 @@ def posterior_sections(tables, study, plot_file, embed, table) -> list:
             )
         )
     return out
+
+
+def interval_table(s, ci, ident, level):
+    """Per parameter: the posterior's mean ± sd and 95 % credible interval, the linearised
+    interval, the ratio of their widths and (with the identifiability table) whether the
+    linearised analysis calls it determined."""
+    import pandas as pd
+
+    from .card import interval_digits, significant
+
+    lin = ci.set_index("parameter")
+    det = ident.set_index("parameter")["determined"] if ident is not None and len(ident) else {}
+    rows = []
+    for r in s.to_dict("records"):
+        name, q_lo, q_hi = r["parameter"], r["q2.5"], r["q97.5"]
+        d = interval_digits(q_lo, q_hi)
+        row = {
+            "parameter": name,
+            "posterior mean ± sd": f"{significant(r['mean'], d)} ± {significant(r['sd'], 3)}",
+            "95 % credible": f"[{significant(q_lo, d)}, {significant(q_hi, d)}]",
+        }
+        if name in lin.index:
+            lo, hi = float(lin.at[name, "lower"]), float(lin.at[name, "upper"])
+            dl = interval_digits(lo, hi)
+            row[f"linearised {level * 100:g} %"] = f"[{significant(lo, dl)}, {significant(hi, dl)}]"
+            row["width credible / linearised"] = significant((q_hi - q_lo) / (hi - lo), 3) if hi > lo else "–"
+        if name in det:
+            row["linearised: determined"] = "yes" if bool(det[name]) else "no"
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def marginal_intervals(draws, s, ci, truth, target):
+    """Per parameter a panel: the marginal histogram, its 95 % credible interval and below it the
+    linearised interval (clipped to the panel, an arrow where it runs beyond)."""
+    plt = plots._plt()
+    names = list(s["parameter"])
+    lin = ci.set_index("parameter")
+    cols = min(3, len(names))
+    rows = int(np.ceil(len(names) / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(4.0 * cols, 2.8 * rows), squeeze=False)
+    for ax, row in zip(axes.ravel(), s.to_dict("records")):
+        name = row["parameter"]
+        x = draws[name].to_numpy(float)
+        counts, edges, _ = ax.hist(x, bins=40, density=True, color="0.7")
+        top = float(counts.max()) if len(counts) else 1.0
+        # the band over the histogram only (y from 0): the linearised interval is drawn below it
+        ax.axvspan(row["q2.5"], row["q97.5"], ymin=0.25 / 1.30, color="tab:blue", alpha=0.2, lw=0,
+                   label="95 % credible")
+        ax.axvline(row["q50"], color="tab:blue", lw=1)
+        lo_x, hi_x = edges[0], edges[-1]
+        if name in lin.index:
+            lo, hi = float(lin.at[name, "lower"]), float(lin.at[name, "upper"])
+            value = float(lin.at[name, "value"])
+            span = hi_x - lo_x
+            lo_x, hi_x = min(lo_x, max(lo, lo_x - span)), max(hi_x, min(hi, hi_x + span))
+            y = -0.12 * top
+            ax.plot([max(lo, lo_x), min(hi, hi_x)], [y, y], color="black", lw=2, label="linearised")
+            ax.plot([value], [y], "k|", ms=10)
+            for end, edge, mark in ((lo, lo_x, "<"), (hi, hi_x, ">")):
+                if (end < edge) if mark == "<" else (end > edge):
+                    ax.plot([edge], [y], "k" + mark, ms=6)
+        if name in truth:
+            span = hi_x - lo_x
+            lo_x, hi_x = min(lo_x, max(truth[name], lo_x - span)), max(hi_x, min(truth[name], hi_x + span))
+            ax.axvline(truth[name], color="red", lw=1)
+        ax.set_xlim(lo_x, hi_x)
+        ax.set_ylim(-0.25 * top, 1.05 * top)
+        ax.set_yticks([])
+        ax.set_xlabel(name)
+    axes.ravel()[0].legend(fontsize=7, loc="upper right")
+    for ax in axes.ravel()[len(names) :]:
+        ax.axis("off")
+    return plots._save(fig, target)
 
 
 def corner(X, names, s, truth, target):

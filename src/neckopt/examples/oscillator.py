@@ -50,11 +50,12 @@ def integrate(k, c, k3, duration=DURATION, dt=DT, out_dt=OUT_DT, peak=PULSE_PEAK
     return np.array(ts), np.array(xs), np.array(accs)
 
 
-def simulate(params, peak: float = PULSE_PEAK, **options):
+def simulate(params, peak: float = PULSE_PEAK, dt: float = DT, **options):
     """The ``python`` evaluator entry: ``params`` has k, c, k3; ``peak``: the base pulse's, m/s²
-    (a load case)."""
+    (a load case); ``dt``: the RK4 step, s (a divisor of the 1 ms output step)."""
     done = instrument(params, **options)
-    t, d, a = integrate(float(params["k"]), float(params["c"]), float(params["k3"]), peak=float(peak))
+    t, d, a = integrate(float(params["k"]), float(params["c"]), float(params["k3"]), dt=float(dt),
+                        peak=float(peak))
     return done({"histories": {"disp": (t, d), "acc": (t, a)},
                  "scalars": {"disp_max": float(np.max(d)), "acc_max": float(np.max(np.abs(a)))}})
 

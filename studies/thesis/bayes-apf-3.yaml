@@ -50,7 +50,7 @@ strategy:
   predict: [v81, v100]
   initial_points: 30
   refine_points: 4
-  iterations: 6
+  iterations: 20
   steps: 500
   predictive_runs: 40
 benchmark:

@@ -49,6 +49,34 @@ def test_unknown_noise_quadrature_equals_the_student_t_closed_form_and_a_dense_i
         assert got[i] == pytest.approx(ref, abs=3e-3)
 
 
+def test_emulator_error_along_a_basis_gives_the_dense_gaussian_and_its_sigma_marginal():
+    """An emulator's error Vᵀz along k orthonormal basis curves (z ~ N(0, diag d)): the
+    likelihood through Woodbury's identity equals scipy's dense N(r; 0, σ²I + Vᵀ diag(d) V), and
+    with σ unknown the marginal equals a 1201-node trapezoid of that dense density over log σ."""
+    from scipy.stats import multivariate_normal
+
+    from neckopt.probabilistic.posterior import gaussian_log_likelihood
+
+    rng = np.random.default_rng(4)
+    n, k = 40, 4
+    V = np.linalg.qr(rng.normal(size=(n, k)))[0].T  # k x n, orthonormal rows
+    d = rng.uniform(0.01, 2.0, (3, k))
+    r = rng.normal(0.0, 0.3, (3, n)) + rng.normal(0.0, 1.0, (3, k)) @ V
+    sigma = 0.3
+    got = gaussian_log_likelihood(r, sigma, d, None, V)
+    dense = [multivariate_normal(np.zeros(n), sigma**2 * np.eye(n) + V.T @ np.diag(di) @ V).logpdf(ri)
+             for ri, di in zip(r, d)]
+    assert np.allclose(got, dense, rtol=0, atol=1e-8)
+    span = (1e-3, 10.0)
+    marginal = marginal_log_likelihood(r, d, None, span, V)
+    u = np.linspace(np.log(span[0]), np.log(span[1]), 1201)
+    for i in range(3):
+        f = np.array([multivariate_normal(np.zeros(n), np.exp(2 * uu) * np.eye(n) + V.T @ np.diag(d[i]) @ V)
+                      .logpdf(r[i]) for uu in u])
+        ref = f.max() + np.log(np.trapezoid(np.exp(f - f.max()), u))
+        assert marginal[i] == pytest.approx(ref, abs=3e-3)
+
+
 def test_effective_count_of_ar1_residuals_gives_the_variance_of_their_mean():
     """For AR(1) residuals (ρ = 0.8) a constant offset's posterior sd with the thinned likelihood
     equals the sd of the mean of an AR(1) series, σ √((1+ρ)/((1−ρ) n)) (Wilks eq. 5.12), measured
@@ -283,6 +311,56 @@ def test_credible_intervals_under_ar1_noise_cover_the_truth_at_their_level():
             hits[mode] += (lo <= truth) & (truth <= hi)
     assert np.all((15 <= hits["auto"]) & (hits["auto"] <= 20)), hits
     assert hits["none"].sum() < 31, hits
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(600)
+def test_report_sets_credible_beside_linearised_intervals_and_renders_in_headless_chromium(tmp_path):
+    """The report of a line's calibration (y = a + b t, σ = 0.1 given) in headless Chromium: the
+    posterior's sections are drawn with every image decoded and nothing fetched, and the table of
+    credible against linearised intervals holds both for a and b.  For a line both are exact:
+    their widths' ratio is 1.96 σ / (t₀.₉₇₅,₁₉ s) (s² = SSR / 19, the linearised interval's noise
+    estimate), which the table shows within 10 % (the Monte Carlo error of a 95 % interval)."""
+    from scipy import stats
+
+    from neckopt.report.browser import inspect
+
+    path = _line_study(tmp_path, "line-report", tmp_path / "report.log", mode="metamodel", steps=200,
+                       iterations=3, ess=150, predictive_runs=5, correlation="none", initial_points=10,
+                       refine_points=3)
+    data = yaml.safe_load(path.read_text())
+    data["analysis"] = {"report": True}
+    data["benchmark"] = {"truth": {"a": 1.0, "b": 2.0}}
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    out = tmp_path / "out"
+    res = run_cli("run", path, "--output", out)
+    assert res.returncode == 0, res.stderr
+    page = inspect(out / "report.html", screenshot=out / "report.png")
+    for title in ("Posterior of the parameters", "Credible against linearised intervals",
+                  "Posterior predictive bands"):
+        assert title in page["titles"], page["titles"]
+    assert page["images"][0] == page["images"][1] and page["resources"] == 0
+    assert (out / "plots" / "posterior_intervals.png").stat().st_size > 5000
+    table = _html_table(out / "report.html", "width credible / linearised").set_index("parameter")
+    obs = pd.read_csv(tmp_path / "obs.csv")
+    A = np.column_stack([np.ones(len(obs)), obs["time"]])
+    ssr = float(np.sum((obs["y"] - A @ np.linalg.lstsq(A, obs["y"], rcond=None)[0]) ** 2))
+    expected = 1.96 * 0.1 / (stats.t.ppf(0.975, 19) * np.sqrt(ssr / 19))
+    ratios = table.loc[["a", "b"], "width credible / linearised"].astype(float)
+    assert np.all(np.abs(ratios / expected - 1) < 0.10), (ratios, expected)
+
+
+def _html_table(page, header: str) -> pd.DataFrame:
+    """The first table of the HTML file ``page`` with a column ``header``, its cells as text."""
+    import html
+    import re
+
+    for t in re.findall(r"<table.*?</table>", page.read_text(encoding="utf-8"), flags=re.S):
+        rows = [[html.unescape(c).strip() for c in re.findall(r"<t[hd][^>]*>(.*?)</t[hd]>", r, flags=re.S)]
+                for r in re.findall(r"<tr[^>]*>(.*?)</tr>", t, flags=re.S)]
+        if rows and header in rows[0]:
+            return pd.DataFrame(rows[1:], columns=rows[0])
+    raise AssertionError(f"no table with a column {header!r} in {page}")
 
 
 def test_bad_bayes_settings_are_named_at_their_lines(tmp_path):

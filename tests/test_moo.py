@@ -69,6 +69,9 @@ def test_optuna_multi_objective_samplers_through_direct(tmp_path, sampler):
     ({"type": "srsm", "reference_point": None}, "objectives", "several objectives need strategy moo or direct"),
     ({"type": "direct", "sampler": "cmaes", "budget": 10}, "strategy.sampler", "cmaes follows one objective"),
     ({"type": "moo", "reference_point": [1.0]}, "strategy.reference_point", "1 values for 2 objectives"),
+    ({"type": "moo", "space_filling": 3}, "strategy.space_filling", "read with front_infill: hypervolume"),
+    ({"type": "moo", "front_infill": "hypervolume", "points": 5, "space_filling": 11}, "strategy.space_filling",
+     "11 space-filling points, more than the 10 of an iteration"),
 ])
 def test_multi_objective_mistakes_are_located_errors(tmp_path, capsys, strategy, where, fragment):
     from neckopt.cli import main
@@ -142,3 +145,96 @@ def test_a_study_of_two_objectives_is_shown_as_its_front_in_card_csv_plots_and_t
     assert "Pareto front" in card and ">knee<" in card and "best run" not in card
     assert f"{len(on_front)} non-dominated runs" in card
     assert "the Pareto front's red" in page                      # the scatter matrix by non-dominance
+
+
+def test_hypervolume_improvement_is_the_hypervolume_a_point_adds():
+    """The infill's score against pymoo's hypervolume of the front with and without the point (2 and
+    3 objectives); a dominated point scores minus the margin by which it is dominated."""
+    from neckopt.optimize.front_infill import improvement
+    rng = np.random.default_rng(3)
+    for m in (2, 3):
+        P = rng.random((12, m))
+        P = P[non_dominated(P)]
+        ref = np.full(m, 1.1)
+        Y = rng.random((80, m))
+        score = improvement(Y, P, ref)
+        added = np.array([hypervolume(np.vstack([P, y]), ref) - hypervolume(P, ref) for y in Y])
+        assert (score > 0).any() and (score <= 0).any()
+        assert np.allclose(score[score > 0], added[score > 0], atol=1e-12)
+        assert np.all(added[score <= 0] <= 1e-12)
+    P = np.array([[0.2, 0.6], [0.5, 0.3]])
+    assert improvement(np.array([[0.6, 0.7]]), P, [1.1, 1.1])[0] == pytest.approx(-0.1)   # dominated by 0.1
+    assert improvement(np.array([[0.1, 0.1]]), P, [1.1, 1.1])[0] == pytest.approx(1.0 - 0.63)    # all of P dominated
+
+
+def _nsga2_hypervolume(f, n_var, budget, seed, population=20, batch=10):
+    """optuna's NSGA-II on ``f`` over [0, 1]ⁿ in rounds of ``batch``: its front's hypervolume."""
+    import optuna
+    from optuna.distributions import FloatDistribution
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.create_study(directions=["minimize"] * 2,
+                                sampler=optuna.samplers.NSGAIISampler(seed=seed, population_size=population))
+    dists = {f"x{i}": FloatDistribution(0.0, 1.0) for i in range(n_var)}
+    F = []
+    while len(F) < budget:
+        trials = [study.ask(dists) for _ in range(min(batch, budget - len(F)))]
+        for t in trials:
+            y = f(np.array([t.params[f"x{i}"] for i in range(n_var)]))
+            study.tell(t, list(map(float, y)))
+            F.append(y)
+    F = np.array(F)
+    return hypervolume(F[non_dominated(F)], [1.1, 1.1])
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(300)          # under 90 s on an idle 2-core machine
+def test_hypervolume_infill_beats_nsga2_where_the_pareto_set_is_inside_the_box(tmp_path):
+    """ZDT1 with its Pareto set moved inside the box (x₂…x₄ optimal at 0.3, 0.65, 0.45): moo with
+    front_infill hypervolume against optuna's NSGA-II (population 20, rounds of 10) at the same
+    budget, median hypervolume of 3 seeds each, both computed here."""
+    from neckopt.bench import bench
+    from neckopt.examples.moo import VARIANTS, pareto_set
+    X = pareto_set("zdt1_shifted", 4, np.linspace(0, 1, 2001)[:, None])   # the front is ZDT1's
+    F = np.array([VARIANTS["zdt1_shifted"](x) for x in X])
+    assert hypervolume(F, [1.1, 1.1]) == pytest.approx(ZDT1_HV, rel=1e-3)
+    study = _zdt1(tmp_path, {"type": "moo", "points": 10, "front_infill": "hypervolume", "surface": "rbf",
+                             "population": 32, "generations": 40})
+    data = yaml.safe_load(study.read_text())
+    data["evaluator"]["function"] = "neckopt.examples.moo:zdt1_shifted"
+    study.write_text(yaml.safe_dump(data, sort_keys=False))
+    budget = 50                    # 10 space-filling points, then 2 iterations of 20 (NSGA-II: 5 rounds)
+    res = bench(study, budget=budget, seeds=3, against=(), batch=10, output=tmp_path / "b")
+    ours = res.runs["best"]
+    assert (res.runs["evaluations"] <= budget).all()
+    theirs = [_nsga2_hypervolume(VARIANTS["zdt1_shifted"], 4, budget, seed) for seed in (1, 2, 3)]
+    assert np.median(ours) > np.median(theirs), (list(ours), theirs)
+    assert np.median(ours) < ZDT1_HV
+
+
+@pytest.mark.parametrize("name", ["zdt1", "zdt2", "zdt3", "dtlz2"])
+def test_the_moved_variants_keep_the_classic_front_with_the_pareto_set_inside_the_box(name):
+    """The shifted and rotated problems: their Pareto sets (pareto_set) lie strictly inside [0, 1]ⁿ
+    in the distance variables, map onto the classic front (its hypervolume), and any step off them
+    worsens the objectives (g > its minimum)."""
+    from neckopt.examples.moo import VARIANTS, pareto_set
+    m = 2 if name == "dtlz2" else 1
+    n, ref = 5, [1.1] * (m + 1)
+    t = np.linspace(0, 1, 1001)[:, None] if m == 1 else np.stack(np.meshgrid(*[np.linspace(0, 1, 31)] * 2),
+                                                                  -1).reshape(-1, 2)
+    classic = hypervolume(true_front(name, 1001 if m == 1 else 961), ref)
+    rng = np.random.default_rng(0)
+    for kind in ("shifted", "rotated"):
+        f = VARIANTS[f"{name}_{kind}"]
+        X = pareto_set(f"{name}_{kind}", n, t)
+        assert X.min() >= 0 and X.max() <= 1
+        assert X[:, m:].min() > 0.05 and X[:, m:].max() < 0.95            # not on the boundary
+        F = np.array([f(x) for x in X])
+        assert hypervolume(F[non_dominated(F)], ref) == pytest.approx(classic, rel=1e-3)
+        optimal = non_dominated(F)                                       # ZDT3's set has dominated pieces
+        for x, fx in zip(X[optimal][::37], F[optimal][::37]):
+            y = np.clip(x + rng.normal(0, 0.05, n), 0, 1)
+            off = y - x
+            if kind == "shifted":
+                off[:m] = 0                                               # stay at the same position
+            fy = f(np.clip(x + off, 0, 1))
+            assert not np.all(fy <= fx) or np.allclose(off, 0), (kind, x, fy, fx)

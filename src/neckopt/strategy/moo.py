@@ -17,7 +17,12 @@ from pydantic import Field
 from ..metrics.pareto import hypervolume, non_dominated, reference_point
 from ..objectives.composite import OPTIMIZER_SECONDS
 from .base import IterationRecord, Outcome, conclude_iteration
-from .surface import IterationPlan, SurfaceOptions, SurfaceStrategy, fit_diagnostics
+from .surface import IterationPlan, SurfaceOptions, SurfaceStrategy, design_size, fit_diagnostics
+
+#: the adaptive space-filling share (``space_filling: auto``): between these fractions of an
+#: iteration's points, SHARE_PER_ERROR × the models' median error at the last infill points (a
+#: fraction of the front's extent to the reference point)
+SHARE_MIN, SHARE_MAX, SHARE_PER_ERROR = 0.1, 0.5, 2.5
 
 
 class MOOOptions(SurfaceOptions):
@@ -30,6 +35,16 @@ class MOOOptions(SurfaceOptions):
     reference_point: list[float] | None = Field(
         None, description="moo: the hypervolume's reference point, one value per objective (minimised: a "
                           "maximised objective's is its negative)")
+    front_infill: Literal["spread", "hypervolume"] = Field(
+        "spread", description="moo: how an iteration's points besides the space-filling ones are chosen: spread "
+                              "(over the front NSGA-II predicts on the surfaces) or hypervolume (the "
+                             "largest hypervolume improvement of the Kriging models' lower confidence bound, "
+                             "a batch by the Kriging believer)")
+    space_filling: Literal["auto"] | Annotated[int, Field(ge=0, le=100_000)] = Field(
+        "auto", description="moo with front_infill hypervolume: space-filling points of an iteration after the first "
+                            "(auto: adaptive, from 50 % of the iteration's points while the models mispredict "
+                            "the last infill points down to 10 % when they predict them within 4 % of the "
+                            "front's extent); the iteration's other points are infill points")
 
 
 class MOO(SurfaceStrategy):
@@ -38,7 +53,7 @@ class MOO(SurfaceStrategy):
     multi_objective = True
     start_run = False
     uses = ("type", "iterations", "points", "design", "surface", "front_points", "population", "generations",
-            "reference_point", "d_optimal", "kriging")
+            "reference_point", "front_infill", "space_filling", "d_optimal", "kriging")
 
     @classmethod
     def check(cls, spec):
@@ -46,6 +61,14 @@ class MOO(SurfaceStrategy):
         if not spec.multi_objective:
             problems.append((("strategy", "type"), "strategy 'moo' needs several objectives ('objectives:')"))
         ref = spec.strategy.reference_point
+        total = design_size(spec.strategy, len(spec.parameters)) + cls._front_points(spec)
+        sf = spec.strategy.space_filling
+        if spec.strategy.front_infill == "spread" and "space_filling" in spec.strategy.model_fields_set:
+            problems.append((("strategy", "space_filling"), "space_filling is read with front_infill: hypervolume "
+                                                            "(spread runs the design's points every iteration)"))
+        if spec.strategy.front_infill == "hypervolume" and sf != "auto" and int(sf) > total:
+            problems.append((("strategy", "space_filling"),
+                             f"{sf} space-filling points, more than the {total} of an iteration"))
         if ref is not None and spec.multi_objective and len(ref) != len(spec.objectives):
             problems.append((("strategy", "reference_point"),
                              f"{len(ref)} values for {len(spec.objectives)} objectives"))
@@ -60,18 +83,22 @@ class MOO(SurfaceStrategy):
         return [(f"iteration 1: {len(X)} points of a {plan.design} design over the whole space", X)]
 
     @classmethod
-    def runs_per_iteration(cls, spec) -> int:
-        from .surface import design_size
+    def _front_points(cls, spec) -> int:
         n = design_size(spec.strategy, len(spec.parameters))
-        front = n if spec.strategy.front_points == "auto" else int(spec.strategy.front_points)
-        return n + front
+        return n if spec.strategy.front_points == "auto" else int(spec.strategy.front_points)
+
+    @classmethod
+    def runs_per_iteration(cls, spec) -> int:
+        return design_size(spec.strategy, len(spec.parameters)) + cls._front_points(spec)
 
     def run(self) -> Outcome:
         ctx, st, space = self.ctx, self.st, self.space
         groups = ctx.composite.groups
         n_front = self.N if st.front_points == "auto" else int(st.front_points)
+        total = self.N + n_front                 # the points of an iteration after the first
         ref = None if st.reference_point is None else np.asarray(st.reference_point, float)
-        proposed = np.zeros((0, space.n))
+        proposed, believed = np.zeros((0, space.n)), np.zeros((0, len(groups)))
+        n_sf = self.N
         K, hv = st.iterations, 0.0
         for k in range(1, K + 1):
             ctx.progress({"event": "iteration", "iteration": k, "of": K})
@@ -79,7 +106,10 @@ class MOO(SurfaceStrategy):
             earlier = [r for r in earlier if r.ok]
             for r in earlier:
                 ctx.store.add_member(k, r.id, "reused")
-            X = self.points(IterationPlan(k, space.full, self.design_kind(), self.N, "linear", earlier), ctx.rng(k, 0))
+            if k > 1 and st.front_infill == "hypervolume":       # the space-filling points fill what the infill leaves
+                n_sf = total - len(proposed)
+            X = (self.points(IterationPlan(k, space.full, self.design_kind(), n_sf, "linear", earlier), ctx.rng(k, 0))
+                 if n_sf > 0 else np.zeros((0, space.n)))
             new = ctx.evaluate(np.vstack([X, proposed]) if len(proposed) else X, k, "doe")
             records = earlier + new
             ok = [r for r in records if r.ok]
@@ -94,14 +124,24 @@ class MOO(SurfaceStrategy):
             fit = ({n: fit_diagnostics(s) for n, s in {**surfaces.scalars, **surfaces.curves}.items()}
                    if surfaces else None)
             note = f"{int(front.sum())} non-dominated runs of {len(ok)}, hypervolume {hv:.6g}"
-            proposed = np.zeros((0, space.n))
+            error = self._infill_error(new[len(X):], believed, F[front], ref)
+            proposed, believed = np.zeros((0, space.n)), np.zeros((0, len(groups)))
             if surfaces is not None and k < K:
                 model = ctx.composite.surrogate(*surfaces)
                 with model.time_limit(OPTIMIZER_SECONDS, f"NSGA-II on the metamodels of iteration {k}"):
                     PX, PF = predicted_front(model, groups, space, st, ctx.rng(k, 1000))
-                proposed = spread(PX, PF, F[front] if front.any() else np.zeros((0, len(groups))),
-                                  np.array([r.x for r in records]), n_front, space)
-                note += f"; {len(proposed)} of {len(PX)} points of the predicted front proposed"
+                if st.front_infill == "hypervolume" and ref is not None:
+                    share = self._share(error, k)
+                    n_infill = total - (round(share * total) if st.space_filling == "auto"
+                                        else int(st.space_filling))
+                    proposed, believed = self._hypervolume_infill(model, ok, F, F[front], PX, n_infill, ref, k)
+                    note += (f"; {len(proposed)} infill points of largest hypervolume improvement"
+                             + (f" (models' error at the last ones {error:.3g} of the front's extent)"
+                                if np.isfinite(error) else ""))
+                else:
+                    proposed = spread(PX, PF, F[front] if front.any() else np.zeros((0, len(groups))),
+                                      np.array([r.x for r in records]), n_front, space)
+                    note += f"; {len(proposed)} of {len(PX)} points of the predicted front proposed"
             conclude_iteration(ctx, IterationRecord(
                 k, space.full, len(records), sum(not r.ok for r in new), note, fit=fit,
                 analysed=surfaces is not None, event={"note": note, "hypervolume": hv},
@@ -111,6 +151,42 @@ class MOO(SurfaceStrategy):
             return Outcome(f"no successful run in {K} iterations", K, failed=True)
         return Outcome(f"reached the iteration limit ({K}): {int(front.sum())} non-dominated runs, "
                        f"hypervolume {hv:.6g}", K)
+
+    def _hypervolume_infill(self, model, ok, F, front, PX, n, ref, k):
+        """``n`` points by :func:`~neckopt.optimize.front_infill.hypervolume_batch` on Kriging models
+        of the objectives of the runs ``ok``; candidates also the predicted front ``PX`` and NSGA-II's
+        front of the models' lower confidence bounds."""
+        from ..optimize.front_infill import BETA, fit_objective_models, hypervolume_batch, lcb_front
+        from ..surrogate import one_blas_thread
+        st, space = self.st, self.space
+        if n <= 0 or not len(ok):
+            return np.zeros((0, space.n)), np.zeros((0, F.shape[1]))
+        X = np.array([r.x for r in ok])
+        seed = self.spec.seed * 1000 + k
+        with one_blas_thread():
+            gps = fit_objective_models(space.full.to_unit(X), F, seed)
+            optimistic = lcb_front(gps, space.full, BETA, st.population, st.generations,
+                                   int(self.ctx.rng(k, 1001).integers(2 ** 31)))
+        feasible = (lambda W: np.all(model.constraints_many(W) <= 0, axis=1)) if model.cons else None
+        P, mu = hypervolume_batch(X, F, front, n, space.full, self.ctx.rng(k, 1002), ref,
+                                  extra=np.vstack([PX, optimistic]), seed=seed, feasible=feasible)
+        if space.discrete:
+            P = space.snap(P)
+        return P, mu
+
+    def _infill_error(self, new, believed, front, ref) -> float:
+        """The models' median error at the last infill points ``new`` (their predicted means
+        ``believed``), as a fraction of the front's extent to the reference point; NaN if none."""
+        pairs = [(self.ctx.composite.objectives(r.terms), m) for r, m in zip(new, believed) if r.ok]
+        if not pairs or ref is None or not len(front):
+            return float("nan")
+        extent = np.maximum(ref - front.min(axis=0), 1e-12)
+        return float(np.median([np.abs((np.asarray(y) - m) / extent) for y, m in pairs]))
+
+    @staticmethod
+    def _share(error, k) -> float:
+        """The space-filling share of iteration k + 1 (``space_filling: auto``)."""
+        return SHARE_MAX if not np.isfinite(error) else float(np.clip(SHARE_PER_ERROR * error, SHARE_MIN, SHARE_MAX))
 
 
 def predicted_front(model, groups, space, st, rng):

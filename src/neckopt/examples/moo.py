@@ -142,8 +142,10 @@ def _study(f):
 zdt1, zdt2, zdt3, dtlz2 = _study(zdt1_f), _study(zdt2_f), _study(zdt3_f), _study(dtlz2_f)
 for _name, _f in VARIANTS.items():
     _f.__name__ = f"{_name}_f"
-    globals()[_name] = _study(_f)
-zdt1_shifted, zdt1_rotated = globals()["zdt1_shifted"], globals()["zdt1_rotated"]
+zdt1_shifted, zdt2_shifted = _study(VARIANTS["zdt1_shifted"]), _study(VARIANTS["zdt2_shifted"])
+zdt3_shifted, dtlz2_shifted = _study(VARIANTS["zdt3_shifted"]), _study(VARIANTS["dtlz2_shifted"])
+zdt1_rotated, zdt2_rotated = _study(VARIANTS["zdt1_rotated"]), _study(VARIANTS["zdt2_rotated"])
+zdt3_rotated, dtlz2_rotated = _study(VARIANTS["zdt3_rotated"]), _study(VARIANTS["dtlz2_rotated"])
 
 
 def true_front(name: str, n: int = 200) -> np.ndarray:

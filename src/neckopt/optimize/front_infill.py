@@ -22,8 +22,9 @@ import numpy as np
 
 from .infill import MIN_DISTANCE, _clear_of, _refit
 
-#: the lower confidence bound μ − β s the hypervolume improvement is measured at (E: β = 1
-#: against 0.5 and 2 on the shifted ZDT1, benchmarks/moo_peers.py --moved)
+#: the lower confidence bound μ − β s the hypervolume improvement is measured at: one standard
+#: deviation, not tuned (SMS-EGO derives its gain from the budget instead; other values were not
+#: measured)
 BETA = 1.0
 CANDIDATES = 2000
 #: refinement rounds: (samples, half-width in the normalised [-1, 1] coordinates)

@@ -129,7 +129,8 @@ def moved(args, tmp):
     from neckopt.bench import bench
     from neckopt.examples.moo import VARIANTS
     rows = []
-    strategy = {"surface": args.surface, "points": ROUND, **({"front_infill": args.infill} if args.infill else {})}
+    strategy = {"surface": args.surface, "points": ROUND, **({"front_infill": args.infill} if args.infill else {}),
+                **({"space_filling": args.space_filling} if args.space_filling is not None else {})}
     for name in args.only or MOVED:
         n_obj, n_var = MOVED[name]
         ref = [1.1] * n_obj
@@ -172,6 +173,7 @@ def main(argv=None):
     ap.add_argument("--peers", nargs="*", help=f"--moved: the peers (default {' '.join(PEERS)})")
     ap.add_argument("--infill", help="--moved: neckopt's strategy.front_infill")
     ap.add_argument("--surface", default="rbf", help="--moved: neckopt's strategy.surface")
+    ap.add_argument("--space-filling", type=int, help="--moved: neckopt's strategy.space_filling (default auto)")
     args = ap.parse_args(argv)
     if args.moved:
         args.budget = args.budget or [110, 200]

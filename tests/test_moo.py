@@ -187,7 +187,7 @@ def _nsga2_hypervolume(f, n_var, budget, seed, population=20, batch=10):
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(300)          # under 90 s on an idle 2-core machine
+@pytest.mark.timeout(300)          # 30 s here on a lightly loaded 2-core machine, 171 s beside a CI run
 def test_hypervolume_infill_beats_nsga2_where_the_pareto_set_is_inside_the_box(tmp_path):
     """ZDT1 with its Pareto set moved inside the box (x₂…x₄ optimal at 0.3, 0.65, 0.45): moo with
     front_infill hypervolume against optuna's NSGA-II (population 20, rounds of 10) at the same

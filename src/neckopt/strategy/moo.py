@@ -3,9 +3,14 @@ metamodels).  Each iteration evaluates, in one batch, space-filling points over 
 space (augmenting those made so far) and the points the last iteration predicted on the Pareto
 front; surfaces are fitted to every point so far; NSGA-II (pymoo; Deb et al. 2002) runs on the
 surfaces and proposes the front's points for the next batch — spread over the front in objective
-space, away from the runs already made.  ``iterations.csv`` holds the hypervolume of the
-computed front per iteration (reference: ``reference_point``, or the worst of each objective in the
-first iteration's runs plus 10 % of its spread); ``pareto.csv`` the non-dominated runs.
+space, away from the runs already made (``front_infill: spread``).  ``front_infill: hypervolume``
+chooses those points by the hypervolume improvement of Kriging models' lower confidence bounds
+instead, a batch by the Kriging believer (:mod:`neckopt.optimize.front_infill`), with
+``space_filling`` of the iteration's points space-filling (``auto``: a share that follows the
+models' error at the last infill points, :data:`SHARE_MIN` to :data:`SHARE_MAX`).
+``iterations.csv`` holds the hypervolume of the computed front per iteration (reference:
+``reference_point``, or the worst of each objective in the first iteration's runs plus 10 % of
+its spread); ``pareto.csv`` the non-dominated runs.
 """
 from __future__ import annotations
 

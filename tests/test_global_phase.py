@@ -110,3 +110,91 @@ def test_a_global_phase_longer_than_the_study_or_infill_on_discrete_values_is_re
                     parameters__x={"type": "discrete", "values": [0.0, 0.5, 1.0]})
     with pytest.raises(NeckoptError, match="continuous"):
         neckopt.load_study(study)
+
+
+# --------------------------------------------------------------------------- issue #41: the relabelled set and auto
+def test_every_relabelled_function_takes_its_published_minimum_at_its_carried_minimiser():
+    """The value at the known minimiser carried through the permutation, reflection, rotation
+    and shift is the published minimum, inside the unit cube, and no local search from there nor
+    any of 4096 Sobol points finds less."""
+    from scipy.optimize import minimize
+    from scipy.stats import qmc
+
+    from neckopt.examples.multimodal import VARIANTS, minimiser
+    for name, v in VARIANTS.items():
+        u = minimiser(v)
+        assert np.all(u >= 0) and np.all(u <= 1), name
+        assert v(u) == pytest.approx(v.optimum, abs=5e-6 * max(1.0, abs(v.optimum))), name
+        local = minimize(v, u, method="Nelder-Mead", bounds=[(0, 1)] * v.d, options={"xatol": 1e-9, "fatol": 1e-12})
+        assert local.fun >= v.optimum - 5e-6 * max(1.0, abs(v.optimum)), name
+        U = qmc.Sobol(v.d, seed=1).random(4096)
+        assert min(v(x) for x in U) > v.optimum, name
+
+
+def test_a_permutation_and_reflection_keep_every_value_of_the_base_function():
+    from neckopt.examples.analytic import hartmann6_f
+    from neckopt.examples.multimodal import VARIANTS
+    v = VARIANTS["hartmann6_pr"]
+    assert sorted(v.perm) == list(range(6)) and v.reflect.any()
+    rng = np.random.default_rng(0)
+    for u in rng.random((20, 6)):
+        p = np.where(v.reflect, 1 - u[v.perm], u[v.perm])
+        assert v(u) == hartmann6_f(p)
+
+
+def test_the_hill_valley_test_separates_two_wells_and_joins_the_points_of_one():
+    """Points on two Gaussian wells (a hill between them): two basins, each represented by its
+    best point; the points of one well alone: one basin."""
+    from neckopt.optimize.infill import basins
+    from neckopt.surrogate.kriging import fit_objective_gp
+
+    def f(Z):
+        return -np.exp(-8 * ((Z - [-0.5, -0.5]) ** 2).sum(1)) - 0.8 * np.exp(-8 * ((Z - [0.5, 0.6]) ** 2).sum(1))
+    Z = np.random.default_rng(1).uniform(-1, 1, (60, 2))
+    y = f(Z)
+    two = basins(fit_objective_gp(Z, y, 0), Z, y)
+    assert len(two) == 2
+    assert np.linalg.norm(Z[two[0]] - [-0.5, -0.5]) < 0.3 and np.linalg.norm(Z[two[1]] - [0.5, 0.6]) < 0.3
+    one = Z[:, 0] + Z[:, 1] < -0.3               # the points around the first well only
+    assert len(basins(fit_objective_gp(Z[one], y[one], 0), Z[one], y[one])) == 1
+
+
+def test_global_iterations_auto_loads_and_its_contradictions_are_refused(tmp_path):
+    from neckopt.strategy.srsm import auto_global_iterations
+    study = neckopt.load_study(_deceptive(tmp_path, iterations=10, global_iterations="auto", surface="kriging"))
+    assert study.spec.strategy.global_iterations == "auto"
+    assert auto_global_iterations(19) == 15 and auto_global_iterations(10) == 8 and auto_global_iterations(3) == 1
+    with pytest.raises(NeckoptError, match="infill"):
+        neckopt.load_study(_deceptive(tmp_path, iterations=10, global_iterations="auto", infill="design"))
+    with pytest.raises(NeckoptError, match="global_iterations"):
+        neckopt.load_study(_deceptive(tmp_path, iterations=10, global_iterations="always"))
+    study = variant(_deceptive(tmp_path, iterations=10, global_iterations="auto"), tmp_path, name="d3",
+                    parameters__x={"type": "discrete", "values": [0.0, 0.5, 1.0]})
+    with pytest.raises(NeckoptError, match="continuous"):
+        neckopt.load_study(study)
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(600)          # three studies of 71 runs with Kriging fits: minutes on a loaded machine
+def test_auto_reaches_the_global_basin_of_a_relabelled_hartmann3_on_at_least_two_of_three_seeds(tmp_path):
+    """Hartmann-3 permuted and reflected (neckopt.examples.multimodal), ``global_iterations: auto``
+    in 10 rounds of 7: the best run within 1 % of the range (median over the cube minus the
+    minimum, 3.31) of the known minimum -3.86278 on at least 2 of seeds 1-3 (3 of 3 measured)."""
+    from neckopt.examples.multimodal import VARIANTS
+    v = VARIANTS["hartmann3_pr"]
+    params = "".join(f"  x{i}: {{lower: 0, upper: 1}}\n" for i in (1, 2, 3))
+    hits = 0
+    for seed in (1, 2, 3):
+        study = tmp_path / f"h3-{seed}.yaml"
+        study.write_text(
+            f"name: h3\nseed: {seed}\nparameters:\n{params}"
+            "evaluator: {type: python, function: 'neckopt.examples.multimodal:evaluate', "
+            "options: {function: hartmann3_pr}}\nresponses:\n  f: {scalar: f}\n"
+            "objective:\n  terms: [{type: response, response: f}]\n"
+            "strategy: {type: srsm, iterations: 10, global_iterations: auto, surface: kriging, "
+            "design: space_filling, points: 6, asa: {limit_acceptances: 200}}\n"
+            "analysis: {plot_files: [], report: false}\n")
+        res = neckopt.run_study(study, output=tmp_path / f"out-{seed}")
+        assert res.summary["evaluations"] <= 1 + 10 * 7
+        hits += res.best.objective - v.optimum <= 0.01 * (-0.5502 - v.optimum)
+    assert hits >= 2, hits

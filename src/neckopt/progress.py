@@ -91,7 +91,7 @@ def lines_of(ev, tally: Tally, runs: bool = True) -> list[str]:
         return [run_line(ev)] if runs else []
     if kind == "iteration_done":
         return [iteration_line(ev, tally)]
-    if kind == "end_game":
+    if kind in ("end_game", "global_phase"):
         return [f"iteration {ev['iteration']}: {ev['note']}"]
     if kind == "warning":
         return [f"warning: {ev['message']}"]

@@ -28,7 +28,8 @@ into.  It ends when ``patience`` iterations in a row improve the best objective 
 noise — or after E iterations."""
 from __future__ import annotations
 
-from typing import Literal
+import math
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import Field
@@ -36,10 +37,28 @@ from pydantic import Field
 from ..objectives import FEASIBLE_TOL
 from ..objectives.least_squares import DETERMINED_WIDTH, surface_identifiability
 from ..registry import Options
-from ..optimize.infill import expected_improvement_batch
+from ..optimize.infill import expected_improvement_batch, portfolio_batch
 from .base import Outcome
 from .domain_reduction import end_game_range, next_region
 from .surface import SurfaceOptions, SurfaceStrategy, design_size
+
+
+#: ``global_iterations: auto`` (E, chosen on benchmarks/global_peers.py): the global phase leaves
+#: the last AUTO_LOCAL share of the iterations (at least 2) to the domain reduction; after half of
+#: its iterations it ends earlier once the largest expected improvement over the whole space is
+#: under AUTO_EI_STOP of the range of the objective values (the model expects nothing more).  On
+#: permuted Hartmann-6 the expected improvement was 7e-5 of the range one round before a batch
+#: found the global basin: a larger threshold, or an earlier exit, would have stopped short of it
+AUTO_LOCAL = 0.2
+AUTO_EI_STOP = 1e-5
+#: a second basin kept alive during the domain reduction gets points in the iteration after this
+#: many of its iterations in a row without improving its own best, then no more (it is beaten) (E)
+SECOND_PATIENCE = 1
+
+
+def auto_global_iterations(iterations: int) -> int:
+    """The most global iterations ``global_iterations: auto`` runs of ``iterations``."""
+    return max(1, iterations - max(2, math.ceil(AUTO_LOCAL * iterations)))
 
 
 #: a parameter whose loading in the (unit) weakest direction is at least this keeps its range in
@@ -66,9 +85,11 @@ class EndGame(Options):
 
 
 class SRSMOptions(SurfaceOptions):
-    global_iterations: int = Field(
-        0, ge=0, le=1000, description="iterations over the whole design space, keeping every point, before the "
-                                      "domain reduction starts (a global phase for multimodal problems)")
+    global_iterations: Literal["auto"] | Annotated[int, Field(ge=0, le=1000)] = Field(
+        0, description="iterations over the whole design space, keeping every point, before the domain "
+                       "reduction starts (a global phase for multimodal problems); auto: a portfolio of "
+                       "expected-improvement points, left when the model expects no more improvement "
+                       "(docs/strategies.md)")
     infill: Literal["design", "expected_improvement"] = Field(
         "design", description="how the new points of an iteration after the first are chosen: by the design, or "
                               "by batch expected improvement on a Kriging model of the objective values")
@@ -81,11 +102,14 @@ class SRSM(SurfaceStrategy):
 
     def __init__(self, ctx):
         super().__init__(ctx)
-        self.G = self.st.global_iterations
+        self.auto = self.st.global_iterations == "auto"
+        self.G = auto_global_iterations(self.st.iterations) if self.auto else self.st.global_iterations
         self.r_prev = (self.space.upper - self.space.lower if self.G else
                        np.array([self.spec.parameters[n].range_value for n in self.space.names]))
         self.d_prev = np.zeros(self.space.n)
-        self.ei = self.st.infill == "expected_improvement"
+        self.ei = self.st.infill == "expected_improvement" or self.auto
+        self._second = None             # auto: the best value of the second basin kept alive, its stale count
+        self._second_off = False        # ... and whether it was beaten
         self.eg = self.st.end_game
         self._eg_from = None            # the iteration whose conclusion started the end-game
         self._eg_why = ""               # ... and why, for the stop reason
@@ -99,15 +123,20 @@ class SRSM(SurfaceStrategy):
     def check(cls, spec):
         problems = super().check(spec)
         st = spec.strategy
-        if st.global_iterations > st.iterations:
+        auto = st.global_iterations == "auto"
+        if not auto and st.global_iterations > st.iterations:
             problems.append((("strategy", "global_iterations"), f"{st.global_iterations} global iterations of "
                                                                 f"{st.iterations} in all"))
-        if st.infill == "expected_improvement":
+        if auto and st.infill == "design" and "infill" in st.model_fields_set:
+            problems.append((("strategy", "infill"), "global_iterations 'auto' chooses its points by "
+                                                     "expected improvement; 'infill: design' contradicts it"))
+        if st.infill == "expected_improvement" or auto:
+            key = ("strategy", "global_iterations" if auto else "infill")
+            what = "global_iterations 'auto'" if auto else "expected-improvement infill"
             if any(p.type != "continuous" for p in spec.parameters.values()):
-                problems.append((("strategy", "infill"), "expected-improvement infill needs continuous parameters"))
+                problems.append((key, f"{what} needs continuous parameters"))
             if st.design == "user":
-                problems.append((("strategy", "infill"), "expected-improvement infill and design 'user' exclude "
-                                                         "each other"))
+                problems.append((key, f"{what} and design 'user' exclude each other"))
         return problems
 
     @classmethod
@@ -160,9 +189,33 @@ class SRSM(SurfaceStrategy):
         violation = None
         if self.ctx.composite.constraints:
             violation = np.array([max(r["violation"] or 0.0, 0.0) for r in rows])
+        if self.auto:
+            return self._portfolio(plan, rng, X, y, pending, violation)
         return expected_improvement_batch(X, y, plan.n_new, self.space.full, rng, within=plan.region,
                                           pending=pending, violation=violation, tolerance=FEASIBLE_TOL,
                                           seed=self.spec.seed * 1000 + plan.k)
+
+    def _portfolio(self, plan, rng, X, y, pending, violation):
+        """``global_iterations: auto``'s points (:func:`~neckopt.optimize.infill.portfolio_batch`);
+        in the global phase, it ends with this iteration once the model expects no more
+        improvement; in the domain reduction, the best basin outside the region keeps some points
+        until it is beaten (:data:`SECOND_PATIENCE` iterations without improving its own best)."""
+        k, glob = plan.k, self._global(plan.k)
+        batch = portfolio_batch(X, y, plan.n_new, self.space.full, rng, within=plan.region, pending=pending,
+                                violation=violation, tolerance=FEASIBLE_TOL, seed=self.spec.seed * 1000 + k,
+                                second=not glob and not self._second_off)
+        if batch.second is not None:    # its best so far, against the best when it was last kept
+            f2 = float(y[batch.second])
+            stale = 0 if self._second is None or f2 < self._second[0] - 1e-12 else self._second[1] + 1
+            self._second = (min(f2, self._second[0]) if self._second else f2, stale)
+            self._second_off = stale >= SECOND_PATIENCE     # this iteration is its last
+        if glob and 2 * k >= auto_global_iterations(self.st.iterations) and k < self.G \
+                and batch.ei_max < AUTO_EI_STOP:
+            self.G = k                  # the model expects no more: this is the last global iteration
+            self.ctx.progress({"event": "global_phase", "iteration": k,
+                               "note": f"the global phase ends at iteration {k}: the largest expected "
+                                       f"improvement is {batch.ei_max:.2g} of the objective's range"})
+        return batch.points
 
     def fitted(self, it):
         if not self.eg.iterations or it.model is None:
@@ -191,6 +244,8 @@ class SRSM(SurfaceStrategy):
         if k < self.G:                      # the global phase keeps the whole space
             return self.space.full, None
         dr, space = self.st.domain_reduction, self.space
+        if self.auto and self._best is not None and self._best.ok and not region.contains(self._best.x)[0]:
+            x_opt = self._best.x            # a basin outside the region beat it: the region moves there
         if self._eg_from is not None:
             region, self.r_prev = self._end_game_region(region, x_opt)
             if k == self.n_iterations():

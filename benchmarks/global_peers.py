@@ -12,9 +12,10 @@ studies/hartmann6-global.yaml (15 global iterations, then 4 of domain reduction)
 plain quadratic SRSM; these through ``neckopt bench``'s runner, with its store.  The peers run
 on the function in process (:func:`run_peer`): optuna TPE and CMA-ES asking 12 trials a round,
 ``cmaes-ipop`` (optuna's CMA-ES with IPOP restarts, population 12 doubled at each restart; Auger
-& Hansen 2005), random, scipy's dual_annealing one run a round; ``bayes-opt-sdr`` (``neckopt
-bench``'s, a second per proposal) only if asked.  optuna's GP sampler needs PyTorch, which
-neckopt does not install: not run.
+& Hansen 2005), random; scipy's dual_annealing, optuna's GP sampler (``optuna-gp``; it needs PyTorch, which
+neckopt does not install, and has no constant liar, so a batch of asks would repeat one point) and
+bayes_opt (``bayes-opt``: its default GP and UCB, 5 random points after the centre) one run a
+round, for reference; ``bayes-opt-sdr`` (``neckopt bench``'s, with its store) only if asked.
 
 A seed is "within 1 %" when its best f satisfies ``f - f* <= 0.01 (f_med - f*)``, f* the known
 minimum and f_med the median of f over the unit cube (2^14 Sobol points, seed 0): 1 % of the
@@ -39,22 +40,30 @@ from neckopt.fileio import write_atomic
 
 ROOT = Path(__file__).resolve().parent.parent
 BATCH = 12
+#: the surface optimiser's cost limit (hybrid SA: ASA then a local search) of every neckopt method: at
+#: the default 1000 acceptances ASA's one-at-a-time predictions of a 200-point Kriging surface took
+#: most of a seed's time on this shared machine (py-spy); the points of ``global_iterations: auto``
+#: do not come from it, only each iteration's verification point does
+ASA = {"limit_acceptances": 200}
 NECKOPT = {   # method: the study's strategy (iterations are cut to the budget by neckopt bench's rule)
     "neckopt": {"type": "srsm", "iterations": 19, "global_iterations": "auto", "surface": "kriging",
-                "design": "space_filling", "points": 11},
+                "design": "space_filling", "points": 11, "asa": ASA},
     "neckopt-g15": {"type": "srsm", "iterations": 19, "global_iterations": 15,
                     "infill": "expected_improvement", "surface": "kriging", "design": "space_filling",
-                    "points": 11},
-    "srsm": {"type": "srsm", "iterations": 100, "surface": "quadratic"},
+                    "points": 11, "asa": ASA},
+    "srsm": {"type": "srsm", "iterations": 100, "surface": "quadratic", "asa": ASA},
 }
 BENCH_PEERS = ("optuna-tpe", "optuna-cmaes", "random", "scipy-dual-annealing", "bayes-opt-sdr")
 DEFAULT_METHODS = ("neckopt", "neckopt-g15", "srsm", "optuna-tpe", "optuna-cmaes", "cmaes-ipop", "random",
-                   "scipy-dual-annealing")
+                   "scipy-dual-annealing", "optuna-gp", "bayes-opt")
+#: the peers that run one evaluation a round (sequential by design): their rounds are their evaluations
+SEQUENTIAL = ("scipy-dual-annealing", "optuna-gp", "bayes-opt")
 LABELS = {"neckopt": "neckopt (global_iterations: auto)",
           "neckopt-g15": "neckopt (15 global iterations, #21)",
           "srsm": "plain SRSM (quadratic)", "optuna-tpe": "optuna TPE", "optuna-cmaes": "optuna CMA-ES",
           "cmaes-ipop": "optuna CMA-ES, IPOP restarts", "random": "random",
-          "scipy-dual-annealing": "scipy dual_annealing (1 run a round)", "bayes-opt-sdr": "bayes_opt + SDR"}
+          "scipy-dual-annealing": "scipy dual_annealing (1 run a round)", "bayes-opt-sdr": "bayes_opt + SDR",
+          "optuna-gp": "optuna GP (1 run a round)", "bayes-opt": "bayes_opt (1 run a round)"}
 
 
 def median_value(name) -> float:
@@ -95,6 +104,10 @@ def run_bench_method(name, method, k, budget, folder):
     return row["best"], row["evaluations"], row["rounds"], row["wall_s"]
 
 
+class _Spent(Exception):
+    """The budget is spent (stops a peer that would go on)."""
+
+
 def run_peer(name, method, k, budget):
     """A peer on the function itself, in process: optuna's samplers asked 12 trials a round (ask
     and tell; the centre, SRSM's start, the first trial, as ``neckopt bench`` enqueues it; TPE
@@ -114,13 +127,25 @@ def run_peer(name, method, k, budget):
 
     def f(u):   # the value each peer sees; the budget's end stops dual_annealing
         if len(seen) >= budget:
-            raise StopIteration
+            raise _Spent
         seen.append(v(np.clip(u, 0.0, 1.0)))
         return seen[-1]
     if method == "scipy-dual-annealing":
         try:
             dual_annealing(f, [(0.0, 1.0)] * v.d, maxfun=budget, rng=seed, x0=np.full(v.d, 0.5))
-        except StopIteration:
+        except _Spent:
+            pass
+        return min(seen), len(seen), len(seen), time.perf_counter() - t0
+    if method == "bayes-opt":
+        from bayes_opt import BayesianOptimization
+        names = [f"x{i + 1}" for i in range(v.d)]
+        opt = BayesianOptimization(f=lambda **p: -f(np.array([p[n] for n in names])),
+                                   pbounds={n: (0.0, 1.0) for n in names}, random_state=seed, verbose=0,
+                                   allow_duplicate_points=True)
+        opt.probe({n: 0.5 for n in names}, lazy=True)
+        try:
+            opt.maximize(init_points=5, n_iter=budget)
+        except _Spent:
             pass
         return min(seen), len(seen), len(seen), time.perf_counter() - t0
     if method == "random":
@@ -130,7 +155,9 @@ def run_peer(name, method, k, budget):
         return min(seen), len(seen), math.ceil(len(seen) / BATCH), time.perf_counter() - t0
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        if method == "cmaes-ipop":
+        if method == "optuna-gp":         # needs PyTorch (not a neckopt dependency)
+            sampler = optuna.samplers.GPSampler(seed=seed, deterministic_objective=True)
+        elif method == "cmaes-ipop":
             sampler = optuna.samplers.CmaEsSampler(seed=seed, restart_strategy="ipop", popsize=BATCH,
                                                    inc_popsize=2)
         else:
@@ -139,12 +166,13 @@ def run_peer(name, method, k, budget):
         names = [f"x{i + 1}" for i in range(v.d)]
         study.enqueue_trial({n: 0.5 for n in names})
         dists = {n: optuna.distributions.FloatDistribution(0.0, 1.0) for n in names}
+        per = 1 if method in SEQUENTIAL else BATCH   # GPSampler has no constant liar: a batch would repeat
         while len(seen) < budget:
-            trials = [study.ask(dists) for _ in range(min(BATCH, budget - len(seen)))]
+            trials = [study.ask(dists) for _ in range(min(per, budget - len(seen)))]
             values = [f(np.array([t.params[n] for n in names])) for t in trials]
             for t, y in zip(trials, values):
                 study.tell(t, y)
-    return min(seen), len(seen), math.ceil(len(seen) / BATCH), time.perf_counter() - t0
+    return min(seen), len(seen), math.ceil(len(seen) / per), time.perf_counter() - t0
 
 
 def seeds_of(text) -> list[int]:

@@ -11,7 +11,7 @@ lower) p``, ``z -> c + R (z - c)`` (c the domain's centre, R a fixed rotation), 
 shift``: a permutation, reflection or shift keeps every value; a rotation is used only where the
 base function's minimum over all of R^d is the one over its domain (Branin, Levy, Ackley), so
 the minimum stays the published one.  :func:`minimiser` is the known minimiser carried back
-through the map; tests/test_multimodal_set.py checks the value there.
+through the map; tests/test_global_phase.py checks the value there.
 
 The study form: ``evaluator: {type: python, function: "neckopt.examples.multimodal:evaluate",
 options: {function: hartmann6_pr}}`` with parameters ``x1 .. xd`` on [0, 1]."""

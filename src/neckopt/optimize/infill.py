@@ -76,7 +76,8 @@ def _batch(X, y, n_points, bounds, rng, within, pending, violation, tolerance, s
     for z in [bounds.to_unit(np.asarray(p, float)) for p in pending] + [None] * n_points:
         if z is None:
             best = float(np.min(gp.predict(believed_Z)))
-            z = _maximise(lambda C: _acquisition(gp, gv, C, best, tolerance) * _clear_of(C, believed_Z), lo, hi, rng)
+            z = _maximise(lambda C, g=gp, best=best, Zb=believed_Z: _acquisition(g, gv, C, best, tolerance) *
+                          _clear_of(C, Zb), lo, hi, rng)
             chosen.append(z)
         believed_Z = np.vstack([believed_Z, z])
         believed_y = np.r_[believed_y, lie]
@@ -287,22 +288,22 @@ def _portfolio(X, y, n_points, bounds, rng, within, pending, violation, toleranc
         if z is None:
             a, b, inc = slot
             best = float(np.min(gp.predict(believed_Z))) if inc is None or isinstance(inc, str) else inc
+            # (the functions are called at once, in this pass: the loop's values bound as defaults)
             if isinstance(inc, tuple) and inc[0] == "mean":
-                def fn(C, g=inc[1]):
-                    return -g.predict(C) - 1e9 * (1.0 - _clear_of(C, believed_Z, MEAN_DISTANCE * scale))
+                def fn(C, g=inc[1], Zb=believed_Z):
+                    return -g.predict(C) - 1e9 * (1.0 - _clear_of(C, Zb, MEAN_DISTANCE * scale))
             elif isinstance(inc, tuple):
-                def fn(C, g=inc[1], best=inc[0]):
-                    return _acquisition(g, gv, C, best, tolerance) * _clear_of(C, believed_Z, clear)
+                def fn(C, g=inc[1], best=inc[0], Zb=believed_Z):
+                    return _acquisition(g, gv, C, best, tolerance) * _clear_of(C, Zb, clear)
             elif inc == "sd":
-                def fn(C):
-                    return gp.predict(C, return_std=True)[1] * _clear_of(C, believed_Z, clear)
+                def fn(C, g=gp, Zb=believed_Z):
+                    return g.predict(C, return_std=True)[1] * _clear_of(C, Zb, clear)
             elif inc is None and boxes:         # the basins have their own points
-                def fn(C, best=best):
-                    return _acquisition(gp, gv, C, best, tolerance) * _clear_of(C, believed_Z, clear) * \
-                        _outside(C, boxes)
+                def fn(C, g=gp, best=best, Zb=believed_Z):
+                    return _acquisition(g, gv, C, best, tolerance) * _clear_of(C, Zb, clear) * _outside(C, boxes)
             else:
-                def fn(C, best=best):
-                    return _acquisition(gp, gv, C, best, tolerance) * _clear_of(C, believed_Z, clear)
+                def fn(C, g=gp, best=best, Zb=believed_Z):
+                    return _acquisition(g, gv, C, best, tolerance) * _clear_of(C, Zb, clear)
             z = _maximise(fn, a, b, rng)
             if inc is None and not np.isfinite(ei_max):
                 ei_max = float(fn(z[None, :])[0]) / span

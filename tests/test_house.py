@@ -1,5 +1,6 @@
 """The house rules a linter can check: ``ruff check`` with the rules of ``pyproject.toml``
-([tool.ruff]) passes on the package, the tests, the benchmarks and the tools."""
+([tool.ruff]) passes on the package, the tests, the benchmarks and the tools, and ``ruff format``
+would change none of them (one layout, so a diff shows what changed, not who wrote it)."""
 import importlib.util
 import subprocess
 import sys
@@ -15,8 +16,8 @@ needs_ruff = pytest.mark.skipif(importlib.util.find_spec("ruff") is None,
                                 reason="ruff is not installed (pip install -e '.[test]' brings it)")
 
 
-def _ruff(*args, cwd=ROOT):
-    return subprocess.run([sys.executable, "-m", "ruff", "check", "--no-cache", *args], cwd=cwd,
+def _ruff(*args, cwd=ROOT, command="check"):
+    return subprocess.run([sys.executable, "-m", "ruff", command, "--no-cache", *args], cwd=cwd,
                           capture_output=True, text=True, timeout=120)
 
 
@@ -34,3 +35,18 @@ def test_ruff_with_the_configured_rules_reports_an_unused_import_and_a_long_line
     r = _ruff("--config", str(ROOT / "pyproject.toml"), str(bad), cwd=tmp_path)
     assert r.returncode == 1
     assert "F401" in r.stdout and "E501" in r.stdout, r.stdout
+
+
+@needs_ruff
+def test_ruff_format_would_change_no_file():
+    r = _ruff("--check", *LINTED, command="format")
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+@needs_ruff
+def test_ruff_format_check_flags_a_file_laid_out_otherwise(tmp_path):
+    """The format check above is not vacuous: a file in another layout is reported."""
+    bad = tmp_path / "bad.py"
+    bad.write_text("x = {  'a':1 }\n")
+    r = _ruff("--check", "--config", str(ROOT / "pyproject.toml"), str(bad), cwd=tmp_path, command="format")
+    assert r.returncode == 1 and "bad.py" in r.stdout, r.stdout

@@ -30,8 +30,16 @@ TWIN = ROOT / "studies" / "twin-oscillator.yaml"
 NAMES = ["k", "c", "k3"]
 #: the RK4 step of these studies, s (a divisor of the 1 ms output step)
 DT = 5e-4
-STRATEGY = {"type": "bayes", "mode": "metamodel", "walkers": 32, "steps": 300, "ess": 300,
-            "initial_points": 20, "iterations": 12, "predictive_runs": 0}
+STRATEGY = {
+    "type": "bayes",
+    "mode": "metamodel",
+    "walkers": 32,
+    "steps": 300,
+    "ess": 300,
+    "initial_points": 20,
+    "iterations": 12,
+    "predictive_runs": 0,
+}
 
 
 def study(folder: Path, seed: int, peak: float = 50.0) -> Path:
@@ -42,8 +50,13 @@ def study(folder: Path, seed: int, peak: float = 50.0) -> Path:
     t, disp, acc = integrate(**TRUTH, dt=DT, peak=peak)
     rng = np.random.default_rng(1000 + seed)
     target = folder / f"target-{seed}.csv"
-    pd.DataFrame({"time": t, "disp": disp + rng.normal(0, 0.02 * np.abs(disp).max(), len(t)),
-                  "acc": acc + rng.normal(0, 0.02 * np.abs(acc).max(), len(t))}).to_csv(target, index=False)
+    pd.DataFrame(
+        {
+            "time": t,
+            "disp": disp + rng.normal(0, 0.02 * np.abs(disp).max(), len(t)),
+            "acc": acc + rng.normal(0, 0.02 * np.abs(acc).max(), len(t)),
+        }
+    ).to_csv(target, index=False)
     data = yaml.safe_load(TWIN.read_text())
     data["name"] = f"bayes-coverage-{seed}"
     data["seed"] = seed
@@ -81,11 +94,18 @@ def main(argv=None):
         lo, hi = np.quantile(draws, [0.05, 0.95], axis=0)
         inside = (lo <= truth) & (truth <= hi)
         hits += inside
-        rows.append({"seed": seed, **{f"{n} inside": bool(i) for n, i in zip(NAMES, inside)},
-                     **{f"{n} width/range": w for n, w in zip(NAMES, (hi - lo) / ranges)}})
+        rows.append(
+            {
+                "seed": seed,
+                **{f"{n} inside": bool(i) for n, i in zip(NAMES, inside)},
+                **{f"{n} width/range": w for n, w in zip(NAMES, (hi - lo) / ranges)},
+            }
+        )
     print(pd.DataFrame(rows).to_string(index=False, float_format=lambda v: f"{v:.4f}"))
-    print(f"90 % credible intervals holding the truth in {args.seeds} seeds: "
-          + ", ".join(f"{n} {h}" for n, h in zip(NAMES, hits)))
+    print(
+        f"90 % credible intervals holding the truth in {args.seeds} seeds: "
+        + ", ".join(f"{n} {h}" for n, h in zip(NAMES, hits))
+    )
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ Each study is resumable (``--resume`` is used when its output folder exists): a 
 continues where it stopped.  Ratings (CORA, ISO/TS 18571) and the report are off: they are not
 what is measured.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -54,8 +55,14 @@ def run(mode: str, folder: Path) -> dict:
     t0 = time.perf_counter()
     res = run_study(study(mode, folder), output=out, resume=(out / "neckopt.db").exists())
     wall = time.perf_counter() - t0
-    return {"mode": mode, "runs": len(res.runs), "new_runs": res.new_runs, "wall_s": wall,
-            "stop": res.stop_reason, "out": out}
+    return {
+        "mode": mode,
+        "runs": len(res.runs),
+        "new_runs": res.new_runs,
+        "wall_s": wall,
+        "stop": res.stop_reason,
+        "out": out,
+    }
 
 
 def table(mode: str, out: Path) -> pd.DataFrame:
@@ -82,27 +89,37 @@ def main(argv=None):
         print(f"\n{m}: posterior (R-hat, bulk/tail ESS per parameter; truth {truth})")
         for n in ranges:
             r = s.loc[n]
-            print(f"  {n:4s} mean {r['mean']:.5g} sd {r['sd']:.4g} ({r['sd'] / ranges[n]:.1%} of the range) "
-                  f"95 % [{r['q2.5']:.4g}, {r['q97.5']:.4g}]  R-hat {r['rhat']:.3f}  "
-                  f"ESS {r['ess_bulk']:.0f}/{r['ess_tail']:.0f}")
+            print(
+                f"  {n:4s} mean {r['mean']:.5g} sd {r['sd']:.4g} ({r['sd'] / ranges[n]:.1%} of the range) "
+                f"95 % [{r['q2.5']:.4g}, {r['q97.5']:.4g}]  R-hat {r['rhat']:.3f}  "
+                f"ESS {r['ess_bulk']:.0f}/{r['ess_tail']:.0f}"
+            )
         ident = out / "identifiability.csv"
         if ident.exists():
             t = pd.read_csv(ident).set_index("parameter")
-            print("  linearised 95 % interval width / range: " + ", ".join(
-                f"{n} {t.at[n, 'interval_width_of_range']:.3g} "
-                f"({'determined' if t.at[n, 'determined'] else 'not determined'})"
-                for n in ranges))
+            print(
+                "  linearised 95 % interval width / range: "
+                + ", ".join(
+                    f"{n} {t.at[n, 'interval_width_of_range']:.3g} "
+                    f"({'determined' if t.at[n, 'determined'] else 'not determined'})"
+                    for n in ranges
+                )
+            )
     if set(outs) == set(MODES):
         d, e = table("direct", outs["direct"]), table("metamodel", outs["metamodel"])
         runs = {m: len(pd.read_csv(outs[m] / "runs.csv")) for m in MODES}
-        print(f"\nmetamodel against direct ({runs['direct']} / {runs['metamodel']} = "
-              f"{runs['direct'] / runs['metamodel']:.0f}x fewer simulations):")
+        print(
+            f"\nmetamodel against direct ({runs['direct']} / {runs['metamodel']} = "
+            f"{runs['direct'] / runs['metamodel']:.0f}x fewer simulations):"
+        )
         for n in ranges:
             sd = d.at[n, "sd"]
             mc = np.sqrt(1 / d.at[n, "ess_bulk"] + 1 / e.at[n, "ess_bulk"])
-            print(f"  {n:4s} |Δ mean| {abs(e.at[n, 'mean'] - d.at[n, 'mean']) / sd:.3f} sd, "
-                  f"|Δ sd| {abs(e.at[n, 'sd'] - sd) / sd:.3f} sd  "
-                  f"(Monte Carlo error of the mean difference {mc:.3f} sd)")
+            print(
+                f"  {n:4s} |Δ mean| {abs(e.at[n, 'mean'] - d.at[n, 'mean']) / sd:.3f} sd, "
+                f"|Δ sd| {abs(e.at[n, 'sd'] - sd) / sd:.3f} sd  "
+                f"(Monte Carlo error of the mean difference {mc:.3f} sd)"
+            )
 
 
 if __name__ == "__main__":

@@ -5,6 +5,7 @@
 D-efficiency = 100 · det(XᵀX)^(1/p) / N, computed the same way for both designs.  pyDOE3's
 ``alpha = 0`` (its default) is included: it returns singular designs for quadratic models.
 """
+
 from __future__ import annotations
 
 import time
@@ -15,14 +16,17 @@ import numpy as np
 from neckopt.doe import candidate_grid, d_efficiency, select
 from neckopt.terms import exponents, model_matrix
 
-CASES = [("3 factors, linear, 7 points", 3, "linear", 1, 7),
-         ("5 factors, quadratic, 32 points", 5, "quadratic", 2, 32),
-         ("6 factors, quadratic, 43 points", 6, "quadratic", 2, 43)]
+CASES = [
+    ("3 factors, linear, 7 points", 3, "linear", 1, 7),
+    ("5 factors, quadratic, 32 points", 5, "quadratic", 2, 32),
+    ("6 factors, quadratic, 43 points", 6, "quadratic", 2, 43),
+]
 METHODS = ["sequential", "simple_exchange", "fedorov", "modified_fedorov", "detmax"]
 
 
 def main():
     from pyDOE3.doe_optimal import optimal_design
+
     warnings.simplefilter("ignore")
     for label, n, terms, degree, N in CASES:
         C = candidate_grid(n, 3)
@@ -42,8 +46,10 @@ def main():
                 F = model_matrix(np.asarray(design), E)
                 eff = d_efficiency(F)
                 best = max(best, eff)
-                print(f"  pyDOE3 {method + f' alpha={alpha:g}':31s} D-eff {eff:7.3f} %  rank "
-                      f"{np.linalg.matrix_rank(F):3d}  {dt:7.3f} s")
+                print(
+                    f"  pyDOE3 {method + f' alpha={alpha:g}':31s} D-eff {eff:7.3f} %  rank "
+                    f"{np.linalg.matrix_rank(F):3d}  {dt:7.3f} s"
+                )
         print(f"  ratio neckopt / best pyDOE3 D-efficiency: {ours / best:.4f}")
 
 

@@ -22,6 +22,7 @@ without the HTML report.  Per study:
 
 ``neckopt report`` is timed once, on the first store (every store holds the same runs).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -38,7 +39,7 @@ from pathlib import Path
 
 import yaml
 
-DASK_PROCESSES = 4      # worker processes of the benchmark's LocalCluster; jobs/4 threads each
+DASK_PROCESSES = 4  # worker processes of the benchmark's LocalCluster; jobs/4 threads each
 SLEEPER = '''"""The benchmark's evaluator: sleeps, returns the sum of the parameters."""
 import time
 
@@ -55,14 +56,17 @@ def study_file(folder: Path, runs: int, jobs: int, sleep: float, address: str | 
     execution = {"jobs": jobs}
     if address:
         execution.update(backend="dask", address=address)
-    spec = {"name": "driver-scale", "seed": 1,
-            "parameters": {f"x{i}": {"lower": -1.0, "upper": 1.0} for i in (1, 2, 3)},
-            "evaluator": {"type": "python", "function": "sleeper:sleep", "options": {"seconds": sleep}},
-            "responses": {"f": {"scalar": "f"}},
-            "objective": {"terms": [{"type": "response", "response": "f"}]},
-            "strategy": {"type": "doe", "design": "lhs", "points": runs, "surface": "linear"},
-            "execution": execution,
-            "analysis": {"report": False}}
+    spec = {
+        "name": "driver-scale",
+        "seed": 1,
+        "parameters": {f"x{i}": {"lower": -1.0, "upper": 1.0} for i in (1, 2, 3)},
+        "evaluator": {"type": "python", "function": "sleeper:sleep", "options": {"seconds": sleep}},
+        "responses": {"f": {"scalar": "f"}},
+        "objective": {"terms": [{"type": "response", "response": "f"}]},
+        "strategy": {"type": "doe", "design": "lhs", "points": runs, "surface": "linear"},
+        "execution": execution,
+        "analysis": {"report": False},
+    }
     path = folder / "study.yaml"
     path.write_text(yaml.safe_dump(spec, sort_keys=False))
     return path
@@ -72,6 +76,7 @@ def child(study: str, output: str):
     """In a fresh process: run the study, print wall, CPU, store write time and runs as JSON."""
     import neckopt
     from neckopt.store import Store
+
     spent = [0.0, 0]
     original = Store._write
 
@@ -86,7 +91,7 @@ def child(study: str, output: str):
             spent[1] += 1
 
     Store._write = timed
-    finished = []           # perf_counter of each run's result reaching the driver
+    finished = []  # perf_counter of each run's result reaching the driver
 
     def progress(event):
         if event.get("event") == "run":
@@ -95,9 +100,20 @@ def child(study: str, output: str):
     cpu0, t0 = time.process_time(), time.perf_counter()
     res = neckopt.run_study(study, output=output, progress=progress)
     end, cpu = time.perf_counter(), time.process_time() - cpu0
-    print(json.dumps({"wall": end - t0, "cpu": cpu, "write": spent[0], "transactions": spent[1],
-                      "before": finished[0] - t0, "after": end - finished[-1],
-                      "runs": len(res.runs), "ok": int((res.runs["status"] == "ok").sum())}))
+    print(
+        json.dumps(
+            {
+                "wall": end - t0,
+                "cpu": cpu,
+                "write": spent[0],
+                "transactions": spent[1],
+                "before": finished[0] - t0,
+                "after": end - finished[-1],
+                "runs": len(res.runs),
+                "ok": int((res.runs["status"] == "ok").sum()),
+            }
+        )
+    )
 
 
 def measured(cmd, folder: Path) -> tuple[float, float, int, str]:
@@ -112,7 +128,7 @@ def measured(cmd, folder: Path) -> tuple[float, float, int, str]:
         out.seek(0), err.seek(0)
         if p.returncode != 0:
             raise SystemExit(f"{' '.join(map(str, cmd))} failed ({p.returncode}):\n{err.read()[-3000:]}")
-        return wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss * 1024, out.read()   # ru_maxrss: kB
+        return wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss * 1024, out.read()  # ru_maxrss: kB
 
 
 def finish_times(db: Path) -> tuple:
@@ -132,21 +148,35 @@ def one(tmp: Path, label: str, runs: int, jobs: int, sleep: float, address: str 
         raise SystemExit(f"{label}: {got['ok']} of {got['runs']} runs ok, {runs} asked")
     db = out / "neckopt.db"
     before = finish_times(db)
-    resume = measured([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), "--resume"],
-                      folder)
+    resume = measured([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), "--resume"], folder)
     if finish_times(db) != before:
         raise SystemExit(f"{label}: --resume ran again runs it had: {before} -> {finish_times(db)}")
     ideal = math.ceil(runs / jobs) * sleep
-    return {"label": label, "jobs": jobs, "runs": got["runs"], "wall": got["wall"], "ideal": ideal,
-            "before": got["before"], "after": got["after"], "overhead": (got["wall"] - ideal) / runs,
-            "cpu": got["cpu"] / runs, "db": db.stat().st_size, "write": got["write"],
-            "transactions": got["transactions"], "rss": rss, "resume": resume[0], "resume_cpu": resume[1],
-            "resume_rss": resume[2], "out": out}
+    return {
+        "label": label,
+        "jobs": jobs,
+        "runs": got["runs"],
+        "wall": got["wall"],
+        "ideal": ideal,
+        "before": got["before"],
+        "after": got["after"],
+        "overhead": (got["wall"] - ideal) / runs,
+        "cpu": got["cpu"] / runs,
+        "db": db.stat().st_size,
+        "write": got["write"],
+        "transactions": got["transactions"],
+        "rss": rss,
+        "resume": resume[0],
+        "resume_cpu": resume[1],
+        "resume_rss": resume[2],
+        "out": out,
+    }
 
 
 def dask_alone(address: str, runs: int, sleep: float) -> float:
     """Wall s of ``runs`` bare sleeps through the cluster in one graph: Dask's own share."""
     from distributed import Client, wait
+
     with Client(address) as client:
         t0 = time.perf_counter()
         futures = client.map(time.sleep, [sleep] * runs, pure=False)
@@ -157,17 +187,24 @@ def dask_alone(address: str, runs: int, sleep: float) -> float:
 
 
 def table(rows, runs: int, sleep: float) -> str:
-    head = [f"{runs} runs sleeping {sleep:g} s (doe, 3 variables), one fresh driver process per row",
-            ("| backend | jobs | wall s | to the first result, after the last s | ideal s | Dask alone s "
-             "| overhead ms/run | driver CPU ms/run | store MB | store writes s | peak RSS MB "
-             "| --resume s (CPU s, RSS MB) |"), "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    head = [
+        f"{runs} runs sleeping {sleep:g} s (doe, 3 variables), one fresh driver process per row",
+        (
+            "| backend | jobs | wall s | to the first result, after the last s | ideal s | Dask alone s "
+            "| overhead ms/run | driver CPU ms/run | store MB | store writes s | peak RSS MB "
+            "| --resume s (CPU s, RSS MB) |"
+        ),
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     alone = ["-" if r.get("alone") is None else f"{r['alone']:.1f}" for r in rows]
-    lines = [f"| {r['label'].rsplit('-', 1)[0]} | {r['jobs']} | {r['wall']:.1f} | {r['before']:.1f}, "
-             f"{r['after']:.1f} | {r['ideal']:.1f} | {a} | "
-             f"{r['overhead'] * 1e3:.2f} | {r['cpu'] * 1e3:.2f} | {r['db'] / 1e6:.1f} | "
-             f"{r['write']:.1f} ({r['transactions']} transactions) | {r['rss'] / 2 ** 20:.0f} | "
-             f"{r['resume']:.1f} ({r['resume_cpu']:.1f}, {r['resume_rss'] / 2 ** 20:.0f}) |"
-             for r, a in zip(rows, alone)]
+    lines = [
+        f"| {r['label'].rsplit('-', 1)[0]} | {r['jobs']} | {r['wall']:.1f} | {r['before']:.1f}, "
+        f"{r['after']:.1f} | {r['ideal']:.1f} | {a} | "
+        f"{r['overhead'] * 1e3:.2f} | {r['cpu'] * 1e3:.2f} | {r['db'] / 1e6:.1f} | "
+        f"{r['write']:.1f} ({r['transactions']} transactions) | {r['rss'] / 2**20:.0f} | "
+        f"{r['resume']:.1f} ({r['resume_cpu']:.1f}, {r['resume_rss'] / 2**20:.0f}) |"
+        for r, a in zip(rows, alone)
+    ]
     return "\n".join(head + lines)
 
 
@@ -195,21 +232,30 @@ def main(argv=None):
                     rows.append(one(tmp, f"threads-{j}", runs, j, sleep, None))
                 else:
                     from distributed import LocalCluster
+
                     threads = max(1, j // DASK_PROCESSES)
-                    with LocalCluster(n_workers=DASK_PROCESSES, threads_per_worker=threads, processes=True,
-                                      host="127.0.0.1", dashboard_address=None, silence_logs=40) as cluster:
+                    with LocalCluster(
+                        n_workers=DASK_PROCESSES,
+                        threads_per_worker=threads,
+                        processes=True,
+                        host="127.0.0.1",
+                        dashboard_address=None,
+                        silence_logs=40,
+                    ) as cluster:
                         alone = dask_alone(cluster.scheduler_address, runs, sleep)
-                        rows.append({**one(tmp, f"dask-{j}", runs, j, sleep, cluster.scheduler_address),
-                                     "alone": alone})
+                        rows.append(
+                            {**one(tmp, f"dask-{j}", runs, j, sleep, cluster.scheduler_address), "alone": alone}
+                        )
                 print(f"  {rows[-1]['label']}: {rows[-1]['wall']:.1f} s", file=sys.stderr, flush=True)
         print(table(rows, runs, sleep))
-        print(f"load average (1 min) {load:.1f} before, {os.getloadavg()[0]:.1f} after; "
-              f"{os.cpu_count()} CPUs")
+        print(f"load average (1 min) {load:.1f} before, {os.getloadavg()[0]:.1f} after; {os.cpu_count()} CPUs")
         if not args.no_report:
             first = rows[0]
             wall, cpu, rss, _ = measured([sys.executable, "-m", "neckopt", "report", str(first["out"])], tmp)
-            print(f"neckopt report on the {runs}-run store of {first['label']}: {wall:.1f} s "
-                  f"(CPU {cpu:.1f} s), peak RSS {rss / 2 ** 20:.0f} MB")
+            print(
+                f"neckopt report on the {runs}-run store of {first['label']}: {wall:.1f} s "
+                f"(CPU {cpu:.1f} s), peak RSS {rss / 2**20:.0f} MB"
+            )
     return rows
 
 

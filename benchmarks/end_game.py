@@ -10,6 +10,7 @@ determine (interval under 10 % of its range) and how many determined parameters 
 
     python benchmarks/end_game.py [--seeds 10] [--only twin3,twin6] [--variants without,end-game,global+end-game]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -51,38 +52,56 @@ def main():
         for label, e, g in variants:
             if args.variants and label not in args.variants.split(","):
                 continue
-            st = spec.strategy.model_copy(update={"global_iterations": g, "end_game": spec.strategy.end_game.model_copy(
-                update={"iterations": e})})
+            st = spec.strategy.model_copy(
+                update={"global_iterations": g, "end_game": spec.strategy.end_game.model_copy(update={"iterations": e})}
+            )
             study = shipped.with_spec(strategy=st)
             src = ROOT / "results" / "bench" / "end_game" / f"{key}-{label}.yaml"
             src.parent.mkdir(parents=True, exist_ok=True)
             write_atomic(src, study_as_run(study))
             out = src.with_suffix("")
             shutil.rmtree(out, ignore_errors=True)
-            print(f"$ neckopt bench {src.relative_to(ROOT)} --seeds {args.seeds} --against , "
-                  f"--output {out.relative_to(ROOT)}", flush=True)
+            print(
+                f"$ neckopt bench {src.relative_to(ROOT)} --seeds {args.seeds} --against , "
+                f"--output {out.relative_to(ROOT)}",
+                flush=True,
+            )
             res = bench(src, seeds=args.seeds, against=(), output=out)
             for _, r in res.runs.iterrows():
                 ident = _identified(study, out / "neckopt" / f"seed-{int(r['seed'])}", spec.seed + int(r["seed"]))
                 err = {p: abs(r[p] - truth[p]) / width[p] for p in truth}
                 det = ident[ident["determined"]]["parameter"].tolist()
-                rows.append({"study": key, "variant": label, "seed": r["seed"], "best": r["best"],
-                             "at_or_below_truth": r["best"] <= res.reference, "evaluations": r["evaluations"],
-                             "rounds": r["rounds"], "determined": len(det),
-                             "worst_determined_error": max((err[p] for p in det), default=float("nan")),
-                             "determined_over_5pct": sum(err[p] > 0.05 for p in det)})
+                rows.append(
+                    {
+                        "study": key,
+                        "variant": label,
+                        "seed": r["seed"],
+                        "best": r["best"],
+                        "at_or_below_truth": r["best"] <= res.reference,
+                        "evaluations": r["evaluations"],
+                        "rounds": r["rounds"],
+                        "determined": len(det),
+                        "worst_determined_error": max((err[p] for p in det), default=float("nan")),
+                        "determined_over_5pct": sum(err[p] > 0.05 for p in det),
+                    }
+                )
             print(f"{key}: objective at the truth {res.reference:.6g}", flush=True)
     df = pd.DataFrame(rows)
     with pd.option_context("display.width", 250, "display.max_columns", 30):
         print(df.to_string(index=False, float_format=lambda v: f"{v:.6g}"))
         g = df.groupby(["study", "variant"], sort=False)
-        summary = pd.DataFrame({
-            "seeds at/below truth": g["at_or_below_truth"].sum().astype(int).astype(str) + f" of {args.seeds}",
-            "best median": g["best"].median(), "best max": g["best"].max(),
-            "evaluations median": g["evaluations"].median(), "rounds median": g["rounds"].median(),
-            "determined parameters (median)": g["determined"].median(),
-            "worst determined error (max)": g["worst_determined_error"].max(),
-            "determined > 5 % off (seeds)": g["determined_over_5pct"].apply(lambda s: int((s > 0).sum()))})
+        summary = pd.DataFrame(
+            {
+                "seeds at/below truth": g["at_or_below_truth"].sum().astype(int).astype(str) + f" of {args.seeds}",
+                "best median": g["best"].median(),
+                "best max": g["best"].max(),
+                "evaluations median": g["evaluations"].median(),
+                "rounds median": g["rounds"].median(),
+                "determined parameters (median)": g["determined"].median(),
+                "worst determined error (max)": g["worst_determined_error"].max(),
+                "determined > 5 % off (seeds)": g["determined_over_5pct"].apply(lambda s: int((s > 0).sum())),
+            }
+        )
         print("\n" + summary.to_string(float_format=lambda v: f"{v:.6g}"))
 
 

@@ -18,6 +18,7 @@
    through ``check``, and through ``run`` (a subprocess, 300 s limit) when check accepts it: exit
    statuses counted, and no traceback, no hang, no run handed a value that is not finite.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -55,8 +56,12 @@ def _study(folder: Path, name: str, **changes) -> Path:
 
 
 def _run(study, out, *extra, **kw):
-    return subprocess.run([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), *extra],
-                          capture_output=True, text=True, **kw)
+    return subprocess.run(
+        [sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), *extra],
+        capture_output=True,
+        text=True,
+        **kw,
+    )
 
 
 def _lines(log: Path) -> list[str]:
@@ -72,8 +77,11 @@ def kills(tmp: Path, n: int) -> str:
         log = tmp / f"kill{k}.log"
         study = _study(tmp, "ref", evaluator={"options": {"delay": 0.02, "log": str(log)}})
         out = tmp / f"kill{k}"
-        p = subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out)],
-                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        p = subprocess.Popen(
+            [sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out)],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         while p.poll() is None and len(_lines(log)) < 2 * (k + 1):
             time.sleep(0.002)
         p.send_signal(signal.SIGKILL)
@@ -82,14 +90,20 @@ def kills(tmp: Path, n: int) -> str:
         summary = json.loads((out / "summary.json").read_text()) if r.returncode == 0 else None
         equal += summary == reference
         lines = _lines(log)
-        repeated += len(lines) - len(set(lines)) > 1        # one run in flight at the kill may run again
-    return (f"{n} kill -9 points: {equal} resumes equal to the uninterrupted study, "
-            f"{repeated} with a recorded run repeated")
+        repeated += len(lines) - len(set(lines)) > 1  # one run in flight at the kill may run again
+    return (
+        f"{n} kill -9 points: {equal} resumes equal to the uninterrupted study, {repeated} with a recorded run repeated"
+    )
 
 
 def faults(tmp: Path, backend: dict, label: str) -> str:
-    study = _study(tmp, f"faults-{label}", evaluator={"options": {"fault_rate": 0.3, "hang_s": 3.0}},
-                   execution={"timeout": 1.0, **backend}, strategy={"type": "doe", "design": "lhs", "points": 60})
+    study = _study(
+        tmp,
+        f"faults-{label}",
+        evaluator={"options": {"fault_rate": 0.3, "hang_s": 3.0}},
+        execution={"timeout": 1.0, **backend},
+        strategy={"type": "doe", "design": "lhs", "points": 60},
+    )
     t0 = time.perf_counter()
     r = _run(study, tmp / f"faults-{label}", timeout=600)
     took = time.perf_counter() - t0
@@ -97,14 +111,22 @@ def faults(tmp: Path, backend: dict, label: str) -> str:
     failed = [row for row in runs if row["status"] != "ok"]
     reasons = collections.Counter(_kind(row["message"]) for row in failed)
     unreadable = [row["message"] for row in failed if not row["message"] or "status 1792" in row["message"]]
-    return (f"{label:10s} exit {r.returncode}, {'no traceback' if 'Traceback' not in r.stderr else 'TRACEBACK'}, "
-            f"{len(runs)} runs, {len(failed)} failed ({dict(reasons)}), {len(unreadable)} without a readable reason, "
-            f"{took:.0f} s")
+    return (
+        f"{label:10s} exit {r.returncode}, {'no traceback' if 'Traceback' not in r.stderr else 'TRACEBACK'}, "
+        f"{len(runs)} runs, {len(failed)} failed ({dict(reasons)}), {len(unreadable)} without a readable reason, "
+        f"{took:.0f} s"
+    )
 
 
 def _kind(message: str) -> str:
-    for key, kind in (("InjectedFailure", "raise"), ("not finite", "nan/inf"), ("timeout", "hang"),
-                      ("sys.exit", "exit"), ("SIGSEGV", "segv"), ("exited with status 7", "os_exit")):
+    for key, kind in (
+        ("InjectedFailure", "raise"),
+        ("not finite", "nan/inf"),
+        ("timeout", "hang"),
+        ("sys.exit", "exit"),
+        ("SIGSEGV", "segv"),
+        ("exited with status 7", "os_exit"),
+    ):
         if key in message:
             return kind
     return message[:40]
@@ -112,19 +134,30 @@ def _kind(message: str) -> str:
 
 def _csv(path):
     import csv
+
     with open(path) as f:
         yield from csv.DictReader(f)
 
 
 def dask_lost(tmp: Path) -> str:
     from distributed import LocalCluster
+
     log = tmp / "dask.log"
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None) as cluster:
-        study = _study(tmp, "lost", evaluator={"options": {"delay": 0.3, "log": str(log)}},
-                       execution={"backend": "dask", "address": cluster.scheduler_address, "stall_timeout": 10})
-        p = subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(tmp / "lost")],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        study = _study(
+            tmp,
+            "lost",
+            evaluator={"options": {"delay": 0.3, "log": str(log)}},
+            execution={"backend": "dask", "address": cluster.scheduler_address, "stall_timeout": 10},
+        )
+        p = subprocess.Popen(
+            [sys.executable, "-m", "neckopt", "run", str(study), "--output", str(tmp / "lost")],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
         while p.poll() is None and len(_lines(log)) < 3:
             time.sleep(0.01)
         take_every_worker(cluster)
@@ -140,8 +173,17 @@ def fuzz(n: int) -> str:
     import io
 
     from neckopt.cli import main
-    sources = [ROOT / "studies" / f for f in ("twin-oscillator.yaml", "hartmann3.yaml", "headneck/twin-apf-3.yaml",
-                                             "calculix/beam-design.yaml", "thesis/paper-d-upright.yaml")]
+
+    sources = [
+        ROOT / "studies" / f
+        for f in (
+            "twin-oscillator.yaml",
+            "hartmann3.yaml",
+            "headneck/twin-apf-3.yaml",
+            "calculix/beam-design.yaml",
+            "thesis/paper-d-upright.yaml",
+        )
+    ]
     rng = random.Random(2026)
     codes, tracebacks, slowest = collections.Counter(), 0, 0.0
     for k in range(n):
@@ -153,7 +195,7 @@ def fuzz(n: int) -> str:
         try:
             with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
                 codes[main(["check", str(p)])] += 1
-        except BaseException:           # noqa: BLE001 - counted, that is the point
+        except BaseException:  # noqa: BLE001 - counted, that is the point
             tracebacks += 1
         finally:
             p.unlink()
@@ -163,15 +205,43 @@ def fuzz(n: int) -> str:
 
 
 # ------------------------------------------------------------------ the edges of the language
-_TRAPS = ["sqrt(x1 - 2)", "exp(1000 * x1)", "1 / (x1 - x1)", "log(x1 - x1)", "(x1 - 1) ** 0.5",
-          "f / (x1 - 0.5)", " + ".join(["f"] * 600), "-" * 600 + "f", "-" * 5000 + "f", "f + (2 << 10000)",
-          "10 ** 400", "f + 10 ** 400", "f + label * 3", "f + 0 * (4000000 ** 100000 % 7)",
-          "1e308 * (f + 10)", "f if x1 else 1", "x1.__class__", "__import__('os')", "f[0]", "'text'", "max()",
-          "at(f, 1)", "f ** f ** f ** f", "x1 + 1e400", "f % 0", "x1 // (x1 - x1)",
-          "(" * 300 + "f" + ")" * 300, "f + " + "9" * 5000, "f @ f", "not f", "f < x1 < 2",
-          "sqrt(f) + log(x1)", "f ** -2", "max(f, x1) / min(f, x1)"]
-_ATOMS = ["x1", "x2", "f", "d", "0", "1", "-1", "0.5", "1e308", "1e-308", "4000000", "100000", "2", "label",
-          "c"]
+_TRAPS = [
+    "sqrt(x1 - 2)",
+    "exp(1000 * x1)",
+    "1 / (x1 - x1)",
+    "log(x1 - x1)",
+    "(x1 - 1) ** 0.5",
+    "f / (x1 - 0.5)",
+    " + ".join(["f"] * 600),
+    "-" * 600 + "f",
+    "-" * 5000 + "f",
+    "f + (2 << 10000)",
+    "10 ** 400",
+    "f + 10 ** 400",
+    "f + label * 3",
+    "f + 0 * (4000000 ** 100000 % 7)",
+    "1e308 * (f + 10)",
+    "f if x1 else 1",
+    "x1.__class__",
+    "__import__('os')",
+    "f[0]",
+    "'text'",
+    "max()",
+    "at(f, 1)",
+    "f ** f ** f ** f",
+    "x1 + 1e400",
+    "f % 0",
+    "x1 // (x1 - x1)",
+    "(" * 300 + "f" + ")" * 300,
+    "f + " + "9" * 5000,
+    "f @ f",
+    "not f",
+    "f < x1 < 2",
+    "sqrt(f) + log(x1)",
+    "f ** -2",
+    "max(f, x1) / min(f, x1)",
+]
+_ATOMS = ["x1", "x2", "f", "d", "0", "1", "-1", "0.5", "1e308", "1e-308", "4000000", "100000", "2", "label", "c"]
 _OPS = ["+", "-", "*", "/", "**", "%", "//", "<<", "<", "and", "if"]
 _FUNCTIONS = ["sqrt", "exp", "log", "abs", "max", "min", "atan2", "integral", "at", "tan"]
 
@@ -197,11 +267,17 @@ def _box(**extra) -> dict:
 
 
 def _edge_study(folder: Path, k: int, **changes) -> Path:
-    data = {"name": f"edge{k}", "seed": 1, "parameters": _box(), "constants": {"label": "abc"},
-            "evaluator": {"type": "python", "function": "neckopt.examples.analytic:hartmann3"},
-            "responses": {"f": {"scalar": "f"}},
-            "objective": {"terms": [{"type": "response", "response": "f"}]},
-            "strategy": {"type": "doe", "design": "lhs", "points": 4}, "analysis": {"report": False}}
+    data = {
+        "name": f"edge{k}",
+        "seed": 1,
+        "parameters": _box(),
+        "constants": {"label": "abc"},
+        "evaluator": {"type": "python", "function": "neckopt.examples.analytic:hartmann3"},
+        "responses": {"f": {"scalar": "f"}},
+        "objective": {"terms": [{"type": "response", "response": "f"}]},
+        "strategy": {"type": "doe", "design": "lhs", "points": 4},
+        "analysis": {"report": False},
+    }
     for key, value in changes.items():
         if isinstance(value, dict) and isinstance(data.get(key), dict):
             data[key].update(value)
@@ -214,8 +290,7 @@ def _edge_study(folder: Path, k: int, **changes) -> Path:
 
 def _edge_cases(rng: random.Random, n_random: int) -> list:
     """``(what, changes, run it when check accepts it)``."""
-    srsm = {"strategy": {"type": "srsm", "iterations": 2, "surface": "linear",
-                         "asa": {"limit_acceptances": 100}}}
+    srsm = {"strategy": {"type": "srsm", "iterations": 2, "surface": "linear", "asa": {"limit_acceptances": 100}}}
     on_c = {"objective": {"terms": [{"type": "response", "response": "c"}]}}
     cases = []
     for text in _TRAPS + [_random_expression(rng) for _ in range(n_random)]:
@@ -229,12 +304,14 @@ def _edge_cases(rng: random.Random, n_random: int) -> list:
         else:
             below = {"constraints": [{"response": "c", "upper": 0.0}]}
             cases.append(("constraint on the metamodel", {"composites": {"c": text}, **srsm, **below}, True))
-    places = {"parameter": lambda n: {"parameters": {n: {"lower": 0.0, "upper": 1.0}}},
-              "constant": lambda n: {"constants": {n: 1.0}},
-              "dependent": lambda n: {"dependent": {n: "2 * x1"}},
-              "response": lambda n: {"responses": {n: {"scalar": "f"}}},
-              "composite": lambda n: {"composites": {n: "2 * f"}},
-              "term": lambda n: {"objective": {"terms": [{"type": "response", "response": "f", "name": n}]}}}
+    places = {
+        "parameter": lambda n: {"parameters": {n: {"lower": 0.0, "upper": 1.0}}},
+        "constant": lambda n: {"constants": {n: 1.0}},
+        "dependent": lambda n: {"dependent": {n: "2 * x1"}},
+        "response": lambda n: {"responses": {n: {"scalar": "f"}}},
+        "composite": lambda n: {"composites": {n: "2 * f"}},
+        "term": lambda n: {"objective": {"terms": [{"type": "response", "response": "f", "name": n}]}},
+    }
     for a, b in itertools.combinations(places, 2):
         changes = places[a]("x9")
         for key, value in places[b]("x9").items():
@@ -244,27 +321,46 @@ def _edge_cases(rng: random.Random, n_random: int) -> list:
         cases.append((f"a response named {column}", {"responses": {column: {"scalar": "f"}}}, False))
     scatter = _box(distribution={"type": "normal", "std": 0.1})
     lognormal = {"lower": -1.0, "upper": 1.0, "distribution": {"type": "lognormal", "std": 0.1}}
-    wide = {"parameters": {f"p{i}": {"lower": 0.0, "upper": 1.0} for i in range(12)},
-            "strategy": {"type": "srsm", "design": "full_factorial", "full_factorial": {"levels": 11}}}
+    wide = {
+        "parameters": {f"p{i}": {"lower": 0.0, "upper": 1.0} for i in range(12)},
+        "strategy": {"type": "srsm", "design": "full_factorial", "full_factorial": {"levels": 11}},
+    }
     cases += [
-        ("an integer parameter of 10⁹ levels",
-         {"parameters": {"n": {"lower": 0, "upper": 10 ** 9, "type": "integer"}}}, False),
-        ("an integer parameter of 10⁶ levels",
-         {"parameters": {"n": {"lower": 0, "upper": 10 ** 6 - 1, "type": "integer"}},
-          "strategy": {"type": "doe", "design": "d_optimal", "points": 6}}, True),
-        ("10⁸ samples on the metamodel",
-         {"parameters": scatter, "strategy": {"type": "monte_carlo", "samples": 10 ** 8}}, False),
-        ("10⁸ importance samples",
-         {"parameters": scatter, "strategy": {"type": "monte_carlo", "importance_samples": 10 ** 8}}, False),
-        ("10⁸ samples through the evaluator",
-         {"parameters": scatter, "strategy": {"type": "monte_carlo", "mode": "direct", "samples": 10 ** 8}},
-         False),
+        (
+            "an integer parameter of 10⁹ levels",
+            {"parameters": {"n": {"lower": 0, "upper": 10**9, "type": "integer"}}},
+            False,
+        ),
+        (
+            "an integer parameter of 10⁶ levels",
+            {
+                "parameters": {"n": {"lower": 0, "upper": 10**6 - 1, "type": "integer"}},
+                "strategy": {"type": "doe", "design": "d_optimal", "points": 6},
+            },
+            True,
+        ),
+        (
+            "10⁸ samples on the metamodel",
+            {"parameters": scatter, "strategy": {"type": "monte_carlo", "samples": 10**8}},
+            False,
+        ),
+        (
+            "10⁸ importance samples",
+            {"parameters": scatter, "strategy": {"type": "monte_carlo", "importance_samples": 10**8}},
+            False,
+        ),
+        (
+            "10⁸ samples through the evaluator",
+            {"parameters": scatter, "strategy": {"type": "monte_carlo", "mode": "direct", "samples": 10**8}},
+            False,
+        ),
         ("a full factorial of 11¹² points", wide, False),
-        ("a lognormal on -1..1",
-         {"parameters": {**scatter, "x1": lognormal}, "strategy": {"type": "monte_carlo", "samples": 100}},
-         True),
-        ("a unit of bad mathtext",
-         {"parameters": {"x1": {"lower": 0.0, "upper": 1.0, "unit": "$\\frac{1}{$"}}}, True),
+        (
+            "a lognormal on -1..1",
+            {"parameters": {**scatter, "x1": lognormal}, "strategy": {"type": "monte_carlo", "samples": 100}},
+            True,
+        ),
+        ("a unit of bad mathtext", {"parameters": {"x1": {"lower": 0.0, "upper": 1.0, "unit": "$\\frac{1}{$"}}}, True),
     ]
     return cases
 
@@ -274,6 +370,7 @@ def edges(tmp: Path, n_random: int) -> str:
     import io
 
     from neckopt.cli import main
+
     rng = random.Random(36)
     checked, ran = collections.Counter(), collections.Counter()
     tracebacks, hangs, not_finite, slowest_check = [], [], [], 0.0
@@ -285,7 +382,7 @@ def edges(tmp: Path, n_random: int) -> str:
         try:
             with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
                 rc = main(["check", str(p)])
-        except BaseException as exc:          # noqa: BLE001 - counted, that is the point
+        except BaseException as exc:  # noqa: BLE001 - counted, that is the point
             rc = f"raised {type(exc).__name__}"
         slowest_check = max(slowest_check, time.perf_counter() - t0)
         checked[rc] += 1
@@ -302,16 +399,18 @@ def edges(tmp: Path, n_random: int) -> str:
         ran[r.returncode] += 1
         if "Traceback" in r.stderr:
             tracebacks.append(f"run: {what}: {changes}")
-        for row in (_csv(out / "runs.csv") if (out / "runs.csv").exists() else []):
+        for row in _csv(out / "runs.csv") if (out / "runs.csv").exists() else []:
             if row["status"] == "ok" and any(v in ("nan", "inf", "-inf") for v in row.values()):
                 not_finite.append(f"run {row['run']} of {what}")
     listed = "".join(f"\n  traceback: {t}" for t in tracebacks[:5])
     listed += "".join(f"\n  hang: {h}" for h in hangs[:5])
     listed += "".join(f"\n  not finite: {t}" for t in not_finite[:5])
-    return (f"{len(cases)} edge cases ({len(_TRAPS)} known expression traps, {n_random} random expressions, "
-            f"name clashes, sizes): check exit statuses {dict(checked)} (slowest {slowest_check:.2f} s); "
-            f"{sum(ran.values())} run: exit statuses {dict(ran)}; {len(tracebacks)} tracebacks, "
-            f"{len(hangs)} hangs, {len(not_finite)} successful runs with a value that is not finite" + listed)
+    return (
+        f"{len(cases)} edge cases ({len(_TRAPS)} known expression traps, {n_random} random expressions, "
+        f"name clashes, sizes): check exit statuses {dict(checked)} (slowest {slowest_check:.2f} s); "
+        f"{sum(ran.values())} run: exit statuses {dict(ran)}; {len(tracebacks)} tracebacks, "
+        f"{len(hangs)} hangs, {len(not_finite)} successful runs with a value that is not finite" + listed
+    )
 
 
 def main():
@@ -325,8 +424,11 @@ def main():
             print(edges(tmp, 10 if args.quick else 40), flush=True)
             return
         print(kills(tmp, 5 if args.quick else 20), flush=True)
-        for label, backend in (("threads", {"jobs": 2}), ("processes", {"workers": "processes", "jobs": 2}),
-                               ("dask", {"backend": "dask", "jobs": 2})):
+        for label, backend in (
+            ("threads", {"jobs": 2}),
+            ("processes", {"workers": "processes", "jobs": 2}),
+            ("dask", {"backend": "dask", "jobs": 2}),
+        ):
             print(faults(tmp, backend, label), flush=True)
         print(dask_lost(tmp), flush=True)
         print(fuzz(50 if args.quick else 200), flush=True)

@@ -23,6 +23,7 @@ function's typical range (for Hartmann-6 0.032, about 1 % of |f*|; defined also 
 Every (function, method, seed) is kept in ``results/bench/global/b<budget>/<function>/<method>/``
 (``seed-<k>.json``); a later call reuses what is there.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -45,50 +46,85 @@ BATCH = 12
 #: most of a seed's time on this shared machine (py-spy); the points of ``global_iterations: auto``
 #: do not come from it, only each iteration's verification point does
 ASA = {"limit_acceptances": 200}
-NECKOPT = {   # method: the study's strategy (iterations are cut to the budget by neckopt bench's rule)
-    "neckopt": {"type": "srsm", "iterations": 19, "global_iterations": "auto", "surface": "kriging",
-                "design": "space_filling", "points": 11, "asa": ASA},
-    "neckopt-g15": {"type": "srsm", "iterations": 19, "global_iterations": 15,
-                    "infill": "expected_improvement", "surface": "kriging", "design": "space_filling",
-                    "points": 11, "asa": ASA},
+NECKOPT = {  # method: the study's strategy (iterations are cut to the budget by neckopt bench's rule)
+    "neckopt": {
+        "type": "srsm",
+        "iterations": 19,
+        "global_iterations": "auto",
+        "surface": "kriging",
+        "design": "space_filling",
+        "points": 11,
+        "asa": ASA,
+    },
+    "neckopt-g15": {
+        "type": "srsm",
+        "iterations": 19,
+        "global_iterations": 15,
+        "infill": "expected_improvement",
+        "surface": "kriging",
+        "design": "space_filling",
+        "points": 11,
+        "asa": ASA,
+    },
     "srsm": {"type": "srsm", "iterations": 100, "surface": "quadratic", "asa": ASA},
 }
 BENCH_PEERS = ("optuna-tpe", "optuna-cmaes", "random", "scipy-dual-annealing", "bayes-opt-sdr")
-DEFAULT_METHODS = ("neckopt", "neckopt-g15", "srsm", "optuna-tpe", "optuna-cmaes", "cmaes-ipop", "random",
-                   "scipy-dual-annealing", "optuna-gp", "bayes-opt")
+DEFAULT_METHODS = (
+    "neckopt",
+    "neckopt-g15",
+    "srsm",
+    "optuna-tpe",
+    "optuna-cmaes",
+    "cmaes-ipop",
+    "random",
+    "scipy-dual-annealing",
+    "optuna-gp",
+    "bayes-opt",
+)
 #: the peers that run one evaluation a round (sequential by design): their rounds are their evaluations
 SEQUENTIAL = ("scipy-dual-annealing", "optuna-gp", "bayes-opt")
-LABELS = {"neckopt": "neckopt (global_iterations: auto)",
-          "neckopt-g15": "neckopt (15 global iterations, #21)",
-          "srsm": "plain SRSM (quadratic)", "optuna-tpe": "optuna TPE", "optuna-cmaes": "optuna CMA-ES",
-          "cmaes-ipop": "optuna CMA-ES, IPOP restarts", "random": "random",
-          "scipy-dual-annealing": "scipy dual_annealing (1 run a round)", "bayes-opt-sdr": "bayes_opt + SDR",
-          "optuna-gp": "optuna GP (1 run a round)", "bayes-opt": "bayes_opt (1 run a round)"}
+LABELS = {
+    "neckopt": "neckopt (global_iterations: auto)",
+    "neckopt-g15": "neckopt (15 global iterations, #21)",
+    "srsm": "plain SRSM (quadratic)",
+    "optuna-tpe": "optuna TPE",
+    "optuna-cmaes": "optuna CMA-ES",
+    "cmaes-ipop": "optuna CMA-ES, IPOP restarts",
+    "random": "random",
+    "scipy-dual-annealing": "scipy dual_annealing (1 run a round)",
+    "bayes-opt-sdr": "bayes_opt + SDR",
+    "optuna-gp": "optuna GP (1 run a round)",
+    "bayes-opt": "bayes_opt (1 run a round)",
+}
 
 
 def median_value(name) -> float:
     from scipy.stats import qmc
+
     v = VARIANTS[name]
-    U = qmc.Sobol(v.d, seed=0).random(2 ** 14)
+    U = qmc.Sobol(v.d, seed=0).random(2**14)
     return float(np.median([v(u) for u in U]))
 
 
 def study_yaml(name, strategy) -> str:
     v = VARIANTS[name]
     params = "\n".join(f"  x{i + 1}: {{lower: 0.0, upper: 1.0}}" for i in range(v.d))
-    return (f"name: {name}\nseed: 1\nparameters:\n{params}\n"
-            "evaluator:\n  type: python\n  function: \"neckopt.examples.multimodal:evaluate\"\n"
-            f"  options: {{function: {name}}}\n"
-            "responses:\n  f: {scalar: f}\n"
-            "objective:\n  terms:\n    - {type: response, response: f, goal: min}\n"
-            f"strategy: {json.dumps(strategy)}\nanalysis: {{plot_files: [], report: false}}\n"
-            f"benchmark:\n  optimum: {v.optimum!r}\n")
+    return (
+        f"name: {name}\nseed: 1\nparameters:\n{params}\n"
+        'evaluator:\n  type: python\n  function: "neckopt.examples.multimodal:evaluate"\n'
+        f"  options: {{function: {name}}}\n"
+        "responses:\n  f: {scalar: f}\n"
+        "objective:\n  terms:\n    - {type: response, response: f, goal: min}\n"
+        f"strategy: {json.dumps(strategy)}\nanalysis: {{plot_files: [], report: false}}\n"
+        f"benchmark:\n  optimum: {v.optimum!r}\n"
+    )
 
 
 def run_bench_method(name, method, k, budget, folder):
     """One seed of a method through ``neckopt bench``'s runner: (best, evaluations, rounds, wall s)."""
     from neckopt.bench.methods import run_method
     from neckopt.study import load_study
+
     strategy = NECKOPT.get(method, NECKOPT["srsm"])
     src = folder.parent / f"{method}.yaml"
     src.parent.mkdir(parents=True, exist_ok=True)
@@ -96,10 +132,11 @@ def run_bench_method(name, method, k, budget, folder):
     study = load_study(src)
     if method in NECKOPT:
         from neckopt.bench.methods import iterations_within
+
         st = study.spec.strategy
         its = iterations_within(study, budget)
         study = study.with_spec(strategy=st.model_copy(update={"iterations": its}))
-    shutil.rmtree(folder, ignore_errors=True)          # an unfinished seed starts again
+    shutil.rmtree(folder, ignore_errors=True)  # an unfinished seed starts again
     row, _ = run_method(study, "neckopt" if method in NECKOPT else method, k, budget, BATCH, 0.0, folder)
     return row["best"], row["evaluations"], row["rounds"], row["wall_s"]
 
@@ -121,15 +158,17 @@ def run_peer(name, method, k, budget):
     from scipy.optimize import dual_annealing
 
     from neckopt.strategy.direct import make_sampler
+
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    v, seed = VARIANTS[name], 1 + k                # neckopt bench's seed: the study's (1) + k
+    v, seed = VARIANTS[name], 1 + k  # neckopt bench's seed: the study's (1) + k
     t0, seen = time.perf_counter(), []
 
-    def f(u):   # the value each peer sees; the budget's end stops dual_annealing
+    def f(u):  # the value each peer sees; the budget's end stops dual_annealing
         if len(seen) >= budget:
             raise _Spent
         seen.append(v(np.clip(u, 0.0, 1.0)))
         return seen[-1]
+
     if method == "scipy-dual-annealing":
         try:
             dual_annealing(f, [(0.0, 1.0)] * v.d, maxfun=budget, rng=seed, x0=np.full(v.d, 0.5))
@@ -138,10 +177,15 @@ def run_peer(name, method, k, budget):
         return min(seen), len(seen), len(seen), time.perf_counter() - t0
     if method == "bayes-opt":
         from bayes_opt import BayesianOptimization
+
         names = [f"x{i + 1}" for i in range(v.d)]
-        opt = BayesianOptimization(f=lambda **p: -f(np.array([p[n] for n in names])),
-                                   pbounds={n: (0.0, 1.0) for n in names}, random_state=seed, verbose=0,
-                                   allow_duplicate_points=True)
+        opt = BayesianOptimization(
+            f=lambda **p: -f(np.array([p[n] for n in names])),
+            pbounds={n: (0.0, 1.0) for n in names},
+            random_state=seed,
+            verbose=0,
+            allow_duplicate_points=True,
+        )
         opt.probe({n: 0.5 for n in names}, lazy=True)
         try:
             opt.maximize(init_points=5, n_iter=budget)
@@ -155,18 +199,17 @@ def run_peer(name, method, k, budget):
         return min(seen), len(seen), math.ceil(len(seen) / BATCH), time.perf_counter() - t0
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        if method == "optuna-gp":         # needs PyTorch (not a neckopt dependency)
+        if method == "optuna-gp":  # needs PyTorch (not a neckopt dependency)
             sampler = optuna.samplers.GPSampler(seed=seed, deterministic_objective=True)
         elif method == "cmaes-ipop":
-            sampler = optuna.samplers.CmaEsSampler(seed=seed, restart_strategy="ipop", popsize=BATCH,
-                                                   inc_popsize=2)
+            sampler = optuna.samplers.CmaEsSampler(seed=seed, restart_strategy="ipop", popsize=BATCH, inc_popsize=2)
         else:
             sampler = make_sampler({"optuna-tpe": "tpe", "optuna-cmaes": "cmaes"}[method], seed, BATCH)
         study = optuna.create_study(sampler=sampler)
         names = [f"x{i + 1}" for i in range(v.d)]
         study.enqueue_trial({n: 0.5 for n in names})
         dists = {n: optuna.distributions.FloatDistribution(0.0, 1.0) for n in names}
-        per = 1 if method in SEQUENTIAL else BATCH   # GPSampler has no constant liar: a batch would repeat
+        per = 1 if method in SEQUENTIAL else BATCH  # GPSampler has no constant liar: a batch would repeat
         while len(seen) < budget:
             trials = [study.ask(dists) for _ in range(min(per, budget - len(seen)))]
             values = [f(np.array([t.params[n] for n in names])) for t in trials]
@@ -178,6 +221,7 @@ def run_peer(name, method, k, budget):
 def default_methods() -> tuple:
     """Every method, but optuna's GP sampler where PyTorch (not a neckopt dependency) is missing."""
     import importlib.util
+
     return tuple(m for m in DEFAULT_METHODS if m != "optuna-gp" or importlib.util.find_spec("torch") is not None)
 
 
@@ -191,8 +235,11 @@ def main():
     ap.add_argument("--functions", default=",".join(VARIANTS), help=f"among {', '.join(VARIANTS)}")
     ap.add_argument("--seeds", default="10", help="a count (0 .. N-1) or a comma-separated list")
     ap.add_argument("--budget", type=int, default=240)
-    ap.add_argument("--methods", default=",".join(default_methods()),
-                    help="default: all; optuna-gp only where PyTorch is installed (optuna's GP sampler needs it)")
+    ap.add_argument(
+        "--methods",
+        default=",".join(default_methods()),
+        help="default: all; optuna-gp only where PyTorch is installed (optuna's GP sampler needs it)",
+    )
     ap.add_argument("--report", action="store_true", help="only tabulate the seeds already run")
     args = ap.parse_args()
     seeds, methods = seeds_of(args.seeds), args.methods.split(",")
@@ -200,8 +247,11 @@ def main():
     if unknown:
         raise SystemExit(f"unknown method(s) {unknown}; choose from {', '.join(LABELS)}")
     base = ROOT / "results" / "bench" / "global" / f"b{args.budget}"
-    print(f"$ python benchmarks/global_peers.py --functions {args.functions} --seeds {args.seeds} "
-          f"--budget {args.budget} --methods {args.methods}", flush=True)
+    print(
+        f"$ python benchmarks/global_peers.py --functions {args.functions} --seeds {args.seeds} "
+        f"--budget {args.budget} --methods {args.methods}",
+        flush=True,
+    )
     rows = []
     for name in args.functions.split(","):
         v, f_med = VARIANTS[name], median_value(name)
@@ -216,18 +266,19 @@ def main():
                 else:
                     t0 = time.perf_counter()
                     if method in NECKOPT or method == "bayes-opt-sdr":
-                        best, n, rounds, wall = run_bench_method(name, method, k, args.budget,
-                                                                 out.with_suffix(""))
+                        best, n, rounds, wall = run_bench_method(name, method, k, args.budget, out.with_suffix(""))
                     else:
                         best, n, rounds, wall = run_peer(name, method, k, args.budget)
-                    r = {"best": float(best), "evaluations": int(n), "rounds": int(rounds),
-                         "wall_s": float(wall)}
+                    r = {"best": float(best), "evaluations": int(n), "rounds": int(rounds), "wall_s": float(wall)}
                     out.parent.mkdir(parents=True, exist_ok=True)
                     write_atomic(out, json.dumps(r))
-                    print(f"{name} {method} seed {k}: {best:.6g} in {rounds} rounds "
-                          f"({time.perf_counter() - t0:.0f} s)", flush=True)
-                rows.append({"function": name, "method": method, "seed": k, **r,
-                             "hit": bool(r["best"] - v.optimum <= tol)})
+                    print(
+                        f"{name} {method} seed {k}: {best:.6g} in {rounds} rounds ({time.perf_counter() - t0:.0f} s)",
+                        flush=True,
+                    )
+                rows.append(
+                    {"function": name, "method": method, "seed": k, **r, "hit": bool(r["best"] - v.optimum <= tol)}
+                )
     df = pd.DataFrame(rows)
     write_atomic(base / "runs.csv", df.to_csv(index=False))
     print(table(df, methods))
@@ -235,14 +286,16 @@ def main():
 
 def table(df, methods) -> str:
     """Per function and method: seeds within 1 %, median best, median rounds; then the share over all."""
-    lines = ["| function (f*) | " + " | ".join(LABELS[m] for m in methods) + " |",
-             "|---|" + "---|" * len(methods)]
+    lines = ["| function (f*) | " + " | ".join(LABELS[m] for m in methods) + " |", "|---|" + "---|" * len(methods)]
     for name, g in df.groupby("function", sort=False):
         cells = []
         for m in methods:
             h = g[g["method"] == m]
-            cells.append(f"{int(h['hit'].sum())}/{len(h)}, {h['best'].median():.4g}, "
-                         f"{h['rounds'].median():.0f} r" if len(h) else "–")
+            cells.append(
+                f"{int(h['hit'].sum())}/{len(h)}, {h['best'].median():.4g}, {h['rounds'].median():.0f} r"
+                if len(h)
+                else "–"
+            )
         lines.append(f"| {name} ({VARIANTS[name].optimum:.6g}) | " + " | ".join(cells) + " |")
     share = [df[df["method"] == m]["hit"].mean() for m in methods]
     lines.append("| **share within 1 %** | " + " | ".join(f"**{s:.0%}**" for s in share) + " |")

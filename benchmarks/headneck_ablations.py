@@ -18,6 +18,7 @@ and it is made again from the kernel as it then is.
   checks, so that the muscle loops are vectorised too (LLVM's remarks name them);
 - ``no-activation-dynamics``: the per-lane activation filters skipped.
 """
+
 import json
 import os
 import shutil
@@ -37,8 +38,9 @@ def figures(src: Path, cache: Path | None):
     env = {**os.environ, "PYTHONPATH": str(src)}
     if cache is not None:
         env["NUMBA_CACHE_DIR"] = str(cache)
-    out = subprocess.run([sys.executable, str(SPEED), "--per-design-json"], env=env, check=True,
-                         capture_output=True, text=True).stdout
+    out = subprocess.run(
+        [sys.executable, str(SPEED), "--per-design-json"], env=env, check=True, capture_output=True, text=True
+    ).stdout
     return json.loads(out.strip().splitlines()[-1])
 
 
@@ -55,29 +57,35 @@ def main():
     if "--rounds" in args:
         i = args.index("--rounds")
         rounds = int(args[i + 1])
-        del args[i:i + 2]
+        del args[i : i + 2]
     names = args or sorted(p.stem for p in PATCHES.glob("*.patch"))
     with tempfile.TemporaryDirectory(prefix="neckopt-ablation-") as tmp:
         variants = {"as it is": (ROOT / "src", None)}
         for name in names:
             where = Path(tmp) / name
             variants[name] = (patched_copy(PATCHES / f"{name}.patch", where), where / "numba-cache")
-        for src, cache in variants.values():     # compile each once before timing
+        for src, cache in variants.values():  # compile each once before timing
             figures(src, cache)
         best: dict = {}
         for _ in range(rounds):
             for label, (src, cache) in variants.items():
                 f = figures(src, cache)
                 best[label] = f if label not in best else {k: min(v, f[k]) for k, v in best[label].items()}
-    print(f"machine: {os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}; best of {rounds} alternated rounds; "
-          "per design, one thread, ms")
-    print("| variant | batch of 64 | in the kernel | one alone | in the kernel | 64 × one / batch "
-          "| the package's one alone / this batch |")
+    print(
+        f"machine: {os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}; best of {rounds} alternated rounds; "
+        "per design, one thread, ms"
+    )
+    print(
+        "| variant | batch of 64 | in the kernel | one alone | in the kernel | 64 × one / batch "
+        "| the package's one alone / this batch |"
+    )
     print("|---|---|---|---|---|---|---|")
     alone_now = best["as it is"]["alone"]
     for label, f in best.items():
-        print(f"| {label} | {f['batch'] * 1e3:.2f} | {f['batch_kernel'] * 1e3:.2f} | {f['alone'] * 1e3:.2f} "
-              f"| {f['alone_kernel'] * 1e3:.2f} | {f['alone'] / f['batch']:.2f}x | {alone_now / f['batch']:.2f}x |")
+        print(
+            f"| {label} | {f['batch'] * 1e3:.2f} | {f['batch_kernel'] * 1e3:.2f} | {f['alone'] * 1e3:.2f} "
+            f"| {f['alone_kernel'] * 1e3:.2f} | {f['alone'] / f['batch']:.2f}x | {alone_now / f['batch']:.2f}x |"
+        )
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ SCM's APF weight at 0; first, the preset's margin with the step halved and under
 
     python benchmarks/headneck_s_shape.py [--designs 2048] [--seed 1]
 """
+
 import argparse
 
 import numpy as np
@@ -33,8 +34,10 @@ RANGES = {
     "PDE": (2.0e4, 4.0e4, "Pa s; thesis, discussion of Paper E: 5-10 x 0.004 kN ms/mm2"),
 }
 SLED = {"type": "sled", "delta_v": 1.61, "peak": 42.0}
-START = {"controller": {"type": "apf", "kp": 2.0, "kd": 0.2, "delay": 0.025},      # §8.2's suggested start
-         "muscles": {"damping": 3.0e4, "cocontraction": 0.02}}
+START = {
+    "controller": {"type": "apf", "kp": 2.0, "kd": 0.2, "delay": 0.025},  # §8.2's suggested start
+    "muscles": {"damping": 3.0e4, "cocontraction": 0.02},
+}
 
 
 def ranges(per_group=False):
@@ -47,11 +50,13 @@ def ranges(per_group=False):
 
 def settings(scm_weight=1.0, per_group=False):
     cco = {g: f"{{CCO_{g}}}" for g in GROUP_NAMES} if per_group else "{CCO}"
-    return {"pulse": SLED, "duration": 0.3,
-            "controller": {"type": "apf", "kp": "{KP}", "kd": "{KD}", "delay": "{TND}",
-                           "weights": {"scm": scm_weight}},
-            "activation": {"tne": "{TNE}", "tna_a": "{TNA_a}", "tna_d": "{TNA_d}"},
-            "muscles": {"damping": "{PDE}", "cocontraction": cco}}
+    return {
+        "pulse": SLED,
+        "duration": 0.3,
+        "controller": {"type": "apf", "kp": "{KP}", "kd": "{KD}", "delay": "{TND}", "weights": {"scm": scm_weight}},
+        "activation": {"tne": "{TNE}", "tna_a": "{TNA_a}", "tna_d": "{TNA_d}"},
+        "muscles": {"damping": "{PDE}", "cocontraction": cco},
+    }
 
 
 def score(run):
@@ -67,11 +72,21 @@ def score(run):
     plausible = 10 <= head_max <= 45 and 0.020 <= -x[j] <= 0.080 and 0.080 <= t[j] <= 0.160
     ta, a, sled = h["t1_ax"][0], h["t1_ax"][1], h["sled_ax"][1]
     lag = ta[np.argmax(a)] - ta[np.argmax(sled)]
-    t1_ok = (1.0 <= a.max() / sled.max() <= 1.6 and 0.005 <= lag <= 0.025
-             and 3 <= np.degrees(np.interp(0.150, ta, h["t1_rot_y"][1])) <= 12)
-    return dict(margin=min(-head_link, link), head_link=head_link, link=link, t_oc=t[i] * 1e3,
-                head_max=head_max, retraction=-x[j] * 1e3, t_retraction=t[j] * 1e3,
-                plausible=plausible and t1_ok)
+    t1_ok = (
+        1.0 <= a.max() / sled.max() <= 1.6
+        and 0.005 <= lag <= 0.025
+        and 3 <= np.degrees(np.interp(0.150, ta, h["t1_rot_y"][1])) <= 12
+    )
+    return dict(
+        margin=min(-head_link, link),
+        head_link=head_link,
+        link=link,
+        t_oc=t[i] * 1e3,
+        head_max=head_max,
+        retraction=-x[j] * 1e3,
+        t_retraction=t[j] * 1e3,
+        plausible=plausible and t1_ok,
+    )
 
 
 def search(n, seed, scm_weight, per_group=False):
@@ -86,15 +101,19 @@ def search(n, seed, scm_weight, per_group=False):
 def report(title, rows, top=5):
     m = np.array([s["margin"] for s, _ in rows])
     ok = [(s, x) for s, x in rows if s["plausible"]]
-    print(f"\n{title}: {len(rows)} designs ran; S-shape margin (deg) median {np.median(m):.2f}, "
-          f"90th percentile {np.percentile(m, 90):.2f}, max {m.max():.2f}; "
-          f"{int((m > 0).sum())} with margin > 0, {int((m > 1).sum())} > 1 deg; "
-          f"{len(ok)} meet the other check-8 ranges and T1's response, "
-          f"of which {sum(s['margin'] > 0 for s, _ in ok)} > 0")
+    print(
+        f"\n{title}: {len(rows)} designs ran; S-shape margin (deg) median {np.median(m):.2f}, "
+        f"90th percentile {np.percentile(m, 90):.2f}, max {m.max():.2f}; "
+        f"{int((m > 0).sum())} with margin > 0, {int((m > 1).sum())} > 1 deg; "
+        f"{len(ok)} meet the other check-8 ranges and T1's response, "
+        f"of which {sum(s['margin'] > 0 for s, _ in ok)} > 0"
+    )
     for s, x in sorted(ok, key=lambda r: -r[0]["margin"])[:top]:
-        print(f"  margin {s['margin']:+.2f}  head/link {s['head_link']:+.2f}  link {s['link']:.1f}  "
-              f"at {s['t_oc']:.0f} ms | head max {s['head_max']:.1f}  retraction {s['retraction']:.1f} mm "
-              f"at {s['t_retraction']:.0f} ms | " + " ".join(f"{k}={v:.3g}" for k, v in x.items()))
+        print(
+            f"  margin {s['margin']:+.2f}  head/link {s['head_link']:+.2f}  link {s['link']:.1f}  "
+            f"at {s['t_oc']:.0f} ms | head max {s['head_max']:.1f}  retraction {s['retraction']:.1f} mm "
+            f"at {s['t_retraction']:.0f} ms | " + " ".join(f"{k}={v:.3g}" for k, v in x.items())
+        )
 
 
 def robustness(seed, n=200, change=0.05):
@@ -105,17 +124,27 @@ def robustness(seed, n=200, change=0.05):
     print(f"\napf_pde preset: margin {m[0]:+.3f} deg at dt 0.1 ms, {m[1]:+.3f} deg at 0.05 ms")
     p = PRESETS["apf_pde"]
     names = ["kp", "kd", "delay", "damping", *p["muscles"]["cocontraction"]]
-    values = np.array([p["controller"]["kp"], p["controller"]["kd"], p["controller"]["delay"],
-                       p["muscles"]["damping"], *p["muscles"]["cocontraction"].values()])
+    values = np.array(
+        [
+            p["controller"]["kp"],
+            p["controller"]["kd"],
+            p["controller"]["delay"],
+            p["muscles"]["damping"],
+            *p["muscles"]["cocontraction"].values(),
+        ]
+    )
     scaled = values * (1 + change * np.random.default_rng(seed).standard_normal((n, len(values))))
-    settings = {**base, "controller": {"kp": "{kp}", "kd": "{kd}", "delay": "{delay}"},
-                "muscles": {"damping": "{damping}",
-                            "cocontraction": {g: f"{{{g}}}" for g in p["muscles"]["cocontraction"]}}}
-    rows = [score(r) for r in simulate(settings, [dict(zip(names, map(float, np.clip(x, 0, None))))
-                                                  for x in scaled])]
+    settings = {
+        **base,
+        "controller": {"kp": "{kp}", "kd": "{kd}", "delay": "{delay}"},
+        "muscles": {"damping": "{damping}", "cocontraction": {g: f"{{{g}}}" for g in p["muscles"]["cocontraction"]}},
+    }
+    rows = [score(r) for r in simulate(settings, [dict(zip(names, map(float, np.clip(x, 0, None)))) for x in scaled])]
     mm = np.array([r["margin"] for r in rows])
-    print(f"{n} designs with {change:.0%} random changes: margin min {mm.min():+.2f}, median "
-          f"{np.median(mm):+.2f}, max {mm.max():+.2f} deg; {sum(r['plausible'] for r in rows)} plausible")
+    print(
+        f"{n} designs with {change:.0%} random changes: margin min {mm.min():+.2f}, median "
+        f"{np.median(mm):+.2f}, max {mm.max():+.2f} deg; {sum(r['plausible'] for r in rows)} plausible"
+    )
 
 
 def main():
@@ -125,17 +154,21 @@ def main():
     a = ap.parse_args()
     for k, (lo, hi, src) in RANGES.items():
         print(f"{k:6s} {lo:g} – {hi:g}  ({src})")
-    for title, extra in (("§8.2's suggested start (KP 2 /rad, KD 0.2 s/rad, TND 25 ms, PDE 3e4 Pa s, "
-                          "CCo 2 %)", START), ("the apf_pde preset", {"preset": "apf_pde"})):
+    for title, extra in (
+        ("§8.2's suggested start (KP 2 /rad, KD 0.2 s/rad, TND 25 ms, PDE 3e4 Pa s, CCo 2 %)", START),
+        ("the apf_pde preset", {"preset": "apf_pde"}),
+    ):
         run = simulate({"pulse": SLED, "duration": 0.3, **extra})[0]
         s = score(run)
         hl = run.histories["head_rot_rel_link"]
         k = int(np.argmin(hl[1]))
-        print(f"\n{title}: at the C0–C1 peak retraction ({s['t_oc']:.0f} ms) head/link "
-              f"{s['head_link']:+.2f} deg, link {s['link']:.1f} deg (margin {s['margin']:+.2f}); head max "
-              f"{s['head_max']:.1f} deg, retraction {s['retraction']:.1f} mm at {s['t_retraction']:.0f} ms; "
-              f"the head is most flexed relative to the link at {hl[0][k] * 1e3:.0f} ms "
-              f"({np.degrees(hl[1][k]):+.2f} deg)")
+        print(
+            f"\n{title}: at the C0–C1 peak retraction ({s['t_oc']:.0f} ms) head/link "
+            f"{s['head_link']:+.2f} deg, link {s['link']:.1f} deg (margin {s['margin']:+.2f}); head max "
+            f"{s['head_max']:.1f} deg, retraction {s['retraction']:.1f} mm at {s['t_retraction']:.0f} ms; "
+            f"the head is most flexed relative to the link at {hl[0][k] * 1e3:.0f} ms "
+            f"({np.degrees(hl[1][k]):+.2f} deg)"
+        )
     robustness(a.seed)
     report("APF weights 1 (the spec's default)", search(a.designs, a.seed, 1.0))
     report("APF weights 1, co-contraction per group (each 0–5 %)", search(a.designs, a.seed, 1.0, per_group=True))

@@ -13,13 +13,14 @@ outside the kernel (settings, pulse, balance, channels, NIC) on one thread, in a
 alone, with a timer around the kernel's chunks (best of three).  ``--per-design-json``: only
 those figures, after a warm-up, as one line of JSON (for ``headneck_ablations.py``).
 """
+
 import json
 import os
 import sys
 import tempfile
 import time
 
-if "--empty-cache" in sys.argv:        # before numba is imported
+if "--empty-cache" in sys.argv:  # before numba is imported
     os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="neckopt-numba-")
 
 import numba  # noqa: E402
@@ -27,9 +28,12 @@ import numpy as np  # noqa: E402
 
 from neckopt.headneck import simulate  # noqa: E402
 
-SETTINGS = {"duration": 0.3, "pulse": {"type": "sled", "delta_v": 1.61, "peak": 42.0},
-            "controller": {"type": "apf", "kp": "{KP}", "kd": "{KD}", "delay": "{TND}"},
-            "muscles": {"damping": 30000.0, "cocontraction": 0.02}}
+SETTINGS = {
+    "duration": 0.3,
+    "pulse": {"type": "sled", "delta_v": 1.61, "peak": 42.0},
+    "controller": {"type": "apf", "kp": "{KP}", "kd": "{KD}", "delay": "{TND}"},
+    "muscles": {"damping": 30000.0, "cocontraction": 0.02},
+}
 
 
 def designs(n, seed=0):
@@ -79,8 +83,10 @@ def main():
     first, first_batch = first_calls()
     what = "compile, empty cache" if "--empty-cache" in sys.argv else "compile or load the cached kernel"
     cores = numba.config.NUMBA_NUM_THREADS
-    print(f"machine: {os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}; first call ({what}) {first:.2f} s, "
-          f"first batch {first_batch:.2f} s")
+    print(
+        f"machine: {os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}; first call ({what}) {first:.2f} s, "
+        f"first batch {first_batch:.2f} s"
+    )
     one, serial, batch = figures(SETTINGS)
     print(f"one 0.3 s event alone          : {one * 1000:8.1f} ms")
     print(f"batch of 64, one thread        : {serial:8.3f} s  ({64 / serial:.0f} events/s)")
@@ -90,14 +96,17 @@ def main():
     simulate(discs, designs(1))
     simulate(discs, designs(4))
     one_d, serial_d, batch_d = figures(discs, 3, 2)
-    print(f"with translational joints      : one event {one_d * 1000:.1f} ms ({one_d / one:.2f}x the pins'), "
-          f"batch of 64 on one thread {serial_d:.3f} s ({64 * one_d / serial_d:.2f}x per design), "
-          f"on {cores} threads {batch_d:.3f} s ({64 / batch_d:.0f} events/s)")
+    print(
+        f"with translational joints      : one event {one_d * 1000:.1f} ms ({one_d / one:.2f}x the pins'), "
+        f"batch of 64 on one thread {serial_d:.3f} s ({64 * one_d / serial_d:.2f}x per design), "
+        f"on {cores} threads {batch_d:.3f} s ({64 / batch_d:.0f} events/s)"
+    )
 
 
 def outside_kernel():
     """Per design on one thread, (total, in the kernel) in seconds: a batch of 64, one design alone."""
     from neckopt.headneck import _kernel
+
     chunk, inside = _kernel.integrate_chunk, [0.0]
 
     def timed(*args):
@@ -132,5 +141,7 @@ if __name__ == "__main__":
     main()
     if "--outside-kernel" in sys.argv:
         for label, (total, inside) in zip(("batch of 64", "one alone  "), outside_kernel()):
-            print(f"{label}, one thread, per design: {total * 1000:6.2f} ms, outside the kernel "
-                  f"{(total - inside) * 1000:5.2f} ms")
+            print(
+                f"{label}, one thread, per design: {total * 1000:6.2f} ms, outside the kernel "
+                f"{(total - inside) * 1000:5.2f} ms"
+            )

@@ -5,6 +5,7 @@
 Both implementations are warmed up first (the reference compiles its DTW with numba on the first
 call); the first-call times are measured in fresh interpreters, side by side.
 """
+
 from __future__ import annotations
 
 import subprocess
@@ -26,8 +27,8 @@ print(time.perf_counter() - t0)
 def _pair(n=3000, seed=0):
     rng = np.random.default_rng(seed)
     t = np.arange(n) * 1e-4
-    ref = np.exp(-((t - 0.1) / 0.03) ** 2) + 0.02 * rng.normal(size=n)
-    comp = 1.1 * np.exp(-((t - 0.115) / 0.035) ** 2) + 0.02 * rng.normal(size=n)
+    ref = np.exp(-(((t - 0.1) / 0.03) ** 2)) + 0.02 * rng.normal(size=n)
+    comp = 1.1 * np.exp(-(((t - 0.115) / 0.035) ** 2)) + 0.02 * rng.normal(size=n)
     return t, ref, comp
 
 
@@ -47,6 +48,7 @@ def _first_call(call):
 
 def main():
     from neckopt import metrics
+
     t, ref, comp = _pair()
     metrics.iso18571(ref, comp)
     ours = _timeit(lambda: metrics.iso18571(ref, comp))
@@ -58,9 +60,11 @@ def main():
         print("  reference not installed (pip install objective-rating-metrics)")
         theirs = None
     else:
+
         def reference():
             r = ISO18571(np.column_stack([t, ref]), np.column_stack([t, comp]))
             return r.overall_rating(-1)
+
         reference()
         theirs = _timeit(reference, repeat=3)
         print(f"  TU Graz reference     {theirs * 1e3:8.2f} ms")
@@ -69,10 +73,13 @@ def main():
     print("first call in a fresh interpreter (imports + compilation or cache load)")
     print(f"  neckopt               {_first_call('from neckopt import metrics; metrics.iso18571(y, x)'):8.2f} s")
     if theirs is not None:
-        call = ("from objective_rating_metrics.rating import ISO18571\n"
-                "ISO18571(np.column_stack([t, y]), np.column_stack([t, x])).overall_rating()")
+        call = (
+            "from objective_rating_metrics.rating import ISO18571\n"
+            "ISO18571(np.column_stack([t, y]), np.column_stack([t, x])).overall_rating()"
+        )
         print(f"  TU Graz reference     {_first_call(call):8.2f} s")
     from neckopt.metrics.cora import CoraReference
+
     print("CORA, one call / against a prepared reference (what an objective term does per predicted curve)")
     for step, label in ((1, "same pair, 3000 samples"), (10, "301 samples (1 kHz)")):
         tt, rr, cc = t[::step], ref[::step], comp[::step]

@@ -6,6 +6,7 @@ A single-stage study of N runs through the command evaluator, run side by side w
 local 2 jobs and Dask (LocalCluster, 2 workers).  Speed-up = wall(1 job) / wall(k); overhead per
 run = (wall - N·s/k) / N, what each backend adds to a run beyond its own 0.5 s.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -20,16 +21,23 @@ import neckopt
 
 
 def study(folder: Path, runs: int, seconds: float) -> Path:
-    (folder / "sleep.py").write_text("import sys, time\ntime.sleep(float(sys.argv[1]))\n"
-                                     "print(float(sys.argv[2]) ** 2)\n")
-    spec = {"name": "sleep", "parameters": {"x": {"lower": 0.0, "upper": 1.0}},
-            "constants": {"sleep": seconds},
-            "evaluator": {"type": "command", "copy": ["sleep.py"],
-                          "command": [sys.executable, "sleep.py", "<<sleep>>", "<<x:.17g>>"],
-                          "extract": {"y": {"reader": "stdout_float"}}},
-            "responses": {"y": {"scalar": "y"}},
-            "objective": {"terms": [{"type": "response", "response": "y"}]},
-            "strategy": {"type": "single_stage", "design": "lhs", "points": runs - 1, "surface": "linear"}}
+    (folder / "sleep.py").write_text(
+        "import sys, time\ntime.sleep(float(sys.argv[1]))\nprint(float(sys.argv[2]) ** 2)\n"
+    )
+    spec = {
+        "name": "sleep",
+        "parameters": {"x": {"lower": 0.0, "upper": 1.0}},
+        "constants": {"sleep": seconds},
+        "evaluator": {
+            "type": "command",
+            "copy": ["sleep.py"],
+            "command": [sys.executable, "sleep.py", "<<sleep>>", "<<x:.17g>>"],
+            "extract": {"y": {"reader": "stdout_float"}},
+        },
+        "responses": {"y": {"scalar": "y"}},
+        "objective": {"terms": [{"type": "response", "response": "y"}]},
+        "strategy": {"type": "single_stage", "design": "lhs", "points": runs - 1, "surface": "linear"},
+    }
     p = folder / "sleep.yaml"
     p.write_text(yaml.safe_dump(spec))
     return p
@@ -40,12 +48,13 @@ def _time_map(study_path: Path, backend: str, jobs: int, runs: int, out: Path):
     start-up excluded: it is paid once per study)."""
     from neckopt import evaluators, execution
     from neckopt.execution import Job
+
     st = neckopt.load_study(study_path).with_execution(jobs=jobs, backend=backend)
     ex = execution.create(st.spec.execution, out)
     ev = evaluators.create(st)
     jobs_ = [Job({"x": (i + 0.5) / runs}, out / "runs" / str(i)) for i in range(runs)]
     try:
-        if ex.remote:                                             # start the cluster, warm the workers
+        if ex.remote:  # start the cluster, warm the workers
             list(ex.run(ev, [Job(j.design, j.run_dir.with_name(j.run_dir.name + "w")) for j in jobs_[:jobs]]))
         t0 = time.perf_counter()
         results = [(i, r) for i, r, _ in ex.run(ev, jobs_)]
@@ -66,20 +75,28 @@ def main():
         s = study(d, args.runs, args.seconds)
         t0 = time.perf_counter()
         import subprocess
+
         for _ in range(5):
             subprocess.run([sys.executable, "-c", "pass"], check=True)
         startup = (time.perf_counter() - t0) / 5
-        print(f"command evaluator: a Python script sleeping {args.seconds} s, {args.runs} runs; "
-              f"the interpreter's own start-up is {startup * 1e3:.0f} ms of each run")
+        print(
+            f"command evaluator: a Python script sleeping {args.seconds} s, {args.runs} runs; "
+            f"the interpreter's own start-up is {startup * 1e3:.0f} ms of each run"
+        )
         base = None
-        for label, backend, jobs in (("local, 1 job", "local", 1), ("local, 2 jobs", "local", 2),
-                                     ("dask, 2 workers", "dask", 2)):
+        for label, backend, jobs in (
+            ("local, 1 job", "local", 1),
+            ("local, 2 jobs", "local", 2),
+            ("dask, 2 workers", "dask", 2),
+        ):
             wall = _time_map(s, backend, jobs, args.runs, d / f"{backend}{jobs}")
             base = base or wall
             overhead = (wall - args.runs * args.seconds / jobs) / args.runs * jobs
-            print(f"  {label:16s} wall {wall:6.2f} s   speed-up {base / wall:5.2f}x   "
-                  f"overhead {overhead * 1e3:6.1f} ms per run (incl. start-up), "
-                  f"{(overhead - startup) * 1e3:6.1f} ms beyond it")
+            print(
+                f"  {label:16s} wall {wall:6.2f} s   speed-up {base / wall:5.2f}x   "
+                f"overhead {overhead * 1e3:6.1f} ms per run (incl. start-up), "
+                f"{(overhead - startup) * 1e3:6.1f} ms beyond it"
+            )
 
 
 if __name__ == "__main__":

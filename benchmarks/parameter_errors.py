@@ -4,6 +4,7 @@ the truth and bounds in the study file.
 
     python benchmarks/parameter_errors.py STUDY.yaml results/bench/<case>
 """
+
 from __future__ import annotations
 
 import sys

@@ -11,6 +11,7 @@ beam twin (E and damping of a real FE model).
 Each case is the command printed above its table (``neckopt bench ...``); results go to
 ``results/bench/<case>/`` (bench.csv, bench_runs.csv, best_so_far.csv, report.html).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -25,7 +26,7 @@ ROOT = Path(__file__).resolve().parent.parent
 # bayes_opt's GP proposals cost ~1 s each by 70 evaluations (its acquisition optimisation), so
 # it runs on the 3-parameter twin only: 10 seeds of 121 or 240 evaluations would take hours
 FAST = "optuna-tpe,optuna-cmaes,random,scipy-dual-annealing"
-CASES = {   # name: (study, options)
+CASES = {  # name: (study, options)
     "twin3": ("studies/headneck/twin-apf-3.yaml", {"against": FAST + ",bayes-opt-sdr"}),
     "twin6": ("studies/headneck/twin-apf-6.yaml", {"against": FAST}),
     "hartmann6": ("studies/hartmann6.yaml", {"budget": 240, "against": FAST}),
@@ -34,12 +35,26 @@ CASES = {   # name: (study, options)
     "hartmann6-global": ("studies/hartmann6-global.yaml", {"budget": 240, "against": FAST}),
     "hartmann6-global-noise": ("studies/hartmann6-global.yaml", {"budget": 240, "noise": 0.05, "against": FAST}),
     # CalculiX runs take ~1 s each: 3 seeds (python benchmarks/peers.py --only calculix --seeds 3)
-    "calculix": ("studies/calculix/beam-identification.yaml",
-                 {"against": "optuna-tpe,optuna-cmaes,scipy-dual-annealing"}),
+    "calculix": (
+        "studies/calculix/beam-identification.yaml",
+        {"against": "optuna-tpe,optuna-cmaes,scipy-dual-annealing"},
+    ),
 }
 DEFAULT = ["twin3", "twin6", "hartmann6", "hartmann6-noise", "hartmann6-global", "hartmann6-global-noise"]
-COLUMNS = ["method", "best_median", "best_q1", "best_q3", "param_error_median", "evals_to_1pct", "evals_to_10pct",
-           "evaluations", "rounds", "wall_s", "evaluator_s", "overhead_s"]
+COLUMNS = [
+    "method",
+    "best_median",
+    "best_q1",
+    "best_q3",
+    "param_error_median",
+    "evals_to_1pct",
+    "evals_to_10pct",
+    "evaluations",
+    "rounds",
+    "wall_s",
+    "evaluator_s",
+    "overhead_s",
+]
 
 
 def main():
@@ -51,8 +66,10 @@ def main():
         study, opts = CASES[name]
         out = ROOT / "results" / "bench" / name
         flags = " ".join(f"--{k} {v}" for k, v in opts.items())
-        print(f"\n## {name}\n$ neckopt bench {study} --seeds {args.seeds} {flags} --output {out.relative_to(ROOT)}",
-              flush=True)
+        print(
+            f"\n## {name}\n$ neckopt bench {study} --seeds {args.seeds} {flags} --output {out.relative_to(ROOT)}",
+            flush=True,
+        )
         t0 = time.perf_counter()
         kw = {**opts, "against": opts["against"].split(",")}
         res = bench(ROOT / study, seeds=args.seeds, output=out, **kw)

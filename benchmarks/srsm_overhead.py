@@ -10,6 +10,7 @@ The evaluator is an analytic function (microseconds), so the wall time is the ov
 study rates no histories (``ratings: []``): CORA and ISO/TS 18571 of 10 histories cost about
 0.1 s per run, a per-run cost, not the optimiser's (benchmarks/metrics_speed.py).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -19,7 +20,7 @@ import textwrap
 import time
 from pathlib import Path
 
-MODULE = '''
+MODULE = """
 import time
 import numpy as np
 T = np.linspace(0.0, 0.3, 3000)
@@ -35,17 +36,21 @@ def curves(params, **options):
         h[f"h{j}"] = (T, (1 + 0.3 * x[j % 6]) * np.sin(2 * np.pi * (T - shift) / 0.2) * np.exp(-T / 0.15))
     SPENT[0] += time.perf_counter() - t0
     return {"scalars": {}, "histories": h}
-'''
+"""
 
 
 def make_study(folder: Path, iterations: int) -> Path:
     (folder / "curves6.py").write_text(MODULE)
     sys.path.insert(0, str(folder))
     import curves6
+
     t = curves6.T
-    target = {f"h{j}": curves6.curves({f"x{i}": 0.3 + 0.05 * i for i in range(1, 7)})["histories"][f"h{j}"][1]
-              for j in range(10)}
+    target = {
+        f"h{j}": curves6.curves({f"x{i}": 0.3 + 0.05 * i for i in range(1, 7)})["histories"][f"h{j}"][1]
+        for j in range(10)
+    }
     import pandas as pd
+
     pd.DataFrame({"time": t, **target}).to_csv(folder / "target.csv", index=False)
     params = "\n".join(f"  x{i}: {{lower: 0.0, upper: 1.0}}" for i in range(1, 7))
     responses = "\n".join(f"  h{j}: {{history: h{j}}}" for j in range(10))
@@ -78,21 +83,27 @@ def main():
     args = ap.parse_args()
     import neckopt
     from neckopt.bench import bench
+
     with tempfile.TemporaryDirectory() as tmp:
         study = make_study(Path(tmp), args.iterations)
         import curves6
+
         res = bench(study, seeds=1, against=(), output=Path(tmp) / "bench")
         r = res.runs.iloc[0]
         print("6 parameters, 12 points per iteration, 10 history responses x 3000 samples, linear SRSM, hybrid SA")
-        print(f"  strategy only (Context + SRSM, no views): {r['evaluations']} runs in {args.iterations} iterations, "
-              f"wall {r['wall_s']:.2f} s, evaluator {r['evaluator_s']:.3f} s")
+        print(
+            f"  strategy only (Context + SRSM, no views): {r['evaluations']} runs in {args.iterations} iterations, "
+            f"wall {r['wall_s']:.2f} s, evaluator {r['evaluator_s']:.3f} s"
+        )
         print(f"  optimiser overhead per iteration: {r['overhead_s'] / args.iterations:.3f} s (target < 1 s)")
         curves6.SPENT[0] = 0.0
         t0 = time.perf_counter()
         neckopt.run_study(study, output=Path(tmp) / "run")
         wall = time.perf_counter() - t0
-        print(f"  neckopt run (views after every iteration, final analysis and report.html): wall {wall:.2f} s, "
-              f"evaluator {curves6.SPENT[0]:.3f} s, {(wall - curves6.SPENT[0]) / args.iterations:.3f} s per iteration")
+        print(
+            f"  neckopt run (views after every iteration, final analysis and report.html): wall {wall:.2f} s, "
+            f"evaluator {curves6.SPENT[0]:.3f} s, {(wall - curves6.SPENT[0]) / args.iterations:.3f} s per iteration"
+        )
 
 
 if __name__ == "__main__":

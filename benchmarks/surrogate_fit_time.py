@@ -12,6 +12,7 @@ the same scalar fits with OpenBLAS on one thread (what ``fit_surfaces`` does) an
 it starts by default, side by side, on the machine as it is and with every core kept busy by
 another process.
 """
+
 from __future__ import annotations
 
 import os
@@ -37,12 +38,13 @@ def main(n=6, N=60, histories=10, samples=3000):
         w = rng.uniform(0.5, 2, n)
         shift = X @ w / w.sum() * 0.05
         amp = 1 + X @ rng.uniform(-0.5, 0.5, n)
-        curves.append(amp[:, None] * np.sin(2 * np.pi * (t[None, :] - shift[:, None]) / 0.2)
-                      * np.exp(-t[None, :] / 0.15))
+        curves.append(
+            amp[:, None] * np.sin(2 * np.pi * (t[None, :] - shift[:, None]) / 0.2) * np.exp(-t[None, :] / 0.15)
+        )
     print(f"{n} parameters, {N} points, {histories} histories x {samples} samples")
     for kind in ("linear", "quadratic", "kriging", "rbf", "neural"):
         t0 = time.perf_counter()
-        with one_blas_thread():                  # as fit_surfaces fits them
+        with one_blas_thread():  # as fit_surfaces fits them
             fitted = [make_surface(kind, seed=1).fit(X, Y, region) for Y in curves]
         fit = time.perf_counter() - t0
         t0 = time.perf_counter()
@@ -55,13 +57,13 @@ def main(n=6, N=60, histories=10, samples=3000):
         print(f"  {kind:10s} fit {fit:7.3f} s   predict all at one point {pred * 1e3:7.2f} ms{extra}")
 
 
-
 def scalar_kriging(n=6, N=60, responses=5):
     """Fit time of ``responses`` scalar Kriging surfaces, the likelihood written out against
     scikit-learn's kernel objects computing it (the same hyper-parameter search otherwise)."""
     from sklearn.gaussian_process import GaussianProcessRegressor
 
     from neckopt.surrogate import kriging
+
     X = qmc.LatinHypercube(n, rng=1).random(N)
     rng = np.random.default_rng(1)
     ys = [np.sin(X @ rng.uniform(1, 4, n)) + (X[:, 0] - 0.5) ** 2 * rng.uniform(1, 3) for _ in range(responses)]
@@ -80,8 +82,10 @@ def scalar_kriging(n=6, N=60, responses=5):
         print(f"  likelihood by {label:12s} fit {t:7.3f} s")
     for label, vals in lml.items():
         print(f"  fitted log evidence, {label:12s}", " ".join(f"{v:8.2f}" for v in vals))
-    print(f"  ratio {times['scikit-learn'] / times['closed form']:.1f}x; largest difference of the fitted log "
-          f"evidence {max(abs(a - b) for a, b in zip(*lml.values())):.2g}")
+    print(
+        f"  ratio {times['scikit-learn'] / times['closed form']:.1f}x; largest difference of the fitted log "
+        f"evidence {max(abs(a - b) for a, b in zip(*lml.values())):.2g}"
+    )
 
 
 def _spin(seconds):
@@ -97,9 +101,12 @@ def blas_threads(n=6, responses=5, busy=0, sizes=(60, 200)):
     import multiprocessing
 
     from threadpoolctl import threadpool_info
+
     default = max((i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"), default=1)
-    print(f"{responses} scalar Kriging surfaces, BLAS threads: one against the default ({default}; "
-          f"{os.cpu_count()} cores, {busy} other processes busy):")
+    print(
+        f"{responses} scalar Kriging surfaces, BLAS threads: one against the default ({default}; "
+        f"{os.cpu_count()} cores, {busy} other processes busy):"
+    )
     hogs = [multiprocessing.Process(target=_spin, args=(3600,), daemon=True) for _ in range(busy)]
     for h in hogs:
         h.start()

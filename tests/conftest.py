@@ -18,12 +18,28 @@ def studies():
 # Left out: the machinery (execution, resume, cases, CLI, errors, report, docs), whose facts are
 # counts, files and messages.  A test elsewhere can ask for the pass with @pytest.mark.numeric.
 NUMERIC_FILES = {
-    "test_analysis.py", "test_command_evaluator.py", "test_d_optimal.py", "test_direct_and_bench.py",
-    "test_discrete.py", "test_domain_reduction.py", "test_end_game.py", "test_global_phase.py",
-    "test_headneck.py", "test_headneck_studies.py", "test_identifiability.py", "test_metamodels.py",
-    "test_metrics.py", "test_moo.py", "test_optimize.py", "test_probabilistic.py",
-    "test_probabilistic_headneck.py", "test_rating_objectives.py", "test_reliability.py", "test_srsm.py",
-    "test_surrogate.py", "test_thesis_studies.py",
+    "test_analysis.py",
+    "test_command_evaluator.py",
+    "test_d_optimal.py",
+    "test_direct_and_bench.py",
+    "test_discrete.py",
+    "test_domain_reduction.py",
+    "test_end_game.py",
+    "test_global_phase.py",
+    "test_headneck.py",
+    "test_headneck_studies.py",
+    "test_identifiability.py",
+    "test_metamodels.py",
+    "test_metrics.py",
+    "test_moo.py",
+    "test_optimize.py",
+    "test_probabilistic.py",
+    "test_probabilistic_headneck.py",
+    "test_rating_objectives.py",
+    "test_reliability.py",
+    "test_srsm.py",
+    "test_surrogate.py",
+    "test_thesis_studies.py",
 }
 
 
@@ -41,8 +57,10 @@ def pytest_collection_modifyitems(items):
 def run_cli(*args, cwd=None):
     """Run ``python -m neckopt`` in a subprocess; returns CompletedProcess."""
     import subprocess
-    return subprocess.run([sys.executable, "-m", "neckopt", *map(str, args)], capture_output=True, text=True,
-                          cwd=cwd, timeout=600)
+
+    return subprocess.run(
+        [sys.executable, "-m", "neckopt", *map(str, args)], capture_output=True, text=True, cwd=cwd, timeout=600
+    )
 
 
 # For tests of the execution and resume machinery, not of the optimiser's effort: ASA stops after
@@ -56,6 +74,7 @@ def variant(src, tmp_path, name=None, **changes):
     its target files made absolute; no report (``analysis.report: false``) unless ``changes`` ask,
     and then no PDF/SVG beside its PNGs unless they ask for those too."""
     import yaml
+
     src = Path(src)
     data = yaml.safe_load(src.read_text())
     for t in data.get("targets", {}).values():
@@ -83,6 +102,7 @@ def recorded_points(out) -> set:
     the examples' evaluation log (float bits per name)."""
     import json
     import sqlite3
+
     db_path = Path(out) / "neckopt.db"
     if not db_path.exists():
         return set()
@@ -99,6 +119,7 @@ def recorded_points(out) -> set:
 def logged_form(params: dict) -> str:
     """A point as the examples' evaluation log writes it (float bits per name, sorted)."""
     import json
+
     return json.dumps({k: float(v).hex() for k, v in sorted(params.items())})
 
 
@@ -107,11 +128,12 @@ def assert_no_recorded_run_repeated(log_lines, in_flight: list[set]):
     yet recorded when the driver was killed (that result was lost, so running it again is right):
     such a point may appear once more per kill that caught it."""
     from collections import Counter
+
     counts = Counter(log_lines)
     for point, n in counts.items():
         allowed = 1 + sum(point in s for s in in_flight)
         assert n <= allowed, (point, n, allowed)
-    assert all(len(s) <= 2 for s in in_flight), in_flight     # at most the runs in flight
+    assert all(len(s) <= 2 for s in in_flight), in_flight  # at most the runs in flight
 
 
 def logged_points(log) -> list[str]:
@@ -132,9 +154,13 @@ def run_and_kill_after(study, out, log, n_new: int, cap_s: float = 120.0) -> boo
     import signal
     import subprocess
     import time
+
     before = len(logged_points(log))
-    p = subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), *resume_flag(out)],
-                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    p = subprocess.Popen(
+        [sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), *resume_flag(out)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.monotonic() + cap_s
     while p.poll() is None and time.monotonic() < deadline and len(logged_points(log)) < before + n_new:
         time.sleep(0.005)
@@ -159,6 +185,7 @@ def resume_matches_reference(study, out, log, reference: dict, in_flight: list[s
     """Resume to the end: the summary equals the uninterrupted ``reference`` and no recorded
     point was evaluated twice."""
     import json
+
     r = run_cli("run", study, "--output", out, *resume_flag(out))
     assert r.returncode == 0, r.stderr
     assert json.loads((Path(out) / "summary.json").read_text()) == reference

@@ -1,4 +1,5 @@
 """Correlation, ANOVA and confidence intervals against independent computations."""
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -8,12 +9,12 @@ import neckopt
 from neckopt.analysis import anova_table, confidence_intervals, correlation
 from neckopt.space import Region
 
-LINMODEL = '''
+LINMODEL = """
 import numpy as np
 T = np.linspace(0.0, 1.0, 50)
 def simulate(params):
     return {"histories": {"y": (T, params["a"] + params["b"] * T)}}
-'''
+"""
 
 
 def test_correlation_matches_scipy_and_marks_constant_columns():

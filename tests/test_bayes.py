@@ -38,8 +38,7 @@ def test_unknown_noise_quadrature_equals_the_student_t_closed_form_and_a_dense_i
             [
                 -0.5
                 * np.sum(
-                    r[i] ** 2 / (np.exp(2 * uu)[:, None] + v[i])
-                    + np.log(2 * np.pi * (np.exp(2 * uu)[:, None] + v[i])),
+                    r[i] ** 2 / (np.exp(2 * uu)[:, None] + v[i]) + np.log(2 * np.pi * (np.exp(2 * uu)[:, None] + v[i])),
                     axis=1,
                 )
                 for uu in np.array_split(u, 20)
@@ -64,15 +63,21 @@ def test_emulator_error_along_a_basis_gives_the_dense_gaussian_and_its_sigma_mar
     r = rng.normal(0.0, 0.3, (3, n)) + rng.normal(0.0, 1.0, (3, k)) @ V
     sigma = 0.3
     got = gaussian_log_likelihood(r, sigma, d, None, V)
-    dense = [multivariate_normal(np.zeros(n), sigma**2 * np.eye(n) + V.T @ np.diag(di) @ V).logpdf(ri)
-             for ri, di in zip(r, d)]
+    dense = [
+        multivariate_normal(np.zeros(n), sigma**2 * np.eye(n) + V.T @ np.diag(di) @ V).logpdf(ri)
+        for ri, di in zip(r, d)
+    ]
     assert np.allclose(got, dense, rtol=0, atol=1e-8)
     span = (1e-3, 10.0)
     marginal = marginal_log_likelihood(r, d, None, span, V)
     u = np.linspace(np.log(span[0]), np.log(span[1]), 1201)
     for i in range(3):
-        f = np.array([multivariate_normal(np.zeros(n), np.exp(2 * uu) * np.eye(n) + V.T @ np.diag(d[i]) @ V)
-                      .logpdf(r[i]) for uu in u])
+        f = np.array(
+            [
+                multivariate_normal(np.zeros(n), np.exp(2 * uu) * np.eye(n) + V.T @ np.diag(d[i]) @ V).logpdf(r[i])
+                for uu in u
+            ]
+        )
         ref = f.max() + np.log(np.trapezoid(np.exp(f - f.max()), u))
         assert marginal[i] == pytest.approx(ref, abs=3e-3)
 
@@ -123,9 +128,7 @@ def test_linear_gaussian_posterior_mean_and_covariance_equal_the_closed_form():
 
     curve = CurveLikelihood("y", y, sigma=sigma)
     prior = Prior(mu0 - 8 * sd0, mu0 + 8 * sd0, [_normal(m, s) for m, s in zip(mu0, sd0)])
-    chain = EnsembleChain(
-        lambda X: prior.log_pdf(X) + curve.log_likelihood(X @ A.T), prior.draw(128, 3), seed=4
-    )
+    chain = EnsembleChain(lambda X: prior.log_pdf(X) + curve.log_likelihood(X @ A.T), prior.draw(128, 3), seed=4)
     chain.advance(800)
     samples, _ = chain.draws(300)
     diag = diagnostics(samples)
@@ -151,11 +154,7 @@ def test_banana_posterior_quantiles_equal_a_dense_grid_integration():
 
     def log_post(X):
         X = np.atleast_2d(X)
-        return (
-            prior.log_pdf(X)
-            + c1.log_likelihood((X[:, 0] + X[:, 1] ** 2)[:, None])
-            + c2.log_likelihood(X[:, 1:2])
-        )
+        return prior.log_pdf(X) + c1.log_likelihood((X[:, 0] + X[:, 1] ** 2)[:, None]) + c2.log_likelihood(X[:, 1:2])
 
     chain = EnsembleChain(log_post, prior.draw(256, 1), seed=2)
     chain.advance(1500)
@@ -190,9 +189,7 @@ def line(params, **options):
 def _line_study(tmp_path, name, log, **strategy):
     rng = np.random.default_rng(3)
     t = np.linspace(0.0, 1.0, 21)
-    pd.DataFrame({"time": t, "y": 1.0 + 2.0 * t + rng.normal(0, 0.1, len(t))}).to_csv(
-        tmp_path / "obs.csv", index=False
-    )
+    pd.DataFrame({"time": t, "y": 1.0 + 2.0 * t + rng.normal(0, 0.1, len(t))}).to_csv(tmp_path / "obs.csv", index=False)
     (tmp_path / "bayes_line.py").write_text(LINE_MODEL)
     study = {
         "name": name,
@@ -325,9 +322,19 @@ def test_report_sets_credible_beside_linearised_intervals_and_renders_in_headles
 
     from neckopt.report.browser import inspect
 
-    path = _line_study(tmp_path, "line-report", tmp_path / "report.log", mode="metamodel", steps=200,
-                       iterations=3, ess=150, predictive_runs=5, correlation="none", initial_points=10,
-                       refine_points=3)
+    path = _line_study(
+        tmp_path,
+        "line-report",
+        tmp_path / "report.log",
+        mode="metamodel",
+        steps=200,
+        iterations=3,
+        ess=150,
+        predictive_runs=5,
+        correlation="none",
+        initial_points=10,
+        refine_points=3,
+    )
     data = yaml.safe_load(path.read_text())
     data["analysis"] = {"report": True}
     data["benchmark"] = {"truth": {"a": 1.0, "b": 2.0}}
@@ -336,8 +343,7 @@ def test_report_sets_credible_beside_linearised_intervals_and_renders_in_headles
     res = run_cli("run", path, "--output", out)
     assert res.returncode == 0, res.stderr
     page = inspect(out / "report.html", screenshot=out / "report.png")
-    for title in ("Posterior of the parameters", "Credible against linearised intervals",
-                  "Posterior predictive bands"):
+    for title in ("Posterior of the parameters", "Credible against linearised intervals", "Posterior predictive bands"):
         assert title in page["titles"], page["titles"]
     assert page["images"][0] == page["images"][1] and page["resources"] == 0
     assert (out / "plots" / "posterior_intervals.png").stat().st_size > 5000
@@ -356,8 +362,10 @@ def _html_table(page, header: str) -> pd.DataFrame:
     import re
 
     for t in re.findall(r"<table.*?</table>", page.read_text(encoding="utf-8"), flags=re.S):
-        rows = [[html.unescape(c).strip() for c in re.findall(r"<t[hd][^>]*>(.*?)</t[hd]>", r, flags=re.S)]
-                for r in re.findall(r"<tr[^>]*>(.*?)</tr>", t, flags=re.S)]
+        rows = [
+            [html.unescape(c).strip() for c in re.findall(r"<t[hd][^>]*>(.*?)</t[hd]>", r, flags=re.S)]
+            for r in re.findall(r"<tr[^>]*>(.*?)</tr>", t, flags=re.S)
+        ]
         if rows and header in rows[0]:
             return pd.DataFrame(rows[1:], columns=rows[0])
     raise AssertionError(f"no table with a column {header!r} in {page}")

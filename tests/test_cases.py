@@ -1,5 +1,6 @@
 """Load cases: one design point evaluated in every case, responses addressed ``case.response``,
 one stored result per (point, case), resume and retry per case."""
+
 import json
 import sqlite3
 
@@ -24,17 +25,24 @@ def _study(tmp_path, name="cases", iterations=10, logs=None, **extra):
         targets[f"t_{case}"] = {"file": str(f), "time": "time"}
     logs = logs or {}
     spec = {
-        "name": name, "seed": 7,
-        "parameters": {"k": {"lower": 500.0, "upper": 3000.0}, "c": {"lower": 5.0, "upper": 50.0},
-                       "k3": {"lower": 0.0, "upper": 2.0e6}},
+        "name": name,
+        "seed": 7,
+        "parameters": {
+            "k": {"lower": 500.0, "upper": 3000.0},
+            "c": {"lower": 5.0, "upper": 50.0},
+            "k3": {"lower": 0.0, "upper": 2.0e6},
+        },
         "evaluator": {"type": "python", "function": "neckopt.examples.oscillator:simulate"},
         "responses": {"disp": {"history": "disp"}, "disp_max": {"scalar": "disp_max"}},
-        "cases": {case: {"evaluator": {"options": {"peak": peak, **({"log": str(logs[case])} if case in logs else {})}}}
-                  for case, peak in PEAKS.items()},
+        "cases": {
+            case: {"evaluator": {"options": {"peak": peak, **({"log": str(logs[case])} if case in logs else {})}}}
+            for case, peak in PEAKS.items()
+        },
         "targets": targets,
         "composites": {"spread": "severe.disp_max - mild.disp_max"},
-        "objective": {"terms": [{"type": "curve_mse", "response": f"{c}.disp", "target": f"t_{c}.disp"}
-                                for c in PEAKS]},
+        "objective": {
+            "terms": [{"type": "curve_mse", "response": f"{c}.disp", "target": f"t_{c}.disp"} for c in PEAKS]
+        },
         "strategy": {"type": "srsm", "iterations": iterations, "asa": {"limit_acceptances": 200}},
         "analysis": {"report": False},
         **extra,
@@ -71,7 +79,7 @@ def test_a_resumed_point_runs_only_the_case_it_lacks(tmp_path):
     first = neckopt.run_study(study, output=out)
     before = {c: len(logs[c].read_text().splitlines()) for c in PEAKS}
     db = sqlite3.connect(out / "neckopt.db")
-    with db:                           # as if the driver died after the mild case of run 3
+    with db:  # as if the driver died after the mild case of run 3
         db.execute("DELETE FROM case_runs WHERE run = 3 AND \"case\" = 'severe'")
         db.execute("UPDATE runs SET status = 'running' WHERE id = 3")
     db.close()
@@ -91,9 +99,16 @@ def test_a_failed_case_fails_its_point_and_retry_runs_only_that_case(tmp_path):
         f"def simulate(params, **options):\n"
         f"    if options.get('peak') == 75.0 and os.path.exists({str(flag)!r}):\n"
         "        raise RuntimeError('licence server down')\n"
-        "    return base(params, **options)\n")
-    study = _study(tmp_path, name="flaky", iterations=1, logs=logs,
-                   evaluator={"type": "python", "function": "flaky:simulate"}, execution={"fail_fast": 0})
+        "    return base(params, **options)\n"
+    )
+    study = _study(
+        tmp_path,
+        name="flaky",
+        iterations=1,
+        logs=logs,
+        evaluator={"type": "python", "function": "flaky:simulate"},
+        execution={"fail_fast": 0},
+    )
     out = tmp_path / "out"
     res = neckopt.run_study(study, output=out)
     assert set(res.runs["status"]) == {"failed"}
@@ -101,19 +116,26 @@ def test_a_failed_case_fails_its_point_and_retry_runs_only_that_case(tmp_path):
     flag.unlink()
     again = neckopt.run_study(study, output=out, resume=True, retry_failed=True)
     mild = logs["mild"].read_text().splitlines()
-    assert len(mild) == len(set(mild))                  # no point's ok case was run again (the path may go on)
+    assert len(mild) == len(set(mild))  # no point's ok case was run again (the path may go on)
     assert again.retried and (again.runs.set_index("run").loc[list(again.retried), "status"] == "ok").all()
 
 
-@pytest.mark.parametrize("change,where,fragment", [
-    ({"objective": {"terms": [{"type": "curve_mse", "response": "fast.disp", "target": "t_mild.disp"}]}},
-     "objective.terms[0].response", "unknown response 'fast.disp'"),
-    ({"composites": {"r": "mild.disp_max / nowhere.disp_max"}}, "composites.r", "unknown name nowhere.disp_max"),
-    ({"cases": {"mild": {"evaluator": {"batch": "sometimes"}}}}, "cases.mild.evaluator.batch", "valid boolean"),
-    ({"cases": {"mild": {"execution": {"jobs": 0}}}}, "cases.mild.execution.jobs", "greater than or equal to 1"),
-])
+@pytest.mark.parametrize(
+    "change,where,fragment",
+    [
+        (
+            {"objective": {"terms": [{"type": "curve_mse", "response": "fast.disp", "target": "t_mild.disp"}]}},
+            "objective.terms[0].response",
+            "unknown response 'fast.disp'",
+        ),
+        ({"composites": {"r": "mild.disp_max / nowhere.disp_max"}}, "composites.r", "unknown name nowhere.disp_max"),
+        ({"cases": {"mild": {"evaluator": {"batch": "sometimes"}}}}, "cases.mild.evaluator.batch", "valid boolean"),
+        ({"cases": {"mild": {"execution": {"jobs": 0}}}}, "cases.mild.execution.jobs", "greater than or equal to 1"),
+    ],
+)
 def test_case_mistakes_are_located_errors(tmp_path, capsys, change, where, fragment):
     from neckopt.cli import main
+
     study = _study(tmp_path, **{k: v for k, v in change.items() if k != "cases"})
     if "cases" in change:
         data = yaml.safe_load(study.read_text())
@@ -129,6 +151,7 @@ def test_case_mistakes_are_located_errors(tmp_path, capsys, change, where, fragm
 def test_a_study_without_cases_is_one_case_and_its_summary_is_unchanged(tmp_path):
     """The record of tools/shipped_summaries.json for the oscillator twin, from the same file."""
     from conftest import STUDIES
+
     records = json.loads((STUDIES.parent / "tools" / "shipped_summaries.json").read_text())
     record = records["studies/twin-oscillator.yaml"]
     study = neckopt.load_study(STUDIES / "twin-oscillator.yaml")
@@ -173,15 +196,21 @@ def _side_by_side_study(folder, delays: dict, name="side", executions=None):
         "    time.sleep(delay)\n"
         "    with open(path, 'a') as fh:\n"
         "        fh.write(f'{time.time()!r}\\n')\n"
-        "    return {'scalars': {'f': (params['x'] - 0.3) ** 2 + ord(case)}}\n")
+        "    return {'scalars': {'f': (params['x'] - 0.3) ** 2 + ord(case)}}\n"
+    )
     spec = {
-        "name": name, "seed": 5,
+        "name": name,
+        "seed": 5,
         "parameters": {"x": {"lower": 0.0, "upper": 1.0}},
         "evaluator": {"type": "python", "function": "sleeper:f"},
         "responses": {"f": {"scalar": "f"}},
-        "cases": {c: {"evaluator": {"options": {"case": c, "delay": d, "starts": str(starts)}},
-                      **({"execution": executions[c]} if c in (executions or {}) else {})}
-                  for c, d in delays.items()},
+        "cases": {
+            c: {
+                "evaluator": {"options": {"case": c, "delay": d, "starts": str(starts)}},
+                **({"execution": executions[c]} if c in (executions or {}) else {}),
+            }
+            for c, d in delays.items()
+        },
         "objective": {"terms": [{"type": "response", "response": f"{c}.f"} for c in delays]},
         "strategy": {"type": "doe", "points": 4},
         "execution": {"jobs": 12},
@@ -201,8 +230,9 @@ def _starts(folder) -> dict:
     return out
 
 
-@pytest.mark.parametrize("executions", [None, {"a": {"jobs": 8}, "b": {"jobs": 8}, "c": {"jobs": 4}}],
-                         ids=["one-execution", "c-on-its-own"])
+@pytest.mark.parametrize(
+    "executions", [None, {"a": {"jobs": 8}, "b": {"jobs": 8}, "c": {"jobs": 4}}], ids=["one-execution", "c-on-its-own"]
+)
 @pytest.mark.slow
 def test_the_cases_of_a_round_run_in_one_wave(tmp_path, executions):
     """4 points in 3 cases with 12 jobs (or case c on an executor of its own with 4): the 12
@@ -217,7 +247,7 @@ def test_the_cases_of_a_round_run_in_one_wave(tmp_path, executions):
     assert len(res.runs) == 4 and (res.runs["status"] == "ok").all()
     starts = _starts(tmp_path)
     points = {float(x).hex() for x in res.runs["x"]}
-    assert set(starts) == {(c, x) for c in SIDE_CASES for x in points}          # each (point, case) once
+    assert set(starts) == {(c, x) for c in SIDE_CASES for x in points}  # each (point, case) once
     assert all(len(v) == 1 for v in starts.values())
     times = np.array([v[0] for v in starts.values()])
     one = np.median(times[:, 1] - times[:, 0])
@@ -235,26 +265,30 @@ def test_a_driver_killed_mid_round_resumes_running_only_the_cases_in_flight(tmp_
     import subprocess
     import sys
     import time
+
     delays = {"a": 2.5, "b": 0.3, "c": 0.3}
     (tmp_path / "ref").mkdir()
     (tmp_path / "killed").mkdir()
-    reference = neckopt.run_study(_side_by_side_study(tmp_path / "ref", dict.fromkeys(delays, 0.01)),
-                                  output=tmp_path / "ref" / "out")
+    reference = neckopt.run_study(
+        _side_by_side_study(tmp_path / "ref", dict.fromkeys(delays, 0.01)), output=tmp_path / "ref" / "out"
+    )
     study = _side_by_side_study(tmp_path / "killed", delays)
     out = tmp_path / "killed" / "out"
-    p = subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out)],
-                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    p = subprocess.Popen(
+        [sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
 
     def stored() -> set:
         """``{(case, x)}`` of the case results in the store."""
         try:
             db = sqlite3.connect(f"file:{out / 'neckopt.db'}?mode=ro", uri=True)
             try:
-                rows = db.execute('SELECT c."case", r.params FROM case_runs c JOIN runs r ON r.id = c.run')\
-                    .fetchall()
+                rows = db.execute('SELECT c."case", r.params FROM case_runs c JOIN runs r ON r.id = c.run').fetchall()
             finally:
                 db.close()
-        except sqlite3.Error:              # not made yet, or being written
+        except sqlite3.Error:  # not made yet, or being written
             return set()
         return {(c, float(json.loads(params)["x"]).hex()) for c, params in rows}
 

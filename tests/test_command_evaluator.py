@@ -1,5 +1,6 @@
 """The command evaluator: templates, *PARAMETER cards, readers, success rules, security, and
 failures of the real CalculiX solver."""
+
 import json
 import os
 import re
@@ -28,7 +29,7 @@ def test_placeholders_with_formats_and_field_widths():
     assert fill("<<k:>10.3f>>", {"k": -1.5}) == "    -1.500"
     assert fill("<<n:>>", {"n": 3}) == "3"
     with pytest.raises(TemplateError, match="more than its field of 10"):
-        fill("<<k:10.4e>>", {"k": -1234.5})       # -1.2345e+03: 11 characters do not fit 10 columns
+        fill("<<k:10.4e>>", {"k": -1234.5})  # -1.2345e+03: 11 characters do not fit 10 columns
     with pytest.raises(TemplateError, match="names no parameter"):
         fill("<<nope>>", {"k": 1.0})
 
@@ -48,10 +49,10 @@ def test_lsdyna_parameter_cards_are_rewritten_in_place():
     out = rewrite_parameter_cards(deck, {"kneck": 123.456789012, "nsteps": 250.0})
     lines = out.splitlines()
     assert lines[3][:10] == "R kneck   " and lines[3][10:20].strip() == "123.456789" and len(lines[3][10:20]) == 10
-    assert lines[3][20:40] == "R   cdamp        0.5"                       # untouched pair
+    assert lines[3][20:40] == "R   cdamp        0.5"  # untouched pair
     assert lines[4][10:20].strip() == "250"
-    assert lines[6].split(",")[3].strip() == "123.456789012"                  # free format, wider field
-    assert lines[8] == deck.splitlines()[8]                                    # other cards untouched
+    assert lines[6].split(",")[3].strip() == "123.456789012"  # free format, wider field
+    assert lines[8] == deck.splitlines()[8]  # other cards untouched
     with pytest.raises(TemplateError, match="not an integer"):
         rewrite_parameter_cards("*PARAMETER\nI nsteps         100\n", {"nsteps": 2.5})
 
@@ -59,9 +60,9 @@ def test_lsdyna_parameter_cards_are_rewritten_in_place():
 # ------------------------------------------------------------------ readers
 def test_nodout_fixed_width_touching_values_and_truncated_last_block():
     t, y = readers.lsdyna_nodout(FIX / "nodout", 101, "x_disp")
-    assert list(t) == pytest.approx([0, 1e-3, 2e-3, 3e-3, 4e-3, 5e-3])       # the cut 7th block is dropped
+    assert list(t) == pytest.approx([0, 1e-3, 2e-3, 3e-3, 4e-3, 5e-3])  # the cut 7th block is dropped
     assert list(y) == pytest.approx([-0.0123 * k for k in range(6)])
-    t, y = readers.lsdyna_nodout(FIX / "nodout", 103, "x-disp")            # values that touch
+    t, y = readers.lsdyna_nodout(FIX / "nodout", 103, "x-disp")  # values that touch
     assert list(y) == pytest.approx([-123.456 * (k + 1) for k in range(6)])
     _, y = readers.lsdyna_nodout(FIX / "nodout", 101, "z_coor")
     assert list(y) == pytest.approx([30.0] * 6)
@@ -104,6 +105,7 @@ def test_calculix_dat_and_frd_fixtures_with_touching_values():
 
 def test_binout_synthetic_file_written_with_lasso_lsda(tmp_path):
     from lasso.dyna.lsda_py3 import Lsda
+
     w = Lsda(str(tmp_path / "binout"), "w")
     w.cd("/nodout/metadata", 1)
     w.write("ids", Lsda.I4, [101, 102])
@@ -120,7 +122,7 @@ def test_binout_synthetic_file_written_with_lasso_lsda(tmp_path):
 
 
 # ------------------------------------------------------------------ a python "solver" for the generic tests
-SOLVER = '''
+SOLVER = """
 import sys, json
 args = sys.argv[1:]
 mode = args[0]
@@ -139,27 +141,35 @@ with open("argv.json", "w") as f:
 x = float(deck.split("x=")[1].split()[0])
 open("result.csv", "w").write("time,y\\n0,0\\n1,%r\\n" % (x * 2))
 print("value", x * x)
-'''
+"""
 
 
 def _command_study(tmp_path, command_args, extra_constants=None, name="cmd", **evaluator):
     (tmp_path / "solver.py").write_text(SOLVER)
     (tmp_path / "deck.txt").write_text("x=<<x:.10g>> label=<<label>>\n")
     spec = {
-        "name": name, "seed": 1,
+        "name": name,
+        "seed": 1,
         "parameters": {"x": {"lower": 0.0, "upper": 2.0}},
         "constants": {"label": "plain", **(extra_constants or {})},
-        "evaluator": {"type": "command", "files": ["deck.txt"], "copy": ["solver.py"],
-                      "command": [sys.executable, "solver.py", *command_args],
-                      "extract": {"v": {"reader": "stdout_float"},
-                                  "y": {"reader": "csv", "file": "result.csv", "column": "y", "value": "final"}},
-                      **evaluator},
+        "evaluator": {
+            "type": "command",
+            "files": ["deck.txt"],
+            "copy": ["solver.py"],
+            "command": [sys.executable, "solver.py", *command_args],
+            "extract": {
+                "v": {"reader": "stdout_float"},
+                "y": {"reader": "csv", "file": "result.csv", "column": "y", "value": "final"},
+            },
+            **evaluator,
+        },
         "responses": {"v": {"scalar": "v"}, "y": {"scalar": "y"}},
         "objective": {"terms": [{"type": "response", "response": "v"}]},
         "strategy": {"type": "single_stage", "points": 4, "design": "lhs"},
-        "execution": {"fail_fast": 0},          # the failure tests look at every failed run
+        "execution": {"fail_fast": 0},  # the failure tests look at every failed run
     }
     import yaml
+
     p = tmp_path / f"{name}.yaml"
     p.write_text(yaml.safe_dump(spec, sort_keys=False))
     return p
@@ -173,7 +183,7 @@ def test_security_values_never_reach_a_shell_and_nothing_is_written_outside(tmp_
     res = neckopt.run_study(study, output=tmp_path / "out")
     assert res.summary["failed"] == 0
     argv = json.loads((tmp_path / "out" / "runs" / "1" / "argv.json").read_text())
-    assert argv[1] == evil                                     # passed literally, as one argument
+    assert argv[1] == evil  # passed literally, as one argument
     assert "label=; touch" in (tmp_path / "out" / "runs" / "1" / "deck.txt").read_text()
     created = set(os.listdir(tmp_path)) - before
     assert created == {"out"}
@@ -184,6 +194,7 @@ def test_security_values_never_reach_a_shell_and_nothing_is_written_outside(tmp_
 
 def test_security_names_and_template_paths(tmp_path, capsys):
     from neckopt.cli import main
+
     study = _command_study(tmp_path, ["run", "x"])
     text = study.read_text()
     bad_name = tmp_path / "bad-name.yaml"
@@ -194,8 +205,9 @@ def test_security_names_and_template_paths(tmp_path, capsys):
     outside.write_text(text.replace("- deck.txt", "- ../outside.txt"))
     assert main(["check", str(outside)]) == 2
     assert "outside the study file's folder" in capsys.readouterr().err
-    outside.write_text(text.replace("- deck.txt", "- ../outside.txt")
-                       .replace("type: command", "type: command\n  allow_outside: true"))
+    outside.write_text(
+        text.replace("- deck.txt", "- ../outside.txt").replace("type: command", "type: command\n  allow_outside: true")
+    )
     assert main(["check", str(outside)]) == 0
     unknown = tmp_path / "unknown.yaml"
     (tmp_path / "deck2.txt").write_text("y=<<nope>>\n")
@@ -213,11 +225,13 @@ def test_killed_and_timed_out_processes_and_success_rules(tmp_path):
     assert all("killed by signal 9 (SIGKILL)" in m for m in msgs), msgs
     res = neckopt.run_study(_command_study(tmp_path, ["sleep"], name="s", timeout=0.5), output=tmp_path / "s")
     assert set(res.runs["status"]) == {"timeout"} and "exceeded the timeout of 0.5 s" in res.runs["message"].iloc[0]
-    res = neckopt.run_study(_command_study(tmp_path, ["run", "x"], name="f",
-                                           success={"require": ["converged"]}), output=tmp_path / "f")
+    res = neckopt.run_study(
+        _command_study(tmp_path, ["run", "x"], name="f", success={"require": ["converged"]}), output=tmp_path / "f"
+    )
     assert set(res.runs["status"]) == {"failed"} and "required text 'converged'" in res.runs["message"].iloc[0]
-    res = neckopt.run_study(_command_study(tmp_path, ["run", "x"], name="b", bounds={"v": [0.0, 0.5]}),
-                            output=tmp_path / "b")
+    res = neckopt.run_study(
+        _command_study(tmp_path, ["run", "x"], name="b", bounds={"v": [0.0, 0.5]}), output=tmp_path / "b"
+    )
     assert "outside its sanity bounds" in " ".join(res.runs["message"])
 
 
@@ -229,6 +243,7 @@ def test_a_finished_run_folder_is_reused_and_a_half_written_one_is_cleaned(tmp_p
     # pretend the study was killed after run 2's solver finished but before the store knew it,
     # and while run 3 was half-written
     import sqlite3
+
     db = sqlite3.connect(out / "neckopt.db")
     db.execute("UPDATE runs SET status='running' WHERE id IN (2, 3)")
     db.commit()
@@ -257,28 +272,47 @@ CAL = ROOT / "studies" / "calculix"
 
 def ccx(test):
     """Tests with the real solver; ``bash tools/install-and-test.sh`` installs calculix-ccx."""
+
     def wrapped(*args, **kwargs):
         assert CCX is not None, "ccx is not installed: run bash tools/install-and-test.sh (Debian calculix-ccx)"
         return test(*args, **kwargs)
+
     import functools
+
     return functools.wraps(test)(wrapped)
 
 
 def _ccx_study(tmp_path, deck_text, name, extract=None, timeout=None, command=None):
     (tmp_path / "beam.inp").write_text(deck_text)
     spec = {
-        "name": name, "seed": 2, "parameters": {"E": {"lower": 190000.0, "upper": 210000.0}},
-        "evaluator": {"type": "command", "files": ["beam.inp"], "command": command or ["ccx", "-i", "beam"],
-                      "success": {"preset": "calculix", "files": ["beam.dat"]},
-                      "extract": extract or {"tip": {"reader": "calculix_dat", "file": "beam.dat", "set": "TIPNODE",
-                                                      "component": 2, "value": "final"}},
-                      "bounds": {"tip": [-100.0, 100.0]}, **({"timeout": timeout} if timeout else {})},
+        "name": name,
+        "seed": 2,
+        "parameters": {"E": {"lower": 190000.0, "upper": 210000.0}},
+        "evaluator": {
+            "type": "command",
+            "files": ["beam.inp"],
+            "command": command or ["ccx", "-i", "beam"],
+            "success": {"preset": "calculix", "files": ["beam.dat"]},
+            "extract": extract
+            or {
+                "tip": {
+                    "reader": "calculix_dat",
+                    "file": "beam.dat",
+                    "set": "TIPNODE",
+                    "component": 2,
+                    "value": "final",
+                }
+            },
+            "bounds": {"tip": [-100.0, 100.0]},
+            **({"timeout": timeout} if timeout else {}),
+        },
         "responses": {"tip": {"scalar": "tip"}},
         "objective": {"terms": [{"type": "response", "response": "tip", "goal": "max"}]},
         "strategy": {"type": "single_stage", "points": 3, "design": "lhs"},
-        "execution": {"fail_fast": 0},          # the failure tests look at every failed run
+        "execution": {"fail_fast": 0},  # the failure tests look at every failed run
     }
     import yaml
+
     p = tmp_path / f"{name}.yaml"
     p.write_text(yaml.safe_dump(spec, sort_keys=False))
     return p
@@ -287,12 +321,13 @@ def _ccx_study(tmp_path, deck_text, name, extract=None, timeout=None, command=No
 def _static_deck():
     import subprocess
     import tempfile
+
     with tempfile.TemporaryDirectory() as d:
         shutil.copy(CAL / "cantilever.py", d)
         subprocess.run([sys.executable, "cantilever.py", "static", "10", "10"], cwd=d, check=True, capture_output=True)
         text = (Path(d) / "beam_static.inp").read_text()
     deck = re.sub(r"^210000\.?, 0\.3$", "<<E:.8g>>, 0.3", text, flags=re.M)
-    assert "<<E:.8g>>" in deck            # E reaches the solver (check refuses a study whose deck lacks it)
+    assert "<<E:.8g>>" in deck  # E reaches the solver (check refuses a study whose deck lacks it)
     return deck
 
 
@@ -300,31 +335,39 @@ def _static_deck():
 @ccx
 def test_calculix_failures_are_failed_runs_with_their_reason(tmp_path):
     deck = _static_deck()
-    ok = neckopt.run_study(_ccx_study(mk(tmp_path / "a"), deck, "ok"),
-                           output=tmp_path / "a" / "out")
+    ok = neckopt.run_study(_ccx_study(mk(tmp_path / "a"), deck, "ok"), output=tmp_path / "a" / "out")
     assert set(ok.runs["status"]) == {"ok"}
     # missing input: ccx exits 0 and says *ERROR
-    r = neckopt.run_study(_ccx_study(mk(tmp_path / "b"), deck, "missing", command=["ccx", "-i", "nothere"]),
-                          output=tmp_path / "b" / "out")
+    r = neckopt.run_study(
+        _ccx_study(mk(tmp_path / "b"), deck, "missing", command=["ccx", "-i", "nothere"]), output=tmp_path / "b" / "out"
+    )
     assert set(r.runs["status"]) == {"failed"} and "cannot open file" in r.runs["message"].iloc[0]
     # unconstrained (singular) model: exit 0, no error text; the sanity bounds catch the 1e9 mm
-    r = neckopt.run_study(_ccx_study(mk(tmp_path / "c"), deck.replace("*BOUNDARY\nFIX, 1, 3\n", ""), "singular"),
-                          output=tmp_path / "c" / "out")
+    r = neckopt.run_study(
+        _ccx_study(mk(tmp_path / "c"), deck.replace("*BOUNDARY\nFIX, 1, 3\n", ""), "singular"),
+        output=tmp_path / "c" / "out",
+    )
     assert set(r.runs["status"]) == {"failed"} and "outside its sanity bounds" in r.runs["message"].iloc[0]
     # input error: exit 201 and *ERROR
-    r = neckopt.run_study(_ccx_study(mk(tmp_path / "d"), deck.replace("MATERIAL=STEEL", "MATERIAL=NOPE"), "inputerr"),
-                          output=tmp_path / "d" / "out")
+    r = neckopt.run_study(
+        _ccx_study(mk(tmp_path / "d"), deck.replace("MATERIAL=STEEL", "MATERIAL=NOPE"), "inputerr"),
+        output=tmp_path / "d" / "out",
+    )
     assert set(r.runs["status"]) == {"failed"} and "201" in r.runs["message"].iloc[0]
     # timeout: the dynamic deck with a 0.05 s limit
     dyn = (CAL / "beam_dynamic.inp").read_text().replace("<<alpha:.8g>>", "100")
-    r = neckopt.run_study(_ccx_study(mk(tmp_path / "e"), dyn, "timeout", timeout=0.05),
-                          output=tmp_path / "e" / "out")
+    r = neckopt.run_study(_ccx_study(mk(tmp_path / "e"), dyn, "timeout", timeout=0.05), output=tmp_path / "e" / "out")
     assert set(r.runs["status"]) == {"timeout"}
     # killed: a solver killed from outside (SIGKILL to itself through a wrapper)
-    r = neckopt.run_study(_ccx_study(mk(tmp_path / "f"), deck, "killed",
-                                     command=[sys.executable, "-c",
-                                              "import os, signal; os.kill(os.getpid(), signal.SIGKILL)"]),
-                          output=tmp_path / "f" / "out")
+    r = neckopt.run_study(
+        _ccx_study(
+            mk(tmp_path / "f"),
+            deck,
+            "killed",
+            command=[sys.executable, "-c", "import os, signal; os.kill(os.getpid(), signal.SIGKILL)"],
+        ),
+        output=tmp_path / "f" / "out",
+    )
     assert set(r.runs["status"]) == {"failed"} and "SIGKILL" in r.runs["message"].iloc[0]
 
 
@@ -338,6 +381,7 @@ def without_report(study: Path, tmp_path, **strategy) -> Path:
     the results; the report costs a fifth of the CalculiX identification's time) and ``strategy``
     keys changed."""
     import yaml
+
     folder = shutil.copytree(study.parent, tmp_path / study.parent.name)
     data = yaml.safe_load(study.read_text())
     data.setdefault("analysis", {})["report"] = False
@@ -352,8 +396,9 @@ def without_report(study: Path, tmp_path, **strategy) -> Path:
 def test_calculix_identification_recovers_E_and_alpha_within_2_percent(tmp_path):
     """Five of the shipped study's ten iterations: both within 0.13 % (the whole study, which
     tools/shipped_summaries.py runs, ends within 0.01 %)."""
-    res = neckopt.run_study(without_report(CAL / "beam-identification.yaml", tmp_path, iterations=5),
-                            output=tmp_path / "out")
+    res = neckopt.run_study(
+        without_report(CAL / "beam-identification.yaml", tmp_path, iterations=5), output=tmp_path / "out"
+    )
     assert abs(res.best.parameters["E"] - 200000.0) / 100000.0 < 0.02
     assert abs(res.best.parameters["alpha"] - 800.0) / 2000.0 < 0.02
 
@@ -362,10 +407,12 @@ def _tip_deflection(b, h=5.0):
     """The cantilever's static tip deflection (mm) for the cross-section h x b, from ccx itself."""
     import subprocess
     import tempfile
+
     with tempfile.TemporaryDirectory() as d:
         shutil.copy(CAL / "cantilever.py", d)
-        subprocess.run([sys.executable, "cantilever.py", "static", str(h), str(b)], cwd=d, check=True,
-                       capture_output=True)
+        subprocess.run(
+            [sys.executable, "cantilever.py", "static", str(h), str(b)], cwd=d, check=True, capture_output=True
+        )
         subprocess.run(["ccx", "-i", "beam_static"], cwd=d, check=True, capture_output=True)
         return abs(readers.calculix_dat(Path(d) / "beam_static.dat", "TIPNODE", "displacements", None, 2)[1][-1])
 
@@ -376,6 +423,7 @@ def test_calculix_design_meets_its_constraint_at_the_independent_optimum(tmp_pat
     """The optimum lies on h's lower bound with the deflection constraint active; the
     independent answer is the root of deflection(b) = 0.5 mm at h = 5 (brentq on ccx itself)."""
     from scipy.optimize import brentq
+
     res = neckopt.run_study(without_report(CAL / "beam-design.yaml", tmp_path), output=tmp_path / "out")
     best = res.runs.set_index("run").loc[res.best.run]
     assert best["deflection"] <= 0.5 + 1e-6
@@ -390,6 +438,7 @@ def test_a_template_field_wider_than_1000_characters_is_refused_before_it_is_for
     """``<<x:10000000000>>`` asked Python for a 10 GB string (MemoryError)."""
     from neckopt.cli import main
     from neckopt.evaluators.templates import format_value
+
     with pytest.raises(TemplateError, match="a field of 10000000000 characters; at most 1000"):
         format_value(1.5, "10000000000", "x")
     with pytest.raises(TemplateError, match="a field of 2000000 characters"):
@@ -407,18 +456,20 @@ def test_megabytes_of_solver_output_are_searched_in_bounded_memory_and_cut_to_th
     import tracemalloc
 
     from neckopt.evaluators.command import search_file
+
     big = tmp_path / "big.txt"
     with open(big, "w") as f:
         for _ in range(60):
-            f.write(("x" * 99 + "\n") * 10000)            # 60 MB
+            f.write(("x" * 99 + "\n") * 10000)  # 60 MB
         f.write("*ERROR in the last line\n")
     tracemalloc.start()
     hits = search_file(big, ["*ERROR", "never printed"])
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     assert hits == {"*ERROR": "*ERROR in the last line"} and peak < 8e6
-    study = _command_study(tmp_path, ["flood", "5"], name="flood", max_output_mb=1.0,
-                           success={"forbid": ["never printed"]})
+    study = _command_study(
+        tmp_path, ["flood", "5"], name="flood", max_output_mb=1.0, success={"forbid": ["never printed"]}
+    )
     res = neckopt.run_study(study, output=tmp_path / "out")
     assert set(res.runs["status"]) == {"ok"}
     assert res.runs["message"].str.contains("stdout.txt held 5 MB; its last 1 MB are kept").all()
@@ -428,9 +479,11 @@ def test_megabytes_of_solver_output_are_searched_in_bounded_memory_and_cut_to_th
 
 def test_extract_and_success_files_stay_inside_the_run_folder(tmp_path, capsys):
     from neckopt.cli import main
-    for key, value, where in (("extract", {"v": {"reader": "stdout_float", "file": "../../../etc/hostname"}},
-                               "evaluator.extract.v.file"),
-                              ("success", {"search": ["/etc/passwd"]}, "evaluator.success.search[0]")):
+
+    for key, value, where in (
+        ("extract", {"v": {"reader": "stdout_float", "file": "../../../etc/hostname"}}, "evaluator.extract.v.file"),
+        ("success", {"search": ["/etc/passwd"]}, "evaluator.success.search[0]"),
+    ):
         study = _command_study(tmp_path, ["run", "x"], name=f"out-{key}", **{key: value})
         assert main(["check", str(study)]) == 2
         err = capsys.readouterr().err
@@ -450,15 +503,22 @@ def test_calculix_reliability_based_design_meets_its_probability_at_the_independ
     from 10⁶ samples of q and must lie in the study's importance-sampling interval."""
     from scipy.optimize import brentq, minimize
     from scipy.stats import norm
+
     # fewer runs than the shipped study (100 check runs, 24 per iteration): the same facts, a wider interval
-    res = neckopt.run_study(without_report(CAL / "beam-rbdo.yaml", tmp_path, reliability_samples=40, points=18),
-                            output=tmp_path / "out")
+    res = neckopt.run_study(
+        without_report(CAL / "beam-rbdo.yaml", tmp_path, reliability_samples=40, points=18), output=tmp_path / "out"
+    )
 
     def q(u):
         return (1 + 0.1 * u[0]) / (1 + 0.05 * u[1])
+
     beta = norm.isf(1e-3)
-    q_star = -minimize(lambda u: -q(u), [beta / 2, -beta / 2], method="SLSQP",
-                       constraints={"type": "eq", "fun": lambda u: u @ u - beta ** 2}).fun
+    q_star = -minimize(
+        lambda u: -q(u),
+        [beta / 2, -beta / 2],
+        method="SLSQP",
+        constraints={"type": "eq", "fun": lambda u: u @ u - beta**2},
+    ).fun
     b_star = brentq(lambda b: _tip_deflection(b) * q_star - 0.5, 5.0, 20.0, xtol=1e-5)
     design = res.summary["best"]["parameters"]
     # the surfaces' SORA lands within 1 % of b* on one machine and 1.3 % above it (10.238 against

@@ -25,7 +25,7 @@ def test_reaches_brute_force_maximum_3_factors_linear_7_points():
     best = 0.0
     combos = np.array(list(itertools.combinations(range(len(C)), 7)))
     for chunk in np.array_split(combos, 20):
-        X = F[chunk]                                   # (b, 7, 4)
+        X = F[chunk]  # (b, 7, 4)
         dets = np.linalg.det(np.einsum("bij,bik->bjk", X, X))
         best = max(best, float(dets.max()))
     res = select(C, 7, E, rng=0, restarts=10)
@@ -36,6 +36,7 @@ def test_reaches_brute_force_maximum_3_factors_linear_7_points():
 @pytest.mark.slow
 def test_5_factor_quadratic_32_points_non_singular_and_at_least_pydoe3():
     from pyDOE3.doe_optimal import optimal_design
+
     C = candidate_grid(5, 3)
     E = exponents("quadratic", 5)
     res = select(C, 32, E, rng=0, restarts=5)
@@ -70,9 +71,9 @@ def test_excluded_points_are_not_proposed():
 
 def test_impossible_design_is_an_error_not_a_singular_design():
     with pytest.raises(DesignError, match="5 points cannot fit a model of 10 terms"):
-        select(candidate_grid(3, 3), 5, exponents("quadratic", 3), rng=0)   # 5 points < 10 terms
+        select(candidate_grid(3, 3), 5, exponents("quadratic", 3), rng=0)  # 5 points < 10 terms
     with pytest.raises(DesignError, match="6 points requested but only 4 distinct candidates"):
-        select(candidate_grid(2, 2), 6, exponents("quadratic", 2), rng=0)   # 2-level grid: x² = 1
+        select(candidate_grid(2, 2), 6, exponents("quadratic", 2), rng=0)  # 2-level grid: x² = 1
 
 
 def test_seeded_and_deterministic():
@@ -105,4 +106,4 @@ def test_speed_is_reasonable_for_quadratic_6_factors():
     t = time.perf_counter()
     res = select(candidate_grid(6, 3), 43, exponents("quadratic", 6), rng=0, restarts=3)
     assert res.rank == 28
-    assert time.perf_counter() - t < 30   # a sanity bound, not a benchmark
+    assert time.perf_counter() - t < 30  # a sanity bound, not a benchmark

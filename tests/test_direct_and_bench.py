@@ -1,4 +1,5 @@
 """The ``direct`` strategy (optuna samplers through ask/tell) and ``neckopt bench``."""
+
 import json
 
 import numpy as np
@@ -13,8 +14,13 @@ from neckopt.strategy.direct import make_sampler
 
 
 def _direct(tmp_path, sampler, budget, batch, name="h3-direct", **extra):
-    return variant(STUDIES / "hartmann3.yaml", tmp_path, name=name, strategy={"type": "direct", "sampler": sampler,
-                                                                             "budget": budget, "batch": batch}, **extra)
+    return variant(
+        STUDIES / "hartmann3.yaml",
+        tmp_path,
+        name=name,
+        strategy={"type": "direct", "sampler": sampler, "budget": budget, "batch": batch},
+        **extra,
+    )
 
 
 @pytest.mark.parametrize("sampler", ["tpe", "cmaes", "random", "qmc"])
@@ -23,7 +29,7 @@ def test_direct_strategy_evaluates_exactly_the_points_optuna_asks_for(tmp_path, 
     way the strategy seeds it, proposes the same sequence of points."""
     res = neckopt.run_study(_direct(tmp_path, sampler, 24, 4), output=tmp_path / "out")
     runs = res.runs.sort_values("run")
-    seed = int(np.random.default_rng([1, 0, 2000]).integers(2 ** 31))        # the study's seed is 1
+    seed = int(np.random.default_rng([1, 0, 2000]).integers(2**31))  # the study's seed is 1
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = optuna.create_study(sampler=make_sampler(sampler, seed, 4))
     dists = {n: optuna.distributions.FloatDistribution(0.0, 1.0) for n in ("x1", "x2", "x3")}
@@ -73,8 +79,20 @@ def test_direct_strategy_resumes_after_sigkill_without_running_a_point_twice(tmp
 
 @pytest.mark.slow
 def test_bench_compares_methods_on_the_same_budget_and_scores_noise_free(tmp_path):
-    r = run_cli("bench", STUDIES / "hartmann3.yaml", "--budget", 33, "--seeds", 2, "--noise", 0.05,
-                "--against", "optuna-tpe,scipy-dual-annealing,bayes-opt-sdr", "--output", tmp_path / "b")
+    r = run_cli(
+        "bench",
+        STUDIES / "hartmann3.yaml",
+        "--budget",
+        33,
+        "--seeds",
+        2,
+        "--noise",
+        0.05,
+        "--against",
+        "optuna-tpe,scipy-dual-annealing,bayes-opt-sdr",
+        "--output",
+        tmp_path / "b",
+    )
     assert r.returncode == 0, r.stderr
     summary = pd.read_csv(tmp_path / "b" / "bench.csv")
     runs = pd.read_csv(tmp_path / "b" / "bench_runs.csv")
@@ -86,14 +104,15 @@ def test_bench_compares_methods_on_the_same_budget_and_scores_noise_free(tmp_pat
     # fewer when the last verification point is one already run
     srsm = runs[runs["method"] == "neckopt"]
     assert srsm["evaluations"].between(31, 33).all() and srsm["rounds"].between(2, 3).all()
-    assert (runs.loc[runs["method"] == "optuna-tpe", "rounds"] == 3).all()          # batches of 16
+    assert (runs.loc[runs["method"] == "optuna-tpe", "rounds"] == 3).all()  # batches of 16
     da = runs[runs["method"] == "scipy-dual-annealing"]
-    assert (da["rounds"] == da["evaluations"]).all()                                    # one run at a time
+    assert (da["rounds"] == da["evaluations"]).all()  # one run at a time
     # the score is the noise-free function at the point each method returned
     for _, row in runs.iterrows():
         assert row["best"] == pytest.approx(hartmann3_f(row[["x1", "x2", "x3"]].to_numpy(float)), abs=1e-9)
     # and the noise was seen: the stored objectives differ from the function by the noise term
     import sqlite3
+
     db = sqlite3.connect(tmp_path / "b" / "optuna-tpe" / "seed-0" / "neckopt.db")
     rows = db.execute("SELECT params, objective FROM runs").fetchall()
     diffs = [obj - hartmann3_f(np.array(list(json.loads(p).values()))) for p, obj in rows]
@@ -115,8 +134,14 @@ def test_bench_noise_and_evaluator_time_reach_worker_processes(tmp_path, caplog)
     import sqlite3
 
     from neckopt.bench import bench
-    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h3-procs",
-                    execution={"workers": "processes", "jobs": 2}, strategy__asa={"limit_acceptances": 200})
+
+    study = variant(
+        STUDIES / "hartmann3.yaml",
+        tmp_path,
+        name="h3-procs",
+        execution={"workers": "processes", "jobs": 2},
+        strategy__asa={"limit_acceptances": 200},
+    )
     with caplog.at_level("WARNING", logger="neckopt"):
         res = bench(study, budget=30, seeds=1, against=("random",), noise=0.05, output=tmp_path / "b")
     assert "1 iterations use 17 of the budget of 30 evaluations" in caplog.text
@@ -125,4 +150,4 @@ def test_bench_noise_and_evaluator_time_reach_worker_processes(tmp_path, caplog)
         db = sqlite3.connect(tmp_path / "b" / method / "seed-0" / "neckopt.db")
         rows = db.execute("SELECT params, objective FROM runs WHERE status = 'ok'").fetchall()
         diffs = [obj - hartmann3_f(np.array(list(json.loads(p).values()))) for p, obj in rows]
-        assert np.std(diffs) > 0.01, method                 # the noise was added in the workers
+        assert np.std(diffs) > 0.01, method  # the noise was added in the workers

@@ -3,6 +3,7 @@ registers works in a study; every YAML example of the README and the task pages 
 shipped study it names (an excerpt is a part of that file; a variation, put over it, passes
 ``check``); every command they show parses, and names files that exist and studies that pass
 ``check``; the other Python examples run."""
+
 import re
 import shlex
 import subprocess
@@ -37,23 +38,26 @@ def _within(part, whole) -> bool:
 YAML_EXAMPLES = [(page, block) for page in PAGES for block in _blocks(page, "yaml")]
 
 
-@pytest.mark.parametrize("page,block", YAML_EXAMPLES,
-                         ids=[f"{p.name}:{b.splitlines()[0][2:40]}" for p, b in YAML_EXAMPLES])
+@pytest.mark.parametrize(
+    "page,block", YAML_EXAMPLES, ids=[f"{p.name}:{b.splitlines()[0][2:40]}" for p, b in YAML_EXAMPLES]
+)
 def test_a_yaml_example_agrees_with_the_shipped_study_it_names(page, block, monkeypatch):
     import neckopt
     from neckopt.study.yamlload import load_yaml
+
     head = block.splitlines()[0]
     m = re.fullmatch(r"# (studies/\S+\.yaml)(, with .+)?", head)
-    assert m, (f"{page.name}: a YAML example starts with '# studies/X.yaml' (an excerpt) "
-               f"or '# studies/X.yaml, with …': {head}")
+    assert m, (
+        f"{page.name}: a YAML example starts with '# studies/X.yaml' (an excerpt) or '# studies/X.yaml, with …': {head}"
+    )
     path = ROOT / m.group(1)
     shipped, _ = load_yaml(path.read_text(), str(path))
     example, _ = load_yaml(block, f"{page.name} example")
     if m.group(2) is None:
         assert _within(example, shipped), f"{page.name}: the excerpt differs from {m.group(1)}"
         return
-    monkeypatch.chdir(path.parent)               # its relative files resolve as the study's do
-    neckopt.load_study({**shipped, **example})   # a StudyError says what is wrong
+    monkeypatch.chdir(path.parent)  # its relative files resolve as the study's do
+    neckopt.load_study({**shipped, **example})  # a StudyError says what is wrong
 
 
 def _commands():
@@ -67,7 +71,7 @@ def _commands():
             for part in re.split(r"\s*(?:&&|\\?\|)\s*", line):
                 try:
                     argv = shlex.split(part.replace("…", "..."))
-                except ValueError:                      # not a command line
+                except ValueError:  # not a command line
                     continue
                 if argv and argv[0] == "time":
                     argv = argv[1:]
@@ -76,12 +80,13 @@ def _commands():
 
 
 COMMANDS = sorted({(p, tuple(a)) for p, a in _commands()})
-PLACEHOLDER = re.compile(r"^(\[.*|.*\.\.\..*|[A-Z][A-Z_]*|[A-Z]+\.[a-z]+)$")      # STUDY, FOLDER, N, [FOLDER, FILE.k
+PLACEHOLDER = re.compile(r"^(\[.*|.*\.\.\..*|[A-Z][A-Z_]*|[A-Z]+\.[a-z]+)$")  # STUDY, FOLDER, N, [FOLDER, FILE.k
 
 
 def test_every_command_the_pages_show_parses_and_names_what_exists():
     import neckopt
     from neckopt.cli import _parser
+
     assert len(COMMANDS) > 40
     studies, problems = {}, []
     for page, argv in COMMANDS:
@@ -92,11 +97,11 @@ def test_every_command_the_pages_show_parses_and_names_what_exists():
                 problems.append(f"{where}: no {script}")
             continue
         if any(PLACEHOLDER.match(a) for a in argv[1:]):
-            continue                                      # a usage line with placeholders
+            continue  # a usage line with placeholders
         try:
             args = _parser().parse_args(list(argv[1:]))
         except SystemExit:
-            if len(argv) > 2:                             # (`neckopt check` alone names the command)
+            if len(argv) > 2:  # (`neckopt check` alone names the command)
                 problems.append(f"{where}: does not parse")
             continue
         study = getattr(args, "study", None)
@@ -105,7 +110,7 @@ def test_every_command_the_pages_show_parses_and_names_what_exists():
                 try:
                     neckopt.load_study(ROOT / study)
                     studies[study] = ""
-                except Exception as exc:                  # a missing file, a StudyError
+                except Exception as exc:  # a missing file, a StudyError
                     studies[study] = f"{type(exc).__name__}: {exc}"
             if studies[study]:
                 problems.append(f"{where}: {studies[study]}")
@@ -119,7 +124,7 @@ def test_the_deck_excerpts_of_the_solver_page_are_the_shipped_decks():
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(600)          # a whole study with its report: minutes on a loaded 2-core machine
+@pytest.mark.timeout(600)  # a whole study with its report: minutes on a loaded 2-core machine
 def test_the_python_examples_of_the_pages_run(tmp_path):
     """Run where a user runs them, in a folder with the shipped studies (results land there)."""
     (tmp_path / "studies").symlink_to(ROOT / "studies")
@@ -133,9 +138,10 @@ def test_the_python_examples_of_the_pages_run(tmp_path):
 @pytest.mark.slow
 def test_every_example_of_the_plugin_guide_runs_and_its_plugin_works_in_a_study(tmp_path):
     blocks = re.findall(r"```python\n(.*?)```", (DOCS / "plugins.md").read_text(), re.S)
-    assert len(blocks) == 7                     # one per axis
+    assert len(blocks) == 7  # one per axis
     study = tmp_path / "s.yaml"
-    study.write_text(textwrap.dedent("""\
+    study.write_text(
+        textwrap.dedent("""\
         name: plugins
         parameters: {x1: {lower: 0, upper: 1}, x2: {lower: 0, upper: 1}}
         evaluator: {type: python, function: "neckopt.examples.analytic:branin"}
@@ -144,10 +150,11 @@ def test_every_example_of_the_plugin_guide_runs_and_its_plugin_works_in_a_study(
         strategy: {type: srsm, surface: mean, design: corners, optimizer: slsqp, iterations: 2}
         execution: {backend: serial}
         analysis: {report: false}
-        """))
+        """)
+    )
     script = "\n".join(blocks) + textwrap.dedent(f"""
         import neckopt
-        res = neckopt.run_study({str(study)!r}, output={str(tmp_path / 'out')!r})
+        res = neckopt.run_study({str(study)!r}, output={str(tmp_path / "out")!r})
         assert res.summary["evaluations"] >= 5, res.summary
         text = (open({str(study)!r}).read().replace("type: srsm", "type: grid_line")
                 .replace("iterations: 2", "iterations: 4")
@@ -164,6 +171,7 @@ def test_every_example_of_the_plugin_guide_runs_and_its_plugin_works_in_a_study(
 def test_the_validation_page_shows_what_neckopt_validate_prints(capsys):
     """docs/validation.md's score table is the output of ``neckopt validate``, to the digit."""
     from neckopt.cli import main
+
     assert main(["validate"]) == 0
     printed = capsys.readouterr().out.strip()
     page = (DOCS / "validation.md").read_text()
@@ -176,11 +184,14 @@ def test_the_keyword_reference_is_what_the_schema_says():
     """docs/keywords.md is generated from the study schema; regenerate it with
     ``python -m neckopt.study.keywords > docs/keywords.md`` after changing a key."""
     from neckopt.study import keywords
-    assert (DOCS / "keywords.md").read_text() == keywords.markdown(), \
+
+    assert (DOCS / "keywords.md").read_text() == keywords.markdown(), (
         "docs/keywords.md is out of date: python -m neckopt.study.keywords > docs/keywords.md"
+    )
 
 
 def test_every_study_key_has_a_one_line_meaning():
     from neckopt.study import json_schema, keywords
+
     missing = [key for key, _, _, meaning in keywords.rows(json_schema()) if not meaning]
     assert not missing, missing

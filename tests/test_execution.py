@@ -1,4 +1,5 @@
 """Executors: the same result on every backend, worker and driver crashes, Slurm job scripts."""
+
 import json
 import os
 import time
@@ -29,8 +30,12 @@ def _twin(tmp_path, name="twin-exec", **changes):
 def test_identical_summary_on_local_1_and_2_jobs_local_processes_dask_and_slurm_local_mode(tmp_path):
     study = _twin(tmp_path)
     summaries = {}
-    for label, kw in {"local-1": dict(backend="local", jobs=1), "local-2": dict(backend="local", jobs=2),
-                      "dask-2": dict(backend="dask", jobs=2), "slurm-local": dict(backend="slurm", jobs=2)}.items():
+    for label, kw in {
+        "local-1": dict(backend="local", jobs=1),
+        "local-2": dict(backend="local", jobs=2),
+        "dask-2": dict(backend="dask", jobs=2),
+        "slurm-local": dict(backend="slurm", jobs=2),
+    }.items():
         neckopt.run_study(study, output=tmp_path / label, **kw)
         summaries[label] = json.loads((tmp_path / label / "summary.json").read_text())
     procs = _twin(tmp_path, name="twin-exec", execution={"workers": "processes", "jobs": 2})
@@ -49,14 +54,19 @@ def test_a_worker_killed_during_a_run_is_retried_and_the_study_completes(tmp_pat
     marks = tmp_path / "marks"
     marks.mkdir()
     log = tmp_path / "evals.log"
-    study = _twin(tmp_path, name=f"kill-{backend}", evaluator__options={"kill_once": str(marks), "log": str(log)},
-                  strategy__iterations=2, execution={"backend": backend, "jobs": 2, **extra})
+    study = _twin(
+        tmp_path,
+        name=f"kill-{backend}",
+        evaluator__options={"kill_once": str(marks), "log": str(log)},
+        strategy__iterations=2,
+        execution={"backend": backend, "jobs": 2, **extra},
+    )
     res = neckopt.run_study(study, output=tmp_path / "out")
     assert res.summary["failed"] == 0 and res.summary["state"] == "finished"
-    assert len(list(marks.iterdir())) == res.summary["evaluations"]          # every point killed a worker once
+    assert len(list(marks.iterdir())) == res.summary["evaluations"]  # every point killed a worker once
     counts = Counter(log.read_text().splitlines())
     assert len(counts) == res.summary["evaluations"]
-    if backend == "dask":      # the scheduler re-runs a lost task itself; one worker's death ends no other's task
+    if backend == "dask":  # the scheduler re-runs a lost task itself; one worker's death ends no other's task
         assert max(counts.values()) == 1, counts
         return
     # loky ends a broken pool's other worker too, which may just have finished its point but not
@@ -74,25 +84,47 @@ def test_driver_killed_with_runs_in_flight_on_dask_resumes_without_rerunning(tmp
     ref = _twin(tmp_path / "ref", name="drv", evaluator__options={"delay": 0.1, "log": str(ref_log)})
     neckopt.run_study(ref, output=tmp_path / "ref-out", backend="local")
     reference = json.loads((tmp_path / "ref-out" / "summary.json").read_text())
-    study = _twin(tmp_path, name="drv", evaluator__options={"delay": 0.1, "log": str(log)},
-                  execution={"backend": "dask", "jobs": 2})
+    study = _twin(
+        tmp_path,
+        name="drv",
+        evaluator__options={"delay": 0.1, "log": str(log)},
+        execution={"backend": "dask", "jobs": 2},
+    )
     out = tmp_path / "out"
     run_and_kill_after(study, out, log, 6)
-    time.sleep(1.0)                     # orphaned workers finish what they were running
+    time.sleep(1.0)  # orphaned workers finish what they were running
     in_flight = [set(log.read_text().splitlines()) - recorded_points(out)]
     resume_matches_reference(study, out, log, reference, in_flight)
 
 
 @pytest.mark.slow
 def test_slurm_dry_run_prints_the_job_array_script(tmp_path):
-    study = _twin(tmp_path, name="slurm-dry", execution={
-        "backend": "slurm", "slurm": {"partition": "batch", "time_min": 120, "mem_gb": 4, "account": "crash",
-                                      "array_parallelism": 8, "extra": {"licenses": "dyna:1"}}})
+    study = _twin(
+        tmp_path,
+        name="slurm-dry",
+        execution={
+            "backend": "slurm",
+            "slurm": {
+                "partition": "batch",
+                "time_min": 120,
+                "mem_gb": 4,
+                "account": "crash",
+                "array_parallelism": 8,
+                "extra": {"licenses": "dyna:1"},
+            },
+        },
+    )
     r = run_cli("run", study, "--dry-run")
     assert r.returncode == 0, r.stderr
     out = r.stdout
-    for line in ("#SBATCH --partition=batch", "#SBATCH --time=120", "#SBATCH --mem=4GB", "#SBATCH --account=crash",
-                 "#SBATCH --licenses=dyna:1", "#SBATCH --job-name=neckopt"):
+    for line in (
+        "#SBATCH --partition=batch",
+        "#SBATCH --time=120",
+        "#SBATCH --mem=4GB",
+        "#SBATCH --account=crash",
+        "#SBATCH --licenses=dyna:1",
+        "#SBATCH --job-name=neckopt",
+    ):
         assert line in out, line
     # the start point and the first design's 6 new points (at most 8 at a time)
     assert "#SBATCH --array=0-6%7" in out
@@ -103,8 +135,10 @@ def test_slurm_dry_run_prints_the_job_array_script(tmp_path):
 def test_the_slurm_dry_run_throttles_the_array_to_the_licences_as_the_submission_does(tmp_path):
     """It printed ``%5`` for ``licences: 4`` (the array_parallelism) while the submission used ``%4``."""
     from neckopt.execution.slurm import array_parallelism  # what the submission throttles by
-    study = _twin(tmp_path, name="slurm-lic", execution={"backend": "slurm", "licences": 4,
-                                                         "slurm": {"array_parallelism": 5}})
+
+    study = _twin(
+        tmp_path, name="slurm-lic", execution={"backend": "slurm", "licences": 4, "slurm": {"array_parallelism": 5}}
+    )
     r = run_cli("run", study, "--dry-run")
     assert r.returncode == 0, r.stderr
     assert "#SBATCH --array=0-6%4" in r.stdout
@@ -118,11 +152,18 @@ def test_the_shipped_slurm_study_dry_runs_to_its_array_script_in_the_output_fold
     the start point and the first design (6 runs), 4 at a time (the licences), each asking Slurm
     for a licence token, submitted from the ``--output`` folder, running this Python."""
     import sys
+
     study = STUDIES / "command" / "lsdyna-like-slurm.yaml"
     r = run_cli("run", study, "--dry-run", "--output", tmp_path / "out")
     assert r.returncode == 0, r.stderr
-    for line in ("#SBATCH --array=0-5%4", "#SBATCH --licenses=dyna:1", "#SBATCH --partition=batch",
-                 "#SBATCH --time=60", "#SBATCH --mem=2GB", "#SBATCH --cpus-per-task=1"):
+    for line in (
+        "#SBATCH --array=0-5%4",
+        "#SBATCH --licenses=dyna:1",
+        "#SBATCH --partition=batch",
+        "#SBATCH --time=60",
+        "#SBATCH --mem=2GB",
+        "#SBATCH --cpus-per-task=1",
+    ):
         assert line in r.stdout, line
     assert f"submitted from {(tmp_path / 'out' / 'slurm').resolve()}:" in r.stdout
     assert f"{sys.executable} -u -m submitit.core._submit" in r.stdout
@@ -131,6 +172,7 @@ def test_the_shipped_slurm_study_dry_runs_to_its_array_script_in_the_output_fold
 
 def test_the_driver_job_script_is_bash_and_continues_the_shipped_slurm_study():
     import subprocess
+
     script = STUDIES / "command" / "driver.sbatch"
     assert subprocess.run(["bash", "-n", script], capture_output=True, timeout=30).returncode == 0
     text = script.read_text()
@@ -144,6 +186,7 @@ def test_the_shipped_slurm_study_finds_what_the_local_one_finds(tmp_path):
     """Through submitit's local cluster (the same job arrays, run on this machine) the Slurm study
     evaluates the points the local study does and ends at the same best run."""
     import shutil
+
     here = shutil.copytree(STUDIES / "command", tmp_path / "command")
     common = dict(strategy__iterations=1, **QUICK_ASA)
     local = variant(here / "lsdyna-like.yaml", here, name="local", **common)
@@ -168,9 +211,17 @@ def test_jobs_from_the_command_line_are_bounded_like_the_study_files(tmp_path):
 
 @pytest.mark.slow
 def test_a_python_function_exceeding_its_timeout_in_worker_processes_is_killed(tmp_path):
-    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="slow", evaluator__options={"delay": 5.0},
-                    strategy__type="single_stage", strategy__surface="linear", strategy__design="lhs",
-                    strategy__points=3, execution={"workers": "processes", "jobs": 2, "timeout": 0.5, "fail_fast": 0})
+    study = variant(
+        STUDIES / "hartmann3.yaml",
+        tmp_path,
+        name="slow",
+        evaluator__options={"delay": 5.0},
+        strategy__type="single_stage",
+        strategy__surface="linear",
+        strategy__design="lhs",
+        strategy__points=3,
+        execution={"workers": "processes", "jobs": 2, "timeout": 0.5, "fail_fast": 0},
+    )
     t0 = time.time()
     res = neckopt.run_study(study, output=tmp_path / "out")
     assert time.time() - t0 < 30
@@ -188,9 +239,10 @@ def test_a_worker_task_returns_a_stored_result_instead_of_evaluating_again(tmp_p
     from neckopt import evaluators
     from neckopt.evaluators import RunResult
     from neckopt.execution.base import Job, RunTask, read_result, write_result
+
     log = tmp_path / "evals.log"
     study = neckopt.load_study(_twin(tmp_path, evaluator__options={"log": str(log)}))
-    task = pickle.loads(pickle.dumps(RunTask(evaluators.create(study))))     # as a worker receives it
+    task = pickle.loads(pickle.dumps(RunTask(evaluators.create(study))))  # as a worker receives it
     design = {"k": 1500.0, "c": 20.0, "k3": 8e5}
     stored = Job(design, tmp_path / "runs" / "1", {"study": "s", "run": 1, "point": "p1"})
     write_result(stored, RunResult("ok", "stored", {"y": 1.0}))
@@ -200,7 +252,7 @@ def test_a_worker_task_returns_a_stored_result_instead_of_evaluating_again(tmp_p
     write_result(failed, RunResult("failed", "lost licence"))
     res = task(failed)
     assert res.ok and len(log.read_text().splitlines()) == 1
-    assert read_result(failed).ok                                   # and the new result is stored
+    assert read_result(failed).ok  # and the new result is stored
 
 
 def test_a_result_written_to_its_run_folder_is_taken_when_the_scheduler_never_reports_it(tmp_path, monkeypatch):
@@ -212,6 +264,7 @@ def test_a_result_written_to_its_run_folder_is_taken_when_the_scheduler_never_re
     from neckopt.evaluators import RunResult
     from neckopt.execution import local
     from neckopt.execution.base import Job, write_result, written_result
+
     monkeypatch.setattr(local, "POLL_S", 0.05)
     old, new = Job({}, tmp_path / "old", {"run": 1}), Job({}, tmp_path / "new", {"run": 2})
     write_result(old, RunResult("failed", "the first attempt"))
@@ -219,7 +272,7 @@ def test_a_result_written_to_its_run_folder_is_taken_when_the_scheduler_never_re
     lost = []
 
     def submit(task, job):
-        lost.append(Future())                     # never finishes
+        lost.append(Future())  # never finishes
         if job is new:
             write_result(new, RunResult("ok", "", {"y": 1.0}))
         return lost[-1]
@@ -240,16 +293,24 @@ def test_a_vectorised_evaluator_on_a_remote_backend_runs_in_chunks_on_the_worker
         "def f(designs, log):\n"
         "    with open(log, 'a') as fh:\n"
         "        fh.write(f'{os.getpid()} {len(designs)}\\n')\n"
-        "    return [{'scalars': {'f': hartmann3_f([d['x1'], d['x2'], d['x3']])}} for d in designs]\n")
+        "    return [{'scalars': {'f': hartmann3_f([d['x1'], d['x2'], d['x3']])}} for d in designs]\n"
+    )
     summaries = {}
-    for label, execution in {"local": {}, "processes": {"workers": "processes", "jobs": 2},
-                             "dask": {"backend": "dask", "jobs": 2}}.items():
+    for label, execution in {
+        "local": {},
+        "processes": {"workers": "processes", "jobs": 2},
+        "dask": {"backend": "dask", "jobs": 2},
+    }.items():
         log = tmp_path / f"{label}.log"
-        study = variant(STUDIES / "hartmann3.yaml", tmp_path, name=f"batch-{label}", execution=execution,
-                        evaluator={"type": "python", "function": "batchfun:f", "batch": True,
-                                   "options": {"log": str(log)}},
-                        strategy={"type": "srsm", "surface": "linear", "iterations": 2},
-                        strategy__asa={"limit_acceptances": 200})
+        study = variant(
+            STUDIES / "hartmann3.yaml",
+            tmp_path,
+            name=f"batch-{label}",
+            execution=execution,
+            evaluator={"type": "python", "function": "batchfun:f", "batch": True, "options": {"log": str(log)}},
+            strategy={"type": "srsm", "surface": "linear", "iterations": 2},
+            strategy__asa={"limit_acceptances": 200},
+        )
         res = neckopt.run_study(study, output=tmp_path / label)
         summaries[label] = {k: res.summary[k] for k in ("best", "evaluations", "iterations")}
         calls = [line.split() for line in log.read_text().splitlines()]
@@ -273,6 +334,7 @@ def test_a_process_pool_that_breaks_during_a_submission_is_replaced_and_the_run_
     from joblib.externals.loky.process_executor import TerminatedWorkerError
 
     from neckopt.execution.local import LocalExecutor
+
     pools = []
 
     class Pool:
@@ -287,8 +349,9 @@ def test_a_process_pool_that_breaks_during_a_submission_is_replaced_and_the_run_
             return fut
 
     def get_reusable_executor(max_workers):
-        pools.append(Pool(broken=not pools))           # the first pool breaks, the next is fresh
+        pools.append(Pool(broken=not pools))  # the first pool breaks, the next is fresh
         return pools[-1]
+
     monkeypatch.setattr(loky, "get_reusable_executor", get_reusable_executor)
     ex = LocalExecutor(SimpleNamespace(workers="processes", jobs=2, licences=None))
     assert ex._submit(lambda x: 2 * x, 21).result() == 42 and len(pools) == 2
@@ -296,18 +359,28 @@ def test_a_process_pool_that_breaks_during_a_submission_is_replaced_and_the_run_
 
 @pytest.mark.slow
 def test_a_slurm_array_job_that_ends_without_a_result_is_found_by_asking_it_and_the_others_by_their_files(
-        tmp_path, monkeypatch):
+    tmp_path, monkeypatch
+):
     """The driver finds an array's finished jobs by listing the folder they write results to (it
     asked every job, a stat and a chmod each, 3 s a sweep for 10 000 jobs); a job that dies
     without a result (here ``os._exit``) is found by asking the jobs, every ``ASK_S`` s."""
     from neckopt import evaluators, execution
     from neckopt.execution import Job, slurm
+
     monkeypatch.setattr(slurm, "ASK_S", 0.5)
-    (tmp_path / "crashy.py").write_text("import os\ndef f(params):\n    if params['x1'] > 0.9:\n        os._exit(7)\n"
-                                        "    return {'scalars': {'f': 2.0 * params['x1']}}\n")
-    study = neckopt.load_study(variant(STUDIES / "hartmann3.yaml", tmp_path, name="crashy",
-                                       evaluator={"type": "python", "function": "crashy:f"},
-                                       execution={"backend": "slurm", "slurm": {"cluster": "local"}}))
+    (tmp_path / "crashy.py").write_text(
+        "import os\ndef f(params):\n    if params['x1'] > 0.9:\n        os._exit(7)\n"
+        "    return {'scalars': {'f': 2.0 * params['x1']}}\n"
+    )
+    study = neckopt.load_study(
+        variant(
+            STUDIES / "hartmann3.yaml",
+            tmp_path,
+            name="crashy",
+            evaluator={"type": "python", "function": "crashy:f"},
+            execution={"backend": "slurm", "slurm": {"cluster": "local"}},
+        )
+    )
     xs = [0.1, 0.95, 0.3, 0.5]
     jobs = [Job({"x1": x, "x2": 0.0, "x3": 0.0}, tmp_path / "runs" / str(i), {"run": i}) for i, x in enumerate(xs)]
     t0 = time.monotonic()

@@ -1,4 +1,5 @@
 """neckopt export --optuna: the runs as an optuna study that optuna's own tools read."""
+
 import numpy as np
 import optuna
 import pytest
@@ -12,8 +13,11 @@ from test_python_api import STUDY
 
 @pytest.mark.slow
 def test_export_writes_every_run_as_an_optuna_trial(tmp_path, capsys):
-    study = {**STUDY, "parameters": {**STUDY["parameters"], "x2": {"type": "integer", "lower": 0, "upper": 15}},
-             "evaluator": {**STUDY["evaluator"], "options": {"fail_rate": 0.2}}}
+    study = {
+        **STUDY,
+        "parameters": {**STUDY["parameters"], "x2": {"type": "integer", "lower": 0, "upper": 15}},
+        "evaluator": {**STUDY["evaluator"], "options": {"fail_rate": 0.2}},
+    }
     res = neckopt.run_study(study, output=tmp_path / "out")
     url = f"sqlite:///{tmp_path / 'o.db'}"
     assert main(["export", str(tmp_path / "out"), "--optuna", url]) == 0
@@ -24,8 +28,8 @@ def test_export_writes_every_run_as_an_optuna_trial(tmp_path, capsys):
     assert exported.best_value == pytest.approx(res.best.objective, rel=1e-12)
     assert exported.best_trial.user_attrs["run"] == res.best.run
     assert isinstance(exported.best_trial.params["x2"], int)
-    optuna.visualization.matplotlib.plot_optimization_history(exported)      # optuna's own tools read it
-    assert main(["export", str(tmp_path / "out"), "--optuna", url]) == 2         # never adds to a study
+    optuna.visualization.matplotlib.plot_optimization_history(exported)  # optuna's own tools read it
+    assert main(["export", str(tmp_path / "out"), "--optuna", url]) == 2  # never adds to a study
     assert "already holds" in capsys.readouterr().err
 
 
@@ -45,14 +49,19 @@ def stored_study(path, out):
     from neckopt.space import Space
     from neckopt.store import Store
     from neckopt.study import load_study
+
     study = load_study(path, check_evaluator=False)
     space = Space.from_study(study.spec)
     width = space.upper - space.lower
     continuous = np.array([lv is None and not i for lv, i in zip(space.levels, space.integer)])
     below = np.where(continuous, np.nextafter(space.lower, -np.inf), space.lower)
     noise = np.array(space.noise, bool)
-    middle = np.array([lv[len(lv) // 2] if lv is not None else (round(m) if i else m)
-                       for lv, i, m in zip(space.levels, space.integer, (space.lower + space.upper) / 2)])
+    middle = np.array(
+        [
+            lv[len(lv) // 2] if lv is not None else (round(m) if i else m)
+            for lv, i, m in zip(space.levels, space.integer, (space.lower + space.upper) / 2)
+        ]
+    )
     out.mkdir()
     write_atomic(out / "study.yaml", study_as_run(study))
     store = Store(out)
@@ -64,10 +73,19 @@ def stored_study(path, out):
     for x, objective in points:
         run = store.start_run(point_key(space.names, x), 1, "design", space.as_dict(x))
         terms = {o: objective + i for i, o in enumerate(objectives)} if objective else {}
-        store.finish_run(run, status="ok" if objective else "failed",
-                         message="" if objective else "solver died", raw_scalars={}, responses={},
-                         terms=terms, objective=objective, violation=0.0 if objective else None,
-                         wall_time=0.1, attempts=1, histories={})
+        store.finish_run(
+            run,
+            status="ok" if objective else "failed",
+            message="" if objective else "solver died",
+            raw_scalars={},
+            responses={},
+            terms=terms,
+            objective=objective,
+            violation=0.0 if objective else None,
+            wall_time=0.1,
+            attempts=1,
+            histories={},
+        )
         stored[run] = (space.as_dict(x), objective)
     write_views(out, store, study)
     store.close()
@@ -92,34 +110,39 @@ def test_every_shipped_study_exports_with_roundings_put_on_the_bounds(path, tmp_
     for run, (params, objective) in stored.items():
         t = trials[run]
         assert t.state == (optuna.trial.TrialState.COMPLETE if objective else optuna.trial.TrialState.FAIL)
-        if objective:                                          # each objective of a multi-objective study
+        if objective:  # each objective of a multi-objective study
             assert t.values == [objective + i for i in range(len(study.spec.objectives or [None]))]
         for name, p in study.spec.parameters.items():
             v = t.params[name]
             if v != params[name]:
                 assert params[name] == np.nextafter(p.lower, -np.inf) and v == p.lower, (name, v)
                 clipped.add(name)
-        for name, d in t.distributions.items():     # a noise variable's sample in the tail: its range widened
+        for name, d in t.distributions.items():  # a noise variable's sample in the tail: its range widened
             if study.spec.parameters[name].noise:
                 assert d.low == min(pp[name] for pp, _ in stored.values()) < study.spec.parameters[name].lower
-    assert clipped == {n for n, p in study.spec.parameters.items()     # every rounding, on its bound
-                       if p.type == "continuous" and not p.noise}
+    assert clipped == {
+        n
+        for n, p in study.spec.parameters.items()  # every rounding, on its bound
+        if p.type == "continuous" and not p.noise
+    }
 
 
 def test_bad_storage_urls_folders_and_files_are_messages_and_create_nothing(tmp_path, capsys):
     stored_study(STUDIES / "twin-oscillator.yaml", tmp_path / "out")
     (tmp_path / "notes.txt").write_text("not a database\n")
-    cases = {"notaurl": "is not a storage URL",
-             f"sqlite:///{tmp_path / 'missing' / 'o.db'}": "does not exist",
-             f"sqlite:///{tmp_path / 'notes.txt'}": "is not an SQLite database",
-             f"sqlite:///{tmp_path}": "is a folder"}
+    cases = {
+        "notaurl": "is not a storage URL",
+        f"sqlite:///{tmp_path / 'missing' / 'o.db'}": "does not exist",
+        f"sqlite:///{tmp_path / 'notes.txt'}": "is not an SQLite database",
+        f"sqlite:///{tmp_path}": "is a folder",
+    }
     for url, message in cases.items():
         assert main(["export", str(tmp_path / "out"), "--optuna", url]) == 2, url
         err = capsys.readouterr().err
         assert message in err and "Traceback" not in err, (url, err)
     assert (tmp_path / "notes.txt").read_text() == "not a database\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt", "out"]
-    for folder in (tmp_path / "nowhere", tmp_path / "notes.txt"):            # the folder itself
+    for folder in (tmp_path / "nowhere", tmp_path / "notes.txt"):  # the folder itself
         assert main(["export", str(folder), "--optuna", f"sqlite:///{tmp_path / 'o.db'}"]) == 2
         assert "not a neckopt output folder" in capsys.readouterr().err
     assert not (tmp_path / "o.db").exists()
@@ -128,6 +151,7 @@ def test_bad_storage_urls_folders_and_files_are_messages_and_create_nothing(tmp_
 def test_export_refuses_the_studys_own_store_and_any_other_neckopt_store(tmp_path, capsys):
     import shutil
     import sqlite3
+
     stored_study(STUDIES / "twin-oscillator.yaml", tmp_path / "out")
     own = tmp_path / "out" / "neckopt.db"
 
@@ -137,10 +161,14 @@ def test_export_refuses_the_studys_own_store_and_any_other_neckopt_store(tmp_pat
             return sorted(r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type='table'"))
         finally:
             con.close()
+
     before = tables(own)
     shutil.copy(own, tmp_path / "copy.db")
-    for url in (f"sqlite:///{own}", f"sqlite:///{tmp_path / 'out' / '..' / 'out' / 'neckopt.db'}",
-                f"sqlite:///{tmp_path / 'copy.db'}"):
+    for url in (
+        f"sqlite:///{own}",
+        f"sqlite:///{tmp_path / 'out' / '..' / 'out' / 'neckopt.db'}",
+        f"sqlite:///{tmp_path / 'copy.db'}",
+    ):
         assert main(["export", str(tmp_path / "out"), "--optuna", url]) == 2, url
         err = capsys.readouterr().err
         assert ("the study's own store" in err or "is a neckopt store" in err) and "Traceback" not in err, err

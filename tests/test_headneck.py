@@ -1,4 +1,5 @@
 """The built-in head-neck simulator: the ten checks of headneck-simulator.md §7, and its plumbing."""
+
 import math
 
 import numpy as np
@@ -8,8 +9,8 @@ from neckopt.headneck import _kernel, joints, model, pulses, validation
 from neckopt.headneck.model import simulate
 from neckopt.headneck.settings import PRESETS
 
-SLED_58 = {"type": "sled", "delta_v": 1.61, "peak": 42.0}        # Sato 2014 5.8 km/h, 42 m/s²
-ACTIVE = {"preset": "apf_pde"}     # APF + PDE + co-contraction: the shipped active female model
+SLED_58 = {"type": "sled", "delta_v": 1.61, "peak": 42.0}  # Sato 2014 5.8 km/h, 42 m/s²
+ACTIVE = {"preset": "apf_pde"}  # APF + PDE + co-contraction: the shipped active female model
 
 
 def _raw(settings):
@@ -43,7 +44,7 @@ def sled_runs():
 
 
 # 1 -------------------------------------------------------------------------------------------
-DISCS = {"translation": {"enabled": True}}     # translational joints (shear and axial springs)
+DISCS = {"translation": {"enabled": True}}  # translational joints (shear and axial springs)
 
 
 @pytest.mark.parametrize("joint", ["pins", "discs"])
@@ -52,19 +53,30 @@ def test_energy_is_conserved_without_damping(joint):
     constant when nothing dissipates: the equations of motion, with or without the sixteen
     translational coordinates, are those of a conservative system."""
     dt = 5e-5
-    s, geo, cap = _raw({"gravity": "on", "muscles": {"enabled": False}, "implicit_joints": False,
-                        "joints": {"damping_scale": 0.0, **(DISCS if joint == "discs" else {})},
-                        "initial_extension": 0.2, "dt": dt, "output_interval": dt})
+    s, geo, cap = _raw(
+        {
+            "gravity": "on",
+            "muscles": {"enabled": False},
+            "implicit_joints": False,
+            "joints": {"damping_scale": 0.0, **(DISCS if joint == "discs" else {})},
+            "initial_extension": 0.2,
+            "dt": dt,
+            "output_interval": dt,
+        }
+    )
     E = model.energy(s, geo, cap["raw"], cap["jp"], cap["neutral"], tp=cap["tp"])
     ke = model.energy(s, geo, cap["raw"], cap["jp"], cap["neutral"], g=0.0, tp=cap["tp"]) - np.array(
-        [sum(_kernel.joint_energy(float(d), cap["jp"][j]) for j, d in
-             enumerate(r[1:9] - r[0:8] - cap["neutral"])) for r in cap["raw"][:, :9]])
+        [
+            sum(_kernel.joint_energy(float(d), cap["jp"][j]) for j, d in enumerate(r[1:9] - r[0:8] - cap["neutral"]))
+            for r in cap["raw"][:, :9]
+        ]
+    )
     if joint == "discs":
         trans = model._translations(geo, cap["raw"])
         ke -= model.translational_forces(trans, cap["tp"])[2]
-        assert np.abs(trans[0]).max() > 1e-5                 # the discs really deflect
+        assert np.abs(trans[0]).max() > 1e-5  # the discs really deflect
     drift = np.abs(E - E[0]).max()
-    assert ke.max() > 0.05                               # the head really swings
+    assert ke.max() > 0.05  # the head really swings
     assert drift < 0.01 * ke.max(), (drift, ke.max())
     assert drift < 0.001 * abs(E[0]), (drift, E[0])
 
@@ -92,24 +104,58 @@ def test_discs_mass_matrix_and_velocity_terms_are_the_lagrangians():
         return np.array(out)
 
     def jacobian(q, eps=1e-7):
-        return np.stack([(cg_positions(q + eps * e) - cg_positions(q - eps * e)) / (2 * eps)
-                         for e in np.eye(nq)], axis=2)
+        return np.stack(
+            [(cg_positions(q + eps * e) - cg_positions(q - eps * e)) / (2 * eps) for e in np.eye(nq)], axis=2
+        )
 
     rng = np.random.default_rng(1)
     q, w = np.r_[rng.normal(0, 0.3, nb), rng.normal(0, 0.003, nq - nb)], rng.normal(0, 2.0, nq)
     ab, g = np.array([30.0, -5.0]), 9.81
     J = jacobian(q)
-    velocity = lambda qq: np.einsum("ixa,a->ix", jacobian(qq), w)              # J(q) q'
-    bias = (velocity(q + 1e-6 * w) - velocity(q - 1e-6 * w)) / 2e-6              # dJ/dt q'
+    velocity = lambda qq: np.einsum("ixa,a->ix", jacobian(qq), w)  # J(q) q'
+    bias = (velocity(q + 1e-6 * w) - velocity(q - 1e-6 * w)) / 2e-6  # dJ/dt q'
 
     M = np.einsum("i,ixa,ixb->ab", m, J, J) + np.diag(np.r_[I, np.zeros(nq - nb)])
     f_ref = -np.einsum("i,ixa,ix->a", m, J, bias + ab + [0.0, g])
     A, f, ne = np.zeros((nq, nq)), np.zeros(nq), len(geo["l0"])
-    free = np.tile([0.0, 0, 1, 10, 1, 0, 1, 10, 1, 0, 0, 0], (8, 1)).astype(float)     # joints without moment
-    _kernel.assemble(q, w, np.zeros(ne), ab[0], ab[1], g, L, cg, m, I, free, np.zeros(8), np.zeros(4),
-                     geo["body_a"], geo["body_b"], geo["da"], geo["db"], geo["l0"], np.zeros(ne), np.zeros(ne), 10.0,
-                     6.0, 0.375, False, np.zeros(5), False, False, 1e-4, A, f, np.zeros(ne), np.zeros((ne, 2)),
-                     _kernel.work_array(), np.zeros((1, 8, _kernel.N_TRANSLATION_PARAMS)), 0)
+    free = np.tile([0.0, 0, 1, 10, 1, 0, 1, 10, 1, 0, 0, 0], (8, 1)).astype(float)  # joints without moment
+    _kernel.assemble(
+        q,
+        w,
+        np.zeros(ne),
+        ab[0],
+        ab[1],
+        g,
+        L,
+        cg,
+        m,
+        I,
+        free,
+        np.zeros(8),
+        np.zeros(4),
+        geo["body_a"],
+        geo["body_b"],
+        geo["da"],
+        geo["db"],
+        geo["l0"],
+        np.zeros(ne),
+        np.zeros(ne),
+        10.0,
+        6.0,
+        0.375,
+        False,
+        np.zeros(5),
+        False,
+        False,
+        1e-4,
+        A,
+        f,
+        np.zeros(ne),
+        np.zeros((ne, 2)),
+        _kernel.work_array(),
+        np.zeros((1, 8, _kernel.N_TRANSLATION_PARAMS)),
+        0,
+    )
     np.testing.assert_allclose(A, M, atol=1e-7 * np.abs(M).max())
     np.testing.assert_allclose(f, f_ref, atol=1e-5 * np.abs(f_ref).max())
 
@@ -134,18 +180,57 @@ def test_one_link_oscillates_at_sqrt_k_over_i():
     status = np.zeros((B, 2))
     phi_init = np.zeros((B, 9))
     phi_init[0, 8] = 0.1
-    _kernel.integrate(L, cg, m, I, jp, np.zeros((B, 8)), np.zeros((B, 4)), np.array([1]), np.array([2]),
-                      np.zeros((B, ne, 2)) + [[0.0, 0.01]], np.zeros((B, ne, 2)) + [[0.0, 0.02]],
-                      np.full((B, ne), 0.03), np.zeros((B, ne)), np.zeros((B, ne)), np.ones(B), np.full(B, 6.0),
-                      np.full(B, 0.375), np.zeros((B, ne)), np.zeros((B, ne)), np.zeros((B, ne), np.uint8),
-                      np.zeros((B, ne), np.uint8), np.zeros((B, 5)), np.full((B, 3), 0.01), np.zeros(B), False,
-                      np.zeros((B, 5)), z, z, z, z, z, np.zeros((B, 2)), False, True, h, nsteps, 1, phi_init,
-                      raw, status, None, 0, B, None)
+    _kernel.integrate(
+        L,
+        cg,
+        m,
+        I,
+        jp,
+        np.zeros((B, 8)),
+        np.zeros((B, 4)),
+        np.array([1]),
+        np.array([2]),
+        np.zeros((B, ne, 2)) + [[0.0, 0.01]],
+        np.zeros((B, ne, 2)) + [[0.0, 0.02]],
+        np.full((B, ne), 0.03),
+        np.zeros((B, ne)),
+        np.zeros((B, ne)),
+        np.ones(B),
+        np.full(B, 6.0),
+        np.full(B, 0.375),
+        np.zeros((B, ne)),
+        np.zeros((B, ne)),
+        np.zeros((B, ne), np.uint8),
+        np.zeros((B, ne), np.uint8),
+        np.zeros((B, 5)),
+        np.full((B, 3), 0.01),
+        np.zeros(B),
+        False,
+        np.zeros((B, 5)),
+        z,
+        z,
+        z,
+        z,
+        z,
+        np.zeros((B, 2)),
+        False,
+        True,
+        h,
+        nsteps,
+        1,
+        phi_init,
+        raw,
+        status,
+        None,
+        0,
+        B,
+        None,
+    )
     assert status[0, 0] == 0
     y = raw[0, :, 8]
     t = np.arange(nsteps + 1) * h
     up = np.flatnonzero((y[:-1] < 0) & (y[1:] >= 0))
-    tc = t[up] - y[up] * h / (y[up + 1] - y[up])               # interpolated upward zero crossings
+    tc = t[up] - y[up] * h / (y[up + 1] - y[up])  # interpolated upward zero crossings
     period = np.mean(np.diff(tc))
     assert period == pytest.approx(2 * math.pi * math.sqrt(inertia / k_spring), rel=0.01)
 
@@ -167,9 +252,13 @@ def test_a_batch_wider_than_a_chunk_with_failing_designs_gives_each_design_alone
     diverging at different times, on one thread (chunks of 32 and 3) and on two (17 and 18),
     gives every design what it gives alone (the one-lane kernel), bit for bit."""
     import numba
-    settings = {"duration": 0.12, "pulse": {"type": "sled", "delta_v": "{DV}", "peak": 400.0},
-                "joints": {"stiffness_scale": 0.05}, "controller": {"type": "apf", "kp": "{KP}", "kd": 0.2,
-                                                                    "delay": 0.02}}
+
+    settings = {
+        "duration": 0.12,
+        "pulse": {"type": "sled", "delta_v": "{DV}", "peak": 400.0},
+        "joints": {"stiffness_scale": 0.05},
+        "controller": {"type": "apf", "kp": "{KP}", "kd": 0.2, "delay": 0.02},
+    }
     n = _kernel.CHUNK + 3
     order = np.random.default_rng(3).permutation(n)
     designs = [{"DV": dv, "KP": kp} for dv, kp in zip(np.linspace(1, 12, n)[order], np.linspace(10, 0, n)[order])]
@@ -196,17 +285,24 @@ def test_long_runs_with_muscle_length_feedback_take_narrower_chunks():
 def test_the_kernels_compile_ahead_with_a_command():
     """``python -m neckopt.headneck.compile`` (run by the install script) fills numba's cache."""
     from neckopt.headneck import compile as ahead
+
     assert ahead.main([]) == 0
     assert ahead.main(["--what"]) == 2
 
 
 @pytest.mark.parametrize("joint", ["pins", "discs"])
 def test_batch_equals_batches_of_one(joint):
-    settings = {"pulse": SLED_58, "duration": 0.15, "controller": {"type": "apf", "kp": "{KP}", "kd": "{KD}",
-                                                                   "delay": "{TND}"},
-                "muscles": {"damping": 3e4}, "joints": DISCS if joint == "discs" else {}}
-    designs = [{"KP": kp, "KD": kd, "TND": tnd} for kp, kd, tnd in
-               [(0.5, 0.05, 0.01), (3.0, 0.3, 0.03), (8.0, 1.0, 0.05), (1.0, 0.0, 0.02)]]
+    settings = {
+        "pulse": SLED_58,
+        "duration": 0.15,
+        "controller": {"type": "apf", "kp": "{KP}", "kd": "{KD}", "delay": "{TND}"},
+        "muscles": {"damping": 3e4},
+        "joints": DISCS if joint == "discs" else {},
+    }
+    designs = [
+        {"KP": kp, "KD": kd, "TND": tnd}
+        for kp, kd, tnd in [(0.5, 0.05, 0.01), (3.0, 0.3, 0.03), (8.0, 1.0, 0.05), (1.0, 0.0, 0.02)]
+    ]
     batch = simulate(settings, designs)
     for d, r in zip(designs, batch):
         _assert_same_run(r, simulate(settings, [d])[0])
@@ -225,26 +321,27 @@ def test_halving_the_step_changes_peak_head_rotation_by_under_1_percent():
 
 
 # 5 -------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("muscles", [{}, {"cocontraction": 0.05},
-                                     {"cocontraction": {"splenius": 0.1, "scm": 0.03}},
-                                     PRESETS["apf_pde"]["muscles"]])
+@pytest.mark.parametrize(
+    "muscles",
+    [{}, {"cocontraction": 0.05}, {"cocontraction": {"splenius": 0.1, "scm": 0.03}}, PRESETS["apf_pde"]["muscles"]],
+)
 def test_balanced_gravity_holds_the_posture(muscles):
     r = simulate({"gravity": "balanced", "muscles": muscles, "controller": {"type": "apf"}})[0]
     for name in ("head_rot_y", "c4_rot_y", "head_rot_rel_t1"):
         assert np.abs(r.histories[name][1]).max() < math.radians(0.01), name
     sag = simulate({"gravity": "on", "muscles": muscles})[0]
-    assert np.abs(sag.histories["head_rot_y"][1]).max() > math.radians(1.0)   # without balance it moves
+    assert np.abs(sag.histories["head_rot_y"][1]).max() > math.radians(1.0)  # without balance it moves
 
 
 # 6 -------------------------------------------------------------------------------------------
 def test_muscle_law_matches_its_formulas():
     assert _kernel.force_length(1.0) == 1.0
-    assert _kernel.force_length(1.25) == pytest.approx(math.exp(-1), rel=1e-12)      # 0.368 (VIVA+)
+    assert _kernel.force_length(1.25) == pytest.approx(math.exp(-1), rel=1e-12)  # 0.368 (VIVA+)
     assert _kernel.force_velocity(0.0)[0] == 1.0
     assert _kernel.force_velocity(-1.0)[0] == 0.0
-    assert _kernel.force_velocity(-0.5)[0] == pytest.approx(0.5 / 3.0)               # (1+x)/(1-x/0.25)
-    assert _kernel.force_velocity(1.0)[0] == pytest.approx(1.0 + 0.5 / 1.1)          # 1.455 (VIVA+)
-    for eps, hval in ((0.1, 0.010), (0.2, 0.059), (0.3, 0.30), (0.375, 1.0), (0.45, 3.3)):   # §5.2
+    assert _kernel.force_velocity(-0.5)[0] == pytest.approx(0.5 / 3.0)  # (1+x)/(1-x/0.25)
+    assert _kernel.force_velocity(1.0)[0] == pytest.approx(1.0 + 0.5 / 1.1)  # 1.455 (VIVA+)
+    for eps, hval in ((0.1, 0.010), (0.2, 0.059), (0.3, 0.30), (0.375, 1.0), (0.45, 3.3)):  # §5.2
         assert _kernel.passive_elastic(1 + eps, 6.0, 0.375) == pytest.approx(hval, rel=0.05, abs=1e-3)
     # isometric force at optimal length and full activation = PIS * PCSA (times the in-plane factor)
     s = model.validate({"type": "headneck"})
@@ -252,11 +349,43 @@ def test_muscle_law_matches_its_formulas():
     mus = model._muscle_arrays(s, geo)
     A, f, force = np.zeros((9, 9)), np.zeros(9), np.zeros(len(geo["l0"]))
     zero = np.tile([0.0, 0, 1, 10, 1, 0, 1, 10, 1, 0], (8, 1)).astype(float)
-    _kernel.assemble(np.zeros(9), np.zeros(9), np.ones(len(geo["l0"])), 0.0, 0.0, 0.0, geo["L"], geo["cg"],
-                     geo["m"], geo["I"], zero, np.zeros(8), np.zeros(4), geo["body_a"], geo["body_b"], geo["da"],
-                     geo["db"], geo["l0"], mus["fmax"], mus["dmp"], 10.0, 6.0, 0.375, False, np.zeros(5), False,
-                     False, 1e-4, A, f, force, np.zeros((len(force), 2)), _kernel.work_array(),
-                     None, 0)
+    _kernel.assemble(
+        np.zeros(9),
+        np.zeros(9),
+        np.ones(len(geo["l0"])),
+        0.0,
+        0.0,
+        0.0,
+        geo["L"],
+        geo["cg"],
+        geo["m"],
+        geo["I"],
+        zero,
+        np.zeros(8),
+        np.zeros(4),
+        geo["body_a"],
+        geo["body_b"],
+        geo["da"],
+        geo["db"],
+        geo["l0"],
+        mus["fmax"],
+        mus["dmp"],
+        10.0,
+        6.0,
+        0.375,
+        False,
+        np.zeros(5),
+        False,
+        False,
+        1e-4,
+        A,
+        f,
+        force,
+        np.zeros((len(force), 2)),
+        _kernel.work_array(),
+        None,
+        0,
+    )
     els = geo["anatomy"].elements
     np.testing.assert_allclose(force, [5e5 * e.pcsa * e.out_of_plane for e in els], rtol=1e-12)
 
@@ -272,18 +401,57 @@ def test_a_moving_stretched_muscle_follows_mat_muscle_with_f_v_of_the_strain_rat
     ne = len(geo["l0"])
     A, f, force, stretch = np.zeros((9, 9)), np.zeros(9), np.zeros(ne), np.zeros((ne, 2))
     zero = np.tile([0.0, 0, 1, 10, 1, 0, 1, 10, 1, 0], (8, 1)).astype(float)
-    phi = np.linspace(0.0, 0.4, 9)                     # each level bent by 0.05 rad
-    w = np.linspace(-3.0, 5.0, 9)                      # rad/s, every body moving
+    phi = np.linspace(0.0, 0.4, 9)  # each level bent by 0.05 rad
+    w = np.linspace(-3.0, 5.0, 9)  # rad/s, every body moving
     act, vmax, cer, ssm = np.full(ne, 0.7), 10.0, 6.0, 0.375
-    _kernel.assemble(phi, w, act, 0.0, 0.0, 0.0, geo["L"], geo["cg"], geo["m"], geo["I"], zero, np.zeros(8),
-                     np.zeros(4), geo["body_a"], geo["body_b"], geo["da"], geo["db"], geo["l0"], mus["fmax"],
-                     mus["dmp"], vmax, cer, ssm, False, np.zeros(5), False, False, 1e-4, A, f, force, stretch,
-                     _kernel.work_array(), None, 0)
+    _kernel.assemble(
+        phi,
+        w,
+        act,
+        0.0,
+        0.0,
+        0.0,
+        geo["L"],
+        geo["cg"],
+        geo["m"],
+        geo["I"],
+        zero,
+        np.zeros(8),
+        np.zeros(4),
+        geo["body_a"],
+        geo["body_b"],
+        geo["da"],
+        geo["db"],
+        geo["l0"],
+        mus["fmax"],
+        mus["dmp"],
+        vmax,
+        cer,
+        ssm,
+        False,
+        np.zeros(5),
+        False,
+        False,
+        1e-4,
+        A,
+        f,
+        force,
+        stretch,
+        _kernel.work_array(),
+        None,
+        0,
+    )
     lam, rate = 1.0 + stretch[:, 0], stretch[:, 1]
     assert np.abs(lam - 1).min() > 1e-4 and np.abs(rate).min() > 1e-3
-    want = [mus["fmax"][e] * (act[e] * _kernel.force_length(lam[e]) * _kernel.force_velocity(rate[e] / vmax)[0]
-                              + _kernel.passive_elastic(lam[e], cer, ssm)) + mus["dmp"][e] * lam[e] * rate[e]
-            for e in range(ne)]
+    want = [
+        mus["fmax"][e]
+        * (
+            act[e] * _kernel.force_length(lam[e]) * _kernel.force_velocity(rate[e] / vmax)[0]
+            + _kernel.passive_elastic(lam[e], cer, ssm)
+        )
+        + mus["dmp"][e] * lam[e] * rate[e]
+        for e in range(ne)
+    ]
     np.testing.assert_allclose(force, want, rtol=1e-12)
 
 
@@ -303,14 +471,21 @@ def test_activation_filters_follow_the_closed_form():
 
 def test_apf_delay_is_an_exact_transport_delay():
     dt, delay, kp = 1e-4, 0.0123, 3.0
-    r = simulate({"pulse": SLED_58, "duration": 0.12, "dt": dt, "output_interval": dt,
-                  "controller": {"type": "apf", "kp": kp, "kd": 0.0, "delay": delay}})[0]
+    r = simulate(
+        {
+            "pulse": SLED_58,
+            "duration": 0.12,
+            "dt": dt,
+            "output_interval": dt,
+            "controller": {"type": "apf", "kp": kp, "kd": 0.0, "delay": delay},
+        }
+    )[0]
     ang, u = r.histories["apf_angle"][1], r.histories["apf_u"][1]
     lag = round(delay / dt)
     np.testing.assert_allclose(u[lag:], kp * ang[:-lag], rtol=0, atol=1e-15)
     assert np.all(u[:lag] == 0.0) and np.abs(ang).max() > 0.01
     buf = np.arange(10.0) ** 2
-    assert _kernel.delayed(buf, 9, 2.5) == pytest.approx(0.5 * (36 + 49))       # linear between samples
+    assert _kernel.delayed(buf, 9, 2.5) == pytest.approx(0.5 * (36 + 49))  # linear between samples
 
 
 # 7 -------------------------------------------------------------------------------------------
@@ -319,8 +494,10 @@ def test_passive_male_model_lies_in_the_pmhs_corridors(capsys):
     assert r.ok, r.message
     res = validation.evaluate(r.histories)
     with capsys.disabled():
-        print("\nStemper 2004 1.8 m/s, male50 passive:",
-              ", ".join(f"{k} {v['inside']:.0%} (CORA {v['cora']:.2f})" for k, v in res.items()))
+        print(
+            "\nStemper 2004 1.8 m/s, male50 passive:",
+            ", ".join(f"{k} {v['inside']:.0%} (CORA {v['cora']:.2f})" for k, v in res.items()),
+        )
     assert set(res) == set(validation.CHANNELS)
     for name, v in res.items():
         assert v["inside"] >= 0.70, (name, v)
@@ -357,9 +534,9 @@ def test_active_female_58_kmh_shows_the_s_shape(sled_runs):
     give it, by a margin (1.7°) that step halving and 5 % parameter changes keep above 1°."""
     r = sled_runs[1]
     h = r.histories
-    i = np.argmin(h["oc_x_rel_t1"][1])                 # peak retraction of C0–C1
+    i = np.argmin(h["oc_x_rel_t1"][1])  # peak retraction of C0–C1
     head_link, link = h["head_rot_rel_link"][1][i], h["link_rot_rel_t1"][1][i]
-    assert head_link < 0 < link                        # head flexed rel. the link, link extended
+    assert head_link < 0 < link  # head flexed rel. the link, link extended
     assert r.scalars["s_shape_margin"] == pytest.approx(min(-head_link, link), abs=1e-12)
     assert r.scalars["oc_retraction_time"] == pytest.approx(h["oc_x_rel_t1"][0][i], abs=1e-12)
     assert math.degrees(r.scalars["s_shape_margin"]) > 1.0
@@ -369,11 +546,13 @@ def test_the_s_shape_needs_the_calibrated_controller(sled_runs):
     """The same check at §8.2's suggested start (KP 2 /rad, KD 0.2 s/rad, TND 25 ms, PDE 3e4 Pa s,
     2 % co-contraction) fails: there the head is extended relative to the link at the peak C0–C1
     retraction.  So check 8 tells the calibration from a guess."""
-    start = {"controller": {"type": "apf", "kp": 2.0, "kd": 0.2, "delay": 0.025},
-             "muscles": {"damping": 3e4, "cocontraction": 0.02}}
+    start = {
+        "controller": {"type": "apf", "kp": 2.0, "kd": 0.2, "delay": 0.025},
+        "muscles": {"damping": 3e4, "cocontraction": 0.02},
+    }
     r = simulate({"pulse": SLED_58, "duration": 0.3, **start})[0]
     assert r.scalars["head_rot_rel_link_at_oc_retraction"] > 0 and r.scalars["s_shape_margin"] < 0
-    assert sled_runs[0].scalars["s_shape_margin"] < 0                       # passive: none either
+    assert sled_runs[0].scalars["s_shape_margin"] < 0  # passive: none either
 
 
 def test_a_preset_is_overridden_key_by_key():
@@ -417,7 +596,8 @@ def test_apf_with_pde_reduces_extension_and_oscillation(sled_runs):
     def rms(r):
         t = r.histories["c4_rot_vel_y"][0]
         v = np.concatenate([r.histories[f"c{k}_rot_vel_y"][1][t > 0.150] for k in (4, 5, 6, 7)])
-        return np.sqrt(np.mean(v ** 2))
+        return np.sqrt(np.mean(v**2))
+
     assert rms(act) < rms(psv)
 
 
@@ -425,6 +605,7 @@ def test_activation_levels_and_late_oscillation_are_read_from_the_histories(sled
     """The scalars that say how hard the controller works (near bang-bang control shows as long
     saturation) and how much the neck still oscillates late, recomputed from the histories."""
     from neckopt.headneck.anatomy import build
+
     act = sled_runs[1]
     h, sc = act.histories, act.scalars
     els = build("female50").elements
@@ -435,8 +616,8 @@ def test_activation_levels_and_late_oscillation_are_read_from_the_histories(sled
         assert sc[f"{side}_activation_max"] == a.max()
         assert sc[f"{side}_saturated_time"] == pytest.approx(np.count_nonzero((a >= 0.99).any(axis=1)) * dt)
     v = np.concatenate([h[f"c{k}_rot_vel_y"][1][t > 0.150] for k in (4, 5, 6, 7)])
-    assert sc["c4_c7_rot_vel_rms_late"] == pytest.approx(np.sqrt(np.mean(v ** 2)), rel=1e-12)
-    assert sled_runs[0].scalars["flexor_activation_max"] == 0.0         # the passive model: none
+    assert sc["c4_c7_rot_vel_rms_late"] == pytest.approx(np.sqrt(np.mean(v**2)), rel=1e-12)
+    assert sled_runs[0].scalars["flexor_activation_max"] == 0.0  # the passive model: none
 
 
 def test_vertebral_rotations_relative_to_t1_are_the_differences_of_the_absolute_ones(sled_runs):
@@ -494,14 +675,14 @@ def test_joint_moments_stay_below_the_failure_moments_beyond_the_data():
         for sign, jd, jf in ((1, _kernel.JDE, _kernel.JLE), (-1, _kernel.JDF, _kernel.JLF)):
             d = sign * np.linspace(0.0, 1.5, 301)
             m = np.array([-sign * _kernel.joint_moment(x, p)[0] for x in d])
-            assert np.all(np.diff(m) >= 0) and m.max() <= p[jf]        # rising, bounded
+            assert np.all(np.diff(m) >= 0) and m.max() <= p[jf]  # rising, bounded
             assert np.all(np.diff(m[np.abs(d) < 2 * p[jd]]) > 0)
-            assert m[-1] > 0.95 * p[jf]                                  # and reaches it,
-            x90 = np.abs(d[np.argmax(m >= 0.9 * p[jf])])                 # within half the ROM
+            assert m[-1] > 0.95 * p[jf]  # and reaches it,
+            x90 = np.abs(d[np.argmax(m >= 0.9 * p[jf])])  # within half the ROM
             assert x90 <= p[jd] + 0.5 * np.deg2rad(joints.RANGE_OF_MOTION[lv]) + 1e-2
             dt = p[jd]
             k_in, k_out = (_kernel.joint_moment(sign * (dt + e), p)[1] for e in (-1e-7, 1e-7))
-            assert k_in == pytest.approx(k_out, rel=1e-4)               # no kink at the data's end
+            assert k_in == pytest.approx(k_out, rel=1e-4)  # no kink at the data's end
             for x in (0.5 * dt, 1.5 * dt, 3 * dt):
                 e1, e0 = _kernel.joint_energy(sign * (x + 1e-6), p), _kernel.joint_energy(sign * (x - 1e-6), p)
                 assert (e1 - e0) / 2e-6 == pytest.approx(-sign * _kernel.joint_moment(sign * x, p)[0], rel=1e-5)
@@ -523,12 +704,15 @@ def _deflection(moment, p):
 
 def test_pulses_match_their_definitions():
     t = np.linspace(0, 0.3, 300001)
-    for a in (pulses.half_sine(t, 1.61, 42.0), pulses.trapezoid(t, 1.61, 42.0, 0.015),
-              pulses.matched(t, 1.61, 20.0, 42.0)):
+    for a in (
+        pulses.half_sine(t, 1.61, 42.0),
+        pulses.trapezoid(t, 1.61, 42.0, 0.015),
+        pulses.matched(t, 1.61, 20.0, 42.0),
+    ):
         assert np.trapezoid(a, t) == pytest.approx(1.61, rel=1e-4)
         assert a.max() == pytest.approx(42.0, rel=1e-4)
     m = pulses.matched(t, 1.61, 20.0, 42.0)
-    assert np.trapezoid(m, t) / (1.61 / 20.0) == pytest.approx(20.0, rel=1e-3)      # mean over its duration
+    assert np.trapezoid(m, t) / (1.61 / 20.0) == pytest.approx(20.0, rel=1e-3)  # mean over its duration
     assert np.argmax(pulses.half_sine(t, 1.61, 42.0)) * 1e-6 == pytest.approx(math.pi * 1.61 / 84.0 / 2, rel=1e-3)
 
 
@@ -550,19 +734,26 @@ def test_invalid_settings_fail_the_run_with_a_reason():
 def test_mlf_combined_and_distributed_controllers_feed_the_right_elements():
     els = model.anatomy.build("female50").elements
     sup = np.array([e.superficial for e in els])
-    for ctype, apf, mlf in (("none", 0 * sup, 0 * sup), ("apf", 1 + 0 * sup, 0 * sup), ("mlf", 0 * sup, 1 + 0 * sup),
-                            ("combined", 1 + 0 * sup, 1 + 0 * sup), ("distributed", sup, ~sup)):
+    for ctype, apf, mlf in (
+        ("none", 0 * sup, 0 * sup),
+        ("apf", 1 + 0 * sup, 0 * sup),
+        ("mlf", 0 * sup, 1 + 0 * sup),
+        ("combined", 1 + 0 * sup, 1 + 0 * sup),
+        ("distributed", sup, ~sup),
+    ):
         s = model.validate({"type": "headneck", "controller": {"type": ctype}})
         m = model._muscle_arrays(s, model._geometry(s))
         np.testing.assert_array_equal(m["apf_on"], np.asarray(apf, np.uint8), err_msg=ctype)
         np.testing.assert_array_equal(m["mlf_on"], np.asarray(mlf, np.uint8), err_msg=ctype)
     base = {"pulse": SLED_58, "duration": 0.15}
-    runs = {c: simulate({**base, "controller": {"type": c, "kp": 3.0, "kd": 0.3, "kp_mlf": 5.0}})[0]
-            for c in ("none", "apf", "mlf")}
+    runs = {
+        c: simulate({**base, "controller": {"type": c, "kp": 3.0, "kd": 0.3, "kp_mlf": 5.0}})[0]
+        for c in ("none", "apf", "mlf")
+    }
     peak = {c: {e.name: r.histories[f"act_{e.name}"][1].max() for e in els} for c, r in runs.items()}
     assert max(peak["none"].values()) == 0.0
-    assert max(peak["mlf"][e.name] for e in els if not e.flexor) > 0.05    # extensors stretch in extension
-    assert max(peak["apf"][e.name] for e in els if e.flexor) > 0.5         # APF drives the flexors
+    assert max(peak["mlf"][e.name] for e in els if not e.flexor) > 0.05  # extensors stretch in extension
+    assert max(peak["apf"][e.name] for e in els if e.flexor) > 0.5  # APF drives the flexors
     assert max(peak["apf"][e.name] for e in els if not e.flexor) < 0.05
 
 
@@ -577,9 +768,9 @@ def test_head_restraint_contact_limits_extension_and_ends_the_nic_window():
     t, f = hr.histories["hr_force"]
     first = (t >= s["hr_contact_start"]) & (t <= s["hr_first_contact_end"])
     after = np.searchsorted(t, s["hr_first_contact_end"]) + 1
-    assert (f[first] > 0).all() and (after == len(t) or f[after] == 0)      # one unbroken contact
+    assert (f[first] > 0).all() and (after == len(t) or f[after] == 0)  # one unbroken contact
     assert s["head_rot_max"] < 0.7 * free.scalars["head_rot_max"]
-    assert -free.histories["head_cg_x_rel_t1"][1].min() > 0.0563      # without it the head passes the plane
+    assert -free.histories["head_cg_x_rel_t1"][1].min() > 0.0563  # without it the head passes the plane
 
 
 @pytest.mark.parametrize("joint", ["pins", "discs"])
@@ -587,16 +778,21 @@ def test_joint_forces_carry_the_weight_above_at_rest(joint):
     """With no pulse and no muscles, the balanced posture is static: each joint's pin (or each
     disc's springs, deflected by just that load) carries the weight of the bodies above it,
     whatever its split into shear and axial force."""
-    settings = {"model": "male50", "pulse": {"type": "none"}, "duration": 0.01, "muscles": {"enabled": False},
-                "joints": DISCS if joint == "discs" else {}}
+    settings = {
+        "model": "male50",
+        "pulse": {"type": "none"},
+        "duration": 0.01,
+        "muscles": {"enabled": False},
+        "joints": DISCS if joint == "discs" else {},
+    }
     geo = model._geometry(model.validate({"type": "headneck", **settings}))
     r = simulate(settings)[0]
     for j, lv in enumerate(joints.LEVELS):
         shear, axial = r.histories[f"{lv}_shear_force"][1], r.histories[f"{lv}_axial_force"][1]
-        weight = geo["m"][j + 1:].sum() * model.G
+        weight = geo["m"][j + 1 :].sum() * model.G
         np.testing.assert_allclose(np.hypot(shear, axial), weight, rtol=1e-6)
-        assert axial.min() > 0.8 * weight                      # mostly compression
-        assert np.abs(r.histories[f"{lv}_shear"][1]).max() < 1e-9    # and nothing moves
+        assert axial.min() > 0.8 * weight  # mostly compression
+        assert np.abs(r.histories[f"{lv}_shear"][1]).max() < 1e-9  # and nothing moves
 
 
 def _pin_forces_numpy(geo, raw, pulse, g):
@@ -606,13 +802,13 @@ def _pin_forces_numpy(geo, raw, pulse, g):
     for k in range(1, 9):
         _, _, acc = chain.point(k, geo["cg"][k])
         R[:k] += geo["m"][k] * (acc + np.array([0.0, g]))
-    R[:, :, 0] -= raw[:, 27]                                   # the restraint pushes the head
+    R[:, :, 0] -= raw[:, 27]  # the restraint pushes the head
     ne = len(geo["l0"])
     for e in range(ne):
         pa, _, _ = chain.point(geo["body_a"][e], geo["da"][e])
         pb, _, _ = chain.point(geo["body_b"][e], geo["db"][e])
         u = (pa - pb) / np.linalg.norm(pa - pb, axis=1, keepdims=True)
-        R[geo["body_a"][e]:geo["body_b"][e]] -= raw[:, [_kernel.RAW_FIXED + ne + e]] * u
+        R[geo["body_a"][e] : geo["body_b"][e]] -= raw[:, [_kernel.RAW_FIXED + ne + e]] * u
     ax = np.stack([chain.rot(geo["L"][j], j) for j in range(8)])
     ax /= np.linalg.norm(ax, axis=2, keepdims=True)
     return (R[..., 0] * ax[..., 1] - R[..., 1] * ax[..., 0]).T, (R * ax).sum(2).T
@@ -623,7 +819,7 @@ def test_pin_forces_match_newtons_law_summed_another_way():
     summed from the chain's kinematics in numpy."""
     s, geo, cap = _raw({"preset": "apf_pde", "pulse": SLED_58, "duration": 0.2, "head_restraint": {"distance": 0.03}})
     raw = cap["raw"]
-    assert raw[:, 27].max() > 10                                   # the restraint pushes
+    assert raw[:, 27].max() > 10  # the restraint pushes
     pulse = model._pulse(s, None, cap["t"])
     shear, axial = model.joint_forces(geo, raw, pulse)
     ref_shear, ref_axial = _pin_forces_numpy(geo, raw, pulse, model.G)
@@ -637,11 +833,18 @@ def test_disc_springs_carry_what_newtons_law_says_the_joints_carry():
     the recorded motion (translations included), with muscles stretched and the head on its
     restraint.  Without damping and with explicit springs the kernel's equations carry no
     step-size terms, so the two agree to rounding."""
-    s, geo, cap = _raw({"pulse": SLED_58, "duration": 0.2, "head_restraint": {"distance": 0.03},
-                        "implicit_joints": False, "joints": {"damping_scale": 0.0, **DISCS}})
+    s, geo, cap = _raw(
+        {
+            "pulse": SLED_58,
+            "duration": 0.2,
+            "head_restraint": {"distance": 0.03},
+            "implicit_joints": False,
+            "joints": {"damping_scale": 0.0, **DISCS},
+        }
+    )
     raw = cap["raw"]
-    assert raw[:, 27].max() > 10                                   # the restraint pushes
-    assert raw[:, _kernel.RAW_FIXED + len(geo["l0"]):].max() > 1.0    # the muscles pull
+    assert raw[:, 27].max() > 10  # the restraint pushes
+    assert raw[:, _kernel.RAW_FIXED + len(geo["l0"]) :].max() > 1.0  # the muscles pull
     shear, axial, _ = model.translational_forces(model._translations(geo, raw), cap["tp"])
     assert np.abs(shear).max() > 50.0
     ref_shear, ref_axial = _pin_forces_numpy(geo, raw, model._pulse(s, None, cap["t"]), model.G)

@@ -1,4 +1,5 @@
 """The head-neck studies of studies/ through `neckopt run` (issue #3, item 8)."""
+
 import sys
 
 import numpy as np
@@ -18,6 +19,7 @@ def test_apf_twin_fits_the_target_as_well_as_the_truth_and_identifies_kp_kd_tnd_
     objective at the truth (the target's 2 % noise floor), each parameter within 5 % of its range."""
     from neckopt.bench.methods import reference_optimum
     from neckopt.study import load_study
+
     study = variant(STUDIES / "headneck" / "twin-apf-3.yaml", tmp_path)
     res = neckopt.run_study(study, output=tmp_path / "out")
     assert res.summary["failed"] == 0 and res.summary["iterations"] <= 20
@@ -31,12 +33,17 @@ def test_apf_twin_fits_the_target_as_well_as_the_truth_and_identifies_kp_kd_tnd_
 
 @pytest.mark.slow
 def test_six_parameter_twin_writes_the_correlation_matrix(tmp_path):
-    study = variant(STUDIES / "headneck" / "twin-apf-6.yaml", tmp_path, strategy__iterations=2,
-                    strategy__global_iterations=0, strategy__end_game__iterations=1)
+    study = variant(
+        STUDIES / "headneck" / "twin-apf-6.yaml",
+        tmp_path,
+        strategy__iterations=2,
+        strategy__global_iterations=0,
+        strategy__end_game__iterations=1,
+    )
     res = neckopt.run_study(study, output=tmp_path / "out")
-    assert res.summary["iterations"] == 3            # two, and one of the end-game
+    assert res.summary["iterations"] == 3  # two, and one of the end-game
     notes = " ".join(pd.read_csv(tmp_path / "out" / "iterations.csv")["note"].astype(str))
-    assert "not determined" in notes                 # the activation constants (Fig. 4.4's weak ones)
+    assert "not determined" in notes  # the activation constants (Fig. 4.4's weak ones)
     corr = pd.read_csv(tmp_path / "out" / "correlation.csv", index_col=0)
     assert list(corr.index) == ["KP", "KD", "TND", "TNA_a", "TNA_d", "TNE"]
     assert {"objective", "curve_mse_head_rot"} <= set(corr.columns)
@@ -53,6 +60,7 @@ def test_a_fit_to_the_pmhs_case_moves_the_joints_but_not_into_the_corridors(tmp_
     from neckopt.headneck import validation
     from neckopt.headneck.model import simulate
     from neckopt.study import load_study
+
     study = STUDIES / "validation" / "stemper2004-1.8ms.yaml"
     res = neckopt.run_study(study, output=tmp_path / "out")
     best = res.best.parameters
@@ -66,6 +74,7 @@ def test_a_fit_to_the_pmhs_case_moves_the_joints_but_not_into_the_corridors(tmp_
     def worst_inside(joints):
         r = simulate(validation.settings(joints=joints))[0]
         return min(v["inside"] for v in validation.evaluate(r.histories).values())
+
     fitted = worst_inside({k: float(v) for k, v in best.items()})
     assert 0.70 <= fitted <= worst_inside({}) + 0.01
 
@@ -82,12 +91,17 @@ def test_s_shape_calibration_study_does_at_least_as_well_as_the_shipped_preset(t
     from neckopt.bench.methods import _context
     from neckopt.headneck.settings import PRESETS
     from neckopt.study import load_study
+
     study = variant(STUDIES / "validation" / "sato2014-s-shape.yaml", tmp_path)
-    res = neckopt.run_study(study, output=tmp_path / "out")       # no report
+    res = neckopt.run_study(study, output=tmp_path / "out")  # no report
     preset = PRESETS["apf_pde"]
-    shipped = {"KP": preset["controller"]["kp"], "KD": preset["controller"]["kd"],
-               "TND": preset["controller"]["delay"], "PDE": preset["muscles"]["damping"],
-               **{f"CCO_{g}": v for g, v in preset["muscles"]["cocontraction"].items()}}
+    shipped = {
+        "KP": preset["controller"]["kp"],
+        "KD": preset["controller"]["kd"],
+        "TND": preset["controller"]["delay"],
+        "PDE": preset["muscles"]["damping"],
+        **{f"CCO_{g}": v for g, v in preset["muscles"]["cocontraction"].items()},
+    }
     loaded = load_study(study)
     assert set(shipped) == set(res.best.parameters)
     with _context(loaded, tmp_path / "preset") as ctx:
@@ -96,14 +110,19 @@ def test_s_shape_calibration_study_does_at_least_as_well_as_the_shipped_preset(t
     assert res.summary["best"]["feasible"]
     margin, preset_margin = -res.best.objective, -at_preset.objective
     assert margin >= 0.95 * preset_margin, (margin, preset_margin)
-    assert margin > 0.026                                          # S-shape margin, rad (1.5°)
+    assert margin > 0.026  # S-shape margin, rad (1.5°)
 
 
 @pytest.mark.slow
 def test_passive_vs_active_script_writes_plot_ready_curves(tmp_path):
     import subprocess
-    out = subprocess.run([sys.executable, str(STUDIES / "headneck" / "passive_vs_active.py"), str(tmp_path)],
-                         capture_output=True, text=True, timeout=300)
+
+    out = subprocess.run(
+        [sys.executable, str(STUDIES / "headneck" / "passive_vs_active.py"), str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert out.returncode == 0, out.stderr
     df = pd.read_csv(tmp_path / "curves.csv")
     assert df["apf_pde:head_rot_rel_t1"].max() < 0.8 * df["psv:head_rot_rel_t1"].max()
@@ -114,8 +133,11 @@ def test_passive_vs_active_script_writes_plot_ready_curves(tmp_path):
 def test_bad_headneck_settings_point_at_their_line(tmp_path):
     bad = tmp_path / "bad.yaml"
     src = (STUDIES / "headneck" / "twin-apf-3.yaml").read_text()
-    bad.write_text(src.replace("  controller: {type: apf,", "  controller: {type: pid,")
-                   .replace("data/twin3_target.csv", str(STUDIES / "headneck" / "data" / "twin3_target.csv")))
+    bad.write_text(
+        src.replace("  controller: {type: apf,", "  controller: {type: pid,").replace(
+            "data/twin3_target.csv", str(STUDIES / "headneck" / "data" / "twin3_target.csv")
+        )
+    )
     out = run_cli("check", bad)
     assert out.returncode == 2 and "Traceback" not in out.stderr
     line = next(i for i, t in enumerate(bad.read_text().splitlines(), 1) if "type: pid" in t)
@@ -133,6 +155,7 @@ def test_channels_command_lists_units():
 
 def test_the_model_code_and_the_pulse_file_are_part_of_what_a_resume_checks(tmp_path):
     from neckopt.headneck.evaluator import HeadneckEvaluator, model_digest
+
     pulse = tmp_path / "t1.csv"
     pulse.write_text("time,sled_ax\n0,0\n0.1,10\n")
     settings = {"type": "headneck", "pulse": {"type": "t1", "file": "t1.csv"}}
@@ -142,4 +165,5 @@ def test_the_model_code_and_the_pulse_file_are_part_of_what_a_resume_checks(tmp_
     after = HeadneckEvaluator.inputs(settings, tmp_path)
     assert after["the pulse file t1.csv"] != before["the pulse file t1.csv"]
     assert HeadneckEvaluator.inputs({"type": "headneck"}, tmp_path) == {
-        "the head-neck model (neckopt/headneck)": model_digest()}
+        "the head-neck model (neckopt/headneck)": model_digest()
+    }

@@ -1,6 +1,7 @@
 """The house rules a linter can check: ``ruff check`` with the rules of ``pyproject.toml``
 ([tool.ruff]) passes on the package, the tests, the benchmarks and the tools, and ``ruff format``
 would change none of them (one layout, so a diff shows what changed, not who wrote it)."""
+
 import importlib.util
 import subprocess
 import sys
@@ -12,13 +13,19 @@ from conftest import ROOT
 #: the folders the lint covers (the code a maintainer edits)
 LINTED = ("src", "tests", "benchmarks", "tools")
 
-needs_ruff = pytest.mark.skipif(importlib.util.find_spec("ruff") is None,
-                                reason="ruff is not installed (pip install -e '.[test]' brings it)")
+needs_ruff = pytest.mark.skipif(
+    importlib.util.find_spec("ruff") is None, reason="ruff is not installed (pip install -e '.[test]' brings it)"
+)
 
 
 def _ruff(*args, cwd=ROOT, command="check"):
-    return subprocess.run([sys.executable, "-m", "ruff", command, "--no-cache", *args], cwd=cwd,
-                          capture_output=True, text=True, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "ruff", command, "--no-cache", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
 
 
 @needs_ruff

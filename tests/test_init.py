@@ -1,5 +1,6 @@
 """``neckopt init``: each starter study passes ``check``, runs, and finds what its files say; the
 shipped LS-DYNA-like study is the command starter as ``init`` writes it."""
+
 import filecmp
 import stat
 
@@ -38,16 +39,16 @@ def test_each_starter_passes_check_and_its_truth_fits_its_target_better_than_its
     path = _init(tmp_path, kind)
     assert main(["check", str(path)]) == 0
     assert main(["check", "--trial", str(path)]) == 0
-    start = float(capsys.readouterr().out.split("objective = ", 1)[1].split()[0].rstrip(","))   # the start point
+    start = float(capsys.readouterr().out.split("objective = ", 1)[1].split()[0].rstrip(","))  # the start point
     truth = neckopt.load_study(path).spec.benchmark
-    if truth is None:                          # python: the start, b = 0.03 m, h = 0.06 m, deflects 2.9 mm
+    if truth is None:  # python: the start, b = 0.03 m, h = 0.06 m, deflects 2.9 mm
         assert start == pytest.approx(7850 * 0.03 * 0.06, rel=1e-9)
         return
     assert main(["check", "--trial", str(_at(path, truth.truth, "at-truth"))]) == 0
     # its start: the truth
     at_truth = float(capsys.readouterr().out.split("objective = ", 1)[1].split()[0].rstrip(","))
     assert at_truth < 0.1 * start
-    if kind == "command":                      # noise-free: only the 5 digits nodout writes
+    if kind == "command":  # noise-free: only the 5 digits nodout writes
         assert at_truth < 1e-8
 
 
@@ -57,7 +58,7 @@ def test_each_starter_runs_two_iterations(tmp_path, kind):
     path = _init(tmp_path, kind)
     tiny = variant(path, path.parent, name="tiny", strategy__iterations=2)
     data = yaml.safe_load(tiny.read_text())
-    data["strategy"].pop("end_game", None)                  # the headneck starter's would go on
+    data["strategy"].pop("end_game", None)  # the headneck starter's would go on
     tiny.write_text(yaml.safe_dump(data, sort_keys=False))
     res = neckopt.run_study(tiny, output=tmp_path / "out")
     assert res.summary["state"] == "finished" and res.summary["failed"] == 0
@@ -81,7 +82,7 @@ def test_the_shipped_lsdyna_like_study_is_what_init_writes(tmp_path):
     shipped = STUDIES / "command"
     for f in sorted(path.parent.iterdir()):
         assert filecmp.cmp(f, shipped / f.name, shallow=False), f.name
-    assert (path.parent / "fake_dyna.py").stat().st_mode & stat.S_IXUSR      # the stand-in solver runs
+    assert (path.parent / "fake_dyna.py").stat().st_mode & stat.S_IXUSR  # the stand-in solver runs
 
 
 def test_init_writes_nothing_over_existing_files(tmp_path):

@@ -1,6 +1,7 @@
 """Imports run one way, from the command line down to the leaves (docs/architecture.md, the data
 flow): a test that walks every import of ``src/neckopt/`` (lazy ones inside functions too) and fails
 on an edge back up, or on two modules that import each other through any chain."""
+
 import ast
 from pathlib import Path
 
@@ -8,8 +9,25 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "neckopt"
 
 #: stage of a module (the first matching prefix); a module may import its own stage and below
 STAGES = [
-    (0, ("errors", "fileio", "registry", "placeholders", "space", "terms", "metrics", "expressions", "examples",
-         "labels", "progress", "starters", "unread", "__init__")),
+    (
+        0,
+        (
+            "errors",
+            "fileio",
+            "registry",
+            "placeholders",
+            "space",
+            "terms",
+            "metrics",
+            "expressions",
+            "examples",
+            "labels",
+            "progress",
+            "starters",
+            "unread",
+            "__init__",
+        ),
+    ),
     (1, ("surrogate", "doe", "optimize", "evaluators", "execution", "headneck", "responses", "probabilistic")),
     (2, ("objectives",)),
     (3, ("study",)),
@@ -19,22 +37,36 @@ STAGES = [
     (7, ("report", "export")),
     (8, ("api", "bench", "cli", "__main__")),
 ]
-TOP = {"__init__", "__main__"}    # the package's face imports the API; a module imports only its __version__
+TOP = {"__init__", "__main__"}  # the package's face imports the API; a module imports only its __version__
 
 #: the seams: a plug-in axis' base (its ABC and registry), importable from any stage; they
 #: themselves import only stage 0 and other seams
-SEAMS = {"surrogate.base", "doe.base", "optimize.base", "objectives.base", "execution.base", "evaluators.base",
-         "strategy.base", "evaluators.readers"}
+SEAMS = {
+    "surrogate.base",
+    "doe.base",
+    "optimize.base",
+    "objectives.base",
+    "execution.base",
+    "evaluators.base",
+    "strategy.base",
+    "evaluators.readers",
+}
 
 #: edges named in the house issue, whatever the stages say
 FORBIDDEN = [
-    ("analysis", "strategy"), ("strategy", "results"),
-    ("surrogate.base", "surrogate.polynomial"), ("surrogate.base", "surrogate.kriging"),
-    ("surrogate.base", "surrogate.rbf"), ("surrogate.base", "surrogate.neural"),
-    ("headneck", "optimize"), ("headneck", "strategy"), ("headneck", "surrogate"), ("optimize", "headneck"),
+    ("analysis", "strategy"),
+    ("strategy", "results"),
+    ("surrogate.base", "surrogate.polynomial"),
+    ("surrogate.base", "surrogate.kriging"),
+    ("surrogate.base", "surrogate.rbf"),
+    ("surrogate.base", "surrogate.neural"),
+    ("headneck", "optimize"),
+    ("headneck", "strategy"),
+    ("headneck", "surrogate"),
+    ("optimize", "headneck"),
     ("strategy", "headneck"),
 ]
-PHYSICS_ADAPTER = "headneck.evaluator"     # the one headneck module that meets the evaluator protocol
+PHYSICS_ADAPTER = "headneck.evaluator"  # the one headneck module that meets the evaluator protocol
 
 
 def _modules():
@@ -51,17 +83,17 @@ def _imports(name, path, is_package):
         if isinstance(node, ast.Import):
             for a in node.names:
                 if a.name.startswith("neckopt."):
-                    yield a.name[len("neckopt."):]
+                    yield a.name[len("neckopt.") :]
         elif isinstance(node, ast.ImportFrom):
             if node.level:
                 base = package.split(".") if package and package != "__init__" else []
-                base = base[:len(base) - (node.level - 1)] if node.level > 1 else base
+                base = base[: len(base) - (node.level - 1)] if node.level > 1 else base
                 target = ".".join(base + ([node.module] if node.module else []))
             elif node.module and node.module.startswith("neckopt"):
-                target = node.module[len("neckopt"):].lstrip(".")
+                target = node.module[len("neckopt") :].lstrip(".")
             else:
                 continue
-            if node.module is None:       # from . import x, y
+            if node.module is None:  # from . import x, y
                 for a in node.names:
                     yield f"{target}.{a.name}" if target else a.name
             else:
@@ -72,7 +104,7 @@ def _stage(module):
     if module in SEAMS:
         return 0
     top = module.split(".")[0]
-    top = "__init__" if not top or top.startswith("__") else top      # the package itself (__version__)
+    top = "__init__" if not top or top.startswith("__") else top  # the package itself (__version__)
     return next(s for s, tops in STAGES if top in tops)
 
 
@@ -85,7 +117,7 @@ def test_no_import_goes_back_up_the_data_flow():
     for name, path, is_package in _modules():
         for target in set(_imports(name, path, is_package)):
             if not target or _under(name, target) or _under(target, name.split(".")[0]):
-                continue                                  # within its own stage folder
+                continue  # within its own stage folder
             if (8 if name in TOP else _stage(name)) < _stage(target) or (name in SEAMS and _stage(target) > 0):
                 bad.append(f"{name} -> {target}")
             if any(_under(name, a) and _under(target, b) for a, b in FORBIDDEN):
@@ -113,7 +145,7 @@ def _graph():
     for name, (path, is_package) in known.items():
         graph[name] = set()
         for target in _imports(name, path, is_package):
-            while target and target not in known:         # an attribute of a module: the module
+            while target and target not in known:  # an attribute of a module: the module
                 target = target.rpartition(".")[0]
             if target and target != name:
                 graph[name].add(target)
@@ -151,15 +183,17 @@ def _circles(graph):
 def test_no_two_modules_import_each_other_through_any_chain():
     graph = _graph()
     circles = _circles(graph)
-    assert not circles, "\n".join(" <-> ".join(c) + ": " + "; ".join(
-        f"{a} -> {b}" for a in c for b in sorted(graph[a]) if b in c) for c in circles)
+    assert not circles, "\n".join(
+        " <-> ".join(c) + ": " + "; ".join(f"{a} -> {b}" for a in c for b in sorted(graph[a]) if b in c)
+        for c in circles
+    )
 
 
 def test_the_circle_search_finds_a_circle_through_a_chain_and_ignores_a_tree():
     """The test above can fail: a three-module circle is found beside modules outside it."""
     assert _circles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}, "e": set()}) == [["a", "b", "c"]]
     assert _circles({"a": {"b", "c"}, "b": {"c"}, "c": set()}) == []
-    assert "headneck.joints" in _graph()["headneck.model"]      # ``from . import joints`` resolves
+    assert "headneck.joints" in _graph()["headneck.model"]  # ``from . import joints`` resolves
 
 
 def test_a_script_run_from_the_clone_imports_the_installed_package_not_a_folder_beside_it():
@@ -167,8 +201,14 @@ def test_a_script_run_from_the_clone_imports_the_installed_package_not_a_folder_
     root holds no ``neckopt/`` to shadow the install."""
     import subprocess
     import sys
+
     root = PACKAGE.parents[1]
     assert not (root / "neckopt").exists()
-    r = subprocess.run([sys.executable, "-c", "import neckopt; print(neckopt.__file__)"], cwd=root,
-                       capture_output=True, text=True, timeout=60)
+    r = subprocess.run(
+        [sys.executable, "-c", "import neckopt; print(neckopt.__file__)"],
+        cwd=root,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert r.returncode == 0 and Path(r.stdout.strip()).resolve() == (PACKAGE / "__init__.py").resolve(), r.stderr

@@ -1,4 +1,5 @@
 """Kriging, RBF and neural-network surfaces, the sequential strategy and Sobol indices."""
+
 import json
 import warnings
 
@@ -24,8 +25,14 @@ def f6(X):
 
 
 # (surface, function, dimension, points, relative RMSE bound on 1000 random points)
-ACCURACY = [("kriging", f2, 2, 30, 0.005), ("rbf", f2, 2, 30, 0.06), ("neural", f2, 2, 30, 0.05),
-            ("kriging", f6, 6, 60, 0.05), ("rbf", f6, 6, 60, 0.07), ("neural", f6, 6, 60, 0.07)]
+ACCURACY = [
+    ("kriging", f2, 2, 30, 0.005),
+    ("rbf", f2, 2, 30, 0.06),
+    ("neural", f2, 2, 30, 0.05),
+    ("kriging", f6, 6, 60, 0.05),
+    ("rbf", f6, 6, 60, 0.07),
+    ("neural", f6, 6, 60, 0.07),
+]
 
 
 @pytest.mark.slow
@@ -48,19 +55,22 @@ def _data(n=3, N=25, seed=2):
     return X, f6(np.hstack([X, X])[:, :6]), Region(-2 * np.ones(n), 2 * np.ones(n))
 
 
-@pytest.mark.parametrize("structure,kernel", [("single", "gaussian"), ("additive", "gaussian"),
-                                              ("single", "matern32"), ("additive", "matern52")])
+@pytest.mark.parametrize(
+    "structure,kernel",
+    [("single", "gaussian"), ("additive", "gaussian"), ("single", "matern32"), ("additive", "matern52")],
+)
 @pytest.mark.slow
 def test_kriging_leave_one_out_equals_refits_with_its_hyper_parameters(structure, kernel):
     from sklearn.gaussian_process import GaussianProcessRegressor
 
     from neckopt.surrogate.kriging import KrigingSurface
+
     X, y, region = _data()
     s = KrigingSurface(seed=0, kernel=kernel, structure=structure).fit(X, y, region)
     x0, h = np.array([0.3, -0.5, 1.1]), 1e-5
     fd = [(s.predict(x0 + h * np.eye(3)[k]) - s.predict(x0 - h * np.eye(3)[k])) / (2 * h) for k in range(3)]
     assert s.gradient(x0) == pytest.approx(fd, rel=1e-4, abs=1e-6)
-    assert s.predict(X) == pytest.approx(s.gp.predict(region.to_unit(X)), abs=1e-8)   # our mean = sklearn's
+    assert s.predict(X) == pytest.approx(s.gp.predict(region.to_unit(X)), abs=1e-8)  # our mean = sklearn's
     gp = s.gp
     mu, sd = y.mean(), y.std()
     Z = region.to_unit(X)
@@ -68,13 +78,21 @@ def test_kriging_leave_one_out_equals_refits_with_its_hyper_parameters(structure
     for i in range(len(y)):
         m = np.arange(len(y)) != i
         g = GaussianProcessRegressor(gp.kernel_, optimizer=None, normalize_y=False).fit(Z[m], (y[m] - mu) / sd)
-        ref.append(y[i] - (g.predict(Z[i:i + 1])[0] * sd + mu))
-    assert s.loo_residuals.ravel() == pytest.approx(ref, rel=1e-5, abs=1e-7)   # numerical tolerance of the inversions
+        ref.append(y[i] - (g.predict(Z[i : i + 1])[0] * sd + mu))
+    assert s.loo_residuals.ravel() == pytest.approx(ref, rel=1e-5, abs=1e-7)  # numerical tolerance of the inversions
 
 
-@pytest.mark.parametrize("kernel,outputs,nugget", [("single", 1, "fitted"), ("single", 3, "fitted"),
-                                                   ("additive", 1, "fitted"), ("additive", 3, "fitted"),
-                                                   ("single", 1, 1e-4), ("additive", 3, 0.0)])
+@pytest.mark.parametrize(
+    "kernel,outputs,nugget",
+    [
+        ("single", 1, "fitted"),
+        ("single", 3, "fitted"),
+        ("additive", 1, "fitted"),
+        ("additive", 3, "fitted"),
+        ("single", 1, 1e-4),
+        ("additive", 3, 0.0),
+    ],
+)
 def test_the_closed_form_likelihood_equals_scikit_learns_value_and_gradient(kernel, outputs, nugget):
     """The Kriging hyper-parameter search evaluates the log marginal likelihood in closed form;
     scikit-learn's kernel objects give the same value and gradient at random hyper-parameters
@@ -82,13 +100,17 @@ def test_the_closed_form_likelihood_equals_scikit_learns_value_and_gradient(kern
     from sklearn.gaussian_process import GaussianProcessRegressor
 
     from neckopt.surrogate.kriging import _gp_class, _kernel
+
     rng = np.random.default_rng(4)
     Z = rng.uniform(-1, 1, (30, 3))
-    T = (np.column_stack([f6(np.hstack([Z, Z])) + k * Z[:, 0] for k in range(outputs)]) if outputs > 1
-         else f6(np.hstack([Z, Z])))
+    T = (
+        np.column_stack([f6(np.hstack([Z, Z])) + k * Z[:, 0] for k in range(outputs)])
+        if outputs > 1
+        else f6(np.hstack([Z, Z]))
+    )
     ref = GaussianProcessRegressor(_kernel(kernel, 3, nugget=nugget), normalize_y=True, optimizer=None).fit(Z, T)
     fast = _gp_class()(_kernel(kernel, 3, nugget=nugget), normalize_y=True, optimizer=None).fit(Z, T)
-    assert fast._closed is not None                           # the closed form, not sklearn's own
+    assert fast._closed is not None  # the closed form, not sklearn's own
     bounds = ref.kernel_.bounds
     for theta in rng.uniform(bounds[:, 0], np.minimum(bounds[:, 1], 2.0), (5, len(bounds))):
         value, grad = ref.log_marginal_likelihood(theta, eval_gradient=True)
@@ -103,12 +125,13 @@ def test_a_linear_trend_kriging_reproduces_a_linear_function_away_from_its_point
     region, its slope is the gradient and every leave-one-out residual vanishes; with the constant
     trend the GP only approximates it away from the points (the runs cover a corner of the region)."""
     from neckopt.surrogate.kriging import KrigingSurface
+
     rng = np.random.default_rng(5)
     lo, hi = np.array([0.0, 10.0, -1.0]), np.array([2.0, 20.0, 1.0])
     b = np.array([3.0, -0.5, 2.0])
-    X = lo + (hi - lo) * rng.uniform(0.0, 0.4, (15, 3))              # a corner of the region
-    Xt = lo + (hi - lo) * rng.uniform(0.6, 1.0, (50, 3))             # the opposite corner
-    f = lambda P: 4.0 + P @ b                                        # noqa: E731
+    X = lo + (hi - lo) * rng.uniform(0.0, 0.4, (15, 3))  # a corner of the region
+    Xt = lo + (hi - lo) * rng.uniform(0.6, 1.0, (50, 3))  # the opposite corner
+    f = lambda P: 4.0 + P @ b  # noqa: E731
     region = Region(lo, hi)
     lin = KrigingSurface(seed=0, trend="linear").fit(X, f(X), region)
     assert lin.predict(Xt) == pytest.approx(f(Xt), rel=1e-9, abs=1e-9)
@@ -124,6 +147,7 @@ def test_linear_trend_leave_one_out_equals_refits_of_trend_and_gp():
     from sklearn.gaussian_process import GaussianProcessRegressor
 
     from neckopt.surrogate.kriging import KrigingSurface
+
     X, y, region = _data()
     s = KrigingSurface(seed=0, trend="linear", kernel="matern52").fit(X, y, region)
     Z = region.to_unit(X)
@@ -135,7 +159,7 @@ def test_linear_trend_leave_one_out_equals_refits_of_trend_and_gp():
         beta = np.linalg.lstsq(F[m], y[m], rcond=None)[0]
         r = y - F @ beta
         g = GaussianProcessRegressor(s.gp.kernel_, optimizer=None, normalize_y=False).fit(Z[m], (r[m] - mu) / sd)
-        ref.append(y[i] - F[i] @ beta - (g.predict(Z[i:i + 1])[0] * sd + mu))
+        ref.append(y[i] - F[i] @ beta - (g.predict(Z[i : i + 1])[0] * sd + mu))
     assert s.loo_residuals == pytest.approx(ref, rel=1e-5, abs=1e-7)
 
 
@@ -148,47 +172,60 @@ def test_the_kriging_mean_and_gradient_are_scikit_learns_for_each_kernel(kernel,
     from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Matern, WhiteKernel
 
     from neckopt.surrogate.kriging import KrigingSurface
+
     X, y, region = _data()
     s = KrigingSurface(seed=0, kernel=kernel, structure="single").fit(X, y, region)
     p = s.gp.kernel_.get_params()
     c, ell, noise = p["k1__k1__constant_value"], p["k1__k2__length_scale"], p["k2__noise_level"]
     rho = RBF(ell, "fixed") if nu is None else Matern(ell, "fixed", nu=nu)
     assert type(s.gp.kernel_.k1.k2) is type(rho) and (nu is None or s.gp.kernel_.k1.k2.nu == nu)
-    ref = GaussianProcessRegressor(ConstantKernel(c, "fixed") * rho + WhiteKernel(noise, "fixed"),
-                                   optimizer=None, normalize_y=True).fit(region.to_unit(X), y)
+    ref = GaussianProcessRegressor(
+        ConstantKernel(c, "fixed") * rho + WhiteKernel(noise, "fixed"), optimizer=None, normalize_y=True
+    ).fit(region.to_unit(X), y)
     Xt = np.random.default_rng(3).uniform(-2, 2, (40, 3))
     assert s.predict(Xt) == pytest.approx(ref.predict(region.to_unit(Xt)), rel=1e-9, abs=1e-9)
     h = 1e-6
     for x in Xt[:3]:
-        fd = [(ref.predict(region.to_unit(x + h * e)[None])[0] - ref.predict(region.to_unit(x - h * e)[None])[0])
-              / (2 * h) for e in np.eye(3)]
+        fd = [
+            (ref.predict(region.to_unit(x + h * e)[None])[0] - ref.predict(region.to_unit(x - h * e)[None])[0])
+            / (2 * h)
+            for e in np.eye(3)
+        ]
         assert s.gradient(x) == pytest.approx(fd, rel=1e-5, abs=1e-7)
 
 
 def test_a_fixed_nugget_is_kept_and_a_zero_nugget_interpolates_the_runs():
     from neckopt.surrogate.kriging import KrigingSurface
+
     X, y, region = _data()
-    y = y + 0.05 * np.random.default_rng(8).standard_normal(len(y))          # noisy runs
+    y = y + 0.05 * np.random.default_rng(8).standard_normal(len(y))  # noisy runs
     fixed = KrigingSurface(seed=0, nugget=0.01, structure="single").fit(X, y, region)
     assert fixed.gp.kernel_.k2.noise_level == 0.01
     exact = KrigingSurface(seed=0, nugget=0.0, structure="single").fit(X, y, region)
     assert exact.predict(X) == pytest.approx(y, abs=1e-6 * np.ptp(y))
-    assert np.abs(fixed.predict(X) - y).max() > 1e-3 * np.ptp(y)             # smooths, does not interpolate
+    assert np.abs(fixed.predict(X) - y).max() > 1e-3 * np.ptp(y)  # smooths, does not interpolate
 
 
 def test_rbf_leave_one_out_by_rippa_equals_scipy_refits():
     from scipy.interpolate import RBFInterpolator
+
     X, y, region = _data()
     s = make_surface("rbf").fit(X, y, region)
     Z = region.to_unit(X)
-    ref = [y[i] - RBFInterpolator(np.delete(Z, i, 0), np.delete(y, i), kernel="thin_plate_spline", degree=1,
-                                  smoothing=s.smoothing_)(Z[i:i + 1])[0] for i in range(len(y))]
+    ref = [
+        y[i]
+        - RBFInterpolator(
+            np.delete(Z, i, 0), np.delete(y, i), kernel="thin_plate_spline", degree=1, smoothing=s.smoothing_
+        )(Z[i : i + 1])[0]
+        for i in range(len(y))
+    ]
     assert s.loo_residuals == pytest.approx(ref, rel=1e-8, abs=1e-10)
 
 
 @pytest.mark.slow
 def test_neural_leave_one_out_is_the_refit_of_each_left_out_point():
     from neckopt.surrogate.neural import NeuralSurface
+
     X, y, region = _data(N=14)
     s = NeuralSurface(seed=3, members=2, loo=True).fit(X, y, region)
     for i in (0, 7):
@@ -235,19 +272,27 @@ def test_sobol_indices_of_a_linear_function_are_the_squared_standardised_coeffic
     X = np.random.default_rng(0).uniform(lo, hi, (20, 3))
     s = make_surface("linear").fit(X, X @ b, Region(lo, hi))
     r = sobol_indices(lambda P: {"y": s.predict(P)}, ["a", "b", "c"], lo, hi, n_base=16384, seed=2)["y"]
-    var = b ** 2 * (hi - lo) ** 2 / 12
+    var = b**2 * (hi - lo) ** 2 / 12
     assert list(r["S1"]) == pytest.approx(list(var / var.sum()), abs=0.01)
     assert list(r["ST"]) == pytest.approx(list(var / var.sum()), abs=0.01)
 
 
 @pytest.mark.slow
 def test_kriging_sequential_study_finds_hartmann3_and_writes_sensitivity(tmp_path):
-    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h3-kriging", analysis__report=True,
-                    strategy__type="sequential", strategy__surface="kriging", strategy__points=10,
-                    strategy__iterations=5)
+    study = variant(
+        STUDIES / "hartmann3.yaml",
+        tmp_path,
+        name="h3-kriging",
+        analysis__report=True,
+        strategy__type="sequential",
+        strategy__surface="kriging",
+        strategy__points=10,
+        strategy__iterations=5,
+    )
     res = neckopt.run_study(study, output=tmp_path / "out")
     assert res.best.objective < -3.8
     import pandas as pd
+
     sens = pd.read_csv(tmp_path / "out" / "sensitivity.csv")
     assert set(sens["parameter"]) == {"x1", "x2", "x3"} and set(sens["response"]) >= {"f"}
     assert "Global sensitivity" in (tmp_path / "out" / "report.html").read_text()
@@ -257,12 +302,27 @@ def test_kriging_sequential_study_finds_hartmann3_and_writes_sensitivity(tmp_pat
 def test_kriging_sequential_resumes_after_sigkill_without_running_a_point_twice(tmp_path):
     log, ref_log = tmp_path / "killed.log", tmp_path / "ref.log"
     (tmp_path / "ref").mkdir()
-    common = dict(strategy__type="sequential", strategy__surface="kriging", strategy__points=8,
-                  strategy__iterations=4, **QUICK_ASA)
-    ref = variant(STUDIES / "hartmann3.yaml", tmp_path / "ref", name="h3-ks",
-                  evaluator__options={"delay": 0.05, "log": str(ref_log)}, **common)
-    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h3-ks",
-                    evaluator__options={"delay": 0.05, "log": str(log)}, **common)
+    common = dict(
+        strategy__type="sequential",
+        strategy__surface="kriging",
+        strategy__points=8,
+        strategy__iterations=4,
+        **QUICK_ASA,
+    )
+    ref = variant(
+        STUDIES / "hartmann3.yaml",
+        tmp_path / "ref",
+        name="h3-ks",
+        evaluator__options={"delay": 0.05, "log": str(ref_log)},
+        **common,
+    )
+    study = variant(
+        STUDIES / "hartmann3.yaml",
+        tmp_path,
+        name="h3-ks",
+        evaluator__options={"delay": 0.05, "log": str(log)},
+        **common,
+    )
     neckopt.run_study(ref, output=tmp_path / "ref-out")
     reference = json.loads((tmp_path / "ref-out" / "summary.json").read_text())
     out = tmp_path / "out"

@@ -1,5 +1,6 @@
 """Metrics against formulas, hand calculations, the reference file's vectors and the TU Graz
 ISO/TS 18571 reference implementation."""
+
 import numpy as np
 import pytest
 from scipy import signal
@@ -12,8 +13,12 @@ from neckopt.metrics.signals import ISO6487_CONSTANT, cfc_coefficients
 
 
 def test_cfc_coefficients_match_the_reference_table_and_a_prewarped_butterworth():
-    table = {60: (0.0014523675, 1.8893432242, -0.8951526941), 180: (0.0117962711, 1.6701174633, -0.7173025477),
-             600: (0.0971846253, 0.9455740091, -0.3343125102), 1000: (0.2192314172, 0.3118965450, -0.1888222139)}
+    table = {
+        60: (0.0014523675, 1.8893432242, -0.8951526941),
+        180: (0.0117962711, 1.6701174633, -0.7173025477),
+        600: (0.0971846253, 0.9455740091, -0.3343125102),
+        1000: (0.2192314172, 0.3118965450, -0.1888222139),
+    }
     for cfc, (a0, b1, b2) in table.items():
         c = cfc_coefficients(1e-4, cfc)
         assert c[0] == pytest.approx(a0, abs=1e-10) and c[1] == pytest.approx(2 * a0, abs=1e-10)
@@ -40,8 +45,8 @@ def test_cfc_gain_follows_the_j211_magnitude_formula():
             # the 2-pole section's |H|², squared again by the second pass: the 4-pole amplitude gain
             expected = 1 / (1 + (np.tan(np.pi * f * T) / np.tan(np.pi * fd * T)) ** 4)
             assert _gain(cfc, f, fs) == pytest.approx(expected, rel=2e-3)
-        assert _gain(cfc, fd, fs) == pytest.approx(0.5, rel=2e-3)                 # -6.02 dB at f_d
-    assert 20 * np.log10(_gain(60, 100.0)) == pytest.approx(-3.01, abs=0.02)       # -3 dB at 5/3 CFC
+        assert _gain(cfc, fd, fs) == pytest.approx(0.5, rel=2e-3)  # -6.02 dB at f_d
+    assert 20 * np.log10(_gain(60, 100.0)) == pytest.approx(-3.01, abs=0.02)  # -3 dB at 5/3 CFC
     assert 20 * np.log10(_gain(60, 100.0, constant=ISO6487_CONSTANT)) == pytest.approx(-2.98, abs=0.02)
 
 
@@ -49,11 +54,11 @@ def test_cfc_filter_keeps_constants_and_the_ends_of_a_record():
     dt = 1e-4
     assert np.allclose(metrics.cfc_filter(np.full(500, 7.5), dt, 60), 7.5)
     t = np.arange(0, 0.2, dt)
-    ramp = 3.0 + 20.0 * t                     # a signal that does not start at zero
+    ramp = 3.0 + 20.0 * t  # a signal that does not start at zero
     y = metrics.cfc_filter(ramp, dt, 60)
     assert y[0] == pytest.approx(3.0, abs=1e-3) and y[-1] == pytest.approx(ramp[-1], abs=1e-2)
     with pytest.raises(ValueError, match="CFC 600 needs a sampling rate above 2493 Hz"):
-        metrics.cfc_filter(ramp, 1e-2, 600)   # far below the Nyquist requirement
+        metrics.cfc_filter(ramp, 1e-2, 600)  # far below the Nyquist requirement
 
 
 def test_cfc_filter_of_several_records_filters_each_as_it_would_alone():
@@ -69,9 +74,12 @@ def test_metrics_cora_is_the_function_after_its_module_was_imported_by_name():
     here the order of earlier imports decides)."""
     import subprocess
     import sys
-    code = ("from neckopt.metrics.cora import CoraReference\nimport neckopt.metrics.iso18571\n"
-            "from neckopt import metrics\nfrom neckopt.metrics import cora\n"
-            "assert callable(metrics.cora) and callable(metrics.iso18571) and callable(cora), metrics.cora")
+
+    code = (
+        "from neckopt.metrics.cora import CoraReference\nimport neckopt.metrics.iso18571\n"
+        "from neckopt import metrics\nfrom neckopt.metrics import cora\n"
+        "assert callable(metrics.cora) and callable(metrics.iso18571) and callable(cora), metrics.cora"
+    )
     subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
 
 
@@ -87,20 +95,20 @@ def test_nic_hand_cases_of_the_reference_file():
     t = np.arange(0, 0.3, 1e-4)
     zero = np.zeros_like(t)
     hist, mx = metrics.nic(t, zero, np.where(t <= 0.1, 50.0, 0.0), cfc=None)
-    assert hist[np.argmin(np.abs(t - 0.1))] == pytest.approx(35.0, rel=1e-3)     # case A: 0.2·50 + 5²
+    assert hist[np.argmin(np.abs(t - 0.1))] == pytest.approx(35.0, rel=1e-3)  # case A: 0.2·50 + 5²
     hist, mx = metrics.nic(t, zero, _half_sine(t), cfc=None)
-    assert mx == pytest.approx(14.4966, abs=1e-3)                                  # case B
+    assert mx == pytest.approx(14.4966, abs=1e-3)  # case B
     assert t[np.argmax(hist)] == pytest.approx(0.07206, abs=2e-4)
     _, mx = metrics.nic(t, _half_sine(t, delay=0.02), _half_sine(t), cfc=None)
-    assert mx == pytest.approx(5.9702, abs=1e-3)                                   # case C
+    assert mx == pytest.approx(5.9702, abs=1e-3)  # case C
 
 
 def test_nic_with_a_head_restraint_contact_window_and_filtering():
     t = np.arange(0, 0.3, 1e-4)
     zero = np.zeros_like(t)
     _, mx = metrics.nic(t, zero, _half_sine(t), t_end=0.05, cfc=None)
-    assert mx == pytest.approx(10.0 + (5 / np.pi) ** 2, abs=1e-3)                  # analytic NIC(50 ms)
-    _, filtered = metrics.nic(t, zero, _half_sine(t))                              # CFC 60: a 100 ms pulse passes
+    assert mx == pytest.approx(10.0 + (5 / np.pi) ** 2, abs=1e-3)  # analytic NIC(50 ms)
+    _, filtered = metrics.nic(t, zero, _half_sine(t))  # CFC 60: a 100 ms pulse passes
     assert filtered == pytest.approx(14.4966, rel=0.01)
 
 
@@ -125,8 +133,10 @@ def test_cora_worked_half_sine_cases_of_the_reference_file():
         "0.9": (lambda t, y: 0.9 * y, dict(corridor=0.9537, phase=1, size=0.81, progression=1, total=0.9531)),
         "1.1": (lambda t, y: 1.1 * y, dict(corridor=0.9537, size=0.8264, total=0.9552)),
         "1.5": (lambda t, y: 1.5 * y, dict(corridor=0.6363, size=0.4444, cross_correlation=0.8611, total=0.7487)),
-        "5ms": (lambda t, y: _half_sine(t, 1.0, delay=0.005),
-                dict(corridor=0.8923, phase=0.8635, size=1, progression=1, cross_correlation=0.9659, total=0.9291)),
+        "5ms": (
+            lambda t, y: _half_sine(t, 1.0, delay=0.005),
+            dict(corridor=0.8923, phase=0.8635, size=1, progression=1, cross_correlation=0.9659, total=0.9291),
+        ),
     }
     for label, (make, expected) in cases.items():
         r = _cora_case(make)
@@ -180,8 +190,8 @@ def test_a_prepared_cora_reference_rates_many_curves_as_cora_does_and_a_zero_wid
     for s, d in ((0.8, 0.0), (1.2, 0.004), (2.0, -0.003)):
         x = s * _half_sine(t, 1.0, delay=0.02 + d)
         assert ref.rate(x) == metrics.cora(t, y, x, t_min=0.01, t_max=0.14)
-    x = y + np.where(np.arange(len(t)) % 4 == 0, 0.2, 0.05)      # every 4th sample off by 0.2, the rest 0.05
-    step = metrics.cora(t, y, x, a_0=0.1, b_0=0.1)["corridor"]    # δ_i = δ_o = 0.1: in 1, out 0
+    x = y + np.where(np.arange(len(t)) % 4 == 0, 0.2, 0.05)  # every 4th sample off by 0.2, the rest 0.05
+    step = metrics.cora(t, y, x, a_0=0.1, b_0=0.1)["corridor"]  # δ_i = δ_o = 0.1: in 1, out 0
     assert step == pytest.approx(1 - np.mean(np.arange(len(t)) % 4 == 0))
 
 
@@ -194,7 +204,7 @@ def test_iso18571_readme_examples_of_the_tu_graz_implementation():
     assert round(r["total"], 3) == 0.713
     parts = (round(r["corridor"], 3), r["phase"], round(r["magnitude"], 3), round(r["slope"], 3))
     assert parts == (0.478, 1.0, 0.76, 0.85)
-    t = 0.01 + np.arange(1400) * 1e-4           # the comparison 10 ms late, both on the common interval
+    t = 0.01 + np.arange(1400) * 1e-4  # the comparison 10 ms late, both on the common interval
     r = metrics.iso18571(np.sin(20 * t), np.sin(20 * (t - 0.01)))
     assert round(r["total"], 3) == 0.815 and r["shift"] == 100 and r["phase"] == pytest.approx(0.6429, abs=1e-4)
 
@@ -210,7 +220,7 @@ def _pairs(n_pairs=50):
             base = lambda s: np.sin(2 * np.pi * s / (N * 1e-4) * rng.uniform(0.5, 2.5))
         elif shape == 1:
             c, w = rng.uniform(0.3, 0.6) * N * 1e-4, rng.uniform(0.05, 0.2) * N * 1e-4
-            base = lambda s, c=c, w=w: np.exp(-((s - c) / w) ** 2)
+            base = lambda s, c=c, w=w: np.exp(-(((s - c) / w) ** 2))
         elif shape == 2:
             base = lambda s: np.where(s < 0.5 * N * 1e-4, np.sin(np.pi * s / (0.5 * N * 1e-4)), 0.0)
         elif shape == 3:
@@ -228,18 +238,23 @@ def _pairs(n_pairs=50):
 @pytest.mark.slow
 def test_iso18571_equals_the_tu_graz_reference_on_50_signal_pairs():
     from objective_rating_metrics.rating import ISO18571  # test-only dependency (the [test] extra)
+
     for i, (t, ref, comp) in enumerate(_pairs()):
         ours = metrics.iso18571(ref, comp)
         theirs = ISO18571(np.column_stack([t, ref]), np.column_stack([t, comp]))
-        expect = {"corridor": theirs.corridor_rating(-1), "phase": theirs.phase_rating(-1),
-                  "magnitude": theirs.magnitude_rating(-1), "slope": theirs.slope_rating(-1),
-                  "total": theirs.overall_rating(-1)}
+        expect = {
+            "corridor": theirs.corridor_rating(-1),
+            "phase": theirs.phase_rating(-1),
+            "magnitude": theirs.magnitude_rating(-1),
+            "slope": theirs.slope_rating(-1),
+            "total": theirs.overall_rating(-1),
+        }
         for key, value in expect.items():
             assert ours[key] == pytest.approx(value, abs=1e-3), (i, key, ours[key], value)
 
 
 def test_iso18571_resamples_time_value_pairs_to_10_khz():
-    t1 = np.linspace(0, 0.2, 201)              # 1 kHz
+    t1 = np.linspace(0, 0.2, 201)  # 1 kHz
     t2 = np.linspace(0, 0.2, 801)
     r = metrics.iso18571((t1, np.sin(20 * t1)), (t2, np.sin(20 * t2)))
     assert r["total"] == pytest.approx(1.0, abs=1e-3)
@@ -256,8 +271,15 @@ def _frechet_bruteforce(P, Q):
     ca = np.full((n, m), np.inf)
     for i in range(n):
         for j in range(m):
-            prev = 0.0 if i == j == 0 else min(ca[i - 1, j] if i else np.inf, ca[i, j - 1] if j else np.inf,
-                                               ca[i - 1, j - 1] if i and j else np.inf)
+            prev = (
+                0.0
+                if i == j == 0
+                else min(
+                    ca[i - 1, j] if i else np.inf,
+                    ca[i, j - 1] if j else np.inf,
+                    ca[i - 1, j - 1] if i and j else np.inf,
+                )
+            )
             ca[i, j] = max(prev, d[i, j])
     return ca[-1, -1]
 

@@ -15,10 +15,13 @@ from neckopt.optimize import Problem, asa, lfop, lfopc, minimize
 SEEDS = range(10)
 
 
-@pytest.mark.parametrize("name,f,lo,hi", [
-    ("branin", branin_f, [-5, 0], [10, 15]),
-    ("six_hump_camel", six_hump_camel_f, [-3, -2], [3, 2]),
-])
+@pytest.mark.parametrize(
+    "name,f,lo,hi",
+    [
+        ("branin", branin_f, [-5, 0], [10, 15]),
+        ("six_hump_camel", six_hump_camel_f, [-3, -2], [3, 2]),
+    ],
+)
 @pytest.mark.slow
 def test_hybrid_sa_finds_known_global_minimum_from_10_seeds(name, f, lo, hi):
     fstar = KNOWN_MINIMA[name][0]
@@ -28,8 +31,14 @@ def test_hybrid_sa_finds_known_global_minimum_from_10_seeds(name, f, lo, hi):
 
 
 def _truss_slsqp():
-    r = scipy_minimize(two_bar_truss_f, [2.0, 1.0], method="SLSQP", bounds=[(0.2, 4), (0.1, 1.6)],
-                       constraints={"type": "ineq", "fun": lambda x: 1.0 - two_bar_truss_g(x)}, tol=1e-12)
+    r = scipy_minimize(
+        two_bar_truss_f,
+        [2.0, 1.0],
+        method="SLSQP",
+        bounds=[(0.2, 4), (0.1, 1.6)],
+        constraints={"type": "ineq", "fun": lambda x: 1.0 - two_bar_truss_g(x)},
+        tol=1e-12,
+    )
     assert r.success
     return r
 
@@ -46,8 +55,11 @@ def test_hybrid_sa_constrained_two_bar_truss_matches_slsqp_from_10_seeds():
 
 
 def test_lfop_unconstrained_core_on_rosenbrock_and_an_ill_conditioned_bowl():
-    x, _ = lfop(lambda x: np.array([-400 * x[0] * (x[1] - x[0] ** 2) - 2 * (1 - x[0]), 200 * (x[1] - x[0] ** 2)]),
-                np.array([-1.2, 1.0]), steps=20000)
+    x, _ = lfop(
+        lambda x: np.array([-400 * x[0] * (x[1] - x[0] ** 2) - 2 * (1 - x[0]), 200 * (x[1] - x[0] ** 2)]),
+        np.array([-1.2, 1.0]),
+        steps=20000,
+    )
     assert x == pytest.approx([1.0, 1.0], abs=1e-4)
     A = np.diag([1.0, 1e4])
     b = np.array([1.0, 2.0])
@@ -57,9 +69,14 @@ def test_lfop_unconstrained_core_on_rosenbrock_and_an_ill_conditioned_bowl():
 
 def test_lfopc_alone_converges_on_an_active_bound_and_constraint():
     # min (x-2)² + (y-2)² s.t. x + y <= 2, 0 <= x, y <= 3: optimum (1, 1)
-    p = Problem(lambda x: (x[0] - 2) ** 2 + (x[1] - 2) ** 2, [0, 0], [3, 3],
-                grad=lambda x: 2 * (np.asarray(x) - 2), constraints=lambda x: np.array([x[0] + x[1] - 2.0]),
-                constraints_jac=lambda x: np.array([[1.0, 1.0]]))
+    p = Problem(
+        lambda x: (x[0] - 2) ** 2 + (x[1] - 2) ** 2,
+        [0, 0],
+        [3, 3],
+        grad=lambda x: 2 * (np.asarray(x) - 2),
+        constraints=lambda x: np.array([x[0] + x[1] - 2.0]),
+        constraints_jac=lambda x: np.array([[1.0, 1.0]]),
+    )
     res = lfopc(p, [0.2, 2.9])
     assert res.x == pytest.approx([1.0, 1.0], abs=1e-4)
     assert res.max_violation < 1e-6
@@ -81,6 +98,7 @@ def test_asa_generating_distribution_matches_ingbers_formula():
     |2u-1| is uniform on [0, a], a = ln(1 + 1/(2T)) / ln(1 + 1/T), so the median |y| is
     T[(1 + 1/T)^(a/2) - 1]."""
     from neckopt.optimize.asa import _generate
+
     rng = np.random.default_rng(0)
     u = np.full(4, 0.5)
     for T in (1e-2, 1e-4, 1e-6):

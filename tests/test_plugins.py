@@ -1,5 +1,6 @@
 """Every registered plug-in of every axis through the same checks (as scikit-learn's
 ``check_estimator``), and a plug-in registered from outside the package working end to end."""
+
 import json
 import typing
 
@@ -36,12 +37,12 @@ def test_every_surface_fits_predicts_and_differentiates_consistently(kind):
     assert s.design_terms in TERM_SETS and s.min_points(3) <= 30
     Xt = rng.uniform(REGION.lower, REGION.upper, (5, 3))
     assert np.shape(s.predict(Xt)) == (5,) and np.ndim(s.predict(Xt[0])) == 0
-    assert np.abs(s.predict(Xt) - _smooth(Xt)).max() < 0.2 * np.ptp(y)       # it learnt something
+    assert np.abs(s.predict(Xt) - _smooth(Xt)).max() < 0.2 * np.ptp(y)  # it learnt something
     g, h = s.gradient(Xt[0]), 1e-5 * REGION.width
     fd = np.array([(s.predict(Xt[0] + h * e) - s.predict(Xt[0] - h * e)) / (2 * h[k]) for k, e in enumerate(np.eye(3))])
     assert g.shape == (3,) and g == pytest.approx(fd, rel=5e-3, abs=1e-4 * np.abs(fd).max())
     assert np.shape(s.loo_residuals) == (30,) and np.shape(s.diagnostics.r2) == (1,)
-    Y = np.column_stack([y, 2 * y, -y])                                          # a history: many outputs
+    Y = np.column_stack([y, 2 * y, -y])  # a history: many outputs
     m = make_surface(kind, seed=1).fit(X, Y, REGION)
     assert m.predict(Xt).shape == (5, 3) and m.gradient(Xt[0]).shape == (3, 3)
     few = s.min_points(3) - 1
@@ -69,10 +70,14 @@ PRECISION = {"asa": 0.1}
 @pytest.mark.parametrize("method", OPTIMIZERS.names())
 def test_every_optimizer_finds_the_projection_onto_an_active_constraint(method):
     """min (x - 0.7)² + (y - 0.2)² with x + y <= 0.6 on [0, 1]²: the projection (0.55, 0.05)."""
-    problem = Problem(lambda x: (x[0] - 0.7) ** 2 + (x[1] - 0.2) ** 2, [0, 0], [1, 1],
-                      grad=lambda x: np.array([2 * (x[0] - 0.7), 2 * (x[1] - 0.2)]),
-                      constraints=lambda x: np.array([x[0] + x[1] - 0.6]),
-                      constraints_jac=lambda x: np.array([[1.0, 1.0]]))
+    problem = Problem(
+        lambda x: (x[0] - 0.7) ** 2 + (x[1] - 0.2) ** 2,
+        [0, 0],
+        [1, 1],
+        grad=lambda x: np.array([2 * (x[0] - 0.7), 2 * (x[1] - 0.2)]),
+        constraints=lambda x: np.array([x[0] + x[1] - 0.6]),
+        constraints_jac=lambda x: np.array([[1.0, 1.0]]),
+    )
     res = minimize(problem, method, x0=np.array([0.2, 0.2]), rng=3)
     assert res.x == pytest.approx([0.55, 0.05], abs=PRECISION.get(method, 2e-3)) and res.max_violation < 1e-3
     again = minimize(problem, method, x0=np.array([0.2, 0.2]), rng=3)
@@ -83,13 +88,20 @@ def test_every_optimizer_finds_the_projection_onto_an_active_constraint(method):
 @pytest.mark.parametrize("kind", TERMS.names())
 def test_every_term_is_the_same_from_a_run_and_from_its_prediction_and_zero_on_the_target(kind, tmp_path):
     from neckopt.objectives import Composite
+
     term = TERMS.get(kind)
     entry = {"type": kind, "response": "disp" if term.needs == "history" else "disp_max"}
     if "target" in term.Options.model_fields:
         entry["target"] = "truth.disp"
-    study = neckopt.load_study(variant(STUDIES / "twin-oscillator.yaml", tmp_path, objective={"terms": [entry]},
-                                       responses={"disp": {"history": "disp"}, "disp_max": {"scalar": "disp_max"}}),
-                               check_evaluator=False)
+    study = neckopt.load_study(
+        variant(
+            STUDIES / "twin-oscillator.yaml",
+            tmp_path,
+            objective={"terms": [entry]},
+            responses={"disp": {"history": "disp"}, "disp_max": {"scalar": "disp_max"}},
+        ),
+        check_evaluator=False,
+    )
     t = Composite(study).terms[0]
     tt, yy = study.target_curve("truth.disp")
     histories, scalars = {"disp": (tt, yy)}, {"disp_max": 0.25}
@@ -118,6 +130,7 @@ def test_every_reader_reports_a_missing_or_garbage_file_as_a_reader_error(kind, 
     (lasso's binout reader printed one for a damaged file)."""
     import gc
     import sys
+
     reader = READERS.get(kind)
     opts = _dummy(reader.Options, reader=kind, file="out.dat")
     with pytest.raises(ReaderError, match="."):
@@ -133,18 +146,27 @@ def test_every_reader_reports_a_missing_or_garbage_file_as_a_reader_error(kind, 
 
 # ---------------------------------------------------------------------------- executors
 @pytest.mark.slow
-@pytest.mark.parametrize("backend,extra", [("local", {"workers": "threads", "jobs": 2}),
-                                           ("local", {"workers": "processes", "jobs": 2}),
-                                           ("dask", {"jobs": 2}), ("slurm", {"slurm": {"cluster": "local"}})],
-                         ids=["threads", "processes", "dask", "slurm-local"])
+@pytest.mark.parametrize(
+    "backend,extra",
+    [
+        ("local", {"workers": "threads", "jobs": 2}),
+        ("local", {"workers": "processes", "jobs": 2}),
+        ("dask", {"jobs": 2}),
+        ("slurm", {"slurm": {"cluster": "local"}}),
+    ],
+    ids=["threads", "processes", "dask", "slurm-local"],
+)
 @pytest.mark.slow
 def test_every_executor_returns_each_jobs_result_by_its_index(backend, extra, tmp_path):
     from neckopt import evaluators, execution
     from neckopt.examples.analytic import hartmann3_f
+
     study = neckopt.load_study(variant(STUDIES / "hartmann3.yaml", tmp_path, execution={"backend": backend, **extra}))
     points = np.random.default_rng(0).uniform(0, 1, (5, 3))
-    jobs = [Job(dict(zip(("x1", "x2", "x3"), map(float, x))), tmp_path / "runs" / str(i), {"run": i})
-            for i, x in enumerate(points)]
+    jobs = [
+        Job(dict(zip(("x1", "x2", "x3"), map(float, x))), tmp_path / "runs" / str(i), {"run": i})
+        for i, x in enumerate(points)
+    ]
     with execution.create(study.spec.execution, tmp_path) as ex:
         out = {i: (r.scalars["f"], a) for i, r, a in ex.run(evaluators.create(study), jobs)}
     assert out == {i: (pytest.approx(hartmann3_f(x), abs=1e-12), 1) for i, x in enumerate(points)}
@@ -155,25 +177,39 @@ def test_every_executor_returns_each_jobs_result_by_its_index(backend, extra, tm
 # bayes samples a posterior from target curves (no start point to improve on): tests/test_bayes.py
 @pytest.mark.parametrize("kind", [k for k in STRATEGIES.names() if k != "bayes"])
 def test_every_strategy_improves_on_the_start_point_and_resumes_to_the_same_summary(kind, tmp_path):
-    extra = {"direct": {"budget": 24, "batch": 6}, "doe": {"points": 12},
-             "moo": {"iterations": 2, "points": 6, "population": 16, "generations": 10},
-             "single_stage": {}, "monte_carlo": {"samples": 2000, "surface": "quadratic"}}.get(kind, {"iterations": 3})
-    if "asa" in STRATEGIES.get(kind).uses:      # a key the strategy does not read is refused
+    extra = {
+        "direct": {"budget": 24, "batch": 6},
+        "doe": {"points": 12},
+        "moo": {"iterations": 2, "points": 6, "population": 16, "generations": 10},
+        "single_stage": {},
+        "monte_carlo": {"samples": 2000, "surface": "quadratic"},
+    }.get(kind, {"iterations": 3})
+    if "asa" in STRATEGIES.get(kind).uses:  # a key the strategy does not read is refused
         extra["asa"] = {"limit_acceptances": 200}
-    if STRATEGIES.get(kind).stochastic:         # it samples distributions: every variable scatters
-        extra["parameters"] = {f"x{i}": {"noise": True, "distribution": {"type": "uniform", "lower": 0.0, "upper": 1.0}}
-                               for i in (1, 2, 3)}
-    several = {"objectives": [{"name": "low", "terms": [{"type": "response", "response": "f", "name": "f_low"}]},
-                              {"name": "high", "goal": "max", "terms": [{"type": "response", "response": "f",
-                                                                         "name": "f_high"}]}],
-               "objective": None} if kind == "moo" else {}        # a strategy that needs several objectives
+    if STRATEGIES.get(kind).stochastic:  # it samples distributions: every variable scatters
+        extra["parameters"] = {
+            f"x{i}": {"noise": True, "distribution": {"type": "uniform", "lower": 0.0, "upper": 1.0}} for i in (1, 2, 3)
+        }
+    several = (
+        {
+            "objectives": [
+                {"name": "low", "terms": [{"type": "response", "response": "f", "name": "f_low"}]},
+                {"name": "high", "goal": "max", "terms": [{"type": "response", "response": "f", "name": "f_high"}]},
+            ],
+            "objective": None,
+        }
+        if kind == "moo"
+        else {}
+    )  # a strategy that needs several objectives
     params = {"parameters": extra.pop("parameters")} if "parameters" in extra else {}
-    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name=f"conf-{kind}", strategy={"type": kind, **extra},
-                    **several, **params)
+    study = variant(
+        STUDIES / "hartmann3.yaml", tmp_path, name=f"conf-{kind}", strategy={"type": kind, **extra}, **several, **params
+    )
     from neckopt.examples.analytic import hartmann3_f
+
     res = neckopt.run_study(study, output=tmp_path / "out")
     assert res.best is not None and not res.failed
-    if getattr(STRATEGIES.get(kind), "start_run", True):            # it ran the start point first
+    if getattr(STRATEGIES.get(kind), "start_run", True):  # it ran the start point first
         assert res.best.objective <= hartmann3_f([0.5, 0.5, 0.5])
     again = neckopt.run_study(study, output=tmp_path / "out", resume=True)
     assert again.summary == json.loads((tmp_path / "out" / "summary.json").read_text()) == res.summary
@@ -186,7 +222,7 @@ class MeanSurface(Surface):
     def fit(self, X, Y, region):
         Y = np.asarray(Y, float)
         self.region, self.mean = region, Y.mean(axis=0)
-        self.loo_residuals = Y - (Y.sum(axis=0) - Y) / (len(Y) - 1)       # leave-one-out, exactly
+        self.loo_residuals = Y - (Y.sum(axis=0) - Y) / (len(Y) - 1)  # leave-one-out, exactly
         self.diagnostics = diagnostics(Y, np.broadcast_to(self.mean, Y.shape), self.loo_residuals, 1)
         return self
 
@@ -200,8 +236,13 @@ class MeanSurface(Surface):
 
 def test_a_surface_registered_from_outside_is_a_study_value_in_the_schema_and_runs(tmp_path):
     from neckopt.study import json_schema
-    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="mean", strategy={"type": "doe", "surface": "mean",
-                                                                                  "design": "lhs", "points": 8})
+
+    study = variant(
+        STUDIES / "hartmann3.yaml",
+        tmp_path,
+        name="mean",
+        strategy={"type": "doe", "surface": "mean", "design": "lhs", "points": 8},
+    )
     with pytest.raises(neckopt.errors.StudyError, match="Input should be 'linear'"):
         neckopt.load_study(study)
     SURFACES.register("mean", MeanSurface)
@@ -225,15 +266,33 @@ def test_an_iteration_record_is_stored_as_its_row_and_told_as_its_event():
     from types import SimpleNamespace
 
     from neckopt.strategy.base import IterationRecord, conclude_iteration
+
     names = ["a", "b"]
     stored, told = {}, []
-    ctx = SimpleNamespace(space=SimpleNamespace(names=names, as_dict=lambda x: dict(zip(names, map(float, x)))),
-                          store=SimpleNamespace(save_iteration=stored.__setitem__), progress=told.append)
+    ctx = SimpleNamespace(
+        space=SimpleNamespace(names=names, as_dict=lambda x: dict(zip(names, map(float, x)))),
+        store=SimpleNamespace(save_iteration=stored.__setitem__),
+        progress=told.append,
+    )
     run = SimpleNamespace(id=7, status="ok", ok=True, objective=0.25, terms={"t": 0.25})
     region = Region(np.array([0.0, 1.0]), np.array([2.0, 3.0]))
-    row = conclude_iteration(ctx, IterationRecord(3, region, 12, 1, "a note", x_opt=np.array([0.5, 1.5]),
-                                                  predicted=0.2, verify=run, design_change=0.1, fit={"f": {}},
-                                                  columns={"own": 1}, event={"own": 2}))
+    row = conclude_iteration(
+        ctx,
+        IterationRecord(
+            3,
+            region,
+            12,
+            1,
+            "a note",
+            x_opt=np.array([0.5, 1.5]),
+            predicted=0.2,
+            verify=run,
+            design_change=0.1,
+            fit={"f": {}},
+            columns={"own": 1},
+            event={"own": 2},
+        ),
+    )
     assert stored == {3: row}
     assert list(row)[:7] == ["iteration", "lower_a", "lower_b", "upper_a", "upper_b", "a", "b"]
     assert (row["lower_b"], row["upper_a"], row["b"]) == (1.0, 2.0, 1.5) and list(row)[-1] == "own"

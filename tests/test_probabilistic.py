@@ -1,5 +1,6 @@
 """Distributions, FORM, importance sampling and Monte Carlo statistics against closed forms and a
 second method (neckopt.probabilistic, OpenTURNS underneath)."""
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -17,17 +18,17 @@ def linear(X):
 
 def test_form_on_a_linear_limit_state_of_normal_variables_is_exact_and_sampling_agrees_within_its_interval():
     ms = [marginal(s) for s in LINEAR]
-    beta = (35.0 - (3 * 10 - 2 * 5)) / np.sqrt(9 * 4 + 4 * 1)          # (threshold - mean) / std of 3 X1 - 2 X2
+    beta = (35.0 - (3 * 10 - 2 * 5)) / np.sqrt(9 * 4 + 4 * 1)  # (threshold - mean) / std of 3 X1 - 2 X2
     r = form(linear, ms, 35.0, "upper")
     assert r.converged and r.beta == pytest.approx(beta, abs=1e-7)
     assert r.probability == pytest.approx(norm.sf(beta), rel=1e-7)
     assert linear(r.design_point[None, :])[0] == pytest.approx(35.0, abs=1e-6)
-    assert r.importance == pytest.approx([0.9, 0.1], abs=1e-7)           # (3·2)² : (2·1)² of 40
+    assert r.importance == pytest.approx([0.9, 0.1], abs=1e-7)  # (3·2)² : (2·1)² of 40
     mc = exceedance(linear(sample(ms, 200_000, np.random.default_rng(3))), 35.0)
     assert mc["ci"][0] <= norm.sf(beta) <= mc["ci"][1] and mc["samples"] == 200_000
     s = importance_sampling(r, 20_000, seed=4)
     assert s["ci"][0] <= norm.sf(beta) <= s["ci"][1] and s["cov"] < 0.03 and s["samples"] == 20_000
-    low = form(linear, ms, 5.0, "lower")                                  # the other tail
+    low = form(linear, ms, 5.0, "lower")  # the other tail
     assert low.beta == pytest.approx((20.0 - 5.0) / np.sqrt(40.0), abs=1e-7)
 
 
@@ -38,26 +39,35 @@ def test_on_the_cubic_limit_state_importance_sampling_matches_ten_million_plain_
 
     def cubic(X):
         return X[:, 0] ** 3 + X[:, 1] ** 3
+
     r = form(cubic, ms, 18.0, "lower")
     rng = np.random.default_rng(11)
-    mc = exceedance(cubic(np.column_stack([rng.normal(10, 5, 10 ** 7), rng.normal(9.9, 5, 10 ** 7)])), 18.0, "lower")
+    mc = exceedance(cubic(np.column_stack([rng.normal(10, 5, 10**7), rng.normal(9.9, 5, 10**7)])), 18.0, "lower")
     s = importance_sampling(r, 40_000, seed=2)
-    assert s["ci"][0] <= mc["ci"][1] and mc["ci"][0] <= s["ci"][1], (s, mc)        # the intervals overlap
+    assert s["ci"][0] <= mc["ci"][1] and mc["ci"][0] <= s["ci"][1], (s, mc)  # the intervals overlap
     assert abs(s["probability"] - mc["probability"]) < 0.05 * mc["probability"]
     # the design point: the nearest point of the limit state to the origin of the standard space
     to_x = lambda u: np.array([10.0, 9.9]) + 5.0 * u
-    best = minimize(lambda u: u @ u, np.array([-1.0, -1.0]), method="SLSQP",
-                    constraints={"type": "eq", "fun": lambda u: cubic(to_x(u)[None, :])[0] - 18.0})
+    best = minimize(
+        lambda u: u @ u,
+        np.array([-1.0, -1.0]),
+        method="SLSQP",
+        constraints={"type": "eq", "fun": lambda u: cubic(to_x(u)[None, :])[0] - 18.0},
+    )
     assert r.beta == pytest.approx(np.sqrt(best.fun), rel=1e-4)
     assert r.probability == pytest.approx(norm.sf(r.beta), rel=1e-9)
 
 
-@pytest.mark.parametrize("spec", [
-    {"type": "normal", "mean": 3.0, "std": 0.5},
-    {"type": "lognormal", "mean": 3.0, "std": 0.5},
-    {"type": "uniform", "mean": 3.0, "std": 0.5},
-    {"type": "weibull", "mean": 3.0, "std": 0.5},
-    {"type": "gumbel", "mean": 3.0, "std": 0.5}])
+@pytest.mark.parametrize(
+    "spec",
+    [
+        {"type": "normal", "mean": 3.0, "std": 0.5},
+        {"type": "lognormal", "mean": 3.0, "std": 0.5},
+        {"type": "uniform", "mean": 3.0, "std": 0.5},
+        {"type": "weibull", "mean": 3.0, "std": 0.5},
+        {"type": "gumbel", "mean": 3.0, "std": 0.5},
+    ],
+)
 def test_a_distribution_given_by_mean_and_std_has_them_and_a_design_variable_moves_its_mean(spec):
     d = marginal(spec)
     assert d.getMean()[0] == pytest.approx(3.0, rel=1e-9)
@@ -72,7 +82,8 @@ def test_a_distribution_given_by_mean_and_std_has_them_and_a_design_variable_mov
 def test_native_parameters_are_the_families_own_and_a_design_variable_translates_them():
     d = marginal({"type": "weibull", "scale": 2.0, "shape": 1.5})
     from scipy.special import gamma
-    assert d.getMean()[0] == pytest.approx(2.0 * gamma(1 + 1 / 1.5), rel=1e-9)         # scale Γ(1 + 1/shape)
+
+    assert d.getMean()[0] == pytest.approx(2.0 * gamma(1 + 1 / 1.5), rel=1e-9)  # scale Γ(1 + 1/shape)
     t = marginal({"type": "truncated_normal", "mu": 0.0, "sigma": 1.0, "lower": -1.0, "upper": 2.0})
     phi, Phi = norm.pdf, norm.cdf
     assert t.getMean()[0] == pytest.approx((phi(-1) - phi(2)) / (Phi(2) - Phi(-1)), rel=1e-9)
@@ -112,6 +123,7 @@ def test_statistics_of_samples():
 def _written(tmp_path, data: dict):
     """``data`` as the study file ``<name>.yaml`` in ``tmp_path``, without a report."""
     import yaml
+
     data = {**data, "analysis": {"report": False, "plot_files": []}}
     path = tmp_path / f"{data['name']}.yaml"
     path.write_text(yaml.safe_dump(data, sort_keys=False))
@@ -119,16 +131,26 @@ def _written(tmp_path, data: dict):
 
 
 def _mc_study(tmp_path, mode="metamodel", name="mc", **strategy):
-    return _written(tmp_path, {"name": name, "seed": 3,
-            "parameters": {"x1": {"noise": True, "distribution": {"type": "normal", "mean": 10.0, "std": 2.0}},
-                           "x2": {"lower": 0.0, "upper": 10.0, "start": 5.0,
-                                  "distribution": {"type": "normal", "std": 1.0}}},
-            "evaluator": {"type": "python", "function": "neckopt.examples.reliability:limit_states",
-                          "options": strategy.pop("options", {})},
+    return _written(
+        tmp_path,
+        {
+            "name": name,
+            "seed": 3,
+            "parameters": {
+                "x1": {"noise": True, "distribution": {"type": "normal", "mean": 10.0, "std": 2.0}},
+                "x2": {"lower": 0.0, "upper": 10.0, "start": 5.0, "distribution": {"type": "normal", "std": 1.0}},
+            },
+            "evaluator": {
+                "type": "python",
+                "function": "neckopt.examples.reliability:limit_states",
+                "options": strategy.pop("options", {}),
+            },
             "responses": {"linear": {"scalar": "linear"}, "cubic": {"scalar": "cubic"}},
             "objective": {"terms": [{"type": "response", "response": "linear"}]},
             "constraints": [{"response": "linear", "upper": 35.0}],
-            "strategy": {"type": "monte_carlo", "mode": mode, **strategy}})
+            "strategy": {"type": "monte_carlo", "mode": mode, **strategy},
+        },
+    )
 
 
 @pytest.mark.slow
@@ -136,11 +158,12 @@ def test_monte_carlo_on_the_metamodel_of_a_linear_response_gives_its_moments_pro
     """3 x1 − 2 x2 with x1 ~ N(10, 2) (noise) and x2 ~ N(5, 1) (a design variable at its start):
     mean 20, std √40, P(> 35) = Φ(−15/√40), shares 36/40 and 4/40."""
     import neckopt
+
     res = neckopt.run_study(_mc_study(tmp_path, surface="quadratic"), output=tmp_path / "out")
     out = tmp_path / "out"
     stats = pd.read_csv(out / "monte_carlo_statistics.csv").set_index("response")
     n = stats.loc["linear", "samples"]
-    assert n == 100_000 and res.summary["evaluations"] == 10            # 10 runs for a quadratic surface, no more
+    assert n == 100_000 and res.summary["evaluations"] == 10  # 10 runs for a quadratic surface, no more
     assert abs(stats.loc["linear", "mean"] - 20.0) < 3 * np.sqrt(40 / n)
     assert stats.loc["linear", "std"] == pytest.approx(np.sqrt(40.0), rel=0.01)
     prob = pd.read_csv(out / "monte_carlo_probabilities.csv").iloc[0]
@@ -160,6 +183,7 @@ def test_monte_carlo_strategy_refuses_a_variable_without_distribution_and_others
     import yaml
 
     from conftest import run_cli
+
     path = _mc_study(tmp_path)
     data = yaml.safe_load(path.read_text())
     del data["parameters"]["x2"]["distribution"]
@@ -182,33 +206,48 @@ def test_monte_carlo_direct_resumes_after_sigkill_without_running_a_sample_twice
 
     import neckopt
     from conftest import kill_repeatedly, logged_points, recorded_points, resume_matches_reference
+
     (tmp_path / "ref").mkdir()
     opts = {"delay": 0.02}
-    ref = _mc_study(tmp_path / "ref", mode="direct", name="mc-kill", samples=40, importance_samples=30,
-                    options={**opts, "log": str(tmp_path / "ref.log")})
+    ref = _mc_study(
+        tmp_path / "ref",
+        mode="direct",
+        name="mc-kill",
+        samples=40,
+        importance_samples=30,
+        options={**opts, "log": str(tmp_path / "ref.log")},
+    )
     neckopt.run_study(ref, output=tmp_path / "ref-out")
     reference = json.loads((tmp_path / "ref-out" / "summary.json").read_text())
     log = tmp_path / "killed.log"
-    study = _mc_study(tmp_path, mode="direct", name="mc-kill", samples=40, importance_samples=30,
-                      options={**opts, "log": str(log)})
-    in_flight = kill_repeatedly(study, tmp_path / "out", log, (15, 35))          # in the samples, in FORM
+    study = _mc_study(
+        tmp_path, mode="direct", name="mc-kill", samples=40, importance_samples=30, options={**opts, "log": str(log)}
+    )
+    in_flight = kill_repeatedly(study, tmp_path / "out", log, (15, 35))  # in the samples, in FORM
     assert 0 < len(recorded_points(tmp_path / "out")) < reference["evaluations"]
-    assert len(logged_points(log)) > 40                                           # the second kill: past the samples
+    assert len(logged_points(log)) > 40  # the second kill: past the samples
     resume_matches_reference(study, tmp_path / "out", log, reference, in_flight)
     a = pd.read_csv(tmp_path / "ref-out" / "monte_carlo_probabilities.csv")
     b = pd.read_csv(tmp_path / "out" / "monte_carlo_probabilities.csv")
     pd.testing.assert_frame_equal(a, b)
-    assert a.loc[0, "beta"] == pytest.approx(15 / np.sqrt(40), rel=1e-6)          # FORM through the runs, exact
+    assert a.loc[0, "beta"] == pytest.approx(15 / np.sqrt(40), rel=1e-6)  # FORM through the runs, exact
     assert a.loc[0, "mc_samples"] == 40
 
 
 def _rbdo_study(tmp_path, name, function, parameters, responses, constraints, **strategy):
-    return _written(tmp_path, {
-        "name": name, "seed": 1, "parameters": parameters,
-        "evaluator": {"type": "python", "function": f"neckopt.examples.reliability:{function}"},
-        "responses": {r: {"scalar": r} for r in responses},
-        "objective": {"terms": [{"type": "response", "response": "cost"}]}, "constraints": constraints,
-        "strategy": {"type": "srsm", "iterations": 12, "surface": "quadratic", **strategy}})
+    return _written(
+        tmp_path,
+        {
+            "name": name,
+            "seed": 1,
+            "parameters": parameters,
+            "evaluator": {"type": "python", "function": f"neckopt.examples.reliability:{function}"},
+            "responses": {r: {"scalar": r} for r in responses},
+            "objective": {"terms": [{"type": "response", "response": "cost"}]},
+            "constraints": constraints,
+            "strategy": {"type": "srsm", "iterations": 12, "surface": "quadratic", **strategy},
+        },
+    )
 
 
 @pytest.mark.slow
@@ -216,19 +255,29 @@ def test_reliability_based_design_finds_the_closed_form_optimum_and_checks_it_th
     """min x1² + x2² with P(x1 + 2 x2 − x3 < 10) ≤ Φ(−3), x1, x2 ~ N(d, 0.5), x3 ~ N(0, 1) noise:
     d1 + 2 d2 ≥ 14.5, so d = (2.9, 5.8), cost 42.05 (examples.reliability.linear_capacity)."""
     import neckopt
+
     p = float(norm.sf(3.0))
     normal = {"type": "normal", "std": 0.5}
-    res = neckopt.run_study(_rbdo_study(
-        tmp_path, "rbdo-linear", "linear_capacity",
-        {"x1": {"lower": 0.0, "upper": 10.0, "start": 5.0, "distribution": normal},
-         "x2": {"lower": 0.0, "upper": 10.0, "start": 5.0, "distribution": normal},
-         "x3": {"noise": True, "distribution": {"type": "normal", "mean": 0.0, "std": 1.0}}},
-        ["cost", "capacity"], [{"response": "capacity", "lower": 10.0, "probability": p}],
-        reliability_samples=400), output=tmp_path / "out")
+    res = neckopt.run_study(
+        _rbdo_study(
+            tmp_path,
+            "rbdo-linear",
+            "linear_capacity",
+            {
+                "x1": {"lower": 0.0, "upper": 10.0, "start": 5.0, "distribution": normal},
+                "x2": {"lower": 0.0, "upper": 10.0, "start": 5.0, "distribution": normal},
+                "x3": {"noise": True, "distribution": {"type": "normal", "mean": 0.0, "std": 1.0}},
+            },
+            ["cost", "capacity"],
+            [{"response": "capacity", "lower": 10.0, "probability": p}],
+            reliability_samples=400,
+        ),
+        output=tmp_path / "out",
+    )
     best = res.summary["best"]
     assert best["parameters"]["x1"] == pytest.approx(2.9, rel=1e-3)
     assert best["parameters"]["x2"] == pytest.approx(5.8, rel=1e-3)
-    assert best["parameters"]["x3"] == 0.0                                 # a noise variable stays at its mean
+    assert best["parameters"]["x3"] == 0.0  # a noise variable stays at its mean
     assert best["objective"] == pytest.approx(42.05, rel=1e-3)
     check = pd.read_csv(res.output / "reliability_check.csv").iloc[0]
     assert check["method"].startswith("importance sampling") and check["samples"] == 400
@@ -243,24 +292,49 @@ def test_reliability_based_design_of_the_youn_choi_problem_matches_a_nested_doub
     the exact functions — (3.4391, 3.2866), cost 6.7257, as published (Youn & Choi 2004, recalled [R])."""
     import neckopt
     from neckopt.examples.reliability import youn_choi
+
     p = float(norm.sf(3.0))
     normal = {"type": "normal", "std": 0.3}
-    res = neckopt.run_study(_rbdo_study(
-        tmp_path, "rbdo-yc", "youn_choi",
-        {"x1": {"lower": 0.0, "upper": 10.0, "start": 5.0, "distribution": normal},
-         "x2": {"lower": 0.0, "upper": 10.0, "start": 5.0, "distribution": normal}},
-        ["cost", "g1", "g2", "g3"], [{"response": g, "lower": 0.0, "probability": p} for g in ("g1", "g2", "g3")],
-        reliability_samples=40), output=tmp_path / "out")
+    res = neckopt.run_study(
+        _rbdo_study(
+            tmp_path,
+            "rbdo-yc",
+            "youn_choi",
+            {
+                "x1": {"lower": 0.0, "upper": 10.0, "start": 5.0, "distribution": normal},
+                "x2": {"lower": 0.0, "upper": 10.0, "start": 5.0, "distribution": normal},
+            },
+            ["cost", "g1", "g2", "g3"],
+            [{"response": g, "lower": 0.0, "probability": p} for g in ("g1", "g2", "g3")],
+            reliability_samples=40,
+        ),
+        output=tmp_path / "out",
+    )
 
     def g(i, x):
         return youn_choi({"x1": x[0], "x2": x[1]})["scalars"][f"g{i}"]
 
-    def percentile(i, d):                    # min of G_i on the circle ‖u‖ = 3 around d (σ = 0.3)
+    def percentile(i, d):  # min of G_i on the circle ‖u‖ = 3 around d (σ = 0.3)
         starts = [np.array(v, float) / np.linalg.norm(v) * 3 for v in ([-1, -1], [1, -1], [-1, 1], [1, 1])]
-        return min(minimize(lambda u: g(i, d + 0.3 * u), u0, method="SLSQP", options={"ftol": 1e-14},
-                            constraints={"type": "eq", "fun": lambda u: u @ u - 9.0}).fun for u0 in starts)
-    ref = minimize(lambda d: d[0] + d[1], [3.5, 3.5], method="SLSQP", bounds=[(0, 10)] * 2, options={"ftol": 1e-12},
-                   constraints=[{"type": "ineq", "fun": (lambda d, i=i: percentile(i, d))} for i in (1, 2, 3)])
+        return min(
+            minimize(
+                lambda u: g(i, d + 0.3 * u),
+                u0,
+                method="SLSQP",
+                options={"ftol": 1e-14},
+                constraints={"type": "eq", "fun": lambda u: u @ u - 9.0},
+            ).fun
+            for u0 in starts
+        )
+
+    ref = minimize(
+        lambda d: d[0] + d[1],
+        [3.5, 3.5],
+        method="SLSQP",
+        bounds=[(0, 10)] * 2,
+        options={"ftol": 1e-12},
+        constraints=[{"type": "ineq", "fun": (lambda d, i=i: percentile(i, d))} for i in (1, 2, 3)],
+    )
     assert ref.x == pytest.approx([3.4391, 3.2866], abs=2e-3) and ref.fun == pytest.approx(6.7257, abs=2e-3)
     best = res.summary["best"]
     assert best["objective"] == pytest.approx(ref.fun, rel=0.01)
@@ -274,14 +348,24 @@ def test_robust_design_minimises_mean_plus_three_standard_deviations_at_the_clos
     to first order: r is linear in x2), so mean + 3 std = (x1 − 3)² + 3 x1 is least at x1 = 1.5,
     6.75; a run's objective is its value alone (2.25 there)."""
     import neckopt
-    data = {"name": "robust", "seed": 1,
-            "parameters": {"x1": {"lower": 0.0, "upper": 5.0, "start": 4.0},
-                           "x2": {"noise": True, "distribution": {"type": "normal", "mean": 0.0, "std": 1.0}}},
-            "evaluator": {"type": "python", "function": "neckopt.examples.reliability:robust_quadratic"},
-            "responses": {"r": {"scalar": "r"}},
-            "objective": {"terms": [{"type": "response", "response": "r", "statistic": "mean"},
-                                    {"type": "response", "response": "r", "statistic": "std", "weight": 3.0}]},
-            "strategy": {"type": "srsm", "iterations": 8, "surface": "quadratic"}}
+
+    data = {
+        "name": "robust",
+        "seed": 1,
+        "parameters": {
+            "x1": {"lower": 0.0, "upper": 5.0, "start": 4.0},
+            "x2": {"noise": True, "distribution": {"type": "normal", "mean": 0.0, "std": 1.0}},
+        },
+        "evaluator": {"type": "python", "function": "neckopt.examples.reliability:robust_quadratic"},
+        "responses": {"r": {"scalar": "r"}},
+        "objective": {
+            "terms": [
+                {"type": "response", "response": "r", "statistic": "mean"},
+                {"type": "response", "response": "r", "statistic": "std", "weight": 3.0},
+            ]
+        },
+        "strategy": {"type": "srsm", "iterations": 8, "surface": "quadratic"},
+    }
     res = neckopt.run_study(_written(tmp_path, data), output=tmp_path / "out")
     best = res.summary["best"]
     assert best["parameters"]["x1"] == pytest.approx(1.5, rel=1e-3) and best["parameters"]["x2"] == 0.0
@@ -297,25 +381,31 @@ def test_a_monte_carlo_report_has_its_histograms_probabilities_and_contributions
 
     import neckopt
     from neckopt.report.browser import inspect
+
     path = _mc_study(tmp_path, surface="quadratic", samples=20_000)
     data = yaml.safe_load(path.read_text())
     data["analysis"]["report"] = True
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     res = neckopt.run_study(path, output=tmp_path / "out")
     page = inspect(res.output / "report.html")
-    assert {"Distributions of the responses (Monte Carlo)", "Correlation of the samples",
-            "Probability of passing the bounds", "Stochastic contribution"} <= set(page["titles"])
-    assert "Identifiability of the parameters" not in page["titles"]          # nothing was optimised
+    assert {
+        "Distributions of the responses (Monte Carlo)",
+        "Correlation of the samples",
+        "Probability of passing the bounds",
+        "Stochastic contribution",
+    } <= set(page["titles"])
+    assert "Identifiability of the parameters" not in page["titles"]  # nothing was optimised
     ok, total = page["images"]
     assert ok == total and page["resources"] == 0
-    assert page["plots"] >= 2 and page["plot_errors"] == [] and page["unhovered"] == []   # histograms, shares
+    assert page["plots"] >= 2 and page["plot_errors"] == [] and page["unhovered"] == []  # histograms, shares
     html = (res.output / "report.html").read_text()
-    assert "standard deviation" in html and "β (FORM)" in html and "2.372" in html      # β = 15/√40
+    assert "standard deviation" in html and "β (FORM)" in html and "2.372" in html  # β = 15/√40
 
 
 @pytest.mark.slow
 def test_check_names_every_mistake_of_the_probabilistic_keys_in_one_pass(tmp_path):
     from conftest import run_cli
+
     path = tmp_path / "bad.yaml"
     path.write_text("""name: bad
 parameters:
@@ -336,19 +426,31 @@ strategy: {type: monte_carlo, mode: metamodell}
     assert r.returncode != 0 and "Traceback" not in r.stderr
     assert [ln.split(": ", 2)[0].rsplit(":", 1)[1] for ln in lines] == ["3", "4", "5", "6", "12", "13"], lines
     text = "\n".join(lines)
-    for expected in ("parameters.x1.distribution.type", "takes no 'mean'", "(mean, std) or (mu_log, sigma_log)",
-                     "a noise variable needs a 'distribution'", "bounds one side", "strategy.mode"):
+    for expected in (
+        "parameters.x1.distribution.type",
+        "takes no 'mean'",
+        "(mean, std) or (mu_log, sigma_log)",
+        "a noise variable needs a 'distribution'",
+        "bounds one side",
+        "strategy.mode",
+    ):
         assert expected in text, expected
 
 
 @pytest.mark.slow
 def test_monte_carlo_through_the_evaluator_gives_the_same_tables_with_one_or_two_workers(tmp_path):
     import neckopt
-    one = neckopt.run_study(_mc_study(tmp_path, mode="direct", name="mc-one", samples=40, importance_samples=20),
-                            output=tmp_path / "one")
-    two = neckopt.run_study(_mc_study(tmp_path, mode="direct", name="mc-one", samples=40, importance_samples=20),
-                            output=tmp_path / "two", jobs=2)
+
+    one = neckopt.run_study(
+        _mc_study(tmp_path, mode="direct", name="mc-one", samples=40, importance_samples=20), output=tmp_path / "one"
+    )
+    two = neckopt.run_study(
+        _mc_study(tmp_path, mode="direct", name="mc-one", samples=40, importance_samples=20),
+        output=tmp_path / "two",
+        jobs=2,
+    )
     for table in ("statistics", "probabilities"):
-        pd.testing.assert_frame_equal(pd.read_csv(one.output / f"monte_carlo_{table}.csv"),
-                                      pd.read_csv(two.output / f"monte_carlo_{table}.csv"))
+        pd.testing.assert_frame_equal(
+            pd.read_csv(one.output / f"monte_carlo_{table}.csv"), pd.read_csv(two.output / f"monte_carlo_{table}.csv")
+        )
     assert one.runs[["x1", "x2", "linear"]].equals(two.runs[["x1", "x2", "linear"]])

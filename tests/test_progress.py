@@ -1,4 +1,5 @@
 """What a running study says: neckopt.log in its output folder, the heartbeat of batch jobs."""
+
 import time
 
 import pytest
@@ -13,7 +14,7 @@ def test_the_study_log_has_the_command_every_iteration_and_every_failure(tmp_pat
     study = {**STUDY, "evaluator": {**STUDY["evaluator"], "options": {"fail_rate": 0.25}}}
     res = neckopt.run_study(study, output=tmp_path / "out")
     log = (tmp_path / "out" / "neckopt.log").read_text().splitlines()
-    text = [line.split(" ", 2)[2] for line in log]                 # without the timestamp
+    text = [line.split(" ", 2)[2] for line in log]  # without the timestamp
     assert text[0].startswith("started: ") and "neckopt 0.1.0" in text[1] and "numpy" in text[1]
     for k in range(1, res.summary["iterations"] + 1):
         assert sum(t.startswith(f"iteration {k}: runs ") for t in text) == 1, k
@@ -26,7 +27,7 @@ def test_the_study_log_has_the_command_every_iteration_and_every_failure(tmp_pat
 
     neckopt.run_study(study, output=tmp_path / "out", resume=True)
     again = (tmp_path / "out" / "neckopt.log").read_text().splitlines()
-    assert again[:len(log)] == log and again[len(log)].split(" ", 2)[2].startswith("resumed: ")
+    assert again[: len(log)] == log and again[len(log)].split(" ", 2)[2].startswith("resumed: ")
 
 
 def test_a_batch_job_shows_life_while_runs_are_in_flight():
@@ -49,6 +50,7 @@ def test_views_are_rewritten_as_iterations_end_at_most_a_tenth_of_the_time(monke
 
     from neckopt import api
     from neckopt.results import Views
+
     clock, written = [0.0], []
 
     def write_views(out, store, study):
@@ -97,14 +99,16 @@ def test_a_resume_says_how_many_runs_it_reused_and_prints_the_uninterrupted_line
     assert 0 < n_first < n_whole
     assert f"resumed: {n_first} runs reused from the store, {n_whole - n_first} new runs" in again.stdout
     lines = [line for line in again.stderr.splitlines() if line.startswith("iteration ")]
-    assert [re.sub(r", \d+ reused", "", line) for line in lines] == \
-        [line for line in whole.stderr.splitlines() if line.startswith("iteration ")]
+    assert [re.sub(r", \d+ reused", "", line) for line in lines] == [
+        line for line in whole.stderr.splitlines() if line.startswith("iteration ")
+    ]
     assert "best inf" not in again.stderr and "runs 0 " not in again.stderr
     assert lines[0].split(":")[1].strip().startswith("runs ") and "reused)" in lines[0]
 
 
 def test_no_best_is_shown_before_a_feasible_run_has_finished():
     from neckopt.progress import iteration_line, postfix
+
     tally = Tally()
     tally.update({"event": "run", "status": "failed", "objective": float("nan"), "violation": float("nan")})
     line = iteration_line({"iteration": 1, "predicted": 1.0, "computed": 2.0, "design_change": 0.5}, tally)

@@ -1,4 +1,5 @@
 """The Python API as a notebook uses it: studies built in code, the public names, the card."""
+
 import pytest
 import yaml
 
@@ -34,7 +35,7 @@ def test_a_bad_study_mapping_names_the_key_without_line_numbers():
     bad = {**STUDY, "strategy": {"type": "srsm", "iterations": "many"}}
     with pytest.raises(StudyError) as info:
         neckopt.load_study(bad)
-    (where, line, key, _), = info.value.problems
+    ((where, line, key, _),) = info.value.problems
     assert (where, line, key) == ("<study mapping>", None, "strategy.iterations")
 
 
@@ -47,10 +48,11 @@ def test_dir_lists_the_public_api():
 def test_the_package_offers_exactly_the_api_modules_public_names():
     """``neckopt``'s lazy face and ``neckopt.api.__all__`` list the same names, each the same object."""
     from neckopt import api
+
     assert set(neckopt.__all__) - {"metrics", "__version__"} == set(api.__all__)
     assert all(getattr(neckopt, n) is getattr(api, n) for n in api.__all__)
     with pytest.raises(AttributeError):
-        neckopt.trial        # in neckopt.api for the CLI, not offered by the package
+        neckopt.trial  # in neckopt.api for the CLI, not offered by the package
 
 
 @pytest.mark.slow
@@ -58,8 +60,8 @@ def test_a_result_shows_the_results_card_in_a_notebook(tmp_path):
     res = neckopt.run_study(STUDY, output=tmp_path / "out")
     card = res._repr_html_()
     best = res.best.parameters
-    assert f"{best['x1']:.4g}" in card and "<td>m</td>" in card          # value with its unit
-    assert "truth" in card and "3.142" in card                            # benchmark.truth beside it
+    assert f"{best['x1']:.4g}" in card and "<td>m</td>" in card  # value with its unit
+    assert "truth" in card and "3.142" in card  # benchmark.truth beside it
     assert f"{res.summary['evaluations']} (0 failed)" in card and res.stop_reason.split(":")[0] in card
 
 

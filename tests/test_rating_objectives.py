@@ -1,4 +1,5 @@
 """CORA and ISO/TS 18571 as study objectives, per-run ratings and the rating table."""
+
 import pandas as pd
 import pytest
 
@@ -11,8 +12,12 @@ RANGES = {"k": 2500.0, "c": 45.0, "k3": 2.0e6}
 
 @pytest.mark.slow
 def test_cora_objective_on_the_twin_converges_to_the_truth_and_every_response_is_rated(tmp_path):
-    study = variant(STUDIES / "twin-oscillator-cora.yaml", tmp_path, analysis__report=True,     # PNG plots only
-                    **QUICK_ASA)
+    study = variant(
+        STUDIES / "twin-oscillator-cora.yaml",
+        tmp_path,
+        analysis__report=True,  # PNG plots only
+        **QUICK_ASA,
+    )
     res = neckopt.run_study(study, output=tmp_path / "out")
     # CORA's rating is flat near the truth (the best run rates above 0.99): with ASA's quick budget
     # the parameters land within 3.5 % of their ranges on an AMD EPYC (k3; 2.1 % under the
@@ -35,9 +40,16 @@ def test_cora_objective_on_the_twin_converges_to_the_truth_and_every_response_is
 
 @pytest.mark.slow
 def test_iso18571_objective_runs_and_improves(tmp_path):
-    study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="twin-iso", strategy__iterations=3, **QUICK_ASA,
-                    objective={"terms": [{"type": "iso18571", "response": "disp", "target": "truth.disp",
-                                          "options": {"rate": 1000.0}}]})
+    study = variant(
+        STUDIES / "twin-oscillator.yaml",
+        tmp_path,
+        name="twin-iso",
+        strategy__iterations=3,
+        **QUICK_ASA,
+        objective={
+            "terms": [{"type": "iso18571", "response": "disp", "target": "truth.disp", "options": {"rate": 1000.0}}]
+        },
+    )
     res = neckopt.run_study(study, output=tmp_path / "out")
     its = res.iterations
     assert its["computed_objective"].iloc[-1] < 0.5 * res.runs["objective"].iloc[0]

@@ -1,5 +1,6 @@
 """The README's two commands are the ones CI runs on a clean clone (in a fresh .venv); the README
 stays short and leads to pages that exist."""
+
 import re
 
 from conftest import ROOT

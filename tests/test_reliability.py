@@ -1,6 +1,7 @@
 """Nothing silently wrong: stale run folders, evaluator exits, two drivers, a store deleted or
 replaced while it is written, damaged stores and folders, SIGTERM, a cluster without workers,
 check running no code, readable failure reasons, fuzzed study files."""
+
 import json
 import os
 import random
@@ -25,8 +26,12 @@ def _h3(tmp_path, name="h3-rel", **changes):
 
 
 def _start(study, out, *extra):
-    return subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), *extra],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), *extra],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def _wait_for(log, n, proc, cap_s=120.0):
@@ -49,8 +54,11 @@ def test_a_result_file_is_taken_only_for_its_own_study_run_and_point(tmp_path):
     job = Job({"x": 1.0}, tmp_path / "runs" / "1", {"study": "s1", "run": 1, "point": "p"})
     write_result(job, RunResult("ok", "", {"y": 2.0}))
     assert read_result(job).scalars == {"y": 2.0}
-    for other in ({"study": "s0", "run": 1, "point": "p"}, {"study": "s1", "run": 1, "point": "q"},
-                  {"study": "s1", "run": 2, "point": "p"}):
+    for other in (
+        {"study": "s0", "run": 1, "point": "p"},
+        {"study": "s1", "run": 1, "point": "q"},
+        {"study": "s1", "run": 2, "point": "p"},
+    ):
         assert read_result(Job({"x": 1.0}, job.run_dir, other)) is None
     for junk in ("{}", "[]", '{"identity": {"study": "s1", "run": 1, "point": "p"}}', "not json", ""):
         (job.run_dir / "neckopt-result.json").write_text(junk)
@@ -67,8 +75,14 @@ def test_a_fresh_store_refuses_the_run_folders_of_an_earlier_study(tmp_path):
     for f in out.glob("neckopt.db*"):
         f.unlink()
     log = tmp_path / "b.log"
-    b = _h3(tmp_path, name="b", parameters__x1={"lower": 0.0, "upper": 0.9}, evaluator__options={"log": str(log)},
-            execution={"workers": "processes", "jobs": 2}, strategy__iterations=1)
+    b = _h3(
+        tmp_path,
+        name="b",
+        parameters__x1={"lower": 0.0, "upper": 0.9},
+        evaluator__options={"log": str(log)},
+        execution={"workers": "processes", "jobs": 2},
+        strategy__iterations=1,
+    )
     r = run_cli("run", b, "--output", out)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "run folders in runs/ but no study in neckopt.db: they belong to an earlier study" in r.stderr
@@ -81,8 +95,11 @@ def test_a_fresh_store_refuses_the_run_folders_of_an_earlier_study(tmp_path):
 
 # ---------------------------------------------------------------------------- 2. an evaluator that exits
 @pytest.mark.slow
-@pytest.mark.parametrize("execution", [{}, {"workers": "processes", "jobs": 2}, {"backend": "dask", "jobs": 2}],
-                         ids=["threads", "processes", "dask"])
+@pytest.mark.parametrize(
+    "execution",
+    [{}, {"workers": "processes", "jobs": 2}, {"backend": "dask", "jobs": 2}],
+    ids=["threads", "processes", "dask"],
+)
 def test_sys_exit_in_a_python_function_is_a_failed_run_on_every_backend(tmp_path, execution):
     """``sys.exit(0)`` ended the study with exit 0 and ``state: interrupted``."""
     study = _h3(tmp_path, evaluator__options={"fault_rate": 0.3, "faults": ["exit"]}, execution=execution)
@@ -100,7 +117,7 @@ def test_a_second_driver_on_a_running_study_is_refused_by_the_store_itself(tmp_p
     """Deleting ``.neckopt.lock`` and resuming while the first driver ran gave 158 evaluations
     for 96 points; the lock is now on the database file, which nothing else can take."""
     log = tmp_path / "evals.log"
-    study = _h3(tmp_path, evaluator__options={"delay": 0.5, "log": str(log)})      # 20 runs: 10 s
+    study = _h3(tmp_path, evaluator__options={"delay": 0.5, "log": str(log)})  # 20 runs: 10 s
     out = tmp_path / "out"
     first = _start(study, out)
     _wait_for(log, 2, first)
@@ -130,7 +147,7 @@ def _spoil_while_running(tmp_path, study, log, spoil, *extra):
 def test_a_store_deleted_while_the_study_runs_stops_it_and_keeps_what_was_recorded(tmp_path):
     """Deleting ``neckopt.db`` was noticed only at the end (exit 2 after all runs)."""
     reference = _reference(tmp_path, "h3-del")
-    log = tmp_path / "evals.log"     # 0.1 s a run: the deletion after 8 of ~40 runs lands mid-study on a loaded CI
+    log = tmp_path / "evals.log"  # 0.1 s a run: the deletion after 8 of ~40 runs lands mid-study on a loaded CI
     study = _h3(tmp_path, name="h3-del", evaluator__options={"delay": 0.1, "log": str(log)})
     out = tmp_path / "out"
     code, err = _spoil_while_running(tmp_path, study, log, lambda out: (out / "neckopt.db").unlink())
@@ -149,6 +166,7 @@ def test_a_store_deleted_after_its_last_write_is_noticed_when_it_closes(tmp_path
     """Deleted after the study's last write, the store was not noticed: ``run`` then failed to
     reopen it with "no neckopt.db here" and what it held was lost."""
     from neckopt.store import Store
+
     store = Store(tmp_path)
     store.set_meta(study_hash="h")
     (tmp_path / "neckopt.db").unlink()
@@ -169,10 +187,11 @@ def test_a_store_overwritten_in_place_during_a_resume_stops_it_with_a_message(tm
     log = tmp_path / "evals.log"
     study = _h3(tmp_path, evaluator__options={"delay": 0.05, "log": str(log)})
 
-    def overwrite(out):                  # the same file, other contents
+    def overwrite(out):  # the same file, other contents
         with open(out / "neckopt.db", "r+b") as f:
             f.write(os.urandom(8192))
-    assert run_and_kill_after(study, tmp_path / "out", log, 4)      # a study to resume
+
+    assert run_and_kill_after(study, tmp_path / "out", log, 4)  # a study to resume
     code, err = _spoil_while_running(tmp_path, study, log, overwrite, "--resume")
     assert code == 2 and "neckopt.db was replaced or changed by another program while the study ran" in err
 
@@ -194,7 +213,7 @@ def test_damaged_empty_and_unwritable_stores_and_folders_are_messages(tmp_path):
     neckopt.run_study(_h3(tmp_path, strategy__iterations=1), output=good)
     (tmp_path / "cut").mkdir()
     data = (good / "neckopt.db").read_bytes()
-    (tmp_path / "cut" / "neckopt.db").write_bytes(data[:len(data) // 3] + os.urandom(2048))
+    (tmp_path / "cut" / "neckopt.db").write_bytes(data[: len(data) // 3] + os.urandom(2048))
     cases["truncated"] = ("cut", ["--resume"], "neckopt.db")
     for label, (folder, extra, fragment) in cases.items():
         r = run_cli("run", study, "--output", tmp_path / folder, *extra)
@@ -224,9 +243,15 @@ def test_a_full_disk_is_a_message_and_what_was_recorded_stays(tmp_path):
     def limit():
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
         resource.setrlimit(resource.RLIMIT_FSIZE, (200_000, 200_000))
+
     study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="full", **QUICK_ASA)
-    r = subprocess.run([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(tmp_path / "out")],
-                       capture_output=True, text=True, timeout=300, preexec_fn=limit)
+    r = subprocess.run(
+        [sys.executable, "-m", "neckopt", "run", str(study), "--output", str(tmp_path / "out")],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        preexec_fn=limit,
+    )
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
     assert "neckopt:" in r.stderr and ("full" in r.stderr or "too large" in r.stderr.lower()), r.stderr
     res = neckopt.open_results(tmp_path / "out")
@@ -271,11 +296,16 @@ def test_a_dask_cluster_whose_workers_all_died_for_good_ends_the_study_within_th
     nannies had given up).  Here the test owns the cluster, lets the study start, then takes every
     worker away for good (the cluster scaled to none, so no nanny brings one back)."""
     from distributed import LocalCluster
+
     log = tmp_path / "evals.log"
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None) as cluster:
-        study = _h3(tmp_path, evaluator__options={"delay": 0.3, "log": str(log)},
-                    execution={"backend": "dask", "address": cluster.scheduler_address, "stall_timeout": 5})
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        study = _h3(
+            tmp_path,
+            evaluator__options={"delay": 0.3, "log": str(log)},
+            execution={"backend": "dask", "address": cluster.scheduler_address, "stall_timeout": 5},
+        )
         proc = _start(study, tmp_path / "out")
         _wait_for(log, 3, proc)
         take_every_worker(cluster)
@@ -294,8 +324,8 @@ def test_a_dask_cluster_whose_workers_all_died_for_good_ends_the_study_within_th
 def test_check_does_not_run_the_study_module_and_run_says_it_does(tmp_path):
     marker = tmp_path / "imported"
     (tmp_path / "sideeffect.py").write_text(
-        f"open({str(marker)!r}, 'w').write('ran')\n"
-        "from neckopt.examples.analytic import hartmann3\n")
+        f"open({str(marker)!r}, 'w').write('ran')\nfrom neckopt.examples.analytic import hartmann3\n"
+    )
     study = _h3(tmp_path, evaluator={"type": "python", "function": "sideeffect:hartmann3"}, strategy__iterations=1)
     r = run_cli("check", study)
     assert r.returncode == 0 and not marker.exists(), r.stderr
@@ -315,19 +345,46 @@ def test_check_trial_runs_the_start_point_once_and_shows_its_responses_or_why_it
 # ---------------------------------------------------------------------------- 14. readable reasons
 @pytest.mark.slow
 def test_a_function_that_crashes_its_process_is_a_failed_run_with_a_readable_reason(tmp_path):
-    for fault, reason in (("segv", "the evaluation process was killed by signal 11 (SIGSEGV)"),
-                          ("os_exit", "the evaluation process exited with status 7")):
-        study = _h3(tmp_path, name=f"crash-{fault}", evaluator__options={"fault_rate": 0.4, "faults": [fault]},
-                    execution={"timeout": 30}, strategy__iterations=1)
+    for fault, reason in (
+        ("segv", "the evaluation process was killed by signal 11 (SIGSEGV)"),
+        ("os_exit", "the evaluation process exited with status 7"),
+    ):
+        study = _h3(
+            tmp_path,
+            name=f"crash-{fault}",
+            evaluator__options={"fault_rate": 0.4, "faults": [fault]},
+            execution={"timeout": 30},
+            strategy__iterations=1,
+        )
         res = neckopt.run_study(study, output=tmp_path / fault)
         failed = res.runs[res.runs["status"] == "failed"]
         assert len(failed) and (failed["message"] == reason).all(), set(failed["message"])
 
 
 # ---------------------------------------------------------------------------- 8. fuzzed study files
-SNIPPETS = ["&a [*a]", "!!python/object/apply:os.system ['true']", "<<: *nowhere", "\x00", ".nan", "-.inf",
-            "[[[[[[[[", "{a: {b: {c:", "- - - -", "\t", "!foo bar", "!!float abc", "? [a, b]\n: c", "\xff",
-            "1e400", "99999999999999999999999", "~", "''", "\"\\u0000\"", "&x 1\nb: *x", "*undefined"]
+SNIPPETS = [
+    "&a [*a]",
+    "!!python/object/apply:os.system ['true']",
+    "<<: *nowhere",
+    "\x00",
+    ".nan",
+    "-.inf",
+    "[[[[[[[[",
+    "{a: {b: {c:",
+    "- - - -",
+    "\t",
+    "!foo bar",
+    "!!float abc",
+    "? [a, b]\n: c",
+    "\xff",
+    "1e400",
+    "99999999999999999999999",
+    "~",
+    "''",
+    '"\\u0000"',
+    "&x 1\nb: *x",
+    "*undefined",
+]
 
 
 def _mutate(text: str, rng: random.Random) -> str:
@@ -335,13 +392,13 @@ def _mutate(text: str, rng: random.Random) -> str:
     kind = rng.randrange(7)
     i = rng.randrange(len(lines))
     if kind == 0:
-        lines[i] = lines[i][:rng.randrange(len(lines[i]) + 1)] + rng.choice(SNIPPETS)
+        lines[i] = lines[i][: rng.randrange(len(lines[i]) + 1)] + rng.choice(SNIPPETS)
     elif kind == 1:
         del lines[i]
     elif kind == 2:
         lines.insert(i, lines[rng.randrange(len(lines))])
     elif kind == 3:
-        return text[:rng.randrange(len(text))]
+        return text[: rng.randrange(len(text))]
     elif kind == 4:
         j = rng.randrange(len(lines))
         lines[i], lines[j] = lines[j], lines[i]
@@ -358,14 +415,20 @@ def _mutate(text: str, rng: random.Random) -> str:
 @pytest.mark.slow
 def test_200_mutated_study_files_give_messages_never_tracebacks_or_hangs(tmp_path, capsys):
     from neckopt.cli import main
-    sources = [STUDIES / "twin-oscillator.yaml", STUDIES / "hartmann3.yaml", STUDIES / "headneck" / "twin-apf-3.yaml",
-               STUDIES / "calculix" / "beam-design.yaml", STUDIES / "thesis" / "paper-d-upright.yaml"]
+
+    sources = [
+        STUDIES / "twin-oscillator.yaml",
+        STUDIES / "hartmann3.yaml",
+        STUDIES / "headneck" / "twin-apf-3.yaml",
+        STUDIES / "calculix" / "beam-design.yaml",
+        STUDIES / "thesis" / "paper-d-upright.yaml",
+    ]
     rng = random.Random(2026)
     outcomes = {0: 0, 2: 0}
     slowest = 0.0
     for k in range(200):
         src = sources[k % len(sources)]
-        p = src.parent / f".fuzz-{os.getpid()}-{k}.yaml"            # beside the original: its files resolve
+        p = src.parent / f".fuzz-{os.getpid()}-{k}.yaml"  # beside the original: its files resolve
         text = _mutate(src.read_text(), rng)
         p.write_bytes(text.encode("utf-8", errors="surrogateescape") if k % 7 else text.encode("latin-1", "replace"))
         try:

@@ -1,6 +1,7 @@
 """The HTML report in a real browser (headless Chromium, installed by the test command): every
 section, image and interactive plot renders, nothing is fetched from the network, a click on a
 run draws its curves, and a study killed mid-iteration still has a report that says it is partial."""
+
 import subprocess
 import sys
 import time
@@ -14,54 +15,88 @@ from neckopt.api import rebuild_report
 from neckopt.report.browser import inspect, probe
 from neckopt.report.plots import _plt, _save, overlapping_tick_labels
 
-SECTIONS = ["Summary", "Optimisation history", "Parameters and region of interest", "Iterations",
-            "Metamodel accuracy", "Scatter matrix of parameters and responses", "Parallel coordinates",
-            "Objective against each parameter", "Response surface over two parameters",
-            "Curves against the targets", "Runs", "Pearson correlation", "Spearman correlation",
-            "ANOVA of the final linear surfaces", "Global sensitivity (Sobol indices on the final metamodels)",
-            "Confidence intervals of the identified parameters", "Identifiability of the parameters",
-            "Ratings of the best run (CORA, ISO/TS 18571)",
-            "Failed runs", "Study as run"]
+SECTIONS = [
+    "Summary",
+    "Optimisation history",
+    "Parameters and region of interest",
+    "Iterations",
+    "Metamodel accuracy",
+    "Scatter matrix of parameters and responses",
+    "Parallel coordinates",
+    "Objective against each parameter",
+    "Response surface over two parameters",
+    "Curves against the targets",
+    "Runs",
+    "Pearson correlation",
+    "Spearman correlation",
+    "ANOVA of the final linear surfaces",
+    "Global sensitivity (Sobol indices on the final metamodels)",
+    "Confidence intervals of the identified parameters",
+    "Identifiability of the parameters",
+    "Ratings of the best run (CORA, ISO/TS 18571)",
+    "Failed runs",
+    "Study as run",
+]
 #: the interactive (plotly) plots of the twin oscillator's report, in page order
-PLOTS = ["history", "parameters", "accuracy", "fit_history", "scatter_matrix", "parallel_coordinates", "slices",
-         "surface_map", "curves", "anova", "sensitivity", "profiles"]
+PLOTS = [
+    "history",
+    "parameters",
+    "accuracy",
+    "fit_history",
+    "scatter_matrix",
+    "parallel_coordinates",
+    "slices",
+    "surface_map",
+    "curves",
+    "anova",
+    "sensitivity",
+    "profiles",
+]
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(600)     # four Chromium sessions of a 5 MB page: minutes on a loaded machine
+@pytest.mark.timeout(600)  # four Chromium sessions of a 5 MB page: minutes on a loaded machine
 def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp_path, monkeypatch):
-    study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-report", strategy__iterations=3,
-                    analysis__plot_files=["pdf", "svg"])
+    study = variant(
+        STUDIES / "twin-oscillator.yaml",
+        tmp_path,
+        name="osc-report",
+        strategy__iterations=3,
+        analysis__plot_files=["pdf", "svg"],
+    )
     out = tmp_path / "out"
     assert run_cli("run", study, "--output", out).returncode == 0
     # the report drawn again (as `neckopt report` does: test_srsm's CLI test), and no plot of it
     # saved with tick labels on top of each other
     from matplotlib.figure import Figure
+
     saved, overlaps, savefig = [], {}, Figure.savefig
 
     def checked(fig, name, *a, **k):
         saved.append(str(name))
-        if not str(name).endswith((".pdf", ".svg")):      # drawn from the same figure as its PNG: checked there
+        if not str(name).endswith((".pdf", ".svg")):  # drawn from the same figure as its PNG: checked there
             overlaps[str(name)] = overlapping_tick_labels(fig)
         return savefig(fig, name, *a, **k)
+
     with monkeypatch.context() as m:
         m.setattr(Figure, "savefig", checked)
         rebuild_report(out)
     assert len(saved) >= 15 and not any(overlaps.values()), {k: v for k, v in overlaps.items() if v}
-    page = inspect(out / "report.html", screenshot=out / "report.png")    # what `report --screenshot` does
+    page = inspect(out / "report.html", screenshot=out / "report.png")  # what `report --screenshot` does
     assert page["titles"] == SECTIONS and page["sections"] == len(SECTIONS)
     assert page["resources"] == 0 and not page["partial"]
     assert page["plots"] == len(PLOTS) and page["plot_errors"] == []
-    assert page["unhovered"] == []                      # every trace of every plot has hover text
+    assert page["unhovered"] == []  # every trace of every plot has hover text
     text = (out / "report.html").read_text(encoding="utf-8")
     assert text.count("* plotly.js v") == 1 and "<script src" not in text and "<link" not in text
     assert page["plot_ids"] == [f"plot-{p}" for p in PLOTS]
     from PIL import Image
-    with Image.open(out / "report.png") as shot:        # the whole page, not its first 6000 px
+
+    with Image.open(out / "report.png") as shot:  # the whole page, not its first 6000 px
         assert shot.size == (1280, page["height"]) and page["height"] > 6000
     drawn_ns = (out / "report.html").stat().st_mtime_ns
     (out / "report.png").unlink()
-    again = run_cli("report", out, "--screenshot")      # current: shot again, not rebuilt (the CI artifact)
+    again = run_cli("report", out, "--screenshot")  # current: shot again, not rebuilt (the CI artifact)
     assert again.returncode == 0 and "not rebuilt" in again.stdout, again.stdout + again.stderr
     assert (out / "report.html").stat().st_mtime_ns == drawn_ns
     assert (out / "report.png").stat().st_size > 50_000
@@ -78,8 +113,15 @@ def test_objective_profiles_without_a_best_run_draw_no_empty_legend(tmp_path):
     import warnings
 
     from neckopt.report.plots import objective_profiles
-    profiles = pd.DataFrame({"parameter": ["k", "k", "c"], "bin_lower": [0.0, 0.5, 0.0],
-                             "bin_upper": [0.5, 1.0, 1.0], "best_objective": [2.0, 1.0, 1.5]})
+
+    profiles = pd.DataFrame(
+        {
+            "parameter": ["k", "k", "c"],
+            "bin_lower": [0.0, 0.5, 0.0],
+            "bin_upper": [0.5, 1.0, 1.0],
+            "best_objective": [2.0, 1.0, 1.5],
+        }
+    )
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert Path(objective_profiles(profiles, None, None, tmp_path / "profiles")).stat().st_size > 1000
@@ -96,9 +138,9 @@ def test_crowded_tick_labels_are_rotated_then_thinned_until_none_overlaps(tmp_pa
     png = _save(fig, tmp_path / "crowded")
     assert overlapping_tick_labels(fig) == [] and (tmp_path / "crowded.png").stat().st_size > 1000 and png
     shown = [t.get_text() for t in ax.get_xticklabels() if t.get_visible()]
-    assert shown[0] == "parameter_0" and 1 <= len(shown) < 12          # every k-th label, from the first
+    assert shown[0] == "parameter_0" and 1 <= len(shown) < 12  # every k-th label, from the first
     assert all(t.get_rotation() == 45 for t in ax.get_xticklabels())
-    fig, ax = plt.subplots(figsize=(6, 3))                               # room for every label: untouched
+    fig, ax = plt.subplots(figsize=(6, 3))  # room for every label: untouched
     ax.set_xticks(range(4), list("abcd"))
     _save(fig, tmp_path / "roomy")
     assert all(t.get_visible() and t.get_rotation() == 0 for t in ax.get_xticklabels())
@@ -107,15 +149,23 @@ def test_crowded_tick_labels_are_rotated_then_thinned_until_none_overlaps(tmp_pa
 @pytest.mark.slow
 def test_report_of_a_study_killed_mid_iteration_renders_and_says_it_is_partial(tmp_path):
     log = tmp_path / "eval.log"
-    study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-killed", analysis__report=True,
-                    evaluator__options={"delay": 0.1, "log": str(log)})
+    study = variant(
+        STUDIES / "twin-oscillator.yaml",
+        tmp_path,
+        name="osc-killed",
+        analysis__report=True,
+        evaluator__options={"delay": 0.1, "log": str(log)},
+    )
     out = tmp_path / "out"
-    p = subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out)],
-                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    p = subprocess.Popen(
+        [sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.time() + 120
-    while time.time() < deadline and not (out / "report.html").exists():   # written after iteration 1
+    while time.time() < deadline and not (out / "report.html").exists():  # written after iteration 1
         time.sleep(0.1)
-    time.sleep(0.3)                                     # into the second iteration's runs
+    time.sleep(0.3)  # into the second iteration's runs
     p.kill()
     p.wait()
     assert len(pd.read_csv(out / "iterations.csv")) == 1
@@ -133,21 +183,30 @@ def test_the_live_view_shows_a_running_study_read_only_in_headless_chromium(tmp_
     import urllib.request
 
     from neckopt.report.live import server
-    study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-live", analysis__report=True,
-                    evaluator__options={"delay": 0.3})
+
+    study = variant(
+        STUDIES / "twin-oscillator.yaml",
+        tmp_path,
+        name="osc-live",
+        analysis__report=True,
+        evaluator__options={"delay": 0.3},
+    )
     out = tmp_path / "out"
-    p = subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out)],
-                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    p = subprocess.Popen(
+        [sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     httpd = None
     try:
         deadline = time.time() + 120
-        while time.time() < deadline and not (out / "report.html").exists():   # after iteration 1
+        while time.time() < deadline and not (out / "report.html").exists():  # after iteration 1
             time.sleep(0.1)
         httpd = server(out, 0)
         threading.Thread(target=httpd.serve_forever, daemon=True).start()
         url = f"http://127.0.0.1:{httpd.server_address[1]}/"
         page = inspect(url, screenshot=tmp_path / "live.png", height=2500)
-        assert p.poll() is None                                    # still running while it was viewed
+        assert p.poll() is None  # still running while it was viewed
         expected = {"Summary", "Latest runs", "Optimisation history", "Iterations", "Failed runs"}
         assert expected <= set(page["titles"]), page["titles"]
         ok, total = page["images"]
@@ -157,7 +216,7 @@ def test_the_live_view_shows_a_running_study_read_only_in_headless_chromium(tmp_
         with pytest.raises(urllib.error.HTTPError) as refused:
             urllib.request.urlopen(urllib.request.Request(url, data=b"x", method="POST"))
         assert refused.value.code == 405
-        shot = run_cli("serve", out, "--screenshot", tmp_path / "cli.png")           # the command's own check
+        shot = run_cli("serve", out, "--screenshot", tmp_path / "cli.png")  # the command's own check
         assert shot.returncode == 0 and "0 external requests" in shot.stdout, shot.stdout + shot.stderr
     finally:
         p.kill()
@@ -177,6 +236,7 @@ def test_a_30_column_correlation_heatmap_draws_every_label_and_none_overlaps_in_
     from neckopt.report import embed_png
     from neckopt.report.browser import overlapping_boxes, text_boxes
     from neckopt.report.plots import correlation_heatmap
+
     rng = np.random.default_rng(3)
     columns = [f"head_rotation_{i}" if i % 3 == 0 else f"c{i}_rot" for i in range(30)]
     rows = ["k", "c", "k3", "damping_ratio"]
@@ -187,16 +247,18 @@ def test_a_30_column_correlation_heatmap_draws_every_label_and_none_overlaps_in_
     boxes = text_boxes(page)
     drawn = [b[0] for b in boxes]
     assert all(drawn.count(c) == 1 for c in columns), sorted(set(columns) - set(drawn))
-    assert all(drawn.count(r) == 3 for r in rows)                        # on each of the 3 panels
-    assert sum(t.startswith(("-", "0.")) for t in drawn) >= 120          # a value in every cell
+    assert all(drawn.count(r) == 3 for r in rows)  # on each of the 3 panels
+    assert sum(t.startswith(("-", "0.")) for t in drawn) >= 120  # a value in every cell
     assert overlapping_boxes(boxes) == []
-    assert all(b[3] - b[1] > 3 and b[4] - b[2] > 3 for b in boxes)       # drawn at a readable size
+    assert all(b[3] - b[1] > 3 and b[4] - b[2] > 3 for b in boxes)  # drawn at a readable size
 
 
-@pytest.mark.parametrize("lower, upper", [(1499.6, 1500.4), (0.999991, 0.999999), (-2.5e-7, -2.4e-7),
-                                          (709522.0, 748533.6), (0.1, 0.9)])
+@pytest.mark.parametrize(
+    "lower, upper", [(1499.6, 1500.4), (0.999991, 0.999999), (-2.5e-7, -2.4e-7), (709522.0, 748533.6), (0.1, 0.9)]
+)
 def test_an_interval_is_printed_with_the_digits_that_show_its_width(lower, upper):
     from neckopt.report.card import interval
+
     lo, hi = (float(v) for v in interval(lower, upper).split(" … "))
     assert lo < hi and abs((hi - lo) - (upper - lower)) <= 0.2 * (upper - lower)
     assert interval(lower, upper).count("e") in (0, 2)
@@ -207,6 +269,7 @@ def test_plot_axes_show_their_values_without_offset_notation(tmp_path):
     from matplotlib.figure import Figure
 
     from neckopt.report import plots
+
     seen = {}
     savefig = Figure.savefig
 
@@ -215,6 +278,7 @@ def test_plot_axes_show_their_values_without_offset_notation(tmp_path):
         seen["offsets"] = [ax.yaxis.get_offset_text().get_text() for ax in fig.axes]
         seen["ticks"] = [t.get_text() for t in fig.axes[0].get_yticklabels() if t.get_text()]
         return savefig(fig, name, *a, **k)
+
     fits = {k: {"f1": {"r2": 1 - 1e-7 * k, "press_rmse": 1e-3}} for k in range(1, 4)}
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(Figure, "savefig", keep)
@@ -229,17 +293,23 @@ def test_response_units_come_from_unit_then_the_evaluator_then_the_history_taken
 
     from neckopt.report import response_units
     from neckopt.study import load_study
+
     spec = yaml.safe_load((STUDIES / "headneck" / "nic-scatter.yaml").read_text())
-    spec["responses"].update({"nic_peak": {"from": "nic", "op": "max"},
-                         "rot": {"history": "head_rot_rel_t1", "unit": "deg"}, "rot_max": {"from": "rot", "op": "max"},
-                              "retraction": {"scalar": "retraction_max"}})
+    spec["responses"].update(
+        {
+            "nic_peak": {"from": "nic", "op": "max"},
+            "rot": {"history": "head_rot_rel_t1", "unit": "deg"},
+            "rot_max": {"from": "rot", "op": "max"},
+            "retraction": {"scalar": "retraction_max"},
+        }
+    )
     for t in spec.get("targets", {}).values():
         t["file"] = str((STUDIES / "headneck" / t["file"]).resolve())
     path = tmp_path / "units.yaml"
     path.write_text(yaml.safe_dump(spec, sort_keys=False))
     units = response_units(load_study(path, check_evaluator=False))
-    assert units["passive.nic"] == units["active.nic_peak"] == "m²/s²"    # the channel's (channels.py)
-    assert units["passive.rot"] == units["passive.rot_max"] == "deg"      # unit: wins
+    assert units["passive.nic"] == units["active.nic_peak"] == "m²/s²"  # the channel's (channels.py)
+    assert units["passive.rot"] == units["passive.rot_max"] == "deg"  # unit: wins
     assert units["active.retraction"] == "m"
 
 
@@ -250,11 +320,22 @@ def test_run_serve_follows_the_study_by_its_own_reloads_to_the_full_report(tmp_p
     import re
     import threading
     import urllib.request
-    study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-follow", strategy__iterations=2,
-                    analysis__report=True, evaluator__options={"delay": 0.2})
+
+    study = variant(
+        STUDIES / "twin-oscillator.yaml",
+        tmp_path,
+        name="osc-follow",
+        strategy__iterations=2,
+        analysis__report=True,
+        evaluator__options={"delay": 0.2},
+    )
     out = tmp_path / "out"
-    p = subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), "--serve", "0"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    p = subprocess.Popen(
+        [sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), "--serve", "0"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         url = None
         for line in p.stderr:
@@ -263,7 +344,7 @@ def test_run_serve_follows_the_study_by_its_own_reloads_to_the_full_report(tmp_p
                 url = found.group(1)
                 break
         assert url is not None
-        threading.Thread(target=p.stderr.read, daemon=True).start()          # drained, never blocking
+        threading.Thread(target=p.stderr.read, daemon=True).start()  # drained, never blocking
         pages, deadline = [], time.time() + 400
         while time.time() < deadline:
             pages.append(urllib.request.urlopen(url, timeout=60).read().decode())
@@ -273,7 +354,7 @@ def test_run_serve_follows_the_study_by_its_own_reloads_to_the_full_report(tmp_p
             time.sleep(int(refresh.group(1)))
         final = pages[-1]
         assert "http-equiv='refresh'" not in final and "Live view of" not in final
-        assert final == (out / "report.html").read_text(encoding="utf-8")   # the full report itself
+        assert final == (out / "report.html").read_text(encoding="utf-8")  # the full report itself
         assert "<h2>Pearson correlation</h2>" in final and "neckopt-fingerprint" in final
         assert any("iteration 1 of 2" in page or "iteration 2 of 2" in page for page in pages[:-1])
         assert p.wait(timeout=120) == 0
@@ -295,6 +376,7 @@ def _running_study(path, out, X):
     from neckopt.strategy import Context
     from neckopt.strategy.context import close_workers, workers
     from neckopt.study import load_study
+
     study = load_study(path)
     out.mkdir()
     write_atomic(out / "study.yaml", study_as_run(study))
@@ -325,7 +407,8 @@ return {names:gd.data.map(function(t){return t.name||'';}),best:best,hover:hover
 @pytest.mark.slow
 @pytest.mark.timeout(240)
 def test_the_live_view_of_a_running_study_draws_the_best_runs_curves_on_the_targets_offline_in_chromium(
-        tmp_path, monkeypatch):
+    tmp_path, monkeypatch
+):
     """Four runs of the twin oscillator's first iteration in the store, none verified: the live page
     draws the best run's histories — the oscillator's own at its parameters, integrated again here
     and sampled at the target's times — over the targets and CORA's corridors, with hover text,
@@ -337,23 +420,24 @@ def test_the_live_view_of_a_running_study_draws_the_best_runs_curves_on_the_targ
     from neckopt.examples.oscillator import integrate
     from neckopt.store import Store
     from test_serve import ask, serving
+
     out = tmp_path / "out"
     points = [[500.0, 5.0, 0.0], [1300.0, 25.0, 6e5], [3000.0, 50.0, 2e6], [2200.0, 10.0, 1.5e6]]
     recs = _running_study(STUDIES / "twin-oscillator.yaml", out, points)
     best = min(recs, key=lambda r: r.objective)
-    assert best.id == recs[1].id                       # the point nearest the truth (1500, 20, 8e5)
+    assert best.id == recs[1].id  # the point nearest the truth (1500, 20, 8e5)
     read, histories = [], Store.histories
     monkeypatch.setattr(Store, "histories", lambda self, run: read.append(run) or histories(self, run))
     stored = (out / Store.FILE).read_bytes()
     with serving(out) as port:
         page = inspect(f"http://127.0.0.1:{port}/")
         status, _, body = ask(port, "/")
-    assert set(read) == {best.id} and (out / Store.FILE).read_bytes() == stored   # one run's, read-only
-    assert status == 200 and b"http-equiv='refresh'" in body       # the live page, not a report
+    assert set(read) == {best.id} and (out / Store.FILE).read_bytes() == stored  # one run's, read-only
+    assert status == 200 and b"http-equiv='refresh'" in body  # the live page, not a report
     assert "Curves against the targets" in page["titles"] and page["resources"] == 0
     assert page["plot_ids"] == ["plot-curves"] and page["plot_errors"] == [] and page["unhovered"] == []
     (tmp_path / "live.html").write_bytes(body)
-    got = probe(tmp_path / "live.html", _BEST_CURVES, budget_ms=4000)   # before the page's 5 s reload
+    got = probe(tmp_path / "live.html", _BEST_CURVES, budget_ms=4000)  # before the page's 5 s reload
     assert got["names"].count("target") == 2 and got["names"].count("CORA inner") == 2
     assert "embedded runs" not in got["names"] and "selected run" not in got["names"]
     assert [b["name"] for b in got["best"]] == [f"best run ({best.id})"] * 2
@@ -364,7 +448,7 @@ def test_the_live_view_of_a_running_study_draws_the_best_runs_curves_on_the_targ
         y = np.interp(target["time"], t, y)
         np.testing.assert_allclose(b["x"], target["time"], rtol=1e-3)
         np.testing.assert_allclose(b["y"], y, rtol=2e-3, atol=2e-3 * np.abs(y).max())
-    assert len(got["hover"]) == 1, got["hover"]                  # the label of point 40 of its first panel
+    assert len(got["hover"]) == 1, got["hover"]  # the label of point 40 of its first panel
     hover = re.fullmatch(rf"best run {best.id}t = (\S+) s(\S+)", got["hover"][0].replace("\u2212", "-"))
     assert hover, got["hover"]
     assert float(hover.group(1)) == pytest.approx(target["time"][40], rel=1e-3)
@@ -373,17 +457,30 @@ def test_the_live_view_of_a_running_study_draws_the_best_runs_curves_on_the_targ
 
 def test_the_iterations_table_shows_every_iteration_in_words_and_hides_optimiser_counters_in_a_toggle():
     from neckopt.report import _iterations_table
-    its = pd.DataFrame({"iteration": range(1, 13), "k": 1500.0, "lower_k": 500.0, "upper_k": 3000.0,
-                        "predicted_objective": 0.02, "computed_objective": 0.03, "verify_run": range(8, 20),
-                        "n_points": 7, "n_failed": [0] * 11 + [2],
-                        "note": ["asa: 1000 accepted of 3794 generated; lfopc: steps per phase 53/0/0, 0 active"] * 11
-                        + ["reached the iteration limit; asa: 900 accepted of 3000 generated"]})
+
+    its = pd.DataFrame(
+        {
+            "iteration": range(1, 13),
+            "k": 1500.0,
+            "lower_k": 500.0,
+            "upper_k": 3000.0,
+            "predicted_objective": 0.02,
+            "computed_objective": 0.03,
+            "verify_run": range(8, 20),
+            "n_points": 7,
+            "n_failed": [0] * 11 + [2],
+            "note": ["asa: 1000 accepted of 3794 generated; lfopc: steps per phase 53/0/0, 0 active"] * 11
+            + ["reached the iteration limit; asa: 900 accepted of 3000 generated"],
+        }
+    )
     text = _iterations_table(its, ["k"])
     table, toggle = text.split("<details>")
-    assert table.count("<tr") == 13 and "class='scroll'" not in table     # all 12 rows, no clipping box
+    assert table.count("<tr") == 13 and "class='scroll'" not in table  # all 12 rows, no clipping box
     assert "<th>what happened</th>" in table and "asa:" not in table and "lfopc" not in table
-    assert "7 runs, 2 failed; run 19 at the metamodel's optimum: objective 0.03 (predicted 0.02); " \
-           "reached the iteration limit" in table
+    assert (
+        "7 runs, 2 failed; run 19 at the metamodel's optimum: objective 0.03 (predicted 0.02); "
+        "reached the iteration limit" in table
+    )
     assert toggle.startswith("<summary>") and toggle.count("asa: ") == 12 and toggle.count("<tr") == 13
 
 
@@ -414,12 +511,14 @@ def test_a_click_on_a_run_in_the_runs_table_draws_its_curves_over_the_targets_in
     import numpy as np
 
     from neckopt.examples.oscillator import integrate
-    study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-click", strategy__iterations=2,
-                    analysis__report=True)
+
+    study = variant(
+        STUDIES / "twin-oscillator.yaml", tmp_path, name="osc-click", strategy__iterations=2, analysis__report=True
+    )
     out = tmp_path / "out"
     assert run_cli("run", study, "--output", out).returncode == 0
     runs = pd.read_csv(out / "runs.csv")
-    worst = runs.loc[runs["objective"].idxmax()]              # far from the target: unlike the best run's
+    worst = runs.loc[runs["objective"].idxmax()]  # far from the target: unlike the best run's
     got = probe(out / "report.html", _CLICK.replace("RUN", str(int(worst["run"]))))
     assert got["row"] == "selected" and f"run {int(worst['run'])} selected" in got["note"]
     target = pd.read_csv(STUDIES / "data" / "oscillator_target.csv")

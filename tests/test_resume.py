@@ -1,5 +1,6 @@
 """A study killed with SIGKILL at several moments resumes to the uninterrupted result, and no
 parameter point is ever evaluated twice."""
+
 import json
 import subprocess
 import sys
@@ -21,9 +22,12 @@ from conftest import (
 
 
 def _start(study, out):
-    return subprocess.Popen([sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out),
-                             *resume_flag(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-m", "neckopt", "run", str(study), "--output", str(out), *resume_flag(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def _check_files_whole(out):
@@ -38,10 +42,20 @@ def _check_files_whole(out):
 def test_sigkill_at_several_moments_then_resume_matches_the_uninterrupted_run(tmp_path):
     ref_log, log = tmp_path / "ref.log", tmp_path / "killed.log"
     (tmp_path / "ref-study").mkdir()
-    ref_study = variant(STUDIES / "hartmann3.yaml", tmp_path / "ref-study", name="h3-killed",
-                        evaluator__options={"delay": 0.02, "log": str(ref_log)}, **QUICK_ASA)
-    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h3-killed",
-                    evaluator__options={"delay": 0.02, "log": str(log)}, **QUICK_ASA)
+    ref_study = variant(
+        STUDIES / "hartmann3.yaml",
+        tmp_path / "ref-study",
+        name="h3-killed",
+        evaluator__options={"delay": 0.02, "log": str(ref_log)},
+        **QUICK_ASA,
+    )
+    study = variant(
+        STUDIES / "hartmann3.yaml",
+        tmp_path,
+        name="h3-killed",
+        evaluator__options={"delay": 0.02, "log": str(log)},
+        **QUICK_ASA,
+    )
     neckopt.run_study(ref_study, output=tmp_path / "ref")
     reference = json.loads((tmp_path / "ref" / "summary.json").read_text())
 
@@ -51,7 +65,7 @@ def test_sigkill_at_several_moments_then_resume_matches_the_uninterrupted_run(tm
         kills += run_and_kill_after(study, out, log, n_new)
         _check_files_whole(out)
         logged = set(logged_points(log))
-        in_flight.append(logged - recorded_points(out))     # evaluated, but killed before it was recorded
+        in_flight.append(logged - recorded_points(out))  # evaluated, but killed before it was recorded
         progress.append(len(logged))
     p = _start(study, out)
     stdout, stderr = p.communicate(timeout=300)

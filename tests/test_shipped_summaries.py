@@ -1,5 +1,6 @@
 """tools/shipped_summaries.py's verdicts: bit-identical, equivalent within a study's tolerances
 (another CPU), or different."""
+
 import importlib.util
 
 from conftest import ROOT
@@ -8,8 +9,14 @@ spec = importlib.util.spec_from_file_location("shipped_summaries", ROOT / "tools
 shipped = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(shipped)
 
-RECORD = {"evaluations": 71, "iterations": 10, "best_objective": 0.0100, "best_run": 70,
-          "best_parameters": {"k": 1500.0, "c": 20.0}, "intervals": {"k": 30.0}}
+RECORD = {
+    "evaluations": 71,
+    "iterations": 10,
+    "best_objective": 0.0100,
+    "best_run": 70,
+    "best_parameters": {"k": 1500.0, "c": 20.0},
+    "intervals": {"k": 30.0},
+}
 RANGES = {"k": [500.0, 3000.0], "c": [5.0, 50.0]}
 
 
@@ -24,8 +31,7 @@ def test_a_bit_identical_result_is_identical():
 def test_another_path_to_an_as_good_point_is_equivalent():
     """Another run id and count, an objective 1 % worse (tolerance 2 %), k 40 away (inside the
     wider of its interval, ±30, and 2 % of its range, ±50), c 0.5 away (2 % of its range: ±0.9)."""
-    other = found(evaluations=83, best_run=80, best_objective=0.0101,
-                  best_parameters={"k": 1540.0, "c": 20.5})
+    other = found(evaluations=83, best_run=80, best_objective=0.0101, best_parameters={"k": 1540.0, "c": 20.5})
     assert shipped.verdict(RECORD, other) == ("equivalent", [])
 
 
@@ -33,12 +39,14 @@ def test_a_worse_objective_or_a_parameter_outside_its_tolerance_is_different():
     worse = found(best_objective=0.0110)
     v, why = shipped.verdict(RECORD, worse)
     assert v == "DIFFERENT" and "best objective" in why[0]
-    moved = found(best_parameters={"k": 1500.0, "c": 22.0})        # 2 % of c's range is 0.9
+    moved = found(best_parameters={"k": 1500.0, "c": 22.0})  # 2 % of c's range is 0.9
     v, why = shipped.verdict(RECORD, moved)
     assert v == "DIFFERENT" and why[0].startswith("c = 22")
 
 
 def test_a_study_may_widen_its_tolerance_in_the_record():
     record = {**RECORD, "tolerance": {"objective": 0.2, "parameters": 0.1}}
-    assert shipped.verdict(record, found(best_objective=0.0110,
-                                         best_parameters={"k": 1500.0, "c": 22.0}))[0] == "equivalent"
+    assert (
+        shipped.verdict(record, found(best_objective=0.0110, best_parameters={"k": 1500.0, "c": 22.0}))[0]
+        == "equivalent"
+    )

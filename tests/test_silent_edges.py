@@ -1,6 +1,7 @@
 """Nothing silently wrong at the edges (issue 36): every design variable reaches the solver, an
 unmet reliability target is not feasible, ``--resume`` needs a study, and points stay inside
 their bounds."""
+
 import json
 import sys
 
@@ -21,15 +22,23 @@ def _command_study(tmp_path, deck: str, extra=None, **evaluator):
     """A command study of parameters x and K whose solver reads x from deck.k."""
     (tmp_path / "solver.py").write_text(SOLVER)
     (tmp_path / "deck.k").write_text(deck)
-    spec = {"name": "reach", "seed": 1,
-            "parameters": {"x": {"lower": 0.0, "upper": 2.0}, "K": {"lower": 500.0, "upper": 3000.0}},
-            "evaluator": {"type": "command", "files": ["deck.k"], "copy": ["solver.py"],
-                          "command": [sys.executable, "solver.py"],
-                          "extract": {"v": {"reader": "stdout_float"}},
-                          **evaluator},
-            "responses": {"v": {"scalar": "v"}},
-            "objective": {"terms": [{"type": "response", "response": "v"}]},
-            "strategy": {"type": "srsm", "iterations": 1}, **(extra or {})}
+    spec = {
+        "name": "reach",
+        "seed": 1,
+        "parameters": {"x": {"lower": 0.0, "upper": 2.0}, "K": {"lower": 500.0, "upper": 3000.0}},
+        "evaluator": {
+            "type": "command",
+            "files": ["deck.k"],
+            "copy": ["solver.py"],
+            "command": [sys.executable, "solver.py"],
+            "extract": {"v": {"reader": "stdout_float"}},
+            **evaluator,
+        },
+        "responses": {"v": {"scalar": "v"}},
+        "objective": {"terms": [{"type": "response", "response": "v"}]},
+        "strategy": {"type": "srsm", "iterations": 1},
+        **(extra or {}),
+    }
     p = tmp_path / "reach.yaml"
     p.write_text(yaml.safe_dump(spec, sort_keys=False))
     return p
@@ -46,24 +55,33 @@ def test_a_command_study_whose_template_lacks_one_parameter_is_refused_by_check(
     # K given to the solver in any of the forms a run fills: a tag, a *PARAMETER card in either
     # format, an argument, a dependent variable read there
     for deck, extra, evaluator in [
-            ("x=<<x>> k=<<K:.6g>>\n", None, {}),
-            ("x=<<x>>\n*PARAMETER\nR K           1000.0\n", None, {}),
-            ("x=<<x>>\n*PARAMETER\nR x0, 1.0, R k, 1000.0\n", None, {}),
-            ("x=<<x>>\n", None, {"command": [sys.executable, "solver.py", "<<K>>"]}),
-            ("x=<<x>> s=<<stiff>>\n", {"dependent": {"stiff": "2 * K"}}, {})]:
+        ("x=<<x>> k=<<K:.6g>>\n", None, {}),
+        ("x=<<x>>\n*PARAMETER\nR K           1000.0\n", None, {}),
+        ("x=<<x>>\n*PARAMETER\nR x0, 1.0, R k, 1000.0\n", None, {}),
+        ("x=<<x>>\n", None, {"command": [sys.executable, "solver.py", "<<K>>"]}),
+        ("x=<<x>> s=<<stiff>>\n", {"dependent": {"stiff": "2 * K"}}, {}),
+    ]:
         study = _command_study(tmp_path, deck, extra, **evaluator)
         assert main(["check", str(study)]) == 0, capsys.readouterr().err
     # a placeholder "{K}" is not filled in a command evaluator's settings: K still reaches nothing
     assert main(["check", str(_command_study(tmp_path, "x=<<x>>\n", env={"K": "{K}"}))]) == 2
     assert "write <<K>> in a template" in capsys.readouterr().err
-    assert main(["check", str(_command_study(tmp_path, "x=<<x>>\n*PARAMETER\nR K           1000.0\n",
-                                             parameter_cards=False))]) == 2
+    assert (
+        main(
+            [
+                "check",
+                str(_command_study(tmp_path, "x=<<x>>\n*PARAMETER\nR K           1000.0\n", parameter_cards=False)),
+            ]
+        )
+        == 2
+    )
 
 
 def test_a_parameter_card_the_rewrite_cannot_read_is_an_error_at_check_and_in_a_run(tmp_path, capsys):
     """LS-DYNA reads ``R K 1000.0`` (spaces, not 10-column fields) as one field: a run would leave
     K's value as it is, so the card is an error wherever it is met."""
     from neckopt.evaluators.templates import TemplateError, parameter_card_names, rewrite_parameter_cards
+
     for card in ("R K 1000.0", "R         K    1000.0", "R, K, 1000.0", "R K"):
         with pytest.raises(TemplateError, match=r"line 2: .* names K but not in LS-DYNA's format"):
             rewrite_parameter_cards(f"*PARAMETER\n{card}\n", {"K": 1500.0})
@@ -72,8 +90,10 @@ def test_a_parameter_card_the_rewrite_cannot_read_is_an_error_at_check_and_in_a_
     with pytest.raises(TemplateError, match="long-format"):
         parameter_card_names("*PARAMETER +\nR K                 1000.0\n", ["K"])
     # what the rewrite reads, it rewrites: fixed columns (CRLF kept), free format, an expression reading K
-    assert rewrite_parameter_cards("*PARAMETER\r\nr k       1000.0\r\n", {"K": 1500.5}) == \
-        "*PARAMETER\r\nr k           1500.5\r\n"
+    assert (
+        rewrite_parameter_cards("*PARAMETER\r\nr k       1000.0\r\n", {"K": 1500.5})
+        == "*PARAMETER\r\nr k           1500.5\r\n"
+    )
     assert parameter_card_names("*PARAMETER_EXPRESSION\nR area    K*2\n", ["K"]) == set()
     study = _command_study(tmp_path, "x=<<x>>\n*PARAMETER\nR K 1000.0\n")
     assert main(["check", str(study)]) == 2
@@ -82,26 +102,29 @@ def test_a_parameter_card_the_rewrite_cannot_read_is_an_error_at_check_and_in_a_
 
 
 def _h3(tmp_path, name, parameters=None, constants=None, **strategy):
-    spec = {"name": name, "seed": 1,
-            "parameters": parameters or {f"x{i}": {"lower": 0.0, "upper": 1.0} for i in (1, 2, 3)},
-            "constants": constants or {},
-            "evaluator": {"type": "python", "function": "neckopt.examples.analytic:hartmann3"},
-            "responses": {"f": {"scalar": "f"}},
-            "objective": {"terms": [{"type": "response", "response": "f"}]},
-            "strategy": {"type": "srsm", "iterations": 1, **strategy}, "analysis": {"report": False}}
+    spec = {
+        "name": name,
+        "seed": 1,
+        "parameters": parameters or {f"x{i}": {"lower": 0.0, "upper": 1.0} for i in (1, 2, 3)},
+        "constants": constants or {},
+        "evaluator": {"type": "python", "function": "neckopt.examples.analytic:hartmann3"},
+        "responses": {"f": {"scalar": "f"}},
+        "objective": {"terms": [{"type": "response", "response": "f"}]},
+        "strategy": {"type": "srsm", "iterations": 1, **strategy},
+        "analysis": {"report": False},
+    }
     p = tmp_path / f"{name}.yaml"
     p.write_text(yaml.safe_dump(spec, sort_keys=False))
     return p
 
 
 @pytest.mark.slow
-def test_a_python_study_whose_evaluator_ignores_one_parameter_is_told_after_its_first_iteration(tmp_path,
-                                                                                                capsys):
+def test_a_python_study_whose_evaluator_ignores_one_parameter_is_told_after_its_first_iteration(tmp_path, capsys):
     """hartmann3 reads x1, x2, x3 and not K: the D-optimal design holds runs that differ in K
     alone, and their results are equal."""
     from neckopt.report.card import results_card
-    params = {**{f"x{i}": {"lower": 0.0, "upper": 1.0} for i in (1, 2, 3)},
-              "K": {"lower": 500.0, "upper": 3000.0}}
+
+    params = {**{f"x{i}": {"lower": 0.0, "upper": 1.0} for i in (1, 2, 3)}, "K": {"lower": 500.0, "upper": 3000.0}}
     warning = "K changed no response: is it read by the solver?"
     assert main(["run", str(_h3(tmp_path, "h3k", params)), "--output", str(tmp_path / "k")]) == 0
     err = capsys.readouterr().err.splitlines()
@@ -119,8 +142,9 @@ def test_a_python_study_whose_evaluator_ignores_one_parameter_is_told_after_its_
 
 def test_check_trial_names_the_variables_when_no_response_moved(tmp_path, capsys):
     """K is the only parameter and hartmann3 does not read it (x1, x2, x3 are constants)."""
-    study = _h3(tmp_path, "h3-const", {"K": {"lower": 500.0, "upper": 3000.0}},
-                constants={"x1": 0.1, "x2": 0.5, "x3": 0.8})
+    study = _h3(
+        tmp_path, "h3-const", {"K": {"lower": 500.0, "upper": 3000.0}}, constants={"x1": 0.1, "x2": 0.5, "x3": 0.8}
+    )
     assert main(["check", "--trial", str(study)]) == 1
     out, err = capsys.readouterr()
     assert "trial run with every variable moved (K = 2000): ok" in out
@@ -137,18 +161,23 @@ def test_an_unmet_reliability_target_makes_the_design_infeasible_and_the_run_exi
     design (4, 4) reaches Φ(−(12 − 10) / 1.5) = 0.091 (examples.reliability.linear_capacity)."""
     from conftest import run_cli
     from neckopt.report.card import results_card
+
     normal = {"type": "normal", "std": 0.5}
-    spec = {"name": "rbdo-unmet", "seed": 1,
-            "parameters": {"x1": {"lower": 0.0, "upper": 4.0, "start": 2.0, "distribution": normal},
-                           "x2": {"lower": 0.0, "upper": 4.0, "start": 2.0, "distribution": normal},
-                           "x3": {"noise": True,
-                                  "distribution": {"type": "normal", "mean": 0.0, "std": 1.0}}},
-            "evaluator": {"type": "python", "function": "neckopt.examples.reliability:linear_capacity"},
-            "responses": {"cost": {"scalar": "cost"}, "capacity": {"scalar": "capacity"}},
-            "objective": {"terms": [{"type": "response", "response": "cost"}]},
-            "constraints": [{"response": "capacity", "lower": 10.0, "probability": 1e-4}],
-            "strategy": {"type": "srsm", "iterations": 3, "reliability_samples": 50},
-            "analysis": {"report": False}}
+    spec = {
+        "name": "rbdo-unmet",
+        "seed": 1,
+        "parameters": {
+            "x1": {"lower": 0.0, "upper": 4.0, "start": 2.0, "distribution": normal},
+            "x2": {"lower": 0.0, "upper": 4.0, "start": 2.0, "distribution": normal},
+            "x3": {"noise": True, "distribution": {"type": "normal", "mean": 0.0, "std": 1.0}},
+        },
+        "evaluator": {"type": "python", "function": "neckopt.examples.reliability:linear_capacity"},
+        "responses": {"cost": {"scalar": "cost"}, "capacity": {"scalar": "capacity"}},
+        "objective": {"terms": [{"type": "response", "response": "cost"}]},
+        "constraints": [{"response": "capacity", "lower": 10.0, "probability": 1e-4}],
+        "strategy": {"type": "srsm", "iterations": 3, "reliability_samples": 50},
+        "analysis": {"report": False},
+    }
     study = tmp_path / "rbdo.yaml"
     study.write_text(yaml.safe_dump(spec, sort_keys=False))
     r = run_cli("run", study, "--output", tmp_path / "out")
@@ -191,14 +220,15 @@ def test_a_refused_run_leaves_the_study_in_its_folder_as_it_was(tmp_path):
 
 
 # ---------------------------------------------------------------------------- bounds
-LOW, HIGH = 0.3, 0.723       # centre ± width / 2 rounds to 0.29999999999999993 at z = -1
+LOW, HIGH = 0.3, 0.723  # centre ± width / 2 rounds to 0.29999999999999993 at z = -1
 
 
 def test_a_design_at_its_region_s_corners_stays_inside_it():
     from neckopt.doe import make_design
     from neckopt.space import Region
+
     region = Region(np.array([LOW, 0.0]), np.array([HIGH, 1.0]))
-    assert region.from_unit(np.array([-1.0, -1.0]))[0] < LOW        # the rounding this is about
+    assert region.from_unit(np.array([-1.0, -1.0]))[0] < LOW  # the rounding this is about
     X = make_design("full_factorial", region, 4, "linear", 1)
     assert X[:, 0].min() == LOW and X[:, 0].max() == HIGH and region.contains(X, tol=0.0).all()
 
@@ -209,6 +239,7 @@ def test_points_1_ulp_outside_their_bounds_reach_the_evaluator_inside_and_draws_
     from neckopt.store import Store
     from neckopt.strategy import Context
     from neckopt.strategy.context import close_workers, workers
+
     log = tmp_path / "evaluated.log"
     spec = yaml.safe_load(_h3(tmp_path, "h3").read_text())
     spec["parameters"]["x1"] = {"lower": LOW, "upper": HIGH}
@@ -220,8 +251,12 @@ def test_points_1_ulp_outside_their_bounds_reach_the_evaluator_inside_and_draws_
     evs, exs = workers(study, tmp_path / "out")
     try:
         ctx = Context(study, store, evs, exs)
-        out = np.array([[np.nextafter(LOW, -1.0), np.nextafter(1.0, 2.0), 0.5],
-                        [np.nextafter(HIGH, 2.0), np.nextafter(0.0, -1.0), 0.5]])
+        out = np.array(
+            [
+                [np.nextafter(LOW, -1.0), np.nextafter(1.0, 2.0), 0.5],
+                [np.nextafter(HIGH, 2.0), np.nextafter(0.0, -1.0), 0.5],
+            ]
+        )
         recs = ctx.evaluate(out, 1, "doe")
         draw = ctx.evaluate(np.array([[LOW - 0.01, 0.5, 0.5]]), 1, "sample")[0]
     finally:

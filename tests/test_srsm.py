@@ -1,4 +1,5 @@
 """SRSM and single-stage studies end to end, against known answers."""
+
 import importlib.util
 import json
 import os
@@ -30,15 +31,30 @@ def test_twin_identification_within_2_percent_of_ranges_in_10_iterations(tmp_pat
     errs = _errors(res.best)
     assert max(errs.values()) < 0.02, errs
     its = pd.read_csv(tmp_path / "out" / "iterations.csv")
-    assert {"lower_k", "upper_k", "k", "predicted_objective", "computed_objective", "design_change",
-            "objective_change"} <= set(its.columns)
+    assert {
+        "lower_k",
+        "upper_k",
+        "k",
+        "predicted_objective",
+        "computed_objective",
+        "design_change",
+        "objective_change",
+    } <= set(its.columns)
     # the region shrinks around the truth
     assert its["upper_k"].iloc[-1] - its["lower_k"].iloc[-1] < 0.2 * RANGES["k"]
     runs = pd.read_csv(tmp_path / "out" / "runs.csv")
     assert list(runs.columns[:8]) == ["run", "iteration", "role", "round", "status", "k", "c", "k3"]
     assert set(runs["role"]) == {"start", "doe", "verify"}
-    for f in ("correlation.csv", "correlation_spearman.csv", "anova.csv", "confidence.csv", "report.html",
-              "plots/correlation_pearson.png", "study.yaml", "neckopt.db"):
+    for f in (
+        "correlation.csv",
+        "correlation_spearman.csv",
+        "anova.csv",
+        "confidence.csv",
+        "report.html",
+        "plots/correlation_pearson.png",
+        "study.yaml",
+        "neckopt.db",
+    ):
         assert (tmp_path / "out" / f).exists(), f
     ci = pd.read_csv(tmp_path / "out" / "confidence.csv")
     assert list(ci["parameter"]) == ["k", "c", "k3"] and np.all(ci["lower"] < ci["upper"])
@@ -46,11 +62,13 @@ def test_twin_identification_within_2_percent_of_ranges_in_10_iterations(tmp_pat
     ident = pd.read_csv(tmp_path / "out" / "identifiability.csv")
     assert ident["determined"].all() and (ident["interval_width_of_range"] < 0.1).all()
     prof = pd.read_csv(tmp_path / "out" / "profiles.csv")
-    for n in ("k", "c", "k3"):          # the profile's lowest bin holds the truth
+    for n in ("k", "c", "k3"):  # the profile's lowest bin holds the truth
         p = prof[prof["parameter"] == n]
         low = p.iloc[int(np.nanargmin(p["best_objective"]))]
-        assert low["bin_lower"] - 1e-9 <= TRUTH[n] <= low["bin_upper"] + 1e-9 or \
-            min(abs(low["bin_lower"] - TRUTH[n]), abs(low["bin_upper"] - TRUTH[n])) < 0.06 * RANGES[n], (n, low)
+        assert (
+            low["bin_lower"] - 1e-9 <= TRUTH[n] <= low["bin_upper"] + 1e-9
+            or min(abs(low["bin_lower"] - TRUTH[n]), abs(low["bin_upper"] - TRUTH[n])) < 0.06 * RANGES[n]
+        ), (n, low)
 
 
 @pytest.mark.slow
@@ -62,11 +80,13 @@ def test_hartmann3_within_1_percent_of_the_known_minimum(tmp_path):
 def _counting_rounds(monkeypatch):
     """The batches handed to the executors, counted where they are handed over."""
     from neckopt.execution.base import Executor
+
     batches, real = [], Executor.run
 
     def run(self, evaluator, jobs):
         batches.append(len(jobs))
         yield from real(self, evaluator, jobs)
+
     monkeypatch.setattr(Executor, "run", run)
     return batches
 
@@ -78,11 +98,13 @@ def test_batched_verification_makes_10_iterations_11_rounds_of_the_same_points(t
     its iteration limit evaluates the same points either way (the next region needs only where
     the optimum is), so the answer is the same."""
     from conftest import QUICK_ASA
+
     batches = _counting_rounds(monkeypatch)
     res = {}
     for mode in ("batched", "alone"):
-        study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name=f"twin-{mode}", strategy__verify=mode,
-                        **QUICK_ASA)
+        study = variant(
+            STUDIES / "twin-oscillator.yaml", tmp_path, name=f"twin-{mode}", strategy__verify=mode, **QUICK_ASA
+        )
         batches.clear()
         res[mode] = neckopt.run_study(study, output=tmp_path / mode)
         assert res[mode].summary["iterations"] == 10
@@ -92,7 +114,7 @@ def test_batched_verification_makes_10_iterations_11_rounds_of_the_same_points(t
     assert points["batched"] == points["alone"]
     assert res["batched"].best.objective == res["alone"].best.objective
     b = runs["batched"]
-    for k in range(1, 10):      # iteration k's verification in the round of iteration k+1's design
+    for k in range(1, 10):  # iteration k's verification in the round of iteration k+1's design
         verify = b.query(f"role == 'verify' and iteration == {k}")["round"].item()
         assert set(b.query(f"role == 'doe' and iteration == {k + 1}")["round"]) == {verify}
     assert b.query("role == 'verify' and iteration == 10")["round"].item() == 11
@@ -117,7 +139,7 @@ def test_a_stop_decided_when_the_verification_arrives_completes_the_iteration_ru
     assert batched["stop_reason"].startswith("converged")
     assert f"at iteration {alone['iterations']}" in batched["stop_reason"]
     assert batched["rounds"] == len(res["batched"].batches) == batched["iterations"] + 1
-    assert res["batched"].batches[-1] == 1                                  # the last verification alone
+    assert res["batched"].batches[-1] == 1  # the last verification alone
     # two rounds an iteration (and the start), less where a verification point had been run already
     assert alone["rounds"] == len(res["alone"].batches) >= 2 * alone["iterations"] - 1
     assert res["batched"].best.objective <= res["alone"].best.objective
@@ -127,8 +149,9 @@ def test_a_stop_decided_when_the_verification_arrives_completes_the_iteration_ru
 
 @pytest.mark.slow
 def test_twin_converges_with_20_percent_of_runs_raising(tmp_path):
-    study = variant(STUDIES / "twin-oscillator.yaml", tmp_path, name="twin-failing",
-                    evaluator__options={"fail_rate": 0.2})
+    study = variant(
+        STUDIES / "twin-oscillator.yaml", tmp_path, name="twin-failing", evaluator__options={"fail_rate": 0.2}
+    )
     res = neckopt.run_study(study, output=tmp_path / "out")
     runs = pd.read_csv(tmp_path / "out" / "runs.csv")
     n_failed = int((runs["status"] == "failed").sum())
@@ -155,7 +178,7 @@ strategy: {type: single_stage, surface: quadratic, design: full_factorial}
     assert res.summary["iterations"] == 1 and res.summary["stop_reason"] == "single stage completed"
     assert [res.summary["final_optimum"]["x1"], res.summary["final_optimum"]["x2"]] == pytest.approx([1, 3], abs=1e-4)
     assert res.best.objective == pytest.approx(0.0, abs=1e-7)
-    assert len(res.runs) == 10   # 3x3 grid + verification
+    assert len(res.runs) == 10  # 3x3 grid + verification
 
 
 @pytest.mark.slow
@@ -163,8 +186,14 @@ def test_constrained_srsm_two_bar_truss_meets_constraints_near_the_slsqp_optimum
     from scipy.optimize import minimize
 
     from neckopt.examples.analytic import two_bar_truss_f, two_bar_truss_g
-    ref = minimize(two_bar_truss_f, [2, 1], method="SLSQP", bounds=[(0.2, 4), (0.1, 1.6)],
-                   constraints={"type": "ineq", "fun": lambda x: 1 - two_bar_truss_g(x)})
+
+    ref = minimize(
+        two_bar_truss_f,
+        [2, 1],
+        method="SLSQP",
+        bounds=[(0.2, 4), (0.1, 1.6)],
+        constraints={"type": "ineq", "fun": lambda x: 1 - two_bar_truss_g(x)},
+    )
     study = tmp_path / "truss.yaml"
     study.write_text("""
 name: truss
@@ -201,7 +230,7 @@ def test_an_output_folder_with_results_needs_resume_and_a_busy_one_is_refused(tm
     neckopt.run_study(study, output=out)
     with pytest.raises(NeckoptError, match="--resume"):
         neckopt.run_study(study, output=out)
-    busy = Store(tmp_path / "busy")            # holds the lock as a running study would
+    busy = Store(tmp_path / "busy")  # holds the lock as a running study would
     try:
         with pytest.raises(OutputInUseError, match="in use"):
             neckopt.run_study(study, output=tmp_path / "busy")
@@ -237,8 +266,13 @@ def test_resume_refuses_a_study_whose_bounds_or_seed_changed_and_names_them(tmp_
     out = tmp_path / "out"
     study = variant(STUDIES / "hartmann3.yaml", tmp_path, strategy__iterations=2)
     neckopt.run_study(study, output=out)
-    changed = variant(STUDIES / "hartmann3.yaml", tmp_path, strategy__iterations=2, seed=2,
-                      parameters__x1={"lower": 0.2, "upper": 1.0})
+    changed = variant(
+        STUDIES / "hartmann3.yaml",
+        tmp_path,
+        strategy__iterations=2,
+        seed=2,
+        parameters__x1={"lower": 0.2, "upper": 1.0},
+    )
     r = run_cli("run", changed, "--output", out, "--resume")
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "the parameters (names, bounds, starts, types); the seed" in r.stderr
@@ -248,15 +282,16 @@ def test_resume_refuses_a_study_whose_bounds_or_seed_changed_and_names_them(tmp_
 def test_resume_with_more_iterations_continues_to_the_result_of_one_longer_run(tmp_path):
     short = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h", strategy__iterations=2)
     neckopt.run_study(short, output=tmp_path / "a")
-    longer = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h", strategy__iterations=4,
-                     execution={"jobs": 2})       # execution may change too
+    longer = variant(
+        STUDIES / "hartmann3.yaml", tmp_path, name="h", strategy__iterations=4, execution={"jobs": 2}
+    )  # execution may change too
     neckopt.run_study(longer, output=tmp_path / "a", resume=True)
     neckopt.run_study(longer, output=tmp_path / "b")
     a, b = (json.loads((tmp_path / f / "summary.json").read_text()) for f in "ab")
     assert a["best"] == b["best"] and a["iterations"] == b["iterations"] == 4
     assert len(pd.read_csv(tmp_path / "a" / "runs.csv")) == len(pd.read_csv(tmp_path / "b" / "runs.csv"))
     fewer = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h", strategy__iterations=1)
-    neckopt.run_study(fewer, output=tmp_path / "a", resume=True)     # replays 1, keeps the runs
+    neckopt.run_study(fewer, output=tmp_path / "a", resume=True)  # replays 1, keeps the runs
     assert len(pd.read_csv(tmp_path / "a" / "iterations.csv")) == 1
     assert len(pd.read_csv(tmp_path / "a" / "runs.csv")) == len(pd.read_csv(tmp_path / "b" / "runs.csv"))
 
@@ -264,10 +299,12 @@ def test_resume_with_more_iterations_continues_to_the_result_of_one_longer_run(t
 def _python_study(folder, points=4):
     """A one-parameter DOE study of ``model_fn:f`` (a module the test writes) in ``folder``."""
     study = folder / "s.yaml"
-    study.write_text("name: s\nparameters:\n  x: {lower: 0, upper: 1}\n"
-                     "evaluator: {type: python, function: 'model_fn:f'}\nresponses:\n  y: {scalar: y}\n"
-                     "objective:\n  terms: [{type: response, response: y}]\n"
-                     f"strategy: {{type: doe, points: {points}}}\nanalysis: {{plot_files: [], report: false}}\n")
+    study.write_text(
+        "name: s\nparameters:\n  x: {lower: 0, upper: 1}\n"
+        "evaluator: {type: python, function: 'model_fn:f'}\nresponses:\n  y: {scalar: y}\n"
+        "objective:\n  terms: [{type: response, response: y}]\n"
+        f"strategy: {{type: doe, points: {points}}}\nanalysis: {{plot_files: [], report: false}}\n"
+    )
     return study
 
 
@@ -281,14 +318,15 @@ def test_resume_refuses_runs_made_by_another_version_of_the_evaluator_function(t
 
 
 def test_resume_sees_an_edit_to_a_helper_module_the_function_imports_but_not_to_an_unrelated_file(tmp_path):
-    (tmp_path / "model_fn.py").write_text("from helpers import shift\n"
-                                          "def f(p):\n    return {'scalars': {'y': (p['x'] - shift()) ** 2}}\n")
+    (tmp_path / "model_fn.py").write_text(
+        "from helpers import shift\ndef f(p):\n    return {'scalars': {'y': (p['x'] - shift()) ** 2}}\n"
+    )
     (tmp_path / "helpers.py").write_text("def shift():\n    return 0.3\n")
     (tmp_path / "notes.py").write_text("A = 1\n")
     study = _python_study(tmp_path)
     neckopt.run_study(study, output=tmp_path / "out")
     (tmp_path / "notes.py").write_text("A = 2\n")
-    neckopt.run_study(study, output=tmp_path / "out", resume=True)           # not imported: accepted
+    neckopt.run_study(study, output=tmp_path / "out", resume=True)  # not imported: accepted
     (tmp_path / "helpers.py").write_text("def shift():\n    return 0.4\n")
     with pytest.raises(NeckoptError, match="the module model_fn"):
         neckopt.run_study(study, output=tmp_path / "out", resume=True)
@@ -300,7 +338,7 @@ def test_cli_run_prints_the_result_and_report_rebuilds(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "best: run" in r.stdout and "iteration 1:" in r.stderr
     assert (tmp_path / "out" / "correlation.csv").exists()
-    assert not (tmp_path / "out" / "report.html").exists()          # analysis.report: false
+    assert not (tmp_path / "out" / "report.html").exists()  # analysis.report: false
     r = run_cli("report", tmp_path / "out")
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "out" / "report.html").exists()
@@ -309,7 +347,7 @@ def test_cli_run_prints_the_result_and_report_rebuilds(tmp_path):
     res.close()
     r = run_cli("run", variant(STUDIES / "hartmann3.yaml", tmp_path), "--output", tmp_path / "out", "--resume")
     assert r.returncode == 0, r.stderr
-    assert not (tmp_path / "out" / "report.html").exists()          # no stale report beside new runs
+    assert not (tmp_path / "out" / "report.html").exists()  # no stale report beside new runs
 
 
 @pytest.mark.slow
@@ -317,15 +355,23 @@ def test_a_reader_that_leaves_early_ends_neither_the_study_nor_in_a_traceback(tm
     """`neckopt run … 2>&1 | head -1`: the progress stops, the study runs to its end;
     `neckopt channels … | head -1`: exit 141 (128 + SIGPIPE), no traceback."""
     study = variant(STUDIES / "hartmann3.yaml", tmp_path, strategy__iterations=3)
-    p = subprocess.Popen([sys.executable, "-m", "neckopt.cli", "run", str(study), "--output", str(tmp_path / "out")],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    p = subprocess.Popen(
+        [sys.executable, "-m", "neckopt.cli", "run", str(study), "--output", str(tmp_path / "out")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     assert p.stderr.readline().startswith("iteration 1:")
     p.stderr.close()
     out = p.stdout.read()
     assert p.wait(timeout=300) == 0 and "best: run" in out
     assert json.loads((tmp_path / "out" / "summary.json").read_text())["iterations"] == 3
-    p = subprocess.Popen([sys.executable, "-m", "neckopt.cli", "channels", "headneck"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    p = subprocess.Popen(
+        [sys.executable, "-m", "neckopt.cli", "channels", "headneck"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     p.stdout.close()
     err = p.stderr.read()
     assert p.wait(timeout=120) == 141 and "Traceback" not in err and "Exception" not in err, err
@@ -333,8 +379,13 @@ def test_a_reader_that_leaves_early_ends_neither_the_study_nor_in_a_traceback(tm
 
 def test_a_study_whose_runs_all_fail_exits_1(tmp_path):
     """Without fail-fast, the extra rounds of points are tried before the study gives up."""
-    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="all-fail", evaluator__options={"fail_rate": 1.0},
-                    execution={"fail_fast": 0})
+    study = variant(
+        STUDIES / "hartmann3.yaml",
+        tmp_path,
+        name="all-fail",
+        evaluator__options={"fail_rate": 1.0},
+        execution={"fail_fast": 0},
+    )
     r = run_cli("run", study, "--output", tmp_path / "out")
     assert r.returncode == 1, r.stderr
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
@@ -357,17 +408,29 @@ def test_the_first_runs_failing_alike_stop_the_study_with_their_message(tmp_path
 
 @pytest.mark.slow
 def test_user_points_and_reuse_of_all_points_in_the_region(tmp_path):
-    pd.DataFrame({"x1": [0.1, 0.9, 0.5, 0.2, 0.8, 0.3, 0.7, 0.5, 0.1, 0.9],
-                  "x2": [0.1, 0.9, 0.5, 0.8, 0.2, 0.3, 0.7, 0.1, 0.9, 0.5],
-                  "x3": [0.5, 0.5, 0.1, 0.9, 0.3, 0.7, 0.2, 0.8, 0.4, 0.6]}).to_csv(tmp_path / "pts.csv", index=False)
-    study = variant(STUDIES / "hartmann3.yaml", tmp_path, name="h3-user",
-                    strategy__design="user", strategy__points_file=str(tmp_path / "pts.csv"),
-                    strategy__surface="linear", strategy__iterations=3, strategy__reuse_points="region")
+    pd.DataFrame(
+        {
+            "x1": [0.1, 0.9, 0.5, 0.2, 0.8, 0.3, 0.7, 0.5, 0.1, 0.9],
+            "x2": [0.1, 0.9, 0.5, 0.8, 0.2, 0.3, 0.7, 0.1, 0.9, 0.5],
+            "x3": [0.5, 0.5, 0.1, 0.9, 0.3, 0.7, 0.2, 0.8, 0.4, 0.6],
+        }
+    ).to_csv(tmp_path / "pts.csv", index=False)
+    study = variant(
+        STUDIES / "hartmann3.yaml",
+        tmp_path,
+        name="h3-user",
+        strategy__design="user",
+        strategy__points_file=str(tmp_path / "pts.csv"),
+        strategy__surface="linear",
+        strategy__iterations=3,
+        strategy__reuse_points="region",
+    )
     res = neckopt.run_study(study, output=tmp_path / "out")
     runs = res.runs
     first = runs[(runs["iteration"] == 1) & (runs["role"] == "doe")]
     assert len(first) == 10 and first["x1"].tolist()[:2] == [0.1, 0.9]
     from neckopt.store import Store
+
     s = Store(tmp_path / "out", readonly=True)
     reused = [m for m in s.members() if m["role"] == "reused"]
     s.db.close()
@@ -380,40 +443,50 @@ def test_linear_srsm_does_not_stop_as_converged_at_a_point_worse_than_a_run_it_m
     corner (10, 10) (f = 1154), so design and objective change are 0 at iteration 2; that used to
     end the study at 11 runs with the start as its best."""
     study = tmp_path / "booth.yaml"
-    study.write_text("name: booth-linear\nseed: 0\nparameters:\n  x1: {lower: -10, upper: 10}\n"
-                     "  x2: {lower: -10, upper: 10}\n"
-                     "evaluator: {type: python, function: 'neckopt.examples.analytic:booth'}\n"
-                     "responses: {f: {scalar: f}}\nobjective: {terms: [{type: response, response: f}]}\n"
-                     "strategy: {type: srsm, iterations: 10, surface: linear}\n")
+    study.write_text(
+        "name: booth-linear\nseed: 0\nparameters:\n  x1: {lower: -10, upper: 10}\n"
+        "  x2: {lower: -10, upper: 10}\n"
+        "evaluator: {type: python, function: 'neckopt.examples.analytic:booth'}\n"
+        "responses: {f: {scalar: f}}\nobjective: {terms: [{type: response, response: f}]}\n"
+        "strategy: {type: srsm, iterations: 10, surface: linear}\n"
+    )
     res = neckopt.run_study(study, output=tmp_path / "out")
     it = pd.read_csv(tmp_path / "out" / "iterations.csv")
     # "worse than run 1 (74)", the start point, or a run of iteration 3's design, run in the same round
     assert it.loc[1, "design_change"] == 0 and "the optimum (1154) is worse than run" in it.loc[1, "note"]
     assert it.loc[1, "note"].endswith("not converged")
-    assert it["note"].str.contains("not converged").sum() < len(it)     # only where the tolerances were met
-    assert res.summary["iterations"] == 10 and res.best.objective < 2.0     # minimum 0 at (1, 3)
+    assert it["note"].str.contains("not converged").sum() < len(it)  # only where the tolerances were met
+    assert res.summary["iterations"] == 10 and res.best.objective < 2.0  # minimum 0 at (1, 3)
 
 
 def test_the_tolerances_count_only_when_the_optimum_is_as_good_as_the_best_run():
     from neckopt.strategy.context import Record
     from neckopt.strategy.surface import _behind
     from neckopt.study.spec import Tolerance
-    tol = Tolerance()                                        # 1 % objective tolerance
+
+    tol = Tolerance()  # 1 % objective tolerance
 
     def rec(i, f, violation=0.0):
         return Record(i, 1, "doe", np.zeros(2), "ok", objective=f, violation=violation)
+
     best = rec(1, 1.0)
-    assert _behind(rec(2, 1.005), best, tol) == ""           # within 1 % of the best run
+    assert _behind(rec(2, 1.005), best, tol) == ""  # within 1 % of the best run
     assert "worse than run 1" in _behind(rec(2, 1.2), best, tol)
-    assert "worse than run 1" in _behind(rec(2, 0.9, violation=1e-4), best, tol)   # infeasible
+    assert "worse than run 1" in _behind(rec(2, 0.9, violation=1e-4), best, tol)  # infeasible
     assert _behind(best, best, tol) == "" and _behind(rec(2, 0.5), None, tol) == ""
 
 
-@pytest.mark.parametrize("strategy", ["{type: srsm, surface: quadratic, iterations: 4}",
-                                      "{type: sequential, surface: kriging, points: 6, iterations: 3}"])
+@pytest.mark.parametrize(
+    "strategy",
+    [
+        "{type: srsm, surface: quadratic, iterations: 4}",
+        "{type: sequential, surface: kriging, points: 6, iterations: 3}",
+    ],
+)
 @pytest.mark.slow
 def test_resume_with_retry_failed_reruns_only_the_failed_runs_and_ends_where_a_run_without_failures_ends(
-        tmp_path, strategy):
+    tmp_path, strategy
+):
     """Runs failed while a flag file existed (a solver licence gone, a full disk); with the flag
     gone, --resume alone reuses the failures, --resume --retry-failed runs exactly them again and
     the study then follows the path of a run in which nothing failed (the Kriging fits, too,
@@ -426,13 +499,16 @@ def test_resume_with_retry_failed_reruns_only_the_failed_runs_and_ends_where_a_r
         "        fh.write(f\"{p['x']!r} {p['y']!r}\\n\")\n"
         f"    if pathlib.Path({str(flag)!r}).exists() and p['x'] > 0.5:\n"
         "        raise RuntimeError('no licence')\n"
-        "    return {'scalars': {'f': (p['x'] - 0.7) ** 2 + (p['y'] - 0.4) ** 2}}\n")
+        "    return {'scalars': {'f': (p['x'] - 0.7) ** 2 + (p['y'] - 0.4) ** 2}}\n"
+    )
     study = tmp_path / "s.yaml"
-    study.write_text("name: s\nseed: 3\nparameters:\n  x: {lower: 0, upper: 1, start: 0.5}\n"
-                     "  y: {lower: 0, upper: 1, start: 0.5}\n"
-                     "evaluator: {type: python, function: 'model_fn:f'}\nresponses:\n  f: {scalar: f}\n"
-                     "objective:\n  terms: [{type: response, response: f}]\n"
-                     f"strategy: {strategy}\nanalysis: {{plot_files: [], report: false}}\n")
+    study.write_text(
+        "name: s\nseed: 3\nparameters:\n  x: {lower: 0, upper: 1, start: 0.5}\n"
+        "  y: {lower: 0, upper: 1, start: 0.5}\n"
+        "evaluator: {type: python, function: 'model_fn:f'}\nresponses:\n  f: {scalar: f}\n"
+        "objective:\n  terms: [{type: response, response: f}]\n"
+        f"strategy: {strategy}\nanalysis: {{plot_files: [], report: false}}\n"
+    )
     reference = neckopt.run_study(study, output=tmp_path / "ref")
     log.unlink()
     flag.touch()
@@ -442,7 +518,7 @@ def test_resume_with_retry_failed_reruns_only_the_failed_runs_and_ends_where_a_r
     assert len(failed) > 0
     flag.unlink()
     n_calls = len(log.read_text().splitlines())
-    neckopt.run_study(study, output=out, resume=True)                   # reuses the failures
+    neckopt.run_study(study, output=out, resume=True)  # reuses the failures
     assert len(log.read_text().splitlines()) == n_calls
     r = run_cli("run", study, "--output", out, "--retry-failed")
     assert r.returncode == 2 and "add --resume" in r.stderr and "Traceback" not in r.stderr
@@ -457,13 +533,16 @@ def test_resume_with_retry_failed_reruns_only_the_failed_runs_and_ends_where_a_r
     again = [c for c in calls if c in point]
     assert len(again) == retried and again == [p for p in point if p in again]
     runs = pd.read_csv(out / "runs.csv")
-    ok_before = {f"{x!r} {y!r}" for x, y in runs.query("status == 'ok' and run < @failed.run.max()")[["x", "y"]]
-                 .itertuples(index=False)} - set(point)
-    assert not ok_before & set(calls) and len(set(calls)) == len(calls)     # no ok run again, none twice
+    ok_before = {
+        f"{x!r} {y!r}"
+        for x, y in runs.query("status == 'ok' and run < @failed.run.max()")[["x", "y"]].itertuples(index=False)
+    } - set(point)
+    assert not ok_before & set(calls) and len(set(calls)) == len(calls)  # no ok run again, none twice
     summary, ref = (json.loads((d / "summary.json").read_text()) for d in (out, tmp_path / "ref"))
     assert {**summary["best"], "run": 0} == {**ref["best"], "run": 0} and summary["iterations"] == ref["iterations"]
-    pd.testing.assert_frame_equal(*(pd.read_csv(d / "iterations.csv").drop(columns="verify_run")
-                                    for d in (out, tmp_path / "ref")))
+    pd.testing.assert_frame_equal(
+        *(pd.read_csv(d / "iterations.csv").drop(columns="verify_run") for d in (out, tmp_path / "ref"))
+    )
     assert reference.best.objective < 1e-9
 
 
@@ -471,19 +550,23 @@ def test_one_process_running_studies_from_two_folders_uses_each_folders_module_a
     """A notebook: two studies whose function modules share a name, and an edit between runs of
     the same size within the same second as the first version (a ``.pyc`` written for that
     version passes Python's own check: mtime in seconds and size)."""
-    monkeypatch.setattr(sys, "dont_write_bytecode", False)      # the .pyc as a user's Python writes it
-    bodies = {"a": "def f(p):\n    return {'scalars': {'y': 1.0}}\n",
-              "b": "def f(p):\n    return {'scalars': {'y': 2.0}}\n"}
+    monkeypatch.setattr(sys, "dont_write_bytecode", False)  # the .pyc as a user's Python writes it
+    bodies = {
+        "a": "def f(p):\n    return {'scalars': {'y': 1.0}}\n",
+        "b": "def f(p):\n    return {'scalars': {'y': 2.0}}\n",
+    }
     for d, body in bodies.items():
         (tmp_path / d).mkdir()
         (tmp_path / d / "model_fn.py").write_text(body)
         _python_study(tmp_path / d, points=3)
-    got = {d: neckopt.run_study(tmp_path / d / "s.yaml", output=tmp_path / f"out-{d}").runs["y"].unique().tolist()
-           for d in "ab"}
+    got = {
+        d: neckopt.run_study(tmp_path / d / "s.yaml", output=tmp_path / f"out-{d}").runs["y"].unique().tolist()
+        for d in "ab"
+    }
     assert got == {"a": [1.0], "b": [2.0]}
     first = (tmp_path / "a" / "model_fn.py").stat()
     assert Path(importlib.util.cache_from_source(str(tmp_path / "a" / "model_fn.py"))).exists()
-    (tmp_path / "a" / "model_fn.py").write_text(bodies["a"].replace("1.0", "3.0"))   # same size, same second
+    (tmp_path / "a" / "model_fn.py").write_text(bodies["a"].replace("1.0", "3.0"))  # same size, same second
     second = first.st_mtime_ns // 10**9 * 10**9 + (first.st_mtime_ns % 10**9 + 1) % 10**9
     os.utime(tmp_path / "a" / "model_fn.py", ns=(second, second))
     res = neckopt.run_study(tmp_path / "a" / "s.yaml", output=tmp_path / "out-a2")

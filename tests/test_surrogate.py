@@ -71,13 +71,15 @@ def test_history_surface_equals_one_surface_per_sample():
 def test_fit_surfaces_returns_scalars_then_curves_as_it_takes_them():
     """The scalar surface predicts a number, the history surface the history (40 samples)."""
     from neckopt.surrogate import fit_surfaces
+
     X, y, region = _data(15)
     Y = np.outer(y, np.ones(40))
     scalars, curves = fit_surfaces("linear", X, {"s": y}, {"h": Y}, region)
     assert list(scalars) == ["s"] and list(curves) == ["h"]
     assert np.shape(scalars["s"].predict(X[0])) == () and np.shape(curves["h"].predict(X[0])) == (40,)
     assert fit_surfaces("linear", X, {"s": y}, {"h": Y}, region).curves["h"].predict(X[2]) == pytest.approx(
-        PolynomialSurface("linear").fit(X, Y, region).predict(X[2]))
+        PolynomialSurface("linear").fit(X, Y, region).predict(X[2])
+    )
 
 
 def test_too_few_or_degenerate_points_are_errors():
@@ -95,6 +97,7 @@ def test_metamodel_objective_shortcut_equals_the_mse_of_the_predicted_curves():
     from types import SimpleNamespace
 
     from neckopt.objectives import CurveTerm, ScalarTerm, SurrogateObjective
+
     rng = np.random.default_rng(4)
     region = Region(np.array([0.0, 1.0, -2.0]), np.array([1.0, 3.0, 2.0]))
     X = rng.uniform(region.lower, region.upper, (15, 3))
@@ -116,4 +119,5 @@ def test_metamodel_objective_shortcut_equals_the_mse_of_the_predicted_curves():
         assert model.grad(x) == pytest.approx(fd, rel=1e-6, abs=1e-8)
         values = model.term_values_many(x[None, :])
         assert {k: v[0] for k, v in values.items()} == pytest.approx(
-            {tt.name: tt.from_prediction(pred)[0] for tt in terms}, rel=1e-12)
+            {tt.name: tt.from_prediction(pred)[0] for tt in terms}, rel=1e-12
+        )

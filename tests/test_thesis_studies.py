@@ -1,5 +1,6 @@
 """The thesis studies of studies/thesis/ end to end, with reduced iteration counts (the full
 settings are the files' own; docs/thesis.md)."""
+
 import subprocess
 import sys
 
@@ -40,14 +41,36 @@ def test_paper_c_schemes_write_the_parameter_objective_correlation_matrix(tmp_pa
 
 @pytest.mark.slow
 def test_paper_e_table_has_the_eight_configurations_and_the_table_4_4_rows(tmp_path):
-    r = subprocess.run([sys.executable, str(THESIS / "paper_e_table.py"), "--iterations", "1", "--no-report",
-                        "--output", str(tmp_path / "e")], capture_output=True, text=True, timeout=900)
+    r = subprocess.run(
+        [
+            sys.executable,
+            str(THESIS / "paper_e_table.py"),
+            "--iterations",
+            "1",
+            "--no-report",
+            "--output",
+            str(tmp_path / "e"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert r.returncode == 0, r.stderr
     t = pd.read_csv(tmp_path / "e" / "table-4-4.csv", index_col=0)
-    assert list(t.columns) == ["PSV", "PSV+CCo", "PSV+PDE", "PSV+APF", "PSV+CCo+PDE", "PSV+CCo+APF",
-                               "PSV+PDE+APF", "PSV+PDE+CCo+APF"]
-    assert list(t.index) == ["HCG-x", "HCG-z", "HCG-ry", "Average HCG"] + [f"C{i}-ry" for i in range(1, 8)] + \
-        ["Average Cervical Spine", "Total Average"]
+    assert list(t.columns) == [
+        "PSV",
+        "PSV+CCo",
+        "PSV+PDE",
+        "PSV+APF",
+        "PSV+CCo+PDE",
+        "PSV+CCo+APF",
+        "PSV+PDE+APF",
+        "PSV+PDE+CCo+APF",
+    ]
+    assert list(t.index) == ["HCG-x", "HCG-z", "HCG-ry", "Average HCG"] + [f"C{i}-ry" for i in range(1, 8)] + [
+        "Average Cervical Spine",
+        "Total Average",
+    ]
     assert ((t >= 0) & (t <= 1)).all().all()
     # the passive model (67 degrees of head extension at 5.8 km/h) is the worst match to an active target
     assert t.loc["Total Average"].idxmin() == "PSV"
@@ -73,12 +96,16 @@ def test_paper_d_upright_cocontraction_and_the_combined_and_distributed_controll
 
 @pytest.mark.slow
 def test_paper_f_nine_pulses_passive_vs_active_with_t_tests(tmp_path):
-    r = subprocess.run([sys.executable, str(THESIS / "paper_f.py"), "--output", str(tmp_path / "f")],
-                       capture_output=True, text=True, timeout=900)
+    r = subprocess.run(
+        [sys.executable, str(THESIS / "paper_f.py"), "--output", str(tmp_path / "f")],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert r.returncode == 0, r.stderr
     t = pd.read_csv(tmp_path / "f" / "paper-f.csv")
     assert len(t) == 18 and (t["status"] == "ok").all()
-    assert sorted(t["outcome"].value_counts()) == [6, 12]                    # 3 injured, 6 uninjured, twice
+    assert sorted(t["outcome"].value_counts()) == [6, 12]  # 3 injured, 6 uninjured, twice
     assert (t["nic_100"] > 0).all() and (t["hr_contact_start"] < t["hr_contact_end"]).all()
     tests = pd.read_csv(tmp_path / "f" / "paper-f-ttests.csv")
     assert len(tests) == 18 and tests["p"].between(0, 1).all()
@@ -98,6 +125,7 @@ def test_paper_e_in_one_multi_case_study_recovers_the_twin_and_reports_every_cas
     from neckopt.analysis import curve_bundles
     from neckopt.store import Store
     from neckopt.strategy import Context
+
     study = variant(THESIS / "paper-e-multicase.yaml", tmp_path, analysis={"report": True, "plot_files": []})
     res = neckopt.run_study(study, output=tmp_path / "out")
     s = neckopt.load_study(study)
@@ -109,8 +137,9 @@ def test_paper_e_in_one_multi_case_study_recovers_the_twin_and_reports_every_cas
         bundles = curve_bundles(Context(s, store, None, None), res.runs)
     finally:
         store.db.close()
-    assert {b["response"] for b in bundles.values()} == {f"{c}.{r}" for c in ("v58", "v81", "v100")
-                                                         for r in ("retraction", "head_rot", "c4_rot")}
+    assert {b["response"] for b in bundles.values()} == {
+        f"{c}.{r}" for c in ("v58", "v81", "v100") for r in ("retraction", "head_rot", "c4_rot")
+    }
     html = (tmp_path / "out" / "report.html").read_text()
     assert "Curves against the targets" in html
     assert re.search(r"rot_growth", (tmp_path / "out" / "runs.csv").read_text())
@@ -122,6 +151,7 @@ def test_paper_f_phase_split_is_what_the_head_neck_page_quotes():
     comes from studies/thesis/paper_f_phases.py; a model change that moves it fails here."""
     import importlib.util
     import re
+
     spec = importlib.util.spec_from_file_location("paper_f_phases", THESIS / "paper_f_phases.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)

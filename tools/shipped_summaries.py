@@ -23,6 +23,7 @@ Each study runs into a fresh temporary folder without its report (the report doe
 what is found), a Slurm study through submitit's local cluster (the same job arrays on this
 machine, submitting nothing); how long the whole set takes: BENCHMARKS.md.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -49,13 +50,14 @@ def summarise(path: Path, scratch: Path) -> dict:
     ranges, and the half-widths of their confidence intervals where the analysis gives them."""
     import neckopt
     from neckopt.study.yamlload import load_yaml
-    data, _ = load_yaml(path.read_text(), str(path))      # YAML 1.2 numbers, as neckopt reads them
+
+    data, _ = load_yaml(path.read_text(), str(path))  # YAML 1.2 numbers, as neckopt reads them
     data.setdefault("analysis", {})["report"] = False
-    if data.get("execution", {}).get("backend") == "slurm":   # on this machine: the backend changes no number
+    if data.get("execution", {}).get("backend") == "slurm":  # on this machine: the backend changes no number
         data["execution"].setdefault("slurm", {})["cluster"] = "local"
     for t in data.get("targets", {}).values():
         t["file"] = str((path.parent / t["file"]).resolve())
-    copy = path.parent / f".shipped-{path.stem}.yaml"      # beside the original: relative files resolve
+    copy = path.parent / f".shipped-{path.stem}.yaml"  # beside the original: relative files resolve
     copy.write_text(yaml.safe_dump(data, sort_keys=False))
     out = scratch / path.stem
     try:
@@ -64,12 +66,19 @@ def summarise(path: Path, scratch: Path) -> dict:
         copy.unlink()
     s = res.summary
     best = s.get("best") or {}
-    found = {"evaluations": s["evaluations"], "iterations": s["iterations"],
-             "best_objective": best.get("objective"), "best_run": best.get("run"),
-             "best_parameters": best.get("parameters")}
+    found = {
+        "evaluations": s["evaluations"],
+        "iterations": s["iterations"],
+        "best_objective": best.get("objective"),
+        "best_run": best.get("run"),
+        "best_parameters": best.get("parameters"),
+    }
     found["intervals"] = _half_widths(out / "confidence.csv")
-    found["ranges"] = {n: [p.get("lower"), p.get("upper")] for n, p in data.get("parameters", {}).items()
-                       if isinstance(p, dict) and "lower" in p}
+    found["ranges"] = {
+        n: [p.get("lower"), p.get("upper")]
+        for n, p in data.get("parameters", {}).items()
+        if isinstance(p, dict) and "lower" in p
+    }
     return found
 
 
@@ -77,9 +86,9 @@ def _half_widths(path: Path) -> dict:
     if not path.exists():
         return {}
     import pandas as pd
+
     ci = pd.read_csv(path)
-    return {r.parameter: (r.upper - r.lower) / 2 for r in ci.itertuples()
-            if math.isfinite(r.upper - r.lower)}
+    return {r.parameter: (r.upper - r.lower) / 2 for r in ci.itertuples() if math.isfinite(r.upper - r.lower)}
 
 
 def verdict(recorded: dict, found: dict) -> tuple[str, list[str]]:
@@ -92,8 +101,7 @@ def verdict(recorded: dict, found: dict) -> tuple[str, list[str]]:
     if (a is None) != (b is None):
         why.append(f"best objective {b!r} against {a!r}")
     elif a is not None and b > a + tol["objective"] * abs(a):
-        why.append(f"best objective {b:.6g} worse than the record's {a:.6g} by more than "
-                   f"{tol['objective']:.0%}")
+        why.append(f"best objective {b:.6g} worse than the record's {a:.6g} by more than {tol['objective']:.0%}")
     pa, pb = recorded.get("best_parameters") or {}, found.get("best_parameters") or {}
     ranges, intervals = found.get("ranges", {}), recorded.get("intervals", {})
     for name, va in pa.items():
@@ -128,26 +136,37 @@ def main(argv=None) -> int:
                 verdicts[key], why = "NEW", []
             else:
                 verdicts[key], why = verdict(record[key], found[key])
-            print(f"{verdicts[key]:<10}  {key}: {found[key]['evaluations']} evaluations, "
-                  f"best {found[key]['best_objective']!r}", flush=True)
+            print(
+                f"{verdicts[key]:<10}  {key}: {found[key]['evaluations']} evaluations, "
+                f"best {found[key]['best_objective']!r}",
+                flush=True,
+            )
             for line in why:
                 print(f"    {line}", flush=True)
             if verdicts[key] != "identical" and key in record and not args.record:
-                print(f"    recorded: { {k: record[key].get(k) for k in FOUND} }\n"
-                      f"    now:      { {k: found[key].get(k) for k in FOUND} }", flush=True)
+                print(
+                    f"    recorded: { {k: record[key].get(k) for k in FOUND} }\n"
+                    f"    now:      { {k: found[key].get(k) for k in FOUND} }",
+                    flush=True,
+                )
     if args.json:
         args.json.write_text(json.dumps({"found": found, "verdicts": verdicts}, indent=1) + "\n")
     if args.record:
         for key, f in found.items():
             tolerance = record.get(key, {}).get("tolerance")
-            record[key] = {**{k: f[k] for k in FOUND}, "intervals": f["intervals"],
-                           **({"tolerance": tolerance} if tolerance else {})}
+            record[key] = {
+                **{k: f[k] for k in FOUND},
+                "intervals": f["intervals"],
+                **({"tolerance": tolerance} if tolerance else {}),
+            }
         RECORD.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
         print(f"recorded {len(found)} studies in {RECORD.relative_to(ROOT)}")
         return 0
     counts = {v: sum(x == v for x in verdicts.values()) for v in ("identical", "equivalent", "DIFFERENT", "NEW")}
-    print(f"{len(files)} studies: {counts['identical']} identical, {counts['equivalent']} equivalent, "
-          f"{counts['DIFFERENT']} different" + (f", {counts['NEW']} not recorded" if counts["NEW"] else ""))
+    print(
+        f"{len(files)} studies: {counts['identical']} identical, {counts['equivalent']} equivalent, "
+        f"{counts['DIFFERENT']} different" + (f", {counts['NEW']} not recorded" if counts["NEW"] else "")
+    )
     bad = counts["DIFFERENT"] + counts["NEW"] + (counts["equivalent"] if args.exact else 0)
     return 1 if bad else 0
 

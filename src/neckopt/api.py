@@ -1,5 +1,6 @@
 """The Python API (docs/architecture.md): ``run_study``, ``load_study``, ``open_results``, ``rebuild_report``;
 the names in ``__all__`` are those ``import neckopt`` offers."""
+
 from __future__ import annotations
 
 import time
@@ -30,9 +31,9 @@ class StudyResult:
     iterations: pd.DataFrame
     summary: dict
     failed: bool = False
-    retried: tuple[int, ...] = ()     # stored failed runs run again (``retry_failed``)
-    reused: int = 0                   # stored runs this session took from the store (``resume``)
-    new_runs: int = 0                 # runs this session evaluated
+    retried: tuple[int, ...] = ()  # stored failed runs run again (``retry_failed``)
+    reused: int = 0  # stored runs this session took from the store (``resume``)
+    new_runs: int = 0  # runs this session evaluated
     study: Study | None = field(default=None, repr=False)
 
     @property
@@ -42,6 +43,7 @@ class StudyResult:
     def _repr_html_(self) -> str:
         """The report's results card, for notebooks."""
         from .report.card import results_card, study_card
+
         ci, mc = self.output / "confidence.csv", self.output / "monte_carlo_statistics.csv"
         confidence = pd.read_csv(ci) if ci.exists() else None
         if self.study is not None:
@@ -53,8 +55,15 @@ def default_output(study: Study) -> Path:
     return Path("results") / study.spec.name
 
 
-def run_study(path, output=None, resume: bool = False, jobs: int | None = None, progress=None,
-              backend: str | None = None, retry_failed: bool = False) -> StudyResult:
+def run_study(
+    path,
+    output=None,
+    resume: bool = False,
+    jobs: int | None = None,
+    progress=None,
+    backend: str | None = None,
+    retry_failed: bool = False,
+) -> StudyResult:
     """Run (or with ``resume`` continue) the study ``path`` — a study file, a mapping with a
     study file's keys (relative file names resolve against the working folder) or a
     :class:`~neckopt.study.Study` from :func:`load_study`; results go to ``output``
@@ -65,8 +74,9 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
     succeeds the study may take another path (the runs of the old one stay in ``runs.csv``)."""
     if retry_failed and not resume:
         raise NeckoptError("retrying failed runs continues a stored study; add --resume")
-    if progress is True:                     # a tqdm.auto bar: a widget in a notebook
+    if progress is True:  # a tqdm.auto bar: a widget in a notebook
         from .progress import AutoBar
+
         bar = AutoBar()
         try:
             return run_study(path, output, resume, jobs, bar, backend, retry_failed)
@@ -75,12 +85,14 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
     study = load_study(path).with_execution(jobs=jobs, backend=backend)
     out = Path(output) if output is not None else default_output(study)
     if resume and not (out / Store.FILE).is_file():
-        raise NeckoptError(f"{out}: no study to resume here (no {Store.FILE}); check the folder's name, "
-                           "or leave out --resume to start the study")
+        raise NeckoptError(
+            f"{out}: no study to resume here (no {Store.FILE}); check the folder's name, "
+            "or leave out --resume to start the study"
+        )
     store = Store(out)
     try:
         _claim(store, study, out, resume)
-    except BaseException:              # refused: the folder's study (finished or not) is left as it was
+    except BaseException:  # refused: the folder's study (finished or not) is left as it was
         store.close()
         raise
     state, reason, log, ctx = "interrupted", "interrupted", None, None
@@ -90,14 +102,20 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
         if retry_failed:
             store.drop_iterations_after(0)  # the replay may leave the stored path; it writes them again
         write_atomic(out / "study.yaml", study_as_run(study))
-        if not study.spec.analysis.report:      # an earlier session's report would not match these runs
+        if not study.spec.analysis.report:  # an earlier session's report would not match these runs
             (out / "report.html").unlink(missing_ok=True)
         evs, exs = workers(study, out)
-        ctx = Context(study, store, evs, exs, progress=_with_views(_logged(log, progress), out, store, study),
-                      retry_failed=retry_failed)
+        ctx = Context(
+            study,
+            store,
+            evs,
+            exs,
+            progress=_with_views(_logged(log, progress), out, store, study),
+            retry_failed=retry_failed,
+        )
         try:
             outcome = strategy.run(ctx)
-        except StudyFailed as exc:           # recorded: the runs so far, the reason; then the message
+        except StudyFailed as exc:  # recorded: the runs so far, the reason; then the message
             store.set_meta(state="failed", stop_reason=str(exc))
             write_views(out, store, study)
             state, reason = "failed", str(exc)
@@ -118,12 +136,22 @@ def run_study(path, output=None, resume: bool = False, jobs: int | None = None, 
             if resume and ctx is not None:
                 log.write(resumed_line(len(ctx.reused), ctx.ran))
             log.close(state, reason)
-    if store.lost:                           # deleted or replaced after the study's last write
+    if store.lost:  # deleted or replaced after the study's last write
         raise StoreError(store.lost)
     res = open_results(out)
     try:
-        return StudyResult(out, res.best, res.runs, res.iterations, res.summary, failed=state == "failed",
-                           retried=tuple(ctx.retried), reused=len(ctx.reused), new_runs=ctx.ran, study=study)
+        return StudyResult(
+            out,
+            res.best,
+            res.runs,
+            res.iterations,
+            res.summary,
+            failed=state == "failed",
+            retried=tuple(ctx.retried),
+            reused=len(ctx.reused),
+            new_runs=ctx.ran,
+            study=study,
+        )
     finally:
         res.close()
 
@@ -133,18 +161,24 @@ def dry_run(path, jobs: int | None = None, backend: str | None = None, output=No
     evaluates (made as the study makes it) and, for Slurm, the job script of its array as it
     would be submitted from ``output`` (default ``results/<name>/``)."""
     from .strategy import STRATEGIES
+
     study = load_study(path).with_execution(jobs=jobs, backend=backend)
     s = study.spec
     ctx = Context(study, None, None, None)
-    lines = [f"study {s.name}: {s.strategy.type}, backend {s.execution.backend}; points as "
-             f"({', '.join(ctx.space.names)})"]
+    lines = [
+        f"study {s.name}: {s.strategy.type}, backend {s.execution.backend}; points as ({', '.join(ctx.space.names)})"
+    ]
     for what, X in STRATEGIES.get(s.strategy.type)(ctx).first_design():
         lines += [f"{what}:"] + ["  " + ", ".join(f"{v:.6g}" for v in row) for row in X]
     if s.execution.backend == "slurm":
         from .execution.slurm import job_script
+
         folder = (Path(output) if output is not None else default_output(study)).resolve() / "slurm"
-        lines += ["", f"# job script of the first array ({len(X)} runs), submitted from {folder}:",
-                  job_script(s.execution, folder, len(X))]
+        lines += [
+            "",
+            f"# job script of the first array ({len(X)} runs), submitted from {folder}:",
+            job_script(s.execution, folder, len(X)),
+        ]
     return "\n".join(lines)
 
 
@@ -159,6 +193,7 @@ def trial(path) -> tuple:
     import tempfile
 
     import numpy as np
+
     study = load_study(path).with_execution(backend="local", jobs=1)
     folder = Path(tempfile.mkdtemp(prefix=f"neckopt-trial-{study.spec.name}-"))
     store = Store(folder)
@@ -184,6 +219,7 @@ def moved_point(space, x0):
     """``x0`` with every variable moved: a continuous one by ``TRIAL_STEP`` of its range towards
     the farther bound, one with listed values (integer, discrete, categorical) to the next."""
     import numpy as np
+
     x = np.array(x0, float)
     for k in range(space.n):
         lv = space.levels[k] if space.levels else None
@@ -215,6 +251,7 @@ def rate(folders, all_runs: bool = False, output=None):
     """The rating table of output folders; written to ``output`` (default ``FOLDER/ratings.csv``
     for one folder, ``ratings.csv`` for several).  Returns ``(table, path)``."""
     from .analysis.ratings import rating_table
+
     folders = [Path(f) for f in folders]
     for f in folders:
         if not (f / Store.FILE).exists():
@@ -229,6 +266,7 @@ def rate(folders, all_runs: bool = False, output=None):
 def sensitivity(folder):
     """Sobol indices on the final metamodels of an output folder; writes ``sensitivity.csv``."""
     from .analysis import sobol_sensitivity as sobol
+
     folder = Path(folder)
     if not (folder / "study.yaml").exists():
         raise NeckoptError(f"{folder}: no study.yaml here; is this a neckopt output folder?")
@@ -255,12 +293,13 @@ def _analysis_and_report(ctx, out, views, report: bool):
 def _report_tables(ctx, runs) -> dict:
     """What the report shows besides the analysis: the surfaces' fit per iteration, the curves."""
     from .analysis import curve_bundles
+
     fits = {it["iteration"]: it["fit"] for it in ctx.store.iterations() if it.get("fit")}
     return {"fit_history": fits, "curves": curve_bundles(ctx, runs)}
 
 
-LIGHT_REPORT_INTERVAL_S = 10.0   # at most one partial report per this much wall time, after the first
-VIEWS_COST_RATIO = 10.0          # the views rewritten during a study at most a tenth of its wall time
+LIGHT_REPORT_INTERVAL_S = 10.0  # at most one partial report per this much wall time, after the first
+VIEWS_COST_RATIO = 10.0  # the views rewritten during a study at most a tenth of its wall time
 
 
 def _light_report(out, study, views):
@@ -278,25 +317,37 @@ def _claim(store: Store, study: Study, out: Path, resume: bool):
     when it is not."""
     existing = store.get_meta("study_hash")
     if resume and existing is None:
-        raise NeckoptError(f"{out}: no study to resume here ({Store.FILE} holds none); leave out --resume "
-                           "to start the study")
+        raise NeckoptError(
+            f"{out}: no study to resume here ({Store.FILE} holds none); leave out --resume to start the study"
+        )
     _check_run_folders(out, fresh=existing is None)
     if existing is not None and not resume:
-        raise NeckoptError(f"{out}: this folder already holds a study's results; add --resume to continue it, "
-                           "or give another --output")
+        raise NeckoptError(
+            f"{out}: this folder already holds a study's results; add --resume to continue it, or give another --output"
+        )
     current = {**study.fingerprint(), **evaluators.input_digests(study)}
     stored = store.get_meta("fingerprint")
     if existing is not None:
-        if stored is None:    # a folder written before fingerprints were kept
-            changed = ["the parameters, constants, evaluator or responses"] * (existing != study.evaluation_hash()) \
-                + ["the seed"] * (store.get_meta("seed") != study.spec.seed)
+        if stored is None:  # a folder written before fingerprints were kept
+            changed = ["the parameters, constants, evaluator or responses"] * (existing != study.evaluation_hash()) + [
+                "the seed"
+            ] * (store.get_meta("seed") != study.spec.seed)
         else:
             changed = [k for k in sorted(set(stored) | set(current)) if stored.get(k) != current.get(k)]
         if changed:
-            raise NeckoptError(f"{out}: cannot resume, changed since the runs and iterations stored here were made: "
-                               + "; ".join(changed) + ". Restore them, or give another --output")
-    store.set_meta(study_hash=study.evaluation_hash(), fingerprint=current, seed=study.spec.seed,
-                   name=study.spec.name, state="running", stop_reason="running")
+            raise NeckoptError(
+                f"{out}: cannot resume, changed since the runs and iterations stored here were made: "
+                + "; ".join(changed)
+                + ". Restore them, or give another --output"
+            )
+    store.set_meta(
+        study_hash=study.evaluation_hash(),
+        fingerprint=current,
+        seed=study.spec.seed,
+        name=study.spec.name,
+        state="running",
+        stop_reason="running",
+    )
 
 
 def _check_run_folders(out: Path, fresh: bool):
@@ -305,22 +356,28 @@ def _check_run_folders(out: Path, fresh: bool):
     (their ids start again at 1, for other points)."""
     runs = out / "runs"
     if runs.is_symlink() or (runs.exists() and not runs.is_dir()):
-        raise NeckoptError(f"{runs} is a link or a file, not a folder of the output folder; run folders never leave "
-                           "it. Remove it, or give another --output")
+        raise NeckoptError(
+            f"{runs} is a link or a file, not a folder of the output folder; run folders never leave "
+            "it. Remove it, or give another --output"
+        )
     if fresh and runs.is_dir():
         held = [p.name for p in runs.iterdir()]
         if held:
-            raise NeckoptError(f"{out} holds {len(held)} run folders in runs/ but no study in {Store.FILE}: they "
-                               f"belong to an earlier study (was {Store.FILE} deleted?). Remove {runs} to start over "
-                               "here, or give another --output")
+            raise NeckoptError(
+                f"{out} holds {len(held)} run folders in runs/ but no study in {Store.FILE}: they "
+                f"belong to an earlier study (was {Store.FILE} deleted?). Remove {runs} to start over "
+                "here, or give another --output"
+            )
 
 
 def _logged(log, progress):
     """The progress handler that also writes ``neckopt.log``."""
+
     def handler(event):
         log(event)
         if progress is not None:
             progress(event)
+
     return handler
 
 
@@ -331,7 +388,7 @@ def _with_views(progress, out, store, study, clock=time.monotonic):
     rounds (2048 runs in 64 rounds) writing them after each round took a fifth of its time; with
     runs of minutes they are written after every iteration.  The store holds every run as it
     ends, and the views are written at the end (or failure, or interruption) of the study."""
-    last = None        # monotonic time of the last partial report
+    last = None  # monotonic time of the last partial report
     views, due = None, 0.0
 
     def handler(event):
@@ -348,6 +405,7 @@ def _with_views(progress, out, store, study, clock=time.monotonic):
             event = {**event, "summary": views.summary}
         if progress is not None:
             progress(event)
+
     return handler
 
 
@@ -357,9 +415,11 @@ def _strategy_keys_read(strategy) -> set:
     from .optimize import OPTIMIZERS
     from .strategy.base import STRATEGIES
     from .surrogate import SURFACES
+
     keys = set(STRATEGIES.get(strategy.type).uses) | {"type", "iterations", "tolerance"}
-    blocks = {p.options_key for axis in (DESIGNS, SURFACES) for _, p in axis.items() if p.options_key} | \
-        {b for _, p in OPTIMIZERS.items() for b in p.option_blocks()}
+    blocks = {p.options_key for axis in (DESIGNS, SURFACES) for _, p in axis.items() if p.options_key} | {
+        b for _, p in OPTIMIZERS.items() for b in p.option_blocks()
+    }
     chosen = set()
     if getattr(strategy, "design", None) in DESIGNS.names():
         chosen |= {DESIGNS.get(strategy.design).options_key}
@@ -378,12 +438,21 @@ def study_as_run(study: Study) -> str:
     st = data.get("strategy", {})
     read = _strategy_keys_read(study.spec.strategy)
     default = type(study.spec.strategy)().model_dump(mode="json", by_alias=True, exclude_none=True)
-    data["strategy"] = st = {k: v for k, v in st.items() if k in read or v != default.get(k)}   # what applies
+    data["strategy"] = st = {k: v for k, v in st.items() if k in read or v != default.get(k)}  # what applies
     if "points_file" in st:
         st["points_file"] = str((study.base_dir / st["points_file"]).resolve())
     head = f"# the study as run by neckopt; source: {study.path}\n"
     return head + yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
 
 
-__all__ = ["run_study", "load_study", "open_results", "rebuild_report", "rate", "dry_run", "sensitivity",
-           "StudyResult", "Results"]
+__all__ = [
+    "run_study",
+    "load_study",
+    "open_results",
+    "rebuild_report",
+    "rate",
+    "dry_run",
+    "sensitivity",
+    "StudyResult",
+    "Results",
+]

@@ -1,4 +1,5 @@
 """Exceptions that the CLI turns into clear messages instead of tracebacks."""
+
 from __future__ import annotations
 
 

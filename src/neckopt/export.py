@@ -10,6 +10,7 @@ The runs are read from the store as stored (no CSV round trip).  A value a round
 bound (stores written before points were clipped) is put on the bound; a value further outside
 (a noise variable's sample beyond its box) widens the parameter's distribution to hold it.
 """
+
 from __future__ import annotations
 
 import json
@@ -24,13 +25,14 @@ from .store import Store
 
 #: a value this far (relative to the parameter's range) outside a bound is a rounding: clipped
 BOUND_ROUNDING = 1e-9
-_SQLITE_HEADER = b"SQLite format 3\x00"          # https://www.sqlite.org/fileformat.html §1.3
+_SQLITE_HEADER = b"SQLite format 3\x00"  # https://www.sqlite.org/fileformat.html §1.3
 
 
 def _distributions(parameters: dict, rows: list[dict]):
     """Optuna's distribution of each parameter: the study's bounds, widened to hold every stored
     value that lies further outside them than a rounding."""
     import optuna.distributions as od
+
     out = {}
     for name, p in parameters.items():
         kind = p.get("type", "continuous")
@@ -55,13 +57,14 @@ def _value(dist, v, parameter: dict):
     """A run's value of a parameter as its optuna distribution holds it (a rounding outside a
     bound put on the bound)."""
     import optuna.distributions as od
+
     if isinstance(dist, od.IntDistribution):
         return min(max(int(round(float(v))), dist.low), dist.high)
     if isinstance(dist, od.FloatDistribution):
         return min(max(float(v), dist.low), dist.high)
     if v in dist.choices:
         return v
-    if parameter.get("type") == "categorical":            # stored as the index of the choice
+    if parameter.get("type") == "categorical":  # stored as the index of the choice
         return dist.choices[int(round(float(v)))]
     return min(dist.choices, key=lambda c: abs(float(c) - float(v)))
 
@@ -79,8 +82,10 @@ def _stored_runs(folder: Path, names) -> list[dict]:
         r["params"], r["terms"] = json.loads(r["params"]), json.loads(r["terms"])
         missing = [n for n in names if r["params"].get(n) is None]
         if missing:
-            raise NeckoptError(f"{folder}: run {r['id']} has no value of {', '.join(missing)}: the store "
-                               "does not hold the runs of this study.yaml")
+            raise NeckoptError(
+                f"{folder}: run {r['id']} has no value of {', '.join(missing)}: the store "
+                "does not hold the runs of this study.yaml"
+            )
     return rows
 
 
@@ -90,29 +95,31 @@ def _check_storage(storage: str, folder: Path):
     store (the study's own, say) or another program's, which optuna would add its tables to."""
     from sqlalchemy.engine import make_url
     from sqlalchemy.exc import ArgumentError
+
     try:
         url = make_url(storage)
     except ArgumentError:
-        raise NeckoptError(f"--optuna {storage!r} is not a storage URL; give e.g. "
-                           "sqlite:///study.db") from None
+        raise NeckoptError(f"--optuna {storage!r} is not a storage URL; give e.g. sqlite:///study.db") from None
     if url.get_backend_name() != "sqlite" or url.database in (None, "", ":memory:"):
         return
     db = Path(url.database)
     if db.is_dir():
-        raise NeckoptError(f"--optuna {storage}: {db} is a folder; name a database file in it, e.g. "
-                           f"sqlite:///{db / 'study.db'}")
+        raise NeckoptError(
+            f"--optuna {storage}: {db} is a folder; name a database file in it, e.g. sqlite:///{db / 'study.db'}"
+        )
     if not db.parent.is_dir():
         raise NeckoptError(f"--optuna {storage}: the folder {db.parent} does not exist")
     own = folder / Store.FILE
     if db.exists() and own.exists() and db.samefile(own):
-        raise NeckoptError(f"--optuna {storage} is the study's own store; optuna's tables do not belong "
-                           "in it: give another file, e.g. sqlite:///optuna.db")
-    if not db.is_file() or db.stat().st_size == 0:      # new (or empty: SQLite starts it)
+        raise NeckoptError(
+            f"--optuna {storage} is the study's own store; optuna's tables do not belong "
+            "in it: give another file, e.g. sqlite:///optuna.db"
+        )
+    if not db.is_file() or db.stat().st_size == 0:  # new (or empty: SQLite starts it)
         return
     with open(db, "rb") as f:
         if f.read(len(_SQLITE_HEADER)) != _SQLITE_HEADER:
-            raise NeckoptError(f"--optuna {storage}: {db} is not an SQLite database; give a new file or an "
-                               "optuna one")
+            raise NeckoptError(f"--optuna {storage}: {db} is not an SQLite database; give a new file or an optuna one")
     try:
         con = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
         try:
@@ -122,11 +129,12 @@ def _check_storage(storage: str, folder: Path):
     except sqlite3.DatabaseError as exc:
         raise NeckoptError(f"--optuna {storage}: cannot read {db} ({exc})") from None
     if {"runs", "members", "iterations"} <= tables:
-        raise NeckoptError(f"--optuna {storage}: {db} is a neckopt store, not an optuna one; "
-                           "give another file")
+        raise NeckoptError(f"--optuna {storage}: {db} is a neckopt store, not an optuna one; give another file")
     if tables and "studies" not in tables:
-        raise NeckoptError(f"--optuna {storage}: {db} is another program's database (tables "
-                           f"{', '.join(sorted(tables)[:4])}…), not an optuna one; give another file")
+        raise NeckoptError(
+            f"--optuna {storage}: {db} is another program's database (tables "
+            f"{', '.join(sorted(tables)[:4])}…), not an optuna one; give another file"
+        )
 
 
 def to_optuna(folder, storage, study_name: str | None = None):
@@ -135,6 +143,7 @@ def to_optuna(folder, storage, study_name: str | None = None):
     to add to an existing one."""
     import optuna
     from sqlalchemy.exc import SQLAlchemyError
+
     folder = Path(folder)
     spec_file = folder / "study.yaml"
     if not spec_file.is_file():
@@ -156,12 +165,11 @@ def to_optuna(folder, storage, study_name: str | None = None):
         _check_storage(storage, folder)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     try:
-        opened = optuna.storages.get_storage(storage)       # once: each opening reads optuna's migrations
+        opened = optuna.storages.get_storage(storage)  # once: each opening reads optuna's migrations
         if name in optuna.study.get_all_study_names(storage=opened):
-            raise NeckoptError(f"{storage} already holds an optuna study named {name!r}; "
-                               "give another --study-name")
+            raise NeckoptError(f"{storage} already holds an optuna study named {name!r}; give another --study-name")
         study = optuna.create_study(storage=opened, study_name=name, directions=directions)
-    except (ValueError, ImportError, RuntimeError, SQLAlchemyError) as exc:   # a malformed URL, a driver
+    except (ValueError, ImportError, RuntimeError, SQLAlchemyError) as exc:  # a malformed URL, a driver
         # missing, an optuna schema of another version, a database refusing
         raise NeckoptError(f"cannot open the optuna storage {storage!r}: {_first_line(exc)}") from None
     try:
@@ -175,6 +183,7 @@ def to_optuna(folder, storage, study_name: str | None = None):
 
 def _trial(row: dict, dists: dict, parameters: dict, columns: list[str]):
     import optuna
+
     ok = row["status"] == "ok"
     values = None
     if ok:
@@ -185,12 +194,20 @@ def _trial(row: dict, dists: dict, parameters: dict, columns: list[str]):
         message = "an objective is not finite"
     violation = float(row.get("violation") or 0.0)
     return optuna.trial.create_trial(
-        params={n: _value(d, row["params"][n], parameters[n]) for n, d in dists.items()}, distributions=dists,
+        params={n: _value(d, row["params"][n], parameters[n]) for n, d in dists.items()},
+        distributions=dists,
         values=[float(v) for v in values] if ok else None,
         state=optuna.trial.TrialState.COMPLETE if ok else optuna.trial.TrialState.FAIL,
-        user_attrs={"run": int(row["id"]), "iteration": int(row["iteration"]), "role": str(row["role"]),
-                    "status": str(row["status"]), "violation": violation, "message": message},
-        system_attrs={"constraints": [violation]} if ok else {})
+        user_attrs={
+            "run": int(row["id"]),
+            "iteration": int(row["iteration"]),
+            "role": str(row["role"]),
+            "status": str(row["status"]),
+            "violation": violation,
+            "message": message,
+        },
+        system_attrs={"constraints": [violation]} if ok else {},
+    )
 
 
 def _first_line(exc) -> str:

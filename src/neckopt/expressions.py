@@ -23,6 +23,7 @@ levels deep, and every failure — a division by zero, a square root of a negati
 result that is not finite, text where a number belongs — is an :class:`ExpressionError` that
 names the expression and the values it read.
 """
+
 from __future__ import annotations
 
 import ast
@@ -36,14 +37,25 @@ import numpy as np
 
 SCALAR_FUNCTIONS = ("abs", "sqrt", "exp", "log", "log10", "sin", "cos", "tan", "atan2", "min", "max")
 HISTORY_FUNCTIONS = ("integral", "derivative", "at", "initial", "final", "mean", "crossplot", "cfc")
-_ALLOWED = (ast.Expression, ast.BinOp, ast.UnaryOp, ast.BoolOp, ast.Compare, ast.IfExp, ast.Call, ast.Name,
-            ast.Constant, ast.Load, ast.boolop, ast.Attribute)
-_BINARY = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/", ast.FloorDiv: "//", ast.Mod: "%",
-           ast.Pow: "**"}
+_ALLOWED = (
+    ast.Expression,
+    ast.BinOp,
+    ast.UnaryOp,
+    ast.BoolOp,
+    ast.Compare,
+    ast.IfExp,
+    ast.Call,
+    ast.Name,
+    ast.Constant,
+    ast.Load,
+    ast.boolop,
+    ast.Attribute,
+)
+_BINARY = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/", ast.FloorDiv: "//", ast.Mod: "%", ast.Pow: "**"}
 _UNARY = {ast.USub: "-", ast.UAdd: "+", ast.Not: "not"}
 _COMPARE = {ast.Eq: "==", ast.NotEq: "!=", ast.Lt: "<", ast.LtE: "<=", ast.Gt: ">", ast.GtE: ">="}
-MAX_LENGTH = 10_000     # characters of one expression
-MAX_DEPTH = 100         # levels of nesting: a sum of 100 terms, or 99 signs before a name
+MAX_LENGTH = 10_000  # characters of one expression
+MAX_DEPTH = 100  # levels of nesting: a sum of 100 terms, or 99 signs before a name
 
 
 class ExpressionError(ValueError):
@@ -61,8 +73,9 @@ class History:
 
     def _other(self, other):
         if isinstance(other, History):
-            same = len(other.t) == len(self.t) and np.allclose(other.t, self.t, rtol=0,
-                                                                 atol=1e-12 * max(1.0, abs(self.t[-1])))
+            same = len(other.t) == len(self.t) and np.allclose(
+                other.t, self.t, rtol=0, atol=1e-12 * max(1.0, abs(self.t[-1]))
+            )
             if not same:
                 raise ExpressionError("histories of different time bases cannot be combined sample by sample")
             return other.y
@@ -71,31 +84,55 @@ class History:
     def _new(self, y):
         return History(self.t, y)
 
-    def __add__(self, o): return self._new(self.y + self._other(o))
-    def __radd__(self, o): return self._new(self._other(o) + self.y)
-    def __sub__(self, o): return self._new(self.y - self._other(o))
-    def __rsub__(self, o): return self._new(self._other(o) - self.y)
-    def __mul__(self, o): return self._new(self.y * self._other(o))
-    def __rmul__(self, o): return self._new(self._other(o) * self.y)
-    def __truediv__(self, o): return self._new(self.y / self._other(o))
-    def __rtruediv__(self, o): return self._new(self._other(o) / self.y)
-    def __pow__(self, o): return self._new(self.y ** self._other(o))
-    def __neg__(self): return self._new(-self.y)
-    def __pos__(self): return self
-    def __abs__(self): return self._new(np.abs(self.y))
+    def __add__(self, o):
+        return self._new(self.y + self._other(o))
+
+    def __radd__(self, o):
+        return self._new(self._other(o) + self.y)
+
+    def __sub__(self, o):
+        return self._new(self.y - self._other(o))
+
+    def __rsub__(self, o):
+        return self._new(self._other(o) - self.y)
+
+    def __mul__(self, o):
+        return self._new(self.y * self._other(o))
+
+    def __rmul__(self, o):
+        return self._new(self._other(o) * self.y)
+
+    def __truediv__(self, o):
+        return self._new(self.y / self._other(o))
+
+    def __rtruediv__(self, o):
+        return self._new(self._other(o) / self.y)
+
+    def __pow__(self, o):
+        return self._new(self.y ** self._other(o))
+
+    def __neg__(self):
+        return self._new(-self.y)
+
+    def __pos__(self):
+        return self
+
+    def __abs__(self):
+        return self._new(np.abs(self.y))
 
     def __bool__(self):
-        raise ExpressionError("a history is neither true nor false; test a number taken from it, "
-                              "e.g. max(h) > 1")
+        raise ExpressionError("a history is neither true nor false; test a number taken from it, e.g. max(h) > 1")
 
 
 def _elementwise(fn, scalar):
     """``fn`` (numpy) sample by sample on a history, ``scalar`` (math: a domain error is an
     error, not a NaN) on a number."""
+
     def f(x, *rest):
         if isinstance(x, History):
             return History(x.t, fn(x.y, *rest))
         return float(scalar(float(x), *rest))
+
     return f
 
 
@@ -140,6 +177,7 @@ def _crossplot(x, y):
 
 def _cfc(h, cfc_class):
     from .metrics import cfc_filter
+
     h = _history(h, "cfc")
     dt = float(np.mean(np.diff(h.t)))
     return History(h.t, cfc_filter(h.y, dt, float(cfc_class)))
@@ -147,11 +185,16 @@ def _cfc(h, cfc_class):
 
 FUNCTIONS = {
     "abs": lambda x: abs(x) if isinstance(x, History) else abs(float(x)),
-    "sqrt": _elementwise(np.sqrt, math.sqrt), "exp": _elementwise(np.exp, math.exp),
-    "log": _elementwise(np.log, math.log), "log10": _elementwise(np.log10, math.log10),
-    "sin": _elementwise(np.sin, math.sin), "cos": _elementwise(np.cos, math.cos),
-    "tan": _elementwise(np.tan, math.tan), "atan2": lambda y, x: math.atan2(float(y), float(x)),
-    "min": _min, "max": _max,
+    "sqrt": _elementwise(np.sqrt, math.sqrt),
+    "exp": _elementwise(np.exp, math.exp),
+    "log": _elementwise(np.log, math.log),
+    "log10": _elementwise(np.log10, math.log10),
+    "sin": _elementwise(np.sin, math.sin),
+    "cos": _elementwise(np.cos, math.cos),
+    "tan": _elementwise(np.tan, math.tan),
+    "atan2": lambda y, x: math.atan2(float(y), float(x)),
+    "min": _min,
+    "max": _max,
     "integral": lambda h: float(np.trapezoid(_history(h, "integral").y, h.t)),
     "derivative": lambda h: History(_history(h, "derivative").t, np.gradient(h.y, h.t)),
     "at": _at,
@@ -173,56 +216,69 @@ class Expression:
 
         def refused(message):
             return ExpressionError(f"{q}: {message}")
+
         if len(self.text) > MAX_LENGTH:
-            raise ExpressionError(f"{_short(self.text)}: {len(self.text)} characters; an expression is at "
-                                  f"most {MAX_LENGTH} (split it into composites or dependent variables)")
+            raise ExpressionError(
+                f"{_short(self.text)}: {len(self.text)} characters; an expression is at "
+                f"most {MAX_LENGTH} (split it into composites or dependent variables)"
+            )
         try:
             tree = ast.parse(self.text.strip(), mode="eval")
         except SyntaxError as exc:
             raise ExpressionError(f"cannot read {_short(self.text)}: {exc.msg}") from None
         except (RecursionError, MemoryError):
-            raise ExpressionError(f"cannot read {_short(self.text)}: it nests too deep (at most {MAX_DEPTH} "
-                                  "levels)") from None
-        except ValueError as exc:          # a NUL character
+            raise ExpressionError(
+                f"cannot read {_short(self.text)}: it nests too deep (at most {MAX_DEPTH} levels)"
+            ) from None
+        except ValueError as exc:  # a NUL character
             raise ExpressionError(f"cannot read {_short(self.text)}: {exc}") from None
         _check_depth(tree, self.text)
-        called = {id(n.func) for n in ast.walk(tree) if isinstance(n, ast.Call)}    # function names
+        called = {id(n.func) for n in ast.walk(tree) if isinstance(n, ast.Call)}  # function names
         for node in ast.walk(tree):
             if isinstance(node, (ast.operator, ast.unaryop, ast.cmpop)):
                 if type(node) not in {**_BINARY, **_UNARY, **_COMPARE}:
-                    raise refused(f"the operator {_symbol(node)} is not allowed (arithmetic + - * / // % **, "
-                                  "comparisons, and, or, not)")
+                    raise refused(
+                        f"the operator {_symbol(node)} is not allowed (arithmetic + - * / // % **, "
+                        "comparisons, and, or, not)"
+                    )
                 continue
             if not isinstance(node, _ALLOWED):
-                raise refused(f"{type(node).__name__} is not allowed in an expression (numbers, names, "
-                              "arithmetic, comparisons, 'a if c else b' and functions)")
+                raise refused(
+                    f"{type(node).__name__} is not allowed in an expression (numbers, names, "
+                    "arithmetic, comparisons, 'a if c else b' and functions)"
+                )
             if isinstance(node, ast.Attribute) and not isinstance(node.value, ast.Name):
                 raise refused("attribute access is not allowed (a dotted name is 'case.response')")
-            if isinstance(node, ast.Constant) and not isinstance(node.value, (int, float)) or \
-                    isinstance(node, ast.Constant) and isinstance(node.value, bool):
+            if (
+                isinstance(node, ast.Constant)
+                and not isinstance(node.value, (int, float))
+                or isinstance(node, ast.Constant)
+                and isinstance(node.value, bool)
+            ):
                 raise refused(f"only numbers are constants here, not {node.value!r}")
             if isinstance(node, ast.Constant) and not _finite_number(node.value):
-                raise refused(f"the number {_short(str(node.value), 40)} is not a finite float (at most "
-                              "about 1.8e308)")
+                raise refused(f"the number {_short(str(node.value), 40)} is not a finite float (at most about 1.8e308)")
             if isinstance(node, ast.Call):
                 if not isinstance(node.func, ast.Name) or node.func.id not in FUNCTIONS or node.keywords:
                     what = node.func.id if isinstance(node.func, ast.Name) else ast.unparse(node.func)
-                    raise refused(f"unknown function {what!r}; functions: "
-                                  f"{', '.join(SCALAR_FUNCTIONS + HISTORY_FUNCTIONS)}")
+                    raise refused(
+                        f"unknown function {what!r}; functions: {', '.join(SCALAR_FUNCTIONS + HISTORY_FUNCTIONS)}"
+                    )
             elif isinstance(node, ast.Name) and id(node) not in called and "__" in node.id:
                 raise refused(f"the name {node.id!r} is not allowed")
-        self.tree = _Prepared().visit(tree).body          # dotted names joined, integers made floats
+        self.tree = _Prepared().visit(tree).body  # dotted names joined, integers made floats
         called = {id(n.func) for n in ast.walk(self.tree) if isinstance(n, ast.Call)}
-        self.names: set[str] = {n.id for n in ast.walk(self.tree)
-                                if isinstance(n, ast.Name) and id(n) not in called}
+        self.names: set[str] = {n.id for n in ast.walk(self.tree) if isinstance(n, ast.Name) and id(n) not in called}
         if any("__" in n for n in self.names):
             raise refused(f"the name {min(n for n in self.names if '__' in n)!r} is not allowed")
         _check_constant_parts(self.tree, q)
         if known is not None:
             unknown = sorted(self.names - set(known))
             if unknown:
-                raise refused(f"unknown name{'s' * (len(unknown) > 1)} {', '.join(unknown)}; "
-                              f"known: {', '.join(sorted(known)) or 'none'}")
+                raise refused(
+                    f"unknown name{'s' * (len(unknown) > 1)} {', '.join(unknown)}; "
+                    f"known: {', '.join(sorted(known)) or 'none'}"
+                )
 
     def kind(self, kinds: dict) -> str:
         """``"history"`` or ``"scalar"``: what the expression gives, from the kinds of its names."""
@@ -241,11 +297,11 @@ class Expression:
             ev.names = env
             if not any(type(v) is History for v in env.values()):
                 return _result(ev.eval(self.text, previously_parsed=self.tree))
-            with np.errstate(all="ignore"):           # non-finite samples are found and named
+            with np.errstate(all="ignore"):  # non-finite samples are found and named
                 return _result(ev.eval(self.text, previously_parsed=self.tree))
         except ExpressionError as exc:
             raise ExpressionError(f"{self._quoted}: {exc}{_reading(env)}") from None
-        except Exception as exc:          # an argument of the wrong kind, a wrong number of them, ...
+        except Exception as exc:  # an argument of the wrong kind, a wrong number of them, ...
             raise ExpressionError(f"{self._quoted}: {type(exc).__name__}: {exc}{_reading(env)}") from None
 
     def __repr__(self):
@@ -257,9 +313,19 @@ def _short(text: str, n: int = 60) -> str:
 
 
 def _symbol(node) -> str:
-    return {ast.LShift: "<<", ast.RShift: ">>", ast.BitAnd: "&", ast.BitOr: "|", ast.BitXor: "^",
-            ast.MatMult: "@", ast.Invert: "~", ast.In: "in", ast.NotIn: "not in", ast.Is: "is",
-            ast.IsNot: "is not"}.get(type(node), type(node).__name__)
+    return {
+        ast.LShift: "<<",
+        ast.RShift: ">>",
+        ast.BitAnd: "&",
+        ast.BitOr: "|",
+        ast.BitXor: "^",
+        ast.MatMult: "@",
+        ast.Invert: "~",
+        ast.In: "in",
+        ast.NotIn: "not in",
+        ast.Is: "is",
+        ast.IsNot: "is not",
+    }.get(type(node), type(node).__name__)
 
 
 def _check_depth(tree, text):
@@ -269,25 +335,30 @@ def _check_depth(tree, text):
         node, depth = stack.pop()
         depth += isinstance(node, ast.expr)
         if depth > MAX_DEPTH:
-            raise ExpressionError(f"{_short(text)}: nests deeper than {MAX_DEPTH} levels (a chain of more "
-                                  f"than {MAX_DEPTH} terms or signs); split it into composites or dependent "
-                                  "variables")
+            raise ExpressionError(
+                f"{_short(text)}: nests deeper than {MAX_DEPTH} levels (a chain of more "
+                f"than {MAX_DEPTH} terms or signs); split it into composites or dependent "
+                "variables"
+            )
         stack.extend((child, depth) for child in ast.iter_child_nodes(node))
 
 
 def _check_constant_parts(tree, quoted):
     """Each largest part that reads no name (``10**400``, ``1/0``, ``sqrt(-1)``) evaluated once:
     one that fails would fail at every point, so it is an error of the study file."""
-    names = {}                       # id(node) -> the node's part reads a name
+    names = {}  # id(node) -> the node's part reads a name
     order, stack = [], [tree]
     while stack:
         node = stack.pop()
         order.append(node)
         stack.extend(ast.iter_child_nodes(node))
     functions = {id(n.func) for n in order if isinstance(n, ast.Call)}
-    for node in reversed(order):      # children before parents
-        names[id(node)] = isinstance(node, ast.Name) and id(node) not in functions or \
-            any(names[id(c)] for c in ast.iter_child_nodes(node))
+    for node in reversed(order):  # children before parents
+        names[id(node)] = (
+            isinstance(node, ast.Name)
+            and id(node) not in functions
+            or any(names[id(c)] for c in ast.iter_child_nodes(node))
+        )
     stack = [tree]
     while stack:
         node = stack.pop()
@@ -314,7 +385,7 @@ def _finite_number(v) -> bool:
 def _operand(v, name=None):
     """``v`` as an expression computes with it: a float or a :class:`History`."""
     t = type(v)
-    if t is float and v - v == 0.0:        # finite (inf - inf and NaN - NaN are NaN)
+    if t is float and v - v == 0.0:  # finite (inf - inf and NaN - NaN are NaN)
         return v
     if t is History:
         return v
@@ -329,8 +400,7 @@ def _operand(v, name=None):
         return out
     what = f"{name} is " if name else ""
     kind = "text" if isinstance(v, str) else type(v).__name__
-    raise ExpressionError(f"{what}{kind} ({_short(str(v), 40)}), not a number: expressions compute with "
-                          "numbers")
+    raise ExpressionError(f"{what}{kind} ({_short(str(v), 40)}), not a number: expressions compute with numbers")
 
 
 def _show(v) -> str:
@@ -353,8 +423,10 @@ def _checked(out, what):
     if isinstance(out, History):
         bad = ~np.isfinite(out.y)
         if bad.any():
-            raise ExpressionError(f"{what()} gives non-finite values at {int(bad.sum())} of {len(bad)} "
-                                  f"samples (the first at t = {out.t[np.argmax(bad)]:g})")
+            raise ExpressionError(
+                f"{what()} gives non-finite values at {int(bad.sum())} of {len(bad)} "
+                f"samples (the first at t = {out.t[np.argmax(bad)]:g})"
+            )
         return out
     if isinstance(out, (bool, np.bool_)):
         return float(out)
@@ -377,11 +449,12 @@ def _binary(symbol, fn):
         a, b = _operand(a), _operand(b)
         try:
             out = fn(a, b)
-        except ArithmeticError as exc:                 # a division by zero, a power that overflows
+        except ArithmeticError as exc:  # a division by zero, a power that overflows
             raise ExpressionError(f"{_term(a)} {symbol} {_term(b)}: {type(exc).__name__}: {exc}") from None
         if type(out) is float and out - out == 0.0:
             return out
         return _checked(out, lambda: f"{_term(a)} {symbol} {_term(b)}")
+
     return apply
 
 
@@ -394,9 +467,9 @@ def _compare(fn):
     def apply(a, b):
         a, b = _operand(a), _operand(b)
         if isinstance(a, History) or isinstance(b, History):
-            raise ExpressionError("a history cannot be compared; compare a number taken from it, "
-                                  "e.g. max(h) > 1")
+            raise ExpressionError("a history cannot be compared; compare a number taken from it, e.g. max(h) > 1")
         return fn(a, b)
+
     return apply
 
 
@@ -404,16 +477,33 @@ def _unary(symbol, fn):
     def apply(a):
         a = _operand(a)
         return fn(a) if symbol == "not" else _checked(fn(a), lambda: f"{symbol}{_show(a)}")
+
     return apply
 
 
-_FN = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv,
-       ast.FloorDiv: operator.floordiv, ast.Mod: operator.mod, ast.Pow: operator.pow, ast.USub: operator.neg,
-       ast.UAdd: operator.pos, ast.Not: operator.not_, ast.Eq: operator.eq, ast.NotEq: operator.ne,
-       ast.Lt: operator.lt, ast.LtE: operator.le, ast.Gt: operator.gt, ast.GtE: operator.ge}
-_OPERATORS = {**{op: _binary(sym, _FN[op]) for op, sym in _BINARY.items()},
-              **{op: _unary(sym, _FN[op]) for op, sym in _UNARY.items()},
-              **{op: _compare(_FN[op]) for op in _COMPARE}}
+_FN = {
+    ast.Add: operator.add,
+    ast.Sub: operator.sub,
+    ast.Mult: operator.mul,
+    ast.Div: operator.truediv,
+    ast.FloorDiv: operator.floordiv,
+    ast.Mod: operator.mod,
+    ast.Pow: operator.pow,
+    ast.USub: operator.neg,
+    ast.UAdd: operator.pos,
+    ast.Not: operator.not_,
+    ast.Eq: operator.eq,
+    ast.NotEq: operator.ne,
+    ast.Lt: operator.lt,
+    ast.LtE: operator.le,
+    ast.Gt: operator.gt,
+    ast.GtE: operator.ge,
+}
+_OPERATORS = {
+    **{op: _binary(sym, _FN[op]) for op, sym in _BINARY.items()},
+    **{op: _unary(sym, _FN[op]) for op, sym in _UNARY.items()},
+    **{op: _compare(_FN[op]) for op in _COMPARE},
+}
 
 
 def _function(name, fn):
@@ -422,17 +512,19 @@ def _function(name, fn):
 
         def what():
             return f"{name}({', '.join(map(_show, args))})"
+
         try:
             out = fn(*args)
         except ExpressionError as exc:
             raise ExpressionError(f"{what()}: {exc}") from None
-        except ValueError as exc:                      # math: a square root of a negative number, ...
+        except ValueError as exc:  # math: a square root of a negative number, ...
             raise ExpressionError(f"{what()}: {exc}") from None
         except (ArithmeticError, TypeError) as exc:
             raise ExpressionError(f"{what()}: {type(exc).__name__}: {exc}") from None
         if type(out) is float and out - out == 0.0:
             return out
         return _checked(out, what)
+
     return call
 
 
@@ -446,6 +538,7 @@ def _evaluator():
     ev = getattr(_LOCAL, "ev", None)
     if ev is None:
         from simpleeval import SimpleEval
+
         ev = _LOCAL.ev = SimpleEval(operators=_OPERATORS, functions=_CHECKED, names={})
     return ev
 
@@ -474,7 +567,7 @@ def _kind(node, kinds, text) -> str:
             return "scalar"
         if name in _TO_HISTORY:
             return "history"
-        return _kind(node.args[0], kinds, text) if node.args else "scalar"     # elementwise functions
+        return _kind(node.args[0], kinds, text) if node.args else "scalar"  # elementwise functions
     return "scalar"
 
 

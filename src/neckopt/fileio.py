@@ -1,5 +1,6 @@
 """Hashes and atomic writes: the one home of how neckopt identifies a point, a file's contents or
 a settings block, and how it writes a file so that nobody ever reads it half-written."""
+
 from __future__ import annotations
 
 import hashlib

@@ -1,5 +1,6 @@
 """Units and names as labels matplotlib can draw: its mathtext (between ``$`` signs) checked
 at ``check`` and, where it does not parse, drawn as plain text."""
+
 from __future__ import annotations
 
 
@@ -7,6 +8,7 @@ def mathtext_problem(text: str) -> str | None:
     """Why matplotlib cannot draw ``text`` as a label (its mathtext between ``$`` signs does not
     parse), or ``None``."""
     from matplotlib import cbook, mathtext
+
     if not cbook.is_math_text(text):
         return None
     try:

@@ -1,5 +1,6 @@
 """Placeholders in a study's evaluator settings: a string value ``"{NAME}"`` (the whole value)
 stands for the parameter or constant ``NAME`` of each run (docs/architecture.md)."""
+
 from __future__ import annotations
 
 import re

@@ -6,6 +6,7 @@ The strategies send events (``ctx.progress``): ``iteration`` (starts; ``of`` ite
 from its store, once), ``iteration_done`` (predicted, computed, design change), ``end_game`` and
 ``warning`` (a ``message``: a variable that changed no response).
 """
+
 from __future__ import annotations
 
 import math
@@ -55,8 +56,7 @@ def postfix(tally: Tally) -> str:
 
 def resumed_line(reused: int, new: int) -> str:
     """What a resumed study did with its store: ``resumed: 71 runs reused from the store, 0 new runs``."""
-    return (f"resumed: {reused} run{'s' * (reused != 1)} reused from the store, "
-            f"{new} new run{'s' * (new != 1)}")
+    return f"resumed: {reused} run{'s' * (reused != 1)} reused from the store, {new} new run{'s' * (new != 1)}"
 
 
 def first_line(message) -> str:
@@ -69,19 +69,24 @@ def run_line(ev) -> str:
     if ev.get("wall_time") is not None:
         head += f", {ev['wall_time']:.3g} s"
     if ev["status"] == "ok":
-        return head + f", objective {ev['objective']:.6g}" + (f", violation {ev['violation']:.3g}"
-                                                              if ev.get("violation", 0) > 1e-6 else "")
+        return (
+            head
+            + f", objective {ev['objective']:.6g}"
+            + (f", violation {ev['violation']:.3g}" if ev.get("violation", 0) > 1e-6 else "")
+        )
     return head + (f": {first_line(ev.get('message'))}" if first_line(ev.get("message")) else "")
 
 
 def iteration_line(ev, tally: Tally) -> str:
     """The line of a finished iteration (several objectives: its front's note instead)."""
     head = f"iteration {ev['iteration']}: {runs_text(tally)}"
-    if "hypervolume" in ev or "samples_note" in ev:         # a front, or Monte Carlo samples: nothing predicted
+    if "hypervolume" in ev or "samples_note" in ev:  # a front, or Monte Carlo samples: nothing predicted
         return f"{head}; {ev.get('note') or ev.get('samples_note')}"
-    best = "" if ev.get("reliability") else best_text(tally)    # reliability-based: no run's value says
-    return (f"{head}, predicted {ev['predicted']:.4g}, computed {ev['computed']:.4g}, {best}"
-            f"design change {ev['design_change']:.3g}" + (f"; {ev['note']}" if ev.get("note") else ""))
+    best = "" if ev.get("reliability") else best_text(tally)  # reliability-based: no run's value says
+    return (
+        f"{head}, predicted {ev['predicted']:.4g}, computed {ev['computed']:.4g}, {best}"
+        f"design change {ev['design_change']:.3g}" + (f"; {ev['note']}" if ev.get("note") else "")
+    )
 
 
 def lines_of(ev, tally: Tally, runs: bool = True) -> list[str]:
@@ -112,10 +117,13 @@ class StudyLog:
         import scipy
 
         from . import __version__
+
         self.write(f"{'resumed' if resume else 'started'}: {' '.join(sys.argv) or 'python'}")
-        self.write(f"study {study.spec.name} (seed {study.spec.seed}) from {study.path}; neckopt {__version__}, "
-                   f"Python {platform.python_version()}, numpy {numpy.__version__}, scipy {scipy.__version__}, "
-                   f"{platform.system()} {platform.machine()}")
+        self.write(
+            f"study {study.spec.name} (seed {study.spec.seed}) from {study.path}; neckopt {__version__}, "
+            f"Python {platform.python_version()}, numpy {numpy.__version__}, scipy {scipy.__version__}, "
+            f"{platform.system()} {platform.machine()}"
+        )
 
     def write(self, line: str):
         stamp = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M:%S")
@@ -152,9 +160,11 @@ class Heartbeat:
         while not self._stop.wait(min(30.0, self.every_s / 4)):
             if time.monotonic() - self.last >= self.every_s:
                 try:
-                    self.write(f"still running: {self.tally.runs} runs ({self.tally.failed} failed), "
-                               f"{best_text(self.tally)}{time.monotonic() - self._t0:.0f} s since the start")
-                except (OSError, ValueError):     # the reader left (a closed pipe): stop beating
+                    self.write(
+                        f"still running: {self.tally.runs} runs ({self.tally.failed} failed), "
+                        f"{best_text(self.tally)}{time.monotonic() - self._t0:.0f} s since the start"
+                    )
+                except (OSError, ValueError):  # the reader left (a closed pipe): stop beating
                     return
                 self.touched()
 
@@ -171,6 +181,7 @@ class AutoBar:
 
     def __call__(self, ev):
         from tqdm.auto import tqdm
+
         self.tally.update(ev)
         kind = ev.get("event")
         if kind == "iteration":

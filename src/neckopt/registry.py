@@ -16,6 +16,7 @@ The study schema is assembled from the registries (``neckopt.study.spec.study_sp
 a registered plug-in is at once a valid study-file value, in ``neckopt schema`` and in the error
 messages.  Every change of any registry bumps :data:`VERSION`, which tells the schema to rebuild.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -24,7 +25,7 @@ import itertools
 from pydantic import BaseModel, ConfigDict
 
 _versions = itertools.count(1)
-VERSION = 0            # bumped by every registration (read by the study schema's cache)
+VERSION = 0  # bumped by every registration (read by the study schema's cache)
 
 
 class Registry:
@@ -32,7 +33,7 @@ class Registry:
 
     def __init__(self, axis: str, builtins: dict[str, str]):
         self.axis = axis
-        self._paths = dict(builtins)         # name -> "module:attribute", imported on first use
+        self._paths = dict(builtins)  # name -> "module:attribute", imported on first use
         self._plugins: dict[str, object] = {}
 
     def register(self, name: str, plugin=None):

@@ -1,6 +1,7 @@
 """Turn an evaluator's RunResult into the study's responses (docs/keywords.md, Responses): history
 channels, scalars, scalars derived from a history (``from``/``op``), responses computed by an
 expression of other responses (``expression``), and the study's composites."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -8,8 +9,9 @@ import numpy as np
 from .expressions import ExpressionError, History, compiled, expression_order
 
 
-def extract(responses: dict, run, values: dict | None = None,
-            composites: dict | None = None) -> tuple[dict, dict, str | None]:
+def extract(
+    responses: dict, run, values: dict | None = None, composites: dict | None = None
+) -> tuple[dict, dict, str | None]:
     """``(scalars, histories, problem)``: scalar responses ``{name: float}``, history responses
     ``{name: (t, y)}``; ``problem`` says why the run cannot be used (missing or non-finite).
     ``values``: the run's parameters, constants and dependent variables, which expressions may

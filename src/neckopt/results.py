@@ -1,4 +1,5 @@
 """The output folder (docs/architecture.md): CSV views, ``summary.json``, and reading a folder back."""
+
 from __future__ import annotations
 
 import io
@@ -24,17 +25,35 @@ def runs_frame(store: Store, parameter_names, response_names, term_names, rating
         resp = json.loads(r["responses"])
         terms = json.loads(r["terms"])
         ratings = json.loads(r["ratings"])
-        row = {"run": r["id"], "iteration": r["iteration"], "role": r["role"], "round": rounds.get(r["id"]),
-               "status": r["status"]}
+        row = {
+            "run": r["id"],
+            "iteration": r["iteration"],
+            "role": r["role"],
+            "round": rounds.get(r["id"]),
+            "status": r["status"],
+        }
         row.update({n: params.get(n) for n in parameter_names})
         row.update({n: resp.get(n) for n in response_names})
         row.update({n: terms.get(n) for n in term_names})
         row.update({n: ratings.get(n) for n in rating_names})
-        row.update({"objective": r["objective"], "violation": r["violation"], "wall_time": r["wall_time"],
-                    "attempts": r["attempts"], "message": r["message"]})
+        row.update(
+            {
+                "objective": r["objective"],
+                "violation": r["violation"],
+                "wall_time": r["wall_time"],
+                "attempts": r["attempts"],
+                "message": r["message"],
+            }
+        )
         rows.append(row)
-    cols = (["run", "iteration", "role", "round", "status"] + list(parameter_names) + list(response_names)
-            + list(term_names) + list(rating_names) + ["objective", "violation", "wall_time", "attempts", "message"])
+    cols = (
+        ["run", "iteration", "role", "round", "status"]
+        + list(parameter_names)
+        + list(response_names)
+        + list(term_names)
+        + list(rating_names)
+        + ["objective", "violation", "wall_time", "attempts", "message"]
+    )
     return pd.DataFrame(rows, columns=cols)
 
 
@@ -67,6 +86,7 @@ def best_run(runs: pd.DataFrame):
 def pareto_runs(runs: pd.DataFrame, spec) -> pd.DataFrame:
     """The successful, feasible runs no other such run dominates in the study's objectives."""
     from .metrics.pareto import non_dominated
+
     ok = runs[(runs["status"] == "ok") & runs["violation"].map(feasible)]
     if ok.empty:
         return ok
@@ -88,6 +108,7 @@ def without_copies_of_objectives(frame: pd.DataFrame, spec, columns) -> list:
         except (TypeError, ValueError):
             return False
         return any(np.array_equal(v, o, equal_nan=True) for o in objectives)
+
     return [c for c in columns if c in names or c not in frame or not copy(c)]
 
 
@@ -105,6 +126,7 @@ def front_summary(runs: pd.DataFrame, spec, hypervolume: float | None = None) ->
     objective's extreme (its best value) and the knee run (:func:`metrics.pareto.knee_point`),
     each with its objectives and parameters."""
     from .metrics.pareto import knee_point
+
     front = pareto_runs(runs, spec)
     names = [o.name for o in spec.objectives]
     out = {"runs": [int(r) for r in front["run"]], "count": int(len(front)), "hypervolume": hypervolume}
@@ -112,8 +134,12 @@ def front_summary(runs: pd.DataFrame, spec, hypervolume: float | None = None) ->
         return out
 
     def point(row):
-        return {"run": int(row["run"]), "objectives": {n: float(row[n]) for n in names},
-                "parameters": {n: _value(row[n]) for n in spec.parameters}}
+        return {
+            "run": int(row["run"]),
+            "objectives": {n: float(row[n]) for n in names},
+            "parameters": {n: _value(row[n]) for n in spec.parameters},
+        }
+
     signs = np.array([1.0 if o.goal == "min" else -1.0 for o in spec.objectives])
     F = front[names].to_numpy(float) * signs
     out["extremes"] = {n: point(front.iloc[int(np.argmin(F[:, j]))]) for j, n in enumerate(names)}
@@ -141,9 +167,11 @@ def infeasible(best, iterations: pd.DataFrame, designed: bool) -> str:
     checked = designed and "reliability_check" in iterations
     checks = iterations["reliability_check"].dropna() if checked else []
     violated = [c for c in (checks.iloc[-1] if len(checks) else []) if c.get("verdict") == "violated"]
-    return "; ".join(f"P({c['constraint']}) {c['probability']:.3g} [{c['ci_low']:.3g}, {c['ci_high']:.3g}] "
-                     f"is above its target {c['target']:.3g} (the reliability check through the evaluator)"
-                     for c in violated)
+    return "; ".join(
+        f"P({c['constraint']}) {c['probability']:.3g} [{c['ci_low']:.3g}, {c['ci_high']:.3g}] "
+        f"is above its target {c['target']:.3g} (the reliability check through the evaluator)"
+        for c in violated
+    )
 
 
 def summary(store: Store, runs: pd.DataFrame, iterations: pd.DataFrame, parameter_names, seed) -> dict:
@@ -154,7 +182,9 @@ def summary(store: Store, runs: pd.DataFrame, iterations: pd.DataFrame, paramete
     failed = runs[runs["status"].isin(UNSUCCESSFUL)]
     per_it = {str(int(k)): int(v) for k, v in failed.groupby("iteration").size().items()}
     out = {
-        "best": None if best is None else {
+        "best": None
+        if best is None
+        else {
             "parameters": {n: _value(best[n]) for n in parameter_names},
             "objective": float(best["objective"]),
             "run": int(best["run"]),
@@ -228,7 +258,7 @@ class Best:
     objective: float
     run: int
     feasible: bool = True
-    infeasible: str = ""      # why it is not feasible
+    infeasible: str = ""  # why it is not feasible
 
 
 class Results:
@@ -271,5 +301,14 @@ def open_results(folder) -> Results:
     return Results(folder)
 
 
-__all__ = ["write_views", "Views", "open_results", "Results", "Best", "best_run", "runs_frame", "study_runs",
-           "iterations_frame"]
+__all__ = [
+    "write_views",
+    "Views",
+    "open_results",
+    "Results",
+    "Best",
+    "best_run",
+    "runs_frame",
+    "study_runs",
+    "iterations_frame",
+]

@@ -3,6 +3,7 @@
 A :class:`Region` is a box ``[lower, upper]`` in physical units.  Designs are made and surfaces are
 fitted in the region's normalised coordinates ``z = 2 (x - centre) / width`` in ``[-1, 1]``.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -55,11 +56,11 @@ class Space:
     names: tuple[str, ...]
     lower: np.ndarray
     upper: np.ndarray
-    levels: tuple = ()          # per parameter: None or a sorted array of allowed values
-    choices: tuple = ()         # per parameter: None or the list of named options
-    integer: tuple = ()         # per parameter: the values are ints
-    noise: tuple = ()           # per parameter: a noise variable (its region is always its whole range)
-    scatter: tuple = ()         # per parameter: the standard deviation of its distribution, or 0
+    levels: tuple = ()  # per parameter: None or a sorted array of allowed values
+    choices: tuple = ()  # per parameter: None or the list of named options
+    integer: tuple = ()  # per parameter: the values are ints
+    noise: tuple = ()  # per parameter: a noise variable (its region is always its whole range)
+    scatter: tuple = ()  # per parameter: the standard deviation of its distribution, or 0
 
     @classmethod
     def from_study(cls, spec) -> "Space":
@@ -68,8 +69,16 @@ class Space:
         lo = np.array([p.lower for p in ps], float)
         hi = np.array([p.upper for p in ps], float)
         levels = tuple(None if p.levels is None else np.array(p.levels, float) for p in ps)
-        return cls(names, lo, hi, levels, tuple(p.choices for p in ps), tuple(p.type == "integer" for p in ps),
-                   tuple(p.noise for p in ps), tuple(p.scatter for p in ps))
+        return cls(
+            names,
+            lo,
+            hi,
+            levels,
+            tuple(p.choices for p in ps),
+            tuple(p.type == "integer" for p in ps),
+            tuple(p.noise for p in ps),
+            tuple(p.scatter for p in ps),
+        )
 
     @property
     def discrete(self) -> list[int]:
@@ -81,8 +90,11 @@ class Space:
         """The narrowest region per parameter: a discrete parameter's widest gap between allowed
         values (so that a region holds two of them and a surface can tell them apart); a
         scattering one's ±3 standard deviations (its scatter stays on the surfaces); else 0."""
-        gaps = np.array([0.0 if lv is None else float(np.max(np.diff(lv))) for lv in self.levels]) \
-            if self.levels else np.zeros(len(self.names))
+        gaps = (
+            np.array([0.0 if lv is None else float(np.max(np.diff(lv))) for lv in self.levels])
+            if self.levels
+            else np.zeros(len(self.names))
+        )
         return np.maximum(gaps, 6.0 * np.asarray(self.scatter, float)) if self.scatter else gaps
 
     @property
@@ -109,8 +121,13 @@ class Space:
 
     def from_dict(self, values: dict) -> np.ndarray:
         """The point of stored parameter values (a choice's name becomes its index)."""
-        return np.array([self.choices[i].index(values[n]) if self.choices and self.choices[i] is not None
-                         else values[n] for i, n in enumerate(self.names)], float)
+        return np.array(
+            [
+                self.choices[i].index(values[n]) if self.choices and self.choices[i] is not None else values[n]
+                for i, n in enumerate(self.names)
+            ],
+            float,
+        )
 
     @property
     def n(self) -> int:
@@ -133,7 +150,7 @@ class Space:
             shift = np.where(lo < self.lower, self.lower - lo, 0.0) + np.where(hi > self.upper, self.upper - hi, 0.0)
             lo, hi = lo + shift, hi + shift
         lo, hi = np.maximum(lo, self.lower), np.minimum(hi, self.upper)
-        if any(self.noise):                               # no optimiser moves a noise variable
+        if any(self.noise):  # no optimiser moves a noise variable
             mask = np.asarray(self.noise, bool)
             lo, hi = np.where(mask, self.lower, lo), np.where(mask, self.upper, hi)
         return Region(lo, hi)

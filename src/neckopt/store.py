@@ -8,6 +8,7 @@ and computed objective, changes), ``meta``.  A run is keyed by its exact paramet
 again; rows left ``running`` by a killed study are evaluated again.  CSV views and
 ``summary.json`` are written to a temporary file and renamed.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -42,7 +43,6 @@ CREATE TABLE IF NOT EXISTS case_runs (run INTEGER NOT NULL, "case" TEXT NOT NULL
 """
 
 
-
 def _json(obj) -> str:
     return json.dumps(obj, allow_nan=True)
 
@@ -63,8 +63,8 @@ class Store:
         self.folder = Path(folder)
         self.path = self.folder / self.FILE
         self._fd = None
-        self.lost = ""               # why the file stopped being this store's (then nothing is written)
-        self.last_iteration = 0      # the highest iteration written since this store was opened
+        self.lost = ""  # why the file stopped being this store's (then nothing is written)
+        self.last_iteration = 0  # the highest iteration written since this store was opened
         if readonly:
             if not self.path.exists():
                 raise NeckoptError(f"{self.folder}: no {self.FILE} here; is this a neckopt output folder?")
@@ -75,8 +75,10 @@ class Store:
             except OSError as exc:
                 raise NeckoptError(f"{self.folder}: cannot create the output folder: {exc.strerror or exc}") from None
             if self.path.is_file() and self.path.stat().st_size == 0:
-                raise StoreError(f"{self.path} is empty (0 bytes): it holds no study, and may have been truncated. "
-                                 f"Remove it to start over, or restore it from a copy")
+                raise StoreError(
+                    f"{self.path} is empty (0 bytes): it holds no study, and may have been truncated. "
+                    f"Remove it to start over, or restore it from a copy"
+                )
             self._lock()
             self.db = self._connect(str(self.path))
             try:
@@ -103,21 +105,27 @@ class Store:
         """A readable error for what SQLite said about this store."""
         text = str(exc)
         if "full" in text:
-            return StoreError(f"{self.folder}: the disk is full ({text}); what was recorded before is kept: "
-                              "free some space and continue with --resume")
+            return StoreError(
+                f"{self.folder}: the disk is full ({text}); what was recorded before is kept: "
+                "free some space and continue with --resume"
+            )
         if "readonly" in text or "read-only" in text or "unable to open" in text:
-            return StoreError(f"{self.folder}: cannot write the store ({text}): the output folder is read-only; "
-                              "give another --output")
-        return StoreError(f"{self.path} is not a neckopt store ({text}); move it away to start over, or give "
-                          "another --output")
+            return StoreError(
+                f"{self.folder}: cannot write the store ({text}): the output folder is read-only; give another --output"
+            )
+        return StoreError(
+            f"{self.path} is not a neckopt store ({text}); move it away to start over, or give another --output"
+        )
 
     # ------------------------------------------------------------------ lock
     def _lock(self):
         try:
             self._fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
         except OSError as exc:
-            raise StoreError(f"{self.folder}: cannot write the store: {exc.strerror or exc}; the output folder "
-                             "is read-only or full; give another --output") from None
+            raise StoreError(
+                f"{self.folder}: cannot write the store: {exc.strerror or exc}; the output folder "
+                "is read-only or full; give another --output"
+            ) from None
         try:
             fcntl.flock(self._fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -125,11 +133,12 @@ class Store:
             self._fd = None
             raise OutputInUseError(
                 f"{self.folder}: the output folder is in use by another neckopt run (its store is locked); "
-                "wait for it to finish or choose another --output") from None
+                "wait for it to finish or choose another --output"
+            ) from None
 
     def _unlock(self):
-        if self._fd is not None:           # after SQLite's connection is closed: closing an fd of the
-            os.close(self._fd)             # file drops the process's POSIX locks on it
+        if self._fd is not None:  # after SQLite's connection is closed: closing an fd of the
+            os.close(self._fd)  # file drops the process's POSIX locks on it
             self._fd = None
 
     def close(self):
@@ -170,11 +179,13 @@ class Store:
         saved = self.folder / f"neckopt.recovered-{time.strftime('%Y%m%d-%H%M%S')}.db"
         try:
             self.db.execute("VACUUM INTO ?", (str(saved),))
-            kept = (f"the {self.db.execute('SELECT COUNT(*) FROM runs').fetchone()[0]} runs recorded are saved in "
-                    f"{saved.name}: move it to {self.FILE} and continue with --resume")
+            kept = (
+                f"the {self.db.execute('SELECT COUNT(*) FROM runs').fetchone()[0]} runs recorded are saved in "
+                f"{saved.name}: move it to {self.FILE} and continue with --resume"
+            )
         except sqlite3.DatabaseError as exc:
             kept = f"what was recorded could not be saved ({exc}); runs.csv holds the runs up to the last iteration"
-        self.db.close()          # its write-ahead log belonged to the lost file: SQLite removes it now
+        self.db.close()  # its write-ahead log belonged to the lost file: SQLite removes it now
         self.lost = f"{self.path} was {what} while the study ran; the study stopped without writing to it; {kept}"
         return StoreError(self.lost)
 
@@ -185,8 +196,9 @@ class Store:
 
     def set_meta(self, **items):
         with self._write():
-            self.db.executemany("INSERT OR REPLACE INTO meta (key, value) VALUES (?, ?)",
-                                [(k, _json(v)) for k, v in items.items()])
+            self.db.executemany(
+                "INSERT OR REPLACE INTO meta (key, value) VALUES (?, ?)", [(k, _json(v)) for k, v in items.items()]
+            )
 
     def is_empty(self) -> bool:
         return self.db.execute("SELECT COUNT(*) FROM runs").fetchone()[0] == 0 and self.get_meta("study_hash") is None
@@ -212,28 +224,59 @@ class Store:
                     cur = self.db.execute(
                         "INSERT INTO runs (key, iteration, role, status, params, created) "
                         "VALUES (?, ?, ?, 'running', ?, ?)",
-                        (key, iteration, role, _json(params), time.time()))
+                        (key, iteration, role, _json(params), time.time()),
+                    )
                     ids.append(int(cur.lastrowid))
                 else:
                     self.db.execute("UPDATE runs SET status='running', message='' WHERE id=?", (row["id"],))
                     ids.append(int(row["id"]))
         return ids
 
-    def finish_run(self, run_id, *, status, message, raw_scalars, responses, terms, objective, violation,
-                   wall_time, attempts, histories: dict | None, ratings=None):
+    def finish_run(
+        self,
+        run_id,
+        *,
+        status,
+        message,
+        raw_scalars,
+        responses,
+        terms,
+        objective,
+        violation,
+        wall_time,
+        attempts,
+        histories: dict | None,
+        ratings=None,
+    ):
         with self._write():
             self.db.execute(
                 "UPDATE runs SET status=?, message=?, raw_scalars=?, responses=?, terms=?, ratings=?, objective=?,"
                 " violation=?, wall_time=?, attempts=?, finished=? WHERE id=?",
-                (status, message, _json(raw_scalars), _json(responses), _json(terms), _json(ratings or {}),
-                 objective, violation, wall_time, attempts, time.time(), run_id))
-            if histories is None:          # a study with load cases stores them case by case
+                (
+                    status,
+                    message,
+                    _json(raw_scalars),
+                    _json(responses),
+                    _json(terms),
+                    _json(ratings or {}),
+                    objective,
+                    violation,
+                    wall_time,
+                    attempts,
+                    time.time(),
+                    run_id,
+                ),
+            )
+            if histories is None:  # a study with load cases stores them case by case
                 return
             self.db.execute("DELETE FROM histories WHERE run=?", (run_id,))
             self.db.executemany(
                 "INSERT INTO histories (run, name, t, y) VALUES (?, ?, ?, ?)",
-                [(run_id, name, np.asarray(t, "<f8").tobytes(), np.asarray(y, "<f8").tobytes())
-                 for name, (t, y) in histories.items()])
+                [
+                    (run_id, name, np.asarray(t, "<f8").tobytes(), np.asarray(y, "<f8").tobytes())
+                    for name, (t, y) in histories.items()
+                ],
+            )
 
     def finish_case(self, run_id, case: str, *, status, message, raw_scalars, histories: dict, wall_time, attempts):
         """One case's result of a run (a study with load cases): its status and raw scalars, its
@@ -242,17 +285,22 @@ class Store:
             self.db.execute(
                 'INSERT OR REPLACE INTO case_runs (run, "case", status, message, raw_scalars, wall_time, attempts,'
                 " finished) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
-                (run_id, case, status, message, _json(raw_scalars), wall_time, attempts, time.time()))
-            self.db.execute("DELETE FROM histories WHERE run=? AND substr(name, 1, ?) = ?",
-                            (run_id, len(case) + 1, f"{case}."))
+                (run_id, case, status, message, _json(raw_scalars), wall_time, attempts, time.time()),
+            )
+            self.db.execute(
+                "DELETE FROM histories WHERE run=? AND substr(name, 1, ?) = ?", (run_id, len(case) + 1, f"{case}.")
+            )
             self.db.executemany(
                 "INSERT INTO histories (run, name, t, y) VALUES (?, ?, ?, ?)",
-                [(run_id, f"{case}.{name}", np.asarray(t, "<f8").tobytes(), np.asarray(y, "<f8").tobytes())
-                 for name, (t, y) in histories.items()])
+                [
+                    (run_id, f"{case}.{name}", np.asarray(t, "<f8").tobytes(), np.asarray(y, "<f8").tobytes())
+                    for name, (t, y) in histories.items()
+                ],
+            )
 
     def case_runs(self, run_id) -> dict:
         """``{case: row}`` of the cases a run has results of."""
-        return {r["case"]: r for r in self.db.execute('SELECT * FROM case_runs WHERE run=?', (run_id,))}
+        return {r["case"]: r for r in self.db.execute("SELECT * FROM case_runs WHERE run=?", (run_id,))}
 
     def add_member(self, iteration, run_id, role):
         self.add_members([(iteration, run_id, role)])
@@ -270,8 +318,9 @@ class Store:
     def add_round(self, round_no: int, run_ids):
         """The runs of one batch handed to the executors together (a round of the study)."""
         with self._write():
-            self.db.executemany("INSERT OR IGNORE INTO rounds (round, run) VALUES (?, ?)",
-                                [(round_no, int(r)) for r in run_ids])
+            self.db.executemany(
+                "INSERT OR IGNORE INTO rounds (round, run) VALUES (?, ?)", [(round_no, int(r)) for r in run_ids]
+            )
 
     def run_rounds(self) -> dict:
         """``{run: the first round it was part of}``."""
@@ -295,7 +344,8 @@ class Store:
         return self.db.execute(
             "SELECT runs.* FROM runs JOIN (SELECT run, MIN(rowid) AS first FROM members "
             "WHERE iteration < ? OR role = 'start' GROUP BY run) AS m ON runs.id = m.run ORDER BY m.first",
-            (before,)).fetchall()
+            (before,),
+        ).fetchall()
 
     def histories(self, run_id) -> dict:
         rows = self.db.execute("SELECT name, t, y FROM histories WHERE run=?", (run_id,)).fetchall()

@@ -5,6 +5,7 @@ A term set is an integer exponent matrix ``E`` (p terms x n variables); term ``j
 (linear + pure squares) ``2n+1``; interaction (linear + cross terms) ``1+n+n(n-1)/2``;
 quadratic ``(n+1)(n+2)/2``.
 """
+
 from __future__ import annotations
 
 import itertools

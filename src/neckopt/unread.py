@@ -7,6 +7,7 @@ Two exact readings of the runs, no model: when no result moved in any run, every
 took several values changed nothing; otherwise a variable changed nothing when the runs that
 differ in it alone (all other variables equal, as in designs drawn from a grid) exist and none of
 them moved a result."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -45,15 +46,14 @@ def unmoved(X, results: list[dict], width) -> list[int]:
         return []
     varied = [k for k in range(X.shape[1]) if np.ptp(X[:, k]) > TOLERANCE * width[k]]
     if not any(_moved(results[0], r) for r in results[1:]):
-        return varied                                   # nothing moved at all
+        return varied  # nothing moved at all
     out = []
     for k in varied:
         others = [j for j in range(X.shape[1]) if j != k]
         groups: dict = {}
         for i, x in enumerate(X):
             groups.setdefault(tuple(x[others]), []).append(i)
-        pairs = [(g[0], i) for g in groups.values() for i in g[1:]
-                 if abs(X[i, k] - X[g[0], k]) > TOLERANCE * width[k]]
+        pairs = [(g[0], i) for g in groups.values() for i in g[1:] if abs(X[i, k] - X[g[0], k]) > TOLERANCE * width[k]]
         if pairs and not any(_moved(results[a], results[b]) for a, b in pairs):
             out.append(k)
     return out

@@ -3,6 +3,7 @@ confidence intervals and identifiability of identified parameters, the objective
 along each parameter, and Sobol indices on the final metamodels.  ``analyze(ctx, folder)``
 writes ``correlation*.csv``, ``anova.csv``, ``confidence.csv``, ``identifiability.csv``,
 ``profiles.csv`` and ``sensitivity.csv`` and returns the tables."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -37,18 +38,20 @@ def analyze(ctx, folder, runs=None) -> dict:
     terms = study.term_names()
     runs = study_runs(store, study) if runs is None else runs
     ok = runs[runs["status"] == "ok"].copy()
-    for n, p in spec.parameters.items():         # a choice counts by its index (its order in 'choices')
+    for n, p in spec.parameters.items():  # a choice counts by its index (its order in 'choices')
         if p.type == "categorical":
             ok[n] = [p.choices.index(v) for v in ok[n]]
     cols = names + scalar_responses(study) + terms + ["objective"]
     out = {}
     checks = [r for it in store.iterations() for r in it.get("reliability_check", [])]
-    if checks:                                   # a reliability-based design, checked through the evaluator
+    if checks:  # a reliability-based design, checked through the evaluator
         import pandas as pd
+
         out["reliability_check"] = pd.DataFrame(checks)
         write_atomic(folder / "reliability_check.csv", out["reliability_check"].to_csv(index=False))
-    if spec.strategy.type == "bayes":            # the posterior the strategy wrote: shown by the report
+    if spec.strategy.type == "bayes":  # the posterior the strategy wrote: shown by the report
         import pandas as pd
+
         for name in ("posterior", "posterior_summary", "posterior_bands"):
             if (folder / f"{name}.csv").exists():
                 out[name] = pd.read_csv(folder / f"{name}.csv")
@@ -58,7 +61,7 @@ def analyze(ctx, folder, runs=None) -> dict:
         write_atomic(folder / f"correlation{suffix}.csv", R.to_csv(index_label="parameter"))
         write_atomic(folder / f"correlation{suffix}_pvalues.csv", P.to_csv(index_label="parameter"))
         out[method] = (R, P)
-    if spec.strategy.type == "bayes":            # the linearised intervals beside the posterior's
+    if spec.strategy.type == "bayes":  # the linearised intervals beside the posterior's
         out.update(_bayes_intervals(ctx, folder, runs, spec.analysis.confidence))
     space = ctx.space
     prof = objective_profiles(ok, names, space.lower, space.upper)
@@ -74,7 +77,7 @@ def analyze(ctx, folder, runs=None) -> dict:
         an = anova_table(X, ys, region, names, level)
         write_atomic(folder / "anova.csv", an.to_csv(index=False))
         out["anova"] = an
-        surfaces = _final_surfaces(ctx, recs, region)          # fitted once for the uses below
+        surfaces = _final_surfaces(ctx, recs, region)  # fitted once for the uses below
         if surfaces is not None:
             out["accuracy"] = accuracy_table(ctx, surfaces, recs)
         ci, J = _confidence(ctx, surfaces, runs, level)
@@ -86,10 +89,10 @@ def analyze(ctx, folder, runs=None) -> dict:
                 write_atomic(folder / "identifiability.csv", ident.to_csv(index=False))
                 out["identifiability"] = ident
         if surfaces is not None and not spec.multi_objective and len(names) >= 2:
-            best = best_run(ok)                           # a choice as its index, as the surfaces see it
+            best = best_run(ok)  # a choice as its index, as the surfaces see it
             if best is not None:
                 out["surface_map"] = surface_map(ctx, surfaces, region, np.array([best[n] for n in names], float))
-        if spec.strategy.type == "monte_carlo":      # the declared distributions, not a uniform region
+        if spec.strategy.type == "monte_carlo":  # the declared distributions, not a uniform region
             out.update(_probabilistic(ctx, folder, runs, surfaces, region))
             return out
         sens = sobol_sensitivity(ctx, recs, region, surfaces)
@@ -102,6 +105,7 @@ def analyze(ctx, folder, runs=None) -> dict:
 def _probabilistic(ctx, folder, runs, surfaces, region) -> dict:
     """The tables of a monte_carlo study, written as ``monte_carlo_<table>.csv``."""
     from .monte_carlo import probabilistic_tables
+
     tables = probabilistic_tables(ctx, runs, surfaces, region)
     for key, df in tables.items():
         write_atomic(folder / f"monte_carlo_{key}.csv", df.to_csv(index=key == "correlation"))
@@ -113,6 +117,7 @@ def accuracy_table(ctx, surfaces, recs):
     term at the final iteration's points, with the leave-one-out prediction where the surface has
     one (the points a surface was fitted to flatter it; LOO does not)."""
     import pandas as pd
+
     scalars, curves = surfaces
     model = ctx.composite.surrogate(scalars, curves)
     X = np.array([r.x for r in recs])
@@ -120,15 +125,31 @@ def accuracy_table(ctx, surfaces, recs):
     terms = model.term_values_many(X)
     rows = []
     for name, srf in scalars.items():
-        loo = np.ravel(srf.loo_residuals)                  # every surface has its leave-one-out residuals
+        loo = np.ravel(srf.loo_residuals)  # every surface has its leave-one-out residuals
         for i, r in enumerate(recs):
             y = r.scalars[name]
-            rows.append({"output": name, "kind": "response", "run": r.id, "computed": y, "predicted": pred[name][i, 0],
-                         "loo_predicted": y - float(loo[i])})
+            rows.append(
+                {
+                    "output": name,
+                    "kind": "response",
+                    "run": r.id,
+                    "computed": y,
+                    "predicted": pred[name][i, 0],
+                    "loo_predicted": y - float(loo[i]),
+                }
+            )
     for name, v in terms.items():
         for i, r in enumerate(recs):
-            rows.append({"output": name, "kind": "term", "run": r.id, "computed": r.terms[name], "predicted": v[i],
-                         "loo_predicted": np.nan})
+            rows.append(
+                {
+                    "output": name,
+                    "kind": "term",
+                    "run": r.id,
+                    "computed": r.terms[name],
+                    "predicted": v[i],
+                    "loo_predicted": np.nan,
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -138,6 +159,7 @@ def curve_bundles(ctx, runs, best_only: bool = False):
     (a_0, b_0 times max |target|).  ``best_only``: the best run's histories alone are read (the
     live view: one run's, however many the study has)."""
     from ..metrics.cora import DEFAULTS
+
     best = best_run(runs)
     bundles = {}
     if best_only:
@@ -156,15 +178,23 @@ def curve_bundles(ctx, runs, best_only: bool = False):
         opts = {**DEFAULTS, **{k: v for k, v in t.options.items() if k in DEFAULTS}}
         ynorm = float(np.max(np.abs(t.y))) or 1.0
         Y = np.array([s[t.name] for s in samples.values()])
-        bundles[t.name] = {"response": t.response, "t": t.t, "target": t.y, "runs": Y, "run_ids": list(samples),
-                           "best": samples.get(int(best["run"]), {}).get(t.name) if best is not None else None,
-                           "inner": opts["a_0"] * ynorm, "outer": opts["b_0"] * ynorm}
+        bundles[t.name] = {
+            "response": t.response,
+            "t": t.t,
+            "target": t.y,
+            "runs": Y,
+            "run_ids": list(samples),
+            "best": samples.get(int(best["run"]), {}).get(t.name) if best is not None else None,
+            "inner": opts["a_0"] * ynorm,
+            "outer": opts["b_0"] * ynorm,
+        }
     return bundles
 
 
 def _final_surfaces(ctx, recs, region):
     """The study's surfaces fitted to the final iteration's runs, ``None`` if they cannot be."""
     from ..surrogate import fit_surfaces, surface_options
+
     try:
         X, scalars, curves = ctx.composite.surface_data(recs, ctx.space.n)
         st = ctx.spec.strategy
@@ -194,14 +224,20 @@ def surface_map(ctx, surfaces, region, x_best, n: int = 41) -> dict:
     X[:, a], X[:, b] = A.ravel(), B.ravel()
     z = model.objectives_many(X, groups)[:, 0].reshape(A.shape)
     names = ctx.space.names
-    return {"names": (names[a], names[b]), "x": xa, "y": xb, "z": z,
-            "fixed": {names[i]: float(centre[i]) for i in range(len(names)) if i not in (a, b)}}
+    return {
+        "names": (names[a], names[b]),
+        "x": xa,
+        "y": xb,
+        "z": z,
+        "fixed": {names[i]: float(centre[i]) for i in range(len(names)) if i not in (a, b)},
+    }
 
 
 def sobol_sensitivity(ctx, recs=None, region=None, surfaces=None, n_base: int = 2048):
     """Sobol indices of the responses and objective terms on the final iteration's surfaces
     (over that iteration's region: the whole space for single-stage and sequential studies)."""
     from .sensitivity import sensitivity_table
+
     if recs is None:
         recs, region = final_fit(ctx)
     if not recs:
@@ -211,8 +247,9 @@ def sobol_sensitivity(ctx, recs=None, region=None, surfaces=None, n_base: int = 
     if surfaces is None:
         return None
     model = ctx.composite.surrogate(*surfaces)
-    return sensitivity_table(model, region, list(ctx.space.names), seed=ctx.spec.seed,
-                             confidence=ctx.spec.analysis.confidence, n_base=n_base)
+    return sensitivity_table(
+        model, region, list(ctx.space.names), seed=ctx.spec.seed, confidence=ctx.spec.analysis.confidence, n_base=n_base
+    )
 
 
 #: runs nearest the best one that the linearised intervals of a direct ``bayes`` study are taken from
@@ -225,7 +262,7 @@ def _bayes_intervals(ctx, folder, runs, level) -> dict:
     run of the smallest weighted MSE of the likelihood's ``curve_mse`` terms, with the Jacobian of
     Kriging history surfaces of the calibration runs (the emulator's design; in ``direct`` mode the
     :data:`LOCAL_RUNS` nearest the best in range-scaled distance).  ``{}`` when there are none."""
-    from ..strategy.bayes import likelihood_terms
+    from ..probabilistic.posterior import likelihood_terms
     from ..surrogate import fit_surfaces
 
     comp, space = ctx.composite, ctx.space
@@ -246,12 +283,14 @@ def _bayes_intervals(ctx, folder, runs, level) -> dict:
     rec = ctx.record(ctx.store.find_id(int(best["run"])))
     try:
         Xs, _, curves = comp.surface_data(recs, space.n)
-        surfaces = fit_surfaces("kriging", Xs, {}, {t.name: curves[t.name] for t in terms}, space.full,
-                                ctx.spec.seed).curves
+        surfaces = fit_surfaces(
+            "kriging", Xs, {}, {t.name: curves[t.name] for t in terms}, space.full, ctx.spec.seed
+        ).curves
     except ValueError:
         return {}
-    r, J = curve_residuals(terms, comp.curve_samples(rec.histories),
-                           {t.name: surfaces[t.name].gradient(rec.x) for t in terms})
+    r, J = curve_residuals(
+        terms, comp.curve_samples(rec.histories), {t.name: surfaces[t.name].gradient(rec.x) for t in terms}
+    )
     ci = confidence_intervals(rec.x, r, J, list(space.names), level)
     if not len(ci):
         return {}
@@ -275,11 +314,21 @@ def _confidence(ctx, surfaces, runs, level):
     if not rec.ok:
         return None, None
     curves = surfaces.curves
-    r, J = curve_residuals(terms, comp.curve_samples(rec.histories),
-                           {t.name: curves[t.name].gradient(rec.x) for t in terms})
+    r, J = curve_residuals(
+        terms, comp.curve_samples(rec.histories), {t.name: curves[t.name].gradient(rec.x) for t in terms}
+    )
     return confidence_intervals(rec.x, r, J, list(ctx.space.names), level), J
 
 
-__all__ = ["analyze", "correlation", "anova_table", "confidence_intervals", "identifiability_table",
-           "objective_profiles", "final_fit", "sobol_sensitivity",
-           "accuracy_table", "curve_bundles"]
+__all__ = [
+    "analyze",
+    "correlation",
+    "anova_table",
+    "confidence_intervals",
+    "identifiability_table",
+    "objective_profiles",
+    "final_fit",
+    "sobol_sensitivity",
+    "accuracy_table",
+    "curve_bundles",
+]

@@ -1,6 +1,7 @@
 """ANOVA of a linear response surface: coefficient t-values and their significance
 (Myers & Montgomery, *Response Surface Methodology*, §2.4: t = b_j / se(b_j), se from
 σ² (FᵀF)⁻¹, N - p degrees of freedom)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -23,5 +24,6 @@ def anova_table(X, responses: dict, region, names, confidence: float = 0.95) -> 
             row = {"response": rname, "parameter": row.pop("term"), **row}
             row["significant"] = bool(np.isfinite(row["p_value"]) and row["p_value"] < 1 - confidence)
             rows.append(row)
-    return pd.DataFrame(rows, columns=["response", "parameter", "coefficient", "std_error", "t_value", "p_value",
-                                       "significant"])
+    return pd.DataFrame(
+        rows, columns=["response", "parameter", "coefficient", "std_error", "t_value", "p_value", "significant"]
+    )

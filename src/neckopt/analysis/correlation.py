@@ -1,4 +1,5 @@
 """Correlation matrices with p-values (Pearson, Spearman; scipy.stats)."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -6,6 +6,7 @@ parameter over every run.
 successful feasible runs in each — a profile from the runs themselves, over the whole range,
 independent of any surface.  A flat profile is a parameter the objective does not pin down.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -18,8 +19,12 @@ def objective_profiles(runs: pd.DataFrame, names, lower, upper, bins: int = 20) 
     """The lowest objective of the successful feasible runs per bin of each parameter's range:
     rows ``parameter, bin_lower, bin_upper, best_objective, runs`` (NaN where a bin has no run)."""
     from ..objectives import feasible
-    ok = runs[(runs["status"] == "ok") & runs["violation"].map(feasible) & np.isfinite(runs["objective"])] \
-        if len(runs) else runs
+
+    ok = (
+        runs[(runs["status"] == "ok") & runs["violation"].map(feasible) & np.isfinite(runs["objective"])]
+        if len(runs)
+        else runs
+    )
     rows = []
     for n, lo, hi in zip(names, lower, upper):
         edges = np.linspace(float(lo), float(hi), bins + 1)
@@ -28,6 +33,13 @@ def objective_profiles(runs: pd.DataFrame, names, lower, upper, bins: int = 20) 
         which = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, bins - 1)
         for b in range(bins):
             sel = f[which == b]
-            rows.append({"parameter": n, "bin_lower": edges[b], "bin_upper": edges[b + 1],
-                         "best_objective": float(sel.min()) if len(sel) else np.nan, "runs": int(len(sel))})
+            rows.append(
+                {
+                    "parameter": n,
+                    "bin_lower": edges[b],
+                    "bin_upper": edges[b + 1],
+                    "best_objective": float(sel.min()) if len(sel) else np.nan,
+                    "runs": int(len(sel)),
+                }
+            )
     return pd.DataFrame(rows)

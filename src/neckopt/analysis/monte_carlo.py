@@ -6,6 +6,7 @@ on a linear model with independent inputs the first-order index of x_i is a_i² 
 
 On the metamodel the samples are drawn here from the final surfaces; direct, they are the runs,
 and FORM and importance sampling were run by the strategy (its iteration 2)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -49,17 +50,24 @@ def probabilistic_tables(ctx, runs: pd.DataFrame, surfaces=None, region=None) ->
         Y = _predict(model, X, outputs)
         outside = int(np.sum(~region.contains(X)))
         failed = 0
-    stats = pd.DataFrame([{"response": k, **describe(v), "failed": failed, "outside_fitted_box": outside}
-                          for k, v in Y.items()])
+    stats = pd.DataFrame(
+        [{"response": k, **describe(v), "failed": failed, "outside_fitted_box": outside} for k, v in Y.items()]
+    )
     hist = pd.concat([_histogram_rows(k, v) for k, v in Y.items()], ignore_index=True) if Y else pd.DataFrame()
     ran = _direct_reliability(ctx) if st.mode == "direct" else []
-    prob = pd.DataFrame([_bound_row(ctx, model, ms, names, j, b, Y, level, ran)
-                         for j, b in enumerate(limit_bounds(spec))])
-    out = {"statistics": stats, "histograms": hist, "probabilities": prob,
-           "correlation": _sample_correlation(X, Y, names)}
+    prob = pd.DataFrame(
+        [_bound_row(ctx, model, ms, names, j, b, Y, level, ran) for j, b in enumerate(limit_bounds(spec))]
+    )
+    out = {
+        "statistics": stats,
+        "histograms": hist,
+        "probabilities": prob,
+        "correlation": _sample_correlation(X, Y, names),
+    }
     if model is not None:
-        out["contribution"] = stochastic_contribution(lambda Z: _predict(model, Z, outputs), ms, names,
-                                                      seed=spec.seed, confidence=level)
+        out["contribution"] = stochastic_contribution(
+            lambda Z: _predict(model, Z, outputs), ms, names, seed=spec.seed, confidence=level
+        )
     return out
 
 
@@ -67,8 +75,16 @@ def stochastic_contribution(predict, ms, names, *, seed=0, confidence=0.95, n_ba
     """The share of each variable in each output's variance under the independent ``ms``:
     first-order (S1) and total (ST) Sobol indices with their intervals (SALib, inputs through
     the marginals' quantile functions)."""
-    tables = sobol_indices(predict, names, None, None, n_base=n_base, seed=seed, confidence=confidence,
-                           transform=lambda U: quantiles(ms, U))
+    tables = sobol_indices(
+        predict,
+        names,
+        None,
+        None,
+        n_base=n_base,
+        seed=seed,
+        confidence=confidence,
+        transform=lambda U: quantiles(ms, U),
+    )
     frames = [df.assign(response=k) for k, df in tables.items()]
     if not frames:
         return pd.DataFrame(columns=["response", "parameter", "S1", "S1_conf", "ST", "ST_conf"])
@@ -106,9 +122,18 @@ def _bound_row(ctx, model, ms, names, j, bound, Y, level, ran) -> dict:
     metamodel, or as the strategy ran them through the evaluator (``ran``)."""
     name, response, threshold, side, target = bound
     mc = exceedance(Y.get(response, []), threshold, side, level)
-    row = {"constraint": name, "response": response, "side": side, "threshold": threshold,
-           "mc_probability": mc["probability"], "mc_ci_low": mc["ci"][0], "mc_ci_high": mc["ci"][1],
-           "mc_failures": mc["failures"], "mc_samples": mc["samples"], "target": target}
+    row = {
+        "constraint": name,
+        "response": response,
+        "side": side,
+        "threshold": threshold,
+        "mc_probability": mc["probability"],
+        "mc_ci_low": mc["ci"][0],
+        "mc_ci_high": mc["ci"][1],
+        "mc_failures": mc["failures"],
+        "mc_samples": mc["samples"],
+        "target": target,
+    }
     st = ctx.spec.strategy
     if not st.reliability:
         return row
@@ -116,13 +141,14 @@ def _bound_row(ctx, model, ms, names, j, bound, Y, level, ran) -> dict:
         found = [r for r in ran if r["constraint"] == name and r["side"] == side]
         rel = found[0] if found else {}
     else:
-        seed = int(ctx.rng(0, 78, j).integers(2 ** 31))
+        seed = int(ctx.rng(0, 78, j).integers(2**31))
         try:
             r = form(lambda X: _predict(model, X, [response])[response], ms, threshold, side, seed=seed)
-            s = importance_sampling(r, st.importance_samples or DEFAULT_IMPORTANCE_SAMPLES["metamodel"],
-                                    block=1000, seed=seed, level=level)
+            s = importance_sampling(
+                r, st.importance_samples or DEFAULT_IMPORTANCE_SAMPLES["metamodel"], block=1000, seed=seed, level=level
+            )
             rel = reliability_row(r, s, names)
-        except Exception as exc:                   # OpenTURNS gives up: no point of the surface reaches the bound
+        except Exception as exc:  # OpenTURNS gives up: no point of the surface reaches the bound
             rel = {"error": form_failure(exc)}
     for k, v in rel.items():
         if k in ("design_point", "importance"):

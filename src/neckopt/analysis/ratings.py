@@ -1,5 +1,6 @@
 """Rating tables (like Table 4.4 of the thesis): CORA and ISO/TS 18571 per rated history and
 their averages, for the best run of each output folder (a configuration) or for every run."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -11,6 +12,7 @@ def rating_table(folders, all_runs: bool = False) -> pd.DataFrame:
     """One row per configuration (its best run) or per run; columns ``cora:<response>``,
     ``iso18571:<response>``, ``cora:mean``, ``iso18571:mean``."""
     from ..results import open_results
+
     rows = []
     for folder in folders:
         res = open_results(folder)
@@ -27,8 +29,14 @@ def rating_table(folders, all_runs: bool = False) -> pd.DataFrame:
             else:
                 continue
             for _, r in sel.iterrows():
-                rows.append({"configuration": name, "run": int(r["run"]), "objective": r["objective"],
-                             **{c: r[c] for c in cols}})
+                rows.append(
+                    {
+                        "configuration": name,
+                        "run": int(r["run"]),
+                        "objective": r["objective"],
+                        **{c: r[c] for c in cols},
+                    }
+                )
         finally:
             res.close()
     return pd.DataFrame(rows)

@@ -20,6 +20,7 @@ f* is the objective at the truth (the target's noise floor).
 fixed per point, from the seed: a scalar response the surfaces model like any other), and each
 method's answer — the run it saw as best — is scored on the noise-free objective.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -48,19 +49,28 @@ from .scoring import summarise
 
 @dataclasses.dataclass
 class BenchResult:
-    runs: pd.DataFrame         # one row per (method, seed)
-    summary: pd.DataFrame      # one row per method
-    curves: pd.DataFrame       # best-so-far per method, seed and evaluation
+    runs: pd.DataFrame  # one row per (method, seed)
+    summary: pd.DataFrame  # one row per method
+    curves: pd.DataFrame  # best-so-far per method, seed and evaluation
     output: Path
-    reference: float | None    # the known (or at-the-truth) optimum
+    reference: float | None  # the known (or at-the-truth) optimum
 
 
-def bench(study_path, budget: int | None = None, seeds: int = 10, against=None, noise: float = 0.0,
-          batch: int | None = None, output=None, progress=None) -> BenchResult:
+def bench(
+    study_path,
+    budget: int | None = None,
+    seeds: int = 10,
+    against=None,
+    noise: float = 0.0,
+    batch: int | None = None,
+    output=None,
+    progress=None,
+) -> BenchResult:
     """``against``: the peers (default: those of a single or of a multi-objective study).  On a
     study with several objectives every method is scored by the hypervolume of its front (the
     ``best`` columns; higher is better) against the study's ``strategy.reference_point``."""
     from ..study import load_study
+
     study = load_study(study_path)
     moo = study.spec.multi_objective
     against = tuple(against) if against is not None else (DEFAULT_AGAINST_MOO if moo else DEFAULT_AGAINST)
@@ -72,8 +82,9 @@ def bench(study_path, budget: int | None = None, seeds: int = 10, against=None, 
         if single:
             raise NeckoptError(f"{', '.join(single)} follow one objective; with several: {', '.join(MULTI_OBJECTIVE)}")
         if study.spec.strategy.reference_point is None:
-            raise NeckoptError("benchmarking several objectives compares hypervolumes: give the study a "
-                               "strategy.reference_point")
+            raise NeckoptError(
+                "benchmarking several objectives compares hypervolumes: give the study a strategy.reference_point"
+            )
         if noise:
             raise NeckoptError("--noise perturbs one objective; a study with several is benchmarked without it")
     check_installed(("neckopt", *against))
@@ -98,8 +109,9 @@ def bench(study_path, budget: int | None = None, seeds: int = 10, against=None, 
     write_atomic(out / "bench_runs.csv", runs.to_csv(index=False))
     write_atomic(out / "best_so_far.csv", curves.to_csv(index=False))
     write_atomic(out / "bench.csv", summary.to_csv(index=False))
-    write_report(out, study, summary, curves, reference, ref_note,
-                  dict(budget=budget, seeds=seeds, batch=batch, noise=noise))
+    write_report(
+        out, study, summary, curves, reference, ref_note, dict(budget=budget, seeds=seeds, batch=batch, noise=noise)
+    )
     return BenchResult(runs, summary, curves, out, reference)
 
 

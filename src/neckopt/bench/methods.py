@@ -2,6 +2,7 @@
 ``direct`` strategy, and the sequential peers (scipy's dual annealing, bayes_opt with domain
 reduction), each on a :class:`~neckopt.strategy.Context` in its own folder; and the reference
 optimum (a noise-free run at a twin's truth)."""
+
 from __future__ import annotations
 
 import contextlib
@@ -16,8 +17,16 @@ from ..fileio import point_key
 from ..store import Store
 from .scoring import NOISE, EvaluatorTime, penalised_or_inf, score, score_moo
 
-PEERS = ("optuna-tpe", "optuna-cmaes", "random", "qmc", "scipy-dual-annealing", "bayes-opt-sdr",
-         "optuna-nsga2", "pymoo-nsga2")
+PEERS = (
+    "optuna-tpe",
+    "optuna-cmaes",
+    "random",
+    "qmc",
+    "scipy-dual-annealing",
+    "bayes-opt-sdr",
+    "optuna-nsga2",
+    "pymoo-nsga2",
+)
 METHODS = ("neckopt",) + PEERS
 DEFAULT_AGAINST = ("optuna-tpe", "optuna-cmaes", "random", "scipy-dual-annealing", "bayes-opt-sdr")
 #: the peers of a study with several objectives (optuna-tpe is MOTPE there)
@@ -29,6 +38,7 @@ log = logging.getLogger("neckopt")
 
 def check_installed(methods):
     import importlib.util
+
     need = {"optuna-cmaes": "cmaes", "bayes-opt-sdr": "bayes_opt"}
     missing = sorted({need[m] for m in methods if m in need and importlib.util.find_spec(need[m]) is None})
     if missing:
@@ -38,12 +48,14 @@ def check_installed(methods):
 def runs_per_iteration(study) -> int:
     """Runs one iteration of the study's strategy adds (the strategy's own count)."""
     from ..strategy import STRATEGIES
+
     return STRATEGIES.get(study.spec.strategy.type).runs_per_iteration(study.spec)
 
 
 def max_iterations(study) -> int:
     """The most iterations the study's strategy can run (an SRSM end-game's included)."""
     from ..strategy import STRATEGIES
+
     return STRATEGIES.get(study.spec.strategy.type).max_iterations(study.spec)
 
 
@@ -62,6 +74,7 @@ def iterations_within(study, budget: int) -> int:
     beyond = max_iterations(study) - study.spec.strategy.iterations
     if study.spec.strategy.type == "moo":
         from ..strategy.surface import design_size
+
         first = design_size(study.spec.strategy, len(study.spec.parameters))
         its = min(max(1, 1 + (budget - first) // per), 1000)
         used = first + (its - 1) * per
@@ -69,8 +82,15 @@ def iterations_within(study, budget: int) -> int:
         its = min(max(1, (budget - 1) // per), 1000)
         used = 1 + its * per
     if used != budget:
-        log.warning("bench: the study's %s strategy runs %d points per iteration, so %d iterations use %d of "
-                    "the budget of %d evaluations", study.spec.strategy.type, per, its, used, budget)
+        log.warning(
+            "bench: the study's %s strategy runs %d points per iteration, so %d iterations use %d of "
+            "the budget of %d evaluations",
+            study.spec.strategy.type,
+            per,
+            its,
+            used,
+            budget,
+        )
     return max(1, its - beyond)
 
 
@@ -82,6 +102,7 @@ def _variant(study, **spec_updates):
 def _with_noise(study, noise):
     """The study with the noise response added to its objective (weight 1)."""
     from ..study.spec import Objective, Response
+
     s = study.spec
     responses = {**s.responses, NOISE: Response.model_validate({"scalar": NOISE})}
     terms = [t.model_dump(by_alias=True, exclude_none=True) for t in s.objective.terms]
@@ -92,11 +113,12 @@ def _with_noise(study, noise):
 
 def run_method(study, method, k, budget, batch, noise, folder):
     from .. import strategy
+
     seed = study.spec.seed + k
     st = study.spec.strategy
     if method == "neckopt" and st.type == "direct":
         new_st = st.model_copy(update={"budget": budget})
-    elif method == "neckopt":                 # the iterations that fit in the budget
+    elif method == "neckopt":  # the iterations that fit in the budget
         new_st = st.model_copy(update={"iterations": iterations_within(study, budget)})
     elif method in _SAMPLERS:
         new_st = st.model_validate({"type": "direct", "sampler": _SAMPLERS[method], "budget": budget, "batch": batch})
@@ -133,6 +155,7 @@ def _context(study, folder, wrap_evaluator=None, progress=None):
     executor, closed afterwards."""
     from ..strategy import Context
     from ..strategy.context import close_workers, workers
+
     folder.mkdir(parents=True, exist_ok=True)
     store = Store(folder)
     evs, exs = workers(study, folder)
@@ -196,6 +219,7 @@ def _objective(ctx, budget):
             state["worst"] = v if state["worst"] is None else max(state["worst"], v)
             return v
         return 1e6 if state["worst"] is None else state["worst"] + abs(state["worst"])
+
     return f
 
 
@@ -205,6 +229,7 @@ def _start(ctx):
 
 def _dual_annealing(ctx, budget, seed):
     from scipy.optimize import dual_annealing
+
     f = _objective(ctx, budget)
     try:
         dual_annealing(f, list(zip(ctx.space.lower, ctx.space.upper)), maxfun=budget, rng=seed, x0=_start(ctx))
@@ -214,21 +239,23 @@ def _dual_annealing(ctx, budget, seed):
 
 def _bayes_opt_sdr(ctx, budget, seed):
     from bayes_opt import BayesianOptimization, SequentialDomainReductionTransformer
+
     names = ctx.space.names
     f = _objective(ctx, budget)
-    opt = BayesianOptimization(f=lambda **p: -f([p[n] for n in names]),
-                               pbounds={n: (float(a), float(b))
-                                        for n, a, b in zip(names, ctx.space.lower, ctx.space.upper)},
-                               random_state=seed, verbose=0, allow_duplicate_points=True,
-                               bounds_transformer=SequentialDomainReductionTransformer())
+    opt = BayesianOptimization(
+        f=lambda **p: -f([p[n] for n in names]),
+        pbounds={n: (float(a), float(b)) for n, a, b in zip(names, ctx.space.lower, ctx.space.upper)},
+        random_state=seed,
+        verbose=0,
+        allow_duplicate_points=True,
+        bounds_transformer=SequentialDomainReductionTransformer(),
+    )
     opt.probe(dict(zip(names, _start(ctx))), lazy=True)
     init = min(5, budget - 1)
     try:
         opt.maximize(init_points=init, n_iter=max(budget - 1 - init, 0))
     except _BudgetSpent:
         pass
-
-
 
 
 def _pymoo_nsga2(ctx, budget, batch, seed):
@@ -238,9 +265,11 @@ def _pymoo_nsga2(ctx, budget, batch, seed):
     from pymoo.core.evaluator import Evaluator
     from pymoo.core.problem import Problem
     from pymoo.problems.static import StaticProblem
+
     space, groups = ctx.space, ctx.composite.groups
-    problem = Problem(n_var=space.n, n_obj=len(groups), n_ieq_constr=1 if ctx.spec.constraints else 0,
-                      xl=space.lower, xu=space.upper)
+    problem = Problem(
+        n_var=space.n, n_obj=len(groups), n_ieq_constr=1 if ctx.spec.constraints else 0, xl=space.lower, xu=space.upper
+    )
     algorithm = NSGA2(pop_size=max(batch, 4))
     algorithm.setup(problem, termination=("n_eval", budget), seed=seed, verbose=False)
     k, used = 0, 0
@@ -252,8 +281,9 @@ def _pymoo_nsga2(ctx, budget, batch, seed):
         records = ctx.evaluate(space.snap(X) if space.discrete else X, k, "trial")
         used += len(X)
         F = np.array([ctx.composite.objectives(r.terms) if r.ok else [np.inf] * len(groups) for r in records])
-        worst = (np.nanmax(np.where(np.isfinite(F), F, np.nan), axis=0) if np.isfinite(F).any()
-                 else np.zeros(len(groups)))
+        worst = (
+            np.nanmax(np.where(np.isfinite(F), F, np.nan), axis=0) if np.isfinite(F).any() else np.zeros(len(groups))
+        )
         F = np.where(np.isfinite(F), F, worst + np.abs(worst) + 1.0)
         out = {"F": F}
         if ctx.spec.constraints:

@@ -1,6 +1,7 @@
 """Scoring a bench: each method's answer noise-free, best-so-far by evaluation and round, the
 per-method summary, and the evaluator time of a method (the reference optimum is run in
 :mod:`.methods`, which imports this module and not the other way round)."""
+
 from __future__ import annotations
 
 import math
@@ -38,6 +39,7 @@ class EvaluatorTime:
 def penalised_or_inf(r) -> float:
     """What the methods are told (direct.penalised), +inf for a failed run."""
     from ..strategy.direct import penalised
+
     return penalised(r) if r.ok else math.inf
 
 
@@ -63,12 +65,18 @@ def score(study, method, k, records, wall, evaluator_s, run_rounds):
     for i, s in enumerate(seen):
         if np.isfinite(s) and (best_i is None or s < seen[best_i]):
             best_i = i
-        curve.append({"evaluation": i + 1, "round": rounds[i],
-                      "best": clean[best_i] if best_i is not None else np.nan})
-    row = {"method": method, "seed": k, "evaluations": len(records), "rounds": rounds[-1] if rounds else 0,
-           "failed": sum(not r.ok for r in records),
-           "best": clean[best_i] if best_i is not None else np.nan,
-           "wall_s": wall, "evaluator_s": evaluator_s, "overhead_s": wall - evaluator_s}
+        curve.append({"evaluation": i + 1, "round": rounds[i], "best": clean[best_i] if best_i is not None else np.nan})
+    row = {
+        "method": method,
+        "seed": k,
+        "evaluations": len(records),
+        "rounds": rounds[-1] if rounds else 0,
+        "failed": sum(not r.ok for r in records),
+        "best": clean[best_i] if best_i is not None else np.nan,
+        "wall_s": wall,
+        "evaluator_s": evaluator_s,
+        "overhead_s": wall - evaluator_s,
+    }
     truth = study.spec.benchmark.truth if study.spec.benchmark else {}
     if best_i is not None:
         x = records[best_i].x
@@ -78,7 +86,7 @@ def score(study, method, k, records, wall, evaluator_s, run_rounds):
             hi = np.array([study.spec.parameters[n].upper for n in truth])
             xt = np.array([x[names.index(n)] for n in truth])
             err = np.abs(xt - np.array(list(truth.values()))) / (hi - lo)
-            row["param_error"] = float(err.max())         # worst parameter, fraction of its range
+            row["param_error"] = float(err.max())  # worst parameter, fraction of its range
     return row, pd.DataFrame(curve)
 
 
@@ -86,6 +94,7 @@ def score_moo(ctx, method, k, records, wall, evaluator_s, reference, run_rounds)
     """A method on a study with several objectives: the hypervolume of its feasible front after
     each evaluation and round, against the study's ``reference`` point (one for every method)."""
     from ..metrics.pareto import hypervolume, non_dominated
+
     ref = reference
     records = sorted(records, key=lambda r: r.id)
     rounds, curve, F = rounds_so_far(records, run_rounds), [], []
@@ -95,9 +104,18 @@ def score_moo(ctx, method, k, records, wall, evaluator_s, reference, run_rounds)
         hv = hypervolume(np.array(F)[non_dominated(np.array(F))], ref) if F else 0.0
         curve.append({"evaluation": i + 1, "round": rounds[i], "best": hv})
     front = int(non_dominated(np.array(F)).sum()) if F else 0
-    row = {"method": method, "seed": k, "evaluations": len(records), "rounds": rounds[-1] if rounds else 0,
-           "failed": sum(not r.ok for r in records), "best": curve[-1]["best"] if curve else 0.0,
-           "front_size": front, "wall_s": wall, "evaluator_s": evaluator_s, "overhead_s": wall - evaluator_s}
+    row = {
+        "method": method,
+        "seed": k,
+        "evaluations": len(records),
+        "rounds": rounds[-1] if rounds else 0,
+        "failed": sum(not r.ok for r in records),
+        "best": curve[-1]["best"] if curve else 0.0,
+        "front_size": front,
+        "wall_s": wall,
+        "evaluator_s": evaluator_s,
+        "overhead_s": wall - evaluator_s,
+    }
     return row, pd.DataFrame(curve)
 
 
@@ -105,8 +123,14 @@ def summarise(runs, curves, reference):
     rows = []
     for method, g in runs.groupby("method", sort=False):
         q1, med, q3 = np.nanpercentile(g["best"], [25, 50, 75])
-        row = {"method": method, "best_median": med, "best_q1": q1, "best_q3": q3,
-               "evaluations": float(g["evaluations"].median()), "rounds": float(g["rounds"].median())}
+        row = {
+            "method": method,
+            "best_median": med,
+            "best_q1": q1,
+            "best_q3": q3,
+            "evaluations": float(g["evaluations"].median()),
+            "rounds": float(g["rounds"].median()),
+        }
         if "param_error" in g:
             row["param_error_median"] = float(np.nanmedian(g["param_error"]))
         if reference is not None:
@@ -117,7 +141,12 @@ def summarise(runs, curves, reference):
                     ok = cs[cs["best"] <= reference + p * (abs(reference) if reference != 0 else 1.0)]
                     hit.append(ok["evaluation"].iloc[0] if len(ok) else np.inf)
                 row[f"evals_to_{int(p * 100)}pct"] = float(np.median(hit))
-        row.update({"wall_s": float(g["wall_s"].median()), "evaluator_s": float(g["evaluator_s"].median()),
-                    "overhead_s": float(g["overhead_s"].median())})
+        row.update(
+            {
+                "wall_s": float(g["wall_s"].median()),
+                "evaluator_s": float(g["evaluator_s"].median()),
+                "overhead_s": float(g["overhead_s"].median()),
+            }
+        )
         rows.append(row)
     return pd.DataFrame(rows)

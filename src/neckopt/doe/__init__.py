@@ -4,6 +4,7 @@
 physical units; all designs are built in the region's normalised coordinates.  The seam is
 :mod:`neckopt.doe.base` (the :class:`Design` base and the :data:`DESIGNS` registry).
 """
+
 from .base import DESIGNS, Design, DesignError, make_design
 from .d_optimal import candidate_grid, d_efficiency, select
 

@@ -6,6 +6,7 @@ any) are a block of the study's ``strategy`` named by ``options_key`` (``d_optim
 3}``); ``fixed_count`` says how many points it makes when the count is not the caller's to choose
 (a full factorial, a Koshal design), so that a study asking for another count is told.
 """
+
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
@@ -22,9 +23,9 @@ class DesignError(ValueError):
 class Design(ABC):
     """A design of experiments in normalised coordinates."""
 
-    Options: type[Options] | None = None      # its block in the study's strategy, if any
-    options_key: str | None = None            # the name of that block
-    discrete_aware = False                    # ``make`` takes ``axes`` (allowed values per variable)
+    Options: type[Options] | None = None  # its block in the study's strategy, if any
+    options_key: str | None = None  # the name of that block
+    discrete_aware = False  # ``make`` takes ``axes`` (allowed values per variable)
 
     @classmethod
     def fixed_count(cls, n: int, term_set: str, options) -> int | None:
@@ -41,17 +42,21 @@ class Design(ABC):
 
 
 #: ``strategy.design`` -> the Design class
-DESIGNS = Registry("design", {
-    "d_optimal": "neckopt.doe.d_optimal:DOptimal",
-    "lhs": "neckopt.doe.classic:LatinHypercube",
-    "space_filling": "neckopt.doe.classic:SpaceFilling",
-    "full_factorial": "neckopt.doe.classic:FullFactorial",
-    "koshal": "neckopt.doe.classic:Koshal",
-})
+DESIGNS = Registry(
+    "design",
+    {
+        "d_optimal": "neckopt.doe.d_optimal:DOptimal",
+        "lhs": "neckopt.doe.classic:LatinHypercube",
+        "space_filling": "neckopt.doe.classic:SpaceFilling",
+        "full_factorial": "neckopt.doe.classic:FullFactorial",
+        "koshal": "neckopt.doe.classic:Koshal",
+    },
+)
 
 
-def make_design(kind: str, region, n_points: int, term_set: str, rng, *, fixed=None, exclude=None,
-                options=None, levels=None) -> np.ndarray:
+def make_design(
+    kind: str, region, n_points: int, term_set: str, rng, *, fixed=None, exclude=None, options=None, levels=None
+) -> np.ndarray:
     """New design points (physical units) for the region; ``fixed`` (physical) are points that
     are already part of the design (a ``d_optimal`` design complements them) and ``exclude``
     points that must not be proposed again.  ``options``: the design's options block (default:
@@ -72,7 +77,7 @@ def make_design(kind: str, region, n_points: int, term_set: str, rng, *, fixed=N
     z = design.make(n, n_points, term_set, rng, fixed=fixed_z, exclude=exclude_z, options=options, **kw)
     if axes is not None:
         z = snap_to_axes(z, axes)
-    return np.clip(region.from_unit(z), region.lower, region.upper)     # z = ±1 may round 1 ulp outside
+    return np.clip(region.from_unit(z), region.lower, region.upper)  # z = ±1 may round 1 ulp outside
 
 
 def snap_to_axes(Z, axes) -> np.ndarray:

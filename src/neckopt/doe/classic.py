@@ -1,5 +1,6 @@
 """Classical designs in normalised coordinates ``[-1, 1]ⁿ``: Latin hypercube, space filling,
 full factorial (pyDOE3), Koshal."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -13,6 +14,7 @@ from .base import Design
 def lhs(n: int, n_points: int, rng) -> np.ndarray:
     """Plain Latin hypercube (scipy.stats.qmc)."""
     from scipy.stats import qmc
+
     return qmc.LatinHypercube(n, rng=np.random.default_rng(rng)).random(n_points) * 2 - 1
 
 
@@ -20,6 +22,7 @@ def space_filling(n: int, n_points: int, rng) -> np.ndarray:
     """Latin hypercube optimised for low centred discrepancy (scipy ``random-cd``;
     python-ecosystem.md §3.3: min distance 0.38 vs 0.12 for plain LHS, 5-D/30 points)."""
     from scipy.stats import qmc
+
     return qmc.LatinHypercube(n, optimization="random-cd", rng=np.random.default_rng(rng)).random(n_points) * 2 - 1
 
 
@@ -41,6 +44,7 @@ def maximin_augment(n: int, n_points: int, fixed, rng, oversample: int = 20) -> 
 def full_factorial(n: int, levels: int = 3) -> np.ndarray:
     """All ``levelsⁿ`` grid points (pyDOE3 ``fullfact`` gives level indices 0..L-1)."""
     import pyDOE3
+
     idx = pyDOE3.fullfact([levels] * n)
     return -1.0 + 2.0 * idx / (levels - 1)
 
@@ -83,7 +87,7 @@ class FullFactorial(Design):
 
     @classmethod
     def fixed_count(cls, n, term_set, options):
-        return options.levels ** n
+        return options.levels**n
 
     @classmethod
     def make(cls, n, n_points, term_set, rng, *, fixed=None, exclude=None, options=None):

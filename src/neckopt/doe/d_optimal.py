@@ -7,6 +7,7 @@ modified exchange makes the best swap for each design point in turn (Cook & Nach
 ``M⁻¹`` is updated by two Sherman–Morrison rank-one updates per swap.  Earlier points can be fixed
 (augmentation: ``M₀ = Σ f fᵀ`` over them).  Several seeded random starts; the best is kept.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -23,8 +24,9 @@ class DOptimalOptions(Options):
     """Options of the D-optimal design (design: d_optimal)."""
 
     levels: int = Field(3, ge=2, le=11, description="levels per variable of the candidate grid")
-    max_candidates: int = Field(5000, ge=10, le=1_000_000,
-                                description="above this, a space-filling candidate set is used")
+    max_candidates: int = Field(
+        5000, ge=10, le=1_000_000, description="above this, a space-filling candidate set is used"
+    )
     restarts: int = Field(5, ge=1, le=1000, description="exchange searches from random starts; the best is kept")
 
 
@@ -42,14 +44,15 @@ class DOptimal(Design):
         n_fixed = 0 if fixed is None else len(fixed)
         levels = options.levels
         # a grid with room to choose: at least twice as many candidates as points
-        while levels < 11 and levels ** n < 2 * (n_points + n_fixed) and (levels + 2) ** n <= options.max_candidates:
+        while levels < 11 and levels**n < 2 * (n_points + n_fixed) and (levels + 2) ** n <= options.max_candidates:
             levels += 2
-        if axes is not None:             # discrete variables: their allowed values are the grid's axes
+        if axes is not None:  # discrete variables: their allowed values are the grid's axes
             grid = [np.linspace(-1.0, 1.0, levels) if a is None else np.asarray(a, float) for a in axes]
             if np.prod([len(g) for g in grid], dtype=float) <= options.max_candidates:
                 cand = np.array(np.meshgrid(*grid, indexing="ij")).reshape(n, -1).T
             else:
                 from .base import snap_to_axes
+
                 cand = np.unique(snap_to_axes(candidate_grid(n, levels, options.max_candidates, rng), axes), axis=0)
         else:
             cand = candidate_grid(n, levels, options.max_candidates, rng)
@@ -59,8 +62,8 @@ class DOptimal(Design):
 
 @dataclass
 class DOptimalResult:
-    indices: np.ndarray     # rows of the candidate set chosen
-    logdet: float           # log det(XᵀX) of fixed + chosen points
+    indices: np.ndarray  # rows of the candidate set chosen
+    logdet: float  # log det(XᵀX) of fixed + chosen points
     rank: int
 
 
@@ -78,21 +81,30 @@ def candidate_grid(n: int, levels: int = 3, max_candidates: int = 5000, rng=None
     hypercube of ``max_candidates`` points plus the vertices when few.  (Not discrepancy-optimised:
     scipy's ``random-cd`` takes ~10 s on 5000 points in 10-D, and the exchange only needs the
     candidates to cover the region.)"""
-    if levels ** n <= max_candidates:
+    if levels**n <= max_candidates:
         axes = [np.linspace(-1.0, 1.0, levels)] * n
         return np.array(np.meshgrid(*axes, indexing="ij")).reshape(n, -1).T
     from scipy.stats import qmc
+
     rng = np.random.default_rng(rng)
     lhs = qmc.LatinHypercube(n, rng=rng).random(max_candidates) * 2 - 1
-    if 2 ** n <= max_candidates // 4:
+    if 2**n <= max_candidates // 4:
         vertices = np.array(np.meshgrid(*[[-1.0, 1.0]] * n, indexing="ij")).reshape(n, -1).T
         lhs = np.vstack([vertices, lhs])
     return lhs
 
 
-def select(candidates: np.ndarray, n_points: int, exponents: np.ndarray, *, fixed: np.ndarray | None = None,
-           exclude: np.ndarray | None = None,
-           restarts: int = 5, rng=None, max_sweeps: int = 100) -> DOptimalResult:
+def select(
+    candidates: np.ndarray,
+    n_points: int,
+    exponents: np.ndarray,
+    *,
+    fixed: np.ndarray | None = None,
+    exclude: np.ndarray | None = None,
+    restarts: int = 5,
+    rng=None,
+    max_sweeps: int = 100,
+) -> DOptimalResult:
     """Choose ``n_points`` rows of ``candidates`` (normalised coordinates) maximising log det(XᵀX)
     of the model with term ``exponents``, together with the ``fixed`` points."""
     rng = np.random.default_rng(rng)
@@ -162,10 +174,10 @@ def _exchange(F, M0, design, rng, max_sweeps):
         improved = False
         for pos in rng.permutation(len(design)):
             i = design[pos]
-            FM = F @ Minv                       # (Nc x p)
-            d = np.einsum("ij,ij->i", FM, F)   # d(x_j)
-            dij = FM @ F[i]                    # d(x_i, x_j)
-            ratio = (1.0 + d) * (1.0 - d[i]) + dij ** 2
+            FM = F @ Minv  # (Nc x p)
+            d = np.einsum("ij,ij->i", FM, F)  # d(x_j)
+            dij = FM @ F[i]  # d(x_i, x_j)
+            ratio = (1.0 + d) * (1.0 - d[i]) + dij**2
             ratio[in_design] = -np.inf
             j = int(np.argmax(ratio))
             if ratio[j] > 1.0 + 1e-9:
@@ -179,7 +191,7 @@ def _exchange(F, M0, design, rng, max_sweeps):
                 design[pos] = j
                 in_design[i], in_design[j] = False, True
                 improved = True
-        sign, logdet = np.linalg.slogdet(M)   # re-anchor against round-off
+        sign, logdet = np.linalg.slogdet(M)  # re-anchor against round-off
         if not improved:
             break
     return design, logdet

@@ -1,4 +1,5 @@
 """Evaluator backends, named by dotted path and imported lazily (the core never imports a backend)."""
+
 from __future__ import annotations
 
 import importlib
@@ -40,10 +41,12 @@ def create(study, case=None) -> Evaluator:
     located study error."""
     case = case or study.cases[0]
     try:
-        return _backend(case.evaluator.type)(case.evaluator, study.base_dir, constants=study.spec.constants,
-                                             timeout=case.execution.timeout)
+        return _backend(case.evaluator.type)(
+            case.evaluator, study.base_dir, constants=study.spec.constants, timeout=case.execution.timeout
+        )
     except SettingsError as exc:
         from ..errors import StudyError, dotted
+
         path = case.where + tuple(exc.key)
         raise StudyError([(str(study.path), study.line_of(path), dotted(path), str(exc))]) from None
 

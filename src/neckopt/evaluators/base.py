@@ -1,5 +1,6 @@
 """The evaluator protocol: a batch of parameter dicts in, one RunResult per design out
 (docs/architecture.md)."""
+
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
@@ -10,7 +11,7 @@ import numpy as np
 from ..errors import NeckoptError
 
 STATUSES = ("ok", "failed", "timeout")
-UNSUCCESSFUL = STATUSES[1:]      # the statuses of a run without results (retried, counted as failed)
+UNSUCCESSFUL = STATUSES[1:]  # the statuses of a run without results (retried, counted as failed)
 
 
 class SettingsError(NeckoptError):
@@ -30,7 +31,7 @@ class RunResult:
     scalars: dict = field(default_factory=dict)
     histories: dict = field(default_factory=dict)
     wall_time: float = 0.0
-    worker_lost: bool = False     # the run never finished because its worker died (re-submitted)
+    worker_lost: bool = False  # the run never finished because its worker died (re-submitted)
     interval: tuple | None = None  # (start, end) epoch s of the evaluator call (not stored)
 
     @property
@@ -43,7 +44,7 @@ class Evaluator(ABC):
     get one design per call, so the executor can run them concurrently."""
 
     vectorised: bool = False
-    uses_run_dirs: bool = False      # True: evaluate() gets a run folder per design
+    uses_run_dirs: bool = False  # True: evaluate() gets a run folder per design
 
     def __init__(self, settings, base_dir, constants=None, timeout=None):
         self.settings = settings
@@ -71,8 +72,6 @@ class Evaluator(ABC):
     def evaluate(self, designs: list[dict], run_dirs=None) -> list[RunResult]:
         """Evaluate every design (in its run folder when ``uses_run_dirs``); never raise for a
         failing design (return ``failed``)."""
-
-
 
 
 def as_history(value):

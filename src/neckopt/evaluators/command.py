@@ -10,6 +10,7 @@ input and on a singular model); results are read by the ``extract`` readers and 
 sanity bounds.  A finished run writes ``neckopt-run.json``; on ``--resume`` a folder whose record
 matches the inputs is read again instead of re-run, any other leftover folder is cleaned first.
 """
+
 from __future__ import annotations
 
 import json
@@ -28,11 +29,12 @@ from . import readers
 from .base import Evaluator, RunResult
 from .templates import TAG, TemplateError, check_format, fill, parameter_card_names, rewrite_parameter_cards
 
-_PRESETS = {"calculix": {"forbid": ["*ERROR"]},
-            "lsdyna": {"require": ["N o r m a l    t e r m i n a t i o n"],
-                       "forbid": ["E r r o r    t e r m i n a t i o n"]}}
+_PRESETS = {
+    "calculix": {"forbid": ["*ERROR"]},
+    "lsdyna": {"require": ["N o r m a l    t e r m i n a t i o n"], "forbid": ["E r r o r    t e r m i n a t i o n"]},
+}
 RECORD = "neckopt-run.json"
-_RUNNING: set = set()             # the solver processes this process has started and not yet reaped
+_RUNNING: set = set()  # the solver processes this process has started and not yet reaped
 _RUNNING_LOCK = threading.Lock()
 
 
@@ -65,8 +67,12 @@ class CommandEvaluator(Evaluator):
                 elif key == "files":
                     tags = list(TAG.finditer(p.read_text(errors="replace")))
                     for name in sorted({m.group(1) for m in tags} - set(names)):
-                        problems.append(((key, i), f"{f}: <<{name}>> names no parameter or constant; "
-                                                   f"known: {', '.join(sorted(names))}"))
+                        problems.append(
+                            (
+                                (key, i),
+                                f"{f}: <<{name}>> names no parameter or constant; known: {', '.join(sorted(names))}",
+                            )
+                        )
                     for m in tags:
                         try:
                             check_format(m.group(2), m.group(1))
@@ -77,8 +83,11 @@ class CommandEvaluator(Evaluator):
                             parameter_card_names(p.read_text(errors="replace"), names)
                         except TemplateError as exc:
                             problems.append(((key, i), f"{f}: {exc}"))
-        for key, argv in [("command", settings.command)] + [(("pre", i), a) for i, a in enumerate(settings.pre)] + \
-                         [(("post", i), a) for i, a in enumerate(settings.post)]:
+        for key, argv in (
+            [("command", settings.command)]
+            + [(("pre", i), a) for i, a in enumerate(settings.pre)]
+            + [(("post", i), a) for i, a in enumerate(settings.post)]
+        ):
             path = (key,) if isinstance(key, str) else key
             if not argv:
                 problems.append((path, "an empty argument list"))
@@ -87,22 +96,38 @@ class CommandEvaluator(Evaluator):
                 for name in {m.group(1) for m in TAG.finditer(a)} - set(names):
                     problems.append((path, f"<<{name}>> names no parameter or constant"))
             exe = argv[0]
-            if "<<" not in exe and shutil.which(exe, path=os.environ.get("PATH")) is None and \
-                    not (base / exe).is_file():
-                problems.append((path + (0,) if isinstance(path, tuple) else (path, 0),
-                                 f"program {exe!r} not found on PATH"))
-        if not settings.allow_outside:           # what a run reads stays inside its run folder
+            if (
+                "<<" not in exe
+                and shutil.which(exe, path=os.environ.get("PATH")) is None
+                and not (base / exe).is_file()
+            ):
+                problems.append(
+                    (path + (0,) if isinstance(path, tuple) else (path, 0), f"program {exe!r} not found on PATH")
+                )
+        if not settings.allow_outside:  # what a run reads stays inside its run folder
             paths = [(("extract", name, "file"), ex.file) for name, ex in settings.extract.items()]
-            paths += [(("success", key, i), f) for key in ("files", "search") for i, f in
-                      enumerate(getattr(settings.success, key))]
+            paths += [
+                (("success", key, i), f)
+                for key in ("files", "search")
+                for i, f in enumerate(getattr(settings.success, key))
+            ]
             for path, f in paths:
                 if not _inside_run_folder(f):
-                    problems.append((path, f"{f!r} is not a file of the run folder (absolute, or through '..'); "
-                                           "set allow_outside: true to read it"))
+                    problems.append(
+                        (
+                            path,
+                            f"{f!r} is not a file of the run folder (absolute, or through '..'); "
+                            "set allow_outside: true to read it",
+                        )
+                    )
         for name in settings.bounds:
             if name not in settings.extract:
-                problems.append((("bounds", name), f"bounds for {name!r}, which is no extract; extracts: "
-                                                   f"{', '.join(settings.extract)}"))
+                problems.append(
+                    (
+                        ("bounds", name),
+                        f"bounds for {name!r}, which is no extract; extracts: {', '.join(settings.extract)}",
+                    )
+                )
         return problems
 
     @classmethod
@@ -141,19 +166,22 @@ class CommandEvaluator(Evaluator):
             except (OSError, json.JSONDecodeError):
                 rec = {}
             if rec.get("inputs") == key and rec.get("status") == "ok":
-                res = self._read_results(run_dir)           # reuse a finished solver run
+                res = self._read_results(run_dir)  # reuse a finished solver run
                 res.wall_time = float(rec.get("wall_time", 0.0))
                 res.message = (res.message + "; " if res.message else "") + "reused the finished run folder"
                 return res
         if run_dir.exists():
-            shutil.rmtree(run_dir)                           # half-written: clean and run again
+            shutil.rmtree(run_dir)  # half-written: clean and run again
         run_dir.mkdir(parents=True)
         try:
             self._prepare(run_dir, values)
         except (TemplateError, OSError) as exc:
             return RunResult("failed", f"preparing the inputs: {exc}", wall_time=time.perf_counter() - t0)
-        steps = [("pre%d" % (i + 1), a) for i, a in enumerate(self.settings.pre)] + [("", self.settings.command)] + \
-                [("post%d" % (i + 1), a) for i, a in enumerate(self.settings.post)]
+        steps = (
+            [("pre%d" % (i + 1), a) for i, a in enumerate(self.settings.pre)]
+            + [("", self.settings.command)]
+            + [("post%d" % (i + 1), a) for i, a in enumerate(self.settings.post)]
+        )
         deadline = None if self.timeout is None else time.monotonic() + self.timeout
         notes = []
         for label, argv in steps:
@@ -195,8 +223,9 @@ class CommandEvaluator(Evaluator):
         remaining = None if deadline is None else max(0.0, deadline - time.monotonic())
         with open(run_dir / f"{prefix}stdout.txt", "wb") as out, open(run_dir / f"{prefix}stderr.txt", "wb") as err:
             try:
-                proc = subprocess.Popen(args, cwd=run_dir, stdout=out, stderr=err, stdin=subprocess.DEVNULL, env=env,
-                                        start_new_session=True)
+                proc = subprocess.Popen(
+                    args, cwd=run_dir, stdout=out, stderr=err, stdin=subprocess.DEVNULL, env=env, start_new_session=True
+                )
             except OSError as exc:
                 return "failed", f"{label or 'command'}: cannot start {exe!r}: {exc}"
             with _RUNNING_LOCK:
@@ -205,16 +234,20 @@ class CommandEvaluator(Evaluator):
                 rc = proc.wait(timeout=remaining)
             except subprocess.TimeoutExpired:
                 _kill(proc)
-                return "timeout", (f"{label or 'command'} {exe!r} exceeded the timeout of {self.timeout:g} s "
-                                   "and was killed")
+                return "timeout", (
+                    f"{label or 'command'} {exe!r} exceeded the timeout of {self.timeout:g} s and was killed"
+                )
             finally:
                 with _RUNNING_LOCK:
                     _RUNNING.discard(proc)
         if rc < 0:
             return "failed", f"{label or 'command'} {exe!r} was killed by signal {-rc} ({_signame(-rc)})"
         if not label and rc not in self.settings.success.exit_codes:
-            return "failed", f"{exe!r} exited with status {rc} (expected {self.settings.success.exit_codes})" + \
-                _first_error(run_dir, self.settings.success.search)
+            return (
+                "failed",
+                f"{exe!r} exited with status {rc} (expected {self.settings.success.exit_codes})"
+                + _first_error(run_dir, self.settings.success.search),
+            )
         if label and rc != 0:
             return "failed", f"{label} {exe!r} exited with status {rc}" + _first_error(run_dir, [f"{prefix}stderr.txt"])
         return "ok", ""
@@ -224,8 +257,9 @@ class CommandEvaluator(Evaluator):
         for f in sc.files:
             p = run_dir / f
             if not p.is_file() or p.stat().st_size == 0:
-                return RunResult("failed",
-                                 f"expected output {f} is missing or empty" + _first_error(run_dir, sc.search))
+                return RunResult(
+                    "failed", f"expected output {f} is missing or empty" + _first_error(run_dir, sc.search)
+                )
         found = {f: search_file(run_dir / f, self.forbid + self.require) for f in sc.search}
         for bad in self.forbid:
             for f, hits in found.items():
@@ -248,11 +282,12 @@ class CommandEvaluator(Evaluator):
             arr = np.atleast_1d(value[1] if isinstance(value, tuple) else value)
             if not np.all(np.isfinite(arr)):
                 return RunResult("failed", f"extract {name!r} has non-finite values")
-            lo_hi = self.settings.bounds.get(name)      # checked on what the study receives
+            lo_hi = self.settings.bounds.get(name)  # checked on what the study receives
             if lo_hi is not None and (arr.min() < lo_hi[0] or arr.max() > lo_hi[1]):
                 bad = arr.min() if arr.min() < lo_hi[0] else arr.max()
-                return RunResult("failed", f"extract {name!r} = {bad:.6g} is outside its sanity bounds "
-                                           f"[{lo_hi[0]:g}, {lo_hi[1]:g}]")
+                return RunResult(
+                    "failed", f"extract {name!r} = {bad:.6g} is outside its sanity bounds [{lo_hi[0]:g}, {lo_hi[1]:g}]"
+                )
             if isinstance(value, tuple):
                 histories[name] = value
             else:
@@ -270,6 +305,7 @@ def unread_parameters(study) -> list[tuple[tuple, str]]:
     if not study.cases or any(c.evaluator.type != "command" for c in study.cases):
         return []
     from ..expressions import ExpressionError, compiled
+
     names = set(s.parameters) | set(s.constants) | set(s.dependent)
     reached, unfilled = set(), set()
     try:
@@ -283,16 +319,16 @@ def unread_parameters(study) -> list[tuple[tuple, str]]:
                     reached |= parameter_card_names(text, names)
             for argv in [settings.command, *settings.pre, *settings.post]:
                 reached |= {m.group(1) for a in argv for m in TAG.finditer(a)}
-            unfilled |= {v[1:-1] for v in _strings(settings.model_dump(mode="python"))
-                         if v.startswith("{") and v.endswith("}")}
+            unfilled |= {
+                v[1:-1] for v in _strings(settings.model_dump(mode="python")) if v.startswith("{") and v.endswith("}")
+            }
         read_by = {n: compiled(t).names for n, t in s.dependent.items()}
-        expressions = [r.expression for c in study.cases for r in c.responses.values()
-                       if r.expression is not None]
+        expressions = [r.expression for c in study.cases for r in c.responses.values() if r.expression is not None]
         for text in [*expressions, *s.composites.values()]:
             reached |= compiled(text).names
     except (OSError, TemplateError, ExpressionError):
         return []
-    while True:                      # a dependent variable the solver is given carries what it reads
+    while True:  # a dependent variable the solver is given carries what it reads
         more = set().union(*(read_by[d] for d in reached & set(read_by))) - reached
         if not more:
             break
@@ -301,12 +337,23 @@ def unread_parameters(study) -> list[tuple[tuple, str]]:
     for name in s.parameters:
         if name in reached:
             continue
-        hint = (f"; a placeholder \"{{{name}}}\" is not filled in a command evaluator's settings: write "
-                f"<<{name}>> in a template or in command, pre or post") if name in unfilled else ""
-        out.append((("parameters", name), f"{name} reaches no solver input: no template holds <<{name}>> "
-                    f"or a *PARAMETER card of it, no argument of command, pre or post names it, and no "
-                    f"dependent variable given to the solver reads it; every run would compute the same "
-                    f"model whatever {name} is" + hint))
+        hint = (
+            (
+                f'; a placeholder "{{{name}}}" is not filled in a command evaluator\'s settings: write '
+                f"<<{name}>> in a template or in command, pre or post"
+            )
+            if name in unfilled
+            else ""
+        )
+        out.append(
+            (
+                ("parameters", name),
+                f"{name} reaches no solver input: no template holds <<{name}>> "
+                f"or a *PARAMETER card of it, no argument of command, pre or post names it, and no "
+                f"dependent variable given to the solver reads it; every run would compute the same "
+                f"model whatever {name} is" + hint,
+            )
+        )
     return out
 
 
@@ -342,11 +389,15 @@ def _dest_name(rel: Path) -> str:
 
 
 def _inputs_key(values: dict, settings) -> str:
-    payload = json.dumps({"values": {k: (float(v).hex() if isinstance(v, float) else v)
-                                     for k, v in sorted(values.items())},
-                          "settings": settings.model_dump(mode="json")}, sort_keys=True, default=str)
+    payload = json.dumps(
+        {
+            "values": {k: (float(v).hex() if isinstance(v, float) else v) for k, v in sorted(values.items())},
+            "settings": settings.model_dump(mode="json"),
+        },
+        sort_keys=True,
+        default=str,
+    )
     return hash_text(payload)
-
 
 
 def _kill(proc):
@@ -398,7 +449,7 @@ def search_file(path: Path, needles, case: bool = True) -> dict:
                     if at >= 0:
                         start = buf.rfind(b"\n", 0, at) + 1
                         end = buf.find(b"\n", at)
-                        found[n] = buf[start:end if end >= 0 else len(buf)].decode(errors="replace").strip()[:200]
+                        found[n] = buf[start : end if end >= 0 else len(buf)].decode(errors="replace").strip()[:200]
                 tail = buf[-overlap:]
     except OSError:
         return found

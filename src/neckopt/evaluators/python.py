@@ -5,6 +5,7 @@ which makes the run ``failed`` with the exception as the reason.  The study file
 first on the import path.  With ``batch: true`` it takes a list of parameter dicts and returns a
 list of such results.
 """
+
 from __future__ import annotations
 
 import ast
@@ -28,8 +29,8 @@ from .base import Evaluator, RunResult, SettingsError, as_history
 
 _IMPORT_LOCK = threading.Lock()
 _SESSIONS: dict[str, object] = {}  # a driver's evaluator (its token) -> its function, in a worker process
-_SESSIONS_KEPT = 16                # the latest evaluators' functions a long-lived worker keeps
-_STAMPS: dict[str, tuple] = {}     # a module's file -> (file, mtime_ns, size) when imported from a study folder
+_SESSIONS_KEPT = 16  # the latest evaluators' functions a long-lived worker keeps
+_STAMPS: dict[str, tuple] = {}  # a module's file -> (file, mtime_ns, size) when imported from a study folder
 
 
 def _import(spec: str, base_dir):
@@ -69,8 +70,11 @@ def _modules_under(folder: Path) -> dict:
     """The imported modules whose files lie under ``folder``: the user's, not neckopt's own nor
     an environment's (a virtualenv may sit inside a study's folder)."""
     keep_out = (Path(sys.prefix), Path(sys.base_prefix), Path(__file__).parents[1])
-    return {name: m for name, m in list(sys.modules.items())
-            if name != "__main__" and _inside(m, folder) and not any(_inside(m, k) for k in keep_out)}
+    return {
+        name: m
+        for name, m in list(sys.modules.items())
+        if name != "__main__" and _inside(m, folder) and not any(_inside(m, k) for k in keep_out)
+    }
 
 
 def _inside(module, folder) -> bool:
@@ -95,8 +99,11 @@ def _forget_stale(module_name: str, folder: Path):
     same name has since pushed out of ``sys.modules`` (one notebook, two studies)."""
     top = module_name.split(".")[0]
     cached = sys.modules.get(module_name)
-    elsewhere = (cached is not None and importlib.machinery.PathFinder.find_spec(top, [str(folder)]) is not None
-                 and not _inside(cached, folder))
+    elsewhere = (
+        cached is not None
+        and importlib.machinery.PathFinder.find_spec(top, [str(folder)]) is not None
+        and not _inside(cached, folder)
+    )
     local = _modules_under(folder)
     changed = {f for f, stamp in _STAMPS.items() if _inside_file(f, folder) and _stamp_file(f) != stamp}
     if elsewhere or changed or any(_STAMPS.get(m.__file__) != _stamp(m) for m in local.values()):
@@ -104,9 +111,9 @@ def _forget_stale(module_name: str, folder: Path):
             if name in local or (elsewhere and (name == top or name.startswith(top + "."))):
                 del sys.modules[name]
         for f in changed | {m.__file__ for m in local.values()}:
-            with contextlib.suppress(OSError, NotImplementedError):   # no .pyc; no cache tag
+            with contextlib.suppress(OSError, NotImplementedError):  # no .pyc; no cache tag
                 os.remove(importlib.util.cache_from_source(f))
-            _STAMPS.pop(f, None)          # stamped again when imported again
+            _STAMPS.pop(f, None)  # stamped again when imported again
         importlib.invalidate_caches()
 
 
@@ -134,8 +141,11 @@ def _local_sources(module: str, root: Path) -> list[Path]:
                 todo += [a.name for a in node.names]
             elif isinstance(node, ast.ImportFrom):
                 try:
-                    base = importlib.util.resolve_name("." * node.level + (node.module or ""), package) \
-                        if node.level else node.module
+                    base = (
+                        importlib.util.resolve_name("." * node.level + (node.module or ""), package)
+                        if node.level
+                        else node.module
+                    )
                 except (ImportError, ValueError):
                     continue
                 todo += [base] + [f"{base}.{a.name}" for a in node.names if a.name != "*"]
@@ -147,11 +157,12 @@ class PythonEvaluator(Evaluator):
         super().__init__(settings, base_dir, constants, timeout)
         try:
             self.func = _import(settings.function, base_dir)
-        except Exception as exc:      # the user's module failing to import is a study error
-            raise SettingsError(("function",),
-                                f"cannot import {settings.function!r}: {type(exc).__name__}: {exc}") from None
+        except Exception as exc:  # the user's module failing to import is a study error
+            raise SettingsError(
+                ("function",), f"cannot import {settings.function!r}: {type(exc).__name__}: {exc}"
+            ) from None
         self.vectorised = bool(settings.batch)
-        self.session = uuid.uuid4().hex       # this evaluator, as the workers it is sent to know it
+        self.session = uuid.uuid4().hex  # this evaluator, as the workers it is sent to know it
 
     def __getstate__(self):
         """Pickled without the function: a worker imports it again from the study's folder, once
@@ -197,12 +208,12 @@ class PythonEvaluator(Evaluator):
         if self.vectorised:
             t0 = time.perf_counter()
             try:
-                outs = self.func(values, **self.settings.options)   # per-design placeholders are in `values`
+                outs = self.func(values, **self.settings.options)  # per-design placeholders are in `values`
                 if len(outs) != len(designs):
                     raise ValueError(f"batch function returned {len(outs)} results for {len(designs)} designs")
             except KeyboardInterrupt:
                 raise
-            except BaseException as exc:      # sys.exit() in the function is its failure, not the study's end
+            except BaseException as exc:  # sys.exit() in the function is its failure, not the study's end
                 msg = _reason(exc)
                 return [RunResult("failed", msg, wall_time=time.perf_counter() - t0) for _ in designs]
             wall = (time.perf_counter() - t0) / max(len(designs), 1)
@@ -214,7 +225,7 @@ class PythonEvaluator(Evaluator):
                 out = self.func(v, **substitute(self.settings.options, v))
             except KeyboardInterrupt:
                 raise
-            except BaseException as exc:      # sys.exit() in the function is its failure, not the study's end
+            except BaseException as exc:  # sys.exit() in the function is its failure, not the study's end
                 results.append(RunResult("failed", _reason(exc), wall_time=time.perf_counter() - t0))
                 continue
             results.append(_convert(out, time.perf_counter() - t0))
@@ -231,17 +242,17 @@ def find_function(spec: str, base_dir) -> str | None:
     for i, part in enumerate(module.split(".")):
         try:
             found = importlib.machinery.PathFinder.find_spec(part, path)
-            if found is None and i == 0:      # an installed package (an editable install has its own
-                found = importlib.util.find_spec(part)     # finder); a top-level lookup runs no code
+            if found is None and i == 0:  # an installed package (an editable install has its own
+                found = importlib.util.find_spec(part)  # finder); a top-level lookup runs no code
         except (ImportError, ValueError):
             found = None
         if found is None:
             where = "the study file's folder and the Python path" if i == 0 else "its package"
-            return f"cannot find the module {'.'.join(module.split('.')[:i + 1])!r} (searched {where})"
+            return f"cannot find the module {'.'.join(module.split('.')[: i + 1])!r} (searched {where})"
         path = list(found.submodule_search_locations or [])
         source = found.origin
     if not source or not source.endswith(".py"):
-        return None                       # a compiled module: its names cannot be read without importing it
+        return None  # a compiled module: its names cannot be read without importing it
     try:
         tree = ast.parse(Path(source).read_text(encoding="utf-8"), source)
     except (OSError, SyntaxError, ValueError, UnicodeDecodeError) as exc:
@@ -252,7 +263,7 @@ def find_function(spec: str, base_dir) -> str | None:
             defined.add(node.name)
         elif isinstance(node, (ast.Import, ast.ImportFrom)):
             if any(a.name == "*" for a in node.names):
-                return None               # a star import may bring it
+                return None  # a star import may bring it
             defined |= {(a.asname or a.name).split(".")[0] for a in node.names}
         elif isinstance(node, (ast.Assign, ast.AnnAssign)):
             targets = node.targets if isinstance(node, ast.Assign) else [node.target]

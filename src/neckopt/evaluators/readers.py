@@ -4,6 +4,7 @@ Fixed-width formats are sliced by column, never split on blanks: LS-DYNA and Cal
 values that touch (``5.42761E-03-6.21105E-02``).  A truncated last block (a run that died
 while writing) is dropped, not misread.
 """
+
 from __future__ import annotations
 
 import glob
@@ -30,7 +31,8 @@ class ExtractOptions(Options):
 
     file: str = Field(description="a file of the run folder (a glob pattern for binout)")
     value: Literal["history", "final", "max", "min", "absmax"] = Field(
-        "history", description="the history itself, or a scalar taken from it")
+        "history", description="the history itself, or a scalar taken from it"
+    )
 
 
 class Reader(ABC):
@@ -61,7 +63,7 @@ def _fixed_floats(s: str, width: int) -> list[float]:
     s = s.rstrip("\n")
     out = []
     for k in range(0, len(s), width):
-        f = s[k:k + width].strip()
+        f = s[k : k + width].strip()
         if f:
             out.append(_to_float(f))
     return out
@@ -82,11 +84,12 @@ def _to_float(f: str) -> float:
 # ---------------------------------------------------------------------------------- generic
 def csv_history(path, time: str, column: str):
     import pandas as pd
+
     try:
         df = pd.read_csv(path)
     except FileNotFoundError:
         raise ReaderError(f"{Path(path).name}: no such file") from None
-    except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:   # not text, not CSV
+    except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:  # not text, not CSV
         raise ReaderError(f"{Path(path).name}: not a CSV file ({type(exc).__name__}: {exc})") from None
     for c in (time, column):
         if c not in df.columns:
@@ -150,7 +153,7 @@ def lsdyna_nodout(path, node: int, component: str):
         while j < len(lines) and "nodal point" not in lines[j]:
             j += 1
         if j >= len(lines):
-            break                                          # truncated after a header
+            break  # truncated after a header
         cols = _nodout_columns(lines[j])
         j += 1
         found = None
@@ -175,15 +178,17 @@ def _nodout_columns(header: str) -> list[str]:
     names = header.replace("nodal point", "").split()
     out = []
     for n in names:
-        if n in ("vel", "acc", "accl") and out:                 # "x-rot vel" style headers
+        if n in ("vel", "acc", "accl") and out:  # "x-rot vel" style headers
             out[-1] = f"{out[-1]}-{n}"
         else:
             out.append(n.lower())
     return out
 
 
-_RCFORC = re.compile(rf"(master|slave)\s+(\d+)\s+time\s*({_FLOAT})\s+x\s*({_FLOAT})\s+y\s*({_FLOAT})\s+z\s*({_FLOAT})"
-                     rf"(?:\s+mass\s*({_FLOAT}))?")
+_RCFORC = re.compile(
+    rf"(master|slave)\s+(\d+)\s+time\s*({_FLOAT})\s+x\s*({_FLOAT})\s+y\s*({_FLOAT})\s+z\s*({_FLOAT})"
+    rf"(?:\s+mass\s*({_FLOAT}))?"
+)
 
 
 def lsdyna_rcforc(path, id: int, side: str = "master", component: str = "resultant"):
@@ -193,8 +198,13 @@ def lsdyna_rcforc(path, id: int, side: str = "master", component: str = "resulta
         if m.group(1) != side or int(m.group(2)) != id:
             continue
         fx, fy, fz = (float(m.group(k)) for k in (4, 5, 6))
-        val = {"x": fx, "y": fy, "z": fz, "resultant": float(np.sqrt(fx * fx + fy * fy + fz * fz)),
-               "mass": float(m.group(7)) if m.group(7) else np.nan}[component]
+        val = {
+            "x": fx,
+            "y": fy,
+            "z": fz,
+            "resultant": float(np.sqrt(fx * fx + fy * fy + fz * fz)),
+            "mass": float(m.group(7)) if m.group(7) else np.nan,
+        }[component]
         t.append(float(m.group(3)))
         y.append(val)
     if not t:
@@ -240,7 +250,7 @@ def binout(pattern, category: str, variable: str, id: int | None = None):
         raise ReaderError(f"{Path(pattern).name}: no such file")
     try:
         b = Binout(str(pattern))
-    except Exception as exc:            # lasso raises whatever a damaged file makes it meet
+    except Exception as exc:  # lasso raises whatever a damaged file makes it meet
         raise ReaderError(f"{Path(pattern).name}: not a readable binout file ({type(exc).__name__}: {exc})") from None
     try:
         time = np.asarray(b.read(category, "time"), float)

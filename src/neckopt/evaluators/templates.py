@@ -1,6 +1,7 @@
 """Input-deck templates: LS-OPT's ``<<NAME>>`` / ``<<NAME:FORMAT>>`` tags and LS-DYNA ``*PARAMETER``
 cards.  FORMAT is a Python format spec whose width is a hard limit, so a value that does not fit
 LS-DYNA's 10-column field is an error, never a shifted card."""
+
 from __future__ import annotations
 
 import re
@@ -14,15 +15,17 @@ class TemplateError(ValueError):
 
 def fill(text: str, values: dict) -> str:
     """Replace ``<<NAME>>`` and ``<<NAME:FORMAT>>`` in ``text``."""
+
     def sub(m):
         name, spec = m.group(1), m.group(2)
         if name not in values:
             raise TemplateError(f"<<{name}>> names no parameter or constant")
         return format_value(values[name], spec, name)
+
     return TAG.sub(sub, text)
 
 
-MAX_FIELD = 1000       # the widest field or precision a tag may ask for (a deck line is 80 or 256)
+MAX_FIELD = 1000  # the widest field or precision a tag may ask for (a deck line is 80 or 256)
 
 
 def check_format(spec: str | None, name: str = "") -> None:
@@ -44,8 +47,9 @@ def format_value(value, spec: str | None, name: str = "") -> str:
         raise TemplateError(f"<<{name}:{spec}>>: {exc}") from None
     width = re.match(r"^(?:.?[<>=^])?[-+ ]?[#0]?(\d+)", spec)
     if width and len(out) > int(width.group(1)):
-        raise TemplateError(f"<<{name}:{spec}>>: {value!r} takes {len(out)} characters, more than its field of "
-                            f"{width.group(1)}")
+        raise TemplateError(
+            f"<<{name}:{spec}>>: {value!r} takes {len(out)} characters, more than its field of {width.group(1)}"
+        )
     return out
 
 
@@ -75,8 +79,13 @@ def _parameter_cards(text: str, values: dict) -> tuple[str, set]:
             keyword = words[0].rstrip("+")
             if keyword == "*KEYWORD":
                 long_format = any(w.startswith("LONG=") and w[5:6] in ("Y", "S") for w in words)
-            block = ("value" if keyword in ("*PARAMETER", "*PARAMETER_LOCAL") else "expression"
-                     if keyword in ("*PARAMETER_EXPRESSION", "*PARAMETER_EXPRESSION_LOCAL") else None)
+            block = (
+                "value"
+                if keyword in ("*PARAMETER", "*PARAMETER_LOCAL")
+                else "expression"
+                if keyword in ("*PARAMETER_EXPRESSION", "*PARAMETER_EXPRESSION_LOCAL")
+                else None
+            )
             if block and (words[0].endswith("+") or "+" in words[1:2] or long_format):
                 block += " long"
             out.append(line)
@@ -87,24 +96,30 @@ def _parameter_cards(text: str, values: dict) -> tuple[str, set]:
         named = _named(stripped, lower)
         where = f"line {no}: {stripped[:80]!r}"
         if block.endswith("long") and named:
-            raise TemplateError(f"{where}: a long-format (20-column) *PARAMETER card names "
-                                f"{_names(named, original)}; its value is not rewritten: write the card in "
-                                "10-column fields or with commas, or use <<NAME>>")
+            raise TemplateError(
+                f"{where}: a long-format (20-column) *PARAMETER card names "
+                f"{_names(named, original)}; its value is not rewritten: write the card in "
+                "10-column fields or with commas, or use <<NAME>>"
+            )
         if block.startswith("expression"):
             defined = _type_and_name(stripped.split(",")[0] if "," in stripped else line[:10])[1].lower()
             if defined in lower:
-                raise TemplateError(f"{where}: *PARAMETER_EXPRESSION defines {original[defined]} by an "
-                                    "expression, which a run does not replace: define it by *PARAMETER, or "
-                                    "use <<NAME>>")
+                raise TemplateError(
+                    f"{where}: *PARAMETER_EXPRESSION defines {original[defined]} by an "
+                    "expression, which a run does not replace: define it by *PARAMETER, or "
+                    "use <<NAME>>"
+                )
             out.append(line)
             continue
         new, rewritten = _rewrite_card(line, lower)
         missed = named - rewritten
         if missed:
-            raise TemplateError(f"{where}: the *PARAMETER card names {_names(missed, original)} but not in "
-                                "LS-DYNA's format, so its value cannot be rewritten: 10-column fields (type "
-                                "letter and name in columns 1-10, the value in 11-20, ...) or "
-                                "comma-separated ('R name, value')")
+            raise TemplateError(
+                f"{where}: the *PARAMETER card names {_names(missed, original)} but not in "
+                "LS-DYNA's format, so its value cannot be rewritten: 10-column fields (type "
+                "letter and name in columns 1-10, the value in 11-20, ...) or "
+                "comma-separated ('R name, value')"
+            )
         done |= {original[n] for n in rewritten}
         out.append(new)
     return "".join(out), done
@@ -132,7 +147,7 @@ def _rewrite_card(line: str, values: dict) -> tuple[str, set]:
     if body.endswith("\r"):
         body, nl = body[:-1], "\r" + nl
     done = set()
-    if "," in body:                                    # free format: R name, value, R name, value
+    if "," in body:  # free format: R name, value, R name, value
         parts = body.split(",")
         for k in range(0, len(parts) - 1, 2):
             typ, name = _type_and_name(parts[k])
@@ -140,7 +155,7 @@ def _rewrite_card(line: str, values: dict) -> tuple[str, set]:
                 parts[k + 1] = " " + _fit(values[name.lower()], typ, 20, name)
                 done.add(name.lower())
         return ",".join(parts) + nl, done
-    fields = [body[k:k + 10] for k in range(0, max(len(body), 10), 10)]
+    fields = [body[k : k + 10] for k in range(0, max(len(body), 10), 10)]
     for k in range(0, len(fields) - 1, 2):
         typ, name = _type_and_name(fields[k])
         if name.lower() in values:
@@ -169,7 +184,7 @@ def _fit(value, typ: str, width: int, name: str) -> str:
         s = str(int(float(value)))
     else:
         v = float(value)
-        s = repr(v) if len(repr(v)) <= width else None     # exact when it fits, else the most digits that do
+        s = repr(v) if len(repr(v)) <= width else None  # exact when it fits, else the most digits that do
         for digits in range(width, 0, -1) if s is None else ():
             cand = f"{v:.{digits}g}"
             if len(cand) <= width:

@@ -1,6 +1,7 @@
 """Analytic benchmark functions with known optima (Virtual Library of Simulation Experiments,
 https://www.sfu.ca/~ssurjano/; docs/reference/lsopt-methods.md §7.2).  Plain ``f(x)`` versions take arrays;
 the study versions take a parameter dict ``{x1, x2, ...}`` and return ``{"scalars": {"f": ...}}``."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -9,10 +10,17 @@ from . import instrument
 
 _H3_A = np.array([[3.0, 10, 30], [0.1, 10, 35], [3.0, 10, 30], [0.1, 10, 35]])
 _H3_P = 1e-4 * np.array([[3689, 1170, 2673], [4699, 4387, 7470], [1091, 8732, 5547], [381, 5743, 8828]])
-_H6_A = np.array([[10, 3, 17, 3.5, 1.7, 8], [0.05, 10, 17, 0.1, 8, 14], [3, 3.5, 1.7, 10, 17, 8],
-                  [17, 8, 0.05, 10, 0.1, 14]], float)
-_H6_P = 1e-4 * np.array([[1312, 1696, 5569, 124, 8283, 5886], [2329, 4135, 8307, 3736, 1004, 9991],
-                         [2348, 1451, 3522, 2883, 3047, 6650], [4047, 8828, 8732, 5743, 1091, 381]])
+_H6_A = np.array(
+    [[10, 3, 17, 3.5, 1.7, 8], [0.05, 10, 17, 0.1, 8, 14], [3, 3.5, 1.7, 10, 17, 8], [17, 8, 0.05, 10, 0.1, 14]], float
+)
+_H6_P = 1e-4 * np.array(
+    [
+        [1312, 1696, 5569, 124, 8283, 5886],
+        [2329, 4135, 8307, 3736, 1004, 9991],
+        [2348, 1451, 3522, 2883, 3047, 6650],
+        [4047, 8828, 8732, 5743, 1091, 381],
+    ]
+)
 _ALPHA = np.array([1.0, 1.2, 3.0, 3.2])
 
 #: known global minima: name -> (f*, one minimiser)
@@ -24,7 +32,7 @@ KNOWN_MINIMA = {
     "rosenbrock": (0.0, (1.0, 1.0)),
     "booth": (0.0, (1.0, 3.0)),
     "goldstein_price": (3.0, (0.0, -1.0)),
-    "shifted_sphere": (0.0, None),          # at sphere_centre(n)
+    "shifted_sphere": (0.0, None),  # at sphere_centre(n)
 }
 
 
@@ -39,13 +47,13 @@ def hartmann6_f(x):
 
 
 def branin_f(x):
-    a, b, c, r, s, t = 1.0, 5.1 / (4 * np.pi ** 2), 5 / np.pi, 6.0, 10.0, 1 / (8 * np.pi)
+    a, b, c, r, s, t = 1.0, 5.1 / (4 * np.pi**2), 5 / np.pi, 6.0, 10.0, 1 / (8 * np.pi)
     return float(a * (x[1] - b * x[0] ** 2 + c * x[0] - r) ** 2 + s * (1 - t) * np.cos(x[0]) + s)
 
 
 def six_hump_camel_f(x):
     x1, x2 = x
-    return float((4 - 2.1 * x1 ** 2 + x1 ** 4 / 3) * x1 ** 2 + x1 * x2 + (-4 + 4 * x2 ** 2) * x2 ** 2)
+    return float((4 - 2.1 * x1**2 + x1**4 / 3) * x1**2 + x1 * x2 + (-4 + 4 * x2**2) * x2**2)
 
 
 def rosenbrock_f(x):
@@ -59,8 +67,8 @@ def booth_f(x):
 
 def goldstein_price_f(x):
     x1, x2 = x
-    a = 1 + (x1 + x2 + 1) ** 2 * (19 - 14 * x1 + 3 * x1 ** 2 - 14 * x2 + 6 * x1 * x2 + 3 * x2 ** 2)
-    b = 30 + (2 * x1 - 3 * x2) ** 2 * (18 - 32 * x1 + 12 * x1 ** 2 + 48 * x2 - 36 * x1 * x2 + 27 * x2 ** 2)
+    a = 1 + (x1 + x2 + 1) ** 2 * (19 - 14 * x1 + 3 * x1**2 - 14 * x2 + 6 * x1 * x2 + 3 * x2**2)
+    b = 30 + (2 * x1 - 3 * x2) ** 2 * (18 - 32 * x1 + 12 * x1**2 + 48 * x2 - 36 * x1 * x2 + 27 * x2**2)
     return float(a * b)
 
 
@@ -95,6 +103,7 @@ def _study(f):
     def evaluate(params, shift=0.0, **options):
         done = instrument(params, **options)
         return done({"scalars": {"f": f(_vector(params) - shift)}})
+
     evaluate.__name__ = f.__name__[:-2]
     evaluate.__doc__ = f"Study form of :func:`{f.__name__}` (optional ``shift`` of the arguments)."
     return evaluate
@@ -116,7 +125,7 @@ def rosenbrock_residuals(params, **options):
     scale 1, its ``curve_mse`` is f/2, 0 at (1, 1) at the end of the curved valley x2 = x1²."""
     done = instrument(params, **options)
     x1, x2 = _vector(params)
-    return done({"histories": {"residual": (np.array([0.0, 1.0]), np.array([10.0 * (x2 - x1 ** 2), 1.0 - x1]))}})
+    return done({"histories": {"residual": (np.array([0.0, 1.0]), np.array([10.0 * (x2 - x1**2), 1.0 - x1]))}})
 
 
 def two_bar_truss(params, **options):

@@ -16,6 +16,7 @@ segment (DTLZ2: a parallelogram) inside the box along no axis — rotated proble
 of the CEC 2007 suite (Huang et al. 2007, "Problem definitions for performance assessment of
 multi-objective optimization algorithms").  :func:`pareto_set` gives points of the Pareto set
 (tests/test_moo.py checks that the rotated ones lie inside the box and reach the classic front)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -43,11 +44,11 @@ def zdt3_f(x):
 
 
 def dtlz2_f(x, n_obj=3):
-    g = np.sum((x[n_obj - 1:] - 0.5) ** 2)
-    c, s = np.cos(0.5 * np.pi * x[:n_obj - 1]), np.sin(0.5 * np.pi * x[:n_obj - 1])
+    g = np.sum((x[n_obj - 1 :] - 0.5) ** 2)
+    c, s = np.cos(0.5 * np.pi * x[: n_obj - 1]), np.sin(0.5 * np.pi * x[: n_obj - 1])
     f = [(1 + g) * np.prod(c)]
     for m in range(1, n_obj):
-        f.append((1 + g) * np.prod(c[:n_obj - 1 - m]) * s[n_obj - 1 - m])
+        f.append((1 + g) * np.prod(c[: n_obj - 1 - m]) * s[n_obj - 1 - m])
     return np.array(f)
 
 
@@ -81,7 +82,7 @@ def _moved(x, m, rotated):
     if rotated:
         a, c, Q = ROTATED_HALF_RANGE, ROTATED_CENTRE[:n], rotation(n)
     else:
-        a, c, Q = 0.5, np.r_[np.full(m, 0.5), SHIFT[:n - m]], None
+        a, c, Q = 0.5, np.r_[np.full(m, 0.5), SHIFT[: n - m]], None
     if n - m > len(SHIFT):
         raise ValueError(f"the shifted and rotated variants have at most {len(SHIFT) + m} variables")
     u = x - c if Q is None else Q @ (x - c)
@@ -96,22 +97,24 @@ def pareto_set(name: str, n: int, t) -> np.ndarray:
     m = t.shape[1]
     if name.endswith("_rotated"):
         u = np.column_stack([(t - 0.5) * 2 * ROTATED_HALF_RANGE, np.zeros((len(t), n - m))])
-        return ROTATED_CENTRE[:n] + u @ rotation(n)            # x = c + Qᵀ u
-    return np.column_stack([t, np.tile(SHIFT[:n - m], (len(t), 1))])
+        return ROTATED_CENTRE[:n] + u @ rotation(n)  # x = c + Qᵀ u
+    return np.column_stack([t, np.tile(SHIFT[: n - m], (len(t), 1))])
 
 
 def _zdt_variant(base, rotated):
     def f(x):
         p, z, excess = _moved(np.asarray(x, float), 1, rotated)
-        g = 1 + 9 * np.mean(z ** 2) + 9 * excess
+        g = 1 + 9 * np.mean(z**2) + 9 * excess
         return base(p[0], g)
+
     return f
 
 
 def _dtlz2_variant(rotated, n_obj=3):
     def f(x):
         p, z, excess = _moved(np.asarray(x, float), n_obj - 1, rotated)
-        return _dtlz2(p, np.sum(z ** 2) + excess, n_obj)
+        return _dtlz2(p, np.sum(z**2) + excess, n_obj)
+
     return f
 
 
@@ -119,22 +122,27 @@ def _dtlz2(p, g, n_obj):
     c, s = np.cos(0.5 * np.pi * p), np.sin(0.5 * np.pi * p)
     f = [(1 + g) * np.prod(c)]
     for m in range(1, n_obj):
-        f.append((1 + g) * np.prod(c[:n_obj - 1 - m]) * s[n_obj - 1 - m])
+        f.append((1 + g) * np.prod(c[: n_obj - 1 - m]) * s[n_obj - 1 - m])
     return np.array(f)
 
 
-_ZDT = {"zdt1": lambda f1, g: np.array([f1, g * (1 - np.sqrt(f1 / g))]),
-        "zdt2": lambda f1, g: np.array([f1, g * (1 - (f1 / g) ** 2)]),
-        "zdt3": lambda f1, g: np.array([f1, g * (1 - np.sqrt(f1 / g) - f1 / g * np.sin(10 * np.pi * f1))])}
-VARIANTS = {f"{b}_{kind}": (_zdt_variant(_ZDT[b], kind == "rotated") if b != "dtlz2"
-                            else _dtlz2_variant(kind == "rotated"))
-            for b in ("zdt1", "zdt2", "zdt3", "dtlz2") for kind in ("shifted", "rotated")}
+_ZDT = {
+    "zdt1": lambda f1, g: np.array([f1, g * (1 - np.sqrt(f1 / g))]),
+    "zdt2": lambda f1, g: np.array([f1, g * (1 - (f1 / g) ** 2)]),
+    "zdt3": lambda f1, g: np.array([f1, g * (1 - np.sqrt(f1 / g) - f1 / g * np.sin(10 * np.pi * f1))]),
+}
+VARIANTS = {
+    f"{b}_{kind}": (_zdt_variant(_ZDT[b], kind == "rotated") if b != "dtlz2" else _dtlz2_variant(kind == "rotated"))
+    for b in ("zdt1", "zdt2", "zdt3", "dtlz2")
+    for kind in ("shifted", "rotated")
+}
 
 
 def _study(f):
     def evaluate(params, **options):
         done = instrument(params, **options)
         return done({"scalars": {f"f{i + 1}": float(v) for i, v in enumerate(f(_x(params)))}})
+
     evaluate.__name__ = f.__name__[:-2]
     return evaluate
 
@@ -159,4 +167,5 @@ def true_front(name: str, n: int = 200) -> np.ndarray:
     x[:, 0] = f1
     F = np.array([{"zdt1": zdt1_f, "zdt2": zdt2_f, "zdt3": zdt3_f}[name](xi) for xi in x])
     from ..metrics.pareto import non_dominated
+
     return F[non_dominated(F)]

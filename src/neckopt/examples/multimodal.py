@@ -15,6 +15,7 @@ through the map; tests/test_global_phase.py checks the value there.
 
 The study form: ``evaluator: {type: python, function: "neckopt.examples.multimodal:evaluate",
 options: {function: hartmann6_pr}}`` with parameters ``x1 .. xd`` on [0, 1]."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -24,8 +25,21 @@ import numpy as np
 from . import instrument
 from .analytic import hartmann3_f, hartmann6_f
 
-_SHEKEL_A = np.array([[4, 4, 4, 4], [1, 1, 1, 1], [8, 8, 8, 8], [6, 6, 6, 6], [3, 7, 3, 7], [2, 9, 2, 9],
-                      [5, 5, 3, 3], [8, 1, 8, 1], [6, 2, 6, 2], [7, 3.6, 7, 3.6]], float)
+_SHEKEL_A = np.array(
+    [
+        [4, 4, 4, 4],
+        [1, 1, 1, 1],
+        [8, 8, 8, 8],
+        [6, 6, 6, 6],
+        [3, 7, 3, 7],
+        [2, 9, 2, 9],
+        [5, 5, 3, 3],
+        [8, 1, 8, 1],
+        [6, 2, 6, 2],
+        [7, 3.6, 7, 3.6],
+    ],
+    float,
+)
 _SHEKEL_C = 0.1 * np.array([1, 2, 2, 4, 4, 6, 3, 7, 5, 5], float)
 
 
@@ -38,8 +52,10 @@ def shekel_f(x, m):
 def branin_scaled_f(x):
     """Branin on [0, 1]², rescaled to mean 0 and variance 1 (Picheny et al. 2013, §4)."""
     a, b = 15.0 * x[0] - 5.0, 15.0 * x[1]
-    return float(((b - 5.1 * a ** 2 / (4 * np.pi ** 2) + 5 * a / np.pi - 6) ** 2
-                  + (10 - 10 / (8 * np.pi)) * np.cos(a) - 44.81) / 51.95)
+    return float(
+        ((b - 5.1 * a**2 / (4 * np.pi**2) + 5 * a / np.pi - 6) ** 2 + (10 - 10 / (8 * np.pi)) * np.cos(a) - 44.81)
+        / 51.95
+    )
 
 
 def levy_f(x):
@@ -52,26 +68,25 @@ def levy_f(x):
 def ackley_f(x):
     """Ackley's function (a = 20, b = 0.2, c = 2π), minimum 0 at the origin."""
     x = np.asarray(x, float)
-    return float(-20 * np.exp(-0.2 * np.sqrt(np.mean(x ** 2))) - np.exp(np.mean(np.cos(2 * np.pi * x)))
-                 + 20 + np.e)
+    return float(-20 * np.exp(-0.2 * np.sqrt(np.mean(x**2))) - np.exp(np.mean(np.cos(2 * np.pi * x))) + 20 + np.e)
 
 
 def michalewicz_f(x, m=10):
     """Michalewicz's function -Σ sin(x_i) sin^{2m}(i x_i² / π) on [0, π]^d."""
     x = np.asarray(x, float)
     i = np.arange(1, len(x) + 1)
-    return float(-np.sum(np.sin(x) * np.sin(i * x ** 2 / np.pi) ** (2 * m)))
+    return float(-np.sum(np.sin(x) * np.sin(i * x**2 / np.pi) ** (2 * m)))
 
 
 @dataclass(frozen=True)
 class Variant:
     """A base function on its domain, relabelled (see the module docstring)."""
 
-    base: object                     # f(x) -> float, x in the base domain
+    base: object  # f(x) -> float, x in the base domain
     lower: np.ndarray
     upper: np.ndarray
-    optimum: float                   # the published global minimum
-    x_opt: np.ndarray                # a global minimiser in the base domain
+    optimum: float  # the published global minimum
+    x_opt: np.ndarray  # a global minimiser in the base domain
     perm: np.ndarray | None = None
     reflect: np.ndarray | None = None
     rotation: np.ndarray | None = None
@@ -143,22 +158,38 @@ _SHEKEL10_X = np.array([4.00074653, 4.00059294, 3.99966340, 3.99950980])
 _MICHALEWICZ5_X = np.array([2.20290552, 1.57079633, 1.28499157, 1.92305847, 1.72046978])
 
 VARIANTS: dict[str, Variant] = {
-    "hartmann3_pr": Variant(hartmann3_f, *_ones(3), -3.86278, np.array([0.114614, 0.555649, 0.852547]),
-                            *_pr(3, 41)),
-    "hartmann6_pr": Variant(hartmann6_f, *_ones(6), -3.32237,
-                            np.array([0.20169, 0.150011, 0.476874, 0.275332, 0.311652, 0.6573]), *_pr(6, 42)),
-    "shekel5_pr": Variant(lambda x: shekel_f(x, 5), np.zeros(4), 10 * np.ones(4), -10.1532, _SHEKEL5_X,
-                          *_pr(4, 43)),
-    "shekel10_pr": Variant(lambda x: shekel_f(x, 10), np.zeros(4), 10 * np.ones(4), -10.5364, _SHEKEL10_X,
-                           *_pr(4, 44)),
-    "branin_rot": Variant(branin_scaled_f, *_ones(2), -1.047394, np.array([(np.pi + 5) / 15, 2.275 / 15]),
-                          rotation=_rotation(2, 45)),
-    "levy5_rot": Variant(levy_f, -10 * np.ones(5), 10 * np.ones(5), 0.0, np.ones(5),
-                         rotation=_rotation(5, 46), shift=np.array([3.0, -4.0, 2.5, 1.5, -3.5])),
-    "ackley6_rot": Variant(ackley_f, -32.768 * np.ones(6), 32.768 * np.ones(6), 0.0, np.zeros(6),
-                           rotation=_rotation(6, 47), shift=np.array([-9.0, 12.0, 6.5, -14.0, 10.0, -5.5])),
-    "michalewicz5_pr": Variant(michalewicz_f, np.zeros(5), np.pi * np.ones(5), -4.687658, _MICHALEWICZ5_X,
-                               *_pr(5, 48)),
+    "hartmann3_pr": Variant(hartmann3_f, *_ones(3), -3.86278, np.array([0.114614, 0.555649, 0.852547]), *_pr(3, 41)),
+    "hartmann6_pr": Variant(
+        hartmann6_f,
+        *_ones(6),
+        -3.32237,
+        np.array([0.20169, 0.150011, 0.476874, 0.275332, 0.311652, 0.6573]),
+        *_pr(6, 42),
+    ),
+    "shekel5_pr": Variant(lambda x: shekel_f(x, 5), np.zeros(4), 10 * np.ones(4), -10.1532, _SHEKEL5_X, *_pr(4, 43)),
+    "shekel10_pr": Variant(lambda x: shekel_f(x, 10), np.zeros(4), 10 * np.ones(4), -10.5364, _SHEKEL10_X, *_pr(4, 44)),
+    "branin_rot": Variant(
+        branin_scaled_f, *_ones(2), -1.047394, np.array([(np.pi + 5) / 15, 2.275 / 15]), rotation=_rotation(2, 45)
+    ),
+    "levy5_rot": Variant(
+        levy_f,
+        -10 * np.ones(5),
+        10 * np.ones(5),
+        0.0,
+        np.ones(5),
+        rotation=_rotation(5, 46),
+        shift=np.array([3.0, -4.0, 2.5, 1.5, -3.5]),
+    ),
+    "ackley6_rot": Variant(
+        ackley_f,
+        -32.768 * np.ones(6),
+        32.768 * np.ones(6),
+        0.0,
+        np.zeros(6),
+        rotation=_rotation(6, 47),
+        shift=np.array([-9.0, 12.0, 6.5, -14.0, 10.0, -5.5]),
+    ),
+    "michalewicz5_pr": Variant(michalewicz_f, np.zeros(5), np.pi * np.ones(5), -4.687658, _MICHALEWICZ5_X, *_pr(5, 48)),
 }
 
 

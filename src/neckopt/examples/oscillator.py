@@ -7,6 +7,7 @@ sampled every 1 ms; scalars ``disp_max`` (m) and ``acc_max`` (m/s²).  Fixed-ste
 The shipped target ``studies/data/oscillator_target.csv`` is ``simulate(TRUTH)`` (no noise):
 ``python -m neckopt.examples.oscillator studies/data/oscillator_target.csv`` writes it again.
 """
+
 from __future__ import annotations
 
 import sys
@@ -17,7 +18,7 @@ from . import instrument
 
 TRUTH = {"k": 1500.0, "c": 20.0, "k3": 8.0e5}
 DURATION, DT, OUT_DT = 0.3, 1e-4, 1e-3
-PULSE_PEAK, PULSE_LENGTH = 50.0, 0.1      # m/s², s
+PULSE_PEAK, PULSE_LENGTH = 50.0, 0.1  # m/s², s
 
 
 def base_acceleration(t, peak=PULSE_PEAK):
@@ -30,7 +31,7 @@ def integrate(k, c, k3, duration=DURATION, dt=DT, out_dt=OUT_DT, peak=PULSE_PEAK
     every = int(round(out_dt / dt))
 
     def rhs(t, x, v):
-        return v, -base_acceleration(t, peak) - c * v - k * x - k3 * x ** 3
+        return v, -base_acceleration(t, peak) - c * v - k * x - k3 * x**3
 
     x = v = 0.0
     ts, xs, accs = [0.0], [0.0], [0.0]
@@ -46,7 +47,7 @@ def integrate(k, c, k3, duration=DURATION, dt=DT, out_dt=OUT_DT, peak=PULSE_PEAK
             tt = (i + 1) * dt
             ts.append(tt)
             xs.append(x)
-            accs.append(-c * v - k * x - k3 * x ** 3)   # x'' + a_base
+            accs.append(-c * v - k * x - k3 * x**3)  # x'' + a_base
     return np.array(ts), np.array(xs), np.array(accs)
 
 
@@ -54,10 +55,13 @@ def simulate(params, peak: float = PULSE_PEAK, dt: float = DT, **options):
     """The ``python`` evaluator entry: ``params`` has k, c, k3; ``peak``: the base pulse's, m/s²
     (a load case); ``dt``: the RK4 step, s (a divisor of the 1 ms output step)."""
     done = instrument(params, **options)
-    t, d, a = integrate(float(params["k"]), float(params["c"]), float(params["k3"]), dt=float(dt),
-                        peak=float(peak))
-    return done({"histories": {"disp": (t, d), "acc": (t, a)},
-                 "scalars": {"disp_max": float(np.max(d)), "acc_max": float(np.max(np.abs(a)))}})
+    t, d, a = integrate(float(params["k"]), float(params["c"]), float(params["k3"]), dt=float(dt), peak=float(peak))
+    return done(
+        {
+            "histories": {"disp": (t, d), "acc": (t, a)},
+            "scalars": {"disp_max": float(np.max(d)), "acc_max": float(np.max(np.abs(a)))},
+        }
+    )
 
 
 def write_target(path):

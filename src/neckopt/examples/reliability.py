@@ -2,6 +2,7 @@
 evaluators (``x1``, ``x2``, ...): ``linear`` = 3 x1 − 2 x2 (normal inputs: FORM is exact),
 ``cubic`` = x1³ + x2³ (Grooteman 2008, Struct. Saf. 30:533, with x_i ~ N(10, 5), N(9.9, 5) and
 failure below 18)."""
+
 from __future__ import annotations
 
 from . import instrument
@@ -31,9 +32,16 @@ def youn_choi(params, **options):
     G3 = 80 / (x1² + 8 x2 + 5) − 1, failure G_i < 0, x_i ~ N(d_i, 0.3)."""
     done = instrument(params, **options)
     x1, x2 = _vector(params)[:2]
-    return done({"scalars": {"cost": float(x1 + x2), "g1": float(x1 ** 2 * x2 / 20 - 1),
-                             "g2": float((x1 + x2 - 5) ** 2 / 30 + (x1 - x2 - 12) ** 2 / 120 - 1),
-                             "g3": float(80 / (x1 ** 2 + 8 * x2 + 5) - 1)}})
+    return done(
+        {
+            "scalars": {
+                "cost": float(x1 + x2),
+                "g1": float(x1**2 * x2 / 20 - 1),
+                "g2": float((x1 + x2 - 5) ** 2 / 30 + (x1 - x2 - 12) ** 2 / 120 - 1),
+                "g3": float(80 / (x1**2 + 8 * x2 + 5) - 1),
+            }
+        }
+    )
 
 
 def robust_quadratic(params, **options):

@@ -1,6 +1,7 @@
 """Executors — where evaluations run: ``local`` (threads or processes), ``dask`` (any
 distributed scheduler or a LocalCluster), ``slurm`` (submitit job arrays).  The seam is
 :mod:`neckopt.execution.base` (:class:`Executor`, the :data:`EXECUTORS` registry)."""
+
 from __future__ import annotations
 
 from .base import EXECUTORS, Executor, Job, read_result, write_result

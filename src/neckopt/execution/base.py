@@ -12,6 +12,7 @@ result into the run folder, tagged with the run it belongs to, before returning 
 or a killed driver loses nothing finished, and ``--resume`` takes those results — only when the
 tag matches (an earlier study's folder is never adopted).
 """
+
 from __future__ import annotations
 
 import json
@@ -30,7 +31,7 @@ from ..fileio import write_json_atomic
 from ..registry import Options, Registry
 
 RESULT_FILE = "neckopt-result.json"
-LOST_WORKER_RETRIES = 3   # re-submissions of a run whose worker died, on top of execution.retries
+LOST_WORKER_RETRIES = 3  # re-submissions of a run whose worker died, on top of execution.retries
 
 
 @dataclass
@@ -47,8 +48,8 @@ class Executor(ABC):
     """``map(task, items)`` yields ``(index, result)`` as tasks complete, at most ``window`` at
     once; :meth:`run` drives the evaluator through it."""
 
-    Options: type[Options] | None = None      # its keys in the study's ``execution`` block
-    remote = False          # tasks run in other processes: results are also written to run folders
+    Options: type[Options] | None = None  # its keys in the study's ``execution`` block
+    remote = False  # tasks run in other processes: results are also written to run folders
 
     def __init__(self, execution):
         self.execution = execution
@@ -82,7 +83,7 @@ class Executor(ABC):
         attempts, lost = [0] * len(jobs), [0] * len(jobs)
         queue = []
         for i, job in enumerate(jobs):
-            found = read_result(job)        # written by a worker before the driver died
+            found = read_result(job)  # written by a worker before the driver died
             if found is not None:
                 yield i, found, 1
             else:
@@ -91,14 +92,17 @@ class Executor(ABC):
             batch, queue = queue, []
             for j, res in self._dispatch(evaluator, [jobs[i] for i in batch]):
                 i = batch[j]
-                if res.worker_lost and lost[i] < LOST_WORKER_RETRIES:   # like Dask's allowed failures
+                if res.worker_lost and lost[i] < LOST_WORKER_RETRIES:  # like Dask's allowed failures
                     lost[i] += 1
                     queue.append(i)
                     continue
                 attempts[i] += 1
                 if timeout is not None and res.ok and res.wall_time > timeout:
-                    res = RunResult("timeout", f"took {res.wall_time:.3g} s, over the timeout of {timeout:g} s",
-                                    wall_time=res.wall_time)
+                    res = RunResult(
+                        "timeout",
+                        f"took {res.wall_time:.3g} s, over the timeout of {timeout:g} s",
+                        wall_time=res.wall_time,
+                    )
                 if res.status in retry_on and attempts[i] <= retries:
                     queue.append(i)
                     continue
@@ -119,7 +123,7 @@ class Executor(ABC):
                 for j, res in self.map(lambda job: evaluate_one(evaluator, job), [jobs[i] for i in single]):
                     yield single[j], res
             return
-        units = []      # a job's index, or a chunk of indices for a vectorised evaluator
+        units = []  # a job's index, or a chunk of indices for a vectorised evaluator
         for ev, idx in groups:
             if ev.vectorised:
                 k = max(1, min(self.window, len(idx)))
@@ -132,7 +136,7 @@ class Executor(ABC):
             if not isinstance(unit, list):
                 yield unit, res
                 continue
-            for i, r in zip(unit, res if isinstance(res, list) else [res] * len(unit)):   # a lost worker
+            for i, r in zip(unit, res if isinstance(res, list) else [res] * len(unit)):  # a lost worker
                 yield i, r
 
 
@@ -158,7 +162,7 @@ def side_by_side(runs):
                 results.put((n, item))
                 if stop.is_set():
                     break
-        except BaseException as exc:      # raised in the caller's thread
+        except BaseException as exc:  # raised in the caller's thread
             results.put((n, exc))
         finally:
             out.close()
@@ -181,11 +185,14 @@ def side_by_side(runs):
 
 
 #: ``execution.backend`` -> the Executor class
-EXECUTORS = Registry("execution backend", {
-    "local": "neckopt.execution.local:LocalExecutor",
-    "dask": "neckopt.execution.dask:DaskExecutor",
-    "slurm": "neckopt.execution.slurm:SlurmExecutor",
-})
+EXECUTORS = Registry(
+    "execution backend",
+    {
+        "local": "neckopt.execution.local:LocalExecutor",
+        "dask": "neckopt.execution.dask:DaskExecutor",
+        "slurm": "neckopt.execution.slurm:SlurmExecutor",
+    },
+)
 
 
 class CaseEvaluators:
@@ -227,7 +234,7 @@ def evaluate_one(evaluator, job: Job) -> RunResult:
     runs in a forked child killed at it."""
     evaluator = _of(evaluator, job)
     t0 = time.time()
-    if evaluator.uses_run_dirs:                       # external commands enforce their own timeout
+    if evaluator.uses_run_dirs:  # external commands enforce their own timeout
         res = evaluator.evaluate([job.design], [job.run_dir])[0]
     elif evaluator.timeout is not None:
         res = call_with_timeout(lambda: evaluator.evaluate([job.design])[0], evaluator.timeout)
@@ -278,13 +285,15 @@ def call_with_timeout(fn, timeout: float) -> RunResult:
     import pickle
     import signal
     import tempfile
+
     fd, path = tempfile.mkstemp(prefix="neckopt-run-", suffix=".pkl")
     os.close(fd)
     t0 = time.perf_counter()
     pid = os.fork()
-    if pid == 0:                                           # the child: evaluate, leave the result, exit
+    if pid == 0:  # the child: evaluate, leave the result, exit
         import faulthandler
-        faulthandler.disable()            # a crash here is the run's failure, reported by the parent
+
+        faulthandler.disable()  # a crash here is the run's failure, reported by the parent
         code = 0
         try:
             with open(path, "wb") as f:
@@ -300,14 +309,18 @@ def call_with_timeout(fn, timeout: float) -> RunResult:
             if time.perf_counter() - t0 > timeout:
                 os.kill(pid, signal.SIGKILL)
                 os.waitpid(pid, 0)
-                return RunResult("timeout", f"exceeded the timeout of {timeout:g} s and was killed",
-                                 wall_time=time.perf_counter() - t0)
+                return RunResult(
+                    "timeout",
+                    f"exceeded the timeout of {timeout:g} s and was killed",
+                    wall_time=time.perf_counter() - t0,
+                )
             time.sleep(0.005)
         if os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0:
             with open(path, "rb") as f:
                 return pickle.load(f)
-        return RunResult("failed", f"the evaluation process {describe_status(status)}",
-                         wall_time=time.perf_counter() - t0)
+        return RunResult(
+            "failed", f"the evaluation process {describe_status(status)}", wall_time=time.perf_counter() - t0
+        )
     finally:
         os.unlink(path)
 
@@ -315,6 +328,7 @@ def call_with_timeout(fn, timeout: float) -> RunResult:
 def describe_status(status: int) -> str:
     """A ``waitpid`` status in words: ``exited with status 7``, ``was killed by signal 11 (SIGSEGV)``."""
     import signal
+
     if os.WIFSIGNALED(status):
         sig = os.WTERMSIG(status)
         try:
@@ -345,10 +359,14 @@ def written_result(job: Job, since: float) -> RunResult | None:
 def write_result(job: Job, res: RunResult):
     run_dir = Path(job.run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
-    payload = {"identity": job.identity, "status": res.status, "message": res.message, "scalars": res.scalars,
-               "wall_time": res.wall_time,
-               "histories": {k: [np.asarray(t).tolist(), np.asarray(y).tolist()]
-                             for k, (t, y) in res.histories.items()}}
+    payload = {
+        "identity": job.identity,
+        "status": res.status,
+        "message": res.message,
+        "scalars": res.scalars,
+        "wall_time": res.wall_time,
+        "histories": {k: [np.asarray(t).tolist(), np.asarray(y).tolist()] for k, (t, y) in res.histories.items()},
+    }
     write_json_atomic(run_dir / RESULT_FILE, payload)
 
 
@@ -362,7 +380,12 @@ def read_result(job: Job) -> RunResult | None:
         if not isinstance(d, dict) or d.get("identity") != job.identity:
             return None
         histories = {str(k): (np.asarray(t, float), np.asarray(y, float)) for k, (t, y) in d["histories"].items()}
-        return RunResult(str(d["status"]), str(d["message"]), {str(k): float(v) for k, v in d["scalars"].items()},
-                         histories, float(d["wall_time"]))
+        return RunResult(
+            str(d["status"]),
+            str(d["message"]),
+            {str(k): float(v) for k, v in d["scalars"].items()},
+            histories,
+            float(d["wall_time"]),
+        )
     except (OSError, ValueError, TypeError, KeyError, AttributeError):
         return None

@@ -2,6 +2,7 @@
 started for the study with ``jobs`` worker processes.  Dask re-runs the task of a worker that
 dies on another worker; ``client.get_executor()`` is a concurrent.futures executor, so the same
 windowed submission serves it."""
+
 from __future__ import annotations
 
 import logging
@@ -29,6 +30,7 @@ class DaskExecutor(Executor):
     def _executor(self):
         if self._client is None:
             from distributed import Client, LocalCluster
+
             # futures cancelled when the watchdog gives up are logged by tornado with a traceback
             logging.getLogger("tornado.application").setLevel(logging.CRITICAL)
             if self.address:
@@ -36,8 +38,14 @@ class DaskExecutor(Executor):
             else:
                 # the cluster is ours: its scheduler's and nannies' INFO lines are not the user's news
                 logging.getLogger("distributed").setLevel(logging.ERROR)
-                self._cluster = LocalCluster(n_workers=self.jobs, threads_per_worker=1, processes=True,
-                                             host="127.0.0.1", dashboard_address=None, silence_logs=40)
+                self._cluster = LocalCluster(
+                    n_workers=self.jobs,
+                    threads_per_worker=1,
+                    processes=True,
+                    host="127.0.0.1",
+                    dashboard_address=None,
+                    silence_logs=40,
+                )
                 self._client = Client(self._cluster)
         return self._client.get_executor(pure=False)
 
@@ -51,9 +59,17 @@ class DaskExecutor(Executor):
             on 256 threads where one graph took 20 s (2 shared cores)."""
             return [ex._wrap_future(f) for f in self._client.map(task, chunk, pure=False)]
 
-        yield from submit_windowed(ex.submit, task, items, self.limit or max(len(items), 1), written=written_result,
-                                   health=self._alive, stall_timeout=self.execution.stall_timeout,
-                                   run_timeout=self.execution.timeout, submit_many=submit_many)
+        yield from submit_windowed(
+            ex.submit,
+            task,
+            items,
+            self.limit or max(len(items), 1),
+            written=written_result,
+            health=self._alive,
+            stall_timeout=self.execution.stall_timeout,
+            run_timeout=self.execution.timeout,
+            submit_many=submit_many,
+        )
 
     def _alive(self) -> bool:
         """The scheduler knows at least one worker (a scheduler that does not answer: none).  The
@@ -64,7 +80,7 @@ class DaskExecutor(Executor):
             if self._cluster is not None and len(self._cluster.workers) < self.jobs:
                 self._cluster.scale(self.jobs)
             return bool(self._client.scheduler_info(n_workers=-1)["workers"])
-        except Exception:             # the scheduler is gone too
+        except Exception:  # the scheduler is gone too
             return False
 
     def close(self):

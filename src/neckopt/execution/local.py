@@ -1,5 +1,6 @@
 """Local execution: threads (external solvers work in subprocesses; NumPy releases the GIL) or
 processes (joblib's loky executor, for Python evaluators that hold the GIL)."""
+
 from __future__ import annotations
 
 import queue
@@ -16,7 +17,8 @@ from .base import Executor, written_result
 
 class LocalOptions(Options):
     workers: Literal["auto", "threads", "processes"] = Field(
-        "auto", description="local backend: threads (external solvers) or processes (Python evaluators)")
+        "auto", description="local backend: threads (external solvers) or processes (Python evaluators)"
+    )
 
 
 class LocalExecutor(Executor):
@@ -35,6 +37,7 @@ class LocalExecutor(Executor):
             from concurrent.futures.process import BrokenProcessPool
 
             from joblib.externals.loky import get_reusable_executor
+
             for attempt in range(SUBMIT_ATTEMPTS):
                 try:
                     return get_reusable_executor(max_workers=self.window).submit(task, item)
@@ -43,6 +46,7 @@ class LocalExecutor(Executor):
                         raise
         if self._pool is None:
             from concurrent.futures import ThreadPoolExecutor
+
             self._pool = ThreadPoolExecutor(max_workers=self.window, thread_name_prefix="neckopt-run")
         return self._pool.submit(task, item)
 
@@ -52,10 +56,15 @@ class LocalExecutor(Executor):
             for i, item in enumerate(items):
                 yield i, task(item)
             return
-        yield from submit_windowed(self._submit, task, items, self.window,
-                                   written=written_result if self.remote else None,
-                                   stall_timeout=self.execution.stall_timeout,
-                                   run_timeout=self.execution.timeout if self.remote else None)
+        yield from submit_windowed(
+            self._submit,
+            task,
+            items,
+            self.window,
+            written=written_result if self.remote else None,
+            stall_timeout=self.execution.stall_timeout,
+            run_timeout=self.execution.timeout if self.remote else None,
+        )
 
     def close(self):
         if self._pool is not None:
@@ -63,16 +72,17 @@ class LocalExecutor(Executor):
         self._pool = None
 
 
-SUBMIT_ATTEMPTS = 3     # submissions to a fresh process pool when the last one broke meanwhile
-POLL_S = 5.0    # how often a remote batch with nothing finished looks for results written to run folders
+SUBMIT_ATTEMPTS = 3  # submissions to a fresh process pool when the last one broke meanwhile
+POLL_S = 5.0  # how often a remote batch with nothing finished looks for results written to run folders
 
 
 class ClusterLost(StudyFailed):
     """A remote backend that cannot run the study's runs any more (no live worker)."""
 
 
-def submit_windowed(submit, task, items, window, written=None, health=None, stall_timeout=None,
-                    run_timeout=None, submit_many=None):
+def submit_windowed(
+    submit, task, items, window, written=None, health=None, stall_timeout=None, run_timeout=None, submit_many=None
+):
     """Keep at most ``window`` futures in flight; yield ``(index, result)`` as they finish; on
     exit (normal, error or Ctrl-C) cancel what has not started.  ``submit_many(task, items)``:
     the futures of several items submitted at once (a Dask graph for all), used for each refill
@@ -91,7 +101,7 @@ def submit_windowed(submit, task, items, window, written=None, health=None, stal
     try:
         while nxt < len(items) or pending:
             if nxt < len(items) and len(pending) < window:
-                chunk = items[nxt:nxt + window - len(pending)]
+                chunk = items[nxt : nxt + window - len(pending)]
                 now = time.time()
                 futures = submit_many(task, chunk) if submit_many else (submit(task, item) for item in chunk)
                 for fut in futures:
@@ -106,7 +116,7 @@ def submit_windowed(submit, task, items, window, written=None, health=None, stal
                 i = pending.pop(fut)
                 try:
                     res = fut.result()
-                except Exception as exc:          # a worker that died or could not run the task
+                except Exception as exc:  # a worker that died or could not run the task
                     res = RunResult("failed", f"worker lost: {type(exc).__name__}: {exc}", worker_lost=True)
                 yield i, res
             if not done and written:
@@ -123,10 +133,16 @@ def submit_windowed(submit, task, items, window, written=None, health=None, stal
                 dead_since = None if health() else (dead_since or now)
                 if dead_since is not None and now - dead_since > stall_timeout:
                     stalled = f"the cluster has had no live worker for {stall_timeout:g} s (execution.stall_timeout)"
-            if run_timeout is not None and stall_timeout is not None and pending \
-                    and now - progress > run_timeout + stall_timeout:
-                stalled = (f"no run has finished for {now - progress:.0f} s, past the timeout of {run_timeout:g} s "
-                           "and execution.stall_timeout: the workers hang")
+            if (
+                run_timeout is not None
+                and stall_timeout is not None
+                and pending
+                and now - progress > run_timeout + stall_timeout
+            ):
+                stalled = (
+                    f"no run has finished for {now - progress:.0f} s, past the timeout of {run_timeout:g} s "
+                    "and execution.stall_timeout: the workers hang"
+                )
             if stalled:
                 lost = sorted(pending.values()) + list(range(nxt, len(items)))
                 for fut in pending:
@@ -135,8 +151,10 @@ def submit_windowed(submit, task, items, window, written=None, health=None, stal
                 nxt = len(items)
                 for i in lost:
                     yield i, RunResult("failed", f"{stalled}; the run did not finish")
-                raise ClusterLost(f"{stalled}; its {len(lost)} unfinished runs are recorded as failed. When it "
-                                  "is back, continue with --resume --retry-failed")
+                raise ClusterLost(
+                    f"{stalled}; its {len(lost)} unfinished runs are recorded as failed. When it "
+                    "is back, continue with --resume --retry-failed"
+                )
     finally:
         for fut in pending:
             fut.cancel()

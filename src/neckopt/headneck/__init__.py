@@ -5,6 +5,7 @@ activation dynamics, reflex controllers (APF, MLF, combined, distributed) with a
 delay, sled or T1 pulses and an optional head restraint.  ``simulate(settings, designs)`` runs a
 batch; see ``docs/headneck.md`` for the equations and what the model leaves out.
 """
+
 from __future__ import annotations
 
 
@@ -14,6 +15,7 @@ def simulate(settings, designs=None, constants=None, base_dir=None):
     :class:`neckopt.headneck.model.Simulation` per design (status, message, scalars, histories,
     wall_time)."""
     from .model import simulate as _simulate
+
     return _simulate(settings, designs, constants=constants, base_dir=base_dir)
 
 

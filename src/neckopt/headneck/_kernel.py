@@ -27,6 +27,7 @@ runs the same code compiled for one lane (``wide`` None), so a batch gives each 
 numbers alone, bit for bit.  numba leaves calls to libm (``exp``, ``sin``, ``cos``) scalar inside
 the vector loops: PyPI's llvmlite has no vector maths library.
 """
+
 from __future__ import annotations
 
 import math
@@ -34,9 +35,9 @@ import math
 import numpy as np
 from numba import njit
 
-NB = 9          # bodies: 0 (T1 carrier) + C7 … C1 + head
-NJ = 8          # joints C7–T1 … C0–C1
-NQ = NB + 2 * NJ   # coordinates with translational joints: the angles, then per joint shear, axial
+NB = 9  # bodies: 0 (T1 carrier) + C7 … C1 + head
+NJ = 8  # joints C7–T1 … C0–C1
+NQ = NB + 2 * NJ  # coordinates with translational joints: the angles, then per joint shear, axial
 
 # joint-law parameter layout (per level): k, then per branch (flexion, extension):
 # s, theta_s, d_t (end of the data range), M_f (failure moment, N m), then damping c, then per
@@ -159,16 +160,16 @@ def pin_forces(phi, w, al, base_acc, L, cg, m, body_a, body_b, da, db, force, hr
         for j in range(NJ):
             R[j, 0] = 0.0
             R[j, 1] = 0.0
-        for k in range(NB):                            # each body's cosine and sine once a sample
+        for k in range(NB):  # each body's cosine and sine once a sample
             cs[k], sn[k] = math.cos(phi[t, k]), math.sin(phi[t, k])
         for k in range(NB):
             c, s = cs[k], sn[k]
             px[k], pz[k] = x, z
             rcx, rcz = _rot(c, s, cg[k, 0], cg[k, 1])
-            if k > 0:                                  # CG acceleration (+ g z) times the mass
+            if k > 0:  # CG acceleration (+ g z) times the mass
                 fx = m[k] * (ax - al[t, k] * rcz - w[t, k] ** 2 * rcx)
                 fz = m[k] * (az + al[t, k] * rcx - w[t, k] ** 2 * rcz + g)
-                for j in range(k):                     # on every joint below body k
+                for j in range(k):  # on every joint below body k
                     R[j, 0] += fx
                     R[j, 1] += fz
             if k < NB - 1:
@@ -177,7 +178,7 @@ def pin_forces(phi, w, al, base_acc, L, cg, m, body_a, body_b, da, db, force, hr
                 az += al[t, k] * rlx - w[t, k] ** 2 * rlz
                 x += rlx
                 z += rlz
-        for j in range(NJ):                            # the restraint pushes the head, above every joint
+        for j in range(NJ):  # the restraint pushes the head, above every joint
             R[j, 0] -= hr_force[t]
         for e in range(body_a.shape[0]):
             a_, b_ = body_a[e], body_b[e]
@@ -186,7 +187,7 @@ def pin_forces(phi, w, al, base_acc, L, cg, m, body_a, body_b, da, db, force, hr
             ux = px[a_] + rax - px[b_] - rbx
             uz = pz[a_] + raz - pz[b_] - rbz
             f = force[t, e] / math.sqrt(ux * ux + uz * uz)
-            for j in range(a_, b_):                    # the joints the element crosses
+            for j in range(a_, b_):  # the joints the element crosses
                 R[j, 0] -= f * ux
                 R[j, 1] -= f * uz
         for j in range(NJ):
@@ -276,7 +277,7 @@ def activation_decay(h, tne, tna_a, tna_d):
 def activation_update(u, n, a, h, tne, tna_a, tna_d, en, ea_a, ea_d):
     """:func:`activation_step` with the decay factors of :func:`activation_decay` given."""
     n1 = u + (n - u) * en
-    rising = n1 > a                           # rising while N (at the step's end) exceeds A
+    rising = n1 > a  # rising while N (at the step's end) exceeds A
     tna = tna_a if rising else tna_d
     ea = ea_a if rising else ea_d
     if tne <= 0.0:
@@ -371,8 +372,7 @@ def work_array():
 
 
 # rows of assemble_lanes' per-lane temporaries (the last, exp(CER) - 1, is constant over a run)
-(_CX, _CZ, _SX, _SZ, _EX, _EZ, _RBX, _RBZ, _LN, _LDOT, _TENSION, _HCDAMP, _LAM, _RATE, _FL, _PE,
- _ECER1) = range(17)
+(_CX, _CZ, _SX, _SZ, _EX, _EZ, _RBX, _RBZ, _LN, _LDOT, _TENSION, _HCDAMP, _LAM, _RATE, _FL, _PE, _ECER1) = range(17)
 N_TEMP = 17
 
 
@@ -392,9 +392,47 @@ def _rot(c, s, v0, v1):
 
 
 @njit(cache=True, error_model="numpy")
-def assemble_lanes(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0,
-                   fmax, dmp_area, vmax, cer, ssm, hr_on, hr, free0, implicit_joints, h,
-                   A, f, out_force, out_stretch, wk, tp, b0, fhr, msb, tmp, wide):
+def assemble_lanes(
+    phi,
+    w,
+    act,
+    ab_x,
+    ab_z,
+    g,
+    L,
+    cg,
+    m,
+    I,
+    jp,
+    neutral,
+    sb,
+    body_a,
+    body_b,
+    da,
+    db,
+    l0,
+    fmax,
+    dmp_area,
+    vmax,
+    cer,
+    ssm,
+    hr_on,
+    hr,
+    free0,
+    implicit_joints,
+    h,
+    A,
+    f,
+    out_force,
+    out_stretch,
+    wk,
+    tp,
+    b0,
+    fhr,
+    msb,
+    tmp,
+    wide,
+):
     """Mass matrix + implicit terms into ``A`` and the right-hand side into ``f`` at one state of
     every lane (design) ``l`` of a chunk; muscle tensions into ``out_force``, their strain
     ``lam - 1`` and strain rate (1/s) into ``out_stretch``; the head-restraint force into ``fhr``
@@ -423,22 +461,22 @@ def assemble_lanes(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, bod
     for l in range(W):
         wk[NB - 1, 2, l] = 0.0
         wk[NB - 1, 3, l] = 0.0
-    for k in range(NB - 1):                    # RL_k = R(phi_k) L_k: body k's proximal pivot -> distal joint
+    for k in range(NB - 1):  # RL_k = R(phi_k) L_k: body k's proximal pivot -> distal joint
         p = NB + 2 * k
         for l in range(W):
             lx, lz = L[k, 0, l], L[k, 1, l]
             if tp is not None:
                 ln = math.sqrt(lx * lx + lz * lz)
-                tx, tz = lx / ln, lz / ln           # t along the segment, n = (t_z, -t_x) anterior
+                tx, tz = lx / ln, lz / ln  # t along the segment, n = (t_z, -t_x) anterior
                 wk[p, 0, l], wk[p, 1, l] = _rot(wk[k, 0, l], wk[k, 1, l], tz, -tx)
                 wk[p + 1, 0, l], wk[p + 1, 1, l] = _rot(wk[k, 0, l], wk[k, 1, l], tx, tz)
                 lx += phi[p, l] * tz + phi[p + 1, l] * tx
                 lz += -phi[p, l] * tx + phi[p + 1, l] * tz
             wk[k, 2, l], wk[k, 3, l] = _rot(wk[k, 0, l], wk[k, 1, l], lx, lz)
-    for i in range(NB):                        # Rc_i = R(phi_i) c_i: proximal pivot -> CG
+    for i in range(NB):  # Rc_i = R(phi_i) c_i: proximal pivot -> CG
         for l in range(W):
             wk[i, 4, l], wk[i, 5, l] = _rot(wk[i, 0, l], wk[i, 1, l], cg[i, 0, l], cg[i, 1, l])
-    for l in range(W):                         # the mass above body k
+    for l in range(W):  # the mass above body k
         wk[NB - 1, 6, l] = 0.0
     for k in range(NB - 2, -1, -1):
         for l in range(W):
@@ -446,8 +484,11 @@ def assemble_lanes(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, bod
     # mass matrix: J_ik = perp(RL_k) for i > k, perp(Rc_k) for i = k (perp keeps dot products)
     for k in range(NB):
         for l in range(W):
-            A[k, k, l] = (wk[k, 6, l] * (wk[k, 2, l] ** 2 + wk[k, 3, l] ** 2)
-                          + m[k, l] * (wk[k, 4, l] ** 2 + wk[k, 5, l] ** 2) + I[k, l])
+            A[k, k, l] = (
+                wk[k, 6, l] * (wk[k, 2, l] ** 2 + wk[k, 3, l] ** 2)
+                + m[k, l] * (wk[k, 4, l] ** 2 + wk[k, 5, l] ** 2)
+                + I[k, l]
+            )
         for q in range(k + 1, NB):
             for l in range(W):
                 vx = wk[q, 6, l] * wk[q, 2, l] + m[q, l] * wk[q, 4, l]
@@ -464,8 +505,9 @@ def assemble_lanes(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, bod
                 for l in range(W):
                     vx, vz = wk[p, 0, l], wk[p, 1, l]
                     if k > j:
-                        val = (wk[k, 6, l] * (vz * wk[k, 2, l] - vx * wk[k, 3, l])
-                               + m[k, l] * (vz * wk[k, 4, l] - vx * wk[k, 5, l]))
+                        val = wk[k, 6, l] * (vz * wk[k, 2, l] - vx * wk[k, 3, l]) + m[k, l] * (
+                            vz * wk[k, 4, l] - vx * wk[k, 5, l]
+                        )
                     else:
                         val = wk[j, 6, l] * (vz * wk[k, 2, l] - vx * wk[k, 3, l])
                     A[p, k, l] = val
@@ -489,7 +531,7 @@ def assemble_lanes(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, bod
             for l in range(W):
                 tmp[_CX, l] += wk[i, 2, l] * w[i, l] ** 2
                 tmp[_CZ, l] += wk[i, 3, l] * w[i, l] ** 2
-                if tp is not None:                  # Coriolis: -2 w perp(R (s' n + a' t))
+                if tp is not None:  # Coriolis: -2 w perp(R (s' n + a' t))
                     dvx = w[p, l] * wk[p, 0, l] + w[p + 1, l] * wk[p + 1, 0, l]
                     dvz = w[p, l] * wk[p, 1, l] + w[p + 1, l] * wk[p + 1, 1, l]
                     wk[p, 2, l] = dvx
@@ -504,18 +546,24 @@ def assemble_lanes(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, bod
             gx = -ab_x[l]
             gz = -g[l] - ab_z[l]
             # perp(v) = (-v_z, v_x)
-            fk = (m[k, l] * (-wk[k, 5, l] * wk[k, 7, l] + wk[k, 4, l] * wk[k, 8, l])
-                  + (-wk[k, 3, l] * tmp[_SX, l] + wk[k, 2, l] * tmp[_SZ, l]))
+            fk = m[k, l] * (-wk[k, 5, l] * wk[k, 7, l] + wk[k, 4, l] * wk[k, 8, l]) + (
+                -wk[k, 3, l] * tmp[_SX, l] + wk[k, 2, l] * tmp[_SZ, l]
+            )
             # gravity and the sled's inertial force: sum_{i>=k} m_i J_ik . (g - a_base)
-            f[k, l] = fk + ((m[k, l] * -wk[k, 5, l] + wk[k, 6, l] * -wk[k, 3, l]) * gx
-                            + (m[k, l] * wk[k, 4, l] + wk[k, 6, l] * wk[k, 2, l]) * gz)
-        if tp is not None and k < NB - 1:           # joint k's translations: V . sum_{i>k} m_i (C_i + g - a)
+            f[k, l] = fk + (
+                (m[k, l] * -wk[k, 5, l] + wk[k, 6, l] * -wk[k, 3, l]) * gx
+                + (m[k, l] * wk[k, 4, l] + wk[k, 6, l] * wk[k, 2, l]) * gz
+            )
+        if tp is not None and k < NB - 1:  # joint k's translations: V . sum_{i>k} m_i (C_i + g - a)
             for p in range(NB + 2 * k, NB + 2 * k + 2):
                 for l in range(W):
                     gx = -ab_x[l]
                     gz = -g[l] - ab_z[l]
-                    f[p, l] = (wk[p, 0, l] * tmp[_SX, l] + wk[p, 1, l] * tmp[_SZ, l]
-                               + wk[k, 6, l] * (wk[p, 0, l] * gx + wk[p, 1, l] * gz))
+                    f[p, l] = (
+                        wk[p, 0, l] * tmp[_SX, l]
+                        + wk[p, 1, l] * tmp[_SZ, l]
+                        + wk[k, 6, l] * (wk[p, 0, l] * gx + wk[p, 1, l] * gz)
+                    )
         for l in range(W):
             tmp[_SX, l] += m[k, l] * wk[k, 7, l]
             tmp[_SZ, l] += m[k, l] * wk[k, 8, l]
@@ -543,7 +591,7 @@ def assemble_lanes(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, bod
     if tp is not None:
         for p in range(NB, NB + nt):
             j = (p - NB) // 2
-            shear = (p - NB) % 2 == 0               # shear, then axial
+            shear = (p - NB) % 2 == 0  # shear, then axial
             for l in range(W):
                 b = b0 + l
                 if shear:
@@ -576,14 +624,14 @@ def assemble_lanes(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, bod
     for l in range(W):
         wk[0, 9, l] = 0.0
         wk[0, 10, l] = 0.0
-    for k in range(1, NB):                     # S_k: position of body k's proximal pivot
+    for k in range(1, NB):  # S_k: position of body k's proximal pivot
         for l in range(W):
             wk[k, 9, l] = wk[k - 1, 9, l] + wk[k - 1, 2, l]
             wk[k, 10, l] = wk[k - 1, 10, l] + wk[k - 1, 3, l]
     for e in range(body_a.shape[0]):
         a_ = body_a[e]
         b_ = body_b[e]
-        p0, p1 = NB + 2 * a_, NB + 2 * b_          # the translations of the joints it crosses
+        p0, p1 = NB + 2 * a_, NB + 2 * b_  # the translations of the joints it crosses
         for l in range(W):
             rax, raz = _rot(wk[a_, 0, l], wk[a_, 1, l], da[e, 0, l], da[e, 1, l])
             rbx, rbz = _rot(wk[b_, 0, l], wk[b_, 1, l], db[e, 0, l], db[e, 1, l])
@@ -615,10 +663,10 @@ def assemble_lanes(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, bod
                 for l in range(W):
                     wk[p, 11, l] = tmp[_EX, l] * wk[p, 0, l] + tmp[_EZ, l] * wk[p, 1, l]
                     tmp[_LDOT, l] += wk[p, 11, l] * w[p, l]
-        for l in range(W):                         # (the curves' exponentials in a loop of their own:
-            lam = tmp[_LN, l] / l0[e, l]               # libm's exp is scalar, the rest is SIMD)
+        for l in range(W):  # (the curves' exponentials in a loop of their own:
+            lam = tmp[_LN, l] / l0[e, l]  # libm's exp is scalar, the rest is SIMD)
             tmp[_LAM, l] = lam
-            tmp[_RATE, l] = tmp[_LDOT, l] / l0[e, l]     # strain rate, 1/s
+            tmp[_RATE, l] = tmp[_LDOT, l] / l0[e, l]  # strain rate, 1/s
             tmp[_FL, l] = force_length_exponent(lam)
             tmp[_PE, l] = passive_exponent(lam, cer[l], ssm[l])
         for l in range(W):
@@ -628,11 +676,11 @@ def assemble_lanes(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, bod
         for l in range(W):
             lam = tmp[_LAM, l]
             rate = tmp[_RATE, l]
-            fv, dfv = force_velocity(rate / vmax[l])     # *MAT_MUSCLE: f_V of the strain rate over vmax
-            fl = tmp[_FL, l]                             # force_length(lam)
+            fv, dfv = force_velocity(rate / vmax[l])  # *MAT_MUSCLE: f_V of the strain rate over vmax
+            fl = tmp[_FL, l]  # force_length(lam)
             fa = fmax[e, l] * act[e, l] * fl * fv
             fp = fmax[e, l] * passive_elastic_of(lam, cer[l], ssm[l], tmp[_PE, l], tmp[_ECER1, l])
-            fd = dmp_area[e, l] * lam * rate             # LS-DYNA's DMP * lam * strain rate
+            fd = dmp_area[e, l] * lam * rate  # LS-DYNA's DMP * lam * strain rate
             tension = fa + fp + fd
             out_force[e, l] = tension
             out_stretch[e, 0, l] = lam - 1.0
@@ -690,9 +738,43 @@ def assemble_lanes(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, bod
             fhr[l] = fh
 
 
-def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0,
-             fmax, dmp_area, vmax, cer, ssm, hr_on, hr, free0, implicit_joints, h,
-             A, f, out_force, out_stretch, wk, tp, b):
+def assemble(
+    phi,
+    w,
+    act,
+    ab_x,
+    ab_z,
+    g,
+    L,
+    cg,
+    m,
+    I,
+    jp,
+    neutral,
+    sb,
+    body_a,
+    body_b,
+    da,
+    db,
+    l0,
+    fmax,
+    dmp_area,
+    vmax,
+    cer,
+    ssm,
+    hr_on,
+    hr,
+    free0,
+    implicit_joints,
+    h,
+    A,
+    f,
+    out_force,
+    out_stretch,
+    wk,
+    tp,
+    b,
+):
     """:func:`assemble_lanes` for one design in the layout of one design (``phi`` (nq,), ``A``
     (nq, nq), ``L`` (NB-1, 2), ``jp`` (NJ, N_JOINT_PARAMS), ``wk`` (NQ, 12) …; ``tp`` the batch's
     translational parameters of which design ``b``'s, or None).  ``A``, ``f``, ``out_force``,
@@ -704,12 +786,47 @@ def assemble(phi, w, act, ab_x, ab_z, g, L, cg, m, I, jp, neutral, sb, body_a, b
     A3, f2 = np.zeros((nq, nq, 1)), np.zeros((nq, 1))
     force, stretch, wk3 = np.zeros((len(out_force), 1)), np.zeros((len(out_force), 2, 1)), np.zeros((NQ, 12, 1))
     fhr, msb = np.zeros(1), np.zeros(1)
-    assemble_lanes(col(phi), col(w), col(act), one(ab_x), one(ab_z), one(g), col(L), col(cg), col(m), col(I),
-                   np.asarray(jp, dtype=float)[None], col(neutral), np.asarray(sb, dtype=float)[None],
-                   body_a, body_b, col(da), col(db), col(l0), col(fmax), col(dmp_area), one(vmax), one(cer),
-                   one(ssm), hr_on, np.asarray(hr, dtype=float)[None], free0, implicit_joints, h, A3, f2, force,
-                   stretch, wk3, None if tp is None else np.ascontiguousarray(tp[b:b + 1]), 0, fhr, msb,
-                   temporaries(one(cer)), None)
+    assemble_lanes(
+        col(phi),
+        col(w),
+        col(act),
+        one(ab_x),
+        one(ab_z),
+        one(g),
+        col(L),
+        col(cg),
+        col(m),
+        col(I),
+        np.asarray(jp, dtype=float)[None],
+        col(neutral),
+        np.asarray(sb, dtype=float)[None],
+        body_a,
+        body_b,
+        col(da),
+        col(db),
+        col(l0),
+        col(fmax),
+        col(dmp_area),
+        one(vmax),
+        one(cer),
+        one(ssm),
+        hr_on,
+        np.asarray(hr, dtype=float)[None],
+        free0,
+        implicit_joints,
+        h,
+        A3,
+        f2,
+        force,
+        stretch,
+        wk3,
+        None if tp is None else np.ascontiguousarray(tp[b : b + 1]),
+        0,
+        fhr,
+        msb,
+        temporaries(one(cer)),
+        None,
+    )
     A[...] = A3[..., 0]
     f[...] = f2[..., 0]
     out_force[...] = force[..., 0]
@@ -726,7 +843,7 @@ CHUNK = 32
 
 #: bytes a chunk's delay buffers may take: MLF keeps every muscle's length and rate of every step
 #: for each lane (a 60 s run at 0.1 ms: 0.5 GB a design), so long runs take narrower chunks
-CHUNK_BUFFER_BYTES = 2 ** 28
+CHUNK_BUFFER_BYTES = 2**28
 
 
 def chunk_width(nsteps, n_muscles, mlf):
@@ -737,10 +854,52 @@ def chunk_width(nsteps, n_muscles, mlf):
     return int(max(1, min(CHUNK, CHUNK_BUFFER_BYTES // per_lane)))
 
 
-def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dmp_area, vmax,
-              cer, ssm, cc, apf_w, apf_on, mlf_on, ctrl, actp, g, hr_on, hr,
-              ab_x, ab_z, phi0_t, w0_t, al0_t, apf_pts, free0, implicit_joints, h, nsteps, every,
-              phi_init, raw, status, tp, b0, b1, wide):
+def integrate(
+    L,
+    cg,
+    m,
+    I,
+    jp,
+    neutral,
+    sb,
+    body_a,
+    body_b,
+    da,
+    db,
+    l0,
+    fmax,
+    dmp_area,
+    vmax,
+    cer,
+    ssm,
+    cc,
+    apf_w,
+    apf_on,
+    mlf_on,
+    ctrl,
+    actp,
+    g,
+    hr_on,
+    hr,
+    ab_x,
+    ab_z,
+    phi0_t,
+    w0_t,
+    al0_t,
+    apf_pts,
+    free0,
+    implicit_joints,
+    h,
+    nsteps,
+    every,
+    phi_init,
+    raw,
+    status,
+    tp,
+    b0,
+    b1,
+    wide,
+):
     """Integrate the designs ``b0 <= b < b1`` of the batch: with ``wide`` True in chunks of up to
     :data:`CHUNK` designs advanced together (:func:`integrate_chunk`), with ``wide`` None one by
     one (the kernel numba compiles for one lane, as fast as scalar code); ``raw[b, sample, :]``
@@ -755,19 +914,102 @@ def integrate(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dm
         wide = None
     for c0 in range(b0, b1, step):
         c1 = min(c0 + step, b1)
-        lanes = lambda x: np.ascontiguousarray(np.moveaxis(x[c0:c1], 0, -1))   # the design axis last
-        integrate_chunk(lanes(L), lanes(cg), lanes(m), lanes(I), jp, lanes(neutral), sb, body_a, body_b, lanes(da),
-                        lanes(db), lanes(l0), lanes(fmax), lanes(dmp_area), lanes(vmax), lanes(cer), lanes(ssm),
-                        lanes(g), cc, apf_w, apf_on, mlf_on, ctrl, actp, hr_on, hr, ab_x, ab_z, phi0_t, w0_t,
-                        al0_t, apf_pts, free0, implicit_joints, h, nsteps, every, phi_init, raw, status, tp,
-                        c0, c1, wide)
+        lanes = lambda x: np.ascontiguousarray(np.moveaxis(x[c0:c1], 0, -1))  # the design axis last
+        integrate_chunk(
+            lanes(L),
+            lanes(cg),
+            lanes(m),
+            lanes(I),
+            jp,
+            lanes(neutral),
+            sb,
+            body_a,
+            body_b,
+            lanes(da),
+            lanes(db),
+            lanes(l0),
+            lanes(fmax),
+            lanes(dmp_area),
+            lanes(vmax),
+            lanes(cer),
+            lanes(ssm),
+            lanes(g),
+            cc,
+            apf_w,
+            apf_on,
+            mlf_on,
+            ctrl,
+            actp,
+            hr_on,
+            hr,
+            ab_x,
+            ab_z,
+            phi0_t,
+            w0_t,
+            al0_t,
+            apf_pts,
+            free0,
+            implicit_joints,
+            h,
+            nsteps,
+            every,
+            phi_init,
+            raw,
+            status,
+            tp,
+            c0,
+            c1,
+            wide,
+        )
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def integrate_chunk(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fmax, dmp_area, vmax,
-                    cer, ssm, g, cc, apf_w, apf_on, mlf_on, ctrl, actp, hr_on, hr,
-                    ab_x, ab_z, phi0_t, w0_t, al0_t, apf_pts, free0, implicit_joints, h, nsteps, every,
-                    phi_init, raw, status, tp, c0, c1, wide):
+def integrate_chunk(
+    L,
+    cg,
+    m,
+    I,
+    jp,
+    neutral,
+    sb,
+    body_a,
+    body_b,
+    da,
+    db,
+    l0,
+    fmax,
+    dmp_area,
+    vmax,
+    cer,
+    ssm,
+    g,
+    cc,
+    apf_w,
+    apf_on,
+    mlf_on,
+    ctrl,
+    actp,
+    hr_on,
+    hr,
+    ab_x,
+    ab_z,
+    phi0_t,
+    w0_t,
+    al0_t,
+    apf_pts,
+    free0,
+    implicit_joints,
+    h,
+    nsteps,
+    every,
+    phi_init,
+    raw,
+    status,
+    tp,
+    c0,
+    c1,
+    wide,
+):
     """The designs ``c0 <= b < c1`` as the lanes of one state.  The body and muscle arrays
     ``L`` … ``g`` come in :func:`assemble_lanes`' layout (the design axis last, W = c1 - c0
     lanes); the others are the batch's, read at design ``b``.  A lane that fails keeps being
@@ -793,7 +1035,7 @@ def integrate_chunk(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fm
     stretch = np.zeros((ne, 2, W))
     A = np.zeros((nq, nq, W))
     f = np.zeros((nq, W))
-    wk = np.zeros((nq, 12, W))           # work_array() with a lane axis, rows of the coordinates
+    wk = np.zeros((nq, 12, W))  # work_array() with a lane axis, rows of the coordinates
     tmp = temporaries(cer)
     abx = np.zeros(W)
     abz = np.zeros(W)
@@ -820,8 +1062,8 @@ def integrate_chunk(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fm
             if mlf_on[b, e]:
                 any_mlf = True
     nbuf = nsteps + 1
-    first = 0 if free0 else 1                # the first coordinate solved for
-    ang_buf = np.zeros((W, nbuf if any_apf else 1))       # the delayed signals, design by design
+    first = 0 if free0 else 1  # the first coordinate solved for
+    ang_buf = np.zeros((W, nbuf if any_apf else 1))  # the delayed signals, design by design
     angr_buf = np.zeros((W, nbuf if any_apf else 1))
     len_buf = np.zeros((W, ne, nbuf if any_mlf else 1))
     lenr_buf = np.zeros((W, ne, nbuf if any_mlf else 1))
@@ -834,10 +1076,48 @@ def integrate_chunk(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fm
         for l in range(W):
             abx[l] = ab_x[c0 + l, n]
             abz[l] = ab_z[c0 + l, n]
-        assemble_lanes(phi, w, act, abx, abz, g, L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0,
-                       fmax, dmp_area, vmax, cer, ssm, hr_on, hr, free0, implicit_joints, h, A, f, force, stretch,
-                       wk, tp, c0, fhr, msb, tmp, wide)
-        if not free0:                           # T1 imposed: its acceleration known, the rest solved
+        assemble_lanes(
+            phi,
+            w,
+            act,
+            abx,
+            abz,
+            g,
+            L,
+            cg,
+            m,
+            I,
+            jp,
+            neutral,
+            sb,
+            body_a,
+            body_b,
+            da,
+            db,
+            l0,
+            fmax,
+            dmp_area,
+            vmax,
+            cer,
+            ssm,
+            hr_on,
+            hr,
+            free0,
+            implicit_joints,
+            h,
+            A,
+            f,
+            force,
+            stretch,
+            wk,
+            tp,
+            c0,
+            fhr,
+            msb,
+            tmp,
+            wide,
+        )
+        if not free0:  # T1 imposed: its acceleration known, the rest solved
             for l in range(W):
                 a0[l] = al0_t[c0 + l, n]
             for k in range(1, nq):
@@ -884,7 +1164,7 @@ def integrate_chunk(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fm
                 hz += rz
                 hvx += -rz * w[NB - 1, l]
                 hvz += rx * w[NB - 1, l]
-                for p in range(NB, nq, 2):          # the joints' translation rates
+                for p in range(NB, nq, 2):  # the joints' translation rates
                     hvx += wk[p, 2, l]
                     hvz += wk[p, 3, l]
                 tx, tz = _rot(c0_, s0, apf_pts[b, 0], apf_pts[b, 1])
@@ -933,14 +1213,16 @@ def integrate_chunk(L, cg, m, I, jp, neutral, sb, body_a, body_b, da, db, l0, fm
                     if ua > uc:
                         uc = ua
                 if mlf_on[b, e]:
-                    um = (ctrl[b, 3] * delayed(len_buf[l, e], n, shift[l])
-                          + ctrl[b, 4] * delayed(lenr_buf[l, e], n, shift[l]))
+                    um = ctrl[b, 3] * delayed(len_buf[l, e], n, shift[l]) + ctrl[b, 4] * delayed(
+                        lenr_buf[l, e], n, shift[l]
+                    )
                     if um > uc:
                         uc = um
                 u = cc[b, e] + uc
                 u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
-                neu[e, l], act[e, l] = activation_update(u, neu[e, l], act[e, l], h, actp[b, 0], actp[b, 1],
-                                                         actp[b, 2], en[l], ea_a[l], ea_d[l])
+                neu[e, l], act[e, l] = activation_update(
+                    u, neu[e, l], act[e, l], h, actp[b, 0], actp[b, 1], actp[b, 2], en[l], ea_a[l], ea_d[l]
+                )
             # symplectic Euler
             for k in range(nq):
                 w[k, l] += h * f[k, l]

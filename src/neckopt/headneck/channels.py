@@ -1,4 +1,5 @@
 """The channels (histories) and scalars of the head-neck model, with units (spec §6)."""
+
 from __future__ import annotations
 
 from .anatomy import BODIES, build
@@ -18,21 +19,49 @@ HISTORIES = {
     "head_rot_rel_link": ("rad", "head rotation relative to the neck link (Sato 2014's S-shape: < 0 flexed)"),
     "link_rot_rel_t1": ("rad", "neck link rotation relative to T1 (Sato 2014's S-shape: > 0 extended)"),
     **{f"{b}_rot_y": ("rad", f"{b.upper()} rotation from t = 0 (+ extension)") for b in _VERTEBRAE},
-    **{f"{b}_rot_rel_t1": ("rad", f"{b.upper()} rotation relative to T1 (+ extension; thesis Fig. 4.14)")
-       for b in _VERTEBRAE if b != "t1"},
+    **{
+        f"{b}_rot_rel_t1": ("rad", f"{b.upper()} rotation relative to T1 (+ extension; thesis Fig. 4.14)")
+        for b in _VERTEBRAE
+        if b != "t1"
+    },
     "head_rot_vel_y": ("rad/s", "head rotational velocity"),
     **{f"{b}_rot_vel_y": ("rad/s", f"{b.upper()} rotational velocity") for b in _VERTEBRAE},
     **{lv: ("rad", f"relative rotation of joint {lv.upper()} from t = 0 (+ extension)") for lv in LEVELS},
-    **{f"{lv}_moment": ("N m", f"passive moment of joint {lv.upper()} on the upper body, spring and damper "
-                               "(+ extension)") for lv in LEVELS},
-    **{f"{lv}_shear_force": ("N", f"force joint {lv.upper()} carries across the lower body's axis, its pin's "
-                                  "or its shear spring's (+ pushing the upper body anteriorly)") for lv in LEVELS},
-    **{f"{lv}_axial_force": ("N", f"force joint {lv.upper()} carries along the lower body's axis, its pin's "
-                                  "or its axial spring's (+ compression)") for lv in LEVELS},
-    **{f"{lv}_shear": ("m", f"shear translation of joint {lv.upper()} from t = 0, the upper body along the lower "
-                            "one's anterior axis (0 with pins: joints.translation off)") for lv in LEVELS},
-    **{f"{lv}_axial": ("m", f"axial translation of joint {lv.upper()} from t = 0 (+ elongation; 0 with pins)")
-       for lv in LEVELS},
+    **{
+        f"{lv}_moment": (
+            "N m",
+            f"passive moment of joint {lv.upper()} on the upper body, spring and damper (+ extension)",
+        )
+        for lv in LEVELS
+    },
+    **{
+        f"{lv}_shear_force": (
+            "N",
+            f"force joint {lv.upper()} carries across the lower body's axis, its pin's "
+            "or its shear spring's (+ pushing the upper body anteriorly)",
+        )
+        for lv in LEVELS
+    },
+    **{
+        f"{lv}_axial_force": (
+            "N",
+            f"force joint {lv.upper()} carries along the lower body's axis, its pin's "
+            "or its axial spring's (+ compression)",
+        )
+        for lv in LEVELS
+    },
+    **{
+        f"{lv}_shear": (
+            "m",
+            f"shear translation of joint {lv.upper()} from t = 0, the upper body along the lower "
+            "one's anterior axis (0 with pins: joints.translation off)",
+        )
+        for lv in LEVELS
+    },
+    **{
+        f"{lv}_axial": ("m", f"axial translation of joint {lv.upper()} from t = 0 (+ elongation; 0 with pins)")
+        for lv in LEVELS
+    },
     "t1_x": ("m", "T1 centre x displacement from t = 0, sled frame"),
     "t1_z": ("m", "T1 centre z displacement from t = 0, sled frame"),
     "head_cg_ax": ("m/s²", "head CG x acceleration, inertial, along the sled x axis, without gravity"),
@@ -54,30 +83,43 @@ SCALARS = {
     "oc_retraction_time": ("s", "time of the peak retraction of the C0–C1 joint (minimum oc_x_rel_t1)"),
     "head_rot_rel_link_at_oc_retraction": ("rad", "head_rot_rel_link at oc_retraction_time (< 0 flexed)"),
     "link_rot_rel_t1_at_oc_retraction": ("rad", "link_rot_rel_t1 at oc_retraction_time (> 0 extended)"),
-    "s_shape_margin": ("rad", "Sato 2014's female S-shape at the peak C0–C1 retraction (spec §7 check 8): "
-                              "min(head flexion relative to the link, link extension relative to T1); "
-                              "> 0: the S-shape is there"),
-    "joint_moment_failure_ratio": ("1", "largest |joint spring moment| / the failure moment of its level and "
-                                        "direction (1: failure; the law cannot pass it)"),
+    "s_shape_margin": (
+        "rad",
+        "Sato 2014's female S-shape at the peak C0–C1 retraction (spec §7 check 8): "
+        "min(head flexion relative to the link, link extension relative to T1); "
+        "> 0: the S-shape is there",
+    ),
+    "joint_moment_failure_ratio": (
+        "1",
+        "largest |joint spring moment| / the failure moment of its level and "
+        "direction (1: failure; the law cannot pass it)",
+    ),
     "joint_shear_force_max": ("N", "largest |shear force| any joint carries (its pin's or its shear spring's)"),
     "flexor_activation_max": ("1", "largest activation of any flexor element"),
     "extensor_activation_max": ("1", "largest activation of any extensor element"),
     "flexor_saturated_time": ("s", "time during which at least one flexor element's activation is >= 0.99"),
     "extensor_saturated_time": ("s", "time during which at least one extensor element's activation is >= 0.99"),
-    "c4_c7_rot_vel_rms_late": ("rad/s", "RMS of the C4–C7 rotational velocities after 150 ms (late oscillation, "
-                                        "check 10; thesis Figs 4.13–4.14)"),
+    "c4_c7_rot_vel_rms_late": (
+        "rad/s",
+        "RMS of the C4–C7 rotational velocities after 150 ms (late oscillation, check 10; thesis Figs 4.13–4.14)",
+    ),
     "hr_contact_start": ("s", "first head-restraint contact (the duration when none; only with a restraint)"),
     "hr_contact_end": ("s", "last head-restraint contact (the duration when none; only with a restraint)"),
-    "hr_first_contact_end": ("s", "end of the first head-restraint contact, before any later one (the duration "
-                                  "when none; only with a restraint)"),
+    "hr_first_contact_end": (
+        "s",
+        "end of the first head-restraint contact, before any later one (the duration when none; only with a restraint)",
+    ),
 }
 
 
 def muscle_channels(model: str = "female50"):
     out = {}
     for e in build(model).elements:
-        out[f"act_{e.name}"] = ("1", f"activation of {e.name} ({e.group}, {'flexor' if e.flexor else 'extensor'}, "
-                                     f"{'superficial' if e.superficial else 'deep'})")
+        out[f"act_{e.name}"] = (
+            "1",
+            f"activation of {e.name} ({e.group}, {'flexor' if e.flexor else 'extensor'}, "
+            f"{'superficial' if e.superficial else 'deep'})",
+        )
         out[f"force_{e.name}"] = ("N", f"tension of {e.name} (out-of-plane factor applied)")
     return out
 

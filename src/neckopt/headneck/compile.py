@@ -8,6 +8,7 @@ one-design kernel (about 9 s on a 2-core machine) and the batch kernel, whose de
 together as SIMD lanes (about 10–13 s), each with pins and with translational joints
 (``joints.translation``).  ``tools/install-and-test.sh`` runs this before the tests.
 """
+
 from __future__ import annotations
 
 import sys
@@ -22,11 +23,12 @@ def compile_kernels(translation: bool = False) -> float:
     """Run a one-design call and a batch (2 ms of a sled pulse each), compiling what they use
     unless it is cached; returns the seconds taken."""
     import numba
+
     t0 = time.perf_counter()
     settings = {**_SETTINGS, "joints": {"translation": {"enabled": translation}}}
     simulate(settings, [{}])
     cores = numba.config.NUMBA_NUM_THREADS
-    numba.config.NUMBA_NUM_THREADS = 1                  # one slice of two designs: the batch kernel
+    numba.config.NUMBA_NUM_THREADS = 1  # one slice of two designs: the batch kernel
     try:
         simulate(settings, [{}, {}])
     finally:

@@ -3,6 +3,7 @@
 The whole batch goes to :func:`neckopt.headneck.simulate` in one call (vectorised); a diverging
 design comes back ``failed`` with its reason and never stops the others.
 """
+
 from __future__ import annotations
 
 from functools import lru_cache
@@ -50,6 +51,7 @@ class HeadneckEvaluator(Evaluator):
         file = getattr(s.pulse, "file", None)
         if file is not None:
             from . import pulses
+
             p = pulses.file_path(base_dir, file)
             if not p.is_file():
                 problems.append((("pulse", "file"), f"pulse file not found: {p}"))
@@ -60,6 +62,7 @@ class HeadneckEvaluator(Evaluator):
                     problems.append((("pulse", "file"), str(exc)))
         if s.channels is not None:
             from .channels import channel_names
+
             known = set(channel_names(s.model))
             for i, c in enumerate(s.channels):
                 if c not in known:
@@ -72,10 +75,14 @@ class HeadneckEvaluator(Evaluator):
         file = _as_dict(settings).get("pulse", {}).get("file")
         if file is not None:
             from .pulses import file_path
+
             out[f"the pulse file {file}"] = digest(file_path(base_dir, file))
         return out
 
     def evaluate(self, designs, run_dirs=None):
         from .model import simulate
-        return [RunResult(r.status, r.message, r.scalars, r.histories, r.wall_time)
-                for r in simulate(self.raw, designs, constants=self.constants, base_dir=self.base_dir)]
+
+        return [
+            RunResult(r.status, r.message, r.scalars, r.histories, r.wall_time)
+            for r in simulate(self.raw, designs, constants=self.constants, base_dir=self.base_dir)
+        ]

@@ -24,6 +24,7 @@ case of Stemper et al. 2004 is the check (``tests/test_headneck.py``, ``docs/val
 Both data sets are male; the female model takes 0.8 × the moments (Nightingale 2007: female
 segments less stiff; head-neck-model-data.md §3.3 suggests 10–30 % lower, E).
 """
+
 from __future__ import annotations
 
 import functools
@@ -34,28 +35,44 @@ import numpy as np
 from . import _kernel
 
 LEVELS = ("c7t1", "c6c7", "c5c6", "c4c5", "c3c4", "c2c3", "c1c2", "c0c1")
-_PANJABI = {"c0c1": "C0C1", "c1c2": "C1C2", "c2c3": "C2C3", "c3c4": "C3C4", "c4c5": "C4C5",
-            "c5c6": "C5C6", "c6c7": "C6C7", "c7t1": "C6C7"}
-_NIGHTINGALE = {"c0c1": "OC2", "c1c2": "OC2", "c2c3": "C45", "c3c4": "C45", "c4c5": "C45",
-                "c5c6": "C67", "c6c7": "C67", "c7t1": "C67"}
+_PANJABI = {
+    "c0c1": "C0C1",
+    "c1c2": "C1C2",
+    "c2c3": "C2C3",
+    "c3c4": "C3C4",
+    "c4c5": "C4C5",
+    "c5c6": "C5C6",
+    "c6c7": "C6C7",
+    "c7t1": "C6C7",
+}
+_NIGHTINGALE = {
+    "c0c1": "OC2",
+    "c1c2": "OC2",
+    "c2c3": "C45",
+    "c3c4": "C45",
+    "c4c5": "C45",
+    "c5c6": "C67",
+    "c6c7": "C67",
+    "c7t1": "C67",
+}
 #: HYOID's bushings damp with exactly 10 % of their stiffness (head-neck-model-data.md §3.1, V):
 #: c = DAMPING_TIME * k.  Applied here to each fitted law's stiffness at the neutral angle.
-DAMPING_TIME = 0.1                                             # s
-FEMALE_MOMENT_SCALE = 0.8                                      # E (Nightingale 2007 direction)
-NIGHTINGALE_MOMENTS = (1.5, 2.0, 2.5, 3.0, 3.5)               # N m
+DAMPING_TIME = 0.1  # s
+FEMALE_MOMENT_SCALE = 0.8  # E (Nightingale 2007 direction)
+NIGHTINGALE_MOMENTS = (1.5, 2.0, 2.5, 3.0, 3.5)  # N m
 UPPER = ("c0c1", "c1c2")
 
 # Fitted by fit() from the shipped data (regenerate: python tools/refit_joint_laws.py):
 # level: (k N m/rad, flexion (s N m, theta_s rad, d_t rad), extension (s, theta_s, d_t))
 FITTED = {
-    "c7t1": (0.05, (0.159421, 0.035095, 0.109918), (0.241396, 0.039992, 0.109550)),   # max error 0.49° / 0.67°
-    "c6c7": (0.05, (0.159421, 0.035095, 0.109918), (0.241396, 0.039992, 0.109550)),   # max error 0.49° / 0.67°
-    "c5c6": (0.05, (0.110640, 0.047193, 0.164376), (0.237813, 0.049184, 0.135403)),   # max error 0.99° / 0.94°
-    "c4c5": (0.05, (0.062436, 0.037817, 0.152855), (0.209720, 0.055186, 0.158429)),   # max error 0.49° / 0.74°
-    "c3c4": (0.05, (0.060910, 0.030478, 0.123945), (0.130449, 0.027284, 0.090715)),   # max error 0.44° / 0.66°
-    "c2c3": (0.05, (0.066045, 0.022979, 0.091629), (0.172816, 0.024261, 0.074127)),   # max error 0.29° / 0.37°
-    "c1c2": (0.05, (0.136776, 0.068949, 0.225973), (0.009145, 0.029088, 0.173000)),   # max error 0.15° / 0.12°
-    "c0c1": (0.05, (0.136702, 0.070846, 0.232221), (0.009023, 0.041774, 0.248966)),   # max error 0.15° / 0.18°
+    "c7t1": (0.05, (0.159421, 0.035095, 0.109918), (0.241396, 0.039992, 0.109550)),  # max error 0.49° / 0.67°
+    "c6c7": (0.05, (0.159421, 0.035095, 0.109918), (0.241396, 0.039992, 0.109550)),  # max error 0.49° / 0.67°
+    "c5c6": (0.05, (0.110640, 0.047193, 0.164376), (0.237813, 0.049184, 0.135403)),  # max error 0.99° / 0.94°
+    "c4c5": (0.05, (0.062436, 0.037817, 0.152855), (0.209720, 0.055186, 0.158429)),  # max error 0.49° / 0.74°
+    "c3c4": (0.05, (0.060910, 0.030478, 0.123945), (0.130449, 0.027284, 0.090715)),  # max error 0.44° / 0.66°
+    "c2c3": (0.05, (0.066045, 0.022979, 0.091629), (0.172816, 0.024261, 0.074127)),  # max error 0.29° / 0.37°
+    "c1c2": (0.05, (0.136776, 0.068949, 0.225973), (0.009145, 0.029088, 0.173000)),  # max error 0.15° / 0.12°
+    "c0c1": (0.05, (0.136702, 0.070846, 0.232221), (0.009023, 0.041774, 0.248966)),  # max error 0.15° / 0.18°
 }
 #: Failure moments of the male segments, N m (flexion, extension): the bound of the large-angle
 #: branch.  RECALLED (L), not verified against the paper: Nightingale et al. 2007 (male O–C2
@@ -65,8 +82,16 @@ FAILURE_MOMENT = {"upper": (39.0, 49.5), "lower": (15.0, 20.0)}
 #: In-vivo flexion–extension range of motion per level, degrees: White & Panjabi 1990's
 #: representative values, RECALLED (L).  Their sums, skull–C2 45° and C2–T1 91°, are close to
 #: Vasavada, Li & Delp 1998's 40° and 82° (head-neck-model-data.md §2.4, V).
-RANGE_OF_MOTION = {"c0c1": 25.0, "c1c2": 20.0, "c2c3": 10.0, "c3c4": 15.0, "c4c5": 20.0,
-                   "c5c6": 20.0, "c6c7": 17.0, "c7t1": 9.0}
+RANGE_OF_MOTION = {
+    "c0c1": 25.0,
+    "c1c2": 20.0,
+    "c2c3": 10.0,
+    "c3c4": 15.0,
+    "c4c5": 20.0,
+    "c5c6": 20.0,
+    "c6c7": 17.0,
+    "c7t1": 9.0,
+}
 #: Past the end of the data, a joint nears its failure moment (90 %) within this fraction of its
 #: range of motion (sooner if the slope at the data's end takes it there first).  A modelling
 #: choice (E): the ligaments and facets stop the joint about a range of motion's half beyond the
@@ -82,6 +107,7 @@ def _data_path(*parts):
 def _segment_table(name: str):
     """A shipped segment-data CSV (read once: the fits, tests and the protocol ask for it often)."""
     import pandas as pd
+
     with _data_path("cervical-segment-stiffness", name).open() as fh:
         return pd.read_csv(fh, sep=";", header=None)
 
@@ -92,7 +118,7 @@ def _panjabi(level: str, direction: str):
     col = list(p.iloc[0]).index(_PANJABI[level])
     M = p.iloc[2:, col].astype(float).to_numpy()
     R = p.iloc[2:, col + 1].astype(float).to_numpy()
-    centre = R[np.abs(M) < 0.05].mean()             # middle of the neutral zone
+    centre = R[np.abs(M) < 0.05].mean()  # middle of the neutral zone
     sel = M > 0.1 if direction == "flexion" else M < -0.1
     return np.abs(M[sel]), np.abs(R[sel] - centre)
 
@@ -143,15 +169,18 @@ def fit(level: str, direction: str, k: float = 0.05):
     """Least-squares fit of (s, theta_s) on the rotation error, with the neutral-zone stiffness
     ``k`` at its floor; returns (s, theta_s, d_t, max error in degrees)."""
     from scipy.optimize import least_squares
+
     M, R = quasi_static_targets(level, direction)
-    res = least_squares(lambda x: np.rad2deg(rotation_at(M, k, *x) - R), [0.05, 0.04],
-                        bounds=([1e-5, np.deg2rad(0.5)], [50.0, np.deg2rad(30.0)]))
+    res = least_squares(
+        lambda x: np.rad2deg(rotation_at(M, k, *x) - R),
+        [0.05, 0.04],
+        bounds=([1e-5, np.deg2rad(0.5)], [50.0, np.deg2rad(30.0)]),
+    )
     s, ts = res.x
     return float(s), float(ts), float(rotation_at(3.5, k, s, ts)), float(np.abs(res.fun).max())
 
 
-def parameters(model: str, stiffness_scale=1.0, damping_scale=1.0, failure_moment=None,
-               failure_reach=FAILURE_REACH):
+def parameters(model: str, stiffness_scale=1.0, damping_scale=1.0, failure_moment=None, failure_reach=FAILURE_REACH):
     """(8, N_JOINT_PARAMS) array of the kernel's joint parameters, C7–T1 … C0–C1.
     ``failure_moment``: overrides of :data:`FAILURE_MOMENT` (``{"upper": (flex, ext), ...}``);
     ``failure_reach``: of :data:`FAILURE_REACH`."""
@@ -177,7 +206,7 @@ def _reach_coefficient(k, s, ts, dt, mf, reach):
     there sooner.  Independent of the moment scale (a is a ratio of moments)."""
     mt = k * dt + s * np.expm1(dt / ts)
     a = (k + s / ts * np.exp(dt / ts)) / (mf - mt)
-    return max(0.0, (np.arctanh(0.9) - a * reach) / reach ** 2)
+    return max(0.0, (np.arctanh(0.9) - a * reach) / reach**2)
 
 
 def damping(level: str) -> float:

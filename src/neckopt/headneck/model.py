@@ -5,6 +5,7 @@ the same structure (model, pulse type, controller type, duration, step, …) are
 by the compiled kernel; the channels of §6 of the spec are computed afterwards from the recorded
 angles, rates and angular accelerations.
 """
+
 from __future__ import annotations
 
 import math
@@ -33,11 +34,11 @@ TORSO = {
     "male50": {"length": 0.55, "mass": 37.0, "inertia": 1.3},
 }
 SEATBACK_ANGLE = math.radians(20.0)
-SEATBACK_STIFFNESS = 5000.0       # N m/rad about the hip (E, tuned as above)
-SEATBACK_DAMPING = 70.0           # N m s/rad while loading (E)
-SEATBACK_REBOUND_DAMPING = 15000.0 # N m s/rad while unloading (E: foam hysteresis)
-_KERNEL_LOCK = threading.Lock()   # numba's workqueue threading layer is not re-entrant
-HEAD_BACK = 0.095                 # m behind the head CG: back of the head (E, 50F head length ≈ 0.19 m)
+SEATBACK_STIFFNESS = 5000.0  # N m/rad about the hip (E, tuned as above)
+SEATBACK_DAMPING = 70.0  # N m s/rad while loading (E)
+SEATBACK_REBOUND_DAMPING = 15000.0  # N m s/rad while unloading (E: foam hysteresis)
+_KERNEL_LOCK = threading.Lock()  # numba's workqueue threading layer is not re-entrant
+HEAD_BACK = 0.095  # m behind the head CG: back of the head (E, 50F head length ≈ 0.19 m)
 
 
 class HeadneckSettingsError(ValueError):
@@ -74,7 +75,7 @@ def _geometry(s: HeadneckSettings):
     ana = anatomy.build(s.model)
     sled = s.pulse.type == "sled"
     if s.pulse.type == "t1" and s.pulse.t1_inclination is not None:
-        tilt = -(float(s.pulse.t1_inclination) - ana.t1_inclination)   # more forward lean = flexion
+        tilt = -(float(s.pulse.t1_inclination) - ana.t1_inclination)  # more forward lean = flexion
     else:
         tilt = 0.0
     R = _rot(tilt)
@@ -83,7 +84,7 @@ def _geometry(s: HeadneckSettings):
     t1c = np.zeros(2)
     if sled:
         tor = TORSO[s.model]
-        up = np.array([-math.sin(SEATBACK_ANGLE), math.cos(SEATBACK_ANGLE)])   # hip -> T1, reclined
+        up = np.array([-math.sin(SEATBACK_ANGLE), math.cos(SEATBACK_ANGLE)])  # hip -> T1, reclined
         pivot = t1c - tor["length"] * up
         torso_cg = pivot + 0.45 * tor["length"] * up
         m0, i0 = tor["mass"], tor["inertia"]
@@ -91,9 +92,9 @@ def _geometry(s: HeadneckSettings):
         pivot = t1c.copy()
         torso_cg = pivot.copy()
         m0, i0 = 0.0, 1.0
-    P = np.vstack([pivot, joints_xz])                 # proximal pivots of bodies 0..8
-    L = np.diff(P, axis=0)                             # (8, 2)
-    cgs = np.vstack([torso_cg, cg[1:]]) - P            # (9, 2)
+    P = np.vstack([pivot, joints_xz])  # proximal pivots of bodies 0..8
+    L = np.diff(P, axis=0)  # (8, 2)
+    cgs = np.vstack([torso_cg, cg[1:]]) - P  # (9, 2)
     m = np.r_[m0, ana.mass]
     I = np.r_[i0, ana.inertia]
     els = ana.elements
@@ -103,15 +104,30 @@ def _geometry(s: HeadneckSettings):
     bb = np.array([e.body_b for e in els])
     da, db = pa - P[ba], pb - P[bb]
     l0 = np.linalg.norm(pb - pa, axis=1)
-    return dict(anatomy=ana, L=L, cg=cgs, m=m, I=I, da=da, db=db, l0=l0, body_a=ba, body_b=bb,
-                t1c=t1c - pivot, pivot=pivot, P=P, tilt=tilt)
+    return dict(
+        anatomy=ana,
+        L=L,
+        cg=cgs,
+        m=m,
+        I=I,
+        da=da,
+        db=db,
+        l0=l0,
+        body_a=ba,
+        body_b=bb,
+        t1c=t1c - pivot,
+        pivot=pivot,
+        P=P,
+        tilt=tilt,
+    )
 
 
 def _pulse(s: HeadneckSettings, base_dir, t):
     """Base motion on the step grid: sled acceleration (+ prescribed T1 motion relative to it)."""
     n = len(t)
-    out = dict(ab_x=np.zeros(n), ab_z=np.zeros(n), phi0=np.zeros(n), w0=np.zeros(n), al0=np.zeros(n),
-               sled_ax=np.zeros(n))
+    out = dict(
+        ab_x=np.zeros(n), ab_z=np.zeros(n), phi0=np.zeros(n), w0=np.zeros(n), al0=np.zeros(n), sled_ax=np.zeros(n)
+    )
     p = s.pulse
     if p.type == "sled":
         if p.shape == "half_sine":
@@ -127,6 +143,7 @@ def _pulse(s: HeadneckSettings, base_dir, t):
         out["sled_ax"] = a
     elif p.type == "t1":
         from scipy.interpolate import CubicSpline
+
         d = pulses.read_csv(pulses.file_path(base_dir, p.file), ("sled_ax",), aliases={"sled_ax": ("t1_ax",)})
         a = np.interp(t, d["time"], d["sled_ax"], left=0.0, right=0.0)
         out["sled_ax"] = a
@@ -154,16 +171,25 @@ def _muscle_arrays(s: HeadneckSettings, geo):
     t = ctrl.type
     apf_on = np.full(len(els), t in ("apf", "combined")) | ((t == "distributed") & sup)
     mlf_on = np.full(len(els), t in ("mlf", "combined")) | ((t == "distributed") & ~sup)
-    return dict(fmax=fmax, dmp=dmp, cc=cc, apf_w=w, apf_on=apf_on.astype(np.uint8),
-                mlf_on=mlf_on.astype(np.uint8))
+    return dict(fmax=fmax, dmp=dmp, cc=cc, apf_w=w, apf_on=apf_on.astype(np.uint8), mlf_on=mlf_on.astype(np.uint8))
 
 
 def _structure(s: HeadneckSettings):
     p = s.pulse
-    return (s.model, p.type, getattr(p, "shape", None), s.controller.type, s.gravity,
-            float(s.duration), float(s.dt), float(s.output_interval), s.head_restraint is not None,
-            bool(s.implicit_joints), getattr(p, "t1_inclination", None) is not None,
-            bool(s.joints.translation.enabled))
+    return (
+        s.model,
+        p.type,
+        getattr(p, "shape", None),
+        s.controller.type,
+        s.gravity,
+        float(s.duration),
+        float(s.dt),
+        float(s.output_interval),
+        s.head_restraint is not None,
+        bool(s.implicit_joints),
+        getattr(p, "t1_inclination", None) is not None,
+        bool(s.joints.translation.enabled),
+    )
 
 
 def _balance(batch, geo_list, jp, sb, tp, nt, free0, gravity, cc_list):
@@ -171,23 +197,54 @@ def _balance(batch, geo_list, jp, sb, tp, nt, free0, gravity, cc_list):
     seat-back preload making the initial posture static (spec §2)."""
     B = len(geo_list)
     neutral = np.zeros((B, 8))
-    zero = np.tile([0.0, 0, 1, 10, 1, 0, 1, 10, 1, 0, 0, 0], (8, 1)).astype(float)   # joints without moment
+    zero = np.tile([0.0, 0, 1, 10, 1, 0, 1, 10, 1, 0, 0, 0], (8, 1)).astype(float)  # joints without moment
     for b, geo in enumerate(geo_list):
         nq = 9 + nt
         A = np.zeros((nq, nq))
         f = np.zeros(nq)
         force = np.zeros(len(geo["l0"]))
-        _kernel.assemble(np.zeros(nq), np.zeros(nq), cc_list[b], 0.0, 0.0, batch["g"][b], geo["L"], geo["cg"],
-                         geo["m"], geo["I"], zero, np.zeros(8), np.zeros(4), geo["body_a"], geo["body_b"],
-                         geo["da"], geo["db"], geo["l0"], batch["fmax"][b], batch["dmp"][b],
-                         batch["vmax"][b], batch["cer"][b], batch["ssm"][b], False, np.zeros(5), free0,
-                         False, 1e-4, A, f, force, np.zeros((len(force), 2)), _kernel.work_array(),
-                         np.zeros((1, 8, _kernel.N_TRANSLATION_PARAMS)) if nt else None, 0)
-        need = -np.cumsum(f[1:9][::-1])[::-1]          # joint moments M_i = -sum_{k>=i} Q_k
+        _kernel.assemble(
+            np.zeros(nq),
+            np.zeros(nq),
+            cc_list[b],
+            0.0,
+            0.0,
+            batch["g"][b],
+            geo["L"],
+            geo["cg"],
+            geo["m"],
+            geo["I"],
+            zero,
+            np.zeros(8),
+            np.zeros(4),
+            geo["body_a"],
+            geo["body_b"],
+            geo["da"],
+            geo["db"],
+            geo["l0"],
+            batch["fmax"][b],
+            batch["dmp"][b],
+            batch["vmax"][b],
+            batch["cer"][b],
+            batch["ssm"][b],
+            False,
+            np.zeros(5),
+            free0,
+            False,
+            1e-4,
+            A,
+            f,
+            force,
+            np.zeros((len(force), 2)),
+            _kernel.work_array(),
+            np.zeros((1, 8, _kernel.N_TRANSLATION_PARAMS)) if nt else None,
+            0,
+        )
+        need = -np.cumsum(f[1:9][::-1])[::-1]  # joint moments M_i = -sum_{k>=i} Q_k
         if gravity == "balanced":
             for j in range(8):
                 neutral[b, j] = -_kernel.deflection_for(need[j], jp[b, j])
-                if nt:                                  # springs at 0 carrying the load: k (0 - rest) = -Q
+                if nt:  # springs at 0 carrying the load: k (0 - rest) = -Q
                     q_s, q_a = f[9 + 2 * j], f[10 + 2 * j]
                     k_s = tp[b, j, _kernel.TKA] if q_s > 0 else tp[b, j, _kernel.TKP]
                     tp[b, j, _kernel.TS0] = -q_s / k_s
@@ -196,7 +253,7 @@ def _balance(batch, geo_list, jp, sb, tp, nt, free0, gravity, cc_list):
         else:
             m1 = 0.0
         if free0:
-            msb = m1 - f[0]                             # seat-back moment needed on the torso
+            msb = m1 - f[0]  # seat-back moment needed on the torso
             sb[b, 2] = max(0.0, -msb / sb[b, 0])
     return neutral
 
@@ -209,8 +266,9 @@ def translation_parameters(s: HeadneckSettings):
     if not t.enabled:
         return out
     scale = joints.FEMALE_MOMENT_SCALE if s.model == "female50" else 1.0
-    ka, kp, kx = (scale * float(v) for v in (t.shear_stiffness_anterior, t.shear_stiffness_posterior,
-                                              t.axial_stiffness))
+    ka, kp, kx = (
+        scale * float(v) for v in (t.shear_stiffness_anterior, t.shear_stiffness_posterior, t.axial_stiffness)
+    )
     tau = float(t.damping_time) * float(s.joints.damping_scale)
     out[:, _kernel.TKA], out[:, _kernel.TKP], out[:, _kernel.TKX] = ka, kp, kx
     out[:, _kernel.TCS], out[:, _kernel.TCX] = tau * 0.5 * (ka + kp), tau * kx
@@ -220,8 +278,9 @@ def translation_parameters(s: HeadneckSettings):
 def joint_parameters(s: HeadneckSettings):
     """The kernel's (8, N_JOINT_PARAMS) joint parameters of validated settings ``s``, C7–T1 … C0–C1."""
     j = s.joints
-    return joints.parameters(s.model, float(j.stiffness_scale), float(j.damping_scale),
-                             j.failure_moment.as_dict(), float(j.failure_reach))
+    return joints.parameters(
+        s.model, float(j.stiffness_scale), float(j.damping_scale), j.failure_moment.as_dict(), float(j.failure_reach)
+    )
 
 
 def _or(value, default):
@@ -243,15 +302,24 @@ def _run_group(items):
     mus = [_muscle_arrays(it.s, it.geo) for it in items]
     batch = {
         "g": np.array([0.0 if it.s.gravity == "off" else G for it in items]),
-        "fmax": np.array([m["fmax"] for m in mus]), "dmp": np.array([m["dmp"] for m in mus]),
+        "fmax": np.array([m["fmax"] for m in mus]),
+        "dmp": np.array([m["dmp"] for m in mus]),
         "vmax": np.array([float(it.s.muscles.vmax) for it in items]),
         "cer": np.array([float(it.s.muscles.cer) for it in items]),
         "ssm": np.array([float(it.s.muscles.ssm) for it in items]),
     }
     jp = np.array([joint_parameters(it.s) for it in items])
-    sb = np.array([[_or(it.s.torso.seatback_stiffness, SEATBACK_STIFFNESS),
-                    _or(it.s.torso.seatback_damping, SEATBACK_DAMPING), 0.0,
-                    _or(it.s.torso.seatback_rebound_damping, SEATBACK_REBOUND_DAMPING)] for it in items])
+    sb = np.array(
+        [
+            [
+                _or(it.s.torso.seatback_stiffness, SEATBACK_STIFFNESS),
+                _or(it.s.torso.seatback_damping, SEATBACK_DAMPING),
+                0.0,
+                _or(it.s.torso.seatback_rebound_damping, SEATBACK_REBOUND_DAMPING),
+            ]
+            for it in items
+        ]
+    )
     cc = np.array([m["cc"] for m in mus])
     tp = np.array([translation_parameters(it.s) for it in items])
     nt = 2 * _kernel.NJ if s0.joints.translation.enabled else 0
@@ -261,13 +329,24 @@ def _run_group(items):
         for b, it in enumerate(items):
             r = it.s.head_restraint
             geo = it.geo
-            d_head = geo["cg"][8] + np.array([-HEAD_BACK, float(r.height)])   # from C0–C1, head frame
+            d_head = geo["cg"][8] + np.array([-HEAD_BACK, float(r.height)])  # from C0–C1, head frame
             x0 = geo["P"][8][0] + d_head[0] - geo["P"][0][0]
             hr[b] = [x0 - float(r.distance), float(r.stiffness), float(r.damping), d_head[0], d_head[1]]
-    ctrl = np.array([[float(it.s.controller.kp), float(it.s.controller.kd), float(it.s.controller.delay),
-                      float(it.s.controller.kp_mlf), float(it.s.controller.kd_mlf)] for it in items])
-    actp = np.array([[float(it.s.activation.tne), float(it.s.activation.tna_a), float(it.s.activation.tna_d)]
-                     for it in items])
+    ctrl = np.array(
+        [
+            [
+                float(it.s.controller.kp),
+                float(it.s.controller.kd),
+                float(it.s.controller.delay),
+                float(it.s.controller.kp_mlf),
+                float(it.s.controller.kd_mlf),
+            ]
+            for it in items
+        ]
+    )
+    actp = np.array(
+        [[float(it.s.activation.tne), float(it.s.activation.tna_a), float(it.s.activation.tna_d)] for it in items]
+    )
     pl = [it.pulse for it in items]
     nout = nsteps // every + 1
     raw = np.zeros((B, nout, _kernel.RAW_FIXED + 2 * ne + 3 * nt))
@@ -275,19 +354,62 @@ def _run_group(items):
     phi_init = np.zeros((B, 9))
     phi_init[:, 8] = [float(it.s.initial_extension) for it in items]
     with _KERNEL_LOCK:
-        _integrate(geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, h, nsteps, every,
-                   phi_init, raw, status, tp, nt)
+        _integrate(
+            geos,
+            jp,
+            neutral,
+            sb,
+            batch,
+            cc,
+            mus,
+            ctrl,
+            actp,
+            s0,
+            hr,
+            pl,
+            free0,
+            h,
+            nsteps,
+            every,
+            phi_init,
+            raw,
+            status,
+            tp,
+            nt,
+        )
     t_out = t_step[::every][:nout]
     return t_out, _collect(items, t_out, raw, status, jp, neutral, tp, every, nout)
 
 
-def _integrate(geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, h, nsteps, every,
-               phi_init, raw, status, tp, nt):
+def _integrate(
+    geos,
+    jp,
+    neutral,
+    sb,
+    batch,
+    cc,
+    mus,
+    ctrl,
+    actp,
+    s0,
+    hr,
+    pl,
+    free0,
+    h,
+    nsteps,
+    every,
+    phi_init,
+    raw,
+    status,
+    tp,
+    nt,
+):
     """The kernel over the batch: contiguous slices of its designs on ``numba``'s thread count
     of threads (the kernel releases the GIL), the designs of a slice advanced together as the
     lanes of one state (a slice of one design by the one-lane kernel)."""
-    args = _kernel_args(geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, h, nsteps, every,
-                        phi_init, raw, status) + (tp if nt else None,)
+    args = _kernel_args(
+        geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, h, nsteps, every, phi_init, raw, status
+    ) + (tp if nt else None,)
     B = len(geos)
     n = max(1, min(B, int(numba.config.NUMBA_NUM_THREADS)))
     run = lambda b0, b1: _kernel.integrate(*args, b0, b1, True if b1 - b0 > 1 else None)
@@ -299,20 +421,51 @@ def _integrate(geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, fr
         list(pool.map(lambda ab: run(int(ab[0]), int(ab[1])), zip(cuts[:-1], cuts[1:])))
 
 
-def _kernel_args(geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, h, nsteps, every,
-                 phi_init, raw, status):
-    return (np.array([g["L"] for g in geos]), np.array([g["cg"] for g in geos]),
-            np.array([g["m"] for g in geos]), np.array([g["I"] for g in geos]), jp, neutral, sb,
-            geos[0]["body_a"], geos[0]["body_b"], np.array([g["da"] for g in geos]),
-            np.array([g["db"] for g in geos]), np.array([g["l0"] for g in geos]),
-            batch["fmax"], batch["dmp"], batch["vmax"], batch["cer"], batch["ssm"], cc,
-            np.array([m["apf_w"] for m in mus]), np.array([m["apf_on"] for m in mus]),
-            np.array([m["mlf_on"] for m in mus]), ctrl, actp, batch["g"],
-            s0.head_restraint is not None, hr,
-            np.array([p["ab_x"] for p in pl]), np.array([p["ab_z"] for p in pl]),
-            np.array([p["phi0"] for p in pl]), np.array([p["w0"] for p in pl]),
-            np.array([p["al0"] for p in pl]), np.array([g["t1c"] for g in geos]),
-            free0, bool(s0.implicit_joints), h, nsteps, every, phi_init, raw, status)
+def _kernel_args(
+    geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, h, nsteps, every, phi_init, raw, status
+):
+    return (
+        np.array([g["L"] for g in geos]),
+        np.array([g["cg"] for g in geos]),
+        np.array([g["m"] for g in geos]),
+        np.array([g["I"] for g in geos]),
+        jp,
+        neutral,
+        sb,
+        geos[0]["body_a"],
+        geos[0]["body_b"],
+        np.array([g["da"] for g in geos]),
+        np.array([g["db"] for g in geos]),
+        np.array([g["l0"] for g in geos]),
+        batch["fmax"],
+        batch["dmp"],
+        batch["vmax"],
+        batch["cer"],
+        batch["ssm"],
+        cc,
+        np.array([m["apf_w"] for m in mus]),
+        np.array([m["apf_on"] for m in mus]),
+        np.array([m["mlf_on"] for m in mus]),
+        ctrl,
+        actp,
+        batch["g"],
+        s0.head_restraint is not None,
+        hr,
+        np.array([p["ab_x"] for p in pl]),
+        np.array([p["ab_z"] for p in pl]),
+        np.array([p["phi0"] for p in pl]),
+        np.array([p["w0"] for p in pl]),
+        np.array([p["al0"] for p in pl]),
+        np.array([g["t1c"] for g in geos]),
+        free0,
+        bool(s0.implicit_joints),
+        h,
+        nsteps,
+        every,
+        phi_init,
+        raw,
+        status,
+    )
 
 
 def _collect(items, t_out, raw, status, jp, neutral, tp, every, nout):
@@ -321,18 +474,27 @@ def _collect(items, t_out, raw, status, jp, neutral, tp, every, nout):
     for b in range(len(items)):
         code, tfail = int(status[b, 0]), float(status[b, 1])
         if code:
-            why = {1: "the state became non-finite (NaN or inf)",
-                   2: "a joint rotated beyond 1.5 rad (runaway angles)",
-                   3: "the mass matrix became singular",
-                   4: f"a joint translated beyond {1000 * _kernel.RUNAWAY_TRANSLATION:.0f} mm (runaway)"}[code]
+            why = {
+                1: "the state became non-finite (NaN or inf)",
+                2: "a joint rotated beyond 1.5 rad (runaway angles)",
+                3: "the mass matrix became singular",
+                4: f"a joint translated beyond {1000 * _kernel.RUNAWAY_TRANSLATION:.0f} mm (runaway)",
+            }[code]
             out[b] = ("failed", f"diverged at t = {tfail:.4f} s: {why}", {}, {})
         else:
             done.append(b)
     if done:
         pick = (lambda x: x) if len(done) == len(items) else (lambda x: x[done])
-        found = channels([items[b].s for b in done], [items[b].geo for b in done], t_out, pick(raw),
-                         [{k: v[::every][:nout] for k, v in items[b].pulse.items()} for b in done],
-                         pick(jp), pick(neutral), pick(tp))
+        found = channels(
+            [items[b].s for b in done],
+            [items[b].geo for b in done],
+            t_out,
+            pick(raw),
+            [{k: v[::every][:nout] for k, v in items[b].pulse.items()} for b in done],
+            pick(jp),
+            pick(neutral),
+            pick(tp),
+        )
         for b, (ch, sc) in zip(done, found):
             out[b] = ("ok", "", ch, sc)
     return out
@@ -349,11 +511,22 @@ def joint_forces(geo, raw, pulse, g=G):
     (:func:`_kernel.pin_forces`; what translational joints would bear)."""
     ne = len(geo["l0"])
     base = np.ascontiguousarray(np.stack([pulse["ab_x"], pulse["ab_z"]], axis=1), dtype=float)
-    return _kernel.pin_forces(np.ascontiguousarray(raw[:, 0:9]), np.ascontiguousarray(raw[:, 9:18]),
-                              np.ascontiguousarray(raw[:, 18:27]), base, geo["L"], geo["cg"], geo["m"],
-                              geo["body_a"], geo["body_b"], geo["da"], geo["db"],
-                              np.ascontiguousarray(raw[:, _kernel.RAW_FIXED + ne:_kernel.RAW_FIXED + 2 * ne]),
-                              np.ascontiguousarray(raw[:, 27]), float(g))
+    return _kernel.pin_forces(
+        np.ascontiguousarray(raw[:, 0:9]),
+        np.ascontiguousarray(raw[:, 9:18]),
+        np.ascontiguousarray(raw[:, 18:27]),
+        base,
+        geo["L"],
+        geo["cg"],
+        geo["m"],
+        geo["body_a"],
+        geo["body_b"],
+        geo["da"],
+        geo["db"],
+        np.ascontiguousarray(raw[:, _kernel.RAW_FIXED + ne : _kernel.RAW_FIXED + 2 * ne]),
+        np.ascontiguousarray(raw[:, 27]),
+        float(g),
+    )
 
 
 def channels(ss, geos, t, raw, pulses, jp=None, neutral=None, tp=None):
@@ -364,6 +537,7 @@ def channels(ss, geos, t, raw, pulses, jp=None, neutral=None, tp=None):
     as much as its kernel when computed one by one), with each operation's inner layout as it is
     for one run, so a run's numbers do not depend on the runs beside it."""
     from ..metrics.signals import cfc_filter
+
     B, n = raw.shape[0], raw.shape[1]
     ne = len(geos[0]["l0"])
     stacked = lambda key: np.array([g[key] for g in geos])
@@ -373,29 +547,38 @@ def channels(ss, geos, t, raw, pulses, jp=None, neutral=None, tp=None):
     c, sn = chain.cos, chain.sin
     cg = stacked("cg")
     head, _, a_head = chain.point(8, cg[:, 8])
-    oc, a_oc = chain.pos[8], chain.acc[8]            # the C0–C1 joint is the head's pivot
+    oc, a_oc = chain.pos[8], chain.acc[8]  # the C0–C1 joint is the head's pivot
     t1, _, a_t1 = chain.point(0, stacked("t1c"))
     rel = lambda x: x - x[..., :1]
-    link = oc - t1                                   # the neck link T1 centre -> C0–C1 (Sato 2014)
+    link = oc - t1  # the neck link T1 centre -> C0–C1 (Sato 2014)
     link_angle = np.unwrap(np.arctan2(-link[..., 0], link[..., 1]))
     ch = {
-        "head_cg_x": rel(head[..., 0]), "head_cg_z": rel(head[..., 1]),
-        "head_cg_x_rel_t1": rel(head[..., 0] - t1[..., 0]), "head_cg_z_rel_t1": rel(head[..., 1] - t1[..., 1]),
-        "oc_x_rel_t1": rel(oc[..., 0] - t1[..., 0]), "oc_z_rel_t1": rel(oc[..., 1] - t1[..., 1]),
+        "head_cg_x": rel(head[..., 0]),
+        "head_cg_z": rel(head[..., 1]),
+        "head_cg_x_rel_t1": rel(head[..., 0] - t1[..., 0]),
+        "head_cg_z_rel_t1": rel(head[..., 1] - t1[..., 1]),
+        "oc_x_rel_t1": rel(oc[..., 0] - t1[..., 0]),
+        "oc_z_rel_t1": rel(oc[..., 1] - t1[..., 1]),
         "head_rot_rel_t1": rel(phi[..., 8] - phi[..., 0]),
         "neck_link_rot_y": rel(link_angle),
         "head_rot_rel_link": rel(phi[..., 8] - link_angle),
         "link_rot_rel_t1": rel(link_angle - phi[..., 0]),
-        "t1_x": rel(t1[..., 0]), "t1_z": rel(t1[..., 1]),
+        "t1_x": rel(t1[..., 0]),
+        "t1_z": rel(t1[..., 1]),
         "head_cg_ax": a_head[..., 0],
         "head_cg_ax_local": a_head[..., 0] * c[..., 8] + a_head[..., 1] * sn[..., 8],
-        "oc_ax": a_oc[..., 0], "t1_ax": a_t1[..., 0], "sled_ax": np.array([p["sled_ax"] for p in pulses]),
-        "hr_force": raw[..., 27], "apf_angle": raw[..., 28], "apf_u": raw[..., 29], "seatback_moment": raw[..., 30],
+        "oc_ax": a_oc[..., 0],
+        "t1_ax": a_t1[..., 0],
+        "sled_ax": np.array([p["sled_ax"] for p in pulses]),
+        "hr_force": raw[..., 27],
+        "apf_angle": raw[..., 28],
+        "apf_u": raw[..., 29],
+        "seatback_moment": raw[..., 30],
     }
     for k, nm in enumerate(anatomy.BODIES):
         ch[f"{nm}_rot_y"] = rel(phi[..., k])
         ch[f"{nm}_rot_vel_y"] = w[..., k]
-        if 0 < k < 8:                                  # the vertebrae C7 … C1
+        if 0 < k < 8:  # the vertebrae C7 … C1
             ch[f"{nm}_rot_rel_t1"] = rel(phi[..., k] - phi[..., 0])
     for j, nm in enumerate(joints.LEVELS):
         ch[nm] = rel(phi[..., j + 1] - phi[..., j])
@@ -409,12 +592,14 @@ def channels(ss, geos, t, raw, pulses, jp=None, neutral=None, tp=None):
             ratio = np.max(np.abs(spring) / limit, axis=-1)
             failure_ratio = [max(r, float(x)) for r, x in zip(failure_ratio, ratio)]
     trans = _translations(geos[0], raw)
-    if trans is None:                                  # pins: the force from Newton's law
+    if trans is None:  # pins: the force from Newton's law
         forces = [joint_forces(geos[b], raw[b], pulses[b], G if ss[b].gravity != "off" else 0.0) for b in range(B)]
         moved = np.zeros((B, n, 16))
-    else:                                              # discs: the springs' and dampers' force
-        forces = [translational_forces([x[b] for x in trans], translation_parameters(ss[b]) if tp is None else tp[b])
-                  for b in range(B)]
+    else:  # discs: the springs' and dampers' force
+        forces = [
+            translational_forces([x[b] for x in trans], translation_parameters(ss[b]) if tp is None else tp[b])
+            for b in range(B)
+        ]
         moved = trans[0]
     shear, axial = np.array([f[0] for f in forces]), np.array([f[1] for f in forces])
     for j, nm in enumerate(joints.LEVELS):
@@ -424,15 +609,25 @@ def channels(ss, geos, t, raw, pulses, jp=None, neutral=None, tp=None):
         ch[f"act_{el.name}"] = raw[..., _kernel.RAW_FIXED + e]
         ch[f"force_{el.name}"] = raw[..., _kernel.RAW_FIXED + ne + e]
     filtered = None
-    if n > 1:                                          # NIC's CFC 60 of both accelerations, every run at once
+    if n > 1:  # NIC's CFC 60 of both accelerations, every run at once
         dt = float(np.median(np.diff(t)))
         filtered = cfc_filter(ch["head_cg_ax"], dt, 60), cfc_filter(ch["t1_ax"], dt, 60)
     out = []
     for b in range(B):
         chb = {k: v[b] for k, v in ch.items()}
-        out.append(_scalars(ss[b], geos[b], t, raw[b], chb, w[b], shear[b],
-                            failure_ratio[b] if jp is not None else None,
-                            None if filtered is None else (filtered[0][b], filtered[1][b])))
+        out.append(
+            _scalars(
+                ss[b],
+                geos[b],
+                t,
+                raw[b],
+                chb,
+                w[b],
+                shear[b],
+                failure_ratio[b] if jp is not None else None,
+                None if filtered is None else (filtered[0][b], filtered[1][b]),
+            )
+        )
     return out
 
 
@@ -440,6 +635,7 @@ def _scalars(s, geo, t, raw, ch, w, shear, failure_ratio, filtered):
     """One run's NIC history and scalars from its channels (``filtered``: its CFC 60 head and T1
     accelerations, or None to filter here); returns (histories, scalars)."""
     from ..metrics import nic as nic_fn
+
     ne = len(geo["l0"])
     contact = np.flatnonzero(raw[:, 27] > 0)
     duration = float(t[-1])
@@ -447,24 +643,30 @@ def _scalars(s, geo, t, raw, ch, w, shear, failure_ratio, filtered):
     hr_end = float(t[contact[-1]]) if len(contact) else duration
     first_end = hr_end
     if len(contact):
-        gaps = np.flatnonzero(np.diff(contact) > 1)     # where the first contact's samples end
+        gaps = np.flatnonzero(np.diff(contact) > 1)  # where the first contact's samples end
         first_end = float(t[contact[gaps[0]]]) if len(gaps) else hr_end
     a_head, a_t1, cfc = (ch["head_cg_ax"], ch["t1_ax"], 60) if filtered is None else (*filtered, None)
     nic_hist, nic_max = nic_fn(t, a_head, a_t1, t_end=hr_end if len(contact) else None, cfc=cfc)
     ch["nic"] = nic_hist
     i, k = int(np.argmin(ch["head_cg_x_rel_t1"])), int(np.argmin(ch["oc_x_rel_t1"]))
     head_link, link_t1 = float(ch["head_rot_rel_link"][k]), float(ch["link_rot_rel_t1"][k])
-    sc = {"nic_max": nic_max, "head_rot_max": float(np.max(ch["head_rot_rel_t1"])),
-          "retraction_max": float(-ch["head_cg_x_rel_t1"][i]), "retraction_time": float(t[i]),
-          "oc_retraction_time": float(t[k]), "head_rot_rel_link_at_oc_retraction": head_link,
-          "link_rot_rel_t1_at_oc_retraction": link_t1, "s_shape_margin": min(-head_link, link_t1)}
+    sc = {
+        "nic_max": nic_max,
+        "head_rot_max": float(np.max(ch["head_rot_rel_t1"])),
+        "retraction_max": float(-ch["head_cg_x_rel_t1"][i]),
+        "retraction_time": float(t[i]),
+        "oc_retraction_time": float(t[k]),
+        "head_rot_rel_link_at_oc_retraction": head_link,
+        "link_rot_rel_t1_at_oc_retraction": link_t1,
+        "s_shape_margin": min(-head_link, link_t1),
+    }
     sc["joint_shear_force_max"] = float(np.abs(shear).max())
     if failure_ratio is not None:
         sc["joint_moment_failure_ratio"] = failure_ratio
-    sc.update(_activation_levels(geo["anatomy"].elements, t, raw[:, _kernel.RAW_FIXED:_kernel.RAW_FIXED + ne]))
+    sc.update(_activation_levels(geo["anatomy"].elements, t, raw[:, _kernel.RAW_FIXED : _kernel.RAW_FIXED + ne]))
     late = t > LATE_OSCILLATION_FROM
     v = np.concatenate([w[late, anatomy.BODIES.index(b)] for b in ("c4", "c5", "c6", "c7")])
-    sc["c4_c7_rot_vel_rms_late"] = float(np.sqrt(np.mean(v ** 2))) if v.size else float("nan")
+    sc["c4_c7_rot_vel_rms_late"] = float(np.sqrt(np.mean(v**2))) if v.size else float("nan")
     if s.head_restraint is not None:
         sc["hr_contact_start"], sc["hr_contact_end"] = hr_start, hr_end
         sc["hr_first_contact_end"] = first_end
@@ -492,7 +694,11 @@ def _translations(geo, raw):
     nt = (raw.shape[-1] - start) // 3
     if nt == 0:
         return None
-    return raw[..., start:start + nt], raw[..., start + nt:start + 2 * nt], raw[..., start + 2 * nt:start + 3 * nt]
+    return (
+        raw[..., start : start + nt],
+        raw[..., start + nt : start + 2 * nt],
+        raw[..., start + 2 * nt : start + 3 * nt],
+    )
 
 
 def _segment_axes(L):
@@ -515,7 +721,7 @@ class _Chain:
     def __init__(self, geo, raw, base_acc=None):
         self.phi, self.w, self.al = raw[..., 0:9], raw[..., 9:18], raw[..., 18:27]
         self.cos, self.sin = np.cos(self.phi), np.sin(self.phi)
-        self._runs = raw.ndim - 2                      # 0 for one run, 1 for a stack of runs
+        self._runs = raw.ndim - 2  # 0 for one run, 1 for a stack of runs
         shape = raw.shape[:-1] + (2,)
         pos, vel = np.zeros(shape), np.zeros(shape)
         acc = np.zeros(shape) if base_acc is None else base_acc
@@ -532,7 +738,7 @@ class _Chain:
                     v, a_t, a_n = self._moving(rl, k)
                 else:
                     (q, qd, qdd), (t, nn) = trans, _segment_axes(L[..., k, :])
-                    t, nn = t[..., None, :], nn[..., None, :]          # against every sample
+                    t, nn = t[..., None, :], nn[..., None, :]  # against every sample
                     along = lambda x: x[..., [2 * k]] * nn + x[..., [2 * k + 1]] * t
                     rl = self.rot(L[..., k, None, :] + along(q), k)
                     rd, rdd = self.rot(along(qd), k), self.rot(along(qdd), k)
@@ -544,7 +750,7 @@ class _Chain:
     def rot(self, v, k):
         """R(phi_k) v for every sample (v one vector per run, or one per sample)."""
         c, s = self.cos[..., k], self.sin[..., k]
-        if v.ndim == self._runs + 1 and self._runs:    # one vector per run: against every sample
+        if v.ndim == self._runs + 1 and self._runs:  # one vector per run: against every sample
             v = v[:, None, :]
         return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], axis=-1)
 
@@ -568,7 +774,7 @@ def translational_forces(raw_trans, tp):
     ks = np.where(ds > 0, tp[:, _kernel.TKA], tp[:, _kernel.TKP])
     shear = -(ks * ds + tp[:, _kernel.TCS] * qd[:, 0::2])
     axial = -(tp[:, _kernel.TKX] * da + tp[:, _kernel.TCX] * qd[:, 1::2])
-    energy = 0.5 * (ks * ds ** 2 + tp[:, _kernel.TKX] * da ** 2).sum(axis=1)
+    energy = 0.5 * (ks * ds**2 + tp[:, _kernel.TKX] * da**2).sum(axis=1)
     return shear, axial, energy
 
 
@@ -578,7 +784,7 @@ def energy(s: HeadneckSettings, geo, raw, jp, neutral, g=G, tp=None):
     E = np.zeros(len(raw))
     for k in range(9):
         pc, vc, _ = chain.point(k, geo["cg"][k])
-        E += 0.5 * geo["m"][k] * (vc ** 2).sum(1) + 0.5 * geo["I"][k] * chain.w[:, k] ** 2 + geo["m"][k] * g * pc[:, 1]
+        E += 0.5 * geo["m"][k] * (vc**2).sum(1) + 0.5 * geo["I"][k] * chain.w[:, k] ** 2 + geo["m"][k] * g * pc[:, 1]
     for j in range(8):
         d = chain.phi[:, j + 1] - chain.phi[:, j] - neutral[j]
         E += np.array([_kernel.joint_energy(float(x), jp[j]) for x in d])
@@ -591,6 +797,7 @@ def energy(s: HeadneckSettings, geo, raw, jp, neutral, g=G, tp=None):
 def prepare(settings: dict, designs, constants=None):
     """Substitute placeholders and validate per design; one _Design or the error per design."""
     from ..placeholders import substitute
+
     out = []
     for d in designs:
         values = {**(constants or {}), **d}
@@ -658,7 +865,7 @@ def isometric_moments(model: str = "female50", pis: float = 5e5):
         F = pis * e.pcsa * e.out_of_plane
         u = (e.point_a - e.point_b) / np.linalg.norm(e.point_a - e.point_b)
         for j in range(8):
-            if e.body_a <= j < e.body_b:       # joint j joins body j and j + 1
+            if e.body_a <= j < e.body_b:  # joint j joins body j and j + 1
                 r = e.point_b - P[j]
                 mom = r[0] * F * u[1] - r[1] * F * u[0]
                 (flex if e.flexor else ext)[j] += mom

@@ -8,6 +8,7 @@ Validation cases (nothing was fitted to them, the numbers are frozen):
 - Stemper 2004, 1.8 m/s PMHS, male50 passive: fraction of 0–140 ms inside each corridor, CORA.
 No female PMHS or volunteer curves are shipped, so the female model has no validation case.
 """
+
 from __future__ import annotations
 
 import math
@@ -16,12 +17,12 @@ import numpy as np
 
 from . import _kernel, joints, model, validation
 
-PASS_INSIDE = 0.70          # the spec's check 7: at least 70 % of 0–140 ms inside each corridor
+PASS_INSIDE = 0.70  # the spec's check 7: at least 70 % of 0–140 ms inside each corridor
 
 
 def _rotation_deg(level, moment, direction, jp):
     p = jp[joints.LEVELS.index(level)]
-    applied = moment if direction == "flexion" else -moment      # joint_moment: + = extension on the upper body
+    applied = moment if direction == "flexion" else -moment  # joint_moment: + = extension on the upper body
     return abs(math.degrees(_kernel.deflection_for(applied, p)))
 
 
@@ -33,33 +34,52 @@ def segment_rows():
         for lv in ("c2c3", "c3c4", "c4c5", "c5c6", "c6c7"):
             m, r = joints._panjabi(lv, direction)
             err = max(abs(_rotation_deg(lv, mm, direction, jp) - rr) for mm, rr in zip(m, r))
-            rows.append(dict(case="Panjabi 2001, quasi-static", role="calibration",
-                             fitted="joint law of the level", channel=lv.upper(),
-                             measure=f"{direction}: max rotation error, deg", value=err))
+            rows.append(
+                dict(
+                    case="Panjabi 2001, quasi-static",
+                    role="calibration",
+                    fitted="joint law of the level",
+                    channel=lv.upper(),
+                    measure=f"{direction}: max rotation error, deg",
+                    value=err,
+                )
+            )
         moments = np.arange(0.5, 3.51, 0.5)
         for segment, levels in (("OC2", joints.UPPER), ("C45", ("c4c5",)), ("C67", ("c6c7",))):
             rot = np.array([sum(_rotation_deg(lv, mm, direction, jp) for lv in levels) for mm in moments])
             lo = np.interp(moments, *joints.nightingale(segment, direction, "L"))
             hi = np.interp(moments, *joints.nightingale(segment, direction, "U"))
             lo, hi = np.minimum(lo, hi), np.maximum(lo, hi)
-            rows.append(dict(case="Nightingale 2007, quasi-static", role="calibration",
-                             fitted="shape to 3.5 N m (O–C2: the curve)", channel=segment,
-                             measure=f"{direction}: inside the corridor, 0.5–3.5 N m",
-                             value=float(((rot >= lo) & (rot <= hi)).mean())))
+            rows.append(
+                dict(
+                    case="Nightingale 2007, quasi-static",
+                    role="calibration",
+                    fitted="shape to 3.5 N m (O–C2: the curve)",
+                    channel=segment,
+                    measure=f"{direction}: inside the corridor, 0.5–3.5 N m",
+                    value=float(((rot >= lo) & (rot <= hi)).mean()),
+                )
+            )
     return rows
 
 
 def s_shape_rows():
     """Calibration: the ``apf_pde`` preset on the definition it was calibrated to."""
-    r = model.simulate({"preset": "apf_pde", "pulse": {"type": "sled", "delta_v": 1.61, "peak": 42.0},
-                        "duration": 0.3})[0]
+    r = model.simulate(
+        {"preset": "apf_pde", "pulse": {"type": "sled", "delta_v": 1.61, "peak": 42.0}, "duration": 0.3}
+    )[0]
     sc = r.scalars
     base = dict(case="Sato 2014 S-shape, female50, 5.8 km/h", role="calibration", fitted="the apf_pde preset")
-    return [dict(base, channel="S-shape margin", measure="deg (> 0: S-shape)",
-                 value=math.degrees(sc["s_shape_margin"])),
-            dict(base, channel="head extension rel. T1", measure="max, deg (check 8: 10–45)",
-                 value=math.degrees(sc["head_rot_max"])),
-            dict(base, channel="retraction", measure="max, mm (check 8: 20–80)", value=1000 * sc["retraction_max"])]
+    return [
+        dict(base, channel="S-shape margin", measure="deg (> 0: S-shape)", value=math.degrees(sc["s_shape_margin"])),
+        dict(
+            base,
+            channel="head extension rel. T1",
+            measure="max, deg (check 8: 10–45)",
+            value=math.degrees(sc["head_rot_max"]),
+        ),
+        dict(base, channel="retraction", measure="max, mm (check 8: 20–80)", value=1000 * sc["retraction_max"]),
+    ]
 
 
 def pmhs_rows():
@@ -69,10 +89,12 @@ def pmhs_rows():
         raise RuntimeError(f"the Stemper 2004 case failed: {r.message}")
     rows = []
     for name, v in validation.evaluate(r.histories).items():
-        base = dict(case="Stemper 2004 PMHS, male50 passive, 1.8 m/s", role="validation", fitted="nothing",
-                    channel=name)
-        rows.append(dict(base, measure="inside the corridor, 0–140 ms", value=v["inside"],
-                         passes=v["inside"] >= PASS_INSIDE))
+        base = dict(
+            case="Stemper 2004 PMHS, male50 passive, 1.8 m/s", role="validation", fitted="nothing", channel=name
+        )
+        rows.append(
+            dict(base, measure="inside the corridor, 0–140 ms", value=v["inside"], passes=v["inside"] >= PASS_INSIDE)
+        )
         rows.append(dict(base, measure="CORA against the mid-line", value=v["cora"]))
     return rows
 

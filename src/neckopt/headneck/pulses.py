@@ -4,6 +4,7 @@ Every function returns the sled's x acceleration (m/s², + = forward, the direct
 is pushed) sampled at the times given (s).  Closed forms from head-neck-model-data.md §7.1:
 half-sine of peak A and velocity change dV lasts ``T = pi dV / (2 A)``; its mean is ``2 A / pi``.
 """
+
 from __future__ import annotations
 
 import math
@@ -26,8 +27,10 @@ def trapezoid(t, delta_v: float, peak: float, rise: float, onset: float = 0.0):
     ``T = delta_v / peak + rise`` gives the area ``delta_v``."""
     T = delta_v / peak + rise
     if 2 * rise > T:
-        raise ValueError(f"rise ({rise} s) too long for delta_v {delta_v} m/s at peak {peak} m/s²: "
-                         f"the pulse would last only {T:.4f} s")
+        raise ValueError(
+            f"rise ({rise} s) too long for delta_v {delta_v} m/s at peak {peak} m/s²: "
+            f"the pulse would last only {T:.4f} s"
+        )
     s = np.asarray(t, float) - onset
     up = np.clip(s / rise, 0, 1) if rise > 0 else (s >= 0).astype(float)
     down = np.clip((T - s) / rise, 0, 1) if rise > 0 else (s <= T).astype(float)
@@ -63,6 +66,7 @@ def read_csv(path, columns=("sled_ax",), aliases=None):
     accepted alternatives (``t1_ax`` for ``sled_ax`` in PMHS files, where T1 is the sled).
     Returns ``{"time": t, name: values}``; raises ValueError with what is wrong."""
     import pandas as pd
+
     try:
         df = pd.read_csv(path)
     except Exception as exc:
@@ -85,7 +89,9 @@ def read_csv(path, columns=("sled_ax",), aliases=None):
         if name not in out:
             alt = [a for a in aliases.get(name, ()) if a in out]
             if not alt:
-                raise ValueError(f"pulse file {path}: no {name!r} column"
-                                 + (f" (or {', '.join(aliases[name])})" if aliases.get(name) else ""))
+                raise ValueError(
+                    f"pulse file {path}: no {name!r} column"
+                    + (f" (or {', '.join(aliases[name])})" if aliases.get(name) else "")
+                )
             out[name] = out[alt[0]]
     return out

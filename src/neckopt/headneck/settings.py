@@ -4,6 +4,7 @@ Any number may be a ``"{NAME}"`` placeholder for a parameter or constant of the 
 checked as a name here and replaced per design before the run.  Defaults tagged E/L are
 estimates or recalled values (head-neck-model-data.md): they are settings so users can change them.
 """
+
 from __future__ import annotations
 
 from typing import Annotated, Literal, Union
@@ -16,17 +17,37 @@ NonNeg = Union[Annotated[float, Field(ge=0)], Placeholder]
 Pos = Union[Annotated[float, Field(gt=0)], Placeholder]
 Fraction = Union[Annotated[float, Field(ge=0, le=1)], Placeholder]
 
-GROUPS = ("scm", "deep_anterior", "scalenes", "infrahyoid", "splenius", "semispinalis_capitis",
-          "deep_posterior", "trapezius", "levator_scapulae", "suboccipitals")
-Group = Literal["scm", "deep_anterior", "scalenes", "infrahyoid", "splenius", "semispinalis_capitis",
-                "deep_posterior", "trapezius", "levator_scapulae", "suboccipitals"]
+GROUPS = (
+    "scm",
+    "deep_anterior",
+    "scalenes",
+    "infrahyoid",
+    "splenius",
+    "semispinalis_capitis",
+    "deep_posterior",
+    "trapezius",
+    "levator_scapulae",
+    "suboccipitals",
+)
+Group = Literal[
+    "scm",
+    "deep_anterior",
+    "scalenes",
+    "infrahyoid",
+    "splenius",
+    "semispinalis_capitis",
+    "deep_posterior",
+    "trapezius",
+    "levator_scapulae",
+    "suboccipitals",
+]
 
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
-MAX_STEPS = 5_000_000           # integration steps of one event (0.3 s at 1e-4 s is 3000)
+MAX_STEPS = 5_000_000  # integration steps of one event (0.3 s at 1e-4 s is 3000)
 
 
 class SledPulse(_Strict):
@@ -45,8 +66,12 @@ class SledPulse(_Strict):
 
     @model_validator(mode="after")
     def _needs(self):
-        need = {"half_sine": ("delta_v", "peak"), "trapezoid": ("delta_v", "peak"),
-                "matched": ("delta_v", "mean", "peak"), "csv": ("file",)}[self.shape]
+        need = {
+            "half_sine": ("delta_v", "peak"),
+            "trapezoid": ("delta_v", "peak"),
+            "matched": ("delta_v", "mean", "peak"),
+            "csv": ("file",),
+        }[self.shape]
         missing = [k for k in need if getattr(self, k) is None]
         if missing:
             raise ValueError(f"a {self.shape} pulse needs {', '.join(missing)}")
@@ -59,8 +84,9 @@ class T1Pulse(_Strict):
 
     type: Literal["t1"]
     file: str = Field(description="the CSV of T1's motion, relative to the study file")
-    t1_inclination: Num | None = Field(None, description="T1 anterior body to the vertical, rad "
-                                                         "(PMHS tests: 0.436); default the seated posture")
+    t1_inclination: Num | None = Field(
+        None, description="T1 anterior body to the vertical, rad (PMHS tests: 0.436); default the seated posture"
+    )
 
 
 class NoPulse(_Strict):
@@ -72,15 +98,15 @@ class Controller(_Strict):
     s/rad (APF) or per unit strain and per unit strain rate (MLF); delay in s."""
 
     type: Literal["none", "apf", "mlf", "combined", "distributed"] = Field(
-        "none", description="none, apf (head angle), mlf (muscle length), combined, "
-        "distributed (APF superficial, MLF deep)")
+        "none",
+        description="none, apf (head angle), mlf (muscle length), combined, distributed (APF superficial, MLF deep)",
+    )
     kp: NonNeg = Field(2.0, description="1/rad (shipped default, E: §8.2 suggests 2–5)")
     kd: NonNeg = Field(0.2, description="s/rad (shipped default, E: §8.2 suggests 0.1–0.3)")
     delay: NonNeg = Field(0.025, description="neural transmission delay TND, s (Wochner 2022: 25 ms)")
     kp_mlf: NonNeg = Field(3.5, description="per unit strain (MyoSuite calibration 3.5, EHTM 15.49)")
     kd_mlf: NonNeg = Field(0.0, description="per unit strain rate, s")
-    weights: dict[Group, NonNeg] = Field(default_factory=dict,
-                                         description="APF spatial tuning per group (default 1)")
+    weights: dict[Group, NonNeg] = Field(default_factory=dict, description="APF spatial tuning per group (default 1)")
 
 
 class Muscles(_Strict):
@@ -109,8 +135,10 @@ class FailureMoment(_Strict):
     lower_extension: Pos = Field(20.0, description="C2–T1 levels, extension, N m (L)")
 
     def as_dict(self):
-        return {"upper": (float(self.upper_flexion), float(self.upper_extension)),
-                "lower": (float(self.lower_flexion), float(self.lower_extension))}
+        return {
+            "upper": (float(self.upper_flexion), float(self.upper_extension)),
+            "lower": (float(self.lower_flexion), float(self.lower_extension)),
+        }
 
 
 class Translation(_Strict):
@@ -120,14 +148,18 @@ class Translation(_Strict):
     (damping = ``damping_time`` × stiffness, the rule of the rotational joints; E)."""
 
     enabled: bool = Field(False, description="shear and axial translation at every level (16 more coordinates)")
-    shear_stiffness_anterior: Pos = Field(62e3, description="N/m, the upper vertebra moving anteriorly "
-                                                            "(Moroney 1988, L)")
-    shear_stiffness_posterior: Pos = Field(50e3, description="N/m, the upper vertebra moving posteriorly "
-                                                             "(Moroney 1988, L)")
-    axial_stiffness: Pos = Field(1.3e6, description="N/m, compression and tension (Moroney 1988's "
-                                                    "compression, L)")
-    damping_time: NonNeg = Field(0.1, description="s: damping = this × stiffness × joints.damping_scale "
-                                                  "(HYOID's 10 % rule of the rotational joints, E)")
+    shear_stiffness_anterior: Pos = Field(
+        62e3, description="N/m, the upper vertebra moving anteriorly (Moroney 1988, L)"
+    )
+    shear_stiffness_posterior: Pos = Field(
+        50e3, description="N/m, the upper vertebra moving posteriorly (Moroney 1988, L)"
+    )
+    axial_stiffness: Pos = Field(1.3e6, description="N/m, compression and tension (Moroney 1988's compression, L)")
+    damping_time: NonNeg = Field(
+        0.1,
+        description="s: damping = this × stiffness × joints.damping_scale "
+        "(HYOID's 10 % rule of the rotational joints, E)",
+    )
 
 
 class Joints(_Strict):
@@ -138,8 +170,10 @@ class Joints(_Strict):
     stiffness_scale: Pos = Field(1.0, description="× the moments fitted to Panjabi 2001 / Nightingale 2007")
     damping_scale: NonNeg = Field(1.0, description="× 0.1 s times each law's stiffness at neutral (HYOID's ratio)")
     failure_moment: FailureMoment = Field(default_factory=FailureMoment)
-    failure_reach: Pos = Field(0.5, description="past the data, 90 % of the failure moment within this "
-                                                "fraction of the level's range of motion (E)")
+    failure_reach: Pos = Field(
+        0.5,
+        description="past the data, 90 % of the failure moment within this fraction of the level's range of motion (E)",
+    )
     translation: Translation = Field(default_factory=Translation)
 
 
@@ -149,8 +183,9 @@ class Torso(_Strict):
 
     seatback_stiffness: Pos | None = Field(None, description="N m/rad about the hip (default 5000, E)")
     seatback_damping: NonNeg | None = Field(None, description="N m s/rad while the torso presses in (default 70, E)")
-    seatback_rebound_damping: NonNeg | None = Field(None,
-                                                    description="N m s/rad while it comes back (default 15000, E)")
+    seatback_rebound_damping: NonNeg | None = Field(
+        None, description="N m s/rad while it comes back (default 15000, E)"
+    )
 
 
 class HeadRestraint(_Strict):
@@ -171,31 +206,49 @@ class HeadRestraint(_Strict):
 PRESETS = {
     "apf_pde": {
         "controller": {"type": "apf", "kp": 18.5, "kd": 1.74, "delay": 0.0107},
-        "muscles": {"damping": 2.01e4, "cocontraction": {
-            "scm": 0.096, "deep_anterior": 0.001, "scalenes": 0.1, "infrahyoid": 0.001,
-            "splenius": 0.064, "semispinalis_capitis": 0.001, "deep_posterior": 0.002,
-            "trapezius": 0.008, "levator_scapulae": 0.019, "suboccipitals": 0.0}},
+        "muscles": {
+            "damping": 2.01e4,
+            "cocontraction": {
+                "scm": 0.096,
+                "deep_anterior": 0.001,
+                "scalenes": 0.1,
+                "infrahyoid": 0.001,
+                "splenius": 0.064,
+                "semispinalis_capitis": 0.001,
+                "deep_posterior": 0.002,
+                "trapezius": 0.008,
+                "levator_scapulae": 0.019,
+                "suboccipitals": 0.0,
+            },
+        },
     },
 }
 
 
 class HeadneckSettings(_Strict):
     type: Literal["headneck"] = "headneck"
-    preset: Literal["apf_pde"] | None = Field(None, description="start from named settings (PRESETS); "
-                                                                "the study's own keys override them")
-    model: Literal["female50", "male50"] = Field("female50",
-                                                 description="VIVA+ 50th-percentile female or male geometry")
+    preset: Literal["apf_pde"] | None = Field(
+        None, description="start from named settings (PRESETS); the study's own keys override them"
+    )
+    model: Literal["female50", "male50"] = Field(
+        "female50", description="VIVA+ 50th-percentile female or male geometry"
+    )
     duration: Union[Annotated[float, Field(gt=0, le=60.0)], Placeholder] = Field(
-        0.3, description="simulated time, s (at most 60)")
+        0.3, description="simulated time, s (at most 60)"
+    )
     dt: Union[Annotated[float, Field(ge=1e-7, le=1e-2)], Placeholder] = Field(
-        1e-4, description="integration step, s (convergence study: docs/headneck.md)")
+        1e-4, description="integration step, s (convergence study: docs/headneck.md)"
+    )
     output_interval: Union[Annotated[float, Field(ge=1e-7, le=60.0)], Placeholder] = Field(
-        1e-3, description="sampling of the histories, s")
-    gravity: Literal["balanced", "on", "off"] = Field("balanced", description="balanced: the joints' neutral angles "
-                                                                               "hold the initial posture; on; off")
+        1e-3, description="sampling of the histories, s"
+    )
+    gravity: Literal["balanced", "on", "off"] = Field(
+        "balanced", description="balanced: the joints' neutral angles hold the initial posture; on; off"
+    )
     implicit_joints: bool = Field(True, description="joint stiffness linearly implicit (damps stiff stops)")
     pulse: Annotated[Union[SledPulse, T1Pulse, NoPulse], Field(discriminator="type")] = Field(
-        NoPulse(type="none"), description="the loading: a sled pulse on the seated torso, T1's motion, or none")
+        NoPulse(type="none"), description="the loading: a sled pulse on the seated torso, T1's motion, or none"
+    )
     controller: Controller = Field(Controller(), description="the reflex controller")
     muscles: Muscles = Field(Muscles(), description="the muscle law's parameters, damping, co-contraction")
     activation: Activation = Field(Activation(), description="neural excitation and activation time constants")
@@ -203,14 +256,17 @@ class HeadneckSettings(_Strict):
     torso: Torso = Field(Torso(), description="the seated torso's seat-back (sled pulses)")
     head_restraint: HeadRestraint | None = Field(None, description="a plane behind the head (Paper F)")
     channels: list[str] | None = Field(None, description="histories to return (default: all)")
-    initial_extension: Num = Field(0.0, description="start with the head rotated about C0–C1 by "
-                                                    "this angle, rad (free-vibration tests)")
+    initial_extension: Num = Field(
+        0.0, description="start with the head rotated about C0–C1 by this angle, rad (free-vibration tests)"
+    )
 
     @model_validator(mode="after")
     def _steps(self):
         if isinstance(self.duration, float) and isinstance(self.dt, float) and self.duration / self.dt > MAX_STEPS:
-            raise ValueError(f"duration / dt = {self.duration / self.dt:.3g} steps, more than {MAX_STEPS:g}: "
-                             "shorten the duration or lengthen dt")
+            raise ValueError(
+                f"duration / dt = {self.duration / self.dt:.3g} steps, more than {MAX_STEPS:g}: "
+                "shorten the duration or lengthen dt"
+            )
         return self
 
     @model_validator(mode="before")

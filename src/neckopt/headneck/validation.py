@@ -4,6 +4,7 @@ The corridors are outline polygons in (time ms, value); the band at a time is be
 and highest crossing of the outline there (data README).  Model channels are compared in the
 source's units and signs: degrees, extension positive; retraction in mm, rearward negative.
 """
+
 from __future__ import annotations
 
 from importlib import resources
@@ -14,8 +15,11 @@ import numpy as np
 CHANNELS = {
     "HT1_angle": ("head_rot_rel_t1", 180 / np.pi),
     "HT1_retraction": ("head_cg_x_rel_t1", 1000.0),
-    "C23": ("c2c3", 180 / np.pi), "C34": ("c3c4", 180 / np.pi), "C45": ("c4c5", 180 / np.pi),
-    "C56": ("c5c6", 180 / np.pi), "C67": ("c6c7", 180 / np.pi),
+    "C23": ("c2c3", 180 / np.pi),
+    "C34": ("c3c4", 180 / np.pi),
+    "C45": ("c4c5", 180 / np.pi),
+    "C56": ("c5c6", 180 / np.pi),
+    "C67": ("c6c7", 180 / np.pi),
 }
 PULSE = ("stemper2004-1.8ms", "t1_pulse.csv")
 T1_INCLINATION = np.deg2rad(25.0)
@@ -28,6 +32,7 @@ def data_file(*parts):
 def corridors():
     """``{name: (x_ms, y)}`` outline polygons of the shipped Stemper 2004 corridors."""
     import pandas as pd
+
     with data_file("stemper2004-1.8ms", "corridors.csv").open() as fh:
         df = pd.read_csv(fh, sep=";", header=None)
     out = {}
@@ -64,6 +69,7 @@ def evaluate(histories, t_max_ms: float = 140.0, dt_ms: float = 1.0):
     channel lies inside, and the CORA score against the mid-line with the corridor as the inner
     corridor.  ``histories``: name -> (t s, y SI)."""
     from ..metrics import cora
+
     out = {}
     for name, (x, y) in corridors().items():
         ch, factor = CHANNELS[name]
@@ -75,8 +81,11 @@ def evaluate(histories, t_max_ms: float = 140.0, dt_ms: float = 1.0):
         inside = (model >= lo) & (model <= hi)
         mid = 0.5 * (lo + hi)
         score = cora(tm[ok] / 1000.0, mid[ok], model[ok])["total"]
-        out[name] = {"inside": float(inside[ok].mean()), "cora": float(score),
-                     "defined_ms": (float(tm[ok][0]), float(tm[ok][-1]))}
+        out[name] = {
+            "inside": float(inside[ok].mean()),
+            "cora": float(score),
+            "defined_ms": (float(tm[ok][0]), float(tm[ok][-1])),
+        }
     return out
 
 
@@ -92,9 +101,14 @@ def midlines(t_ms):
 
 def settings(**overrides):
     """The evaluator settings of the PMHS case: male50, passive (no activation), T1 driven."""
-    s = {"type": "headneck", "model": "male50", "duration": 0.15, "gravity": "balanced",
-         "pulse": {"type": "t1", "file": str(data_file(*PULSE)), "t1_inclination": float(T1_INCLINATION)},
-         "controller": {"type": "none"}}
+    s = {
+        "type": "headneck",
+        "model": "male50",
+        "duration": 0.15,
+        "gravity": "balanced",
+        "pulse": {"type": "t1", "file": str(data_file(*PULSE)), "t1_inclination": float(T1_INCLINATION)},
+        "controller": {"type": "none"},
+    }
     s.update(overrides)
     return s
 
@@ -103,6 +117,7 @@ def write_midlines(path, t_ms=None):
     """CSV of the corridor mid-lines (time s, one column per model channel, SI): the targets of
     ``studies/validation/stemper2004-1.8ms.yaml`` (``python -m neckopt.headneck.validation OUT``)."""
     import pandas as pd
+
     t_ms = np.arange(1.0, 126.0 + 1e-9, 1.0) if t_ms is None else np.asarray(t_ms, float)
     df = pd.DataFrame({"time": t_ms / 1000.0, **midlines(t_ms)})
     df.to_csv(path, index=False, float_format="%.6g")
@@ -111,4 +126,5 @@ def write_midlines(path, t_ms=None):
 
 if __name__ == "__main__":
     import sys
+
     write_midlines(sys.argv[1])

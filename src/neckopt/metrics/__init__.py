@@ -2,6 +2,7 @@
 NDC-style relative motion, IV-NIC), curve ratings (CORA, ISO/TS 18571), curve matching (MSE,
 Fréchet, partial curve mapping, DTW) and Pareto fronts.  Each function is imported from its module
 on first use (``neckopt check`` need not load numba or scipy.integrate)."""
+
 from __future__ import annotations
 
 import importlib
@@ -9,9 +10,19 @@ import sys
 import types
 
 _WHERE = {
-    "cora": "cora", "area_between": "curves", "curve_mse": "curves", "dtw": "curves", "frechet": "curves",
-    "partial_curve_mapping": "curves", "iv_nic": "injury", "nic": "injury", "relative_displacement": "injury",
-    "iso18571": "iso18571", "cfc_coefficients": "signals", "cfc_filter": "signals", "common_grid": "signals",
+    "cora": "cora",
+    "area_between": "curves",
+    "curve_mse": "curves",
+    "dtw": "curves",
+    "frechet": "curves",
+    "partial_curve_mapping": "curves",
+    "iv_nic": "injury",
+    "nic": "injury",
+    "relative_displacement": "injury",
+    "iso18571": "iso18571",
+    "cfc_coefficients": "signals",
+    "cfc_filter": "signals",
+    "common_grid": "signals",
     "resample": "signals",
 }
 

@@ -6,6 +6,7 @@ sums Σ|c_i - t_j| and Σ|t_j| along its best path; predecessors are chosen in t
 horizontal, diagonal with strict comparisons, which is the tie rule of the backtracking in the
 TU Graz reference (``dtwalign``), so the warped sums are the same.  Memory O(w), time O(n w).
 """
+
 from __future__ import annotations
 
 import numba
@@ -43,13 +44,13 @@ def warped_abs_sums(c, t, w):
                 best, s1, s2 = 0.0, 0.0, 0.0
             else:
                 best, s1, s2 = inf, 0.0, 0.0
-                if i > 0 and b + 1 < width:                 # vertical (i-1, j)
+                if i > 0 and b + 1 < width:  # vertical (i-1, j)
                     v = d_prev[b + 1]
                     if v < best:
                         best, s1, s2 = v, s1_prev[b + 1], s2_prev[b + 1]
-                if left_d < best:                           # horizontal (i, j-1)
+                if left_d < best:  # horizontal (i, j-1)
                     best, s1, s2 = left_d, left_s1, left_s2
-                if i > 0 and j > 0:                         # diagonal (i-1, j-1)
+                if i > 0 and j > 0:  # diagonal (i-1, j-1)
                     v = d_prev[b]
                     if v < best:
                         best, s1, s2 = v, s1_prev[b], s2_prev[b]

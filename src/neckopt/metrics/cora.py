@@ -13,19 +13,50 @@ Recalled, not verified against PDB's manual or binary [L]: the non-centred K_xy,
 rule from INT_MIN, E_G over the shifted overlap, and the automatic interval of evaluation
 (:func:`auto_interval`, a reconstruction).  Prefer an explicit ``t_min``/``t_max`` per signal.
 """
+
 from __future__ import annotations
 
 import numpy as np
 
 from .signals import cross_correlation, resample
 
-DEFAULTS = dict(a_0=0.05, b_0=0.5, k=2, a_sigma=0.0, b_sigma=0.0, d_min=0.01, d_max=0.12, int_min=0.8, k_v=10,
-                k_g=1, k_p=1, g_v=0.5, g_g=0.25, g_p=0.25, g_1=0.5, g_2=0.5, a_thres=0.03, b_thres=0.075,
-                a_eval=0.01, b_delta_end=0.2)
+DEFAULTS = dict(
+    a_0=0.05,
+    b_0=0.5,
+    k=2,
+    a_sigma=0.0,
+    b_sigma=0.0,
+    d_min=0.01,
+    d_max=0.12,
+    int_min=0.8,
+    k_v=10,
+    k_g=1,
+    k_p=1,
+    g_v=0.5,
+    g_g=0.25,
+    g_p=0.25,
+    g_1=0.5,
+    g_2=0.5,
+    a_thres=0.03,
+    b_thres=0.075,
+    a_eval=0.01,
+    b_delta_end=0.2,
+)
 
 
-def cora(t, reference, comparison, *, t_min=None, t_max=None, interval: str = "explicit", y_norm=None,
-         sigma=None, wf_norm: bool = True, **options) -> dict:
+def cora(
+    t,
+    reference,
+    comparison,
+    *,
+    t_min=None,
+    t_max=None,
+    interval: str = "explicit",
+    y_norm=None,
+    sigma=None,
+    wf_norm: bool = True,
+    **options,
+) -> dict:
     """CORA rating of ``comparison`` against ``reference`` sampled at times ``t``.
 
     ``comparison`` may be an array on ``t`` or a ``(t_c, y_c)`` pair (interpolated onto ``t``).
@@ -34,8 +65,17 @@ def cora(t, reference, comparison, *, t_min=None, t_max=None, interval: str = "e
     the reference tests (for a_sigma/b_sigma corridors).  Returns ``{"total", "corridor",
     "cross_correlation", "phase", "size", "progression", "shift", "t_min", "t_max"}`` (shift in s,
     positive when the comparison lags)."""
-    ref = CoraReference(t, reference, t_min=t_min, t_max=t_max, interval=interval, y_norm=y_norm, sigma=sigma,
-                        wf_norm=wf_norm, **options)
+    ref = CoraReference(
+        t,
+        reference,
+        t_min=t_min,
+        t_max=t_max,
+        interval=interval,
+        y_norm=y_norm,
+        sigma=sigma,
+        wf_norm=wf_norm,
+        **options,
+    )
     x = resample(*comparison, ref.t) if isinstance(comparison, tuple) else np.asarray(comparison, float)
     if x.shape != ref.t.shape:
         raise ValueError("t, reference and comparison must have the same length")
@@ -47,8 +87,19 @@ class CoraReference:
     interval, corridors, lags and reference sums are computed once, so rating many comparisons
     (a metamodel optimiser's thousands of predicted curves) costs only what depends on them."""
 
-    def __init__(self, t, reference, *, t_min=None, t_max=None, interval: str = "explicit", y_norm=None,
-                 sigma=None, wf_norm: bool = True, **options):
+    def __init__(
+        self,
+        t,
+        reference,
+        *,
+        t_min=None,
+        t_max=None,
+        interval: str = "explicit",
+        y_norm=None,
+        sigma=None,
+        wf_norm: bool = True,
+        **options,
+    ):
         p = {**DEFAULTS, **options}
         unknown = set(options) - set(DEFAULTS)
         if unknown:
@@ -72,7 +123,7 @@ class CoraReference:
         self.inner, self.outer = p["a_0"] * yn + p["a_sigma"] * s[m], p["b_0"] * yn + p["b_sigma"] * s[m]
         self.k = p["k"]
         width = self.outer - self.inner
-        self._inv_width = 1.0 / width if np.all(width > 0) else None     # None: a corridor of zero width
+        self._inv_width = 1.0 / width if np.all(width > 0) else None  # None: a corridor of zero width
         self.dt = float(np.median(np.diff(tt)))
         T = tt[-1] - tt[0]
         self.t_range = (float(tt[0]), float(tt[-1]))
@@ -83,7 +134,7 @@ class CoraReference:
         self.i0, self.i1 = np.maximum(0, -lags), np.minimum(N, N - lags)
         cy2 = np.concatenate([[0.0], np.cumsum(self.y * self.y)])
         self.syy = cy2[self.i1] - cy2[self.i0]
-        self.order = np.argsort(np.abs(lags), kind="stable")   # 0, -1, 1, -2, 2 ...: smallest shift on ties
+        self.order = np.argsort(np.abs(lags), kind="stable")  # 0, -1, 1, -2, 2 ...: smallest shift on ties
         self.dmin, self.dmax = p["d_min"] * T, p["d_max"] * T
         self.p = p
         gv, gg, gp, g1, g2 = p["g_v"], p["g_g"], p["g_p"], p["g_1"], p["g_2"]
@@ -114,14 +165,22 @@ class CoraReference:
         e_v = (0.5 * (kxy + 1.0)) ** p["k_v"]
         gv, gg, gp, g1, g2 = self.weights
         e = gv * e_v + gg * e_g + gp * e_p
-        return {"total": float(g1 * z + g2 * e), "corridor": float(z), "cross_correlation": float(e),
-                "phase": float(e_p), "size": float(e_g), "progression": float(e_v), "shift": float(lag * self.dt),
-                "t_min": self.t_range[0], "t_max": self.t_range[1]}
+        return {
+            "total": float(g1 * z + g2 * e),
+            "corridor": float(z),
+            "cross_correlation": float(e),
+            "phase": float(e_p),
+            "size": float(e_g),
+            "progression": float(e_v),
+            "shift": float(lag * self.dt),
+            "t_min": self.t_range[0],
+            "t_max": self.t_range[1],
+        }
 
     def _corridor(self, x):
         di, do = self.inner, self.outer
         d = np.abs(x - self.y)
-        if self._inv_width is not None:        # the clip makes 1 inside δ_i and 0 outside δ_o
+        if self._inv_width is not None:  # the clip makes 1 inside δ_i and 0 outside δ_o
             return float(np.mean(np.clip((do - d) * self._inv_width, 0.0, 1.0) ** self.k))
         with np.errstate(invalid="ignore", divide="ignore"):
             c = np.clip((do - d) / (do - di), 0.0, 1.0) ** self.k
@@ -132,7 +191,7 @@ class CoraReference:
         """Shift m (samples) maximising the non-centred K_xy; the smallest |m| wins ties.
         Returns (m, K_xy, Σx², Σy²) over the overlap."""
         N, lags = len(self.y), self.lags
-        sxy = cross_correlation(x, self.y)[N - 1 + lags]      # Σ_i x[i+m] y[i]
+        sxy = cross_correlation(x, self.y)[N - 1 + lags]  # Σ_i x[i+m] y[i]
         cx2 = np.concatenate([[0.0], np.cumsum(x * x)])
         sxx = cx2[self.i1 + lags] - cx2[self.i0 + lags]
         den = np.sqrt(np.maximum(sxx * self.syy, 0.0))

@@ -5,6 +5,7 @@ cross-plots) the discrete Fréchet distance, partial curve mapping (PCM; Witowsk
 area between curves come from ``similaritymeasures`` (Jekel, Venter, Venter & Stander 2019), a
 maintained implementation checked here against a brute-force Fréchet recursion.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -34,18 +35,21 @@ def _xy(curve):
 def frechet(reference, comparison) -> float:
     """Discrete Fréchet distance between two (n, 2) point sequences (Eiter & Mannila 1994)."""
     import similaritymeasures
+
     return float(similaritymeasures.frechet_dist(_xy(reference), _xy(comparison)))
 
 
 def partial_curve_mapping(reference, comparison) -> float:
     """Partial curve mapping value between two (n, 2) curves (similaritymeasures.pcm)."""
     import similaritymeasures
+
     return float(similaritymeasures.pcm(_xy(reference), _xy(comparison)))
 
 
 def area_between(reference, comparison) -> float:
     """Area between two (n, 2) curves (similaritymeasures.area_between_two_curves)."""
     import similaritymeasures
+
     return float(similaritymeasures.area_between_two_curves(_xy(reference), _xy(comparison)))
 
 
@@ -53,4 +57,5 @@ def dtw(reference, comparison) -> float:
     """Dynamic time warping distance between two (n, 2) curves: the least sum of point-to-point
     distances over monotone alignments (similaritymeasures.dtw; Sakoe & Chiba 1978)."""
     import similaritymeasures
+
     return float(similaritymeasures.dtw(_xy(reference), _xy(comparison))[0])

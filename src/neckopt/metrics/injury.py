@@ -1,4 +1,5 @@
 """Whiplash injury criteria from kinematic channels (docs/reference/rating-and-injury-metrics.md §4, §6)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -24,7 +25,7 @@ def nic(t, a_head, a_t1, t_end=None, *, cfc: float | None = 60, t0: float | None
     start = 0 if t0 is None else int(np.searchsorted(t, t0))
     v_rel = np.zeros_like(t)
     v_rel[start:] = _cumulative_trapezoid(a_rel[start:], t[start:], initial=0.0)
-    history = 0.2 * a_rel + v_rel ** 2
+    history = 0.2 * a_rel + v_rel**2
     history[:start] = 0.0
     window = t >= t[start]
     if t_end is not None:
@@ -60,4 +61,5 @@ def iv_nic(angles: dict, physiological_range: dict) -> dict:
 
 def _cumulative_trapezoid(*args, **kwargs):
     from scipy.integrate import cumulative_trapezoid
+
     return cumulative_trapezoid(*args, **kwargs)

@@ -7,6 +7,7 @@ magnitude score E_M (banded DTW, squared cost, Sakoe–Chiba band ceil(0.1 n) - 
 k_M 1), slope score E_S (central differences, 9-point moving average with 1/3/5/7-point ends;
 ε_S 2), overall R = 0.4 Z + 0.2 E_P + 0.2 E_M + 0.2 E_S.  Signals at 10 kHz on one grid.
 """
+
 from __future__ import annotations
 
 import math
@@ -19,8 +20,26 @@ from .signals import common_grid, cross_correlation, resample
 RATE = 10_000.0
 
 
-def iso18571(reference, comparison, *, k_z=2, k_p=1, k_m=1, eps_m=0.5, e_s=2.0, init_min=0.8, a_0=0.05,
-             b_0=0.5, w_z=0.4, w_p=0.2, w_m=0.2, w_s=0.2, rate=RATE, t_min=None, t_max=None) -> dict:
+def iso18571(
+    reference,
+    comparison,
+    *,
+    k_z=2,
+    k_p=1,
+    k_m=1,
+    eps_m=0.5,
+    e_s=2.0,
+    init_min=0.8,
+    a_0=0.05,
+    b_0=0.5,
+    w_z=0.4,
+    w_p=0.2,
+    w_m=0.2,
+    w_s=0.2,
+    rate=RATE,
+    t_min=None,
+    t_max=None,
+) -> dict:
     """Rate ``comparison`` against ``reference``.
 
     Each is either ``(t, y)`` (then both are resampled to ``rate`` Hz on their common interval,
@@ -46,8 +65,14 @@ def iso18571(reference, comparison, *, k_z=2, k_p=1, k_m=1, eps_m=0.5, e_s=2.0, 
     e_m = magnitude(Ts, Cs, eps_m, k_m)
     e_sl = slope(Ts, Cs, e_s, 1.0 / rate)
     total = w_z * z + w_p * e_p + w_m * e_m + w_s * e_sl
-    return {"total": float(total), "corridor": float(z), "phase": float(e_p), "magnitude": float(e_m),
-            "slope": float(e_sl), "shift": int(lag)}
+    return {
+        "total": float(total),
+        "corridor": float(z),
+        "phase": float(e_p),
+        "magnitude": float(e_m),
+        "slope": float(e_sl),
+        "shift": int(lag),
+    }
 
 
 def _on_grid(reference, comparison, rate, t_min, t_max):
@@ -57,8 +82,9 @@ def _on_grid(reference, comparison, rate, t_min, t_max):
         return resample(tr, yr, grid), resample(tc, yc, grid)
     T, C = np.asarray(reference, float).ravel(), np.asarray(comparison, float).ravel()
     if T.shape != C.shape:
-        raise ValueError(f"reference and comparison differ in length ({len(T)} and {len(C)}); "
-                         "pass (t, y) pairs to resample")
+        raise ValueError(
+            f"reference and comparison differ in length ({len(T)} and {len(C)}); pass (t, y) pairs to resample"
+        )
     return T, C
 
 
@@ -84,8 +110,8 @@ def _best_shift(T, C, max_shift):
     if W <= 1 or not np.isfinite(rho0):
         return 0, 0, T, C
     n = np.arange(1, W)
-    left = _pearson_shifts(T, C, n)            # T[:-n], C[n:]
-    right = _pearson_shifts(C, T, n)           # C[:-n], T[n:]
+    left = _pearson_shifts(T, C, n)  # T[:-n], C[n:]
+    right = _pearson_shifts(C, T, n)  # C[:-n], T[n:]
     seq = np.empty(1 + 2 * len(n))
     seq[0] = rho0
     seq[1::2], seq[2::2] = left, right
@@ -94,7 +120,7 @@ def _best_shift(T, C, max_shift):
     if k == 0:
         return 0, 0, T, C
     m = int(n[(k - 1) // 2])
-    if k % 2 == 1:                              # comparison moved left: it lagged
+    if k % 2 == 1:  # comparison moved left: it lagged
         return m, m, T[:-m], C[m:]
     return m, -m, T[m:], C[:-m]
 
@@ -114,9 +140,9 @@ def _pearson_shifts(A, B, n):
     L = N - n
     cA, cA2 = np.concatenate([[0.0], np.cumsum(A)]), np.concatenate([[0.0], np.cumsum(A * A)])
     cB, cB2 = np.concatenate([[0.0], np.cumsum(B)]), np.concatenate([[0.0], np.cumsum(B * B)])
-    sa, saa = cA[L], cA2[L]                      # sums over A[:L]
-    sb, sbb = cB[N] - cB[n], cB2[N] - cB2[n]     # sums over B[k:]
-    xc = cross_correlation(B, A)[N - 1:]          # xc[k] = Σ_i A[i] B[i+k]
+    sa, saa = cA[L], cA2[L]  # sums over A[:L]
+    sb, sbb = cB[N] - cB[n], cB2[N] - cB2[n]  # sums over B[k:]
+    xc = cross_correlation(B, A)[N - 1 :]  # xc[k] = Σ_i A[i] B[i+k]
     sab = xc[n]
     cov = sab - sa * sb / L
     var = (saa - sa * sa / L) * (sbb - sb * sb / L)

@@ -1,5 +1,6 @@
 """Pareto fronts of several minimised objectives: which points are non-dominated, the hypervolume
 they dominate (pymoo's exact indicator; Zitzler & Thiele 1998) and a reference point for it."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -27,6 +28,7 @@ def non_dominated(F) -> np.ndarray:
 def hypervolume(F, reference) -> float:
     """The volume the points ``F`` dominate up to ``reference`` (points beyond it count nothing)."""
     from pymoo.indicators.hv import HV
+
     if reference is None:
         raise ValueError("a hypervolume needs a reference point")
     F = np.atleast_2d(np.asarray(F, float))

@@ -1,4 +1,5 @@
 """Signal conditioning: resampling and the SAE J211/1 CFC filter."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -31,9 +32,9 @@ def cfc_coefficients(dt: float, cfc: float, constant: float = J211_CONSTANT):
     Returns ``(a0, a1, a2, b1, b2)``."""
     wd = 2.0 * np.pi * cfc * constant
     wa = np.tan(wd * dt / 2.0)
-    D = 1.0 + np.sqrt(2.0) * wa + wa ** 2
-    a0 = wa ** 2 / D
-    return a0, 2 * a0, a0, -2.0 * (wa ** 2 - 1.0) / D, (-1.0 + np.sqrt(2.0) * wa - wa ** 2) / D
+    D = 1.0 + np.sqrt(2.0) * wa + wa**2
+    a0 = wa**2 / D
+    return a0, 2 * a0, a0, -2.0 * (wa**2 - 1.0) / D, (-1.0 + np.sqrt(2.0) * wa - wa**2) / D
 
 
 def cfc_filter(y, dt: float, cfc: float = 60, *, constant: float | str = J211_CONSTANT, padding: str = "odd"):
@@ -44,13 +45,14 @@ def cfc_filter(y, dt: float, cfc: float = 60, *, constant: float | str = J211_CO
     stays constant and the ends are not pulled towards zero.  ``y`` may hold several records
     (the last axis is time), each filtered as it would be alone."""
     from scipy.signal import filtfilt
+
     if constant == "iso":
         constant = ISO6487_CONSTANT
     if not 0 < cfc * constant * dt < 0.5:
         raise ValueError(f"CFC {cfc} needs a sampling rate above {2 * cfc * constant:.0f} Hz (got {1 / dt:.0f} Hz)")
     a0, a1, a2, b1, b2 = cfc_coefficients(dt, cfc, float(constant))
     y = np.asarray(y, float)
-    padlen = min(y.shape[-1] - 1, max(3 * 3, int(round(0.01 / dt))))    # 10 ms of extension (pyavia's advice)
+    padlen = min(y.shape[-1] - 1, max(3 * 3, int(round(0.01 / dt))))  # 10 ms of extension (pyavia's advice)
     return filtfilt([a0, a1, a2], [1.0, -b1, -b2], y, padtype=padding, padlen=padlen)
 
 
@@ -61,4 +63,5 @@ def cross_correlation(x, y) -> np.ndarray:
     if len(x) < 512:
         return np.correlate(x, y, mode="full")
     from scipy.signal import fftconvolve
+
     return fftconvolve(x, y[::-1], mode="full")

@@ -7,6 +7,7 @@ A term plug-in is a :class:`Term` subclass with an ``Options`` model (its block 
 reads: ``"history"`` or ``"scalar"``) and ``build(options, study, name)``, which returns the
 term a :class:`~neckopt.objectives.Composite` evaluates on runs and on surfaces.
 """
+
 from __future__ import annotations
 
 import math
@@ -27,18 +28,19 @@ class TermOptions(Options):
 
     response: str = Field(description="the response the term reads")
     weight: float = Field(1.0, ge=0, le=1e12, description="its weight in the sum")
-    name: str | None = Field(None, pattern=NAME, description="its name in runs.csv and the report "
-                                                            "(default from its type and response)")
+    name: str | None = Field(
+        None, pattern=NAME, description="its name in runs.csv and the report (default from its type and response)"
+    )
 
 
 class Term(ABC):
     """One term of the composite objective, evaluated from a run or from predicted outputs."""
 
     Options: type[TermOptions]
-    needs: str = "scalar"           # the kind of response the term reads: "history" or "scalar"
-    smooth: bool = True             # analytic gradient from the surfaces' gradients
-    scatter_term: bool = False      # a standard deviation: on the metamodel only (a run has no spread)
-    follows_loops: bool = False     # compares curves along their path: its target may go back (monotonic: false)
+    needs: str = "scalar"  # the kind of response the term reads: "history" or "scalar"
+    smooth: bool = True  # analytic gradient from the surfaces' gradients
+    scatter_term: bool = False  # a standard deviation: on the metamodel only (a run has no spread)
+    follows_loops: bool = False  # compares curves along their path: its target may go back (monotonic: false)
 
     name: str
     weight: float
@@ -65,15 +67,18 @@ class Term(ABC):
 
 
 #: ``objective.terms[].type`` -> the Term class
-TERMS = Registry("objective term", {
-    "curve_mse": "neckopt.objectives.curve:CurveMSETerm",
-    "response": "neckopt.objectives.scalar:ResponseTerm",
-    "cora": "neckopt.objectives.curve:CORATerm",
-    "iso18571": "neckopt.objectives.curve:ISO18571Term",
-    "curve_mapping": "neckopt.objectives.curve:CurveDistanceTerm",
-    "frechet": "neckopt.objectives.curve:CurveDistanceTerm",
-    "dtw": "neckopt.objectives.curve:CurveDistanceTerm",
-})
+TERMS = Registry(
+    "objective term",
+    {
+        "curve_mse": "neckopt.objectives.curve:CurveMSETerm",
+        "response": "neckopt.objectives.scalar:ResponseTerm",
+        "cora": "neckopt.objectives.curve:CORATerm",
+        "iso18571": "neckopt.objectives.curve:ISO18571Term",
+        "curve_mapping": "neckopt.objectives.curve:CurveDistanceTerm",
+        "frechet": "neckopt.objectives.curve:CurveDistanceTerm",
+        "dtw": "neckopt.objectives.curve:CurveDistanceTerm",
+    },
+)
 
 
 def term_name(term, index: int = 0) -> str:
@@ -120,6 +125,7 @@ def rating_pairs(spec) -> list:
     default: ``bayes`` through the evaluator); the first of each pair kept."""
     if spec.ratings is None:
         from ..strategy.base import STRATEGIES
+
         if not STRATEGIES.get(spec.strategy.type).rates_runs(spec):
             return []
     pairs = spec.ratings if spec.ratings is not None else [t for t in spec.terms if hasattr(t, "target")]

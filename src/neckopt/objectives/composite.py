@@ -12,6 +12,7 @@ Constraints ``lower <= response <= upper`` are written ``g <= 0`` with ``g`` sca
 On the metamodel a composite that cannot be computed where the optimiser looks, and an optimiser
 that runs past :data:`OPTIMIZER_SECONDS`, stop the study with a message (:class:`StudyFailed`).
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -38,8 +39,8 @@ class ConstraintBound:
     name: str
     response: str
     bound: float
-    side: str      # "upper" or "lower"
-    probability: float | None = None     # a probabilistic constraint: P(beyond the bound) at most this
+    side: str  # "upper" or "lower"
+    probability: float | None = None  # a probabilistic constraint: P(beyond the bound) at most this
 
     @property
     def scale(self) -> float:
@@ -64,15 +65,16 @@ class Composite:
         if s.multi_objective:
             start = 0
             for o in s.objectives:
-                names = [t.name for t in self.terms[start:start + len(o.terms)]]
+                names = [t.name for t in self.terms[start : start + len(o.terms)]]
                 self.groups.append((o.name, 1.0 if o.goal == "min" else -1.0, names))
                 start += len(o.terms)
         self.scalar_responses = [n for n, k in study.response_kinds.items() if k == "scalar"]
         self.names = list(s.parameters)
         self.inputs = study.inputs
-        self.composites = {}                  # name -> Expression, in the order they are computed
+        self.composites = {}  # name -> Expression, in the order they are computed
         if s.composites:
             from ..expressions import compiled, expression_order
+
             exprs = {n: compiled(t) for n, t in s.composites.items()}
             self.composites = {n: exprs[n] for n in expression_order(exprs)}
         self.constraints = []
@@ -83,9 +85,14 @@ class Composite:
             if c.lower is not None:
                 self.constraints.append(ConstraintBound(f"{base}_lower", c.response, c.lower, "lower", c.probability))
         # histories rated (CORA and ISO/TS 18571) for every run
-        self.ratings = [(r.response, *study.target_curve(r.target),
-                         {"t_min": getattr(r, "t_min", None), "t_max": getattr(r, "t_max", None)})
-                        for r in rating_pairs(s)]
+        self.ratings = [
+            (
+                r.response,
+                *study.target_curve(r.target),
+                {"t_min": getattr(r, "t_min", None), "t_max": getattr(r, "t_max", None)},
+            )
+            for r in rating_pairs(s)
+        ]
 
     def rate_run(self, histories: dict) -> dict:
         """``{"cora:<response>": .., "iso18571:<response>": .., "cora:mean": .., "iso18571:mean": ..}``."""
@@ -140,8 +147,7 @@ class Composite:
     def needs_scatter(self) -> bool:
         """A probabilistic constraint or a standard-deviation term: the optimum's quality is the
         metamodel's to tell, not a run's (reliability-based or robust design)."""
-        return any(c.probability is not None for c in self.constraints) or \
-            any(t.scatter_term for t in self.terms)
+        return any(c.probability is not None for c in self.constraints) or any(t.scatter_term for t in self.terms)
 
     def curve_samples(self, histories: dict) -> dict:
         """Each curve term's response sampled at its target times (what history surfaces fit)."""
@@ -171,11 +177,11 @@ class Composite:
 class _MSEForm(NamedTuple):
     """The curve-MSE terms in QR form (:meth:`SurrogateObjective._mse_form`)."""
 
-    R: np.ndarray            # weighted, stacked R̃ of every curve-MSE term
+    R: np.ndarray  # weighted, stacked R̃ of every curve-MSE term
     q: np.ndarray
     const: float
-    per: dict                # term name -> (R̃, q̃, ẽ), unweighted
-    rest: list               # the other objective terms, evaluated from predictions
+    per: dict  # term name -> (R̃, q̃, ẽ), unweighted
+    rest: list  # the other objective terms, evaluated from predictions
 
 
 class SurrogateObjective:
@@ -197,8 +203,9 @@ class SurrogateObjective:
         self.region = first.region
         polynomials = [s for s in self.surfaces.values() if isinstance(s, PolynomialSurface)]
         self._stacked = len(polynomials) == len(self.surfaces) and all(
-            np.array_equal(s.E, first.E) for s in polynomials)
-        if self._stacked:            # polynomials of one term set: one model row for everything
+            np.array_equal(s.E, first.E) for s in polynomials
+        )
+        if self._stacked:  # polynomials of one term set: one model row for everything
             self.E = first.E
             self._slices, cols, start = {}, [], 0
             for name, srf in self.surfaces.items():
@@ -246,9 +253,11 @@ class SurrogateObjective:
         if self._deadline is not None and time.monotonic() > self._deadline:
             what, seconds = self._limited
             self._deadline = None
-            raise StudyFailed(f"{what} ran past its time limit ({seconds:g} s) and the study stopped; a "
-                              "composite that is slow to compute, or optimiser limits too large "
-                              "(strategy.asa.limit_generated)?")
+            raise StudyFailed(
+                f"{what} ran past its time limit ({seconds:g} s) and the study stopped; a "
+                "composite that is slow to compute, or optimiser limits too large "
+                "(strategy.asa.limit_generated)?"
+            )
 
     def predict(self, x) -> dict:
         self._tick()
@@ -256,6 +265,7 @@ class SurrogateObjective:
             pred = {k: np.atleast_1d(s.predict(np.asarray(x, float))) for k, s in self.surfaces.items()}
         else:
             from ..terms import model_matrix
+
             row = model_matrix(self.region.to_unit(x)[None, :], self.E)[0] @ self._C
             pred = {k: row[s] for k, s in self._slices.items()}
         return self._with_composites(pred, x) if self.composites else pred
@@ -264,30 +274,36 @@ class SurrogateObjective:
         """The composites computed from the predicted scalar responses at ``x`` (LS-OPT computes
         composites from the response surfaces, never fits one to a composite)."""
         from ..expressions import ExpressionError
+
         name = None
         try:
-            env = {**self._inputs(dict(zip(self._names, map(float, x)))),
-                   **{k: float(v[0]) for k, v in pred.items() if k in self.scalar_names}}
+            env = {
+                **self._inputs(dict(zip(self._names, map(float, x)))),
+                **{k: float(v[0]) for k, v in pred.items() if k in self.scalar_names},
+            }
             for name, expr in self.composites.items():
                 env[name] = expr.evaluate(env)
                 pred[name] = np.atleast_1d(env[name])
         except ExpressionError as exc:
             point = ", ".join(f"{n} = {float(v):.6g}" for n, v in zip(self._names, x))
-            raise StudyFailed(f"{'' if name is None else f'composite {name!r}: '}{exc}, on the metamodel at "
-                              f"{point}: a composite is computed from the predicted responses wherever the "
-                              "optimiser looks, so it must be defined over the whole region; the study "
-                              "stopped") from None
+            raise StudyFailed(
+                f"{'' if name is None else f'composite {name!r}: '}{exc}, on the metamodel at "
+                f"{point}: a composite is computed from the predicted responses wherever the "
+                "optimiser looks, so it must be defined over the whole region; the study "
+                "stopped"
+            ) from None
         return pred
 
     def predict_outputs(self, X, names) -> dict:
         """Predictions of the named outputs only at many points (the history surfaces are the big ones)."""
         self._tick()
-        if set(names) & set(self.composites):           # composites: point by point from the predictions
+        if set(names) & set(self.composites):  # composites: point by point from the predictions
             rows = [self.predict(x) for x in np.atleast_2d(X)]
             return {k: np.array([r[k] for r in rows]).reshape(len(rows), -1) for k in names}
         if not self._stacked:
             return {k: np.asarray(self.surfaces[k].predict(X)).reshape(len(X), -1) for k in names}
         from ..terms import model_matrix
+
         Phi = model_matrix(self.region.to_unit(X), self.E)
         return {k: Phi @ self._C[:, self._slices[k]] for k in names}
 
@@ -298,6 +314,7 @@ class SurrogateObjective:
         if not self._stacked:
             return {k: np.asarray(s.predict(X)).reshape(len(X), -1) for k, s in self.surfaces.items()}
         from ..terms import model_matrix
+
         P = model_matrix(self.region.to_unit(X), self.E) @ self._C
         return {k: P[:, s] for k, s in self._slices.items()}
 
@@ -308,6 +325,7 @@ class SurrogateObjective:
         out, shortcut = {}, self._mse.per if self._stacked and self._mse is not None else {}
         if shortcut:
             from ..terms import model_matrix
+
             Phi = model_matrix(self.region.to_unit(X), self.E)
             for name, (R, q, e) in shortcut.items():
                 r = Phi @ R.T - q
@@ -320,11 +338,11 @@ class SurrogateObjective:
                 out[t.name] = np.mean(((pred[t.name] - t.y) / t.scale) ** 2, axis=1)
             elif isinstance(t, CurveTerm):
                 out[t.name] = np.array([t.value(row) for row in pred[t.name]])
-            elif isinstance(t, ScalarTerm) and t.scatter_term:          # point by point, from the gradients
+            elif isinstance(t, ScalarTerm) and t.scatter_term:  # point by point, from the gradients
                 out[t.name] = np.array([t.from_prediction(None, self.jacobian(x))[0] for x in X])
             elif isinstance(t, ScalarTerm):
                 out[t.name] = t.sign * pred[t.response][:, 0]
-            else:                      # a plug-in term: one point at a time
+            else:  # a plug-in term: one point at a time
                 out[t.name] = np.array([t.from_prediction({t.output: row})[0] for row in pred[t.output]])
         return out
 
@@ -353,10 +371,11 @@ class SurrogateObjective:
             jac = {k: np.atleast_2d(s.gradient(np.asarray(x, float))) for k, s in self.surfaces.items()}
         else:
             from ..terms import model_gradient
+
             G = model_gradient(self.region.to_unit(x), self.E) * (2.0 / self.region.width)[None, :]
             J = self._C.T @ G
             jac = {k: J[s] for k, s in self._slices.items()}
-        if self.composites:                              # central differences of the composites
+        if self.composites:  # central differences of the composites
             h = 1e-6 * self.region.width
             cols = {name: [] for name in self.composites}
             for k in range(len(x)):
@@ -373,6 +392,7 @@ class SurrogateObjective:
         self._tick()
         if self._stacked and self._mse is not None:
             from ..terms import model_matrix
+
             m = self._mse
             phi = model_matrix(self.region.to_unit(x)[None, :], self.E)[0]
             r = m.R @ phi - m.q
@@ -398,10 +418,11 @@ class SurrogateObjective:
         terms = self.terms
         if self._stacked and self._mse is not None:
             from ..terms import model_gradient, model_matrix
+
             m = self._mse
             z = self.region.to_unit(x)
             phi = model_matrix(z[None, :], self.E)[0]
-            G = model_gradient(z, self.E) * (2.0 / self.region.width)[None, :]     # (p x n)
+            G = model_gradient(z, self.E) * (2.0 / self.region.width)[None, :]  # (p x n)
             g += 2.0 * ((m.R @ phi - m.q) @ m.R) @ G
             terms = m.rest
             if not terms:
@@ -428,7 +449,14 @@ class SurrogateObjective:
     def problem(self):
         """The :class:`~neckopt.optimize.Problem` of minimising this inside the region."""
         from ..optimize import Problem
+
         cons = bool(self.cons)
-        return Problem(self.fun, self.region.lower, self.region.upper, grad=self.grad if self.smooth else None,
-                       constraints=self.constraints if cons else None,
-                       constraints_jac=self.constraints_jac if cons else None, smooth=self.smooth)
+        return Problem(
+            self.fun,
+            self.region.lower,
+            self.region.upper,
+            grad=self.grad if self.smooth else None,
+            constraints=self.constraints if cons else None,
+            constraints_jac=self.constraints_jac if cons else None,
+            smooth=self.smooth,
+        )

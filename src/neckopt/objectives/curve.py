@@ -3,6 +3,7 @@ MSE, docs/reference/lsopt-methods.md §0), ``cora`` and ``iso18571`` (1 - rating
 docs/reference/rating-and-injury-metrics.md §2-3).  On the metamodel they are computed from the
 *predicted curve* (one surface per target
 time), never from a surface fitted to the term itself (LS-OPT's behaviour)."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -36,8 +37,9 @@ class CORAOptions(Options):
     k: float = Field(2, gt=0, description="transition of the corridor rating between 1 and 0 (1 linear, 2 quadratic)")
     d_min: float = Field(0.01, ge=0, description="time shift rated 1 and under, as a share of the interval")
     d_max: float = Field(0.12, gt=0, description="time shift rated 0 and over, as a share of the interval")
-    int_min: float = Field(0.8, gt=0, le=1,
-                           description="minimum overlap of the shifted curves (limits the shift search)")
+    int_min: float = Field(
+        0.8, gt=0, le=1, description="minimum overlap of the shifted curves (limits the shift search)"
+    )
     k_v: float = Field(10, gt=0, description="transition exponent of the progression (shape) rating")
     k_g: float = Field(1, gt=0, description="transition exponent of the size rating")
     k_p: float = Field(1, gt=0, description="transition exponent of the phase-shift rating")
@@ -60,8 +62,9 @@ class ISO18571Options(Options):
     k_m: Literal[1, 2, 3] = Field(1, description="exponent of the magnitude score")
     eps_m: float = Field(0.5, gt=0, description="magnitude error scored 0 and over")
     e_s: float = Field(2.0, gt=0, description="slope error scored 0 and over")
-    init_min: float = Field(0.8, gt=0, lt=1,
-                            description="1 - the largest phase shift searched, as a share of the interval")
+    init_min: float = Field(
+        0.8, gt=0, lt=1, description="1 - the largest phase shift searched, as a share of the interval"
+    )
     a_0: float = Field(0.05, gt=0, description="relative half-width of the inner corridor")
     b_0: float = Field(0.5, gt=0, description="relative half-width of the outer corridor")
     rate: float = Field(10_000.0, gt=0, le=1e7, description="resampling rate in Hz (the standard asks for 10 kHz)")
@@ -77,7 +80,8 @@ class CORATermOptions(_RatingOptions):
 
     type: Literal["cora"]
     interval: Literal["explicit", "auto"] = Field(
-        "explicit", description="auto: the reconstructed automatic interval of CORA [L]")
+        "explicit", description="auto: the reconstructed automatic interval of CORA [L]"
+    )
     options: CORAOptions = Field(CORAOptions(), description="CORA's parameters (CORAplus 4.0.5 defaults)")
 
 
@@ -102,7 +106,7 @@ class CurveTerm(Term):
     scale: float
     kind: str = "curve_mse"
     options: dict = field(default_factory=dict)
-    _cora: CoraReference | None = field(default=None, init=False, repr=False)   # prepared on first use
+    _cora: CoraReference | None = field(default=None, init=False, repr=False)  # prepared on first use
 
     needs = "history"
 
@@ -142,7 +146,7 @@ class CurveTerm(Term):
         if jac is None or not self.smooth:
             return self.value(m), None
         r = self.residuals(m)
-        return float(np.mean(r ** 2)), (2.0 / len(r)) * (r @ jac[self.name]) / self.scale
+        return float(np.mean(r**2)), (2.0 / len(r)) * (r @ jac[self.name]) / self.scale
 
 
 class CurveMSETerm(CurveTerm):
@@ -165,7 +169,8 @@ class CurveDistanceOptions(_CurveOptions):
 
     type: Literal["curve_mapping", "frechet", "dtw"] = Field(
         description="curve_mapping: partial curve mapping (LS-OPT's); frechet: the discrete Fréchet distance; "
-                    "dtw: dynamic time warping")
+        "dtw: dynamic time warping"
+    )
 
 
 class CurveDistanceTerm(CurveTerm):
@@ -185,6 +190,7 @@ class CurveDistanceTerm(CurveTerm):
 
     def _distance(self, x, y) -> float:
         from ..metrics import dtw, frechet, partial_curve_mapping
+
         sx = float(np.ptp(self.t)) or 1.0
         sy = float(np.ptp(self.y)) or 1.0
         ref = np.column_stack([self.t / sx, self.y / sy])
@@ -199,6 +205,7 @@ def rate_curve(kind: str, t, reference, comparison, options: dict) -> float:
     if kind == "cora":
         return cora(t, reference, comparison, t_min=t_min, t_max=t_max, **opts)["total"]
     from ..metrics import iso18571  # numba's kernel: loaded when a study rates with ISO/TS 18571
+
     rate = opts.pop("rate", 10_000.0)
     return iso18571((t, reference), (t, comparison), rate=rate, t_min=t_min, t_max=t_max, **opts)["total"]
 

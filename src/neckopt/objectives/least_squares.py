@@ -14,6 +14,7 @@ Used by the analysis (at the best run) and by SRSM's end-game (on an iteration's
   flat valley).  The ratio of the largest to the smallest is the condition number of the
   calibration (Seber & Wild, §3.4).
 """
+
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
@@ -45,22 +46,34 @@ def curve_residuals(terms, values: dict, jacobians: dict):
     return np.concatenate(r), np.vstack(J)
 
 
-def confidence_intervals(x_star, residuals: np.ndarray, jacobian: np.ndarray, names,
-                         level: float = 0.95) -> pd.DataFrame:
+def confidence_intervals(
+    x_star, residuals: np.ndarray, jacobian: np.ndarray, names, level: float = 0.95
+) -> pd.DataFrame:
     r = np.asarray(residuals, float)
     J = np.asarray(jacobian, float)
     P, n = J.shape
     dof = P - n
     import pandas as pd
     from scipy import stats
+
     cols = ["parameter", "value", "std_error", "lower", "upper", "confidence", "dof"]
     if dof <= 0:
         return pd.DataFrame(columns=cols)
     s2 = float(r @ r) / dof
     se = np.sqrt(s2 * _inverse_diagonal(J))
     tq = stats.t.ppf(0.5 + level / 2, dof)
-    rows = [{"parameter": nm, "value": float(x), "std_error": float(e), "lower": float(x - tq * e),
-             "upper": float(x + tq * e), "confidence": level, "dof": dof} for nm, x, e in zip(names, x_star, se)]
+    rows = [
+        {
+            "parameter": nm,
+            "value": float(x),
+            "std_error": float(e),
+            "lower": float(x - tq * e),
+            "upper": float(x + tq * e),
+            "confidence": level,
+            "dof": dof,
+        }
+        for nm, x, e in zip(names, x_star, se)
+    ]
     return pd.DataFrame(rows, columns=cols)
 
 
@@ -74,29 +87,38 @@ def _inverse_diagonal(J):
         return np.full(J.shape[1], np.nan)
     if not len(sv) or sv[0] == 0:
         return np.full(J.shape[1], np.inf)
-    tol = max(J.shape) * np.finfo(float).eps * sv[0]          # numpy.linalg.matrix_rank's rank tolerance
-    V2 = Vt.T ** 2
+    tol = max(J.shape) * np.finfo(float).eps * sv[0]  # numpy.linalg.matrix_rank's rank tolerance
+    V2 = Vt.T**2
     out = V2[:, sv > tol] @ (1.0 / sv[sv > tol] ** 2)
     on_null = (V2[:, sv <= tol] > 1e-12).any(axis=1)
     return np.where(on_null, np.inf, out)
 
 
-def identifiability_table(ci: "pd.DataFrame", jacobian, lower, upper, determined_width: float = DETERMINED_WIDTH
-                          ) -> "pd.DataFrame":
+def identifiability_table(
+    ci: "pd.DataFrame", jacobian, lower, upper, determined_width: float = DETERMINED_WIDTH
+) -> "pd.DataFrame":
     """Per parameter of ``ci``: the interval's width over the range, whether it is determined,
     its loading in the weakest direction, and (on every row) the scaled singular values' extremes
     and condition number.  ``jacobian``: d residuals / d parameters (P x n, physical units)."""
     import pandas as pd
+
     ranges = np.asarray(upper, float) - np.asarray(lower, float)
     J = np.asarray(jacobian, float) * ranges[None, :]
     s, Vt = _svd(J)
     width = (ci["upper"].to_numpy(float) - ci["lower"].to_numpy(float)) / ranges
     width = np.where(np.isfinite(width), width, np.inf)
-    out = pd.DataFrame({"parameter": ci["parameter"], "value": ci["value"], "interval_width_of_range": width,
-                        "determined": width < determined_width,
-                        "weakest_direction": Vt[-1] * np.sign(Vt[-1][np.argmax(np.abs(Vt[-1]))]),
-                        "singular_value_max": s[0], "singular_value_min": s[-1],
-                        "condition_number": s[0] / s[-1] if s[-1] > 0 else np.inf})
+    out = pd.DataFrame(
+        {
+            "parameter": ci["parameter"],
+            "value": ci["value"],
+            "interval_width_of_range": width,
+            "determined": width < determined_width,
+            "weakest_direction": Vt[-1] * np.sign(Vt[-1][np.argmax(np.abs(Vt[-1]))]),
+            "singular_value_max": s[0],
+            "singular_value_min": s[-1],
+            "condition_number": s[0] / s[-1] if s[-1] > 0 else np.inf,
+        }
+    )
     return out
 
 
@@ -109,8 +131,9 @@ def _svd(J):
     return s, Vt
 
 
-def surface_identifiability(composite, model, x, names, lower, upper, level: float = 0.95,
-                            determined_width: float = DETERMINED_WIDTH) -> "pd.DataFrame | None":
+def surface_identifiability(
+    composite, model, x, names, lower, upper, level: float = 0.95, determined_width: float = DETERMINED_WIDTH
+) -> "pd.DataFrame | None":
     """:func:`identifiability_table` at ``x`` from the surfaces alone — the residuals and
     Jacobian the composite on them (``model``) predicts — as an SRSM iteration sees its fit
     before its optimum is run; ``None`` without a ``curve_mse`` term."""

@@ -1,4 +1,5 @@
 """The ``response`` term: a scalar response, minimised (goal: min) or maximised (goal: max)."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -16,9 +17,11 @@ class ResponseOptions(TermOptions):
     type: Literal["response"]
     goal: Literal["min", "max"] = Field("min", description="minimised or maximised")
     statistic: Literal["value", "mean", "std"] = Field(
-        "value", description="robust design: the response's mean (first order: its value at the means) or its "
+        "value",
+        description="robust design: the response's mean (first order: its value at the means) or its "
         "standard deviation under the variables' distributions, on the metamodel (a run has no spread: its "
-        "objective leaves a std term out)")
+        "objective leaves a std term out)",
+    )
 
 
 @dataclass
@@ -26,9 +29,9 @@ class ScalarTerm(Term):
     name: str
     weight: float
     response: str
-    sign: float   # +1 minimise, -1 maximise
+    sign: float  # +1 minimise, -1 maximise
     statistic: str = "value"
-    scatter: tuple = ()           # the standard deviation of every variable (std terms)
+    scatter: tuple = ()  # the standard deviation of every variable (std terms)
 
     @classmethod
     def build(cls, options, study, name):
@@ -43,7 +46,7 @@ class ScalarTerm(Term):
 
     @property
     def smooth(self) -> bool:
-        return not self.scatter_term          # its gradient needs second derivatives: differenced
+        return not self.scatter_term  # its gradient needs second derivatives: differenced
 
     def from_run(self, histories, scalars) -> float:
         if self.scatter_term:

@@ -11,6 +11,7 @@ acceptances rescales ``T_i ← T_i · s_max/s_i`` from finite-difference sensiti
 point and resets ``k_i = (ln(T_0i/T_i)/c)^D``.  The cost re-annealing rule below is recalled [R].
 Constraints enter as a quadratic penalty (how LS-OPT does this inside ASA is undocumented [R]).
 """
+
 from __future__ import annotations
 
 import math
@@ -28,13 +29,15 @@ class ASAOptions(Options):
 
     limit_acceptances: int = Field(1000, ge=10, le=10_000_000, description="stop after this many accepted states")
     limit_generated: int = Field(20000, ge=100, le=100_000_000, description="stop after this many generated states")
-    temperature_ratio_scale: float = Field(1e-5, gt=0, lt=1, description="ASA's Temperature_Ratio_Scale (the "
-                                                                          "final over the initial temperature)")
+    temperature_ratio_scale: float = Field(
+        1e-5, gt=0, lt=1, description="ASA's Temperature_Ratio_Scale (the final over the initial temperature)"
+    )
     temperature_anneal_scale: float = Field(100.0, gt=1, le=1e12, description="ASA's Temperature_Anneal_Scale")
     cost_parameter_scale_ratio: float = Field(1.0, gt=0, le=1e12, description="ASA's Cost_Parameter_Scale_Ratio")
     number_cost_samples: int = Field(5, ge=1, le=10_000, description="samples of the initial cost temperature")
-    acceptance_frequency_modulus: int = Field(100, ge=1, le=10_000_000, description="reanneal every this many "
-                                                                                     "acceptances")
+    acceptance_frequency_modulus: int = Field(
+        100, ge=1, le=10_000_000, description="reanneal every this many acceptances"
+    )
     delta_x: float = Field(1e-3, gt=0, lt=1, description="relative step of the finite-difference tangents")
     penalty: float = Field(1e3, gt=0, le=1e15, description="weight of a constraint violation in the cost")
 
@@ -48,10 +51,24 @@ class ASA(Optimizer):
         return asa(problem, x0, rng=rng, **cls.block(options, "asa", ASAOptions).model_dump())
 
 
-def asa(problem: Problem, x0=None, *, rng=None, limit_acceptances=1000, limit_generated=20000,
-        temperature_ratio_scale=1e-5, temperature_anneal_scale=100.0, cost_parameter_scale_ratio=1.0,
-        number_cost_samples=5, acceptance_frequency_modulus=100, delta_x=1e-3, penalty=1e3,
-        maximum_cost_repeat=5, cost_precision=1e-18, f_scale=None) -> OptimizeResult:
+def asa(
+    problem: Problem,
+    x0=None,
+    *,
+    rng=None,
+    limit_acceptances=1000,
+    limit_generated=20000,
+    temperature_ratio_scale=1e-5,
+    temperature_anneal_scale=100.0,
+    cost_parameter_scale_ratio=1.0,
+    number_cost_samples=5,
+    acceptance_frequency_modulus=100,
+    delta_x=1e-3,
+    penalty=1e3,
+    maximum_cost_repeat=5,
+    cost_precision=1e-18,
+    f_scale=None,
+) -> OptimizeResult:
     rng = np.random.default_rng(rng)
     D = problem.n
     nfev = 0

@@ -5,6 +5,7 @@ An optimiser minimises a :class:`~neckopt.optimize.Problem` (objective, bounds, 
 options are a block of the study's ``strategy`` named by ``options_key`` (``asa: {...}``); an
 optimiser may also read other optimisers' blocks (``hybrid_sa`` reads ``asa`` and ``lfopc``).
 """
+
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
@@ -15,7 +16,7 @@ from ..registry import Options, Registry
 class Optimizer(ABC):
     Options: type[Options] | None = None
     options_key: str | None = None
-    reads: tuple[str, ...] = ()          # the option blocks it reads (its own, or its parts')
+    reads: tuple[str, ...] = ()  # the option blocks it reads (its own, or its parts')
 
     @classmethod
     def option_blocks(cls) -> tuple[str, ...]:
@@ -34,8 +35,11 @@ class Optimizer(ABC):
 
 
 #: ``strategy.optimizer`` -> the Optimizer class
-OPTIMIZERS = Registry("optimizer", {
-    "hybrid_sa": "neckopt.optimize.hybrid:HybridSA",
-    "asa": "neckopt.optimize.asa:ASA",
-    "lfopc": "neckopt.optimize.lfopc:LFOPC",
-})
+OPTIMIZERS = Registry(
+    "optimizer",
+    {
+        "hybrid_sa": "neckopt.optimize.hybrid:HybridSA",
+        "asa": "neckopt.optimize.asa:ASA",
+        "lfopc": "neckopt.optimize.lfopc:LFOPC",
+    },
+)

@@ -8,6 +8,7 @@ combinations of the allowed values just below and above the continuous optimum (
 discrete points").  The best by feasibility first, then objective, wins; its continuous variables
 are then polished by LFOPC with the discrete ones held.
 """
+
 from __future__ import annotations
 
 import itertools
@@ -16,7 +17,7 @@ import numpy as np
 
 from .problem import OptimizeResult, Problem
 
-EXHAUSTIVE = 4096           # combinations evaluated one by one at most
+EXHAUSTIVE = 4096  # combinations evaluated one by one at most
 FEASIBLE = 1e-6
 
 
@@ -36,8 +37,10 @@ def discrete_optimum(problem: Problem, x, levels, lfopc_options=None) -> tuple[n
     if total <= EXHAUSTIVE:
         combos, how = itertools.product(*allowed), f"all {int(total)} discrete combinations in the region"
     else:
-        near = [np.unique(a[np.clip(np.searchsorted(a, x[k]) - np.array([1, 0]), 0, len(a) - 1)])
-                for k, a in zip(discrete, allowed)]
+        near = [
+            np.unique(a[np.clip(np.searchsorted(a, x[k]) - np.array([1, 0]), 0, len(a) - 1)])
+            for k, a in zip(discrete, allowed)
+        ]
         combos, how = itertools.product(*near), "the combinations of the allowed values around the continuous optimum"
     best, best_key = None, None
     for combo in combos:
@@ -58,17 +61,25 @@ def discrete_optimum(problem: Problem, x, levels, lfopc_options=None) -> tuple[n
 def _polish(problem, x, free, lfopc_options):
     """LFOPC on the variables ``free`` with the others held at ``x``."""
     from .lfopc import lfopc
+
     held = np.asarray(x, float)
 
     def full(z):
         out = held.copy()
         out[free] = z
         return out
-    sub = Problem(lambda z: problem.fun(full(z)), problem.lower[free], problem.upper[free],
-                  grad=None if problem.grad is None else (lambda z: np.asarray(problem.grad(full(z)))[free]),
-                  constraints=None if problem.constraints is None else (lambda z: problem.constraints(full(z))),
-                  constraints_jac=None if problem.constraints_jac is None else
-                  (lambda z: np.atleast_2d(problem.constraints_jac(full(z)))[:, free]), smooth=problem.smooth)
+
+    sub = Problem(
+        lambda z: problem.fun(full(z)),
+        problem.lower[free],
+        problem.upper[free],
+        grad=None if problem.grad is None else (lambda z: np.asarray(problem.grad(full(z)))[free]),
+        constraints=None if problem.constraints is None else (lambda z: problem.constraints(full(z))),
+        constraints_jac=None
+        if problem.constraints_jac is None
+        else (lambda z: np.atleast_2d(problem.constraints_jac(full(z)))[:, free]),
+        smooth=problem.smooth,
+    )
     r: OptimizeResult = lfopc(sub, held[free], **(lfopc_options or {}))
     if r.max_violation <= FEASIBLE or not problem.constraints:
         out = full(r.x)

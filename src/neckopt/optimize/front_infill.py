@@ -16,6 +16,7 @@ kept, so its neighbourhood's s shrinks) and to the front, and the next point is 
 Candidates: seeded random points, the points of the predicted fronts handed in (NSGA-II on the
 surfaces and on the lower confidence bounds), each pick refined by sampling around it.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -37,6 +38,7 @@ EXACT_3D = 150
 def fit_objective_models(Z, F, seed):
     """One GP per objective (columns of ``F``) at normalised points ``Z``."""
     from ..surrogate.kriging import fit_objective_gp
+
     return [fit_objective_gp(Z, F[:, j], seed + 7919 * j) for j in range(F.shape[1])]
 
 
@@ -53,9 +55,9 @@ def improvement(Y, P, reference) -> np.ndarray:
     Y = np.atleast_2d(Y)
     ref = np.asarray(reference, float)
     P = P[np.all(P < ref, axis=1)] if len(P) else np.zeros((0, Y.shape[1]))
-    beyond = np.max(Y - ref, axis=1)                                     # > 0: outside the box
+    beyond = np.max(Y - ref, axis=1)  # > 0: outside the box
     if len(P):
-        margin = np.max(np.min(Y[:, None, :] - P[None, :, :], axis=2), axis=1)    # >= 0: dominated
+        margin = np.max(np.min(Y[:, None, :] - P[None, :, :], axis=2), axis=1)  # >= 0: dominated
     else:
         margin = np.full(len(Y), -np.inf)
     score = -np.maximum(np.maximum(beyond, margin), 0.0)
@@ -70,9 +72,9 @@ def _hvi2(Y, P, ref):
     h(t) = min {p₂ : p₁ <= t} (r₂ left of it), integrated as Σ length × max(0, h − y₂) over
     [y₁, r₁]."""
     P = P[np.argsort(P[:, 0])]
-    a = np.r_[-np.inf, P[:, 0]]                   # segment starts
-    b = np.r_[P[:, 0], np.inf]                    # segment ends
-    h = np.r_[ref[1], P[:, 1]]                    # the staircase on each segment
+    a = np.r_[-np.inf, P[:, 0]]  # segment starts
+    b = np.r_[P[:, 0], np.inf]  # segment ends
+    h = np.r_[ref[1], P[:, 1]]  # the staircase on each segment
     L = np.clip(np.minimum(b[None, :], ref[0]) - np.maximum(a[None, :], Y[:, :1]), 0.0, None)
     return np.sum(L * np.clip(np.minimum(h[None, :], ref[1]) - Y[:, 1:2], 0.0, None), axis=1)
 
@@ -81,16 +83,16 @@ def _hvi_exact(Y, P, ref):
     """Three or more objectives: HV(P ∪ {y}) − HV(P) by pymoo, for the :data:`EXACT_3D` vectors
     farthest from being dominated (the others get a tenth of their margin, still > 0)."""
     from ..metrics.pareto import hypervolume
+
     margin = -np.max(np.min(Y[:, None, :] - P[None, :, :], axis=2), axis=1) if len(P) else np.ones(len(Y))
     out = 1e-3 * margin
     base = hypervolume(P, ref) if len(P) else 0.0
     for i in np.argsort(-margin)[:EXACT_3D]:
-        out[i] = hypervolume(np.vstack([P, Y[i]]) if len(P) else Y[i:i + 1], ref) - base
+        out[i] = hypervolume(np.vstack([P, Y[i]]) if len(P) else Y[i : i + 1], ref) - base
     return out
 
 
-def hypervolume_batch(X, F, front, n_points, bounds, rng, reference, *, extra=(), beta=BETA, seed=0,
-                      feasible=None):
+def hypervolume_batch(X, F, front, n_points, bounds, rng, reference, *, extra=(), beta=BETA, seed=0, feasible=None):
     """``n_points`` new points (physical units) of the largest score (module docstring) over the
     runs ``X`` (N x n) with objectives ``F`` (N x m, every successful run) and computed front
     ``front`` (feasible, non-dominated), a batch by the Kriging believer.  ``extra``: candidate
@@ -98,12 +100,14 @@ def hypervolume_batch(X, F, front, n_points, bounds, rng, reference, *, extra=()
     giving a mask of those predicted feasible (the others are chosen only when none is).
     Returns ``(points, their predicted means)``."""
     from ..surrogate import one_blas_thread
+
     with one_blas_thread():
         return _batch(X, F, front, n_points, bounds, rng, reference, extra, beta, seed, feasible)
 
 
 def _batch(X, F, front, n_points, bounds, rng, reference, extra, beta, seed, feasible):
     from ..metrics.pareto import non_dominated
+
     Z = bounds.to_unit(np.atleast_2d(np.asarray(X, float)))
     gps = fit_objective_models(Z, np.asarray(F, float), seed)
     n = Z.shape[1]
@@ -130,7 +134,7 @@ def _batch(X, F, front, n_points, bounds, rng, reference, extra, beta, seed, fea
         if not np.isfinite(v[j]):
             break
         z, best, m = C[j], v[j], mu[j]
-        for count, width in REFINE:                  # sampling around the best candidate
+        for count, width in REFINE:  # sampling around the best candidate
             W = np.clip(z + rng.uniform(-width, width, (count, n)), -1.0, 1.0)
             w, wm = score(W, believed_Z)
             i = int(np.argmax(w))

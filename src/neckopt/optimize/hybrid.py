@@ -7,6 +7,7 @@ Gauss–Newton steps on the violated ones (Nocedal & Wright, *Numerical Optimiza
 the feasibility restoration of SQP filter methods) before it is compared with ASA's point —
 without it, the comparison's feasibility-first merit threw every polish on an active
 constraint away and kept ASA's rougher point."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -56,7 +57,7 @@ def _restored(problem, r: OptimizeResult, steps: int = 8) -> OptimizeResult:
         du = -J.T @ np.linalg.lstsq(J @ J.T, g[bad] * (1 + 1e-6) + 1e-12, rcond=None)[0]
         u = np.clip(u + du, 0.0, 1.0)
     g = problem.g(u)
-    if np.max(g, initial=0.0) >= r.max_violation:          # no better: keep LFOPC's point
+    if np.max(g, initial=0.0) >= r.max_violation:  # no better: keep LFOPC's point
         return r
     r.x, r.fun, r.constraints = problem.x(u), problem.f(u), g
     r.feasible = bool(np.all(g <= 0))

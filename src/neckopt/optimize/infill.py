@@ -21,6 +21,7 @@ often (E: chosen on trial runs; the shipped figures are in BENCHMARKS.md).  EI i
 over seeded random candidates and refined by two rounds of sampling around the best one
 (vectorised; a gradient search of EI per point costs hundreds of model calls for the same
 point)."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -41,14 +42,16 @@ MIN_DISTANCE = 0.02
 def expected_improvement(mu, s, best):
     """EI of predictions ``mu`` with standard deviations ``s`` over ``best`` (Jones et al. 1998)."""
     from scipy.stats import norm
+
     s = np.maximum(np.asarray(s, float), 1e-300)
     imp = best - np.asarray(mu, float)
     u = imp / s
     return np.maximum(imp * norm.cdf(u) + s * norm.pdf(u), 0.0)
 
 
-def expected_improvement_batch(X, y, n_points, bounds, rng, *, within=None, pending=(), violation=None,
-                               tolerance=0.0, seed=0):
+def expected_improvement_batch(
+    X, y, n_points, bounds, rng, *, within=None, pending=(), violation=None, tolerance=0.0, seed=0
+):
     """``n_points`` new points (physical units, inside the region ``within``, default ``bounds``,
     the whole design space) of largest expected improvement of the objective ``y`` (N,) observed at ``X``
     (N x n), a batch by the constant liar (CL-max).  The model is fitted in ``bounds``' normalised
@@ -57,12 +60,14 @@ def expected_improvement_batch(X, y, n_points, bounds, rng, *, within=None, pend
     ``violation``: the runs' constraint violations (N,), modelled by a second GP whose
     probability of ``<= tolerance`` multiplies EI."""
     from ..surrogate import one_blas_thread
+
     with one_blas_thread():
         return _batch(X, y, n_points, bounds, rng, within, pending, violation, tolerance, seed)
 
 
 def _batch(X, y, n_points, bounds, rng, within, pending, violation, tolerance, seed):
     from ..surrogate.kriging import fit_objective_gp
+
     X = np.atleast_2d(np.asarray(X, float))
     y = np.asarray(y, float)
     within = bounds if within is None else within
@@ -76,8 +81,12 @@ def _batch(X, y, n_points, bounds, rng, within, pending, violation, tolerance, s
     for z in [bounds.to_unit(np.asarray(p, float)) for p in pending] + [None] * n_points:
         if z is None:
             best = float(np.min(gp.predict(believed_Z)))
-            z = _maximise(lambda C, g=gp, best=best, Zb=believed_Z: _acquisition(g, gv, C, best, tolerance) *
-                          _clear_of(C, Zb), lo, hi, rng)
+            z = _maximise(
+                lambda C, g=gp, best=best, Zb=believed_Z: _acquisition(g, gv, C, best, tolerance) * _clear_of(C, Zb),
+                lo,
+                hi,
+                rng,
+            )
             chosen.append(z)
         believed_Z = np.vstack([believed_Z, z])
         believed_y = np.r_[believed_y, lie]
@@ -92,6 +101,7 @@ def _acquisition(gp, gv, C, best, tolerance):
     ei = expected_improvement(mu, s, best)
     if gv is not None:
         from scipy.stats import norm
+
         mv, sv = gv.predict(C, return_std=True)
         ei = ei * norm.cdf((tolerance - mv) / np.maximum(sv, 1e-300))
     return ei
@@ -100,7 +110,7 @@ def _acquisition(gp, gv, C, best, tolerance):
 def _clear_of(C, Z, distance=MIN_DISTANCE):
     """1 for the candidates at least ``distance`` from every point of ``Z``, else 0."""
     d2 = np.min(((C[:, None, :] - Z[None, :, :]) ** 2).sum(axis=2), axis=1)
-    return (d2 >= distance ** 2).astype(float)
+    return (d2 >= distance**2).astype(float)
 
 
 def _outside(C, boxes):
@@ -129,12 +139,12 @@ def _maximise(fn, lo, hi, rng):
 def _refit(gp, Z, y):
     """The GP with its hyper-parameters kept, conditioned on ``(Z, y)`` (no likelihood search)."""
     from sklearn.base import clone
+
     new = clone(gp)
     new.set_params(kernel=gp.kernel_, optimizer=None)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return new.fit(Z, y)
-
 
 
 # --------------------------------------------------------------------------- global_iterations: auto
@@ -178,11 +188,10 @@ def _portfolio_gp(Z, y, seed):
     from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
     from ..surrogate.kriging import KrigingSurface, _fit_gp
+
     n = Z.shape[1]
-    kernel = ConstantKernel(1.0, (1e-2, 1e1)) * RBF(np.ones(n), (5e-2, 2e1)) + \
-        WhiteKernel(1e-6, (1e-10, 1e-2))
-    return _fit_gp(kernel, Z, y, KrigingSurface.RESTARTS["single"],
-                   int(np.random.default_rng(seed).integers(2 ** 31)))
+    kernel = ConstantKernel(1.0, (1e-2, 1e1)) * RBF(np.ones(n), (5e-2, 2e1)) + WhiteKernel(1e-6, (1e-10, 1e-2))
+    return _fit_gp(kernel, Z, y, KrigingSurface.RESTARTS["single"], int(np.random.default_rng(seed).integers(2**31)))
 
 
 @dataclasses.dataclass
@@ -220,8 +229,9 @@ def basins(gp, Z, y, most=BASINS, top=None) -> list[int]:
     return [int(order[i]) for i in found]
 
 
-def portfolio_batch(X, y, n_points, bounds, rng, *, within=None, pending=(), violation=None, tolerance=0.0,
-                    seed=0, second=False) -> PortfolioBatch:
+def portfolio_batch(
+    X, y, n_points, bounds, rng, *, within=None, pending=(), violation=None, tolerance=0.0, seed=0, second=False
+) -> PortfolioBatch:
     """``global_iterations: auto``'s batch (E, chosen on benchmarks/global_peers.py).  Over the
     whole space (``within`` the space) a portfolio: :data:`BASIN_SHARE` of the points refine the
     :func:`basins`, each in a box around its best point — one at the minimum of a GP of the
@@ -234,12 +244,14 @@ def portfolio_batch(X, y, n_points, bounds, rng, *, within=None, pending=(), vio
     every point chosen pushes the later ones away.  The arguments are
     :func:`expected_improvement_batch`'s."""
     from ..surrogate import one_blas_thread
+
     with one_blas_thread():
         return _portfolio(X, y, n_points, bounds, rng, within, pending, violation, tolerance, seed, second)
 
 
 def _portfolio(X, y, n_points, bounds, rng, within, pending, violation, tolerance, seed, second):
     from ..surrogate.kriging import fit_objective_gp
+
     # the slots: (box lower, box upper, kind) with kind None (EI over the best predicted value),
     # "sd", ("mean", basin GP) or (basin's best, basin GP) (EI over it)
     X = np.atleast_2d(np.asarray(X, float))
@@ -257,8 +269,10 @@ def _portfolio(X, y, n_points, bounds, rng, within, pending, violation, toleranc
     if full:
         n_basin = round(BASIN_SHARE * n_points)
         first = math.ceil(n_basin / 2) if len(found) > 1 else n_basin
-        counts = [first] + [(n_basin - first) // (len(found) - 1) + (j < (n_basin - first) % (len(found) - 1))
-                            for j in range(len(found) - 1)]
+        counts = [first] + [
+            (n_basin - first) // (len(found) - 1) + (j < (n_basin - first) % (len(found) - 1))
+            for j in range(len(found) - 1)
+        ]
         for i, m in zip(found, counts):
             if m == 0:
                 continue
@@ -275,13 +289,13 @@ def _portfolio(X, y, n_points, bounds, rng, within, pending, violation, toleranc
         g = _local_gp(Z, y, z2, ell, seed) or gp
         box = (np.maximum(z2 - half, -1.0), np.minimum(z2 + half, 1.0))
         slots += [(*box, ("mean", g))] + [(*box, (float(g.predict(z2[None, :])[0]), g))] * (SECOND_POINTS - 1)
-    slots = slots[:max(n_points - 1, 0)] if n_points > 1 else []
+    slots = slots[: max(n_points - 1, 0)] if n_points > 1 else []
     slots += [(lo, hi, None)] * (n_points - len(slots))
     chosen, ei_max = [], float("nan")
     believed_Z, believed_y = Z, y
     lie = float(np.max(y))
     span = float(np.ptp(y)) or 1.0
-    scale = float(np.mean(hi - lo)) / 2.0        # the clearances are fractions of the region's ranges
+    scale = float(np.mean(hi - lo)) / 2.0  # the clearances are fractions of the region's ranges
     clear = MIN_DISTANCE * scale
     queue = [(bounds.to_unit(np.asarray(p, float)), None) for p in pending] + [(None, s) for s in slots]
     for z, slot in queue:
@@ -290,20 +304,26 @@ def _portfolio(X, y, n_points, bounds, rng, within, pending, violation, toleranc
             best = float(np.min(gp.predict(believed_Z))) if inc is None or isinstance(inc, str) else inc
             # (the functions are called at once, in this pass: the loop's values bound as defaults)
             if isinstance(inc, tuple) and inc[0] == "mean":
+
                 def fn(C, g=inc[1], Zb=believed_Z):
                     return -g.predict(C) - 1e9 * (1.0 - _clear_of(C, Zb, MEAN_DISTANCE * scale))
             elif isinstance(inc, tuple):
+
                 def fn(C, g=inc[1], best=inc[0], Zb=believed_Z):
                     return _acquisition(g, gv, C, best, tolerance) * _clear_of(C, Zb, clear)
             elif inc == "sd":
+
                 def fn(C, g=gp, Zb=believed_Z):
                     return g.predict(C, return_std=True)[1] * _clear_of(C, Zb, clear)
-            elif inc is None and boxes:         # the basins have their own points
+            elif inc is None and boxes:  # the basins have their own points
+
                 def fn(C, g=gp, best=best, Zb=believed_Z):
                     return _acquisition(g, gv, C, best, tolerance) * _clear_of(C, Zb, clear) * _outside(C, boxes)
             else:
+
                 def fn(C, g=gp, best=best, Zb=believed_Z):
                     return _acquisition(g, gv, C, best, tolerance) * _clear_of(C, Zb, clear)
+
             z = _maximise(fn, a, b, rng)
             if inc is None and not np.isfinite(ei_max):
                 ei_max = float(fn(z[None, :])[0]) / span
@@ -315,7 +335,6 @@ def _portfolio(X, y, n_points, bounds, rng, within, pending, violation, toleranc
         believed_Z = np.vstack([believed_Z, z])
         believed_y = np.r_[believed_y, float(gp.predict(z[None, :])[0]) if local else lie]
         gp = _refit(gp, believed_Z, believed_y)
-    P = np.clip(bounds.from_unit(np.array(chosen)), within.lower, within.upper) if chosen else \
-        np.zeros((0, X.shape[1]))
+    P = np.clip(bounds.from_unit(np.array(chosen)), within.lower, within.upper) if chosen else np.zeros((0, X.shape[1]))
     kept = second if isinstance(second, int) and not isinstance(second, bool) else None
     return PortfolioBatch(P, ei_max, kept)

@@ -9,6 +9,7 @@ step grows while successive accelerations agree.  Penalty
 ``P = f + μ Σ max(0, g_j)²`` (bounds are constraints too).  Phase 0 with ``μ``, phase 1 with
 ``mumax``, phase 2 moves onto the active set of phase 1 by minimising ``Σ_active g_j²``.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -48,19 +49,19 @@ def lfop(grad, x0, *, dt=0.5, delta=None, m=3, delta1=1e-3, eg=1e-5, xtol=1e-8, 
     a = -grad(x)
     if np.linalg.norm(a) <= eg:
         return x, 0
-    dt = min(dt, float(np.sqrt(delta / np.linalg.norm(a))))   # first step at most delta/2
+    dt = min(dt, float(np.sqrt(delta / np.linalg.norm(a))))  # first step at most delta/2
     v = 0.5 * a * dt
     x_prev, v_prev = x.copy(), v.copy()
     p, s, i = 1.0, 0, 0
     k = 0
     while k < steps:
         vn = np.linalg.norm(v)
-        if vn * dt < delta:                      # free step: grow the time step
+        if vn * dt < delta:  # free step: grow the time step
             p += delta1
             dt *= p
-        else:                                    # step limited to delta
+        else:  # step limited to delta
             v = v * (delta / (dt * vn))
-        if s >= m:                               # accelerations keep reversing: halve dt
+        if s >= m:  # accelerations keep reversing: halve dt
             dt *= 0.5
             s = 0
             x = 0.5 * (x + x_prev)
@@ -94,8 +95,9 @@ def lfop(grad, x0, *, dt=0.5, delta=None, m=3, delta1=1e-3, eg=1e-5, xtol=1e-8, 
     return x, k
 
 
-def lfopc(problem: Problem, x0=None, *, mu=1e2, mumax=1e4, xtol=1e-8, eg=1e-5, delt=None,
-          steps=10000, f_scale=None) -> OptimizeResult:
+def lfopc(
+    problem: Problem, x0=None, *, mu=1e2, mumax=1e4, xtol=1e-8, eg=1e-5, delt=None, steps=10000, f_scale=None
+) -> OptimizeResult:
     """Constrained minimisation of ``problem`` from ``x0`` (physical units) by LFOPC."""
     n = problem.n
     u0 = np.full(n, 0.5) if x0 is None else np.clip((np.asarray(x0, float) - problem.lower) / problem.width, 0, 1)
@@ -118,6 +120,7 @@ def lfopc(problem: Problem, x0=None, *, mu=1e2, mumax=1e4, xtol=1e-8, eg=1e-5, d
             viol = np.maximum(g, 0.0) if active is None else np.where(active, g, 0.0)
             gp = 2.0 * mu_ * (J.T @ viol)
             return gp if active is not None else problem.df(u) / f_scale + gp
+
         return grad
 
     delta0 = 0.1 * np.sqrt(n) if delt is None else delt
@@ -133,5 +136,12 @@ def lfopc(problem: Problem, x0=None, *, mu=1e2, mumax=1e4, xtol=1e-8, eg=1e-5, d
         u, k2 = lfop(penalty_grad(mumax, active), u, delta=delta1, eg=eg * 1e-3, xtol=xtol, steps=steps)
     u = np.clip(u, 0.0, 1.0)
     g = problem.g(u)
-    return OptimizeResult(problem.x(u), problem.f(u), g, bool(np.all(g <= 1e-6)) if len(g) else True,
-                          nfev[0], "lfopc", f"steps per phase {k0}/{k1}/{k2}, {int(active.sum())} active")
+    return OptimizeResult(
+        problem.x(u),
+        problem.f(u),
+        g,
+        bool(np.all(g <= 1e-6)) if len(g) else True,
+        nfev[0],
+        "lfopc",
+        f"steps per phase {k0}/{k1}/{k2}, {int(active.sum())} active",
+    )

@@ -1,4 +1,5 @@
 """The metamodel optimisation problem and result, in the unit box the optimisers work in."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field

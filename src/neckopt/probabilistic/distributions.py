@@ -13,6 +13,7 @@ an industrial software for uncertainty quantification in simulation*, Handbook o
 - ``weibull`` (WeibullMin): scale (beta), shape (alpha), location (gamma, default 0), or mean, std
 - ``gumbel`` (maximum): scale (beta), location (gamma, the mode), or mean, std
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -34,6 +35,7 @@ KEYS = ("mean", "std", "mu_log", "sigma_log", "location", "lower", "upper", "mu"
 
 def _ot():
     import openturns as ot
+
     return ot
 
 
@@ -45,17 +47,21 @@ def parameter_form(spec: dict, mean_given: bool = False) -> tuple:
     family = spec["type"]
     given = {k for k, v in spec.items() if k != "type" and v is not None}
     if mean_given and "mean" in given:
-        raise ValueError("a design variable's distribution takes no 'mean': its mean is the variable's value "
-                         "(the start point, or the design the optimiser chooses)")
+        raise ValueError(
+            "a design variable's distribution takes no 'mean': its mean is the variable's value "
+            "(the start point, or the design the optimiser chooses)"
+        )
     for form in FORMS[family]:
         have = given | ({"mean"} if mean_given and "mean" in form else set())
         extra = have - set(form) - set(OPTIONAL.get(family, ()))
         if set(form) <= have and not extra:
             return form
     forms = " or ".join("(" + ", ".join(k for k in f if not (mean_given and k == "mean")) + ")" for f in FORMS[family])
-    raise ValueError(f"a {family} distribution is given by {forms}"
-                     + (f" and optionally {', '.join(OPTIONAL[family])}" if family in OPTIONAL else "")
-                     + f"; got {', '.join(sorted(given)) or 'nothing'}")
+    raise ValueError(
+        f"a {family} distribution is given by {forms}"
+        + (f" and optionally {', '.join(OPTIONAL[family])}" if family in OPTIONAL else "")
+        + f"; got {', '.join(sorted(given)) or 'nothing'}"
+    )
 
 
 def marginal(spec: dict, mean: float | None = None):
@@ -73,19 +79,31 @@ def marginal(spec: dict, mean: float | None = None):
     if family == "normal":
         d = ot.Normal(p["mean"], p["std"])
     elif family == "lognormal":
-        d = ot.LogNormalMuSigma(p["mean"], p["std"], loc).getDistribution() if "std" in form \
+        d = (
+            ot.LogNormalMuSigma(p["mean"], p["std"], loc).getDistribution()
+            if "std" in form
             else ot.LogNormal(p["mu_log"], p["sigma_log"], loc)
+        )
     elif family == "uniform":
-        d = (ot.UniformMuSigma(p["mean"], p["std"]).getDistribution() if "std" in form
-             else ot.Uniform(p["lower"], p["upper"]))
+        d = (
+            ot.UniformMuSigma(p["mean"], p["std"]).getDistribution()
+            if "std" in form
+            else ot.Uniform(p["lower"], p["upper"])
+        )
     elif family == "truncated_normal":
         d = ot.TruncatedNormal(p["mu"], p["sigma"], p["lower"], p["upper"])
     elif family == "weibull":
-        d = ot.WeibullMinMuSigma(p["mean"], p["std"], loc).getDistribution() if "std" in form \
+        d = (
+            ot.WeibullMinMuSigma(p["mean"], p["std"], loc).getDistribution()
+            if "std" in form
             else ot.WeibullMin(p["scale"], p["shape"], loc)
+        )
     else:
-        d = (ot.GumbelMuSigma(p["mean"], p["std"]).getDistribution() if "std" in form
-             else ot.Gumbel(p["scale"], p["location"]))
+        d = (
+            ot.GumbelMuSigma(p["mean"], p["std"]).getDistribution()
+            if "std" in form
+            else ot.Gumbel(p["scale"], p["location"])
+        )
     if mean is not None and "mean" not in form:
         d = _translated(d, float(mean) - float(d.getMean()[0]))
     return d
@@ -118,8 +136,9 @@ def quantiles(marginals, U) -> np.ndarray:
     """The points whose column ``j`` is marginal ``j``'s quantile function at ``U[:, j]`` (kept
     off 0 and 1, where an unbounded marginal's quantile is infinite)."""
     U = np.clip(np.atleast_2d(np.asarray(U, float)), 1e-300, 1.0 - 1e-16)
-    return np.column_stack([np.asarray(m.computeQuantile(U[:, j].tolist()), float).ravel()
-                            for j, m in enumerate(marginals)])
+    return np.column_stack(
+        [np.asarray(m.computeQuantile(U[:, j].tolist()), float).ravel() for j, m in enumerate(marginals)]
+    )
 
 
 def sample(marginals, n: int, rng, method: str = "random") -> np.ndarray:
@@ -128,6 +147,7 @@ def sample(marginals, n: int, rng, method: str = "random") -> np.ndarray:
     d = len(marginals)
     if method == "lhs":
         from scipy.stats import qmc
+
         U = qmc.LatinHypercube(d, seed=rng).random(n)
     else:
         U = rng.random((n, d))

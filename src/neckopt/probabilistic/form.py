@@ -9,6 +9,7 @@ domain gives β < 0), and P_f ≈ Φ(−β); found with the Abdo–Rackwitz algo
 sampling (Melchers 1989) draws from a standard normal centred on u* and weights each sample by
 the ratio of the densities; its estimate has no FORM approximation error and a confidence
 interval of its own."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -22,14 +23,14 @@ from .distributions import _ot, joint
 class Reliability:
     """The result for one event ``response > threshold`` (``side`` upper) or ``< threshold``."""
 
-    beta: float                       # Hasofer–Lind reliability index
-    probability: float                # FORM's Φ(−β)
-    design_point: np.ndarray          # the most probable failure point, physical units
-    importance: np.ndarray            # FORM importance factors α_i² (sum 1)
-    evaluations: int                  # of g, including the finite differences
+    beta: float  # Hasofer–Lind reliability index
+    probability: float  # FORM's Φ(−β)
+    design_point: np.ndarray  # the most probable failure point, physical units
+    importance: np.ndarray  # FORM importance factors α_i² (sum 1)
+    evaluations: int  # of g, including the finite differences
     converged: bool
-    standard_point: np.ndarray = field(default=None, repr=False)   # u*, the design point in the standard space
-    event: object = field(default=None, repr=False)                 # the OpenTURNS event (for importance sampling)
+    standard_point: np.ndarray = field(default=None, repr=False)  # u*, the design point in the standard space
+    event: object = field(default=None, repr=False)  # the OpenTURNS event (for importance sampling)
 
 
 def _limit_state(g, n: int, step: np.ndarray, counter: list):
@@ -50,8 +51,10 @@ def _limit_state(g, n: int, step: np.ndarray, counter: list):
         X = np.vstack([x, x + np.diag(step)])
         y = values(X)
         return ((y[1:] - y[0]) / step).reshape(n, 1).tolist()
-    return ot.PythonFunction(n, 1, func_sample=lambda S: values(np.asarray(S)).reshape(-1, 1).tolist(),
-                             gradient=gradient)
+
+    return ot.PythonFunction(
+        n, 1, func_sample=lambda S: values(np.asarray(S)).reshape(-1, 1).tolist(), gradient=gradient
+    )
 
 
 def _event(g, marginals, threshold, side, step=1e-4, counter=None):
@@ -59,17 +62,29 @@ def _event(g, marginals, threshold, side, step=1e-4, counter=None):
     ot = _ot()
     sd = np.array([m.getStandardDeviation()[0] for m in marginals], float)
     fun = _limit_state(g, len(marginals), step * sd, [0] if counter is None else counter)
-    return ot.ThresholdEvent(ot.CompositeRandomVector(fun, ot.RandomVector(joint(marginals))),
-                             ot.Greater() if side == "upper" else ot.Less(), float(threshold))
+    return ot.ThresholdEvent(
+        ot.CompositeRandomVector(fun, ot.RandomVector(joint(marginals))),
+        ot.Greater() if side == "upper" else ot.Less(),
+        float(threshold),
+    )
 
 
-def form(g, marginals, threshold: float, side: str = "upper", *, seed: int = 0, start=None,
-         max_iterations: int = 100, step: float = 1e-4) -> Reliability:
+def form(
+    g,
+    marginals,
+    threshold: float,
+    side: str = "upper",
+    *,
+    seed: int = 0,
+    start=None,
+    max_iterations: int = 100,
+    step: float = 1e-4,
+) -> Reliability:
     """FORM for the event ``g(X) > threshold`` (``side="upper"``) or ``g(X) < threshold`` (``"lower"``),
     ``X`` independent with ``marginals``.  ``start``: where the search starts (default: the mean);
     ``step``: the finite-difference step as a fraction of each input's standard deviation."""
     ot = _ot()
-    ot.RandomGenerator.SetSeed(int(seed) % (2 ** 31))
+    ot.RandomGenerator.SetSeed(int(seed) % (2**31))
     counter = [0]
     event = _event(g, marginals, threshold, side, step, counter)
     solver = ot.AbdoRackwitz()
@@ -77,7 +92,7 @@ def form(g, marginals, threshold: float, side: str = "upper", *, seed: int = 0, 
     solver.setMaximumAbsoluteError(1e-8)
     solver.setMaximumConstraintError(1e-8)
     mean = [m.getMean()[0] for m in marginals]
-    solver.setStartingPoint(ot.Point(list(map(float, mean if start is None else start))))   # physical space
+    solver.setStartingPoint(ot.Point(list(map(float, mean if start is None else start))))  # physical space
     algo = ot.FORM(solver, event)
     algo.run()
     res = algo.getResult()
@@ -85,14 +100,30 @@ def form(g, marginals, threshold: float, side: str = "upper", *, seed: int = 0, 
     u = np.asarray(res.getStandardSpaceDesignPoint(), float)
     beta = float(res.getHasoferReliabilityIndex()) * (-1.0 if res.getIsStandardPointOriginInFailureSpace() else 1.0)
     converged = opt.getIterationNumber() < max_iterations
-    return Reliability(beta=beta, probability=float(res.getEventProbability()),
-                       design_point=np.asarray(res.getPhysicalSpaceDesignPoint(), float),
-                       importance=np.asarray(res.getImportanceFactors(), float), evaluations=counter[0],
-                       converged=bool(converged and np.all(np.isfinite(u))), standard_point=u, event=event)
+    return Reliability(
+        beta=beta,
+        probability=float(res.getEventProbability()),
+        design_point=np.asarray(res.getPhysicalSpaceDesignPoint(), float),
+        importance=np.asarray(res.getImportanceFactors(), float),
+        evaluations=counter[0],
+        converged=bool(converged and np.all(np.isfinite(u))),
+        standard_point=u,
+        event=event,
+    )
 
 
-def importance_sampling(result: Reliability, samples: int, *, block: int = 1000, seed: int = 0,
-                        level: float = 0.95, g=None, marginals=None, threshold=None, side=None) -> dict:
+def importance_sampling(
+    result: Reliability,
+    samples: int,
+    *,
+    block: int = 1000,
+    seed: int = 0,
+    level: float = 0.95,
+    g=None,
+    marginals=None,
+    threshold=None,
+    side=None,
+) -> dict:
     """Importance sampling of the event of a :func:`form` result, centred on its standard-space
     design point: ``{"probability", "ci": (lo, hi), "cov", "samples"}`` (``samples`` evaluations
     of the limit state in blocks of ``block``: one round of runs each when it runs the evaluator).
@@ -101,20 +132,25 @@ def importance_sampling(result: Reliability, samples: int, *, block: int = 1000,
     ot = _ot()
     event = result.event if g is None else _event(g, marginals, threshold, side)
     u = result.standard_point
-    ot.RandomGenerator.SetSeed(int(seed) % (2 ** 31))
+    ot.RandomGenerator.SetSeed(int(seed) % (2**31))
     density = ot.Normal(ot.Point(list(map(float, u))), ot.Point(len(u), 1.0))
     algo = ot.ProbabilitySimulationAlgorithm(ot.StandardEvent(event), ot.ImportanceSamplingExperiment(density))
     block = max(1, min(int(block), int(samples)))
     algo.setBlockSize(block)
     algo.setMaximumOuterSampling(max(1, int(samples) // block))
-    algo.setMaximumCoefficientOfVariation(-1.0)          # run every block: the budget is the samples
+    algo.setMaximumCoefficientOfVariation(-1.0)  # run every block: the budget is the samples
     algo.run()
     r = algo.getResult()
     p = float(r.getProbabilityEstimate())
     from scipy.stats import norm
-    half = float(norm.ppf(0.5 + level / 2)) * float(r.getStandardDeviation())     # the estimate's asymptotic normal law
-    return {"probability": p, "ci": (max(p - half, 0.0), min(p + half, 1.0)),
-            "cov": float(r.getCoefficientOfVariation()), "samples": int(r.getOuterSampling() * r.getBlockSize())}
+
+    half = float(norm.ppf(0.5 + level / 2)) * float(r.getStandardDeviation())  # the estimate's asymptotic normal law
+    return {
+        "probability": p,
+        "ci": (max(p - half, 0.0), min(p + half, 1.0)),
+        "cov": float(r.getCoefficientOfVariation()),
+        "samples": int(r.getOuterSampling() * r.getBlockSize()),
+    }
 
 
 def form_failure(exc: Exception) -> str:
@@ -122,5 +158,7 @@ def form_failure(exc: Exception) -> str:
     its cause)."""
     text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
     cause = text.rsplit("raised an exception:", 1)[-1].strip()
-    return (f"FORM found no design point ({cause}): the bound may lie beyond every value the limit state "
-            "reaches; the sampled probability stands")
+    return (
+        f"FORM found no design point ({cause}): the bound may lie beyond every value the limit state "
+        "reaches; the sampled probability stands"
+    )

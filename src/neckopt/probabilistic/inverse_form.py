@@ -4,6 +4,7 @@ largest (its bound an upper one) or smallest, found by the advanced mean value i
 u ← ±β_t ∇_u r / ‖∇_u r‖ (Wu et al. 1990), with the steps averaged when it oscillates (the
 conjugate mean value idea of Youn, Choi & Park 2003).  The response there is the β_t-percentile
 the bound must hold: P(r > bound) ≤ Φ(−β_t) ⟺ r(x*) ≤ bound, to first order."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -16,9 +17,9 @@ from .distributions import quantiles
 
 @dataclass
 class InverseMPP:
-    x: np.ndarray            # the point, physical units
-    u: np.ndarray            # the point, standard normal space
-    value: float             # the response there (the β_t-percentile)
+    x: np.ndarray  # the point, physical units
+    u: np.ndarray  # the point, standard normal space
+    value: float  # the response there (the β_t-percentile)
     iterations: int
     converged: bool
 
@@ -33,8 +34,9 @@ def _dx_du(marginals, u, x) -> np.ndarray:
     return np.array([norm.pdf(ui) / max(m.computePDF(float(xi)), 1e-300) for m, ui, xi in zip(marginals, u, x)])
 
 
-def inverse_mpp(value, gradient, marginals, beta: float, side: str = "upper", *, max_iterations: int = 50,
-                tol: float = 1e-7) -> InverseMPP:
+def inverse_mpp(
+    value, gradient, marginals, beta: float, side: str = "upper", *, max_iterations: int = 50, tol: float = 1e-7
+) -> InverseMPP:
     """``value(x) -> float`` and ``gradient(x) -> array`` of the response over the variables with
     ``marginals`` (a variable without scatter is left out by the caller); the point on
     ‖u‖ = ``beta`` where it is largest (``side`` upper) or smallest."""
@@ -47,10 +49,10 @@ def inverse_mpp(value, gradient, marginals, beta: float, side: str = "upper", *,
         x = to_physical(marginals, u)
         g_u = np.asarray(gradient(x), float) * _dx_du(marginals, u, x)
         norm_g = float(np.linalg.norm(g_u))
-        if norm_g == 0.0:                         # the response does not vary: any point is the percentile
+        if norm_g == 0.0:  # the response does not vary: any point is the percentile
             return InverseMPP(x, u, float(value(x)), k, True)
         direction = sign * g_u / norm_g
-        if prev_dir is not None and float(direction @ prev_dir) < 0:     # oscillating: average the steps
+        if prev_dir is not None and float(direction @ prev_dir) < 0:  # oscillating: average the steps
             direction = direction + prev_dir
             direction /= max(float(np.linalg.norm(direction)), 1e-300)
         u_new = beta * direction

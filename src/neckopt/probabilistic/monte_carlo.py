@@ -1,5 +1,6 @@
 """Statistics of Monte Carlo samples of a response: moments, quantiles, a histogram, and the
 probability of passing a bound with its exact (Clopper & Pearson 1934) confidence interval."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -12,8 +13,11 @@ def describe(y) -> dict:
     finite values."""
     y = np.asarray(y, float)
     y = y[np.isfinite(y)]
-    out = {"samples": int(len(y)), "mean": float(np.mean(y)) if len(y) else np.nan,
-           "std": float(np.std(y, ddof=1)) if len(y) > 1 else np.nan}
+    out = {
+        "samples": int(len(y)),
+        "mean": float(np.mean(y)) if len(y) else np.nan,
+        "std": float(np.std(y, ddof=1)) if len(y) > 1 else np.nan,
+    }
     out.update({f"q{round(100 * q):02d}": float(np.quantile(y, q)) if len(y) else np.nan for q in QUANTILES})
     return out
 
@@ -22,6 +26,7 @@ def exceedance(y, threshold: float, side: str = "upper", level: float = 0.95) ->
     """The share of finite ``y`` above ``threshold`` (``side`` upper) or below it, with the exact
     binomial confidence interval at ``level``: ``{"probability", "ci": (lo, hi), "failures", "samples"}``."""
     from scipy.stats import binomtest
+
     y = np.asarray(y, float)
     y = y[np.isfinite(y)]
     k = int(np.sum(y > threshold) if side == "upper" else np.sum(y < threshold))

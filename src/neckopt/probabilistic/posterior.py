@@ -287,3 +287,13 @@ def summary(samples, log_post, names, diag=None):
     if diag is not None:
         table["rhat"], table["ess_bulk"], table["ess_tail"] = diag["rhat"], diag["ess_bulk"], diag["ess_tail"]
     return table
+
+
+def predicted(response: str, predict) -> bool:
+    """Whether ``response`` (``case.name``) belongs to a load case of ``predict``."""
+    return "." in response and response.split(".", 1)[0] in predict
+
+
+def likelihood_terms(composite, predict) -> list:
+    """The composite's curve terms the likelihood is built from: those of no ``predict`` case."""
+    return [t for t in composite.curve_terms if not predicted(t.response, predict)]

@@ -1,6 +1,7 @@
 """A study's probabilistic problem, as the ``monte_carlo`` strategy and its analysis share it:
 the variables' distributions in parameter order, the constraint bounds as events, and a FORM
 result as a flat record.  ``spec`` is a study's spec (duck-typed: ``parameters``, ``constraints``)."""
+
 from __future__ import annotations
 
 from .distributions import marginal
@@ -32,6 +33,7 @@ def sample_at(spec, at, n: int, rng, method: str = "random"):
     import numpy as np
 
     from .distributions import sample
+
     ms = marginals(spec, at)
     idx = [i for i, m in enumerate(ms) if m is not None]
     X = np.tile(np.asarray(at, float), (n, 1))
@@ -54,8 +56,16 @@ def limit_bounds(spec) -> list[tuple[str, str, float, str, float | None]]:
 
 def reliability_row(r, s: dict, names) -> dict:
     """A :func:`~neckopt.probabilistic.form` result ``r`` and its importance sampling ``s`` as a flat record."""
-    return {"beta": r.beta, "form_probability": r.probability, "converged": r.converged, "evaluations": r.evaluations,
-            "design_point": dict(zip(names, map(float, r.design_point))),
-            "importance": dict(zip(names, map(float, r.importance))),
-            "is_probability": s["probability"], "is_ci_low": s["ci"][0], "is_ci_high": s["ci"][1],
-            "is_cov": s["cov"], "is_samples": s["samples"]}
+    return {
+        "beta": r.beta,
+        "form_probability": r.probability,
+        "converged": r.converged,
+        "evaluations": r.evaluations,
+        "design_point": dict(zip(names, map(float, r.design_point))),
+        "importance": dict(zip(names, map(float, r.importance))),
+        "is_probability": s["probability"],
+        "is_ci_low": s["ci"][0],
+        "is_ci_high": s["ci"][1],
+        "is_cov": s["cov"],
+        "is_samples": s["samples"],
+    }

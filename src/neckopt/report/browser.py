@@ -1,5 +1,6 @@
 """Open a report in headless Chromium: did every section and image render, with no request
 leaving the page?  Optionally a full-page screenshot (``neckopt report DIR --screenshot``)."""
+
 from __future__ import annotations
 
 import re
@@ -26,8 +27,17 @@ def _chromium(*args, timeout=240, local=False):
     # (``local``: but 127.0.0.1, where the live view is served)
     rules = "MAP * ~NOTFOUND" + (", EXCLUDE 127.0.0.1" if local else "")
     with tempfile.TemporaryDirectory() as profile:
-        cmd = [find_browser(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-               "--no-first-run", f"--user-data-dir={profile}", f"--host-resolver-rules={rules}", *args]
+        cmd = [
+            find_browser(),
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-dev-shm-usage",
+            "--no-first-run",
+            f"--user-data-dir={profile}",
+            f"--host-resolver-rules={rules}",
+            *args,
+        ]
         return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
 
 
@@ -40,7 +50,7 @@ def inspect(report, screenshot=None, width: int = 1280, height: int | None = Non
     (``height``: of its first ``height`` px only).  ``report``: a file or an http URL (the live view)."""
     url = str(report) if str(report).startswith(("http://", "https://")) else Path(report).resolve().as_uri()
     local = url.startswith("http://127.0.0.1:")
-    budget = "--virtual-time-budget=3000" if local else "--virtual-time-budget=10000"   # the live view reloads at 5 s
+    budget = "--virtual-time-budget=3000" if local else "--virtual-time-budget=10000"  # the live view reloads at 5 s
     r = _chromium(f"--window-size={width},1000", budget, "--dump-dom", url, local=local)
     body = re.search(r"<body([^>]*)>", r.stdout)
     if r.returncode != 0 or body is None:
@@ -49,16 +59,24 @@ def inspect(report, screenshot=None, width: int = 1280, height: int | None = Non
     if "images" not in attrs:
         raise NeckoptError(f"{report}: the page's check script did not run")
     ok, total = (int(v) for v in attrs["images"].split("/"))
-    out = {"images": (ok, total), "resources": int(attrs.get("resources", -1)), "sections": int(attrs["sections"]),
-           "hover": int(attrs.get("hover", 0)), "height": int(attrs.get("height", 0)) or None,
-           "plots": int(attrs.get("plots", 0)), "plot_ids": attrs.get("plotids", "").split(),
-           "unhovered": attrs.get("unhovered", "").split(),
-           "plot_errors": [e for e in attrs.get("ploterrors", "").split(" | ") if e],
-           "titles": re.findall(r"<h2>(.*?)</h2>", r.stdout), "partial": "class=\"partial\"" in r.stdout}
+    out = {
+        "images": (ok, total),
+        "resources": int(attrs.get("resources", -1)),
+        "sections": int(attrs["sections"]),
+        "hover": int(attrs.get("hover", 0)),
+        "height": int(attrs.get("height", 0)) or None,
+        "plots": int(attrs.get("plots", 0)),
+        "plot_ids": attrs.get("plotids", "").split(),
+        "unhovered": attrs.get("unhovered", "").split(),
+        "plot_errors": [e for e in attrs.get("ploterrors", "").split(" | ") if e],
+        "titles": re.findall(r"<h2>(.*?)</h2>", r.stdout),
+        "partial": 'class="partial"' in r.stdout,
+    }
     if screenshot is not None:
         height = height or out["height"] or 6000
-        s = _chromium(f"--window-size={width},{height}", budget,
-                      f"--screenshot={Path(screenshot).resolve()}", url, local=local)
+        s = _chromium(
+            f"--window-size={width},{height}", budget, f"--screenshot={Path(screenshot).resolve()}", url, local=local
+        )
         if s.returncode != 0 or not Path(screenshot).exists():
             raise NeckoptError(f"Chromium could not take a screenshot of {report}: {s.stderr.strip()[-500:]}")
     return out
@@ -70,28 +88,32 @@ def probe(page, script: str, width: int = 1280, budget_ms: int = 10000):
     host name unresolvable."""
     import html as html_
     import json
+
     text = Path(page).read_text(encoding="utf-8")
-    hook = ("<script>window.addEventListener('load',function(){Promise.all(window.neckoptPlots||[])"
-            ".then(function(){return (function(){" + script + "})();}).then(function(v){"
-            "var p=document.createElement('pre');p.id='neckopt-probe';p.textContent=JSON.stringify(v);"
-            "document.body.appendChild(p);});});</script>")
+    hook = (
+        "<script>window.addEventListener('load',function(){Promise.all(window.neckoptPlots||[])"
+        ".then(function(){return (function(){" + script + "})();}).then(function(v){"
+        "var p=document.createElement('pre');p.id='neckopt-probe';p.textContent=JSON.stringify(v);"
+        "document.body.appendChild(p);});});</script>"
+    )
     text = text.replace("</body>", hook + "</body>", 1)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "probe.html"
         path.write_text(text, encoding="utf-8")
-        r = _chromium(f"--window-size={width},2000", f"--virtual-time-budget={budget_ms}", "--dump-dom",
-                      path.as_uri())
+        r = _chromium(f"--window-size={width},2000", f"--virtual-time-budget={budget_ms}", "--dump-dom", path.as_uri())
     found = re.search(r"<pre id=\"neckopt-probe\">(.*?)</pre>", r.stdout, re.S)
     if r.returncode != 0 or found is None:
         raise NeckoptError(f"Chromium could not run the probe on {page}: {r.stderr.strip()[-500:]}")
     return json.loads(html_.unescape(found.group(1)))
 
 
-_BOXES = ("<script>window.addEventListener('load',function(){var out=[];"
-          "document.querySelectorAll('svg text').forEach(function(t){var b=t.getBoundingClientRect();"
-          "out.push([t.textContent,b.left,b.top,b.right,b.bottom]);});"
-          "var p=document.createElement('pre');p.id='neckopt-boxes';p.textContent=JSON.stringify(out);"
-          "document.body.appendChild(p);});</script>")
+_BOXES = (
+    "<script>window.addEventListener('load',function(){var out=[];"
+    "document.querySelectorAll('svg text').forEach(function(t){var b=t.getBoundingClientRect();"
+    "out.push([t.textContent,b.left,b.top,b.right,b.bottom]);});"
+    "var p=document.createElement('pre');p.id='neckopt-boxes';p.textContent=JSON.stringify(out);"
+    "document.body.appendChild(p);});</script>"
+)
 
 
 def text_boxes(page, width: int = 1280) -> list[tuple[str, float, float, float, float]]:
@@ -99,6 +121,7 @@ def text_boxes(page, width: int = 1280) -> list[tuple[str, float, float, float, 
     HTML file or an SVG file) as headless Chromium lays it out at ``width``."""
     import html as html_
     import json
+
     text = Path(page).read_text(encoding="utf-8")
     if not text.lstrip().startswith("<!DOCTYPE html"):
         text = f"<!DOCTYPE html><html><head><meta charset='utf-8'></head><body>{text}</body></html>"
@@ -106,8 +129,7 @@ def text_boxes(page, width: int = 1280) -> list[tuple[str, float, float, float, 
     with tempfile.TemporaryDirectory() as tmp:
         probe = Path(tmp) / "probe.html"
         probe.write_text(text, encoding="utf-8")
-        r = _chromium(f"--window-size={width},2000", "--virtual-time-budget=5000", "--dump-dom",
-                      probe.as_uri())
+        r = _chromium(f"--window-size={width},2000", "--virtual-time-budget=5000", "--dump-dom", probe.as_uri())
     found = re.search(r"<pre id=\"neckopt-boxes\">(.*?)</pre>", r.stdout, re.S)
     if r.returncode != 0 or found is None:
         raise NeckoptError(f"Chromium could not lay out {page}: {r.stderr.strip()[-500:]}")
@@ -118,7 +140,7 @@ def overlapping_boxes(boxes, tolerance: float = 0.5) -> list[tuple[str, str]]:
     """The pairs of :func:`text_boxes` that overlap by more than ``tolerance`` pixels both ways."""
     out = []
     for i, (a, l1, t1, r1, b1) in enumerate(boxes):
-        for b, l2, t2, r2, b2 in boxes[i + 1:]:
+        for b, l2, t2, r2, b2 in boxes[i + 1 :]:
             if min(r1, r2) - max(l1, l2) > tolerance and min(b1, b2) - max(t1, t2) > tolerance:
                 out.append((a, b))
     return out

@@ -1,5 +1,6 @@
 """The results card: what a study found, in a few lines (the report's first section and
 ``StudyResult._repr_html_`` in a notebook)."""
+
 from __future__ import annotations
 
 import html
@@ -7,8 +8,12 @@ import math
 
 import pandas as pd
 
-_STATE = {"finished": "finished", "failed": "failed", "interrupted": "interrupted (continue with --resume)",
-          "running": "running"}
+_STATE = {
+    "finished": "finished",
+    "failed": "failed",
+    "interrupted": "interrupted (continue with --resume)",
+    "running": "running",
+}
 
 
 def significant(value, digits: int = 4, missing: str = "–") -> str:
@@ -40,9 +45,14 @@ def interval(lower, upper, digits: int = 4) -> str:
     return f"{significant(lower, d)} … {significant(upper, d)}"
 
 
-def results_card(summary: dict, units: dict | None = None, confidence: pd.DataFrame | None = None,
-                 truth: dict | None = None, runs: pd.DataFrame | None = None,
-                 statistics: pd.DataFrame | None = None) -> str:
+def results_card(
+    summary: dict,
+    units: dict | None = None,
+    confidence: pd.DataFrame | None = None,
+    truth: dict | None = None,
+    runs: pd.DataFrame | None = None,
+    statistics: pd.DataFrame | None = None,
+) -> str:
     """HTML of the card: the state and stop reason, the study's warnings (a variable that changed
     no response), each identified parameter with its unit, its
     95 % interval (when the study computed one) and the truth (``benchmark.truth``), the objective,
@@ -54,16 +64,21 @@ def results_card(summary: dict, units: dict | None = None, confidence: pd.DataFr
     warnings = "".join(f"<p class='warning'>{html.escape(w)}</p>" for w in summary.get("warnings", []))
     params = best.get("parameters") or {}
     if statistics is not None:
-        rows = "".join(f"<tr><td>{html.escape(str(r.response))}</td><td>{significant(r.mean)}</td><td>"
-                       f"{significant(r.std, 3)}</td><td>{significant(r.q05)} … {significant(r.q95)}</td>"
-                       f"<td>{int(r.samples)}</td></tr>" for r in statistics.itertuples())
+        rows = "".join(
+            f"<tr><td>{html.escape(str(r.response))}</td><td>{significant(r.mean)}</td><td>"
+            f"{significant(r.std, 3)}</td><td>{significant(r.q05)} … {significant(r.q95)}</td>"
+            f"<td>{int(r.samples)}</td></tr>"
+            for r in statistics.itertuples()
+        )
         state = _STATE.get(summary.get("state"), str(summary.get("state", "unknown")))
         reason = html.escape(str(summary.get("stop_reason", "")))
-        return (f"<div class='card'><p><b>{html.escape(state)}</b>{': ' + reason if reason else ''}</p>"
-                f"{warnings}<table class='card'><tr><th>response</th><th>mean</th><th>standard deviation</th>"
-                "<th>5 % … 95 %</th>"
-                f"<th>samples</th></tr>{rows}</table><table class='card'><tr><th>evaluations</th><td>"
-                f"{summary.get('evaluations', 0)} ({summary.get('failed', 0)} failed)</td></tr></table></div>")
+        return (
+            f"<div class='card'><p><b>{html.escape(state)}</b>{': ' + reason if reason else ''}</p>"
+            f"{warnings}<table class='card'><tr><th>response</th><th>mean</th><th>standard deviation</th>"
+            "<th>5 % … 95 %</th>"
+            f"<th>samples</th></tr>{rows}</table><table class='card'><tr><th>evaluations</th><td>"
+            f"{summary.get('evaluations', 0)} ({summary.get('failed', 0)} failed)</td></tr></table></div>"
+        )
     if (summary.get("pareto") or {}).get("extremes"):
         return _front_card(summary, units)
     ci = {}
@@ -79,13 +94,18 @@ def results_card(summary: dict, units: dict | None = None, confidence: pd.DataFr
             cells.append(significant(truth[name]) if name in truth else "")
         rows.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
     head = ["parameter", "value", "unit", "95 % interval"] + (["truth"] if truth else [])
-    table = ("<table class='card'><tr>" + "".join(f"<th>{h}</th>" for h in head) + "</tr>" + "".join(rows)
-             + "</table>") if rows else "<p>No successful run yet.</p>"
+    table = (
+        ("<table class='card'><tr>" + "".join(f"<th>{h}</th>" for h in head) + "</tr>" + "".join(rows) + "</table>")
+        if rows
+        else "<p>No successful run yet.</p>"
+    )
     state = _STATE.get(summary.get("state"), str(summary.get("state", "unknown")))
-    facts = [("objective", significant(best.get("objective"), 6) if best else "–"),
-             ("best run", str(best.get("run", "–"))),
-             ("evaluations", f"{summary.get('evaluations', 0)} ({summary.get('failed', 0)} failed)"),
-             ("iterations", str(summary.get("iterations", 0)))]
+    facts = [
+        ("objective", significant(best.get("objective"), 6) if best else "–"),
+        ("best run", str(best.get("run", "–"))),
+        ("evaluations", f"{summary.get('evaluations', 0)} ({summary.get('failed', 0)} failed)"),
+        ("iterations", str(summary.get("iterations", 0))),
+    ]
     if summary.get("rounds"):
         facts.append(("rounds", str(summary["rounds"])))
     if runs is not None and "wall_time" in runs and len(runs):
@@ -94,8 +114,10 @@ def results_card(summary: dict, units: dict | None = None, confidence: pd.DataFr
         facts.append(("feasible", "no: " + best.get("infeasible", "every run violates a constraint")))
     fact_html = "".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>" for k, v in facts)
     reason = html.escape(str(summary.get("stop_reason", "")))
-    return (f"<div class='card'><p><b>{html.escape(state)}</b>{': ' + reason if reason else ''}</p>{warnings}"
-            f"{table}<table class='card'>{fact_html}</table></div>")
+    return (
+        f"<div class='card'><p><b>{html.escape(state)}</b>{': ' + reason if reason else ''}</p>{warnings}"
+        f"{table}<table class='card'>{fact_html}</table></div>"
+    )
 
 
 def _front_card(summary: dict, units: dict) -> str:
@@ -105,32 +127,48 @@ def _front_card(summary: dict, units: dict) -> str:
     knee, extremes = front["knee"], front["extremes"]
     objectives = list(knee["objectives"])
     params = list(knee["parameters"])
-    head = (["", "run"] + [html.escape(o) for o in objectives]
-            + [html.escape(p) + (f" ({html.escape(units[p])})" if units.get(p) else "") for p in params])
+    head = (
+        ["", "run"]
+        + [html.escape(o) for o in objectives]
+        + [html.escape(p) + (f" ({html.escape(units[p])})" if units.get(p) else "") for p in params]
+    )
     rows = [(f"best {o}", extremes[o]) for o in objectives] + [("knee", knee)]
 
     def cell(v):
         return significant(v) if isinstance(v, (int, float)) else html.escape(str(v))
-    body = "".join(f"<tr><th>{html.escape(what)}</th><td>{p['run']}</td>"
-                   + "".join(f"<td>{significant(p['objectives'][o])}</td>" for o in objectives)
-                   + "".join(f"<td>{cell(p['parameters'][n])}</td>" for n in params) + "</tr>"
-                   for what, p in rows)
-    table = ("<table class='card'><tr>" + "".join(f"<th>{h}</th>" for h in head) + f"</tr>{body}</table>")
+
+    body = "".join(
+        f"<tr><th>{html.escape(what)}</th><td>{p['run']}</td>"
+        + "".join(f"<td>{significant(p['objectives'][o])}</td>" for o in objectives)
+        + "".join(f"<td>{cell(p['parameters'][n])}</td>" for n in params)
+        + "</tr>"
+        for what, p in rows
+    )
+    table = "<table class='card'><tr>" + "".join(f"<th>{h}</th>" for h in head) + f"</tr>{body}</table>"
     state = _STATE.get(summary.get("state"), str(summary.get("state", "unknown")))
     reason = html.escape(str(summary.get("stop_reason", "")))
-    facts = [("Pareto front", f"{front['count']} non-dominated runs"),
-             ("hypervolume", significant(front.get("hypervolume"), 6)),
-             ("evaluations", f"{summary.get('evaluations', 0)} ({summary.get('failed', 0)} failed)"),
-             ("iterations", str(summary.get("iterations", 0)))]
+    facts = [
+        ("Pareto front", f"{front['count']} non-dominated runs"),
+        ("hypervolume", significant(front.get("hypervolume"), 6)),
+        ("evaluations", f"{summary.get('evaluations', 0)} ({summary.get('failed', 0)} failed)"),
+        ("iterations", str(summary.get("iterations", 0))),
+    ]
     fact_html = "".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>" for k, v in facts)
-    return (f"<div class='card front'><p><b>{html.escape(state)}</b>{': ' + reason if reason else ''}</p>"
-            f"<table class='card'>{fact_html}</table><p>The front's extremes (each objective at its best) "
-            "and its knee (the run farthest below the line through the extremes, objectives scaled to the front; "
-            f"Das 1999): every run of the front is in pareto.csv.</p>{table}</div>")
+    return (
+        f"<div class='card front'><p><b>{html.escape(state)}</b>{': ' + reason if reason else ''}</p>"
+        f"<table class='card'>{fact_html}</table><p>The front's extremes (each objective at its best) "
+        "and its knee (the run farthest below the line through the extremes, objectives scaled to the front; "
+        f"Das 1999): every run of the front is in pareto.csv.</p>{table}</div>"
+    )
 
 
-def study_card(study, summary: dict, confidence: pd.DataFrame | None = None, runs: pd.DataFrame | None = None,
-               statistics: pd.DataFrame | None = None) -> str:
+def study_card(
+    study,
+    summary: dict,
+    confidence: pd.DataFrame | None = None,
+    runs: pd.DataFrame | None = None,
+    statistics: pd.DataFrame | None = None,
+) -> str:
     """:func:`results_card` with the units and the truth of a loaded study."""
     units = {n: p.unit for n, p in study.spec.parameters.items()}
     bench = getattr(study.spec, "benchmark", None)

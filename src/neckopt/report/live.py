@@ -12,6 +12,7 @@ a web page that rebinds its own name to 127.0.0.1 (DNS rebinding) cannot read th
 log through the user's browser.  Files are served only when they are regular files in the folder,
 never through a link.
 """
+
 from __future__ import annotations
 
 import html
@@ -36,6 +37,7 @@ def page(folder) -> str:
     from ..store import Store
     from ..study import load_study
     from . import plots, render
+
     folder = Path(folder)
     if not (folder / "study.yaml").is_file() or not (folder / Store.FILE).is_file():
         return _waiting(folder)
@@ -48,7 +50,7 @@ def page(folder) -> str:
         report = regular_file(folder, "report.html")
         if summ.get("state") == "finished" and report is not None:
             text = report.decode("utf-8", errors="replace")
-            if "class='partial'" not in text:    # the final report (not the partial one before it)
+            if "class='partial'" not in text:  # the final report (not the partial one before it)
                 return text
         tables = {"curves": best_curves(study, store, runs)}
     finally:
@@ -58,11 +60,24 @@ def page(folder) -> str:
         hv = float(hvs.iloc[-1]) if len(hvs) else None
         summ["pareto"] = front_summary(runs, study.spec, hv)
     with tempfile.TemporaryDirectory(prefix="neckopt-live-") as tmp:
+
         def plot_file(name):
             return plots.PlotFile(Path(tmp) / name, ())
-        return render(plot_file, study, tables, summ, its, runs, light=True,
-                      live={"refresh_s": REFRESH_S, "source": str(folder),
-                            "progress": progress_text(study, summ, len(its), times)})
+
+        return render(
+            plot_file,
+            study,
+            tables,
+            summ,
+            its,
+            runs,
+            light=True,
+            live={
+                "refresh_s": REFRESH_S,
+                "source": str(folder),
+                "progress": progress_text(study, summ, len(its), times),
+            },
+        )
 
 
 def best_curves(study, store, runs) -> dict:
@@ -71,6 +86,7 @@ def best_curves(study, store, runs) -> dict:
     run alone; ``{}`` for a study without curve terms or before a run succeeded."""
     from ..analysis import curve_bundles
     from ..strategy import Context
+
     if runs.empty or not (runs["status"] == "ok").any():
         return {}
     ctx = Context(study, store, None, None)
@@ -78,11 +94,12 @@ def best_curves(study, store, runs) -> dict:
 
 
 def progress_text(study, summ: dict, done: int, times, now: float | None = None) -> str:
-    """"iteration k of n, about … left; runs in flight: …" of a study from its finished iterations
+    """ "iteration k of n, about … left; runs in flight: …" of a study from its finished iterations
     (``done``) and its runs' ``(id, iteration, status, created, finished)`` (epoch seconds).  The
     time left: the mean time of an iteration so far times the iterations left, less the time
     since the last one ended."""
     import time
+
     now = time.time() if now is None else now
     of = getattr(study.spec.strategy, "iterations", None)
     state = summ.get("state")
@@ -95,8 +112,9 @@ def progress_text(study, summ: dict, done: int, times, now: float | None = None)
         if of and done and started and ended and done < of:
             per = (max(ended) - min(started)) / done
             left = max(0.0, max(ended) + per * (of - done) - now)
-            parts.append(f"about {_duration(left)} left at {_duration(per)} an iteration (at most; the "
-                         "study may stop earlier)")
+            parts.append(
+                f"about {_duration(left)} left at {_duration(per)} an iteration (at most; the study may stop earlier)"
+            )
         flying = [(i, c) for i, _, st, c, _ in times if st == "running"]
         if flying:
             shown = ", ".join(f"run {i} ({_duration(now - c)})" if c else f"run {i}" for i, c in flying[:12])
@@ -119,11 +137,13 @@ def _duration(s: float) -> str:
 
 def _waiting(folder) -> str:
     """The page of a folder the study has not written yet: it reloads until it has."""
-    return ("<!DOCTYPE html><html><head><meta charset='utf-8'>"
-            f"<meta http-equiv='refresh' content='{REFRESH_S}'><title>waiting — neckopt</title></head>"
-            "<body style='font-family:sans-serif;max-width:1100px;margin:2em auto'>"
-            f"<p class='live'>Live view of {html.escape(str(folder))}: waiting for the "
-            f"study to start (reloaded every {REFRESH_S} s).</p></body></html>")
+    return (
+        "<!DOCTYPE html><html><head><meta charset='utf-8'>"
+        f"<meta http-equiv='refresh' content='{REFRESH_S}'><title>waiting — neckopt</title></head>"
+        "<body style='font-family:sans-serif;max-width:1100px;margin:2em auto'>"
+        f"<p class='live'>Live view of {html.escape(str(folder))}: waiting for the "
+        f"study to start (reloaded every {REFRESH_S} s).</p></body></html>"
+    )
 
 
 def regular_file(folder, name: str) -> bytes | None:
@@ -131,7 +151,7 @@ def regular_file(folder, name: str) -> bytes | None:
     could point anywhere, nor a device or a folder); ``None`` otherwise."""
     try:
         fd = os.open(Path(folder) / name, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
-    except OSError:                   # missing, unreadable, or a link (ELOOP)
+    except OSError:  # missing, unreadable, or a link (ELOOP)
         return None
     with os.fdopen(fd, "rb") as f:
         return f.read() if stat.S_ISREG(os.fstat(fd).st_mode) else None
@@ -143,7 +163,7 @@ def _addressed_to(host_header: str | None, port: int, bound: str) -> bool:
     if not host_header:
         return False
     name, _, given = host_header.strip().lower().rpartition(":")
-    if not name or "]" in given:      # no port given ("localhost", "[::1]")
+    if not name or "]" in given:  # no port given ("localhost", "[::1]")
         name, given = host_header.strip().lower(), ""
     names = {"127.0.0.1", "localhost", "[::1]", bound.lower(), f"[{bound.lower()}]"}
     return name in names and given == str(port)
@@ -151,22 +171,24 @@ def _addressed_to(host_header: str | None, port: int, bound: str) -> bool:
 
 class _Handler(BaseHTTPRequestHandler):
     folder: Path = Path(".")
-    lock = threading.Lock()           # one render at a time (matplotlib is not thread-safe)
-    pages = 0                         # pages sent (a study run with --serve lingers after its end if any)
-    asked_at = None                   # time.monotonic() of the last request for the page
-    final_sent = False                # the full report (a page without a reload) has been sent
+    lock = threading.Lock()  # one render at a time (matplotlib is not thread-safe)
+    pages = 0  # pages sent (a study run with --serve lingers after its end if any)
+    asked_at = None  # time.monotonic() of the last request for the page
+    final_sent = False  # the full report (a page without a reload) has been sent
 
     def _misaddressed(self) -> bool:
         """Refuse (403) a request whose ``Host`` is not this server's address."""
         host, port = self.server.server_address[:2]
         if _addressed_to(self.headers.get("Host"), port, host):
             return False
-        self._send(HTTPStatus.FORBIDDEN, "text/plain; charset=utf-8",
-                   f"this live view answers only to http://127.0.0.1:{port}/ and http://localhost:{port}/\n"
-                   .encode("utf-8"))
+        self._send(
+            HTTPStatus.FORBIDDEN,
+            "text/plain; charset=utf-8",
+            f"this live view answers only to http://127.0.0.1:{port}/ and http://localhost:{port}/\n".encode("utf-8"),
+        )
         return True
 
-    def do_GET(self):                 # noqa: N802 (http.server's name)
+    def do_GET(self):  # noqa: N802 (http.server's name)
         if self._misaddressed():
             return None
         path = unquote(self.path.split("?", 1)[0].split("#", 1)[0])
@@ -178,16 +200,18 @@ class _Handler(BaseHTTPRequestHandler):
                     type(self).pages += 1
                     type(self).final_sent |= b"http-equiv='refresh'" not in body
             except Exception as exc:  # a folder being written: say so on the page, keep serving
-                body = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><meta http-equiv='refresh' content="
-                        f"'{REFRESH_S}'></head><body><p>{html.escape(type(exc).__name__)}: {html.escape(str(exc))}"
-                        "</p></body></html>").encode("utf-8")
+                body = (
+                    f"<!DOCTYPE html><html><head><meta charset='utf-8'><meta http-equiv='refresh' content="
+                    f"'{REFRESH_S}'></head><body><p>{html.escape(type(exc).__name__)}: {html.escape(str(exc))}"
+                    "</p></body></html>"
+                ).encode("utf-8")
             return self._send(HTTPStatus.OK, "text/html; charset=utf-8", body)
         log = regular_file(self.folder, "neckopt.log") if path == "/neckopt.log" else None
         if log is not None:
             return self._send(HTTPStatus.OK, "text/plain; charset=utf-8", log)
         return self._send(HTTPStatus.NOT_FOUND, "text/plain; charset=utf-8", b"not found\n")
 
-    do_HEAD = do_GET                  # noqa: N815 (the same answer; _send leaves out the body)
+    do_HEAD = do_GET  # noqa: N815 (the same answer; _send leaves out the body)
 
     def _refuse(self):
         if not self._misaddressed():
@@ -232,8 +256,9 @@ def server(folder, port: int = 0, host: str = "127.0.0.1") -> ThreadingHTTPServe
         raise NeckoptError(f"{folder}: no study.yaml here; is this a neckopt output folder (a study that has started)?")
     if not 0 <= port <= 65535:
         raise NeckoptError(f"--port {port}: a port is a number from 0 to 65535 (0: any free one)")
-    handler = type("LiveHandler", (_Handler,), {"folder": folder.resolve(), "pages": 0, "asked_at": None,
-                                                "final_sent": False})
+    handler = type(
+        "LiveHandler", (_Handler,), {"folder": folder.resolve(), "pages": 0, "asked_at": None, "final_sent": False}
+    )
     try:
         return ThreadingHTTPServer((host, port), handler)
     except OSError as exc:

@@ -1,4 +1,5 @@
 """Plots of a study (matplotlib, Agg backend), saved as PNG (and PDF / SVG) under ``plots/``."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -9,8 +10,10 @@ import numpy as np
 
 def _plt():
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     # an axis reads its values as they are: no offset ("1e-6 + 9.9999e-1"), which hides them
     matplotlib.rcParams["axes.formatter.useoffset"] = False
     return plt
@@ -28,19 +31,21 @@ def correlation_heatmap(R, P, path_stem, title, alpha=0.05):
     n_rows, n_cols = R.shape
     per = HEATMAP_PANEL_COLUMNS
     panels = [list(range(s, min(s + per, n_cols))) for s in range(0, n_cols, per)] or [[]]
-    longest = max((len(str(c)) for c in R.columns), default=0)        # the upright labels need room below
+    longest = max((len(str(c)) for c in R.columns), default=0)  # the upright labels need room below
     label_h = 0.5 + 0.09 * longest
     width = max(1.0 + 0.7 * min(n_cols, per), 4.0) + 0.1 * max((len(str(i)) for i in R.index), default=0)
     panel_h = 0.6 + 0.45 * n_rows + label_h
-    fig, axes = plt.subplots(len(panels), 1, figsize=(width + 1.2, panel_h * len(panels) + 0.4), squeeze=False,
-                             layout="constrained")
-    tested = np.isfinite(P.to_numpy(float)).any()                        # no p-values: no stars to explain
+    fig, axes = plt.subplots(
+        len(panels), 1, figsize=(width + 1.2, panel_h * len(panels) + 0.4), squeeze=False, layout="constrained"
+    )
+    tested = np.isfinite(P.to_numpy(float)).any()  # no p-values: no stars to explain
     im = None
     for ax, cols in zip(axes[:, 0], panels):
         sub = R.iloc[:, cols].to_numpy(float)
         # every panel as wide as a full one: the same cell size on every panel
-        im = ax.imshow(sub, cmap="RdBu_r", vmin=-1, vmax=1, aspect="auto",
-                       extent=(-0.5, len(cols) - 0.5, n_rows - 0.5, -0.5))
+        im = ax.imshow(
+            sub, cmap="RdBu_r", vmin=-1, vmax=1, aspect="auto", extent=(-0.5, len(cols) - 0.5, n_rows - 0.5, -0.5)
+        )
         ax.set_xlim(-0.5, max(len(cols), HEATMAP_PANEL_COLUMNS if len(panels) > 1 else len(cols)) - 0.5)
         ax.set_xticks(range(len(cols)), [str(R.columns[j]) for j in cols], rotation=90, fontsize=9)
         ax.set_yticks(range(n_rows), [str(i) for i in R.index], fontsize=9)
@@ -51,10 +56,23 @@ def correlation_heatmap(R, P, path_stem, title, alpha=0.05):
                 v = R.iat[i, j]
                 if np.isfinite(v):
                     star = "*" if np.isfinite(P.iat[i, j]) and P.iat[i, j] < alpha else ""
-                    ax.text(jj, i, f"{v:.2f}{star}", ha="center", va="center", fontsize=7.5,
-                            color="white" if abs(v) > 0.6 else "black")
-    fig.colorbar(im, ax=list(axes[:, 0]), label="correlation coefficient (-)", fraction=0.04, pad=0.02,
-                 shrink=min(1.0, 4.0 / (panel_h * len(panels))))
+                    ax.text(
+                        jj,
+                        i,
+                        f"{v:.2f}{star}",
+                        ha="center",
+                        va="center",
+                        fontsize=7.5,
+                        color="white" if abs(v) > 0.6 else "black",
+                    )
+    fig.colorbar(
+        im,
+        ax=list(axes[:, 0]),
+        label="correlation coefficient (-)",
+        fraction=0.04,
+        pad=0.02,
+        shrink=min(1.0, 4.0 / (panel_h * len(panels))),
+    )
     more = f", columns in {len(panels)} panels" if len(panels) > 1 else ""
     axes[0, 0].set_title((f"{title}  (* p < {alpha:g})" if tested else title) + more, fontsize=10)
     return _save(fig, path_stem, tight=False, declutter=False, svg_text=True)
@@ -111,8 +129,7 @@ class Plot(str):
     svg: str | None = None
 
 
-def _save(fig, target, hover: dict | None = None, tight: bool = True, declutter: bool = True,
-          svg_text: bool = False):
+def _save(fig, target, hover: dict | None = None, tight: bool = True, declutter: bool = True, svg_text: bool = False):
     """Save ``fig`` to a :class:`PlotFile` (or a bare path stem: PNG only); returns the PNG's
     path as a :class:`Plot`.  ``hover``: ``{gid: [text per point]}`` of scatter collections
     (``set_gid``); the plot then also comes as SVG with that text on each point.  ``declutter``:
@@ -122,7 +139,7 @@ def _save(fig, target, hover: dict | None = None, tight: bool = True, declutter:
     target = target if isinstance(target, PlotFile) else PlotFile(Path(target))
     if tight:
         fig.tight_layout()
-    for _ in range(3 if declutter else 0):   # a new layout may crowd labels the last one spaced
+    for _ in range(3 if declutter else 0):  # a new layout may crowd labels the last one spaced
         if not (_declutter(fig) and tight):
             break
         fig.tight_layout()
@@ -138,15 +155,20 @@ def _save(fig, target, hover: dict | None = None, tight: bool = True, declutter:
 
 def overlapping_tick_labels(fig) -> list[tuple[str, str]]:
     """The pairs of tick labels of one axis of ``fig`` whose boxes overlap as drawn (texts)."""
-    if not hasattr(fig.canvas, "get_renderer"):          # a closed figure: drawn again off screen
+    if not hasattr(fig.canvas, "get_renderer"):  # a closed figure: drawn again off screen
         from matplotlib.backends.backend_agg import FigureCanvasAgg
+
         FigureCanvasAgg(fig)
     renderer = fig.canvas.get_renderer()
     pairs = []
     for _axis, labels in _drawn_tick_labels(fig):
         boxes = [t.get_window_extent(renderer).expanded(0.98, 0.98) for t in labels]
-        pairs += [(labels[i].get_text(), labels[j].get_text())
-                  for i in range(len(boxes)) for j in range(i + 1, len(boxes)) if boxes[i].overlaps(boxes[j])]
+        pairs += [
+            (labels[i].get_text(), labels[j].get_text())
+            for i in range(len(boxes))
+            for j in range(i + 1, len(boxes))
+            if boxes[i].overlaps(boxes[j])
+        ]
     return pairs
 
 
@@ -156,12 +178,13 @@ def _drawn_tick_labels(fig):
         if not ax.get_visible():
             continue
         for axis in (ax.xaxis, ax.yaxis):
-            axis.get_majorticklabels()                   # places the ticks for the current limits
+            axis.get_majorticklabels()  # places the ticks for the current limits
             locs = axis.get_majorticklocs()
             lo, hi = sorted(axis.get_view_interval())
             tol = 1e-9 * (hi - lo)
-            labels = [tick.label1 for tick, loc in zip(axis.get_major_ticks(len(locs)), locs)
-                      if lo - tol <= loc <= hi + tol]
+            labels = [
+                tick.label1 for tick, loc in zip(axis.get_major_ticks(len(locs)), locs) if lo - tol <= loc <= hi + tol
+            ]
             yield axis, [t for t in labels if t.get_visible() and t.get_text()]
 
 
@@ -171,9 +194,11 @@ def _declutter(fig) -> bool:
     renderer = fig.canvas.get_renderer()
     changed = False
     for axis, labels in _drawn_tick_labels(fig):
+
         def crowded(shown):
             boxes = [t.get_window_extent(renderer) for t in shown]
             return any(a.overlaps(b) for a, b in zip(boxes, boxes[1:]))
+
         if len(labels) < 2 or not crowded(labels):
             continue
         changed = True
@@ -200,6 +225,7 @@ def _svg_with_hover(fig, hover: dict, text: bool = False) -> str:
     import xml.etree.ElementTree as ET
 
     import matplotlib
+
     ns = "http://www.w3.org/2000/svg"
     ET.register_namespace("", ns)
     ET.register_namespace("xlink", "http://www.w3.org/1999/xlink")
@@ -212,7 +238,7 @@ def _svg_with_hover(fig, hover: dict, text: bool = False) -> str:
         group = next((e for e in root.iter() if e.get("id") == gid), None)
         if group is None:
             continue
-        defined = {e for d in group.iter(f"{{{ns}}}defs") for e in d.iter()}      # marker shapes, not points
+        defined = {e for d in group.iter(f"{{{ns}}}defs") for e in d.iter()}  # marker shapes, not points
         marks = [e for e in group.iter() if e.tag in (f"{{{ns}}}use", f"{{{ns}}}path") and e not in defined]
         for mark, text in zip(marks, texts):
             wrapper = ET.Element(f"{{{ns}}}g", {"class": "point"})
@@ -248,8 +274,10 @@ def accuracy_scatter(table, path_stem, units=None, labels=None):
         c, p = t["computed"].to_numpy(float), t["predicted"].to_numpy(float)
         pts = ax.scatter(c, p, s=16, label="fitted")
         pts.set_gid(f"accuracy-{k}")
-        hover[f"accuracy-{k}"] = [f"{labels.get(int(r), f'run {int(r)}')}; computed {cv:.4g}, predicted {pv:.4g}"
-                                  for r, cv, pv in zip(t["run"], c, p)]
+        hover[f"accuracy-{k}"] = [
+            f"{labels.get(int(r), f'run {int(r)}')}; computed {cv:.4g}, predicted {pv:.4g}"
+            for r, cv, pv in zip(t["run"], c, p)
+        ]
         if t["loo_predicted"].notna().any():
             ax.plot(c, t["loo_predicted"], "x", ms=4, label="leave-one-out")
         lo, hi = np.nanmin(np.r_[c, p]), np.nanmax(np.r_[c, p])
@@ -265,8 +293,7 @@ def accuracy_scatter(table, path_stem, units=None, labels=None):
     return _save(fig, path_stem, hover)
 
 
-def scatter_matrix(runs, columns, path_stem, labels=None, max_columns: int = 8, hover: bool = False,
-                   front=None):
+def scatter_matrix(runs, columns, path_stem, labels=None, max_columns: int = 8, hover: bool = False, front=None):
     """LS-OPT Viewer's scatter matrix: every pair of parameters and responses (lower triangle),
     each run a point coloured by its objective (log scale when it spans decades), histograms on
     the diagonal; at most ``max_columns`` columns.  ``hover``: as SVG with the run and its
@@ -275,18 +302,22 @@ def scatter_matrix(runs, columns, path_stem, labels=None, max_columns: int = 8, 
     coloured by non-dominance (the front red, the rest grey) instead of by one objective."""
     plt = _plt()
     from matplotlib.colors import LogNorm, Normalize
+
     cols = list(columns)[:max_columns]
     n = len(cols)
     if front is not None:
         on_front = runs["run"].isin(list(front)).to_numpy()
-        order = np.argsort(on_front, kind="stable")             # the front drawn last, on top
+        order = np.argsort(on_front, kind="stable")  # the front drawn last, on top
         runs, on_front = runs.iloc[order], on_front[order]
         colour = np.where(on_front, "tab:red", "0.65")
     else:
         f = runs["objective"].to_numpy(float)
         positive = np.isfinite(f) & (f > 0)
-        norm = LogNorm(f[positive].min(), f[positive].max()) if positive.all() and f.max() > 100 * f.min() \
+        norm = (
+            LogNorm(f[positive].min(), f[positive].max())
+            if positive.all() and f.max() > 100 * f.min()
             else Normalize(np.nanmin(f), np.nanmax(f))
+        )
     fig, axes = plt.subplots(n, n, figsize=(1.45 * n + 1.0, 1.45 * n), squeeze=False)
     texts = [labels.get(int(r), f"run {int(r)}") if labels else f"run {int(r)}" for r in runs["run"]]
     hover_text, sc = {}, None
@@ -299,8 +330,11 @@ def scatter_matrix(runs, columns, path_stem, labels=None, max_columns: int = 8, 
             if i == j:
                 ax.hist(runs[xj].to_numpy(float), bins=15, color="#8aa")
             else:
-                sc = ax.scatter(runs[xj], runs[yi], c=colour, s=9) if front is not None else \
-                    ax.scatter(runs[xj], runs[yi], c=f, norm=norm, cmap="viridis_r", s=9)
+                sc = (
+                    ax.scatter(runs[xj], runs[yi], c=colour, s=9)
+                    if front is not None
+                    else ax.scatter(runs[xj], runs[yi], c=f, norm=norm, cmap="viridis_r", s=9)
+                )
                 sc.set_gid(f"matrix-{i}-{j}")
                 hover_text[f"matrix-{i}-{j}"] = texts
             ax.tick_params(labelsize=6)
@@ -315,10 +349,15 @@ def scatter_matrix(runs, columns, path_stem, labels=None, max_columns: int = 8, 
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.07, top=0.98, wspace=0.12, hspace=0.12)
     if sc is not None and front is not None:
         from matplotlib.lines import Line2D
-        fig.legend([Line2D([], [], ls="", marker="o", color=c) for c in ("tab:red", "0.65")],
-                   [f"Pareto front ({int(on_front.sum())} runs)", f"dominated ({int((~on_front).sum())} runs)"],
-                   loc="upper right", bbox_to_anchor=(0.98, 0.95), fontsize=9)
-    elif sc is not None:                   # in the empty upper right triangle
+
+        fig.legend(
+            [Line2D([], [], ls="", marker="o", color=c) for c in ("tab:red", "0.65")],
+            [f"Pareto front ({int(on_front.sum())} runs)", f"dominated ({int((~on_front).sum())} runs)"],
+            loc="upper right",
+            bbox_to_anchor=(0.98, 0.95),
+            fontsize=9,
+        )
+    elif sc is not None:  # in the empty upper right triangle
         fig.colorbar(sc, cax=fig.add_axes([0.82, 0.58, 0.025, 0.34]), label="objective")
     return _save(fig, path_stem, hover_text if hover else None, tight=False)
 
@@ -371,7 +410,7 @@ def fit_history(fits, path_stem):
         a.grid(alpha=0.3)
     if len(names) <= 12:
         a1.legend(fontsize=7)
-    else:                                  # a legend of hundreds of surfaces hides the plot
+    else:  # a legend of hundreds of surfaces hides the plot
         a1.set_title(f"{len(names)} surfaces", fontsize=9)
     return _save(fig, path_stem)
 
@@ -414,7 +453,7 @@ def objective_profiles(profiles, best, intervals, path_stem, units=None):
         ax.set_xlabel(f"{n} ({units[n]})" if units.get(n) else n)
         ax.set_ylabel("lowest objective in the bin (-)")
         ax.grid(alpha=0.3)
-    if axes[0].get_legend_handles_labels()[0]:         # no best run and no interval: nothing to name
+    if axes[0].get_legend_handles_labels()[0]:  # no best run and no interval: nothing to name
         axes[0].legend(fontsize=7)
     return _save(fig, path_stem)
 
@@ -449,8 +488,15 @@ def sensitivity_bars(table, path_stem):
         for j in range(len(params)):
             v, w = st.iat[i, j], s1.iat[i, j]
             if np.isfinite(v):
-                ax.text(j, i, f"{v:.2f} ({w:.2f})", ha="center", va="center", fontsize=8,
-                        color="white" if v > 0.6 else "black")
+                ax.text(
+                    j,
+                    i,
+                    f"{v:.2f} ({w:.2f})",
+                    ha="center",
+                    va="center",
+                    fontsize=8,
+                    color="white" if v > 0.6 else "black",
+                )
     fig.colorbar(im, ax=ax, label="total Sobol index ST (-)")
     ax.set_title("Sobol indices on the final metamodels: ST (S1)", fontsize=10)
     fig.tight_layout()
@@ -463,21 +509,23 @@ def best_so_far(curves, x, reference, path_stem, label=None):
     on a log axis when it is known.  ``label``: what ``best`` is when it is no objective
     (``"hypervolume"``: higher is better)."""
     from pathlib import Path
+
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 4))
     for method, g in curves.groupby("method", sort=False):
         per = g.groupby([x, "seed"])["best"]
-        per = (per.max() if label else per.min()).unstack()            # rows: x, columns: seeds
+        per = (per.max() if label else per.min()).unstack()  # rows: x, columns: seeds
         per = per.ffill()
         y = per - reference if reference is not None else per
         if reference is not None:
             y = y.clip(lower=1e-12 * max(abs(reference), 1.0))
         med, q1, q3 = y.median(axis=1), y.quantile(0.25, axis=1), y.quantile(0.75, axis=1)
-        line, = ax.plot(per.index, med, label=method)
+        (line,) = ax.plot(per.index, med, label=method)
         ax.fill_between(per.index, q1, q3, color=line.get_color(), alpha=0.15)
     ax.set_xlabel("evaluations (-)" if x == "evaluation" else "rounds = sequential batches (-)")
-    ax.set_ylabel(f"{label} (-)" if label else "best objective − reference (-)" if reference is not None
-                  else "best objective (-)")
+    ax.set_ylabel(
+        f"{label} (-)" if label else "best objective − reference (-)" if reference is not None else "best objective (-)"
+    )
     if reference is not None:
         ax.set_yscale("log")
     ax.grid(alpha=0.3)
@@ -499,9 +547,12 @@ def tradeoff(runs, objectives, front, its, path_stem, labels=None, knee=None):
         fig, (ax, axh) = plt.subplots(1, 2, figsize=(9.5, 4), gridspec_kw={"width_ratios": [2, 1]})
         sc = ax.scatter(ok[names[0]], ok[names[1]], c=ok["iteration"], cmap="viridis", s=14, alpha=0.8)
         sc.set_gid("tradeoff-runs")
-        hover = {"tradeoff-runs": [(labels or {}).get(int(r), f"run {int(r)}")
-                                   + f"; {names[0]} {a:.4g}, {names[1]} {b:.4g}"
-                                   for r, a, b in zip(ok["run"], ok[names[0]], ok[names[1]])]}
+        hover = {
+            "tradeoff-runs": [
+                (labels or {}).get(int(r), f"run {int(r)}") + f"; {names[0]} {a:.4g}, {names[1]} {b:.4g}"
+                for r, a, b in zip(ok["run"], ok[names[0]], ok[names[1]])
+            ]
+        }
         f = front.sort_values(names[0])
         ax.plot(f[names[0]], f[names[1]], "r.-", label=f"Pareto front ({len(f)} runs)")
         k = f[f["run"] == knee]
@@ -513,8 +564,9 @@ def tradeoff(runs, objectives, front, its, path_stem, labels=None, knee=None):
         fig.colorbar(sc, ax=ax, label="iteration (-)")
         ax.grid(alpha=0.3)
     else:
-        fig, axes = plt.subplots(m, m + 1, figsize=(2.6 * (m + 1), 2.4 * m), squeeze=False,
-                                 gridspec_kw={"width_ratios": [1] * m + [1.2]})
+        fig, axes = plt.subplots(
+            m, m + 1, figsize=(2.6 * (m + 1), 2.4 * m), squeeze=False, gridspec_kw={"width_ratios": [1] * m + [1.2]}
+        )
         for i in range(m):
             for j in range(m):
                 ax = axes[i, j]
@@ -556,8 +608,14 @@ def response_histograms(hist, stats, bounds, path_stem, units=None):
         for response, threshold, side in bounds:
             if response == name:
                 ax.axvline(threshold, color="tab:red", lw=1.2)
-                ax.annotate("limit", (threshold, 0.95), xycoords=("data", "axes fraction"), color="tab:red",
-                            fontsize=7, ha="right" if side == "upper" else "left")
+                ax.annotate(
+                    "limit",
+                    (threshold, 0.95),
+                    xycoords=("data", "axes fraction"),
+                    color="tab:red",
+                    fontsize=7,
+                    ha="right" if side == "upper" else "left",
+                )
         ax.set_xlabel(f"{name} ({units[name]})" if units.get(name) else name)
         ax.set_ylabel("density")
         ax.grid(alpha=0.3)

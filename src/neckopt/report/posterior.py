@@ -111,8 +111,9 @@ def marginal_intervals(draws, s, ci, truth, target):
         counts, edges, _ = ax.hist(x, bins=40, density=True, color="0.7")
         top = float(counts.max()) if len(counts) else 1.0
         # the band over the histogram only (y from 0): the linearised interval is drawn below it
-        ax.axvspan(row["q2.5"], row["q97.5"], ymin=0.25 / 1.30, color="tab:blue", alpha=0.2, lw=0,
-                   label="95 % credible")
+        ax.axvspan(
+            row["q2.5"], row["q97.5"], ymin=0.25 / 1.30, color="tab:blue", alpha=0.2, lw=0, label="95 % credible"
+        )
         ax.axvline(row["q50"], color="tab:blue", lw=1)
         lo_x, hi_x = edges[0], edges[-1]
         if name in lin.index:

@@ -2,6 +2,7 @@
 (``command``: an LS-DYNA-style deck with ``*PARAMETER`` cards, a stand-in solver and target
 curves; ``python``: the function's module; ``headneck``: target curves).  Each starter passes
 ``neckopt check`` and runs as written."""
+
 from __future__ import annotations
 
 import re
@@ -12,14 +13,17 @@ from ..errors import NeckoptError
 
 HERE = Path(__file__).parent
 KINDS = ("command", "python", "headneck")
-STUDY = "study.yaml"              # the starter's study, written under the name asked for
+STUDY = "study.yaml"  # the starter's study, written under the name asked for
 
 
 def files(kind: str) -> list[Path]:
     """The starter's files: its study first, then what it reads."""
     folder = HERE / kind
-    return [folder / STUDY] + sorted(p for p in folder.iterdir() if p.is_file() and p.name != STUDY
-                                     and not p.name.startswith(".") and p.suffix != ".pyc")
+    return [folder / STUDY] + sorted(
+        p
+        for p in folder.iterdir()
+        if p.is_file() and p.name != STUDY and not p.name.startswith(".") and p.suffix != ".pyc"
+    )
 
 
 def study_name(path: Path, default: str) -> str:
@@ -40,15 +44,18 @@ def write(kind: str, path) -> list[Path]:
     targets = [path] + [path.parent / src.name for src in sources[1:]]
     taken = [str(t) for t in targets if t.exists()]
     if taken:
-        raise NeckoptError(f"{', '.join(taken)} already exist{'s' * (len(taken) == 1)}; nothing was written "
-                           "(give another FILE, in an empty folder)")
+        raise NeckoptError(
+            f"{', '.join(taken)} already exist{'s' * (len(taken) == 1)}; nothing was written "
+            "(give another FILE, in an empty folder)"
+        )
     path.parent.mkdir(parents=True, exist_ok=True)
     text = sources[0].read_text(encoding="utf-8")
     default = re.search(r"^name: (\S+)$", text, re.M).group(1)
-    path.write_text(re.sub(r"^name: \S+$", f"name: {study_name(path, default)}", text, count=1, flags=re.M),
-                    encoding="utf-8")
+    path.write_text(
+        re.sub(r"^name: \S+$", f"name: {study_name(path, default)}", text, count=1, flags=re.M), encoding="utf-8"
+    )
     for src, dst in zip(sources[1:], targets[1:]):
         shutil.copyfile(src, dst)
-        if src.read_bytes().startswith(b"#!"):     # the stand-in solver: a program the study runs
+        if src.read_bytes().startswith(b"#!"):  # the stand-in solver: a program the study runs
             dst.chmod(dst.stat().st_mode | 0o111)
     return targets

@@ -7,6 +7,7 @@ from one shared base model); ``uses`` names the keys that apply to it, so the re
 those; ``first_design`` is what ``neckopt run --dry-run`` prints.  Every random choice comes from
 ``ctx.rng(...)`` (the study's seed and a stream id), so a resumed study replays the same points.
 """
+
 from __future__ import annotations
 
 import math
@@ -32,22 +33,22 @@ class IterationRecord:
     verified it (if any), the convergence measures (docs/reference/lsopt-methods.md §1)."""
 
     k: int
-    region: object                      # its region of interest (a Region)
-    n_points: int                       # the runs its surfaces were fitted to (or it made)
+    region: object  # its region of interest (a Region)
+    n_points: int  # the runs its surfaces were fitted to (or it made)
     n_failed: int = 0
     note: str = ""
-    x_opt: np.ndarray | None = None     # its optimum (or its best point)
-    predicted: float | None = None      # the objective there on the metamodels
-    verify: object = None               # the run at ``x_opt`` (a Record): the computed objective
+    x_opt: np.ndarray | None = None  # its optimum (or its best point)
+    predicted: float | None = None  # the objective there on the metamodels
+    verify: object = None  # the run at ``x_opt`` (a Record): the computed objective
     design_change: float = math.nan
     objective_change: float = math.nan
-    n_extra: int = 0                    # points drawn after too many runs failed
-    fit: dict | None = None             # the fit diagnostics of each surface
+    n_extra: int = 0  # points drawn after too many runs failed
+    fit: dict | None = None  # the fit diagnostics of each surface
     predicted_terms: dict | None = None
-    analysed: bool | None = None        # the final analysis uses its points and region (default: it
+    analysed: bool | None = None  # the final analysis uses its points and region (default: it
     #                                     fitted surfaces and found an optimum on them)
-    columns: dict = field(default_factory=dict)   # the strategy's own further columns of the row
-    event: dict = field(default_factory=dict)     # further keys of its event
+    columns: dict = field(default_factory=dict)  # the strategy's own further columns of the row
+    event: dict = field(default_factory=dict)  # further keys of its event
 
     @property
     def computed(self) -> float:
@@ -62,24 +63,38 @@ class IterationRecord:
         row.update({f"upper_{n}": float(x) for n, x in zip(space.names, self.region.upper)})
         if self.x_opt is not None:
             row.update(space.as_dict(self.x_opt))
-        row.update({
-            "predicted_objective": float(self.predicted) if self.predicted is not None else None,
-            "computed_objective": float(v.objective) if ok else None,
-            "design_change": self.design_change, "objective_change": self.objective_change,
-            "verify_run": v.id if v is not None else None, "verify_status": v.status if v is not None else None,
-            "n_points": self.n_points, "n_failed": self.n_failed, "n_extra": self.n_extra,
-            "predicted_terms": self.predicted_terms or {}, "computed_terms": v.terms if ok else {},
-            "fit": self.fit or {}, "note": self.note,
-            "analysed": bool(self.fit) and self.predicted is not None if self.analysed is None else self.analysed,
-        })
+        row.update(
+            {
+                "predicted_objective": float(self.predicted) if self.predicted is not None else None,
+                "computed_objective": float(v.objective) if ok else None,
+                "design_change": self.design_change,
+                "objective_change": self.objective_change,
+                "verify_run": v.id if v is not None else None,
+                "verify_status": v.status if v is not None else None,
+                "n_points": self.n_points,
+                "n_failed": self.n_failed,
+                "n_extra": self.n_extra,
+                "predicted_terms": self.predicted_terms or {},
+                "computed_terms": v.terms if ok else {},
+                "fit": self.fit or {},
+                "note": self.note,
+                "analysed": bool(self.fit) and self.predicted is not None if self.analysed is None else self.analysed,
+            }
+        )
         return {**row, **self.columns}
 
     def announcement(self) -> dict:
         """Its ``iteration_done`` progress event."""
-        return {"event": "iteration_done", "iteration": self.k,
-                "predicted": self.predicted if self.predicted is not None else math.nan,
-                "computed": self.computed, "design_change": self.design_change,
-                "objective_change": self.objective_change, "failed": self.n_failed, **self.event}
+        return {
+            "event": "iteration_done",
+            "iteration": self.k,
+            "predicted": self.predicted if self.predicted is not None else math.nan,
+            "computed": self.computed,
+            "design_change": self.design_change,
+            "objective_change": self.objective_change,
+            "failed": self.n_failed,
+            **self.event,
+        }
 
 
 def conclude_iteration(ctx, record: IterationRecord, *, announce: bool = True) -> dict:
@@ -158,23 +173,27 @@ def physical_memory() -> int:
     """Bytes of memory of this machine (16 GB where the system does not say): what a study's
     arrays are checked against before they are allocated."""
     import os
+
     try:
         return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
     except (AttributeError, OSError, ValueError):
-        return 16 * 2 ** 30
+        return 16 * 2**30
 
 
 #: ``strategy.type`` -> the Strategy class
-STRATEGIES = Registry("strategy", {
-    "srsm": "neckopt.strategy.srsm:SRSM",
-    "single_stage": "neckopt.strategy.single_stage:SingleStage",
-    "sequential": "neckopt.strategy.sequential:Sequential",
-    "direct": "neckopt.strategy.direct:Direct",
-    "doe": "neckopt.strategy.doe:DOE",
-    "moo": "neckopt.strategy.moo:MOO",
-    "monte_carlo": "neckopt.strategy.monte_carlo:MonteCarlo",
-    "bayes": "neckopt.strategy.bayes:Bayes",
-})
+STRATEGIES = Registry(
+    "strategy",
+    {
+        "srsm": "neckopt.strategy.srsm:SRSM",
+        "single_stage": "neckopt.strategy.single_stage:SingleStage",
+        "sequential": "neckopt.strategy.sequential:Sequential",
+        "direct": "neckopt.strategy.direct:Direct",
+        "doe": "neckopt.strategy.doe:DOE",
+        "moo": "neckopt.strategy.moo:MOO",
+        "monte_carlo": "neckopt.strategy.monte_carlo:MonteCarlo",
+        "bayes": "neckopt.strategy.bayes:Bayes",
+    },
+)
 
 
 def run(ctx) -> Outcome:

@@ -45,6 +45,8 @@ from ..probabilistic.posterior import (
     converged,
     diagnostics,
     effective_count,
+    likelihood_terms,
+    predicted,
     summary,
 )
 from ..surrogate import one_blas_thread
@@ -78,8 +80,7 @@ class BayesOptions(SamplingMode):
         500,
         ge=10,
         le=10_000_000,
-        description="bayes: ensemble steps per block (direct: an "
-        "iteration; metamodel: a block of a sampling)",
+        description="bayes: ensemble steps per block (direct: an iteration; metamodel: a block of a sampling)",
     )
     rhat: float = Field(
         1.05,
@@ -101,8 +102,7 @@ class BayesOptions(SamplingMode):
         4,
         ge=1,
         le=10_000,
-        description="bayes, metamodel: new runs per iteration, where "
-        "posterior mass × emulator variance is largest",
+        description="bayes, metamodel: new runs per iteration, where posterior mass × emulator variance is largest",
     )
     moments: float = Field(
         0.1,
@@ -153,9 +153,7 @@ class Bayes(Strategy):
     def check(cls, spec):
         st, out = spec.strategy, []
         if spec.multi_objective:
-            return [
-                (("objectives",), "strategy bayes builds its likelihood from one objective's curve terms")
-            ]
+            return [(("objectives",), "strategy bayes builds its likelihood from one objective's curve terms")]
         for n, p in spec.parameters.items():
             if p.type != "continuous" or p.noise:
                 out.append(
@@ -231,9 +229,7 @@ class Bayes(Strategy):
                     self.prior.draw(self.W, self.ctx.rng(1, 0)),
                 )
             ]
-        return [
-            (f"iteration 1: {self._n0()} points of a space-filling design over the bounds", self._design())
-        ]
+        return [(f"iteration 1: {self._n0()} points of a space-filling design over the bounds", self._design())]
 
     def _n0(self) -> int:
         return self.st.initial_points or 10 * self.space.n
@@ -299,9 +295,7 @@ class Bayes(Strategy):
                 lp[inside] += self.log_likelihood_runs(ctx.evaluate(X[inside], block[0], "sample"))
             return lp
 
-        chain = self._chain = EnsembleChain(
-            log_post, self.prior.draw(self.W, ctx.rng(1, 0)), self._seed(1, 1)
-        )
+        chain = self._chain = EnsembleChain(log_post, self.prior.draw(self.W, ctx.rng(1, 0)), self._seed(1, 1))
         K, note, diag, ok, why = st.iterations, "", None, False, ""
         for k in range(1, K + 1):
             block[0] = k
@@ -321,9 +315,7 @@ class Bayes(Strategy):
                 ),
             )
             if ok:
-                return Outcome(
-                    f"converged: {self._passed()} after {chain.steps} steps of {self.W} walkers", k
-                )
+                return Outcome(f"converged: {self._passed()} after {chain.steps} steps of {self.W} walkers", k)
         if diag is None:
             diag, ok, why = self._check(chain)
         return Outcome(f"reached the iteration limit ({K}) before the chain converged: {why}", K)
@@ -366,7 +358,14 @@ class Bayes(Strategy):
         row.update(extra or {})
         n_points = n_points if n_points is not None else self.W * self.st.steps
         record = IterationRecord(
-            k, self.space.full, n_points, n_failed, note, x_opt=x_map, analysed=False, columns=row,
+            k,
+            self.space.full,
+            n_points,
+            n_failed,
+            note,
+            x_opt=x_map,
+            analysed=False,
+            columns=row,
             event={"samples_note": note},
         )
         conclude_iteration(ctx, record)
@@ -497,9 +496,7 @@ class Bayes(Strategy):
         if len(bad) and len(good):
             rng = self.ctx.rng(k, 4)
             width = self.space.upper - self.space.lower
-            x[bad] = x[rng.choice(good, size=len(bad))] + 1e-3 * width * rng.standard_normal(
-                (len(bad), len(width))
-            )
+            x[bad] = x[rng.choice(good, size=len(bad))] + 1e-3 * width * rng.standard_normal((len(bad), len(width)))
             x[bad] = np.clip(x[bad], self.space.lower, self.space.upper)
         return x
 
@@ -666,16 +663,6 @@ class Bayes(Strategy):
             k, self.space.full, len(X), len(X) - len(recs), note, analysed=False, columns={"band_coverage": cover}
         )
         conclude_iteration(ctx, record)
-
-
-def predicted(response: str, predict) -> bool:
-    """Whether ``response`` (``case.name``) belongs to a load case of ``predict``."""
-    return "." in response and response.split(".", 1)[0] in predict
-
-
-def likelihood_terms(composite, predict) -> list:
-    """The composite's curve terms the likelihood is built from: those of no ``predict`` case."""
-    return [t for t in composite.curve_terms if not predicted(t.response, predict)]
 
 
 def walkers(st, n: int) -> int:

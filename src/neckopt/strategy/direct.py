@@ -10,6 +10,7 @@ point is the first trial (enqueued), as it is SRSM's first run.  A failed run is
 an infeasible one is told ``objective + PENALTY · violation`` (and the violation as the trial's
 constraint for TPE, optuna's ``Trial.set_constraint``).
 """
+
 from __future__ import annotations
 
 import math
@@ -24,24 +25,31 @@ from ..registry import Options
 from .base import IterationRecord, Outcome, Strategy, conclude_iteration
 from .surface import changes
 
-PENALTY = 1e3     # per unit of the scaled constraint violation (the ASA default penalty)
+PENALTY = 1e3  # per unit of the scaled constraint violation (the ASA default penalty)
 
 
 class DirectOptions(Options):
     """The ``strategy`` keys of ``direct``."""
 
     sampler: Literal["tpe", "cmaes", "random", "qmc", "nsga2"] = Field(
-        "tpe", description="direct: the optuna sampler that proposes the points (no metamodel of ours); "
-                           "with several objectives tpe (MOTPE), nsga2, random or qmc")
+        "tpe",
+        description="direct: the optuna sampler that proposes the points (no metamodel of ours); "
+        "with several objectives tpe (MOTPE), nsga2, random or qmc",
+    )
     budget: int | None = Field(None, ge=1, le=10_000_000, description="direct: number of evaluations")
-    batch: int = Field(1, ge=1, le=100_000, description="direct: points asked per round (one batch of runs); "
-                                                        "for cmaes also the population size when > 1")
+    batch: int = Field(
+        1,
+        ge=1,
+        le=100_000,
+        description="direct: points asked per round (one batch of runs); for cmaes also the population size when > 1",
+    )
 
 
 def make_sampler(kind: str, seed: int, batch: int = 1):
     """The optuna sampler of ``kind`` with its documented defaults, seeded; ``batch`` > 1 turns
     on TPE's constant liar (optuna's advice for parallel trials) and sets CMA-ES's population."""
     import optuna
+
     s = optuna.samplers
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
@@ -74,13 +82,19 @@ class Direct(Strategy):
         if spec.strategy.sampler != "cmaes":
             return []
         import importlib.util
+
         problems = []
         if spec.multi_objective:
-            problems.append((("strategy", "sampler"), "cmaes follows one objective; with several use tpe (MOTPE), "
-                                                      "nsga2, random or qmc"))
+            problems.append(
+                (
+                    ("strategy", "sampler"),
+                    "cmaes follows one objective; with several use tpe (MOTPE), nsga2, random or qmc",
+                )
+            )
         if importlib.util.find_spec("cmaes") is None:
-            problems.append((("strategy", "sampler"), "the cmaes sampler needs the cmaes package: "
-                                                      "pip install 'neckopt[bench]'"))
+            problems.append(
+                (("strategy", "sampler"), "the cmaes sampler needs the cmaes package: pip install 'neckopt[bench]'")
+            )
         return problems
 
     @classmethod
@@ -89,9 +103,10 @@ class Direct(Strategy):
 
     def _study(self):
         import optuna
+
         optuna.logging.set_verbosity(optuna.logging.WARNING)
         st, space = self.st, self.space
-        sampler = make_sampler(st.sampler, int(self.ctx.rng(0, 2000).integers(2 ** 31)), st.batch)
+        sampler = make_sampler(st.sampler, int(self.ctx.rng(0, 2000).integers(2**31)), st.batch)
         n_obj = len(self.ctx.composite.groups) or 1
         study = optuna.create_study(sampler=sampler, directions=["minimize"] * n_obj)
         dists = {n: distribution(self.spec.parameters[n]) for n in space.names}
@@ -111,6 +126,7 @@ class Direct(Strategy):
 
     def run(self) -> Outcome:
         from optuna.trial import TrialState
+
         ctx, st, space = self.ctx, self.st, self.space
         study, dists = self._study()
         uses_constraints = bool(ctx.spec.constraints) and st.sampler in ("tpe", "nsga2")
@@ -125,7 +141,7 @@ class Direct(Strategy):
                 if r.ok:
                     if uses_constraints:
                         t.set_constraint("violation", r.penalty)
-                    if self.ctx.composite.groups:      # each objective minimised, an infeasible run pushed back
+                    if self.ctx.composite.groups:  # each objective minimised, an infeasible run pushed back
                         study.tell(t, [v + PENALTY * r.penalty for v in self.ctx.composite.objectives(r.terms)])
                     else:
                         study.tell(t, penalised(r))
@@ -134,18 +150,29 @@ class Direct(Strategy):
             best = best_record(records, best)
             x_best = best.x if best is not None else x_prev
             f_cur = best.objective if best is not None else float("nan")
-            design_change, objective_change = changes(space, x_prev, x_best, f_prev, f_cur,
-                                                      st.tolerance.objective_floor)
+            design_change, objective_change = changes(
+                space, x_prev, x_best, f_prev, f_cur, st.tolerance.objective_floor
+            )
             front = {}
             if ctx.composite.groups:
                 seen += [r for r in records if r.ok]
                 front = front_hypervolume(ctx, seen, reference)
-                reference = front.get("reference_point", reference)     # fixed once the first front is known
-            conclude_iteration(ctx, IterationRecord(
-                k, space.full, len(records), sum(not r.ok for r in records),
-                f"optuna {st.sampler}: best of {min(k * st.batch, st.budget)} evaluations",
-                x_opt=x_best if best is not None else None, verify=best, design_change=design_change,
-                objective_change=objective_change, columns=front))
+                reference = front.get("reference_point", reference)  # fixed once the first front is known
+            conclude_iteration(
+                ctx,
+                IterationRecord(
+                    k,
+                    space.full,
+                    len(records),
+                    sum(not r.ok for r in records),
+                    f"optuna {st.sampler}: best of {min(k * st.batch, st.budget)} evaluations",
+                    x_opt=x_best if best is not None else None,
+                    verify=best,
+                    design_change=design_change,
+                    objective_change=objective_change,
+                    columns=front,
+                ),
+            )
             x_prev, f_prev = x_best, f_cur
         if best is None:
             return Outcome(f"no successful run in {st.budget} evaluations", rounds, failed=True)
@@ -156,20 +183,25 @@ def front_hypervolume(ctx, records, reference=None) -> dict:
     """The hypervolume and size of the computed front of ``records`` (several objectives), and the
     reference point it was measured against: ``reference``, else one made from these runs."""
     from ..metrics.pareto import hypervolume, non_dominated, reference_point
+
     F = np.array([ctx.composite.objectives(r.terms) for r in records if r.feasible])
     if not len(F):
         return {"hypervolume": 0.0, "front_size": 0}
     if reference is None:
         reference = reference_point(F)
     front = F[non_dominated(F)]
-    return {"hypervolume": hypervolume(front, reference), "front_size": int(len(front)),
-            "reference_point": [float(v) for v in reference]}
+    return {
+        "hypervolume": hypervolume(front, reference),
+        "front_size": int(len(front)),
+        "reference_point": [float(v) for v in reference],
+    }
 
 
 def distribution(p):
     """The optuna distribution of a parameter: a float range, an int range, or the listed values
     or choices."""
     from optuna.distributions import CategoricalDistribution, FloatDistribution, IntDistribution
+
     if p.type == "integer":
         return IntDistribution(int(p.lower), int(p.upper))
     if p.type == "discrete":

@@ -9,6 +9,7 @@ the minimum range.
 a parameter whose optimum is on the region's edge (trust-region expansion after a step to the
 bound: Conn, Gould & Toint 2000, §6.1) and keep the range of one on the weak direction.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -20,11 +21,11 @@ from ..space import Region, Space
 
 @dataclass(frozen=True)
 class Move:
-    d: np.ndarray              # normalised move of this iteration
+    d: np.ndarray  # normalised move of this iteration
     c_hat: np.ndarray
     gamma: np.ndarray
-    contraction: np.ndarray    # λ
-    range: np.ndarray          # r_k
+    contraction: np.ndarray  # λ
+    range: np.ndarray  # r_k
 
 
 def contraction(x_prev, x_cur, r_prev, d_prev, *, gamma_pan=1.0, gamma_osc=0.6, eta=0.6) -> Move:
@@ -38,8 +39,19 @@ def contraction(x_prev, x_cur, r_prev, d_prev, *, gamma_pan=1.0, gamma_osc=0.6, 
     return Move(d, c_hat, gamma, lam, lam * r_prev)
 
 
-def next_region(space: Space, x_prev, x_cur, r_prev, d_prev, *, gamma_pan=1.0, gamma_osc=0.6, eta=0.6,
-                min_range=0.01, boundary="shift") -> tuple[Region, Move]:
+def next_region(
+    space: Space,
+    x_prev,
+    x_cur,
+    r_prev,
+    d_prev,
+    *,
+    gamma_pan=1.0,
+    gamma_osc=0.6,
+    eta=0.6,
+    min_range=0.01,
+    boundary="shift",
+) -> tuple[Region, Move]:
     """The region of the next iteration and the move that made it."""
     mv = contraction(x_prev, x_cur, r_prev, d_prev, gamma_pan=gamma_pan, gamma_osc=gamma_osc, eta=eta)
     full = space.upper - space.lower
@@ -59,10 +71,11 @@ def end_game_range(space: Space, region: Region, x_cur, r_prev, *, eta=0.6, min_
     ill-conditioned surfaces)."""
     full = space.upper - space.lower
     x_cur, r_prev = np.asarray(x_cur, float), np.asarray(r_prev, float)
-    near = EDGE * (region.upper - region.lower)          # an optimiser stops a hair inside a bound
+    near = EDGE * (region.upper - region.lower)  # an optimiser stops a hair inside a bound
     tiny = 1e-9 * full
-    edge = ((x_cur <= region.lower + near) & (region.lower > space.lower + tiny)) | \
-           ((x_cur >= region.upper - near) & (region.upper < space.upper - tiny))
+    edge = ((x_cur <= region.lower + near) & (region.lower > space.lower + tiny)) | (
+        (x_cur >= region.upper - near) & (region.upper < space.upper - tiny)
+    )
     r = np.where(edge, r_prev / eta, r_prev * eta)
     if keep is not None:
         r = np.where(keep, np.maximum(r, r_prev), r)

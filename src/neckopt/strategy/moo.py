@@ -12,6 +12,7 @@ models' error at the last infill points, :data:`SHARE_MIN` to :data:`SHARE_MAX`)
 ``reference_point``, or the worst of each objective in the first iteration's runs plus 10 % of
 its spread); ``pareto.csv`` the non-dominated runs.
 """
+
 from __future__ import annotations
 
 from typing import Annotated, Literal
@@ -34,22 +35,29 @@ class MOOOptions(SurfaceOptions):
     """The ``strategy`` keys of ``moo`` (besides those of the surface strategies)."""
 
     front_points: Literal["auto"] | Annotated[int, Field(ge=1, le=100_000)] = Field(
-        "auto", description="moo: points taken from the predicted front per iteration (auto: as many as the design's)")
+        "auto", description="moo: points taken from the predicted front per iteration (auto: as many as the design's)"
+    )
     population: int = Field(64, ge=8, le=100_000, description="moo: NSGA-II population on the metamodels")
     generations: int = Field(80, ge=1, le=100_000, description="moo: NSGA-II generations on the metamodels")
     reference_point: list[float] | None = Field(
-        None, description="moo: the hypervolume's reference point, one value per objective (minimised: a "
-                          "maximised objective's is its negative)")
+        None,
+        description="moo: the hypervolume's reference point, one value per objective (minimised: a "
+        "maximised objective's is its negative)",
+    )
     front_infill: Literal["spread", "hypervolume"] = Field(
-        "spread", description="moo: how an iteration's points besides the space-filling ones are chosen: spread "
-                              "(over the front NSGA-II predicts on the surfaces) or hypervolume (the "
-                             "largest hypervolume improvement of the Kriging models' lower confidence bound, "
-                             "a batch by the Kriging believer)")
+        "spread",
+        description="moo: how an iteration's points besides the space-filling ones are chosen: spread "
+        "(over the front NSGA-II predicts on the surfaces) or hypervolume (the "
+        "largest hypervolume improvement of the Kriging models' lower confidence bound, "
+        "a batch by the Kriging believer)",
+    )
     space_filling: Literal["auto"] | Annotated[int, Field(ge=0, le=100_000)] = Field(
-        "auto", description="moo with front_infill hypervolume: space-filling points of an iteration after the first "
-                            "(auto: adaptive, from 50 % of the iteration's points while the models mispredict "
-                            "the last infill points down to 10 % when they predict them within 4 % of the "
-                            "front's extent); the iteration's other points are infill points")
+        "auto",
+        description="moo with front_infill hypervolume: space-filling points of an iteration after the first "
+        "(auto: adaptive, from 50 % of the iteration's points while the models mispredict "
+        "the last infill points down to 10 % when they predict them within 4 % of the "
+        "front's extent); the iteration's other points are infill points",
+    )
 
 
 class MOO(SurfaceStrategy):
@@ -57,8 +65,21 @@ class MOO(SurfaceStrategy):
     Options = MOOOptions
     multi_objective = True
     start_run = False
-    uses = ("type", "iterations", "points", "design", "surface", "front_points", "population", "generations",
-            "reference_point", "front_infill", "space_filling", "d_optimal", "kriging")
+    uses = (
+        "type",
+        "iterations",
+        "points",
+        "design",
+        "surface",
+        "front_points",
+        "population",
+        "generations",
+        "reference_point",
+        "front_infill",
+        "space_filling",
+        "d_optimal",
+        "kriging",
+    )
 
     @classmethod
     def check(cls, spec):
@@ -69,14 +90,21 @@ class MOO(SurfaceStrategy):
         total = design_size(spec.strategy, len(spec.parameters)) + cls._front_points(spec)
         sf = spec.strategy.space_filling
         if spec.strategy.front_infill == "spread" and "space_filling" in spec.strategy.model_fields_set:
-            problems.append((("strategy", "space_filling"), "space_filling is read with front_infill: hypervolume "
-                                                            "(spread runs the design's points every iteration)"))
+            problems.append(
+                (
+                    ("strategy", "space_filling"),
+                    "space_filling is read with front_infill: hypervolume "
+                    "(spread runs the design's points every iteration)",
+                )
+            )
         if spec.strategy.front_infill == "hypervolume" and sf != "auto" and int(sf) > total:
-            problems.append((("strategy", "space_filling"),
-                             f"{sf} space-filling points, more than the {total} of an iteration"))
+            problems.append(
+                (("strategy", "space_filling"), f"{sf} space-filling points, more than the {total} of an iteration")
+            )
         if ref is not None and spec.multi_objective and len(ref) != len(spec.objectives):
-            problems.append((("strategy", "reference_point"),
-                             f"{len(ref)} values for {len(spec.objectives)} objectives"))
+            problems.append(
+                (("strategy", "reference_point"), f"{len(ref)} values for {len(spec.objectives)} objectives")
+            )
         return problems
 
     def design_kind(self, k: int = 1) -> str:
@@ -100,7 +128,7 @@ class MOO(SurfaceStrategy):
         ctx, st, space = self.ctx, self.st, self.space
         groups = ctx.composite.groups
         n_front = self.N if st.front_points == "auto" else int(st.front_points)
-        total = self.N + n_front                 # the points of an iteration after the first
+        total = self.N + n_front  # the points of an iteration after the first
         ref = None if st.reference_point is None else np.asarray(st.reference_point, float)
         proposed, believed = np.zeros((0, space.n)), np.zeros((0, len(groups)))
         n_sf = self.N
@@ -111,10 +139,13 @@ class MOO(SurfaceStrategy):
             earlier = [r for r in earlier if r.ok]
             for r in earlier:
                 ctx.store.add_member(k, r.id, "reused")
-            if k > 1 and st.front_infill == "hypervolume":       # the space-filling points fill what the infill leaves
+            if k > 1 and st.front_infill == "hypervolume":  # the space-filling points fill what the infill leaves
                 n_sf = total - len(proposed)
-            X = (self.points(IterationPlan(k, space.full, self.design_kind(), n_sf, "linear", earlier), ctx.rng(k, 0))
-                 if n_sf > 0 else np.zeros((0, space.n)))
+            X = (
+                self.points(IterationPlan(k, space.full, self.design_kind(), n_sf, "linear", earlier), ctx.rng(k, 0))
+                if n_sf > 0
+                else np.zeros((0, space.n))
+            )
             new = ctx.evaluate(np.vstack([X, proposed]) if len(proposed) else X, k, "doe")
             records = earlier + new
             ok = [r for r in records if r.ok]
@@ -126,10 +157,13 @@ class MOO(SurfaceStrategy):
             front[feasible] = non_dominated(F[feasible]) if feasible.any() else []
             hv = hypervolume(F[front], ref) if ref is not None and front.any() else 0.0
             surfaces = self._try_fit(records, space.full, self.spec.seed * 1000 + k)
-            fit = ({n: fit_diagnostics(s) for n, s in {**surfaces.scalars, **surfaces.curves}.items()}
-                   if surfaces else None)
+            fit = (
+                {n: fit_diagnostics(s) for n, s in {**surfaces.scalars, **surfaces.curves}.items()}
+                if surfaces
+                else None
+            )
             note = f"{int(front.sum())} non-dominated runs of {len(ok)}, hypervolume {hv:.6g}"
-            error = self._infill_error(new[len(X):], believed, F[front], ref)
+            error = self._infill_error(new[len(X) :], believed, F[front], ref)
             proposed, believed = np.zeros((0, space.n)), np.zeros((0, len(groups)))
             if surfaces is not None and k < K:
                 model = ctx.composite.surrogate(*surfaces)
@@ -137,25 +171,46 @@ class MOO(SurfaceStrategy):
                     PX, PF = predicted_front(model, groups, space, st, ctx.rng(k, 1000))
                 if st.front_infill == "hypervolume" and ref is not None:
                     share = self._share(error, k)
-                    n_infill = total - (round(share * total) if st.space_filling == "auto"
-                                        else int(st.space_filling))
+                    n_infill = total - (round(share * total) if st.space_filling == "auto" else int(st.space_filling))
                     proposed, believed = self._hypervolume_infill(model, ok, F, F[front], PX, n_infill, ref, k)
-                    note += (f"; {len(proposed)} infill points of largest hypervolume improvement"
-                             + (f" (models' error at the last ones {error:.3g} of the front's extent)"
-                                if np.isfinite(error) else ""))
+                    note += f"; {len(proposed)} infill points of largest hypervolume improvement" + (
+                        f" (models' error at the last ones {error:.3g} of the front's extent)"
+                        if np.isfinite(error)
+                        else ""
+                    )
                 else:
-                    proposed = spread(PX, PF, F[front] if front.any() else np.zeros((0, len(groups))),
-                                      np.array([r.x for r in records]), n_front, space)
+                    proposed = spread(
+                        PX,
+                        PF,
+                        F[front] if front.any() else np.zeros((0, len(groups))),
+                        np.array([r.x for r in records]),
+                        n_front,
+                        space,
+                    )
                     note += f"; {len(proposed)} of {len(PX)} points of the predicted front proposed"
-            conclude_iteration(ctx, IterationRecord(
-                k, space.full, len(records), sum(not r.ok for r in new), note, fit=fit,
-                analysed=surfaces is not None, event={"note": note, "hypervolume": hv},
-                columns={"hypervolume": hv, "front_size": int(front.sum()),
-                         "reference_point": None if ref is None else [float(v) for v in ref]}))
+            conclude_iteration(
+                ctx,
+                IterationRecord(
+                    k,
+                    space.full,
+                    len(records),
+                    sum(not r.ok for r in new),
+                    note,
+                    fit=fit,
+                    analysed=surfaces is not None,
+                    event={"note": note, "hypervolume": hv},
+                    columns={
+                        "hypervolume": hv,
+                        "front_size": int(front.sum()),
+                        "reference_point": None if ref is None else [float(v) for v in ref],
+                    },
+                ),
+            )
         if not ok:
             return Outcome(f"no successful run in {K} iterations", K, failed=True)
-        return Outcome(f"reached the iteration limit ({K}): {int(front.sum())} non-dominated runs, "
-                       f"hypervolume {hv:.6g}", K)
+        return Outcome(
+            f"reached the iteration limit ({K}): {int(front.sum())} non-dominated runs, hypervolume {hv:.6g}", K
+        )
 
     def _hypervolume_infill(self, model, ok, F, front, PX, n, ref, k):
         """``n`` points by :func:`~neckopt.optimize.front_infill.hypervolume_batch` on Kriging models
@@ -163,6 +218,7 @@ class MOO(SurfaceStrategy):
         front of the models' lower confidence bounds."""
         from ..optimize.front_infill import BETA, fit_objective_models, hypervolume_batch, lcb_front
         from ..surrogate import one_blas_thread
+
         st, space = self.st, self.space
         if n <= 0 or not len(ok):
             return np.zeros((0, space.n)), np.zeros((0, F.shape[1]))
@@ -170,11 +226,22 @@ class MOO(SurfaceStrategy):
         seed = self.spec.seed * 1000 + k
         with one_blas_thread():
             gps = fit_objective_models(space.full.to_unit(X), F, seed)
-            optimistic = lcb_front(gps, space.full, BETA, st.population, st.generations,
-                                   int(self.ctx.rng(k, 1001).integers(2 ** 31)))
+            optimistic = lcb_front(
+                gps, space.full, BETA, st.population, st.generations, int(self.ctx.rng(k, 1001).integers(2**31))
+            )
         feasible = (lambda W: np.all(model.constraints_many(W) <= 0, axis=1)) if model.cons else None
-        P, mu = hypervolume_batch(X, F, front, n, space.full, self.ctx.rng(k, 1002), ref,
-                                  extra=np.vstack([PX, optimistic]), seed=seed, feasible=feasible)
+        P, mu = hypervolume_batch(
+            X,
+            F,
+            front,
+            n,
+            space.full,
+            self.ctx.rng(k, 1002),
+            ref,
+            extra=np.vstack([PX, optimistic]),
+            seed=seed,
+            feasible=feasible,
+        )
         if space.discrete:
             P = space.snap(P)
         return P, mu
@@ -202,16 +269,22 @@ def predicted_front(model, groups, space, st, rng):
 
     class OnSurfaces(Problem):
         def __init__(self):
-            super().__init__(n_var=space.n, n_obj=len(groups), n_ieq_constr=len(model.cons),
-                             xl=space.lower, xu=space.upper)
+            super().__init__(
+                n_var=space.n, n_obj=len(groups), n_ieq_constr=len(model.cons), xl=space.lower, xu=space.upper
+            )
 
         def _evaluate(self, X, out, *args, **kwargs):
             out["F"] = model.objectives_many(X, groups)
             if model.cons:
                 out["G"] = model.constraints_many(X)
 
-    res = minimize(OnSurfaces(), NSGA2(pop_size=st.population), ("n_gen", st.generations),
-                   seed=int(rng.integers(2 ** 31)), verbose=False)
+    res = minimize(
+        OnSurfaces(),
+        NSGA2(pop_size=st.population),
+        ("n_gen", st.generations),
+        seed=int(rng.integers(2**31)),
+        verbose=False,
+    )
     if res.X is None:
         return np.zeros((0, space.n)), np.zeros((0, len(groups)))
     PX = space.snap(np.atleast_2d(res.X)) if space.discrete else np.atleast_2d(res.X)
@@ -228,11 +301,15 @@ def spread(PX, PF, computed, evaluated, n, space):
     Z = (PF - lo) / scale
     anchors = (computed - lo) / scale if len(computed) else np.zeros((0, PF.shape[1]))
     width = space.upper - space.lower
-    fresh = np.array([np.min(np.abs((evaluated - x) / width).max(axis=1)) > 1e-6 if len(evaluated) else True
-                      for x in PX])
+    fresh = np.array(
+        [np.min(np.abs((evaluated - x) / width).max(axis=1)) > 1e-6 if len(evaluated) else True for x in PX]
+    )
     chosen = []
-    dmin = np.min(np.linalg.norm(Z[:, None, :] - anchors[None, :, :], axis=2), axis=1) if len(anchors) \
+    dmin = (
+        np.min(np.linalg.norm(Z[:, None, :] - anchors[None, :, :], axis=2), axis=1)
+        if len(anchors)
         else np.full(len(Z), np.inf)
+    )
     dmin[~fresh] = -np.inf
     for _ in range(min(n, int(fresh.sum()))):
         j = int(np.argmax(dmin))

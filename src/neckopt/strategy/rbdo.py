@@ -14,6 +14,7 @@ variables):
 For normal variables with constant standard deviations and a linear response this is the exact
 RBDO optimum; otherwise it converges to the performance-measure (PMA) optimum.  The optimiser is
 the study's own (``strategy.optimizer``); a noise variable never moves."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -37,9 +38,9 @@ def sora(model, spec, space, x_start, region, optimizer: str, rng, options) -> t
     prob = [j for j, c in enumerate(cons) if c.probability is not None]
     base = np.clip(np.asarray(x_start, float), region.lower, region.upper)
     noise = np.asarray(space.noise, bool) if space.noise else np.zeros(space.n, bool)
-    base[noise] = np.asarray(x_start, float)[noise]            # the noise variables at their means
+    base[noise] = np.asarray(x_start, float)[noise]  # the noise variables at their means
     d = base[D].copy()
-    shifts = {j: np.zeros(len(S)) for j in prob}              # per probabilistic constraint, updated each cycle
+    shifts = {j: np.zeros(len(S)) for j in prob}  # per probabilistic constraint, updated each cycle
 
     def full(d):
         x = base.copy()
@@ -69,7 +70,7 @@ def sora(model, spec, space, x_start, region, optimizer: str, rng, options) -> t
     lo, hi = region.lower[D], region.upper[D]
     for cycle in range(1, MAX_CYCLES + 1):
         x_d = full(d)
-        at_d = marginals(spec, x_d)                # the design variables' laws move with d
+        at_d = marginals(spec, x_d)  # the design variables' laws move with d
         ms = [at_d[i] for i in S]
         for j in prob:
             c = cons[j]
@@ -83,6 +84,7 @@ def sora(model, spec, space, x_start, region, optimizer: str, rng, options) -> t
                 x = x_d.copy()
                 x[S] = xs
                 return response_grad(j, x)[S]
+
             mpp = inverse_mpp(value, gradient, ms, float(norm.isf(c.probability)), c.side)
             shifts[j] = x_d[S] - mpp.x
 
@@ -90,13 +92,20 @@ def sora(model, spec, space, x_start, region, optimizer: str, rng, options) -> t
             return np.array([c.g(float(out[c.response][0])) for c, out in zip(cons, at_points(dd, model.predict))])
 
         def constraints_jac(dd):
-            return np.array([c.dg(np.asarray(out[c.response][0], float))[D]
-                             for c, out in zip(cons, at_points(dd, model.jacobian))])
+            return np.array(
+                [c.dg(np.asarray(out[c.response][0], float))[D] for c, out in zip(cons, at_points(dd, model.jacobian))]
+            )
 
-        problem = Problem(lambda dd: model.fun(full(dd)), lo, hi,
-                          grad=(lambda dd: np.asarray(model.grad(full(dd)), float)[D]) if model.smooth else None,
-                          constraints=constraints, constraints_jac=constraints_jac, smooth=model.smooth)
-        if cycle == 1:           # the study's optimiser first (a global search), then from there
+        problem = Problem(
+            lambda dd: model.fun(full(dd)),
+            lo,
+            hi,
+            grad=(lambda dd: np.asarray(model.grad(full(dd)), float)[D]) if model.smooth else None,
+            constraints=constraints,
+            constraints_jac=constraints_jac,
+            smooth=model.smooth,
+        )
+        if cycle == 1:  # the study's optimiser first (a global search), then from there
             opt = minimize(problem, optimizer, x0=np.clip(d, lo, hi), rng=rng, options=options)
             d_new, how = np.clip(opt.x, lo, hi), opt.message
         else:
@@ -113,10 +122,23 @@ def _slsqp(problem: Problem, x0) -> tuple[np.ndarray, str]:
     """A SORA cycle after the first: the last cycle's design moved by the new shifts — a local
     problem, solved by SLSQP (scipy) on the surfaces; kept only if it is feasible there."""
     from scipy.optimize import minimize as sp_minimize
-    cons = [{"type": "ineq", "fun": lambda x: -problem.constraints(x),
-             "jac": (lambda x: -problem.constraints_jac(x)) if problem.constraints_jac else None}]
-    res = sp_minimize(problem.fun, x0, jac=problem.grad, method="SLSQP", bounds=list(zip(problem.lower, problem.upper)),
-                      constraints=cons, options={"maxiter": 200, "ftol": 1e-12})
+
+    cons = [
+        {
+            "type": "ineq",
+            "fun": lambda x: -problem.constraints(x),
+            "jac": (lambda x: -problem.constraints_jac(x)) if problem.constraints_jac else None,
+        }
+    ]
+    res = sp_minimize(
+        problem.fun,
+        x0,
+        jac=problem.grad,
+        method="SLSQP",
+        bounds=list(zip(problem.lower, problem.upper)),
+        constraints=cons,
+        options={"maxiter": 200, "ftol": 1e-12},
+    )
     x = np.clip(res.x, problem.lower, problem.upper)
     if np.max(problem.constraints(x), initial=0.0) > 1e-6:
         return x0, f"SLSQP: {res.message} (infeasible; kept the last design)"

@@ -1,6 +1,7 @@
 """``sequential`` (LS-OPT's sequential strategy): each iteration adds space-filling points over
 the whole design space, the surfaces are fitted to every point so far, and the region never
 shrinks (no domain reduction)."""
+
 from __future__ import annotations
 
 from .surface import SurfaceStrategy, design_size

@@ -8,6 +8,7 @@ handful of hooks: whether the start point is run first, how many iterations, whi
 kept, whether the region moves (:meth:`SurfaceStrategy.next_region`).  Every random choice comes
 from ``ctx.rng(k, ...)``, so a resumed study replays the same points.
 """
+
 from __future__ import annotations
 
 import json
@@ -38,8 +39,9 @@ class DomainReduction(Options):
     gamma_osc: float = Field(0.6, gt=0, le=1, description="range factor while it oscillates")
     eta: float = Field(0.6, gt=0, le=1, description="zoom factor when the optimum stays put")
     min_range: float = Field(0.01, ge=1e-6, le=1, description="fraction of each parameter's full width")
-    boundary: Literal["shift", "trim"] = Field("shift", description="a region over a bound is shifted inside "
-                                                                     "(shift) or cut at it (trim)")
+    boundary: Literal["shift", "trim"] = Field(
+        "shift", description="a region over a bound is shifted inside (shift) or cut at it (trim)"
+    )
 
 
 #: the most points one iteration's design may have
@@ -50,27 +52,38 @@ class SurfaceOptions(Options):
     """The ``strategy`` keys of the surface strategies."""
 
     points: Literal["auto"] | Annotated[int, Field(ge=2, le=MAX_POINTS)] = Field(
-        "auto", description="new points per iteration (auto: 1.5 × the surface's coefficients + 1)")
-    design: Annotated[str, NamesOf(DESIGNS, "user")] = Field("d_optimal", description="how each iteration's points "
-                                                                                      "are chosen")
+        "auto", description="new points per iteration (auto: 1.5 × the surface's coefficients + 1)"
+    )
+    design: Annotated[str, NamesOf(DESIGNS, "user")] = Field(
+        "d_optimal", description="how each iteration's points are chosen"
+    )
     points_file: str | None = Field(None, description="CSV of parameter columns, for design: user")
     surface: Annotated[str, NamesOf(SURFACES)] = Field("linear", description="the metamodel fitted to each response")
-    optimizer: Annotated[str, NamesOf(OPTIMIZERS)] = Field("hybrid_sa",
-                                                           description="how the metamodel optimum is found")
+    optimizer: Annotated[str, NamesOf(OPTIMIZERS)] = Field(
+        "hybrid_sa", description="how the metamodel optimum is found"
+    )
     reuse_points: Literal["optimum", "region", "none"] = Field(
-        "optimum", description="earlier points kept in an iteration's design: the last optimum, all inside the "
-        "region, or none")
+        "optimum",
+        description="earlier points kept in an iteration's design: the last optimum, all inside the region, or none",
+    )
     max_extra_rounds: int = Field(3, ge=0, le=100, description="rounds of extra points drawn when too many runs fail")
     verify: Literal["batched", "alone"] = Field(
-        "batched", description="batched: each iteration's predicted optimum runs in the same round as the next "
+        "batched",
+        description="batched: each iteration's predicted optimum runs in the same round as the next "
         "iteration's design (one round per iteration, the last verification alone; LS-OPT's way); alone: in a "
-        "round of its own after its design (two rounds per iteration)")
-    domain_reduction: DomainReduction = Field(DomainReduction(),
-                                              description="how the region of interest moves and shrinks")
+        "round of its own after its design (two rounds per iteration)",
+    )
+    domain_reduction: DomainReduction = Field(
+        DomainReduction(), description="how the region of interest moves and shrinks"
+    )
     reliability_samples: int = Field(
-        200, ge=0, le=1_000_000, description="reliability-based design: runs at the final design through the "
+        200,
+        ge=0,
+        le=1_000_000,
+        description="reliability-based design: runs at the final design through the "
         "evaluator (importance sampling around the final metamodel's FORM point) checking each probabilistic "
-        "constraint (0: none)")
+        "constraint (0: none)",
+    )
 
 
 @dataclass
@@ -114,9 +127,26 @@ def optimizer_options(st) -> dict:
 
 class SurfaceStrategy(Strategy):
     Options = SurfaceOptions
-    uses = ("type", "iterations", "points", "design", "points_file", "surface", "optimizer", "reuse_points",
-            "max_extra_rounds", "verify", "domain_reduction", "tolerance", "d_optimal", "full_factorial", "asa",
-            "lfopc", "reliability_samples", "kriging")
+    uses = (
+        "type",
+        "iterations",
+        "points",
+        "design",
+        "points_file",
+        "surface",
+        "optimizer",
+        "reuse_points",
+        "max_extra_rounds",
+        "verify",
+        "domain_reduction",
+        "tolerance",
+        "d_optimal",
+        "full_factorial",
+        "asa",
+        "lfopc",
+        "reliability_samples",
+        "kriging",
+    )
 
     #: run the start point before the first design (role ``start``)
     start_run = True
@@ -126,17 +156,18 @@ class SurfaceStrategy(Strategy):
     def __init__(self, ctx):
         super().__init__(ctx)
         self.N = design_size(self.st, self.space.n)
-        self._last_model = None          # the last iteration's composite on its surfaces
+        self._last_model = None  # the last iteration's composite on its surfaces
 
     @classmethod
     def validate(cls, st):
         if st.design == "user" and st.points_file is None:
             raise ValueError("design 'user' needs 'points_file'")
-        for name, surface in SURFACES.items():          # a surface's options, set for another surface
+        for name, surface in SURFACES.items():  # a surface's options, set for another surface
             key = surface.options_key
             if key and name != st.surface and key in st.model_fields_set and getattr(st, key) != surface.Options():
-                raise ValueError(f"'{key}' sets the options of surface {name!r}; this strategy fits "
-                                 f"surface {st.surface!r}")
+                raise ValueError(
+                    f"'{key}' sets the options of surface {name!r}; this strategy fits surface {st.surface!r}"
+                )
 
     #: the surfaces of this strategy need numbers; a categorical parameter is refused
     categorical = False
@@ -148,22 +179,41 @@ class SurfaceStrategy(Strategy):
         st, n = spec.strategy, len(spec.parameters)
         named = [p for p, v in spec.parameters.items() if v.type == "categorical"]
         if named and not cls.categorical:
-            return [(("parameters", p), f"a categorical parameter cannot be used by strategy {st.type!r}: its "
-                                        "surfaces need numbers; use strategy direct or doe, or discrete values")
-                    for p in named]
+            return [
+                (
+                    ("parameters", p),
+                    f"a categorical parameter cannot be used by strategy {st.type!r}: its "
+                    "surfaces need numbers; use strategy direct or doe, or discrete values",
+                )
+                for p in named
+            ]
         if spec.multi_objective and not cls.multi_objective:
-            return [(("objectives",), f"several objectives need strategy moo or direct (a Pareto front); "
-                                      f"{st.type!r} minimises one")]
+            return [
+                (
+                    ("objectives",),
+                    f"several objectives need strategy moo or direct (a Pareto front); {st.type!r} minimises one",
+                )
+            ]
         kind = "d_optimal" if st.design == "user" else st.design
         fixed = DESIGNS.get(kind).fixed_count(n, design_terms(st.surface), design_options(st, kind))
         if fixed is not None and fixed > MAX_POINTS:
-            return [(("strategy", "design"), f"a {kind} design of {n} parameters makes {fixed:,} points, "
-                                             f"more than the {MAX_POINTS:,} a design may have; choose "
-                                             "another design (or fewer levels)")]
+            return [
+                (
+                    ("strategy", "design"),
+                    f"a {kind} design of {n} parameters makes {fixed:,} points, "
+                    f"more than the {MAX_POINTS:,} a design may have; choose "
+                    "another design (or fewer levels)",
+                )
+            ]
         if fixed is not None and st.points != "auto" and int(st.points) != fixed:
-            return [(("strategy", "points"), f"a {kind} design of {n} parameters for a {st.surface} surface makes "
-                                             f"{fixed} points; 'points: {st.points}' cannot be met (leave points "
-                                             "out, or choose another design)")]
+            return [
+                (
+                    ("strategy", "points"),
+                    f"a {kind} design of {n} parameters for a {st.surface} surface makes "
+                    f"{fixed} points; 'points: {st.points}' cannot be met (leave points "
+                    "out, or choose another design)",
+                )
+            ]
         return []
 
     # ------------------------------------------------------------------ hooks
@@ -175,7 +225,7 @@ class SurfaceStrategy(Strategy):
         return self.st.reuse_points
 
     def design_kind(self, k: int = 1) -> str:
-        return "d_optimal" if self.st.design == "user" else self.st.design   # user points: iteration 1 only
+        return "d_optimal" if self.st.design == "user" else self.st.design  # user points: iteration 1 only
 
     def first_region(self):
         r0 = np.array([self.spec.parameters[n].range_value for n in self.space.names])
@@ -201,8 +251,15 @@ class SurfaceStrategy(Strategy):
 
     # ------------------------------------------------------------------ planning
     def plan(self, k: int, region, fixed) -> IterationPlan:
-        return IterationPlan(k, region, self.design_kind(k), self.n_new(fixed, k), design_terms(self.st.surface),
-                             list(fixed), user=self.st.design == "user" and k == 1)
+        return IterationPlan(
+            k,
+            region,
+            self.design_kind(k),
+            self.n_new(fixed, k),
+            design_terms(self.st.surface),
+            list(fixed),
+            user=self.st.design == "user" and k == 1,
+        )
 
     def points(self, plan: IterationPlan, rng, exclude=()) -> np.ndarray:
         """The new points of ``plan`` (physical units)."""
@@ -210,10 +267,17 @@ class SurfaceStrategy(Strategy):
             return self._user_points()
         st = self.st
         fixed = np.array([_x(r) for r in plan.fixed]) if len(plan.fixed) else None
-        return make_design(plan.design, plan.region, plan.n_new, plan.term_set, rng, fixed=fixed,
-                           exclude=np.array(exclude) if len(exclude) else None,
-                           options=design_options(st, plan.design),
-                           levels=self.space.levels if self.space.discrete else None)
+        return make_design(
+            plan.design,
+            plan.region,
+            plan.n_new,
+            plan.term_set,
+            rng,
+            fixed=fixed,
+            exclude=np.array(exclude) if len(exclude) else None,
+            options=design_options(st, plan.design),
+            levels=self.space.levels if self.space.discrete else None,
+        )
 
     def first_design(self):
         """The first design as the first iteration makes it, the start run assumed successful."""
@@ -225,7 +289,7 @@ class SurfaceStrategy(Strategy):
         what = f"iteration 1: {len(X)} points of a {plan.design if not plan.user else 'user'} design"
         if fixed:
             what += " (the start point kept as one more)"
-        if self.start_run and self.st.verify == "batched":     # one round: the start point and the design
+        if self.start_run and self.st.verify == "batched":  # one round: the start point and the design
             return [(f"round 1: the start point, then {what}", np.vstack([x0[None, :], X]))]
         return ([("the start point", x0[None, :])] if self.start_run else []) + [(what, X)]
 
@@ -247,6 +311,7 @@ class SurfaceStrategy(Strategy):
 
         from ..probabilistic import exceedance, form, importance_sampling
         from ..probabilistic.problem import marginals, sample_at
+
         ctx, level = self.ctx, self.spec.analysis.confidence
         rows = [it for it in ctx.store.iterations() if it.get("design_run") is not None]
         design = ctx.record(ctx.store.find_id(int(rows[-1]["design_run"]))) if rows else None
@@ -261,44 +326,97 @@ class SurfaceStrategy(Strategy):
             X = np.tile(design.x, (len(XS), 1))
             X[:, S] = XS
             return X
+
         checks, words, n_runs, n_failed = [], [], 0, 0
         for j, c in enumerate(ctx.composite.constraints):
             if c.probability is None:
                 continue
-            row = {"constraint": c.name, "response": c.response, "side": c.side, "bound": c.bound,
-                   "target": c.probability, "target_beta": float(norm.isf(c.probability))}
+            row = {
+                "constraint": c.name,
+                "response": c.response,
+                "side": c.side,
+                "bound": c.bound,
+                "target": c.probability,
+                "target_beta": float(norm.isf(c.probability)),
+            }
 
             def runs(XS, c=c):
                 nonlocal n_runs, n_failed
                 recs = ctx.evaluate(points(np.atleast_2d(XS)), k, "sample")
                 n_runs, n_failed = n_runs + len(recs), n_failed + sum(not r.ok for r in recs)
                 return response_values(recs, c.response)
-            seed = int(ctx.rng(k, 1, j).integers(2 ** 31))
+
+            seed = int(ctx.rng(k, 1, j).integers(2**31))
             try:
                 model = self._last_model
                 if model is None:
                     raise ValueError("no surfaces")
-                r = form(lambda XS, c=c: model.predict_outputs(points(XS), [c.response])[c.response][:, 0],
-                         [ms[i] for i in S], c.bound, c.side, seed=seed)
-                s = importance_sampling(r, n, block=n, seed=seed, level=level, g=runs, marginals=[ms[i] for i in S],
-                                        threshold=c.bound, side=c.side)
-                row.update({"method": "importance sampling around the metamodel's FORM point",
-                            "metamodel_beta": r.beta, "probability": s["probability"], "ci_low": s["ci"][0],
-                            "ci_high": s["ci"][1], "samples": s["samples"]})
-            except Exception:            # no FORM point on the surfaces (or a failed run): plain samples
+                r = form(
+                    lambda XS, c=c: model.predict_outputs(points(XS), [c.response])[c.response][:, 0],
+                    [ms[i] for i in S],
+                    c.bound,
+                    c.side,
+                    seed=seed,
+                )
+                s = importance_sampling(
+                    r,
+                    n,
+                    block=n,
+                    seed=seed,
+                    level=level,
+                    g=runs,
+                    marginals=[ms[i] for i in S],
+                    threshold=c.bound,
+                    side=c.side,
+                )
+                row.update(
+                    {
+                        "method": "importance sampling around the metamodel's FORM point",
+                        "metamodel_beta": r.beta,
+                        "probability": s["probability"],
+                        "ci_low": s["ci"][0],
+                        "ci_high": s["ci"][1],
+                        "samples": s["samples"],
+                    }
+                )
+            except Exception:  # no FORM point on the surfaces (or a failed run): plain samples
                 X = sample_at(self.spec, design.x, n, ctx.rng(k, 0))
                 e = exceedance(runs(X[:, S]), c.bound, c.side, level)
-                row.update({"method": "Monte Carlo", "probability": e["probability"], "ci_low": e["ci"][0],
-                            "ci_high": e["ci"][1], "samples": e["samples"]})
-            row["verdict"] = ("met" if row["ci_high"] <= c.probability else "violated" if row["ci_low"] > c.probability
-                              else "at the target (within the sampling interval)")
+                row.update(
+                    {
+                        "method": "Monte Carlo",
+                        "probability": e["probability"],
+                        "ci_low": e["ci"][0],
+                        "ci_high": e["ci"][1],
+                        "samples": e["samples"],
+                    }
+                )
+            row["verdict"] = (
+                "met"
+                if row["ci_high"] <= c.probability
+                else "violated"
+                if row["ci_low"] > c.probability
+                else "at the target (within the sampling interval)"
+            )
             checks.append(row)
-            words.append(f"P({c.name}) {row['probability']:.3g} [{row['ci_low']:.3g}, {row['ci_high']:.3g}] against "
-                         f"{c.probability:.3g}: {row['verdict']}")
+            words.append(
+                f"P({c.name}) {row['probability']:.3g} [{row['ci_low']:.3g}, {row['ci_high']:.3g}] against "
+                f"{c.probability:.3g}: {row['verdict']}"
+            )
         note = f"reliability of the design (run {design.id}) through the evaluator: " + "; ".join(words)
-        conclude_iteration(ctx, IterationRecord(k, Region(self.space.lower, self.space.upper), n_runs, n_failed,
-                                                note, analysed=False, columns={"reliability_check": checks},
-                                                event={"samples_note": note}))
+        conclude_iteration(
+            ctx,
+            IterationRecord(
+                k,
+                Region(self.space.lower, self.space.upper),
+                n_runs,
+                n_failed,
+                note,
+                analysed=False,
+                columns={"reliability_check": checks},
+                event={"samples_note": note},
+            ),
+        )
         return Outcome(f"{out.stop_reason}; {note}", k)
 
     def iterate(self) -> Outcome:
@@ -312,12 +430,12 @@ class SurfaceStrategy(Strategy):
         batched = st.verify == "batched"
         self._best, self._f_prev, self._start_failed = None, float("nan"), False
         x_prev, region = self.start_point(), self.first_region()
-        lead = (x_prev, 1, "start") if self.start_run else None     # (point, iteration, role) to run next
-        opened = anchor = stop = None                  # the iteration ``lead`` verifies; the last verification
+        lead = (x_prev, 1, "start") if self.start_run else None  # (point, iteration, role) to run next
+        opened = anchor = stop = None  # the iteration ``lead`` verifies; the last verification
         iterations_done, K = 0, self.n_iterations()
         for k in range(1, K + 1):
             ctx.progress({"event": "iteration", "iteration": k, "of": K})
-            if lead is not None and not batched:        # the start point, a round of its own
+            if lead is not None and not batched:  # the start point, a round of its own
                 anchor, _ = self._run_alone(lead, None)
                 lead = None
             known, pending = self._fixed_points(anchor, region, k, lead[0] if lead is not None else None)
@@ -327,7 +445,7 @@ class SurfaceStrategy(Strategy):
             try:
                 X = self.points(plan, ctx.rng(k, 0))
             except DesignError as exc:
-                if opened is not None:                  # the last iteration still gets its verification
+                if opened is not None:  # the last iteration still gets its verification
                     self._run_alone(lead, opened)
                     iterations_done = opened.k
                 return Outcome(f"iteration {k}: no design: {exc}", iterations_done, failed=True)
@@ -346,8 +464,11 @@ class SurfaceStrategy(Strategy):
             it = self._fit_and_optimise(k, region, plan, fit_records, new, x_prev, first=k == 1)
             if isinstance(it, Outcome):
                 if stop is not None:
-                    return Outcome(f"{stop.stop_reason} (at iteration {stop.iterations}; iteration {k}'s design, "
-                                   f"run in the same round, could not be fitted: {it.stop_reason})", stop.iterations)
+                    return Outcome(
+                        f"{stop.stop_reason} (at iteration {stop.iterations}; iteration {k}'s design, "
+                        f"run in the same round, could not be fitted: {it.stop_reason})",
+                        stop.iterations,
+                    )
                 it.iterations = iterations_done
                 return it
             self.fitted(it)
@@ -355,9 +476,12 @@ class SurfaceStrategy(Strategy):
             if not batched or stop is not None or stop_region is not None or k == K:
                 verify, stop_k = self._run_alone((it.x_opt, k, "verify"), it)
                 iterations_done = k
-                if stop is not None:        # decided on the last round's arrival; this iteration's design ran with it
-                    return Outcome(f"{stop.stop_reason} (at iteration {stop.iterations}; iteration {k}, whose "
-                                   "design ran in the same round, completed)", k)
+                if stop is not None:  # decided on the last round's arrival; this iteration's design ran with it
+                    return Outcome(
+                        f"{stop.stop_reason} (at iteration {stop.iterations}; iteration {k}, whose "
+                        "design ran in the same round, completed)",
+                        k,
+                    )
                 if stop_k is not None or stop_region is not None:
                     return stop_k or stop_region
                 anchor = verify
@@ -376,7 +500,7 @@ class SurfaceStrategy(Strategy):
         """A start or verification run has its value: it counts for the best run; a failed
         verification counts as a failure of the iteration it verifies."""
         self._best = best_record([rec], self._best)
-        if opened is None:                    # the start run
+        if opened is None:  # the start run
             self._f_prev = rec.objective if rec.ok else float("nan")
             self._start_failed = not rec.ok
         return rec
@@ -388,7 +512,7 @@ class SurfaceStrategy(Strategy):
         p = min_points(st.surface, space.n)
         fit_records = fit_records + new
         n_extra = 0
-        seed = self.spec.seed * 1000 + k           # Kriging restarts and network starts
+        seed = self.spec.seed * 1000 + k  # Kriging restarts and network starts
         surfaces = self._try_fit(fit_records, region, seed)
         for extra_round in range(1, st.max_extra_rounds + 1):
             if surfaces is not None:
@@ -396,7 +520,7 @@ class SurfaceStrategy(Strategy):
             ok = [r for r in fit_records if r.ok]
             bad = [r.x for r in fit_records if not r.ok]
             want = max(self.N - len(ok), p - len(ok) + 1, 1)
-            extra = IterationPlan(k, region, self.design_kind(k), want, plan.term_set, ok)   # a design, also after EI
+            extra = IterationPlan(k, region, self.design_kind(k), want, plan.term_set, ok)  # a design, also after EI
             try:
                 X = self.points(extra, ctx.rng(k, extra_round), exclude=bad)
             except DesignError:
@@ -410,32 +534,66 @@ class SurfaceStrategy(Strategy):
         n_failed = sum(not r.ok for r in new) + (first and self._start_failed)
         if surfaces is None:
             n_ok = sum(r.ok for r in fit_records)
-            conclude_iteration(ctx, IterationRecord(k, region, len(fit_records), n_failed, "gave up",
-                                                    n_extra=n_extra), announce=False)
-            return Outcome(f"iteration {k}: only {n_ok} successful runs for a {st.surface} surface needing {p} "
-                           f"after {st.max_extra_rounds} rounds of extra points", 0, failed=True)
+            conclude_iteration(
+                ctx, IterationRecord(k, region, len(fit_records), n_failed, "gave up", n_extra=n_extra), announce=False
+            )
+            return Outcome(
+                f"iteration {k}: only {n_ok} successful runs for a {st.surface} surface needing {p} "
+                f"after {st.max_extra_rounds} rounds of extra points",
+                0,
+                failed=True,
+            )
         scalars, curves = surfaces
         fit_info = {name: fit_diagnostics(s) for name, s in {**scalars, **curves}.items()}
         model = self._last_model = ctx.composite.surrogate(scalars, curves)
         limit = model.time_limit(OPTIMIZER_SECONDS, f"the metamodel optimiser of iteration {k}")
         with one_blas_thread(), limit:
-            if ctx.composite.needs_scatter:         # reliability-based or robust design: the noise stays put
+            if ctx.composite.needs_scatter:  # reliability-based or robust design: the noise stays put
                 from .rbdo import sora
-                x_opt, fun, message = sora(model, self.spec, space, x_prev, region, st.optimizer, ctx.rng(k, 1000),
-                                           optimizer_options(st))
-                return _Iteration(k, region, x_opt, fun, message, model.term_values(x_opt),
-                                  design_change(space, x_prev, x_opt), len(fit_records), n_failed, n_extra, fit_info,
-                                  model)
-            opt = minimize(model.problem(), st.optimizer, x0=np.clip(x_prev, region.lower, region.upper),
-                           rng=ctx.rng(k, 1000), options=optimizer_options(st))
+
+                x_opt, fun, message = sora(
+                    model, self.spec, space, x_prev, region, st.optimizer, ctx.rng(k, 1000), optimizer_options(st)
+                )
+                return _Iteration(
+                    k,
+                    region,
+                    x_opt,
+                    fun,
+                    message,
+                    model.term_values(x_opt),
+                    design_change(space, x_prev, x_opt),
+                    len(fit_records),
+                    n_failed,
+                    n_extra,
+                    fit_info,
+                    model,
+                )
+            opt = minimize(
+                model.problem(),
+                st.optimizer,
+                x0=np.clip(x_prev, region.lower, region.upper),
+                rng=ctx.rng(k, 1000),
+                options=optimizer_options(st),
+            )
             x_opt = np.clip(opt.x, region.lower, region.upper)
-            if space.discrete:                          # the continuous optimum, then a discrete search
+            if space.discrete:  # the continuous optimum, then a discrete search
                 x_opt, how = discrete_optimum(model.problem(), x_opt, space.levels, st.lfopc.model_dump())
                 opt.message += f"; {how}"
                 opt.fun = model.fun(x_opt)
-        return _Iteration(k, region, x_opt, float(opt.fun), opt.message, model.term_values(x_opt),
-                          design_change(space, x_prev, x_opt),
-                          len(fit_records), n_failed, n_extra, fit_info, model)
+        return _Iteration(
+            k,
+            region,
+            x_opt,
+            float(opt.fun),
+            opt.message,
+            model.term_values(x_opt),
+            design_change(space, x_prev, x_opt),
+            len(fit_records),
+            n_failed,
+            n_extra,
+            fit_info,
+            model,
+        )
 
     def _conclude(self, it: "_Iteration", verify) -> Outcome | None:
         """Iteration ``it`` with its verification run: the objective change, the stop rules, its row."""
@@ -451,20 +609,37 @@ class SurfaceStrategy(Strategy):
         # (the designs are the verified optima)
         reliability = ctx.composite.needs_scatter
         behind = _behind(verify, self._best, tol) if within and self.start_run and not reliability else ""
-        conclude_iteration(ctx, IterationRecord(
-            it.k, it.region, it.n_points, n_failed, it.message + (f"; {behind}" if behind else ""),
-            x_opt=it.x_opt, predicted=it.predicted, verify=verify, design_change=it.design_change,
-            objective_change=o_change, n_extra=it.n_extra, fit=it.fit, predicted_terms=it.predicted_terms,
-            columns={"design_run": verify.id} if reliability else {},
-            event={"note": behind, "reliability": reliability}))
+        conclude_iteration(
+            ctx,
+            IterationRecord(
+                it.k,
+                it.region,
+                it.n_points,
+                n_failed,
+                it.message + (f"; {behind}" if behind else ""),
+                x_opt=it.x_opt,
+                predicted=it.predicted,
+                verify=verify,
+                design_change=it.design_change,
+                objective_change=o_change,
+                n_extra=it.n_extra,
+                fit=it.fit,
+                predicted_terms=it.predicted_terms,
+                columns={"design_run": verify.id} if reliability else {},
+                event={"note": behind, "reliability": reliability},
+            ),
+        )
         self._f_prev = f_cur
         return self.stop_after(it.k, within, behind, it.design_change, o_change)
 
     def stop_after(self, k, within, behind, design_change, objective_change) -> Outcome | None:
         if within and not behind:
             tol = self.spec.strategy.tolerance
-            return Outcome(f"converged: design change {design_change:.3g} and objective change "
-                           f"{objective_change:.3g} under the tolerances ({tol.combine})", k)
+            return Outcome(
+                f"converged: design change {design_change:.3g} and objective change "
+                f"{objective_change:.3g} under the tolerances ({tol.combine})",
+                k,
+            )
         return None
 
     # ------------------------------------------------------------------ pieces
@@ -478,8 +653,9 @@ class SurfaceStrategy(Strategy):
         if reuse == "optimum":
             return ([anchor] if pending is None and anchor.ok and region.contains(anchor.x)[0] else []), points
         # every earlier successful point inside the region
-        rows = [(row, x) for row, x in self.earlier_runs(k, [] if pending is None else [pending])
-                if region.contains(x)[0]]
+        rows = [
+            (row, x) for row, x in self.earlier_runs(k, [] if pending is None else [pending]) if region.contains(x)[0]
+        ]
         return [r for r in (self.ctx.record(row) for row, _ in rows) if r.ok], points
 
     def earlier_runs(self, k, pending=()) -> list:
@@ -498,6 +674,7 @@ class SurfaceStrategy(Strategy):
 
     def _user_points(self):
         import pandas as pd
+
         df = pd.read_csv(self.ctx.study.base_dir / self.st.points_file)
         missing = [n for n in self.space.names if n not in df.columns]
         if missing:
@@ -530,7 +707,7 @@ class _Iteration:
     n_failed: int
     n_extra: int
     fit: dict
-    model: object = None           # the composite on the surfaces (a SurrogateObjective)
+    model: object = None  # the composite on the surfaces (a SurrogateObjective)
 
 
 def _x(point):
@@ -545,11 +722,13 @@ def _behind(verify, best, tol) -> str:
     extrapolating to a corner twice — has not converged; the region keeps shrinking instead."""
     if not verify.ok or best is None or best is verify or not better(best, verify):
         return ""
-    if verify.feasible:       # then so is ``best``: compare the objectives
+    if verify.feasible:  # then so is ``best``: compare the objectives
         if _relative_change(verify.objective, best.objective, tol.objective_floor) <= tol.objective:
             return ""
-    return (f"within the tolerances, but the optimum ({verify.objective:.4g}) is worse than run {best.id} "
-            f"({best.objective:.4g}): not converged")
+    return (
+        f"within the tolerances, but the optimum ({verify.objective:.4g}) is worse than run {best.id} "
+        f"({best.objective:.4g}): not converged"
+    )
 
 
 def changes(space, x_prev, x, f_prev, f, objective_floor) -> tuple[float, float]:
@@ -576,9 +755,16 @@ def _relative_change(f, f_ref, floor) -> float:
 def fit_diagnostics(s) -> dict:
     d = s.diagnostics
 
-    def agg(a):   # one value for a scalar surface, the mean over the samples of a history surface
+    def agg(a):  # one value for a scalar surface, the mean over the samples of a history surface
         a = np.asarray(a, float)
         a = a[np.isfinite(a)]
         return float(a.mean()) if a.size else float("nan")
-    return {"r2": agg(d.r2), "r2_adj": agg(d.r2_adj), "rmse": agg(d.rmse), "press_rmse": agg(d.press_rmse),
-            "n_points": d.n_points, "n_terms": d.n_terms}
+
+    return {
+        "r2": agg(d.r2),
+        "r2_adj": agg(d.r2_adj),
+        "rmse": agg(d.rmse),
+        "press_rmse": agg(d.press_rmse),
+        "n_points": d.n_points,
+        "n_terms": d.n_terms,
+    }

@@ -1,4 +1,5 @@
 """Study files: strict YAML loading, validation with line numbers, the JSON Schema."""
+
 from .load import Study, load_study
 from .spec import study_spec_model
 

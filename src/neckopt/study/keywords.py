@@ -6,6 +6,7 @@ when the page differs from what this module writes.
 
     python -m neckopt.study.keywords > docs/keywords.md
 """
+
 from __future__ import annotations
 
 import json
@@ -15,12 +16,25 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[3]
 _SECTIONS = {
-    "name": "the study", "description": "the study", "seed": "the study",
-    "parameters": "design variables", "constants": "design variables", "dependent": "design variables",
-    "evaluator": "the evaluator", "responses": "responses", "cases": "load cases", "composites": "responses",
-    "targets": "responses", "objective": "objective and constraints", "objectives": "objective and constraints",
-    "constraints": "objective and constraints", "ratings": "objective and constraints",
-    "strategy": "strategy", "execution": "execution", "analysis": "analysis and report", "benchmark": "benchmark",
+    "name": "the study",
+    "description": "the study",
+    "seed": "the study",
+    "parameters": "design variables",
+    "constants": "design variables",
+    "dependent": "design variables",
+    "evaluator": "the evaluator",
+    "responses": "responses",
+    "cases": "load cases",
+    "composites": "responses",
+    "targets": "responses",
+    "objective": "objective and constraints",
+    "objectives": "objective and constraints",
+    "constraints": "objective and constraints",
+    "ratings": "objective and constraints",
+    "strategy": "strategy",
+    "execution": "execution",
+    "analysis": "analysis and report",
+    "benchmark": "benchmark",
 }
 
 
@@ -48,8 +62,11 @@ def _type(node: dict, defs: dict) -> str:
         return "list of " + _type(node.get("items", {}), defs)
     if t == "object" and "patternProperties" in node:
         return "mapping of names"
-    bounds = [f"{op} {node[k]}" for k, op in (("minimum", "≥"), ("exclusiveMinimum", ">"), ("maximum", "≤"),
-                                               ("exclusiveMaximum", "<")) if k in node]
+    bounds = [
+        f"{op} {node[k]}"
+        for k, op in (("minimum", "≥"), ("exclusiveMinimum", ">"), ("maximum", "≤"), ("exclusiveMaximum", "<"))
+        if k in node
+    ]
     return (t or "any") + (f" ({', '.join(bounds)})" if bounds else "")
 
 
@@ -109,14 +126,24 @@ def rows(schema: dict) -> list[tuple[str, str, str, str]]:
         for suffix, child in _children(node, defs):
             key = (path + suffix).lstrip(".")
             if suffix.startswith(" ("):
-                out.append((key, "variant", "", _meaning(_deref(child, defs), defs)
-                            or f"the keys below apply when {suffix.strip(' ()')}"))
+                out.append(
+                    (
+                        key,
+                        "variant",
+                        "",
+                        _meaning(_deref(child, defs), defs) or f"the keys below apply when {suffix.strip(' ()')}",
+                    )
+                )
             elif suffix:
-                meaning = _meaning(child, defs) or ("selects this variant" if "const" in child else "") or \
-                    (f"one entry of {path.rsplit('.', 1)[-1]}, by its name" if suffix == ".NAME" else "")
+                meaning = (
+                    _meaning(child, defs)
+                    or ("selects this variant" if "const" in child else "")
+                    or (f"one entry of {path.rsplit('.', 1)[-1]}, by its name" if suffix == ".NAME" else "")
+                )
                 out.append((key, _type(child, defs), _default(child), meaning))
             if depth < 8:
                 walk(key if suffix else path, child, depth + 1)
+
     walk("", schema, 0)
     return out
 
@@ -141,6 +168,7 @@ def _examples() -> dict:
                 flatten(prefix + "[]", item, path)
         elif prefix and prefix not in found:
             found[prefix] = (path, value)
+
     for path in sorted(p for p in (ROOT / "studies").rglob("*.yaml") if not p.name.startswith(".")):
         try:
             data = yaml.safe_load(path.read_text())
@@ -153,24 +181,34 @@ def _examples() -> dict:
 def markdown() -> str:
     from ..headneck.settings import HeadneckSettings
     from . import json_schema
+
     schema = json_schema()
     table = rows(schema)
     hn = HeadneckSettings.model_json_schema()
     table += [(f"evaluator (type: headneck).{k}", t, d, m) for k, t, d, m in rows(hn) if k != "type"]
     examples = _examples()
-    lines = ["# Study file keywords", "",
-             "Every key of a study file, generated from the schema the loader validates with "
-             "(`python -m neckopt.study.keywords > docs/keywords.md`; `tests/test_docs.py` fails when this page "
-             "is out of date). `NAME` stands for a name you choose, `[]` for each item of a list, "
-             "`(type: X)` for the keys that apply when `type` is X. Examples are the first shipped study "
-             "(`studies/`) that sets the key. The JSON Schema itself: `neckopt schema`.", ""]
+    lines = [
+        "# Study file keywords",
+        "",
+        "Every key of a study file, generated from the schema the loader validates with "
+        "(`python -m neckopt.study.keywords > docs/keywords.md`; `tests/test_docs.py` fails when this page "
+        "is out of date). `NAME` stands for a name you choose, `[]` for each item of a list, "
+        "`(type: X)` for the keys that apply when `type` is X. Examples are the first shipped study "
+        "(`studies/`) that sets the key. The JSON Schema itself: `neckopt schema`.",
+        "",
+    ]
     section = None
     for key, typ, default, meaning in table:
         top = key.split(".")[0].split(" ")[0].split("[")[0]
         title = _SECTIONS.get(top, top)
         if title != section:
-            lines += ["", f"## {title[0].upper() + title[1:]}", "", "| key | type | default | meaning | example |",
-                      "|---|---|---|---|---|"]
+            lines += [
+                "",
+                f"## {title[0].upper() + title[1:]}",
+                "",
+                "| key | type | default | meaning | example |",
+                "|---|---|---|---|---|",
+            ]
             section = title
         ex = None if key.endswith(")") else examples.get(key)
         example = f"`{json.dumps(ex[1], ensure_ascii=False)}` ({ex[0]})" if ex and len(json.dumps(ex[1])) <= 60 else ""

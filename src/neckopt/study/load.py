@@ -2,6 +2,7 @@
 
 Every problem becomes ``FILE:LINE: dotted.key: message`` (a :class:`StudyError`).
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -26,12 +27,12 @@ from .yamlload import dotted, load_yaml
 class Study:
     """A validated study: the spec, where it came from and the target curves it refers to."""
 
-    spec: object            # the StudySpec model (neckopt.study.spec.study_spec_model())
+    spec: object  # the StudySpec model (neckopt.study.spec.study_spec_model())
     path: Path
     text: str
     lines: dict = field(repr=False, default_factory=dict)
-    targets: dict = field(repr=False, default_factory=dict)   # name -> pandas.DataFrame
-    cases: list = field(repr=False, default_factory=list)     # the load cases (one, named "", without 'cases')
+    targets: dict = field(repr=False, default_factory=dict)  # name -> pandas.DataFrame
+    cases: list = field(repr=False, default_factory=list)  # the load cases (one, named "", without 'cases')
 
     @property
     def responses(self) -> dict:
@@ -92,8 +93,10 @@ class Study:
             try:
                 return Execution.model_validate({**execution.model_dump(), **changes})
             except pydantic.ValidationError as exc:
-                raise NeckoptError("; ".join(f"--{'.'.join(map(str, e['loc'])) or 'execution'}: {e['msg']}"
-                                             for e in exc.errors())) from None
+                raise NeckoptError(
+                    "; ".join(f"--{'.'.join(map(str, e['loc'])) or 'execution'}: {e['msg']}" for e in exc.errors())
+                ) from None
+
         out = dataclasses.replace(self, spec=self.spec.model_copy(update={"execution": changed(self.spec.execution)}))
         out.cases = [dataclasses.replace(c, execution=changed(c.execution)) for c in self.cases]
         return out
@@ -137,8 +140,10 @@ class Study:
         ``execution``, ``analysis``, ``benchmark``.  The evaluator's input files and code are added
         by the backend (``evaluators.input_digests``)."""
         s = self.spec
-        def dump(model):     # keys left at their defaults are left out: a new optional key changes no hash
+
+        def dump(model):  # keys left at their defaults are left out: a new optional key changes no hash
             return model.model_dump(mode="json", by_alias=True, exclude_defaults=True)
+
         strategy = {k: v for k, v in dump(s.strategy).items() if k not in _FREE_STRATEGY_KEYS}
         if s.strategy.points_file is not None:
             strategy["points_file"] = digest(self.base_dir / s.strategy.points_file)
@@ -147,8 +152,9 @@ class Study:
             "the seed": s.seed,
             "the parameters (names, bounds, starts, types)": {k: dump(v) for k, v in s.parameters.items()},
             "the constants": s.constants,
-            "the evaluator settings": dump(s.evaluator) if not self.multi_case else
-            {c.name: dump(c.evaluator) for c in self.cases},
+            "the evaluator settings": dump(s.evaluator)
+            if not self.multi_case
+            else {c.name: dump(c.evaluator) for c in self.cases},
             "the responses": {k: dump(v) for k, v in self.responses.items()},
             "the targets (settings or file contents)": targets,
             "the objective": dump(s.objective) if s.objective else [dump(o) for o in s.objectives],
@@ -168,7 +174,6 @@ class Study:
 _FREE_STRATEGY_KEYS = ("iterations", "budget", "tolerance")
 
 
-
 #: the name a study given as a mapping has in error messages and in ``study.path``
 MAPPING_NAME = "<study mapping>"
 
@@ -182,6 +187,7 @@ def load_study(source, *, check_evaluator: bool = True, base_dir=None) -> Study:
         return source
     if isinstance(source, dict):
         import yaml
+
         try:
             text = yaml.safe_dump(source, sort_keys=False, allow_unicode=True)
         except yaml.YAMLError as exc:
@@ -189,7 +195,7 @@ def load_study(source, *, check_evaluator: bool = True, base_dir=None) -> Study:
         path = Path(base_dir if base_dir is not None else Path.cwd()).resolve() / MAPPING_NAME
         try:
             return _from_text(text, MAPPING_NAME, path, check_evaluator)
-        except StudyError as exc:          # the lines are those of a dump the user never saw
+        except StudyError as exc:  # the lines are those of a dump the user never saw
             raise StudyError([(f, None, key, msg) for f, _, key, msg in exc.problems]) from None
     path = Path(source)
     fname = str(path)
@@ -202,9 +208,10 @@ def load_study(source, *, check_evaluator: bool = True, base_dir=None) -> Study:
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
-        line = raw[:exc.start].count(b"\n") + 1
-        raise StudyError([(fname, line, "", f"not UTF-8 text: byte 0x{raw[exc.start]:02x} cannot be read; "
-                                            "save the file as UTF-8")]) from None
+        line = raw[: exc.start].count(b"\n") + 1
+        raise StudyError(
+            [(fname, line, "", f"not UTF-8 text: byte 0x{raw[exc.start]:02x} cannot be read; save the file as UTF-8")]
+        ) from None
     return _from_text(text, fname, path.resolve(), check_evaluator)
 
 
@@ -212,8 +219,11 @@ def _from_text(text: str, fname: str, path: Path, check_evaluator: bool) -> Stud
     data, lines = load_yaml(text, fname)
     if not isinstance(data, dict):
         raise StudyError([(fname, 1, "", "a study file is a mapping of keys (name, parameters, evaluator, ...)")])
-    infinite = [(fname, _line_of(lines, p), dotted(p), f"{v!r} is not a finite number; every number in a study "
-                 "file is finite") for p, v in _leaves(data, (), float) if not math.isfinite(v)]
+    infinite = [
+        (fname, _line_of(lines, p), dotted(p), f"{v!r} is not a finite number; every number in a study file is finite")
+        for p, v in _leaves(data, (), float)
+        if not math.isfinite(v)
+    ]
     if infinite:
         raise StudyError(infinite)
     try:
@@ -237,11 +247,11 @@ class LoadCase:
     """One load case as the study runs it: its evaluator (the base one with the case's changes),
     its responses (the base ones and its own) and its execution settings."""
 
-    name: str                       # "" for a study without cases
+    name: str  # "" for a study without cases
     evaluator: object
     responses: dict
     execution: object
-    where: tuple = ("evaluator",)   # the key path of its evaluator settings in the file
+    where: tuple = ("evaluator",)  # the key path of its evaluator settings in the file
     #: each response's kind, "scalar" or "history" (an expression's as the checks work it out)
     kinds: dict = field(default_factory=dict)
 
@@ -266,6 +276,7 @@ def _load_cases(spec, data, fname, lines) -> list:
     if not spec.cases:
         return [LoadCase("", spec.evaluator, dict(spec.responses), spec.execution)]
     from .spec import EvaluatorSpec, Execution
+
     adapter = pydantic.TypeAdapter(EvaluatorSpec)
     base_eval, base_exec = data.get("evaluator", {}), data.get("execution", {})
     cases, problems = [], []
@@ -275,9 +286,14 @@ def _load_cases(spec, data, fname, lines) -> list:
         raw = changes if whole else _merged(base_eval, changes)
         prefix = ("cases", name, "evaluator")
         made = []
-        for where, validate, value in ((prefix, adapter.validate_python, raw),
-                                       (("cases", name, "execution"), Execution.model_validate,
-                                        _merged(base_exec, data["cases"][name].get("execution", {}) or {}))):
+        for where, validate, value in (
+            (prefix, adapter.validate_python, raw),
+            (
+                ("cases", name, "execution"),
+                Execution.model_validate,
+                _merged(base_exec, data["cases"][name].get("execution", {}) or {}),
+            ),
+        ):
             try:
                 made.append(validate(value))
             except pydantic.ValidationError as exc:
@@ -288,8 +304,15 @@ def _load_cases(spec, data, fname, lines) -> list:
         if len(made) < 2:
             continue
         evaluator, execution = made
-        cases.append(LoadCase(name, evaluator, {**spec.responses, **case.responses}, execution,
-                              where=prefix if changes else ("evaluator",)))
+        cases.append(
+            LoadCase(
+                name,
+                evaluator,
+                {**spec.responses, **case.responses},
+                execution,
+                where=prefix if changes else ("evaluator",),
+            )
+        )
     if problems:
         raise StudyError(problems)
     return cases
@@ -302,6 +325,7 @@ def _beyond_the_schema(data, errors, text, fname, path, lines, check_evaluator) 
     is checked; nothing is reported under a key that was left out.  Empty when leaving them out
     is not enough or would mislead (a required key missing or bad, a whole block wrong)."""
     import copy
+
     repaired, dropped = copy.deepcopy(data), []
     for _ in range(3):
         for err in errors:
@@ -310,7 +334,7 @@ def _beyond_the_schema(data, errors, text, fname, path, lines, check_evaluator) 
             if err["type"] == "missing" or not keys or not isinstance(parent, dict) or keys[-1] not in parent:
                 return []
             if err["type"] != "extra_forbidden" and isinstance(parent[keys[-1]], (dict, list)):
-                return []           # a whole block is wrong (e.g. a parameter's bounds): its absence would mislead
+                return []  # a whole block is wrong (e.g. a parameter's bounds): its absence would mislead
             del parent[keys[-1]]
             dropped.append(tuple(keys))
         try:
@@ -349,7 +373,7 @@ def _data_path(data, err) -> list:
     path, node = [], data
     for i, el in enumerate(loc):
         if isinstance(node, dict) and i + 1 < len(loc) and el in (node.get("type"), node.get("reader")):
-            continue          # the tag of a union (the evaluator type 'command' is a key there too)
+            continue  # the tag of a union (the evaluator type 'command' is a key there too)
         if isinstance(node, dict) and el in node:
             path.append(el)
             node = node[el]
@@ -383,9 +407,17 @@ def _message(err, path):
     if t == "union_tag_not_found":
         return "needs a 'type' key"
     if msg.startswith("Value error, "):
-        msg = msg[len("Value error, "):]
-    if t in ("float_parsing", "float_type", "int_parsing", "int_type", "string_type", "bool_type", "dict_type",
-             "list_type"):
+        msg = msg[len("Value error, ") :]
+    if t in (
+        "float_parsing",
+        "float_type",
+        "int_parsing",
+        "int_type",
+        "string_type",
+        "bool_type",
+        "dict_type",
+        "list_type",
+    ):
         msg += f" (got {err.get('input')!r})"
     return msg
 
@@ -439,10 +471,13 @@ def read_targets(study: Study) -> tuple[dict, list]:
     why it cannot be (not found, not a CSV, no such time column, text columns, a time column that
     does not increase, a noise column not in it)."""
     import pandas as pd
+
     frames, problems = {}, []
     for tname, t in study.spec.targets.items():
+
         def add(key, message):
             problems.append((("targets", tname) + key, message))
+
         try:
             df = pd.read_csv(study.base_dir / t.file)
         except FileNotFoundError:
@@ -452,8 +487,7 @@ def read_targets(study: Study) -> tuple[dict, list]:
             add(("file",), f"cannot read target CSV {t.file}: {exc}")
             continue
         if t.time not in df.columns:
-            add(("time",), f"time column {t.time!r} not in {t.file}; "
-                           f"columns: {', '.join(map(str, df.columns))}")
+            add(("time",), f"time column {t.time!r} not in {t.file}; columns: {', '.join(map(str, df.columns))}")
             continue
         bad = [c for c in df.columns if not pd.api.types.is_numeric_dtype(df[c])]
         if bad:
@@ -461,13 +495,14 @@ def read_targets(study: Study) -> tuple[dict, list]:
             continue
         tt = df[t.time].to_numpy(float)
         if len(tt) < 2 or (t.monotonic and not (tt[1:] > tt[:-1]).all()):
-            add(("time",), f"time column {t.time!r} of {t.file} must be strictly increasing "
-                           "with at least 2 rows")
+            add(("time",), f"time column {t.time!r} of {t.file} must be strictly increasing with at least 2 rows")
             continue
-        for col in (t.noise if isinstance(t.noise, dict) else {}):
+        for col in t.noise if isinstance(t.noise, dict) else {}:
             if col not in df.columns or col == t.time:
-                add(("noise", col), f"column {col!r} not in {t.file}; columns: "
-                                    f"{', '.join(str(c) for c in df.columns if c != t.time)}")
+                add(
+                    ("noise", col),
+                    f"column {col!r} not in {t.file}; columns: {', '.join(str(c) for c in df.columns if c != t.time)}",
+                )
         frames[tname] = df
     return frames, problems
 
@@ -481,10 +516,10 @@ class _Pass:
     study: Study
     fname: str
     check_evaluator: bool
-    unread_targets: list                                  # (key path, message) from read_targets
+    unread_targets: list  # (key path, message) from read_targets
     problems: list = field(default_factory=list)
-    kinds: dict = field(default_factory=dict)             # response (study name) or composite -> its kind
-    term_names: dict = field(default_factory=dict)        # term or objective name -> its index
+    kinds: dict = field(default_factory=dict)  # response (study name) or composite -> its kind
+    term_names: dict = field(default_factory=dict)  # term or objective name -> its index
 
     @property
     def spec(self):
@@ -544,19 +579,22 @@ def _placeholders_name_inputs(c, case):
         if "{" in value or "}" in value:
             m = PLACEHOLDER.match(value)
             if not m:
-                c.add(path, f"bad placeholder {value!r}: a placeholder is the whole value, "
-                            "written \"{NAME}\"")
+                c.add(path, f'bad placeholder {value!r}: a placeholder is the whole value, written "{{NAME}}"')
             elif m.group(1) not in inputs:
-                c.add(path, f"placeholder {value!r} names no parameter or constant; "
-                            f"known: {', '.join(sorted(inputs))}")
+                c.add(path, f"placeholder {value!r} names no parameter or constant; known: {', '.join(sorted(inputs))}")
 
 
 def _response_expressions(c, case):
     """A response by expression reads the case's other responses and the inputs, without a cycle;
     its kind (scalar or history) follows from what it reads and becomes ``case.kinds``."""
     where = case.responses_where
-    derived = _expressions({n: r.expression for n, r in case.responses.items() if r.expression is not None},
-                           set(case.responses) | c.inputs, where(None), c.add, key="expression")
+    derived = _expressions(
+        {n: r.expression for n, r in case.responses.items() if r.expression is not None},
+        set(case.responses) | c.inputs,
+        where(None),
+        c.add,
+        key="expression",
+    )
     kinds = {n: r.kind or "scalar" for n, r in case.responses.items()}
     try:
         for n in expression_order(derived):
@@ -575,8 +613,10 @@ def _from_names_a_history(c, case):
     for rname, r in case.responses.items():
         if r.from_ is not None and case.kinds.get(r.from_) != "history":
             hist = [k for k, v in case.kinds.items() if v == "history"]
-            c.add(case.responses_where(rname) + ("from",),
-                  f"'from' must name a history response; histories: {', '.join(hist) or 'none'}")
+            c.add(
+                case.responses_where(rname) + ("from",),
+                f"'from' must name a history response; histories: {', '.join(hist) or 'none'}",
+            )
 
 
 def _composites_are_scalars(c):
@@ -627,12 +667,17 @@ def _term_target(c, i, term):
         return
     if not TERMS.get(term.type).follows_loops:
         terms = _listed(_names_of(TERMS, lambda t: t.follows_loops), "and")
-        c.add(path, f"target {tname!r} is a loop (monotonic: false): only {terms} terms compare such curves, "
-                    f"not {term.type}")
+        c.add(
+            path,
+            f"target {tname!r} is a loop (monotonic: false): only {terms} terms compare such curves, not {term.type}",
+        )
     elif not c.strategy.rates_loops:
         strategies = _listed(_names_of(_strategies(), lambda st: st.rates_loops), "or")
-        c.add(path, f"target {tname!r} is a loop (monotonic: false): surfaces cannot be fitted along it; use "
-                    f"strategy {strategies}")
+        c.add(
+            path,
+            f"target {tname!r} is a loop (monotonic: false): surfaces cannot be fitted along it; use "
+            f"strategy {strategies}",
+        )
 
 
 def _term_name_distinct(c, i, term):
@@ -647,8 +692,7 @@ def _objective_names_distinct(c):
     """An objective (of several) is named like no term, response or parameter."""
     for k, o in enumerate(c.spec.objectives or []):
         if o.name in c.term_names or o.name in c.kinds or o.name in c.inputs:
-            c.add(("objectives", k, "name"),
-                  f"the objective {o.name!r} has the name of a term, response or parameter")
+            c.add(("objectives", k, "name"), f"the objective {o.name!r} has the name of a term, response or parameter")
         c.term_names[o.name] = k
 
 
@@ -656,8 +700,11 @@ def _ratings_rate_histories(c):
     """A rating compares a history response with a target column."""
     for i, rt in enumerate(c.spec.ratings or []):
         if c.kinds.get(rt.response) != "history":
-            c.add(("ratings", i, "response"), f"ratings need a history response; histories: "
-                  f"{', '.join(k for k, v in c.kinds.items() if v == 'history') or 'none'}")
+            c.add(
+                ("ratings", i, "response"),
+                f"ratings need a history response; histories: "
+                f"{', '.join(k for k, v in c.kinds.items() if v == 'history') or 'none'}",
+            )
         _check_target(c.study, rt.target, ("ratings", i, "target"), c.add)
 
 
@@ -666,11 +713,11 @@ def _constraints_on_scalars(c):
     for i, con in enumerate(c.spec.constraints):
         kind = c.kinds.get(con.response)
         if kind is None:
-            c.add(("constraints", i, "response"),
-                  f"unknown response {con.response!r}; responses: {', '.join(c.kinds)}")
+            c.add(("constraints", i, "response"), f"unknown response {con.response!r}; responses: {', '.join(c.kinds)}")
         elif kind != "scalar":
-            c.add(("constraints", i, "response"),
-                  f"constraints apply to scalar responses; {con.response!r} is a history")
+            c.add(
+                ("constraints", i, "response"), f"constraints apply to scalar responses; {con.response!r} is a history"
+            )
 
 
 def _the_strategys_own_checks(c):
@@ -696,17 +743,18 @@ def _spread_needs_robust_design(c):
     if c.strategy.reliability_based:
         return
     for i in _spread_terms(c):
-        c.add(("objective", "terms", i, "statistic"),
-              f"strategy {c.spec.strategy.type!r} cannot minimise a standard deviation; "
-              f"use {_listed(_designs_for_scatter(), 'or')} (robust design on the metamodels)")
+        c.add(
+            ("objective", "terms", i, "statistic"),
+            f"strategy {c.spec.strategy.type!r} cannot minimise a standard deviation; "
+            f"use {_listed(_designs_for_scatter(), 'or')} (robust design on the metamodels)",
+        )
 
 
 def _spread_needs_distributions(c):
     """A standard deviation needs variables with a distribution."""
     if not _has_distributions(c):
         for i in _spread_terms(c):
-            c.add(("objective", "terms", i, "statistic"),
-                  "a standard deviation needs variables with a 'distribution'")
+            c.add(("objective", "terms", i, "statistic"), "a standard deviation needs variables with a 'distribution'")
 
 
 def _scatter_unused(c) -> bool:
@@ -724,11 +772,13 @@ def _distributions_are_used(c):
     for n, p in c.spec.parameters.items():
         if p.noise or p.distribution is not None:
             what = "a noise variable" if p.noise else "a distribution"
-            c.add(("parameters", n, "noise" if p.noise else "distribution"),
-                  f"strategy {c.spec.strategy.type!r} does not use distributions here: {what} needs strategy "
-                  f"{_listed(_samples_scatter(), 'or')}, or a constraint with 'probability' or a term with "
-                  f"'statistic: std' and strategy {_listed(_designs_for_scatter(), 'or')} "
-                  "(reliability-based or robust design)")
+            c.add(
+                ("parameters", n, "noise" if p.noise else "distribution"),
+                f"strategy {c.spec.strategy.type!r} does not use distributions here: {what} needs strategy "
+                f"{_listed(_samples_scatter(), 'or')}, or a constraint with 'probability' or a term with "
+                f"'statistic: std' and strategy {_listed(_designs_for_scatter(), 'or')} "
+                "(reliability-based or robust design)",
+            )
 
 
 def _probabilistic_constraints_are_kept(c):
@@ -736,19 +786,23 @@ def _probabilistic_constraints_are_kept(c):
     if not _scatter_unused(c):
         return
     for i in _probabilistic_constraints(c):
-        c.add(("constraints", i, "probability"),
-              f"strategy {c.spec.strategy.type!r} cannot keep a probabilistic constraint"
-              + ("" if c.strategy.reliability_based else
-                 f"; use {_listed(_designs_for_scatter(), 'or')} (reliability-based design on the "
-                 f"metamodels) or {_listed(_samples_scatter(), 'or')} (the probability checked)"))
+        c.add(
+            ("constraints", i, "probability"),
+            f"strategy {c.spec.strategy.type!r} cannot keep a probabilistic constraint"
+            + (
+                ""
+                if c.strategy.reliability_based
+                else f"; use {_listed(_designs_for_scatter(), 'or')} (reliability-based design on the "
+                f"metamodels) or {_listed(_samples_scatter(), 'or')} (the probability checked)"
+            ),
+        )
 
 
 def _probabilistic_constraints_need_distributions(c):
     """A probabilistic constraint needs variables with a distribution."""
     if not _has_distributions(c):
         for i in _probabilistic_constraints(c):
-            c.add(("constraints", i, "probability"),
-                  "a probabilistic constraint needs variables with a 'distribution'")
+            c.add(("constraints", i, "probability"), "a probabilistic constraint needs variables with a 'distribution'")
 
 
 def _points_file_exists(c):
@@ -761,10 +815,9 @@ def _points_file_exists(c):
 def _benchmark_truth_names_parameters(c):
     """The benchmark's truth gives values of the study's parameters."""
     s = c.spec
-    for name in (s.benchmark.truth if s.benchmark else {}):
+    for name in s.benchmark.truth if s.benchmark else {}:
         if name not in s.parameters:
-            c.add(("benchmark", "truth", name),
-                  f"unknown parameter {name!r}; parameters: {', '.join(s.parameters)}")
+            c.add(("benchmark", "truth", name), f"unknown parameter {name!r}; parameters: {', '.join(s.parameters)}")
 
 
 def _evaluator_accepts_its_settings(c):
@@ -778,12 +831,14 @@ def _every_parameter_reaches_the_evaluator(c):
     """A command evaluator's input files read every parameter (``check_evaluator``)."""
     if c.check_evaluator:
         from ..evaluators.command import unread_parameters
+
         for path, message in unread_parameters(c.study):
             c.add(path, message)
 
 
 def _strategies():
     from ..strategy.base import STRATEGIES
+
     return STRATEGIES
 
 
@@ -831,8 +886,18 @@ def _expressions(texts: dict, known: set, where: tuple, add, key=None) -> dict:
 
 
 #: the columns of runs.csv besides the study's own names
-RUN_COLUMNS = ("run", "iteration", "role", "round", "status", "objective", "violation", "wall_time",
-               "attempts", "message")
+RUN_COLUMNS = (
+    "run",
+    "iteration",
+    "role",
+    "round",
+    "status",
+    "objective",
+    "violation",
+    "wall_time",
+    "attempts",
+    "message",
+)
 
 
 def _names_unique(c):
@@ -845,26 +910,30 @@ def _names_unique(c):
     places += [(n, ("constants", n), "constant") for n in s.constants]
     places += [(n, ("dependent", n), "dependent variable") for n in s.dependent]
     places += [(n, ("responses", n), "response") for n in s.responses]
-    places += [(n, ("cases", c, "responses", n), "response")
-               for c, case in s.cases.items() for n in case.responses]
+    places += [(n, ("cases", c, "responses", n), "response") for c, case in s.cases.items() for n in case.responses]
     places += [(n, ("composites", n), "composite") for n in s.composites]
-    places += [(t.name, _term_path(s, i) + ("name",), "objective term")
-               for i, t in enumerate(s.terms) if t.name]
+    places += [(t.name, _term_path(s, i) + ("name",), "objective term") for i, t in enumerate(s.terms) if t.name]
     first: dict = {}
     for name, path, kind in places:
         if name in RUN_COLUMNS and kind not in ("constant", "dependent variable"):
-            add(path, f"{name!r} is a column of runs.csv already ({', '.join(RUN_COLUMNS)}); give the {kind} "
-                      "another name")
+            add(
+                path,
+                f"{name!r} is a column of runs.csv already ({', '.join(RUN_COLUMNS)}); give the {kind} another name",
+            )
         if name not in first:
             first[name] = (path, kind)
             continue
         path0, kind0 = first[name]
-        if kind == kind0 == "response":          # a case's response beside (or instead of) a base one
+        if kind == kind0 == "response":  # a case's response beside (or instead of) a base one
             continue
         line0 = _line_of(study.lines, path0)
-        add(path, f"{name!r} is both {_a(kind)} and {_a(kind0)} ({dotted(path0)}"
-                  + (f", line {line0}" if line0 is not None else "") + "): parameters, constants, dependent "
-                  "variables, responses, composites and objective terms share one set of names")
+        add(
+            path,
+            f"{name!r} is both {_a(kind)} and {_a(kind0)} ({dotted(path0)}"
+            + (f", line {line0}" if line0 is not None else "")
+            + "): parameters, constants, dependent "
+            "variables, responses, composites and objective terms share one set of names",
+        )
 
 
 def _a(noun: str) -> str:
@@ -877,8 +946,12 @@ def _expression_sites(study):
     s = study.spec
     texts = [(("dependent", n), t) for n, t in s.dependent.items()]
     texts += [(("responses", n, "expression"), r.expression) for n, r in s.responses.items() if r.expression]
-    texts += [(("cases", c, "responses", n, "expression"), r.expression) for c, case in s.cases.items()
-              for n, r in case.responses.items() if r.expression]
+    texts += [
+        (("cases", c, "responses", n, "expression"), r.expression)
+        for c, case in s.cases.items()
+        for n, r in case.responses.items()
+        if r.expression
+    ]
     texts += [(("composites", n), t) for n, t in s.composites.items()]
     for path, text in texts:
         try:
@@ -892,8 +965,13 @@ def _expressions_read_numbers(c):
     parameter (whose values are names) would fail at every run."""
     study, add, s = c.study, c.add, c.spec
     text = {n: f"the constant {n!r} is text ({v!r})" for n, v in s.constants.items() if isinstance(v, str)}
-    text.update({n: f"{n!r} is a categorical parameter (its values are the names {p.choices})"
-                 for n, p in s.parameters.items() if p.type == "categorical"})
+    text.update(
+        {
+            n: f"{n!r} is a categorical parameter (its values are the names {p.choices})"
+            for n, p in s.parameters.items()
+            if p.type == "categorical"
+        }
+    )
     for path, expr in _expression_sites(study):
         for name in sorted(expr.names & set(text)):
             add(path, f"{expr.text!r} reads {name!r}, but {text[name]}: expressions compute with numbers")
@@ -916,10 +994,13 @@ def _history_composites_on_metamodels(c):
             continue
         if read:
             which = f"histor{'ies' if len(read) > 1 else 'y'} {', '.join(read)}"
-            add(("composites", n), f"{text!r} reads the {which}, which strategy {study.spec.strategy.type!r} "
+            add(
+                ("composites", n),
+                f"{text!r} reads the {which}, which strategy {study.spec.strategy.type!r} "
                 "cannot predict on its metamodels (composites are computed there from the predicted scalar "
                 f"responses); make {n!r} a response (responses: {n}: {{expression: {text!r}}}), which has a "
-                "surface of its own")
+                "surface of its own",
+            )
 
 
 def _distributions_meet_bounds(c):
@@ -928,6 +1009,7 @@ def _distributions_meet_bounds(c):
     location); a noise variable's bounds hold some of its probability."""
     study, add = c.study, c.add
     from ..probabilistic import marginal
+
     for n, p in study.spec.parameters.items():
         if p.distribution is None:
             continue
@@ -936,24 +1018,29 @@ def _distributions_meet_bounds(c):
         if p.noise:
             try:
                 m = marginal(d)
-            except Exception as exc:           # OpenTURNS refuses the parameters
-                add(path, f"a {d['type']} distribution with these parameters cannot be made: "
-                          f"{_ot_message(exc)}")
+            except Exception as exc:  # OpenTURNS refuses the parameters
+                add(path, f"a {d['type']} distribution with these parameters cannot be made: {_ot_message(exc)}")
                 continue
             held = float(m.computeCDF(p.upper)) - float(m.computeCDF(p.lower))
             if not held > 0:
                 rng = m.getRange()
-                add(path, f"the bounds {p.lower:g} to {p.upper:g} hold none of its probability (the "
-                          f"{d['type']} distribution lies from {rng.getLowerBound()[0]:g} to "
-                          f"{rng.getUpperBound()[0]:g})")
+                add(
+                    path,
+                    f"the bounds {p.lower:g} to {p.upper:g} hold none of its probability (the "
+                    f"{d['type']} distribution lies from {rng.getLowerBound()[0]:g} to "
+                    f"{rng.getUpperBound()[0]:g})",
+                )
             continue
         for where, value in (("lower", p.lower), ("start", p.start_value), ("upper", p.upper)):
             try:
                 marginal(d, mean=value)
             except Exception as exc:
-                add(path, f"a {d['type']} distribution cannot have its mean at the {where} value {value:g} "
-                          f"(a design variable's distribution is centred on its value, anywhere from "
-                          f"{p.lower:g} to {p.upper:g}): {_ot_message(exc)}")
+                add(
+                    path,
+                    f"a {d['type']} distribution cannot have its mean at the {where} value {value:g} "
+                    f"(a design variable's distribution is centred on its value, anywhere from "
+                    f"{p.lower:g} to {p.upper:g}): {_ot_message(exc)}",
+                )
                 break
 
 
@@ -969,16 +1056,24 @@ def _units_can_be_drawn(c):
     study, add = c.study, c.add
     units = [(("parameters", n, "unit"), p.unit) for n, p in study.spec.parameters.items() if p.unit]
     units += [(("responses", n, "unit"), r.unit) for n, r in study.spec.responses.items() if r.unit]
-    units += [(("cases", c, "responses", n, "unit"), r.unit) for c, case in study.spec.cases.items()
-              for n, r in case.responses.items() if r.unit]
+    units += [
+        (("cases", c, "responses", n, "unit"), r.unit)
+        for c, case in study.spec.cases.items()
+        for n, r in case.responses.items()
+        if r.unit
+    ]
     for path, unit in units:
         if "$" not in unit:
             continue
         from ..labels import mathtext_problem
+
         problem = mathtext_problem(unit)
         if problem:
-            add(path, f"the unit {unit!r} is not valid mathtext ({problem}); write it as plain text, or fix "
-                      r"the TeX between the $ signs (a literal $ is \$)")
+            add(
+                path,
+                f"the unit {unit!r} is not valid mathtext ({problem}); write it as plain text, or fix "
+                r"the TeX between the $ signs (a literal $ is \$)",
+            )
 
 
 def _check_target(study, ref, path, add):
@@ -1008,6 +1103,7 @@ def _leaves(obj, path, kind):
 
 def _check_evaluator(study: Study, fname: str) -> list:
     from ..evaluators import check_settings
+
     problems = []
     for case in study.cases:
         for key, message in check_settings(study, case):
@@ -1018,12 +1114,28 @@ def _check_evaluator(study: Study, fname: str) -> list:
 
 #: the checks of a study, in the order its problems are listed
 CHECKS = [
-    _names_unique, _dependent_variables, _some_response, _each_case, _composites_are_scalars, _targets_read,
-    _each_term, _objective_names_distinct, _ratings_rate_histories, _constraints_on_scalars,
-    _the_strategys_own_checks, _expressions_read_numbers, _history_composites_on_metamodels,
-    _distributions_meet_bounds, _units_can_be_drawn, _spread_needs_robust_design, _spread_needs_distributions,
-    _distributions_are_used, _probabilistic_constraints_are_kept,
-    _probabilistic_constraints_need_distributions, _points_file_exists, _benchmark_truth_names_parameters,
+    _names_unique,
+    _dependent_variables,
+    _some_response,
+    _each_case,
+    _composites_are_scalars,
+    _targets_read,
+    _each_term,
+    _objective_names_distinct,
+    _ratings_rate_histories,
+    _constraints_on_scalars,
+    _the_strategys_own_checks,
+    _expressions_read_numbers,
+    _history_composites_on_metamodels,
+    _distributions_meet_bounds,
+    _units_can_be_drawn,
+    _spread_needs_robust_design,
+    _spread_needs_distributions,
+    _distributions_are_used,
+    _probabilistic_constraints_are_kept,
+    _probabilistic_constraints_need_distributions,
+    _points_file_exists,
+    _benchmark_truth_names_parameters,
     _evaluator_accepts_its_settings,
     _every_parameter_reaches_the_evaluator,
 ]

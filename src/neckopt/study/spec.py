@@ -9,6 +9,7 @@ built again when a plug-in registers (:func:`study_spec_model`).  Cross-referenc
 sections (responses named by terms, target columns, placeholders) are checked in
 :mod:`neckopt.study.load` so that each problem can point at its own line.
 """
+
 from __future__ import annotations
 
 import copy
@@ -21,10 +22,10 @@ from ..probabilistic.distributions import FAMILIES, parameter_form
 from ..registry import NamesOf, Options as _Strict
 
 NAME = r"^[A-Za-z_][A-Za-z0-9_]*$"
-MAX_MAGNITUDE = 1e15            # |bound| of a parameter (beyond, float spacing eats the region)
-MIN_RANGE_FRACTION = 1e-6       # of upper - lower: the narrowest initial region
-MAX_SECONDS = 1e7               # a timeout (115 days)
-MAX_LEVELS = 1_000_000          # values of an integer parameter (each a float of every copy of its levels)
+MAX_MAGNITUDE = 1e15  # |bound| of a parameter (beyond, float spacing eats the region)
+MIN_RANGE_FRACTION = 1e-6  # of upper - lower: the narrowest initial region
+MAX_SECONDS = 1e7  # a timeout (115 days)
+MAX_LEVELS = 1_000_000  # values of an integer parameter (each a float of every copy of its levels)
 
 
 class Distribution(_Strict):
@@ -64,17 +65,24 @@ class Parameter(_Strict):
     lower: float = Field(description="smallest value the parameter takes")
     upper: float = Field(description="largest value the parameter takes")
     type: Literal["continuous", "integer", "discrete", "categorical"] = Field(
-        "continuous", description="continuous, integer, discrete (values) or categorical (choices)")
+        "continuous", description="continuous, integer, discrete (values) or categorical (choices)"
+    )
     values: list[float] | None = Field(None, description="discrete: the allowed values (at least 2)")
     choices: list[str | float] | None = Field(None, description="categorical: the options (at least 2)")
-    start: float | str | None = Field(None, description="start point; defaults to the centre of the bounds "
-                                                        "(the nearest allowed value, the first choice)")
+    start: float | str | None = Field(
+        None,
+        description="start point; defaults to the centre of the bounds (the nearest allowed value, the first choice)",
+    )
     range: float | None = Field(None, gt=0, description="initial subregion width; defaults to upper - lower")
     unit: str | None = Field(None, description="unit shown in the report's axis labels, e.g. 1/rad, s")
-    distribution: Distribution | None = Field(None, description="how the variable scatters (strategy monte_carlo; "
-                                                                  "probabilistic constraints)")
-    noise: bool = Field(False, description="a noise variable: it scatters by its distribution, no optimiser "
-                                           "chooses it; lower and upper default to its distribution's range")
+    distribution: Distribution | None = Field(
+        None, description="how the variable scatters (strategy monte_carlo; probabilistic constraints)"
+    )
+    noise: bool = Field(
+        False,
+        description="a noise variable: it scatters by its distribution, no optimiser "
+        "chooses it; lower and upper default to its distribution's range",
+    )
 
     @model_validator(mode="before")
     @classmethod
@@ -88,7 +96,7 @@ class Parameter(_Strict):
         if data.get("noise") is True and dist is None:
             raise ValueError("a noise variable needs a 'distribution' (its bounds and start come from it)")
         if data.get("noise") is True and not (isinstance(dist, dict) and dist.get("type") in FAMILIES):
-            out.setdefault("lower", 0.0)                  # the distribution's own error says what is wrong
+            out.setdefault("lower", 0.0)  # the distribution's own error says what is wrong
             out.setdefault("upper", 1.0)
         if isinstance(dist, dict) and isinstance(dist.get("type"), str) and dist["type"] in FAMILIES:
             try:
@@ -97,10 +105,11 @@ class Parameter(_Strict):
                 raise ValueError(f"distribution: {exc}") from None
             if data.get("noise") is True and ("lower" not in data or "upper" not in data or "start" not in data):
                 from ..probabilistic import box, marginal
+
                 try:
                     d = marginal(dist)
                     lo, hi = box([d], NOISE_BOX_OUTSIDE)
-                except Exception as exc:                                 # OpenTURNS refuses the parameters
+                except Exception as exc:  # OpenTURNS refuses the parameters
                     raise ValueError(f"distribution: {exc}") from None
                 out.setdefault("lower", float(lo[0]))
                 out.setdefault("upper", float(hi[0]))
@@ -133,21 +142,33 @@ class Parameter(_Strict):
         if max(abs(self.lower), abs(self.upper)) > MAX_MAGNITUDE:
             raise ValueError(f"bounds beyond ±{MAX_MAGNITUDE:g} leave no room for arithmetic; rescale the parameter")
         if self.upper - self.lower < 1e-12 * max(1.0, abs(self.lower), abs(self.upper)):
-            raise ValueError(f"upper - lower ({self.upper - self.lower:g}) is too narrow for the bounds' magnitude; "
-                             "rescale the parameter or make it a constant")
+            raise ValueError(
+                f"upper - lower ({self.upper - self.lower:g}) is too narrow for the bounds' magnitude; "
+                "rescale the parameter or make it a constant"
+            )
         if self.type == "integer" and (self.lower != int(self.lower) or self.upper != int(self.upper)):
             raise ValueError(f"an integer parameter has integer bounds (got {self.lower:g}, {self.upper:g})")
         if self.type == "integer" and self.upper - self.lower + 1 > MAX_LEVELS:
             n = int(self.upper - self.lower) + 1
-            raise ValueError(f"an integer parameter from {self.lower:.0f} to {self.upper:.0f} takes {n:,} "
-                             f"values, and building them would take about {40 * n / 1e9:.3g} GB; at most "
-                             f"{MAX_LEVELS:,} values: make it continuous (and round it in the evaluator) or "
-                             "rescale it")
-        if ((self.values is not None) != (self.type == "discrete")
-                or (self.choices is not None) != (self.type == "categorical")):
-            raise ValueError(f"a {self.type} parameter " + ("needs 'values'" if self.type == "discrete" else
-                             "needs 'choices'" if self.type == "categorical" else
-                             "takes neither 'values' nor 'choices'"))
+            raise ValueError(
+                f"an integer parameter from {self.lower:.0f} to {self.upper:.0f} takes {n:,} "
+                f"values, and building them would take about {40 * n / 1e9:.3g} GB; at most "
+                f"{MAX_LEVELS:,} values: make it continuous (and round it in the evaluator) or "
+                "rescale it"
+            )
+        if (self.values is not None) != (self.type == "discrete") or (self.choices is not None) != (
+            self.type == "categorical"
+        ):
+            raise ValueError(
+                f"a {self.type} parameter "
+                + (
+                    "needs 'values'"
+                    if self.type == "discrete"
+                    else "needs 'choices'"
+                    if self.type == "categorical"
+                    else "takes neither 'values' nor 'choices'"
+                )
+            )
         if self.start is not None:
             if self.type == "categorical":
                 if self.start not in self.choices:
@@ -167,8 +188,10 @@ class Parameter(_Strict):
         if self.range is not None and self.range > self.upper - self.lower:
             raise ValueError(f"range ({self.range}) must not exceed upper - lower ({self.upper - self.lower})")
         if self.range is not None and self.range < MIN_RANGE_FRACTION * (self.upper - self.lower):
-            raise ValueError(f"range ({self.range:g}) must be at least {MIN_RANGE_FRACTION:g} of upper - lower "
-                             f"({self.upper - self.lower:g}): a narrower region cannot be fitted")
+            raise ValueError(
+                f"range ({self.range:g}) must be at least {MIN_RANGE_FRACTION:g} of upper - lower "
+                f"({self.upper - self.lower:g}): a narrower region cannot be fitted"
+            )
         return self
 
     @property
@@ -197,8 +220,12 @@ class Parameter(_Strict):
         if self.distribution is None:
             return 0.0
         from ..probabilistic import marginal
-        return float(marginal(self.distribution.model_dump(exclude_none=True),
-                              mean=None if self.noise else self.start_value).getStandardDeviation()[0])
+
+        return float(
+            marginal(
+                self.distribution.model_dump(exclude_none=True), mean=None if self.noise else self.start_value
+            ).getStandardDeviation()[0]
+        )
 
     @property
     def range_value(self) -> float:
@@ -209,8 +236,10 @@ class PythonEvaluator(_Strict):
     """``module:function(params, **options) -> {"scalars": {...}, "histories": {name: (t, y)}}``."""
 
     type: Literal["python"]
-    function: str = Field(pattern=r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$",
-                          description="'package.module:function'; the study file's folder is searched first")
+    function: str = Field(
+        pattern=r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$",
+        description="'package.module:function'; the study file's folder is searched first",
+    )
     batch: bool = Field(False, description="the function takes a list of parameter dicts and returns a list")
     options: dict[str, object] = Field(default_factory=dict, description="keyword arguments passed to the function")
 
@@ -219,8 +248,10 @@ class Success(_Strict):
     """How a run of an external solver is judged (all must hold)."""
 
     preset: Literal["none", "calculix", "lsdyna"] = Field(
-        "none", description="calculix: forbid '*ERROR'; lsdyna: require 'N o r m a l    t e r m i n a t i o n', "
-                            "forbid 'E r r o r    t e r m i n a t i o n'")
+        "none",
+        description="calculix: forbid '*ERROR'; lsdyna: require 'N o r m a l    t e r m i n a t i o n', "
+        "forbid 'E r r o r    t e r m i n a t i o n'",
+    )
     exit_codes: list[int] = Field([0], description="exit statuses that count as success")
     files: list[str] = Field(default_factory=list, description="files that must exist (and not be empty) afterwards")
     require: list[str] = Field(default_factory=list, description="texts that must appear in the searched files")
@@ -245,13 +276,18 @@ class Response(_Strict):
     scalar: str | None = Field(None, description="a scalar of the evaluator")
     from_: str | None = Field(None, alias="from", description="a history response a scalar is taken from (with op)")
     op: Literal["max", "min", "at", "integral", "final"] | None = Field(
-        None, description="how 'from' becomes a scalar: its max, min, value at 'at', integral or final value")
+        None, description="how 'from' becomes a scalar: its max, min, value at 'at', integral or final value"
+    )
     at: float | None = Field(None, description="time in s for op: at")
     t_min: float | None = Field(None, description="op over the history from this time on, s")
-    t_max: float | None = Field(None,
-                                description="op over the history up to this time, s (e.g. NIC max in the first 0.1 s)")
-    expression: str | None = Field(None, description="an expression of other responses, parameters and constants, "
-                                                     "e.g. 'max(head_rot) - min(head_rot)' or 'derivative(disp)'")
+    t_max: float | None = Field(
+        None, description="op over the history up to this time, s (e.g. NIC max in the first 0.1 s)"
+    )
+    expression: str | None = Field(
+        None,
+        description="an expression of other responses, parameters and constants, "
+        "e.g. 'max(head_rot) - min(head_rot)' or 'derivative(disp)'",
+    )
     unit: str | None = Field(None, description="its unit, shown on the report's axes, e.g. 'mm' or 'deg'")
 
     @model_validator(mode="after")
@@ -284,10 +320,12 @@ class Case(_Strict):
     whole evaluator with its own ``type``), the base responses and its own, and optionally its own
     execution settings (merged into the base ones).  Its responses are addressed ``case.name``."""
 
-    evaluator: dict[str, object] = Field(default_factory=dict, description="changes to the base evaluator, "
-                                                                            "or a whole evaluator with 'type'")
+    evaluator: dict[str, object] = Field(
+        default_factory=dict, description="changes to the base evaluator, or a whole evaluator with 'type'"
+    )
     responses: dict[Annotated[str, Field(pattern=NAME)], Response] = Field(
-        default_factory=dict, description="this case's own responses, beside the base ones")
+        default_factory=dict, description="this case's own responses, beside the base ones"
+    )
     execution: dict[str, object] = Field(default_factory=dict, description="changes to the base execution")
     description: str | None = Field(None, description="free text shown in the report")
 
@@ -297,12 +335,17 @@ class Target(_Strict):
 
     file: str = Field(description="CSV file, relative to the study file")
     time: str = Field("time", description="the column of the abscissa (time, s)")
-    monotonic: bool = Field(True, description="false: the first column is any abscissa that may go back "
-                                              "(a force-displacement loop), for curve_mapping, frechet and dtw terms")
+    monotonic: bool = Field(
+        True,
+        description="false: the first column is any abscissa that may go back "
+        "(a force-displacement loop), for curve_mapping, frechet and dtw terms",
+    )
     noise: float | dict[str, Annotated[float, Field(gt=0)]] | None = Field(
-        None, description="strategy bayes: the standard deviation of the measurement noise of its curves, in their "
-                          "units — one for every column, or per column; left out: unknown, marginalised (log-uniform "
-                          "prior on each curve's noise)")
+        None,
+        description="strategy bayes: the standard deviation of the measurement noise of its curves, in their "
+        "units — one for every column, or per column; left out: unknown, marginalised (log-uniform "
+        "prior on each curve's noise)",
+    )
 
     @model_validator(mode="after")
     def _positive_noise(self):
@@ -326,20 +369,27 @@ class Constraint(_Strict):
     response: str = Field(description="a scalar response")
     lower: float | None = Field(None, description="the response must be at least this")
     upper: float | None = Field(None, description="the response must be at most this")
-    name: str | None = Field(None, pattern=NAME,
-                             description="name in the report and runs.csv (default from the response)")
+    name: str | None = Field(
+        None, pattern=NAME, description="name in the report and runs.csv (default from the response)"
+    )
     probability: float | None = Field(
-        None, gt=0, lt=0.5, description="a probabilistic constraint: the chance that the response is beyond the "
-                                        "bound is at most this (reliability-based design; needs variables with a "
-                                        "distribution)")
+        None,
+        gt=0,
+        lt=0.5,
+        description="a probabilistic constraint: the chance that the response is beyond the "
+        "bound is at most this (reliability-based design; needs variables with a "
+        "distribution)",
+    )
 
     @model_validator(mode="after")
     def _check(self):
         if self.lower is None and self.upper is None:
             raise ValueError("a constraint needs 'lower', 'upper' or both")
         if self.probability is not None and self.lower is not None and self.upper is not None:
-            raise ValueError("a probabilistic constraint bounds one side: give 'lower' or 'upper' with 'probability' "
-                             "(two constraints for both sides)")
+            raise ValueError(
+                "a probabilistic constraint bounds one side: give 'lower' or 'upper' with 'probability' "
+                "(two constraints for both sides)"
+            )
         if self.lower is not None and self.upper is not None and not self.upper > self.lower:
             raise ValueError(f"upper ({self.upper}) must be greater than lower ({self.lower})")
         return self
@@ -352,15 +402,17 @@ class Tolerance(_Strict):
     objective: float = Field(0.01, gt=0, description="objective change, relative to the objective")
     combine: Literal["and", "or"] = Field("and", description="both tolerances must hold (and) or either (or)")
     objective_floor: float = Field(
-        1e-6, ge=0, description="absolute floor of the objective-change denominator (MSE tends to 0)")
+        1e-6, ge=0, description="absolute floor of the objective-change denominator (MSE tends to 0)"
+    )
 
 
 class Benchmark(_Strict):
     """What is known about a study's answer, for ``neckopt bench`` (and the report)."""
 
     optimum: float | None = Field(None, description="the known minimum of the objective")
-    truth: dict[str, float] = Field(default_factory=dict,
-                                    description="twin studies: the parameter values the target was made with")
+    truth: dict[str, float] = Field(
+        default_factory=dict, description="twin studies: the parameter values the target was made with"
+    )
 
 
 class ExecutionBase(_Strict):
@@ -368,30 +420,43 @@ class ExecutionBase(_Strict):
 
     backend: str = Field("local", description="where runs execute: a registered backend (local, dask, slurm)")
     jobs: int = Field(1, ge=1, le=4096, description="concurrent runs (local), workers (dask)")
-    licences: int | None = Field(None, ge=1, le=100_000,
-                                 description="at most this many runs at once, whatever the backend")
+    licences: int | None = Field(
+        None, ge=1, le=100_000, description="at most this many runs at once, whatever the backend"
+    )
     retries: int = Field(0, ge=0, le=10, description="re-runs of a run before it counts as failed")
     retry_on: list[Literal["failed", "timeout"]] = Field(["failed", "timeout"], description="statuses that are retried")
-    timeout: float | None = Field(None, gt=0, le=MAX_SECONDS,
-                                  description="s per run; external commands and Python functions are killed at it")
+    timeout: float | None = Field(
+        None, gt=0, le=MAX_SECONDS, description="s per run; external commands and Python functions are killed at it"
+    )
     fail_fast: Literal["auto"] | Annotated[int, Field(ge=0, le=1_000_000)] = Field(
-        "auto", description="stop when this many first runs all fail with the same message (auto: the first "
-                            "iteration's runs, at least 3; 0: never)")
+        "auto",
+        description="stop when this many first runs all fail with the same message (auto: the first "
+        "iteration's runs, at least 3; 0: never)",
+    )
     stall_timeout: float = Field(
-        300.0, gt=0, le=MAX_SECONDS, description="s a remote backend may have no live worker (or, with a timeout, "
-                                                 "a run may go past it) before its unfinished runs fail")
+        300.0,
+        gt=0,
+        le=MAX_SECONDS,
+        description="s a remote backend may have no live worker (or, with a timeout, "
+        "a run may go past it) before its unfinished runs fail",
+    )
 
 
 class Analysis(_Strict):
     """What is computed after the runs: correlation matrices, confidence intervals, the report."""
 
     correlation: list[Literal["pearson", "spearman"]] = Field(
-        ["pearson", "spearman"], description="correlation matrices of parameters and responses")
+        ["pearson", "spearman"], description="correlation matrices of parameters and responses"
+    )
     confidence: float = Field(0.95, gt=0, lt=1, description="level of the parameters' confidence intervals")
     plot_files: list[Literal["pdf", "svg"]] = Field(
-        ["pdf"], description="vector files of every plot of the final report, beside the PNG the report embeds")
-    report: bool = Field(True, description="false: no report.html and plots (the CSV tables are still written); "
-                                           "`neckopt report DIR` writes them later")
+        ["pdf"], description="vector files of every plot of the final report, beside the PNG the report embeds"
+    )
+    report: bool = Field(
+        True,
+        description="false: no report.html and plots (the CSV tables are still written); "
+        "`neckopt report DIR` writes them later",
+    )
 
 
 # ---------------------------------------------------------------------------- assembly
@@ -428,8 +493,10 @@ def _choice(field):
 def _merge(into: dict, model, owner: str):
     for key, field in model.model_fields.items():
         if key in into and repr(into[key][2]) != repr(field):
-            raise TypeError(f"{owner} defines the option {key!r}, which another plug-in defines differently "
-                            "(share one options model)")
+            raise TypeError(
+                f"{owner} defines the option {key!r}, which another plug-in defines differently "
+                "(share one options model)"
+            )
         into[key] = (*_choice(field), field)
 
 
@@ -453,19 +520,29 @@ def _command_evaluator(readers):
         command: list[str] = Field(min_length=1, description="argument list; placeholders allowed")
         pre: list[list[str]] = Field(default_factory=list, description="argument lists run before the command")
         post: list[list[str]] = Field(default_factory=list, description="argument lists run after it")
-        env: dict[str, str] = Field(default_factory=dict,
-                                    description="added to the environment (OMP_NUM_THREADS=1 unless set)")
+        env: dict[str, str] = Field(
+            default_factory=dict, description="added to the environment (OMP_NUM_THREADS=1 unless set)"
+        )
         timeout: float | None = Field(None, gt=0, le=MAX_SECONDS, description="s per run (default execution.timeout)")
         success: Success = Field(Success(), description="how a run is judged a success")
         extract: dict[Annotated[str, Field(pattern=NAME)], extract_spec] = Field(
-            min_length=1, description="what is read from each run's files, by name (a reader each)")
+            min_length=1, description="what is read from each run's files, by name (a reader each)"
+        )
         bounds: dict[str, tuple[float, float]] = Field(
-            default_factory=dict, description="sanity bounds per extract: a value outside fails the run")
+            default_factory=dict, description="sanity bounds per extract: a value outside fails the run"
+        )
         parameter_cards: bool = Field(True, description="rewrite LS-DYNA *PARAMETER values whose names match")
-        allow_outside: bool = Field(False, description="allow templates outside the study file's folder, and "
-                                                       "extract and success files outside the run folder")
-        max_output_mb: float = Field(100.0, gt=0, le=1e6, description="a step's stdout and stderr are cut to "
-                                                                      "their last this many MB (the run says so)")
+        allow_outside: bool = Field(
+            False,
+            description="allow templates outside the study file's folder, and "
+            "extract and success files outside the run folder",
+        )
+        max_output_mb: float = Field(
+            100.0,
+            gt=0,
+            le=1e6,
+            description="a step's stdout and stderr are cut to their last this many MB (the run says so)",
+        )
 
     return CommandEvaluator
 
@@ -474,10 +551,15 @@ def _strategy_model(plugins, option_axes):
     """The ``strategy`` block: every strategy's options (``plugins``: the registry) merged into one
     model that refuses a key of another strategy, and the options blocks of ``option_axes``' plug-ins."""
     strategies = dict(plugins.items())
-    fields = {"type": (Literal[plugins.names()],
-                       Field("srsm", description="the strategy: how points are chosen and when the study ends"), None),
-              "iterations": (int, Field(10, ge=1, le=1000, description="at most this many iterations"), None),
-              "tolerance": (Tolerance, Field(Tolerance(), description="when the study has converged"), None)}
+    fields = {
+        "type": (
+            Literal[plugins.names()],
+            Field("srsm", description="the strategy: how points are chosen and when the study ends"),
+            None,
+        ),
+        "iterations": (int, Field(10, ge=1, le=1000, description="at most this many iterations"), None),
+        "tolerance": (Tolerance, Field(Tolerance(), description="when the study has converged"), None),
+    }
     for name, cls in strategies.items():
         if cls.Options is not None:
             _merge(fields, cls.Options, f"strategy {name!r}")
@@ -490,17 +572,27 @@ def _strategy_model(plugins, option_axes):
         cls = strategies[self.type]
         # a key of another strategy, set to other than its default, would be ignored without a
         # word (its default is accepted: a study file written out whole carries every key)
-        unused = sorted(k for k in self.model_fields_set if k not in cls.uses
-                        and getattr(self, k) != type(self).model_fields[k].get_default(call_default_factory=True))
+        unused = sorted(
+            k
+            for k in self.model_fields_set
+            if k not in cls.uses
+            and getattr(self, k) != type(self).model_fields[k].get_default(call_default_factory=True)
+        )
         if unused:
-            raise ValueError(f"strategy {self.type!r} does not use {', '.join(unused)} (it uses: "
-                             f"{', '.join(k for k in cls.uses if k != 'type')})")
+            raise ValueError(
+                f"strategy {self.type!r} does not use {', '.join(unused)} (it uses: "
+                f"{', '.join(k for k in cls.uses if k != 'type')})"
+            )
         cls.validate(self)
         return self
 
-    Strategy = create_model("Strategy", __base__=_Strict, __doc__="How points are chosen and when the study ends.",
-                            __validators__={"_check": model_validator(mode="after")(check_strategy)},
-                            **{k: (a, f) for k, (a, f, _) in fields.items()})
+    Strategy = create_model(
+        "Strategy",
+        __base__=_Strict,
+        __doc__="How points are chosen and when the study ends.",
+        __validators__={"_check": model_validator(mode="after")(check_strategy)},
+        **{k: (a, f) for k, (a, f, _) in fields.items()},
+    )
     return Strategy
 
 
@@ -512,8 +604,9 @@ def _execution_model(executors):
     for name, cls in executors.items():
         if cls.Options is not None:
             _merge(fields, cls.Options, f"execution backend {name!r}")
-    Execution = create_model("Execution", __base__=_Strict, __doc__="Where runs execute.",
-                             **{k: (a, f) for k, (a, f, _) in fields.items()})
+    Execution = create_model(
+        "Execution", __base__=_Strict, __doc__="Where runs execute.", **{k: (a, f) for k, (a, f, _) in fields.items()}
+    )
     return Execution
 
 
@@ -548,40 +641,55 @@ def _build() -> dict:
     class StudySpec(_Strict):
         """A whole study file."""
 
-        name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]*$",
-                          description="the study's name; its default output folder is results/NAME")
+        name: str = Field(
+            pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]*$",
+            description="the study's name; its default output folder is results/NAME",
+        )
         description: str | None = Field(None, description="free text shown in the report")
         seed: int = Field(0, ge=0, description="every random choice of the study derives from it")
         parameters: dict[Annotated[str, Field(pattern=NAME)], Parameter] = Field(
-            min_length=1, description="the design variables, by name")
+            min_length=1, description="the design variables, by name"
+        )
         constants: dict[Annotated[str, Field(pattern=NAME)], float | int | str | bool] = Field(
-            default_factory=dict, description="fixed values, usable like parameters in templates and expressions")
+            default_factory=dict, description="fixed values, usable like parameters in templates and expressions"
+        )
         dependent: dict[Annotated[str, Field(pattern=NAME)], str] = Field(
-            default_factory=dict, description="variables computed from parameters and constants by expression, "
-                                              "usable like parameters in templates and evaluator settings")
+            default_factory=dict,
+            description="variables computed from parameters and constants by expression, "
+            "usable like parameters in templates and evaluator settings",
+        )
         evaluator: EvaluatorSpec
         responses: dict[Annotated[str, Field(pattern=NAME)], Response] = Field(
-            default_factory=dict, description="read from every run (every case's run)")
+            default_factory=dict, description="read from every run (every case's run)"
+        )
         cases: dict[Annotated[str, Field(pattern=NAME)], Case] = Field(
-            default_factory=dict, description="load cases: each design point is evaluated in every case")
+            default_factory=dict, description="load cases: each design point is evaluated in every case"
+        )
         composites: dict[Annotated[str, Field(pattern=NAME)], str] = Field(
-            default_factory=dict, description="scalars computed by expression from the responses (of any case), "
-                                              "parameters and constants; on the metamodel from the predicted "
-                                              "responses; usable in objective terms and constraints")
+            default_factory=dict,
+            description="scalars computed by expression from the responses (of any case), "
+            "parameters and constants; on the metamodel from the predicted "
+            "responses; usable in objective terms and constraints",
+        )
         targets: dict[Annotated[str, Field(pattern=NAME)], Target] = Field(
-            default_factory=dict, description="reference curves (CSV), addressed as 'target.column'")
+            default_factory=dict, description="reference curves (CSV), addressed as 'target.column'"
+        )
         objective: Objective | None = Field(None, description="the objective minimised: a weighted sum of terms")
         objectives: list[NamedObjective] | None = Field(
-            None, min_length=2, description="several objectives, each minimised or maximised: a Pareto front "
-                                            "(strategies moo and direct)")
+            None,
+            min_length=2,
+            description="several objectives, each minimised or maximised: a Pareto front (strategies moo and direct)",
+        )
         constraints: list[Constraint] = Field(default_factory=list, description="bounds on scalar responses")
         ratings: list[Rating] | None = Field(
-            None, description="histories rated for every run; default: every (response, target) pair of the objective")
+            None, description="histories rated for every run; default: every (response, target) pair of the objective"
+        )
         strategy: Strategy = Field(Strategy(), description="how points are chosen and when the study ends")
         execution: Execution = Field(Execution(), description="where and how runs execute")
         analysis: Analysis = Field(Analysis(), description="what is computed after the runs")
-        benchmark: Benchmark | None = Field(None,
-                                            description="what is known about the answer (neckopt bench, the report)")
+        benchmark: Benchmark | None = Field(
+            None, description="what is known about the answer (neckopt bench, the report)"
+        )
 
         @model_validator(mode="after")
         def _one_objective(self):
@@ -598,5 +706,11 @@ def _build() -> dict:
         def multi_objective(self) -> bool:
             return self.objectives is not None
 
-    return {"StudySpec": StudySpec, "Strategy": Strategy, "Execution": Execution, "Objective": Objective,
-            "CommandEvaluator": CommandEvaluator, "EvaluatorSpec": EvaluatorSpec}
+    return {
+        "StudySpec": StudySpec,
+        "Strategy": Strategy,
+        "Execution": Execution,
+        "Objective": Objective,
+        "CommandEvaluator": CommandEvaluator,
+        "EvaluatorSpec": EvaluatorSpec,
+    }

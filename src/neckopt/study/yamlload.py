@@ -6,6 +6,7 @@ unique (§3.2.1.1), and its core schema's booleans are only true and false (§10
 also records the line of every mapping key and sequence item so that validation errors can say
 ``FILE:LINE: dotted.key: message``.
 """
+
 from __future__ import annotations
 
 import re
@@ -55,9 +56,9 @@ _StrictLoader.add_implicit_resolver(
 )
 
 
-MAX_BYTES = 4_000_000      # a study file is a page or two; beyond this it is not one
-MAX_VALUES = 100_000       # values after alias expansion (a 377-byte "billion laughs" file expands to 10⁹)
-MAX_DEPTH = 64             # nesting of mappings and lists
+MAX_BYTES = 4_000_000  # a study file is a page or two; beyond this it is not one
+MAX_VALUES = 100_000  # values after alias expansion (a 377-byte "billion laughs" file expands to 10⁹)
+MAX_DEPTH = 64  # nesting of mappings and lists
 _TAGS = {f"tag:yaml.org,2002:{t}" for t in ("str", "int", "float", "bool", "null", "map", "seq")}
 _MERGE = "tag:yaml.org,2002:merge"
 _CONTROL = re.compile(r"[\x00-\x08\x0b\x0c\x0e-\x1f\x7f]")
@@ -80,13 +81,31 @@ def load_yaml(text: str, filename: str) -> tuple[object, dict[tuple, int]]:
     """
     if len(text) > MAX_BYTES:
         line = text.count("\n", 0, MAX_BYTES) + 1
-        raise StudyError([(filename, line, "", f"the file is {len(text)} characters long and passes the "
-                                               f"limit in this line; a study file is at most {MAX_BYTES}")])
+        raise StudyError(
+            [
+                (
+                    filename,
+                    line,
+                    "",
+                    f"the file is {len(text)} characters long and passes the "
+                    f"limit in this line; a study file is at most {MAX_BYTES}",
+                )
+            ]
+        )
     bad = _CONTROL.search(text)
     if bad:
         line = text.count("\n", 0, bad.start()) + 1
-        raise StudyError([(filename, line, "", f"control character {bad.group()!r} in the text; a study file is "
-                                               "plain text (tabs and newlines only)")])
+        raise StudyError(
+            [
+                (
+                    filename,
+                    line,
+                    "",
+                    f"control character {bad.group()!r} in the text; a study file is "
+                    "plain text (tabs and newlines only)",
+                )
+            ]
+        )
     try:
         root = yaml.compose(text, Loader=_StrictLoader)
     except yaml.MarkedYAMLError as exc:
@@ -122,8 +141,9 @@ class _TooBig(Exception):
 def _build(node, path, lines, problems, filename, limits, is_key=False):
     limits.values += 1
     if limits.values > MAX_VALUES:
-        raise _TooBig(f"the document expands to more than {MAX_VALUES} values (an alias used again and again?)",
-                      node, path)
+        raise _TooBig(
+            f"the document expands to more than {MAX_VALUES} values (an alias used again and again?)", node, path
+        )
     if len(limits.ancestors) >= MAX_DEPTH:
         raise _TooBig(f"nested deeper than {MAX_DEPTH} levels", node, path)
     if any(a is node for a in limits.ancestors):
@@ -136,8 +156,9 @@ def _build(node, path, lines, problems, filename, limits, is_key=False):
         limits.ancestors.append(node)
         try:
             if isinstance(node, yaml.SequenceNode):
-                return [_build(item, path + (i,), lines, problems, filename, limits)
-                        for i, item in enumerate(node.value)]
+                return [
+                    _build(item, path + (i,), lines, problems, filename, limits) for i, item in enumerate(node.value)
+                ]
             return _build_mapping(node, path, lines, problems, filename, limits)
         finally:
             limits.ancestors.pop()
@@ -146,16 +167,28 @@ def _build(node, path, lines, problems, filename, limits, is_key=False):
         problems.append((filename, node.start_mark.line + 1, dotted(path), _tag_message(node.tag)))
         return node.value
     if (not is_key and node.tag == "tag:yaml.org,2002:str" and node.style is None) and _YAML11_BOOL.match(node.value):
-        problems.append((filename, node.start_mark.line + 1, dotted(path),
-                         f"{node.value!r} is a boolean in YAML 1.1 but a string in YAML 1.2; "
-                         "write true/false, or quote it to mean the text"))
+        problems.append(
+            (
+                filename,
+                node.start_mark.line + 1,
+                dotted(path),
+                f"{node.value!r} is a boolean in YAML 1.1 but a string in YAML 1.2; "
+                "write true/false, or quote it to mean the text",
+            )
+        )
         return node.value
     try:
         return _StrictLoader(" ").construct_object(node, deep=True)
     except (yaml.YAMLError, ValueError, TypeError, OverflowError) as exc:
         kind = node.tag.rsplit(":", 1)[-1]
-        problems.append((filename, node.start_mark.line + 1, dotted(path),
-                         f"cannot read {node.value!r} as {kind}: {type(exc).__name__}"))
+        problems.append(
+            (
+                filename,
+                node.start_mark.line + 1,
+                dotted(path),
+                f"cannot read {node.value!r} as {kind}: {type(exc).__name__}",
+            )
+        )
         return node.value
 
 
@@ -169,8 +202,14 @@ def _build_mapping(node, path, lines, problems, filename, limits):
             sources = vnode.value if isinstance(vnode, yaml.SequenceNode) else [vnode]
             for src in sources:
                 if not isinstance(src, yaml.MappingNode):
-                    problems.append((filename, knode.start_mark.line + 1, dotted(path),
-                                     "a merge key (<<) takes a mapping or a list of mappings"))
+                    problems.append(
+                        (
+                            filename,
+                            knode.start_mark.line + 1,
+                            dotted(path),
+                            "a merge key (<<) takes a mapping or a list of mappings",
+                        )
+                    )
                     continue
                 merged.append(src)
             continue
@@ -183,8 +222,9 @@ def _build_mapping(node, path, lines, problems, filename, limits):
             continue
         kline = knode.start_mark.line + 1
         if key in first:
-            problems.append((filename, kline, dotted(path + (key,)),
-                             f"duplicate key {key!r} (first at line {first[key]})"))
+            problems.append(
+                (filename, kline, dotted(path + (key,)), f"duplicate key {key!r} (first at line {first[key]})")
+            )
             continue
         first[key] = kline
         lines[path + (key,)] = kline
@@ -193,15 +233,16 @@ def _build_mapping(node, path, lines, problems, filename, limits):
     for src in merged:
         part = _build(src, path, {}, problems, filename, limits)
         sub_lines: dict = {}
-        _build(src, path, sub_lines, [], filename, _Limits())          # where the merged keys stand
+        _build(src, path, sub_lines, [], filename, _Limits())  # where the merged keys stand
         for key, value in (part or {}).items():
             if key not in out:
                 out[key] = value
-                lines.update({k: v for k, v in sub_lines.items() if k[:len(path) + 1] == path + (key,)})
+                lines.update({k: v for k, v in sub_lines.items() if k[: len(path) + 1] == path + (key,)})
     return out
 
 
 def _tag_message(tag) -> str:
     shown = tag.replace("tag:yaml.org,2002:", "!!")
-    return (f"the tag {shown} is not allowed: a study file holds plain values (text, numbers, true/false, lists, "
-            "mappings)")
+    return (
+        f"the tag {shown} is not allowed: a study file holds plain values (text, numbers, true/false, lists, mappings)"
+    )

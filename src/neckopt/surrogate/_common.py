@@ -1,4 +1,5 @@
 """Shared pieces of the non-polynomial surfaces: a reduced basis for histories and the score surface."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -30,7 +31,7 @@ class ReducedBasis:
         Vt = (U[:, :k] / np.where(scale > 0, scale, 1.0)).T @ A
         if total <= 0:
             Vt = np.zeros((1, Y.shape[1]))
-        self.components = Vt                        # (k x P), orthonormal rows
+        self.components = Vt  # (k x P), orthonormal rows
         self.scores = A @ self.components.T
 
     def expand(self, scores):

@@ -8,6 +8,7 @@ A surface is fitted in the region's normalised coordinates; ``Y`` is one output 
 has none).  To add one: subclass :class:`Surface`, register it, test it with
 ``tests/test_plugins.py``'s conformance checks.
 """
+
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
@@ -25,11 +26,11 @@ class FitDiagnostics:
     n_terms: int
     r2: np.ndarray
     r2_adj: np.ndarray
-    rmse: np.ndarray          # sqrt(SSE / N)
-    sigma: np.ndarray         # sqrt(SSE / (N - p)), the residual standard error
+    rmse: np.ndarray  # sqrt(SSE / N)
+    sigma: np.ndarray  # sqrt(SSE / (N - p)), the residual standard error
     press: np.ndarray
-    press_rmse: np.ndarray    # sqrt(PRESS / N)
-    r2_pred: np.ndarray       # 1 - PRESS / SST
+    press_rmse: np.ndarray  # sqrt(PRESS / N)
+    r2_pred: np.ndarray  # 1 - PRESS / SST
 
 
 def diagnostics(Y, fitted, loo_residuals, n_params=np.nan) -> FitDiagnostics:
@@ -41,7 +42,7 @@ def diagnostics(Y, fitted, loo_residuals, n_params=np.nan) -> FitDiagnostics:
     N = len(Y)
     sse = np.sum((Y - fitted) ** 2, axis=0)
     sst = np.sum((Y - Y.mean(axis=0)) ** 2, axis=0)
-    press = np.sum(loo ** 2, axis=0)
+    press = np.sum(loo**2, axis=0)
     with np.errstate(divide="ignore", invalid="ignore"):
         r2 = np.where(sst > 0, 1 - sse / sst, 1.0)
         r2_pred = np.where(sst > 0, 1 - press / sst, np.nan)
@@ -56,7 +57,7 @@ class Surface(ABC):
 
     #: the polynomial term set the designs for this surface are made for (docs/reference/lsopt-methods.md §1.6)
     design_terms: str = "linear"
-    Options = None                # its block in the study's strategy, if any (a registry.Options model)
+    Options = None  # its block in the study's strategy, if any (a registry.Options model)
     options_key: str | None = None
 
     def __init__(self, seed: int = 0):
@@ -82,15 +83,18 @@ class Surface(ABC):
 
 
 #: ``strategy.surface`` -> the Surface class
-SURFACES = Registry("surface", {
-    "linear": "neckopt.surrogate.polynomial:LinearSurface",
-    "elliptic": "neckopt.surrogate.polynomial:EllipticSurface",
-    "interaction": "neckopt.surrogate.polynomial:InteractionSurface",
-    "quadratic": "neckopt.surrogate.polynomial:QuadraticSurface",
-    "kriging": "neckopt.surrogate.kriging:KrigingSurface",
-    "rbf": "neckopt.surrogate.rbf:RBFSurface",
-    "neural": "neckopt.surrogate.neural:NeuralSurface",
-})
+SURFACES = Registry(
+    "surface",
+    {
+        "linear": "neckopt.surrogate.polynomial:LinearSurface",
+        "elliptic": "neckopt.surrogate.polynomial:EllipticSurface",
+        "interaction": "neckopt.surrogate.polynomial:InteractionSurface",
+        "quadratic": "neckopt.surrogate.polynomial:QuadraticSurface",
+        "kriging": "neckopt.surrogate.kriging:KrigingSurface",
+        "rbf": "neckopt.surrogate.rbf:RBFSurface",
+        "neural": "neckopt.surrogate.neural:NeuralSurface",
+    },
+)
 
 
 def one_blas_thread():
@@ -98,6 +102,7 @@ def one_blas_thread():
     hundred rows, where OpenBLAS's threads cost more than they share: on a 2-core machine a
     Kriging fit of 60 points took 2.5 s with them and 0.16 s without (benchmarks/surrogate_fit_time.py)."""
     from threadpoolctl import threadpool_limits
+
     return threadpool_limits(1, user_api="blas")
 
 
@@ -139,8 +144,10 @@ def fit_surfaces(kind: str, X, scalars: dict, curves: dict, region, seed: int = 
     if len(X) < need:
         raise ValueError(f"{len(X)} successful runs are too few for a {kind} surface")
     with one_blas_thread():
-        fitted_scalars = {n: make_surface(kind, seed, options).fit(X, np.asarray(y, float), region)
-                          for n, y in scalars.items()}
-        fitted_curves = {n: make_surface(kind, seed, options).fit(X, np.asarray(Y, float), region)
-                         for n, Y in curves.items()}
+        fitted_scalars = {
+            n: make_surface(kind, seed, options).fit(X, np.asarray(y, float), region) for n, y in scalars.items()
+        }
+        fitted_curves = {
+            n: make_surface(kind, seed, options).fit(X, np.asarray(Y, float), region) for n, Y in curves.items()
+        }
     return Surfaces(fitted_scalars, fitted_curves)

@@ -14,6 +14,7 @@ by generalised least squares instead).  Histories go through a reduced basis (PC
 with a shared plain kernel over all scores: the sum kernel's extra fit time is not spent per
 curve).  Leave-one-out residuals are analytic for the fitted hyper-parameters (Rasmussen &
 Williams eq. 5.12: r_i = [K⁻¹y]_i / [K⁻¹]_ii), with a linear trend refitted without the point."""
+
 from __future__ import annotations
 
 import warnings
@@ -35,14 +36,20 @@ class KrigingOptions(Options):
     """Options of the Kriging surfaces (surface: kriging): correlation, trend and nugget, as LS-OPT and Dakota offer"""
 
     kernel: Literal["gaussian", "matern32", "matern52"] = Field(
-        "gaussian", description="the correlation: gaussian (squared exponential), matern32 or matern52 (Matérn "
-                                "ν = 3/2, 5/2: rougher responses), each with a length scale per parameter")
+        "gaussian",
+        description="the correlation: gaussian (squared exponential), matern32 or matern52 (Matérn "
+        "ν = 3/2, 5/2: rougher responses), each with a length scale per parameter",
+    )
     trend: Literal["constant", "linear"] = Field(
-        "constant", description="what the GP models the deviations from: the mean (constant) or a least-squares "
-                                "linear function of the parameters (linear)")
+        "constant",
+        description="what the GP models the deviations from: the mean (constant) or a least-squares "
+        "linear function of the parameters (linear)",
+    )
     nugget: Literal["fitted"] | Annotated[float, Field(ge=0, le=1)] = Field(
-        "fitted", description="the noise variance as a fraction of the output's variance: fitted (by maximum "
-                              "likelihood, 1e-12 to 0.1) or a fixed value (0: interpolate the runs)")
+        "fitted",
+        description="the noise variance as a fraction of the output's variance: fitted (by maximum "
+        "likelihood, 1e-12 to 0.1) or a fixed value (0: interpolate the runs)",
+    )
 
 
 class KrigingSurface(ScoreSurface):
@@ -60,9 +67,16 @@ class KrigingSurface(ScoreSurface):
     # shared plain kernel gets none (measured: same hyper-parameters on the benchmark curves)
     RESTARTS = {"single": 3, "additive": 8, "history": 0}
 
-    def __init__(self, seed=0, kernel: str = "gaussian", trend: str = "constant", nugget="fitted",
-                 structure: str = "auto", restarts: dict | None = None):
-        KrigingOptions(kernel=kernel, trend=trend, nugget=nugget)           # a ValueError names a bad one
+    def __init__(
+        self,
+        seed=0,
+        kernel: str = "gaussian",
+        trend: str = "constant",
+        nugget="fitted",
+        structure: str = "auto",
+        restarts: dict | None = None,
+    ):
+        KrigingOptions(kernel=kernel, trend=trend, nugget=nugget)  # a ValueError names a bad one
         if structure not in STRUCTURES:
             raise ValueError(f"unknown Kriging structure {structure!r}; choose from {STRUCTURES}")
         self.seed, self.kernel, self.trend, self.nugget = seed, kernel, trend, nugget
@@ -73,12 +87,20 @@ class KrigingSurface(ScoreSurface):
         kinds = {"single": ["single"], "additive": ["additive"]}.get(self.structure)
         if kinds is None:
             kinds = ["single", "additive"] if self._single else ["single"]
-        seed = int(np.random.default_rng(self.seed).integers(2 ** 31))
+        seed = int(np.random.default_rng(self.seed).integers(2**31))
         F = _trend_basis(Z) if self.trend == "linear" else None
         self.beta = None if F is None else np.linalg.lstsq(F, T, rcond=None)[0]
-        R = T if F is None else T - F @ self.beta                        # what the GP models
-        fits = [_fit_gp(_kernel(kind, n, self.kernel, self.nugget), Z, R[:, 0] if self._single else R,
-                        self.restarts[kind if self._single else "history"], seed) for kind in kinds]
+        R = T if F is None else T - F @ self.beta  # what the GP models
+        fits = [
+            _fit_gp(
+                _kernel(kind, n, self.kernel, self.nugget),
+                Z,
+                R[:, 0] if self._single else R,
+                self.restarts[kind if self._single else "history"],
+                seed,
+            )
+            for kind in kinds
+        ]
         self.gp = max(fits, key=lambda gp: gp.log_marginal_likelihood_value_)
         fitted = np.asarray(self.gp.predict(Z)).reshape(len(Z), -1)
         if F is None:
@@ -103,14 +125,15 @@ class KrigingSurface(ScoreSurface):
         and are modelled independently, so f_j = Σ_k s_k² V_kj² (s_k the score's standard
         deviation, V the basis)."""
         from scipy.linalg import solve_triangular
+
         gp = self.gp
         Z = self.region.to_unit(np.atleast_2d(np.asarray(X, float)))
         v = solve_triangular(gp.L_, gp.kernel_(gp.X_train_, Z), lower=True, check_finite=False)
-        at_z = SimpleNamespace(kernel_=gp.kernel_, X_train_=Z)        # k(Z, Z), of any kernel
-        prior = sum(kk for _, _, kk, _ in _cross(at_z, Z))               # the nugget left out: no run removes it
+        at_z = SimpleNamespace(kernel_=gp.kernel_, X_train_=Z)  # k(Z, Z), of any kernel
+        prior = sum(kk for _, _, kk, _ in _cross(at_z, Z))  # the nugget left out: no run removes it
         C = prior - v.T @ v
         s2 = np.atleast_1d(gp._y_train_std).astype(float) ** 2
-        f = s2 if self._single else s2 @ self.basis.components ** 2
+        f = s2 if self._single else s2 @ self.basis.components**2
         return C, f
 
     def predict_with_variance(self, X):
@@ -119,7 +142,7 @@ class KrigingSurface(ScoreSurface):
         mean, c, s2 = self._mean_and_latent_variance(X)
         if self._single:
             return mean, c * s2[0]
-        return mean, c[:, None] * (s2 @ self.basis.components ** 2)[None, :]
+        return mean, c[:, None] * (s2 @ self.basis.components**2)[None, :]
 
     def predict_with_score_variance(self, X):
         """A history's ``(mean (M x P), variance (M x k))``: the emulator's error of the curve at
@@ -133,21 +156,22 @@ class KrigingSurface(ScoreSurface):
         """The prediction at ``X`` (M x n), the GP's latent variance there in standardised units
         (M,; Rasmussen & Williams eq. 2.26, the nugget left out) and the outputs' variances s²."""
         gp = self.gp
-        if getattr(self, "_L_inv_of", None) is not gp.L_:     # once per fit: a sampler asks thousands of times
+        if getattr(self, "_L_inv_of", None) is not gp.L_:  # once per fit: a sampler asks thousands of times
             from scipy.linalg import solve_triangular
+
             self._L_inv = solve_triangular(gp.L_, np.eye(len(gp.L_)), lower=True, check_finite=False)
             self._L_inv_of = gp.L_
-            self._prior_variance = float(gp.kernel_.diag(gp.X_train_[:1])[0])   # stationary: one value
+            self._prior_variance = float(gp.kernel_.diag(gp.X_train_[:1])[0])  # stationary: one value
             self._alpha = gp.alpha_.reshape(len(gp.X_train_), -1)
         Z = self.region.to_unit(np.atleast_2d(np.asarray(X, float)))
-        k = sum(kk for _, _, kk, _ in _cross(gp, Z))                    # k(Z, X_t): the nugget is not in it
+        k = sum(kk for _, _, kk, _ in _cross(gp, Z))  # k(Z, X_t): the nugget is not in it
         std = np.atleast_1d(gp._y_train_std).astype(float)
         T = (k @ self._alpha) * std + np.atleast_1d(gp._y_train_mean)
-        if self.beta is not None:                                        # the linear trend
+        if self.beta is not None:  # the linear trend
             T = T + _trend_basis(Z) @ self.beta
         v = self._L_inv @ k.T
         c = np.clip(self._prior_variance - np.einsum("ij,ij->j", v, v), 0.0, None)
-        return (T[:, 0] if self._single else self.basis.expand(T)), c, std ** 2
+        return (T[:, 0] if self._single else self.basis.expand(T)), c, std**2
 
     def gradient(self, x):
         """Analytic: d/dz Σ_j Σ_i α_i k_j(z, z_i), times the output scale, plus the trend's slope;
@@ -157,8 +181,8 @@ class KrigingSurface(ScoreSurface):
         z = self.region.to_unit(np.asarray(x, float))
         dk = np.zeros_like(gp.X_train_)
         for ell, d, _, g in _cross(gp, z[None, :]):
-            dk -= g[0][:, None] * d[0] / ell                           # (N x n)
-        alpha = gp.alpha_.reshape(len(dk), -1)                         # (N x outputs)
+            dk -= g[0][:, None] * d[0] / ell  # (N x n)
+        alpha = gp.alpha_.reshape(len(dk), -1)  # (N x outputs)
         std = np.atleast_1d(gp._y_train_std).astype(float)
         G = (alpha.T @ dk) * std[:, None]
         if self.beta is not None:
@@ -180,12 +204,14 @@ def _kernel(kind, n, shape: str = "gaussian", nugget="fitted"):
         ell = scale * np.ones(n)
         rho = RBF(ell, (1e-2, 1e3)) if shape == "gaussian" else Matern(ell, (1e-2, 1e3), nu=NU[shape])
         return ConstantKernel(1.0, (1e-3, 1e3)) * rho
+
     noise = WhiteKernel(1e-6, (1e-12, 1e-1)) if nugget == "fitted" else WhiteKernel(float(nugget), "fixed")
     return term(1.0) + noise if kind == "single" else term(1.0) + term(3.0) + noise
 
 
 def _fit_gp(kernel, Z, T, restarts, seed):
     from sklearn.exceptions import ConvergenceWarning
+
     gp = _gp_class()(kernel, normalize_y=True, n_restarts_optimizer=restarts, random_state=seed)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
@@ -196,8 +222,13 @@ def fit_objective_gp(Z, y, seed=0):
     """A GP of one output ``y`` at normalised points ``Z`` with the plain kernel (anisotropic SE
     plus noise), the way :class:`KrigingSurface` fits one: what the expected-improvement infill
     models the objective values with (``predict(Z, return_std=True)`` gives mean and SD)."""
-    return _fit_gp(_kernel("single", Z.shape[1]), np.asarray(Z, float), np.asarray(y, float),
-                   KrigingSurface.RESTARTS["single"], int(np.random.default_rng(seed).integers(2 ** 31)))
+    return _fit_gp(
+        _kernel("single", Z.shape[1]),
+        np.asarray(Z, float),
+        np.asarray(y, float),
+        KrigingSurface.RESTARTS["single"],
+        int(np.random.default_rng(seed).integers(2**31)),
+    )
 
 
 _GP_CLASS = None
@@ -229,8 +260,10 @@ def _gp_class():
                 X = self.X_train_
                 if getattr(self, "_d2_of", None) is not X:
                     self._d2, self._d2_of = (X[:, None, :] - X[None, :, :]) ** 2, X
-                return se_log_marginal_likelihood(theta, self._d2, self.y_train_, self.alpha, eval_gradient,
-                                                  noise=closed[1])
+                return se_log_marginal_likelihood(
+                    theta, self._d2, self.y_train_, self.alpha, eval_gradient, noise=closed[1]
+                )
+
         _GP_CLASS = SEGaussianProcess
     return _GP_CLASS
 
@@ -243,6 +276,7 @@ def se_log_marginal_likelihood(theta, d2, y, jitter, eval_gradient=False, noise=
     targets (N or N x m, outputs summed).  Rasmussen & Williams, *Gaussian Processes for Machine
     Learning*, eqs. 2.30 and 5.9: ∂/∂θ = ½ tr((ααᵀ − K⁻¹) ∂K/∂θ)."""
     from scipy.linalg import cho_solve, cholesky
+
     theta = np.asarray(theta, float)
     N, n = d2.shape[0], d2.shape[2]
     per = n + 1
@@ -250,7 +284,7 @@ def se_log_marginal_likelihood(theta, d2, y, jitter, eval_gradient=False, noise=
     dK = []
     fitted_noise = noise is None
     for j in range((len(theta) - fitted_noise) // per):
-        c, ell2 = np.exp(theta[j * per]), np.exp(2.0 * theta[j * per + 1:(j + 1) * per])
+        c, ell2 = np.exp(theta[j * per]), np.exp(2.0 * theta[j * per + 1 : (j + 1) * per])
         S = d2 / ell2
         E = c * np.exp(-0.5 * S.sum(axis=2))
         K += E
@@ -279,6 +313,7 @@ def _closed_form(kernel):
     ``("se", σ²)`` with a fixed one: the kernels whose likelihood has the closed form of
     :func:`se_log_marginal_likelihood`; ``None`` for any other (Matérn)."""
     from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Product, Sum, WhiteKernel
+
     parts, todo = [], [kernel]
     while todo:
         k = todo.pop()
@@ -297,18 +332,19 @@ def _terms(kernel):
     """(constant, length scales, ν) of every ConstantKernel * RBF or Matern product in a fitted
     sum kernel (ν = inf for the RBF)."""
     from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Matern, Product, Sum
+
     if isinstance(kernel, Sum):
         return _terms(kernel.k1) + _terms(kernel.k2)
     if isinstance(kernel, Product) and isinstance(kernel.k1, ConstantKernel) and isinstance(kernel.k2, (RBF, Matern)):
         nu = kernel.k2.nu if isinstance(kernel.k2, Matern) else np.inf
         return [(kernel.k1.constant_value, np.asarray(kernel.k2.length_scale, float), nu)]
-    return []                                                          # the noise term
+    return []  # the noise term
 
 
 def _cross(gp, Z):
     """Per correlation term of the fitted kernel: its length scales, the scaled differences
     d = (z - x_i)/ℓ (M x N x n), k(z, x_i) (M x N) and g with dk/dz_k = -g d_k/ℓ_k (M x N)."""
-    cached = getattr(gp, "_neckopt_terms", None)                       # parsed once per fitted kernel
+    cached = getattr(gp, "_neckopt_terms", None)  # parsed once per fitted kernel
     if cached is None or cached[0] is not gp.kernel_:
         cached = (gp.kernel_, _terms(gp.kernel_))
         gp._neckopt_terms = cached
@@ -322,7 +358,7 @@ def _cross(gp, Z):
         if nu == 1.5:
             e = c * np.exp(-np.sqrt(3.0) * r)
             yield ell, d, (1.0 + np.sqrt(3.0) * r) * e, 3.0 * e
-        else:                                                          # ν = 5/2
+        else:  # ν = 5/2
             e = c * np.exp(-np.sqrt(5.0) * r)
             yield ell, d, (1.0 + np.sqrt(5.0) * r + 5.0 / 3.0 * r * r) * e, 5.0 / 3.0 * (1.0 + np.sqrt(5.0) * r) * e
 
@@ -330,9 +366,9 @@ def _cross(gp, Z):
 def _loo(gp) -> np.ndarray:
     """Leave-one-out residuals y_i - μ_{-i} of a fitted GP with its hyper-parameters fixed."""
     K = gp.kernel_(gp.X_train_)
-    K[np.diag_indices_from(K)] += gp.alpha                              # the jitter fit() adds
+    K[np.diag_indices_from(K)] += gp.alpha  # the jitter fit() adds
     Kinv = np.linalg.inv(K)
-    y = gp.y_train_.reshape(len(K), -1)                                # standardised targets
+    y = gp.y_train_.reshape(len(K), -1)  # standardised targets
     return (Kinv @ y) / np.diag(Kinv)[:, None] * np.atleast_1d(gp._y_train_std)[None, :]
 
 

@@ -3,6 +3,7 @@ ensembles: several networks from different seeded starts, averaged; normalised i
 standardised outputs; histories through a reduced basis.  Leave-one-out residuals come from
 explicit refits (no closed form exists): N more ensemble fits, so only with ``loo=True``
 (otherwise the PRESS diagnostics are NaN)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -16,13 +17,21 @@ class NeuralSurface(ScoreSurface):
 
     def _fit_ensemble(self, Z, T):
         from sklearn.neural_network import MLPRegressor
+
         hidden = self.hidden or (max(4, 2 * Z.shape[1]),)
         mu, sd = T.mean(axis=0), T.std(axis=0)
         sd = np.where(sd > 0, sd, 1.0)
         nets = []
         for k in range(self.members):
-            net = MLPRegressor(hidden_layer_sizes=hidden, activation="tanh", solver="lbfgs", alpha=1e-4,
-                               max_iter=2000, random_state=self.seed * 1000 + k, tol=1e-8)
+            net = MLPRegressor(
+                hidden_layer_sizes=hidden,
+                activation="tanh",
+                solver="lbfgs",
+                alpha=1e-4,
+                max_iter=2000,
+                random_state=self.seed * 1000 + k,
+                tol=1e-8,
+            )
             target = (T - mu) / sd
             nets.append(net.fit(Z, target[:, 0] if target.shape[1] == 1 else target))
         return nets, mu, sd
@@ -37,6 +46,7 @@ class NeuralSurface(ScoreSurface):
         import warnings
 
         from sklearn.exceptions import ConvergenceWarning
+
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
             self.ensemble = self._fit_ensemble(Z, T)
@@ -46,7 +56,7 @@ class NeuralSurface(ScoreSurface):
                 for i in range(len(Z)):
                     m = np.arange(len(Z)) != i
                     ens = self._fit_ensemble(Z[m], T[m])
-                    loo[i] = T[i] - self._predict_ensemble(ens, Z[i:i + 1])[0]
+                    loo[i] = T[i] - self._predict_ensemble(ens, Z[i : i + 1])[0]
         return fitted, loo
 
     def _predict_scores(self, Z):

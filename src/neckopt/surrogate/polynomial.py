@@ -6,6 +6,7 @@ surface is one solve.  Diagnostics from the hat matrix ``H = F(FᵀF)⁻¹Fᵀ``
 RMSE, PRESS = Σ (e_i / (1 - h_ii))² (Myers & Montgomery, *Response Surface Methodology*, §2.7 —
 exactly the leave-one-out error without refits), and coefficient standard errors and t-values.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -44,23 +45,22 @@ class PolynomialSurface(Surface):
         rank = int(np.sum(np.abs(np.diag(R)) > 1e-10 * max(1.0, np.abs(R).max())))
         if rank < p:
             raise ValueError(f"the points do not determine a {self.term_set} surface (rank {rank} of {p})")
-        self.coef = np.linalg.solve(R, Q.T @ Y2)                       # (p x m)
+        self.coef = np.linalg.solve(R, Q.T @ Y2)  # (p x m)
         self._Rinv = np.linalg.inv(R)
         h = np.sum(Q * Q, axis=1)
         resid = Y2 - F @ self.coef
-        sse = np.sum(resid ** 2, axis=0)
+        sse = np.sum(resid**2, axis=0)
         sst = np.sum((Y2 - Y2.mean(axis=0)) ** 2, axis=0)
         dof = N - p
         with np.errstate(divide="ignore", invalid="ignore"):
             r2 = np.where(sst > 0, 1.0 - sse / sst, 1.0)
             r2_adj = 1.0 - (1.0 - r2) * (N - 1) / dof if dof > 0 else np.full_like(r2, np.nan)
             loo = resid / (1.0 - h)[:, None]
-            press = np.where(np.all(h < 1 - 1e-10), np.sum(loo ** 2, axis=0), np.inf)
+            press = np.where(np.all(h < 1 - 1e-10), np.sum(loo**2, axis=0), np.inf)
             r2_pred = np.where(sst > 0, 1.0 - press / sst, np.nan)
             sigma = np.sqrt(sse / dof) if dof > 0 else np.full_like(sse, np.nan)
-        self.loo_residuals = loo[:, 0] if self._single else loo     # PRESS residuals e_i / (1 - h_ii)
-        self.diagnostics = FitDiagnostics(N, p, r2, r2_adj, np.sqrt(sse / N), sigma, press,
-                                          np.sqrt(press / N), r2_pred)
+        self.loo_residuals = loo[:, 0] if self._single else loo  # PRESS residuals e_i / (1 - h_ii)
+        self.diagnostics = FitDiagnostics(N, p, r2, r2_adj, np.sqrt(sse / N), sigma, press, np.sqrt(press / N), r2_pred)
         return self
 
     # ------------------------------------------------------------------ prediction
@@ -76,17 +76,18 @@ class PolynomialSurface(Surface):
     def gradient(self, x) -> np.ndarray:
         """d prediction / dx in physical units at one point: (n,) or (m x n)."""
         z = self.region.to_unit(np.asarray(x, float))
-        G = model_gradient(z, self.E) * (2.0 / self.region.width)[None, :]   # (p x n)
-        J = self.coef.T @ G                                                 # (m x n)
+        G = model_gradient(z, self.E) * (2.0 / self.region.width)[None, :]  # (p x n)
+        J = self.coef.T @ G  # (m x n)
         return J[0] if self._single else J
 
     # ------------------------------------------------------------------ statistics
     def coefficient_table(self, names: list[str], output: int = 0) -> list[dict]:
         """Coefficients (normalised coordinates) with standard errors, t-values and p-values."""
         from scipy import stats
+
         d = self.diagnostics
         dof = d.n_points - d.n_terms
-        cov_unit = self._Rinv @ self._Rinv.T                 # (FᵀF)⁻¹
+        cov_unit = self._Rinv @ self._Rinv.T  # (FᵀF)⁻¹
         rows = []
         labels = term_labels(self.E, names)
         for j, lab in enumerate(labels):

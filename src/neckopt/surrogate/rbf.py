@@ -3,6 +3,7 @@ normalised inputs; all outputs (every sample of a history) share one solve.  The
 chosen by leave-one-out error over a grid, with Rippa's formula extended to the polynomial tail
 (Rippa 1999, Adv. Comput. Math. 11:193): for ``M = [[Φ + sI, P], [Pᵀ, 0]]`` and weights ``c``,
 the leave-one-out residual is ``e_i = c_i / (M⁻¹)_ii`` — no refits."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -36,6 +37,7 @@ class RBFSurface(Surface):
 
     def fit(self, X, Y, region):
         from scipy.interpolate import RBFInterpolator
+
         X = np.atleast_2d(np.asarray(X, float))
         Y = np.asarray(Y, float)
         self._single = Y.ndim == 1

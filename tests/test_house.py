@@ -57,3 +57,42 @@ def test_ruff_format_check_flags_a_file_laid_out_otherwise(tmp_path):
     bad.write_text("x = {  'a':1 }\n")
     r = _ruff("--check", "--config", str(ROOT / "pyproject.toml"), str(bad), cwd=tmp_path, command="format")
     assert r.returncode == 1 and "bad.py" in r.stdout, r.stdout
+
+
+#: the longest function a reader should meet, in lines (docstring included)
+LONGEST_FUNCTION = 120
+#: the numba kernel of the head-neck simulator: its long loops are one compiled unit each (the
+#: named-structure rewrite of issue #39 item 1 did not keep its speed and is not in yet)
+LONG_FUNCTIONS_ALLOWED_IN = {"src/neckopt/headneck/_kernel.py"}
+
+
+def _functions_longer_than(limit, files):
+    """(file, line, function, length) of every function longer than ``limit`` lines."""
+    import ast
+
+    long = []
+    for path in files:
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                lines = node.end_lineno - node.lineno + 1
+                if lines > limit:
+                    long.append((path.name, node.lineno, node.name, lines))
+    return long
+
+
+def test_no_function_of_the_package_is_longer_than_120_lines_outside_the_kernel():
+    files = [
+        p
+        for p in sorted((ROOT / "src").rglob("*.py"))
+        if p.relative_to(ROOT).as_posix() not in LONG_FUNCTIONS_ALLOWED_IN
+    ]
+    assert len(files) > 50
+    assert _functions_longer_than(LONGEST_FUNCTION, files) == []
+
+
+def test_the_function_length_check_finds_a_long_function(tmp_path):
+    """The check above is not vacuous: a planted 121-line function is found, a 120-line one not."""
+    (tmp_path / "long.py").write_text("def f():\n" + "    x = 1\n" * 120)
+    (tmp_path / "short.py").write_text("def g():\n" + "    x = 1\n" * 119)
+    found = _functions_longer_than(LONGEST_FUNCTION, sorted(tmp_path.glob("*.py")))
+    assert found == [("long.py", 1, "f", 121)]

@@ -32,6 +32,13 @@ def _parser():
     )
     p.add_argument("--version", action="version", version=f"neckopt {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
+    _add_study_commands(sub)
+    _add_tool_commands(sub)
+    return p
+
+
+def _add_study_commands(sub):
+    """run, check, report, rate, sensitivity, bench: the commands on a study or its output."""
     r = sub.add_parser("run", help="run a study")
     r.add_argument("study", help="the study file (YAML)")
     r.add_argument("--output", "-o", help="output folder (default results/<name>/)")
@@ -104,6 +111,10 @@ def _parser():
         "--batch", type=int, help="trials per round of the optuna peers (default: SRSM's runs per iteration)"
     )
     b.add_argument("--output", "-o", help="output folder (default results/<name>-bench/)")
+
+
+def _add_tool_commands(sub):
+    """init, schema, channels, serve, export, validate: starting, inspecting and sharing."""
     ini = sub.add_parser("init", help="write a commented starter study (and the files it reads) to begin from")
     ini.add_argument(
         "--evaluator",
@@ -147,7 +158,6 @@ def _parser():
         "validation cases, scores per channel (docs/validation.md)",
     )
     v.add_argument("--output", "-o", help="also write the rows as CSV")
-    return p
 
 
 def main(argv=None) -> int:

@@ -1,6 +1,7 @@
 """The built-in head-neck simulator: the ten checks of headneck-simulator.md §7, and its plumbing."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -160,6 +161,20 @@ def test_discs_mass_matrix_and_velocity_terms_are_the_lagrangians():
     np.testing.assert_allclose(f, f_ref, atol=1e-5 * np.abs(f_ref).max())
 
 
+def test_every_kernel_input_is_handed_on_to_the_compiled_kernel():
+    """Each field of KernelInputs reaches integrate_chunk (a field added but not passed on fails
+    here), and the model builds every field by name."""
+    import inspect
+
+    fields = set(_kernel.KernelInputs._fields)
+    call = inspect.getsource(_kernel.integrate).split("integrate_chunk(")[-1]
+    handed = set(re.findall(r"\bx\.(\w+)", call))
+    assert fields - handed == set(), "KernelInputs fields integrate never passes on"
+    assert handed - fields == set()
+    built = set(re.findall(r"^\s+(\w+)=", inspect.getsource(model._kernel_inputs), re.M))
+    assert built == fields
+
+
 # 2 -------------------------------------------------------------------------------------------
 def test_one_link_oscillates_at_sqrt_k_over_i():
     """Only the top body moves (the others are massless, welded by stiff joints) on a linear
@@ -180,54 +195,50 @@ def test_one_link_oscillates_at_sqrt_k_over_i():
     status = np.zeros((B, 2))
     phi_init = np.zeros((B, 9))
     phi_init[0, 8] = 0.1
-    _kernel.integrate(
-        L,
-        cg,
-        m,
-        I,
-        jp,
-        np.zeros((B, 8)),
-        np.zeros((B, 4)),
-        np.array([1]),
-        np.array([2]),
-        np.zeros((B, ne, 2)) + [[0.0, 0.01]],
-        np.zeros((B, ne, 2)) + [[0.0, 0.02]],
-        np.full((B, ne), 0.03),
-        np.zeros((B, ne)),
-        np.zeros((B, ne)),
-        np.ones(B),
-        np.full(B, 6.0),
-        np.full(B, 0.375),
-        np.zeros((B, ne)),
-        np.zeros((B, ne)),
-        np.zeros((B, ne), np.uint8),
-        np.zeros((B, ne), np.uint8),
-        np.zeros((B, 5)),
-        np.full((B, 3), 0.01),
-        np.zeros(B),
-        False,
-        np.zeros((B, 5)),
-        z,
-        z,
-        z,
-        z,
-        z,
-        np.zeros((B, 2)),
-        False,
-        True,
-        h,
-        nsteps,
-        1,
-        phi_init,
-        raw,
-        status,
-        None,
-        0,
-        B,
-        None,
+    x = _kernel.KernelInputs(
+        L=L,
+        cg=cg,
+        m=m,
+        I=I,
+        jp=jp,
+        neutral=np.zeros((B, 8)),
+        sb=np.zeros((B, 4)),
+        tp=None,
+        body_a=np.array([1]),
+        body_b=np.array([2]),
+        da=np.zeros((B, ne, 2)) + [[0.0, 0.01]],
+        db=np.zeros((B, ne, 2)) + [[0.0, 0.02]],
+        l0=np.full((B, ne), 0.03),
+        fmax=np.zeros((B, ne)),
+        dmp_area=np.zeros((B, ne)),
+        vmax=np.ones(B),
+        cer=np.full(B, 6.0),
+        ssm=np.full(B, 0.375),
+        cc=np.zeros((B, ne)),
+        apf_w=np.zeros((B, ne)),
+        apf_on=np.zeros((B, ne), np.uint8),
+        mlf_on=np.zeros((B, ne), np.uint8),
+        ctrl=np.zeros((B, 5)),
+        actp=np.full((B, 3), 0.01),
+        g=np.zeros(B),
+        hr_on=False,
+        hr=np.zeros((B, 5)),
+        ab_x=z,
+        ab_z=z,
+        phi0_t=z,
+        w0_t=z,
+        al0_t=z,
+        apf_pts=np.zeros((B, 2)),
+        free0=False,
+        implicit_joints=True,
+        h=h,
+        nsteps=nsteps,
+        every=1,
+        phi_init=phi_init,
     )
-    assert status[0, 0] == 0
-    y = raw[0, :, 8]
+    _kernel.integrate(x, raw, status, 0, B, None)
+    assert status[0, 0] == _kernel.STATUS_OK
+    y = raw[0, :, _kernel.RAW_PHI + 8]
     t = np.arange(nsteps + 1) * h
     up = np.flatnonzero((y[:-1] < 0) & (y[1:] >= 0))
     tc = t[up] - y[up] * h / (y[up + 1] - y[up])  # interpolated upward zero crossings
@@ -802,7 +813,7 @@ def _pin_forces_numpy(geo, raw, pulse, g):
     for k in range(1, 9):
         _, _, acc = chain.point(k, geo["cg"][k])
         R[:k] += geo["m"][k] * (acc + np.array([0.0, g]))
-    R[:, :, 0] -= raw[:, 27]  # the restraint pushes the head
+    R[:, :, 0] -= raw[:, _kernel.RAW_HR_FORCE]  # the restraint pushes the head
     ne = len(geo["l0"])
     for e in range(ne):
         pa, _, _ = chain.point(geo["body_a"][e], geo["da"][e])
@@ -819,7 +830,7 @@ def test_pin_forces_match_newtons_law_summed_another_way():
     summed from the chain's kinematics in numpy."""
     s, geo, cap = _raw({"preset": "apf_pde", "pulse": SLED_58, "duration": 0.2, "head_restraint": {"distance": 0.03}})
     raw = cap["raw"]
-    assert raw[:, 27].max() > 10  # the restraint pushes
+    assert raw[:, _kernel.RAW_HR_FORCE].max() > 10  # the restraint pushes
     pulse = model._pulse(s, None, cap["t"])
     shear, axial = model.joint_forces(geo, raw, pulse)
     ref_shear, ref_axial = _pin_forces_numpy(geo, raw, pulse, model.G)
@@ -843,7 +854,7 @@ def test_disc_springs_carry_what_newtons_law_says_the_joints_carry():
         }
     )
     raw = cap["raw"]
-    assert raw[:, 27].max() > 10  # the restraint pushes
+    assert raw[:, _kernel.RAW_HR_FORCE].max() > 10  # the restraint pushes
     assert raw[:, _kernel.RAW_FIXED + len(geo["l0"]) :].max() > 1.0  # the muscles pull
     shear, axial, _ = model.translational_forces(model._translations(geo, raw), cap["tp"])
     assert np.abs(shear).max() > 50.0

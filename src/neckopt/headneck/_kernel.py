@@ -31,6 +31,7 @@ the vector loops: PyPI's llvmlite has no vector maths library.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -51,11 +52,19 @@ N_JOINT_PARAMS = 12
 TKA, TKP, TCS, TKX, TCX, TS0, TX0 = range(7)
 N_TRANSLATION_PARAMS = 7
 
-# raw output layout (per sample)
-#   0..8 phi, 9..17 omega, 18..26 alpha, 27 hr_force, 28 apf_angle, 29 apf_u, 30 seat-back moment,
-#   31.. act (n_el), then force (n_el), then with translational joints their translations (nt),
-#   rates (nt) and accelerations (nt)
-RAW_FIXED = 31
+# raw output layout (per sample): the angles of bodies 0..8 from RAW_PHI, their rates from
+# RAW_OMEGA and accelerations from RAW_ALPHA, then four scalars; from RAW_FIXED the activation of
+# each muscle element (n_el), then its force (n_el), then with translational joints their
+# translations (nt), rates (nt) and accelerations (nt)
+RAW_PHI, RAW_OMEGA, RAW_ALPHA = 0, NB, 2 * NB
+RAW_HR_FORCE = 3 * NB  # the head restraint's force on the head (N)
+RAW_APF_ANGLE = RAW_HR_FORCE + 1  # the APF controller's angle error, undelayed (rad)
+RAW_APF_U = RAW_HR_FORCE + 2  # its excitation, from the delayed error
+RAW_SEATBACK_MOMENT = RAW_HR_FORCE + 3  # the seat back's moment on the torso (N m)
+RAW_FIXED = RAW_HR_FORCE + 4
+
+# a design's end (status[b, 0]): ran to the end, or why it stopped
+STATUS_OK, STATUS_NOT_FINITE, STATUS_RUNAWAY_ANGLE, STATUS_SINGULAR, STATUS_RUNAWAY_TRANSLATION = range(5)
 
 #: a joint translating farther than this (m) has run away (a disc is a few mm thick)
 RUNAWAY_TRANSLATION = 0.02
@@ -361,14 +370,19 @@ def _cholesky_solve(A, b, n0, n, ok, wide, acc):
             b[i, l] = acc[l] / A[i, i, l]
 
 
+# columns of the scratch of assemble (work_array): per body (rows 0..NB-1) the cosine and sine of
+# its angle, its rotated segment vector R L, its rotated CG offset R c, the mass above it, the
+# centripetal sums, its proximal pivot; per translation (rows NB..) its rotated unit vector R n or
+# R t, and on the shear row the joint's R (s' n + a' t); on every row a muscle's length gradient
+WK_COS, WK_SIN, WK_RLX, WK_RLZ, WK_RCX, WK_RCZ, WK_MASS_ABOVE, WK_CX, WK_CZ, WK_PX, WK_PZ, WK_GRAD = range(12)
+WK_UX, WK_UZ, WK_VX, WK_VZ = WK_COS, WK_SIN, WK_RLX, WK_RLZ  # the same columns on a translation's rows
+N_WORK = 12
+
+
 def work_array():
-    """The scratch of :func:`assemble` (NQ, 12; :func:`assemble_lanes` takes it with a lane axis
-    last): per body, columns 0–1 cos and sin of its angle, 2–3 its rotated segment vector ``R L``,
-    4–5 its rotated CG offset ``R c``, 6 the mass above it, 7–8 the centripetal sums, 9–10 its
-    proximal pivot; per translation (rows NB..), columns 0–1 its rotated unit vector ``R n`` or
-    ``R t``, on the shear row 2–3 the joint's ``R (s' n + a' t)``; column 11 a muscle's length
-    gradient over all coordinates."""
-    return np.zeros((NQ, 12))
+    """The scratch of :func:`assemble` (NQ, N_WORK; :func:`assemble_lanes` takes it with a lane
+    axis last), its columns ``WK_*``."""
+    return np.zeros((NQ, N_WORK))
 
 
 # rows of assemble_lanes' per-lane temporaries (the last, exp(CER) - 1, is constant over a run)
@@ -456,11 +470,11 @@ def assemble_lanes(
     nt = 0 if tp is None else 2 * NJ
     for k in range(NB):
         for l in range(W):
-            wk[k, 0, l] = math.cos(phi[k, l])
-            wk[k, 1, l] = math.sin(phi[k, l])
+            wk[k, WK_COS, l] = math.cos(phi[k, l])
+            wk[k, WK_SIN, l] = math.sin(phi[k, l])
     for l in range(W):
-        wk[NB - 1, 2, l] = 0.0
-        wk[NB - 1, 3, l] = 0.0
+        wk[NB - 1, WK_RLX, l] = 0.0
+        wk[NB - 1, WK_RLZ, l] = 0.0
     for k in range(NB - 1):  # RL_k = R(phi_k) L_k: body k's proximal pivot -> distal joint
         p = NB + 2 * k
         for l in range(W):
@@ -468,32 +482,32 @@ def assemble_lanes(
             if tp is not None:
                 ln = math.sqrt(lx * lx + lz * lz)
                 tx, tz = lx / ln, lz / ln  # t along the segment, n = (t_z, -t_x) anterior
-                wk[p, 0, l], wk[p, 1, l] = _rot(wk[k, 0, l], wk[k, 1, l], tz, -tx)
-                wk[p + 1, 0, l], wk[p + 1, 1, l] = _rot(wk[k, 0, l], wk[k, 1, l], tx, tz)
+                wk[p, WK_UX, l], wk[p, WK_UZ, l] = _rot(wk[k, WK_COS, l], wk[k, WK_SIN, l], tz, -tx)
+                wk[p + 1, WK_UX, l], wk[p + 1, WK_UZ, l] = _rot(wk[k, WK_COS, l], wk[k, WK_SIN, l], tx, tz)
                 lx += phi[p, l] * tz + phi[p + 1, l] * tx
                 lz += -phi[p, l] * tx + phi[p + 1, l] * tz
-            wk[k, 2, l], wk[k, 3, l] = _rot(wk[k, 0, l], wk[k, 1, l], lx, lz)
+            wk[k, WK_RLX, l], wk[k, WK_RLZ, l] = _rot(wk[k, WK_COS, l], wk[k, WK_SIN, l], lx, lz)
     for i in range(NB):  # Rc_i = R(phi_i) c_i: proximal pivot -> CG
         for l in range(W):
-            wk[i, 4, l], wk[i, 5, l] = _rot(wk[i, 0, l], wk[i, 1, l], cg[i, 0, l], cg[i, 1, l])
+            wk[i, WK_RCX, l], wk[i, WK_RCZ, l] = _rot(wk[i, WK_COS, l], wk[i, WK_SIN, l], cg[i, 0, l], cg[i, 1, l])
     for l in range(W):  # the mass above body k
-        wk[NB - 1, 6, l] = 0.0
+        wk[NB - 1, WK_MASS_ABOVE, l] = 0.0
     for k in range(NB - 2, -1, -1):
         for l in range(W):
-            wk[k, 6, l] = wk[k + 1, 6, l] + m[k + 1, l]
+            wk[k, WK_MASS_ABOVE, l] = wk[k + 1, WK_MASS_ABOVE, l] + m[k + 1, l]
     # mass matrix: J_ik = perp(RL_k) for i > k, perp(Rc_k) for i = k (perp keeps dot products)
     for k in range(NB):
         for l in range(W):
             A[k, k, l] = (
-                wk[k, 6, l] * (wk[k, 2, l] ** 2 + wk[k, 3, l] ** 2)
-                + m[k, l] * (wk[k, 4, l] ** 2 + wk[k, 5, l] ** 2)
+                wk[k, WK_MASS_ABOVE, l] * (wk[k, WK_RLX, l] ** 2 + wk[k, WK_RLZ, l] ** 2)
+                + m[k, l] * (wk[k, WK_RCX, l] ** 2 + wk[k, WK_RCZ, l] ** 2)
                 + I[k, l]
             )
         for q in range(k + 1, NB):
             for l in range(W):
-                vx = wk[q, 6, l] * wk[q, 2, l] + m[q, l] * wk[q, 4, l]
-                vz = wk[q, 6, l] * wk[q, 3, l] + m[q, l] * wk[q, 5, l]
-                a = wk[k, 2, l] * vx + wk[k, 3, l] * vz
+                vx = wk[q, WK_MASS_ABOVE, l] * wk[q, WK_RLX, l] + m[q, l] * wk[q, WK_RCX, l]
+                vz = wk[q, WK_MASS_ABOVE, l] * wk[q, WK_RLZ, l] + m[q, l] * wk[q, WK_RCZ, l]
+                a = wk[k, WK_RLX, l] * vx + wk[k, WK_RLZ, l] * vz
                 A[k, q, l] = a
                 A[q, k, l] = a
     # translation of joint j (column V, moving the bodies above j) against angle k (columns
@@ -503,19 +517,20 @@ def assemble_lanes(
             j = (p - NB) // 2
             for k in range(NB):
                 for l in range(W):
-                    vx, vz = wk[p, 0, l], wk[p, 1, l]
+                    vx, vz = wk[p, WK_UX, l], wk[p, WK_UZ, l]
                     if k > j:
-                        val = wk[k, 6, l] * (vz * wk[k, 2, l] - vx * wk[k, 3, l]) + m[k, l] * (
-                            vz * wk[k, 4, l] - vx * wk[k, 5, l]
+                        val = wk[k, WK_MASS_ABOVE, l] * (vz * wk[k, WK_RLX, l] - vx * wk[k, WK_RLZ, l]) + m[k, l] * (
+                            vz * wk[k, WK_RCX, l] - vx * wk[k, WK_RCZ, l]
                         )
                     else:
-                        val = wk[j, 6, l] * (vz * wk[k, 2, l] - vx * wk[k, 3, l])
+                        val = wk[j, WK_MASS_ABOVE, l] * (vz * wk[k, WK_RLX, l] - vx * wk[k, WK_RLZ, l])
                     A[p, k, l] = val
                     A[k, p, l] = val
             for p2 in range(p, NB + nt):
                 j2 = (p2 - NB) // 2
                 for l in range(W):
-                    val = wk[j2, 6, l] * (wk[p, 0, l] * wk[p2, 0, l] + wk[p, 1, l] * wk[p2, 1, l])
+                    dot = wk[p, WK_UX, l] * wk[p2, WK_UX, l] + wk[p, WK_UZ, l] * wk[p2, WK_UZ, l]
+                    val = wk[j2, WK_MASS_ABOVE, l] * dot
                     A[p, p2, l] = val
                     A[p2, p, l] = val
     # centripetal terms: C_i = sum_{j<i} RL_j w_j² + Rc_i w_i²; f_k += m_k perp(Rc_k).C_k + perp(RL_k).sum_{i>k} m_i C_i
@@ -524,18 +539,18 @@ def assemble_lanes(
         tmp[_CZ, l] = 0.0
     for i in range(NB):
         for l in range(W):
-            wk[i, 7, l] = tmp[_CX, l] + wk[i, 4, l] * w[i, l] ** 2
-            wk[i, 8, l] = tmp[_CZ, l] + wk[i, 5, l] * w[i, l] ** 2
+            wk[i, WK_CX, l] = tmp[_CX, l] + wk[i, WK_RCX, l] * w[i, l] ** 2
+            wk[i, WK_CZ, l] = tmp[_CZ, l] + wk[i, WK_RCZ, l] * w[i, l] ** 2
         if i < NB - 1:
             p = NB + 2 * i
             for l in range(W):
-                tmp[_CX, l] += wk[i, 2, l] * w[i, l] ** 2
-                tmp[_CZ, l] += wk[i, 3, l] * w[i, l] ** 2
+                tmp[_CX, l] += wk[i, WK_RLX, l] * w[i, l] ** 2
+                tmp[_CZ, l] += wk[i, WK_RLZ, l] * w[i, l] ** 2
                 if tp is not None:  # Coriolis: -2 w perp(R (s' n + a' t))
-                    dvx = w[p, l] * wk[p, 0, l] + w[p + 1, l] * wk[p + 1, 0, l]
-                    dvz = w[p, l] * wk[p, 1, l] + w[p + 1, l] * wk[p + 1, 1, l]
-                    wk[p, 2, l] = dvx
-                    wk[p, 3, l] = dvz
+                    dvx = w[p, l] * wk[p, WK_UX, l] + w[p + 1, l] * wk[p + 1, WK_UX, l]
+                    dvz = w[p, l] * wk[p, WK_UZ, l] + w[p + 1, l] * wk[p + 1, WK_UZ, l]
+                    wk[p, WK_VX, l] = dvx
+                    wk[p, WK_VZ, l] = dvz
                     tmp[_CX, l] += 2.0 * w[i, l] * dvz
                     tmp[_CZ, l] -= 2.0 * w[i, l] * dvx
     for l in range(W):
@@ -546,13 +561,13 @@ def assemble_lanes(
             gx = -ab_x[l]
             gz = -g[l] - ab_z[l]
             # perp(v) = (-v_z, v_x)
-            fk = m[k, l] * (-wk[k, 5, l] * wk[k, 7, l] + wk[k, 4, l] * wk[k, 8, l]) + (
-                -wk[k, 3, l] * tmp[_SX, l] + wk[k, 2, l] * tmp[_SZ, l]
+            fk = m[k, l] * (-wk[k, WK_RCZ, l] * wk[k, WK_CX, l] + wk[k, WK_RCX, l] * wk[k, WK_CZ, l]) + (
+                -wk[k, WK_RLZ, l] * tmp[_SX, l] + wk[k, WK_RLX, l] * tmp[_SZ, l]
             )
             # gravity and the sled's inertial force: sum_{i>=k} m_i J_ik . (g - a_base)
             f[k, l] = fk + (
-                (m[k, l] * -wk[k, 5, l] + wk[k, 6, l] * -wk[k, 3, l]) * gx
-                + (m[k, l] * wk[k, 4, l] + wk[k, 6, l] * wk[k, 2, l]) * gz
+                (m[k, l] * -wk[k, WK_RCZ, l] + wk[k, WK_MASS_ABOVE, l] * -wk[k, WK_RLZ, l]) * gx
+                + (m[k, l] * wk[k, WK_RCX, l] + wk[k, WK_MASS_ABOVE, l] * wk[k, WK_RLX, l]) * gz
             )
         if tp is not None and k < NB - 1:  # joint k's translations: V . sum_{i>k} m_i (C_i + g - a)
             for p in range(NB + 2 * k, NB + 2 * k + 2):
@@ -560,13 +575,13 @@ def assemble_lanes(
                     gx = -ab_x[l]
                     gz = -g[l] - ab_z[l]
                     f[p, l] = (
-                        wk[p, 0, l] * tmp[_SX, l]
-                        + wk[p, 1, l] * tmp[_SZ, l]
-                        + wk[k, 6, l] * (wk[p, 0, l] * gx + wk[p, 1, l] * gz)
+                        wk[p, WK_UX, l] * tmp[_SX, l]
+                        + wk[p, WK_UZ, l] * tmp[_SZ, l]
+                        + wk[k, WK_MASS_ABOVE, l] * (wk[p, WK_UX, l] * gx + wk[p, WK_UZ, l] * gz)
                     )
         for l in range(W):
-            tmp[_SX, l] += m[k, l] * wk[k, 7, l]
-            tmp[_SZ, l] += m[k, l] * wk[k, 8, l]
+            tmp[_SX, l] += m[k, l] * wk[k, WK_CX, l]
+            tmp[_SZ, l] += m[k, l] * wk[k, WK_CZ, l]
     # joints: moment M on body i, -M on body i - 1; damping and stiffness implicit
     for j in range(NJ):
         i = j + 1
@@ -622,28 +637,28 @@ def assemble_lanes(
                     f[0, l] -= h * sb[b, 0] * w[0, l]
     # muscles: G_k = dl/dphi_k, tension F pulls: f_k -= F G_k; damping and f_V slope implicit
     for l in range(W):
-        wk[0, 9, l] = 0.0
-        wk[0, 10, l] = 0.0
+        wk[0, WK_PX, l] = 0.0
+        wk[0, WK_PZ, l] = 0.0
     for k in range(1, NB):  # S_k: position of body k's proximal pivot
         for l in range(W):
-            wk[k, 9, l] = wk[k - 1, 9, l] + wk[k - 1, 2, l]
-            wk[k, 10, l] = wk[k - 1, 10, l] + wk[k - 1, 3, l]
+            wk[k, WK_PX, l] = wk[k - 1, WK_PX, l] + wk[k - 1, WK_RLX, l]
+            wk[k, WK_PZ, l] = wk[k - 1, WK_PZ, l] + wk[k - 1, WK_RLZ, l]
     for e in range(body_a.shape[0]):
         a_ = body_a[e]
         b_ = body_b[e]
         p0, p1 = NB + 2 * a_, NB + 2 * b_  # the translations of the joints it crosses
         for l in range(W):
-            rax, raz = _rot(wk[a_, 0, l], wk[a_, 1, l], da[e, 0, l], da[e, 1, l])
-            rbx, rbz = _rot(wk[b_, 0, l], wk[b_, 1, l], db[e, 0, l], db[e, 1, l])
-            dx = wk[b_, 9, l] + rbx - wk[a_, 9, l] - rax
-            dz = wk[b_, 10, l] + rbz - wk[a_, 10, l] - raz
+            rax, raz = _rot(wk[a_, WK_COS, l], wk[a_, WK_SIN, l], da[e, 0, l], da[e, 1, l])
+            rbx, rbz = _rot(wk[b_, WK_COS, l], wk[b_, WK_SIN, l], db[e, 0, l], db[e, 1, l])
+            dx = wk[b_, WK_PX, l] + rbx - wk[a_, WK_PX, l] - rax
+            dz = wk[b_, WK_PZ, l] + rbz - wk[a_, WK_PZ, l] - raz
             ln = math.sqrt(dx * dx + dz * dz)
             ex = dx / ln
             ez = dz / ln
             # k = a: RL_a - R d_a ; a < k < b: RL_k ; k = b: R d_b   (dot with e of the perp vector)
-            vx = wk[a_, 2, l] - rax
-            vz = wk[a_, 3, l] - raz
-            wk[a_, 11, l] = ex * -vz + ez * vx
+            vx = wk[a_, WK_RLX, l] - rax
+            vz = wk[a_, WK_RLZ, l] - raz
+            wk[a_, WK_GRAD, l] = ex * -vz + ez * vx
             tmp[_EX, l] = ex
             tmp[_EZ, l] = ez
             tmp[_RBX, l] = rbx
@@ -651,18 +666,18 @@ def assemble_lanes(
             tmp[_LN, l] = ln
         for k in range(a_ + 1, b_):
             for l in range(W):
-                wk[k, 11, l] = tmp[_EX, l] * -wk[k, 3, l] + tmp[_EZ, l] * wk[k, 2, l]
+                wk[k, WK_GRAD, l] = tmp[_EX, l] * -wk[k, WK_RLZ, l] + tmp[_EZ, l] * wk[k, WK_RLX, l]
         for l in range(W):
-            wk[b_, 11, l] = tmp[_EX, l] * -tmp[_RBZ, l] + tmp[_EZ, l] * tmp[_RBX, l]
+            wk[b_, WK_GRAD, l] = tmp[_EX, l] * -tmp[_RBZ, l] + tmp[_EZ, l] * tmp[_RBX, l]
             tmp[_LDOT, l] = 0.0
         for k in range(a_, b_ + 1):
             for l in range(W):
-                tmp[_LDOT, l] += wk[k, 11, l] * w[k, l]
+                tmp[_LDOT, l] += wk[k, WK_GRAD, l] * w[k, l]
         if tp is not None:
             for p in range(p0, p1):
                 for l in range(W):
-                    wk[p, 11, l] = tmp[_EX, l] * wk[p, 0, l] + tmp[_EZ, l] * wk[p, 1, l]
-                    tmp[_LDOT, l] += wk[p, 11, l] * w[p, l]
+                    wk[p, WK_GRAD, l] = tmp[_EX, l] * wk[p, WK_UX, l] + tmp[_EZ, l] * wk[p, WK_UZ, l]
+                    tmp[_LDOT, l] += wk[p, WK_GRAD, l] * w[p, l]
         for l in range(W):  # (the curves' exponentials in a loop of their own:
             lam = tmp[_LN, l] / l0[e, l]  # libm's exp is scalar, the rest is SIMD)
             tmp[_LAM, l] = lam
@@ -691,22 +706,22 @@ def assemble_lanes(
             tmp[_HCDAMP, l] = h * cdamp
         for k in range(a_, b_ + 1):
             for l in range(W):
-                f[k, l] -= tmp[_TENSION, l] * wk[k, 11, l]
+                f[k, l] -= tmp[_TENSION, l] * wk[k, WK_GRAD, l]
             for q in range(a_, b_ + 1):
                 for l in range(W):
-                    A[k, q, l] += tmp[_HCDAMP, l] * wk[k, 11, l] * wk[q, 11, l]
+                    A[k, q, l] += tmp[_HCDAMP, l] * wk[k, WK_GRAD, l] * wk[q, WK_GRAD, l]
         if tp is not None:
             for p in range(p0, p1):
                 for l in range(W):
-                    f[p, l] -= tmp[_TENSION, l] * wk[p, 11, l]
+                    f[p, l] -= tmp[_TENSION, l] * wk[p, WK_GRAD, l]
                 for k in range(a_, b_ + 1):
                     for l in range(W):
-                        v = tmp[_HCDAMP, l] * wk[p, 11, l] * wk[k, 11, l]
+                        v = tmp[_HCDAMP, l] * wk[p, WK_GRAD, l] * wk[k, WK_GRAD, l]
                         A[p, k, l] += v
                         A[k, p, l] += v
                 for p2 in range(p0, p1):
                     for l in range(W):
-                        A[p, p2, l] += tmp[_HCDAMP, l] * wk[p, 11, l] * wk[p2, 11, l]
+                        A[p, p2, l] += tmp[_HCDAMP, l] * wk[p, WK_GRAD, l] * wk[p2, WK_GRAD, l]
     # head restraint: a plane x = hr[0] in the sled frame, point hr[3:5] on the head (from its
     # proximal pivot, C0–C1), unilateral penalty hr[1] N/m, damping hr[2] N s/m
     k8 = NB - 1
@@ -715,26 +730,26 @@ def assemble_lanes(
         if not hr_on:
             continue
         b = b0 + l
-        rx, rz = _rot(wk[k8, 0, l], wk[k8, 1, l], hr[b, 3], hr[b, 4])
-        pen = hr[b, 0] - (wk[k8, 9, l] + rx)
+        rx, rz = _rot(wk[k8, WK_COS, l], wk[k8, WK_SIN, l], hr[b, 3], hr[b, 4])
+        pen = hr[b, 0] - (wk[k8, WK_PX, l] + rx)
         if pen > 0.0:
             # J_k,x of the point: -RL_k,z for k < 8, -r_z for k = 8
             vxp = 0.0
             for k in range(k8):
-                vxp += -wk[k, 3, l] * w[k, l]
+                vxp += -wk[k, WK_RLZ, l] * w[k, l]
             vxp += -rz * w[k8, l]
             if tp is not None:
                 for p in range(NB, NB + nt, 2):
-                    vxp += wk[p, 2, l]
+                    vxp += wk[p, WK_VX, l]
             fh = hr[b, 1] * pen - hr[b, 2] * vxp
             if fh < 0.0:
                 fh = 0.0
             for k in range(k8):
-                f[k, l] += fh * -wk[k, 3, l]
+                f[k, l] += fh * -wk[k, WK_RLZ, l]
             f[k8, l] += fh * -rz
             if tp is not None:
                 for p in range(NB, NB + nt):
-                    f[p, l] += fh * wk[p, 0, l]
+                    f[p, l] += fh * wk[p, WK_UX, l]
             fhr[l] = fh
 
 
@@ -854,109 +869,115 @@ def chunk_width(nsteps, n_muscles, mlf):
     return int(max(1, min(CHUNK, CHUNK_BUFFER_BYTES // per_lane)))
 
 
-def integrate(
-    L,
-    cg,
-    m,
-    I,
-    jp,
-    neutral,
-    sb,
-    body_a,
-    body_b,
-    da,
-    db,
-    l0,
-    fmax,
-    dmp_area,
-    vmax,
-    cer,
-    ssm,
-    cc,
-    apf_w,
-    apf_on,
-    mlf_on,
-    ctrl,
-    actp,
-    g,
-    hr_on,
-    hr,
-    ab_x,
-    ab_z,
-    phi0_t,
-    w0_t,
-    al0_t,
-    apf_pts,
-    free0,
-    implicit_joints,
-    h,
-    nsteps,
-    every,
-    phi_init,
-    raw,
-    status,
-    tp,
-    b0,
-    b1,
-    wide,
-):
-    """Integrate the designs ``b0 <= b < b1`` of the batch: with ``wide`` True in chunks of up to
-    :data:`CHUNK` designs advanced together (:func:`integrate_chunk`), with ``wide`` None one by
-    one (the kernel numba compiles for one lane, as fast as scalar code); ``raw[b, sample, :]``
-    gets the recorded state and ``status[b] = (code, time)`` with code 0 ok, 1 not finite, 2
-    runaway angle, 3 singular, 4 runaway translation.  ``tp``: None (pins), or per design the
-    translational joints' parameters (B, NJ, N_TRANSLATION_PARAMS), whose 2 NJ coordinates start
-    at 0 with the springs at their rest offsets.  The compiled chunks run without the GIL: the
-    caller runs slices of a batch on threads.  (A plain function: a compiled one around the
-    chunks would have numba optimise the whole kernel once more, 4 s of the first call.)"""
-    step = chunk_width(nsteps, body_a.shape[0], bool(np.any(mlf_on[b0:b1]))) if wide is not None else 1
+class KernelInputs(NamedTuple):
+    """A batch of B designs as :func:`integrate` reads it, each array by name (SI units; a
+    per-design array has the design first).  ``model._kernel_inputs`` builds it, in one place;
+    :func:`integrate` hands the fields on to the compiled :func:`integrate_chunk`."""
+
+    # bodies 0..8 (T1 carrier, C7 … C1, head), in the body's own axes
+    L: np.ndarray  #: (B, NB-1, 2) segment vectors, proximal pivot -> distal joint (m)
+    cg: np.ndarray  #: (B, NB, 2) CG offsets from the proximal pivot (m)
+    m: np.ndarray  #: (B, NB) masses (kg)
+    I: np.ndarray  #: (B, NB) moments of inertia about the CG (kg m²)
+    # joints
+    jp: np.ndarray  #: (B, NJ, N_JOINT_PARAMS) joint laws (columns JK … JBE)
+    neutral: np.ndarray  #: (B, NJ) neutral deflections that hold the initial posture (rad)
+    sb: np.ndarray  #: (B, 4) seat back: stiffness (N m/rad), damping in, preload angle (rad), damping out
+    tp: np.ndarray | None  #: (B, NJ, N_TRANSLATION_PARAMS) translational joints (TKA … TX0), None: pins
+    # muscle elements (ne)
+    body_a: np.ndarray  #: (ne,) the body each element starts on
+    body_b: np.ndarray  #: (ne,) the body it ends on
+    da: np.ndarray  #: (B, ne, 2) its origin in body_a's axes, from that body's pivot (m)
+    db: np.ndarray  #: (B, ne, 2) its insertion in body_b's axes (m)
+    l0: np.ndarray  #: (B, ne) lengths in the initial posture (m)
+    fmax: np.ndarray  #: (B, ne) maximum isometric forces (N)
+    dmp_area: np.ndarray  #: (B, ne) parallel damping coefficients (N s/m)
+    vmax: np.ndarray  #: (B,) maximum shortening velocity (lengths/s)
+    cer: np.ndarray  #: (B,) exponent of the passive force-length curve
+    ssm: np.ndarray  #: (B,) strain at which the passive force reaches fmax
+    cc: np.ndarray  #: (B, ne) co-contraction: the excitation without feedback
+    apf_w: np.ndarray  #: (B, ne) APF weight (+ flexor, - extensor)
+    apf_on: np.ndarray  #: (B, ne) uint8: the element takes the angular-position feedback
+    mlf_on: np.ndarray  #: (B, ne) uint8: the element takes its own length feedback
+    ctrl: np.ndarray  #: (B, 5) KP, KD (1/rad, s/rad), neural delay (s), KP_MLF, KD_MLF
+    actp: np.ndarray  #: (B, 3) activation time constants: excitation, activation, deactivation (s)
+    # environment
+    g: np.ndarray  #: (B,) gravity (m/s², 0 when off)
+    hr_on: bool  #: a head restraint is present
+    hr: np.ndarray  #: (B, 5) head restraint: contact x (m), stiffness (N/m), damping (N s/m), head point x, z (m)
+    ab_x: np.ndarray  #: (B, nsteps+1) the sled frame's acceleration, x (m/s²)
+    ab_z: np.ndarray  #: (B, nsteps+1) and z
+    phi0_t: np.ndarray  #: (B, nsteps+1) body 0's imposed angle (rad) where its motion is imposed
+    w0_t: np.ndarray  #: (B, nsteps+1) its rate (rad/s)
+    al0_t: np.ndarray  #: (B, nsteps+1) its angular acceleration (rad/s²)
+    apf_pts: np.ndarray  #: (B, 2) T1's centre in body 0's axes (the APF angle's lower point, m)
+    free0: bool  #: body 0 moves freely (sled pulse) instead of being imposed (T1 pulse)
+    implicit_joints: bool  #: joint stiffness taken linearly implicit
+    # time
+    h: float  #: time step (s)
+    nsteps: int  #: steps
+    every: int  #: a sample recorded every this many steps
+    phi_init: np.ndarray  #: (B, NB) initial angles (rad)
+
+
+def integrate(x: KernelInputs, raw, status, b0, b1, wide):
+    """Integrate the designs ``b0 <= b < b1`` of the batch ``x``: with ``wide`` True in chunks of
+    up to :data:`CHUNK` designs advanced together (:func:`integrate_chunk`), with ``wide`` None one
+    by one (the kernel numba compiles for one lane, as fast as scalar code); ``raw[b, sample, :]``
+    gets the recorded state (columns ``RAW_*``) and ``status[b] = (code, time)`` its end (a
+    ``STATUS_*`` code and the time of the failure).  With translational joints (``x.tp``) their
+    2 NJ coordinates start at 0 with the springs at their rest offsets.  The compiled chunks run
+    without the GIL: the caller runs slices of a batch on threads.  (A plain function: a compiled
+    one around the chunks would have numba optimise the whole kernel once more, 4 s of the first
+    call.)"""
+    step = chunk_width(x.nsteps, x.body_a.shape[0], bool(np.any(x.mlf_on[b0:b1]))) if wide is not None else 1
     if step == 1:
         wide = None
     for c0 in range(b0, b1, step):
         c1 = min(c0 + step, b1)
-        lanes = lambda x: np.ascontiguousarray(np.moveaxis(x[c0:c1], 0, -1))  # the design axis last
+        lanes = lambda a: np.ascontiguousarray(np.moveaxis(a[c0:c1], 0, -1))  # the design axis last
         integrate_chunk(
-            lanes(L),
-            lanes(cg),
-            lanes(m),
-            lanes(I),
-            jp,
-            lanes(neutral),
-            sb,
-            body_a,
-            body_b,
-            lanes(da),
-            lanes(db),
-            lanes(l0),
-            lanes(fmax),
-            lanes(dmp_area),
-            lanes(vmax),
-            lanes(cer),
-            lanes(ssm),
-            lanes(g),
-            cc,
-            apf_w,
-            apf_on,
-            mlf_on,
-            ctrl,
-            actp,
-            hr_on,
-            hr,
-            ab_x,
-            ab_z,
-            phi0_t,
-            w0_t,
-            al0_t,
-            apf_pts,
-            free0,
-            implicit_joints,
-            h,
-            nsteps,
-            every,
-            phi_init,
+            lanes(x.L),
+            lanes(x.cg),
+            lanes(x.m),
+            lanes(x.I),
+            x.jp,
+            lanes(x.neutral),
+            x.sb,
+            x.body_a,
+            x.body_b,
+            lanes(x.da),
+            lanes(x.db),
+            lanes(x.l0),
+            lanes(x.fmax),
+            lanes(x.dmp_area),
+            lanes(x.vmax),
+            lanes(x.cer),
+            lanes(x.ssm),
+            lanes(x.g),
+            x.cc,
+            x.apf_w,
+            x.apf_on,
+            x.mlf_on,
+            x.ctrl,
+            x.actp,
+            x.hr_on,
+            x.hr,
+            x.ab_x,
+            x.ab_z,
+            x.phi0_t,
+            x.w0_t,
+            x.al0_t,
+            x.apf_pts,
+            x.free0,
+            x.implicit_joints,
+            x.h,
+            x.nsteps,
+            x.every,
+            x.phi_init,
             raw,
             status,
-            tp,
+            x.tp,
             c0,
             c1,
             wide,
@@ -1035,7 +1056,7 @@ def integrate_chunk(
     stretch = np.zeros((ne, 2, W))
     A = np.zeros((nq, nq, W))
     f = np.zeros((nq, W))
-    wk = np.zeros((nq, 12, W))  # work_array() with a lane axis, rows of the coordinates
+    wk = np.zeros((nq, N_WORK, W))  # work_array() with a lane axis, rows of the coordinates
     tmp = temporaries(cer)
     abx = np.zeros(W)
     abz = np.zeros(W)
@@ -1135,7 +1156,7 @@ def integrate_chunk(
                 continue
             b = c0 + l
             if not ok[l]:
-                code[l] = 3
+                code[l] = STATUS_SINGULAR
                 tfail[l] = n * h
                 alive[l] = False
                 n_alive -= 1
@@ -1144,29 +1165,29 @@ def integrate_chunk(
             # + = extension; per-element relative lengthening)
             if any_apf or any_mlf:
                 # the cosines, sines and rotated vectors of this state, from assemble's scratch
-                c0_ = wk[0, 0, l]
-                s0 = wk[0, 1, l]
+                c0_ = wk[0, WK_COS, l]
+                s0 = wk[0, WK_SIN, l]
                 # position of the head CG and T1 centre relative to body 0's pivot, and rates
                 hx = 0.0
                 hz = 0.0
                 hvx = 0.0
                 hvz = 0.0
                 for k in range(NB - 1):
-                    rx = wk[k, 2, l]
-                    rz = wk[k, 3, l]
+                    rx = wk[k, WK_RLX, l]
+                    rz = wk[k, WK_RLZ, l]
                     hx += rx
                     hz += rz
                     hvx += -rz * w[k, l]
                     hvz += rx * w[k, l]
-                rx = wk[NB - 1, 4, l]
-                rz = wk[NB - 1, 5, l]
+                rx = wk[NB - 1, WK_RCX, l]
+                rz = wk[NB - 1, WK_RCZ, l]
                 hx += rx
                 hz += rz
                 hvx += -rz * w[NB - 1, l]
                 hvz += rx * w[NB - 1, l]
                 for p in range(NB, nq, 2):  # the joints' translation rates
-                    hvx += wk[p, 2, l]
-                    hvz += wk[p, 3, l]
+                    hvx += wk[p, WK_VX, l]
+                    hvz += wk[p, WK_VZ, l]
                 tx, tz = _rot(c0_, s0, apf_pts[b, 0], apf_pts[b, 1])
                 dx = hx - tx
                 dz = hz - tz
@@ -1189,13 +1210,13 @@ def integrate_chunk(
             if n % every == 0:
                 s = n // every
                 for k in range(NB):
-                    raw[b, s, k] = phi[k, l]
-                    raw[b, s, 9 + k] = w[k, l]
-                    raw[b, s, 18 + k] = f[k, l]
-                raw[b, s, 27] = fhr[l]
-                raw[b, s, 28] = ang_buf[l, n] if use_apf[l] else 0.0
-                raw[b, s, 29] = u_apf
-                raw[b, s, 30] = msb[l]
+                    raw[b, s, RAW_PHI + k] = phi[k, l]
+                    raw[b, s, RAW_OMEGA + k] = w[k, l]
+                    raw[b, s, RAW_ALPHA + k] = f[k, l]
+                raw[b, s, RAW_HR_FORCE] = fhr[l]
+                raw[b, s, RAW_APF_ANGLE] = ang_buf[l, n] if use_apf[l] else 0.0
+                raw[b, s, RAW_APF_U] = u_apf
+                raw[b, s, RAW_SEATBACK_MOMENT] = msb[l]
                 for e in range(ne):
                     raw[b, s, RAW_FIXED + e] = act[e, l]
                     raw[b, s, RAW_FIXED + ne + e] = force[e, l]
@@ -1233,17 +1254,17 @@ def integrate_chunk(
             bad = False
             for k in range(NB):
                 if not (math.isfinite(phi[k, l]) and math.isfinite(w[k, l])):
-                    code[l] = 1
+                    code[l] = STATUS_NOT_FINITE
                     bad = True
                 elif k > 0 and abs(phi[k, l] - phi[k - 1, l]) > 1.5:
-                    code[l] = 2
+                    code[l] = STATUS_RUNAWAY_ANGLE
                     bad = True
             for k in range(NB, nq):
                 if not math.isfinite(phi[k, l]) or not math.isfinite(w[k, l]):
-                    code[l] = 1
+                    code[l] = STATUS_NOT_FINITE
                     bad = True
                 elif abs(phi[k, l]) > RUNAWAY_TRANSLATION:
-                    code[l] = 4
+                    code[l] = STATUS_RUNAWAY_TRANSLATION
                     bad = True
             if bad:
                 tfail[l] = (n + 1) * h

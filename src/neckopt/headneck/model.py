@@ -353,66 +353,38 @@ def _run_group(items):
     status = np.zeros((B, 2))
     phi_init = np.zeros((B, 9))
     phi_init[:, 8] = [float(it.s.initial_extension) for it in items]
+    x = _kernel_inputs(
+        geos,
+        jp,
+        neutral,
+        sb,
+        tp if nt else None,
+        batch,
+        cc,
+        mus,
+        ctrl,
+        actp,
+        s0,
+        hr,
+        pl,
+        free0,
+        (h, nsteps, every),
+        phi_init,
+    )
     with _KERNEL_LOCK:
-        _integrate(
-            geos,
-            jp,
-            neutral,
-            sb,
-            batch,
-            cc,
-            mus,
-            ctrl,
-            actp,
-            s0,
-            hr,
-            pl,
-            free0,
-            h,
-            nsteps,
-            every,
-            phi_init,
-            raw,
-            status,
-            tp,
-            nt,
-        )
+        _integrate(x, raw, status)
     t_out = t_step[::every][:nout]
     return t_out, _collect(items, t_out, raw, status, jp, neutral, tp, every, nout)
 
 
-def _integrate(
-    geos,
-    jp,
-    neutral,
-    sb,
-    batch,
-    cc,
-    mus,
-    ctrl,
-    actp,
-    s0,
-    hr,
-    pl,
-    free0,
-    h,
-    nsteps,
-    every,
-    phi_init,
-    raw,
-    status,
-    tp,
-    nt,
-):
-    """The kernel over the batch: contiguous slices of its designs on ``numba``'s thread count
-    of threads (the kernel releases the GIL), the designs of a slice advanced together as the
-    lanes of one state (a slice of one design by the one-lane kernel)."""
-    args = _kernel_args(
-        geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, h, nsteps, every, phi_init, raw, status
-    ) + (tp if nt else None,)
-    B = len(geos)
+def _integrate(x, raw, status):
+    """The kernel over the batch ``x`` (:class:`_kernel.KernelInputs`): contiguous slices of its
+    designs on ``numba``'s thread count of threads (the kernel releases the GIL), the designs of a
+    slice advanced together as the lanes of one state (a slice of one design by the one-lane
+    kernel)."""
+    B = x.L.shape[0]
     n = max(1, min(B, int(numba.config.NUMBA_NUM_THREADS)))
-    run = lambda b0, b1: _kernel.integrate(*args, b0, b1, True if b1 - b0 > 1 else None)
+    run = lambda b0, b1: _kernel.integrate(x, raw, status, b0, b1, True if b1 - b0 > 1 else None)
     if n == 1:
         run(0, B)
         return
@@ -421,50 +393,50 @@ def _integrate(
         list(pool.map(lambda ab: run(int(ab[0]), int(ab[1])), zip(cuts[:-1], cuts[1:])))
 
 
-def _kernel_args(
-    geos, jp, neutral, sb, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, h, nsteps, every, phi_init, raw, status
-):
-    return (
-        np.array([g["L"] for g in geos]),
-        np.array([g["cg"] for g in geos]),
-        np.array([g["m"] for g in geos]),
-        np.array([g["I"] for g in geos]),
-        jp,
-        neutral,
-        sb,
-        geos[0]["body_a"],
-        geos[0]["body_b"],
-        np.array([g["da"] for g in geos]),
-        np.array([g["db"] for g in geos]),
-        np.array([g["l0"] for g in geos]),
-        batch["fmax"],
-        batch["dmp"],
-        batch["vmax"],
-        batch["cer"],
-        batch["ssm"],
-        cc,
-        np.array([m["apf_w"] for m in mus]),
-        np.array([m["apf_on"] for m in mus]),
-        np.array([m["mlf_on"] for m in mus]),
-        ctrl,
-        actp,
-        batch["g"],
-        s0.head_restraint is not None,
-        hr,
-        np.array([p["ab_x"] for p in pl]),
-        np.array([p["ab_z"] for p in pl]),
-        np.array([p["phi0"] for p in pl]),
-        np.array([p["w0"] for p in pl]),
-        np.array([p["al0"] for p in pl]),
-        np.array([g["t1c"] for g in geos]),
-        free0,
-        bool(s0.implicit_joints),
-        h,
-        nsteps,
-        every,
-        phi_init,
-        raw,
-        status,
+def _kernel_inputs(geos, jp, neutral, sb, tp, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, steps, phi_init):
+    """The batch as the kernel reads it (:class:`_kernel.KernelInputs`), from the designs'
+    geometries, muscle arrays and pulses; ``steps``: (time step, steps, steps a sample)."""
+    h, nsteps, every = steps
+    return _kernel.KernelInputs(
+        L=np.array([g["L"] for g in geos]),
+        cg=np.array([g["cg"] for g in geos]),
+        m=np.array([g["m"] for g in geos]),
+        I=np.array([g["I"] for g in geos]),
+        jp=jp,
+        neutral=neutral,
+        sb=sb,
+        tp=tp,
+        body_a=geos[0]["body_a"],
+        body_b=geos[0]["body_b"],
+        da=np.array([g["da"] for g in geos]),
+        db=np.array([g["db"] for g in geos]),
+        l0=np.array([g["l0"] for g in geos]),
+        fmax=batch["fmax"],
+        dmp_area=batch["dmp"],
+        vmax=batch["vmax"],
+        cer=batch["cer"],
+        ssm=batch["ssm"],
+        cc=cc,
+        apf_w=np.array([m["apf_w"] for m in mus]),
+        apf_on=np.array([m["apf_on"] for m in mus]),
+        mlf_on=np.array([m["mlf_on"] for m in mus]),
+        ctrl=ctrl,
+        actp=actp,
+        g=batch["g"],
+        hr_on=s0.head_restraint is not None,
+        hr=hr,
+        ab_x=np.array([p["ab_x"] for p in pl]),
+        ab_z=np.array([p["ab_z"] for p in pl]),
+        phi0_t=np.array([p["phi0"] for p in pl]),
+        w0_t=np.array([p["w0"] for p in pl]),
+        al0_t=np.array([p["al0"] for p in pl]),
+        apf_pts=np.array([g["t1c"] for g in geos]),
+        free0=free0,
+        implicit_joints=bool(s0.implicit_joints),
+        h=h,
+        nsteps=nsteps,
+        every=every,
+        phi_init=phi_init,
     )
 
 
@@ -475,10 +447,12 @@ def _collect(items, t_out, raw, status, jp, neutral, tp, every, nout):
         code, tfail = int(status[b, 0]), float(status[b, 1])
         if code:
             why = {
-                1: "the state became non-finite (NaN or inf)",
-                2: "a joint rotated beyond 1.5 rad (runaway angles)",
-                3: "the mass matrix became singular",
-                4: f"a joint translated beyond {1000 * _kernel.RUNAWAY_TRANSLATION:.0f} mm (runaway)",
+                _kernel.STATUS_NOT_FINITE: "the state became non-finite (NaN or inf)",
+                _kernel.STATUS_RUNAWAY_ANGLE: "a joint rotated beyond 1.5 rad (runaway angles)",
+                _kernel.STATUS_SINGULAR: "the mass matrix became singular",
+                _kernel.STATUS_RUNAWAY_TRANSLATION: (
+                    f"a joint translated beyond {1000 * _kernel.RUNAWAY_TRANSLATION:.0f} mm (runaway)"
+                ),
             }[code]
             out[b] = ("failed", f"diverged at t = {tfail:.4f} s: {why}", {}, {})
         else:
@@ -512,9 +486,9 @@ def joint_forces(geo, raw, pulse, g=G):
     ne = len(geo["l0"])
     base = np.ascontiguousarray(np.stack([pulse["ab_x"], pulse["ab_z"]], axis=1), dtype=float)
     return _kernel.pin_forces(
-        np.ascontiguousarray(raw[:, 0:9]),
-        np.ascontiguousarray(raw[:, 9:18]),
-        np.ascontiguousarray(raw[:, 18:27]),
+        np.ascontiguousarray(raw[:, _kernel.RAW_PHI : _kernel.RAW_PHI + _kernel.NB]),
+        np.ascontiguousarray(raw[:, _kernel.RAW_OMEGA : _kernel.RAW_OMEGA + _kernel.NB]),
+        np.ascontiguousarray(raw[:, _kernel.RAW_ALPHA : _kernel.RAW_ALPHA + _kernel.NB]),
         base,
         geo["L"],
         geo["cg"],
@@ -524,7 +498,7 @@ def joint_forces(geo, raw, pulse, g=G):
         geo["da"],
         geo["db"],
         np.ascontiguousarray(raw[:, _kernel.RAW_FIXED + ne : _kernel.RAW_FIXED + 2 * ne]),
-        np.ascontiguousarray(raw[:, 27]),
+        np.ascontiguousarray(raw[:, _kernel.RAW_HR_FORCE]),
         float(g),
     )
 
@@ -570,10 +544,10 @@ def channels(ss, geos, t, raw, pulses, jp=None, neutral=None, tp=None):
         "oc_ax": a_oc[..., 0],
         "t1_ax": a_t1[..., 0],
         "sled_ax": np.array([p["sled_ax"] for p in pulses]),
-        "hr_force": raw[..., 27],
-        "apf_angle": raw[..., 28],
-        "apf_u": raw[..., 29],
-        "seatback_moment": raw[..., 30],
+        "hr_force": raw[..., _kernel.RAW_HR_FORCE],
+        "apf_angle": raw[..., _kernel.RAW_APF_ANGLE],
+        "apf_u": raw[..., _kernel.RAW_APF_U],
+        "seatback_moment": raw[..., _kernel.RAW_SEATBACK_MOMENT],
     }
     for k, nm in enumerate(anatomy.BODIES):
         ch[f"{nm}_rot_y"] = rel(phi[..., k])
@@ -637,7 +611,7 @@ def _scalars(s, geo, t, raw, ch, w, shear, failure_ratio, filtered):
     from ..metrics import nic as nic_fn
 
     ne = len(geo["l0"])
-    contact = np.flatnonzero(raw[:, 27] > 0)
+    contact = np.flatnonzero(raw[:, _kernel.RAW_HR_FORCE] > 0)
     duration = float(t[-1])
     hr_start = float(t[contact[0]]) if len(contact) else duration
     hr_end = float(t[contact[-1]]) if len(contact) else duration
@@ -719,7 +693,10 @@ class _Chain:
     (B, 9, 2) and ``base_acc`` (B, n, 2)."""
 
     def __init__(self, geo, raw, base_acc=None):
-        self.phi, self.w, self.al = raw[..., 0:9], raw[..., 9:18], raw[..., 18:27]
+        nb = _kernel.NB
+        self.phi = raw[..., _kernel.RAW_PHI : _kernel.RAW_PHI + nb]
+        self.w = raw[..., _kernel.RAW_OMEGA : _kernel.RAW_OMEGA + nb]
+        self.al = raw[..., _kernel.RAW_ALPHA : _kernel.RAW_ALPHA + nb]
         self.cos, self.sin = np.cos(self.phi), np.sin(self.phi)
         self._runs = raw.ndim - 2  # 0 for one run, 1 for a stack of runs
         shape = raw.shape[:-1] + (2,)

@@ -1,7 +1,18 @@
+import os
 import sys
 from pathlib import Path
 
-import pytest
+# One BLAS thread in each test process and the processes it starts: the suite runs one worker
+# more than the cores, and OpenBLAS's threads, which spin while they wait, then compete with the
+# other workers (the fast tier, alternated on 2 cores: 58.6 and 65.5 s with them, 50.3 and 47.6 s
+# without).  neckopt itself keeps BLAS to one thread where it fits surfaces
+# (surrogate.one_blas_thread); this covers what the tests compute in-process.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import pytest  # noqa: E402
+from threadpoolctl import threadpool_limits  # noqa: E402
+
+_BLAS = threadpool_limits(1, user_api="blas")  # for the copies of OpenBLAS already loaded
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDIES = ROOT / "studies"

@@ -163,7 +163,8 @@ def test_the_live_progress_line_counts_iterations_estimates_the_time_left_and_li
 
 def test_after_the_end_the_server_lingers_until_a_watching_browser_has_the_report_however_slow_its_page(tmp_path):
     """``run --serve`` stops serving once a browser has had the full report, not after a fixed
-    time: a render that takes longer than a reload interval (a busy machine) is waited for."""
+    time: a render that takes longer than a reload interval (a busy machine) is waited for, and
+    the browser's patience counts from the end of its last answer, not from its request."""
     import time
 
     from neckopt.report.live import linger
@@ -174,11 +175,11 @@ def test_after_the_end_the_server_lingers_until_a_watching_browser_has_the_repor
         start = time.monotonic()
         linger(httpd, patience_s=0.3)  # nobody watched: no wait
         assert time.monotonic() - start < 0.2
-        handler.pages, handler.asked_at = 1, time.monotonic()
+        handler.pages, handler.asked_at = 1, time.monotonic()  # a request being answered
 
         def the_slow_render_then_the_report():
-            with handler.lock:
-                time.sleep(1.0)
+            time.sleep(1.0)
+            handler.answered_at = time.monotonic()
             handler.final_sent = True
 
         threading.Thread(target=the_slow_render_then_the_report).start()
@@ -186,9 +187,12 @@ def test_after_the_end_the_server_lingers_until_a_watching_browser_has_the_repor
         start = time.monotonic()
         linger(httpd, patience_s=0.3)  # the render outlasts the patience: waited for
         assert 0.8 < time.monotonic() - start < 3.0 and handler.final_sent
-        handler.final_sent, handler.asked_at = False, time.monotonic()
+        # a live page asked for long ago, answered just now (slow to render and send): the
+        # browser reloads a refresh interval after the answer, so the wait counts from there
+        now = time.monotonic()
+        handler.final_sent, handler.asked_at, handler.answered_at = False, now - 5.0, now
         start = time.monotonic()
-        linger(httpd, patience_s=0.3)  # the browser left: it stops after the patience
+        linger(httpd, patience_s=0.3)  # then the browser left: it stops after the patience
         assert 0.25 < time.monotonic() - start < 2.0
     finally:
         httpd.server_close()

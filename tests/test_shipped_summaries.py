@@ -50,3 +50,13 @@ def test_a_study_may_widen_its_tolerance_in_the_record():
         shipped.verdict(record, found(best_objective=0.0110, best_parameters={"k": 1500.0, "c": 22.0}))[0]
         == "equivalent"
     )
+
+
+def test_an_objective_at_its_noise_floor_is_compared_against_the_studys_absolute_floor():
+    """A twin found to the solver's printed digits: 7.50e-11 against 7.27e-11 is 3 % worse but the
+    same answer under the study's floor of 1e-9; 2e-9 is over it."""
+    record = {**RECORD, "best_objective": 7.27e-11, "tolerance": {"objective_abs": 1e-9}}
+    assert shipped.verdict(record, found(best_objective=7.50e-11)) == ("equivalent", [])
+    assert shipped.verdict({**record, "tolerance": {}}, found(best_objective=7.50e-11))[0] == "DIFFERENT"
+    v, why = shipped.verdict(record, found(best_objective=2e-9))
+    assert v == "DIFFERENT" and "and 1e-09" in why[0]

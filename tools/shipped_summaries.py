@@ -12,7 +12,8 @@ Each study's verdict is one of
   machine that wrote the record (docs/reproducibility.md says what else is bit-identical);
 - ``equivalent``: not bit for bit — another CPU (numba's and OpenBLAS's kernels differ in the last
   bits, and an optimiser's path from there) — but as good: the best objective no worse than the
-  record's by more than ``objective`` (relative, of the record's magnitude), and each parameter
+  record's by more than ``objective`` (relative, of the record's magnitude; or ``objective_abs``,
+  where larger), and each parameter
   within its tolerance of the record's: the half-width of its recorded 95 % confidence interval
   (``confidence.csv``, for curve-matching studies) or, wider of the two, ``parameters`` of its
   range.  The tolerances are per study in the record (``tolerance``), defaults below, and were
@@ -38,7 +39,10 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 RECORD = ROOT / "tools" / "shipped_summaries.json"
 FOUND = ("evaluations", "iterations", "best_objective", "best_run", "best_parameters")
-DEFAULT_TOLERANCE = {"objective": 0.02, "parameters": 0.02}
+# objective_abs: a floor under the relative objective tolerance, for a study whose best objective
+# is at its noise floor (a twin found to its solver's printed digits: 7.27e-11 and 7.50e-11 are
+# the same answer, 3 % apart)
+DEFAULT_TOLERANCE = {"objective": 0.02, "parameters": 0.02, "objective_abs": 0.0}
 
 
 def study_files() -> list[Path]:
@@ -100,8 +104,11 @@ def verdict(recorded: dict, found: dict) -> tuple[str, list[str]]:
     a, b = recorded.get("best_objective"), found.get("best_objective")
     if (a is None) != (b is None):
         why.append(f"best objective {b!r} against {a!r}")
-    elif a is not None and b > a + tol["objective"] * abs(a):
-        why.append(f"best objective {b:.6g} worse than the record's {a:.6g} by more than {tol['objective']:.0%}")
+    elif a is not None and b > a + max(tol["objective"] * abs(a), tol["objective_abs"]):
+        why.append(
+            f"best objective {b:.6g} worse than the record's {a:.6g} by more than {tol['objective']:.0%}"
+            + (f" and {tol['objective_abs']:.3g}" if tol["objective_abs"] else "")
+        )
     pa, pb = recorded.get("best_parameters") or {}, found.get("best_parameters") or {}
     ranges, intervals = found.get("ranges", {}), recorded.get("intervals", {})
     for name, va in pa.items():

@@ -174,6 +174,7 @@ class _Handler(BaseHTTPRequestHandler):
     lock = threading.Lock()  # one render at a time (matplotlib is not thread-safe)
     pages = 0  # pages sent (a study run with --serve lingers after its end if any)
     asked_at = None  # time.monotonic() of the last request for the page
+    answered_at = None  # and of the end of the last answer to one
     final_sent = False  # the full report (a page without a reload) has been sent
 
     def _misaddressed(self) -> bool:
@@ -205,7 +206,10 @@ class _Handler(BaseHTTPRequestHandler):
                     f"'{REFRESH_S}'></head><body><p>{html.escape(type(exc).__name__)}: {html.escape(str(exc))}"
                     "</p></body></html>"
                 ).encode("utf-8")
-            return self._send(HTTPStatus.OK, "text/html; charset=utf-8", body)
+            try:
+                return self._send(HTTPStatus.OK, "text/html; charset=utf-8", body)
+            finally:
+                type(self).answered_at = time.monotonic()
         log = regular_file(self.folder, "neckopt.log") if path == "/neckopt.log" else None
         if log is not None:
             return self._send(HTTPStatus.OK, "text/plain; charset=utf-8", log)
@@ -235,13 +239,16 @@ class _Handler(BaseHTTPRequestHandler):
 def linger(httpd: ThreadingHTTPServer, longest_s: float = 120.0, patience_s: float = 2 * REFRESH_S + 1) -> None:
     """After the study's end, keep serving while a browser watches and has not yet been sent the
     full report: until it has, or until no reload came for ``patience_s`` (two refresh intervals:
-    it left), or ``longest_s``. A page slow to render on a busy machine is waited for, not cut off."""
+    it left) after the last answer, or ``longest_s``.  Quiet is counted from the end of the last
+    answer, not from its request, and never while a request is being answered: a page slow to
+    render on a busy machine is waited for, not cut off."""
     handler, end = httpd.RequestHandlerClass, time.monotonic()
-    if not handler.pages:
+    if handler.asked_at is None:  # nobody asked for the page: nobody watches
         return
     while not handler.final_sent and time.monotonic() - end < longest_s:
-        quiet = time.monotonic() - max(end, handler.asked_at or end)
-        if quiet > patience_s and not handler.lock.locked():
+        answered = handler.answered_at
+        answering = answered is None or handler.asked_at > answered  # a request not yet answered
+        if not answering and time.monotonic() - max(end, answered) > patience_s:
             return
         time.sleep(0.1)
 
@@ -257,7 +264,9 @@ def server(folder, port: int = 0, host: str = "127.0.0.1") -> ThreadingHTTPServe
     if not 0 <= port <= 65535:
         raise NeckoptError(f"--port {port}: a port is a number from 0 to 65535 (0: any free one)")
     handler = type(
-        "LiveHandler", (_Handler,), {"folder": folder.resolve(), "pages": 0, "asked_at": None, "final_sent": False}
+        "LiveHandler",
+        (_Handler,),
+        {"folder": folder.resolve(), "pages": 0, "asked_at": None, "answered_at": None, "final_sent": False},
     )
     try:
         return ThreadingHTTPServer((host, port), handler)

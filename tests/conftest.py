@@ -4,8 +4,10 @@ from pathlib import Path
 
 # One BLAS thread in each test process and the processes it starts: the suite runs one worker
 # more than the cores, and OpenBLAS's threads, which spin while they wait, then compete with the
-# other workers (the fast tier, alternated on 2 cores: 58.6 and 65.5 s with them, 50.3 and 47.6 s
-# without).  neckopt itself keeps BLAS to one thread where it fits surfaces
+# other workers: a 60-point Kriging fit took 4.3-4.9 s of CPU with two threads, 1.6 s with one;
+# the fast tier, alternated on an idle 2-core machine, 39.8 and 43.9 s with them, 38.5 and 37.6 s
+# without (58.6 and 65.5 against 50.3 and 47.6 s with another job on the machine).  neckopt
+# itself keeps BLAS to one thread where it fits surfaces
 # (surrogate.one_blas_thread); this covers what the tests compute in-process.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 

@@ -61,9 +61,9 @@ def test_ruff_format_check_flags_a_file_laid_out_otherwise(tmp_path):
 
 #: the longest function a reader should meet, in lines (docstring included)
 LONGEST_FUNCTION = 120
-#: the numba kernel of the head-neck simulator: its long loops are one compiled unit each (the
-#: named-structure rewrite of issue #39 item 1 did not keep its speed and is not in yet)
-LONG_FUNCTIONS_ALLOWED_IN = {"src/neckopt/headneck/_kernel.py"}
+#: the head-neck simulator's time loop: one compiled unit (its state, buffers and the per-lane
+#: steps share some thirty locals; assemble_lanes is split into named parts, this is not yet)
+LONG_FUNCTIONS_ALLOWED = {("_kernel.py", "integrate_chunk")}
 
 
 def _functions_longer_than(limit, files):
@@ -81,13 +81,11 @@ def _functions_longer_than(limit, files):
 
 
 def test_no_function_of_the_package_is_longer_than_120_lines_outside_the_kernel():
-    files = [
-        p
-        for p in sorted((ROOT / "src").rglob("*.py"))
-        if p.relative_to(ROOT).as_posix() not in LONG_FUNCTIONS_ALLOWED_IN
-    ]
+    files = sorted((ROOT / "src").rglob("*.py"))
     assert len(files) > 50
-    assert _functions_longer_than(LONGEST_FUNCTION, files) == []
+    long = _functions_longer_than(LONGEST_FUNCTION, files)
+    assert [f for f in long if (f[0], f[2]) not in LONG_FUNCTIONS_ALLOWED] == []
+    assert {(f[0], f[2]) for f in long} == LONG_FUNCTIONS_ALLOWED  # the exemption kept current
 
 
 def test_the_function_length_check_finds_a_long_function(tmp_path):

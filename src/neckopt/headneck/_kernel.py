@@ -405,67 +405,11 @@ def _rot(c, s, v0, v1):
     return c * v0 - s * v1, s * v0 + c * v1
 
 
-@njit(cache=True, error_model="numpy")
-def assemble_lanes(
-    phi,
-    w,
-    act,
-    ab_x,
-    ab_z,
-    g,
-    L,
-    cg,
-    m,
-    I,
-    jp,
-    neutral,
-    sb,
-    body_a,
-    body_b,
-    da,
-    db,
-    l0,
-    fmax,
-    dmp_area,
-    vmax,
-    cer,
-    ssm,
-    hr_on,
-    hr,
-    free0,
-    implicit_joints,
-    h,
-    A,
-    f,
-    out_force,
-    out_stretch,
-    wk,
-    tp,
-    b0,
-    fhr,
-    msb,
-    tmp,
-    wide,
-):
-    """Mass matrix + implicit terms into ``A`` and the right-hand side into ``f`` at one state of
-    every lane (design) ``l`` of a chunk; muscle tensions into ``out_force``, their strain
-    ``lam - 1`` and strain rate (1/s) into ``out_stretch``; the head-restraint force into ``fhr``
-    and the seat-back moment into ``msb``.
-
-    Layout: the lane (design) is the last axis of the state (``phi``, ``w``: (nq, W)), of the
-    outputs and of the per-body and per-muscle arrays (``L`` (NB-1, 2, W), ``m`` (NB, W), ``da``
-    (ne, 2, W), ``l0`` (ne, W), ``vmax`` (W), …), so the inner loops run over lanes and compile
-    to SIMD.  The per-design tables ``jp``, ``sb``, ``hr`` and ``tp`` keep the batch's layout and
-    are read at design ``b0 + l``.  ``wk`` is the scratch of :func:`work_array` with a lane axis;
-    on return it holds the cosines and sines of the angles and the rotated segment vectors (see
-    there), which the integrator reuses; ``tmp`` (N_TEMP, W) holds per-lane temporaries (made by
-    :func:`temporaries`).  ``tp``: None (pins), or the translational joints' parameters (B, NJ,
-    N_TRANSLATION_PARAMS); their 2 NJ coordinates follow the angles in ``phi`` and ``w``.  numba
-    compiles the two cases apart (its dead-branch pruning of ``tp is None``), so the pins pay
-    neither compile time nor run time for the translations.  Every lane sees the operations of
-    one design in the same order whatever the number of lanes: a chunk of one gives the numbers
-    of a chunk of many, bit for bit.  ``wide``: None for one lane (numba then compiles the lane
-    loops away), True for ``phi.shape[1]``."""
+@njit(cache=True, error_model="numpy", inline="always")
+def _chain_kinematics(phi, L, cg, m, I, A, wk, tp, wide):
+    """The cosines and sines of the angles, the rotated segment vectors and CG offsets and the
+    mass above each body into ``wk``; the mass matrix (with the translations' rows) into ``A``.  A part of
+    :func:`assemble_lanes`."""
     W = phi.shape[1] if wide is not None else 1
     nt = 0 if tp is None else 2 * NJ
     for k in range(NB):
@@ -533,6 +477,13 @@ def assemble_lanes(
                     val = wk[j2, WK_MASS_ABOVE, l] * dot
                     A[p, p2, l] = val
                     A[p2, p, l] = val
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _inertial_forces(w, ab_x, ab_z, g, m, f, wk, tp, tmp, wide):
+    """The centripetal and Coriolis terms, gravity and the sled frame's inertial force into ``f``.  A part of
+    :func:`assemble_lanes`."""
+    W = w.shape[1] if wide is not None else 1
     # centripetal terms: C_i = sum_{j<i} RL_j w_j² + Rc_i w_i²; f_k += m_k perp(Rc_k).C_k + perp(RL_k).sum_{i>k} m_i C_i
     for l in range(W):
         tmp[_CX, l] = 0.0
@@ -582,6 +533,15 @@ def assemble_lanes(
         for l in range(W):
             tmp[_SX, l] += m[k, l] * wk[k, WK_CX, l]
             tmp[_SZ, l] += m[k, l] * wk[k, WK_CZ, l]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _joint_forces(phi, w, jp, neutral, sb, free0, implicit_joints, h, A, f, tp, b0, msb, wide):
+    """The joints' moments (damping and stiffness implicit in ``A``), the translational joints'
+    springs and dampers, and the seat back's moment (into ``msb``).  A part of
+    :func:`assemble_lanes`."""
+    W = phi.shape[1] if wide is not None else 1
+    nt = 0 if tp is None else 2 * NJ
     # joints: moment M on body i, -M on body i - 1; damping and stiffness implicit
     for j in range(NJ):
         i = j + 1
@@ -635,6 +595,36 @@ def assemble_lanes(
                 A[0, 0, l] += h * csb + (h * h * sb[b, 0] if implicit_joints else 0.0)
                 if implicit_joints:
                     f[0, l] -= h * sb[b, 0] * w[0, l]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _muscle_forces(
+    w,
+    act,
+    body_a,
+    body_b,
+    da,
+    db,
+    l0,
+    fmax,
+    dmp_area,
+    vmax,
+    cer,
+    ssm,
+    h,
+    A,
+    f,
+    out_force,
+    out_stretch,
+    wk,
+    tp,
+    tmp,
+    wide,
+):
+    """The muscles' tensions (into ``out_force``, their strain and strain rate into
+    ``out_stretch``) on ``f``, their damping and f_V slope implicit in ``A``.  A part of
+    :func:`assemble_lanes`."""
+    W = w.shape[1] if wide is not None else 1
     # muscles: G_k = dl/dphi_k, tension F pulls: f_k -= F G_k; damping and f_V slope implicit
     for l in range(W):
         wk[0, WK_PX, l] = 0.0
@@ -722,6 +712,14 @@ def assemble_lanes(
                 for p2 in range(p0, p1):
                     for l in range(W):
                         A[p, p2, l] += tmp[_HCDAMP, l] * wk[p, WK_GRAD, l] * wk[p2, WK_GRAD, l]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _head_restraint_force(w, hr_on, hr, f, wk, tp, b0, fhr, wide):
+    """The head restraint's penalty force (into ``fhr``) on ``f``.  A part of
+    :func:`assemble_lanes`."""
+    W = w.shape[1] if wide is not None else 1
+    nt = 0 if tp is None else 2 * NJ
     # head restraint: a plane x = hr[0] in the sled frame, point hr[3:5] on the head (from its
     # proximal pivot, C0–C1), unilateral penalty hr[1] N/m, damping hr[2] N s/m
     k8 = NB - 1
@@ -751,6 +749,96 @@ def assemble_lanes(
                 for p in range(NB, NB + nt):
                     f[p, l] += fh * wk[p, WK_UX, l]
             fhr[l] = fh
+
+
+@njit(cache=True, error_model="numpy")
+def assemble_lanes(
+    phi,
+    w,
+    act,
+    ab_x,
+    ab_z,
+    g,
+    L,
+    cg,
+    m,
+    I,
+    jp,
+    neutral,
+    sb,
+    body_a,
+    body_b,
+    da,
+    db,
+    l0,
+    fmax,
+    dmp_area,
+    vmax,
+    cer,
+    ssm,
+    hr_on,
+    hr,
+    free0,
+    implicit_joints,
+    h,
+    A,
+    f,
+    out_force,
+    out_stretch,
+    wk,
+    tp,
+    b0,
+    fhr,
+    msb,
+    tmp,
+    wide,
+):
+    """Mass matrix + implicit terms into ``A`` and the right-hand side into ``f`` at one state of
+    every lane (design) ``l`` of a chunk; muscle tensions into ``out_force``, their strain
+    ``lam - 1`` and strain rate (1/s) into ``out_stretch``; the head-restraint force into ``fhr``
+    and the seat-back moment into ``msb``.
+
+    Layout: the lane (design) is the last axis of the state (``phi``, ``w``: (nq, W)), of the
+    outputs and of the per-body and per-muscle arrays (``L`` (NB-1, 2, W), ``m`` (NB, W), ``da``
+    (ne, 2, W), ``l0`` (ne, W), ``vmax`` (W), …), so the inner loops run over lanes and compile
+    to SIMD.  The per-design tables ``jp``, ``sb``, ``hr`` and ``tp`` keep the batch's layout and
+    are read at design ``b0 + l``.  ``wk`` is the scratch of :func:`work_array` with a lane axis;
+    on return it holds the cosines and sines of the angles and the rotated segment vectors (see
+    there), which the integrator reuses; ``tmp`` (N_TEMP, W) holds per-lane temporaries (made by
+    :func:`temporaries`).  ``tp``: None (pins), or the translational joints' parameters (B, NJ,
+    N_TRANSLATION_PARAMS); their 2 NJ coordinates follow the angles in ``phi`` and ``w``.  numba
+    compiles the two cases apart (its dead-branch pruning of ``tp is None``), so the pins pay
+    neither compile time nor run time for the translations.  Every lane sees the operations of
+    one design in the same order whatever the number of lanes: a chunk of one gives the numbers
+    of a chunk of many, bit for bit.  ``wide``: None for one lane (numba then compiles the lane
+    loops away), True for ``phi.shape[1]``."""
+    _chain_kinematics(phi, L, cg, m, I, A, wk, tp, wide)
+    _inertial_forces(w, ab_x, ab_z, g, m, f, wk, tp, tmp, wide)
+    _joint_forces(phi, w, jp, neutral, sb, free0, implicit_joints, h, A, f, tp, b0, msb, wide)
+    _muscle_forces(
+        w,
+        act,
+        body_a,
+        body_b,
+        da,
+        db,
+        l0,
+        fmax,
+        dmp_area,
+        vmax,
+        cer,
+        ssm,
+        h,
+        A,
+        f,
+        out_force,
+        out_stretch,
+        wk,
+        tp,
+        tmp,
+        wide,
+    )
+    _head_restraint_force(w, hr_on, hr, f, wk, tp, b0, fhr, wide)
 
 
 def assemble(

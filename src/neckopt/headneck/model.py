@@ -368,8 +368,10 @@ def _run_group(items):
         hr,
         pl,
         free0,
-        (h, nsteps, every),
         phi_init,
+        h=h,
+        nsteps=nsteps,
+        every=every,
     )
     with _KERNEL_LOCK:
         _integrate(x, raw, status)
@@ -393,10 +395,12 @@ def _integrate(x, raw, status):
         list(pool.map(lambda ab: run(int(ab[0]), int(ab[1])), zip(cuts[:-1], cuts[1:])))
 
 
-def _kernel_inputs(geos, jp, neutral, sb, tp, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, steps, phi_init):
+def _kernel_inputs(
+    geos, jp, neutral, sb, tp, batch, cc, mus, ctrl, actp, s0, hr, pl, free0, phi_init, *, h, nsteps, every
+):
     """The batch as the kernel reads it (:class:`_kernel.KernelInputs`), from the designs'
-    geometries, muscle arrays and pulses; ``steps``: (time step, steps, steps a sample)."""
-    h, nsteps, every = steps
+    geometries, muscle arrays and pulses; ``h`` the time step (s), ``nsteps`` the steps,
+    ``every`` the steps between recorded samples."""
     return _kernel.KernelInputs(
         L=np.array([g["L"] for g in geos]),
         cg=np.array([g["cg"] for g in geos]),

@@ -407,9 +407,9 @@ def _rot(c, s, v0, v1):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _chain_kinematics(phi, L, cg, m, I, A, wk, tp, wide):
-    """The cosines and sines of the angles, the rotated segment vectors and CG offsets and the
-    mass above each body into ``wk``; the mass matrix (with the translations' rows) into ``A``.  A part of
-    :func:`assemble_lanes`."""
+    """Part of :func:`assemble_lanes`: the cosines and sines of the angles, the rotated segment
+    vectors and CG offsets and the mass above each body into ``wk``; the mass matrix (with the
+    translations' rows and columns) into ``A``."""
     W = phi.shape[1] if wide is not None else 1
     nt = 0 if tp is None else 2 * NJ
     for k in range(NB):
@@ -481,8 +481,8 @@ def _chain_kinematics(phi, L, cg, m, I, A, wk, tp, wide):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _inertial_forces(w, ab_x, ab_z, g, m, f, wk, tp, tmp, wide):
-    """The centripetal and Coriolis terms, gravity and the sled frame's inertial force into ``f``.  A part of
-    :func:`assemble_lanes`."""
+    """Part of :func:`assemble_lanes`: the centripetal and Coriolis terms, gravity and the sled
+    frame's inertial force into ``f``."""
     W = w.shape[1] if wide is not None else 1
     # centripetal terms: C_i = sum_{j<i} RL_j w_j² + Rc_i w_i²; f_k += m_k perp(Rc_k).C_k + perp(RL_k).sum_{i>k} m_i C_i
     for l in range(W):
@@ -537,9 +537,9 @@ def _inertial_forces(w, ab_x, ab_z, g, m, f, wk, tp, tmp, wide):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _joint_forces(phi, w, jp, neutral, sb, free0, implicit_joints, h, A, f, tp, b0, msb, wide):
-    """The joints' moments (damping and stiffness implicit in ``A``), the translational joints'
-    springs and dampers, and the seat back's moment (into ``msb``).  A part of
-    :func:`assemble_lanes`."""
+    """Part of :func:`assemble_lanes`: the joints' moments (damping and stiffness implicit in
+    ``A``), the translational joints' springs and dampers, and the seat back's moment (into
+    ``msb``)."""
     W = phi.shape[1] if wide is not None else 1
     nt = 0 if tp is None else 2 * NJ
     # joints: moment M on body i, -M on body i - 1; damping and stiffness implicit
@@ -621,9 +621,8 @@ def _muscle_forces(
     tmp,
     wide,
 ):
-    """The muscles' tensions (into ``out_force``, their strain and strain rate into
-    ``out_stretch``) on ``f``, their damping and f_V slope implicit in ``A``.  A part of
-    :func:`assemble_lanes`."""
+    """Part of :func:`assemble_lanes`: the muscles' tensions on ``f`` (into ``out_force``, their
+    strain and strain rate into ``out_stretch``), their damping and f_V slope implicit in ``A``."""
     W = w.shape[1] if wide is not None else 1
     # muscles: G_k = dl/dphi_k, tension F pulls: f_k -= F G_k; damping and f_V slope implicit
     for l in range(W):
@@ -716,8 +715,8 @@ def _muscle_forces(
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _head_restraint_force(w, hr_on, hr, f, wk, tp, b0, fhr, wide):
-    """The head restraint's penalty force (into ``fhr``) on ``f``.  A part of
-    :func:`assemble_lanes`."""
+    """Part of :func:`assemble_lanes`: the head restraint's penalty force (into ``fhr``) on
+    ``f``."""
     W = w.shape[1] if wide is not None else 1
     nt = 0 if tp is None else 2 * NJ
     # head restraint: a plane x = hr[0] in the sled frame, point hr[3:5] on the head (from its

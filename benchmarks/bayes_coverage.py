@@ -81,7 +81,8 @@ def main(argv=None):
     folder = Path(args.output)
     folder.mkdir(parents=True, exist_ok=True)
     spec = yaml.safe_load(TWIN.read_text())
-    ranges = np.array([spec["parameters"][n]["upper"] - spec["parameters"][n]["lower"] for n in NAMES])
+    # float(): PyYAML reads 2.0e6 (no sign in the exponent) as a string; the study loader does not
+    ranges = np.array([float(spec["parameters"][n]["upper"]) - float(spec["parameters"][n]["lower"]) for n in NAMES])
     truth = np.array([TRUTH[n] for n in NAMES])
     hits, rows = np.zeros(len(NAMES), int), []
     for seed in range(args.seeds):

@@ -10,9 +10,10 @@ range is printed beside it (a posterior as wide as the prior would cover without
 
 RK4 steps of 0.5 ms instead of 0.1 ms keep a study cheap (the target comes from the same
 integrator, so it is still the model's own curve).  A study whose folder holds a
-``posterior_summary.csv`` already is not run again.  Measured: one seed (0) takes 52 runs and
-817 s wall on the shared 2-core machine at load 6–10 (most of it the emulator's σ quadrature,
-``probabilistic.posterior.marginal_log_likelihood``).
+``posterior_summary.csv`` already is not run again.  Measured: a seed takes 36–64 runs and
+20–46 s on an idle 2-core machine (seed 0 took 817 s at load 6–10; most of it the emulator's σ
+quadrature, ``probabilistic.posterior.marginal_log_likelihood``); the 20 seeds' figures are in
+BENCHMARKS.md.
 """
 
 from __future__ import annotations

@@ -29,18 +29,7 @@ GROUPS = (
     "levator_scapulae",
     "suboccipitals",
 )
-Group = Literal[
-    "scm",
-    "deep_anterior",
-    "scalenes",
-    "infrahyoid",
-    "splenius",
-    "semispinalis_capitis",
-    "deep_posterior",
-    "trapezius",
-    "levator_scapulae",
-    "suboccipitals",
-]
+Group = Literal[GROUPS]  # the groups' names, as a type (Literal flattens the tuple)
 
 
 class _Strict(BaseModel):

@@ -151,7 +151,7 @@ def test_a_store_deleted_while_the_study_runs_stops_it_and_keeps_what_was_record
     study = _h3(tmp_path, name="h3-del", evaluator__options={"delay": 0.1, "log": str(log)})
     out = tmp_path / "out"
     code, err = _spoil_while_running(tmp_path, study, log, lambda out: (out / "neckopt.db").unlink())
-    assert code == 2 and "neckopt.db was deleted while the study ran" in err and "move it to neckopt.db" in err
+    assert code == 2 and "neckopt.db was deleted while the study ran" in err and "move it to neckopt.db" in err, err
     saved = sorted(out.glob("neckopt.recovered-*.db"))
     assert len(saved) == 1 and len(logged_points(log)) < reference["evaluations"]
     for f in out.glob("neckopt.db*"):
@@ -179,6 +179,31 @@ def test_a_store_deleted_after_its_last_write_is_noticed_when_it_closes(tmp_path
     assert again.get_meta("study_hash") == "h"
     again.close()
     assert again.lost == ""
+
+
+@pytest.mark.parametrize("spoil", ["deleted", "replaced"])
+def test_a_store_deleted_or_replaced_during_a_write_is_noticed_at_the_next(tmp_path, spoil):
+    """Deleted while a write was in progress (a loaded machine widens the moment), the store
+    took the path's new state as its own: every later write went to the unlinked file, the study
+    ran on, and at its end "no neckopt.db here" was all that was said."""
+    from neckopt.store import Store, StoreError
+
+    store = Store(tmp_path)
+    with store._write():
+        store.db.execute("INSERT OR REPLACE INTO meta (key, value) VALUES ('a', '1')")
+        (tmp_path / "neckopt.db").unlink()
+        if spoil == "replaced":
+            (tmp_path / "neckopt.db").write_bytes(b"another program's file")
+    with pytest.raises(StoreError, match=f"neckopt.db was {spoil}"):
+        store.set_meta(b=2)
+    saved = sorted(tmp_path.glob("neckopt.recovered-*.db"))
+    assert len(saved) == 1
+    store.close()
+    (tmp_path / "neckopt.db").unlink(missing_ok=True)
+    saved[0].rename(tmp_path / "neckopt.db")
+    again = Store(tmp_path, readonly=True)
+    assert again.get_meta("a") == 1
+    again.close()
 
 
 @pytest.mark.slow

@@ -89,7 +89,7 @@ class Store:
             except sqlite3.DatabaseError as exc:
                 self.close()
                 raise self._problem(exc) from None
-            self._stamp = self._file_stamp()
+            self._stamp = self._own_stamp()
         self.db.row_factory = sqlite3.Row
 
     def _connect(self, target, uri=False):
@@ -152,10 +152,18 @@ class Store:
 
     # ------------------------------------------------------------------ guarded writes
     def _file_stamp(self):
+        """Device, inode, size and modification time of the file at :attr:`path` now (None: none)."""
         try:
             st = os.stat(self.path)
         except OSError:
             return None
+        return st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns
+
+    def _own_stamp(self):
+        """The same of the file this store holds open (its lock's descriptor), whatever the path
+        shows now: taken from the path, a file deleted or replaced during a write would have
+        left the path's new state (none, or the other file) as the one to expect."""
+        st = os.fstat(self._fd)
         return st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns
 
     @contextlib.contextmanager
@@ -172,7 +180,7 @@ class Store:
                 yield
         except sqlite3.DatabaseError as exc:
             raise self._problem(exc) from None
-        self._stamp = self._file_stamp()
+        self._stamp = self._own_stamp()
 
     def _lost(self) -> StoreError:
         what = "deleted" if not self.path.exists() else "replaced or changed by another program"

@@ -52,13 +52,23 @@ def model_matrix(Z: np.ndarray, E: np.ndarray) -> np.ndarray:
 
 
 def model_gradient(z: np.ndarray, E: np.ndarray) -> np.ndarray:
-    """d f(z) / dz as a (p x n) matrix at one point ``z``."""
+    """d f(z) / dz as a (p x n) matrix at one point ``z``: column ``k`` is ``E[:, k]`` times the
+    terms with variable ``k``'s exponent lowered by one (all ``n`` columns in one array; C order,
+    as the products with it are summed in an order that depends on the layout)."""
     z = np.asarray(z, float)
-    p, n = E.shape
-    G = np.zeros((p, n))
-    for k in range(n):
-        ek = E[:, k]
-        Ek = E.copy()
-        Ek[:, k] = np.maximum(ek - 1, 0)
-        G[:, k] = ek * np.prod(z[None, :] ** Ek, axis=1)
-    return G
+    return np.ascontiguousarray((E.T * np.prod(z ** _lowered_exponents(E), axis=2)).T)
+
+
+def _lowered_exponents(E: np.ndarray) -> np.ndarray:
+    """(n x p x n): slice ``k`` is ``E`` with column ``k`` lowered by one (not below 0)."""
+    key = (E.shape, E.tobytes())
+    if key not in _LOWERED:
+        n = E.shape[1]
+        low = np.repeat(E[None, :, :], n, axis=0)
+        for k in range(n):
+            low[k, :, k] = np.maximum(E[:, k] - 1, 0)
+        _LOWERED[key] = low
+    return _LOWERED[key]
+
+
+_LOWERED: dict = {}  # a study's few term sets

@@ -29,18 +29,21 @@ def integrate(k, c, k3, duration=DURATION, dt=DT, out_dt=OUT_DT, peak=PULSE_PEAK
     """RK4 of the oscillator under a base pulse of ``peak`` m/s²; returns t, disp, acc at ``out_dt``."""
     n = int(round(duration / dt))
     every = int(round(out_dt / dt))
+    # the pulse at the start, middle and end of every step, computed once (as floats: arithmetic
+    # on numpy scalars is ten times slower in the loop); the same numbers as at each call
+    t = np.arange(n) * dt
+    a_start, a_mid, a_end = (base_acceleration(s, peak).tolist() for s in (t, t + dt / 2, t + dt))
 
-    def rhs(t, x, v):
-        return v, -base_acceleration(t, peak) - c * v - k * x - k3 * x**3
+    def rhs(a, x, v):
+        return v, -a - c * v - k * x - k3 * x**3
 
     x = v = 0.0
     ts, xs, accs = [0.0], [0.0], [0.0]
     for i in range(n):
-        t = i * dt
-        k1x, k1v = rhs(t, x, v)
-        k2x, k2v = rhs(t + dt / 2, x + dt / 2 * k1x, v + dt / 2 * k1v)
-        k3x, k3v = rhs(t + dt / 2, x + dt / 2 * k2x, v + dt / 2 * k2v)
-        k4x, k4v = rhs(t + dt, x + dt * k3x, v + dt * k3v)
+        k1x, k1v = rhs(a_start[i], x, v)
+        k2x, k2v = rhs(a_mid[i], x + dt / 2 * k1x, v + dt / 2 * k1v)
+        k3x, k3v = rhs(a_mid[i], x + dt / 2 * k2x, v + dt / 2 * k2v)
+        k4x, k4v = rhs(a_end[i], x + dt * k3x, v + dt * k3v)
         x += dt / 6 * (k1x + 2 * k2x + 2 * k3x + k4x)
         v += dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
         if (i + 1) % every == 0:

@@ -148,21 +148,25 @@ def asa(
 
 
 def _generate(u, T, rng, max_tries=100):
-    """Ingber's generating distribution, per dimension, resampled until inside [0, 1]."""
-    D = len(u)
+    """Ingber's generating distribution, per dimension, resampled until inside [0, 1].  Computed
+    on Python floats, one dimension at a time (numpy's per-call cost on three numbers was half of
+    an SRSM iteration's metamodel search); the same random numbers in the same order."""
     out = u.copy()
-    todo = np.ones(D, bool)
+    todo = list(range(len(u)))
     for _ in range(max_tries):
-        idx = np.flatnonzero(todo)
-        if not len(idx):
+        if not todo:
             break
-        r = rng.random(len(idx))
-        t = T[idx]
-        y = np.sign(r - 0.5) * t * ((1.0 + 1.0 / t) ** np.abs(2.0 * r - 1.0) - 1.0)
-        cand = u[idx] + y
-        ok = (cand >= 0.0) & (cand <= 1.0)
-        out[idx[ok]] = cand[ok]
-        todo[idx[ok]] = False
-    if todo.any():
-        out[todo] = rng.random(int(todo.sum()))
+        left = []
+        for i, r in zip(todo, rng.random(len(todo)).tolist()):
+            t = float(T[i])
+            d = r - 0.5
+            sign = 1.0 if d > 0 else -1.0 if d < 0 else 0.0
+            cand = float(u[i]) + sign * t * ((1.0 + 1.0 / t) ** abs(2.0 * r - 1.0) - 1.0)
+            if 0.0 <= cand <= 1.0:
+                out[i] = cand
+            else:
+                left.append(i)
+        todo = left
+    if todo:
+        out[todo] = rng.random(len(todo))
     return out

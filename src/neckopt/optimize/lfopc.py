@@ -12,6 +12,8 @@ step grows while successive accelerations agree.  Penalty
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydantic import Field
 
@@ -40,6 +42,12 @@ class LFOPC(Optimizer):
         return lfopc(problem, x0, **cls.block(options, "lfopc", LFOPCOptions).model_dump())
 
 
+def _norm(v) -> float:
+    """``np.linalg.norm`` of a vector, the same number (its sqrt of ``v.dot(v)``) without its
+    per-call cost: four a leap-frog step."""
+    return math.sqrt(v.dot(v))
+
+
 def lfop(grad, x0, *, dt=0.5, delta=None, m=3, delta1=1e-3, eg=1e-5, xtol=1e-8, steps=10000):
     """The unconstrained leap-frog core (LFOP1(b), Snyman & Wilke 2005, alg. 6.2) on a gradient
     function; returns (x, steps)."""
@@ -47,15 +55,15 @@ def lfop(grad, x0, *, dt=0.5, delta=None, m=3, delta1=1e-3, eg=1e-5, xtol=1e-8, 
     n = len(x)
     delta = 0.1 * np.sqrt(n) if delta is None else delta
     a = -grad(x)
-    if np.linalg.norm(a) <= eg:
+    if _norm(a) <= eg:
         return x, 0
-    dt = min(dt, float(np.sqrt(delta / np.linalg.norm(a))))  # first step at most delta/2
+    dt = min(dt, float(np.sqrt(delta / _norm(a))))  # first step at most delta/2
     v = 0.5 * a * dt
     x_prev, v_prev = x.copy(), v.copy()
     p, s, i = 1.0, 0, 0
     k = 0
     while k < steps:
-        vn = np.linalg.norm(v)
+        vn = _norm(v)
         if vn * dt < delta:  # free step: grow the time step
             p += delta1
             dt *= p
@@ -78,9 +86,9 @@ def lfop(grad, x0, *, dt=0.5, delta=None, m=3, delta1=1e-3, eg=1e-5, xtol=1e-8, 
                 s += 1
                 p = 1.0
             a = a_new
-            if np.linalg.norm(a) <= eg or np.linalg.norm(x - x_prev) < xtol:
+            if _norm(a) <= eg or _norm(x - x_prev) < xtol:
                 return x, k
-            if np.linalg.norm(v_new) > np.linalg.norm(v):
+            if _norm(v_new) > _norm(v):
                 i = 0
                 v = v_new
                 break
@@ -103,14 +111,16 @@ def lfopc(
     u0 = np.full(n, 0.5) if x0 is None else np.clip((np.asarray(x0, float) - problem.lower) / problem.width, 0, 1)
     nfev = [0]
     if f_scale is None:
-        g0 = np.linalg.norm(problem.df(u0))
+        g0 = _norm(problem.df(u0))
         f_scale = max(g0, abs(problem.f(u0)), 1e-300)
 
     def all_g(u):
         return np.concatenate([problem.g(u), -u, u - 1.0])
 
+    bounds_dg = np.vstack([-np.eye(n), np.eye(n)])
+
     def all_dg(u):
-        return np.vstack([problem.dg(u), -np.eye(n), np.eye(n)])
+        return np.vstack([problem.dg(u), bounds_dg])
 
     def penalty_grad(mu_, active=None):
         def grad(u):

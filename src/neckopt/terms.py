@@ -46,9 +46,24 @@ def term_labels(E: np.ndarray, names: list[str]) -> list[str]:
 
 
 def model_matrix(Z: np.ndarray, E: np.ndarray) -> np.ndarray:
-    """Rows f(z)ᵀ for points ``Z`` (N x n)."""
+    """Rows f(z)ᵀ for points ``Z`` (N x n).  Linear terms are ``[1, z_1 … z_n]`` as they stand:
+    the same numbers as the products (``1 · z`` is ``z``), without a power and a product per
+    term (the metamodel search asks for one row some 20 000 times an iteration)."""
     Z = np.atleast_2d(np.asarray(Z, float))
+    if _is_linear(E):
+        return np.hstack([np.ones((len(Z), 1)), Z])
     return np.prod(Z[:, None, :] ** E[None, :, :], axis=2)
+
+
+def _is_linear(E: np.ndarray) -> bool:
+    key = (E.shape, E.dtype.str, E.tobytes())
+    if key not in _LINEAR:
+        n = E.shape[1]
+        _LINEAR[key] = E.shape == (n + 1, n) and np.array_equal(E, exponents("linear", n))
+    return _LINEAR[key]
+
+
+_LINEAR: dict = {}
 
 
 def model_gradient(z: np.ndarray, E: np.ndarray) -> np.ndarray:

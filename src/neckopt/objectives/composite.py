@@ -25,6 +25,7 @@ import numpy as np
 from ..errors import StudyFailed
 from ..metrics import resample
 from ..surrogate import PolynomialSurface
+from ..terms import model_gradient, model_matrix
 from .base import TERMS, rating_pairs, term_name
 from .curve import CurveTerm, rate_curve
 from .scalar import ScalarTerm
@@ -264,8 +265,6 @@ class SurrogateObjective:
         if not self._stacked:
             pred = {k: np.atleast_1d(s.predict(np.asarray(x, float))) for k, s in self.surfaces.items()}
         else:
-            from ..terms import model_matrix
-
             row = model_matrix(self.region.to_unit(x)[None, :], self.E)[0] @ self._C
             pred = {k: row[s] for k, s in self._slices.items()}
         return self._with_composites(pred, x) if self.composites else pred
@@ -302,8 +301,6 @@ class SurrogateObjective:
             return {k: np.array([r[k] for r in rows]).reshape(len(rows), -1) for k in names}
         if not self._stacked:
             return {k: np.asarray(self.surfaces[k].predict(X)).reshape(len(X), -1) for k in names}
-        from ..terms import model_matrix
-
         Phi = model_matrix(self.region.to_unit(X), self.E)
         return {k: Phi @ self._C[:, self._slices[k]] for k in names}
 
@@ -313,8 +310,6 @@ class SurrogateObjective:
         X = np.atleast_2d(np.asarray(X, float))
         if not self._stacked:
             return {k: np.asarray(s.predict(X)).reshape(len(X), -1) for k, s in self.surfaces.items()}
-        from ..terms import model_matrix
-
         P = model_matrix(self.region.to_unit(X), self.E) @ self._C
         return {k: P[:, s] for k, s in self._slices.items()}
 
@@ -324,8 +319,6 @@ class SurrogateObjective:
         X = np.atleast_2d(np.asarray(X, float))
         out, shortcut = {}, self._mse.per if self._stacked and self._mse is not None else {}
         if shortcut:
-            from ..terms import model_matrix
-
             Phi = model_matrix(self.region.to_unit(X), self.E)
             for name, (R, q, e) in shortcut.items():
                 r = Phi @ R.T - q
@@ -370,8 +363,6 @@ class SurrogateObjective:
         if not self._stacked:
             jac = {k: np.atleast_2d(s.gradient(np.asarray(x, float))) for k, s in self.surfaces.items()}
         else:
-            from ..terms import model_gradient
-
             G = model_gradient(self.region.to_unit(x), self.E) * (2.0 / self.region.width)[None, :]
             J = self._C.T @ G
             jac = {k: J[s] for k, s in self._slices.items()}
@@ -391,8 +382,6 @@ class SurrogateObjective:
     def fun(self, x) -> float:
         self._tick()
         if self._stacked and self._mse is not None:
-            from ..terms import model_matrix
-
             m = self._mse
             phi = model_matrix(self.region.to_unit(x)[None, :], self.E)[0]
             r = m.R @ phi - m.q
@@ -417,8 +406,6 @@ class SurrogateObjective:
         g = np.zeros(len(x))
         terms = self.terms
         if self._stacked and self._mse is not None:
-            from ..terms import model_gradient, model_matrix
-
             m = self._mse
             z = self.region.to_unit(x)
             phi = model_matrix(z[None, :], self.E)[0]

@@ -48,6 +48,15 @@ def sled_runs():
 DISCS = {"translation": {"enabled": True}}  # translational joints (shear and axial springs)
 
 
+def _design(geo, jp, fmax, dmp_area, *, vmax=10.0, cer=6.0, ssm=0.375, g=0.0, **bodies):
+    """The one-design input of ``_kernel.assemble`` from ``model._geometry``'s bodies and muscle
+    elements (``bodies``: L, cg, m, I in their place), the joint laws ``jp`` and the muscles'."""
+    parts = {k: geo[k] for k in ("L", "cg", "m", "I", "body_a", "body_b", "da", "db", "l0")}
+    return _kernel.DesignInputs(
+        g=g, jp=jp, fmax=fmax, dmp_area=dmp_area, vmax=vmax, cer=cer, ssm=ssm, **{**parts, **bodies}
+    )
+
+
 @pytest.mark.parametrize("joint", ["pins", "discs"])
 def test_energy_is_conserved_without_damping(joint):
     """Kinetic + gravitational + spring energy, summed in numpy from the recorded states, stays
@@ -120,42 +129,10 @@ def test_discs_mass_matrix_and_velocity_terms_are_the_lagrangians():
     f_ref = -np.einsum("i,ixa,ix->a", m, J, bias + ab + [0.0, g])
     A, f, ne = np.zeros((nq, nq)), np.zeros(nq), len(geo["l0"])
     free = np.tile([0.0, 0, 1, 10, 1, 0, 1, 10, 1, 0, 0, 0], (8, 1)).astype(float)  # joints without moment
+    design = _design(geo, free, np.zeros(ne), np.zeros(ne), g=g, L=L, cg=cg, m=m, I=I)
+    design = design._replace(tp=np.zeros((8, _kernel.N_TRANSLATION_PARAMS)))
     _kernel.assemble(
-        q,
-        w,
-        np.zeros(ne),
-        ab[0],
-        ab[1],
-        g,
-        L,
-        cg,
-        m,
-        I,
-        free,
-        np.zeros(8),
-        np.zeros(4),
-        geo["body_a"],
-        geo["body_b"],
-        geo["da"],
-        geo["db"],
-        geo["l0"],
-        np.zeros(ne),
-        np.zeros(ne),
-        10.0,
-        6.0,
-        0.375,
-        False,
-        np.zeros(5),
-        False,
-        False,
-        1e-4,
-        A,
-        f,
-        np.zeros(ne),
-        np.zeros((ne, 2)),
-        _kernel.work_array(),
-        np.zeros((1, 8, _kernel.N_TRANSLATION_PARAMS)),
-        0,
+        design, q, w, np.zeros(ne), ab[0], ab[1], 1e-4, A, f, np.zeros(ne), np.zeros((ne, 2)), _kernel.work_array()
     )
     np.testing.assert_allclose(A, M, atol=1e-7 * np.abs(M).max())
     np.testing.assert_allclose(f, f_ref, atol=1e-5 * np.abs(f_ref).max())
@@ -361,41 +338,18 @@ def test_muscle_law_matches_its_formulas():
     A, f, force = np.zeros((9, 9)), np.zeros(9), np.zeros(len(geo["l0"]))
     zero = np.tile([0.0, 0, 1, 10, 1, 0, 1, 10, 1, 0], (8, 1)).astype(float)
     _kernel.assemble(
+        _design(geo, zero, mus["fmax"], mus["dmp"]),
         np.zeros(9),
         np.zeros(9),
         np.ones(len(geo["l0"])),
         0.0,
         0.0,
-        0.0,
-        geo["L"],
-        geo["cg"],
-        geo["m"],
-        geo["I"],
-        zero,
-        np.zeros(8),
-        np.zeros(4),
-        geo["body_a"],
-        geo["body_b"],
-        geo["da"],
-        geo["db"],
-        geo["l0"],
-        mus["fmax"],
-        mus["dmp"],
-        10.0,
-        6.0,
-        0.375,
-        False,
-        np.zeros(5),
-        False,
-        False,
         1e-4,
         A,
         f,
         force,
         np.zeros((len(force), 2)),
         _kernel.work_array(),
-        None,
-        0,
     )
     els = geo["anatomy"].elements
     np.testing.assert_allclose(force, [5e5 * e.pcsa * e.out_of_plane for e in els], rtol=1e-12)
@@ -415,43 +369,8 @@ def test_a_moving_stretched_muscle_follows_mat_muscle_with_f_v_of_the_strain_rat
     phi = np.linspace(0.0, 0.4, 9)  # each level bent by 0.05 rad
     w = np.linspace(-3.0, 5.0, 9)  # rad/s, every body moving
     act, vmax, cer, ssm = np.full(ne, 0.7), 10.0, 6.0, 0.375
-    _kernel.assemble(
-        phi,
-        w,
-        act,
-        0.0,
-        0.0,
-        0.0,
-        geo["L"],
-        geo["cg"],
-        geo["m"],
-        geo["I"],
-        zero,
-        np.zeros(8),
-        np.zeros(4),
-        geo["body_a"],
-        geo["body_b"],
-        geo["da"],
-        geo["db"],
-        geo["l0"],
-        mus["fmax"],
-        mus["dmp"],
-        vmax,
-        cer,
-        ssm,
-        False,
-        np.zeros(5),
-        False,
-        False,
-        1e-4,
-        A,
-        f,
-        force,
-        stretch,
-        _kernel.work_array(),
-        None,
-        0,
-    )
+    design = _design(geo, zero, mus["fmax"], mus["dmp"], vmax=vmax, cer=cer, ssm=ssm)
+    _kernel.assemble(design, phi, w, act, 0.0, 0.0, 1e-4, A, f, force, stretch, _kernel.work_array())
     lam, rate = 1.0 + stretch[:, 0], stretch[:, 1]
     assert np.abs(lam - 1).min() > 1e-4 and np.abs(rate).min() > 1e-3
     want = [

@@ -840,48 +840,42 @@ def assemble_lanes(
     _head_restraint_force(w, hr_on, hr, f, wk, tp, b0, fhr, wide)
 
 
-def assemble(
-    phi,
-    w,
-    act,
-    ab_x,
-    ab_z,
-    g,
-    L,
-    cg,
-    m,
-    I,
-    jp,
-    neutral,
-    sb,
-    body_a,
-    body_b,
-    da,
-    db,
-    l0,
-    fmax,
-    dmp_area,
-    vmax,
-    cer,
-    ssm,
-    hr_on,
-    hr,
-    free0,
-    implicit_joints,
-    h,
-    A,
-    f,
-    out_force,
-    out_stretch,
-    wk,
-    tp,
-    b,
-):
-    """:func:`assemble_lanes` for one design in the layout of one design (``phi`` (nq,), ``A``
-    (nq, nq), ``L`` (NB-1, 2), ``jp`` (NJ, N_JOINT_PARAMS), ``wk`` (NQ, 12) …; ``tp`` the batch's
-    translational parameters of which design ``b``'s, or None).  ``A``, ``f``, ``out_force``,
-    ``out_stretch`` and ``wk`` are written in place; returns (head-restraint force, seat-back
-    moment).  For checks and the initial balance, not the integrator."""
+class DesignInputs(NamedTuple):
+    """One design's constants as :func:`assemble` reads them, each by name, in the layout of one
+    design (``L`` (NB-1, 2), ``jp`` (NJ, N_JOINT_PARAMS) …; SI units; the fields of
+    :class:`KernelInputs` without the design axis)."""
+
+    g: float  #: gravity (m/s²)
+    L: np.ndarray  #: (NB-1, 2) segment vectors (m)
+    cg: np.ndarray  #: (NB, 2) CG offsets (m)
+    m: np.ndarray  #: (NB,) masses (kg)
+    I: np.ndarray  #: (NB,) moments of inertia about the CG (kg m²)
+    jp: np.ndarray  #: (NJ, N_JOINT_PARAMS) joint laws
+    body_a: np.ndarray  #: (E,) lower body of each muscle element
+    body_b: np.ndarray  #: (E,) upper body
+    da: np.ndarray  #: (E, 2) attachment on body a (m)
+    db: np.ndarray  #: (E, 2) attachment on body b (m)
+    l0: np.ndarray  #: (E,) rest lengths (m)
+    fmax: np.ndarray  #: (E,) maximum isometric forces (N)
+    dmp_area: np.ndarray  #: (E,) parallel damping coefficients (N s/m)
+    vmax: float  #: maximum shortening velocity (lengths/s)
+    cer: float  #: exponent of the passive force-length curve
+    ssm: float  #: strain at which the passive force reaches fmax
+    neutral: np.ndarray | None = None  #: (NJ,) neutral deflections (rad); None: zeros
+    sb: np.ndarray | None = None  #: (4,) seat back (as KernelInputs.sb); None: zeros
+    hr: np.ndarray | None = None  #: (5,) head restraint (as KernelInputs.hr); None: none
+    free0: bool = False  #: body 0 moves freely (sled pulse) instead of being imposed
+    implicit_joints: bool = False  #: joint stiffness taken linearly implicit
+    tp: np.ndarray | None = None  #: (NJ, N_TRANSLATION_PARAMS) translational joints, None: pins
+
+
+def assemble(design: DesignInputs, phi, w, act, ab_x, ab_z, h, A, f, out_force, out_stretch, wk):
+    """:func:`assemble_lanes` for one :class:`DesignInputs` at the state ``phi``, ``w`` ((nq,)) with
+    muscle activations ``act`` and base acceleration ``ab_x``, ``ab_z`` (m/s²), time step ``h``.
+    ``A`` (nq, nq), ``f`` (nq,), ``out_force``, ``out_stretch`` and ``wk`` (NQ, 12) are written
+    in place; returns (head-restraint force, seat-back moment).  For checks and the initial
+    balance, not the integrator."""
+    d = design
     col = lambda x: np.ascontiguousarray(np.asarray(x, dtype=float)[..., None])
     one = lambda v: np.array([float(v)])
     nq = len(phi)
@@ -894,39 +888,39 @@ def assemble(
         col(act),
         one(ab_x),
         one(ab_z),
-        one(g),
-        col(L),
-        col(cg),
-        col(m),
-        col(I),
-        np.asarray(jp, dtype=float)[None],
-        col(neutral),
-        np.asarray(sb, dtype=float)[None],
-        body_a,
-        body_b,
-        col(da),
-        col(db),
-        col(l0),
-        col(fmax),
-        col(dmp_area),
-        one(vmax),
-        one(cer),
-        one(ssm),
-        hr_on,
-        np.asarray(hr, dtype=float)[None],
-        free0,
-        implicit_joints,
+        one(d.g),
+        col(d.L),
+        col(d.cg),
+        col(d.m),
+        col(d.I),
+        np.asarray(d.jp, dtype=float)[None],
+        col(np.zeros(NJ) if d.neutral is None else d.neutral),
+        np.asarray(np.zeros(4) if d.sb is None else d.sb, dtype=float)[None],
+        d.body_a,
+        d.body_b,
+        col(d.da),
+        col(d.db),
+        col(d.l0),
+        col(d.fmax),
+        col(d.dmp_area),
+        one(d.vmax),
+        one(d.cer),
+        one(d.ssm),
+        d.hr is not None,
+        np.asarray(np.zeros(5) if d.hr is None else d.hr, dtype=float)[None],
+        d.free0,
+        d.implicit_joints,
         h,
         A3,
         f2,
         force,
         stretch,
         wk3,
-        None if tp is None else np.ascontiguousarray(tp[b : b + 1]),
+        None if d.tp is None else np.ascontiguousarray(np.asarray(d.tp, dtype=float)[None]),
         0,
         fhr,
         msb,
-        temporaries(one(cer)),
+        temporaries(one(d.cer)),
         None,
     )
     A[...] = A3[..., 0]

@@ -342,7 +342,7 @@ def test_report_sets_credible_beside_linearised_intervals_and_renders_in_headles
     out = tmp_path / "out"
     res = run_cli("run", path, "--output", out)
     assert res.returncode == 0, res.stderr
-    page = inspect(out / "report.html", screenshot=out / "report.png")
+    page = inspect(out / "report.html")
     for title in ("Posterior of the parameters", "Credible against linearised intervals", "Posterior predictive bands"):
         assert title in page["titles"], page["titles"]
     assert page["images"][0] == page["images"][1] and page["resources"] == 0

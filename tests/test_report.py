@@ -55,7 +55,7 @@ PLOTS = [
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(600)  # four Chromium sessions of a 5 MB page: minutes on a loaded machine
+@pytest.mark.timeout(600)  # three Chromium sessions of a 5 MB page: minutes on a loaded machine
 def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp_path, monkeypatch):
     study = variant(
         STUDIES / "twin-oscillator.yaml",
@@ -82,7 +82,7 @@ def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp
         m.setattr(Figure, "savefig", checked)
         rebuild_report(out)
     assert len(saved) >= 15 and not any(overlaps.values()), {k: v for k, v in overlaps.items() if v}
-    page = inspect(out / "report.html", screenshot=out / "report.png")  # what `report --screenshot` does
+    page = inspect(out / "report.html")
     assert page["titles"] == SECTIONS and page["sections"] == len(SECTIONS)
     assert page["resources"] == 0 and not page["partial"]
     assert page["plots"] == len(PLOTS) and page["plot_errors"] == []
@@ -90,15 +90,14 @@ def test_report_renders_every_section_and_image_offline_in_headless_chromium(tmp
     text = (out / "report.html").read_text(encoding="utf-8")
     assert text.count("* plotly.js v") == 1 and "<script src" not in text and "<link" not in text
     assert page["plot_ids"] == [f"plot-{p}" for p in PLOTS]
+    drawn_ns = (out / "report.html").stat().st_mtime_ns
+    shot = run_cli("report", out, "--screenshot")  # current: shot, not rebuilt (the CI artifact)
+    assert shot.returncode == 0 and "not rebuilt" in shot.stdout, shot.stdout + shot.stderr
+    assert (out / "report.html").stat().st_mtime_ns == drawn_ns
     from PIL import Image
 
-    with Image.open(out / "report.png") as shot:  # the whole page, not its first 6000 px
-        assert shot.size == (1280, page["height"]) and page["height"] > 6000
-    drawn_ns = (out / "report.html").stat().st_mtime_ns
-    (out / "report.png").unlink()
-    again = run_cli("report", out, "--screenshot")  # current: shot again, not rebuilt (the CI artifact)
-    assert again.returncode == 0 and "not rebuilt" in again.stdout, again.stdout + again.stderr
-    assert (out / "report.html").stat().st_mtime_ns == drawn_ns
+    with Image.open(out / "report.png") as png:  # the whole page, not its first 6000 px
+        assert png.size == (1280, page["height"]) and page["height"] > 6000
     assert (out / "report.png").stat().st_size > 50_000
     for stem in ("history", "parameters", "accuracy", "fit_history", "curves", "anova", "correlation_pearson"):
         for ext in ("png", "pdf", "svg"):
@@ -205,12 +204,12 @@ def test_the_live_view_shows_a_running_study_read_only_in_headless_chromium(tmp_
         httpd = server(out, 0)
         threading.Thread(target=httpd.serve_forever, daemon=True).start()
         url = f"http://127.0.0.1:{httpd.server_address[1]}/"
-        page = inspect(url, screenshot=tmp_path / "live.png", height=2500)
+        page = inspect(url)
         assert p.poll() is None  # still running while it was viewed
         expected = {"Summary", "Latest runs", "Optimisation history", "Iterations", "Failed runs"}
         assert expected <= set(page["titles"]), page["titles"]
         ok, total = page["images"]
-        assert ok == total >= 1 and page["resources"] == 0 and (tmp_path / "live.png").stat().st_size > 20_000
+        assert ok == total >= 1 and page["resources"] == 0
         text = urllib.request.urlopen(url).read().decode()
         assert "Live view of" in text and "http-equiv='refresh'" in text
         with pytest.raises(urllib.error.HTTPError) as refused:
@@ -218,6 +217,7 @@ def test_the_live_view_shows_a_running_study_read_only_in_headless_chromium(tmp_
         assert refused.value.code == 405
         shot = run_cli("serve", out, "--screenshot", tmp_path / "cli.png")  # the command's own check
         assert shot.returncode == 0 and "0 external requests" in shot.stdout, shot.stdout + shot.stderr
+        assert (tmp_path / "cli.png").stat().st_size > 20_000
     finally:
         p.kill()
         p.wait()

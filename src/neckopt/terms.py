@@ -76,7 +76,7 @@ def model_gradient(z: np.ndarray, E: np.ndarray) -> np.ndarray:
 
 def _lowered_exponents(E: np.ndarray) -> np.ndarray:
     """(n x p x n): slice ``k`` is ``E`` with column ``k`` lowered by one (not below 0)."""
-    key = (E.shape, E.tobytes())
+    key = (E.shape, E.dtype.str, E.tobytes())
     if key not in _LOWERED:
         n = E.shape[1]
         low = np.repeat(E[None, :, :], n, axis=0)

@@ -212,17 +212,20 @@ def test_global_iterations_auto_loads_and_its_contradictions_are_refused(tmp_pat
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(600)  # three studies of 71 runs with Kriging fits: minutes on a loaded machine
+@pytest.mark.timeout(600)  # two or three studies of 71 runs with Kriging fits: minutes on a loaded machine
 def test_auto_reaches_the_global_basin_of_a_relabelled_hartmann3_on_at_least_two_of_three_seeds(tmp_path):
     """Hartmann-3 permuted and reflected (neckopt.examples.multimodal), ``global_iterations: auto``
     in 10 rounds of 7: the best run within 1 % of the range (median over the cube minus the
-    minimum, 3.31) of the known minimum -3.86278 on at least 2 of seeds 1-3 (3 of 3 measured)."""
+    minimum, 3.31) of the known minimum -3.86278 on at least 2 of seeds 1-3 (3 of 3 measured);
+    the third seed runs only when the first two disagree (otherwise it cannot change the verdict)."""
     from neckopt.examples.multimodal import VARIANTS
 
     v = VARIANTS["hartmann3_pr"]
     params = "".join(f"  x{i}: {{lower: 0, upper: 1}}\n" for i in (1, 2, 3))
     hits = 0
     for seed in (1, 2, 3):
+        if seed == 3 and hits != 1:
+            break
         study = tmp_path / f"h3-{seed}.yaml"
         study.write_text(
             f"name: h3\nseed: {seed}\nparameters:\n{params}"

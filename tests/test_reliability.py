@@ -466,3 +466,21 @@ def test_200_mutated_study_files_give_messages_never_tracebacks_or_hangs(tmp_pat
         assert rc in outcomes and "Traceback" not in out.err, (k, text, out.err)
         outcomes[rc] += 1
     assert outcomes[2] > 100 and slowest < 10, (outcomes, slowest)
+
+
+def test_a_study_stopped_by_an_unexpected_error_names_it_in_its_log(tmp_path, monkeypatch):
+    """neckopt.log ended ``interrupted: interrupted`` whatever stopped the study: an error that
+    is neither Ctrl-C nor SIGTERM (a fault in the driver) is named there, and the state stays
+    ``interrupted`` (--resume continues it)."""
+    import neckopt.api
+
+    def fault(ctx):
+        raise RuntimeError("a fault in the driver")
+
+    monkeypatch.setattr(neckopt.api.strategy, "run", fault)
+    study = _h3(tmp_path)
+    with pytest.raises(RuntimeError, match="a fault in the driver"):
+        neckopt.run_study(study, output=tmp_path / "out")
+    last = (tmp_path / "out" / "neckopt.log").read_text().splitlines()[-1]
+    assert last.endswith("interrupted: stopped by RuntimeError: a fault in the driver"), last
+    assert json.loads((tmp_path / "out" / "summary.json").read_text())["state"] == "interrupted"

@@ -125,6 +125,10 @@ def run_study(
         reason = outcome.stop_reason
         store.set_meta(state=state, stop_reason=outcome.stop_reason)
         _analysis_and_report(ctx, out, write_views(out, store, study), report=study.spec.analysis.report)
+    except Exception as exc:  # not Ctrl-C or SIGTERM: neckopt.log says what stopped the study
+        if state == "interrupted":
+            reason = f"stopped by {type(exc).__name__}: {exc}"
+        raise
     finally:
         # a solver still running in a thread would hold up the exit
         close_workers(evs, exs, abort=state == "interrupted")

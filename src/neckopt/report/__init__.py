@@ -14,7 +14,7 @@ import pandas as pd
 
 from .. import __version__
 from ..fileio import write_atomic
-from ..labels import drawable
+from ..labels import MATPLOTLIB_LOCK, drawable
 from ..objectives import feasible
 from ..objectives.least_squares import DETERMINED_WIDTH
 from ..results import scalar_responses, without_copies_of_objectives
@@ -96,6 +96,11 @@ def render(plot_file, study, tables, summary, iterations, runs, light=False, liv
     ``{"refresh_s": s, "source": text, "progress": text}`` adds the latest runs and the progress
     line and reloads itself every ``refresh_s`` seconds (no request but the page; with
     ``tables["curves"]``, the best run's, plotly.js embedded to draw them)."""
+    with MATPLOTLIB_LOCK:  # one page drawn at a time in this process (the live view's thread too)
+        return _render(plot_file, study, tables, summary, iterations, runs, light, live)
+
+
+def _render(plot_file, study, tables, summary, iterations, runs, light, live) -> str:
     page = Page(plot_file, study, tables, summary, iterations, runs, light, live)
     page.labels = _run_labels(runs, page.names, study) if not runs.empty else {}
     sections = [s for section in SECTIONS for s in section(page)]

@@ -19,7 +19,6 @@ import html
 import os
 import stat
 import tempfile
-import threading
 import time
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
@@ -27,6 +26,7 @@ from pathlib import Path
 from urllib.parse import unquote
 
 from ..errors import NeckoptError
+from ..labels import MATPLOTLIB_LOCK
 
 REFRESH_S = 5
 
@@ -171,7 +171,7 @@ def _addressed_to(host_header: str | None, port: int, bound: str) -> bool:
 
 class _Handler(BaseHTTPRequestHandler):
     folder: Path = Path(".")
-    lock = threading.Lock()  # one render at a time (matplotlib is not thread-safe)
+    lock = MATPLOTLIB_LOCK  # one page at a time, and not while the study draws (matplotlib is not thread-safe)
     pages = 0  # pages sent (a study run with --serve lingers after its end if any)
     asked_at = None  # time.monotonic() of the last request for the page
     answered_at = None  # and of the end of the last answer to one

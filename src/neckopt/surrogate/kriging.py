@@ -259,7 +259,7 @@ def _gp_class():
                     return super().log_marginal_likelihood(theta, eval_gradient, clone_kernel)
                 X = self.X_train_
                 if getattr(self, "_d2_of", None) is not X:
-                    self._d2, self._d2_of = (X[:, None, :] - X[None, :, :]) ** 2, X
+                    self._d2, self._d2_of = squared_differences(X), X
                 return se_log_marginal_likelihood(
                     theta, self._d2, self.y_train_, self.alpha, eval_gradient, noise=closed[1]
                 )
@@ -272,40 +272,49 @@ def se_log_marginal_likelihood(theta, d2, y, jitter, eval_gradient=False, noise=
     """log p(y | θ) of a GP with covariance Σ_j c_j exp(-½ Σ_k d_k²/ℓ_jk²) + σ² δ (+ ``jitter``
     on the diagonal), and its gradient in θ = [log c_1, log ℓ_1.., log c_2, log ℓ_2.., log σ²]
     (scikit-learn's order for ``_kernel``'s sums; without log σ² when ``noise`` fixes σ²);
-    ``d2``: the squared differences of the training inputs (N x N x n), ``y``: the standardised
-    targets (N or N x m, outputs summed).  Rasmussen & Williams, *Gaussian Processes for Machine
-    Learning*, eqs. 2.30 and 5.9: ∂/∂θ = ½ tr((ααᵀ − K⁻¹) ∂K/∂θ)."""
-    from scipy.linalg import cho_solve, cholesky
+    ``d2``: the squared differences of the training inputs, an N x N matrix per input
+    (n x N x N, :func:`squared_differences`), ``y``: the standardised targets (N or N x m, outputs
+    summed).  Rasmussen & Williams, *Gaussian Processes for Machine Learning*, eqs. 2.30 and 5.9:
+    ∂/∂θ = ½ tr((ααᵀ − K⁻¹) ∂K/∂θ).  The factorisation and solves call LAPACK's potrf and potrs
+    as scipy's ``cholesky`` and ``cho_solve`` do (the same numbers, without their checks, which
+    cost as much as the solves at these sizes)."""
+    from scipy.linalg.lapack import dpotrf, dpotrs
 
     theta = np.asarray(theta, float)
-    N, n = d2.shape[0], d2.shape[2]
+    n, N = d2.shape[0], d2.shape[1]
     per = n + 1
     K = np.zeros((N, N))
     dK = []
     fitted_noise = noise is None
     for j in range((len(theta) - fitted_noise) // per):
         c, ell2 = np.exp(theta[j * per]), np.exp(2.0 * theta[j * per + 1 : (j + 1) * per])
-        S = d2 / ell2
-        E = c * np.exp(-0.5 * S.sum(axis=2))
+        S = d2 / ell2[:, None, None]
+        E = c * np.exp(-0.5 * S.sum(axis=0))
         K += E
         if eval_gradient:
             dK.append(E)
-            dK.extend(E * S[:, :, k] for k in range(n))
+            dK.extend(E * S[k] for k in range(n))
     if fitted_noise:
         noise = np.exp(theta[-1])
     K[np.diag_indices(N)] += noise + jitter
-    try:
-        L = cholesky(K, lower=True, check_finite=False)
-    except np.linalg.LinAlgError:
+    L, info = dpotrf(K, lower=1, clean=1)
+    if info != 0:  # not positive definite
         return (-np.inf, np.zeros_like(theta)) if eval_gradient else -np.inf
     Y = y.reshape(N, -1)
-    a = cho_solve((L, True), Y, check_finite=False)
+    a = dpotrs(L, Y, lower=1)[0]
     lml = float(np.sum(-0.5 * np.einsum("ik,ik->k", Y, a) - np.log(np.diag(L)).sum() - 0.5 * N * np.log(2 * np.pi)))
     if not eval_gradient:
         return lml
-    W = a @ a.T - Y.shape[1] * cho_solve((L, True), np.eye(N), check_finite=False)
+    W = a @ a.T - Y.shape[1] * dpotrs(L, np.eye(N), lower=1)[0]
     grad = [0.5 * float(np.sum(W * G)) for G in dK] + ([0.5 * noise * float(np.trace(W))] if fitted_noise else [])
     return lml, np.array(grad)
+
+
+def squared_differences(X):
+    """(X_ik − X_jk)² arranged for :func:`se_log_marginal_likelihood`: one N x N matrix per input k
+    (n x N x N), so the sum over inputs adds whole matrices."""
+    Xt = np.asarray(X, float).T
+    return (Xt[:, :, None] - Xt[:, None, :]) ** 2
 
 
 def _closed_form(kernel):

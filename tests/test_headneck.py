@@ -138,16 +138,19 @@ def test_discs_mass_matrix_and_velocity_terms_are_the_lagrangians():
     np.testing.assert_allclose(f, f_ref, atol=1e-5 * np.abs(f_ref).max())
 
 
-def test_every_kernel_input_is_handed_on_to_the_compiled_kernel():
-    """Each field of KernelInputs reaches integrate_chunk (a field added but not passed on fails
-    here), and the model builds every field by name."""
+def test_every_kernel_input_is_read_by_the_compiled_kernel():
+    """Each field of KernelInputs is read by the kernel, as ``x.<field>`` or through the chunk's
+    ChunkModel, whose every field assemble_lanes reads as ``cm.<field>`` (a field added but never
+    used fails here); and the model builds every field by name."""
     import inspect
 
     fields = set(_kernel.KernelInputs._fields)
-    call = inspect.getsource(_kernel.integrate).split("integrate_chunk(")[-1]
-    handed = set(re.findall(r"\bx\.(\w+)", call))
-    assert fields - handed == set(), "KernelInputs fields integrate never passes on"
-    assert handed - fields == set()
+    source = inspect.getsource(_kernel)
+    chunk = set(_kernel.ChunkModel._fields)
+    assert chunk - fields == set(), "ChunkModel fields that are not KernelInputs fields"
+    assert chunk - set(re.findall(r"\bcm\.(\w+)", source)) == set(), "ChunkModel fields never read"
+    read = set(re.findall(r"\bx\.(\w+)", source)) | chunk
+    assert fields - read == set(), "KernelInputs fields the kernel never reads"
     built = set(re.findall(r"^\s+(\w+)=", inspect.getsource(model._kernel_inputs), re.M))
     assert built == fields
 

@@ -61,9 +61,6 @@ def test_ruff_format_check_flags_a_file_laid_out_otherwise(tmp_path):
 
 #: the longest function a reader should meet, in lines (docstring included)
 LONGEST_FUNCTION = 120
-#: the head-neck simulator's time loop: one compiled unit (its state, buffers and the per-lane
-#: steps share some thirty locals; assemble_lanes is split into named parts, this is not yet)
-LONG_FUNCTIONS_ALLOWED = {("_kernel.py", "integrate_chunk")}
 
 
 def _functions_longer_than(limit, files):
@@ -80,12 +77,12 @@ def _functions_longer_than(limit, files):
     return long
 
 
-def test_no_function_of_the_package_is_longer_than_120_lines_outside_the_kernel():
+def test_no_function_of_the_package_is_longer_than_120_lines():
+    """The head-neck kernel included: its time loop and its equations are named parts, which
+    numba inlines (``inline="always"``)."""
     files = sorted((ROOT / "src").rglob("*.py"))
     assert len(files) > 50
-    long = _functions_longer_than(LONGEST_FUNCTION, files)
-    assert [f for f in long if (f[0], f[2]) not in LONG_FUNCTIONS_ALLOWED] == []
-    assert {(f[0], f[2]) for f in long} == LONG_FUNCTIONS_ALLOWED  # the exemption kept current
+    assert _functions_longer_than(LONGEST_FUNCTION, files) == []
 
 
 def test_the_function_length_check_finds_a_long_function(tmp_path):

@@ -751,83 +751,43 @@ def _head_restraint_force(w, hr_on, hr, f, wk, tp, b0, fhr, wide):
 
 
 @njit(cache=True, error_model="numpy")
-def assemble_lanes(
-    phi,
-    w,
-    act,
-    ab_x,
-    ab_z,
-    g,
-    L,
-    cg,
-    m,
-    I,
-    jp,
-    neutral,
-    sb,
-    body_a,
-    body_b,
-    da,
-    db,
-    l0,
-    fmax,
-    dmp_area,
-    vmax,
-    cer,
-    ssm,
-    hr_on,
-    hr,
-    free0,
-    implicit_joints,
-    h,
-    A,
-    f,
-    out_force,
-    out_stretch,
-    wk,
-    tp,
-    b0,
-    fhr,
-    msb,
-    tmp,
-    wide,
-):
+def assemble_lanes(phi, w, act, ab_x, ab_z, cm, A, f, out_force, out_stretch, wk, tp, b0, fhr, msb, tmp, wide):
     """Mass matrix + implicit terms into ``A`` and the right-hand side into ``f`` at one state of
     every lane (design) ``l`` of a chunk; muscle tensions into ``out_force``, their strain
     ``lam - 1`` and strain rate (1/s) into ``out_stretch``; the head-restraint force into ``fhr``
     and the seat-back moment into ``msb``.
 
-    Layout: the lane (design) is the last axis of the state (``phi``, ``w``: (nq, W)), of the
-    outputs and of the per-body and per-muscle arrays (``L`` (NB-1, 2, W), ``m`` (NB, W), ``da``
-    (ne, 2, W), ``l0`` (ne, W), ``vmax`` (W), …), so the inner loops run over lanes and compile
-    to SIMD.  The per-design tables ``jp``, ``sb``, ``hr`` and ``tp`` keep the batch's layout and
-    are read at design ``b0 + l``.  ``wk`` is the scratch of :func:`work_array` with a lane axis;
-    on return it holds the cosines and sines of the angles and the rotated segment vectors (see
-    there), which the integrator reuses; ``tmp`` (N_TEMP, W) holds per-lane temporaries (made by
-    :func:`temporaries`).  ``tp``: None (pins), or the translational joints' parameters (B, NJ,
-    N_TRANSLATION_PARAMS); their 2 NJ coordinates follow the angles in ``phi`` and ``w``.  numba
-    compiles the two cases apart (its dead-branch pruning of ``tp is None``), so the pins pay
-    neither compile time nor run time for the translations.  Every lane sees the operations of
-    one design in the same order whatever the number of lanes: a chunk of one gives the numbers
-    of a chunk of many, bit for bit.  ``wide``: None for one lane (numba then compiles the lane
-    loops away), True for ``phi.shape[1]``."""
-    _chain_kinematics(phi, L, cg, m, I, A, wk, tp, wide)
-    _inertial_forces(w, ab_x, ab_z, g, m, f, wk, tp, tmp, wide)
-    _joint_forces(phi, w, jp, neutral, sb, free0, implicit_joints, h, A, f, tp, b0, msb, wide)
+    ``cm``: the chunk's constants (:class:`ChunkModel`: the body and muscle arrays with the
+    lane last, the per-design tables read at design ``b0 + l``).  The lane (design) is the last
+    axis of the state too (``phi``, ``w``: (nq, W)) and of the outputs, so the inner loops run
+    over lanes and compile to SIMD.  ``wk`` is the scratch of :func:`work_array` with a lane
+    axis; on return it holds the cosines and sines of the angles and the rotated segment vectors
+    (see there), which the integrator reuses; ``tmp`` (N_TEMP, W) holds per-lane temporaries
+    (made by :func:`temporaries`).  ``tp``: None (pins), or the translational joints' parameters
+    (B, NJ, N_TRANSLATION_PARAMS); their 2 NJ coordinates follow the angles in ``phi`` and ``w``.
+    numba compiles the two cases apart (its dead-branch pruning of ``tp is None``, which needs
+    ``tp`` as an argument, not a field), so the pins pay neither compile time nor run time for
+    the translations.  Every lane sees the operations of one design in the same order whatever
+    the number of lanes: a chunk of one gives the numbers of a chunk of many, bit for bit.
+    ``wide``: None for one lane (numba then compiles the lane loops away), True for
+    ``phi.shape[1]``."""
+    _chain_kinematics(phi, cm.L, cm.cg, cm.m, cm.I, A, wk, tp, wide)
+    _inertial_forces(w, ab_x, ab_z, cm.g, cm.m, f, wk, tp, tmp, wide)
+    _joint_forces(phi, w, cm.jp, cm.neutral, cm.sb, cm.free0, cm.implicit_joints, cm.h, A, f, tp, b0, msb, wide)
     _muscle_forces(
         w,
         act,
-        body_a,
-        body_b,
-        da,
-        db,
-        l0,
-        fmax,
-        dmp_area,
-        vmax,
-        cer,
-        ssm,
-        h,
+        cm.body_a,
+        cm.body_b,
+        cm.da,
+        cm.db,
+        cm.l0,
+        cm.fmax,
+        cm.dmp_area,
+        cm.vmax,
+        cm.cer,
+        cm.ssm,
+        cm.h,
         A,
         f,
         out_force,
@@ -837,7 +797,50 @@ def assemble_lanes(
         tmp,
         wide,
     )
-    _head_restraint_force(w, hr_on, hr, f, wk, tp, b0, fhr, wide)
+    _head_restraint_force(w, cm.hr_on, cm.hr, f, wk, tp, b0, fhr, wide)
+
+
+#: the :class:`ChunkModel` fields that carry one value per design, given with the design axis last
+LANE_FIELDS = ("g", "L", "cg", "m", "I", "neutral", "da", "db", "l0", "fmax", "dmp_area", "vmax", "cer", "ssm")
+
+
+class ChunkModel(NamedTuple):
+    """The constants :func:`assemble_lanes` reads at every step of a chunk of W designs, fields
+    as in :class:`KernelInputs` (SI units): those of :data:`LANE_FIELDS` with the design axis
+    last (``L`` (NB-1, 2, W), ``m`` (NB, W), ``da`` (ne, 2, W), ``vmax`` (W), …), the tables
+    ``jp``, ``sb``, ``hr`` in the batch's layout (read at design ``b0 + l``), and the flags.
+    Built by :func:`chunk_model` for the integrator, by :func:`assemble` for one design."""
+
+    g: np.ndarray
+    L: np.ndarray
+    cg: np.ndarray
+    m: np.ndarray
+    I: np.ndarray
+    neutral: np.ndarray
+    da: np.ndarray
+    db: np.ndarray
+    l0: np.ndarray
+    fmax: np.ndarray
+    dmp_area: np.ndarray
+    vmax: np.ndarray
+    cer: np.ndarray
+    ssm: np.ndarray
+    jp: np.ndarray
+    sb: np.ndarray
+    hr: np.ndarray
+    body_a: np.ndarray
+    body_b: np.ndarray
+    hr_on: bool
+    free0: bool
+    implicit_joints: bool
+    h: float
+
+
+def chunk_model(x, c0, c1):
+    """The :class:`ChunkModel` of the designs ``c0 <= b < c1`` of the batch ``x``
+    (:class:`KernelInputs`)."""
+    lanes = {k: np.ascontiguousarray(np.moveaxis(getattr(x, k)[c0:c1], 0, -1)) for k in LANE_FIELDS}
+    return ChunkModel(**lanes, **{k: getattr(x, k) for k in ChunkModel._fields if k not in lanes})
 
 
 class DesignInputs(NamedTuple):
@@ -882,45 +885,49 @@ def assemble(design: DesignInputs, phi, w, act, ab_x, ab_z, h, A, f, out_force, 
     A3, f2 = np.zeros((nq, nq, 1)), np.zeros((nq, 1))
     force, stretch, wk3 = np.zeros((len(out_force), 1)), np.zeros((len(out_force), 2, 1)), np.zeros((NQ, 12, 1))
     fhr, msb = np.zeros(1), np.zeros(1)
+    cm = ChunkModel(
+        g=one(d.g),
+        L=col(d.L),
+        cg=col(d.cg),
+        m=col(d.m),
+        I=col(d.I),
+        neutral=col(np.zeros(NJ) if d.neutral is None else d.neutral),
+        da=col(d.da),
+        db=col(d.db),
+        l0=col(d.l0),
+        fmax=col(d.fmax),
+        dmp_area=col(d.dmp_area),
+        vmax=one(d.vmax),
+        cer=one(d.cer),
+        ssm=one(d.ssm),
+        jp=np.asarray(d.jp, dtype=float)[None],
+        sb=np.asarray(np.zeros(4) if d.sb is None else d.sb, dtype=float)[None],
+        hr=np.asarray(np.zeros(5) if d.hr is None else d.hr, dtype=float)[None],
+        body_a=d.body_a,
+        body_b=d.body_b,
+        hr_on=d.hr is not None,
+        free0=d.free0,
+        implicit_joints=d.implicit_joints,
+        h=h,
+    )
+    tp = None if d.tp is None else np.ascontiguousarray(np.asarray(d.tp, dtype=float)[None])
     assemble_lanes(
         col(phi),
         col(w),
         col(act),
         one(ab_x),
         one(ab_z),
-        one(d.g),
-        col(d.L),
-        col(d.cg),
-        col(d.m),
-        col(d.I),
-        np.asarray(d.jp, dtype=float)[None],
-        col(np.zeros(NJ) if d.neutral is None else d.neutral),
-        np.asarray(np.zeros(4) if d.sb is None else d.sb, dtype=float)[None],
-        d.body_a,
-        d.body_b,
-        col(d.da),
-        col(d.db),
-        col(d.l0),
-        col(d.fmax),
-        col(d.dmp_area),
-        one(d.vmax),
-        one(d.cer),
-        one(d.ssm),
-        d.hr is not None,
-        np.asarray(np.zeros(5) if d.hr is None else d.hr, dtype=float)[None],
-        d.free0,
-        d.implicit_joints,
-        h,
+        cm,
         A3,
         f2,
         force,
         stretch,
         wk3,
-        None if d.tp is None else np.ascontiguousarray(np.asarray(d.tp, dtype=float)[None]),
+        tp,
         0,
         fhr,
         msb,
-        temporaries(one(d.cer)),
+        temporaries(cm.cer),
         None,
     )
     A[...] = A3[..., 0]
@@ -1016,136 +1023,32 @@ def integrate(x: KernelInputs, raw, status, b0, b1, wide):
         wide = None
     for c0 in range(b0, b1, step):
         c1 = min(c0 + step, b1)
-        lanes = lambda a: np.ascontiguousarray(np.moveaxis(a[c0:c1], 0, -1))  # the design axis last
-        integrate_chunk(
-            lanes(x.L),
-            lanes(x.cg),
-            lanes(x.m),
-            lanes(x.I),
-            x.jp,
-            lanes(x.neutral),
-            x.sb,
-            x.body_a,
-            x.body_b,
-            lanes(x.da),
-            lanes(x.db),
-            lanes(x.l0),
-            lanes(x.fmax),
-            lanes(x.dmp_area),
-            lanes(x.vmax),
-            lanes(x.cer),
-            lanes(x.ssm),
-            lanes(x.g),
-            x.cc,
-            x.apf_w,
-            x.apf_on,
-            x.mlf_on,
-            x.ctrl,
-            x.actp,
-            x.hr_on,
-            x.hr,
-            x.ab_x,
-            x.ab_z,
-            x.phi0_t,
-            x.w0_t,
-            x.al0_t,
-            x.apf_pts,
-            x.free0,
-            x.implicit_joints,
-            x.h,
-            x.nsteps,
-            x.every,
-            x.phi_init,
-            raw,
-            status,
-            x.tp,
-            c0,
-            c1,
-            wide,
-        )
+        integrate_chunk(x, chunk_model(x, c0, c1), raw, status, x.tp, c0, c1, wide)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def integrate_chunk(
-    L,
-    cg,
-    m,
-    I,
-    jp,
-    neutral,
-    sb,
-    body_a,
-    body_b,
-    da,
-    db,
-    l0,
-    fmax,
-    dmp_area,
-    vmax,
-    cer,
-    ssm,
-    g,
-    cc,
-    apf_w,
-    apf_on,
-    mlf_on,
-    ctrl,
-    actp,
-    hr_on,
-    hr,
-    ab_x,
-    ab_z,
-    phi0_t,
-    w0_t,
-    al0_t,
-    apf_pts,
-    free0,
-    implicit_joints,
-    h,
-    nsteps,
-    every,
-    phi_init,
-    raw,
-    status,
-    tp,
-    c0,
-    c1,
-    wide,
-):
-    """The designs ``c0 <= b < c1`` as the lanes of one state.  The body and muscle arrays
-    ``L`` … ``g`` come in :func:`assemble_lanes`' layout (the design axis last, W = c1 - c0
-    lanes); the others are the batch's, read at design ``b``.  A lane that fails keeps being
-    computed (its numbers are not used) and records nothing after its failure, as a design alone
-    would stop; the chunk stops when every lane has."""
-    W = c1 - c0 if wide is not None else 1
-    ne = body_a.shape[0]
-    nt = 0 if tp is None else 2 * NJ
-    nq = NB + nt
+@njit(cache=True, error_model="numpy", inline="always")
+def _initial_state(x, c0, W, nq, ne):
+    """The chunk's angles and rates ((nq, W): the designs' initial posture, body 0 at its imposed
+    motion's start; translations and the other rates 0) and activations ((ne, W): the
+    co-contraction)."""
     phi = np.zeros((nq, W))
     w = np.zeros((nq, W))
+    act = np.zeros((ne, W))
     for l in range(W):
         for k in range(NB):
-            phi[k, l] = phi_init[c0 + l, k]
-        phi[0, l] = phi0_t[c0 + l, 0]
-        w[0, l] = w0_t[c0 + l, 0]
-    act = np.zeros((ne, W))
-    for e in range(ne):
-        for l in range(W):
-            act[e, l] = cc[c0 + l, e]
-    neu = act.copy()
-    force = np.zeros((ne, W))
-    stretch = np.zeros((ne, 2, W))
-    A = np.zeros((nq, nq, W))
-    f = np.zeros((nq, W))
-    wk = np.zeros((nq, N_WORK, W))  # work_array() with a lane axis, rows of the coordinates
-    tmp = temporaries(cer)
-    abx = np.zeros(W)
-    abz = np.zeros(W)
-    fhr = np.zeros(W)
-    msb = np.zeros(W)
-    a0 = np.zeros(W)
-    acc = np.zeros(W)
-    ok = np.ones(W, dtype=np.bool_)
+            phi[k, l] = x.phi_init[c0 + l, k]
+        phi[0, l] = x.phi0_t[c0 + l, 0]
+        w[0, l] = x.w0_t[c0 + l, 0]
+        for e in range(ne):
+            act[e, l] = x.cc[c0 + l, e]
+    return phi, w, act
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _lane_constants(x, c0, W):
+    """Per lane of a chunk: the activation filters' decay factors over a step (en, ea_a, ea_d),
+    the neural delay in steps, whether the lane takes the APF; and whether any lane takes the APF
+    or the MLF (the chunk then keeps their delay buffers)."""
     en = np.zeros(W)
     ea_a = np.zeros(W)
     ea_d = np.zeros(W)
@@ -1155,16 +1058,148 @@ def integrate_chunk(
     any_mlf = False
     for l in range(W):
         b = c0 + l
-        en[l], ea_a[l], ea_d[l] = activation_decay(h, actp[b, 0], actp[b, 1], actp[b, 2])
-        shift[l] = ctrl[b, 2] / h
-        for e in range(ne):
-            if apf_on[b, e]:
+        en[l], ea_a[l], ea_d[l] = activation_decay(x.h, x.actp[b, 0], x.actp[b, 1], x.actp[b, 2])
+        shift[l] = x.ctrl[b, 2] / x.h
+        for e in range(x.body_a.shape[0]):
+            if x.apf_on[b, e]:
                 use_apf[l] = True
                 any_apf = True
-            if mlf_on[b, e]:
+            if x.mlf_on[b, e]:
                 any_mlf = True
-    nbuf = nsteps + 1
-    first = 0 if free0 else 1  # the first coordinate solved for
+    return en, ea_a, ea_d, shift, use_apf, any_apf, any_mlf
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _apf_angle(wk, w, tx0, tz0, nq, l):
+    """The APF controller's angle of lane ``l`` (T1 centre -> head CG in the sled frame, +
+    extension, rad) and its rate (rad/s), from :func:`assemble_lanes`' scratch (the cosines,
+    sines and rotated vectors of this state); ``tx0``, ``tz0``: T1's centre in body 0's axes."""
+    c0_ = wk[0, WK_COS, l]
+    s0 = wk[0, WK_SIN, l]
+    # position of the head CG and T1 centre relative to body 0's pivot, and rates
+    hx = 0.0
+    hz = 0.0
+    hvx = 0.0
+    hvz = 0.0
+    for k in range(NB - 1):
+        rx = wk[k, WK_RLX, l]
+        rz = wk[k, WK_RLZ, l]
+        hx += rx
+        hz += rz
+        hvx += -rz * w[k, l]
+        hvz += rx * w[k, l]
+    rx = wk[NB - 1, WK_RCX, l]
+    rz = wk[NB - 1, WK_RCZ, l]
+    hx += rx
+    hz += rz
+    hvx += -rz * w[NB - 1, l]
+    hvz += rx * w[NB - 1, l]
+    for p in range(NB, nq, 2):  # the joints' translation rates
+        hvx += wk[p, WK_VX, l]
+        hvz += wk[p, WK_VZ, l]
+    tx, tz = _rot(c0_, s0, tx0, tz0)
+    dx = hx - tx
+    dz = hz - tz
+    dvx = hvx + tz * w[0, l]
+    dvz = hvz - tx * w[0, l]
+    return math.atan2(-dx, dz), (-dvx * dz + dx * dvz) / (dx * dx + dz * dz)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _record_sample(raw, b, s, l, phi, w, f, act, force, fhr, apf_angle, u_apf, msb, ne, nt):
+    """Lane ``l``'s state into the record of design ``b`` at sample ``s`` (``raw[b, s]``, the
+    columns ``RAW_*``)."""
+    for k in range(NB):
+        raw[b, s, RAW_PHI + k] = phi[k, l]
+        raw[b, s, RAW_OMEGA + k] = w[k, l]
+        raw[b, s, RAW_ALPHA + k] = f[k, l]
+    raw[b, s, RAW_HR_FORCE] = fhr
+    raw[b, s, RAW_APF_ANGLE] = apf_angle
+    raw[b, s, RAW_APF_U] = u_apf
+    raw[b, s, RAW_SEATBACK_MOMENT] = msb
+    for e in range(ne):
+        raw[b, s, RAW_FIXED + e] = act[e, l]
+        raw[b, s, RAW_FIXED + ne + e] = force[e, l]
+    for c in range(nt):
+        raw[b, s, RAW_FIXED + 2 * ne + c] = phi[NB + c, l]
+        raw[b, s, RAW_FIXED + 2 * ne + nt + c] = w[NB + c, l]
+        raw[b, s, RAW_FIXED + 2 * ne + 2 * nt + c] = f[NB + c, l]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _activate(
+    apf_on, apf_w, mlf_on, ctrl, cc, actp, h, b, l, n, u_apf, shift, len_buf, lenr_buf, neu, act, en, ea_a, ea_d, ne
+):
+    """Lane ``l`` (design ``b``; the arrays as in :class:`KernelInputs`, passed one by one: the
+    structure whole made the kernel 1-3 % slower, measured side by side) at step ``n``: each element's
+    excitation (co-contraction plus the larger of its APF and its delayed MLF, clipped to
+    [0, 1]) -> its neural excitation and activation (the exact filter update over the step)."""
+    for e in range(ne):
+        uc = 0.0
+        if apf_on[b, e]:
+            ua = apf_w[b, e] * u_apf
+            if ua > uc:
+                uc = ua
+        if mlf_on[b, e]:
+            um = ctrl[b, 3] * delayed(len_buf[l, e], n, shift) + ctrl[b, 4] * delayed(lenr_buf[l, e], n, shift)
+            if um > uc:
+                uc = um
+        u = cc[b, e] + uc
+        u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
+        neu[e, l], act[e, l] = activation_update(
+            u, neu[e, l], act[e, l], h, actp[b, 0], actp[b, 1], actp[b, 2], en, ea_a, ea_d
+        )
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _advance(phi0_t, w0_t, free0, h, b, l, n, phi, w, f, nq):
+    """Lane ``l`` (design ``b``; the arrays as in :class:`KernelInputs`) from step ``n`` to
+    ``n + 1`` (symplectic Euler; body 0 set to its imposed motion where it is imposed); returns
+    STATUS_OK, or the code of the state's failure."""
+    for k in range(nq):
+        w[k, l] += h * f[k, l]
+        phi[k, l] += h * w[k, l]
+    if not free0:
+        phi[0, l] = phi0_t[b, n + 1]
+        w[0, l] = w0_t[b, n + 1]
+    code = STATUS_OK
+    for k in range(NB):
+        if not (math.isfinite(phi[k, l]) and math.isfinite(w[k, l])):
+            code = STATUS_NOT_FINITE
+        elif k > 0 and abs(phi[k, l] - phi[k - 1, l]) > 1.5:
+            code = STATUS_RUNAWAY_ANGLE
+    for k in range(NB, nq):
+        if not math.isfinite(phi[k, l]) or not math.isfinite(w[k, l]):
+            code = STATUS_NOT_FINITE
+        elif abs(phi[k, l]) > RUNAWAY_TRANSLATION:
+            code = STATUS_RUNAWAY_TRANSLATION
+    return code
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def integrate_chunk(x, cm, raw, status, tp, c0, c1, wide):
+    """The designs ``c0 <= b < c1`` of the batch ``x`` (:class:`KernelInputs`) as the lanes of one
+    state; ``cm``: their :class:`ChunkModel`; ``tp`` is ``x.tp`` (an argument, for numba's
+    pruning of ``tp is None``).  A lane that fails keeps being computed (its numbers are not used)
+    and records nothing after its failure, as a design alone would stop; the chunk stops when
+    every lane has."""
+    W = c1 - c0 if wide is not None else 1
+    ne = x.body_a.shape[0]
+    nt = 0 if tp is None else 2 * NJ
+    nq = NB + nt
+    phi, w, act = _initial_state(x, c0, W, nq, ne)
+    neu = act.copy()
+    force = np.zeros((ne, W))
+    stretch = np.zeros((ne, 2, W))
+    A = np.zeros((nq, nq, W))
+    f = np.zeros((nq, W))
+    wk = np.zeros((nq, N_WORK, W))  # work_array() with a lane axis, rows of the coordinates
+    tmp = temporaries(cm.cer)
+    abx, abz, fhr, msb, a0, acc = np.zeros(W), np.zeros(W), np.zeros(W), np.zeros(W), np.zeros(W), np.zeros(W)
+    ok = np.ones(W, dtype=np.bool_)
+    en, ea_a, ea_d, shift, use_apf, any_apf, any_mlf = _lane_constants(x, c0, W)
+    nbuf = x.nsteps + 1
+    first = 0 if x.free0 else 1  # the first coordinate solved for
     ang_buf = np.zeros((W, nbuf if any_apf else 1))  # the delayed signals, design by design
     angr_buf = np.zeros((W, nbuf if any_apf else 1))
     len_buf = np.zeros((W, ne, nbuf if any_mlf else 1))
@@ -1174,108 +1209,36 @@ def integrate_chunk(
     tfail = np.zeros(W)
     alive = np.ones(W, dtype=np.bool_)
     n_alive = W
-    for n in range(nsteps + 1):
+    for n in range(x.nsteps + 1):
         for l in range(W):
-            abx[l] = ab_x[c0 + l, n]
-            abz[l] = ab_z[c0 + l, n]
-        assemble_lanes(
-            phi,
-            w,
-            act,
-            abx,
-            abz,
-            g,
-            L,
-            cg,
-            m,
-            I,
-            jp,
-            neutral,
-            sb,
-            body_a,
-            body_b,
-            da,
-            db,
-            l0,
-            fmax,
-            dmp_area,
-            vmax,
-            cer,
-            ssm,
-            hr_on,
-            hr,
-            free0,
-            implicit_joints,
-            h,
-            A,
-            f,
-            force,
-            stretch,
-            wk,
-            tp,
-            c0,
-            fhr,
-            msb,
-            tmp,
-            wide,
-        )
-        if not free0:  # T1 imposed: its acceleration known, the rest solved
+            abx[l] = x.ab_x[c0 + l, n]
+            abz[l] = x.ab_z[c0 + l, n]
+        assemble_lanes(phi, w, act, abx, abz, cm, A, f, force, stretch, wk, tp, c0, fhr, msb, tmp, wide)
+        if not x.free0:  # T1 imposed: its acceleration known, the rest solved
             for l in range(W):
-                a0[l] = al0_t[c0 + l, n]
+                a0[l] = x.al0_t[c0 + l, n]
             for k in range(1, nq):
                 for l in range(W):
                     f[k, l] -= A[k, 0, l] * a0[l]
         _cholesky_solve(A, f, first, nq, ok, wide, acc)
-        if not free0:
+        if not x.free0:
             for l in range(W):
                 f[0, l] = a0[l]
         # the rest of the step design by design (scalar code: the controller, the activation
         # filters and the update are cheap beside assemble_lanes, and compile faster this way)
-        last = n == nsteps
+        last = n == x.nsteps
         for l in range(W):
             if not alive[l]:
                 continue
             b = c0 + l
             if not ok[l]:
                 code[l] = STATUS_SINGULAR
-                tfail[l] = n * h
+                tfail[l] = n * x.h
                 alive[l] = False
                 n_alive -= 1
                 continue
-            # controller signals at this step (angle of T1 centre -> head CG in the sled frame,
-            # + = extension; per-element relative lengthening)
-            if any_apf or any_mlf:
-                # the cosines, sines and rotated vectors of this state, from assemble's scratch
-                c0_ = wk[0, WK_COS, l]
-                s0 = wk[0, WK_SIN, l]
-                # position of the head CG and T1 centre relative to body 0's pivot, and rates
-                hx = 0.0
-                hz = 0.0
-                hvx = 0.0
-                hvz = 0.0
-                for k in range(NB - 1):
-                    rx = wk[k, WK_RLX, l]
-                    rz = wk[k, WK_RLZ, l]
-                    hx += rx
-                    hz += rz
-                    hvx += -rz * w[k, l]
-                    hvz += rx * w[k, l]
-                rx = wk[NB - 1, WK_RCX, l]
-                rz = wk[NB - 1, WK_RCZ, l]
-                hx += rx
-                hz += rz
-                hvx += -rz * w[NB - 1, l]
-                hvz += rx * w[NB - 1, l]
-                for p in range(NB, nq, 2):  # the joints' translation rates
-                    hvx += wk[p, WK_VX, l]
-                    hvz += wk[p, WK_VZ, l]
-                tx, tz = _rot(c0_, s0, apf_pts[b, 0], apf_pts[b, 1])
-                dx = hx - tx
-                dz = hz - tz
-                dvx = hvx + tz * w[0, l]
-                dvz = hvz - tx * w[0, l]
-                ang = math.atan2(-dx, dz)
-                angr = (-dvx * dz + dx * dvz) / (dx * dx + dz * dz)
+            if any_apf or any_mlf:  # the controllers' signals at this step
+                ang, angr = _apf_angle(wk, w, x.apf_pts[b, 0], x.apf_pts[b, 1], nq, l)
                 if n == 0:
                     ang_ref[l] = ang
                 if use_apf[l]:
@@ -1283,72 +1246,43 @@ def integrate_chunk(
                     angr_buf[l, n] = angr
             u_apf = 0.0
             if use_apf[l]:
-                u_apf = ctrl[b, 0] * delayed(ang_buf[l], n, shift[l]) + ctrl[b, 1] * delayed(angr_buf[l], n, shift[l])
+                u_apf = x.ctrl[b, 0] * delayed(ang_buf[l], n, shift[l]) + x.ctrl[b, 1] * delayed(
+                    angr_buf[l], n, shift[l]
+                )
             if any_mlf:
                 for e in range(ne):
                     len_buf[l, e, n] = stretch[e, 0, l]
                     lenr_buf[l, e, n] = stretch[e, 1, l]
-            if n % every == 0:
-                s = n // every
-                for k in range(NB):
-                    raw[b, s, RAW_PHI + k] = phi[k, l]
-                    raw[b, s, RAW_OMEGA + k] = w[k, l]
-                    raw[b, s, RAW_ALPHA + k] = f[k, l]
-                raw[b, s, RAW_HR_FORCE] = fhr[l]
-                raw[b, s, RAW_APF_ANGLE] = ang_buf[l, n] if use_apf[l] else 0.0
-                raw[b, s, RAW_APF_U] = u_apf
-                raw[b, s, RAW_SEATBACK_MOMENT] = msb[l]
-                for e in range(ne):
-                    raw[b, s, RAW_FIXED + e] = act[e, l]
-                    raw[b, s, RAW_FIXED + ne + e] = force[e, l]
-                for c in range(nt):
-                    raw[b, s, RAW_FIXED + 2 * ne + c] = phi[NB + c, l]
-                    raw[b, s, RAW_FIXED + 2 * ne + nt + c] = w[NB + c, l]
-                    raw[b, s, RAW_FIXED + 2 * ne + 2 * nt + c] = f[NB + c, l]
+            if n % x.every == 0:
+                apf_angle = ang_buf[l, n] if use_apf[l] else 0.0
+                _record_sample(raw, b, n // x.every, l, phi, w, f, act, force, fhr[l], apf_angle, u_apf, msb[l], ne, nt)
             if last:
                 continue
-            # excitations -> activation (exact filter update over the step)
-            for e in range(ne):
-                uc = 0.0
-                if apf_on[b, e]:
-                    ua = apf_w[b, e] * u_apf
-                    if ua > uc:
-                        uc = ua
-                if mlf_on[b, e]:
-                    um = ctrl[b, 3] * delayed(len_buf[l, e], n, shift[l]) + ctrl[b, 4] * delayed(
-                        lenr_buf[l, e], n, shift[l]
-                    )
-                    if um > uc:
-                        uc = um
-                u = cc[b, e] + uc
-                u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
-                neu[e, l], act[e, l] = activation_update(
-                    u, neu[e, l], act[e, l], h, actp[b, 0], actp[b, 1], actp[b, 2], en[l], ea_a[l], ea_d[l]
-                )
-            # symplectic Euler
-            for k in range(nq):
-                w[k, l] += h * f[k, l]
-                phi[k, l] += h * w[k, l]
-            if not free0:
-                phi[0, l] = phi0_t[b, n + 1]
-                w[0, l] = w0_t[b, n + 1]
-            bad = False
-            for k in range(NB):
-                if not (math.isfinite(phi[k, l]) and math.isfinite(w[k, l])):
-                    code[l] = STATUS_NOT_FINITE
-                    bad = True
-                elif k > 0 and abs(phi[k, l] - phi[k - 1, l]) > 1.5:
-                    code[l] = STATUS_RUNAWAY_ANGLE
-                    bad = True
-            for k in range(NB, nq):
-                if not math.isfinite(phi[k, l]) or not math.isfinite(w[k, l]):
-                    code[l] = STATUS_NOT_FINITE
-                    bad = True
-                elif abs(phi[k, l]) > RUNAWAY_TRANSLATION:
-                    code[l] = STATUS_RUNAWAY_TRANSLATION
-                    bad = True
-            if bad:
-                tfail[l] = (n + 1) * h
+            _activate(
+                x.apf_on,
+                x.apf_w,
+                x.mlf_on,
+                x.ctrl,
+                x.cc,
+                x.actp,
+                x.h,
+                b,
+                l,
+                n,
+                u_apf,
+                shift[l],
+                len_buf,
+                lenr_buf,
+                neu,
+                act,
+                en[l],
+                ea_a[l],
+                ea_d[l],
+                ne,
+            )
+            code[l] = _advance(x.phi0_t, x.w0_t, x.free0, x.h, b, l, n, phi, w, f, nq)
+            if code[l] != STATUS_OK:
+                tfail[l] = (n + 1) * x.h
                 alive[l] = False
                 n_alive -= 1
         if last or n_alive == 0:

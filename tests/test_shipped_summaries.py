@@ -60,3 +60,21 @@ def test_an_objective_at_its_noise_floor_is_compared_against_the_studys_absolute
     assert shipped.verdict({**record, "tolerance": {}}, found(best_objective=7.50e-11))[0] == "DIFFERENT"
     v, why = shipped.verdict(record, found(best_objective=2e-9))
     assert v == "DIFFERENT" and "and 1e-09" in why[0]
+
+
+def test_a_parameter_without_bounds_is_compared_by_a_share_of_its_value():
+    """A Monte Carlo study's best sample (a distribution's variable, no range): the same sample on
+    another CPU differs in its last digits (numpy's exp and log differ by CPU), which 2 % of its
+    value allows; 3 % is over it."""
+    record = {**RECORD, "best_parameters": {"peak": 28.1797877}}
+    near = found(best_objective=0.0100001, best_parameters={"peak": 28.1797877 * (1 + 1e-8)})
+    assert shipped.verdict(record, near) == ("equivalent", [])
+    v, why = shipped.verdict(record, found(best_parameters={"peak": 28.1797877 * 1.03}))
+    assert v == "DIFFERENT" and why[0].startswith("peak =")
+
+
+def test_a_better_objective_is_better_and_its_parameters_are_not_compared():
+    """Another CPU's path that ends in a better basin (paper-c-opt4: 56 % lower, its parameters
+    elsewhere) is not a failure; --exact still counts it."""
+    v, why = shipped.verdict(RECORD, found(best_objective=0.0050, best_parameters={"k": 900.0, "c": 40.0}))
+    assert v == "better" and "better than the record" in why[0]

@@ -13,12 +13,20 @@ Each study's verdict is one of
 - ``equivalent``: not bit for bit — another CPU (numba's and OpenBLAS's kernels differ in the last
   bits, and an optimiser's path from there) — but as good: the best objective no worse than the
   record's by more than ``objective`` (relative, of the record's magnitude; or ``objective_abs``,
-  where larger), and each parameter
-  within its tolerance of the record's: the half-width of its recorded 95 % confidence interval
-  (``confidence.csv``, for curve-matching studies) or, wider of the two, ``parameters`` of its
-  range.  The tolerances are per study in the record (``tolerance``), defaults below, and were
-  set from the differences measured under ``tools/foreign-cpu-test.sh``'s settings;
-- ``DIFFERENT``: neither; exit status 1 (also for any difference with ``--exact``).
+  where larger), and each parameter within its tolerance of the record's: the half-width of its
+  recorded 95 % confidence interval (``confidence.csv``, for curve-matching studies) or, wider
+  of the two, ``parameters`` of its range (of its value, for a parameter without bounds: a
+  distribution's sample).  The tolerances are per study in the record (``tolerance``), defaults
+  below, set from the differences measured under ``tools/foreign-cpu-test.sh``'s settings and
+  on a second CPU (docs/reproducibility.md);
+- ``better``: the best objective better than the record's by more than ``objective``: the
+  study found a better point than the machine that wrote the record (another basin, so its
+  parameters are not compared); not a failure, but worth a new record;
+- ``DIFFERENT``: none of these; exit status 1 (also for anything but ``identical`` with
+  ``--exact``).
+
+A study's ``tolerance`` in the record widens the defaults where another CPU was measured to end
+elsewhere in a flat valley (its ``note`` says what was measured).
 
 Each study runs into a fresh temporary folder without its report (the report does not change
 what is found), a Slurm study through submitit's local cluster (the same job arrays on this
@@ -96,12 +104,14 @@ def _half_widths(path: Path) -> dict:
 
 
 def verdict(recorded: dict, found: dict) -> tuple[str, list[str]]:
-    """``identical``, ``equivalent`` or ``DIFFERENT``, and what exceeds its tolerance."""
+    """``identical``, ``equivalent``, ``better`` or ``DIFFERENT``, and what exceeds its tolerance."""
     if all(recorded.get(k) == found.get(k) for k in FOUND):
         return "identical", []
     tol = {**DEFAULT_TOLERANCE, **recorded.get("tolerance", {})}
     why = []
     a, b = recorded.get("best_objective"), found.get("best_objective")
+    if a is not None and b is not None and b < a - max(tol["objective"] * abs(a), tol["objective_abs"]):
+        return "better", [f"best objective {b:.6g} better than the record's {a:.6g} by over {tol['objective']:.0%}"]
     if (a is None) != (b is None):
         why.append(f"best objective {b!r} against {a!r}")
     elif a is not None and b > a + max(tol["objective"] * abs(a), tol["objective_abs"]):
@@ -118,7 +128,8 @@ def verdict(recorded: dict, found: dict) -> tuple[str, list[str]]:
                 why.append(f"{name} = {vb!r} against {va!r}")
             continue
         lo, hi = ranges.get(name, [None, None])
-        width = tol["parameters"] * (hi - lo) if lo is not None and hi is not None else 0.0
+        # a parameter without bounds (a Monte Carlo study's sampled variable): a share of its value
+        width = tol["parameters"] * ((hi - lo) if lo is not None and hi is not None else abs(va))
         allowed = max(width, intervals.get(name, 0.0))
         if abs(vb - va) > allowed:
             why.append(f"{name} = {vb:.6g} against {va:.6g} (allowed ±{allowed:.3g})")
@@ -169,12 +180,14 @@ def main(argv=None) -> int:
         RECORD.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
         print(f"recorded {len(found)} studies in {RECORD.relative_to(ROOT)}")
         return 0
-    counts = {v: sum(x == v for x in verdicts.values()) for v in ("identical", "equivalent", "DIFFERENT", "NEW")}
+    kinds = ("identical", "equivalent", "better", "DIFFERENT", "NEW")
+    counts = {v: sum(x == v for x in verdicts.values()) for v in kinds}
     print(
         f"{len(files)} studies: {counts['identical']} identical, {counts['equivalent']} equivalent, "
-        f"{counts['DIFFERENT']} different" + (f", {counts['NEW']} not recorded" if counts["NEW"] else "")
+        f"{counts['better']} better, {counts['DIFFERENT']} different"
+        + (f", {counts['NEW']} not recorded" if counts["NEW"] else "")
     )
-    bad = counts["DIFFERENT"] + counts["NEW"] + (counts["equivalent"] if args.exact else 0)
+    bad = counts["DIFFERENT"] + counts["NEW"] + (counts["equivalent"] + counts["better"] if args.exact else 0)
     return 1 if bad else 0
 
 

@@ -17,16 +17,18 @@ Each study's verdict is one of
   recorded 95 % confidence interval (``confidence.csv``, for curve-matching studies) or, wider
   of the two, ``parameters`` of its range (of its value, for a parameter without bounds: a
   distribution's sample).  The tolerances are per study in the record (``tolerance``), defaults
-  below, set from the differences measured under ``tools/foreign-cpu-test.sh``'s settings and
-  on a second CPU (docs/reproducibility.md);
+  below, widened where the two CPUs of docs/reproducibility.md were measured to differ by more;
 - ``better``: the best objective better than the record's by more than ``objective``: the
   study found a better point than the machine that wrote the record (another basin, so its
   parameters are not compared); not a failure, but worth a new record;
 - ``DIFFERENT``: none of these; exit status 1 (also for anything but ``identical`` with
-  ``--exact``).
+  ``--exact``);
+- ``NEW``: the study has no record; exit status 1 (``--record`` writes one).
 
 A study's ``tolerance`` in the record widens the defaults where another CPU was measured to end
-elsewhere in a flat valley (its ``note`` says what was measured).
+elsewhere in a flat valley or at a noise floor (its ``note`` says what was measured).  They fit
+the two CPUs measured so far (docs/reproducibility.md): on a third, a ``DIFFERENT`` is a reason
+to look, not yet proof of a regression.
 
 Each study runs into a fresh temporary folder without its report (the report does not change
 what is found), a Slurm study through submitit's local cluster (the same job arrays on this
@@ -110,8 +112,9 @@ def verdict(recorded: dict, found: dict) -> tuple[str, list[str]]:
     tol = {**DEFAULT_TOLERANCE, **recorded.get("tolerance", {})}
     why = []
     a, b = recorded.get("best_objective"), found.get("best_objective")
-    if a is not None and b is not None and b < a - max(tol["objective"] * abs(a), tol["objective_abs"]):
-        return "better", [f"best objective {b:.6g} better than the record's {a:.6g} by over {tol['objective']:.0%}"]
+    margin = max(tol["objective"] * abs(a), tol["objective_abs"]) if a is not None else 0.0
+    if a is not None and b is not None and b < a - margin:
+        return "better", [f"best objective {b:.6g} better than the record's {a:.6g} by more than {margin:.3g}"]
     if (a is None) != (b is None):
         why.append(f"best objective {b!r} against {a!r}")
     elif a is not None and b > a + max(tol["objective"] * abs(a), tol["objective_abs"]):

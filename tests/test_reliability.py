@@ -181,6 +181,25 @@ def test_a_store_deleted_after_its_last_write_is_noticed_when_it_closes(tmp_path
     assert again.lost == ""
 
 
+def test_a_store_overwritten_in_place_within_one_clock_tick_is_noticed_at_the_next_write(tmp_path):
+    """Another program's write over the file's start, of the same size and within the tick of the
+    store's last write (its modification time restored here to make the tick certain), left the
+    file's stamp as it was: a resume wrote on and exited 0 (test below, once in a CI)."""
+    from neckopt.store import Store, StoreError
+
+    store = Store(tmp_path)
+    store.set_meta(a=1)
+    path = tmp_path / "neckopt.db"
+    before = os.stat(path)
+    with open(path, "r+b") as f:
+        f.write(os.urandom(100))
+    os.utime(path, ns=(before.st_atime_ns, before.st_mtime_ns))
+    assert os.stat(path).st_size == before.st_size
+    with pytest.raises(StoreError, match="neckopt.db was replaced or changed by another program"):
+        store.set_meta(b=2)
+    store.close()
+
+
 @pytest.mark.parametrize("spoil", ["deleted", "replaced"])
 def test_a_store_deleted_or_replaced_during_a_write_is_noticed_at_the_next(tmp_path, spoil):
     """Deleted while a write was in progress (a loaded machine widens the moment), the store

@@ -152,19 +152,29 @@ class Store:
 
     # ------------------------------------------------------------------ guarded writes
     def _file_stamp(self):
-        """Device, inode, size and modification time of the file at :attr:`path` now (None: none)."""
+        """Device, inode, size and modification time of the file at :attr:`path` now, and the
+        header of the file this store holds open (None: no file there)."""
         try:
             st = os.stat(self.path)
         except OSError:
             return None
-        return st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns
+        return st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, self._header()
 
     def _own_stamp(self):
         """The same of the file this store holds open (its lock's descriptor), whatever the path
         shows now: taken from the path, a file deleted or replaced during a write would have
         left the path's new state (none, or the other file) as the one to expect."""
         st = os.fstat(self._fd)
-        return st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns
+        return st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, self._header()
+
+    def _header(self) -> bytes:
+        """SQLite's 100-byte file header as the file this store holds open has it now.  A file
+        overwritten in place keeps its inode and often its size, and its modification time
+        moves only with the kernel's clock tick (some milliseconds): another program's write
+        within the tick of this store's last one left the stamp as it was, and the study wrote on
+        into a malformed file.  The header (SQLite's magic string, page size, change counter)
+        tells that write apart."""
+        return os.pread(self._fd, 100, 0)
 
     @contextlib.contextmanager
     def _write(self):

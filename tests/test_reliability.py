@@ -200,6 +200,22 @@ def test_a_store_overwritten_in_place_within_one_clock_tick_is_noticed_at_the_ne
     store.close()
 
 
+def test_a_store_overwritten_in_place_during_a_write_is_noticed_at_the_next(tmp_path):
+    """Overwritten between the store's commit and its taking the file's stamp, the overwrite was
+    in the stamp the store then expected; the file is no SQLite file any more, which it sees."""
+    from neckopt.store import Store, StoreError
+
+    store = Store(tmp_path)
+    with store._write():
+        store.db.execute("INSERT OR REPLACE INTO meta (key, value) VALUES ('a', '1')")
+    with open(tmp_path / "neckopt.db", "r+b") as f:
+        f.write(os.urandom(100))
+    store._stamp = store._own_stamp()  # as if taken just after the overwrite
+    with pytest.raises(StoreError, match="neckopt.db was replaced or changed by another program"):
+        store.set_meta(b=2)
+    store.close()
+
+
 @pytest.mark.parametrize("spoil", ["deleted", "replaced"])
 def test_a_store_deleted_or_replaced_during_a_write_is_noticed_at_the_next(tmp_path, spoil):
     """Deleted while a write was in progress (a loaded machine widens the moment), the store

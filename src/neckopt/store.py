@@ -145,7 +145,7 @@ class Store:
         """Close the connection; a writing store whose file was deleted or replaced since its last
         write (after the study's last write, say) saves what it holds first, as :meth:`_write`
         does, and keeps the reason in :attr:`lost`."""
-        if self._fd is not None and not self.lost and self._file_stamp() != self._stamp:
+        if self._fd is not None and not self.lost and self._changed_by_another():
             self._lost()
         self.db.close()
         self._unlock()
@@ -167,6 +167,13 @@ class Store:
         st = os.fstat(self._fd)
         return st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, self._header()
 
+    def _changed_by_another(self) -> bool:
+        """The file at :attr:`path` is not the one this store wrote last: gone, another file, or
+        changed since (its stamp), or no SQLite file any more (its magic string: an overwrite
+        that landed between this store's last commit and its stamp is in that stamp)."""
+        stamp = self._file_stamp()
+        return stamp != self._stamp or not stamp[-1].startswith(b"SQLite format 3\x00")
+
     def _header(self) -> bytes:
         """SQLite's 100-byte file header as the file this store holds open has it now.  A file
         overwritten in place keeps its inode and often its size, and its modification time
@@ -183,7 +190,7 @@ class Store:
         connection still holds is saved to ``neckopt.recovered-<time>.db`` and the study stops."""
         if self.lost:
             raise StoreError(self.lost)
-        if self._file_stamp() != self._stamp:
+        if self._changed_by_another():
             raise self._lost()
         try:
             with self.db:

@@ -117,7 +117,7 @@ def verdict(recorded: dict, found: dict) -> tuple[str, list[str]]:
         return "better", [f"best objective {b:.6g} better than the record's {a:.6g} by more than {margin:.3g}"]
     if (a is None) != (b is None):
         why.append(f"best objective {b!r} against {a!r}")
-    elif a is not None and b > a + max(tol["objective"] * abs(a), tol["objective_abs"]):
+    elif a is not None and b > a + margin:
         why.append(
             f"best objective {b:.6g} worse than the record's {a:.6g} by more than {tol['objective']:.0%}"
             + (f" and {tol['objective_abs']:.3g}" if tol["objective_abs"] else "")
